@@ -1,0 +1,3 @@
+//! PURE: the Markov decision process of the paper, section III.
+
+pub mod grid;
