@@ -6,8 +6,10 @@
 //! - [`wind`]: the designated planning wind (paper section IV).
 //! - [`mdp`]: PURE: grid, displacement (eqs. 6-10), transitions (eq. 11), rewards (eqs. 12-13),
 //!   value iteration.
+//! - [`pilot`]: PURE: the onboard decision (eqs. 15-19) and setpoints during an action (eq. 6).
 
 pub mod mdp;
 pub mod mission;
+pub mod pilot;
 pub mod terrain;
 pub mod wind;

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The one test command (README "Run all tests"). Set-up-free: it installs or builds everything
+# the tests need (the Python venv with pymavlink for the ground-station tests, the Rust build),
+# then checks formatting and lints and runs every test in the workspace.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "Python venv with pymavlink (tests/pyenv.sh)"
+bash tests/pyenv.sh
+export LEEWAY_PYTHON="$PWD/.venv/bin/python"
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy --all-targets -- -D warnings"
+cargo clippy --workspace --all-targets --locked -- -D warnings
+
+step "cargo test (workspace)"
+cargo test --workspace --locked
