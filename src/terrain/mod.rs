@@ -4,8 +4,10 @@
 //! analytic terrain and a raster are interchangeable everywhere.
 
 pub mod analytic;
+pub mod raster;
 
 pub use analytic::{AnalyticTerrain, Hill};
+pub use raster::{Raster, RasterError};
 
 /// A ground height field `Zg(x, y)` in the local frame (x north, y east), heights up.
 pub trait HeightMap: Send + Sync {
@@ -36,19 +38,22 @@ pub fn gradient(map: &dyn HeightMap, x: f64, y: f64) -> [f64; 2] {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Terrain {
     Analytic(AnalyticTerrain),
-    // A `Raster(Raster)` variant arrives with the ESRI ASCII reader.
+    /// An ESRI ASCII grid, already read and placed in the local frame.
+    Raster(Raster),
 }
 
 impl HeightMap for Terrain {
     fn height(&self, x: f64, y: f64) -> f64 {
         match self {
             Terrain::Analytic(t) => t.height(x, y),
+            Terrain::Raster(t) => t.height(x, y),
         }
     }
 
     fn resolution(&self) -> Option<f64> {
         match self {
             Terrain::Analytic(t) => t.resolution(),
+            Terrain::Raster(t) => t.resolution(),
         }
     }
 }

@@ -1,0 +1,543 @@
+//! Raster terrain read from an ESRI ASCII grid (`.asc`, as WindNinja and GDAL write it), with
+//! bilinear interpolation between cell centres.
+//!
+//! # Frames
+//! A raster lives in map coordinates: easting `E` (columns, west to east) and northing `N`
+//! (rows, written north first). Our local frame is `x` north, `y` east, so a raster point
+//! `(E, N)` is the local point
+//!
+//! ```text
+//! x = N - origin_north,    y = E - origin_east
+//! ```
+//!
+//! where `(origin_north, origin_east)` is the map position of the local origin (the mission
+//! file's `terrain.origin_north` / `terrain.origin_east`, default 0). Rows are stored south
+//! first internally, so row index grows with `x` like the grid's `ix`.
+//!
+//! # Values between and beyond the centres
+//! Each value belongs to its cell centre. Between centres the height is bilinear; in the outer
+//! half cell, and anywhere outside the raster, the nearest edge value is held (GIS "pixel is
+//! area": the raster covers its whole extent, corner to corner). Missions refuse rasters whose
+//! extent does not cover the area plus the gradient stencil margin, so the held edge only
+//! matters for queries outside the area (for example the SITL drifting out).
+
+use super::HeightMap;
+use std::path::{Path, PathBuf};
+
+/// A height raster on square cells, in the local frame (see the module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Raster {
+    /// Number of rows (along local x, south to north).
+    rows: usize,
+    /// Number of columns (along local y, west to east).
+    cols: usize,
+    /// Cell size, metres.
+    cell: f64,
+    /// Local `x` of the centre of the southern row.
+    x0: f64,
+    /// Local `y` of the centre of the western column.
+    y0: f64,
+    /// Heights, row-major with row 0 the southernmost: `z[i*cols + j]`.
+    z: Vec<f64>,
+}
+
+/// The local-frame rectangle a raster covers, corner to corner: `[x_lo, x_hi] x [y_lo, y_hi]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extent {
+    pub x_lo: f64,
+    pub x_hi: f64,
+    pub y_lo: f64,
+    pub y_hi: f64,
+}
+
+impl std::fmt::Display for Extent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "x [{}, {}] m, y [{}, {}] m",
+            self.x_lo, self.x_hi, self.y_lo, self.y_hi
+        )
+    }
+}
+
+/// Why an ESRI ASCII grid could not be read. Rows and columns count from 1 as a GIS shows
+/// them, row 1 the northernmost (the first written).
+#[derive(Debug, thiserror::Error)]
+pub enum RasterError {
+    #[error("cannot read raster {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("raster {path}, line {line}: {message}")]
+    Header {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+    #[error("raster {path}: header key `{key}` is missing ({expected})")]
+    MissingKey {
+        path: PathBuf,
+        key: &'static str,
+        expected: &'static str,
+    },
+    #[error("raster {path}, line {line}: row {row}, column {col}: `{text}` is not a number")]
+    Value {
+        path: PathBuf,
+        line: usize,
+        row: usize,
+        col: usize,
+        text: String,
+    },
+    #[error(
+        "raster {path}, line {line}: row {row}, column {col} has no data ({text}); \
+         expected a finite height in metres"
+    )]
+    NoData {
+        path: PathBuf,
+        line: usize,
+        row: usize,
+        col: usize,
+        text: String,
+    },
+    #[error("raster {path}: expected {expected} values (nrows x ncols), found {found}")]
+    Count {
+        path: PathBuf,
+        expected: usize,
+        found: usize,
+    },
+}
+
+impl Raster {
+    /// A raster from heights in local-frame order (`z[i*cols + j]`, row `i` from the south at
+    /// local `x = x0 + i*cell`, column `j` from the west at `y = y0 + j*cell`). `None` unless
+    /// there are at least 2 x 2 finite heights, `z.len() == rows*cols`, and `cell > 0`.
+    pub fn from_local(
+        rows: usize,
+        cols: usize,
+        cell: f64,
+        x0: f64,
+        y0: f64,
+        z: Vec<f64>,
+    ) -> Option<Self> {
+        let ok = rows >= 2
+            && cols >= 2
+            && z.len() == rows * cols
+            && cell.is_finite()
+            && cell > 0.0
+            && x0.is_finite()
+            && y0.is_finite()
+            && z.iter().all(|v| v.is_finite());
+        ok.then_some(Raster {
+            rows,
+            cols,
+            cell,
+            x0,
+            y0,
+            z,
+        })
+    }
+
+    /// Reads an ESRI ASCII grid file; `origin = [origin_north, origin_east]` places the local
+    /// origin in map coordinates (module doc).
+    pub fn read_asc(path: &Path, origin: [f64; 2]) -> Result<Self, RasterError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RasterError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::parse_asc(&text, path, origin)
+    }
+
+    /// Parses the text of an ESRI ASCII grid; `path` only names the file in errors.
+    ///
+    /// Header keys (case-insensitive, any order, one per line): `ncols`, `nrows`,
+    /// `xllcorner` or `xllcenter`, `yllcorner` or `yllcenter`, `cellsize`, optional
+    /// `NODATA_value`. Then `nrows` rows of `ncols` heights, north first (line breaks
+    /// inside the data are not significant). A NODATA or non-finite height is an error.
+    pub fn parse_asc(text: &str, path: &Path, origin: [f64; 2]) -> Result<Self, RasterError> {
+        let header_err = |line: usize, message: String| RasterError::Header {
+            path: path.to_path_buf(),
+            line,
+            message,
+        };
+        let mut ncols = None;
+        let mut nrows = None;
+        let mut xll: Option<(f64, bool)> = None; // (value, is_centre)
+        let mut yll: Option<(f64, bool)> = None;
+        let mut cellsize = None;
+        let mut nodata: Option<(f64, String)> = None;
+
+        let mut lines = text.lines().enumerate().peekable();
+        while let Some(&(i, line)) = lines.peek() {
+            let mut words = line.split_whitespace();
+            let Some(key) = words.next() else {
+                lines.next();
+                continue; // blank line in the header
+            };
+            if !key.starts_with(|c: char| c.is_ascii_alphabetic()) {
+                break; // first data line
+            }
+            lines.next();
+            let line_no = i + 1;
+            let value = words
+                .next()
+                .ok_or_else(|| header_err(line_no, format!("header key `{key}` has no value")))?;
+            if let Some(extra) = words.next() {
+                return Err(header_err(
+                    line_no,
+                    format!("header key `{key}`: unexpected `{extra}` after the value"),
+                ));
+            }
+            let number = |what: &str| -> Result<f64, RasterError> {
+                value
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        header_err(line_no, format!("`{key}` is `{value}`, expected {what}"))
+                    })
+            };
+            let count = || -> Result<usize, RasterError> {
+                value
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|n| *n >= 2)
+                    .ok_or_else(|| {
+                        header_err(
+                            line_no,
+                            format!("`{key}` is `{value}`, expected a whole number >= 2"),
+                        )
+                    })
+            };
+            let once = |seen: bool| -> Result<(), RasterError> {
+                if seen {
+                    Err(header_err(
+                        line_no,
+                        format!("header key `{key}` given twice"),
+                    ))
+                } else {
+                    Ok(())
+                }
+            };
+            match key.to_ascii_lowercase().as_str() {
+                "ncols" => {
+                    once(ncols.is_some())?;
+                    ncols = Some(count()?);
+                }
+                "nrows" => {
+                    once(nrows.is_some())?;
+                    nrows = Some(count()?);
+                }
+                k @ ("xllcorner" | "xllcenter") => {
+                    once(xll.is_some())?;
+                    xll = Some((number("an easting in metres")?, k == "xllcenter"));
+                }
+                k @ ("yllcorner" | "yllcenter") => {
+                    once(yll.is_some())?;
+                    yll = Some((number("a northing in metres")?, k == "yllcenter"));
+                }
+                "cellsize" => {
+                    once(cellsize.is_some())?;
+                    let c = number("a cell size > 0 in metres")?;
+                    if c <= 0.0 {
+                        return Err(header_err(
+                            line_no,
+                            format!("`cellsize` is `{value}`, expected a cell size > 0 in metres"),
+                        ));
+                    }
+                    cellsize = Some(c);
+                }
+                "nodata_value" => {
+                    once(nodata.is_some())?;
+                    let v = value.parse::<f64>().map_err(|_| {
+                        header_err(line_no, format!("`{key}` is `{value}`, expected a number"))
+                    })?;
+                    nodata = Some((v, value.to_string()));
+                }
+                "dx" | "dy" => {
+                    return Err(header_err(
+                        line_no,
+                        format!("`{key}`: non-square cells are not supported, expected `cellsize`"),
+                    ))
+                }
+                _ => {
+                    return Err(header_err(
+                        line_no,
+                        format!(
+                            "unknown header key `{key}`, expected ncols, nrows, xllcorner, \
+                             xllcenter, yllcorner, yllcenter, cellsize or NODATA_value"
+                        ),
+                    ))
+                }
+            }
+        }
+        let missing = |key: &'static str, expected: &'static str| RasterError::MissingKey {
+            path: path.to_path_buf(),
+            key,
+            expected,
+        };
+        let cols = ncols.ok_or_else(|| missing("ncols", "number of columns"))?;
+        let rows = nrows.ok_or_else(|| missing("nrows", "number of rows"))?;
+        let (xll, x_centre) =
+            xll.ok_or_else(|| missing("xllcorner", "xllcorner or xllcenter, an easting"))?;
+        let (yll, y_centre) =
+            yll.ok_or_else(|| missing("yllcorner", "yllcorner or yllcenter, a northing"))?;
+        let cell = cellsize.ok_or_else(|| missing("cellsize", "cell size in metres"))?;
+
+        let expected = rows * cols;
+        let mut z = vec![0.0; expected];
+        let mut found = 0usize;
+        for (i, line) in lines {
+            for word in line.split_whitespace() {
+                if found == expected {
+                    // Count every value so the message says how many there are.
+                    found += 1;
+                    continue;
+                }
+                let file_row = found / cols; // 0 = north
+                let col = found % cols;
+                let v = word.parse::<f64>().map_err(|_| RasterError::Value {
+                    path: path.to_path_buf(),
+                    line: i + 1,
+                    row: file_row + 1,
+                    col: col + 1,
+                    text: word.to_string(),
+                })?;
+                let is_nodata = nodata.as_ref().is_some_and(|(nd, _)| v == *nd);
+                if is_nodata || !v.is_finite() {
+                    return Err(RasterError::NoData {
+                        path: path.to_path_buf(),
+                        line: i + 1,
+                        row: file_row + 1,
+                        col: col + 1,
+                        text: if is_nodata {
+                            format!("NODATA_value {}", nodata.as_ref().map_or("", |n| &n.1))
+                        } else {
+                            format!("`{word}`")
+                        },
+                    });
+                }
+                z[(rows - 1 - file_row) * cols + col] = v;
+                found += 1;
+            }
+        }
+        if found != expected {
+            return Err(RasterError::Count {
+                path: path.to_path_buf(),
+                expected,
+                found,
+            });
+        }
+        // Centre of the south-west cell in map coordinates.
+        let east0 = if x_centre { xll } else { xll + cell / 2.0 };
+        let north0 = if y_centre { yll } else { yll + cell / 2.0 };
+        Ok(Raster {
+            rows,
+            cols,
+            cell,
+            x0: north0 - origin[0],
+            y0: east0 - origin[1],
+            z,
+        })
+    }
+
+    /// Writes the raster as an ESRI ASCII grid (`xllcorner`/`yllcorner`, north row first),
+    /// with map coordinates for the given origin, so that [`Raster::parse_asc`] with the same
+    /// origin reads it back.
+    pub fn to_asc(&self, origin: [f64; 2]) -> String {
+        let mut s = format!(
+            "ncols {}\nnrows {}\nxllcorner {}\nyllcorner {}\ncellsize {}\n",
+            self.cols,
+            self.rows,
+            self.y0 + origin[1] - self.cell / 2.0,
+            self.x0 + origin[0] - self.cell / 2.0,
+            self.cell
+        );
+        for i in (0..self.rows).rev() {
+            let row: Vec<String> = self.z[i * self.cols..(i + 1) * self.cols]
+                .iter()
+                .map(|v| format!("{v}"))
+                .collect();
+            s.push_str(&row.join(" "));
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Number of rows (along x) and columns (along y).
+    pub fn shape(&self) -> (usize, usize) {
+        (self.rows, self.cols)
+    }
+
+    /// Cell size, metres.
+    pub fn cell_size(&self) -> f64 {
+        self.cell
+    }
+
+    /// Local `(x, y)` of the centre of the south-west cell.
+    pub fn first_centre(&self) -> [f64; 2] {
+        [self.x0, self.y0]
+    }
+
+    /// Heights in local order, `z[i*cols + j]`, row 0 the southernmost.
+    pub fn values(&self) -> &[f64] {
+        &self.z
+    }
+
+    /// The rectangle the raster covers, corner to corner, in the local frame.
+    pub fn extent(&self) -> Extent {
+        let h = self.cell / 2.0;
+        Extent {
+            x_lo: self.x0 - h,
+            x_hi: self.x0 + (self.rows - 1) as f64 * self.cell + h,
+            y_lo: self.y0 - h,
+            y_hi: self.y0 + (self.cols - 1) as f64 * self.cell + h,
+        }
+    }
+
+    /// Whether the raster's extent contains `[x_lo, x_hi] x [y_lo, y_hi]`.
+    pub fn covers(&self, x_lo: f64, x_hi: f64, y_lo: f64, y_hi: f64) -> bool {
+        let e = self.extent();
+        // A millimetre-fraction of slack absorbs decimal rounding in the header.
+        let tol = 1e-9 * self.cell.max(1.0);
+        e.x_lo <= x_lo + tol && e.x_hi >= x_hi - tol && e.y_lo <= y_lo + tol && e.y_hi >= y_hi - tol
+    }
+}
+
+/// Splits a continuous index `u` on an axis of `n >= 2` samples into a lower sample and a
+/// fraction, holding the edges.
+fn locate(u: f64, n: usize) -> (usize, f64) {
+    let u = if u.is_nan() {
+        0.0
+    } else {
+        u.clamp(0.0, (n - 1) as f64)
+    };
+    let i = (u.floor() as usize).min(n - 2);
+    (i, u - i as f64)
+}
+
+impl HeightMap for Raster {
+    /// Bilinear between cell centres, the edge values held outside them (module doc).
+    fn height(&self, x: f64, y: f64) -> f64 {
+        let (i, fx) = locate((x - self.x0) / self.cell, self.rows);
+        let (j, fy) = locate((y - self.y0) / self.cell, self.cols);
+        let z = |i: usize, j: usize| self.z[i * self.cols + j];
+        let south = z(i, j) * (1.0 - fy) + z(i, j + 1) * fy;
+        let north = z(i + 1, j) * (1.0 - fy) + z(i + 1, j + 1) * fy;
+        south * (1.0 - fx) + north * fx
+    }
+
+    fn resolution(&self) -> Option<f64> {
+        Some(self.cell)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p() -> &'static Path {
+        Path::new("t.asc")
+    }
+
+    const SMALL: &str = "ncols 3\nnrows 2\nxllcorner 100\nyllcorner 200\ncellsize 10\nNODATA_value -9999\n1 2 3\n4 5 6\n";
+
+    #[test]
+    fn rows_are_north_first_and_easting_is_y() {
+        let r = Raster::parse_asc(SMALL, p(), [0.0, 0.0]).unwrap();
+        assert_eq!(r.shape(), (2, 3));
+        // South-west centre: easting 105, northing 205 -> local x = 205, y = 105.
+        assert_eq!(r.first_centre(), [205.0, 105.0]);
+        // The south row is the second written: 4 5 6.
+        assert_eq!(r.height(205.0, 105.0), 4.0);
+        assert_eq!(r.height(205.0, 125.0), 6.0);
+        assert_eq!(r.height(215.0, 105.0), 1.0);
+        assert_eq!(r.resolution(), Some(10.0));
+        let e = r.extent();
+        assert_eq!(
+            (e.x_lo, e.x_hi, e.y_lo, e.y_hi),
+            (200.0, 220.0, 100.0, 130.0)
+        );
+    }
+
+    #[test]
+    fn origin_offset_shifts_the_local_frame_and_centre_keys_work() {
+        let text = "NCOLS 3\nNROWS 2\nXLLCENTER 105\nYLLCENTER 205\nCELLSIZE 10\n1 2 3\n4 5 6\n";
+        let r = Raster::parse_asc(text, p(), [200.0, 100.0]).unwrap();
+        assert_eq!(r.first_centre(), [5.0, 5.0]);
+        assert_eq!(r.height(5.0, 5.0), 4.0);
+    }
+
+    #[test]
+    fn bilinear_between_centres_and_edges_held() {
+        let r = Raster::parse_asc(SMALL, p(), [200.0, 100.0]).unwrap();
+        // Centres: x 5 (south: 4 5 6), 15 (north: 1 2 3); y 5, 15, 25.
+        assert!((r.height(10.0, 10.0) - (4.0 + 5.0 + 1.0 + 2.0) / 4.0).abs() < 1e-12);
+        assert!((r.height(5.0, 20.0) - 5.5).abs() < 1e-12);
+        assert!((r.height(12.5, 5.0) - (4.0 * 0.25 + 1.0 * 0.75)).abs() < 1e-12);
+        // Outer half cell and beyond hold the edge.
+        assert_eq!(r.height(0.0, 0.0), 4.0);
+        assert_eq!(r.height(-50.0, 99.0), 6.0);
+        assert_eq!(r.height(19.9, 29.9), 3.0);
+        // Bilinear reproduces a plane exactly.
+        let z: Vec<f64> = (0..4)
+            .flat_map(|i| (0..5).map(move |j| 2.0 + 0.3 * i as f64 - 0.7 * j as f64))
+            .collect();
+        let plane = Raster::from_local(4, 5, 1.0, 0.0, 0.0, z).unwrap();
+        assert!((plane.height(1.3, 2.9) - (2.0 + 0.3 * 1.3 - 0.7 * 2.9)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn nodata_and_nan_name_row_and_column() {
+        let t = SMALL.replace("4 5 6", "4 -9999 6");
+        let e = Raster::parse_asc(&t, p(), [0.0; 2])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 8: row 2, column 2 has no data (NODATA_value -9999)"),
+            "{e}"
+        );
+        let t = SMALL.replace("1 2 3", "1 2 NaN");
+        let e = Raster::parse_asc(&t, p(), [0.0; 2])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("row 1, column 3 has no data (`NaN`)"), "{e}");
+        let t = SMALL.replace("1 2 3", "1 x 3");
+        let e = Raster::parse_asc(&t, p(), [0.0; 2])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("row 1, column 2: `x` is not a number"), "{e}");
+    }
+
+    #[test]
+    fn bad_headers_and_counts_are_clear() {
+        let e = |t: &str| Raster::parse_asc(t, p(), [0.0; 2]).unwrap_err().to_string();
+        assert!(e(&SMALL.replace("ncols 3\n", "")).contains("`ncols` is missing"));
+        assert!(
+            e(&SMALL.replace("cellsize 10", "cellsize -1")).contains("expected a cell size > 0")
+        );
+        assert!(e(&SMALL.replace("nrows 2", "nrows two")).contains("line 2: `nrows` is `two`"));
+        assert!(e(&SMALL.replace("cellsize 10", "dx 10")).contains("non-square"));
+        assert!(e(&SMALL.replace("cellsize 10", "cellsize 10\nzunit m"))
+            .contains("unknown header key `zunit`"));
+        assert!(e(&SMALL.replace("4 5 6\n", "4 5\n"))
+            .contains("expected 6 values (nrows x ncols), found 5"));
+        assert!(e(&SMALL.replace("4 5 6", "4 5 6 7")).contains("found 7"));
+    }
+
+    #[test]
+    fn writes_what_it_reads() {
+        let r = Raster::parse_asc(SMALL, p(), [3.0, -7.0]).unwrap();
+        let back = Raster::parse_asc(&r.to_asc([3.0, -7.0]), p(), [3.0, -7.0]).unwrap();
+        assert_eq!(back, r);
+    }
+
+    #[test]
+    fn coverage_is_corner_to_corner() {
+        let r = Raster::parse_asc(SMALL, p(), [200.0, 100.0]).unwrap();
+        assert!(r.covers(0.0, 20.0, 0.0, 30.0));
+        assert!(!r.covers(-0.5, 20.0, 0.0, 30.0));
+        assert!(!r.covers(0.0, 20.0, 0.0, 30.5));
+    }
+}
