@@ -101,6 +101,16 @@ pub enum RasterError {
         col: usize,
         text: String,
     },
+    #[error(
+        "raster {path} covers {extent} of the local frame, expected it to cover the area \
+         plus a {margin} m margin: {needed}"
+    )]
+    NotCovering {
+        path: PathBuf,
+        extent: Extent,
+        needed: Extent,
+        margin: f64,
+    },
     #[error("raster {path}: expected {expected} values (nrows x ncols), found {found}")]
     Count {
         path: PathBuf,
@@ -175,8 +185,8 @@ impl Raster {
                 lines.next();
                 continue; // blank line in the header
             };
-            if !key.starts_with(|c: char| c.is_ascii_alphabetic()) {
-                break; // first data line
+            if key.parse::<f64>().is_ok() {
+                break; // first data line (a header key is a word; `nan` is data)
             }
             lines.next();
             let line_no = i + 1;
@@ -498,11 +508,11 @@ mod tests {
             e.contains("line 8: row 2, column 2 has no data (NODATA_value -9999)"),
             "{e}"
         );
-        let t = SMALL.replace("1 2 3", "1 2 NaN");
+        let t = SMALL.replace("1 2 3", "NaN 2 3");
         let e = Raster::parse_asc(&t, p(), [0.0; 2])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("row 1, column 3 has no data (`NaN`)"), "{e}");
+        assert!(e.contains("row 1, column 1 has no data (`NaN`)"), "{e}");
         let t = SMALL.replace("1 2 3", "1 x 3");
         let e = Raster::parse_asc(&t, p(), [0.0; 2])
             .unwrap_err()

@@ -1,0 +1,494 @@
+//! Raw → validated: turns a [`RawMission`] into a [`Mission`], refusing anything the planner
+//! could not use, with an error that names the file, the key (with its line and column) and
+//! what was expected.
+
+use super::error::{Location, MissionError};
+use super::obstacle::polygon_area;
+use super::raw::{RawAxis, RawMission, RawObstacle, RawTerrain};
+use super::{Mission, Obstacle, Rewards, Start, Vehicle};
+use crate::mdp::grid::{Axis, Grid};
+use crate::terrain::raster::{Extent, RasterError};
+use crate::terrain::{AnalyticTerrain, Hill, Raster, Terrain, GRADIENT_STEP};
+use crate::wind::WindRule;
+use std::path::{Path, PathBuf};
+
+/// The largest state count a mission may ask for (a 4-D table of f64 values of this size is
+/// already 8 GB).
+pub const MAX_STATES: usize = 1_000_000_000;
+
+/// Validates a parsed mission file. `text` is the file's text (for line/column lookups),
+/// `path` the file's path (for messages and for resolving a relative raster path).
+pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, MissionError> {
+    let c = Checker { text, path };
+    let grid = c.grid(&raw)?;
+    let vehicle = c.vehicle(&raw)?;
+    let terrain = c.terrain(&raw.terrain, &grid)?;
+    let wind = c.wind(&raw)?;
+    let obstacles = raw
+        .obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, o)| c.obstacle(i, o))
+        .collect::<Result<Vec<_>, _>>()?;
+    let destination = [
+        c.finite("destination.x", raw.destination.x)?,
+        c.finite("destination.y", raw.destination.y)?,
+    ];
+    c.inside_area(&grid, "destination", destination)?;
+    c.clear_of(&grid, &obstacles, "destination", destination)?;
+    let mut starts: Vec<Start> = Vec::with_capacity(raw.starts.len());
+    for (i, s) in raw.starts.iter().enumerate() {
+        let key = format!("starts[{i}]");
+        if s.name.trim().is_empty() {
+            return Err(c.invalid(&format!("{key}.name"), "is empty", "a name such as \"I\""));
+        }
+        if starts.iter().any(|t| t.name == s.name) {
+            return Err(c.invalid(
+                &format!("{key}.name"),
+                format!("is \"{}\" again", s.name),
+                "a name not used by an earlier start",
+            ));
+        }
+        let p = [
+            c.finite(&format!("{key}.x"), s.x)?,
+            c.finite(&format!("{key}.y"), s.y)?,
+        ];
+        c.inside_area(&grid, &key, p)?;
+        c.clear_of(&grid, &obstacles, &key, p)?;
+        let heading = c.finite(&format!("{key}.heading_deg"), s.heading_deg)?;
+        if grid.psi_index(heading).is_none() {
+            return Err(c.invalid(
+                &format!("{key}.heading_deg"),
+                format!("is {heading}"),
+                &format!(
+                    "a heading inside the grid's psi axis [{}, {}) degrees",
+                    grid.psi.lo, grid.psi.hi
+                ),
+            ));
+        }
+        starts.push(Start {
+            name: s.name.clone(),
+            x: p[0],
+            y: p[1],
+            heading_deg: heading,
+        });
+    }
+    let rewards = c.rewards(&raw)?;
+    let name = match &raw.name {
+        Some(n) if n.trim().is_empty() => {
+            return Err(c.invalid("name", "is empty", "a mission name or no `name` key"))
+        }
+        Some(n) => n.clone(),
+        None => path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "mission".to_string()),
+    };
+    Ok(Mission {
+        name,
+        grid,
+        vehicle,
+        terrain,
+        wind,
+        destination,
+        starts,
+        obstacles,
+        rewards,
+    })
+}
+
+struct Checker<'a> {
+    text: &'a str,
+    path: &'a Path,
+}
+
+impl Checker<'_> {
+    /// Line and column of a dotted key (`grid.psi.n`, `starts[1].x`) in the file: the value's
+    /// position, or the deepest enclosing table present when the key itself is absent.
+    fn locate(&self, key: &str) -> Option<Location> {
+        let doc = toml::de::DeTable::parse(self.text).ok()?;
+        let mut segments = Vec::new();
+        for part in key.split('.') {
+            let (name, rest) = part.split_once('[').unwrap_or((part, ""));
+            segments.push(Err(name));
+            for idx in rest.split('[') {
+                if let Ok(i) = idx.trim_end_matches(']').parse::<usize>() {
+                    segments.push(Ok(i));
+                }
+            }
+        }
+        let (first, rest) = segments.split_first()?;
+        let Err(first) = first else { return None };
+        let mut here = doc.get_ref().get(*first)?;
+        for seg in rest {
+            let next = match seg {
+                Err(name) => here.get_ref().get(*name),
+                Ok(i) => here.get_ref().get(*i),
+            };
+            match next {
+                Some(v) => here = v,
+                None => break,
+            }
+        }
+        Some(Location::of_offset(self.text, here.span().start))
+    }
+
+    fn invalid(&self, key: &str, found: impl Into<String>, expected: &str) -> MissionError {
+        MissionError::Invalid {
+            path: self.path.to_path_buf(),
+            location: self.locate(key),
+            key: key.to_string(),
+            found: found.into(),
+            expected: expected.to_string(),
+        }
+    }
+
+    fn finite(&self, key: &str, v: f64) -> Result<f64, MissionError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.invalid(key, format!("is {v}"), "a finite number"))
+        }
+    }
+
+    fn positive(&self, key: &str, v: f64, unit: &str) -> Result<f64, MissionError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.invalid(key, format!("is {v}"), &format!("a number > 0 ({unit})")))
+        }
+    }
+
+    fn axis(&self, key: &str, a: &RawAxis, unit: &str) -> Result<Axis, MissionError> {
+        let lo = self.finite(&format!("{key}.lo"), a.lo)?;
+        let hi = self.finite(&format!("{key}.hi"), a.hi)?;
+        if lo >= hi {
+            return Err(self.invalid(
+                &format!("{key}.hi"),
+                format!("is {hi} with lo = {lo}"),
+                &format!("hi > lo ({unit})"),
+            ));
+        }
+        if a.n < 1 {
+            return Err(self.invalid(
+                &format!("{key}.n"),
+                format!("is {}", a.n),
+                "a number of cells >= 1",
+            ));
+        }
+        Ok(Axis::new(lo, hi, a.n as usize))
+    }
+
+    fn grid(&self, raw: &RawMission) -> Result<Grid, MissionError> {
+        let g = &raw.grid;
+        let grid = Grid {
+            x: self.axis("grid.x", &g.x, "metres north")?,
+            y: self.axis("grid.y", &g.y, "metres east")?,
+            psi: self.axis("grid.psi", &g.psi, "degrees")?,
+            rate: self.axis("grid.rate", &g.rate, "degrees per second")?,
+        };
+        if grid.psi.span() > 360.0 + 1e-9 {
+            return Err(self.invalid(
+                "grid.psi.hi",
+                format!("spans {} degrees", grid.psi.span()),
+                "a psi axis spanning at most 360 degrees",
+            ));
+        }
+        let states = [grid.y.n, grid.psi.n, grid.rate.n]
+            .iter()
+            .try_fold(grid.x.n, |acc, n| acc.checked_mul(*n));
+        if states.is_none_or(|s| s > MAX_STATES) {
+            return Err(self.invalid(
+                "grid",
+                format!(
+                    "has {} x {} x {} x {} states",
+                    grid.x.n, grid.y.n, grid.psi.n, grid.rate.n
+                ),
+                &format!("at most {MAX_STATES} states"),
+            ));
+        }
+        Ok(grid)
+    }
+
+    fn vehicle(&self, raw: &RawMission) -> Result<Vehicle, MissionError> {
+        let v = &raw.vehicle;
+        Ok(Vehicle {
+            alpha_deg_s2: self.positive("vehicle.alpha_deg_s2", v.alpha_deg_s2, "deg/s^2")?,
+            a_h: self.positive("vehicle.a_h", v.a_h, "m/s^2")?,
+            period_s: self.positive("vehicle.period_s", v.period_s, "seconds")?,
+            v_x0: self.positive("vehicle.v_x0", v.v_x0, "m/s")?,
+            cruise_agl: self.positive("vehicle.cruise_agl", v.cruise_agl, "metres")?,
+        })
+    }
+
+    /// Refuses a key that belongs to the other kind of a kinded table.
+    fn only_for(&self, key: &str, present: bool, kind: &str) -> Result<(), MissionError> {
+        if present {
+            Err(self.invalid(key, "is given", &format!("it only with kind = \"{kind}\"")))
+        } else {
+            Ok(())
+        }
+    }
+
+    fn terrain(&self, t: &RawTerrain, grid: &Grid) -> Result<Terrain, MissionError> {
+        match t.kind.as_str() {
+            "analytic" => {
+                self.only_for("terrain.file", t.file.is_some(), "raster")?;
+                self.only_for("terrain.origin_north", t.origin_north.is_some(), "raster")?;
+                self.only_for("terrain.origin_east", t.origin_east.is_some(), "raster")?;
+                let mut hills = Vec::new();
+                for (i, h) in t.hills.iter().flatten().enumerate() {
+                    let key = format!("terrain.hills[{i}]");
+                    hills.push(Hill {
+                        name: h.name.clone(),
+                        x: self.finite(&format!("{key}.x"), h.x)?,
+                        y: self.finite(&format!("{key}.y"), h.y)?,
+                        radius: self.positive(&format!("{key}.radius"), h.radius, "metres")?,
+                        height: self.finite(&format!("{key}.height"), h.height)?,
+                    });
+                }
+                Ok(Terrain::Analytic(AnalyticTerrain {
+                    base: self.finite("terrain.base", t.base.unwrap_or(0.0))?,
+                    slope_x: self.finite("terrain.slope_x", t.slope_x.unwrap_or(0.0))?,
+                    slope_y: self.finite("terrain.slope_y", t.slope_y.unwrap_or(0.0))?,
+                    x0: self.finite("terrain.x0", t.x0.unwrap_or(0.0))?,
+                    y0: self.finite("terrain.y0", t.y0.unwrap_or(0.0))?,
+                    hills,
+                }))
+            }
+            "raster" => {
+                for (key, present) in [
+                    ("terrain.base", t.base.is_some()),
+                    ("terrain.slope_x", t.slope_x.is_some()),
+                    ("terrain.slope_y", t.slope_y.is_some()),
+                    ("terrain.x0", t.x0.is_some()),
+                    ("terrain.y0", t.y0.is_some()),
+                    ("terrain.hills", t.hills.is_some()),
+                ] {
+                    self.only_for(key, present, "analytic")?;
+                }
+                let Some(file) = &t.file else {
+                    return Err(self.invalid(
+                        "terrain",
+                        "has no `file`",
+                        "file = \"NAME.asc\" (an ESRI ASCII grid) for kind = \"raster\"",
+                    ));
+                };
+                let origin = [
+                    self.finite("terrain.origin_north", t.origin_north.unwrap_or(0.0))?,
+                    self.finite("terrain.origin_east", t.origin_east.unwrap_or(0.0))?,
+                ];
+                let raster_path = self.relative(file);
+                let raster = Raster::read_asc(&raster_path, origin).map_err(|source| {
+                    MissionError::Raster {
+                        path: self.path.to_path_buf(),
+                        location: self.locate("terrain.file"),
+                        key: "terrain.file".to_string(),
+                        source: Box::new(source),
+                    }
+                })?;
+                let m = GRADIENT_STEP;
+                let needed = Extent {
+                    x_lo: grid.x.lo - m,
+                    x_hi: grid.x.hi + m,
+                    y_lo: grid.y.lo - m,
+                    y_hi: grid.y.hi + m,
+                };
+                if !raster.covers(needed.x_lo, needed.x_hi, needed.y_lo, needed.y_hi) {
+                    return Err(MissionError::Raster {
+                        path: self.path.to_path_buf(),
+                        location: self.locate("terrain.file"),
+                        key: "terrain.file".to_string(),
+                        source: Box::new(RasterError::NotCovering {
+                            path: raster_path,
+                            extent: raster.extent(),
+                            needed,
+                            margin: m,
+                        }),
+                    });
+                }
+                Ok(Terrain::Raster(raster))
+            }
+            other => Err(self.invalid(
+                "terrain.kind",
+                format!("is \"{other}\""),
+                "\"analytic\" or \"raster\"",
+            )),
+        }
+    }
+
+    /// A path from the mission file, relative to the mission file's directory.
+    fn relative(&self, file: &str) -> PathBuf {
+        let p = Path::new(file);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.path.parent().unwrap_or(Path::new("")).join(p)
+        }
+    }
+
+    fn wind(&self, raw: &RawMission) -> Result<WindRule, MissionError> {
+        let w = &raw.wind;
+        let speed = w.speed;
+        if !(speed.is_finite() && speed >= 0.0) {
+            return Err(self.invalid("wind.speed", format!("is {speed}"), "a speed >= 0 (m/s)"));
+        }
+        let towards_deg = self.finite("wind.towards_deg", w.towards_deg)?;
+        match w.rule.as_str() {
+            "uniform" => Ok(WindRule::Uniform { speed, towards_deg }),
+            "terrain" => Ok(WindRule::Terrain { speed, towards_deg }),
+            other => Err(self.invalid(
+                "wind.rule",
+                format!("is \"{other}\""),
+                "\"uniform\" or \"terrain\"",
+            )),
+        }
+    }
+
+    fn obstacle(&self, i: usize, o: &RawObstacle) -> Result<Obstacle, MissionError> {
+        let key = format!("obstacles[{i}]");
+        let need = |field: &str, v: Option<f64>, kind: &str| {
+            v.ok_or_else(|| {
+                self.invalid(
+                    &key,
+                    format!("has no `{field}`"),
+                    &format!("`{field}` for kind = \"{kind}\""),
+                )
+            })
+        };
+        match o.kind.as_str() {
+            "circle" => {
+                self.only_for(&format!("{key}.vertices"), o.vertices.is_some(), "polygon")?;
+                Ok(Obstacle::Circle {
+                    x: self.finite(&format!("{key}.x"), need("x", o.x, "circle")?)?,
+                    y: self.finite(&format!("{key}.y"), need("y", o.y, "circle")?)?,
+                    radius: self.positive(
+                        &format!("{key}.radius"),
+                        need("radius", o.radius, "circle")?,
+                        "metres",
+                    )?,
+                })
+            }
+            "polygon" => {
+                for (f, present) in [
+                    ("x", o.x.is_some()),
+                    ("y", o.y.is_some()),
+                    ("radius", o.radius.is_some()),
+                ] {
+                    self.only_for(&format!("{key}.{f}"), present, "circle")?;
+                }
+                let vkey = format!("{key}.vertices");
+                let Some(vertices) = &o.vertices else {
+                    return Err(self.invalid(
+                        &key,
+                        "has no `vertices`",
+                        "vertices = [[x, y], ...] for kind = \"polygon\"",
+                    ));
+                };
+                if vertices.len() < 3 {
+                    return Err(self.invalid(
+                        &vkey,
+                        format!("has {} vertices", vertices.len()),
+                        "at least 3 [x, y] vertices",
+                    ));
+                }
+                for (j, v) in vertices.iter().enumerate() {
+                    self.finite(&format!("{vkey}[{j}][0]"), v[0])?;
+                    self.finite(&format!("{vkey}[{j}][1]"), v[1])?;
+                }
+                if polygon_area(vertices).abs() <= 1e-9 {
+                    return Err(self.invalid(
+                        &vkey,
+                        "encloses no area",
+                        "vertices of a polygon with an area",
+                    ));
+                }
+                Ok(Obstacle::Polygon {
+                    vertices: vertices.clone(),
+                })
+            }
+            other => Err(self.invalid(
+                &format!("{key}.kind"),
+                format!("is \"{other}\""),
+                "\"circle\" or \"polygon\"",
+            )),
+        }
+    }
+
+    fn inside_area(&self, grid: &Grid, key: &str, p: [f64; 2]) -> Result<(), MissionError> {
+        for (axis, v, name) in [(&grid.x, p[0], "x"), (&grid.y, p[1], "y")] {
+            if axis.index_of(v).is_none() {
+                return Err(self.invalid(
+                    &format!("{key}.{name}"),
+                    format!("is {v}, outside the area"),
+                    &format!(
+                        "a value in the grid's {name} range [{}, {})",
+                        axis.lo, axis.hi
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The point must be outside every obstacle, and so must its x-y cell (cells an obstacle
+    /// overlaps are absorbing, so a start or destination there would be meaningless).
+    fn clear_of(
+        &self,
+        grid: &Grid,
+        obstacles: &[Obstacle],
+        key: &str,
+        p: [f64; 2],
+    ) -> Result<(), MissionError> {
+        if let Some(i) = obstacles.iter().position(|o| o.contains(p[0], p[1])) {
+            return Err(self.invalid(
+                key,
+                format!("({}, {}) is inside obstacles[{i}]", p[0], p[1]),
+                "a point outside every obstacle",
+            ));
+        }
+        let (ix, iy) = (grid.x.clamped_index(p[0]), grid.y.clamped_index(p[1]));
+        let (x0, y0) = (grid.x.cell_lo(ix), grid.y.cell_lo(iy));
+        let (x1, y1) = (x0 + grid.x.width(), y0 + grid.y.width());
+        if let Some(i) = obstacles
+            .iter()
+            .position(|o| o.overlaps_rect(x0, x1, y0, y1))
+        {
+            return Err(self.invalid(
+                key,
+                format!(
+                    "({}, {}) is in grid cell x [{x0}, {x1}) y [{y0}, {y1}), which obstacles[{i}] overlaps",
+                    p[0], p[1]
+                ),
+                "a point in a cell clear of every obstacle (such cells are absorbing)",
+            ));
+        }
+        Ok(())
+    }
+
+    fn rewards(&self, raw: &RawMission) -> Result<Rewards, MissionError> {
+        let d = Rewards::default();
+        let r = &raw.rewards;
+        let s = &raw.solver;
+        let gamma = s.gamma.unwrap_or(d.gamma);
+        if !(0.0..1.0).contains(&gamma) {
+            return Err(self.invalid(
+                "solver.gamma",
+                format!("is {gamma}"),
+                "a discount 0 <= gamma < 1",
+            ));
+        }
+        Ok(Rewards {
+            goal: self.finite("rewards.goal", r.goal.unwrap_or(d.goal))?,
+            out: self.finite("rewards.out", r.out.unwrap_or(d.out))?,
+            obstacle: self.finite("rewards.obstacle", r.obstacle.unwrap_or(d.obstacle))?,
+            steep: self.finite("rewards.steep", r.steep.unwrap_or(d.steep))?,
+            gamma,
+            epsilon: self.positive(
+                "solver.epsilon",
+                s.epsilon.unwrap_or(d.epsilon),
+                "value units",
+            )?,
+        })
+    }
+}

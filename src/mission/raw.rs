@@ -1,0 +1,147 @@
+//! The mission file as written: plain serde structs that mirror the TOML, every table with
+//! `deny_unknown_fields` so a misspelt key is an error. Nothing here is checked beyond types;
+//! [`super::check`] turns a [`RawMission`] into a validated [`super::Mission`].
+//!
+//! Tables that come in kinds (terrain, obstacles) are flat structs with a `kind` string and
+//! optional fields, rather than serde-tagged enums, so that toml keeps line/column spans for
+//! every key and the checker can say "`radius` is only for circles".
+
+use serde::Deserialize;
+
+/// The whole file. See `mission/README.md` for every key with units and defaults.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMission {
+    pub name: Option<String>,
+    pub grid: RawGrid,
+    pub vehicle: RawVehicle,
+    pub terrain: RawTerrain,
+    pub wind: RawWind,
+    pub destination: RawPoint,
+    #[serde(default)]
+    pub starts: Vec<RawStart>,
+    #[serde(default)]
+    pub obstacles: Vec<RawObstacle>,
+    #[serde(default)]
+    pub rewards: RawRewards,
+    #[serde(default)]
+    pub solver: RawSolver,
+}
+
+/// `[grid]`: the four axes.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGrid {
+    pub x: RawAxis,
+    pub y: RawAxis,
+    pub psi: RawAxis,
+    pub rate: RawAxis,
+}
+
+/// One axis `[lo, hi)` in `n` cells. `n` is read signed so that `n = 0` or `n = -3` reaches
+/// the checker's message instead of a type error.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawAxis {
+    pub lo: f64,
+    pub hi: f64,
+    pub n: i64,
+}
+
+/// `[vehicle]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawVehicle {
+    pub alpha_deg_s2: f64,
+    pub a_h: f64,
+    pub period_s: f64,
+    pub v_x0: f64,
+    pub cruise_agl: f64,
+}
+
+/// `[terrain]`: `kind = "analytic"` (plane + hills) or `kind = "raster"` (ESRI ASCII grid).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTerrain {
+    pub kind: String,
+    // analytic
+    pub base: Option<f64>,
+    pub slope_x: Option<f64>,
+    pub slope_y: Option<f64>,
+    pub x0: Option<f64>,
+    pub y0: Option<f64>,
+    pub hills: Option<Vec<RawHill>>,
+    // raster
+    pub file: Option<String>,
+    pub origin_north: Option<f64>,
+    pub origin_east: Option<f64>,
+}
+
+/// `[[terrain.hills]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawHill {
+    #[serde(default)]
+    pub name: String,
+    pub x: f64,
+    pub y: f64,
+    pub radius: f64,
+    pub height: f64,
+}
+
+/// `[wind]`: the planning wind designation.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawWind {
+    pub rule: String,
+    pub speed: f64,
+    #[serde(default)]
+    pub towards_deg: f64,
+}
+
+/// `[destination]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPoint {
+    pub x: f64,
+    pub y: f64,
+}
+
+/// `[[starts]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStart {
+    pub name: String,
+    pub x: f64,
+    pub y: f64,
+    pub heading_deg: f64,
+}
+
+/// `[[obstacles]]`: `kind = "circle"` (x, y, radius) or `kind = "polygon"` (vertices).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawObstacle {
+    pub kind: String,
+    pub x: Option<f64>,
+    pub y: Option<f64>,
+    pub radius: Option<f64>,
+    pub vertices: Option<Vec<[f64; 2]>>,
+}
+
+/// `[rewards]`; every key optional, defaults per spec.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRewards {
+    pub goal: Option<f64>,
+    pub out: Option<f64>,
+    pub obstacle: Option<f64>,
+    pub steep: Option<f64>,
+}
+
+/// `[solver]`: value-iteration discount and stop threshold; defaults per spec.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSolver {
+    pub gamma: Option<f64>,
+    pub epsilon: Option<f64>,
+}

@@ -1,0 +1,569 @@
+//! Mission files end to end: the shipped files, every refusal the issue lists (on real files
+//! in a temporary directory), and the digest in both directions.
+
+use super::*;
+use crate::terrain::HeightMap;
+use std::path::PathBuf;
+
+fn shipped(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("mission")
+        .join(name)
+}
+
+fn paper_text() -> String {
+    std::fs::read_to_string(shipped("paper-hills.toml")).unwrap()
+}
+
+/// Writes `text` as `dir/name` and loads it.
+fn load_text(dir: &Path, name: &str, text: &str) -> Result<Mission, MissionError> {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    load(&p)
+}
+
+/// The paper text with one substring replaced (which must occur).
+fn edit(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "`{from}` not in the text");
+    text.replacen(from, to, 1)
+}
+
+fn err_of(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    load_text(dir.path(), "m.toml", text)
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn paper_hills_is_the_spec_scenario() {
+    let m = load(&shipped("paper-hills.toml")).unwrap();
+    assert_eq!(m.name, "paper-hills");
+    assert_eq!(m.grid.len(), 56_000);
+    assert_eq!((m.grid.x.lo, m.grid.x.hi, m.grid.x.n), (-100.0, 100.0, 20));
+    assert_eq!((m.grid.y.lo, m.grid.y.hi, m.grid.y.n), (-100.0, 100.0, 20));
+    assert_eq!(
+        (m.grid.psi.lo, m.grid.psi.hi, m.grid.psi.n),
+        (90.0, 270.0, 20)
+    );
+    assert_eq!(
+        (m.grid.rate.lo, m.grid.rate.hi, m.grid.rate.n),
+        (-3.0, 3.0, 7)
+    );
+    assert_eq!(
+        m.vehicle,
+        Vehicle {
+            alpha_deg_s2: 0.05,
+            a_h: 0.02,
+            period_s: 20.0,
+            v_x0: 1.0,
+            cruise_agl: 5.0
+        }
+    );
+    // Zg = 0.03 (x + 100) + hill(0, 0, 50, 30) + hill(-20, 20, 15, 40).
+    assert!((m.terrain.height(0.0, 0.0) - 33.0).abs() < 1e-12);
+    assert!((m.terrain.height(95.0, -95.0) - 5.85).abs() < 1e-12);
+    assert!(
+        (m.terrain.height(-20.0, 20.0)
+            - (2.4
+                + 40.0
+                + 30.0 * (1.0 + (std::f64::consts::PI * 800f64.sqrt() / 50.0).cos()) / 2.0))
+            .abs()
+            < 1e-9
+    );
+    assert_eq!(
+        m.wind,
+        WindRule::Terrain {
+            speed: 0.4,
+            towards_deg: 0.0
+        }
+    );
+    assert_eq!(m.destination, [-95.0, -5.0]);
+    assert_eq!(m.goal_cell(), (0, 9));
+    let i = m.start("I").unwrap();
+    assert_eq!((i.x, i.y, i.heading_deg), (95.0, 5.0, 180.0));
+    let ii = m.start("II").unwrap();
+    assert_eq!((ii.x, ii.y, ii.heading_deg), (95.0, -15.0, 180.0));
+    assert!(m.start("III").is_none());
+    assert!(m.obstacles.is_empty());
+    assert!(m.obstacle_cells().iter().all(|c| !c));
+    assert_eq!(m.rewards, Rewards::default());
+    assert_eq!(m.designated_wind(None).calm_cells(), 88);
+    let u = "uniform:0.2".parse().unwrap();
+    assert_eq!(m.designated_wind(Some(&u)).calm_cells(), 0);
+}
+
+#[test]
+fn ridge_raster_example_loads_and_designates() {
+    let m = load(&shipped("ridge.toml")).unwrap();
+    let Terrain::Raster(r) = &m.terrain else {
+        panic!("ridge.toml has a raster terrain")
+    };
+    assert_eq!(r.shape(), (45, 45));
+    assert_eq!(r.resolution(), Some(5.0));
+    // The crest near x = -10 on y = 0 is about 25 m above a slope of 0.02 (x + 112.5).
+    let crest = m.terrain.height(-10.0, 0.0);
+    assert!((crest - (25.0 + 0.02 * 102.5)).abs() < 0.5, "{crest}");
+    assert!(m.grid.psi_wraps());
+    let w = m.designated_wind(None);
+    // The lee of the ridge is calm, the windward side is not.
+    let (lee, windward) = (
+        m.grid.x.index_of(15.0).unwrap(),
+        m.grid.x.index_of(-45.0).unwrap(),
+    );
+    let iy = m.grid.y.index_of(0.0).unwrap();
+    assert!(w.is_calm(lee, iy));
+    assert!(!w.is_calm(windward, iy));
+    assert!(
+        w.calm_cells() > 20 && w.calm_cells() < 300,
+        "{}",
+        w.calm_cells()
+    );
+    // Both obstacles mark some cells; the mast (r = 8 at (40, -20)) overlaps the 4 cells
+    // around the corner (40, -20).
+    let cells = m.obstacle_cells();
+    for (x, y) in [
+        (35.0, -25.0),
+        (45.0, -25.0),
+        (35.0, -15.0),
+        (45.0, -15.0),
+        (60.0, 65.0),
+    ] {
+        let c = m
+            .grid
+            .xy_index(m.grid.x.index_of(x).unwrap(), m.grid.y.index_of(y).unwrap());
+        assert!(cells[c], "({x}, {y})");
+    }
+    assert!(!cells[m.grid.xy_index(0, 0)]);
+    let n = cells.iter().filter(|c| **c).count();
+    assert!((8..=14).contains(&n), "{n}");
+}
+
+#[test]
+fn psi_n_zero_names_key_line_and_expectation() {
+    let e = err_of(&edit(&paper_text(), "n = 20 }   # yaw", "n = 0 }   # yaw"));
+    assert!(e.contains("m.toml:8:36:"), "{e}");
+    assert!(
+        e.contains("`grid.psi.n` is 0, expected a number of cells >= 1"),
+        "{e}"
+    );
+}
+
+#[test]
+fn lo_not_below_hi_is_refused() {
+    let e = err_of(&edit(
+        &paper_text(),
+        "lo = -3.0, hi = 3.0",
+        "lo = 3.0, hi = 3.0",
+    ));
+    assert!(
+        e.contains("`grid.rate.hi` is 3 with lo = 3, expected hi > lo"),
+        "{e}"
+    );
+    assert!(e.contains("m.toml:9:25:"), "{e}");
+}
+
+#[test]
+fn non_positive_period_is_refused() {
+    for t in ["0.0", "-20.0"] {
+        let e = err_of(&edit(
+            &paper_text(),
+            "period_s = 20.0",
+            &format!("period_s = {t}"),
+        ));
+        assert!(e.contains("`vehicle.period_s` is"), "{e}");
+        assert!(e.contains("expected a number > 0 (seconds)"), "{e}");
+        assert!(e.contains("m.toml:14:12:"), "{e}");
+    }
+}
+
+#[test]
+fn destination_outside_the_area_is_refused() {
+    let e = err_of(&edit(
+        &paper_text(),
+        "x = -95.0\ny = -5.0",
+        "x = -100.5\ny = -5.0",
+    ));
+    assert!(
+        e.contains("`destination.x` is -100.5, outside the area"),
+        "{e}"
+    );
+    assert!(
+        e.contains("expected a value in the grid's x range [-100, 100)"),
+        "{e}"
+    );
+    // The upper bound is outside too: the area is [lo, hi).
+    let e = err_of(&edit(
+        &paper_text(),
+        "x = -95.0\ny = -5.0",
+        "x = -95.0\ny = 100.0",
+    ));
+    assert!(
+        e.contains("`destination.y` is 100, outside the area"),
+        "{e}"
+    );
+}
+
+#[test]
+fn start_inside_an_obstacle_is_refused() {
+    let text = format!(
+        "{}\n[[obstacles]]\nkind = \"circle\"\nx = 90.0\ny = 0.0\nradius = 8.0\n",
+        paper_text()
+    );
+    let e = err_of(&text);
+    assert!(
+        e.contains("`starts[0]` (95, 5) is inside obstacles[0]"),
+        "{e}"
+    );
+    assert!(e.contains("expected a point outside every obstacle"), "{e}");
+    // Outside the circle but in a cell it overlaps: refused as well.
+    let text = format!(
+        "{}\n[[obstacles]]\nkind = \"polygon\"\nvertices = [[91.0, -20.0], [92.0, -20.0], [92.0, -19.0]]\n",
+        paper_text()
+    );
+    let e = err_of(&text);
+    assert!(
+        e.contains("`starts[1]` (95, -15) is in grid cell x [90, 100) y [-20, -10)"),
+        "{e}"
+    );
+}
+
+#[test]
+fn unknown_key_is_an_error_with_line_and_column() {
+    let e = err_of(&edit(
+        &paper_text(),
+        "a_h = 0.02",
+        "a_h = 0.02\ncolour = \"red\"",
+    ));
+    assert!(e.contains("m.toml:14:1: unknown field `colour`"), "{e}");
+    let e = err_of(&format!("{}\n[extras]\nx = 1\n", paper_text()));
+    assert!(e.contains("unknown field `extras`"), "{e}");
+}
+
+#[test]
+fn wrong_types_and_missing_keys_are_errors() {
+    let e = err_of(&edit(&paper_text(), "v_x0 = 1.0", "v_x0 = \"fast\""));
+    assert!(e.contains("m.toml:15:8:"), "{e}");
+    assert!(e.contains("invalid type"), "{e}");
+    let e = err_of(&edit(&paper_text(), "cruise_agl = 5.0", ""));
+    assert!(e.contains("missing field `cruise_agl`"), "{e}");
+    let e = err_of(&edit(
+        &paper_text(),
+        "rule = \"terrain\"",
+        "rule = \"gusty\"",
+    ));
+    assert!(
+        e.contains("`wind.rule` is \"gusty\", expected \"uniform\" or \"terrain\""),
+        "{e}"
+    );
+    let e = err_of(&edit(
+        &paper_text(),
+        "kind = \"analytic\"",
+        "kind = \"analytic\"\nfile = \"x.asc\"",
+    ));
+    assert!(
+        e.contains("`terrain.file` is given, expected it only with kind = \"raster\""),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_raster_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let ridge = std::fs::read_to_string(shipped("ridge.toml")).unwrap();
+    let e = load_text(dir.path(), "r.toml", &ridge)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("r.toml:21:8: `terrain.file`: cannot read raster"),
+        "{e}"
+    );
+    assert!(e.contains("ridge.asc"), "{e}");
+}
+
+/// Copies the ridge mission into `dir` with the raster text changed by `f`.
+fn ridge_with(dir: &Path, f: impl Fn(&str) -> String) -> Result<Mission, MissionError> {
+    let asc = std::fs::read_to_string(shipped("ridge.asc")).unwrap();
+    std::fs::write(dir.join("ridge.asc"), f(&asc)).unwrap();
+    load_text(
+        dir,
+        "r.toml",
+        &std::fs::read_to_string(shipped("ridge.toml")).unwrap(),
+    )
+}
+
+/// Replaces the `k`-th data value (0-based, file order) of an ESRI grid.
+fn replace_value(asc: &str, k: usize, with: &str) -> String {
+    let mut out = String::new();
+    let mut seen = 0;
+    for line in asc.lines() {
+        if line.starts_with(|c: char| c.is_ascii_alphabetic()) {
+            out.push_str(line);
+        } else {
+            let words: Vec<String> = line
+                .split_whitespace()
+                .map(|w| {
+                    seen += 1;
+                    if seen - 1 == k {
+                        with.to_string()
+                    } else {
+                        w.to_string()
+                    }
+                })
+                .collect();
+            out.push_str(&words.join(" "));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn raster_with_nodata_or_nan_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // Value 47 in file order is row 2, column 3 (45 columns).
+    let e = ridge_with(dir.path(), |a| replace_value(a, 47, "-9999"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`terrain.file`"), "{e}");
+    assert!(
+        e.contains("line 8: row 2, column 3 has no data (NODATA_value -9999)"),
+        "{e}"
+    );
+    let e = ridge_with(dir.path(), |a| replace_value(a, 0, "nan"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 1, column 1 has no data (`nan`)"), "{e}");
+}
+
+#[test]
+fn raster_that_does_not_cover_the_area_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // The raster's local y extent is [-112.5, 112.5]; moved 12.5 m west it misses the east
+    // edge of the area plus margin (100.5).
+    let e = ridge_with(dir.path(), |a| {
+        a.replace("xllcorner 2887.5", "xllcorner 2875")
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("`terrain.file`: raster"), "{e}");
+    assert!(
+        e.contains("covers x [-112.5, 112.5] m, y [-125, 100] m"),
+        "{e}"
+    );
+    assert!(
+        e.contains("0.5 m margin: x [-100.5, 100.5] m, y [-100.5, 100.5] m"),
+        "{e}"
+    );
+    // Moved 12 m either way it still just covers it: accepted.
+    ridge_with(dir.path(), |a| {
+        a.replace("xllcorner 2887.5", "xllcorner 2875.5")
+    })
+    .unwrap();
+    ridge_with(dir.path(), |a| {
+        a.replace("xllcorner 2887.5", "xllcorner 2899.5")
+    })
+    .unwrap();
+    ridge_with(dir.path(), |a| {
+        a.replace("yllcorner 4887.5", "yllcorner 4900")
+    })
+    .unwrap_err();
+}
+
+#[test]
+fn polygon_and_circle_fields_are_checked() {
+    let base = paper_text();
+    let e = err_of(&format!(
+        "{base}\n[[obstacles]]\nkind = \"polygon\"\nvertices = [[0.0, 0.0], [1.0, 1.0]]\n"
+    ));
+    assert!(
+        e.contains("`obstacles[0].vertices` has 2 vertices, expected at least 3"),
+        "{e}"
+    );
+    let e = err_of(&format!(
+        "{base}\n[[obstacles]]\nkind = \"circle\"\nx = 0.0\ny = 0.0\n"
+    ));
+    assert!(e.contains("`obstacles[0]` has no `radius`"), "{e}");
+    let e = err_of(&format!("{base}\n[[obstacles]]\nkind = \"circle\"\nx = 0.0\ny = 0.0\nradius = 1.0\nvertices = [[0.0, 0.0]]\n"));
+    assert!(
+        e.contains("`obstacles[0].vertices` is given, expected it only with kind = \"polygon\""),
+        "{e}"
+    );
+    let e = err_of(&format!("{base}\n[[obstacles]]\nkind = \"square\"\n"));
+    assert!(e.contains("`obstacles[0].kind` is \"square\""), "{e}");
+}
+
+#[test]
+fn solver_and_reward_defaults_and_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{}\n[rewards]\nsteep = -0.5\n[solver]\ngamma = 0.9\n",
+        paper_text()
+    );
+    let m = load_text(dir.path(), "m.toml", &text).unwrap();
+    assert_eq!(m.rewards.steep, -0.5);
+    assert_eq!(m.rewards.goal, 1.0);
+    assert_eq!(m.rewards.gamma, 0.9);
+    assert_eq!(m.rewards.epsilon, 1e-6);
+    let e = err_of(&format!("{}\n[solver]\ngamma = 1.0\n", paper_text()));
+    assert!(
+        e.contains("`solver.gamma` is 1, expected a discount 0 <= gamma < 1"),
+        "{e}"
+    );
+    let e = err_of(&format!("{}\n[solver]\nepsilon = 0.0\n", paper_text()));
+    assert!(e.contains("`solver.epsilon` is 0"), "{e}");
+}
+
+#[test]
+fn start_heading_outside_a_non_wrapping_psi_axis_is_refused() {
+    let e = err_of(&edit(
+        &paper_text(),
+        "heading_deg = 180.0",
+        "heading_deg = 0.0",
+    ));
+    assert!(
+        e.contains(
+            "`starts[0].heading_deg` is 0, expected a heading inside the grid's psi axis [90, 270)"
+        ),
+        "{e}"
+    );
+    let e = err_of(&edit(&paper_text(), "name = \"II\"", "name = \"I\""));
+    assert!(e.contains("`starts[1].name` is \"I\" again"), "{e}");
+}
+
+#[test]
+fn missing_mission_file_is_an_io_error() {
+    let e = load(Path::new("/nonexistent/m.toml")).unwrap_err();
+    assert!(matches!(e, MissionError::Io { .. }));
+    assert!(e
+        .to_string()
+        .contains("cannot read mission /nonexistent/m.toml"));
+}
+
+/// The paper mission written differently: other key order, inline tables as sections,
+/// comments gone, integers for floats, the wind changed.
+const PAPER_REFORMATTED: &str = r#"
+[[starts]]
+heading_deg = 180
+y = 5
+x = 95
+name = "I"
+
+[wind]
+towards_deg = 0
+speed = 0.2
+rule = "uniform"
+
+[destination]
+y = -5
+x = -95
+
+[terrain]
+x0 = -100
+slope_x = 3e-2
+kind = "analytic"
+hills = [
+  { name = "hill-a", x = 0, y = 0, radius = 50, height = 30 },
+  { x = -20, y = 20, radius = 15, height = 40 },
+]
+
+[vehicle]
+cruise_agl = 7
+v_x0 = 1
+period_s = 20
+a_h = 0.02
+alpha_deg_s2 = 0.05
+
+[grid.rate]
+n = 7
+hi = 3
+lo = -3
+[grid.psi]
+n = 20
+lo = 90
+hi = 270
+[grid.y]
+lo = -100
+hi = 100
+n = 20
+[grid.x]
+lo = -100
+hi = 100
+n = 20
+
+[solver]
+gamma = 0.95
+"#;
+
+#[test]
+fn digest_ignores_formatting_order_wind_name_starts_and_cruise_height() {
+    let a = load(&shipped("paper-hills.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let b = load_text(dir.path(), "other-name.toml", PAPER_REFORMATTED).unwrap();
+    assert_ne!(a, b);
+    assert_eq!(a.canonical_digest(), b.canonical_digest());
+    assert_eq!(
+        digest::hex(&a.canonical_digest()).len(),
+        64,
+        "hex digest is 64 digits"
+    );
+}
+
+#[test]
+fn digest_changes_with_every_plan_value() {
+    let base = paper_text();
+    let d0 = {
+        let dir = tempfile::tempdir().unwrap();
+        load_text(dir.path(), "m.toml", &base)
+            .unwrap()
+            .canonical_digest()
+    };
+    let edits = [
+        ("n = 20 }   # metres north", "n = 21 }   # metres north"),
+        ("lo = 90.0, hi = 270.0", "lo = 90.0, hi = 271.0"),
+        ("lo = -3.0, hi = 3.0", "lo = -3.0, hi = 3.5"),
+        ("alpha_deg_s2 = 0.05", "alpha_deg_s2 = 0.06"),
+        ("a_h = 0.02", "a_h = 0.021"),
+        ("period_s = 20.0", "period_s = 19.0"),
+        ("v_x0 = 1.0", "v_x0 = 1.1"),
+        ("slope_x = 0.03", "slope_x = 0.031"),
+        ("x0 = -100.0", "x0 = -99.0"),
+        ("height = 40.0", "height = 40.5"),
+        ("radius = 50.0", "radius = 49.0"),
+        ("x = -95.0\ny = -5.0", "x = -94.0\ny = -5.0"),
+        ("# [rewards]", "[rewards]\ngoal = 2.0\n#"),
+        ("# [rewards]", "[rewards]\nsteep = -2.0\n#"),
+        ("# [rewards]", "[solver]\ngamma = 0.9\n#"),
+        ("# [rewards]", "[solver]\nepsilon = 1e-7\n#"),
+        (
+            "# [rewards]",
+            "[[obstacles]]\nkind = \"circle\"\nx = 0.0\ny = -60.0\nradius = 3.0\n#",
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (from, to) in edits {
+        let m = load_text(dir.path(), "m.toml", &edit(&base, from, to)).unwrap();
+        assert_ne!(
+            m.canonical_digest(),
+            d0,
+            "edit `{from}` -> `{to}` kept the digest"
+        );
+    }
+}
+
+#[test]
+fn digest_of_a_raster_follows_its_values_not_its_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped_m = load(&shipped("ridge.toml")).unwrap();
+    // Same values under another file name: same digest.
+    let asc = std::fs::read_to_string(shipped("ridge.asc")).unwrap();
+    std::fs::write(dir.path().join("renamed.asc"), &asc).unwrap();
+    let toml = std::fs::read_to_string(shipped("ridge.toml"))
+        .unwrap()
+        .replace("file = \"ridge.asc\"", "file = \"renamed.asc\"");
+    let renamed = load_text(dir.path(), "r.toml", &toml).unwrap();
+    assert_eq!(renamed.canonical_digest(), shipped_m.canonical_digest());
+    // One height changed by a centimetre: another digest.
+    let changed = ridge_with(dir.path(), |a| replace_value(a, 1000, "3.21")).unwrap();
+    assert_ne!(changed.canonical_digest(), shipped_m.canonical_digest());
+}
