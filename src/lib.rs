@@ -4,10 +4,12 @@
 //! - [`mission`]: mission files, raw TOML → validated [`mission::Mission`].
 //! - [`terrain`]: height maps `Zg(x, y)`: analytic hills and ESRI ASCII rasters.
 //! - [`wind`]: the designated planning wind (paper section IV).
+//! - [`plot`]: figures (PNG/SVG): designated wind, policy slices, tracks over the terrain.
 //! - [`mdp`]: PURE: grid, displacement (eqs. 6-10), transitions (eq. 11), rewards (eqs. 12-13),
 //!   value iteration.
 
 pub mod mdp;
 pub mod mission;
+pub mod plot;
 pub mod terrain;
 pub mod wind;

@@ -47,8 +47,9 @@ impl WindRule {
     }
 }
 
-/// `(cos θ, sin θ)` of a heading in degrees, exact at multiples of 90°.
-pub(crate) fn unit_towards(deg: f64) -> [f64; 2] {
+/// `(cos θ, sin θ)` of a heading in degrees (from north towards east), exact at multiples
+/// of 90°.
+pub fn unit_towards(deg: f64) -> [f64; 2] {
     let d = deg.rem_euclid(360.0);
     for (q, v) in [
         (0.0, [1.0, 0.0]),
