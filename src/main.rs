@@ -1,6 +1,15 @@
 //! The `leeway` command line: plan, inspect, plot (and later fly).
+//!
+//! Exit codes: 0 success, 1 failure (I/O and the like), 2 bad input (a mission file, a wind
+//! rule, an option or an output name that cannot be used). Errors print their whole chain.
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
+use leeway::mission::{self, Mission, MissionError};
+use leeway::plot::{self, PlotError};
+use leeway::terrain::{HeightMap, Terrain};
+use leeway::wind::WindRule;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -15,9 +24,241 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Validate a mission file and print a one-screen summary.
+    Check {
+        /// The mission file (TOML, see mission/README.md).
+        mission: PathBuf,
+        /// Designate this wind instead of the mission's, e.g. `uniform:0.2` or
+        /// `terrain:0.4:90` (KIND:SPEED[:TOWARDS_DEG]).
+        #[arg(long)]
+        wind: Option<WindRule>,
+    },
+    /// Draw figures.
+    Plot {
+        #[command(subcommand)]
+        figure: PlotCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum PlotCommand {
+    /// The designated planning wind over the terrain (the paper's Fig. 8).
+    Wind {
+        /// The mission file.
+        mission: PathBuf,
+        /// Designate this wind instead of the mission's (KIND:SPEED[:TOWARDS_DEG]).
+        #[arg(long)]
+        wind: Option<WindRule>,
+        /// Output file, `.png` or `.svg`.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {}
+    let result = match cli.command {
+        Command::Check { mission, wind } => check(&mission, wind.as_ref()),
+        Command::Plot { figure } => match figure {
+            PlotCommand::Wind {
+                mission,
+                wind,
+                output,
+            } => plot_wind(&mission, wind.as_ref(), &output),
+        },
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            print_chain(&e);
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+/// Prints `error: ...` and each cause whose text the previous message does not already hold.
+fn print_chain(e: &anyhow::Error) {
+    let mut last = e.to_string();
+    eprintln!("error: {last}");
+    for cause in e.chain().skip(1) {
+        let text = cause.to_string();
+        if !last.contains(&text) {
+            eprintln!("  caused by: {text}");
+        }
+        last = text;
+    }
+}
+
+/// 2 for bad input anywhere in the chain, else 1.
+fn exit_code(e: &anyhow::Error) -> u8 {
+    let bad_input = e.chain().any(|c| {
+        c.downcast_ref::<MissionError>().is_some()
+            || matches!(
+                c.downcast_ref::<PlotError>(),
+                Some(PlotError::Extension { .. } | PlotError::Input(_))
+            )
+    });
+    if bad_input {
+        2
+    } else {
+        1
+    }
+}
+
+fn check(path: &Path, wind: Option<&WindRule>) -> anyhow::Result<()> {
+    let m = mission::load(path)?;
+    print!("{}", summary(&m, path, wind));
+    Ok(())
+}
+
+fn plot_wind(path: &Path, wind: Option<&WindRule>, output: &Path) -> anyhow::Result<()> {
+    let m = mission::load(path)?;
+    let rule = wind.unwrap_or(&m.wind);
+    let field = m.designated_wind(Some(rule));
+    let title = format!(
+        "{}: designated wind {rule}, {} of {} cells calm",
+        m.name,
+        field.calm_cells(),
+        m.grid.xy_len()
+    );
+    plot::plot_wind_titled(&m, &field, Some(&title), output)
+        .with_context(|| format!("plotting the wind of {}", path.display()))?;
+    println!("wrote {}", output.display());
+    Ok(())
+}
+
+/// The one-screen summary `leeway check` prints.
+fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
+    use std::fmt::Write;
+    let g = &m.grid;
+    let v = &m.vehicle;
+    let r = &m.rewards;
+    let mut s = String::new();
+    let axis = |a: &leeway::mdp::grid::Axis, unit: &str| {
+        format!(
+            "[{}, {}) {unit} in {} cells of {}",
+            a.lo,
+            a.hi,
+            a.n,
+            (a.width() * 1e4).round() / 1e4
+        )
+    };
+    let _ = writeln!(s, "mission      {} ({})", m.name, path.display());
+    let _ = writeln!(
+        s,
+        "digest       {}",
+        mission::digest::hex(&m.canonical_digest())
+    );
+    let _ = writeln!(s, "grid x       {}", axis(&g.x, "m"));
+    let _ = writeln!(s, "     y       {}", axis(&g.y, "m"));
+    let wraps = if g.psi_wraps() { ", wraps" } else { "" };
+    let _ = writeln!(s, "     psi     {}{wraps}", axis(&g.psi, "deg"));
+    let _ = writeln!(s, "     rate    {}", axis(&g.rate, "deg/s"));
+    let _ = writeln!(s, "states       {}", g.len());
+    let _ = writeln!(
+        s,
+        "vehicle      alpha {} deg/s^2, a_h {} m/s^2, T {} s, v_x0 {} m/s, cruise {} m AGL",
+        v.alpha_deg_s2, v.a_h, v.period_s, v.v_x0, v.cruise_agl
+    );
+    let terrain = match &m.terrain {
+        Terrain::Analytic(t) => {
+            let hills: Vec<String> = t
+                .hills
+                .iter()
+                .map(|h| format!("{}({}, {}) R {} H {}", h.name, h.x, h.y, h.radius, h.height))
+                .collect();
+            format!(
+                "analytic: plane {}, {} hill(s) {}",
+                plane(t.base, t.slope_x, t.x0, t.slope_y, t.y0),
+                hills.len(),
+                hills.join(", ")
+            )
+        }
+        Terrain::Raster(t) => {
+            let (rows, cols) = t.shape();
+            format!(
+                "raster: {rows} x {cols} cells of {} m, covering {}",
+                t.cell_size(),
+                t.extent()
+            )
+        }
+    };
+    let _ = writeln!(s, "terrain      {terrain}");
+    let rule = wind.unwrap_or(&m.wind);
+    let field = m.designated_wind(Some(rule));
+    let _ = writeln!(
+        s,
+        "wind         {rule}: {} of {} cells calm",
+        field.calm_cells(),
+        g.xy_len()
+    );
+    let (gx, gy) = m.goal_cell();
+    let _ = writeln!(
+        s,
+        "destination  ({}, {}) in cell ({gx}, {gy}), ground {:.2} m",
+        m.destination[0],
+        m.destination[1],
+        m.terrain.height(m.destination[0], m.destination[1])
+    );
+    if m.starts.is_empty() {
+        let _ = writeln!(s, "starts       none");
+    }
+    for (i, st) in m.starts.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{}{} at ({}, {}), heading {} deg, ground {:.2} m",
+            if i == 0 {
+                "starts       "
+            } else {
+                "             "
+            },
+            st.name,
+            st.x,
+            st.y,
+            st.heading_deg,
+            m.terrain.height(st.x, st.y)
+        );
+    }
+    let blocked = m.obstacle_cells().iter().filter(|c| **c).count();
+    let _ = writeln!(
+        s,
+        "obstacles    {} ({blocked} of {} cells absorbing)",
+        m.obstacles.len(),
+        g.xy_len()
+    );
+    let _ = writeln!(
+        s,
+        "rewards      goal {}, out {}, obstacle {}, steep {}; gamma {}, epsilon {:e}",
+        r.goal, r.out, r.obstacle, r.steep, r.gamma, r.epsilon
+    );
+    s
+}
+
+/// `base + sx (x - x0) + sy (y - y0)` with the zero terms left out, e.g. `0.03 (x + 100)`.
+fn plane(base: f64, sx: f64, x0: f64, sy: f64, y0: f64) -> String {
+    let shifted = |v: &str, o: f64| {
+        if o == 0.0 {
+            v.to_string()
+        } else if o < 0.0 {
+            format!("({v} + {})", -o)
+        } else {
+            format!("({v} - {o})")
+        }
+    };
+    let mut terms = Vec::new();
+    if base != 0.0 {
+        terms.push(format!("{base}"));
+    }
+    if sx != 0.0 {
+        terms.push(format!("{sx} {}", shifted("x", x0)));
+    }
+    if sy != 0.0 {
+        terms.push(format!("{sy} {}", shifted("y", y0)));
+    }
+    if terms.is_empty() {
+        "0".to_string()
+    } else {
+        terms.join(" + ")
+    }
 }

@@ -1,0 +1,119 @@
+//! `leeway check` and `leeway plot wind` run as a user runs them: the real binary, real
+//! files, exit codes and messages.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn leeway(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_leeway"))
+        .args(args)
+        .output()
+        .expect("run leeway")
+}
+
+fn shipped(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("mission")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn check_prints_the_summary_of_the_paper_mission() {
+    let out = leeway(&["check", &shipped("paper-hills.toml")]);
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", text(&out.stderr));
+    for want in [
+        "mission      paper-hills",
+        "states       56000",
+        "terrain:0.4:0: 88 of 400 cells calm",
+        "destination  (-95, -5) in cell (0, 9)",
+        "I at (95, 5), heading 180 deg",
+        "II at (95, -15), heading 180 deg",
+        "gamma 0.95",
+    ] {
+        assert!(stdout.contains(want), "`{want}` missing from\n{stdout}");
+    }
+    let out = leeway(&[
+        "check",
+        &shipped("paper-hills.toml"),
+        "--wind",
+        "uniform:0.2",
+    ]);
+    assert!(text(&out.stdout).contains("uniform:0.2:0: 0 of 400 cells calm"));
+}
+
+#[test]
+fn check_of_the_raster_mission() {
+    let out = leeway(&["check", &shipped("ridge.toml")]);
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(stdout.contains("raster: 45 x 45 cells of 5 m"), "{stdout}");
+    assert!(stdout.contains("wraps"), "{stdout}");
+}
+
+fn write_bad(dir: &Path, from: &str, to: &str) -> PathBuf {
+    let t = std::fs::read_to_string(shipped("paper-hills.toml")).unwrap();
+    assert!(t.contains(from));
+    let p = dir.join("bad.toml");
+    std::fs::write(&p, t.replacen(from, to, 1)).unwrap();
+    p
+}
+
+#[test]
+fn bad_input_exits_2_with_the_key_and_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write_bad(dir.path(), "n = 20 }   # yaw", "n = 0 }   # yaw");
+    let out = leeway(&["check", p.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("bad.toml:8:36: `grid.psi.n` is 0, expected a number of cells >= 1"),
+        "{err}"
+    );
+    let p = write_bad(dir.path(), "a_h = 0.02", "a_h = 0.02\nspeed = 3");
+    let out = leeway(&["check", p.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("unknown field `speed`"));
+    let out = leeway(&["check", "/nonexistent/mission.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = leeway(&["check", &shipped("paper-hills.toml"), "--wind", "breeze:1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("unknown kind `breeze`"));
+}
+
+#[test]
+fn plot_wind_writes_a_png_and_refuses_other_extensions() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("wind.png");
+    let out = leeway(&[
+        "plot",
+        "wind",
+        &shipped("paper-hills.toml"),
+        "--wind",
+        "terrain:0.4",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
+    let reader = decoder.read_info().unwrap();
+    assert!(reader.info().width > 600 && reader.info().height > 600);
+
+    let jpg = dir.path().join("wind.jpg");
+    let out = leeway(&[
+        "plot",
+        "wind",
+        &shipped("paper-hills.toml"),
+        "-o",
+        jpg.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("expected .png or .svg"));
+    assert!(!jpg.exists());
+}
