@@ -7,6 +7,7 @@ use super::obstacle::polygon_area;
 use super::raw::{RawAxis, RawMission, RawObstacle, RawTerrain};
 use super::{Mission, Obstacle, Rewards, Start, Vehicle};
 use crate::mdp::grid::{Axis, Grid};
+use crate::terrain::geotiff::read_geotiff;
 use crate::terrain::raster::{Extent, RasterError};
 use crate::terrain::{AnalyticTerrain, Hill, Raster, Terrain, GRADIENT_STEP};
 use crate::wind::WindRule;
@@ -271,7 +272,7 @@ impl Checker<'_> {
                     return Err(self.invalid(
                         "terrain",
                         "has no `file`",
-                        "file = \"NAME.asc\" (an ESRI ASCII grid) for kind = \"raster\"",
+                        "file = \"NAME.asc\" or \"NAME.tif\" for kind = \"raster\"",
                     ));
                 };
                 let origin = [
@@ -279,13 +280,25 @@ impl Checker<'_> {
                     self.finite("terrain.origin_east", t.origin_east.unwrap_or(0.0))?,
                 ];
                 let raster_path = self.relative(file);
-                let raster = Raster::read_asc(&raster_path, origin).map_err(|source| {
-                    MissionError::Raster {
-                        path: self.path.to_path_buf(),
-                        location: self.locate("terrain.file"),
-                        key: "terrain.file".to_string(),
-                        source: Box::new(source),
+                let ext = raster_path
+                    .extension()
+                    .map(|e| e.to_string_lossy().to_ascii_lowercase());
+                let read = match ext.as_deref() {
+                    Some("asc") => Raster::read_asc,
+                    Some("tif" | "tiff") => read_geotiff,
+                    _ => {
+                        return Err(self.invalid(
+                            "terrain.file",
+                            format!("is \"{file}\""),
+                            "an ESRI ASCII grid (.asc) or a GeoTIFF (.tif, .tiff)",
+                        ))
                     }
+                };
+                let raster = read(&raster_path, origin).map_err(|source| MissionError::Raster {
+                    path: self.path.to_path_buf(),
+                    location: self.locate("terrain.file"),
+                    key: "terrain.file".to_string(),
+                    source: Box::new(source),
                 })?;
                 let m = GRADIENT_STEP;
                 let needed = Extent {

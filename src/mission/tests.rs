@@ -567,3 +567,31 @@ fn digest_of_a_raster_follows_its_values_not_its_path() {
     let changed = ridge_with(dir.path(), |a| replace_value(a, 1000, "3.21")).unwrap();
     assert_ne!(changed.canonical_digest(), shipped_m.canonical_digest());
 }
+
+#[test]
+fn geotiff_terrain_loads_like_the_ascii_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(shipped("ridge.tif"), dir.path().join("ridge.tif")).unwrap();
+    let toml = std::fs::read_to_string(shipped("ridge.toml"))
+        .unwrap()
+        .replace("file = \"ridge.asc\"", "file = \"ridge.tif\"");
+    let tif = load_text(dir.path(), "r.toml", &toml).unwrap();
+    let asc = load(&shipped("ridge.toml")).unwrap();
+    assert_eq!(
+        tif.designated_wind(None).cells(),
+        asc.designated_wind(None).cells()
+    );
+    let e = load_text(
+        dir.path(),
+        "r.toml",
+        &toml.replace("ridge.tif", "ridge.png"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains(
+            "`terrain.file` is \"ridge.png\", expected an ESRI ASCII grid (.asc) or a GeoTIFF"
+        ),
+        "{e}"
+    );
+}

@@ -1,9 +1,12 @@
-//! Terrain height maps `Zg(x, y)` (heights up, metres) and their gradient.
+//! Terrain height maps `Zg(x, y)` (heights up, metres) and their gradient: analytic shapes
+//! ([`analytic`]) and rasters read from ESRI ASCII grids ([`raster`]) or GeoTIFFs
+//! ([`geotiff`]).
 //!
 //! The planner, the pilot and the SITL all read the ground through [`HeightMap`], so an
 //! analytic terrain and a raster are interchangeable everywhere.
 
 pub mod analytic;
+pub mod geotiff;
 pub mod raster;
 
 pub use analytic::{AnalyticTerrain, Hill};

@@ -111,6 +111,18 @@ pub enum RasterError {
         needed: Extent,
         margin: f64,
     },
+    #[error("raster {path}: {message}")]
+    Format { path: PathBuf, message: String },
+    #[error(
+        "raster {path}: row {row}, column {col} has no data ({text}); expected a finite \
+         height in metres"
+    )]
+    NoDataPixel {
+        path: PathBuf,
+        row: usize,
+        col: usize,
+        text: String,
+    },
     #[error("raster {path}: expected {expected} values (nrows x ncols), found {found}")]
     Count {
         path: PathBuf,

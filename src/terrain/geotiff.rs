@@ -1,0 +1,245 @@
+//! Raster terrain from a single-band GeoTIFF (as GDAL writes it), read with the pure-Rust
+//! `tiff` crate and placed in the local frame exactly like an ESRI ASCII grid (see
+//! [`super::raster`]: easting is our `y`, northing our `x`, minus the mission's origin).
+//!
+//! Supported: one band of any integer or float sample type, uncompressed, Deflate or LZW;
+//! georeferencing by `ModelPixelScaleTag` + `ModelTiepointTag` (north-up, square pixels);
+//! `GTRasterTypeGeoKey` PixelIsArea (the default) or PixelIsPoint; the `GDAL_NODATA` tag.
+//! Refused with a clear message: several bands, `ModelTransformationTag` (rotated or
+//! sheared rasters), missing georeferencing, non-square pixels. The coordinate reference
+//! system is not interpreted: the raster's map units are taken as metres.
+
+use super::raster::{Raster, RasterError};
+use std::path::Path;
+use tiff::decoder::{Decoder, DecodingResult};
+use tiff::tags::Tag;
+use tiff::ColorType;
+
+/// `GTRasterTypeGeoKey` in the GeoKey directory.
+const GT_RASTER_TYPE: u16 = 1025;
+/// `RasterPixelIsPoint`: a pixel's value belongs to the point at its raster coordinate.
+const PIXEL_IS_POINT: u16 = 2;
+/// `ModelTransformationTag`.
+const MODEL_TRANSFORMATION: u16 = 34264;
+
+/// Reads a GeoTIFF height raster; `origin = [origin_north, origin_east]` as for
+/// [`Raster::read_asc`].
+pub fn read_geotiff(path: &Path, origin: [f64; 2]) -> Result<Raster, RasterError> {
+    let bad = |message: String| RasterError::Format {
+        path: path.to_path_buf(),
+        message,
+    };
+    let tiff_err = |e: tiff::TiffError| bad(format!("not a readable TIFF: {e}"));
+    let file = std::fs::File::open(path).map_err(|source| RasterError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut dec = Decoder::new(std::io::BufReader::new(file)).map_err(tiff_err)?;
+    let (cols, rows) = dec.dimensions().map_err(tiff_err)?;
+    let (cols, rows) = (cols as usize, rows as usize);
+    if rows < 2 || cols < 2 {
+        return Err(bad(format!(
+            "{cols} x {rows} pixels, expected at least 2 x 2"
+        )));
+    }
+    match dec.colortype().map_err(tiff_err)? {
+        ColorType::Gray(_) => {}
+        other => {
+            return Err(bad(format!(
+                "colour type {other:?}, expected a single band of heights"
+            )))
+        }
+    }
+    if dec
+        .find_tag(Tag::Unknown(MODEL_TRANSFORMATION))
+        .map_err(tiff_err)?
+        .is_some()
+    {
+        return Err(bad(
+            "ModelTransformationTag (a rotated or sheared raster) is not supported, expected \
+             a north-up raster with ModelPixelScaleTag and ModelTiepointTag"
+                .to_string(),
+        ));
+    }
+    let scale = dec
+        .find_tag(Tag::ModelPixelScaleTag)
+        .map_err(tiff_err)?
+        .ok_or_else(|| bad("no ModelPixelScaleTag, expected a georeferenced GeoTIFF".into()))?
+        .into_f64_vec()
+        .map_err(tiff_err)?;
+    let tie = dec
+        .find_tag(Tag::ModelTiepointTag)
+        .map_err(tiff_err)?
+        .ok_or_else(|| bad("no ModelTiepointTag, expected a georeferenced GeoTIFF".into()))?
+        .into_f64_vec()
+        .map_err(tiff_err)?;
+    if scale.len() < 2 || tie.len() < 6 {
+        return Err(bad(format!(
+            "ModelPixelScaleTag has {} and ModelTiepointTag {} values, expected 3 and 6",
+            scale.len(),
+            tie.len()
+        )));
+    }
+    let (sx, sy) = (scale[0], scale[1]);
+    if !(sx.is_finite() && sx > 0.0 && sy.is_finite() && sy > 0.0) {
+        return Err(bad(format!("pixel scale {sx} x {sy}, expected sizes > 0")));
+    }
+    if (sx - sy).abs() > 1e-9 * sx.max(sy) {
+        return Err(bad(format!(
+            "pixels of {sx} x {sy}, expected square pixels"
+        )));
+    }
+    let pixel_is_point = match dec.find_tag(Tag::GeoKeyDirectoryTag).map_err(tiff_err)? {
+        Some(v) => raster_type(&v.into_u16_vec().map_err(tiff_err)?) == Some(PIXEL_IS_POINT),
+        None => false,
+    };
+    let nodata = match dec.find_tag(Tag::GdalNodata).map_err(tiff_err)? {
+        Some(v) => {
+            let s = v.into_string().map_err(tiff_err)?;
+            let t = s.trim_matches(|c: char| c == '\0' || c.is_whitespace());
+            Some(
+                t.parse::<f64>()
+                    .map_err(|_| bad(format!("GDAL_NODATA `{t}` is not a number")))?,
+            )
+        }
+        None => None,
+    };
+    let values = samples(dec.read_image().map_err(tiff_err)?);
+    if values.len() != rows * cols {
+        return Err(bad(format!(
+            "{} samples for {cols} x {rows} pixels, expected one band",
+            values.len()
+        )));
+    }
+    // Centre of pixel (c, r) (r = 0 the top, north) in map coordinates.
+    let off = if pixel_is_point { 0.0 } else { 0.5 };
+    let (ti, tj, tx, ty) = (tie[0], tie[1], tie[3], tie[4]);
+    let east = |c: usize| tx + (c as f64 + off - ti) * sx;
+    let north = |r: usize| ty - (r as f64 + off - tj) * sy;
+    let mut z = vec![0.0; rows * cols];
+    for r in 0..rows {
+        for c in 0..cols {
+            let v = values[r * cols + c];
+            let is_nodata = nodata.is_some_and(|nd| v == nd || (nd.is_nan() && v.is_nan()));
+            if is_nodata || !v.is_finite() {
+                return Err(RasterError::NoDataPixel {
+                    path: path.to_path_buf(),
+                    row: r + 1,
+                    col: c + 1,
+                    text: if is_nodata {
+                        format!("GDAL_NODATA {}", nodata.unwrap_or(f64::NAN))
+                    } else {
+                        format!("{v}")
+                    },
+                });
+            }
+            z[(rows - 1 - r) * cols + c] = v;
+        }
+    }
+    let x0 = north(rows - 1) - origin[0];
+    let y0 = east(0) - origin[1];
+    Raster::from_local(rows, cols, sx, x0, y0, z)
+        .ok_or_else(|| bad("georeferencing is not finite".to_string()))
+}
+
+/// The `GTRasterTypeGeoKey` value in a GeoKey directory (header of 4 shorts, then entries of
+/// key, location, count, value; location 0 means the value is inline).
+fn raster_type(dir: &[u16]) -> Option<u16> {
+    let n = *dir.get(3)? as usize;
+    (0..n).find_map(|k| {
+        let e = dir.get(4 + 4 * k..8 + 4 * k)?;
+        (e[0] == GT_RASTER_TYPE && e[1] == 0).then_some(e[3])
+    })
+}
+
+/// Every sample as f64.
+fn samples(d: DecodingResult) -> Vec<f64> {
+    fn all<T: Copy + Into<f64>>(v: Vec<T>) -> Vec<f64> {
+        v.into_iter().map(Into::into).collect()
+    }
+    match d {
+        DecodingResult::U8(v) => all(v),
+        DecodingResult::U16(v) => all(v),
+        DecodingResult::U32(v) => all(v),
+        DecodingResult::U64(v) => v.into_iter().map(|x| x as f64).collect(),
+        DecodingResult::F16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::F32(v) => all(v),
+        DecodingResult::F64(v) => v,
+        DecodingResult::I8(v) => all(v),
+        DecodingResult::I16(v) => all(v),
+        DecodingResult::I32(v) => all(v),
+        DecodingResult::I64(v) => v.into_iter().map(|x| x as f64).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::terrain::HeightMap;
+    use std::path::PathBuf;
+
+    fn data(name: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("mission")
+            .join(name)
+    }
+
+    /// `ridge.tif` and `fixtures/ridge-int16-point.tif` were written by GDAL 3.6
+    /// (`gdal_translate`) from `ridge.asc`: the first Float32 with Deflate, PixelIsArea; the
+    /// second Int16 with LZW and PixelIsPoint (GDAL moves the tiepoint half a pixel).
+    #[test]
+    fn gdal_geotiffs_match_the_ascii_grid_they_came_from() {
+        let origin = [5000.0, 3000.0];
+        let asc = Raster::read_asc(&data("ridge.asc"), origin).unwrap();
+        let tif = read_geotiff(&data("ridge.tif"), origin).unwrap();
+        assert_eq!(tif.shape(), asc.shape());
+        assert_eq!(tif.cell_size(), asc.cell_size());
+        assert_eq!(tif.first_centre(), asc.first_centre());
+        assert_eq!(tif.extent(), asc.extent());
+        for (a, b) in asc.values().iter().zip(tif.values()) {
+            assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+        }
+        let point = read_geotiff(&data("fixtures/ridge-int16-point.tif"), origin).unwrap();
+        assert_eq!(point.first_centre(), asc.first_centre());
+        assert_eq!(point.extent(), asc.extent());
+        for (a, b) in asc.values().iter().zip(point.values()) {
+            assert!((a.round() - b).abs() <= 1.0, "{a} vs {b}");
+        }
+        assert_eq!(tif.resolution(), Some(5.0));
+    }
+
+    /// `fixtures/nodata.tif`: GDAL's translation of a 4 x 3 grid whose row 2, column 2 is
+    /// NODATA (-9999).
+    #[test]
+    fn nodata_pixel_names_row_and_column() {
+        let e = read_geotiff(&data("fixtures/nodata.tif"), [0.0; 2])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("row 2, column 2 has no data (GDAL_NODATA -9999)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn not_a_tiff_and_missing_files_are_clear() {
+        let e = read_geotiff(&data("ridge.asc"), [0.0; 2])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not a readable TIFF"), "{e}");
+        let e = read_geotiff(&data("missing.tif"), [0.0; 2]).unwrap_err();
+        assert!(matches!(e, RasterError::Io { .. }));
+    }
+
+    #[test]
+    fn geokey_directory_raster_type() {
+        // Header (1, 1, 0, 2), then GTModelType = 1 and GTRasterType = 2 inline.
+        assert_eq!(
+            raster_type(&[1, 1, 0, 2, 1024, 0, 1, 1, 1025, 0, 1, 2]),
+            Some(2)
+        );
+        assert_eq!(raster_type(&[1, 1, 0, 1, 1024, 0, 1, 1]), None);
+        assert_eq!(raster_type(&[1, 1]), None);
+        assert_eq!(raster_type(&[1, 1, 0, 5, 1025, 0]), None);
+    }
+}
