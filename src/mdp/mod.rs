@@ -1,3 +1,26 @@
 //! PURE: the Markov decision process of the paper, section III.
+//!
+//! Data flow: a [`Problem`] (plain data) → [`Model::build`] (per-(state, action) tables) →
+//! [`solve::ValueIteration`] → [`solve::Solution`] (values, actions).
+//! - [`grid`]: axes, cells, the state index.
+//! - [`displacement`]: the displacement of one action, paper eqs. 6-10.
+//! - [`transition`]: per-axis overlap fractions, paper eq. 11.
+//! - [`reward`]: goal, OUT, obstacle and steepness rewards, paper eqs. 12-13.
+//! - [`model`]: the tables of the whole MDP, and the analysis of one (state, action).
+//! - [`solve`]: value iteration.
 
+pub mod displacement;
 pub mod grid;
+pub mod model;
+pub mod problem;
+pub mod reward;
+pub mod solve;
+pub mod transition;
+
+pub use displacement::{displacement, ACTIONS};
+pub use model::{Analysis, Model, Outcome, Tables};
+pub use problem::{Problem, ProblemError};
+pub use solve::{solve, Scheme, Solution, SolverSettings, Termination, ValueIteration};
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,234 @@
+//! The displacement of one action (paper eqs. 6-10, as fixed by the spec "Displacement of one
+//! action"; the paper's eqs. 9 and 10 have typos and are read as below).
+//!
+//! - eq. 6: `r(t) = clamp(r0 + a α t, r_lo, r_hi)` ([`yaw_rate_at`]),
+//! - eq. 9: `ψ(t) = ψ0 + ∫0^t r`, exact (piecewise quadratic, [`yaw_change`]),
+//! - eqs. 7-8: `N = ceil(T / 0.5 s)` sub-steps of `dt = T/N`; for each, the heading is taken at
+//!   the sub-step midpoint and the wind at the position before the update ([`displacement`]),
+//! - eq. 10: `D_ψ̇ = r(T) - r0`.
+//!
+//! Angles are in the mission's units (degrees, degrees per second) at the interface; the
+//! trigonometry converts to radians inside. The planner's fast path ([`super::model`]) uses the
+//! same primitives ([`Steps`]) in the same order, so it reproduces [`displacement`] bit for bit.
+
+use super::grid::Axis;
+use crate::mission::Vehicle;
+
+/// Longest sub-step of the position integration, seconds (spec: `N = ceil(T / 0.5 s)`).
+pub const MAX_SUBSTEP_S: f64 = 0.5;
+
+/// The three actions of the MDP, in the order the tie rule prefers them (0, then -1, then +1).
+pub const ACTIONS: [i8; 3] = [0, -1, 1];
+
+/// Number of sub-steps `N = ceil(T / 0.5)`, at least one.
+pub fn substeps(period_s: f64) -> usize {
+    ((period_s / MAX_SUBSTEP_S).ceil() as usize).max(1)
+}
+
+/// Target yaw rate during an action, paper eq. 6 with the spec's clamp:
+/// `r(t) = clamp(r0 + a α t, lo, hi)` (all in degrees per second).
+pub fn yaw_rate_at(r0: f64, a_alpha: f64, t: f64, lo: f64, hi: f64) -> f64 {
+    (r0 + a_alpha * t).clamp(lo, hi)
+}
+
+/// `∫0^t r(τ) dτ` exactly, paper eq. 9 (degrees): `r` is linear between the instants where it
+/// meets the clamp bounds and constant outside them, so the integral is the sum over those
+/// pieces of (length × value at the piece's midpoint), which is exact for a linear piece.
+pub fn yaw_change(r0: f64, a_alpha: f64, t: f64, lo: f64, hi: f64) -> f64 {
+    if t <= 0.0 {
+        return 0.0;
+    }
+    let mut cuts = [0.0, t, t, t];
+    if a_alpha != 0.0 {
+        cuts[1] = ((lo - r0) / a_alpha).clamp(0.0, t);
+        cuts[2] = ((hi - r0) / a_alpha).clamp(0.0, t);
+        if cuts[1] > cuts[2] {
+            cuts.swap(1, 2);
+        }
+    }
+    cuts.windows(2)
+        .filter(|p| p[1] > p[0])
+        .map(|p| (p[1] - p[0]) * yaw_rate_at(r0, a_alpha, 0.5 * (p[0] + p[1]), lo, hi))
+        .sum()
+}
+
+/// The timing of one action: `N` sub-steps of `dt = T/N` and `a α`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Steps {
+    pub n: usize,
+    pub dt: f64,
+    /// `a α`, degrees per second squared.
+    pub a_alpha: f64,
+    /// Bounds of the ψ̇ axis, degrees per second.
+    pub rate_lo: f64,
+    pub rate_hi: f64,
+}
+
+impl Steps {
+    /// The sub-steps of action `a` for a vehicle and a ψ̇ axis.
+    pub fn new(vehicle: &Vehicle, rate_axis: &Axis, action: i8) -> Self {
+        let n = substeps(vehicle.period_s);
+        Steps {
+            n,
+            dt: vehicle.period_s / n as f64,
+            a_alpha: f64::from(action) * vehicle.alpha_deg_s2,
+            rate_lo: rate_axis.lo,
+            rate_hi: rate_axis.hi,
+        }
+    }
+
+    /// Heading change `ψ(t) - ψ0` at the midpoint of sub-step `k`, degrees.
+    pub fn mid_heading_change(&self, r0: f64, k: usize) -> f64 {
+        let t = (k as f64 + 0.5) * self.dt;
+        yaw_change(r0, self.a_alpha, t, self.rate_lo, self.rate_hi)
+    }
+
+    /// The air-relative advance `(v cos ψ dt, v sin ψ dt)` of sub-step `k` (eqs. 7-8).
+    pub fn air_advance(&self, v_x0: f64, psi0_deg: f64, r0: f64, k: usize) -> [f64; 2] {
+        let psi = (psi0_deg + self.mid_heading_change(r0, k)).to_radians();
+        [v_x0 * psi.cos() * self.dt, v_x0 * psi.sin() * self.dt]
+    }
+
+    /// `(D_ψ, D_ψ̇)` of the whole action (eqs. 9-10), degrees and degrees per second.
+    pub fn yaw_displacement(&self, r0: f64) -> [f64; 2] {
+        let t = self.n as f64 * self.dt;
+        [
+            yaw_change(r0, self.a_alpha, t, self.rate_lo, self.rate_hi),
+            yaw_rate_at(r0, self.a_alpha, t, self.rate_lo, self.rate_hi) - r0,
+        ]
+    }
+}
+
+/// One position sub-step: `x += air + f(x, y) dt` with the wind looked up before the update.
+#[inline]
+pub fn advance(p: &mut [f64; 2], air: [f64; 2], wind: [f64; 2], dt: f64) {
+    p[0] += air[0] + wind[0] * dt;
+    p[1] += air[1] + wind[1] * dt;
+}
+
+/// The displacement `D = (Δx, Δy, Δψ°, Δψ̇°/s)` of action `a ∈ {-1, 0, +1}` from an arbitrary
+/// point `start = (x0, y0, ψ0°, r0°/s)` (a cell centre when planning, the measured point when
+/// flying), with the planning wind `wind(x, y)` (paper eqs. 6-10).
+pub fn displacement(
+    vehicle: &Vehicle,
+    rate_axis: &Axis,
+    wind: &dyn Fn(f64, f64) -> [f64; 2],
+    start: [f64; 4],
+    action: i8,
+) -> [f64; 4] {
+    let steps = Steps::new(vehicle, rate_axis, action);
+    let [x0, y0, psi0, r0] = start;
+    let mut p = [x0, y0];
+    for k in 0..steps.n {
+        let air = steps.air_advance(vehicle.v_x0, psi0, r0, k);
+        let f = wind(p[0], p[1]);
+        advance(&mut p, air, f, steps.dt);
+    }
+    let [d_psi, d_rate] = steps.yaw_displacement(r0);
+    [p[0] - x0, p[1] - y0, d_psi, d_rate]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vehicle() -> Vehicle {
+        Vehicle {
+            alpha_deg_s2: 0.05,
+            a_h: 0.02,
+            period_s: 20.0,
+            v_x0: 1.0,
+            cruise_agl: 5.0,
+        }
+    }
+    fn rates() -> Axis {
+        Axis::new(-3.0, 3.0, 7)
+    }
+    fn calm(_: f64, _: f64) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+
+    #[test]
+    fn straight_in_calm_air_is_v_t_along_heading() {
+        for psi in [0.0_f64, 37.0, 180.0, 251.5] {
+            let d = displacement(&vehicle(), &rates(), &calm, [3.0, -4.0, psi, 0.0], 0);
+            let r = psi.to_radians();
+            assert!((d[0] - 20.0 * r.cos()).abs() < 1e-12, "{d:?}");
+            assert!((d[1] - 20.0 * r.sin()).abs() < 1e-12, "{d:?}");
+            assert_eq!(d[2], 0.0);
+            assert_eq!(d[3], 0.0);
+        }
+    }
+
+    #[test]
+    fn substep_count_is_ceil_of_t_over_half_a_second() {
+        assert_eq!(substeps(20.0), 40);
+        assert_eq!(substeps(20.1), 41);
+        assert_eq!(substeps(0.2), 1);
+    }
+
+    #[test]
+    fn uniform_wind_adds_f_t() {
+        let wind = |_: f64, _: f64| [0.4, -0.1];
+        let d = displacement(&vehicle(), &rates(), &wind, [0.0, 0.0, 90.0, 0.0], 0);
+        assert!((d[0] - 8.0).abs() < 1e-12, "{d:?}");
+        assert!((d[1] - (20.0 - 2.0)).abs() < 1e-12, "{d:?}");
+    }
+
+    #[test]
+    fn wind_is_looked_up_before_each_update() {
+        // Wind 1 m/s towards +x only where x < 0.25: from x = 0 heading +y in calm air the
+        // first sub-step (dt = 0.5) sees the wind at x = 0 and moves to x = 0.5; then calm.
+        let wind = |x: f64, _: f64| if x < 0.25 { [1.0, 0.0] } else { [0.0, 0.0] };
+        let d = displacement(&vehicle(), &rates(), &wind, [0.0, 0.0, 90.0, 0.0], 0);
+        assert!((d[0] - 0.5).abs() < 1e-12, "{d:?}");
+    }
+
+    #[test]
+    fn yaw_rate_ramp_without_saturation() {
+        // a = +1, α = 0.05, T = 20: r goes 0 -> 1 °/s, ψ changes by α T²/2 = 10°.
+        let d = displacement(&vehicle(), &rates(), &calm, [0.0, 0.0, 180.0, 0.0], 1);
+        assert!((d[2] - 10.0).abs() < 1e-12);
+        assert!((d[3] - 1.0).abs() < 1e-12);
+        let d = displacement(&vehicle(), &rates(), &calm, [0.0, 0.0, 180.0, 0.0], -1);
+        assert!((d[2] + 10.0).abs() < 1e-12);
+        assert!((d[3] + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn yaw_rate_saturates_at_the_axis_bound() {
+        // r0 = 2.5, a = +1: reaches 3 at t = 10 s, then stays. ψ change = ∫0^10 (2.5 + 0.05 t)
+        // dt + 3*10 = 25 + 2.5 + 30 = 57.5°; D_ψ̇ = 0.5.
+        let d = displacement(&vehicle(), &rates(), &calm, [0.0, 0.0, 180.0, 2.5], 1);
+        assert!((d[2] - 57.5).abs() < 1e-12, "{d:?}");
+        assert!((d[3] - 0.5).abs() < 1e-12, "{d:?}");
+        // And from below: r0 = -2.5, a = -1 mirrors it.
+        let d = displacement(&vehicle(), &rates(), &calm, [0.0, 0.0, 180.0, -2.5], -1);
+        assert!((d[2] + 57.5).abs() < 1e-12, "{d:?}");
+        assert!((d[3] + 0.5).abs() < 1e-12, "{d:?}");
+    }
+
+    #[test]
+    fn yaw_change_with_rate_starting_outside_the_axis() {
+        // r0 = 4 above hi = 3 with a = -1: clamped at 3 until t = 20 s; ∫0^10 = 30.
+        assert!((yaw_change(4.0, -0.05, 10.0, -3.0, 3.0) - 30.0).abs() < 1e-12);
+        // Until t = 20 the unclamped value reaches 3 exactly at t = 20: still 60.
+        assert!((yaw_change(4.0, -0.05, 20.0, -3.0, 3.0) - 60.0).abs() < 1e-12);
+        // Until t = 40: 60 + ∫20^40 (4 - 0.05 t) = 60 + (4*20 - 0.025*(1600-400)) = 110.
+        assert!((yaw_change(4.0, -0.05, 40.0, -3.0, 3.0) - 110.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn constant_turn_matches_the_chord_of_the_midpoint_rule() {
+        // r0 = 1 °/s, a = 0: heading at sub-step midpoints ψ0 + (k + 0.5) * 0.5°.
+        let d = displacement(&vehicle(), &rates(), &calm, [0.0, 0.0, 0.0, 1.0], 0);
+        let (mut x, mut y) = (0.0, 0.0);
+        for k in 0..40 {
+            let p = ((k as f64 + 0.5) * 0.5_f64).to_radians();
+            x += p.cos() * 0.5;
+            y += p.sin() * 0.5;
+        }
+        assert!((d[0] - x).abs() < 1e-12 && (d[1] - y).abs() < 1e-12);
+        assert!((d[2] - 20.0).abs() < 1e-12 && d[3] == 0.0);
+    }
+}

@@ -1,0 +1,538 @@
+//! Building the per-(state, action) tables of the MDP from a [`Problem`].
+//!
+//! The transition of a state factorises per axis (paper eq. 11), and the ψ, ψ̇ part of the
+//! displacement (eqs. 9-10) depends only on (ψ̇ cell, action). So the model stores:
+//! - per (ψ cell, ψ̇ cell, action), a [`YawMove`]: the four ψ-ψ̇ target offsets inside an x-y
+//!   cell's block and their weights (ψ fraction × ψ̇ fraction, 0 for mass leaving a non-wrapping
+//!   ψ axis);
+//! - per (state, action), an [`XyMove`] (16 bytes): the lower target x and y cells and the two
+//!   upper fractions (`f32`), and the expected immediate reward `Σ P R` (`f32`), which folds in
+//!   the goal, OUT, obstacle and steepness rewards (eqs. 12-13).
+//!
+//! Values live in a zero-padded array (one border x-y cell on each side, see
+//! [`Model::padded_index`]): mass leaving x or y lands on the border, whose value stays 0 as
+//! OUT's does, and goal and obstacle cells keep value 0 as absorbing outcomes. A sweep then
+//! needs no branch: 16 multiply-adds per (state, action) ([`super::solve`]).
+//!
+//! `f32` fractions and rewards round by at most 6e-8 relative, which moves values by far less
+//! than the stop threshold's effect (the error bound of value iteration at `ε = 1e-6` is
+//! `ε γ / (1 - γ) ≈ 2e-5`); values themselves stay `f64`.
+
+use super::displacement::{advance, Steps, ACTIONS};
+use super::grid::{Cell, Grid};
+use super::problem::{wind_at, Problem};
+use super::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
+use super::transition::{axis_rules, axis_targets, split, AxisRule, AxisSplit};
+use crate::mission::{Rewards, Vehicle};
+use crate::terrain::gradient;
+use rayon::prelude::*;
+use std::time::{Duration, Instant};
+
+/// What an x-y cell is to the MDP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CellKind {
+    Free,
+    /// The destination's cell: absorbing, entering it gives `r_goal`.
+    Goal,
+    /// An obstacle cell: absorbing, entering it gives `r_obstacle`. A goal cell that touches
+    /// an obstacle stays the goal (the destination wins).
+    Obstacle,
+}
+
+/// Where one piece of the moved cell box lands, for rewards and for `mdp inspect`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// An in-grid, non-terminal cell; `steep` when the climb-angle change exceeds the limit.
+    Cell { cell: Cell, steep: bool },
+    Goal(Cell),
+    Obstacle(Cell),
+    Out,
+}
+
+impl Outcome {
+    /// `R(s, a, s')` of this outcome (spec "Rewards").
+    pub fn reward(&self, r: &Rewards) -> f64 {
+        match self {
+            Outcome::Cell { steep: true, .. } => r.steep,
+            Outcome::Cell { steep: false, .. } => 0.0,
+            Outcome::Goal(_) => r.goal,
+            Outcome::Obstacle(_) => r.obstacle,
+            Outcome::Out => r.out,
+        }
+    }
+}
+
+/// The ψ-ψ̇ part of one (ψ cell, ψ̇ cell, action).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct YawMove {
+    /// `(D_ψ, D_ψ̇)`, degrees and degrees per second (eqs. 9-10).
+    pub d: [f64; 2],
+    /// The four pieces: target ψ cell (`None`: leaves a non-wrapping ψ axis), target ψ̇ cell,
+    /// weight (ψ fraction × ψ̇ fraction; zero-weight pieces are kept, with weight 0).
+    pub pieces: [(Option<usize>, usize, f64); 4],
+    /// `ipsi' * nrate + irate'` of each piece inside an x-y cell's block (0 for `None`).
+    pub offsets: [u32; 4],
+    /// The weight of each piece, 0 for `None` (that mass is OUT).
+    pub weights: [f64; 4],
+}
+
+/// The x-y part and the expected reward of one (state, action): 16 bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct XyMove {
+    /// Lower target x cell, `-1..=nx-1`; `-1` with `fx = 0` when all the mass leaves x.
+    pub bx: i16,
+    pub by: i16,
+    /// Fraction that lands in cell `bx + 1` (the rest lands in `bx`).
+    pub fx: f32,
+    pub fy: f32,
+    /// Expected immediate reward `Σ_s' P(s'|s,a) R(s,a,s')`.
+    pub reward: f32,
+}
+
+/// Everything about a problem that is cheap to precompute: per-cell kinds, climb angles and
+/// limits, the yaw moves and the air-relative sub-step advances. Enough to analyse a single
+/// (state, action) without building the whole model (`mdp inspect`).
+#[derive(Debug, Clone)]
+pub struct Tables {
+    pub grid: Grid,
+    pub vehicle: Vehicle,
+    pub rewards: Rewards,
+    pub wind: Vec<[f64; 2]>,
+    uniform_wind: Option<[f64; 2]>,
+    pub kind: Vec<CellKind>,
+    /// `θ` per (x-y cell, ψ cell), radians.
+    pub theta: Vec<f64>,
+    /// `dθ_max` per (x-y cell, ψ cell), radians, `None` for no limit.
+    pub max_change: Vec<Option<f64>>,
+    pub yaw: Vec<YawMove>,
+    steps: [Steps; 3],
+    air: Vec<[f64; 2]>,
+}
+
+/// The displacement `D`, the climb angle and its limit at the source, and every successor
+/// of one (state, action), for `mdp inspect`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Analysis {
+    pub cell: Cell,
+    pub action: i8,
+    pub d: [f64; 4],
+    pub theta: f64,
+    pub max_change: Option<f64>,
+    /// Outcomes with their probability and reward, merged (saturation can send two pieces to
+    /// one cell), cells in state-index order, terminal outcomes after them.
+    pub outcomes: Vec<(Outcome, f64, f64)>,
+}
+
+/// The index of action `a` in [`ACTIONS`] (0 → 0, -1 → 1, +1 → 2).
+pub fn action_index(a: i8) -> Option<usize> {
+    ACTIONS.iter().position(|&b| b == a)
+}
+
+impl Tables {
+    /// Precompute the tables of a problem (O(nx·ny·nψ) work).
+    pub fn new(p: &Problem) -> Self {
+        let g = p.grid;
+        let (npsi, nrate) = (g.psi.n, g.rate.n);
+        let mut kind = vec![CellKind::Free; g.xy_len()];
+        for (k, b) in kind.iter_mut().zip(p.blocked_xy) {
+            if *b {
+                *k = CellKind::Obstacle;
+            }
+        }
+        kind[g.xy_index(p.goal_xy.0, p.goal_xy.1)] = CellKind::Goal;
+
+        let mut theta = vec![0.0; g.xy_len() * npsi];
+        let mut max_change = vec![None; g.xy_len() * npsi];
+        theta
+            .par_chunks_mut(npsi)
+            .zip(max_change.par_chunks_mut(npsi))
+            .enumerate()
+            .for_each(|(xy, (th, mc))| {
+                let (ix, iy) = (xy / g.y.n, xy % g.y.n);
+                let (x, y) = (g.x.centre(ix), g.y.centre(iy));
+                let grad = gradient(p.terrain, x, y);
+                let f = p.wind[xy];
+                for ipsi in 0..npsi {
+                    let psi = g.psi.centre(ipsi);
+                    th[ipsi] = climb_angle(grad, psi);
+                    let speed = ground_speed(p.vehicle.v_x0, f, psi);
+                    mc[ipsi] = max_climb_change(p.vehicle.a_h, p.vehicle.period_s, speed);
+                }
+            });
+
+        let steps = ACTIONS.map(|a| Steps::new(&p.vehicle, &g.rate, a));
+        let rules = axis_rules(&g);
+        let n = steps[0].n;
+        let mut yaw = Vec::with_capacity(npsi * nrate * 3);
+        let mut air = Vec::with_capacity(npsi * nrate * 3 * n);
+        for ipsi in 0..npsi {
+            for irate in 0..nrate {
+                let (psi0, r0) = (g.psi.centre(ipsi), g.rate.centre(irate));
+                for st in &steps {
+                    let d = st.yaw_displacement(r0);
+                    let tp = axis_targets(ipsi, npsi, split(d[0], g.psi.width()), rules[2]);
+                    let tr = axis_targets(irate, nrate, split(d[1], g.rate.width()), rules[3]);
+                    let mut pieces = [(None, 0, 0.0); 4];
+                    let mut offsets = [0u32; 4];
+                    let mut weights = [0.0; 4];
+                    for (j, piece) in pieces.iter_mut().enumerate() {
+                        let (tpsi, wp) = tp[j / 2];
+                        let (trate, wr) = tr[j % 2];
+                        let trate = trate.expect("the rate axis saturates");
+                        *piece = (tpsi, trate, wp * wr);
+                        if let Some(q) = tpsi {
+                            offsets[j] = (q * nrate + trate) as u32;
+                            weights[j] = wp * wr;
+                        }
+                    }
+                    yaw.push(YawMove {
+                        d,
+                        pieces,
+                        offsets,
+                        weights,
+                    });
+                    for k in 0..n {
+                        air.push(st.air_advance(p.vehicle.v_x0, psi0, r0, k));
+                    }
+                }
+            }
+        }
+        let first = p.wind[0];
+        let uniform_wind = p.wind.iter().all(|f| *f == first).then_some(first);
+        Tables {
+            grid: g,
+            vehicle: p.vehicle,
+            rewards: p.rewards,
+            wind: p.wind.to_vec(),
+            uniform_wind,
+            kind,
+            theta,
+            max_change,
+            yaw,
+            steps,
+            air,
+        }
+    }
+
+    fn yaw_index(&self, ipsi: usize, irate: usize, ai: usize) -> usize {
+        (ipsi * self.grid.rate.n + irate) * 3 + ai
+    }
+
+    /// `(D_x, D_y)` of action `ACTIONS[ai]` from the centre of `c`: the same arithmetic as
+    /// [`super::displacement::displacement`] with the per-cell wind, from precomputed headings.
+    pub fn xy_displacement(&self, c: Cell, ai: usize) -> [f64; 2] {
+        let g = &self.grid;
+        let (x0, y0) = (g.x.centre(c[0]), g.y.centre(c[1]));
+        let n = self.steps[ai].n;
+        let dt = self.steps[ai].dt;
+        let start = self.yaw_index(c[2], c[3], ai) * n;
+        let air = &self.air[start..start + n];
+        let mut p = [x0, y0];
+        match self.uniform_wind {
+            Some(f) => air.iter().for_each(|a| advance(&mut p, *a, f, dt)),
+            None => {
+                for a in air {
+                    let f = wind_at(g, &self.wind, p[0], p[1]);
+                    advance(&mut p, *a, f, dt);
+                }
+            }
+        }
+        [p[0] - x0, p[1] - y0]
+    }
+
+    /// Visit every piece of the moved box of `c` (up to 16) with its outcome and weight.
+    /// Zero-weight pieces are skipped.
+    fn for_each_piece(
+        &self,
+        c: Cell,
+        ai: usize,
+        sx: AxisSplit,
+        sy: AxisSplit,
+        mut visit: impl FnMut(Outcome, f64),
+    ) {
+        let g = &self.grid;
+        let npsi = g.psi.n;
+        let tx = axis_targets(c[0], g.x.n, sx, AxisRule::Bounded);
+        let ty = axis_targets(c[1], g.y.n, sy, AxisRule::Bounded);
+        let ym = &self.yaw[self.yaw_index(c[2], c[3], ai)];
+        let src = g.xy_index(c[0], c[1]) * npsi + c[2];
+        let (theta, limit) = (self.theta[src], self.max_change[src]);
+        for &(x, px) in &tx {
+            if px <= 0.0 {
+                continue;
+            }
+            for &(y, py) in &ty {
+                if py <= 0.0 {
+                    continue;
+                }
+                let pxy = px * py;
+                for &(tpsi, trate, pw) in &ym.pieces {
+                    if pw <= 0.0 {
+                        continue;
+                    }
+                    let outcome = match (x, y, tpsi) {
+                        (Some(x), Some(y), Some(q)) => {
+                            let xy = g.xy_index(x, y);
+                            let cell = [x, y, q, trate];
+                            match self.kind[xy] {
+                                CellKind::Goal => Outcome::Goal(cell),
+                                CellKind::Obstacle => Outcome::Obstacle(cell),
+                                CellKind::Free => Outcome::Cell {
+                                    cell,
+                                    steep: is_steep(theta, self.theta[xy * npsi + q], limit),
+                                },
+                            }
+                        }
+                        _ => Outcome::Out,
+                    };
+                    visit(outcome, pxy * pw);
+                }
+            }
+        }
+    }
+
+    /// Everything about one (state, action): `D`, `θ(s)`, `dθ_max(s)`, and each successor
+    /// with its probability and reward. `None` for an action other than -1, 0, +1.
+    pub fn analyse(&self, c: Cell, action: i8) -> Option<Analysis> {
+        let ai = action_index(action)?;
+        let g = &self.grid;
+        let [dx, dy] = self.xy_displacement(c, ai);
+        let ym = &self.yaw[self.yaw_index(c[2], c[3], ai)];
+        let (sx, sy) = (split(dx, g.x.width()), split(dy, g.y.width()));
+        let mut outcomes: Vec<(Outcome, f64, f64)> = Vec::with_capacity(16);
+        self.for_each_piece(c, ai, sx, sy, |o, w| {
+            match outcomes.iter_mut().find(|e| e.0 == o) {
+                Some(e) => e.1 += w,
+                None => outcomes.push((o, w, o.reward(&self.rewards))),
+            }
+        });
+        let order = |o: &Outcome| match o {
+            Outcome::Cell { cell, .. } | Outcome::Goal(cell) | Outcome::Obstacle(cell) => {
+                g.index(*cell)
+            }
+            Outcome::Out => usize::MAX,
+        };
+        outcomes.sort_by_key(|e| order(&e.0));
+        let src = g.xy_index(c[0], c[1]) * g.psi.n + c[2];
+        Some(Analysis {
+            cell: c,
+            action,
+            d: [dx, dy, ym.d[0], ym.d[1]],
+            theta: self.theta[src],
+            max_change: self.max_change[src],
+            outcomes,
+        })
+    }
+
+    /// The compact move of one (state, action).
+    fn xy_move(&self, c: Cell, ai: usize) -> XyMove {
+        let g = &self.grid;
+        let [dx, dy] = self.xy_displacement(c, ai);
+        let (sx, sy) = (split(dx, g.x.width()), split(dy, g.y.width()));
+        let mut reward = 0.0;
+        self.for_each_piece(c, ai, sx, sy, |o, w| reward += w * o.reward(&self.rewards));
+        let (bx, fx) = compact(c[0], g.x.n, sx);
+        let (by, fy) = compact(c[1], g.y.n, sy);
+        XyMove {
+            bx,
+            by,
+            fx,
+            fy,
+            reward: reward as f32,
+        }
+    }
+}
+
+/// Lower target cell and upper fraction of one bounded axis, normalised so that both pieces
+/// index the padded value array: `-1` (the border) with fraction 0 when all the mass leaves.
+fn compact(i: usize, n: usize, s: AxisSplit) -> (i16, f32) {
+    let lo = i as i64 + s.k;
+    if (-1..n as i64).contains(&lo) {
+        (lo as i16, s.f as f32)
+    } else {
+        (-1, 0.0)
+    }
+}
+
+/// How long the model build took.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BuildTimings {
+    /// Per-cell climb angles, limits, yaw moves, sub-step headings.
+    pub tables: Duration,
+    /// Displacements (eqs. 6-10), transitions (eq. 11) and expected rewards (eqs. 12-13) of
+    /// every (state, action), fused in one parallel pass.
+    pub moves: Duration,
+}
+
+/// The MDP ready for value iteration.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub tables: Tables,
+    /// Per (state, action): index `s * 3 + action_index(a)`.
+    pub moves: Vec<XyMove>,
+    pub timings: BuildTimings,
+}
+
+impl Model {
+    /// Build the model of a problem, using all cores.
+    pub fn build(p: &Problem) -> Self {
+        let t0 = Instant::now();
+        let tables = Tables::new(p);
+        let t1 = Instant::now();
+        let g = tables.grid;
+        let row = g.y.n * g.psi.n * g.rate.n * 3;
+        let mut moves = vec![XyMove::default(); g.len() * 3];
+        moves.par_chunks_mut(row).enumerate().for_each(|(ix, chunk)| {
+            for (k, m) in chunk.iter_mut().enumerate() {
+                let [_, iy, ipsi, irate] = g.cell(ix * row / 3 + k / 3);
+                if tables.kind[g.xy_index(ix, iy)] == CellKind::Free {
+                    *m = tables.xy_move([ix, iy, ipsi, irate], k % 3);
+                }
+            }
+        });
+        let t2 = Instant::now();
+        Model {
+            tables,
+            moves,
+            timings: BuildTimings {
+                tables: t1 - t0,
+                moves: t2 - t1,
+            },
+        }
+    }
+
+    pub fn grid(&self) -> &Grid {
+        &self.tables.grid
+    }
+
+    /// States per x-y cell, `nψ · nψ̇`.
+    pub fn block_len(&self) -> usize {
+        self.tables.grid.psi.n * self.tables.grid.rate.n
+    }
+
+    /// Length of one padded x row, `(ny + 2) · nψ · nψ̇`.
+    pub fn padded_row_len(&self) -> usize {
+        (self.tables.grid.y.n + 2) * self.block_len()
+    }
+
+    /// Length of the padded value array, `(nx + 2)(ny + 2) nψ nψ̇`.
+    pub fn padded_len(&self) -> usize {
+        (self.tables.grid.x.n + 2) * self.padded_row_len()
+    }
+
+    /// Index of a state's value in the padded array; `ix`, `iy` may be -1 or `n` (border).
+    pub fn padded_index(&self, ix: i64, iy: i64, ipsi: usize, irate: usize) -> usize {
+        let g = &self.tables.grid;
+        (((ix + 1) as usize * (g.y.n + 2) + (iy + 1) as usize) * g.psi.n + ipsi) * g.rate.n + irate
+    }
+
+    /// Approximate heap bytes held by the model.
+    pub fn heap_bytes(&self) -> usize {
+        let t = &self.tables;
+        self.moves.len() * std::mem::size_of::<XyMove>()
+            + t.theta.len() * 8
+            + t.max_change.len() * std::mem::size_of::<Option<f64>>()
+            + t.air.len() * 16
+            + t.yaw.len() * std::mem::size_of::<YawMove>()
+            + t.wind.len() * 16
+            + t.kind.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mdp::displacement::displacement;
+    use crate::mdp::grid::Axis;
+    use crate::mdp::transition::{successors, Landing};
+    use crate::terrain::{AnalyticTerrain, Hill};
+
+    pub(crate) fn hilly() -> AnalyticTerrain {
+        AnalyticTerrain {
+            base: 0.0,
+            slope_x: 0.03,
+            slope_y: 0.0,
+            x0: -100.0,
+            y0: 0.0,
+            hills: vec![Hill {
+                name: "A".into(),
+                x: 0.0,
+                y: 0.0,
+                radius: 50.0,
+                height: 30.0,
+            }],
+        }
+    }
+
+    fn vehicle() -> Vehicle {
+        Vehicle {
+            alpha_deg_s2: 0.05,
+            a_h: 0.02,
+            period_s: 20.0,
+            v_x0: 1.0,
+            cruise_agl: 5.0,
+        }
+    }
+
+    #[test]
+    fn fast_displacement_is_bitwise_the_reference_one() {
+        let grid = Grid {
+            x: Axis::new(-100.0, 100.0, 10),
+            y: Axis::new(-100.0, 100.0, 10),
+            psi: Axis::new(0.0, 360.0, 12),
+            rate: Axis::new(-3.0, 3.0, 5),
+        };
+        let wind: Vec<[f64; 2]> = (0..100).map(|i| [0.04 * (i % 7) as f64, -0.1]).collect();
+        let blocked = vec![false; 100];
+        let t = hilly();
+        let p = Problem::new(grid, vehicle(), Rewards::default(), &t, &wind, (0, 0), &blocked)
+            .unwrap();
+        let tables = Tables::new(&p);
+        for s in (0..grid.len()).step_by(7) {
+            let c = grid.cell(s);
+            for (ai, a) in ACTIONS.iter().enumerate() {
+                let d = displacement(&p.vehicle, &grid.rate, &|x, y| p.wind_at(x, y), grid.centre(c), *a);
+                let an = tables.analyse(c, *a).unwrap();
+                assert_eq!(an.d, d);
+                assert_eq!(tables.xy_displacement(c, ai), [d[0], d[1]]);
+            }
+        }
+    }
+
+    #[test]
+    fn analysis_matches_the_generic_successors_and_rewards() {
+        let grid = Grid {
+            x: Axis::new(-100.0, 100.0, 20),
+            y: Axis::new(-100.0, 100.0, 20),
+            psi: Axis::new(90.0, 270.0, 20),
+            rate: Axis::new(-3.0, 3.0, 7),
+        };
+        let wind = vec![[0.4, 0.0]; 400];
+        let mut blocked = vec![false; 400];
+        blocked[grid.xy_index(17, 10)] = true;
+        let t = hilly();
+        let p = Problem::new(grid, vehicle(), Rewards::default(), &t, &wind, (0, 9), &blocked)
+            .unwrap();
+        let tables = Tables::new(&p);
+        let c = [19, 10, 10, 3];
+        let an = tables.analyse(c, 0).unwrap();
+        let reference = successors(&grid, c, an.d);
+        assert_eq!(an.outcomes.len(), reference.len());
+        for ((o, w, _), (l, q)) in an.outcomes.iter().zip(&reference) {
+            assert!((w - q).abs() < 1e-12);
+            match (o, l) {
+                (Outcome::Out, Landing::Out) => {}
+                (Outcome::Cell { cell, .. } | Outcome::Obstacle(cell), Landing::Cell(c2)) => {
+                    assert_eq!(cell, c2)
+                }
+                other => panic!("mismatch {other:?}"),
+            }
+        }
+        // Heading 184.5° at 1 m/s against 0.4 m/s: D_x = 20 cos(184.5°) + 8 ≈ -11.94, so
+        // some mass lands in the obstacle cell (17, 10).
+        assert!(an.outcomes.iter().any(|o| matches!(o.0, Outcome::Obstacle([17, 10, ..]))));
+        let expected: f64 = an.outcomes.iter().map(|(_, w, r)| w * r).sum();
+        let m = tables.xy_move(c, 0);
+        assert!((m.reward as f64 - expected).abs() < 1e-6);
+    }
+}
