@@ -6,8 +6,10 @@
 //! - [`wind`]: the designated planning wind (paper section IV).
 //! - [`mdp`]: PURE: grid, displacement (eqs. 6-10), transitions (eq. 11), rewards (eqs. 12-13),
 //!   value iteration.
+//! - [`policy`]: the policy file (versioned, checksummed), its loader, `info` and CSV export.
 
 pub mod mdp;
 pub mod mission;
+pub mod policy;
 pub mod terrain;
 pub mod wind;

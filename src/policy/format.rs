@@ -1,0 +1,326 @@
+//! The policy file's byte layout, version 1. All numbers little-endian; `f64` is IEEE 754
+//! binary64, `u32`/`u64` unsigned.
+//!
+//! ```text
+//! offset  size      field
+//! 0       8         magic "LEEWAYPL"
+//! 8       4         format version u32 (= 1)
+//! 12      8         total file length u64, checksum included
+//! 20      32        SHA-256 digest of the canonical mission
+//! 52      80        grid: x, y, ψ (°), ψ̇ (°/s) axes, each lo f64, hi f64, n u32
+//! 132     40        vehicle: alpha_deg_s2, a_h, period_s, v_x0, cruise_agl (f64)
+//! 172     48        rewards: goal, out, obstacle, steep, gamma, epsilon (f64)
+//! 220     17        wind rule: kind u8 (0 given per-cell field, 1 uniform, 2 terrain),
+//!                   speed f64 (m/s), towards_deg f64 (0 for kind 0)
+//! 237     29        solver: scheme u8 (0 Jacobi, 1 Gauss-Seidel), blocks u32 (0 for Jacobi),
+//!                   epsilon f64, max_sweeps u32, sweeps u32, final residual f64
+//! 266     8         goal x-y cell: ix u32, iy u32
+//! 274     16·nx·ny  designated wind per x-y cell [fx, fy] f64, order ix*ny + iy
+//! ...     nx·ny     obstacle mask per x-y cell, u8 0 or 1
+//! ...     8·N       V(s) f64, state-index order, N = nx·ny·nψ·nψ̇
+//! ...     N         action i8 (-1, 0, +1), state-index order
+//! end-4   4         CRC-32 (IEEE) of every byte before it
+//! ```
+//!
+//! CRC-32 detects every error of up to three bits in files up to 11 KiB and any burst up to 32
+//! bits; beyond that a random corruption passes with probability 2⁻³². The checksum guards
+//! against storage and transfer damage, not against tampering (the digest binds the policy to
+//! its mission).
+
+use super::{Policy, PolicyError, PolicyMeta};
+use crate::mdp::grid::{Axis, Grid};
+use crate::mdp::solve::{Scheme, SolverSettings};
+use crate::mission::{Rewards, Vehicle};
+use crate::wind::WindRule;
+
+pub const MAGIC: [u8; 8] = *b"LEEWAYPL";
+pub const VERSION: u32 = 1;
+/// Bytes before the per-cell sections.
+pub const HEADER_LEN: usize = 274;
+/// Magic, version and length: what must be readable to say anything about a file.
+pub const PREAMBLE_LEN: usize = 20;
+pub const CHECKSUM_LEN: usize = 4;
+
+/// File length for a grid with `xy` x-y cells and `n` states.
+pub fn file_len(xy: usize, n: usize) -> usize {
+    HEADER_LEN + 17 * xy + 9 * n + CHECKSUM_LEN
+}
+
+/// Serialise a policy into its file bytes.
+pub fn encode(p: &Policy) -> Vec<u8> {
+    let g = &p.meta.grid;
+    let len = file_len(g.xy_len(), g.len());
+    let mut b = Vec::with_capacity(len);
+    b.extend_from_slice(&MAGIC);
+    b.extend_from_slice(&VERSION.to_le_bytes());
+    b.extend_from_slice(&(len as u64).to_le_bytes());
+    b.extend_from_slice(&p.meta.mission_digest);
+    for a in [g.x, g.y, g.psi, g.rate] {
+        b.extend_from_slice(&a.lo.to_le_bytes());
+        b.extend_from_slice(&a.hi.to_le_bytes());
+        b.extend_from_slice(&(a.n as u32).to_le_bytes());
+    }
+    let v = &p.meta.vehicle;
+    for x in [v.alpha_deg_s2, v.a_h, v.period_s, v.v_x0, v.cruise_agl] {
+        b.extend_from_slice(&x.to_le_bytes());
+    }
+    let r = &p.meta.rewards;
+    for x in [r.goal, r.out, r.obstacle, r.steep, r.gamma, r.epsilon] {
+        b.extend_from_slice(&x.to_le_bytes());
+    }
+    let (kind, speed, towards) = match p.meta.wind_rule {
+        None => (0u8, 0.0, 0.0),
+        Some(WindRule::Uniform { speed, towards_deg }) => (1, speed, towards_deg),
+        Some(WindRule::Terrain { speed, towards_deg }) => (2, speed, towards_deg),
+    };
+    b.push(kind);
+    b.extend_from_slice(&f64::to_le_bytes(speed));
+    b.extend_from_slice(&f64::to_le_bytes(towards));
+    let s = &p.meta.solver;
+    let (scheme, blocks) = match s.scheme {
+        Scheme::Jacobi => (0u8, 0u32),
+        Scheme::GaussSeidel { blocks } => (1, blocks),
+    };
+    b.push(scheme);
+    b.extend_from_slice(&blocks.to_le_bytes());
+    b.extend_from_slice(&s.epsilon.to_le_bytes());
+    b.extend_from_slice(&s.max_sweeps.to_le_bytes());
+    b.extend_from_slice(&p.meta.sweeps.to_le_bytes());
+    b.extend_from_slice(&p.meta.residual.to_le_bytes());
+    b.extend_from_slice(&(p.meta.goal_xy.0 as u32).to_le_bytes());
+    b.extend_from_slice(&(p.meta.goal_xy.1 as u32).to_le_bytes());
+    debug_assert_eq!(b.len(), HEADER_LEN);
+    for f in &p.wind {
+        b.extend_from_slice(&f[0].to_le_bytes());
+        b.extend_from_slice(&f[1].to_le_bytes());
+    }
+    b.extend(p.blocked.iter().map(|&x| x as u8));
+    for v in &p.values {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    b.extend(p.actions.iter().map(|&a| a as u8));
+    let crc = crc32fast::hash(&b);
+    b.extend_from_slice(&crc.to_le_bytes());
+    debug_assert_eq!(b.len(), len);
+    b
+}
+
+/// A cursor over the checked bytes that names the field it fails on.
+struct Reader<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize, field: &'static str) -> Result<&[u8], PolicyError> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.b.len());
+        let end = end.ok_or(PolicyError::Malformed {
+            field,
+            offset: self.at,
+            reason: "the file ends inside this field".into(),
+        })?;
+        let s = &self.b[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+    fn u8(&mut self, field: &'static str) -> Result<u8, PolicyError> {
+        Ok(self.take(1, field)?[0])
+    }
+    fn u32(&mut self, field: &'static str) -> Result<u32, PolicyError> {
+        Ok(u32::from_le_bytes(self.take(4, field)?.try_into().expect("4 bytes")))
+    }
+    fn f64(&mut self, field: &'static str) -> Result<f64, PolicyError> {
+        let at = self.at;
+        let v = f64::from_le_bytes(self.take(8, field)?.try_into().expect("8 bytes"));
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(malformed(field, at, format!("expected a finite number, found {v}")))
+        }
+    }
+}
+
+fn malformed(field: &'static str, offset: usize, reason: String) -> PolicyError {
+    PolicyError::Malformed {
+        field,
+        offset,
+        reason,
+    }
+}
+
+/// Check the preamble, the length and the checksum, then parse. `bytes` is the whole file.
+pub fn decode(bytes: &[u8]) -> Result<Policy, PolicyError> {
+    if bytes.len() < PREAMBLE_LEN {
+        if !MAGIC.starts_with(&bytes[..bytes.len().min(8)]) {
+            return Err(PolicyError::BadMagic);
+        }
+        return Err(PolicyError::Truncated {
+            expected: PREAMBLE_LEN as u64,
+            found: bytes.len() as u64,
+        });
+    }
+    if bytes[..8] != MAGIC {
+        return Err(PolicyError::BadMagic);
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if version != VERSION {
+        return Err(PolicyError::UnsupportedVersion {
+            found: version,
+            supported: VERSION,
+        });
+    }
+    let stated = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
+    let found = bytes.len() as u64;
+    if found < stated {
+        return Err(PolicyError::Truncated {
+            expected: stated,
+            found,
+        });
+    }
+    if found > stated {
+        return Err(PolicyError::TrailingBytes {
+            expected: stated,
+            found,
+        });
+    }
+    if bytes.len() < HEADER_LEN + CHECKSUM_LEN {
+        return Err(malformed(
+            "length",
+            12,
+            format!("{stated} bytes is shorter than the {HEADER_LEN}-byte header"),
+        ));
+    }
+    let (body, tail) = bytes.split_at(bytes.len() - CHECKSUM_LEN);
+    let stored = u32::from_le_bytes(tail.try_into().expect("4 bytes"));
+    let computed = crc32fast::hash(body);
+    if stored != computed {
+        return Err(PolicyError::ChecksumMismatch { stored, computed });
+    }
+    parse(body)
+}
+
+fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
+    let mut r = Reader { b: body, at: 20 };
+    let mut mission_digest = [0u8; 32];
+    mission_digest.copy_from_slice(r.take(32, "mission digest")?);
+    let mut axes = [Axis {
+        lo: 0.0,
+        hi: 1.0,
+        n: 1,
+    }; 4];
+    for (a, name) in axes.iter_mut().zip(["grid.x", "grid.y", "grid.psi", "grid.rate"]) {
+        let at = r.at;
+        let lo = r.f64(name)?;
+        let hi = r.f64(name)?;
+        let n = r.u32(name)? as usize;
+        if !(lo < hi && n > 0) {
+            return Err(malformed(name, at, format!("expected lo < hi and n > 0, found lo = {lo}, hi = {hi}, n = {n}")));
+        }
+        *a = Axis { lo, hi, n };
+    }
+    let grid = Grid {
+        x: axes[0],
+        y: axes[1],
+        psi: axes[2],
+        rate: axes[3],
+    };
+    let states = (grid.x.n as u128) * (grid.y.n as u128) * (grid.psi.n as u128) * (grid.rate.n as u128);
+    let xy = grid.x.n * grid.y.n;
+    let expected = HEADER_LEN as u128 + 17 * xy as u128 + 9 * states;
+    if expected != body.len() as u128 {
+        return Err(malformed(
+            "grid",
+            52,
+            format!("a {} x {} x {} x {} grid needs {} bytes before the checksum, the file has {}",
+                grid.x.n, grid.y.n, grid.psi.n, grid.rate.n, expected, body.len()),
+        ));
+    }
+    let vehicle = Vehicle {
+        alpha_deg_s2: r.f64("vehicle.alpha_deg_s2")?,
+        a_h: r.f64("vehicle.a_h")?,
+        period_s: r.f64("vehicle.period_s")?,
+        v_x0: r.f64("vehicle.v_x0")?,
+        cruise_agl: r.f64("vehicle.cruise_agl")?,
+    };
+    let rewards = Rewards {
+        goal: r.f64("rewards.goal")?,
+        out: r.f64("rewards.out")?,
+        obstacle: r.f64("rewards.obstacle")?,
+        steep: r.f64("rewards.steep")?,
+        gamma: r.f64("rewards.gamma")?,
+        epsilon: r.f64("rewards.epsilon")?,
+    };
+    let at = r.at;
+    let kind = r.u8("wind rule")?;
+    let speed = r.f64("wind rule speed")?;
+    let towards_deg = r.f64("wind rule direction")?;
+    let wind_rule = match kind {
+        0 => None,
+        1 => Some(WindRule::Uniform { speed, towards_deg }),
+        2 => Some(WindRule::Terrain { speed, towards_deg }),
+        k => return Err(malformed("wind rule", at, format!("expected kind 0, 1 or 2, found {k}"))),
+    };
+    let at = r.at;
+    let scheme = r.u8("solver scheme")?;
+    let blocks = r.u32("solver blocks")?;
+    let scheme = match scheme {
+        0 => Scheme::Jacobi,
+        1 => Scheme::GaussSeidel { blocks },
+        k => return Err(malformed("solver scheme", at, format!("expected 0 or 1, found {k}"))),
+    };
+    let solver = SolverSettings {
+        scheme,
+        epsilon: r.f64("solver epsilon")?,
+        max_sweeps: r.u32("solver max_sweeps")?,
+    };
+    let sweeps = r.u32("sweeps")?;
+    let residual = r.f64("residual")?;
+    let at = r.at;
+    let goal_xy = (r.u32("goal cell")? as usize, r.u32("goal cell")? as usize);
+    if goal_xy.0 >= grid.x.n || goal_xy.1 >= grid.y.n {
+        return Err(malformed("goal cell", at, format!("({}, {}) is outside the grid", goal_xy.0, goal_xy.1)));
+    }
+    let mut wind = Vec::with_capacity(xy);
+    for _ in 0..xy {
+        wind.push([r.f64("wind")?, r.f64("wind")?]);
+    }
+    let at = r.at;
+    let mask = r.take(xy, "obstacle mask")?;
+    if let Some(i) = mask.iter().position(|&m| m > 1) {
+        return Err(malformed("obstacle mask", at + i, format!("expected 0 or 1, found {}", mask[i])));
+    }
+    let blocked = mask.iter().map(|&m| m == 1).collect();
+    let at = r.at;
+    let raw = r.take(8 * states as usize, "values")?;
+    let mut values = Vec::with_capacity(states as usize);
+    for (i, c) in raw.chunks_exact(8).enumerate() {
+        let v = f64::from_le_bytes(c.try_into().expect("8 bytes"));
+        if !v.is_finite() {
+            return Err(malformed("values", at + 8 * i, format!("expected a finite value, found {v}")));
+        }
+        values.push(v);
+    }
+    let at = r.at;
+    let raw = r.take(states as usize, "actions")?;
+    if let Some(i) = raw.iter().position(|&a| !matches!(a as i8, -1..=1)) {
+        return Err(malformed("actions", at + i, format!("expected -1, 0 or 1, found {}", raw[i] as i8)));
+    }
+    let actions = raw.iter().map(|&a| a as i8).collect();
+    Ok(Policy {
+        meta: PolicyMeta {
+            mission_digest,
+            grid,
+            vehicle,
+            rewards,
+            wind_rule,
+            solver,
+            sweeps,
+            residual,
+            goal_xy,
+        },
+        wind,
+        blocked,
+        values,
+        actions,
+    })
+}

@@ -1,0 +1,232 @@
+//! Policy files on disk: round trip, every load check, random corruption, CSV export.
+
+use super::*;
+use crate::mdp::grid::Axis;
+use crate::mdp::solve::{solve, Scheme};
+use crate::mdp::Model;
+use crate::terrain::{AnalyticTerrain, Hill};
+use proptest::prelude::*;
+use std::sync::OnceLock;
+
+pub(crate) fn small_policy() -> Policy {
+    let grid = Grid {
+        x: Axis::new(-50.0, 50.0, 5),
+        y: Axis::new(-40.0, 40.0, 4),
+        psi: Axis::new(0.0, 360.0, 6),
+        rate: Axis::new(-3.0, 3.0, 3),
+    };
+    let vehicle = Vehicle {
+        alpha_deg_s2: 0.05,
+        a_h: 0.02,
+        period_s: 20.0,
+        v_x0: 1.0,
+        cruise_agl: 5.0,
+    };
+    let terrain = AnalyticTerrain {
+        base: 0.0,
+        slope_x: 0.03,
+        slope_y: 0.0,
+        x0: -50.0,
+        y0: 0.0,
+        hills: vec![Hill {
+            name: "A".into(),
+            x: 0.0,
+            y: 0.0,
+            radius: 30.0,
+            height: 20.0,
+        }],
+    };
+    let wind: Vec<[f64; 2]> = (0..20).map(|i| if i % 3 == 0 { [0.0, 0.0] } else { [0.4, 0.0] }).collect();
+    let mut blocked = vec![false; 20];
+    blocked[grid.xy_index(2, 3)] = true;
+    let p = Problem::new(grid, vehicle, Rewards::default(), &terrain, &wind, (0, 1), &blocked).unwrap();
+    let model = Model::build(&p);
+    let settings = SolverSettings::new(1e-6);
+    let sol = solve(&model, settings);
+    let rule = WindRule::Terrain {
+        speed: 0.4,
+        towards_deg: 0.0,
+    };
+    Policy::new(&p, [7u8; 32], Some(rule), settings, sol)
+}
+
+fn cached() -> &'static (Policy, Vec<u8>) {
+    static P: OnceLock<(Policy, Vec<u8>)> = OnceLock::new();
+    P.get_or_init(|| {
+        let p = small_policy();
+        let b = p.to_bytes();
+        (p, b)
+    })
+}
+
+#[test]
+fn round_trip_through_a_real_file() {
+    let (p, _) = cached();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("small.policy");
+    write_atomic(&path, p).unwrap();
+    // Only the policy itself is left in the directory (the temporary file was renamed).
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    let q = load(&path, Some(&[7u8; 32])).unwrap();
+    assert_eq!(&q, p);
+    assert_eq!(std::fs::metadata(&path).unwrap().len() as usize, format::file_len(20, 360));
+    // Overwriting is atomic too.
+    write_atomic(&path, p).unwrap();
+    assert_eq!(load(&path, None).unwrap(), *p);
+    // The accessors.
+    assert_eq!(q.grid().len(), 360);
+    assert_eq!(q.wind().len(), 20);
+    assert_eq!(q.wind_at(-45.0, -35.0), [0.0, 0.0]);
+    assert_eq!(q.value([0, 1, 2, 1]), 0.0);
+    assert_eq!(q.action([0, 1, 2, 1]), 0);
+    assert!(q.is_goal(0, 1) && q.is_blocked(2, 3) && !q.is_blocked(0, 0));
+    assert!(q.values.iter().any(|&v| v > 0.0));
+}
+
+#[test]
+fn each_failed_check_has_its_own_error() {
+    let (_, bytes) = cached();
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, b: &[u8]| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, b).unwrap();
+        path
+    };
+    let e = load(&dir.path().join("missing.policy"), None).unwrap_err();
+    assert!(matches!(e, PolicyError::Io { action: "read", .. }), "{e}");
+
+    let e = load(&write("other", &bytes[..]), Some(&[8u8; 32])).unwrap_err();
+    assert!(matches!(e, PolicyError::DigestMismatch { .. }), "{e}");
+    assert!(e.to_string().contains(&"07".repeat(32)), "{e}");
+
+    let e = load(&write("trunc", &bytes[..bytes.len() - 1]), None).unwrap_err();
+    assert!(matches!(e, PolicyError::Truncated { expected, found } if expected == found + 1), "{e}");
+    let e = load(&write("short", &bytes[..10]), None).unwrap_err();
+    assert!(matches!(e, PolicyError::Truncated { .. }), "{e}");
+    let e = load(&write("empty", &[]), None).unwrap_err();
+    assert!(matches!(e, PolicyError::Truncated { .. }), "{e}");
+
+    let mut longer = bytes.clone();
+    longer.push(0);
+    let e = load(&write("long", &longer), None).unwrap_err();
+    assert!(matches!(e, PolicyError::TrailingBytes { .. }), "{e}");
+
+    let e = load(&write("foreign.png", b"\x89PNG\r\n\x1a\n0000000000000000000000000000"), None).unwrap_err();
+    assert!(matches!(e, PolicyError::BadMagic), "{e}");
+    let e = load(&write("foreign.txt", b"[mission]\nname = \"x\"\n"), None).unwrap_err();
+    assert!(matches!(e, PolicyError::BadMagic), "{e}");
+
+    let mut v2 = bytes.clone();
+    v2[8] = 2;
+    let e = load(&write("v2", &v2), None).unwrap_err();
+    assert!(matches!(e, PolicyError::UnsupportedVersion { found: 2, supported: 1 }), "{e}");
+
+    let mut flipped = bytes.clone();
+    flipped[format::HEADER_LEN + 3] ^= 0x10;
+    let e = load(&write("flip", &flipped), None).unwrap_err();
+    assert!(matches!(e, PolicyError::ChecksumMismatch { .. }), "{e}");
+
+    // A well-formed checksum over a bad action byte: the field is named.
+    let mut bad = bytes[..bytes.len() - 4].to_vec();
+    let last = bad.len() - 1;
+    bad[last] = 5;
+    let crc = crc32fast::hash(&bad);
+    bad.extend_from_slice(&crc.to_le_bytes());
+    let e = load(&write("bad-action", &bad), None).unwrap_err();
+    assert!(matches!(e, PolicyError::Malformed { field: "actions", .. }), "{e}");
+    assert_eq!(e.to_string(), format!("policy field actions at byte {last}: expected -1, 0 or 1, found 5"));
+
+    // A grid that does not match the length.
+    let mut bad = bytes[..bytes.len() - 4].to_vec();
+    bad[52 + 16] = 6; // x.n = 6
+    let crc = crc32fast::hash(&bad);
+    bad.extend_from_slice(&crc.to_le_bytes());
+    let e = load(&write("bad-grid", &bad), None).unwrap_err();
+    assert!(matches!(e, PolicyError::Malformed { field: "grid", .. }), "{e}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    /// Flipping 1 to 3 random bits never panics and never loads different content.
+    #[test]
+    fn random_bit_flips_are_rejected(flips in prop::collection::vec((any::<prop::sample::Index>(), 0..8u8), 1..=3)) {
+        let (p, bytes) = cached();
+        let mut b = bytes.clone();
+        for (i, bit) in &flips {
+            let at = i.index(b.len());
+            b[at] ^= 1 << bit;
+        }
+        match from_bytes(&b, None) {
+            Ok(q) => prop_assert!(b == *bytes && q == *p, "corrupt file loaded"),
+            Err(_) => prop_assert!(b != *bytes),
+        }
+    }
+
+    /// Any prefix, and any junk, is an error and not a panic.
+    #[test]
+    fn prefixes_and_junk_are_rejected(cut in any::<prop::sample::Index>(), junk in prop::collection::vec(any::<u8>(), 0..400)) {
+        let (_, bytes) = cached();
+        let n = cut.index(bytes.len());
+        prop_assert!(from_bytes(&bytes[..n], None).is_err());
+        prop_assert!(from_bytes(&junk, None).is_err());
+        let mut with_magic = format::MAGIC.to_vec();
+        with_magic.extend_from_slice(&junk);
+        prop_assert!(from_bytes(&with_magic, None).is_err());
+    }
+}
+
+#[test]
+fn csv_export_has_one_row_per_state_in_index_order() {
+    let (p, _) = cached();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("v.csv");
+    export_csv_file(p, &path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("ix,iy,ipsi,irate,value,action"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), p.grid().len());
+    for (s, row) in rows.iter().enumerate() {
+        let f: Vec<&str> = row.split(',').collect();
+        let c: Vec<usize> = f[..4].iter().map(|x| x.parse().unwrap()).collect();
+        assert_eq!(p.grid().index([c[0], c[1], c[2], c[3]]), s);
+        assert_eq!(f[4].parse::<f64>().unwrap(), p.values[s]);
+        assert_eq!(f[5].parse::<i8>().unwrap(), p.actions[s]);
+        if (c[0], c[1]) == (0, 1) {
+            assert_eq!((f[4], f[5]), ("0", "0"));
+        }
+    }
+}
+
+#[test]
+fn info_reports_grid_parameters_convergence_digest_and_starts() {
+    let (p, _) = cached();
+    let probes = [
+        Probe {
+            name: "I".into(),
+            x: 45.0,
+            y: 5.0,
+            heading_deg: 180.0,
+            rate_deg_s: 0.0,
+        },
+        Probe {
+            name: "far".into(),
+            x: 500.0,
+            y: 0.0,
+            heading_deg: 0.0,
+            rate_deg_s: 0.0,
+        },
+    ];
+    let s = info(p, &probes);
+    assert!(s.contains(&"07".repeat(32)), "{s}");
+    assert!(s.contains("360 (5 x 4 x 6 x 3)"), "{s}");
+    assert!(s.contains(&format!("{} sweeps", p.meta.sweeps)), "{s}");
+    assert!(s.contains("terrain 0.4 m/s towards 0 deg"), "{s}");
+    assert!(s.contains("psi wraps"), "{s}");
+    let c = p.grid().locate(45.0, 5.0, 180.0, 0.0).unwrap();
+    assert!(s.contains(&format!("V = {:.6}, action {:+}", p.value(c), p.action(c))), "{s}");
+    assert!(s.contains("far") && s.contains("outside the grid"), "{s}");
+    // Sanity: the default solver was used.
+    assert_eq!(p.meta.solver.scheme, Scheme::default());
+}
