@@ -1,6 +1,7 @@
 //! leeway: MDP-based guidance for an under-actuated blimp flying low over hills in wind.
 //!
 //! # Layout
+//! - [`cli`]: the library side of the `leeway` subcommands (plan, policy info/export, mdp inspect).
 //! - [`mission`]: mission files, raw TOML → validated [`mission::Mission`].
 //! - [`terrain`]: height maps `Zg(x, y)`: analytic hills and ESRI ASCII rasters.
 //! - [`wind`]: the designated planning wind (paper section IV).
@@ -8,6 +9,7 @@
 //!   value iteration.
 //! - [`policy`]: the policy file (versioned, checksummed), its loader, `info` and CSV export.
 
+pub mod cli;
 pub mod mdp;
 pub mod mission;
 pub mod policy;

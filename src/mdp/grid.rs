@@ -10,6 +10,15 @@ use serde::{Deserialize, Serialize};
 /// Tolerance added before flooring a cell coordinate (spec: `floor((v - lo)/w + 1e-9)`).
 pub const INDEX_EPS: f64 = 1e-9;
 
+/// `u.floor() as i64` without a libm call (on targets without a rounding instruction `floor`
+/// is a function call, and the planner floors twice per sub-step). Exact: truncation, minus one
+/// for negative non-integers; saturates like `as i64` (and NaN gives 0, like `as i64`).
+#[inline]
+pub fn floor_i64(u: f64) -> i64 {
+    let t = u as i64;
+    t - i64::from(u < t as f64)
+}
+
 /// One axis `[lo, hi)` split into `n` equal cells.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Axis {
@@ -48,7 +57,7 @@ impl Axis {
     /// The unbounded cell coordinate of `v`: `floor((v - lo)/w + 1e-9)`; may be negative or
     /// `>= n` for values outside the axis.
     pub fn raw_index(&self, v: f64) -> i64 {
-        ((v - self.lo) / self.width() + INDEX_EPS).floor() as i64
+        floor_i64((v - self.lo) / self.width() + INDEX_EPS)
     }
 
     /// The cell holding `v`, or `None` outside `[lo, hi)` (and for NaN).
@@ -173,6 +182,14 @@ mod tests {
             psi: Axis::new(90.0, 270.0, 20),
             rate: Axis::new(-3.0, 3.0, 7),
         }
+    }
+
+    #[test]
+    fn floor_i64_is_floor() {
+        for u in [0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999999, -2.000001, 1e15 + 0.5, -7.0, 1e300, -1e300] {
+            assert_eq!(floor_i64(u), u.floor() as i64, "{u}");
+        }
+        assert_eq!(floor_i64(f64::NAN), 0);
     }
 
     #[test]

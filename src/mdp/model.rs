@@ -19,8 +19,8 @@
 //! `ε γ / (1 - γ) ≈ 2e-5`); values themselves stay `f64`.
 
 use super::displacement::{advance, Steps, ACTIONS};
-use super::grid::{Cell, Grid};
-use super::problem::{wind_at, Problem};
+use super::grid::{floor_i64, Cell, Grid, INDEX_EPS};
+use super::problem::Problem;
 use super::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
 use super::transition::{axis_rules, axis_targets, split, AxisRule, AxisSplit};
 use crate::mission::{Rewards, Vehicle};
@@ -99,6 +99,9 @@ pub struct Tables {
     pub rewards: Rewards,
     pub wind: Vec<[f64; 2]>,
     uniform_wind: Option<[f64; 2]>,
+    /// Per x-y cell: every cell within reach of one action has the same wind, so the walk
+    /// needs no lookups (same arithmetic, same result).
+    steady: Vec<bool>,
     pub kind: Vec<CellKind>,
     /// `θ` per (x-y cell, ψ cell), radians.
     pub theta: Vec<f64>,
@@ -107,6 +110,42 @@ pub struct Tables {
     pub yaw: Vec<YawMove>,
     steps: [Steps; 3],
     air: Vec<[f64; 2]>,
+    ix: IndexAxis,
+    iy: IndexAxis,
+}
+
+/// [`super::grid::Axis::clamped_index`] computed with a multiplication by `1/w`, falling back
+/// to the exact division `(v - lo)/w` whenever the result is within 1e-6 of a cell boundary:
+/// the two differ by far less than that (1e-12 for any position within reach of the grid),
+/// so the cell is always the spec's `floor((v - lo)/w + 1e-9)`, clamped.
+#[derive(Debug, Clone, Copy)]
+struct IndexAxis {
+    lo: f64,
+    w: f64,
+    inv: f64,
+    last: i64,
+}
+
+impl IndexAxis {
+    fn new(a: &super::grid::Axis) -> Self {
+        IndexAxis {
+            lo: a.lo,
+            w: a.width(),
+            inv: 1.0 / a.width(),
+            last: a.n as i64 - 1,
+        }
+    }
+
+    #[inline]
+    fn clamped(&self, v: f64) -> usize {
+        let u = (v - self.lo) * self.inv + INDEX_EPS;
+        let mut k = floor_i64(u);
+        let frac = u - k as f64;
+        if !(1e-6..=1.0 - 1e-6).contains(&frac) {
+            k = floor_i64((v - self.lo) / self.w + INDEX_EPS);
+        }
+        k.clamp(0, self.last) as usize
+    }
 }
 
 /// The displacement `D`, the climb angle and its limit at the source, and every successor
@@ -199,18 +238,22 @@ impl Tables {
         }
         let first = p.wind[0];
         let uniform_wind = p.wind.iter().all(|f| *f == first).then_some(first);
+        let steady = steady_cells(p);
         Tables {
             grid: g,
             vehicle: p.vehicle,
             rewards: p.rewards,
             wind: p.wind.to_vec(),
             uniform_wind,
+            steady,
             kind,
             theta,
             max_change,
             yaw,
             steps,
             air,
+            ix: IndexAxis::new(&g.x),
+            iy: IndexAxis::new(&g.y),
         }
     }
 
@@ -221,23 +264,48 @@ impl Tables {
     /// `(D_x, D_y)` of action `ACTIONS[ai]` from the centre of `c`: the same arithmetic as
     /// [`super::displacement::displacement`] with the per-cell wind, from precomputed headings.
     pub fn xy_displacement(&self, c: Cell, ai: usize) -> [f64; 2] {
+        self.xy_displacements(c)[ai]
+    }
+
+    /// `(D_x, D_y)` of the three actions (in [`ACTIONS`] order) from the centre of `c`. The
+    /// three walks run interleaved: each sub-step waits on its wind lookup, which waits on the
+    /// previous position, so three independent walks keep the core busy.
+    pub fn xy_displacements(&self, c: Cell) -> [[f64; 2]; 3] {
         let g = &self.grid;
         let (x0, y0) = (g.x.centre(c[0]), g.y.centre(c[1]));
-        let n = self.steps[ai].n;
-        let dt = self.steps[ai].dt;
-        let start = self.yaw_index(c[2], c[3], ai) * n;
-        let air = &self.air[start..start + n];
-        let mut p = [x0, y0];
-        match self.uniform_wind {
-            Some(f) => air.iter().for_each(|a| advance(&mut p, *a, f, dt)),
+        let n = self.steps[0].n;
+        let dt = self.steps[0].dt;
+        let start = self.yaw_index(c[2], c[3], 0) * n;
+        let air = &self.air[start..start + 3 * n];
+        let (a0, rest) = air.split_at(n);
+        let (a1, a2) = rest.split_at(n);
+        let mut p = [[x0, y0]; 3];
+        let xy = g.xy_index(c[0], c[1]);
+        let constant = self.uniform_wind.or(self.steady[xy].then(|| self.wind[xy]));
+        match constant {
+            Some(f) => {
+                for k in 0..n {
+                    advance(&mut p[0], a0[k], f, dt);
+                    advance(&mut p[1], a1[k], f, dt);
+                    advance(&mut p[2], a2[k], f, dt);
+                }
+            }
             None => {
-                for a in air {
-                    let f = wind_at(g, &self.wind, p[0], p[1]);
-                    advance(&mut p, *a, f, dt);
+                for k in 0..n {
+                    let f = p.map(|q| self.wind_fast(q));
+                    advance(&mut p[0], a0[k], f[0], dt);
+                    advance(&mut p[1], a1[k], f[1], dt);
+                    advance(&mut p[2], a2[k], f[2], dt);
                 }
             }
         }
-        [p[0] - x0, p[1] - y0]
+        p.map(|q| [q[0] - x0, q[1] - y0])
+    }
+
+    /// [`super::problem::wind_at`] with a multiplication instead of a division (see [`IndexAxis`]).
+    #[inline]
+    fn wind_fast(&self, q: [f64; 2]) -> [f64; 2] {
+        self.wind[self.ix.clamped(q[0]) * self.grid.y.n + self.iy.clamped(q[1])]
     }
 
     /// Visit every piece of the moved box of `c` (up to 16) with its outcome and weight.
@@ -325,9 +393,20 @@ impl Tables {
     }
 
     /// The compact move of one (state, action).
+    #[cfg(test)]
     fn xy_move(&self, c: Cell, ai: usize) -> XyMove {
+        self.move_from(c, ai, self.xy_displacement(c, ai))
+    }
+
+    /// The compact moves of a state's three actions.
+    fn xy_moves(&self, c: Cell) -> [XyMove; 3] {
+        let d = self.xy_displacements(c);
+        std::array::from_fn(|ai| self.move_from(c, ai, d[ai]))
+    }
+
+    /// The compact move of one (state, action) with x-y displacement `[dx, dy]`.
+    fn move_from(&self, c: Cell, ai: usize, [dx, dy]: [f64; 2]) -> XyMove {
         let g = &self.grid;
-        let [dx, dy] = self.xy_displacement(c, ai);
         let (sx, sy) = (split(dx, g.x.width()), split(dy, g.y.width()));
         let mut reward = 0.0;
         self.for_each_piece(c, ai, sx, sy, |o, w| reward += w * o.reward(&self.rewards));
@@ -341,6 +420,28 @@ impl Tables {
             reward: reward as f32,
         }
     }
+}
+
+/// Per x-y cell: whether every cell a walk from its centre can look up (a box of the
+/// largest possible displacement `T (|v_x0| + max |fx| + |fy|)`, plus one cell for rounding)
+/// has exactly the centre cell's wind.
+fn steady_cells(p: &Problem) -> Vec<bool> {
+    let g = &p.grid;
+    let fmax = p.wind.iter().map(|f| f[0].abs() + f[1].abs()).fold(0.0, f64::max);
+    let reach = p.vehicle.period_s * (p.vehicle.v_x0.abs() + fmax);
+    let span = |a: &super::grid::Axis, i: usize| {
+        let c = a.centre(i);
+        let lo = (a.raw_index(c - reach) - 1).clamp(0, a.n as i64 - 1) as usize;
+        let hi = (a.raw_index(c + reach) + 1).clamp(0, a.n as i64 - 1) as usize;
+        lo..=hi
+    };
+    let mut steady = vec![false; g.xy_len()];
+    steady.par_iter_mut().enumerate().for_each(|(xy, out)| {
+        let (ix, iy) = (xy / g.y.n, xy % g.y.n);
+        let f = p.wind[xy];
+        *out = span(&g.x, ix).all(|jx| span(&g.y, iy).all(|jy| p.wind[g.xy_index(jx, jy)] == f));
+    });
+    steady
 }
 
 /// Lower target cell and upper fraction of one bounded axis, normalised so that both pieces
@@ -383,10 +484,10 @@ impl Model {
         let row = g.y.n * g.psi.n * g.rate.n * 3;
         let mut moves = vec![XyMove::default(); g.len() * 3];
         moves.par_chunks_mut(row).enumerate().for_each(|(ix, chunk)| {
-            for (k, m) in chunk.iter_mut().enumerate() {
-                let [_, iy, ipsi, irate] = g.cell(ix * row / 3 + k / 3);
+            for (k, m) in chunk.chunks_exact_mut(3).enumerate() {
+                let [_, iy, ipsi, irate] = g.cell(ix * row / 3 + k);
                 if tables.kind[g.xy_index(ix, iy)] == CellKind::Free {
-                    *m = tables.xy_move([ix, iy, ipsi, irate], k % 3);
+                    m.copy_from_slice(&tables.xy_moves([ix, iy, ipsi, irate]));
                 }
             }
         });
@@ -436,6 +537,7 @@ impl Model {
             + t.yaw.len() * std::mem::size_of::<YawMove>()
             + t.wind.len() * 16
             + t.kind.len()
+            + t.steady.len()
     }
 }
 
@@ -471,6 +573,23 @@ mod tests {
             period_s: 20.0,
             v_x0: 1.0,
             cruise_agl: 5.0,
+        }
+    }
+
+    #[test]
+    fn fast_cell_lookup_is_the_spec_index_even_on_boundaries() {
+        for a in [Axis::new(-100.0, 100.0, 20), Axis::new(-1000.0, 1000.0, 200), Axis::new(0.3, 7.1, 17)] {
+            let f = IndexAxis::new(&a);
+            for i in 0..=a.n + 1 {
+                let b = a.lo + i as f64 * a.width();
+                for v in [b, b - 1e-7, b + 1e-7, b - 1e-12, b + 1e-12, b.next_up(), b.next_down()] {
+                    assert_eq!(f.clamped(v), a.clamped_index(v), "{a:?} {v}");
+                }
+            }
+            for k in 0..10_000 {
+                let v = a.lo - 50.0 + (a.span() + 100.0) * (k as f64 / 9999.0);
+                assert_eq!(f.clamped(v), a.clamped_index(v), "{a:?} {v}");
+            }
         }
     }
 

@@ -96,28 +96,23 @@ pub struct ValueIteration<'m> {
 }
 
 /// `Σ P (R + γ V)` of one (state, action) with folded rewards: the x-y pieces from `m`, the
-/// ψ-ψ̇ pieces from `y`, values read through `read` at padded indices.
+/// ψ-ψ̇ pieces from `y`; `lo_row` and `hi_row` are the padded value rows of x cells `bx` and
+/// `bx + 1`, `block` the states per x-y cell.
 #[inline(always)]
-pub fn backup(
-    m: &XyMove,
-    y: &YawMove,
-    gamma: f64,
-    padded_ny: usize,
-    block: usize,
-    read: impl Fn(usize) -> f64,
-) -> f64 {
-    let base = ((m.bx as i64 + 1) as usize * padded_ny + (m.by as i64 + 1) as usize) * block;
-    let (o, w) = (&y.offsets, &y.weights);
-    let inner = |b: usize| {
-        w[0] * read(b + o[0] as usize)
-            + w[1] * read(b + o[1] as usize)
-            + w[2] * read(b + o[2] as usize)
-            + w[3] * read(b + o[3] as usize)
+pub fn backup(m: &XyMove, y: &YawMove, gamma: f64, block: usize, lo_row: &[f64], hi_row: &[f64]) -> f64 {
+    let col = (m.by as i64 + 1) as usize * block;
+    let o = y.offsets.map(|o| o as usize);
+    let w = &y.weights;
+    let inner = |r: &[f64]| {
+        let r = &r[col..col + 2 * block];
+        let a = w[0] * r[o[0]] + w[1] * r[o[1]] + w[2] * r[o[2]] + w[3] * r[o[3]];
+        let b = w[0] * r[o[0] + block] + w[1] * r[o[1] + block] + w[2] * r[o[2] + block] + w[3] * r[o[3] + block];
+        (a, b)
     };
     let (fx, fy) = (f64::from(m.fx), f64::from(m.fy));
-    let row = padded_ny * block;
-    let e = (1.0 - fx) * ((1.0 - fy) * inner(base) + fy * inner(base + block))
-        + fx * ((1.0 - fy) * inner(base + row) + fy * inner(base + row + block));
+    let (l0, l1) = inner(lo_row);
+    let (h0, h1) = inner(hi_row);
+    let e = (1.0 - fx) * ((1.0 - fy) * l0 + fy * l1) + fx * ((1.0 - fy) * h0 + fy * h1);
     f64::from(m.reward) + gamma * e
 }
 
@@ -169,9 +164,8 @@ impl<'m> ValueIteration<'m> {
             .map(|(b, (cur, acts))| {
                 let first_row = b * rows_per_block;
                 let nrows = cur.len() / prow;
-                // Padded index range of this block.
-                let lo = (first_row + 1) * prow;
-                let hi = lo + cur.len();
+                // Padded rows of this block.
+                let own = first_row + 1..first_row + 1 + nrows;
                 let mut res = 0.0_f64;
                 for r in 0..nrows {
                     let r = if reverse { nrows - 1 - r } else { r };
@@ -181,29 +175,32 @@ impl<'m> ValueIteration<'m> {
                         if model.tables.kind[g.xy_index(ix, iy)] != CellKind::Free {
                             continue;
                         }
+                        let cell0 = (ix * ny + iy) * block;
+                        let out0 = (r * (ny + 2) + iy + 1) * block;
+                        let old0 = out0 + (first_row + 1) * prow;
                         for k in 0..block {
                             let k = if reverse { block - 1 - k } else { k };
-                            let s = (ix * ny + iy) * block + k;
-                            let (ipsi, irate) = (k / g.rate.n, k % g.rate.n);
-                            let pi = model.padded_index(ix as i64, iy as i64, ipsi, irate);
-                            let q: [f64; 3] = std::array::from_fn(|ai| {
-                                let m = &model.moves[s * 3 + ai];
-                                let y = &model.tables.yaw[k * 3 + ai];
-                                if in_place {
-                                    backup(m, y, gamma, ny + 2, block, |i| {
-                                        if (lo..hi).contains(&i) {
-                                            cur[i - lo]
-                                        } else {
-                                            prev[i]
-                                        }
-                                    })
-                                } else {
-                                    backup(m, y, gamma, ny + 2, block, |i| prev[i])
-                                }
-                            });
+                            let s = cell0 + k;
+                            let q: [f64; 3] = {
+                                let cur_ro: &[f64] = cur;
+                                let row = |pr: usize| -> &[f64] {
+                                    if in_place && own.contains(&pr) {
+                                        let at = (pr - own.start) * prow;
+                                        &cur_ro[at..at + prow]
+                                    } else {
+                                        &prev[pr * prow..(pr + 1) * prow]
+                                    }
+                                };
+                                std::array::from_fn(|ai| {
+                                    let m = &model.moves[s * 3 + ai];
+                                    let y = &model.tables.yaw[k * 3 + ai];
+                                    let pr = (m.bx as i64 + 1) as usize;
+                                    backup(m, y, gamma, block, row(pr), row(pr + 1))
+                                })
+                            };
                             let (v, a) = choose(q);
-                            res = res.max((v - prev[pi]).abs());
-                            cur[pi - lo] = v;
+                            res = res.max((v - prev[old0 + k]).abs());
+                            cur[out0 + k] = v;
                             acts[s - first_row * arow] = a;
                         }
                     }

@@ -6,7 +6,7 @@
 //! 4-D successor's probability is the product of its four 1-D fractions (at most 16
 //! successors). What happens to mass beyond an axis depends on the axis ([`AxisRule`]).
 
-use super::grid::{Cell, Grid, INDEX_EPS};
+use super::grid::{floor_i64, Cell, Grid, INDEX_EPS};
 
 /// How a moved 1-D interval overlaps the cells: offset `k` cells with fraction `1 - f`, and
 /// offset `k + 1` with fraction `f`.
@@ -23,10 +23,10 @@ pub struct AxisSplit {
 /// cell whatever the floating-point path (no successor with probability 1e-16).
 pub fn split(d: f64, w: f64) -> AxisSplit {
     let u = d / w;
-    let k = (u + INDEX_EPS).floor();
-    let f = u - k;
+    let k = floor_i64(u + INDEX_EPS);
+    let f = u - k as f64;
     AxisSplit {
-        k: k as i64,
+        k,
         f: if f < INDEX_EPS { 0.0 } else { f },
     }
 }

@@ -307,4 +307,4 @@ pub fn export_csv_file(p: &Policy, path: &Path) -> Result<(), PolicyError> {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -1,0 +1,45 @@
+//! Planner speed: the paper MDP (56 000 states, 3 actions) built and solved, target < 20 ms
+//! on the 2-core build machine. Run with `cargo bench --bench planner`. The 10-million-state
+//! case is measured by `examples/plan_big.rs` (too slow for criterion's repetitions).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use leeway::mdp::solve::{solve, Scheme, SolverSettings};
+use leeway::mdp::{Model, Problem};
+use leeway::mission::Rewards;
+use std::hint::black_box;
+
+mod scenarios;
+
+fn planner(c: &mut Criterion) {
+    for (name, terrain_like) in [("uniform", false), ("lee", true)] {
+        let sc = scenarios::paper(terrain_like);
+        let p = Problem::new(
+            sc.grid,
+            sc.vehicle,
+            Rewards::default(),
+            &sc.terrain,
+            &sc.wind,
+            sc.goal,
+            &sc.blocked,
+        )
+        .unwrap();
+        let settings = SolverSettings::new(1e-6);
+        let model = Model::build(&p);
+        let mut g = c.benchmark_group(format!("paper_{name}"));
+        g.sample_size(30);
+        g.bench_function("build", |b| b.iter(|| black_box(Model::build(&p))));
+        g.bench_function("solve_gauss_seidel", |b| b.iter(|| black_box(solve(&model, settings))));
+        let jacobi = SolverSettings {
+            scheme: Scheme::Jacobi,
+            ..settings
+        };
+        g.bench_function("solve_jacobi", |b| b.iter(|| black_box(solve(&model, jacobi))));
+        g.bench_function("build_and_solve", |b| {
+            b.iter(|| black_box(solve(&Model::build(&p), settings)))
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(benches, planner);
+criterion_main!(benches);

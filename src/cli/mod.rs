@@ -1,0 +1,9 @@
+//! The library side of the `leeway` subcommands: each takes plain, already-loaded data and
+//! returns a typed result, so `main.rs` only parses arguments, loads files and prints.
+//! - [`plan`]: `leeway plan`: build, solve (with progress), write the policy.
+//! - [`policy`]: `leeway policy info` and `leeway policy export --csv`.
+//! - [`inspect`]: `leeway mdp inspect`: one (state, action) in full.
+
+pub mod inspect;
+pub mod plan;
+pub mod policy;

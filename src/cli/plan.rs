@@ -1,0 +1,191 @@
+//! `leeway plan MISSION [--wind RULE] -o POLICY`: build the MDP, solve it by value iteration
+//! and write the policy file atomically. A progress bar shows the sweep and the residual when
+//! stderr is a terminal; otherwise each sweep is a `tracing` event (info every 10th sweep and
+//! the last, debug for the others).
+
+use crate::mdp::solve::{SolverSettings, Termination, ValueIteration};
+use crate::mdp::{Model, Problem};
+use crate::policy::{self, Policy, PolicyError};
+use crate::wind::WindRule;
+use std::io::IsTerminal;
+use std::path::Path;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// Why planning failed.
+#[derive(Debug, Error)]
+pub enum PlanError {
+    #[error("value iteration did not converge in {sweeps} sweeps (residual {residual:.3e}, epsilon {epsilon:e})")]
+    NotConverged { sweeps: u32, residual: f64, epsilon: f64 },
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
+}
+
+/// How `plan` reports progress.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress {
+    /// A progress bar on a terminal, tracing events otherwise.
+    Auto,
+    /// Tracing events only.
+    Log,
+}
+
+/// What planning took and produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanReport {
+    pub states: usize,
+    /// Tables: per-cell climb angles and limits, yaw moves, sub-step headings.
+    pub tables: Duration,
+    /// Displacements, transitions and expected rewards of every (state, action).
+    pub moves: Duration,
+    pub sweeps: u32,
+    pub sweep_time: Duration,
+    pub residual: f64,
+    pub write: Duration,
+    pub model_bytes: usize,
+}
+
+impl std::fmt::Display for PlanReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} states: tables {:.1} ms, displacements+transitions+rewards {:.1} ms, {} sweeps in {:.1} ms ({:.2} ms/sweep), residual {:.3e}, write {:.1} ms, model {:.1} MB",
+            self.states,
+            ms(self.tables),
+            ms(self.moves),
+            self.sweeps,
+            ms(self.sweep_time),
+            ms(self.sweep_time) / f64::from(self.sweeps.max(1)),
+            self.residual,
+            ms(self.write),
+            self.model_bytes as f64 / 1e6
+        )
+    }
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+/// Build, solve and write. The model is dropped before the file is encoded, to keep the peak
+/// memory at the model plus the values.
+pub fn run(
+    problem: &Problem,
+    mission_digest: [u8; 32],
+    wind_rule: Option<WindRule>,
+    settings: SolverSettings,
+    output: &Path,
+    progress: Progress,
+) -> Result<(Policy, PlanReport), PlanError> {
+    let model = Model::build(problem);
+    tracing::info!(
+        states = problem.grid.len(),
+        tables_ms = ms(model.timings.tables),
+        moves_ms = ms(model.timings.moves),
+        "model built"
+    );
+    let model_bytes = model.heap_bytes();
+    let bar = (progress == Progress::Auto && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} value iteration: {msg} [{elapsed}]")
+                .expect("static template"),
+        );
+        b
+    });
+    let solution = ValueIteration::init(&model, settings).run(|sweep, residual| match &bar {
+        Some(b) => {
+            b.set_message(format!("sweep {sweep}, residual {residual:.3e} (stop below {:e})", settings.epsilon));
+            b.tick();
+        }
+        None if sweep % 10 == 0 => tracing::info!(sweep, residual, "sweep"),
+        None => tracing::debug!(sweep, residual, "sweep"),
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    tracing::info!(sweeps = solution.sweeps, residual = solution.residual, "value iteration done");
+    if solution.termination == Termination::MaxSweeps {
+        return Err(PlanError::NotConverged {
+            sweeps: solution.sweeps,
+            residual: solution.residual,
+            epsilon: settings.epsilon,
+        });
+    }
+    let timings = model.timings;
+    drop(model);
+    let mut report = PlanReport {
+        states: problem.grid.len(),
+        tables: timings.tables,
+        moves: timings.moves,
+        sweeps: solution.sweeps,
+        sweep_time: solution.sweep_time,
+        residual: solution.residual,
+        write: Duration::ZERO,
+        model_bytes,
+    };
+    let t = Instant::now();
+    let policy = Policy::new(problem, mission_digest, wind_rule, settings, solution);
+    policy::write_atomic(output, &policy)?;
+    report.write = t.elapsed();
+    Ok((policy, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mdp::grid::{Axis, Grid};
+    use crate::mission::{Rewards, Vehicle};
+    use crate::terrain::AnalyticTerrain;
+
+    #[test]
+    fn plan_writes_a_loadable_policy_and_reports_timings() {
+        let grid = Grid {
+            x: Axis::new(-50.0, 50.0, 5),
+            y: Axis::new(-50.0, 50.0, 5),
+            psi: Axis::new(0.0, 360.0, 8),
+            rate: Axis::new(-3.0, 3.0, 3),
+        };
+        let vehicle = Vehicle {
+            alpha_deg_s2: 0.05,
+            a_h: 0.02,
+            period_s: 20.0,
+            v_x0: 1.0,
+            cruise_agl: 5.0,
+        };
+        let t = AnalyticTerrain {
+            base: 0.0,
+            slope_x: 0.03,
+            slope_y: 0.0,
+            x0: -50.0,
+            y0: 0.0,
+            hills: vec![],
+        };
+        let wind = vec![[0.2, 0.0]; 25];
+        let blocked = vec![false; 25];
+        let p = Problem::new(grid, vehicle, Rewards::default(), &t, &wind, (0, 2), &blocked).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("plan.policy");
+        let settings = SolverSettings::new(1e-6);
+        let rule = Some(WindRule::Uniform {
+            speed: 0.2,
+            towards_deg: 0.0,
+        });
+        let (policy, report) = run(&p, [1; 32], rule, settings, &out, Progress::Log).unwrap();
+        let loaded = policy::load(&out, Some(&[1; 32])).unwrap();
+        assert_eq!(loaded, policy);
+        assert_eq!(loaded.meta.wind_rule, rule);
+        assert_eq!(report.sweeps, loaded.meta.sweeps);
+        assert!(report.residual < 1e-6 && report.states == 600);
+        assert!(report.to_string().contains("600 states"));
+        // A sweep limit that cannot be met is an error, and nothing is written.
+        let tight = SolverSettings {
+            max_sweeps: 2,
+            ..settings
+        };
+        let out2 = dir.path().join("never.policy");
+        let e = run(&p, [1; 32], rule, tight, &out2, Progress::Log).unwrap_err();
+        assert!(matches!(e, PlanError::NotConverged { sweeps: 2, .. }), "{e}");
+        assert!(!out2.exists());
+    }
+}
