@@ -28,12 +28,16 @@ fn planner(c: &mut Criterion) {
         let mut g = c.benchmark_group(format!("paper_{name}"));
         g.sample_size(30);
         g.bench_function("build", |b| b.iter(|| black_box(Model::build(&p))));
-        g.bench_function("solve_gauss_seidel", |b| b.iter(|| black_box(solve(&model, settings))));
+        g.bench_function("solve_gauss_seidel", |b| {
+            b.iter(|| black_box(solve(&model, settings)))
+        });
         let jacobi = SolverSettings {
             scheme: Scheme::Jacobi,
             ..settings
         };
-        g.bench_function("solve_jacobi", |b| b.iter(|| black_box(solve(&model, jacobi))));
+        g.bench_function("solve_jacobi", |b| {
+            b.iter(|| black_box(solve(&model, jacobi)))
+        });
         g.bench_function("build_and_solve", |b| {
             b.iter(|| black_box(solve(&Model::build(&p), settings)))
         });

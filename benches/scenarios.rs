@@ -76,7 +76,10 @@ pub fn paper(terrain_like: bool) -> Scenario {
     } else {
         vec![[0.4, 0.0]; grid.xy_len()]
     };
-    let goal = (grid.x.index_of(-95.0).unwrap(), grid.y.index_of(-5.0).unwrap());
+    let goal = (
+        grid.x.index_of(-95.0).unwrap(),
+        grid.y.index_of(-5.0).unwrap(),
+    );
     Scenario {
         blocked: vec![false; grid.xy_len()],
         grid,
@@ -111,7 +114,10 @@ pub fn big() -> Scenario {
         ],
     };
     let wind = lee_wind(&grid, &terrain.hills, 0.4);
-    let goal = (grid.x.index_of(-950.0).unwrap(), grid.y.index_of(-50.0).unwrap());
+    let goal = (
+        grid.x.index_of(-950.0).unwrap(),
+        grid.y.index_of(-50.0).unwrap(),
+    );
     Scenario {
         blocked: vec![false; grid.xy_len()],
         grid,

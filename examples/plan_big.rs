@@ -52,7 +52,10 @@ fn main() {
         drop(run);
     }
     if repeat > 1 {
-        println!("fastest of {repeat}: {:.1} ms", best.unwrap().as_secs_f64() * 1e3);
+        println!(
+            "fastest of {repeat}: {:.1} ms",
+            best.unwrap().as_secs_f64() * 1e3
+        );
     }
 }
 

@@ -191,17 +191,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             print!("{}", cli::policy::info(&policy, &probes)?);
         }
         Command::Policy {
-            command: PolicyCommand::Export { policy, csv: _, output },
+            command:
+                PolicyCommand::Export {
+                    policy,
+                    csv: _,
+                    output,
+                },
         } => {
             cli::policy::export_csv(&policy, output.as_deref(), &mut std::io::stdout().lock())?;
         }
         Command::Mdp {
-            command: MdpCommand::Inspect {
-                mission,
-                state,
-                action,
-                wind,
-            },
+            command:
+                MdpCommand::Inspect {
+                    mission,
+                    state,
+                    action,
+                    wind,
+                },
         } => {
             let parts = load_mission(&mission, wind.as_deref())?;
             let problem = parts.problem()?;

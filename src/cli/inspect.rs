@@ -11,7 +11,9 @@ use thiserror::Error;
 /// A bad `--state` or `--action`.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum InspectError {
-    #[error("bad state {text:?}: {reason} (expected ix,iy,ipsi,irate cell indices, e.g. 19,10,10,3)")]
+    #[error(
+        "bad state {text:?}: {reason} (expected ix,iy,ipsi,irate cell indices, e.g. 19,10,10,3)"
+    )]
     State { text: String, reason: String },
     #[error("bad action {0:?}: expected -1, 0 or +1")]
     Action(String),
@@ -140,7 +142,10 @@ mod tests {
         let e = parse_state("19,10,20,3", &g).unwrap_err();
         assert!(e.to_string().contains("ipsi = 20 is outside 0..20"), "{e}");
         let e = parse_state("19,10,x,3", &g).unwrap_err();
-        assert!(e.to_string().contains("ipsi \"x\" is not a cell index"), "{e}");
+        assert!(
+            e.to_string().contains("ipsi \"x\" is not a cell index"),
+            "{e}"
+        );
         assert!(parse_state("1,2,3", &g).is_err());
         assert_eq!(parse_action("+1"), Ok(1));
         assert_eq!(parse_action("-1"), Ok(-1));

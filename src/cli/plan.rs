@@ -16,7 +16,11 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum PlanError {
     #[error("value iteration did not converge in {sweeps} sweeps (residual {residual:.3e}, epsilon {epsilon:e})")]
-    NotConverged { sweeps: u32, residual: f64, epsilon: f64 },
+    NotConverged {
+        sweeps: u32,
+        residual: f64,
+        epsilon: f64,
+    },
     #[error(transparent)]
     Policy(#[from] PolicyError),
 }
@@ -95,7 +99,10 @@ pub fn run(
     });
     let solution = ValueIteration::init(&model, settings).run(|sweep, residual| match &bar {
         Some(b) => {
-            b.set_message(format!("sweep {sweep}, residual {residual:.3e} (stop below {:e})", settings.epsilon));
+            b.set_message(format!(
+                "sweep {sweep}, residual {residual:.3e} (stop below {:e})",
+                settings.epsilon
+            ));
             b.tick();
         }
         None if sweep % 10 == 0 => tracing::info!(sweep, residual, "sweep"),
@@ -104,7 +111,11 @@ pub fn run(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    tracing::info!(sweeps = solution.sweeps, residual = solution.residual, "value iteration done");
+    tracing::info!(
+        sweeps = solution.sweeps,
+        residual = solution.residual,
+        "value iteration done"
+    );
     if solution.termination == Termination::MaxSweeps {
         return Err(PlanError::NotConverged {
             sweeps: solution.sweeps,
@@ -163,7 +174,16 @@ mod tests {
         };
         let wind = vec![[0.2, 0.0]; 25];
         let blocked = vec![false; 25];
-        let p = Problem::new(grid, vehicle, Rewards::default(), &t, &wind, (0, 2), &blocked).unwrap();
+        let p = Problem::new(
+            grid,
+            vehicle,
+            Rewards::default(),
+            &t,
+            &wind,
+            (0, 2),
+            &blocked,
+        )
+        .unwrap();
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("plan.policy");
         let settings = SolverSettings::new(1e-6);
@@ -185,7 +205,10 @@ mod tests {
         };
         let out2 = dir.path().join("never.policy");
         let e = run(&p, [1; 32], rule, tight, &out2, Progress::Log).unwrap_err();
-        assert!(matches!(e, PlanError::NotConverged { sweeps: 2, .. }), "{e}");
+        assert!(
+            matches!(e, PlanError::NotConverged { sweeps: 2, .. }),
+            "{e}"
+        );
         assert!(!out2.exists());
     }
 }

@@ -49,7 +49,11 @@ pub fn info(path: &Path, probes: &[Probe]) -> Result<String, PolicyError> {
 }
 
 /// Export a policy file as CSV to `output` (atomically) or to `stdout`.
-pub fn export_csv(path: &Path, output: Option<&Path>, stdout: &mut dyn Write) -> Result<(), PolicyError> {
+pub fn export_csv(
+    path: &Path,
+    output: Option<&Path>,
+    stdout: &mut dyn Write,
+) -> Result<(), PolicyError> {
     let p = policy::load(path, None)?;
     match output {
         Some(o) => policy::export_csv_file(&p, o),
@@ -68,12 +72,18 @@ mod tests {
     #[test]
     fn probes_parse_and_errors_name_the_number() {
         let p = parse_probe("95, 5,180").unwrap();
-        assert_eq!((p.x, p.y, p.heading_deg, p.rate_deg_s), (95.0, 5.0, 180.0, 0.0));
+        assert_eq!(
+            (p.x, p.y, p.heading_deg, p.rate_deg_s),
+            (95.0, 5.0, 180.0, 0.0)
+        );
         assert_eq!(parse_probe("1,2,3,-1.5").unwrap().rate_deg_s, -1.5);
         let e = parse_probe("1,2").unwrap_err();
         assert!(e.to_string().contains("found 2 numbers"), "{e}");
         let e = parse_probe("1,north,3").unwrap_err();
-        assert!(e.to_string().contains("y \"north\" is not a finite number"), "{e}");
+        assert!(
+            e.to_string().contains("y \"north\" is not a finite number"),
+            "{e}"
+        );
         assert!(parse_probe("1,2,inf").is_err());
     }
 

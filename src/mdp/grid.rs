@@ -16,7 +16,7 @@ pub const INDEX_EPS: f64 = 1e-9;
 #[inline]
 pub fn floor_i64(u: f64) -> i64 {
     let t = u as i64;
-    t - i64::from(u < t as f64)
+    t.saturating_sub(i64::from(u < t as f64))
 }
 
 /// One axis `[lo, hi)` split into `n` equal cells.
@@ -186,7 +186,20 @@ mod tests {
 
     #[test]
     fn floor_i64_is_floor() {
-        for u in [0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999999, -2.000001, 1e15 + 0.5, -7.0, 1e300, -1e300] {
+        for u in [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999999,
+            -2.000001,
+            1e15 + 0.5,
+            -7.0,
+            1e300,
+            -1e300,
+        ] {
             assert_eq!(floor_i64(u), u.floor() as i64, "{u}");
         }
         assert_eq!(floor_i64(f64::NAN), 0);

@@ -43,7 +43,10 @@ pub enum CellKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
     /// An in-grid, non-terminal cell; `steep` when the climb-angle change exceeds the limit.
-    Cell { cell: Cell, steep: bool },
+    Cell {
+        cell: Cell,
+        steep: bool,
+    },
     Goal(Cell),
     Obstacle(Cell),
     Out,
@@ -427,7 +430,11 @@ impl Tables {
 /// has exactly the centre cell's wind.
 fn steady_cells(p: &Problem) -> Vec<bool> {
     let g = &p.grid;
-    let fmax = p.wind.iter().map(|f| f[0].abs() + f[1].abs()).fold(0.0, f64::max);
+    let fmax = p
+        .wind
+        .iter()
+        .map(|f| f[0].abs() + f[1].abs())
+        .fold(0.0, f64::max);
     let reach = p.vehicle.period_s * (p.vehicle.v_x0.abs() + fmax);
     let span = |a: &super::grid::Axis, i: usize| {
         let c = a.centre(i);
@@ -471,6 +478,9 @@ pub struct Model {
     pub tables: Tables,
     /// Per (state, action): index `s * 3 + action_index(a)`.
     pub moves: Vec<XyMove>,
+    /// The largest distance in x rows between a state and a row its backup reads (0 when no
+    /// move leaves its own row). Gauss-Seidel blocks are at least this tall.
+    pub reach_rows: usize,
     pub timings: BuildTimings,
 }
 
@@ -483,16 +493,43 @@ impl Model {
         let g = tables.grid;
         let row = g.y.n * g.psi.n * g.rate.n * 3;
         let mut moves = vec![XyMove::default(); g.len() * 3];
-        moves.par_chunks_mut(row).enumerate().for_each(|(ix, chunk)| {
-            for (k, m) in chunk.chunks_exact_mut(3).enumerate() {
-                let [_, iy, ipsi, irate] = g.cell(ix * row / 3 + k);
-                if tables.kind[g.xy_index(ix, iy)] == CellKind::Free {
-                    m.copy_from_slice(&tables.xy_moves([ix, iy, ipsi, irate]));
+        moves
+            .par_chunks_mut(row)
+            .enumerate()
+            .for_each(|(ix, chunk)| {
+                for (k, m) in chunk.chunks_exact_mut(3).enumerate() {
+                    let [_, iy, ipsi, irate] = g.cell(ix * row / 3 + k);
+                    if tables.kind[g.xy_index(ix, iy)] == CellKind::Free {
+                        m.copy_from_slice(&tables.xy_moves([ix, iy, ipsi, irate]));
+                    } else {
+                        // Absorbing: never backed up; point at itself so it adds no reach.
+                        m.fill(XyMove {
+                            bx: ix as i16,
+                            by: iy as i16,
+                            ..XyMove::default()
+                        });
+                    }
                 }
-            }
-        });
+            });
         let t2 = Instant::now();
+        let nx = g.x.n as i64;
+        let reach_rows = moves
+            .par_chunks(row)
+            .enumerate()
+            .map(|(ix, chunk)| {
+                let ix = ix as i64;
+                chunk
+                    .iter()
+                    .flat_map(|m| [m.bx as i64, m.bx as i64 + 1])
+                    .filter(|r| (0..nx).contains(r))
+                    .map(|r| (r - ix).unsigned_abs() as usize)
+                    .max()
+                    .unwrap_or(0)
+            })
+            .max()
+            .unwrap_or(0);
         Model {
+            reach_rows,
             tables,
             moves,
             timings: BuildTimings {
@@ -578,11 +615,23 @@ mod tests {
 
     #[test]
     fn fast_cell_lookup_is_the_spec_index_even_on_boundaries() {
-        for a in [Axis::new(-100.0, 100.0, 20), Axis::new(-1000.0, 1000.0, 200), Axis::new(0.3, 7.1, 17)] {
+        for a in [
+            Axis::new(-100.0, 100.0, 20),
+            Axis::new(-1000.0, 1000.0, 200),
+            Axis::new(0.3, 7.1, 17),
+        ] {
             let f = IndexAxis::new(&a);
             for i in 0..=a.n + 1 {
                 let b = a.lo + i as f64 * a.width();
-                for v in [b, b - 1e-7, b + 1e-7, b - 1e-12, b + 1e-12, b.next_up(), b.next_down()] {
+                for v in [
+                    b,
+                    b - 1e-7,
+                    b + 1e-7,
+                    b - 1e-12,
+                    b + 1e-12,
+                    b.next_up(),
+                    b.next_down(),
+                ] {
                     assert_eq!(f.clamped(v), a.clamped_index(v), "{a:?} {v}");
                 }
             }
@@ -604,13 +653,27 @@ mod tests {
         let wind: Vec<[f64; 2]> = (0..100).map(|i| [0.04 * (i % 7) as f64, -0.1]).collect();
         let blocked = vec![false; 100];
         let t = hilly();
-        let p = Problem::new(grid, vehicle(), Rewards::default(), &t, &wind, (0, 0), &blocked)
-            .unwrap();
+        let p = Problem::new(
+            grid,
+            vehicle(),
+            Rewards::default(),
+            &t,
+            &wind,
+            (0, 0),
+            &blocked,
+        )
+        .unwrap();
         let tables = Tables::new(&p);
         for s in (0..grid.len()).step_by(7) {
             let c = grid.cell(s);
             for (ai, a) in ACTIONS.iter().enumerate() {
-                let d = displacement(&p.vehicle, &grid.rate, &|x, y| p.wind_at(x, y), grid.centre(c), *a);
+                let d = displacement(
+                    &p.vehicle,
+                    &grid.rate,
+                    &|x, y| p.wind_at(x, y),
+                    grid.centre(c),
+                    *a,
+                );
                 let an = tables.analyse(c, *a).unwrap();
                 assert_eq!(an.d, d);
                 assert_eq!(tables.xy_displacement(c, ai), [d[0], d[1]]);
@@ -630,8 +693,16 @@ mod tests {
         let mut blocked = vec![false; 400];
         blocked[grid.xy_index(17, 10)] = true;
         let t = hilly();
-        let p = Problem::new(grid, vehicle(), Rewards::default(), &t, &wind, (0, 9), &blocked)
-            .unwrap();
+        let p = Problem::new(
+            grid,
+            vehicle(),
+            Rewards::default(),
+            &t,
+            &wind,
+            (0, 9),
+            &blocked,
+        )
+        .unwrap();
         let tables = Tables::new(&p);
         let c = [19, 10, 10, 3];
         let an = tables.analyse(c, 0).unwrap();
@@ -649,7 +720,10 @@ mod tests {
         }
         // Heading 184.5° at 1 m/s against 0.4 m/s: D_x = 20 cos(184.5°) + 8 ≈ -11.94, so
         // some mass lands in the obstacle cell (17, 10).
-        assert!(an.outcomes.iter().any(|o| matches!(o.0, Outcome::Obstacle([17, 10, ..]))));
+        assert!(an
+            .outcomes
+            .iter()
+            .any(|o| matches!(o.0, Outcome::Obstacle([17, 10, ..]))));
         let expected: f64 = an.outcomes.iter().map(|(_, w, r)| w * r).sum();
         let m = tables.xy_move(c, 0);
         assert!((m.reward as f64 - expected).abs() < 1e-6);

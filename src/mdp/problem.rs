@@ -43,7 +43,9 @@ pub enum ProblemError {
         nx: usize,
         ny: usize,
     },
-    #[error("grid axis {axis}: expected finite lo < hi and n > 0, found lo = {lo}, hi = {hi}, n = {n}")]
+    #[error(
+        "grid axis {axis}: expected finite lo < hi and n > 0, found lo = {lo}, hi = {hi}, n = {n}"
+    )]
     BadAxis {
         axis: &'static str,
         lo: f64,
@@ -75,7 +77,12 @@ impl<'a> Problem<'a> {
         goal_xy: (usize, usize),
         blocked_xy: &'a [bool],
     ) -> Result<Self, ProblemError> {
-        for (axis, a) in [("x", grid.x), ("y", grid.y), ("psi", grid.psi), ("rate", grid.rate)] {
+        for (axis, a) in [
+            ("x", grid.x),
+            ("y", grid.y),
+            ("psi", grid.psi),
+            ("rate", grid.rate),
+        ] {
             if !(a.lo.is_finite() && a.hi.is_finite() && a.lo < a.hi && a.n > 0) {
                 return Err(ProblemError::BadAxis {
                     axis,
@@ -113,7 +120,10 @@ impl<'a> Problem<'a> {
                 found: blocked_xy.len(),
             });
         }
-        if let Some(i) = wind.iter().position(|f| !(f[0].is_finite() && f[1].is_finite())) {
+        if let Some(i) = wind
+            .iter()
+            .position(|f| !(f[0].is_finite() && f[1].is_finite()))
+        {
             return Err(ProblemError::NonFiniteWind {
                 ix: i / grid.y.n,
                 iy: i % grid.y.n,
@@ -128,12 +138,37 @@ impl<'a> Problem<'a> {
             });
         }
         let checks: [(&'static str, f64, &'static str, bool); 10] = [
-            ("vehicle.period_s", vehicle.period_s, "finite and > 0", vehicle.period_s > 0.0),
+            (
+                "vehicle.period_s",
+                vehicle.period_s,
+                "finite and > 0",
+                vehicle.period_s > 0.0,
+            ),
             ("vehicle.v_x0", vehicle.v_x0, "finite", true),
-            ("vehicle.alpha_deg_s2", vehicle.alpha_deg_s2, "finite and >= 0", vehicle.alpha_deg_s2 >= 0.0),
-            ("vehicle.a_h", vehicle.a_h, "finite and >= 0", vehicle.a_h >= 0.0),
-            ("rewards.gamma", rewards.gamma, "in [0, 1)", (0.0..1.0).contains(&rewards.gamma)),
-            ("rewards.epsilon", rewards.epsilon, "finite and > 0", rewards.epsilon > 0.0),
+            (
+                "vehicle.alpha_deg_s2",
+                vehicle.alpha_deg_s2,
+                "finite and >= 0",
+                vehicle.alpha_deg_s2 >= 0.0,
+            ),
+            (
+                "vehicle.a_h",
+                vehicle.a_h,
+                "finite and >= 0",
+                vehicle.a_h >= 0.0,
+            ),
+            (
+                "rewards.gamma",
+                rewards.gamma,
+                "in [0, 1)",
+                (0.0..1.0).contains(&rewards.gamma),
+            ),
+            (
+                "rewards.epsilon",
+                rewards.epsilon,
+                "finite and > 0",
+                rewards.epsilon > 0.0,
+            ),
             ("rewards.goal", rewards.goal, "finite", true),
             ("rewards.out", rewards.out, "finite", true),
             ("rewards.obstacle", rewards.obstacle, "finite", true),
@@ -211,7 +246,13 @@ mod tests {
         let r = Rewards::default();
         assert!(Problem::new(g, v, r, &t, &wind, (2, 1), &blocked).is_ok());
         let e = Problem::new(g, v, r, &t, &wind[..5], (2, 1), &blocked).err();
-        assert_eq!(e, Some(ProblemError::WindLength { expected: 6, found: 5 }));
+        assert_eq!(
+            e,
+            Some(ProblemError::WindLength {
+                expected: 6,
+                found: 5
+            })
+        );
         let e = Problem::new(g, v, r, &t, &wind, (3, 0), &blocked).err();
         assert!(matches!(e, Some(ProblemError::GoalOutside { ix: 3, .. })));
         let mut bad = wind.clone();
@@ -219,7 +260,9 @@ mod tests {
         let e = Problem::new(g, v, r, &t, &bad, (0, 0), &blocked).err();
         assert_eq!(e, Some(ProblemError::NonFiniteWind { ix: 1, iy: 1 }));
         let r2 = Rewards { gamma: 1.0, ..r };
-        let e = Problem::new(g, v, r2, &t, &wind, (0, 0), &blocked).err().unwrap();
+        let e = Problem::new(g, v, r2, &t, &wind, (0, 0), &blocked)
+            .err()
+            .unwrap();
         assert_eq!(e.to_string(), "rewards.gamma must be in [0, 1), found 1");
     }
 

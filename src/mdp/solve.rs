@@ -3,14 +3,18 @@
 //! until `max_s |V_new - V_old| < ε`. `V = 0` at absorbing outcomes; goal and obstacle states
 //! have value 0 and action 0.
 //!
-//! With the model's folded rewards a backup is `r(s,a) + γ Σ P V`, 16 multiply-adds
-//! ([`backup`]). Two schemes, both parallel over x rows with rayon and both deterministic
-//! (the result does not depend on the number of threads):
-//! - [`Scheme::Jacobi`]: plain value iteration, every backup reads the previous sweep;
-//! - [`Scheme::GaussSeidel`]: the x rows are cut into a fixed number of blocks; inside a block
-//!   backups read values already updated in this sweep (in place), across blocks the previous
-//!   sweep's; the sweep direction alternates (forward, backward) so that values flow both
-//!   ways. Same fixed point, fewer sweeps (tested against Jacobi).
+//! With the model's folded rewards a backup is `r(s,a) + γ Σ P V`. Two schemes, both parallel
+//! with rayon and both deterministic (the result does not depend on the number of threads):
+//! - [`Scheme::Jacobi`]: plain value iteration; every backup reads the previous sweep's values,
+//!   16 multiply-adds ([`backup`]).
+//! - [`Scheme::GaussSeidel`]: in place, and separable. The ψ-ψ̇ part of a move is the same for
+//!   every x-y cell, so per action the model keeps `U_a(c, k) = Σ_j w_j V(c, o_j(k))` (the
+//!   ψ-ψ̇ mixing of x-y cell `c`), refreshed as soon as a cell's values change; a backup is then
+//!   4 multiply-adds over the 2 × 2 x-y pieces ([`backup_separable`]). The x rows are cut into
+//!   blocks at least as tall as the longest move ([`Model::reach_rows`]); even blocks update in
+//!   parallel, then odd ones, so a block only reads itself (in place) and blocks of the other
+//!   colour, which are not being written. The sweep direction alternates (forward, backward)
+//!   so values flow both ways. Same fixed point, fewer sweeps (tested against Jacobi).
 //!
 //! Ties: Q values within 1e-12 of the best are ties, preferring 0, then -1, then +1.
 
@@ -27,14 +31,17 @@ pub const TIE_TOLERANCE: f64 = 1e-12;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Scheme {
     Jacobi,
-    /// Gauss-Seidel inside each of `blocks` blocks of x rows.
-    GaussSeidel { blocks: u32 },
+    /// Separable, red-black block Gauss-Seidel with at most `blocks` blocks of x rows (fewer
+    /// when the moves are long: a block is at least [`Model::reach_rows`] tall).
+    GaussSeidel {
+        blocks: u32,
+    },
 }
 
 impl Default for Scheme {
-    /// Gauss-Seidel in 4 blocks: enough parallel work for a few cores, few sweeps.
+    /// Gauss-Seidel in up to 8 blocks: parallel work for a few cores, few sweeps.
     fn default() -> Self {
-        Scheme::GaussSeidel { blocks: 4 }
+        Scheme::GaussSeidel { blocks: 8 }
     }
 }
 
@@ -87,8 +94,11 @@ pub struct ValueIteration<'m> {
     settings: SolverSettings,
     /// Padded values, updated by the sweeps.
     v: Vec<f64>,
-    /// Padded values at the start of the sweep.
+    /// Jacobi: the previous sweep's padded values (after a sweep, the latest). Empty for
+    /// Gauss-Seidel.
     prev: Vec<f64>,
+    /// Gauss-Seidel: `U_a` per action, padded like `v`. Empty for Jacobi.
+    u: [Vec<f64>; 3],
     actions: Vec<i8>,
     sweeps: u32,
     residual: f64,
@@ -99,14 +109,24 @@ pub struct ValueIteration<'m> {
 /// ψ-ψ̇ pieces from `y`; `lo_row` and `hi_row` are the padded value rows of x cells `bx` and
 /// `bx + 1`, `block` the states per x-y cell.
 #[inline(always)]
-pub fn backup(m: &XyMove, y: &YawMove, gamma: f64, block: usize, lo_row: &[f64], hi_row: &[f64]) -> f64 {
+pub fn backup(
+    m: &XyMove,
+    y: &YawMove,
+    gamma: f64,
+    block: usize,
+    lo_row: &[f64],
+    hi_row: &[f64],
+) -> f64 {
     let col = (m.by as i64 + 1) as usize * block;
     let o = y.offsets.map(|o| o as usize);
     let w = &y.weights;
     let inner = |r: &[f64]| {
         let r = &r[col..col + 2 * block];
         let a = w[0] * r[o[0]] + w[1] * r[o[1]] + w[2] * r[o[2]] + w[3] * r[o[3]];
-        let b = w[0] * r[o[0] + block] + w[1] * r[o[1] + block] + w[2] * r[o[2] + block] + w[3] * r[o[3] + block];
+        let b = w[0] * r[o[0] + block]
+            + w[1] * r[o[1] + block]
+            + w[2] * r[o[2] + block]
+            + w[3] * r[o[3] + block];
         (a, b)
     };
     let (fx, fy) = (f64::from(m.fx), f64::from(m.fy));
@@ -116,10 +136,31 @@ pub fn backup(m: &XyMove, y: &YawMove, gamma: f64, block: usize, lo_row: &[f64],
     f64::from(m.reward) + gamma * e
 }
 
+/// [`backup`] from the ψ-ψ̇ mixings `U_a`: `lo_row`, `hi_row` are the padded `U_a` rows of x
+/// cells `bx` and `bx + 1`; `k` is the state's index inside its x-y cell.
+#[inline(always)]
+pub fn backup_separable(
+    m: &XyMove,
+    k: usize,
+    gamma: f64,
+    block: usize,
+    lo_row: &[f64],
+    hi_row: &[f64],
+) -> f64 {
+    let i = (m.by as i64 + 1) as usize * block + k;
+    let (fx, fy) = (f64::from(m.fx), f64::from(m.fy));
+    let e = (1.0 - fx) * ((1.0 - fy) * lo_row[i] + fy * lo_row[i + block])
+        + fx * ((1.0 - fy) * hi_row[i] + fy * hi_row[i + block]);
+    f64::from(m.reward) + gamma * e
+}
+
 /// The best of three Q values (in [`ACTIONS`] order) with the tie rule: its value and action.
 pub fn choose(q: [f64; 3]) -> (f64, i8) {
     let best = q[0].max(q[1]).max(q[2]);
-    let i = q.iter().position(|&v| v >= best - TIE_TOLERANCE).unwrap_or(0);
+    let i = q
+        .iter()
+        .position(|&v| v >= best - TIE_TOLERANCE)
+        .unwrap_or(0);
     (best, ACTIONS[i])
 }
 
@@ -127,11 +168,18 @@ impl<'m> ValueIteration<'m> {
     /// Start from `V = 0`.
     pub fn init(model: &'m Model, settings: SolverSettings) -> Self {
         let n = model.padded_len();
+        let gs = matches!(settings.scheme, Scheme::GaussSeidel { .. });
+        let u = if gs {
+            [vec![0.0; n], vec![0.0; n], vec![0.0; n]]
+        } else {
+            Default::default()
+        };
         ValueIteration {
             model,
             settings,
             v: vec![0.0; n],
-            prev: vec![0.0; n],
+            prev: if gs { Vec::new() } else { vec![0.0; n] },
+            u,
             actions: vec![0; model.grid().len()],
             sweeps: 0,
             residual: f64::INFINITY,
@@ -142,18 +190,25 @@ impl<'m> ValueIteration<'m> {
     /// One sweep over all states; returns its residual `max |ΔV|`.
     pub fn step(&mut self) -> f64 {
         let t0 = Instant::now();
+        let residual = match self.settings.scheme {
+            Scheme::Jacobi => self.sweep_jacobi(),
+            Scheme::GaussSeidel { blocks } => self.sweep_gauss_seidel(blocks),
+        };
+        self.sweeps += 1;
+        self.residual = residual;
+        self.sweep_time += t0.elapsed();
+        residual
+    }
+
+    fn sweep_jacobi(&mut self) -> f64 {
         let model = self.model;
         let g = *model.grid();
         let gamma = model.tables.rewards.gamma;
         let block = model.block_len();
         let prow = model.padded_row_len();
         let ny = g.y.n;
-        let (blocks, in_place) = match self.settings.scheme {
-            Scheme::Jacobi => (g.x.n, false),
-            Scheme::GaussSeidel { blocks } => ((blocks.max(1) as usize).min(g.x.n), true),
-        };
-        let rows_per_block = g.x.n.div_ceil(blocks);
-        let reverse = in_place && self.sweeps % 2 == 1;
+        let rows_per_block = 1;
+        let (in_place, reverse) = (false, false);
         let prev = &self.prev;
         let arow = ny * block;
         let interior = &mut self.v[prow..(g.x.n + 1) * prow];
@@ -209,14 +264,144 @@ impl<'m> ValueIteration<'m> {
             })
             .reduce(|| 0.0, f64::max);
         // The next sweep starts from these values.
-        if in_place {
-            self.prev.copy_from_slice(&self.v);
-        } else {
-            std::mem::swap(&mut self.v, &mut self.prev);
+        std::mem::swap(&mut self.v, &mut self.prev);
+        residual
+    }
+
+    /// One separable red-black block Gauss-Seidel sweep (see the module documentation).
+    fn sweep_gauss_seidel(&mut self, max_blocks: u32) -> f64 {
+        let model = self.model;
+        let g = *model.grid();
+        let gamma = model.tables.rewards.gamma;
+        let block = model.block_len();
+        let prow = model.padded_row_len();
+        let (nx, ny) = (g.x.n, g.y.n);
+        let arow = ny * block;
+        // Blocks at least `reach` rows tall, so that a block never reads a block of its own
+        // colour; one block when the grid is too short for two.
+        let reach = model.reach_rows.max(1);
+        let mut rpb = nx.div_ceil((max_blocks.max(1) as usize).min(nx)).max(reach);
+        if rpb * 2 > nx {
+            rpb = nx;
         }
-        self.sweeps += 1;
-        self.residual = residual;
-        self.sweep_time += t0.elapsed();
+        let nblocks = nx.div_ceil(rpb);
+        let reverse = self.sweeps % 2 == 1;
+        let zero = vec![0.0; prow];
+        // Padded row -> (block, offset in the block), `usize::MAX` for the zero border.
+        let rows: Vec<(usize, usize)> = (0..nx + 2)
+            .map(|pr| {
+                if pr == 0 || pr > nx {
+                    (usize::MAX, 0)
+                } else {
+                    ((pr - 1) / rpb, ((pr - 1) % rpb) * prow)
+                }
+            })
+            .collect();
+        let rows = &rows[..];
+
+        // Interior rows of V, U_a and the actions, cut into blocks.
+        fn interior(v: &mut [f64], prow: usize, nx: usize, rpb: usize) -> Vec<&mut [f64]> {
+            v[prow..(nx + 1) * prow].chunks_mut(rpb * prow).collect()
+        }
+        let [u0, u1, u2] = &mut self.u;
+        let mut vb = interior(&mut self.v, prow, nx, rpb);
+        let mut ub = [
+            interior(u0, prow, nx, rpb),
+            interior(u1, prow, nx, rpb),
+            interior(u2, prow, nx, rpb),
+        ];
+        let mut ab: Vec<&mut [i8]> = self.actions.chunks_mut(rpb * arow).collect();
+
+        let mut residual = 0.0_f64;
+        let phases = if reverse { [1, 0] } else { [0, 1] };
+        for phase in phases {
+            // This phase's blocks are written; the others are only read (their U).
+            let mut readers: [Vec<Option<&[f64]>>; 3] = Default::default();
+            let mut writers = Vec::new();
+            let [ub0, ub1, ub2] = &mut ub;
+            let parts = vb
+                .iter_mut()
+                .zip(ub0.iter_mut())
+                .zip(ub1.iter_mut())
+                .zip(ub2.iter_mut())
+                .zip(ab.iter_mut());
+            for (b, ((((v, u0), u1), u2), a)) in parts.enumerate() {
+                if b % 2 == phase {
+                    writers.push((b, &mut **v, [&mut **u0, &mut **u1, &mut **u2], &mut **a));
+                    for r in &mut readers {
+                        r.push(None);
+                    }
+                } else {
+                    readers[0].push(Some(&**u0));
+                    readers[1].push(Some(&**u1));
+                    readers[2].push(Some(&**u2));
+                }
+            }
+            let readers = &readers;
+            let zero = &zero[..];
+            let res = writers
+                .into_par_iter()
+                .map(|(b, v, mut u, acts)| {
+                    let first_row = b * rpb;
+                    let nrows = v.len() / prow;
+                    let mut res = 0.0_f64;
+                    for r in 0..nrows {
+                        let r = if reverse { nrows - 1 - r } else { r };
+                        let ix = first_row + r;
+                        for j in 0..ny {
+                            let iy = if reverse { ny - 1 - j } else { j };
+                            if model.tables.kind[g.xy_index(ix, iy)] != CellKind::Free {
+                                continue;
+                            }
+                            let cell0 = (ix * ny + iy) * block;
+                            let out0 = (r * (ny + 2) + iy + 1) * block;
+                            for k in 0..block {
+                                let k = if reverse { block - 1 - k } else { k };
+                                let s = cell0 + k;
+                                let q: [f64; 3] = std::array::from_fn(|ai| {
+                                    let m = &model.moves[s * 3 + ai];
+                                    let ua: &[f64] = &*u[ai];
+                                    // Padded row `pr` of U_a: own block, other colour, border.
+                                    let row = |pr: usize| -> &[f64] {
+                                        let (c, at) = rows[pr];
+                                        let src = if c == b {
+                                            ua
+                                        } else if c == usize::MAX {
+                                            zero
+                                        } else {
+                                            readers[ai][c]
+                                                .expect("blocks are taller than the reach")
+                                        };
+                                        &src[at..at + prow]
+                                    };
+                                    let pr = (m.bx as i64 + 1) as usize;
+                                    backup_separable(m, k, gamma, block, row(pr), row(pr + 1))
+                                });
+                                let (val, a) = choose(q);
+                                res = res.max((val - v[out0 + k]).abs());
+                                v[out0 + k] = val;
+                                acts[s - first_row * arow] = a;
+                            }
+                            // Refresh this cell's ψ-ψ̇ mixing for every action.
+                            let cell = &v[out0..out0 + block];
+                            for (ai, ua) in u.iter_mut().enumerate() {
+                                for k in 0..block {
+                                    let y = &model.tables.yaw[k * 3 + ai];
+                                    let (o, w) = (&y.offsets, &y.weights);
+                                    ua[out0 + k] = w[0] * cell[o[0] as usize]
+                                        + w[1] * cell[o[1] as usize]
+                                        + w[2] * cell[o[2] as usize]
+                                        + w[3] * cell[o[3] as usize];
+                                }
+                            }
+                        }
+                    }
+                    res
+                })
+                .reduce(|| 0.0, f64::max);
+            residual = residual.max(res);
+        }
+        let _ = nblocks;
         residual
     }
 
@@ -255,12 +440,16 @@ impl<'m> ValueIteration<'m> {
     pub fn finish(self, termination: Termination) -> Solution {
         let g = *self.model.grid();
         let block = self.model.block_len();
-        // After a sweep `prev` holds the latest values (swapped or copied).
+        // Jacobi swaps after a sweep, so `prev` holds its latest values.
+        let latest = match self.settings.scheme {
+            Scheme::Jacobi => &self.prev,
+            Scheme::GaussSeidel { .. } => &self.v,
+        };
         let mut values = Vec::with_capacity(g.len());
         for ix in 0..g.x.n {
             for iy in 0..g.y.n {
                 let start = self.model.padded_index(ix as i64, iy as i64, 0, 0);
-                values.extend_from_slice(&self.prev[start..start + block]);
+                values.extend_from_slice(&latest[start..start + block]);
             }
         }
         Solution {

@@ -76,7 +76,10 @@ fn solve_corridor(
     };
     let sol = solve(&model, settings);
     assert_eq!(sol.termination, Termination::Converged);
-    assert!(sol.actions.iter().all(|&a| a == 0), "all actions tie: prefer 0");
+    assert!(
+        sol.actions.iter().all(|&a| a == 0),
+        "all actions tie: prefer 0"
+    );
     sol.values
 }
 
@@ -118,7 +121,7 @@ fn corridor_of_half_cell_moves_in_closed_form() {
 fn corridor_away_from_the_goal_ends_out() {
     let g = 0.95;
     let v = solve_corridor(0.0, 0.5, 0.02, &flat(), &[false; 4], Scheme::default());
-    for (a, b) in v.iter().zip([0.0, g * g * -1.0, -g, -1.0]) {
+    for (a, b) in v.iter().zip([0.0, -(g * g), -g, -1.0]) {
         assert!((a - b).abs() < 1e-10, "{v:?}");
     }
 }
@@ -126,7 +129,14 @@ fn corridor_away_from_the_goal_ends_out() {
 #[test]
 fn corridor_with_an_obstacle_cell() {
     let g = 0.95;
-    let v = solve_corridor(180.0, 0.5, 0.02, &flat(), &[false, true, false, false], Scheme::Jacobi);
+    let v = solve_corridor(
+        180.0,
+        0.5,
+        0.02,
+        &flat(),
+        &[false, true, false, false],
+        Scheme::Jacobi,
+    );
     for (a, b) in v.iter().zip([0.0, 0.0, -1.0, -g]) {
         assert!((a - b).abs() < 1e-10, "{v:?}");
     }
@@ -172,10 +182,12 @@ fn axis_fraction(a: &Axis, i: usize, j: usize, d: f64, rule: &str) -> f64 {
             }
             overlap(m0, m1, c0, c1) / w
         }
-        "wrap" => (-3..=3)
-            .map(|k| overlap(m0, m1, c0 + k as f64 * a.span(), c1 + k as f64 * a.span()))
-            .sum::<f64>()
-            / w,
+        "wrap" => {
+            (-3..=3)
+                .map(|k| overlap(m0, m1, c0 + k as f64 * a.span(), c1 + k as f64 * a.span()))
+                .sum::<f64>()
+                / w
+        }
         _ => overlap(m0, m1, c0, c1) / w,
     }
 }
@@ -236,8 +248,14 @@ fn model_transition(model: &Model, c: Cell, ai: usize) -> BTreeMap<usize, f64> {
     let m = model.moves[s * 3 + ai];
     let y = &model.tables.yaw[(c[2] * g.rate.n + c[3]) * 3 + ai];
     let mut cells = BTreeMap::new();
-    let xs = [(m.bx as i64, 1.0 - m.fx as f64), (m.bx as i64 + 1, m.fx as f64)];
-    let ys = [(m.by as i64, 1.0 - m.fy as f64), (m.by as i64 + 1, m.fy as f64)];
+    let xs = [
+        (m.bx as i64, 1.0 - m.fx as f64),
+        (m.bx as i64 + 1, m.fx as f64),
+    ];
+    let ys = [
+        (m.by as i64, 1.0 - m.fy as f64),
+        (m.by as i64 + 1, m.fy as f64),
+    ];
     for (x, px) in xs {
         for (yy, py) in ys {
             if x < 0 || yy < 0 || x >= g.x.n as i64 || yy >= g.y.n as i64 {
@@ -257,7 +275,8 @@ fn model_transition(model: &Model, c: Cell, ai: usize) -> BTreeMap<usize, f64> {
 }
 
 fn axis_strategy(max_n: usize) -> impl Strategy<Value = Axis> {
-    (-50.0..50.0f64, 1.0..30.0f64, 1..=max_n).prop_map(|(lo, w, n)| Axis::new(lo, lo + w * n as f64, n))
+    (-50.0..50.0f64, 1.0..30.0f64, 1..=max_n)
+        .prop_map(|(lo, w, n)| Axis::new(lo, lo + w * n as f64, n))
 }
 
 #[derive(Debug, Clone)]
@@ -277,31 +296,45 @@ fn case_strategy() -> impl Strategy<Value = Case> {
         (any::<bool>(), 1..7usize, 0.0..360.0f64, 5.0..60.0f64),
         (0.5..4.0f64, 1..5usize),
     )
-        .prop_map(|(x, y, (wrap, npsi, psi_lo, psi_w), (rate_hi, nrate))| Grid {
-            x,
-            y,
-            psi: if wrap {
-                Axis::new(psi_lo, psi_lo + 360.0, npsi)
-            } else {
-                Axis::new(psi_lo, psi_lo + psi_w * npsi as f64, npsi)
+        .prop_map(
+            |(x, y, (wrap, npsi, psi_lo, psi_w), (rate_hi, nrate))| Grid {
+                x,
+                y,
+                psi: if wrap {
+                    Axis::new(psi_lo, psi_lo + 360.0, npsi)
+                } else {
+                    Axis::new(psi_lo, psi_lo + psi_w * npsi as f64, npsi)
+                },
+                rate: Axis::new(-rate_hi, rate_hi, nrate),
             },
-            rate: Axis::new(-rate_hi, rate_hi, nrate),
+        );
+    let vehicle =
+        (0.0..0.3f64, 0.0..0.05f64, 0.3..30.0f64, 0.1..2.0f64).prop_map(|(al, ah, t, v)| Vehicle {
+            alpha_deg_s2: al,
+            a_h: ah,
+            period_s: t,
+            v_x0: v,
+            cruise_agl: 5.0,
         });
-    let vehicle = (0.0..0.3f64, 0.0..0.05f64, 0.3..30.0f64, 0.1..2.0f64).prop_map(|(al, ah, t, v)| Vehicle {
-        alpha_deg_s2: al,
-        a_h: ah,
-        period_s: t,
-        v_x0: v,
-        cruise_agl: 5.0,
-    });
-    (grid, vehicle, any::<u64>(), (-40.0..40.0f64, -40.0..40.0f64, 5.0..40.0f64, 1.0..30.0f64))
+    (
+        grid,
+        vehicle,
+        any::<u64>(),
+        (-40.0..40.0f64, -40.0..40.0f64, 5.0..40.0f64, 1.0..30.0f64),
+    )
         .prop_map(|(grid, vehicle, seed, (hx, hy, hr, hh))| {
             use rand::{Rng, SeedableRng};
             let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
             let n = grid.xy_len();
             let calm = rng.random_bool(0.3);
             let wind = (0..n)
-                .map(|_| if calm { [0.0, 0.0] } else { [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)] })
+                .map(|_| {
+                    if calm {
+                        [0.0, 0.0]
+                    } else {
+                        [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]
+                    }
+                })
                 .collect();
             let blocked = (0..n).map(|_| rng.random_bool(0.15)).collect();
             let goal = (rng.random_range(0..grid.x.n), rng.random_range(0..grid.y.n));
@@ -368,10 +401,13 @@ proptest! {
     }
 }
 
+/// Per action, the (state or terminal, probability, reward) of every outcome.
+type OutcomeLists = Vec<Vec<(Option<usize>, f64, f64)>>;
+
 /// Plain Jacobi value iteration over the f64 outcome lists of `Tables::analyse`.
 fn naive_values(tables: &Tables, epsilon: f64) -> Vec<f64> {
     let g = tables.grid;
-    let lists: Vec<Vec<Vec<(Option<usize>, f64, f64)>>> = (0..g.len())
+    let lists: Vec<OutcomeLists> = (0..g.len())
         .map(|s| {
             let c = g.cell(s);
             ACTIONS
@@ -401,10 +437,18 @@ fn naive_values(tables: &Tables, epsilon: f64) -> Vec<f64> {
             }
             next[s] = lists[s]
                 .iter()
-                .map(|l| l.iter().map(|(t, w, r)| w * (r + tables.rewards.gamma * t.map_or(0.0, |t| v[t]))).sum::<f64>())
+                .map(|l| {
+                    l.iter()
+                        .map(|(t, w, r)| w * (r + tables.rewards.gamma * t.map_or(0.0, |t| v[t])))
+                        .sum::<f64>()
+                })
                 .fold(f64::NEG_INFINITY, f64::max);
         }
-        let res = next.iter().zip(&v).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let res = next
+            .iter()
+            .zip(&v)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         v = next;
         if res < epsilon {
             return v;
@@ -465,18 +509,35 @@ fn fast_solver_matches_naive_value_iteration_on_a_small_windy_grid() {
         psi: Axis::new(0.0, 360.0, 8),
         rate: Axis::new(-3.0, 3.0, 3),
     };
-    let wind: Vec<[f64; 2]> = (0..36).map(|i| if i % 5 == 0 { [0.0, 0.0] } else { [0.3, 0.1] }).collect();
+    let wind: Vec<[f64; 2]> = (0..36)
+        .map(|i| if i % 5 == 0 { [0.0, 0.0] } else { [0.3, 0.1] })
+        .collect();
     let mut blocked = vec![false; 36];
     blocked[grid.xy_index(3, 2)] = true;
     let terrain = paper_terrain();
     let eps = 1e-10;
-    let r = Rewards { epsilon: eps, ..Rewards::default() };
+    let r = Rewards {
+        epsilon: eps,
+        ..Rewards::default()
+    };
     let p = Problem::new(grid, paper_vehicle(), r, &terrain, &wind, (0, 3), &blocked).unwrap();
     let model = Model::build(&p);
     let naive = naive_values(&model.tables, eps);
     for scheme in SCHEMES {
-        let sol = solve(&model, SolverSettings { epsilon: eps, max_sweeps: 100_000, scheme });
-        let worst = sol.values.iter().zip(&naive).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let sol = solve(
+            &model,
+            SolverSettings {
+                epsilon: eps,
+                max_sweeps: 100_000,
+                scheme,
+            },
+        );
+        let worst = sol
+            .values
+            .iter()
+            .zip(&naive)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         // f32 fractions and rewards: error ~1e-7 / (1 - γ).
         assert!(worst < 1e-5, "{scheme:?}: {worst}");
     }
@@ -488,16 +549,45 @@ fn paper_mdp_converges_and_gauss_seidel_reaches_the_jacobi_fixed_point() {
     let wind = vec![[0.4, 0.0]; 400];
     let blocked = vec![false; 400];
     let terrain = paper_terrain();
-    let goal = (grid.x.index_of(-95.0).unwrap(), grid.y.index_of(-5.0).unwrap());
-    let p = Problem::new(grid, paper_vehicle(), Rewards::default(), &terrain, &wind, goal, &blocked).unwrap();
+    let goal = (
+        grid.x.index_of(-95.0).unwrap(),
+        grid.y.index_of(-5.0).unwrap(),
+    );
+    let p = Problem::new(
+        grid,
+        paper_vehicle(),
+        Rewards::default(),
+        &terrain,
+        &wind,
+        goal,
+        &blocked,
+    )
+    .unwrap();
     let model = Model::build(&p);
     let eps = Rewards::default().epsilon;
-    let jacobi = solve(&model, SolverSettings { epsilon: eps, max_sweeps: 10_000, scheme: Scheme::Jacobi });
+    let jacobi = solve(
+        &model,
+        SolverSettings {
+            epsilon: eps,
+            max_sweeps: 10_000,
+            scheme: Scheme::Jacobi,
+        },
+    );
     let gs = solve(&model, SolverSettings::new(eps));
     assert_eq!(jacobi.termination, Termination::Converged);
     assert_eq!(gs.termination, Termination::Converged);
-    assert!(gs.sweeps < jacobi.sweeps, "gs {} jacobi {}", gs.sweeps, jacobi.sweeps);
-    let worst = gs.values.iter().zip(&jacobi.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(
+        gs.sweeps < jacobi.sweeps,
+        "gs {} jacobi {}",
+        gs.sweeps,
+        jacobi.sweeps
+    );
+    let worst = gs
+        .values
+        .iter()
+        .zip(&jacobi.values)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     assert!(worst < 10.0 * eps, "{worst}");
     let start = grid.index(grid.locate(95.0, 5.0, 180.0, 0.0).unwrap());
     eprintln!(
@@ -505,7 +595,10 @@ fn paper_mdp_converges_and_gauss_seidel_reaches_the_jacobi_fixed_point() {
         jacobi.sweeps, gs.sweeps, gs.values[start], gs.actions[start]
     );
     assert!(gs.values[start] > 0.0, "the goal is reachable from start I");
-    assert!(gs.values.iter().all(|v| (-1.0 / (1.0 - 0.95) - 1e-9..=1.0).contains(v)));
+    assert!(gs
+        .values
+        .iter()
+        .all(|v| (-1.0 / (1.0 - 0.95) - 1e-9..=1.0).contains(v)));
     // Goal-cell states: value 0, action 0.
     for k in 0..140 {
         let s = grid.index([goal.0, goal.1, k / 7, k % 7]);

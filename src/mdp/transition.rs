@@ -65,7 +65,12 @@ pub fn axis_rules(grid: &Grid) -> [AxisRule; 4] {
     } else {
         AxisRule::Bounded
     };
-    [AxisRule::Bounded, AxisRule::Bounded, psi, AxisRule::Saturating]
+    [
+        AxisRule::Bounded,
+        AxisRule::Bounded,
+        psi,
+        AxisRule::Saturating,
+    ]
 }
 
 /// Where a piece of the moved box lands.
@@ -108,7 +113,10 @@ pub fn successors(grid: &Grid, c: Cell, d: [f64; 4]) -> Vec<(Landing, f64)> {
         }
     }
     cells.sort_by_key(|(q, _)| grid.index(*q));
-    let mut v: Vec<(Landing, f64)> = cells.into_iter().map(|(q, w)| (Landing::Cell(q), w)).collect();
+    let mut v: Vec<(Landing, f64)> = cells
+        .into_iter()
+        .map(|(q, w)| (Landing::Cell(q), w))
+        .collect();
     if out > 0.0 {
         v.push((Landing::Out, out));
     }

@@ -127,7 +127,9 @@ impl Reader<'_> {
         Ok(self.take(1, field)?[0])
     }
     fn u32(&mut self, field: &'static str) -> Result<u32, PolicyError> {
-        Ok(u32::from_le_bytes(self.take(4, field)?.try_into().expect("4 bytes")))
+        Ok(u32::from_le_bytes(
+            self.take(4, field)?.try_into().expect("4 bytes"),
+        ))
     }
     fn f64(&mut self, field: &'static str) -> Result<f64, PolicyError> {
         let at = self.at;
@@ -135,7 +137,11 @@ impl Reader<'_> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(malformed(field, at, format!("expected a finite number, found {v}")))
+            Err(malformed(
+                field,
+                at,
+                format!("expected a finite number, found {v}"),
+            ))
         }
     }
 }
@@ -208,13 +214,20 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
         hi: 1.0,
         n: 1,
     }; 4];
-    for (a, name) in axes.iter_mut().zip(["grid.x", "grid.y", "grid.psi", "grid.rate"]) {
+    for (a, name) in axes
+        .iter_mut()
+        .zip(["grid.x", "grid.y", "grid.psi", "grid.rate"])
+    {
         let at = r.at;
         let lo = r.f64(name)?;
         let hi = r.f64(name)?;
         let n = r.u32(name)? as usize;
         if !(lo < hi && n > 0) {
-            return Err(malformed(name, at, format!("expected lo < hi and n > 0, found lo = {lo}, hi = {hi}, n = {n}")));
+            return Err(malformed(
+                name,
+                at,
+                format!("expected lo < hi and n > 0, found lo = {lo}, hi = {hi}, n = {n}"),
+            ));
         }
         *a = Axis { lo, hi, n };
     }
@@ -224,15 +237,23 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
         psi: axes[2],
         rate: axes[3],
     };
-    let states = (grid.x.n as u128) * (grid.y.n as u128) * (grid.psi.n as u128) * (grid.rate.n as u128);
+    let states =
+        (grid.x.n as u128) * (grid.y.n as u128) * (grid.psi.n as u128) * (grid.rate.n as u128);
     let xy = grid.x.n * grid.y.n;
     let expected = HEADER_LEN as u128 + 17 * xy as u128 + 9 * states;
     if expected != body.len() as u128 {
         return Err(malformed(
             "grid",
             52,
-            format!("a {} x {} x {} x {} grid needs {} bytes before the checksum, the file has {}",
-                grid.x.n, grid.y.n, grid.psi.n, grid.rate.n, expected, body.len()),
+            format!(
+                "a {} x {} x {} x {} grid needs {} bytes before the checksum, the file has {}",
+                grid.x.n,
+                grid.y.n,
+                grid.psi.n,
+                grid.rate.n,
+                expected,
+                body.len()
+            ),
         ));
     }
     let vehicle = Vehicle {
@@ -258,7 +279,13 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
         0 => None,
         1 => Some(WindRule::Uniform { speed, towards_deg }),
         2 => Some(WindRule::Terrain { speed, towards_deg }),
-        k => return Err(malformed("wind rule", at, format!("expected kind 0, 1 or 2, found {k}"))),
+        k => {
+            return Err(malformed(
+                "wind rule",
+                at,
+                format!("expected kind 0, 1 or 2, found {k}"),
+            ))
+        }
     };
     let at = r.at;
     let scheme = r.u8("solver scheme")?;
@@ -266,7 +293,13 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
     let scheme = match scheme {
         0 => Scheme::Jacobi,
         1 => Scheme::GaussSeidel { blocks },
-        k => return Err(malformed("solver scheme", at, format!("expected 0 or 1, found {k}"))),
+        k => {
+            return Err(malformed(
+                "solver scheme",
+                at,
+                format!("expected 0 or 1, found {k}"),
+            ))
+        }
     };
     let solver = SolverSettings {
         scheme,
@@ -278,7 +311,11 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
     let at = r.at;
     let goal_xy = (r.u32("goal cell")? as usize, r.u32("goal cell")? as usize);
     if goal_xy.0 >= grid.x.n || goal_xy.1 >= grid.y.n {
-        return Err(malformed("goal cell", at, format!("({}, {}) is outside the grid", goal_xy.0, goal_xy.1)));
+        return Err(malformed(
+            "goal cell",
+            at,
+            format!("({}, {}) is outside the grid", goal_xy.0, goal_xy.1),
+        ));
     }
     let mut wind = Vec::with_capacity(xy);
     for _ in 0..xy {
@@ -287,7 +324,11 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
     let at = r.at;
     let mask = r.take(xy, "obstacle mask")?;
     if let Some(i) = mask.iter().position(|&m| m > 1) {
-        return Err(malformed("obstacle mask", at + i, format!("expected 0 or 1, found {}", mask[i])));
+        return Err(malformed(
+            "obstacle mask",
+            at + i,
+            format!("expected 0 or 1, found {}", mask[i]),
+        ));
     }
     let blocked = mask.iter().map(|&m| m == 1).collect();
     let at = r.at;
@@ -296,14 +337,22 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
     for (i, c) in raw.chunks_exact(8).enumerate() {
         let v = f64::from_le_bytes(c.try_into().expect("8 bytes"));
         if !v.is_finite() {
-            return Err(malformed("values", at + 8 * i, format!("expected a finite value, found {v}")));
+            return Err(malformed(
+                "values",
+                at + 8 * i,
+                format!("expected a finite value, found {v}"),
+            ));
         }
         values.push(v);
     }
     let at = r.at;
     let raw = r.take(states as usize, "actions")?;
     if let Some(i) = raw.iter().position(|&a| !matches!(a as i8, -1..=1)) {
-        return Err(malformed("actions", at + i, format!("expected -1, 0 or 1, found {}", raw[i] as i8)));
+        return Err(malformed(
+            "actions",
+            at + i,
+            format!("expected -1, 0 or 1, found {}", raw[i] as i8),
+        ));
     }
     let actions = raw.iter().map(|&a| a as i8).collect();
     Ok(Policy {

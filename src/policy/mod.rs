@@ -31,7 +31,9 @@ pub enum PolicyError {
     },
     #[error("not a leeway policy file (the first 8 bytes are not \"LEEWAYPL\")")]
     BadMagic,
-    #[error("policy format version {found} is not supported (this build reads version {supported})")]
+    #[error(
+        "policy format version {found} is not supported (this build reads version {supported})"
+    )]
     UnsupportedVersion { found: u32, supported: u32 },
     #[error("policy file is truncated: expected {expected} bytes, found {found}")]
     Truncated { expected: u64, found: u64 },
@@ -45,7 +47,9 @@ pub enum PolicyError {
         offset: usize,
         reason: String,
     },
-    #[error("policy was planned for another mission: mission digest {expected}, policy digest {found}")]
+    #[error(
+        "policy was planned for another mission: mission digest {expected}, policy digest {found}"
+    )]
     DigestMismatch { expected: String, found: String },
 }
 
@@ -165,7 +169,8 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), PolicyError> 
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| io("create a temporary file for", e))?;
+    let mut tmp =
+        tempfile::NamedTempFile::new_in(dir).map_err(|e| io("create a temporary file for", e))?;
     tmp.write_all(bytes).map_err(|e| io("write", e))?;
     tmp.as_file().sync_all().map_err(|e| io("sync", e))?;
     tmp.persist(path).map_err(|e| io("rename into", e.error))?;
@@ -219,9 +224,29 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "format version   {}", format::VERSION);
     let _ = writeln!(s, "mission digest   {}", hex(&m.mission_digest));
-    let _ = writeln!(s, "states           {} ({} x {} x {} x {})", g.len(), g.x.n, g.y.n, g.psi.n, g.rate.n);
-    for (name, a, unit) in [("x", g.x, "m"), ("y", g.y, "m"), ("psi", g.psi, "deg"), ("rate", g.rate, "deg/s")] {
-        let _ = writeln!(s, "  {name:<5} [{}, {}) {unit} in {} cells of {}", a.lo, a.hi, a.n, a.width());
+    let _ = writeln!(
+        s,
+        "states           {} ({} x {} x {} x {})",
+        g.len(),
+        g.x.n,
+        g.y.n,
+        g.psi.n,
+        g.rate.n
+    );
+    for (name, a, unit) in [
+        ("x", g.x, "m"),
+        ("y", g.y, "m"),
+        ("psi", g.psi, "deg"),
+        ("rate", g.rate, "deg/s"),
+    ] {
+        let _ = writeln!(
+            s,
+            "  {name:<5} [{}, {}) {unit} in {} cells of {}",
+            a.lo,
+            a.hi,
+            a.n,
+            a.width()
+        );
     }
     if g.psi_wraps() {
         let _ = writeln!(s, "  psi wraps around (spans 360 deg)");
@@ -240,11 +265,19 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
     );
     let rule = match m.wind_rule {
         None => "given per-cell field".to_string(),
-        Some(WindRule::Uniform { speed, towards_deg }) => format!("uniform {speed} m/s towards {towards_deg} deg"),
-        Some(WindRule::Terrain { speed, towards_deg }) => format!("terrain {speed} m/s towards {towards_deg} deg"),
+        Some(WindRule::Uniform { speed, towards_deg }) => {
+            format!("uniform {speed} m/s towards {towards_deg} deg")
+        }
+        Some(WindRule::Terrain { speed, towards_deg }) => {
+            format!("terrain {speed} m/s towards {towards_deg} deg")
+        }
     };
     let calm = p.wind.iter().filter(|f| f[0] == 0.0 && f[1] == 0.0).count();
-    let _ = writeln!(s, "wind             {rule} ({calm} of {} x-y cells calm)", p.wind.len());
+    let _ = writeln!(
+        s,
+        "wind             {rule} ({calm} of {} x-y cells calm)",
+        p.wind.len()
+    );
     let _ = writeln!(
         s,
         "goal cell        ({}, {}); {} obstacle cells",
@@ -257,7 +290,11 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
         "solver           {:?}, epsilon {}, max {} sweeps",
         m.solver.scheme, m.solver.epsilon, m.solver.max_sweeps
     );
-    let _ = writeln!(s, "convergence      {} sweeps, final residual {:.3e}", m.sweeps, m.residual);
+    let _ = writeln!(
+        s,
+        "convergence      {} sweeps, final residual {:.3e}",
+        m.sweeps, m.residual
+    );
     for pr in probes {
         match g.locate(pr.x, pr.y, pr.heading_deg, pr.rate_deg_s) {
             Some(c) => {

@@ -36,10 +36,21 @@ pub(crate) fn small_policy() -> Policy {
             height: 20.0,
         }],
     };
-    let wind: Vec<[f64; 2]> = (0..20).map(|i| if i % 3 == 0 { [0.0, 0.0] } else { [0.4, 0.0] }).collect();
+    let wind: Vec<[f64; 2]> = (0..20)
+        .map(|i| if i % 3 == 0 { [0.0, 0.0] } else { [0.4, 0.0] })
+        .collect();
     let mut blocked = vec![false; 20];
     blocked[grid.xy_index(2, 3)] = true;
-    let p = Problem::new(grid, vehicle, Rewards::default(), &terrain, &wind, (0, 1), &blocked).unwrap();
+    let p = Problem::new(
+        grid,
+        vehicle,
+        Rewards::default(),
+        &terrain,
+        &wind,
+        (0, 1),
+        &blocked,
+    )
+    .unwrap();
     let model = Model::build(&p);
     let settings = SolverSettings::new(1e-6);
     let sol = solve(&model, settings);
@@ -69,7 +80,10 @@ fn round_trip_through_a_real_file() {
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     let q = load(&path, Some(&[7u8; 32])).unwrap();
     assert_eq!(&q, p);
-    assert_eq!(std::fs::metadata(&path).unwrap().len() as usize, format::file_len(20, 360));
+    assert_eq!(
+        std::fs::metadata(&path).unwrap().len() as usize,
+        format::file_len(20, 360)
+    );
     // Overwriting is atomic too.
     write_atomic(&path, p).unwrap();
     assert_eq!(load(&path, None).unwrap(), *p);
@@ -100,7 +114,10 @@ fn each_failed_check_has_its_own_error() {
     assert!(e.to_string().contains(&"07".repeat(32)), "{e}");
 
     let e = load(&write("trunc", &bytes[..bytes.len() - 1]), None).unwrap_err();
-    assert!(matches!(e, PolicyError::Truncated { expected, found } if expected == found + 1), "{e}");
+    assert!(
+        matches!(e, PolicyError::Truncated { expected, found } if expected == found + 1),
+        "{e}"
+    );
     let e = load(&write("short", &bytes[..10]), None).unwrap_err();
     assert!(matches!(e, PolicyError::Truncated { .. }), "{e}");
     let e = load(&write("empty", &[]), None).unwrap_err();
@@ -111,7 +128,14 @@ fn each_failed_check_has_its_own_error() {
     let e = load(&write("long", &longer), None).unwrap_err();
     assert!(matches!(e, PolicyError::TrailingBytes { .. }), "{e}");
 
-    let e = load(&write("foreign.png", b"\x89PNG\r\n\x1a\n0000000000000000000000000000"), None).unwrap_err();
+    let e = load(
+        &write(
+            "foreign.png",
+            b"\x89PNG\r\n\x1a\n0000000000000000000000000000",
+        ),
+        None,
+    )
+    .unwrap_err();
     assert!(matches!(e, PolicyError::BadMagic), "{e}");
     let e = load(&write("foreign.txt", b"[mission]\nname = \"x\"\n"), None).unwrap_err();
     assert!(matches!(e, PolicyError::BadMagic), "{e}");
@@ -119,7 +143,16 @@ fn each_failed_check_has_its_own_error() {
     let mut v2 = bytes.clone();
     v2[8] = 2;
     let e = load(&write("v2", &v2), None).unwrap_err();
-    assert!(matches!(e, PolicyError::UnsupportedVersion { found: 2, supported: 1 }), "{e}");
+    assert!(
+        matches!(
+            e,
+            PolicyError::UnsupportedVersion {
+                found: 2,
+                supported: 1
+            }
+        ),
+        "{e}"
+    );
 
     let mut flipped = bytes.clone();
     flipped[format::HEADER_LEN + 3] ^= 0x10;
@@ -133,8 +166,20 @@ fn each_failed_check_has_its_own_error() {
     let crc = crc32fast::hash(&bad);
     bad.extend_from_slice(&crc.to_le_bytes());
     let e = load(&write("bad-action", &bad), None).unwrap_err();
-    assert!(matches!(e, PolicyError::Malformed { field: "actions", .. }), "{e}");
-    assert_eq!(e.to_string(), format!("policy field actions at byte {last}: expected -1, 0 or 1, found 5"));
+    assert!(
+        matches!(
+            e,
+            PolicyError::Malformed {
+                field: "actions",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!(
+        e.to_string(),
+        format!("policy field actions at byte {last}: expected -1, 0 or 1, found 5")
+    );
 
     // A grid that does not match the length.
     let mut bad = bytes[..bytes.len() - 4].to_vec();
@@ -142,7 +187,10 @@ fn each_failed_check_has_its_own_error() {
     let crc = crc32fast::hash(&bad);
     bad.extend_from_slice(&crc.to_le_bytes());
     let e = load(&write("bad-grid", &bad), None).unwrap_err();
-    assert!(matches!(e, PolicyError::Malformed { field: "grid", .. }), "{e}");
+    assert!(
+        matches!(e, PolicyError::Malformed { field: "grid", .. }),
+        "{e}"
+    );
 }
 
 proptest! {
@@ -225,7 +273,10 @@ fn info_reports_grid_parameters_convergence_digest_and_starts() {
     assert!(s.contains("terrain 0.4 m/s towards 0 deg"), "{s}");
     assert!(s.contains("psi wraps"), "{s}");
     let c = p.grid().locate(45.0, 5.0, 180.0, 0.0).unwrap();
-    assert!(s.contains(&format!("V = {:.6}, action {:+}", p.value(c), p.action(c))), "{s}");
+    assert!(
+        s.contains(&format!("V = {:.6}, action {:+}", p.value(c), p.action(c))),
+        "{s}"
+    );
     assert!(s.contains("far") && s.contains("outside the grid"), "{s}");
     // Sanity: the default solver was used.
     assert_eq!(p.meta.solver.scheme, Scheme::default());
