@@ -37,8 +37,8 @@ enum Command {
         /// Use plain Jacobi sweeps instead of block Gauss-Seidel (same fixed point).
         #[arg(long)]
         jacobi: bool,
-        /// Number of Gauss-Seidel blocks of x rows (parallel work units).
-        #[arg(long, default_value_t = 4)]
+        /// At most this many Gauss-Seidel blocks of x rows (parallel work units).
+        #[arg(long, default_value_t = 8)]
         blocks: u32,
         /// Give up after this many sweeps.
         #[arg(long, default_value_t = 100_000)]

@@ -115,6 +115,9 @@ pub struct Tables {
     air: Vec<[f64; 2]>,
     ix: IndexAxis,
     iy: IndexAxis,
+    /// `1 / ` the longest possible x or y move of one sub-step, `(|v_x0| + max |f|) dt`,
+    /// padded by 1e-9 relative against rounding.
+    inv_step: f64,
 }
 
 /// [`super::grid::Axis::clamped_index`] computed with a multiplication by `1/w`, falling back
@@ -137,6 +140,16 @@ impl IndexAxis {
             inv: 1.0 / a.width(),
             last: a.n as i64 - 1,
         }
+    }
+
+    /// The clamped cell of `v` and its distance inside that cell's edges, less a 1e-6 cell
+    /// safety margin (0 outside the axis, where clamping decides the cell).
+    #[inline]
+    fn index_and_margin(&self, v: f64) -> (usize, f64) {
+        let k = self.clamped(v);
+        let lo = self.lo + k as f64 * self.w;
+        let margin = (v - lo).min(lo + self.w - v) - 1e-6 * self.w;
+        (k, if margin > 0.0 { margin } else { 0.0 })
     }
 
     #[inline]
@@ -242,6 +255,12 @@ impl Tables {
         let first = p.wind[0];
         let uniform_wind = p.wind.iter().all(|f| *f == first).then_some(first);
         let steady = steady_cells(p);
+        let fmax = p
+            .wind
+            .iter()
+            .map(|f| f[0].abs().max(f[1].abs()))
+            .fold(0.0, f64::max);
+        let max_step = (p.vehicle.v_x0.abs() + fmax) * steps[0].dt;
         Tables {
             grid: g,
             vehicle: p.vehicle,
@@ -257,6 +276,7 @@ impl Tables {
             air,
             ix: IndexAxis::new(&g.x),
             iy: IndexAxis::new(&g.y),
+            inv_step: 1.0 / (max_step * (1.0 + 1e-9) + 1e-300),
         }
     }
 
@@ -294,8 +314,18 @@ impl Tables {
                 }
             }
             None => {
+                // A lane looks the wind up again only when it may have left the cell of its
+                // last lookup (`skip` sub-steps later): same cells, same winds, same result.
+                let mut f = [[0.0; 2]; 3];
+                let mut skip = [0usize; 3];
                 for k in 0..n {
-                    let f = p.map(|q| self.wind_fast(q));
+                    for l in 0..3 {
+                        if skip[l] == 0 {
+                            (f[l], skip[l]) = self.wind_and_skip(p[l]);
+                        } else {
+                            skip[l] -= 1;
+                        }
+                    }
                     advance(&mut p[0], a0[k], f[0], dt);
                     advance(&mut p[1], a1[k], f[1], dt);
                     advance(&mut p[2], a2[k], f[2], dt);
@@ -305,10 +335,17 @@ impl Tables {
         p.map(|q| [q[0] - x0, q[1] - y0])
     }
 
-    /// [`super::problem::wind_at`] with a multiplication instead of a division (see [`IndexAxis`]).
+    /// [`super::problem::wind_at`] at `q` (with a multiplication instead of a division, see
+    /// [`IndexAxis`]), and how many following sub-steps certainly stay in the same cell: the
+    /// distance to the cell's edges, less a 1e-6 cell margin, over the longest sub-step.
     #[inline]
-    fn wind_fast(&self, q: [f64; 2]) -> [f64; 2] {
-        self.wind[self.ix.clamped(q[0]) * self.grid.y.n + self.iy.clamped(q[1])]
+    fn wind_and_skip(&self, q: [f64; 2]) -> ([f64; 2], usize) {
+        let (kx, mx) = self.ix.index_and_margin(q[0]);
+        let (ky, my) = self.iy.index_and_margin(q[1]);
+        let f = self.wind[kx * self.grid.y.n + ky];
+        let skip = (mx.min(my) * self.inv_step).max(0.0);
+        // Below 1 (and for NaN) this is 0; capped far above any sub-step count.
+        (f, skip.min(1e9) as usize)
     }
 
     /// Visit every piece of the moved box of `c` (up to 16) with its outcome and weight.

@@ -22,6 +22,7 @@ use super::displacement::ACTIONS;
 use super::model::{CellKind, Model, XyMove, YawMove};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// Q values this close to the best are ties (spec).
@@ -97,8 +98,10 @@ pub struct ValueIteration<'m> {
     /// Jacobi: the previous sweep's padded values (after a sweep, the latest). Empty for
     /// Gauss-Seidel.
     prev: Vec<f64>,
-    /// Gauss-Seidel: `U_a` per action, padded like `v`. Empty for Jacobi.
-    u: [Vec<f64>; 3],
+    /// Gauss-Seidel: `U_a` per action, padded like `v`; empty for Jacobi. Atomics (relaxed,
+    /// plain loads and stores on common targets) so that a block can read the other colour's
+    /// rows while it refreshes its own; the red-black order keeps the result deterministic.
+    u: [Vec<AtomicU64>; 3],
     actions: Vec<i8>,
     sweeps: u32,
     residual: f64,
@@ -136,21 +139,22 @@ pub fn backup(
     f64::from(m.reward) + gamma * e
 }
 
-/// [`backup`] from the ψ-ψ̇ mixings `U_a`: `lo_row`, `hi_row` are the padded `U_a` rows of x
-/// cells `bx` and `bx + 1`; `k` is the state's index inside its x-y cell.
+/// [`backup`] from the ψ-ψ̇ mixings `U_a`: `rows` are the padded `U_a` rows of x cells `bx`
+/// and `bx + 1` (`2 * prow` values), `k` is the state's index inside its x-y cell.
 #[inline(always)]
 pub fn backup_separable(
     m: &XyMove,
     k: usize,
     gamma: f64,
     block: usize,
-    lo_row: &[f64],
-    hi_row: &[f64],
+    rows: &[AtomicU64],
+    prow: usize,
 ) -> f64 {
     let i = (m.by as i64 + 1) as usize * block + k;
+    let get = |j: usize| f64::from_bits(rows[j].load(Ordering::Relaxed));
     let (fx, fy) = (f64::from(m.fx), f64::from(m.fy));
-    let e = (1.0 - fx) * ((1.0 - fy) * lo_row[i] + fy * lo_row[i + block])
-        + fx * ((1.0 - fy) * hi_row[i] + fy * hi_row[i + block]);
+    let e = (1.0 - fx) * ((1.0 - fy) * get(i) + fy * get(i + block))
+        + fx * ((1.0 - fy) * get(prow + i) + fy * get(prow + i + block));
     f64::from(m.reward) + gamma * e
 }
 
@@ -169,8 +173,9 @@ impl<'m> ValueIteration<'m> {
     pub fn init(model: &'m Model, settings: SolverSettings) -> Self {
         let n = model.padded_len();
         let gs = matches!(settings.scheme, Scheme::GaussSeidel { .. });
+        let zeros = || (0..n).map(|_| AtomicU64::new(0)).collect::<Vec<_>>();
         let u = if gs {
-            [vec![0.0; n], vec![0.0; n], vec![0.0; n]]
+            [zeros(), zeros(), zeros()]
         } else {
             Default::default()
         };
@@ -284,64 +289,26 @@ impl<'m> ValueIteration<'m> {
         if rpb * 2 > nx {
             rpb = nx;
         }
-        let nblocks = nx.div_ceil(rpb);
         let reverse = self.sweeps % 2 == 1;
-        let zero = vec![0.0; prow];
-        // Padded row -> (block, offset in the block), `usize::MAX` for the zero border.
-        let rows: Vec<(usize, usize)> = (0..nx + 2)
-            .map(|pr| {
-                if pr == 0 || pr > nx {
-                    (usize::MAX, 0)
-                } else {
-                    ((pr - 1) / rpb, ((pr - 1) % rpb) * prow)
-                }
-            })
+        let u = &self.u;
+        let mut vb: Vec<&mut [f64]> = self.v[prow..(nx + 1) * prow]
+            .chunks_mut(rpb * prow)
             .collect();
-        let rows = &rows[..];
-
-        // Interior rows of V, U_a and the actions, cut into blocks.
-        fn interior(v: &mut [f64], prow: usize, nx: usize, rpb: usize) -> Vec<&mut [f64]> {
-            v[prow..(nx + 1) * prow].chunks_mut(rpb * prow).collect()
-        }
-        let [u0, u1, u2] = &mut self.u;
-        let mut vb = interior(&mut self.v, prow, nx, rpb);
-        let mut ub = [
-            interior(u0, prow, nx, rpb),
-            interior(u1, prow, nx, rpb),
-            interior(u2, prow, nx, rpb),
-        ];
         let mut ab: Vec<&mut [i8]> = self.actions.chunks_mut(rpb * arow).collect();
 
         let mut residual = 0.0_f64;
         let phases = if reverse { [1, 0] } else { [0, 1] };
         for phase in phases {
-            // This phase's blocks are written; the others are only read (their U).
-            let mut readers: [Vec<Option<&[f64]>>; 3] = Default::default();
-            let mut writers = Vec::new();
-            let [ub0, ub1, ub2] = &mut ub;
-            let parts = vb
+            let writers: Vec<(usize, &mut [f64], &mut [i8])> = vb
                 .iter_mut()
-                .zip(ub0.iter_mut())
-                .zip(ub1.iter_mut())
-                .zip(ub2.iter_mut())
-                .zip(ab.iter_mut());
-            for (b, ((((v, u0), u1), u2), a)) in parts.enumerate() {
-                if b % 2 == phase {
-                    writers.push((b, &mut **v, [&mut **u0, &mut **u1, &mut **u2], &mut **a));
-                    for r in &mut readers {
-                        r.push(None);
-                    }
-                } else {
-                    readers[0].push(Some(&**u0));
-                    readers[1].push(Some(&**u1));
-                    readers[2].push(Some(&**u2));
-                }
-            }
-            let readers = &readers;
-            let zero = &zero[..];
+                .zip(ab.iter_mut())
+                .enumerate()
+                .filter(|(b, _)| b % 2 == phase)
+                .map(|(b, (v, a))| (b, &mut **v, &mut **a))
+                .collect();
             let res = writers
                 .into_par_iter()
-                .map(|(b, v, mut u, acts)| {
+                .map(|(b, v, acts)| {
                     let first_row = b * rpb;
                     let nrows = v.len() / prow;
                     let mut res = 0.0_f64;
@@ -354,29 +321,19 @@ impl<'m> ValueIteration<'m> {
                                 continue;
                             }
                             let cell0 = (ix * ny + iy) * block;
+                            // This cell's values inside the block, and inside the padded array.
                             let out0 = (r * (ny + 2) + iy + 1) * block;
+                            let pad0 = out0 + (first_row + 1) * prow;
                             for k in 0..block {
                                 let k = if reverse { block - 1 - k } else { k };
                                 let s = cell0 + k;
-                                let q: [f64; 3] = std::array::from_fn(|ai| {
+                                let mut q = [0.0; 3];
+                                for (ai, qa) in q.iter_mut().enumerate() {
                                     let m = &model.moves[s * 3 + ai];
-                                    let ua: &[f64] = &*u[ai];
-                                    // Padded row `pr` of U_a: own block, other colour, border.
-                                    let row = |pr: usize| -> &[f64] {
-                                        let (c, at) = rows[pr];
-                                        let src = if c == b {
-                                            ua
-                                        } else if c == usize::MAX {
-                                            zero
-                                        } else {
-                                            readers[ai][c]
-                                                .expect("blocks are taller than the reach")
-                                        };
-                                        &src[at..at + prow]
-                                    };
-                                    let pr = (m.bx as i64 + 1) as usize;
-                                    backup_separable(m, k, gamma, block, row(pr), row(pr + 1))
-                                });
+                                    let at = (m.bx as i64 + 1) as usize * prow;
+                                    let rows = &u[ai][at..at + 2 * prow];
+                                    *qa = backup_separable(m, k, gamma, block, rows, prow);
+                                }
                                 let (val, a) = choose(q);
                                 res = res.max((val - v[out0 + k]).abs());
                                 v[out0 + k] = val;
@@ -384,14 +341,16 @@ impl<'m> ValueIteration<'m> {
                             }
                             // Refresh this cell's ψ-ψ̇ mixing for every action.
                             let cell = &v[out0..out0 + block];
-                            for (ai, ua) in u.iter_mut().enumerate() {
-                                for k in 0..block {
+                            for (ai, ua) in u.iter().enumerate() {
+                                let ua = &ua[pad0..pad0 + block];
+                                for (k, slot) in ua.iter().enumerate() {
                                     let y = &model.tables.yaw[k * 3 + ai];
                                     let (o, w) = (&y.offsets, &y.weights);
-                                    ua[out0 + k] = w[0] * cell[o[0] as usize]
+                                    let mix = w[0] * cell[o[0] as usize]
                                         + w[1] * cell[o[1] as usize]
                                         + w[2] * cell[o[2] as usize]
                                         + w[3] * cell[o[3] as usize];
+                                    slot.store(mix.to_bits(), Ordering::Relaxed);
                                 }
                             }
                         }
@@ -401,7 +360,6 @@ impl<'m> ValueIteration<'m> {
                 .reduce(|| 0.0, f64::max);
             residual = residual.max(res);
         }
-        let _ = nblocks;
         residual
     }
 
