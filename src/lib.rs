@@ -1,17 +1,21 @@
 //! leeway: MDP-based guidance for an under-actuated blimp flying low over hills in wind.
 //!
 //! # Layout
+//! - [`cli`]: the library side of the `leeway` subcommands (plan, policy info/export, mdp inspect).
 //! - [`mission`]: mission files, raw TOML → validated [`mission::Mission`].
 //! - [`terrain`]: height maps `Zg(x, y)`: analytic hills and ESRI ASCII rasters.
 //! - [`wind`]: the designated planning wind (paper section IV).
 //! - [`plot`]: figures (PNG/SVG): designated wind, policy slices, tracks over the terrain.
 //! - [`mdp`]: PURE: grid, displacement (eqs. 6-10), transitions (eq. 11), rewards (eqs. 12-13),
 //!   value iteration.
+//! - [`policy`]: the policy file (versioned, checksummed), its loader, `info` and CSV export.
 //! - [`pilot`]: PURE: the onboard decision (eqs. 15-19) and setpoints during an action (eq. 6).
 
+pub mod cli;
 pub mod mdp;
 pub mod mission;
 pub mod pilot;
 pub mod plot;
+pub mod policy;
 pub mod terrain;
 pub mod wind;

@@ -1,14 +1,19 @@
-//! The `leeway` command line: plan, inspect, plot (and later fly).
+//! The `leeway` command line: check, plan, inspect, plot, demo.
 //!
-//! Exit codes: 0 success, 1 failure (I/O and the like), 2 bad input (a mission file, a wind
-//! rule, an option or an output name that cannot be used). Errors print their whole chain.
+//! Exit codes: 0 success, 1 runtime failure (I/O, a corrupt policy, no convergence), 2 bad
+//! input (a mission file, a wind rule, an option or an output name that cannot be used).
+//! Errors print their whole chain. Command logic lives in `leeway::cli`; this file parses
+//! arguments, loads files and prints.
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use leeway::cli;
+use leeway::mdp::solve::{Scheme, SolverSettings};
+use leeway::mdp::{MissionTables, Problem};
 use leeway::mission::{self, Mission, MissionError};
 use leeway::plot::{self, PlotError};
-use leeway::terrain::{HeightMap, Terrain};
-use leeway::wind::WindRule;
+use leeway::policy::{self, Probe};
+use leeway::wind::{WindRule, WindRuleError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -23,16 +28,73 @@ struct Cli {
     command: Command,
 }
 
+/// `--wind KIND:SPEED[:TOWARDS_DEG]`, shared by every command that designates a wind.
+#[derive(clap::Args, Clone)]
+struct WindArg {
+    /// Designate this wind instead of the mission's, e.g. `uniform:0.2` or `terrain:0.4:90`
+    /// (KIND:SPEED[:TOWARDS_DEG], direction the air moves towards, degrees from north).
+    #[arg(long)]
+    wind: Option<String>,
+}
+
+impl WindArg {
+    fn rule(&self) -> anyhow::Result<Option<WindRule>> {
+        self.wind
+            .as_deref()
+            .map(|w| {
+                w.parse::<WindRule>()
+                    .with_context(|| format!("--wind {w:?}"))
+            })
+            .transpose()
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Plan the bundled paper mission and write its figures (the README's main job).
+    Demo {
+        /// Where to write the policy and the figures.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+        /// The mission to plan.
+        #[arg(long, default_value = "mission/paper-hills.toml")]
+        mission: PathBuf,
+    },
     /// Validate a mission file and print a one-screen summary.
     Check {
         /// The mission file (TOML, see mission/README.md).
         mission: PathBuf,
-        /// Designate this wind instead of the mission's, e.g. `uniform:0.2` or
-        /// `terrain:0.4:90` (KIND:SPEED[:TOWARDS_DEG]).
+        #[command(flatten)]
+        wind: WindArg,
+    },
+    /// Build the MDP of a mission, solve it by value iteration, write the policy file.
+    Plan {
+        /// The mission file (TOML).
+        mission: PathBuf,
+        #[command(flatten)]
+        wind: WindArg,
+        /// Where to write the policy (atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Use plain Jacobi sweeps instead of block Gauss-Seidel (same fixed point).
         #[arg(long)]
-        wind: Option<WindRule>,
+        jacobi: bool,
+        /// At most this many Gauss-Seidel blocks of x rows (parallel work units).
+        #[arg(long, default_value_t = 8)]
+        blocks: u32,
+        /// Give up after this many sweeps.
+        #[arg(long, default_value_t = 100_000)]
+        max_sweeps: u32,
+    },
+    /// Read policy files.
+    Policy {
+        #[command(subcommand)]
+        command: PolicyCommand,
+    },
+    /// Look inside the MDP of a mission.
+    Mdp {
+        #[command(subcommand)]
+        command: MdpCommand,
     },
     /// Draw figures.
     Plot {
@@ -42,14 +104,70 @@ enum Command {
 }
 
 #[derive(Subcommand)]
+enum PolicyCommand {
+    /// Grid, parameters, convergence, mission digest, and values at given points.
+    Info {
+        policy: PathBuf,
+        /// A point `x,y,heading_deg[,rate_deg_s]` to report V and the action at (repeatable).
+        #[arg(long = "at")]
+        at: Vec<String>,
+        /// Check the policy against this mission (digest) and report its start points too.
+        #[arg(long)]
+        mission: Option<PathBuf>,
+    },
+    /// Export the values and actions, one row per state in state-index order.
+    Export {
+        policy: PathBuf,
+        /// CSV with header `ix,iy,ipsi,irate,value,action`.
+        #[arg(long, required = true)]
+        csv: bool,
+        /// Write to this file (atomically) instead of stdout.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum MdpCommand {
+    /// The displacement, climb angles and every successor of one (state, action).
+    Inspect {
+        mission: PathBuf,
+        /// Cell indices `ix,iy,ipsi,irate`.
+        #[arg(long)]
+        state: String,
+        /// -1, 0 or +1.
+        #[arg(long, allow_hyphen_values = true)]
+        action: String,
+        #[command(flatten)]
+        wind: WindArg,
+    },
+}
+
+#[derive(Subcommand)]
 enum PlotCommand {
     /// The designated planning wind over the terrain (the paper's Fig. 8).
     Wind {
         /// The mission file.
         mission: PathBuf,
-        /// Designate this wind instead of the mission's (KIND:SPEED[:TOWARDS_DEG]).
+        #[command(flatten)]
+        wind: WindArg,
+        /// Output file, `.png` or `.svg`.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Value heat map and greedy action per x-y cell for one heading and yaw rate.
+    Policy {
+        /// The policy file.
+        policy: PathBuf,
+        /// The mission it was planned for (its terrain is drawn; the digest is checked).
         #[arg(long)]
-        wind: Option<WindRule>,
+        mission: PathBuf,
+        /// Heading, degrees (its ψ cell is drawn).
+        #[arg(long, allow_hyphen_values = true)]
+        psi: f64,
+        /// Yaw rate, degrees per second (its ψ̇ cell is drawn).
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        rate: f64,
         /// Output file, `.png` or `.svg`.
         #[arg(short, long)]
         output: PathBuf,
@@ -57,24 +175,229 @@ enum PlotCommand {
 }
 
 fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Check { mission, wind } => check(&mission, wind.as_ref()),
-        Command::Plot { figure } => match figure {
-            PlotCommand::Wind {
-                mission,
-                wind,
-                output,
-            } => plot_wind(&mission, wind.as_ref(), &output),
-        },
-    };
-    match result {
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             print_chain(&e);
             ExitCode::from(exit_code(&e))
         }
     }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Demo { out, mission } => demo(&mission, &out),
+        Command::Check { mission, wind } => {
+            let rule = wind.rule()?;
+            let m = mission::load(&mission)?;
+            print!("{}", cli::check::summary(&m, &mission, rule.as_ref()));
+            Ok(())
+        }
+        Command::Plan {
+            mission,
+            wind,
+            output,
+            jacobi,
+            blocks,
+            max_sweeps,
+        } => {
+            let rule = wind.rule()?;
+            let m = mission::load(&mission)?;
+            let scheme = if jacobi {
+                Scheme::Jacobi
+            } else {
+                Scheme::GaussSeidel { blocks }
+            };
+            plan(&m, rule.as_ref(), scheme, max_sweeps, &output)
+                .with_context(|| format!("planning {}", mission.display()))?;
+            Ok(())
+        }
+        Command::Policy {
+            command:
+                PolicyCommand::Info {
+                    policy: path,
+                    at,
+                    mission,
+                },
+        } => {
+            let mut probes = at
+                .iter()
+                .map(|a| cli::policy::parse_probe(a))
+                .collect::<Result<Vec<_>, _>>()?;
+            let digest = match &mission {
+                Some(m) => {
+                    let m = mission::load(m)?;
+                    probes.splice(0..0, start_probes(&m));
+                    Some(m.canonical_digest())
+                }
+                None => None,
+            };
+            let p = policy::load(&path, digest.as_ref())
+                .with_context(|| format!("reading {}", path.display()))?;
+            print!("{}", policy::info(&p, &probes));
+            Ok(())
+        }
+        Command::Policy {
+            command:
+                PolicyCommand::Export {
+                    policy,
+                    csv: _,
+                    output,
+                },
+        } => {
+            cli::policy::export_csv(&policy, output.as_deref(), &mut std::io::stdout().lock())?;
+            Ok(())
+        }
+        Command::Mdp {
+            command:
+                MdpCommand::Inspect {
+                    mission,
+                    state,
+                    action,
+                    wind,
+                },
+        } => {
+            let rule = wind.rule()?;
+            let m = mission::load(&mission)?;
+            let tables = MissionTables::new(&m, rule.as_ref());
+            let problem = Problem::from_mission(&m, &tables)?;
+            let cell = cli::inspect::parse_state(&state, &problem.grid)?;
+            let action = cli::inspect::parse_action(&action)?;
+            print!("{}", cli::inspect::inspect(&problem, cell, action)?);
+            Ok(())
+        }
+        Command::Plot {
+            figure:
+                PlotCommand::Wind {
+                    mission,
+                    wind,
+                    output,
+                },
+        } => {
+            let rule = wind.rule()?;
+            let m = mission::load(&mission)?;
+            plot_wind(&m, rule.as_ref(), &output)
+                .with_context(|| format!("plotting the wind of {}", mission.display()))
+        }
+        Command::Plot {
+            figure:
+                PlotCommand::Policy {
+                    policy: path,
+                    mission,
+                    psi,
+                    rate,
+                    output,
+                },
+        } => {
+            let m = mission::load(&mission)?;
+            let p = policy::load(&path, Some(&m.canonical_digest()))
+                .with_context(|| format!("reading {}", path.display()))?;
+            cli::plot_policy::plot(&p, &m, psi, rate, &output)?;
+            println!("wrote {}", output.display());
+            Ok(())
+        }
+    }
+}
+
+/// The mission's start points as probes for `policy info`.
+fn start_probes(m: &Mission) -> Vec<Probe> {
+    m.starts
+        .iter()
+        .map(|s| Probe {
+            name: s.name.clone(),
+            x: s.x,
+            y: s.y,
+            heading_deg: s.heading_deg,
+            rate_deg_s: 0.0,
+        })
+        .collect()
+}
+
+/// Plan `m` under `rule`, write the policy, print the report and the start values.
+fn plan(
+    m: &Mission,
+    rule: Option<&WindRule>,
+    scheme: Scheme,
+    max_sweeps: u32,
+    output: &Path,
+) -> anyhow::Result<policy::Policy> {
+    let tables = MissionTables::new(m, rule);
+    let problem = Problem::from_mission(m, &tables)?;
+    let settings = SolverSettings {
+        epsilon: m.rewards.epsilon,
+        max_sweeps,
+        scheme,
+    };
+    let (p, report) = cli::plan::run(
+        &problem,
+        m.canonical_digest(),
+        Some(tables.wind_rule),
+        settings,
+        output,
+        cli::plan::Progress::Auto,
+    )?;
+    println!("wrote {}", output.display());
+    println!("{report}");
+    print!("{}", policy::info(&p, &start_probes(m)));
+    Ok(p)
+}
+
+fn plot_wind(m: &Mission, rule: Option<&WindRule>, output: &Path) -> anyhow::Result<()> {
+    let rule = rule.unwrap_or(&m.wind);
+    let field = m.designated_wind(Some(rule));
+    let title = format!(
+        "{}: designated wind {rule}, {} of {} cells calm",
+        m.name,
+        field.calm_cells(),
+        m.grid.xy_len()
+    );
+    plot::plot_wind_titled(m, &field, Some(&title), output)?;
+    println!("wrote {}", output.display());
+    Ok(())
+}
+
+/// The main job on the bundled defaults: plan the mission's own wind (reusing a cached policy
+/// whose digest and wind match), and draw the designated wind and the policy at each start.
+fn demo(mission_path: &Path, out: &Path) -> anyhow::Result<()> {
+    let m = mission::load(mission_path)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let policy_path = out.join(format!(
+        "{}-{}.policy",
+        m.name,
+        m.wind.to_string().replace(':', "_")
+    ));
+    let cached = policy::load(&policy_path, Some(&m.canonical_digest()))
+        .ok()
+        .filter(|p| p.meta.wind_rule == Some(m.wind));
+    let p = match cached {
+        Some(p) => {
+            println!("using the cached policy {}", policy_path.display());
+            print!("{}", policy::info(&p, &start_probes(&m)));
+            p
+        }
+        None => plan(
+            &m,
+            None,
+            Scheme::GaussSeidel { blocks: 8 },
+            100_000,
+            &policy_path,
+        )?,
+    };
+    plot_wind(&m, None, &out.join("wind.png"))?;
+    for s in &m.starts {
+        let path = out.join(format!("policy-{}.png", s.name));
+        cli::plot_policy::plot(&p, &m, s.heading_deg, 0.0, &path)?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
 }
 
 /// Prints `error: ...` and each cause whose text the previous message does not already hold.
@@ -94,6 +417,11 @@ fn print_chain(e: &anyhow::Error) {
 fn exit_code(e: &anyhow::Error) -> u8 {
     let bad_input = e.chain().any(|c| {
         c.downcast_ref::<MissionError>().is_some()
+            || c.downcast_ref::<WindRuleError>().is_some()
+            || c.downcast_ref::<cli::policy::ProbeError>().is_some()
+            || c.downcast_ref::<cli::inspect::InspectError>().is_some()
+            || c.downcast_ref::<cli::plot_policy::PlotPolicyError>()
+                .is_some()
             || matches!(
                 c.downcast_ref::<PlotError>(),
                 Some(PlotError::Extension { .. } | PlotError::Input(_))
@@ -103,162 +431,5 @@ fn exit_code(e: &anyhow::Error) -> u8 {
         2
     } else {
         1
-    }
-}
-
-fn check(path: &Path, wind: Option<&WindRule>) -> anyhow::Result<()> {
-    let m = mission::load(path)?;
-    print!("{}", summary(&m, path, wind));
-    Ok(())
-}
-
-fn plot_wind(path: &Path, wind: Option<&WindRule>, output: &Path) -> anyhow::Result<()> {
-    let m = mission::load(path)?;
-    let rule = wind.unwrap_or(&m.wind);
-    let field = m.designated_wind(Some(rule));
-    let title = format!(
-        "{}: designated wind {rule}, {} of {} cells calm",
-        m.name,
-        field.calm_cells(),
-        m.grid.xy_len()
-    );
-    plot::plot_wind_titled(&m, &field, Some(&title), output)
-        .with_context(|| format!("plotting the wind of {}", path.display()))?;
-    println!("wrote {}", output.display());
-    Ok(())
-}
-
-/// The one-screen summary `leeway check` prints.
-fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
-    use std::fmt::Write;
-    let g = &m.grid;
-    let v = &m.vehicle;
-    let r = &m.rewards;
-    let mut s = String::new();
-    let axis = |a: &leeway::mdp::grid::Axis, unit: &str| {
-        format!(
-            "[{}, {}) {unit} in {} cells of {}",
-            a.lo,
-            a.hi,
-            a.n,
-            (a.width() * 1e4).round() / 1e4
-        )
-    };
-    let _ = writeln!(s, "mission      {} ({})", m.name, path.display());
-    let _ = writeln!(
-        s,
-        "digest       {}",
-        mission::digest::hex(&m.canonical_digest())
-    );
-    let _ = writeln!(s, "grid x       {}", axis(&g.x, "m"));
-    let _ = writeln!(s, "     y       {}", axis(&g.y, "m"));
-    let wraps = if g.psi_wraps() { ", wraps" } else { "" };
-    let _ = writeln!(s, "     psi     {}{wraps}", axis(&g.psi, "deg"));
-    let _ = writeln!(s, "     rate    {}", axis(&g.rate, "deg/s"));
-    let _ = writeln!(s, "states       {}", g.len());
-    let _ = writeln!(
-        s,
-        "vehicle      alpha {} deg/s^2, a_h {} m/s^2, T {} s, v_x0 {} m/s, cruise {} m AGL",
-        v.alpha_deg_s2, v.a_h, v.period_s, v.v_x0, v.cruise_agl
-    );
-    let terrain = match &m.terrain {
-        Terrain::Analytic(t) => {
-            let hills: Vec<String> = t
-                .hills
-                .iter()
-                .map(|h| format!("{}({}, {}) R {} H {}", h.name, h.x, h.y, h.radius, h.height))
-                .collect();
-            format!(
-                "analytic: plane {}, {} hill(s) {}",
-                plane(t.base, t.slope_x, t.x0, t.slope_y, t.y0),
-                hills.len(),
-                hills.join(", ")
-            )
-        }
-        Terrain::Raster(t) => {
-            let (rows, cols) = t.shape();
-            format!(
-                "raster: {rows} x {cols} cells of {} m, covering {}",
-                t.cell_size(),
-                t.extent()
-            )
-        }
-    };
-    let _ = writeln!(s, "terrain      {terrain}");
-    let rule = wind.unwrap_or(&m.wind);
-    let field = m.designated_wind(Some(rule));
-    let _ = writeln!(
-        s,
-        "wind         {rule}: {} of {} cells calm",
-        field.calm_cells(),
-        g.xy_len()
-    );
-    let (gx, gy) = m.goal_cell();
-    let _ = writeln!(
-        s,
-        "destination  ({}, {}) in cell ({gx}, {gy}), ground {:.2} m",
-        m.destination[0],
-        m.destination[1],
-        m.terrain.height(m.destination[0], m.destination[1])
-    );
-    if m.starts.is_empty() {
-        let _ = writeln!(s, "starts       none");
-    }
-    for (i, st) in m.starts.iter().enumerate() {
-        let _ = writeln!(
-            s,
-            "{}{} at ({}, {}), heading {} deg, ground {:.2} m",
-            if i == 0 {
-                "starts       "
-            } else {
-                "             "
-            },
-            st.name,
-            st.x,
-            st.y,
-            st.heading_deg,
-            m.terrain.height(st.x, st.y)
-        );
-    }
-    let blocked = m.obstacle_cells().iter().filter(|c| **c).count();
-    let _ = writeln!(
-        s,
-        "obstacles    {} ({blocked} of {} cells absorbing)",
-        m.obstacles.len(),
-        g.xy_len()
-    );
-    let _ = writeln!(
-        s,
-        "rewards      goal {}, out {}, obstacle {}, steep {}; gamma {}, epsilon {:e}",
-        r.goal, r.out, r.obstacle, r.steep, r.gamma, r.epsilon
-    );
-    s
-}
-
-/// `base + sx (x - x0) + sy (y - y0)` with the zero terms left out, e.g. `0.03 (x + 100)`.
-fn plane(base: f64, sx: f64, x0: f64, sy: f64, y0: f64) -> String {
-    let shifted = |v: &str, o: f64| {
-        if o == 0.0 {
-            v.to_string()
-        } else if o < 0.0 {
-            format!("({v} + {})", -o)
-        } else {
-            format!("({v} - {o})")
-        }
-    };
-    let mut terms = Vec::new();
-    if base != 0.0 {
-        terms.push(format!("{base}"));
-    }
-    if sx != 0.0 {
-        terms.push(format!("{sx} {}", shifted("x", x0)));
-    }
-    if sy != 0.0 {
-        terms.push(format!("{sy} {}", shifted("y", y0)));
-    }
-    if terms.is_empty() {
-        "0".to_string()
-    } else {
-        terms.join(" + ")
     }
 }
