@@ -1,1 +1,18 @@
-pub fn placeholder() {}
+//! leeway-sitl: a software-in-the-loop airship for leeway.
+//!
+//! # Layout
+//! - [`dynamics`]: PURE: parameters, Lamb added mass, actuators, the nonlinear 6-DOF airship,
+//!   paper eqs. 4-5 (linearised), RK4.
+//! - [`controller`]: PURE: the simulated flight controller (PI loops, allocation to thrust and
+//!   vector angle).
+//! - [`wind`]: wind models (uniform, analytic terrain-disturbed, gridded VTK field) and Dryden
+//!   turbulence.
+//! - [`sim`]: the stepping simulator: the airship, its controller, the wind and the terrain,
+//!   with events (crash, leaving the area, setpoint timeout).
+//! - [`log`]: the per-run CSV log.
+
+pub mod controller;
+pub mod dynamics;
+pub mod log;
+pub mod sim;
+pub mod wind;

@@ -1,0 +1,153 @@
+//! The airship's dynamics: parameters, added mass, actuators, the nonlinear 6-DOF model, the
+//! linearised model of paper eqs. 4-5, and the fixed-step RK4 integrator that advances either.
+//!
+//! Everything here is pure: plain data in, plain data out; the simulator (`crate::sim`) owns
+//! time, wind look-ups and events.
+
+pub mod actuators;
+pub mod added_mass;
+pub mod kinematics;
+pub mod linear_eqs_4_5;
+pub mod nonlinear;
+pub mod params;
+
+pub use actuators::Actuators;
+pub use linear_eqs_4_5::LinearModel;
+pub use params::{Derived, Params, ParamsError};
+
+use nalgebra::{SVector, Vector3, Vector6};
+
+/// Which equations of motion advance the body velocities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ModelKind {
+    /// The nonlinear 6-DOF model ([`nonlinear`]).
+    #[default]
+    Nonlinear,
+    /// Paper eqs. 4-5 ([`linear_eqs_4_5`]) for the body velocities and attitude; positions
+    /// still follow the full kinematics so the vehicle can fly any heading.
+    Linear,
+}
+
+/// The full state of the airship.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct State {
+    /// Position of the CB in the local NED frame, m.
+    pub position_ned: Vector3<f64>,
+    /// `(φ, θ, ψ)`, rad.
+    pub euler: Vector3<f64>,
+    /// Ground-relative body velocity `[u v w p q r]`.
+    pub nu: Vector6<f64>,
+    /// Actual (lagged) actuator values.
+    pub actuators: Actuators,
+}
+
+type Packed = SVector<f64, 15>;
+
+impl State {
+    fn pack(&self) -> Packed {
+        let mut x = Packed::zeros();
+        x.fixed_rows_mut::<3>(0).copy_from(&self.position_ned);
+        x.fixed_rows_mut::<3>(3).copy_from(&self.euler);
+        x.fixed_rows_mut::<6>(6).copy_from(&self.nu);
+        x[12] = self.actuators.thrust_n;
+        x[13] = self.actuators.vector_rad;
+        x[14] = self.actuators.tail_n;
+        x
+    }
+
+    fn unpack(x: &Packed) -> State {
+        State {
+            position_ned: x.fixed_rows::<3>(0).into_owned(),
+            euler: x.fixed_rows::<3>(3).into_owned(),
+            nu: x.fixed_rows::<6>(6).into_owned(),
+            actuators: Actuators {
+                thrust_n: x[12],
+                vector_rad: x[13],
+                tail_n: x[14],
+            },
+        }
+    }
+
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.pack().iter().all(|v| v.is_finite())
+    }
+}
+
+/// The airship model: derived parameters, the linearisation, and which one runs.
+#[derive(Debug, Clone)]
+pub struct Airship {
+    pub derived: Derived,
+    pub linear: LinearModel,
+    pub kind: ModelKind,
+}
+
+impl Airship {
+    /// A model from parameters; the linear model is linearised about air-relative surge `u0`.
+    pub fn new(params: Params, kind: ModelKind, u0: f64) -> Airship {
+        let derived = Derived::new(params);
+        let linear = LinearModel::new(&derived, u0);
+        Airship {
+            derived,
+            linear,
+            kind,
+        }
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.derived.params
+    }
+
+    /// Time derivative of the state for a wind `wind_ned` (air velocity in the local frame)
+    /// and an actuator command (clamped to the limits here).
+    fn derivative(&self, x: &Packed, wind_ned: &Vector3<f64>, command: &Actuators) -> Packed {
+        let s = State::unpack(x);
+        let p = &self.derived.params;
+        let r = kinematics::body_to_ned(&s.euler);
+        let wind_body = r.transpose() * wind_ned;
+        let tau = s.actuators.body_force(p);
+        let (nu_dot, euler_dot) = match self.kind {
+            ModelKind::Nonlinear => {
+                let w = Vector3::new(s.nu[3], s.nu[4], s.nu[5]);
+                (
+                    nonlinear::acceleration(&self.derived, &s.nu, &s.euler, &wind_body, &tau),
+                    kinematics::euler_rates(&s.euler, &w),
+                )
+            }
+            ModelKind::Linear => self.linear.rates(&s.nu, &s.euler, &wind_body, &tau),
+        };
+        let v = Vector3::new(s.nu[0], s.nu[1], s.nu[2]);
+        let pos_dot = r * v;
+        let lag = s.actuators.lag_rates(&command.clamped(p), p);
+        let mut d = Packed::zeros();
+        d.fixed_rows_mut::<3>(0).copy_from(&pos_dot);
+        d.fixed_rows_mut::<3>(3).copy_from(&euler_dot);
+        d.fixed_rows_mut::<6>(6).copy_from(&nu_dot);
+        d[12] = lag[0];
+        d[13] = lag[1];
+        d[14] = lag[2];
+        d
+    }
+
+    /// One classical fourth-order Runge-Kutta step of `dt` seconds, the wind and the command
+    /// held over the step. The yaw angle is wrapped to `(-π, π]` afterwards.
+    pub fn step_rk4(
+        &self,
+        state: &State,
+        wind_ned: &Vector3<f64>,
+        command: &Actuators,
+        dt: f64,
+    ) -> State {
+        let x = state.pack();
+        let k1 = self.derivative(&x, wind_ned, command);
+        let k2 = self.derivative(&(x + k1 * (dt / 2.0)), wind_ned, command);
+        let k3 = self.derivative(&(x + k2 * (dt / 2.0)), wind_ned, command);
+        let k4 = self.derivative(&(x + k3 * dt), wind_ned, command);
+        let mut next = State::unpack(&(x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)));
+        next.euler[2] = kinematics::wrap_pi(next.euler[2]);
+        next
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,188 @@
+//! Tests of the integrated dynamics: rest, energy, drift, and linear/nonlinear agreement.
+
+use super::*;
+
+fn at_rest() -> State {
+    State {
+        position_ned: Vector3::new(10.0, -5.0, -20.0),
+        euler: Vector3::new(0.0, 0.0, 1.0),
+        nu: Vector6::zeros(),
+        actuators: Actuators::default(),
+    }
+}
+
+fn run(
+    ship: &Airship,
+    mut s: State,
+    wind: Vector3<f64>,
+    cmd: Actuators,
+    seconds: f64,
+    mut each_second: impl FnMut(f64, &State),
+) -> State {
+    let dt = 0.01;
+    let n = (seconds / dt).round() as usize;
+    for i in 1..=n {
+        s = ship.step_rk4(&s, &wind, &cmd, dt);
+        if i % 100 == 0 {
+            each_second(i as f64 * dt, &s);
+        }
+    }
+    s
+}
+
+#[test]
+fn neutrally_buoyant_vehicle_at_rest_in_calm_air_stays_put() {
+    // (The linear model is linearised about cruise at u0, not about rest: not tested here.)
+    let ship = Airship::new(Params::default(), ModelKind::Nonlinear, 1.0);
+    let s0 = at_rest();
+    let s = run(
+        &ship,
+        s0,
+        Vector3::zeros(),
+        Actuators::default(),
+        600.0,
+        |_, _| {},
+    );
+    assert!(s.is_finite());
+    assert!(
+        (s.position_ned - s0.position_ned).norm() < 1e-9,
+        "{:?}",
+        s.position_ned
+    );
+    assert!((s.euler - s0.euler).norm() < 1e-9);
+    assert!(s.nu.norm() < 1e-9);
+}
+
+#[test]
+fn energy_decays_without_thrust() {
+    let ship = Airship::new(Params::default(), ModelKind::Nonlinear, 1.0);
+    let mut s = at_rest();
+    s.nu = Vector6::new(1.5, -0.4, 0.3, 0.05, -0.04, 0.08);
+    s.euler = Vector3::new(0.2, -0.15, 0.0);
+    let d = &ship.derived;
+    let mut last = nonlinear::energy(d, &s.nu, &s.euler);
+    let e0 = last;
+    let s = run(
+        &ship,
+        s,
+        Vector3::zeros(),
+        Actuators::default(),
+        300.0,
+        |t, s| {
+            let e = nonlinear::energy(d, &s.nu, &s.euler);
+            assert!(e.is_finite());
+            assert!(e <= last + 1e-9, "energy rose at t = {t}: {last} -> {e}");
+            last = e;
+        },
+    );
+    assert!(last < 0.05 * e0, "energy {last} of {e0} after 300 s");
+    assert!(s.euler[0].abs() < 0.05 && s.euler[1].abs() < 0.05);
+}
+
+#[test]
+fn without_thrust_the_hull_drifts_with_the_wind() {
+    let ship = Airship::new(Params::default(), ModelKind::Nonlinear, 1.0);
+    // Wind 0.4 m/s towards the north, hull heading east (broadside), starting at rest.
+    let wind = Vector3::new(0.4, 0.0, 0.0);
+    let mut s = at_rest();
+    s.euler[2] = std::f64::consts::FRAC_PI_2;
+    let mut prev_gap = f64::INFINITY;
+    let s = run(&ship, s, wind, Actuators::default(), 400.0, |t, s| {
+        let v = kinematics::body_to_ned(&s.euler) * Vector3::new(s.nu[0], s.nu[1], s.nu[2]);
+        let gap = (v - wind).norm();
+        if t >= 5.0 {
+            assert!(
+                gap <= prev_gap + 1e-6,
+                "t = {t}: gap {gap} after {prev_gap}"
+            );
+        }
+        prev_gap = gap;
+    });
+    let v = kinematics::body_to_ned(&s.euler) * Vector3::new(s.nu[0], s.nu[1], s.nu[2]);
+    assert!(v[0] > 0.85 * 0.4, "ground speed north {} after 400 s", v[0]);
+    assert!(v[1].abs() < 0.05 && v[2].abs() < 0.01, "{v:?}");
+    // It has moved downwind by a good fraction of 400 s × 0.4 m/s.
+    assert!(s.position_ned[0] - 10.0 > 100.0);
+}
+
+/// Both models from the same small perturbation of the trim at 1 m/s (scaled by `eps`), trim
+/// thrust held, in a light wind: returns (largest velocity gap, largest velocity deviation,
+/// largest attitude gap, largest attitude change, final position gap).
+fn linear_vs_nonlinear(eps: f64) -> (f64, f64, f64, f64, f64) {
+    let p = Params::default();
+    let non = Airship::new(p, ModelKind::Nonlinear, 1.0);
+    let lin = Airship::new(p, ModelKind::Linear, 1.0);
+    let trim = Actuators {
+        thrust_n: lin.linear.tau_trim[0],
+        vector_rad: 0.0,
+        tail_n: 0.0,
+    };
+    let mut s0 = at_rest();
+    s0.euler = Vector3::new(2.0 * eps, eps, 0.3);
+    s0.nu = Vector6::new(
+        1.0 + 4.0 * eps,
+        2.0 * eps,
+        -2.0 * eps,
+        0.4 * eps,
+        -0.2 * eps,
+        0.6 * eps,
+    );
+    s0.actuators = trim;
+    let wind = Vector3::new(6.0 * eps, -8.0 * eps, 0.0);
+    let (mut a, mut b) = (s0, s0);
+    let (mut gap, mut dev, mut agap, mut turn) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    // 20 s: the sway-yaw mode is slightly divergent open loop (see the fin parameters).
+    for _ in 0..20 {
+        a = run(&non, a, wind, trim, 1.0, |_, _| {});
+        b = run(&lin, b, wind, trim, 1.0, |_, _| {});
+        dev = dev.max((a.nu - Vector6::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0)).norm());
+        gap = gap.max((a.nu - b.nu).norm());
+        turn = turn.max((a.euler - s0.euler).norm());
+        agap = agap.max((a.euler - b.euler).norm());
+    }
+    (
+        gap,
+        dev,
+        agap,
+        turn,
+        (a.position_ned - b.position_ned).norm(),
+    )
+}
+
+#[test]
+fn linear_and_nonlinear_agree_for_small_motions() {
+    let (gap, dev, agap, turn, pgap) = linear_vs_nonlinear(1e-3);
+    assert!(
+        dev > 0.002 && turn > 0.002,
+        "the motion was not excited: {dev} {turn}"
+    );
+    assert!(
+        gap < 0.12 * dev,
+        "velocities differ by {gap} for motions of {dev}"
+    );
+    assert!(
+        agap < 0.12 * turn,
+        "attitudes differ by {agap} for turns of {turn}"
+    );
+    assert!(pgap < 0.05, "positions differ by {pgap} m");
+    // The gap is of second order: halving the motion halves the relative gap.
+    let (gap2, dev2, ..) = linear_vs_nonlinear(0.5e-3);
+    let (r1, r2) = (gap / dev, gap2 / dev2);
+    assert!(r2 < 0.6 * r1, "relative gap {r2} at half amplitude vs {r1}");
+}
+
+#[test]
+fn trim_thrust_holds_cruise_speed() {
+    let ship = Airship::new(Params::default(), ModelKind::Nonlinear, 1.0);
+    let trim = Actuators {
+        thrust_n: ship.linear.tau_trim[0],
+        vector_rad: 0.0,
+        tail_n: 0.0,
+    };
+    let mut s = at_rest();
+    s.nu[0] = 1.0;
+    s.actuators = trim;
+    let s = run(&ship, s, Vector3::zeros(), trim, 120.0, |_, _| {});
+    assert!((s.nu[0] - 1.0).abs() < 1e-3, "{}", s.nu[0]);
+    assert!(s.euler[1].abs() < 0.01 && s.nu.fixed_rows::<5>(1).norm() < 1e-3);
+}
