@@ -1,1 +1,215 @@
+//! The simulated flight controller: what the autopilot on the blimp does with a setpoint.
+//! It tracks air-relative surge speed, yaw rate and height (sway is not controlled: the blimp
+//! has no side thruster), each with a PI loop on an acceleration with the vehicle's limits, plus
+//! a feed-forward of the modelled drag, then allocates forces to the actuators.
+//!
+//! Height hold is a cascade: height error → climb-rate target (limited to `climb_max_mps` and
+//! to the braking curve `sqrt(a_h |e|)` so it can stop in time) → heave-acceleration PI limited
+//! to `heave_accel_max` (the paper's `a_h`) → heave force. Body axes stand in for the local
+//! vertical: the pendulum keeps pitch and roll within a few degrees.
 
+pub mod allocation;
+pub mod pi;
+
+pub use allocation::{allocate, Allocation, ThrustLimits};
+pub use pi::Pi;
+
+use crate::dynamics::{Actuators, Derived};
+
+/// What the controller measures (the true state: the simulated sensors are perfect).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Measured {
+    /// Air-relative surge `u_r`, m/s.
+    pub surge_air: f64,
+    /// Air-relative heave `w_r`, m/s (body z, down).
+    pub heave_air: f64,
+    /// Yaw rate `r`, rad/s.
+    pub yaw_rate: f64,
+    /// Local NED z (down) and its rate, m and m/s.
+    pub z_ned: f64,
+    pub vz_ned: f64,
+}
+
+/// What the controller tracks.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Targets {
+    pub surge_mps: f64,
+    pub yaw_rate_rad_s: f64,
+    pub z_ned_m: f64,
+}
+
+/// Model knowledge the controller uses for feed-forward and to turn accelerations into forces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Plant {
+    surge_mass: f64,
+    heave_mass: f64,
+    yaw_inertia: f64,
+    axial_k: f64,
+    axial_lin: f64,
+    crossflow_k: f64,
+    heave_lin: f64,
+    rate_k: f64,
+    yaw_lin: f64,
+    fin_k: f64,
+    fin_x: f64,
+    tail_arm: f64,
+    tail_max: f64,
+}
+
+/// The flight controller's loops and allocation state.
+#[derive(Debug, Clone)]
+pub struct FlightController {
+    surge: Pi,
+    yaw: Pi,
+    heave: Pi,
+    height_kp: f64,
+    climb_max: f64,
+    heave_accel_max: f64,
+    plant: Plant,
+    limits: ThrustLimits,
+    last: Allocation,
+}
+
+impl FlightController {
+    pub fn new(d: &Derived) -> FlightController {
+        let p = &d.params;
+        let c = &p.controller;
+        FlightController {
+            surge: Pi::new(
+                c.surge_kp,
+                c.surge_ki,
+                -c.surge_accel_max,
+                c.surge_accel_max,
+            ),
+            yaw: Pi::new(
+                c.yaw_rate_kp,
+                c.yaw_rate_ki,
+                -c.yaw_accel_max,
+                c.yaw_accel_max,
+            ),
+            heave: Pi::new(
+                c.heave_kp,
+                c.heave_ki,
+                -c.heave_accel_max,
+                c.heave_accel_max,
+            ),
+            height_kp: c.height_kp,
+            climb_max: c.climb_max_mps,
+            heave_accel_max: c.heave_accel_max,
+            plant: Plant {
+                surge_mass: d.mass + d.added_linear[0],
+                heave_mass: d.mass + d.added_linear[2],
+                yaw_inertia: d.inertia[2] + d.added_angular[2],
+                axial_k: d.axial_k,
+                axial_lin: p.drag.linear[0],
+                crossflow_k: d.crossflow_k,
+                heave_lin: p.drag.linear[2],
+                rate_k: d.rate_k,
+                yaw_lin: p.drag.linear[5],
+                fin_k: d.fin_k,
+                fin_x: p.fins.x_m,
+                tail_arm: -p.tail.x_m,
+                tail_max: p.tail.force_max_n,
+            },
+            limits: ThrustLimits {
+                thrust_max_n: p.thrusters.thrust_max_n,
+                thrust_min_n: p.thrusters.thrust_min_n,
+                vector_max_rad: p.thrusters.vector_max_deg.to_radians(),
+            },
+            last: Allocation {
+                thrust_n: 0.0,
+                vector_rad: 0.0,
+                direction: 1.0,
+            },
+        }
+    }
+
+    /// Forget the integrals (on disarm, or when the mode changes).
+    pub fn reset(&mut self) {
+        self.surge.reset();
+        self.yaw.reset();
+        self.heave.reset();
+    }
+
+    /// The climb-rate target (NED, down positive) for a height error `e = z_target − z`.
+    pub fn climb_target(&self, e: f64) -> f64 {
+        let mag = (self.height_kp * e.abs())
+            .min(self.climb_max)
+            .min((self.heave_accel_max * e.abs()).sqrt());
+        mag.copysign(e)
+    }
+
+    /// One control period of `dt` seconds: actuator commands for the targets.
+    pub fn update(&mut self, m: &Measured, t: &Targets, dt: f64) -> Actuators {
+        let pl = self.plant;
+        // Surge.
+        let a_x = self.surge.update(t.surge_mps - m.surge_air, dt);
+        let fx = pl.surge_mass * a_x
+            + pl.axial_k * m.surge_air * m.surge_air.abs()
+            + pl.axial_lin * m.surge_air;
+        // Height → climb rate → heave acceleration.
+        let vz_target = self.climb_target(t.z_ned_m - m.z_ned);
+        let a_z = self.heave.update(vz_target - m.vz_ned, dt);
+        let fz = pl.heave_mass * a_z
+            + pl.crossflow_k * m.heave_air * m.heave_air.abs()
+            + pl.heave_lin * m.heave_air;
+        // Yaw rate → yaw acceleration → tail force.
+        let r = m.yaw_rate;
+        let a_r = self.yaw.update(t.yaw_rate_rad_s - r, dt);
+        let n = pl.yaw_inertia * a_r
+            + pl.rate_k * r * r.abs()
+            + pl.yaw_lin * r
+            + pl.fin_k * m.surge_air.abs() * pl.fin_x * pl.fin_x * r;
+        let tail_n = (n / pl.tail_arm).clamp(-pl.tail_max, pl.tail_max);
+        self.last = allocate(fx, fz, &self.last, &self.limits);
+        Actuators {
+            thrust_n: self.last.thrust_n,
+            vector_rad: self.last.vector_rad,
+            tail_n,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::Params;
+
+    #[test]
+    fn climb_target_respects_limits_and_braking() {
+        let fc = FlightController::new(&Derived::new(Params::default()));
+        // Far below the target (target above: negative e): climb at most climb_max.
+        assert!((fc.climb_target(-100.0) + 0.5).abs() < 1e-12);
+        // Near the target the braking curve sqrt(a_h e) governs: 1 m → sqrt(0.02) ≈ 0.141 m/s,
+        // which a_h stops in v²/(2 a_h) = 0.5 m.
+        assert!((fc.climb_target(1.0) - 0.02f64.sqrt()).abs() < 1e-12);
+        assert_eq!(fc.climb_target(0.0), 0.0);
+    }
+
+    #[test]
+    fn steady_cruise_commands_trim_thrust() {
+        let d = Derived::new(Params::default());
+        let mut fc = FlightController::new(&d);
+        let m = Measured {
+            surge_air: 1.0,
+            z_ned: -10.0,
+            ..Default::default()
+        };
+        let t = Targets {
+            surge_mps: 1.0,
+            yaw_rate_rad_s: 0.0,
+            z_ned_m: -10.0,
+        };
+        let a = fc.update(&m, &t, 0.01);
+        // Only the drag feed-forward: ½ ρ V^(2/3) C_D + linear.
+        assert!((a.thrust_n - (d.axial_k + 0.02)).abs() < 1e-9, "{a:?}");
+        assert!(a.vector_rad.abs() < 1e-12 && a.tail_n == 0.0);
+        // A yaw-rate demand saturates the tail at first.
+        let t2 = Targets {
+            yaw_rate_rad_s: 0.05,
+            ..t
+        };
+        let a = fc.update(&m, &t2, 0.01);
+        assert!(a.tail_n > 0.15, "{a:?}");
+    }
+}

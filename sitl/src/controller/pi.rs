@@ -1,0 +1,102 @@
+//! A PI loop with output limits and anti-windup, as a pure struct.
+
+/// `output = clamp(kp e + ki ∫e, lo, hi)`. Anti-windup by conditional integration: the
+/// integral does not grow while the output is saturated in the direction of the error, and
+/// its contribution alone never exceeds the output limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pi {
+    pub kp: f64,
+    pub ki: f64,
+    pub lo: f64,
+    pub hi: f64,
+    integral: f64,
+}
+
+impl Pi {
+    /// A loop with gains `kp`, `ki` and output limits `[lo, hi]` (`lo <= 0 <= hi`).
+    pub fn new(kp: f64, ki: f64, lo: f64, hi: f64) -> Pi {
+        debug_assert!(lo <= hi);
+        Pi {
+            kp,
+            ki,
+            lo,
+            hi,
+            integral: 0.0,
+        }
+    }
+
+    /// Advance by `dt` seconds with `error` (target − measured); returns the limited output.
+    /// A non-finite error gives the integral-only output and leaves the integral untouched.
+    pub fn update(&mut self, error: f64, dt: f64) -> f64 {
+        if !error.is_finite() || !dt.is_finite() || dt < 0.0 {
+            return (self.ki * self.integral).clamp(self.lo, self.hi);
+        }
+        let unclamped = self.kp * error + self.ki * (self.integral + error * dt);
+        let saturated_high = unclamped > self.hi && error > 0.0;
+        let saturated_low = unclamped < self.lo && error < 0.0;
+        if !(saturated_high || saturated_low) {
+            self.integral += error * dt;
+        }
+        if self.ki > 0.0 {
+            self.integral = self.integral.clamp(self.lo / self.ki, self.hi / self.ki);
+        }
+        (self.kp * error + self.ki * self.integral).clamp(self.lo, self.hi)
+    }
+
+    /// Forget the integral (on disarm or mode change).
+    pub fn reset(&mut self) {
+        self.integral = 0.0;
+    }
+
+    /// The integral term's current contribution `ki ∫e`.
+    pub fn integral_term(&self) -> f64 {
+        self.ki * self.integral
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn proportional_and_integral_by_hand() {
+        let mut pi = Pi::new(2.0, 0.5, -10.0, 10.0);
+        assert!((pi.update(1.0, 0.1) - (2.0 + 0.5 * 0.1)).abs() < 1e-12);
+        assert!((pi.update(1.0, 0.1) - (2.0 + 0.5 * 0.2)).abs() < 1e-12);
+        assert!((pi.update(-1.0, 0.1) - (-2.0 + 0.5 * 0.1)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn output_is_limited_and_does_not_wind_up() {
+        let mut pi = Pi::new(1.0, 1.0, -1.0, 1.0);
+        for _ in 0..10_000 {
+            assert!(pi.update(5.0, 0.01) <= 1.0);
+        }
+        // After a long saturation the integral is bounded, so a reversed error acts at once.
+        assert!(pi.integral_term() <= 1.0 + 1e-12);
+        let out = pi.update(-0.5, 0.01);
+        assert!(out < 0.6, "{out}");
+    }
+
+    #[test]
+    fn integral_removes_a_steady_offset() {
+        // Plant: y' = u - 0.3 (a constant disturbance); P alone leaves an offset, PI does not.
+        let mut pi = Pi::new(1.0, 0.5, -2.0, 2.0);
+        let mut y = 0.0;
+        for _ in 0..20_000 {
+            let u = pi.update(1.0 - y, 0.01);
+            y += (u - 0.3) * 0.01;
+        }
+        assert!((y - 1.0).abs() < 1e-6, "{y}");
+    }
+
+    #[test]
+    fn nan_error_is_ignored() {
+        let mut pi = Pi::new(1.0, 1.0, -1.0, 1.0);
+        pi.update(0.2, 1.0);
+        let before = pi.integral_term();
+        let out = pi.update(f64::NAN, 0.01);
+        assert!(out.is_finite());
+        assert_eq!(pi.integral_term(), before);
+    }
+}

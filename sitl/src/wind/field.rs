@@ -1,0 +1,208 @@
+//! A gridded 3-D wind field (from CFD, or written by a tool) with trilinear interpolation.
+//!
+//! The grid is regular in the local frame: north `x`, east `y`, and height `h` up (absolute,
+//! the same datum as the terrain), with the velocity of the air stored as (north, east, up).
+//! Points outside the grid have no data: the simulator checks at load time that the mission
+//! area × flight heights are covered ([`WindGrid::check_covers`]) rather than inventing a zero.
+
+use super::{MeanWind, WindError};
+use leeway::terrain::HeightMap;
+use nalgebra::Vector3;
+
+/// A regular grid of wind vectors. Data order: east index fastest, then north, then height
+/// (the VTK order of the file, whose x axis is east).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindGrid {
+    /// `[north, east, height]` of the first point, m.
+    pub origin: [f64; 3],
+    /// Spacing along north, east, height, m (positive).
+    pub spacing: [f64; 3],
+    /// Points along north, east, height (each at least 2).
+    pub dims: [usize; 3],
+    /// `(north, east, up)` air velocity, m/s, `dims[0] * dims[1] * dims[2]` entries.
+    pub data: Vec<[f64; 3]>,
+}
+
+impl WindGrid {
+    /// A grid filled by `f(north, east, height) -> (north, east, up)`.
+    pub fn from_fn(
+        origin: [f64; 3],
+        spacing: [f64; 3],
+        dims: [usize; 3],
+        mut f: impl FnMut(f64, f64, f64) -> [f64; 3],
+    ) -> WindGrid {
+        let mut data = Vec::with_capacity(dims[0] * dims[1] * dims[2]);
+        for k in 0..dims[2] {
+            for i in 0..dims[0] {
+                for j in 0..dims[1] {
+                    data.push(f(
+                        origin[0] + i as f64 * spacing[0],
+                        origin[1] + j as f64 * spacing[1],
+                        origin[2] + k as f64 * spacing[2],
+                    ));
+                }
+            }
+        }
+        WindGrid {
+            origin,
+            spacing,
+            dims,
+            data,
+        }
+    }
+
+    /// Flat index of point `(i north, j east, k height)`.
+    pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
+        (k * self.dims[0] + i) * self.dims[1] + j
+    }
+
+    /// `[lo, hi]` covered along axis `a` (0 north, 1 east, 2 height).
+    pub fn range(&self, a: usize) -> [f64; 2] {
+        [
+            self.origin[a],
+            self.origin[a] + (self.dims[a] - 1) as f64 * self.spacing[a],
+        ]
+    }
+
+    /// Trilinear interpolation at `(north, east, height)`; `None` outside the grid (a point on
+    /// the boundary is inside).
+    pub fn sample(&self, x: f64, y: f64, h: f64) -> Option<[f64; 3]> {
+        let p = [x, y, h];
+        let mut idx = [0usize; 3];
+        let mut t = [0.0; 3];
+        for a in 0..3 {
+            let f = (p[a] - self.origin[a]) / self.spacing[a];
+            let max = (self.dims[a] - 1) as f64;
+            // A hair of tolerance so that the far boundary itself counts as inside.
+            if !(f >= -1e-9 && f <= max + 1e-9) {
+                return None;
+            }
+            let f = f.clamp(0.0, max);
+            let i = (f.floor() as usize).min(self.dims[a] - 2);
+            idx[a] = i;
+            t[a] = f - i as f64;
+        }
+        let mut out = [0.0; 3];
+        for (dk, wk) in [(0, 1.0 - t[2]), (1, t[2])] {
+            for (di, wi) in [(0, 1.0 - t[0]), (1, t[0])] {
+                for (dj, wj) in [(0, 1.0 - t[1]), (1, t[1])] {
+                    let w = wk * wi * wj;
+                    if w == 0.0 {
+                        continue;
+                    }
+                    let v = self.data[self.index(idx[0] + di, idx[1] + dj, idx[2] + dk)];
+                    for c in 0..3 {
+                        out[c] += w * v[c];
+                    }
+                }
+            }
+        }
+        Some(out)
+    }
+
+    /// Check that every point of the area `[x_lo, x_hi] × [y_lo, y_hi]` (sampled at the grid
+    /// spacing, edges included) has data at every height from `agl[0]` to `agl[1]` above the
+    /// terrain; the error names the first uncovered point.
+    pub fn check_covers(
+        &self,
+        name: &str,
+        terrain: &dyn HeightMap,
+        area: [f64; 4],
+        agl: [f64; 2],
+    ) -> Result<(), WindError> {
+        let steps = |lo: f64, hi: f64, d: f64| {
+            let n = ((hi - lo) / d).ceil().max(1.0) as usize;
+            (0..=n).map(move |k| lo + (hi - lo) * k as f64 / n as f64)
+        };
+        for x in steps(area[0], area[1], self.spacing[0].min(5.0)) {
+            for y in steps(area[2], area[3], self.spacing[1].min(5.0)) {
+                let g = terrain.height(x, y);
+                for h in [g + agl[0], g + agl[1]] {
+                    if self.sample(x, y, h).is_none() {
+                        return Err(WindError::NotCovered {
+                            path: name.to_string(),
+                            x,
+                            y,
+                            h,
+                            x_range: self.range(0),
+                            y_range: self.range(1),
+                            h_range: self.range(2),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A [`WindGrid`] as a steady wind; outside the grid it holds the nearest boundary value
+/// (the simulator has checked the flight volume, and reports when the vehicle leaves it).
+impl MeanWind for WindGrid {
+    fn wind_ned(&self, x: f64, y: f64, z_ned: f64) -> Vector3<f64> {
+        let clamp = |v: f64, a: usize| {
+            let r = self.range(a);
+            v.clamp(r[0], r[1])
+        };
+        let v = self
+            .sample(clamp(x, 0), clamp(y, 1), clamp(-z_ned, 2))
+            .unwrap_or([0.0; 3]);
+        Vector3::new(v[0], v[1], -v[2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn linear_grid() -> WindGrid {
+        WindGrid::from_fn(
+            [-10.0, -20.0, 0.0],
+            [5.0, 4.0, 2.0],
+            [5, 11, 6],
+            |x, y, h| [0.1 * x + 0.02 * y, -0.03 * h, 0.5 + 0.001 * y],
+        )
+    }
+
+    #[test]
+    fn trilinear_is_exact_for_linear_fields_and_none_outside() {
+        let g = linear_grid();
+        let v = g.sample(1.3, 7.7, 3.1).unwrap();
+        assert!((v[0] - (0.13 + 0.154)).abs() < 1e-12);
+        assert!((v[1] + 0.093).abs() < 1e-12);
+        assert!((v[2] - (0.5 + 0.0077)).abs() < 1e-12);
+        // Corners and far boundaries are inside.
+        assert!(g.sample(-10.0, -20.0, 0.0).is_some());
+        assert!(g.sample(10.0, 20.0, 10.0).is_some());
+        assert!(g.sample(10.01, 0.0, 1.0).is_none());
+        assert!(g.sample(0.0, 0.0, -0.1).is_none());
+        assert!(g.sample(f64::NAN, 0.0, 1.0).is_none());
+        // As a MeanWind: NED, up → −z.
+        let w = g.wind_ned(1.3, 7.7, -3.1);
+        assert!((w[2] + (0.5 + 0.0077)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn coverage_check_names_the_missing_point() {
+        struct Flat(f64);
+        impl HeightMap for Flat {
+            fn height(&self, _: f64, _: f64) -> f64 {
+                self.0
+            }
+        }
+        let g = linear_grid();
+        assert!(g
+            .check_covers("f.vtk", &Flat(1.0), [-10.0, 10.0, -20.0, 20.0], [0.0, 8.0])
+            .is_ok());
+        let e = g
+            .check_covers("f.vtk", &Flat(1.0), [-10.0, 10.0, -20.0, 20.0], [0.0, 12.0])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("f.vtk") && e.contains("height 13.0"), "{e}");
+        let e = g
+            .check_covers("f.vtk", &Flat(1.0), [-10.0, 30.0, -20.0, 20.0], [0.0, 5.0])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x = 15.0"), "{e}");
+    }
+}

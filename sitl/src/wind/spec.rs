@@ -1,0 +1,120 @@
+//! The wind spec of the command line: `uniform:SPEED[:TOWARDS_DEG]`,
+//! `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH`. Directions are where the air goes, degrees from
+//! north towards east (default 0, the paper's +x).
+
+use super::WindError;
+use std::path::PathBuf;
+use std::str::FromStr;
+
+/// A parsed wind spec.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WindSpec {
+    Uniform { speed: f64, towards_deg: f64 },
+    Analytic { speed: f64, towards_deg: f64 },
+    Field { path: PathBuf },
+}
+
+impl FromStr for WindSpec {
+    type Err = WindError;
+
+    fn from_str(s: &str) -> Result<WindSpec, WindError> {
+        let err = |message: String| WindError::Spec {
+            spec: s.to_string(),
+            message,
+        };
+        let (kind, rest) = s.split_once(':').ok_or_else(|| {
+            err("expected `uniform:SPEED[:TOWARDS_DEG]`, `analytic:SPEED[:TOWARDS_DEG]` or `field:PATH`".into())
+        })?;
+        match kind {
+            "uniform" | "analytic" => {
+                let mut parts = rest.split(':');
+                let speed_s = parts.next().unwrap_or("");
+                let speed: f64 = speed_s
+                    .parse()
+                    .map_err(|_| err(format!("SPEED `{speed_s}` is not a number")))?;
+                if !(speed.is_finite() && speed >= 0.0) {
+                    return Err(err(format!(
+                        "SPEED {speed} must be a non-negative number (m/s)"
+                    )));
+                }
+                let towards_deg = match parts.next() {
+                    None => 0.0,
+                    Some(d) => {
+                        let v: f64 = d
+                            .parse()
+                            .map_err(|_| err(format!("TOWARDS_DEG `{d}` is not a number")))?;
+                        if !v.is_finite() {
+                            return Err(err(format!("TOWARDS_DEG {v} must be finite")));
+                        }
+                        v
+                    }
+                };
+                if let Some(extra) = parts.next() {
+                    return Err(err(format!("unexpected `:{extra}` after TOWARDS_DEG")));
+                }
+                Ok(if kind == "uniform" {
+                    WindSpec::Uniform { speed, towards_deg }
+                } else {
+                    WindSpec::Analytic { speed, towards_deg }
+                })
+            }
+            "field" => {
+                if rest.is_empty() {
+                    return Err(err("`field:` needs a PATH to a VTK file".into()));
+                }
+                Ok(WindSpec::Field {
+                    path: PathBuf::from(rest),
+                })
+            }
+            other => Err(err(format!(
+                "unknown wind kind `{other}`; expected `uniform`, `analytic` or `field`"
+            ))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_every_form() {
+        assert_eq!(
+            "uniform:0.4".parse::<WindSpec>().unwrap(),
+            WindSpec::Uniform {
+                speed: 0.4,
+                towards_deg: 0.0
+            }
+        );
+        assert_eq!(
+            "analytic:0.4:90".parse::<WindSpec>().unwrap(),
+            WindSpec::Analytic {
+                speed: 0.4,
+                towards_deg: 90.0
+            }
+        );
+        assert_eq!(
+            "field:/tmp/a:b.vtk".parse::<WindSpec>().unwrap(),
+            WindSpec::Field {
+                path: "/tmp/a:b.vtk".into()
+            }
+        );
+    }
+
+    #[test]
+    fn errors_say_what_was_expected() {
+        for (s, needle) in [
+            ("uniform", "expected `uniform:SPEED"),
+            ("uniform:fast", "SPEED `fast` is not a number"),
+            ("uniform:-1", "non-negative"),
+            ("analytic:0.4:north", "TOWARDS_DEG `north`"),
+            ("analytic:0.4:0:1", "unexpected `:1`"),
+            ("field:", "needs a PATH"),
+            ("storm:3", "unknown wind kind `storm`"),
+        ] {
+            let e = s.parse::<WindSpec>().unwrap_err().to_string();
+            assert!(e.contains(needle), "{s}: {e}");
+            assert!(e.contains(s), "{s}: {e}");
+        }
+    }
+}
