@@ -1,1 +1,598 @@
+//! The stepping simulator: the airship ([`crate::dynamics`]), its flight controller
+//! ([`crate::controller`]), the wind ([`crate::wind`]) and the mission's terrain and area, on a
+//! fixed step (RK4, 100 Hz by default) of simulation time. No clocks, sockets or threads: the
+//! MAVLink vehicle drives it.
+//!
+//! Behaviour a user of a real autopilot expects, and which this file fixes:
+//! - The vehicle starts disarmed in [`Mode::Hold`], at the start point at cruise height above
+//!   ground, at rest relative to the air (so it drifts with the wind from the first step).
+//! - Disarmed: no thrust and no tail force (the vector servo stays where it was); the hull
+//!   drifts with the wind. Arming resets the controller's integrals.
+//! - Hold (or guided with no setpoint for `controller.setpoint_timeout_s` of simulation time):
+//!   zero air-relative surge, zero yaw rate, keep the height at which hold began.
+//!   The timeout raises [`SimEvent::SetpointTimeout`] once; a new setpoint resumes guided.
+//! - The hull's surface (17 points on its lower half, nose and tail) touching the terrain is a
+//!   crash: the vehicle stops, [`SimEvent::Crashed`] says where, and `step` does nothing more.
+//! - Leaving the mission's x-y area raises [`SimEvent::LeftArea`]; coming back, a
+//!   [`SimEvent::Text`].
+//! - The wind is evaluated once per step at the centre of buoyancy (mean model plus optional
+//!   Dryden gusts); the vehicle "measures" it with optional Gaussian noise per axis.
 
+use crate::controller::{FlightController, Measured, Targets};
+use crate::dynamics::{kinematics, Actuators, Airship, ModelKind, Params, ParamsError, State};
+use crate::wind::{
+    vtk, AnalyticConfig, AnalyticWind, Dryden, MeanWind, UniformWind, WindError, WindSpec,
+};
+use leeway::mission::Mission;
+use leeway::terrain::{HeightMap, Terrain};
+use nalgebra::{Vector3, Vector6};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use std::sync::Arc;
+
+/// What the flight controller tracks in guided mode.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Setpoint {
+    /// Air-relative surge speed, m/s.
+    pub surge_mps: f64,
+    /// Yaw rate, rad/s (positive turns right, from north towards east).
+    pub yaw_rate_rad_s: f64,
+    /// Local NED z target, m (down positive: `z = -height`).
+    pub z_ned_m: f64,
+}
+
+/// Flight mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// Zero surge, zero yaw rate, keep height.
+    #[default]
+    Hold,
+    /// Track the last setpoint.
+    Guided,
+}
+
+/// Everything the vehicle reports at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    pub time_s: f64,
+    /// Centre of buoyancy, local NED, m.
+    pub position_ned: [f64; 3],
+    /// Ground-relative velocity, local NED, m/s.
+    pub velocity_ned: [f64; 3],
+    /// Roll, pitch, yaw, rad (yaw in `(-π, π]`).
+    pub attitude_rpy: [f64; 3],
+    /// `p, q, r`, rad/s.
+    pub body_rates: [f64; 3],
+    /// Air-relative body velocity `u, v, w`, m/s (true wind, gusts included).
+    pub airspeed_body: [f64; 3],
+    /// The MEASURED wind at the vehicle (with the configured noise): air velocity towards, NED.
+    pub wind_ned: [f64; 3],
+    /// Height of the CB above the terrain below it, and that terrain's height, m.
+    pub height_agl: f64,
+    pub terrain_height: f64,
+    pub armed: bool,
+    pub mode: Mode,
+    pub crashed: bool,
+    pub outside_area: bool,
+    /// Actual (lagged) actuator values: thrust N, vector angle rad, tail N.
+    pub actuators: Actuators,
+    /// The commands the flight controller sent this step.
+    pub actuator_commands: Actuators,
+    /// The targets being tracked (the hold targets in hold or after a timeout).
+    pub setpoint: Setpoint,
+}
+
+/// Something worth telling the ground station (STATUSTEXT).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimEvent {
+    SetpointTimeout,
+    /// Where the hull touched the ground (the contact point), local NED.
+    Crashed {
+        x: f64,
+        y: f64,
+        z: f64,
+    },
+    LeftArea {
+        x: f64,
+        y: f64,
+    },
+    Text(String),
+}
+
+/// Start pose: x, y (local, m) and heading (degrees from north towards east).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StartPose {
+    pub x: f64,
+    pub y: f64,
+    pub heading_deg: f64,
+}
+
+/// Everything a simulation needs.
+#[derive(Debug, Clone)]
+pub struct SimConfig {
+    /// Terrain, area (the grid's x-y extent) and cruise height come from here.
+    pub mission: Mission,
+    pub params: Params,
+    pub wind: WindSpec,
+    /// Add Dryden turbulence (low-altitude form) to the mean wind.
+    pub turbulence: bool,
+    pub start: StartPose,
+    /// Seed of the turbulence and of the wind-measurement noise.
+    pub seed: u64,
+    /// Fixed step, s.
+    pub dt_s: f64,
+    pub model: ModelKind,
+    /// Standard deviation of the measured-wind noise per axis, m/s.
+    pub wind_noise_mps: f64,
+}
+
+impl SimConfig {
+    /// Defaults: `blimp-5m.toml`, calm air, no turbulence, 100 Hz, nonlinear model, no noise,
+    /// seed 0.
+    pub fn new(mission: Mission, start: StartPose) -> SimConfig {
+        SimConfig {
+            mission,
+            params: Params::default(),
+            wind: WindSpec::Uniform {
+                speed: 0.0,
+                towards_deg: 0.0,
+            },
+            turbulence: false,
+            start,
+            seed: 0,
+            dt_s: 0.01,
+            model: ModelKind::Nonlinear,
+            wind_noise_mps: 0.0,
+        }
+    }
+}
+
+/// Errors building or commanding a simulation.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error(transparent)]
+    Params(#[from] ParamsError),
+    #[error(transparent)]
+    Wind(#[from] WindError),
+    #[error("simulation config: `{field}` {expected}")]
+    Config {
+        field: &'static str,
+        expected: &'static str,
+    },
+    #[error("cannot arm: the vehicle has crashed")]
+    Crashed,
+}
+
+/// Body-frame points on the hull checked against the terrain.
+fn hull_points(a: f64, b: f64) -> Vec<Vector3<f64>> {
+    let mut pts = vec![Vector3::new(a, 0.0, 0.0), Vector3::new(-a, 0.0, 0.0)];
+    for fx in [-0.95, -0.6, 0.0, 0.6, 0.95] {
+        let x = fx * a;
+        let rho = b * (1.0 - fx * fx).sqrt();
+        for beta in [90.0f64, 30.0, 150.0] {
+            let (s, c) = beta.to_radians().sin_cos();
+            pts.push(Vector3::new(x, rho * c, rho * s));
+        }
+    }
+    // The bottom centre first: it touches first in level flight.
+    pts.swap(0, 4);
+    pts
+}
+
+/// The simulator.
+pub struct Simulator {
+    ship: Airship,
+    controller: FlightController,
+    state: State,
+    time: f64,
+    steps: u64,
+    dt: f64,
+    mode: Mode,
+    armed: bool,
+    setpoint: Setpoint,
+    last_setpoint_s: f64,
+    timed_out: bool,
+    hold_z: f64,
+    targets: Setpoint,
+    commands: Actuators,
+    crashed: bool,
+    outside: bool,
+    events: Vec<SimEvent>,
+    terrain: Arc<Terrain>,
+    area: [f64; 4],
+    wind: Box<dyn MeanWind>,
+    field_range: Option<[[f64; 2]; 3]>,
+    outside_field: bool,
+    turbulence: Option<Dryden>,
+    wind_true: Vector3<f64>,
+    wind_measured: Vector3<f64>,
+    noise: Option<(StdRng, Normal<f64>)>,
+    hull: Vec<Vector3<f64>>,
+    timeout_s: f64,
+}
+
+impl std::fmt::Debug for Simulator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulator")
+            .field("time", &self.time)
+            .field("state", &self.state)
+            .field("mode", &self.mode)
+            .field("armed", &self.armed)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Simulator {
+    pub fn new(cfg: SimConfig) -> Result<Simulator, SimError> {
+        let bad = |field, expected| Err(SimError::Config { field, expected });
+        if !(cfg.dt_s.is_finite() && cfg.dt_s > 0.0 && cfg.dt_s <= 0.1) {
+            return bad("dt_s", "must be in (0, 0.1] seconds");
+        }
+        if !(cfg.wind_noise_mps.is_finite() && cfg.wind_noise_mps >= 0.0) {
+            return bad("wind_noise_mps", "must be a non-negative number");
+        }
+        let s = cfg.start;
+        if !(s.x.is_finite() && s.y.is_finite() && s.heading_deg.is_finite()) {
+            return bad("start", "must be finite x, y and heading");
+        }
+        let m = &cfg.mission;
+        let area = [m.grid.x.lo, m.grid.x.hi, m.grid.y.lo, m.grid.y.hi];
+        let terrain = Arc::new(m.terrain.clone());
+        let cruise = m.vehicle.cruise_agl;
+        let (a, b) = cfg.params.semi_axes();
+        if !(cruise.is_finite() && cruise > b) {
+            return bad(
+                "mission.vehicle.cruise_agl",
+                "must exceed the hull's radius (the hull would start in the ground)",
+            );
+        }
+        let mut field_range = None;
+        let wind: Box<dyn MeanWind> = match &cfg.wind {
+            WindSpec::Uniform { speed, towards_deg } => {
+                Box::new(UniformWind::new(*speed, *towards_deg))
+            }
+            WindSpec::Analytic { speed, towards_deg } => Box::new(AnalyticWind::new(
+                terrain.clone() as Arc<dyn HeightMap>,
+                *speed,
+                *towards_deg,
+                area,
+                AnalyticConfig::default(),
+            )),
+            WindSpec::Field { path } => {
+                let g = vtk::read(path)?;
+                // The flight volume: the area, from the ground to twice the cruise height.
+                g.check_covers(
+                    &path.display().to_string(),
+                    &*terrain,
+                    area,
+                    [0.0, 2.0 * cruise],
+                )?;
+                field_range = Some([g.range(0), g.range(1), g.range(2)]);
+                Box::new(g)
+            }
+        };
+        let u0 = m.vehicle.v_x0;
+        let ship = Airship::new(cfg.params, cfg.model, u0);
+        let controller = FlightController::new(&ship.derived);
+        let ground = terrain.height(s.x, s.y);
+        let position = Vector3::new(s.x, s.y, -(ground + cruise));
+        let euler = Vector3::new(0.0, 0.0, kinematics::wrap_pi(s.heading_deg.to_radians()));
+        let wind0 = wind.wind_ned(position[0], position[1], position[2]);
+        let wb = kinematics::body_to_ned(&euler).transpose() * wind0;
+        let state = State {
+            position_ned: position,
+            euler,
+            nu: Vector6::new(wb[0], wb[1], wb[2], 0.0, 0.0, 0.0),
+            actuators: Actuators::default(),
+        };
+        let noise = if cfg.wind_noise_mps > 0.0 {
+            Some((
+                StdRng::seed_from_u64(cfg.seed.wrapping_add(0x9E37_79B9_7F4A_7C15)),
+                Normal::new(0.0, cfg.wind_noise_mps).map_err(|_| SimError::Config {
+                    field: "wind_noise_mps",
+                    expected: "must be a non-negative number",
+                })?,
+            ))
+        } else {
+            None
+        };
+        let hold = Setpoint {
+            surge_mps: 0.0,
+            yaw_rate_rad_s: 0.0,
+            z_ned_m: position[2],
+        };
+        let mut sim = Simulator {
+            timeout_s: ship.params().controller.setpoint_timeout_s,
+            ship,
+            controller,
+            state,
+            time: 0.0,
+            steps: 0,
+            dt: cfg.dt_s,
+            mode: Mode::Hold,
+            armed: false,
+            setpoint: hold,
+            last_setpoint_s: 0.0,
+            timed_out: false,
+            hold_z: position[2],
+            targets: hold,
+            commands: Actuators::default(),
+            crashed: false,
+            outside: false,
+            events: Vec::new(),
+            terrain,
+            area,
+            wind,
+            field_range,
+            outside_field: false,
+            turbulence: cfg.turbulence.then(|| Dryden::new(cfg.seed)),
+            wind_true: wind0,
+            wind_measured: wind0,
+            noise,
+            hull: hull_points(a, b),
+        };
+        sim.outside = !sim.inside_area();
+        if sim.outside {
+            sim.events.push(SimEvent::LeftArea { x: s.x, y: s.y });
+        }
+        Ok(sim)
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.time
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The full dynamic state (for tests and tools).
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// A new setpoint, received at simulation time `now_s`. Non-finite values are refused
+    /// with a [`SimEvent::Text`].
+    pub fn set_setpoint(&mut self, sp: Setpoint, now_s: f64) {
+        if !(sp.surge_mps.is_finite() && sp.yaw_rate_rad_s.is_finite() && sp.z_ned_m.is_finite()) {
+            self.events.push(SimEvent::Text(
+                "setpoint ignored: surge, yaw rate and z must be finite".into(),
+            ));
+            return;
+        }
+        self.setpoint = sp;
+        self.last_setpoint_s = if now_s.is_finite() { now_s } else { self.time };
+        self.timed_out = false;
+    }
+
+    /// Arm or disarm. Arming a crashed vehicle is refused.
+    pub fn set_armed(&mut self, armed: bool) -> Result<(), SimError> {
+        if armed && self.crashed {
+            return Err(SimError::Crashed);
+        }
+        if armed && !self.armed {
+            self.controller.reset();
+            self.hold_z = self.state.position_ned[2];
+            self.last_setpoint_s = self.time;
+        }
+        self.armed = armed;
+        Ok(())
+    }
+
+    pub fn set_mode(&mut self, mode: Mode) {
+        if mode != self.mode {
+            self.hold_z = self.state.position_ned[2];
+            self.last_setpoint_s = self.time;
+            self.timed_out = false;
+            self.controller.reset();
+        }
+        self.mode = mode;
+    }
+
+    /// Drain the events raised since the last call.
+    pub fn take_events(&mut self) -> Vec<SimEvent> {
+        std::mem::take(&mut self.events)
+    }
+
+    fn inside_area(&self) -> bool {
+        let p = self.state.position_ned;
+        p[0] >= self.area[0] && p[0] < self.area[1] && p[1] >= self.area[2] && p[1] < self.area[3]
+    }
+
+    /// The wind at the vehicle this step: mean model plus gusts.
+    fn wind_here(&mut self) -> Vector3<f64> {
+        let p = self.state.position_ned;
+        let mean = self.wind.wind_ned(p[0], p[1], p[2]);
+        if let Some(r) = self.field_range {
+            let h = -p[2];
+            let inside = |v: f64, a: [f64; 2]| v >= a[0] && v <= a[1];
+            let out = !(inside(p[0], r[0]) && inside(p[1], r[1]) && inside(h, r[2]));
+            if out && !self.outside_field {
+                self.events.push(SimEvent::Text(
+                    "outside the wind field's grid: holding the nearest grid value".into(),
+                ));
+            }
+            self.outside_field = out;
+        }
+        let Some(turb) = self.turbulence.as_mut() else {
+            return mean;
+        };
+        let ground = self.terrain.height(p[0], p[1]);
+        let agl = -p[2] - ground;
+        let w20 = self
+            .wind
+            .wind_ned(p[0], p[1], -(ground + 20.0 * 0.3048))
+            .xy()
+            .norm();
+        let v = self.state.nu.fixed_rows::<3>(0)
+            - kinematics::body_to_ned(&self.state.euler).transpose() * self.wind_true;
+        let g = turb.step(self.dt, v.norm(), agl, w20);
+        let h = mean.xy();
+        let along = if h.norm() > 1e-6 {
+            h / h.norm()
+        } else {
+            nalgebra::Vector2::new(1.0, 0.0)
+        };
+        let cross = nalgebra::Vector2::new(-along[1], along[0]);
+        let horiz = along * g[0] + cross * g[1];
+        mean + Vector3::new(horiz[0], horiz[1], -g[2])
+    }
+
+    /// One fixed step; nothing happens once crashed.
+    pub fn step(&mut self) {
+        if self.crashed {
+            return;
+        }
+        // Which targets apply.
+        if self.armed
+            && self.mode == Mode::Guided
+            && !self.timed_out
+            && self.time - self.last_setpoint_s > self.timeout_s
+        {
+            self.timed_out = true;
+            self.hold_z = self.state.position_ned[2];
+            self.events.push(SimEvent::SetpointTimeout);
+        }
+        self.targets = if self.mode == Mode::Guided && !self.timed_out {
+            self.setpoint
+        } else {
+            Setpoint {
+                surge_mps: 0.0,
+                yaw_rate_rad_s: 0.0,
+                z_ned_m: self.hold_z,
+            }
+        };
+
+        let wind = self.wind_here();
+        self.wind_true = wind;
+        let r = kinematics::body_to_ned(&self.state.euler);
+        let nu = self.state.nu;
+        let vr = Vector3::new(nu[0], nu[1], nu[2]) - r.transpose() * wind;
+        let vel_ned = r * Vector3::new(nu[0], nu[1], nu[2]);
+        self.commands = if self.armed {
+            let m = Measured {
+                surge_air: vr[0],
+                sway_air: vr[1],
+                heave_air: vr[2],
+                yaw_rate: nu[5],
+                z_ned: self.state.position_ned[2],
+                vz_ned: vel_ned[2],
+            };
+            let t = Targets {
+                surge_mps: self.targets.surge_mps,
+                yaw_rate_rad_s: self.targets.yaw_rate_rad_s,
+                z_ned_m: self.targets.z_ned_m,
+            };
+            self.controller.update(&m, &t, self.dt)
+        } else {
+            self.controller.reset();
+            Actuators {
+                thrust_n: 0.0,
+                vector_rad: self.state.actuators.vector_rad,
+                tail_n: 0.0,
+            }
+        };
+
+        let next = self
+            .ship
+            .step_rk4(&self.state, &wind, &self.commands, self.dt);
+        // Time as a step count times dt: no drift from summing dt.
+        self.steps += 1;
+        self.time = self.steps as f64 * self.dt;
+        if !next.is_finite() {
+            // Cannot happen with checked parameters; never let a NaN out.
+            self.crashed = true;
+            self.state.nu = Vector6::zeros();
+            let p = self.state.position_ned;
+            self.events.push(SimEvent::Text(
+                "numerical failure: the simulation stopped".into(),
+            ));
+            self.events.push(SimEvent::Crashed {
+                x: p[0],
+                y: p[1],
+                z: p[2],
+            });
+            return;
+        }
+        self.state = next;
+        self.wind_measured = match self.noise.as_mut() {
+            Some((rng, n)) => wind + Vector3::new(n.sample(rng), n.sample(rng), n.sample(rng)),
+            None => wind,
+        };
+
+        if let Some(contact) = self.ground_contact() {
+            self.crashed = true;
+            self.state.nu = Vector6::zeros();
+            self.state.actuators = Actuators::default();
+            self.commands = Actuators::default();
+            self.events.push(SimEvent::Crashed {
+                x: contact[0],
+                y: contact[1],
+                z: contact[2],
+            });
+        }
+        let inside = self.inside_area();
+        let p = self.state.position_ned;
+        if !inside && !self.outside {
+            self.events.push(SimEvent::LeftArea { x: p[0], y: p[1] });
+        } else if inside && self.outside {
+            self.events.push(SimEvent::Text(format!(
+                "back inside the mission area at x = {:.1} m, y = {:.1} m",
+                p[0], p[1]
+            )));
+        }
+        self.outside = !inside;
+    }
+
+    /// The first hull point at or below the terrain, in local NED.
+    fn ground_contact(&self) -> Option<Vector3<f64>> {
+        let r = kinematics::body_to_ned(&self.state.euler);
+        self.hull.iter().find_map(|b| {
+            let p = self.state.position_ned + r * b;
+            (-p[2] <= self.terrain.height(p[0], p[1])).then_some(p)
+        })
+    }
+
+    /// `round(seconds / dt)` steps.
+    pub fn step_for(&mut self, seconds: f64) {
+        if !(seconds.is_finite() && seconds > 0.0) {
+            return;
+        }
+        let n = (seconds / self.dt).round() as u64;
+        for _ in 0..n {
+            if self.crashed {
+                break;
+            }
+            self.step();
+        }
+    }
+
+    pub fn observe(&self) -> Observation {
+        let s = &self.state;
+        let r = kinematics::body_to_ned(&s.euler);
+        let v = Vector3::new(s.nu[0], s.nu[1], s.nu[2]);
+        let vel = r * v;
+        let air = v - r.transpose() * self.wind_true;
+        let p = s.position_ned;
+        let ground = self.terrain.height(p[0], p[1]);
+        Observation {
+            time_s: self.time,
+            position_ned: p.into(),
+            velocity_ned: vel.into(),
+            attitude_rpy: s.euler.into(),
+            body_rates: [s.nu[3], s.nu[4], s.nu[5]],
+            airspeed_body: air.into(),
+            wind_ned: self.wind_measured.into(),
+            height_agl: -p[2] - ground,
+            terrain_height: ground,
+            armed: self.armed,
+            mode: self.mode,
+            crashed: self.crashed,
+            outside_area: self.outside,
+            actuators: s.actuators,
+            actuator_commands: self.commands,
+            setpoint: self.targets,
+        }
+    }
+}

@@ -21,7 +21,8 @@ use crate::dynamics::{Actuators, Derived};
 pub struct Measured {
     /// Air-relative surge `u_r`, m/s.
     pub surge_air: f64,
-    /// Air-relative heave `w_r`, m/s (body z, down).
+    /// Air-relative sway `v_r` and heave `w_r`, m/s (body y right, z down).
+    pub sway_air: f64,
     pub heave_air: f64,
     /// Yaw rate `r`, rad/s.
     pub yaw_rate: f64,
@@ -42,6 +43,8 @@ pub struct Targets {
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Plant {
     surge_mass: f64,
+    /// `a22 − a11`: the Munk moment is `−(a22 − a11) u_r v_r`.
+    munk: f64,
     heave_mass: f64,
     yaw_inertia: f64,
     axial_k: f64,
@@ -98,6 +101,7 @@ impl FlightController {
             heave_accel_max: c.heave_accel_max,
             plant: Plant {
                 surge_mass: d.mass + d.added_linear[0],
+                munk: d.added_linear[1] - d.added_linear[0],
                 heave_mass: d.mass + d.added_linear[2],
                 yaw_inertia: d.inertia[2] + d.added_angular[2],
                 axial_k: d.axial_k,
@@ -153,13 +157,17 @@ impl FlightController {
         let fz = pl.heave_mass * a_z
             + pl.crossflow_k * m.heave_air * m.heave_air.abs()
             + pl.heave_lin * m.heave_air;
-        // Yaw rate → yaw acceleration → tail force.
-        let r = m.yaw_rate;
+        // Yaw rate → yaw acceleration → tail force, with the modelled aerodynamic yaw moment
+        // (Munk, fins on the local cross flow, damping) cancelled by feed-forward: in a turn
+        // the sideslip's Munk moment and the fins nearly balance, and feeding forward only the
+        // rate damping would push the turn on.
+        let (u, v, r) = (m.surge_air, m.sway_air, m.yaw_rate);
         let a_r = self.yaw.update(t.yaw_rate_rad_s - r, dt);
         let n = pl.yaw_inertia * a_r
+            + pl.munk * u * v
+            + pl.fin_k * u.abs() * pl.fin_x * (v + pl.fin_x * r)
             + pl.rate_k * r * r.abs()
-            + pl.yaw_lin * r
-            + pl.fin_k * m.surge_air.abs() * pl.fin_x * pl.fin_x * r;
+            + pl.yaw_lin * r;
         let tail_n = (n / pl.tail_arm).clamp(-pl.tail_max, pl.tail_max);
         self.last = allocate(fx, fz, &self.last, &self.limits);
         Actuators {

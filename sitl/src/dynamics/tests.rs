@@ -131,7 +131,6 @@ fn linear_vs_nonlinear(eps: f64) -> (f64, f64, f64, f64, f64) {
     let wind = Vector3::new(6.0 * eps, -8.0 * eps, 0.0);
     let (mut a, mut b) = (s0, s0);
     let (mut gap, mut dev, mut agap, mut turn) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    // 20 s: the sway-yaw mode is slightly divergent open loop (see the fin parameters).
     for _ in 0..20 {
         a = run(&non, a, wind, trim, 1.0, |_, _| {});
         b = run(&lin, b, wind, trim, 1.0, |_, _| {});

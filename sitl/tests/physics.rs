@@ -1,0 +1,567 @@
+//! The SITL airship as a whole: the stepping simulator with its controller, wind and terrain.
+
+use leeway::mdp::grid::{Axis, Grid};
+use leeway::mission::{Mission, Rewards, Vehicle};
+use leeway::terrain::{AnalyticTerrain, HeightMap, Hill, Terrain};
+use leeway::wind::WindRule;
+use leeway_sitl::dynamics::ModelKind;
+use leeway_sitl::log::{CsvLog, HEADER};
+use leeway_sitl::sim::{Mode, Setpoint, SimConfig, SimError, SimEvent, Simulator, StartPose};
+use leeway_sitl::wind::{vtk, WindError, WindGrid, WindSpec};
+
+fn mission(hills: Vec<Hill>, slope_x: f64) -> Mission {
+    Mission {
+        name: "test".into(),
+        grid: Grid {
+            x: Axis::new(-100.0, 100.0, 20),
+            y: Axis::new(-100.0, 100.0, 20),
+            psi: Axis::new(90.0, 270.0, 20),
+            rate: Axis::new(-3.0, 3.0, 7),
+        },
+        vehicle: Vehicle {
+            alpha_deg_s2: 0.05,
+            a_h: 0.02,
+            period_s: 20.0,
+            v_x0: 1.0,
+            cruise_agl: 5.0,
+        },
+        terrain: Terrain::Analytic(AnalyticTerrain {
+            base: 0.0,
+            slope_x,
+            slope_y: 0.0,
+            x0: -100.0,
+            y0: 0.0,
+            hills,
+        }),
+        wind: WindRule::Uniform {
+            speed: 0.0,
+            towards_deg: 0.0,
+        },
+        destination: [-95.0, -5.0],
+        starts: vec![],
+        obstacles: vec![],
+        rewards: Rewards::default(),
+    }
+}
+
+fn paper_hills() -> Vec<Hill> {
+    vec![
+        Hill {
+            name: "A".into(),
+            x: 0.0,
+            y: 0.0,
+            radius: 50.0,
+            height: 30.0,
+        },
+        Hill {
+            name: "B".into(),
+            x: -20.0,
+            y: 20.0,
+            radius: 15.0,
+            height: 40.0,
+        },
+    ]
+}
+
+fn flat() -> Mission {
+    mission(vec![], 0.0)
+}
+
+fn start(x: f64, y: f64, heading_deg: f64) -> StartPose {
+    StartPose { x, y, heading_deg }
+}
+
+fn sim(cfg: SimConfig) -> Simulator {
+    Simulator::new(cfg).expect("valid config")
+}
+
+fn guided(s: &mut Simulator) {
+    s.set_armed(true).unwrap();
+    s.set_mode(Mode::Guided);
+}
+
+/// Run `seconds`, refreshing the setpoint every 0.5 s from `f(observation)` (like the daemon);
+/// returns the observations once a second.
+fn fly(
+    s: &mut Simulator,
+    seconds: f64,
+    mut f: impl FnMut(&leeway_sitl::sim::Observation) -> Setpoint,
+) -> Vec<leeway_sitl::sim::Observation> {
+    let mut out = Vec::new();
+    let n = (seconds / 0.5).round() as usize;
+    for k in 0..n {
+        let o = s.observe();
+        if k % 2 == 0 {
+            out.push(o);
+        }
+        let sp = f(&o);
+        s.set_setpoint(sp, s.time_s());
+        s.step_for(0.5);
+    }
+    out.push(s.observe());
+    out
+}
+
+#[test]
+fn hover_stays_put_in_calm_air() {
+    let mut s = sim(SimConfig::new(flat(), start(10.0, 20.0, 45.0)));
+    s.set_armed(true).unwrap();
+    let o0 = s.observe();
+    assert_eq!(o0.mode, Mode::Hold);
+    assert!((o0.height_agl - 5.0).abs() < 1e-12);
+    s.step_for(300.0);
+    let o = s.observe();
+    for k in 0..3 {
+        assert!(
+            (o.position_ned[k] - o0.position_ned[k]).abs() < 0.05,
+            "{o:?}"
+        );
+    }
+    assert!((o.attitude_rpy[2] - o0.attitude_rpy[2]).abs() < 1e-3);
+    assert!(!o.crashed && o.position_ned.iter().all(|v| v.is_finite()));
+    assert!(s.take_events().is_empty());
+}
+
+#[test]
+fn surge_step_settles_within_the_acceleration_limit() {
+    let mut s = sim(SimConfig::new(flat(), start(-90.0, 0.0, 0.0)));
+    guided(&mut s);
+    let z = s.observe().position_ned[2];
+    let obs = fly(&mut s, 90.0, |_| Setpoint {
+        surge_mps: 1.0,
+        yaw_rate_rad_s: 0.0,
+        z_ned_m: z,
+    });
+    let u: Vec<f64> = obs.iter().map(|o| o.airspeed_body[0]).collect();
+    // Acceleration limit 0.05 m/s²: at most 0.05 m/s gained per second, with 20 % slack for
+    // the pitch coupling of the surge mass (the gondola thrust pitches the hull).
+    for w in u.windows(2) {
+        assert!(w[1] - w[0] < 0.06, "surge rose by {} in 1 s", w[1] - w[0]);
+    }
+    assert!(u[10] < 0.6, "too fast for the limit: {}", u[10]);
+    let peak = u.iter().cloned().fold(0.0, f64::max);
+    assert!(peak < 1.05, "overshoot: {peak}");
+    for (t, v) in u.iter().enumerate().skip(50) {
+        assert!((v - 1.0).abs() < 0.02, "t = {t}: surge {v}");
+    }
+    let o = obs.last().unwrap();
+    assert!(
+        o.attitude_rpy[2].abs() < 0.02 && (o.height_agl - 5.0).abs() < 0.1,
+        "{o:?}"
+    );
+}
+
+#[test]
+fn yaw_rate_step_settles_and_respects_the_yaw_acceleration() {
+    let mut s = sim(SimConfig::new(flat(), start(0.0, 0.0, 0.0)));
+    guided(&mut s);
+    let z = s.observe().position_ned[2];
+    // Cruise first, then ask for 3°/s.
+    fly(&mut s, 40.0, |_| Setpoint {
+        surge_mps: 1.0,
+        yaw_rate_rad_s: 0.0,
+        z_ned_m: z,
+    });
+    let target = 3f64.to_radians();
+    let obs = fly(&mut s, 60.0, |_| Setpoint {
+        surge_mps: 1.0,
+        yaw_rate_rad_s: target,
+        z_ned_m: z,
+    });
+    let r: Vec<f64> = obs.iter().map(|o| o.body_rates[2]).collect();
+    // The tail gives 0.023 rad/s²; the aerodynamic moments in the turn entry add a little.
+    for w in r.windows(2) {
+        assert!(
+            (w[1] - w[0]).abs() < 0.03,
+            "yaw acceleration {} rad/s²",
+            w[1] - w[0]
+        );
+    }
+    assert!(r[1] < 0.6 * target, "yaw rate rose too fast: {}", r[1]);
+    for (t, v) in r.iter().enumerate().skip(20) {
+        assert!(
+            (v - target).abs() < 0.1 * target,
+            "t = {t}: yaw rate {v} vs {target}"
+        );
+    }
+    let o = obs.last().unwrap();
+    assert!((o.height_agl - 5.0).abs() < 0.3, "{o:?}");
+    assert!(o.attitude_rpy[0].abs() < 0.05);
+}
+
+#[test]
+fn without_thrust_the_hull_drifts_with_the_wind() {
+    let mut cfg = SimConfig::new(flat(), start(-50.0, 0.0, 90.0));
+    cfg.wind = WindSpec::Uniform {
+        speed: 0.4,
+        towards_deg: 0.0,
+    };
+    let mut s = sim(cfg);
+    // Starts at rest relative to the air, so it already moves with it, and keeps doing so.
+    assert!((s.observe().velocity_ned[0] - 0.4).abs() < 1e-9);
+    s.step_for(200.0);
+    let o = s.observe();
+    assert!(!o.armed && o.actuators.thrust_n == 0.0);
+    assert!((o.velocity_ned[0] - 0.4).abs() < 0.01, "{o:?}");
+    assert!(o.position_ned[0] > -50.0 + 0.39 * 200.0);
+    // In calm air nothing moves.
+    let mut cfg = SimConfig::new(flat(), start(-50.0, 0.0, 90.0));
+    cfg.wind = WindSpec::Uniform {
+        speed: 0.0,
+        towards_deg: 0.0,
+    };
+    let mut calm = sim(cfg);
+    calm.step_for(1.0);
+    assert!(calm.observe().velocity_ned[0].abs() < 1e-12);
+}
+
+#[test]
+fn drifting_into_stronger_wind_it_picks_up_the_wind_speed() {
+    // A gridded field: 0.4 m/s towards north beyond x = -60, calm before x = -80, ramped.
+    let dir = tempfile::tempdir().unwrap();
+    let ramp = |x: f64| {
+        let t = ((x + 80.0) / 20.0).clamp(0.0, 1.0);
+        0.4 * t * t * (3.0 - 2.0 * t)
+    };
+    let g = WindGrid::from_fn(
+        [-110.0, -110.0, -5.0],
+        [2.0, 10.0, 5.0],
+        [111, 23, 6],
+        |x, _, _| [ramp(x), 0.0, 0.0],
+    );
+    let p = dir.path().join("ramp.vtk");
+    vtk::write(&g, &p, vtk::Encoding::Binary).unwrap();
+    // Broadside to the wind, disarmed, at rest relative to the air where the wind is 0.2 m/s.
+    let mut cfg = SimConfig::new(flat(), start(-70.0, 0.0, 90.0));
+    cfg.wind = WindSpec::Field { path: p };
+    let mut s = sim(cfg);
+    let v0 = s.observe().velocity_ned[0];
+    assert!((v0 - 0.2).abs() < 0.01, "{v0}");
+    let mut last = v0;
+    for _ in 0..60 {
+        s.step_for(5.0);
+        let o = s.observe();
+        let v = o.velocity_ned[0];
+        assert!(v >= last - 1e-3 && v < 0.401, "{v} after {last}");
+        assert!(o.actuators.thrust_n == 0.0 && o.actuators.tail_n == 0.0);
+        last = v;
+    }
+    // The drag on the air-relative velocity has brought it close to the wind's speed.
+    assert!(last > 0.37, "ground speed {last} after 300 s");
+}
+
+#[test]
+fn height_hold_follows_the_gentle_slope() {
+    // The paper's 3 % slope, flown uphill (+x) at 1 m/s, target 5 m above the ground below.
+    let m = mission(vec![], 0.03);
+    let t = m.terrain.clone();
+    let mut s = sim(SimConfig::new(m, start(-95.0, 0.0, 0.0)));
+    guided(&mut s);
+    let obs = fly(&mut s, 150.0, |o| Setpoint {
+        surge_mps: 1.0,
+        yaw_rate_rad_s: 0.0,
+        z_ned_m: -(t.height(o.position_ned[0], o.position_ned[1]) + 5.0),
+    });
+    for o in obs.iter().skip(30) {
+        assert!(
+            (o.height_agl - 5.0).abs() < 0.5,
+            "t = {}: AGL {}",
+            o.time_s,
+            o.height_agl
+        );
+    }
+    let o = obs.last().unwrap();
+    assert!(!o.crashed && o.position_ned[0] > 10.0, "{o:?}");
+}
+
+#[test]
+fn steep_hill_b_cannot_be_followed_at_1_mps() {
+    // Heading 180° (towards -x) straight at hill B (x = -20, y = 20, R = 15, H = 40).
+    let m = mission(paper_hills(), 0.03);
+    let t = m.terrain.clone();
+    let mut s = sim(SimConfig::new(m, start(15.0, 20.0, 180.0)));
+    guided(&mut s);
+    let obs = fly(&mut s, 120.0, |o| Setpoint {
+        surge_mps: 1.0,
+        yaw_rate_rad_s: 0.0,
+        z_ned_m: -(t.height(o.position_ned[0], o.position_ned[1]) + 5.0),
+    });
+    let crashed = obs.last().unwrap().crashed;
+    let max_agl = obs.iter().map(|o| o.height_agl).fold(f64::MIN, f64::max);
+    assert!(
+        crashed || max_agl > 10.0,
+        "followed hill B: crashed {crashed}, max AGL {max_agl}"
+    );
+    if crashed {
+        let ev = s.take_events();
+        let c = ev
+            .iter()
+            .find_map(|e| match e {
+                SimEvent::Crashed { x, y, z } => Some((*x, *y, *z)),
+                _ => None,
+            })
+            .expect("a crash event");
+        // On hill B's face, at the ground.
+        let d = ((c.0 + 20.0).powi(2) + (c.1 - 20.0).powi(2)).sqrt();
+        assert!(d < 16.0, "crash at {c:?}");
+        assert!(
+            (-c.2 - t.height(c.0, c.1)).abs() < 0.2,
+            "crash point not at the ground: {c:?}"
+        );
+    }
+}
+
+#[test]
+fn crash_stops_the_vehicle_and_refuses_arming() {
+    let m = flat();
+    let mut s = sim(SimConfig::new(m, start(0.0, 0.0, 0.0)));
+    guided(&mut s);
+    // Descend to 0.5 m above ground: below the hull's radius.
+    let obs = fly(&mut s, 200.0, |_| Setpoint {
+        surge_mps: 0.0,
+        yaw_rate_rad_s: 0.0,
+        z_ned_m: -0.5,
+    });
+    let o = obs.last().unwrap();
+    assert!(o.crashed, "{o:?}");
+    assert!(
+        (o.height_agl - 1.0).abs() < 0.05,
+        "hull bottom at the ground: {o:?}"
+    );
+    let ev = s.take_events();
+    assert!(
+        ev.iter()
+            .any(|e| matches!(e, SimEvent::Crashed { z, .. } if z.abs() < 0.05)),
+        "{ev:?}"
+    );
+    let t = s.time_s();
+    s.step_for(10.0);
+    assert_eq!(s.time_s(), t);
+    assert_eq!(s.observe().position_ned, o.position_ned);
+    assert!(matches!(s.set_armed(true), Err(SimError::Crashed)));
+}
+
+#[test]
+fn setpoint_timeout_holds_and_is_reported_once() {
+    let mut s = sim(SimConfig::new(flat(), start(0.0, 0.0, 0.0)));
+    guided(&mut s);
+    let z = s.observe().position_ned[2];
+    s.set_setpoint(
+        Setpoint {
+            surge_mps: 1.0,
+            yaw_rate_rad_s: 0.02,
+            z_ned_m: z - 3.0,
+        },
+        s.time_s(),
+    );
+    s.step_for(1.0);
+    assert_eq!(s.observe().setpoint.surge_mps, 1.0);
+    assert!(s.take_events().is_empty());
+    s.step_for(5.0);
+    let ev = s.take_events();
+    assert_eq!(ev, vec![SimEvent::SetpointTimeout]);
+    let o = s.observe();
+    assert_eq!(o.setpoint.surge_mps, 0.0);
+    assert_eq!(o.setpoint.yaw_rate_rad_s, 0.0);
+    // It keeps the height it had when the hold began.
+    assert!((o.setpoint.z_ned_m - z).abs() < 0.5);
+    // A new setpoint resumes guided.
+    s.set_setpoint(
+        Setpoint {
+            surge_mps: 0.5,
+            yaw_rate_rad_s: 0.0,
+            z_ned_m: z,
+        },
+        s.time_s(),
+    );
+    s.step();
+    assert_eq!(s.observe().setpoint.surge_mps, 0.5);
+    // Non-finite setpoints are refused.
+    s.set_setpoint(
+        Setpoint {
+            surge_mps: f64::NAN,
+            yaw_rate_rad_s: 0.0,
+            z_ned_m: z,
+        },
+        s.time_s(),
+    );
+    assert!(matches!(&s.take_events()[..], [SimEvent::Text(t)] if t.contains("finite")));
+}
+
+#[test]
+fn leaving_the_area_is_an_event() {
+    let mut cfg = SimConfig::new(flat(), start(95.0, 0.0, 0.0));
+    cfg.wind = WindSpec::Uniform {
+        speed: 0.4,
+        towards_deg: 0.0,
+    };
+    let mut s = sim(cfg);
+    s.step_for(20.0);
+    let ev = s.take_events();
+    assert!(
+        matches!(&ev[..], [SimEvent::LeftArea { x, .. }] if (*x - 100.0).abs() < 0.1),
+        "{ev:?}"
+    );
+    assert!(s.observe().outside_area);
+}
+
+#[test]
+fn linear_mode_flies_like_the_nonlinear_one_in_cruise() {
+    let run = |model| {
+        let mut cfg = SimConfig::new(flat(), start(-80.0, 0.0, 0.0));
+        cfg.model = model;
+        cfg.wind = WindSpec::Uniform {
+            speed: 0.2,
+            towards_deg: 30.0,
+        };
+        let mut s = sim(cfg);
+        guided(&mut s);
+        let z = s.observe().position_ned[2];
+        fly(&mut s, 120.0, |o| Setpoint {
+            surge_mps: 1.0,
+            yaw_rate_rad_s: if o.time_s < 60.0 { 0.01 } else { -0.01 },
+            z_ned_m: z,
+        })
+    };
+    let a = run(ModelKind::Nonlinear);
+    let b = run(ModelKind::Linear);
+    for (oa, ob) in a.iter().zip(&b) {
+        let d = ((oa.position_ned[0] - ob.position_ned[0]).powi(2)
+            + (oa.position_ned[1] - ob.position_ned[1]).powi(2))
+        .sqrt();
+        assert!(d < 2.0, "t = {}: {d} m apart", oa.time_s);
+        assert!((oa.attitude_rpy[2] - ob.attitude_rpy[2]).abs() < 0.05);
+    }
+    assert!(a.last().unwrap().position_ned[0] > 20.0);
+}
+
+#[test]
+fn gridded_field_from_a_vtk_file_and_out_of_grid_error() {
+    let dir = tempfile::tempdir().unwrap();
+    // Covers the area and 0-20 m: 0.3 m/s towards east, a little updraft.
+    let g = WindGrid::from_fn(
+        [-110.0, -110.0, -5.0],
+        [10.0, 10.0, 5.0],
+        [23, 23, 6],
+        |_, _, _| [0.0, 0.3, 0.01],
+    );
+    let p = dir.path().join("field.vtk");
+    vtk::write(&g, &p, vtk::Encoding::Binary).unwrap();
+    let mut cfg = SimConfig::new(flat(), start(0.0, 0.0, 0.0));
+    cfg.wind = WindSpec::Field { path: p.clone() };
+    let mut s = sim(cfg.clone());
+    s.step_for(1.0);
+    let w = s.observe().wind_ned;
+    assert!(
+        (w[1] - 0.3).abs() < 1e-9 && (w[2] + 0.01).abs() < 1e-9,
+        "{w:?}"
+    );
+    // A grid that stops at 8 m: the flight volume (to 10 m above ground) is not covered.
+    let low = WindGrid::from_fn(
+        [-110.0, -110.0, -5.0],
+        [10.0, 10.0, 13.0],
+        [23, 23, 2],
+        |_, _, _| [0.0, 0.3, 0.0],
+    );
+    let p2 = dir.path().join("low.vtk");
+    vtk::write(&low, &p2, vtk::Encoding::Ascii).unwrap();
+    cfg.wind = WindSpec::Field { path: p2 };
+    let e = Simulator::new(cfg).unwrap_err();
+    assert!(
+        matches!(e, SimError::Wind(WindError::NotCovered { .. })),
+        "{e}"
+    );
+    assert!(
+        e.to_string().contains("low.vtk") && e.to_string().contains("height 10.0"),
+        "{e}"
+    );
+}
+
+#[test]
+fn analytic_wind_is_calm_in_the_lee_for_the_vehicle() {
+    let mut cfg = SimConfig::new(mission(paper_hills(), 0.03), start(60.0, 0.0, 180.0));
+    cfg.wind = WindSpec::Analytic {
+        speed: 0.4,
+        towards_deg: 0.0,
+    };
+    let s = sim(cfg.clone());
+    let w = s.observe().wind_ned;
+    assert!(w[0].abs() < 0.1, "lee of hill A: {w:?}");
+    cfg.start = start(-95.0, -60.0, 0.0);
+    let s = sim(cfg);
+    let w = s.observe().wind_ned;
+    assert!(w[0] > 0.3, "upwind: {w:?}");
+}
+
+#[test]
+fn measured_wind_noise_and_turbulence_are_seeded() {
+    let mk = |seed| {
+        let mut cfg = SimConfig::new(flat(), start(0.0, 0.0, 0.0));
+        cfg.wind = WindSpec::Uniform {
+            speed: 0.4,
+            towards_deg: 0.0,
+        };
+        cfg.turbulence = true;
+        cfg.wind_noise_mps = 0.05;
+        cfg.seed = seed;
+        sim(cfg)
+    };
+    let (mut a, mut b, mut c) = (mk(1), mk(1), mk(2));
+    let mut dev = 0.0;
+    for _ in 0..200 {
+        a.step_for(0.5);
+        b.step_for(0.5);
+        c.step_for(0.5);
+        let (wa, wb, wc) = (
+            a.observe().wind_ned,
+            b.observe().wind_ned,
+            c.observe().wind_ned,
+        );
+        assert_eq!(wa, wb);
+        dev += (wa[0] - wc[0]).abs();
+        assert!(wa.iter().all(|v| v.is_finite()));
+    }
+    assert!(dev / 200.0 > 0.01, "different seeds should differ: {dev}");
+    assert!(a.observe().position_ned.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn csv_log_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.csv");
+    let mut s = sim(SimConfig::new(flat(), start(0.0, 0.0, 0.0)));
+    guided(&mut s);
+    let mut log = CsvLog::create(&path).unwrap();
+    for _ in 0..50 {
+        s.set_setpoint(
+            Setpoint {
+                surge_mps: 1.0,
+                yaw_rate_rad_s: 0.01,
+                z_ned_m: -5.0,
+            },
+            s.time_s(),
+        );
+        s.step_for(0.1);
+        log.write(&s.observe()).unwrap();
+    }
+    assert!(!path.exists(), "the log appears only when finished");
+    assert_eq!(log.finish().unwrap(), path);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], HEADER);
+    assert_eq!(lines.len(), 51);
+    let ncol = HEADER.split(',').count();
+    for l in &lines[1..] {
+        assert_eq!(l.split(',').count(), ncol, "{l}");
+    }
+    let last: Vec<&str> = lines[50].split(',').collect();
+    assert!((last[0].parse::<f64>().unwrap() - 5.0).abs() < 1e-6);
+    assert_eq!(last[ncol - 3], "guided");
+    // Dropping an unfinished log still leaves the rows written so far.
+    let p2 = dir.path().join("dropped.csv");
+    {
+        let mut l2 = CsvLog::create(&p2).unwrap();
+        l2.write(&s.observe()).unwrap();
+    }
+    assert_eq!(std::fs::read_to_string(&p2).unwrap().lines().count(), 2);
+}
