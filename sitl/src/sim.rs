@@ -209,8 +209,14 @@ pub struct Simulator {
     wind_measured: Vector3<f64>,
     noise: Option<(StdRng, Normal<f64>)>,
     hull: Vec<Vector3<f64>>,
+    /// Step index at which the hull is next checked against the terrain.
+    next_contact_check: u64,
     timeout_s: f64,
 }
+
+/// Fastest the hull's clearance above the terrain can shrink, m/s: a blimp at up to 3 m/s over
+/// slopes up to ~2.3. Between terrain checks the clearance is assumed to shrink no faster.
+const MAX_CLOSING_SPEED: f64 = 10.0;
 
 impl std::fmt::Debug for Simulator {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -331,6 +337,7 @@ impl Simulator {
             wind_measured: wind0,
             noise,
             hull: hull_points(a, b),
+            next_contact_check: 0,
         };
         sim.outside = !sim.inside_area();
         if sim.outside {
@@ -521,16 +528,8 @@ impl Simulator {
             None => wind,
         };
 
-        if let Some(contact) = self.ground_contact() {
-            self.crashed = true;
-            self.state.nu = Vector6::zeros();
-            self.state.actuators = Actuators::default();
-            self.commands = Actuators::default();
-            self.events.push(SimEvent::Crashed {
-                x: contact[0],
-                y: contact[1],
-                z: contact[2],
-            });
+        if self.steps >= self.next_contact_check {
+            self.check_ground();
         }
         let inside = self.inside_area();
         let p = self.state.position_ned;
@@ -545,13 +544,31 @@ impl Simulator {
         self.outside = !inside;
     }
 
-    /// The first hull point at or below the terrain, in local NED.
-    fn ground_contact(&self) -> Option<Vector3<f64>> {
+    /// Check the hull points against the terrain: a point at or below it is a crash. With
+    /// clearance `c` left, the next check is `c / (MAX_CLOSING_SPEED dt)` steps later (at most
+    /// 50, i.e. 0.5 s at 100 Hz), which keeps the per-step cost low far from the ground.
+    fn check_ground(&mut self) {
         let r = kinematics::body_to_ned(&self.state.euler);
-        self.hull.iter().find_map(|b| {
+        let mut clearance = f64::INFINITY;
+        for b in &self.hull {
             let p = self.state.position_ned + r * b;
-            (-p[2] <= self.terrain.height(p[0], p[1])).then_some(p)
-        })
+            let c = -p[2] - self.terrain.height(p[0], p[1]);
+            if c <= 0.0 {
+                self.crashed = true;
+                self.state.nu = Vector6::zeros();
+                self.state.actuators = Actuators::default();
+                self.commands = Actuators::default();
+                self.events.push(SimEvent::Crashed {
+                    x: p[0],
+                    y: p[1],
+                    z: p[2],
+                });
+                return;
+            }
+            clearance = clearance.min(c);
+        }
+        let skip = ((clearance - 0.02) / (MAX_CLOSING_SPEED * self.dt)).floor();
+        self.next_contact_check = self.steps + skip.clamp(1.0, 50.0) as u64;
     }
 
     /// `round(seconds / dt)` steps.

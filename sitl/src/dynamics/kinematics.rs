@@ -3,11 +3,49 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+/// Sines and cosines of `(φ, θ, ψ)`, computed once per state and shared by the rotation, the
+/// Euler rates and the restoring forces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trig {
+    pub sf: f64,
+    pub cf: f64,
+    pub st: f64,
+    pub ct: f64,
+    pub sp: f64,
+    pub cp: f64,
+}
+
+impl Trig {
+    pub fn new(euler: &Vector3<f64>) -> Trig {
+        let (sf, cf) = euler[0].sin_cos();
+        let (st, ct) = euler[1].sin_cos();
+        let (sp, cp) = euler[2].sin_cos();
+        Trig {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        }
+    }
+}
+
 /// `R = Rz(ψ) Ry(θ) Rx(φ)`: body-frame vectors to NED (`v_ned = R v_body`).
 pub fn body_to_ned(euler: &Vector3<f64>) -> Matrix3<f64> {
-    let (sf, cf) = euler[0].sin_cos();
-    let (st, ct) = euler[1].sin_cos();
-    let (sp, cp) = euler[2].sin_cos();
+    rotation(&Trig::new(euler))
+}
+
+/// [`body_to_ned`] from precomputed [`Trig`].
+pub fn rotation(t: &Trig) -> Matrix3<f64> {
+    let Trig {
+        sf,
+        cf,
+        st,
+        ct,
+        sp,
+        cp,
+    } = *t;
     Matrix3::new(
         cp * ct,
         cp * st * sf - sp * cf,
@@ -23,8 +61,12 @@ pub fn body_to_ned(euler: &Vector3<f64>) -> Matrix3<f64> {
 
 /// Euler-angle rates `(φ̇, θ̇, ψ̇)` from body rates `(p, q, r)`.
 pub fn euler_rates(euler: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
-    let (sf, cf) = euler[0].sin_cos();
-    let (st, ct) = euler[1].sin_cos();
+    euler_rates_trig(&Trig::new(euler), w)
+}
+
+/// [`euler_rates`] from precomputed [`Trig`].
+pub fn euler_rates_trig(t: &Trig, w: &Vector3<f64>) -> Vector3<f64> {
+    let Trig { sf, cf, st, ct, .. } = *t;
     let tt = st / ct;
     Vector3::new(
         w[0] + sf * tt * w[1] + cf * tt * w[2],

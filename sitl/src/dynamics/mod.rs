@@ -103,15 +103,16 @@ impl Airship {
     fn derivative(&self, x: &Packed, wind_ned: &Vector3<f64>, command: &Actuators) -> Packed {
         let s = State::unpack(x);
         let p = &self.derived.params;
-        let r = kinematics::body_to_ned(&s.euler);
+        let trig = kinematics::Trig::new(&s.euler);
+        let r = kinematics::rotation(&trig);
         let wind_body = r.transpose() * wind_ned;
         let tau = s.actuators.body_force(p);
         let (nu_dot, euler_dot) = match self.kind {
             ModelKind::Nonlinear => {
                 let w = Vector3::new(s.nu[3], s.nu[4], s.nu[5]);
                 (
-                    nonlinear::acceleration(&self.derived, &s.nu, &s.euler, &wind_body, &tau),
-                    kinematics::euler_rates(&s.euler, &w),
+                    nonlinear::acceleration_trig(&self.derived, &s.nu, &trig, &wind_body, &tau),
+                    kinematics::euler_rates_trig(&trig, &w),
                 )
             }
             ModelKind::Linear => self.linear.rates(&s.nu, &s.euler, &wind_body, &tau),

@@ -8,6 +8,7 @@
 //! air-mass acceleration along the path (Froude-Krylov force of a gusting or spatially varying
 //! wind) is neglected: the wind changes over tens of metres while the vehicle moves at 1 m/s.
 
+use super::kinematics::Trig;
 use super::params::Derived;
 use nalgebra::{Vector3, Vector6};
 
@@ -17,6 +18,17 @@ pub fn acceleration(
     d: &Derived,
     nu: &Vector6<f64>,
     euler: &Vector3<f64>,
+    wind_body: &Vector3<f64>,
+    tau: &Vector6<f64>,
+) -> Vector6<f64> {
+    acceleration_trig(d, nu, &Trig::new(euler), wind_body, tau)
+}
+
+/// [`acceleration`] with the attitude's sines and cosines precomputed.
+pub fn acceleration_trig(
+    d: &Derived,
+    nu: &Vector6<f64>,
+    trig: &Trig,
     wind_body: &Vector3<f64>,
     tau: &Vector6<f64>,
 ) -> Vector6<f64> {
@@ -61,8 +73,7 @@ pub fn acceleration(
     );
 
     // Restoring forces: weight at the CG, buoyancy at the CB (g(η) moved to the right side).
-    let (sf, cf) = euler[0].sin_cos();
-    let (st, ct) = euler[1].sin_cos();
+    let Trig { sf, cf, st, ct, .. } = *trig;
     let wb = d.weight - d.buoyancy;
     let zgw = rg[2] * d.weight;
     let g_f = Vector3::new(-wb * st, wb * ct * sf, wb * ct * cf);

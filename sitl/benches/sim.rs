@@ -1,0 +1,147 @@
+//! Simulator speed: simulated seconds per wall second, no client attached.
+//!
+//! Each iteration advances 10 s of simulation time (1000 steps at 100 Hz) in guided flight at
+//! 1 m/s, circling at 3°/s over the paper's terrain in a 0.4 m/s wind. The throughput is reported in steps per
+//! second; the real-time factor is that divided by 100 (target: over 10 000x for the 6-DOF
+//! model, i.e. over 1 M steps/s on one core).
+//!
+//! `cargo bench -p leeway-sitl --bench sim`
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use leeway::mdp::grid::{Axis, Grid};
+use leeway::mission::{Mission, Rewards, Vehicle};
+use leeway::terrain::{AnalyticTerrain, Hill, Terrain};
+use leeway::wind::WindRule;
+use leeway_sitl::dynamics::ModelKind;
+use leeway_sitl::sim::{Mode, Setpoint, SimConfig, Simulator, StartPose};
+use leeway_sitl::wind::WindSpec;
+use std::hint::black_box;
+use std::time::Duration;
+
+fn paper_mission() -> Mission {
+    let hill = |name: &str, x, y, radius, height| Hill {
+        name: name.into(),
+        x,
+        y,
+        radius,
+        height,
+    };
+    Mission {
+        name: "paper-hills".into(),
+        grid: Grid {
+            x: Axis::new(-100.0, 100.0, 20),
+            y: Axis::new(-100.0, 100.0, 20),
+            psi: Axis::new(90.0, 270.0, 20),
+            rate: Axis::new(-3.0, 3.0, 7),
+        },
+        vehicle: Vehicle {
+            alpha_deg_s2: 0.05,
+            a_h: 0.02,
+            period_s: 20.0,
+            v_x0: 1.0,
+            cruise_agl: 5.0,
+        },
+        terrain: Terrain::Analytic(AnalyticTerrain {
+            base: 0.0,
+            slope_x: 0.03,
+            slope_y: 0.0,
+            x0: -100.0,
+            y0: 0.0,
+            hills: vec![
+                hill("A", 0.0, 0.0, 50.0, 30.0),
+                hill("B", -20.0, 20.0, 15.0, 40.0),
+            ],
+        }),
+        wind: WindRule::Uniform {
+            speed: 0.0,
+            towards_deg: 0.0,
+        },
+        destination: [-95.0, -5.0],
+        starts: vec![],
+        obstacles: vec![],
+        rewards: Rewards::default(),
+    }
+}
+
+fn cruising(model: ModelKind, wind: WindSpec, turbulence: bool) -> Simulator {
+    let mut cfg = SimConfig::new(
+        paper_mission(),
+        StartPose {
+            x: 95.0,
+            y: -60.0,
+            heading_deg: 180.0,
+        },
+    );
+    cfg.model = model;
+    cfg.wind = wind;
+    cfg.turbulence = turbulence;
+    let mut s = Simulator::new(cfg).expect("valid config");
+    s.set_armed(true).expect("arms");
+    s.set_mode(Mode::Guided);
+    s
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sim_10s");
+    g.throughput(Throughput::Elements(1000));
+    g.sample_size(20);
+    g.measurement_time(Duration::from_secs(4));
+    let analytic = WindSpec::Analytic {
+        speed: 0.4,
+        towards_deg: 0.0,
+    };
+    let uniform = WindSpec::Uniform {
+        speed: 0.4,
+        towards_deg: 0.0,
+    };
+    let cases = [
+        (
+            "nonlinear_uniform",
+            ModelKind::Nonlinear,
+            uniform.clone(),
+            false,
+        ),
+        (
+            "nonlinear_analytic",
+            ModelKind::Nonlinear,
+            analytic.clone(),
+            false,
+        ),
+        (
+            "nonlinear_analytic_dryden",
+            ModelKind::Nonlinear,
+            analytic,
+            true,
+        ),
+        ("linear_uniform", ModelKind::Linear, uniform, false),
+    ];
+    for (name, model, wind, turb) in cases {
+        // One flight per case, continued from iteration to iteration: circling at 3°/s (a
+        // 19 m circle) and drifting downwind, 5 m above the ground.
+        let mut s = cruising(model, wind, turb);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                // A fresh setpoint every second, as the daemon sends them (the setpoint
+                // timeout is 1.5 s).
+                for _ in 0..10 {
+                    let o = s.observe();
+                    assert!(!o.crashed, "the benchmark flight crashed: {o:?}");
+                    s.set_setpoint(
+                        Setpoint {
+                            surge_mps: 1.0,
+                            yaw_rate_rad_s: 3f64.to_radians(),
+                            z_ned_m: -(o.terrain_height + 5.0),
+                        },
+                        s.time_s(),
+                    );
+                    s.step_for(1.0);
+                }
+                black_box(s.observe())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
