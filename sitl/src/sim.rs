@@ -108,6 +108,16 @@ pub struct StartPose {
     pub heading_deg: f64,
 }
 
+impl From<&leeway::mission::Start> for StartPose {
+    fn from(s: &leeway::mission::Start) -> StartPose {
+        StartPose {
+            x: s.x,
+            y: s.y,
+            heading_deg: s.heading_deg,
+        }
+    }
+}
+
 /// Everything a simulation needs.
 #[derive(Debug, Clone)]
 pub struct SimConfig {
@@ -352,6 +362,12 @@ impl Simulator {
 
     pub fn dt(&self) -> f64 {
         self.dt
+    }
+
+    /// Guided mode falls back to hold after this long without a setpoint (simulation time,
+    /// `controller.setpoint_timeout_s` of the parameter file, 1.5 s by default).
+    pub fn setpoint_timeout_s(&self) -> f64 {
+        self.timeout_s
     }
 
     /// The full dynamic state (for tests and tools).

@@ -565,3 +565,32 @@ fn csv_log_round_trip() {
     }
     assert_eq!(std::fs::read_to_string(&p2).unwrap().lines().count(), 2);
 }
+
+#[test]
+fn height_step_respects_the_heave_acceleration_limit() {
+    let mut s = sim(SimConfig::new(flat(), start(0.0, 0.0, 0.0)));
+    guided(&mut s);
+    assert_eq!(s.setpoint_timeout_s(), 1.5);
+    // 20 m up, hovering.
+    let obs = fly(&mut s, 200.0, |_| Setpoint {
+        surge_mps: 0.0,
+        yaw_rate_rad_s: 0.0,
+        z_ned_m: -25.0,
+    });
+    let vz: Vec<f64> = obs.iter().map(|o| o.velocity_ned[2]).collect();
+    for w in vz.windows(2) {
+        // a_h = 0.02 m/s²: at most 0.02 m/s of climb rate gained or lost per second (+ slack
+        // for the thrust lag).
+        assert!(
+            (w[1] - w[0]).abs() < 0.024,
+            "heave acceleration {}",
+            w[1] - w[0]
+        );
+    }
+    let climb = vz.iter().cloned().fold(0.0, f64::min);
+    assert!(climb < -0.3 && climb > -0.51, "peak climb rate {climb}");
+    let o = obs.last().unwrap();
+    assert!((o.height_agl - 25.0).abs() < 0.3, "{o:?}");
+    let peak = obs.iter().map(|o| o.height_agl).fold(0.0, f64::max);
+    assert!(peak < 26.0, "overshoot to {peak}");
+}

@@ -185,3 +185,35 @@ fn trim_thrust_holds_cruise_speed() {
     assert!((s.nu[0] - 1.0).abs() < 1e-3, "{}", s.nu[0]);
     assert!(s.euler[1].abs() < 0.01 && s.nu.fixed_rows::<5>(1).norm() < 1e-3);
 }
+
+mod finite {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Any state a flight can reach, any command (even NaN or huge), any wind up to a gale
+        /// for a blimp: 20 s later everything is still finite.
+        #[test]
+        fn no_nan_from_any_state_or_command(
+            nu in proptest::array::uniform6(-2.0f64..2.0),
+            roll in -0.5f64..0.5, pitch in -0.5f64..0.5, yaw in -4.0f64..4.0,
+            thrust in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), -10.0f64..10.0],
+            vector in -4.0f64..4.0,
+            tail in prop_oneof![Just(f64::NEG_INFINITY), -1.0f64..1.0],
+            wind in proptest::array::uniform3(-3.0f64..3.0),
+            linear in any::<bool>(),
+        ) {
+            let kind = if linear { ModelKind::Linear } else { ModelKind::Nonlinear };
+            let ship = Airship::new(Params::default(), kind, 1.0);
+            let mut s = at_rest();
+            s.nu = Vector6::from(nu);
+            s.nu.fixed_rows_mut::<3>(3).scale_mut(0.1);
+            s.euler = Vector3::new(roll, pitch, yaw);
+            let cmd = Actuators { thrust_n: thrust, vector_rad: vector, tail_n: tail };
+            let s = run(&ship, s, Vector3::from(wind), cmd, 20.0, |_, _| {});
+            prop_assert!(s.is_finite(), "{:?}", s);
+            prop_assert!(s.euler[2].abs() <= std::f64::consts::PI + 1e-12);
+        }
+    }
+}
