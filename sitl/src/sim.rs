@@ -11,7 +11,7 @@
 //! - Hold (or guided with no setpoint for `controller.setpoint_timeout_s` of simulation time):
 //!   zero air-relative surge, zero yaw rate, keep the height at which hold began.
 //!   The timeout raises [`SimEvent::SetpointTimeout`] once; a new setpoint resumes guided.
-//! - The hull's surface (17 points on its lower half, nose and tail) touching the terrain is a
+//! - The hull's surface (17 points: its lower half, nose and tail) touching the terrain is a
 //!   crash: the vehicle stops, [`SimEvent::Crashed`] says where, and `step` does nothing more.
 //! - Leaving the mission's x-y area raises [`SimEvent::LeftArea`]; coming back, a
 //!   [`SimEvent::Text`].
@@ -174,19 +174,26 @@ pub enum SimError {
     Crashed,
 }
 
-/// Body-frame points on the hull checked against the terrain.
+/// Body-frame points on the hull checked against the terrain: the bottom centre first (it
+/// touches first in level flight), the nose and the tail, then rings of three points on the
+/// lower half (straight down and 60° to either side) at five stations along the hull.
 fn hull_points(a: f64, b: f64) -> Vec<Vector3<f64>> {
-    let mut pts = vec![Vector3::new(a, 0.0, 0.0), Vector3::new(-a, 0.0, 0.0)];
+    let mut pts = vec![
+        Vector3::new(0.0, 0.0, b),
+        Vector3::new(a, 0.0, 0.0),
+        Vector3::new(-a, 0.0, 0.0),
+    ];
     for fx in [-0.95, -0.6, 0.0, 0.6, 0.95] {
         let x = fx * a;
-        let rho = b * (1.0 - fx * fx).sqrt();
+        let rho = b * (1.0f64 - fx * fx).sqrt();
         for beta in [90.0f64, 30.0, 150.0] {
+            if fx == 0.0 && beta == 90.0 {
+                continue; // the bottom centre, already first
+            }
             let (s, c) = beta.to_radians().sin_cos();
             pts.push(Vector3::new(x, rho * c, rho * s));
         }
     }
-    // The bottom centre first: it touches first in level flight.
-    pts.swap(0, 4);
     pts
 }
 

@@ -92,8 +92,9 @@ pub fn acceleration_trig(
     d.mass_matrix_inv * rhs
 }
 
-/// Kinetic energy `½ νᵀ (M_RB + M_A) ν_r`-style measure used by tests: with no wind,
-/// `½ νᵀ M ν` plus the pendulum potential `z_g W (1 − cos φ cos θ)`.
+/// Mechanical energy in calm air: kinetic `½ νᵀ (M_RB + M_A) ν` plus the pendulum potential
+/// `z_g W (1 − cos φ cos θ)`. The Coriolis terms do no work, so without thrust only damping
+/// changes it: it must never rise.
 pub fn energy(d: &Derived, nu: &Vector6<f64>, euler: &Vector3<f64>) -> f64 {
     0.5 * nu.dot(&(d.mass_matrix * nu))
         + d.r_g[2] * d.weight * (1.0 - euler[0].cos() * euler[1].cos())

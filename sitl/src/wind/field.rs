@@ -51,6 +51,20 @@ impl WindGrid {
         }
     }
 
+    /// Sample any steady wind (e.g. the analytic model) onto a grid, to write it with
+    /// [`crate::wind::vtk::write`] and look at it in ParaView.
+    pub fn from_mean_wind(
+        wind: &dyn MeanWind,
+        origin: [f64; 3],
+        spacing: [f64; 3],
+        dims: [usize; 3],
+    ) -> WindGrid {
+        WindGrid::from_fn(origin, spacing, dims, |x, y, h| {
+            let v = wind.wind_ned(x, y, -h);
+            [v[0], v[1], -v[2]]
+        })
+    }
+
     /// Flat index of point `(i north, j east, k height)`.
     pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
         (k * self.dims[0] + i) * self.dims[1] + j
@@ -180,6 +194,14 @@ mod tests {
         // As a MeanWind: NED, up → −z.
         let w = g.wind_ned(1.3, 7.7, -3.1);
         assert!((w[2] + (0.5 + 0.0077)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_mean_wind_sampled_onto_a_grid_reads_back_the_same() {
+        let u = crate::wind::UniformWind::new(0.4, 30.0);
+        let g = WindGrid::from_mean_wind(&u, [0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [3, 3, 3]);
+        let w = g.wind_ned(0.5, 1.5, -0.5);
+        assert!((w - u.velocity_ned).norm() < 1e-12);
     }
 
     #[test]
