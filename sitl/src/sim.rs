@@ -11,6 +11,7 @@
 //! - Hold (or guided with no setpoint for `controller.setpoint_timeout_s` of simulation time):
 //!   zero air-relative surge, zero yaw rate, keep the height at which hold began.
 //!   The timeout raises [`SimEvent::SetpointTimeout`] once; a new setpoint resumes guided.
+//!   Entering guided with no setpoint younger than the timeout holds until one arrives.
 //! - The hull's surface (17 points: its lower half, nose and tail) touching the terrain is a
 //!   crash: the vehicle stops, [`SimEvent::Crashed`] says where, and `step` does nothing more.
 //! - Leaving the mission's x-y area raises [`SimEvent::LeftArea`]; coming back, a
@@ -404,17 +405,18 @@ impl Simulator {
         if armed && !self.armed {
             self.controller.reset();
             self.hold_z = self.state.position_ned[2];
-            self.last_setpoint_s = self.time;
         }
         self.armed = armed;
         Ok(())
     }
 
+    /// Change mode. Entering guided tracks the last setpoint only if it is fresh (younger than
+    /// the timeout); otherwise the vehicle holds until a setpoint arrives (no timeout event:
+    /// nothing timed out in guided mode).
     pub fn set_mode(&mut self, mode: Mode) {
         if mode != self.mode {
             self.hold_z = self.state.position_ned[2];
-            self.last_setpoint_s = self.time;
-            self.timed_out = false;
+            self.timed_out = self.time - self.last_setpoint_s > self.timeout_s;
             self.controller.reset();
         }
         self.mode = mode;
@@ -633,6 +635,32 @@ impl Simulator {
             actuators: s.actuators,
             actuator_commands: self.commands,
             setpoint: self.targets,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The MAVLink vehicle runs the simulator in its own task: it must be `Send`.
+    #[test]
+    fn simulator_is_send() {
+        fn is_send<T: Send>() {}
+        is_send::<Simulator>();
+        is_send::<SimConfig>();
+    }
+
+    #[test]
+    fn hull_points_lie_on_the_lower_half_of_the_hull() {
+        let (a, b) = (2.5, 1.0);
+        let pts = hull_points(a, b);
+        assert_eq!(pts.len(), 17);
+        assert_eq!(pts[0], Vector3::new(0.0, 0.0, b));
+        for p in &pts {
+            let on = (p[0] / a).powi(2) + (p[1] / b).powi(2) + (p[2] / b).powi(2);
+            assert!((on - 1.0).abs() < 1e-12, "{p:?}");
+            assert!(p[2] >= 0.0);
         }
     }
 }

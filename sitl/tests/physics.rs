@@ -594,3 +594,37 @@ fn height_step_respects_the_heave_acceleration_limit() {
     let peak = obs.iter().map(|o| o.height_agl).fold(0.0, f64::max);
     assert!(peak < 26.0, "overshoot to {peak}");
 }
+
+#[test]
+fn entering_guided_with_a_stale_setpoint_holds_until_a_fresh_one() {
+    let mut s = sim(SimConfig::new(flat(), start(0.0, 0.0, 0.0)));
+    s.set_armed(true).unwrap();
+    let z = s.observe().position_ned[2];
+    s.set_setpoint(
+        Setpoint {
+            surge_mps: 1.0,
+            yaw_rate_rad_s: 0.0,
+            z_ned_m: z,
+        },
+        s.time_s(),
+    );
+    s.step_for(10.0);
+    s.set_mode(Mode::Guided);
+    s.step_for(1.0);
+    assert_eq!(
+        s.observe().setpoint.surge_mps,
+        0.0,
+        "stale setpoint tracked"
+    );
+    assert!(s.take_events().is_empty());
+    s.set_setpoint(
+        Setpoint {
+            surge_mps: 0.8,
+            yaw_rate_rad_s: 0.0,
+            z_ned_m: z,
+        },
+        s.time_s(),
+    );
+    s.step();
+    assert_eq!(s.observe().setpoint.surge_mps, 0.8);
+}
