@@ -101,6 +101,20 @@ pub enum SimEvent {
     Text(String),
 }
 
+/// Short texts for STATUSTEXT (at most 50 characters for positions within ±99 km).
+impl std::fmt::Display for SimEvent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SimEvent::SetpointTimeout => write!(f, "setpoint timeout: holding"),
+            SimEvent::Crashed { x, y, z } => {
+                write!(f, "crashed at x {x:.1} y {y:.1} z {z:.1}")
+            }
+            SimEvent::LeftArea { x, y } => write!(f, "left the mission area at x {x:.1} y {y:.1}"),
+            SimEvent::Text(t) => write!(f, "{t}"),
+        }
+    }
+}
+
 /// Start pose: x, y (local, m) and heading (degrees from north towards east).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StartPose {
@@ -387,9 +401,8 @@ impl Simulator {
     /// with a [`SimEvent::Text`].
     pub fn set_setpoint(&mut self, sp: Setpoint, now_s: f64) {
         if !(sp.surge_mps.is_finite() && sp.yaw_rate_rad_s.is_finite() && sp.z_ned_m.is_finite()) {
-            self.events.push(SimEvent::Text(
-                "setpoint ignored: surge, yaw rate and z must be finite".into(),
-            ));
+            self.events
+                .push(SimEvent::Text("setpoint ignored: not finite".into()));
             return;
         }
         self.setpoint = sp;
@@ -442,7 +455,7 @@ impl Simulator {
             let out = !(inside(p[0], r[0]) && inside(p[1], r[1]) && inside(h, r[2]));
             if out && !self.outside_field {
                 self.events.push(SimEvent::Text(
-                    "outside the wind field's grid: holding the nearest grid value".into(),
+                    "outside the wind grid: using its edge value".into(),
                 ));
             }
             self.outside_field = out;
@@ -562,7 +575,7 @@ impl Simulator {
             self.events.push(SimEvent::LeftArea { x: p[0], y: p[1] });
         } else if inside && self.outside {
             self.events.push(SimEvent::Text(format!(
-                "back inside the mission area at x = {:.1} m, y = {:.1} m",
+                "back in the mission area at x {:.1} y {:.1}",
                 p[0], p[1]
             )));
         }
@@ -649,6 +662,34 @@ mod tests {
         fn is_send<T: Send>() {}
         is_send::<Simulator>();
         is_send::<SimConfig>();
+    }
+
+    #[test]
+    fn event_texts_fit_a_statustext() {
+        for e in [
+            SimEvent::SetpointTimeout,
+            SimEvent::Crashed {
+                x: -12345.6,
+                y: 98765.4,
+                z: -1234.5,
+            },
+            SimEvent::LeftArea {
+                x: -99999.9,
+                y: -99999.9,
+            },
+        ] {
+            let t = e.to_string();
+            assert!(t.len() <= 50, "{t} is {} characters", t.len());
+        }
+        assert_eq!(
+            SimEvent::Crashed {
+                x: 1.0,
+                y: -2.0,
+                z: -3.25
+            }
+            .to_string(),
+            "crashed at x 1.0 y -2.0 z -3.2"
+        );
     }
 
     #[test]
