@@ -28,6 +28,21 @@ pub enum ModelKind {
     Linear,
 }
 
+impl std::str::FromStr for ModelKind {
+    type Err = String;
+
+    /// `nonlinear` or `linear` (for a command-line option).
+    fn from_str(s: &str) -> Result<ModelKind, String> {
+        match s {
+            "nonlinear" => Ok(ModelKind::Nonlinear),
+            "linear" => Ok(ModelKind::Linear),
+            other => Err(format!(
+                "unknown model `{other}`; expected `nonlinear` or `linear`"
+            )),
+        }
+    }
+}
+
 /// The full state of the airship.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct State {

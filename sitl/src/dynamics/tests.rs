@@ -171,6 +171,14 @@ fn linear_and_nonlinear_agree_for_small_motions() {
 }
 
 #[test]
+fn model_kind_parses() {
+    assert_eq!("linear".parse::<ModelKind>(), Ok(ModelKind::Linear));
+    assert_eq!("nonlinear".parse::<ModelKind>(), Ok(ModelKind::Nonlinear));
+    let e = "6dof".parse::<ModelKind>().unwrap_err();
+    assert!(e.contains("`6dof`") && e.contains("expected"), "{e}");
+}
+
+#[test]
 fn trim_thrust_holds_cruise_speed() {
     let ship = Airship::new(Params::default(), ModelKind::Nonlinear, 1.0);
     let trim = Actuators {
