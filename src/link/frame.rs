@@ -1,0 +1,487 @@
+//! MAVLink frames as bytes: split a datagram into frames (v1 and v2, several per datagram),
+//! check checksums and signatures, and encode outgoing MAVLink 2 frames (signed when a key is
+//! set). Pure: no sockets, so every byte-level case is unit-tested.
+
+use super::dialect::MavMessage;
+use super::signing::Signing;
+use mavlink::{MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message, MessageData};
+
+const STX_V1: u8 = 0xFE;
+const STX_V2: u8 = 0xFD;
+const V1_HEADER: usize = 6; // stx, len, seq, sys, comp, msgid
+const V2_HEADER: usize = 10; // stx, len, incompat, compat, seq, sys, comp, msgid(3)
+const CHECKSUM: usize = 2;
+const SIGNATURE: usize = 13;
+const IFLAG_SIGNED: u8 = 0x01;
+
+/// What one well-formed frame holds.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Content {
+    /// A message of the ardupilotmega dialect.
+    Message(MavMessage),
+    /// A frame with a good checksum for a known message id whose payload the dialect cannot
+    /// decode (e.g. a `COMMAND_LONG` with a command id the dialect does not list). Kept so a
+    /// vehicle can still answer it (`MAV_RESULT_UNSUPPORTED`) instead of staying silent.
+    Undecodable {
+        msg_id: u32,
+        payload: Vec<u8>,
+        reason: String,
+    },
+}
+
+/// One frame taken from a datagram.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    pub header: MavHeader,
+    pub version: MavlinkVersion,
+    /// Whether the frame carried a (verified) signature.
+    pub signed: bool,
+    pub content: Content,
+    /// The frame's bytes exactly as received (for a `.tlog`).
+    pub raw: Vec<u8>,
+}
+
+/// Counters of what the parser saw. Every byte of a datagram ends up in exactly one place:
+/// a frame (`frames`), or a rejected frame or run of junk (`bad`, `unknown`, `unsigned`,
+/// `bad_signature`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ParseCounts {
+    /// Frames accepted (decoded or [`Content::Undecodable`]).
+    pub frames: u64,
+    /// Runs of bytes that are not a frame, frames with a bad checksum, and truncated frames.
+    pub bad: u64,
+    /// Frames with a message id the dialect does not know (their checksum cannot be checked).
+    pub unknown: u64,
+    /// Frames rejected because signing is required and they carry no signature (any MAVLink 1
+    /// frame included).
+    pub unsigned: u64,
+    /// Signed frames whose signature or timestamp did not verify.
+    pub bad_signature: u64,
+}
+
+impl ParseCounts {
+    pub fn add(&mut self, other: &ParseCounts) {
+        self.frames += other.frames;
+        self.bad += other.bad;
+        self.unknown += other.unknown;
+        self.unsigned += other.unsigned;
+        self.bad_signature += other.bad_signature;
+    }
+}
+
+fn is_known(msg_id: u32) -> bool {
+    MavMessage::default_message_from_id(msg_id).is_some()
+}
+
+/// Split a datagram into frames. With `signing`, only frames with a valid MAVLink 2 signature
+/// are returned; without, signatures are neither required nor checked (as the crate does).
+/// After a bad frame the scan resumes one byte after its start marker, so a good frame that
+/// follows garbage is still found. Never panics, whatever the bytes.
+pub fn parse_datagram(data: &[u8], signing: Option<&Signing>) -> (Vec<Frame>, ParseCounts) {
+    let mut frames = Vec::new();
+    let mut counts = ParseCounts::default();
+    let mut i = 0;
+    // True while inside a run of bytes already counted as bad (so a run counts once).
+    let mut in_junk = false;
+    while i < data.len() {
+        let stx = data[i];
+        if stx != STX_V1 && stx != STX_V2 {
+            junk(&mut counts, &mut in_junk);
+            i += 1;
+            continue;
+        }
+        match parse_one(&data[i..], signing) {
+            One::Frame(frame, len) => {
+                counts.frames += 1;
+                frames.push(*frame);
+                i += len;
+                in_junk = false;
+            }
+            One::Skip(len, reason) => {
+                // A whole, checksummed frame we refuse: skip it entirely.
+                match reason {
+                    Reject::Unsigned => counts.unsigned += 1,
+                    Reject::BadSignature => counts.bad_signature += 1,
+                }
+                i += len;
+                in_junk = false;
+            }
+            One::Unknown => {
+                counts.unknown += 1;
+                in_junk = true;
+                i += 1;
+            }
+            One::Bad => {
+                junk(&mut counts, &mut in_junk);
+                i += 1;
+            }
+        }
+    }
+    (frames, counts)
+}
+
+/// Count a run of bad bytes once.
+fn junk(counts: &mut ParseCounts, in_junk: &mut bool) {
+    if !*in_junk {
+        counts.bad += 1;
+        *in_junk = true;
+    }
+}
+
+enum Reject {
+    Unsigned,
+    BadSignature,
+}
+
+enum One {
+    Frame(Box<Frame>, usize),
+    Skip(usize, Reject),
+    Unknown,
+    Bad,
+}
+
+fn parse_one(data: &[u8], signing: Option<&Signing>) -> One {
+    if data.len() < 2 {
+        return One::Bad;
+    }
+    let payload_len = data[1] as usize;
+    let v2 = data[0] == STX_V2;
+    let header_len = if v2 { V2_HEADER } else { V1_HEADER };
+    if data.len() < header_len {
+        return One::Bad;
+    }
+    let incompat = if v2 { data[2] } else { 0 };
+    // Only the signing flag is defined for frames with 8-bit system ids; anything else
+    // (including 32-bit system ids) we cannot route, so it is not a frame for us.
+    if v2 && incompat & !IFLAG_SIGNED != 0 {
+        return One::Bad;
+    }
+    let signed = v2 && incompat & IFLAG_SIGNED != 0;
+    let total = header_len + payload_len + CHECKSUM + if signed { SIGNATURE } else { 0 };
+    if data.len() < total {
+        return One::Bad;
+    }
+    let (seq, sys, comp, msg_id) = if v2 {
+        (
+            data[4],
+            data[5],
+            data[6],
+            u32::from_le_bytes([data[7], data[8], data[9], 0]),
+        )
+    } else {
+        (data[2], data[3], data[4], data[5] as u32)
+    };
+    if !is_known(msg_id) {
+        return One::Unknown;
+    }
+    let crc_end = header_len + payload_len;
+    let crc = u16::from_le_bytes([data[crc_end], data[crc_end + 1]]);
+    if crc != mavlink::calculate_crc(&data[1..crc_end], MavMessage::extra_crc(msg_id)) {
+        return One::Bad;
+    }
+    if let Some(signing) = signing {
+        if !signed {
+            return One::Skip(total, Reject::Unsigned);
+        }
+        let mut raw = MAVLinkV2MessageRaw::new();
+        raw.as_mut_slice()[..total].copy_from_slice(&data[..total]);
+        if !signing.data().verify_signature(&raw) {
+            return One::Skip(total, Reject::BadSignature);
+        }
+    }
+    let version = if v2 {
+        MavlinkVersion::V2
+    } else {
+        MavlinkVersion::V1
+    };
+    let payload = &data[header_len..crc_end];
+    let content = match MavMessage::parse(version, msg_id, payload) {
+        Ok(msg) => Content::Message(msg),
+        Err(e) => Content::Undecodable {
+            msg_id,
+            payload: payload.to_vec(),
+            reason: e.to_string(),
+        },
+    };
+    One::Frame(
+        Box::new(Frame {
+            header: MavHeader {
+                system_id: sys as u32,
+                component_id: comp,
+                sequence: seq,
+            },
+            version,
+            signed,
+            content,
+            raw: data[..total].to_vec(),
+        }),
+        total,
+    )
+}
+
+/// Encode a message as one MAVLink 2 frame, signed when `signing` is given.
+pub fn encode(header: MavHeader, msg: &MavMessage, signing: Option<&Signing>) -> Vec<u8> {
+    let mut raw = MAVLinkV2MessageRaw::new();
+    match signing {
+        Some(s) => {
+            raw.serialize_message_for_signing(header, msg);
+            s.data().sign_message(&mut raw);
+        }
+        None => raw.serialize_message(header, msg),
+    }
+    raw.raw_bytes().to_vec()
+}
+
+/// A `COMMAND_ACK` for a command id that the dialect's `MavCmd` may not list (so it cannot be
+/// built as a [`MavMessage`]): the reply a vehicle owes to a command it does not know.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RawCommandAck {
+    pub command: u16,
+    pub result: u8,
+    pub target_system: u8,
+    pub target_component: u8,
+}
+
+impl MessageData for RawCommandAck {
+    type Message = MavMessage;
+    const ID: u32 = 77;
+    const NAME: &'static str = "COMMAND_ACK";
+    const EXTRA_CRC: u8 = 143;
+    const ENCODED_LEN: usize = 10;
+
+    fn ser(&self, _version: MavlinkVersion, payload: &mut [u8]) -> usize {
+        // command u16, result u8, then the extensions progress u8, result_param2 i32,
+        // target_system u8, target_component u8.
+        let c = self.command.to_le_bytes();
+        let bytes = [
+            c[0],
+            c[1],
+            self.result,
+            0,
+            0,
+            0,
+            0,
+            0,
+            self.target_system,
+            self.target_component,
+        ];
+        payload[..bytes.len()].copy_from_slice(&bytes);
+        // MAVLink 2 drops trailing zero bytes of the payload (at least one byte stays).
+        let mut len = bytes.len();
+        while len > 1 && bytes[len - 1] == 0 {
+            len -= 1;
+        }
+        len
+    }
+
+    fn deser(
+        _version: MavlinkVersion,
+        payload: &[u8],
+    ) -> Result<Self, mavlink::error::ParserError> {
+        let mut b = [0u8; 10];
+        let n = payload.len().min(10);
+        b[..n].copy_from_slice(&payload[..n]);
+        Ok(RawCommandAck {
+            command: u16::from_le_bytes([b[0], b[1]]),
+            result: b[2],
+            target_system: b[8],
+            target_component: b[9],
+        })
+    }
+}
+
+/// Encode a [`RawCommandAck`] as one MAVLink 2 frame, signed when `signing` is given.
+pub fn encode_raw_ack(
+    header: MavHeader,
+    ack: &RawCommandAck,
+    signing: Option<&Signing>,
+) -> Vec<u8> {
+    let mut raw = MAVLinkV2MessageRaw::new();
+    if let Some(s) = signing {
+        *raw.incompatibility_flags_mut() = IFLAG_SIGNED;
+        raw.serialize_message_data(header, ack);
+        s.data().sign_message(&mut raw);
+    } else {
+        raw.serialize_message_data(header, ack);
+    }
+    raw.raw_bytes().to_vec()
+}
+
+/// The command id of a `COMMAND_LONG` payload, read from its bytes (offset 28, u16 LE;
+/// MAVLink 2 may have dropped trailing zero bytes).
+pub fn command_long_id(payload: &[u8]) -> u16 {
+    let lo = payload.get(28).copied().unwrap_or(0);
+    let hi = payload.get(29).copied().unwrap_or(0);
+    u16::from_le_bytes([lo, hi])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::dialect::*;
+    use super::*;
+
+    fn hb() -> MavMessage {
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: 3,
+            mavtype: MavType::MAV_TYPE_AIRSHIP,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+            system_status: MavState::MAV_STATE_STANDBY,
+            mavlink_version: 3,
+        })
+    }
+
+    fn header(seq: u8) -> MavHeader {
+        MavHeader {
+            system_id: 1,
+            component_id: 1,
+            sequence: seq,
+        }
+    }
+
+    #[test]
+    fn round_trip_and_several_frames_per_datagram() {
+        let mut d = encode(header(1), &hb(), None);
+        d.extend(encode(header(2), &hb(), None));
+        let (frames, counts) = parse_datagram(&d, None);
+        assert_eq!(counts.frames, 2);
+        assert_eq!(counts.bad, 0);
+        assert_eq!(frames[0].header.sequence, 1);
+        assert_eq!(frames[1].header.sequence, 2);
+        assert_eq!(frames[0].content, Content::Message(hb()));
+        assert_eq!(frames[0].version, MavlinkVersion::V2);
+        assert_eq!(frames[0].raw.len() + frames[1].raw.len(), d.len());
+    }
+
+    #[test]
+    fn garbage_and_truncation_are_counted_not_fatal() {
+        let good = encode(header(7), &hb(), None);
+        let mut d = b"hello world".to_vec();
+        d.extend(&good);
+        d.extend(&good[..good.len() - 3]); // truncated
+        let (frames, counts) = parse_datagram(&d, None);
+        assert_eq!(frames.len(), 1);
+        assert_eq!(counts.frames, 1);
+        assert!(counts.bad >= 2, "{counts:?}");
+        // Every prefix and a flipped byte anywhere: no panic, never a wrong frame.
+        for n in 0..good.len() {
+            let (f, _) = parse_datagram(&good[..n], None);
+            assert!(f.is_empty());
+        }
+        for k in 1..good.len() {
+            let mut bad = good.clone();
+            bad[k] ^= 0x55;
+            let (f, c) = parse_datagram(&bad, None);
+            assert!(f.is_empty(), "byte {k} flipped still parsed");
+            assert!(c.bad + c.unknown >= 1, "byte {k}: {c:?}");
+        }
+    }
+
+    #[test]
+    fn mavlink1_frames_are_accepted_when_unsigned() {
+        let mut buf = Vec::new();
+        mavlink::write_v1_msg(&mut buf, header(3), &hb()).unwrap();
+        let (frames, counts) = parse_datagram(&buf, None);
+        assert_eq!(counts.frames, 1);
+        assert_eq!(frames[0].version, MavlinkVersion::V1);
+        assert_eq!(frames[0].content, Content::Message(hb()));
+    }
+
+    #[test]
+    fn signing_accepts_good_and_rejects_unsigned_and_forged() {
+        let key = [7u8; 32];
+        let tx = Signing::new(key, 0);
+        let rx = Signing::new(key, 0);
+        let signed = encode(header(1), &hb(), Some(&tx));
+        let (frames, counts) = parse_datagram(&signed, Some(&rx));
+        assert_eq!(counts.frames, 1, "{counts:?}");
+        assert!(frames[0].signed);
+
+        let unsigned = encode(header(2), &hb(), None);
+        let (frames, counts) = parse_datagram(&unsigned, Some(&rx));
+        assert!(frames.is_empty());
+        assert_eq!(counts.unsigned, 1);
+
+        let other = Signing::new([8u8; 32], 0);
+        let forged = encode(header(3), &hb(), Some(&other));
+        let (frames, counts) = parse_datagram(&forged, Some(&rx));
+        assert!(frames.is_empty());
+        assert_eq!(counts.bad_signature, 1);
+
+        // A replay of an accepted frame has a stale timestamp.
+        let (frames, counts) = parse_datagram(&signed, Some(&rx));
+        assert!(frames.is_empty());
+        assert_eq!(counts.bad_signature, 1);
+    }
+
+    #[test]
+    fn unknown_command_is_kept_undecodable_and_acked_raw() {
+        let msg = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            target_system: 1,
+            target_component: 1,
+            ..Default::default()
+        });
+        let mut bytes = encode(header(1), &msg, None);
+        // Patch the command id to one no dialect lists, and fix the checksum.
+        let payload_len = bytes[1] as usize;
+        bytes[V2_HEADER + 28] = 0xE8;
+        bytes[V2_HEADER + 29] = 0xFD; // 65000
+        let crc = mavlink::calculate_crc(&bytes[1..V2_HEADER + payload_len], 152);
+        bytes[V2_HEADER + payload_len..V2_HEADER + payload_len + 2]
+            .copy_from_slice(&crc.to_le_bytes());
+        let (frames, _) = parse_datagram(&bytes, None);
+        let Content::Undecodable {
+            msg_id, payload, ..
+        } = &frames[0].content
+        else {
+            panic!("expected undecodable, got {:?}", frames[0].content);
+        };
+        assert_eq!(*msg_id, 76);
+        assert_eq!(command_long_id(payload), 65000);
+
+        let ack = RawCommandAck {
+            command: 65000,
+            result: MavResult::MAV_RESULT_UNSUPPORTED as u8,
+            target_system: 255,
+            target_component: 0,
+        };
+        let out = encode_raw_ack(header(2), &ack, None);
+        let (frames, counts) = parse_datagram(&out, None);
+        assert_eq!(counts.frames, 1);
+        match &frames[0].content {
+            Content::Undecodable {
+                msg_id: 77,
+                payload,
+                ..
+            } => {
+                let back = RawCommandAck::deser(MavlinkVersion::V2, payload).unwrap();
+                assert_eq!(back, ack);
+            }
+            Content::Message(MavMessage::COMMAND_ACK(a)) => {
+                panic!("65000 should not decode as MavCmd: {a:?}")
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+
+    #[test]
+    fn raw_ack_of_a_known_command_decodes_as_command_ack() {
+        let ack = RawCommandAck {
+            command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM as u16,
+            result: MavResult::MAV_RESULT_UNSUPPORTED as u8,
+            target_system: 255,
+            target_component: 190,
+        };
+        let signing = Signing::new([1u8; 32], 2);
+        let out = encode_raw_ack(header(2), &ack, Some(&signing));
+        let (frames, counts) = parse_datagram(&out, Some(&Signing::new([1u8; 32], 2)));
+        assert_eq!(counts.frames, 1, "{counts:?}");
+        let Content::Message(MavMessage::COMMAND_ACK(a)) = &frames[0].content else {
+            panic!("{:?}", frames[0].content)
+        };
+        assert_eq!(a.command, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM);
+        assert_eq!(a.result, MavResult::MAV_RESULT_UNSUPPORTED);
+        assert_eq!(a.target_component, 190);
+    }
+}

@@ -1,0 +1,32 @@
+//! The MAVLink layer: the only module of leeway that imports `mavlink`. Both the SITL and the
+//! daemon talk through it.
+//!
+//! - [`address`]: `udpin:` / `udpout:` / `tcpin:` / `tcpout:` / `serial:` strings → [`Address`].
+//! - [`frame`]: PURE: datagram bytes → frames (v1 and v2, several per datagram, checksums,
+//!   signatures) and messages → MAVLink 2 frames.
+//! - [`signing`]: MAVLink 2 signing with a 32-byte key.
+//! - [`peers`]: PURE: the peer table of a `udpin` endpoint, with expiry.
+//! - [`udp`]: [`UdpLink`], a multi-peer UDP endpoint with [`LinkStats`].
+//! - [`stream`]: TCP and serial through the crate's `connect_async`.
+//! - [`setpoint`]: PURE: the `SET_POSITION_TARGET_LOCAL_NED` contract (frame 8, mask 1523).
+//! - [`tlog`]: `.tlog` recording (8-byte big-endian epoch µs + frame).
+
+pub mod address;
+pub mod frame;
+pub mod peers;
+pub mod setpoint;
+pub mod signing;
+pub mod stream;
+pub mod tlog;
+pub mod udp;
+
+/// The MAVLink dialect leeway speaks (ardupilotmega, which includes common).
+pub use mavlink::dialects::ardupilotmega as dialect;
+pub use mavlink::{MavHeader, MavlinkVersion};
+
+pub use address::{Address, AddressError};
+pub use frame::{Content, Frame, RawCommandAck};
+pub use setpoint::{BodySetpoint, SetpointError};
+pub use signing::{parse_key_hex, KeyError, Signing};
+pub use tlog::{TlogError, TlogWriter};
+pub use udp::{Datagram, LinkConfig, LinkError, LinkStats, UdpLink};

@@ -1,0 +1,464 @@
+//! A UDP MAVLink endpoint that serves several peers at once (the crate's `udpin:` answers only
+//! the last sender). It owns a tokio `UdpSocket`, splits datagrams into frames with
+//! [`super::frame`], remembers every peer that sent a valid frame, and sends to one peer or to
+//! all. In `udpout` mode the one peer is fixed. All methods take `&self`, so one task can
+//! receive while others send through an `Arc<UdpLink>`.
+
+use super::address::Address;
+use super::dialect::MavMessage;
+use super::frame::{self, Frame, ParseCounts, RawCommandAck};
+use super::peers::{Peer, PeerTable};
+use super::signing::Signing;
+use super::tlog::{now_epoch_us, TlogError, TlogWriter};
+use mavlink::MavHeader;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+use tokio::net::UdpSocket;
+
+/// How a link presents itself and whom it trusts.
+#[derive(Debug)]
+pub struct LinkConfig {
+    /// Our MAVLink system id (in every frame we send).
+    pub system_id: u8,
+    /// Our MAVLink component id.
+    pub component_id: u8,
+    /// A `udpin` peer silent this long is forgotten (no more telemetry to it).
+    pub peer_expiry: Duration,
+    /// Sign what we send and accept only signed frames.
+    pub signing: Option<Signing>,
+}
+
+impl LinkConfig {
+    /// A link for `system_id`/`component_id`, peers kept 10 s, no signing.
+    pub fn new(system_id: u8, component_id: u8) -> Self {
+        LinkConfig {
+            system_id,
+            component_id,
+            peer_expiry: Duration::from_secs(10),
+            signing: None,
+        }
+    }
+}
+
+/// Counters of a link's traffic since it was opened.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LinkStats {
+    pub rx_datagrams: u64,
+    /// Frames accepted.
+    pub rx_frames: u64,
+    /// Junk byte runs, bad checksums and truncated frames.
+    pub rx_bad: u64,
+    /// Frames with a message id the dialect does not know.
+    pub rx_unknown: u64,
+    /// Unsigned frames refused because signing is on.
+    pub rx_unsigned: u64,
+    /// Signed frames that failed verification.
+    pub rx_bad_signature: u64,
+    /// Socket receive errors survived (e.g. ICMP port unreachable reported as a refusal).
+    pub rx_errors: u64,
+    pub tx_frames: u64,
+    pub tx_errors: u64,
+    /// Peers dropped after `peer_expiry` of silence.
+    pub peers_expired: u64,
+}
+
+/// Why a link could not be opened or used.
+#[derive(Debug, thiserror::Error)]
+pub enum LinkError {
+    #[error("cannot bind UDP socket {addr}: {source}")]
+    Bind {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error("`{0}` is not a UDP address (expected udpin: or udpout:)")]
+    NotUdp(Address),
+    #[error("UDP receive failed: {0}")]
+    Recv(std::io::Error),
+    #[error("UDP send to {peer} failed: {source}")]
+    Send {
+        peer: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Tlog(#[from] TlogError),
+}
+
+/// One datagram's worth of accepted frames.
+#[derive(Debug, Clone)]
+pub struct Datagram {
+    pub from: SocketAddr,
+    pub frames: Vec<Frame>,
+}
+
+/// The endpoint.
+pub struct UdpLink {
+    socket: UdpSocket,
+    fixed_peer: Option<SocketAddr>,
+    config: LinkConfig,
+    peers: Mutex<PeerTable>,
+    stats: Mutex<LinkStats>,
+    seq: AtomicU8,
+    tlog: Mutex<Option<TlogWriter>>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // A panic elsewhere while holding one of these small locks leaves plain data behind:
+    // keep serving rather than propagate the poison.
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl UdpLink {
+    /// Open `udpin:HOST:PORT` (bind there, answer all peers) or `udpout:HOST:PORT` (bind an
+    /// ephemeral port, talk to that one peer).
+    pub async fn open(address: &Address, config: LinkConfig) -> Result<Self, LinkError> {
+        let (bind, fixed_peer) = match address {
+            Address::UdpIn(a) => (*a, None),
+            Address::UdpOut(peer) => {
+                let any: SocketAddr = if peer.is_ipv4() {
+                    "0.0.0.0:0".parse().expect("literal")
+                } else {
+                    "[::]:0".parse().expect("literal")
+                };
+                (any, Some(*peer))
+            }
+            other => return Err(LinkError::NotUdp(other.clone())),
+        };
+        let socket = UdpSocket::bind(bind)
+            .await
+            .map_err(|source| LinkError::Bind { addr: bind, source })?;
+        Ok(Self::from_socket(socket, fixed_peer, config))
+    }
+
+    /// Wrap an already bound socket (tests bind port 0 and read the port back).
+    pub fn from_socket(
+        socket: UdpSocket,
+        fixed_peer: Option<SocketAddr>,
+        config: LinkConfig,
+    ) -> Self {
+        let expiry = config.peer_expiry;
+        UdpLink {
+            socket,
+            fixed_peer,
+            config,
+            peers: Mutex::new(PeerTable::new(expiry)),
+            stats: Mutex::new(LinkStats::default()),
+            seq: AtomicU8::new(0),
+            tlog: Mutex::new(None),
+        }
+    }
+
+    pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
+        self.socket.local_addr()
+    }
+
+    pub fn stats(&self) -> LinkStats {
+        *lock(&self.stats)
+    }
+
+    /// Peers currently answered (the fixed peer in `udpout` mode).
+    pub fn peers(&self) -> Vec<SocketAddr> {
+        match self.fixed_peer {
+            Some(p) => vec![p],
+            None => lock(&self.peers).peers().iter().map(|p| p.addr).collect(),
+        }
+    }
+
+    /// The peer table with last-seen times (empty in `udpout` mode).
+    pub fn peer_table(&self) -> Vec<Peer> {
+        lock(&self.peers).peers()
+    }
+
+    /// Record every accepted and every sent frame into `writer` from now on.
+    pub fn set_tlog(&self, writer: TlogWriter) {
+        *lock(&self.tlog) = Some(writer);
+    }
+
+    /// Stop recording and move the log into place.
+    pub fn finish_tlog(&self) -> Result<Option<std::path::PathBuf>, LinkError> {
+        match lock(&self.tlog).take() {
+            Some(w) => Ok(Some(w.finish()?)),
+            None => Ok(None),
+        }
+    }
+
+    fn record(&self, frame: &[u8]) {
+        let mut t = lock(&self.tlog);
+        if let Some(w) = t.as_mut() {
+            if let Err(e) = w.write_frame(now_epoch_us(), frame) {
+                tracing::warn!("{e}; tlog recording stopped");
+                *t = None;
+            }
+        }
+    }
+
+    /// Wait for the next datagram holding at least one accepted frame. Junk, bad frames and
+    /// refused frames are counted in [`LinkStats`] and skipped; transient socket errors are
+    /// counted and survived. Cancel-safe (a datagram is either returned or not taken).
+    pub async fn recv(&self) -> Result<Datagram, LinkError> {
+        let mut buf = vec![0u8; 65_536];
+        loop {
+            let (n, from) = match self.socket.recv_from(&mut buf).await {
+                Ok(x) => x,
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::ConnectionRefused
+                            | std::io::ErrorKind::ConnectionReset
+                            | std::io::ErrorKind::Interrupted
+                    ) =>
+                {
+                    lock(&self.stats).rx_errors += 1;
+                    continue;
+                }
+                Err(e) => return Err(LinkError::Recv(e)),
+            };
+            let (frames, counts) = frame::parse_datagram(&buf[..n], self.config.signing.as_ref());
+            self.count_rx(&counts);
+            if frames.is_empty() {
+                continue;
+            }
+            if self.fixed_peer.is_none() {
+                let sys = frames[0].header.system_id as u8;
+                lock(&self.peers).touch(from, sys, Instant::now());
+            }
+            for f in &frames {
+                self.record(&f.raw);
+            }
+            return Ok(Datagram { from, frames });
+        }
+    }
+
+    fn count_rx(&self, c: &ParseCounts) {
+        let mut s = lock(&self.stats);
+        s.rx_datagrams += 1;
+        s.rx_frames += c.frames;
+        s.rx_bad += c.bad;
+        s.rx_unknown += c.unknown;
+        s.rx_unsigned += c.unsigned;
+        s.rx_bad_signature += c.bad_signature;
+    }
+
+    fn next_header(&self) -> MavHeader {
+        MavHeader {
+            system_id: self.config.system_id as u32,
+            component_id: self.config.component_id,
+            sequence: self.seq.fetch_add(1, Ordering::Relaxed),
+        }
+    }
+
+    /// Encode `msg` as a MAVLink 2 frame with our ids and the next sequence number.
+    pub fn encode(&self, msg: &MavMessage) -> Vec<u8> {
+        frame::encode(self.next_header(), msg, self.config.signing.as_ref())
+    }
+
+    /// Encode a [`RawCommandAck`] (for command ids the dialect does not list).
+    pub fn encode_raw_ack(&self, ack: &RawCommandAck) -> Vec<u8> {
+        frame::encode_raw_ack(self.next_header(), ack, self.config.signing.as_ref())
+    }
+
+    /// Send one already encoded frame to `peer`.
+    pub async fn send_frame_to(&self, peer: SocketAddr, bytes: &[u8]) -> Result<(), LinkError> {
+        match self.socket.send_to(bytes, peer).await {
+            Ok(_) => {
+                lock(&self.stats).tx_frames += 1;
+                self.record(bytes);
+                Ok(())
+            }
+            Err(source) => {
+                lock(&self.stats).tx_errors += 1;
+                Err(LinkError::Send { peer, source })
+            }
+        }
+    }
+
+    /// Send `msg` to one peer.
+    pub async fn send_to(&self, peer: SocketAddr, msg: &MavMessage) -> Result<(), LinkError> {
+        let bytes = self.encode(msg);
+        self.send_frame_to(peer, &bytes).await
+    }
+
+    /// Send `msg` to every live peer (first forgetting those silent past the expiry); returns
+    /// how many it reached. A failing peer is counted in `tx_errors` and does not stop the rest.
+    pub async fn broadcast(&self, msg: &MavMessage) -> usize {
+        let bytes = self.encode(msg);
+        self.broadcast_frame(&bytes).await
+    }
+
+    /// [`UdpLink::broadcast`] for an already encoded frame.
+    pub async fn broadcast_frame(&self, bytes: &[u8]) -> usize {
+        let targets = match self.fixed_peer {
+            Some(p) => vec![p],
+            None => {
+                let mut table = lock(&self.peers);
+                let gone = table.expire(Instant::now());
+                if !gone.is_empty() {
+                    lock(&self.stats).peers_expired += gone.len() as u64;
+                    for p in gone {
+                        tracing::info!(peer = %p.addr, "peer expired");
+                    }
+                }
+                table.peers().iter().map(|p| p.addr).collect()
+            }
+        };
+        let mut sent = 0;
+        for peer in targets {
+            if self.send_frame_to(peer, bytes).await.is_ok() {
+                sent += 1;
+            }
+        }
+        sent
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::dialect::*;
+    use super::*;
+
+    fn hb() -> MavMessage {
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: 0,
+            mavtype: MavType::MAV_TYPE_GCS,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+            base_mode: MavModeFlag::empty(),
+            system_status: MavState::MAV_STATE_ACTIVE,
+            mavlink_version: 3,
+        })
+    }
+
+    async fn link_on_port0(sys: u8, signing: Option<Signing>) -> UdpLink {
+        let mut cfg = LinkConfig::new(sys, 1);
+        cfg.signing = signing;
+        UdpLink::open(&"udpin:127.0.0.1:0".parse().unwrap(), cfg)
+            .await
+            .unwrap()
+    }
+
+    async fn recv(link: &UdpLink) -> Datagram {
+        tokio::time::timeout(Duration::from_secs(5), link.recv())
+            .await
+            .expect("datagram within 5 s")
+            .unwrap()
+    }
+
+    #[tokio::test]
+    async fn serves_several_peers_and_survives_garbage() {
+        let server = link_on_port0(1, None).await;
+        let addr = server.local_addr().unwrap();
+        let out: Address = format!("udpout:{addr}").parse().unwrap();
+        let a = UdpLink::open(&out, LinkConfig::new(255, 190))
+            .await
+            .unwrap();
+        let b = UdpLink::open(&out, LinkConfig::new(254, 190))
+            .await
+            .unwrap();
+
+        // Garbage first: counted, no frame, server keeps going.
+        a.send_frame_to(addr, b"\xfd\x09garbage").await.unwrap();
+        a.send_frame_to(addr, b"not mavlink at all").await.unwrap();
+        // Two frames in one datagram from a, one from b.
+        let mut two = a.encode(&hb());
+        two.extend(a.encode(&hb()));
+        a.send_frame_to(addr, &two).await.unwrap();
+        b.send_to(addr, &hb()).await.unwrap();
+
+        let d1 = recv(&server).await;
+        let d2 = recv(&server).await;
+        let mut got = [d1, d2];
+        got.sort_by_key(|d| d.frames.len());
+        assert_eq!(got[0].frames.len(), 1);
+        assert_eq!(got[1].frames.len(), 2);
+        assert_eq!(got[1].frames[0].header.system_id, 255);
+        let s = server.stats();
+        assert_eq!(s.rx_frames, 3);
+        assert!(s.rx_bad >= 2, "{s:?}");
+        assert_eq!(server.peers().len(), 2);
+
+        // A broadcast reaches both.
+        assert_eq!(server.broadcast(&hb()).await, 2);
+        for l in [&a, &b] {
+            let d = recv(l).await;
+            assert_eq!(d.frames[0].header.system_id, 1);
+        }
+        assert_eq!(server.stats().tx_frames, 2);
+    }
+
+    #[tokio::test]
+    async fn peers_expire() {
+        let mut cfg = LinkConfig::new(1, 1);
+        cfg.peer_expiry = Duration::from_millis(1);
+        let server = UdpLink::open(&"udpin:127.0.0.1:0".parse().unwrap(), cfg)
+            .await
+            .unwrap();
+        let addr = server.local_addr().unwrap();
+        let a = UdpLink::open(
+            &format!("udpout:{addr}").parse().unwrap(),
+            LinkConfig::new(9, 9),
+        )
+        .await
+        .unwrap();
+        a.send_to(addr, &hb()).await.unwrap();
+        recv(&server).await;
+        tokio::time::sleep(Duration::from_millis(20)).await;
+        assert_eq!(server.broadcast(&hb()).await, 0);
+        assert_eq!(server.stats().peers_expired, 1);
+    }
+
+    #[tokio::test]
+    async fn signed_link_rejects_unsigned_and_foreign_keys() {
+        let key = [3u8; 32];
+        let server = link_on_port0(1, Some(Signing::new(key, 0))).await;
+        let addr = server.local_addr().unwrap();
+        let out: Address = format!("udpout:{addr}").parse().unwrap();
+        let plain = UdpLink::open(&out, LinkConfig::new(255, 1)).await.unwrap();
+        let mut wrong_cfg = LinkConfig::new(254, 1);
+        wrong_cfg.signing = Some(Signing::new([4u8; 32], 0));
+        let wrong = UdpLink::open(&out, wrong_cfg).await.unwrap();
+        let mut good_cfg = LinkConfig::new(253, 1);
+        good_cfg.signing = Some(Signing::new(key, 0));
+        let good = UdpLink::open(&out, good_cfg).await.unwrap();
+
+        plain.send_to(addr, &hb()).await.unwrap();
+        wrong.send_to(addr, &hb()).await.unwrap();
+        good.send_to(addr, &hb()).await.unwrap();
+        let d = recv(&server).await;
+        assert_eq!(d.frames[0].header.system_id, 253);
+        assert!(d.frames[0].signed);
+        // Datagrams on one loopback socket arrive in order: the first two were refused.
+        let s = server.stats();
+        assert_eq!(s.rx_unsigned, 1, "{s:?}");
+        assert_eq!(s.rx_bad_signature, 1, "{s:?}");
+        assert_eq!(
+            server.peers(),
+            vec![good.local_addr().unwrap()]
+                .iter()
+                .map(|a| { SocketAddr::new("127.0.0.1".parse().unwrap(), a.port()) })
+                .collect::<Vec<_>>()
+        );
+    }
+
+    #[tokio::test]
+    async fn tlog_records_both_directions() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("link.tlog");
+        let server = link_on_port0(1, None).await;
+        server.set_tlog(TlogWriter::create(&path).unwrap());
+        let addr = server.local_addr().unwrap();
+        let a = UdpLink::open(
+            &format!("udpout:{addr}").parse().unwrap(),
+            LinkConfig::new(255, 0),
+        )
+        .await
+        .unwrap();
+        a.send_to(addr, &hb()).await.unwrap();
+        recv(&server).await;
+        server.broadcast(&hb()).await;
+        server.finish_tlog().unwrap();
+        let recs = super::super::tlog::read_tlog(&std::fs::read(&path).unwrap()).unwrap();
+        assert_eq!(recs.len(), 2);
+        let (frames, _) = frame::parse_datagram(&recs[1].1, None);
+        assert_eq!(frames[0].header.system_id, 1);
+    }
+}
