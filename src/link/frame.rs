@@ -15,6 +15,9 @@ const SIGNATURE: usize = 13;
 const IFLAG_SIGNED: u8 = 0x01;
 
 /// What one well-formed frame holds.
+// Almost every frame is a `Message`; boxing it to shrink the rare `Undecodable` would cost an
+// allocation per frame for nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Content {
     /// A message of the ardupilotmega dialect.

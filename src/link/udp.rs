@@ -430,12 +430,10 @@ mod tests {
         let s = server.stats();
         assert_eq!(s.rx_unsigned, 1, "{s:?}");
         assert_eq!(s.rx_bad_signature, 1, "{s:?}");
+        let good_port = good.local_addr().unwrap().port();
         assert_eq!(
             server.peers(),
-            vec![good.local_addr().unwrap()]
-                .iter()
-                .map(|a| { SocketAddr::new("127.0.0.1".parse().unwrap(), a.port()) })
-                .collect::<Vec<_>>()
+            vec![SocketAddr::new("127.0.0.1".parse().unwrap(), good_port)]
         );
     }
 

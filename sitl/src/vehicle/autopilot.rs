@@ -1,0 +1,710 @@
+//! The simulated autopilot's MAVLink side, without I/O: it owns the [`Plant`], answers frames
+//! from ground peers (commands, setpoints) and, stepped by the run loop, produces telemetry
+//! and event messages. Everything it wants sent goes into an `out` vector as [`Outgoing`].
+
+use super::plant::{Mode, Plant, Setpoint, SimEvent};
+use super::streams::{ids, Streams};
+use super::telemetry::{self, Home};
+use leeway::link::dialect::*;
+use leeway::link::frame::command_long_id;
+use leeway::link::{setpoint, Content, Frame, MavHeader, RawCommandAck};
+use std::net::SocketAddr;
+
+/// A message to send.
+// Nearly every payload is a `Msg`; boxing it would allocate per message for nothing.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum Payload {
+    Msg(MavMessage),
+    /// A `COMMAND_ACK` for a command id the dialect does not list.
+    RawAck(RawCommandAck),
+}
+
+/// Where to send it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outgoing {
+    /// To the peer that asked (command replies).
+    To(SocketAddr, Payload),
+    /// To every live peer (telemetry, status texts).
+    All(Payload),
+}
+
+/// Identity, home and stream rates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AutopilotConfig {
+    pub system_id: u8,
+    pub component_id: u8,
+    pub home: Home,
+    pub heartbeat_hz: f64,
+    /// Rate of every other streamed message.
+    pub telemetry_hz: f64,
+    /// Wall-clock Unix time at boot, µs (for `SYSTEM_TIME`).
+    pub boot_epoch_us: u64,
+}
+
+impl Default for AutopilotConfig {
+    /// System 1, component 1 (the autopilot), default home, 1 Hz heartbeat, 10 Hz telemetry.
+    fn default() -> Self {
+        AutopilotConfig {
+            system_id: 1,
+            component_id: 1,
+            home: Home::default(),
+            heartbeat_hz: 1.0,
+            telemetry_hz: 10.0,
+            boot_epoch_us: 0,
+        }
+    }
+}
+
+/// Counters for the run summary and tests.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct AutopilotStats {
+    pub setpoints: u64,
+    pub setpoints_refused: u64,
+    pub commands: u64,
+    pub commands_unsupported: u64,
+    pub steps: u64,
+}
+
+/// The autopilot.
+pub struct Autopilot<P: Plant> {
+    plant: P,
+    cfg: AutopilotConfig,
+    streams: Streams,
+    comm_errors: u64,
+    stats: AutopilotStats,
+    /// The last setpoint refusal reported, and when (sim s): the same reason is reported at
+    /// most once a second, so a companion stuck on a wrong mask cannot flood the link.
+    last_refusal: Option<(String, f64)>,
+}
+
+/// Message id of `MESSAGE_INTERVAL`.
+const MESSAGE_INTERVAL_ID: u32 = 244;
+
+fn ack(command: MavCmd, result: MavResult, to: &MavHeader) -> Payload {
+    Payload::Msg(MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+        command,
+        result,
+        progress: 0,
+        result_param2: 0,
+        target_system: to.system_id as u8,
+        target_component: to.component_id,
+    }))
+}
+
+impl<P: Plant> Autopilot<P> {
+    pub fn new(plant: P, cfg: AutopilotConfig) -> Self {
+        let streams = Streams::new(cfg.heartbeat_hz, cfg.telemetry_hz);
+        Autopilot {
+            plant,
+            cfg,
+            streams,
+            comm_errors: 0,
+            stats: AutopilotStats::default(),
+            last_refusal: None,
+        }
+    }
+
+    pub fn plant(&self) -> &P {
+        &self.plant
+    }
+
+    pub fn plant_mut(&mut self) -> &mut P {
+        &mut self.plant
+    }
+
+    pub fn into_plant(self) -> P {
+        self.plant
+    }
+
+    pub fn stats(&self) -> AutopilotStats {
+        self.stats
+    }
+
+    pub fn config(&self) -> &AutopilotConfig {
+        &self.cfg
+    }
+
+    /// Bad frames seen by the link, reported in `SYS_STATUS.errors_comm`.
+    pub fn set_comm_errors(&mut self, n: u64) {
+        self.comm_errors = n;
+    }
+
+    /// Advance the plant one step; queue its events as `STATUSTEXT` and the telemetry now due.
+    pub fn step(&mut self, out: &mut Vec<Outgoing>) {
+        self.plant.step();
+        self.stats.steps += 1;
+        for ev in self.plant.take_events() {
+            let (sev, text) = match ev {
+                SimEvent::SetpointTimeout => (
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    "setpoint timeout: holding".to_string(),
+                ),
+                SimEvent::Crashed { x, y, z } => (
+                    MavSeverity::MAV_SEVERITY_CRITICAL,
+                    format!("CRASH at x={x:.1} y={y:.1} z={z:.1}"),
+                ),
+                SimEvent::LeftArea { x, y } => (
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    format!("left mission area at x={x:.1} y={y:.1}"),
+                ),
+                SimEvent::Text(t) => (MavSeverity::MAV_SEVERITY_INFO, t),
+            };
+            out.push(Outgoing::All(Payload::Msg(telemetry::statustext(
+                sev, &text,
+            ))));
+        }
+        let due = self.streams.due(self.plant.time_s());
+        if due.is_empty() {
+            return;
+        }
+        for id in due {
+            if let Some(m) = self.telemetry(id) {
+                out.push(Outgoing::All(Payload::Msg(m)));
+            }
+        }
+    }
+
+    /// The message `id` describing the vehicle now, if it is one we produce.
+    pub fn telemetry(&self, id: u32) -> Option<MavMessage> {
+        let obs = self.plant.observe();
+        let home = &self.cfg.home;
+        Some(match id {
+            ids::HEARTBEAT => telemetry::heartbeat(&obs),
+            ids::SYS_STATUS => telemetry::sys_status(&obs, self.comm_errors),
+            ids::SYSTEM_TIME => telemetry::system_time(&obs, self.cfg.boot_epoch_us),
+            ids::ATTITUDE => telemetry::attitude(&obs),
+            ids::LOCAL_POSITION_NED => telemetry::local_position_ned(&obs),
+            ids::GLOBAL_POSITION_INT => telemetry::global_position_int(&obs, home),
+            ids::WIND => telemetry::wind(&obs),
+            ids::WIND_COV => telemetry::wind_cov(&obs, home),
+            _ => return None,
+        })
+    }
+
+    fn for_us(&self, target_system: u8, target_component: u8) -> bool {
+        (target_system == 0 || target_system == self.cfg.system_id)
+            && (target_component == 0 || target_component == self.cfg.component_id)
+    }
+
+    fn report(&mut self, severity: MavSeverity, text: String, out: &mut Vec<Outgoing>) {
+        out.push(Outgoing::All(Payload::Msg(telemetry::statustext(
+            severity, &text,
+        ))));
+    }
+
+    /// Answer one frame from `from`.
+    pub fn handle(&mut self, from: SocketAddr, frame: &Frame, out: &mut Vec<Outgoing>) {
+        match &frame.content {
+            Content::Message(MavMessage::COMMAND_LONG(c))
+                if self.for_us(c.target_system, c.target_component) =>
+            {
+                self.command_long(from, &frame.header, c, out);
+            }
+            Content::Message(MavMessage::COMMAND_INT(c))
+                if self.for_us(c.target_system, c.target_component) =>
+            {
+                self.stats.commands += 1;
+                self.stats.commands_unsupported += 1;
+                out.push(Outgoing::To(
+                    from,
+                    ack(c.command, MavResult::MAV_RESULT_UNSUPPORTED, &frame.header),
+                ));
+            }
+            // COMMAND_LONG (76) and COMMAND_INT (75) both hold the command id at payload
+            // offset 28 and the targets at 30 and 31.
+            Content::Undecodable {
+                msg_id: 75 | 76,
+                payload,
+                ..
+            } => {
+                let ts = payload.get(30).copied().unwrap_or(0);
+                let tc = payload.get(31).copied().unwrap_or(0);
+                if self.for_us(ts, tc) {
+                    self.stats.commands += 1;
+                    self.stats.commands_unsupported += 1;
+                    out.push(Outgoing::To(
+                        from,
+                        Payload::RawAck(RawCommandAck {
+                            command: command_long_id(payload),
+                            result: MavResult::MAV_RESULT_UNSUPPORTED as u8,
+                            target_system: frame.header.system_id as u8,
+                            target_component: frame.header.component_id,
+                        }),
+                    ));
+                }
+            }
+            Content::Message(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp))
+                if self.for_us(sp.target_system, sp.target_component) =>
+            {
+                self.setpoint(sp, out);
+            }
+            _ => {}
+        }
+    }
+
+    fn setpoint(&mut self, msg: &SET_POSITION_TARGET_LOCAL_NED_DATA, out: &mut Vec<Outgoing>) {
+        let now = self.plant.time_s();
+        match setpoint::decode(msg) {
+            Ok(sp) => {
+                self.stats.setpoints += 1;
+                self.plant.set_setpoint(
+                    Setpoint {
+                        surge_mps: sp.surge_mps,
+                        yaw_rate_rad_s: sp.yaw_rate_rad_s,
+                        z_ned_m: sp.z_ned_m,
+                    },
+                    now,
+                );
+            }
+            Err(e) => {
+                self.stats.setpoints_refused += 1;
+                let text = e.to_string();
+                let repeat = matches!(&self.last_refusal,
+                    Some((t, at)) if *t == text && now - at < 1.0);
+                if !repeat {
+                    self.last_refusal = Some((text.clone(), now));
+                    self.report(MavSeverity::MAV_SEVERITY_WARNING, text, out);
+                }
+            }
+        }
+    }
+
+    fn command_long(
+        &mut self,
+        from: SocketAddr,
+        sender: &MavHeader,
+        c: &COMMAND_LONG_DATA,
+        out: &mut Vec<Outgoing>,
+    ) {
+        self.stats.commands += 1;
+        let now = self.plant.time_s();
+        let result = match c.command {
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
+                let arm = if c.param1 == 1.0 {
+                    Some(true)
+                } else if c.param1 == 0.0 {
+                    Some(false)
+                } else {
+                    None
+                };
+                match arm {
+                    None => MavResult::MAV_RESULT_DENIED,
+                    Some(arm) => match self.plant.set_armed(arm) {
+                        Ok(()) => {
+                            let text = if arm { "armed" } else { "disarmed" };
+                            self.report(MavSeverity::MAV_SEVERITY_INFO, text.into(), out);
+                            MavResult::MAV_RESULT_ACCEPTED
+                        }
+                        Err(why) => {
+                            self.report(
+                                MavSeverity::MAV_SEVERITY_WARNING,
+                                format!("arming refused: {why}"),
+                                out,
+                            );
+                            MavResult::MAV_RESULT_FAILED
+                        }
+                    },
+                }
+            }
+            MavCmd::MAV_CMD_DO_SET_MODE => {
+                let custom = (c.param1 as u32) & 1 != 0; // MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+                match telemetry::mode_of_custom(c.param2 as u32) {
+                    Some(mode) if custom && c.param2.fract() == 0.0 => {
+                        self.plant.set_mode(mode);
+                        let name = match mode {
+                            Mode::Hold => "mode LOITER (hold)",
+                            Mode::Guided => "mode VELOCITY (guided)",
+                        };
+                        self.report(MavSeverity::MAV_SEVERITY_INFO, name.into(), out);
+                        MavResult::MAV_RESULT_ACCEPTED
+                    }
+                    _ => {
+                        self.report(
+                            MavSeverity::MAV_SEVERITY_WARNING,
+                            format!("mode {} refused: use custom mode 2 or 3", c.param2),
+                            out,
+                        );
+                        MavResult::MAV_RESULT_DENIED
+                    }
+                }
+            }
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
+                let id = c.param1;
+                if id >= 0.0
+                    && id.fract() == 0.0
+                    && self
+                        .streams
+                        .set_interval_us(id as u32, c.param2 as f64, now)
+                {
+                    MavResult::MAV_RESULT_ACCEPTED
+                } else {
+                    MavResult::MAV_RESULT_DENIED
+                }
+            }
+            MavCmd::MAV_CMD_REQUEST_MESSAGE => {
+                let id = c.param1;
+                let whole = |v: f32| v >= 0.0 && v.fract() == 0.0;
+                let reply = if id == MESSAGE_INTERVAL_ID as f32 {
+                    // MESSAGE_INTERVAL for the message id in param2 (the replacement of
+                    // the deprecated MAV_CMD_GET_MESSAGE_INTERVAL).
+                    let of = c.param2 as u32;
+                    (whole(c.param2) && self.streams.knows(of)).then(|| {
+                        MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
+                            interval_us: self.streams.interval_us(of),
+                            message_id: of as u16,
+                        })
+                    })
+                } else if whole(id) {
+                    self.telemetry(id as u32)
+                } else {
+                    None
+                };
+                match reply {
+                    Some(m) => {
+                        // The ACK first, then the message (as ArduPilot does).
+                        out.push(Outgoing::To(
+                            from,
+                            ack(c.command, MavResult::MAV_RESULT_ACCEPTED, sender),
+                        ));
+                        out.push(Outgoing::To(from, Payload::Msg(m)));
+                        return;
+                    }
+                    None => MavResult::MAV_RESULT_DENIED,
+                }
+            }
+            _ => {
+                self.stats.commands_unsupported += 1;
+                MavResult::MAV_RESULT_UNSUPPORTED
+            }
+        };
+        out.push(Outgoing::To(from, ack(c.command, result, sender)));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::kinematic_plant::KinematicPlant;
+    use super::*;
+    use leeway::link::MavlinkVersion;
+
+    fn peer() -> SocketAddr {
+        "127.0.0.1:14551".parse().unwrap()
+    }
+
+    fn gcs() -> MavHeader {
+        MavHeader {
+            system_id: 255,
+            component_id: 190,
+            sequence: 0,
+        }
+    }
+
+    fn frame(msg: MavMessage) -> Frame {
+        Frame {
+            header: gcs(),
+            version: MavlinkVersion::V2,
+            signed: false,
+            content: Content::Message(msg),
+            raw: Vec::new(),
+        }
+    }
+
+    fn cmd(command: MavCmd, p1: f32, p2: f32) -> Frame {
+        frame(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: p1,
+            param2: p2,
+            command,
+            target_system: 1,
+            target_component: 1,
+            ..Default::default()
+        }))
+    }
+
+    fn acks(out: &[Outgoing]) -> Vec<(MavCmd, MavResult)> {
+        out.iter()
+            .filter_map(|o| match o {
+                Outgoing::To(_, Payload::Msg(MavMessage::COMMAND_ACK(a))) => {
+                    Some((a.command, a.result))
+                }
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn texts(out: &[Outgoing]) -> Vec<String> {
+        out.iter()
+            .filter_map(|o| match o {
+                Outgoing::All(Payload::Msg(MavMessage::STATUSTEXT(s))) => {
+                    Some(s.text.to_str().unwrap_or("").to_string())
+                }
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn autopilot() -> Autopilot<KinematicPlant> {
+        Autopilot::new(
+            KinematicPlant::new(0.0, 0.0, 5.0, 0.0, [0.0; 3]),
+            AutopilotConfig::default(),
+        )
+    }
+
+    #[test]
+    fn arm_mode_and_setpoint_turn_the_vehicle() {
+        let mut ap = autopilot();
+        let mut out = Vec::new();
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0),
+            &mut out,
+        );
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 2.0),
+            &mut out,
+        );
+        assert_eq!(
+            acks(&out),
+            vec![
+                (
+                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                    MavResult::MAV_RESULT_ACCEPTED
+                ),
+                (MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_ACCEPTED),
+            ]
+        );
+        let sp = setpoint::encode(
+            &setpoint::BodySetpoint {
+                surge_mps: 1.0,
+                yaw_rate_rad_s: 0.1,
+                z_ned_m: -5.0,
+            },
+            0,
+            1,
+            1,
+        );
+        for _ in 0..250 {
+            ap.handle(
+                peer(),
+                &frame(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp.clone())),
+                &mut out,
+            );
+            ap.step(&mut out);
+        }
+        let obs = ap.plant().observe();
+        assert!((obs.body_rates[2] - 0.1).abs() < 0.01, "{obs:?}");
+        assert_eq!(ap.stats().setpoints, 250);
+        let MavMessage::HEARTBEAT(hb) = ap.telemetry(ids::HEARTBEAT).unwrap() else {
+            panic!()
+        };
+        assert_eq!(hb.custom_mode, 2);
+        assert_eq!(hb.system_status, MavState::MAV_STATE_ACTIVE);
+    }
+
+    #[test]
+    fn refuses_bad_modes_and_unknown_commands_loudly() {
+        let mut ap = autopilot();
+        let mut out = Vec::new();
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 4.0),
+            &mut out,
+        );
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, 0.0, 0.0),
+            &mut out,
+        );
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 2.0, 0.0),
+            &mut out,
+        );
+        assert_eq!(
+            acks(&out),
+            vec![
+                (MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_DENIED),
+                (
+                    MavCmd::MAV_CMD_NAV_TAKEOFF,
+                    MavResult::MAV_RESULT_UNSUPPORTED
+                ),
+                (
+                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                    MavResult::MAV_RESULT_DENIED
+                ),
+            ]
+        );
+        assert!(texts(&out)[0].contains("refused"));
+        // A command addressed to another system is not ours to answer.
+        let mut other = cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, 0.0, 0.0);
+        if let Content::Message(MavMessage::COMMAND_LONG(c)) = &mut other.content {
+            c.target_system = 7;
+        }
+        out.clear();
+        ap.handle(peer(), &other, &mut out);
+        assert!(out.is_empty());
+        // An id the dialect does not know gets a raw UNSUPPORTED ack.
+        let mut payload = vec![0u8; 33];
+        payload[28..30].copy_from_slice(&65000u16.to_le_bytes());
+        payload[30] = 1;
+        let f = Frame {
+            content: Content::Undecodable {
+                msg_id: 76,
+                payload,
+                reason: "invalid enum".into(),
+            },
+            ..frame(MavMessage::HEARTBEAT(Default::default()))
+        };
+        ap.handle(peer(), &f, &mut out);
+        assert_eq!(
+            out,
+            vec![Outgoing::To(
+                peer(),
+                Payload::RawAck(RawCommandAck {
+                    command: 65000,
+                    result: 3,
+                    target_system: 255,
+                    target_component: 190
+                })
+            )]
+        );
+    }
+
+    #[test]
+    fn wrong_setpoints_are_reported_once_a_second() {
+        let mut ap = autopilot();
+        let mut out = Vec::new();
+        let mut sp = setpoint::encode(
+            &setpoint::BodySetpoint {
+                surge_mps: 1.0,
+                yaw_rate_rad_s: 0.1,
+                z_ned_m: -5.0,
+            },
+            0,
+            1,
+            1,
+        );
+        sp.coordinate_frame = MavFrame::MAV_FRAME_LOCAL_NED;
+        for _ in 0..100 {
+            // 2 s of sim time at 50 Hz
+            ap.handle(
+                peer(),
+                &frame(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp.clone())),
+                &mut out,
+            );
+            ap.plant_mut().step();
+        }
+        let t = texts(&out);
+        assert_eq!(t.len(), 2, "{t:?}");
+        assert!(t[0].contains("frame 1 refused"), "{t:?}");
+        assert_eq!(ap.stats().setpoints_refused, 100);
+        assert_eq!(ap.stats().setpoints, 0);
+    }
+
+    #[test]
+    fn message_interval_and_request_message() {
+        let mut ap = autopilot();
+        let mut out = Vec::new();
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, ids::WIND as f32, -1.0),
+            &mut out,
+        );
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, 9999.0, 1000.0),
+            &mut out,
+        );
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, ids::WIND as f32, 0.0),
+            &mut out,
+        );
+        let a = acks(&out);
+        assert_eq!(a[0].1, MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(a[1].1, MavResult::MAV_RESULT_DENIED);
+        assert_eq!(a[2].1, MavResult::MAV_RESULT_ACCEPTED);
+        assert!(matches!(
+            out.last(),
+            Some(Outgoing::To(_, Payload::Msg(MavMessage::WIND(_))))
+        ));
+        out.clear();
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, 244.0, ids::ATTITUDE as f32),
+            &mut out,
+        );
+        assert_eq!(
+            out.last(),
+            Some(&Outgoing::To(
+                peer(),
+                Payload::Msg(MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
+                    interval_us: 100_000,
+                    message_id: ids::ATTITUDE as u16
+                }))
+            ))
+        );
+        out.clear();
+        for _ in 0..100 {
+            ap.step(&mut out);
+        }
+        let winds = out
+            .iter()
+            .filter(|o| matches!(o, Outgoing::All(Payload::Msg(MavMessage::WIND(_)))))
+            .count();
+        let atts = out
+            .iter()
+            .filter(|o| matches!(o, Outgoing::All(Payload::Msg(MavMessage::ATTITUDE(_)))))
+            .count();
+        assert_eq!(winds, 0);
+        assert_eq!(atts, 21); // at the first step, then at 0.1, 0.2, ..., 2.0 s
+    }
+
+    #[test]
+    fn crash_is_announced_and_heartbeat_says_emergency() {
+        let mut ap = autopilot();
+        let mut out = Vec::new();
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0),
+            &mut out,
+        );
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 2.0),
+            &mut out,
+        );
+        let sp = setpoint::encode(
+            &setpoint::BodySetpoint {
+                surge_mps: 0.0,
+                yaw_rate_rad_s: 0.0,
+                z_ned_m: 5.0, // below ground
+            },
+            0,
+            1,
+            1,
+        );
+        out.clear();
+        for _ in 0..1000 {
+            ap.handle(
+                peer(),
+                &frame(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp.clone())),
+                &mut out,
+            );
+            ap.step(&mut out);
+        }
+        assert!(texts(&out).iter().any(|t| t.starts_with("CRASH")));
+        let MavMessage::HEARTBEAT(hb) = ap.telemetry(ids::HEARTBEAT).unwrap() else {
+            panic!()
+        };
+        assert_eq!(hb.system_status, MavState::MAV_STATE_EMERGENCY);
+        out.clear();
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0),
+            &mut out,
+        );
+        assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_FAILED);
+    }
+}

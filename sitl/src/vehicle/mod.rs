@@ -1,0 +1,28 @@
+//! The SITL's MAVLink vehicle: system 1, component 1, `MAV_TYPE_AIRSHIP`, MAVLink 2 with the
+//! ardupilotmega dialect, over a multi-peer UDP link (`leeway::link::UdpLink`).
+//!
+//! - [`plant`]: the [`plant::Plant`] trait the simulator implements.
+//! - [`telemetry`]: PURE: observation → telemetry messages (frames, units, mode numbers).
+//! - [`streams`]: PURE: message intervals in simulation time.
+//! - [`autopilot`]: commands, setpoints and telemetry without I/O.
+//! - [`run`]: the tasks and channels around it, pacing (real time × N or lockstep).
+//! - [`csv_log`]: the vehicle's state as CSV.
+//!
+//! The setpoint contract (frame `MAV_FRAME_BODY_NED`, mask 1523: `vx` surge airspeed,
+//! `yaw_rate`, `z` local NED) is `leeway::link::setpoint`; see `sitl/README.md`.
+
+pub mod autopilot;
+pub mod csv_log;
+pub mod plant;
+pub mod run;
+pub mod streams;
+pub mod telemetry;
+
+#[cfg(test)]
+#[path = "../../tests/support/kinematic_plant.rs"]
+mod kinematic_plant;
+
+pub use autopilot::{Autopilot, AutopilotConfig, AutopilotStats, Outgoing, Payload};
+pub use plant::{Mode, Observation, Plant, Setpoint, SimEvent};
+pub use run::{run, Pacing, RunConfig, RunError, RunSummary};
+pub use telemetry::Home;

@@ -1,0 +1,304 @@
+//! The vehicle's run loop: three tasks joined by channels, so simulation never waits on I/O.
+//! - receive: `UdpLink::recv` → inbound channel;
+//! - simulate (this function's own loop): drain inbound frames into the [`Autopilot`], step
+//!   the plant paced by [`Pacing`], push [`Outgoing`] into a bounded channel with `try_send`
+//!   (a full channel drops the message and counts it, it never blocks the simulation);
+//! - send: outbound channel → `UdpLink`.
+//!
+//! # Pacing
+//! - [`Pacing::Realtime`]: simulation time runs `speedup` times faster than the wall clock.
+//!   If the machine cannot keep up, the simulation runs as fast as it can (it never skips
+//!   steps) and the lag is absorbed.
+//! - [`Pacing::Lockstep`]: for deterministic tests. The simulation does not start until the
+//!   first frame arrives from any peer. Then it advances one `period_s` of simulation time
+//!   (to the next multiple of `period_s`), and advances again only once at least one frame
+//!   from any peer has arrived since the last advance, or after `timeout` of wall time without
+//!   one. A companion that answers each telemetry burst therefore sees every period, however
+//!   slowly it runs; with the default period equal to the telemetry interval, every advance
+//!   produces one set of telemetry.
+
+use super::autopilot::{Autopilot, AutopilotStats, Outgoing, Payload};
+use super::csv_log::CsvLog;
+use super::plant::Plant;
+use leeway::link::{Datagram, LinkError, LinkStats, UdpLink};
+use std::future::Future;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::mpsc;
+
+/// How simulation time relates to wall time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pacing {
+    Realtime { speedup: f64 },
+    Lockstep { period_s: f64, timeout: Duration },
+}
+
+/// Settings of one run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    pub pacing: Pacing,
+    /// Stop once simulation time reaches this (None: run until shutdown).
+    pub max_sim_s: Option<f64>,
+    /// Write the vehicle's state at the telemetry rate to this CSV file.
+    pub csv_log: Option<PathBuf>,
+    /// Rows per second of simulation time in the CSV log.
+    pub csv_hz: f64,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            pacing: Pacing::Realtime { speedup: 1.0 },
+            max_sim_s: None,
+            csv_log: None,
+            csv_hz: 10.0,
+        }
+    }
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    pub sim_time_s: f64,
+    pub autopilot: AutopilotStats,
+    pub link: LinkStats,
+    /// Outgoing messages dropped because the send queue was full.
+    pub tx_dropped: u64,
+}
+
+/// Why a run stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("link failed: {0}")]
+    Link(#[from] LinkError),
+    #[error("csv log: {0}")]
+    Csv(#[from] super::csv_log::CsvError),
+    #[error("invalid pacing: {0}")]
+    Pacing(String),
+}
+
+const INBOUND_QUEUE: usize = 1024;
+const OUTBOUND_QUEUE: usize = 8192;
+/// Steps simulated before yielding to other tasks when running behind.
+const MAX_BATCH: usize = 500;
+
+/// Run `autopilot` on `link` until `shutdown` completes (or `max_sim_s`). Returns the summary
+/// and the autopilot (with its plant) for inspection.
+pub async fn run<P: Plant + 'static>(
+    config: RunConfig,
+    mut autopilot: Autopilot<P>,
+    link: Arc<UdpLink>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<(RunSummary, Autopilot<P>), RunError> {
+    match config.pacing {
+        Pacing::Realtime { speedup } if !(speedup > 0.0 && speedup.is_finite()) => {
+            return Err(RunError::Pacing(format!(
+                "speed-up must be a positive number, got {speedup}"
+            )))
+        }
+        Pacing::Lockstep { period_s, .. } if !(period_s > 0.0 && period_s.is_finite()) => {
+            return Err(RunError::Pacing(format!(
+                "lockstep period must be a positive number of seconds, got {period_s}"
+            )))
+        }
+        _ => {}
+    }
+    let mut csv = match &config.csv_log {
+        Some(p) => Some(CsvLog::create(p, config.csv_hz)?),
+        None => None,
+    };
+
+    let (in_tx, mut in_rx) = mpsc::channel::<Datagram>(INBOUND_QUEUE);
+    let (out_tx, out_rx) = mpsc::channel::<Outgoing>(OUTBOUND_QUEUE);
+    let rx_link = link.clone();
+    let mut receiver = tokio::spawn(async move {
+        loop {
+            match rx_link.recv().await {
+                Ok(d) => {
+                    if in_tx.send(d).await.is_err() {
+                        return Ok(());
+                    }
+                }
+                Err(e) => return Err(e),
+            }
+        }
+    });
+    let sender = tokio::spawn(send_loop(link.clone(), out_rx));
+
+    let mut sim = Sim {
+        autopilot: &mut autopilot,
+        out: Vec::new(),
+        out_tx,
+        dropped: 0,
+        link: &link,
+    };
+    tokio::pin!(shutdown);
+    let mut failure: Option<RunError> = None;
+    let done = |a: &Autopilot<P>| config.max_sim_s.is_some_and(|m| a.plant().time_s() >= m);
+
+    match config.pacing {
+        Pacing::Realtime { speedup } => {
+            let wall0 = Instant::now();
+            let sim0 = sim.autopilot.plant().time_s();
+            let dt = sim.autopilot.plant().dt();
+            'outer: loop {
+                let target = sim0 + wall0.elapsed().as_secs_f64() * speedup;
+                let mut n = 0;
+                while sim.autopilot.plant().time_s() + dt <= target + 1e-9 && n < MAX_BATCH {
+                    sim.step(&mut csv)?;
+                    n += 1;
+                    if done(sim.autopilot) {
+                        break 'outer;
+                    }
+                }
+                sim.flush();
+                if n == MAX_BATCH {
+                    // Behind: let the I/O tasks run, then keep simulating.
+                    while let Ok(d) = in_rx.try_recv() {
+                        sim.handle(d);
+                    }
+                    tokio::task::yield_now().await;
+                    continue;
+                }
+                let next_sim = sim.autopilot.plant().time_s() + dt;
+                let wake = wall0 + Duration::from_secs_f64(((next_sim - sim0) / speedup).max(0.0));
+                tokio::select! {
+                    _ = &mut shutdown => break,
+                    d = in_rx.recv() => match d {
+                        Some(d) => { sim.handle(d); sim.flush(); }
+                        None => { failure = receiver_failure(&mut receiver).await; break; }
+                    },
+                    _ = tokio::time::sleep_until(wake.into()) => {}
+                }
+            }
+        }
+        Pacing::Lockstep { period_s, timeout } => {
+            let mut started = false;
+            let mut heard = false;
+            let mut deadline = Instant::now() + timeout;
+            'outer: loop {
+                if started && (heard || Instant::now() >= deadline) {
+                    let t = sim.autopilot.plant().time_s();
+                    let dt = sim.autopilot.plant().dt();
+                    // The next multiple of the period strictly after t.
+                    let boundary = ((t / period_s + 1e-9).floor() + 1.0) * period_s;
+                    while sim.autopilot.plant().time_s() + dt <= boundary + 1e-9 {
+                        sim.step(&mut csv)?;
+                        if done(sim.autopilot) {
+                            break 'outer;
+                        }
+                    }
+                    sim.flush();
+                    heard = false;
+                    deadline = Instant::now() + timeout;
+                }
+                tokio::select! {
+                    _ = &mut shutdown => break,
+                    d = in_rx.recv() => match d {
+                        Some(d) => {
+                            sim.handle(d);
+                            while let Ok(d) = in_rx.try_recv() {
+                                sim.handle(d);
+                            }
+                            sim.flush();
+                            started = true;
+                            heard = true;
+                        }
+                        None => { failure = receiver_failure(&mut receiver).await; break; }
+                    },
+                    _ = tokio::time::sleep_until(deadline.into()), if started => {}
+                }
+            }
+        }
+    }
+    receiver.abort();
+    if let Some(f) = failure {
+        return Err(f);
+    }
+
+    let tx_dropped = sim.dropped;
+    drop(sim);
+    // Let the sender flush what is queued (bounded), then stop receiving.
+    let _ = tokio::time::timeout(Duration::from_secs(2), sender).await;
+    if let Some(c) = csv {
+        c.finish()?;
+    }
+    let summary = RunSummary {
+        sim_time_s: autopilot.plant().time_s(),
+        autopilot: autopilot.stats(),
+        link: link.stats(),
+        tx_dropped,
+    };
+    Ok((summary, autopilot))
+}
+
+async fn receiver_failure(
+    receiver: &mut tokio::task::JoinHandle<Result<(), LinkError>>,
+) -> Option<RunError> {
+    match receiver.await {
+        Ok(Err(e)) => Some(RunError::Link(e)),
+        _ => None,
+    }
+}
+
+struct Sim<'a, P: Plant> {
+    autopilot: &'a mut Autopilot<P>,
+    out: Vec<Outgoing>,
+    out_tx: mpsc::Sender<Outgoing>,
+    dropped: u64,
+    link: &'a UdpLink,
+}
+
+impl<P: Plant> Sim<'_, P> {
+    fn handle(&mut self, d: Datagram) {
+        for f in &d.frames {
+            self.autopilot.handle(d.from, f, &mut self.out);
+        }
+    }
+
+    fn step(&mut self, csv: &mut Option<CsvLog>) -> Result<(), RunError> {
+        let s = self.link.stats();
+        self.autopilot
+            .set_comm_errors(s.rx_bad + s.rx_unknown + s.rx_unsigned + s.rx_bad_signature);
+        self.autopilot.step(&mut self.out);
+        if let Some(c) = csv.as_mut() {
+            c.maybe_write(&self.autopilot.plant().observe())?;
+        }
+        if self.out.len() > 256 {
+            self.flush();
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) {
+        for o in self.out.drain(..) {
+            if self.out_tx.try_send(o).is_err() {
+                self.dropped += 1;
+            }
+        }
+    }
+}
+
+async fn send_loop(link: Arc<UdpLink>, mut rx: mpsc::Receiver<Outgoing>) {
+    while let Some(o) = rx.recv().await {
+        let (to, payload): (Option<SocketAddr>, Payload) = match o {
+            Outgoing::To(a, p) => (Some(a), p),
+            Outgoing::All(p) => (None, p),
+        };
+        let bytes = match &payload {
+            Payload::Msg(m) => link.encode(m),
+            Payload::RawAck(a) => link.encode_raw_ack(a),
+        };
+        match to {
+            // A failed send is counted in the link's stats; the loop goes on.
+            Some(a) => {
+                let _ = link.send_frame_to(a, &bytes).await;
+            }
+            None => {
+                link.broadcast_frame(&bytes).await;
+            }
+        }
+    }
+}
