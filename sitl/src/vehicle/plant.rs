@@ -75,3 +75,31 @@ pub trait Plant: Send {
     /// Events since the last call.
     fn take_events(&mut self) -> Vec<SimEvent>;
 }
+
+/// A boxed plant is a plant (the binary picks the simulator at run time).
+impl<P: Plant + ?Sized> Plant for Box<P> {
+    fn step(&mut self) {
+        (**self).step()
+    }
+    fn dt(&self) -> f64 {
+        (**self).dt()
+    }
+    fn time_s(&self) -> f64 {
+        (**self).time_s()
+    }
+    fn set_setpoint(&mut self, sp: Setpoint, now_s: f64) {
+        (**self).set_setpoint(sp, now_s)
+    }
+    fn set_armed(&mut self, armed: bool) -> Result<(), String> {
+        (**self).set_armed(armed)
+    }
+    fn set_mode(&mut self, mode: Mode) {
+        (**self).set_mode(mode)
+    }
+    fn observe(&self) -> Observation {
+        (**self).observe()
+    }
+    fn take_events(&mut self) -> Vec<SimEvent> {
+        (**self).take_events()
+    }
+}

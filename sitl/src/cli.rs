@@ -1,0 +1,310 @@
+//! The `leeway-sitl` command line: arguments (clap), their conversion into the vehicle's
+//! settings, and [`serve`], which runs a plant behind a UDP link until a shutdown signal.
+//! Kept in the library so tests drive exactly what the binary runs.
+
+use crate::vehicle::{run, Autopilot, AutopilotConfig, Home, Pacing, Plant, RunConfig, RunSummary};
+use clap::Parser;
+use leeway::link::{parse_key_hex, Address, LinkConfig, Signing, TlogWriter, UdpLink};
+use std::future::Future;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Software-in-the-loop blimp: a simulated airship and flight controller speaking MAVLink 2
+/// over UDP (system 1, component 1, MAV_TYPE_AIRSHIP).
+#[derive(Debug, Clone, Parser)]
+#[command(name = "leeway-sitl", version)]
+pub struct SitlArgs {
+    /// Mission file (terrain, area, starts).
+    #[arg(long)]
+    pub mission: PathBuf,
+    /// Start point: a start's name or its index in the mission (default: the first).
+    #[arg(long)]
+    pub start: Option<String>,
+    /// The simulated actual wind (see the simulator's documentation for the forms).
+    #[arg(long)]
+    pub wind: Option<String>,
+    /// Where to serve MAVLink: udpin:HOST:PORT (any number of peers) or udpout:HOST:PORT.
+    #[arg(long, default_value = "udpin:127.0.0.1:14550")]
+    pub listen: Address,
+    /// Run this many times faster than real time.
+    #[arg(long, default_value_t = 1.0, conflicts_with = "lockstep")]
+    pub speedup: f64,
+    /// Advance one --lockstep-period of simulation time per message from the peers (or per
+    /// --lockstep-timeout without one); nothing runs before the first message.
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Simulation seconds per lockstep advance.
+    #[arg(long, default_value_t = 0.1)]
+    pub lockstep_period: f64,
+    /// Wall seconds after which lockstep advances without a message.
+    #[arg(long, default_value_t = 1.0)]
+    pub lockstep_timeout: f64,
+    /// Seed of the simulator's random numbers (turbulence, sensor noise).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write the vehicle state as CSV (at --telemetry-hz) to this file.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Record every MAVLink frame sent and received to this .tlog.
+    #[arg(long)]
+    pub tlog: Option<PathBuf>,
+    /// Vehicle parameter file (airship and controller).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Home (local origin) as LAT,LON,ALT_MSL in degrees and metres.
+    #[arg(long, value_parser = parse_home)]
+    pub home: Option<Home>,
+    /// HEARTBEAT rate, Hz.
+    #[arg(long, default_value_t = 1.0)]
+    pub heartbeat_hz: f64,
+    /// Rate of every other streamed message, Hz (SET_MESSAGE_INTERVAL changes each).
+    #[arg(long, default_value_t = 10.0)]
+    pub telemetry_hz: f64,
+    /// File holding the MAVLink 2 signing key as 64 hex digits; then only signed frames are
+    /// accepted (a file, so the key shows in no process list).
+    #[arg(long)]
+    pub signing_key_file: Option<PathBuf>,
+    /// Forget a peer silent for this many seconds.
+    #[arg(long, default_value_t = 10.0)]
+    pub peer_expiry: f64,
+    /// Stop after this many seconds of simulation time.
+    #[arg(long)]
+    pub max_time: Option<f64>,
+}
+
+/// Parse `LAT,LON,ALT_MSL`.
+pub fn parse_home(s: &str) -> Result<Home, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [lat, lon, alt] = parts.as_slice() else {
+        return Err(format!("expected LAT,LON,ALT_MSL, got `{s}`"));
+    };
+    let num = |name: &str, v: &str| -> Result<f64, String> {
+        v.parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("home {name} `{v}` is not a number"))
+    };
+    let home = Home {
+        lat_deg: num("latitude", lat)?,
+        lon_deg: num("longitude", lon)?,
+        alt_msl_m: num("altitude", alt)?,
+    };
+    if home.lat_deg.abs() >= 89.0 {
+        return Err(format!(
+            "home latitude {} is too near a pole for the flat-earth conversion",
+            home.lat_deg
+        ));
+    }
+    if home.lon_deg.abs() > 180.0 {
+        return Err(format!("home longitude {} is outside ±180", home.lon_deg));
+    }
+    Ok(home)
+}
+
+/// A command-line value that is out of range.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("--{name}: {why}")]
+    Value { name: &'static str, why: String },
+    #[error("--signing-key-file {path}: {source}")]
+    Key {
+        path: PathBuf,
+        source: leeway::link::KeyError,
+    },
+    #[error("--signing-key-file {path}: {source}")]
+    KeyFile {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("--listen: {0} is not a UDP address (use udpin:HOST:PORT or udpout:HOST:PORT)")]
+    NotUdp(Address),
+}
+
+/// Everything [`serve`] needs, checked.
+#[derive(Debug)]
+pub struct Settings {
+    pub listen: Address,
+    pub link: LinkConfig,
+    pub autopilot: AutopilotConfig,
+    pub run: RunConfig,
+    pub tlog: Option<PathBuf>,
+}
+
+fn positive(name: &'static str, v: f64) -> Result<f64, CliError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(v)
+    } else {
+        Err(CliError::Value {
+            name,
+            why: format!("expected a positive number, got {v}"),
+        })
+    }
+}
+
+/// Check the arguments and turn them into [`Settings`].
+pub fn settings(args: &SitlArgs) -> Result<Settings, CliError> {
+    if !matches!(args.listen, Address::UdpIn(_) | Address::UdpOut(_)) {
+        return Err(CliError::NotUdp(args.listen.clone()));
+    }
+    let pacing = if args.lockstep {
+        Pacing::Lockstep {
+            period_s: positive("lockstep-period", args.lockstep_period)?,
+            timeout: Duration::from_secs_f64(positive("lockstep-timeout", args.lockstep_timeout)?),
+        }
+    } else {
+        Pacing::Realtime {
+            speedup: positive("speedup", args.speedup)?,
+        }
+    };
+    let telemetry_hz = positive("telemetry-hz", args.telemetry_hz)?;
+    let mut link = LinkConfig::new(1, 1);
+    link.peer_expiry = Duration::from_secs_f64(positive("peer-expiry", args.peer_expiry)?);
+    if let Some(path) = &args.signing_key_file {
+        let text = std::fs::read_to_string(path).map_err(|source| CliError::KeyFile {
+            path: path.clone(),
+            source,
+        })?;
+        let key = parse_key_hex(&text).map_err(|source| CliError::Key {
+            path: path.clone(),
+            source,
+        })?;
+        link.signing = Some(Signing::new(key, 0));
+    }
+    if let Some(m) = args.max_time {
+        positive("max-time", m)?;
+    }
+    Ok(Settings {
+        listen: args.listen.clone(),
+        link,
+        autopilot: AutopilotConfig {
+            home: args.home.unwrap_or_default(),
+            heartbeat_hz: positive("heartbeat-hz", args.heartbeat_hz)?,
+            telemetry_hz,
+            boot_epoch_us: leeway::link::tlog::now_epoch_us(),
+            ..AutopilotConfig::default()
+        },
+        run: RunConfig {
+            pacing,
+            max_sim_s: args.max_time,
+            csv_log: args.log.clone(),
+            csv_hz: telemetry_hz,
+        },
+        tlog: args.tlog.clone(),
+    })
+}
+
+/// Why serving stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    Link(#[from] leeway::link::LinkError),
+    #[error(transparent)]
+    Tlog(#[from] leeway::link::TlogError),
+    #[error(transparent)]
+    Run(#[from] crate::vehicle::RunError),
+}
+
+/// Open the link, run `plant` until `shutdown` (or `--max-time`), close the tlog.
+/// `on_listening` is told the bound address (useful with port 0).
+pub async fn serve<P: Plant + 'static>(
+    settings: Settings,
+    plant: P,
+    on_listening: impl FnOnce(std::net::SocketAddr),
+    shutdown: impl Future<Output = ()>,
+) -> Result<RunSummary, ServeError> {
+    let link = UdpLink::open(&settings.listen, settings.link).await?;
+    if let Some(p) = &settings.tlog {
+        link.set_tlog(TlogWriter::create(p)?);
+    }
+    on_listening(link.local_addr().map_err(leeway::link::LinkError::Recv)?);
+    let link = Arc::new(link);
+    let autopilot = Autopilot::new(plant, settings.autopilot);
+    let result = run(settings.run, autopilot, link.clone(), shutdown).await;
+    // Close the tlog even if the run failed.
+    let tlog = link.finish_tlog();
+    let (summary, _) = result?;
+    tlog?;
+    Ok(summary)
+}
+
+/// Resolves on SIGINT (Ctrl-C) or SIGTERM (systemd, `kill`).
+pub async fn shutdown_signal() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        match signal(SignalKind::terminate()) {
+            Ok(mut term) => {
+                tokio::select! {
+                    _ = tokio::signal::ctrl_c() => {}
+                    _ = term.recv() => {}
+                }
+            }
+            Err(_) => {
+                let _ = tokio::signal::ctrl_c().await;
+            }
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = tokio::signal::ctrl_c().await;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(extra: &[&str]) -> Result<SitlArgs, clap::Error> {
+        let mut v = vec!["leeway-sitl", "--mission", "m.toml"];
+        v.extend_from_slice(extra);
+        SitlArgs::try_parse_from(v)
+    }
+
+    #[test]
+    fn defaults_are_realtime_on_14550() {
+        let a = parse(&[]).unwrap();
+        let s = settings(&a).unwrap();
+        assert_eq!(s.listen, "udpin:127.0.0.1:14550".parse().unwrap());
+        assert_eq!(s.run.pacing, Pacing::Realtime { speedup: 1.0 });
+        assert_eq!(s.autopilot.telemetry_hz, 10.0);
+        assert!(s.link.signing.is_none());
+    }
+
+    #[test]
+    fn lockstep_and_speedup_exclude_each_other() {
+        assert!(parse(&["--lockstep", "--speedup", "5"]).is_err());
+        let a = parse(&["--lockstep", "--lockstep-period", "0.2"]).unwrap();
+        assert_eq!(
+            settings(&a).unwrap().run.pacing,
+            Pacing::Lockstep {
+                period_s: 0.2,
+                timeout: Duration::from_secs(1)
+            }
+        );
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let e = settings(&parse(&["--speedup", "0"]).unwrap()).unwrap_err();
+        assert!(e.to_string().starts_with("--speedup"), "{e}");
+        let e = settings(&parse(&["--listen", "tcpin:127.0.0.1:5760"]).unwrap()).unwrap_err();
+        assert!(e.to_string().contains("not a UDP address"), "{e}");
+        let dir = tempfile::tempdir().unwrap();
+        let key = dir.path().join("key");
+        std::fs::write(&key, "abcd\n").unwrap();
+        let k = key.to_str().unwrap();
+        let e = settings(&parse(&["--signing-key-file", k]).unwrap()).unwrap_err();
+        assert!(e.to_string().contains("64 hex digits"), "{e}");
+        std::fs::write(&key, format!("{}\n", "ab".repeat(32))).unwrap();
+        let s = settings(&parse(&["--signing-key-file", k]).unwrap()).unwrap();
+        assert!(s.link.signing.is_some());
+        let e = settings(&parse(&["--signing-key-file", "/nonexistent/key"]).unwrap());
+        assert!(e.unwrap_err().to_string().contains("/nonexistent/key"));
+        assert!(parse(&["--listen", "udp:1.2.3.4:5"]).is_err());
+        assert!(parse(&["--home", "35,136"]).is_err());
+        assert!(parse(&["--home", "95,136,0"]).is_err());
+        let a = parse(&["--home", "35.5, 139.25, 12"]).unwrap();
+        assert_eq!(a.home.unwrap().lon_deg, 139.25);
+    }
+}

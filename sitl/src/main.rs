@@ -1,0 +1,71 @@
+//! `leeway-sitl`: the simulated blimp behind a MAVLink UDP link. Everything but the plant's
+//! construction lives in the library (`leeway_sitl::cli`), where it is tested.
+
+use anyhow::Context;
+use clap::Parser;
+use leeway_sitl::cli::{serve, settings, shutdown_signal, SitlArgs};
+use leeway_sitl::vehicle::Plant;
+use std::process::ExitCode;
+
+/// Build the simulated airship for `args`: load the mission (`--mission`, `--start`), the
+/// actual wind (`--wind`, `--seed`) and the vehicle parameters (`--params`), and construct
+/// the simulator. THE ONE MERGE POINT: the mission loader and the 6-DOF simulator are
+/// written in parallel with this binary; until they are joined here it refuses to start.
+fn build_plant(args: &SitlArgs) -> anyhow::Result<Box<dyn Plant>> {
+    anyhow::bail!(
+        "cannot simulate {}: this build of leeway-sitl has no airship simulator linked in",
+        args.mission.display()
+    )
+}
+
+async fn main_async(args: SitlArgs) -> anyhow::Result<()> {
+    let settings = settings(&args)?;
+    let plant = build_plant(&args).context("building the simulated vehicle")?;
+    let listen = settings.listen.clone();
+    let summary = serve(
+        settings,
+        plant,
+        |addr| {
+            tracing::info!(%addr, "serving MAVLink on {listen}");
+            println!("leeway-sitl listening on {addr}");
+        },
+        shutdown_signal(),
+    )
+    .await?;
+    println!(
+        "simulated {:.1} s: {} setpoints ({} refused), {} commands, rx {} frames ({} bad), tx {} frames",
+        summary.sim_time_s,
+        summary.autopilot.setpoints,
+        summary.autopilot.setpoints_refused,
+        summary.autopilot.commands,
+        summary.link.rx_frames,
+        summary.link.rx_bad,
+        summary.link.tx_frames,
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let args = SitlArgs::parse();
+    let rt = match tokio::runtime::Runtime::new() {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("leeway-sitl: cannot start the async runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match rt.block_on(main_async(args)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("leeway-sitl: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
