@@ -11,7 +11,7 @@ fn sitl(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn bad_arguments_fail_with_a_message_naming_them() {
-    let out = sitl(&["--mission", "m.toml", "--speedup", "-2"]);
+    let out = sitl(&["--mission", "m.toml", "--speedup=-2"]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--speedup"), "{err}");
