@@ -1,0 +1,220 @@
+//! The SITL vehicle against a real pymavlink ground station (`tests/gcs/gcs_check.py`, in the
+//! venv `tests/pyenv.sh` builds), over UDP on 127.0.0.1 with port 0, with the kinematic test
+//! plant. Also: signing interoperates with pymavlink, and pymavlink reads our `.tlog`.
+//! These tests never skip: if the venv cannot be built, they fail and show why.
+
+mod plant {
+    pub use leeway_sitl::vehicle::plant::*;
+}
+#[path = "support/kinematic_plant.rs"]
+mod kinematic_plant;
+
+use clap::Parser;
+use kinematic_plant::KinematicPlant;
+use leeway_sitl::cli::{serve, settings, SitlArgs};
+use leeway_sitl::vehicle::RunSummary;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+use tokio::sync::oneshot;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The venv's python, built once per test process.
+fn python() -> &'static Path {
+    static PY: OnceLock<PathBuf> = OnceLock::new();
+    PY.get_or_init(|| {
+        let out = Command::new("bash")
+            .arg(repo().join("tests/pyenv.sh"))
+            .stderr(Stdio::inherit())
+            .output()
+            .expect("run tests/pyenv.sh");
+        assert!(
+            out.status.success(),
+            "tests/pyenv.sh could not build the pymavlink venv (status {})",
+            out.status
+        );
+        PathBuf::from(String::from_utf8(out.stdout).unwrap().trim())
+    })
+}
+
+/// Run the GCS script with a wall-clock limit; returns its JSON line.
+fn gcs(args: &[&str]) -> serde_json::Value {
+    let mut child = Command::new(python())
+        .arg(repo().join("tests/gcs/gcs_check.py"))
+        .args(args)
+        .env("MAVLINK20", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start python");
+    let deadline = Instant::now() + Duration::from_secs(180);
+    loop {
+        if child.try_wait().expect("wait python").is_some() {
+            break;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("gcs_check.py {args:?} did not finish within 180 s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().expect("python output");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let line = stdout.lines().last().unwrap_or("");
+    let v: serde_json::Value = serde_json::from_str(line)
+        .unwrap_or_else(|e| panic!("gcs_check.py {args:?}: bad output ({e}): {stdout}\n{stderr}"));
+    assert!(
+        v["ok"] == serde_json::Value::Bool(true),
+        "gcs_check.py {args:?} failed: {v}\nstderr: {stderr}"
+    );
+    v
+}
+
+struct Sitl {
+    port: u16,
+    stop: oneshot::Sender<()>,
+    task: tokio::task::JoinHandle<RunSummary>,
+}
+
+async fn start_sitl(extra: &[&str]) -> Sitl {
+    let mut argv = vec![
+        "leeway-sitl",
+        "--mission",
+        "unused-by-the-test-plant.toml",
+        "--listen",
+        "udpin:127.0.0.1:0",
+        "--speedup",
+        "5",
+    ];
+    argv.extend_from_slice(extra);
+    let s = settings(&SitlArgs::try_parse_from(argv).unwrap()).unwrap();
+    let plant = KinematicPlant::new(0.0, 0.0, 5.0, 0.0, [0.4, 0.0, 0.0]);
+    let (port_tx, port_rx) = oneshot::channel();
+    let (stop, stop_rx) = oneshot::channel::<()>();
+    let task = tokio::spawn(async move {
+        serve(
+            s,
+            plant,
+            move |a| {
+                let _ = port_tx.send(a.port());
+            },
+            async {
+                let _ = stop_rx.await;
+            },
+        )
+        .await
+        .expect("serve")
+    });
+    let port = tokio::time::timeout(Duration::from_secs(10), port_rx)
+        .await
+        .unwrap()
+        .unwrap();
+    Sitl { port, stop, task }
+}
+
+async fn stop(s: Sitl) -> RunSummary {
+    s.stop.send(()).unwrap();
+    tokio::time::timeout(Duration::from_secs(10), s.task)
+        .await
+        .expect("sitl stops")
+        .unwrap()
+}
+
+async fn gcs_async(args: Vec<String>) -> serde_json::Value {
+    tokio::task::spawn_blocking(move || {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        gcs(&a)
+    })
+    .await
+    .unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn pymavlink_flies_the_vehicle_and_reads_its_tlog() {
+    python();
+    let dir = tempfile::tempdir().unwrap();
+    let tlog = dir.path().join("run.tlog");
+    let csv = dir.path().join("run.csv");
+    let sitl = start_sitl(&[
+        "--tlog",
+        tlog.to_str().unwrap(),
+        "--log",
+        csv.to_str().unwrap(),
+    ])
+    .await;
+    let v = gcs_async(vec![
+        "vehicle".into(),
+        "--port".into(),
+        sitl.port.to_string(),
+    ])
+    .await;
+    assert_eq!(v["mode_name"], "LOITER", "{v}");
+    assert_eq!(v["guided_mode_name"], "VELOCITY", "{v}");
+    assert!((v["turn_rate"].as_f64().unwrap() - 0.1).abs() < 0.01, "{v}");
+    // The plant's wind is 0.4 m/s towards north: it comes from the south.
+    assert!(
+        (v["wind_from_deg"].as_f64().unwrap() - 180.0).abs() < 0.01,
+        "{v}"
+    );
+    let summary = stop(sitl).await;
+    assert!(summary.link.rx_bad >= 2, "garbage counted: {summary:?}");
+    assert_eq!(summary.autopilot.setpoints_refused, 1, "{summary:?}");
+    assert!(summary.autopilot.commands_unsupported >= 2, "{summary:?}");
+
+    let t = gcs_async(vec![
+        "tlog".into(),
+        "--path".into(),
+        tlog.to_str().unwrap().into(),
+    ])
+    .await;
+    let counts = &t["counts"];
+    assert!(counts["ATTITUDE"].as_u64().unwrap() > 10, "{t}");
+    assert!(counts["COMMAND_LONG"].as_u64().unwrap() >= 5, "{t}");
+    assert!(
+        counts["SET_POSITION_TARGET_LOCAL_NED"].as_u64().unwrap() >= 2,
+        "{t}"
+    );
+    // Timestamps are wall-clock epoch seconds, in order.
+    let (a, b) = (
+        t["first_timestamp"].as_f64().unwrap(),
+        t["last_timestamp"].as_f64().unwrap(),
+    );
+    assert!(a > 1.6e9 && b >= a, "{t}");
+
+    let log = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = log.lines();
+    assert!(lines.next().unwrap().starts_with("time_s,x,y,z"));
+    assert!(lines.count() > 50);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn signing_interoperates_with_pymavlink() {
+    python();
+    let dir = tempfile::tempdir().unwrap();
+    let key = dir.path().join("key.hex");
+    std::fs::write(&key, format!("{}\n", "5a".repeat(32))).unwrap();
+    let sitl = start_sitl(&["--signing-key-file", key.to_str().unwrap()]).await;
+    let v = gcs_async(vec![
+        "vehicle".into(),
+        "--port".into(),
+        sitl.port.to_string(),
+        "--key-file".into(),
+        key.to_str().unwrap().into(),
+    ])
+    .await;
+    assert_eq!(v["signed"], true, "{v}");
+    gcs_async(vec![
+        "unsigned-ignored".into(),
+        "--port".into(),
+        sitl.port.to_string(),
+    ])
+    .await;
+    let summary = stop(sitl).await;
+    assert!(summary.link.rx_unsigned >= 1, "{summary:?}");
+}
