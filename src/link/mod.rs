@@ -9,6 +9,7 @@
 //! - [`udp`]: [`UdpLink`], a multi-peer UDP endpoint with [`LinkStats`].
 //! - [`stream`]: TCP and serial through the crate's `connect_async`.
 //! - [`setpoint`]: PURE: the `SET_POSITION_TARGET_LOCAL_NED` contract (frame 8, mask 1523).
+//! - [`telemetry`]: PURE: telemetry messages → a plain [`telemetry::VehicleState`].
 //! - [`tlog`]: `.tlog` recording (8-byte big-endian epoch µs + frame).
 
 pub mod address;
@@ -17,6 +18,7 @@ pub mod peers;
 pub mod setpoint;
 pub mod signing;
 pub mod stream;
+pub mod telemetry;
 pub mod tlog;
 pub mod udp;
 

@@ -268,10 +268,9 @@ mod tests {
         };
         assert!((w.direction - 180.0).abs() < 1e-4);
         assert!((w.speed - 0.4).abs() < 1e-6);
-        // And the spec's inverse gives back the vector.
-        let d = (w.direction as f64).to_radians();
-        let fx = -(w.speed as f64) * d.cos();
-        let fy = -(w.speed as f64) * d.sin();
+        // And the daemon's inverse (the spec's formula) gives back the vector.
+        let [fx, fy] =
+            leeway::link::telemetry::wind_from_to_vector(w.direction as f64, w.speed as f64);
         assert!((fx - 0.4).abs() < 1e-6 && fy.abs() < 1e-6);
         let mut o = obs();
         o.wind_ned = [0.0, -0.3, 0.0]; // towards west: from the east, 90 degrees

@@ -1,0 +1,162 @@
+//! PURE: telemetry messages → a plain [`VehicleState`], for the daemon. Only the messages the
+//! guidance needs are read; everything else is ignored. Wind: `WIND_COV` gives the velocity
+//! of the air directly; ArduPilot's `WIND` gives where it comes FROM and is converted with the
+//! spec's `fx = -speed*cos(dir)`, `fy = -speed*sin(dir)` ([`wind_from_to_vector`]). When both
+//! arrive, `WIND_COV` wins (it is the measurement, `WIND` a display form).
+
+use super::dialect::*;
+
+/// What the vehicle last told us, in SI units, local NED, radians.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct VehicleState {
+    /// The vehicle's clock (`time_boot_ms` of the newest timed message), s.
+    pub time_s: Option<f64>,
+    pub position_ned: Option<[f64; 3]>,
+    pub velocity_ned: Option<[f64; 3]>,
+    /// Yaw, rad (from `ATTITUDE`).
+    pub yaw_rad: Option<f64>,
+    /// Yaw rate, rad/s (`ATTITUDE.yawspeed`).
+    pub yaw_rate_rad_s: Option<f64>,
+    /// Measured wind (velocity of the air, towards), north and east, m/s.
+    pub wind_ne: Option<[f64; 2]>,
+    pub armed: Option<bool>,
+    /// `HEARTBEAT.custom_mode`.
+    pub custom_mode: Option<u32>,
+    /// `HEARTBEAT.system_status` is `MAV_STATE_EMERGENCY` (or worse).
+    pub emergency: Option<bool>,
+    /// Whether the last wind came from `WIND_COV` (so a later `WIND` does not override it).
+    wind_from_cov: bool,
+}
+
+/// ArduPilot `WIND` (direction FROM, degrees; speed) → the air's velocity (north, east).
+pub fn wind_from_to_vector(direction_deg: f64, speed: f64) -> [f64; 2] {
+    let d = direction_deg.to_radians();
+    [-speed * d.cos(), -speed * d.sin()]
+}
+
+fn finite3(a: [f32; 3]) -> Option<[f64; 3]> {
+    a.iter()
+        .all(|v| v.is_finite())
+        .then(|| [a[0] as f64, a[1] as f64, a[2] as f64])
+}
+
+impl VehicleState {
+    /// Fold one message from the vehicle in. Returns true if it changed anything.
+    /// Non-finite values (NaN means "unknown" in MAVLink) leave the field as it was.
+    pub fn apply(&mut self, msg: &MavMessage) -> bool {
+        match msg {
+            MavMessage::HEARTBEAT(h) => {
+                self.armed = Some(
+                    h.base_mode
+                        .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+                );
+                self.custom_mode = Some(h.custom_mode);
+                self.emergency = Some(matches!(
+                    h.system_status,
+                    MavState::MAV_STATE_EMERGENCY
+                        | MavState::MAV_STATE_FLIGHT_TERMINATION
+                        | MavState::MAV_STATE_POWEROFF
+                ));
+                true
+            }
+            MavMessage::LOCAL_POSITION_NED(p) => {
+                self.time_s = Some(p.time_boot_ms as f64 / 1000.0);
+                if let Some(pos) = finite3([p.x, p.y, p.z]) {
+                    self.position_ned = Some(pos);
+                }
+                if let Some(v) = finite3([p.vx, p.vy, p.vz]) {
+                    self.velocity_ned = Some(v);
+                }
+                true
+            }
+            MavMessage::ATTITUDE(a) => {
+                self.time_s = Some(a.time_boot_ms as f64 / 1000.0);
+                if a.yaw.is_finite() {
+                    self.yaw_rad = Some(a.yaw as f64);
+                }
+                if a.yawspeed.is_finite() {
+                    self.yaw_rate_rad_s = Some(a.yawspeed as f64);
+                }
+                true
+            }
+            MavMessage::WIND_COV(w) => {
+                if w.wind_x.is_finite() && w.wind_y.is_finite() {
+                    self.wind_ne = Some([w.wind_x as f64, w.wind_y as f64]);
+                    self.wind_from_cov = true;
+                    return true;
+                }
+                false
+            }
+            MavMessage::WIND(w) => {
+                if self.wind_from_cov || !(w.direction.is_finite() && w.speed.is_finite()) {
+                    return false;
+                }
+                self.wind_ne = Some(wind_from_to_vector(w.direction as f64, w.speed as f64));
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wind_from_the_south_blows_north() {
+        let [n, e] = wind_from_to_vector(180.0, 0.4);
+        assert!((n - 0.4).abs() < 1e-12 && e.abs() < 1e-12);
+        let [n, e] = wind_from_to_vector(90.0, 0.3); // from the east: towards west
+        assert!(n.abs() < 1e-12 && (e + 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn folds_telemetry_and_prefers_wind_cov() {
+        let mut s = VehicleState::default();
+        assert!(s.apply(&MavMessage::WIND(WIND_DATA {
+            direction: 180.0,
+            speed: 0.2,
+            speed_z: 0.0
+        })));
+        assert!((s.wind_ne.unwrap()[0] - 0.2).abs() < 1e-6);
+        assert!(s.apply(&MavMessage::WIND_COV(WIND_COV_DATA {
+            wind_x: 0.4,
+            wind_y: 0.1,
+            var_horiz: f32::NAN,
+            ..Default::default()
+        })));
+        assert!(!s.apply(&MavMessage::WIND(WIND_DATA {
+            direction: 0.0,
+            speed: 1.0,
+            speed_z: 0.0
+        })));
+        assert_eq!(s.wind_ne, Some([0.4f32 as f64, 0.1f32 as f64]));
+        s.apply(&MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms: 1500,
+            yaw: 0.5,
+            yawspeed: 0.05,
+            ..Default::default()
+        }));
+        s.apply(&MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: 1600,
+            x: 10.0,
+            y: f32::NAN,
+            z: -5.0,
+            ..Default::default()
+        }));
+        assert_eq!(s.time_s, Some(1.6));
+        assert_eq!(s.yaw_rad, Some(0.5));
+        assert_eq!(s.position_ned, None, "a NaN position is not a position");
+        s.apply(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: 2,
+            base_mode: MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
+            system_status: MavState::MAV_STATE_EMERGENCY,
+            ..Default::default()
+        }));
+        assert_eq!(s.armed, Some(true));
+        assert_eq!(s.custom_mode, Some(2));
+        assert_eq!(s.emergency, Some(true));
+        assert!(!s.apply(&MavMessage::SYS_STATUS(Default::default())));
+    }
+}
