@@ -41,6 +41,18 @@ pub async fn connect(address: &Address) -> Result<StreamConnection, StreamError>
     Ok(conn)
 }
 
+/// [`connect`], then sign outgoing frames with `key` / `link_id` and accept only correctly
+/// signed ones (the crate's signing, the same scheme as [`super::Signing`]).
+pub async fn connect_signed(
+    address: &Address,
+    key: [u8; 32],
+    link_id: u8,
+) -> Result<StreamConnection, StreamError> {
+    let mut conn = connect(address).await?;
+    conn.setup_signing(Some(mavlink::SigningConfig::new(key, link_id, true, false)));
+    Ok(conn)
+}
+
 /// Receive one message; `Ok(None)` when the stream has closed (reconnect then).
 pub async fn recv_or_closed(
     conn: &StreamConnection,
@@ -104,6 +116,42 @@ mod tests {
             .unwrap()
             .unwrap();
         assert!(closed.is_none());
+    }
+
+    #[tokio::test]
+    async fn signed_tcp_round_trip() {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port();
+        let key = [6u8; 32];
+        let server_addr: Address = format!("tcpin:127.0.0.1:{port}").parse().unwrap();
+        let server = tokio::spawn(async move { connect_signed(&server_addr, key, 0).await });
+        let client_addr: Address = format!("tcpout:127.0.0.1:{port}").parse().unwrap();
+        let mut client = None;
+        for _ in 0..100 {
+            match connect_signed(&client_addr, key, 1).await {
+                Ok(c) => {
+                    client = Some(c);
+                    break;
+                }
+                Err(_) => tokio::time::sleep(Duration::from_millis(20)).await,
+            }
+        }
+        let client = client.expect("client connects within 2 s");
+        let server = tokio::time::timeout(Duration::from_secs(5), server)
+            .await
+            .unwrap()
+            .unwrap()
+            .unwrap();
+        let msg = MavMessage::HEARTBEAT(HEARTBEAT_DATA::default());
+        client.send(&MavHeader::default(), &msg).await.unwrap();
+        let got = tokio::time::timeout(Duration::from_secs(5), recv_or_closed(&server))
+            .await
+            .unwrap()
+            .unwrap();
+        assert!(matches!(got, Some((_, MavMessage::HEARTBEAT(_)))));
     }
 
     #[tokio::test]

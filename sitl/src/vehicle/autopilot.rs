@@ -707,4 +707,48 @@ mod tests {
         );
         assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_FAILED);
     }
+
+    #[test]
+    fn leaving_the_area_and_setpoint_timeout_are_announced() {
+        let mut plant = KinematicPlant::new(0.0, 0.0, 5.0, 0.0, [0.0; 3]);
+        plant.half_size = 2.0;
+        let mut ap = Autopilot::new(plant, AutopilotConfig::default());
+        let mut out = Vec::new();
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0),
+            &mut out,
+        );
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 2.0),
+            &mut out,
+        );
+        let sp = setpoint::encode(
+            &setpoint::BodySetpoint {
+                surge_mps: 1.0,
+                yaw_rate_rad_s: 0.0,
+                z_ned_m: -5.0,
+            },
+            0,
+            1,
+            1,
+        );
+        ap.handle(
+            peer(),
+            &frame(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp)),
+            &mut out,
+        );
+        out.clear();
+        // One setpoint, then silence: 10 s of sim time at 50 Hz.
+        for _ in 0..500 {
+            ap.step(&mut out);
+        }
+        let t = texts(&out);
+        assert!(t.iter().any(|s| s == "setpoint timeout: holding"), "{t:?}");
+        assert!(
+            t.iter().any(|s| s.starts_with("left mission area at x=2.")),
+            "{t:?}"
+        );
+    }
 }
