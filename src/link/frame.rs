@@ -487,4 +487,46 @@ mod tests {
         assert_eq!(a.result, MavResult::MAV_RESULT_UNSUPPORTED);
         assert_eq!(a.target_component, 190);
     }
+
+    mod fuzz {
+        use super::*;
+        use proptest::prelude::*;
+
+        proptest! {
+            // A fixed seed: the same 2000 cases every run, so the test cannot flake (a random
+            // junk prefix can, with tiny probability, hold a fake frame with a valid checksum).
+            #![proptest_config(ProptestConfig {
+                cases: 2000,
+                rng_seed: proptest::test_runner::RngSeed::Fixed(0x1ee_a7),
+                ..ProptestConfig::default()
+            })]
+
+            /// Arbitrary bytes never panic and never yield a frame that is not in them.
+            #[test]
+            fn arbitrary_bytes_never_panic(data in proptest::collection::vec(any::<u8>(), 0..600)) {
+                let (frames, counts) = parse_datagram(&data, None);
+                prop_assert_eq!(frames.len() as u64, counts.frames);
+                for f in &frames {
+                    prop_assert!(data.windows(f.raw.len()).any(|w| w == f.raw.as_slice()));
+                }
+                let key = Signing::new([1u8; 32], 0);
+                let _ = parse_datagram(&data, Some(&key));
+            }
+
+            /// A good frame surrounded by junk is still found.
+            #[test]
+            fn good_frame_found_among_junk(
+                pre in proptest::collection::vec(any::<u8>(), 0..100),
+                post in proptest::collection::vec(any::<u8>(), 0..100),
+                seq in any::<u8>(),
+            ) {
+                let good = encode(header(seq), &hb(), None);
+                let mut d = pre.clone();
+                d.extend(&good);
+                d.extend(&post);
+                let (frames, _) = parse_datagram(&d, None);
+                prop_assert!(frames.iter().any(|f| f.raw == good));
+            }
+        }
+    }
 }
