@@ -9,6 +9,7 @@ mod kinematic_plant;
 
 use kinematic_plant::KinematicPlant;
 use leeway::link::dialect::*;
+use leeway::link::messages;
 use leeway::link::setpoint::{self, BodySetpoint};
 use leeway::link::{Address, Content, LinkConfig, UdpLink};
 use leeway_sitl::vehicle::{run, Autopilot, AutopilotConfig, Pacing, Plant, RunConfig, RunSummary};
@@ -136,19 +137,9 @@ async fn heartbeat_arm_guided_setpoint_turns_at_commanded_rate() {
         .await
         .unwrap();
 
-    let r = command_ack(
-        &companion,
-        server,
-        command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0),
-    )
-    .await;
+    let r = command_ack(&companion, server, messages::arm((1, 1), true)).await;
     assert_eq!(r, MavResult::MAV_RESULT_ACCEPTED);
-    let r = command_ack(
-        &companion,
-        server,
-        command(MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 2.0),
-    )
-    .await;
+    let r = command_ack(&companion, server, messages::set_custom_mode((1, 1), 2)).await;
     assert_eq!(r, MavResult::MAV_RESULT_ACCEPTED);
     let r = command_ack(
         &companion,

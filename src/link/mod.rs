@@ -8,12 +8,14 @@
 //! - [`peers`]: PURE: the peer table of a `udpin` endpoint, with expiry.
 //! - [`udp`]: [`UdpLink`], a multi-peer UDP endpoint with [`LinkStats`].
 //! - [`stream`]: TCP and serial through the crate's `connect_async`.
+//! - [`messages`]: PURE: command, status-text and heartbeat builders.
 //! - [`setpoint`]: PURE: the `SET_POSITION_TARGET_LOCAL_NED` contract (frame 8, mask 1523).
 //! - [`telemetry`]: PURE: telemetry messages → a plain [`telemetry::VehicleState`].
 //! - [`tlog`]: `.tlog` recording (8-byte big-endian epoch µs + frame).
 
 pub mod address;
 pub mod frame;
+pub mod messages;
 pub mod peers;
 pub mod setpoint;
 pub mod signing;

@@ -224,19 +224,7 @@ pub fn system_time(obs: &Observation, boot_epoch_us: u64) -> MavMessage {
     })
 }
 
-/// A `STATUSTEXT`, cut to the 50 bytes the field holds (at a character boundary).
-pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
-    let mut end = text.len().min(50);
-    while !text.is_char_boundary(end) {
-        end -= 1;
-    }
-    MavMessage::STATUSTEXT(STATUSTEXT_DATA {
-        severity,
-        text: text[..end].into(),
-        id: 0,
-        chunk_seq: 0,
-    })
-}
+pub use leeway::link::messages::statustext;
 
 #[cfg(test)]
 mod tests {
@@ -317,14 +305,5 @@ mod tests {
         assert_eq!(h.system_status, MavState::MAV_STATE_EMERGENCY);
         assert_eq!(mode_of_custom(3), Some(Mode::Hold));
         assert_eq!(mode_of_custom(0), None);
-    }
-
-    #[test]
-    fn statustext_is_cut_at_fifty_bytes() {
-        let long = "é".repeat(40); // 80 bytes
-        let MavMessage::STATUSTEXT(s) = statustext(MavSeverity::MAV_SEVERITY_INFO, &long) else {
-            panic!()
-        };
-        assert_eq!(s.text.to_str().unwrap().len(), 50);
     }
 }

@@ -1,0 +1,127 @@
+//! PURE: builders for the messages a companion and a vehicle exchange besides telemetry and
+//! setpoints: commands (arm, mode, message interval), status texts, a companion heartbeat.
+//! One place, so the daemon and the SITL's tests build them the same way.
+
+use super::dialect::*;
+
+/// A `COMMAND_LONG` to `target_system`/`target_component` with up to seven parameters.
+pub fn command_long(target: (u8, u8), command: MavCmd, params: [f32; 7]) -> MavMessage {
+    let [param1, param2, param3, param4, param5, param6, param7] = params;
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1,
+        param2,
+        param3,
+        param4,
+        param5,
+        param6,
+        param7,
+        command,
+        target_system: target.0,
+        target_component: target.1,
+        confirmation: 0,
+    })
+}
+
+/// `MAV_CMD_COMPONENT_ARM_DISARM`.
+pub fn arm(target: (u8, u8), armed: bool) -> MavMessage {
+    let p1 = if armed { 1.0 } else { 0.0 };
+    command_long(
+        target,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        [p1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    )
+}
+
+/// `MAV_CMD_DO_SET_MODE` with `MAV_MODE_FLAG_CUSTOM_MODE_ENABLED` and `custom_mode`.
+pub fn set_custom_mode(target: (u8, u8), custom_mode: u32) -> MavMessage {
+    command_long(
+        target,
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [1.0, custom_mode as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+    )
+}
+
+/// `MAV_CMD_SET_MESSAGE_INTERVAL`: −1 stops, 0 restores the default, > 0 sets µs.
+pub fn set_message_interval(target: (u8, u8), message_id: u32, interval_us: f32) -> MavMessage {
+    command_long(
+        target,
+        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+        [message_id as f32, interval_us, 0.0, 0.0, 0.0, 0.0, 0.0],
+    )
+}
+
+/// `MAV_CMD_REQUEST_MESSAGE` for `message_id`.
+pub fn request_message(target: (u8, u8), message_id: u32) -> MavMessage {
+    command_long(
+        target,
+        MavCmd::MAV_CMD_REQUEST_MESSAGE,
+        [message_id as f32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    )
+}
+
+/// A `STATUSTEXT`, cut to the 50 bytes the field holds (at a character boundary).
+pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
+    let mut end = text.len().min(50);
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+        severity,
+        text: text[..end].into(),
+        id: 0,
+        chunk_seq: 0,
+    })
+}
+
+/// The heartbeat of a companion computer (`MAV_TYPE_ONBOARD_CONTROLLER`, no autopilot).
+pub fn companion_heartbeat() -> MavMessage {
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        base_mode: MavModeFlag::empty(),
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builders_fill_the_documented_params() {
+        let MavMessage::COMMAND_LONG(c) = arm((1, 1), true) else {
+            panic!()
+        };
+        assert_eq!(
+            (c.command, c.param1, c.target_system),
+            (MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 1)
+        );
+        let MavMessage::COMMAND_LONG(c) = set_custom_mode((1, 1), 2) else {
+            panic!()
+        };
+        assert_eq!((c.param1, c.param2), (1.0, 2.0));
+        let MavMessage::COMMAND_LONG(c) = set_message_interval((1, 0), 168, -1.0) else {
+            panic!()
+        };
+        assert_eq!((c.param1, c.param2, c.target_component), (168.0, -1.0, 0));
+        let MavMessage::COMMAND_LONG(c) = request_message((1, 1), 2) else {
+            panic!()
+        };
+        assert_eq!(c.command, MavCmd::MAV_CMD_REQUEST_MESSAGE);
+    }
+
+    #[test]
+    fn statustext_is_cut_at_fifty_bytes() {
+        let long = "é".repeat(40); // 80 bytes
+        let MavMessage::STATUSTEXT(s) = statustext(MavSeverity::MAV_SEVERITY_INFO, &long) else {
+            panic!()
+        };
+        assert_eq!(s.text.to_str().unwrap().len(), 50);
+        let MavMessage::STATUSTEXT(s) = statustext(MavSeverity::MAV_SEVERITY_INFO, "short") else {
+            panic!()
+        };
+        assert_eq!(s.text.to_str().unwrap(), "short");
+    }
+}
