@@ -497,7 +497,7 @@ mod tests {
             // junk prefix can, with tiny probability, hold a fake frame with a valid checksum).
             #![proptest_config(ProptestConfig {
                 cases: 2000,
-                rng_seed: proptest::test_runner::RngSeed::Fixed(0x1ee_a7),
+                rng_seed: proptest::test_runner::RngSeed::Fixed(0x0001_eea7),
                 ..ProptestConfig::default()
             })]
 
