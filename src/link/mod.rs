@@ -12,6 +12,31 @@
 //! - [`setpoint`]: PURE: the `SET_POSITION_TARGET_LOCAL_NED` contract (frame 8, mask 1523).
 //! - [`telemetry`]: PURE: telemetry messages → a plain [`telemetry::VehicleState`].
 //! - [`tlog`]: `.tlog` recording (8-byte big-endian epoch µs + frame).
+//!
+//! # A companion's loop, in outline
+//! ```no_run
+//! use leeway::link::{dialect::MavMessage, messages, setpoint, telemetry::VehicleState};
+//! use leeway::link::{Address, Content, LinkConfig, UdpLink};
+//! # async fn fly() -> Result<(), leeway::link::LinkError> {
+//! let vehicle: Address = "udpout:127.0.0.1:14550".parse().expect("address");
+//! let link = UdpLink::open(&vehicle, LinkConfig::new(2, 191)).await?;
+//! let to = link.peers()[0];
+//! link.send_to(to, &messages::companion_heartbeat()).await?;
+//! let mut state = VehicleState::default();
+//! loop {
+//!     for frame in link.recv().await?.frames {
+//!         if let Content::Message(m) = &frame.content {
+//!             state.apply(m);
+//!         }
+//!     }
+//!     if let Some(t) = state.time_s {
+//!         let sp = setpoint::BodySetpoint { surge_mps: 1.0, yaw_rate_rad_s: 0.0, z_ned_m: -5.0 };
+//!         let msg = setpoint::encode(&sp, (t * 1000.0) as u32, 1, 1);
+//!         link.send_to(to, &MavMessage::SET_POSITION_TARGET_LOCAL_NED(msg)).await?;
+//!     }
+//! }
+//! # }
+//! ```
 
 pub mod address;
 pub mod frame;
