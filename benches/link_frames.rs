@@ -64,7 +64,10 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
-    let datagram: Vec<u8> = msgs.iter().flat_map(|m| encode(header(), m, None)).collect();
+    let datagram: Vec<u8> = msgs
+        .iter()
+        .flat_map(|m| encode(header(), m, None))
+        .collect();
     c.bench_function("parse datagram of 3 frames", |b| {
         b.iter(|| black_box(parse_datagram(black_box(&datagram), None)))
     });
