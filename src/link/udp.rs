@@ -116,12 +116,16 @@ impl UdpLink {
         let (bind, fixed_peer) = match address {
             Address::UdpIn(a) => (*a, None),
             Address::UdpOut(peer) => {
-                let any: SocketAddr = if peer.is_ipv4() {
-                    "0.0.0.0:0".parse().expect("literal")
+                // A loopback peer is answered from loopback only (nothing else can reach the
+                // port); any other peer from all interfaces of its address family.
+                let ip: std::net::IpAddr = if peer.ip().is_loopback() {
+                    peer.ip()
+                } else if peer.is_ipv4() {
+                    std::net::Ipv4Addr::UNSPECIFIED.into()
                 } else {
-                    "[::]:0".parse().expect("literal")
+                    std::net::Ipv6Addr::UNSPECIFIED.into()
                 };
-                (any, Some(*peer))
+                (SocketAddr::new(ip, 0), Some(*peer))
             }
             other => return Err(LinkError::NotUdp(other.clone())),
         };
