@@ -6,12 +6,14 @@
 //! - [`terrain`]: height maps `Zg(x, y)`: analytic hills and ESRI ASCII rasters.
 //! - [`wind`]: the designated planning wind (paper section IV).
 //! - [`plot`]: figures (PNG/SVG): designated wind, policy slices, tracks over the terrain.
+//! - [`link`]: the MAVLink layer (addresses, multi-peer UDP, signing, setpoint contract, tlog).
 //! - [`mdp`]: PURE: grid, displacement (eqs. 6-10), transitions (eq. 11), rewards (eqs. 12-13),
 //!   value iteration.
 //! - [`policy`]: the policy file (versioned, checksummed), its loader, `info` and CSV export.
 //! - [`pilot`]: PURE: the onboard decision (eqs. 15-19) and setpoints during an action (eq. 6).
 
 pub mod cli;
+pub mod link;
 pub mod mdp;
 pub mod mission;
 pub mod pilot;

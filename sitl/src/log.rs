@@ -28,11 +28,21 @@ pub enum LogError {
 pub struct CsvLog {
     path: PathBuf,
     out: Option<BufWriter<tempfile::NamedTempFile>>,
+    /// Seconds of simulation time between rows written by [`CsvLog::maybe_write`].
+    interval_s: f64,
+    /// Simulation time at which the next such row is due.
+    next_s: f64,
 }
 
 impl CsvLog {
     /// Start a log that will appear at `path` when finished.
     pub fn create(path: &Path) -> Result<CsvLog, LogError> {
+        Self::create_every(path, 0.0)
+    }
+
+    /// Start a log whose [`CsvLog::maybe_write`] keeps one row per `1/hz` seconds of
+    /// simulation time (every row when `hz` is not positive).
+    pub fn create_every(path: &Path, hz: f64) -> Result<CsvLog, LogError> {
         let err = |source| LogError::Io {
             path: path.display().to_string(),
             source,
@@ -47,6 +57,8 @@ impl CsvLog {
         Ok(CsvLog {
             path: path.to_path_buf(),
             out: Some(out),
+            interval_s: if hz > 0.0 { 1.0 / hz } else { 0.0 },
+            next_s: f64::NEG_INFINITY,
         })
     }
 
@@ -68,6 +80,19 @@ impl CsvLog {
             path: self.path.display().to_string(),
             source: e,
         })
+    }
+
+    /// Append a row if one is due at `o.time_s` (see [`CsvLog::create_every`]).
+    pub fn maybe_write(&mut self, o: &Observation) -> Result<(), LogError> {
+        if o.time_s + 1e-9 < self.next_s {
+            return Ok(());
+        }
+        self.next_s = if self.next_s.is_finite() {
+            (self.next_s + self.interval_s).max(o.time_s)
+        } else {
+            o.time_s + self.interval_s
+        };
+        self.write(o)
     }
 
     /// Flush and move the log into place.

@@ -1,0 +1,80 @@
+//! What the MAVLink vehicle needs from the simulated airship: the [`Plant`] trait. The vehicle
+//! code knows nothing of the dynamics; the simulator implements this trait (and the tests use
+//! a small kinematic test double).
+
+use crate::sim::Simulator;
+pub use crate::sim::{Mode, Observation, Setpoint, SimEvent};
+
+/// The simulated airship with its flight controller, stepped at a fixed rate.
+pub trait Plant: Send {
+    /// Advance one fixed step of [`Plant::dt`] seconds of simulation time.
+    fn step(&mut self);
+    /// The fixed step, s.
+    fn dt(&self) -> f64;
+    /// Simulation time since boot, s.
+    fn time_s(&self) -> f64;
+    /// A new setpoint, received at simulation time `now_s`.
+    fn set_setpoint(&mut self, sp: Setpoint, now_s: f64);
+    /// Arm or disarm; `Err` says why it was refused.
+    fn set_armed(&mut self, armed: bool) -> Result<(), String>;
+    fn set_mode(&mut self, mode: Mode);
+    fn observe(&self) -> Observation;
+    /// Events since the last call.
+    fn take_events(&mut self) -> Vec<SimEvent>;
+}
+
+/// A boxed plant is a plant (the binary picks the simulator at run time).
+impl<P: Plant + ?Sized> Plant for Box<P> {
+    fn step(&mut self) {
+        (**self).step()
+    }
+    fn dt(&self) -> f64 {
+        (**self).dt()
+    }
+    fn time_s(&self) -> f64 {
+        (**self).time_s()
+    }
+    fn set_setpoint(&mut self, sp: Setpoint, now_s: f64) {
+        (**self).set_setpoint(sp, now_s)
+    }
+    fn set_armed(&mut self, armed: bool) -> Result<(), String> {
+        (**self).set_armed(armed)
+    }
+    fn set_mode(&mut self, mode: Mode) {
+        (**self).set_mode(mode)
+    }
+    fn observe(&self) -> Observation {
+        (**self).observe()
+    }
+    fn take_events(&mut self) -> Vec<SimEvent> {
+        (**self).take_events()
+    }
+}
+
+/// The bundled 6-DOF simulator is the plant the `leeway-sitl` binary flies.
+impl Plant for Simulator {
+    fn step(&mut self) {
+        Simulator::step(self)
+    }
+    fn dt(&self) -> f64 {
+        Simulator::dt(self)
+    }
+    fn time_s(&self) -> f64 {
+        Simulator::time_s(self)
+    }
+    fn set_setpoint(&mut self, sp: Setpoint, now_s: f64) {
+        Simulator::set_setpoint(self, sp, now_s)
+    }
+    fn set_armed(&mut self, armed: bool) -> Result<(), String> {
+        Simulator::set_armed(self, armed).map_err(|e| e.to_string())
+    }
+    fn set_mode(&mut self, mode: Mode) {
+        Simulator::set_mode(self, mode)
+    }
+    fn observe(&self) -> Observation {
+        Simulator::observe(self)
+    }
+    fn take_events(&mut self) -> Vec<SimEvent> {
+        Simulator::take_events(self)
+    }
+}

@@ -1,0 +1,61 @@
+//! The MAVLink layer: the only module of leeway that imports `mavlink`. Both the SITL and the
+//! daemon talk through it.
+//!
+//! - [`address`]: `udpin:` / `udpout:` / `tcpin:` / `tcpout:` / `serial:` strings → [`Address`].
+//! - [`frame`]: PURE: datagram bytes → frames (v1 and v2, several per datagram, checksums,
+//!   signatures) and messages → MAVLink 2 frames.
+//! - [`signing`]: MAVLink 2 signing with a 32-byte key.
+//! - [`peers`]: PURE: the peer table of a `udpin` endpoint, with expiry.
+//! - [`udp`]: [`UdpLink`], a multi-peer UDP endpoint with [`LinkStats`].
+//! - [`stream`]: TCP and serial through the crate's `connect_async`.
+//! - [`messages`]: PURE: command, status-text and heartbeat builders.
+//! - [`setpoint`]: PURE: the `SET_POSITION_TARGET_LOCAL_NED` contract (frame 8, mask 1523).
+//! - [`telemetry`]: PURE: telemetry messages → a plain [`telemetry::VehicleState`].
+//! - [`tlog`]: `.tlog` recording (8-byte big-endian epoch µs + frame).
+//!
+//! # A companion's loop, in outline
+//! ```no_run
+//! use leeway::link::{dialect::MavMessage, messages, setpoint, telemetry::VehicleState};
+//! use leeway::link::{Address, Content, LinkConfig, UdpLink};
+//! # async fn fly() -> Result<(), leeway::link::LinkError> {
+//! let vehicle: Address = "udpout:127.0.0.1:14550".parse().expect("address");
+//! let link = UdpLink::open(&vehicle, LinkConfig::new(2, 191)).await?;
+//! let to = link.peers()[0];
+//! link.send_to(to, &messages::companion_heartbeat()).await?;
+//! let mut state = VehicleState::default();
+//! loop {
+//!     for frame in link.recv().await?.frames {
+//!         if let Content::Message(m) = &frame.content {
+//!             state.apply(m);
+//!         }
+//!     }
+//!     if let Some(t) = state.time_s {
+//!         let sp = setpoint::BodySetpoint { surge_mps: 1.0, yaw_rate_rad_s: 0.0, z_ned_m: -5.0 };
+//!         let msg = setpoint::encode(&sp, (t * 1000.0) as u32, 1, 1);
+//!         link.send_to(to, &MavMessage::SET_POSITION_TARGET_LOCAL_NED(msg)).await?;
+//!     }
+//! }
+//! # }
+//! ```
+
+pub mod address;
+pub mod frame;
+pub mod messages;
+pub mod peers;
+pub mod setpoint;
+pub mod signing;
+pub mod stream;
+pub mod telemetry;
+pub mod tlog;
+pub mod udp;
+
+/// The MAVLink dialect leeway speaks (ardupilotmega, which includes common).
+pub use mavlink::dialects::ardupilotmega as dialect;
+pub use mavlink::{MavHeader, MavlinkVersion};
+
+pub use address::{Address, AddressError};
+pub use frame::{Content, Frame, RawCommandAck};
+pub use setpoint::{BodySetpoint, SetpointError};
+pub use signing::{parse_key_hex, KeyError, Signing};
+pub use tlog::{TlogError, TlogWriter};
+pub use udp::{Datagram, LinkConfig, LinkError, LinkStats, UdpLink};
