@@ -189,7 +189,7 @@ async fn pymavlink_flies_the_vehicle_and_reads_its_tlog() {
 
     let log = std::fs::read_to_string(&csv).unwrap();
     let mut lines = log.lines();
-    assert!(lines.next().unwrap().starts_with("time_s,x,y,z"));
+    assert!(lines.next().unwrap().starts_with(leeway_sitl::log::HEADER));
     assert!(lines.count() > 50);
 }
 

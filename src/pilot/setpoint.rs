@@ -3,6 +3,7 @@
 //! For `t ∈ [0, T)` after a decision: target yaw rate `clamp(r0 + a α t, r_lo, r_hi)`, target
 //! air-relative surge `v_x0`, target height `Zg(x, y) + h_agl` under the current position.
 
+use crate::mdp::displacement::yaw_rate_at;
 use crate::mdp::grid::Axis;
 use crate::mission::Vehicle;
 use crate::terrain::HeightMap;
@@ -29,9 +30,16 @@ pub struct Setpoints {
     pub height_m: f64,
 }
 
-/// Paper eq. 6: target yaw rate `t` seconds into an action, saturated at the ψ̇ axis bounds.
+/// Paper eq. 6: target yaw rate `t` seconds into an action, saturated at the ψ̇ axis bounds
+/// (the planner's [`yaw_rate_at`], so flight and plan ramp identically).
 pub fn yaw_rate_target(action: i8, r0_deg_s: f64, alpha_deg_s2: f64, t: f64, rate: &Axis) -> f64 {
-    (r0_deg_s + f64::from(action) * alpha_deg_s2 * t).clamp(rate.lo, rate.hi)
+    yaw_rate_at(
+        r0_deg_s,
+        f64::from(action) * alpha_deg_s2,
+        t,
+        rate.lo,
+        rate.hi,
+    )
 }
 
 impl ActiveAction {
