@@ -10,7 +10,7 @@ use serde::Deserialize;
 
 /// The whole file. See `mission/README.md` for every key with units and defaults.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a mission table")]
 pub struct RawMission {
     pub name: Option<String>,
     pub grid: RawGrid,
@@ -30,7 +30,10 @@ pub struct RawMission {
 
 /// `[grid]`: the four axes.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table with axes x, y, psi and rate"
+)]
 pub struct RawGrid {
     pub x: RawAxis,
     pub y: RawAxis,
@@ -41,7 +44,7 @@ pub struct RawGrid {
 /// One axis `[lo, hi)` in `n` cells. `n` is read signed so that `n = 0` or `n = -3` reaches
 /// the checker's message instead of a type error.
 #[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an axis table { lo, hi, n }")]
 pub struct RawAxis {
     pub lo: f64,
     pub hi: f64,
@@ -50,7 +53,10 @@ pub struct RawAxis {
 
 /// `[vehicle]`.
 #[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table with alpha_deg_s2, a_h, period_s, v_x0 and cruise_agl"
+)]
 pub struct RawVehicle {
     pub alpha_deg_s2: f64,
     pub a_h: f64,
@@ -61,7 +67,10 @@ pub struct RawVehicle {
 
 /// `[terrain]`: `kind = "analytic"` (plane + hills) or `kind = "raster"` (ESRI ASCII grid).
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a terrain table with kind = \"analytic\" or \"raster\""
+)]
 pub struct RawTerrain {
     pub kind: String,
     // analytic
@@ -79,7 +88,10 @@ pub struct RawTerrain {
 
 /// `[[terrain.hills]]`.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a hill table { x, y, radius, height }"
+)]
 pub struct RawHill {
     #[serde(default)]
     pub name: String,
@@ -91,7 +103,10 @@ pub struct RawHill {
 
 /// `[wind]`: the planning wind designation.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a wind table { rule, speed, towards_deg }"
+)]
 pub struct RawWind {
     pub rule: String,
     pub speed: f64,
@@ -101,7 +116,7 @@ pub struct RawWind {
 
 /// `[destination]`.
 #[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a point table { x, y }")]
 pub struct RawPoint {
     pub x: f64,
     pub y: f64,
@@ -109,7 +124,10 @@ pub struct RawPoint {
 
 /// `[[starts]]`.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a start table { name, x, y, heading_deg }"
+)]
 pub struct RawStart {
     pub name: String,
     pub x: f64,
@@ -119,7 +137,10 @@ pub struct RawStart {
 
 /// `[[obstacles]]`: `kind = "circle"` (x, y, radius) or `kind = "polygon"` (vertices).
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an obstacle table with kind = \"circle\" or \"polygon\""
+)]
 pub struct RawObstacle {
     pub kind: String,
     pub x: Option<f64>,
@@ -130,7 +151,7 @@ pub struct RawObstacle {
 
 /// `[rewards]`; every key optional, defaults per spec.
 #[derive(Debug, Clone, Copy, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a rewards table")]
 pub struct RawRewards {
     pub goal: Option<f64>,
     pub out: Option<f64>,
@@ -140,7 +161,7 @@ pub struct RawRewards {
 
 /// `[solver]`: value-iteration discount and stop threshold; defaults per spec.
 #[derive(Debug, Clone, Copy, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a solver table { gamma, epsilon }")]
 pub struct RawSolver {
     pub gamma: Option<f64>,
     pub epsilon: Option<f64>,

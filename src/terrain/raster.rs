@@ -197,8 +197,30 @@ impl Raster {
                 lines.next();
                 continue; // blank line in the header
             };
-            if key.parse::<f64>().is_ok() {
-                break; // first data line (a header key is a word; `nan` is data)
+            let complete = ncols.is_some()
+                && nrows.is_some()
+                && xll.is_some()
+                && yll.is_some()
+                && cellsize.is_some();
+            let known = matches!(
+                key.to_ascii_lowercase().as_str(),
+                "ncols"
+                    | "nrows"
+                    | "xllcorner"
+                    | "xllcenter"
+                    | "yllcorner"
+                    | "yllcenter"
+                    | "cellsize"
+                    | "nodata_value"
+                    | "dx"
+                    | "dy"
+            );
+            // The first data line: a number (`nan` included), or, once the header is
+            // complete, an unknown word on a line of `ncols` words (so a bad value is
+            // reported as a bad value, and a stray header key as a header key).
+            let row_like = ncols == Some(line.split_whitespace().count());
+            if key.parse::<f64>().is_ok() || (complete && !known && row_like) {
+                break;
             }
             lines.next();
             let line_no = i + 1;
@@ -546,6 +568,9 @@ mod tests {
         assert!(e(&SMALL.replace("4 5 6\n", "4 5\n"))
             .contains("expected 6 values (nrows x ncols), found 5"));
         assert!(e(&SMALL.replace("4 5 6", "4 5 6 7")).contains("found 7"));
+        assert!(
+            e(&SMALL.replace("1 2 3", "x 2 3")).contains("row 1, column 1: `x` is not a number")
+        );
     }
 
     #[test]
