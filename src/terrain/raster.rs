@@ -588,3 +588,34 @@ mod tests {
         assert!(!r.covers(0.0, 20.0, 0.0, 30.5));
     }
 }
+
+#[cfg(test)]
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Bilinear interpolation returns the data at the centres and stays within the
+        /// data's range everywhere (it is a convex combination).
+        #[test]
+        fn exact_at_centres_and_bounded(
+            z in prop::collection::vec(-50.0..50.0f64, 12),
+            cell in 0.1..10.0f64,
+            px in -1.0..5.0f64,
+            py in -1.0..6.0f64,
+        ) {
+            let r = Raster::from_local(3, 4, cell, 10.0, -20.0, z.clone()).unwrap();
+            for i in 0..3 {
+                for j in 0..4 {
+                    let h = r.height(10.0 + i as f64 * cell, -20.0 + j as f64 * cell);
+                    prop_assert!((h - z[i * 4 + j]).abs() < 1e-9);
+                }
+            }
+            let (lo, hi) = z.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+            let h = r.height(10.0 + px * cell, -20.0 + py * cell);
+            prop_assert!(h >= lo - 1e-9 && h <= hi + 1e-9);
+        }
+    }
+}

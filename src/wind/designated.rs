@@ -507,3 +507,90 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod properties {
+    use super::*;
+    use crate::terrain::{AnalyticTerrain, Hill};
+    use proptest::prelude::*;
+
+    fn grid(n: usize) -> Grid {
+        Grid {
+            x: Axis::new(-50.0, 50.0, n),
+            y: Axis::new(-50.0, 50.0, n),
+            psi: Axis::new(0.0, 360.0, 8),
+            rate: Axis::new(-1.0, 1.0, 3),
+        }
+    }
+
+    fn hills() -> impl Strategy<Value = Vec<Hill>> {
+        prop::collection::vec(
+            (-45.0..45.0f64, -45.0..45.0f64, 5.0..30.0f64, 1.0..30.0f64).prop_map(
+                |(x, y, radius, height)| Hill {
+                    name: String::new(),
+                    x,
+                    y,
+                    radius,
+                    height,
+                },
+            ),
+            0..4,
+        )
+    }
+
+    fn terrain(hills: Vec<Hill>, slope: f64) -> AnalyticTerrain {
+        AnalyticTerrain {
+            base: 0.0,
+            slope_x: slope,
+            slope_y: -slope / 2.0,
+            x0: 0.0,
+            y0: 0.0,
+            hills,
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        /// Mirroring the terrain north-south and the wind with it mirrors the calm pattern.
+        #[test]
+        fn mirror_symmetry(h in hills(), slope in -0.1..0.1f64, towards in 0.0..360.0f64) {
+            let g = grid(10);
+            let t = terrain(h, slope);
+            let t2 = t.clone();
+            struct Mirror(AnalyticTerrain);
+            impl HeightMap for Mirror {
+                fn height(&self, x: f64, y: f64) -> f64 {
+                    self.0.height(-x, y)
+                }
+            }
+            let a = designate(&WindRule::Terrain { speed: 0.3, towards_deg: towards }, &g, &t);
+            let b = designate(
+                &WindRule::Terrain { speed: 0.3, towards_deg: 180.0 - towards },
+                &g,
+                &Mirror(t2),
+            );
+            for ix in 0..10 {
+                for iy in 0..10 {
+                    prop_assert_eq!(a.is_calm(ix, iy), b.is_calm(9 - ix, iy), "cell ({}, {})", ix, iy);
+                }
+            }
+        }
+
+        /// Every cell is either calm or the free stream `U w`; a flat or monotone ground has
+        /// no peak, hence no calm cell; the uniform rule is never calm for U > 0.
+        #[test]
+        fn values_are_calm_or_free_stream(h in hills(), towards in -360.0..360.0f64, u in 0.01..2.0f64) {
+            let g = grid(8);
+            let w = crate::wind::unit_towards(towards);
+            let free = [u * w[0], u * w[1]];
+            let f = designate(&WindRule::Terrain { speed: u, towards_deg: towards }, &g, &terrain(h, 0.02));
+            prop_assert!(f.cells().iter().all(|c| *c == [0.0, 0.0] || *c == free));
+            let plane = terrain(vec![], 0.05);
+            let f = designate(&WindRule::Terrain { speed: u, towards_deg: towards }, &g, &plane);
+            prop_assert_eq!(f.calm_cells(), 0);
+            let f = designate(&WindRule::Uniform { speed: u, towards_deg: towards }, &g, &plane);
+            prop_assert!(f.cells().iter().all(|c| *c == free));
+        }
+    }
+}
