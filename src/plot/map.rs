@@ -35,7 +35,7 @@ pub fn at(x: f64, y: f64) -> (f64, f64) {
 /// Pixel size of a map figure for the area: about 760 px across the plot, the height set
 /// by the area's aspect ratio, plus room for axes, caption and colour bar.
 pub fn figure_size(grid: &Grid) -> (u32, u32) {
-    let aspect = (grid.x.span() / grid.y.span()).clamp(0.5, 1.6);
+    let aspect = (grid.x.span() / grid.y.span()).clamp(0.3, 1.6);
     let plot_w = 760.0;
     (plot_w as u32 + 230, (plot_w * aspect) as u32 + 120)
 }
