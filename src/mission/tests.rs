@@ -595,3 +595,14 @@ fn geotiff_terrain_loads_like_the_ascii_grid() {
         "{e}"
     );
 }
+
+/// The encoding of `digest.rs` is a contract with stored policies: this pins it for the
+/// shipped paper mission. Change it only together with `DIGEST_TAG`'s version.
+#[test]
+fn digest_of_paper_hills_is_pinned() {
+    let m = load(&shipped("paper-hills.toml")).unwrap();
+    assert_eq!(
+        digest::hex(&m.canonical_digest()),
+        "4895497d6f0711629b9e2131e970c534790fbfeaa325378e76af3006add14688"
+    );
+}

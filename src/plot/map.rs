@@ -202,17 +202,24 @@ pub fn marks<'a, DB: DrawingBackend + 'a>(
     if starts.is_empty() {
         return Ok(());
     }
-    let label = ("sans-serif", 16)
-        .into_font()
-        .color(&BLACK)
-        .pos(Pos::new(HPos::Left, VPos::Bottom));
+    let font = ("sans-serif", 16).into_font().color(&BLACK);
+    let range = chart.y_range();
+    let (x_lo, x_hi) = (range.start, range.end);
     for s in starts {
         let p = at(s.x, s.y);
         chart
             .draw_series([TriangleMarker::new(p, 8, BLACK.filled())])
             .map_err(draw_err)?;
+        // Label above-right of the marker, or below-right near the top edge.
+        let near_top = s.x > x_hi - 0.08 * (x_hi - x_lo);
+        let (offset, v) = if near_top {
+            ((9, 5), VPos::Top)
+        } else {
+            ((9, -5), VPos::Bottom)
+        };
+        let style = font.clone().pos(Pos::new(HPos::Left, v));
         chart
-            .draw_series([EmptyElement::at(p) + Text::new(s.name.clone(), (8, -6), label.clone())])
+            .draw_series([EmptyElement::at(p) + Text::new(s.name.clone(), offset, style)])
             .map_err(draw_err)?;
     }
     chart
