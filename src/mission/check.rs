@@ -13,9 +13,9 @@ use crate::terrain::{AnalyticTerrain, Hill, Raster, Terrain, GRADIENT_STEP};
 use crate::wind::WindRule;
 use std::path::{Path, PathBuf};
 
-/// The largest state count a mission may ask for (a 4-D table of f64 values of this size is
-/// already 8 GB).
-pub const MAX_STATES: usize = 1_000_000_000;
+/// The largest state count a mission may ask for (10^8: one f64 per state is already 800 MB,
+/// and the planner keeps several such tables).
+pub const MAX_STATES: usize = 100_000_000;
 
 /// Validates a parsed mission file. `text` is the file's text (for line/column lookups),
 /// `path` the file's path (for messages and for resolving a relative raster path).

@@ -24,6 +24,10 @@
 use super::HeightMap;
 use std::path::{Path, PathBuf};
 
+/// The most cells a raster may have (2^28, 2 GB of heights): a bigger header is refused
+/// before anything is allocated.
+pub const MAX_CELLS: usize = 1 << 28;
+
 /// A height raster on square cells, in the local frame (see the module doc).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Raster {
@@ -329,7 +333,16 @@ impl Raster {
             yll.ok_or_else(|| missing("yllcorner", "yllcorner or yllcenter, a northing"))?;
         let cell = cellsize.ok_or_else(|| missing("cellsize", "cell size in metres"))?;
 
-        let expected = rows * cols;
+        let expected = rows
+            .checked_mul(cols)
+            .filter(|n| *n <= MAX_CELLS)
+            .ok_or_else(|| RasterError::Header {
+                path: path.to_path_buf(),
+                line: 1,
+                message: format!(
+                    "{cols} x {rows} cells, expected at most {MAX_CELLS} cells in all"
+                ),
+            })?;
         let mut z = vec![0.0; expected];
         let mut found = 0usize;
         for (i, line) in lines {
