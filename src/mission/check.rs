@@ -60,7 +60,7 @@ pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, Missio
         if grid.psi_index(heading).is_none() {
             return Err(c.invalid(
                 &format!("{key}.heading_deg"),
-                format!("is {heading}"),
+                format!("is {}", num(heading)),
                 &format!(
                     "a heading inside the grid's psi axis [{}, {}) degrees",
                     grid.psi.lo, grid.psi.hi
@@ -148,7 +148,7 @@ impl Checker<'_> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.invalid(key, format!("is {v}"), "a finite number"))
+            Err(self.invalid(key, format!("is {}", num(v)), "a finite number"))
         }
     }
 
@@ -156,7 +156,11 @@ impl Checker<'_> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
-            Err(self.invalid(key, format!("is {v}"), &format!("a number > 0 ({unit})")))
+            Err(self.invalid(
+                key,
+                format!("is {}", num(v)),
+                &format!("a number > 0 ({unit})"),
+            ))
         }
     }
 
@@ -166,8 +170,15 @@ impl Checker<'_> {
         if lo >= hi {
             return Err(self.invalid(
                 &format!("{key}.hi"),
-                format!("is {hi} with lo = {lo}"),
+                format!("is {} with lo = {}", num(hi), num(lo)),
                 &format!("hi > lo ({unit})"),
+            ));
+        }
+        if !(hi - lo).is_finite() {
+            return Err(self.invalid(
+                &format!("{key}.hi"),
+                format!("is {} with lo = {}", num(hi), num(lo)),
+                &format!("an axis whose span hi - lo is finite ({unit})"),
             ));
         }
         if a.n < 1 {
@@ -344,7 +355,11 @@ impl Checker<'_> {
         let w = &raw.wind;
         let speed = w.speed;
         if !(speed.is_finite() && speed >= 0.0) {
-            return Err(self.invalid("wind.speed", format!("is {speed}"), "a speed >= 0 (m/s)"));
+            return Err(self.invalid(
+                "wind.speed",
+                format!("is {}", num(speed)),
+                "a speed >= 0 (m/s)",
+            ));
         }
         let towards_deg = self.finite("wind.towards_deg", w.towards_deg)?;
         match w.rule.as_str() {
@@ -433,7 +448,7 @@ impl Checker<'_> {
             if axis.index_of(v).is_none() {
                 return Err(self.invalid(
                     &format!("{key}.{name}"),
-                    format!("is {v}, outside the area"),
+                    format!("is {}, outside the area", num(v)),
                     &format!(
                         "a value in the grid's {name} range [{}, {})",
                         axis.lo, axis.hi
@@ -487,7 +502,7 @@ impl Checker<'_> {
         if !(0.0..1.0).contains(&gamma) {
             return Err(self.invalid(
                 "solver.gamma",
-                format!("is {gamma}"),
+                format!("is {}", num(gamma)),
                 "a discount 0 <= gamma < 1",
             ));
         }
@@ -503,5 +518,15 @@ impl Checker<'_> {
                 "value units",
             )?,
         })
+    }
+}
+
+/// A number as a person writes it: `100`, `0.05`, `-3.5`, but `1e308` rather than 309 digits.
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || (1e-4..1e15).contains(&a) || !v.is_finite() {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }

@@ -609,7 +609,11 @@ fn digest_of_paper_hills_is_pinned() {
 
 #[test]
 fn too_many_states_are_refused_before_anything_is_allocated() {
-    let e = err_of(&edit(&paper_text(), "n = 20 }   # yaw", "n = 1000000 }   # yaw"));
+    let e = err_of(&edit(
+        &paper_text(),
+        "n = 20 }   # yaw",
+        "n = 1000000 }   # yaw",
+    ));
     assert!(
         e.contains("`grid` has 20 x 20 x 1000000 x 7 states, expected at most 100000000 states"),
         "{e}"
