@@ -619,3 +619,35 @@ fn too_many_states_are_refused_before_anything_is_allocated() {
         "{e}"
     );
 }
+
+mod never_panics {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// Any edit of a valid mission file gives a mission or an error, never a panic.
+        #[test]
+        fn mutated_mission_text(at in 0usize..1600, len in 0usize..8, with in "[ -~\n]{0,8}") {
+            let t = paper_text();
+            let at = at.min(t.len());
+            let mut end = (at + len).min(t.len());
+            let mut start = at;
+            while !t.is_char_boundary(start) { start -= 1; }
+            while !t.is_char_boundary(end) { end += 1; }
+            let mutated = format!("{}{}{}", &t[..start], with, &t[end..]);
+            let _ = parse(&mutated, Path::new("m.toml"));
+        }
+
+        /// Any edit of an ESRI ASCII grid gives a raster or an error, never a panic.
+        #[test]
+        fn mutated_raster_text(at in 0usize..200, len in 0usize..6, with in "[ -~\n]{0,6}") {
+            let t = "ncols 3\nnrows 2\nxllcorner 100\nyllcorner 200\ncellsize 10\nNODATA_value -9999\n1 2 3\n4 5 6\n";
+            let at = at.min(t.len());
+            let end = (at + len).min(t.len());
+            let mutated = format!("{}{}{}", &t[..at], with, &t[end..]);
+            let _ = crate::terrain::Raster::parse_asc(&mutated, Path::new("t.asc"), [0.0; 2]);
+        }
+    }
+}

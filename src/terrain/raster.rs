@@ -347,7 +347,7 @@ impl Raster {
         let mut found = 0usize;
         for (i, line) in lines {
             for word in line.split_whitespace() {
-                if found == expected {
+                if found >= expected {
                     // Count every value so the message says how many there are.
                     found += 1;
                     continue;
@@ -581,6 +581,8 @@ mod tests {
         assert!(e(&SMALL.replace("4 5 6\n", "4 5\n"))
             .contains("expected 6 values (nrows x ncols), found 5"));
         assert!(e(&SMALL.replace("4 5 6", "4 5 6 7")).contains("found 7"));
+        // Regression (found by the never-panics property): extra words, then more numbers.
+        assert!(e(&SMALL.replace("4 5 6", "4 5 6 !\n0")).contains("found 8"));
         assert!(
             e(&SMALL.replace("1 2 3", "x 2 3")).contains("row 1, column 1: `x` is not a number")
         );
