@@ -34,7 +34,21 @@ pub fn read_geotiff(path: &Path, origin: [f64; 2]) -> Result<Raster, RasterError
         path: path.to_path_buf(),
         source,
     })?;
-    let mut dec = Decoder::new(std::io::BufReader::new(file)).map_err(tiff_err)?;
+    read_geotiff_from(std::io::BufReader::new(file), path, origin)
+}
+
+/// [`read_geotiff`] from any seekable reader; `path` only names the source in errors.
+pub fn read_geotiff_from<R: std::io::Read + std::io::Seek>(
+    reader: R,
+    path: &Path,
+    origin: [f64; 2],
+) -> Result<Raster, RasterError> {
+    let bad = |message: String| RasterError::Format {
+        path: path.to_path_buf(),
+        message,
+    };
+    let tiff_err = |e: tiff::TiffError| bad(format!("not a readable TIFF: {e}"));
+    let mut dec = Decoder::new(reader).map_err(tiff_err)?;
     let (cols, rows) = dec.dimensions().map_err(tiff_err)?;
     let (cols, rows) = (cols as usize, rows as usize);
     if rows < 2 || cols < 2 {
@@ -229,6 +243,23 @@ mod tests {
         assert!(e.contains("not a readable TIFF"), "{e}");
         let e = read_geotiff(&data("missing.tif"), [0.0; 2]).unwrap_err();
         assert!(matches!(e, RasterError::Io { .. }));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+        /// Corrupted GeoTIFF bytes give a raster or an error, never a panic.
+        #[test]
+        fn corrupted_bytes_never_panic(at in 0usize..2100, bytes in proptest::collection::vec(0u8..=255, 1..6)) {
+            let mut b = std::fs::read(data("ridge.tif")).unwrap();
+            let at = at.min(b.len() - 1);
+            for (k, v) in bytes.iter().enumerate() {
+                if at + k < b.len() {
+                    b[at + k] = *v;
+                }
+            }
+            let _ = read_geotiff_from(std::io::Cursor::new(b), Path::new("x.tif"), [0.0; 2]);
+        }
     }
 
     #[test]
