@@ -25,11 +25,6 @@ const MODEL_TRANSFORMATION: u16 = 34264;
 /// Reads a GeoTIFF height raster; `origin = [origin_north, origin_east]` as for
 /// [`Raster::read_asc`].
 pub fn read_geotiff(path: &Path, origin: [f64; 2]) -> Result<Raster, RasterError> {
-    let bad = |message: String| RasterError::Format {
-        path: path.to_path_buf(),
-        message,
-    };
-    let tiff_err = |e: tiff::TiffError| bad(format!("not a readable TIFF: {e}"));
     let file = std::fs::File::open(path).map_err(|source| RasterError::Io {
         path: path.to_path_buf(),
         source,
