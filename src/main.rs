@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand};
 use leeway::mission::{self, Mission, MissionError};
 use leeway::plot::{self, PlotError};
 use leeway::terrain::{HeightMap, Terrain};
-use leeway::wind::WindRule;
+use leeway::wind::{WindRule, WindRuleError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -94,6 +94,7 @@ fn print_chain(e: &anyhow::Error) {
 fn exit_code(e: &anyhow::Error) -> u8 {
     let bad_input = e.chain().any(|c| {
         c.downcast_ref::<MissionError>().is_some()
+            || c.downcast_ref::<WindRuleError>().is_some()
             || matches!(
                 c.downcast_ref::<PlotError>(),
                 Some(PlotError::Extension { .. } | PlotError::Input(_))
