@@ -232,8 +232,8 @@ mod tests {
     }
 
     /// A height map from a closure, optionally pretending to be a raster of resolution `res`.
-    struct Fn<F: std::ops::Fn(f64, f64) -> f64 + Send + Sync>(F, Option<f64>);
-    impl<F: std::ops::Fn(f64, f64) -> f64 + Send + Sync> HeightMap for Fn<F> {
+    struct Ground<F: std::ops::Fn(f64, f64) -> f64 + Send + Sync>(F, Option<f64>);
+    impl<F: std::ops::Fn(f64, f64) -> f64 + Send + Sync> HeightMap for Ground<F> {
         fn height(&self, x: f64, y: f64) -> f64 {
             (self.0)(x, y)
         }
@@ -300,7 +300,7 @@ mod tests {
     #[test]
     fn branch_no_upwind_peak_is_free_stream() {
         // Rising ground all the way downwind: no peak at all.
-        let t = Fn(|x: f64, _y: f64| 0.1 * x, None);
+        let t = Ground(|x: f64, _y: f64| 0.1 * x, None);
         let f = designate(&terrain("terrain:0.4"), &line_grid(), &t);
         assert_eq!(f.calm_cells(), 0);
     }
@@ -308,7 +308,7 @@ mod tests {
     #[test]
     fn branch_lower_than_the_upwind_peak_is_calm_and_higher_is_free() {
         // A tent peak at x = 30 (height 10), then a slope rising to 16 at x = 100.
-        let t = Fn(
+        let t = Ground(
             |x: f64, _y: f64| {
                 if x <= 30.0 {
                     x / 3.0
@@ -333,7 +333,7 @@ mod tests {
     #[test]
     fn branch_the_nearest_upwind_peak_decides() {
         // A high peak at x = 20 (height 20), a low peak at x = 60 (height 5), flat 0 between.
-        let t = Fn(
+        let t = Ground(
             |x: f64, _y: f64| {
                 let tent = |c: f64, h: f64| (h - (x - c).abs() * h / 5.0).max(0.0);
                 tent(20.0, 20.0) + tent(60.0, 5.0)
@@ -350,7 +350,7 @@ mod tests {
         );
         // Now make the far cells higher than the low peak but lower than the high one: the
         // nearest (low) peak decides, so they are free.
-        let t2 = Fn(
+        let t2 = Ground(
             |x: f64, _y: f64| {
                 let tent = |c: f64, h: f64| (h - (x - c).abs() * h / 5.0).max(0.0);
                 tent(20.0, 20.0) + tent(60.0, 5.0) + if x > 70.0 { 8.0 } else { 0.0 }
@@ -368,7 +368,7 @@ mod tests {
     fn branch_equal_height_is_not_calm_and_plateau_is_not_a_peak() {
         // A mesa: flat top from 20 to 40 at height 10: no sample is strictly higher than both
         // neighbours, so no peak; everything is free stream.
-        let mesa = Fn(
+        let mesa = Ground(
             |x: f64, _y: f64| {
                 if (20.0..=40.0).contains(&x) {
                     10.0
@@ -383,7 +383,7 @@ mod tests {
             0
         );
         // A peak at 30 of height 10 and a cell centre at exactly the same height: not calm.
-        let t = Fn(
+        let t = Ground(
             |x: f64, _y: f64| {
                 if x <= 30.0 {
                     x / 3.0
@@ -406,13 +406,13 @@ mod tests {
     fn branch_a_peak_on_the_area_edge_has_no_outer_neighbour() {
         // The ground falls from x = 0 on: the highest sample is on the boundary, where it has
         // no upwind neighbour, so it is not a peak.
-        let t = Fn(|x: f64, _y: f64| 100.0 - x, None);
+        let t = Ground(|x: f64, _y: f64| 100.0 - x, None);
         assert_eq!(
             designate(&terrain("terrain:0.4"), &line_grid(), &t).calm_cells(),
             0
         );
         // The same ground with a peak 1 m inside the area is a peak.
-        let t = Fn(|x: f64, _y: f64| 100.0 - (x - 1.0).abs(), None);
+        let t = Ground(|x: f64, _y: f64| 100.0 - (x - 1.0).abs(), None);
         assert_eq!(
             designate(&terrain("terrain:0.4"), &line_grid(), &t).calm_cells(),
             10
@@ -426,13 +426,16 @@ mod tests {
         let bump = |h: f64| move |x: f64, _y: f64| (h - (x - 30.0).abs() * h / 2.0).max(0.0);
         let g = line_grid();
         let rule = terrain("terrain:0.4");
-        assert_eq!(designate(&rule, &g, &Fn(bump(0.4), None)).calm_cells(), 7);
         assert_eq!(
-            designate(&rule, &g, &Fn(bump(0.4), Some(1.0))).calm_cells(),
+            designate(&rule, &g, &Ground(bump(0.4), None)).calm_cells(),
+            7
+        );
+        assert_eq!(
+            designate(&rule, &g, &Ground(bump(0.4), Some(1.0))).calm_cells(),
             0
         );
         assert_eq!(
-            designate(&rule, &g, &Fn(bump(0.6), Some(1.0))).calm_cells(),
+            designate(&rule, &g, &Ground(bump(0.6), Some(1.0))).calm_cells(),
             7
         );
     }
@@ -443,14 +446,20 @@ mod tests {
         let spike = |x: f64, _y: f64| if (x - 30.25).abs() < 0.1 { 5.0 } else { 0.0 };
         let g = line_grid();
         let rule = terrain("terrain:0.4");
-        assert_eq!(designate(&rule, &g, &Fn(spike, Some(2.0))).calm_cells(), 0);
-        assert_eq!(designate(&rule, &g, &Fn(spike, Some(0.25))).calm_cells(), 7);
+        assert_eq!(
+            designate(&rule, &g, &Ground(spike, Some(2.0))).calm_cells(),
+            0
+        );
+        assert_eq!(
+            designate(&rule, &g, &Ground(spike, Some(0.25))).calm_cells(),
+            7
+        );
     }
 
     #[test]
     fn wind_towards_minus_x_looks_the_other_way() {
         // Tent peak at x = 30: with wind towards -x the lee is at x < 30.
-        let t = Fn(|x: f64, _y: f64| (10.0 - (x - 30.0).abs()).max(0.0), None);
+        let t = Ground(|x: f64, _y: f64| (10.0 - (x - 30.0).abs()).max(0.0), None);
         let f = designate(&terrain("terrain:0.4:180"), &line_grid(), &t);
         assert_eq!(
             calm_pattern(&f),
@@ -468,7 +477,7 @@ mod tests {
         let base = paper_terrain();
         let original = designate(&terrain("terrain:0.4:0"), &g, &base);
         let base2 = base.clone();
-        let rotated_terrain = Fn(move |x: f64, y: f64| base2.height(y, -x), None);
+        let rotated_terrain = Ground(move |x: f64, y: f64| base2.height(y, -x), None);
         let rotated = designate(&terrain("terrain:0.4:90"), &g, &rotated_terrain);
         assert_eq!(rotated.calm_cells(), 88);
         for ix in 0..20 {
@@ -490,7 +499,7 @@ mod tests {
     fn diagonal_wind_samples_stay_inside_the_closed_area() {
         // Peak along the diagonal: wind towards 45° over a ridge across it.
         let g = paper_grid();
-        let ridge = Fn(
+        let ridge = Ground(
             |x: f64, y: f64| (10.0 - ((x + y) / 2f64.sqrt()).abs()).max(0.0),
             None,
         );
