@@ -441,6 +441,30 @@ mod tests {
     }
 
     #[test]
+    fn branch_raster_prominence_uses_the_higher_valley() {
+        // Up from 0 to 5 m at x = 30, down to 4.7 m at x = 31, then flat: 5 m above the
+        // valley upwind but only 0.3 m above the one downwind, so on a raster it is noise.
+        let step = |x: f64, _y: f64| {
+            if x <= 20.0 {
+                0.0
+            } else if x <= 30.0 {
+                (x - 20.0) / 2.0
+            } else if x <= 31.0 {
+                5.0 - 0.3 * (x - 30.0)
+            } else {
+                4.7
+            }
+        };
+        let g = line_grid();
+        let rule = terrain("terrain:0.4");
+        assert_eq!(designate(&rule, &g, &Ground(step, None)).calm_cells(), 7);
+        assert_eq!(
+            designate(&rule, &g, &Ground(step, Some(1.0))).calm_cells(),
+            0
+        );
+    }
+
+    #[test]
     fn raster_resolution_finer_than_a_metre_sets_the_step() {
         // A spike only 0.5 m wide at x = 30.25: the 1 m samples miss it, 0.25 m samples hit it.
         let spike = |x: f64, _y: f64| if (x - 30.25).abs() < 0.1 { 5.0 } else { 0.0 };
