@@ -24,6 +24,10 @@
 use super::HeightMap;
 use std::path::{Path, PathBuf};
 
+/// The most cells a raster may have (2^28, 2 GB of heights): a bigger header is refused
+/// before anything is allocated.
+pub const MAX_CELLS: usize = 1 << 28;
+
 /// A height raster on square cells, in the local frame (see the module doc).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Raster {
@@ -197,8 +201,30 @@ impl Raster {
                 lines.next();
                 continue; // blank line in the header
             };
-            if key.parse::<f64>().is_ok() {
-                break; // first data line (a header key is a word; `nan` is data)
+            let complete = ncols.is_some()
+                && nrows.is_some()
+                && xll.is_some()
+                && yll.is_some()
+                && cellsize.is_some();
+            let known = matches!(
+                key.to_ascii_lowercase().as_str(),
+                "ncols"
+                    | "nrows"
+                    | "xllcorner"
+                    | "xllcenter"
+                    | "yllcorner"
+                    | "yllcenter"
+                    | "cellsize"
+                    | "nodata_value"
+                    | "dx"
+                    | "dy"
+            );
+            // The first data line: a number (`nan` included), or, once the header is
+            // complete, an unknown word on a line of `ncols` words (so a bad value is
+            // reported as a bad value, and a stray header key as a header key).
+            let row_like = ncols == Some(line.split_whitespace().count());
+            if key.parse::<f64>().is_ok() || (complete && !known && row_like) {
+                break;
             }
             lines.next();
             let line_no = i + 1;
@@ -307,12 +333,21 @@ impl Raster {
             yll.ok_or_else(|| missing("yllcorner", "yllcorner or yllcenter, a northing"))?;
         let cell = cellsize.ok_or_else(|| missing("cellsize", "cell size in metres"))?;
 
-        let expected = rows * cols;
+        let expected = rows
+            .checked_mul(cols)
+            .filter(|n| *n <= MAX_CELLS)
+            .ok_or_else(|| RasterError::Header {
+                path: path.to_path_buf(),
+                line: 1,
+                message: format!(
+                    "{cols} x {rows} cells, expected at most {MAX_CELLS} cells in all"
+                ),
+            })?;
         let mut z = vec![0.0; expected];
         let mut found = 0usize;
         for (i, line) in lines {
             for word in line.split_whitespace() {
-                if found == expected {
+                if found >= expected {
                     // Count every value so the message says how many there are.
                     found += 1;
                     continue;
@@ -546,6 +581,11 @@ mod tests {
         assert!(e(&SMALL.replace("4 5 6\n", "4 5\n"))
             .contains("expected 6 values (nrows x ncols), found 5"));
         assert!(e(&SMALL.replace("4 5 6", "4 5 6 7")).contains("found 7"));
+        // Regression (found by the never-panics property): extra words, then more numbers.
+        assert!(e(&SMALL.replace("4 5 6", "4 5 6 !\n0")).contains("found 8"));
+        assert!(
+            e(&SMALL.replace("1 2 3", "x 2 3")).contains("row 1, column 1: `x` is not a number")
+        );
     }
 
     #[test]
@@ -561,5 +601,36 @@ mod tests {
         assert!(r.covers(0.0, 20.0, 0.0, 30.0));
         assert!(!r.covers(-0.5, 20.0, 0.0, 30.0));
         assert!(!r.covers(0.0, 20.0, 0.0, 30.5));
+    }
+}
+
+#[cfg(test)]
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Bilinear interpolation returns the data at the centres and stays within the
+        /// data's range everywhere (it is a convex combination).
+        #[test]
+        fn exact_at_centres_and_bounded(
+            z in prop::collection::vec(-50.0..50.0f64, 12),
+            cell in 0.1..10.0f64,
+            px in -1.0..5.0f64,
+            py in -1.0..6.0f64,
+        ) {
+            let r = Raster::from_local(3, 4, cell, 10.0, -20.0, z.clone()).unwrap();
+            for i in 0..3 {
+                for j in 0..4 {
+                    let h = r.height(10.0 + i as f64 * cell, -20.0 + j as f64 * cell);
+                    prop_assert!((h - z[i * 4 + j]).abs() < 1e-9);
+                }
+            }
+            let (lo, hi) = z.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+            let h = r.height(10.0 + px * cell, -20.0 + py * cell);
+            prop_assert!(h >= lo - 1e-9 && h <= hi + 1e-9);
+        }
     }
 }
