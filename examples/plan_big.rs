@@ -2,7 +2,7 @@
 //! wrapping) and print the time of each part. Measure the peak memory with
 //! `cargo build --release --example plan_big && /usr/bin/time -v target/release/examples/plan_big`.
 //! Pass `paper` as the first argument for the 56 000-state paper MDP instead, `--jacobi` for
-//! plain Jacobi sweeps, `--repeat N` to build and solve N times and report the fastest run
+//! plain Jacobi sweeps, `--blocks N` for at most N Gauss-Seidel blocks (default 4), `--repeat N` to build and solve N times and report the fastest run
 //! (robust on a loaded machine).
 
 use leeway::mdp::solve::{Scheme, SolverSettings, ValueIteration};
@@ -22,6 +22,11 @@ fn main() {
         .position(|a| a == "--repeat")
         .and_then(|i| args.get(i + 1))
         .map_or(1, |n| n.parse().expect("--repeat N"));
+    let blocks: u32 = args
+        .iter()
+        .position(|a| a == "--blocks")
+        .and_then(|i| args.get(i + 1))
+        .map_or(4, |n| n.parse().expect("--blocks N"));
     let sc = match which.as_str() {
         "paper" => scenarios::paper(true),
         _ => scenarios::big(),
@@ -41,7 +46,7 @@ fn main() {
         let t0 = Instant::now();
         let model = Model::build(&p);
         let built = t0.elapsed();
-        let run = report(&model, jacobi);
+        let run = report(&model, jacobi, blocks);
         let total = t0.elapsed();
         println!(
             "total {:.1} ms (build {:.1} ms)",
@@ -59,17 +64,19 @@ fn main() {
     }
 }
 
-fn report(model: &Model, jacobi: bool) -> leeway::mdp::Solution {
+fn report(model: &Model, jacobi: bool, blocks: u32) -> leeway::mdp::Solution {
     let sc_len = model.grid().len();
     println!(
-        "{} states, {} threads: tables {:.3} s, displacements+transitions+rewards {:.3} s, model {:.0} MB",
+        "{} states, {} threads: tables {:.3} s, displacements+transitions+rewards {:.3} s, model {:.0} MB, reach {} rows",
         sc_len,
         rayon::current_num_threads(),
         model.timings.tables.as_secs_f64(),
         model.timings.moves.as_secs_f64(),
-        model.heap_bytes() as f64 / 1e6
+        model.heap_bytes() as f64 / 1e6,
+        model.reach_rows
     );
     let mut settings = SolverSettings::new(1e-6);
+    settings.scheme = Scheme::GaussSeidel { blocks };
     if jacobi {
         settings.scheme = Scheme::Jacobi;
     }

@@ -38,7 +38,7 @@ enum Command {
         #[arg(long)]
         jacobi: bool,
         /// At most this many Gauss-Seidel blocks of x rows (parallel work units).
-        #[arg(long, default_value_t = 8)]
+        #[arg(long, default_value_t = 4)]
         blocks: u32,
         /// Give up after this many sweeps.
         #[arg(long, default_value_t = 100_000)]

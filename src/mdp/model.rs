@@ -515,8 +515,10 @@ pub struct Model {
     pub tables: Tables,
     /// Per (state, action): index `s * 3 + action_index(a)`.
     pub moves: Vec<XyMove>,
-    /// The largest distance in x rows between a state and a row its backup reads (0 when no
-    /// move leaves its own row). Gauss-Seidel blocks are at least this tall.
+    /// The largest distance in x rows between a state and a row its backup reads with a
+    /// non-zero weight (0 when no move leaves its own row). Gauss-Seidel blocks are at least
+    /// this tall, so a block never depends on a block of its own colour (a zero-weight read of
+    /// one is multiplied by 0 and cannot change the result).
     pub reach_rows: usize,
     pub timings: BuildTimings,
 }
@@ -555,10 +557,12 @@ impl Model {
             .enumerate()
             .map(|(ix, chunk)| {
                 let ix = ix as i64;
+                // Rows read with weight 0 do not count: a backup multiplies them by 0.
                 chunk
                     .iter()
-                    .flat_map(|m| [m.bx as i64, m.bx as i64 + 1])
-                    .filter(|r| (0..nx).contains(r))
+                    .flat_map(|m| [(m.bx as i64, m.fx < 1.0), (m.bx as i64 + 1, m.fx > 0.0)])
+                    .filter(|&(r, w)| w && (0..nx).contains(&r))
+                    .map(|(r, _)| r)
                     .map(|r| (r - ix).unsigned_abs() as usize)
                     .max()
                     .unwrap_or(0)

@@ -40,9 +40,10 @@ pub enum Scheme {
 }
 
 impl Default for Scheme {
-    /// Gauss-Seidel in up to 8 blocks: parallel work for a few cores, few sweeps.
+    /// Gauss-Seidel in up to 4 blocks: two per phase keep two cores busy; more blocks mean
+    /// more sweeps (values cross one block boundary per phase).
     fn default() -> Self {
-        Scheme::GaussSeidel { blocks: 8 }
+        Scheme::GaussSeidel { blocks: 4 }
     }
 }
 

@@ -605,3 +605,65 @@ fn paper_mdp_converges_and_gauss_seidel_reaches_the_jacobi_fixed_point() {
         assert_eq!((gs.values[s], gs.actions[s]), (0.0, 0));
     }
 }
+
+#[test]
+fn gauss_seidel_is_deterministic_whatever_the_thread_count() {
+    let grid = Grid {
+        x: Axis::new(-120.0, 120.0, 24),
+        y: Axis::new(-60.0, 60.0, 6),
+        psi: Axis::new(0.0, 360.0, 8),
+        rate: Axis::new(-3.0, 3.0, 3),
+    };
+    let wind: Vec<[f64; 2]> = (0..grid.xy_len())
+        .map(|i| if i % 4 == 0 { [0.0, 0.0] } else { [0.3, -0.1] })
+        .collect();
+    let blocked = vec![false; grid.xy_len()];
+    let terrain = paper_terrain();
+    let p = Problem::new(
+        grid,
+        paper_vehicle(),
+        Rewards::default(),
+        &terrain,
+        &wind,
+        (1, 2),
+        &blocked,
+    )
+    .unwrap();
+    let model = Model::build(&p);
+    assert!(
+        model.reach_rows * 2 <= grid.x.n,
+        "the grid must have room for several blocks (reach {})",
+        model.reach_rows
+    );
+    let settings = SolverSettings {
+        epsilon: 1e-6,
+        max_sweeps: 10_000,
+        scheme: Scheme::GaussSeidel { blocks: 6 },
+    };
+    let on = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| solve(&model, settings))
+    };
+    let (one, three) = (on(1), on(3));
+    assert_eq!(one.sweeps, three.sweeps);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&one.values), bits(&three.values));
+    assert_eq!(one.actions, three.actions);
+    let jacobi = solve(
+        &model,
+        SolverSettings {
+            scheme: Scheme::Jacobi,
+            ..settings
+        },
+    );
+    let worst = one
+        .values
+        .iter()
+        .zip(&jacobi.values)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-5, "{worst}");
+}
