@@ -115,9 +115,9 @@ pub struct Tables {
     air: Vec<[f64; 2]>,
     ix: IndexAxis,
     iy: IndexAxis,
-    /// `1 / ` the longest possible x or y move of one sub-step, `(|v_x0| + max |f|) dt`,
-    /// padded by 1e-9 relative against rounding.
-    inv_step: f64,
+    /// Per (ψ cell, ψ̇ cell, action): bounds `[dx_min, dx_max, dy_min, dy_max]` of one
+    /// sub-step's move (air advance plus the extreme winds times dt).
+    step_bounds: Vec<[f64; 4]>,
 }
 
 /// [`super::grid::Axis::clamped_index`] computed with a multiplication by `1/w`, falling back
@@ -142,14 +142,15 @@ impl IndexAxis {
         }
     }
 
-    /// The clamped cell of `v` and its distance inside that cell's edges, less a 1e-6 cell
-    /// safety margin (0 outside the axis, where clamping decides the cell).
+    /// The clamped cell of `v` and its room inside that cell: the distances to the lower and
+    /// upper edges, less a 1e-6 cell safety margin (negative outside the axis on that side,
+    /// where clamping decides the cell).
     #[inline]
-    fn index_and_margin(&self, v: f64) -> (usize, f64) {
+    fn index_and_room(&self, v: f64) -> (usize, [f64; 2]) {
         let k = self.clamped(v);
         let lo = self.lo + k as f64 * self.w;
-        let margin = (v - lo).min(lo + self.w - v) - 1e-6 * self.w;
-        (k, if margin > 0.0 { margin } else { 0.0 })
+        let m = 1e-6 * self.w;
+        (k, [v - lo - m, lo + self.w - v - m])
     }
 
     #[inline]
@@ -255,12 +256,27 @@ impl Tables {
         let first = p.wind[0];
         let uniform_wind = p.wind.iter().all(|f| *f == first).then_some(first);
         let steady = steady_cells(p);
-        let fmax = p
-            .wind
-            .iter()
-            .map(|f| f[0].abs().max(f[1].abs()))
-            .fold(0.0, f64::max);
-        let max_step = (p.vehicle.v_x0.abs() + fmax) * steps[0].dt;
+        let fold = |i: usize, pick: fn(f64, f64) -> f64, init: f64| {
+            p.wind.iter().map(|f| f[i]).fold(init, pick)
+        };
+        let dt = steps[0].dt;
+        let wind_bounds = [
+            fold(0, f64::min, f64::INFINITY) * dt,
+            fold(0, f64::max, f64::NEG_INFINITY) * dt,
+            fold(1, f64::min, f64::INFINITY) * dt,
+            fold(1, f64::max, f64::NEG_INFINITY) * dt,
+        ];
+        let step_bounds = air
+            .chunks(n)
+            .map(|lane| {
+                let mut b = wind_bounds;
+                b[0] += lane.iter().map(|a| a[0]).fold(f64::INFINITY, f64::min);
+                b[1] += lane.iter().map(|a| a[0]).fold(f64::NEG_INFINITY, f64::max);
+                b[2] += lane.iter().map(|a| a[1]).fold(f64::INFINITY, f64::min);
+                b[3] += lane.iter().map(|a| a[1]).fold(f64::NEG_INFINITY, f64::max);
+                b
+            })
+            .collect();
         Tables {
             grid: g,
             vehicle: p.vehicle,
@@ -276,7 +292,7 @@ impl Tables {
             air,
             ix: IndexAxis::new(&g.x),
             iy: IndexAxis::new(&g.y),
-            inv_step: 1.0 / (max_step * (1.0 + 1e-9) + 1e-300),
+            step_bounds,
         }
     }
 
@@ -316,12 +332,13 @@ impl Tables {
             None => {
                 // A lane looks the wind up again only when it may have left the cell of its
                 // last lookup (`skip` sub-steps later): same cells, same winds, same result.
+                let bounds = &self.step_bounds[start / n..start / n + 3];
                 let mut f = [[0.0; 2]; 3];
                 let mut skip = [0usize; 3];
                 for k in 0..n {
                     for l in 0..3 {
                         if skip[l] == 0 {
-                            (f[l], skip[l]) = self.wind_and_skip(p[l]);
+                            (f[l], skip[l]) = self.wind_and_skip(p[l], &bounds[l]);
                         } else {
                             skip[l] -= 1;
                         }
@@ -336,16 +353,30 @@ impl Tables {
     }
 
     /// [`super::problem::wind_at`] at `q` (with a multiplication instead of a division, see
-    /// [`IndexAxis`]), and how many following sub-steps certainly stay in the same cell: the
-    /// distance to the cell's edges, less a 1e-6 cell margin, over the longest sub-step.
+    /// [`IndexAxis`]), and how many following sub-steps certainly stay in the same cell: per
+    /// edge, the distance to it (less a 1e-6 cell margin) over the fastest sub-step move
+    /// towards it, `bounds` (see `step_bounds`).
     #[inline]
-    fn wind_and_skip(&self, q: [f64; 2]) -> ([f64; 2], usize) {
-        let (kx, mx) = self.ix.index_and_margin(q[0]);
-        let (ky, my) = self.iy.index_and_margin(q[1]);
+    fn wind_and_skip(&self, q: [f64; 2], bounds: &[f64; 4]) -> ([f64; 2], usize) {
+        let (kx, bx) = self.ix.index_and_room(q[0]);
+        let (ky, by) = self.iy.index_and_room(q[1]);
         let f = self.wind[kx * self.grid.y.n + ky];
-        let skip = (mx.min(my) * self.inv_step).max(0.0);
-        // Below 1 (and for NaN) this is 0; capped far above any sub-step count.
-        (f, skip.min(1e9) as usize)
+        let steps = |room: [f64; 2], lo: f64, hi: f64| {
+            let down = if lo < 0.0 {
+                room[0] / -lo
+            } else {
+                f64::INFINITY
+            };
+            let up = if hi > 0.0 {
+                room[1] / hi
+            } else {
+                f64::INFINITY
+            };
+            down.min(up)
+        };
+        let skip = steps(bx, bounds[0], bounds[1]).min(steps(by, bounds[2], bounds[3]));
+        // Negative room (and NaN) gives 0; capped far above any sub-step count.
+        (f, skip.clamp(0.0, 1e9) as usize)
     }
 
     /// Visit every piece of the moved box of `c` (up to 16) with its outcome and weight.
