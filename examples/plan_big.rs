@@ -3,11 +3,13 @@
 //! `cargo build --release --example plan_big && /usr/bin/time -v target/release/examples/plan_big`.
 //! Pass `paper` as the first argument for the 56 000-state paper MDP instead, `--jacobi` for
 //! plain Jacobi sweeps, `--blocks N` for at most N Gauss-Seidel blocks (default 4), `--repeat N` to build and solve N times and report the fastest run
-//! (robust on a loaded machine).
+//! (robust on a loaded machine), `--write PATH` to plan once more through `leeway plan`'s
+//! library path (`cli::plan::run`) and write the policy file (e.g. for `leeway policy info`).
 
 use leeway::mdp::solve::{Scheme, SolverSettings, ValueIteration};
 use leeway::mdp::{Model, Problem};
 use leeway::mission::Rewards;
+use rayon::prelude::*;
 use std::time::Instant;
 
 #[path = "../benches/scenarios.rs"]
@@ -27,6 +29,11 @@ fn main() {
         .position(|a| a == "--blocks")
         .and_then(|i| args.get(i + 1))
         .map_or(4, |n| n.parse().expect("--blocks N"));
+    let write = args
+        .iter()
+        .position(|a| a == "--write")
+        .and_then(|i| args.get(i + 1))
+        .cloned();
     let sc = match which.as_str() {
         "paper" => scenarios::paper(true),
         _ => scenarios::big(),
@@ -42,7 +49,9 @@ fn main() {
     )
     .expect("valid scenario");
     let mut best = None;
-    for _ in 0..repeat {
+    // With --write, only the plan through `cli::plan::run` (its report has the timings).
+    let runs = if write.is_some() { 0 } else { repeat };
+    for _ in 0..runs {
         let t0 = Instant::now();
         let model = Model::build(&p);
         let built = t0.elapsed();
@@ -54,9 +63,37 @@ fn main() {
             built.as_secs_f64() * 1e3
         );
         best = Some(best.map_or(total, |b: std::time::Duration| b.min(total)));
+        // The displacements alone (the build fuses them with transitions and rewards).
+        let td = Instant::now();
+        let g = *model.grid();
+        let sum: f64 = (0..g.len())
+            .into_par_iter()
+            .map(|s| model.tables.xy_displacements(g.cell(s))[0][0])
+            .sum();
+        println!(
+            "displacements alone (all states, 3 actions): {:.1} ms (checksum {sum:.3})",
+            td.elapsed().as_secs_f64() * 1e3
+        );
+
         drop(run);
     }
-    if repeat > 1 {
+    if let Some(path) = write {
+        let settings = SolverSettings {
+            scheme: Scheme::GaussSeidel { blocks },
+            ..SolverSettings::new(1e-6)
+        };
+        let (_, report) = leeway::cli::plan::run(
+            &p,
+            [0; 32],
+            None,
+            settings,
+            std::path::Path::new(&path),
+            leeway::cli::plan::Progress::Auto,
+        )
+        .expect("plan");
+        println!("plan -> {path}: {report}");
+    }
+    if runs > 1 {
         println!(
             "fastest of {repeat}: {:.1} ms",
             best.unwrap().as_secs_f64() * 1e3

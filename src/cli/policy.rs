@@ -48,7 +48,8 @@ pub fn info(path: &Path, probes: &[Probe]) -> Result<String, PolicyError> {
     Ok(policy::info(&p, probes))
 }
 
-/// Export a policy file as CSV to `output` (atomically) or to `stdout`.
+/// Export a policy file as CSV to `output` (atomically) or to `stdout` (a closed pipe ends
+/// the export quietly).
 pub fn export_csv(
     path: &Path,
     output: Option<&Path>,
@@ -57,11 +58,16 @@ pub fn export_csv(
     let p = policy::load(path, None)?;
     match output {
         Some(o) => policy::export_csv_file(&p, o),
-        None => policy::export_csv(&p, stdout).map_err(|source| PolicyError::Io {
-            action: "write the csv export of",
-            path: path.to_path_buf(),
-            source,
-        }),
+        // A closed pipe (`leeway policy export p --csv | head`) is the reader's choice to
+        // stop, not a failure.
+        None => match policy::export_csv(&p, stdout) {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+            r => r.map_err(|source| PolicyError::Io {
+                action: "write the csv export of",
+                path: path.to_path_buf(),
+                source,
+            }),
+        },
     }
 }
 
@@ -102,6 +108,22 @@ mod tests {
         let csv = dir.path().join("p.csv");
         export_csv(&path, Some(&csv), &mut Vec::new()).unwrap();
         assert_eq!(std::fs::read_to_string(&csv).unwrap(), out);
+        // A reader that hangs up is not an error; other write errors are.
+        struct Hangup(std::io::ErrorKind);
+        impl Write for Hangup {
+            fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
+                Err(self.0.into())
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        export_csv(&path, None, &mut Hangup(std::io::ErrorKind::BrokenPipe)).unwrap();
+        let e = export_csv(&path, None, &mut Hangup(std::io::ErrorKind::Other)).unwrap_err();
+        assert!(
+            e.to_string().starts_with("cannot write the csv export"),
+            "{e}"
+        );
         let e = info(&dir.path().join("nope"), &[]).unwrap_err();
         assert!(e.to_string().starts_with("cannot read policy file"), "{e}");
     }
