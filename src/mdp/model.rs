@@ -479,8 +479,7 @@ impl Tables {
     fn move_from(&self, c: Cell, ai: usize, [dx, dy]: [f64; 2]) -> XyMove {
         let g = &self.grid;
         let (sx, sy) = (split(dx, g.x.width()), split(dy, g.y.width()));
-        let mut reward = 0.0;
-        self.for_each_piece(c, ai, sx, sy, |o, w| reward += w * o.reward(&self.rewards));
+        let reward = self.expected_reward(c, ai, sx, sy);
         let (bx, fx) = compact(c[0], g.x.n, sx);
         let (by, fy) = compact(c[1], g.y.n, sy);
         XyMove {
@@ -490,6 +489,65 @@ impl Tables {
             fy,
             reward: reward as f32,
         }
+    }
+}
+
+impl Tables {
+    /// `Σ P R` over the pieces of [`Tables::for_each_piece`], grouped: per x-y piece, the
+    /// ψ-ψ̇ mass leaving a non-wrapping ψ axis is OUT, the rest lands in the x-y cell (goal,
+    /// obstacle, or free with a steepness check per distinct ψ target). Same sum, a quarter of
+    /// the work (tested against the explicit box intersection).
+    fn expected_reward(&self, c: Cell, ai: usize, sx: AxisSplit, sy: AxisSplit) -> f64 {
+        let g = &self.grid;
+        let r = &self.rewards;
+        let npsi = g.psi.n;
+        let ym = &self.yaw[self.yaw_index(c[2], c[3], ai)];
+        let src = g.xy_index(c[0], c[1]) * npsi + c[2];
+        let (theta, limit) = (self.theta[src], self.max_change[src]);
+        // Mass per ψ target (two at most), and the mass leaving the ψ axis.
+        let mut psi_mass: [(usize, f64); 2] = [(0, 0.0); 2];
+        let mut out_mass = 0.0;
+        for &(tpsi, _, pw) in &ym.pieces {
+            match tpsi {
+                Some(q) if psi_mass[0].1 == 0.0 || psi_mass[0].0 == q => {
+                    psi_mass[0] = (q, psi_mass[0].1 + pw)
+                }
+                Some(q) => psi_mass[1] = (q, psi_mass[1].1 + pw),
+                None => out_mass += pw,
+            }
+        }
+        let in_mass = psi_mass[0].1 + psi_mass[1].1;
+        let tx = axis_targets(c[0], g.x.n, sx, AxisRule::Bounded);
+        let ty = axis_targets(c[1], g.y.n, sy, AxisRule::Bounded);
+        let mut total = 0.0;
+        for &(x, px) in &tx {
+            if px <= 0.0 {
+                continue;
+            }
+            for &(y, py) in &ty {
+                if py <= 0.0 {
+                    continue;
+                }
+                let (Some(x), Some(y)) = (x, y) else {
+                    total += px * py * (in_mass + out_mass) * r.out;
+                    continue;
+                };
+                let xy = g.xy_index(x, y);
+                let landed = match self.kind[xy] {
+                    CellKind::Goal => in_mass * r.goal,
+                    CellKind::Obstacle => in_mass * r.obstacle,
+                    CellKind::Free => psi_mass
+                        .iter()
+                        .filter(|&&(q, m)| {
+                            m > 0.0 && is_steep(theta, self.theta[xy * npsi + q], limit)
+                        })
+                        .map(|&(_, m)| m * r.steep)
+                        .sum(),
+                };
+                total += px * py * (landed + out_mass * r.out);
+            }
+        }
+        total
     }
 }
 
@@ -551,6 +609,8 @@ pub struct Model {
     /// this tall, so a block never depends on a block of its own colour (a zero-weight read of
     /// one is multiplied by 0 and cannot change the result).
     pub reach_rows: usize,
+    /// The yaw moves' offsets and weights, compact and in sweep order: `[action][ψ-ψ̇ index]`.
+    pub mixes: Vec<([u32; 4], [f64; 4])>,
     pub timings: BuildTimings,
 }
 
@@ -600,8 +660,17 @@ impl Model {
             })
             .max()
             .unwrap_or(0);
+        let block = g.psi.n * g.rate.n;
+        let mixes = (0..3)
+            .flat_map(|ai| (0..block).map(move |k| (k, ai)))
+            .map(|(k, ai)| {
+                let y = &tables.yaw[k * 3 + ai];
+                (y.offsets, y.weights)
+            })
+            .collect();
         Model {
             reach_rows,
+            mixes,
             tables,
             moves,
             timings: BuildTimings {

@@ -342,11 +342,9 @@ impl<'m> ValueIteration<'m> {
                             }
                             // Refresh this cell's ψ-ψ̇ mixing for every action.
                             let cell = &v[out0..out0 + block];
-                            for (ai, ua) in u.iter().enumerate() {
+                            for (ua, mixes) in u.iter().zip(model.mixes.chunks_exact(block)) {
                                 let ua = &ua[pad0..pad0 + block];
-                                for (k, slot) in ua.iter().enumerate() {
-                                    let y = &model.tables.yaw[k * 3 + ai];
-                                    let (o, w) = (&y.offsets, &y.weights);
+                                for (slot, (o, w)) in ua.iter().zip(mixes) {
                                     let mix = w[0] * cell[o[0] as usize]
                                         + w[1] * cell[o[1] as usize]
                                         + w[2] * cell[o[2] as usize]
