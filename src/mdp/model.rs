@@ -306,9 +306,9 @@ impl Tables {
         self.xy_displacements(c)[ai]
     }
 
-    /// `(D_x, D_y)` of the three actions (in [`ACTIONS`] order) from the centre of `c`. The
-    /// three walks run interleaved: each sub-step waits on its wind lookup, which waits on the
-    /// previous position, so three independent walks keep the core busy.
+    /// `(D_x, D_y)` of the three actions (in [`ACTIONS`] order) from the centre of `c`. Without
+    /// wind lookups (uniform or locally uniform wind) the three walks run interleaved, as
+    /// three independent dependency chains.
     pub fn xy_displacements(&self, c: Cell) -> [[f64; 2]; 3] {
         let g = &self.grid;
         let (x0, y0) = (g.x.centre(c[0]), g.y.centre(c[1]));
@@ -333,19 +333,17 @@ impl Tables {
                 // A lane looks the wind up again only when it may have left the cell of its
                 // last lookup (`skip` sub-steps later): same cells, same winds, same result.
                 let bounds = &self.step_bounds[start / n..start / n + 3];
-                let mut f = [[0.0; 2]; 3];
-                let mut skip = [0usize; 3];
-                for k in 0..n {
-                    for l in 0..3 {
-                        if skip[l] == 0 {
-                            (f[l], skip[l]) = self.wind_and_skip(p[l], &bounds[l]);
-                        } else {
-                            skip[l] -= 1;
+                for (l, lane) in [a0, a1, a2].into_iter().enumerate() {
+                    let q = &mut p[l];
+                    let mut k = 0;
+                    while k < n {
+                        let (f, skip) = self.wind_and_skip(*q, &bounds[l]);
+                        let end = n.min(k + 1 + skip);
+                        for air in &lane[k..end] {
+                            advance(q, *air, f, dt);
                         }
+                        k = end;
                     }
-                    advance(&mut p[0], a0[k], f[0], dt);
-                    advance(&mut p[1], a1[k], f[1], dt);
-                    advance(&mut p[2], a2[k], f[2], dt);
                 }
             }
         }
