@@ -158,7 +158,7 @@ pub fn hex(d: &[u8]) -> String {
 }
 
 /// Write bytes to `path` atomically: a temporary file in the same directory, flushed and
-/// synced, then renamed over `path`.
+/// synced, then renamed over `path` (keeping the replaced file's permissions, else 0644).
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), PolicyError> {
     let io = |action, source| PolicyError::Io {
         action,
@@ -172,6 +172,16 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), PolicyError> 
     let mut tmp =
         tempfile::NamedTempFile::new_in(dir).map_err(|e| io("create a temporary file for", e))?;
     tmp.write_all(bytes).map_err(|e| io("write", e))?;
+    // A temporary file is private (0600); give the result the permissions a plain write
+    // would: those of the file it replaces, else rw-r--r--.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(path).map_or(0o644, |m| m.permissions().mode() & 0o7777);
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(mode))
+            .map_err(|e| io("set permissions of", e))?;
+    }
     tmp.as_file().sync_all().map_err(|e| io("sync", e))?;
     tmp.persist(path).map_err(|e| io("rename into", e.error))?;
     Ok(())

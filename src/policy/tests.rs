@@ -84,6 +84,15 @@ fn round_trip_through_a_real_file() {
         std::fs::metadata(&path).unwrap().len() as usize,
         format::file_len(20, 360)
     );
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&path), 0o644);
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o640)).unwrap();
+        write_atomic(&path, p).unwrap();
+        assert_eq!(mode(&path), 0o640, "overwriting keeps the permissions");
+    }
     // Overwriting is atomic too.
     write_atomic(&path, p).unwrap();
     assert_eq!(load(&path, None).unwrap(), *p);
