@@ -62,7 +62,7 @@ enum PolicyCommand {
     Info {
         policy: PathBuf,
         /// A point `x,y,heading_deg[,rate_deg_s]` to report V and the action at (repeatable).
-        #[arg(long = "at")]
+        #[arg(long = "at", allow_hyphen_values = true)]
         at: Vec<String>,
     },
     /// Export the values and actions, one row per state in state-index order.

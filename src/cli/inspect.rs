@@ -62,8 +62,12 @@ pub fn inspect(problem: &Problem, cell: Cell, action: i8) -> Result<String, Insp
     let c = g.centre(cell);
     let _ = writeln!(
         s,
-        "state {cell:?}: centre x {} m, y {} m, psi {} deg, rate {} deg/s; action {action:+}",
-        c[0], c[1], c[2], c[3]
+        "state {cell:?}: centre x {} m, y {} m, psi {} deg, rate {} deg/s; action {}",
+        c[0],
+        c[1],
+        c[2],
+        c[3],
+        crate::policy::action_name(action)
     );
     match tables.kind[g.xy_index(cell[0], cell[1])] {
         CellKind::Goal => {

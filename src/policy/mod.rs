@@ -152,6 +152,16 @@ impl Policy {
     }
 }
 
+/// An action as people write it: `-1`, `0`, `+1`.
+pub fn action_name(a: i8) -> &'static str {
+    match a {
+        -1 => "-1",
+        0 => "0",
+        1 => "+1",
+        _ => "?",
+    }
+}
+
 /// Lower-case hex of a digest.
 pub fn hex(d: &[u8]) -> String {
     d.iter().map(|b| format!("{b:02x}")).collect()
@@ -310,7 +320,7 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
             Some(c) => {
                 let _ = writeln!(
                     s,
-                    "start {:<10} ({}, {}, {} deg, {} deg/s) -> cell {:?}: V = {:.6}, action {:+}",
+                    "start {:<10} ({}, {}, {} deg, {} deg/s) -> cell {:?}: V = {:.6}, action {}",
                     pr.name,
                     pr.x,
                     pr.y,
@@ -318,7 +328,7 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
                     pr.rate_deg_s,
                     c,
                     p.value(c),
-                    p.action(c)
+                    action_name(p.action(c))
                 );
             }
             None => {

@@ -283,7 +283,11 @@ fn info_reports_grid_parameters_convergence_digest_and_starts() {
     assert!(s.contains("psi wraps"), "{s}");
     let c = p.grid().locate(45.0, 5.0, 180.0, 0.0).unwrap();
     assert!(
-        s.contains(&format!("V = {:.6}, action {:+}", p.value(c), p.action(c))),
+        s.contains(&format!(
+            "V = {:.6}, action {}",
+            p.value(c),
+            action_name(p.action(c))
+        )),
         "{s}"
     );
     assert!(s.contains("far") && s.contains("outside the grid"), "{s}");
