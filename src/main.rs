@@ -80,7 +80,7 @@ enum Command {
         #[arg(long)]
         jacobi: bool,
         /// At most this many Gauss-Seidel blocks of x rows (parallel work units).
-        #[arg(long, default_value_t = 8)]
+        #[arg(long, default_value_t = 4)]
         blocks: u32,
         /// Give up after this many sweeps.
         #[arg(long, default_value_t = 100_000)]
@@ -109,7 +109,7 @@ enum PolicyCommand {
     Info {
         policy: PathBuf,
         /// A point `x,y,heading_deg[,rate_deg_s]` to report V and the action at (repeatable).
-        #[arg(long = "at")]
+        #[arg(long = "at", allow_hyphen_values = true)]
         at: Vec<String>,
         /// Check the policy against this mission (digest) and report its start points too.
         #[arg(long)]

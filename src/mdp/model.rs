@@ -115,9 +115,9 @@ pub struct Tables {
     air: Vec<[f64; 2]>,
     ix: IndexAxis,
     iy: IndexAxis,
-    /// `1 / ` the longest possible x or y move of one sub-step, `(|v_x0| + max |f|) dt`,
-    /// padded by 1e-9 relative against rounding.
-    inv_step: f64,
+    /// Per (ψ cell, ψ̇ cell, action): bounds `[dx_min, dx_max, dy_min, dy_max]` of one
+    /// sub-step's move (air advance plus the extreme winds times dt).
+    step_bounds: Vec<[f64; 4]>,
 }
 
 /// [`super::grid::Axis::clamped_index`] computed with a multiplication by `1/w`, falling back
@@ -142,14 +142,15 @@ impl IndexAxis {
         }
     }
 
-    /// The clamped cell of `v` and its distance inside that cell's edges, less a 1e-6 cell
-    /// safety margin (0 outside the axis, where clamping decides the cell).
+    /// The clamped cell of `v` and its room inside that cell: the distances to the lower and
+    /// upper edges, less a 1e-6 cell safety margin (negative outside the axis on that side,
+    /// where clamping decides the cell).
     #[inline]
-    fn index_and_margin(&self, v: f64) -> (usize, f64) {
+    fn index_and_room(&self, v: f64) -> (usize, [f64; 2]) {
         let k = self.clamped(v);
         let lo = self.lo + k as f64 * self.w;
-        let margin = (v - lo).min(lo + self.w - v) - 1e-6 * self.w;
-        (k, if margin > 0.0 { margin } else { 0.0 })
+        let m = 1e-6 * self.w;
+        (k, [v - lo - m, lo + self.w - v - m])
     }
 
     #[inline]
@@ -255,12 +256,27 @@ impl Tables {
         let first = p.wind[0];
         let uniform_wind = p.wind.iter().all(|f| *f == first).then_some(first);
         let steady = steady_cells(p);
-        let fmax = p
-            .wind
-            .iter()
-            .map(|f| f[0].abs().max(f[1].abs()))
-            .fold(0.0, f64::max);
-        let max_step = (p.vehicle.v_x0.abs() + fmax) * steps[0].dt;
+        let fold = |i: usize, pick: fn(f64, f64) -> f64, init: f64| {
+            p.wind.iter().map(|f| f[i]).fold(init, pick)
+        };
+        let dt = steps[0].dt;
+        let wind_bounds = [
+            fold(0, f64::min, f64::INFINITY) * dt,
+            fold(0, f64::max, f64::NEG_INFINITY) * dt,
+            fold(1, f64::min, f64::INFINITY) * dt,
+            fold(1, f64::max, f64::NEG_INFINITY) * dt,
+        ];
+        let step_bounds = air
+            .chunks(n)
+            .map(|lane| {
+                let mut b = wind_bounds;
+                b[0] += lane.iter().map(|a| a[0]).fold(f64::INFINITY, f64::min);
+                b[1] += lane.iter().map(|a| a[0]).fold(f64::NEG_INFINITY, f64::max);
+                b[2] += lane.iter().map(|a| a[1]).fold(f64::INFINITY, f64::min);
+                b[3] += lane.iter().map(|a| a[1]).fold(f64::NEG_INFINITY, f64::max);
+                b
+            })
+            .collect();
         Tables {
             grid: g,
             vehicle: p.vehicle,
@@ -276,7 +292,7 @@ impl Tables {
             air,
             ix: IndexAxis::new(&g.x),
             iy: IndexAxis::new(&g.y),
-            inv_step: 1.0 / (max_step * (1.0 + 1e-9) + 1e-300),
+            step_bounds,
         }
     }
 
@@ -290,9 +306,9 @@ impl Tables {
         self.xy_displacements(c)[ai]
     }
 
-    /// `(D_x, D_y)` of the three actions (in [`ACTIONS`] order) from the centre of `c`. The
-    /// three walks run interleaved: each sub-step waits on its wind lookup, which waits on the
-    /// previous position, so three independent walks keep the core busy.
+    /// `(D_x, D_y)` of the three actions (in [`ACTIONS`] order) from the centre of `c`. Without
+    /// wind lookups (uniform or locally uniform wind) the three walks run interleaved, as
+    /// three independent dependency chains.
     pub fn xy_displacements(&self, c: Cell) -> [[f64; 2]; 3] {
         let g = &self.grid;
         let (x0, y0) = (g.x.centre(c[0]), g.y.centre(c[1]));
@@ -316,19 +332,18 @@ impl Tables {
             None => {
                 // A lane looks the wind up again only when it may have left the cell of its
                 // last lookup (`skip` sub-steps later): same cells, same winds, same result.
-                let mut f = [[0.0; 2]; 3];
-                let mut skip = [0usize; 3];
-                for k in 0..n {
-                    for l in 0..3 {
-                        if skip[l] == 0 {
-                            (f[l], skip[l]) = self.wind_and_skip(p[l]);
-                        } else {
-                            skip[l] -= 1;
+                let bounds = &self.step_bounds[start / n..start / n + 3];
+                for (l, lane) in [a0, a1, a2].into_iter().enumerate() {
+                    let q = &mut p[l];
+                    let mut k = 0;
+                    while k < n {
+                        let (f, skip) = self.wind_and_skip(*q, &bounds[l]);
+                        let end = n.min(k + 1 + skip);
+                        for air in &lane[k..end] {
+                            advance(q, *air, f, dt);
                         }
+                        k = end;
                     }
-                    advance(&mut p[0], a0[k], f[0], dt);
-                    advance(&mut p[1], a1[k], f[1], dt);
-                    advance(&mut p[2], a2[k], f[2], dt);
                 }
             }
         }
@@ -336,16 +351,30 @@ impl Tables {
     }
 
     /// [`super::problem::wind_at`] at `q` (with a multiplication instead of a division, see
-    /// [`IndexAxis`]), and how many following sub-steps certainly stay in the same cell: the
-    /// distance to the cell's edges, less a 1e-6 cell margin, over the longest sub-step.
+    /// [`IndexAxis`]), and how many following sub-steps certainly stay in the same cell: per
+    /// edge, the distance to it (less a 1e-6 cell margin) over the fastest sub-step move
+    /// towards it, `bounds` (see `step_bounds`).
     #[inline]
-    fn wind_and_skip(&self, q: [f64; 2]) -> ([f64; 2], usize) {
-        let (kx, mx) = self.ix.index_and_margin(q[0]);
-        let (ky, my) = self.iy.index_and_margin(q[1]);
+    fn wind_and_skip(&self, q: [f64; 2], bounds: &[f64; 4]) -> ([f64; 2], usize) {
+        let (kx, bx) = self.ix.index_and_room(q[0]);
+        let (ky, by) = self.iy.index_and_room(q[1]);
         let f = self.wind[kx * self.grid.y.n + ky];
-        let skip = (mx.min(my) * self.inv_step).max(0.0);
-        // Below 1 (and for NaN) this is 0; capped far above any sub-step count.
-        (f, skip.min(1e9) as usize)
+        let steps = |room: [f64; 2], lo: f64, hi: f64| {
+            let down = if lo < 0.0 {
+                room[0] / -lo
+            } else {
+                f64::INFINITY
+            };
+            let up = if hi > 0.0 {
+                room[1] / hi
+            } else {
+                f64::INFINITY
+            };
+            down.min(up)
+        };
+        let skip = steps(bx, bounds[0], bounds[1]).min(steps(by, bounds[2], bounds[3]));
+        // Negative room (and NaN) gives 0; capped far above any sub-step count.
+        (f, skip.clamp(0.0, 1e9) as usize)
     }
 
     /// Visit every piece of the moved box of `c` (up to 16) with its outcome and weight.
@@ -448,8 +477,7 @@ impl Tables {
     fn move_from(&self, c: Cell, ai: usize, [dx, dy]: [f64; 2]) -> XyMove {
         let g = &self.grid;
         let (sx, sy) = (split(dx, g.x.width()), split(dy, g.y.width()));
-        let mut reward = 0.0;
-        self.for_each_piece(c, ai, sx, sy, |o, w| reward += w * o.reward(&self.rewards));
+        let reward = self.expected_reward(c, ai, sx, sy);
         let (bx, fx) = compact(c[0], g.x.n, sx);
         let (by, fy) = compact(c[1], g.y.n, sy);
         XyMove {
@@ -459,6 +487,65 @@ impl Tables {
             fy,
             reward: reward as f32,
         }
+    }
+}
+
+impl Tables {
+    /// `Σ P R` over the pieces of [`Tables::for_each_piece`], grouped: per x-y piece, the
+    /// ψ-ψ̇ mass leaving a non-wrapping ψ axis is OUT, the rest lands in the x-y cell (goal,
+    /// obstacle, or free with a steepness check per distinct ψ target). Same sum, a quarter of
+    /// the work (tested against the explicit box intersection).
+    fn expected_reward(&self, c: Cell, ai: usize, sx: AxisSplit, sy: AxisSplit) -> f64 {
+        let g = &self.grid;
+        let r = &self.rewards;
+        let npsi = g.psi.n;
+        let ym = &self.yaw[self.yaw_index(c[2], c[3], ai)];
+        let src = g.xy_index(c[0], c[1]) * npsi + c[2];
+        let (theta, limit) = (self.theta[src], self.max_change[src]);
+        // Mass per ψ target (two at most), and the mass leaving the ψ axis.
+        let mut psi_mass: [(usize, f64); 2] = [(0, 0.0); 2];
+        let mut out_mass = 0.0;
+        for &(tpsi, _, pw) in &ym.pieces {
+            match tpsi {
+                Some(q) if psi_mass[0].1 == 0.0 || psi_mass[0].0 == q => {
+                    psi_mass[0] = (q, psi_mass[0].1 + pw)
+                }
+                Some(q) => psi_mass[1] = (q, psi_mass[1].1 + pw),
+                None => out_mass += pw,
+            }
+        }
+        let in_mass = psi_mass[0].1 + psi_mass[1].1;
+        let tx = axis_targets(c[0], g.x.n, sx, AxisRule::Bounded);
+        let ty = axis_targets(c[1], g.y.n, sy, AxisRule::Bounded);
+        let mut total = 0.0;
+        for &(x, px) in &tx {
+            if px <= 0.0 {
+                continue;
+            }
+            for &(y, py) in &ty {
+                if py <= 0.0 {
+                    continue;
+                }
+                let (Some(x), Some(y)) = (x, y) else {
+                    total += px * py * (in_mass + out_mass) * r.out;
+                    continue;
+                };
+                let xy = g.xy_index(x, y);
+                let landed = match self.kind[xy] {
+                    CellKind::Goal => in_mass * r.goal,
+                    CellKind::Obstacle => in_mass * r.obstacle,
+                    CellKind::Free => psi_mass
+                        .iter()
+                        .filter(|&&(q, m)| {
+                            m > 0.0 && is_steep(theta, self.theta[xy * npsi + q], limit)
+                        })
+                        .map(|&(_, m)| m * r.steep)
+                        .sum(),
+                };
+                total += px * py * (landed + out_mass * r.out);
+            }
+        }
+        total
     }
 }
 
@@ -515,9 +602,13 @@ pub struct Model {
     pub tables: Tables,
     /// Per (state, action): index `s * 3 + action_index(a)`.
     pub moves: Vec<XyMove>,
-    /// The largest distance in x rows between a state and a row its backup reads (0 when no
-    /// move leaves its own row). Gauss-Seidel blocks are at least this tall.
+    /// The largest distance in x rows between a state and a row its backup reads with a
+    /// non-zero weight (0 when no move leaves its own row). Gauss-Seidel blocks are at least
+    /// this tall, so a block never depends on a block of its own colour (a zero-weight read of
+    /// one is multiplied by 0 and cannot change the result).
     pub reach_rows: usize,
+    /// The yaw moves' offsets and weights, compact and in sweep order: `[action][ψ-ψ̇ index]`.
+    pub mixes: Vec<([u32; 4], [f64; 4])>,
     pub timings: BuildTimings,
 }
 
@@ -555,18 +646,29 @@ impl Model {
             .enumerate()
             .map(|(ix, chunk)| {
                 let ix = ix as i64;
+                // Rows read with weight 0 do not count: a backup multiplies them by 0.
                 chunk
                     .iter()
-                    .flat_map(|m| [m.bx as i64, m.bx as i64 + 1])
-                    .filter(|r| (0..nx).contains(r))
+                    .flat_map(|m| [(m.bx as i64, m.fx < 1.0), (m.bx as i64 + 1, m.fx > 0.0)])
+                    .filter(|&(r, w)| w && (0..nx).contains(&r))
+                    .map(|(r, _)| r)
                     .map(|r| (r - ix).unsigned_abs() as usize)
                     .max()
                     .unwrap_or(0)
             })
             .max()
             .unwrap_or(0);
+        let block = g.psi.n * g.rate.n;
+        let mixes = (0..3)
+            .flat_map(|ai| (0..block).map(move |k| (k, ai)))
+            .map(|(k, ai)| {
+                let y = &tables.yaw[k * 3 + ai];
+                (y.offsets, y.weights)
+            })
+            .collect();
         Model {
             reach_rows,
+            mixes,
             tables,
             moves,
             timings: BuildTimings {
