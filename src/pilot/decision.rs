@@ -8,6 +8,7 @@
 //! - `s'_e` = the cell holding `(x, y, ψ, r0) + D_a`, or OUT / goal / obstacle (eqs. 17-19)
 //! - [`Rule::Paper`]: maximise `R(s, a, s'_e) + γ V(s'_e)`; [`Rule::Expected`] (beyond the
 //!   paper): a one-cell box centred on the measured point, moved by `D_a`, scored `Σ P [R + γ V]`.
+//!
 //! The steepness penalty uses the cell holding the measured point as `s`. Ties as in value
 //! iteration (within 1e-12 prefer 0, then -1, then +1).
 
@@ -465,17 +466,28 @@ mod tests {
         let p = problem();
         let v = values([0.2, 0.5, 0.0, 0.7]);
         let d = decide(&p, &v, &at(50.0, 0.0, [0.0; 2]), Rule::Expected).unwrap();
-        assert!((d.scores[0] - (0.9 * 0.9 * 0.2 - 0.1)).abs() < 1e-12, "{:?}", d.scores);
+        assert!(
+            (d.scores[0] - (0.9 * 0.9 * 0.2 - 0.1)).abs() < 1e-12,
+            "{:?}",
+            d.scores
+        );
         // a = ±1 turns by exactly one ψ cell; the x-y move (dx, dy) comes from the
         // displacement: inside fractions 1 - dx/100 in x and 1 - |dy|/200 in y, the rest OUT.
         for (i, a, psi_cell) in [(1, -1i8, 3), (2, 1, 1)] {
             let wind = |_: f64, _: f64| [0.0, 0.0];
             let dd = displacement(&VEHICLE, &grid().rate, &wind, [50.0, 0.0, 0.0, 0.0], a);
             assert!((dd[2].abs() - 90.0).abs() < 1e-9);
-            assert!(dd[0] > 0.0 && dd[0] < 100.0 && dd[1].abs() < 200.0, "{dd:?}");
+            assert!(
+                dd[0] > 0.0 && dd[0] < 100.0 && dd[1].abs() < 200.0,
+                "{dd:?}"
+            );
             let inside = (1.0 - dd[0] / 100.0) * (1.0 - dd[1].abs() / 200.0);
             let e = inside * 0.9 * v[grid().index([1, 0, psi_cell, 0])] - (1.0 - inside);
-            assert!((d.scores[i] - e).abs() < 1e-12, "a={a}: {} vs {e}", d.scores[i]);
+            assert!(
+                (d.scores[i] - e).abs() < 1e-12,
+                "a={a}: {} vs {e}",
+                d.scores[i]
+            );
         }
         assert_eq!(d.action, -1);
     }
