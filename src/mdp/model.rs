@@ -115,8 +115,8 @@ pub struct Tables {
     air: Vec<[f64; 2]>,
     ix: IndexAxis,
     iy: IndexAxis,
-    /// Per (ψ cell, ψ̇ cell, action): bounds `[dx_min, dx_max, dy_min, dy_max]` of one
-    /// sub-step's move (air advance plus the extreme winds times dt).
+    /// Per (ψ cell, ψ̇ cell, action): `1 /` the fastest sub-step move towards -x, +x, -y,
+    /// +y (air advance plus the extreme winds times dt), 0 when there is no move that way.
     step_bounds: Vec<[f64; 4]>,
 }
 
@@ -274,7 +274,8 @@ impl Tables {
                 b[1] += lane.iter().map(|a| a[0]).fold(f64::NEG_INFINITY, f64::max);
                 b[2] += lane.iter().map(|a| a[1]).fold(f64::INFINITY, f64::min);
                 b[3] += lane.iter().map(|a| a[1]).fold(f64::NEG_INFINITY, f64::max);
-                b
+                let inv = |speed: f64| if speed > 0.0 { 1.0 / speed } else { 0.0 };
+                [inv(-b[0]), inv(b[1]), inv(-b[2]), inv(b[3])]
             })
             .collect();
         Tables {
@@ -359,20 +360,13 @@ impl Tables {
         let (kx, bx) = self.ix.index_and_room(q[0]);
         let (ky, by) = self.iy.index_and_room(q[1]);
         let f = self.wind[kx * self.grid.y.n + ky];
-        let steps = |room: [f64; 2], lo: f64, hi: f64| {
-            let down = if lo < 0.0 {
-                room[0] / -lo
-            } else {
-                f64::INFINITY
-            };
-            let up = if hi > 0.0 {
-                room[1] / hi
-            } else {
-                f64::INFINITY
-            };
-            down.min(up)
-        };
-        let skip = steps(bx, bounds[0], bounds[1]).min(steps(by, bounds[2], bounds[3]));
+        // Steps until an edge may be reached; no move that way never reaches it. (A
+        // reciprocal's rounding is far inside the 1e-6 cell margin of the room.)
+        let steps = |room: f64, inv: f64| if inv > 0.0 { room * inv } else { f64::INFINITY };
+        let skip = steps(bx[0], bounds[0])
+            .min(steps(bx[1], bounds[1]))
+            .min(steps(by[0], bounds[2]))
+            .min(steps(by[1], bounds[3]));
         // Negative room (and NaN) gives 0; capped far above any sub-step count.
         (f, skip.clamp(0.0, 1e9) as usize)
     }
