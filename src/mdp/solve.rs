@@ -424,3 +424,18 @@ impl<'m> ValueIteration<'m> {
 pub fn solve(model: &Model, settings: SolverSettings) -> Solution {
     ValueIteration::init(model, settings).run(|_, _| {})
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ties_prefer_hold_then_decrease_then_increase() {
+        // Q in ACTIONS order: [a = 0, a = -1, a = +1].
+        assert_eq!(choose([0.5, 0.7, 0.7]), (0.7, -1));
+        assert_eq!(choose([0.7 - 1e-13, 0.7, 0.6]), (0.7, 0));
+        assert_eq!(choose([0.1, 0.2, 0.3]), (0.3, 1));
+        assert_eq!(choose([0.3, 0.3 - 1e-13, 0.3]), (0.3, 0));
+        assert_eq!(choose([0.3 - 1e-11, 0.3 - 1e-13, 0.3]), (0.3, -1));
+    }
+}
