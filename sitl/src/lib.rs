@@ -10,12 +10,14 @@
 //! - [`sim`]: the stepping simulator: the airship, its controller, the wind and the terrain,
 //!   with events (crash, leaving the area, setpoint timeout).
 //! - [`log`]: the per-run CSV log.
+//! - [`inprocess`]: leeway's pilot flying the simulator directly (tests, Monte Carlo).
 //! - [`vehicle`]: the MAVLink vehicle (telemetry, commands, setpoints) around a [`vehicle::Plant`].
 //! - [`cli`]: the `leeway-sitl` arguments and [`cli::serve`] (link + vehicle + shutdown).
 
 pub mod cli;
 pub mod controller;
 pub mod dynamics;
+pub mod inprocess;
 pub mod log;
 pub mod sim;
 pub mod vehicle;
