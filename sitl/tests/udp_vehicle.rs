@@ -4,18 +4,22 @@
 mod plant {
     pub use leeway_sitl::vehicle::plant::*;
 }
+#[path = "support/client.rs"]
+mod client;
 #[path = "support/kinematic_plant.rs"]
 mod kinematic_plant;
+
+use client::{client, command, command_ack, gcs_heartbeat, wait_for};
 
 use kinematic_plant::KinematicPlant;
 use leeway::link::dialect::*;
 use leeway::link::messages;
 use leeway::link::setpoint::{self, BodySetpoint};
-use leeway::link::{Address, Content, LinkConfig, UdpLink};
+use leeway::link::{LinkConfig, UdpLink};
 use leeway_sitl::vehicle::{run, Autopilot, AutopilotConfig, Pacing, Plant, RunConfig, RunSummary};
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
 
@@ -38,74 +42,6 @@ async fn start(pacing: Pacing) -> (SocketAddr, oneshot::Sender<()>, Running) {
         let _ = stop_rx.await;
     }));
     (addr, stop_tx, task)
-}
-
-async fn client(server: SocketAddr, sys: u8) -> UdpLink {
-    let out: Address = format!("udpout:{server}").parse().unwrap();
-    UdpLink::open(&out, LinkConfig::new(sys, 190))
-        .await
-        .unwrap()
-}
-
-fn gcs_heartbeat() -> MavMessage {
-    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: 0,
-        mavtype: MavType::MAV_TYPE_GCS,
-        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-        base_mode: MavModeFlag::empty(),
-        system_status: MavState::MAV_STATE_ACTIVE,
-        mavlink_version: 3,
-    })
-}
-
-/// Receive until `pred` accepts a message, at most `max` frames and 10 s of wall time.
-async fn wait_for<T>(
-    link: &UdpLink,
-    max: usize,
-    mut pred: impl FnMut(&MavMessage) -> Option<T>,
-) -> Option<T> {
-    let deadline = Instant::now() + Duration::from_secs(10);
-    let mut seen = 0;
-    while seen < max {
-        let left = deadline.saturating_duration_since(Instant::now());
-        let Ok(Ok(d)) = tokio::time::timeout(left, link.recv()).await else {
-            return None;
-        };
-        for f in d.frames {
-            seen += 1;
-            if let Content::Message(m) = &f.content {
-                if let Some(t) = pred(m) {
-                    return Some(t);
-                }
-            }
-        }
-    }
-    None
-}
-
-fn command(command: MavCmd, p1: f32, p2: f32) -> MavMessage {
-    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        param1: p1,
-        param2: p2,
-        command,
-        target_system: 1,
-        target_component: 1,
-        ..Default::default()
-    })
-}
-
-async fn command_ack(link: &UdpLink, server: SocketAddr, msg: MavMessage) -> MavResult {
-    let MavMessage::COMMAND_LONG(c) = &msg else {
-        panic!("not a command")
-    };
-    let cmd = c.command;
-    link.send_to(server, &msg).await.unwrap();
-    wait_for(link, 2000, |m| match m {
-        MavMessage::COMMAND_ACK(a) if a.command == cmd => Some(a.result),
-        _ => None,
-    })
-    .await
-    .expect("a COMMAND_ACK")
 }
 
 fn unwrap_angle(a: f64) -> f64 {
