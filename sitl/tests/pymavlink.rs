@@ -1,17 +1,11 @@
 //! The SITL vehicle against a real pymavlink ground station (`tests/gcs/gcs_check.py`, in the
-//! venv `tests/pyenv.sh` builds), over UDP on 127.0.0.1 with port 0, with the kinematic test
-//! plant. Also: signing interoperates with pymavlink, and pymavlink reads our `.tlog`.
+//! venv `tests/pyenv.sh` builds), over UDP on 127.0.0.1 with port 0, with the
+//! bundled 6-DOF airship at start I of the paper mission. Also: signing interoperates with
+//! pymavlink, and pymavlink reads our `.tlog`.
 //! These tests never skip: if the venv cannot be built, they fail and show why.
 
-mod plant {
-    pub use leeway_sitl::vehicle::plant::*;
-}
-#[path = "support/kinematic_plant.rs"]
-mod kinematic_plant;
-
 use clap::Parser;
-use kinematic_plant::KinematicPlant;
-use leeway_sitl::cli::{serve, settings, SitlArgs};
+use leeway_sitl::cli::{serve, settings, simulator, SitlArgs};
 use leeway_sitl::vehicle::RunSummary;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -83,18 +77,24 @@ struct Sitl {
 }
 
 async fn start_sitl(extra: &[&str]) -> Sitl {
+    let mission = repo().join("mission/paper-hills.toml");
     let mut argv = vec![
         "leeway-sitl",
         "--mission",
-        "unused-by-the-test-plant.toml",
+        mission.to_str().unwrap(),
+        "--start",
+        "I",
+        "--wind",
+        "uniform:0.4",
         "--listen",
         "udpin:127.0.0.1:0",
         "--speedup",
-        "5",
+        "20",
     ];
     argv.extend_from_slice(extra);
-    let s = settings(&SitlArgs::try_parse_from(argv).unwrap()).unwrap();
-    let plant = KinematicPlant::new(0.0, 0.0, 5.0, 0.0, [0.4, 0.0, 0.0]);
+    let args = SitlArgs::try_parse_from(argv).unwrap();
+    let s = settings(&args).unwrap();
+    let plant = simulator(&args).unwrap();
     let (port_tx, port_rx) = oneshot::channel();
     let (stop, stop_rx) = oneshot::channel::<()>();
     let task = tokio::spawn(async move {
@@ -148,15 +148,34 @@ async fn pymavlink_flies_the_vehicle_and_reads_its_tlog() {
         csv.to_str().unwrap(),
     ])
     .await;
-    let v = gcs_async(vec![
-        "vehicle".into(),
-        "--port".into(),
-        sitl.port.to_string(),
-    ])
+    // A turn the hull can make (0.03 rad/s, below the paper's 3 °/s), 5 m above the ground
+    // at start I, measured after the hull's lag.
+    let v = gcs_async(
+        [
+            "vehicle",
+            "--port",
+            &sitl.port.to_string(),
+            "--turn-rate",
+            "0.03",
+            "--z",
+            "-10.85",
+            "--settle",
+            "15",
+            "--window",
+            "20",
+            "--tolerance",
+            "0.004",
+        ]
+        .map(String::from)
+        .to_vec(),
+    )
     .await;
     assert_eq!(v["mode_name"], "LOITER", "{v}");
     assert_eq!(v["guided_mode_name"], "VELOCITY", "{v}");
-    assert!((v["turn_rate"].as_f64().unwrap() - 0.1).abs() < 0.01, "{v}");
+    assert!(
+        (v["turn_rate"].as_f64().unwrap() - 0.03).abs() < 0.004,
+        "{v}"
+    );
     // The plant's wind is 0.4 m/s towards north: it comes from the south.
     assert!(
         (v["wind_from_deg"].as_f64().unwrap() - 180.0).abs() < 0.01,
@@ -200,13 +219,27 @@ async fn signing_interoperates_with_pymavlink() {
     let key = dir.path().join("key.hex");
     std::fs::write(&key, format!("{}\n", "5a".repeat(32))).unwrap();
     let sitl = start_sitl(&["--signing-key-file", key.to_str().unwrap()]).await;
-    let v = gcs_async(vec![
-        "vehicle".into(),
-        "--port".into(),
-        sitl.port.to_string(),
-        "--key-file".into(),
-        key.to_str().unwrap().into(),
-    ])
+    let v = gcs_async(
+        [
+            "vehicle",
+            "--port",
+            &sitl.port.to_string(),
+            "--key-file",
+            key.to_str().unwrap(),
+            "--turn-rate",
+            "0.03",
+            "--z",
+            "-10.85",
+            "--settle",
+            "15",
+            "--window",
+            "20",
+            "--tolerance",
+            "0.004",
+        ]
+        .map(String::from)
+        .to_vec(),
+    )
     .await;
     assert_eq!(v["signed"], true, "{v}");
     gcs_async(vec![

@@ -121,7 +121,7 @@ def vehicle(args):
     out["guided_mode_name"] = mavutil.mode_string_v10(hb)
 
     # A wrong frame is refused with a STATUSTEXT.
-    setpoint(conn, 1.0, args.turn_rate, -5.0, frame=mavlink.MAV_FRAME_LOCAL_NED)
+    setpoint(conn, 1.0, args.turn_rate, args.z, frame=mavlink.MAV_FRAME_LOCAL_NED)
     st = wait(conn, "STATUSTEXT", 10, lambda m: "frame" in m.text and "refused" in m.text)
     check(st is not None, "a STATUSTEXT refusing the LOCAL_NED setpoint")
     out["refusal"] = st.text
@@ -133,7 +133,7 @@ def vehicle(args):
     winds = []
     while time.monotonic() < deadline:
         if time.monotonic() - last_sp > 0.05:
-            setpoint(conn, 1.0, args.turn_rate, -5.0)
+            setpoint(conn, 1.0, args.turn_rate, args.z)
             heartbeat(conn)
             last_sp = time.monotonic()
         m = conn.recv_match(type=["ATTITUDE", "WIND", "WIND_COV", "GLOBAL_POSITION_INT"],
@@ -143,7 +143,7 @@ def vehicle(args):
         t = m.get_type()
         if t == "ATTITUDE":
             samples.append((m.time_boot_ms / 1000.0, m.yaw, m.yawspeed))
-            if samples[-1][0] - samples[0][0] > 10.0:
+            if samples[-1][0] - samples[0][0] > args.settle + args.window:
                 break
         elif t in ("WIND", "WIND_COV") and len(winds) < 40:
             winds.append(m.to_dict())
@@ -151,13 +151,13 @@ def vehicle(args):
             out["global_position"] = [m.lat, m.lon, m.relative_alt]
     check(len(samples) > 10, "ATTITUDE stream while flying")
     t0 = samples[0][0]
-    late = [s for s in samples if s[0] - t0 > 5.0]
+    late = [s for s in samples if s[0] - t0 > args.settle]
     check(len(late) >= 2, "ATTITUDE after the turn settled")
     dyaw = math.atan2(math.sin(late[-1][1] - late[0][1]), math.cos(late[-1][1] - late[0][1]))
     rate = dyaw / (late[-1][0] - late[0][0])
     out["turn_rate"] = rate
     out["yawspeed"] = late[-1][2]
-    check(abs(rate - args.turn_rate) < 0.01, "turned at %.4f rad/s, wanted %.4f" % (rate, args.turn_rate))
+    check(abs(rate - args.turn_rate) < args.tolerance, "turned at %.4f rad/s, wanted %.4f" % (rate, args.turn_rate))
 
     wind = [w for w in winds if w["mavpackettype"] == "WIND"]
     cov = [w for w in winds if w["mavpackettype"] == "WIND_COV"]
@@ -208,7 +208,11 @@ def main():
     v = sub.add_parser("vehicle")
     v.add_argument("--port", type=int, required=True)
     v.add_argument("--key-file")
-    v.add_argument("--turn-rate", type=float, default=0.1)
+    v.add_argument("--turn-rate", type=float, default=0.1, help="commanded yaw rate, rad/s")
+    v.add_argument("--z", type=float, default=-5.0, help="local NED z target, m")
+    v.add_argument("--settle", type=float, default=5.0, help="vehicle seconds before measuring")
+    v.add_argument("--window", type=float, default=10.0, help="vehicle seconds measured")
+    v.add_argument("--tolerance", type=float, default=0.01, help="allowed rate error, rad/s")
     u = sub.add_parser("unsigned-ignored")
     u.add_argument("--port", type=int, required=True)
     t = sub.add_parser("tlog")
