@@ -11,8 +11,10 @@
 //!   with events (crash, leaving the area, setpoint timeout).
 //! - [`log`]: the per-run CSV log.
 //! - [`vehicle`]: the MAVLink vehicle (telemetry, commands, setpoints) around a [`vehicle::Plant`].
+//! - [`cfd`]: the OpenFOAM case generator of a mission's CFD wind (binary `leeway-cfd`).
 //! - [`cli`]: the `leeway-sitl` arguments and [`cli::serve`] (link + vehicle + shutdown).
 
+pub mod cfd;
 pub mod cli;
 pub mod controller;
 pub mod dynamics;

@@ -29,7 +29,11 @@ use std::path::Path;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Encoding {
     Ascii,
+    /// Big-endian `double`.
     Binary,
+    /// Big-endian `float`: half the size, ample for winds (7 significant digits); the bundled
+    /// CFD field uses it.
+    BinaryFloat,
 }
 
 /// Read a wind field from a VTK file.
@@ -278,7 +282,7 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<WindGrid, WindError> {
                 }
             }
         }
-        Encoding::Binary => {
+        Encoding::Binary | Encoding::BinaryFloat => {
             let need = 3 * npoints * size;
             let rest = &bytes[c.pos.min(bytes.len())..];
             if rest.len() < need {
@@ -329,11 +333,16 @@ pub fn to_bytes(g: &WindGrid, encoding: Encoding) -> Vec<u8> {
     let mut out = Vec::new();
     let enc = match encoding {
         Encoding::Ascii => "ASCII",
-        Encoding::Binary => "BINARY",
+        Encoding::Binary | Encoding::BinaryFloat => "BINARY",
+    };
+    let ty = if encoding == Encoding::BinaryFloat {
+        "float"
+    } else {
+        "double"
     };
     let n = g.data.len();
     let header = format!(
-        "# vtk DataFile Version 3.0\nleeway wind field (ENU: x east, y north, z up; m, m/s)\n{enc}\nDATASET STRUCTURED_POINTS\nDIMENSIONS {} {} {}\nORIGIN {:?} {:?} {:?}\nSPACING {:?} {:?} {:?}\nPOINT_DATA {n}\nVECTORS wind double\n",
+        "# vtk DataFile Version 3.0\nleeway wind field (ENU: x east, y north, z up; m, m/s)\n{enc}\nDATASET STRUCTURED_POINTS\nDIMENSIONS {} {} {}\nORIGIN {:?} {:?} {:?}\nSPACING {:?} {:?} {:?}\nPOINT_DATA {n}\nVECTORS wind {ty}\n",
         g.dims[1], g.dims[0], g.dims[2],
         g.origin[1], g.origin[0], g.origin[2],
         g.spacing[1], g.spacing[0], g.spacing[2],
@@ -349,9 +358,14 @@ pub fn to_bytes(g: &WindGrid, encoding: Encoding) -> Vec<u8> {
                     out.extend_from_slice(&c.to_be_bytes());
                 }
             }
+            Encoding::BinaryFloat => {
+                for c in enu {
+                    out.extend_from_slice(&(c as f32).to_be_bytes());
+                }
+            }
         }
     }
-    if encoding == Encoding::Binary {
+    if encoding != Encoding::Ascii {
         out.push(b'\n');
     }
     out
@@ -398,6 +412,24 @@ mod tests {
             let back = read(&p).unwrap();
             assert_eq!(back, g, "{enc:?}");
         }
+        // Floats: the same to single precision, at half the size of doubles.
+        let p = dir.path().join("w-float.vtk");
+        write(&g, &p, Encoding::BinaryFloat).unwrap();
+        let back = read(&p).unwrap();
+        assert_eq!(back.dims, g.dims);
+        for (a, b) in back.data.iter().zip(&g.data) {
+            for c in 0..3 {
+                assert!(
+                    (a[c] - b[c]).abs() <= 1e-6 * b[c].abs().max(1.0),
+                    "{a:?} {b:?}"
+                );
+            }
+        }
+        let doubles = std::fs::metadata(dir.path().join("w-Binary.vtk"))
+            .unwrap()
+            .len();
+        let floats = std::fs::metadata(&p).unwrap().len();
+        assert!(floats < doubles * 6 / 10, "{floats} vs {doubles}");
     }
 
     #[test]

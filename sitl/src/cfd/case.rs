@@ -1,0 +1,327 @@
+//! The OpenFOAM case of a mission: what it contains ([`CaseSpec`]) and writing it
+//! ([`write_case`]) from the templates under `sitl/cfd/templates`.
+
+use super::sample::SampleGrid;
+use super::CfdError;
+use crate::wind::profile::{friction_velocity, KARMAN};
+use leeway::mission::Mission;
+use leeway::terrain::HeightMap;
+use std::io::Write;
+use std::path::Path;
+
+/// The templates, compiled in so the binary runs from anywhere: (path in the case, text).
+const TEMPLATES: &[(&str, &str)] = &[
+    (
+        "system/controlDict",
+        include_str!("../../cfd/templates/system/controlDict"),
+    ),
+    (
+        "system/fvSchemes",
+        include_str!("../../cfd/templates/system/fvSchemes"),
+    ),
+    (
+        "system/fvSolution",
+        include_str!("../../cfd/templates/system/fvSolution"),
+    ),
+    (
+        "system/blockMeshDict",
+        include_str!("../../cfd/templates/system/blockMeshDict"),
+    ),
+    (
+        "system/sampleDict",
+        include_str!("../../cfd/templates/system/sampleDict"),
+    ),
+    (
+        "constant/transportProperties",
+        include_str!("../../cfd/templates/constant/transportProperties"),
+    ),
+    (
+        "constant/turbulenceProperties",
+        include_str!("../../cfd/templates/constant/turbulenceProperties"),
+    ),
+    (
+        "0/include/ABLConditions",
+        include_str!("../../cfd/templates/0/include/ABLConditions"),
+    ),
+    ("0/U", include_str!("../../cfd/templates/0/U")),
+    ("0/k", include_str!("../../cfd/templates/0/k")),
+    ("0/epsilon", include_str!("../../cfd/templates/0/epsilon")),
+    ("0/nut", include_str!("../../cfd/templates/0/nut")),
+    ("0/p", include_str!("../../cfd/templates/0/p")),
+];
+
+/// How fine the case is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Resolution {
+    /// The bundled field: 4 m columns, 40 graded layers (first ≈ 0.8 m).
+    Full,
+    /// A tiny case for the smoke test: 25 m columns, 6 layers, 5 iterations.
+    Smoke,
+}
+
+/// Everything the case needs, in the mission's frame (x north, y east, heights absolute).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseSpec {
+    /// Mesh box `[x_lo, x_hi, y_lo, y_hi]`, m.
+    pub domain: [f64; 4],
+    /// Flat top of the mesh, absolute m.
+    pub top: f64,
+    /// Cells along north, east, up.
+    pub cells: [usize; 3],
+    /// blockMesh expansion ratio along z (last cell height / first).
+    pub z_grading: f64,
+    /// Reference speed of the inflow at `z_ref` above ground, m/s (the mission's wind speed).
+    pub u_ref: f64,
+    /// Height above ground of `u_ref`, m.
+    pub z_ref: f64,
+    /// Aerodynamic roughness length, m.
+    pub z0: f64,
+    /// Ground height at the inlet (the `zGround` of the log-law inflow), absolute m.
+    pub z_ground_inlet: f64,
+    /// Kinematic viscosity of air, m²/s.
+    pub nu: f64,
+    /// Maximum simpleFoam iterations, and the p residual that ends the run earlier.
+    pub iterations: usize,
+    pub p_residual: f64,
+    /// Non-orthogonal correctors (the steep hill skews the terrain-following cells).
+    pub non_orth: usize,
+    /// Where the velocity is sampled.
+    pub sample: SampleGrid,
+}
+
+/// Margins of the mesh beyond the mission area, m: upstream, downstream, each side. The
+/// upstream fetch lets the inflow settle on the terrain; the downstream one keeps the outlet
+/// out of the wake of the hills near the area's edge.
+pub const MARGINS: [f64; 3] = [80.0, 120.0, 60.0];
+
+/// Height of the mesh top above the highest ground of the domain, m (several hill heights,
+/// so the slip top does not squeeze the flow over the hills).
+pub const TOP_ABOVE_GROUND: f64 = 150.0;
+
+impl CaseSpec {
+    /// The case of `mission`'s scenario: the inflow is the mission's wind speed at 10 m above
+    /// ground over a roughness of 0.05 m (short grass, the analytic model's values, so the two
+    /// can be compared); sampling covers the mission area every 2 m horizontally and every 1 m
+    /// vertically from the lowest ground to 30 m above the highest.
+    pub fn for_mission(mission: &Mission, resolution: Resolution) -> Result<CaseSpec, CfdError> {
+        let towards = mission.wind.towards_deg().rem_euclid(360.0);
+        if towards.min(360.0 - towards) > 1e-9 {
+            return Err(CfdError::Direction {
+                towards_deg: mission.wind.towards_deg(),
+            });
+        }
+        let u_ref = mission.wind.speed();
+        if !(u_ref > 0.0 && u_ref.is_finite()) {
+            return Err(CfdError::Speed(u_ref));
+        }
+        let terrain = &mission.terrain;
+        let (gx, gy) = (&mission.grid.x, &mission.grid.y);
+        let domain = [
+            gx.lo - MARGINS[0],
+            gx.hi + MARGINS[1],
+            gy.lo - MARGINS[2],
+            gy.hi + MARGINS[2],
+        ];
+        let (column, layers, first, iterations) = match resolution {
+            Resolution::Full => (4.0, 40, 0.8, 1500),
+            Resolution::Smoke => (25.0, 6, 5.0, 5),
+        };
+        let (g_lo, g_hi) = ground_range(terrain, domain, 2.0);
+        let top = (g_hi + TOP_ABOVE_GROUND).ceil();
+        let cells = [
+            ((domain[1] - domain[0]) / column).ceil() as usize,
+            ((domain[3] - domain[2]) / column).ceil() as usize,
+            layers,
+        ];
+        let z_grading = expansion_ratio(top - g_lo, first, layers);
+        let sample = SampleGrid::over_area(terrain, [gx.lo, gx.hi, gy.lo, gy.hi], 2.0, 1.0, 30.0);
+        Ok(CaseSpec {
+            domain,
+            top,
+            cells,
+            z_grading,
+            u_ref,
+            z_ref: 10.0,
+            z0: 0.05,
+            z_ground_inlet: mean_along_inlet(terrain, domain),
+            nu: 1.5e-5,
+            iterations,
+            p_residual: 1e-3,
+            non_orth: 1,
+            sample,
+        })
+    }
+
+    /// The `@NAME@` substitutions of the templates.
+    pub fn substitutions(&self) -> Vec<(&'static str, String)> {
+        let u_star = friction_velocity(self.z0, self.z_ref, self.u_ref);
+        // Richards & Hoxey: k = u*²/√Cμ, ε = u*³/(κ (z + z0)), at the reference height.
+        let k = u_star * u_star / 0.09f64.sqrt();
+        let eps = u_star.powi(3) / (KARMAN * (self.z_ref + self.z0));
+        vec![
+            ("END_TIME", self.iterations.to_string()),
+            ("WRITE_INTERVAL", 100.min(self.iterations).to_string()),
+            ("NON_ORTH", self.non_orth.to_string()),
+            ("P_RESIDUAL", format!("{:e}", self.p_residual)),
+            // ENU: OpenFOAM x is east (mission y), y is north (mission x).
+            ("X0", fmt(self.domain[2])),
+            ("X1", fmt(self.domain[3])),
+            ("Y0", fmt(self.domain[0])),
+            ("Y1", fmt(self.domain[1])),
+            ("NX", self.cells[1].to_string()),
+            ("NY", self.cells[0].to_string()),
+            ("NZ", self.cells[2].to_string()),
+            ("Z_GRADING", fmt(self.z_grading)),
+            ("NU", format!("{:e}", self.nu)),
+            ("UREF", fmt(self.u_ref)),
+            ("ZREF", fmt(self.z_ref)),
+            ("FLOW_X", "0".into()),
+            ("FLOW_Y", "1".into()),
+            ("Z0", fmt(self.z0)),
+            ("Z_GROUND", fmt(self.z_ground_inlet)),
+            ("U_INIT_X", "0".into()),
+            ("U_INIT_Y", fmt(self.u_ref)),
+            ("K_INIT", format!("{k:e}")),
+            ("EPS_INIT", format!("{eps:e}")),
+        ]
+    }
+}
+
+/// Numbers for OpenFOAM: shortest round-trip decimal.
+fn fmt(v: f64) -> String {
+    format!("{v}")
+}
+
+/// The lowest and highest ground over `domain`, sampled every `step` m.
+pub fn ground_range(terrain: &dyn HeightMap, domain: [f64; 4], step: f64) -> (f64, f64) {
+    let nx = ((domain[1] - domain[0]) / step).ceil() as usize;
+    let ny = ((domain[3] - domain[2]) / step).ceil() as usize;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for i in 0..=nx {
+        for j in 0..=ny {
+            let x = domain[0] + (domain[1] - domain[0]) * i as f64 / nx as f64;
+            let y = domain[2] + (domain[3] - domain[2]) * j as f64 / ny as f64;
+            let g = terrain.height(x, y);
+            lo = lo.min(g);
+            hi = hi.max(g);
+        }
+    }
+    (lo, hi)
+}
+
+/// Mean ground height along the inlet (the south edge `x = domain[0]`): the log-law inflow of
+/// OpenFOAM takes one `zGround` per patch here.
+fn mean_along_inlet(terrain: &dyn HeightMap, domain: [f64; 4]) -> f64 {
+    let n = 200;
+    (0..=n)
+        .map(|j| {
+            terrain.height(
+                domain[0],
+                domain[2] + (domain[3] - domain[2]) * j as f64 / n as f64,
+            )
+        })
+        .sum::<f64>()
+        / (n + 1) as f64
+}
+
+/// The blockMesh expansion ratio (last / first cell) of `n` geometric layers whose first one
+/// is `first` thick in a column of `height`.
+pub fn expansion_ratio(height: f64, first: f64, n: usize) -> f64 {
+    if n < 2 || first * n as f64 >= height {
+        return 1.0;
+    }
+    let total = |r: f64| (r.powi(n as i32) - 1.0) / (r - 1.0) * first;
+    let (mut lo, mut hi) = (1.0 + 1e-12, 2.0);
+    while total(hi) < height {
+        hi *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if total(mid) < height {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let r = 0.5 * (lo + hi);
+    r.powi(n as i32 - 1)
+}
+
+/// Replace every `@NAME@` of `template`; an unknown or unreplaced name is a bug in the
+/// templates, reported with its name.
+pub fn render(template: &str, subs: &[(&str, String)]) -> Result<String, String> {
+    let mut out = template.to_string();
+    for (k, v) in subs {
+        out = out.replace(&format!("@{k}@"), v);
+    }
+    if let Some(start) = out.find('@') {
+        let rest = &out[start + 1..];
+        let name = rest.split('@').next().unwrap_or(rest);
+        return Err(format!("template placeholder `@{name}@` has no value"));
+    }
+    Ok(out)
+}
+
+/// Write `bytes` to `path` atomically (a temporary file in the same directory, then rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CfdError> {
+    let err = |source| CfdError::Write {
+        path: path.display().to_string(),
+        source,
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(err)?;
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(err)?;
+    tmp.write_all(bytes).map_err(err)?;
+    tmp.persist(path).map_err(|e| err(e.error))?;
+    Ok(())
+}
+
+/// Write the case's dictionaries under `dir` (created if needed); the sampling points go
+/// inline into `system/sampleDict` (OpenFOAM 1912 does not expand `#include` inside the list
+/// of sets).
+/// Returns the files written, relative to `dir`.
+pub fn write_case(
+    dir: &Path,
+    spec: &CaseSpec,
+    terrain: &dyn HeightMap,
+) -> Result<Vec<String>, CfdError> {
+    let mut subs = spec.substitutions();
+    subs.push((
+        "SAMPLE_POINTS",
+        super::sample::format_points(&spec.sample.points(terrain)),
+    ));
+    let mut written = Vec::new();
+    for (rel, template) in TEMPLATES {
+        let text = render(template, &subs).map_err(|message| CfdError::Parse {
+            path: format!("sitl/cfd/templates/{rel}"),
+            line: 0,
+            message,
+        })?;
+        write_atomic(&dir.join(rel), text.as_bytes())?;
+        written.push(rel.to_string());
+    }
+    Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expansion_ratio_fills_the_column() {
+        let e = expansion_ratio(200.0, 0.8, 40);
+        let r = e.powf(1.0 / 39.0);
+        let total = 0.8 * (r.powi(40) - 1.0) / (r - 1.0);
+        assert!((total - 200.0).abs() < 1e-6, "{total}");
+        assert!(e > 10.0 && e < 100.0, "{e}");
+        assert_eq!(expansion_ratio(10.0, 5.0, 4), 1.0);
+    }
+
+    #[test]
+    fn render_replaces_and_names_a_missing_placeholder() {
+        let subs = vec![("A", "1".to_string())];
+        assert_eq!(render("x @A@ y @A@", &subs).unwrap(), "x 1 y 1");
+        let e = render("x @A@ @B@", &subs).unwrap_err();
+        assert!(e.contains("@B@"), "{e}");
+    }
+}
