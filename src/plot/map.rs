@@ -18,7 +18,7 @@ pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Ranged
 const LATTICE: usize = 121;
 
 /// A tick label: no decimals for whole numbers, else up to three significant decimals.
-fn tick(v: f64) -> String {
+pub fn tick(v: f64) -> String {
     if (v - v.round()).abs() < 1e-9 {
         format!("{:.0}", v.round() + 0.0)
     } else {

@@ -9,10 +9,12 @@ mod colour;
 pub mod contour;
 mod map;
 mod policy;
+mod section;
 mod trajectory;
 mod wind;
 
 pub use policy::plot_policy;
+pub use section::{plot_section, Section};
 pub use trajectory::plot_trajectory;
 pub use wind::{plot_wind, plot_wind_titled};
 

@@ -11,8 +11,9 @@
 
 use anyhow::{bail, Context};
 use clap::Parser;
+use leeway::plot;
 use leeway_sitl::cfd::case::{write_atomic, write_case, CaseSpec, Resolution};
-use leeway_sitl::cfd::{points, residuals, sample};
+use leeway_sitl::cfd::{figures, points, residuals, sample};
 use leeway_sitl::wind::vtk;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -42,6 +43,13 @@ struct Args {
     /// Maximum simpleFoam iterations (default: the resolution's).
     #[arg(long)]
     iterations: Option<usize>,
+    /// Write the figures (section at y = 15 m, CFD and designated wind at 5 m above ground)
+    /// as PNG into this directory.
+    #[arg(long)]
+    plots: Option<PathBuf>,
+    /// Skip the CFD: only draw the figures of the existing field `--out`.
+    #[arg(long, requires = "plots")]
+    plot_only: bool,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -54,6 +62,17 @@ fn main() -> anyhow::Result<()> {
     } else {
         Resolution::Full
     };
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("mission/{}-cfd.vtk", mission.name)));
+    if args.plot_only {
+        return plots(
+            &mission,
+            &out,
+            args.plots.as_deref().expect("clap requires it"),
+        );
+    }
     let mut spec = CaseSpec::for_mission(&mission, resolution)?;
     if let Some(n) = args.iterations {
         spec.iterations = n;
@@ -117,10 +136,6 @@ fn main() -> anyhow::Result<()> {
         0.5 * column,
         &raw.display().to_string(),
     )?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("mission/{}-cfd.vtk", mission.name)));
     vtk::write(&grid, &out, vtk::Encoding::BinaryFloat)?;
     let note = note(
         &args,
@@ -135,6 +150,31 @@ fn main() -> anyhow::Result<()> {
     let note_path = PathBuf::from(format!("{}.md", out.display()));
     write_atomic(&note_path, note.as_bytes())?;
     eprintln!("wrote {} and {}", out.display(), note_path.display());
+    if let Some(dir) = &args.plots {
+        plots(&mission, &out, dir)?;
+    }
+    Ok(())
+}
+
+/// The figures of the field at `field`: `section-y15.png`, `cfd-5m-agl.png`,
+/// `designated.png` under `dir`.
+fn plots(mission: &leeway::mission::Mission, field: &Path, dir: &Path) -> anyhow::Result<()> {
+    let w = vtk::read(field)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let title = format!("{}: CFD wind along north at y = 15 m", mission.name);
+    let sec = figures::section_at_east(&w, &mission.terrain, 15.0, &title)
+        .context("the field does not reach y = 15 m")?;
+    plot::plot_section(&sec, &dir.join("section-y15.png"))?;
+    let cfd = figures::cell_wind_above_ground(&w, mission, 5.0)
+        .context("the field does not cover the mission cells 5 m above ground")?;
+    let title = format!("{}: CFD wind 5 m above ground (OpenFOAM)", mission.name);
+    plot::plot_wind_titled(mission, &cfd, Some(&title), &dir.join("cfd-5m-agl.png"))?;
+    plot::plot_wind(
+        mission,
+        &mission.designated_wind(None),
+        &dir.join("designated.png"),
+    )?;
+    eprintln!("wrote the figures under {}", dir.display());
     Ok(())
 }
 
@@ -243,8 +283,8 @@ fn note(
          ground towards north (+x), z0 = {z0} m, zGround = {zgr:.2} m; nutkAtmRoughWallFunction on the \
          terrain; slip sides and top; outlet p = 0.\n\
          - Solver: simpleFoam, k-epsilon (sigmaEps 1.11), first-order upwind, GAMG for p, relaxation \
-         p 0.3 / U, k, epsilon 0.7, {no} non-orthogonal corrector(s), stop at p residual < {pr:e} or \
-         {it} iterations.\n\
+         p 0.3 / U, k, epsilon 0.7, {no} non-orthogonal corrector(s), stop when the initial residuals are p < {pr:e} and \
+         U, k, epsilon < {ur:e}, or after {it} iterations.\n\
          - Result: {conv} after {iter} iterations; initial residuals of the last one: {res}.\n\
          - Wall time: simpleFoam {solve_s:.0} s, whole run {total_s:.0} s.\n\
          - Sampling: cellPoint interpolation at {n_samples} of {n_points} grid points above the ground \
@@ -269,6 +309,7 @@ fn note(
         zgr = spec.z_ground_inlet,
         no = spec.non_orth,
         pr = spec.p_residual,
+        ur = spec.uk_residual,
         it = spec.iterations,
         conv = if conv.converged {
             "converged"

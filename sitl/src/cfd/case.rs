@@ -80,9 +80,11 @@ pub struct CaseSpec {
     pub z_ground_inlet: f64,
     /// Kinematic viscosity of air, m²/s.
     pub nu: f64,
-    /// Maximum simpleFoam iterations, and the p residual that ends the run earlier.
+    /// Maximum simpleFoam iterations, and the initial residuals of p and of U, k, ε that end
+    /// the run earlier (all must be reached).
     pub iterations: usize,
     pub p_residual: f64,
+    pub uk_residual: f64,
     /// Non-orthogonal correctors (the steep hill skews the terrain-following cells).
     pub non_orth: usize,
     /// Where the velocity is sampled.
@@ -146,7 +148,10 @@ impl CaseSpec {
             z_ground_inlet: mean_along_inlet(terrain, domain),
             nu: 1.5e-5,
             iterations,
+            // The criterion is p < 1e-3; U, k and ε to the same level (they fall
+            // below it within a few dozen iterations of p on this case).
             p_residual: 1e-3,
+            uk_residual: 1e-3,
             non_orth: 1,
             sample,
         })
@@ -160,9 +165,10 @@ impl CaseSpec {
         let eps = u_star.powi(3) / (KARMAN * (self.z_ref + self.z0));
         vec![
             ("END_TIME", self.iterations.to_string()),
-            ("WRITE_INTERVAL", 100.min(self.iterations).to_string()),
+            ("WRITE_INTERVAL", 50.min(self.iterations).to_string()),
             ("NON_ORTH", self.non_orth.to_string()),
             ("P_RESIDUAL", format!("{:e}", self.p_residual)),
+            ("UK_RESIDUAL", format!("{:e}", self.uk_residual)),
             // ENU: OpenFOAM x is east (mission y), y is north (mission x).
             ("X0", fmt(self.domain[2])),
             ("X1", fmt(self.domain[3])),

@@ -12,10 +12,14 @@
 //!    ([`sample`]), which become a [`crate::wind::field::WindGrid`] (absolute heights, as the
 //!    VTK format stores them; points below the ground hold zero, the no-slip value).
 //!
+//! 6. [`figures`]: the section at y = 15 m (the paper's Fig. 1) and the 5 m-above-ground
+//!    wind per mission cell beside the designated wind (the paper's Fig. 8).
+//!
 //! Frames: the case is in ENU (OpenFOAM x east, y north, z up, right-handed, as blockMesh
 //! needs), the same axes as the VTK file; the mission's `x` north is OpenFOAM `y`.
 
 pub mod case;
+pub mod figures;
 pub mod points;
 pub mod residuals;
 pub mod sample;
