@@ -233,3 +233,40 @@ fn figures_of_the_bundled_field_are_drawn() {
     leeway::plot::plot_section(&sec, &dir.path().join("s.png")).unwrap();
     leeway::plot::plot_wind(&m, &cells, &dir.path().join("c.png")).unwrap();
 }
+
+#[test]
+fn the_binary_writes_a_smoke_case_and_refuses_a_foreign_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("case");
+    let run = |case: &std::path::Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_leeway-cfd"))
+            .arg("--mission")
+            .arg(repo().join("mission/paper-hills.toml"))
+            .arg("--case")
+            .arg(case)
+            .args(["--smoke", "--write-only"])
+            .output()
+            .unwrap()
+    };
+    let out = run(&case);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("16 x 13 x 6 cells"));
+    assert!(case.join("system/blockMeshDict").is_file());
+    // Its own case is replaced on a second run.
+    assert!(run(&case).status.success());
+    // Any other existing directory is left alone.
+    let foreign = dir.path().join("foreign");
+    std::fs::create_dir(&foreign).unwrap();
+    std::fs::write(foreign.join("keep.txt"), "mine").unwrap();
+    let out = run(&foreign);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a case written by leeway-cfd"));
+    assert_eq!(
+        std::fs::read_to_string(foreign.join("keep.txt")).unwrap(),
+        "mine"
+    );
+}
