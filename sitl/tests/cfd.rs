@@ -107,13 +107,24 @@ fn smoke_case_of_the_paper_mission_is_complete_and_consistent() {
 }
 
 #[test]
-fn a_wind_towards_east_is_refused_with_a_clear_error() {
+fn a_wind_towards_east_turns_the_box() {
     let mut m = paper();
     m.wind = "terrain:0.4:90".parse().unwrap();
-    let e = CaseSpec::for_mission(&m, Resolution::Full)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("towards 90") && e.contains("north"), "{e}");
+    let spec = CaseSpec::for_mission(&m, Resolution::Smoke).unwrap();
+    // Along the wind = east: upstream margin 80 m west of the area, 60 m to each side.
+    assert_eq!(spec.domain, [-180.0, 220.0, -160.0, 160.0]);
+    let dir = tempfile::tempdir().unwrap();
+    write_case(dir.path(), &spec, &m.terrain).unwrap();
+    let bm = std::fs::read_to_string(dir.path().join("system/blockMeshDict")).unwrap();
+    // Vertex 0 upstream-left: west edge, north side (ENU east -180, north 160).
+    assert!(
+        bm.contains("(-180 160 0) (-180 -160 0) (220 -160 0) (220 160 0)"),
+        "{bm}"
+    );
+    let abl = std::fs::read_to_string(dir.path().join("0/include/ABLConditions")).unwrap();
+    assert!(abl.contains("flowDir              (1 0 0);"), "{abl}");
+    // Inlet ground: lowest along the west edge x in [-160, 160] at y = -180: 0.03 (x + 100).
+    assert!((spec.z_ground_inlet + 1.8).abs() < 1e-6, "{abl}");
 }
 
 #[test]

@@ -286,11 +286,11 @@ fn note(
         "# CFD wind of `{name}` (made by `leeway-cfd`)\n\n\
          Command: `cargo run --release -p leeway-sitl --bin leeway-cfd -- --mission {mission}{smoke}`\n\
          (OpenFOAM 1912, Debian package; one process under `nice -n 19`).\n\n\
-         - Mesh: blockMesh box north {x0}..{x1} m, east {y0}..{y1} m, moved to follow the terrain, \
+         - Mesh: blockMesh box {x0}..{x1} m along the wind and {y0}..{y1} m across it, moved to follow the terrain, \
          flat top at {top} m; {nx} x {ny} x {nz} = {cells} cells, vertical expansion ratio {zg:.2} \
          (first layer about 0.8 m on flat ground).\n\
          - Inflow: atmBoundaryLayerInletVelocity/K/Epsilon (Richards-Hoxey), {u} m/s at {zr} m above \
-         ground towards north (+x), z0 = {z0} m, zGround = {zgr:.2} m; nutkAtmRoughWallFunction on the \
+         ground towards {dir}° (0 = north, +x), z0 = {z0} m, zGround = {zgr:.2} m; nutkAtmRoughWallFunction on the \
          terrain; slip sides and top; outlet p = 0.\n\
          - Solver: simpleFoam, k-epsilon (sigmaEps 1.11), first-order upwind, GAMG for p, relaxation \
          p 0.3 / U, k, epsilon 0.7, {no} non-orthogonal corrector(s), stop when the initial residuals are p < {pr:e} and \
@@ -317,6 +317,7 @@ fn note(
         zr = spec.z_ref,
         z0 = spec.z0,
         zgr = spec.z_ground_inlet,
+        dir = spec.frame.towards_deg,
         no = spec.non_orth,
         pr = spec.p_residual,
         ur = spec.uk_residual,

@@ -59,14 +59,46 @@ pub enum Resolution {
     Smoke,
 }
 
+/// The frame of the mesh box: `a` along the wind, `c` across it (to the right of the wind,
+/// so that (c, a, up) is right-handed like ENU). For a wind towards north, `a` is the
+/// mission's `x` and `c` its `y`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindFrame {
+    /// Where the air goes, degrees from north towards east.
+    pub towards_deg: f64,
+}
+
+impl WindFrame {
+    /// Mission `(north, east)` of the point `(a, c)`.
+    pub fn to_mission(&self, a: f64, c: f64) -> [f64; 2] {
+        let (s, co) = self.towards_deg.to_radians().sin_cos();
+        [a * co - c * s, a * s + c * co]
+    }
+
+    /// `(a, c)` of the mission point `(north, east)`.
+    pub fn from_mission(&self, x: f64, y: f64) -> [f64; 2] {
+        let (s, co) = self.towards_deg.to_radians().sin_cos();
+        [x * co + y * s, -x * s + y * co]
+    }
+
+    /// The direction of the wind in ENU `(east, north)`.
+    pub fn flow_enu(&self) -> [f64; 2] {
+        let (s, co) = self.towards_deg.to_radians().sin_cos();
+        [s, co]
+    }
+}
+
 /// Everything the case needs, in the mission's frame (x north, y east, heights absolute).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CaseSpec {
-    /// Mesh box `[x_lo, x_hi, y_lo, y_hi]`, m.
+    /// The mesh box's frame (along and across the mission's wind).
+    pub frame: WindFrame,
+    /// Mesh box `[a_lo, a_hi, c_lo, c_hi]` in [`WindFrame`] coordinates, m; the inlet is the
+    /// face `a = a_lo`.
     pub domain: [f64; 4],
     /// Flat top of the mesh, absolute m.
     pub top: f64,
-    /// Cells along north, east, up.
+    /// Cells along the wind, across it, up.
     pub cells: [usize; 3],
     /// blockMesh expansion ratio along z (last cell height / first).
     pub z_grading: f64,
@@ -76,7 +108,7 @@ pub struct CaseSpec {
     pub z_ref: f64,
     /// Aerodynamic roughness length, m.
     pub z0: f64,
-    /// Ground height at the inlet (the `zGround` of the log-law inflow), absolute m.
+    /// Lowest ground along the inlet (the `zGround` of the log-law inflow), absolute m.
     pub z_ground_inlet: f64,
     /// Kinematic viscosity of air, m²/s.
     pub nu: f64,
@@ -106,29 +138,52 @@ impl CaseSpec {
     /// can be compared); sampling covers the mission area every 2 m horizontally and every 1 m
     /// vertically from the lowest ground to 30 m above the highest.
     pub fn for_mission(mission: &Mission, resolution: Resolution) -> Result<CaseSpec, CfdError> {
-        let towards = mission.wind.towards_deg().rem_euclid(360.0);
-        if towards.min(360.0 - towards) > 1e-9 {
-            return Err(CfdError::Direction {
-                towards_deg: mission.wind.towards_deg(),
-            });
+        let towards_deg = mission.wind.towards_deg();
+        if !towards_deg.is_finite() {
+            return Err(CfdError::Direction { towards_deg });
         }
+        // Snap the cardinal directions so their boxes have exact corners.
+        let q = (towards_deg / 90.0).round() * 90.0;
+        let frame = WindFrame {
+            towards_deg: if (towards_deg - q).abs() < 1e-9 {
+                q
+            } else {
+                towards_deg
+            },
+        };
         let u_ref = mission.wind.speed();
         if !(u_ref > 0.0 && u_ref.is_finite()) {
             return Err(CfdError::Speed(u_ref));
         }
         let terrain = &mission.terrain;
         let (gx, gy) = (&mission.grid.x, &mission.grid.y);
+        // The box around the area's corners in the wind frame, plus the margins.
+        let corners = [
+            (gx.lo, gy.lo),
+            (gx.lo, gy.hi),
+            (gx.hi, gy.lo),
+            (gx.hi, gy.hi),
+        ]
+        .map(|(x, y)| frame.from_mission(x, y));
+        let lo = |k: usize| corners.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+        let hi = |k: usize| {
+            corners
+                .iter()
+                .map(|p| p[k])
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let snap = |v: f64| (v * 1e6).round() / 1e6;
         let domain = [
-            gx.lo - MARGINS[0],
-            gx.hi + MARGINS[1],
-            gy.lo - MARGINS[2],
-            gy.hi + MARGINS[2],
+            snap(lo(0)) - MARGINS[0],
+            snap(hi(0)) + MARGINS[1],
+            snap(lo(1)) - MARGINS[2],
+            snap(hi(1)) + MARGINS[2],
         ];
         let (column, layers, first, iterations) = match resolution {
             Resolution::Full => (4.0, 40, 0.8, 1500),
             Resolution::Smoke => (25.0, 6, 5.0, 5),
         };
-        let (g_lo, g_hi) = ground_range(terrain, domain, 2.0);
+        let (g_lo, g_hi) = ground_range_in(terrain, frame, domain, 2.0);
         let top = (g_hi + TOP_ABOVE_GROUND).ceil();
         let cells = [
             ((domain[1] - domain[0]) / column).ceil() as usize,
@@ -138,6 +193,7 @@ impl CaseSpec {
         let z_grading = expansion_ratio(top - g_lo, first, layers);
         let sample = SampleGrid::over_area(terrain, [gx.lo, gx.hi, gy.lo, gy.hi], 2.0, 1.0, 30.0);
         Ok(CaseSpec {
+            frame,
             domain,
             top,
             cells,
@@ -145,7 +201,7 @@ impl CaseSpec {
             u_ref,
             z_ref: 10.0,
             z0: 0.05,
-            z_ground_inlet: mean_along_inlet(terrain, domain),
+            z_ground_inlet: lowest_along_inlet(terrain, frame, domain),
             nu: 1.5e-5,
             iterations,
             // The criterion is p < 1e-3; U, k and ε to the same level (they fall
@@ -163,17 +219,12 @@ impl CaseSpec {
         // Richards & Hoxey: k = u*²/√Cμ, ε = u*³/(κ (z + z0)), at the reference height.
         let k = u_star * u_star / 0.09f64.sqrt();
         let eps = u_star.powi(3) / (KARMAN * (self.z_ref + self.z0));
-        vec![
+        let mut subs = vec![
             ("END_TIME", self.iterations.to_string()),
             ("WRITE_INTERVAL", 50.min(self.iterations).to_string()),
             ("NON_ORTH", self.non_orth.to_string()),
             ("P_RESIDUAL", format!("{:e}", self.p_residual)),
             ("UK_RESIDUAL", format!("{:e}", self.uk_residual)),
-            // ENU: OpenFOAM x is east (mission y), y is north (mission x).
-            ("X0", fmt(self.domain[2])),
-            ("X1", fmt(self.domain[3])),
-            ("Y0", fmt(self.domain[0])),
-            ("Y1", fmt(self.domain[1])),
             ("NX", self.cells[1].to_string()),
             ("NY", self.cells[0].to_string()),
             ("NZ", self.cells[2].to_string()),
@@ -181,15 +232,47 @@ impl CaseSpec {
             ("NU", format!("{:e}", self.nu)),
             ("UREF", fmt(self.u_ref)),
             ("ZREF", fmt(self.z_ref)),
-            ("FLOW_X", "0".into()),
-            ("FLOW_Y", "1".into()),
+            ("FLOW_X", fmt(snap_zero(self.frame.flow_enu()[0]))),
+            ("FLOW_Y", fmt(snap_zero(self.frame.flow_enu()[1]))),
             ("Z0", fmt(self.z0)),
             ("Z_GROUND", fmt(self.z_ground_inlet)),
-            ("U_INIT_X", "0".into()),
-            ("U_INIT_Y", fmt(self.u_ref)),
+            (
+                "U_INIT_X",
+                fmt(snap_zero(self.u_ref * self.frame.flow_enu()[0])),
+            ),
+            (
+                "U_INIT_Y",
+                fmt(snap_zero(self.u_ref * self.frame.flow_enu()[1])),
+            ),
             ("K_INIT", format!("{k:e}")),
             ("EPS_INIT", format!("{eps:e}")),
-        ]
+        ];
+        // The box's corners in ENU, bottom (z 0) then top (z 1), counter-clockwise seen from
+        // above starting upstream-left: (c_lo, a_lo), (c_hi, a_lo), (c_hi, a_hi), (c_lo, a_hi).
+        let d = self.domain;
+        let names = [
+            ("V0", d[0], d[2]),
+            ("V1", d[0], d[3]),
+            ("V2", d[1], d[3]),
+            ("V3", d[1], d[2]),
+        ];
+        for (name, a, c) in names {
+            let [n, e] = self.frame.to_mission(a, c);
+            subs.push((name, format!("{} {}", fmt(snap_zero(e)), fmt(snap_zero(n)))));
+        }
+        subs
+    }
+}
+
+/// Round-off of the rotation to zero (so a north box has exact corners).
+fn snap_zero(v: f64) -> f64 {
+    let r = (v * 1e6).round() / 1e6;
+    if r == 0.0 {
+        0.0
+    } else if (v - r).abs() < 1e-9 {
+        r
+    } else {
+        v
     }
 }
 
@@ -198,15 +281,27 @@ fn fmt(v: f64) -> String {
     format!("{v}")
 }
 
-/// The lowest and highest ground over `domain`, sampled every `step` m.
+/// The lowest and highest ground over `domain = [x_lo, x_hi, y_lo, y_hi]` of the mission
+/// frame, sampled every `step` m.
 pub fn ground_range(terrain: &dyn HeightMap, domain: [f64; 4], step: f64) -> (f64, f64) {
+    ground_range_in(terrain, WindFrame { towards_deg: 0.0 }, domain, step)
+}
+
+/// [`ground_range`] over a box `[a_lo, a_hi, c_lo, c_hi]` of `frame`.
+pub fn ground_range_in(
+    terrain: &dyn HeightMap,
+    frame: WindFrame,
+    domain: [f64; 4],
+    step: f64,
+) -> (f64, f64) {
     let nx = ((domain[1] - domain[0]) / step).ceil() as usize;
     let ny = ((domain[3] - domain[2]) / step).ceil() as usize;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for i in 0..=nx {
         for j in 0..=ny {
-            let x = domain[0] + (domain[1] - domain[0]) * i as f64 / nx as f64;
-            let y = domain[2] + (domain[3] - domain[2]) * j as f64 / ny as f64;
+            let a = domain[0] + (domain[1] - domain[0]) * i as f64 / nx as f64;
+            let c = domain[2] + (domain[3] - domain[2]) * j as f64 / ny as f64;
+            let [x, y] = frame.to_mission(a, c);
             let g = terrain.height(x, y);
             lo = lo.min(g);
             hi = hi.max(g);
@@ -215,19 +310,20 @@ pub fn ground_range(terrain: &dyn HeightMap, domain: [f64; 4], step: f64) -> (f6
     (lo, hi)
 }
 
-/// Mean ground height along the inlet (the south edge `x = domain[0]`): the log-law inflow of
-/// OpenFOAM takes one `zGround` per patch here.
-fn mean_along_inlet(terrain: &dyn HeightMap, domain: [f64; 4]) -> f64 {
-    let n = 200;
+/// Lowest ground along the inlet (the upstream face `a = domain[0]`): OpenFOAM 1912's log-law
+/// inflow takes one `zGround` per patch and needs every face above it (it takes the log of
+/// the height above it). Exact for a level inlet (the paper's, across a slope along the
+/// wind); over an inlet that rises across the wind the profile starts a little low where the
+/// ground is higher.
+fn lowest_along_inlet(terrain: &dyn HeightMap, frame: WindFrame, domain: [f64; 4]) -> f64 {
+    let n = 400;
     (0..=n)
         .map(|j| {
-            terrain.height(
-                domain[0],
-                domain[2] + (domain[3] - domain[2]) * j as f64 / n as f64,
-            )
+            let c = domain[2] + (domain[3] - domain[2]) * j as f64 / n as f64;
+            let [x, y] = frame.to_mission(domain[0], c);
+            terrain.height(x, y)
         })
-        .sum::<f64>()
-        / (n + 1) as f64
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The blockMesh expansion ratio (last / first cell) of `n` geometric layers whose first one

@@ -16,7 +16,9 @@
 //!    wind per mission cell beside the designated wind (the paper's Fig. 8).
 //!
 //! Frames: the case is in ENU (OpenFOAM x east, y north, z up, right-handed, as blockMesh
-//! needs), the same axes as the VTK file; the mission's `x` north is OpenFOAM `y`.
+//! needs), the same axes as the VTK file; the mission's `x` north is OpenFOAM `y`. The mesh
+//! box is turned to the mission's wind ([`case::WindFrame`]): inlet upstream, outlet
+//! downstream, slip sides along the wind.
 
 pub mod case;
 pub mod figures;
@@ -27,7 +29,7 @@ pub mod sample;
 /// Errors of the CFD generator's pure parts.
 #[derive(Debug, thiserror::Error)]
 pub enum CfdError {
-    #[error("mission wind blows towards {towards_deg}° but the CFD case needs a wind towards north (0°): the inlet is the south face of the box")]
+    #[error("mission wind direction {towards_deg}: expected a finite number of degrees")]
     Direction { towards_deg: f64 },
     #[error("mission wind speed {0} m/s: the CFD inflow needs a speed > 0")]
     Speed(f64),
