@@ -12,8 +12,10 @@
 //! - [`log`]: the per-run CSV log.
 //! - [`inprocess`]: leeway's pilot flying the simulator directly (tests, Monte Carlo).
 //! - [`vehicle`]: the MAVLink vehicle (telemetry, commands, setpoints) around a [`vehicle::Plant`].
+//! - [`cfd`]: the OpenFOAM case generator of a mission's CFD wind (binary `leeway-cfd`).
 //! - [`cli`]: the `leeway-sitl` arguments and [`cli::serve`] (link + vehicle + shutdown).
 
+pub mod cfd;
 pub mod cli;
 pub mod controller;
 pub mod dynamics;
