@@ -159,6 +159,54 @@ pub fn backup_separable(
     f64::from(m.reward) + gamma * e
 }
 
+/// [`backup_separable`] without bounds checks, reading `U_a` (`u`, the whole padded array)
+/// directly: the inner loop of the Gauss-Seidel sweep.
+///
+/// # Safety
+/// `m.bx` must be in `-1..=nx - 1` and `m.by` in `-1..=ny - 1`, `k < block`, `prow` the
+/// padded row length `(ny + 2) block` and `u` the padded array of `(nx + 2) prow` values.
+/// Then the largest index read, `(bx + 2) prow + (by + 2) block + k - prow`, is below
+/// `(nx + 2) prow`. [`ValueIteration::init`] checks these bounds for every move of the model.
+#[inline(always)]
+unsafe fn backup_unchecked(
+    m: &XyMove,
+    k: usize,
+    gamma: f64,
+    block: usize,
+    prow: usize,
+    u: &[AtomicU64],
+) -> f64 {
+    let i = (m.bx as i64 + 1) as usize * prow + (m.by as i64 + 1) as usize * block + k;
+    debug_assert!(i + prow + block < u.len());
+    // SAFETY: in bounds by the contract above.
+    let get = |j: usize| f64::from_bits(unsafe { u.get_unchecked(j) }.load(Ordering::Relaxed));
+    let (fx, fy) = (f64::from(m.fx), f64::from(m.fy));
+    let e = (1.0 - fx) * ((1.0 - fy) * get(i) + fy * get(i + block))
+        + fx * ((1.0 - fy) * get(i + prow) + fy * get(i + prow + block));
+    f64::from(m.reward) + gamma * e
+}
+
+/// Whether every move of the model targets x cells `-1..=nx - 1` and y cells `-1..=ny - 1`
+/// (the padded value array's range), the precondition of [`backup_unchecked`].
+fn moves_in_bounds(model: &Model) -> bool {
+    let g = model.grid();
+    let (nx, ny) = (g.x.n as i64, g.y.n as i64);
+    model
+        .moves
+        .par_iter()
+        .all(|m| (-1..nx).contains(&i64::from(m.bx)) && (-1..ny).contains(&i64::from(m.by)))
+}
+
+/// Whether the yaw mixings are one block per action, each offset inside a block.
+fn mixes_in_bounds(model: &Model) -> bool {
+    let block = model.block_len();
+    model.mixes.len() == 3 * block
+        && model
+            .mixes
+            .iter()
+            .all(|(o, _)| o.iter().all(|&o| (o as usize) < block))
+}
+
 /// The best of three Q values (in [`ACTIONS`] order) with the tie rule: its value and action.
 pub fn choose(q: [f64; 3]) -> (f64, i8) {
     let best = q[0].max(q[1]).max(q[2]);
@@ -171,7 +219,16 @@ pub fn choose(q: [f64; 3]) -> (f64, i8) {
 
 impl<'m> ValueIteration<'m> {
     /// Start from `V = 0`.
+    ///
+    /// # Panics
+    /// If the model's moves or yaw mixings point outside the padded value array (never for a
+    /// model from [`Model::build`]; the Gauss-Seidel sweep relies on it to skip bounds checks).
     pub fn init(model: &'m Model, settings: SolverSettings) -> Self {
+        assert!(
+            model.moves.len() == 3 * model.grid().len() && moves_in_bounds(model),
+            "model moves outside the grid's padded range"
+        );
+        assert!(mixes_in_bounds(model), "yaw mixing offsets outside a block");
         let n = model.padded_len();
         let gs = matches!(settings.scheme, Scheme::GaussSeidel { .. });
         let zeros = || (0..n).map(|_| AtomicU64::new(0)).collect::<Vec<_>>();
@@ -325,30 +382,34 @@ impl<'m> ValueIteration<'m> {
                             // This cell's values inside the block, and inside the padded array.
                             let out0 = (r * (ny + 2) + iy + 1) * block;
                             let pad0 = out0 + (first_row + 1) * prow;
+                            let cell_moves = &model.moves[cell0 * 3..(cell0 + block) * 3];
+                            let cell_acts = &mut acts[cell0 - first_row * arow..][..block];
+                            let cell_v = &mut v[out0..out0 + block];
                             for k in 0..block {
                                 let k = if reverse { block - 1 - k } else { k };
-                                let s = cell0 + k;
-                                let mut q = [0.0; 3];
-                                for (ai, qa) in q.iter_mut().enumerate() {
-                                    let m = &model.moves[s * 3 + ai];
-                                    let at = (m.bx as i64 + 1) as usize * prow;
-                                    let rows = &u[ai][at..at + 2 * prow];
-                                    *qa = backup_separable(m, k, gamma, block, rows, prow);
-                                }
+                                let ms = &cell_moves[k * 3..k * 3 + 3];
+                                // SAFETY: `init` checked every move (`moves_in_bounds`): the
+                                // four reads are inside the padded `U_a` array.
+                                let q: [f64; 3] = std::array::from_fn(|ai| unsafe {
+                                    backup_unchecked(&ms[ai], k, gamma, block, prow, &u[ai])
+                                });
                                 let (val, a) = choose(q);
-                                res = res.max((val - v[out0 + k]).abs());
-                                v[out0 + k] = val;
-                                acts[s - first_row * arow] = a;
+                                res = res.max((val - cell_v[k]).abs());
+                                cell_v[k] = val;
+                                cell_acts[k] = a;
                             }
                             // Refresh this cell's ψ-ψ̇ mixing for every action.
-                            let cell = &v[out0..out0 + block];
+                            let cell: &[f64] = cell_v;
                             for (ua, mixes) in u.iter().zip(model.mixes.chunks_exact(block)) {
                                 let ua = &ua[pad0..pad0 + block];
                                 for (slot, (o, w)) in ua.iter().zip(mixes) {
-                                    let mix = w[0] * cell[o[0] as usize]
-                                        + w[1] * cell[o[1] as usize]
-                                        + w[2] * cell[o[2] as usize]
-                                        + w[3] * cell[o[3] as usize];
+                                    // SAFETY: `init` checked every offset against the block
+                                    // length (`mixes_in_bounds`), and `cell` is one block.
+                                    let mix = unsafe {
+                                        let at = |j: usize| *cell.get_unchecked(o[j] as usize);
+                                        debug_assert!(o.iter().all(|&o| (o as usize) < cell.len()));
+                                        w[0] * at(0) + w[1] * at(1) + w[2] * at(2) + w[3] * at(3)
+                                    };
                                     slot.store(mix.to_bits(), Ordering::Relaxed);
                                 }
                             }
