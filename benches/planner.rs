@@ -1,11 +1,16 @@
 //! Planner speed: the paper MDP (56 000 states, 3 actions) built and solved, target < 20 ms
-//! on the 2-core build machine. Run with `cargo bench --bench planner`. The 10-million-state
+//! on the 2-core build machine. Run with `cargo bench --bench planner`. Parts: `tables`
+//! (climb angles, yaw moves, sub-step headings), `displacements` (eqs. 6-10 of every state
+//! and action, alone), `build` (tables + displacements + transitions + rewards), one
+//! Gauss-Seidel `sweep`, the solves, and `build_and_solve` (the target). The 10-million-state
 //! case is measured by `examples/plan_big.rs` (too slow for criterion's repetitions).
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use leeway::mdp::solve::ValueIteration;
 use leeway::mdp::solve::{solve, Scheme, SolverSettings};
-use leeway::mdp::{Model, Problem};
+use leeway::mdp::{Model, Problem, Tables};
 use leeway::mission::Rewards;
+use rayon::prelude::*;
 use std::hint::black_box;
 
 mod scenarios;
@@ -27,7 +32,24 @@ fn planner(c: &mut Criterion) {
         let model = Model::build(&p);
         let mut g = c.benchmark_group(format!("paper_{name}"));
         g.sample_size(30);
+        g.bench_function("tables", |b| b.iter(|| black_box(Tables::new(&p))));
+        let grid = *model.grid();
+        g.bench_function("displacements", |b| {
+            b.iter(|| {
+                (0..grid.len())
+                    .into_par_iter()
+                    .map(|s| model.tables.xy_displacements(grid.cell(s))[0][0])
+                    .sum::<f64>()
+            })
+        });
         g.bench_function("build", |b| b.iter(|| black_box(Model::build(&p))));
+        g.bench_function("sweep", |b| {
+            b.iter_batched(
+                || ValueIteration::init(&model, settings),
+                |mut vi| black_box(vi.step()),
+                criterion::BatchSize::LargeInput,
+            )
+        });
         g.bench_function("solve_gauss_seidel", |b| {
             b.iter(|| black_box(solve(&model, settings)))
         });

@@ -1,6 +1,8 @@
 //! Build and solve a 10-million-state MDP (200 × 200 × 36 × 7 over 2 km, five hills, ψ
-//! wrapping) and print the time of each part. Measure the peak memory with
-//! `cargo build --release --example plan_big && /usr/bin/time -v target/release/examples/plan_big`.
+//! wrapping) and print the time of each part: tables, displacements + transitions + rewards,
+//! every sweep, the total, the displacements alone, and the peak resident memory (`VmHWM` of
+//! `/proc/self/status`, Linux) with the load average (the machine may be shared). Run with
+//! `cargo build --release --example plan_big && target/release/examples/plan_big`.
 //! Pass `paper` as the first argument for the 56 000-state paper MDP instead, `--jacobi` for
 //! plain Jacobi sweeps, `--blocks N` for at most N Gauss-Seidel blocks (default 4), `--repeat N` to build and solve N times and report the fastest run
 //! (robust on a loaded machine), `--write PATH` to plan once more through `leeway plan`'s
@@ -99,6 +101,20 @@ fn main() {
             best.unwrap().as_secs_f64() * 1e3
         );
     }
+    println!(
+        "peak memory (VmHWM) {}, load average {}",
+        proc_field("/proc/self/status", "VmHWM:").unwrap_or_else(|| "unavailable".into()),
+        std::fs::read_to_string("/proc/loadavg")
+            .map(|l| l.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+            .unwrap_or_else(|_| "unavailable".into())
+    );
+}
+
+/// The value of the `/proc` line starting with `key`, e.g. `VmHWM:  919028 kB`.
+fn proc_field(path: &str, key: &str) -> Option<String> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let line = text.lines().find(|l| l.starts_with(key))?;
+    Some(line[key.len()..].trim().to_string())
 }
 
 fn report(model: &Model, jacobi: bool, blocks: u32) -> leeway::mdp::Solution {
@@ -117,11 +133,21 @@ fn report(model: &Model, jacobi: bool, blocks: u32) -> leeway::mdp::Solution {
     if jacobi {
         settings.scheme = Scheme::Jacobi;
     }
-    let sol = ValueIteration::init(model, settings).run(|s, r| {
+    let mut times = Vec::new();
+    let vi = ValueIteration::init(model, settings);
+    let mut last = Instant::now();
+    let sol = vi.run(|s, r| {
+        times.push(last.elapsed());
+        last = Instant::now();
         if s % 20 == 0 {
             eprintln!("sweep {s}: residual {r:.3e}");
         }
     });
+    let ms: Vec<String> = times
+        .iter()
+        .map(|t| format!("{:.1}", t.as_secs_f64() * 1e3))
+        .collect();
+    println!("sweep times (ms): {}", ms.join(" "));
     println!(
         "{:?}: {} sweeps in {:.3} s ({:.1} ms/sweep), residual {:.3e}, {:?}",
         settings.scheme,

@@ -105,6 +105,11 @@ pub struct Tables {
     /// Per x-y cell: every cell within reach of one action has the same wind, so the walk
     /// needs no lookups (same arithmetic, same result).
     steady: Vec<bool>,
+    /// Per x-y cell: the faces, in index units (`(v - lo) / w`), of the largest box of cells
+    /// around it that all have its wind (bitwise), `[x lo, x hi, y lo, y hi]`; infinite on a
+    /// side where the box reaches the grid's edge (clamped lookups beyond it land in the box).
+    /// A walk inside the box looks up the same wind, so it can skip the lookups.
+    same_wind: Vec<[f64; 4]>,
     pub kind: Vec<CellKind>,
     /// `θ` per (x-y cell, ψ cell), radians.
     pub theta: Vec<f64>,
@@ -115,8 +120,9 @@ pub struct Tables {
     air: Vec<[f64; 2]>,
     ix: IndexAxis,
     iy: IndexAxis,
-    /// Per (ψ cell, ψ̇ cell, action): `1 /` the fastest sub-step move towards -x, +x, -y,
-    /// +y (air advance plus the extreme winds times dt), 0 when there is no move that way.
+    /// Per (ψ cell, ψ̇ cell, action): the cell width over the fastest sub-step move towards
+    /// -x, +x, -y, +y (air advance plus the extreme winds times dt), i.e. sub-steps per cell
+    /// at the fastest; 0 when there is no move that way.
     step_bounds: Vec<[f64; 4]>,
 }
 
@@ -142,26 +148,22 @@ impl IndexAxis {
         }
     }
 
-    /// The clamped cell of `v` and its room inside that cell: the distances to the lower and
-    /// upper edges, less a 1e-6 cell safety margin (negative outside the axis on that side,
-    /// where clamping decides the cell).
-    #[inline]
-    fn index_and_room(&self, v: f64) -> (usize, [f64; 2]) {
-        let k = self.clamped(v);
-        let lo = self.lo + k as f64 * self.w;
-        let m = 1e-6 * self.w;
-        (k, [v - lo - m, lo + self.w - v - m])
+    #[cfg(test)]
+    fn clamped(&self, v: f64) -> usize {
+        self.locate(v).0
     }
 
+    /// The clamped cell of `v` and `v` in index units, `u = (v - lo)/w + 1e-9` (computed with
+    /// the multiplication: within 1e-12 of the spec's division).
     #[inline]
-    fn clamped(&self, v: f64) -> usize {
+    fn locate(&self, v: f64) -> (usize, f64) {
         let u = (v - self.lo) * self.inv + INDEX_EPS;
         let mut k = floor_i64(u);
         let frac = u - k as f64;
         if !(1e-6..=1.0 - 1e-6).contains(&frac) {
             k = floor_i64((v - self.lo) / self.w + INDEX_EPS);
         }
-        k.clamp(0, self.last) as usize
+        (k.clamp(0, self.last) as usize, u)
     }
 }
 
@@ -256,6 +258,7 @@ impl Tables {
         let first = p.wind[0];
         let uniform_wind = p.wind.iter().all(|f| *f == first).then_some(first);
         let steady = steady_cells(p);
+        let same_wind = same_wind_boxes(p);
         let fold = |i: usize, pick: fn(f64, f64) -> f64, init: f64| {
             p.wind.iter().map(|f| f[i]).fold(init, pick)
         };
@@ -274,8 +277,14 @@ impl Tables {
                 b[1] += lane.iter().map(|a| a[0]).fold(f64::NEG_INFINITY, f64::max);
                 b[2] += lane.iter().map(|a| a[1]).fold(f64::INFINITY, f64::min);
                 b[3] += lane.iter().map(|a| a[1]).fold(f64::NEG_INFINITY, f64::max);
-                let inv = |speed: f64| if speed > 0.0 { 1.0 / speed } else { 0.0 };
-                [inv(-b[0]), inv(b[1]), inv(-b[2]), inv(b[3])]
+                let per_cell = |w: f64, speed: f64| if speed > 0.0 { w / speed } else { 0.0 };
+                let (wx, wy) = (g.x.width(), g.y.width());
+                [
+                    per_cell(wx, -b[0]),
+                    per_cell(wx, b[1]),
+                    per_cell(wy, -b[2]),
+                    per_cell(wy, b[3]),
+                ]
             })
             .collect();
         Tables {
@@ -285,6 +294,7 @@ impl Tables {
             wind: p.wind.to_vec(),
             uniform_wind,
             steady,
+            same_wind,
             kind,
             theta,
             max_change,
@@ -352,21 +362,37 @@ impl Tables {
     }
 
     /// [`super::problem::wind_at`] at `q` (with a multiplication instead of a division, see
-    /// [`IndexAxis`]), and how many following sub-steps certainly stay in the same cell: per
-    /// edge, the distance to it (less a 1e-6 cell margin) over the fastest sub-step move
-    /// towards it, `bounds` (see `step_bounds`).
+    /// [`IndexAxis`]), and how many following sub-steps certainly look up the same wind: per
+    /// face of the cell's same-wind box (`same_wind`), the distance to it in cells (less a
+    /// 1e-6 cell margin, far more than the 1e-12 between `u` and the spec's index) times the
+    /// sub-steps per cell at the fastest move towards it, `bounds` (see `step_bounds`).
     #[inline]
     fn wind_and_skip(&self, q: [f64; 2], bounds: &[f64; 4]) -> ([f64; 2], usize) {
-        let (kx, bx) = self.ix.index_and_room(q[0]);
-        let (ky, by) = self.iy.index_and_room(q[1]);
-        let f = self.wind[kx * self.grid.y.n + ky];
-        // Steps until an edge may be reached; no move that way never reaches it. (A
-        // reciprocal's rounding is far inside the 1e-6 cell margin of the room.)
-        let steps = |room: f64, inv: f64| if inv > 0.0 { room * inv } else { f64::INFINITY };
-        let skip = steps(bx[0], bounds[0])
-            .min(steps(bx[1], bounds[1]))
-            .min(steps(by[0], bounds[2]))
-            .min(steps(by[1], bounds[3]));
+        const MARGIN: f64 = 1e-6;
+        let (kx, ux) = self.ix.locate(q[0]);
+        let (ky, uy) = self.iy.locate(q[1]);
+        let xy = kx * self.grid.y.n + ky;
+        let f = self.wind[xy];
+        let b = &self.same_wind[xy];
+        let room = [
+            ux - b[0] - MARGIN,
+            b[1] - ux - MARGIN,
+            uy - b[2] - MARGIN,
+            b[3] - uy - MARGIN,
+        ];
+        // Steps until a face may be reached; no move that way never reaches it. (The
+        // products' rounding is far inside the margin.)
+        let steps = |room: f64, per_cell: f64| {
+            if per_cell > 0.0 {
+                room * per_cell
+            } else {
+                f64::INFINITY
+            }
+        };
+        let skip = steps(room[0], bounds[0])
+            .min(steps(room[1], bounds[1]))
+            .min(steps(room[2], bounds[2]))
+            .min(steps(room[3], bounds[3]));
         // Negative room (and NaN) gives 0; capped far above any sub-step count.
         (f, skip.clamp(0.0, 1e9) as usize)
     }
@@ -569,6 +595,62 @@ fn steady_cells(p: &Problem) -> Vec<bool> {
     steady
 }
 
+/// Per x-y cell, the faces of its same-wind box (see `Tables::same_wind`): the largest
+/// Chebyshev radius `h` (up to a walk's reach plus two cells, beyond which a larger box saves
+/// nothing) such that every in-grid cell within `h` cells has bitwise the same wind.
+fn same_wind_boxes(p: &Problem) -> Vec<[f64; 4]> {
+    let g = &p.grid;
+    let (nx, ny) = (g.x.n as i64, g.y.n as i64);
+    let fmax = p
+        .wind
+        .iter()
+        .map(|f| f[0].abs() + f[1].abs())
+        .fold(0.0, f64::max);
+    let reach = p.vehicle.period_s * (p.vehicle.v_x0.abs() + fmax);
+    let cells = (reach / g.x.width().min(g.y.width())).ceil();
+    let cap = if cells.is_finite() {
+        cells as i64 + 2
+    } else {
+        2
+    }
+    .min(nx.max(ny));
+    let bits = |ix: i64, iy: i64| p.wind[g.xy_index(ix as usize, iy as usize)].map(f64::to_bits);
+    let mut boxes = vec![[0.0; 4]; g.xy_len()];
+    boxes.par_iter_mut().enumerate().for_each(|(xy, out)| {
+        let (ix, iy) = ((xy / g.y.n) as i64, (xy % g.y.n) as i64);
+        let own = bits(ix, iy);
+        let mut h = 0;
+        while h < cap {
+            let r = h + 1;
+            let (x0, x1) = ((ix - r).max(0), (ix + r).min(nx - 1));
+            let (y0, y1) = ((iy - r).max(0), (iy + r).min(ny - 1));
+            // The ring at distance r (inside the grid).
+            let ring_same = (x0..=x1).all(|jx| {
+                (y0..=y1)
+                    .filter(|&jy| (jx - ix).abs() == r || (jy - iy).abs() == r)
+                    .all(|jy| bits(jx, jy) == own)
+            });
+            if !ring_same {
+                break;
+            }
+            h = r;
+        }
+        let face = |k: i64, n: i64, lo: bool| match lo {
+            true if k - h <= 0 => f64::NEG_INFINITY,
+            true => (k - h) as f64,
+            false if k + h >= n - 1 => f64::INFINITY,
+            false => (k + h + 1) as f64,
+        };
+        *out = [
+            face(ix, nx, true),
+            face(ix, nx, false),
+            face(iy, ny, true),
+            face(iy, ny, false),
+        ];
+    });
+    boxes
+}
+
 /// Lower target cell and upper fraction of one bounded axis, normalised so that both pieces
 /// index the padded value array: `-1` (the border) with fraction 0 when all the mass leaves.
 fn compact(i: usize, n: usize, s: AxisSplit) -> (i16, f32) {
@@ -708,6 +790,7 @@ impl Model {
             + t.wind.len() * 16
             + t.kind.len()
             + t.steady.len()
+            + t.same_wind.len() * 32
     }
 }
 
@@ -810,6 +893,60 @@ mod tests {
                 let an = tables.analyse(c, *a).unwrap();
                 assert_eq!(an.d, d);
                 assert_eq!(tables.xy_displacement(c, ai), [d[0], d[1]]);
+            }
+        }
+    }
+
+    #[test]
+    fn same_wind_boxes_skip_lookups_without_changing_a_bit() {
+        // Large uniform regions with a calm patch, a single odd cell on the edge and a -0.0
+        // (== 0.0 but not the same bits): every walk must equal the reference bit for bit.
+        let grid = Grid {
+            x: Axis::new(-150.0, 150.0, 30),
+            y: Axis::new(-150.0, 150.0, 30),
+            psi: Axis::new(0.0, 360.0, 12),
+            rate: Axis::new(-3.0, 3.0, 5),
+        };
+        let mut wind = vec![[0.4, 0.0]; grid.xy_len()];
+        for ix in 12..17 {
+            for iy in 10..14 {
+                wind[grid.xy_index(ix, iy)] = [0.0, 0.0];
+            }
+        }
+        wind[grid.xy_index(13, 12)] = [-0.0, 0.0];
+        wind[grid.xy_index(0, 20)] = [0.1, -0.3];
+        let blocked = vec![false; grid.xy_len()];
+        let t = hilly();
+        let p = Problem::new(
+            grid,
+            vehicle(),
+            Rewards::default(),
+            &t,
+            &wind,
+            (0, 0),
+            &blocked,
+        )
+        .unwrap();
+        let tables = Tables::new(&p);
+        // The box of a cell next to the patch stops before it; far cells reach the edge.
+        let b = tables.same_wind[grid.xy_index(10, 11)];
+        assert_eq!(b[1], 12.0, "{b:?}");
+        let far = tables.same_wind[grid.xy_index(25, 25)];
+        assert_eq!(far[1], f64::INFINITY, "{far:?}");
+        assert_eq!(far[3], f64::INFINITY, "{far:?}");
+        for s in 0..grid.len() {
+            let c = grid.cell(s);
+            let d = tables.xy_displacements(c);
+            for (ai, a) in ACTIONS.iter().enumerate() {
+                let r = displacement(
+                    &p.vehicle,
+                    &grid.rate,
+                    &|x, y| p.wind_at(x, y),
+                    grid.centre(c),
+                    *a,
+                );
+                assert_eq!(d[ai][0].to_bits(), r[0].to_bits(), "{c:?} {a}");
+                assert_eq!(d[ai][1].to_bits(), r[1].to_bits(), "{c:?} {a}");
             }
         }
     }
