@@ -5,7 +5,9 @@
 //! `cargo build --release --example plan_big && target/release/examples/plan_big`.
 //! Pass `paper` as the first argument for the 56 000-state paper MDP instead, `--jacobi` for
 //! plain Jacobi sweeps, `--blocks N` for at most N Gauss-Seidel blocks (default 4), `--repeat N` to build and solve N times and report the fastest run
-//! (robust on a loaded machine), `--write PATH` to plan once more through `leeway plan`'s
+//! (robust on a loaded machine), `--build-only` / `--no-alone` to count one part's
+//! instructions under callgrind (build only; build and solve without the displacements
+//! pass), `--write PATH` to plan once more through `leeway plan`'s
 //! library path (`cli::plan::run`) and write the policy file (e.g. for `leeway policy info`).
 
 use leeway::mdp::solve::{Scheme, SolverSettings, ValueIteration};
@@ -21,6 +23,10 @@ fn main() {
     let which = std::env::args().nth(1).unwrap_or_else(|| "big".into());
     let args: Vec<String> = std::env::args().collect();
     let jacobi = args.iter().any(|a| a == "--jacobi");
+    // For instruction counts of one part (`valgrind --tool=callgrind`): build only, or build
+    // and solve without the separate displacements pass.
+    let build_only = args.iter().any(|a| a == "--build-only");
+    let no_alone = build_only || args.iter().any(|a| a == "--no-alone");
     let repeat: usize = args
         .iter()
         .position(|a| a == "--repeat")
@@ -57,6 +63,10 @@ fn main() {
         let t0 = Instant::now();
         let model = Model::build(&p);
         let built = t0.elapsed();
+        if build_only {
+            println!("build {:.1} ms", built.as_secs_f64() * 1e3);
+            continue;
+        }
         let run = report(&model, jacobi, blocks);
         let total = t0.elapsed();
         println!(
@@ -65,6 +75,9 @@ fn main() {
             built.as_secs_f64() * 1e3
         );
         best = Some(best.map_or(total, |b: std::time::Duration| b.min(total)));
+        if no_alone {
+            continue;
+        }
         // The displacements alone (the build fuses them with transitions and rewards).
         let td = Instant::now();
         let g = *model.grid();
