@@ -6,7 +6,7 @@ use super::grid::{Axis, Cell, Grid};
 use super::model::{CellKind, Model, Tables};
 use super::problem::Problem;
 use super::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
-use super::solve::{solve, Scheme, SolverSettings, Termination};
+use super::solve::{solve, Scheme, SolverSettings, Termination, ValueIteration};
 use super::ACTIONS;
 use crate::mission::{Rewards, Vehicle};
 use crate::terrain::{gradient, AnalyticTerrain, HeightMap, Hill};
@@ -666,4 +666,29 @@ fn gauss_seidel_is_deterministic_whatever_the_thread_count() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     assert!(worst < 1e-5, "{worst}");
+}
+
+/// The Gauss-Seidel sweep reads without bounds checks; `init` must refuse a model whose moves
+/// point outside the padded value array (its fields are public, so one can be edited).
+#[test]
+fn solver_refuses_a_model_with_a_move_outside_the_grid() {
+    let (grid, vehicle) = corridor(0.0, 1.0, 0.02);
+    let wind = vec![[0.0, 0.0]; 4];
+    let blocked = vec![false; 4];
+    let t = flat();
+    let p = Problem::new(grid, vehicle, tight(), &t, &wind, (0, 0), &blocked).unwrap();
+    let model = Model::build(&p);
+    let settings = SolverSettings::new(1e-9);
+    // The built model is accepted.
+    assert_eq!(solve(&model, settings).termination, Termination::Converged);
+    for (bx, by) in [(4, 0), (-2, 0), (0, 1), (0, -2)] {
+        let mut bad = model.clone();
+        bad.moves[5].bx = bx;
+        bad.moves[5].by = by;
+        let caught = std::panic::catch_unwind(|| ValueIteration::init(&bad, settings).sweeps());
+        assert!(caught.is_err(), "move to ({bx}, {by}) accepted");
+    }
+    let mut bad = model.clone();
+    bad.mixes[0].0[1] = model.block_len() as u32;
+    assert!(std::panic::catch_unwind(|| ValueIteration::init(&bad, settings).sweeps()).is_err());
 }
