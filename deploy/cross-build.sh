@@ -1,0 +1,124 @@
+#!/usr/bin/env bash
+# Cross-build `leeway` and `leeway-sitl` in release mode for a companion computer.
+#
+#   deploy/cross-build.sh [--dry-run] TARGET
+#
+# TARGET is aarch64-unknown-linux-gnu (Raspberry Pi 3/4/5 or Jetson on a 64-bit OS) or
+# armv7-unknown-linux-gnueabihf (32-bit Raspberry Pi OS). The binaries land in
+# ${CARGO_TARGET_DIR:-target}/TARGET/release/, and the script fails unless `readelf -h` says
+# they are ELF executables for TARGET's machine.
+#
+# Toolchain: Debian's own Rust (packages rustc-web, cargo-web: /usr/bin/rustc, /usr/bin/cargo,
+# 1.96 on bookworm-security) with its multiarch standard libraries (libstd-rust-web-dev:arm64 /
+# :armhf) and the Debian cross linkers (gcc-aarch64-linux-gnu / gcc-arm-linux-gnueabihf). rustup
+# is not needed and not used: it cannot fetch other targets' std offline. Whatever is missing is
+# installed with dpkg --add-architecture and apt-get (root needed then); when everything is in
+# place the script installs nothing, so running it again only rebuilds what changed.
+#
+# --dry-run prints the packages and the build command for TARGET and exits without installing
+# or building. Exit codes: 0 built and checked, 1 the build or the check failed, 2 bad arguments.
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+repo="$(dirname "$here")"
+
+die() { # exit code, message
+    local code="$1"
+    shift
+    printf 'cross-build.sh: %s\n' "$*" >&2
+    exit "$code"
+}
+usage() { echo "usage: deploy/cross-build.sh [--dry-run] aarch64-unknown-linux-gnu|armv7-unknown-linux-gnueabihf"; }
+
+dry_run=0
+targets=()
+for a in "$@"; do
+    case "$a" in
+    --dry-run) dry_run=1 ;;
+    -h | --help)
+        usage
+        exit 0
+        ;;
+    -*) die 2 "unknown option $a; $(usage)" ;;
+    *) targets+=("$a") ;;
+    esac
+done
+((${#targets[@]} == 1)) || die 2 "expected exactly one TARGET, got ${#targets[@]}; $(usage)"
+target="${targets[0]}"
+
+# Per target: Debian architecture, cross gcc (the linker), readelf's Machine, ELF class.
+case "$target" in
+aarch64-unknown-linux-gnu)
+    deb_arch=arm64
+    gcc=aarch64-linux-gnu-gcc
+    machine="AArch64"
+    class="ELF64"
+    ;;
+armv7-unknown-linux-gnueabihf)
+    deb_arch=armhf
+    gcc=arm-linux-gnueabihf-gcc
+    machine="ARM"
+    class="ELF32"
+    ;;
+*) die 2 "unknown target '$target' (expected aarch64-unknown-linux-gnu or armv7-unknown-linux-gnueabihf)" ;;
+esac
+gcc_pkg="gcc-${gcc%-gcc}"
+packages=(rustc-web cargo-web "libstd-rust-web-dev:$deb_arch" "$gcc_pkg" "libc6-dev-$deb_arch-cross" binutils file)
+
+rustc=/usr/bin/rustc
+cargo=/usr/bin/cargo
+env_upper="$(echo "$target" | tr 'a-z-' 'A-Z_')"
+env_lower="$(echo "$target" | tr '-' '_')"
+build_env=(
+    "RUSTC=$rustc"
+    "RUSTDOC=/usr/bin/rustdoc"
+    "CARGO_TARGET_${env_upper}_LINKER=$gcc"
+    "CC_${env_lower}=$gcc"
+)
+build_cmd=("$cargo" build --release --locked --target "$target" -p leeway -p leeway-sitl --bins)
+
+if ((dry_run)); then
+    echo "target    $target (Debian $deb_arch, readelf Machine $machine, $class)"
+    echo "packages  ${packages[*]}"
+    echo "build     ${build_env[*]} ${build_cmd[*]}"
+    exit 0
+fi
+
+# ---- toolchain: install only what is missing ----
+have_toolchain() {
+    [[ -x "$rustc" && -x "$cargo" ]] &&
+        [[ -d "$("$rustc" --print sysroot)/lib/rustlib/$target/lib" ]] &&
+        command -v "$gcc" >/dev/null && command -v readelf >/dev/null && command -v file >/dev/null
+}
+if ! have_toolchain; then
+    [[ "$(id -u)" == 0 ]] || die 1 "the $target toolchain is missing and installing it needs root: apt-get install ${packages[*]}"
+    if ! dpkg --print-foreign-architectures | grep -qx "$deb_arch"; then
+        dpkg --add-architecture "$deb_arch"
+    fi
+    apt-get update -q
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -q "${packages[@]}"
+    have_toolchain || die 1 "the $target toolchain is still incomplete after apt-get install ${packages[*]}"
+fi
+echo "toolchain $("$rustc" --version), linker $gcc"
+
+# ---- build ----
+cd "$repo"
+(export "${build_env[@]}" && "${build_cmd[@]}") || die 1 "cargo build for $target failed"
+
+# ---- check the architecture of what was built ----
+out="${CARGO_TARGET_DIR:-$repo/target}/$target/release"
+for bin in leeway leeway-sitl; do
+    f="$out/$bin"
+    [[ -f "$f" ]] || die 1 "$f was not built"
+    header="$(readelf -h "$f")" || die 1 "readelf cannot read $f"
+    grep -q "Class:[[:space:]]*$class" <<<"$header" || die 1 "$f is not $class: $(grep Class: <<<"$header")"
+    grep -q "Machine:[[:space:]]*$machine\$" <<<"$header" ||
+        grep -q "Machine:[[:space:]]*$machine[[:space:]]*\$" <<<"$header" ||
+        die 1 "$f is not built for $machine: $(grep Machine: <<<"$header")"
+    grep -q "Type:[[:space:]]*\(EXEC\|DYN\)" <<<"$header" || die 1 "$f is not an executable: $(grep Type: <<<"$header")"
+    stripped="$(mktemp)"
+    "${gcc%-gcc}-strip" -o "$stripped" "$f"
+    printf '%-12s %s\n  %s\n  size %s bytes, stripped %s bytes\n' "$bin" "$f" "$(file -b "$f")" \
+        "$(stat -c %s "$f")" "$(stat -c %s "$stripped")"
+    rm -f "$stripped"
+done
