@@ -112,8 +112,7 @@ for bin in leeway leeway-sitl; do
     [[ -f "$f" ]] || die 1 "$f was not built"
     header="$(readelf -h "$f")" || die 1 "readelf cannot read $f"
     grep -q "Class:[[:space:]]*$class" <<<"$header" || die 1 "$f is not $class: $(grep Class: <<<"$header")"
-    grep -q "Machine:[[:space:]]*$machine\$" <<<"$header" ||
-        grep -q "Machine:[[:space:]]*$machine[[:space:]]*\$" <<<"$header" ||
+    grep -Eq "Machine:[[:space:]]+${machine}[[:space:]]*\$" <<<"$header" ||
         die 1 "$f is not built for $machine: $(grep Machine: <<<"$header")"
     grep -q "Type:[[:space:]]*\(EXEC\|DYN\)" <<<"$header" || die 1 "$f is not an executable: $(grep Type: <<<"$header")"
     stripped="$(mktemp)"

@@ -29,7 +29,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 repo="$(dirname "$here")"
 
 usage() {
-    sed -n '4,5p' "${BASH_SOURCE[0]}" | sed 's/^# *//'
+    echo "usage: deploy/install.sh [--prefix DIR] [--binary PATH] [--keep-config] [--no-user] MISSION POLICY"
 }
 die() { # exit code, message
     local code="$1"
@@ -87,7 +87,7 @@ while (($#)); do
         ;;
     esac
 done
-((${#positional[@]} == 2)) || die 2 "expected MISSION POLICY, got ${#positional[@]} argument(s); usage: $(usage)"
+((${#positional[@]} == 2)) || die 2 "expected MISSION POLICY, got ${#positional[@]} argument(s); $(usage)"
 mission="${positional[0]}"
 policy="${positional[1]}"
 [[ -n "$prefix" ]] || die 2 "--prefix must not be empty"
