@@ -15,6 +15,9 @@
 # installed with dpkg --add-architecture and apt-get (root needed then); when everything is in
 # place the script installs nothing, so running it again only rebuilds what changed.
 #
+# When qemu-user is installed, both binaries are also run once under emulation (`leeway check` on
+# the bundled paper mission), which catches a wrong sysroot or a missing shared library.
+#
 # --dry-run prints the packages and the build command for TARGET and exits without installing
 # or building. Exit codes: 0 built and checked, 1 the build or the check failed, 2 bad arguments.
 set -euo pipefail
@@ -53,12 +56,14 @@ aarch64-unknown-linux-gnu)
     gcc=aarch64-linux-gnu-gcc
     machine="AArch64"
     class="ELF64"
+    qemu="qemu-aarch64"
     ;;
 armv7-unknown-linux-gnueabihf)
     deb_arch=armhf
     gcc=arm-linux-gnueabihf-gcc
     machine="ARM"
     class="ELF32"
+    qemu="qemu-arm"
     ;;
 *) die 2 "unknown target '$target' (expected aarch64-unknown-linux-gnu or armv7-unknown-linux-gnueabihf)" ;;
 esac
@@ -121,3 +126,15 @@ for bin in leeway leeway-sitl; do
         "$(stat -c %s "$f")" "$(stat -c %s "$stripped")"
     rm -f "$stripped"
 done
+
+# ---- smoke run under user-mode emulation, when it is installed (apt-get install qemu-user) ----
+if command -v "$qemu" >/dev/null; then
+    sysroot="/usr/${gcc%-gcc}"
+    "$qemu" -L "$sysroot" "$out/leeway" --version || die 1 "$out/leeway does not run under $qemu"
+    "$qemu" -L "$sysroot" "$out/leeway" check "$repo/mission/paper-hills.toml" >/dev/null ||
+        die 1 "$out/leeway check mission/paper-hills.toml failed under $qemu"
+    "$qemu" -L "$sysroot" "$out/leeway-sitl" --help >/dev/null || die 1 "$out/leeway-sitl does not run under $qemu"
+    echo "smoke run under $qemu: leeway --version, leeway check mission/paper-hills.toml, leeway-sitl --help: ok"
+else
+    echo "smoke run skipped: $qemu not installed (apt-get install qemu-user)"
+fi
