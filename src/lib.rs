@@ -13,6 +13,7 @@
 //! - [`pilot`]: PURE: the onboard decision (eqs. 15-19) and setpoints during an action (eq. 6).
 
 pub mod cli;
+pub mod daemon;
 pub mod link;
 pub mod mdp;
 pub mod mission;

@@ -96,6 +96,8 @@ enum Command {
         #[command(subcommand)]
         command: MdpCommand,
     },
+    /// The companion daemon: fly a policy through a MAVLink flight controller.
+    Fly(Box<cli::fly::FlyArgs>),
     /// Draw figures.
     Plot {
         #[command(subcommand)]
@@ -175,14 +177,23 @@ enum PlotCommand {
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
     let cli = Cli::parse();
+    let filter = || {
+        tracing_subscriber::EnvFilter::try_from_default_env()
+            .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"))
+    };
+    if log_json(&cli) {
+        tracing_subscriber::fmt()
+            .json()
+            .with_env_filter(filter())
+            .with_writer(std::io::stderr)
+            .init();
+    } else {
+        tracing_subscriber::fmt()
+            .with_env_filter(filter())
+            .with_writer(std::io::stderr)
+            .init();
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -192,8 +203,42 @@ fn main() -> ExitCode {
     }
 }
 
+/// `leeway fly --log-format json` (or `log_format = "json"` in its config file).
+fn log_json(cli: &Cli) -> bool {
+    let Command::Fly(args) = &cli.command else {
+        return false;
+    };
+    let file = args
+        .config
+        .as_deref()
+        .and_then(|p| leeway::daemon::config::read_file(p).ok())
+        .and_then(|c| c.log_format);
+    args.log_format.clone().or(file).as_deref() == Some("json")
+}
+
+fn fly(args: &cli::fly::FlyArgs) -> anyhow::Result<()> {
+    let config = args.config()?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    let summary = runtime
+        .block_on(async { cli::fly::fly(&config, leeway::daemon::shutdown_signal()).await })?;
+    eprintln!(
+        "leeway fly: stopped ({}); {} decisions, {} setpoints, {} messages dropped",
+        summary.phase,
+        summary.decisions.len(),
+        summary.setpoints_sent,
+        summary.dropped
+    );
+    eprintln!("{}", leeway::daemon::stats_line("fc", &summary.fc_stats));
+    eprintln!("{}", leeway::daemon::stats_line("gcs", &summary.gcs_stats));
+    Ok(())
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Fly(args) => fly(&args),
         Command::Demo { out, mission } => demo(&mission, &out),
         Command::Check { mission, wind } => {
             let rule = wind.rule()?;
@@ -420,6 +465,7 @@ fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<WindRuleError>().is_some()
             || c.downcast_ref::<cli::policy::ProbeError>().is_some()
             || c.downcast_ref::<cli::inspect::InspectError>().is_some()
+            || c.downcast_ref::<leeway::daemon::ConfigError>().is_some()
             || c.downcast_ref::<cli::plot_policy::PlotPolicyError>()
                 .is_some()
             || matches!(

@@ -257,6 +257,12 @@ impl UdpLink {
         frame::encode(self.next_header(), msg, self.config.signing.as_ref())
     }
 
+    /// Encode `msg` under another sender's `header` (keeping its ids and sequence), signed
+    /// with this link's key if it has one: what a router does when it forwards a message.
+    pub fn encode_as(&self, header: MavHeader, msg: &MavMessage) -> Vec<u8> {
+        frame::encode(header, msg, self.config.signing.as_ref())
+    }
+
     /// Encode a [`RawCommandAck`] (for command ids the dialect does not list).
     pub fn encode_raw_ack(&self, ack: &RawCommandAck) -> Vec<u8> {
         frame::encode_raw_ack(self.next_header(), ack, self.config.signing.as_ref())

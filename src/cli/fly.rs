@@ -1,0 +1,122 @@
+//! `leeway fly`: the flags (every one also a key of the `--config` TOML file; flags win) and
+//! the daemon's start-up: settings → mission and policy (digest checked) → links → run until
+//! SIGINT/SIGTERM.
+
+use crate::daemon::{self, ConfigError, FlyConfig, RawFlyConfig, StartError, Summary};
+use std::path::PathBuf;
+
+/// The companion daemon: fly a mission's policy through a MAVLink flight controller.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct FlyArgs {
+    /// The mission file (TOML).
+    #[arg(long)]
+    pub mission: Option<PathBuf>,
+    /// The policy planned for it (`leeway plan`); its mission digest must match.
+    #[arg(long)]
+    pub policy: Option<PathBuf>,
+    /// Flight-controller link, e.g. udpout:127.0.0.1:14550.
+    #[arg(long)]
+    pub fc: Option<String>,
+    /// Ground-station link, e.g. udpin:0.0.0.0:14551 (any number of ground stations).
+    #[arg(long)]
+    pub gcs: Option<String>,
+    /// TOML file with any of these settings (unknown keys are errors).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Start as soon as telemetry arrives, without waiting for MAV_CMD_MISSION_START.
+    #[arg(long)]
+    pub autostart: bool,
+    /// Do not arm the vehicle or switch it to guided on start (the pilot does that).
+    #[arg(long)]
+    pub no_arm: bool,
+    /// Decision rule: paper (default) or expected.
+    #[arg(long)]
+    pub rule: Option<String>,
+    /// Yaw-rate source of the decision: target (default) or measured.
+    #[arg(long)]
+    pub rate_source: Option<String>,
+    /// Setpoint rate, Hz of vehicle time (default 10).
+    #[arg(long)]
+    pub setpoint_hz: Option<f64>,
+    /// Seconds without telemetry before the failsafe (default 2).
+    #[arg(long)]
+    pub telemetry_timeout: Option<f64>,
+    /// File holding the ground-station link's MAVLink 2 signing key (64 hex digits).
+    #[arg(long)]
+    pub signing_key: Option<PathBuf>,
+    /// Record the flight-controller link's MAVLink frames (both directions) to this .tlog.
+    #[arg(long)]
+    pub tlog: Option<PathBuf>,
+    /// Log format: human (default) or json.
+    #[arg(long)]
+    pub log_format: Option<String>,
+    /// The vehicle's MAVLink system id (default 1).
+    #[arg(long)]
+    pub system_id: Option<u8>,
+}
+
+impl FlyArgs {
+    /// The flags as settings (unset flags are `None`).
+    pub fn raw(&self) -> RawFlyConfig {
+        RawFlyConfig {
+            mission: self.mission.clone(),
+            policy: self.policy.clone(),
+            fc: self.fc.clone(),
+            gcs: self.gcs.clone(),
+            autostart: self.autostart.then_some(true),
+            rule: self.rule.clone(),
+            rate_source: self.rate_source.clone(),
+            setpoint_hz: self.setpoint_hz,
+            telemetry_timeout: self.telemetry_timeout,
+            signing_key: self.signing_key.clone(),
+            tlog: self.tlog.clone(),
+            log_format: self.log_format.clone(),
+            arm_and_guide: self.no_arm.then_some(false),
+            system_id: self.system_id,
+            hold_mode: None,
+            guided_mode: None,
+        }
+    }
+
+    /// Flags over the config file, checked.
+    pub fn config(&self) -> Result<FlyConfig, ConfigError> {
+        let file = match &self.config {
+            Some(p) => daemon::config::read_file(p)?,
+            None => RawFlyConfig::default(),
+        };
+        FlyConfig::from_raw(self.raw().over(file))
+    }
+}
+
+/// Why `leeway fly` stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum FlyError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("refusing to fly: {0}")]
+    Start(#[from] StartError),
+    #[error(transparent)]
+    Daemon(#[from] daemon::DaemonError),
+}
+
+/// Load, open, fly until `shutdown`.
+pub async fn fly(
+    config: &FlyConfig,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> Result<Summary, FlyError> {
+    let (mission, policy) = daemon::load(config)?;
+    let (fc, gcs) = daemon::open_links(config).await?;
+    tracing::info!(
+        fc = %config.fc,
+        gcs = %config.gcs,
+        local_gcs = ?gcs.local_addr().ok(),
+        rule = %config.rule,
+        rate_source = %config.rate_source,
+        "leeway fly: waiting for the flight controller"
+    );
+    let result = daemon::run(&mission, &policy, config, fc.clone(), gcs, shutdown).await;
+    if let Err(e) = fc.finish_tlog() {
+        tracing::warn!("{e}");
+    }
+    Ok(result?)
+}

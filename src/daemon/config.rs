@@ -1,0 +1,359 @@
+//! The daemon's settings: a TOML file (`--config`) overlaid by command-line flags (flags win),
+//! checked into one [`FlyConfig`]. Unknown keys in the file are errors naming the key.
+
+use crate::link::{parse_key_hex, Address, KeyError};
+use crate::pilot::decision::Rule;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Where the decision's `r0` (the yaw rate an action starts from) comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RateSource {
+    /// The previous action's final target yaw rate (spec default: what the plan assumed).
+    #[default]
+    Target,
+    /// The yaw rate the vehicle measures (`ATTITUDE.yawspeed`).
+    Measured,
+}
+
+impl std::fmt::Display for RateSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            RateSource::Target => "target",
+            RateSource::Measured => "measured",
+        })
+    }
+}
+
+impl std::str::FromStr for RateSource {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "target" => Ok(RateSource::Target),
+            "measured" => Ok(RateSource::Measured),
+            _ => Err(format!(
+                "unknown yaw-rate source {s:?}: expected \"target\" or \"measured\""
+            )),
+        }
+    }
+}
+
+/// How logs are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LogFormat {
+    #[default]
+    Human,
+    Json,
+}
+
+impl std::str::FromStr for LogFormat {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "human" => Ok(LogFormat::Human),
+            "json" => Ok(LogFormat::Json),
+            _ => Err(format!(
+                "unknown log format {s:?}: expected \"human\" or \"json\""
+            )),
+        }
+    }
+}
+
+/// Every setting, each optional: the shape of both the TOML file and the flags.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFlyConfig {
+    pub mission: Option<PathBuf>,
+    pub policy: Option<PathBuf>,
+    pub fc: Option<String>,
+    pub gcs: Option<String>,
+    pub autostart: Option<bool>,
+    pub rule: Option<String>,
+    pub rate_source: Option<String>,
+    pub setpoint_hz: Option<f64>,
+    pub telemetry_timeout: Option<f64>,
+    pub signing_key: Option<PathBuf>,
+    pub tlog: Option<PathBuf>,
+    pub log_format: Option<String>,
+    /// Arm and switch to guided on start (off for autopilots where the pilot must do that).
+    pub arm_and_guide: Option<bool>,
+    /// The vehicle's MAVLink system id (the daemon is component 191 of it).
+    pub system_id: Option<u8>,
+    /// `custom_mode` of the vehicle's hold mode (ArduPilot Blimp LOITER = 3).
+    pub hold_mode: Option<u32>,
+    /// `custom_mode` of the vehicle's guided mode (ArduPilot Blimp VELOCITY = 2).
+    pub guided_mode: Option<u32>,
+}
+
+impl RawFlyConfig {
+    /// `self` (the flags) where set, else `file`.
+    pub fn over(self, file: RawFlyConfig) -> RawFlyConfig {
+        RawFlyConfig {
+            mission: self.mission.or(file.mission),
+            policy: self.policy.or(file.policy),
+            fc: self.fc.or(file.fc),
+            gcs: self.gcs.or(file.gcs),
+            autostart: self.autostart.or(file.autostart),
+            rule: self.rule.or(file.rule),
+            rate_source: self.rate_source.or(file.rate_source),
+            setpoint_hz: self.setpoint_hz.or(file.setpoint_hz),
+            telemetry_timeout: self.telemetry_timeout.or(file.telemetry_timeout),
+            signing_key: self.signing_key.or(file.signing_key),
+            tlog: self.tlog.or(file.tlog),
+            log_format: self.log_format.or(file.log_format),
+            arm_and_guide: self.arm_and_guide.or(file.arm_and_guide),
+            system_id: self.system_id.or(file.system_id),
+            hold_mode: self.hold_mode.or(file.hold_mode),
+            guided_mode: self.guided_mode.or(file.guided_mode),
+        }
+    }
+}
+
+/// Why the settings cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read config {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("config {path}: {message}")]
+    Toml { path: PathBuf, message: String },
+    #[error("`{0}` is not set (give --{0} or `{1} = ...` in the config file)")]
+    Missing(&'static str, &'static str),
+    #[error("{field}: {why}")]
+    Value { field: &'static str, why: String },
+    #[error("signing_key {path}: {source}")]
+    KeyFile {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("signing_key {path}: {source}")]
+    Key { path: PathBuf, source: KeyError },
+}
+
+/// The checked settings of `leeway fly`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlyConfig {
+    pub mission: PathBuf,
+    pub policy: PathBuf,
+    pub fc: Address,
+    pub gcs: Address,
+    pub autostart: bool,
+    pub rule: Rule,
+    pub rate_source: RateSource,
+    pub setpoint_hz: f64,
+    /// Seconds of wall time without telemetry before the failsafe.
+    pub telemetry_timeout_s: f64,
+    /// The MAVLink 2 signing key of the ground-station link.
+    pub signing_key: Option<[u8; 32]>,
+    pub tlog: Option<PathBuf>,
+    pub log_format: LogFormat,
+    pub arm_and_guide: bool,
+    pub system_id: u8,
+    pub hold_mode: u32,
+    pub guided_mode: u32,
+}
+
+/// Read a TOML config file (unknown keys are errors naming the key).
+pub fn read_file(path: &Path) -> Result<RawFlyConfig, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_toml(&text, path)
+}
+
+/// Parse config text; `path` only names it in errors.
+pub fn parse_toml(text: &str, path: &Path) -> Result<RawFlyConfig, ConfigError> {
+    toml::from_str(text).map_err(|e| ConfigError::Toml {
+        path: path.to_path_buf(),
+        message: e.message().to_string(),
+    })
+}
+
+fn positive(field: &'static str, v: f64) -> Result<f64, ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(ConfigError::Value {
+            field,
+            why: format!("expected a positive number, got {v}"),
+        })
+    }
+}
+
+fn address(field: &'static str, s: &str) -> Result<Address, ConfigError> {
+    s.parse()
+        .map_err(|e: crate::link::AddressError| ConfigError::Value {
+            field,
+            why: e.to_string(),
+        })
+}
+
+/// Read a 64-hex-digit key file.
+pub fn read_key(path: &Path) -> Result<[u8; 32], ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::KeyFile {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_key_hex(&text).map_err(|source| ConfigError::Key {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+impl FlyConfig {
+    /// Check merged settings and fill the defaults (rule `paper`, rate source `target`,
+    /// 10 Hz setpoints, 2 s telemetry timeout, arm and guide on, system 1, modes 3/2).
+    pub fn from_raw(raw: RawFlyConfig) -> Result<Self, ConfigError> {
+        let value = |field: &'static str| move |why: String| ConfigError::Value { field, why };
+        let setpoint_hz = positive("setpoint_hz", raw.setpoint_hz.unwrap_or(10.0))?;
+        if setpoint_hz > 100.0 {
+            return Err(ConfigError::Value {
+                field: "setpoint_hz",
+                why: format!("{setpoint_hz} Hz is above the 100 Hz a MAVLink link carries"),
+            });
+        }
+        Ok(FlyConfig {
+            mission: raw
+                .mission
+                .ok_or(ConfigError::Missing("mission", "mission"))?,
+            policy: raw.policy.ok_or(ConfigError::Missing("policy", "policy"))?,
+            fc: address("fc", &raw.fc.ok_or(ConfigError::Missing("fc", "fc"))?)?,
+            gcs: address("gcs", &raw.gcs.ok_or(ConfigError::Missing("gcs", "gcs"))?)?,
+            autostart: raw.autostart.unwrap_or(false),
+            rule: raw
+                .rule
+                .as_deref()
+                .unwrap_or("paper")
+                .parse()
+                .map_err(value("rule"))?,
+            rate_source: raw
+                .rate_source
+                .as_deref()
+                .unwrap_or("target")
+                .parse()
+                .map_err(value("rate_source"))?,
+            setpoint_hz,
+            telemetry_timeout_s: positive(
+                "telemetry_timeout",
+                raw.telemetry_timeout.unwrap_or(2.0),
+            )?,
+            signing_key: raw.signing_key.as_deref().map(read_key).transpose()?,
+            tlog: raw.tlog,
+            log_format: raw
+                .log_format
+                .as_deref()
+                .unwrap_or("human")
+                .parse()
+                .map_err(value("log_format"))?,
+            arm_and_guide: raw.arm_and_guide.unwrap_or(true),
+            system_id: raw.system_id.unwrap_or(1),
+            hold_mode: raw.hold_mode.unwrap_or(3),
+            guided_mode: raw.guided_mode.unwrap_or(2),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base() -> RawFlyConfig {
+        RawFlyConfig {
+            mission: Some("m.toml".into()),
+            policy: Some("p.policy".into()),
+            fc: Some("udpout:127.0.0.1:14550".into()),
+            gcs: Some("udpin:0.0.0.0:14551".into()),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn defaults_follow_the_spec() {
+        let c = FlyConfig::from_raw(base()).unwrap();
+        assert_eq!(c.rule, Rule::Paper);
+        assert_eq!(c.rate_source, RateSource::Target);
+        assert_eq!((c.setpoint_hz, c.telemetry_timeout_s), (10.0, 2.0));
+        assert!(c.arm_and_guide && !c.autostart);
+        assert_eq!((c.system_id, c.hold_mode, c.guided_mode), (1, 3, 2));
+    }
+
+    #[test]
+    fn flags_win_over_the_file_and_unknown_keys_are_named() {
+        let file = parse_toml(
+            "rule = \"expected\"\nsetpoint_hz = 5.0\nrate_source = \"measured\"\n",
+            Path::new("leeway.toml"),
+        )
+        .unwrap();
+        let flags = RawFlyConfig {
+            setpoint_hz: Some(20.0),
+            ..base()
+        };
+        let c = FlyConfig::from_raw(flags.over(file)).unwrap();
+        assert_eq!(c.rule, Rule::Expected);
+        assert_eq!(c.rate_source, RateSource::Measured);
+        assert_eq!(c.setpoint_hz, 20.0);
+        let e = parse_toml("setpoint_rate = 5\n", Path::new("leeway.toml")).unwrap_err();
+        let s = e.to_string();
+        assert!(
+            s.contains("setpoint_rate") && s.contains("leeway.toml"),
+            "{s}"
+        );
+    }
+
+    #[test]
+    fn bad_values_name_their_field() {
+        for (raw, field) in [
+            (
+                RawFlyConfig {
+                    rule: Some("best".into()),
+                    ..base()
+                },
+                "rule",
+            ),
+            (
+                RawFlyConfig {
+                    setpoint_hz: Some(0.0),
+                    ..base()
+                },
+                "setpoint_hz",
+            ),
+            (
+                RawFlyConfig {
+                    telemetry_timeout: Some(f64::NAN),
+                    ..base()
+                },
+                "telemetry_timeout",
+            ),
+            (
+                RawFlyConfig {
+                    fc: Some("udp:1.2.3.4:5".into()),
+                    ..base()
+                },
+                "fc",
+            ),
+            (
+                RawFlyConfig {
+                    policy: None,
+                    ..base()
+                },
+                "policy",
+            ),
+        ] {
+            let e = FlyConfig::from_raw(raw).unwrap_err().to_string();
+            assert!(e.contains(field), "{field}: {e}");
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let key = dir.path().join("key");
+        std::fs::write(&key, "12").unwrap();
+        let e = FlyConfig::from_raw(RawFlyConfig {
+            signing_key: Some(key.clone()),
+            ..base()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("64 hex digits") && e.contains("key"), "{e}");
+    }
+}

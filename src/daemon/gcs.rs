@@ -1,0 +1,269 @@
+//! PURE: the ground-station side of the daemon: which frames from a ground station are for us
+//! (component 191) and which go on to the flight controller, and the messages we publish
+//! (decisions as `NAMED_VALUE_FLOAT`, `COMMAND_ACK`, `PARAM_VALUE`).
+//!
+//! Commands: `MAV_CMD_MISSION_START` starts, `MAV_CMD_DO_PAUSE_CONTINUE` param1 = 0 holds
+//! (abort) and param1 = 1 resumes; every other command addressed to component 191 is answered
+//! `MAV_RESULT_UNSUPPORTED`. A command to component 0 (broadcast) is ours if it is one of
+//! those two, else it goes on to the flight controller, as does everything addressed to
+//! another component.
+
+use super::guidance::{Command, DecisionRecord};
+use super::params::{Tunables, NAMES};
+use crate::link::dialect::*;
+use crate::link::MavHeader;
+use crate::pilot::decision::Outcome;
+
+/// Our component id (`MAV_COMP_ID_ONBOARD_COMPUTER`).
+pub const COMPONENT_ID: u8 = 191;
+
+/// What a ground-station message asks of us.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Request {
+    /// A command we act on.
+    Command(Command, MavCmd),
+    /// A command for us that we do not support.
+    Unsupported(MavCmd),
+    ParamList,
+    /// `PARAM_REQUEST_READ` by index (`>= 0`) or by name.
+    ParamRead(Result<usize, String>),
+    ParamSet(String, f32),
+}
+
+/// Where a ground-station message goes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Route {
+    /// Ours only.
+    Ours(Request),
+    /// The flight controller's.
+    Forward,
+    /// Both (a broadcast parameter list request: both of us answer).
+    Both(Request),
+}
+
+fn id_str(c: &mavlink::types::CharArray<16>) -> String {
+    c.to_str().unwrap_or("").trim_end_matches('\0').to_string()
+}
+
+/// Route one message from a ground station to the vehicle system `system_id`.
+pub fn route(msg: &MavMessage, system_id: u8) -> Route {
+    let for_system = |s: u8| s == 0 || s == system_id;
+    match msg {
+        MavMessage::COMMAND_LONG(c) if for_system(c.target_system) => {
+            let ours = match c.command {
+                MavCmd::MAV_CMD_MISSION_START => Some(Command::Start),
+                MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if c.param1 == 0.0 => Some(Command::Hold),
+                MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if c.param1 == 1.0 => Some(Command::Resume),
+                _ => None,
+            };
+            match (c.target_component, ours) {
+                (COMPONENT_ID, Some(cmd)) | (0, Some(cmd)) => {
+                    Route::Ours(Request::Command(cmd, c.command))
+                }
+                (COMPONENT_ID, None) => Route::Ours(Request::Unsupported(c.command)),
+                _ => Route::Forward,
+            }
+        }
+        MavMessage::PARAM_REQUEST_LIST(p) if for_system(p.target_system) => {
+            match p.target_component {
+                COMPONENT_ID => Route::Ours(Request::ParamList),
+                0 => Route::Both(Request::ParamList),
+                _ => Route::Forward,
+            }
+        }
+        MavMessage::PARAM_REQUEST_READ(p) if for_system(p.target_system) => {
+            let req = if p.param_index >= 0 {
+                Ok(p.param_index as usize)
+            } else {
+                Err(id_str(&p.param_id))
+            };
+            match p.target_component {
+                COMPONENT_ID => Route::Ours(Request::ParamRead(req)),
+                _ => Route::Forward,
+            }
+        }
+        MavMessage::PARAM_SET(p) if for_system(p.target_system) => {
+            let name = id_str(&p.param_id);
+            match p.target_component {
+                COMPONENT_ID => Route::Ours(Request::ParamSet(name, p.param_value)),
+                0 if Tunables::index(&name).is_some() => {
+                    Route::Ours(Request::ParamSet(name, p.param_value))
+                }
+                _ => Route::Forward,
+            }
+        }
+        _ => Route::Forward,
+    }
+}
+
+/// The `COMMAND_ACK` for a command from `to`.
+pub fn ack(command: MavCmd, result: MavResult, to: &MavHeader) -> MavMessage {
+    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+        command,
+        result,
+        progress: 0,
+        result_param2: 0,
+        target_system: to.system_id as u8,
+        target_component: to.component_id,
+    })
+}
+
+/// `PARAM_VALUE` of parameter `index`.
+pub fn param_value(t: &Tunables, index: usize) -> Option<MavMessage> {
+    Some(MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+        param_value: t.get(index)?,
+        param_count: NAMES.len() as u16,
+        param_index: index as u16,
+        param_id: NAMES[index].into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    }))
+}
+
+fn nvf(time_boot_ms: u32, name: &str, value: f64) -> MavMessage {
+    MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
+        time_boot_ms,
+        value: value as f32,
+        name: name.into(),
+    })
+}
+
+/// Names of the decision values, in publishing order (each at most 10 characters).
+pub const DECISION_NAMES: [&str; 8] = [
+    "lw_action",
+    "lw_value",
+    "lw_df_x",
+    "lw_df_y",
+    "lw_ix",
+    "lw_iy",
+    "lw_ipsi",
+    "lw_irate",
+];
+
+/// The `NAMED_VALUE_FLOAT`s of one decision: action, its score, `df`, the measured cell.
+pub fn decision_values(r: &DecisionRecord) -> Vec<MavMessage> {
+    let t = (r.time_s * 1000.0).round() as u32;
+    let d = &r.decision;
+    let vals = [
+        f64::from(d.action),
+        d.score,
+        d.df[0],
+        d.df[1],
+        d.cell[0] as f64,
+        d.cell[1] as f64,
+        d.cell[2] as f64,
+        d.cell[3] as f64,
+    ];
+    DECISION_NAMES
+        .iter()
+        .zip(vals)
+        .map(|(n, v)| nvf(t, n, v))
+        .collect()
+}
+
+/// A one-line description of a decision for the log.
+pub fn describe(r: &DecisionRecord) -> String {
+    let d = &r.decision;
+    let chosen = crate::mdp::displacement::ACTIONS
+        .iter()
+        .position(|a| *a == d.action)
+        .map(|i| d.predicted[i]);
+    let to = match chosen {
+        Some(Outcome::Cell(c)) => format!("cell {c:?}"),
+        Some(Outcome::Goal) => "goal".into(),
+        Some(Outcome::Out) => "out".into(),
+        Some(Outcome::Obstacle) => "obstacle".into(),
+        None => "?".into(),
+    };
+    format!(
+        "t={:.1}s at ({:.1}, {:.1}) psi={:.1} r0={:.2}: action {:+} (score {:.4}), df=({:.2}, {:.2}), predicted {to}",
+        r.time_s, r.measured.x, r.measured.y, r.measured.psi_deg, r.measured.r0_deg_s,
+        d.action, d.score, d.df[0], d.df[1]
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::messages::command_long;
+
+    #[test]
+    fn routes_commands_by_component() {
+        let start = command_long((1, 191), MavCmd::MAV_CMD_MISSION_START, [0.0; 7]);
+        assert_eq!(
+            route(&start, 1),
+            Route::Ours(Request::Command(
+                Command::Start,
+                MavCmd::MAV_CMD_MISSION_START
+            ))
+        );
+        let start0 = command_long((1, 0), MavCmd::MAV_CMD_MISSION_START, [0.0; 7]);
+        assert!(matches!(route(&start0, 1), Route::Ours(_)));
+        let hold = command_long((1, 191), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, [0.0; 7]);
+        assert!(matches!(
+            route(&hold, 1),
+            Route::Ours(Request::Command(Command::Hold, _))
+        ));
+        let mut p = [0.0; 7];
+        p[0] = 1.0;
+        let resume = command_long((1, 191), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, p);
+        assert!(matches!(
+            route(&resume, 1),
+            Route::Ours(Request::Command(Command::Resume, _))
+        ));
+        let arm = crate::link::messages::arm((1, 191), true);
+        assert_eq!(
+            route(&arm, 1),
+            Route::Ours(Request::Unsupported(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM))
+        );
+        assert_eq!(
+            route(&crate::link::messages::arm((1, 1), true), 1),
+            Route::Forward
+        );
+        assert_eq!(
+            route(&crate::link::messages::arm((1, 0), true), 1),
+            Route::Forward
+        );
+        // Another system's command is not ours.
+        assert_eq!(route(&start, 2), Route::Forward);
+    }
+
+    #[test]
+    fn routes_parameters() {
+        let list = |c| {
+            MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+                target_system: 1,
+                target_component: c,
+            })
+        };
+        assert_eq!(route(&list(191), 1), Route::Ours(Request::ParamList));
+        assert_eq!(route(&list(0), 1), Route::Both(Request::ParamList));
+        assert_eq!(route(&list(1), 1), Route::Forward);
+        let set = MavMessage::PARAM_SET(PARAM_SET_DATA {
+            param_value: 1.0,
+            target_system: 1,
+            target_component: 191,
+            param_id: "LW_RULE".into(),
+            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+        });
+        assert_eq!(
+            route(&set, 1),
+            Route::Ours(Request::ParamSet("LW_RULE".into(), 1.0))
+        );
+        let read = MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+            param_index: -1,
+            target_system: 1,
+            target_component: 191,
+            param_id: "LW_SP_HZ".into(),
+        });
+        assert_eq!(
+            route(&read, 1),
+            Route::Ours(Request::ParamRead(Err("LW_SP_HZ".into())))
+        );
+    }
+
+    #[test]
+    fn decision_names_fit_the_field() {
+        assert!(DECISION_NAMES.iter().all(|n| n.len() <= 10));
+        assert!(NAMES.iter().all(|n| n.len() <= 16));
+    }
+}

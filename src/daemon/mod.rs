@@ -1,0 +1,114 @@
+//! `leeway fly`: the companion daemon. Pure parts (state machine, parameters, routing,
+//! watchdog, settings) are plain functions on plain data; [`run`] is the I/O around them.
+//! - [`config`]: TOML + flags → [`FlyConfig`].
+//! - [`guidance`]: PURE: phases, decisions every T s of vehicle time, setpoints, failsafe.
+//! - [`gcs`]: PURE: routing of ground-station messages, decision `NAMED_VALUE_FLOAT`s, acks.
+//! - [`params`]: PURE: the settings as MAVLink parameters.
+//! - [`watchdog`]: PURE: telemetry freshness.
+//! - [`run`]: the tasks (receivers, senders, control loop).
+//!
+//! MAVLink identity: component 191 (`MAV_COMP_ID_ONBOARD_COMPUTER`) of the vehicle's system
+//! (`system_id`, default 1), `MAV_TYPE_ONBOARD_CONTROLLER`, heartbeat at 1 Hz on both links.
+//! With a signing key the ground-station link signs everything it sends (forwarded telemetry
+//! too) and refuses unsigned or badly signed frames (counted in its [`LinkStats`]); the
+//! flight-controller link is not signed. pymavlink ground stations need `MAVLINK20=1`.
+//! With `tlog`, the flight-controller link's frames in both directions are recorded.
+
+pub mod config;
+pub mod gcs;
+pub mod guidance;
+pub mod params;
+pub mod run;
+pub mod watchdog;
+
+pub use config::{ConfigError, FlyConfig, RateSource, RawFlyConfig};
+pub use run::{run, DaemonError, Summary};
+
+use crate::link::{LinkConfig, LinkError, LinkStats, Signing, TlogWriter, UdpLink};
+use crate::mission::{Mission, MissionError};
+use crate::policy::{Policy, PolicyError};
+use std::sync::Arc;
+
+/// Why the daemon refuses to start.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    #[error("mission {path}: {source}")]
+    Mission {
+        path: std::path::PathBuf,
+        source: Box<MissionError>,
+    },
+    #[error("policy {path}: {source}")]
+    Policy {
+        path: std::path::PathBuf,
+        source: PolicyError,
+    },
+    #[error("link {address}: only udpin: and udpout: links are supported by `leeway fly` so far")]
+    NotUdp { address: crate::link::Address },
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    #[error(transparent)]
+    Tlog(#[from] crate::link::TlogError),
+}
+
+/// Load the mission and the policy, checking the policy against the mission's digest.
+pub fn load(config: &FlyConfig) -> Result<(Mission, Policy), StartError> {
+    let mission = crate::mission::load(&config.mission).map_err(|source| StartError::Mission {
+        path: config.mission.clone(),
+        source: Box::new(source),
+    })?;
+    let policy = crate::policy::load(&config.policy, Some(&mission.canonical_digest())).map_err(
+        |source| StartError::Policy {
+            path: config.policy.clone(),
+            source,
+        },
+    )?;
+    Ok((mission, policy))
+}
+
+/// Open the flight-controller and ground-station links of `config` (and the tlog).
+pub async fn open_links(config: &FlyConfig) -> Result<(Arc<UdpLink>, Arc<UdpLink>), StartError> {
+    use crate::link::Address;
+    for a in [&config.fc, &config.gcs] {
+        if !matches!(a, Address::UdpIn(_) | Address::UdpOut(_)) {
+            return Err(StartError::NotUdp { address: a.clone() });
+        }
+    }
+    let fc = UdpLink::open(
+        &config.fc,
+        LinkConfig::new(config.system_id, gcs::COMPONENT_ID),
+    )
+    .await?;
+    let mut g = LinkConfig::new(config.system_id, gcs::COMPONENT_ID);
+    g.signing = config.signing_key.map(|k| Signing::new(k, 0));
+    let gcs_link = UdpLink::open(&config.gcs, g).await?;
+    if let Some(p) = &config.tlog {
+        fc.set_tlog(TlogWriter::create(p)?);
+    }
+    Ok((Arc::new(fc), Arc::new(gcs_link)))
+}
+
+/// One line of link counters for the log.
+pub fn stats_line(name: &str, s: &LinkStats) -> String {
+    format!(
+        "{name}: rx {} frames ({} bad, {} unknown, {} unsigned, {} bad signature), tx {} frames ({} errors)",
+        s.rx_frames, s.rx_bad, s.rx_unknown, s.rx_unsigned, s.rx_bad_signature, s.tx_frames, s.tx_errors
+    )
+}
+
+/// Resolves on SIGINT (Ctrl-C) or SIGTERM. The SIGTERM handler is installed when this is
+/// called, so a signal right after cannot kill the process. Call it inside the runtime.
+pub fn shutdown_signal() -> impl std::future::Future<Output = ()> + Send {
+    #[cfg(unix)]
+    let term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
+    async move {
+        #[cfg(unix)]
+        if let Some(mut term) = term {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+            return;
+        }
+        let _ = tokio::signal::ctrl_c().await;
+    }
+}

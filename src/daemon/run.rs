@@ -1,0 +1,431 @@
+//! The daemon's tasks: the I/O around the pure [`Guidance`] state machine.
+//!
+//! - one receiver task per link (the link's sole receiver): the flight controller's folds
+//!   telemetry into a `watch` (latest state wins) and forwards every message to the ground
+//!   stations; the ground stations' routes each message ([`gcs::route`]) to us (an `mpsc`) or
+//!   on to the flight controller;
+//! - one sender task per link, fed through a bounded `mpsc`: the control loop never waits on a
+//!   socket, and a full queue drops (and counts) a message rather than stall;
+//! - the control loop (this future): reacts to new telemetry (decisions and setpoints on the
+//!   vehicle's clock), to commands, to a 1 Hz heartbeat tick and to a 10 Hz watchdog tick
+//!   (the companion's monotonic clock, see [`watchdog`]).
+
+use super::config::FlyConfig;
+use super::gcs::{self, Request, Route};
+use super::guidance::{Accepted, Command, DecisionRecord, Guidance, Output, Phase};
+use super::params::{Tunables, NAMES};
+use super::watchdog::{self, Verdict};
+use crate::link::dialect::*;
+use crate::link::telemetry::VehicleState;
+use crate::link::{messages, setpoint, Content, LinkStats, MavHeader, UdpLink};
+use crate::mdp::problem::{Problem, ProblemError};
+use crate::mission::Mission;
+use crate::policy::Policy;
+use std::future::Future;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::{mpsc, watch};
+
+/// Depth of each link's send queue.
+const SEND_QUEUE: usize = 1024;
+/// Depth of the ground-station request queue.
+const REQUEST_QUEUE: usize = 64;
+
+/// Why the daemon stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    #[error("the policy does not fit the mission: {0}")]
+    Problem(#[from] ProblemError),
+    #[error("the policy has {found} values, the mission's grid {expected} states")]
+    Values { found: usize, expected: usize },
+    #[error("flight-controller link: {0}")]
+    FcLink(crate::link::LinkError),
+    #[error("ground-station link: {0}")]
+    GcsLink(crate::link::LinkError),
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    pub phase: Phase,
+    pub decisions: Vec<DecisionRecord>,
+    pub setpoints_sent: u64,
+    /// Messages dropped because a send queue was full.
+    pub dropped: u64,
+    pub fc_stats: LinkStats,
+    pub gcs_stats: LinkStats,
+    /// Wall time from the telemetry message that triggered each setpoint to its hand-off to
+    /// the send queue, µs (telemetry in → setpoint out).
+    pub setpoint_latency_us: Vec<f64>,
+}
+
+/// The latest word from the flight controller.
+#[derive(Debug, Clone, Default)]
+struct Telemetry {
+    state: VehicleState,
+    /// When the last state-changing message arrived (companion clock).
+    last_seen: Option<Instant>,
+    /// `(system, component)` of the flight controller, from its heartbeat.
+    fc: Option<(u8, u8)>,
+}
+
+enum Out {
+    /// Our own message (our header).
+    Own(MavMessage),
+    /// Someone else's, forwarded under their header.
+    Forward(MavHeader, MavMessage),
+    /// Bytes forwarded as they came.
+    Raw(Vec<u8>),
+}
+
+struct Sender {
+    tx: mpsc::Sender<Out>,
+    dropped: Arc<AtomicU64>,
+}
+
+impl Sender {
+    fn send(&self, out: Out) {
+        if self.tx.try_send(out).is_err() {
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+}
+
+fn spawn_sender(link: Arc<UdpLink>, dropped: Arc<AtomicU64>) -> Sender {
+    let (tx, mut rx) = mpsc::channel::<Out>(SEND_QUEUE);
+    tokio::spawn(async move {
+        while let Some(out) = rx.recv().await {
+            let bytes = match &out {
+                Out::Own(m) => link.encode(m),
+                Out::Forward(h, m) => link.encode_as(*h, m),
+                Out::Raw(b) => b.clone(),
+            };
+            link.broadcast_frame(&bytes).await;
+        }
+    });
+    Sender { tx, dropped }
+}
+
+/// Is this heartbeat from a flight controller (not a ground station or another companion)?
+fn is_autopilot(h: &HEARTBEAT_DATA) -> bool {
+    !matches!(
+        h.mavtype,
+        MavType::MAV_TYPE_GCS | MavType::MAV_TYPE_ONBOARD_CONTROLLER
+    ) && h.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID
+}
+
+/// Fly `mission` with `policy` over the two links until `shutdown` resolves.
+///
+/// The decision problem uses the POLICY's designated wind and obstacle cells (it may have been
+/// planned with a `--wind` override) and the mission's terrain.
+pub async fn run(
+    mission: &Mission,
+    policy: &Policy,
+    config: &FlyConfig,
+    fc_link: Arc<UdpLink>,
+    gcs_link: Arc<UdpLink>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<Summary, DaemonError> {
+    let problem = Problem::new(
+        mission.grid,
+        mission.vehicle,
+        mission.rewards,
+        &mission.terrain,
+        &policy.wind,
+        mission.goal_cell(),
+        &policy.blocked,
+    )?;
+    if policy.values.len() != problem.grid.len() {
+        return Err(DaemonError::Values {
+            found: policy.values.len(),
+            expected: problem.grid.len(),
+        });
+    }
+    let dropped = Arc::new(AtomicU64::new(0));
+    let to_fc = spawn_sender(fc_link.clone(), dropped.clone());
+    let to_gcs = spawn_sender(gcs_link.clone(), dropped.clone());
+    let (telem_tx, mut telem_rx) = watch::channel((Telemetry::default(), Instant::now()));
+    let (req_tx, mut req_rx) = mpsc::channel::<(MavHeader, Request)>(REQUEST_QUEUE);
+    let system_id = config.system_id;
+
+    // The flight controller's receiver.
+    let fc_rx = {
+        let link = fc_link.clone();
+        let fwd = Sender {
+            tx: to_gcs.tx.clone(),
+            dropped: dropped.clone(),
+        };
+        tokio::spawn(async move {
+            loop {
+                let d = link.recv().await?;
+                let arrived = Instant::now();
+                for f in d.frames {
+                    match &f.content {
+                        Content::Message(m) => {
+                            telem_tx.send_if_modified(|(t, at)| {
+                                if let MavMessage::HEARTBEAT(h) = m {
+                                    if is_autopilot(h) {
+                                        t.fc =
+                                            Some((f.header.system_id as u8, f.header.component_id));
+                                    }
+                                }
+                                let changed = t.state.apply(m);
+                                if changed {
+                                    t.last_seen = Some(arrived);
+                                    *at = arrived;
+                                }
+                                changed
+                            });
+                            fwd.send(Out::Forward(f.header, m.clone()));
+                        }
+                        Content::Undecodable { .. } => fwd.send(Out::Raw(f.raw.clone())),
+                    }
+                }
+            }
+            #[allow(unreachable_code)]
+            Ok::<(), crate::link::LinkError>(())
+        })
+    };
+    // The ground stations' receiver.
+    let gcs_rx = {
+        let link = gcs_link.clone();
+        let fwd = Sender {
+            tx: to_fc.tx.clone(),
+            dropped: dropped.clone(),
+        };
+        let dropped = dropped.clone();
+        tokio::spawn(async move {
+            loop {
+                let d = link.recv().await?;
+                for f in d.frames {
+                    match &f.content {
+                        Content::Message(m) => match gcs::route(m, system_id) {
+                            Route::Ours(r) => {
+                                if req_tx.try_send((f.header, r)).is_err() {
+                                    dropped.fetch_add(1, Ordering::Relaxed);
+                                }
+                            }
+                            Route::Both(r) => {
+                                if req_tx.try_send((f.header, r)).is_err() {
+                                    dropped.fetch_add(1, Ordering::Relaxed);
+                                }
+                                fwd.send(Out::Forward(f.header, m.clone()));
+                            }
+                            Route::Forward => fwd.send(Out::Forward(f.header, m.clone())),
+                        },
+                        Content::Undecodable { .. } => fwd.send(Out::Raw(f.raw.clone())),
+                    }
+                }
+            }
+            #[allow(unreachable_code)]
+            Ok::<(), crate::link::LinkError>(())
+        })
+    };
+
+    let mut guidance = Guidance::new(config.arm_and_guide, config.guided_mode);
+    let mut tun = Tunables {
+        rule: config.rule,
+        rate_source: config.rate_source,
+        setpoint_hz: config.setpoint_hz,
+        telemetry_timeout_s: config.telemetry_timeout_s,
+    };
+    let mut summary = Summary {
+        phase: Phase::Idle,
+        decisions: Vec::new(),
+        setpoints_sent: 0,
+        dropped: 0,
+        fc_stats: LinkStats::default(),
+        gcs_stats: LinkStats::default(),
+        setpoint_latency_us: Vec::new(),
+    };
+    let epoch = Instant::now();
+    let mut streams_requested = false;
+    let mut heartbeat = tokio::time::interval(Duration::from_secs(1));
+    let mut dog = tokio::time::interval(Duration::from_millis(100));
+    dog.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    heartbeat.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let status = |sev: MavSeverity, text: &str| {
+        to_gcs.send(Out::Own(messages::statustext(sev, text)));
+    };
+    tokio::pin!(shutdown);
+    let mut fc_rx = fc_rx;
+    let mut gcs_rx = gcs_rx;
+    let result = loop {
+        let mut outs: Vec<Output> = Vec::new();
+        let mut trigger: Option<Instant> = None;
+        let (tel, fc) = {
+            let b = telem_rx.borrow();
+            (b.0.state, b.0.fc)
+        };
+        tokio::select! {
+            _ = &mut shutdown => break Ok(()),
+            r = &mut fc_rx => break match r {
+                Ok(Err(e)) => Err(DaemonError::FcLink(e)),
+                _ => Ok(()),
+            },
+            r = &mut gcs_rx => break match r {
+                Ok(Err(e)) => Err(DaemonError::GcsLink(e)),
+                _ => Ok(()),
+            },
+            changed = telem_rx.changed() => {
+                if changed.is_err() {
+                    break Ok(());
+                }
+                let (t, at) = telem_rx.borrow_and_update().clone();
+                trigger = Some(at);
+                if let (false, Some(fc)) = (streams_requested, t.fc) {
+                    streams_requested = true;
+                    tracing::info!(system = fc.0, component = fc.1, "flight controller found");
+                    status(MavSeverity::MAV_SEVERITY_INFO, "leeway: flight controller found");
+                    let us = (1e6 / tun.setpoint_hz) as f32;
+                    for id in [32u32, 30, 231, 168] {
+                        to_fc.send(Out::Own(messages::set_message_interval(fc, id, us)));
+                    }
+                }
+                if config.autostart && guidance.phase() == Phase::Idle {
+                    let fresh = t.last_seen.is_some();
+                    outs.extend(guidance.watchdog(fresh));
+                    let (a, o) = guidance.command(Command::Start, &t.state);
+                    if a == Accepted::Yes {
+                        outs.extend(o);
+                    }
+                }
+                outs.extend(guidance.tick(&problem, &policy.values, &tun, &t.state));
+            }
+            Some((from, req)) = req_rx.recv() => {
+                handle_request(&mut guidance, &mut tun, &tel, &from, req, &to_gcs, &mut outs);
+            }
+            _ = heartbeat.tick() => {
+                let hb = messages::companion_heartbeat();
+                to_fc.send(Out::Own(hb.clone()));
+                to_gcs.send(Out::Own(hb));
+            }
+            _ = dog.tick() => {
+                let now = epoch.elapsed().as_secs_f64();
+                let last = telem_rx.borrow().0.last_seen.map(|t| (t - epoch).as_secs_f64());
+                let v = watchdog::check(now, last, tun.telemetry_timeout_s);
+                if v != Verdict::NeverSeen {
+                    outs.extend(guidance.watchdog(v == Verdict::Fresh));
+                }
+            }
+        }
+        let fc = telem_rx.borrow().0.fc.or(fc).unwrap_or((system_id, 1));
+        for o in outs {
+            match o {
+                Output::Setpoint(sp, ms) => {
+                    let msg = setpoint::encode(&sp, ms, fc.0, fc.1);
+                    to_fc.send(Out::Own(MavMessage::SET_POSITION_TARGET_LOCAL_NED(msg)));
+                    summary.setpoints_sent += 1;
+                    if let Some(at) = trigger {
+                        summary
+                            .setpoint_latency_us
+                            .push(at.elapsed().as_secs_f64() * 1e6);
+                    }
+                }
+                Output::Decided(rec) => {
+                    tracing::info!("decision {}", gcs::describe(&rec));
+                    for m in gcs::decision_values(&rec) {
+                        to_gcs.send(Out::Own(m));
+                    }
+                    summary.decisions.push(rec);
+                }
+                Output::CommandHold => {
+                    to_fc.send(Out::Own(messages::set_custom_mode(fc, config.hold_mode)));
+                }
+                Output::ArmAndGuide { arm, guide } => {
+                    if arm {
+                        to_fc.send(Out::Own(messages::arm(fc, true)));
+                    }
+                    if guide {
+                        to_fc.send(Out::Own(messages::set_custom_mode(fc, config.guided_mode)));
+                    }
+                }
+                Output::PhaseChanged(p) => {
+                    let sev = match p {
+                        Phase::Failsafe => MavSeverity::MAV_SEVERITY_CRITICAL,
+                        Phase::Hold(super::guidance::HoldReason::GoalReached) => {
+                            MavSeverity::MAV_SEVERITY_NOTICE
+                        }
+                        Phase::Hold(_) => MavSeverity::MAV_SEVERITY_WARNING,
+                        _ => MavSeverity::MAV_SEVERITY_INFO,
+                    };
+                    tracing::info!(phase = %p, "state change");
+                    status(sev, &p.to_string());
+                }
+                Output::Warn(w) => {
+                    tracing::warn!("{w}");
+                    status(MavSeverity::MAV_SEVERITY_WARNING, &w);
+                }
+            }
+        }
+    };
+    fc_rx.abort();
+    gcs_rx.abort();
+    summary.phase = guidance.phase();
+    summary.dropped = dropped.load(Ordering::Relaxed);
+    summary.fc_stats = fc_link.stats();
+    summary.gcs_stats = gcs_link.stats();
+    result.map(|()| summary)
+}
+
+fn handle_request(
+    guidance: &mut Guidance,
+    tun: &mut Tunables,
+    tel: &VehicleState,
+    from: &MavHeader,
+    req: Request,
+    to_gcs: &Sender,
+    outs: &mut Vec<Output>,
+) {
+    match req {
+        Request::Command(cmd, id) => {
+            let (a, o) = guidance.command(cmd, tel);
+            outs.extend(o);
+            let result = match a {
+                Accepted::Yes => MavResult::MAV_RESULT_ACCEPTED,
+                Accepted::Denied => MavResult::MAV_RESULT_TEMPORARILY_REJECTED,
+            };
+            tracing::info!(?cmd, ?result, "ground-station command");
+            to_gcs.send(Out::Own(gcs::ack(id, result, from)));
+        }
+        Request::Unsupported(id) => {
+            to_gcs.send(Out::Own(gcs::ack(
+                id,
+                MavResult::MAV_RESULT_UNSUPPORTED,
+                from,
+            )));
+        }
+        Request::ParamList => {
+            for i in 0..NAMES.len() {
+                if let Some(m) = gcs::param_value(tun, i) {
+                    to_gcs.send(Out::Own(m));
+                }
+            }
+        }
+        Request::ParamRead(which) => {
+            let i = match which {
+                Ok(i) => Some(i),
+                Err(name) => Tunables::index(&name),
+            };
+            if let Some(m) = i.and_then(|i| gcs::param_value(tun, i)) {
+                to_gcs.send(Out::Own(m));
+            }
+        }
+        Request::ParamSet(name, value) => match tun.set(&name, value) {
+            Ok(i) => {
+                tracing::info!(param = %name, value, "parameter set");
+                if let Some(m) = gcs::param_value(tun, i) {
+                    to_gcs.send(Out::Own(m));
+                }
+            }
+            Err(e) => {
+                tracing::warn!("{e}");
+                outs.push(Output::Warn(e.to_string()));
+                if let Some(m) = Tunables::index(&name).and_then(|i| gcs::param_value(tun, i)) {
+                    to_gcs.send(Out::Own(m));
+                }
+            }
+        },
+    }
+}

@@ -1,0 +1,198 @@
+//! Faults: the vehicle falls silent mid-flight (failsafe, then recovery on the ground
+//! station's resume), garbage and truncated frames on both links, bad policies.
+
+use crate::support::*;
+use leeway::daemon::guidance::{HoldReason, Phase};
+use leeway::daemon::{RawFlyConfig, StartError};
+use leeway::link::dialect::*;
+use leeway::link::messages::command_long;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+fn start_cmd() -> MavMessage {
+    command_long((1, 191), MavCmd::MAV_CMD_MISSION_START, [0.0; 7])
+}
+
+fn resume_cmd() -> MavMessage {
+    command_long(
+        (1, 191),
+        MavCmd::MAV_CMD_DO_PAUSE_CONTINUE,
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    )
+}
+
+fn acked(m: &MavMessage, cmd: MavCmd) -> bool {
+    matches!(m, MavMessage::COMMAND_ACK(a) if a.command == cmd && a.result == MavResult::MAV_RESULT_ACCEPTED)
+}
+
+/// Send `cmd` until it is accepted (at most 10 tries of 2 s).
+async fn command(gcs: &mut Gcs, cmd: &MavMessage, id: MavCmd) -> bool {
+    for _ in 0..10 {
+        gcs.send(cmd).await;
+        if gcs.until(2.0, |m| acked(m, id)).await {
+            return true;
+        }
+    }
+    false
+}
+
+/// A valid frame cut short, a bad checksum and plain junk.
+fn garbage(link_frame: &[u8]) -> Vec<Vec<u8>> {
+    let mut bad_crc = link_frame.to_vec();
+    let n = bad_crc.len();
+    bad_crc[n - 1] ^= 0xff;
+    vec![
+        link_frame[..link_frame.len() / 2].to_vec(),
+        bad_crc,
+        b"\xfd\xfd\xfe\x00 not mavlink at all \xff\xff".to_vec(),
+        vec![0xfd],
+    ]
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn silent_vehicle_failsafe_then_resume_and_garbage_on_both_links() {
+    let sitl = start_sitl("II", 60.0).await;
+    let relay = Relay::start(sitl.addr).await;
+    let cfg = fly_config(
+        relay.front,
+        RawFlyConfig {
+            telemetry_timeout: Some(1.0),
+            ..Default::default()
+        },
+    );
+    let daemon = start_daemon(cfg).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert!(
+        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+            .await
+    );
+    assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
+    // Fly two decisions, then inject garbage on both links.
+    let mut decisions = 0;
+    assert!(
+        gcs.until(30.0, |m| {
+            if matches!(m, MavMessage::NAMED_VALUE_FLOAT(n) if n.name.to_str().unwrap_or("").starts_with("lw_action")) {
+                decisions += 1;
+            }
+            decisions >= 2
+        })
+        .await
+    );
+    let frame = gcs.link.encode(&gcs_heartbeat());
+    let junk = garbage(&frame);
+    let raw = tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap();
+    for j in &junk {
+        relay.inject(j).await;
+        raw.send_to(j, daemon.gcs_addr).await.unwrap();
+    }
+    // The vehicle falls silent: failsafe.
+    relay.cut.store(true, Ordering::Relaxed);
+    assert!(
+        gcs.until(10.0, |m| is_text(m, "failsafe")).await,
+        "no failsafe: {:?}",
+        gcs.statustexts()
+    );
+    // Resume is refused while telemetry is stale.
+    gcs.send(&resume_cmd()).await;
+    assert!(
+        gcs.until(5.0, |m| matches!(m, MavMessage::COMMAND_ACK(a) if a.command == MavCmd::MAV_CMD_DO_PAUSE_CONTINUE && a.result == MavResult::MAV_RESULT_TEMPORARILY_REJECTED))
+            .await
+    );
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    relay.cut.store(false, Ordering::Relaxed);
+    assert!(
+        gcs.until(10.0, |m| is_text(m, "telemetry back")).await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    assert!(command(&mut gcs, &resume_cmd(), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE).await);
+    let ended = gcs
+        .until(100.0, |m| {
+            is_text(m, "goal reached") || is_text(m, "hold:") || is_text(m, "CRASH")
+        })
+        .await;
+    let summary = daemon.stop().await;
+    let _ = sitl.stop().await;
+    let texts = gcs.statustexts();
+    assert!(ended, "{texts:?}");
+    assert!(!texts.iter().any(|t| t.contains("CRASH")), "{texts:?}");
+    assert_eq!(
+        summary.phase,
+        Phase::Hold(HoldReason::GoalReached),
+        "{texts:?}"
+    );
+    let fail = texts.iter().position(|t| t.contains("failsafe")).unwrap();
+    let back = texts.iter().rposition(|t| t == "flying").unwrap();
+    assert!(back > fail, "flying again after the failsafe: {texts:?}");
+    // Garbage was counted on both links, never acted on.
+    assert!(summary.fc_stats.rx_bad >= 3, "{:?}", summary.fc_stats);
+    assert!(summary.gcs_stats.rx_bad >= 3, "{:?}", summary.gcs_stats);
+}
+
+fn config_with_policy(policy: &std::path::Path) -> leeway::daemon::FlyConfig {
+    fly_config(
+        "127.0.0.1:9".parse().unwrap(),
+        RawFlyConfig {
+            policy: Some(policy.to_path_buf()),
+            ..Default::default()
+        },
+    )
+}
+
+#[test]
+fn corrupt_or_foreign_policies_refuse_to_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut bytes = std::fs::read(policy_path()).unwrap();
+    let corrupt = dir.path().join("corrupt.policy");
+    let n = bytes.len();
+    bytes[n / 2] ^= 0x55;
+    std::fs::write(&corrupt, &bytes).unwrap();
+    let e = leeway::daemon::load(&config_with_policy(&corrupt)).unwrap_err();
+    assert!(matches!(e, StartError::Policy { .. }), "{e}");
+    assert!(e.to_string().contains("corrupt.policy"), "{e}");
+
+    // A policy of another mission (the digest differs).
+    let text = std::fs::read_to_string(mission_path())
+        .unwrap()
+        .replace("v_x0 = 1.0", "v_x0 = 1.2");
+    let other_path = dir.path().join("other.toml");
+    std::fs::write(&other_path, text).unwrap();
+    assert_ne!(
+        leeway::mission::load(&other_path)
+            .unwrap()
+            .canonical_digest(),
+        mission().canonical_digest()
+    );
+    let mut cfg = config_with_policy(policy_path());
+    cfg.mission = other_path.clone();
+    let e = leeway::daemon::load(&cfg).unwrap_err().to_string();
+    assert!(e.contains("another mission"), "{e}");
+
+    // The binary refuses with a non-zero exit and the reason.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_leeway"))
+        .args(["fly", "--mission"])
+        .arg(mission_path())
+        .arg("--policy")
+        .arg(&corrupt)
+        .args(["--fc", "udpout:127.0.0.1:9", "--gcs", "udpin:127.0.0.1:0"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("refusing to fly") && err.contains("corrupt.policy"),
+        "{err}"
+    );
+
+    // An invalid config file: exit 2, the unknown key named.
+    let conf = dir.path().join("leeway.toml");
+    std::fs::write(&conf, "setpoint_rate = 5\n").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_leeway"))
+        .args(["fly", "--config"])
+        .arg(&conf)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("setpoint_rate"), "{err}");
+}

@@ -1,0 +1,328 @@
+//! Shared harness: the paper mission's terrain policy (planned once), the SITL in-process on
+//! 127.0.0.1 port 0, a cuttable UDP relay between daemon and SITL, the daemon, and a Rust
+//! ground station. Every wait is bounded by a count and wall time.
+
+use clap::Parser;
+use leeway::daemon::{self, FlyConfig, RawFlyConfig, Summary};
+use leeway::link::dialect::*;
+use leeway::link::{Address, Content, LinkConfig, MavHeader, UdpLink};
+use leeway::mdp::solve::SolverSettings;
+use leeway::mdp::{MissionTables, Problem};
+use leeway::mission::Mission;
+use leeway::policy::Policy;
+use leeway_sitl::cli::{serve, settings, simulator, SitlArgs};
+use leeway_sitl::vehicle::RunSummary;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+use std::time::{Duration, Instant};
+use tokio::net::UdpSocket;
+use tokio::sync::oneshot;
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn mission_path() -> PathBuf {
+    repo().join("mission/paper-hills.toml")
+}
+
+pub fn mission() -> Mission {
+    leeway::mission::load(&mission_path()).unwrap()
+}
+
+/// The paper mission planned with `terrain:0.4`, written once per test process.
+pub fn policy_path() -> &'static Path {
+    static P: OnceLock<PathBuf> = OnceLock::new();
+    P.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let out = dir.join("terrain.policy");
+        let m = mission();
+        let rule = "terrain:0.4".parse().unwrap();
+        let tables = MissionTables::new(&m, Some(&rule));
+        let problem = Problem::from_mission(&m, &tables).unwrap();
+        leeway::cli::plan::run(
+            &problem,
+            m.canonical_digest(),
+            Some(tables.wind_rule),
+            SolverSettings::new(m.rewards.epsilon),
+            &out,
+            leeway::cli::plan::Progress::Log,
+        )
+        .unwrap();
+        out
+    })
+}
+
+pub fn policy() -> Policy {
+    leeway::policy::load(policy_path(), Some(&mission().canonical_digest())).unwrap()
+}
+
+pub struct Sitl {
+    pub addr: SocketAddr,
+    stop: oneshot::Sender<()>,
+    task: tokio::task::JoinHandle<RunSummary>,
+}
+
+/// The 6-DOF SITL of the paper mission from `start`, actual wind `analytic:0.4`.
+pub async fn start_sitl(start: &str, speedup: f64) -> Sitl {
+    let mission = mission_path();
+    let speed = speedup.to_string();
+    let argv = vec![
+        "leeway-sitl",
+        "--mission",
+        mission.to_str().unwrap(),
+        "--start",
+        start,
+        "--wind",
+        "analytic:0.4",
+        "--listen",
+        "udpin:127.0.0.1:0",
+        "--speedup",
+        &speed,
+        "--max-time",
+        "3000",
+    ];
+    let args = SitlArgs::try_parse_from(argv).unwrap();
+    let s = settings(&args).unwrap();
+    let plant = simulator(&args).unwrap();
+    let (addr_tx, addr_rx) = oneshot::channel();
+    let (stop, stop_rx) = oneshot::channel::<()>();
+    let task = tokio::spawn(async move {
+        serve(
+            s,
+            plant,
+            move |a| {
+                let _ = addr_tx.send(a);
+            },
+            async {
+                let _ = stop_rx.await;
+            },
+        )
+        .await
+        .expect("sitl serve")
+    });
+    let addr = tokio::time::timeout(Duration::from_secs(10), addr_rx)
+        .await
+        .unwrap()
+        .unwrap();
+    Sitl { addr, stop, task }
+}
+
+impl Sitl {
+    pub async fn stop(self) -> RunSummary {
+        let _ = self.stop.send(());
+        tokio::time::timeout(Duration::from_secs(20), self.task)
+            .await
+            .expect("sitl stops")
+            .unwrap()
+    }
+}
+
+/// A UDP relay between the daemon and the SITL. While `cut`, it drops everything both ways
+/// (the vehicle falls silent, as if it stopped or the radio failed).
+pub struct Relay {
+    /// Where the daemon sends (its `--fc udpout:` address).
+    pub front: SocketAddr,
+    pub cut: Arc<AtomicBool>,
+    front_sock: Arc<UdpSocket>,
+    daemon: Arc<std::sync::Mutex<Option<SocketAddr>>>,
+    task: tokio::task::JoinHandle<()>,
+}
+
+impl Relay {
+    pub async fn start(sitl: SocketAddr) -> Relay {
+        let front = Arc::new(UdpSocket::bind("127.0.0.1:0").await.unwrap());
+        let back = Arc::new(UdpSocket::bind("127.0.0.1:0").await.unwrap());
+        let cut = Arc::new(AtomicBool::new(false));
+        let daemon = Arc::new(std::sync::Mutex::new(None::<SocketAddr>));
+        let (f, b, c, d) = (front.clone(), back.clone(), cut.clone(), daemon.clone());
+        let task = tokio::spawn(async move {
+            let mut fb = vec![0u8; 65536];
+            let mut bb = vec![0u8; 65536];
+            loop {
+                tokio::select! {
+                    r = f.recv_from(&mut fb) => {
+                        let Ok((n, from)) = r else { continue };
+                        *d.lock().unwrap() = Some(from);
+                        if !c.load(Ordering::Relaxed) {
+                            let _ = b.send_to(&fb[..n], sitl).await;
+                        }
+                    }
+                    r = b.recv_from(&mut bb) => {
+                        let Ok((n, _)) = r else { continue };
+                        let to = *d.lock().unwrap();
+                        if let (Some(to), false) = (to, c.load(Ordering::Relaxed)) {
+                            let _ = f.send_to(&bb[..n], to).await;
+                        }
+                    }
+                }
+            }
+        });
+        Relay {
+            front: front.local_addr().unwrap(),
+            cut,
+            front_sock: front,
+            daemon,
+            task,
+        }
+    }
+
+    /// Send raw bytes to the daemon's flight-controller socket, as if from the vehicle.
+    pub async fn inject(&self, bytes: &[u8]) {
+        let to = *self.daemon.lock().unwrap();
+        if let Some(to) = to {
+            self.front_sock.send_to(bytes, to).await.unwrap();
+        }
+    }
+}
+
+impl Drop for Relay {
+    fn drop(&mut self) {
+        self.task.abort();
+    }
+}
+
+/// Daemon settings for a test: links on loopback, everything else default.
+pub fn fly_config(fc: SocketAddr, extra: RawFlyConfig) -> FlyConfig {
+    let raw = RawFlyConfig {
+        mission: Some(mission_path()),
+        policy: Some(policy_path().to_path_buf()),
+        fc: Some(format!("udpout:{fc}")),
+        gcs: Some("udpin:127.0.0.1:0".into()),
+        ..Default::default()
+    };
+    FlyConfig::from_raw(extra.over(raw)).unwrap()
+}
+
+pub struct Daemon {
+    pub gcs_addr: SocketAddr,
+    stop: oneshot::Sender<()>,
+    task: tokio::task::JoinHandle<Result<Summary, daemon::DaemonError>>,
+}
+
+pub async fn start_daemon(config: FlyConfig) -> Daemon {
+    let (mission, policy) = daemon::load(&config).unwrap();
+    let (fc, gcs) = daemon::open_links(&config).await.unwrap();
+    let gcs_addr = gcs.local_addr().unwrap();
+    let (stop, stop_rx) = oneshot::channel::<()>();
+    let task = tokio::spawn(async move {
+        daemon::run(&mission, &policy, &config, fc, gcs, async {
+            let _ = stop_rx.await;
+        })
+        .await
+    });
+    Daemon {
+        gcs_addr,
+        stop,
+        task,
+    }
+}
+
+impl Daemon {
+    pub async fn stop(self) -> Summary {
+        let _ = self.stop.send(());
+        tokio::time::timeout(Duration::from_secs(20), self.task)
+            .await
+            .expect("daemon stops")
+            .unwrap()
+            .expect("daemon ran without error")
+    }
+}
+
+/// A Rust ground station on the daemon's ground link (system 255).
+pub struct Gcs {
+    pub link: UdpLink,
+    pub to: SocketAddr,
+    /// Everything received, with the sender's header.
+    pub seen: Vec<(MavHeader, MavMessage)>,
+}
+
+pub fn gcs_heartbeat() -> MavMessage {
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_GCS,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        base_mode: MavModeFlag::empty(),
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    })
+}
+
+impl Gcs {
+    pub async fn open(daemon: SocketAddr) -> Gcs {
+        let out: Address = format!("udpout:{daemon}").parse().unwrap();
+        let link = UdpLink::open(&out, LinkConfig::new(255, 190))
+            .await
+            .unwrap();
+        link.send_to(daemon, &gcs_heartbeat()).await.unwrap();
+        Gcs {
+            link,
+            to: daemon,
+            seen: Vec::new(),
+        }
+    }
+
+    pub async fn send(&self, m: &MavMessage) {
+        self.link.send_to(self.to, m).await.unwrap();
+    }
+
+    /// Receive until `pred` holds for a message, at most `secs` of wall time; a heartbeat
+    /// every second keeps us in the daemon's peer table. Returns whether `pred` held.
+    pub async fn until(&mut self, secs: f64, mut pred: impl FnMut(&MavMessage) -> bool) -> bool {
+        let deadline = Instant::now() + Duration::from_secs_f64(secs);
+        let mut next_hb = Instant::now() + Duration::from_secs(1);
+        loop {
+            let now = Instant::now();
+            if now >= deadline {
+                return false;
+            }
+            if now >= next_hb {
+                self.send(&gcs_heartbeat()).await;
+                next_hb = now + Duration::from_secs(1);
+            }
+            let wait = deadline.min(next_hb).saturating_duration_since(now);
+            if let Ok(Ok(d)) = tokio::time::timeout(wait, self.link.recv()).await {
+                let mut hit = false;
+                for f in d.frames {
+                    if let Content::Message(m) = f.content {
+                        hit |= pred(&m);
+                        self.seen.push((f.header, m));
+                    }
+                }
+                if hit {
+                    return true;
+                }
+            }
+        }
+    }
+
+    pub fn statustexts(&self) -> Vec<String> {
+        self.seen
+            .iter()
+            .filter_map(|(_, m)| match m {
+                MavMessage::STATUSTEXT(s) => Some(s.text.to_str().unwrap_or("").to_string()),
+                _ => None,
+            })
+            .collect()
+    }
+
+    pub fn named(&self, name: &str) -> Vec<(u32, f32)> {
+        self.seen
+            .iter()
+            .filter_map(|(_, m)| match m {
+                MavMessage::NAMED_VALUE_FLOAT(n)
+                    if n.name.to_str().unwrap_or("").trim_end_matches('\0') == name =>
+                {
+                    Some((n.time_boot_ms, n.value))
+                }
+                _ => None,
+            })
+            .collect()
+    }
+}
+
+pub fn is_text(m: &MavMessage, text: &str) -> bool {
+    matches!(m, MavMessage::STATUSTEXT(s) if s.text.to_str().unwrap_or("").contains(text))
+}
