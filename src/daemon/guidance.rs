@@ -320,3 +320,215 @@ impl Guidance {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mdp::MissionTables;
+    use crate::mission::Mission;
+    use crate::pilot::decision::Rule;
+
+    fn mission() -> Mission {
+        crate::mission::load(std::path::Path::new("mission/paper-hills.toml")).unwrap()
+    }
+
+    fn tun() -> Tunables {
+        Tunables {
+            rule: Rule::Paper,
+            rate_source: RateSource::Target,
+            setpoint_hz: 10.0,
+            telemetry_timeout_s: 2.0,
+        }
+    }
+
+    fn state(t: f64, x: f64, y: f64) -> VehicleState {
+        let mut s = VehicleState::default();
+        s.time_s = Some(t);
+        s.position_ned = Some([x, y, -20.0]);
+        s.yaw_rad = Some(180f64.to_radians());
+        s.yaw_rate_rad_s = Some(0.0);
+        s.wind_ne = Some([0.4, 0.0]);
+        s.armed = Some(true);
+        s.custom_mode = Some(2);
+        s.emergency = Some(false);
+        s
+    }
+
+    fn started(g: &mut Guidance, st: &VehicleState) {
+        assert!(g.watchdog(true).is_empty());
+        let (a, out) = g.command(Command::Start, st);
+        assert_eq!(a, Accepted::Yes);
+        assert_eq!(out, vec![Output::PhaseChanged(Phase::Flying)]);
+    }
+
+    #[test]
+    fn decides_every_period_and_streams_at_the_setpoint_rate() {
+        let m = mission();
+        let tables = MissionTables::new(&m, None);
+        let p = Problem::from_mission(&m, &tables).unwrap();
+        // Zero values: the choice is then R alone, but the cadence is what is tested here.
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, 2);
+        let st0 = state(100.0, 95.0, 5.0);
+        assert!(
+            g.tick(&p, &values, &tun(), &st0).is_empty(),
+            "idle: nothing"
+        );
+        started(&mut g, &st0);
+        let (mut decisions, mut setpoints) = (Vec::new(), Vec::new());
+        // 45 s of telemetry at 20 Hz, vehicle time.
+        for k in 0..900 {
+            let t = 100.0 + k as f64 * 0.05;
+            for o in g.tick(&p, &values, &tun(), &state(t, 95.0 - 0.01 * k as f64, 5.0)) {
+                match o {
+                    Output::Decided(r) => decisions.push(r),
+                    Output::Setpoint(sp, ms) => setpoints.push((sp, ms)),
+                    other => panic!("unexpected {other:?}"),
+                }
+            }
+        }
+        let times: Vec<f64> = decisions.iter().map(|d| d.time_s).collect();
+        assert_eq!(times.len(), 3);
+        assert!((times[0] - 100.0).abs() < 1e-9);
+        assert!((times[1] - 120.0).abs() < 1e-6 && (times[2] - 140.0).abs() < 1e-6);
+        // 10 Hz of vehicle time from the first decision on: 450 setpoints in 45 s.
+        assert_eq!(setpoints.len(), 450);
+        assert!(setpoints.windows(2).all(|w| w[1].1 - w[0].1 == 100));
+        // Surge is the mission's airspeed, height follows the terrain (z down).
+        let (sp, _) = setpoints[0];
+        assert_eq!(sp.surge_mps, 1.0);
+        let h = crate::terrain::HeightMap::height(&m.terrain, 95.0, 5.0) + 5.0;
+        assert!((sp.z_ned_m + h).abs() < 1e-9);
+        // The second decision starts from the first action's final target rate (eq. 6).
+        let a0 = decisions[0].decision.action;
+        let expect_r0 = (f64::from(a0) * 0.05 * 20.0).clamp(-3.0, 3.0);
+        assert!((decisions[1].measured.r0_deg_s - expect_r0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn goal_and_area_are_checked_on_every_message() {
+        let m = mission();
+        let tables = MissionTables::new(&m, None);
+        let p = Problem::from_mission(&m, &tables).unwrap();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(false, 2);
+        started(&mut g, &state(10.0, -80.0, -5.0));
+        let out = g.tick(&p, &values, &tun(), &state(10.0, -80.0, -5.0));
+        assert!(matches!(out[0], Output::Decided(_)));
+        // Mid-action, the vehicle enters the goal cell: hold at once.
+        let out = g.tick(&p, &values, &tun(), &state(11.0, -92.0, -5.0));
+        assert_eq!(
+            out,
+            vec![
+                Output::CommandHold,
+                Output::PhaseChanged(Phase::Hold(HoldReason::GoalReached))
+            ]
+        );
+        assert!(g
+            .tick(&p, &values, &tun(), &state(12.0, -92.0, -5.0))
+            .is_empty());
+        assert_eq!(
+            g.command(Command::Start, &state(12.0, -92.0, -5.0)).0,
+            Accepted::Denied
+        );
+
+        let mut g = Guidance::new(false, 2);
+        started(&mut g, &state(10.0, 99.0, 5.0));
+        let out = g.tick(&p, &values, &tun(), &state(10.0, 101.0, 5.0));
+        assert_eq!(
+            out.last(),
+            Some(&Output::PhaseChanged(Phase::Hold(HoldReason::NoDecision(
+                NoDecision::OutsideArea
+            ))))
+        );
+    }
+
+    #[test]
+    fn failsafe_resumes_only_with_fresh_telemetry_and_a_resume() {
+        let m = mission();
+        let tables = MissionTables::new(&m, None);
+        let p = Problem::from_mission(&m, &tables).unwrap();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, 2);
+        let st = state(10.0, 50.0, 5.0);
+        started(&mut g, &st);
+        assert!(!g.tick(&p, &values, &tun(), &st).is_empty());
+        let out = g.watchdog(false);
+        assert_eq!(
+            out,
+            vec![Output::CommandHold, Output::PhaseChanged(Phase::Failsafe)]
+        );
+        // No motion setpoints while in failsafe.
+        assert!(g
+            .tick(&p, &values, &tun(), &state(10.5, 50.0, 5.0))
+            .is_empty());
+        assert_eq!(g.command(Command::Resume, &st).0, Accepted::Denied);
+        let out = g.watchdog(true);
+        assert!(matches!(&out[..], [Output::Warn(w)] if w.contains("telemetry back")));
+        assert_eq!(
+            g.phase(),
+            Phase::Failsafe,
+            "fresh telemetry alone does not resume"
+        );
+        assert!(g
+            .tick(&p, &values, &tun(), &state(11.0, 50.0, 5.0))
+            .is_empty());
+        let (a, _) = g.command(Command::Resume, &st);
+        assert_eq!(a, Accepted::Yes);
+        let out = g.tick(&p, &values, &tun(), &state(11.0, 50.0, 5.0));
+        assert!(
+            matches!(out[0], Output::Decided(r) if r.time_s == 11.0),
+            "a resume decides afresh: {out:?}"
+        );
+        // Abort holds; a vehicle emergency holds.
+        let (_, out) = g.command(Command::Hold, &st);
+        assert_eq!(
+            out.last(),
+            Some(&Output::PhaseChanged(Phase::Hold(HoldReason::Abort)))
+        );
+        g.command(Command::Resume, &st);
+        let mut crashed = state(12.0, 50.0, 5.0);
+        crashed.emergency = Some(true);
+        let out = g.tick(&p, &values, &tun(), &crashed);
+        assert_eq!(
+            out.last(),
+            Some(&Output::PhaseChanged(Phase::Hold(
+                HoldReason::VehicleEmergency
+            )))
+        );
+    }
+
+    #[test]
+    fn asks_to_arm_and_guide_until_it_takes() {
+        let m = mission();
+        let tables = MissionTables::new(&m, None);
+        let p = Problem::from_mission(&m, &tables).unwrap();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, 2);
+        let mut st = state(10.0, 50.0, 5.0);
+        st.armed = Some(false);
+        st.custom_mode = Some(3);
+        started(&mut g, &st);
+        let out = g.tick(&p, &values, &tun(), &st);
+        assert_eq!(
+            out[0],
+            Output::ArmAndGuide {
+                arm: true,
+                guide: true
+            }
+        );
+        st.time_s = Some(10.5);
+        st.armed = Some(true);
+        let out = g.tick(&p, &values, &tun(), &st);
+        assert!(
+            !out.iter().any(|o| matches!(o, Output::ArmAndGuide { .. })),
+            "retry after 1 s"
+        );
+        st.time_s = Some(11.0);
+        let out = g.tick(&p, &values, &tun(), &st);
+        assert!(out.contains(&Output::ArmAndGuide {
+            arm: false,
+            guide: true
+        }));
+    }
+}
