@@ -58,6 +58,8 @@ pub struct Summary {
     /// Wall time from the telemetry message that triggered each setpoint to its hand-off to
     /// the send queue, µs (telemetry in → setpoint out).
     pub setpoint_latency_us: Vec<f64>,
+    /// Vehicle-time stamps (`time_boot_ms`) of the setpoints sent, in order.
+    pub setpoint_stamps_ms: Vec<u32>,
 }
 
 /// The latest word from the flight controller.
@@ -163,6 +165,9 @@ pub async fn run(
                 for f in d.frames {
                     match &f.content {
                         Content::Message(m) => {
+                            // Forward first: whatever the control loop publishes about this
+                            // state then reaches the ground stations after the message itself.
+                            fwd.send(Out::Forward(f.header, m.clone()));
                             telem_tx.send_if_modified(|(t, at)| {
                                 if let MavMessage::HEARTBEAT(h) = m {
                                     if is_autopilot(h) {
@@ -177,7 +182,6 @@ pub async fn run(
                                 }
                                 changed
                             });
-                            fwd.send(Out::Forward(f.header, m.clone()));
                         }
                         Content::Undecodable { .. } => fwd.send(Out::Raw(f.raw.clone())),
                     }
@@ -238,6 +242,7 @@ pub async fn run(
         fc_stats: LinkStats::default(),
         gcs_stats: LinkStats::default(),
         setpoint_latency_us: Vec::new(),
+        setpoint_stamps_ms: Vec::new(),
     };
     let epoch = Instant::now();
     let mut streams_requested = false;
@@ -317,6 +322,7 @@ pub async fn run(
                     let msg = setpoint::encode(&sp, ms, fc.0, fc.1);
                     to_fc.send(Out::Own(MavMessage::SET_POSITION_TARGET_LOCAL_NED(msg)));
                     summary.setpoints_sent += 1;
+                    summary.setpoint_stamps_ms.push(ms);
                     if let Some(at) = trigger {
                         summary
                             .setpoint_latency_us

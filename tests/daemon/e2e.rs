@@ -9,8 +9,11 @@ use leeway::link::messages::command_long;
 use leeway::pilot::decision::{decide, Rule};
 
 /// Fly `start` to the end; returns the daemon's summary and what the ground station saw.
+/// With `crowd`, a second ground station watches the same flight and a third peer floods
+/// the ground link with heartbeats all along.
 async fn fly(
     start: &str,
+    crowd: bool,
 ) -> (
     leeway::daemon::Summary,
     Gcs,
@@ -18,8 +21,47 @@ async fn fly(
 ) {
     let sitl = start_sitl(start, 60.0).await;
     let relay = Relay::start(sitl.addr).await;
-    let daemon = start_daemon(fly_config(relay.front, RawFlyConfig::default())).await;
+    let tlog = std::env::temp_dir().join(format!("leeway-e2e-{start}-{}.tlog", std::process::id()));
+    let daemon = start_daemon(fly_config(
+        relay.front,
+        RawFlyConfig {
+            tlog: Some(tlog.clone()),
+            ..Default::default()
+        },
+    ))
+    .await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    let second = crowd.then(|| {
+        let addr = daemon.gcs_addr;
+        tokio::spawn(async move {
+            let mut g = Gcs::open(addr).await;
+            g.until(100.0, |m| is_text(m, "goal reached")).await;
+            g
+        })
+    });
+    let flood_stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flood = crowd.then(|| {
+        let (addr, stop) = (daemon.gcs_addr, flood_stop.clone());
+        tokio::spawn(async move {
+            let sock = tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap();
+            let link = leeway::link::UdpLink::from_socket(
+                tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap(),
+                None,
+                leeway::link::LinkConfig::new(254, 190),
+            );
+            let frame = link.encode(&gcs_heartbeat());
+            let mut sent = 0u64;
+            // At most 200 000 datagrams, in bursts of 100 every millisecond.
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) && sent < 200_000 {
+                for _ in 0..100 {
+                    let _ = sock.send_to(&frame, addr).await;
+                }
+                sent += 100;
+                tokio::time::sleep(std::time::Duration::from_millis(1)).await;
+            }
+            sent
+        })
+    });
     // Wait for the vehicle's heartbeat through the daemon, then start.
     assert!(
         gcs.until(
@@ -56,9 +98,58 @@ async fn fly(
             is_text(m, "goal reached") || is_text(m, "hold:") || is_text(m, "CRASH")
         })
         .await;
+    flood_stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    if let Some(f) = flood {
+        let sent = f.await.unwrap();
+        eprintln!("flooded the ground link with {sent} heartbeats");
+        assert!(sent > 1000);
+    }
+    if let Some(s) = second {
+        let g2 = tokio::time::timeout(std::time::Duration::from_secs(110), s)
+            .await
+            .unwrap()
+            .unwrap();
+        assert!(
+            g2.statustexts().iter().any(|t| t == "goal reached"),
+            "the second ground station saw the end too"
+        );
+        assert!(!g2.named("lw_action").is_empty());
+        assert!(g2
+            .seen
+            .iter()
+            .any(|(_, m)| matches!(m, MavMessage::LOCAL_POSITION_NED(_))));
+    }
     let summary = daemon.stop().await;
     let sitl_summary = sitl.stop().await;
+    let bytes = std::fs::read(&tlog).expect("the daemon wrote its tlog");
+    let _ = std::fs::remove_file(&tlog);
+    let logged: Vec<MavMessage> = leeway::link::tlog::read_tlog(&bytes)
+        .unwrap()
+        .into_iter()
+        .flat_map(|(_, frame)| leeway::link::frame::parse_datagram(&frame, None).0)
+        .filter_map(|f| match f.content {
+            leeway::link::Content::Message(m) => Some(m),
+            _ => None,
+        })
+        .collect();
+    gcs.logged = logged;
     assert!(ended, "flight did not end in time: {:?}", gcs.statustexts());
+    // Setpoints all along, flood or not: no decision period without one. (The daemon acts
+    // on the newest telemetry, so on a loaded machine at 60x it may skip a 100 ms instant;
+    // the cadence itself is measured by `examples/fly_measure.rs`, not asserted here.)
+    let stamps = &summary.setpoint_stamps_ms;
+    assert!(
+        stamps.windows(2).all(|w| w[1] > w[0]),
+        "vehicle time only moves on"
+    );
+    let period_ms = (mission().vehicle.period_s * 1000.0) as u32;
+    let worst = stamps.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
+    assert!(worst < period_ms, "a {worst} ms gap between setpoints");
+    let on_time = stamps.windows(2).filter(|w| w[1] - w[0] == 100).count();
+    eprintln!(
+        "{start}: {} setpoints, {on_time} exactly 100 ms after the previous, worst gap {worst} ms",
+        stamps.len()
+    );
     (summary, gcs, sitl_summary)
 }
 
@@ -97,22 +188,22 @@ fn check_flight(summary: &leeway::daemon::Summary, gcs: &Gcs) {
         &p.blocked,
     )
     .unwrap();
+    // The measured position and wind of each decision are exactly (f32 for f32) those of a
+    // LOCAL_POSITION_NED and a WIND_COV in the daemon's tlog stamped within the 200 ms of
+    // vehicle time up to the decision's instant.
     for rec in &summary.decisions {
         let ms = (rec.time_s * 1000.0).round() as u32;
-        let pos = gcs
-            .seen
-            .iter()
-            .filter_map(|(_, m)| match m {
-                MavMessage::LOCAL_POSITION_NED(l) if l.time_boot_ms <= ms => Some(l),
-                _ => None,
-            })
-            .next_back()
-            .expect("a position before the decision");
-        assert_eq!(
-            (pos.x as f64, pos.y as f64),
-            (rec.measured.x, rec.measured.y),
-            "decision at {ms} ms"
-        );
+        let recent = |t: u32| t <= ms && t + 200 >= ms;
+        let pos_ok = gcs.logged.iter().any(|m| {
+            matches!(m, MavMessage::LOCAL_POSITION_NED(l)
+                if recent(l.time_boot_ms) && (l.x as f64, l.y as f64) == (rec.measured.x, rec.measured.y))
+        });
+        assert!(pos_ok, "decision at {ms} ms: position {:?}", rec.measured);
+        let wind_ok = gcs.logged.iter().any(|m| {
+            matches!(m, MavMessage::WIND_COV(w)
+                if recent((w.time_usec / 1000) as u32) && [w.wind_x as f64, w.wind_y as f64] == rec.measured.wind)
+        });
+        assert!(wind_ok, "decision at {ms} ms: wind {:?}", rec.measured.wind);
         let again = decide(&problem, &p.values, &rec.measured, Rule::Paper).unwrap();
         assert_eq!(again, rec.decision);
     }
@@ -120,7 +211,7 @@ fn check_flight(summary: &leeway::daemon::Summary, gcs: &Gcs) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn flies_start_one_to_the_goal() {
-    let (summary, gcs, sitl) = fly("I").await;
+    let (summary, gcs, sitl) = fly("I", false).await;
     eprintln!(
         "start I: {} decisions, {} setpoints, sim {:.0} s",
         summary.decisions.len(),
@@ -133,7 +224,7 @@ async fn flies_start_one_to_the_goal() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn flies_start_two_to_the_goal() {
-    let (summary, gcs, sitl) = fly("II").await;
+    let (summary, gcs, sitl) = fly("II", true).await;
     eprintln!(
         "start II: {} decisions, {} setpoints, sim {:.0} s",
         summary.decisions.len(),

@@ -198,6 +198,7 @@ pub fn fly_config(fc: SocketAddr, extra: RawFlyConfig) -> FlyConfig {
 
 pub struct Daemon {
     pub gcs_addr: SocketAddr,
+    fc: Arc<UdpLink>,
     stop: oneshot::Sender<()>,
     task: tokio::task::JoinHandle<Result<Summary, daemon::DaemonError>>,
 }
@@ -206,6 +207,7 @@ pub async fn start_daemon(config: FlyConfig) -> Daemon {
     let (mission, policy) = daemon::load(&config).unwrap();
     let (fc, gcs) = daemon::open_links(&config).await.unwrap();
     let gcs_addr = gcs.local_addr().unwrap();
+    let fc_keep = fc.clone();
     let (stop, stop_rx) = oneshot::channel::<()>();
     let task = tokio::spawn(async move {
         daemon::run(&mission, &policy, &config, fc, gcs, async {
@@ -215,6 +217,7 @@ pub async fn start_daemon(config: FlyConfig) -> Daemon {
     });
     Daemon {
         gcs_addr,
+        fc: fc_keep,
         stop,
         task,
     }
@@ -223,11 +226,13 @@ pub async fn start_daemon(config: FlyConfig) -> Daemon {
 impl Daemon {
     pub async fn stop(self) -> Summary {
         let _ = self.stop.send(());
-        tokio::time::timeout(Duration::from_secs(20), self.task)
+        let s = tokio::time::timeout(Duration::from_secs(20), self.task)
             .await
             .expect("daemon stops")
             .unwrap()
-            .expect("daemon ran without error")
+            .expect("daemon ran without error");
+        self.fc.finish_tlog().expect("tlog closed");
+        s
     }
 }
 
@@ -237,6 +242,8 @@ pub struct Gcs {
     pub to: SocketAddr,
     /// Everything received, with the sender's header.
     pub seen: Vec<(MavHeader, MavMessage)>,
+    /// The daemon's tlog of the flight-controller link, read after the flight (tests fill it).
+    pub logged: Vec<MavMessage>,
 }
 
 pub fn gcs_heartbeat() -> MavMessage {
@@ -261,6 +268,7 @@ impl Gcs {
             link,
             to: daemon,
             seen: Vec::new(),
+            logged: Vec::new(),
         }
     }
 
