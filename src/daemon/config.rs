@@ -304,6 +304,14 @@ mod tests {
     }
 
     #[test]
+    fn the_bundled_example_config_is_valid() {
+        let raw = read_file(Path::new("config/leeway.toml")).unwrap();
+        let c = FlyConfig::from_raw(raw).unwrap();
+        assert_eq!(c.fc, "udpout:127.0.0.1:14550".parse().unwrap());
+        assert_eq!((c.hold_mode, c.guided_mode, c.system_id), (3, 2, 1));
+    }
+
+    #[test]
     fn bad_values_name_their_field() {
         for (raw, field) in [
             (

@@ -1,4 +1,28 @@
-//! `leeway fly`: the companion daemon. Pure parts (state machine, parameters, routing,
+//! `leeway fly`: the companion daemon.
+//!
+//! ```text
+//! leeway fly --mission M --policy P --fc udpout:127.0.0.1:14550 --gcs udpin:0.0.0.0:14551 \
+//!            [--config config/leeway.toml] [--autostart] [--no-arm] [--rule paper|expected] \
+//!            [--rate-source target|measured] [--setpoint-hz 10] [--telemetry-timeout 2] \
+//!            [--signing-key FILE] [--tlog PATH] [--log-format human|json] [--system-id 1]
+//! ```
+//! It refuses to start (non-zero exit, the reason printed) on a corrupt policy, a policy of
+//! another mission (digest) or invalid settings (exit 2). It sends heartbeats, waits for the
+//! flight controller's, asks for `LOCAL_POSITION_NED`, `ATTITUDE`, `WIND_COV` and `WIND` at
+//! the setpoint rate, and waits for `MAV_CMD_MISSION_START` (or `--autostart`). Then, on
+//! the vehicle's clock, it decides every T s and streams setpoints; it holds (and says why
+//! in a `STATUSTEXT`) on the goal cell, outside the grid, outside a non-wrapping heading
+//! range, on an obstacle cell, on a vehicle emergency, or on `MAV_CMD_DO_PAUSE_CONTINUE`
+//! param1 = 0; param1 = 1 resumes. Telemetry older than `telemetry_timeout` (companion
+//! clock) → failsafe: hold commanded, no motion setpoints; it resumes only when telemetry
+//! is fresh again and a ground station sends resume (or start).
+//!
+//! Ground stations see the vehicle's telemetry (forwarded), the daemon's heartbeat, a
+//! `STATUSTEXT` per state change, per decision the `NAMED_VALUE_FLOAT`s `lw_action`,
+//! `lw_value`, `lw_df_x`, `lw_df_y`, `lw_ix`, `lw_iy`, `lw_ipsi`, `lw_irate`, and the
+//! parameters of [`params`]. pymavlink: `MAVLINK20=1`, then e.g.
+//! `conn.mav.command_long_send(1, 191, mavlink.MAV_CMD_MISSION_START, 0, 0,0,0,0,0,0,0)`;
+//! with a signing key, `conn.setup_signing(key, sign_outgoing=True)`. Pure parts (state machine, parameters, routing,
 //! watchdog, settings) are plain functions on plain data; [`run`] is the I/O around them.
 //! - [`config`]: TOML + flags → [`FlyConfig`].
 //! - [`guidance`]: PURE: phases, decisions every T s of vehicle time, setpoints, failsafe.

@@ -75,6 +75,22 @@ async fn pymavlink_ground_station_on_a_signed_link() {
     );
     let daemon = start_daemon(cfg).await;
     let port = daemon.gcs_addr.port();
+    // A ground station with the WRONG key: its signed start is refused and counted.
+    let mut wrong = leeway::link::LinkConfig::new(250, 190);
+    wrong.signing = Some(leeway::link::Signing::new([0x33; 32], 0));
+    let out: leeway::link::Address = format!("udpout:{}", daemon.gcs_addr).parse().unwrap();
+    let rogue = leeway::link::UdpLink::open(&out, wrong).await.unwrap();
+    rogue
+        .send_to(
+            daemon.gcs_addr,
+            &leeway::link::messages::command_long(
+                (1, 191),
+                leeway::link::dialect::MavCmd::MAV_CMD_MISSION_START,
+                [0.0; 7],
+            ),
+        )
+        .await
+        .unwrap();
     let v = tokio::task::spawn_blocking(move || {
         run_gcs(vec![
             "fly".into(),
