@@ -106,10 +106,11 @@ pub async fn fly(
 ) -> Result<Summary, FlyError> {
     let (mission, policy) = daemon::load(config)?;
     let (fc, gcs) = daemon::open_links(config).await?;
+    let local_gcs = gcs.local_addr().map(|a| a.to_string()).unwrap_or_default();
     tracing::info!(
         fc = %config.fc,
         gcs = %config.gcs,
-        local_gcs = ?gcs.local_addr().ok(),
+        local_gcs = %local_gcs,
         rule = %config.rule,
         rate_source = %config.rate_source,
         "leeway fly: waiting for the flight controller"

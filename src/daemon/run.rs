@@ -81,23 +81,39 @@ enum Out {
     Raw(Vec<u8>),
 }
 
+/// A link's send queues: our own messages (setpoints, commands, replies) in a queue of their
+/// own that the sender always serves first, so a flood of forwarded traffic can neither
+/// delay nor crowd out the setpoints.
+#[derive(Clone)]
 struct Sender {
-    tx: mpsc::Sender<Out>,
+    own: mpsc::Sender<Out>,
+    forwarded: mpsc::Sender<Out>,
     dropped: Arc<AtomicU64>,
 }
 
 impl Sender {
     fn send(&self, out: Out) {
-        if self.tx.try_send(out).is_err() {
+        let q = match out {
+            Out::Own(_) => &self.own,
+            _ => &self.forwarded,
+        };
+        if q.try_send(out).is_err() {
             self.dropped.fetch_add(1, Ordering::Relaxed);
         }
     }
 }
 
 fn spawn_sender(link: Arc<UdpLink>, dropped: Arc<AtomicU64>) -> Sender {
-    let (tx, mut rx) = mpsc::channel::<Out>(SEND_QUEUE);
+    let (own, mut own_rx) = mpsc::channel::<Out>(SEND_QUEUE);
+    let (forwarded, mut fwd_rx) = mpsc::channel::<Out>(SEND_QUEUE);
     tokio::spawn(async move {
-        while let Some(out) = rx.recv().await {
+        loop {
+            let out = tokio::select! {
+                biased;
+                Some(o) = own_rx.recv() => o,
+                Some(o) = fwd_rx.recv() => o,
+                else => break,
+            };
             let bytes = match &out {
                 Out::Own(m) => link.encode(m),
                 Out::Forward(h, m) => link.encode_as(*h, m),
@@ -106,7 +122,11 @@ fn spawn_sender(link: Arc<UdpLink>, dropped: Arc<AtomicU64>) -> Sender {
             link.broadcast_frame(&bytes).await;
         }
     });
-    Sender { tx, dropped }
+    Sender {
+        own,
+        forwarded,
+        dropped,
+    }
 }
 
 /// Is this heartbeat from a flight controller (not a ground station or another companion)?
@@ -154,10 +174,7 @@ pub async fn run(
     // The flight controller's receiver.
     let fc_rx = {
         let link = fc_link.clone();
-        let fwd = Sender {
-            tx: to_gcs.tx.clone(),
-            dropped: dropped.clone(),
-        };
+        let fwd = to_gcs.clone();
         tokio::spawn(async move {
             loop {
                 let d = link.recv().await?;
@@ -194,10 +211,7 @@ pub async fn run(
     // The ground stations' receiver.
     let gcs_rx = {
         let link = gcs_link.clone();
-        let fwd = Sender {
-            tx: to_fc.tx.clone(),
-            dropped: dropped.clone(),
-        };
+        let fwd = to_fc.clone();
         let dropped = dropped.clone();
         tokio::spawn(async move {
             loop {

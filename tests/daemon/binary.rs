@@ -1,0 +1,98 @@
+//! The `leeway fly` binary itself: JSON logs, `--autostart`, a flight to the goal against the
+//! in-process SITL, SIGTERM → a clean exit with the summary.
+
+use crate::support::*;
+use leeway::link::dialect::*;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_binary_flies_with_autostart_and_json_logs() {
+    let sitl = start_sitl("I", 60.0).await;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_leeway"))
+        .arg("fly")
+        .arg("--mission")
+        .arg(mission_path())
+        .arg("--policy")
+        .arg(policy_path())
+        .args(["--fc", &format!("udpout:{}", sitl.addr)])
+        .args([
+            "--gcs",
+            "udpin:127.0.0.1:0",
+            "--autostart",
+            "--log-format",
+            "json",
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines() {
+            let Ok(line) = line else { break };
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    // The JSON start-up line names the bound ground-station address.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let mut lines = Vec::new();
+    let gcs_addr = loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let line = rx
+            .recv_timeout(left)
+            .expect("start-up log line within 30 s");
+        lines.push(line.clone());
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) {
+            if let Some(a) = v["fields"]["local_gcs"].as_str() {
+                let a = a.trim_start_matches("Some(").trim_end_matches(')');
+                break a.parse::<std::net::SocketAddr>().unwrap();
+            }
+        }
+    };
+    let mut gcs = Gcs::open(gcs_addr).await;
+    let reached = gcs
+        .until(100.0, |m| is_text(m, "goal reached") || is_text(m, "hold:"))
+        .await;
+    // SIGTERM: a clean stop with the summary.
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("leeway fly did not stop on SIGTERM");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    while let Ok(l) = rx.recv_timeout(Duration::from_secs(2)) {
+        lines.push(l);
+    }
+    let _ = sitl.stop().await;
+    assert!(reached, "{:?}", gcs.statustexts());
+    assert!(gcs.statustexts().iter().any(|t| t == "goal reached"));
+    assert!(status.success(), "{status}: {lines:?}");
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("leeway fly: stopped (goal reached)")),
+        "{lines:?}"
+    );
+    // Every log line before the summary is JSON.
+    let json = lines.iter().filter(|l| l.starts_with('{')).count();
+    assert!(json >= 5, "{lines:?}");
+    assert!(gcs
+        .seen
+        .iter()
+        .any(|(h, m)| h.component_id == 191 && matches!(m, MavMessage::HEARTBEAT(_))));
+}
