@@ -224,6 +224,9 @@ async fn main() {
     println!(
         "process (SITL + daemon): CPU {cpu:.2} s over {wall:.1} s wall ({:.0} %), {}",
         100.0 * cpu / wall,
-        proc_status("VmHWM").split_whitespace().collect::<Vec<_>>().join(" ")
+        proc_status("VmHWM")
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ")
     );
 }
