@@ -182,6 +182,13 @@ async fn main() {
     let sitl_summary = sitl.await.unwrap().unwrap();
 
     let mut lat = summary.setpoint_latency_us.clone();
+    if let Some((i, v)) = lat.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) {
+        println!(
+            "worst latency {v:.0} µs at setpoint {i} of {} (vehicle t = {} ms)",
+            lat.len(),
+            summary.setpoint_stamps_ms.get(i).copied().unwrap_or(0)
+        );
+    }
     let rec = record.lock().unwrap().clone();
     let mut stamp_iv: Vec<f64> = rec
         .windows(2)
