@@ -1,0 +1,138 @@
+//! `leeway fly`: the companion daemon.
+//!
+//! ```text
+//! leeway fly --mission M --policy P --fc udpout:127.0.0.1:14550 --gcs udpin:0.0.0.0:14551 \
+//!            [--config config/leeway.toml] [--autostart] [--no-arm] [--rule paper|expected] \
+//!            [--rate-source target|measured] [--setpoint-hz 10] [--telemetry-timeout 2] \
+//!            [--signing-key FILE] [--tlog PATH] [--log-format human|json] [--system-id 1]
+//! ```
+//! It refuses to start (non-zero exit, the reason printed) on a corrupt policy, a policy of
+//! another mission (digest) or invalid settings (exit 2). It sends heartbeats, waits for the
+//! flight controller's, asks for `LOCAL_POSITION_NED`, `ATTITUDE`, `WIND_COV` and `WIND` at
+//! the setpoint rate, and waits for `MAV_CMD_MISSION_START` (or `--autostart`). Then, on
+//! the vehicle's clock, it decides every T s and streams setpoints; it holds (and says why
+//! in a `STATUSTEXT`) on the goal cell, outside the grid, outside a non-wrapping heading
+//! range, on an obstacle cell, on a vehicle emergency, or on `MAV_CMD_DO_PAUSE_CONTINUE`
+//! param1 = 0; param1 = 1 resumes. Telemetry older than `telemetry_timeout` (companion
+//! clock) → failsafe: hold commanded, no motion setpoints; it resumes only when telemetry
+//! is fresh again and a ground station sends resume (or start).
+//!
+//! Ground stations see the vehicle's telemetry (forwarded), the daemon's heartbeat, a
+//! `STATUSTEXT` per state change, per decision the `NAMED_VALUE_FLOAT`s `lw_action`,
+//! `lw_value`, `lw_df_x`, `lw_df_y`, `lw_ix`, `lw_iy`, `lw_ipsi`, `lw_irate`, and the
+//! parameters of [`params`]. pymavlink: `MAVLINK20=1`, then e.g.
+//! `conn.mav.command_long_send(1, 191, mavlink.MAV_CMD_MISSION_START, 0, 0,0,0,0,0,0,0)`;
+//! with a signing key, `conn.setup_signing(key, sign_outgoing=True)`. Pure parts (state machine, parameters, routing,
+//! watchdog, settings) are plain functions on plain data; [`run`] is the I/O around them.
+//! - [`config`]: TOML + flags → [`FlyConfig`].
+//! - [`guidance`]: PURE: phases, decisions every T s of vehicle time, setpoints, failsafe.
+//! - [`gcs`]: PURE: routing of ground-station messages, decision `NAMED_VALUE_FLOAT`s, acks.
+//! - [`params`]: PURE: the settings as MAVLink parameters.
+//! - [`watchdog`]: PURE: telemetry freshness.
+//! - [`run`]: the tasks (receivers, senders, control loop).
+//!
+//! MAVLink identity: component 191 (`MAV_COMP_ID_ONBOARD_COMPUTER`) of the vehicle's system
+//! (`system_id`, default 1), `MAV_TYPE_ONBOARD_CONTROLLER`, heartbeat at 1 Hz on both links.
+//! With a signing key the ground-station link signs everything it sends (forwarded telemetry
+//! too) and refuses unsigned or badly signed frames (counted in its [`LinkStats`]); the
+//! flight-controller link is not signed. pymavlink ground stations need `MAVLINK20=1`.
+//! With `tlog`, the flight-controller link's frames in both directions are recorded.
+
+pub mod config;
+pub mod gcs;
+pub mod guidance;
+pub mod params;
+pub mod run;
+pub mod watchdog;
+
+pub use config::{ConfigError, FlyConfig, RateSource, RawFlyConfig};
+pub use run::{run, DaemonError, Summary};
+
+use crate::link::{LinkConfig, LinkError, LinkStats, Signing, TlogWriter, UdpLink};
+use crate::mission::{Mission, MissionError};
+use crate::policy::{Policy, PolicyError};
+use std::sync::Arc;
+
+/// Why the daemon refuses to start.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    #[error("mission {path}: {source}")]
+    Mission {
+        path: std::path::PathBuf,
+        source: Box<MissionError>,
+    },
+    #[error("policy {path}: {source}")]
+    Policy {
+        path: std::path::PathBuf,
+        source: PolicyError,
+    },
+    #[error("link {address}: only udpin: and udpout: links are supported by `leeway fly` so far")]
+    NotUdp { address: crate::link::Address },
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    #[error(transparent)]
+    Tlog(#[from] crate::link::TlogError),
+}
+
+/// Load the mission and the policy, checking the policy against the mission's digest.
+pub fn load(config: &FlyConfig) -> Result<(Mission, Policy), StartError> {
+    let mission = crate::mission::load(&config.mission).map_err(|source| StartError::Mission {
+        path: config.mission.clone(),
+        source: Box::new(source),
+    })?;
+    let policy = crate::policy::load(&config.policy, Some(&mission.canonical_digest())).map_err(
+        |source| StartError::Policy {
+            path: config.policy.clone(),
+            source,
+        },
+    )?;
+    Ok((mission, policy))
+}
+
+/// Open the flight-controller and ground-station links of `config` (and the tlog).
+pub async fn open_links(config: &FlyConfig) -> Result<(Arc<UdpLink>, Arc<UdpLink>), StartError> {
+    use crate::link::Address;
+    for a in [&config.fc, &config.gcs] {
+        if !matches!(a, Address::UdpIn(_) | Address::UdpOut(_)) {
+            return Err(StartError::NotUdp { address: a.clone() });
+        }
+    }
+    let fc = UdpLink::open(
+        &config.fc,
+        LinkConfig::new(config.system_id, gcs::COMPONENT_ID),
+    )
+    .await?;
+    let mut g = LinkConfig::new(config.system_id, gcs::COMPONENT_ID);
+    g.signing = config.signing_key.map(|k| Signing::new(k, 0));
+    let gcs_link = UdpLink::open(&config.gcs, g).await?;
+    if let Some(p) = &config.tlog {
+        fc.set_tlog(TlogWriter::create(p)?);
+    }
+    Ok((Arc::new(fc), Arc::new(gcs_link)))
+}
+
+/// One line of link counters for the log.
+pub fn stats_line(name: &str, s: &LinkStats) -> String {
+    format!(
+        "{name}: rx {} frames ({} bad, {} unknown, {} unsigned, {} bad signature), tx {} frames ({} errors)",
+        s.rx_frames, s.rx_bad, s.rx_unknown, s.rx_unsigned, s.rx_bad_signature, s.tx_frames, s.tx_errors
+    )
+}
+
+/// Resolves on SIGINT (Ctrl-C) or SIGTERM. The SIGTERM handler is installed when this is
+/// called, so a signal right after cannot kill the process. Call it inside the runtime.
+pub fn shutdown_signal() -> impl std::future::Future<Output = ()> + Send {
+    #[cfg(unix)]
+    let term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
+    async move {
+        #[cfg(unix)]
+        if let Some(mut term) = term {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+            return;
+        }
+        let _ = tokio::signal::ctrl_c().await;
+    }
+}
