@@ -358,46 +358,26 @@ fn cross_build_refuses_unknown_targets_and_describes_known_ones() {
     }
 }
 
-/// The example config names exactly the `leeway fly` flags of issue 4 (`-` → `_`), each with a
-/// value of the flag's kind. When the daemon's config type lands, parse the file with it here.
+/// The example config is a valid `leeway fly` config (parsed and checked by the daemon's own
+/// config type, unknown keys being errors) whose paths point where install.sh puts the files.
 #[test]
-fn example_config_keys_are_the_fly_flags() {
-    let text = fs::read_to_string(repo().join("deploy/leeway.toml")).unwrap();
-    let table: toml::Table = toml::from_str(&text).expect("deploy/leeway.toml is valid TOML");
-    let mut keys: Vec<&str> = table.keys().map(String::as_str).collect();
-    keys.sort();
-    assert_eq!(
-        keys,
-        [
-            "autostart",
-            "fc",
-            "gcs",
-            "log_format",
-            "mission",
-            "policy",
-            "rate_source",
-            "rule",
-            "setpoint_rate",
-            "telemetry_timeout",
-            "tlog",
-        ]
-    );
-    // The commented-out signing key is the one optional flag left off by default.
+fn example_config_is_a_valid_fly_config() {
+    use leeway::daemon::config::read_file;
+    use leeway::daemon::FlyConfig;
+    let path = repo().join("deploy/leeway.toml");
+    let c = FlyConfig::from_raw(read_file(&path).unwrap()).unwrap();
+    let text = fs::read_to_string(&path).unwrap();
+    // The commented-out signing key is the one optional setting left off by default.
     assert!(text.contains("\n# signing_key = \"/etc/leeway/signing.key\"\n"));
-    assert_eq!(table["rule"].as_str(), Some("paper"));
-    assert_eq!(table["rate_source"].as_str(), Some("target"));
-    assert_eq!(table["log_format"].as_str(), Some("json"));
-    assert_eq!(table["setpoint_rate"].as_float(), Some(10.0));
-    assert_eq!(table["telemetry_timeout"].as_float(), Some(2.0));
-    assert_eq!(table["autostart"].as_bool(), Some(false));
-    assert!(table["gcs"].as_array().is_some_and(|a| !a.is_empty()));
-    // Paths point where install.sh puts the files and the unit lets the daemon write.
-    assert_eq!(table["mission"].as_str(), Some("/etc/leeway/mission.toml"));
-    assert_eq!(
-        table["policy"].as_str(),
-        Some("/var/lib/leeway/mission.policy")
-    );
-    assert!(table["tlog"]
-        .as_str()
-        .is_some_and(|p| p.starts_with("/var/log/leeway/")));
+    assert_eq!(c.signing_key, None);
+    assert_eq!(c.rule.to_string(), "paper");
+    assert_eq!(c.setpoint_hz, 10.0);
+    assert_eq!(c.telemetry_timeout_s, 2.0);
+    assert!(!c.autostart);
+    assert_eq!(c.mission, Path::new("/etc/leeway/mission.toml"));
+    assert_eq!(c.policy, Path::new("/var/lib/leeway/mission.policy"));
+    assert!(c
+        .tlog
+        .as_deref()
+        .is_some_and(|t| t.starts_with("/var/log/leeway/")));
 }

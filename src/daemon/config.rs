@@ -191,13 +191,21 @@ fn address(field: &'static str, s: &str) -> Result<Address, ConfigError> {
         })
 }
 
-/// Read a 64-hex-digit key file.
+/// Read a signing key file: exactly 32 raw bytes (`head -c 32 /dev/urandom > key`), or 64 hex
+/// digits with optional surrounding white space.
 pub fn read_key(path: &Path) -> Result<[u8; 32], ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::KeyFile {
+    let bytes = std::fs::read(path).map_err(|source| ConfigError::KeyFile {
         path: path.to_path_buf(),
         source,
     })?;
-    parse_key_hex(&text).map_err(|source| ConfigError::Key {
+    if let Ok(raw) = <[u8; 32]>::try_from(bytes.as_slice()) {
+        // 32 bytes that are not all hex digits are a raw key (a 32-character hex text
+        // would be half a key and is refused below as too short).
+        if !raw.iter().all(u8::is_ascii_hexdigit) {
+            return Ok(raw);
+        }
+    }
+    parse_key_hex(&String::from_utf8_lossy(&bytes)).map_err(|source| ConfigError::Key {
         path: path.to_path_buf(),
         source,
     })
@@ -304,10 +312,36 @@ mod tests {
     }
 
     #[test]
+    fn key_files_hold_32_raw_bytes_or_64_hex_digits() {
+        let dir = tempfile::tempdir().unwrap();
+        let raw: [u8; 32] = std::array::from_fn(|i| (i as u8).wrapping_mul(37) ^ 0x80);
+        let p = dir.path().join("raw.key");
+        std::fs::write(&p, raw).unwrap();
+        assert_eq!(read_key(&p).unwrap(), raw);
+        let p = dir.path().join("hex.key");
+        std::fs::write(&p, format!("{}\n", "5a".repeat(32))).unwrap();
+        assert_eq!(read_key(&p).unwrap(), [0x5a; 32]);
+        for bad in [
+            &b"too short"[..],
+            &[0u8; 31][..],
+            "5a".repeat(16).as_bytes(),
+        ] {
+            let p = dir.path().join("bad.key");
+            std::fs::write(&p, bad).unwrap();
+            assert!(
+                matches!(read_key(&p), Err(ConfigError::Key { .. })),
+                "{bad:?}"
+            );
+        }
+    }
+
+    #[test]
     fn the_bundled_example_config_is_valid() {
-        let raw = read_file(Path::new("config/leeway.toml")).unwrap();
+        let raw = read_file(Path::new("deploy/leeway.toml")).unwrap();
         let c = FlyConfig::from_raw(raw).unwrap();
-        assert_eq!(c.fc, "udpout:127.0.0.1:14550".parse().unwrap());
+        assert_eq!(c.fc, "serial:/dev/ttyAMA0:921600".parse().unwrap());
+        assert_eq!(c.gcs, "udpin:0.0.0.0:14551".parse().unwrap());
+        assert_eq!(c.setpoint_hz, 10.0);
         assert_eq!((c.hold_mode, c.guided_mode, c.system_id), (3, 2, 1));
     }
 

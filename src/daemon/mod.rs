@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! leeway fly --mission M --policy P --fc udpout:127.0.0.1:14550 --gcs udpin:0.0.0.0:14551 \
-//!            [--config config/leeway.toml] [--autostart] [--no-arm] [--rule paper|expected] \
+//!            [--config deploy/leeway.toml] [--autostart] [--no-arm] [--rule paper|expected] \
 //!            [--rate-source target|measured] [--setpoint-hz 10] [--telemetry-timeout 2] \
 //!            [--signing-key FILE] [--tlog PATH] [--log-format human|json] [--system-id 1]
 //! ```
