@@ -49,17 +49,39 @@ impl WindArg {
     }
 }
 
+#[derive(clap::Args)]
+struct DemoArgs {
+    /// Where to write the policy and the figures.
+    #[arg(long, default_value = "out/demo")]
+    out: PathBuf,
+    /// The mission to plan and fly.
+    #[arg(long, default_value = "mission/paper-hills.toml")]
+    mission: PathBuf,
+    /// The start point to fly from.
+    #[arg(long, default_value = "I")]
+    start: String,
+    /// The SITL's actual wind: uniform:SPEED[:TOWARDS], analytic:SPEED[:TOWARDS] or field:PATH.
+    #[arg(long, default_value = "analytic:0.4")]
+    truth: String,
+    /// How many times faster than real time the SITL runs.
+    #[arg(long, default_value_t = 50.0)]
+    speedup: f64,
+    /// Give up after this many seconds of vehicle time.
+    #[arg(long, default_value_t = 1200.0)]
+    max_time: f64,
+    /// The leeway-sitl binary (default: beside this one, or $LEEWAY_SITL).
+    #[arg(long)]
+    sitl: Option<PathBuf>,
+    /// Plan and draw only; do not fly.
+    #[arg(long)]
+    no_fly: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Plan the bundled paper mission and write its figures (the README's main job).
-    Demo {
-        /// Where to write the policy and the figures.
-        #[arg(long, default_value = "out/demo")]
-        out: PathBuf,
-        /// The mission to plan.
-        #[arg(long, default_value = "mission/paper-hills.toml")]
-        mission: PathBuf,
-    },
+    /// The README's main job: plan the paper mission, fly it in the bundled SITL through the
+    /// daemon over UDP, print the result and draw the track.
+    Demo(DemoArgs),
     /// Validate a mission file and print a one-screen summary.
     Check {
         /// The mission file (TOML, see mission/README.md).
@@ -239,7 +261,7 @@ fn fly(args: &cli::fly::FlyArgs) -> anyhow::Result<()> {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Fly(args) => fly(&args),
-        Command::Demo { out, mission } => demo(&mission, &out),
+        Command::Demo(args) => demo(&args),
         Command::Check { mission, wind } => {
             let rule = wind.rule()?;
             let m = mission::load(&mission)?;
@@ -410,9 +432,18 @@ fn plot_wind(m: &Mission, rule: Option<&WindRule>, output: &Path) -> anyhow::Res
 }
 
 /// The main job on the bundled defaults: plan the mission's own wind (reusing a cached policy
-/// whose digest and wind match), and draw the designated wind and the policy at each start.
-fn demo(mission_path: &Path, out: &Path) -> anyhow::Result<()> {
+/// whose digest and wind match), draw the designated wind and the policy at each start, then fly
+/// one start in the SITL through the daemon and report what a ground station saw.
+fn demo(args: &DemoArgs) -> anyhow::Result<()> {
+    let (out, mission_path) = (&args.out, &args.mission);
     let m = mission::load(mission_path)?;
+    if m.start(&args.start).is_none() {
+        anyhow::bail!(
+            "--start {:?}: {} has no such start point",
+            args.start,
+            mission_path.display()
+        );
+    }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let policy_path = out.join(format!(
         "{}-{}.policy",
@@ -441,6 +472,38 @@ fn demo(mission_path: &Path, out: &Path) -> anyhow::Result<()> {
         let path = out.join(format!("policy-{}.png", s.name));
         cli::plot_policy::plot(&p, &m, s.heading_deg, 0.0, &path)?;
         println!("wrote {}", path.display());
+    }
+    if args.no_fly {
+        return Ok(());
+    }
+    let flight = cli::demo::DemoFlight {
+        mission_path: mission_path.clone(),
+        policy_path,
+        start: args.start.clone(),
+        truth: args.truth.clone(),
+        speedup: args.speedup,
+        max_time_s: args.max_time,
+        sitl: args.sitl.clone().unwrap_or_else(cli::demo::default_sitl),
+    };
+    println!(
+        "flying start {} in leeway-sitl ({} wind, {}x real time) through leeway fly over UDP...",
+        flight.start, flight.truth, flight.speedup
+    );
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    let report = runtime.block_on(cli::demo::fly(&flight, &m))?;
+    print!("{report}");
+    let path = cli::demo::track_plot_path(out, &flight.start);
+    let label = format!("start {} ({})", flight.start, report.ending);
+    plot::plot_trajectory(&m, &[(label, report.track.clone())], &path)?;
+    println!("wrote {}", path.display());
+    if !report.reached {
+        anyhow::bail!(
+            "the demo flight did not reach the destination: {}",
+            report.ending
+        );
     }
     Ok(())
 }

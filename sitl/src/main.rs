@@ -21,7 +21,7 @@ async fn main_async(args: SitlArgs) -> anyhow::Result<()> {
         plant,
         |addr| {
             tracing::info!(%addr, "serving MAVLink on {listen}");
-            println!("leeway-sitl listening on {addr}");
+            println!("{}{addr}", leeway::cli::demo::SITL_LISTENING);
         },
         shutdown_signal(),
     )

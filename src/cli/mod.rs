@@ -7,6 +7,7 @@
 //! - [`plot_policy`]: `leeway plot policy`: one (ψ, ψ̇) slice of a policy.
 
 pub mod check;
+pub mod demo;
 pub mod fly;
 pub mod inspect;
 pub mod plan;
