@@ -44,16 +44,18 @@ async fn the_demo_flies_start_i_to_the_destination_through_the_daemon() {
     assert!(r.min_agl_m > 3.0, "{r}");
     assert!(r.decisions >= 10, "{r}");
     assert!(r.flight_time_s > 200.0 && r.flight_time_s < 600.0, "{r}");
-    // The track starts at start I and ends in the goal cell.
-    let (first, last) = (r.track[0], *r.track.last().unwrap());
+    // The track starts at start I and enters the goal cell (the ground station's last
+    // position report may come a moment after, when the hull has drifted on).
+    let first = r.track[0];
     assert!(
         (first[0] - 95.0).abs() < 1.0 && (first[1] - 5.0).abs() < 1.0,
         "{first:?}"
     );
-    assert_eq!(
-        (m.grid.x.index_of(last[0]), m.grid.y.index_of(last[1])),
-        (Some(m.goal_cell().0), Some(m.goal_cell().1))
-    );
+    let goal = (Some(m.goal_cell().0), Some(m.goal_cell().1));
+    assert!(r
+        .track
+        .iter()
+        .any(|p| (m.grid.x.index_of(p[0]), m.grid.y.index_of(p[1])) == goal));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
