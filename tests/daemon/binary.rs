@@ -80,7 +80,11 @@ async fn the_binary_flies_with_autostart_and_json_logs() {
     }
     let _ = sitl.stop().await;
     assert!(reached, "{:?}", gcs.statustexts());
-    assert!(gcs.statustexts().iter().any(|t| t == "goal reached"));
+    assert!(
+        gcs.statustexts().iter().any(|t| t == "goal reached"),
+        "{:?}",
+        gcs.statustexts()
+    );
     assert!(status.success(), "{status}: {lines:?}");
     assert!(
         lines

@@ -63,10 +63,19 @@ pub struct Sitl {
     pub addr: SocketAddr,
     stop: oneshot::Sender<()>,
     task: tokio::task::JoinHandle<RunSummary>,
+    /// Held for the whole flight: flights run one at a time.
+    _flight: tokio::sync::MutexGuard<'static, ()>,
 }
+
+/// One SITL flight at a time. The SITL runs many times faster than real time and holds when
+/// setpoints stop for 1.5 s of vehicle time, which at 60x is 25 ms of wall time: several
+/// flights at once on a loaded 2-core machine can starve a daemon for that long, and the test
+/// would then measure the machine, not the daemon.
+static FLIGHT: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
 
 /// The 6-DOF SITL of the paper mission from `start`, actual wind `analytic:0.4`.
 pub async fn start_sitl(start: &str, speedup: f64) -> Sitl {
+    let flight = FLIGHT.lock().await;
     let mission = mission_path();
     let speed = speedup.to_string();
     let argv = vec![
@@ -107,7 +116,12 @@ pub async fn start_sitl(start: &str, speedup: f64) -> Sitl {
         .await
         .unwrap()
         .unwrap();
-    Sitl { addr, stop, task }
+    Sitl {
+        addr,
+        stop,
+        task,
+        _flight: flight,
+    }
 }
 
 impl Sitl {
