@@ -240,10 +240,21 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
     let dest = mission.destination;
     let mut t_first: Option<f64> = None;
     let mut t_last = 0.0;
+    let g = &mission.grid;
+    let goal = (Some(mission.goal_cell().0), Some(mission.goal_cell().1));
+    let in_goal = |x: f64, y: f64| (g.x.index_of(x), g.y.index_of(y)) == goal;
     let wall_limit = tokio::time::Instant::now() + Duration::from_secs(600);
     let mut next_hb = tokio::time::Instant::now();
+    // The daemon sends its own messages ahead of forwarded telemetry, so the position report
+    // that entered the goal may arrive just after "goal reached": after the ending, keep
+    // reading briefly, and keep positions only until the track has entered the goal.
+    let mut ended: Option<tokio::time::Instant> = None;
+    let mut entered_goal = false;
     loop {
         let now = tokio::time::Instant::now();
+        if ended.is_some_and(|e| now > e) {
+            break;
+        }
         if now > wall_limit {
             r.ending = "wall-clock limit (600 s) reached".into();
             break;
@@ -252,7 +263,7 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
             let _ = gcs.broadcast(&hb).await;
             next_hb = now + Duration::from_millis(500);
         }
-        let Ok(Ok(dgram)) = tokio::time::timeout(Duration::from_millis(500), gcs.recv()).await
+        let Ok(Ok(dgram)) = tokio::time::timeout(Duration::from_millis(100), gcs.recv()).await
         else {
             continue;
         };
@@ -264,6 +275,10 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
                 MavMessage::LOCAL_POSITION_NED(p) if f.header.component_id == 1 => {
                     let t = p.time_boot_ms as f64 / 1000.0;
                     let (x, y) = (p.x as f64, p.y as f64);
+                    if entered_goal || (ended.is_some() && !r.reached) {
+                        continue;
+                    }
+                    entered_goal = in_goal(x, y);
                     if let Some(last) = r.track.last() {
                         r.distance_m += (x - last[0]).hypot(y - last[1]);
                     }
@@ -280,7 +295,7 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
                 {
                     r.decisions += 1;
                 }
-                MavMessage::STATUSTEXT(s) => {
+                MavMessage::STATUSTEXT(s) if ended.is_none() => {
                     let text = s.text.to_str().unwrap_or("").to_string();
                     let lower = text.to_lowercase();
                     if lower.contains("goal reached") {
@@ -294,8 +309,7 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
                     } else {
                         continue;
                     }
-                    r.flight_time_s = t_last - t_first.unwrap_or(t_last);
-                    return r;
+                    ended = Some(tokio::time::Instant::now() + Duration::from_millis(200));
                 }
                 _ => {}
             }
