@@ -1,9 +1,8 @@
 //! leeway: MDP-based guidance for an under-actuated blimp flying low over hills in wind.
 //!
 //! # Layout
-//! - [`cli`]: the library side of the `leeway` subcommands (plan, policy info/export, mdp inspect).
 //! - [`mission`]: mission files, raw TOML → validated [`mission::Mission`].
-//! - [`terrain`]: height maps `Zg(x, y)`: analytic hills and ESRI ASCII rasters.
+//! - [`terrain`]: height maps `Zg(x, y)`: analytic hills, ESRI ASCII and GeoTIFF rasters.
 //! - [`wind`]: the designated planning wind (paper section IV).
 //! - [`plot`]: figures (PNG/SVG): designated wind, policy slices, tracks over the terrain.
 //! - [`link`]: the MAVLink layer (addresses, multi-peer UDP, signing, setpoint contract, tlog).
@@ -11,6 +10,11 @@
 //!   value iteration.
 //! - [`policy`]: the policy file (versioned, checksummed), its loader, `info` and CSV export.
 //! - [`pilot`]: PURE: the onboard decision (eqs. 15-19) and setpoints during an action (eq. 6).
+//! - [`daemon`]: `leeway fly`: guidance on the vehicle clock, failsafe, ground-station routing,
+//!   parameters (pure state machines) and the tokio tasks around them.
+//! - [`signal`]: shutdown on SIGINT/SIGTERM for the long-running binaries.
+//! - [`cli`]: the library side of the `leeway` subcommands (check, plan, policy, inspect, plot,
+//!   fly, demo).
 
 pub mod cli;
 pub mod daemon;
@@ -20,5 +24,6 @@ pub mod mission;
 pub mod pilot;
 pub mod plot;
 pub mod policy;
+pub mod signal;
 pub mod terrain;
 pub mod wind;

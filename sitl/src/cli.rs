@@ -296,24 +296,7 @@ pub async fn serve<P: Plant + 'static>(
     Ok(summary)
 }
 
-/// Resolves on SIGINT (Ctrl-C) or SIGTERM (systemd, `kill`). The SIGTERM handler is installed
-/// when this is called (not when first polled), so a signal right after cannot kill the
-/// process. Call it inside the tokio runtime.
-pub fn shutdown_signal() -> impl Future<Output = ()> + Send {
-    #[cfg(unix)]
-    let term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
-    async move {
-        #[cfg(unix)]
-        if let Some(mut term) = term {
-            tokio::select! {
-                _ = tokio::signal::ctrl_c() => {}
-                _ = term.recv() => {}
-            }
-            return;
-        }
-        let _ = tokio::signal::ctrl_c().await;
-    }
-}
+pub use leeway::signal::shutdown_signal;
 
 #[cfg(test)]
 mod tests {
