@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_binary_flies_with_autostart_and_json_logs() {
-    let sitl = start_sitl("I", 60.0).await;
+    let sitl = start_sitl("I", 30.0).await;
     let mut child = Command::new(env!("CARGO_BIN_EXE_leeway"))
         .arg("fly")
         .arg("--mission")

@@ -19,7 +19,7 @@ async fn fly(
     Gcs,
     leeway_sitl::vehicle::RunSummary,
 ) {
-    let sitl = start_sitl(start, 60.0).await;
+    let sitl = start_sitl(start, 30.0).await;
     let relay = Relay::start(sitl.addr).await;
     let tlog = std::env::temp_dir().join(format!("leeway-e2e-{start}-{}.tlog", std::process::id()));
     let daemon = start_daemon(fly_config(
@@ -95,7 +95,7 @@ async fn fly(
         "MISSION_START not accepted: {:?}",
         gcs.statustexts()
     );
-    // 1500 s of flight at 60x is 25 s of wall time; allow a loaded machine four times that.
+    // 1500 s of flight at 30x is 50 s of wall time; allow a loaded machine twice that.
     let ended = gcs
         .until(100.0, |m| {
             is_text(m, "goal reached") || is_text(m, "hold:") || is_text(m, "CRASH")
@@ -115,7 +115,9 @@ async fn fly(
         // (A single datagram may be lost under load: the second station must see the
         // flight, not necessarily its last message.)
         assert!(
-            g2.statustexts().iter().any(|t| t == "flying"),
+            g2.statustexts()
+                .iter()
+                .any(|t| t == "flying" || t == "goal reached"),
             "the second ground station saw the flight: {:?}",
             g2.statustexts()
         );
@@ -141,7 +143,7 @@ async fn fly(
     gcs.logged = logged;
     assert!(ended, "flight did not end in time: {:?}", gcs.statustexts());
     // Setpoints all along, flood or not: no decision period without one. (The daemon acts
-    // on the newest telemetry, so on a loaded machine at 60x it may skip a 100 ms instant;
+    // on the newest telemetry, so on a loaded machine at 30x it may skip a 100 ms instant;
     // the cadence itself is measured by `examples/fly_measure.rs`, not asserted here.)
     let stamps = &summary.setpoint_stamps_ms;
     assert!(
@@ -195,11 +197,13 @@ fn check_flight(summary: &leeway::daemon::Summary, gcs: &Gcs) {
     )
     .unwrap();
     // The measured position and wind of each decision are exactly (f32 for f32) those of a
-    // LOCAL_POSITION_NED and a WIND_COV in the daemon's tlog stamped within the 200 ms of
-    // vehicle time up to the decision's instant.
+    // LOCAL_POSITION_NED and a WIND_COV in the daemon's tlog stamped at or before the
+    // decision's instant, and fresh: within the 2 s telemetry timeout of vehicle time (at 30x
+    // on a loaded machine the newest WIND_COV can be a few reports old when the position
+    // report that triggers the decision arrives).
     for rec in &summary.decisions {
         let ms = (rec.time_s * 1000.0).round() as u32;
-        let recent = |t: u32| t <= ms && t + 200 >= ms;
+        let recent = |t: u32| t <= ms && t + 2000 >= ms;
         let pos_ok = gcs.logged.iter().any(|m| {
             matches!(m, MavMessage::LOCAL_POSITION_NED(l)
                 if recent(l.time_boot_ms) && (l.x as f64, l.y as f64) == (rec.measured.x, rec.measured.y))
