@@ -459,13 +459,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
             print!("{}", policy::info(&p, &start_probes(&m)));
             p
         }
-        None => plan(
-            &m,
-            None,
-            Scheme::GaussSeidel { blocks: 8 },
-            100_000,
-            &policy_path,
-        )?,
+        None => plan(&m, None, Scheme::default(), 100_000, &policy_path)?,
     };
     plot_wind(&m, None, &out.join("wind.png"))?;
     for s in &m.starts {

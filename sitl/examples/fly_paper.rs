@@ -26,7 +26,7 @@ fn main() -> anyhow::Result<()> {
         SolverSettings {
             epsilon: m.rewards.epsilon,
             max_sweeps: 10_000,
-            scheme: Scheme::GaussSeidel { blocks: 8 },
+            scheme: Scheme::default(),
         },
     );
     for start in &m.starts {

@@ -20,7 +20,7 @@ fn values(m: &Mission, tables: &MissionTables) -> Vec<f64> {
     let settings = SolverSettings {
         epsilon: m.rewards.epsilon,
         max_sweeps: 10_000,
-        scheme: Scheme::GaussSeidel { blocks: 8 },
+        scheme: Scheme::default(),
     };
     solve(&Model::build(&problem), settings).values
 }
