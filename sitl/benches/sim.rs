@@ -8,59 +8,17 @@
 //! `cargo bench -p leeway-sitl --bench sim`
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use leeway::mdp::grid::{Axis, Grid};
-use leeway::mission::{Mission, Rewards, Vehicle};
-use leeway::terrain::{AnalyticTerrain, Hill, Terrain};
-use leeway::wind::WindRule;
+use leeway::mission::Mission;
 use leeway_sitl::dynamics::ModelKind;
 use leeway_sitl::sim::{Mode, Setpoint, SimConfig, Simulator, StartPose};
 use leeway_sitl::wind::WindSpec;
 use std::hint::black_box;
 use std::time::Duration;
 
+/// The bundled paper scenario (`mission/paper-hills.toml`).
 fn paper_mission() -> Mission {
-    let hill = |name: &str, x, y, radius, height| Hill {
-        name: name.into(),
-        x,
-        y,
-        radius,
-        height,
-    };
-    Mission {
-        name: "paper-hills".into(),
-        grid: Grid {
-            x: Axis::new(-100.0, 100.0, 20),
-            y: Axis::new(-100.0, 100.0, 20),
-            psi: Axis::new(90.0, 270.0, 20),
-            rate: Axis::new(-3.0, 3.0, 7),
-        },
-        vehicle: Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
-        },
-        terrain: Terrain::Analytic(AnalyticTerrain {
-            base: 0.0,
-            slope_x: 0.03,
-            slope_y: 0.0,
-            x0: -100.0,
-            y0: 0.0,
-            hills: vec![
-                hill("A", 0.0, 0.0, 50.0, 30.0),
-                hill("B", -20.0, 20.0, 15.0, 40.0),
-            ],
-        }),
-        wind: WindRule::Uniform {
-            speed: 0.0,
-            towards_deg: 0.0,
-        },
-        destination: [-95.0, -5.0],
-        starts: vec![],
-        obstacles: vec![],
-        rewards: Rewards::default(),
-    }
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../mission/paper-hills.toml");
+    leeway::mission::load(std::path::Path::new(path)).expect("the bundled paper mission")
 }
 
 fn cruising(model: ModelKind, wind: WindSpec, turbulence: bool) -> Simulator {

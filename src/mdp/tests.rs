@@ -456,49 +456,22 @@ fn naive_values(tables: &Tables, epsilon: f64) -> Vec<f64> {
     }
 }
 
-fn paper_terrain() -> AnalyticTerrain {
-    AnalyticTerrain {
-        base: 0.0,
-        slope_x: 0.03,
-        slope_y: 0.0,
-        x0: -100.0,
-        y0: 0.0,
-        hills: vec![
-            Hill {
-                name: "A".into(),
-                x: 0.0,
-                y: 0.0,
-                radius: 50.0,
-                height: 30.0,
-            },
-            Hill {
-                name: "B".into(),
-                x: -20.0,
-                y: 20.0,
-                radius: 15.0,
-                height: 40.0,
-            },
-        ],
-    }
+/// The bundled paper scenario (`mission/paper-hills.toml`, the spec's numbers).
+fn paper() -> crate::mission::Mission {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/mission/paper-hills.toml");
+    crate::mission::load(std::path::Path::new(path)).unwrap()
+}
+
+fn paper_terrain() -> crate::terrain::Terrain {
+    paper().terrain
 }
 
 fn paper_grid() -> Grid {
-    Grid {
-        x: Axis::new(-100.0, 100.0, 20),
-        y: Axis::new(-100.0, 100.0, 20),
-        psi: Axis::new(90.0, 270.0, 20),
-        rate: Axis::new(-3.0, 3.0, 7),
-    }
+    paper().grid
 }
 
 fn paper_vehicle() -> Vehicle {
-    Vehicle {
-        alpha_deg_s2: 0.05,
-        a_h: 0.02,
-        period_s: 20.0,
-        v_x0: 1.0,
-        cruise_agl: 5.0,
-    }
+    paper().vehicle
 }
 
 #[test]
