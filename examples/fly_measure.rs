@@ -16,7 +16,6 @@ use leeway::link::dialect::MavMessage;
 use leeway::link::frame::parse_datagram;
 use leeway::link::Content;
 use leeway::mdp::solve::SolverSettings;
-use leeway::mdp::{MissionTables, Problem};
 use leeway_sitl::cli::{serve, settings, simulator, SitlArgs};
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
@@ -59,20 +58,14 @@ async fn main() {
     let mission_path = std::path::PathBuf::from("mission/paper-hills.toml");
     let m = leeway::mission::load(&mission_path).unwrap();
     let policy_path = dir.path().join("terrain.policy");
-    {
-        let rule = "terrain:0.4".parse().unwrap();
-        let tables = MissionTables::new(&m, Some(&rule));
-        let problem = Problem::from_mission(&m, &tables).unwrap();
-        leeway::cli::plan::run(
-            &problem,
-            m.canonical_digest(),
-            Some(tables.wind_rule),
-            SolverSettings::new(m.rewards.epsilon),
-            &policy_path,
-            leeway::cli::plan::Progress::Log,
-        )
-        .unwrap();
-    }
+    leeway::cli::plan::plan_mission(
+        &m,
+        Some(&"terrain:0.4".parse().unwrap()),
+        SolverSettings::new(m.rewards.epsilon),
+        &policy_path,
+        leeway::cli::plan::Progress::Log,
+    )
+    .unwrap();
     // SITL.
     let speed = speedup.to_string();
     let max = max_sim.to_string();

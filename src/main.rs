@@ -396,21 +396,13 @@ fn plan(
     max_sweeps: u32,
     output: &Path,
 ) -> anyhow::Result<policy::Policy> {
-    let tables = MissionTables::new(m, rule);
-    let problem = Problem::from_mission(m, &tables)?;
     let settings = SolverSettings {
         epsilon: m.rewards.epsilon,
         max_sweeps,
         scheme,
     };
-    let (p, report) = cli::plan::run(
-        &problem,
-        m.canonical_digest(),
-        Some(tables.wind_rule),
-        settings,
-        output,
-        cli::plan::Progress::Auto,
-    )?;
+    let (p, report) =
+        cli::plan::plan_mission(m, rule, settings, output, cli::plan::Progress::Auto)?;
     println!("wrote {}", output.display());
     println!("{report}");
     print!("{}", policy::info(&p, &start_probes(m)));

@@ -4,7 +4,6 @@
 
 use leeway::cli::demo::{fly, DemoFlight};
 use leeway::mdp::solve::SolverSettings;
-use leeway::mdp::{MissionTables, Problem};
 use std::path::{Path, PathBuf};
 
 fn repo() -> PathBuf {
@@ -17,12 +16,9 @@ async fn the_demo_flies_start_i_to_the_destination_through_the_daemon() {
     let m = leeway::mission::load(&mission_path).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let policy_path = dir.path().join("terrain.policy");
-    let tables = MissionTables::new(&m, None);
-    let problem = Problem::from_mission(&m, &tables).unwrap();
-    leeway::cli::plan::run(
-        &problem,
-        m.canonical_digest(),
-        Some(tables.wind_rule),
+    leeway::cli::plan::plan_mission(
+        &m,
+        None,
         SolverSettings::new(m.rewards.epsilon),
         &policy_path,
         leeway::cli::plan::Progress::Log,

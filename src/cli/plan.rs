@@ -23,6 +23,8 @@ pub enum PlanError {
     },
     #[error(transparent)]
     Policy(#[from] PolicyError),
+    #[error(transparent)]
+    Problem(#[from] crate::mdp::ProblemError),
 }
 
 /// How `plan` reports progress.
@@ -140,6 +142,28 @@ pub fn run(
     policy::write_atomic(output, &policy)?;
     report.write = t.elapsed();
     Ok((policy, report))
+}
+
+/// Plan a mission under `rule` (its own wind when `None`) with `settings` and write the policy
+/// to `output`: the mission → tables → problem → [`run`] glue that `leeway plan`, the demo and
+/// the tests share.
+pub fn plan_mission(
+    mission: &crate::mission::Mission,
+    rule: Option<&WindRule>,
+    settings: SolverSettings,
+    output: &Path,
+    progress: Progress,
+) -> Result<(Policy, PlanReport), PlanError> {
+    let tables = crate::mdp::MissionTables::new(mission, rule);
+    let problem = Problem::from_mission(mission, &tables)?;
+    run(
+        &problem,
+        mission.canonical_digest(),
+        Some(tables.wind_rule),
+        settings,
+        output,
+        progress,
+    )
 }
 
 #[cfg(test)]

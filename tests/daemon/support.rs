@@ -7,7 +7,6 @@ use leeway::daemon::{self, FlyConfig, RawFlyConfig, Summary};
 use leeway::link::dialect::*;
 use leeway::link::{Address, Content, LinkConfig, MavHeader, UdpLink};
 use leeway::mdp::solve::SolverSettings;
-use leeway::mdp::{MissionTables, Problem};
 use leeway::mission::Mission;
 use leeway::policy::Policy;
 use leeway_sitl::cli::{serve, settings, simulator, SitlArgs};
@@ -39,13 +38,9 @@ pub fn policy_path() -> &'static Path {
         let dir = tempfile::tempdir().unwrap().keep();
         let out = dir.join("terrain.policy");
         let m = mission();
-        let rule = "terrain:0.4".parse().unwrap();
-        let tables = MissionTables::new(&m, Some(&rule));
-        let problem = Problem::from_mission(&m, &tables).unwrap();
-        leeway::cli::plan::run(
-            &problem,
-            m.canonical_digest(),
-            Some(tables.wind_rule),
+        leeway::cli::plan::plan_mission(
+            &m,
+            Some(&"terrain:0.4".parse().unwrap()),
             SolverSettings::new(m.rewards.epsilon),
             &out,
             leeway::cli::plan::Progress::Log,
