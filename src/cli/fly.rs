@@ -14,10 +14,12 @@ pub struct FlyArgs {
     /// The policy planned for it (`leeway plan`); its mission digest must match.
     #[arg(long)]
     pub policy: Option<PathBuf>,
-    /// Flight-controller link, e.g. udpout:127.0.0.1:14550.
+    /// Flight-controller link: udpout:HOST:PORT, udpin:HOST:PORT, tcpout:HOST:PORT, tcpin:HOST:PORT
+    /// or serial:/dev/ttyAMA0:921600 (serial and TCP links are reopened with backoff if they drop).
     #[arg(long)]
     pub fc: Option<String>,
-    /// Ground-station link, e.g. udpin:0.0.0.0:14551 (any number of ground stations).
+    /// Ground-station link, e.g. udpin:0.0.0.0:14551 or tcpin:0.0.0.0:5760 (any number of ground
+    /// stations on either), or a radio on serial:PATH:BAUD.
     #[arg(long)]
     pub gcs: Option<String>,
     /// TOML file with any of these settings (unknown keys are errors).
@@ -106,6 +108,7 @@ pub async fn fly(
 ) -> Result<Summary, FlyError> {
     let (mission, policy) = daemon::load(config)?;
     let (fc, gcs) = daemon::open_links(config).await?;
+    // (A tcpout: or serial: ground link has no local address to show.)
     let local_gcs = gcs.local_addr().map(|a| a.to_string()).unwrap_or_default();
     tracing::info!(
         fc = %config.fc,

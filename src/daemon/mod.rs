@@ -37,6 +37,13 @@
 //! too) and refuses unsigned or badly signed frames (counted in its [`LinkStats`]); the
 //! flight-controller link is not signed. pymavlink ground stations need `MAVLINK20=1`.
 //! With `tlog`, the flight-controller link's frames in both directions are recorded.
+//!
+//! Links: either side takes any address form of [`crate::link::Address`] (UDP, TCP client or
+//! server, serial), flown through [`crate::link::Link`]; a TCP or serial link that drops is
+//! reopened with backoff while the watchdog drives the failsafe as for a silent UDP vehicle.
+//! On SIGTERM/SIGINT (the `shutdown` future of [`run`]) after a start, the daemon commands
+//! hold, waits at most 0.5 s for its queued messages to reach the wire, and returns; the
+//! caller then closes the tlog.
 
 pub mod config;
 pub mod gcs;
@@ -48,7 +55,7 @@ pub mod watchdog;
 pub use config::{ConfigError, FlyConfig, RateSource, RawFlyConfig};
 pub use run::{run, DaemonError, Summary};
 
-use crate::link::{LinkConfig, LinkError, LinkStats, Signing, TlogWriter, UdpLink};
+use crate::link::{Link, LinkConfig, LinkError, LinkStats, Signing, TlogWriter};
 use crate::mission::{Mission, MissionError};
 use crate::policy::{Policy, PolicyError};
 use std::sync::Arc;
@@ -66,10 +73,16 @@ pub enum StartError {
         path: std::path::PathBuf,
         source: PolicyError,
     },
-    #[error("link {address}: only udpin: and udpout: links are supported by `leeway fly` so far")]
-    NotUdp { address: crate::link::Address },
-    #[error(transparent)]
-    Link(#[from] LinkError),
+    #[error("flight-controller link {address}: {source}")]
+    FcLink {
+        address: crate::link::Address,
+        source: LinkError,
+    },
+    #[error("ground-station link {address}: {source}")]
+    GcsLink {
+        address: crate::link::Address,
+        source: LinkError,
+    },
     #[error(transparent)]
     Tlog(#[from] crate::link::TlogError),
 }
@@ -89,34 +102,47 @@ pub fn load(config: &FlyConfig) -> Result<(Mission, Policy), StartError> {
     Ok((mission, policy))
 }
 
-/// Open the flight-controller and ground-station links of `config` (and the tlog).
-pub async fn open_links(config: &FlyConfig) -> Result<(Arc<UdpLink>, Arc<UdpLink>), StartError> {
-    use crate::link::Address;
-    for a in [&config.fc, &config.gcs] {
-        if !matches!(a, Address::UdpIn(_) | Address::UdpOut(_)) {
-            return Err(StartError::NotUdp { address: a.clone() });
-        }
-    }
-    let fc = UdpLink::open(
+/// Open the flight-controller and ground-station links of `config` (and the tlog). Any
+/// address form works on either side (`udpin:`, `udpout:`, `tcpin:`, `tcpout:`,
+/// `serial:PATH:BAUD`); a serial device that cannot be opened, or a TCP/UDP address that
+/// cannot be bound, is an error naming it.
+pub async fn open_links(config: &FlyConfig) -> Result<(Arc<Link>, Arc<Link>), StartError> {
+    let fc = Link::open(
         &config.fc,
         LinkConfig::new(config.system_id, gcs::COMPONENT_ID),
     )
-    .await?;
+    .await
+    .map_err(|source| StartError::FcLink {
+        address: config.fc.clone(),
+        source,
+    })?;
     let mut g = LinkConfig::new(config.system_id, gcs::COMPONENT_ID);
     g.signing = config.signing_key.map(|k| Signing::new(k, 0));
-    let gcs_link = UdpLink::open(&config.gcs, g).await?;
+    let gcs_link = Link::open(&config.gcs, g)
+        .await
+        .map_err(|source| StartError::GcsLink {
+            address: config.gcs.clone(),
+            source,
+        })?;
     if let Some(p) = &config.tlog {
         fc.set_tlog(TlogWriter::create(p)?);
     }
     Ok((Arc::new(fc), Arc::new(gcs_link)))
 }
 
-/// One line of link counters for the log.
+/// One line of link counters for the log (stream links add their connection counters).
 pub fn stats_line(name: &str, s: &LinkStats) -> String {
-    format!(
+    let mut line = format!(
         "{name}: rx {} frames ({} bad, {} unknown, {} unsigned, {} bad signature), tx {} frames ({} errors)",
         s.rx_frames, s.rx_bad, s.rx_unknown, s.rx_unsigned, s.rx_bad_signature, s.tx_frames, s.tx_errors
-    )
+    );
+    if s.connects > 0 {
+        line.push_str(&format!(
+            ", {} connections, {} drops, {} reconnects",
+            s.connects, s.drops, s.reconnects
+        ));
+    }
+    line
 }
 
 pub use crate::signal::shutdown_signal;

@@ -17,7 +17,7 @@ use super::params::{Tunables, NAMES};
 use super::watchdog::{self, Verdict};
 use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
-use crate::link::{messages, setpoint, Content, LinkStats, MavHeader, UdpLink};
+use crate::link::{messages, setpoint, Content, Link, LinkStats, MavHeader};
 use crate::mdp::problem::{Problem, ProblemError};
 use crate::mission::Mission;
 use crate::policy::Policy;
@@ -31,6 +31,9 @@ use tokio::sync::{mpsc, watch};
 const SEND_QUEUE: usize = 1024;
 /// Depth of the ground-station request queue.
 const REQUEST_QUEUE: usize = 64;
+/// On the way out, how long the queued own messages (the shutdown hold among them) may take
+/// to reach the wire.
+const DRAIN: Duration = Duration::from_millis(500);
 
 /// Why the daemon stopped with an error.
 #[derive(Debug, thiserror::Error)]
@@ -79,6 +82,9 @@ enum Out {
     Forward(MavHeader, MavMessage),
     /// Bytes forwarded as they came.
     Raw(Vec<u8>),
+    /// A marker in the own queue: answered once every own message queued before it is on
+    /// the wire (the link flushed).
+    Flush(tokio::sync::oneshot::Sender<()>),
 }
 
 /// A link's send queues: our own messages (setpoints, commands, replies) in a queue of their
@@ -94,16 +100,24 @@ struct Sender {
 impl Sender {
     fn send(&self, out: Out) {
         let q = match out {
-            Out::Own(_) => &self.own,
+            Out::Own(_) | Out::Flush(_) => &self.own,
             _ => &self.forwarded,
         };
         if q.try_send(out).is_err() {
             self.dropped.fetch_add(1, Ordering::Relaxed);
         }
     }
+
+    /// Wait (at most `limit`) until the own messages queued so far are on the wire.
+    async fn drain(&self, limit: Duration) {
+        let (ack, done) = tokio::sync::oneshot::channel();
+        if self.own.try_send(Out::Flush(ack)).is_ok() {
+            let _ = tokio::time::timeout(limit, done).await;
+        }
+    }
 }
 
-fn spawn_sender(link: Arc<UdpLink>, dropped: Arc<AtomicU64>) -> Sender {
+fn spawn_sender(link: Arc<Link>, dropped: Arc<AtomicU64>) -> Sender {
     let (own, mut own_rx) = mpsc::channel::<Out>(SEND_QUEUE);
     let (forwarded, mut fwd_rx) = mpsc::channel::<Out>(SEND_QUEUE);
     tokio::spawn(async move {
@@ -114,10 +128,15 @@ fn spawn_sender(link: Arc<UdpLink>, dropped: Arc<AtomicU64>) -> Sender {
                 Some(o) = fwd_rx.recv() => o,
                 else => break,
             };
-            let bytes = match &out {
-                Out::Own(m) => link.encode(m),
-                Out::Forward(h, m) => link.encode_as(*h, m),
-                Out::Raw(b) => b.clone(),
+            let bytes = match out {
+                Out::Own(m) => link.encode(&m),
+                Out::Forward(h, m) => link.encode_as(h, &m),
+                Out::Raw(b) => b,
+                Out::Flush(ack) => {
+                    link.flush(DRAIN).await;
+                    let _ = ack.send(());
+                    continue;
+                }
             };
             link.broadcast_frame(&bytes).await;
         }
@@ -145,8 +164,8 @@ pub async fn run(
     mission: &Mission,
     policy: &Policy,
     config: &FlyConfig,
-    fc_link: Arc<UdpLink>,
-    gcs_link: Arc<UdpLink>,
+    fc_link: Arc<Link>,
+    gcs_link: Arc<Link>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<Summary, DaemonError> {
     let problem = Problem::new(
@@ -177,9 +196,9 @@ pub async fn run(
         let fwd = to_gcs.clone();
         tokio::spawn(async move {
             loop {
-                let d = link.recv().await?;
+                let frames = link.recv().await?;
                 let arrived = Instant::now();
-                for f in d.frames {
+                for f in frames {
                     match &f.content {
                         Content::Message(m) => {
                             // Forward first: whatever the control loop publishes about this
@@ -215,8 +234,8 @@ pub async fn run(
         let dropped = dropped.clone();
         tokio::spawn(async move {
             loop {
-                let d = link.recv().await?;
-                for f in d.frames {
+                let frames = link.recv().await?;
+                for f in frames {
                     match &f.content {
                         Content::Message(m) => match gcs::route(m, system_id) {
                             Route::Ours(r) => {
@@ -270,6 +289,7 @@ pub async fn run(
     tokio::pin!(shutdown);
     let mut fc_rx = fc_rx;
     let mut gcs_rx = gcs_rx;
+    let mut stopping = false;
     let result = loop {
         let mut outs: Vec<Output> = Vec::new();
         let mut trigger: Option<Instant> = None;
@@ -278,7 +298,10 @@ pub async fn run(
             (b.0.state, b.0.fc)
         };
         tokio::select! {
-            _ = &mut shutdown => break Ok(()),
+            _ = &mut shutdown => {
+                stopping = true;
+                break Ok(());
+            }
             r = &mut fc_rx => break match r {
                 Ok(Err(e)) => Err(DaemonError::FcLink(e)),
                 _ => Ok(()),
@@ -382,6 +405,20 @@ pub async fn run(
     };
     fc_rx.abort();
     gcs_rx.abort();
+    if stopping && guidance.phase() != Phase::Idle {
+        // Stopped (SIGTERM/SIGINT) after the flight began: leave the vehicle holding rather
+        // than in guided mode with nobody streaming. Never before a start: the pilot may be
+        // flying it by hand.
+        let fc = telem_rx.borrow().0.fc.unwrap_or((system_id, 1));
+        tracing::info!("stopping: hold commanded");
+        to_fc.send(Out::Own(messages::set_custom_mode(fc, config.hold_mode)));
+        status(
+            MavSeverity::MAV_SEVERITY_WARNING,
+            "leeway: stopping, hold commanded",
+        );
+    }
+    // Whatever we queued last (the hold, the final status) reaches the wire before we return.
+    tokio::join!(to_fc.drain(DRAIN), to_gcs.drain(DRAIN));
     summary.phase = guidance.phase();
     summary.dropped = dropped.load(Ordering::Relaxed);
     summary.fc_stats = fc_link.stats();

@@ -83,13 +83,88 @@ fn is_known(msg_id: u32) -> bool {
 pub fn parse_datagram(data: &[u8], signing: Option<&Signing>) -> (Vec<Frame>, ParseCounts) {
     let mut frames = Vec::new();
     let mut counts = ParseCounts::default();
-    let mut i = 0;
-    // True while inside a run of bytes already counted as bad (so a run counts once).
     let mut in_junk = false;
+    scan(data, signing, true, &mut in_junk, &mut frames, &mut counts);
+    (frames, counts)
+}
+
+/// The longest MAVLink frame: a signed v2 frame with a 255-byte payload.
+pub const MAX_FRAME: usize = V2_HEADER + 255 + CHECKSUM + SIGNATURE;
+
+/// Frames from a byte stream (TCP, serial), where a read may end mid-frame: the bytes of a
+/// frame that has not fully arrived are kept for the next [`StreamParser::push`] (at most
+/// [`MAX_FRAME`] − 1 of them), everything else is scanned exactly as
+/// [`parse_datagram`] scans a datagram, with the same counters.
+#[derive(Debug, Default)]
+pub struct StreamParser {
+    pending: Vec<u8>,
+    in_junk: bool,
+}
+
+impl StreamParser {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Feed the bytes of one read; returns the frames they complete.
+    pub fn push(&mut self, bytes: &[u8], signing: Option<&Signing>) -> (Vec<Frame>, ParseCounts) {
+        let mut frames = Vec::new();
+        let mut counts = ParseCounts::default();
+        self.pending.extend_from_slice(bytes);
+        let used = scan(
+            &self.pending,
+            signing,
+            false,
+            &mut self.in_junk,
+            &mut frames,
+            &mut counts,
+        );
+        self.pending.drain(..used);
+        (frames, counts)
+    }
+
+    /// Bytes held back waiting for the rest of a frame.
+    pub fn pending(&self) -> usize {
+        self.pending.len()
+    }
+
+    /// The stream ended (disconnect): the held-back bytes are scanned as a complete datagram
+    /// (a frame cut short there is truncated, counted as bad; a whole frame behind a false
+    /// start marker is still returned), and the parser starts afresh for the next connection.
+    pub fn finish(&mut self, signing: Option<&Signing>) -> (Vec<Frame>, ParseCounts) {
+        let mut counts = ParseCounts::default();
+        let mut frames = Vec::new();
+        scan(
+            &self.pending,
+            signing,
+            true,
+            &mut self.in_junk,
+            &mut frames,
+            &mut counts,
+        );
+        self.pending.clear();
+        self.in_junk = false;
+        (frames, counts)
+    }
+}
+
+/// Scan `data` for frames into `frames` / `counts`. With `at_end`, a frame cut short by the
+/// end of `data` is bad (a datagram is complete); without, the scan stops at it. Returns how
+/// many bytes were consumed. `in_junk` is true while inside a run of bytes already counted as
+/// bad (so a run counts once), carried across calls on a stream.
+fn scan(
+    data: &[u8],
+    signing: Option<&Signing>,
+    at_end: bool,
+    in_junk: &mut bool,
+    frames: &mut Vec<Frame>,
+    counts: &mut ParseCounts,
+) -> usize {
+    let mut i = 0;
     while i < data.len() {
         let stx = data[i];
         if stx != STX_V1 && stx != STX_V2 {
-            junk(&mut counts, &mut in_junk);
+            junk(counts, in_junk);
             i += 1;
             continue;
         }
@@ -98,7 +173,7 @@ pub fn parse_datagram(data: &[u8], signing: Option<&Signing>) -> (Vec<Frame>, Pa
                 counts.frames += 1;
                 frames.push(*frame);
                 i += len;
-                in_junk = false;
+                *in_junk = false;
             }
             One::Skip(len, reason) => {
                 // A whole, checksummed frame we refuse: skip it entirely.
@@ -107,20 +182,21 @@ pub fn parse_datagram(data: &[u8], signing: Option<&Signing>) -> (Vec<Frame>, Pa
                     Reject::BadSignature => counts.bad_signature += 1,
                 }
                 i += len;
-                in_junk = false;
+                *in_junk = false;
             }
             One::Unknown => {
                 counts.unknown += 1;
-                in_junk = true;
+                *in_junk = true;
                 i += 1;
             }
-            One::Bad => {
-                junk(&mut counts, &mut in_junk);
+            One::Incomplete if !at_end => return i,
+            One::Bad | One::Incomplete => {
+                junk(counts, in_junk);
                 i += 1;
             }
         }
     }
-    (frames, counts)
+    i
 }
 
 /// Count a run of bad bytes once.
@@ -141,17 +217,19 @@ enum One {
     Skip(usize, Reject),
     Unknown,
     Bad,
+    /// Could be the start of a frame that `data` cuts short.
+    Incomplete,
 }
 
 fn parse_one(data: &[u8], signing: Option<&Signing>) -> One {
     if data.len() < 2 {
-        return One::Bad;
+        return One::Incomplete;
     }
     let payload_len = data[1] as usize;
     let v2 = data[0] == STX_V2;
     let header_len = if v2 { V2_HEADER } else { V1_HEADER };
     if data.len() < header_len {
-        return One::Bad;
+        return One::Incomplete;
     }
     let incompat = if v2 { data[2] } else { 0 };
     // Only the signing flag is defined for frames with 8-bit system ids; anything else
@@ -162,7 +240,7 @@ fn parse_one(data: &[u8], signing: Option<&Signing>) -> One {
     let signed = v2 && incompat & IFLAG_SIGNED != 0;
     let total = header_len + payload_len + CHECKSUM + if signed { SIGNATURE } else { 0 };
     if data.len() < total {
-        return One::Bad;
+        return One::Incomplete;
     }
     let (seq, sys, comp, msg_id) = if v2 {
         (
@@ -381,6 +459,40 @@ mod tests {
     }
 
     #[test]
+    fn stream_parser_joins_frames_split_across_reads() {
+        let a = encode(header(1), &hb(), None);
+        let b = encode(header(2), &hb(), None);
+        let mut data = a.clone();
+        data.extend(b"\x00junk");
+        data.extend(&b);
+        let mut p = StreamParser::new();
+        let mut frames = Vec::new();
+        let mut counts = ParseCounts::default();
+        // One byte per read: the worst a serial port can do.
+        for byte in &data {
+            let (f, c) = p.push(std::slice::from_ref(byte), None);
+            frames.extend(f);
+            counts.add(&c);
+        }
+        assert_eq!(frames.len(), 2);
+        assert_eq!(frames[0].raw, a);
+        assert_eq!(frames[1].raw, b);
+        assert_eq!((counts.frames, counts.bad), (2, 1), "{counts:?}");
+        assert_eq!(p.pending(), 0);
+        // A frame cut by a disconnect is counted as truncated (bad) once the stream ends.
+        let (f, c) = p.push(&a[..a.len() - 4], None);
+        assert!(f.is_empty() && c == ParseCounts::default(), "{c:?}");
+        assert_eq!(p.pending(), a.len() - 4);
+        let (f, c) = p.finish(None);
+        assert!(f.is_empty());
+        assert_eq!(c.bad, 1, "{c:?}");
+        assert_eq!(p.pending(), 0);
+        // The next connection starts clean.
+        let (f, _) = p.push(&b, None);
+        assert_eq!(f.len(), 1);
+    }
+
+    #[test]
     fn mavlink1_frames_are_accepted_when_unsigned() {
         let mut buf = Vec::new();
         mavlink::write_v1_msg(&mut buf, header(3), &hb()).unwrap();
@@ -511,6 +623,43 @@ mod tests {
                 }
                 let key = Signing::new([1u8; 32], 0);
                 let _ = parse_datagram(&data, Some(&key));
+            }
+
+            /// A stream cut into arbitrary reads parses exactly as the whole as one datagram:
+            /// the same frames, the same counters.
+            #[test]
+            fn stream_reads_parse_as_the_whole(
+                pre in proptest::collection::vec(any::<u8>(), 0..60),
+                seqs in proptest::collection::vec(any::<u8>(), 1..5),
+                junk in proptest::collection::vec(any::<u8>(), 0..60),
+                cuts in proptest::collection::vec(0usize..400, 0..8),
+            ) {
+                let mut data = pre.clone();
+                for (k, s) in seqs.iter().enumerate() {
+                    data.extend(encode(header(*s), &hb(), None));
+                    if k == 0 {
+                        data.extend(&junk);
+                    }
+                }
+                let (want, want_counts) = parse_datagram(&data, None);
+                let mut cuts: Vec<usize> = cuts.into_iter().map(|c| c % (data.len() + 1)).collect();
+                cuts.push(0);
+                cuts.push(data.len());
+                cuts.sort_unstable();
+                let mut parser = StreamParser::new();
+                let mut got = Vec::new();
+                let mut counts = ParseCounts::default();
+                for w in cuts.windows(2) {
+                    let (f, c) = parser.push(&data[w[0]..w[1]], None);
+                    prop_assert!(parser.pending() < MAX_FRAME);
+                    got.extend(f);
+                    counts.add(&c);
+                }
+                let (f, c) = parser.finish(None);
+                got.extend(f);
+                counts.add(&c);
+                prop_assert_eq!(got, want);
+                prop_assert_eq!(counts, want_counts);
             }
 
             /// A good frame surrounded by junk is still found.

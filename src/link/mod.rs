@@ -7,7 +7,9 @@
 //! - [`signing`]: MAVLink 2 signing with a 32-byte key.
 //! - [`peers`]: PURE: the peer table of a `udpin` endpoint, with expiry.
 //! - [`udp`]: [`UdpLink`], a multi-peer UDP endpoint with [`LinkStats`].
-//! - [`stream`]: TCP and serial through the crate's `connect_async`.
+//! - [`stream`]: [`StreamLink`], TCP (`tcpin:` multi-client, `tcpout:`) and serial links that
+//!   reconnect with backoff, on [`frame::StreamParser`].
+//! - [`endpoint`]: [`Link`], any of them behind one type (what the daemon flies on).
 //! - [`messages`]: PURE: command, status-text and heartbeat builders.
 //! - [`setpoint`]: PURE: the `SET_POSITION_TARGET_LOCAL_NED` contract (frame 8, mask 1523).
 //! - [`telemetry`]: PURE: telemetry messages → a plain [`telemetry::VehicleState`].
@@ -39,6 +41,7 @@
 //! ```
 
 pub mod address;
+pub mod endpoint;
 pub mod frame;
 pub mod messages;
 pub mod peers;
@@ -54,8 +57,10 @@ pub use mavlink::dialects::ardupilotmega as dialect;
 pub use mavlink::{MavHeader, MavlinkVersion};
 
 pub use address::{Address, AddressError};
+pub use endpoint::Link;
 pub use frame::{Content, Frame, RawCommandAck};
 pub use setpoint::{BodySetpoint, SetpointError};
 pub use signing::{parse_key_hex, KeyError, Signing};
+pub use stream::StreamLink;
 pub use tlog::{TlogError, TlogWriter};
 pub use udp::{Datagram, LinkConfig, LinkError, LinkStats, UdpLink};

@@ -45,6 +45,7 @@ impl LinkConfig {
 /// Counters of a link's traffic since it was opened.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct LinkStats {
+    /// Datagrams received (reads, on a stream link).
     pub rx_datagrams: u64,
     /// Frames accepted.
     pub rx_frames: u64,
@@ -62,6 +63,12 @@ pub struct LinkStats {
     pub tx_errors: u64,
     /// Peers dropped after `peer_expiry` of silence.
     pub peers_expired: u64,
+    /// Stream links: connections established (accepted clients for `tcpin:`).
+    pub connects: u64,
+    /// Stream links: connections lost (peer closed, read or write error).
+    pub drops: u64,
+    /// `tcpout:` / `serial:`: connections re-established after a drop.
+    pub reconnects: u64,
 }
 
 /// Why a link could not be opened or used.
@@ -74,6 +81,21 @@ pub enum LinkError {
     },
     #[error("`{0}` is not a UDP address (expected udpin: or udpout:)")]
     NotUdp(Address),
+    #[error("`{0}` is not a stream address (expected tcpin:, tcpout: or serial:)")]
+    NotStream(Address),
+    #[error("cannot listen on TCP {addr}: {source}")]
+    Listen {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error("cannot open serial device {path} at {baud} baud: {reason}")]
+    Serial {
+        path: String,
+        baud: u32,
+        reason: String,
+    },
+    #[error("the link's tasks have stopped")]
+    Closed,
     #[error("UDP receive failed: {0}")]
     Recv(std::io::Error),
     #[error("UDP send to {peer} failed: {source}")]

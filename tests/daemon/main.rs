@@ -4,5 +4,6 @@
 mod binary;
 mod e2e;
 mod faults;
+mod links;
 mod pymavlink;
 mod support;

@@ -5,7 +5,7 @@
 use clap::Parser;
 use leeway::daemon::{self, FlyConfig, RawFlyConfig, Summary};
 use leeway::link::dialect::*;
-use leeway::link::{Address, Content, LinkConfig, MavHeader, UdpLink};
+use leeway::link::{Address, Content, Link, LinkConfig, MavHeader};
 use leeway::mdp::solve::SolverSettings;
 use leeway::mission::Mission;
 use leeway::policy::Policy;
@@ -207,7 +207,7 @@ pub fn fly_config(fc: SocketAddr, extra: RawFlyConfig) -> FlyConfig {
 
 pub struct Daemon {
     pub gcs_addr: SocketAddr,
-    fc: Arc<UdpLink>,
+    fc: Arc<Link>,
     stop: oneshot::Sender<()>,
     task: tokio::task::JoinHandle<Result<Summary, daemon::DaemonError>>,
 }
@@ -247,8 +247,7 @@ impl Daemon {
 
 /// A Rust ground station on the daemon's ground link (system 255).
 pub struct Gcs {
-    pub link: UdpLink,
-    pub to: SocketAddr,
+    pub link: Link,
     /// Everything received, with the sender's header.
     pub seen: Vec<(MavHeader, MavMessage)>,
     /// The daemon's tlog of the flight-controller link, read after the flight (tests fill it).
@@ -267,22 +266,24 @@ pub fn gcs_heartbeat() -> MavMessage {
 }
 
 impl Gcs {
+    /// Over UDP to a daemon's `udpin:` ground link.
     pub async fn open(daemon: SocketAddr) -> Gcs {
-        let out: Address = format!("udpout:{daemon}").parse().unwrap();
-        let link = UdpLink::open(&out, LinkConfig::new(255, 190))
-            .await
-            .unwrap();
-        link.send_to(daemon, &gcs_heartbeat()).await.unwrap();
+        Gcs::connect(&format!("udpout:{daemon}").parse().unwrap()).await
+    }
+
+    /// Over any link form (`tcpout:` to a daemon's `tcpin:` ground link, ...).
+    pub async fn connect(to: &Address) -> Gcs {
+        let link = Link::open(to, LinkConfig::new(255, 190)).await.unwrap();
+        link.broadcast(&gcs_heartbeat()).await;
         Gcs {
             link,
-            to: daemon,
             seen: Vec::new(),
             logged: Vec::new(),
         }
     }
 
     pub async fn send(&self, m: &MavMessage) {
-        self.link.send_to(self.to, m).await.unwrap();
+        self.link.broadcast(m).await;
     }
 
     /// Receive until `pred` holds for a message, at most `secs` of wall time; a heartbeat
@@ -300,9 +301,9 @@ impl Gcs {
                 next_hb = now + Duration::from_secs(1);
             }
             let wait = deadline.min(next_hb).saturating_duration_since(now);
-            if let Ok(Ok(d)) = tokio::time::timeout(wait, self.link.recv()).await {
+            if let Ok(Ok(frames)) = tokio::time::timeout(wait, self.link.recv()).await {
                 let mut hit = false;
-                for f in d.frames {
+                for f in frames {
                     if let Content::Message(m) = f.content {
                         hit |= pred(&m);
                         self.seen.push((f.header, m));

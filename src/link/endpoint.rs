@@ -1,0 +1,152 @@
+//! [`Link`]: any of leeway's link kinds behind one type, what the daemon flies on. UDP
+//! ([`UdpLink`]: multi-peer `udpin:`, fixed-peer `udpout:`), TCP and serial ([`StreamLink`]:
+//! `tcpin:` with any number of clients, `tcpout:` and `serial:` reconnecting with backoff).
+//! All share the frame parser, signing, [`LinkStats`] and `.tlog` recording; a received batch
+//! is one datagram's or one read's accepted frames.
+
+use super::address::Address;
+use super::dialect::MavMessage;
+use super::frame::{Frame, RawCommandAck};
+use super::stream::StreamLink;
+use super::tlog::TlogWriter;
+use super::udp::{LinkConfig, LinkError, LinkStats, UdpLink};
+use mavlink::MavHeader;
+use std::net::SocketAddr;
+use std::time::Duration;
+
+/// A MAVLink endpoint of any kind.
+// Two or three of these live per process, each behind an `Arc`: boxing the larger variant
+// would buy nothing.
+#[allow(clippy::large_enum_variant)]
+pub enum Link {
+    Udp(UdpLink),
+    Stream(StreamLink),
+}
+
+impl From<UdpLink> for Link {
+    fn from(l: UdpLink) -> Self {
+        Link::Udp(l)
+    }
+}
+
+impl From<StreamLink> for Link {
+    fn from(l: StreamLink) -> Self {
+        Link::Stream(l)
+    }
+}
+
+impl Link {
+    /// Open any address form: `udpin:`, `udpout:`, `tcpin:`, `tcpout:`, `serial:PATH:BAUD`.
+    pub async fn open(address: &Address, config: LinkConfig) -> Result<Self, LinkError> {
+        match address {
+            Address::UdpIn(_) | Address::UdpOut(_) => {
+                Ok(Link::Udp(UdpLink::open(address, config).await?))
+            }
+            _ => Ok(Link::Stream(StreamLink::open(address, config).await?)),
+        }
+    }
+
+    /// The UDP link inside, if it is one.
+    pub fn as_udp(&self) -> Option<&UdpLink> {
+        match self {
+            Link::Udp(u) => Some(u),
+            Link::Stream(_) => None,
+        }
+    }
+
+    /// The stream link inside, if it is one.
+    pub fn as_stream(&self) -> Option<&StreamLink> {
+        match self {
+            Link::Udp(_) => None,
+            Link::Stream(s) => Some(s),
+        }
+    }
+
+    /// The local address: the bound UDP socket, or a `tcpin:` listener. A `tcpout:` or serial
+    /// link has none to offer (an `Unsupported` error).
+    pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
+        match self {
+            Link::Udp(u) => u.local_addr(),
+            Link::Stream(s) => s.local_addr().ok_or_else(|| {
+                std::io::Error::new(
+                    std::io::ErrorKind::Unsupported,
+                    format!("{} has no local socket address", s.address()),
+                )
+            }),
+        }
+    }
+
+    pub fn stats(&self) -> LinkStats {
+        match self {
+            Link::Udp(u) => u.stats(),
+            Link::Stream(s) => s.stats(),
+        }
+    }
+
+    /// Record every accepted and every sent frame into `writer` from now on.
+    pub fn set_tlog(&self, writer: TlogWriter) {
+        match self {
+            Link::Udp(u) => u.set_tlog(writer),
+            Link::Stream(s) => s.set_tlog(writer),
+        }
+    }
+
+    /// Stop recording and move the log into place.
+    pub fn finish_tlog(&self) -> Result<Option<std::path::PathBuf>, LinkError> {
+        match self {
+            Link::Udp(u) => u.finish_tlog(),
+            Link::Stream(s) => s.finish_tlog(),
+        }
+    }
+
+    /// The next batch of accepted frames (a datagram's, or a read's). Cancel-safe.
+    pub async fn recv(&self) -> Result<Vec<Frame>, LinkError> {
+        match self {
+            Link::Udp(u) => Ok(u.recv().await?.frames),
+            Link::Stream(s) => s.recv().await,
+        }
+    }
+
+    pub fn encode(&self, msg: &MavMessage) -> Vec<u8> {
+        match self {
+            Link::Udp(u) => u.encode(msg),
+            Link::Stream(s) => s.encode(msg),
+        }
+    }
+
+    pub fn encode_as(&self, header: MavHeader, msg: &MavMessage) -> Vec<u8> {
+        match self {
+            Link::Udp(u) => u.encode_as(header, msg),
+            Link::Stream(s) => s.encode_as(header, msg),
+        }
+    }
+
+    pub fn encode_raw_ack(&self, ack: &RawCommandAck) -> Vec<u8> {
+        match self {
+            Link::Udp(u) => u.encode_raw_ack(ack),
+            Link::Stream(s) => s.encode_raw_ack(ack),
+        }
+    }
+
+    /// Send `msg` to every peer / connection; returns how many it reached.
+    pub async fn broadcast(&self, msg: &MavMessage) -> usize {
+        let bytes = self.encode(msg);
+        self.broadcast_frame(&bytes).await
+    }
+
+    /// [`Link::broadcast`] for an encoded frame.
+    pub async fn broadcast_frame(&self, bytes: &[u8]) -> usize {
+        match self {
+            Link::Udp(u) => u.broadcast_frame(bytes).await,
+            Link::Stream(s) => s.broadcast_frame(bytes).await,
+        }
+    }
+
+    /// Wait (at most `limit`) until what was sent is on the wire. A UDP send is on the wire
+    /// when it returns; a stream link's writers are drained and flushed.
+    pub async fn flush(&self, limit: Duration) {
+        if let Link::Stream(s) = self {
+            s.flush(limit).await;
+        }
+    }
+}
