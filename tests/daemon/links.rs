@@ -512,8 +512,9 @@ async fn the_binary_on_a_pty_holds_flushes_and_exits_on_sigterm() {
     );
 }
 
-#[test]
-fn a_missing_serial_device_is_named_and_refused() {
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_missing_serial_device_is_named_and_refused() {
+    let _slot = flight_slot().await;
     let (mut child, rx) = spawn_fly(&[
         "--fc",
         "serial:/dev/leeway-no-such-uart:921600",

@@ -68,6 +68,12 @@ pub struct Sitl {
 /// would then measure the machine, not the daemon.
 static FLIGHT: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
 
+/// Hold the flight slot without a flight: for a test whose CPU burst (a `leeway fly` child
+/// loading the policy) would otherwise starve a flight running at the same time.
+pub async fn flight_slot() -> tokio::sync::MutexGuard<'static, ()> {
+    FLIGHT.lock().await
+}
+
 /// The 6-DOF SITL of the paper mission from `start`, actual wind `analytic:0.4`.
 pub async fn start_sitl(start: &str, speedup: f64) -> Sitl {
     let flight = FLIGHT.lock().await;
