@@ -130,6 +130,15 @@ impl PtyRelay {
     fn address(&self) -> String {
         format!("serial:{}:921600", self.path)
     }
+
+    /// Point `link` at this pty's slave, replacing any older link atomically (as udev keeps
+    /// `/dev/serial/by-id/...` pointing at whatever `ttyUSBn` the adapter came back as).
+    fn link_as(&self, link: &std::path::Path) {
+        let tmp = link.with_extension("new");
+        let _ = std::fs::remove_file(&tmp);
+        std::os::unix::fs::symlink(&self.path, &tmp).unwrap();
+        std::fs::rename(&tmp, link).unwrap();
+    }
 }
 
 impl Drop for PtyRelay {
@@ -351,6 +360,52 @@ async fn flies_over_tcp_and_recovers_from_a_dropped_connection() {
     // The ground station's TCP connection was served all along.
     assert_eq!(summary.gcs_stats.connects, 1, "{:?}", summary.gcs_stats);
     assert_eq!(summary.gcs_stats.drops, 0, "{:?}", summary.gcs_stats);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_serial_device_that_goes_away_is_reopened_when_it_comes_back() {
+    let sitl = start_sitl("I", 30.0).await;
+    let dir = tempfile::tempdir().unwrap();
+    let by_id = dir.path().join("ttyFC");
+    let first = PtyRelay::start(sitl.addr).await;
+    first.link_as(&by_id);
+    let daemon = start_daemon(fly_config(
+        sitl.addr,
+        RawFlyConfig {
+            fc: Some(format!("serial:{}:921600", by_id.display())),
+            ..Default::default()
+        },
+    ))
+    .await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    let telemetry = |m: &MavMessage| matches!(m, MavMessage::LOCAL_POSITION_NED(_));
+    assert!(gcs.until(20.0, telemetry).await, "{:?}", gcs.statustexts());
+    // Unplugged: the pty disappears (the daemon reads a hang-up), then a new one appears
+    // under the same name.
+    drop(first);
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let second = PtyRelay::start(sitl.addr).await;
+    second.link_as(&by_id);
+    let replugged = std::time::Instant::now();
+    gcs.seen.clear();
+    assert!(gcs.until(20.0, telemetry).await, "{:?}", gcs.statustexts());
+    let back_after = replugged.elapsed();
+    let summary = daemon.stop().await;
+    let _ = sitl.stop().await;
+    let s = summary.fc_stats;
+    assert!(s.drops >= 1 && s.reconnects >= 1, "{s:?}");
+    assert_eq!(s.connects, s.reconnects + 1, "{s:?}");
+    assert!(
+        second
+            .seen
+            .lock()
+            .unwrap()
+            .to_vehicle
+            .iter()
+            .any(|(_, m)| matches!(m, MavMessage::HEARTBEAT(h) if h.mavtype == MavType::MAV_TYPE_ONBOARD_CONTROLLER)),
+        "the daemon talks on the new device"
+    );
+    eprintln!("serial link back {back_after:?} after the device reappeared");
 }
 
 /// Start `leeway fly` with `args`; returns the child and its stderr lines.
