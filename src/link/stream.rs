@@ -575,15 +575,16 @@ mod tests {
             .await
             .unwrap()
             .unwrap();
-        // A frame, then half of one, then the server drops the connection: the half is
-        // counted as truncated.
+        // Junk, a frame, then half of one, then the server drops the connection: the junk
+        // and the half are counted as bad.
         let f = vehicle(1);
+        s.write_all(b"line noise").await.unwrap();
         s.write_all(&f).await.unwrap();
         s.write_all(&f[..5]).await.unwrap();
         assert_eq!(recv(&client).await.len(), 1);
         drop(s);
         assert!(eventually(|| client.stats().drops == 1).await);
-        assert_eq!(client.stats().rx_bad, 1, "{:?}", client.stats());
+        assert_eq!(client.stats().rx_bad, 2, "{:?}", client.stats());
         // Nothing to send to while it is down.
         assert_eq!(client.broadcast(&hb()).await, 0);
         let (mut s, _) = tokio::time::timeout(Duration::from_secs(5), listener.accept())
