@@ -30,6 +30,11 @@ pub struct SitlArgs {
     /// Run this many times faster than real time.
     #[arg(long, default_value_t = 1.0, conflicts_with = "lockstep")]
     pub speedup: f64,
+    /// After a stall (a loaded machine), catch up at most this much simulation time, s; the
+    /// rest of the lag is dropped and reported, so the vehicle clock never jumps ahead of
+    /// what a companion can answer.
+    #[arg(long, default_value_t = crate::vehicle::DEFAULT_MAX_LAG_S)]
+    pub max_lag: f64,
     /// Advance one --lockstep-period of simulation time per message from the peers (or per
     /// --lockstep-timeout without one); nothing runs before the first message.
     #[arg(long)]
@@ -257,6 +262,7 @@ pub fn settings(args: &SitlArgs) -> Result<Settings, CliError> {
             max_sim_s: args.max_time,
             csv_log: args.log.clone(),
             csv_hz: telemetry_hz,
+            max_lag_s: positive("max-lag", args.max_lag)?,
         },
         tlog: args.tlog.clone(),
     })

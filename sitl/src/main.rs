@@ -36,6 +36,15 @@ async fn main_async(args: SitlArgs) -> anyhow::Result<()> {
         summary.link.rx_bad,
         summary.link.tx_frames,
     );
+    println!(
+        "pacing: {:.1} s of simulation in {:.1} s of wall time ({:.1}x); {} catch-ups capped, {:.2} s of lag dropped (at most {:.2} s at once)",
+        summary.sim_time_s,
+        summary.wall_s,
+        summary.sim_time_s / summary.wall_s.max(1e-9),
+        summary.slips,
+        summary.slipped_s,
+        summary.max_slip_s,
+    );
     Ok(())
 }
 

@@ -191,3 +191,36 @@ async fn lockstep_waits_for_the_companion() {
         .unwrap();
     assert!((summary.sim_time_s - 0.5).abs() < 1e-6, "{summary:?}");
 }
+
+/// A SITL that is not scheduled for a while (here: its runtime thread blocked for 300 ms of
+/// wall time, 3 s of vehicle time at 10×) must not catch the lag up in a burst, which made
+/// the vehicle clock jump ahead of any companion (issue 4's 0.7–1.6 s setpoint gaps): it
+/// catches up at most `max_lag_s` and reports the dropped rest.
+#[tokio::test(flavor = "current_thread")]
+async fn a_stalled_simulation_drops_its_lag_instead_of_jumping_ahead() {
+    let speedup = 10.0;
+    let stall = Duration::from_millis(300);
+    let (_server, stop, task) = start(Pacing::Realtime { speedup }).await;
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    // Blocks the only runtime thread: the simulation task cannot run meanwhile.
+    std::thread::sleep(stall);
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    stop.send(()).unwrap();
+    let (summary, _) = tokio::time::timeout(Duration::from_secs(30), task)
+        .await
+        .expect("the run stops")
+        .unwrap()
+        .unwrap();
+    let cap = leeway_sitl::vehicle::DEFAULT_MAX_LAG_S;
+    assert!(summary.slips >= 1, "{summary:?}");
+    // At resumption the lag was at least the stall × speed-up; all but the cap is dropped.
+    assert!(
+        summary.max_slip_s >= stall.as_secs_f64() * speedup - cap - 0.05,
+        "{summary:?}"
+    );
+    // The stall is never caught up: the vehicle clock stays behind speed-up × (wall − stall).
+    assert!(
+        summary.sim_time_s <= (summary.wall_s - stall.as_secs_f64()) * speedup + cap + 0.02,
+        "{summary:?}"
+    );
+}

@@ -5,12 +5,14 @@
 //! - [`telemetry`]: PURE: observation → telemetry messages (frames, units, mode numbers).
 //! - [`streams`]: PURE: message intervals in simulation time.
 //! - [`autopilot`]: commands, setpoints and telemetry without I/O.
+//! - [`clock`]: PURE: real-time pacing's clock, with its cap on catching up.
 //! - [`run`]: the tasks and channels around it, pacing (real time × N or lockstep).
 //!
 //! The setpoint contract (frame `MAV_FRAME_BODY_NED`, mask 1523: `vx` surge airspeed,
 //! `yaw_rate`, `z` local NED) is `leeway::link::setpoint`; see `sitl/README.md`.
 
 pub mod autopilot;
+pub mod clock;
 pub mod plant;
 pub mod run;
 pub mod streams;
@@ -22,5 +24,5 @@ mod kinematic_plant;
 
 pub use autopilot::{Autopilot, AutopilotConfig, AutopilotStats, Outgoing, Payload};
 pub use plant::{Mode, Observation, Plant, Setpoint, SimEvent};
-pub use run::{run, Pacing, RunConfig, RunError, RunSummary};
+pub use run::{run, Pacing, RunConfig, RunError, RunSummary, DEFAULT_MAX_LAG_S};
 pub use telemetry::Home;

@@ -7,8 +7,10 @@
 //!
 //! # Pacing
 //! - [`Pacing::Realtime`]: simulation time runs `speedup` times faster than the wall clock.
-//!   If the machine cannot keep up, the simulation runs as fast as it can (it never skips
-//!   steps) and the lag is absorbed.
+//!   It never skips steps. If the machine cannot keep up (or did not run the simulation for
+//!   a while), it catches up at most [`RunConfig::max_lag_s`] of simulation time and drops
+//!   the rest of the lag, counted in [`RunSummary`] ([`super::clock`] says why: catching up
+//!   in full made the vehicle clock jump faster than any companion can answer).
 //! - [`Pacing::Lockstep`]: for deterministic tests. The simulation does not start until the
 //!   first frame arrives from any peer. Then it advances one `period_s` of simulation time
 //!   (to the next multiple of `period_s`), and advances again only once at least one frame
@@ -18,6 +20,7 @@
 //!   produces one set of telemetry.
 
 use super::autopilot::{Autopilot, AutopilotStats, Outgoing, Payload};
+use super::clock::RealtimeClock;
 use super::plant::Plant;
 use crate::log::CsvLog;
 use leeway::link::{Datagram, LinkError, LinkStats, UdpLink};
@@ -45,6 +48,8 @@ pub struct RunConfig {
     pub csv_log: Option<PathBuf>,
     /// Rows per second of simulation time in the CSV log.
     pub csv_hz: f64,
+    /// Real-time pacing catches up at most this much simulation time after a stall, s.
+    pub max_lag_s: f64,
 }
 
 impl Default for RunConfig {
@@ -54,14 +59,25 @@ impl Default for RunConfig {
             max_sim_s: None,
             csv_log: None,
             csv_hz: 10.0,
+            max_lag_s: DEFAULT_MAX_LAG_S,
         }
     }
 }
+
+/// Default [`RunConfig::max_lag_s`]: one telemetry period at the default 10 Hz.
+pub const DEFAULT_MAX_LAG_S: f64 = 0.1;
 
 /// What a run did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSummary {
     pub sim_time_s: f64,
+    /// Wall time the run took, s.
+    pub wall_s: f64,
+    /// Times real-time pacing dropped a lag beyond `max_lag_s`, and the simulation time
+    /// dropped in all and at most at once, s (0 in lockstep).
+    pub slips: u64,
+    pub slipped_s: f64,
+    pub max_slip_s: f64,
     pub autopilot: AutopilotStats,
     pub link: LinkStats,
     /// Outgoing messages dropped because the send queue was full.
@@ -137,14 +153,19 @@ pub async fn run<P: Plant + 'static>(
     tokio::pin!(shutdown);
     let mut failure: Option<RunError> = None;
     let done = |a: &Autopilot<P>| config.max_sim_s.is_some_and(|m| a.plant().time_s() >= m);
+    let wall0 = Instant::now();
+    let mut clock: Option<RealtimeClock> = None;
 
     match config.pacing {
         Pacing::Realtime { speedup } => {
-            let wall0 = Instant::now();
             let sim0 = sim.autopilot.plant().time_s();
             let dt = sim.autopilot.plant().dt();
+            let clock = clock.insert(RealtimeClock::new(speedup, config.max_lag_s, sim0));
             'outer: loop {
-                let target = sim0 + wall0.elapsed().as_secs_f64() * speedup;
+                let target = clock.target(
+                    wall0.elapsed().as_secs_f64(),
+                    sim.autopilot.plant().time_s(),
+                );
                 let mut n = 0;
                 while sim.autopilot.plant().time_s() + dt <= target + 1e-9 && n < MAX_BATCH {
                     sim.step(&mut csv)?;
@@ -163,7 +184,7 @@ pub async fn run<P: Plant + 'static>(
                     continue;
                 }
                 let next_sim = sim.autopilot.plant().time_s() + dt;
-                let wake = wall0 + Duration::from_secs_f64(((next_sim - sim0) / speedup).max(0.0));
+                let wake = wall0 + Duration::from_secs_f64(clock.wall_at(next_sim));
                 tokio::select! {
                     _ = &mut shutdown => break,
                     d = in_rx.recv() => match d {
@@ -227,6 +248,10 @@ pub async fn run<P: Plant + 'static>(
     }
     let summary = RunSummary {
         sim_time_s: autopilot.plant().time_s(),
+        wall_s: wall0.elapsed().as_secs_f64(),
+        slips: clock.map_or(0, |c| c.slips),
+        slipped_s: clock.map_or(0.0, |c| c.slipped_s),
+        max_slip_s: clock.map_or(0.0, |c| c.max_slip_s),
         autopilot: autopilot.stats(),
         link: link.stats(),
         tx_dropped,
