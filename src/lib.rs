@@ -13,11 +13,14 @@
 //! - [`daemon`]: `leeway fly`: guidance on the vehicle clock, failsafe, ground-station routing,
 //!   parameters (pure state machines) and the tokio tasks around them.
 //! - [`signal`]: shutdown on SIGINT/SIGTERM for the long-running binaries.
+//! - [`handoff`]: bounded, lossy hand-off of bytes to a writer thread (tlog, log lines): the
+//!   flight path never waits on a disk or a terminal.
 //! - [`cli`]: the library side of the `leeway` subcommands (check, plan, policy, inspect, plot,
 //!   fly, demo).
 
 pub mod cli;
 pub mod daemon;
+pub mod handoff;
 pub mod link;
 pub mod mdp;
 pub mod mission;

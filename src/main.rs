@@ -198,6 +198,28 @@ enum PlotCommand {
     },
 }
 
+/// The log's hand-off to its stderr thread (`leeway::handoff`): a log line never blocks the
+/// daemon's control loop, even when stderr is a pipe nobody reads.
+static LOG: std::sync::OnceLock<leeway::handoff::Handoff> = std::sync::OnceLock::new();
+
+/// Let the log thread write what is queued (bounded: a stuck stderr is given up on).
+fn flush_log() {
+    if let Some(h) = LOG.get() {
+        h.flush(std::time::Duration::from_secs(2));
+    }
+}
+
+fn log_writer() -> tracing_subscriber::fmt::writer::BoxMakeWriter {
+    use tracing_subscriber::fmt::writer::BoxMakeWriter;
+    match leeway::handoff::spawn(std::io::stderr(), 4096, "log") {
+        Ok((h, _worker)) => {
+            let _ = LOG.set(h.clone());
+            BoxMakeWriter::new(leeway::handoff::LogWriter(h))
+        }
+        Err(_) => BoxMakeWriter::new(std::io::stderr),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let filter = || {
@@ -208,15 +230,18 @@ fn main() -> ExitCode {
         tracing_subscriber::fmt()
             .json()
             .with_env_filter(filter())
-            .with_writer(std::io::stderr)
+            .with_writer(log_writer())
             .init();
     } else {
         tracing_subscriber::fmt()
             .with_env_filter(filter())
-            .with_writer(std::io::stderr)
+            .with_writer(log_writer())
+            .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
             .init();
     }
-    match run(cli) {
+    let result = run(cli);
+    flush_log();
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             print_chain(&e);
@@ -246,12 +271,14 @@ fn fly(args: &cli::fly::FlyArgs) -> anyhow::Result<()> {
         .context("starting the async runtime")?;
     let summary = runtime
         .block_on(async { cli::fly::fly(&config, leeway::daemon::shutdown_signal()).await })?;
+    flush_log();
     eprintln!(
-        "leeway fly: stopped ({}); {} decisions, {} setpoints, {} messages dropped",
+        "leeway fly: stopped ({}); {} decisions, {} setpoints, {} messages dropped, {} telemetry instants superseded",
         summary.phase,
         summary.decisions.len(),
         summary.setpoints_sent,
-        summary.dropped
+        summary.dropped,
+        summary.telemetry_superseded
     );
     eprintln!("{}", leeway::daemon::stats_line("fc", &summary.fc_stats));
     eprintln!("{}", leeway::daemon::stats_line("gcs", &summary.gcs_stats));

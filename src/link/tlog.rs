@@ -2,9 +2,15 @@
 //! preceded by an 8-byte big-endian count of microseconds since the Unix epoch. The log is
 //! written to a temporary file beside the target and renamed into place by [`TlogWriter::finish`],
 //! so a reader never sees a half-written file under the final name.
+//!
+//! The file is written by a thread of its own ([`crate::handoff`]): recording a frame from a
+//! link's receive or send path only queues its bytes, so a slow or stuck disk can never hold
+//! up telemetry or setpoints. If the disk falls [`QUEUE`] frames behind, frames are dropped
+//! (counted, and reported when the log is finished) rather than waited for.
 
+use crate::handoff::{self, Handoff, Refused, Worker};
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 use tempfile::NamedTempFile;
@@ -29,10 +35,14 @@ pub enum TlogError {
     },
 }
 
+/// Frames that may wait for the disk before new ones are dropped.
+pub const QUEUE: usize = 8192;
+
 /// Appends frames to a `.tlog`.
 pub struct TlogWriter {
     path: PathBuf,
-    out: BufWriter<NamedTempFile>,
+    to_disk: Handoff,
+    worker: Worker<BufWriter<NamedTempFile>>,
     frames: u64,
 }
 
@@ -60,36 +70,71 @@ impl TlogWriter {
                 path: path.clone(),
                 source,
             })?;
+        let (to_disk, worker) =
+            handoff::spawn(BufWriter::new(tmp), QUEUE, "tlog").map_err(|source| {
+                TlogError::Create {
+                    path: path.clone(),
+                    source,
+                }
+            })?;
         Ok(TlogWriter {
             path,
-            out: BufWriter::new(tmp),
+            to_disk,
+            worker,
             frames: 0,
         })
     }
 
-    /// Append one raw frame stamped `epoch_us`.
+    /// Append one raw frame stamped `epoch_us`. Never waits on the disk: the frame is queued
+    /// (or dropped and counted if the disk is [`QUEUE`] frames behind). An error means an
+    /// earlier write failed; the log is then dead.
     pub fn write_frame(&mut self, epoch_us: u64, frame: &[u8]) -> Result<(), TlogError> {
-        let res = self
-            .out
-            .write_all(&epoch_us.to_be_bytes())
-            .and_then(|_| self.out.write_all(frame));
-        res.map_err(|source| TlogError::Write {
-            path: self.path.clone(),
-            source,
-        })?;
-        self.frames += 1;
-        Ok(())
+        let mut rec = Vec::with_capacity(8 + frame.len());
+        rec.extend_from_slice(&epoch_us.to_be_bytes());
+        rec.extend_from_slice(frame);
+        match self.to_disk.send(rec) {
+            Ok(()) => {
+                self.frames += 1;
+                Ok(())
+            }
+            Err(Refused::Full) => Ok(()),
+            Err(Refused::Stopped) => Err(TlogError::Write {
+                path: self.path.clone(),
+                source: std::io::Error::other(
+                    "the writer stopped after a failed write (finish says why)",
+                ),
+            }),
+        }
     }
 
-    /// Frames written so far.
+    /// Frames recorded so far (queued for the disk or written).
     pub fn frames(&self) -> u64 {
         self.frames
     }
 
-    /// Flush, sync and rename the log to its final path.
+    /// Frames dropped because the disk was too far behind.
+    pub fn dropped(&self) -> u64 {
+        self.to_disk.dropped()
+    }
+
+    /// Write what is queued, flush, sync and rename the log to its final path.
     pub fn finish(self) -> Result<PathBuf, TlogError> {
         let path = self.path;
-        let tmp = self.out.into_inner().map_err(|e| TlogError::Write {
+        let dropped = self.to_disk.dropped();
+        if dropped > 0 {
+            tracing::warn!(
+                "tlog {}: {dropped} frames dropped (the disk fell behind)",
+                path.display()
+            );
+        }
+        let out = self
+            .worker
+            .finish(self.to_disk)
+            .map_err(|source| TlogError::Write {
+                path: path.clone(),
+                source,
+            })?;
+        let tmp = out.into_inner().map_err(|e| TlogError::Write {
             path: path.clone(),
             source: e.into_error(),
         })?;
