@@ -30,6 +30,7 @@
 //! - [`params`]: PURE: the settings as MAVLink parameters.
 //! - [`watchdog`]: PURE: telemetry freshness.
 //! - [`run`]: the tasks (receivers, senders, control loop).
+//! - [`cadence`]: PURE: latency, setpoint intervals and gap causes of a flight, from its tlogs.
 //!
 //! MAVLink identity: component 191 (`MAV_COMP_ID_ONBOARD_COMPUTER`) of the vehicle's system
 //! (`system_id`, default 1), `MAV_TYPE_ONBOARD_CONTROLLER`, heartbeat at 1 Hz on both links.
@@ -38,6 +39,7 @@
 //! flight-controller link is not signed. pymavlink ground stations need `MAVLINK20=1`.
 //! With `tlog`, the flight-controller link's frames in both directions are recorded.
 
+pub mod cadence;
 pub mod config;
 pub mod gcs;
 pub mod guidance;

@@ -60,6 +60,10 @@ pub struct Summary {
     pub setpoint_latency_us: Vec<f64>,
     /// Vehicle-time stamps (`time_boot_ms`) of the setpoints sent, in order.
     pub setpoint_stamps_ms: Vec<u32>,
+    /// `LOCAL_POSITION_NED`s superseded by the next one before the control loop took them
+    /// up: it answers the newest state only, so each is a telemetry period without a fresh
+    /// setpoint (the daemon's thread was not scheduled in time, see `examples/fly_measure.rs`).
+    pub telemetry_superseded: u64,
 }
 
 /// The latest word from the flight controller.
@@ -70,6 +74,8 @@ struct Telemetry {
     last_seen: Option<Instant>,
     /// `(system, component)` of the flight controller, from its heartbeat.
     fc: Option<(u8, u8)>,
+    /// `LOCAL_POSITION_NED`s that changed the state so far.
+    positions: u64,
 }
 
 enum Out {
@@ -170,11 +176,15 @@ pub async fn run(
     let (telem_tx, mut telem_rx) = watch::channel((Telemetry::default(), Instant::now()));
     let (req_tx, mut req_rx) = mpsc::channel::<(MavHeader, Request)>(REQUEST_QUEUE);
     let system_id = config.system_id;
+    // How many positions the control loop has taken up, and how many it missed.
+    let taken = Arc::new(AtomicU64::new(0));
+    let superseded = Arc::new(AtomicU64::new(0));
 
     // The flight controller's receiver.
     let fc_rx = {
         let link = fc_link.clone();
         let fwd = to_gcs.clone();
+        let (taken, superseded) = (taken.clone(), superseded.clone());
         tokio::spawn(async move {
             loop {
                 let d = link.recv().await?;
@@ -196,6 +206,12 @@ pub async fn run(
                                 if changed {
                                     t.last_seen = Some(arrived);
                                     *at = arrived;
+                                    if let MavMessage::LOCAL_POSITION_NED(_) = m {
+                                        if taken.load(Ordering::Relaxed) < t.positions {
+                                            superseded.fetch_add(1, Ordering::Relaxed);
+                                        }
+                                        t.positions += 1;
+                                    }
                                 }
                                 changed
                             });
@@ -257,6 +273,7 @@ pub async fn run(
         gcs_stats: LinkStats::default(),
         setpoint_latency_us: Vec::new(),
         setpoint_stamps_ms: Vec::new(),
+        telemetry_superseded: 0,
     };
     let epoch = Instant::now();
     let mut streams_requested = false;
@@ -292,6 +309,7 @@ pub async fn run(
                     break Ok(());
                 }
                 let (t, at) = telem_rx.borrow_and_update().clone();
+                taken.store(t.positions, Ordering::Relaxed);
                 trigger = Some(at);
                 if let (false, Some(fc)) = (streams_requested, t.fc) {
                     streams_requested = true;
@@ -384,6 +402,7 @@ pub async fn run(
     gcs_rx.abort();
     summary.phase = guidance.phase();
     summary.dropped = dropped.load(Ordering::Relaxed);
+    summary.telemetry_superseded = superseded.load(Ordering::Relaxed);
     summary.fc_stats = fc_link.stats();
     summary.gcs_stats = gcs_link.stats();
     result.map(|()| summary)
