@@ -1,232 +1,398 @@
-//! Measure the companion daemon over a whole simulated flight: the bundled 6-DOF SITL and
-//! the daemon in one process on 127.0.0.1, with a recording relay on the flight-controller
-//! link. Prints
-//! - latency: wall time from a telemetry datagram's arrival to its setpoint's hand-off to the
-//!   send queue (telemetry in → setpoint out), percentiles;
-//! - setpoint interval jitter: on the vehicle clock (`time_boot_ms` stamps) and on the wire
-//!   (relay arrival times × speed-up, i.e. in vehicle seconds), against the 100 ms period;
-//! - CPU time and peak RSS of the whole process (SITL included: an upper bound for the daemon).
+//! The daemon's flight benchmark (issue 4): the real `leeway fly` and the real `leeway-sitl`,
+//! each its own process, over UDP on 127.0.0.1, for a whole flight of the
+//! `benches/fixtures/long-hills.toml` mission (the paper's scenario stretched south: start I
+//! flies more than 10 minutes of vehicle time). Both record the flight-controller link to a
+//! `.tlog`; [`leeway::daemon::cadence`] reads the two back. Prints one table:
+//! - decision latency: telemetry in → setpoint out inside the daemon, and telemetry sent by
+//!   the vehicle → setpoint received by it (the whole loop, kernel queues included);
+//! - setpoint intervals on the vehicle clock (`time_boot_ms`) and on the daemon's wall clock
+//!   (× speed-up, so 100 ms is on time at any speed-up): median, p99, max, gaps > 150 ms;
+//! - the cause of every vehicle-clock gap (see `cadence`);
+//! - the DAEMON's CPU (utime + stime of its /proc/PID/stat over its life) and peak RSS
+//!   (VmHWM), sampled every 200 ms;
+//! - the load average before and after.
 //!
-//! `cargo run --release --example fly_measure -- [START] [SPEEDUP] [MAX_SIM_S]`
-//! (defaults I, 10, 600). It plans the paper mission's terrain policy first (≈1 s).
+//! ```text
+//! cargo build --release -p leeway --bin leeway -p leeway-sitl --bin leeway-sitl
+//! cargo run --release --example fly_measure -- [--speedup 10] [--stress 0] [--max-time 900]
+//! ```
+//! `--stress N` spins N busy threads in this process during the flight (a loaded machine on
+//! demand). The binaries are taken from this example's target directory.
 
 use clap::Parser;
-use leeway::daemon::{self, FlyConfig, RawFlyConfig};
-use leeway::link::dialect::MavMessage;
-use leeway::link::frame::parse_datagram;
-use leeway::link::Content;
+use leeway::daemon::cadence::{self, Cadence, Dist, GapCause};
+use leeway::link::tlog::read_tlog;
 use leeway::mdp::solve::SolverSettings;
-use leeway_sitl::cli::{serve, settings, simulator, SitlArgs};
-use std::net::SocketAddr;
-use std::sync::{Arc, Mutex};
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
-use tokio::net::UdpSocket;
 
-fn percentile(v: &mut [f64], q: f64) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v[((v.len() - 1) as f64 * q).round() as usize]
+#[derive(Parser)]
+struct Args {
+    /// Mission to fly (its policy is planned first).
+    #[arg(long, default_value = "benches/fixtures/long-hills.toml")]
+    mission: PathBuf,
+    #[arg(long, default_value = "I")]
+    start: String,
+    /// The SITL's speed-up over real time.
+    #[arg(long, default_value_t = 10.0)]
+    speedup: f64,
+    /// The SITL stops after this much vehicle time, s.
+    #[arg(long, default_value_t = 900.0)]
+    max_time: f64,
+    /// Busy threads to spin during the flight.
+    #[arg(long, default_value_t = 0)]
+    stress: usize,
+    /// Where the policy, the tlogs and the logs go (default: a temporary directory).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Gap threshold, ms (vehicle clock, and wall clock × speed-up).
+    #[arg(long, default_value_t = 150.0)]
+    gap_ms: f64,
+    /// Stop this process (`sitl` or `daemon`) with SIGSTOP for --stall-ms every
+    /// --stall-every seconds of wall time: a descheduled process, on demand.
+    #[arg(long)]
+    stall: Option<String>,
+    #[arg(long, default_value_t = 150)]
+    stall_ms: u64,
+    #[arg(long, default_value_t = 5.0)]
+    stall_every: f64,
+    /// The SITL's cap on catching up after a stall, s of vehicle time (its --max-lag).
+    #[arg(long)]
+    max_lag: Option<f64>,
+    /// Use these binaries instead of the ones beside this example.
+    #[arg(long)]
+    sitl: Option<PathBuf>,
+    #[arg(long)]
+    leeway: Option<PathBuf>,
 }
 
-fn proc_status(key: &str) -> String {
-    std::fs::read_to_string("/proc/self/status")
+fn loadavg() -> String {
+    std::fs::read_to_string("/proc/loadavg")
         .unwrap_or_default()
+        .split_whitespace()
+        .take(3)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// CPU seconds (utime + stime) and VmHWM (kB) of a live process.
+fn sample(pid: u32, ticks: f64) -> Option<(f64, u64)> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let f: Vec<&str> = stat.rsplit(')').next()?.split_whitespace().collect();
+    let t = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok());
+    let cpu = (t(11)? + t(12)?) / ticks;
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let hwm = status
         .lines()
-        .find(|l| l.starts_with(key))
-        .unwrap_or("")
-        .to_string()
+        .find(|l| l.starts_with("VmHWM:"))?
+        .split_whitespace()
+        .nth(1)?
+        .parse()
+        .ok()?;
+    Some((cpu, hwm))
 }
 
-fn cpu_s() -> f64 {
-    // utime + stime, fields 14 and 15 of /proc/self/stat, in clock ticks (100 Hz on Linux).
-    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let after = s.rsplit(')').next().unwrap_or("");
-    let f: Vec<&str> = after.split_whitespace().collect();
-    let t = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
-    (t(11) + t(12)) / 100.0
+fn clock_ticks() -> f64 {
+    Command::new("getconf")
+        .arg("CLK_TCK")
+        .output()
+        .ok()
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or(100.0)
 }
 
-#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
-async fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let start = args.get(1).cloned().unwrap_or_else(|| "I".into());
-    let speedup: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10.0);
-    let max_sim: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(600.0);
-    let dir = tempfile::tempdir().unwrap();
-    let mission_path = std::path::PathBuf::from("mission/paper-hills.toml");
-    let m = leeway::mission::load(&mission_path).unwrap();
-    let policy_path = dir.path().join("terrain.policy");
-    leeway::cli::plan::plan_mission(
-        &m,
-        Some(&"terrain:0.4".parse().unwrap()),
-        SolverSettings::new(m.rewards.epsilon),
-        &policy_path,
-        leeway::cli::plan::Progress::Log,
-    )
-    .unwrap();
-    // SITL.
-    let speed = speedup.to_string();
-    let max = max_sim.to_string();
-    let sargs = SitlArgs::try_parse_from([
-        "leeway-sitl",
-        "--mission",
-        mission_path.to_str().unwrap(),
-        "--start",
-        &start,
-        "--wind",
-        "analytic:0.4",
-        "--listen",
-        "udpin:127.0.0.1:0",
-        "--speedup",
-        &speed,
-        "--max-time",
-        &max,
-    ])
-    .unwrap();
-    let (addr_tx, addr_rx) = tokio::sync::oneshot::channel();
-    let (sitl_stop, sitl_stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let s = settings(&sargs).unwrap();
-    let plant = simulator(&sargs).unwrap();
-    let sitl = tokio::spawn(async move {
-        serve(
-            s,
-            plant,
-            move |a| {
-                let _ = addr_tx.send(a);
-            },
-            async {
-                let _ = sitl_stop_rx.await;
-            },
-        )
-        .await
-    });
-    let sitl_addr: SocketAddr = addr_rx.await.unwrap();
-    // Relay recording the daemon's setpoints (wall arrival, time_boot_ms).
-    let front = Arc::new(UdpSocket::bind("127.0.0.1:0").await.unwrap());
-    let back = Arc::new(UdpSocket::bind("127.0.0.1:0").await.unwrap());
-    let front_addr = front.local_addr().unwrap();
-    let record: Arc<Mutex<Vec<(Instant, u32)>>> = Arc::default();
-    {
-        let (f, b, rec) = (front.clone(), back.clone(), record.clone());
-        tokio::spawn(async move {
-            let (mut fb, mut bb) = (vec![0u8; 65536], vec![0u8; 65536]);
-            let mut daemon = None;
-            loop {
-                tokio::select! {
-                    Ok((n, from)) = f.recv_from(&mut fb) => {
-                        let at = Instant::now();
-                        daemon = Some(from);
-                        for fr in parse_datagram(&fb[..n], None).0 {
-                            if let Content::Message(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp)) = fr.content {
-                                rec.lock().unwrap().push((at, sp.time_boot_ms));
-                            }
-                        }
-                        let _ = b.send_to(&fb[..n], sitl_addr).await;
-                    }
-                    Ok((n, _)) = b.recv_from(&mut bb) => {
-                        if let Some(d) = daemon {
-                            let _ = f.send_to(&bb[..n], d).await;
-                        }
-                    }
-                }
-            }
-        });
+fn sigterm_and_wait(child: &mut Child, name: &str) {
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(15) {
+        if let Ok(Some(_)) = child.try_wait() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(50));
     }
-    let config: FlyConfig = FlyConfig::from_raw(RawFlyConfig {
-        mission: Some(mission_path.clone()),
-        policy: Some(policy_path.clone()),
-        fc: Some(format!("udpout:{front_addr}")),
-        gcs: Some("udpin:127.0.0.1:0".into()),
-        autostart: Some(true),
-        ..Default::default()
-    })
-    .unwrap();
-    let (mission, policy) = daemon::load(&config).unwrap();
-    let (fc, gcs) = daemon::open_links(&config).await.unwrap();
-    let cpu0 = cpu_s();
-    let wall0 = Instant::now();
-    // Stop when the daemon holds (goal or otherwise) or the SITL's max time passes.
-    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let rec2 = record.clone();
-    let limit = Duration::from_secs_f64(max_sim / speedup + 30.0);
-    tokio::spawn(async move {
-        // No setpoint for 3 s of wall time after the first ones: the flight has ended.
-        let t0 = Instant::now();
-        loop {
-            tokio::time::sleep(Duration::from_millis(200)).await;
-            let last = rec2.lock().unwrap().last().map(|r| r.0);
-            let quiet = last.is_some_and(|l| l.elapsed() > Duration::from_secs(3));
-            if quiet || t0.elapsed() > limit {
-                let _ = stop_tx.send(());
-                return;
+    eprintln!("{name} did not stop on SIGTERM; killing it");
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+/// Forward a child's output lines to `tx` (and to `file`), on a thread of its own.
+fn drain(r: impl std::io::Read + Send + 'static, file: PathBuf, tx: mpsc::Sender<String>) {
+    std::thread::spawn(move || {
+        use std::io::Write;
+        let mut out = std::fs::File::create(file).ok();
+        for line in BufReader::new(r).lines().map_while(Result::ok) {
+            if let Some(o) = out.as_mut() {
+                let _ = writeln!(o, "{line}");
             }
+            let _ = tx.send(line);
         }
     });
-    let summary = daemon::run(&mission, &policy, &config, fc, gcs, async {
-        let _ = stop_rx.await;
-    })
-    .await
-    .unwrap();
-    let wall = wall0.elapsed().as_secs_f64();
-    let cpu = cpu_s() - cpu0;
-    let _ = sitl_stop.send(());
-    let sitl_summary = sitl.await.unwrap().unwrap();
+}
 
-    let mut lat = summary.setpoint_latency_us.clone();
-    if let Some((i, v)) = lat.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) {
+fn row(name: &str, unit: &str, d: &Dist, extra: &str) {
+    println!(
+        "| {name} | {unit} | {} | {:.1} | {:.1} | {:.1} | {extra} |",
+        d.n, d.p50, d.p99, d.max
+    );
+}
+
+fn report(c: &Cadence, a: &Args, flight_s: f64) {
+    println!("| measure | unit | n | median | p99 | max | note |");
+    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    row(
+        "latency in the daemon (telemetry in → setpoint out)",
+        "µs",
+        &c.daemon_latency_us,
+        &format!("{} setpoints unmatched", c.unmatched),
+    );
+    row(
+        "loop latency (vehicle sends telemetry → receives setpoint)",
+        "µs",
+        &c.loop_latency_us,
+        "",
+    );
+    row(
+        "setpoint interval, vehicle clock",
+        "ms",
+        &c.vehicle_interval_ms,
+        &format!("{} gaps > {} ms", c.gaps.len(), a.gap_ms),
+    );
+    row(
+        &format!("setpoint interval, daemon wall clock × {}", a.speedup),
+        "ms",
+        &c.wall_interval_ms,
+        &format!("{} gaps > {} ms", c.wall_gaps, a.gap_ms),
+    );
+    println!(
+        "\nflight {flight_s:.0} s of vehicle time; vehicle-clock gaps by cause: clock jump {}, daemon backlog {}, telemetry lost {}, daemon skipped {}; telemetry intervals the vehicle ran ahead on: {}",
+        c.count(GapCause::VehicleClockJump),
+        c.count(GapCause::DaemonBacklog),
+        c.count(GapCause::TelemetryLost),
+        c.count(GapCause::DaemonSkipped),
+        c.vehicle_fast_intervals
+    );
+    for g in c.gaps.iter().take(12) {
         println!(
-            "worst latency {v:.0} µs at setpoint {i} of {} (vehicle t = {} ms)",
-            lat.len(),
-            summary.setpoint_stamps_ms.get(i).copied().unwrap_or(0)
+            "  gap {} → {} ms ({} ms): {:?}, vehicle sent its telemetry over {:.1} ms wall, longest queue {:.1} ms",
+            g.from_ms,
+            g.to_ms,
+            g.to_ms - g.from_ms,
+            g.cause,
+            g.burst_wall_ms,
+            g.max_queue_ms
         );
     }
-    let rec = record.lock().unwrap().clone();
-    let mut stamp_iv: Vec<f64> = rec
-        .windows(2)
-        .map(|w| f64::from(w[1].1.wrapping_sub(w[0].1)))
+}
+
+fn main() -> anyhow::Result<()> {
+    let a = Args::parse();
+    let exe = std::env::current_exe()?;
+    let bin_dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .ok_or_else(|| anyhow::anyhow!("no target directory above {}", exe.display()))?;
+    let leeway = a.leeway.clone().unwrap_or_else(|| bin_dir.join("leeway"));
+    let sitl = a
+        .sitl
+        .clone()
+        .unwrap_or_else(|| bin_dir.join("leeway-sitl"));
+    for b in [&leeway, &sitl] {
+        anyhow::ensure!(
+            b.exists(),
+            "{} is missing: cargo build --release -p leeway --bin leeway -p leeway-sitl --bin leeway-sitl",
+            b.display()
+        );
+    }
+    let tmp = tempfile::tempdir()?;
+    let out = a.out.clone().unwrap_or_else(|| tmp.path().to_path_buf());
+    std::fs::create_dir_all(&out)?;
+    let m = leeway::mission::load(&a.mission)?;
+    let policy = out.join("bench.policy");
+    let t = Instant::now();
+    leeway::cli::plan::plan_mission(
+        &m,
+        None,
+        SolverSettings::new(m.rewards.epsilon),
+        &policy,
+        leeway::cli::plan::Progress::Log,
+    )?;
+    eprintln!(
+        "planned {} in {:.1} s",
+        a.mission.display(),
+        t.elapsed().as_secs_f64()
+    );
+
+    let load_before = loadavg();
+    let (sitl_tlog, daemon_tlog) = (out.join("sitl.tlog"), out.join("daemon.tlog"));
+    let mut sitl_cmd = Command::new(&sitl);
+    if let Some(l) = a.max_lag {
+        sitl_cmd.args(["--max-lag", &l.to_string()]);
+    }
+    let mut sitl_child = sitl_cmd
+        .arg("--mission")
+        .arg(&a.mission)
+        .args(["--start", &a.start, "--wind", "analytic:0.4"])
+        .args(["--listen", "udpin:127.0.0.1:0"])
+        .args(["--speedup", &a.speedup.to_string()])
+        .args(["--max-time", &a.max_time.to_string()])
+        .arg("--tlog")
+        .arg(&sitl_tlog)
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(out.join("sitl.stderr"))?)
+        .spawn()?;
+    let (sitl_tx, sitl_rx) = mpsc::channel();
+    drain(
+        sitl_child.stdout.take().expect("piped"),
+        out.join("sitl.stdout"),
+        sitl_tx,
+    );
+    let first = sitl_rx.recv_timeout(Duration::from_secs(30))?;
+    let addr = first
+        .strip_prefix(leeway::cli::demo::SITL_LISTENING)
+        .ok_or_else(|| anyhow::anyhow!("unexpected first line from the SITL: {first:?}"))?
+        .trim()
+        .to_string();
+
+    let wall0 = Instant::now();
+    let mut daemon = Command::new(&leeway)
+        .arg("fly")
+        .arg("--mission")
+        .arg(&a.mission)
+        .arg("--policy")
+        .arg(&policy)
+        .args([
+            "--fc",
+            &format!("udpout:{addr}"),
+            "--gcs",
+            "udpin:127.0.0.1:0",
+        ])
+        .args(["--autostart", "--log-format", "json", "--tlog"])
+        .arg(&daemon_tlog)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()?;
+    let pid = daemon.id();
+    let (log_tx, log_rx) = mpsc::channel();
+    drain(
+        daemon.stderr.take().expect("piped"),
+        out.join("daemon.log"),
+        log_tx,
+    );
+    let stop = Arc::new(AtomicBool::new(false));
+    let stressors: Vec<_> = (0..a.stress)
+        .map(|_| {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let mut x = 0u64;
+                while !stop.load(Ordering::Relaxed) {
+                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+                }
+            })
+        })
         .collect();
-    let mut wire_iv: Vec<f64> = rec
-        .windows(2)
-        .filter(|w| w[1].1.wrapping_sub(w[0].1) == 100)
-        .map(|w| (w[1].0 - w[0].0).as_secs_f64() * 1000.0 * speedup)
+
+    // Until the daemon leaves `flying` (goal, hold, failsafe), the SITL stops, or time is up.
+    let stalled = match a.stall.as_deref() {
+        None => None,
+        Some("sitl") => Some(sitl_child.id()),
+        Some("daemon") => Some(pid),
+        Some(o) => anyhow::bail!("--stall {o}: expected sitl or daemon"),
+    };
+    let mut stalls = 0;
+    let mut next_stall = Duration::from_secs_f64(a.stall_every);
+    let ticks = clock_ticks();
+    let limit = Duration::from_secs_f64(a.max_time / a.speedup + 60.0);
+    let mut last = None;
+    let mut ended = String::from("time limit");
+    'watch: while wall0.elapsed() < limit {
+        if let Some(s) = sample(pid, ticks) {
+            last = Some((s, wall0.elapsed()));
+        }
+        while let Ok(line) = log_rx.try_recv() {
+            if line.contains("state change") && !line.contains("\"phase\":\"flying\"") {
+                ended = format!("daemon: {line}");
+                break 'watch;
+            }
+        }
+        if let Ok(Some(_)) = sitl_child.try_wait() {
+            ended = "the SITL stopped (max time)".into();
+            break;
+        }
+        if let Ok(Some(st)) = daemon.try_wait() {
+            anyhow::bail!("the daemon exited early ({st}); see {}", out.display());
+        }
+        if let (Some(victim), true) = (stalled, wall0.elapsed() >= next_stall) {
+            let signal = |sig: &str| {
+                let _ = Command::new("kill")
+                    .args([sig, &victim.to_string()])
+                    .status();
+            };
+            signal("-STOP");
+            std::thread::sleep(Duration::from_millis(a.stall_ms));
+            signal("-CONT");
+            stalls += 1;
+            next_stall += Duration::from_secs_f64(a.stall_every);
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    if let Some(s) = sample(pid, ticks) {
+        last = Some((s, wall0.elapsed()));
+    }
+    stop.store(true, Ordering::Relaxed);
+    for s in stressors {
+        let _ = s.join();
+    }
+    let load_after = loadavg();
+    sigterm_and_wait(&mut daemon, "leeway fly");
+    sigterm_and_wait(&mut sitl_child, "leeway-sitl");
+    // The children's last words (their summaries).
+    std::thread::sleep(Duration::from_millis(200));
+    let sitl_summary: Vec<String> = sitl_rx.try_iter().collect();
+    let daemon_tail: Vec<String> = log_rx
+        .try_iter()
+        .filter(|l| l.starts_with("leeway fly: stopped"))
         .collect();
-    let mut wire_dev: Vec<f64> = wire_iv.iter().map(|v| (v - 100.0).abs()).collect();
+
+    let v = cadence::link_log(&read_tlog(&std::fs::read(&sitl_tlog)?).map_err(anyhow::Error::msg)?);
+    let d =
+        cadence::link_log(&read_tlog(&std::fs::read(&daemon_tlog)?).map_err(anyhow::Error::msg)?);
+    let c = cadence::analyse(&v, &d, a.speedup, a.gap_ms);
+    let flight_s = match (d.setpoints.first(), d.setpoints.last()) {
+        (Some(x), Some(y)) => f64::from(y.boot_ms - x.boot_ms) / 1000.0,
+        _ => 0.0,
+    };
     println!(
-        "start {start}, speed-up {speedup}: {:.0} s simulated in {wall:.1} s wall; ended {}; {} decisions, {} setpoints ({} on the wire), {} dropped",
-        sitl_summary.sim_time_s,
-        summary.phase,
-        summary.decisions.len(),
-        summary.setpoints_sent,
-        rec.len(),
-        summary.dropped
+        "\n{} from start {} at {}× with {} busy threads, {stalls} stalls of {} ms of {}; ended: {ended}",
+        a.mission.display(),
+        a.start,
+        a.speedup,
+        a.stress,
+        a.stall_ms,
+        a.stall.as_deref().unwrap_or("nothing"),
     );
-    println!(
-        "latency telemetry in -> setpoint out (µs): p50 {:.0}, p99 {:.0}, max {:.0}",
-        percentile(&mut lat, 0.5),
-        percentile(&mut lat, 0.99),
-        percentile(&mut lat, 1.0)
-    );
-    println!(
-        "setpoint interval, vehicle stamps (ms): min {:.0}, p50 {:.0}, max {:.0}",
-        percentile(&mut stamp_iv, 0.0),
-        percentile(&mut stamp_iv, 0.5),
-        percentile(&mut stamp_iv, 1.0)
-    );
-    println!(
-        "setpoint interval on the wire x speed-up (vehicle ms): p50 {:.1}, |dev| p50 {:.1}, p99 {:.1}, max {:.1}",
-        percentile(&mut wire_iv, 0.5),
-        percentile(&mut wire_dev, 0.5),
-        percentile(&mut wire_dev, 0.99),
-        percentile(&mut wire_dev, 1.0)
-    );
-    println!(
-        "process (SITL + daemon): CPU {cpu:.2} s over {wall:.1} s wall ({:.0} %), {}",
-        100.0 * cpu / wall,
-        proc_status("VmHWM")
-            .split_whitespace()
-            .collect::<Vec<_>>()
-            .join(" ")
-    );
+    println!("load average before {load_before}, after {load_after}");
+    for l in sitl_summary.iter().chain(&daemon_tail) {
+        println!("{l}");
+    }
+    println!();
+    report(&c, &a, flight_s);
+    if let Some(((cpu, hwm), wall)) = last {
+        let w = wall.as_secs_f64();
+        println!(
+            "daemon process: CPU {cpu:.2} s over {w:.1} s wall = {:.1} % of one core; peak RSS (VmHWM) {:.1} MB",
+            100.0 * cpu / w,
+            hwm as f64 / 1024.0
+        );
+    }
+    if a.out.is_some() {
+        println!("logs and tlogs in {}", out.display());
+    }
+    Ok(())
 }
