@@ -2,7 +2,7 @@
 //! and between decisions (setpoint only), on the paper mission. The decision's cost does not
 //! depend on the values, so zeros stand in for a planned policy. Target: far below the
 //! 100 ms setpoint period (the whole telemetry-in → setpoint-out path is measured by
-//! `examples/fly_measure.rs`).
+//! `examples/fly_measure.rs` over a whole flight, with the real binaries as processes).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use leeway::daemon::guidance::{Command, Guidance};

@@ -31,6 +31,9 @@ use tokio::sync::{mpsc, watch};
 const SEND_QUEUE: usize = 1024;
 /// Depth of the ground-station request queue.
 const REQUEST_QUEUE: usize = 64;
+/// Setpoints whose latency and stamp [`Summary`] keeps (3.6 h at 10 Hz): a daemon that runs
+/// for days neither grows without bound nor copies a huge vector in its control loop.
+const RECORDED_SETPOINTS: usize = 1 << 17;
 
 /// Why the daemon stopped with an error.
 #[derive(Debug, thiserror::Error)]
@@ -56,9 +59,9 @@ pub struct Summary {
     pub fc_stats: LinkStats,
     pub gcs_stats: LinkStats,
     /// Wall time from the telemetry message that triggered each setpoint to its hand-off to
-    /// the send queue, µs (telemetry in → setpoint out).
+    /// the send queue, µs (telemetry in → setpoint out); the first 2¹⁷ setpoints.
     pub setpoint_latency_us: Vec<f64>,
-    /// Vehicle-time stamps (`time_boot_ms`) of the setpoints sent, in order.
+    /// Vehicle-time stamps (`time_boot_ms`) of the setpoints sent, in order; the first 2¹⁷.
     pub setpoint_stamps_ms: Vec<u32>,
     /// `LOCAL_POSITION_NED`s superseded by the next one before the control loop took them
     /// up: it answers the newest state only, so each is a telemetry period without a fresh
@@ -354,11 +357,13 @@ pub async fn run(
                     let msg = setpoint::encode(&sp, ms, fc.0, fc.1);
                     to_fc.send(Out::Own(MavMessage::SET_POSITION_TARGET_LOCAL_NED(msg)));
                     summary.setpoints_sent += 1;
-                    summary.setpoint_stamps_ms.push(ms);
-                    if let Some(at) = trigger {
-                        summary
-                            .setpoint_latency_us
-                            .push(at.elapsed().as_secs_f64() * 1e6);
+                    if summary.setpoint_stamps_ms.len() < RECORDED_SETPOINTS {
+                        summary.setpoint_stamps_ms.push(ms);
+                        if let Some(at) = trigger {
+                            summary
+                                .setpoint_latency_us
+                                .push(at.elapsed().as_secs_f64() * 1e6);
+                        }
                     }
                 }
                 Output::Decided(rec) => {
