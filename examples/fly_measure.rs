@@ -63,6 +63,11 @@ struct Args {
     /// The SITL's cap on catching up after a stall, s of vehicle time (its --max-lag).
     #[arg(long)]
     max_lag: Option<f64>,
+    /// Run the SITL and the daemon with real-time priority (`chrt -f PRIO`, SCHED_FIFO; needs
+    /// root or CAP_SYS_NICE): what a companion computer should do, and the test of whether
+    /// gaps come from the OS scheduler.
+    #[arg(long)]
+    chrt: Option<u8>,
     /// Use these binaries instead of the ones beside this example.
     #[arg(long)]
     sitl: Option<PathBuf>,
@@ -94,6 +99,29 @@ fn sample(pid: u32, ticks: f64) -> Option<(f64, u64)> {
         .parse()
         .ok()?;
     Some((cpu, hwm))
+}
+
+/// Per thread of a live process: (name, seconds on a CPU, seconds runnable but waiting for
+/// one), from /proc/PID/task/TID/schedstat. Waiting is the OS scheduler's doing: a thread
+/// that waits there cannot answer telemetry, whatever the code does.
+fn run_queue_waits(pid: u32) -> Vec<(String, f64, f64)> {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for t in tasks.flatten() {
+        let p = t.path();
+        let name = std::fs::read_to_string(p.join("comm")).unwrap_or_default();
+        let st = std::fs::read_to_string(p.join("schedstat")).unwrap_or_default();
+        let f: Vec<f64> = st
+            .split_whitespace()
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        if f.len() >= 2 {
+            out.push((name.trim().to_string(), f[0] / 1e9, f[1] / 1e9));
+        }
+    }
+    out
 }
 
 fn clock_ticks() -> f64 {
@@ -178,7 +206,10 @@ fn report(c: &Cadence, a: &Args, flight_s: f64) {
         c.count(GapCause::DaemonSkipped),
         c.vehicle_fast_intervals
     );
-    for g in c.gaps.iter().take(12) {
+    let mut longest = c.gaps.clone();
+    longest.sort_by_key(|g| std::cmp::Reverse(g.to_ms - g.from_ms));
+    println!("the longest:");
+    for g in longest.iter().take(8) {
         println!(
             "  gap {} → {} ms ({} ms): {:?}, vehicle sent its telemetry over {:.1} ms wall, longest queue {:.1} ms",
             g.from_ms,
@@ -231,7 +262,16 @@ fn main() -> anyhow::Result<()> {
 
     let load_before = loadavg();
     let (sitl_tlog, daemon_tlog) = (out.join("sitl.tlog"), out.join("daemon.tlog"));
-    let mut sitl_cmd = Command::new(&sitl);
+    // `chrt` execs the program: the child's pid stays the program's.
+    let command = |program: &Path| match a.chrt {
+        Some(p) => {
+            let mut c = Command::new("chrt");
+            c.args(["-f", &p.to_string()]).arg(program);
+            c
+        }
+        None => Command::new(program),
+    };
+    let mut sitl_cmd = command(&sitl);
     if let Some(l) = a.max_lag {
         sitl_cmd.args(["--max-lag", &l.to_string()]);
     }
@@ -261,7 +301,7 @@ fn main() -> anyhow::Result<()> {
         .to_string();
 
     let wall0 = Instant::now();
-    let mut daemon = Command::new(&leeway)
+    let mut daemon = command(&leeway)
         .arg("fly")
         .arg("--mission")
         .arg(&a.mission)
@@ -345,6 +385,7 @@ fn main() -> anyhow::Result<()> {
     if let Some(s) = sample(pid, ticks) {
         last = Some((s, wall0.elapsed()));
     }
+    let waits = run_queue_waits(pid);
     stop.store(true, Ordering::Relaxed);
     for s in stressors {
         let _ = s.join();
@@ -369,13 +410,15 @@ fn main() -> anyhow::Result<()> {
         _ => 0.0,
     };
     println!(
-        "\n{} from start {} at {}× with {} busy threads, {stalls} stalls of {} ms of {}; ended: {ended}",
+        "\n{} from start {} at {}× with {} busy threads, {stalls} stalls of {} ms of {}, {}; ended: {ended}",
         a.mission.display(),
         a.start,
         a.speedup,
         a.stress,
         a.stall_ms,
         a.stall.as_deref().unwrap_or("nothing"),
+        a.chrt
+            .map_or("normal priority".to_string(), |p| format!("SCHED_FIFO {p}")),
     );
     println!("load average before {load_before}, after {load_after}");
     for l in sitl_summary.iter().chain(&daemon_tail) {
@@ -391,6 +434,14 @@ fn main() -> anyhow::Result<()> {
             hwm as f64 / 1024.0
         );
     }
+    let threads: Vec<String> = waits
+        .iter()
+        .map(|(n, run, wait)| format!("{n} {run:.2} s on CPU / {wait:.2} s waiting"))
+        .collect();
+    println!(
+        "daemon threads (on a CPU / runnable but waiting for one): {}",
+        threads.join(", ")
+    );
     if a.out.is_some() {
         println!("logs and tlogs in {}", out.display());
     }

@@ -57,15 +57,29 @@ pub fn spawn<W: Write + Send + 'static>(
     Ok((Handoff { tx, dropped }, Worker { thread }))
 }
 
+/// After draining the queue the writer thread pauses this long, so that writes gather and
+/// a sender almost never has to wake it (one wake-up per batch, not per frame: at 10× a
+/// tlog gets ~800 frames/s, and waking per frame cost the daemon as much CPU as its own
+/// control loop).
+const BATCH_PAUSE: Duration = Duration::from_millis(10);
+
 fn write_all<W: Write>(mut sink: W, rx: Receiver<Msg>) -> io::Result<W> {
-    for msg in rx {
+    let handle = |msg: Msg, sink: &mut W| -> io::Result<()> {
         match msg {
-            Msg::Bytes(b) => sink.write_all(&b)?,
+            Msg::Bytes(b) => sink.write_all(&b),
             Msg::Flush(done) => {
                 sink.flush()?;
                 let _ = done.try_send(());
+                Ok(())
             }
         }
+    };
+    while let Ok(first) = rx.recv() {
+        handle(first, &mut sink)?;
+        while let Ok(msg) = rx.try_recv() {
+            handle(msg, &mut sink)?;
+        }
+        std::thread::sleep(BATCH_PAUSE);
     }
     sink.flush()?;
     Ok(sink)

@@ -99,6 +99,9 @@ const INBOUND_QUEUE: usize = 1024;
 const OUTBOUND_QUEUE: usize = 8192;
 /// Steps simulated before yielding to other tasks when running behind.
 const MAX_BATCH: usize = 500;
+/// Real-time pacing does not step while more messages than this (about three telemetry
+/// instants) wait for the send task.
+const MAX_UNSENT: usize = 24;
 
 /// Run `autopilot` on `link` until `shutdown` completes (or `max_sim_s`). Returns the summary
 /// and the autopilot (with its plant) for inspection.
@@ -162,6 +165,17 @@ pub async fn run<P: Plant + 'static>(
             let dt = sim.autopilot.plant().dt();
             let clock = clock.insert(RealtimeClock::new(speedup, config.max_lag_s, sim0));
             'outer: loop {
+                // The send task is behind (its thread not scheduled): simulating on would
+                // run the vehicle ahead of what it has told anyone, and its telemetry would
+                // go out later in a burst (a clock jump as the companion sees it). Wait for
+                // it; the clock slips meanwhile.
+                let unsent = sim.out_tx.max_capacity() - sim.out_tx.capacity();
+                if unsent > MAX_UNSENT {
+                    tokio::select! {
+                        _ = &mut shutdown => break,
+                        _ = tokio::time::sleep(Duration::from_millis(1)) => continue,
+                    }
+                }
                 let target = clock.target(
                     wall0.elapsed().as_secs_f64(),
                     sim.autopilot.plant().time_s(),
