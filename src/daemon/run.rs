@@ -34,6 +34,9 @@ const REQUEST_QUEUE: usize = 64;
 /// On the way out, how long the queued own messages (the shutdown hold among them) may take
 /// to reach the wire.
 const DRAIN: Duration = Duration::from_millis(500);
+/// Setpoints whose latency and stamp [`Summary`] keeps (3.6 h at 10 Hz): a daemon that runs
+/// for days neither grows without bound nor copies a huge vector in its control loop.
+const RECORDED_SETPOINTS: usize = 1 << 17;
 
 /// Why the daemon stopped with an error.
 #[derive(Debug, thiserror::Error)]
@@ -59,10 +62,14 @@ pub struct Summary {
     pub fc_stats: LinkStats,
     pub gcs_stats: LinkStats,
     /// Wall time from the telemetry message that triggered each setpoint to its hand-off to
-    /// the send queue, µs (telemetry in → setpoint out).
+    /// the send queue, µs (telemetry in → setpoint out); the first 2¹⁷ setpoints.
     pub setpoint_latency_us: Vec<f64>,
-    /// Vehicle-time stamps (`time_boot_ms`) of the setpoints sent, in order.
+    /// Vehicle-time stamps (`time_boot_ms`) of the setpoints sent, in order; the first 2¹⁷.
     pub setpoint_stamps_ms: Vec<u32>,
+    /// `LOCAL_POSITION_NED`s superseded by the next one before the control loop took them
+    /// up: it answers the newest state only, so each is a telemetry period without a fresh
+    /// setpoint (the daemon's thread was not scheduled in time, see `examples/fly_measure.rs`).
+    pub telemetry_superseded: u64,
 }
 
 /// The latest word from the flight controller.
@@ -73,6 +80,8 @@ struct Telemetry {
     last_seen: Option<Instant>,
     /// `(system, component)` of the flight controller, from its heartbeat.
     fc: Option<(u8, u8)>,
+    /// `LOCAL_POSITION_NED`s that changed the state so far.
+    positions: u64,
 }
 
 enum Out {
@@ -189,11 +198,15 @@ pub async fn run(
     let (telem_tx, mut telem_rx) = watch::channel((Telemetry::default(), Instant::now()));
     let (req_tx, mut req_rx) = mpsc::channel::<(MavHeader, Request)>(REQUEST_QUEUE);
     let system_id = config.system_id;
+    // How many positions the control loop has taken up, and how many it missed.
+    let taken = Arc::new(AtomicU64::new(0));
+    let superseded = Arc::new(AtomicU64::new(0));
 
     // The flight controller's receiver.
     let fc_rx = {
         let link = fc_link.clone();
         let fwd = to_gcs.clone();
+        let (taken, superseded) = (taken.clone(), superseded.clone());
         tokio::spawn(async move {
             loop {
                 let frames = link.recv().await?;
@@ -215,6 +228,12 @@ pub async fn run(
                                 if changed {
                                     t.last_seen = Some(arrived);
                                     *at = arrived;
+                                    if let MavMessage::LOCAL_POSITION_NED(_) = m {
+                                        if taken.load(Ordering::Relaxed) < t.positions {
+                                            superseded.fetch_add(1, Ordering::Relaxed);
+                                        }
+                                        t.positions += 1;
+                                    }
                                 }
                                 changed
                             });
@@ -276,6 +295,7 @@ pub async fn run(
         gcs_stats: LinkStats::default(),
         setpoint_latency_us: Vec::new(),
         setpoint_stamps_ms: Vec::new(),
+        telemetry_superseded: 0,
     };
     let epoch = Instant::now();
     let mut streams_requested = false;
@@ -315,6 +335,7 @@ pub async fn run(
                     break Ok(());
                 }
                 let (t, at) = telem_rx.borrow_and_update().clone();
+                taken.store(t.positions, Ordering::Relaxed);
                 trigger = Some(at);
                 if let (false, Some(fc)) = (streams_requested, t.fc) {
                     streams_requested = true;
@@ -359,11 +380,13 @@ pub async fn run(
                     let msg = setpoint::encode(&sp, ms, fc.0, fc.1);
                     to_fc.send(Out::Own(MavMessage::SET_POSITION_TARGET_LOCAL_NED(msg)));
                     summary.setpoints_sent += 1;
-                    summary.setpoint_stamps_ms.push(ms);
-                    if let Some(at) = trigger {
-                        summary
-                            .setpoint_latency_us
-                            .push(at.elapsed().as_secs_f64() * 1e6);
+                    if summary.setpoint_stamps_ms.len() < RECORDED_SETPOINTS {
+                        summary.setpoint_stamps_ms.push(ms);
+                        if let Some(at) = trigger {
+                            summary
+                                .setpoint_latency_us
+                                .push(at.elapsed().as_secs_f64() * 1e6);
+                        }
                     }
                 }
                 Output::Decided(rec) => {
@@ -421,6 +444,7 @@ pub async fn run(
     tokio::join!(to_fc.drain(DRAIN), to_gcs.drain(DRAIN));
     summary.phase = guidance.phase();
     summary.dropped = dropped.load(Ordering::Relaxed);
+    summary.telemetry_superseded = superseded.load(Ordering::Relaxed);
     summary.fc_stats = fc_link.stats();
     summary.gcs_stats = gcs_link.stats();
     result.map(|()| summary)

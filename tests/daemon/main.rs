@@ -7,3 +7,4 @@ mod faults;
 mod links;
 mod pymavlink;
 mod support;
+mod timing;
