@@ -99,11 +99,12 @@ impl Steps {
     }
 }
 
-/// One position sub-step: `x += air + f(x, y) dt` with the wind looked up before the update.
+/// One position sub-step (eqs. 7-8): `d += air + f dt`, on the displacement `d` so far, with
+/// the wind `f` looked up at the position before the update.
 #[inline]
-pub fn advance(p: &mut [f64; 2], air: [f64; 2], wind: [f64; 2], dt: f64) {
-    p[0] += air[0] + wind[0] * dt;
-    p[1] += air[1] + wind[1] * dt;
+pub fn advance(d: &mut [f64; 2], air: [f64; 2], wind: [f64; 2], dt: f64) {
+    d[0] += air[0] + wind[0] * dt;
+    d[1] += air[1] + wind[1] * dt;
 }
 
 /// The displacement `D = (Δx, Δy, Δψ°, Δψ̇°/s)` of action `a ∈ {-1, 0, +1}` from an arbitrary
@@ -118,14 +119,17 @@ pub fn displacement(
 ) -> [f64; 4] {
     let steps = Steps::new(vehicle, rate_axis, action);
     let [x0, y0, psi0, r0] = start;
-    let mut p = [x0, y0];
+    // The sum runs on the displacement itself (the position is `start + d`): the same
+    // integration, and in a constant wind it does not depend on the start point, so the
+    // planner computes it once for every cell of that wind (bit for bit this result).
+    let mut d = [0.0, 0.0];
     for k in 0..steps.n {
         let air = steps.air_advance(vehicle.v_x0, psi0, r0, k);
-        let f = wind(p[0], p[1]);
-        advance(&mut p, air, f, steps.dt);
+        let f = wind(x0 + d[0], y0 + d[1]);
+        advance(&mut d, air, f, steps.dt);
     }
     let [d_psi, d_rate] = steps.yaw_displacement(r0);
-    [p[0] - x0, p[1] - y0, d_psi, d_rate]
+    [d[0], d[1], d_psi, d_rate]
 }
 
 #[cfg(test)]

@@ -9,6 +9,12 @@
 //!   upper fractions (`f32`), and the expected immediate reward `Σ P R` (`f32`), which folds in
 //!   the goal, OUT, obstacle and steepness rewards (eqs. 12-13).
 //!
+//! The displacement integral runs on the displacement itself, so in a constant wind it does
+//! not depend on the start cell: each wind that several x-y cells share is walked once per
+//! (ψ cell, ψ̇ cell, action) ([`ConstantWalk`]), and a cell uses that walk whenever every
+//! lookup of it lands in cells of that wind (bitwise the same result); the others walk with
+//! lookups. A terrain-designated field has two winds (calm and `U w`), a uniform one one.
+//!
 //! Values live in a zero-padded array (one border x-y cell on each side, see
 //! [`Model::padded_index`]): mass leaving x or y lands on the border, whose value stays 0 as
 //! OUT's does, and goal and obstacle cells keep value 0 as absorbing outcomes. A sweep then
@@ -26,6 +32,7 @@ use super::transition::{axis_rules, axis_targets, split, AxisRule, AxisSplit};
 use crate::mission::{Rewards, Vehicle};
 use crate::terrain::gradient;
 use rayon::prelude::*;
+use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 /// What an x-y cell is to the MDP.
@@ -101,10 +108,18 @@ pub struct Tables {
     pub vehicle: Vehicle,
     pub rewards: Rewards,
     pub wind: Vec<[f64; 2]>,
-    uniform_wind: Option<[f64; 2]>,
     /// Per x-y cell: every cell within reach of one action has the same wind, so the walk
     /// needs no lookups (same arithmetic, same result).
     steady: Vec<bool>,
+    /// Per x-y cell whose wind (bitwise) at least one other cell shares: the index of that
+    /// wind's walks in `walks`.
+    walk_of: Vec<Option<u32>>,
+    /// Per shared wind, per ψ-ψ̇ lane (`ipsi * nrate + irate`), the three actions' walks in
+    /// that constant wind, computed once (see [`ConstantWalk`]).
+    walks: Vec<Vec<[ConstantWalk; 3]>>,
+    /// Per shared wind, the summed-area table of the x-y cells with another wind:
+    /// `[ix * (ny + 1) + iy]` counts them in cells `[0, ix) × [0, iy)`.
+    other_winds: Vec<Vec<u32>>,
     /// Per x-y cell: the faces, in index units (`(v - lo) / w`), of the largest box of cells
     /// around it that all have its wind (bitwise), `[x lo, x hi, y lo, y hi]`; infinite on a
     /// side where the box reaches the grid's edge (clamped lookups beyond it land in the box).
@@ -116,6 +131,8 @@ pub struct Tables {
     /// `dθ_max` per (x-y cell, ψ cell), radians, `None` for no limit.
     pub max_change: Vec<Option<f64>>,
     pub yaw: Vec<YawMove>,
+    /// [`YawMass`] of each entry of `yaw`.
+    yaw_mass: Vec<YawMass>,
     steps: [Steps; 3],
     air: Vec<[f64; 2]>,
     ix: IndexAxis,
@@ -124,6 +141,20 @@ pub struct Tables {
     /// -x, +x, -y, +y (air advance plus the extreme winds times dt), i.e. sub-steps per cell
     /// at the fastest; 0 when there is no move that way.
     step_bounds: Vec<[f64; 4]>,
+}
+
+/// One action's walk (eqs. 7-8) from a zero displacement in a constant wind: the result and
+/// the box of the displacements at which it looked the wind up (before each sub-step).
+///
+/// The integration runs on the displacement, so in a constant wind it does not depend on the
+/// start point: a walk from a cell centre `c` that looks up only cells of that wind is
+/// bitwise this one, and it does whenever `c + [lo, hi]` lies inside the cell's same-wind
+/// box (by induction over the sub-steps: same wind, same displacement, same next lookup).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ConstantWalk {
+    d: [f64; 2],
+    lo: [f64; 2],
+    hi: [f64; 2],
 }
 
 /// [`super::grid::Axis::clamped_index`] computed with a multiplication by `1/w`, falling back
@@ -255,8 +286,6 @@ impl Tables {
                 }
             }
         }
-        let first = p.wind[0];
-        let uniform_wind = p.wind.iter().all(|f| *f == first).then_some(first);
         let steady = steady_cells(p);
         let same_wind = same_wind_boxes(p);
         let fold = |i: usize, pick: fn(f64, f64) -> f64, init: f64| {
@@ -287,24 +316,78 @@ impl Tables {
                 ]
             })
             .collect();
-        Tables {
+        let mut t = Tables {
             grid: g,
             vehicle: p.vehicle,
             rewards: p.rewards,
             wind: p.wind.to_vec(),
-            uniform_wind,
+            walk_of: Vec::new(),
+            walks: Vec::new(),
+            other_winds: Vec::new(),
             steady,
             same_wind,
             kind,
             theta,
             max_change,
+            yaw_mass: yaw.iter().map(YawMass::new).collect(),
             yaw,
             steps,
             air,
             ix: IndexAxis::new(&g.x),
             iy: IndexAxis::new(&g.y),
             step_bounds,
+        };
+        t.share_constant_walks();
+        t
+    }
+
+    /// Fill `walks` and `walk_of`: one set of walks per wind that at least two x-y cells
+    /// share (bitwise), in parallel over the winds. A terrain-designated field has two
+    /// values (calm and `U w`), a uniform one one.
+    fn share_constant_walks(&mut self) {
+        let mut count: HashMap<[u64; 2], u32> = HashMap::new();
+        for f in &self.wind {
+            *count.entry(f.map(f64::to_bits)).or_default() += 1;
         }
+        let mut shared: Vec<[u64; 2]> = count
+            .into_iter()
+            .filter(|&(_, n)| n >= 2)
+            .map(|(f, _)| f)
+            .collect();
+        shared.sort_unstable();
+        let lanes = self.grid.psi.n * self.grid.rate.n;
+        self.walks = shared
+            .par_iter()
+            .map(|f| {
+                let f = f.map(f64::from_bits);
+                (0..lanes).map(|l| self.constant_walks(f, l)).collect()
+            })
+            .collect();
+        let (nx, ny) = (self.grid.x.n, self.grid.y.n);
+        self.other_winds = shared
+            .iter()
+            .map(|key| {
+                let mut sat = vec![0u32; (nx + 1) * (ny + 1)];
+                for ix in 0..nx {
+                    for iy in 0..ny {
+                        let other = self.wind[ix * ny + iy].map(f64::to_bits) != *key;
+                        sat[(ix + 1) * (ny + 1) + iy + 1] = u32::from(other)
+                            + sat[ix * (ny + 1) + iy + 1]
+                            + sat[(ix + 1) * (ny + 1) + iy]
+                            - sat[ix * (ny + 1) + iy];
+                    }
+                }
+                sat
+            })
+            .collect();
+        self.walk_of = self
+            .wind
+            .iter()
+            .map(|f| {
+                let key = f.map(f64::to_bits);
+                shared.binary_search(&key).ok().map(|i| i as u32)
+            })
+            .collect();
     }
 
     fn yaw_index(&self, ipsi: usize, irate: usize, ai: usize) -> usize {
@@ -317,48 +400,103 @@ impl Tables {
         self.xy_displacements(c)[ai]
     }
 
-    /// `(D_x, D_y)` of the three actions (in [`ACTIONS`] order) from the centre of `c`. Without
-    /// wind lookups (uniform or locally uniform wind) the three walks run interleaved, as
-    /// three independent dependency chains.
+    /// `(D_x, D_y)` of the three actions (in [`ACTIONS`] order) from the centre of `c`: the
+    /// same arithmetic as [`super::displacement::displacement`], bit for bit. A walk that
+    /// looks up only its own cell's wind is the shared walk of that wind ([`ConstantWalk`]);
+    /// the others look the wind up along the way.
     pub fn xy_displacements(&self, c: Cell) -> [[f64; 2]; 3] {
         let g = &self.grid;
-        let (x0, y0) = (g.x.centre(c[0]), g.y.centre(c[1]));
-        let n = self.steps[0].n;
-        let dt = self.steps[0].dt;
-        let start = self.yaw_index(c[2], c[3], 0) * n;
-        let air = &self.air[start..start + 3 * n];
-        let (a0, rest) = air.split_at(n);
-        let (a1, a2) = rest.split_at(n);
-        let mut p = [[x0, y0]; 3];
         let xy = g.xy_index(c[0], c[1]);
-        let constant = self.uniform_wind.or(self.steady[xy].then(|| self.wind[xy]));
-        match constant {
-            Some(f) => {
-                for k in 0..n {
-                    advance(&mut p[0], a0[k], f, dt);
-                    advance(&mut p[1], a1[k], f, dt);
-                    advance(&mut p[2], a2[k], f, dt);
-                }
-            }
-            None => {
-                // A lane looks the wind up again only when it may have left the cell of its
-                // last lookup (`skip` sub-steps later): same cells, same winds, same result.
-                let bounds = &self.step_bounds[start / n..start / n + 3];
-                for (l, lane) in [a0, a1, a2].into_iter().enumerate() {
-                    let q = &mut p[l];
-                    let mut k = 0;
-                    while k < n {
-                        let (f, skip) = self.wind_and_skip(*q, &bounds[l]);
-                        let end = n.min(k + 1 + skip);
-                        for air in &lane[k..end] {
-                            advance(q, *air, f, dt);
+        let lane = self.yaw_index(c[2], c[3], 0) / 3;
+        let origin = [g.x.centre(c[0]), g.y.centre(c[1])];
+        match self.walk_of[xy] {
+            Some(w_index) => {
+                let w_index = w_index as usize;
+                let shared = &self.walks[w_index][lane];
+                let mut d = shared.map(|w| w.d);
+                if !self.steady[xy] {
+                    for (ai, w) in shared.iter().enumerate() {
+                        if !self.walk_sees_one_wind(w_index, origin, w) {
+                            d[ai] = self.walk_with_lookups(origin, lane, ai);
                         }
-                        k = end;
                     }
                 }
+                d
+            }
+            None if self.steady[xy] => self.constant_walks(self.wind[xy], lane).map(|w| w.d),
+            None => std::array::from_fn(|ai| self.walk_with_lookups(origin, lane, ai)),
+        }
+    }
+
+    /// Whether every lookup of the constant walk `w` from `origin` finds the wind `wi` of
+    /// `walks`: the cells between the lookups' extremes, widened by the margin of
+    /// [`Tables::wind_and_skip`] (rounding is monotone, so the box of the walk's displacements
+    /// bounds every rounded lookup position), all have that wind (`other_winds`).
+    #[inline]
+    fn walk_sees_one_wind(&self, wi: usize, origin: [f64; 2], w: &ConstantWalk) -> bool {
+        const MARGIN: f64 = 1e-6;
+        let span = |a: &IndexAxis, lo: f64, hi: f64| {
+            let u = |v: f64| (v - a.lo) * a.inv + INDEX_EPS;
+            let cell = |u: f64| floor_i64(u).clamp(0, a.last) as usize;
+            (cell(u(lo) - MARGIN), cell(u(hi) + MARGIN) + 1)
+        };
+        let (x0, x1) = span(&self.ix, origin[0] + w.lo[0], origin[0] + w.hi[0]);
+        let (y0, y1) = span(&self.iy, origin[1] + w.lo[1], origin[1] + w.hi[1]);
+        let sat = &self.other_winds[wi];
+        let at = |i: usize, j: usize| sat[i * (self.grid.y.n + 1) + j];
+        at(x1, y1) + at(x0, y0) == at(x0, y1) + at(x1, y0)
+    }
+
+    /// The walk of action `ACTIONS[ai]` in lane `lane` from `origin`, looking the wind up
+    /// along the way.
+    fn walk_with_lookups(&self, origin: [f64; 2], lane: usize, ai: usize) -> [f64; 2] {
+        let n = self.steps[0].n;
+        let dt = self.steps[0].dt;
+        let start = (lane * 3 + ai) * n;
+        let air = &self.air[start..start + n];
+        let bounds = &self.step_bounds[lane * 3 + ai];
+        let mut q = [0.0; 2];
+        // The wind is looked up again only when the walk may have left the cell of its last
+        // lookup (`skip` sub-steps later): same cells, same winds, same result.
+        let mut k = 0;
+        while k < n {
+            let at = [origin[0] + q[0], origin[1] + q[1]];
+            let (f, skip) = self.wind_and_skip(at, bounds);
+            let end = n.min(k + 1 + skip);
+            for a in &air[k..end] {
+                advance(&mut q, *a, f, dt);
+            }
+            k = end;
+        }
+        q
+    }
+
+    /// The three walks of ψ-ψ̇ lane `lane` (`ipsi * nrate + irate`) in the constant wind `f`
+    /// from a zero displacement, with the box of their lookups ([`ConstantWalk`]), interleaved
+    /// as three independent dependency chains.
+    fn constant_walks(&self, f: [f64; 2], lane: usize) -> [ConstantWalk; 3] {
+        let n = self.steps[0].n;
+        let dt = self.steps[0].dt;
+        let air = &self.air[lane * 3 * n..(lane + 1) * 3 * n];
+        let (a0, rest) = air.split_at(n);
+        let (a1, a2) = rest.split_at(n);
+        let zero = ConstantWalk {
+            d: [0.0; 2],
+            lo: [0.0; 2],
+            hi: [0.0; 2],
+        };
+        let mut w = [zero; 3];
+        for k in 0..n {
+            for (w, a) in w.iter_mut().zip([a0[k], a1[k], a2[k]]) {
+                // The lookup of sub-step k is at the displacement before its update.
+                for i in 0..2 {
+                    w.lo[i] = w.lo[i].min(w.d[i]);
+                    w.hi[i] = w.hi[i].max(w.d[i]);
+                }
+                advance(&mut w.d, a, f, dt);
             }
         }
-        p.map(|q| [q[0] - x0, q[1] - y0])
+        w
     }
 
     /// [`super::problem::wind_at`] at `q` (with a multiplication instead of a division, see
@@ -496,7 +634,7 @@ impl Tables {
     /// The compact move of one (state, action) with x-y displacement `[dx, dy]`.
     fn move_from(&self, c: Cell, ai: usize, [dx, dy]: [f64; 2]) -> XyMove {
         let g = &self.grid;
-        let (sx, sy) = (split(dx, g.x.width()), split(dy, g.y.width()));
+        let (sx, sy) = (split(dx, self.ix.w), split(dy, self.iy.w));
         let reward = self.expected_reward(c, ai, sx, sy);
         let (bx, fx) = compact(c[0], g.x.n, sx);
         let (by, fy) = compact(c[1], g.y.n, sy);
@@ -513,59 +651,81 @@ impl Tables {
 impl Tables {
     /// `Σ P R` over the pieces of [`Tables::for_each_piece`], grouped: per x-y piece, the
     /// ψ-ψ̇ mass leaving a non-wrapping ψ axis is OUT, the rest lands in the x-y cell (goal,
-    /// obstacle, or free with a steepness check per distinct ψ target). Same sum, a quarter of
-    /// the work (tested against the explicit box intersection).
+    /// obstacle, or free with a steepness check per distinct ψ target, [`YawMass`]). Same
+    /// sum, a quarter of the work (tested against the explicit box intersection).
     fn expected_reward(&self, c: Cell, ai: usize, sx: AxisSplit, sy: AxisSplit) -> f64 {
         let g = &self.grid;
         let r = &self.rewards;
-        let npsi = g.psi.n;
-        let ym = &self.yaw[self.yaw_index(c[2], c[3], ai)];
-        let src = g.xy_index(c[0], c[1]) * npsi + c[2];
+        let (nx, ny, npsi) = (g.x.n, g.y.n, g.psi.n);
+        let ym = &self.yaw_mass[self.yaw_index(c[2], c[3], ai)];
+        let src = (c[0] * ny + c[1]) * npsi + c[2];
         let (theta, limit) = (self.theta[src], self.max_change[src]);
-        // Mass per ψ target (two at most), and the mass leaving the ψ axis.
-        let mut psi_mass: [(usize, f64); 2] = [(0, 0.0); 2];
-        let mut out_mass = 0.0;
-        for &(tpsi, _, pw) in &ym.pieces {
-            match tpsi {
-                Some(q) if psi_mass[0].1 == 0.0 || psi_mass[0].0 == q => {
-                    psi_mass[0] = (q, psi_mass[0].1 + pw)
-                }
-                Some(q) => psi_mass[1] = (q, psi_mass[1].1 + pw),
-                None => out_mass += pw,
-            }
-        }
-        let in_mass = psi_mass[0].1 + psi_mass[1].1;
-        let tx = axis_targets(c[0], g.x.n, sx, AxisRule::Bounded);
-        let ty = axis_targets(c[1], g.y.n, sy, AxisRule::Bounded);
+        let pieces = |i: usize, s: AxisSplit| {
+            let lo = i as i64 + s.k;
+            [(lo, 1.0 - s.f), (lo + 1, s.f)]
+        };
+        let inside = |j: i64, n: usize| (0..n as i64).contains(&j);
         let mut total = 0.0;
-        for &(x, px) in &tx {
+        for (x, px) in pieces(c[0], sx) {
             if px <= 0.0 {
                 continue;
             }
-            for &(y, py) in &ty {
+            for (y, py) in pieces(c[1], sy) {
                 if py <= 0.0 {
                     continue;
                 }
-                let (Some(x), Some(y)) = (x, y) else {
-                    total += px * py * (in_mass + out_mass) * r.out;
+                if !(inside(x, nx) && inside(y, ny)) {
+                    total += px * py * (ym.inside + ym.out) * r.out;
                     continue;
-                };
-                let xy = g.xy_index(x, y);
+                }
+                let xy = x as usize * ny + y as usize;
                 let landed = match self.kind[xy] {
-                    CellKind::Goal => in_mass * r.goal,
-                    CellKind::Obstacle => in_mass * r.obstacle,
-                    CellKind::Free => psi_mass
-                        .iter()
-                        .filter(|&&(q, m)| {
-                            m > 0.0 && is_steep(theta, self.theta[xy * npsi + q], limit)
-                        })
-                        .map(|&(_, m)| m * r.steep)
-                        .sum(),
+                    CellKind::Goal => ym.inside * r.goal,
+                    CellKind::Obstacle => ym.inside * r.obstacle,
+                    CellKind::Free => {
+                        let mut steep = 0.0;
+                        for &(q, m) in &ym.psi {
+                            if m > 0.0 && is_steep(theta, self.theta[xy * npsi + q], limit) {
+                                steep += m * r.steep;
+                            }
+                        }
+                        steep
+                    }
                 };
-                total += px * py * (landed + out_mass * r.out);
+                total += px * py * (landed + ym.out * r.out);
             }
         }
         total
+    }
+}
+
+/// The ψ-ψ̇ mass of one (ψ cell, ψ̇ cell, action) as the rewards need it: per target ψ
+/// cell (two at most; saturation can send two ψ̇ pieces to one), and leaving a non-wrapping
+/// ψ axis (OUT).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct YawMass {
+    psi: [(usize, f64); 2],
+    out: f64,
+    /// `psi[0].1 + psi[1].1`.
+    inside: f64,
+}
+
+impl YawMass {
+    fn new(y: &YawMove) -> Self {
+        let mut psi: [(usize, f64); 2] = [(0, 0.0); 2];
+        let mut out = 0.0;
+        for &(tpsi, _, pw) in &y.pieces {
+            match tpsi {
+                Some(q) if psi[0].1 == 0.0 || psi[0].0 == q => psi[0] = (q, psi[0].1 + pw),
+                Some(q) => psi[1] = (q, psi[1].1 + pw),
+                None => out += pw,
+            }
+        }
+        YawMass {
+            psi,
+            out,
+            inside: psi[0].1 + psi[1].1,
+        }
     }
 }
 
@@ -791,6 +951,12 @@ impl Model {
             + t.kind.len()
             + t.steady.len()
             + t.same_wind.len() * 32
+            + t.walk_of.len() * std::mem::size_of::<Option<u32>>()
+            + t.walks
+                .iter()
+                .map(|w| w.len() * 3 * std::mem::size_of::<ConstantWalk>())
+                .sum::<usize>()
+            + t.other_winds.iter().map(|w| w.len() * 4).sum::<usize>()
     }
 }
 

@@ -207,6 +207,18 @@ fn mixes_in_bounds(model: &Model) -> bool {
             .all(|(o, _)| o.iter().all(|&o| (o as usize) < block))
 }
 
+/// `n` copies of `x`, written now rather than left to the allocator's zeroed pages.
+///
+/// `vec![0.0; n]` asks for zeroed memory, which the OS maps lazily to its shared zero page;
+/// the first sweep then reads a page (mapping the zero page) and writes it (copy-on-write,
+/// whose TLB flush interrupts every core running the process): on a 2-core VM that cost the
+/// paper MDP's first sweep about 3 ms. Writing up front takes one cheap fault per page.
+fn written<T: Copy>(n: usize, x: T) -> Vec<T> {
+    let mut v = Vec::with_capacity(n);
+    v.resize(n, x);
+    v
+}
+
 /// The best of three Q values (in [`ACTIONS`] order) with the tie rule: its value and action.
 pub fn choose(q: [f64; 3]) -> (f64, i8) {
     let best = q[0].max(q[1]).max(q[2]);
@@ -240,10 +252,10 @@ impl<'m> ValueIteration<'m> {
         ValueIteration {
             model,
             settings,
-            v: vec![0.0; n],
-            prev: if gs { Vec::new() } else { vec![0.0; n] },
+            v: written(n, 0.0),
+            prev: if gs { Vec::new() } else { written(n, 0.0) },
             u,
-            actions: vec![0; model.grid().len()],
+            actions: written(model.grid().len(), 0),
             sweeps: 0,
             residual: f64::INFINITY,
             sweep_time: Duration::ZERO,

@@ -665,3 +665,62 @@ fn solver_refuses_a_model_with_a_move_outside_the_grid() {
     bad.mixes[0].0[1] = model.block_len() as u32;
     assert!(std::panic::catch_unwind(|| ValueIteration::init(&bad, settings).sweeps()).is_err());
 }
+
+/// The paper mission's policies under its four planning winds must not move when the planner
+/// gets faster: the SHA-256 of the action bytes (`-1` as `0xff`, state-index order) as the
+/// planner gave them before the shared constant-wind walks and the precomputed ψ masses (its
+/// values were bit-identical too). Plain Jacobi, the reference scheme, gives the same actions
+/// and values within 10 ε. If a deliberate change of the model (not of its speed) moves an
+/// action, print the new digests here and say why in the commit.
+#[test]
+fn paper_mission_policies_are_unchanged_and_match_jacobi() {
+    use sha2::{Digest, Sha256};
+    let m = paper();
+    let expected = [
+        (
+            "uniform:0",
+            "4595d6be4547c934981675d1b9441f7f2a4a74652ccf75bdc742b1a7b2b06ec0",
+        ),
+        (
+            "uniform:0.2",
+            "fc78e453f1468992c68e611e0efeecfbc8566f63b0f22ac5bef71b019c65d720",
+        ),
+        (
+            "uniform:0.4",
+            "b3e334ff7b450dca7adc793973c7d37bf9ad3926f86a19ad4b91e1ae31b86ac5",
+        ),
+        (
+            "terrain:0.4",
+            "f341e163f4dbbb5b1ce194a722bae968db6e7be3c1ec2db83a89316dae7dcee3",
+        ),
+    ];
+    for (rule, digest) in expected {
+        let t = crate::mdp::MissionTables::new(&m, Some(&rule.parse().unwrap()));
+        let p = Problem::from_mission(&m, &t).unwrap();
+        let model = Model::build(&p);
+        let eps = m.rewards.epsilon;
+        let gs = solve(&model, SolverSettings::new(eps));
+        let bytes: Vec<u8> = gs.actions.iter().map(|&a| a as u8).collect();
+        let hex: String = Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        assert_eq!(hex, digest, "{rule}: the policy changed");
+        let jacobi = solve(
+            &model,
+            SolverSettings {
+                scheme: Scheme::Jacobi,
+                ..SolverSettings::new(eps)
+            },
+        );
+        assert_eq!(jacobi.termination, Termination::Converged, "{rule}");
+        assert_eq!(gs.actions, jacobi.actions, "{rule}");
+        let worst = gs
+            .values
+            .iter()
+            .zip(&jacobi.values)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 10.0 * eps, "{rule}: {worst}");
+    }
+}
