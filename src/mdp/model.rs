@@ -11,7 +11,7 @@
 //!
 //! The displacement integral runs on the displacement itself, so in a constant wind it does
 //! not depend on the start cell: each wind that several x-y cells share is walked once per
-//! (ψ cell, ψ̇ cell, action) ([`ConstantWalk`]), and a cell uses that walk whenever every
+//! (ψ cell, ψ̇ cell, action) (`ConstantWalk`), and a cell uses that walk whenever every
 //! lookup of it lands in cells of that wind (bitwise the same result); the others walk with
 //! lookups. A terrain-designated field has two winds (calm and `U w`), a uniform one one.
 //!
@@ -402,7 +402,7 @@ impl Tables {
 
     /// `(D_x, D_y)` of the three actions (in [`ACTIONS`] order) from the centre of `c`: the
     /// same arithmetic as [`super::displacement::displacement`], bit for bit. A walk that
-    /// looks up only its own cell's wind is the shared walk of that wind ([`ConstantWalk`]);
+    /// looks up only its own cell's wind is the shared walk of that wind (`ConstantWalk`);
     /// the others look the wind up along the way.
     pub fn xy_displacements(&self, c: Cell) -> [[f64; 2]; 3] {
         let g = &self.grid;
