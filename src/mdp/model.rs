@@ -89,7 +89,8 @@ pub struct YawMove {
 /// The x-y part and the expected reward of one (state, action): 16 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct XyMove {
-    /// Lower target x cell, `-1..=nx-1`; `-1` with `fx = 0` when all the mass leaves x.
+    /// Lower target x cell, `-1..=nx-1`. When all the mass leaves x: `-1` with `fx = 0`
+    /// below the axis, `nx - 1` with `fx = 1` above it (the border cell beside the grid).
     pub bx: i16,
     pub by: i16,
     /// Fraction that lands in cell `bx + 1` (the rest lands in `bx`).
@@ -817,8 +818,13 @@ fn compact(i: usize, n: usize, s: AxisSplit) -> (i16, f32) {
     let lo = i as i64 + s.k;
     if (-1..n as i64).contains(&lo) {
         (lo as i16, s.f as f32)
-    } else {
+    } else if lo < -1 {
         (-1, 0.0)
+    } else {
+        // All the mass beyond the upper end: the upper border cell `n` with weight 1, so that
+        // the backup reads next to the state's own row, as every other move does (the
+        // Gauss-Seidel blocks rely on it, see `Model::reach_rows`).
+        (n as i16 - 1, 1.0)
     }
 }
 
@@ -839,9 +845,10 @@ pub struct Model {
     /// Per (state, action): index `s * 3 + action_index(a)`.
     pub moves: Vec<XyMove>,
     /// The largest distance in x rows between a state and a row its backup reads with a
-    /// non-zero weight (0 when no move leaves its own row). Gauss-Seidel blocks are at least
-    /// this tall, so a block never depends on a block of its own colour (a zero-weight read of
-    /// one is multiplied by 0 and cannot change the result).
+    /// non-zero weight, border rows included (0 when no move leaves its own row). A backup
+    /// reads two neighbouring rows, so every row it reads is within `reach_rows + 1`;
+    /// Gauss-Seidel blocks are taller than `reach_rows`, so a block never reads a block of its
+    /// own colour, even with a zero weight.
     pub reach_rows: usize,
     /// The yaw moves' offsets and weights, compact and in sweep order: `[action][ψ-ψ̇ index]`.
     pub mixes: Vec<([u32; 4], [f64; 4])>,
@@ -886,7 +893,7 @@ impl Model {
                 chunk
                     .iter()
                     .flat_map(|m| [(m.bx as i64, m.fx < 1.0), (m.bx as i64 + 1, m.fx > 0.0)])
-                    .filter(|&(r, w)| w && (0..nx).contains(&r))
+                    .filter(|&(r, w)| w && (-1..=nx).contains(&r))
                     .map(|(r, _)| r)
                     .map(|r| (r - ix).unsigned_abs() as usize)
                     .max()

@@ -11,9 +11,10 @@
 //!   every x-y cell, so per action the model keeps `U_a(c, k) = Σ_j w_j V(c, o_j(k))` (the
 //!   ψ-ψ̇ mixing of x-y cell `c`), refreshed as soon as a cell's values change; a backup is then
 //!   4 multiply-adds over the 2 × 2 x-y pieces ([`backup_separable`]). The x rows are cut into
-//!   blocks at least as tall as the longest move ([`Model::reach_rows`]); even blocks update in
+//!   blocks taller than the longest move ([`Model::reach_rows`]); even blocks update in
 //!   parallel, then odd ones, so a block only reads itself (in place) and blocks of the other
-//!   colour, which are not being written. The sweep direction alternates (forward, backward)
+//!   colour, which are not being written (even with a zero weight: no access races, and `U_a`
+//!   is plain `f64`). The sweep direction alternates (forward, backward)
 //!   so values flow both ways. Same fixed point, fewer sweeps (tested against Jacobi).
 //!
 //! Ties: Q values within 1e-12 of the best are ties, preferring 0, then -1, then +1.
@@ -22,7 +23,6 @@ use super::displacement::ACTIONS;
 use super::model::{CellKind, Model, XyMove, YawMove};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// Q values this close to the best are ties (spec).
@@ -99,10 +99,10 @@ pub struct ValueIteration<'m> {
     /// Jacobi: the previous sweep's padded values (after a sweep, the latest). Empty for
     /// Gauss-Seidel.
     prev: Vec<f64>,
-    /// Gauss-Seidel: `U_a` per action, padded like `v`; empty for Jacobi. Atomics (relaxed,
-    /// plain loads and stores on common targets) so that a block can read the other colour's
-    /// rows while it refreshes its own; the red-black order keeps the result deterministic.
-    u: [Vec<AtomicU64>; 3],
+    /// Gauss-Seidel: `U_a` per action, padded like `v`; empty for Jacobi. Blocks of one
+    /// colour write their own rows of it in parallel through [`SharedRows`]; no block reads a
+    /// row that another block writes in the same phase (see `sweep_gauss_seidel`).
+    u: [Vec<f64>; 3],
     actions: Vec<i8>,
     sweeps: u32,
     residual: f64,
@@ -148,11 +148,11 @@ pub fn backup_separable(
     k: usize,
     gamma: f64,
     block: usize,
-    rows: &[AtomicU64],
+    rows: &[f64],
     prow: usize,
 ) -> f64 {
     let i = (m.by as i64 + 1) as usize * block + k;
-    let get = |j: usize| f64::from_bits(rows[j].load(Ordering::Relaxed));
+    let get = |j: usize| rows[j];
     let (fx, fy) = (f64::from(m.fx), f64::from(m.fy));
     let e = (1.0 - fx) * ((1.0 - fy) * get(i) + fy * get(i + block))
         + fx * ((1.0 - fy) * get(prow + i) + fy * get(prow + i + block));
@@ -174,16 +174,54 @@ unsafe fn backup_unchecked(
     gamma: f64,
     block: usize,
     prow: usize,
-    u: &[AtomicU64],
+    u: SharedRows,
 ) -> f64 {
     let i = (m.bx as i64 + 1) as usize * prow + (m.by as i64 + 1) as usize * block + k;
-    debug_assert!(i + prow + block < u.len());
-    // SAFETY: in bounds by the contract above.
-    let get = |j: usize| f64::from_bits(unsafe { u.get_unchecked(j) }.load(Ordering::Relaxed));
+    debug_assert!(i + prow + block < u.len);
+    // SAFETY: in bounds by the contract above; no other block writes these rows now.
+    let get = |j: usize| unsafe { u.get(j) };
     let (fx, fy) = (f64::from(m.fx), f64::from(m.fy));
     let e = (1.0 - fx) * ((1.0 - fy) * get(i) + fy * get(i + block))
         + fx * ((1.0 - fy) * get(i + prow) + fy * get(i + prow + block));
     f64::from(m.reward) + gamma * e
+}
+
+/// One `U_a` array shared by the blocks of a phase: each block writes only its own rows and
+/// reads only rows that no block writes in that phase, which the red-black order with blocks
+/// taller than the longest move guarantees (see `ValueIteration::sweep_gauss_seidel`), so no
+/// access races. Plain `f64` loads let the compiler fold them into the arithmetic.
+#[derive(Clone, Copy)]
+struct SharedRows {
+    ptr: *mut f64,
+    len: usize,
+}
+
+// SAFETY: the pointer is only dereferenced under the discipline above, while the array it
+// points into is borrowed mutably by the sweep.
+unsafe impl Send for SharedRows {}
+unsafe impl Sync for SharedRows {}
+
+impl SharedRows {
+    fn new(v: &mut [f64]) -> Self {
+        SharedRows {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+        }
+    }
+
+    /// # Safety
+    /// `i < len`, and no other thread writes index `i` during the phase.
+    #[inline(always)]
+    unsafe fn get(self, i: usize) -> f64 {
+        unsafe { *self.ptr.add(i) }
+    }
+
+    /// # Safety
+    /// `i < len`, and no other thread reads or writes index `i` during the phase.
+    #[inline(always)]
+    unsafe fn set(self, i: usize, x: f64) {
+        unsafe { *self.ptr.add(i) = x }
+    }
 }
 
 /// Whether every move of the model targets x cells `-1..=nx - 1` and y cells `-1..=ny - 1`
@@ -220,12 +258,27 @@ fn written<T: Copy>(n: usize, x: T) -> Vec<T> {
 }
 
 /// The best of three Q values (in [`ACTIONS`] order) with the tie rule: its value and action.
+///
+/// Q values are finite (the model's inputs are checked), so plain comparisons pick the
+/// maximum (`f64::max` would also guard against NaN, at four times the instructions in the
+/// sweep's inner loop).
+#[inline(always)]
 pub fn choose(q: [f64; 3]) -> (f64, i8) {
-    let best = q[0].max(q[1]).max(q[2]);
-    let i = q
-        .iter()
-        .position(|&v| v >= best - TIE_TOLERANCE)
-        .unwrap_or(0);
+    let mut best = q[0];
+    if q[1] > best {
+        best = q[1];
+    }
+    if q[2] > best {
+        best = q[2];
+    }
+    let floor = best - TIE_TOLERANCE;
+    let i = if q[0] >= floor {
+        0
+    } else if q[1] >= floor {
+        1
+    } else {
+        2
+    };
     (best, ACTIONS[i])
 }
 
@@ -243,9 +296,8 @@ impl<'m> ValueIteration<'m> {
         assert!(mixes_in_bounds(model), "yaw mixing offsets outside a block");
         let n = model.padded_len();
         let gs = matches!(settings.scheme, Scheme::GaussSeidel { .. });
-        let zeros = || (0..n).map(|_| AtomicU64::new(0)).collect::<Vec<_>>();
         let u = if gs {
-            [zeros(), zeros(), zeros()]
+            [written(n, 0.0), written(n, 0.0), written(n, 0.0)]
         } else {
             Default::default()
         };
@@ -352,15 +404,17 @@ impl<'m> ValueIteration<'m> {
         let prow = model.padded_row_len();
         let (nx, ny) = (g.x.n, g.y.n);
         let arow = ny * block;
-        // Blocks at least `reach` rows tall, so that a block never reads a block of its own
+        // Blocks taller than `reach` rows, so that a block never reads a block of its own
         // colour; one block when the grid is too short for two.
         let reach = model.reach_rows.max(1);
-        let mut rpb = nx.div_ceil((max_blocks.max(1) as usize).min(nx)).max(reach);
+        let mut rpb = nx
+            .div_ceil((max_blocks.max(1) as usize).min(nx))
+            .max(reach + 1);
         if rpb * 2 > nx {
             rpb = nx;
         }
         let reverse = self.sweeps % 2 == 1;
-        let u = &self.u;
+        let u = self.u.each_mut().map(|u| SharedRows::new(u));
         let mut vb: Vec<&mut [f64]> = self.v[prow..(nx + 1) * prow]
             .chunks_mut(rpb * prow)
             .collect();
@@ -403,26 +457,34 @@ impl<'m> ValueIteration<'m> {
                                 // SAFETY: `init` checked every move (`moves_in_bounds`): the
                                 // four reads are inside the padded `U_a` array.
                                 let q: [f64; 3] = std::array::from_fn(|ai| unsafe {
-                                    backup_unchecked(&ms[ai], k, gamma, block, prow, &u[ai])
+                                    backup_unchecked(&ms[ai], k, gamma, block, prow, u[ai])
                                 });
                                 let (val, a) = choose(q);
-                                res = res.max((val - cell_v[k]).abs());
+                                let change = (val - cell_v[k]).abs();
+                                if change > res {
+                                    res = change;
+                                }
                                 cell_v[k] = val;
                                 cell_acts[k] = a;
                             }
                             // Refresh this cell's ψ-ψ̇ mixing for every action.
                             let cell: &[f64] = cell_v;
                             for (ua, mixes) in u.iter().zip(model.mixes.chunks_exact(block)) {
-                                let ua = &ua[pad0..pad0 + block];
-                                for (slot, (o, w)) in ua.iter().zip(mixes) {
+                                assert!(pad0 + block <= ua.len);
+                                for (j, (o, w)) in mixes.iter().enumerate() {
                                     // SAFETY: `init` checked every offset against the block
-                                    // length (`mixes_in_bounds`), and `cell` is one block.
-                                    let mix = unsafe {
+                                    // length (`mixes_in_bounds`), and `cell` is one block;
+                                    // `pad0 + j` is inside `ua` (asserted) and in this
+                                    // block's own rows, which only this block accesses now.
+                                    unsafe {
                                         let at = |j: usize| *cell.get_unchecked(o[j] as usize);
                                         debug_assert!(o.iter().all(|&o| (o as usize) < cell.len()));
-                                        w[0] * at(0) + w[1] * at(1) + w[2] * at(2) + w[3] * at(3)
-                                    };
-                                    slot.store(mix.to_bits(), Ordering::Relaxed);
+                                        let mix = w[0] * at(0)
+                                            + w[1] * at(1)
+                                            + w[2] * at(2)
+                                            + w[3] * at(3);
+                                        ua.set(pad0 + j, mix);
+                                    }
                                 }
                             }
                         }
