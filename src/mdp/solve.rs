@@ -436,6 +436,8 @@ impl<'m> ValueIteration<'m> {
                     let first_row = b * rpb;
                     let nrows = v.len() / prow;
                     let mut res = 0.0_f64;
+                    // Q values of one cell, `[action][k]`.
+                    let mut q = vec![0.0; 3 * block];
                     for r in 0..nrows {
                         let r = if reverse { nrows - 1 - r } else { r };
                         let ix = first_row + r;
@@ -451,15 +453,23 @@ impl<'m> ValueIteration<'m> {
                             let cell_moves = &model.moves[cell0 * 3..(cell0 + block) * 3];
                             let cell_acts = &mut acts[cell0 - first_row * arow..][..block];
                             let cell_v = &mut v[out0..out0 + block];
+                            // The backups of this cell read only `U_a`, which changes after
+                            // them, so their order inside the cell does not matter: one
+                            // action at a time (fewer live registers), then the choice.
+                            for (ai, (qa, ua)) in q.chunks_exact_mut(block).zip(u).enumerate() {
+                                for (k, slot) in qa.iter_mut().enumerate() {
+                                    // SAFETY: `init` checked every move (`moves_in_bounds`):
+                                    // the four reads are inside the padded `U_a` array.
+                                    *slot = unsafe {
+                                        let m = cell_moves.get_unchecked(k * 3 + ai);
+                                        backup_unchecked(m, k, gamma, block, prow, ua)
+                                    };
+                                }
+                            }
+                            let (q0, rest) = q.split_at(block);
+                            let (q1, q2) = rest.split_at(block);
                             for k in 0..block {
-                                let k = if reverse { block - 1 - k } else { k };
-                                let ms = &cell_moves[k * 3..k * 3 + 3];
-                                // SAFETY: `init` checked every move (`moves_in_bounds`): the
-                                // four reads are inside the padded `U_a` array.
-                                let q: [f64; 3] = std::array::from_fn(|ai| unsafe {
-                                    backup_unchecked(&ms[ai], k, gamma, block, prow, u[ai])
-                                });
-                                let (val, a) = choose(q);
+                                let (val, a) = choose([q0[k], q1[k], q2[k]]);
                                 let change = (val - cell_v[k]).abs();
                                 if change > res {
                                     res = change;
