@@ -1,5 +1,7 @@
 //! Planner speed: the paper MDP (56 000 states, 3 actions) built and solved, target < 20 ms
-//! on the 2-core build machine. Run with `cargo bench --bench planner`. Parts: `tables`
+//! on the 2-core build machine. Run with `cargo bench --bench planner`. The target figure is
+//! `paper_mission/build_and_solve`: the bundled `mission/paper-hills.toml` with its planning
+//! wind `terrain:0.4` (88 calm cells), as `leeway plan` builds it. Parts: `tables`
 //! (climb angles, yaw moves, sub-step headings), `displacements` (eqs. 6-10 of every state
 //! and action, alone), `build` (tables + displacements + transitions + rewards), one
 //! Gauss-Seidel `sweep`, the solves, and `build_and_solve` (the target). The 10-million-state
@@ -67,5 +69,24 @@ fn planner(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, planner);
+/// The bundled paper mission under `terrain:0.4`, as `leeway plan` plans it.
+fn paper_mission(c: &mut Criterion) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/mission/paper-hills.toml");
+    let m = leeway::mission::load(std::path::Path::new(path)).unwrap();
+    let rule = "terrain:0.4".parse().unwrap();
+    let t = leeway::mdp::MissionTables::new(&m, Some(&rule));
+    let p = Problem::from_mission(&m, &t).unwrap();
+    let settings = SolverSettings::new(m.rewards.epsilon);
+    let model = Model::build(&p);
+    let mut g = c.benchmark_group("paper_mission");
+    g.sample_size(50);
+    g.bench_function("build", |b| b.iter(|| black_box(Model::build(&p))));
+    g.bench_function("solve", |b| b.iter(|| black_box(solve(&model, settings))));
+    g.bench_function("build_and_solve", |b| {
+        b.iter(|| black_box(solve(&Model::build(&p), settings)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, paper_mission, planner);
 criterion_main!(benches);

@@ -863,25 +863,34 @@ impl Model {
         let t1 = Instant::now();
         let g = tables.grid;
         let row = g.y.n * g.psi.n * g.rate.n * 3;
-        let mut moves = vec![XyMove::default(); g.len() * 3];
-        moves
+        // Written once, in parallel, straight into fresh memory: each core takes the page
+        // faults of its own rows (a `vec!` of defaults would fault and fill it all on one).
+        let n_moves = g.len() * 3;
+        let mut moves: Vec<XyMove> = Vec::with_capacity(n_moves);
+        moves.spare_capacity_mut()[..n_moves]
             .par_chunks_mut(row)
             .enumerate()
             .for_each(|(ix, chunk)| {
                 for (k, m) in chunk.chunks_exact_mut(3).enumerate() {
                     let [_, iy, ipsi, irate] = g.cell(ix * row / 3 + k);
-                    if tables.kind[g.xy_index(ix, iy)] == CellKind::Free {
-                        m.copy_from_slice(&tables.xy_moves([ix, iy, ipsi, irate]));
+                    let three = if tables.kind[g.xy_index(ix, iy)] == CellKind::Free {
+                        tables.xy_moves([ix, iy, ipsi, irate])
                     } else {
                         // Absorbing: never backed up; point at itself so it adds no reach.
-                        m.fill(XyMove {
+                        [XyMove {
                             bx: ix as i16,
                             by: iy as i16,
                             ..XyMove::default()
-                        });
+                        }; 3]
+                    };
+                    for (slot, mv) in m.iter_mut().zip(three) {
+                        slot.write(mv);
                     }
                 }
             });
+        // SAFETY: the chunks cover the first `n_moves` slots (`row` is whole x rows of states
+        // of three moves each), and each slot was written above.
+        unsafe { moves.set_len(n_moves) };
         let t2 = Instant::now();
         let nx = g.x.n as i64;
         let reach_rows = moves

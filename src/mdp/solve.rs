@@ -245,15 +245,24 @@ fn mixes_in_bounds(model: &Model) -> bool {
             .all(|(o, _)| o.iter().all(|&o| (o as usize) < block))
 }
 
-/// `n` copies of `x`, written now rather than left to the allocator's zeroed pages.
+/// `n` copies of `x`, written now (in parallel, so that each core takes the page faults of
+/// its part) rather than left to the allocator's zeroed pages.
 ///
 /// `vec![0.0; n]` asks for zeroed memory, which the OS maps lazily to its shared zero page;
 /// the first sweep then reads a page (mapping the zero page) and writes it (copy-on-write,
 /// whose TLB flush interrupts every core running the process): on a 2-core VM that cost the
 /// paper MDP's first sweep about 3 ms. Writing up front takes one cheap fault per page.
-fn written<T: Copy>(n: usize, x: T) -> Vec<T> {
+fn written<T: Copy + Send + Sync>(n: usize, x: T) -> Vec<T> {
     let mut v = Vec::with_capacity(n);
-    v.resize(n, x);
+    v.spare_capacity_mut()[..n]
+        .par_chunks_mut(1 << 14)
+        .for_each(|part| {
+            for slot in part {
+                slot.write(x);
+            }
+        });
+    // SAFETY: the first `n` slots were all written above.
+    unsafe { v.set_len(n) };
     v
 }
 
