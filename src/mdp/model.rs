@@ -124,7 +124,7 @@ pub struct Tables {
     /// Per x-y cell: the faces, in index units (`(v - lo) / w`), of the largest box of cells
     /// around it that all have its wind (bitwise), `[x lo, x hi, y lo, y hi]`; infinite on a
     /// side where the box reaches the grid's edge (clamped lookups beyond it land in the box).
-    /// A walk inside the box looks up the same wind, so it can skip the lookups.
+    /// A walk inside the box looks up the same wind, so it need not look it up.
     same_wind: Vec<[f64; 4]>,
     pub kind: Vec<CellKind>,
     /// `θ` per (x-y cell, ψ cell), radians.
@@ -138,10 +138,6 @@ pub struct Tables {
     air: Vec<[f64; 2]>,
     ix: IndexAxis,
     iy: IndexAxis,
-    /// Per (ψ cell, ψ̇ cell, action): the cell width over the fastest sub-step move towards
-    /// -x, +x, -y, +y (air advance plus the extreme winds times dt), i.e. sub-steps per cell
-    /// at the fastest; 0 when there is no move that way.
-    step_bounds: Vec<[f64; 4]>,
 }
 
 /// One action's walk (eqs. 7-8) from a zero displacement in a constant wind: the result and
@@ -289,34 +285,6 @@ impl Tables {
         }
         let steady = steady_cells(p);
         let same_wind = same_wind_boxes(p);
-        let fold = |i: usize, pick: fn(f64, f64) -> f64, init: f64| {
-            p.wind.iter().map(|f| f[i]).fold(init, pick)
-        };
-        let dt = steps[0].dt;
-        let wind_bounds = [
-            fold(0, f64::min, f64::INFINITY) * dt,
-            fold(0, f64::max, f64::NEG_INFINITY) * dt,
-            fold(1, f64::min, f64::INFINITY) * dt,
-            fold(1, f64::max, f64::NEG_INFINITY) * dt,
-        ];
-        let step_bounds = air
-            .chunks(n)
-            .map(|lane| {
-                let mut b = wind_bounds;
-                b[0] += lane.iter().map(|a| a[0]).fold(f64::INFINITY, f64::min);
-                b[1] += lane.iter().map(|a| a[0]).fold(f64::NEG_INFINITY, f64::max);
-                b[2] += lane.iter().map(|a| a[1]).fold(f64::INFINITY, f64::min);
-                b[3] += lane.iter().map(|a| a[1]).fold(f64::NEG_INFINITY, f64::max);
-                let per_cell = |w: f64, speed: f64| if speed > 0.0 { w / speed } else { 0.0 };
-                let (wx, wy) = (g.x.width(), g.y.width());
-                [
-                    per_cell(wx, -b[0]),
-                    per_cell(wx, b[1]),
-                    per_cell(wy, -b[2]),
-                    per_cell(wy, b[3]),
-                ]
-            })
-            .collect();
         let mut t = Tables {
             grid: g,
             vehicle: p.vehicle,
@@ -336,7 +304,6 @@ impl Tables {
             air,
             ix: IndexAxis::new(&g.x),
             iy: IndexAxis::new(&g.y),
-            step_bounds,
         };
         t.share_constant_walks();
         t
@@ -431,7 +398,7 @@ impl Tables {
 
     /// Whether every lookup of the constant walk `w` from `origin` finds the wind `wi` of
     /// `walks`: the cells between the lookups' extremes, widened by the margin of
-    /// [`Tables::wind_and_skip`] (rounding is monotone, so the box of the walk's displacements
+    /// [`Tables::box_of`] (rounding is monotone, so the box of the walk's displacements
     /// bounds every rounded lookup position), all have that wind (`other_winds`).
     #[inline]
     fn walk_sees_one_wind(&self, wi: usize, origin: [f64; 2], w: &ConstantWalk) -> bool {
@@ -455,21 +422,20 @@ impl Tables {
         let dt = self.steps[0].dt;
         let start = (lane * 3 + ai) * n;
         let air = &self.air[start..start + n];
-        let bounds = &self.step_bounds[lane * 3 + ai];
-        let mut q = [0.0; 2];
-        // The wind is looked up again only when the walk may have left the cell of its last
-        // lookup (`skip` sub-steps later): same cells, same winds, same result.
-        let mut k = 0;
-        while k < n {
-            let at = [origin[0] + q[0], origin[1] + q[1]];
-            let (f, skip) = self.wind_and_skip(at, bounds);
-            let end = n.min(k + 1 + skip);
-            for a in &air[k..end] {
-                advance(&mut q, *a, f, dt);
+        let mut d = [0.0; 2];
+        // The wind of the last lookup, and the faces of its cell's same-wind box less the
+        // margin: while the position stays strictly inside them, a lookup would find the same
+        // wind (see `Tables::box_of`), so the walk looks the wind up only when it leaves.
+        let (mut f, mut faces) = self.box_of(origin);
+        for a in air {
+            let ux = (origin[0] + d[0] - self.ix.lo) * self.ix.inv + INDEX_EPS;
+            let uy = (origin[1] + d[1] - self.iy.lo) * self.iy.inv + INDEX_EPS;
+            if !(ux > faces[0] && ux < faces[1] && uy > faces[2] && uy < faces[3]) {
+                (f, faces) = self.box_of([origin[0] + d[0], origin[1] + d[1]]);
             }
-            k = end;
+            advance(&mut d, *a, f, dt);
         }
-        q
+        d
     }
 
     /// The three walks of ψ-ψ̇ lane `lane` (`ipsi * nrate + irate`) in the constant wind `f`
@@ -501,39 +467,21 @@ impl Tables {
     }
 
     /// [`super::problem::wind_at`] at `q` (with a multiplication instead of a division, see
-    /// [`IndexAxis`]), and how many following sub-steps certainly look up the same wind: per
-    /// face of the cell's same-wind box (`same_wind`), the distance to it in cells (less a
-    /// 1e-6 cell margin, far more than the 1e-12 between `u` and the spec's index) times the
-    /// sub-steps per cell at the fastest move towards it, `bounds` (see `step_bounds`).
+    /// [`IndexAxis`]), and the faces of that cell's same-wind box (`same_wind`), in index
+    /// units, moved inwards by a 1e-6 cell margin (far more than the 1e-12 between the `u` of
+    /// a multiplication and the spec's division): a point whose `u` lies strictly inside them
+    /// is in a cell of the box, whose wind is bitwise this one.
     #[inline]
-    fn wind_and_skip(&self, q: [f64; 2], bounds: &[f64; 4]) -> ([f64; 2], usize) {
+    fn box_of(&self, q: [f64; 2]) -> ([f64; 2], [f64; 4]) {
         const MARGIN: f64 = 1e-6;
-        let (kx, ux) = self.ix.locate(q[0]);
-        let (ky, uy) = self.iy.locate(q[1]);
+        let (kx, _) = self.ix.locate(q[0]);
+        let (ky, _) = self.iy.locate(q[1]);
         let xy = kx * self.grid.y.n + ky;
-        let f = self.wind[xy];
         let b = &self.same_wind[xy];
-        let room = [
-            ux - b[0] - MARGIN,
-            b[1] - ux - MARGIN,
-            uy - b[2] - MARGIN,
-            b[3] - uy - MARGIN,
-        ];
-        // Steps until a face may be reached; no move that way never reaches it. (The
-        // products' rounding is far inside the margin.)
-        let steps = |room: f64, per_cell: f64| {
-            if per_cell > 0.0 {
-                room * per_cell
-            } else {
-                f64::INFINITY
-            }
-        };
-        let skip = steps(room[0], bounds[0])
-            .min(steps(room[1], bounds[1]))
-            .min(steps(room[2], bounds[2]))
-            .min(steps(room[3], bounds[3]));
-        // Negative room (and NaN) gives 0; capped far above any sub-step count.
-        (f, skip.clamp(0.0, 1e9) as usize)
+        (
+            self.wind[xy],
+            [b[0] + MARGIN, b[1] - MARGIN, b[2] + MARGIN, b[3] - MARGIN],
+        )
     }
 
     /// Visit every piece of the moved box of `c` (up to 16) with its outcome and weight.
