@@ -424,6 +424,14 @@ impl<'m> ValueIteration<'m> {
         }
         let reverse = self.sweeps % 2 == 1;
         let u = self.u.each_mut().map(|u| SharedRows::new(u));
+        // Actions whose every yaw move keeps the yaw rate's cell (a = 0: `D_ψ̇ = 0`) mix two
+        // pieces: the other two have weight 0, and dropping them changes at most the sign of
+        // a zero `U_a`, which no value sees (a backup adds `γ e` to its reward, never -0).
+        let two_terms: [bool; 3] = std::array::from_fn(|ai| {
+            model.mixes[ai * block..(ai + 1) * block]
+                .iter()
+                .all(|(_, w)| w[1] == 0.0 && w[3] == 0.0)
+        });
         let mut vb: Vec<&mut [f64]> = self.v[prow..(nx + 1) * prow]
             .chunks_mut(rpb * prow)
             .collect();
@@ -488,7 +496,8 @@ impl<'m> ValueIteration<'m> {
                             }
                             // Refresh this cell's ψ-ψ̇ mixing for every action.
                             let cell: &[f64] = cell_v;
-                            for (ua, mixes) in u.iter().zip(model.mixes.chunks_exact(block)) {
+                            let actions = u.iter().zip(model.mixes.chunks_exact(block));
+                            for ((ua, mixes), &two) in actions.zip(&two_terms) {
                                 assert!(pad0 + block <= ua.len);
                                 for (j, (o, w)) in mixes.iter().enumerate() {
                                     // SAFETY: `init` checked every offset against the block
@@ -498,10 +507,14 @@ impl<'m> ValueIteration<'m> {
                                     unsafe {
                                         let at = |j: usize| *cell.get_unchecked(o[j] as usize);
                                         debug_assert!(o.iter().all(|&o| (o as usize) < cell.len()));
-                                        let mix = w[0] * at(0)
-                                            + w[1] * at(1)
-                                            + w[2] * at(2)
-                                            + w[3] * at(3);
+                                        let mix = if two {
+                                            w[0] * at(0) + w[2] * at(2)
+                                        } else {
+                                            w[0] * at(0)
+                                                + w[1] * at(1)
+                                                + w[2] * at(2)
+                                                + w[3] * at(3)
+                                        };
                                         ua.set(pad0 + j, mix);
                                     }
                                 }
