@@ -814,11 +814,15 @@ impl Model {
         // Written once, in parallel, straight into fresh memory: each core takes the page
         // faults of its own rows (a `vec!` of defaults would fault and fill it all on one).
         let n_moves = g.len() * 3;
+        let nx = g.x.n as i64;
         let mut moves: Vec<XyMove> = Vec::with_capacity(n_moves);
-        moves.spare_capacity_mut()[..n_moves]
+        // Each row also reports its reach (see `Model::reach_rows`): rows read with weight 0
+        // do not count, a backup multiplies them by 0.
+        let reach_rows = moves.spare_capacity_mut()[..n_moves]
             .par_chunks_mut(row)
             .enumerate()
-            .for_each(|(ix, chunk)| {
+            .map(|(ix, chunk)| {
+                let mut reach = 0;
                 for (k, m) in chunk.chunks_exact_mut(3).enumerate() {
                     let [_, iy, ipsi, irate] = g.cell(ix * row / 3 + k);
                     let three = if tables.kind[g.xy_index(ix, iy)] == CellKind::Free {
@@ -832,32 +836,23 @@ impl Model {
                         }; 3]
                     };
                     for (slot, mv) in m.iter_mut().zip(three) {
+                        let rows = [(mv.bx as i64, mv.fx < 1.0), (mv.bx as i64 + 1, mv.fx > 0.0)];
+                        for (r, read) in rows {
+                            if read && (-1..=nx).contains(&r) {
+                                reach = reach.max((r - ix as i64).unsigned_abs() as usize);
+                            }
+                        }
                         slot.write(mv);
                     }
                 }
-            });
+                reach
+            })
+            .max()
+            .unwrap_or(0);
         // SAFETY: the chunks cover the first `n_moves` slots (`row` is whole x rows of states
         // of three moves each), and each slot was written above.
         unsafe { moves.set_len(n_moves) };
         let t2 = Instant::now();
-        let nx = g.x.n as i64;
-        let reach_rows = moves
-            .par_chunks(row)
-            .enumerate()
-            .map(|(ix, chunk)| {
-                let ix = ix as i64;
-                // Rows read with weight 0 do not count: a backup multiplies them by 0.
-                chunk
-                    .iter()
-                    .flat_map(|m| [(m.bx as i64, m.fx < 1.0), (m.bx as i64 + 1, m.fx > 0.0)])
-                    .filter(|&(r, w)| w && (-1..=nx).contains(&r))
-                    .map(|(r, _)| r)
-                    .map(|r| (r - ix).unsigned_abs() as usize)
-                    .max()
-                    .unwrap_or(0)
-            })
-            .max()
-            .unwrap_or(0);
         let block = g.psi.n * g.rate.n;
         let mixes = (0..3)
             .flat_map(|ai| (0..block).map(move |k| (k, ai)))
