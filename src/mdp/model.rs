@@ -145,8 +145,9 @@ pub struct Tables {
 ///
 /// The integration runs on the displacement, so in a constant wind it does not depend on the
 /// start point: a walk from a cell centre `c` that looks up only cells of that wind is
-/// bitwise this one, and it does whenever `c + [lo, hi]` lies inside the cell's same-wind
-/// box (by induction over the sub-steps: same wind, same displacement, same next lookup).
+/// bitwise this one, and it does whenever every cell that the box `c + [lo, hi]` touches has
+/// that wind (`Tables::other_winds`; by induction over the sub-steps: same wind, same
+/// displacement, same next lookup).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ConstantWalk {
     d: [f64; 2],
@@ -309,8 +310,8 @@ impl Tables {
         t
     }
 
-    /// Fill `walks` and `walk_of`: one set of walks per wind that at least two x-y cells
-    /// share (bitwise), in parallel over the winds. A terrain-designated field has two
+    /// Fill `walks`, `other_winds` and `walk_of`: one set of walks per wind that at least two
+    /// x-y cells share (bitwise), in parallel over the winds. A terrain-designated field has two
     /// values (calm and `U w`), a uniform one one.
     fn share_constant_walks(&mut self) {
         let mut count: HashMap<[u64; 2], u32> = HashMap::new();
@@ -1056,6 +1057,8 @@ mod tests {
         // The box of a cell next to the patch stops before it; far cells reach the edge.
         let b = tables.same_wind[grid.xy_index(10, 11)];
         assert_eq!(b[1], 12.0, "{b:?}");
+        // Shared walks for 0.4 and the calm patch; the -0.0 cell and the odd one walk alone.
+        assert_eq!(tables.walks.len(), 2);
         let far = tables.same_wind[grid.xy_index(25, 25)];
         assert_eq!(far[1], f64::INFINITY, "{far:?}");
         assert_eq!(far[3], f64::INFINITY, "{far:?}");
