@@ -153,6 +153,8 @@ struct ConstantWalk {
     d: [f64; 2],
     lo: [f64; 2],
     hi: [f64; 2],
+    /// `split` of `d` on the x and y axes.
+    split: [AxisSplit; 2],
 }
 
 /// [`super::grid::Axis::clamped_index`] computed with a multiplication by `1/w`, falling back
@@ -374,6 +376,12 @@ impl Tables {
     /// looks up only its own cell's wind is the shared walk of that wind (`ConstantWalk`);
     /// the others look the wind up along the way.
     pub fn xy_displacements(&self, c: Cell) -> [[f64; 2]; 3] {
+        self.xy_walks(c).map(|(d, _)| d)
+    }
+
+    /// [`Tables::xy_displacements`] with, for a shared walk, its per-axis splits (eq. 11,
+    /// computed once with the walk).
+    fn xy_walks(&self, c: Cell) -> [([f64; 2], Option<[AxisSplit; 2]>); 3] {
         let g = &self.grid;
         let xy = g.xy_index(c[0], c[1]);
         let lane = self.yaw_index(c[2], c[3], 0) / 3;
@@ -382,18 +390,20 @@ impl Tables {
             Some(w_index) => {
                 let w_index = w_index as usize;
                 let shared = &self.walks[w_index][lane];
-                let mut d = shared.map(|w| w.d);
+                let mut d = shared.map(|w| (w.d, Some(w.split)));
                 if !self.steady[xy] {
                     for (ai, w) in shared.iter().enumerate() {
                         if !self.walk_sees_one_wind(w_index, origin, w) {
-                            d[ai] = self.walk_with_lookups(origin, lane, ai);
+                            d[ai] = (self.walk_with_lookups(origin, lane, ai), None);
                         }
                     }
                 }
                 d
             }
-            None if self.steady[xy] => self.constant_walks(self.wind[xy], lane).map(|w| w.d),
-            None => std::array::from_fn(|ai| self.walk_with_lookups(origin, lane, ai)),
+            None if self.steady[xy] => self
+                .constant_walks(self.wind[xy], lane)
+                .map(|w| (w.d, Some(w.split))),
+            None => std::array::from_fn(|ai| (self.walk_with_lookups(origin, lane, ai), None)),
         }
     }
 
@@ -452,6 +462,7 @@ impl Tables {
             d: [0.0; 2],
             lo: [0.0; 2],
             hi: [0.0; 2],
+            split: [AxisSplit { k: 0, f: 0.0 }; 2],
         };
         let mut w = [zero; 3];
         for k in 0..n {
@@ -463,6 +474,9 @@ impl Tables {
                 }
                 advance(&mut w.d, a, f, dt);
             }
+        }
+        for w in &mut w {
+            w.split = [split(w.d[0], self.ix.w), split(w.d[1], self.iy.w)];
         }
         w
     }
@@ -572,19 +586,23 @@ impl Tables {
     /// The compact move of one (state, action).
     #[cfg(test)]
     fn xy_move(&self, c: Cell, ai: usize) -> XyMove {
-        self.move_from(c, ai, self.xy_displacement(c, ai))
+        let [dx, dy] = self.xy_displacement(c, ai);
+        self.move_from(c, ai, [split(dx, self.ix.w), split(dy, self.iy.w)])
     }
 
     /// The compact moves of a state's three actions.
     fn xy_moves(&self, c: Cell) -> [XyMove; 3] {
-        let d = self.xy_displacements(c);
-        std::array::from_fn(|ai| self.move_from(c, ai, d[ai]))
+        let walks = self.xy_walks(c);
+        std::array::from_fn(|ai| {
+            let ([dx, dy], shared) = walks[ai];
+            let s = shared.unwrap_or_else(|| [split(dx, self.ix.w), split(dy, self.iy.w)]);
+            self.move_from(c, ai, s)
+        })
     }
 
-    /// The compact move of one (state, action) with x-y displacement `[dx, dy]`.
-    fn move_from(&self, c: Cell, ai: usize, [dx, dy]: [f64; 2]) -> XyMove {
+    /// The compact move of one (state, action) with the x and y splits of its displacement.
+    fn move_from(&self, c: Cell, ai: usize, [sx, sy]: [AxisSplit; 2]) -> XyMove {
         let g = &self.grid;
-        let (sx, sy) = (split(dx, self.ix.w), split(dy, self.iy.w));
         let reward = self.expected_reward(c, ai, sx, sy);
         let (bx, fx) = compact(c[0], g.x.n, sx);
         let (by, fy) = compact(c[1], g.y.n, sy);
