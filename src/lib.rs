@@ -12,12 +12,14 @@
 //! - [`pilot`]: PURE: the onboard decision (eqs. 15-19) and setpoints during an action (eq. 6).
 //! - [`daemon`]: `leeway fly`: guidance on the vehicle clock, failsafe, ground-station routing,
 //!   parameters (pure state machines) and the tokio tasks around them.
+//! - [`eval`]: PURE: `leeway eval`'s job contract with the SITL workers, scenario matrix, table.
 //! - [`signal`]: shutdown on SIGINT/SIGTERM for the long-running binaries.
 //! - [`cli`]: the library side of the `leeway` subcommands (check, plan, policy, inspect, plot,
 //!   fly, demo).
 
 pub mod cli;
 pub mod daemon;
+pub mod eval;
 pub mod link;
 pub mod mdp;
 pub mod mission;

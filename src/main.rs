@@ -1,4 +1,4 @@
-//! The `leeway` command line: check, plan, inspect, plot, demo.
+//! The `leeway` command line: check, plan, inspect, plot, demo, eval.
 //!
 //! Exit codes: 0 success, 1 runtime failure (I/O, a corrupt policy, no convergence), 2 bad
 //! input (a mission file, a wind rule, an option or an output name that cannot be used).
@@ -82,6 +82,9 @@ enum Command {
     /// The README's main job: plan the paper mission, fly it in the bundled SITL through the
     /// daemon over UDP, print the result and draw the track.
     Demo(DemoArgs),
+    /// The paper's experiment: plan each planning wind, fly every (start x wind x rule x
+    /// seed) in the SITL, write the table, per-flight results and figures.
+    Eval(Box<cli::eval::EvalArgs>),
     /// Validate a mission file and print a one-screen summary.
     Check {
         /// The mission file (TOML, see mission/README.md).
@@ -262,6 +265,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Fly(args) => fly(&args),
         Command::Demo(args) => demo(&args),
+        Command::Eval(args) => eval(&args),
         Command::Check { mission, wind } => {
             let rule = wind.rule()?;
             let m = mission::load(&mission)?;
@@ -494,6 +498,31 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `leeway eval`: run, print the table and the throughput.
+fn eval(args: &cli::eval::EvalArgs) -> anyhow::Result<()> {
+    let command_line = std::env::args()
+        .map(|a| {
+            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || "'\"$`\\".contains(c)) {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            } else {
+                a
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ");
+    let r = cli::eval::run(args, &command_line)?;
+    print!("{}", leeway::eval::table::markdown(&r.rows));
+    println!(
+        "{} flights in {:.1} s on {} worker(s): {:.0} simulated flights per minute",
+        r.flights.len(),
+        r.fly_wall_s,
+        r.workers,
+        r.flights_per_minute()
+    );
+    println!("wrote {} files to {}", r.files.len(), args.output.display());
+    Ok(())
+}
+
 /// Prints `error: ...` and each cause whose text the previous message does not already hold.
 fn print_chain(e: &anyhow::Error) {
     let mut last = e.to_string();
@@ -515,6 +544,8 @@ fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<cli::policy::ProbeError>().is_some()
             || c.downcast_ref::<cli::inspect::InspectError>().is_some()
             || c.downcast_ref::<leeway::daemon::ConfigError>().is_some()
+            || c.downcast_ref::<cli::eval::EvalError>()
+                .is_some_and(cli::eval::EvalError::is_input)
             || c.downcast_ref::<cli::plot_policy::PlotPolicyError>()
                 .is_some()
             || matches!(

@@ -21,6 +21,9 @@ pub struct SitlArgs {
     /// Start point: a start's name or its index in the mission (default: the first).
     #[arg(long)]
     pub start: Option<String>,
+    /// Move the start point by NORTH,EAST metres (`leeway eval --jitter` in UDP mode).
+    #[arg(long, value_parser = parse_offset, allow_hyphen_values = true)]
+    pub start_offset: Option<[f64; 2]>,
     /// The simulated actual wind (see the simulator's documentation for the forms).
     #[arg(long)]
     pub wind: Option<String>,
@@ -123,7 +126,11 @@ pub fn simulator(args: &SitlArgs) -> Result<crate::sim::Simulator, PlantError> {
             },
         });
     };
-    let start = StartPose::from(start);
+    let mut start = StartPose::from(start);
+    if let Some([n, e]) = args.start_offset {
+        start.x += n;
+        start.y += e;
+    }
     let mut cfg = SimConfig::new(mission, start);
     if let Some(w) = &args.wind {
         cfg.wind = w.parse()?;
@@ -139,6 +146,19 @@ pub fn simulator(args: &SitlArgs) -> Result<crate::sim::Simulator, PlantError> {
     cfg.wind_noise_mps = args.wind_noise;
     cfg.seed = args.seed;
     Ok(Simulator::new(cfg)?)
+}
+
+/// Parse `NORTH,EAST` metres.
+pub fn parse_offset(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [n, e] = parts.as_slice() else {
+        return Err(format!("expected NORTH,EAST in metres, got `{s}`"));
+    };
+    let num = |v: &str| v.parse::<f64>().ok().filter(|x| x.is_finite());
+    match (num(n), num(e)) {
+        (Some(n), Some(e)) => Ok([n, e]),
+        _ => Err(format!("expected NORTH,EAST in metres, got `{s}`")),
+    }
 }
 
 /// Parse `LAT,LON,ALT_MSL`.
@@ -351,6 +371,10 @@ mod tests {
         assert!(parse(&["--listen", "udp:1.2.3.4:5"]).is_err());
         assert!(parse(&["--home", "35,136"]).is_err());
         assert!(parse(&["--home", "95,136,0"]).is_err());
+        assert!(parse(&["--start-offset", "1"]).is_err());
+        assert!(parse(&["--start-offset", "1,north"]).is_err());
+        let a = parse(&["--start-offset", "-1.5,2"]).unwrap();
+        assert_eq!(a.start_offset, Some([-1.5, 2.0]));
         let a = parse(&["--home", "35.5, 139.25, 12"]).unwrap();
         assert_eq!(a.home.unwrap().lon_deg, 139.25);
     }

@@ -11,10 +11,12 @@
 //!   with events (crash, leaving the area, setpoint timeout).
 //! - [`log`]: the per-run CSV log.
 //! - [`inprocess`]: leeway's pilot flying the simulator directly (tests, Monte Carlo).
+//! - [`batch`]: `leeway-sitl batch`, the flight worker of `leeway eval` (JSON lines in and out).
 //! - [`vehicle`]: the MAVLink vehicle (telemetry, commands, setpoints) around a [`vehicle::Plant`].
 //! - [`cfd`]: the OpenFOAM case generator of a mission's CFD wind (binary `leeway-cfd`).
 //! - [`cli`]: the `leeway-sitl` arguments and [`cli::serve`] (link + vehicle + shutdown).
 
+pub mod batch;
 pub mod cfd;
 pub mod cli;
 pub mod controller;

@@ -1,5 +1,9 @@
 //! `leeway-sitl`: the simulated blimp behind a MAVLink UDP link. Everything but the plant's
 //! construction too lives in the library (`leeway_sitl::cli`), where it is tested.
+//!
+//! `leeway-sitl batch` is the other mode: the flight worker of `leeway eval`, reading flight
+//! jobs as JSON lines on stdin and answering each on stdout (`leeway_sitl::batch`). The word
+//! `batch` cannot be confused with the vehicle's arguments, which are all `--options`.
 
 use anyhow::Context;
 use clap::Parser;
@@ -39,7 +43,38 @@ async fn main_async(args: SitlArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `leeway-sitl batch`: serve flight jobs until stdin closes.
+fn batch(args: &[String]) -> ExitCode {
+    if let Some(a) = args.first() {
+        let help = matches!(a.as_str(), "-h" | "--help");
+        eprintln!(
+            "usage: leeway-sitl batch   (flight jobs as JSON lines on stdin, one reply line each on stdout; see leeway::eval::job){}",
+            if help { String::new() } else { format!("\nleeway-sitl batch: unexpected argument `{a}`") }
+        );
+        return if help {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(2)
+        };
+    }
+    let stdin = std::io::stdin().lock();
+    let stdout = std::io::stdout().lock();
+    match leeway_sitl::batch::serve(stdin, std::io::BufWriter::new(stdout)) {
+        Ok(()) => ExitCode::SUCCESS,
+        // The reader went away: nothing left to answer.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("leeway-sitl batch: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    if argv.first().map(String::as_str) == Some("batch") {
+        return batch(&argv[1..]);
+    }
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()

@@ -233,7 +233,7 @@ pub struct Simulator {
     events: Vec<SimEvent>,
     terrain: Arc<Terrain>,
     area: [f64; 4],
-    wind: Box<dyn MeanWind>,
+    wind: Arc<dyn MeanWind>,
     field_range: Option<[[f64; 2]; 3]>,
     outside_field: bool,
     turbulence: Option<Dryden>,
@@ -261,8 +261,76 @@ impl std::fmt::Debug for Simulator {
     }
 }
 
+/// A mean wind built once and shared by many simulations of one mission: a worker flying
+/// hundreds of flights parses a 10 MB CFD field once, not once per flight.
+#[derive(Clone)]
+pub struct LoadedWind {
+    wind: Arc<dyn MeanWind>,
+    /// The data range of a gridded field, `[north, east, height]`.
+    field_range: Option<[[f64; 2]; 3]>,
+}
+
+impl std::fmt::Debug for LoadedWind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LoadedWind")
+            .field("field_range", &self.field_range)
+            .finish_non_exhaustive()
+    }
+}
+
+impl LoadedWind {
+    /// Build the mean wind of `spec` over `mission`'s terrain and area; a field file is read
+    /// and checked to cover the flight volume (the area, from the ground to twice the cruise
+    /// height).
+    pub fn load(spec: &WindSpec, mission: &Mission) -> Result<LoadedWind, WindError> {
+        let m = mission;
+        let area = [m.grid.x.lo, m.grid.x.hi, m.grid.y.lo, m.grid.y.hi];
+        let mut field_range = None;
+        let wind: Arc<dyn MeanWind> = match spec {
+            WindSpec::Uniform { speed, towards_deg } => {
+                Arc::new(UniformWind::new(*speed, *towards_deg))
+            }
+            WindSpec::Analytic { speed, towards_deg } => Arc::new(AnalyticWind::new(
+                Arc::new(m.terrain.clone()) as Arc<dyn HeightMap>,
+                *speed,
+                *towards_deg,
+                area,
+                AnalyticConfig::default(),
+            )),
+            WindSpec::Field { path } => {
+                let g = vtk::read(path)?;
+                g.check_covers(
+                    &path.display().to_string(),
+                    &m.terrain,
+                    area,
+                    [0.0, 2.0 * m.vehicle.cruise_agl],
+                )?;
+                field_range = Some([g.range(0), g.range(1), g.range(2)]);
+                Arc::new(g)
+            }
+        };
+        Ok(LoadedWind { wind, field_range })
+    }
+
+    /// The mean air velocity (towards, local NED) at `(x, y, z_ned)`.
+    pub fn wind_ned(&self, x: f64, y: f64, z_ned: f64) -> Vector3<f64> {
+        self.wind.wind_ned(x, y, z_ned)
+    }
+}
+
 impl Simulator {
+    /// Build a simulation; the wind of `cfg.wind` is loaded (a field file read) here.
     pub fn new(cfg: SimConfig) -> Result<Simulator, SimError> {
+        Simulator::build(cfg, None)
+    }
+
+    /// Build a simulation flying in `wind`, loaded before from `cfg.wind` over the same
+    /// mission ([`LoadedWind::load`]); `cfg.wind` itself is not read again.
+    pub fn with_wind(cfg: SimConfig, wind: &LoadedWind) -> Result<Simulator, SimError> {
+        Simulator::build(cfg, Some(wind))
+    }
+
+    fn build(cfg: SimConfig, shared: Option<&LoadedWind>) -> Result<Simulator, SimError> {
         let bad = |field, expected| Err(SimError::Config { field, expected });
         if !(cfg.dt_s.is_finite() && cfg.dt_s > 0.0 && cfg.dt_s <= 0.1) {
             return bad("dt_s", "must be in (0, 0.1] seconds");
@@ -285,31 +353,11 @@ impl Simulator {
                 "must exceed the hull's radius (the hull would start in the ground)",
             );
         }
-        let mut field_range = None;
-        let wind: Box<dyn MeanWind> = match &cfg.wind {
-            WindSpec::Uniform { speed, towards_deg } => {
-                Box::new(UniformWind::new(*speed, *towards_deg))
-            }
-            WindSpec::Analytic { speed, towards_deg } => Box::new(AnalyticWind::new(
-                terrain.clone() as Arc<dyn HeightMap>,
-                *speed,
-                *towards_deg,
-                area,
-                AnalyticConfig::default(),
-            )),
-            WindSpec::Field { path } => {
-                let g = vtk::read(path)?;
-                // The flight volume: the area, from the ground to twice the cruise height.
-                g.check_covers(
-                    &path.display().to_string(),
-                    &*terrain,
-                    area,
-                    [0.0, 2.0 * cruise],
-                )?;
-                field_range = Some([g.range(0), g.range(1), g.range(2)]);
-                Box::new(g)
-            }
+        let loaded = match shared {
+            Some(w) => w.clone(),
+            None => LoadedWind::load(&cfg.wind, m)?,
         };
+        let (wind, field_range) = (loaded.wind, loaded.field_range);
         let u0 = m.vehicle.v_x0;
         let ship = Airship::new(cfg.params, cfg.model, u0);
         let controller = FlightController::new(&ship.derived);

@@ -57,6 +57,9 @@ pub struct DemoReport {
     pub decisions: usize,
     /// The track `(x, y)` from `LOCAL_POSITION_NED`.
     pub track: Vec<[f64; 2]>,
+    /// Vehicle time (`time_boot_ms`, s) and height above ground (m) of each track point.
+    pub track_time_s: Vec<f64>,
+    pub track_agl_m: Vec<f64>,
 }
 
 impl std::fmt::Display for DemoReport {
@@ -119,25 +122,38 @@ pub fn default_sitl() -> PathBuf {
 
 /// Start the SITL child and read the address it listens on.
 async fn start_sitl(d: &DemoFlight) -> Result<(tokio::process::Child, String), DemoError> {
-    let mut child = tokio::process::Command::new(&d.sitl)
-        .arg("--mission")
-        .arg(&d.mission_path)
-        .args([
-            "--start",
-            &d.start,
-            "--wind",
-            &d.truth,
-            "--listen",
-            "udpin:127.0.0.1:0",
-        ])
-        .args(["--speedup", &d.speedup.to_string()])
-        .args(["--max-time", &(d.max_time_s + 60.0).to_string()])
+    let args: Vec<String> = vec![
+        "--mission".into(),
+        d.mission_path.display().to_string(),
+        "--start".into(),
+        d.start.clone(),
+        "--wind".into(),
+        d.truth.clone(),
+        "--listen".into(),
+        "udpin:127.0.0.1:0".into(),
+        "--speedup".into(),
+        d.speedup.to_string(),
+        "--max-time".into(),
+        (d.max_time_s + 60.0).to_string(),
+    ];
+    spawn_sitl(&d.sitl, &args).await
+}
+
+/// Start `sitl` with `args` (which must include `--listen udpin:127.0.0.1:0` or another
+/// address) and read the address it listens on from its first stdout line
+/// ([`SITL_LISTENING`]). The child is killed when dropped.
+pub async fn spawn_sitl(
+    sitl: &Path,
+    args: &[String],
+) -> Result<(tokio::process::Child, String), DemoError> {
+    let mut child = tokio::process::Command::new(sitl)
+        .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .kill_on_drop(true)
         .spawn()
         .map_err(|source| DemoError::Spawn {
-            path: d.sitl.clone(),
+            path: sitl.to_path_buf(),
             source,
         })?;
     let stdout = child
@@ -176,14 +192,25 @@ pub async fn fly_against(
     mission: &Mission,
     sitl_addr: &str,
 ) -> Result<DemoReport, DemoError> {
-    let config = FlyConfig::from_raw(RawFlyConfig {
+    fly_against_with(d, mission, sitl_addr, RawFlyConfig::default()).await
+}
+
+/// [`fly_against`] with daemon settings of the caller's (`rule`, `rate_source`, ...) over the
+/// demo's (mission, policy, links, autostart).
+pub async fn fly_against_with(
+    d: &DemoFlight,
+    mission: &Mission,
+    sitl_addr: &str,
+    extra: RawFlyConfig,
+) -> Result<DemoReport, DemoError> {
+    let config = FlyConfig::from_raw(extra.over(RawFlyConfig {
         mission: Some(d.mission_path.clone()),
         policy: Some(d.policy_path.clone()),
         fc: Some(format!("udpout:{sitl_addr}")),
         gcs: Some("udpin:127.0.0.1:0".into()),
         autostart: Some(true),
         ..RawFlyConfig::default()
-    })?;
+    }))?;
     let (policy_mission, policy) = daemon::load(&config).map_err(super::fly::FlyError::from)?;
     let (fc_link, gcs_link) = daemon::open_links(&config)
         .await
@@ -236,6 +263,8 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
         distance_m: 0.0,
         decisions: 0,
         track: Vec::new(),
+        track_time_s: Vec::new(),
+        track_agl_m: Vec::new(),
     };
     let dest = mission.destination;
     let mut t_first: Option<f64> = None;
@@ -284,9 +313,10 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
                     }
                     r.track.push([x, y]);
                     r.closest_m = r.closest_m.min((x - dest[0]).hypot(y - dest[1]));
-                    r.min_agl_m = r
-                        .min_agl_m
-                        .min(-(p.z as f64) - mission.terrain.height(x, y));
+                    let agl = -(p.z as f64) - mission.terrain.height(x, y);
+                    r.min_agl_m = r.min_agl_m.min(agl);
+                    r.track_time_s.push(t);
+                    r.track_agl_m.push(agl);
                     t_first.get_or_insert(t);
                     t_last = t;
                 }

@@ -4,10 +4,12 @@
 //! - [`policy`]: `leeway policy info` and `leeway policy export --csv`.
 //! - [`inspect`]: `leeway mdp inspect`: one (state, action) in full.
 //! - [`check`]: `leeway check`: the one-screen mission summary.
+//! - [`eval`]: `leeway eval`: the paper's experiment (plan, fly the matrix, table, figures).
 //! - [`plot_policy`]: `leeway plot policy`: one (ψ, ψ̇) slice of a policy.
 
 pub mod check;
 pub mod demo;
+pub mod eval;
 pub mod fly;
 pub mod inspect;
 pub mod plan;

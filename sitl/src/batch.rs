@@ -1,0 +1,235 @@
+//! `leeway-sitl batch`: the flight worker of `leeway eval`. It reads jobs as JSON lines on
+//! stdin and answers each with one JSON line on stdout ([`leeway::eval::job`] is the
+//! contract), flying leeway's pilot in-process against the simulator ([`crate::inprocess`]):
+//! the same decision and setpoint code as the daemon, the same plant as the UDP vehicle.
+//!
+//! Missions, policies and truth winds are loaded once per worker and kept (the CFD field of
+//! the paper mission is 10 MB of text: parsing it per flight would cost more than the flight).
+//! A job that cannot run gets an `error` reply naming the field or file; the worker goes on
+//! with the next line.
+
+use crate::inprocess::{self, FlightConfig};
+use crate::sim::{LoadedWind, SimConfig, Simulator, StartPose};
+use crate::wind::WindSpec;
+use leeway::eval::job::{
+    self, Ending, Flown, FlyJob, Job, JobFailed, Reply, SampleJob, Sampled, TrackPoint,
+};
+use leeway::mdp::Problem;
+use leeway::mission::Mission;
+use leeway::pilot::decision::Rule;
+use leeway::policy::Policy;
+use leeway::terrain::HeightMap;
+use std::collections::HashMap;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The worker's caches.
+#[derive(Debug, Default)]
+pub struct Worker {
+    missions: HashMap<PathBuf, Arc<Mission>>,
+    policies: HashMap<(PathBuf, PathBuf), Arc<Policy>>,
+    winds: HashMap<(PathBuf, String), LoadedWind>,
+}
+
+impl Worker {
+    pub fn new() -> Worker {
+        Worker::default()
+    }
+
+    /// Answer one job line.
+    pub fn handle_line(&mut self, line: &str) -> Reply {
+        let job = match job::parse_job(line) {
+            Ok(j) => j,
+            Err(e) => {
+                return Reply::Error(JobFailed {
+                    id: e.id,
+                    message: e.message,
+                })
+            }
+        };
+        let (id, result) = match &job {
+            Job::Fly(j) => (j.id, self.fly(j).map(Reply::Flown)),
+            Job::Sample(j) => (j.id, self.sample(j).map(Reply::Sampled)),
+        };
+        result.unwrap_or_else(|message| {
+            Reply::Error(JobFailed {
+                id: Some(id),
+                message,
+            })
+        })
+    }
+
+    fn mission(&mut self, path: &Path) -> Result<Arc<Mission>, String> {
+        if let Some(m) = self.missions.get(path) {
+            return Ok(m.clone());
+        }
+        let m = leeway::mission::load(path)
+            .map_err(|e| format!("field `mission`: {}: {e}", path.display()))?;
+        let m = Arc::new(m);
+        self.missions.insert(path.to_path_buf(), m.clone());
+        Ok(m)
+    }
+
+    fn policy(&mut self, mission: &Path, path: &Path) -> Result<Arc<Policy>, String> {
+        let key = (mission.to_path_buf(), path.to_path_buf());
+        if let Some(p) = self.policies.get(&key) {
+            return Ok(p.clone());
+        }
+        let m = self.mission(mission)?;
+        let p = leeway::policy::load(path, Some(&m.canonical_digest()))
+            .map_err(|e| format!("field `policy`: {}: {e}", path.display()))?;
+        let p = Arc::new(p);
+        self.policies.insert(key, p.clone());
+        Ok(p)
+    }
+
+    fn wind(&mut self, mission: &Path, truth: &str) -> Result<LoadedWind, String> {
+        let key = (mission.to_path_buf(), truth.to_string());
+        if let Some(w) = self.winds.get(&key) {
+            return Ok(w.clone());
+        }
+        let m = self.mission(mission)?;
+        let spec: WindSpec = truth.parse().map_err(|e| format!("field `truth`: {e}"))?;
+        let w = LoadedWind::load(&spec, &m).map_err(|e| format!("field `truth`: {e}"))?;
+        self.winds.insert(key, w.clone());
+        Ok(w)
+    }
+
+    /// Fly one job.
+    pub fn fly(&mut self, j: &FlyJob) -> Result<Flown, String> {
+        let m = self.mission(&j.mission)?;
+        let policy = self.policy(&j.mission, &j.policy)?;
+        let wind = self.wind(&j.mission, &j.truth)?;
+        let start = m.start(&j.start).ok_or_else(|| {
+            let known: Vec<&str> = m.starts.iter().map(|s| s.name.as_str()).collect();
+            format!(
+                "field `start`: the mission has no start `{}` (it has: {})",
+                j.start,
+                known.join(", ")
+            )
+        })?;
+        let rule: Rule = j.rule.parse().map_err(|e| format!("field `rule`: {e}"))?;
+        // The decision problem as the daemon builds it: the policy's designated wind and
+        // obstacle cells, the mission's terrain (`leeway::daemon::run`).
+        let problem = Problem::new(
+            m.grid,
+            m.vehicle,
+            m.rewards,
+            &m.terrain,
+            &policy.wind,
+            m.goal_cell(),
+            &policy.blocked,
+        )
+        .map_err(|e| format!("field `policy`: {e}"))?;
+        if policy.values.len() != problem.grid.len() {
+            return Err(format!(
+                "field `policy`: {} values for {} states",
+                policy.values.len(),
+                problem.grid.len()
+            ));
+        }
+        let mut pose = StartPose::from(start);
+        pose.x += j.offset_m[0];
+        pose.y += j.offset_m[1];
+        let mut cfg = SimConfig::new((*m).clone(), pose);
+        cfg.wind = j.truth.parse().map_err(|e| format!("field `truth`: {e}"))?;
+        cfg.turbulence = j.turbulence;
+        cfg.seed = j.seed;
+        let mut sim = Simulator::with_wind(cfg, &wind).map_err(|e| format!("simulator: {e}"))?;
+        let fc = FlightConfig {
+            rule,
+            max_time_s: j.max_time_s,
+            measured_rate: j.rate_source == "measured",
+            ..FlightConfig::default()
+        };
+        let f = inprocess::fly(&mut sim, &problem, &policy.values, &fc);
+        let (closest_m, closest_at_s) = f.closest_approach(m.destination);
+        Ok(Flown {
+            id: j.id,
+            ending: ending(f.ending),
+            time_s: f.time_s,
+            closest_m,
+            closest_at_s,
+            min_agl_m: f.min_agl(),
+            distance_m: f.distance(),
+            decisions: f.decisions.len(),
+            start_m: [pose.x, pose.y],
+            track: decimate(&f.track, j.track_period_s),
+        })
+    }
+
+    /// Sample the truth wind at every cell centre, `height_agl_m` above the terrain.
+    pub fn sample(&mut self, j: &SampleJob) -> Result<Sampled, String> {
+        let m = self.mission(&j.mission)?;
+        let wind = self.wind(&j.mission, &j.truth)?;
+        let g = &m.grid;
+        let mut cells = Vec::with_capacity(g.xy_len());
+        for ix in 0..g.x.n {
+            for iy in 0..g.y.n {
+                let (x, y) = (g.x.centre(ix), g.y.centre(iy));
+                let z = -(m.terrain.height(x, y) + j.height_agl_m);
+                let v = wind.wind_ned(x, y, z);
+                cells.push([v[0], v[1], -v[2]]);
+            }
+        }
+        Ok(Sampled {
+            id: j.id,
+            nx: g.x.n,
+            ny: g.y.n,
+            cells,
+        })
+    }
+}
+
+/// The contract's ending of an in-process flight (a heading outside a non-wrapping ψ range is
+/// leaving the planned state space, counted with leaving the area).
+pub fn ending(e: inprocess::Ending) -> Ending {
+    match e {
+        inprocess::Ending::Goal => Ending::Goal,
+        inprocess::Ending::Crashed => Ending::Crash,
+        inprocess::Ending::LeftArea | inprocess::Ending::HeadingOutside => Ending::LeftArea,
+        inprocess::Ending::TimeLimit => Ending::TimeLimit,
+    }
+}
+
+/// Every `period_s` of the track, plus its last point.
+pub fn decimate(track: &[crate::sim::Observation], period_s: f64) -> Vec<TrackPoint> {
+    let mut out: Vec<TrackPoint> = Vec::new();
+    let mut next = f64::NEG_INFINITY;
+    let point = |o: &crate::sim::Observation| {
+        [o.time_s, o.position_ned[0], o.position_ned[1], o.height_agl]
+    };
+    for o in track {
+        if o.time_s >= next - 1e-9 {
+            out.push(point(o));
+            next = o.time_s + period_s;
+        }
+    }
+    if let Some(last) = track.last() {
+        if out.last().map(|p| p[0]) != Some(last.time_s) {
+            out.push(point(last));
+        }
+    }
+    out
+}
+
+/// Serve jobs from `input` until it ends, one reply line per job line (blank lines skipped),
+/// flushed after each so the caller can pipeline.
+pub fn serve(input: impl BufRead, mut output: impl Write) -> std::io::Result<()> {
+    let mut worker = Worker::new();
+    for line in input.lines() {
+        let line = line?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let reply = worker.handle_line(&line);
+        let text = serde_json::to_string(&reply).unwrap_or_else(|e| {
+            // Only non-finite numbers could fail to encode; say so instead of dying.
+            format!(r#"{{"kind":"error","id":null,"message":"cannot encode the reply: {e}"}}"#)
+        });
+        writeln!(output, "{text}")?;
+        output.flush()?;
+    }
+    Ok(())
+}

@@ -1,0 +1,187 @@
+//! `leeway-sitl batch`, the flight worker of `leeway eval`, as a real child process: jobs in as
+//! JSON lines, one reply per job out; bad lines get an error naming the field and the worker
+//! goes on; a flight equals the same flight flown by `inprocess::fly` directly.
+
+use leeway::eval::job::{Ending, FlyJob, Job, Reply, SampleJob};
+use leeway::mdp::solve::SolverSettings;
+use leeway::mdp::Problem;
+use leeway_sitl::inprocess::{fly, FlightConfig};
+use leeway_sitl::sim::{SimConfig, Simulator, StartPose};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+#[test]
+fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
+    let mission_path = repo().join("mission/paper-hills.toml");
+    let m = leeway::mission::load(&mission_path).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let policy_path = dir.path().join("terrain.policy");
+    let (policy, _) = leeway::cli::plan::plan_mission(
+        &m,
+        Some(&"terrain:0.4".parse().unwrap()),
+        SolverSettings::new(m.rewards.epsilon),
+        &policy_path,
+        leeway::cli::plan::Progress::Log,
+    )
+    .unwrap();
+    let job = FlyJob {
+        id: 11,
+        mission: mission_path.clone(),
+        policy: policy_path.clone(),
+        start: "II".into(),
+        offset_m: [1.0, -1.5],
+        truth: "analytic:0.4".into(),
+        seed: 5,
+        turbulence: true,
+        rule: "expected".into(),
+        rate_source: "target".into(),
+        max_time_s: 1200.0,
+        track_period_s: 1.0,
+    };
+    let sample = SampleJob {
+        id: 12,
+        mission: mission_path.clone(),
+        truth: "uniform:0.3:90".into(),
+        height_agl_m: 5.0,
+    };
+    let lines = [
+        serde_json::to_string(&Job::Fly(job.clone())).unwrap(),
+        "this is not json".to_string(),
+        serde_json::to_string(&Job::Fly(FlyJob {
+            id: 13,
+            start: "III".into(),
+            ..job.clone()
+        }))
+        .unwrap(),
+        serde_json::to_string(&Job::Fly(FlyJob {
+            id: 14,
+            truth: "storm:3".into(),
+            ..job.clone()
+        }))
+        .unwrap(),
+        r#"{"kind":"fly","id":15,"seed":1}"#.to_string(),
+        serde_json::to_string(&Job::Sample(sample)).unwrap(),
+    ];
+    let mut child = Command::new(env!("CARGO_BIN_EXE_leeway-sitl"))
+        .arg("batch")
+        .current_dir(dir.path())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        let mut stdin = child.stdin.take().unwrap();
+        for l in &lines {
+            writeln!(stdin, "{l}").unwrap();
+        }
+    } // closing stdin ends the worker
+    let replies: Vec<Reply> = BufReader::new(child.stdout.take().unwrap())
+        .lines()
+        .map(|l| serde_json::from_str(&l.unwrap()).unwrap())
+        .collect();
+    assert!(child.wait().unwrap().success());
+    assert_eq!(replies.len(), lines.len(), "{replies:?}");
+
+    // The same flight, flown directly.
+    let problem = Problem::new(
+        m.grid,
+        m.vehicle,
+        m.rewards,
+        &m.terrain,
+        &policy.wind,
+        m.goal_cell(),
+        &policy.blocked,
+    )
+    .unwrap();
+    let mut start = StartPose::from(m.start("II").unwrap());
+    start.x += 1.0;
+    start.y -= 1.5;
+    let mut cfg = SimConfig::new(m.clone(), start);
+    cfg.wind = "analytic:0.4".parse().unwrap();
+    cfg.turbulence = true;
+    cfg.seed = 5;
+    let direct = fly(
+        &mut Simulator::new(cfg).unwrap(),
+        &problem,
+        &policy.values,
+        &FlightConfig {
+            rule: "expected".parse().unwrap(),
+            ..FlightConfig::default()
+        },
+    );
+    let Reply::Flown(f) = &replies[0] else {
+        panic!("{:?}", replies[0])
+    };
+    assert_eq!(f.id, 11);
+    assert_eq!(f.ending, Ending::Goal, "{f:?}");
+    assert_eq!(f.time_s, direct.time_s);
+    assert_eq!(f.decisions, direct.decisions.len());
+    assert_eq!(f.min_agl_m, direct.min_agl());
+    assert_eq!(f.distance_m, direct.distance());
+    assert_eq!(
+        (f.closest_m, f.closest_at_s),
+        direct.closest_approach(m.destination)
+    );
+    assert_eq!(f.start_m, [96.0, -16.5]);
+    // 1 Hz decimation, first and last point kept.
+    let last = direct.track.last().unwrap();
+    assert_eq!(f.track.first().unwrap()[0], 0.0);
+    assert_eq!(
+        *f.track.last().unwrap(),
+        [
+            last.time_s,
+            last.position_ned[0],
+            last.position_ned[1],
+            last.height_agl
+        ]
+    );
+    assert!((f.track.len() as f64 - direct.time_s).abs() <= 2.0);
+
+    let error = |k: usize| match &replies[k] {
+        Reply::Error(e) => e.clone(),
+        other => panic!("line {k}: {other:?}"),
+    };
+    let e = error(1);
+    assert!(e.id.is_none() && e.message.contains("not JSON"), "{e:?}");
+    let e = error(2);
+    assert_eq!(e.id, Some(13));
+    assert!(
+        e.message.contains("field `start`") && e.message.contains("III"),
+        "{e:?}"
+    );
+    let e = error(3);
+    assert!(
+        e.message.contains("field `truth`") && e.message.contains("storm"),
+        "{e:?}"
+    );
+    let e = error(4);
+    assert!(
+        e.id == Some(15) && e.message.contains("field `mission`: missing"),
+        "{e:?}"
+    );
+    let Reply::Sampled(w) = &replies[5] else {
+        panic!("{:?}", replies[5])
+    };
+    assert_eq!((w.id, w.nx, w.ny, w.cells.len()), (12, 20, 20, 400));
+    for c in &w.cells {
+        assert!(
+            c[0].abs() < 1e-12 && (c[1] - 0.3).abs() < 1e-12 && c[2] == 0.0,
+            "{c:?}"
+        );
+    }
+}
+
+#[test]
+fn batch_refuses_arguments() {
+    let out = Command::new(env!("CARGO_BIN_EXE_leeway-sitl"))
+        .args(["batch", "--jobs", "3"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unexpected argument `--jobs`"));
+}

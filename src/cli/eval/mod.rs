@@ -1,0 +1,544 @@
+//! `leeway eval MISSION --starts I,II --winds W1,W2 --truth WIND [--rule paper,expected]
+//! [--seeds N] [--jitter M] [--jobs J] [--via inprocess|udp] -o DIR`: the paper's experiment
+//! (its Figs. 8-10) for any mission. It plans each planning wind once, flies every (start ×
+//! planning wind × rule × seed) in the SITL, and writes into DIR:
+//! - `table.md` and `table.csv`: one row per (start, planning wind, rule), mean ± spread over
+//!   the seeds, how the flights ended;
+//! - `flights.csv` (one line per flight) and `flights.jsonl` (the same with the 1 Hz track);
+//! - `tracks-START-RULE.png`: the first seed's track of every planning wind over the terrain
+//!   (the paper's Figs. 9 and 10);
+//! - `wind-designated-WIND.png` and `wind-truth.png`: the designated planning wind and the
+//!   actual (truth) wind at cruise height (the paper's Fig. 8);
+//! - `command.txt`: the exact command line; `policies/`: the planned policies (reused when
+//!   their mission digest and wind match).
+//!
+//! How it flies (the table says which):
+//! - `--via inprocess` (default): `--jobs` `leeway-sitl batch` worker processes run leeway's
+//!   pilot (the daemon's decision and eq. 6 setpoint code) joined in-process to the SITL's
+//!   simulator: thousands of flights per minute.
+//! - `--via udp`: each flight is the real thing, the daemon in this process and a
+//!   `leeway-sitl` child in lockstep over loopback UDP, one flight at a time (the SITL holds
+//!   when setpoints stop; flights side by side on a loaded machine would measure the machine).
+//!
+//! Seeds: see [`crate::eval::matrix`] (`--seeds 0`: one nominal flight without turbulence;
+//! `--seeds N`: seeds 1..=N with Dryden turbulence and the start jittered by up to
+//! `--jitter` metres).
+
+mod output;
+mod pool;
+mod udp;
+
+pub use pool::{Pool, PoolError};
+
+use crate::eval::job::{Flown, FlyJob, Job, Reply, SampleJob, Sampled};
+use crate::eval::matrix::{Case, Matrix};
+use crate::mdp::solve::{Scheme, SolverSettings};
+use crate::mission::Mission;
+use crate::pilot::decision::Rule;
+use crate::wind::{WindRule, WindRuleError};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// How the flights are flown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Via {
+    /// The pilot and the simulator joined in worker processes (`leeway-sitl batch`).
+    Inprocess,
+    /// The daemon and a `leeway-sitl` child in lockstep over loopback UDP.
+    Udp,
+}
+
+impl Via {
+    /// What the table says about it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Via::Inprocess => "in-process: leeway's pilot (the daemon's decision and eq. 6 setpoint code) joined to the SITL simulator in `leeway-sitl batch` workers",
+            Via::Udp => "UDP: the `leeway fly` daemon and a `leeway-sitl` child in lockstep over loopback MAVLink",
+        }
+    }
+}
+
+/// `leeway eval` arguments.
+#[derive(Debug, Clone, clap::Args)]
+pub struct EvalArgs {
+    /// The mission file (TOML).
+    pub mission: PathBuf,
+    /// Start points to fly from, comma-separated names (default: all of the mission's).
+    #[arg(long, value_delimiter = ',')]
+    pub starts: Vec<String>,
+    /// Planning winds, comma-separated rules KIND:SPEED[:TOWARDS_DEG] with KIND `uniform` or
+    /// `terrain` (default: the mission's own); one policy each.
+    #[arg(long, value_delimiter = ',')]
+    pub winds: Vec<String>,
+    /// The SITL's actual wind: `uniform:SPEED[:TOWARDS]`, `analytic:SPEED[:TOWARDS]` or
+    /// `field:PATH` (a VTK file, e.g. the CFD wind).
+    #[arg(long)]
+    pub truth: String,
+    /// Decision rules, comma-separated: `paper`, `expected`.
+    #[arg(long, value_delimiter = ',', default_value = "paper")]
+    pub rule: Vec<String>,
+    /// 0: one nominal flight per row without turbulence; N: seeds 1..=N with Dryden
+    /// turbulence (and --jitter).
+    #[arg(long, default_value_t = 0)]
+    pub seeds: u32,
+    /// With seeds, move each start by up to this many metres (uniform over the disc).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub jitter: f64,
+    /// Worker processes (default: the available cores). `--via udp` flies one at a time.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Output directory.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// A flight gives up after this many seconds of simulated time.
+    #[arg(long, default_value_t = crate::eval::job::DEFAULT_MAX_TIME_S)]
+    pub max_time: f64,
+    /// `inprocess` (fast, for Monte Carlo) or `udp` (the daemon over loopback MAVLink).
+    #[arg(long, value_enum, default_value = "inprocess")]
+    pub via: Via,
+    /// Where an action's starting yaw rate comes from: `target` (default) or `measured`.
+    #[arg(long, default_value = "target")]
+    pub rate_source: String,
+    /// The leeway-sitl binary (default: beside this one, or $LEEWAY_SITL).
+    #[arg(long)]
+    pub sitl: Option<PathBuf>,
+}
+
+/// Why an evaluation failed. [`EvalError::is_input`] tells bad input (exit 2) from a runtime
+/// failure.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error("mission {path}: {source}")]
+    Mission {
+        path: PathBuf,
+        source: Box<crate::mission::MissionError>,
+    },
+    #[error("--starts: the mission has no start `{given}` (it has: {known})")]
+    Start { given: String, known: String },
+    #[error("--winds `{given}`: {source}")]
+    Wind {
+        given: String,
+        source: WindRuleError,
+    },
+    #[error("--rule `{0}`: expected `paper` or `expected`")]
+    Rule(String),
+    #[error("--rate-source `{0}`: expected `target` or `measured`")]
+    RateSource(String),
+    #[error("--truth `{given}`: {why}")]
+    Truth { given: String, why: String },
+    #[error("--{name}: {why}")]
+    Value { name: &'static str, why: String },
+    #[error("planning {wind}: {source}")]
+    Plan {
+        wind: String,
+        source: super::plan::PlanError,
+    },
+    #[error(transparent)]
+    Pool(#[from] PoolError),
+    #[error("flight {id}: {message}")]
+    Flight { id: String, message: String },
+    #[error("{what} {path}: {source}")]
+    Io {
+        what: &'static str,
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    #[error(transparent)]
+    Udp(#[from] super::demo::DemoError),
+}
+
+impl EvalError {
+    /// Bad input: a mission, start, wind, rule, truth or option that cannot be used.
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            EvalError::Mission { .. }
+                | EvalError::Start { .. }
+                | EvalError::Wind { .. }
+                | EvalError::Rule(_)
+                | EvalError::RateSource(_)
+                | EvalError::Truth { .. }
+                | EvalError::Value { .. }
+        )
+    }
+}
+
+/// The checked arguments.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    pub mission_path: PathBuf,
+    pub mission: Mission,
+    pub matrix: Matrix,
+    pub truth: String,
+    pub rate_source: String,
+    pub max_time_s: f64,
+    pub jobs: usize,
+    pub out: PathBuf,
+    pub via: Via,
+    pub sitl: PathBuf,
+}
+
+/// Check everything that can be checked before planning or flying.
+pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
+    let mission = crate::mission::load(&args.mission).map_err(|source| EvalError::Mission {
+        path: args.mission.clone(),
+        source: Box::new(source),
+    })?;
+    let starts: Vec<String> = if args.starts.is_empty() {
+        mission.starts.iter().map(|s| s.name.clone()).collect()
+    } else {
+        args.starts.iter().map(|s| s.trim().to_string()).collect()
+    };
+    for s in &starts {
+        if mission.start(s).is_none() {
+            let known: Vec<&str> = mission.starts.iter().map(|s| s.name.as_str()).collect();
+            return Err(EvalError::Start {
+                given: s.clone(),
+                known: if known.is_empty() {
+                    "none".into()
+                } else {
+                    known.join(", ")
+                },
+            });
+        }
+    }
+    if starts.is_empty() {
+        return Err(EvalError::Value {
+            name: "starts",
+            why: "the mission has no start points".into(),
+        });
+    }
+    let winds: Vec<WindRule> = if args.winds.is_empty() {
+        vec![mission.wind]
+    } else {
+        args.winds
+            .iter()
+            .map(|w| {
+                w.parse::<WindRule>().map_err(|source| EvalError::Wind {
+                    given: w.clone(),
+                    source,
+                })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let rules: Vec<Rule> = args
+        .rule
+        .iter()
+        .map(|r| r.trim().parse().map_err(|_| EvalError::Rule(r.clone())))
+        .collect::<Result<_, _>>()?;
+    for (name, list) in [
+        ("starts", starts.clone()),
+        ("winds", winds.iter().map(|w| w.to_string()).collect()),
+        ("rule", rules.iter().map(|r| r.to_string()).collect()),
+    ] {
+        let mut sorted = list.clone();
+        sorted.sort();
+        sorted.dedup();
+        if sorted.len() != list.len() {
+            return Err(EvalError::Value {
+                name,
+                why: format!("lists a value twice: {}", list.join(", ")),
+            });
+        }
+    }
+    if !matches!(args.rate_source.as_str(), "target" | "measured") {
+        return Err(EvalError::RateSource(args.rate_source.clone()));
+    }
+    check_truth(&args.truth)?;
+    if !(args.jitter.is_finite() && args.jitter >= 0.0) {
+        return Err(EvalError::Value {
+            name: "jitter",
+            why: format!(
+                "expected a non-negative number of metres, got {}",
+                args.jitter
+            ),
+        });
+    }
+    if !(args.max_time.is_finite() && args.max_time > 0.0) {
+        return Err(EvalError::Value {
+            name: "max-time",
+            why: format!(
+                "expected a positive number of seconds, got {}",
+                args.max_time
+            ),
+        });
+    }
+    let jobs = match args.jobs {
+        Some(0) => {
+            return Err(EvalError::Value {
+                name: "jobs",
+                why: "expected at least 1".into(),
+            })
+        }
+        Some(j) => j,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    Ok(Settings {
+        mission_path: args.mission.clone(),
+        mission,
+        matrix: Matrix {
+            starts,
+            winds,
+            rules,
+            seeds: args.seeds,
+            jitter_m: args.jitter,
+        },
+        truth: args.truth.clone(),
+        rate_source: args.rate_source.clone(),
+        max_time_s: args.max_time,
+        jobs,
+        out: args.output.clone(),
+        via: args.via,
+        sitl: args.sitl.clone().unwrap_or_else(super::demo::default_sitl),
+    })
+}
+
+/// The truth wind's form (the SITL parses it in full when it loads it): a known kind, and for
+/// `field:` a file that exists.
+fn check_truth(truth: &str) -> Result<(), EvalError> {
+    let bad = |why: String| EvalError::Truth {
+        given: truth.to_string(),
+        why,
+    };
+    match truth.split_once(':') {
+        Some(("uniform" | "analytic", rest)) if !rest.is_empty() => Ok(()),
+        Some(("field", path)) if !path.is_empty() => {
+            if Path::new(path).is_file() {
+                Ok(())
+            } else {
+                Err(bad(format!("no such wind field file `{path}`")))
+            }
+        }
+        _ => Err(bad(
+            "expected `uniform:SPEED[:TOWARDS_DEG]`, `analytic:SPEED[:TOWARDS_DEG]` or `field:PATH`"
+                .into(),
+        )),
+    }
+}
+
+/// One flown case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlownCase {
+    pub case: Case,
+    pub flown: Flown,
+}
+
+/// What an evaluation did.
+#[derive(Debug, Clone)]
+pub struct EvalReport {
+    pub flights: Vec<FlownCase>,
+    pub rows: Vec<crate::eval::table::Row>,
+    /// Wall time of the flying (not the planning), s.
+    pub fly_wall_s: f64,
+    pub workers: usize,
+    /// The files written, in the output directory.
+    pub files: Vec<PathBuf>,
+}
+
+impl EvalReport {
+    /// Simulated flights per minute of wall time.
+    pub fn flights_per_minute(&self) -> f64 {
+        self.flights.len() as f64 / self.fly_wall_s.max(1e-9) * 60.0
+    }
+}
+
+/// The file-name form of a planning wind: `terrain_0.4_0`.
+pub fn wind_slug(w: &WindRule) -> String {
+    w.to_string().replace(':', "_")
+}
+
+/// Plan each planning wind (or reuse a policy in `DIR/policies` whose digest and wind match).
+fn plan_all(s: &Settings) -> Result<Vec<PathBuf>, EvalError> {
+    let dir = s.out.join("policies");
+    std::fs::create_dir_all(&dir).map_err(|source| EvalError::Io {
+        what: "creating",
+        path: dir.clone(),
+        source,
+    })?;
+    let digest = s.mission.canonical_digest();
+    let mut paths = Vec::new();
+    for w in &s.matrix.winds {
+        let path = dir.join(format!("{}.policy", wind_slug(w)));
+        let cached = crate::policy::load(&path, Some(&digest))
+            .ok()
+            .is_some_and(|p| p.meta.wind_rule == Some(*w));
+        if cached {
+            tracing::info!(wind = %w, path = %path.display(), "using the cached policy");
+        } else {
+            tracing::info!(wind = %w, "planning");
+            let settings = SolverSettings {
+                epsilon: s.mission.rewards.epsilon,
+                max_sweeps: 100_000,
+                scheme: Scheme::default(),
+            };
+            super::plan::plan_mission(
+                &s.mission,
+                Some(w),
+                settings,
+                &path,
+                super::plan::Progress::Auto,
+            )
+            .map_err(|source| EvalError::Plan {
+                wind: w.to_string(),
+                source,
+            })?;
+        }
+        paths.push(path);
+    }
+    Ok(paths)
+}
+
+/// The job of a case.
+fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
+    FlyJob {
+        id: c.id,
+        mission: s.mission_path.clone(),
+        policy: policies[c.wind].clone(),
+        start: s.matrix.starts[c.start].clone(),
+        offset_m: c.offset_m,
+        truth: s.truth.clone(),
+        seed: c.seed,
+        turbulence: c.turbulence,
+        rule: s.matrix.rules[c.rule].to_string(),
+        rate_source: s.rate_source.clone(),
+        max_time_s: s.max_time_s,
+        track_period_s: crate::eval::job::DEFAULT_TRACK_PERIOD_S,
+    }
+}
+
+/// A progress bar of flights, drawn only when stderr is a terminal.
+fn progress_bar(n: usize) -> indicatif::ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(n as u64);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} flights [{elapsed_precise} < {eta}] {per_sec}",
+        )
+        .expect("static template"),
+    );
+    b
+}
+
+/// The truth wind at cruise height, sampled by a worker through the SITL's wind code. Any
+/// error here is the truth wind's (the mission loaded already): bad input.
+fn sample_truth(s: &Settings, pool: &mut Pool) -> Result<Sampled, EvalError> {
+    let job = Job::Sample(SampleJob {
+        id: u64::MAX,
+        mission: s.mission_path.clone(),
+        truth: s.truth.clone(),
+        height_agl_m: s.mission.vehicle.cruise_agl,
+    });
+    let replies = pool.run(vec![job], |_| true);
+    match replies.into_iter().next() {
+        Some(Reply::Sampled(w)) => Ok(w),
+        Some(Reply::Error(e)) if e.message.starts_with("field `truth`") => Err(EvalError::Truth {
+            given: s.truth.clone(),
+            why: e.message.trim_start_matches("field `truth`: ").to_string(),
+        }),
+        Some(Reply::Error(e)) => Err(EvalError::Flight {
+            id: "sample".into(),
+            message: e.message,
+        }),
+        _ => Err(EvalError::Flight {
+            id: "sample".into(),
+            message: "the worker gave no wind sample".into(),
+        }),
+    }
+}
+
+/// Fly every case on the in-process workers.
+fn fly_inprocess(
+    s: &Settings,
+    pool: &mut Pool,
+    cases: &[Case],
+    policies: &[PathBuf],
+) -> Result<Vec<FlownCase>, EvalError> {
+    let jobs: Vec<Job> = cases
+        .iter()
+        .map(|c| Job::Fly(fly_job(s, c, policies)))
+        .collect();
+    let bar = progress_bar(jobs.len());
+    let mut failed = None;
+    let replies = pool.run(jobs, |r| {
+        bar.inc(1);
+        if let Reply::Error(e) = r {
+            failed.get_or_insert_with(|| e.clone());
+            return false;
+        }
+        true
+    });
+    bar.finish_and_clear();
+    if let Some(e) = failed {
+        return Err(EvalError::Flight {
+            id: e.id.map_or("?".into(), |i| i.to_string()),
+            message: e.message,
+        });
+    }
+    let mut flights: Vec<FlownCase> = replies
+        .into_iter()
+        .filter_map(|r| match r {
+            Reply::Flown(f) => Some(f),
+            _ => None,
+        })
+        .filter_map(|flown| {
+            cases
+                .get(flown.id as usize)
+                .map(|c| FlownCase { case: *c, flown })
+        })
+        .collect();
+    flights.sort_by_key(|f| f.case.id);
+    if flights.len() != cases.len() {
+        return Err(EvalError::Flight {
+            id: "?".into(),
+            message: format!("{} of {} flights answered", flights.len(), cases.len()),
+        });
+    }
+    Ok(flights)
+}
+
+/// Run an evaluation: plan, fly, write the table, the per-flight files, the plots and
+/// `command.txt` (holding `command_line`).
+pub fn run(args: &EvalArgs, command_line: &str) -> Result<EvalReport, EvalError> {
+    let s = settings(args)?;
+    std::fs::create_dir_all(&s.out).map_err(|source| EvalError::Io {
+        what: "creating",
+        path: s.out.clone(),
+        source,
+    })?;
+    let cases = s.matrix.cases();
+    // The workers first (one is enough to sample the truth wind for UDP flights), and the
+    // truth wind loaded: a missing worker or a bad wind file fails before minutes of planning.
+    let workers = match s.via {
+        Via::Inprocess => s.jobs.min(cases.len()).max(1),
+        Via::Udp => 1,
+    };
+    let mut pool = Pool::start(&s.sitl, workers)?;
+    let truth_wind = sample_truth(&s, &mut pool)?;
+    let policies = plan_all(&s)?;
+    let t0 = Instant::now();
+    let flights = match s.via {
+        Via::Inprocess => fly_inprocess(&s, &mut pool, &cases, &policies)?,
+        Via::Udp => {
+            drop(pool);
+            let bar = progress_bar(cases.len());
+            let f = udp::fly_all(&s, &cases, &policies, &bar)?;
+            bar.finish_and_clear();
+            f
+        }
+    };
+    let fly_wall_s = t0.elapsed().as_secs_f64();
+    let mut report = EvalReport {
+        rows: Vec::new(),
+        flights,
+        fly_wall_s,
+        workers,
+        files: Vec::new(),
+    };
+    output::write_all(&s, &policies, &truth_wind, command_line, &mut report)?;
+    Ok(report)
+}

@@ -1,0 +1,253 @@
+//! The files of an evaluation: the table (Markdown with a header saying how it was made, and
+//! CSV), the per-flight records, the figures, and the command line. Every file is written
+//! atomically (a temporary file in the same directory, then renamed).
+
+use super::{wind_slug, EvalError, EvalReport, FlownCase, Settings};
+use crate::eval::job::Sampled;
+use crate::eval::table::{self, FlightSummary};
+use crate::wind::{CellWind, WindRule};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Write `bytes` to `path` atomically.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EvalError> {
+    let io = |source| EvalError::Io {
+        what: "writing",
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
+    tmp.write_all(bytes).map_err(io)?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(io)?;
+    }
+    tmp.as_file().sync_all().map_err(io)?;
+    tmp.persist(path).map_err(|e| io(e.error))?;
+    Ok(())
+}
+
+/// The table's view of a flight.
+pub fn summary(s: &Settings, f: &FlownCase) -> FlightSummary {
+    FlightSummary {
+        start: s.matrix.starts[f.case.start].clone(),
+        wind: s.matrix.winds[f.case.wind].to_string(),
+        rule: s.matrix.rules[f.case.rule].to_string(),
+        seed: f.case.seed,
+        ending: f.flown.ending,
+        time_s: f.flown.time_s,
+        closest_m: f.flown.closest_m,
+        closest_at_s: f.flown.closest_at_s,
+        min_agl_m: f.flown.min_agl_m,
+        distance_m: f.flown.distance_m,
+    }
+}
+
+/// Row keys in matrix order: start, then planning wind, then rule.
+fn keys(s: &Settings) -> Vec<(String, String, String)> {
+    let mut k = Vec::new();
+    for st in &s.matrix.starts {
+        for w in &s.matrix.winds {
+            for r in &s.matrix.rules {
+                k.push((st.clone(), w.to_string(), r.to_string()));
+            }
+        }
+    }
+    k
+}
+
+fn seeds_line(s: &Settings) -> String {
+    let m = &s.matrix;
+    if m.seeds == 0 {
+        "seeds: none (`--seeds 0`): one nominal flight per row, no turbulence, no jitter".into()
+    } else {
+        format!(
+            "seeds: 1..={} per row, each with Dryden turbulence seeded by the seed{}",
+            m.seeds,
+            if m.jitter_m > 0.0 {
+                format!(
+                    " and the start moved by up to {} m (uniform over the disc)",
+                    m.jitter_m
+                )
+            } else {
+                String::new()
+            }
+        )
+    }
+}
+
+/// The Markdown file: how it was made, the table, what the columns mean.
+fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
+    let mut t = String::new();
+    let _ = writeln!(t, "# leeway eval: {}\n", s.mission.name);
+    let _ = writeln!(t, "- command: `{command_line}`");
+    let _ = writeln!(t, "- flown: {}", s.via.describe());
+    let _ = writeln!(t, "- truth (actual) wind: `{}`", s.truth);
+    let winds: Vec<String> = s.matrix.winds.iter().map(|w| format!("`{w}`")).collect();
+    let _ = writeln!(t, "- planning winds: {}", winds.join(", "));
+    let _ = writeln!(t, "- {}", seeds_line(s));
+    let _ = writeln!(
+        t,
+        "- a flight ends on entering the goal cell, a crash, leaving the area, or after {} s of simulated time",
+        s.max_time_s
+    );
+    let _ = writeln!(
+        t,
+        "- {} flights in {:.1} s of wall time on {} worker{}: {:.0} simulated flights per minute\n",
+        r.flights.len(),
+        r.fly_wall_s,
+        r.workers,
+        if r.workers == 1 { "" } else { "s" },
+        r.flights_per_minute()
+    );
+    t.push_str(&table::markdown(&r.rows));
+    t.push_str(
+        "\nreached: entered the goal cell. closest: closest horizontal distance to the destination. \
+time: to the goal, or to the closest approach when not reached. time to goal: over the flights \
+that reached it. min AGL: lowest height of the centre of buoyancy above the ground (with seeds, \
+the lowest of all in brackets). flown: horizontal distance over ground. With seeds, numbers are \
+mean ± sample standard deviation over the seeds.\n",
+    );
+    t
+}
+
+/// One line per flight.
+fn flights_csv(s: &Settings, flights: &[FlownCase]) -> String {
+    let mut t = String::from("id,start,planning_wind,rule,seed,turbulence,offset_north_m,offset_east_m,ending,time_s,closest_m,closest_at_s,min_agl_m,distance_m,decisions\n");
+    for f in flights {
+        let sm = summary(s, f);
+        let _ = writeln!(
+            t,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            f.case.id,
+            table::field(&sm.start),
+            table::field(&sm.wind),
+            sm.rule,
+            f.case.seed,
+            f.case.turbulence,
+            table::num(f.case.offset_m[0]),
+            table::num(f.case.offset_m[1]),
+            f.flown.ending.name(),
+            table::num(f.flown.time_s),
+            table::num(f.flown.closest_m),
+            table::num(f.flown.closest_at_s),
+            table::num(f.flown.min_agl_m),
+            table::num(f.flown.distance_m),
+            f.flown.decisions,
+        );
+    }
+    t
+}
+
+/// One JSON object per flight: the case and the worker's reply (with its 1 Hz track).
+fn flights_jsonl(s: &Settings, flights: &[FlownCase]) -> String {
+    let mut t = String::new();
+    for f in flights {
+        let v = serde_json::json!({
+            "start": s.matrix.starts[f.case.start],
+            "planning_wind": s.matrix.winds[f.case.wind].to_string(),
+            "rule": s.matrix.rules[f.case.rule].to_string(),
+            "seed": f.case.seed,
+            "turbulence": f.case.turbulence,
+            "offset_m": f.case.offset_m,
+            "flown": f.flown,
+        });
+        t.push_str(&v.to_string());
+        t.push('\n');
+    }
+    t
+}
+
+/// The figures: tracks per (start, rule), the designated winds, the truth wind.
+fn plots(
+    s: &Settings,
+    r: &EvalReport,
+    truth: &Sampled,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), EvalError> {
+    let m = &s.mission;
+    let first_seed = s.matrix.seed_list()[0];
+    for (si, start) in s.matrix.starts.iter().enumerate() {
+        for (ri, rule) in s.matrix.rules.iter().enumerate() {
+            let tracks: Vec<(String, Vec<[f64; 2]>)> = r
+                .flights
+                .iter()
+                .filter(|f| f.case.start == si && f.case.rule == ri && f.case.seed == first_seed)
+                .map(|f| {
+                    let label = format!(
+                        "{}: {} at {:.0} s",
+                        s.matrix.winds[f.case.wind],
+                        f.flown.ending.name(),
+                        f.flown.time_s
+                    );
+                    let pts = f.flown.track.iter().map(|p| [p[1], p[2]]).collect();
+                    (label, pts)
+                })
+                .collect();
+            let path = s.out.join(format!("tracks-{start}-{rule}.png"));
+            crate::plot::plot_trajectory(m, &tracks, &path)?;
+            files.push(path);
+        }
+    }
+    for w in &s.matrix.winds {
+        if !matches!(w, WindRule::Terrain { .. }) {
+            continue;
+        }
+        let field = m.designated_wind(Some(w));
+        let title = format!(
+            "{}: designated wind {w}, {} of {} cells calm",
+            m.name,
+            field.calm_cells(),
+            m.grid.xy_len()
+        );
+        let path = s.out.join(format!("wind-designated-{}.png", wind_slug(w)));
+        crate::plot::plot_wind_titled(m, &field, Some(&title), &path)?;
+        files.push(path);
+    }
+    let cells: Vec<[f64; 2]> = truth.cells.iter().map(|c| [c[0], c[1]]).collect();
+    if let Some(field) = CellWind::from_cells(&m.grid, cells) {
+        let title = format!(
+            "{}: actual wind {} at {} m above ground",
+            m.name, s.truth, m.vehicle.cruise_agl
+        );
+        let path = s.out.join("wind-truth.png");
+        crate::plot::plot_wind_titled(m, &field, Some(&title), &path)?;
+        files.push(path);
+    }
+    Ok(())
+}
+
+/// Write every output file of `r` into the output directory and list them in `r.files`.
+pub fn write_all(
+    s: &Settings,
+    _policies: &[PathBuf],
+    truth: &Sampled,
+    command_line: &str,
+    r: &mut EvalReport,
+) -> Result<(), EvalError> {
+    let summaries: Vec<FlightSummary> = r.flights.iter().map(|f| summary(s, f)).collect();
+    r.rows = table::aggregate(&keys(s), &summaries);
+    let mut files = Vec::new();
+    for (name, text) in [
+        ("command.txt", format!("{command_line}\n")),
+        ("table.md", table_md(s, r, command_line)),
+        ("table.csv", table::csv(&r.rows)),
+        ("flights.csv", flights_csv(s, &r.flights)),
+        ("flights.jsonl", flights_jsonl(s, &r.flights)),
+    ] {
+        let path = s.out.join(name);
+        write_atomic(&path, text.as_bytes())?;
+        files.push(path);
+    }
+    plots(s, r, truth, &mut files)?;
+    r.files = files;
+    Ok(())
+}

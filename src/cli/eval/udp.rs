@@ -1,0 +1,133 @@
+//! `leeway eval --via udp`: each flight through the real stack, the `leeway fly` daemon in this
+//! process and a `leeway-sitl` child over loopback MAVLink, watched by a ground station
+//! ([`crate::cli::demo::fly_against_with`]). The SITL runs in lockstep (it advances 0.1 s of
+//! simulated time per message from the daemon), so the flight does not depend on how busy the
+//! machine is; flights run one at a time.
+
+use super::{EvalError, FlownCase, Settings};
+use crate::cli::demo::{self, DemoFlight, DemoReport};
+use crate::daemon::RawFlyConfig;
+use crate::eval::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
+use crate::eval::matrix::Case;
+use std::path::PathBuf;
+
+/// The `leeway-sitl` arguments of a case.
+pub fn sitl_args(s: &Settings, c: &Case) -> Vec<String> {
+    let mut a: Vec<String> = vec![
+        "--mission".into(),
+        s.mission_path.display().to_string(),
+        "--start".into(),
+        s.matrix.starts[c.start].clone(),
+        "--wind".into(),
+        s.truth.clone(),
+        "--listen".into(),
+        "udpin:127.0.0.1:0".into(),
+        "--lockstep".into(),
+        "--seed".into(),
+        c.seed.to_string(),
+        "--max-time".into(),
+        (s.max_time_s + 60.0).to_string(),
+    ];
+    if c.offset_m != [0.0, 0.0] {
+        a.push("--start-offset".into());
+        a.push(format!("{},{}", c.offset_m[0], c.offset_m[1]));
+    }
+    if c.turbulence {
+        a.push("--turbulence".into());
+    }
+    a
+}
+
+/// The contract's view of what the ground station saw. Times count from the first position
+/// report.
+pub fn flown(id: u64, r: &DemoReport, destination: [f64; 2]) -> Result<Flown, String> {
+    let ending = if r.reached {
+        Ending::Goal
+    } else if r.crashed {
+        Ending::Crash
+    } else if r.ending == "time limit" {
+        Ending::TimeLimit
+    } else if r.ending.starts_with("wall-clock") || r.track.is_empty() {
+        return Err(format!("the UDP flight did not fly: {}", r.ending));
+    } else {
+        Ending::LeftArea
+    };
+    let t0 = r.track_time_s.first().copied().unwrap_or(0.0);
+    let mut closest = (f64::INFINITY, 0.0);
+    let mut track: Vec<TrackPoint> = Vec::new();
+    let mut next = f64::NEG_INFINITY;
+    for (k, p) in r.track.iter().enumerate() {
+        let t = r.track_time_s[k] - t0;
+        let d = (p[0] - destination[0]).hypot(p[1] - destination[1]);
+        if d < closest.0 {
+            closest = (d, t);
+        }
+        if t >= next - 1e-9 || k + 1 == r.track.len() {
+            track.push([t, p[0], p[1], r.track_agl_m[k]]);
+            next = t + DEFAULT_TRACK_PERIOD_S;
+        }
+    }
+    Ok(Flown {
+        id,
+        ending,
+        time_s: r.flight_time_s,
+        closest_m: closest.0,
+        closest_at_s: closest.1,
+        min_agl_m: r.min_agl_m,
+        distance_m: r.distance_m,
+        decisions: r.decisions,
+        start_m: r.track.first().copied().unwrap_or([f64::NAN, f64::NAN]),
+        track,
+    })
+}
+
+/// Fly every case over UDP, one at a time.
+pub fn fly_all(
+    s: &Settings,
+    cases: &[Case],
+    policies: &[PathBuf],
+    bar: &indicatif::ProgressBar,
+) -> Result<Vec<FlownCase>, EvalError> {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|source| EvalError::Io {
+            what: "starting the async runtime for",
+            path: PathBuf::from("--via udp"),
+            source,
+        })?;
+    let mut out = Vec::new();
+    for c in cases {
+        let d = DemoFlight {
+            mission_path: s.mission_path.clone(),
+            policy_path: policies[c.wind].clone(),
+            start: s.matrix.starts[c.start].clone(),
+            truth: s.truth.clone(),
+            speedup: 1.0,
+            max_time_s: s.max_time_s,
+            sitl: s.sitl.clone(),
+        };
+        let extra = RawFlyConfig {
+            rule: Some(s.matrix.rules[c.rule].to_string()),
+            rate_source: Some(s.rate_source.clone()),
+            ..RawFlyConfig::default()
+        };
+        let args = sitl_args(s, c);
+        let report = runtime.block_on(async {
+            let (mut child, addr) = demo::spawn_sitl(&s.sitl, &args).await?;
+            let r = demo::fly_against_with(&d, &s.mission, &addr, extra).await;
+            let _ = child.start_kill();
+            let _ = child.wait().await;
+            r
+        })?;
+        let f =
+            flown(c.id, &report, s.mission.destination).map_err(|message| EvalError::Flight {
+                id: c.id.to_string(),
+                message,
+            })?;
+        out.push(FlownCase { case: *c, flown: f });
+        bar.inc(1);
+    }
+    Ok(out)
+}

@@ -1,0 +1,417 @@
+//! The contract between `leeway eval` and its flight workers (`leeway-sitl batch`): one JSON
+//! object per line each way. The leeway package cannot link the simulator (the SITL depends on
+//! leeway), so the evaluation talks to it through these plain serde types, defined once here
+//! and used by both sides.
+//!
+//! # Jobs (stdin of the worker, one per line)
+//! - `{"kind":"fly", ...}` ([`FlyJob`]): fly one policy from one start in one truth wind.
+//! - `{"kind":"sample", ...}` ([`SampleJob`]): the truth wind at each x-y cell centre at a
+//!   height above ground (the paper's Fig. 8, sampled through the SITL's own wind code).
+//!
+//! # Replies (stdout of the worker, one per job, in job order)
+//! - `{"kind":"flown", ...}` ([`Flown`]), `{"kind":"sampled", ...}` ([`Sampled`]);
+//! - `{"kind":"error","id":ID,"message":"..."}` ([`JobFailed`]) for a job that cannot run: the
+//!   message names the offending field (`field \`seed\`: ...`) or file. `id` is absent when the
+//!   line was not even a JSON object. A worker never panics on a job line.
+//!
+//! Paths are as the worker sees them (it runs in the evaluation's working directory).
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+use std::path::PathBuf;
+
+/// Default simulated-time limit of a flight, s (the issue's 1200 s).
+pub const DEFAULT_MAX_TIME_S: f64 = 1200.0;
+/// Default spacing of the decimated track in a reply, s of simulated time (1 Hz).
+pub const DEFAULT_TRACK_PERIOD_S: f64 = 1.0;
+
+/// One flight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FlyJob {
+    /// Echoed in the reply.
+    pub id: u64,
+    /// The mission file (terrain, area, starts, cruise height).
+    pub mission: PathBuf,
+    /// The policy file (checked against the mission's digest).
+    pub policy: PathBuf,
+    /// The start point's name in the mission.
+    pub start: String,
+    /// Added to the start position, `[north, east]` metres (the evaluation's jitter).
+    #[serde(default)]
+    pub offset_m: [f64; 2],
+    /// The actual wind in the SITL's syntax: `uniform:S[:D]`, `analytic:S[:D]`, `field:PATH`.
+    pub truth: String,
+    /// Seed of the simulator's random numbers (the turbulence).
+    pub seed: u64,
+    /// Add Dryden turbulence (seeded by `seed`) to the mean wind.
+    pub turbulence: bool,
+    /// The decision rule: `paper` or `expected`.
+    pub rule: String,
+    /// Where each action's starting yaw rate comes from: `target` (the previous action's final
+    /// target, the daemon's default) or `measured`.
+    #[serde(default = "default_rate_source")]
+    pub rate_source: String,
+    /// Give up after this much simulated time, s.
+    #[serde(default = "default_max_time")]
+    pub max_time_s: f64,
+    /// Spacing of the returned track, s of simulated time.
+    #[serde(default = "default_track_period")]
+    pub track_period_s: f64,
+}
+
+/// The truth wind on the mission's x-y cell centres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampleJob {
+    pub id: u64,
+    pub mission: PathBuf,
+    /// The actual wind, as in [`FlyJob::truth`].
+    pub truth: String,
+    /// Height above the terrain below each cell centre, m (the cruise height for Fig. 8).
+    pub height_agl_m: f64,
+}
+
+/// A job line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Job {
+    Fly(FlyJob),
+    Sample(SampleJob),
+}
+
+/// How a flight ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ending {
+    /// Entered the goal cell.
+    Goal,
+    /// The hull touched the terrain.
+    Crash,
+    /// Left the mission area (or the heading range of a non-wrapping ψ axis at a decision).
+    LeftArea,
+    /// Still flying at the time limit.
+    TimeLimit,
+}
+
+impl Ending {
+    /// Every ending, in table order.
+    pub const ALL: [Ending; 4] = [
+        Ending::Goal,
+        Ending::Crash,
+        Ending::LeftArea,
+        Ending::TimeLimit,
+    ];
+
+    /// The word used in tables and files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Ending::Goal => "goal",
+            Ending::Crash => "crash",
+            Ending::LeftArea => "left area",
+            Ending::TimeLimit => "time limit",
+        }
+    }
+}
+
+/// One track point of a reply: `[t_s, x_north_m, y_east_m, height_above_ground_m]`.
+pub type TrackPoint = [f64; 4];
+
+/// What one flight did. The summary numbers are computed by the worker on the full-rate track
+/// (every setpoint instant, 10 Hz), not on the decimated `track`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Flown {
+    pub id: u64,
+    pub ending: Ending,
+    /// Simulated time at the end, s.
+    pub time_s: f64,
+    /// Closest horizontal distance to the destination, m, and when, s.
+    pub closest_m: f64,
+    pub closest_at_s: f64,
+    /// Lowest height of the centre of buoyancy above the ground, m.
+    pub min_agl_m: f64,
+    /// Horizontal distance flown over ground, m.
+    pub distance_m: f64,
+    pub decisions: usize,
+    /// Where the flight started (start point plus offset), `[north, east]` m.
+    pub start_m: [f64; 2],
+    /// Decimated track, first and last point always included.
+    pub track: Vec<TrackPoint>,
+}
+
+/// The sampled truth wind: `[north, east, up]` m/s per cell, layout `ix * ny + iy`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sampled {
+    pub id: u64,
+    pub nx: usize,
+    pub ny: usize,
+    pub cells: Vec<[f64; 3]>,
+}
+
+/// A job that could not run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JobFailed {
+    pub id: Option<u64>,
+    pub message: String,
+}
+
+/// A reply line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Reply {
+    Flown(Flown),
+    Sampled(Sampled),
+    Error(JobFailed),
+}
+
+fn default_rate_source() -> String {
+    "target".into()
+}
+fn default_max_time() -> f64 {
+    DEFAULT_MAX_TIME_S
+}
+fn default_track_period() -> f64 {
+    DEFAULT_TRACK_PERIOD_S
+}
+
+/// A job line that cannot be used. The message names the field and what was expected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct BadJob {
+    /// The job's `id` when it could be read.
+    pub id: Option<u64>,
+    pub message: String,
+}
+
+/// Read one job line. Unlike a plain `serde_json::from_str`, every error names the field it is
+/// about (`field \`max_time_s\`: expected a positive number of seconds, got -1`), unknown fields
+/// are refused, and the values are range-checked, so a worker can answer with a useful error.
+pub fn parse_job(line: &str) -> Result<Job, BadJob> {
+    let v: Value = serde_json::from_str(line).map_err(|e| BadJob {
+        id: None,
+        message: format!("job line is not JSON: {e}"),
+    })?;
+    let Value::Object(obj) = v else {
+        return Err(BadJob {
+            id: None,
+            message: "job line is not a JSON object".into(),
+        });
+    };
+    let id = obj.get("id").and_then(Value::as_u64);
+    let mut f = Fields { obj, id };
+    let kind: String = f.req("kind")?;
+    let job = match kind.as_str() {
+        "fly" => {
+            let job = FlyJob {
+                id: f.req("id")?,
+                mission: f.req("mission")?,
+                policy: f.req("policy")?,
+                start: f.req("start")?,
+                offset_m: f.opt("offset_m", [0.0, 0.0])?,
+                truth: f.req("truth")?,
+                seed: f.req("seed")?,
+                turbulence: f.req("turbulence")?,
+                rule: f.req("rule")?,
+                rate_source: f.opt("rate_source", default_rate_source())?,
+                max_time_s: f.opt("max_time_s", DEFAULT_MAX_TIME_S)?,
+                track_period_s: f.opt("track_period_s", DEFAULT_TRACK_PERIOD_S)?,
+            };
+            if !job.offset_m.iter().all(|v| v.is_finite()) {
+                return Err(f.bad("offset_m", "expected two finite numbers of metres"));
+            }
+            if !matches!(job.rule.as_str(), "paper" | "expected") {
+                return Err(f.bad(
+                    "rule",
+                    &format!("expected `paper` or `expected`, got `{}`", job.rule),
+                ));
+            }
+            if !matches!(job.rate_source.as_str(), "target" | "measured") {
+                return Err(f.bad(
+                    "rate_source",
+                    &format!("expected `target` or `measured`, got `{}`", job.rate_source),
+                ));
+            }
+            for (name, v) in [
+                ("max_time_s", job.max_time_s),
+                ("track_period_s", job.track_period_s),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(f.bad(
+                        name,
+                        &format!("expected a positive number of seconds, got {v}"),
+                    ));
+                }
+            }
+            Job::Fly(job)
+        }
+        "sample" => {
+            let job = SampleJob {
+                id: f.req("id")?,
+                mission: f.req("mission")?,
+                truth: f.req("truth")?,
+                height_agl_m: f.req("height_agl_m")?,
+            };
+            if !(job.height_agl_m.is_finite() && job.height_agl_m >= 0.0) {
+                return Err(f.bad(
+                    "height_agl_m",
+                    &format!(
+                        "expected a non-negative number of metres, got {}",
+                        job.height_agl_m
+                    ),
+                ));
+            }
+            Job::Sample(job)
+        }
+        other => {
+            return Err(f.bad(
+                "kind",
+                &format!("expected `fly` or `sample`, got `{other}`"),
+            ))
+        }
+    };
+    f.finish()?;
+    Ok(job)
+}
+
+/// The fields of a job object, taken one by one so errors can name them.
+struct Fields {
+    obj: Map<String, Value>,
+    id: Option<u64>,
+}
+
+impl Fields {
+    fn bad(&self, name: &str, why: &str) -> BadJob {
+        BadJob {
+            id: self.id,
+            message: format!("field `{name}`: {why}"),
+        }
+    }
+
+    fn req<T: serde::de::DeserializeOwned>(&mut self, name: &str) -> Result<T, BadJob> {
+        match self.obj.remove(name) {
+            None => Err(self.bad(name, "missing")),
+            Some(v) => serde_json::from_value(v).map_err(|e| self.bad(name, &e.to_string())),
+        }
+    }
+
+    fn opt<T: serde::de::DeserializeOwned>(&mut self, name: &str, default: T) -> Result<T, BadJob> {
+        match self.obj.remove(name) {
+            None => Ok(default),
+            Some(v) => serde_json::from_value(v).map_err(|e| self.bad(name, &e.to_string())),
+        }
+    }
+
+    /// Refuse fields nobody read (a typo would otherwise be silently ignored).
+    fn finish(self) -> Result<(), BadJob> {
+        match self.obj.keys().next() {
+            None => Ok(()),
+            Some(k) => Err(self.bad(k, "unknown field")),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fly() -> FlyJob {
+        FlyJob {
+            id: 7,
+            mission: "mission/paper-hills.toml".into(),
+            policy: "p.policy".into(),
+            start: "I".into(),
+            offset_m: [1.5, -0.5],
+            truth: "field:mission/paper-hills-cfd.vtk".into(),
+            seed: 3,
+            turbulence: true,
+            rule: "expected".into(),
+            rate_source: "target".into(),
+            max_time_s: 1200.0,
+            track_period_s: 1.0,
+        }
+    }
+
+    #[test]
+    fn jobs_round_trip_through_their_json_line() {
+        for job in [
+            Job::Fly(fly()),
+            Job::Sample(SampleJob {
+                id: 0,
+                mission: "m.toml".into(),
+                truth: "uniform:0.4".into(),
+                height_agl_m: 5.0,
+            }),
+        ] {
+            let line = serde_json::to_string(&job).unwrap();
+            assert!(!line.contains('\n'));
+            assert_eq!(parse_job(&line).unwrap(), job);
+        }
+    }
+
+    #[test]
+    fn defaults_fill_the_optional_fields() {
+        let line = r#"{"kind":"fly","id":1,"mission":"m","policy":"p","start":"I","truth":"uniform:0","seed":0,"turbulence":false,"rule":"paper"}"#;
+        let Job::Fly(j) = parse_job(line).unwrap() else {
+            panic!()
+        };
+        assert_eq!(j.offset_m, [0.0, 0.0]);
+        assert_eq!(j.rate_source, "target");
+        assert_eq!(j.max_time_s, DEFAULT_MAX_TIME_S);
+        assert_eq!(j.track_period_s, DEFAULT_TRACK_PERIOD_S);
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let good = serde_json::to_value(Job::Fly(fly())).unwrap();
+        let with = |k: &str, v: Value| {
+            let mut o = good.clone();
+            o[k] = v;
+            o.to_string()
+        };
+        let without = |k: &str| {
+            let mut o = good.clone();
+            o.as_object_mut().unwrap().remove(k);
+            o.to_string()
+        };
+        for (line, needle) in [
+            (with("seed", "three".into()), "field `seed`"),
+            (with("seed", (-1).into()), "field `seed`"),
+            (
+                with("rule", "greedy".into()),
+                "field `rule`: expected `paper`",
+            ),
+            (with("max_time_s", (-1.0).into()), "field `max_time_s`"),
+            (with("rate_source", "gyro".into()), "field `rate_source`"),
+            (
+                with("offset_m", serde_json::json!([1.0])),
+                "field `offset_m`",
+            ),
+            (with("kind", "hover".into()), "field `kind`"),
+            (
+                with("colour", "red".into()),
+                "field `colour`: unknown field",
+            ),
+            (without("start"), "field `start`: missing"),
+            (without("truth"), "field `truth`: missing"),
+        ] {
+            let e = parse_job(&line).unwrap_err();
+            assert!(e.message.contains(needle), "{line}: {e}");
+            assert_eq!(e.id, Some(7), "{line}");
+        }
+        let e = parse_job("not json").unwrap_err();
+        assert!(e.message.contains("not JSON") && e.id.is_none(), "{e}");
+        let e = parse_job("[1, 2]").unwrap_err();
+        assert!(e.message.contains("not a JSON object"), "{e}");
+    }
+
+    #[test]
+    fn replies_are_tagged_by_kind() {
+        let r = Reply::Error(JobFailed {
+            id: Some(2),
+            message: "field `seed`: missing".into(),
+        });
+        let line = serde_json::to_string(&r).unwrap();
+        assert!(line.starts_with(r#"{"kind":"error""#), "{line}");
+        assert_eq!(serde_json::from_str::<Reply>(&line).unwrap(), r);
+        let e = serde_json::to_string(&Ending::LeftArea).unwrap();
+        assert_eq!(e, r#""left_area""#);
+    }
+}

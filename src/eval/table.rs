@@ -1,0 +1,370 @@
+//! The evaluation's table: flights grouped into one row per (start, planning wind, rule), with
+//! the mean and spread over seeds, rendered as Markdown and CSV. Pure: flights in, text out.
+
+use super::job::Ending;
+use std::fmt::Write;
+
+/// One flight's summary, as the table needs it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlightSummary {
+    pub start: String,
+    pub wind: String,
+    pub rule: String,
+    pub seed: u64,
+    pub ending: Ending,
+    /// Simulated time at the end, s.
+    pub time_s: f64,
+    pub closest_m: f64,
+    pub closest_at_s: f64,
+    pub min_agl_m: f64,
+    pub distance_m: f64,
+}
+
+impl FlightSummary {
+    /// Time to the goal when it was reached, else time to the closest approach, s.
+    pub fn time_to_goal_or_closest(&self) -> f64 {
+        if self.ending == Ending::Goal {
+            self.time_s
+        } else {
+            self.closest_at_s
+        }
+    }
+}
+
+/// Mean and spread of a sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stat {
+    pub n: usize,
+    pub mean: f64,
+    /// Sample standard deviation (`n - 1` in the denominator); 0 for one value.
+    pub sd: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Stat {
+    /// `None` for an empty sample.
+    pub fn of(values: &[f64]) -> Option<Stat> {
+        let n = values.len();
+        if n == 0 {
+            return None;
+        }
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let sd = if n > 1 {
+            (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Some(Stat {
+            n,
+            mean,
+            sd,
+            min,
+            max,
+        })
+    }
+
+    /// `12.3` for one value, `12.3 ± 0.4` for several.
+    pub fn show(&self, decimals: usize) -> String {
+        if self.n == 1 {
+            format!("{:.*}", decimals, self.mean)
+        } else {
+            format!("{:.*} ± {:.*}", decimals, self.mean, decimals, self.sd)
+        }
+    }
+}
+
+/// One row of the table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub start: String,
+    pub wind: String,
+    pub rule: String,
+    pub flights: usize,
+    /// Flights per ending, in [`Ending::ALL`] order.
+    pub endings: [usize; 4],
+    pub closest_m: Stat,
+    /// Time to the goal or to the closest approach, over all flights.
+    pub time_s: Stat,
+    /// Time to the goal over the flights that reached it.
+    pub goal_time_s: Option<Stat>,
+    pub min_agl_m: Stat,
+    pub distance_m: Stat,
+}
+
+impl Row {
+    pub fn reached(&self) -> usize {
+        self.endings[0]
+    }
+
+    pub fn crashes(&self) -> usize {
+        self.endings[1]
+    }
+}
+
+/// Group `flights` into rows, in the order of `keys` (start, wind, rule); a key with no flight
+/// gives no row.
+pub fn aggregate(keys: &[(String, String, String)], flights: &[FlightSummary]) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for (start, wind, rule) in keys {
+        let fs: Vec<&FlightSummary> = flights
+            .iter()
+            .filter(|f| &f.start == start && &f.wind == wind && &f.rule == rule)
+            .collect();
+        let stat = |g: &dyn Fn(&FlightSummary) -> f64| {
+            Stat::of(&fs.iter().map(|f| g(f)).collect::<Vec<_>>())
+        };
+        let Some(closest_m) = stat(&|f| f.closest_m) else {
+            continue;
+        };
+        let mut endings = [0; 4];
+        for f in &fs {
+            let k = Ending::ALL
+                .iter()
+                .position(|e| *e == f.ending)
+                .expect("every ending is listed");
+            endings[k] += 1;
+        }
+        let goal_times: Vec<f64> = fs
+            .iter()
+            .filter(|f| f.ending == Ending::Goal)
+            .map(|f| f.time_s)
+            .collect();
+        rows.push(Row {
+            start: start.clone(),
+            wind: wind.clone(),
+            rule: rule.clone(),
+            flights: fs.len(),
+            endings,
+            closest_m,
+            time_s: stat(&FlightSummary::time_to_goal_or_closest).expect("non-empty"),
+            goal_time_s: Stat::of(&goal_times),
+            min_agl_m: stat(&|f| f.min_agl_m).expect("non-empty"),
+            distance_m: stat(&|f| f.distance_m).expect("non-empty"),
+        });
+    }
+    rows
+}
+
+/// `7/10 (70 %)`, or `yes`/`no` for a single flight.
+fn reached_cell(r: &Row) -> String {
+    if r.flights == 1 {
+        return if r.reached() == 1 { "yes" } else { "no" }.into();
+    }
+    format!(
+        "{}/{} ({:.0} %)",
+        r.reached(),
+        r.flights,
+        100.0 * r.reached() as f64 / r.flights as f64
+    )
+}
+
+/// The endings that occurred, e.g. `goal 97, crash 3`.
+pub fn endings_cell(endings: &[usize; 4]) -> String {
+    let parts: Vec<String> = Ending::ALL
+        .iter()
+        .zip(endings)
+        .filter(|(_, n)| **n > 0)
+        .map(|(e, n)| format!("{} {n}", e.name()))
+        .collect();
+    parts.join(", ")
+}
+
+/// The Markdown table (a header line per column, one line per row). Numbers are `mean ± sd`
+/// over the row's flights when it has several.
+pub fn markdown(rows: &[Row]) -> String {
+    let mut s = String::new();
+    s.push_str("| start | planning wind | rule | reached | closest [m] | time [s] | time to goal [s] | crashes | min AGL [m] | flown [m] | endings |\n");
+    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.start,
+            r.wind,
+            r.rule,
+            reached_cell(r),
+            r.closest_m.show(1),
+            r.time_s.show(0),
+            r.goal_time_s.map_or("–".to_string(), |t| t.show(0)),
+            r.crashes(),
+            if r.flights > 1 {
+                format!("{} (min {:.2})", r.min_agl_m.show(2), r.min_agl_m.min)
+            } else {
+                r.min_agl_m.show(2)
+            },
+            r.distance_m.show(0),
+            endings_cell(&r.endings),
+        );
+    }
+    s
+}
+
+/// The CSV header of [`csv`].
+pub const CSV_HEADER: &str = "start,planning_wind,rule,flights,reached,crash,left_area,time_limit,closest_m_mean,closest_m_sd,closest_m_min,closest_m_max,time_s_mean,time_s_sd,goal_time_s_mean,goal_time_s_sd,min_agl_m_mean,min_agl_m_sd,min_agl_m_min,distance_m_mean,distance_m_sd";
+
+/// The table as CSV (one header line, one line per row; empty cells for undefined values).
+pub fn csv(rows: &[Row]) -> String {
+    let mut s = String::from(CSV_HEADER);
+    s.push('\n');
+    for r in rows {
+        let (gm, gs) = r
+            .goal_time_s
+            .map_or((String::new(), String::new()), |g| (num(g.mean), num(g.sd)));
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            field(&r.start),
+            field(&r.wind),
+            field(&r.rule),
+            r.flights,
+            r.endings[0],
+            r.endings[1],
+            r.endings[2],
+            r.endings[3],
+            num(r.closest_m.mean),
+            num(r.closest_m.sd),
+            num(r.closest_m.min),
+            num(r.closest_m.max),
+            num(r.time_s.mean),
+            num(r.time_s.sd),
+            gm,
+            gs,
+            num(r.min_agl_m.mean),
+            num(r.min_agl_m.sd),
+            num(r.min_agl_m.min),
+            num(r.distance_m.mean),
+            num(r.distance_m.sd),
+        );
+    }
+    s
+}
+
+/// A number with enough digits to recompute the table (millimetres, milliseconds).
+pub fn num(v: f64) -> String {
+    format!("{v:.3}")
+}
+
+/// A CSV field, quoted when it holds a comma, a quote or a line break.
+pub fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flight(
+        start: &str,
+        wind: &str,
+        seed: u64,
+        ending: Ending,
+        t: f64,
+        closest: f64,
+    ) -> FlightSummary {
+        FlightSummary {
+            start: start.into(),
+            wind: wind.into(),
+            rule: "paper".into(),
+            seed,
+            ending,
+            time_s: t,
+            closest_m: closest,
+            closest_at_s: t - 10.0,
+            min_agl_m: 4.0 + seed as f64,
+            distance_m: 200.0,
+        }
+    }
+
+    fn key(s: &str, w: &str) -> (String, String, String) {
+        (s.into(), w.into(), "paper".into())
+    }
+
+    #[test]
+    fn stat_is_mean_and_sample_spread() {
+        let s = Stat::of(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]).unwrap();
+        assert_eq!(s.n, 8);
+        assert_eq!(s.mean, 5.0);
+        assert!((s.sd - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
+        assert_eq!((s.min, s.max), (2.0, 9.0));
+        assert_eq!(s.show(1), "5.0 ± 2.1");
+        let one = Stat::of(&[3.25]).unwrap();
+        assert_eq!((one.sd, one.show(1)), (0.0, "3.2".to_string()));
+        assert!(Stat::of(&[]).is_none());
+    }
+
+    #[test]
+    fn rows_group_flights_in_key_order_and_count_endings() {
+        let flights = vec![
+            flight("I", "terrain:0.4", 1, Ending::Goal, 300.0, 4.0),
+            flight("II", "terrain:0.4", 1, Ending::Goal, 280.0, 3.0),
+            flight("I", "terrain:0.4", 2, Ending::Crash, 100.0, 60.0),
+            flight("I", "terrain:0.4", 3, Ending::Goal, 320.0, 2.0),
+        ];
+        let keys = [
+            key("II", "terrain:0.4"),
+            key("I", "terrain:0.4"),
+            key("I", "uniform:0"),
+        ];
+        let rows = aggregate(&keys, &flights);
+        assert_eq!(rows.len(), 2, "the key without flights gives no row");
+        assert_eq!(rows[0].start, "II");
+        let r = &rows[1];
+        assert_eq!((r.flights, r.reached(), r.crashes()), (3, 2, 1));
+        assert_eq!(r.endings, [2, 1, 0, 0]);
+        assert_eq!(r.closest_m.mean, 22.0);
+        // Goal flights count their goal time, the crash its closest-approach time.
+        assert_eq!(r.time_s.mean, (300.0 + 90.0 + 320.0) / 3.0);
+        assert_eq!(r.goal_time_s.unwrap().mean, 310.0);
+        assert_eq!(r.min_agl_m.min, 5.0);
+        assert_eq!(endings_cell(&r.endings), "goal 2, crash 1");
+    }
+
+    #[test]
+    fn markdown_and_csv_show_every_row() {
+        let flights = vec![
+            flight("I", "uniform:0", 1, Ending::Crash, 235.0, 70.0),
+            flight("I", "uniform:0", 2, Ending::TimeLimit, 1200.0, 30.0),
+            flight("II", "uniform:0", 0, Ending::Goal, 290.0, 4.5),
+        ];
+        let rows = aggregate(&[key("I", "uniform:0"), key("II", "uniform:0")], &flights);
+        let md = markdown(&rows);
+        let lines: Vec<&str> = md.lines().collect();
+        assert_eq!(lines.len(), 4);
+        assert!(
+            lines[2].starts_with("| I | uniform:0 | paper | 0/2 (0 %) | 50.0 ± 28.3 |"),
+            "{}",
+            lines[2]
+        );
+        assert!(
+            lines[2].contains("| – |") && lines[2].ends_with("crash 1, time limit 1 |"),
+            "{}",
+            lines[2]
+        );
+        assert!(
+            lines[3].starts_with("| II | uniform:0 | paper | yes | 4.5 | 290 | 290 | 0 |"),
+            "{}",
+            lines[3]
+        );
+        let csv = csv(&rows);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines[0], CSV_HEADER);
+        assert_eq!(lines.len(), 3);
+        let cols: Vec<&str> = lines[1].split(',').collect();
+        assert_eq!(cols.len(), CSV_HEADER.split(',').count());
+        assert_eq!(
+            &cols[..8],
+            ["I", "uniform:0", "paper", "2", "0", "1", "0", "1"]
+        );
+        assert_eq!(cols[8], "50.000");
+        assert_eq!(cols[14], "", "no goal time without a goal");
+        assert_eq!(field("a,b"), "\"a,b\"");
+        assert_eq!(field("say \"hi\""), "\"say \"\"hi\"\"\"");
+    }
+}
