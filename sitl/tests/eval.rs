@@ -166,3 +166,81 @@ fn a_tiny_matrix_writes_a_table_that_matches_its_flights() {
         .unwrap();
     assert_eq!(before, after);
 }
+
+/// Largest distance from a point of `a` to the polyline `b` (x, y of the track points).
+fn deviation(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
+    let seg = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        let (dx, dy) = (r[0] - q[0], r[1] - q[1]);
+        let l = dx * dx + dy * dy;
+        let t = if l == 0.0 {
+            0.0
+        } else {
+            (((p[0] - q[0]) * dx + (p[1] - q[1]) * dy) / l).clamp(0.0, 1.0)
+        };
+        (p[0] - q[0] - t * dx).hypot(p[1] - q[1] - t * dy)
+    };
+    a.iter()
+        .map(|p| {
+            b.windows(2)
+                .map(|w| seg([p[1], p[2]], [w[0][1], w[0][2]], [w[1][1], w[1][2]]))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// One case (start I, terrain policy, analytic truth, no turbulence) flown in-process by a
+/// worker and through the daemon and a lockstep SITL child over UDP.
+///
+/// Tolerance: 1 m between the tracks (either way, and between points at the same time), 2 s
+/// in flight time, the same ending and number of decisions. The UDP path sees the state
+/// through MAVLink's float32 fields (position, attitude, wind), applies each setpoint one
+/// telemetry period (0.1 s) later, and starts after the arming handshake (a few 0.1 s lockstep
+/// periods): together a few decimetres over the 300 s flight (0.3 m when this test was written).
+/// One decision taken differently would turn the track by degrees for 20 s, metres apart.
+#[test]
+fn inprocess_and_udp_fly_the_same_trajectory() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let case = [
+        "--starts",
+        "I",
+        "--winds",
+        "terrain:0.4",
+        "--truth",
+        "analytic:0.4",
+        "--seeds",
+        "0",
+    ];
+    let with = |via: &'static str| {
+        let mut a = case.to_vec();
+        a.extend(["--via", via]);
+        a
+    };
+    let inproc = eval(&dir.path().join("inprocess"), &with("inprocess"));
+    let udp = eval(&dir.path().join("udp"), &with("udp"));
+    let md = read(&dir.path().join("udp/table.md"));
+    assert!(md.contains("UDP: the `leeway fly` daemon"), "{md}");
+    let (a, b) = (&inproc.flights[0].flown, &udp.flights[0].flown);
+    assert_eq!(a.ending, leeway::eval::job::Ending::Goal, "{a:?}");
+    assert_eq!(b.ending, a.ending, "{b:?}");
+    assert_eq!(b.decisions, a.decisions);
+    assert!(
+        (a.time_s - b.time_s).abs() <= 2.0,
+        "{} vs {} s",
+        a.time_s,
+        b.time_s
+    );
+    let (ab, ba) = (deviation(&a.track, &b.track), deviation(&b.track, &a.track));
+    assert!(ab <= 1.0 && ba <= 1.0, "tracks {ab:.2} m / {ba:.2} m apart");
+    for p in &b.track {
+        let q = a
+            .track
+            .iter()
+            .min_by(|x, y| (x[0] - p[0]).abs().total_cmp(&(y[0] - p[0]).abs()))
+            .unwrap();
+        let d = (p[1] - q[1]).hypot(p[2] - q[2]);
+        assert!(d <= 1.0, "at {:.1} s: {d:.2} m apart", p[0]);
+    }
+    assert!((a.min_agl_m - b.min_agl_m).abs() < 0.2);
+    assert!((a.closest_m - b.closest_m).abs() < 1.0);
+}
