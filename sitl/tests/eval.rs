@@ -79,8 +79,7 @@ fn a_tiny_matrix_writes_a_table_that_matches_its_flights() {
         "flights.csv",
         "flights.jsonl",
         "tracks-II-paper.png",
-        "wind-designated-terrain_0.4_0.png",
-        "wind-truth.png",
+        "wind-terrain_0.4_0-vs-actual.png",
         "policies/uniform_0.4_0.policy",
         "policies/terrain_0.4_0.policy",
     ] {

@@ -16,7 +16,7 @@ mod wind;
 pub use policy::plot_policy;
 pub use section::{plot_section, Section};
 pub use trajectory::plot_trajectory;
-pub use wind::{plot_wind, plot_wind_titled};
+pub use wind::{plot_wind, plot_wind_pair, plot_wind_titled};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -182,3 +182,27 @@ fn writing_into_a_missing_directory_is_an_io_error() {
     .unwrap_err();
     assert!(matches!(e, PlotError::Io { .. }), "{e}");
 }
+
+#[test]
+fn wind_pair_draws_both_fields_side_by_side() {
+    let m = shipped("paper-hills.toml");
+    let (_keep, dir) = out_dir();
+    let designated = m.designated_wind(None);
+    let actual = crate::wind::CellWind::uniform(&m.grid, [0.55, 0.1]);
+    let path = dir.join("wind-pair.png");
+    plot_wind_pair(&m, (&designated, "designated"), (&actual, "actual"), &path).unwrap();
+    assert_drawn(&path);
+    let (w, h, _, _) = inspect_png(&path);
+    let (w1, h1) = map::figure_size(&m.grid);
+    assert_eq!((w, h), (2 * w1, h1));
+    // A field on another grid is refused, naming both sizes.
+    let small = crate::mdp::grid::Grid {
+        x: crate::mdp::grid::Axis::new(-100.0, 100.0, 4),
+        ..m.grid
+    };
+    let wrong = crate::wind::CellWind::uniform(&small, [0.4, 0.0]);
+    let e = plot_wind_pair(&m, (&designated, "d"), (&wrong, "a"), &dir.join("x.png"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("4 x 20") && e.contains("20 x 20"), "{e}");
+}

@@ -38,15 +38,78 @@ pub fn plot_wind_titled(
             mission,
             wind,
             title,
+            scale_max: None,
         },
         path,
     )
+}
+
+/// Two wind fields side by side with one arrow scale (the longest arrow is the faster field's
+/// fastest cell), each with its caption: the paper's Fig. 8 as designated (left) against the
+/// actual wind (right).
+pub fn plot_wind_pair<'a>(
+    mission: &'a Mission,
+    left: (&'a CellWind, &'a str),
+    right: (&'a CellWind, &'a str),
+    path: &Path,
+) -> Result<(), PlotError> {
+    let g = &mission.grid;
+    for (w, _) in [left, right] {
+        if w.nx() != g.x.n || w.ny() != g.y.n {
+            return Err(PlotError::Input(format!(
+                "wind field has {} x {} cells, the mission grid {} x {}",
+                w.nx(),
+                w.ny(),
+                g.x.n,
+                g.y.n
+            )));
+        }
+    }
+    let fmax = [left.0, right.0]
+        .iter()
+        .flat_map(|w| w.cells().iter())
+        .map(|f| f[0].hypot(f[1]))
+        .fold(0.0, f64::max);
+    let fig = |(wind, title): (&'a CellWind, &'a str)| WindFigure {
+        mission,
+        wind,
+        title: Some(title),
+        scale_max: Some(fmax),
+    };
+    render(
+        &PairFigure {
+            left: fig(left),
+            right: fig(right),
+        },
+        path,
+    )
+}
+
+struct PairFigure<'a> {
+    left: WindFigure<'a>,
+    right: WindFigure<'a>,
+}
+
+impl Figure for PairFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        let (w, h) = self.left.size();
+        (2 * w, h)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let (w, _) = root.dim_in_pixel();
+        let (l, r) = root.split_horizontally(w / 2);
+        self.left.draw(&l)?;
+        self.right.draw(&r)
+    }
 }
 
 struct WindFigure<'a> {
     mission: &'a Mission,
     wind: &'a CellWind,
     title: Option<&'a str>,
+    /// Arrow length scale (m/s of the longest arrow); the field's own maximum when `None`.
+    scale_max: Option<f64>,
 }
 
 /// Calm cells: a translucent blue.
@@ -81,12 +144,13 @@ impl Figure for WindFigure<'_> {
         let mut calm_rects = Vec::new();
         let mut rings = Vec::new();
         let mut arrows = Vec::new();
-        let fmax = self
+        let own_max = self
             .wind
             .cells()
             .iter()
             .map(|f| f[0].hypot(f[1]))
             .fold(0.0, f64::max);
+        let fmax = self.scale_max.unwrap_or(own_max).max(own_max);
         for ix in 0..g.x.n {
             for iy in 0..g.y.n {
                 let (x0, y0) = (g.x.cell_lo(ix), g.y.cell_lo(iy));
@@ -98,7 +162,7 @@ impl Figure for WindFigure<'_> {
                         CALM.mix(0.28).filled(),
                     ));
                     rings.push(Circle::new(at(cx, cy), 4, CALM.stroke_width(2)));
-                } else {
+                } else if fmax > 0.0 {
                     // Longest arrow: 80 % of a cell, centred on the cell centre.
                     let s = 0.8 * wx.min(wy) / fmax;
                     let (dx, dy) = (f[0] * s, f[1] * s);
@@ -125,7 +189,7 @@ impl Figure for WindFigure<'_> {
                     .map(|a| PathElement::new(a, ARROW.stroke_width(2))),
             )
             .map_err(draw_err)?
-            .label(format!("wind, {fmax:.2} m/s"))
+            .label(format!("wind, longest arrow {fmax:.2} m/s"))
             .legend(|(x, y)| {
                 PathElement::new(
                     vec![

@@ -7,8 +7,8 @@
 //! - `flights.csv` (one line per flight) and `flights.jsonl` (the same with the 1 Hz track);
 //! - `tracks-START-RULE.png`: the first seed's track of every planning wind over the terrain
 //!   (the paper's Figs. 9 and 10);
-//! - `wind-designated-WIND.png` and `wind-truth.png`: the designated planning wind and the
-//!   actual (truth) wind at cruise height (the paper's Fig. 8);
+//! - `wind-WIND-vs-actual.png`: each terrain-designated planning wind beside the actual (truth)
+//!   wind at cruise height, on one arrow scale (the paper's Fig. 8);
 //! - `command.txt`: the exact command line; `policies/`: the planned policies (reused when
 //!   their mission digest and wind match).
 //!

@@ -197,29 +197,38 @@ fn plots(
             files.push(path);
         }
     }
-    for w in &s.matrix.winds {
-        if !matches!(w, WindRule::Terrain { .. }) {
-            continue;
-        }
+    // Fig. 8: each terrain-designated wind (or, with none, the first planning wind) beside
+    // the actual wind at cruise height, on one arrow scale.
+    let cells: Vec<[f64; 2]> = truth.cells.iter().map(|c| [c[0], c[1]]).collect();
+    let actual = CellWind::from_cells(&m.grid, cells).ok_or_else(|| {
+        crate::plot::PlotError::Input(format!(
+            "the worker sampled {} cells, the grid has {}",
+            truth.cells.len(),
+            m.grid.xy_len()
+        ))
+    })?;
+    let actual_title = format!(
+        "actual wind {} at {} m above ground",
+        s.truth, m.vehicle.cruise_agl
+    );
+    let mut designated: Vec<&WindRule> = s
+        .matrix
+        .winds
+        .iter()
+        .filter(|w| matches!(w, WindRule::Terrain { .. }))
+        .collect();
+    if designated.is_empty() {
+        designated.extend(s.matrix.winds.first());
+    }
+    for w in designated {
         let field = m.designated_wind(Some(w));
         let title = format!(
-            "{}: designated wind {w}, {} of {} cells calm",
-            m.name,
+            "designated wind {w}, {} of {} cells calm",
             field.calm_cells(),
             m.grid.xy_len()
         );
-        let path = s.out.join(format!("wind-designated-{}.png", wind_slug(w)));
-        crate::plot::plot_wind_titled(m, &field, Some(&title), &path)?;
-        files.push(path);
-    }
-    let cells: Vec<[f64; 2]> = truth.cells.iter().map(|c| [c[0], c[1]]).collect();
-    if let Some(field) = CellWind::from_cells(&m.grid, cells) {
-        let title = format!(
-            "{}: actual wind {} at {} m above ground",
-            m.name, s.truth, m.vehicle.cruise_agl
-        );
-        let path = s.out.join("wind-truth.png");
-        crate::plot::plot_wind_titled(m, &field, Some(&title), &path)?;
+        let path = s.out.join(format!("wind-{}-vs-actual.png", wind_slug(w)));
+        crate::plot::plot_wind_pair(m, (&field, &title), (&actual, &actual_title), &path)?;
         files.push(path);
     }
     Ok(())
