@@ -191,7 +191,8 @@ fn deviation(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
 /// worker and through the daemon and a lockstep SITL child over UDP.
 ///
 /// Tolerance: 1 m between the tracks (either way, and between points at the same time), 2 s
-/// in flight time, the same ending and number of decisions. The UDP path sees the state
+/// in flight time, the same ending and number of decisions (± the first, which the watching
+/// ground station may miss). The UDP path sees the state
 /// through MAVLink's float32 fields (position, attitude, wind), applies each setpoint one
 /// telemetry period (0.1 s) later, and starts after the arming handshake (a few 0.1 s lockstep
 /// periods): together a few decimetres over the 300 s flight (0.3 m when this test was written).
@@ -222,7 +223,14 @@ fn inprocess_and_udp_fly_the_same_trajectory() {
     let (a, b) = (&inproc.flights[0].flown, &udp.flights[0].flown);
     assert_eq!(a.ending, leeway::eval::job::Ending::Goal, "{a:?}");
     assert_eq!(b.ending, a.ending, "{b:?}");
-    assert_eq!(b.decisions, a.decisions);
+    // Decisions as the ground station counted them: it may miss the first one if the daemon
+    // decided before it had heard the station's heartbeat (it routes only to known stations).
+    assert!(
+        b.decisions.abs_diff(a.decisions) <= 1,
+        "{} vs {} decisions",
+        b.decisions,
+        a.decisions
+    );
     assert!(
         (a.time_s - b.time_s).abs() <= 2.0,
         "{} vs {} s",
@@ -242,4 +250,33 @@ fn inprocess_and_udp_fly_the_same_trajectory() {
     }
     assert!((a.min_agl_m - b.min_agl_m).abs() < 0.2);
     assert!((a.closest_m - b.closest_m).abs() < 1.0);
+}
+
+/// A truth wind of the right form that the SITL cannot use is bad input, found by the worker
+/// before any planning, and named.
+#[test]
+fn a_truth_wind_the_sitl_refuses_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let mission = repo().join("mission/paper-hills.toml");
+    let out = dir.path().join("run");
+    let sitl = env!("CARGO_BIN_EXE_leeway-sitl");
+    let argv = [
+        "leeway-eval",
+        mission.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--sitl",
+        sitl,
+        "--truth",
+        "uniform:fast",
+    ];
+    let cli = Cli::try_parse_from(argv).unwrap();
+    let e = run(&cli.eval, "leeway eval").unwrap_err();
+    assert!(e.is_input(), "{e}");
+    let text = e.to_string();
+    assert!(
+        text.contains("--truth `uniform:fast`") && text.contains("SPEED `fast`"),
+        "{text}"
+    );
+    assert!(!out.join("policies").exists(), "nothing was planned");
 }

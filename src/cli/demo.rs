@@ -223,6 +223,9 @@ pub async fn fly_against_with(
         LinkConfig::new(255, 190),
     )
     .await?;
+    // Introduce the ground station before the daemon runs, so that it hears the first
+    // decision too (the daemon routes only to ground stations it has heard from).
+    let _ = watcher.broadcast(&gcs_heartbeat()).await;
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
     let daemon_task = {
         let cfg = config.clone();
@@ -242,17 +245,22 @@ pub async fn fly_against_with(
     }
 }
 
-/// Watch the flight as a ground station: heartbeats out, track and status in, until the goal,
-/// a crash, a hold, or the time limit (all in vehicle time, bounded in wall time too).
-async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport {
-    let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+/// The watching ground station's heartbeat.
+fn gcs_heartbeat() -> MavMessage {
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
         custom_mode: 0,
         mavtype: MavType::MAV_TYPE_GCS,
         autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
         base_mode: MavModeFlag::empty(),
         system_status: MavState::MAV_STATE_ACTIVE,
         mavlink_version: 3,
-    });
+    })
+}
+
+/// Watch the flight as a ground station: heartbeats out, track and status in, until the goal,
+/// a crash, a hold, or the time limit (all in vehicle time, bounded in wall time too).
+async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport {
+    let hb = gcs_heartbeat();
     let mut r = DemoReport {
         ending: "time limit".into(),
         reached: false,
@@ -334,7 +342,11 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
                     } else if lower.contains("crash") {
                         r.ending = text;
                         r.crashed = true;
-                    } else if f.header.component_id == 191 && lower.starts_with("hold") {
+                    } else if f.header.component_id == 191
+                        && (lower.starts_with("hold") || lower.starts_with("failsafe"))
+                    {
+                        // A hold ends the flight; so does a failsafe (it waits for a
+                        // resume that nobody here sends).
                         r.ending = text;
                     } else {
                         continue;

@@ -11,6 +11,12 @@ use crate::eval::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
 use crate::eval::matrix::Case;
 use std::path::PathBuf;
 
+/// The daemon's telemetry timeout in UDP flights, wall seconds (the daemon's default is 2 s).
+pub const LOCKSTEP_TELEMETRY_TIMEOUT_S: f64 = 30.0;
+
+/// Give up on one UDP flight after this much wall time.
+pub const UDP_FLIGHT_WALL_LIMIT: std::time::Duration = std::time::Duration::from_secs(120);
+
 /// The `leeway-sitl` arguments of a case.
 pub fn sitl_args(s: &Settings, c: &Case) -> Vec<String> {
     let mut a: Vec<String> = vec![
@@ -47,7 +53,10 @@ pub fn flown(id: u64, r: &DemoReport, destination: [f64; 2]) -> Result<Flown, St
         Ending::Crash
     } else if r.ending == "time limit" {
         Ending::TimeLimit
-    } else if r.ending.starts_with("wall-clock") || r.track.is_empty() {
+    } else if r.ending.starts_with("wall-clock")
+        || r.ending.starts_with("failsafe")
+        || r.track.is_empty()
+    {
         return Err(format!("the UDP flight did not fly: {}", r.ending));
     } else {
         Ending::LeftArea
@@ -111,16 +120,30 @@ pub fn fly_all(
         let extra = RawFlyConfig {
             rule: Some(s.matrix.rules[c.rule].to_string()),
             rate_source: Some(s.rate_source.clone()),
+            // In lockstep the vehicle's clock stops while the daemon is slow, so a stale
+            // telemetry stream on the wall clock means a busy machine, not a lost vehicle.
+            telemetry_timeout: Some(LOCKSTEP_TELEMETRY_TIMEOUT_S),
             ..RawFlyConfig::default()
         };
         let args = sitl_args(s, c);
         let report = runtime.block_on(async {
             let (mut child, addr) = demo::spawn_sitl(&s.sitl, &args).await?;
-            let r = demo::fly_against_with(&d, &s.mission, &addr, extra).await;
+            let r = tokio::time::timeout(
+                UDP_FLIGHT_WALL_LIMIT,
+                demo::fly_against_with(&d, &s.mission, &addr, extra),
+            )
+            .await;
             let _ = child.start_kill();
             let _ = child.wait().await;
-            r
+            Ok::<_, super::super::demo::DemoError>(r)
         })?;
+        let report = report.map_err(|_| EvalError::Flight {
+            id: c.id.to_string(),
+            message: format!(
+                "the UDP flight took more than {} s of wall time (a lockstep flight takes seconds)",
+                UDP_FLIGHT_WALL_LIMIT.as_secs()
+            ),
+        })??;
         let f =
             flown(c.id, &report, s.mission.destination).map_err(|message| EvalError::Flight {
                 id: c.id.to_string(),
