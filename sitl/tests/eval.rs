@@ -10,6 +10,7 @@
 
 use clap::Parser;
 use leeway::cli::eval::{run, EvalArgs, EvalReport};
+use leeway::eval::job::Flown;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -199,13 +200,29 @@ fn deviation(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
 /// One decision taken differently would turn the track by degrees for 20 s, metres apart.
 #[test]
 fn inprocess_and_udp_fly_the_same_trajectory() {
+    let (a, b) = fly_both_ways("terrain:0.4");
+    assert_eq!(a.ending, leeway::eval::job::Ending::Goal, "{a:?}");
+    assert_same(&a, &b);
+}
+
+/// A crash ends both ways alike: the SITL over UDP reports it and the table counts it (the
+/// uniform U = 0 policy from start I hits hill B's flank in the analytic wind).
+#[test]
+fn a_crash_ends_the_flight_both_ways() {
+    let (a, b) = fly_both_ways("uniform:0");
+    assert_eq!(a.ending, leeway::eval::job::Ending::Crash, "{a:?}");
+    assert_same(&a, &b);
+}
+
+/// Start I in the analytic wind, no turbulence, planned with `wind`: in-process, then UDP.
+fn fly_both_ways(wind: &'static str) -> (Flown, Flown) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let case = [
         "--starts",
         "I",
         "--winds",
-        "terrain:0.4",
+        wind,
         "--truth",
         "analytic:0.4",
         "--seeds",
@@ -220,8 +237,13 @@ fn inprocess_and_udp_fly_the_same_trajectory() {
     let udp = eval(&dir.path().join("udp"), &with("udp"));
     let md = read(&dir.path().join("udp/table.md"));
     assert!(md.contains("UDP: the `leeway fly` daemon"), "{md}");
-    let (a, b) = (&inproc.flights[0].flown, &udp.flights[0].flown);
-    assert_eq!(a.ending, leeway::eval::job::Ending::Goal, "{a:?}");
+    (
+        inproc.flights[0].flown.clone(),
+        udp.flights[0].flown.clone(),
+    )
+}
+
+fn assert_same(a: &Flown, b: &Flown) {
     assert_eq!(b.ending, a.ending, "{b:?}");
     // Decisions as the ground station counted them: it may miss the first one if the daemon
     // decided before it had heard the station's heartbeat (it routes only to known stations).

@@ -84,6 +84,9 @@ const OUTBOUND_QUEUE: usize = 8192;
 /// Steps simulated before yielding to other tasks when running behind.
 const MAX_BATCH: usize = 500;
 
+/// How often a run whose plant has stopped (crashed) looks at its link and shutdown, wall time.
+const STOPPED_POLL: Duration = Duration::from_millis(100);
+
 /// Run `autopilot` on `link` until `shutdown` completes (or `max_sim_s`). Returns the summary
 /// and the autopilot (with its plant) for inspection.
 pub async fn run<P: Plant + 'static>(
@@ -146,14 +149,33 @@ pub async fn run<P: Plant + 'static>(
             'outer: loop {
                 let target = sim0 + wall0.elapsed().as_secs_f64() * speedup;
                 let mut n = 0;
+                let mut stopped = false;
                 while sim.autopilot.plant().time_s() + dt <= target + 1e-9 && n < MAX_BATCH {
+                    let before = sim.autopilot.plant().time_s();
                     sim.step(&mut csv)?;
                     n += 1;
                     if done(sim.autopilot) {
                         break 'outer;
                     }
+                    if sim.autopilot.plant().time_s() <= before {
+                        stopped = true;
+                        break;
+                    }
                 }
                 sim.flush();
+                if stopped {
+                    // The plant's clock has stopped (a crashed simulator does not step on):
+                    // nothing left to simulate, but keep serving the link, without spinning.
+                    tokio::select! {
+                        _ = &mut shutdown => break,
+                        d = in_rx.recv() => match d {
+                            Some(d) => { sim.handle(d); sim.flush(); }
+                            None => { failure = receiver_failure(&mut receiver).await; break; }
+                        },
+                        _ = tokio::time::sleep(STOPPED_POLL) => {}
+                    }
+                    continue;
+                }
                 if n == MAX_BATCH {
                     // Behind: let the I/O tasks run, then keep simulating.
                     while let Ok(d) = in_rx.try_recv() {
@@ -185,9 +207,15 @@ pub async fn run<P: Plant + 'static>(
                     // The next multiple of the period strictly after t.
                     let boundary = ((t / period_s + 1e-9).floor() + 1.0) * period_s;
                     while sim.autopilot.plant().time_s() + dt <= boundary + 1e-9 {
+                        let before = sim.autopilot.plant().time_s();
                         sim.step(&mut csv)?;
                         if done(sim.autopilot) {
                             break 'outer;
+                        }
+                        if sim.autopilot.plant().time_s() <= before {
+                            // The plant's clock has stopped (a crashed simulator): this
+                            // advance is over; the events it raised still go out below.
+                            break;
                         }
                     }
                     sim.flush();
