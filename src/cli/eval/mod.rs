@@ -148,6 +148,8 @@ pub enum EvalError {
     Plot(#[from] crate::plot::PlotError),
     #[error(transparent)]
     Udp(#[from] super::demo::DemoError),
+    #[error("cannot start the async runtime for the UDP flights: {0}")]
+    Runtime(std::io::Error),
 }
 
 impl EvalError {
@@ -539,6 +541,6 @@ pub fn run(args: &EvalArgs, command_line: &str) -> Result<EvalReport, EvalError>
         workers,
         files: Vec::new(),
     };
-    output::write_all(&s, &policies, &truth_wind, command_line, &mut report)?;
+    output::write_all(&s, &truth_wind, command_line, &mut report)?;
     Ok(report)
 }

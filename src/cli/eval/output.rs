@@ -237,7 +237,6 @@ fn plots(
 /// Write every output file of `r` into the output directory and list them in `r.files`.
 pub fn write_all(
     s: &Settings,
-    _policies: &[PathBuf],
     truth: &Sampled,
     command_line: &str,
     r: &mut EvalReport,

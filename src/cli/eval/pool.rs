@@ -27,9 +27,9 @@ struct Proc {
 }
 
 impl Proc {
-    /// One job out, one reply back. A worker that dies or answers garbage gives an error
-    /// reply for the job (and the evaluation stops on it).
-    fn ask(&mut self, job: &Job) -> Reply {
+    /// One job out, one reply back, and whether the worker can take another. A worker that
+    /// dies or answers garbage gives an error reply for the job (the evaluation stops on it).
+    fn ask(&mut self, job: &Job) -> (Reply, bool) {
         let id = match job {
             Job::Fly(j) => j.id,
             Job::Sample(j) => j.id,
@@ -42,21 +42,31 @@ impl Proc {
         };
         let line = match serde_json::to_string(job) {
             Ok(l) => l,
-            Err(e) => return fail(format!("cannot encode the job: {e}")),
+            Err(e) => return (fail(format!("cannot encode the job: {e}")), true),
         };
         if let Err(e) = writeln!(self.stdin, "{line}").and_then(|()| self.stdin.flush()) {
-            return fail(format!("the flight worker stopped reading: {e}"));
+            return (
+                fail(format!("the flight worker stopped reading: {e}")),
+                false,
+            );
         }
         let mut answer = String::new();
         match self.stdout.read_line(&mut answer) {
-            Ok(0) => fail("the flight worker exited without answering".into()),
-            Ok(_) => serde_json::from_str(&answer).unwrap_or_else(|e| {
-                fail(format!(
-                    "the flight worker's reply is not a reply ({e}): {}",
-                    answer.trim()
-                ))
-            }),
-            Err(e) => fail(format!("cannot read the flight worker: {e}")),
+            Ok(0) => (
+                fail("the flight worker exited without answering".into()),
+                false,
+            ),
+            Ok(_) => match serde_json::from_str(&answer) {
+                Ok(r) => (r, true),
+                Err(e) => (
+                    fail(format!(
+                        "the flight worker's reply is not a reply ({e}): {}",
+                        answer.trim()
+                    )),
+                    false,
+                ),
+            },
+            Err(e) => (fail(format!("cannot read the flight worker: {e}")), false),
         }
     }
 }
@@ -130,9 +140,8 @@ impl Pool {
                     }
                     let next = queue.lock().map(|mut q| q.pop_front()).unwrap_or(None);
                     let Some(job) = next else { break };
-                    let reply = p.ask(&job);
-                    let dead = matches!(&reply, Reply::Error(e) if e.message.starts_with("the flight worker") || e.message.starts_with("cannot read the flight worker"));
-                    if tx.send(reply).is_err() || dead {
+                    let (reply, alive) = p.ask(&job);
+                    if tx.send(reply).is_err() || !alive {
                         break;
                     }
                 });

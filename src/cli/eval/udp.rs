@@ -101,11 +101,7 @@ pub fn fly_all(
         .worker_threads(2)
         .enable_all()
         .build()
-        .map_err(|source| EvalError::Io {
-            what: "starting the async runtime for",
-            path: PathBuf::from("--via udp"),
-            source,
-        })?;
+        .map_err(EvalError::Runtime)?;
     let mut out = Vec::new();
     for c in cases {
         let d = DemoFlight {
