@@ -13,7 +13,9 @@
 //!   The timeout raises [`SimEvent::SetpointTimeout`] once; a new setpoint resumes guided.
 //!   Entering guided with no setpoint younger than the timeout holds until one arrives.
 //! - The hull's surface (17 points: its lower half, nose and tail) touching the terrain is a
-//!   crash: the vehicle stops, [`SimEvent::Crashed`] says where, and `step` does nothing more.
+//!   crash: the vehicle stops, [`SimEvent::Crashed`] says where, and nothing moves any more;
+//!   `step` only runs the clock on, so the flight controller keeps reporting the wreck (in
+//!   `MAV_STATE_EMERGENCY`) as a real one does.
 //! - Leaving the mission's x-y area raises [`SimEvent::LeftArea`]; coming back, a
 //!   [`SimEvent::Text`].
 //! - The wind is evaluated once per step at the centre of buoyancy (mean model plus optional
@@ -532,9 +534,11 @@ impl Simulator {
         mean + Vector3::new(horiz[0], horiz[1], -g[2])
     }
 
-    /// One fixed step; nothing happens once crashed.
+    /// One fixed step; once crashed, only the clock advances.
     pub fn step(&mut self) {
         if self.crashed {
+            self.steps += 1;
+            self.time = self.steps as f64 * self.dt;
             return;
         }
         // Which targets apply.
@@ -657,7 +661,7 @@ impl Simulator {
         self.next_contact_check = self.steps + skip.clamp(1.0, 50.0) as u64;
     }
 
-    /// `round(seconds / dt)` steps.
+    /// `round(seconds / dt)` steps, stopping early at a crash.
     pub fn step_for(&mut self, seconds: f64) {
         if !(seconds.is_finite() && seconds > 0.0) {
             return;

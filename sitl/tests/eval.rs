@@ -192,8 +192,8 @@ fn deviation(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
 /// worker and through the daemon and a lockstep SITL child over UDP.
 ///
 /// Tolerance: 1 m between the tracks (either way, and between points at the same time), 2 s
-/// in flight time, the same ending and number of decisions (± the first, which the watching
-/// ground station may miss). The UDP path sees the state
+/// in flight time, the same ending (the ground station's decision count is only a lower
+/// bound: the daemon drops messages to a station that falls behind). The UDP path sees the state
 /// through MAVLink's float32 fields (position, attitude, wind), applies each setpoint one
 /// telemetry period (0.1 s) later, and starts after the arming handshake (a few 0.1 s lockstep
 /// periods): together a few decimetres over the 300 s flight (0.3 m when this test was written).
@@ -245,10 +245,12 @@ fn fly_both_ways(wind: &'static str) -> (Flown, Flown) {
 
 fn assert_same(a: &Flown, b: &Flown) {
     assert_eq!(b.ending, a.ending, "{b:?}");
-    // Decisions as the ground station counted them: it may miss the first one if the daemon
-    // decided before it had heard the station's heartbeat (it routes only to known stations).
+    // Decisions as the ground station counted them: a lower bound, since the daemon drops
+    // messages to a ground station that falls behind (lockstep runs hundreds of times faster
+    // than real time) and routes nothing before it has heard the station. The track, not the
+    // count, is what must agree.
     assert!(
-        b.decisions.abs_diff(a.decisions) <= 1,
+        b.decisions <= a.decisions && 2 * b.decisions >= a.decisions,
         "{} vs {} decisions",
         b.decisions,
         a.decisions

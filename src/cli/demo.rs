@@ -328,6 +328,17 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
                     t_first.get_or_insert(t);
                     t_last = t;
                 }
+                // The vehicle reports a crash in every heartbeat (the crash STATUSTEXT is
+                // said once, and a ground station that falls behind may miss it).
+                MavMessage::HEARTBEAT(h)
+                    if f.header.component_id == 1
+                        && h.system_status == MavState::MAV_STATE_EMERGENCY
+                        && ended.is_none() =>
+                {
+                    r.ending = "vehicle emergency (crashed)".into();
+                    r.crashed = true;
+                    ended = Some(tokio::time::Instant::now() + Duration::from_millis(200));
+                }
                 MavMessage::NAMED_VALUE_FLOAT(v)
                     if v.name.to_str().unwrap_or("") == crate::daemon::gcs::DECISION_NAMES[0] =>
                 {

@@ -45,7 +45,8 @@ pub fn sitl_args(s: &Settings, c: &Case) -> Vec<String> {
 }
 
 /// The contract's view of what the ground station saw. Times count from the first position
-/// report.
+/// report. `decisions` is the number the station received, a lower bound: the daemon drops
+/// messages to a ground station that falls behind rather than stall the flight.
 pub fn flown(id: u64, r: &DemoReport, destination: [f64; 2]) -> Result<Flown, String> {
     let ending = if r.reached {
         Ending::Goal
