@@ -12,14 +12,16 @@
 //! - [`pilot`]: PURE: the onboard decision (eqs. 15-19) and setpoints during an action (eq. 6).
 //! - [`daemon`]: `leeway fly`: guidance on the vehicle clock, failsafe, ground-station routing,
 //!   parameters (pure state machines) and the tokio tasks around them.
+//! - [`eval`]: PURE: `leeway eval`'s job contract with the SITL workers, scenario matrix, table.
 //! - [`signal`]: shutdown on SIGINT/SIGTERM for the long-running binaries.
 //! - [`handoff`]: bounded, lossy hand-off of bytes to a writer thread (tlog, log lines): the
 //!   flight path never waits on a disk or a terminal.
 //! - [`cli`]: the library side of the `leeway` subcommands (check, plan, policy, inspect, plot,
-//!   fly, demo).
+//!   fly, demo, eval).
 
 pub mod cli;
 pub mod daemon;
+pub mod eval;
 pub mod handoff;
 pub mod link;
 pub mod mdp;

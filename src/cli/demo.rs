@@ -57,6 +57,9 @@ pub struct DemoReport {
     pub decisions: usize,
     /// The track `(x, y)` from `LOCAL_POSITION_NED`.
     pub track: Vec<[f64; 2]>,
+    /// Vehicle time (`time_boot_ms`, s) and height above ground (m) of each track point.
+    pub track_time_s: Vec<f64>,
+    pub track_agl_m: Vec<f64>,
 }
 
 impl std::fmt::Display for DemoReport {
@@ -119,25 +122,38 @@ pub fn default_sitl() -> PathBuf {
 
 /// Start the SITL child and read the address it listens on.
 async fn start_sitl(d: &DemoFlight) -> Result<(tokio::process::Child, String), DemoError> {
-    let mut child = tokio::process::Command::new(&d.sitl)
-        .arg("--mission")
-        .arg(&d.mission_path)
-        .args([
-            "--start",
-            &d.start,
-            "--wind",
-            &d.truth,
-            "--listen",
-            "udpin:127.0.0.1:0",
-        ])
-        .args(["--speedup", &d.speedup.to_string()])
-        .args(["--max-time", &(d.max_time_s + 60.0).to_string()])
+    let args: Vec<String> = vec![
+        "--mission".into(),
+        d.mission_path.display().to_string(),
+        "--start".into(),
+        d.start.clone(),
+        "--wind".into(),
+        d.truth.clone(),
+        "--listen".into(),
+        "udpin:127.0.0.1:0".into(),
+        "--speedup".into(),
+        d.speedup.to_string(),
+        "--max-time".into(),
+        (d.max_time_s + 60.0).to_string(),
+    ];
+    spawn_sitl(&d.sitl, &args).await
+}
+
+/// Start `sitl` with `args` (which must include `--listen udpin:127.0.0.1:0` or another
+/// address) and read the address it listens on from its first stdout line
+/// ([`SITL_LISTENING`]). The child is killed when dropped.
+pub async fn spawn_sitl(
+    sitl: &Path,
+    args: &[String],
+) -> Result<(tokio::process::Child, String), DemoError> {
+    let mut child = tokio::process::Command::new(sitl)
+        .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .kill_on_drop(true)
         .spawn()
         .map_err(|source| DemoError::Spawn {
-            path: d.sitl.clone(),
+            path: sitl.to_path_buf(),
             source,
         })?;
     let stdout = child
@@ -176,14 +192,25 @@ pub async fn fly_against(
     mission: &Mission,
     sitl_addr: &str,
 ) -> Result<DemoReport, DemoError> {
-    let config = FlyConfig::from_raw(RawFlyConfig {
+    fly_against_with(d, mission, sitl_addr, RawFlyConfig::default()).await
+}
+
+/// [`fly_against`] with daemon settings of the caller's (`rule`, `rate_source`, ...) over the
+/// demo's (mission, policy, links, autostart).
+pub async fn fly_against_with(
+    d: &DemoFlight,
+    mission: &Mission,
+    sitl_addr: &str,
+    extra: RawFlyConfig,
+) -> Result<DemoReport, DemoError> {
+    let config = FlyConfig::from_raw(extra.over(RawFlyConfig {
         mission: Some(d.mission_path.clone()),
         policy: Some(d.policy_path.clone()),
         fc: Some(format!("udpout:{sitl_addr}")),
         gcs: Some("udpin:127.0.0.1:0".into()),
         autostart: Some(true),
         ..RawFlyConfig::default()
-    })?;
+    }))?;
     let (policy_mission, policy) = daemon::load(&config).map_err(super::fly::FlyError::from)?;
     let (fc_link, gcs_link) = daemon::open_links(&config)
         .await
@@ -196,6 +223,9 @@ pub async fn fly_against(
         LinkConfig::new(255, 190),
     )
     .await?;
+    // Introduce the ground station before the daemon runs, so that it hears the first
+    // decision too (the daemon routes only to ground stations it has heard from).
+    let _ = watcher.broadcast(&gcs_heartbeat()).await;
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
     let daemon_task = {
         let cfg = config.clone();
@@ -215,17 +245,22 @@ pub async fn fly_against(
     }
 }
 
-/// Watch the flight as a ground station: heartbeats out, track and status in, until the goal,
-/// a crash, a hold, or the time limit (all in vehicle time, bounded in wall time too).
-async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport {
-    let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+/// The watching ground station's heartbeat.
+fn gcs_heartbeat() -> MavMessage {
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
         custom_mode: 0,
         mavtype: MavType::MAV_TYPE_GCS,
         autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
         base_mode: MavModeFlag::empty(),
         system_status: MavState::MAV_STATE_ACTIVE,
         mavlink_version: 3,
-    });
+    })
+}
+
+/// Watch the flight as a ground station: heartbeats out, track and status in, until the goal,
+/// a crash, a hold, or the time limit (all in vehicle time, bounded in wall time too).
+async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport {
+    let hb = gcs_heartbeat();
     let mut r = DemoReport {
         ending: "time limit".into(),
         reached: false,
@@ -236,6 +271,8 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
         distance_m: 0.0,
         decisions: 0,
         track: Vec::new(),
+        track_time_s: Vec::new(),
+        track_agl_m: Vec::new(),
     };
     let dest = mission.destination;
     let mut t_first: Option<f64> = None;
@@ -284,11 +321,23 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
                     }
                     r.track.push([x, y]);
                     r.closest_m = r.closest_m.min((x - dest[0]).hypot(y - dest[1]));
-                    r.min_agl_m = r
-                        .min_agl_m
-                        .min(-(p.z as f64) - mission.terrain.height(x, y));
+                    let agl = -(p.z as f64) - mission.terrain.height(x, y);
+                    r.min_agl_m = r.min_agl_m.min(agl);
+                    r.track_time_s.push(t);
+                    r.track_agl_m.push(agl);
                     t_first.get_or_insert(t);
                     t_last = t;
+                }
+                // The vehicle reports a crash in every heartbeat (the crash STATUSTEXT is
+                // said once, and a ground station that falls behind may miss it).
+                MavMessage::HEARTBEAT(h)
+                    if f.header.component_id == 1
+                        && h.system_status == MavState::MAV_STATE_EMERGENCY
+                        && ended.is_none() =>
+                {
+                    r.ending = "vehicle emergency (crashed)".into();
+                    r.crashed = true;
+                    ended = Some(tokio::time::Instant::now() + Duration::from_millis(200));
                 }
                 MavMessage::NAMED_VALUE_FLOAT(v)
                     if v.name.to_str().unwrap_or("") == crate::daemon::gcs::DECISION_NAMES[0] =>
@@ -304,7 +353,11 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
                     } else if lower.contains("crash") {
                         r.ending = text;
                         r.crashed = true;
-                    } else if f.header.component_id == 191 && lower.starts_with("hold") {
+                    } else if f.header.component_id == 191
+                        && (lower.starts_with("hold") || lower.starts_with("failsafe"))
+                    {
+                        // A hold ends the flight; so does a failsafe (it waits for a
+                        // resume that nobody here sends).
                         r.ending = text;
                     } else {
                         continue;
