@@ -16,9 +16,11 @@
 //! - [`signal`]: shutdown on SIGINT/SIGTERM for the long-running binaries.
 //! - [`handoff`]: bounded, lossy hand-off of bytes to a writer thread (tlog, log lines): the
 //!   flight path never waits on a disk or a terminal.
+//! - [`atomic_file`]: write a whole file atomically (temporary file, sync, rename).
 //! - [`cli`]: the library side of the `leeway` subcommands (check, plan, policy, inspect, plot,
 //!   fly, demo, eval).
 
+pub mod atomic_file;
 pub mod cli;
 pub mod daemon;
 pub mod eval;

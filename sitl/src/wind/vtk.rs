@@ -22,7 +22,6 @@
 
 use super::field::WindGrid;
 use super::WindError;
-use std::io::Write;
 use std::path::Path;
 
 /// How to encode the data section.
@@ -378,15 +377,7 @@ pub fn write(g: &WindGrid, path: &Path, encoding: Encoding) -> Result<(), WindEr
         path: name.clone(),
         source,
     };
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(werr)?;
-    tmp.write_all(&to_bytes(g, encoding)).map_err(werr)?;
-    tmp.as_file().sync_all().map_err(werr)?;
-    tmp.persist(path).map_err(|e| werr(e.error))?;
-    Ok(())
+    leeway::atomic_file::write(path, &to_bytes(g, encoding)).map_err(werr)
 }
 
 #[cfg(test)]
