@@ -2,7 +2,6 @@
 //! station's resume), garbage and truncated frames on both links, bad policies.
 
 use crate::support::*;
-use leeway::daemon::guidance::{HoldReason, Phase};
 use leeway::daemon::{RawFlyConfig, StartError};
 use leeway::link::dialect::*;
 use leeway::link::messages::command_long;
@@ -106,21 +105,7 @@ async fn silent_vehicle_failsafe_then_resume_and_garbage_on_both_links() {
         gcs.statustexts()
     );
     assert!(command(&mut gcs, &resume_cmd(), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE).await);
-    let ended = gcs
-        .until(100.0, |m| {
-            is_text(m, "goal reached") || is_text(m, "hold:") || is_text(m, "CRASH")
-        })
-        .await;
-    let summary = daemon.stop().await;
-    let _ = sitl.stop().await;
-    let texts = gcs.statustexts();
-    assert!(ended, "{texts:?}");
-    assert!(!texts.iter().any(|t| t.contains("CRASH")), "{texts:?}");
-    assert_eq!(
-        summary.phase,
-        Phase::Hold(HoldReason::GoalReached),
-        "{texts:?}"
-    );
+    let (summary, texts) = finish_at_goal(&mut gcs, daemon, sitl).await;
     let fail = texts.iter().position(|t| t.contains("failsafe")).unwrap();
     let back = texts.iter().rposition(|t| t == "flying").unwrap();
     assert!(back > fail, "flying again after the failsafe: {texts:?}");

@@ -4,7 +4,6 @@
 //! hold commanded and seen by the vehicle, tlog complete, exit 0.
 
 use crate::support::*;
-use leeway::daemon::guidance::{HoldReason, Phase};
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
 use leeway::link::frame::{parse_datagram, StreamParser};
@@ -254,20 +253,7 @@ async fn flies_to_the_goal_over_a_serial_pseudo_terminal() {
         gcs.statustexts()
     );
     assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
-    let ended = gcs
-        .until(100.0, |m| {
-            is_text(m, "goal reached") || is_text(m, "hold:") || is_text(m, "CRASH")
-        })
-        .await;
-    let summary = daemon.stop().await;
-    let _ = sitl.stop().await;
-    let texts = gcs.statustexts();
-    assert!(ended, "{texts:?}");
-    assert_eq!(
-        summary.phase,
-        Phase::Hold(HoldReason::GoalReached),
-        "{texts:?}"
-    );
+    let (summary, _) = finish_at_goal(&mut gcs, daemon, sitl).await;
     assert!(!gcs.named("lw_action").is_empty());
     assert!(summary.decisions.len() >= 5, "{}", summary.decisions.len());
     let s = summary.fc_stats;
@@ -337,20 +323,7 @@ async fn flies_over_tcp_and_recovers_from_a_dropped_connection() {
         gcs.statustexts()
     );
     assert!(command(&mut gcs, &resume_cmd(), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE).await);
-    let ended = gcs
-        .until(100.0, |m| {
-            is_text(m, "goal reached") || is_text(m, "hold:") || is_text(m, "CRASH")
-        })
-        .await;
-    let summary = daemon.stop().await;
-    let _ = sitl.stop().await;
-    let texts = gcs.statustexts();
-    assert!(ended, "{texts:?}");
-    assert_eq!(
-        summary.phase,
-        Phase::Hold(HoldReason::GoalReached),
-        "{texts:?}"
-    );
+    let (summary, texts) = finish_at_goal(&mut gcs, daemon, sitl).await;
     let fail = texts.iter().position(|t| t.contains("failsafe")).unwrap();
     let back = texts.iter().rposition(|t| t == "flying").unwrap();
     assert!(back > fail, "flying again after the failsafe: {texts:?}");

@@ -3,6 +3,7 @@
 //! ground station. Every wait is bounded by a count and wall time.
 
 use clap::Parser;
+use leeway::daemon::guidance::{HoldReason, Phase};
 use leeway::daemon::{self, FlyConfig, RawFlyConfig, Summary};
 use leeway::link::dialect::*;
 use leeway::link::{Address, Content, Link, LinkConfig, MavHeader};
@@ -322,6 +323,16 @@ impl Gcs {
         }
     }
 
+    /// Wait for the flight's end as this station hears it (the goal, a hold or a crash): at
+    /// most 100 s of wall time, i.e. 1500 s of flight at 30x, twice what a loaded machine
+    /// needs. Returns whether it ended.
+    pub async fn until_flight_ends(&mut self) -> bool {
+        self.until(100.0, |m| {
+            is_text(m, "goal reached") || is_text(m, "hold:") || is_text(m, "CRASH")
+        })
+        .await
+    }
+
     pub fn statustexts(&self) -> Vec<String> {
         self.seen
             .iter()
@@ -349,4 +360,22 @@ impl Gcs {
 
 pub fn is_text(m: &MavMessage, text: &str) -> bool {
     matches!(m, MavMessage::STATUSTEXT(s) if s.text.to_str().unwrap_or("").contains(text))
+}
+
+/// Wait for the flight's end, stop the daemon and the vehicle, and check that the flight
+/// reached the goal without a crash. Returns the daemon's summary and the status texts the
+/// station heard.
+pub async fn finish_at_goal(gcs: &mut Gcs, daemon: Daemon, sitl: Sitl) -> (Summary, Vec<String>) {
+    let ended = gcs.until_flight_ends().await;
+    let summary = daemon.stop().await;
+    let _ = sitl.stop().await;
+    let texts = gcs.statustexts();
+    assert!(ended, "{texts:?}");
+    assert!(!texts.iter().any(|t| t.contains("CRASH")), "{texts:?}");
+    assert_eq!(
+        summary.phase,
+        Phase::Hold(HoldReason::GoalReached),
+        "{texts:?}"
+    );
+    (summary, texts)
 }
