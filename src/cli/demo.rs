@@ -225,7 +225,9 @@ pub async fn fly_against_with(
     .await?;
     // Introduce the ground station before the daemon runs, so that it hears the first
     // decision too (the daemon routes only to ground stations it has heard from).
-    let _ = watcher.broadcast(&gcs_heartbeat()).await;
+    let _ = watcher
+        .broadcast(&crate::link::messages::gcs_heartbeat())
+        .await;
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
     let daemon_task = {
         let cfg = config.clone();
@@ -245,22 +247,10 @@ pub async fn fly_against_with(
     }
 }
 
-/// The watching ground station's heartbeat.
-fn gcs_heartbeat() -> MavMessage {
-    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: 0,
-        mavtype: MavType::MAV_TYPE_GCS,
-        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-        base_mode: MavModeFlag::empty(),
-        system_status: MavState::MAV_STATE_ACTIVE,
-        mavlink_version: 3,
-    })
-}
-
 /// Watch the flight as a ground station: heartbeats out, track and status in, until the goal,
 /// a crash, a hold, or the time limit (all in vehicle time, bounded in wall time too).
 async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport {
-    let hb = gcs_heartbeat();
+    let hb = crate::link::messages::gcs_heartbeat();
     let mut r = DemoReport {
         ending: "time limit".into(),
         reached: false,

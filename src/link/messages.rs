@@ -75,9 +75,20 @@ pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
 
 /// The heartbeat of a companion computer (`MAV_TYPE_ONBOARD_CONTROLLER`, no autopilot).
 pub fn companion_heartbeat() -> MavMessage {
+    heartbeat_of(MavType::MAV_TYPE_ONBOARD_CONTROLLER)
+}
+
+/// The heartbeat of a ground station (`MAV_TYPE_GCS`, no autopilot): what the demo's and
+/// eval's watching station, and the tests' stations, send to stay in a router's peer table.
+pub fn gcs_heartbeat() -> MavMessage {
+    heartbeat_of(MavType::MAV_TYPE_GCS)
+}
+
+/// A heartbeat of a non-autopilot component of type `mavtype`, active.
+fn heartbeat_of(mavtype: MavType) -> MavMessage {
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
         custom_mode: 0,
-        mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
+        mavtype,
         autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
         base_mode: MavModeFlag::empty(),
         system_status: MavState::MAV_STATE_ACTIVE,

@@ -484,18 +484,10 @@ where
 
 #[cfg(test)]
 mod tests {
-    use super::super::dialect::*;
     use super::*;
 
     fn hb() -> MavMessage {
-        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: 0,
-            mavtype: MavType::MAV_TYPE_GCS,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-            base_mode: MavModeFlag::empty(),
-            system_status: MavState::MAV_STATE_ACTIVE,
-            mavlink_version: 3,
-        })
+        super::super::messages::gcs_heartbeat()
     }
 
     async fn recv(link: &StreamLink) -> Vec<Frame> {

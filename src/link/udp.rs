@@ -346,18 +346,10 @@ impl UdpLink {
 
 #[cfg(test)]
 mod tests {
-    use super::super::dialect::*;
     use super::*;
 
     fn hb() -> MavMessage {
-        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: 0,
-            mavtype: MavType::MAV_TYPE_GCS,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-            base_mode: MavModeFlag::empty(),
-            system_status: MavState::MAV_STATE_ACTIVE,
-            mavlink_version: 3,
-        })
+        super::super::messages::gcs_heartbeat()
     }
 
     async fn link_on_port0(sys: u8, signing: Option<Signing>) -> UdpLink {

@@ -261,16 +261,7 @@ pub struct Gcs {
     pub logged: Vec<MavMessage>,
 }
 
-pub fn gcs_heartbeat() -> MavMessage {
-    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: 0,
-        mavtype: MavType::MAV_TYPE_GCS,
-        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-        base_mode: MavModeFlag::empty(),
-        system_status: MavState::MAV_STATE_ACTIVE,
-        mavlink_version: 3,
-    })
-}
+pub use leeway::link::messages::gcs_heartbeat;
 
 impl Gcs {
     /// Over UDP to a daemon's `udpin:` ground link.

@@ -16,16 +16,7 @@ pub async fn client(server: SocketAddr, sys: u8) -> UdpLink {
         .unwrap()
 }
 
-pub fn gcs_heartbeat() -> MavMessage {
-    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: 0,
-        mavtype: MavType::MAV_TYPE_GCS,
-        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-        base_mode: MavModeFlag::empty(),
-        system_status: MavState::MAV_STATE_ACTIVE,
-        mavlink_version: 3,
-    })
-}
+pub use leeway::link::messages::gcs_heartbeat;
 
 /// Receive until `pred` accepts a message, at most `max` frames and 10 s of wall time.
 pub async fn wait_for<T>(
