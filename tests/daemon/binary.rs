@@ -3,40 +3,22 @@
 
 use crate::support::*;
 use leeway::link::dialect::*;
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_binary_flies_with_autostart_and_json_logs() {
     let sitl = start_sitl("I", 30.0).await;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_leeway"))
-        .arg("fly")
-        .arg("--mission")
-        .arg(mission_path())
-        .arg("--policy")
-        .arg(policy_path())
-        .args(["--fc", &format!("udpout:{}", sitl.addr)])
-        .args([
-            "--gcs",
-            "udpin:127.0.0.1:0",
-            "--autostart",
-            "--log-format",
-            "json",
-        ])
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let stderr = child.stderr.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel::<String>();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stderr).lines() {
-            let Ok(line) = line else { break };
-            if tx.send(line).is_err() {
-                break;
-            }
-        }
-    });
+    let fc = format!("udpout:{}", sitl.addr);
+    let (mut child, rx) = spawn_fly(&[
+        "--fc",
+        &fc,
+        "--gcs",
+        "udpin:127.0.0.1:0",
+        "--autostart",
+        "--log-format",
+        "json",
+    ]);
     // The JSON start-up line names the bound ground-station address.
     let deadline = Instant::now() + Duration::from_secs(30);
     let mut lines = Vec::new();

@@ -10,10 +10,8 @@ use leeway::link::frame::{parse_datagram, StreamParser};
 use leeway::link::messages::command_long;
 use leeway::link::{Address, Content};
 use nix::pty::PtyMaster;
-use std::io::{BufRead, BufReader};
 use std::net::SocketAddr;
 use std::os::unix::fs::OpenOptionsExt;
-use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -379,31 +377,6 @@ async fn a_serial_device_that_goes_away_is_reopened_when_it_comes_back() {
         "the daemon talks on the new device"
     );
     eprintln!("serial link back {back_after:?} after the device reappeared");
-}
-
-/// Start `leeway fly` with `args`; returns the child and its stderr lines.
-fn spawn_fly(args: &[&str]) -> (std::process::Child, std::sync::mpsc::Receiver<String>) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_leeway"))
-        .arg("fly")
-        .arg("--mission")
-        .arg(mission_path())
-        .arg("--policy")
-        .arg(policy_path())
-        .args(args)
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let stderr = child.stderr.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel::<String>();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stderr).lines() {
-            let Ok(line) = line else { break };
-            if tx.send(line).is_err() {
-                break;
-            }
-        }
-    });
-    (child, rx)
 }
 
 /// Wait for the child to exit, at most `secs`; kills it and panics after.

@@ -370,3 +370,29 @@ pub async fn finish_at_goal(gcs: &mut Gcs, daemon: Daemon, sitl: Sitl) -> (Summa
     );
     (summary, texts)
 }
+
+/// Start the `leeway fly` binary on the paper mission and policy with `args`; returns the
+/// child and its stderr lines (read on a thread, so a full pipe never stalls the daemon).
+pub fn spawn_fly(args: &[&str]) -> (std::process::Child, std::sync::mpsc::Receiver<String>) {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_leeway"))
+        .arg("fly")
+        .arg("--mission")
+        .arg(mission_path())
+        .arg("--policy")
+        .arg(policy_path())
+        .args(args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for line in std::io::BufRead::lines(std::io::BufReader::new(stderr)) {
+            let Ok(line) = line else { break };
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    (child, rx)
+}
