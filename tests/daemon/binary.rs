@@ -20,21 +20,8 @@ async fn the_binary_flies_with_autostart_and_json_logs() {
         "json",
     ]);
     // The JSON start-up line names the bound ground-station address.
-    let deadline = Instant::now() + Duration::from_secs(30);
     let mut lines = Vec::new();
-    let gcs_addr = loop {
-        let left = deadline.saturating_duration_since(Instant::now());
-        let line = rx
-            .recv_timeout(left)
-            .expect("start-up log line within 30 s");
-        lines.push(line.clone());
-        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) {
-            if let Some(a) = v["fields"]["local_gcs"].as_str() {
-                let a = a.trim_start_matches("Some(").trim_end_matches(')');
-                break a.parse::<std::net::SocketAddr>().unwrap();
-            }
-        }
-    };
+    let gcs_addr = gcs_addr_from_log(&rx, &mut lines);
     let mut gcs = Gcs::open(gcs_addr).await;
     let reached = gcs
         .until(100.0, |m| is_text(m, "goal reached") || is_text(m, "hold:"))

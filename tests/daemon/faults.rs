@@ -4,36 +4,8 @@
 use crate::support::*;
 use leeway::daemon::{RawFlyConfig, StartError};
 use leeway::link::dialect::*;
-use leeway::link::messages::command_long;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
-
-fn start_cmd() -> MavMessage {
-    command_long((1, 191), MavCmd::MAV_CMD_MISSION_START, [0.0; 7])
-}
-
-fn resume_cmd() -> MavMessage {
-    command_long(
-        (1, 191),
-        MavCmd::MAV_CMD_DO_PAUSE_CONTINUE,
-        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    )
-}
-
-fn acked(m: &MavMessage, cmd: MavCmd) -> bool {
-    matches!(m, MavMessage::COMMAND_ACK(a) if a.command == cmd && a.result == MavResult::MAV_RESULT_ACCEPTED)
-}
-
-/// Send `cmd` until it is accepted (at most 10 tries of 2 s).
-async fn command(gcs: &mut Gcs, cmd: &MavMessage, id: MavCmd) -> bool {
-    for _ in 0..10 {
-        gcs.send(cmd).await;
-        if gcs.until(2.0, |m| acked(m, id)).await {
-            return true;
-        }
-    }
-    false
-}
 
 /// A valid frame cut short, a bad checksum and plain junk.
 fn garbage(link_frame: &[u8]) -> Vec<Vec<u8>> {
@@ -99,16 +71,7 @@ async fn silent_vehicle_failsafe_then_resume_and_garbage_on_both_links() {
     );
     tokio::time::sleep(Duration::from_millis(500)).await;
     relay.cut.store(false, Ordering::Relaxed);
-    assert!(
-        gcs.until(10.0, |m| is_text(m, "telemetry back")).await,
-        "{:?}",
-        gcs.statustexts()
-    );
-    assert!(command(&mut gcs, &resume_cmd(), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE).await);
-    let (summary, texts) = finish_at_goal(&mut gcs, daemon, sitl).await;
-    let fail = texts.iter().position(|t| t.contains("failsafe")).unwrap();
-    let back = texts.iter().rposition(|t| t == "flying").unwrap();
-    assert!(back > fail, "flying again after the failsafe: {texts:?}");
+    let summary = resume_and_finish_at_goal(&mut gcs, daemon, sitl).await;
     // Garbage was counted on both links, never acted on.
     assert!(summary.fc_stats.rx_bad >= 3, "{:?}", summary.fc_stats);
     assert!(summary.gcs_stats.rx_bad >= 3, "{:?}", summary.gcs_stats);

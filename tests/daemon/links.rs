@@ -7,7 +7,6 @@ use crate::support::*;
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
 use leeway::link::frame::{parse_datagram, StreamParser};
-use leeway::link::messages::command_long;
 use leeway::link::{Address, Content};
 use nix::pty::PtyMaster;
 use std::net::SocketAddr;
@@ -201,32 +200,6 @@ impl Drop for TcpRelay {
     }
 }
 
-fn start_cmd() -> MavMessage {
-    command_long((1, 191), MavCmd::MAV_CMD_MISSION_START, [0.0; 7])
-}
-
-fn resume_cmd() -> MavMessage {
-    command_long(
-        (1, 191),
-        MavCmd::MAV_CMD_DO_PAUSE_CONTINUE,
-        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    )
-}
-
-/// Send `cmd` until it is accepted (at most 10 tries of 2 s).
-async fn command(gcs: &mut Gcs, cmd: &MavMessage, id: MavCmd) -> bool {
-    for _ in 0..10 {
-        gcs.send(cmd).await;
-        if gcs
-            .until(2.0, |m| matches!(m, MavMessage::COMMAND_ACK(a) if a.command == id && a.result == MavResult::MAV_RESULT_ACCEPTED))
-            .await
-        {
-            return true;
-        }
-    }
-    false
-}
-
 fn is_decision(m: &MavMessage) -> bool {
     matches!(m, MavMessage::NAMED_VALUE_FLOAT(n) if n.name.to_str().unwrap_or("").starts_with("lw_action"))
 }
@@ -315,16 +288,7 @@ async fn flies_over_tcp_and_recovers_from_a_dropped_connection() {
     tokio::time::sleep(Duration::from_millis(500)).await;
     relay.cut.store(false, Ordering::Relaxed);
     // The daemon reconnects on its own; telemetry returns; the ground station resumes.
-    assert!(
-        gcs.until(10.0, |m| is_text(m, "telemetry back")).await,
-        "{:?}",
-        gcs.statustexts()
-    );
-    assert!(command(&mut gcs, &resume_cmd(), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE).await);
-    let (summary, texts) = finish_at_goal(&mut gcs, daemon, sitl).await;
-    let fail = texts.iter().position(|t| t.contains("failsafe")).unwrap();
-    let back = texts.iter().rposition(|t| t == "flying").unwrap();
-    assert!(back > fail, "flying again after the failsafe: {texts:?}");
+    let summary = resume_and_finish_at_goal(&mut gcs, daemon, sitl).await;
     let s = summary.fc_stats;
     assert!(s.drops >= 1 && s.reconnects >= 1, "{s:?}");
     assert_eq!(s.connects, s.reconnects + 1, "{s:?}");
@@ -412,20 +376,8 @@ async fn the_binary_on_a_pty_holds_flushes_and_exits_on_sigterm() {
         "--tlog",
         tlog.to_str().unwrap(),
     ]);
-    let deadline = Instant::now() + Duration::from_secs(30);
     let mut lines = Vec::new();
-    let gcs_addr = loop {
-        let left = deadline.saturating_duration_since(Instant::now());
-        let line = rx
-            .recv_timeout(left)
-            .expect("start-up log line within 30 s");
-        lines.push(line.clone());
-        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) {
-            if let Some(a) = v["fields"]["local_gcs"].as_str() {
-                break a.parse::<SocketAddr>().unwrap();
-            }
-        }
-    };
+    let gcs_addr = gcs_addr_from_log(&rx, &mut lines);
     let mut gcs = Gcs::open(gcs_addr).await;
     // Mid-flight: after the second decision.
     let mut decisions = 0;

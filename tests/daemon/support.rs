@@ -396,3 +396,71 @@ pub fn spawn_fly(args: &[&str]) -> (std::process::Child, std::sync::mpsc::Receiv
     });
     (child, rx)
 }
+
+/// Read the `leeway fly` binary's JSON log lines (from [`spawn_fly`]) until the start-up line
+/// that names the bound ground-station address, at most 30 s; every line read is kept in
+/// `lines` for later checks.
+pub fn gcs_addr_from_log(
+    rx: &std::sync::mpsc::Receiver<String>,
+    lines: &mut Vec<String>,
+) -> SocketAddr {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let line = rx
+            .recv_timeout(left)
+            .expect("start-up log line within 30 s");
+        lines.push(line.clone());
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) {
+            if let Some(a) = v["fields"]["local_gcs"].as_str() {
+                let a = a.trim_start_matches("Some(").trim_end_matches(')');
+                return a.parse().unwrap();
+            }
+        }
+    }
+}
+
+/// The ground station's `MAV_CMD_MISSION_START` to the daemon.
+pub fn start_cmd() -> MavMessage {
+    leeway::link::messages::command_long((1, 191), MavCmd::MAV_CMD_MISSION_START, [0.0; 7])
+}
+
+/// The ground station's resume (`MAV_CMD_DO_PAUSE_CONTINUE` 1) to the daemon.
+pub fn resume_cmd() -> MavMessage {
+    leeway::link::messages::command_long(
+        (1, 191),
+        MavCmd::MAV_CMD_DO_PAUSE_CONTINUE,
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    )
+}
+
+/// Send `cmd` until it is accepted (at most 10 tries of 2 s).
+pub async fn command(gcs: &mut Gcs, cmd: &MavMessage, id: MavCmd) -> bool {
+    for _ in 0..10 {
+        gcs.send(cmd).await;
+        if gcs
+            .until(2.0, |m| matches!(m, MavMessage::COMMAND_ACK(a) if a.command == id && a.result == MavResult::MAV_RESULT_ACCEPTED))
+            .await
+        {
+            return true;
+        }
+    }
+    false
+}
+
+/// After a failsafe whose cause is gone: wait for "telemetry back", resume from the ground
+/// station, fly to the goal ([`finish_at_goal`]) and check the daemon was flying again after
+/// the failsafe. Returns the daemon's summary.
+pub async fn resume_and_finish_at_goal(gcs: &mut Gcs, daemon: Daemon, sitl: Sitl) -> Summary {
+    assert!(
+        gcs.until(10.0, |m| is_text(m, "telemetry back")).await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    assert!(command(gcs, &resume_cmd(), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE).await);
+    let (summary, texts) = finish_at_goal(gcs, daemon, sitl).await;
+    let fail = texts.iter().position(|t| t.contains("failsafe")).unwrap();
+    let back = texts.iter().rposition(|t| t == "flying").unwrap();
+    assert!(back > fail, "flying again after the failsafe: {texts:?}");
+    summary
+}
