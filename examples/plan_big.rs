@@ -139,7 +139,7 @@ fn report(model: &Model, jacobi: bool, blocks: u32) -> leeway::mdp::Solution {
         model.timings.tables.as_secs_f64(),
         model.timings.moves.as_secs_f64(),
         model.heap_bytes() as f64 / 1e6,
-        model.reach_rows
+        model.reach_rows()
     );
     let mut settings = SolverSettings::new(1e-6);
     settings.scheme = Scheme::GaussSeidel { blocks };

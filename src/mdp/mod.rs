@@ -7,15 +7,19 @@
 //! - [`transition`]: per-axis overlap fractions, paper eq. 11.
 //! - [`reward`]: goal, OUT, obstacle and steepness rewards, paper eqs. 12-13.
 //! - [`model`]: the tables of the whole MDP, and the analysis of one (state, action).
+//! - [`layout`]: the solver's padded value array; [`stencil`]: the ψ-ψ̇ mixing a sweep applies.
 //! - [`solve`]: value iteration.
 
 pub mod displacement;
 pub mod from_mission;
 pub mod grid;
+pub mod layout;
 pub mod model;
 pub mod problem;
 pub mod reward;
 pub mod solve;
+pub mod stencil;
+pub mod team;
 pub mod transition;
 
 pub use displacement::{displacement, ACTIONS};

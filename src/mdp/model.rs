@@ -2,12 +2,13 @@
 //!
 //! The transition of a state factorises per axis (paper eq. 11), and the ψ, ψ̇ part of the
 //! displacement (eqs. 9-10) depends only on (ψ̇ cell, action). So the model stores:
-//! - per (ψ cell, ψ̇ cell, action), a [`YawMove`]: the four ψ-ψ̇ target offsets inside an x-y
-//!   cell's block and their weights (ψ fraction × ψ̇ fraction, 0 for mass leaving a non-wrapping
-//!   ψ axis);
-//! - per (state, action), an [`XyMove`] (16 bytes): the lower target x and y cells and the two
-//!   upper fractions (`f32`), and the expected immediate reward `Σ P R` (`f32`), which folds in
-//!   the goal, OUT, obstacle and steepness rewards (eqs. 12-13).
+//! - per (ψ cell, ψ̇ cell, action), a [`YawMove`]: the four ψ-ψ̇ targets and weights, for
+//!   rewards and `mdp inspect`; per (action, ψ̇ cell), the same as a [`YawStencil`] shifted
+//!   along ψ, which the sweep applies ([`super::stencil`]);
+//! - per (state, action), an [`XyMove`] (16 bytes): where the lower target x-y cell's values
+//!   start in the solver's padded array, the two upper fractions (`f32`), and the expected
+//!   immediate reward `Σ P R` (`f32`), which folds in the goal, OUT, obstacle and steepness
+//!   rewards (eqs. 12-13). They are kept in the sweep's order ([`Model::moves`]).
 //!
 //! The displacement integral runs on the displacement itself, so in a constant wind it does
 //! not depend on the start cell: each wind that several x-y cells share is walked once per
@@ -15,10 +16,10 @@
 //! lookup of it lands in cells of that wind (bitwise the same result); the others walk with
 //! lookups. A terrain-designated field has two winds (calm and `U w`), a uniform one one.
 //!
-//! Values live in a zero-padded array (one border x-y cell on each side, see
-//! [`Model::padded_index`]): mass leaving x or y lands on the border, whose value stays 0 as
-//! OUT's does, and goal and obstacle cells keep value 0 as absorbing outcomes. A sweep then
-//! needs no branch: 16 multiply-adds per (state, action) ([`super::solve`]).
+//! Values live in a zero-padded array ([`Layout`]: one border x-y cell on each side): mass
+//! leaving x or y lands on the border, whose value stays 0 as OUT's does, and goal and
+//! obstacle cells keep value 0 as absorbing outcomes. A sweep then needs no branch
+//! ([`super::solve`]).
 //!
 //! `f32` fractions and rewards round by at most 6e-8 relative, which moves values by far less
 //! than the stop threshold's effect (the error bound of value iteration at `ε = 1e-6` is
@@ -26,8 +27,10 @@
 
 use super::displacement::{advance, Steps, ACTIONS};
 use super::grid::{floor_i64, Cell, Grid, INDEX_EPS};
+use super::layout::Layout;
 use super::problem::Problem;
 use super::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
+use super::stencil::YawStencil;
 use super::transition::{axis_rules, axis_targets, split, AxisRule, AxisSplit};
 use crate::mission::{Rewards, Vehicle};
 use crate::terrain::gradient;
@@ -89,12 +92,14 @@ pub struct YawMove {
 /// The x-y part and the expected reward of one (state, action): 16 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct XyMove {
-    /// Lower target x cell, `-1..=nx-1`. When all the mass leaves x: `-1` with `fx = 0`
-    /// below the axis, `nx - 1` with `fx = 1` above it (the border cell beside the grid).
-    pub bx: i16,
-    pub by: i16,
-    /// Fraction that lands in cell `bx + 1` (the rest lands in `bx`).
+    /// Where the values of the lower target x-y cell `(bx, by)` start in the padded array
+    /// ([`Layout::cell_start`]), with `bx` in `-1..=nx-1` and `by` in `-1..=ny-1`. When all
+    /// the mass leaves x: `bx = -1` with `fx = 0` below the axis, `nx - 1` with `fx = 1` above
+    /// it (the border cell beside the grid); the same for y.
+    pub base: u32,
+    /// Fraction that lands in x cell `bx + 1` (the rest lands in `bx`).
     pub fx: f32,
+    /// Fraction that lands in y cell `by + 1`.
     pub fy: f32,
     /// Expected immediate reward `Σ_s' P(s'|s,a) R(s,a,s')`.
     pub reward: f32,
@@ -138,6 +143,7 @@ pub struct Tables {
     air: Vec<[f64; 2]>,
     ix: IndexAxis,
     iy: IndexAxis,
+    layout: Layout,
 }
 
 /// One action's walk (eqs. 7-8) from a zero displacement in a constant wind: the result and
@@ -307,6 +313,7 @@ impl Tables {
             air,
             ix: IndexAxis::new(&g.x),
             iy: IndexAxis::new(&g.y),
+            layout: Layout::new(&g),
         };
         t.share_constant_walks();
         t
@@ -392,9 +399,13 @@ impl Tables {
                 let shared = &self.walks[w_index][lane];
                 let mut d = shared.map(|w| (w.d, Some(w.split)));
                 if !self.steady[xy] {
-                    for (ai, w) in shared.iter().enumerate() {
-                        if !self.walk_sees_one_wind(w_index, origin, w) {
-                            d[ai] = (self.walk_with_lookups(origin, lane, ai), None);
+                    let need = std::array::from_fn(|ai| {
+                        !self.walk_sees_one_wind(w_index, origin, &shared[ai])
+                    });
+                    if need.contains(&true) {
+                        let walked = self.walks_with_lookups(origin, lane, need);
+                        for ai in (0..3).filter(|&ai| need[ai]) {
+                            d[ai] = (walked[ai], None);
                         }
                     }
                 }
@@ -403,7 +414,9 @@ impl Tables {
             None if self.steady[xy] => self
                 .constant_walks(self.wind[xy], lane)
                 .map(|w| (w.d, Some(w.split))),
-            None => std::array::from_fn(|ai| (self.walk_with_lookups(origin, lane, ai), None)),
+            None => self
+                .walks_with_lookups(origin, lane, [true; 3])
+                .map(|d| (d, None)),
         }
     }
 
@@ -426,27 +439,34 @@ impl Tables {
         at(x1, y1) + at(x0, y0) == at(x0, y1) + at(x1, y0)
     }
 
-    /// The walk of action `ACTIONS[ai]` in lane `lane` from `origin`, looking the wind up
-    /// along the way.
-    fn walk_with_lookups(&self, origin: [f64; 2], lane: usize, ai: usize) -> [f64; 2] {
+    /// The walks of the actions `ACTIONS[ai]` with `need[ai]` in lane `lane` from `origin`,
+    /// looking the wind up along the way (`[0, 0]` for the others). The walks are independent
+    /// chains of additions, stepped together so that the processor overlaps them; each does
+    /// exactly the arithmetic of a walk on its own.
+    fn walks_with_lookups(&self, origin: [f64; 2], lane: usize, need: [bool; 3]) -> [[f64; 2]; 3] {
         let n = self.steps[0].n;
         let dt = self.steps[0].dt;
-        let start = (lane * 3 + ai) * n;
-        let air = &self.air[start..start + n];
-        let mut d = [0.0; 2];
-        // The wind of the last lookup, and the faces of its cell's same-wind box less the
-        // margin: while the position stays strictly inside them, a lookup would find the same
-        // wind (see `Tables::box_of`), so the walk looks the wind up only when it leaves.
-        let (mut f, mut faces) = self.box_of(origin);
-        for a in air {
-            let ux = (origin[0] + d[0] - self.ix.lo) * self.ix.inv + INDEX_EPS;
-            let uy = (origin[1] + d[1] - self.iy.lo) * self.iy.inv + INDEX_EPS;
-            if !(ux > faces[0] && ux < faces[1] && uy > faces[2] && uy < faces[3]) {
-                (f, faces) = self.box_of([origin[0] + d[0], origin[1] + d[1]]);
+        let air = &self.air[lane * 3 * n..(lane + 1) * 3 * n];
+        // Per walk: the displacement, the wind of its last lookup, and the faces of that
+        // cell's same-wind box less the margin: while the position stays strictly inside
+        // them, a lookup would find the same wind (see `Tables::box_of`), so the walk looks
+        // the wind up only when it leaves.
+        let (f, faces) = self.box_of(origin);
+        let mut walks = [([0.0; 2], f, faces); 3];
+        for k in 0..n {
+            for (ai, (d, f, faces)) in walks.iter_mut().enumerate() {
+                if !need[ai] {
+                    continue;
+                }
+                let ux = (origin[0] + d[0] - self.ix.lo) * self.ix.inv + INDEX_EPS;
+                let uy = (origin[1] + d[1] - self.iy.lo) * self.iy.inv + INDEX_EPS;
+                if !(ux > faces[0] && ux < faces[1] && uy > faces[2] && uy < faces[3]) {
+                    (*f, *faces) = self.box_of([origin[0] + d[0], origin[1] + d[1]]);
+                }
+                advance(d, air[ai * n + k], *f, dt);
             }
-            advance(&mut d, *a, f, dt);
         }
-        d
+        walks.map(|(d, _, _)| d)
     }
 
     /// The three walks of ψ-ψ̇ lane `lane` (`ipsi * nrate + irate`) in the constant wind `f`
@@ -588,10 +608,11 @@ impl Tables {
     fn xy_move(&self, c: Cell, ai: usize) -> XyMove {
         let [dx, dy] = self.xy_displacement(c, ai);
         self.move_from(c, ai, [split(dx, self.ix.w), split(dy, self.iy.w)])
+            .0
     }
 
-    /// The compact moves of a state's three actions.
-    fn xy_moves(&self, c: Cell) -> [XyMove; 3] {
+    /// The compact moves of a state's three actions, each with its lower target x cell.
+    fn xy_moves(&self, c: Cell) -> [(XyMove, i64); 3] {
         let walks = self.xy_walks(c);
         std::array::from_fn(|ai| {
             let ([dx, dy], shared) = walks[ai];
@@ -600,19 +621,20 @@ impl Tables {
         })
     }
 
-    /// The compact move of one (state, action) with the x and y splits of its displacement.
-    fn move_from(&self, c: Cell, ai: usize, [sx, sy]: [AxisSplit; 2]) -> XyMove {
+    /// The compact move of one (state, action) with the x and y splits of its displacement,
+    /// and its lower target x cell `bx`.
+    fn move_from(&self, c: Cell, ai: usize, [sx, sy]: [AxisSplit; 2]) -> (XyMove, i64) {
         let g = &self.grid;
         let reward = self.expected_reward(c, ai, sx, sy);
         let (bx, fx) = compact(c[0], g.x.n, sx);
         let (by, fy) = compact(c[1], g.y.n, sy);
-        XyMove {
-            bx,
-            by,
+        let m = XyMove {
+            base: self.layout.cell_start(bx, by) as u32,
             fx,
             fy,
             reward: reward as f32,
-        }
+        };
+        (m, bx)
     }
 }
 
@@ -781,17 +803,17 @@ fn same_wind_boxes(p: &Problem) -> Vec<[f64; 4]> {
 
 /// Lower target cell and upper fraction of one bounded axis, normalised so that both pieces
 /// index the padded value array: `-1` (the border) with fraction 0 when all the mass leaves.
-fn compact(i: usize, n: usize, s: AxisSplit) -> (i16, f32) {
+fn compact(i: usize, n: usize, s: AxisSplit) -> (i64, f32) {
     let lo = i as i64 + s.k;
     if (-1..n as i64).contains(&lo) {
-        (lo as i16, s.f as f32)
+        (lo, s.f as f32)
     } else if lo < -1 {
         (-1, 0.0)
     } else {
         // All the mass beyond the upper end: the upper border cell `n` with weight 1, so that
         // the backup reads next to the state's own row, as every other move does (the
         // Gauss-Seidel blocks rely on it, see `Model::reach_rows`).
-        (n as i16 - 1, 1.0)
+        (n as i64 - 1, 1.0)
     }
 }
 
@@ -806,30 +828,38 @@ pub struct BuildTimings {
 }
 
 /// The MDP ready for value iteration.
+///
+/// Only [`Model::build`] makes one, and nothing changes it after: so every move's reads stay
+/// inside the padded value array and within [`Model::reach_rows`] of its state's x row
+/// ([`Model::moves_in_bounds`], checked on every build in debug builds), which the
+/// Gauss-Seidel sweep relies on to read without bounds checks.
 #[derive(Debug, Clone)]
 pub struct Model {
     pub tables: Tables,
-    /// Per (state, action): index `s * 3 + action_index(a)`.
-    pub moves: Vec<XyMove>,
-    /// The largest distance in x rows between a state and a row its backup reads with a
-    /// non-zero weight, border rows included (0 when no move leaves its own row). A backup
-    /// reads two neighbouring rows, so every row it reads is within `reach_rows + 1`;
-    /// Gauss-Seidel blocks are taller than `reach_rows`, so a block never reads a block of its
-    /// own colour, even with a zero weight.
-    pub reach_rows: usize,
-    /// The yaw moves' offsets and weights, compact and in sweep order: `[action][ψ-ψ̇ index]`.
-    pub mixes: Vec<([u32; 4], [f64; 4])>,
+    /// The solver's value array.
+    layout: Layout,
+    /// Per (x-y cell, action, lane), in the sweep's order.
+    moves: Vec<XyMove>,
+    reach_rows: usize,
+    /// Per (action, yaw-rate cell).
+    stencils: Vec<YawStencil>,
     pub timings: BuildTimings,
 }
 
 impl Model {
-    /// Build the model of a problem, using all cores.
+    /// Build the model of a problem, using all cores (on rayon's pool: see
+    /// [`super::solve::on_pool`]).
     pub fn build(p: &Problem) -> Self {
+        super::solve::on_pool(|| Self::build_here(p))
+    }
+
+    fn build_here(p: &Problem) -> Self {
         let t0 = Instant::now();
         let tables = Tables::new(p);
         let t1 = Instant::now();
         let g = tables.grid;
-        let row = g.y.n * g.psi.n * g.rate.n * 3;
+        let layout = tables.layout;
+        let (ny, npsi, nrate, block) = (g.y.n, g.psi.n, g.rate.n, layout.block());
         // Written once, in parallel, straight into fresh memory: each core takes the page
         // faults of its own rows (a `vec!` of defaults would fault and fill it all on one).
         let n_moves = g.len() * 3;
@@ -837,59 +867,120 @@ impl Model {
         let mut moves: Vec<XyMove> = Vec::with_capacity(n_moves);
         // Each row also reports its reach (see `Model::reach_rows`): rows read with weight 0
         // do not count, a backup multiplies them by 0.
+        // One task per x-y cell (rows differ much in cost: walks with wind lookups gather
+        // near a wind's edge).
         let reach_rows = moves.spare_capacity_mut()[..n_moves]
-            .par_chunks_mut(row)
+            .par_chunks_mut(3 * block)
             .enumerate()
-            .map(|(ix, chunk)| {
+            .map(|(xy, cell)| {
+                let (ix, iy) = (xy / ny, xy % ny);
                 let mut reach = 0;
-                for (k, m) in chunk.chunks_exact_mut(3).enumerate() {
-                    let [_, iy, ipsi, irate] = g.cell(ix * row / 3 + k);
-                    let three = if tables.kind[g.xy_index(ix, iy)] == CellKind::Free {
-                        tables.xy_moves([ix, iy, ipsi, irate])
-                    } else {
-                        // Absorbing: never backed up; point at itself so it adds no reach.
-                        [XyMove {
-                            bx: ix as i16,
-                            by: iy as i16,
-                            ..XyMove::default()
-                        }; 3]
-                    };
-                    for (slot, mv) in m.iter_mut().zip(three) {
-                        let rows = [(mv.bx as i64, mv.fx < 1.0), (mv.bx as i64 + 1, mv.fx > 0.0)];
-                        for (r, read) in rows {
-                            if read && (-1..=nx).contains(&r) {
-                                reach = reach.max((r - ix as i64).unsigned_abs() as usize);
+                let free = tables.kind[xy] == CellKind::Free;
+                // Absorbing: never backed up; point at itself so it adds no reach.
+                let own = XyMove {
+                    base: layout.cell_start(ix as i64, iy as i64) as u32,
+                    ..XyMove::default()
+                };
+                for ipsi in 0..npsi {
+                    for irate in 0..nrate {
+                        let three = if free {
+                            tables.xy_moves([ix, iy, ipsi, irate])
+                        } else {
+                            [(own, ix as i64); 3]
+                        };
+                        let lane = layout.lane(ipsi, irate);
+                        for (ai, (mv, bx)) in three.into_iter().enumerate() {
+                            for (r, read) in [(bx, mv.fx < 1.0), (bx + 1, mv.fx > 0.0)] {
+                                if read && (-1..=nx).contains(&r) {
+                                    reach = reach.max((r - ix as i64).unsigned_abs() as usize);
+                                }
                             }
+                            cell[ai * block + lane].write(mv);
                         }
-                        slot.write(mv);
                     }
                 }
                 reach
             })
             .max()
             .unwrap_or(0);
-        // SAFETY: the chunks cover the first `n_moves` slots (`row` is whole x rows of states
-        // of three moves each), and each slot was written above.
+        // SAFETY: the chunks cover the first `n_moves` slots (`3 · block` moves per x-y cell),
+        // and each slot was written above: every (action, lane) of every x-y cell once.
         unsafe { moves.set_len(n_moves) };
         let t2 = Instant::now();
-        let block = g.psi.n * g.rate.n;
-        let mixes = (0..3)
-            .flat_map(|ai| (0..block).map(move |k| (k, ai)))
-            .map(|(k, ai)| {
-                let y = &tables.yaw[k * 3 + ai];
-                (y.offsets, y.weights)
+        let stencils = tables
+            .steps
+            .iter()
+            .flat_map(|st| {
+                (0..nrate).map(move |irate| {
+                    YawStencil::new(&g, st.yaw_displacement(g.rate.centre(irate)), irate)
+                })
             })
             .collect();
-        Model {
+        let model = Model {
             reach_rows,
-            mixes,
+            stencils,
+            layout,
             tables,
             moves,
             timings: BuildTimings {
                 tables: t1 - t0,
                 moves: t2 - t1,
             },
-        }
+        };
+        debug_assert!(model.moves_in_bounds(), "a built move outside its bounds");
+        model
+    }
+
+    /// The solver's value array ([`Layout`]).
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// Per (x-y cell, action, lane), in the sweep's order: index
+    /// `(xy · 3 + action_index(a)) · block + lane` ([`Model::move_index`]), so that one
+    /// action's moves of one x-y cell are contiguous.
+    pub fn moves(&self) -> &[XyMove] {
+        &self.moves
+    }
+
+    /// The largest distance in x rows between a state and a row its backup reads with a
+    /// non-zero weight, border rows included (0 when no move leaves its own row). A backup
+    /// reads two neighbouring rows, so every row it reads is within `reach_rows + 1`;
+    /// Gauss-Seidel blocks are taller than `reach_rows`, so a block never reads a block of its
+    /// own colour, even with a zero weight.
+    pub fn reach_rows(&self) -> usize {
+        self.reach_rows
+    }
+
+    /// The ψ-ψ̇ mixing per (action, yaw-rate cell): index `action_index(a) · nψ̇ + irate`.
+    pub fn stencils(&self) -> &[YawStencil] {
+        &self.stencils
+    }
+
+    /// Whether there is a move per (state, action), and every move's lower target x-y cell
+    /// is in `-1..=nx - 1` × `-1..=ny - 1` (so its four reads are inside the padded array)
+    /// and at most `reach_rows + 1` x rows from its state's (so a Gauss-Seidel block reads no
+    /// block of its own colour): the invariant the sweep's unchecked reads rely on.
+    pub fn moves_in_bounds(&self) -> bool {
+        let l = self.layout;
+        let block = l.block();
+        let reach = self.reach_rows as i64;
+        let (nx, ny) = (l.nx as i64, l.ny as i64);
+        self.moves.len() == 3 * l.nx * l.ny * block
+            && self
+                .moves
+                .par_chunks(3 * block)
+                .enumerate()
+                .all(|(xy, cell)| {
+                    let ix = (xy / l.ny) as i64;
+                    cell.iter().all(|m| {
+                        let (bx, by) = l.cell_of_start(m.base as usize);
+                        (m.base as usize).is_multiple_of(block)
+                            && (-1..nx).contains(&bx)
+                            && (-1..ny).contains(&by)
+                            && (-(reach + 1)..=reach).contains(&(bx - ix))
+                    })
+                })
     }
 
     pub fn grid(&self) -> &Grid {
@@ -898,23 +989,24 @@ impl Model {
 
     /// States per x-y cell, `nψ · nψ̇`.
     pub fn block_len(&self) -> usize {
-        self.tables.grid.psi.n * self.tables.grid.rate.n
+        self.layout.block()
     }
 
-    /// Length of one padded x row, `(ny + 2) · nψ · nψ̇`.
-    pub fn padded_row_len(&self) -> usize {
-        (self.tables.grid.y.n + 2) * self.block_len()
+    /// Index in [`Model::moves`] of state `s` (state-index order) and action `ai`.
+    pub fn move_index(&self, s: usize, ai: usize) -> usize {
+        let [ix, iy, ipsi, irate] = self.grid().cell(s);
+        let xy = self.grid().xy_index(ix, iy);
+        (xy * 3 + ai) * self.layout.block() + self.layout.lane(ipsi, irate)
     }
 
-    /// Length of the padded value array, `(nx + 2)(ny + 2) nψ nψ̇`.
-    pub fn padded_len(&self) -> usize {
-        (self.tables.grid.x.n + 2) * self.padded_row_len()
+    /// The move of state `s` (state-index order) and action `ai`.
+    pub fn move_of(&self, s: usize, ai: usize) -> XyMove {
+        self.moves[self.move_index(s, ai)]
     }
 
-    /// Index of a state's value in the padded array; `ix`, `iy` may be -1 or `n` (border).
-    pub fn padded_index(&self, ix: i64, iy: i64, ipsi: usize, irate: usize) -> usize {
-        let g = &self.tables.grid;
-        (((ix + 1) as usize * (g.y.n + 2) + (iy + 1) as usize) * g.psi.n + ipsi) * g.rate.n + irate
+    /// The lower target x and y cells `(bx, by)` of a move.
+    pub fn move_cells(&self, m: &XyMove) -> (i64, i64) {
+        self.layout.cell_of_start(m.base as usize)
     }
 
     /// Approximate heap bytes held by the model.
@@ -925,6 +1017,7 @@ impl Model {
             + t.max_change.len() * std::mem::size_of::<Option<f64>>()
             + t.air.len() * 16
             + t.yaw.len() * std::mem::size_of::<YawMove>()
+            + self.stencils.len() * std::mem::size_of::<YawStencil>()
             + t.wind.len() * 16
             + t.kind.len()
             + t.steady.len()
@@ -1143,5 +1236,53 @@ mod tests {
         let expected: f64 = an.outcomes.iter().map(|(_, w, r)| w * r).sum();
         let m = tables.xy_move(c, 0);
         assert!((m.reward as f64 - expected).abs() < 1e-6);
+    }
+
+    /// The sweep reads without bounds checks, relying on every built move's targets being
+    /// in the padded array and within reach; the check of that invariant (which debug builds
+    /// run on every build) must hold for a built model and fail for a broken one.
+    #[test]
+    fn built_moves_keep_the_sweep_invariant_and_broken_ones_fail_it() {
+        let grid = Grid {
+            x: Axis::new(0.0, 60.0, 6),
+            y: Axis::new(0.0, 30.0, 3),
+            psi: Axis::new(-45.0, 45.0, 3),
+            rate: Axis::new(-1.0, 1.0, 2),
+        };
+        let wind = vec![[0.3, 0.1]; 18];
+        let blocked = vec![false; 18];
+        let t = hilly();
+        let p = Problem::new(
+            grid,
+            vehicle(),
+            Rewards::default(),
+            &t,
+            &wind,
+            (0, 1),
+            &blocked,
+        )
+        .unwrap();
+        let model = Model::build(&p);
+        assert!(model.moves_in_bounds());
+        assert!(model.reach_rows() >= 1, "20 m moves over 10 m rows");
+        let l = model.layout;
+        // Lower target x cell 6 (beyond the border beside x cell 5), y cell 3 (beyond the
+        // border beside y cell 2), an index past the array, and one inside a cell's block.
+        for base in [l.cell_start(6, 0), l.cell_start(0, 3), u32::MAX as usize, 1] {
+            let mut bad = model.clone();
+            bad.moves[5].base = base as u32;
+            assert!(
+                !bad.moves_in_bounds(),
+                "move to {:?} accepted",
+                l.cell_of_start(base)
+            );
+        }
+        // A move longer than the reach would let Gauss-Seidel blocks race.
+        let mut bad = model.clone();
+        bad.reach_rows = 0;
+        assert!(!bad.moves_in_bounds());
+        let mut bad = model.clone();
+        bad.moves.pop();
+        assert!(!bad.moves_in_bounds());
     }
 }

@@ -54,7 +54,10 @@ pub enum ProblemError {
     },
     #[error("grid axis {axis} has {n} cells, at most {MAX_XY_CELLS} are supported")]
     TooManyCells { axis: &'static str, n: usize },
-    #[error("grid has {0} states, at most 2^32 - 1 are supported")]
+    #[error(
+        "grid has {0} states: too many, the solver indexes them (with a border x-y cell on \
+         each side) with 32 bits, at most 2^32 - 1 values"
+    )]
     TooManyStates(usize),
     #[error("{name} must be {expected}, found {found}")]
     BadParameter {
@@ -97,14 +100,15 @@ impl<'a> Problem<'a> {
                 return Err(ProblemError::TooManyCells { axis, n });
             }
         }
-        let states = grid
-            .x
-            .n
-            .checked_mul(grid.y.n)
-            .and_then(|v| v.checked_mul(grid.psi.n))
-            .and_then(|v| v.checked_mul(grid.rate.n))
-            .unwrap_or(usize::MAX);
-        if states > u32::MAX as usize {
+        let count = |nx: usize, ny: usize| {
+            nx.checked_mul(ny)
+                .and_then(|v| v.checked_mul(grid.psi.n))
+                .and_then(|v| v.checked_mul(grid.rate.n))
+                .unwrap_or(usize::MAX)
+        };
+        let states = count(grid.x.n, grid.y.n);
+        // The solver's padded array (`super::layout::Layout::len`) has 32-bit indices.
+        if count(grid.x.n + 2, grid.y.n + 2) > u32::MAX as usize {
             return Err(ProblemError::TooManyStates(states));
         }
         let xy = grid.xy_len();

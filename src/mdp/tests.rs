@@ -6,7 +6,7 @@ use super::grid::{Axis, Cell, Grid};
 use super::model::{CellKind, Model, Tables};
 use super::problem::Problem;
 use super::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
-use super::solve::{solve, Scheme, SolverSettings, Termination, ValueIteration};
+use super::solve::{solve, Scheme, SolverSettings, Termination};
 use super::ACTIONS;
 use crate::mission::{Rewards, Vehicle};
 use crate::terrain::{gradient, AnalyticTerrain, HeightMap, Hill};
@@ -245,17 +245,12 @@ fn reference_reward(p: &Problem, c: Cell, cells: &BTreeMap<usize, f64>, out: f64
 fn model_transition(model: &Model, c: Cell, ai: usize) -> BTreeMap<usize, f64> {
     let g = model.grid();
     let s = g.index(c);
-    let m = model.moves[s * 3 + ai];
+    let m = model.move_of(s, ai);
+    let (bx, by) = model.move_cells(&m);
     let y = &model.tables.yaw[(c[2] * g.rate.n + c[3]) * 3 + ai];
     let mut cells = BTreeMap::new();
-    let xs = [
-        (m.bx as i64, 1.0 - m.fx as f64),
-        (m.bx as i64 + 1, m.fx as f64),
-    ];
-    let ys = [
-        (m.by as i64, 1.0 - m.fy as f64),
-        (m.by as i64 + 1, m.fy as f64),
-    ];
+    let xs = [(bx, 1.0 - m.fx as f64), (bx + 1, m.fx as f64)];
+    let ys = [(by, 1.0 - m.fy as f64), (by + 1, m.fy as f64)];
     for (x, px) in xs {
         for (yy, py) in ys {
             if x < 0 || yy < 0 || x >= g.x.n as i64 || yy >= g.y.n as i64 {
@@ -394,8 +389,8 @@ proptest! {
                 let in_grid: f64 = fast.values().sum();
                 prop_assert!((1.0 - in_grid - out).abs() < 1e-6);
                 let r = reference_reward(&p, c, &reference, out);
-                prop_assert!((model.moves[s * 3 + ai].reward as f64 - r).abs() < 1e-5,
-                    "reward fast {} reference {}", model.moves[s * 3 + ai].reward, r);
+                let fast = model.move_of(s, ai).reward;
+                prop_assert!((fast as f64 - r).abs() < 1e-5, "reward fast {fast} reference {r}");
             }
         }
     }
@@ -604,9 +599,9 @@ fn gauss_seidel_is_deterministic_whatever_the_thread_count() {
     .unwrap();
     let model = Model::build(&p);
     assert!(
-        model.reach_rows * 2 <= grid.x.n,
+        model.reach_rows() * 2 <= grid.x.n,
         "the grid must have room for several blocks (reach {})",
-        model.reach_rows
+        model.reach_rows()
     );
     let settings = SolverSettings {
         epsilon: 1e-6,
@@ -639,31 +634,6 @@ fn gauss_seidel_is_deterministic_whatever_the_thread_count() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     assert!(worst < 1e-5, "{worst}");
-}
-
-/// The Gauss-Seidel sweep reads without bounds checks; `init` must refuse a model whose moves
-/// point outside the padded value array (its fields are public, so one can be edited).
-#[test]
-fn solver_refuses_a_model_with_a_move_outside_the_grid() {
-    let (grid, vehicle) = corridor(0.0, 1.0, 0.02);
-    let wind = vec![[0.0, 0.0]; 4];
-    let blocked = vec![false; 4];
-    let t = flat();
-    let p = Problem::new(grid, vehicle, tight(), &t, &wind, (0, 0), &blocked).unwrap();
-    let model = Model::build(&p);
-    let settings = SolverSettings::new(1e-9);
-    // The built model is accepted.
-    assert_eq!(solve(&model, settings).termination, Termination::Converged);
-    for (bx, by) in [(4, 0), (-2, 0), (0, 1), (0, -2)] {
-        let mut bad = model.clone();
-        bad.moves[5].bx = bx;
-        bad.moves[5].by = by;
-        let caught = std::panic::catch_unwind(|| ValueIteration::init(&bad, settings).sweeps());
-        assert!(caught.is_err(), "move to ({bx}, {by}) accepted");
-    }
-    let mut bad = model.clone();
-    bad.mixes[0].0[1] = model.block_len() as u32;
-    assert!(std::panic::catch_unwind(|| ValueIteration::init(&bad, settings).sweeps()).is_err());
 }
 
 /// The paper mission's policies under its four planning winds must not move when the planner
