@@ -161,7 +161,15 @@ struct ConstantWalk {
     hi: [f64; 2],
     /// `split` of `d` on the x and y axes.
     split: [AxisSplit; 2],
+    /// The cells, relative to a cell's own, that a walk from its centre may look the wind up
+    /// in: x from `cells[0]` to `cells[1]`, y from `cells[2]` to `cells[3]` (see
+    /// [`Tables::walk_sees_one_wind`]).
+    cells: [i64; 4],
 }
+
+/// How far, in cells, a lookup may fall from where the rounded box of a walk says:
+/// far more than the 1e-12 by which rounding can move a position in index units.
+const LOOKUP_MARGIN: f64 = 1e-6;
 
 /// [`super::grid::Axis::clamped_index`] computed with a multiplication by `1/w`, falling back
 /// to the exact division `(v - lo)/w` whenever the result is within 1e-6 of a cell boundary:
@@ -400,7 +408,7 @@ impl Tables {
                 let mut d = shared.map(|w| (w.d, Some(w.split)));
                 if !self.steady[xy] {
                     let need = std::array::from_fn(|ai| {
-                        !self.walk_sees_one_wind(w_index, origin, &shared[ai])
+                        !self.walk_sees_one_wind(w_index, c[0], c[1], &shared[ai])
                     });
                     if need.contains(&true) {
                         let walked = self.walks_with_lookups(origin, lane, need);
@@ -420,20 +428,22 @@ impl Tables {
         }
     }
 
-    /// Whether every lookup of the constant walk `w` from `origin` finds the wind `wi` of
-    /// `walks`: the cells between the lookups' extremes, widened by the margin of
-    /// [`Tables::box_of`] (rounding is monotone, so the box of the walk's displacements
-    /// bounds every rounded lookup position), all have that wind (`other_winds`).
+    /// Whether every lookup of the constant walk `w` from the centre of x-y cell `(ix, iy)`
+    /// finds the wind `wi` of `walks`: the cells between the lookups' extremes, widened by a
+    /// margin (rounding is monotone, so the box of the walk's displacements bounds every
+    /// rounded lookup position), all have that wind (`other_winds`).
+    ///
+    /// From a centre `lo + (i + ½) w`, a displacement `d` lands at `i + ½ + d/w` in index
+    /// units (up to rounding), so the box's cells are the walk's own offsets
+    /// (`ConstantWalk::cells`, with twice the margin) added to the cell's indices.
     #[inline]
-    fn walk_sees_one_wind(&self, wi: usize, origin: [f64; 2], w: &ConstantWalk) -> bool {
-        const MARGIN: f64 = 1e-6;
-        let span = |a: &IndexAxis, lo: f64, hi: f64| {
-            let u = |v: f64| (v - a.lo) * a.inv + INDEX_EPS;
-            let cell = |u: f64| floor_i64(u).clamp(0, a.last) as usize;
-            (cell(u(lo) - MARGIN), cell(u(hi) + MARGIN) + 1)
+    fn walk_sees_one_wind(&self, wi: usize, ix: usize, iy: usize, w: &ConstantWalk) -> bool {
+        let span = |i: usize, lo: i64, hi: i64, a: &IndexAxis| {
+            let cell = |k: i64| (i as i64 + k).clamp(0, a.last) as usize;
+            (cell(lo), cell(hi) + 1)
         };
-        let (x0, x1) = span(&self.ix, origin[0] + w.lo[0], origin[0] + w.hi[0]);
-        let (y0, y1) = span(&self.iy, origin[1] + w.lo[1], origin[1] + w.hi[1]);
+        let (x0, x1) = span(ix, w.cells[0], w.cells[1], &self.ix);
+        let (y0, y1) = span(iy, w.cells[2], w.cells[3], &self.iy);
         let sat = &self.other_winds[wi];
         let at = |i: usize, j: usize| sat[i * (self.grid.y.n + 1) + j];
         at(x1, y1) + at(x0, y0) == at(x0, y1) + at(x1, y0)
@@ -483,6 +493,7 @@ impl Tables {
             lo: [0.0; 2],
             hi: [0.0; 2],
             split: [AxisSplit { k: 0, f: 0.0 }; 2],
+            cells: [0; 4],
         };
         let mut w = [zero; 3];
         for k in 0..n {
@@ -495,8 +506,18 @@ impl Tables {
                 advance(&mut w.d, a, f, dt);
             }
         }
+        let m = 2.0 * LOOKUP_MARGIN;
+        let offsets = |lo: f64, hi: f64, a: &IndexAxis| {
+            [
+                floor_i64(0.5 + lo * a.inv + INDEX_EPS - m),
+                floor_i64(0.5 + hi * a.inv + INDEX_EPS + m),
+            ]
+        };
         for w in &mut w {
             w.split = [split(w.d[0], self.ix.w), split(w.d[1], self.iy.w)];
+            let [x0, x1] = offsets(w.lo[0], w.hi[0], &self.ix);
+            let [y0, y1] = offsets(w.lo[1], w.hi[1], &self.iy);
+            w.cells = [x0, x1, y0, y1];
         }
         w
     }
@@ -508,7 +529,7 @@ impl Tables {
     /// is in a cell of the box, whose wind is bitwise this one.
     #[inline]
     fn box_of(&self, q: [f64; 2]) -> ([f64; 2], [f64; 4]) {
-        const MARGIN: f64 = 1e-6;
+        const MARGIN: f64 = LOOKUP_MARGIN;
         let (kx, _) = self.ix.locate(q[0]);
         let (ky, _) = self.iy.locate(q[1]);
         let xy = kx * self.grid.y.n + ky;
