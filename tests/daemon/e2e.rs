@@ -19,7 +19,10 @@ async fn fly(
     Gcs,
     leeway_sitl::vehicle::RunSummary,
 ) {
-    let sitl = start_sitl(start, 30.0).await;
+    // The crowded flight runs at half speed: its ground link is flooded while the other
+    // flights of this binary load the same two cores, and the freshness checks below are in
+    // vehicle time (2 s of it is 67 ms of wall time at 30x).
+    let sitl = start_sitl(start, if crowd { 15.0 } else { 30.0 }).await;
     let relay = Relay::start(sitl.addr).await;
     let tlog = std::env::temp_dir().join(format!("leeway-e2e-{start}-{}.tlog", std::process::id()));
     let daemon = start_daemon(fly_config(
@@ -95,7 +98,7 @@ async fn fly(
         "MISSION_START not accepted: {:?}",
         gcs.statustexts()
     );
-    // 1500 s of flight at 30x is 50 s of wall time; allow a loaded machine twice that.
+    // The flights take about 360 s of vehicle time: 12 s of wall time at 30x, 24 s at 15x.
     let ended = gcs
         .until(100.0, |m| {
             is_text(m, "goal reached") || is_text(m, "hold:") || is_text(m, "CRASH")
@@ -201,7 +204,8 @@ fn check_flight(summary: &leeway::daemon::Summary, gcs: &Gcs) {
     // decision's instant, and fresh: the position within the 2 s telemetry timeout of vehicle
     // time, the wind within 5 s (at 30x, 2 s of vehicle time is 67 ms of wall time: on a
     // loaded 2-core machine running other flights the newest WIND_COV can be a few reports
-    // old when the position report that triggers the decision arrives).
+    // old when the position report that triggers the decision arrives). A failure lists the
+    // WIND_COV reports around the decision.
     for rec in &summary.decisions {
         let ms = (rec.time_s * 1000.0).round() as u32;
         let recent = |t: u32| t <= ms && t + 2000 >= ms;
@@ -215,7 +219,30 @@ fn check_flight(summary: &leeway::daemon::Summary, gcs: &Gcs) {
             matches!(m, MavMessage::WIND_COV(w)
                 if recent_wind((w.time_usec / 1000) as u32) && [w.wind_x as f64, w.wind_y as f64] == rec.measured.wind)
         });
-        assert!(wind_ok, "decision at {ms} ms: wind {:?}", rec.measured.wind);
+        if !wind_ok {
+            let winds: Vec<(u32, [f32; 2])> = gcs
+                .logged
+                .iter()
+                .filter_map(|m| match m {
+                    MavMessage::WIND_COV(w) => {
+                        Some(((w.time_usec / 1000) as u32, [w.wind_x, w.wind_y]))
+                    }
+                    _ => None,
+                })
+                .filter(|(t, _)| *t + 8000 >= ms && *t <= ms + 2000)
+                .collect();
+            let total = gcs
+                .logged
+                .iter()
+                .filter(|m| matches!(m, MavMessage::WIND_COV(_)))
+                .count();
+            let hb = gcs
+                .logged
+                .iter()
+                .filter(|m| matches!(m, MavMessage::HEARTBEAT(_)))
+                .count();
+            panic!("decision at {ms} ms: wind {:?}; {total} WIND_COV and {hb} HEARTBEAT in the tlog; near: {winds:?}", rec.measured.wind);
+        }
         let again = decide(&problem, &p.values, &rec.measured, Rule::Paper).unwrap();
         assert_eq!(again, rec.decision);
     }

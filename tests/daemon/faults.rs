@@ -22,7 +22,9 @@ fn garbage(link_frame: &[u8]) -> Vec<Vec<u8>> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn silent_vehicle_failsafe_then_resume_and_garbage_on_both_links() {
-    let sitl = start_sitl("II", 60.0).await;
+    // 30x: the vehicle stays silent for a while of wall time, drifting in hold meanwhile,
+    // and at 60x on a loaded machine that can take it out of the area.
+    let sitl = start_sitl("II", 30.0).await;
     let relay = Relay::start(sitl.addr).await;
     let cfg = fly_config(
         relay.front,
