@@ -267,10 +267,21 @@ impl Tables {
         let rules = axis_rules(&g);
         let n = steps[0].n;
         let mut yaw = Vec::with_capacity(npsi * nrate * 3);
-        let mut air = Vec::with_capacity(npsi * nrate * 3 * n);
+        // The sub-step advances, `[ipsi][irate][action][k]`: a sine and cosine each, the
+        // bulk of the tables' work, so in parallel over ψ cells.
+        let mut air = vec![[0.0; 2]; npsi * nrate * 3 * n];
+        air.par_chunks_mut(nrate * 3 * n)
+            .enumerate()
+            .for_each(|(ipsi, chunk)| {
+                let psi0 = g.psi.centre(ipsi);
+                for (i, slot) in chunk.iter_mut().enumerate() {
+                    let (irate, ai, k) = (i / (3 * n), i / n % 3, i % n);
+                    *slot = steps[ai].air_advance(p.vehicle.v_x0, psi0, g.rate.centre(irate), k);
+                }
+            });
         for ipsi in 0..npsi {
             for irate in 0..nrate {
-                let (psi0, r0) = (g.psi.centre(ipsi), g.rate.centre(irate));
+                let r0 = g.rate.centre(irate);
                 for st in &steps {
                     let d = st.yaw_displacement(r0);
                     let tp = axis_targets(ipsi, npsi, split(d[0], g.psi.width()), rules[2]);
@@ -294,9 +305,6 @@ impl Tables {
                         offsets,
                         weights,
                     });
-                    for k in 0..n {
-                        air.push(st.air_advance(p.vehicle.v_x0, psi0, r0, k));
-                    }
                 }
             }
         }
