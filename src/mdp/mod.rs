@@ -8,10 +8,12 @@
 //! - [`reward`]: goal, OUT, obstacle and steepness rewards, paper eqs. 12-13.
 //! - [`model`]: the tables of the whole MDP, and the analysis of one (state, action).
 //! - [`layout`]: the solver's padded value array; [`stencil`]: the ψ-ψ̇ mixing a sweep applies.
-//! - [`solve`]: value iteration; [`team`]: the threads its Gauss-Seidel sweeps run on.
+//! - [`solve`]: value iteration; [`gauss_seidel`]: its in-place scheme; [`team`]: the
+//!   threads that scheme runs on.
 
 pub mod displacement;
 pub mod from_mission;
+pub mod gauss_seidel;
 pub mod grid;
 pub mod layout;
 pub mod model;

@@ -10,24 +10,18 @@
 //! and both deterministic (the result does not depend on the number of threads):
 //! - [`Scheme::Jacobi`]: plain value iteration; a sweep mixes every cell's previous values,
 //!   then backs every state up from those mixings.
-//! - [`Scheme::GaussSeidel`]: in place; a cell's `U_a` is refreshed as soon as its values
-//!   change. The x rows are cut into blocks taller than the longest move
-//!   ([`Model::reach_rows`]); even blocks update in parallel, then odd ones, so a block only
-//!   reads itself (in place) and blocks of the other colour, which are not being written
-//!   (even with a zero weight: no access races, and `U_a` is plain `f64`). The sweep
-//!   direction alternates (forward, backward) so values flow both ways. Same fixed point,
-//!   fewer sweeps (tested against Jacobi).
+//! - [`Scheme::GaussSeidel`]: in place, red-black blocks of x rows, alternating direction
+//!   ([`super::gauss_seidel`]). Same fixed point, fewer sweeps (tested against Jacobi).
 //!
 //! Ties: Q values within 1e-12 of the best are ties, preferring 0, then -1, then +1.
 
 use super::displacement::ACTIONS;
+use super::gauss_seidel;
 use super::layout::Layout;
 use super::model::{CellKind, Model, XyMove};
 use super::stencil::Scratch;
-use super::team::{PoisonOnPanic, SpinBarrier};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// Q values this close to the best are ties (spec).
@@ -95,6 +89,9 @@ pub struct Solution {
     pub sweep_time: Duration,
 }
 
+/// The solver's padded values, `U_a` arrays and actions, lent to a sweep.
+pub(super) type Arrays<'a> = (&'a mut Vec<f64>, &'a mut [Vec<f64>; 3], &'a mut Vec<i8>);
+
 /// Value iteration over a built [`Model`].
 pub struct ValueIteration<'m> {
     model: &'m Model,
@@ -105,8 +102,8 @@ pub struct ValueIteration<'m> {
     /// Gauss-Seidel.
     prev: Vec<f64>,
     /// `U_a` per action, padded like `v`. Gauss-Seidel blocks of one colour write their own
-    /// rows of it in parallel through [`SharedRows`]; no block reads a row that another block
-    /// writes in the same phase (see `sweep_gauss_seidel`).
+    /// rows of it in parallel; no block reads a row that another block writes in the same
+    /// phase ([`gauss_seidel`]).
     u: [Vec<f64>; 3],
     /// The chosen action per (x-y cell, lane), unpadded.
     actions: Vec<i8>,
@@ -162,52 +159,6 @@ pub fn backup_lanes<const N: usize>(
             + fx[k] * ((1.0 - fy[k]) * v10[k] + fy[k] * v11[k]);
         r[k] + gamma * e
     })
-}
-
-/// One `U_a` array shared by the blocks of a phase: each block writes only its own rows and
-/// reads only rows that no block writes in that phase, which the red-black order with blocks
-/// taller than the longest move guarantees (see `ValueIteration::sweep_gauss_seidel`), so no
-/// access races. Plain `f64` loads let the compiler fold them into the arithmetic.
-#[derive(Clone, Copy)]
-struct SharedRows {
-    ptr: *mut f64,
-    len: usize,
-}
-
-// SAFETY: the pointer is only dereferenced under the discipline above, while the array it
-// points into is borrowed mutably by the sweep.
-unsafe impl Send for SharedRows {}
-unsafe impl Sync for SharedRows {}
-
-impl SharedRows {
-    fn new(v: &mut [f64]) -> Self {
-        SharedRows {
-            ptr: v.as_mut_ptr(),
-            len: v.len(),
-        }
-    }
-
-    /// # Safety
-    /// `i < len`, and no other thread writes index `i` during the phase.
-    #[inline(always)]
-    unsafe fn get(self, i: usize) -> f64 {
-        debug_assert!(i < self.len);
-        unsafe { *self.ptr.add(i) }
-    }
-
-    /// Indices `start..start + n` as a slice.
-    ///
-    /// # Panics
-    /// If they are not inside the array.
-    ///
-    /// # Safety
-    /// No other thread reads or writes them during the phase, and this thread accesses them
-    /// only through the slice while it lives.
-    #[inline(always)]
-    unsafe fn slice_mut<'a>(self, start: usize, n: usize) -> &'a mut [f64] {
-        assert!(start + n <= self.len);
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), n) }
-    }
 }
 
 /// `n` copies of `x`, written now (in parallel, so that each core takes the page faults of
@@ -294,7 +245,11 @@ impl<'m> ValueIteration<'m> {
         let t0 = Instant::now();
         let residual = match self.settings.scheme {
             Scheme::Jacobi => self.sweep_jacobi(),
-            Scheme::GaussSeidel { blocks } => self.sweep_gauss_seidel(blocks),
+            Scheme::GaussSeidel { blocks } => {
+                let reverse = self.sweeps % 2 == 1;
+                let arrays = (&mut self.v, &mut self.u, &mut self.actions);
+                gauss_seidel::sweep(self.model, blocks, reverse, &self.scratch, arrays)
+            }
         };
         self.sweeps += 1;
         self.residual = residual;
@@ -363,121 +318,6 @@ impl<'m> ValueIteration<'m> {
         residual
     }
 
-    /// One separable red-black block Gauss-Seidel sweep (see the module documentation), its
-    /// blocks of each colour in parallel through rayon.
-    fn sweep_gauss_seidel(&mut self, max_blocks: u32) -> f64 {
-        let model = self.model;
-        let l = *model.layout();
-        let rpb = block_rows(model, max_blocks);
-        let reverse = self.sweeps % 2 == 1;
-        let u = self.u.each_mut().map(|u| SharedRows::new(u));
-        let scratch = &self.scratch;
-        let mut blocks = gauss_seidel_blocks(&l, rpb, &mut self.v, &mut self.actions);
-        let mut residual = 0.0_f64;
-        for phase in phase_order(reverse) {
-            let res = blocks
-                .par_iter_mut()
-                .filter(|b| b.index % 2 == phase)
-                .map(|b| {
-                    let mut scratch = scratch.clone();
-                    // SAFETY: red-black order, one phase at a time (`gauss_seidel_block`).
-                    unsafe { gauss_seidel_block(model, u, &mut scratch, b, rpb, reverse) }
-                })
-                .reduce(|| 0.0, f64::max);
-            residual = residual.max(res);
-        }
-        residual
-    }
-
-    /// Gauss-Seidel sweeps until [`ValueIteration::terminate`] by a [`team`] of threads (one
-    /// per thread of rayon's current pool, at most one per block pair), calling
-    /// `on_sweep(sweep, residual)` after each on the calling thread. Thread `t` keeps the
-    /// block pairs `t, t + threads, ...` for the whole solve and meets the others at a
-    /// barrier after each phase, so the blocks and their order are those of
-    /// [`ValueIteration::step`]: the same result, whatever the number of threads.
-    fn run_gauss_seidel(
-        &mut self,
-        max_blocks: u32,
-        on_sweep: &mut dyn FnMut(u32, f64),
-    ) -> Termination {
-        let model = self.model;
-        let l = *model.layout();
-        let rpb = block_rows(model, max_blocks);
-        let u = self.u.each_mut().map(|u| SharedRows::new(u));
-        let blocks = gauss_seidel_blocks(&l, rpb, &mut self.v, &mut self.actions);
-        let pairs = blocks.len().div_ceil(2);
-        let threads = rayon::current_num_threads().clamp(1, pairs.max(1));
-        let mut mine: Vec<Vec<Block>> = (0..threads).map(|_| Vec::new()).collect();
-        for b in blocks {
-            mine[(b.index / 2) % threads].push(b);
-        }
-        let barrier = SpinBarrier::new(threads);
-        // Each member's residual of the sweep, as `f64` bits, read by all after the barrier.
-        let residuals: Vec<AtomicU64> = (0..threads).map(|_| AtomicU64::new(0)).collect();
-        let start = Progress {
-            sweeps: self.sweeps,
-            residual: self.residual,
-            sweep_time: self.sweep_time,
-        };
-        let settings = self.settings;
-        let scratch = &self.scratch;
-        let member = |t: usize,
-                      mut blocks: Vec<Block>,
-                      mut on_sweep: Option<&mut dyn FnMut(u32, f64)>| {
-            let _guard = PoisonOnPanic(&barrier);
-            let mut scratch = scratch.clone();
-            let mut p = start;
-            loop {
-                if let Some(end) = terminate(&settings, p.sweeps, p.residual) {
-                    return (end, p);
-                }
-                let t0 = Instant::now();
-                let reverse = p.sweeps % 2 == 1;
-                let mut res = 0.0_f64;
-                for (i, phase) in phase_order(reverse).into_iter().enumerate() {
-                    for b in blocks.iter_mut().filter(|b| b.index % 2 == phase) {
-                        // SAFETY: red-black order: every member finishes the phase before any
-                        // starts the next (the barrier below).
-                        let r =
-                            unsafe { gauss_seidel_block(model, u, &mut scratch, b, rpb, reverse) };
-                        res = res.max(r);
-                    }
-                    if i == 1 {
-                        residuals[t].store(res.to_bits(), Ordering::Relaxed);
-                    }
-                    barrier.wait();
-                }
-                p.residual = residuals
-                    .iter()
-                    .map(|r| f64::from_bits(r.load(Ordering::Relaxed)))
-                    .fold(0.0, f64::max);
-                p.sweeps += 1;
-                p.sweep_time += t0.elapsed();
-                if let Some(f) = on_sweep.as_mut() {
-                    f(p.sweeps, p.residual);
-                }
-            }
-        };
-        let mut parts = mine.into_iter();
-        let first = parts.next().unwrap_or_default();
-        let (end, p) = std::thread::scope(|s| {
-            let helpers: Vec<_> = parts
-                .enumerate()
-                .map(|(i, blocks)| s.spawn(move || member(i + 1, blocks, None)))
-                .collect();
-            let lead = member(0, first, Some(on_sweep));
-            for h in helpers {
-                // A helper that panicked poisoned the barrier, so the lead panicked too.
-                let _ = h.join();
-            }
-            lead
-        });
-        self.sweeps = p.sweeps;
-        self.residual = p.residual;
-        self.sweep_time = p.sweep_time;
-        end
-    }
-
     /// `Some` once the residual is below ε or the sweep limit is reached.
     pub fn terminate(&self) -> Option<Termination> {
         terminate(&self.settings, self.sweeps, self.residual)
@@ -498,7 +338,27 @@ impl<'m> ValueIteration<'m> {
     /// of its pool ([`on_pool`]).
     pub fn run(mut self, mut on_sweep: impl FnMut(u32, f64) + Send) -> Solution {
         let termination = match self.settings.scheme {
-            Scheme::GaussSeidel { blocks } => self.run_gauss_seidel(blocks, &mut on_sweep),
+            Scheme::GaussSeidel { blocks } => {
+                let start = Progress {
+                    sweeps: self.sweeps,
+                    residual: self.residual,
+                    sweep_time: self.sweep_time,
+                };
+                let arrays = (&mut self.v, &mut self.u, &mut self.actions);
+                let (end, p) = gauss_seidel::run(
+                    self.model,
+                    self.settings,
+                    blocks,
+                    start,
+                    &self.scratch,
+                    arrays,
+                    &mut on_sweep,
+                );
+                self.sweeps = p.sweeps;
+                self.residual = p.residual;
+                self.sweep_time = p.sweep_time;
+                end
+            }
             Scheme::Jacobi => on_pool(|| loop {
                 if let Some(t) = self.terminate() {
                     break t;
@@ -531,14 +391,18 @@ impl<'m> ValueIteration<'m> {
 
 /// Where a solve stands after a sweep.
 #[derive(Debug, Clone, Copy)]
-struct Progress {
-    sweeps: u32,
-    residual: f64,
-    sweep_time: Duration,
+pub(super) struct Progress {
+    pub sweeps: u32,
+    pub residual: f64,
+    pub sweep_time: Duration,
 }
 
 /// `Some` once `residual` is below ε or `sweeps` reaches the limit.
-fn terminate(settings: &SolverSettings, sweeps: u32, residual: f64) -> Option<Termination> {
+pub(super) fn terminate(
+    settings: &SolverSettings,
+    sweeps: u32,
+    residual: f64,
+) -> Option<Termination> {
     if residual < settings.epsilon {
         Some(Termination::Converged)
     } else if sweeps >= settings.max_sweeps {
@@ -546,138 +410,6 @@ fn terminate(settings: &SolverSettings, sweeps: u32, residual: f64) -> Option<Te
     } else {
         None
     }
-}
-
-/// The colours in a sweep's order: even blocks first going forward, odd first going back.
-fn phase_order(reverse: bool) -> [usize; 2] {
-    if reverse {
-        [1, 0]
-    } else {
-        [0, 1]
-    }
-}
-
-/// Rows per Gauss-Seidel block: at most `max_blocks` blocks, each taller than the model's
-/// reach, so that a block never reads a block of its own colour; one block when the grid is
-/// too short for two.
-fn block_rows(model: &Model, max_blocks: u32) -> usize {
-    let nx = model.layout().nx;
-    let reach = model.reach_rows().max(1);
-    let rpb = nx
-        .div_ceil((max_blocks.max(1) as usize).min(nx))
-        .max(reach + 1);
-    if rpb * 2 > nx {
-        nx
-    } else {
-        rpb
-    }
-}
-
-/// One Gauss-Seidel block of x rows: its number, its own padded values and its actions.
-struct Block<'a> {
-    index: usize,
-    v: &'a mut [f64],
-    actions: &'a mut [i8],
-}
-
-/// The blocks of `rpb` rows of the padded values `v` (interior rows) and the actions.
-fn gauss_seidel_blocks<'a>(
-    l: &Layout,
-    rpb: usize,
-    v: &'a mut [f64],
-    actions: &'a mut [i8],
-) -> Vec<Block<'a>> {
-    let (prow, arow) = (l.row(), l.ny * l.block());
-    v[prow..(l.nx + 1) * prow]
-        .chunks_mut(rpb * prow)
-        .zip(actions.chunks_mut(rpb * arow))
-        .enumerate()
-        .map(|(index, (v, actions))| Block { index, v, actions })
-        .collect()
-}
-
-/// Back up every free state of block `b` in place (rows and cells in sweep order), refresh
-/// its cells' `U_a` as it goes, and return the largest change of a value.
-///
-/// # Safety
-/// `u` points into the model's padded `U_a` arrays, and while this runs no other thread
-/// accesses the rows of `b` nor writes rows of `b`'s colour: blocks of one colour at a time
-/// (`b.index % 2`), which read only their own rows and the other colour's, being taller than
-/// the model's reach ([`block_rows`]).
-unsafe fn gauss_seidel_block(
-    model: &Model,
-    u: [SharedRows; 3],
-    scratch: &mut Scratch,
-    b: &mut Block,
-    rpb: usize,
-    reverse: bool,
-) -> f64 {
-    let l = *model.layout();
-    let gamma = model.tables.rewards.gamma;
-    let (block, prow, ny, nrate) = (l.block(), l.row(), l.ny, l.nrate);
-    let first_row = b.index * rpb;
-    let nrows = b.v.len() / prow;
-    let mut res = 0.0_f64;
-    // Q values of one cell, `[action][lane]`.
-    let mut q = vec![0.0; 3 * block];
-    for r in 0..nrows {
-        let r = if reverse { nrows - 1 - r } else { r };
-        let ix = first_row + r;
-        for j in 0..ny {
-            let iy = if reverse { ny - 1 - j } else { j };
-            let xy = ix * ny + iy;
-            if model.tables.kind[xy] != CellKind::Free {
-                continue;
-            }
-            // This cell's values inside the block, and inside the padded array.
-            let out0 = (r * (ny + 2) + iy + 1) * block;
-            let pad0 = out0 + (first_row + 1) * prow;
-            let cell_moves = &model.moves()[xy * 3 * block..][..3 * block];
-            let cell_acts = &mut b.actions[(xy - first_row * ny) * block..][..block];
-            let cell_v = &mut b.v[out0..out0 + block];
-            // The backups of this cell read only `U_a`, which changes after them, so their
-            // order inside the cell does not matter: one action at a time, lanes in pairs
-            // (SIMD), then the choice.
-            let per_action = q
-                .chunks_exact_mut(block)
-                .zip(cell_moves.chunks_exact(block));
-            for ((qa, moves), ua) in per_action.zip(u) {
-                // SAFETY: every move keeps the model's invariant (`Model::moves_in_bounds`):
-                // the four reads are inside the padded `U_a` array, in rows that no other
-                // thread writes now (the contract above).
-                let get = |j: usize| unsafe { ua.get(j) };
-                const W: usize = 2;
-                let groups = qa.chunks_exact_mut(W).zip(moves.chunks_exact(W));
-                for (g, (slots, ms)) in groups.enumerate() {
-                    let ms: &[XyMove; W] = ms.try_into().expect("W moves");
-                    slots.copy_from_slice(&backup_lanes(ms, W * g, gamma, block, prow, get));
-                }
-                for lane in block - block % W..block {
-                    qa[lane] = backup(&moves[lane], lane, gamma, block, prow, get);
-                }
-            }
-            let (q0, rest) = q.split_at(block);
-            let (q1, q2) = rest.split_at(block);
-            for k in 0..block {
-                let (val, a) = choose([q0[k], q1[k], q2[k]]);
-                let change = (val - cell_v[k]).abs();
-                if change > res {
-                    res = change;
-                }
-                cell_v[k] = val;
-                cell_acts[k] = a;
-            }
-            // Refresh this cell's ψ-ψ̇ mixing for every action.
-            scratch.load(cell_v);
-            for (ua, st) in u.iter().zip(model.stencils().chunks_exact(nrate)) {
-                // SAFETY: this cell is in `b`'s own rows, which no other thread accesses now,
-                // and this one only through `out` while it lives.
-                let out = unsafe { ua.slice_mut(pad0, block) };
-                scratch.mix_cell(st, out);
-            }
-        }
-    }
-    res
 }
 
 /// Run `f` on a thread of rayon's current pool (the calling thread when it is one).
