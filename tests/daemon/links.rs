@@ -172,6 +172,11 @@ impl TcpRelay {
                     },
                     _ = udp.recv_from(&mut ubuf) => continue,
                 };
+                // As a flight controller's TCP server does: without it, Nagle's algorithm
+                // and the daemon's delayed ACKs hold telemetry back up to 40 ms of wall
+                // time, more than a second of vehicle time at 30x, long enough for the
+                // vehicle's setpoint timeout.
+                let _ = stream.set_nodelay(true);
                 let mut poll = tokio::time::interval(Duration::from_millis(20));
                 loop {
                     tokio::select! {
