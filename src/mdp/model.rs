@@ -83,10 +83,6 @@ pub struct YawMove {
     /// The four pieces: target ψ cell (`None`: leaves a non-wrapping ψ axis), target ψ̇ cell,
     /// weight (ψ fraction × ψ̇ fraction; zero-weight pieces are kept, with weight 0).
     pub pieces: [(Option<usize>, usize, f64); 4],
-    /// `ipsi' * nrate + irate'` of each piece inside an x-y cell's block (0 for `None`).
-    pub offsets: [u32; 4],
-    /// The weight of each piece, 0 for `None` (that mass is OUT).
-    pub weights: [f64; 4],
 }
 
 /// The x-y part and the expected reward of one (state, action): 16 bytes.
@@ -286,25 +282,13 @@ impl Tables {
                     let d = st.yaw_displacement(r0);
                     let tp = axis_targets(ipsi, npsi, split(d[0], g.psi.width()), rules[2]);
                     let tr = axis_targets(irate, nrate, split(d[1], g.rate.width()), rules[3]);
-                    let mut pieces = [(None, 0, 0.0); 4];
-                    let mut offsets = [0u32; 4];
-                    let mut weights = [0.0; 4];
-                    for (j, piece) in pieces.iter_mut().enumerate() {
+                    let pieces = std::array::from_fn(|j| {
                         let (tpsi, wp) = tp[j / 2];
                         let (trate, wr) = tr[j % 2];
                         let trate = trate.expect("the rate axis saturates");
-                        *piece = (tpsi, trate, wp * wr);
-                        if let Some(q) = tpsi {
-                            offsets[j] = (q * nrate + trate) as u32;
-                            weights[j] = wp * wr;
-                        }
-                    }
-                    yaw.push(YawMove {
-                        d,
-                        pieces,
-                        offsets,
-                        weights,
+                        (tpsi, trate, wp * wr)
                     });
+                    yaw.push(YawMove { d, pieces });
                 }
             }
         }

@@ -240,14 +240,26 @@ fn reference_reward(p: &Problem, c: Cell, cells: &BTreeMap<usize, f64>, out: f64
     r
 }
 
-/// The distribution the compact model encodes for (s, a): cell -> P (absorbing cells
-/// included, as the sweep reads them as value 0), and the in-grid total.
+/// The distribution the compact model encodes for (s, a), as the sweep applies it (the x-y
+/// move and the yaw stencil): cell -> P (absorbing cells included, as the sweep reads them
+/// as value 0).
 fn model_transition(model: &Model, c: Cell, ai: usize) -> BTreeMap<usize, f64> {
     let g = model.grid();
     let s = g.index(c);
     let m = model.move_of(s, ai);
     let (bx, by) = model.move_cells(&m);
-    let y = &model.tables.yaw[(c[2] * g.rate.n + c[3]) * 3 + ai];
+    let st = &model.stencils()[ai * g.rate.n + c[3]];
+    // The stencil's pieces: target ψ cell (`None` beyond a bounded axis), rate cell, weight.
+    let npsi = g.psi.n as i64;
+    let pieces: [(Option<usize>, usize, f64); 4] = std::array::from_fn(|j| {
+        let q = c[2] as i64 + i64::from(st.shift) + (j / 2) as i64;
+        let q = if g.psi_wraps() {
+            Some(q.rem_euclid(npsi) as usize)
+        } else {
+            (0..npsi).contains(&q).then_some(q as usize)
+        };
+        (q, st.rates[j % 2] as usize, st.weights[j])
+    });
     let mut cells = BTreeMap::new();
     let xs = [(bx, 1.0 - m.fx as f64), (bx + 1, m.fx as f64)];
     let ys = [(by, 1.0 - m.fy as f64), (by + 1, m.fy as f64)];
@@ -256,11 +268,10 @@ fn model_transition(model: &Model, c: Cell, ai: usize) -> BTreeMap<usize, f64> {
             if x < 0 || yy < 0 || x >= g.x.n as i64 || yy >= g.y.n as i64 {
                 continue;
             }
-            for j in 0..4 {
-                let w = px * py * y.weights[j];
-                if w > 0.0 {
-                    let o = y.offsets[j] as usize;
-                    let t = [x as usize, yy as usize, o / g.rate.n, o % g.rate.n];
+            for (q, rate, wq) in pieces {
+                let w = px * py * wq;
+                if let (Some(q), true) = (q, w > 0.0) {
+                    let t = [x as usize, yy as usize, q, rate];
                     *cells.entry(g.index(t)).or_insert(0.0) += w;
                 }
             }
