@@ -22,7 +22,7 @@ use std::time::Instant;
 
 /// One `U_a` array shared by the blocks of a phase: each block writes only its own rows and
 /// reads only rows that no block writes in that phase, which the red-black order with blocks
-/// taller than the longest move guarantees (see `ValueIteration::sweep_gauss_seidel`), so no
+/// taller than the longest move guarantees (see `gauss_seidel_block`), so no
 /// access races. Plain `f64` loads let the compiler fold them into the arithmetic.
 #[derive(Clone, Copy)]
 struct SharedRows {
