@@ -849,7 +849,9 @@ pub struct BuildTimings {
 #[derive(Debug, Clone)]
 pub struct Model {
     pub tables: Tables,
-    /// The solver's value array.
+    /// The solver's value array: a copy of the tables' own, private to the model because
+    /// `tables` is public (a model whose tables were swapped keeps a layout that matches its
+    /// moves).
     layout: Layout,
     /// Per (x-y cell, action, lane), in the sweep's order.
     moves: Vec<XyMove>,
