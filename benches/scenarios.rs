@@ -2,7 +2,7 @@
 
 #![allow(dead_code)]
 
-use leeway::mdp::grid::{Axis, Grid};
+use leeway::grid::{Axis, Grid};
 use leeway::mission::Vehicle;
 use leeway::terrain::{AnalyticTerrain, Hill};
 

@@ -1,6 +1,8 @@
 //! leeway: MDP-based guidance for an under-actuated blimp flying low over hills in wind.
 //!
 //! # Layout
+//! - [`grid`]: PURE: the planning grid's axes, cells and state index (below everything that
+//!   uses them: missions, wind, the MDP, policies, plots).
 //! - [`mission`]: mission files, raw TOML → validated [`mission::Mission`].
 //! - [`terrain`]: height maps `Zg(x, y)`: analytic hills, ESRI ASCII and GeoTIFF rasters.
 //! - [`wind`]: the designated planning wind (paper section IV).
@@ -24,6 +26,7 @@ pub mod atomic_file;
 pub mod cli;
 pub mod daemon;
 pub mod eval;
+pub mod grid;
 pub mod handoff;
 pub mod link;
 pub mod mdp;

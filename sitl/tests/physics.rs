@@ -1,6 +1,6 @@
 //! The SITL airship as a whole: the stepping simulator with its controller, wind and terrain.
 
-use leeway::mdp::grid::{Axis, Grid};
+use leeway::grid::{Axis, Grid};
 use leeway::mission::{Mission, Rewards, Vehicle};
 use leeway::terrain::{AnalyticTerrain, HeightMap, Hill, Terrain};
 use leeway::wind::WindRule;

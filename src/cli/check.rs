@@ -12,7 +12,7 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
     let v = &m.vehicle;
     let r = &m.rewards;
     let mut s = String::new();
-    let axis = |a: &crate::mdp::grid::Axis, unit: &str| {
+    let axis = |a: &crate::grid::Axis, unit: &str| {
         format!(
             "[{}, {}) {unit} in {} cells of {}",
             a.lo,

@@ -2,7 +2,7 @@
 //! `θ(s)`, `dθ_max(s)` and every successor (cell, GOAL, OBSTACLE or OUT) with its
 //! probability and reward, computed exactly as the planner does.
 
-use crate::mdp::grid::{Cell, Grid};
+use crate::grid::{Cell, Grid};
 use crate::mdp::model::{CellKind, Outcome, Tables};
 use crate::mdp::Problem;
 use std::fmt::Write as _;
@@ -126,7 +126,7 @@ pub fn inspect(problem: &Problem, cell: Cell, action: i8) -> Result<String, Insp
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mdp::grid::Axis;
+    use crate::grid::Axis;
     use crate::mission::{Rewards, Vehicle};
     use crate::terrain::AnalyticTerrain;
 

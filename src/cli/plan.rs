@@ -169,7 +169,7 @@ pub fn plan_mission(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mdp::grid::{Axis, Grid};
+    use crate::grid::{Axis, Grid};
     use crate::mission::{Rewards, Vehicle};
     use crate::terrain::AnalyticTerrain;
 

@@ -11,7 +11,7 @@
 //! trigonometry converts to radians inside. The planner's fast path ([`super::model`]) uses the
 //! same primitives ([`Steps`]) in the same order, so it reproduces [`displacement`] bit for bit.
 
-use super::grid::Axis;
+use crate::grid::Axis;
 use crate::mission::Vehicle;
 
 /// Longest sub-step of the position integration, seconds (spec: `N = ceil(T / 0.5 s)`).

@@ -9,11 +9,11 @@
 //! runs them all on a [`team`](super::team) of threads that meet at a spinning barrier
 //! ([`super::solve::ValueIteration::run`]).
 
+use super::backup::{backup, backup_lanes, choose};
 use super::layout::Layout;
 use super::model::{CellKind, Model, XyMove};
-use super::solve::{
-    backup, backup_lanes, choose, terminate, Arrays, Progress, SolverSettings, Termination,
-};
+use super::settings::{terminate, Progress, SolverSettings, Termination};
+use super::solve::Arrays;
 use super::stencil::Scratch;
 use super::team::{PoisonOnPanic, SpinBarrier};
 use rayon::prelude::*;

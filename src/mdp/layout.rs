@@ -1,5 +1,5 @@
 //! Where the solver keeps a state's value: the padded, lane-ordered array that value
-//! iteration sweeps (its own order, not the state index of [`super::grid::Grid::index`]).
+//! iteration sweeps (its own order, not the state index of [`crate::grid::Grid::index`]).
 //!
 //! - One border x-y cell on each side of the grid: mass leaving x or y lands there, whose
 //!   value stays 0 as OUT's does, so a backup needs no branch.
@@ -12,7 +12,7 @@
 //! The policy file, the CSV export and [`super::solve::Solution`] stay in state-index order;
 //! only the sweep uses this one.
 
-use super::grid::Grid;
+use crate::grid::Grid;
 
 /// The shape of the solver's padded value array.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -111,7 +111,7 @@ impl Layout {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mdp::grid::Axis;
+    use crate::grid::Axis;
 
     fn grid() -> Grid {
         Grid {

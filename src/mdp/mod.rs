@@ -2,23 +2,24 @@
 //!
 //! Data flow: a [`Problem`] (plain data) → [`Model::build`] (per-(state, action) tables) →
 //! [`solve::ValueIteration`] → [`solve::Solution`] (values, actions).
-//! - [`grid`]: axes, cells, the state index.
 //! - [`displacement`]: the displacement of one action, paper eqs. 6-10.
 //! - [`transition`]: per-axis overlap fractions, paper eq. 11.
 //! - [`reward`]: goal, OUT, obstacle and steepness rewards, paper eqs. 12-13.
 //! - [`model`]: the tables of the whole MDP, and the analysis of one (state, action).
 //! - [`layout`]: the solver's padded value array; [`stencil`]: the ψ-ψ̇ mixing a sweep applies.
-//! - [`solve`]: value iteration; [`gauss_seidel`]: its in-place scheme; [`team`]: the
-//!   threads that scheme runs on.
+//! - [`solve`]: value iteration (the driver); [`backup`]: its kernel (a state's backup, the
+//!   tie rule); [`settings`]: its settings and stop rule; [`gauss_seidel`]: its in-place
+//!   scheme; [`team`]: the threads that scheme runs on.
 
+pub mod backup;
 pub mod displacement;
 pub mod from_mission;
 pub mod gauss_seidel;
-pub mod grid;
 pub mod layout;
 pub mod model;
 pub mod problem;
 pub mod reward;
+pub mod settings;
 pub mod solve;
 pub mod stencil;
 pub mod team;

@@ -26,12 +26,12 @@
 //! `ε γ / (1 - γ) ≈ 2e-5`); values themselves stay `f64`.
 
 use super::displacement::{advance, Steps, ACTIONS};
-use super::grid::{floor_i64, Cell, Grid, INDEX_EPS};
 use super::layout::Layout;
 use super::problem::Problem;
 use super::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
 use super::stencil::YawStencil;
 use super::transition::{axis_rules, axis_targets, split, AxisRule, AxisSplit};
+use crate::grid::{floor_i64, Cell, Grid, INDEX_EPS};
 use crate::mission::{Rewards, Vehicle};
 use crate::terrain::gradient;
 use rayon::prelude::*;
@@ -167,7 +167,7 @@ struct ConstantWalk {
 /// far more than the 1e-12 by which rounding can move a position in index units.
 const LOOKUP_MARGIN: f64 = 1e-6;
 
-/// [`super::grid::Axis::clamped_index`] computed with a multiplication by `1/w`, falling back
+/// [`crate::grid::Axis::clamped_index`] computed with a multiplication by `1/w`, falling back
 /// to the exact division `(v - lo)/w` whenever the result is within 1e-6 of a cell boundary:
 /// the two differ by far less than that (1e-12 for any position within reach of the grid),
 /// so the cell is always the spec's `floor((v - lo)/w + 1e-9)`, clamped.
@@ -180,7 +180,7 @@ struct IndexAxis {
 }
 
 impl IndexAxis {
-    fn new(a: &super::grid::Axis) -> Self {
+    fn new(a: &crate::grid::Axis) -> Self {
         IndexAxis {
             lo: a.lo,
             w: a.width(),
@@ -743,7 +743,7 @@ fn steady_cells(p: &Problem) -> Vec<bool> {
         .map(|f| f[0].abs() + f[1].abs())
         .fold(0.0, f64::max);
     let reach = p.vehicle.period_s * (p.vehicle.v_x0.abs() + fmax);
-    let span = |a: &super::grid::Axis, i: usize| {
+    let span = |a: &crate::grid::Axis, i: usize| {
         let c = a.centre(i);
         let lo = (a.raw_index(c - reach) - 1).clamp(0, a.n as i64 - 1) as usize;
         let hi = (a.raw_index(c + reach) + 1).clamp(0, a.n as i64 - 1) as usize;
@@ -863,9 +863,9 @@ pub struct Model {
 
 impl Model {
     /// Build the model of a problem, using all cores (on rayon's pool: see
-    /// [`super::solve::on_pool`]).
+    /// [`super::team::on_pool`]).
     pub fn build(p: &Problem) -> Self {
-        super::solve::on_pool(|| Self::build_here(p))
+        super::team::on_pool(|| Self::build_here(p))
     }
 
     fn build_here(p: &Problem) -> Self {
@@ -1049,8 +1049,8 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::Axis;
     use crate::mdp::displacement::displacement;
-    use crate::mdp::grid::Axis;
     use crate::mdp::transition::{successors, Landing};
     use crate::terrain::{AnalyticTerrain, Hill};
 

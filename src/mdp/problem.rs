@@ -4,7 +4,7 @@
 //! so the same data can come from a mission file (the `from_mission` glue lives with the
 //! mission module) or be built by hand in tests and benchmarks.
 
-use super::grid::Grid;
+use crate::grid::Grid;
 use crate::mission::{Rewards, Vehicle};
 use crate::terrain::HeightMap;
 use thiserror::Error;
@@ -213,8 +213,8 @@ pub fn wind_at(grid: &Grid, cells: &[[f64; 2]], x: f64, y: f64) -> [f64; 2] {
 
 #[cfg(test)]
 mod tests {
-    use super::super::grid::Axis;
     use super::*;
+    use crate::grid::Axis;
     use crate::terrain::AnalyticTerrain;
 
     fn parts() -> (Grid, Vehicle, AnalyticTerrain) {

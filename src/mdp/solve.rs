@@ -13,66 +13,19 @@
 //! - [`Scheme::GaussSeidel`]: in place, red-black blocks of x rows, alternating direction
 //!   ([`super::gauss_seidel`]). Same fixed point, fewer sweeps (tested against Jacobi).
 //!
-//! Ties: Q values within 1e-12 of the best are ties, preferring 0, then -1, then +1.
+//! The kernel of a sweep (the backup of one state and the tie rule) is [`super::backup`];
+//! the settings and the stop rule are [`super::settings`].
 
-use super::displacement::ACTIONS;
+use super::backup::{backup, choose};
 use super::gauss_seidel;
 use super::layout::Layout;
-use super::model::{CellKind, Model, XyMove};
+use super::model::{CellKind, Model};
+use super::settings::{terminate, Progress};
+pub use super::settings::{Scheme, SolverSettings, Termination};
 use super::stencil::Scratch;
+use super::team::on_pool;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
-
-/// Q values this close to the best are ties (spec).
-pub const TIE_TOLERANCE: f64 = 1e-12;
-
-/// The update scheme of a sweep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Scheme {
-    Jacobi,
-    /// Separable, red-black block Gauss-Seidel with at most `blocks` blocks of x rows (fewer
-    /// when the moves are long: a block is at least [`Model::reach_rows`] tall).
-    GaussSeidel {
-        blocks: u32,
-    },
-}
-
-impl Default for Scheme {
-    /// Gauss-Seidel in up to 4 blocks: two per phase keep two cores busy; more blocks mean
-    /// more sweeps (values cross one block boundary per phase).
-    fn default() -> Self {
-        Scheme::GaussSeidel { blocks: 4 }
-    }
-}
-
-/// Solver settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SolverSettings {
-    /// Stop when `max |ΔV| < epsilon` over a sweep.
-    pub epsilon: f64,
-    /// Give up after this many sweeps.
-    pub max_sweeps: u32,
-    pub scheme: Scheme,
-}
-
-impl SolverSettings {
-    /// The default scheme with the mission's ε and a generous sweep limit.
-    pub fn new(epsilon: f64) -> Self {
-        SolverSettings {
-            epsilon,
-            max_sweeps: 100_000,
-            scheme: Scheme::default(),
-        }
-    }
-}
-
-/// Why the solver stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Termination {
-    Converged,
-    MaxSweeps,
-}
 
 /// The result of value iteration.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,52 +68,6 @@ pub struct ValueIteration<'m> {
     sweep_time: Duration,
 }
 
-/// `Σ P (R + γ V)` of one (state, action) with folded rewards, from the ψ-ψ̇ mixings `U_a`:
-/// `get(j)` reads `U_a` at padded index `j`; `lane` is the state's lane, `block` and `row`
-/// the [`Layout`]'s cell and row lengths. The four x-y pieces are the target cells
-/// `(bx, by)`, `(bx, by + 1)`, `(bx + 1, by)` and `(bx + 1, by + 1)`.
-#[inline(always)]
-pub fn backup(
-    m: &XyMove,
-    lane: usize,
-    gamma: f64,
-    block: usize,
-    row: usize,
-    get: impl Fn(usize) -> f64,
-) -> f64 {
-    let i = m.base as usize + lane;
-    let (fx, fy) = (f64::from(m.fx), f64::from(m.fy));
-    let e = (1.0 - fx) * ((1.0 - fy) * get(i) + fy * get(i + block))
-        + fx * ((1.0 - fy) * get(i + row) + fy * get(i + row + block));
-    f64::from(m.reward) + gamma * e
-}
-
-/// [`backup`] of `N` neighbouring lanes from `lane` on, element by element (the same
-/// operations, so the same results) in groups that the compiler packs into SIMD registers.
-#[inline(always)]
-pub fn backup_lanes<const N: usize>(
-    m: &[XyMove; N],
-    lane: usize,
-    gamma: f64,
-    block: usize,
-    row: usize,
-    get: impl Fn(usize) -> f64,
-) -> [f64; N] {
-    let i: [usize; N] = std::array::from_fn(|k| m[k].base as usize + lane + k);
-    let fx: [f64; N] = std::array::from_fn(|k| f64::from(m[k].fx));
-    let fy: [f64; N] = std::array::from_fn(|k| f64::from(m[k].fy));
-    let r: [f64; N] = std::array::from_fn(|k| f64::from(m[k].reward));
-    let v00: [f64; N] = std::array::from_fn(|k| get(i[k]));
-    let v01: [f64; N] = std::array::from_fn(|k| get(i[k] + block));
-    let v10: [f64; N] = std::array::from_fn(|k| get(i[k] + row));
-    let v11: [f64; N] = std::array::from_fn(|k| get(i[k] + row + block));
-    std::array::from_fn(|k| {
-        let e = (1.0 - fx[k]) * ((1.0 - fy[k]) * v00[k] + fy[k] * v01[k])
-            + fx[k] * ((1.0 - fy[k]) * v10[k] + fy[k] * v11[k]);
-        r[k] + gamma * e
-    })
-}
-
 /// `n` copies of `x`, written now (in parallel, so that each core takes the page faults of
 /// its part) rather than left to the allocator's zeroed pages.
 ///
@@ -180,31 +87,6 @@ fn written<T: Copy + Send + Sync>(n: usize, x: T) -> Vec<T> {
     // SAFETY: the first `n` slots were all written above.
     unsafe { v.set_len(n) };
     v
-}
-
-/// The best of three Q values (in [`ACTIONS`] order) with the tie rule: its value and action.
-///
-/// Q values are finite (the model's inputs are checked), so plain comparisons pick the
-/// maximum (`f64::max` would also guard against NaN, at four times the instructions in the
-/// sweep's inner loop).
-#[inline(always)]
-pub fn choose(q: [f64; 3]) -> (f64, i8) {
-    let mut best = q[0];
-    if q[1] > best {
-        best = q[1];
-    }
-    if q[2] > best {
-        best = q[2];
-    }
-    let floor = best - TIE_TOLERANCE;
-    let i = if q[0] >= floor {
-        0
-    } else if q[1] >= floor {
-        1
-    } else {
-        2
-    };
-    (best, ACTIONS[i])
 }
 
 impl<'m> ValueIteration<'m> {
@@ -389,57 +271,7 @@ impl<'m> ValueIteration<'m> {
     }
 }
 
-/// Where a solve stands after a sweep.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Progress {
-    pub sweeps: u32,
-    pub residual: f64,
-    pub sweep_time: Duration,
-}
-
-/// `Some` once `residual` is below ε or `sweeps` reaches the limit.
-pub(super) fn terminate(
-    settings: &SolverSettings,
-    sweeps: u32,
-    residual: f64,
-) -> Option<Termination> {
-    if residual < settings.epsilon {
-        Some(Termination::Converged)
-    } else if sweeps >= settings.max_sweeps {
-        Some(Termination::MaxSweeps)
-    } else {
-        None
-    }
-}
-
-/// Run `f` on a thread of rayon's current pool (the calling thread when it is one).
-///
-/// From outside the pool every parallel section hands its work to the pool and sleeps until
-/// the pool's threads, woken, have done it: a wake-up per section, tens of microseconds each
-/// on a small VM, and a sweep has two sections. From inside, the calling thread works on the
-/// section too and finishes alone whatever no other thread took.
-pub fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
-    let mut out = None;
-    rayon::scope(|_| out = Some(f()));
-    out.expect("rayon::scope runs its closure")
-}
-
 /// Build nothing, just solve: value iteration to convergence.
 pub fn solve(model: &Model, settings: SolverSettings) -> Solution {
     ValueIteration::init(model, settings).run(|_, _| {})
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ties_prefer_hold_then_decrease_then_increase() {
-        // Q in ACTIONS order: [a = 0, a = -1, a = +1].
-        assert_eq!(choose([0.5, 0.7, 0.7]), (0.7, -1));
-        assert_eq!(choose([0.7 - 1e-13, 0.7, 0.6]), (0.7, 0));
-        assert_eq!(choose([0.1, 0.2, 0.3]), (0.3, 1));
-        assert_eq!(choose([0.3, 0.3 - 1e-13, 0.3]), (0.3, 0));
-        assert_eq!(choose([0.3 - 1e-11, 0.3 - 1e-13, 0.3]), (0.3, -1));
-    }
 }

@@ -17,9 +17,9 @@
 //! (ψ hi, ψ̇ hi), left to right, skipping zero weights (which add ±0, so the sum is the same
 //! up to the sign of a zero, which no value sees: a backup adds `γ e` to its reward).
 
-use super::grid::Grid;
 use super::layout::Layout;
 use super::transition::{axis_targets, split, AxisRule};
+use crate::grid::Grid;
 
 /// The ψ-ψ̇ mixing of one (action, yaw-rate cell).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -177,7 +177,7 @@ fn mix_row(terms: &[(f64, &[f64])], out: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mdp::grid::Axis;
+    use crate::grid::Axis;
     use proptest::prelude::*;
 
     /// The mixing of lane `(ipsi, irate)` straight from eq. 11's per-axis targets.

@@ -6,7 +6,8 @@
 //! microseconds on a small VM, sometimes much more). The team instead keeps one thread per
 //! core for the whole solve and meets at a [`SpinBarrier`]: a thread that arrives first spins
 //! briefly, then yields its core to whatever else wants it (a loaded machine loses time, never
-//! correctness).
+//! correctness). [`on_pool`] is rayon's side of the same problem, for the model build and the
+//! Jacobi reference.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -73,6 +74,18 @@ impl Drop for PoisonOnPanic<'_> {
             self.0.poisoned.store(true, Ordering::Relaxed);
         }
     }
+}
+
+/// Run `f` on a thread of rayon's current pool (the calling thread when it is one).
+///
+/// From outside the pool every parallel section hands its work to the pool and sleeps until
+/// the pool's threads, woken, have done it: a wake-up per section, tens of microseconds each
+/// on a small VM, and a sweep has two sections. From inside, the calling thread works on the
+/// section too and finishes alone whatever no other thread took.
+pub fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    let mut out = None;
+    rayon::scope(|_| out = Some(f()));
+    out.expect("rayon::scope runs its closure")
 }
 
 #[cfg(test)]

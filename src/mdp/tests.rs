@@ -2,12 +2,12 @@
 //! intersection, the schemes against each other, and the paper's MDP.
 
 use super::displacement::displacement;
-use super::grid::{Axis, Cell, Grid};
 use super::model::{CellKind, Model, Tables};
 use super::problem::Problem;
 use super::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
 use super::solve::{solve, Scheme, SolverSettings, Termination};
 use super::ACTIONS;
+use crate::grid::{Axis, Cell, Grid};
 use crate::mission::{Rewards, Vehicle};
 use crate::terrain::{gradient, AnalyticTerrain, HeightMap, Hill};
 use proptest::prelude::*;

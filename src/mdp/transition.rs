@@ -6,7 +6,7 @@
 //! 4-D successor's probability is the product of its four 1-D fractions (at most 16
 //! successors). What happens to mass beyond an axis depends on the axis ([`AxisRule`]).
 
-use super::grid::{floor_i64, Cell, Grid, INDEX_EPS};
+use crate::grid::{floor_i64, Cell, Grid, INDEX_EPS};
 
 /// How a moved 1-D interval overlaps the cells: offset `k` cells with fraction `1 - f`, and
 /// offset `k + 1` with fraction `f`.
@@ -125,8 +125,8 @@ pub fn successors(grid: &Grid, c: Cell, d: [f64; 4]) -> Vec<(Landing, f64)> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::grid::Axis;
     use super::*;
+    use crate::grid::Axis;
 
     fn grid() -> Grid {
         Grid {

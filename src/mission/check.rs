@@ -6,7 +6,7 @@ use super::error::{Location, MissionError};
 use super::obstacle::polygon_area;
 use super::raw::{RawAxis, RawMission, RawObstacle, RawTerrain};
 use super::{Mission, Obstacle, Rewards, Start, Vehicle};
-use crate::mdp::grid::{Axis, Grid};
+use crate::grid::{Axis, Grid};
 use crate::terrain::geotiff::read_geotiff;
 use crate::terrain::raster::{Extent, RasterError};
 use crate::terrain::{AnalyticTerrain, Hill, Raster, Terrain, GRADIENT_STEP};

@@ -10,7 +10,7 @@ pub mod raw;
 
 pub use error::{Location, MissionError};
 
-use crate::mdp::grid::Grid;
+use crate::grid::Grid;
 use crate::terrain::Terrain;
 use crate::wind::{designate, CellWind, WindRule};
 use serde::{Deserialize, Serialize};

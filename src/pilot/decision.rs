@@ -12,16 +12,13 @@
 //! The steepness penalty uses the cell holding the measured point as `s`. Ties as in value
 //! iteration (within 1e-12 prefer 0, then -1, then +1).
 
+use crate::grid::{Axis, Cell};
 use crate::mdp::displacement::{displacement, ACTIONS};
-use crate::mdp::grid::{Axis, Cell};
 use crate::mdp::problem::Problem;
 use crate::mdp::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
 use crate::mdp::transition::{axis_rules, axis_targets, split};
 use crate::terrain::gradient;
 use std::fmt;
-
-/// Q values closer than this to the best are ties (spec "Value iteration").
-pub const TIE_EPS: f64 = 1e-12;
 
 /// Which scoring rule picks the action.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -128,13 +125,6 @@ pub fn heading_on_axis(psi: &Axis, psi_deg: f64) -> Option<f64> {
     let v = psi.lo + (psi_deg - psi.lo).rem_euclid(360.0);
     let wraps = (psi.span() - 360.0).abs() < 1e-9;
     (wraps || psi.index_of(v).is_some()).then_some(v)
-}
-
-/// The designated wind at a point: its cell's value, the nearest cell outside the area.
-pub fn designated_at(p: &Problem, x: f64, y: f64) -> [f64; 2] {
-    let ix = p.grid.x.clamped_index(x);
-    let iy = p.grid.y.clamped_index(y);
-    p.wind[p.grid.xy_index(ix, iy)]
 }
 
 /// The terminal class of an in-area x-y cell, if it is terminal.
@@ -249,14 +239,12 @@ fn expected_score(p: &Problem, values: &[f64], steep: &Steepness, q: [f64; 4], d
     total
 }
 
-/// Pick the best of three scores in [`ACTIONS`] order with the tie rule: the first within
-/// [`TIE_EPS`] of the maximum, in the order 0, -1, +1.
+/// Pick the best of three scores in [`ACTIONS`] order with the planner's tie rule
+/// ([`crate::mdp::backup::best`]): the first within `TIE_TOLERANCE` of the maximum, in the
+/// order 0, -1, +1. The scores are finite ([`decide`] checks its inputs, the policy loader
+/// the values).
 pub fn best_action(scores: [f64; 3]) -> usize {
-    let best = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    scores
-        .iter()
-        .position(|&q| q >= best - TIE_EPS)
-        .unwrap_or(0)
+    crate::mdp::backup::best(scores).1
 }
 
 /// The onboard decision (paper eqs. 15-19) for a measurement, with the plan's values `V`.
@@ -288,10 +276,10 @@ pub fn decide(
     ];
     let steep = Steepness::of(p, cell);
 
-    let f_d = designated_at(p, m.x, m.y);
+    let f_d = p.wind_at(m.x, m.y);
     let df = [m.wind[0] - f_d[0], m.wind[1] - f_d[1]];
     let t = p.vehicle.period_s;
-    let wind = |x: f64, y: f64| designated_at(p, x, y);
+    let wind = |x: f64, y: f64| p.wind_at(x, y);
     let q = [m.x, m.y, psi, m.r0_deg_s];
 
     let mut scores = [0.0; 3];
@@ -321,7 +309,7 @@ pub fn decide(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mdp::grid::Grid;
+    use crate::grid::Grid;
     use crate::mission::{Rewards, Vehicle};
     use crate::terrain::HeightMap;
 

@@ -3,8 +3,8 @@
 //! For `t ∈ [0, T)` after a decision: target yaw rate `clamp(r0 + a α t, r_lo, r_hi)`, target
 //! air-relative surge `v_x0`, target height `Zg(x, y) + h_agl` under the current position.
 
+use crate::grid::Axis;
 use crate::mdp::displacement::yaw_rate_at;
-use crate::mdp::grid::Axis;
 use crate::mission::Vehicle;
 use crate::terrain::HeightMap;
 

@@ -4,7 +4,7 @@
 use super::colour::{nice_step, normalise, terrain as terrain_colour};
 use super::contour::Lattice;
 use super::{draw_err, PlotError};
-use crate::mdp::grid::Grid;
+use crate::grid::Grid;
 use crate::mission::{Obstacle, Start};
 use crate::terrain::HeightMap;
 use plotters::coord::types::RangedCoordf64;

@@ -3,7 +3,7 @@
 
 use super::map::{self, at};
 use super::{colour, draw_err, render, Figure, PlotError};
-use crate::mdp::grid::Grid;
+use crate::grid::Grid;
 use crate::terrain::HeightMap;
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -196,8 +196,8 @@ fn wind_pair_draws_both_fields_side_by_side() {
     let (w1, h1) = map::figure_size(&m.grid);
     assert_eq!((w, h), (2 * w1, h1));
     // A field on another grid is refused, naming both sizes.
-    let small = crate::mdp::grid::Grid {
-        x: crate::mdp::grid::Axis::new(-100.0, 100.0, 4),
+    let small = crate::grid::Grid {
+        x: crate::grid::Axis::new(-100.0, 100.0, 4),
         ..m.grid
     };
     let wrong = crate::wind::CellWind::uniform(&small, [0.4, 0.0]);

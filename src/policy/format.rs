@@ -28,7 +28,7 @@
 //! its mission).
 
 use super::{Policy, PolicyError, PolicyMeta};
-use crate::mdp::grid::{Axis, Grid};
+use crate::grid::{Axis, Grid};
 use crate::mdp::solve::{Scheme, SolverSettings};
 use crate::mission::{Rewards, Vehicle};
 use crate::wind::WindRule;

@@ -8,7 +8,7 @@
 
 pub mod format;
 
-use crate::mdp::grid::{Cell, Grid};
+use crate::grid::{Cell, Grid};
 use crate::mdp::problem::wind_at;
 use crate::mdp::solve::{Solution, SolverSettings};
 use crate::mdp::Problem;

@@ -1,7 +1,7 @@
 //! Policy files on disk: round trip, every load check, random corruption, CSV export.
 
 use super::*;
-use crate::mdp::grid::Axis;
+use crate::grid::Axis;
 use crate::mdp::solve::{solve, Scheme};
 use crate::mdp::Model;
 use crate::terrain::{AnalyticTerrain, Hill};

@@ -2,7 +2,7 @@
 //! section fixes it, and the per-cell field it produces.
 
 use super::WindRule;
-use crate::mdp::grid::{Axis, Grid};
+use crate::grid::{Axis, Grid};
 use crate::terrain::HeightMap;
 
 /// Sample spacing along the main-flow line when the terrain has no finer resolution, metres.
