@@ -194,7 +194,7 @@ async fn lockstep_waits_for_the_companion() {
 
 /// A SITL that is not scheduled for a while (here: its runtime thread blocked for 300 ms of
 /// wall time, 3 s of vehicle time at 10×) must not catch the lag up in a burst, which made
-/// the vehicle clock jump ahead of any companion (issue 4's 0.7–1.6 s setpoint gaps): it
+/// the vehicle clock jump ahead of any companion (the 0.7–1.6 s setpoint gaps once measured): it
 /// catches up at most `max_lag_s` and reports the dropped rest.
 #[tokio::test(flavor = "current_thread")]
 async fn a_stalled_simulation_drops_its_lag_instead_of_jumping_ahead() {

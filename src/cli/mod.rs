@@ -6,6 +6,9 @@
 //! - [`check`]: `leeway check`: the one-screen mission summary.
 //! - [`eval`]: `leeway eval`: the paper's experiment (plan, fly the matrix, table, figures).
 //! - [`plot_policy`]: `leeway plot policy`: one (ψ, ψ̇) slice of a policy.
+//! - [`fly`]: `leeway fly`: loading, links and the daemon's run, for the binary.
+//! - [`demo`]: `leeway demo`, and the daemon + SITL flight harness it shares with
+//!   `leeway eval --via udp`.
 
 pub mod check;
 pub mod demo;

@@ -30,7 +30,6 @@
 //! - [`params`]: PURE: the settings as MAVLink parameters.
 //! - [`watchdog`]: PURE: telemetry freshness.
 //! - [`run`]: the tasks (receivers, senders, control loop).
-//! - [`cadence`]: PURE: latency, setpoint intervals and gap causes of a flight, from its tlogs.
 //!
 //! MAVLink identity: component 191 (`MAV_COMP_ID_ONBOARD_COMPUTER`) of the vehicle's system
 //! (`system_id`, default 1), `MAV_TYPE_ONBOARD_CONTROLLER`, heartbeat at 1 Hz on both links.
@@ -46,7 +45,6 @@
 //! hold, waits at most 0.5 s for its queued messages to reach the wire, and returns; the
 //! caller then closes the tlog.
 
-pub mod cadence;
 pub mod config;
 pub mod gcs;
 pub mod guidance;

@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::path::PathBuf;
 
-/// Default simulated-time limit of a flight, s (the 1200 s).
+/// Default simulated-time limit of a flight, s (20 min: a flight that has not ended by then is stuck).
 pub const DEFAULT_MAX_TIME_S: f64 = 1200.0;
 /// Default spacing of the decimated track in a reply, s of simulated time (1 Hz).
 pub const DEFAULT_TRACK_PERIOD_S: f64 = 1.0;

@@ -1,5 +1,6 @@
-//! The MAVLink layer: the only module of leeway that imports `mavlink`. Both the SITL and the
-//! daemon talk through it.
+//! The MAVLink layer: addresses, transports, frames, signing and the message builders. Both
+//! the SITL and the daemon talk through it, and the rest of leeway names messages through
+//! its re-exported [`dialect`].
 //!
 //! - [`address`]: `udpin:` / `udpout:` / `tcpin:` / `tcpout:` / `serial:` strings → [`Address`].
 //! - [`frame`]: PURE: datagram bytes → frames (v1 and v2, several per datagram, checksums,

@@ -1,4 +1,4 @@
-//! Mission files end to end: the shipped files, every refusal the issue lists (on real files
+//! Mission files end to end: the shipped files, every refusal a mission file can earn (on real files
 //! in a temporary directory), and the digest in both directions.
 
 use super::*;

@@ -1,11 +1,12 @@
-//! PURE: the daemon's timing over a flight, read back from the `.tlog`s of the
+//! PURE, and this example's alone (so it lives beside it, not in the daemon): the daemon's
+//! timing over a flight, read back from the `.tlog`s of the
 //! flight-controller link as the daemon (`leeway fly --tlog`) and the vehicle
 //! (`leeway-sitl --tlog`) recorded it: decision latency (telemetry in → setpoint out),
 //! setpoint intervals on the vehicle clock (`time_boot_ms` stamps) and on the wall clock,
 //! and for every late setpoint, what made it late.
 //!
 //! A setpoint carries the `time_boot_ms` of the telemetry it answers (see
-//! [`super::guidance`]), so each one is matched to the FIRST telemetry frame of that instant:
+//! `leeway::daemon::guidance`), so each one is matched to the FIRST telemetry frame of that instant:
 //! - daemon latency: that frame's arrival in the daemon's log → the setpoint's send there;
 //! - loop latency: that frame's send in the vehicle's log → the setpoint's arrival there
 //!   (the kernel's socket queues included).
@@ -23,9 +24,9 @@
 //!   state only; the daemon counts these as `telemetry_superseded`), or a daemon bug if that
 //!   count is smaller.
 
-use crate::link::dialect::MavMessage;
-use crate::link::frame::parse_datagram;
-use crate::link::Content;
+use leeway::link::dialect::MavMessage;
+use leeway::link::frame::parse_datagram;
+use leeway::link::Content;
 use std::collections::HashMap;
 
 /// One timed message: wall clock (µs since the Unix epoch, the tlog's stamp) and vehicle
@@ -282,8 +283,8 @@ pub fn analyse(vehicle: &LinkLog, daemon: &LinkLog, speedup: f64, gap_ms: f64) -
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::link::dialect::*;
-    use crate::link::{frame, MavHeader};
+    use leeway::link::dialect::*;
+    use leeway::link::{frame, MavHeader};
 
     /// 10× speed-up: 100 ms of vehicle time is 10 ms (10 000 µs) of wall time.
     const SPEEDUP: f64 = 10.0;
@@ -445,6 +446,6 @@ mod tests {
     }
 
     fn messages_heartbeat() -> MavMessage {
-        crate::link::messages::companion_heartbeat()
+        leeway::link::messages::companion_heartbeat()
     }
 }

@@ -1,8 +1,8 @@
-//! The daemon's flight benchmark (issue 4): the real `leeway fly` and the real `leeway-sitl`,
+//! The daemon's flight benchmark: the real `leeway fly` and the real `leeway-sitl`,
 //! each its own process, over UDP on 127.0.0.1, for a whole flight of the
 //! `benches/fixtures/long-hills.toml` mission (the paper's scenario stretched south: start I
 //! flies more than 10 minutes of vehicle time). Both record the flight-controller link to a
-//! `.tlog`; [`leeway::daemon::cadence`] reads the two back. Prints one table:
+//! `.tlog`; [`cadence`] (beside this file) reads the two back. Prints one table:
 //! - decision latency: telemetry in → setpoint out inside the daemon, and telemetry sent by
 //!   the vehicle → setpoint received by it (the whole loop, kernel queues included);
 //! - setpoint intervals on the vehicle clock (`time_boot_ms`) and on the daemon's wall clock
@@ -19,8 +19,10 @@
 //! `--stress N` spins N busy threads in this process during the flight (a loaded machine on
 //! demand). The binaries are taken from this example's target directory.
 
+mod cadence;
+
+use cadence::{Cadence, Dist, GapCause};
 use clap::Parser;
-use leeway::daemon::cadence::{self, Cadence, Dist, GapCause};
 use leeway::link::tlog::read_tlog;
 use leeway::mdp::solve::SolverSettings;
 use std::io::{BufRead, BufReader};
