@@ -41,13 +41,14 @@ fn bench(c: &mut Criterion) {
         };
         c.bench_function(&format!("tick_decision_{rule}"), |b| {
             b.iter(|| {
-                let mut g = Guidance::new(true, 2);
+                let mut g =
+                    Guidance::new(true, leeway::daemon::guidance::Modes { guided: 2, hold: 3 });
                 g.watchdog(true);
                 g.command(Command::Start, &state(10.0));
                 black_box(g.tick(&p, &values, &tun, black_box(&state(10.0))))
             })
         });
-        let mut g = Guidance::new(true, 2);
+        let mut g = Guidance::new(true, leeway::daemon::guidance::Modes { guided: 2, hold: 3 });
         g.watchdog(true);
         g.command(Command::Start, &state(10.0));
         g.tick(&p, &values, &tun, &state(10.0));

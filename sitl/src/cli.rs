@@ -2,7 +2,9 @@
 //! settings, and [`serve`], which runs a plant behind a UDP link until a shutdown signal.
 //! Kept in the library so tests drive exactly what the binary runs.
 
-use crate::vehicle::{run, Autopilot, AutopilotConfig, Home, Pacing, Plant, RunConfig, RunSummary};
+use crate::vehicle::{
+    run, ArmRefusal, Autopilot, AutopilotConfig, Home, Pacing, Plant, RunConfig, RunSummary,
+};
 use clap::Parser;
 use leeway::link::{parse_key_hex, Address, LinkConfig, Signing, TlogWriter, UdpLink};
 use std::future::Future;
@@ -88,6 +90,14 @@ pub struct SitlArgs {
     /// Airship model: `nonlinear` (6-DOF) or `linear` (paper eqs. 4-5).
     #[arg(long, default_value = "nonlinear")]
     pub model: String,
+    /// Refuse arming as a vehicle failing its pre-arm checks: each arm request is answered
+    /// `COMMAND_ACK` FAILED after a `STATUSTEXT` with this text (e.g. "PreArm: Compass not
+    /// calibrated").
+    #[arg(long, value_name = "TEXT")]
+    pub refuse_arm: Option<String>,
+    /// With --refuse-arm: refuse only the first N arm requests, then arm (the check clears).
+    #[arg(long, value_name = "N", requires = "refuse_arm")]
+    pub refuse_arm_times: Option<u32>,
 }
 
 /// Why the simulated airship could not be built from the arguments.
@@ -275,6 +285,19 @@ pub fn settings(args: &SitlArgs) -> Result<Settings, CliError> {
             heartbeat_hz: positive("heartbeat-hz", args.heartbeat_hz)?,
             telemetry_hz,
             boot_epoch_us: leeway::link::tlog::now_epoch_us(),
+            refuse_arm: match &args.refuse_arm {
+                Some(t) if t.trim().is_empty() => {
+                    return Err(CliError::Value {
+                        name: "refuse-arm",
+                        why: "expected the refusal's text, got nothing".into(),
+                    })
+                }
+                Some(t) => Some(ArmRefusal {
+                    text: t.clone(),
+                    times: args.refuse_arm_times,
+                }),
+                None => None,
+            },
             ..AutopilotConfig::default()
         },
         run: RunConfig {
@@ -381,6 +404,20 @@ mod tests {
         assert!(parse(&["--start-offset", "1,north"]).is_err());
         let a = parse(&["--start-offset", "-1.5,2"]).unwrap();
         assert_eq!(a.start_offset, Some([-1.5, 2.0]));
+        assert!(
+            parse(&["--refuse-arm-times", "2"]).is_err(),
+            "needs --refuse-arm"
+        );
+        let e = settings(&parse(&["--refuse-arm", " "]).unwrap()).unwrap_err();
+        assert!(e.to_string().starts_with("--refuse-arm"), "{e}");
+        let a = parse(&["--refuse-arm", "PreArm: GPS", "--refuse-arm-times", "2"]).unwrap();
+        assert_eq!(
+            settings(&a).unwrap().autopilot.refuse_arm,
+            Some(ArmRefusal {
+                text: "PreArm: GPS".into(),
+                times: Some(2)
+            })
+        );
         let a = parse(&["--home", "35.5, 139.25, 12"]).unwrap();
         assert_eq!(a.home.unwrap().lon_deg, 139.25);
     }

@@ -7,8 +7,13 @@
 //! `MAV_RESULT_UNSUPPORTED`. A command to component 0 (broadcast) is ours if it is one of
 //! those two, else it goes on to the flight controller, as does everything addressed to
 //! another component.
+//!
+//! Other hands ([`takeover`]): a ground station's own `SET_POSITION_TARGET_LOCAL_NED` /
+//! `SET_POSITION_TARGET_GLOBAL_INT`, or an `RC_CHANNELS_OVERRIDE` with a live channel, for our
+//! system is still forwarded to the flight controller, and while the daemon flies it ends the
+//! flight as a pilot override: a person at the sticks (or another planner) wins.
 
-use super::guidance::{Command, DecisionRecord};
+use super::guidance::{Command, DecisionRecord, Phase, Takeover};
 use super::params::{Tunables, NAMES};
 use crate::link::dialect::*;
 use crate::link::MavHeader;
@@ -94,6 +99,58 @@ pub fn route(msg: &MavMessage, system_id: u8) -> Route {
         }
         _ => Route::Forward,
     }
+}
+
+/// Is this ground-station message another hand on the vehicle `system_id` (see the module
+/// doc)? `from` is its sender. An `RC_CHANNELS_OVERRIDE` counts when any channel carries a
+/// value: 0 and `UINT16_MAX` mean "ignore" (and 0 / `UINT16_MAX - 1` "release"), so a station
+/// that only releases the sticks takes nothing over.
+pub fn takeover(msg: &MavMessage, from: &MavHeader, system_id: u8) -> Option<Takeover> {
+    let for_system = |s: u8| s == 0 || s == system_id;
+    let who = (from.system_id as u8, from.component_id);
+    match msg {
+        MavMessage::SET_POSITION_TARGET_LOCAL_NED(m) if for_system(m.target_system) => {
+            Some(Takeover::OtherSetpoints(who.0, who.1))
+        }
+        MavMessage::SET_POSITION_TARGET_GLOBAL_INT(m) if for_system(m.target_system) => {
+            Some(Takeover::OtherSetpoints(who.0, who.1))
+        }
+        MavMessage::RC_CHANNELS_OVERRIDE(r) if for_system(r.target_system) => {
+            let chans = [
+                r.chan1_raw,
+                r.chan2_raw,
+                r.chan3_raw,
+                r.chan4_raw,
+                r.chan5_raw,
+                r.chan6_raw,
+                r.chan7_raw,
+                r.chan8_raw,
+                r.chan9_raw,
+                r.chan10_raw,
+                r.chan11_raw,
+                r.chan12_raw,
+                r.chan13_raw,
+                r.chan14_raw,
+                r.chan15_raw,
+                r.chan16_raw,
+                r.chan17_raw,
+                r.chan18_raw,
+            ];
+            chans
+                .iter()
+                .any(|&c| c != 0 && c < u16::MAX - 1)
+                .then_some(Takeover::RcOverride(who.0, who.1))
+        }
+        _ => None,
+    }
+}
+
+/// Name of the phase `NAMED_VALUE_FLOAT`.
+pub const PHASE_NAME: &str = "lw_phase";
+
+/// The `lw_phase` `NAMED_VALUE_FLOAT`: [`Phase::code`] at vehicle time `time_boot_ms`.
+pub fn phase_value(time_boot_ms: u32, phase: &Phase) -> MavMessage {
+    nvf(time_boot_ms, PHASE_NAME, f64::from(phase.code()))
 }
 
 /// The `COMMAND_ACK` for a command from `to`.
@@ -259,6 +316,67 @@ mod tests {
             route(&read, 1),
             Route::Ours(Request::ParamRead(Err("LW_SP_HZ".into())))
         );
+    }
+
+    #[test]
+    fn other_hands_are_setpoints_and_live_rc_overrides_for_our_system() {
+        let from = MavHeader {
+            system_id: 250,
+            component_id: 190,
+            sequence: 0,
+        };
+        let sp = crate::link::setpoint::encode(
+            &crate::link::setpoint::BodySetpoint {
+                surge_mps: 1.0,
+                yaw_rate_rad_s: 0.0,
+                z_ned_m: -20.0,
+            },
+            0,
+            1,
+            1,
+        );
+        let local = MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp.clone());
+        assert_eq!(
+            takeover(&local, &from, 1),
+            Some(Takeover::OtherSetpoints(250, 190))
+        );
+        assert_eq!(takeover(&local, &from, 2), None, "another system's");
+        let global =
+            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(SET_POSITION_TARGET_GLOBAL_INT_DATA {
+                target_system: 0,
+                ..Default::default()
+            });
+        assert!(takeover(&global, &from, 1).is_some());
+        let rc = |c1: u16, c9: u16| {
+            MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA {
+                chan1_raw: c1,
+                chan2_raw: u16::MAX,
+                chan9_raw: c9,
+                target_system: 1,
+                target_component: 1,
+                ..Default::default()
+            })
+        };
+        assert_eq!(
+            takeover(&rc(1500, 0), &from, 1),
+            Some(Takeover::RcOverride(250, 190))
+        );
+        assert_eq!(
+            takeover(&rc(0, 1100), &from, 1),
+            Some(Takeover::RcOverride(250, 190))
+        );
+        assert_eq!(takeover(&rc(0, 0), &from, 1), None, "all released");
+        assert_eq!(takeover(&rc(0, u16::MAX - 1), &from, 1), None);
+        assert_eq!(takeover(&start_heartbeat(), &from, 1), None);
+        let MavMessage::NAMED_VALUE_FLOAT(n) = phase_value(7, &Phase::Failsafe) else {
+            panic!()
+        };
+        assert_eq!((n.time_boot_ms, n.value), (7, 4.0));
+        assert!(PHASE_NAME.len() <= 10);
+    }
+
+    fn start_heartbeat() -> MavMessage {
+        crate::link::messages::gcs_heartbeat()
     }
 
     #[test]

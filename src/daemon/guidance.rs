@@ -1,12 +1,19 @@
 //! PURE: the flight state machine of the daemon, on the VEHICLE's clock. Fed the folded
-//! telemetry ([`VehicleState`]) after every message, ground-station commands and watchdog
-//! verdicts; answers with [`Output`]s for the I/O layer to send. No sockets, no wall clock.
+//! telemetry ([`VehicleState`]) after every message, ground-station commands, the flight
+//! controller's answers to our requests ([`Guidance::on_ack`]), other hands seen on the ground
+//! link ([`Guidance::takeover`]) and watchdog verdicts; answers with [`Output`]s for the I/O
+//! layer to send. No sockets, no wall clock.
 //!
-//! Phases: `Idle` (waiting for a start) → `Flying` (a decision every T s of vehicle time,
-//! setpoints at `setpoint_hz`) → `Hold(why)` (goal reached, outside the grid or the heading
-//! range, ground abort) or `Failsafe` (telemetry lost). From `Failsafe` the daemon resumes
-//! only when telemetry is fresh again AND the ground station sends start or resume; a resume
-//! starts with a fresh decision.
+//! Phases: `Idle` (waiting for a start) → `Engaging` (a start: arm and switch to guided ONCE,
+//! with at most [`ENGAGE_REQUESTS`] requests, streaming meanwhile) → `Flying` (the vehicle was
+//! seen armed and guided; a decision every T s of vehicle time, setpoints at `setpoint_hz`) →
+//! `Hold(why)` (goal reached, outside the grid or the heading range, ground abort) or
+//! `Failsafe` (telemetry lost). `Refused(why)`: the vehicle refused or ignored our arm / mode
+//! requests; nothing more is asked. `PilotOverride(what)`: someone else changed the vehicle
+//! (a mode we did not ask for, a disarm, an emergency, an RC override or another station's
+//! setpoints): the daemon stops streaming at once and commands NOTHING (no hold: the pilot's
+//! mode is the pilot's). From `Hold`, `Failsafe`, `Refused` and `PilotOverride` only a ground
+//! station's start or resume flies again (with fresh telemetry), and that engages afresh.
 
 use super::config::RateSource;
 use super::params::Tunables;
@@ -25,8 +32,6 @@ pub enum HoldReason {
     NoDecision(NoDecision),
     /// The ground station asked.
     Abort,
-    /// The vehicle reports an emergency (e.g. a crash).
-    VehicleEmergency,
 }
 
 impl std::fmt::Display for HoldReason {
@@ -35,27 +40,120 @@ impl std::fmt::Display for HoldReason {
             HoldReason::GoalReached => f.write_str("goal reached"),
             HoldReason::NoDecision(n) => write!(f, "hold: {n}"),
             HoldReason::Abort => f.write_str("hold: ground station abort"),
-            HoldReason::VehicleEmergency => f.write_str("hold: vehicle emergency"),
         }
     }
 }
 
-/// Where the daemon is.
+/// What someone other than the daemon did to the vehicle: each ends the flight at once.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Takeover {
+    /// The vehicle is in a custom mode the daemon did not ask for.
+    ModeChanged(u32),
+    /// The vehicle was disarmed.
+    Disarmed,
+    /// The vehicle reports an emergency (a crash, flight termination): the flight
+    /// controller is in charge.
+    VehicleEmergency,
+    /// A ground station (system, component) sent `RC_CHANNELS_OVERRIDE` with live channels.
+    RcOverride(u8, u8),
+    /// A ground station (system, component) sent its own `SET_POSITION_TARGET_*`.
+    OtherSetpoints(u8, u8),
+}
+
+impl std::fmt::Display for Takeover {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Takeover::ModeChanged(m) => write!(f, "mode changed to {m}"),
+            Takeover::Disarmed => f.write_str("disarmed"),
+            Takeover::VehicleEmergency => f.write_str("vehicle emergency"),
+            Takeover::RcOverride(s, c) => write!(f, "RC override by {s}/{c}"),
+            Takeover::OtherSetpoints(s, c) => write!(f, "setpoints from {s}/{c}"),
+        }
+    }
+}
+
+/// Which of our requests a flight controller's `COMMAND_ACK` answers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FcRequest {
+    /// `MAV_CMD_COMPONENT_ARM_DISARM`.
+    Arm,
+    /// `MAV_CMD_DO_SET_MODE` (guided when engaging, hold otherwise).
+    Mode,
+}
+
+impl std::fmt::Display for FcRequest {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FcRequest::Arm => "arming",
+            FcRequest::Mode => "mode change",
+        })
+    }
+}
+
+/// A flight controller's answer to one of our requests.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum AckVerdict {
+    Accepted,
+    /// Not now (`IN_PROGRESS`, `TEMPORARILY_REJECTED`): the bounded retry goes on.
+    Later,
+    /// No (`DENIED`, `FAILED`, `UNSUPPORTED`, …), with the reason as the I/O layer found it
+    /// (the result's name and the vehicle's last warning text).
+    Refused(String),
+}
+
+/// Why a flight never engaged.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Refusal {
+    /// The vehicle answered no.
+    Denied(FcRequest, String),
+    /// This many requests went out and the vehicle was still not armed and guided.
+    NoResponse(u32),
+}
+
+/// Where the daemon is.
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Phase {
     Idle,
+    /// Started: asking for (or waiting for) armed and guided, streaming meanwhile.
+    Engaging,
     Flying,
     Hold(HoldReason),
     Failsafe,
+    /// Someone else has the vehicle: no setpoints, no commands.
+    PilotOverride(Takeover),
+    /// The vehicle would not arm or switch to guided: no setpoints, no more requests.
+    Refused(Refusal),
 }
 
+impl Phase {
+    /// The phase's number in the `lw_phase` `NAMED_VALUE_FLOAT` (README, ground stations).
+    pub fn code(&self) -> u8 {
+        match self {
+            Phase::Idle => 0,
+            Phase::Engaging => 1,
+            Phase::Flying => 2,
+            Phase::Hold(_) => 3,
+            Phase::Failsafe => 4,
+            Phase::PilotOverride(_) => 5,
+            Phase::Refused(_) => 6,
+        }
+    }
+}
+
+/// Phase texts are sent as one `STATUSTEXT` (50 bytes at most): each fits.
 impl std::fmt::Display for Phase {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Phase::Idle => f.write_str("waiting for start"),
+            Phase::Engaging => f.write_str("engaging: waiting for armed and guided"),
             Phase::Flying => f.write_str("flying"),
             Phase::Hold(r) => write!(f, "{r}"),
             Phase::Failsafe => f.write_str("failsafe: telemetry lost, holding"),
+            Phase::PilotOverride(t) => write!(f, "pilot override: {t}"),
+            Phase::Refused(Refusal::Denied(what, _)) => write!(f, "refused: vehicle denied {what}"),
+            Phase::Refused(Refusal::NoResponse(n)) => {
+                write!(f, "refused: not armed+guided after {n} tries")
+            }
         }
     }
 }
@@ -104,15 +202,30 @@ pub enum Accepted {
     Denied,
 }
 
+/// The vehicle's custom mode numbers the daemon asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Modes {
+    /// The mode whose setpoints we stream (`guided_mode`).
+    pub guided: u32,
+    /// The mode we command to hold (`hold_mode`): expected after our own hold commands.
+    pub hold: u32,
+}
+
 /// The state machine.
 #[derive(Debug, Clone)]
 pub struct Guidance {
     phase: Phase,
     active: Option<ActiveAction>,
     last_setpoint_s: Option<f64>,
-    last_arm_request_s: Option<f64>,
+    /// Arm / mode requests sent since this flight's start, and when the last went.
+    requests: u32,
+    last_request_s: Option<f64>,
+    /// Whether the vehicle has been seen armed, and in the guided mode, since this flight's
+    /// start: from then on losing either is someone else's doing.
+    seen_armed: bool,
+    seen_guided: bool,
     pub arm_and_guide: bool,
-    pub guided_mode: u32,
+    pub modes: Modes,
     /// Whether the latest watchdog verdict was fresh.
     telemetry_fresh: bool,
 }
@@ -131,24 +244,36 @@ pub fn xy_terminal(p: &Problem, x: f64, y: f64) -> Option<HoldReason> {
     }
 }
 
-/// Seconds of vehicle time between repeated arm / mode requests while they have not taken.
-const REQUEST_RETRY_S: f64 = 1.0;
+/// Seconds of vehicle time between arm / mode requests while they have not taken: two
+/// heartbeats at ArduPilot's and the SITL's 1 Hz, so a request is not repeated merely
+/// because the heartbeat that shows it taking is still on its way.
+pub const REQUEST_RETRY_S: f64 = 2.0;
+/// Arm / mode requests per start; one retry interval after the last, the flight is refused.
+pub const ENGAGE_REQUESTS: u32 = 3;
 
 impl Guidance {
-    pub fn new(arm_and_guide: bool, guided_mode: u32) -> Self {
+    pub fn new(arm_and_guide: bool, modes: Modes) -> Self {
         Guidance {
             phase: Phase::Idle,
             active: None,
             last_setpoint_s: None,
-            last_arm_request_s: None,
+            requests: 0,
+            last_request_s: None,
+            seen_armed: false,
+            seen_guided: false,
             arm_and_guide,
-            guided_mode,
+            modes,
             telemetry_fresh: false,
         }
     }
 
     pub fn phase(&self) -> Phase {
-        self.phase
+        self.phase.clone()
+    }
+
+    /// Whether the daemon streams setpoints now (a flight is engaging or flying).
+    pub fn streaming(&self) -> bool {
+        matches!(self.phase, Phase::Engaging | Phase::Flying)
     }
 
     /// The action being flown.
@@ -158,16 +283,26 @@ impl Guidance {
 
     fn enter(&mut self, phase: Phase, out: &mut Vec<Output>) {
         if self.phase != phase {
-            self.phase = phase;
+            self.phase = phase.clone();
             out.push(Output::PhaseChanged(phase));
         }
     }
 
-    fn hold(&mut self, why: HoldReason, out: &mut Vec<Output>) {
+    fn stop_streaming(&mut self) {
         self.active = None;
         self.last_setpoint_s = None;
+    }
+
+    fn hold(&mut self, why: HoldReason, out: &mut Vec<Output>) {
+        self.stop_streaming();
         out.push(Output::CommandHold);
         self.enter(Phase::Hold(why), out);
+    }
+
+    /// Someone else has the vehicle: stop at once, command nothing.
+    fn overridden(&mut self, what: Takeover, out: &mut Vec<Output>) {
+        self.stop_streaming();
+        self.enter(Phase::PilotOverride(what), out);
     }
 
     /// A ground-station command (or `--autostart`, as [`Command::Start`]).
@@ -176,15 +311,20 @@ impl Guidance {
         let ready = self.telemetry_fresh && st.position_ned.is_some() && st.yaw_rad.is_some();
         let accepted = match cmd {
             Command::Hold => {
-                if self.phase != Phase::Idle {
-                    self.hold(HoldReason::Abort, &mut out);
+                match self.phase {
+                    Phase::Idle => {}
+                    // Not ours to hold: the pilot's (or the vehicle's own) mode stands.
+                    Phase::PilotOverride(_) | Phase::Refused(_) => out.push(Output::Warn(
+                        "not flying: no hold commanded, mode stands".to_string(),
+                    )),
+                    _ => self.hold(HoldReason::Abort, &mut out),
                 }
                 Accepted::Yes
             }
             Command::Start | Command::Resume => {
                 if !ready {
                     Accepted::Denied
-                } else if self.phase == Phase::Flying {
+                } else if self.streaming() {
                     Accepted::Yes
                 } else if (cmd == Command::Resume && self.phase == Phase::Idle)
                     || self.phase == Phase::Hold(HoldReason::GoalReached)
@@ -192,10 +332,13 @@ impl Guidance {
                     // Resume needs a flight to resume; a reached goal is the end.
                     Accepted::Denied
                 } else {
-                    self.active = None;
-                    self.last_setpoint_s = None;
-                    self.last_arm_request_s = None;
-                    self.enter(Phase::Flying, &mut out);
+                    // A new flight: arm and guide once again, judge takeovers afresh.
+                    self.stop_streaming();
+                    self.requests = 0;
+                    self.last_request_s = None;
+                    self.seen_armed = false;
+                    self.seen_guided = false;
+                    self.enter(Phase::Engaging, &mut out);
                     Accepted::Yes
                 }
             }
@@ -208,9 +351,8 @@ impl Guidance {
         let mut out = Vec::new();
         let was = self.telemetry_fresh;
         self.telemetry_fresh = fresh;
-        if !fresh && self.phase == Phase::Flying {
-            self.active = None;
-            self.last_setpoint_s = None;
+        if !fresh && self.streaming() {
+            self.stop_streaming();
             out.push(Output::CommandHold);
             self.enter(Phase::Failsafe, &mut out);
         } else if fresh && !was && self.phase == Phase::Failsafe {
@@ -221,7 +363,90 @@ impl Guidance {
         out
     }
 
-    /// After each telemetry message: decide when due, stream setpoints when due.
+    /// The flight controller answered one of our requests (`COMMAND_ACK` addressed to us).
+    /// A refusal while engaging ends the flight (`Refused`): a vehicle that says no is not
+    /// asked again until the operator starts anew. Elsewhere a refusal is reported.
+    pub fn on_ack(&mut self, req: FcRequest, verdict: AckVerdict) -> Vec<Output> {
+        let mut out = Vec::new();
+        if let AckVerdict::Refused(reason) = verdict {
+            if self.phase == Phase::Engaging {
+                self.stop_streaming();
+                out.push(Output::Warn(format!("{req} refused: {reason}")));
+                self.enter(Phase::Refused(Refusal::Denied(req, reason)), &mut out);
+            } else {
+                out.push(Output::Warn(format!("vehicle refused {req}: {reason}")));
+            }
+        }
+        out
+    }
+
+    /// Other hands seen on the ground link (another station's setpoints or RC override):
+    /// while the daemon flies (or is in failsafe, waiting to), a person at the sticks wins.
+    pub fn takeover(&mut self, what: Takeover) -> Vec<Output> {
+        let mut out = Vec::new();
+        if self.streaming() || self.phase == Phase::Failsafe {
+            self.overridden(what, &mut out);
+        }
+        out
+    }
+
+    /// A change in the vehicle's arming, mode or status that the daemon did not ask for, in
+    /// this flight (after [`Guidance::tick`] has noted what it has seen): losing armed once
+    /// seen, leaving guided once seen (in failsafe our own hold mode is expected too), an
+    /// emergency at any time.
+    fn foreign_change(&self, st: &VehicleState) -> Option<Takeover> {
+        if st.emergency == Some(true) {
+            return Some(Takeover::VehicleEmergency);
+        }
+        if self.seen_armed && st.armed == Some(false) {
+            return Some(Takeover::Disarmed);
+        }
+        let expected = |m: u32| {
+            m == self.modes.guided || (self.phase == Phase::Failsafe && m == self.modes.hold)
+        };
+        match st.custom_mode {
+            Some(m) if self.seen_guided && !expected(m) => Some(Takeover::ModeChanged(m)),
+            _ => None,
+        }
+    }
+
+    /// While engaging: note what has taken, ask (a bounded number of times) for what has
+    /// not, give up when the requests are spent, and fly once armed and guided.
+    fn engage(&mut self, now: f64, st: &VehicleState, out: &mut Vec<Output>) -> bool {
+        let armed = st.armed == Some(true);
+        let guided = st.custom_mode == Some(self.modes.guided);
+        self.seen_armed |= armed;
+        self.seen_guided |= guided;
+        if armed && guided {
+            self.enter(Phase::Flying, out);
+            return true;
+        }
+        if !self.arm_and_guide {
+            // The pilot arms and selects guided; we stream and wait.
+            return true;
+        }
+        let due = self
+            .last_request_s
+            .is_none_or(|t| now - t >= REQUEST_RETRY_S || now < t);
+        if !due {
+            return true;
+        }
+        if self.requests >= ENGAGE_REQUESTS {
+            self.stop_streaming();
+            self.enter(Phase::Refused(Refusal::NoResponse(self.requests)), out);
+            return false;
+        }
+        self.requests += 1;
+        self.last_request_s = Some(now);
+        out.push(Output::ArmAndGuide {
+            arm: !armed,
+            guide: !guided,
+        });
+        true
+    }
+
+    /// After each telemetry message: watch for takeovers, engage, decide when due, stream
+    /// setpoints when due.
     pub fn tick(
         &mut self,
         p: &Problem,
@@ -230,7 +455,19 @@ impl Guidance {
         st: &VehicleState,
     ) -> Vec<Output> {
         let mut out = Vec::new();
-        if self.phase != Phase::Flying {
+        if !(self.streaming() || self.phase == Phase::Failsafe) {
+            return out;
+        }
+        if self.phase == Phase::Flying {
+            // Seen armed and guided: both are the baseline from now on.
+            self.seen_armed = true;
+            self.seen_guided = true;
+        }
+        if let Some(what) = self.foreign_change(st) {
+            self.overridden(what, &mut out);
+            return out;
+        }
+        if self.phase == Phase::Failsafe {
             return out;
         }
         let (Some(now), Some([x, y, _]), Some(yaw), Some(wind)) =
@@ -238,20 +475,8 @@ impl Guidance {
         else {
             return out;
         };
-        if st.emergency == Some(true) {
-            self.hold(HoldReason::VehicleEmergency, &mut out);
+        if self.phase == Phase::Engaging && !self.engage(now, st, &mut out) {
             return out;
-        }
-        if self.arm_and_guide {
-            let arm = st.armed != Some(true);
-            let guide = st.custom_mode != Some(self.guided_mode);
-            let due = self
-                .last_arm_request_s
-                .is_none_or(|t| now - t >= REQUEST_RETRY_S || now < t);
-            if (arm || guide) && due {
-                self.last_arm_request_s = Some(now);
-                out.push(Output::ArmAndGuide { arm, guide });
-            }
         }
         // The goal, OUT and obstacle cells are absorbing (spec "Rewards"): entering one ends
         // the flight at once, not at the next decision instant. The heading range is only
@@ -328,8 +553,21 @@ mod tests {
     use crate::mission::Mission;
     use crate::pilot::decision::Rule;
 
+    const MODES: Modes = Modes { guided: 2, hold: 3 };
+
     fn mission() -> Mission {
         crate::mission::load(std::path::Path::new("mission/paper-hills.toml")).unwrap()
+    }
+
+    /// The paper mission's problem, its mission and tables built once for all the tests.
+    fn problem() -> Problem<'static> {
+        static MT: std::sync::OnceLock<(Mission, MissionTables)> = std::sync::OnceLock::new();
+        let (m, tables) = MT.get_or_init(|| {
+            let m = mission();
+            let tables = MissionTables::new(&m, None);
+            (m, tables)
+        });
+        Problem::from_mission(m, tables).unwrap()
     }
 
     fn tun() -> Tunables {
@@ -341,6 +579,7 @@ mod tests {
         }
     }
 
+    /// Armed, guided, healthy, at (x, y).
     fn state(t: f64, x: f64, y: f64) -> VehicleState {
         let mut s = VehicleState::default();
         s.time_s = Some(t);
@@ -358,17 +597,39 @@ mod tests {
         assert!(g.watchdog(true).is_empty());
         let (a, out) = g.command(Command::Start, st);
         assert_eq!(a, Accepted::Yes);
-        assert_eq!(out, vec![Output::PhaseChanged(Phase::Flying)]);
+        assert_eq!(out, vec![Output::PhaseChanged(Phase::Engaging)]);
+    }
+
+    /// Started on an armed, guided vehicle and flown one tick: flying.
+    fn flying(g: &mut Guidance, p: &Problem, values: &[f64], st: &VehicleState) {
+        started(g, st);
+        let out = g.tick(p, values, &tun(), st);
+        assert_eq!(out[0], Output::PhaseChanged(Phase::Flying), "{out:?}");
+        assert!(!out.iter().any(|o| matches!(o, Output::ArmAndGuide { .. })));
+    }
+
+    fn requests(out: &[Output]) -> usize {
+        out.iter()
+            .filter(|o| matches!(o, Output::ArmAndGuide { .. }))
+            .count()
+    }
+
+    fn commands_or_streams(out: &[Output]) -> bool {
+        out.iter().any(|o| {
+            matches!(
+                o,
+                Output::ArmAndGuide { .. } | Output::CommandHold | Output::Setpoint(..)
+            )
+        })
     }
 
     #[test]
     fn decides_every_period_and_streams_at_the_setpoint_rate() {
         let m = mission();
-        let tables = MissionTables::new(&m, None);
-        let p = Problem::from_mission(&m, &tables).unwrap();
+        let p = problem();
         // Zero values: the choice is then R alone, but the cadence is what is tested here.
         let values = vec![0.0; p.grid.len()];
-        let mut g = Guidance::new(true, 2);
+        let mut g = Guidance::new(true, MODES);
         let st0 = state(100.0, 95.0, 5.0);
         assert!(
             g.tick(&p, &values, &tun(), &st0).is_empty(),
@@ -383,6 +644,7 @@ mod tests {
                 match o {
                     Output::Decided(r) => decisions.push(r),
                     Output::Setpoint(sp, ms) => setpoints.push((sp, ms)),
+                    Output::PhaseChanged(Phase::Flying) if k == 0 => {}
                     other => panic!("unexpected {other:?}"),
                 }
             }
@@ -407,14 +669,12 @@ mod tests {
 
     #[test]
     fn goal_and_area_are_checked_on_every_message() {
-        let m = mission();
-        let tables = MissionTables::new(&m, None);
-        let p = Problem::from_mission(&m, &tables).unwrap();
+        let p = problem();
         let values = vec![0.0; p.grid.len()];
-        let mut g = Guidance::new(false, 2);
+        let mut g = Guidance::new(false, MODES);
         started(&mut g, &state(10.0, -80.0, -5.0));
         let out = g.tick(&p, &values, &tun(), &state(10.0, -80.0, -5.0));
-        assert!(matches!(out[0], Output::Decided(_)));
+        assert!(matches!(out[1], Output::Decided(_)), "{out:?}");
         // Mid-action, the vehicle enters the goal cell: hold at once.
         let out = g.tick(&p, &values, &tun(), &state(11.0, -92.0, -5.0));
         assert_eq!(
@@ -427,12 +687,16 @@ mod tests {
         assert!(g
             .tick(&p, &values, &tun(), &state(12.0, -92.0, -5.0))
             .is_empty());
+        // After our own hold, a pilot's mode is nothing the daemon judges or fights.
+        let mut loiter = state(13.0, -92.0, -5.0);
+        loiter.custom_mode = Some(1);
+        assert!(g.tick(&p, &values, &tun(), &loiter).is_empty());
         assert_eq!(
             g.command(Command::Start, &state(12.0, -92.0, -5.0)).0,
             Accepted::Denied
         );
 
-        let mut g = Guidance::new(false, 2);
+        let mut g = Guidance::new(false, MODES);
         started(&mut g, &state(10.0, 99.0, 5.0));
         let out = g.tick(&p, &values, &tun(), &state(10.0, 101.0, 5.0));
         assert_eq!(
@@ -445,23 +709,23 @@ mod tests {
 
     #[test]
     fn failsafe_resumes_only_with_fresh_telemetry_and_a_resume() {
-        let m = mission();
-        let tables = MissionTables::new(&m, None);
-        let p = Problem::from_mission(&m, &tables).unwrap();
+        let p = problem();
         let values = vec![0.0; p.grid.len()];
-        let mut g = Guidance::new(true, 2);
+        let mut g = Guidance::new(true, MODES);
         let st = state(10.0, 50.0, 5.0);
-        started(&mut g, &st);
-        assert!(!g.tick(&p, &values, &tun(), &st).is_empty());
+        flying(&mut g, &p, &values, &st);
         let out = g.watchdog(false);
         assert_eq!(
             out,
             vec![Output::CommandHold, Output::PhaseChanged(Phase::Failsafe)]
         );
-        // No motion setpoints while in failsafe.
+        // No motion setpoints while in failsafe; our own hold mode is expected.
         assert!(g
             .tick(&p, &values, &tun(), &state(10.5, 50.0, 5.0))
             .is_empty());
+        let mut held = state(10.6, 50.0, 5.0);
+        held.custom_mode = Some(3);
+        assert!(g.tick(&p, &values, &tun(), &held).is_empty());
         assert_eq!(g.command(Command::Resume, &st).0, Accepted::Denied);
         let out = g.watchdog(true);
         assert!(matches!(&out[..], [Output::Warn(w)] if w.contains("telemetry back")));
@@ -473,62 +737,318 @@ mod tests {
         assert!(g
             .tick(&p, &values, &tun(), &state(11.0, 50.0, 5.0))
             .is_empty());
-        let (a, _) = g.command(Command::Resume, &st);
-        assert_eq!(a, Accepted::Yes);
-        let out = g.tick(&p, &values, &tun(), &state(11.0, 50.0, 5.0));
+        let (a, out) = g.command(Command::Resume, &held);
+        assert_eq!(
+            (a, out),
+            (Accepted::Yes, vec![Output::PhaseChanged(Phase::Engaging)])
+        );
+        // The resume engages again: it asks to guide (once) from our hold mode...
+        let mut held = state(11.0, 50.0, 5.0);
+        held.custom_mode = Some(3);
+        let out = g.tick(&p, &values, &tun(), &held);
+        assert_eq!(
+            out[0],
+            Output::ArmAndGuide {
+                arm: false,
+                guide: true
+            }
+        );
         assert!(
-            matches!(out[0], Output::Decided(r) if r.time_s == 11.0),
+            matches!(out[1], Output::Decided(r) if r.time_s == 11.0),
             "a resume decides afresh: {out:?}"
         );
-        // Abort holds; a vehicle emergency holds.
+        // ...and flies once guided.
+        let out = g.tick(&p, &values, &tun(), &state(11.5, 50.0, 5.0));
+        assert_eq!(out[0], Output::PhaseChanged(Phase::Flying));
+        // Abort holds.
         let (_, out) = g.command(Command::Hold, &st);
         assert_eq!(
-            out.last(),
-            Some(&Output::PhaseChanged(Phase::Hold(HoldReason::Abort)))
-        );
-        g.command(Command::Resume, &st);
-        let mut crashed = state(12.0, 50.0, 5.0);
-        crashed.emergency = Some(true);
-        let out = g.tick(&p, &values, &tun(), &crashed);
-        assert_eq!(
-            out.last(),
-            Some(&Output::PhaseChanged(Phase::Hold(
-                HoldReason::VehicleEmergency
-            )))
+            out,
+            vec![
+                Output::CommandHold,
+                Output::PhaseChanged(Phase::Hold(HoldReason::Abort))
+            ]
         );
     }
 
     #[test]
-    fn asks_to_arm_and_guide_until_it_takes() {
-        let m = mission();
-        let tables = MissionTables::new(&m, None);
-        let p = Problem::from_mission(&m, &tables).unwrap();
+    fn arms_and_guides_once_with_bounded_requests_then_refuses() {
+        let p = problem();
         let values = vec![0.0; p.grid.len()];
-        let mut g = Guidance::new(true, 2);
+        let mut g = Guidance::new(true, MODES);
         let mut st = state(10.0, 50.0, 5.0);
         st.armed = Some(false);
         st.custom_mode = Some(3);
         started(&mut g, &st);
-        let out = g.tick(&p, &values, &tun(), &st);
+        let mut sent = Vec::new();
+        let mut refused_at = None;
+        // 60 s of telemetry at 10 Hz from a vehicle that never arms.
+        for k in 0..600 {
+            st.time_s = Some(10.0 + k as f64 * 0.1);
+            let out = g.tick(&p, &values, &tun(), &st);
+            for o in &out {
+                match o {
+                    Output::ArmAndGuide { arm, guide } => {
+                        assert!(*arm && *guide);
+                        sent.push(st.time_s.unwrap());
+                    }
+                    Output::PhaseChanged(Phase::Refused(r)) => {
+                        assert_eq!(*r, Refusal::NoResponse(ENGAGE_REQUESTS));
+                        refused_at = st.time_s;
+                    }
+                    _ => {}
+                }
+            }
+            if refused_at.is_some() {
+                assert!(!out.iter().any(|o| matches!(o, Output::Setpoint(..))));
+            }
+        }
+        assert_eq!(sent.len(), ENGAGE_REQUESTS as usize, "{sent:?}");
+        assert!(sent
+            .windows(2)
+            .all(|w| (w[1] - w[0] - REQUEST_RETRY_S).abs() < 1e-6));
+        let refused_at = refused_at.expect("refused");
+        assert!((refused_at - sent[sent.len() - 1] - REQUEST_RETRY_S).abs() < 1e-6);
+        assert!(matches!(g.phase(), Phase::Refused(_)));
+        // A start asks again, once per start.
+        let (a, _) = g.command(Command::Start, &st);
+        assert_eq!(a, Accepted::Yes);
+        assert_eq!(requests(&g.tick(&p, &values, &tun(), &st)), 1);
+        // Half-way: armed took, guided not yet: only the mode is asked for.
+        st.armed = Some(true);
+        st.time_s = Some(st.time_s.unwrap() + REQUEST_RETRY_S);
+        assert!(g
+            .tick(&p, &values, &tun(), &st)
+            .contains(&Output::ArmAndGuide {
+                arm: false,
+                guide: true
+            }));
+    }
+
+    #[test]
+    fn a_refused_request_ends_the_engagement_and_is_not_retried() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, MODES);
+        let mut st = state(10.0, 50.0, 5.0);
+        st.armed = Some(false);
+        started(&mut g, &st);
+        assert_eq!(requests(&g.tick(&p, &values, &tun(), &st)), 1);
+        assert!(g.on_ack(FcRequest::Mode, AckVerdict::Accepted).is_empty());
+        assert!(g.on_ack(FcRequest::Arm, AckVerdict::Later).is_empty());
+        let why = "FAILED (PreArm: compass not calibrated)".to_string();
+        let out = g.on_ack(FcRequest::Arm, AckVerdict::Refused(why.clone()));
+        assert_eq!(
+            out,
+            vec![
+                Output::Warn(format!("arming refused: {why}")),
+                Output::PhaseChanged(Phase::Refused(Refusal::Denied(FcRequest::Arm, why)))
+            ]
+        );
+        for k in 1..300 {
+            st.time_s = Some(10.0 + k as f64 * 0.1);
+            assert!(g.tick(&p, &values, &tun(), &st).is_empty());
+        }
+        // A hold from the ground commands nothing: the vehicle's mode stands.
+        let (a, out) = g.command(Command::Hold, &st);
+        assert_eq!(a, Accepted::Yes);
+        assert!(!commands_or_streams(&out), "{out:?}");
+        // Resume engages again, and a refusal outside engaging is only reported.
+        assert_eq!(g.command(Command::Resume, &st).0, Accepted::Yes);
+        st.armed = Some(true);
+        assert_eq!(
+            g.tick(&p, &values, &tun(), &st)[0],
+            Output::PhaseChanged(Phase::Flying)
+        );
+        let out = g.on_ack(FcRequest::Mode, AckVerdict::Refused("DENIED".into()));
+        assert_eq!(
+            out,
+            vec![Output::Warn("vehicle refused mode change: DENIED".into())]
+        );
+        assert_eq!(g.phase(), Phase::Flying);
+    }
+
+    /// Fly, then let the vehicle be changed by `change`: the daemon stops at once, commands
+    /// nothing for 60 s of vehicle time, and a resume engages (arms / guides) once again.
+    fn takeover_case(change: impl Fn(&mut VehicleState), what: Takeover) {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, MODES);
+        let st = state(10.0, 50.0, 5.0);
+        flying(&mut g, &p, &values, &st);
+        let mut changed = state(10.3, 50.0, 5.0);
+        change(&mut changed);
+        let out = g.tick(&p, &values, &tun(), &changed);
+        assert_eq!(out, vec![Output::PhaseChanged(Phase::PilotOverride(what))]);
+        assert!(!g.streaming());
+        for k in 0..600 {
+            changed.time_s = Some(10.3 + k as f64 * 0.1);
+            assert!(g.tick(&p, &values, &tun(), &changed).is_empty());
+            assert!(g.watchdog(k % 50 != 7).is_empty());
+        }
+        let (a, out) = g.command(Command::Hold, &changed);
+        assert_eq!(a, Accepted::Yes);
+        assert!(!commands_or_streams(&out), "{out:?}");
+        assert!(g.watchdog(true).is_empty());
+        let (a, out) = g.command(Command::Resume, &changed);
+        assert_eq!(
+            (a, out),
+            (Accepted::Yes, vec![Output::PhaseChanged(Phase::Engaging)])
+        );
+        if what == Takeover::VehicleEmergency {
+            // Still in an emergency: straight back to override, nothing asked.
+            let out = g.tick(&p, &values, &tun(), &changed);
+            assert_eq!(out, vec![Output::PhaseChanged(Phase::PilotOverride(what))]);
+            return;
+        }
+        let out = g.tick(&p, &values, &tun(), &changed);
+        assert_eq!(requests(&out), 1, "{out:?}");
         assert_eq!(
             out[0],
             Output::ArmAndGuide {
-                arm: true,
-                guide: true
+                arm: changed.armed != Some(true),
+                guide: changed.custom_mode != Some(2)
             }
         );
+    }
+
+    #[test]
+    fn a_mode_change_is_a_pilot_override_never_fought() {
+        takeover_case(|s| s.custom_mode = Some(3), Takeover::ModeChanged(3));
+        takeover_case(|s| s.custom_mode = Some(1), Takeover::ModeChanged(1));
+    }
+
+    #[test]
+    fn a_disarm_is_a_pilot_override_never_fought() {
+        takeover_case(|s| s.armed = Some(false), Takeover::Disarmed);
+    }
+
+    #[test]
+    fn a_vehicle_emergency_is_an_override_without_a_hold() {
+        takeover_case(|s| s.emergency = Some(true), Takeover::VehicleEmergency);
+    }
+
+    #[test]
+    fn a_change_while_engaging_undoes_nothing() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, MODES);
+        let mut st = state(10.0, 50.0, 5.0);
+        st.custom_mode = Some(3);
+        started(&mut g, &st);
+        assert_eq!(requests(&g.tick(&p, &values, &tun(), &st)), 1);
+        // Armed was seen; the pilot disarms before guided took: not asked again.
+        st.armed = Some(false);
         st.time_s = Some(10.5);
-        st.armed = Some(true);
-        let out = g.tick(&p, &values, &tun(), &st);
-        assert!(
-            !out.iter().any(|o| matches!(o, Output::ArmAndGuide { .. })),
-            "retry after 1 s"
+        assert_eq!(
+            g.tick(&p, &values, &tun(), &st),
+            vec![Output::PhaseChanged(Phase::PilotOverride(
+                Takeover::Disarmed
+            ))]
         );
-        st.time_s = Some(11.0);
-        let out = g.tick(&p, &values, &tun(), &st);
-        assert!(out.contains(&Output::ArmAndGuide {
-            arm: false,
-            guide: true
-        }));
+    }
+
+    #[test]
+    fn a_mode_change_in_failsafe_is_the_pilots_our_hold_mode_is_not() {
+        for (mode, armed, what) in [
+            (1, true, Some(Takeover::ModeChanged(1))),
+            (3, false, Some(Takeover::Disarmed)),
+            (3, true, None),
+            (2, true, None),
+        ] {
+            let p = problem();
+            let values = vec![0.0; p.grid.len()];
+            let mut g = Guidance::new(true, MODES);
+            flying(&mut g, &p, &values, &state(10.0, 50.0, 5.0));
+            g.watchdog(false);
+            let mut st = state(14.0, 50.0, 5.0);
+            st.custom_mode = Some(mode);
+            st.armed = Some(armed);
+            let out = g.tick(&p, &values, &tun(), &st);
+            match what {
+                Some(w) => {
+                    assert_eq!(out, vec![Output::PhaseChanged(Phase::PilotOverride(w))]);
+                    // Telemetry back: no "send resume" hint over a pilot, resume engages.
+                    assert!(g.watchdog(true).is_empty());
+                    assert_eq!(g.command(Command::Resume, &st).0, Accepted::Yes);
+                    assert_eq!(g.phase(), Phase::Engaging);
+                }
+                None => {
+                    assert!(out.is_empty(), "mode {mode}: {out:?}");
+                    assert_eq!(g.phase(), Phase::Failsafe);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn other_hands_take_over_while_flying_only() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, MODES);
+        let st = state(10.0, 50.0, 5.0);
+        assert!(g.takeover(Takeover::RcOverride(250, 1)).is_empty());
+        assert_eq!(g.phase(), Phase::Idle);
+        flying(&mut g, &p, &values, &st);
+        let what = Takeover::OtherSetpoints(250, 190);
+        assert_eq!(
+            g.takeover(what),
+            vec![Output::PhaseChanged(Phase::PilotOverride(what))]
+        );
+        assert!(g.tick(&p, &values, &tun(), &st).is_empty());
+        // In failsafe too; after our own hold, not.
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &st);
+        g.watchdog(false);
+        assert_eq!(g.takeover(what).len(), 1);
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &st);
+        g.command(Command::Hold, &st);
+        assert!(g.takeover(what).is_empty());
+    }
+
+    #[test]
+    fn without_arm_and_guide_it_waits_for_the_pilot() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(false, MODES);
+        let mut st = state(10.0, 50.0, 5.0);
+        st.armed = Some(false);
+        st.custom_mode = Some(3);
+        started(&mut g, &st);
+        for k in 0..300 {
+            st.time_s = Some(10.0 + k as f64 * 0.1);
+            let out = g.tick(&p, &values, &tun(), &st);
+            assert_eq!(requests(&out), 0);
+        }
+        assert_eq!(g.phase(), Phase::Engaging);
+        st.armed = Some(true);
+        st.custom_mode = Some(2);
+        assert_eq!(
+            g.tick(&p, &values, &tun(), &st)[0],
+            Output::PhaseChanged(Phase::Flying)
+        );
+    }
+
+    #[test]
+    fn phase_codes_are_distinct_and_texts_fit_a_statustext() {
+        let phases = [
+            Phase::Idle,
+            Phase::Engaging,
+            Phase::Flying,
+            Phase::Hold(HoldReason::NoDecision(NoDecision::HeadingOutside)),
+            Phase::Failsafe,
+            Phase::PilotOverride(Takeover::ModeChanged(u32::MAX)),
+            Phase::PilotOverride(Takeover::OtherSetpoints(255, 255)),
+            Phase::PilotOverride(Takeover::RcOverride(255, 255)),
+            Phase::Refused(Refusal::NoResponse(ENGAGE_REQUESTS)),
+            Phase::Refused(Refusal::Denied(FcRequest::Mode, "x".repeat(200))),
+        ];
+        for p in &phases {
+            assert!(p.to_string().len() <= 50, "{p}");
+        }
+        let mut codes: Vec<u8> = phases.iter().map(Phase::code).collect();
+        codes.dedup();
+        assert_eq!(codes, vec![0, 1, 2, 3, 4, 5, 6]);
     }
 }

@@ -26,7 +26,9 @@
 //! watchdog, settings) are plain functions on plain data; [`run`] is the I/O around them.
 //! - [`config`]: TOML + flags → [`FlyConfig`].
 //! - [`guidance`]: PURE: phases, decisions every T s of vehicle time, setpoints, failsafe.
-//! - [`gcs`]: PURE: routing of ground-station messages, decision `NAMED_VALUE_FLOAT`s, acks.
+//! - [`gcs`]: PURE: routing of ground-station messages, other hands (takeovers), decision and
+//!   phase `NAMED_VALUE_FLOAT`s, acks.
+//! - [`acks`]: PURE: the flight controller's answers to our arm / mode requests.
 //! - [`params`]: PURE: the settings as MAVLink parameters.
 //! - [`watchdog`]: PURE: telemetry freshness.
 //! - [`run`]: the tasks (receivers, senders, control loop).
@@ -46,6 +48,7 @@
 //! hold, waits at most 0.5 s for its queued messages to reach the wire, and returns; the
 //! caller then closes the tlog.
 
+pub mod acks;
 pub mod cadence;
 pub mod config;
 pub mod gcs;

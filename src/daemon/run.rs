@@ -1,18 +1,23 @@
 //! The daemon's tasks: the I/O around the pure [`Guidance`] state machine.
 //!
 //! - one receiver task per link (the link's sole receiver): the flight controller's folds
-//!   telemetry into a `watch` (latest state wins) and forwards every message to the ground
+//!   telemetry into a `watch` (latest state wins), passes its answers to our arm / mode
+//!   requests on as events ([`acks::verdict`]) and forwards every message to the ground
 //!   stations; the ground stations' routes each message ([`gcs::route`]) to us (an `mpsc`) or
-//!   on to the flight controller;
+//!   on to the flight controller, and reports other hands on the vehicle ([`gcs::takeover`]);
 //! - one sender task per link, fed through a bounded `mpsc`: the control loop never waits on a
 //!   socket, and a full queue drops (and counts) a message rather than stall;
 //! - the control loop (this future): reacts to new telemetry (decisions and setpoints on the
 //!   vehicle's clock), to commands, to a 1 Hz heartbeat tick and to a 10 Hz watchdog tick
 //!   (the companion's monotonic clock, see [`watchdog`]).
 
+use super::acks;
 use super::config::FlyConfig;
 use super::gcs::{self, Request, Route};
-use super::guidance::{Accepted, Command, DecisionRecord, Guidance, Output, Phase};
+use super::guidance::{
+    Accepted, AckVerdict, Command, DecisionRecord, FcRequest, Guidance, Modes, Output, Phase,
+    Takeover,
+};
 use super::params::{Tunables, NAMES};
 use super::watchdog::{self, Verdict};
 use crate::link::dialect::*;
@@ -34,6 +39,9 @@ const REQUEST_QUEUE: usize = 64;
 /// On the way out, how long the queued own messages (the shutdown hold among them) may take
 /// to reach the wire.
 const DRAIN: Duration = Duration::from_millis(500);
+/// How recent (companion clock) the vehicle's warning text must be to explain its refusal of
+/// our request: ArduPilot and the SITL send it just before the `COMMAND_ACK`.
+const REFUSAL_TEXT_AGE: Duration = Duration::from_secs(2);
 /// Setpoints whose latency and stamp [`Summary`] keeps (3.6 h at 10 Hz): a daemon that runs
 /// for days neither grows without bound nor copies a huge vector in its control loop.
 const RECORDED_SETPOINTS: usize = 1 << 17;
@@ -157,6 +165,14 @@ fn spawn_sender(link: Arc<Link>, dropped: Arc<AtomicU64>) -> Sender {
     }
 }
 
+/// What the link receivers tell the control loop besides telemetry and requests.
+enum Event {
+    /// The flight controller answered one of our requests.
+    Ack(FcRequest, AckVerdict),
+    /// Someone else put their hands on the vehicle through the ground link.
+    Hands(Takeover),
+}
+
 /// Is this heartbeat from a flight controller (not a ground station or another companion)?
 fn is_autopilot(h: &HEARTBEAT_DATA) -> bool {
     !matches!(
@@ -197,6 +213,7 @@ pub async fn run(
     let to_gcs = spawn_sender(gcs_link.clone(), dropped.clone());
     let (telem_tx, mut telem_rx) = watch::channel((Telemetry::default(), Instant::now()));
     let (req_tx, mut req_rx) = mpsc::channel::<(MavHeader, Request)>(REQUEST_QUEUE);
+    let (event_tx, mut event_rx) = mpsc::channel::<Event>(REQUEST_QUEUE);
     let system_id = config.system_id;
     // How many positions the control loop has taken up, and how many it missed.
     let taken = Arc::new(AtomicU64::new(0));
@@ -207,7 +224,10 @@ pub async fn run(
         let link = fc_link.clone();
         let fwd = to_gcs.clone();
         let (taken, superseded) = (taken.clone(), superseded.clone());
+        let (events, dropped) = (event_tx.clone(), dropped.clone());
         tokio::spawn(async move {
+            // The vehicle's latest warning text: the reason of a refusal that follows it.
+            let mut warning: Option<(String, Instant)> = None;
             loop {
                 let frames = link.recv().await?;
                 let arrived = Instant::now();
@@ -217,12 +237,34 @@ pub async fn run(
                             // Forward first: whatever the control loop publishes about this
                             // state then reaches the ground stations after the message itself.
                             fwd.send(Out::Forward(f.header, m.clone()));
-                            telem_tx.send_if_modified(|(t, at)| {
-                                if let MavMessage::HEARTBEAT(h) = m {
-                                    if is_autopilot(h) {
-                                        t.fc =
-                                            Some((f.header.system_id as u8, f.header.component_id));
+                            match m {
+                                MavMessage::STATUSTEXT(s) if acks::is_warning(s.severity) => {
+                                    let text = s.text.to_str().unwrap_or("");
+                                    warning = Some((text.trim_end_matches('\0').into(), arrived));
+                                }
+                                MavMessage::COMMAND_ACK(a) => {
+                                    let recent = warning
+                                        .as_ref()
+                                        .filter(|(_, at)| arrived - *at <= REFUSAL_TEXT_AGE)
+                                        .map(|(w, _)| w.as_str());
+                                    let us = (system_id, gcs::COMPONENT_ID);
+                                    if let Some((req, v)) = acks::verdict(a, us, recent) {
+                                        warning = None;
+                                        if events.try_send(Event::Ack(req, v)).is_err() {
+                                            dropped.fetch_add(1, Ordering::Relaxed);
+                                        }
                                     }
+                                }
+                                _ => {}
+                            }
+                            // Only the flight controller's heartbeat says armed and mode: a
+                            // ground station's or a companion's on this link says nothing.
+                            if matches!(m, MavMessage::HEARTBEAT(h) if !is_autopilot(h)) {
+                                continue;
+                            }
+                            telem_tx.send_if_modified(|(t, at)| {
+                                if let MavMessage::HEARTBEAT(_) = m {
+                                    t.fc = Some((f.header.system_id as u8, f.header.component_id));
                                 }
                                 let changed = t.state.apply(m);
                                 if changed {
@@ -251,10 +293,18 @@ pub async fn run(
         let link = gcs_link.clone();
         let fwd = to_fc.clone();
         let dropped = dropped.clone();
+        let events = event_tx;
         tokio::spawn(async move {
             loop {
                 let frames = link.recv().await?;
                 for f in frames {
+                    if let Content::Message(m) = &f.content {
+                        if let Some(t) = gcs::takeover(m, &f.header, system_id) {
+                            if events.try_send(Event::Hands(t)).is_err() {
+                                dropped.fetch_add(1, Ordering::Relaxed);
+                            }
+                        }
+                    }
                     match &f.content {
                         Content::Message(m) => match gcs::route(m, system_id) {
                             Route::Ours(r) => {
@@ -279,7 +329,13 @@ pub async fn run(
         })
     };
 
-    let mut guidance = Guidance::new(config.arm_and_guide, config.guided_mode);
+    let mut guidance = Guidance::new(
+        config.arm_and_guide,
+        Modes {
+            guided: config.guided_mode,
+            hold: config.hold_mode,
+        },
+    );
     let mut tun = Tunables {
         rule: config.rule,
         rate_source: config.rate_source,
@@ -304,8 +360,12 @@ pub async fn run(
     dog.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     heartbeat.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let status = |sev: MavSeverity, text: &str| {
-        to_gcs.send(Out::Own(messages::statustext(sev, text)));
+        for line in statustext_lines(text) {
+            to_gcs.send(Out::Own(messages::statustext(sev, line)));
+        }
     };
+    // The vehicle time (ms) the phase value is stamped with: its newest telemetry's.
+    let stamp = |st: &VehicleState| st.time_s.map_or(0, |t| (t * 1000.0).round() as u32);
     tokio::pin!(shutdown);
     let mut fc_rx = fc_rx;
     let mut gcs_rx = gcs_rx;
@@ -359,10 +419,18 @@ pub async fn run(
             Some((from, req)) = req_rx.recv() => {
                 handle_request(&mut guidance, &mut tun, &tel, &from, req, &to_gcs, &mut outs);
             }
+            Some(ev) = event_rx.recv() => match ev {
+                Event::Ack(req, v) => {
+                    tracing::info!(?req, verdict = ?v, "flight controller answered");
+                    outs.extend(guidance.on_ack(req, v));
+                }
+                Event::Hands(t) => outs.extend(guidance.takeover(t)),
+            },
             _ = heartbeat.tick() => {
                 let hb = messages::companion_heartbeat();
                 to_fc.send(Out::Own(hb.clone()));
                 to_gcs.send(Out::Own(hb));
+                to_gcs.send(Out::Own(gcs::phase_value(stamp(&tel), &guidance.phase())));
             }
             _ = dog.tick() => {
                 let now = epoch.elapsed().as_secs_f64();
@@ -413,11 +481,15 @@ pub async fn run(
                         Phase::Hold(super::guidance::HoldReason::GoalReached) => {
                             MavSeverity::MAV_SEVERITY_NOTICE
                         }
-                        Phase::Hold(_) => MavSeverity::MAV_SEVERITY_WARNING,
+                        Phase::Hold(_) | Phase::PilotOverride(_) | Phase::Refused(_) => {
+                            MavSeverity::MAV_SEVERITY_WARNING
+                        }
                         _ => MavSeverity::MAV_SEVERITY_INFO,
                     };
                     tracing::info!(phase = %p, "state change");
                     status(sev, &p.to_string());
+                    let now = stamp(&telem_rx.borrow().0.state);
+                    to_gcs.send(Out::Own(gcs::phase_value(now, &p)));
                 }
                 Output::Warn(w) => {
                     tracing::warn!("{w}");
@@ -428,10 +500,11 @@ pub async fn run(
     };
     fc_rx.abort();
     gcs_rx.abort();
-    if stopping && guidance.phase() != Phase::Idle {
-        // Stopped (SIGTERM/SIGINT) after the flight began: leave the vehicle holding rather
-        // than in guided mode with nobody streaming. Never before a start: the pilot may be
-        // flying it by hand.
+    if stopping && guidance.streaming() {
+        // Stopped (SIGTERM/SIGINT) while streaming: leave the vehicle holding rather than in
+        // guided mode with nobody streaming. Never otherwise: before a start, after a pilot
+        // override or a refusal the mode is the pilot's (or the vehicle's own), and after our
+        // own hold (goal, abort, failsafe) it may be the pilot's by now.
         let fc = telem_rx.borrow().0.fc.unwrap_or((system_id, 1));
         tracing::info!("stopping: hold commanded");
         to_fc.send(Out::Own(messages::set_custom_mode(fc, config.hold_mode)));
@@ -448,6 +521,25 @@ pub async fn run(
     summary.fc_stats = fc_link.stats();
     summary.gcs_stats = gcs_link.stats();
     result.map(|()| summary)
+}
+
+/// `text` in pieces of at most 50 bytes (a `STATUSTEXT`'s field), cut at spaces where it can
+/// be, so a long reason (the vehicle's own words) reaches the ground station whole.
+fn statustext_lines(text: &str) -> Vec<&str> {
+    const MAX: usize = 50;
+    let mut lines = Vec::new();
+    let mut rest = text.trim();
+    while rest.len() > MAX {
+        let mut end = MAX;
+        while !rest.is_char_boundary(end) {
+            end -= 1;
+        }
+        let cut = rest[..end].rfind(' ').filter(|&i| i > 0).unwrap_or(end);
+        lines.push(rest[..cut].trim_end());
+        rest = rest[cut..].trim_start();
+    }
+    lines.push(rest);
+    lines
 }
 
 fn handle_request(
@@ -508,5 +600,25 @@ fn handle_request(
                 }
             }
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::statustext_lines;
+
+    #[test]
+    fn long_texts_are_cut_at_spaces_into_statustexts() {
+        let t = "arming refused: FAILED (PreArm: Compass not calibrated)";
+        let lines = statustext_lines(t);
+        assert_eq!(
+            lines,
+            vec!["arming refused: FAILED (PreArm: Compass not", "calibrated)"]
+        );
+        assert_eq!(statustext_lines("flying"), vec!["flying"]);
+        let solid = "é".repeat(40);
+        let lines = statustext_lines(&solid);
+        assert!(lines.iter().all(|l| l.len() <= 50));
+        assert_eq!(lines.concat(), solid);
     }
 }

@@ -5,6 +5,7 @@ mod binary;
 mod e2e;
 mod faults;
 mod links;
+mod pilot;
 mod pymavlink;
 mod support;
 mod timing;

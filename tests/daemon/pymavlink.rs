@@ -1,7 +1,9 @@
-//! The pymavlink ground station (`tests/gcs/gcs_daemon.py`, in the venv `tests/pyenv.sh`
-//! builds) on a signed ground link: both heartbeats, parameters, an unsigned command refused,
-//! a signed MISSION_START, the decisions and "goal reached". Never skips: if the venv cannot
-//! be built, the test fails and says why.
+//! The pymavlink ground stations (`tests/gcs/*.py`, in the venv `tests/pyenv.sh` builds):
+//! `gcs_daemon.py` on a signed ground link (both heartbeats, parameters, an unsigned command
+//! refused, a signed MISSION_START, the decisions and "goal reached"); `gcs_pilot.py` taking
+//! the vehicle over through the daemon (LOITER on the routed link: the daemon lets go for
+//! good, and a resume flies again). Never skips: if the venv cannot be built, the test fails
+//! and says why.
 
 use crate::support::*;
 use leeway::daemon::guidance::{HoldReason, Phase};
@@ -28,8 +30,13 @@ fn python() -> PathBuf {
 }
 
 fn run_gcs(args: Vec<String>) -> serde_json::Value {
+    run_script("gcs_daemon.py", args)
+}
+
+/// Run `tests/gcs/<script>` with `args` (at most 200 s) and return its JSON line, checked ok.
+fn run_script(script: &str, args: Vec<String>) -> serde_json::Value {
     let mut child = Command::new(python())
-        .arg(repo().join("tests/gcs/gcs_daemon.py"))
+        .arg(repo().join("tests/gcs").join(script))
         .args(&args)
         .env("MAVLINK20", "1")
         .stdout(Stdio::piped())
@@ -41,7 +48,7 @@ fn run_gcs(args: Vec<String>) -> serde_json::Value {
         if Instant::now() > deadline {
             let _ = child.kill();
             let _ = child.wait();
-            panic!("gcs_daemon.py did not finish within 200 s");
+            panic!("{script} did not finish within 200 s");
         }
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -50,11 +57,11 @@ fn run_gcs(args: Vec<String>) -> serde_json::Value {
     let line = stdout.lines().last().unwrap_or("");
     let v: serde_json::Value = serde_json::from_str(line).unwrap_or_else(|e| {
         panic!(
-            "gcs_daemon.py: bad output ({e}): {stdout}\n{}",
+            "{script}: bad output ({e}): {stdout}\n{}",
             String::from_utf8_lossy(&out.stderr)
         )
     });
-    assert_eq!(v["ok"], serde_json::Value::Bool(true), "gcs_daemon.py: {v}");
+    assert_eq!(v["ok"], serde_json::Value::Bool(true), "{script}: {v}");
     v
 }
 
@@ -116,5 +123,68 @@ async fn pymavlink_ground_station_on_a_signed_link() {
         summary.gcs_stats.rx_unsigned >= 2,
         "{:?}",
         summary.gcs_stats
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn pymavlink_pilot_takes_over_on_the_routed_link_and_the_daemon_lets_go() {
+    use leeway::link::dialect::{MavCmd, MavMessage};
+    let py = python();
+    assert!(py.exists(), "{}", py.display());
+    let sitl = start_sitl("I", 20.0).await;
+    let relay = Relay::start(sitl.addr).await;
+    let daemon = start_daemon(fly_config(relay.front, RawFlyConfig::default())).await;
+    let port = daemon.gcs_addr.port();
+    let t0 = Instant::now();
+    let v = tokio::task::spawn_blocking(move || {
+        run_script(
+            "gcs_pilot.py",
+            vec!["takeover".into(), "--port".into(), port.to_string()],
+        )
+    })
+    .await
+    .unwrap();
+    let summary = daemon.stop().await;
+    let _ = sitl.stop().await;
+    assert_eq!(summary.phase, Phase::Flying, "{v}");
+    // At the relay: the station's LOITER went through the daemon to the vehicle...
+    let mode = |n: f32| {
+        move |m: &MavMessage| {
+            matches!(m, MavMessage::COMMAND_LONG(c)
+                if c.command == MavCmd::MAV_CMD_DO_SET_MODE && c.param2 == n)
+        }
+    };
+    let loiter = relay
+        .first_passed(t0, |h, m| h.system_id == 255 && mode(3.0)(m))
+        .expect("the station's LOITER forwarded");
+    // ...the daemon's next mode command is the resume's guided, 60 s of vehicle time later...
+    let resumed = relay
+        .first_passed(loiter, |h, m| h.component_id == 191 && mode(2.0)(m))
+        .expect("guided again after the resume");
+    assert!(
+        resumed - loiter >= Duration::from_secs(2),
+        "{:?}",
+        resumed - loiter
+    );
+    // ...and between them (after 1 s of wall time, 20 s of vehicle time, for the daemon to
+    // hear the mode) it sent the vehicle no setpoint and no command.
+    let quiet = loiter + Duration::from_secs(1);
+    let setpoints = relay.daemon_sent(quiet, Some(resumed), |m| {
+        matches!(m, MavMessage::SET_POSITION_TARGET_LOCAL_NED(_))
+    });
+    let commands = relay.daemon_sent(loiter, Some(resumed), |m| {
+        matches!(m, MavMessage::COMMAND_LONG(_))
+    });
+    assert_eq!((setpoints, commands), (0, 0), "{v}");
+    assert_eq!(
+        relay.daemon_sent(resumed, None, mode(2.0)),
+        1,
+        "guided once"
+    );
+    assert!(
+        relay.daemon_sent(resumed, None, |m| matches!(
+            m,
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(_)
+        )) > 0
     );
 }

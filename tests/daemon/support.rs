@@ -77,10 +77,15 @@ pub async fn flight_slot() -> tokio::sync::MutexGuard<'static, ()> {
 
 /// The 6-DOF SITL of the paper mission from `start`, actual wind `analytic:0.4`.
 pub async fn start_sitl(start: &str, speedup: f64) -> Sitl {
+    start_sitl_with(start, speedup, &[]).await
+}
+
+/// [`start_sitl`] with more `leeway-sitl` arguments (e.g. `--refuse-arm TEXT`).
+pub async fn start_sitl_with(start: &str, speedup: f64, extra: &[&str]) -> Sitl {
     let flight = FLIGHT.lock().await;
     let mission = mission_path();
     let speed = speedup.to_string();
-    let argv = vec![
+    let mut argv = vec![
         "leeway-sitl",
         "--mission",
         mission.to_str().unwrap(),
@@ -95,6 +100,7 @@ pub async fn start_sitl(start: &str, speedup: f64) -> Sitl {
         "--max-time",
         "3000",
     ];
+    argv.extend_from_slice(extra);
     let args = SitlArgs::try_parse_from(argv).unwrap();
     let s = settings(&args).unwrap();
     let plant = simulator(&args).unwrap();
@@ -136,12 +142,20 @@ impl Sitl {
     }
 }
 
+/// Every message the daemon sent the vehicle through the relay (while not cut; passed on
+/// unless `deaf` dropped it), with when it arrived.
+pub type Passed = Arc<std::sync::Mutex<Vec<(Instant, MavHeader, MavMessage)>>>;
+
 /// A UDP relay between the daemon and the SITL. While `cut`, it drops everything both ways
-/// (the vehicle falls silent, as if it stopped or the radio failed).
+/// (the vehicle falls silent, as if it stopped or the radio failed). It records what the
+/// daemon sends the vehicle ([`Relay::passed`]); while `deaf`, it drops the daemon's
+/// commands (`COMMAND_LONG`) only, as a vehicle that never hears them.
 pub struct Relay {
     /// Where the daemon sends (its `--fc udpout:` address).
     pub front: SocketAddr,
     pub cut: Arc<AtomicBool>,
+    pub deaf: Arc<AtomicBool>,
+    pub passed: Passed,
     front_sock: Arc<UdpSocket>,
     daemon: Arc<std::sync::Mutex<Option<SocketAddr>>>,
     task: tokio::task::JoinHandle<()>,
@@ -152,8 +166,11 @@ impl Relay {
         let front = Arc::new(UdpSocket::bind("127.0.0.1:0").await.unwrap());
         let back = Arc::new(UdpSocket::bind("127.0.0.1:0").await.unwrap());
         let cut = Arc::new(AtomicBool::new(false));
+        let deaf = Arc::new(AtomicBool::new(false));
+        let passed: Passed = Arc::default();
         let daemon = Arc::new(std::sync::Mutex::new(None::<SocketAddr>));
         let (f, b, c, d) = (front.clone(), back.clone(), cut.clone(), daemon.clone());
+        let (deaf2, log) = (deaf.clone(), passed.clone());
         let task = tokio::spawn(async move {
             let mut fb = vec![0u8; 65536];
             let mut bb = vec![0u8; 65536];
@@ -162,7 +179,23 @@ impl Relay {
                     r = f.recv_from(&mut fb) => {
                         let Ok((n, from)) = r else { continue };
                         *d.lock().unwrap() = Some(from);
-                        if !c.load(Ordering::Relaxed) {
+                        if c.load(Ordering::Relaxed) {
+                            continue;
+                        }
+                        let (frames, _) = leeway::link::frame::parse_datagram(&fb[..n], None);
+                        let now = Instant::now();
+                        let msgs: Vec<_> = frames
+                            .into_iter()
+                            .filter_map(|f| match f.content {
+                                Content::Message(m) => Some((now, f.header, m)),
+                                _ => None,
+                            })
+                            .collect();
+                        let command = msgs
+                            .iter()
+                            .any(|(_, _, m)| matches!(m, MavMessage::COMMAND_LONG(_)));
+                        log.lock().unwrap().extend(msgs);
+                        if !(command && deaf2.load(Ordering::Relaxed)) {
                             let _ = b.send_to(&fb[..n], sitl).await;
                         }
                     }
@@ -179,6 +212,8 @@ impl Relay {
         Relay {
             front: front.local_addr().unwrap(),
             cut,
+            deaf,
+            passed,
             front_sock: front,
             daemon,
             task,
@@ -191,6 +226,51 @@ impl Relay {
         if let Some(to) = to {
             self.front_sock.send_to(bytes, to).await.unwrap();
         }
+    }
+}
+
+impl Relay {
+    /// The messages sent to the vehicle (the daemon's own and those it forwarded) at or
+    /// after `since` for which `pred` holds.
+    pub fn passed_since(&self, since: Instant, pred: impl Fn(&MavMessage) -> bool) -> usize {
+        self.passed
+            .lock()
+            .unwrap()
+            .iter()
+            .filter(|(t, _, m)| *t >= since && pred(m))
+            .count()
+    }
+
+    /// The daemon's OWN messages (component 191) to the vehicle in `[since, until)` for
+    /// which `pred` holds.
+    pub fn daemon_sent(
+        &self,
+        since: Instant,
+        until: Option<Instant>,
+        pred: impl Fn(&MavMessage) -> bool,
+    ) -> usize {
+        self.passed
+            .lock()
+            .unwrap()
+            .iter()
+            .filter(|(t, h, m)| {
+                *t >= since && until.is_none_or(|u| *t < u) && h.component_id == 191 && pred(m)
+            })
+            .count()
+    }
+
+    /// When the first message for which `pred` holds passed at or after `since`.
+    pub fn first_passed(
+        &self,
+        since: Instant,
+        pred: impl Fn(&MavHeader, &MavMessage) -> bool,
+    ) -> Option<Instant> {
+        self.passed
+            .lock()
+            .unwrap()
+            .iter()
+            .find(|(t, h, m)| *t >= since && pred(h, m))
+            .map(|(t, _, _)| *t)
     }
 }
 

@@ -149,6 +149,18 @@ def fly(args):
     return out
 
 
+def report(run, args):
+    """Run the checks `run(args)`; print their JSON on stdout, ok or the failed check named
+    (then exit 1)."""
+    try:
+        out = run(args)
+        out["ok"] = True
+        print(json.dumps(out))
+    except CheckFailed as e:
+        print(json.dumps({"ok": False, "failed": str(e)}))
+        sys.exit(1)
+
+
 def main():
     ap = argparse.ArgumentParser()
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -156,14 +168,7 @@ def main():
     f.add_argument("--port", type=int, required=True)
     f.add_argument("--key-file", required=True)
     f.add_argument("--timeout", type=float, default=120.0)
-    args = ap.parse_args()
-    try:
-        out = fly(args)
-        out["ok"] = True
-        print(json.dumps(out))
-    except CheckFailed as e:
-        print(json.dumps({"ok": False, "failed": str(e)}))
-        sys.exit(1)
+    report(fly, ap.parse_args())
 
 
 if __name__ == "__main__":

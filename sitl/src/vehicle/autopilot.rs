@@ -29,6 +29,16 @@ pub enum Outgoing {
     All(Payload),
 }
 
+/// Arming refused as by failing pre-arm checks: every arm request (or the first `times`) is
+/// answered `MAV_RESULT_FAILED`, as ArduPilot answers a failed arming check, after a
+/// `STATUSTEXT` (severity CRITICAL, like ArduPilot's "PreArm: ...") with `text`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ArmRefusal {
+    pub text: String,
+    /// Refuse this many arm requests, then arm; `None`: always refuse.
+    pub times: Option<u32>,
+}
+
 /// Identity, home and stream rates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AutopilotConfig {
@@ -40,6 +50,8 @@ pub struct AutopilotConfig {
     pub telemetry_hz: f64,
     /// Wall-clock Unix time at boot, µs (for `SYSTEM_TIME`).
     pub boot_epoch_us: u64,
+    /// Refuse arming (`--refuse-arm`), as a vehicle failing its pre-arm checks.
+    pub refuse_arm: Option<ArmRefusal>,
 }
 
 impl Default for AutopilotConfig {
@@ -52,6 +64,7 @@ impl Default for AutopilotConfig {
             heartbeat_hz: 1.0,
             telemetry_hz: 10.0,
             boot_epoch_us: 0,
+            refuse_arm: None,
         }
     }
 }
@@ -76,6 +89,10 @@ pub struct Autopilot<P: Plant> {
     /// The last setpoint refusal reported, and when (sim s): the same reason is reported at
     /// most once a second, so a companion stuck on a wrong mask cannot flood the link.
     last_refusal: Option<(String, f64)>,
+    /// The custom mode number the heartbeat reports (several may fly as one plant mode).
+    custom_mode: u32,
+    /// Arm requests refused so far under [`AutopilotConfig::refuse_arm`].
+    arms_refused: u32,
 }
 
 /// Message id of `MESSAGE_INTERVAL`.
@@ -95,7 +112,10 @@ fn ack(command: MavCmd, result: MavResult, to: &MavHeader) -> Payload {
 impl<P: Plant> Autopilot<P> {
     pub fn new(plant: P, cfg: AutopilotConfig) -> Self {
         let streams = Streams::new(cfg.heartbeat_hz, cfg.telemetry_hz);
+        let custom_mode = telemetry::custom_mode_of(plant.observe().mode);
         Autopilot {
+            custom_mode,
+            arms_refused: 0,
             plant,
             cfg,
             streams,
@@ -170,7 +190,13 @@ impl<P: Plant> Autopilot<P> {
         let obs = self.plant.observe();
         let home = &self.cfg.home;
         Some(match id {
-            ids::HEARTBEAT => telemetry::heartbeat(&obs),
+            ids::HEARTBEAT => {
+                let reported = match telemetry::mode_of_custom(self.custom_mode) {
+                    Some(m) if m == obs.mode => self.custom_mode,
+                    _ => telemetry::custom_mode_of(obs.mode),
+                };
+                telemetry::heartbeat_in(&obs, reported)
+            }
             ids::SYS_STATUS => telemetry::sys_status(&obs, self.comm_errors),
             ids::SYSTEM_TIME => telemetry::system_time(&obs, self.cfg.boot_epoch_us),
             ids::ATTITUDE => telemetry::attitude(&obs),
@@ -288,9 +314,19 @@ impl<P: Plant> Autopilot<P> {
                 } else {
                     None
                 };
-                match arm {
-                    None => MavResult::MAV_RESULT_DENIED,
-                    Some(arm) => match self.plant.set_armed(arm) {
+                let refusal =
+                    self.cfg.refuse_arm.as_ref().filter(|r| {
+                        arm == Some(true) && r.times.is_none_or(|n| self.arms_refused < n)
+                    });
+                match (arm, refusal) {
+                    (Some(true), Some(r)) => {
+                        let text = r.text.clone();
+                        self.arms_refused += 1;
+                        self.report(MavSeverity::MAV_SEVERITY_CRITICAL, text, out);
+                        MavResult::MAV_RESULT_FAILED
+                    }
+                    (None, _) => MavResult::MAV_RESULT_DENIED,
+                    (Some(arm), _) => match self.plant.set_armed(arm) {
                         Ok(()) => {
                             let text = if arm { "armed" } else { "disarmed" };
                             self.report(MavSeverity::MAV_SEVERITY_INFO, text.into(), out);
@@ -312,9 +348,11 @@ impl<P: Plant> Autopilot<P> {
                 match telemetry::mode_of_custom(c.param2 as u32) {
                     Some(mode) if custom && c.param2.fract() == 0.0 => {
                         self.plant.set_mode(mode);
-                        let name = match mode {
-                            Mode::Hold => "mode LOITER (hold)",
-                            Mode::Guided => "mode VELOCITY (guided)",
+                        self.custom_mode = c.param2 as u32;
+                        let name = match (mode, self.custom_mode) {
+                            (Mode::Hold, telemetry::custom_mode::MANUAL) => "mode MANUAL",
+                            (Mode::Hold, _) => "mode LOITER (hold)",
+                            (Mode::Guided, _) => "mode VELOCITY (guided)",
                         };
                         self.report(MavSeverity::MAV_SEVERITY_INFO, name.into(), out);
                         MavResult::MAV_RESULT_ACCEPTED
@@ -322,7 +360,7 @@ impl<P: Plant> Autopilot<P> {
                     _ => {
                         self.report(
                             MavSeverity::MAV_SEVERITY_WARNING,
-                            format!("mode {} refused: use custom mode 2 or 3", c.param2),
+                            format!("mode {} refused: use custom mode 1, 2 or 3", c.param2),
                             out,
                         );
                         MavResult::MAV_RESULT_DENIED
@@ -500,6 +538,77 @@ mod tests {
         };
         assert_eq!(hb.custom_mode, 2);
         assert_eq!(hb.system_status, MavState::MAV_STATE_ACTIVE);
+    }
+
+    #[test]
+    fn refuses_arming_as_failing_pre_arm_checks_then_arms_when_they_pass() {
+        let cfg = AutopilotConfig {
+            refuse_arm: Some(ArmRefusal {
+                text: "PreArm: Compass not calibrated".into(),
+                times: Some(2),
+            }),
+            ..AutopilotConfig::default()
+        };
+        let mut ap = Autopilot::new(KinematicPlant::new(0.0, 0.0, 5.0, 0.0, [0.0; 3]), cfg);
+        let arm = cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0);
+        let disarm = cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 0.0);
+        let mut out = Vec::new();
+        for _ in 0..2 {
+            ap.handle(peer(), &arm, &mut out);
+        }
+        // Disarming is never refused.
+        ap.handle(peer(), &disarm, &mut out);
+        ap.handle(peer(), &arm, &mut out);
+        let results: Vec<MavResult> = acks(&out).into_iter().map(|a| a.1).collect();
+        assert_eq!(
+            results,
+            vec![
+                MavResult::MAV_RESULT_FAILED,
+                MavResult::MAV_RESULT_FAILED,
+                MavResult::MAV_RESULT_ACCEPTED,
+                MavResult::MAV_RESULT_ACCEPTED
+            ]
+        );
+        let t = texts(&out);
+        assert_eq!(&t[..2], ["PreArm: Compass not calibrated"; 2]);
+        // The text comes before its ack, as ArduPilot sends them.
+        let first_text = out
+            .iter()
+            .position(|o| matches!(o, Outgoing::All(Payload::Msg(MavMessage::STATUSTEXT(_)))));
+        let first_ack = out
+            .iter()
+            .position(|o| matches!(o, Outgoing::To(_, Payload::Msg(MavMessage::COMMAND_ACK(_)))));
+        assert!(first_text < first_ack);
+        assert!(ap.plant().observe().armed);
+    }
+
+    #[test]
+    fn manual_is_reported_as_manual_and_flown_as_hold() {
+        let mut ap = autopilot();
+        let mut out = Vec::new();
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 1.0),
+            &mut out,
+        );
+        assert_eq!(
+            acks(&out),
+            vec![(MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_ACCEPTED)]
+        );
+        assert_eq!(ap.plant().observe().mode, Mode::Hold);
+        let MavMessage::HEARTBEAT(hb) = ap.telemetry(ids::HEARTBEAT).unwrap() else {
+            panic!()
+        };
+        assert_eq!(hb.custom_mode, 1);
+        ap.handle(
+            peer(),
+            &cmd(MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 3.0),
+            &mut out,
+        );
+        let MavMessage::HEARTBEAT(hb) = ap.telemetry(ids::HEARTBEAT).unwrap() else {
+            panic!()
+        };
+        assert_eq!(hb.custom_mode, 3);
     }
 
     #[test]

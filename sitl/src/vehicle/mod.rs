@@ -22,7 +22,7 @@ pub mod telemetry;
 #[path = "../../tests/support/kinematic_plant.rs"]
 mod kinematic_plant;
 
-pub use autopilot::{Autopilot, AutopilotConfig, AutopilotStats, Outgoing, Payload};
+pub use autopilot::{ArmRefusal, Autopilot, AutopilotConfig, AutopilotStats, Outgoing, Payload};
 pub use plant::{Mode, Observation, Plant, Setpoint, SimEvent};
 pub use run::{run, Pacing, RunConfig, RunError, RunSummary, DEFAULT_MAX_LAG_S};
 pub use telemetry::Home;

@@ -31,9 +31,12 @@ impl Default for Home {
 /// Custom mode numbers in `HEARTBEAT.custom_mode` and `MAV_CMD_DO_SET_MODE` param2. They are
 /// ArduPilot Blimp's, so pymavlink and MAVProxy show sensible names: [`Mode::Hold`] is Blimp's
 /// LOITER (3) and [`Mode::Guided`] is Blimp's VELOCITY (2), the mode whose target is a
-/// velocity, here the companion's setpoints. Blimp's LAND (0), MANUAL (1) and RTL (4) are not
-/// simulated and are refused.
+/// velocity, here the companion's setpoints. Blimp's MANUAL (1) is a safety pilot's mode: the
+/// SITL has no sticks, so a vehicle in MANUAL is flown as in hold (centred sticks, the
+/// station kept) but reports MANUAL, which is what a companion must notice and respect.
+/// Blimp's LAND (0) and RTL (4) are not simulated and are refused.
 pub mod custom_mode {
+    pub const MANUAL: u32 = 1;
     pub const GUIDED_VELOCITY: u32 = 2;
     pub const HOLD_LOITER: u32 = 3;
 }
@@ -46,10 +49,10 @@ pub fn custom_mode_of(mode: Mode) -> u32 {
     }
 }
 
-/// The mode with custom mode number `n`, if simulated.
+/// The mode with custom mode number `n`, if simulated (MANUAL flies as hold).
 pub fn mode_of_custom(n: u32) -> Option<Mode> {
     match n {
-        custom_mode::HOLD_LOITER => Some(Mode::Hold),
+        custom_mode::HOLD_LOITER | custom_mode::MANUAL => Some(Mode::Hold),
         custom_mode::GUIDED_VELOCITY => Some(Mode::Guided),
         _ => None,
     }
@@ -78,6 +81,12 @@ fn clamp_i32(v: f64) -> i32 {
 
 /// `HEARTBEAT`: an airship with ArduPilot mode numbers; `MAV_STATE_EMERGENCY` once crashed.
 pub fn heartbeat(obs: &Observation) -> MavMessage {
+    heartbeat_in(obs, custom_mode_of(obs.mode))
+}
+
+/// [`heartbeat`] reporting custom mode `custom_mode` (one that flies as `obs.mode`, e.g.
+/// MANUAL for hold).
+pub fn heartbeat_in(obs: &Observation, custom_mode: u32) -> MavMessage {
     let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
     if obs.mode == Mode::Guided {
@@ -94,7 +103,7 @@ pub fn heartbeat(obs: &Observation) -> MavMessage {
         MavState::MAV_STATE_STANDBY
     };
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: custom_mode_of(obs.mode),
+        custom_mode,
         mavtype: MavType::MAV_TYPE_AIRSHIP,
         autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
         base_mode: base,
