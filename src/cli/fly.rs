@@ -77,6 +77,9 @@ impl FlyArgs {
             system_id: self.system_id,
             hold_mode: None,
             guided_mode: None,
+            gcs_allow: None,
+            gcs_max_peers: None,
+            gcs_peer_rate: None,
         }
     }
 

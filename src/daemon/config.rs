@@ -1,6 +1,8 @@
 //! The daemon's settings: a TOML file (`--config`) overlaid by command-line flags (flags win),
 //! checked into one [`FlyConfig`]. Unknown keys in the file are errors naming the key.
 
+use super::gcs::Grant;
+use super::params::{self, SPECS};
 use crate::link::{parse_key_hex, Address, KeyError};
 use crate::pilot::decision::Rule;
 use serde::Deserialize;
@@ -83,6 +85,13 @@ pub struct RawFlyConfig {
     pub hold_mode: Option<u32>,
     /// `custom_mode` of the vehicle's guided mode (ArduPilot Blimp VELOCITY = 2).
     pub guided_mode: Option<u32>,
+    /// Ground peers that may command and set parameters ([`super::gcs::Grant`]: `"IP"`,
+    /// `"IP:PORT"`, `"sysid:N"`); the others are read-only. Unset: every peer may.
+    pub gcs_allow: Option<Vec<String>>,
+    /// The most ground-station peers at once on a `udpin` ground link (default 8).
+    pub gcs_max_peers: Option<usize>,
+    /// Frames per second each ground peer may send (default 50, bursts of twice that).
+    pub gcs_peer_rate: Option<u32>,
 }
 
 impl RawFlyConfig {
@@ -105,6 +114,9 @@ impl RawFlyConfig {
             system_id: self.system_id.or(file.system_id),
             hold_mode: self.hold_mode.or(file.hold_mode),
             guided_mode: self.guided_mode.or(file.guided_mode),
+            gcs_allow: self.gcs_allow.or(file.gcs_allow),
+            gcs_max_peers: self.gcs_max_peers.or(file.gcs_max_peers),
+            gcs_peer_rate: self.gcs_peer_rate.or(file.gcs_peer_rate),
         }
     }
 }
@@ -153,7 +165,21 @@ pub struct FlyConfig {
     pub system_id: u8,
     pub hold_mode: u32,
     pub guided_mode: u32,
+    /// Who may command and set parameters (empty: every peer).
+    pub gcs_allow: Vec<Grant>,
+    /// The most ground-station peers at once (`udpin` ground link).
+    pub gcs_max_peers: usize,
+    /// Frames per second each ground peer may send.
+    pub gcs_peer_rate: u32,
 }
+
+/// Ground peers at once by default: a few stations and a router or two.
+pub const DEFAULT_GCS_MAX_PEERS: usize = 8;
+/// The most ground peers a config may ask for: telemetry goes to each.
+pub const MAX_GCS_PEERS: usize = 64;
+/// Frames per second a ground peer may send by default (a station sends a heartbeat a second
+/// and a burst of parameter or mission requests now and then).
+pub const DEFAULT_GCS_PEER_RATE: u32 = 50;
 
 /// Read a TOML config file (unknown keys are errors naming the key).
 pub fn read_file(path: &Path) -> Result<RawFlyConfig, ConfigError> {
@@ -172,13 +198,28 @@ pub fn parse_toml(text: &str, path: &Path) -> Result<RawFlyConfig, ConfigError> 
     })
 }
 
-fn positive(field: &'static str, v: f64) -> Result<f64, ConfigError> {
-    if v.is_finite() && v > 0.0 {
+/// `v` if it lies in the range of parameter `index` of [`SPECS`] (one source of truth for the
+/// config file, the flags and `PARAM_SET`).
+fn in_range(field: &'static str, index: usize, v: f64) -> Result<f64, ConfigError> {
+    let spec = &SPECS[index];
+    spec.check(v).map_err(|why| ConfigError::Value {
+        field,
+        why: format!("{v} is outside the {} {why}", spec.name),
+    })
+}
+
+fn within<T: PartialOrd + std::fmt::Display>(
+    field: &'static str,
+    v: T,
+    lo: T,
+    hi: T,
+) -> Result<T, ConfigError> {
+    if v >= lo && v <= hi {
         Ok(v)
     } else {
         Err(ConfigError::Value {
             field,
-            why: format!("expected a positive number, got {v}"),
+            why: format!("{v} is outside {lo}..={hi}"),
         })
     }
 }
@@ -213,16 +254,23 @@ pub fn read_key(path: &Path) -> Result<[u8; 32], ConfigError> {
 
 impl FlyConfig {
     /// Check merged settings and fill the defaults (rule `paper`, rate source `target`,
-    /// 10 Hz setpoints, 2 s telemetry timeout, arm and guide on, system 1, modes 3/2).
+    /// 10 Hz setpoints, 2 s telemetry timeout, arm and guide on, system 1, modes 3/2, every
+    /// ground peer may command, 8 ground peers of 50 frames/s). The setpoint rate and the
+    /// telemetry timeout must lie in the ranges of their parameters ([`params::SPECS`]).
     pub fn from_raw(raw: RawFlyConfig) -> Result<Self, ConfigError> {
         let value = |field: &'static str| move |why: String| ConfigError::Value { field, why };
-        let setpoint_hz = positive("setpoint_hz", raw.setpoint_hz.unwrap_or(10.0))?;
-        if setpoint_hz > 100.0 {
-            return Err(ConfigError::Value {
-                field: "setpoint_hz",
-                why: format!("{setpoint_hz} Hz is above the 100 Hz a MAVLink link carries"),
-            });
-        }
+        let setpoint_hz = in_range(
+            "setpoint_hz",
+            params::SETPOINT_HZ,
+            raw.setpoint_hz.unwrap_or(10.0),
+        )?;
+        let gcs_allow = raw
+            .gcs_allow
+            .unwrap_or_default()
+            .iter()
+            .map(|g| g.parse())
+            .collect::<Result<Vec<Grant>, String>>()
+            .map_err(value("gcs_allow"))?;
         Ok(FlyConfig {
             mission: raw
                 .mission
@@ -244,8 +292,9 @@ impl FlyConfig {
                 .parse()
                 .map_err(value("rate_source"))?,
             setpoint_hz,
-            telemetry_timeout_s: positive(
+            telemetry_timeout_s: in_range(
                 "telemetry_timeout",
+                params::TELEMETRY_TIMEOUT,
                 raw.telemetry_timeout.unwrap_or(2.0),
             )?,
             signing_key: raw.signing_key.as_deref().map(read_key).transpose()?,
@@ -260,6 +309,19 @@ impl FlyConfig {
             system_id: raw.system_id.unwrap_or(1),
             hold_mode: raw.hold_mode.unwrap_or(3),
             guided_mode: raw.guided_mode.unwrap_or(2),
+            gcs_allow,
+            gcs_max_peers: within(
+                "gcs_max_peers",
+                raw.gcs_max_peers.unwrap_or(DEFAULT_GCS_MAX_PEERS),
+                1,
+                MAX_GCS_PEERS,
+            )?,
+            gcs_peer_rate: within(
+                "gcs_peer_rate",
+                raw.gcs_peer_rate.unwrap_or(DEFAULT_GCS_PEER_RATE),
+                1,
+                10_000,
+            )?,
         })
     }
 }
@@ -286,6 +348,41 @@ mod tests {
         assert_eq!((c.setpoint_hz, c.telemetry_timeout_s), (10.0, 2.0));
         assert!(c.arm_and_guide && !c.autostart);
         assert_eq!((c.system_id, c.hold_mode, c.guided_mode), (1, 3, 2));
+        assert!(c.gcs_allow.is_empty());
+        assert_eq!((c.gcs_max_peers, c.gcs_peer_rate), (8, 50));
+    }
+
+    #[test]
+    fn settings_take_the_ranges_of_their_parameters() {
+        for (hz, ok) in [(2.0, true), (50.0, true), (1.99, false), (50.5, false)] {
+            let r = FlyConfig::from_raw(RawFlyConfig {
+                setpoint_hz: Some(hz),
+                ..base()
+            });
+            assert_eq!(r.is_ok(), ok, "{hz}");
+        }
+        for (s, ok) in [(0.2, true), (30.0, true), (0.1, false), (31.0, false)] {
+            let r = FlyConfig::from_raw(RawFlyConfig {
+                telemetry_timeout: Some(s),
+                ..base()
+            });
+            assert_eq!(r.is_ok(), ok, "{s}");
+        }
+        let file = parse_toml(
+            "gcs_allow = [\"127.0.0.1:14560\", \"sysid:255\", \"10.0.0.2\"]\ngcs_max_peers = 3\ngcs_peer_rate = 20\n",
+            Path::new("leeway.toml"),
+        )
+        .unwrap();
+        let c = FlyConfig::from_raw(base().over(file)).unwrap();
+        assert_eq!(
+            c.gcs_allow,
+            vec![
+                Grant::Addr("127.0.0.1:14560".parse().unwrap()),
+                Grant::System(255),
+                Grant::Ip("10.0.0.2".parse().unwrap())
+            ]
+        );
+        assert_eq!((c.gcs_max_peers, c.gcs_peer_rate), (3, 20));
     }
 
     #[test]
@@ -375,6 +472,41 @@ mod tests {
                     ..base()
                 },
                 "fc",
+            ),
+            (
+                RawFlyConfig {
+                    setpoint_hz: Some(1e-45),
+                    ..base()
+                },
+                "LW_SP_HZ range 2..50 Hz",
+            ),
+            (
+                RawFlyConfig {
+                    telemetry_timeout: Some(3.4e38),
+                    ..base()
+                },
+                "LW_TLM_TMO range 0.2..30 s",
+            ),
+            (
+                RawFlyConfig {
+                    gcs_allow: Some(vec!["127.0.0.1:14560".into(), "sysid:300".into()]),
+                    ..base()
+                },
+                "gcs_allow",
+            ),
+            (
+                RawFlyConfig {
+                    gcs_max_peers: Some(0),
+                    ..base()
+                },
+                "gcs_max_peers",
+            ),
+            (
+                RawFlyConfig {
+                    gcs_peer_rate: Some(0),
+                    ..base()
+                },
+                "gcs_peer_rate",
             ),
             (
                 RawFlyConfig {

@@ -7,6 +7,15 @@
 //! `MAV_RESULT_UNSUPPORTED`. A command to component 0 (broadcast) is ours if it is one of
 //! those two, else it goes on to the flight controller, as does everything addressed to
 //! another component.
+//!
+//! Who may change things ([`may_change`]): with `gcs_allow` in the config, only the peers it
+//! names (addresses, `IP` or `IP:PORT`, and MAVLink system ids, `sysid:N`) may command or
+//! set parameters; every other peer is read-only: its commands (ours or the flight
+//! controller's) are answered `MAV_RESULT_DENIED`, its `PARAM_SET`s refused (the current
+//! value echoed), and of the rest only requests that read ([`is_read_only`]) reach the flight
+//! controller. Without `gcs_allow` every peer may (the open link the daemon warns about when
+//! it is also unsigned). A system id is what the frame claims: only with signing is it
+//! more than a label; an address is what the socket reports.
 
 use super::guidance::{Command, DecisionRecord};
 use super::params::{Tunables, NAMES};
@@ -24,10 +33,14 @@ pub enum Request {
     Command(Command, MavCmd),
     /// A command for us that we do not support.
     Unsupported(MavCmd),
+    /// A command (ours or the flight controller's) from a read-only peer: `MAV_RESULT_DENIED`.
+    Denied(MavCmd),
     ParamList,
     /// `PARAM_REQUEST_READ` by index (`>= 0`) or by name.
     ParamRead(Result<usize, String>),
     ParamSet(String, f32),
+    /// A `PARAM_SET` (ours or the flight controller's) from a read-only peer: refused.
+    ParamSetDenied(String),
 }
 
 /// Where a ground-station message goes.
@@ -39,6 +52,86 @@ pub enum Route {
     Forward,
     /// Both (a broadcast parameter list request: both of us answer).
     Both(Request),
+    /// Nowhere: a read-only peer's message that would change the vehicle's state.
+    Dropped,
+}
+
+/// A peer `gcs_allow` lets command and set parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grant {
+    /// Any port of this address.
+    Ip(std::net::IpAddr),
+    /// This address and port.
+    Addr(std::net::SocketAddr),
+    /// Frames claiming this MAVLink system id.
+    System(u8),
+}
+
+impl std::str::FromStr for Grant {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if let Some(id) = s.strip_prefix("sysid:") {
+            return id
+                .parse::<u8>()
+                .map(Grant::System)
+                .map_err(|_| format!("{s:?}: expected sysid:N with N in 0..=255"));
+        }
+        s.parse()
+            .map(Grant::Addr)
+            .or_else(|_| s.parse().map(Grant::Ip))
+            .map_err(|_| {
+                format!("{s:?}: expected an address (\"127.0.0.1\", \"127.0.0.1:14560\") or \"sysid:N\"")
+            })
+    }
+}
+
+impl std::fmt::Display for Grant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Grant::Ip(ip) => write!(f, "{ip}"),
+            Grant::Addr(a) => write!(f, "{a}"),
+            Grant::System(id) => write!(f, "sysid:{id}"),
+        }
+    }
+}
+
+/// May the peer at `from` (none on a serial link), whose frame claims `system_id`, command
+/// and set parameters? Everyone may when `allow` is empty.
+pub fn may_change(allow: &[Grant], from: Option<std::net::SocketAddr>, system_id: u8) -> bool {
+    allow.is_empty()
+        || allow.iter().any(|g| match g {
+            Grant::Ip(ip) => from.is_some_and(|a| a.ip() == *ip),
+            Grant::Addr(a) => from == Some(*a),
+            Grant::System(id) => *id == system_id,
+        })
+}
+
+/// Messages a read-only peer may still send on to the flight controller: they read state and
+/// change none (heartbeats, parameter and mission reads, time sync).
+pub fn is_read_only(msg: &MavMessage) -> bool {
+    matches!(
+        msg,
+        MavMessage::HEARTBEAT(_)
+            | MavMessage::PARAM_REQUEST_LIST(_)
+            | MavMessage::PARAM_REQUEST_READ(_)
+            | MavMessage::MISSION_REQUEST_LIST(_)
+            | MavMessage::MISSION_REQUEST_INT(_)
+            | MavMessage::TIMESYNC(_)
+    )
+}
+
+/// [`route`] for a peer that may ([`may_change`]) or may not change things.
+pub fn route_from(msg: &MavMessage, system_id: u8, may_change: bool) -> Route {
+    if may_change {
+        return route(msg, system_id);
+    }
+    match msg {
+        MavMessage::COMMAND_LONG(c) => Route::Ours(Request::Denied(c.command)),
+        MavMessage::COMMAND_INT(c) => Route::Ours(Request::Denied(c.command)),
+        MavMessage::PARAM_SET(p) => Route::Ours(Request::ParamSetDenied(id_str(&p.param_id))),
+        m if is_read_only(m) => route(m, system_id),
+        _ => Route::Dropped,
+    }
 }
 
 fn id_str(c: &mavlink::types::CharArray<16>) -> String {
@@ -259,6 +352,64 @@ mod tests {
             route(&read, 1),
             Route::Ours(Request::ParamRead(Err("LW_SP_HZ".into())))
         );
+    }
+
+    #[test]
+    fn read_only_peers_are_denied_commands_and_parameter_sets() {
+        let allow: Vec<Grant> = ["127.0.0.1:14560", "sysid:250", "::1"]
+            .iter()
+            .map(|s| s.parse().unwrap())
+            .collect();
+        let a = |s: &str| Some(s.parse().unwrap());
+        assert!(may_change(&allow, a("127.0.0.1:14560"), 255));
+        assert!(!may_change(&allow, a("127.0.0.1:14561"), 255));
+        assert!(may_change(&allow, a("127.0.0.1:14561"), 250));
+        assert!(may_change(&allow, a("[::1]:9"), 1));
+        assert!(!may_change(&allow, None, 255));
+        assert!(may_change(&[], None, 255));
+        for bad in ["sysid:256", "localhost", "sysid:", "1.2.3.4:99999"] {
+            let e = bad.parse::<Grant>().unwrap_err();
+            assert!(e.contains(bad), "{e}");
+        }
+        assert_eq!(allow[1].to_string(), "sysid:250");
+
+        let start = command_long((1, 191), MavCmd::MAV_CMD_MISSION_START, [0.0; 7]);
+        assert_eq!(
+            route_from(&start, 1, false),
+            Route::Ours(Request::Denied(MavCmd::MAV_CMD_MISSION_START))
+        );
+        assert!(matches!(
+            route_from(&start, 1, true),
+            Route::Ours(Request::Command(..))
+        ));
+        let arm = crate::link::messages::arm((1, 1), true);
+        assert_eq!(
+            route_from(&arm, 1, false),
+            Route::Ours(Request::Denied(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM))
+        );
+        let set = MavMessage::PARAM_SET(PARAM_SET_DATA {
+            param_value: 3.4e38,
+            target_system: 1,
+            target_component: 191,
+            param_id: "LW_TLM_TMO".into(),
+            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+        });
+        assert_eq!(
+            route_from(&set, 1, false),
+            Route::Ours(Request::ParamSetDenied("LW_TLM_TMO".into()))
+        );
+        let list = MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+            target_system: 1,
+            target_component: 0,
+        });
+        assert_eq!(route_from(&list, 1, false), Route::Both(Request::ParamList));
+        assert_eq!(
+            route_from(&crate::link::messages::gcs_heartbeat(), 1, false),
+            Route::Forward
+        );
+        let rc = MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA::default());
+        assert_eq!(route_from(&rc, 1, false), Route::Dropped);
+        assert_eq!(route_from(&rc, 1, true), Route::Forward);
     }
 
     #[test]

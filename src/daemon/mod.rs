@@ -57,6 +57,7 @@ pub mod watchdog;
 pub use config::{ConfigError, FlyConfig, RateSource, RawFlyConfig};
 pub use run::{run, DaemonError, Summary};
 
+use crate::link::peers::PeerLimits;
 use crate::link::{Link, LinkConfig, LinkError, LinkStats, Signing, TlogWriter};
 use crate::mission::{Mission, MissionError};
 use crate::policy::{Policy, PolicyError};
@@ -120,6 +121,18 @@ pub async fn open_links(config: &FlyConfig) -> Result<(Arc<Link>, Arc<Link>), St
     })?;
     let mut g = LinkConfig::new(config.system_id, gcs::COMPONENT_ID);
     g.signing = config.signing_key.map(|k| Signing::new(k, 0));
+    g.peer_limits = PeerLimits {
+        max_peers: config.gcs_max_peers,
+        rate: Some(config.gcs_peer_rate),
+        burst: config.gcs_peer_rate.saturating_mul(2),
+    };
+    if let Some(warning) = open_link_warning(config) {
+        tracing::warn!(gcs = %config.gcs, "{warning}");
+        g.hello = Some(crate::link::messages::statustext(
+            crate::link::dialect::MavSeverity::MAV_SEVERITY_WARNING,
+            &warning,
+        ));
+    }
     let gcs_link = Link::open(&config.gcs, g)
         .await
         .map_err(|source| StartError::GcsLink {
@@ -132,12 +145,34 @@ pub async fn open_links(config: &FlyConfig) -> Result<(Arc<Link>, Arc<Link>), St
     Ok((Arc::new(fc), Arc::new(gcs_link)))
 }
 
+/// What the daemon says at start-up and to each new ground peer when its ground link is
+/// unsigned (none when signed): who can change things. At most 50 characters (a `STATUSTEXT`).
+pub fn open_link_warning(config: &FlyConfig) -> Option<String> {
+    if config.signing_key.is_some() {
+        return None;
+    }
+    Some(
+        if config.gcs_allow.is_empty() {
+            "leeway: ground link unsigned: anyone may command"
+        } else {
+            "leeway: ground link unsigned: allow-list only"
+        }
+        .to_string(),
+    )
+}
+
 /// One line of link counters for the log (stream links add their connection counters).
 pub fn stats_line(name: &str, s: &LinkStats) -> String {
     let mut line = format!(
         "{name}: rx {} frames ({} bad, {} unknown, {} unsigned, {} bad signature), tx {} frames ({} errors)",
         s.rx_frames, s.rx_bad, s.rx_unknown, s.rx_unsigned, s.rx_bad_signature, s.tx_frames, s.tx_errors
     );
+    if s.peers_expired + s.peers_refused + s.rx_rate_limited > 0 {
+        line.push_str(&format!(
+            ", peers {} expired, {} refused (table full), {} frames over their rate",
+            s.peers_expired, s.peers_refused, s.rx_rate_limited
+        ));
+    }
     if s.connects > 0 {
         line.push_str(&format!(
             ", {} connections, {} drops, {} reconnects",

@@ -1,36 +1,145 @@
 //! PURE: the daemon's settings as MAVLink parameters (`PARAM_REQUEST_LIST`, `PARAM_REQUEST_READ`,
-//! `PARAM_SET` → `PARAM_VALUE`), all `MAV_PARAM_TYPE_REAL32`:
-//! - `LW_RULE`: decision rule, 0 = paper, 1 = expected;
-//! - `LW_RATE_SRC`: yaw-rate source, 0 = target, 1 = measured;
-//! - `LW_SP_HZ`: setpoint rate, Hz, (0, 100];
-//! - `LW_TLM_TMO`: telemetry timeout, s, > 0.
+//! `PARAM_SET` → `PARAM_VALUE`), all `MAV_PARAM_TYPE_REAL32`, each with the range a flight can
+//! live with. [`SPECS`] is the one source of truth for those ranges: `PARAM_SET` and the
+//! config file / flags ([`super::config`]) are checked against it, and the README's table
+//! shows it (a unit test keeps the two equal).
+//!
+//! | name | min | max | unit | in flight |
+//! |---|---|---|---|---|
+//! | `LW_RULE` | 0 | 1 | 0 = paper, 1 = expected | refused |
+//! | `LW_RATE_SRC` | 0 | 1 | 0 = target, 1 = measured | refused |
+//! | `LW_SP_HZ` | 2 | 50 | Hz | applied at the next setpoint |
+//! | `LW_TLM_TMO` | 0.2 | 30 | s | applied at the next watchdog tick |
+//!
+//! Why these ranges:
+//! - `LW_SP_HZ` ≥ 2 Hz: the flight controller holds when no setpoint came for its own
+//!   setpoint timeout (the SITL's 1.5 s, ArduPilot's `GUID_TIMEOUT` 3 s); at 2 Hz three
+//!   setpoints fall inside the SITL's 1.5 s, so one or two lost datagrams never trip it. The
+//!   daemon also asks for telemetry at this rate, and ArduPilot's stream rates (`SRx_*`) stop
+//!   at 50 Hz, which a 921 600-baud serial link carries with room to spare: ≤ 50 Hz.
+//! - `LW_TLM_TMO` ≥ 0.2 s: two telemetry periods at the 10 Hz default, less would fail safe
+//!   on ordinary jitter. ≤ 30 s: the longest a busy machine stalls a lockstep flight
+//!   (`leeway eval --via udp` runs with 30 s, [`crate::cli::eval::udp`]); for a free flight
+//!   keep it at a few seconds (default 2 s). Without a bound a `PARAM_SET` of 3.4e38 turned
+//!   the failsafe off.
+//! - `LW_RULE` and `LW_RATE_SRC` are refused while a flight is under way (`Flying` or
+//!   `Failsafe`): a flight decided by two rules is neither rule's flight, and switching the
+//!   rate source mid-action makes `r0` jump. They are accepted while idle or holding (the next
+//!   start or resume uses them).
+//!
+//! A refused `PARAM_SET` leaves the value as it was; the daemon echoes the current value back in
+//! a `PARAM_VALUE` (as ArduPilot does) and says why in a `STATUSTEXT`.
 
 use super::config::RateSource;
 use crate::pilot::decision::Rule;
 
-/// The settings a ground station may read and change in flight.
+/// One parameter: its name, its range and unit, and whether it may change in flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spec {
+    pub name: &'static str,
+    pub min: f64,
+    pub max: f64,
+    /// Unit, or the meaning of each value of an enumeration.
+    pub unit: &'static str,
+    /// Only whole numbers (an enumeration).
+    pub integer: bool,
+    /// May be set while a flight is under way.
+    pub in_flight: bool,
+}
+
+/// Every parameter, in index order.
+pub const SPECS: [Spec; 4] = [
+    Spec {
+        name: "LW_RULE",
+        min: 0.0,
+        max: 1.0,
+        unit: "0 = paper, 1 = expected",
+        integer: true,
+        in_flight: false,
+    },
+    Spec {
+        name: "LW_RATE_SRC",
+        min: 0.0,
+        max: 1.0,
+        unit: "0 = target, 1 = measured",
+        integer: true,
+        in_flight: false,
+    },
+    Spec {
+        name: "LW_SP_HZ",
+        min: 2.0,
+        max: 50.0,
+        unit: "Hz",
+        integer: false,
+        in_flight: true,
+    },
+    Spec {
+        name: "LW_TLM_TMO",
+        min: 0.2,
+        max: 30.0,
+        unit: "s",
+        integer: false,
+        in_flight: true,
+    },
+];
+
+/// Index of `LW_SP_HZ` in [`SPECS`].
+pub const SETPOINT_HZ: usize = 2;
+/// Index of `LW_TLM_TMO` in [`SPECS`].
+pub const TELEMETRY_TIMEOUT: usize = 3;
+
+/// Parameter names in index order.
+pub const NAMES: [&str; 4] = [SPECS[0].name, SPECS[1].name, SPECS[2].name, SPECS[3].name];
+
+/// Why a `PARAM_SET` was not applied. The texts fit a `STATUSTEXT` (50 characters).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    #[error("unknown parameter {0:?}")]
+    Unknown(String),
+    #[error("{name} {value} refused: {why}")]
+    Value {
+        name: &'static str,
+        /// The refused value, written short (`3.4e38`).
+        value: String,
+        why: String,
+    },
+    #[error("{0} refused: not while flying")]
+    InFlight(&'static str),
+    #[error("{name} refused: peer is read-only")]
+    ReadOnly { name: String },
+}
+
+impl Spec {
+    /// `value` if it lies in the range (a whole number for an enumeration), else why not.
+    pub fn check(&self, value: f64) -> Result<f64, String> {
+        let unit = if self.integer { "integer" } else { self.unit };
+        if !value.is_finite()
+            || value < self.min
+            || value > self.max
+            || (self.integer && value.fract() != 0.0)
+        {
+            return Err(format!("range {}..{} {unit}", self.min, self.max));
+        }
+        Ok(value)
+    }
+}
+
+/// A value as a ground station would type it, short enough for a `STATUSTEXT`.
+fn short(v: f32) -> String {
+    if v.is_finite() && v != 0.0 && !(1e-3..1e5).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The settings a ground station may read and change.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tunables {
     pub rule: Rule,
     pub rate_source: RateSource,
     pub setpoint_hz: f64,
     pub telemetry_timeout_s: f64,
-}
-
-/// Parameter names in index order.
-pub const NAMES: [&str; 4] = ["LW_RULE", "LW_RATE_SRC", "LW_SP_HZ", "LW_TLM_TMO"];
-
-/// Why a `PARAM_SET` was not applied.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ParamError {
-    #[error("unknown parameter {0:?}")]
-    Unknown(String),
-    #[error("parameter {name} = {value}: {why}")]
-    Value {
-        name: &'static str,
-        value: f32,
-        why: &'static str,
-    },
 }
 
 impl Tunables {
@@ -45,8 +154,8 @@ impl Tunables {
                 RateSource::Target => 0.0,
                 RateSource::Measured => 1.0,
             },
-            2 => self.setpoint_hz as f32,
-            3 => self.telemetry_timeout_s as f32,
+            SETPOINT_HZ => self.setpoint_hz as f32,
+            TELEMETRY_TIMEOUT => self.telemetry_timeout_s as f32,
             _ => return None,
         })
     }
@@ -56,45 +165,26 @@ impl Tunables {
         NAMES.iter().position(|n| *n == name)
     }
 
-    /// Apply `PARAM_SET name = value`; returns the parameter's index.
-    pub fn set(&mut self, name: &str, value: f32) -> Result<usize, ParamError> {
+    /// Apply `PARAM_SET name = value` while a flight is (`flying`) or is not under way;
+    /// returns the parameter's index. A refusal changes nothing.
+    pub fn set(&mut self, name: &str, value: f32, flying: bool) -> Result<usize, ParamError> {
         let i = Self::index(name).ok_or_else(|| ParamError::Unknown(name.to_string()))?;
-        let bad = |why| ParamError::Value {
-            name: NAMES[i],
-            value,
-            why,
-        };
+        let spec = &SPECS[i];
+        let v = spec
+            .check(f64::from(value))
+            .map_err(|why| ParamError::Value {
+                name: spec.name,
+                value: short(value),
+                why,
+            })?;
+        if flying && !spec.in_flight {
+            return Err(ParamError::InFlight(spec.name));
+        }
         match i {
-            0 => {
-                self.rule = if value == 0.0 {
-                    Rule::Paper
-                } else if value == 1.0 {
-                    Rule::Expected
-                } else {
-                    return Err(bad("expected 0 (paper) or 1 (expected)"));
-                }
-            }
-            1 => {
-                self.rate_source = if value == 0.0 {
-                    RateSource::Target
-                } else if value == 1.0 {
-                    RateSource::Measured
-                } else {
-                    return Err(bad("expected 0 (target) or 1 (measured)"));
-                }
-            }
-            2 => {
-                if !(value.is_finite() && value > 0.0 && value <= 100.0) {
-                    return Err(bad("expected a rate in (0, 100] Hz"));
-                }
-                self.setpoint_hz = f64::from(value);
-            }
-            _ => {
-                if !(value.is_finite() && value > 0.0) {
-                    return Err(bad("expected a positive number of seconds"));
-                }
-                self.telemetry_timeout_s = f64::from(value);
-            }
+            0 => self.rule = [Rule::Paper, Rule::Expected][v as usize],
+            1 => self.rate_source = [RateSource::Target, RateSource::Measured][v as usize],
+            SETPOINT_HZ => self.setpoint_hz = v,
+            _ => self.telemetry_timeout_s = v,
         }
         Ok(i)
     }
@@ -121,26 +211,84 @@ mod tests {
             vec![0.0, 0.0, 10.0, 2.0]
         );
         assert_eq!(p.get(4), None);
-        assert_eq!(p.set("LW_RULE", 1.0), Ok(0));
+        assert_eq!(p.set("LW_RULE", 1.0, false), Ok(0));
         assert_eq!(p.rule, Rule::Expected);
-        assert_eq!(p.set("LW_RATE_SRC", 1.0), Ok(1));
+        assert_eq!(p.set("LW_RATE_SRC", 1.0, false), Ok(1));
         assert_eq!(p.rate_source, RateSource::Measured);
-        assert_eq!(p.set("LW_SP_HZ", 5.0), Ok(2));
-        assert_eq!(p.set("LW_TLM_TMO", 0.5), Ok(3));
+        assert_eq!(p.set("LW_SP_HZ", 5.0, true), Ok(2));
+        assert_eq!(p.set("LW_TLM_TMO", 0.5, true), Ok(3));
         assert_eq!((p.setpoint_hz, p.telemetry_timeout_s), (5.0, 0.5));
+        // The ends of every range are in it.
+        for s in &SPECS {
+            assert_eq!(s.check(s.min), Ok(s.min));
+            assert_eq!(s.check(s.max), Ok(s.max));
+        }
     }
 
     #[test]
     fn bad_sets_change_nothing() {
         let mut p = t();
+        for (name, v) in [
+            ("LW_RULE", 2.0),
+            ("LW_RULE", 0.5),
+            ("LW_RATE_SRC", -1.0),
+            ("LW_SP_HZ", f32::NAN),
+            ("LW_SP_HZ", 500.0),
+            ("LW_SP_HZ", 1e-45),
+            ("LW_SP_HZ", 1.9),
+            ("LW_TLM_TMO", 0.0),
+            ("LW_TLM_TMO", 3.4e38),
+            ("LW_TLM_TMO", f32::INFINITY),
+            ("LW_TLM_TMO", 30.5),
+        ] {
+            let e = p.set(name, v, false).unwrap_err();
+            assert!(matches!(e, ParamError::Value { .. }), "{name} {v}: {e}");
+            assert!(e.to_string().contains("range"), "{e}");
+            assert!(e.to_string().len() <= 50, "{e}");
+        }
+        assert_eq!(
+            p.set("NOPE", 1.0, false),
+            Err(ParamError::Unknown("NOPE".into()))
+        );
+        assert_eq!(p, t());
+        let e = p.set("LW_TLM_TMO", 3.4e38, false).unwrap_err().to_string();
+        assert_eq!(e, "LW_TLM_TMO 3.4e38 refused: range 0.2..30 s");
+        let e = p.set("LW_SP_HZ", 1e-45, false).unwrap_err().to_string();
+        assert_eq!(e, "LW_SP_HZ 1e-45 refused: range 2..50 Hz");
+        let e = p.set("LW_RULE", 0.5, false).unwrap_err().to_string();
+        assert_eq!(e, "LW_RULE 0.5 refused: range 0..1 integer");
+    }
+
+    #[test]
+    fn rule_and_rate_source_are_refused_in_flight() {
+        let mut p = t();
+        assert_eq!(
+            p.set("LW_RULE", 1.0, true),
+            Err(ParamError::InFlight("LW_RULE"))
+        );
+        assert_eq!(
+            p.set("LW_RATE_SRC", 1.0, true),
+            Err(ParamError::InFlight("LW_RATE_SRC"))
+        );
+        assert_eq!(p, t());
+        // An out-of-range value says so first.
         assert!(matches!(
-            p.set("LW_RULE", 2.0),
+            p.set("LW_RULE", 7.0, true),
             Err(ParamError::Value { .. })
         ));
-        assert!(p.set("LW_SP_HZ", f32::NAN).is_err());
-        assert!(p.set("LW_SP_HZ", 500.0).is_err());
-        assert!(p.set("LW_TLM_TMO", 0.0).is_err());
-        assert_eq!(p.set("NOPE", 1.0), Err(ParamError::Unknown("NOPE".into())));
-        assert_eq!(p, t());
+        assert!(SPECS
+            .iter()
+            .all(|s| ParamError::InFlight(s.name).to_string().len() <= 50));
+    }
+
+    /// The README's parameter table is this module's [`SPECS`].
+    #[test]
+    fn readme_table_shows_the_ranges() {
+        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
+            .expect("README.md");
+        for s in &SPECS {
+            let row = format!("| `{}` | {} | {} | {} |", s.name, s.min, s.max, s.unit);
+            assert!(readme.contains(&row), "README lacks the row {row}");
+        }
     }
 }

@@ -251,12 +251,14 @@ pub async fn run(
         let link = gcs_link.clone();
         let fwd = to_fc.clone();
         let dropped = dropped.clone();
+        let allow = config.gcs_allow.clone();
         tokio::spawn(async move {
             loop {
-                let frames = link.recv().await?;
+                let (from, frames) = link.recv_from().await?;
                 for f in frames {
+                    let writer = gcs::may_change(&allow, from, f.header.system_id as u8);
                     match &f.content {
-                        Content::Message(m) => match gcs::route(m, system_id) {
+                        Content::Message(m) => match gcs::route_from(m, system_id, writer) {
                             Route::Ours(r) => {
                                 if req_tx.try_send((f.header, r)).is_err() {
                                     dropped.fetch_add(1, Ordering::Relaxed);
@@ -269,8 +271,10 @@ pub async fn run(
                                 fwd.send(Out::Forward(f.header, m.clone()));
                             }
                             Route::Forward => fwd.send(Out::Forward(f.header, m.clone())),
+                            Route::Dropped => {}
                         },
-                        Content::Undecodable { .. } => fwd.send(Out::Raw(f.raw.clone())),
+                        Content::Undecodable { .. } if writer => fwd.send(Out::Raw(f.raw.clone())),
+                        Content::Undecodable { .. } => {}
                     }
                 }
             }
@@ -450,6 +454,11 @@ pub async fn run(
     result.map(|()| summary)
 }
 
+/// Whether a flight is under way (the parameters that must not change in flight are refused).
+fn in_flight(phase: Phase) -> bool {
+    matches!(phase, Phase::Flying | Phase::Failsafe)
+}
+
 fn handle_request(
     guidance: &mut Guidance,
     tun: &mut Tunables,
@@ -459,6 +468,7 @@ fn handle_request(
     to_gcs: &Sender,
     outs: &mut Vec<Output>,
 ) {
+    let flying = in_flight(guidance.phase());
     match req {
         Request::Command(cmd, id) => {
             let (a, o) = guidance.command(cmd, tel);
@@ -477,6 +487,21 @@ fn handle_request(
                 from,
             )));
         }
+        Request::Denied(id) => {
+            tracing::warn!(
+                ?id,
+                system = from.system_id,
+                "command from a read-only peer denied"
+            );
+            to_gcs.send(Out::Own(gcs::ack(id, MavResult::MAV_RESULT_DENIED, from)));
+        }
+        Request::ParamSetDenied(name) => {
+            let e = super::params::ParamError::ReadOnly { name: name.clone() };
+            outs.push(Output::Warn(e.to_string()));
+            if let Some(m) = Tunables::index(&name).and_then(|i| gcs::param_value(tun, i)) {
+                to_gcs.send(Out::Own(m));
+            }
+        }
         Request::ParamList => {
             for i in 0..NAMES.len() {
                 if let Some(m) = gcs::param_value(tun, i) {
@@ -493,7 +518,7 @@ fn handle_request(
                 to_gcs.send(Out::Own(m));
             }
         }
-        Request::ParamSet(name, value) => match tun.set(&name, value) {
+        Request::ParamSet(name, value) => match tun.set(&name, value, flying) {
             Ok(i) => {
                 tracing::info!(param = %name, value, "parameter set");
                 if let Some(m) = gcs::param_value(tun, i) {
@@ -501,7 +526,8 @@ fn handle_request(
                 }
             }
             Err(e) => {
-                tracing::warn!("{e}");
+                // Refused: the current value is echoed (as ArduPilot does) and the reason
+                // goes out as a STATUSTEXT (Output::Warn logs it too).
                 outs.push(Output::Warn(e.to_string()));
                 if let Some(m) = Tunables::index(&name).and_then(|i| gcs::param_value(tun, i)) {
                     to_gcs.send(Out::Own(m));

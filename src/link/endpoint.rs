@@ -107,6 +107,18 @@ impl Link {
         }
     }
 
+    /// [`Link::recv`] with the sender: the UDP peer's address (none on a stream link, whose
+    /// reads are not told apart by client).
+    pub async fn recv_from(&self) -> Result<(Option<SocketAddr>, Vec<Frame>), LinkError> {
+        match self {
+            Link::Udp(u) => {
+                let d = u.recv().await?;
+                Ok((Some(d.from), d.frames))
+            }
+            Link::Stream(s) => Ok((None, s.recv().await?)),
+        }
+    }
+
     pub fn encode(&self, msg: &MavMessage) -> Vec<u8> {
         match self {
             Link::Udp(u) => u.encode(msg),

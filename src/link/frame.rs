@@ -2,7 +2,9 @@
 //! check checksums and signatures, and encode outgoing MAVLink 2 frames (signed when a key is
 //! set). Pure: no sockets, so every byte-level case is unit-tested.
 
+use super::crc::SpanCrc;
 use super::dialect::MavMessage;
+use super::msg_lengths::v1_length_fits;
 use super::signing::Signing;
 use mavlink::{MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message, MessageData};
 
@@ -79,12 +81,31 @@ fn is_known(msg_id: u32) -> bool {
 /// Split a datagram into frames. With `signing`, only frames with a valid MAVLink 2 signature
 /// are returned; without, signatures are neither required nor checked (as the crate does).
 /// After a bad frame the scan resumes one byte after its start marker, so a good frame that
-/// follows garbage is still found. Never panics, whatever the bytes.
+/// follows garbage is still found; trying a start costs a constant ([`Resync::BOUNDED`]), so
+/// hostile bytes cost a bounded time per byte. Never panics, whatever the bytes.
 pub fn parse_datagram(data: &[u8], signing: Option<&Signing>) -> (Vec<Frame>, ParseCounts) {
+    parse_datagram_with(data, signing, Resync::BOUNDED)
+}
+
+/// [`parse_datagram`] with another [`Resync`] policy (the exhaustive reference, for tests and
+/// benchmarks).
+pub fn parse_datagram_with(
+    data: &[u8],
+    signing: Option<&Signing>,
+    resync: Resync,
+) -> (Vec<Frame>, ParseCounts) {
     let mut frames = Vec::new();
     let mut counts = ParseCounts::default();
     let mut in_junk = false;
-    scan(data, signing, true, &mut in_junk, &mut frames, &mut counts);
+    scan(
+        data,
+        signing,
+        true,
+        resync,
+        &mut in_junk,
+        &mut frames,
+        &mut counts,
+    );
     (frames, counts)
 }
 
@@ -115,6 +136,7 @@ impl StreamParser {
             &self.pending,
             signing,
             false,
+            Resync::BOUNDED,
             &mut self.in_junk,
             &mut frames,
             &mut counts,
@@ -138,6 +160,7 @@ impl StreamParser {
             &self.pending,
             signing,
             true,
+            Resync::BOUNDED,
             &mut self.in_junk,
             &mut frames,
             &mut counts,
@@ -148,6 +171,30 @@ impl StreamParser {
     }
 }
 
+/// How a scan tries frame starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Resync {
+    /// Try a MAVLink 1 start only when its length fits its message id
+    /// ([`super::msg_lengths`]).
+    pub v1_length_filter: bool,
+    /// Checksum candidates in constant time from prefix states ([`super::crc`]).
+    pub span_crc: bool,
+}
+
+impl Resync {
+    /// The parser's: a bounded cost per byte whatever the bytes.
+    pub const BOUNDED: Resync = Resync {
+        v1_length_filter: true,
+        span_crc: true,
+    };
+    /// The parser's first design, the reference the bounded scan is tested and benchmarked
+    /// against: every start marker checksummed from scratch (up to 264 CRC steps each).
+    pub const EXHAUSTIVE: Resync = Resync {
+        v1_length_filter: false,
+        span_crc: false,
+    };
+}
+
 /// Scan `data` for frames into `frames` / `counts`. With `at_end`, a frame cut short by the
 /// end of `data` is bad (a datagram is complete); without, the scan stops at it. Returns how
 /// many bytes were consumed. `in_junk` is true while inside a run of bytes already counted as
@@ -156,10 +203,12 @@ fn scan(
     data: &[u8],
     signing: Option<&Signing>,
     at_end: bool,
+    resync: Resync,
     in_junk: &mut bool,
     frames: &mut Vec<Frame>,
     counts: &mut ParseCounts,
 ) -> usize {
+    let mut spans = SpanCrc::new();
     let mut i = 0;
     while i < data.len() {
         let stx = data[i];
@@ -168,7 +217,14 @@ fn scan(
             i += 1;
             continue;
         }
-        match parse_one(&data[i..], signing) {
+        let mut crc = |a: usize, b: usize, extra: u8| {
+            if resync.span_crc {
+                spans.crc(data, i + a, i + b, extra)
+            } else {
+                mavlink::calculate_crc(&data[i + a..i + b], extra)
+            }
+        };
+        match parse_one(&data[i..], signing, resync, &mut crc) {
             One::Frame(frame, len) => {
                 counts.frames += 1;
                 frames.push(*frame);
@@ -216,12 +272,20 @@ enum One {
     Frame(Box<Frame>, usize),
     Skip(usize, Reject),
     Unknown,
+    /// Not a frame: bad flags, a MAVLink 1 length that does not fit the id, a bad checksum.
     Bad,
     /// Could be the start of a frame that `data` cuts short.
     Incomplete,
 }
 
-fn parse_one(data: &[u8], signing: Option<&Signing>) -> One {
+/// Try a frame at the start of `data`; `crc(a, b, extra)` is the checksum of `data[a..b)`
+/// and `extra`.
+fn parse_one(
+    data: &[u8],
+    signing: Option<&Signing>,
+    resync: Resync,
+    crc: &mut dyn FnMut(usize, usize, u8) -> u16,
+) -> One {
     if data.len() < 2 {
         return One::Incomplete;
     }
@@ -255,9 +319,12 @@ fn parse_one(data: &[u8], signing: Option<&Signing>) -> One {
     if !is_known(msg_id) {
         return One::Unknown;
     }
+    if !v2 && resync.v1_length_filter && !v1_length_fits(msg_id as u8, payload_len as u8) {
+        return One::Bad;
+    }
     let crc_end = header_len + payload_len;
-    let crc = u16::from_le_bytes([data[crc_end], data[crc_end + 1]]);
-    if crc != mavlink::calculate_crc(&data[1..crc_end], MavMessage::extra_crc(msg_id)) {
+    let got = u16::from_le_bytes([data[crc_end], data[crc_end + 1]]);
+    if got != crc(1, crc_end, MavMessage::extra_crc(msg_id)) {
         return One::Bad;
     }
     if let Some(signing) = signing {
@@ -600,6 +667,29 @@ mod tests {
         assert_eq!(a.target_component, 190);
     }
 
+    /// A false MAVLink 1 start every third byte, each with a length that fits its id
+    /// (`ENCAPSULATED_DATA`, 255 bytes) and a bad checksum: the worst the length filter lets
+    /// through, each start checksummed. Both scans find the good frame behind the run; runs of
+    /// one start marker are no frame starts at all.
+    #[test]
+    fn crafted_false_starts_hide_no_frame() {
+        assert!(super::super::msg_lengths::v1_length_fits(131, 255));
+        let good = encode(header(9), &hb(), None);
+        let mut d: Vec<u8> = [STX_V1, 255, 131].repeat(3000);
+        d.extend(&good);
+        for r in [Resync::BOUNDED, Resync::EXHAUSTIVE] {
+            let (frames, _) = parse_datagram_with(&d, None, r);
+            assert_eq!(frames.len(), 1, "{r:?}");
+            assert_eq!(frames[0].raw, good);
+        }
+        for stx in [STX_V1, STX_V2] {
+            let mut d = vec![stx; 5000];
+            d.extend(&good);
+            let (frames, counts) = parse_datagram(&d, None);
+            assert_eq!((frames.len(), counts.bad), (1, 1), "{stx:#x}: {counts:?}");
+        }
+    }
+
     mod fuzz {
         use super::*;
         use proptest::prelude::*;
@@ -660,6 +750,41 @@ mod tests {
                 counts.add(&c);
                 prop_assert_eq!(got, want);
                 prop_assert_eq!(counts, want_counts);
+            }
+
+            /// The bounded scan accepts exactly the frames (and counts exactly what) the
+            /// exhaustive scan does, on sequences of MAVLink 2 and 1 frames of several
+            /// messages with junk between them that is rich in start markers.
+            #[test]
+            fn bounded_scan_accepts_what_the_exhaustive_scan_accepts(
+                parts in proptest::collection::vec(
+                    (0u8..4, any::<u8>(), proptest::collection::vec(
+                        prop_oneof![Just(STX_V1), Just(STX_V2), Just(0u8), any::<u8>()], 0..40)),
+                    1..8),
+            ) {
+                let mut data = Vec::new();
+                for (kind, seq, junk) in &parts {
+                    let msg = match kind % 2 {
+                        0 => hb(),
+                        _ => MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+                            command: MavCmd::MAV_CMD_MISSION_START,
+                            target_system: 1,
+                            target_component: 191,
+                            param1: f32::from(*seq),
+                            ..Default::default()
+                        }),
+                    };
+                    if *kind < 2 {
+                        data.extend(encode(header(*seq), &msg, None));
+                    } else {
+                        mavlink::write_v1_msg(&mut data, header(*seq), &msg).unwrap();
+                    }
+                    data.extend(junk);
+                }
+                let bounded = parse_datagram_with(&data, None, Resync::BOUNDED);
+                let exhaustive = parse_datagram_with(&data, None, Resync::EXHAUSTIVE);
+                prop_assert!(bounded.0.len() >= parts.len());
+                prop_assert_eq!(bounded, exhaustive);
             }
 
             /// A good frame surrounded by junk is still found.

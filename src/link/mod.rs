@@ -6,6 +6,8 @@
 //!   signatures) and messages → MAVLink 2 frames.
 //! - [`signing`]: MAVLink 2 signing with a 32-byte key.
 //! - [`peers`]: PURE: the peer table of a `udpin` endpoint, with expiry.
+//! - [`crc`]: PURE: the MAVLink checksum of any span of a buffer in constant time.
+//! - [`msg_lengths`]: PURE: which payload lengths fit a MAVLink 1 message id.
 //! - [`udp`]: [`UdpLink`], a multi-peer UDP endpoint with [`LinkStats`].
 //! - [`stream`]: [`StreamLink`], TCP (`tcpin:` multi-client, `tcpout:`) and serial links that
 //!   reconnect with backoff, on [`frame::StreamParser`].
@@ -41,9 +43,11 @@
 //! ```
 
 pub mod address;
+pub mod crc;
 pub mod endpoint;
 pub mod frame;
 pub mod messages;
+pub mod msg_lengths;
 pub mod peers;
 pub mod setpoint;
 pub mod signing;

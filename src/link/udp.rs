@@ -7,7 +7,7 @@
 use super::address::Address;
 use super::dialect::MavMessage;
 use super::frame::{self, Frame, ParseCounts, RawCommandAck};
-use super::peers::{Peer, PeerTable};
+use super::peers::{Peer, PeerLimits, PeerTable, Touch};
 use super::signing::Signing;
 use super::tlog::{now_epoch_us, TlogError, TlogWriter};
 use mavlink::MavHeader;
@@ -28,16 +28,23 @@ pub struct LinkConfig {
     pub peer_expiry: Duration,
     /// Sign what we send and accept only signed frames.
     pub signing: Option<Signing>,
+    /// `udpin`: how many peers at once, and how fast each may send ([`PeerLimits`]).
+    pub peer_limits: PeerLimits,
+    /// `udpin`: sent to each new peer once, when it is added to the table (the daemon's
+    /// "ground link is open" warning).
+    pub hello: Option<MavMessage>,
 }
 
 impl LinkConfig {
-    /// A link for `system_id`/`component_id`, peers kept 10 s, no signing.
+    /// A link for `system_id`/`component_id`, peers kept 10 s, no cap on them, no signing.
     pub fn new(system_id: u8, component_id: u8) -> Self {
         LinkConfig {
             system_id,
             component_id,
             peer_expiry: Duration::from_secs(10),
             signing: None,
+            peer_limits: PeerLimits::UNLIMITED,
+            hello: None,
         }
     }
 }
@@ -63,6 +70,10 @@ pub struct LinkStats {
     pub tx_errors: u64,
     /// Peers dropped after `peer_expiry` of silence.
     pub peers_expired: u64,
+    /// Datagrams from newcomers refused because the peer table was full of live peers.
+    pub peers_refused: u64,
+    /// Frames dropped because their peer sent over its rate limit.
+    pub rx_rate_limited: u64,
     /// Stream links: connections established (accepted clients for `tcpin:`).
     pub connects: u64,
     /// Stream links: connections lost (peer closed, read or write error).
@@ -163,12 +174,12 @@ impl UdpLink {
         fixed_peer: Option<SocketAddr>,
         config: LinkConfig,
     ) -> Self {
-        let expiry = config.peer_expiry;
+        let table = PeerTable::with_limits(config.peer_expiry, config.peer_limits);
         UdpLink {
             socket,
             fixed_peer,
             config,
-            peers: Mutex::new(PeerTable::new(expiry)),
+            peers: Mutex::new(table),
             stats: Mutex::new(LinkStats::default()),
             seq: AtomicU8::new(0),
             tlog: Mutex::new(None),
@@ -221,7 +232,10 @@ impl UdpLink {
 
     /// Wait for the next datagram holding at least one accepted frame. Junk, bad frames and
     /// refused frames are counted in [`LinkStats`] and skipped; transient socket errors are
-    /// counted and survived. Cancel-safe (a datagram is either returned or not taken).
+    /// counted and survived. In `udpin` mode, a newcomer's datagram is dropped while the peer
+    /// table is full, and a peer's frames over its rate limit are dropped (both counted).
+    /// Cancel-safe up to the one-off hello to a new peer (a datagram is either returned or not
+    /// taken).
     pub async fn recv(&self) -> Result<Datagram, LinkError> {
         let mut buf = vec![0u8; 65_536];
         loop {
@@ -245,15 +259,57 @@ impl UdpLink {
             if frames.is_empty() {
                 continue;
             }
-            if self.fixed_peer.is_none() {
-                let sys = frames[0].header.system_id as u8;
-                lock(&self.peers).touch(from, sys, Instant::now());
+            let mut frames = frames;
+            if self.fixed_peer.is_none() && !self.admit(from, &mut frames).await {
+                continue;
             }
             for f in &frames {
                 self.record(&f.raw);
             }
             return Ok(Datagram { from, frames });
         }
+    }
+
+    /// Put the sender of `frames` in the peer table and keep the frames its rate allows;
+    /// false when nothing is left (refused or over its rate).
+    async fn admit(&self, from: SocketAddr, frames: &mut Vec<Frame>) -> bool {
+        let now = Instant::now();
+        let sys = frames[0].header.system_id as u8;
+        let (touch, kept) = {
+            let mut t = lock(&self.peers);
+            let touch = t.touch(from, sys, now);
+            let kept = t.admit(from, frames.len(), now);
+            (touch, kept)
+        };
+        {
+            let mut s = lock(&self.stats);
+            // A refused peer is not in the table, so its bucket kept everything.
+            s.rx_rate_limited += (frames.len() - kept) as u64;
+            match &touch {
+                Touch::Refused => s.peers_refused += 1,
+                Touch::New(gone) => s.peers_expired += gone.len() as u64,
+                Touch::Known => {}
+            }
+        }
+        match touch {
+            Touch::Refused => {
+                tracing::debug!(peer = %from, "peer table full: datagram refused");
+                return false;
+            }
+            Touch::New(gone) => {
+                for p in gone {
+                    tracing::info!(peer = %p.addr, "peer expired");
+                }
+                tracing::info!(peer = %from, system = sys, "new peer");
+                if let Some(hello) = &self.config.hello {
+                    let bytes = self.encode(hello);
+                    let _ = self.send_frame_to(from, &bytes).await;
+                }
+            }
+            Touch::Known => {}
+        }
+        frames.truncate(kept);
+        !frames.is_empty()
     }
 
     fn count_rx(&self, c: &ParseCounts) {
@@ -331,7 +387,7 @@ impl UdpLink {
                         tracing::info!(peer = %p.addr, "peer expired");
                     }
                 }
-                table.peers().iter().map(|p| p.addr).collect()
+                table.addrs()
             }
         };
         let mut sent = 0;

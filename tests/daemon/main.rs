@@ -4,6 +4,7 @@
 mod binary;
 mod e2e;
 mod faults;
+mod ground_link;
 mod links;
 mod pymavlink;
 mod support;
