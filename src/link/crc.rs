@@ -52,15 +52,23 @@ fn apply(n: usize, v: u16) -> u16 {
     out
 }
 
-/// Prefix checksum states of one buffer, computed as far as a span asks for.
+/// Checksums of spans of one buffer: the first ones directly, as long as they add up to at
+/// most the buffer's length (a few candidates, e.g. frames and line noise, cost no more than
+/// that), then from prefix states computed as far as a span asks for. Either way at most two
+/// CRC steps per byte of the buffer, plus a constant per span.
 #[derive(Debug, Default)]
 pub struct SpanCrc {
     prefix: Vec<u16>,
+    direct_left: usize,
 }
 
 impl SpanCrc {
-    pub fn new() -> Self {
-        SpanCrc { prefix: vec![0] }
+    /// For a buffer of `len` bytes.
+    pub fn new(len: usize) -> Self {
+        SpanCrc {
+            prefix: vec![0],
+            direct_left: len,
+        }
     }
 
     /// The MAVLink checksum of `data[a..b)` followed by `extra` (what a frame's two checksum
@@ -68,6 +76,14 @@ impl SpanCrc {
     /// every call.
     pub fn crc(&mut self, data: &[u8], a: usize, b: usize, extra: u8) -> u16 {
         debug_assert!(a <= b && b - a <= MAX_SPAN && b <= data.len());
+        if self.prefix.len() <= b && b - a <= self.direct_left {
+            self.direct_left -= b - a;
+            let mut crc = 0xFFFF;
+            for &byte in &data[a..b] {
+                crc = step(crc, byte);
+            }
+            return step(crc, extra);
+        }
         if self.prefix.is_empty() {
             self.prefix.push(0);
         }
@@ -93,7 +109,7 @@ mod tests {
             data in proptest::collection::vec(any::<u8>(), 1..700),
             spans in proptest::collection::vec((any::<usize>(), 0usize..=MAX_SPAN, any::<u8>()), 1..20),
         ) {
-            let mut s = SpanCrc::new();
+            let mut s = SpanCrc::new(data.len() / 2);
             for (a, len, extra) in spans {
                 let a = a % data.len();
                 let b = (a + len).min(data.len());

@@ -1,10 +1,15 @@
 //! MAVLink frames as bytes: split a datagram into frames (v1 and v2, several per datagram),
 //! check checksums and signatures, and encode outgoing MAVLink 2 frames (signed when a key is
 //! set). Pure: no sockets, so every byte-level case is unit-tested.
+//!
+//! Hostile bytes cost a bounded time per byte: every start marker is still tried (so a good
+//! frame behind garbage is found), but a MAVLink 1 start only when its length fits its id
+//! ([`super::msg_lengths`]) and each checksum in constant time ([`super::crc`]). The scan
+//! before that ([`Resync::EXHAUSTIVE`], 43 ms for 64 KB of 0xFE) is kept as the reference.
 
 use super::crc::SpanCrc;
 use super::dialect::MavMessage;
-use super::msg_lengths::v1_length_fits;
+use super::msg_lengths::{is_known, v1_length_fit};
 use super::signing::Signing;
 use mavlink::{MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message, MessageData};
 
@@ -72,10 +77,6 @@ impl ParseCounts {
         self.unsigned += other.unsigned;
         self.bad_signature += other.bad_signature;
     }
-}
-
-fn is_known(msg_id: u32) -> bool {
-    MavMessage::default_message_from_id(msg_id).is_some()
 }
 
 /// Split a datagram into frames. With `signing`, only frames with a valid MAVLink 2 signature
@@ -208,7 +209,7 @@ fn scan(
     frames: &mut Vec<Frame>,
     counts: &mut ParseCounts,
 ) -> usize {
-    let mut spans = SpanCrc::new();
+    let mut spans = SpanCrc::new(data.len());
     let mut i = 0;
     while i < data.len() {
         let stx = data[i];
@@ -316,11 +317,14 @@ fn parse_one(
     } else {
         (data[2], data[3], data[4], data[5] as u32)
     };
-    if !is_known(msg_id) {
+    if !v2 && resync.v1_length_filter {
+        match v1_length_fit(msg_id as u8, payload_len as u8) {
+            None => return One::Unknown,
+            Some(false) => return One::Bad,
+            Some(true) => {}
+        }
+    } else if !is_known(msg_id) {
         return One::Unknown;
-    }
-    if !v2 && resync.v1_length_filter && !v1_length_fits(msg_id as u8, payload_len as u8) {
-        return One::Bad;
     }
     let crc_end = header_len + payload_len;
     let got = u16::from_le_bytes([data[crc_end], data[crc_end + 1]]);

@@ -7,6 +7,7 @@
 //! - [`signing`]: MAVLink 2 signing with a 32-byte key.
 //! - [`peers`]: PURE: the peer table of a `udpin` endpoint, with expiry.
 //! - [`crc`]: PURE: the MAVLink checksum of any span of a buffer in constant time.
+//! - [`hostile`]: PURE: the byte patterns that cost the frame scan the most.
 //! - [`msg_lengths`]: PURE: which payload lengths fit a MAVLink 1 message id.
 //! - [`udp`]: [`UdpLink`], a multi-peer UDP endpoint with [`LinkStats`].
 //! - [`stream`]: [`StreamLink`], TCP (`tcpin:` multi-client, `tcpout:`) and serial links that
@@ -46,6 +47,7 @@ pub mod address;
 pub mod crc;
 pub mod endpoint;
 pub mod frame;
+pub mod hostile;
 pub mod messages;
 pub mod msg_lengths;
 pub mod peers;

@@ -34,8 +34,33 @@ fn v1_lengths() -> &'static [(u8, u8); 256] {
 
 /// Whether a MAVLink 1 frame of message `msg_id` may carry a `len`-byte payload.
 pub fn v1_length_fits(msg_id: u8, len: u8) -> bool {
+    v1_length_fit(msg_id, len) == Some(true)
+}
+
+/// [`v1_length_fits`], or `None` when the dialect does not know `msg_id` (one table look-up
+/// answers both, which is what the scan asks of every MAVLink 1 start).
+pub fn v1_length_fit(msg_id: u8, len: u8) -> Option<bool> {
     let (base, full) = v1_lengths()[msg_id as usize];
-    full > 0 && (base..=full).contains(&len)
+    (full > 0).then(|| (base..=full).contains(&len))
+}
+
+/// Whether the dialect knows message `msg_id`: a bit table for the 16-bit ids (every id the
+/// dialect lists today), the dialect itself above.
+pub fn is_known(msg_id: u32) -> bool {
+    static T: OnceLock<Vec<u64>> = OnceLock::new();
+    let bits = T.get_or_init(|| {
+        let mut b = vec![0u64; 1 << 10];
+        for id in 0..1u32 << 16 {
+            if MavMessage::default_message_from_id(id).is_some() {
+                b[(id >> 6) as usize] |= 1 << (id & 63);
+            }
+        }
+        b
+    });
+    match bits.get((msg_id >> 6) as usize) {
+        Some(w) => w & (1 << (msg_id & 63)) != 0,
+        None => MavMessage::default_message_from_id(msg_id).is_some(),
+    }
 }
 
 #[cfg(test)]
@@ -55,5 +80,27 @@ mod tests {
         assert!(v1_length_fits(1, v1_lengths()[1].1));
         assert!(!v1_length_fits(1, 30));
         assert!(v1_length_fits(131, 255));
+        assert_eq!(v1_length_fit(0, 8), Some(false));
+        for id in [
+            0u32,
+            1,
+            76,
+            131,
+            254,
+            11_000,
+            42_000,
+            65_535,
+            70_000,
+            1 << 23,
+        ] {
+            assert_eq!(
+                is_known(id),
+                MavMessage::default_message_from_id(id).is_some(),
+                "{id}"
+            );
+            if id < 256 {
+                assert_eq!(v1_length_fit(id as u8, 9).is_some(), is_known(id), "{id}");
+            }
+        }
     }
 }

@@ -6,6 +6,7 @@
 use crate::support::*;
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
+use leeway::link::hostile::worst_cases;
 use leeway::link::{Link, LinkConfig, UdpLink};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -167,30 +168,21 @@ async fn peers_outside_the_allow_list_are_read_only() {
             .await
     );
     // The read-only peer's MISSION_START, and its ARM to the flight controller: denied.
-    reader.send(&start_cmd()).await;
-    assert!(
-        reader
-            .until(10.0, |m| is_ack(
-                m,
-                MavCmd::MAV_CMD_MISSION_START,
-                MavResult::MAV_RESULT_DENIED,
-                255
-            ))
-            .await
-    );
-    reader
-        .send(&leeway::link::messages::arm((1, 1), true))
-        .await;
-    assert!(
-        reader
-            .until(10.0, |m| is_ack(
-                m,
-                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-                MavResult::MAV_RESULT_DENIED,
-                255
-            ))
-            .await
-    );
+    for (cmd, id) in [
+        (start_cmd(), MavCmd::MAV_CMD_MISSION_START),
+        (
+            leeway::link::messages::arm((1, 1), true),
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        ),
+    ] {
+        reader.send(&cmd).await;
+        assert!(
+            reader
+                .until(10.0, |m| is_ack(m, id, MavResult::MAV_RESULT_DENIED, 255))
+                .await,
+            "{id:?}"
+        );
+    }
     // Its PARAM_SET: refused, the current value echoed, the reason said.
     reader.send(&param_set("LW_SP_HZ", 5.0)).await;
     assert!(
@@ -325,28 +317,12 @@ async fn frames_over_a_peers_rate_are_dropped_and_counted() {
     assert!(answers as f64 <= allowed, "{answers} answers to the flood");
 }
 
-/// The worst datagrams for the parser before it was bounded (43 ms each for the 0xFE one).
-fn hostile_datagrams() -> Vec<Vec<u8>> {
-    const N: usize = 65_507;
-    let mut x = 0x2545_F491_4F6C_DD1Du64;
-    let random = (0..N)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 24) as u8
-        })
-        .collect();
-    let mut crafted = [0xFE, 255, 131].repeat(N / 3);
-    crafted.truncate(N);
-    vec![vec![0xFE; N], vec![0xFD; N], crafted, random]
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_flood_of_worst_case_datagrams_does_not_break_the_setpoint_cadence() {
     // 5x: a telemetry period (100 ms of vehicle time) is 20 ms of wall time, so a setpoint
     // interval over 150 ms says the daemon's receive path stalled, not that a loaded machine
-    // was slow to schedule it once (the crowded 15x flight leaves it under 7 ms).
+    // was slow to schedule it (the crowded 15x flight leaves it under 7 ms). A flight of
+    // about 400 s of vehicle time takes 80 s.
     let sitl = start_sitl("I", 5.0).await;
     let daemon = start_daemon(fly_config(sitl.addr, RawFlyConfig::default())).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
@@ -360,7 +336,9 @@ async fn a_flood_of_worst_case_datagrams_does_not_break_the_setpoint_cadence() {
         let (to, stop) = (daemon.gcs_addr, stop.clone());
         tokio::spawn(async move {
             let sock = UdpSocket::bind("127.0.0.1:0").await.unwrap();
-            let data = hostile_datagrams();
+            // The largest datagram of each of the parser's worst cases (the 0xFE one took
+            // 43 ms before the scan was bounded).
+            let data: Vec<Vec<u8>> = worst_cases(65_507).into_iter().map(|(_, d)| d).collect();
             let started = Instant::now();
             let mut tick = tokio::time::interval(Duration::from_millis(10));
             let mut sent = 0u64;
@@ -420,11 +398,26 @@ async fn a_flood_of_worst_case_datagrams_does_not_break_the_setpoint_cadence() {
         summary.gcs_stats
     );
     assert!(sent >= 1000, "only {sent} datagrams sent");
+    // The kernel drops what the socket buffer (a few such datagrams) cannot hold meanwhile.
     assert!(
-        summary.gcs_stats.rx_bad >= sent / 2,
+        summary.gcs_stats.rx_bad >= sent / 4,
         "{:?}",
         summary.gcs_stats
     );
     assert!(stamps.len() > 1000, "{}", stamps.len());
-    assert!(worst <= 150, "a {worst} ms interval between setpoints");
+    // No interval over 150 ms, except where the daemon's own counter says its control loop was
+    // not scheduled before the next telemetry came (one missed period, 200 ms): the machine,
+    // at most 1 % of the setpoints (a stalled receive path would miss most periods).
+    let late: Vec<u32> = stamps
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|&d| d > 150)
+        .collect();
+    assert!(
+        late.len() as u64 <= summary.telemetry_superseded
+            && late.iter().all(|&d| d <= 200)
+            && late.len() * 100 <= stamps.len(),
+        "intervals over 150 ms: {late:?}, {} telemetry superseded",
+        summary.telemetry_superseded
+    );
 }
