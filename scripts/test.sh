@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # The one test command (README "Run all tests"). Set-up-free: it installs or builds everything
-# the tests need (the Python venv with pymavlink for the ground-station tests, the Rust build),
-# then checks formatting and lints and runs every test in the workspace.
+# the tests need (the Python venv with pymavlink and leeway-gcs for the ground-station tests,
+# the Rust build), then checks formatting and lints and runs every test in the workspace, then
+# the ground-station tool's tests (pytest; any failure, or no test collected, fails the run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 
-step "Python venv with pymavlink (tests/pyenv.sh)"
+step "Python venv with pymavlink and leeway-gcs (tests/pyenv.sh)"
 bash tests/pyenv.sh
 export LEEWAY_PYTHON="$PWD/.venv/bin/python"
 
@@ -19,3 +20,7 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 
 step "cargo test (workspace)"
 cargo test --workspace --locked
+
+step "leeway-gcs (pytest tests/gcs, against target/debug/leeway and leeway-sitl)"
+cargo build --workspace --locked --bins
+"$LEEWAY_PYTHON" -m pytest -q -p no:cacheprovider tests/gcs

@@ -152,6 +152,17 @@ enum PolicyCommand {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// What a ground-station map needs (terrain lattice, designated wind, displacements), as
+    /// JSON (`leeway-gcs --map-data`).
+    Map {
+        policy: PathBuf,
+        /// The mission the policy was planned for (its terrain; the digest is checked).
+        #[arg(long)]
+        mission: PathBuf,
+        /// Write to this file (atomically) instead of stdout.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
 }
 
 #[derive(Subcommand)]
@@ -352,6 +363,25 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 },
         } => {
             cli::policy::export_csv(&policy, output.as_deref(), &mut std::io::stdout().lock())?;
+            Ok(())
+        }
+        Command::Policy {
+            command:
+                PolicyCommand::Map {
+                    policy: path,
+                    mission,
+                    output,
+                },
+        } => {
+            let m = mission::load(&mission)?;
+            let p = policy::load(&path, Some(&m.canonical_digest()))
+                .with_context(|| format!("reading {}", path.display()))?;
+            let text = cli::gcs_map::map_document(&m, &p).to_string();
+            match output {
+                Some(o) => leeway::atomic_file::write(&o, text.as_bytes())
+                    .with_context(|| format!("writing {}", o.display()))?,
+                None => println!("{text}"),
+            }
             Ok(())
         }
         Command::Mdp {

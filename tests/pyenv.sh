@@ -1,23 +1,45 @@
 #!/usr/bin/env bash
-# Make (once) the Python virtual environment the ground-station tests use, with pymavlink
-# pinned, and print its python's path on stdout. Idempotent and quick when the venv is
-# already right; safe to call from several test processes at once (flock). Fails loudly,
-# with pip's output on stderr, if the venv cannot be built.
+# Make (once) the Python virtual environment the ground-station tests use, with pymavlink and
+# the other packages pinned and the repository's ground-station tool (`gcs/`, package
+# leeway_gcs, command `leeway-gcs`, MAVProxy module `leeway`) installed editable, and print its
+# python's path on stdout. Idempotent and quick when the venv is already right (one python
+# start that checks every pin); safe to call from several test processes at once (flock).
+# A venv that is missing a pin is completed in place, not rebuilt. Fails loudly, with pip's
+# output on stderr, if the venv cannot be built.
 #   LEEWAY_VENV  where the venv lives (default: <repo>/.venv)
 set -euo pipefail
 
-PYMAVLINK_VERSION="2.4.50"
+# Pinned versions (pip's `name==version`). MAVProxy is installed without its dependencies:
+# its wheel asks for vtk, opencv and more for modules we never load; what `mavproxy.py` and
+# the modules the tests load import is pymavlink and pyserial, pinned here.
+PINS=(
+    "pymavlink==2.4.50"
+    "numpy==2.4.6"
+    "matplotlib==3.11.2"
+    "pytest==9.2.0"
+    "pyserial==3.5"
+    "setuptools==84.2.1"
+)
+NODEPS_PINS=("MAVProxy==1.8.75")
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="${LEEWAY_VENV:-$root/.venv}"
 python="$venv/bin/python"
 
 ready() {
-    [ -x "$python" ] && "$python" - "$PYMAVLINK_VERSION" <<'PY' 2>/dev/null
-import sys
+    [ -x "$python" ] && "$python" - "$root/gcs" "${PINS[@]}" "${NODEPS_PINS[@]}" <<'PY' 2>/dev/null
+import os, sys
 from importlib.metadata import version
 import pymavlink.mavutil  # noqa: F401  (the module the tests use must import)
-sys.exit(0 if version("pymavlink") == sys.argv[1] else 1)
+for pin in sys.argv[2:]:
+    name, want = pin.split("==")
+    if version(name) != want:
+        sys.exit(1)
+import leeway_gcs  # the tool, installed editable from this checkout
+if not os.path.realpath(leeway_gcs.__file__).startswith(os.path.realpath(sys.argv[1]) + os.sep):
+    sys.exit(1)
+if not os.path.exists(os.path.join(os.path.dirname(sys.executable), "leeway-gcs")):
+    sys.exit(1)
 PY
 }
 
@@ -37,12 +59,20 @@ fi
 
 base="${PYTHON:-python3}"
 command -v "$base" >/dev/null || { echo "pyenv.sh: $base not found" >&2; exit 1; }
-echo "pyenv.sh: creating $venv with pymavlink==$PYMAVLINK_VERSION" >&2
-"$base" -m venv --clear "$venv" >&2
-"$python" -m pip install --disable-pip-version-check --quiet "pymavlink==$PYMAVLINK_VERSION" >&2
+if ! "$python" -c 'import sys' 2>/dev/null; then
+    echo "pyenv.sh: creating $venv" >&2
+    "$base" -m venv --clear "$venv" >&2
+fi
+pip=("$python" -m pip install --disable-pip-version-check --quiet)
+echo "pyenv.sh: installing ${PINS[*]} ${NODEPS_PINS[*]} and gcs/ into $venv" >&2
+"${pip[@]}" "${PINS[@]}" >&2
+"${pip[@]}" --no-deps "${NODEPS_PINS[@]}" >&2
+# The tool itself: editable, no dependency resolution (the pins above are its dependencies),
+# no build isolation (the pinned setuptools above builds it).
+"${pip[@]}" --no-deps --no-build-isolation -e "$root/gcs" >&2
 
 if ! ready; then
-    echo "pyenv.sh: $venv was built but pymavlink $PYMAVLINK_VERSION does not import" >&2
+    echo "pyenv.sh: $venv was built but a pin or leeway_gcs does not import" >&2
     exit 1
 fi
 echo "$python"

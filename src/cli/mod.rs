@@ -2,6 +2,7 @@
 //! returns a typed result, so `main.rs` only parses arguments, loads files and prints.
 //! - [`plan`]: `leeway plan`: build, solve (with progress), write the policy.
 //! - [`policy`]: `leeway policy info` and `leeway policy export --csv`.
+//! - [`gcs_map`]: `leeway policy map`: the JSON a ground-station map reads.
 //! - [`inspect`]: `leeway mdp inspect`: one (state, action) in full.
 //! - [`check`]: `leeway check`: the one-screen mission summary.
 //! - [`eval`]: `leeway eval`: the paper's experiment (plan, fly the matrix, table, figures).
@@ -11,6 +12,7 @@ pub mod check;
 pub mod demo;
 pub mod eval;
 pub mod fly;
+pub mod gcs_map;
 pub mod inspect;
 pub mod plan;
 pub mod plot_policy;

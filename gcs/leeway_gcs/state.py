@@ -1,0 +1,404 @@
+"""PURE: a ground station's picture of a leeway flight, fed one MAVLink message at a time.
+
+No sockets and no clock: `feed(msg, now)` takes a pymavlink message and the time it arrived
+(wall seconds live, the tlog's timestamps in a replay), and returns the events it caused
+("phase", "decision", "ack", "text", "param", "value") for a view to react to. The live
+view, the replay, the summary, the map and the MAVProxy module all read this one class.
+
+The track and the summary follow `leeway demo`'s ground station (src/cli/demo.rs): the track
+is the vehicle's LOCAL_POSITION_NED from the start of the flight (the daemon's "flying", its
+first decision, or in the daemon's own tlog its first setpoint) until it enters the goal cell, or until the flight ends another way (a
+crash, a hold, a failsafe); a "flying" after a hold (a resume) reopens it.
+
+Whatever the daemon publishes beyond what this module knows is still kept and shown: every
+NAMED_VALUE_FLOAT by name (`values`), every STATUSTEXT (`texts`), every parameter (`params`).
+"""
+import collections
+import math
+
+from pymavlink import mavutil
+
+from . import schema as sch
+
+mavlink = mavutil.mavlink
+
+#: How long after the last message the link still counts as up, s.
+LINK_TIMEOUT_S = 3.0
+
+
+def _enum_name(enum, value):
+    e = mavlink.enums.get(enum, {}).get(value)
+    return e.name if e is not None else str(value)
+
+
+class Decision:
+    """One decision as the daemon published it (its NAMED_VALUE_FLOATs of one time stamp)."""
+
+    def __init__(self, time_s):
+        self.time_s = time_s
+        self.values = {}
+        #: The vehicle's position when the decision arrived (x north, y east), if known.
+        self.at_xy = None
+        #: ((x, y), class) of the predicted end point, with map data.
+        self.predicted = None
+
+    def get(self, name, default=None):
+        return self.values.get(name, default)
+
+    @property
+    def action(self):
+        return self.get("lw_action")
+
+    @property
+    def cell(self):
+        c = [self.get(n) for n in ("lw_ix", "lw_iy", "lw_ipsi", "lw_irate")]
+        return None if None in c else [int(round(v)) for v in c]
+
+    @property
+    def df(self):
+        d = [self.get("lw_df_x"), self.get("lw_df_y")]
+        return None if None in d else d
+
+    def to_dict(self):
+        return {
+            "time_s": self.time_s,
+            "values": dict(self.values),
+            "at_xy": self.at_xy,
+            "predicted": None
+            if self.predicted is None
+            else {"xy": self.predicted[0], "cell": self.predicted[1]},
+        }
+
+
+class GcsState:
+    def __init__(self, mapdata=None, schema=None, text_history=8, rate_window_s=5.0):
+        self.map = mapdata
+        self.schema = schema or sch.SCHEMA
+        self.component = self.schema["component"]
+        self.decision_names = [
+            v["name"] for v in self.schema["named_value_float"] if v["group"] == "decision"
+        ]
+        self.rate_window_s = rate_window_s
+        self._arrivals = collections.defaultdict(collections.deque)
+        self.counts = collections.Counter()
+        self.last_rx = None
+        self.now = None
+        # The vehicle (the flight controller behind the daemon).
+        self.vehicle = None  # (system, component)
+        self.vehicle_hb = None
+        self.vehicle_hb_at = None
+        self.mode = None
+        self.armed = None
+        self.system_status = None
+        self.position = None  # (x, y, z) local NED
+        self.vehicle_time_s = None
+        self.yaw_deg = None
+        self.yaw_rate_deg_s = None
+        self.wind = None  # measured, towards (north, east), m/s
+        # The daemon.
+        self.daemon_hb_at = None
+        self.phase = None
+        self.phase_text = None
+        self.texts = collections.deque(maxlen=text_history)
+        self.all_texts = []
+        self.values = {}  # every NAMED_VALUE_FLOAT from the daemon: name -> (value, time_s)
+        self.params = {}
+        self.decisions = []
+        self._current = None
+        self.pending = {}  # command id -> verb sent
+        self.last_ack = None  # {"verb", "command", "result", "time"}
+        self.acks = []
+        # The flight, as `leeway demo` summarises it.
+        self.flying = False
+        self.ending = "time limit"
+        self.ended = False
+        self.reached = False
+        self.crashed = False
+        self.entered_goal = False
+        self.track = []  # (t_s, x, y, agl or None)
+        self.distance_m = 0.0
+        self.closest_m = math.inf
+        self.min_agl_m = math.inf
+        self.flight_decisions = 0
+
+    # ----- feeding -------------------------------------------------------------------------
+    def command_sent(self, verb, now=None):
+        """Note that we sent `verb` (start, hold, resume), so that its ack is named."""
+        c = sch.COMMANDS[verb]
+        self.pending[c["command"]] = verb
+
+    def feed(self, msg, now):
+        t = msg.get_type()
+        if t == "BAD_DATA":
+            return []
+        self.now = now
+        self.last_rx = now
+        self.counts[t] += 1
+        q = self._arrivals[t]
+        q.append(now)
+        while q and q[0] < now - self.rate_window_s:
+            q.popleft()
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        handler = getattr(self, "_on_" + t.lower(), None)
+        return handler(msg, src, now) if handler else []
+
+    def _is_daemon(self, src):
+        return src[1] == self.component
+
+    def _is_vehicle(self, src):
+        return self.vehicle is not None and src == self.vehicle
+
+    def _on_heartbeat(self, m, src, now):
+        if self._is_daemon(src):
+            self.daemon_hb_at = now
+            return []
+        if m.type in (mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER):
+            return []
+        if m.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
+            return []
+        self.vehicle = src
+        self.vehicle_hb = m
+        self.vehicle_hb_at = now
+        self.mode = mavutil.mode_string_v10(m)
+        self.armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        self.system_status = _enum_name("MAV_STATE", m.system_status)
+        if m.system_status == mavlink.MAV_STATE_EMERGENCY and not self.ended and self.flying:
+            self._end("vehicle emergency (crashed)", crashed=True)
+            return ["phase"]
+        return []
+
+    def _vehicle_msg(self, src):
+        # Before the vehicle's heartbeat, accept component 1 (every flight controller's).
+        return self._is_vehicle(src) or (self.vehicle is None and src[1] == 1)
+
+    def _on_local_position_ned(self, m, src, now):
+        if not self._vehicle_msg(src):
+            return []
+        x, y, z = float(m.x), float(m.y), float(m.z)
+        self.position = (x, y, z)
+        self.vehicle_time_s = m.time_boot_ms / 1000.0
+        if not self.flying or self.entered_goal or (self.ended and not self.reached):
+            return []
+        agl = self.agl()
+        if self.map is not None:
+            self.entered_goal = self.map.in_goal(x, y)
+            d = self.map.destination
+            self.closest_m = min(self.closest_m, math.hypot(x - d[0], y - d[1]))
+        if self.track:
+            _, px, py, _ = self.track[-1]
+            self.distance_m += math.hypot(x - px, y - py)
+        if agl is not None:
+            self.min_agl_m = min(self.min_agl_m, agl)
+        self.track.append((self.vehicle_time_s, x, y, agl))
+        return ["track"]
+
+    def _on_attitude(self, m, src, now):
+        if self._vehicle_msg(src):
+            self.yaw_deg = math.degrees(m.yaw) % 360.0
+            self.yaw_rate_deg_s = math.degrees(m.yawspeed)
+            self.vehicle_time_s = m.time_boot_ms / 1000.0
+        return []
+
+    def _on_wind_cov(self, m, src, now):
+        if self._vehicle_msg(src):
+            self.wind = (float(m.wind_x), float(m.wind_y))
+        return []
+
+    def _on_set_position_target_local_ned(self, m, src, now):
+        # In the daemon's own tlog (its flight-controller link) there are no decisions or
+        # STATUSTEXTs of its own: its first setpoint is the start of the flight.
+        if self._is_daemon(src) and not self.flying:
+            self._fly()
+        return []
+
+    def _on_statustext(self, m, src, now):
+        text = m.text.rstrip("\x00") if isinstance(m.text, str) else str(m.text)
+        entry = {
+            "time": now,
+            "vehicle_time_s": self.vehicle_time_s,
+            "source": "daemon" if self._is_daemon(src) else "vehicle",
+            "severity": _enum_name("MAV_SEVERITY", m.severity),
+            "text": text,
+        }
+        self.texts.append(entry)
+        self.all_texts.append(entry)
+        events = ["text"]
+        kind = sch.classify_text(text, self.schema) if self._is_daemon(src) else None
+        if kind is not None and kind["phase"] is not None:
+            self.phase = kind["phase"]
+            self.phase_text = text
+            events.append("phase")
+            if kind["phase"] == "flying":
+                self._fly()
+        self._ending_from_text(text, src)
+        return events
+
+    def _fly(self):
+        if not self.flying or self.ended:
+            self.flying = True
+            self.ended = False
+            self.ending = "time limit"
+
+    def _end(self, ending, reached=False, crashed=False):
+        self.ending = ending
+        self.ended = True
+        self.reached = self.reached or reached
+        self.crashed = self.crashed or crashed
+
+    def _ending_from_text(self, text, src):
+        """As `leeway demo` reads a flight's end from its STATUSTEXTs."""
+        if self.ended or not self.flying:
+            return
+        lower = text.lower()
+        if "goal reached" in lower:
+            self._end(text, reached=True)
+        elif "crash" in lower:
+            self._end(text, crashed=True)
+        elif self._is_daemon(src) and (lower.startswith("hold") or lower.startswith("failsafe")):
+            self._end(text)
+
+    def _on_named_value_float(self, m, src, now):
+        if not self._is_daemon(src):
+            return []
+        name = m.name.rstrip("\x00") if isinstance(m.name, str) else str(m.name)
+        t = m.time_boot_ms / 1000.0
+        self.values[name] = (float(m.value), t)
+        events = ["value"]
+        if name not in self.decision_names:
+            return events
+        if name == self.decision_names[0]:
+            events += self._close_decision()
+            self._current = Decision(t)
+            if not self.flying:
+                self._fly()
+            if not self.ended:
+                self.flight_decisions += 1
+        if self._current is not None and abs(self._current.time_s - t) < 1e-6:
+            self._current.values[name] = float(m.value)
+            if all(n in self._current.values for n in self.decision_names):
+                events += self._close_decision()
+        return events
+
+    def _close_decision(self):
+        d, self._current = self._current, None
+        if d is None:
+            return []
+        if self.position is not None:
+            d.at_xy = (self.position[0], self.position[1])
+        if self.map is not None and d.at_xy is not None and d.cell and d.df and d.action is not None:
+            d.predicted = self.map.predicted_end(d.cell, d.action, d.df, d.at_xy)
+        self.decisions.append(d)
+        return ["decision"]
+
+    def _on_command_ack(self, m, src, now):
+        if not self._is_daemon(src) or m.command not in self.pending:
+            return []
+        verb = self.pending[m.command]
+        self.last_ack = {
+            "verb": verb,
+            "command": m.command,
+            "result": _enum_name("MAV_RESULT", m.result).replace("MAV_RESULT_", ""),
+            "time": now,
+        }
+        self.acks.append(self.last_ack)
+        return ["ack"]
+
+    def _on_param_value(self, m, src, now):
+        if not self._is_daemon(src):
+            return []
+        name = m.param_id.rstrip("\x00") if isinstance(m.param_id, str) else str(m.param_id)
+        self.params[name] = float(m.param_value)
+        return ["param"]
+
+    # ----- reading -------------------------------------------------------------------------
+    def rates(self):
+        """Messages per second of each type over the last `rate_window_s` (of `now`)."""
+        if self.now is None:
+            return {}
+        out = {}
+        for t, q in self._arrivals.items():
+            n = sum(1 for a in q if a >= self.now - self.rate_window_s)
+            if n:
+                out[t] = n / self.rate_window_s
+        return out
+
+    def link_up(self, now=None):
+        now = self.now if now is None else now
+        return self.last_rx is not None and now - self.last_rx < LINK_TIMEOUT_S
+
+    def daemon_up(self, now=None):
+        now = self.now if now is None else now
+        return self.daemon_hb_at is not None and now - self.daemon_hb_at < LINK_TIMEOUT_S
+
+    def agl(self):
+        if self.position is None or self.map is None:
+            return None
+        x, y, z = self.position
+        return -z - self.map.height(x, y)
+
+    @property
+    def last_decision(self):
+        if self._current is not None and self._current.action is not None:
+            return self._current
+        return self.decisions[-1] if self.decisions else None
+
+    def period_s(self):
+        if self.map is not None:
+            return self.map.period_s
+        if len(self.decisions) >= 2:
+            return self.decisions[-1].time_s - self.decisions[-2].time_s
+        return None
+
+    def next_decision_in_s(self):
+        """Vehicle seconds to the next decision while flying, else None."""
+        d, p = self.last_decision, self.period_s()
+        if self.phase != "flying" or d is None or p is None or self.vehicle_time_s is None:
+            return None
+        return max(0.0, d.time_s + p - self.vehicle_time_s)
+
+    def flight_time_s(self):
+        return self.track[-1][0] - self.track[0][0] if self.track else 0.0
+
+    def snapshot(self):
+        """Everything, as plain JSON-able data (the headless `--json` line)."""
+        d = self.last_decision
+        return {
+            "link_up": self.link_up(),
+            "daemon_up": self.daemon_up(),
+            "rates": {k: round(v, 2) for k, v in sorted(self.rates().items())},
+            "counts": dict(self.counts),
+            "vehicle": {
+                "id": self.vehicle,
+                "mode": self.mode,
+                "armed": self.armed,
+                "status": self.system_status,
+                "position": self.position,
+                "time_s": self.vehicle_time_s,
+                "yaw_deg": self.yaw_deg,
+                "wind": self.wind,
+                "agl_m": self.agl(),
+            },
+            "phase": self.phase,
+            "phase_text": self.phase_text,
+            "texts": [t["text"] for t in self.texts],
+            "decision": None if d is None else d.to_dict(),
+            "decisions": len(self.decisions),
+            "next_decision_in_s": self.next_decision_in_s(),
+            "values": {k: v[0] for k, v in sorted(self.values.items())},
+            "params": dict(sorted(self.params.items())),
+            "last_ack": self.last_ack,
+            "flight": self.flight_summary(),
+        }
+
+    def flight_summary(self):
+        return {
+            "reached": self.reached,
+            "crashed": self.crashed,
+            "ending": self.ending,
+            "flight_time_s": self.flight_time_s(),
+            "closest_m": None if math.isinf(self.closest_m) else self.closest_m,
+            "min_agl_m": None if math.isinf(self.min_agl_m) else self.min_agl_m,
+            "distance_m": self.distance_m,
+            "decisions": self.flight_decisions,
+            "track_points": len(self.track),
+        }

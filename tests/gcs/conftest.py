@@ -1,0 +1,189 @@
+"""Fixtures of the leeway-gcs tests: the built binaries (target/debug, or $LEEWAY_BIN and
+$LEEWAY_SITL), the paper mission's policy and map document, and real flights: a
+`leeway-sitl` child and a `leeway fly` child on 127.0.0.1 ports chosen by the OS (port 0;
+the daemon names its bound ground port in its JSON start-up log line). Every wait is
+bounded; every child is killed at the end of its test."""
+import json
+import os
+import queue
+import re
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+MISSION = os.path.join(REPO, "mission", "paper-hills.toml")
+DATA = os.path.join(os.path.dirname(__file__), "data")
+#: The SITL's speed-up: high enough for a short run (a flight to the goal in about 40 s),
+#: low enough that a Python ground station parsing all the telemetry (70 messages per
+#: vehicle second, about 0.2 ms each in pymavlink) keeps up on a loaded 2-core machine; at
+#: 20x it fell behind with a load of 8 and the kernel dropped datagrams.
+SPEEDUP = float(os.environ.get("LEEWAY_GCS_TEST_SPEEDUP", "8"))
+
+
+def binary(env, name):
+    p = os.environ.get(env) or os.path.join(REPO, "target", "debug", name)
+    if not os.path.exists(p):
+        pytest.fail("%s not built (%s): run `cargo build --workspace --bins` first" % (name, p))
+    return p
+
+
+@pytest.fixture(scope="session")
+def leeway_bin():
+    return binary("LEEWAY_BIN", "leeway")
+
+
+@pytest.fixture(scope="session")
+def sitl_bin():
+    return binary("LEEWAY_SITL", "leeway-sitl")
+
+
+def run(cmd, timeout=120, **kw):
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, **kw)
+    assert r.returncode == 0, "%s failed (%d): %s %s" % (cmd, r.returncode, r.stdout, r.stderr)
+    return r
+
+
+@pytest.fixture(scope="session")
+def policy(leeway_bin, tmp_path_factory):
+    out = str(tmp_path_factory.mktemp("policy") / "paper.policy")
+    run([leeway_bin, "plan", MISSION, "-o", out], timeout=300)
+    return out
+
+
+@pytest.fixture(scope="session")
+def map_json(leeway_bin, policy, tmp_path_factory):
+    out = str(tmp_path_factory.mktemp("map") / "map.json")
+    run([leeway_bin, "policy", "map", policy, "--mission", MISSION, "-o", out])
+    return out
+
+
+def gcs_cmd():
+    """The installed console script beside this python (the venv tests/pyenv.sh made)."""
+    return os.path.join(os.path.dirname(sys.executable), "leeway-gcs")
+
+
+class Lines:
+    """A child's output lines, read by a thread (so a full pipe never blocks it)."""
+
+    def __init__(self, stream):
+        self.q = queue.Queue()
+        self.all = []
+        threading.Thread(target=self._pump, args=(stream,), daemon=True).start()
+
+    def _pump(self, stream):
+        for line in stream:
+            self.q.put(line.rstrip("\n"))
+        self.q.put(None)
+
+    def until(self, cond, timeout):
+        """The first new line satisfying cond within timeout s, else None."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            try:
+                line = self.q.get(timeout=min(0.2, max(0.01, end - time.monotonic())))
+            except queue.Empty:
+                continue
+            if line is None:
+                return None
+            self.all.append(line)
+            if cond(line):
+                return line
+        return None
+
+    def drain(self, timeout=2.0):
+        self.until(lambda _: False, timeout)
+        return self.all
+
+
+class Flight:
+    """A SITL child and a daemon child flying the paper mission from start I."""
+
+    def __init__(self, leeway_bin, sitl_bin, policy, key_file=None, tlog=None, start="I"):
+        self.children = []
+        sitl = subprocess.Popen(
+            [sitl_bin, "--mission", MISSION, "--start", start, "--wind", "analytic:0.4",
+             "--listen", "udpin:127.0.0.1:0", "--speedup", str(SPEEDUP), "--max-time", "3000"],
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+        )
+        self.children.append(sitl)
+        out = Lines(sitl.stdout)
+        line = out.until(lambda l: l.startswith("leeway-sitl listening on "), 30)
+        assert line, "the SITL did not say where it listens: %s" % out.all
+        self.sitl_addr = line.split()[-1]
+        cmd = [leeway_bin, "fly", "--mission", MISSION, "--policy", policy,
+               "--fc", "udpout:" + self.sitl_addr, "--gcs", "udpin:127.0.0.1:0",
+               "--log-format", "json"]
+        if key_file:
+            cmd += ["--signing-key", key_file]
+        if tlog:
+            cmd += ["--tlog", tlog]
+        daemon = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        self.children.append(daemon)
+        self.daemon = daemon
+        self.log = Lines(daemon.stderr)
+        line = self.log.until(lambda l: "local_gcs" in l, 30)
+        assert line, "no start-up line from leeway fly: %s" % self.log.all
+        local = json.loads(line)["fields"]["local_gcs"]
+        self.gcs_port = int(local.rsplit(":", 1)[1])
+        self.connect = "udpout:127.0.0.1:%d" % self.gcs_port
+
+    def stop(self):
+        """SIGTERM the daemon (it prints its summary), then the SITL; the daemon's log lines."""
+        if self.daemon.poll() is None:
+            self.daemon.terminate()
+        lines = self.log.drain(3.0)
+        for c in self.children:
+            stop_child(c)
+        return lines
+
+
+def stop_child(c, timeout=10):
+    """SIGTERM a child we started, SIGKILL it if it is still there after `timeout` s."""
+    if c.poll() is None:
+        c.terminate()
+    try:
+        c.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        c.kill()
+        c.wait(timeout=timeout)
+
+
+DECISION = re.compile(
+    r"decision t=(?P<t>[-\d.]+)s at .*?: action (?P<a>[-+]?\d+) \(score (?P<score>[-\d.e]+)\), "
+    r"df=\((?P<dfx>[-\d.]+), (?P<dfy>[-\d.]+)\), predicted (?P<pred>.*)$"
+)
+
+
+def daemon_decisions(lines):
+    """The decisions the daemon logged (JSON log lines), as dicts."""
+    out = []
+    for line in lines:
+        if not line.startswith("{"):
+            continue
+        try:
+            msg = json.loads(line)["fields"]["message"]
+        except (ValueError, KeyError):
+            continue
+        m = DECISION.search(msg)
+        if m:
+            out.append({"t": float(m["t"]), "action": int(m["a"]), "score": float(m["score"]),
+                        "df": [float(m["dfx"]), float(m["dfy"])], "predicted": m["pred"]})
+    return out
+
+
+@pytest.fixture
+def flights(leeway_bin, sitl_bin, policy):
+    made = []
+
+    def fly(**kw):
+        f = Flight(leeway_bin, sitl_bin, policy, **kw)
+        made.append(f)
+        return f
+
+    yield fly
+    for f in made:
+        f.stop()

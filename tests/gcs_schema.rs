@@ -1,0 +1,108 @@
+//! The daemon's side of the ground-station schema (`gcs/leeway_gcs/schema.json`, which the
+//! README's tables and `leeway-gcs` are made from): the decision values it publishes, its
+//! parameters, its component id, and the STATUSTEXT of every phase, each as the schema says.
+//! A new phase fails to compile here (the match below has no wildcard) until the schema
+//! names its text.
+
+use leeway::daemon::gcs::{COMPONENT_ID, DECISION_NAMES};
+use leeway::daemon::guidance::{HoldReason, Phase};
+use leeway::daemon::params::{ParamError, NAMES};
+use leeway::pilot::decision::NoDecision;
+use serde_json::Value;
+
+fn schema() -> Value {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("gcs/leeway_gcs/schema.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn names(v: &Value, key: &str) -> Vec<String> {
+    v[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("schema has no {key} list"))
+        .iter()
+        .map(|e| e["name"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// The schema entry a text matches: an exact entry, else the longest prefix entry.
+fn classify<'a>(s: &'a Value, text: &str) -> Option<&'a Value> {
+    let entries = s["statustext"].as_array().unwrap();
+    if let Some(e) = entries
+        .iter()
+        .find(|e| e["match"] == "exact" && e["text"].as_str() == Some(text))
+    {
+        return Some(e);
+    }
+    entries
+        .iter()
+        .filter(|e| e["match"] == "prefix" && text.starts_with(e["text"].as_str().unwrap()))
+        .max_by_key(|e| e["text"].as_str().unwrap().len())
+}
+
+/// The phase name the schema must give each phase's STATUSTEXT.
+fn phase_name(p: Phase) -> &'static str {
+    match p {
+        Phase::Idle => "idle",
+        Phase::Flying => "flying",
+        Phase::Hold(HoldReason::GoalReached) => "goal",
+        Phase::Hold(_) => "hold",
+        Phase::Failsafe => "failsafe",
+    }
+}
+
+#[test]
+fn the_daemon_publishes_what_the_schema_says() {
+    let s = schema();
+    assert_eq!(s["component"], u64::from(COMPONENT_ID));
+    let decision: Vec<String> = s["named_value_float"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|v| v["group"] == "decision")
+        .map(|v| v["name"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(
+        decision, DECISION_NAMES,
+        "decision values, in publishing order"
+    );
+    assert_eq!(names(&s, "params"), NAMES, "parameters, in index order");
+
+    let no_decisions = [
+        NoDecision::OutsideArea,
+        NoDecision::HeadingOutside,
+        NoDecision::InGoal,
+        NoDecision::InObstacle,
+        NoDecision::NotFinite,
+    ];
+    let mut phases = vec![
+        Phase::Idle,
+        Phase::Flying,
+        Phase::Failsafe,
+        Phase::Hold(HoldReason::GoalReached),
+        Phase::Hold(HoldReason::Abort),
+        Phase::Hold(HoldReason::VehicleEmergency),
+    ];
+    phases.extend(no_decisions.map(|n| Phase::Hold(HoldReason::NoDecision(n))));
+    for p in phases {
+        let text = p.to_string();
+        assert!(text.len() <= 50, "{text:?} does not fit a STATUSTEXT");
+        let e =
+            classify(&s, &text).unwrap_or_else(|| panic!("the schema has no entry for {text:?}"));
+        assert_eq!(e["phase"], phase_name(p), "{text:?}");
+    }
+    // The parameter refusals are warnings of no phase.
+    let refusals = [
+        ParamError::Unknown("LW_NOPE".into()).to_string(),
+        ParamError::Value {
+            name: "LW_RULE",
+            value: 2.0,
+            why: "expected 0 (paper) or 1 (expected)",
+        }
+        .to_string(),
+    ];
+    for text in refusals {
+        let e = classify(&s, &text).unwrap_or_else(|| panic!("no entry for {text:?}"));
+        assert!(e["phase"].is_null(), "{text:?}");
+    }
+}
