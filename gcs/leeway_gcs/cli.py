@@ -98,10 +98,19 @@ class Views:
 
             self.map = MapView(mapdata, window=args.map_window)
         self.frames = 0
+        #: Neither JSON nor a terminal nor --once: a plain log of the events.
+        self.text_log = not (args.json or args.once or interactive(args))
 
     def on_events(self, events):
         if self.args.json and any(e in ("phase", "decision", "ack", "text") for e in events):
             self.emit(events)
+        elif self.text_log:
+            for line in status.event_lines(self.state, events, prefix=""):
+                self.out.write(line + "\n")
+            if "text" in events:
+                t = self.state.texts[-1]
+                self.out.write("[%s] %s\n" % (t["source"], t["text"]))
+            self.out.flush()
         if "decision" in events and self.map is not None:
             self.map.update(self.state)
             n = len(self.state.decisions)

@@ -73,20 +73,10 @@ class LeewayModule(mp_module.MPModule):
 
     def mavlink_packet(self, m):
         events = self.state.feed(m, time.monotonic())
-        s = self.state
+        for line in status.event_lines(self.state, events):
+            self.say_line(line)
         if "phase" in events:
-            self.say_line("leeway: phase %s (%s)" % (s.phase, s.phase_text))
-            self.console.set_status("leeway", "leeway: %s" % s.phase, row=4)
-        if "ack" in events:
-            self.say_line("leeway: %s: %s" % (s.last_ack["verb"], s.last_ack["result"]))
-        if "decision" in events:
-            d = s.decisions[-1]
-            df = d.df or [float("nan")] * 2
-            self.say_line("leeway: decision #%d t=%.1f s action %+d value %.4f cell %s df (%.2f, %.2f)"
-                          % (len(s.decisions), d.time_s, int(d.action or 0),
-                             d.get("lw_value", float("nan")), d.cell, df[0], df[1]))
-        if "value" in events and m.name not in sch.DECISION_NAMES:
-            self.say_line("leeway: %s = %g" % (m.name, m.value))
+            self.console.set_status("leeway", "leeway: %s" % self.state.phase, row=4)
 
 
 def init(mpstate):

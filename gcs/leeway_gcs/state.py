@@ -102,6 +102,7 @@ class GcsState:
         self.texts = collections.deque(maxlen=text_history)
         self.all_texts = []
         self.values = {}  # every NAMED_VALUE_FLOAT from the daemon: name -> (value, time_s)
+        self.last_value = None  # the name of the latest one
         self.params = {}
         self.decisions = []
         self._current = None
@@ -263,6 +264,7 @@ class GcsState:
         name = m.name.rstrip("\x00") if isinstance(m.name, str) else str(m.name)
         t = m.time_boot_ms / 1000.0
         self.values[name] = (float(m.value), t)
+        self.last_value = name
         events = ["value"]
         if name not in self.decision_names:
             return events

@@ -83,6 +83,26 @@ def lines(state, now=None, extra=()):
     return out
 
 
+def event_lines(state, events, prefix="leeway: "):
+    """One line per event worth telling a person (phase, decision, answer, a value the
+    schema does not know): the headless text output and the MAVProxy console's."""
+    s = state
+    out = []
+    if "phase" in events:
+        out.append("%sphase %s (%s)" % (prefix, s.phase, s.phase_text))
+    if "ack" in events:
+        out.append("%s%s: %s" % (prefix, s.last_ack["verb"], s.last_ack["result"]))
+    if "decision" in events:
+        d = s.decisions[-1]
+        df = d.df or [float("nan")] * 2
+        out.append("%sdecision #%d t=%.1f s action %s value %s cell %s df (%.2f, %.2f)"
+                   % (prefix, len(s.decisions), d.time_s, _f(d.action, "%+.0f"),
+                      _f(d.get("lw_value"), "%.4f"), d.cell, df[0], df[1]))
+    if "value" in events and s.last_value not in sch.DECISION_NAMES:
+        out.append("%s%s = %g" % (prefix, s.last_value, s.values[s.last_value][0]))
+    return out
+
+
 def run_curses(stdscr, pump, on_key, state, fps=5.0, note=lambda: []):
     """Redraw `lines(state)` in place until q; `pump(timeout)` reads the link for up to
     `timeout` seconds, `on_key(ch)` acts on a key and returns a message to show."""

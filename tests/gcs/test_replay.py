@@ -79,3 +79,12 @@ def test_a_missing_or_empty_tlog_is_an_error(tmp_path):
     empty.write_bytes(b"")
     r = run_gcs(["replay", empty, "--speed", 0, "--json"])
     assert r.returncode == 1 and "holds no messages" in r.stderr
+
+
+def test_without_a_terminal_the_view_logs_its_events():
+    r = run_gcs(["replay", TLOG, "--speed", 0])
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert sum(line.startswith("decision #") for line in lines) == 16
+    assert "phase flying (flying)" in lines and lines.count("phase goal (goal reached)") == 1
+    assert "[daemon] goal reached" in lines

@@ -104,11 +104,14 @@ def test_phases_decisions_and_answers():
     assert s.mode == "VELOCITY" and s.armed
     ev = decision(feed, 20000, -1, [3, 1, 0, 0], df=(0.1, -0.2), value=0.25)
     assert ev.count("decision") == 1
+    assert status.event_lines(s, ["decision"], prefix="") == [
+        "decision #1 t=20.0 s action -1 value 0.2500 cell [3, 1, 0, 0] df (0.10, -0.20)"]
     d = s.decisions[-1]
     assert d.action == -1 and d.cell == [3, 1, 0, 0] and abs(d.df[1] + 0.2) < 1e-6
     assert abs(d.get("lw_value") - 0.25) < 1e-6 and abs(d.time_s - 20.0) < 1e-9
-    feed(DAEMON, text("hold: ground station abort", mavlink.MAV_SEVERITY_WARNING))
+    ev = feed(DAEMON, text("hold: ground station abort", mavlink.MAV_SEVERITY_WARNING))
     assert s.phase == "hold" and s.ended and s.ending == "hold: ground station abort"
+    assert status.event_lines(s, ev) == ["leeway: phase hold (hold: ground station abort)"]
     # A resume reopens the flight.
     feed(DAEMON, text("flying"))
     assert s.phase == "flying" and not s.ended
@@ -126,6 +129,7 @@ def test_unknown_values_and_texts_are_shown():
     assert s.phase is None  # an unknown text names no phase
     shown = "\n".join(status.lines(s))
     assert "lw_phase 3" in shown and "pilot took over" in shown
+    assert status.event_lines(s, ["value"]) == ["leeway: lw_phase = 3"]
     # A NAMED_VALUE_FLOAT from someone else is not the daemon's.
     feed(VEHICLE, nvf(5000, "lw_action", 1.0))
     assert not s.decisions and "lw_action" not in s.values
