@@ -3,6 +3,7 @@
 status view (headless) with the live map and a tlog; commands signed and unsigned; the
 replay of that tlog against the daemon's own decision log; MAVProxy with `module load leeway`.
 """
+import hashlib
 import json
 import os
 import subprocess
@@ -117,11 +118,15 @@ def test_commands_round_trip_signed_and_an_unsigned_one_gets_no_answer(flights, 
 
 
 def test_mavproxy_loads_the_module_and_it_answers_its_commands(flights, tmp_path):
-    f = flights()
+    # A signed link: MAVProxy's `signing setup PASSPHRASE` key is the passphrase's SHA-256
+    # (one word: MAVProxy takes the first).
+    key = tmp_path / "key.hex"
+    key.write_text(hashlib.sha256(b"leeway-over-the-hills").hexdigest() + "\n")
+    f = flights(key_file=str(key))
     mavproxy = os.path.join(os.path.dirname(sys.executable), "mavproxy.py")
     p = subprocess.Popen(
         [sys.executable, mavproxy, "--master", f.connect, "--nowait", "--default-modules",
-         "cmdlong", "--logfile", str(tmp_path / "mav.tlog")],
+         "cmdlong,signing", "--logfile", str(tmp_path / "mav.tlog")],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         cwd=str(tmp_path), env=dict(os.environ, MAVLINK20="1"),
     )
@@ -133,6 +138,7 @@ def test_mavproxy_loads_the_module_and_it_answers_its_commands(flights, tmp_path
 
     try:
         # Commands go in on MAVProxy's standard input, as a person types them.
+        say("signing setup leeway-over-the-hills")
         say("module load leeway")
         assert out.until(lambda l: "leeway: loaded" in l, 60), out.all
         say("leeway start")
