@@ -111,8 +111,9 @@ def test_commands_round_trip_signed_and_an_unsigned_one_gets_no_answer(flights, 
     acks = [(s["last_ack"]["verb"], s["last_ack"]["result"]) for s in seen if "ack" in s["events"]]
     assert ("start", "ACCEPTED") in acks and ("hold", "ACCEPTED") in acks
     assert acks[-1] == ("resume", "ACCEPTED"), acks
-    texts = seen[-1]["texts"]
-    assert "hold: ground station abort" in texts and texts.count("flying") >= 2, texts
+    phases = [(s["phase"], s["phase_text"]) for s in seen if "phase" in s["events"]]
+    assert phases == [("flying", "flying"), ("hold", "hold: ground station abort"),
+                      ("flying", "flying")], phases
     cmds = [json.loads(line)["fields"].get("cmd") for line in log if "ground-station command" in line]
     assert cmds == ["Start", "Hold", "Resume"], cmds
 
