@@ -4,8 +4,8 @@
 //! A new phase fails to compile here (the match below has no wildcard) until the schema
 //! names its text.
 
-use leeway::daemon::gcs::{COMPONENT_ID, DECISION_NAMES};
-use leeway::daemon::guidance::{HoldReason, Phase};
+use leeway::daemon::gcs::{COMPONENT_ID, DECISION_NAMES, PHASE_NAME};
+use leeway::daemon::guidance::{FcRequest, HoldReason, Phase, Refusal, Takeover};
 use leeway::daemon::params::{ParamError, NAMES};
 use leeway::pilot::decision::NoDecision;
 use serde_json::Value;
@@ -44,10 +44,13 @@ fn classify<'a>(s: &'a Value, text: &str) -> Option<&'a Value> {
 fn phase_name(p: Phase) -> &'static str {
     match p {
         Phase::Idle => "idle",
+        Phase::Engaging => "engaging",
         Phase::Flying => "flying",
         Phase::Hold(HoldReason::GoalReached) => "goal",
         Phase::Hold(_) => "hold",
         Phase::Failsafe => "failsafe",
+        Phase::PilotOverride(_) => "override",
+        Phase::Refused(_) => "refused",
     }
 }
 
@@ -67,6 +70,14 @@ fn the_daemon_publishes_what_the_schema_says() {
         "decision values, in publishing order"
     );
     assert_eq!(names(&s, "params"), NAMES, "parameters, in index order");
+    assert!(
+        s["named_value_float"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|v| v["name"] == PHASE_NAME && v["group"] == "state"),
+        "the phase value {PHASE_NAME} is in the schema"
+    );
 
     let no_decisions = [
         NoDecision::OutsideArea,
@@ -81,23 +92,37 @@ fn the_daemon_publishes_what_the_schema_says() {
         Phase::Failsafe,
         Phase::Hold(HoldReason::GoalReached),
         Phase::Hold(HoldReason::Abort),
-        Phase::Hold(HoldReason::VehicleEmergency),
+        Phase::Engaging,
+        Phase::PilotOverride(Takeover::ModeChanged(3)),
+        Phase::PilotOverride(Takeover::Disarmed),
+        Phase::PilotOverride(Takeover::VehicleEmergency),
+        Phase::PilotOverride(Takeover::RcOverride(255, 190)),
+        Phase::PilotOverride(Takeover::OtherSetpoints(255, 190)),
+        Phase::Refused(Refusal::Denied(FcRequest::Arm, "FAILED".into())),
+        Phase::Refused(Refusal::Denied(FcRequest::Mode, "DENIED".into())),
+        Phase::Refused(Refusal::NoResponse(3)),
     ];
     phases.extend(no_decisions.map(|n| Phase::Hold(HoldReason::NoDecision(n))));
     for p in phases {
         let text = p.to_string();
+        let p = &p;
         assert!(text.len() <= 50, "{text:?} does not fit a STATUSTEXT");
         let e =
             classify(&s, &text).unwrap_or_else(|| panic!("the schema has no entry for {text:?}"));
-        assert_eq!(e["phase"], phase_name(p), "{text:?}");
+        assert_eq!(e["phase"], phase_name(p.clone()), "{text:?}");
     }
     // The parameter refusals are warnings of no phase.
     let refusals = [
         ParamError::Unknown("LW_NOPE".into()).to_string(),
         ParamError::Value {
-            name: "LW_RULE",
-            value: 2.0,
-            why: "expected 0 (paper) or 1 (expected)",
+            name: "LW_TLM_TMO",
+            value: "3.4e38".into(),
+            why: "range 0.2..30 s".into(),
+        }
+        .to_string(),
+        ParamError::InFlight("LW_RULE").to_string(),
+        ParamError::ReadOnly {
+            name: "LW_SP_HZ".into(),
         }
         .to_string(),
     ];
