@@ -8,6 +8,7 @@
 //! A job that cannot run gets an `error` reply naming the field or file; the worker goes on
 //! with the next line.
 
+use crate::dynamics::Params;
 use crate::inprocess::{self, FlightConfig};
 use crate::sim::{LoadedWind, SimConfig, Simulator, StartPose};
 use crate::wind::WindSpec;
@@ -133,6 +134,7 @@ impl Worker {
         pose.x += j.offset_m[0];
         pose.y += j.offset_m[1];
         let mut cfg = SimConfig::new((*m).clone(), pose);
+        cfg.params = vehicle_params(&j.vehicle, &j.vary)?;
         cfg.wind = j.truth.parse().map_err(|e| format!("field `truth`: {e}"))?;
         cfg.turbulence = j.turbulence;
         cfg.seed = j.seed;
@@ -180,6 +182,19 @@ impl Worker {
             cells,
         })
     }
+}
+
+/// The parameters of a job's vehicle: the preset or file `vehicle` with the `vary` overrides
+/// applied; errors name the field.
+pub fn vehicle_params(vehicle: &str, vary: &[String]) -> Result<Params, String> {
+    let base = Params::vehicle(vehicle).map_err(|e| format!("field `vehicle`: {e}"))?;
+    let overrides = vary
+        .iter()
+        .map(|v| job::split_override(v))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| format!("field `vary`: {e}"))?;
+    base.with_overrides(&overrides)
+        .map_err(|e| format!("field `vary`: {e}"))
 }
 
 /// The contract's ending of an in-process flight (a heading outside a non-wrapping ψ range is

@@ -12,17 +12,28 @@
 //!   zero air-relative surge, zero yaw rate, keep the height at which hold began.
 //!   The timeout raises [`SimEvent::SetpointTimeout`] once; a new setpoint resumes guided.
 //!   Entering guided with no setpoint younger than the timeout holds until one arrives.
-//! - The hull's surface (17 points: its lower half, nose and tail) touching the terrain is a
-//!   crash: the vehicle stops, [`SimEvent::Crashed`] says where, and nothing moves any more;
+//! - The vehicle's outline touching the terrain is a crash: 17 points on the hull (its lower
+//!   half, nose and tail), the gondola's bottom corners, the thruster pods and the fin tips
+//!   (the lower fin and the gondola reach 0.3 m below the hull). The vehicle stops, [`SimEvent::Crashed`] says where, and nothing moves any more;
 //!   `step` only runs the clock on, so the flight controller keeps reporting the wreck (in
 //!   `MAV_STATE_EMERGENCY`) as a real one does.
 //! - Leaving the mission's x-y area raises [`SimEvent::LeftArea`]; coming back, a
 //!   [`SimEvent::Text`].
 //! - The wind is evaluated once per step at the centre of buoyancy (mean model plus optional
-//!   Dryden gusts); the vehicle "measures" it with optional Gaussian noise per axis.
+//!   Dryden gusts), with the mean field's acceleration following the air,
+//!   `Dv_w/Dt = (v_w·∇) v_w` (one more look-up half a metre downwind), which pushes on the hull
+//!   ([`crate::dynamics::nonlinear`]). Buoyancy follows the air density at the hull's height
+//!   (`air.lapse`), the vehicle weighed off at its start point.
+//! - The flight controller measures the air-relative surge and sway with the parameter file's
+//!   air-data errors (`[air_data]`: a per-flight bias and Gauss-Markov noise, seeded); the wind
+//!   it reports is ground velocity minus that measured air velocity, plus optional Gaussian
+//!   noise per axis (`wind_noise_mps`).
 
 use crate::controller::{FlightController, Measured, Targets};
-use crate::dynamics::{kinematics, Actuators, Airship, ModelKind, Params, ParamsError, State};
+use crate::dynamics::params::TurbulenceIntensity;
+use crate::dynamics::{
+    kinematics, Actuators, AirAt, Airship, ModelKind, Params, ParamsError, State,
+};
 use crate::wind::{
     vtk, AnalyticConfig, AnalyticWind, Dryden, MeanWind, UniformWind, WindError, WindSpec,
 };
@@ -191,6 +202,43 @@ pub enum SimError {
     Crashed,
 }
 
+/// Body-frame points of the vehicle's outline checked against the terrain: the hull
+/// ([`hull_points`]), then the gondola's four bottom corners, the two thruster pods (on the
+/// thrust line, outboard of the gondola) and the fin tips (lower fin and both side fins, at the
+/// leading and trailing ends of a tip chord as long as the span).
+pub fn outline_points(p: &Params) -> Vec<Vector3<f64>> {
+    let (a, b) = p.semi_axes();
+    let mut pts = hull_points(a, b);
+    let g = &p.gondola;
+    let x0 = p.thrusters.x_m;
+    for sx in [-0.5, 0.5] {
+        for sy in [-0.5, 0.5] {
+            pts.push(Vector3::new(
+                x0 + sx * g.length_m,
+                sy * g.width_m,
+                g.bottom_below_cb_m,
+            ));
+        }
+    }
+    for sy in [-1.0, 1.0] {
+        pts.push(Vector3::new(
+            x0,
+            sy * (g.width_m / 2.0 + g.pod_outboard_m),
+            p.thrusters.z_m,
+        ));
+    }
+    let xf = p.fins.x_m;
+    let span = p.fins.span_m;
+    let rho = b * (1.0 - (xf / a).powi(2)).max(0.0).sqrt();
+    for dx in [-0.5 * span, 0.5 * span] {
+        let x = (xf + dx).clamp(-a, a);
+        pts.push(Vector3::new(x, 0.0, rho + span));
+        pts.push(Vector3::new(x, rho + span, 0.0));
+        pts.push(Vector3::new(x, -(rho + span), 0.0));
+    }
+    pts
+}
+
 /// Body-frame points on the hull checked against the terrain: the bottom centre first (it
 /// touches first in level flight), the nose and the tail, then rings of three points on the
 /// lower half (straight down and 60° to either side) at five stations along the hull.
@@ -240,6 +288,14 @@ pub struct Simulator {
     outside_field: bool,
     turbulence: Option<Dryden>,
     wind_true: Vector3<f64>,
+    /// The mean field's acceleration following the air at the vehicle this step.
+    wind_accel: Vector3<f64>,
+    /// The free stream's wind at 20 ft and its direction, when the gusts scale with it.
+    free_stream: Option<Vector3<f64>>,
+    /// Height where the vehicle was weighed off (its start), m.
+    trim_height: f64,
+    buoyancy: f64,
+    air_data: AirDataError,
     wind_measured: Vector3<f64>,
     noise: Option<(StdRng, Normal<f64>)>,
     hull: Vec<Vector3<f64>>,
@@ -263,6 +319,61 @@ impl std::fmt::Debug for Simulator {
     }
 }
 
+/// Distance downwind of the vehicle of the second look-up that gives the mean field's
+/// acceleration `(v_w·∇) v_w`, m: a quarter of the CFD grid's 2 m spacing would resolve more
+/// than the field holds; half a metre averages the piecewise-linear field's kinks a little.
+const ADVECTION_STEP_M: f64 = 0.5;
+
+/// The air-data errors of one flight: a fixed bias and a Gauss-Markov noise on the measured
+/// air-relative surge and sway ([`crate::dynamics::params::AirData`]).
+#[derive(Debug, Clone)]
+struct AirDataError {
+    bias: [f64; 2],
+    noise: [f64; 2],
+    sigma: f64,
+    time_s: f64,
+    rng: Option<StdRng>,
+}
+
+impl AirDataError {
+    fn new(p: &crate::dynamics::params::AirData, seed: u64) -> AirDataError {
+        let mut rng = StdRng::seed_from_u64(seed ^ 0xA1DA_7A00_5EED_0001);
+        let std = rand_distr::StandardNormal;
+        let mut draw = |s: f64| -> f64 {
+            let n: f64 = std.sample(&mut rng);
+            s * n
+        };
+        let bias = [draw(p.bias_mps), draw(p.bias_mps)];
+        // The noise starts in its stationary distribution.
+        let noise = [draw(p.noise_mps), draw(p.noise_mps)];
+        AirDataError {
+            bias,
+            noise,
+            sigma: p.noise_mps,
+            time_s: p.noise_time_s,
+            rng: (p.noise_mps > 0.0).then_some(rng),
+        }
+    }
+
+    /// Advance the noise by `dt` (exact discretisation of the first-order process).
+    fn step(&mut self, dt: f64) {
+        let Some(rng) = self.rng.as_mut() else {
+            return;
+        };
+        let a = (-dt / self.time_s).exp();
+        let k = self.sigma * (1.0 - a * a).sqrt();
+        for n in &mut self.noise {
+            let w: f64 = rand_distr::StandardNormal.sample(rng);
+            *n = a * *n + k * w;
+        }
+    }
+
+    /// The error on `[surge, sway]` now, m/s.
+    fn error(&self) -> [f64; 2] {
+        [self.bias[0] + self.noise[0], self.bias[1] + self.noise[1]]
+    }
+}
+
 /// A mean wind built once and shared by many simulations of one mission: a worker flying
 /// hundreds of flights parses a 10 MB CFD field once, not once per flight.
 #[derive(Clone)]
@@ -270,6 +381,8 @@ pub struct LoadedWind {
     wind: Arc<dyn MeanWind>,
     /// The data range of a gridded field, `[north, east, height]`.
     field_range: Option<[[f64; 2]; 3]>,
+    /// The free stream: the mean wind at 20 ft above ground along the area's upwind edge.
+    free_stream: Vector3<f64>,
 }
 
 impl std::fmt::Debug for LoadedWind {
@@ -300,24 +413,85 @@ impl LoadedWind {
                 AnalyticConfig::default(),
             )),
             WindSpec::Field { path } => {
-                let g = vtk::read(path)?;
+                let mut g = vtk::read(path)?;
                 g.check_covers(
                     &path.display().to_string(),
                     &m.terrain,
                     area,
                     [0.0, 2.0 * m.vehicle.cruise_agl],
                 )?;
+                g.follow_terrain(&m.terrain);
                 field_range = Some([g.range(0), g.range(1), g.range(2)]);
                 Arc::new(g)
             }
         };
-        Ok(LoadedWind { wind, field_range })
+        let free_stream = free_stream(wind.as_ref(), &m.terrain, area);
+        Ok(LoadedWind {
+            wind,
+            field_range,
+            free_stream,
+        })
+    }
+
+    /// The free stream (see [`free_stream`]).
+    pub fn free_stream(&self) -> Vector3<f64> {
+        self.free_stream
     }
 
     /// The mean air velocity (towards, local NED) at `(x, y, z_ned)`.
     pub fn wind_ned(&self, x: f64, y: f64, z_ned: f64) -> Vector3<f64> {
         self.wind.wind_ned(x, y, z_ned)
     }
+}
+
+/// The free stream of `wind` over `area`: the mean of the wind at 20 ft above the ground along
+/// the area's upwind edge, i.e. at the boundary points (every 5 m) whose outward normal faces
+/// into the area-mean wind (`n·ŵ < −0.5`). The area mean is taken over a 5 m grid at 20 ft.
+pub fn free_stream(wind: &dyn MeanWind, terrain: &Terrain, area: [f64; 4]) -> Vector3<f64> {
+    const W20_AGL_M: f64 = 20.0 * 0.3048;
+    let at = |x: f64, y: f64| wind.wind_ned(x, y, -(terrain.height(x, y) + W20_AGL_M));
+    let steps = |lo: f64, hi: f64| {
+        let n = ((hi - lo) / 5.0).ceil().max(1.0) as usize;
+        (0..=n).map(move |k| lo + (hi - lo) * k as f64 / n as f64)
+    };
+    let mut mean = Vector3::zeros();
+    let mut n = 0.0;
+    for x in steps(area[0], area[1]) {
+        for y in steps(area[2], area[3]) {
+            mean += at(x, y);
+            n += 1.0;
+        }
+    }
+    let dir = mean.xy() / n;
+    if dir.norm() < 1e-9 {
+        return Vector3::zeros();
+    }
+    let dir = dir / dir.norm();
+    let mut sum = Vector3::zeros();
+    let mut count = 0.0;
+    let edges = [
+        ([-1.0, 0.0], area[0], true),
+        ([1.0, 0.0], area[1], true),
+        ([0.0, -1.0], area[2], false),
+        ([0.0, 1.0], area[3], false),
+    ];
+    for (normal, at_v, is_x) in edges {
+        if normal[0] * dir[0] + normal[1] * dir[1] >= -0.5 {
+            continue;
+        }
+        let along = if is_x {
+            steps(area[2], area[3])
+                .map(|y| (at_v, y))
+                .collect::<Vec<_>>()
+        } else {
+            steps(area[0], area[1]).map(|x| (x, at_v)).collect()
+        };
+        for (x, y) in along {
+            sum += at(x, y);
+            count += 1.0;
+        }
+    }
+    sum / count
 }
 
 impl Simulator {
@@ -348,18 +522,20 @@ impl Simulator {
         let area = [m.grid.x.lo, m.grid.x.hi, m.grid.y.lo, m.grid.y.hi];
         let terrain = Arc::new(m.terrain.clone());
         let cruise = m.vehicle.cruise_agl;
-        let (a, b) = cfg.params.semi_axes();
-        if !(cruise.is_finite() && cruise > b) {
+        let outline = outline_points(&cfg.params);
+        let lowest = outline.iter().map(|p| p[2]).fold(0.0, f64::max);
+        if !(cruise.is_finite() && cruise > lowest) {
             return bad(
                 "mission.vehicle.cruise_agl",
-                "must exceed the hull's radius (the hull would start in the ground)",
+                "must exceed the depth of the vehicle's lowest point below its centre of buoyancy (it would start in the ground)",
             );
         }
         let loaded = match shared {
             Some(w) => w.clone(),
             None => LoadedWind::load(&cfg.wind, m)?,
         };
-        let (wind, field_range) = (loaded.wind, loaded.field_range);
+        let (wind, field_range, free_stream) =
+            (loaded.wind, loaded.field_range, loaded.free_stream);
         let u0 = m.vehicle.v_x0;
         let ship = Airship::new(cfg.params, cfg.model, u0);
         let controller = FlightController::new(&ship.derived);
@@ -390,6 +566,10 @@ impl Simulator {
             yaw_rate_rad_s: 0.0,
             z_ned_m: position[2],
         };
+        let free_stream = (cfg.params.turbulence.intensity == TurbulenceIntensity::FreeStream)
+            .then_some(free_stream);
+        let air_data = AirDataError::new(&cfg.params.air_data, cfg.seed);
+        let buoyancy = ship.derived.buoyancy;
         let mut sim = Simulator {
             timeout_s: ship.params().controller.setpoint_timeout_s,
             ship,
@@ -416,9 +596,14 @@ impl Simulator {
             outside_field: false,
             turbulence: cfg.turbulence.then(|| Dryden::new(cfg.seed)),
             wind_true: wind0,
+            wind_accel: Vector3::zeros(),
+            free_stream,
+            trim_height: -position[2],
+            buoyancy,
+            air_data,
             wind_measured: wind0,
             noise,
-            hull: hull_points(a, b),
+            hull: outline,
             next_contact_check: 0,
         };
         sim.outside = !sim.inside_area();
@@ -495,10 +680,25 @@ impl Simulator {
         p[0] >= self.area[0] && p[0] < self.area[1] && p[1] >= self.area[2] && p[1] < self.area[3]
     }
 
-    /// The wind at the vehicle this step: mean model plus gusts.
+    /// The air-data errors of this flight on `[surge, sway]` now, m/s (zero with perfect air
+    /// data).
+    pub fn air_data_error(&self) -> [f64; 2] {
+        self.air_data.error()
+    }
+
+    /// The wind at the vehicle this step: mean model plus gusts. Also sets the mean field's
+    /// acceleration following the air, `(v_w·∇) v_w`, from a second look-up
+    /// [`ADVECTION_STEP_M`] downwind (steady field; frozen gusts add none).
     fn wind_here(&mut self) -> Vector3<f64> {
         let p = self.state.position_ned;
         let mean = self.wind.wind_ned(p[0], p[1], p[2]);
+        let speed = mean.norm();
+        self.wind_accel = if speed > 1e-6 {
+            let q = p + mean * (ADVECTION_STEP_M / speed);
+            (self.wind.wind_ned(q[0], q[1], q[2]) - mean) * (speed / ADVECTION_STEP_M)
+        } else {
+            Vector3::zeros()
+        };
         if let Some(r) = self.field_range {
             let h = -p[2];
             let inside = |v: f64, a: [f64; 2]| v >= a[0] && v <= a[1];
@@ -515,15 +715,19 @@ impl Simulator {
         };
         let ground = self.terrain.height(p[0], p[1]);
         let agl = -p[2] - ground;
-        let w20 = self
-            .wind
-            .wind_ned(p[0], p[1], -(ground + 20.0 * 0.3048))
-            .xy()
-            .norm();
+        let (w20, h) = match self.free_stream {
+            Some(f) => (f.xy().norm(), f.xy()),
+            None => (
+                self.wind
+                    .wind_ned(p[0], p[1], -(ground + 20.0 * 0.3048))
+                    .xy()
+                    .norm(),
+                mean.xy(),
+            ),
+        };
         let v = self.state.nu.fixed_rows::<3>(0)
             - kinematics::body_to_ned(&self.state.euler).transpose() * self.wind_true;
         let g = turb.step(self.dt, v.norm(), agl, w20);
-        let h = mean.xy();
         let along = if h.norm() > 1e-6 {
             h / h.norm()
         } else {
@@ -567,10 +771,12 @@ impl Simulator {
         let nu = self.state.nu;
         let vr = Vector3::new(nu[0], nu[1], nu[2]) - r.transpose() * wind;
         let vel_ned = r * Vector3::new(nu[0], nu[1], nu[2]);
+        self.air_data.step(self.dt);
+        let err = self.air_data.error();
         self.commands = if self.armed {
             let m = Measured {
-                surge_air: vr[0],
-                sway_air: vr[1],
+                surge_air: vr[0] + err[0],
+                sway_air: vr[1] + err[1],
                 heave_air: vr[2],
                 yaw_rate: nu[5],
                 z_ned: self.state.position_ned[2],
@@ -591,9 +797,14 @@ impl Simulator {
             }
         };
 
+        let air = AirAt {
+            wind_ned: wind,
+            wind_accel_ned: self.wind_accel,
+            buoyancy_n: self.buoyancy_here(),
+        };
         let next = self
             .ship
-            .step_rk4(&self.state, &wind, &self.commands, self.dt);
+            .step_in(&self.state, &air, &self.commands, self.dt);
         // Time as a step count times dt: no drift from summing dt.
         self.steps += 1;
         self.time = self.steps as f64 * self.dt;
@@ -613,9 +824,14 @@ impl Simulator {
             return;
         }
         self.state = next;
+        // Reported wind = ground velocity − measured air velocity: the air-data error enters
+        // with the opposite sign, rotated to the local frame.
+        let r = kinematics::body_to_ned(&self.state.euler);
+        let err = self.air_data.error();
+        let measured = wind - r * Vector3::new(err[0], err[1], 0.0);
         self.wind_measured = match self.noise.as_mut() {
-            Some((rng, n)) => wind + Vector3::new(n.sample(rng), n.sample(rng), n.sample(rng)),
-            None => wind,
+            Some((rng, n)) => measured + Vector3::new(n.sample(rng), n.sample(rng), n.sample(rng)),
+            None => measured,
         };
 
         if self.steps >= self.next_contact_check {
@@ -632,6 +848,13 @@ impl Simulator {
             )));
         }
         self.outside = !inside;
+    }
+
+    /// Buoyancy at the hull's height: the weigh-off buoyancy times the density ratio to the
+    /// start height (`air.lapse`).
+    fn buoyancy_here(&self) -> f64 {
+        let air = &self.ship.params().air;
+        self.buoyancy * air.density_ratio(-self.state.position_ned[2], self.trim_height)
     }
 
     /// Check the hull points against the terrain: a point at or below it is a crash. With

@@ -5,6 +5,7 @@
 use leeway::eval::job::{Ending, FlyJob, Job, Reply, SampleJob};
 use leeway::mdp::solve::SolverSettings;
 use leeway::mdp::Problem;
+use leeway_sitl::dynamics::Params;
 use leeway_sitl::inprocess::{fly, FlightConfig};
 use leeway_sitl::sim::{SimConfig, Simulator, StartPose};
 use std::io::{BufRead, BufReader, Write};
@@ -42,6 +43,8 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         rate_source: "target".into(),
         max_time_s: 1200.0,
         track_period_s: 1.0,
+        vehicle: "default".into(),
+        vary: vec![],
     };
     let sample = SampleJob {
         id: 12,
@@ -66,6 +69,19 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         .unwrap(),
         r#"{"kind":"fly","id":15,"seed":1}"#.to_string(),
         serde_json::to_string(&Job::Sample(sample)).unwrap(),
+        serde_json::to_string(&Job::Fly(FlyJob {
+            id: 16,
+            vary: vec!["tail.force=0.1".into()],
+            ..job.clone()
+        }))
+        .unwrap(),
+        serde_json::to_string(&Job::Fly(FlyJob {
+            id: 17,
+            vehicle: "realistic".into(),
+            vary: vec!["hull.heaviness_n=0.3".into()],
+            ..job.clone()
+        }))
+        .unwrap(),
     ];
     let mut child = Command::new(env!("CARGO_BIN_EXE_leeway-sitl"))
         .arg("batch")
@@ -101,19 +117,23 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
     let mut start = StartPose::from(m.start("II").unwrap());
     start.x += 1.0;
     start.y -= 1.5;
-    let mut cfg = SimConfig::new(m.clone(), start);
-    cfg.wind = "analytic:0.4".parse().unwrap();
-    cfg.turbulence = true;
-    cfg.seed = 5;
-    let direct = fly(
-        &mut Simulator::new(cfg).unwrap(),
-        &problem,
-        &policy.values,
-        &FlightConfig {
-            rule: "expected".parse().unwrap(),
-            ..FlightConfig::default()
-        },
-    );
+    let fly_direct = |params: Params| {
+        let mut cfg = SimConfig::new(m.clone(), start);
+        cfg.wind = "analytic:0.4".parse().unwrap();
+        cfg.turbulence = true;
+        cfg.seed = 5;
+        cfg.params = params;
+        fly(
+            &mut Simulator::new(cfg).unwrap(),
+            &problem,
+            &policy.values,
+            &FlightConfig {
+                rule: "expected".parse().unwrap(),
+                ..FlightConfig::default()
+            },
+        )
+    };
+    let direct = fly_direct(Params::default());
     let Reply::Flown(f) = &replies[0] else {
         panic!("{:?}", replies[0])
     };
@@ -121,25 +141,26 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
     assert_eq!(f.ending, Ending::Goal, "{f:?}");
     assert_eq!(f.time_s, direct.time_s);
     assert_eq!(f.decisions, direct.decisions.len());
-    assert_eq!(f.min_agl_m, direct.min_agl());
-    assert_eq!(f.distance_m, direct.distance());
-    assert_eq!(
-        (f.closest_m, f.closest_at_s),
-        direct.closest_approach(m.destination)
-    );
+    // Through JSON: serde_json reads floats back to within an ulp or so.
+    let same = |a: f64, b: f64| assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} vs {b}");
+    same(f.min_agl_m, direct.min_agl());
+    same(f.distance_m, direct.distance());
+    let (c, at) = direct.closest_approach(m.destination);
+    same(f.closest_m, c);
+    same(f.closest_at_s, at);
     assert_eq!(f.start_m, [96.0, -16.5]);
     // 1 Hz decimation, first and last point kept.
     let last = direct.track.last().unwrap();
     assert_eq!(f.track.first().unwrap()[0], 0.0);
-    assert_eq!(
-        *f.track.last().unwrap(),
-        [
-            last.time_s,
-            last.position_ned[0],
-            last.position_ned[1],
-            last.height_agl
-        ]
-    );
+    let want = [
+        last.time_s,
+        last.position_ned[0],
+        last.position_ned[1],
+        last.height_agl,
+    ];
+    for (a, b) in f.track.last().unwrap().iter().zip(want) {
+        same(*a, b);
+    }
     assert!((f.track.len() as f64 - direct.time_s).abs() <= 2.0);
 
     let error = |k: usize| match &replies[k] {
@@ -174,6 +195,31 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
             "{c:?}"
         );
     }
+    let e = error(6);
+    assert!(
+        e.id == Some(16) && e.message.contains("field `vary`") && e.message.contains("force"),
+        "{e:?}"
+    );
+    // A varied vehicle flies the preset with the override, as a direct flight with the same
+    // parameters does.
+    let Reply::Flown(f) = &replies[7] else {
+        panic!("{:?}", replies[7])
+    };
+    let direct = fly_direct(
+        Params::vehicle("realistic")
+            .unwrap()
+            .with_overrides(&[("hull.heaviness_n".into(), "0.3".into())])
+            .unwrap(),
+    );
+    assert_eq!((f.id, f.time_s), (17, direct.time_s));
+    same(f.min_agl_m, direct.min_agl());
+    assert_ne!(
+        f.time_s,
+        match &replies[0] {
+            Reply::Flown(f0) => f0.time_s,
+            _ => unreachable!(),
+        }
+    );
 }
 
 #[test]

@@ -105,7 +105,7 @@ fn a_tiny_matrix_writes_a_table_that_matches_its_flights() {
         let start = f.flown.track[0];
         let ii = [95.0 + f.case.offset_m[0], -15.0 + f.case.offset_m[1]];
         assert!((start[1] - ii[0]).abs() < 0.05 && (start[2] - ii[1]).abs() < 0.05);
-        assert_eq!(lines[k][8], f.flown.ending.name(), "{:?}", lines[k]);
+        assert_eq!(lines[k][9], f.flown.ending.name(), "{:?}", lines[k]);
     }
 
     // The table's rows recomputed from the per-flight CSV.
@@ -117,23 +117,23 @@ fn a_tiny_matrix_writes_a_table_that_matches_its_flights() {
         .collect();
     assert_eq!(rows.len(), 2);
     for row in &rows {
-        let of_row: Vec<&Vec<String>> = lines.iter().filter(|l| l[2] == row[1]).collect();
+        let of_row: Vec<&Vec<String>> = lines.iter().filter(|l| l[3] == row[2]).collect();
         assert_eq!(of_row.len(), 2, "{row:?}");
-        assert_eq!(row[0], "II");
-        assert_eq!(row[3], "2");
-        let reached = of_row.iter().filter(|l| l[8] == "goal").count();
-        assert_eq!(row[4], reached.to_string(), "{row:?}");
+        assert_eq!((row[0], row[1]), ("default", "II"));
+        assert_eq!(row[4], "2");
+        let reached = of_row.iter().filter(|l| l[9] == "goal").count();
+        assert_eq!(row[5], reached.to_string(), "{row:?}");
         let num = |s: &str| s.parse::<f64>().unwrap();
-        let closest: Vec<f64> = of_row.iter().map(|l| num(&l[10])).collect();
+        let closest: Vec<f64> = of_row.iter().map(|l| num(&l[11])).collect();
         let mean = (closest[0] + closest[1]) / 2.0;
-        assert!((num(row[8]) - mean).abs() < 2e-3, "{row:?} vs {closest:?}");
+        assert!((num(row[9]) - mean).abs() < 2e-3, "{row:?} vs {closest:?}");
         let sd = (closest[0] - closest[1]).abs() / 2f64.sqrt();
-        assert!((num(row[9]) - sd).abs() < 2e-3, "{row:?} vs {closest:?}");
+        assert!((num(row[10]) - sd).abs() < 2e-3, "{row:?} vs {closest:?}");
         let min_agl = of_row
             .iter()
-            .map(|l| num(&l[12]))
+            .map(|l| num(&l[13]))
             .fold(f64::INFINITY, f64::min);
-        assert!((num(row[18]) - min_agl).abs() < 2e-3, "{row:?}");
+        assert!((num(row[19]) - min_agl).abs() < 2e-3, "{row:?}");
     }
     let md = read(&out.join("table.md"));
     assert!(md.contains("in-process"), "{md}");
@@ -165,6 +165,99 @@ fn a_tiny_matrix_writes_a_table_that_matches_its_flights() {
         .modified()
         .unwrap();
     assert_eq!(before, after);
+}
+
+#[test]
+fn vehicle_variants_fly_the_matrix_each_and_a_bad_key_is_named() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let common = [
+        "--starts",
+        "II",
+        "--winds",
+        "terrain:0.4",
+        "--truth",
+        "analytic:0.4",
+        "--jobs",
+        "2",
+    ];
+    let mut args: Vec<&str> = common.to_vec();
+    args.extend([
+        "--vary",
+        "base:",
+        "--vary",
+        "weak tail:tail.force_max_n=0.04;controller.yaw_accel_max=0.0044",
+    ]);
+    let r = eval(&out, &args);
+    assert_eq!(r.flights.len(), 2);
+    assert_eq!(r.rows.len(), 2);
+    assert_eq!(
+        (r.rows[0].variant.as_str(), r.rows[1].variant.as_str()),
+        ("base", "weak tail")
+    );
+    // Same seed, same start: only the vehicle differs, and it shows.
+    let (a, b) = (&r.flights[0].flown, &r.flights[1].flown);
+    assert_eq!(a.track[0], b.track[0]);
+    assert_ne!(a.time_s, b.time_s);
+    let md = read(&out.join("table.md"));
+    assert!(
+        md.contains("## Reached (crashes) per vehicle variant"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| start | planning wind | rule | base | weak tail |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("`weak tail`: `tail.force_max_n=0.04; controller.yaw_accel_max=0.0044`"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| weak tail | II | terrain:0.4:0 | paper |"),
+        "{md}"
+    );
+    let csv = read(&out.join("table.csv"));
+    assert!(
+        csv.lines().nth(2).unwrap().starts_with("weak tail,II,"),
+        "{csv}"
+    );
+
+    // A key the SITL does not know fails the run and names it.
+    let mission = repo().join("mission/paper-hills.toml");
+    let sitl = env!("CARGO_BIN_EXE_leeway-sitl");
+    let out2 = dir.path().join("bad");
+    let mut argv: Vec<&str> = vec![
+        "leeway-eval",
+        mission.to_str().unwrap(),
+        "-o",
+        out2.to_str().unwrap(),
+        "--sitl",
+        sitl,
+        "--vary",
+        "tail.force=0.1",
+    ];
+    argv.extend(common);
+    let cli = Cli::try_parse_from(&argv).unwrap();
+    let e = run(&cli.eval, "leeway eval").unwrap_err().to_string();
+    assert!(
+        e.contains("field `vary`") && e.contains("no parameter `force`"),
+        "{e}"
+    );
+    // A malformed one is refused before anything is flown.
+    let argv_bad: Vec<&str> = argv
+        .iter()
+        .map(|a| {
+            if *a == "tail.force=0.1" {
+                "tail.force_max_n"
+            } else {
+                a
+            }
+        })
+        .collect();
+    let cli = Cli::try_parse_from(&argv_bad).unwrap();
+    let e = run(&cli.eval, "leeway eval").unwrap_err();
+    assert!(e.is_input() && e.to_string().contains("--vary"), "{e}");
 }
 
 /// Largest distance from a point of `a` to the polyline `b` (x, y of the track points).

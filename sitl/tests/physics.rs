@@ -4,7 +4,7 @@ use leeway::mdp::grid::{Axis, Grid};
 use leeway::mission::{Mission, Rewards, Vehicle};
 use leeway::terrain::{AnalyticTerrain, HeightMap, Hill, Terrain};
 use leeway::wind::WindRule;
-use leeway_sitl::dynamics::ModelKind;
+use leeway_sitl::dynamics::{ModelKind, Params};
 use leeway_sitl::log::{CsvLog, HEADER};
 use leeway_sitl::sim::{Mode, Setpoint, SimConfig, SimError, SimEvent, Simulator, StartPose};
 use leeway_sitl::wind::{vtk, WindError, WindGrid, WindSpec};
@@ -324,9 +324,11 @@ fn crash_stops_the_vehicle_and_refuses_arming() {
     });
     let o = obs.last().unwrap();
     assert!(o.crashed, "{o:?}");
+    // The gondola hangs 1.35 m below the centre of buoyancy, 0.35 m under the hull: it is what
+    // touches first (the hull alone would let the centre come down to 1.0 m).
     assert!(
-        (o.height_agl - 1.0).abs() < 0.05,
-        "hull bottom at the ground: {o:?}"
+        (o.height_agl - 1.35).abs() < 0.05,
+        "gondola bottom at the ground: {o:?}"
     );
     let ev = s.take_events();
     assert!(
@@ -627,4 +629,215 @@ fn entering_guided_with_a_stale_setpoint_holds_until_a_fresh_one() {
     );
     s.step();
     assert_eq!(s.observe().setpoint.surge_mps, 0.8);
+}
+
+/// A flat mission with the given cruise height.
+fn flat_at(cruise_agl: f64) -> Mission {
+    let mut m = flat();
+    m.vehicle.cruise_agl = cruise_agl;
+    m
+}
+
+fn params_with(overrides: &[(&str, &str)]) -> Params {
+    let o: Vec<(String, String)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    Params::default()
+        .with_overrides(&o)
+        .expect("valid overrides")
+}
+
+#[test]
+fn accelerating_air_carries_a_neutral_hull_along() {
+    // A real field file: air speeding up towards the north, u = 0.1 + 0.004 x m/s (a steady
+    // flow accelerating at u du/dx, as over a crest). A neutrally buoyant hull released at rest
+    // in the air must stay at rest in the air, as a balloon does: the air's acceleration pushes
+    // it with (rho V + M_A) Du/Dt. Without that force only drag drags it along, and it lags.
+    let dir = tempfile::tempdir().unwrap();
+    let g = WindGrid::from_fn(
+        [-110.0, -110.0, -5.0],
+        [5.0, 5.0, 5.0],
+        [45, 45, 6],
+        |x, _, _| [0.1 + 0.004 * (x + 110.0), 0.0, 0.0],
+    );
+    let p = dir.path().join("accelerating.vtk");
+    vtk::write(&g, &p, vtk::Encoding::Binary).unwrap();
+    let mut cfg = SimConfig::new(flat(), start(-90.0, 0.0, 0.0));
+    cfg.wind = WindSpec::Field { path: p };
+    let mut s = sim(cfg);
+    let mut worst: f64 = 0.0;
+    for _ in 0..120 {
+        s.step_for(0.5);
+        let o = s.observe();
+        let a = o.airspeed_body;
+        worst = worst.max((a[0] * a[0] + a[1] * a[1]).sqrt());
+    }
+    let o = s.observe();
+    assert!(o.position_ned[0] > -80.0, "it drifted north: {o:?}");
+    assert!(
+        worst < 0.003,
+        "the hull lags the accelerating air by {worst} m/s"
+    );
+}
+
+#[test]
+fn the_gondola_is_part_of_the_crash_geometry() {
+    // Hull bottom 1.0 m, gondola bottom 1.35 m below the centre of buoyancy.
+    let e = Simulator::new(SimConfig::new(flat_at(1.2), start(0.0, 0.0, 0.0))).unwrap_err();
+    assert!(e.to_string().contains("cruise_agl"), "{e}");
+    // A heavy vehicle sinking, disarmed, from 2 m: the gondola touches while the hull is still
+    // 0.35 m clear.
+    let mut cfg = SimConfig::new(flat_at(2.0), start(0.0, 0.0, 0.0));
+    cfg.params = params_with(&[("hull.heaviness_n", "1.0")]);
+    let mut s = sim(cfg);
+    for _ in 0..400 {
+        if s.observe().crashed {
+            break;
+        }
+        s.step_for(0.5);
+    }
+    let o = s.observe();
+    assert!(o.crashed, "{o:?}");
+    assert!((o.height_agl - 1.35).abs() < 0.03, "{o:?}");
+    // The fins' tips too: the lower fin reaches 1.28 m below the axis at x = -2.2 m.
+    let pts = leeway_sitl::sim::outline_points(&Params::default());
+    let fin = pts
+        .iter()
+        .filter(|p| p[0] < -1.5)
+        .map(|p| p[2])
+        .fold(0.0, f64::max);
+    assert!((fin - (0.475 + 0.8)).abs() < 0.01, "{fin}");
+}
+
+#[test]
+fn buoyancy_falls_with_height_in_the_isa_atmosphere() {
+    let air = Params::default().air;
+    assert_eq!(air.density_ratio(45.0, 5.0), 1.0, "constant by default");
+    let isa = params_with(&[("air.lapse", "isa")]);
+    let ratio = isa.air.density_ratio(45.0, 5.0);
+    assert!((1.0 - ratio - 0.00382).abs() < 0.0002, "{ratio}");
+    // Held 20 m above the weigh-off height, the vehicle needs ~0.27 N more lift from its
+    // vectored thrust; with constant density, none. (At 35 m, the ~0.45 N the lapse costs
+    // over the paper mission's relief, the heave budget is nearly spent: the climb crawls.)
+    let held_lift = |params: Params| {
+        let mut cfg = SimConfig::new(flat(), start(0.0, 0.0, 0.0));
+        cfg.params = params;
+        let mut s = sim(cfg);
+        guided(&mut s);
+        let obs = fly(&mut s, 600.0, |_| Setpoint {
+            surge_mps: 0.0,
+            yaw_rate_rad_s: 0.0,
+            z_ned_m: -25.0,
+        });
+        let o = obs.last().unwrap();
+        assert!((o.height_agl - 25.0).abs() < 0.2, "{o:?}");
+        // The thrust's upward component in the local frame, averaged over the last 300 s (the
+        // hover rocks in pitch as the allocation trades forward and reverse thrust).
+        let late: Vec<f64> = obs
+            .iter()
+            .filter(|o| o.time_s >= 300.0)
+            .map(|o| o.actuators.thrust_n * (o.actuators.vector_rad + o.attitude_rpy[1]).sin())
+            .collect();
+        late.iter().sum::<f64>() / late.len() as f64
+    };
+    let constant = held_lift(Params::default());
+    let lapse = held_lift(isa);
+    let expected = Params::default().buoyancy_n() * (1.0 - isa.air.density_ratio(25.0, 5.0));
+    assert!(constant.abs() < 0.03, "{constant}");
+    assert!((lapse - expected).abs() < 0.04, "{lapse} vs {expected}");
+    assert!((0.2..0.3).contains(&expected), "{expected}");
+    let relief = Params::default().buoyancy_n() * (1.0 - isa.air.density_ratio(47.0, 11.0));
+    assert!((0.4..0.5).contains(&relief), "{relief}");
+}
+
+#[test]
+fn free_stream_turbulence_does_not_calm_the_lee() {
+    // Gust strength (sd of the horizontal wind over 300 s) held at 5 m in the analytic wind's
+    // calm lee of hill A and upwind of the hills.
+    let gustiness = |params: Params, x: f64, y: f64| {
+        let mut cfg = SimConfig::new(mission(paper_hills(), 0.03), start(x, y, 180.0));
+        cfg.wind = WindSpec::Analytic {
+            speed: 0.4,
+            towards_deg: 0.0,
+        };
+        cfg.turbulence = true;
+        cfg.seed = 5;
+        cfg.params = params;
+        let mut s = sim(cfg);
+        s.set_armed(true).unwrap();
+        let mut w = Vec::new();
+        for _ in 0..600 {
+            s.step_for(0.5);
+            let o = s.observe();
+            w.push([o.wind_ned[0], o.wind_ned[1]]);
+        }
+        let n = w.len() as f64;
+        let mut var = 0.0;
+        for c in 0..2 {
+            let m = w.iter().map(|v| v[c]).sum::<f64>() / n;
+            var += w.iter().map(|v| (v[c] - m).powi(2)).sum::<f64>() / n;
+        }
+        var.sqrt()
+    };
+    let local = Params::default();
+    let free = params_with(&[("turbulence.intensity", "free_stream")]);
+    let (lee, up) = ((60.0, 0.0), (-95.0, -60.0));
+    let local_ratio = gustiness(local, lee.0, lee.1) / gustiness(local, up.0, up.1);
+    let free_ratio = gustiness(free, lee.0, lee.1) / gustiness(free, up.0, up.1);
+    assert!(
+        local_ratio < 0.4,
+        "local-mean scaling: lee/upwind {local_ratio}"
+    );
+    assert!(
+        free_ratio > 0.7,
+        "free-stream scaling: lee/upwind {free_ratio}"
+    );
+}
+
+#[test]
+fn air_data_errors_reach_the_controller_and_the_reported_wind() {
+    // Calm air, guided at 1 m/s: with a biased airspeed the vehicle flies the bias off the
+    // setpoint, and reports a wind it does not have.
+    let fly_straight = |params: Params| {
+        let mut cfg = SimConfig::new(flat(), start(-50.0, 0.0, 0.0));
+        cfg.params = params;
+        cfg.seed = 11;
+        let mut s = sim(cfg);
+        guided(&mut s);
+        let z = s.observe().position_ned[2];
+        let obs = fly(&mut s, 120.0, |_| Setpoint {
+            surge_mps: 1.0,
+            yaw_rate_rad_s: 0.0,
+            z_ned_m: z,
+        });
+        (*obs.last().unwrap(), s.air_data_error())
+    };
+    let (o, err) = fly_straight(Params::default());
+    assert_eq!(err, [0.0, 0.0]);
+    assert!((o.airspeed_body[0] - 1.0).abs() < 0.01, "{o:?}");
+    assert!(o.wind_ned.iter().all(|v| v.abs() < 1e-9), "{o:?}");
+    let biased = params_with(&[("air_data.bias_mps", "0.1")]);
+    let (o, err) = fly_straight(biased);
+    assert!(err[0].abs() > 0.02, "seed 11 draws a surge bias: {err:?}");
+    assert!(
+        (o.airspeed_body[0] - (1.0 - err[0])).abs() < 0.01,
+        "flies 1 m/s as measured: {o:?} {err:?}"
+    );
+    let reported = (o.wind_ned[0].powi(2) + o.wind_ned[1].powi(2)).sqrt();
+    let e = (err[0].powi(2) + err[1].powi(2)).sqrt();
+    // (Rotated through the small pitch of level flight.)
+    assert!((reported - e).abs() < 1e-3, "{reported} vs {e}");
+    // Noise moves the measurement around its bias.
+    let noisy = params_with(&[("air_data.noise_mps", "0.05"), ("air_data.bias_mps", "0")]);
+    let mut cfg = SimConfig::new(flat(), start(-50.0, 0.0, 0.0));
+    cfg.params = noisy;
+    let mut s = sim(cfg);
+    let mut seen = Vec::new();
+    for _ in 0..200 {
+        s.step_for(0.5);
+        seen.push(s.air_data_error()[0]);
+    }
+    let sd = (seen.iter().map(|v| v * v).sum::<f64>() / seen.len() as f64).sqrt();
+    assert!((0.02..0.09).contains(&sd), "{sd}");
 }

@@ -57,6 +57,13 @@ pub struct FlyJob {
     /// Spacing of the returned track, s of simulated time.
     #[serde(default = "default_track_period")]
     pub track_period_s: f64,
+    /// The vehicle: a preset name of the SITL (`default`, `realistic`) or a parameter file.
+    #[serde(default = "default_vehicle")]
+    pub vehicle: String,
+    /// Parameter overrides applied to the vehicle in order, each `KEY=VALUE` with KEY a dotted
+    /// parameter path (`tail.force_max_n=0.05`); the worker checks them and names a bad one.
+    #[serde(default)]
+    pub vary: Vec<String>,
 }
 
 /// The truth wind on the mission's x-y cell centres.
@@ -171,6 +178,23 @@ fn default_max_time() -> f64 {
 fn default_track_period() -> f64 {
     DEFAULT_TRACK_PERIOD_S
 }
+/// The SITL's default vehicle preset.
+pub const DEFAULT_VEHICLE: &str = "default";
+fn default_vehicle() -> String {
+    DEFAULT_VEHICLE.into()
+}
+
+/// Split a `KEY=VALUE` override; the error says what was expected.
+pub fn split_override(text: &str) -> Result<(String, String), String> {
+    match text.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() && !v.trim().is_empty() => {
+            Ok((k.trim().to_string(), v.trim().to_string()))
+        }
+        _ => Err(format!(
+            "`{text}`: expected KEY=VALUE (a dotted parameter path, e.g. tail.force_max_n=0.05)"
+        )),
+    }
+}
 
 /// A job line that cannot be used. The message names the field and what was expected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -213,7 +237,15 @@ pub fn parse_job(line: &str) -> Result<Job, BadJob> {
                 rate_source: f.opt("rate_source", default_rate_source())?,
                 max_time_s: f.opt("max_time_s", DEFAULT_MAX_TIME_S)?,
                 track_period_s: f.opt("track_period_s", DEFAULT_TRACK_PERIOD_S)?,
+                vehicle: f.opt("vehicle", default_vehicle())?,
+                vary: f.opt("vary", Vec::new())?,
             };
+            if job.vehicle.trim().is_empty() {
+                return Err(f.bad("vehicle", "expected a preset name or a parameter file"));
+            }
+            for v in &job.vary {
+                split_override(v).map_err(|e| f.bad("vary", &e))?;
+            }
             if !job.offset_m.iter().all(|v| v.is_finite()) {
                 return Err(f.bad("offset_m", "expected two finite numbers of metres"));
             }
@@ -326,6 +358,8 @@ mod tests {
             rate_source: "target".into(),
             max_time_s: 1200.0,
             track_period_s: 1.0,
+            vehicle: "realistic".into(),
+            vary: vec!["tail.force_max_n=0.05".into()],
         }
     }
 
@@ -356,6 +390,8 @@ mod tests {
         assert_eq!(j.rate_source, "target");
         assert_eq!(j.max_time_s, DEFAULT_MAX_TIME_S);
         assert_eq!(j.track_period_s, DEFAULT_TRACK_PERIOD_S);
+        assert_eq!(j.vehicle, DEFAULT_VEHICLE);
+        assert!(j.vary.is_empty());
     }
 
     #[test]
@@ -390,6 +426,11 @@ mod tests {
                 "field `colour`: unknown field",
             ),
             (without("start"), "field `start`: missing"),
+            (
+                with("vary", serde_json::json!(["tail.force_max_n"])),
+                "field `vary`: `tail.force_max_n`: expected KEY=VALUE",
+            ),
+            (with("vehicle", " ".into()), "field `vehicle`"),
             (without("truth"), "field `truth`: missing"),
         ] {
             let e = parse_job(&line).unwrap_err();

@@ -8,11 +8,65 @@
 //!   and, with `--jitter M`, the start moved by an offset drawn from the seed, uniformly over
 //!   the disc of radius M metres.
 //!
-//! A seed gives the same turbulence and the same start offset to every planning wind and rule
-//! (common random numbers): the rows of a table differ by the policy, not by luck.
+//! A seed gives the same turbulence and the same start offset to every planning wind, rule and
+//! vehicle variant (common random numbers): the rows of a table differ by the policy or the
+//! vehicle, not by luck.
+//!
+//! Vehicle variants (`--vary`, the sensitivity study): each variant is the base vehicle with a
+//! list of parameter overrides, and the whole (start × wind × rule × seed) matrix is flown once
+//! per variant.
 
 use crate::pilot::decision::Rule;
 use crate::wind::WindRule;
+
+/// One vehicle of a sensitivity study: a label and the `KEY=VALUE` overrides of the base
+/// vehicle (none: the base vehicle itself).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Variant {
+    pub label: String,
+    pub vary: Vec<String>,
+}
+
+impl Variant {
+    /// The base vehicle, unchanged.
+    pub fn base() -> Variant {
+        Variant {
+            label: "base".into(),
+            vary: Vec::new(),
+        }
+    }
+}
+
+impl std::str::FromStr for Variant {
+    type Err = String;
+
+    /// `[LABEL:]KEY=VALUE[;KEY=VALUE...]`, or `LABEL:` for the base vehicle. Without a label
+    /// the overrides are the label. The overrides' form is checked here (`KEY=VALUE`); the
+    /// SITL checks the keys and values.
+    fn from_str(text: &str) -> Result<Variant, String> {
+        let text = text.trim();
+        let colon = text.find(':');
+        let eq = text.find('=');
+        let (label, rest) = match (colon, eq) {
+            (Some(c), Some(e)) if c < e => (text[..c].trim().to_string(), &text[c + 1..]),
+            (Some(c), None) => (text[..c].trim().to_string(), &text[c + 1..]),
+            _ => (text.to_string(), text),
+        };
+        if label.is_empty() {
+            return Err(format!("`{text}`: the label before `:` is empty"));
+        }
+        let vary = rest
+            .split(';')
+            .map(str::trim)
+            .filter(|p| !p.is_empty())
+            .map(|p| {
+                crate::eval::job::split_override(p)?;
+                Ok(p.to_string())
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        Ok(Variant { label, vary })
+    }
+}
 
 /// What to fly.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,6 +80,8 @@ pub struct Matrix {
     pub seeds: u32,
     /// Largest start offset, m (used only with seeds ≥ 1).
     pub jitter_m: f64,
+    /// Vehicle variants (at least one).
+    pub variants: Vec<Variant>,
 }
 
 /// One flight of the matrix. `start`, `wind` and `rule` index the matrix's lists.
@@ -36,6 +92,8 @@ pub struct Case {
     pub start: usize,
     pub wind: usize,
     pub rule: usize,
+    /// Index into [`Matrix::variants`].
+    pub variant: usize,
     pub seed: u64,
     pub turbulence: bool,
     /// `[north, east]` added to the start point, m.
@@ -58,7 +116,7 @@ impl Matrix {
     }
 
     /// Every flight, seed-major (all rows of seed 1, then seed 2, ...), so a partial run
-    /// already covers every row.
+    /// already covers every row; within a seed, variant by variant.
     pub fn cases(&self) -> Vec<Case> {
         let mut out = Vec::new();
         for seed in self.seed_list() {
@@ -68,18 +126,21 @@ impl Matrix {
             } else {
                 [0.0, 0.0]
             };
-            for start in 0..self.starts.len() {
-                for wind in 0..self.winds.len() {
-                    for rule in 0..self.rules.len() {
-                        out.push(Case {
-                            id: out.len() as u64,
-                            start,
-                            wind,
-                            rule,
-                            seed,
-                            turbulence,
-                            offset_m,
-                        });
+            for variant in 0..self.variants.len() {
+                for start in 0..self.starts.len() {
+                    for wind in 0..self.winds.len() {
+                        for rule in 0..self.rules.len() {
+                            out.push(Case {
+                                id: out.len() as u64,
+                                start,
+                                wind,
+                                rule,
+                                variant,
+                                seed,
+                                turbulence,
+                                offset_m,
+                            });
+                        }
                     }
                 }
             }
@@ -129,7 +190,42 @@ mod tests {
             rules: vec![Rule::Paper, Rule::Expected],
             seeds,
             jitter_m,
+            variants: vec![Variant::base()],
         }
+    }
+
+    #[test]
+    fn variants_parse_and_multiply_the_matrix() {
+        let v: Variant = "yaw weak:tail.force_max_n=0.05; controller.yaw_accel_max=0.005"
+            .parse()
+            .unwrap();
+        assert_eq!(v.label, "yaw weak");
+        assert_eq!(
+            v.vary,
+            ["tail.force_max_n=0.05", "controller.yaw_accel_max=0.005"]
+        );
+        let v: Variant = "hull.heaviness_n=0.3".parse().unwrap();
+        assert_eq!(
+            (v.label.as_str(), v.vary.len()),
+            ("hull.heaviness_n=0.3", 1)
+        );
+        let v: Variant = "baseline:".parse().unwrap();
+        assert!(v.vary.is_empty());
+        let v: Variant = "inertia:hull.inertia_kg_m2=[9, 22, 17]".parse().unwrap();
+        assert_eq!(v.vary, ["hull.inertia_kg_m2=[9, 22, 17]"]);
+        for bad in [":tail.force_max_n=1", "x:tail.force_max_n", "x:=3"] {
+            let e = bad.parse::<Variant>().unwrap_err();
+            assert!(e.contains('`'), "{bad}: {e}");
+        }
+        let mut m = matrix(2, 0.0);
+        m.variants
+            .push("heavy:hull.heaviness_n=0.3".parse().unwrap());
+        let cases = m.cases();
+        assert_eq!(cases.len(), 2 * 3 * 2 * 2 * 2);
+        // Seed-major, then variant: the same seed's offset and turbulence for every variant.
+        assert!(cases[..24].iter().all(|c| c.seed == 1));
+        assert!(cases[..12].iter().all(|c| c.variant == 0));
+        assert!(cases[12..24].iter().all(|c| c.variant == 1));
     }
 
     #[test]

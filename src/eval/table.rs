@@ -1,5 +1,6 @@
-//! The evaluation's table: flights grouped into one row per (start, planning wind, rule), with
-//! the mean and spread over seeds, rendered as Markdown and CSV. Pure: flights in, text out.
+//! The evaluation's table: flights grouped into one row per (vehicle variant, start, planning
+//! wind, rule), with the mean and spread over seeds, rendered as Markdown and CSV; and, for a
+//! sensitivity study, the same rows side by side per variant. Pure: flights in, text out.
 
 use super::job::Ending;
 use std::fmt::Write;
@@ -7,6 +8,8 @@ use std::fmt::Write;
 /// One flight's summary, as the table needs it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlightSummary {
+    /// The vehicle variant's label.
+    pub variant: String,
     pub start: String,
     pub wind: String,
     pub rule: String,
@@ -79,6 +82,7 @@ impl Stat {
 /// One row of the table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
+    pub variant: String,
     pub start: String,
     pub wind: String,
     pub rule: String,
@@ -104,14 +108,18 @@ impl Row {
     }
 }
 
-/// Group `flights` into rows, in the order of `keys` (start, wind, rule); a key with no flight
-/// gives no row.
-pub fn aggregate(keys: &[(String, String, String)], flights: &[FlightSummary]) -> Vec<Row> {
+/// A row's key: (variant, start, planning wind, rule).
+pub type RowKey = (String, String, String, String);
+
+/// Group `flights` into rows, in the order of `keys`; a key with no flight gives no row.
+pub fn aggregate(keys: &[RowKey], flights: &[FlightSummary]) -> Vec<Row> {
     let mut rows = Vec::new();
-    for (start, wind, rule) in keys {
+    for (variant, start, wind, rule) in keys {
         let fs: Vec<&FlightSummary> = flights
             .iter()
-            .filter(|f| &f.start == start && &f.wind == wind && &f.rule == rule)
+            .filter(|f| {
+                &f.variant == variant && &f.start == start && &f.wind == wind && &f.rule == rule
+            })
             .collect();
         let stat = |g: &dyn Fn(&FlightSummary) -> f64| {
             Stat::of(&fs.iter().map(|f| g(f)).collect::<Vec<_>>())
@@ -133,6 +141,7 @@ pub fn aggregate(keys: &[(String, String, String)], flights: &[FlightSummary]) -
             .map(|f| f.time_s)
             .collect();
         rows.push(Row {
+            variant: variant.clone(),
             start: start.clone(),
             wind: wind.clone(),
             rule: rule.clone(),
@@ -172,13 +181,29 @@ pub fn endings_cell(endings: &[usize; 4]) -> String {
     parts.join(", ")
 }
 
+/// Whether the rows hold more than one vehicle variant.
+fn several_variants(rows: &[Row]) -> bool {
+    rows.iter().any(|r| r.variant != rows[0].variant)
+}
+
 /// The Markdown table (a header line per column, one line per row). Numbers are `mean ± sd`
-/// over the row's flights when it has several.
+/// over the row's flights when it has several. A `vehicle` column leads when the rows hold
+/// more than one vehicle variant.
 pub fn markdown(rows: &[Row]) -> String {
     let mut s = String::new();
+    let lead = several_variants(rows);
+    if lead {
+        s.push_str("| vehicle ");
+    }
     s.push_str("| start | planning wind | rule | reached | closest [m] | time [s] | time to goal [s] | crashes | min AGL [m] | flown [m] | endings |\n");
+    if lead {
+        s.push_str("| --- ");
+    }
     s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for r in rows {
+        if lead {
+            let _ = write!(s, "| {} ", r.variant);
+        }
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -203,7 +228,7 @@ pub fn markdown(rows: &[Row]) -> String {
 }
 
 /// The CSV header of [`csv`].
-pub const CSV_HEADER: &str = "start,planning_wind,rule,flights,reached,crash,left_area,time_limit,closest_m_mean,closest_m_sd,closest_m_min,closest_m_max,time_s_mean,time_s_sd,goal_time_s_mean,goal_time_s_sd,min_agl_m_mean,min_agl_m_sd,min_agl_m_min,distance_m_mean,distance_m_sd";
+pub const CSV_HEADER: &str = "vehicle,start,planning_wind,rule,flights,reached,crash,left_area,time_limit,closest_m_mean,closest_m_sd,closest_m_min,closest_m_max,time_s_mean,time_s_sd,goal_time_s_mean,goal_time_s_sd,min_agl_m_mean,min_agl_m_sd,min_agl_m_min,distance_m_mean,distance_m_sd";
 
 /// The table as CSV (one header line, one line per row; empty cells for undefined values).
 pub fn csv(rows: &[Row]) -> String {
@@ -215,7 +240,8 @@ pub fn csv(rows: &[Row]) -> String {
             .map_or((String::new(), String::new()), |g| (num(g.mean), num(g.sd)));
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            field(&r.variant),
             field(&r.start),
             field(&r.wind),
             field(&r.rule),
@@ -238,6 +264,40 @@ pub fn csv(rows: &[Row]) -> String {
             num(r.distance_m.mean),
             num(r.distance_m.sd),
         );
+    }
+    s
+}
+
+/// The sensitivity table: one line per (start, planning wind, rule), one column per variant
+/// (in the order given), each cell `reached % (crashes)` over the row's flights, e.g.
+/// `97 % (0)`.
+pub fn sensitivity_markdown(rows: &[Row], variants: &[String]) -> String {
+    let mut s = String::from("| start | planning wind | rule |");
+    for v in variants {
+        let _ = write!(s, " {v} |");
+    }
+    s.push_str("\n| --- | --- | --- |");
+    s.push_str(&" --- |".repeat(variants.len()));
+    s.push('\n');
+    let base = rows.iter().filter(|r| r.variant == variants[0]);
+    for b in base {
+        let _ = write!(s, "| {} | {} | {} |", b.start, b.wind, b.rule);
+        for v in variants {
+            let cell = rows
+                .iter()
+                .find(|r| {
+                    &r.variant == v && r.start == b.start && r.wind == b.wind && r.rule == b.rule
+                })
+                .map_or("–".to_string(), |r| {
+                    format!(
+                        "{:.0} % ({})",
+                        100.0 * r.reached() as f64 / r.flights as f64,
+                        r.crashes()
+                    )
+                });
+            let _ = write!(s, " {cell} |");
+        }
+        s.push('\n');
     }
     s
 }
@@ -269,6 +329,7 @@ mod tests {
         closest: f64,
     ) -> FlightSummary {
         FlightSummary {
+            variant: "base".into(),
             start: start.into(),
             wind: wind.into(),
             rule: "paper".into(),
@@ -282,8 +343,8 @@ mod tests {
         }
     }
 
-    fn key(s: &str, w: &str) -> (String, String, String) {
-        (s.into(), w.into(), "paper".into())
+    fn key(s: &str, w: &str) -> RowKey {
+        ("base".into(), s.into(), w.into(), "paper".into())
     }
 
     #[test]
@@ -359,12 +420,52 @@ mod tests {
         let cols: Vec<&str> = lines[1].split(',').collect();
         assert_eq!(cols.len(), CSV_HEADER.split(',').count());
         assert_eq!(
-            &cols[..8],
-            ["I", "uniform:0", "paper", "2", "0", "1", "0", "1"]
+            &cols[..9],
+            ["base", "I", "uniform:0", "paper", "2", "0", "1", "0", "1"]
         );
-        assert_eq!(cols[8], "50.000");
-        assert_eq!(cols[14], "", "no goal time without a goal");
+        assert_eq!(cols[9], "50.000");
+        assert_eq!(cols[15], "", "no goal time without a goal");
         assert_eq!(field("a,b"), "\"a,b\"");
+        assert!(!md.contains("vehicle"), "one variant: no vehicle column");
         assert_eq!(field("say \"hi\""), "\"say \"\"hi\"\"\"");
+    }
+
+    #[test]
+    fn sensitivity_puts_the_variants_side_by_side() {
+        let mut flights = vec![
+            flight("I", "terrain:0.4", 1, Ending::Goal, 300.0, 4.0),
+            flight("I", "terrain:0.4", 2, Ending::Goal, 300.0, 4.0),
+        ];
+        let mut heavy = flights.clone();
+        heavy[1].ending = Ending::Crash;
+        for f in &mut heavy {
+            f.variant = "heavy".into();
+        }
+        flights.extend(heavy);
+        let keys = [
+            key("I", "terrain:0.4"),
+            (
+                "heavy".into(),
+                "I".into(),
+                "terrain:0.4".into(),
+                "paper".into(),
+            ),
+        ];
+        let rows = aggregate(&keys, &flights);
+        assert_eq!(rows.len(), 2);
+        let md = markdown(&rows);
+        assert!(md.starts_with("| vehicle | start |"), "{md}");
+        assert!(
+            md.contains("| heavy | I | terrain:0.4 | paper | 1/2 (50 %) |"),
+            "{md}"
+        );
+        let t = sensitivity_markdown(&rows, &["base".into(), "heavy".into()]);
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines[0], "| start | planning wind | rule | base | heavy |");
+        assert_eq!(
+            lines[2],
+            "| I | terrain:0.4 | paper | 100 % (0) | 50 % (1) |"
+        );
+        assert_eq!(lines.len(), 3);
     }
 }

@@ -147,6 +147,7 @@ pub fn assemble(
         spacing: grid.spacing,
         dims: grid.dims,
         data: Vec::with_capacity(n),
+        columns: None,
     };
     for k in 0..grid.dims[2] {
         for i in 0..grid.dims[0] {

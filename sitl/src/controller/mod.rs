@@ -16,7 +16,8 @@ pub use pi::Pi;
 
 use crate::dynamics::{Actuators, Derived};
 
-/// What the controller measures (the true state: the simulated sensors are perfect).
+/// What the controller measures: the true state, except the air-relative surge and sway, which
+/// carry the vehicle's air-data errors (`[air_data]` of the parameter file; none by default).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Measured {
     /// Air-relative surge `u_r`, m/s.

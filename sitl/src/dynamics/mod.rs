@@ -89,6 +89,17 @@ impl State {
     }
 }
 
+/// The air over one step, as the simulator evaluates it at the centre of buoyancy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AirAt {
+    /// Air velocity (towards), local NED, m/s.
+    pub wind_ned: Vector3<f64>,
+    /// The air's acceleration `Dv_w/Dt` following the air, local NED, m/s².
+    pub wind_accel_ned: Vector3<f64>,
+    /// Buoyancy at the hull's height, N.
+    pub buoyancy_n: f64,
+}
+
 /// The airship model: derived parameters, the linearisation, and which one runs.
 #[derive(Debug, Clone)]
 pub struct Airship {
@@ -113,20 +124,35 @@ impl Airship {
         &self.derived.params
     }
 
-    /// Time derivative of the state for a wind `wind_ned` (air velocity in the local frame)
-    /// and an actuator command (clamped to the limits here).
-    fn derivative(&self, x: &Packed, wind_ned: &Vector3<f64>, command: &Actuators) -> Packed {
+    /// Steady air moving at `wind_ned`, at the weigh-off density.
+    pub fn steady_air(&self, wind_ned: &Vector3<f64>) -> AirAt {
+        AirAt {
+            wind_ned: *wind_ned,
+            wind_accel_ned: Vector3::zeros(),
+            buoyancy_n: self.derived.buoyancy,
+        }
+    }
+
+    /// Time derivative of the state in `air` for an actuator command (clamped to the limits
+    /// here). The linear model (the paper's eqs. 4-5) sees only the wind velocity.
+    fn derivative(&self, x: &Packed, air: &AirAt, command: &Actuators) -> Packed {
         let s = State::unpack(x);
         let p = &self.derived.params;
         let trig = kinematics::Trig::new(&s.euler);
         let r = kinematics::rotation(&trig);
-        let wind_body = r.transpose() * wind_ned;
+        let rt = r.transpose();
+        let wind_body = rt * air.wind_ned;
         let tau = s.actuators.body_force(p);
         let (nu_dot, euler_dot) = match self.kind {
             ModelKind::Nonlinear => {
                 let w = Vector3::new(s.nu[3], s.nu[4], s.nu[5]);
+                let body_air = nonlinear::BodyAir {
+                    wind: wind_body,
+                    accel: rt * air.wind_accel_ned,
+                    buoyancy_n: air.buoyancy_n,
+                };
                 (
-                    nonlinear::acceleration_trig(&self.derived, &s.nu, &trig, &wind_body, &tau),
+                    nonlinear::acceleration_trig(&self.derived, &s.nu, &trig, &body_air, &tau),
                     kinematics::euler_rates_trig(&trig, &w),
                 )
             }
@@ -145,8 +171,7 @@ impl Airship {
         d
     }
 
-    /// One classical fourth-order Runge-Kutta step of `dt` seconds, the wind and the command
-    /// held over the step. The yaw angle is wrapped to `(-π, π]` afterwards.
+    /// [`Airship::step_in`] in steady air moving at `wind_ned` at the weigh-off density.
     pub fn step_rk4(
         &self,
         state: &State,
@@ -154,11 +179,17 @@ impl Airship {
         command: &Actuators,
         dt: f64,
     ) -> State {
+        self.step_in(state, &self.steady_air(wind_ned), command, dt)
+    }
+
+    /// One classical fourth-order Runge-Kutta step of `dt` seconds, the air and the command
+    /// held over the step. The yaw angle is wrapped to `(-π, π]` afterwards.
+    pub fn step_in(&self, state: &State, air: &AirAt, command: &Actuators, dt: f64) -> State {
         let x = state.pack();
-        let k1 = self.derivative(&x, wind_ned, command);
-        let k2 = self.derivative(&(x + k1 * (dt / 2.0)), wind_ned, command);
-        let k3 = self.derivative(&(x + k2 * (dt / 2.0)), wind_ned, command);
-        let k4 = self.derivative(&(x + k3 * dt), wind_ned, command);
+        let k1 = self.derivative(&x, air, command);
+        let k2 = self.derivative(&(x + k1 * (dt / 2.0)), air, command);
+        let k3 = self.derivative(&(x + k2 * (dt / 2.0)), air, command);
+        let k4 = self.derivative(&(x + k3 * dt), air, command);
         let mut next = State::unpack(&(x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)));
         next.euler[2] = kinematics::wrap_pi(next.euler[2]);
         next

@@ -3,17 +3,36 @@
 //! `M_RB ν̇ + C_RB(ν) ν + M_A ν̇_r + C_A(ν_r) ν_r + D(ν_r) ν_r + g(η) = τ`
 //!
 //! with `ν = [u v w p q r]` the ground-relative body velocity and `ν_r = ν − [Rᵀ v_wind; 0]`
-//! the air-relative one: the wind enters only through `ν_r` (drag, fins, added-mass forces).
-//! For a wind steady in the local frame, `ν̇_r = ν̇ + ω × v_c` (`v_c = Rᵀ v_wind`); the
-//! air-mass acceleration along the path (Froude-Krylov force of a gusting or spatially varying
-//! wind) is neglected: the wind changes over tens of metres while the vehicle moves at 1 m/s.
+//! the air-relative one: the wind enters through `ν_r` (drag, fins, added-mass forces) and
+//! through the air's own acceleration.
+//!
+//! Air that accelerates (`Dv_w/Dt`, following the air: a steady field speeding up over a crest)
+//! pushes on the hull with `(ρV + M_A) Dv_w/Dt`: the pressure gradient that accelerates the air
+//! also acts on the volume the hull displaces (Froude-Krylov, `ρV`), and the added mass is
+//! carried along (Auton, Hunt & Prud'homme, J. Fluid Mech. 197, 1988; for vehicles, Thomasson,
+//! J. Ship Res. 44, 2000). A neutrally buoyant hull is therefore carried along with the air
+//! exactly, as a balloon is; without this term it lags every change of the wind. The simulator
+//! supplies `Dv_w/Dt` ([`BodyAir::accel`]); frozen (Taylor) turbulence has none, so gusts do not
+//! contribute. `ν̇_c` otherwise keeps its steady-frame part `−ω × v_c` (`v_c = Rᵀ v_wind`).
 
 use super::kinematics::Trig;
 use super::params::Derived;
 use nalgebra::{Vector3, Vector6};
 
-/// `ν̇` of the nonlinear model for body velocity `nu`, attitude `euler = (φ, θ, ψ)`, wind in
-/// body axes `wind_body` and actuator force `tau`.
+/// The air at the hull, in body axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyAir {
+    /// Air velocity (towards), m/s.
+    pub wind: Vector3<f64>,
+    /// The air's acceleration `Dv_w/Dt`, m/s².
+    pub accel: Vector3<f64>,
+    /// Buoyancy at the hull's height, N.
+    pub buoyancy_n: f64,
+}
+
+/// `ν̇` of the nonlinear model for body velocity `nu`, attitude `euler = (φ, θ, ψ)`, a steady
+/// uniform wind in body axes `wind_body` (buoyancy at the weigh-off density) and actuator force
+/// `tau`.
 pub fn acceleration(
     d: &Derived,
     nu: &Vector6<f64>,
@@ -21,17 +40,23 @@ pub fn acceleration(
     wind_body: &Vector3<f64>,
     tau: &Vector6<f64>,
 ) -> Vector6<f64> {
-    acceleration_trig(d, nu, &Trig::new(euler), wind_body, tau)
+    let air = BodyAir {
+        wind: *wind_body,
+        accel: Vector3::zeros(),
+        buoyancy_n: d.buoyancy,
+    };
+    acceleration_trig(d, nu, &Trig::new(euler), &air, tau)
 }
 
-/// [`acceleration`] with the attitude's sines and cosines precomputed.
+/// [`acceleration`] in any air, with the attitude's sines and cosines precomputed.
 pub fn acceleration_trig(
     d: &Derived,
     nu: &Vector6<f64>,
     trig: &Trig,
-    wind_body: &Vector3<f64>,
+    air: &BodyAir,
     tau: &Vector6<f64>,
 ) -> Vector6<f64> {
+    let wind_body = &air.wind;
     let v = Vector3::new(nu[0], nu[1], nu[2]);
     let w = Vector3::new(nu[3], nu[4], nu[5]);
     let vr = v - wind_body;
@@ -53,6 +78,8 @@ pub fn acceleration_trig(
 
     // M_A ν̇_c with ν̇_c = −ω × v_c (wind steady in the local frame) moves to the right side.
     let f_c = a11.component_mul(&(-w.cross(wind_body)));
+    // The accelerating air's push, (ρV + M_A) Dv_w/Dt.
+    let f_wi = d.wind_inertia.component_mul(&air.accel);
 
     // Damping on the air-relative velocity.
     let lin = &d.params.drag.linear;
@@ -74,12 +101,12 @@ pub fn acceleration_trig(
 
     // Restoring forces: weight at the CG, buoyancy at the CB (g(η) moved to the right side).
     let Trig { sf, cf, st, ct, .. } = *trig;
-    let wb = d.weight - d.buoyancy;
+    let wb = d.weight - air.buoyancy_n;
     let zgw = rg[2] * d.weight;
     let g_f = Vector3::new(-wb * st, wb * ct * sf, wb * ct * cf);
     let g_m = Vector3::new(-zgw * ct * sf, -zgw * st, 0.0);
 
-    let f = damp_f + g_f + f_c - f_rb - f_a;
+    let f = damp_f + g_f + f_c + f_wi - f_rb - f_a;
     let mm = damp_m + g_m - m_rb - m_a;
     let rhs = Vector6::new(
         tau[0] + f[0],

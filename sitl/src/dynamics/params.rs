@@ -5,11 +5,21 @@
 
 use super::added_mass::LambFactors;
 use nalgebra::{Matrix6, Vector3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The default parameter file, compiled in so the SITL runs without a path.
 pub const DEFAULT_PARAMS_TOML: &str = include_str!("../../params/blimp-5m.toml");
+/// The realistic preset (`--vehicle realistic`): the same hull with the yaw authority, air
+/// data, inertias and drag a real 5 m blimp would have; every number says where it comes from.
+pub const REALISTIC_PARAMS_TOML: &str = include_str!("../../params/blimp-5m-realistic.toml");
+
+/// The named vehicles: `default` (`blimp-5m.toml`) and `realistic`
+/// (`blimp-5m-realistic.toml`).
+pub const PRESETS: [(&str, &str); 2] = [
+    ("default", DEFAULT_PARAMS_TOML),
+    ("realistic", REALISTIC_PARAMS_TOML),
+];
 
 /// Errors reading a parameter file.
 #[derive(Debug, thiserror::Error)]
@@ -27,18 +37,60 @@ pub enum ParamsError {
         key: &'static str,
         expected: &'static str,
     },
+    #[error("parameter override `{key}`: {message}")]
+    Override { key: String, message: String },
 }
 
 /// The atmosphere.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Air {
+    /// Air density where the vehicle is weighed off (its start point), kg/m³: `hull.heaviness_n`
+    /// is the imbalance there. With `lapse = "constant"` it is the density everywhere.
     pub density_kg_m3: f64,
     pub gravity_m_s2: f64,
+    /// How the density changes with height (default `constant`, the SITL's original model).
+    #[serde(default)]
+    pub lapse: Lapse,
+}
+
+/// How air density changes with height.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Lapse {
+    /// The same density at every height.
+    #[default]
+    Constant,
+    /// The ICAO standard atmosphere's troposphere (ICAO Doc 7488): `T = T0 − L h`, `ρ ∝
+    /// (T/T0)^(g/(R L) − 1)`, about −0.0096 % per metre near sea level. A fixed-volume envelope
+    /// (ballonets keep its volume; the gas mass stays) then loses `ΔB = B Δρ/ρ` of lift as it
+    /// climbs: about 0.45 N over the paper mission's 40 m of relief.
+    Isa,
+}
+
+/// ISA sea-level temperature, K, and tropospheric lapse rate, K/m (ICAO Doc 7488).
+const ISA_T0_K: f64 = 288.15;
+const ISA_LAPSE_K_M: f64 = 0.0065;
+/// Specific gas constant of dry air, J/(kg K).
+const R_AIR: f64 = 287.053;
+
+impl Air {
+    /// `ρ(h) / ρ(h_ref)` for heights above the terrain datum (taken as sea level: the ratio
+    /// over tens of metres hardly depends on where the datum lies).
+    pub fn density_ratio(&self, h_m: f64, h_ref_m: f64) -> f64 {
+        match self.lapse {
+            Lapse::Constant => 1.0,
+            Lapse::Isa => {
+                let exponent = self.gravity_m_s2 / (R_AIR * ISA_LAPSE_K_M) - 1.0;
+                let t = |h: f64| ISA_T0_K - ISA_LAPSE_K_M * h;
+                (t(h_m) / t(h_ref_m)).powf(exponent)
+            }
+        }
+    }
 }
 
 /// The hull: a prolate spheroid with the centre of gravity under the centre of buoyancy.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Hull {
     pub length_m: f64,
@@ -51,7 +103,7 @@ pub struct Hull {
 }
 
 /// Drag coefficients.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Drag {
     pub axial_cd: f64,
@@ -61,16 +113,95 @@ pub struct Drag {
 }
 
 /// Tail fins (one value per plane: the horizontal pair and the vertical pair are alike).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Fins {
     pub area_m2: f64,
     pub lift_slope_per_rad: f64,
     pub x_m: f64,
+    /// How far a fin reaches out from the hull surface, m (the crash geometry's fin tips;
+    /// default 0.8, the default file's 0.8 m x 0.8 m fins).
+    #[serde(default = "default_fin_span")]
+    pub span_m: f64,
+}
+
+fn default_fin_span() -> f64 {
+    0.8
+}
+
+/// The gondola under the hull (it carries the main thrusters): only its outline matters, for
+/// the crash check. Defaults: 1.0 m long, 0.5 m wide, its bottom 1.35 m below the CB (the
+/// thrust line at 1.2 m plus the motors' radius), thruster pods 0.15 m outboard.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gondola {
+    pub length_m: f64,
+    pub width_m: f64,
+    pub bottom_below_cb_m: f64,
+    /// The thruster pods' distance outboard of the gondola's sides, m.
+    pub pod_outboard_m: f64,
+}
+
+impl Default for Gondola {
+    fn default() -> Gondola {
+        Gondola {
+            length_m: 1.0,
+            width_m: 0.5,
+            bottom_below_cb_m: 1.35,
+            pod_outboard_m: 0.15,
+        }
+    }
+}
+
+/// What the simulated flight controller's air data (pitot and vane, or an estimator) gets
+/// wrong. The surge and sway it measures are the true air-relative ones plus a bias drawn once
+/// per flight from `N(0, bias_mps²)` (seeded) and a first-order Gauss-Markov noise of standard
+/// deviation `noise_mps` and correlation time `noise_time_s`. The controller tracks and feeds
+/// forward on these, and the wind it reports (`WIND_COV`) is ground velocity minus the
+/// measured air velocity, so it carries the same error. Default: perfect (all zero).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AirData {
+    pub noise_mps: f64,
+    pub noise_time_s: f64,
+    pub bias_mps: f64,
+}
+
+impl Default for AirData {
+    fn default() -> AirData {
+        AirData {
+            noise_mps: 0.0,
+            noise_time_s: 1.0,
+            bias_mps: 0.0,
+        }
+    }
+}
+
+/// What sets the Dryden gusts' intensity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TurbulenceIntensity {
+    /// `W20` is the local mean wind at 20 ft above the ground under the vehicle (the SITL's
+    /// original model): the separated lee, calm on average, is then also the calmest place.
+    #[default]
+    LocalMean,
+    /// `W20` is the free stream's: the mean wind at 20 ft above ground along the area's upwind
+    /// edge, and the gust axes follow the free stream's direction. The gusts are then as
+    /// strong in the lee as upstream; a separated lee is really more turbulent than that, so
+    /// this is still lenient there, but it no longer hides the lee's gusts.
+    FreeStream,
+}
+
+/// Turbulence settings (used when the simulation has turbulence on).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Turbulence {
+    #[serde(default)]
+    pub intensity: TurbulenceIntensity,
 }
 
 /// The vectoring main thrusters, summed (the paper's `M_th` and `δ`).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Thrusters {
     pub x_m: f64,
@@ -83,7 +214,7 @@ pub struct Thrusters {
 }
 
 /// The tail rotors (the paper's `T_th`).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Tail {
     pub x_m: f64,
@@ -92,7 +223,7 @@ pub struct Tail {
 }
 
 /// Gains and limits of the simulated flight controller.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerParams {
     pub setpoint_timeout_s: f64,
@@ -109,17 +240,25 @@ pub struct ControllerParams {
     pub heave_accel_max: f64,
 }
 
-/// A whole parameter file.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+/// A whole parameter file. The tables added after the first version (`gondola`, `air_data`,
+/// `turbulence`) and the keys `air.lapse` and `fins.span_m` are optional, with defaults that
+/// keep the original vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
     pub air: Air,
     pub hull: Hull,
     pub drag: Drag,
     pub fins: Fins,
+    #[serde(default)]
+    pub gondola: Gondola,
     pub thrusters: Thrusters,
     pub tail: Tail,
     pub controller: ControllerParams,
+    #[serde(default)]
+    pub air_data: AirData,
+    #[serde(default)]
+    pub turbulence: Turbulence,
 }
 
 impl Default for Params {
@@ -131,6 +270,86 @@ impl Default for Params {
 }
 
 impl Params {
+    /// A named preset ([`PRESETS`]) or, for anything else, a parameter file's path.
+    pub fn vehicle(spec: &str) -> Result<Params, ParamsError> {
+        match PRESETS.iter().find(|(name, _)| *name == spec) {
+            Some((name, text)) => Params::from_toml_str(text, &format!("preset `{name}`")),
+            None => Params::load(Path::new(spec)),
+        }
+    }
+
+    /// These parameters with `key=value` overrides applied in order, e.g.
+    /// `tail.force_max_n=0.05`, `air.lapse=isa`, `hull.inertia_kg_m2=[9, 23, 17]`. A key is a
+    /// dotted path to an existing parameter (optional tables included, with their defaults);
+    /// the value is a TOML value of the parameter's type (numbers may be written as integers,
+    /// names without quotes). The result is checked like a file; an error names the key.
+    pub fn with_overrides(&self, overrides: &[(String, String)]) -> Result<Params, ParamsError> {
+        let bad = |key: &str, message: String| ParamsError::Override {
+            key: key.to_string(),
+            message,
+        };
+        let mut root = toml::Value::try_from(self)
+            .map_err(|e| bad("", format!("cannot represent the parameters: {e}")))?;
+        for (key, text) in overrides {
+            let mut slot = &mut root;
+            for part in key.split('.') {
+                let table = slot
+                    .as_table_mut()
+                    .ok_or_else(|| bad(key, format!("`{part}` is not inside a table")))?;
+                let known: Vec<String> = table.keys().cloned().collect();
+                slot = table.get_mut(part).ok_or_else(|| {
+                    bad(
+                        key,
+                        format!("no parameter `{part}` here (known: {})", known.join(", ")),
+                    )
+                })?;
+            }
+            if slot.is_table() {
+                return Err(bad(key, "is a table, not a parameter".into()));
+            }
+            let parsed = toml::from_str::<toml::Table>(&format!("v = {text}"))
+                .ok()
+                .and_then(|mut t| t.remove("v"));
+            let value = match (&*slot, parsed) {
+                (toml::Value::Float(_), Some(toml::Value::Integer(i))) => {
+                    toml::Value::Float(i as f64)
+                }
+                (toml::Value::Array(_), Some(toml::Value::Array(a))) => toml::Value::Array(
+                    a.into_iter()
+                        .map(|v| match v {
+                            toml::Value::Integer(i) => toml::Value::Float(i as f64),
+                            other => other,
+                        })
+                        .collect(),
+                ),
+                (toml::Value::String(_), None) => toml::Value::String(text.trim().to_string()),
+                (_, Some(v)) => v,
+                (old, None) => {
+                    return Err(bad(
+                        key,
+                        format!("`{text}` is not a value (expected a {})", old.type_str()),
+                    ))
+                }
+            };
+            if value.type_str() != slot.type_str() {
+                return Err(bad(
+                    key,
+                    format!(
+                        "expected a {}, got `{text}` (a {})",
+                        slot.type_str(),
+                        value.type_str()
+                    ),
+                ));
+            }
+            *slot = value;
+        }
+        let p: Params = root
+            .try_into()
+            .map_err(|e: toml::de::Error| bad("", e.to_string().trim_end().to_string()))?;
+        p.check("the overridden parameters")?;
+        Ok(p)
+    }
+
     /// Read and check a parameter file.
     pub fn load(path: &Path) -> Result<Params, ParamsError> {
         let name = path.display().to_string();
@@ -250,6 +469,29 @@ impl Params {
         if !nonneg(c.surge_ki) || !nonneg(c.yaw_rate_ki) || !nonneg(c.heave_ki) {
             return bad("controller.*_ki", "must be non-negative");
         }
+        if !nonneg(self.fins.span_m) {
+            return bad("fins.span_m", "must be a non-negative number");
+        }
+        let g = &self.gondola;
+        if !(pos(g.length_m) && pos(g.width_m) && nonneg(g.pod_outboard_m)) {
+            return bad(
+                "gondola.length_m/width_m/pod_outboard_m",
+                "must be positive (pod_outboard_m non-negative)",
+            );
+        }
+        if !(g.bottom_below_cb_m.is_finite() && g.bottom_below_cb_m > h.diameter_m / 2.0) {
+            return bad(
+                "gondola.bottom_below_cb_m",
+                "must lie below the hull (more than its radius)",
+            );
+        }
+        let a = &self.air_data;
+        if !(nonneg(a.noise_mps) && nonneg(a.bias_mps) && pos(a.noise_time_s)) {
+            return bad(
+                "air_data.*",
+                "noise and bias must be non-negative, the noise time positive",
+            );
+        }
         Ok(())
     }
 
@@ -278,6 +520,11 @@ pub struct Derived {
     pub mass: f64,
     pub weight: f64,
     pub buoyancy: f64,
+    /// Mass of the air the hull displaces, `ρV` (at the weigh-off density), kg.
+    pub displaced_mass: f64,
+    /// `ρV + M_A` per body axis: the force of air accelerating at `a` on the hull is
+    /// `wind_inertia ∘ a` (Froude-Krylov plus added mass).
+    pub wind_inertia: Vector3<f64>,
     /// Centre of gravity in body axes, `(0, 0, z_g)`.
     pub r_g: Vector3<f64>,
     /// Inertia about the CB (diagonal).
@@ -335,6 +582,8 @@ impl Derived {
             mass,
             weight,
             buoyancy,
+            displaced_mass: rho_v,
+            wind_inertia: added_linear.add_scalar(rho_v),
             r_g: Vector3::new(0.0, 0.0, zg),
             inertia,
             lamb,
@@ -397,6 +646,83 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("hull.cg_below_cb_m"), "{e}");
+    }
+
+    #[test]
+    fn overrides_are_typed_checked_and_name_the_key() {
+        let p = Params::default();
+        let set = |pairs: &[(&str, &str)]| {
+            let o: Vec<(String, String)> = pairs
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect();
+            p.with_overrides(&o)
+        };
+        let q = set(&[
+            ("tail.force_max_n", "0.05"),
+            ("hull.heaviness_n", "-0.3"),
+            ("drag.crossflow_cd", "1"),
+            ("hull.inertia_kg_m2", "[9, 22, 17]"),
+            ("air.lapse", "isa"),
+            ("turbulence.intensity", "\"free_stream\""),
+            ("air_data.bias_mps", "0.1"),
+        ])
+        .unwrap();
+        assert_eq!(q.tail.force_max_n, 0.05);
+        assert_eq!(q.hull.heaviness_n, -0.3);
+        assert_eq!(q.drag.crossflow_cd, 1.0);
+        assert_eq!(q.hull.inertia_kg_m2, [9.0, 22.0, 17.0]);
+        assert_eq!(q.air.lapse, Lapse::Isa);
+        assert_eq!(q.turbulence.intensity, TurbulenceIntensity::FreeStream);
+        assert_eq!(q.air_data.bias_mps, 0.1);
+        assert_eq!(set(&[]).unwrap(), p, "no overrides: the same parameters");
+        for (pairs, needle) in [
+            (
+                vec![("tail.force", "1")],
+                "no parameter `force` here (known: force_max_n",
+            ),
+            (vec![("rotor.x_m", "1")], "no parameter `rotor`"),
+            (vec![("tail", "1")], "is a table"),
+            (vec![("tail.force_max_n", "strong")], "expected a float"),
+            (vec![("air.lapse", "steep")], "unknown variant `steep`"),
+            (
+                vec![("tail.force_max_n", "-1")],
+                "tail.force_max_n/time_constant_s",
+            ),
+            (vec![("hull.inertia_kg_m2", "[1, 2]")], "inertia_kg_m2"),
+        ] {
+            let e = set(&pairs).unwrap_err().to_string();
+            assert!(e.contains(needle), "{pairs:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn presets_parse_and_differ_where_they_say() {
+        let d = Params::vehicle("default").unwrap();
+        assert_eq!(d, Params::default());
+        let r = Params::vehicle("realistic").unwrap();
+        assert_eq!(r.air.lapse, Lapse::Isa);
+        assert_eq!(r.turbulence.intensity, TurbulenceIntensity::FreeStream);
+        assert!(r.air_data.bias_mps > 0.0 && r.air_data.noise_mps > 0.0);
+        assert!((0.7..=1.2).contains(&r.drag.crossflow_cd));
+        assert!(
+            r.hull.inertia_kg_m2[0] > 4.6,
+            "roll inertia at least the gondola's"
+        );
+        // Yaw authority a few times the paper's alpha = 0.05 deg/s^2, not 25 times.
+        let dr = Derived::new(r);
+        let izz = dr.inertia[2] + dr.added_angular[2];
+        let alpha = (r.tail.force_max_n * -r.tail.x_m / izz).to_degrees();
+        assert!((0.1..=0.6).contains(&alpha), "{alpha} deg/s^2");
+        assert!((r.controller.yaw_accel_max - alpha.to_radians()).abs() < 2e-4);
+        let dd = Derived::new(d);
+        let default_alpha =
+            (d.tail.force_max_n * -d.tail.x_m / (dd.inertia[2] + dd.added_angular[2])).to_degrees();
+        assert!(default_alpha > 20.0 * 0.05, "{default_alpha}");
+        let e = Params::vehicle("/nonexistent/v.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/nonexistent/v.toml"), "{e}");
     }
 
     #[test]

@@ -316,6 +316,7 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<WindGrid, WindError> {
         spacing: [spacing[1], spacing[0], spacing[2]],
         dims: [d[1], d[0], d[2]],
         data,
+        columns: None,
     })
 }
 

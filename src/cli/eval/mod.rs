@@ -1,5 +1,6 @@
 //! `leeway eval MISSION --starts I,II --winds W1,W2 --truth WIND [--rule paper,expected]
-//! [--seeds N] [--jitter M] [--jobs J] [--via inprocess|udp] -o DIR`: the paper's experiment
+//! [--seeds N] [--jitter M] [--jobs J] [--via inprocess|udp] [--vehicle V] [--vary VARIANT]...
+//! -o DIR`: the paper's experiment
 //! (its Figs. 8-10) for any mission. It plans each planning wind once, flies every (start ×
 //! planning wind × rule × seed) in the SITL, and writes into DIR:
 //! - `table.md` and `table.csv`: one row per (start, planning wind, rule), mean ± spread over
@@ -20,6 +21,14 @@
 //!   `leeway-sitl` child in lockstep over loopback UDP, one flight at a time (the SITL holds
 //!   when setpoints stop; flights side by side on a loaded machine would measure the machine).
 //!
+//! The vehicle: `--vehicle` names the SITL's base vehicle (a preset, `default` or `realistic`,
+//! or a parameter file). Each `--vary [LABEL:]KEY=VALUE[;KEY=VALUE...]` adds a variant of it
+//! (`LABEL:` alone is the base vehicle) and the whole matrix is flown once per variant, with
+//! the same seeds: a one-factor-at-a-time sensitivity study. Keys are the parameter file's
+//! dotted paths (`tail.force_max_n`, `hull.heaviness_n`, `air.lapse`, ...); the SITL checks
+//! them and a bad one fails the run naming it. The table then leads with a `vehicle` column
+//! and `table.md` opens with the variants side by side.
+//!
 //! Seeds: see [`crate::eval::matrix`] (`--seeds 0`: one nominal flight without turbulence;
 //! `--seeds N`: seeds 1..=N with Dryden turbulence and the start jittered by up to
 //! `--jitter` metres).
@@ -31,7 +40,7 @@ mod udp;
 pub use pool::{Pool, PoolError};
 
 use crate::eval::job::{Flown, FlyJob, Job, Reply, SampleJob, Sampled};
-use crate::eval::matrix::{Case, Matrix};
+use crate::eval::matrix::{Case, Matrix, Variant};
 use crate::mdp::solve::{Scheme, SolverSettings};
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
@@ -103,6 +112,14 @@ pub struct EvalArgs {
     /// The leeway-sitl binary (default: beside this one, or $LEEWAY_SITL).
     #[arg(long)]
     pub sitl: Option<PathBuf>,
+    /// The SITL's base vehicle: a preset (`default`, `realistic`) or a parameter file.
+    #[arg(long, default_value = crate::eval::job::DEFAULT_VEHICLE)]
+    pub vehicle: String,
+    /// A vehicle variant (repeatable; each flies the whole matrix):
+    /// `[LABEL:]KEY=VALUE[;KEY=VALUE...]` overrides of the base vehicle's parameters, or
+    /// `LABEL:` for the base vehicle itself.
+    #[arg(long)]
+    pub vary: Vec<String>,
 }
 
 /// Why an evaluation failed. [`EvalError::is_input`] tells bad input (exit 2) from a runtime
@@ -181,6 +198,8 @@ pub struct Settings {
     pub out: PathBuf,
     pub via: Via,
     pub sitl: PathBuf,
+    /// The base vehicle (`--vehicle`).
+    pub vehicle: String,
 }
 
 /// Check everything that can be checked before planning or flying.
@@ -268,6 +287,43 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             ),
         });
     }
+    if args.vehicle.trim().is_empty() {
+        return Err(EvalError::Value {
+            name: "vehicle",
+            why: "expected a preset name (`default`, `realistic`) or a parameter file".into(),
+        });
+    }
+    let variants: Vec<Variant> = if args.vary.is_empty() {
+        vec![Variant {
+            label: args.vehicle.clone(),
+            vary: Vec::new(),
+        }]
+    } else {
+        args.vary
+            .iter()
+            .map(|v| {
+                v.parse::<Variant>()
+                    .map_err(|why| EvalError::Value { name: "vary", why })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let mut labels: Vec<&str> = variants.iter().map(|v| v.label.as_str()).collect();
+    labels.sort_unstable();
+    if let Some(w) = labels.windows(2).find(|w| w[0] == w[1]) {
+        return Err(EvalError::Value {
+            name: "vary",
+            why: format!("the label `{}` is used twice", w[0]),
+        });
+    }
+    let varied = args.vehicle != crate::eval::job::DEFAULT_VEHICLE
+        || variants.iter().any(|v| !v.vary.is_empty())
+        || variants.len() > 1;
+    if varied && args.via == Via::Udp {
+        return Err(EvalError::Value {
+            name: "vary",
+            why: "vehicle variants (--vehicle, --vary) are flown only --via inprocess".into(),
+        });
+    }
     let jobs = match args.jobs {
         Some(0) => {
             return Err(EvalError::Value {
@@ -287,6 +343,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             rules,
             seeds: args.seeds,
             jitter_m: args.jitter,
+            variants,
         },
         truth: args.truth.clone(),
         rate_source: args.rate_source.clone(),
@@ -295,6 +352,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
         out: args.output.clone(),
         via: args.via,
         sitl: args.sitl.clone().unwrap_or_else(super::demo::default_sitl),
+        vehicle: args.vehicle.clone(),
     })
 }
 
@@ -408,6 +466,8 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         rate_source: s.rate_source.clone(),
         max_time_s: s.max_time_s,
         track_period_s: crate::eval::job::DEFAULT_TRACK_PERIOD_S,
+        vehicle: s.vehicle.clone(),
+        vary: s.matrix.variants[c.variant].vary.clone(),
     }
 }
 

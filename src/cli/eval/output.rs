@@ -21,6 +21,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EvalError> {
 /// The table's view of a flight.
 pub fn summary(s: &Settings, f: &FlownCase) -> FlightSummary {
     FlightSummary {
+        variant: s.matrix.variants[f.case.variant].label.clone(),
         start: s.matrix.starts[f.case.start].clone(),
         wind: s.matrix.winds[f.case.wind].to_string(),
         rule: s.matrix.rules[f.case.rule].to_string(),
@@ -34,17 +35,42 @@ pub fn summary(s: &Settings, f: &FlownCase) -> FlightSummary {
     }
 }
 
-/// Row keys in matrix order: start, then planning wind, then rule.
-fn keys(s: &Settings) -> Vec<(String, String, String)> {
+/// Row keys in matrix order: variant, start, then planning wind, then rule.
+fn keys(s: &Settings) -> Vec<table::RowKey> {
     let mut k = Vec::new();
-    for st in &s.matrix.starts {
-        for w in &s.matrix.winds {
-            for r in &s.matrix.rules {
-                k.push((st.clone(), w.to_string(), r.to_string()));
+    for v in &s.matrix.variants {
+        for st in &s.matrix.starts {
+            for w in &s.matrix.winds {
+                for r in &s.matrix.rules {
+                    k.push((v.label.clone(), st.clone(), w.to_string(), r.to_string()));
+                }
             }
         }
     }
     k
+}
+
+/// The vehicle lines of the Markdown header.
+fn vehicle_lines(s: &Settings) -> String {
+    let mut t = format!("- SITL vehicle: `{}`", s.vehicle);
+    let listed: Vec<String> = s
+        .matrix
+        .variants
+        .iter()
+        .filter(|v| !v.vary.is_empty() || s.matrix.variants.len() > 1)
+        .map(|v| {
+            if v.vary.is_empty() {
+                format!("  - `{}`: the base vehicle", v.label)
+            } else {
+                format!("  - `{}`: `{}`", v.label, v.vary.join("; "))
+            }
+        })
+        .collect();
+    if !listed.is_empty() {
+        t.push_str(", flown as these variants (each the whole matrix, same seeds):\n");
+        t.push_str(&listed.join("\n"));
+    }
+    t
 }
 
 fn seeds_line(s: &Settings) -> String {
@@ -77,6 +103,7 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
     let winds: Vec<String> = s.matrix.winds.iter().map(|w| format!("`{w}`")).collect();
     let _ = writeln!(t, "- planning winds: {}", winds.join(", "));
     let _ = writeln!(t, "- {}", seeds_line(s));
+    let _ = writeln!(t, "{}", vehicle_lines(s));
     let _ = writeln!(
         t,
         "- a flight ends on entering the goal cell, a crash, leaving the area, or after {} s of simulated time",
@@ -91,6 +118,12 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
         if r.workers == 1 { "" } else { "s" },
         r.flights_per_minute()
     );
+    if s.matrix.variants.len() > 1 {
+        let labels: Vec<String> = s.matrix.variants.iter().map(|v| v.label.clone()).collect();
+        t.push_str("## Reached (crashes) per vehicle variant\n\n");
+        t.push_str(&table::sensitivity_markdown(&r.rows, &labels));
+        t.push_str("\n## Every row\n\n");
+    }
     t.push_str(&table::markdown(&r.rows));
     t.push_str(
         "\nreached: entered the goal cell. closest: closest horizontal distance to the destination. \
@@ -104,13 +137,14 @@ mean ± sample standard deviation over the seeds.\n",
 
 /// One line per flight.
 fn flights_csv(s: &Settings, flights: &[FlownCase]) -> String {
-    let mut t = String::from("id,start,planning_wind,rule,seed,turbulence,offset_north_m,offset_east_m,ending,time_s,closest_m,closest_at_s,min_agl_m,distance_m,decisions\n");
+    let mut t = String::from("id,vehicle,start,planning_wind,rule,seed,turbulence,offset_north_m,offset_east_m,ending,time_s,closest_m,closest_at_s,min_agl_m,distance_m,decisions\n");
     for f in flights {
         let sm = summary(s, f);
         let _ = writeln!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             f.case.id,
+            table::field(&sm.variant),
             table::field(&sm.start),
             table::field(&sm.wind),
             sm.rule,
@@ -135,6 +169,7 @@ fn flights_jsonl(s: &Settings, flights: &[FlownCase]) -> String {
     let mut t = String::new();
     for f in flights {
         let v = serde_json::json!({
+            "vehicle": s.matrix.variants[f.case.variant].label,
             "start": s.matrix.starts[f.case.start],
             "planning_wind": s.matrix.winds[f.case.wind].to_string(),
             "rule": s.matrix.rules[f.case.rule].to_string(),
@@ -149,7 +184,8 @@ fn flights_jsonl(s: &Settings, flights: &[FlownCase]) -> String {
     t
 }
 
-/// The figures: tracks per (start, rule), the designated winds, the truth wind.
+/// The figures: tracks per (start, rule) of the first vehicle variant, the designated winds,
+/// the truth wind.
 fn plots(
     s: &Settings,
     r: &EvalReport,
@@ -163,7 +199,12 @@ fn plots(
             let tracks: Vec<(String, Vec<[f64; 2]>)> = r
                 .flights
                 .iter()
-                .filter(|f| f.case.start == si && f.case.rule == ri && f.case.seed == first_seed)
+                .filter(|f| {
+                    f.case.start == si
+                        && f.case.rule == ri
+                        && f.case.seed == first_seed
+                        && f.case.variant == 0
+                })
                 .map(|f| {
                     let label = format!(
                         "{}: {} at {:.0} s",
