@@ -185,14 +185,21 @@ impl Worker {
 }
 
 /// The parameters of a job's vehicle: the preset or file `vehicle` with the `vary` overrides
-/// applied; errors name the field.
+/// applied in order; errors name the field. The pseudo-key `vehicle=NAME` in `vary` starts
+/// again from another preset or file (so one sensitivity study can fly the realistic preset as
+/// a whole beside the default vehicle's one-factor variants).
 pub fn vehicle_params(vehicle: &str, vary: &[String]) -> Result<Params, String> {
-    let base = Params::vehicle(vehicle).map_err(|e| format!("field `vehicle`: {e}"))?;
-    let overrides = vary
-        .iter()
-        .map(|v| job::split_override(v))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| format!("field `vary`: {e}"))?;
+    let mut base = Params::vehicle(vehicle).map_err(|e| format!("field `vehicle`: {e}"))?;
+    let mut overrides = Vec::new();
+    for v in vary {
+        let (k, value) = job::split_override(v).map_err(|e| format!("field `vary`: {e}"))?;
+        if k == "vehicle" {
+            base = Params::vehicle(&value).map_err(|e| format!("field `vary`: {e}"))?;
+            overrides.clear();
+        } else {
+            overrides.push((k, value));
+        }
+    }
     base.with_overrides(&overrides)
         .map_err(|e| format!("field `vary`: {e}"))
 }

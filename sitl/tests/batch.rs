@@ -77,8 +77,11 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         .unwrap(),
         serde_json::to_string(&Job::Fly(FlyJob {
             id: 17,
-            vehicle: "realistic".into(),
-            vary: vec!["hull.heaviness_n=0.3".into()],
+            vary: vec![
+                "hull.heaviness_n=-0.2".into(),
+                "vehicle=realistic".into(),
+                "hull.heaviness_n=0.3".into(),
+            ],
             ..job.clone()
         }))
         .unwrap(),

@@ -25,8 +25,9 @@
 //! or a parameter file). Each `--vary [LABEL:]KEY=VALUE[;KEY=VALUE...]` adds a variant of it
 //! (`LABEL:` alone is the base vehicle) and the whole matrix is flown once per variant, with
 //! the same seeds: a one-factor-at-a-time sensitivity study. Keys are the parameter file's
-//! dotted paths (`tail.force_max_n`, `hull.heaviness_n`, `air.lapse`, ...); the SITL checks
-//! them and a bad one fails the run naming it. The table then leads with a `vehicle` column
+//! dotted paths (`tail.force_max_n`, `hull.heaviness_n`, `air.lapse`, ...), and `vehicle=NAME`
+//! starts a variant from another preset or file; the SITL checks them and a bad one fails the
+//! run naming it. The table then leads with a `vehicle` column
 //! and `table.md` opens with the variants side by side.
 //!
 //! Seeds: see [`crate::eval::matrix`] (`--seeds 0`: one nominal flight without turbulence;
