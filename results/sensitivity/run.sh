@@ -1,5 +1,6 @@
 #!/bin/sh
-# The sensitivity study of results/sensitivity/README.md: the paper matrix (100 seeds,
+# The sensitivity study of results/sensitivity/README.md: the paper matrix (SEEDS seeds, default 20;
+# SEEDS=100 for the full matrix,
 # turbulence, 2 m jitter, the CFD truth wind) flown once per vehicle variant, one factor at a
 # time on the default vehicle, and the realistic preset as a whole. Run from the repository root
 # after `cargo build --release -p leeway -p leeway-sitl`.
@@ -8,7 +9,7 @@ LEEWAY=${LEEWAY:-target/release/leeway}
 "$LEEWAY" eval mission/paper-hills.toml --starts I,II \
   --winds uniform:0,uniform:0.2,uniform:0.4,terrain:0.4 \
   --truth field:mission/paper-hills-cfd.vtk --rule paper,expected \
-  --seeds 100 --jitter 2 --jobs 2 -o results/sensitivity \
+  --seeds ${SEEDS:-20} --jitter 2 --jobs 2 -o results/sensitivity \
   --vary 'default:' \
   --vary 'tail 0.1 N:tail.force_max_n=0.1;controller.yaw_accel_max=0.01097' \
   --vary 'tail 0.05 N:tail.force_max_n=0.05;controller.yaw_accel_max=0.005485' \
