@@ -12,6 +12,7 @@ use leeway_sitl::wind::{vtk, WindError, WindGrid, WindSpec};
 fn mission(hills: Vec<Hill>, slope_x: f64) -> Mission {
     Mission {
         name: "test".into(),
+        site: None,
         grid: Grid {
             x: Axis::new(-100.0, 100.0, 20),
             y: Axis::new(-100.0, 100.0, 20),

@@ -27,6 +27,7 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
         "digest       {}",
         mission::digest::hex(&m.canonical_digest())
     );
+    let _ = writeln!(s, "site         {}", site_line(m));
     let _ = writeln!(s, "grid x       {}", axis(&g.x, "m"));
     let _ = writeln!(s, "     y       {}", axis(&g.y, "m"));
     let wraps = if g.psi_wraps() { ", wraps" } else { "" };
@@ -73,9 +74,10 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
     let (gx, gy) = m.goal_cell();
     let _ = writeln!(
         s,
-        "destination  ({}, {}) in cell ({gx}, {gy}), ground {:.2} m",
+        "destination  ({}, {}){} in cell ({gx}, {gy}), ground {:.2} m",
         m.destination[0],
         m.destination[1],
+        geodetic(m, m.destination),
         m.terrain.height(m.destination[0], m.destination[1])
     );
     if m.starts.is_empty() {
@@ -84,7 +86,7 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
     for (i, st) in m.starts.iter().enumerate() {
         let _ = writeln!(
             s,
-            "{}{} at ({}, {}), heading {} deg, ground {:.2} m",
+            "{}{} at ({}, {}){}, heading {} deg, ground {:.2} m",
             if i == 0 {
                 "starts       "
             } else {
@@ -93,6 +95,7 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
             st.name,
             st.x,
             st.y,
+            geodetic(m, [st.x, st.y]),
             st.heading_deg,
             m.terrain.height(st.x, st.y)
         );
@@ -110,6 +113,27 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
         r.goal, r.out, r.obstacle, r.steep, r.gamma, r.epsilon
     );
     s
+}
+
+/// The `site` line: where the local frame lies on the Earth, or that nothing ties it there.
+fn site_line(m: &Mission) -> String {
+    match &m.site {
+        Some(site) => format!(
+            "{:.7}, {:.7} (WGS84): local tangent plane, x north, y east; heights AMSL",
+            site.lat_deg, site.lon_deg
+        ),
+        None => "none: a local frame not tied to the Earth (the flight controller's local frame is taken as it)".to_string(),
+    }
+}
+
+/// ` = lat, lon` of a local point on a mission with a site; empty without one.
+fn geodetic(m: &Mission, p: [f64; 2]) -> String {
+    m.site
+        .map(|site| {
+            let (lat, lon) = site.to_geodetic(p);
+            format!(" = {lat:.7}, {lon:.7}")
+        })
+        .unwrap_or_default()
 }
 
 /// `base + sx (x - x0) + sy (y - y0)` with the zero terms left out, e.g. `0.03 (x + 100)`.

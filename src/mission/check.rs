@@ -4,8 +4,8 @@
 
 use super::error::{Location, MissionError};
 use super::obstacle::polygon_area;
-use super::raw::{RawAxis, RawMission, RawObstacle, RawTerrain};
-use super::{Mission, Obstacle, Rewards, Start, Vehicle};
+use super::raw::{RawAxis, RawMission, RawObstacle, RawPoint, RawSite, RawTerrain};
+use super::{Mission, Obstacle, Rewards, Site, Start, Vehicle};
 use crate::grid::{Axis, Grid};
 use crate::terrain::geotiff::read_geotiff;
 use crate::terrain::raster::{Extent, RasterError};
@@ -31,10 +31,8 @@ pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, Missio
         .enumerate()
         .map(|(i, o)| c.obstacle(i, o))
         .collect::<Result<Vec<_>, _>>()?;
-    let destination = [
-        c.finite("destination.x", raw.destination.x)?,
-        c.finite("destination.y", raw.destination.y)?,
-    ];
+    let site = raw.site.as_ref().map(|s| c.site(s)).transpose()?;
+    let destination = c.point("destination", &raw.destination, site.as_ref())?;
     c.inside_area(&grid, "destination", destination)?;
     c.clear_of(&grid, &obstacles, "destination", destination)?;
     let mut starts: Vec<Start> = Vec::with_capacity(raw.starts.len());
@@ -50,10 +48,7 @@ pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, Missio
                 "a name not used by an earlier start",
             ));
         }
-        let p = [
-            c.finite(&format!("{key}.x"), s.x)?,
-            c.finite(&format!("{key}.y"), s.y)?,
-        ];
+        let p = c.point(&key, &s.point(), site.as_ref())?;
         c.inside_area(&grid, &key, p)?;
         c.clear_of(&grid, &obstacles, &key, p)?;
         let heading = c.finite(&format!("{key}.heading_deg"), s.heading_deg)?;
@@ -87,6 +82,7 @@ pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, Missio
     };
     Ok(Mission {
         name,
+        site,
         grid,
         vehicle,
         terrain,
@@ -141,6 +137,96 @@ impl Checker<'_> {
             key: key.to_string(),
             found: found.into(),
             expected: expected.to_string(),
+        }
+    }
+
+    /// `[site]`: the anchor inside WGS84's ranges; the datum and the frame, when given, the
+    /// only ones read.
+    fn site(&self, s: &RawSite) -> Result<Site, MissionError> {
+        let lat = self.finite("site.lat_deg", s.lat_deg)?;
+        if !(-90.0..=90.0).contains(&lat) {
+            return Err(self.invalid(
+                "site.lat_deg",
+                format!("is {}", num(lat)),
+                "a WGS84 latitude in [-90, 90] degrees north",
+            ));
+        }
+        let lon = self.finite("site.lon_deg", s.lon_deg)?;
+        if !(-180.0..=180.0).contains(&lon) {
+            return Err(self.invalid(
+                "site.lon_deg",
+                format!("is {}", num(lon)),
+                "a WGS84 longitude in [-180, 180] degrees east",
+            ));
+        }
+        for (key, value, only, what) in [
+            (
+                "site.datum",
+                &s.datum,
+                "amsl",
+                "\"amsl\" (terrain heights in metres above mean sea level)",
+            ),
+            (
+                "site.frame",
+                &s.frame,
+                "ltp-ned",
+                "\"ltp-ned\" (the local tangent plane at the anchor, x north, y east)",
+            ),
+        ] {
+            if let Some(v) = value {
+                if v != only {
+                    return Err(self.invalid(key, format!("is \"{v}\""), what));
+                }
+            }
+        }
+        Ok(Site {
+            lat_deg: lat,
+            lon_deg: lon,
+        })
+    }
+
+    /// A point given as local `x`, `y` metres, or as `lat_deg`, `lon_deg` on a mission with a
+    /// site (converted into the site's local frame); never both, never half of one.
+    fn point(
+        &self,
+        key: &str,
+        p: &RawPoint,
+        site: Option<&Site>,
+    ) -> Result<[f64; 2], MissionError> {
+        let k = |f: &str| format!("{key}.{f}");
+        match (p.x, p.y, p.lat_deg, p.lon_deg) {
+            (Some(x), Some(y), None, None) => {
+                Ok([self.finite(&k("x"), x)?, self.finite(&k("y"), y)?])
+            }
+            (None, None, Some(lat), Some(lon)) => {
+                let lat = self.finite(&k("lat_deg"), lat)?;
+                let lon = self.finite(&k("lon_deg"), lon)?;
+                let Some(site) = site else {
+                    return Err(self.invalid(
+                        &k("lat_deg"),
+                        "is given, but the mission has no [site]",
+                        "local x and y, or a [site] table that anchors the local frame",
+                    ));
+                };
+                if !(-90.0..=90.0).contains(&lat) || !(-180.0..=180.0).contains(&lon) {
+                    return Err(self.invalid(
+                        &k("lat_deg"),
+                        format!("is ({}, {})", num(lat), num(lon)),
+                        "a WGS84 latitude in [-90, 90] and longitude in [-180, 180]",
+                    ));
+                }
+                Ok(site.to_local(lat, lon))
+            }
+            (Some(_), Some(_), _, _) => Err(self.invalid(
+                &k("lat_deg"),
+                "is given beside x and y",
+                "either local x and y or lat_deg and lon_deg, not both",
+            )),
+            _ => Err(self.invalid(
+                key,
+                "has no complete point",
+                "x and y (local metres), or lat_deg and lon_deg (with a [site])",
+            )),
         }
     }
 

@@ -7,8 +7,10 @@ pub mod digest;
 pub mod error;
 pub mod obstacle;
 pub mod raw;
+pub mod site;
 
 pub use error::{Location, MissionError};
+pub use site::Site;
 
 use crate::grid::Grid;
 use crate::terrain::Terrain;
@@ -103,6 +105,9 @@ pub enum Obstacle {
 pub struct Mission {
     /// The mission's name (file stem unless the file sets `name`).
     pub name: String,
+    /// Where the local frame lies on the Earth (`[site]`); `None`: a local frame that nothing
+    /// ties to the Earth (the flight controller's local frame is then taken as the mission's).
+    pub site: Option<Site>,
     pub grid: Grid,
     pub vehicle: Vehicle,
     pub terrain: Terrain,

@@ -13,6 +13,7 @@ use serde::Deserialize;
 #[serde(deny_unknown_fields, expecting = "a mission table")]
 pub struct RawMission {
     pub name: Option<String>,
+    pub site: Option<RawSite>,
     pub grid: RawGrid,
     pub vehicle: RawVehicle,
     pub terrain: RawTerrain,
@@ -114,25 +115,57 @@ pub struct RawWind {
     pub towards_deg: f64,
 }
 
-/// `[destination]`.
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a point table { x, y }")]
-pub struct RawPoint {
-    pub x: f64,
-    pub y: f64,
-}
-
-/// `[[starts]]`.
+/// `[site]`: the WGS84 anchor of the local frame, and the terrain's height datum.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "a start table { name, x, y, heading_deg }"
+    expecting = "a site table { lat_deg, lon_deg, datum, frame }"
+)]
+pub struct RawSite {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    pub datum: Option<String>,
+    pub frame: Option<String>,
+}
+
+/// `[destination]`: local `x`, `y`, or `lat_deg`, `lon_deg` on a mission with a site.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a point table { x, y } or { lat_deg, lon_deg }"
+)]
+pub struct RawPoint {
+    pub x: Option<f64>,
+    pub y: Option<f64>,
+    pub lat_deg: Option<f64>,
+    pub lon_deg: Option<f64>,
+}
+
+/// `[[starts]]`: a name, a heading, and the point as in [`RawPoint`].
+#[derive(Debug, Clone, Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a start table { name, x, y, heading_deg } or { name, lat_deg, lon_deg, heading_deg }"
 )]
 pub struct RawStart {
     pub name: String,
-    pub x: f64,
-    pub y: f64,
+    pub x: Option<f64>,
+    pub y: Option<f64>,
+    pub lat_deg: Option<f64>,
+    pub lon_deg: Option<f64>,
     pub heading_deg: f64,
+}
+
+impl RawStart {
+    /// The point part of the start.
+    pub fn point(&self) -> RawPoint {
+        RawPoint {
+            x: self.x,
+            y: self.y,
+            lat_deg: self.lat_deg,
+            lon_deg: self.lon_deg,
+        }
+    }
 }
 
 /// `[[obstacles]]`: `kind = "circle"` (x, y, radius) or `kind = "polygon"` (vertices).

@@ -651,3 +651,95 @@ mod never_panics {
         }
     }
 }
+
+/// The paper mission anchored at ArduPilot's default SITL home, with start II given as a
+/// latitude and longitude.
+fn sited(site: &str, start_ii: &str) -> String {
+    let t = edit(
+        &paper_text(),
+        "name = \"paper-hills\"\n",
+        &format!("name = \"paper-hills\"\n\n[site]\n{site}\n"),
+    );
+    edit(&t, "x = 95.0\ny = -15.0", start_ii)
+}
+
+#[test]
+fn a_site_anchors_the_frame_and_takes_latitude_and_longitude() {
+    let dir = tempfile::tempdir().unwrap();
+    let site = "lat_deg = -35.363261\nlon_deg = 149.165230\ndatum = \"amsl\"\nframe = \"ltp-ned\"";
+    // 95 m north and 15 m west of the anchor (PROJ topocentric: these are within 1 mm).
+    let start = Site {
+        lat_deg: -35.363261,
+        lon_deg: 149.165230,
+    }
+    .to_geodetic([95.0, -15.0]);
+    let m = load_text(
+        dir.path(),
+        "m.toml",
+        &sited(
+            site,
+            &format!("lat_deg = {}\nlon_deg = {}", start.0, start.1),
+        ),
+    )
+    .unwrap();
+    let s = m.site.expect("site");
+    assert_eq!((s.lat_deg, s.lon_deg), (-35.363261, 149.165230));
+    let ii = m.start("II").unwrap();
+    assert!(
+        (ii.x - 95.0).abs() < 1e-6 && (ii.y + 15.0).abs() < 1e-6,
+        "{ii:?}"
+    );
+    // The site changes nothing value iteration reads.
+    let plain = load(&shipped("paper-hills.toml")).unwrap();
+    assert_eq!(m.canonical_digest(), plain.canonical_digest());
+    assert!(plain.site.is_none());
+    // `leeway check` names the site and the points' latitudes and longitudes.
+    let text = crate::cli::check::summary(&m, Path::new("m.toml"), None);
+    assert!(
+        text.contains("site         -35.3632610, 149.1652300 (WGS84)"),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!("= {:.7}, {:.7}", start.0, start.1)),
+        "{text}"
+    );
+    let text = crate::cli::check::summary(&plain, Path::new("p.toml"), None);
+    assert!(text.contains("site         none"), "{text}");
+}
+
+#[test]
+fn site_and_geodetic_points_are_checked() {
+    let site = "lat_deg = -35.363261\nlon_deg = 149.165230";
+    let ll = "lat_deg = -35.3624\nlon_deg = 149.1651";
+    let e = err_of(&sited("lat_deg = 95.0\nlon_deg = 149.0", ll));
+    assert!(
+        e.contains("`site.lat_deg` is 95") && e.contains("[-90, 90]"),
+        "{e}"
+    );
+    let e = err_of(&sited("lat_deg = 0.0\nlon_deg = 181.0", ll));
+    assert!(e.contains("`site.lon_deg` is 181"), "{e}");
+    let e = err_of(&sited(&format!("{site}\ndatum = \"wgs84\""), ll));
+    assert!(
+        e.contains("`site.datum` is \"wgs84\"") && e.contains("\"amsl\""),
+        "{e}"
+    );
+    let e = err_of(&sited(&format!("{site}\nframe = \"utm\""), ll));
+    assert!(e.contains("`site.frame` is \"utm\""), "{e}");
+    // Latitude and longitude need a site.
+    let e = err_of(&edit(&paper_text(), "x = 95.0\ny = -15.0", ll));
+    assert!(
+        e.contains("`starts[1].lat_deg`") && e.contains("no [site]"),
+        "{e}"
+    );
+    // Both forms, or half of one, are refused.
+    let e = err_of(&sited(site, &format!("x = 95.0\ny = -15.0\n{ll}")));
+    assert!(e.contains("not both"), "{e}");
+    let e = err_of(&sited(site, "lat_deg = -35.3624"));
+    assert!(e.contains("`starts[1]` has no complete point"), "{e}");
+    // A geodetic point outside the area is outside like any other (1 km north).
+    let e = err_of(&sited(site, "lat_deg = -35.354\nlon_deg = 149.1651"));
+    assert!(
+        e.contains("`starts[1].x`") && e.contains("outside the area"),
+        "{e}"
+    );
+}
