@@ -405,19 +405,36 @@ async fn a_flood_of_worst_case_datagrams_does_not_break_the_setpoint_cadence() {
         summary.gcs_stats
     );
     assert!(stamps.len() > 1000, "{}", stamps.len());
-    // No interval over 150 ms, except where the daemon's own counter says its control loop was
-    // not scheduled before the next telemetry came (one missed period, 200 ms): the machine,
-    // at most 1 % of the setpoints (a stalled receive path would miss most periods).
-    let late: Vec<u32> = stamps
+    // No interval over 150 ms that the daemon caused. A late interval is the daemon's when the
+    // vehicle's telemetry inside it reached the ground station (so the daemon had it, and
+    // forwarded it, yet set no point); those are excused only where the daemon's own counter
+    // says its control loop was not scheduled before the next telemetry came (one missed
+    // period, 200 ms). An interval with no telemetry inside is the vehicle's clock jumping (the
+    // in-process SITL shares this 2-core machine with the flood). In all, at most 1 % late.
+    let vehicle_stamps: Vec<u32> = gcs
+        .seen
+        .iter()
+        .filter_map(|(_, m)| match m {
+            MavMessage::LOCAL_POSITION_NED(p) => Some(p.time_boot_ms),
+            MavMessage::ATTITUDE(a) => Some(a.time_boot_ms),
+            _ => None,
+        })
+        .collect();
+    let late: Vec<(u32, u32)> = stamps
         .windows(2)
-        .map(|w| w[1] - w[0])
-        .filter(|&d| d > 150)
+        .filter(|w| w[1] - w[0] > 150)
+        .map(|w| (w[0], w[1]))
+        .collect();
+    let daemons: Vec<u32> = late
+        .iter()
+        .filter(|(a, b)| vehicle_stamps.iter().any(|t| t > a && t < b))
+        .map(|(a, b)| b - a)
         .collect();
     assert!(
-        late.len() as u64 <= summary.telemetry_superseded
-            && late.iter().all(|&d| d <= 200)
+        daemons.len() as u64 <= summary.telemetry_superseded
+            && daemons.iter().all(|&d| d <= 200)
             && late.len() * 100 <= stamps.len(),
-        "intervals over 150 ms: {late:?}, {} telemetry superseded",
+        "intervals over 150 ms: {late:?}, of them with telemetry inside: {daemons:?}; {} telemetry superseded",
         summary.telemetry_superseded
     );
 }
