@@ -255,7 +255,7 @@ class GcsState:
             self._end(text, reached=True)
         elif "crash" in lower:
             self._end(text, crashed=True)
-        elif self._is_daemon(src) and (lower.startswith("hold") or lower.startswith("failsafe")):
+        elif self._is_daemon(src) and lower.startswith(("hold", "failsafe", "pilot override", "refused:")):
             self._end(text)
 
     def _on_named_value_float(self, m, src, now):

@@ -344,10 +344,12 @@ async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> DemoReport 
                         r.ending = text;
                         r.crashed = true;
                     } else if f.header.component_id == 191
-                        && (lower.starts_with("hold") || lower.starts_with("failsafe"))
+                        && ["hold", "failsafe", "pilot override", "refused:"]
+                            .iter()
+                            .any(|p| lower.starts_with(p))
                     {
-                        // A hold ends the flight; so does a failsafe (it waits for a
-                        // resume that nobody here sends).
+                        // A hold ends the flight; so do a failsafe, a pilot's takeover and a
+                        // refused arm (each waits for a resume that nobody here sends).
                         r.ending = text;
                     } else {
                         continue;

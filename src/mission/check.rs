@@ -143,22 +143,18 @@ impl Checker<'_> {
     /// `[site]`: the anchor inside WGS84's ranges; the datum and the frame, when given, the
     /// only ones read.
     fn site(&self, s: &RawSite) -> Result<Site, MissionError> {
-        let lat = self.finite("site.lat_deg", s.lat_deg)?;
-        if !(-90.0..=90.0).contains(&lat) {
-            return Err(self.invalid(
-                "site.lat_deg",
-                format!("is {}", num(lat)),
-                "a WGS84 latitude in [-90, 90] degrees north",
-            ));
-        }
-        let lon = self.finite("site.lon_deg", s.lon_deg)?;
-        if !(-180.0..=180.0).contains(&lon) {
-            return Err(self.invalid(
-                "site.lon_deg",
-                format!("is {}", num(lon)),
-                "a WGS84 longitude in [-180, 180] degrees east",
-            ));
-        }
+        let lat = self.within(
+            "site.lat_deg",
+            s.lat_deg,
+            90.0,
+            "a WGS84 latitude in [-90, 90] degrees north",
+        )?;
+        let lon = self.within(
+            "site.lon_deg",
+            s.lon_deg,
+            180.0,
+            "a WGS84 longitude in [-180, 180] degrees east",
+        )?;
         for (key, value, only, what) in [
             (
                 "site.datum",
@@ -227,6 +223,16 @@ impl Checker<'_> {
                 "has no complete point",
                 "x and y (local metres), or lat_deg and lon_deg (with a [site])",
             )),
+        }
+    }
+
+    /// `v` if it is finite and within `[-bound, bound]`.
+    fn within(&self, key: &str, v: f64, bound: f64, expected: &str) -> Result<f64, MissionError> {
+        let v = self.finite(key, v)?;
+        if (-bound..=bound).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.invalid(key, format!("is {}", num(v)), expected))
         }
     }
 

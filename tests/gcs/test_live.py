@@ -34,12 +34,13 @@ def test_the_status_view_follows_a_flight_to_the_goal(flights, map_json, tmp_pat
     assert r.returncode == 0, r.stderr
     seen = states(r.stdout)
     final = seen[-1]
-    # The view followed the daemon: its answer, then flying, then the goal.
+    # The view followed the daemon: its answer, engaging (arm and guided asked for once), flying,
+    # then the goal.
     assert seen[0]["last_ack"] is None or seen[0]["last_ack"]["verb"] == "start"
     acks = [s["last_ack"] for s in seen if "ack" in s["events"]]
     assert acks and acks[-1]["result"] == "ACCEPTED", acks
     phases = [s["phase"] for s in seen if "phase" in s["events"]]
-    assert phases[0] == "flying" and phases[-1] == "goal", phases
+    assert phases[:2] == ["engaging", "flying"] and phases[-1] == "goal", phases
     assert final["phase_text"] == "goal reached"
     assert final["vehicle"]["mode"] == "LOITER" or final["vehicle"]["armed"] is not None
     assert final["vehicle"]["wind"] is not None and final["vehicle"]["agl_m"] is not None
@@ -112,8 +113,9 @@ def test_commands_round_trip_signed_and_an_unsigned_one_gets_no_answer(flights, 
     assert ("start", "ACCEPTED") in acks and ("hold", "ACCEPTED") in acks
     assert acks[-1] == ("resume", "ACCEPTED"), acks
     phases = [(s["phase"], s["phase_text"]) for s in seen if "phase" in s["events"]]
-    assert phases == [("flying", "flying"), ("hold", "hold: ground station abort"),
-                      ("flying", "flying")], phases
+    engaging = ("engaging", "engaging: waiting for armed and guided")
+    assert phases == [engaging, ("flying", "flying"), ("hold", "hold: ground station abort"),
+                      engaging, ("flying", "flying")], phases
     cmds = [json.loads(line)["fields"].get("cmd") for line in log if "ground-station command" in line]
     assert cmds == ["Start", "Hold", "Resume"], cmds
 

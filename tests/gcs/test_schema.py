@@ -28,6 +28,8 @@ def test_names_fit_mavlink_and_texts_classify():
     assert schema.classify_text("hold: ground station abort")["phase"] == "hold"
     assert schema.classify_text("goal reached")["phase"] == "goal"
     assert schema.classify_text("unknown parameter \"X\"")["text"] == "unknown parameter "
-    assert schema.classify_text("parameter LW_RULE = 2: expected 0 (paper) or 1 (expected)")["phase"] is None
+    assert schema.classify_text("LW_RULE 2 refused: range 0..1 integer")["phase"] is None
+    assert schema.classify_text("pilot override: mode changed to 3")["phase"] == "override"
+    assert schema.classify_text("refused: not armed+guided after 3 tries")["phase"] == "refused"
     assert schema.classify_text("something new") is None
     assert schema.param_meaning("LW_RULE", 1.0) == "expected"

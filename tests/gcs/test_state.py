@@ -117,6 +117,13 @@ def test_phases_decisions_and_answers():
     assert s.phase == "flying" and not s.ended
     feed(DAEMON, text("failsafe: telemetry lost, holding", mavlink.MAV_SEVERITY_CRITICAL))
     assert s.phase == "failsafe"
+    # A pilot's takeover ends the flight too, as its own phase.
+    feed(DAEMON, text("engaging: waiting for armed and guided"))
+    assert s.phase == "engaging"
+    feed(DAEMON, text("flying"))
+    assert s.flying and not s.ended
+    feed(DAEMON, text("pilot override: mode changed to 3", mavlink.MAV_SEVERITY_WARNING))
+    assert s.phase == "override" and s.ended and s.ending == "pilot override: mode changed to 3"
 
 
 def test_unknown_values_and_texts_are_shown():
