@@ -228,6 +228,13 @@ pub struct Guidance {
     pub modes: Modes,
     /// Whether the latest watchdog verdict was fresh.
     telemetry_fresh: bool,
+    /// Our own hold command has gone out and the vehicle has not yet been seen in the hold
+    /// mode. Until it has (or [`REQUEST_RETRY_S`] of engaging have passed), a guided
+    /// heartbeat may predate that command: a resume right after a hold must not take it as
+    /// "guided", or the hold landing a moment later would look like a pilot's mode change.
+    own_hold_pending: bool,
+    /// Vehicle time at which this engagement began waiting for that hold to show.
+    hold_wait_since_s: Option<f64>,
 }
 
 /// Why the x-y position alone ends the flight: outside the area, in the goal or an obstacle.
@@ -264,6 +271,8 @@ impl Guidance {
             arm_and_guide,
             modes,
             telemetry_fresh: false,
+            own_hold_pending: false,
+            hold_wait_since_s: None,
         }
     }
 
@@ -295,8 +304,14 @@ impl Guidance {
 
     fn hold(&mut self, why: HoldReason, out: &mut Vec<Output>) {
         self.stop_streaming();
-        out.push(Output::CommandHold);
+        self.command_hold(out);
         self.enter(Phase::Hold(why), out);
+    }
+
+    /// Command our hold mode, and remember that it is on its way.
+    fn command_hold(&mut self, out: &mut Vec<Output>) {
+        self.own_hold_pending = true;
+        out.push(Output::CommandHold);
     }
 
     /// Someone else has the vehicle: stop at once, command nothing.
@@ -338,6 +353,7 @@ impl Guidance {
                     self.last_request_s = None;
                     self.seen_armed = false;
                     self.seen_guided = false;
+                    self.hold_wait_since_s = None;
                     self.enter(Phase::Engaging, &mut out);
                     Accepted::Yes
                 }
@@ -353,7 +369,7 @@ impl Guidance {
         self.telemetry_fresh = fresh;
         if !fresh && self.streaming() {
             self.stop_streaming();
-            out.push(Output::CommandHold);
+            self.command_hold(&mut out);
             self.enter(Phase::Failsafe, &mut out);
         } else if fresh && !was && self.phase == Phase::Failsafe {
             out.push(Output::Warn(
@@ -413,8 +429,16 @@ impl Guidance {
     /// While engaging: note what has taken, ask (a bounded number of times) for what has
     /// not, give up when the requests are spent, and fly once armed and guided.
     fn engage(&mut self, now: f64, st: &VehicleState, out: &mut Vec<Output>) -> bool {
+        if self.own_hold_pending {
+            let since = *self.hold_wait_since_s.get_or_insert(now);
+            if now - since >= REQUEST_RETRY_S || now < since {
+                // The hold never showed (the vehicle switched back between heartbeats, or
+                // ignored it): what the vehicle reports now is current.
+                self.own_hold_pending = false;
+            }
+        }
         let armed = st.armed == Some(true);
-        let guided = st.custom_mode == Some(self.modes.guided);
+        let guided = st.custom_mode == Some(self.modes.guided) && !self.own_hold_pending;
         self.seen_armed |= armed;
         self.seen_guided |= guided;
         if armed && guided {
@@ -455,6 +479,9 @@ impl Guidance {
         st: &VehicleState,
     ) -> Vec<Output> {
         let mut out = Vec::new();
+        if st.custom_mode == Some(self.modes.hold) {
+            self.own_hold_pending = false;
+        }
         if !(self.streaming() || self.phase == Phase::Failsafe) {
             return out;
         }
@@ -705,6 +732,54 @@ mod tests {
                 NoDecision::OutsideArea
             ))))
         );
+    }
+
+    /// A resume right after a hold: the heartbeat that still shows guided predates our hold
+    /// command, and the hold mode that shows a moment later is ours, not a pilot's (the
+    /// race CI hit: `hold` then `resume` within one heartbeat ended in "pilot override").
+    #[test]
+    fn a_resume_right_after_a_hold_waits_for_our_hold_to_show() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &state(10.0, 50.0, 5.0));
+        let (_, out) = g.command(Command::Hold, &state(10.1, 50.0, 5.0));
+        assert_eq!(out[0], Output::CommandHold);
+        // Resumed before any heartbeat showed the hold: still guided on the wire.
+        let (a, _) = g.command(Command::Resume, &state(10.2, 50.0, 5.0));
+        assert_eq!(a, Accepted::Yes);
+        let out = g.tick(&p, &values, &tun(), &state(10.3, 50.0, 5.0));
+        assert_eq!(g.phase(), Phase::Engaging, "a stale guided is not taken: {out:?}");
+        assert_eq!(requests(&out), 1, "guide asked for, after our hold: {out:?}");
+        // Our hold lands...
+        let mut held = state(10.8, 50.0, 5.0);
+        held.custom_mode = Some(MODES.hold);
+        let out = g.tick(&p, &values, &tun(), &held);
+        assert_eq!(g.phase(), Phase::Engaging, "{out:?}");
+        // ...then our guide: flying, and no takeover anywhere.
+        let out = g.tick(&p, &values, &tun(), &state(11.3, 50.0, 5.0));
+        assert_eq!(out[0], Output::PhaseChanged(Phase::Flying), "{out:?}");
+        assert_eq!(g.phase(), Phase::Flying);
+
+        // A hold that never shows (the vehicle went straight back): after one retry
+        // interval the guided heartbeat is taken as current.
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &state(10.0, 50.0, 5.0));
+        g.command(Command::Hold, &state(10.1, 50.0, 5.0));
+        g.command(Command::Resume, &state(10.2, 50.0, 5.0));
+        g.tick(&p, &values, &tun(), &state(10.3, 50.0, 5.0));
+        assert_eq!(g.phase(), Phase::Engaging);
+        let out = g.tick(&p, &values, &tun(), &state(10.3 + REQUEST_RETRY_S, 50.0, 5.0));
+        assert_eq!(out[0], Output::PhaseChanged(Phase::Flying), "{out:?}");
+
+        // Once the hold has been seen, a later resume takes guided at once.
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &state(10.0, 50.0, 5.0));
+        g.command(Command::Hold, &state(10.1, 50.0, 5.0));
+        assert!(g.tick(&p, &values, &tun(), &held).is_empty());
+        g.command(Command::Resume, &state(12.0, 50.0, 5.0));
+        let out = g.tick(&p, &values, &tun(), &state(12.1, 50.0, 5.0));
+        assert_eq!(out[0], Output::PhaseChanged(Phase::Flying), "{out:?}");
     }
 
     #[test]
