@@ -80,6 +80,7 @@ impl FlyArgs {
             gcs_allow: None,
             gcs_max_peers: None,
             gcs_peer_rate: None,
+            lockstep_sim: None,
         }
     }
 

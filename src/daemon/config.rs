@@ -92,6 +92,11 @@ pub struct RawFlyConfig {
     pub gcs_max_peers: Option<usize>,
     /// Frames per second each ground peer may send (default 50, bursts of twice that).
     pub gcs_peer_rate: Option<u32>,
+    /// The flight controller is a lockstep simulator (`leeway-sitl --lockstep`), whose clock
+    /// advances only with the daemon's messages: the watchdog then allows
+    /// [`super::watchdog::LOCKSTEP_TELEMETRY_TIMEOUT_S`] of wall time, whatever
+    /// `telemetry_timeout` says. Config file only (no flag, no parameter); never for a vehicle.
+    pub lockstep_sim: Option<bool>,
 }
 
 impl RawFlyConfig {
@@ -117,6 +122,7 @@ impl RawFlyConfig {
             gcs_allow: self.gcs_allow.or(file.gcs_allow),
             gcs_max_peers: self.gcs_max_peers.or(file.gcs_max_peers),
             gcs_peer_rate: self.gcs_peer_rate.or(file.gcs_peer_rate),
+            lockstep_sim: self.lockstep_sim.or(file.lockstep_sim),
         }
     }
 }
@@ -171,6 +177,8 @@ pub struct FlyConfig {
     pub gcs_max_peers: usize,
     /// Frames per second each ground peer may send.
     pub gcs_peer_rate: u32,
+    /// The vehicle is a lockstep simulator ([`RawFlyConfig::lockstep_sim`]).
+    pub lockstep_sim: bool,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -322,6 +330,7 @@ impl FlyConfig {
                 1,
                 10_000,
             )?,
+            lockstep_sim: raw.lockstep_sim.unwrap_or(false),
         })
     }
 }
@@ -350,6 +359,23 @@ mod tests {
         assert_eq!((c.system_id, c.hold_mode, c.guided_mode), (1, 3, 2));
         assert!(c.gcs_allow.is_empty());
         assert_eq!((c.gcs_max_peers, c.gcs_peer_rate), (8, 50));
+        assert!(!c.lockstep_sim);
+    }
+
+    #[test]
+    fn a_lockstep_simulator_is_said_in_the_file_not_by_a_long_timeout() {
+        let file = parse_toml(
+            "lockstep_sim = true
+",
+            Path::new("leeway.toml"),
+        )
+        .unwrap();
+        let c = FlyConfig::from_raw(base().over(file)).unwrap();
+        assert!(c.lockstep_sim);
+        assert_eq!(
+            c.telemetry_timeout_s, 2.0,
+            "the parameter keeps its own value"
+        );
     }
 
     #[test]
@@ -361,7 +387,13 @@ mod tests {
             });
             assert_eq!(r.is_ok(), ok, "{hz}");
         }
-        for (s, ok) in [(0.2, true), (30.0, true), (0.1, false), (31.0, false)] {
+        for (s, ok) in [
+            (0.2, true),
+            (5.0, true),
+            (0.1, false),
+            (5.5, false),
+            (30.0, false),
+        ] {
             let r = FlyConfig::from_raw(RawFlyConfig {
                 telemetry_timeout: Some(s),
                 ..base()
@@ -485,7 +517,7 @@ mod tests {
                     telemetry_timeout: Some(3.4e38),
                     ..base()
                 },
-                "LW_TLM_TMO range 0.2..30 s",
+                "LW_TLM_TMO range 0.2..5 s",
             ),
             (
                 RawFlyConfig {

@@ -9,7 +9,7 @@
 //! | `LW_RULE` | 0 | 1 | 0 = paper, 1 = expected | refused |
 //! | `LW_RATE_SRC` | 0 | 1 | 0 = target, 1 = measured | refused |
 //! | `LW_SP_HZ` | 2 | 50 | Hz | applied at the next setpoint |
-//! | `LW_TLM_TMO` | 0.2 | 30 | s | applied at the next watchdog tick |
+//! | `LW_TLM_TMO` | 0.2 | 5 | s | applied at the next watchdog tick |
 //!
 //! Why these ranges:
 //! - `LW_SP_HZ` ≥ 2 Hz: the flight controller holds when no setpoint came for its own
@@ -18,10 +18,11 @@
 //!   daemon also asks for telemetry at this rate, and ArduPilot's stream rates (`SRx_*`) stop
 //!   at 50 Hz, which a 921 600-baud serial link carries with room to spare: ≤ 50 Hz.
 //! - `LW_TLM_TMO` ≥ 0.2 s: two telemetry periods at the 10 Hz default, less would fail safe
-//!   on ordinary jitter. ≤ 30 s: the longest a busy machine stalls a lockstep flight
-//!   (`leeway eval --via udp` runs with 30 s, [`crate::cli::eval::udp`]); for a free flight
-//!   keep it at a few seconds (default 2 s). Without a bound a `PARAM_SET` of 3.4e38 turned
-//!   the failsafe off.
+//!   on ordinary jitter. ≤ 5 s: an airship at 1 m/s airspeed in a 2-3 m/s wind drifts 15-20 m
+//!   in 5 s, about one planning cell, before the failsafe holds; ArduCopter's ground-station
+//!   failsafe timeout (`FS_GCS_TIMEOUT`) defaults to 5 s. Default 2 s. Without a bound a `PARAM_SET`
+//!   of 3.4e38 turned the failsafe off. A lockstep simulator's longer wall-clock allowance is
+//!   a configuration fact (`lockstep_sim`, [`super::watchdog::timeout_s`]), not this value.
 //! - `LW_RULE` and `LW_RATE_SRC` are refused while a flight is under way (`Flying` or
 //!   `Failsafe`): a flight decided by two rules is neither rule's flight, and switching the
 //!   rate source mid-action makes `r0` jump. They are accepted while idle or holding (the next
@@ -76,7 +77,7 @@ pub const SPECS: [Spec; 4] = [
     Spec {
         name: "LW_TLM_TMO",
         min: 0.2,
-        max: 30.0,
+        max: 5.0,
         unit: "s",
         integer: false,
         in_flight: true,
@@ -252,7 +253,7 @@ mod tests {
         );
         assert_eq!(p, t());
         let e = p.set("LW_TLM_TMO", 3.4e38, false).unwrap_err().to_string();
-        assert_eq!(e, "LW_TLM_TMO 3.4e38 refused: range 0.2..30 s");
+        assert_eq!(e, "LW_TLM_TMO 3.4e38 refused: range 0.2..5 s");
         let e = p.set("LW_SP_HZ", 1e-45, false).unwrap_err().to_string();
         assert_eq!(e, "LW_SP_HZ 1e-45 refused: range 2..50 Hz");
         let e = p.set("LW_RULE", 0.5, false).unwrap_err().to_string();

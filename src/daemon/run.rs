@@ -439,7 +439,8 @@ pub async fn run(
             _ = dog.tick() => {
                 let now = epoch.elapsed().as_secs_f64();
                 let last = telem_rx.borrow().0.last_seen.map(|t| (t - epoch).as_secs_f64());
-                let v = watchdog::check(now, last, tun.telemetry_timeout_s);
+                let timeout = watchdog::timeout_s(tun.telemetry_timeout_s, config.lockstep_sim);
+                let v = watchdog::check(now, last, timeout);
                 if v != Verdict::NeverSeen {
                     outs.extend(guidance.watchdog(v == Verdict::Fresh));
                 }

@@ -22,11 +22,36 @@ pub struct Peer {
     bucket: Bucket,
 }
 
-/// A token bucket in micro-frames (integers keep [`Peer`] `Eq`).
+/// A token bucket in micro-frames (integers keep [`Peer`] `Eq`): `rate` frames per second on
+/// average, bursts of `burst`. One per UDP peer here, one per `tcpin:` connection in
+/// [`super::stream`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Bucket {
+pub struct Bucket {
     micro: u64,
     at: Instant,
+}
+
+impl Bucket {
+    /// A full bucket at `now` (a newcomer may send a burst at once).
+    pub fn full(burst: u32, now: Instant) -> Self {
+        Bucket {
+            micro: u64::from(burst) * MICRO,
+            at: now,
+        }
+    }
+
+    /// Of `frames` frames arriving at `now`, how many `rate` (frames/s, bursts of `burst`)
+    /// lets through; the rest are to be dropped.
+    pub fn admit(&mut self, rate: u32, burst: u32, frames: usize, now: Instant) -> usize {
+        let dt = now.saturating_duration_since(self.at);
+        self.at = self.at.max(now);
+        let cap = u64::from(burst.max(1)) * MICRO;
+        let earned = (dt.as_micros() as u64).saturating_mul(u64::from(rate));
+        self.micro = self.micro.saturating_add(earned).min(cap);
+        let n = (self.micro / MICRO).min(frames as u64);
+        self.micro -= n * MICRO;
+        n as usize
+    }
 }
 
 /// What a table admits and how fast.
@@ -99,10 +124,7 @@ impl PeerTable {
                 return Touch::Refused;
             }
         }
-        let bucket = Bucket {
-            micro: u64::from(self.limits.burst) * MICRO,
-            at: now,
-        };
+        let bucket = Bucket::full(self.limits.burst, now);
         self.peers.insert(
             addr,
             Peer {
@@ -121,15 +143,7 @@ impl PeerTable {
         let (Some(rate), Some(p)) = (self.limits.rate, self.peers.get_mut(&addr)) else {
             return frames;
         };
-        let b = &mut p.bucket;
-        let dt = now.saturating_duration_since(b.at);
-        b.at = b.at.max(now);
-        let cap = u64::from(self.limits.burst.max(1)) * MICRO;
-        let earned = (dt.as_micros() as u64).saturating_mul(u64::from(rate));
-        b.micro = b.micro.saturating_add(earned).min(cap);
-        let n = (b.micro / MICRO).min(frames as u64);
-        b.micro -= n * MICRO;
-        n as usize
+        p.bucket.admit(rate, self.limits.burst, frames, now)
     }
 
     /// Drop peers not heard from within `expiry` of `now`; returns the dropped ones.

@@ -12,8 +12,12 @@
 //!   UDP vehicle. A serial device that cannot be opened at START is an error naming the device
 //!   (a wrong path is a configuration mistake); a TCP server that is not up yet is not (under
 //!   systemd the flight controller's TCP bridge may start later), it is retried.
-//! - `tcpin:` binds at start (an error if it cannot) and serves any number of clients at once
-//!   (several ground stations); what is sent goes to all of them.
+//! - `tcpin:` binds at start (an error if it cannot) and serves several clients at once
+//!   (several ground stations); what is sent goes to all of them. The link's
+//!   [`super::peers::PeerLimits`] bound it as they bound a `udpin:` ground link: at most
+//!   `max_peers` connections (a newcomer beyond them is closed at once and counted in
+//!   `peers_refused`; a live client is never dropped for it), and each connection's frames pass
+//!   its own token bucket (over-rate frames dropped, counted in `rx_rate_limited`).
 //!
 //! Reads never block anyone: each connection has a reader task (async sockets, and serial
 //! ports through `tokio-serial`'s non-blocking file descriptor) that parses frames and queues
@@ -24,6 +28,7 @@
 use super::address::Address;
 use super::dialect::MavMessage;
 use super::frame::{self, Frame, ParseCounts, RawCommandAck, StreamParser};
+use super::peers::Bucket;
 use super::tlog::{now_epoch_us, TlogWriter};
 use super::udp::{LinkConfig, LinkError, LinkStats};
 use mavlink::MavHeader;
@@ -338,6 +343,16 @@ async fn serve_tcp(
         tokio::select! {
             r = listener.accept() => match r {
                 Ok((stream, peer)) => {
+                    // Count the clients still served (a connection registers itself only
+                    // once its task runs, so the task set is the exact count).
+                    while clients.try_join_next().is_some() {}
+                    if clients.len() >= shared.config.peer_limits.max_peers {
+                        // Full of live clients: the newcomer waits, no one is evicted for it.
+                        lock(&shared.stats).peers_refused += 1;
+                        tracing::debug!(%peer, "tcp client refused: connection limit reached");
+                        drop(stream);
+                        continue;
+                    }
                     let _ = stream.set_nodelay(true);
                     lock(&shared.stats).connects += 1;
                     tracing::info!(%peer, "tcp client connected");
@@ -448,6 +463,8 @@ where
         Ok::<(), std::io::Error>(())
     });
     let signing = shared.config.signing.as_ref();
+    let limits = shared.config.peer_limits;
+    let mut bucket = Bucket::full(limits.burst, Instant::now());
     let mut parser = StreamParser::new();
     let mut buf = vec![0u8; READ_BUF];
     loop {
@@ -470,7 +487,15 @@ where
                 break;
             }
         };
-        let parsed = parser.push(&buf[..n], signing);
+        let mut parsed = parser.push(&buf[..n], signing);
+        if let Some(rate) = limits.rate {
+            let frames = &mut parsed.0;
+            let kept = bucket.admit(rate, limits.burst, frames.len(), Instant::now());
+            if kept < frames.len() {
+                lock(&shared.stats).rx_rate_limited += (frames.len() - kept) as u64;
+                frames.truncate(kept);
+            }
+        }
         if !shared.deliver(parsed, 1, inbound).await {
             break;
         }
@@ -596,6 +621,70 @@ mod tests {
             .unwrap()
             .unwrap();
         assert!(n > 0 && buf[0] == 0xFD);
+    }
+
+    /// A `tcpin:` ground link is bounded like a `udpin:` one: newcomers beyond `max_peers`
+    /// are closed at once (the live clients keep being served), and a client sending over its
+    /// rate has the excess dropped and counted.
+    #[tokio::test]
+    async fn tcp_server_caps_its_clients_and_rate_limits_each() {
+        use super::super::peers::PeerLimits;
+        let mut cfg = LinkConfig::new(1, 191);
+        cfg.peer_limits = PeerLimits {
+            max_peers: 2,
+            rate: Some(10),
+            burst: 20,
+        };
+        let server = StreamLink::open(&"tcpin:127.0.0.1:0".parse().unwrap(), cfg)
+            .await
+            .unwrap();
+        let at = server.local_addr().unwrap();
+        let connect = || async {
+            tokio::time::timeout(Duration::from_secs(5), tokio::net::TcpStream::connect(at))
+                .await
+                .unwrap()
+                .unwrap()
+        };
+        let mut a = connect().await;
+        let _b = connect().await;
+        assert!(eventually(|| server.connections() == 2).await);
+        let mut c = connect().await;
+        // The third is closed by the server without a byte.
+        let mut buf = [0u8; 16];
+        let n = tokio::time::timeout(Duration::from_secs(5), c.read(&mut buf))
+            .await
+            .expect("closed within 5 s")
+            .unwrap_or(0);
+        assert_eq!(n, 0);
+        assert!(eventually(|| server.stats().peers_refused == 1).await);
+        assert_eq!(server.connections(), 2);
+        // 200 heartbeats at once from a live client: its burst of 20 (plus what 10/s earns
+        // meanwhile) gets through, the rest is dropped and counted.
+        let mut burst = Vec::new();
+        for k in 0..200u8 {
+            let h = MavHeader {
+                system_id: 255,
+                component_id: 190,
+                sequence: k,
+            };
+            burst.extend(frame::encode(h, &hb(), None));
+        }
+        a.write_all(&burst).await.unwrap();
+        assert!(eventually(|| server.stats().rx_frames == 200).await);
+        let mut got = 0;
+        while let Ok(Ok(f)) = tokio::time::timeout(Duration::from_millis(200), server.recv()).await
+        {
+            got += f.len();
+        }
+        let limited = server.stats().rx_rate_limited as usize;
+        assert_eq!(got + limited, 200);
+        assert!((20..40).contains(&got), "{got} frames passed");
+        // After a drop, a newcomer is served again.
+        drop(a);
+        assert!(eventually(|| server.connections() == 1).await);
+        let _d = connect().await;
+        assert!(eventually(|| server.connections() == 2).await);
+        assert_eq!(server.stats().peers_refused, 1);
     }
 
     #[tokio::test]

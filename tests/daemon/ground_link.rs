@@ -99,7 +99,7 @@ async fn out_of_range_parameter_sets_are_refused_with_the_echo_and_the_reason() 
         (
             "LW_TLM_TMO",
             3.4e38,
-            "LW_TLM_TMO 3.4e38 refused: range 0.2..30 s",
+            "LW_TLM_TMO 3.4e38 refused: range 0.2..5 s",
             2.0,
         ),
         (

@@ -11,9 +11,6 @@ use crate::eval::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
 use crate::eval::matrix::Case;
 use std::path::PathBuf;
 
-/// The daemon's telemetry timeout in UDP flights, wall seconds (the daemon's default is 2 s).
-pub const LOCKSTEP_TELEMETRY_TIMEOUT_S: f64 = 30.0;
-
 /// Give up on one UDP flight after this much wall time.
 pub const UDP_FLIGHT_WALL_LIMIT: std::time::Duration = std::time::Duration::from_secs(120);
 
@@ -118,8 +115,9 @@ pub fn fly_all(
             rule: Some(s.matrix.rules[c.rule].to_string()),
             rate_source: Some(s.rate_source.clone()),
             // In lockstep the vehicle's clock stops while the daemon is slow, so a stale
-            // telemetry stream on the wall clock means a busy machine, not a lost vehicle.
-            telemetry_timeout: Some(LOCKSTEP_TELEMETRY_TIMEOUT_S),
+            // telemetry stream on the wall clock means a busy machine, not a lost vehicle:
+            // the daemon's lockstep watchdog rule, not a longer telemetry timeout.
+            lockstep_sim: Some(true),
             ..RawFlyConfig::default()
         };
         let args = sitl_args(s, c);
