@@ -342,6 +342,19 @@ def parser(cmd):
     return p
 
 
+def check_map_window(args, mapdata, environ=os.environ):
+    """`--map-window` needs the map and a display to put the window on: without one,
+    matplotlib would fall back to drawing nowhere, and the user would see nothing and no
+    reason. Say so and point at the headless way."""
+    if not getattr(args, "map_window", False):
+        return
+    if mapdata is None:
+        raise Usage("--map-window needs the mission's map: --map-data or --mission/--policy")
+    if sys.platform.startswith("linux") and not (environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY")):
+        raise Usage("--map-window needs a display (DISPLAY and WAYLAND_DISPLAY are unset); "
+                    "without one use --png-every N to write map frames")
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     cmd = argv[0] if argv and argv[0] in ("replay", "summary") else None
@@ -355,6 +368,7 @@ def main(argv=None):
                 raise Usage("--png-every must be 0 or more")
             if args.png_every and mapdata is None:
                 raise Usage("--png-every needs the mission's map: --map-data or --mission/--policy")
+            check_map_window(args, mapdata)
             if cmd == "replay":
                 return replay_cmd(args, mapdata)
             return live(args, mapdata)

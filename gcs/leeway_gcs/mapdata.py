@@ -141,6 +141,16 @@ class MapData:
         return (px, py), self.classify_xy(px, py)
 
 
+    def class_point(self, cls, fallback):
+        """A point for a predicted class: the centre of an (ix, iy) cell or of the goal cell,
+        else `fallback` (an exit or an obstacle has no cell of its own)."""
+        if cls == "goal":
+            cls = self.goal_cell
+        if isinstance(cls, tuple):
+            return (self.x.centre(cls[0]), self.y.centre(cls[1]))
+        return fallback
+
+
 def load(path):
     try:
         with open(path, encoding="utf-8") as f:

@@ -39,7 +39,8 @@ class Decision:
         self.values = {}
         #: The vehicle's position when the decision arrived (x north, y east), if known.
         self.at_xy = None
-        #: ((x, y), class) of the predicted end point, with map data.
+        #: ((x, y), class) of the predicted end point, with map data: the class is the
+        #: daemon's own s'_e when it published one (lw_pcls), else the map's reckoning.
         self.predicted = None
 
     def get(self, name, default=None):
@@ -53,6 +54,19 @@ class Decision:
     def cell(self):
         c = [self.get(n) for n in ("lw_ix", "lw_iy", "lw_ipsi", "lw_irate")]
         return None if None in c else [int(round(v)) for v in c]
+
+    @property
+    def daemon_predicted(self):
+        """The daemon's s'_e class: (ix, iy) for a cell, 'goal', 'out' or 'obstacle'; None
+        when this decision did not carry one (a daemon older than lw_pcls)."""
+        cls = self.get("lw_pcls")
+        if cls is None:
+            return None
+        cls = int(round(cls))
+        if cls == 0:
+            c = [self.get(n) for n in ("lw_pix", "lw_piy")]
+            return None if None in c else (int(round(c[0])), int(round(c[1])))
+        return {1: "goal", 2: "out", 3: "obstacle"}.get(cls)
 
     @property
     def df(self):
@@ -289,6 +303,12 @@ class GcsState:
             d.at_xy = (self.position[0], self.position[1])
         if self.map is not None and d.at_xy is not None and d.cell and d.df and d.action is not None:
             d.predicted = self.map.predicted_end(d.cell, d.action, d.df, d.at_xy)
+            ours = d.daemon_predicted
+            if d.predicted is not None and ours is not None and ours != d.predicted[1]:
+                # The daemon integrates from the measured point, the map from the cell's
+                # centre: near an edge they name neighbours. The daemon's cell is the one it
+                # decided on; draw the end point in it.
+                d.predicted = (self.map.class_point(ours, d.predicted[0]), ours)
         self.decisions.append(d)
         return ["decision"]
 

@@ -50,6 +50,9 @@ def lines(state, now=None, extra=()):
             pred = "  predicted end (%.0f, %.0f) %s" % (
                 px, py, cls if isinstance(cls, str) else "cell %d,%d" % cls
             )
+        elif d.daemon_predicted is not None:
+            cls = d.daemon_predicted
+            pred = "  predicted %s" % (cls if isinstance(cls, str) else "cell %d,%d" % cls)
         out.append(
             "decision     #%d at t=%.1f s: action %s  value %s  cell %s  df (%s, %s) m/s%s"
             % (len(s.decisions), d.time_s, _f(d.action, "%+.0f"), _f(d.get("lw_value"), "%.4f"),

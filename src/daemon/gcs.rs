@@ -278,7 +278,7 @@ fn nvf(time_boot_ms: u32, name: &str, value: f64) -> MavMessage {
 }
 
 /// Names of the decision values, in publishing order (each at most 10 characters).
-pub const DECISION_NAMES: [&str; 8] = [
+pub const DECISION_NAMES: [&str; 13] = [
     "lw_action",
     "lw_value",
     "lw_df_x",
@@ -287,12 +287,44 @@ pub const DECISION_NAMES: [&str; 8] = [
     "lw_iy",
     "lw_ipsi",
     "lw_irate",
+    "lw_pcls",
+    "lw_pix",
+    "lw_piy",
+    "lw_pipsi",
+    "lw_pirate",
 ];
 
-/// The `NAMED_VALUE_FLOAT`s of one decision: action, its score, `df`, the measured cell.
+/// `lw_pcls`: the class of the chosen action's predicted outcome `s'_e`.
+pub const PREDICTED_CELL: f64 = 0.0;
+pub const PREDICTED_GOAL: f64 = 1.0;
+pub const PREDICTED_OUT: f64 = 2.0;
+pub const PREDICTED_OBSTACLE: f64 = 3.0;
+
+/// The chosen action's predicted outcome as `[class, ix, iy, ipsi, irate]`; the indices are
+/// −1 unless the outcome is a cell (the goal's cell is in the mission, an obstacle's or an
+/// exit's is not a state).
+pub fn predicted_values(d: &crate::pilot::decision::Decision) -> [f64; 5] {
+    match chosen_outcome(d) {
+        Some(Outcome::Cell(c)) => [
+            PREDICTED_CELL,
+            c[0] as f64,
+            c[1] as f64,
+            c[2] as f64,
+            c[3] as f64,
+        ],
+        Some(Outcome::Goal) => [PREDICTED_GOAL, -1.0, -1.0, -1.0, -1.0],
+        Some(Outcome::Obstacle) => [PREDICTED_OBSTACLE, -1.0, -1.0, -1.0, -1.0],
+        Some(Outcome::Out) | None => [PREDICTED_OUT, -1.0, -1.0, -1.0, -1.0],
+    }
+}
+
+/// The `NAMED_VALUE_FLOAT`s of one decision: action, its score, `df`, the measured cell, and
+/// the chosen action's predicted outcome `s'_e` (so a ground station shows the daemon's own
+/// prediction instead of reckoning one).
 pub fn decision_values(r: &DecisionRecord) -> Vec<MavMessage> {
     let t = (r.time_s * 1000.0).round() as u32;
     let d = &r.decision;
+    let p = predicted_values(d);
     let vals = [
         f64::from(d.action),
         d.score,
@@ -302,6 +334,11 @@ pub fn decision_values(r: &DecisionRecord) -> Vec<MavMessage> {
         d.cell[1] as f64,
         d.cell[2] as f64,
         d.cell[3] as f64,
+        p[0],
+        p[1],
+        p[2],
+        p[3],
+        p[4],
     ];
     DECISION_NAMES
         .iter()
@@ -310,14 +347,18 @@ pub fn decision_values(r: &DecisionRecord) -> Vec<MavMessage> {
         .collect()
 }
 
+/// The predicted outcome `s'_e` of the action the decision chose.
+fn chosen_outcome(d: &crate::pilot::decision::Decision) -> Option<Outcome> {
+    crate::mdp::displacement::ACTIONS
+        .iter()
+        .position(|a| *a == d.action)
+        .map(|i| d.predicted[i])
+}
+
 /// A one-line description of a decision for the log.
 pub fn describe(r: &DecisionRecord) -> String {
     let d = &r.decision;
-    let chosen = crate::mdp::displacement::ACTIONS
-        .iter()
-        .position(|a| *a == d.action)
-        .map(|i| d.predicted[i]);
-    let to = match chosen {
+    let to = match chosen_outcome(d) {
         Some(Outcome::Cell(c)) => format!("cell {c:?}"),
         Some(Outcome::Goal) => "goal".into(),
         Some(Outcome::Out) => "out".into(),
@@ -534,5 +575,53 @@ mod tests {
     fn decision_names_fit_the_field() {
         assert!(DECISION_NAMES.iter().all(|n| n.len() <= 10));
         assert!(NAMES.iter().all(|n| n.len() <= 16));
+    }
+
+    /// The published prediction is the chosen action's `s'_e` (actions are in `ACTIONS`
+    /// order 0, -1, +1), with indices only for a cell.
+    #[test]
+    fn the_chosen_actions_predicted_outcome_is_published() {
+        use crate::pilot::decision::Decision;
+        let d = Decision {
+            action: -1,
+            score: 0.5,
+            scores: [0.1, 0.5, 0.2],
+            predicted: [Outcome::Goal, Outcome::Cell([4, 7, 2, 1]), Outcome::Out],
+            df: [0.1, -0.2],
+            cell: [5, 7, 2, 2],
+        };
+        assert_eq!(predicted_values(&d), [PREDICTED_CELL, 4.0, 7.0, 2.0, 1.0]);
+        let r = DecisionRecord {
+            time_s: 12.5,
+            measured: crate::pilot::decision::Measured {
+                x: 0.0,
+                y: 0.0,
+                psi_deg: 180.0,
+                r0_deg_s: 0.0,
+                wind: [0.4, 0.0],
+            },
+            decision: Decision { action: 0, ..d },
+        };
+        let msgs = decision_values(&r);
+        assert_eq!(msgs.len(), DECISION_NAMES.len());
+        let value = |name: &str| {
+            msgs.iter()
+                .find_map(|m| match m {
+                    MavMessage::NAMED_VALUE_FLOAT(v) if v.name.to_str().unwrap() == name => {
+                        Some((v.value, v.time_boot_ms))
+                    }
+                    _ => None,
+                })
+                .unwrap()
+        };
+        assert_eq!(value("lw_pcls"), (PREDICTED_GOAL as f32, 12_500));
+        assert_eq!(value("lw_pix"), (-1.0, 12_500));
+        let out = Decision { action: 1, ..d };
+        assert_eq!(predicted_values(&out)[0], PREDICTED_OUT);
+        let blocked = Decision {
+            predicted: [Outcome::Obstacle; 3],
+            ..d
+        };
+        assert_eq!(predicted_values(&blocked)[0], PREDICTED_OBSTACLE);
     }
 }

@@ -30,15 +30,15 @@ def test_replay_reproduces_the_recorded_decisions(map_json):
         assert v["lw_action"] == w["action"], (g, w)
         assert abs(v["lw_value"] - w["score"]) < 6e-5, (g, w)
         assert abs(v["lw_df_x"] - w["df"][0]) < 0.006 and abs(v["lw_df_y"] - w["df"][1]) < 0.006
-        # The map's predicted end cell against the daemon's s'_e (x-y part).
+        # The predicted end cell shown is the daemon's s'_e (x-y part), as its log says: it is
+        # published with the decision (lw_pcls, lw_pix, lw_piy), not reckoned by the map.
         cls = g["predicted"]["cell"]
         daemon = w["predicted"]
         if isinstance(cls, list):
             agree += daemon.startswith("cell [%d, %d," % (cls[0], cls[1]))
         else:
             agree += daemon == cls
-    # Near a cell edge the map's reckoning (from the cell centre) may name a neighbour.
-    assert agree >= len(want) // 2, agree
+    assert agree == len(want), agree
     final = lines[-1]
     assert final["phase"] == "goal" and final["flight"]["reached"]
 
@@ -88,3 +88,14 @@ def test_without_a_terminal_the_view_logs_its_events():
     assert sum(line.startswith("decision #") for line in lines) == 16
     assert "phase flying (flying)" in lines and lines.count("phase goal (goal reached)") == 1
     assert "[daemon] goal reached" in lines
+
+
+def test_a_map_window_without_a_display_or_a_map_says_why(map_json):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    r = subprocess.run([gcs_cmd(), "replay", TLOG, "--speed", "0", "--map-window",
+                        "--map-data", map_json], capture_output=True, text=True, timeout=120,
+                       env=env)
+    assert r.returncode == 2 and "needs a display" in r.stderr and "--png-every" in r.stderr, r
+    r = subprocess.run([gcs_cmd(), "replay", TLOG, "--speed", "0", "--map-window"],
+                       capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode == 2 and "--map-window needs the mission's map" in r.stderr, r

@@ -57,9 +57,13 @@ def position(t_ms, x, y, z=-5.0):
     return mavlink.MAVLink_local_position_ned_message(t_ms, x, y, z, 0, 0, 0)
 
 
-def decision(feed, t_ms, action, cell, df=(0.0, 0.0), value=0.5):
-    vals = [action, value, df[0], df[1]] + list(cell)
-    names = ["lw_action", "lw_value", "lw_df_x", "lw_df_y", "lw_ix", "lw_iy", "lw_ipsi", "lw_irate"]
+def decision(feed, t_ms, action, cell, df=(0.0, 0.0), value=0.5, predicted=None):
+    """The daemon's NAMED_VALUE_FLOATs of one decision; `predicted` is its s'_e as
+    [lw_pcls, ix, iy, ipsi, irate] (default: the measured cell itself)."""
+    predicted = [0] + list(cell) if predicted is None else predicted
+    vals = [action, value, df[0], df[1]] + list(cell) + list(predicted)
+    names = ["lw_action", "lw_value", "lw_df_x", "lw_df_y", "lw_ix", "lw_iy", "lw_ipsi", "lw_irate",
+             "lw_pcls", "lw_pix", "lw_piy", "lw_pipsi", "lw_pirate"]
     events = []
     for n, v in zip(names, vals):
         events += feed(DAEMON, nvf(t_ms, n, v), dt=0.001)
@@ -176,6 +180,33 @@ def test_track_and_summary_follow_leeway_demo():
         "min height   2.50 m above ground\n"
         "flown        30 m over ground, 1 decisions\n"
     )
+
+
+def test_the_daemons_predicted_cell_wins_over_the_maps_reckoning():
+    m = small_map()
+    s = GcsState(m)
+    feed = Feeder(s)
+    feed(DAEMON, text("flying"))
+    feed(VEHICLE, position(2000, 35.0, 5.0))
+    # The map reckons (35, 5) + 10 m north - 10 m (df T) = (35, 5), cell (3, 0); the daemon,
+    # integrating from the measured point, predicted cell (2, 0): its cell is drawn.
+    decision(feed, 2000, 0, [3, 0, 1, 0], df=(-0.5, 0.0), predicted=[0, 2, 0, 1, 0])
+    d = s.decisions[-1]
+    assert d.daemon_predicted == (2, 0)
+    assert d.predicted == ((25.0, 5.0), (2, 0))
+    # The goal, by the daemon: the goal cell's centre.
+    decision(feed, 22000, 0, [3, 0, 1, 0], df=(-0.5, 0.0), predicted=[1, -1, -1, -1, -1])
+    assert s.decisions[-1].predicted == ((5.0, 5.0), "goal")
+    # Out of the area: the map's own point, the daemon's class.
+    decision(feed, 42000, 0, [3, 0, 1, 0], df=(0.0, 0.0), predicted=[2, -1, -1, -1, -1])
+    assert s.decisions[-1].predicted == ((45.0, 5.0), "out")
+    # Without map data the status line still names the daemon's prediction.
+    bare = GcsState()
+    feed = Feeder(bare)
+    feed(DAEMON, text("flying"))
+    decision(feed, 2000, 1, [3, 0, 1, 0], predicted=[3, -1, -1, -1, -1])
+    assert bare.decisions[-1].predicted is None
+    assert any("predicted obstacle" in line for line in status.lines(bare))
 
 
 def test_a_crash_ends_the_flight_from_the_heartbeat():
