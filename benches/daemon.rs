@@ -5,12 +5,11 @@
 //! `examples/fly_measure.rs` over a whole flight, with the real binaries as processes).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use leeway::daemon::guidance::{Command, Guidance};
-use leeway::daemon::params::Tunables;
-use leeway::daemon::RateSource;
 use leeway::link::telemetry::VehicleState;
 use leeway::mdp::{MissionTables, Problem};
 use leeway::pilot::decision::Rule;
+use leeway::pilot::guidance::{Command, Guidance, Modes};
+use leeway::pilot::settings::{RateSource, Settings};
 use std::hint::black_box;
 use std::path::Path;
 
@@ -33,22 +32,20 @@ fn bench(c: &mut Criterion) {
     let p = Problem::from_mission(&m, &tables).unwrap();
     let values = vec![0.0; p.grid.len()];
     for rule in [Rule::Paper, Rule::Expected] {
-        let tun = Tunables {
+        let tun = Settings {
             rule,
             rate_source: RateSource::Target,
             setpoint_hz: 10.0,
-            telemetry_timeout_s: 2.0,
         };
         c.bench_function(&format!("tick_decision_{rule}"), |b| {
             b.iter(|| {
-                let mut g =
-                    Guidance::new(true, leeway::daemon::guidance::Modes { guided: 2, hold: 3 });
+                let mut g = Guidance::new(true, Modes { guided: 2, hold: 3 });
                 g.watchdog(true);
                 g.command(Command::Start, &state(10.0));
                 black_box(g.tick(&p, &values, &tun, black_box(&state(10.0))))
             })
         });
-        let mut g = Guidance::new(true, leeway::daemon::guidance::Modes { guided: 2, hold: 3 });
+        let mut g = Guidance::new(true, Modes { guided: 2, hold: 3 });
         g.watchdog(true);
         g.command(Command::Start, &state(10.0));
         g.tick(&p, &values, &tun, &state(10.0));

@@ -11,9 +11,11 @@
 //! - [`mdp`]: PURE: grid, displacement (eqs. 6-10), transitions (eq. 11), rewards (eqs. 12-13),
 //!   value iteration.
 //! - [`policy`]: the policy file (versioned, checksummed), its loader, `info` and CSV export.
-//! - [`pilot`]: PURE: the onboard decision (eqs. 15-19) and setpoints during an action (eq. 6).
-//! - [`daemon`]: `leeway fly`: guidance on the vehicle clock, failsafe, ground-station routing,
-//!   parameters (pure state machines) and the tokio tasks around them.
+//! - [`pilot`]: PURE: the one flight logic: the onboard decision (eqs. 15-19), setpoints during
+//!   an action (eq. 6) and the guidance state machine on the vehicle clock (phases, failsafe,
+//!   takeovers) that the daemon and the in-process evaluation flight both run.
+//! - [`daemon`]: `leeway fly`: the pilot's guidance over MAVLink: ground-station routing,
+//!   parameters, config (pure) and the tokio tasks around them.
 //! - [`eval`]: PURE: `leeway eval`'s job contract with the SITL workers, scenario matrix, table.
 //! - [`signal`]: shutdown on SIGINT/SIGTERM for the long-running binaries.
 //! - [`handoff`]: bounded, lossy hand-off of bytes to a writer thread (tlog, log lines): the

@@ -5,9 +5,9 @@
 //! names its text.
 
 use leeway::daemon::gcs::{COMPONENT_ID, DECISION_NAMES, PHASE_NAME};
-use leeway::daemon::guidance::{FcRequest, HoldReason, Phase, Refusal, Takeover};
 use leeway::daemon::params::{ParamError, NAMES};
 use leeway::pilot::decision::NoDecision;
+use leeway::pilot::phase::{FcRequest, HoldReason, Phase, Refusal, Takeover};
 use serde_json::Value;
 
 fn schema() -> Value {

@@ -6,7 +6,7 @@
 //! and for every late setpoint, what made it late.
 //!
 //! A setpoint carries the `time_boot_ms` of the telemetry it answers (see
-//! `leeway::daemon::guidance`), so each one is matched to the FIRST telemetry frame of that instant:
+//! `leeway::pilot::guidance`), so each one is matched to the FIRST telemetry frame of that instant:
 //! - daemon latency: that frame's arrival in the daemon's log → the setpoint's send there;
 //! - loop latency: that frame's send in the vehicle's log → the setpoint's arrival there
 //!   (the kernel's socket queues included).

@@ -1,11 +1,11 @@
 //! PURE: the flight controller's answers to the daemon's own requests. A `COMMAND_ACK`
 //! addressed to us for `MAV_CMD_COMPONENT_ARM_DISARM` or `MAV_CMD_DO_SET_MODE` becomes an
-//! [`AckVerdict`] for [`super::guidance::Guidance::on_ack`]; a refusal carries the result's
+//! [`AckVerdict`] for [`crate::pilot::guidance::Guidance::on_ack`]; a refusal carries the result's
 //! name and the vehicle's latest warning text (ArduPilot, like the SITL, says why in a
 //! `STATUSTEXT` such as "PreArm: ..." sent just before the ack).
 
-use super::guidance::{AckVerdict, FcRequest};
 use crate::link::dialect::*;
+use crate::pilot::phase::{AckVerdict, FcRequest};
 
 /// The verdict in `ack` if it answers one of our requests (`us` = our system, component),
 /// with `warning` (the vehicle's latest warning text, if recent) as the reason of a refusal.

@@ -5,40 +5,22 @@ use super::gcs::Grant;
 use super::params::{self, SPECS};
 use crate::link::{parse_key_hex, Address, KeyError};
 use crate::pilot::decision::Rule;
-use serde::Deserialize;
-use std::path::{Path, PathBuf};
+/// The rate source is the pilot's setting; re-exported where the daemon's settings live.
+pub use crate::pilot::settings::RateSource;
+use crate::pilot::settings::Settings;
 
-/// Where the decision's `r0` (the yaw rate an action starts from) comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum RateSource {
-    /// The previous action's final target yaw rate (spec default: what the plan assumed).
-    #[default]
-    Target,
-    /// The yaw rate the vehicle measures (`ATTITUDE.yawspeed`).
-    Measured,
-}
-
-impl std::fmt::Display for RateSource {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            RateSource::Target => "target",
-            RateSource::Measured => "measured",
-        })
-    }
-}
-
-impl std::str::FromStr for RateSource {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "target" => Ok(RateSource::Target),
-            "measured" => Ok(RateSource::Measured),
-            _ => Err(format!(
-                "unknown yaw-rate source {s:?}: expected \"target\" or \"measured\""
-            )),
+/// The part of the daemon's parameters the flight logic reads at every tick.
+impl From<&params::Tunables> for Settings {
+    fn from(t: &params::Tunables) -> Settings {
+        Settings {
+            rule: t.rule,
+            rate_source: t.rate_source,
+            setpoint_hz: t.setpoint_hz,
         }
     }
 }
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
 
 /// How logs are written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -22,11 +22,12 @@
 //! it is also unsigned). A system id is what the frame claims: only with signing is it
 //! more than a label; an address is what the socket reports.
 
-use super::guidance::{Command, DecisionRecord, Phase, Takeover};
 use super::params::{Tunables, NAMES};
 use crate::link::dialect::*;
 use crate::link::MavHeader;
 use crate::pilot::decision::Outcome;
+use crate::pilot::guidance::{Command, DecisionRecord};
+use crate::pilot::phase::{Phase, Takeover};
 
 /// Our component id (`MAV_COMP_ID_ONBOARD_COMPUTER`).
 pub const COMPONENT_ID: u8 = 191;

@@ -22,10 +22,12 @@
 //! `lw_value`, `lw_df_x`, `lw_df_y`, `lw_ix`, `lw_iy`, `lw_ipsi`, `lw_irate`, and the
 //! parameters of [`params`]. pymavlink: `MAVLINK20=1`, then e.g.
 //! `conn.mav.command_long_send(1, 191, mavlink.MAV_CMD_MISSION_START, 0, 0,0,0,0,0,0,0)`;
-//! with a signing key, `conn.setup_signing(key, sign_outgoing=True)`. Pure parts (state machine, parameters, routing,
+//! with a signing key, `conn.setup_signing(key, sign_outgoing=True)`. The flight logic (phases,
+//! decisions every T s of vehicle time, setpoints, failsafe, takeovers) is the pilot's
+//! [`crate::pilot::guidance::Guidance`], the same one the in-process evaluation flight runs;
+//! the daemon keeps MAVLink, parameters and config. Its pure parts (parameters, routing,
 //! watchdog, settings) are plain functions on plain data; [`run`] is the I/O around them.
 //! - [`config`]: TOML + flags → [`FlyConfig`].
-//! - [`guidance`]: PURE: phases, decisions every T s of vehicle time, setpoints, failsafe.
 //! - [`gcs`]: PURE: routing of ground-station messages, other hands (takeovers), decision and
 //!   phase `NAMED_VALUE_FLOAT`s, acks.
 //! - [`acks`]: PURE: the flight controller's answers to our arm / mode requests.
@@ -50,7 +52,6 @@
 pub mod acks;
 pub mod config;
 pub mod gcs;
-pub mod guidance;
 pub mod params;
 pub mod run;
 pub mod watchdog;

@@ -14,10 +14,6 @@
 use super::acks;
 use super::config::FlyConfig;
 use super::gcs::{self, Request, Route};
-use super::guidance::{
-    Accepted, AckVerdict, Command, DecisionRecord, FcRequest, Guidance, Modes, Output, Phase,
-    Takeover,
-};
 use super::params::{Tunables, NAMES};
 use super::watchdog::{self, Verdict};
 use crate::link::dialect::*;
@@ -25,6 +21,8 @@ use crate::link::telemetry::VehicleState;
 use crate::link::{messages, setpoint, Content, Link, LinkStats, MavHeader};
 use crate::mdp::problem::{Problem, ProblemError};
 use crate::mission::Mission;
+use crate::pilot::guidance::{Accepted, Command, DecisionRecord, Guidance, Modes, Output};
+use crate::pilot::phase::{AckVerdict, FcRequest, HoldReason, Phase, Takeover};
 use crate::policy::Policy;
 use std::future::Future;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -418,7 +416,7 @@ pub async fn run(
                         outs.extend(o);
                     }
                 }
-                outs.extend(guidance.tick(&problem, &policy.values, &tun, &t.state));
+                outs.extend(guidance.tick(&problem, &policy.values, &(&tun).into(), &t.state));
             }
             Some((from, req)) = req_rx.recv() => {
                 handle_request(&mut guidance, &mut tun, &tel, &from, req, &to_gcs, &mut outs);
@@ -482,9 +480,7 @@ pub async fn run(
                 Output::PhaseChanged(p) => {
                     let sev = match p {
                         Phase::Failsafe => MavSeverity::MAV_SEVERITY_CRITICAL,
-                        Phase::Hold(super::guidance::HoldReason::GoalReached) => {
-                            MavSeverity::MAV_SEVERITY_NOTICE
-                        }
+                        Phase::Hold(HoldReason::GoalReached) => MavSeverity::MAV_SEVERITY_NOTICE,
                         Phase::Hold(_) | Phase::PilotOverride(_) | Phase::Refused(_) => {
                             MavSeverity::MAV_SEVERITY_WARNING
                         }

@@ -138,6 +138,21 @@ fn terminal(p: &Problem, ix: usize, iy: usize) -> Option<Outcome> {
     }
 }
 
+/// The x-y cell of a position, or why the position alone ends a flight: outside the area, in
+/// the goal cell, in an obstacle cell (the absorbing cells of spec "Rewards", by [`terminal`],
+/// the same test the predicted cells get). The flight logic applies it to every measurement,
+/// so entering one ends a flight at once, not at the next decision.
+pub fn xy_cell(p: &Problem, x: f64, y: f64) -> Result<(usize, usize), NoDecision> {
+    let (Some(ix), Some(iy)) = (p.grid.x.index_of(x), p.grid.y.index_of(y)) else {
+        return Err(NoDecision::OutsideArea);
+    };
+    match terminal(p, ix, iy) {
+        Some(Outcome::Goal) => Err(NoDecision::InGoal),
+        Some(_) => Err(NoDecision::InObstacle),
+        None => Ok((ix, iy)),
+    }
+}
+
 /// Where the point `(x, y, ψ, r)` lands: OUT outside the area or a non-wrapping ψ range, else
 /// the goal or an obstacle by its x-y cell, else its cell (ψ̇ saturating).
 pub fn classify(p: &Problem, x: f64, y: f64, psi_deg: f64, rate: f64) -> Outcome {
@@ -259,14 +274,7 @@ pub fn decide(
         return Err(NoDecision::NotFinite);
     }
     let g = &p.grid;
-    let (Some(ix), Some(iy)) = (g.x.index_of(m.x), g.y.index_of(m.y)) else {
-        return Err(NoDecision::OutsideArea);
-    };
-    match terminal(p, ix, iy) {
-        Some(Outcome::Goal) => return Err(NoDecision::InGoal),
-        Some(_) => return Err(NoDecision::InObstacle),
-        None => {}
-    }
+    let (ix, iy) = xy_cell(p, m.x, m.y)?;
     let psi = heading_on_axis(&g.psi, m.psi_deg).ok_or(NoDecision::HeadingOutside)?;
     let cell = [
         ix,

@@ -1,6 +1,15 @@
-//! PURE: the onboard decision (paper eqs. 15-19) and the setpoint profile (eq. 6).
-//! - [`decision`]: `df`, the compensated displacement, the predicted cell and the choice.
-//! - [`setpoint`]: yaw-rate ramp, surge and height targets during an action.
+//! PURE: the pilot, the one flight logic that the daemon (over MAVLink) and the in-process
+//! evaluation flight (against the simulator) both run.
+//! - [`decision`]: the onboard decision (paper eqs. 15-19): `df`, the compensated displacement,
+//!   the predicted cell and the choice; the terminal x-y cells.
+//! - [`setpoint`]: yaw-rate ramp, surge and height targets during an action (eq. 6).
+//! - [`guidance`]: the flight state machine: engaging, decisions every T s of vehicle time,
+//!   setpoints, holds, failsafe, takeovers.
+//! - [`phase`]: the phases and why a flight stops (hold reasons, takeovers, refusals).
+//! - [`settings`]: what the flight logic reads at every tick (rule, `r0` source, setpoint rate).
 
 pub mod decision;
+pub mod guidance;
+pub mod phase;
 pub mod setpoint;
+pub mod settings;

@@ -2,11 +2,11 @@
 //! station starts the flight and watches the decisions.
 
 use crate::support::*;
-use leeway::daemon::guidance::{HoldReason, Phase};
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
 use leeway::link::messages::command_long;
 use leeway::pilot::decision::{decide, Rule};
+use leeway::pilot::phase::{HoldReason, Phase};
 
 /// Fly `start` to the end; returns the daemon's summary and what the ground station saw.
 /// With `crowd`, a second ground station watches the same flight and a third peer floods

@@ -384,7 +384,7 @@ async fn a_flood_of_worst_case_datagrams_does_not_break_the_setpoint_cadence() {
     assert!(ended, "{texts:?}");
     assert_eq!(
         summary.phase,
-        leeway::daemon::guidance::Phase::Hold(leeway::daemon::guidance::HoldReason::GoalReached),
+        leeway::pilot::phase::Phase::Hold(leeway::pilot::phase::HoldReason::GoalReached),
         "{texts:?}"
     );
     let stamps = &summary.setpoint_stamps_ms;

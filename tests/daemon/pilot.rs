@@ -7,10 +7,11 @@
 //! with a pymavlink station is in `pymavlink.rs`.
 
 use crate::support::*;
-use leeway::daemon::guidance::{Phase, ENGAGE_REQUESTS};
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
 use leeway::link::messages;
+use leeway::pilot::guidance::ENGAGE_REQUESTS;
+use leeway::pilot::phase::Phase;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 

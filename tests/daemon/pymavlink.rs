@@ -6,8 +6,8 @@
 //! and says why.
 
 use crate::support::*;
-use leeway::daemon::guidance::{HoldReason, Phase};
 use leeway::daemon::RawFlyConfig;
+use leeway::pilot::phase::{HoldReason, Phase};
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

@@ -3,12 +3,12 @@
 //! ground station. Every wait is bounded by a count and wall time.
 
 use clap::Parser;
-use leeway::daemon::guidance::{HoldReason, Phase};
 use leeway::daemon::{self, FlyConfig, RawFlyConfig, Summary};
 use leeway::link::dialect::*;
 use leeway::link::{Address, Content, Link, LinkConfig, MavHeader};
 use leeway::mdp::solve::SolverSettings;
 use leeway::mission::Mission;
+use leeway::pilot::phase::{HoldReason, Phase};
 use leeway::policy::Policy;
 use leeway_sitl::cli::{serve, settings, simulator, SitlArgs};
 use leeway_sitl::vehicle::RunSummary;

@@ -1,8 +1,10 @@
-//! PURE: the flight state machine of the daemon, on the VEHICLE's clock. Fed the folded
-//! telemetry ([`VehicleState`]) after every message, ground-station commands, the flight
-//! controller's answers to our requests ([`Guidance::on_ack`]), other hands seen on the ground
-//! link ([`Guidance::takeover`]) and watchdog verdicts; answers with [`Output`]s for the I/O
-//! layer to send. No sockets, no wall clock.
+//! PURE: the one flight logic, on the VEHICLE's clock: the `leeway fly` daemon runs it
+//! against a MAVLink flight controller, and `leeway eval`'s in-process flight
+//! (`leeway_sitl::inprocess`) against the simulator. Fed the folded telemetry
+//! ([`VehicleState`]) after every message, ground-station commands, the flight controller's
+//! answers to our requests ([`Guidance::on_ack`]), other hands seen on the ground link
+//! ([`Guidance::takeover`]) and watchdog verdicts; answers with [`Output`]s for the I/O layer
+//! to send. No sockets, no wall clock.
 //!
 //! Phases: `Idle` (waiting for a start) → `Engaging` (a start: arm and switch to guided ONCE,
 //! with at most [`ENGAGE_REQUESTS`] requests, streaming meanwhile) → `Flying` (the vehicle was
@@ -15,148 +17,13 @@
 //! mode is the pilot's). From `Hold`, `Failsafe`, `Refused` and `PilotOverride` only a ground
 //! station's start or resume flies again (with fresh telemetry), and that engages afresh.
 
-use super::config::RateSource;
-use super::params::Tunables;
+use super::decision::{decide, xy_cell, Decision, Measured};
+use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
+use super::setpoint::ActiveAction;
+use super::settings::{RateSource, Settings};
 use crate::link::setpoint::BodySetpoint;
 use crate::link::telemetry::VehicleState;
 use crate::mdp::problem::Problem;
-use crate::pilot::decision::{decide, Decision, Measured, NoDecision};
-use crate::pilot::setpoint::ActiveAction;
-
-/// Why the daemon holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum HoldReason {
-    /// The measured point is in the goal cell.
-    GoalReached,
-    /// No decision is possible from the measurement (outside the area or heading range, …).
-    NoDecision(NoDecision),
-    /// The ground station asked.
-    Abort,
-}
-
-impl std::fmt::Display for HoldReason {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            HoldReason::GoalReached => f.write_str("goal reached"),
-            HoldReason::NoDecision(n) => write!(f, "hold: {n}"),
-            HoldReason::Abort => f.write_str("hold: ground station abort"),
-        }
-    }
-}
-
-/// What someone other than the daemon did to the vehicle: each ends the flight at once.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Takeover {
-    /// The vehicle is in a custom mode the daemon did not ask for.
-    ModeChanged(u32),
-    /// The vehicle was disarmed.
-    Disarmed,
-    /// The vehicle reports an emergency (a crash, flight termination): the flight
-    /// controller is in charge.
-    VehicleEmergency,
-    /// A ground station (system, component) sent `RC_CHANNELS_OVERRIDE` with live channels.
-    RcOverride(u8, u8),
-    /// A ground station (system, component) sent its own `SET_POSITION_TARGET_*`.
-    OtherSetpoints(u8, u8),
-}
-
-impl std::fmt::Display for Takeover {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Takeover::ModeChanged(m) => write!(f, "mode changed to {m}"),
-            Takeover::Disarmed => f.write_str("disarmed"),
-            Takeover::VehicleEmergency => f.write_str("vehicle emergency"),
-            Takeover::RcOverride(s, c) => write!(f, "RC override by {s}/{c}"),
-            Takeover::OtherSetpoints(s, c) => write!(f, "setpoints from {s}/{c}"),
-        }
-    }
-}
-
-/// Which of our requests a flight controller's `COMMAND_ACK` answers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FcRequest {
-    /// `MAV_CMD_COMPONENT_ARM_DISARM`.
-    Arm,
-    /// `MAV_CMD_DO_SET_MODE` (guided when engaging, hold otherwise).
-    Mode,
-}
-
-impl std::fmt::Display for FcRequest {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            FcRequest::Arm => "arming",
-            FcRequest::Mode => "mode change",
-        })
-    }
-}
-
-/// A flight controller's answer to one of our requests.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum AckVerdict {
-    Accepted,
-    /// Not now (`IN_PROGRESS`, `TEMPORARILY_REJECTED`): the bounded retry goes on.
-    Later,
-    /// No (`DENIED`, `FAILED`, `UNSUPPORTED`, …), with the reason as the I/O layer found it
-    /// (the result's name and the vehicle's last warning text).
-    Refused(String),
-}
-
-/// Why a flight never engaged.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Refusal {
-    /// The vehicle answered no.
-    Denied(FcRequest, String),
-    /// This many requests went out and the vehicle was still not armed and guided.
-    NoResponse(u32),
-}
-
-/// Where the daemon is.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Phase {
-    Idle,
-    /// Started: asking for (or waiting for) armed and guided, streaming meanwhile.
-    Engaging,
-    Flying,
-    Hold(HoldReason),
-    Failsafe,
-    /// Someone else has the vehicle: no setpoints, no commands.
-    PilotOverride(Takeover),
-    /// The vehicle would not arm or switch to guided: no setpoints, no more requests.
-    Refused(Refusal),
-}
-
-impl Phase {
-    /// The phase's number in the `lw_phase` `NAMED_VALUE_FLOAT` (README, ground stations).
-    pub fn code(&self) -> u8 {
-        match self {
-            Phase::Idle => 0,
-            Phase::Engaging => 1,
-            Phase::Flying => 2,
-            Phase::Hold(_) => 3,
-            Phase::Failsafe => 4,
-            Phase::PilotOverride(_) => 5,
-            Phase::Refused(_) => 6,
-        }
-    }
-}
-
-/// Phase texts are sent as one `STATUSTEXT` (50 bytes at most): each fits.
-impl std::fmt::Display for Phase {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Phase::Idle => f.write_str("waiting for start"),
-            Phase::Engaging => f.write_str("engaging: waiting for armed and guided"),
-            Phase::Flying => f.write_str("flying"),
-            Phase::Hold(r) => write!(f, "{r}"),
-            Phase::Failsafe => f.write_str("failsafe: telemetry lost, holding"),
-            Phase::PilotOverride(t) => write!(f, "pilot override: {t}"),
-            Phase::Refused(Refusal::Denied(what, _)) => write!(f, "refused: vehicle denied {what}"),
-            Phase::Refused(Refusal::NoResponse(n)) => {
-                write!(f, "refused: not armed+guided after {n} tries")
-            }
-        }
-    }
-}
 
 /// One decision with its inputs, as logged and published.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -235,20 +102,6 @@ pub struct Guidance {
     own_hold_pending: bool,
     /// Vehicle time at which this engagement began waiting for that hold to show.
     hold_wait_since_s: Option<f64>,
-}
-
-/// Why the x-y position alone ends the flight: outside the area, in the goal or an obstacle.
-pub fn xy_terminal(p: &Problem, x: f64, y: f64) -> Option<HoldReason> {
-    let (Some(ix), Some(iy)) = (p.grid.x.index_of(x), p.grid.y.index_of(y)) else {
-        return Some(HoldReason::NoDecision(NoDecision::OutsideArea));
-    };
-    if (ix, iy) == p.goal_xy {
-        Some(HoldReason::GoalReached)
-    } else if p.blocked_xy[p.grid.xy_index(ix, iy)] {
-        Some(HoldReason::NoDecision(NoDecision::InObstacle))
-    } else {
-        None
-    }
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -475,7 +328,7 @@ impl Guidance {
         &mut self,
         p: &Problem,
         values: &[f64],
-        tun: &Tunables,
+        tun: &Settings,
         st: &VehicleState,
     ) -> Vec<Output> {
         let mut out = Vec::new();
@@ -508,8 +361,8 @@ impl Guidance {
         // The goal, OUT and obstacle cells are absorbing (spec "Rewards"): entering one ends
         // the flight at once, not at the next decision instant. The heading range is only
         // checked at decisions (the plan judges headings at the end of a period).
-        if let Some(why) = xy_terminal(p, x, y) {
-            self.hold(why, &mut out);
+        if let Err(e) = xy_cell(p, x, y) {
+            self.hold(e.into(), &mut out);
             return out;
         }
         let t = p.vehicle.period_s;
@@ -543,12 +396,8 @@ impl Guidance {
                         decision: d,
                     }));
                 }
-                Err(NoDecision::InGoal) => {
-                    self.hold(HoldReason::GoalReached, &mut out);
-                    return out;
-                }
                 Err(e) => {
-                    self.hold(HoldReason::NoDecision(e), &mut out);
+                    self.hold(e.into(), &mut out);
                     return out;
                 }
             }
@@ -578,6 +427,7 @@ mod tests {
     use super::*;
     use crate::mdp::MissionTables;
     use crate::mission::Mission;
+    use crate::pilot::decision::NoDecision;
     use crate::pilot::decision::Rule;
 
     const MODES: Modes = Modes { guided: 2, hold: 3 };
@@ -597,12 +447,11 @@ mod tests {
         Problem::from_mission(m, tables).unwrap()
     }
 
-    fn tun() -> Tunables {
-        Tunables {
+    fn tun() -> Settings {
+        Settings {
             rule: Rule::Paper,
             rate_source: RateSource::Target,
             setpoint_hz: 10.0,
-            telemetry_timeout_s: 2.0,
         }
     }
 
@@ -749,8 +598,16 @@ mod tests {
         let (a, _) = g.command(Command::Resume, &state(10.2, 50.0, 5.0));
         assert_eq!(a, Accepted::Yes);
         let out = g.tick(&p, &values, &tun(), &state(10.3, 50.0, 5.0));
-        assert_eq!(g.phase(), Phase::Engaging, "a stale guided is not taken: {out:?}");
-        assert_eq!(requests(&out), 1, "guide asked for, after our hold: {out:?}");
+        assert_eq!(
+            g.phase(),
+            Phase::Engaging,
+            "a stale guided is not taken: {out:?}"
+        );
+        assert_eq!(
+            requests(&out),
+            1,
+            "guide asked for, after our hold: {out:?}"
+        );
         // Our hold lands...
         let mut held = state(10.8, 50.0, 5.0);
         held.custom_mode = Some(MODES.hold);
@@ -769,7 +626,12 @@ mod tests {
         g.command(Command::Resume, &state(10.2, 50.0, 5.0));
         g.tick(&p, &values, &tun(), &state(10.3, 50.0, 5.0));
         assert_eq!(g.phase(), Phase::Engaging);
-        let out = g.tick(&p, &values, &tun(), &state(10.3 + REQUEST_RETRY_S, 50.0, 5.0));
+        let out = g.tick(
+            &p,
+            &values,
+            &tun(),
+            &state(10.3 + REQUEST_RETRY_S, 50.0, 5.0),
+        );
         assert_eq!(out[0], Output::PhaseChanged(Phase::Flying), "{out:?}");
 
         // Once the hold has been seen, a later resume takes guided at once.
