@@ -1,7 +1,7 @@
 //! `leeway-sitl batch`: the flight worker of `leeway eval`. It reads jobs as JSON lines on
 //! stdin and answers each with one JSON line on stdout ([`leeway::eval::job`] is the
 //! contract), flying leeway's pilot in-process against the simulator ([`crate::inprocess`]):
-//! the same decision and setpoint code as the daemon, the same plant as the UDP vehicle.
+//! the daemon's own guidance state machine, the same plant as the UDP vehicle.
 //!
 //! Missions, policies and truth winds are loaded once per worker and kept (the CFD field of
 //! the paper mission is 10 MB of text: parsing it per flight would cost more than the flight).
@@ -18,6 +18,7 @@ use leeway::eval::job::{
 use leeway::mdp::Problem;
 use leeway::mission::Mission;
 use leeway::pilot::decision::Rule;
+use leeway::pilot::settings::RateSource;
 use leeway::policy::Policy;
 use leeway::terrain::HeightMap;
 use std::collections::HashMap;
@@ -111,6 +112,10 @@ impl Worker {
             )
         })?;
         let rule: Rule = j.rule.parse().map_err(|e| format!("field `rule`: {e}"))?;
+        let rate_source: RateSource = j
+            .rate_source
+            .parse()
+            .map_err(|e| format!("field `rate_source`: {e}"))?;
         // The decision problem as the daemon builds it: the policy's designated wind and
         // obstacle cells, the mission's terrain (`leeway::daemon::run`).
         let problem = Problem::new(
@@ -142,14 +147,16 @@ impl Worker {
         let fc = FlightConfig {
             rule,
             max_time_s: j.max_time_s,
-            measured_rate: j.rate_source == "measured",
+            rate_source,
             ..FlightConfig::default()
         };
         let f = inprocess::fly(&mut sim, &problem, &policy.values, &fc);
+        let ending = ending(f.ending)
+            .ok_or_else(|| format!("the in-process flight stopped: {}", f.phase))?;
         let (closest_m, closest_at_s) = f.closest_approach(m.destination);
         Ok(Flown {
             id: j.id,
-            ending: ending(f.ending),
+            ending,
             time_s: f.time_s,
             closest_m,
             closest_at_s,
@@ -204,15 +211,20 @@ pub fn vehicle_params(vehicle: &str, vary: &[String]) -> Result<Params, String> 
         .map_err(|e| format!("field `vary`: {e}"))
 }
 
-/// The contract's ending of an in-process flight (a heading outside a non-wrapping ψ range is
-/// leaving the planned state space, counted with leaving the area).
-pub fn ending(e: inprocess::Ending) -> Ending {
-    match e {
+/// The contract's ending of an in-process flight: a heading outside a non-wrapping ψ range and
+/// an obstacle cell leave the planned state space and are counted with leaving the area, as
+/// the UDP flight counts every hold but the goal (`leeway::cli::eval::udp`). `None`: the
+/// guidance stopped without an ending (the flight did not fly).
+pub fn ending(e: inprocess::Ending) -> Option<Ending> {
+    Some(match e {
         inprocess::Ending::Goal => Ending::Goal,
         inprocess::Ending::Crashed => Ending::Crash,
-        inprocess::Ending::LeftArea | inprocess::Ending::HeadingOutside => Ending::LeftArea,
+        inprocess::Ending::LeftArea
+        | inprocess::Ending::HeadingOutside
+        | inprocess::Ending::Obstacle => Ending::LeftArea,
         inprocess::Ending::TimeLimit => Ending::TimeLimit,
-    }
+        inprocess::Ending::Stopped => return None,
+    })
 }
 
 /// Every `period_s` of the track, plus its last point.

@@ -1,23 +1,31 @@
-//! In-process flight: leeway's pure pilot (the onboard decision and the eq. 6 setpoint
-//! profile) flying the simulator directly, with no sockets. The same decision and setpoint
-//! code the daemon runs, joined to the same plant the MAVLink vehicle serves: for tests and
-//! large Monte Carlo evaluations where UDP would only add noise and time.
+//! In-process flight: leeway's pilot flying the simulator directly, with no sockets. The
+//! flight logic is the daemon's own [`Guidance`] state machine (decision cadence, the start
+//! yaw rate, eq. 6 setpoints, the goal / area / obstacle checks on every observation), fed a
+//! [`VehicleState`] built from the simulator's observation instead of one folded from MAVLink
+//! telemetry, and its [`Output`]s applied to the simulator instead of sent. Joined to the same
+//! plant the MAVLink vehicle serves: for tests and large Monte Carlo evaluations where UDP
+//! would only add noise and time.
 
 use crate::sim::{Mode, Observation, Setpoint, Simulator};
+use crate::vehicle::telemetry::{custom_mode, custom_mode_of};
+use leeway::link::telemetry::VehicleState;
 use leeway::mdp::Problem;
-use leeway::pilot::decision::{decide, Decision, Measured, NoDecision, Rule};
-use leeway::pilot::setpoint::ActiveAction;
+use leeway::pilot::decision::{NoDecision, Rule};
+use leeway::pilot::guidance::{Command, DecisionRecord, Guidance, Modes, Output};
+use leeway::pilot::phase::{HoldReason, Phase};
+use leeway::pilot::settings::{RateSource, Settings};
 
 /// How the flight is flown.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlightConfig {
     pub rule: Rule,
-    /// Seconds of simulation time between setpoints (the daemon's 10 Hz by default).
+    /// Seconds of simulation time between setpoints (the daemon's 10 Hz by default). The
+    /// guidance is fed one observation per setpoint period.
     pub setpoint_period_s: f64,
     /// Give up after this much simulation time.
     pub max_time_s: f64,
-    /// Start each action from the measured yaw rate instead of the previous target.
-    pub measured_rate: bool,
+    /// Where each action's `r0` comes from (the daemon's `--rate-source`).
+    pub rate_source: RateSource,
 }
 
 impl Default for FlightConfig {
@@ -26,7 +34,7 @@ impl Default for FlightConfig {
             rule: Rule::Paper,
             setpoint_period_s: 0.1,
             max_time_s: 1200.0,
-            measured_rate: false,
+            rate_source: RateSource::Target,
         }
     }
 }
@@ -37,18 +45,16 @@ pub enum Ending {
     /// Entered the goal cell.
     Goal,
     Crashed,
-    /// Left the grid area (or a non-wrapping heading range).
+    /// Left the grid area.
     LeftArea,
+    /// The heading was outside a non-wrapping ψ range at a decision.
     HeadingOutside,
+    /// Entered an obstacle cell.
+    Obstacle,
     TimeLimit,
-}
-
-/// One decision as flown: when, where and what.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FlownDecision {
-    pub time_s: f64,
-    pub measured: Measured,
-    pub decision: Decision,
+    /// The guidance stopped for another reason ([`Flight::phase`] says which: a measurement
+    /// that is not finite, a refusal); a healthy simulator never gives one.
+    Stopped,
 }
 
 /// What a flight did.
@@ -56,9 +62,11 @@ pub struct FlownDecision {
 pub struct Flight {
     pub ending: Ending,
     pub time_s: f64,
+    /// The guidance's phase at the end.
+    pub phase: Phase,
     /// Observations at every setpoint instant.
     pub track: Vec<Observation>,
-    pub decisions: Vec<FlownDecision>,
+    pub decisions: Vec<DecisionRecord>,
 }
 
 impl Flight {
@@ -94,29 +102,56 @@ impl Flight {
     }
 }
 
-/// The measurement the pilot decides on: position, heading (degrees), `r0`, measured wind.
-pub fn measure(o: &Observation, r0_deg_s: f64) -> Measured {
-    Measured {
-        x: o.position_ned[0],
-        y: o.position_ned[1],
-        psi_deg: o.attitude_rpy[2].to_degrees(),
-        r0_deg_s,
-        wind: [o.wind_ned[0], o.wind_ned[1]],
+/// The custom modes the guidance expects: the simulator's, as its MAVLink vehicle reports them.
+pub const MODES: Modes = Modes {
+    guided: custom_mode::GUIDED_VELOCITY,
+    hold: custom_mode::HOLD_LOITER,
+};
+
+/// What the daemon would have folded from the vehicle's telemetry at this observation, at full
+/// precision: position, yaw and its rate, the measured wind, arming, mode and emergency.
+pub fn vehicle_state(o: &Observation) -> VehicleState {
+    let mut s = VehicleState::default();
+    s.time_s = Some(o.time_s);
+    s.position_ned = Some(o.position_ned);
+    s.velocity_ned = Some(o.velocity_ned);
+    s.yaw_rad = Some(o.attitude_rpy[2]);
+    s.yaw_rate_rad_s = Some(o.body_rates[2]);
+    s.wind_ne = Some([o.wind_ned[0], o.wind_ned[1]]);
+    s.armed = Some(o.armed);
+    s.custom_mode = Some(custom_mode_of(o.mode));
+    s.emergency = Some(o.crashed);
+    s
+}
+
+/// How a flight that the guidance stopped in `phase` ended.
+fn ending_of(phase: &Phase) -> Ending {
+    match phase {
+        Phase::Hold(HoldReason::GoalReached) => Ending::Goal,
+        Phase::Hold(HoldReason::NoDecision(NoDecision::OutsideArea)) => Ending::LeftArea,
+        Phase::Hold(HoldReason::NoDecision(NoDecision::HeadingOutside)) => Ending::HeadingOutside,
+        Phase::Hold(HoldReason::NoDecision(NoDecision::InObstacle)) => Ending::Obstacle,
+        _ => Ending::Stopped,
     }
 }
 
-/// Arm, enter guided mode, and fly `problem` with `values` until an ending.
+/// Arm, enter guided mode, start the guidance and fly `problem` with `values` until an ending.
 pub fn fly(sim: &mut Simulator, problem: &Problem, values: &[f64], cfg: &FlightConfig) -> Flight {
-    let v = problem.vehicle;
-    let rate_axis = problem.grid.rate;
-    // A crashed simulator cannot arm; the loop below then ends at once on `crashed`.
+    // The operator's part: armed and guided before the start, so the guidance flies from its
+    // first observation (a crashed simulator cannot arm; the loop then ends on `crashed`).
     let _ = sim.set_armed(true);
     sim.set_mode(Mode::Guided);
     let steps_per_setpoint = (cfg.setpoint_period_s / sim.dt()).round().max(1.0) as u64;
+    let settings = Settings {
+        rule: cfg.rule,
+        rate_source: cfg.rate_source,
+        // The period the loop below really has, so every observation is a setpoint instant.
+        setpoint_hz: 1.0 / (steps_per_setpoint as f64 * sim.dt()),
+    };
+    let mut guidance = Guidance::new(true, MODES);
+    guidance.watchdog(true);
     let mut track = Vec::new();
     let mut decisions = Vec::new();
-    let mut active: Option<ActiveAction> = None;
-    let mut r0 = 0.0;
     let ending = loop {
         let o = sim.observe();
         track.push(o);
@@ -127,63 +162,37 @@ pub fn fly(sim: &mut Simulator, problem: &Problem, values: &[f64], cfg: &FlightC
         if now >= cfg.max_time_s {
             break Ending::TimeLimit;
         }
-        let due = active.is_none_or(|a| now - a.started_s >= v.period_s - 1e-9);
-        if due {
-            if let Some(a) = active {
-                r0 = a.final_rate(&v, &rate_axis);
-            }
-            let start_rate = if cfg.measured_rate {
-                o.body_rates[2].to_degrees()
-            } else {
-                r0
-            };
-            let m = measure(&o, start_rate);
-            match decide(problem, values, &m, cfg.rule) {
-                Ok(d) => {
-                    decisions.push(FlownDecision {
-                        time_s: now,
-                        measured: m,
-                        decision: d,
-                    });
-                    active = Some(ActiveAction {
-                        action: d.action,
-                        r0_deg_s: start_rate,
-                        started_s: now,
-                    });
+        let st = vehicle_state(&o);
+        if guidance.phase() == Phase::Idle {
+            guidance.command(Command::Start, &st);
+        }
+        for out in guidance.tick(problem, values, &settings, &st) {
+            match out {
+                Output::Setpoint(sp, _) => sim.set_setpoint(
+                    Setpoint {
+                        surge_mps: sp.surge_mps,
+                        yaw_rate_rad_s: sp.yaw_rate_rad_s,
+                        z_ned_m: sp.z_ned_m,
+                    },
+                    now,
+                ),
+                Output::Decided(r) => decisions.push(r),
+                Output::ArmAndGuide { arm, guide } => {
+                    if arm {
+                        let _ = sim.set_armed(true);
+                    }
+                    if guide {
+                        sim.set_mode(Mode::Guided);
+                    }
                 }
-                Err(NoDecision::InGoal) => break Ending::Goal,
-                Err(NoDecision::HeadingOutside) => break Ending::HeadingOutside,
-                Err(_) => break Ending::LeftArea,
-            }
-        } else {
-            // Between decisions, entering the goal cell or leaving the area ends the flight.
-            let g = &problem.grid;
-            match (
-                g.x.index_of(o.position_ned[0]),
-                g.y.index_of(o.position_ned[1]),
-            ) {
-                (Some(ix), Some(iy)) if (ix, iy) == problem.goal_xy => break Ending::Goal,
-                (Some(_), Some(_)) => {}
-                _ => break Ending::LeftArea,
+                Output::CommandHold => sim.set_mode(Mode::Hold),
+                Output::PhaseChanged(_) | Output::Warn(_) => {}
             }
         }
-        let a = active.expect("an action is active after a decision");
-        let sp = a.setpoints(
-            now,
-            o.position_ned[0],
-            o.position_ned[1],
-            &v,
-            &rate_axis,
-            problem.terrain,
-        );
-        sim.set_setpoint(
-            Setpoint {
-                surge_mps: sp.surge_mps,
-                yaw_rate_rad_s: sp.yaw_rate_deg_s.to_radians(),
-                z_ned_m: -sp.height_m,
-            },
-            now,
-        );
+        match guidance.phase() {
+            Phase::Idle | Phase::Engaging | Phase::Flying => {}
+            p => break ending_of(&p),
+        }
         for _ in 0..steps_per_setpoint {
             sim.step();
         }
@@ -191,6 +200,7 @@ pub fn fly(sim: &mut Simulator, problem: &Problem, values: &[f64], cfg: &FlightC
     Flight {
         ending,
         time_s: sim.time_s(),
+        phase: guidance.phase(),
         track,
         decisions,
     }

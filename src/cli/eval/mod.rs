@@ -15,7 +15,8 @@
 //!
 //! How it flies (the table says which):
 //! - `--via inprocess` (default): `--jobs` `leeway-sitl batch` worker processes run leeway's
-//!   pilot (the daemon's decision and eq. 6 setpoint code) joined in-process to the SITL's
+//!   pilot (the daemon's own guidance state machine, `pilot::guidance`: decision cadence,
+//!   eq. 6 setpoints, goal / area / obstacle holds) joined in-process to the SITL's
 //!   simulator: thousands of flights per minute.
 //! - `--via udp`: each flight is the real thing, the daemon in this process and a
 //!   `leeway-sitl` child in lockstep over loopback UDP, one flight at a time (the SITL holds
