@@ -15,7 +15,6 @@ use crate::wind::WindSpec;
 use leeway::eval::job::{
     self, Ending, Flown, FlyJob, Job, JobFailed, Reply, SampleJob, Sampled, TrackPoint,
 };
-use leeway::mdp::Problem;
 use leeway::mission::Mission;
 use leeway::pilot::decision::Rule;
 use leeway::pilot::settings::RateSource;
@@ -116,25 +115,11 @@ impl Worker {
             .rate_source
             .parse()
             .map_err(|e| format!("field `rate_source`: {e}"))?;
-        // The decision problem as the daemon builds it: the policy's designated wind and
-        // obstacle cells, the mission's terrain (`leeway::daemon::run`).
-        let problem = Problem::new(
-            m.grid,
-            m.vehicle,
-            m.rewards,
-            &m.terrain,
-            &policy.wind,
-            m.goal_cell(),
-            &policy.blocked,
-        )
-        .map_err(|e| format!("field `policy`: {e}"))?;
-        if policy.values.len() != problem.grid.len() {
-            return Err(format!(
-                "field `policy`: {} values for {} states",
-                policy.values.len(),
-                problem.grid.len()
-            ));
-        }
+        // The decision problem as the daemon builds it (the policy's designated wind and
+        // obstacle cells, the mission's terrain).
+        let problem = policy
+            .problem(&m)
+            .map_err(|e| format!("field `policy`: {e}"))?;
         let mut pose = StartPose::from(start);
         pose.x += j.offset_m[0];
         pose.y += j.offset_m[1];

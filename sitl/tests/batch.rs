@@ -4,7 +4,6 @@
 
 use leeway::eval::job::{Ending, FlyJob, Job, Reply, SampleJob};
 use leeway::mdp::solve::SolverSettings;
-use leeway::mdp::Problem;
 use leeway_sitl::dynamics::Params;
 use leeway_sitl::inprocess::{fly, FlightConfig};
 use leeway_sitl::sim::{SimConfig, Simulator, StartPose};
@@ -107,16 +106,7 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
     assert_eq!(replies.len(), lines.len(), "{replies:?}");
 
     // The same flight, flown directly.
-    let problem = Problem::new(
-        m.grid,
-        m.vehicle,
-        m.rewards,
-        &m.terrain,
-        &policy.wind,
-        m.goal_cell(),
-        &policy.blocked,
-    )
-    .unwrap();
+    let problem = policy.problem(&m).unwrap();
     let mut start = StartPose::from(m.start("II").unwrap());
     start.x += 1.0;
     start.y -= 1.5;

@@ -19,11 +19,10 @@ use super::watchdog::{self, Verdict};
 use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
 use crate::link::{messages, setpoint, Content, Link, LinkStats, MavHeader};
-use crate::mdp::problem::{Problem, ProblemError};
 use crate::mission::Mission;
 use crate::pilot::guidance::{Accepted, Command, DecisionRecord, Guidance, Modes, Output};
 use crate::pilot::phase::{AckVerdict, FcRequest, HoldReason, Phase, Takeover};
-use crate::policy::Policy;
+use crate::policy::{FitError, Policy};
 use std::future::Future;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -48,9 +47,7 @@ const RECORDED_SETPOINTS: usize = 1 << 17;
 #[derive(Debug, thiserror::Error)]
 pub enum DaemonError {
     #[error("the policy does not fit the mission: {0}")]
-    Problem(#[from] ProblemError),
-    #[error("the policy has {found} values, the mission's grid {expected} states")]
-    Values { found: usize, expected: usize },
+    Problem(#[from] FitError),
     #[error("flight-controller link: {0}")]
     FcLink(crate::link::LinkError),
     #[error("ground-station link: {0}")]
@@ -191,21 +188,7 @@ pub async fn run(
     gcs_link: Arc<Link>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<Summary, DaemonError> {
-    let problem = Problem::new(
-        mission.grid,
-        mission.vehicle,
-        mission.rewards,
-        &mission.terrain,
-        &policy.wind,
-        mission.goal_cell(),
-        &policy.blocked,
-    )?;
-    if policy.values.len() != problem.grid.len() {
-        return Err(DaemonError::Values {
-            found: policy.values.len(),
-            expected: problem.grid.len(),
-        });
-    }
+    let problem = policy.problem(mission)?;
     let dropped = Arc::new(AtomicU64::new(0));
     let to_fc = spawn_sender(fc_link.clone(), dropped.clone());
     let to_gcs = spawn_sender(gcs_link.clone(), dropped.clone());

@@ -7,6 +7,9 @@
 //! a reader never sees half a policy.
 
 pub mod format;
+pub mod problem;
+
+pub use problem::FitError;
 
 use crate::grid::{Cell, Grid};
 use crate::mdp::problem::wind_at;

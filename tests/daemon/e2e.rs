@@ -189,16 +189,7 @@ fn check_flight(summary: &leeway::daemon::Summary, gcs: &Gcs) {
     // the measured position and wind, and deciding again from them gives the same choice.
     let m = mission();
     let p = policy();
-    let problem = leeway::mdp::Problem::new(
-        m.grid,
-        m.vehicle,
-        m.rewards,
-        &m.terrain,
-        &p.wind,
-        m.goal_cell(),
-        &p.blocked,
-    )
-    .unwrap();
+    let problem = p.problem(&m).unwrap();
     // The measured position and wind of each decision are exactly (f32 for f32) those of a
     // LOCAL_POSITION_NED and a WIND_COV in the daemon's tlog stamped at or before the
     // decision's instant, and fresh: the position within the 2 s telemetry timeout of vehicle
