@@ -6,7 +6,7 @@
 //! plant the MAVLink vehicle serves: for tests and large Monte Carlo evaluations where UDP
 //! would only add noise and time.
 
-use crate::sim::{Mode, Observation, Setpoint, Simulator};
+use crate::sim::{Mode, Observation, Simulator};
 use crate::vehicle::telemetry::{custom_mode, custom_mode_of};
 use leeway::link::telemetry::VehicleState;
 use leeway::mdp::Problem;
@@ -168,14 +168,7 @@ pub fn fly(sim: &mut Simulator, problem: &Problem, values: &[f64], cfg: &FlightC
         }
         for out in guidance.tick(problem, values, &settings, &st) {
             match out {
-                Output::Setpoint(sp, _) => sim.set_setpoint(
-                    Setpoint {
-                        surge_mps: sp.surge_mps,
-                        yaw_rate_rad_s: sp.yaw_rate_rad_s,
-                        z_ned_m: sp.z_ned_m,
-                    },
-                    now,
-                ),
+                Output::Setpoint(sp, _) => sim.set_setpoint(sp, now),
                 Output::Decided(r) => decisions.push(r),
                 Output::ArmAndGuide { arm, guide } => {
                     if arm {

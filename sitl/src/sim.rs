@@ -29,7 +29,7 @@
 //!   it reports is ground velocity minus that measured air velocity, plus optional Gaussian
 //!   noise per axis (`wind_noise_mps`).
 
-use crate::controller::{FlightController, Measured, Targets};
+use crate::controller::{FlightController, Measured};
 use crate::dynamics::params::TurbulenceIntensity;
 use crate::dynamics::{
     kinematics, Actuators, AirAt, Airship, ModelKind, Params, ParamsError, State,
@@ -45,16 +45,10 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::sync::Arc;
 
-/// What the flight controller tracks in guided mode.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Setpoint {
-    /// Air-relative surge speed, m/s.
-    pub surge_mps: f64,
-    /// Yaw rate, rad/s (positive turns right, from north towards east).
-    pub yaw_rate_rad_s: f64,
-    /// Local NED z target, m (down positive: `z = -height`).
-    pub z_ned_m: f64,
-}
+/// What the flight controller tracks in guided mode: the setpoint contract's own type (surge
+/// airspeed m/s, yaw rate rad/s positive turning right, local NED z m), as the companion
+/// streams it, the MAVLink vehicle decodes it and the controller tracks it.
+pub use leeway::link::setpoint::BodySetpoint as Setpoint;
 
 /// Flight mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -782,12 +776,7 @@ impl Simulator {
                 z_ned: self.state.position_ned[2],
                 vz_ned: vel_ned[2],
             };
-            let t = Targets {
-                surge_mps: self.targets.surge_mps,
-                yaw_rate_rad_s: self.targets.yaw_rate_rad_s,
-                z_ned_m: self.targets.z_ned_m,
-            };
-            self.controller.update(&m, &t, self.dt)
+            self.controller.update(&m, &self.targets, self.dt)
         } else {
             self.controller.reset();
             Actuators {

@@ -32,13 +32,8 @@ pub struct Measured {
     pub vz_ned: f64,
 }
 
-/// What the controller tracks.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Targets {
-    pub surge_mps: f64,
-    pub yaw_rate_rad_s: f64,
-    pub z_ned_m: f64,
-}
+/// What the controller tracks: the setpoint contract's type (in hold, the hold targets).
+pub use leeway::link::setpoint::BodySetpoint as Targets;
 
 /// Model knowledge the controller uses for feed-forward and to turn accelerations into forces.
 #[derive(Debug, Clone, Copy, PartialEq)]

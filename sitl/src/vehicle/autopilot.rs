@@ -2,7 +2,7 @@
 //! from ground peers (commands, setpoints) and, stepped by the run loop, produces telemetry
 //! and event messages. Everything it wants sent goes into an `out` vector as [`Outgoing`].
 
-use super::plant::{Mode, Plant, Setpoint, SimEvent};
+use super::plant::{Mode, Plant, SimEvent};
 use super::streams::{ids, Streams};
 use super::telemetry::{self, Home};
 use leeway::link::dialect::*;
@@ -274,14 +274,7 @@ impl<P: Plant> Autopilot<P> {
         match setpoint::decode(msg) {
             Ok(sp) => {
                 self.stats.setpoints += 1;
-                self.plant.set_setpoint(
-                    Setpoint {
-                        surge_mps: sp.surge_mps,
-                        yaw_rate_rad_s: sp.yaw_rate_rad_s,
-                        z_ned_m: sp.z_ned_m,
-                    },
-                    now,
-                );
+                self.plant.set_setpoint(sp, now);
             }
             Err(e) => {
                 self.stats.setpoints_refused += 1;

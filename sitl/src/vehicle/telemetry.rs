@@ -256,7 +256,11 @@ mod tests {
             outside_area: false,
             actuators: Default::default(),
             actuator_commands: Default::default(),
-            setpoint: Default::default(),
+            setpoint: crate::sim::Setpoint {
+                surge_mps: 0.0,
+                yaw_rate_rad_s: 0.0,
+                z_ned_m: -5.0,
+            },
         }
     }
 

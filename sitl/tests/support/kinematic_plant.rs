@@ -165,7 +165,14 @@ impl Plant for KinematicPlant {
             outside_area: self.outside,
             actuators: Default::default(),
             actuator_commands: Default::default(),
-            setpoint: Default::default(),
+            setpoint: self.setpoint.map_or(
+                Setpoint {
+                    surge_mps: 0.0,
+                    yaw_rate_rad_s: 0.0,
+                    z_ned_m: self.pos[2],
+                },
+                |(sp, _)| sp,
+            ),
         }
     }
 
