@@ -2,11 +2,11 @@
 //! station starts the flight and watches the decisions.
 
 use crate::support::*;
-use leeway::daemon::guidance::{HoldReason, Phase};
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
 use leeway::link::messages::command_long;
 use leeway::pilot::decision::{decide, Rule};
+use leeway::pilot::phase::{HoldReason, Phase};
 
 /// Fly `start` to the end; returns the daemon's summary and what the ground station saw.
 /// With `crowd`, a second ground station watches the same flight and a third peer floods
@@ -189,16 +189,7 @@ fn check_flight(summary: &leeway::daemon::Summary, gcs: &Gcs) {
     // the measured position and wind, and deciding again from them gives the same choice.
     let m = mission();
     let p = policy();
-    let problem = leeway::mdp::Problem::new(
-        m.grid,
-        m.vehicle,
-        m.rewards,
-        &m.terrain,
-        &p.wind,
-        m.goal_cell(),
-        &p.blocked,
-    )
-    .unwrap();
+    let problem = p.problem(&m).unwrap();
     // The measured position and wind of each decision are exactly (f32 for f32) those of a
     // LOCAL_POSITION_NED and a WIND_COV in the daemon's tlog stamped at or before the
     // decision's instant, and fresh: the position within the 2 s telemetry timeout of vehicle
