@@ -55,6 +55,11 @@ pub struct FlyArgs {
     /// The vehicle's MAVLink system id (default 1).
     #[arg(long)]
     pub system_id: Option<u8>,
+    /// Flight-controller profile: leeway (default: SET_POSITION_TARGET_LOCAL_NED, the bundled
+    /// SITL) or ardupilot-blimp (RC overrides in VELOCITY mode; reads and checks the FC's
+    /// parameters before it engages).
+    #[arg(long)]
+    pub fc_profile: Option<String>,
 }
 
 impl FlyArgs {
@@ -80,6 +85,7 @@ impl FlyArgs {
             gcs_allow: None,
             gcs_max_peers: None,
             gcs_peer_rate: None,
+            fc_profile: self.fc_profile.clone(),
         }
     }
 

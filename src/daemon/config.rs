@@ -2,7 +2,9 @@
 //! checked into one [`FlyConfig`]. Unknown keys in the file are errors naming the key.
 
 use super::gcs::Grant;
+use super::guidance::Modes;
 use super::params::{self, SPECS};
+pub use super::profile::FcProfile;
 use crate::link::{parse_key_hex, Address, KeyError};
 use crate::pilot::decision::Rule;
 use serde::Deserialize;
@@ -92,6 +94,9 @@ pub struct RawFlyConfig {
     pub gcs_max_peers: Option<usize>,
     /// Frames per second each ground peer may send (default 50, bursts of twice that).
     pub gcs_peer_rate: Option<u32>,
+    /// The flight controller's profile ([`FcProfile`]): `"leeway"` (default) or
+    /// `"ardupilot-blimp"`.
+    pub fc_profile: Option<String>,
 }
 
 impl RawFlyConfig {
@@ -117,6 +122,7 @@ impl RawFlyConfig {
             gcs_allow: self.gcs_allow.or(file.gcs_allow),
             gcs_max_peers: self.gcs_max_peers.or(file.gcs_max_peers),
             gcs_peer_rate: self.gcs_peer_rate.or(file.gcs_peer_rate),
+            fc_profile: self.fc_profile.or(file.fc_profile),
         }
     }
 }
@@ -171,6 +177,8 @@ pub struct FlyConfig {
     pub gcs_max_peers: usize,
     /// Frames per second each ground peer may send.
     pub gcs_peer_rate: u32,
+    /// How setpoints reach the flight controller, and which modes are guided and hold.
+    pub fc_profile: FcProfile,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -264,6 +272,27 @@ impl FlyConfig {
             params::SETPOINT_HZ,
             raw.setpoint_hz.unwrap_or(10.0),
         )?;
+        let fc_profile: FcProfile = raw
+            .fc_profile
+            .as_deref()
+            .unwrap_or("leeway")
+            .parse()
+            .map_err(value("fc_profile"))?;
+        let modes = fc_profile.modes(Modes {
+            guided: raw.guided_mode.unwrap_or(2),
+            hold: raw.hold_mode.unwrap_or(3),
+        });
+        for (field, set, fixed) in [
+            ("guided_mode", raw.guided_mode, modes.guided),
+            ("hold_mode", raw.hold_mode, modes.hold),
+        ] {
+            if let Some(m) = set.filter(|&m| m != fixed) {
+                return Err(ConfigError::Value {
+                    field,
+                    why: format!("{m}: the {fc_profile} profile flies mode {fixed}"),
+                });
+            }
+        }
         let gcs_allow = raw
             .gcs_allow
             .unwrap_or_default()
@@ -307,8 +336,8 @@ impl FlyConfig {
                 .map_err(value("log_format"))?,
             arm_and_guide: raw.arm_and_guide.unwrap_or(true),
             system_id: raw.system_id.unwrap_or(1),
-            hold_mode: raw.hold_mode.unwrap_or(3),
-            guided_mode: raw.guided_mode.unwrap_or(2),
+            hold_mode: modes.hold,
+            guided_mode: modes.guided,
             gcs_allow,
             gcs_max_peers: within(
                 "gcs_max_peers",
@@ -322,6 +351,7 @@ impl FlyConfig {
                 1,
                 10_000,
             )?,
+            fc_profile,
         })
     }
 }
@@ -430,6 +460,47 @@ mod tests {
                 "{bad:?}"
             );
         }
+    }
+
+    #[test]
+    fn the_profile_fixes_its_modes_and_unknown_profiles_are_named() {
+        let c = FlyConfig::from_raw(RawFlyConfig {
+            fc_profile: Some("ardupilot-blimp".into()),
+            ..base()
+        })
+        .unwrap();
+        assert_eq!(c.fc_profile, FcProfile::ArdupilotBlimp);
+        assert_eq!((c.guided_mode, c.hold_mode), (2, 3));
+        let file = parse_toml(
+            "fc_profile = \"ardupilot-blimp\"\nguided_mode = 2\n",
+            Path::new("f.toml"),
+        )
+        .unwrap();
+        assert!(FlyConfig::from_raw(base().over(file)).is_ok());
+        let e = FlyConfig::from_raw(RawFlyConfig {
+            fc_profile: Some("ardupilot-blimp".into()),
+            guided_mode: Some(4),
+            ..base()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("guided_mode") && e.contains("mode 2"), "{e}");
+        let e = FlyConfig::from_raw(RawFlyConfig {
+            fc_profile: Some("px4".into()),
+            ..base()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("fc_profile") && e.contains("ardupilot-blimp"),
+            "{e}"
+        );
+        let c = FlyConfig::from_raw(RawFlyConfig {
+            guided_mode: Some(4),
+            ..base()
+        })
+        .unwrap();
+        assert_eq!((c.fc_profile, c.guided_mode), (FcProfile::Leeway, 4));
     }
 
     #[test]

@@ -749,8 +749,16 @@ mod tests {
         let (a, _) = g.command(Command::Resume, &state(10.2, 50.0, 5.0));
         assert_eq!(a, Accepted::Yes);
         let out = g.tick(&p, &values, &tun(), &state(10.3, 50.0, 5.0));
-        assert_eq!(g.phase(), Phase::Engaging, "a stale guided is not taken: {out:?}");
-        assert_eq!(requests(&out), 1, "guide asked for, after our hold: {out:?}");
+        assert_eq!(
+            g.phase(),
+            Phase::Engaging,
+            "a stale guided is not taken: {out:?}"
+        );
+        assert_eq!(
+            requests(&out),
+            1,
+            "guide asked for, after our hold: {out:?}"
+        );
         // Our hold lands...
         let mut held = state(10.8, 50.0, 5.0);
         held.custom_mode = Some(MODES.hold);
@@ -769,7 +777,12 @@ mod tests {
         g.command(Command::Resume, &state(10.2, 50.0, 5.0));
         g.tick(&p, &values, &tun(), &state(10.3, 50.0, 5.0));
         assert_eq!(g.phase(), Phase::Engaging);
-        let out = g.tick(&p, &values, &tun(), &state(10.3 + REQUEST_RETRY_S, 50.0, 5.0));
+        let out = g.tick(
+            &p,
+            &values,
+            &tun(),
+            &state(10.3 + REQUEST_RETRY_S, 50.0, 5.0),
+        );
         assert_eq!(out[0], Output::PhaseChanged(Phase::Flying), "{out:?}");
 
         // Once the hold has been seen, a later resume takes guided at once.

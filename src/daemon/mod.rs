@@ -31,6 +31,8 @@
 //! - [`acks`]: PURE: the flight controller's answers to our arm / mode requests.
 //! - [`params`]: PURE: the settings as MAVLink parameters.
 //! - [`watchdog`]: PURE: telemetry freshness.
+//! - [`profile`]: how setpoints reach a given flight controller (`fc_profile`: `leeway` or
+//!   `ardupilot-blimp`), its modes, and what it reads and checks first.
 //! - [`run`]: the tasks (receivers, senders, control loop).
 //!
 //! MAVLink identity: component 191 (`MAV_COMP_ID_ONBOARD_COMPUTER`) of the vehicle's system
@@ -52,6 +54,7 @@ pub mod config;
 pub mod gcs;
 pub mod guidance;
 pub mod params;
+pub mod profile;
 pub mod run;
 pub mod watchdog;
 

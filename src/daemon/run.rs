@@ -19,10 +19,11 @@ use super::guidance::{
     Takeover,
 };
 use super::params::{Tunables, NAMES};
+use super::profile;
 use super::watchdog::{self, Verdict};
 use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
-use crate::link::{messages, setpoint, Content, Link, LinkStats, MavHeader};
+use crate::link::{messages, Content, Link, LinkStats, MavHeader};
 use crate::mdp::problem::{Problem, ProblemError};
 use crate::mission::Mission;
 use crate::policy::Policy;
@@ -57,6 +58,8 @@ pub enum DaemonError {
     FcLink(crate::link::LinkError),
     #[error("ground-station link: {0}")]
     GcsLink(crate::link::LinkError),
+    #[error(transparent)]
+    Profile(#[from] profile::ProfileError),
 }
 
 /// What a finished run reports.
@@ -97,6 +100,8 @@ enum Out {
     Own(MavMessage),
     /// Someone else's, forwarded under their header.
     Forward(MavHeader, MavMessage),
+    /// Our own, under the header a profile chose (the RC-override system id).
+    OwnAs(MavHeader, MavMessage),
     /// Bytes forwarded as they came.
     Raw(Vec<u8>),
     /// A marker in the own queue: answered once every own message queued before it is on
@@ -117,7 +122,7 @@ struct Sender {
 impl Sender {
     fn send(&self, out: Out) {
         let q = match out {
-            Out::Own(_) | Out::Flush(_) => &self.own,
+            Out::Own(_) | Out::OwnAs(..) | Out::Flush(_) => &self.own,
             _ => &self.forwarded,
         };
         if q.try_send(out).is_err() {
@@ -147,7 +152,7 @@ fn spawn_sender(link: Arc<Link>, dropped: Arc<AtomicU64>) -> Sender {
             };
             let bytes = match out {
                 Out::Own(m) => link.encode(&m),
-                Out::Forward(h, m) => link.encode_as(h, &m),
+                Out::Forward(h, m) | Out::OwnAs(h, m) => link.encode_as(h, &m),
                 Out::Raw(b) => b,
                 Out::Flush(ack) => {
                     link.flush(DRAIN).await;
@@ -174,7 +179,7 @@ enum Event {
 }
 
 /// Is this heartbeat from a flight controller (not a ground station or another companion)?
-fn is_autopilot(h: &HEARTBEAT_DATA) -> bool {
+pub(crate) fn is_autopilot(h: &HEARTBEAT_DATA) -> bool {
     !matches!(
         h.mavtype,
         MavType::MAV_TYPE_GCS | MavType::MAV_TYPE_ONBOARD_CONTROLLER
@@ -208,6 +213,24 @@ pub async fn run(
             expected: problem.grid.len(),
         });
     }
+    tokio::pin!(shutdown);
+    // The profile first (ardupilot-blimp reads and checks the FC's parameters); a refusal
+    // names the parameter, here and to the ground stations, and the daemon does not start.
+    let mut wire = tokio::select! {
+        w = profile::prepare(config.fc_profile, mission, config.setpoint_hz, config.system_id, &fc_link) => match w {
+            Ok(w) => w,
+            Err(e) => {
+                tracing::error!("{e}");
+                let text = format!("leeway: {e}");
+                for line in statustext_lines(&text) {
+                    let m = messages::statustext(MavSeverity::MAV_SEVERITY_CRITICAL, line);
+                    gcs_link.broadcast_frame(&gcs_link.encode(&m)).await;
+                }
+                return Err(DaemonError::Profile(e));
+            }
+        },
+        _ = &mut shutdown => return Err(DaemonError::Profile(profile::ProfileError::Stopped)),
+    };
     let dropped = Arc::new(AtomicU64::new(0));
     let to_fc = spawn_sender(fc_link.clone(), dropped.clone());
     let to_gcs = spawn_sender(gcs_link.clone(), dropped.clone());
@@ -370,7 +393,6 @@ pub async fn run(
     };
     // The vehicle time (ms) the phase value is stamped with: its newest telemetry's.
     let stamp = |st: &VehicleState| st.time_s.map_or(0, |t| (t * 1000.0).round() as u32);
-    tokio::pin!(shutdown);
     let mut fc_rx = fc_rx;
     let mut gcs_rx = gcs_rx;
     let mut stopping = false;
@@ -398,7 +420,8 @@ pub async fn run(
                 if changed.is_err() {
                     break Ok(());
                 }
-                let (t, at) = telem_rx.borrow_and_update().clone();
+                let (mut t, at) = telem_rx.borrow_and_update().clone();
+                t.state = wire.state(&t.state, |x, y| policy.wind_at(x, y));
                 taken.store(t.positions, Ordering::Relaxed);
                 trigger = Some(at);
                 if let (false, Some(fc)) = (streams_requested, t.fc) {
@@ -406,7 +429,7 @@ pub async fn run(
                     tracing::info!(system = fc.0, component = fc.1, "flight controller found");
                     status(MavSeverity::MAV_SEVERITY_INFO, "leeway: flight controller found");
                     let us = (1e6 / tun.setpoint_hz) as f32;
-                    for id in [32u32, 30, 231, 168] {
+                    for &id in config.fc_profile.streams() {
                         to_fc.send(Out::Own(messages::set_message_interval(fc, id, us)));
                     }
                 }
@@ -449,8 +472,8 @@ pub async fn run(
         for o in outs {
             match o {
                 Output::Setpoint(sp, ms) => {
-                    let msg = setpoint::encode(&sp, ms, fc.0, fc.1);
-                    to_fc.send(Out::Own(MavMessage::SET_POSITION_TARGET_LOCAL_NED(msg)));
+                    let st = telem_rx.borrow().0.state;
+                    dispatch(&to_fc, &to_gcs, wire.setpoint(&sp, ms, &st, fc));
                     summary.setpoints_sent += 1;
                     if summary.setpoint_stamps_ms.len() < RECORDED_SETPOINTS {
                         summary.setpoint_stamps_ms.push(ms);
@@ -492,6 +515,8 @@ pub async fn run(
                     };
                     tracing::info!(phase = %p, "state change");
                     status(sev, &p.to_string());
+                    let st = telem_rx.borrow().0.state;
+                    dispatch(&to_fc, &to_gcs, wire.on_phase(&p, &st, fc));
                     let now = stamp(&telem_rx.borrow().0.state);
                     to_gcs.send(Out::Own(gcs::phase_value(now, &p)));
                 }
@@ -512,6 +537,7 @@ pub async fn run(
         let fc = telem_rx.borrow().0.fc.unwrap_or((system_id, 1));
         tracing::info!("stopping: hold commanded");
         to_fc.send(Out::Own(messages::set_custom_mode(fc, config.hold_mode)));
+        dispatch(&to_fc, &to_gcs, wire.release(fc));
         status(
             MavSeverity::MAV_SEVERITY_WARNING,
             "leeway: stopping, hold commanded",
@@ -525,6 +551,18 @@ pub async fn run(
     summary.fc_stats = fc_link.stats();
     summary.gcs_stats = gcs_link.stats();
     result.map(|()| summary)
+}
+
+/// Queue what a profile wants sent: the flight controller's in our own queue (under the
+/// profile's header where it chose one), the ground stations' likewise.
+fn dispatch(to_fc: &Sender, to_gcs: &Sender, sent: Vec<profile::Sent>) {
+    for s in sent {
+        match s {
+            profile::Sent::Fc(m) => to_fc.send(Out::Own(m)),
+            profile::Sent::FcAs(h, m) => to_fc.send(Out::OwnAs(h, m)),
+            profile::Sent::Gcs(m) => to_gcs.send(Out::Own(m)),
+        }
+    }
 }
 
 /// `text` in pieces of at most 50 bytes (a `STATUSTEXT`'s field), cut at spaces where it can

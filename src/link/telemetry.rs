@@ -41,6 +41,11 @@ fn finite3(a: [f32; 3]) -> Option<[f64; 3]> {
 }
 
 impl VehicleState {
+    /// Whether the wind came from `WIND_COV` (a measurement), not from `WIND`.
+    pub fn wind_from_cov(&self) -> bool {
+        self.wind_from_cov
+    }
+
     /// Fold one message from the vehicle in. Returns true if it changed anything.
     /// Non-finite values (NaN means "unknown" in MAVLink) leave the field as it was.
     pub fn apply(&mut self, msg: &MavMessage) -> bool {

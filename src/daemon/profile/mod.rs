@@ -1,0 +1,554 @@
+//! Flight-controller profiles: how the daemon's setpoints reach a given flight controller.
+//!
+//! The guidance ([`super::guidance`]) speaks one language: a body setpoint (surge airspeed,
+//! yaw rate, local z) on the vehicle's clock, a guided and a hold mode. A profile turns that
+//! into what the flight controller accepts, and says which modes are which:
+//!
+//! | | `leeway` (default) | `ardupilot-blimp` |
+//! | --- | --- | --- |
+//! | setpoints | `SET_POSITION_TARGET_LOCAL_NED` ([`crate::link::setpoint`]) | `RC_CHANNELS_OVERRIDE` from system `MAV_GCS_SYSID` ([`ardupilot`]); height by the companion's loop on the throttle ([`height`]) |
+//! | guided / hold | config (`guided_mode` / `hold_mode`) | VELOCITY 2 / LOITER 3 (fixed) |
+//! | read first | nothing | the parameters of [`ardupilot::NAMES`] and the mapped channels' calibrations; refuses, naming the parameter, when they make it unusable |
+//! | streams asked | 32, 30, 231, 168 | 32, 30, 231, 65 (its `WIND` is always 0 and not asked) |
+//! | wind flown on | `WIND_COV`, else `WIND` | `WIND_COV` if the FC sends it, else the policy's designated wind |
+//! | leaving a flight | stop streaming | stop streaming and send ONE release frame (our sticks back to the radio) — except when the pilot took over by RC override: then nothing, the pilot's values are in charge |
+//!
+//! [`Wire`] is the per-run state of a profile; [`prepare`] builds it (reading the flight
+//! controller's parameters first where the profile needs them).
+
+pub mod ardupilot;
+pub mod fetch;
+pub mod height;
+pub mod pwm;
+
+use super::guidance::{Modes, Phase, Takeover};
+use crate::link::dialect::*;
+use crate::link::setpoint::{self, BodySetpoint};
+use crate::link::telemetry::VehicleState;
+use crate::link::MavHeader;
+use ardupilot::StickMap;
+
+/// Which flight controller the daemon flies (`fc_profile`, `--fc-profile`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FcProfile {
+    /// leeway's own contract (`SET_POSITION_TARGET_LOCAL_NED`), as the bundled SITL speaks it.
+    #[default]
+    Leeway,
+    /// ArduPilot Blimp: RC overrides in VELOCITY mode.
+    ArdupilotBlimp,
+}
+
+impl std::fmt::Display for FcProfile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FcProfile::Leeway => "leeway",
+            FcProfile::ArdupilotBlimp => "ardupilot-blimp",
+        })
+    }
+}
+
+impl std::str::FromStr for FcProfile {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "leeway" => Ok(FcProfile::Leeway),
+            "ardupilot-blimp" => Ok(FcProfile::ArdupilotBlimp),
+            _ => Err(format!(
+                "unknown flight-controller profile {s:?}: expected \"leeway\" or \"ardupilot-blimp\""
+            )),
+        }
+    }
+}
+
+impl FcProfile {
+    /// The profile's guided and hold modes (`configured`: the config's, which only `leeway`
+    /// takes; the config refuses other modes for `ardupilot-blimp`).
+    pub fn modes(&self, configured: Modes) -> Modes {
+        match self {
+            FcProfile::Leeway => configured,
+            FcProfile::ArdupilotBlimp => Modes {
+                guided: ardupilot::VELOCITY,
+                hold: ardupilot::LOITER,
+            },
+        }
+    }
+
+    /// The telemetry streams asked for at the setpoint rate.
+    pub fn streams(&self) -> &'static [u32] {
+        match self {
+            FcProfile::Leeway => &[32, 30, 231, 168],
+            // WIND (168) from ArduPilot without an airspeed sensor is always 0: not a
+            // measurement. RC_CHANNELS (65) shows whose sticks the FC flies.
+            FcProfile::ArdupilotBlimp => &[32, 30, 231, 65],
+        }
+    }
+}
+
+/// Where the wind a decision uses comes from (`lw_wsrc`: the number).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WindSource {
+    WindCov = 0,
+    Wind = 1,
+    Estimate = 2,
+    Designated = 3,
+}
+
+impl std::fmt::Display for WindSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            WindSource::WindCov => "WIND_COV",
+            WindSource::Wind => "WIND",
+            WindSource::Estimate => "estimate",
+            WindSource::Designated => "designated only",
+        })
+    }
+}
+
+/// A message the profile wants sent.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Sent {
+    /// To the flight controller, under our own header.
+    Fc(MavMessage),
+    /// To the flight controller, under another system's header (the override system id).
+    FcAs(MavHeader, MavMessage),
+    /// To the ground stations, under our header.
+    Gcs(MavMessage),
+}
+
+/// A profile's state for one run of the daemon (one per run: its size does not matter).
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+pub enum Wire {
+    Leeway,
+    Ardupilot(Overrides),
+}
+
+/// The `ardupilot-blimp` wire: the stick map and what has gone out.
+#[derive(Debug, Clone)]
+pub struct Overrides {
+    pub map: StickMap,
+    /// Our component id in the override header.
+    component: u8,
+    sequence: u8,
+    /// Overrides have gone out since the last release.
+    live: bool,
+    /// The previous setpoint's (vehicle time s, target height up m): the target's rate.
+    last_target: Option<(f64, f64)>,
+}
+
+impl Overrides {
+    pub fn new(map: StickMap, component: u8) -> Self {
+        Overrides {
+            map,
+            component,
+            sequence: 0,
+            live: false,
+            last_target: None,
+        }
+    }
+
+    fn frame(&mut self, fc: (u8, u8), ch: [u16; 18]) -> Sent {
+        let header = MavHeader {
+            system_id: self.map.override_sysid as u32,
+            component_id: self.component,
+            sequence: self.sequence,
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        Sent::FcAs(header, override_message(fc, ch))
+    }
+}
+
+/// An `RC_CHANNELS_OVERRIDE` to `fc` with channels `ch` (1-18).
+pub fn override_message(fc: (u8, u8), ch: [u16; 18]) -> MavMessage {
+    MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA {
+        chan1_raw: ch[0],
+        chan2_raw: ch[1],
+        chan3_raw: ch[2],
+        chan4_raw: ch[3],
+        chan5_raw: ch[4],
+        chan6_raw: ch[5],
+        chan7_raw: ch[6],
+        chan8_raw: ch[7],
+        target_system: fc.0,
+        target_component: fc.1,
+        chan9_raw: ch[8],
+        chan10_raw: ch[9],
+        chan11_raw: ch[10],
+        chan12_raw: ch[11],
+        chan13_raw: ch[12],
+        chan14_raw: ch[13],
+        chan15_raw: ch[14],
+        chan16_raw: ch[15],
+        chan17_raw: ch[16],
+        chan18_raw: ch[17],
+    })
+}
+
+/// The `NAMED_VALUE_FLOAT` that says which wind the decisions fly on.
+pub const WIND_SOURCE_NAME: &str = "lw_wsrc";
+
+impl Wire {
+    /// The wind source the decisions use with this telemetry.
+    pub fn wind_source(&self, st: &VehicleState) -> Option<WindSource> {
+        match (self, st.wind_from_cov(), st.wind_ne.is_some()) {
+            (_, true, _) => Some(WindSource::WindCov),
+            (Wire::Leeway, false, true) => Some(WindSource::Wind),
+            (Wire::Leeway, false, false) => None,
+            (Wire::Ardupilot(_), false, _) => Some(WindSource::Designated),
+        }
+    }
+
+    /// The telemetry as the guidance should see it: for `ardupilot-blimp` without a
+    /// `WIND_COV`, the wind is the policy's designated wind at the vehicle (so the decision's
+    /// wind correction is zero: the plan is flown as planned), never a `WIND` of zeros.
+    pub fn state(
+        &self,
+        st: &VehicleState,
+        designated: impl Fn(f64, f64) -> [f64; 2],
+    ) -> VehicleState {
+        let mut s = *st;
+        if let (Some(WindSource::Designated), Some([x, y, _])) =
+            (self.wind_source(st), st.position_ned)
+        {
+            s.wind_ne = Some(designated(x, y));
+        }
+        s
+    }
+
+    /// The messages that carry setpoint `sp` (vehicle time `ms`) to the flight controller
+    /// `fc`, the vehicle in state `st`.
+    pub fn setpoint(
+        &mut self,
+        sp: &BodySetpoint,
+        ms: u32,
+        st: &VehicleState,
+        fc: (u8, u8),
+    ) -> Vec<Sent> {
+        match self {
+            Wire::Leeway => {
+                let msg = setpoint::encode(sp, ms, fc.0, fc.1);
+                vec![Sent::Fc(MavMessage::SET_POSITION_TARGET_LOCAL_NED(msg))]
+            }
+            Wire::Ardupilot(o) => {
+                let t = ms as f64 / 1000.0;
+                let target_up = -sp.z_ned_m;
+                let rate = match o.last_target {
+                    Some((t0, h0)) if t - t0 > 1e-3 && t - t0 < 2.0 => (target_up - h0) / (t - t0),
+                    _ => 0.0,
+                };
+                o.last_target = Some((t, target_up));
+                let ch = o.map.frame(sp, st.position_ned.map(|p| p[2]), rate);
+                o.live = true;
+                vec![o.frame(fc, ch)]
+            }
+        }
+    }
+
+    /// The phase changed to `p`: what the profile must send. `ardupilot-blimp` leaving a
+    /// flight (hold, failsafe, refusal, a takeover) sends exactly one release frame so that
+    /// its last sticks do not keep driving the vehicle (they would, in the pilot's MANUAL,
+    /// for up to `RC_OVERRIDE_TIME`), except after a pilot's RC override (the pilot's values
+    /// are in charge; a release would snap the pilot's channel to the radio). On engaging
+    /// it says which wind it flies on.
+    pub fn on_phase(&mut self, p: &Phase, st: &VehicleState, fc: (u8, u8)) -> Vec<Sent> {
+        let mut out = Vec::new();
+        if *p == Phase::Engaging {
+            if let Some(src) = self.wind_source(st) {
+                let ms = st.time_s.map_or(0, |t| (t * 1000.0).round() as u32);
+                out.push(Sent::Gcs(crate::link::messages::statustext(
+                    MavSeverity::MAV_SEVERITY_INFO,
+                    &format!("leeway: wind source: {src}"),
+                )));
+                out.push(Sent::Gcs(MavMessage::NAMED_VALUE_FLOAT(
+                    NAMED_VALUE_FLOAT_DATA {
+                        time_boot_ms: ms,
+                        value: src as u8 as f32,
+                        name: WIND_SOURCE_NAME.into(),
+                    },
+                )));
+            }
+        }
+        let streaming = matches!(p, Phase::Engaging | Phase::Flying);
+        if matches!(p, Phase::PilotOverride(Takeover::RcOverride(..))) {
+            self.forget();
+        } else if !streaming {
+            out.extend(self.release(fc));
+        }
+        out
+    }
+
+    /// Hand our sticks back to the radio: one release frame if overrides have gone out
+    /// since the last one, else nothing.
+    pub fn release(&mut self, fc: (u8, u8)) -> Vec<Sent> {
+        match self {
+            Wire::Ardupilot(o) if o.live => {
+                o.live = false;
+                o.last_target = None;
+                let ch = o.map.release();
+                vec![o.frame(fc, ch)]
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// Our overrides are no longer ours to release (the pilot's override replaced them).
+    fn forget(&mut self) {
+        if let Wire::Ardupilot(o) = self {
+            o.live = false;
+            o.last_target = None;
+        }
+    }
+}
+
+/// Why a profile cannot start.
+#[derive(Debug, thiserror::Error)]
+pub enum ProfileError {
+    #[error("ardupilot-blimp profile refused: {0}")]
+    Refused(#[from] ardupilot::Refusal),
+    #[error("flight-controller link: {0}")]
+    Link(#[from] crate::link::LinkError),
+    #[error("stopped before the flight controller's parameters were read")]
+    Stopped,
+}
+
+/// What the mission asks of a flight controller (for the `ardupilot-blimp` checks).
+pub fn demands(
+    mission: &crate::mission::Mission,
+    setpoint_hz: f64,
+    system_id: u8,
+) -> ardupilot::Demands {
+    use crate::terrain::{gradient, HeightMap};
+    let g = &mission.grid;
+    let terrain: &dyn HeightMap = &mission.terrain;
+    let mut steepest: f64 = 0.0;
+    for ix in 0..g.x.n {
+        for iy in 0..g.y.n {
+            for (x, y) in [
+                (g.x.centre(ix), g.y.centre(iy)),
+                (g.x.cell_lo(ix), g.y.cell_lo(iy)),
+            ] {
+                let [gx, gy] = gradient(terrain, x, y);
+                steepest = steepest.max(gx.hypot(gy));
+            }
+        }
+    }
+    let v = mission.vehicle.v_x0;
+    ardupilot::Demands {
+        surge_mps: v,
+        yaw_rate_rad_s: g.rate.lo.abs().max(g.rate.hi.abs()).to_radians(),
+        climb_mps: steepest * v,
+        setpoint_hz,
+        system_id,
+    }
+}
+
+/// Build the profile's wire for this run. `ardupilot-blimp` first waits for the flight
+/// controller's heartbeat and reads its parameters ([`fetch`]), then checks them against the
+/// mission ([`ardupilot::check`]).
+pub async fn prepare(
+    profile: FcProfile,
+    mission: &crate::mission::Mission,
+    setpoint_hz: f64,
+    system_id: u8,
+    fc_link: &crate::link::Link,
+) -> Result<Wire, ProfileError> {
+    match profile {
+        FcProfile::Leeway => Ok(Wire::Leeway),
+        FcProfile::ArdupilotBlimp => {
+            let fc = fetch::autopilot(fc_link).await?;
+            tracing::info!(
+                system = fc.0,
+                component = fc.1,
+                "flight controller found: reading its parameters"
+            );
+            let mut params = fetch::params(fc_link, fc, &ardupilot::NAMES).await?;
+            // The calibrations of the channels the sticks are mapped to.
+            if let Ok(chans) = ardupilot::channel_map(&params) {
+                let names: Vec<String> = chans
+                    .iter()
+                    .flat_map(|&n| ardupilot::channel_names(n))
+                    .collect();
+                let names: Vec<&str> = names.iter().map(String::as_str).collect();
+                params.extend(fetch::params(fc_link, fc, &names).await?);
+            }
+            let map = ardupilot::check(&params, &demands(mission, setpoint_hz, system_id))?;
+            tracing::info!(?params, "ardupilot-blimp: parameters read and checked");
+            Ok(Wire::Ardupilot(Overrides::new(
+                map,
+                super::gcs::COMPONENT_ID,
+            )))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daemon::guidance::HoldReason;
+
+    fn ardupilot() -> Wire {
+        let p = ardupilot::tests::sitl_params();
+        let map = ardupilot::check(&p, &ardupilot::tests::INTEROP).unwrap();
+        Wire::Ardupilot(Overrides::new(map, 191))
+    }
+
+    fn state() -> VehicleState {
+        let mut s = VehicleState::default();
+        s.apply(&MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: 50_000,
+            x: 1.0,
+            y: 2.0,
+            z: -2.0,
+            ..Default::default()
+        }));
+        s
+    }
+
+    const SP: BodySetpoint = BodySetpoint {
+        surge_mps: 0.15,
+        yaw_rate_rad_s: 0.0,
+        z_ned_m: -2.0,
+    };
+
+    fn overrides(sent: &[Sent]) -> Vec<(u32, [u16; 4])> {
+        sent.iter()
+            .filter_map(|s| match s {
+                Sent::FcAs(h, MavMessage::RC_CHANNELS_OVERRIDE(r)) => Some((
+                    h.system_id,
+                    [r.chan1_raw, r.chan2_raw, r.chan3_raw, r.chan4_raw],
+                )),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn setpoints_go_out_as_overrides_from_the_gcs_sysid() {
+        let mut w = ardupilot();
+        let sent = w.setpoint(&SP, 50_000, &state(), (1, 1));
+        assert_eq!(overrides(&sent), vec![(255, [1500, 1880, 1500, 1500])]);
+        let Sent::FcAs(h, MavMessage::RC_CHANNELS_OVERRIDE(r)) = &sent[0] else {
+            panic!()
+        };
+        assert_eq!(
+            (h.component_id, r.target_system, r.target_component),
+            (191, 1, 1)
+        );
+        assert_eq!(
+            (r.chan5_raw, r.chan8_raw, r.chan9_raw),
+            (u16::MAX, u16::MAX, 0)
+        );
+        let mut l = Wire::Leeway;
+        let sent = l.setpoint(&SP, 50_000, &state(), (1, 1));
+        assert!(matches!(
+            &sent[..],
+            [Sent::Fc(MavMessage::SET_POSITION_TARGET_LOCAL_NED(_))]
+        ));
+    }
+
+    #[test]
+    fn leaving_a_flight_releases_once_except_after_a_pilot_override() {
+        let st = state();
+        for (p, releases) in [
+            (Phase::PilotOverride(Takeover::ModeChanged(1)), 1),
+            (Phase::PilotOverride(Takeover::Disarmed), 1),
+            (Phase::Hold(HoldReason::GoalReached), 1),
+            (Phase::Failsafe, 1),
+            (Phase::PilotOverride(Takeover::RcOverride(255, 190)), 0),
+        ] {
+            let mut w = ardupilot();
+            assert!(overrides(&w.on_phase(&Phase::Engaging, &st, (1, 1))).is_empty());
+            w.setpoint(&SP, 50_000, &st, (1, 1));
+            let sent = w.on_phase(&p, &st, (1, 1));
+            let o = overrides(&sent);
+            assert_eq!(o.len(), releases, "{p}");
+            if releases == 1 {
+                assert_eq!(o[0], (255, [0, 0, 0, 0]), "{p}");
+            }
+            // Exactly one: nothing more on a later phase change or a stop.
+            assert!(
+                overrides(&w.on_phase(&Phase::Idle, &st, (1, 1))).is_empty(),
+                "{p}"
+            );
+            assert!(w.release((1, 1)).is_empty(), "{p}");
+        }
+        // Nothing to release when no override went out.
+        let mut w = ardupilot();
+        assert!(w.on_phase(&Phase::Failsafe, &st, (1, 1)).is_empty());
+        let mut l = Wire::Leeway;
+        assert!(l.on_phase(&Phase::Failsafe, &st, (1, 1)).is_empty());
+    }
+
+    #[test]
+    fn the_blimp_flies_on_the_designated_wind_and_says_so() {
+        let mut st = state();
+        st.apply(&MavMessage::WIND(WIND_DATA {
+            direction: -180.0,
+            speed: 0.0,
+            speed_z: 0.0,
+        }));
+        let w = ardupilot();
+        assert_eq!(w.wind_source(&st), Some(WindSource::Designated));
+        let seen = w.state(&st, |x, y| [x * 0.1, y * 0.1]);
+        assert_eq!(seen.wind_ne, Some([0.1, 0.2]), "not WIND's zeros");
+        assert_eq!(
+            Wire::Leeway.state(&st, |_, _| [9.0, 9.0]).wind_ne,
+            st.wind_ne
+        );
+        assert_eq!(Wire::Leeway.wind_source(&st), Some(WindSource::Wind));
+        let mut w = ardupilot();
+        let sent = w.on_phase(&Phase::Engaging, &st, (1, 1));
+        let texts: Vec<_> = sent
+            .iter()
+            .filter_map(|s| match s {
+                Sent::Gcs(MavMessage::STATUSTEXT(t)) => Some(t.text.to_str().unwrap().to_string()),
+                Sent::Gcs(MavMessage::NAMED_VALUE_FLOAT(n)) => Some(format!("{}", n.value)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(
+            texts,
+            vec![
+                "leeway: wind source: designated only".to_string(),
+                "3".into()
+            ]
+        );
+        st.apply(&MavMessage::WIND_COV(WIND_COV_DATA {
+            wind_x: 0.3,
+            wind_y: 0.0,
+            ..Default::default()
+        }));
+        assert_eq!(w.wind_source(&st), Some(WindSource::WindCov));
+        assert_eq!(
+            w.state(&st, |_, _| [9.0, 9.0]).wind_ne,
+            Some([0.3f32 as f64, 0.0])
+        );
+    }
+
+    #[test]
+    fn profiles_parse_and_fix_their_modes() {
+        assert_eq!("ardupilot-blimp".parse(), Ok(FcProfile::ArdupilotBlimp));
+        assert_eq!("leeway".parse(), Ok(FcProfile::Leeway));
+        assert!("px4"
+            .parse::<FcProfile>()
+            .unwrap_err()
+            .contains("ardupilot-blimp"));
+        let any = Modes { guided: 4, hold: 5 };
+        assert_eq!(FcProfile::Leeway.modes(any), any);
+        assert_eq!(
+            FcProfile::ArdupilotBlimp.modes(any),
+            Modes { guided: 2, hold: 3 }
+        );
+        assert!(!FcProfile::ArdupilotBlimp.streams().contains(&168));
+    }
+
+    #[test]
+    fn demands_follow_the_mission() {
+        let m = crate::mission::load(std::path::Path::new("mission/paper-hills.toml")).unwrap();
+        let d = demands(&m, 10.0, 1);
+        assert_eq!(d.surge_mps, 1.0);
+        assert!((d.yaw_rate_rad_s - 3f64.to_radians()).abs() < 1e-12);
+        // Hill B's flank is the steepest ground: far above the 3 % plane.
+        assert!(d.climb_mps > 0.5 && d.climb_mps < 10.0, "{}", d.climb_mps);
+    }
+}
