@@ -19,7 +19,10 @@ step "cargo clippy --all-targets -- -D warnings"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
 step "cargo test (workspace)"
-cargo test --workspace --locked
+cargo test --workspace --locked -- --skip interop_ardupilot
+
+step "interop with ArduPilot's Blimp SITL (tests/interop_ardupilot.rs: ~20-25 s; says SKIPPED without the binary)"
+cargo test --locked --test interop_ardupilot -- --nocapture
 
 step "leeway-gcs (pytest tests/gcs, against target/debug/leeway and leeway-sitl)"
 cargo build --workspace --locked --bins

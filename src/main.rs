@@ -210,6 +210,20 @@ enum PlotCommand {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// A flown track (a CSV with `x` and `y` columns, local NED metres) over the mission.
+    Track {
+        /// The mission file.
+        mission: PathBuf,
+        /// The track: a header row naming its columns, then one row per point.
+        #[arg(long)]
+        csv: PathBuf,
+        /// The track's label in the legend.
+        #[arg(long, default_value = "flown")]
+        label: String,
+        /// Output file, `.png` or `.svg`.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
 }
 
 /// The log's hand-off to its stderr thread (`leeway::handoff`): a log line never blocks the
@@ -429,6 +443,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let p = policy::load(&path, Some(&m.canonical_digest()))
                 .with_context(|| format!("reading {}", path.display()))?;
             cli::plot_policy::plot(&p, &m, psi, rate, &output)?;
+            println!("wrote {}", output.display());
+            Ok(())
+        }
+        Command::Plot {
+            figure:
+                PlotCommand::Track {
+                    mission,
+                    csv,
+                    label,
+                    output,
+                },
+        } => {
+            let m = mission::load(&mission)?;
+            cli::plot_track::plot(&m, &csv, &label, &output)?;
             println!("wrote {}", output.display());
             Ok(())
         }

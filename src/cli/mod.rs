@@ -7,6 +7,7 @@
 //! - [`check`]: `leeway check`: the one-screen mission summary.
 //! - [`eval`]: `leeway eval`: the paper's experiment (plan, fly the matrix, table, figures).
 //! - [`plot_policy`]: `leeway plot policy`: one (ψ, ψ̇) slice of a policy.
+//! - [`plot_track`]: `leeway plot track`: a flown track from a CSV over the mission.
 //! - [`fly`]: `leeway fly`: loading, links and the daemon's run, for the binary.
 //! - [`demo`]: `leeway demo`, and the daemon + SITL flight harness it shares with
 //!   `leeway eval --via udp`.
@@ -19,4 +20,5 @@ pub mod gcs_map;
 pub mod inspect;
 pub mod plan;
 pub mod plot_policy;
+pub mod plot_track;
 pub mod policy;

@@ -29,11 +29,14 @@ pub const XY_SHARE: f64 = 0.9;
 /// Climb margin over what the terrain asks at cruise, m/s (the height loop's own work).
 pub const Z_MARGIN_MPS: f64 = 0.02;
 
+/// The older firmware's name of `MAV_GCS_SYSID`: read only when that one is not answered
+/// (each unknown name costs the full bounded wait).
+pub const OLD_SYSID_NAME: &str = "SYSID_MYGCS";
+
 /// The parameters read first (the RC calibrations of the mapped channels follow, see
-/// [`channel_names`]). `SYSID_MYGCS` is the older firmware's name of `MAV_GCS_SYSID`.
-pub const NAMES: [&str; 13] = [
+/// [`channel_names`]).
+pub const NAMES: [&str; 12] = [
     "MAV_GCS_SYSID",
-    "SYSID_MYGCS",
     "RC_OPTIONS",
     "RC_OVERRIDE_TIME",
     "SIMPLE_MODE",

@@ -362,6 +362,10 @@ pub async fn prepare(
                 "flight controller found: reading its parameters"
             );
             let mut params = fetch::params(fc_link, fc, &ardupilot::NAMES).await?;
+            if !params.contains_key("MAV_GCS_SYSID") {
+                let old = [ardupilot::OLD_SYSID_NAME];
+                params.extend(fetch::params(fc_link, fc, &old).await?);
+            }
             // The calibrations of the channels the sticks are mapped to.
             if let Ok(chans) = ardupilot::channel_map(&params) {
                 let names: Vec<String> = chans

@@ -1,0 +1,151 @@
+#!/usr/bin/env python3
+"""The ground station of scripts/interop-ardupilot.sh: watches `leeway fly` (its ground link)
+flying ArduPilot's Blimp SITL, and writes what it measured.
+
+    MAVLINK20=1 python interop_watch.py GCS_PORT OUT_DIR WALL_LIMIT_S VEHICLE_LIMIT_S DEST_X DEST_Y
+
+It sends a ground-station heartbeat (system 250, so it is never mistaken for the override
+system 255) and records, from what the daemon forwards: LOCAL_POSITION_NED (the track),
+ATTITUDE, the FC's HEARTBEAT (mode, armed), RC_CHANNELS (the sticks the FC flies), the
+daemon's STATUSTEXTs, its `lw_phase` and decision values. It stops when the daemon's phase
+leaves flying for good (hold, pilot override, refusal), or at either limit. Exit code 0 when
+the goal was reached, 1 otherwise. Files: OUT_DIR/track.csv, OUT_DIR/summary.json.
+"""
+import json
+import math
+import os
+import sys
+import time
+
+os.environ["MAVLINK20"] = "1"
+from pymavlink import mavutil  # noqa: E402
+
+PHASES = {0: "idle", 1: "engaging", 2: "flying", 3: "hold", 4: "failsafe", 5: "pilot override", 6: "refused"}
+
+
+def main():
+    port, out = int(sys.argv[1]), sys.argv[2]
+    wall_limit, vehicle_limit = float(sys.argv[3]), float(sys.argv[4])
+    dest = (float(sys.argv[5]), float(sys.argv[6]))
+    conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=250,
+                                      source_component=190, dialect="ardupilotmega")
+    w0 = time.time()
+    boot_ms = 0
+    first_seen = None  # (wall, vehicle ms) of the first timed message
+    track, texts, decisions, rc_seen = [], [], [], {}
+    mode = armed = None
+    armed_at = goal_at = None
+    phase = None
+    phase_log = []
+    att = None
+    hb_at = 0.0
+    ending = "wall limit"
+    n = 0
+    while n < 2_000_000:
+        n += 1
+        now = time.time()
+        if now - hb_at >= 0.5:
+            conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            hb_at = now
+        if now - w0 > wall_limit:
+            ending = "wall limit"
+            break
+        if boot_ms / 1000 > vehicle_limit:
+            ending = "vehicle-time limit"
+            break
+        msg = conn.recv_match(blocking=True, timeout=0.2)
+        if msg is None:
+            continue
+        t = msg.get_type()
+        if t == "BAD_DATA":
+            continue
+        if hasattr(msg, "time_boot_ms") and t != "NAMED_VALUE_FLOAT" and msg.get_srcSystem() == 1:
+            boot_ms = max(boot_ms, msg.time_boot_ms)
+            if first_seen is None:
+                first_seen = (time.time(), msg.time_boot_ms)
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        if t == "HEARTBEAT" and src == (1, 1):
+            a = bool(msg.base_mode & 128)
+            if (msg.custom_mode, a) != (mode, armed):
+                texts.append((boot_ms / 1000, f"FC mode {msg.custom_mode} armed {a}"))
+            mode, armed = msg.custom_mode, a
+            if a and armed_at is None:
+                armed_at = boot_ms / 1000
+        elif t == "ATTITUDE":
+            att = msg
+        elif t == "LOCAL_POSITION_NED":
+            yaw = math.degrees(att.yaw) if att else float("nan")
+            rate = math.degrees(att.yawspeed) if att else float("nan")
+            if not track or msg.time_boot_ms - track[-1][0] * 1000 >= 200:
+                track.append((msg.time_boot_ms / 1000, msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz, yaw, rate))
+        elif t == "RC_CHANNELS":
+            key = (msg.chan1_raw, msg.chan2_raw, msg.chan3_raw, msg.chan4_raw)
+            rc_seen[key] = rc_seen.get(key, 0) + 1
+        elif t == "STATUSTEXT":
+            text = msg.text
+            texts.append((boot_ms / 1000, f"[{src[0]}/{src[1]}] {text}"))
+            if src[1] == 191 and "goal reached" in text:
+                goal_at = boot_ms / 1000
+        elif t == "NAMED_VALUE_FLOAT" and src[1] == 191:
+            name = msg.name
+            if name == "lw_phase":
+                p = int(round(msg.value))
+                if p != phase:
+                    phase_log.append((boot_ms / 1000, PHASES.get(p, str(p))))
+                phase = p
+                if p in (3, 5, 6) and any(x[1] in ("engaging", "flying") for x in phase_log):
+                    ending = PHASES[p]
+                    break
+            elif name == "lw_action":
+                decisions.append({"t": msg.time_boot_ms / 1000, "action": int(round(msg.value))})
+            elif name in ("lw_ix", "lw_iy", "lw_ipsi", "lw_irate", "lw_value") and decisions:
+                decisions[-1][name[3:]] = msg.value
+            elif name == "lw_wsrc":
+                texts.append((boot_ms / 1000, f"lw_wsrc {msg.value}"))
+    wall = time.time() - w0
+    speedup = None
+    if first_seen and boot_ms > first_seen[1]:
+        speedup = (boot_ms - first_seen[1]) / 1000 / (time.time() - first_seen[0])
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "track.csv.tmp"), "w") as f:
+        f.write("t,x,y,z,vx,vy,vz,yaw_deg,yaw_rate_deg_s\n")
+        for r in track:
+            f.write(",".join(f"{v:.4f}" for v in r) + "\n")
+    os.replace(os.path.join(out, "track.csv.tmp"), os.path.join(out, "track.csv"))
+    flown = [r for r in track if armed_at is not None and r[0] >= armed_at]
+    heights = [-r[3] for r in flown]
+    after_climb = [-r[3] for r in flown if r[0] >= (armed_at or 0) + 30]
+    closest = min((math.hypot(r[1] - dest[0], r[2] - dest[1]) for r in track), default=None)
+    # Surge over ground along the heading, while cruising (after the climb).
+    surges = [r[4] * math.cos(math.radians(r[7])) + r[5] * math.sin(math.radians(r[7]))
+              for r in flown if r[0] >= (armed_at or 0) + 30]
+    top_rc = sorted(rc_seen.items(), key=lambda kv: -kv[1])[:8]
+    summary = {
+        "ending": ending,
+        "reached": goal_at is not None,
+        "vehicle_time_at_end_s": boot_ms / 1000,
+        "armed_at_s": armed_at,
+        "goal_at_s": goal_at,
+        "flight_time_s": (goal_at - armed_at) if goal_at is not None and armed_at is not None else None,
+        "decisions": decisions,
+        "n_decisions": len(decisions),
+        "phases": phase_log,
+        "closest_to_destination_m": closest,
+        "height_min_max_m": [min(heights), max(heights)] if heights else None,
+        "height_after_climb_min_max_m": [min(after_climb), max(after_climb)] if after_climb else None,
+        "surge_over_ground_mean_mps": sum(surges) / len(surges) if surges else None,
+        "rc_channels_1_4_most_seen": [[list(k), v] for k, v in top_rc],
+        "speedup_measured": speedup,
+        "wall_s": wall,
+        "texts": texts,
+    }
+    with open(os.path.join(out, "summary.json.tmp"), "w") as f:
+        json.dump(summary, f, indent=1)
+    os.replace(os.path.join(out, "summary.json.tmp"), os.path.join(out, "summary.json"))
+    print(f"ending {ending}; reached {goal_at is not None}; decisions {len(decisions)}; "
+          f"flight time {summary['flight_time_s']}; closest {closest}; speed-up {speedup}; wall {wall:.1f} s")
+    return 0 if goal_at is not None else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,97 @@
+//! The interop test against the real firmware (issue 14): `scripts/interop-ardupilot.sh`
+//! flies ArduPilot's own Blimp SITL with `leeway fly --fc-profile ardupilot-blimp` from
+//! arming to the goal cell. Runs when the SITL binary is found (`$ARDUPILOT_BLIMP_SITL`, else
+//! `../shared/ardupilot/blimp`) and says plainly that it skipped otherwise (`scripts/test.sh`
+//! runs it with `--nocapture`, so the line shows). Its results go to a temporary directory;
+//! the committed ones under `results/ardupilot-blimp/interop/` come from running the script.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn sitl() -> Option<PathBuf> {
+    let p = std::env::var_os("ARDUPILOT_BLIMP_SITL")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo().join("../shared/ardupilot/blimp"));
+    p.is_file().then_some(p)
+}
+
+/// The script's whole run, at most (it bounds itself to 240 s of wall time).
+const WALL: Duration = Duration::from_secs(300);
+
+#[test]
+fn interop_ardupilot_blimp_sitl_reaches_the_goal_cell() {
+    let Some(sitl) = sitl() else {
+        println!(
+            "interop_ardupilot: SKIPPED: no ArduPilot Blimp SITL (set ARDUPILOT_BLIMP_SITL or put it at ../shared/ardupilot/blimp)"
+        );
+        return;
+    };
+    let out = tempfile::tempdir().unwrap();
+    let mut child = Command::new("bash")
+        .arg(repo().join("scripts/interop-ardupilot.sh"))
+        .arg(&sitl)
+        .env("LEEWAY_BIN", env!("CARGO_BIN_EXE_leeway"))
+        .env("INTEROP_OUT", out.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start scripts/interop-ardupilot.sh");
+    let start = Instant::now();
+    while child.try_wait().expect("wait for the script").is_none() {
+        if start.elapsed() > WALL {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("scripts/interop-ardupilot.sh did not finish within {WALL:?}");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let run = child.wait_with_output().unwrap();
+    let said = format!(
+        "{}\n{}",
+        String::from_utf8_lossy(&run.stdout),
+        String::from_utf8_lossy(&run.stderr)
+    );
+    println!(
+        "interop_ardupilot: ran in {:.1} s wall:\n{said}",
+        start.elapsed().as_secs_f64()
+    );
+    let log = |name: &str| std::fs::read_to_string(out.path().join(name)).unwrap_or_default();
+    assert!(
+        run.status.success(),
+        "the interop flight failed ({}): {said}\ndaemon log:\n{}",
+        run.status,
+        log("daemon.log")
+    );
+    check_summary(&out.path().join("summary.json"));
+    assert!(out.path().join("track.png").is_file(), "no track plot");
+}
+
+/// What a good flight measured: the goal from the start within the bound, decisions on the
+/// vehicle's clock, the cruise height held, the sticks the FC flew ours.
+fn check_summary(path: &Path) {
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("summary.json")).unwrap();
+    assert_eq!(s["ending"], "hold", "{s}");
+    assert_eq!(s["reached"], true, "{s}");
+    let n = s["n_decisions"].as_u64().unwrap();
+    assert!((5..=12).contains(&n), "decisions {n}: {s}");
+    let [lo, hi] = [0, 1].map(|i| s["height_after_climb_min_max_m"][i].as_f64().unwrap());
+    assert!(
+        lo > 1.8 && hi < 2.2,
+        "cruise height 2 m not held: {lo}..{hi}"
+    );
+    let surge = s["surge_over_ground_mean_mps"].as_f64().unwrap();
+    assert!((surge - 0.15).abs() < 0.02, "surge over ground {surge}");
+    // The FC flew our pitch: 1880 µs is 0.15 m/s through RC2's dead-zone scaling.
+    let ours = s["rc_channels_1_4_most_seen"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|kv| kv[0][1] == 1880);
+    assert!(ours, "RC_CHANNELS never showed pitch 1880: {s}");
+}
