@@ -1,6 +1,7 @@
 //! The companion daemon over real UDP sockets on 127.0.0.1 (ports from 0) against the
 //! in-process 6-DOF SITL: end-to-end flights, the ground-station protocol, faults.
 
+mod ardupilot;
 mod binary;
 mod e2e;
 mod faults;

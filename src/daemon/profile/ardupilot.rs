@@ -253,6 +253,39 @@ pub fn check(p: &FcParams, d: &Demands) -> Result<StickMap, Refusal> {
     })
 }
 
+/// What ArduPilot's Blimp SITL (`../shared/ardupilot/`, `blimp.parm`) answered for the
+/// parameters this profile reads (probe run 1): the fixture of the tests, and the reference
+/// a fake or an imitation of that flight controller serves.
+pub fn blimp_sitl_params() -> FcParams {
+    let mut p: FcParams = [
+        ("MAV_GCS_SYSID", 255.0),
+        ("RC_OPTIONS", 32.0),
+        ("RC_OVERRIDE_TIME", 3.0),
+        ("SIMPLE_MODE", 0.0),
+        ("RCMAP_ROLL", 1.0),
+        ("RCMAP_PITCH", 2.0),
+        ("RCMAP_THROTTLE", 3.0),
+        ("RCMAP_YAW", 4.0),
+        ("FLTMODE_CH", 5.0),
+        ("MAX_VEL_XY", 0.2),
+        ("MAX_VEL_Z", 0.2),
+        ("MAX_VEL_YAW", 0.4),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v as f32))
+    .collect();
+    for n in 1..=4u8 {
+        let dz = if n == 3 { 30.0 } else { 20.0 };
+        for (k, v) in channel_names(n)
+            .into_iter()
+            .zip([1000.0, 2000.0, 1500.0, dz, 0.0])
+        {
+            p.insert(k, v);
+        }
+    }
+    p
+}
+
 /// "Leave this channel as it is" on channels 1-8 (on 9-18 it is 0, which is what the rest
 /// of the 18 slots hold).
 pub const LEAVE: u16 = u16::MAX;
@@ -306,35 +339,8 @@ impl StickMap {
 pub(crate) mod tests {
     use super::*;
 
-    /// What ArduPilot's Blimp SITL answered with `blimp.parm` (probe run 1).
     pub fn sitl_params() -> FcParams {
-        let mut p: FcParams = [
-            ("MAV_GCS_SYSID", 255.0),
-            ("RC_OPTIONS", 32.0),
-            ("RC_OVERRIDE_TIME", 3.0),
-            ("SIMPLE_MODE", 0.0),
-            ("RCMAP_ROLL", 1.0),
-            ("RCMAP_PITCH", 2.0),
-            ("RCMAP_THROTTLE", 3.0),
-            ("RCMAP_YAW", 4.0),
-            ("FLTMODE_CH", 5.0),
-            ("MAX_VEL_XY", 0.2),
-            ("MAX_VEL_Z", 0.2),
-            ("MAX_VEL_YAW", 0.4),
-        ]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v as f32))
-        .collect();
-        for n in 1..=4u8 {
-            let dz = if n == 3 { 30.0 } else { 20.0 };
-            for (k, v) in channel_names(n)
-                .into_iter()
-                .zip([1000.0, 2000.0, 1500.0, dz, 0.0])
-            {
-                p.insert(k, v);
-            }
-        }
-        p
+        blimp_sitl_params()
     }
 
     pub const INTEROP: Demands = Demands {

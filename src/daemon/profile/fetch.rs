@@ -17,14 +17,25 @@ pub const TRIES: u32 = 3;
 pub const ROUND: Duration = Duration::from_secs(1);
 
 /// Wait for the first heartbeat of an autopilot on `link`: its `(system, component)`.
-/// Unbounded (the daemon may start before the vehicle); the caller bounds it by its shutdown.
+/// Meanwhile our own heartbeat goes out at 1 Hz (a flight controller behind `udpout:` hears
+/// of us only so). Unbounded (the daemon may start before the vehicle); the caller bounds it
+/// by its shutdown.
 pub async fn autopilot(link: &Link) -> Result<(u8, u8), LinkError> {
+    let mut beat = tokio::time::interval(Duration::from_secs(1));
+    let hb = link.encode(&crate::link::messages::companion_heartbeat());
     loop {
-        for f in link.recv().await? {
-            if let Content::Message(MavMessage::HEARTBEAT(h)) = &f.content {
-                if is_autopilot(h) {
-                    return Ok((f.header.system_id as u8, f.header.component_id));
+        tokio::select! {
+            frames = link.recv() => {
+                for f in frames? {
+                    if let Content::Message(MavMessage::HEARTBEAT(h)) = &f.content {
+                        if is_autopilot(h) {
+                            return Ok((f.header.system_id as u8, f.header.component_id));
+                        }
+                    }
                 }
+            }
+            _ = beat.tick() => {
+                link.broadcast_frame(&hb).await;
             }
         }
     }

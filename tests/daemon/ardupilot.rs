@@ -1,0 +1,353 @@
+//! The `ardupilot-blimp` profile end to end on loopback, against a fake ArduPilot Blimp (a
+//! real UDP socket on 127.0.0.1 that answers the parameter protocol, arming and mode
+//! changes as the real firmware was measured to, `results/ardupilot-blimp/firmware-probe.md`):
+//! the parameters are read before engaging and an unusable one refuses the start naming it;
+//! the setpoints arrive as RC_CHANNELS_OVERRIDE from system 255 (MAV_GCS_SYSID) with the
+//! FC's own stick scaling; a pilot's mode switch ends the flight with exactly one release
+//! frame, a pilot's override with none. (The real firmware: `tests/interop_ardupilot.rs`.)
+
+use crate::support::*;
+use leeway::daemon::guidance::{Phase, Takeover};
+use leeway::daemon::profile::ardupilot;
+use leeway::daemon::{self, RawFlyConfig};
+use leeway::link::dialect::*;
+use leeway::link::{LinkConfig, MavHeader, UdpLink};
+use std::collections::BTreeMap;
+use std::net::SocketAddr;
+use std::time::{Duration, Instant};
+
+/// The fake's parameters: ArduPilot's Blimp SITL's, with full scales large enough for the
+/// paper mission (surge 1 m/s, hill B's flank).
+fn params() -> BTreeMap<String, f32> {
+    let mut p = ardupilot::blimp_sitl_params();
+    p.insert("MAX_VEL_XY".into(), 1.2);
+    p.insert("MAX_VEL_Z".into(), 8.0);
+    p
+}
+
+/// A fake ArduPilot Blimp: a heartbeat and telemetry every step (100 ms of its clock), the
+/// parameter protocol (no reply for an unknown name, as the firmware), arm and DO_SET_MODE
+/// acknowledged and applied; every RC_CHANNELS_OVERRIDE recorded.
+struct FakeBlimp {
+    link: UdpLink,
+    peer: Option<SocketAddr>,
+    params: BTreeMap<String, f32>,
+    mode: u32,
+    armed: bool,
+    t_ms: u32,
+    /// (header, channels 1-4, fake time ms)
+    overrides: Vec<(MavHeader, [u16; 4], u32)>,
+}
+
+impl FakeBlimp {
+    async fn open(params: BTreeMap<String, f32>) -> FakeBlimp {
+        let link = UdpLink::open(&"udpin:127.0.0.1:0".parse().unwrap(), LinkConfig::new(1, 1))
+            .await
+            .unwrap();
+        FakeBlimp {
+            link,
+            peer: None,
+            params,
+            mode: 3, // LOITER: where the real one is 2 s after boot (its receiver's switch)
+            armed: false,
+            t_ms: 40_000,
+            overrides: Vec::new(),
+        }
+    }
+
+    async fn send(&self, m: MavMessage) {
+        if let Some(p) = self.peer {
+            let _ = self.link.send_to(p, &m).await;
+        }
+    }
+
+    /// One step: take in what arrives within 20 ms of wall time, then 100 ms of vehicle time
+    /// pass and the heartbeat, the position (at `z`) and the attitude go out.
+    async fn step(&mut self, z: f32) {
+        let until = tokio::time::Instant::now() + Duration::from_millis(20);
+        while let Ok(Ok(d)) = tokio::time::timeout_at(until, self.link.recv()).await {
+            self.peer = Some(d.from);
+            for f in d.frames {
+                if let leeway::link::Content::Message(m) = f.content {
+                    self.take(f.header, m).await;
+                }
+            }
+        }
+        self.t_ms += 100;
+        let base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+            | if self.armed {
+                MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED
+            } else {
+                MavModeFlag::empty()
+            };
+        self.send(MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: self.mode,
+            mavtype: MavType::MAV_TYPE_AIRSHIP,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            base_mode: base,
+            system_status: MavState::MAV_STATE_ACTIVE,
+            mavlink_version: 3,
+        }))
+        .await;
+        self.send(MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: self.t_ms,
+            x: 95.0,
+            y: 5.0,
+            z,
+            ..Default::default()
+        }))
+        .await;
+        self.send(MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms: self.t_ms,
+            yaw: std::f32::consts::PI,
+            ..Default::default()
+        }))
+        .await;
+    }
+
+    async fn take(&mut self, h: MavHeader, m: MavMessage) {
+        match m {
+            MavMessage::PARAM_REQUEST_READ(p) => {
+                let name = p
+                    .param_id
+                    .to_str()
+                    .unwrap_or("")
+                    .trim_end_matches('\0')
+                    .to_string();
+                if let Some(&v) = self.params.get(&name) {
+                    self.send(MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+                        param_value: v,
+                        param_count: self.params.len() as u16,
+                        param_index: 0,
+                        param_id: name.as_str().into(),
+                        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+                    }))
+                    .await;
+                }
+            }
+            MavMessage::COMMAND_LONG(c) => {
+                match c.command {
+                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => self.armed = c.param1 == 1.0,
+                    MavCmd::MAV_CMD_DO_SET_MODE => self.mode = c.param2 as u32,
+                    _ => {}
+                }
+                self.send(MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+                    command: c.command,
+                    result: MavResult::MAV_RESULT_ACCEPTED,
+                    progress: 0,
+                    result_param2: 0,
+                    target_system: h.system_id as u8,
+                    target_component: h.component_id,
+                }))
+                .await;
+            }
+            MavMessage::RC_CHANNELS_OVERRIDE(r) => self.overrides.push((
+                h,
+                [r.chan1_raw, r.chan2_raw, r.chan3_raw, r.chan4_raw],
+                self.t_ms,
+            )),
+            _ => {}
+        }
+    }
+}
+
+/// Start I of the paper mission lies 5.85 m above the datum; the cruise is 5 m above that.
+const CRUISE_Z: f32 = -10.85;
+
+fn blimp_config(fc: SocketAddr) -> leeway::daemon::FlyConfig {
+    fly_config(
+        fc,
+        RawFlyConfig {
+            fc_profile: Some("ardupilot-blimp".into()),
+            autostart: Some(true),
+            ..Default::default()
+        },
+    )
+}
+
+type Task = tokio::task::JoinHandle<Result<daemon::Summary, daemon::DaemonError>>;
+
+/// The daemon, its stop and its ground link's address.
+async fn spawn(
+    config: leeway::daemon::FlyConfig,
+) -> (tokio::sync::oneshot::Sender<()>, Task, SocketAddr) {
+    let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let (mission, policy) = daemon::load(&config).unwrap();
+    let (fc, gcs) = daemon::open_links(&config).await.unwrap();
+    let gcs_addr = gcs.local_addr().unwrap();
+    let task = tokio::spawn(async move {
+        daemon::run(&mission, &policy, &config, fc, gcs, async {
+            let _ = stop_rx.await;
+        })
+        .await
+    });
+    (stop, task, gcs_addr)
+}
+
+/// Step the fake until `done` (at most `steps` steps and 60 s of wall time).
+async fn step_until(
+    fc: &mut FakeBlimp,
+    z: f32,
+    steps: usize,
+    done: impl Fn(&FakeBlimp) -> bool,
+) -> bool {
+    let wall = Instant::now();
+    for _ in 0..steps {
+        if done(fc) {
+            return true;
+        }
+        if wall.elapsed() > Duration::from_secs(60) {
+            break;
+        }
+        fc.step(z).await;
+    }
+    done(fc)
+}
+
+/// Stop the daemon (bounded) and return its summary.
+async fn stop_daemon(stop: tokio::sync::oneshot::Sender<()>, task: Task) -> daemon::Summary {
+    let _ = stop.send(());
+    let r = tokio::time::timeout(Duration::from_secs(20), task).await;
+    r.expect("the daemon stops")
+        .unwrap()
+        .expect("it ran without error")
+}
+
+/// Step the fake until the daemon has armed it, switched it to VELOCITY and sent `n`
+/// overrides (bounded); a daemon that stopped instead fails the test with its error.
+async fn until_flying(fc: &mut FakeBlimp, z: f32, n: usize, task: &Task) {
+    let flying = step_until(fc, z, 1500, |f| {
+        f.armed && f.mode == 2 && f.overrides.len() >= n || task.is_finished()
+    })
+    .await;
+    assert!(!task.is_finished(), "the daemon stopped before flying");
+    assert!(
+        flying,
+        "not armed in VELOCITY with overrides: armed {} mode {} overrides {}",
+        fc.armed,
+        fc.mode,
+        fc.overrides.len()
+    );
+}
+
+#[tokio::test]
+async fn blimp_unusable_parameters_refuse_the_start_naming_them() {
+    for (name, value) in [
+        ("SIMPLE_MODE", 1.0),
+        ("MAX_VEL_XY", 0.2),
+        ("RC_OPTIONS", 2.0),
+    ] {
+        let mut p = params();
+        p.insert(name.into(), value);
+        let mut fc = FakeBlimp::open(p).await;
+        let (_stop, task, _) = spawn(blimp_config(fc.link.local_addr().unwrap())).await;
+        step_until(&mut fc, CRUISE_Z, 500, |_| task.is_finished()).await;
+        assert!(task.is_finished(), "{name}: the daemon did not refuse");
+        let e = task.await.unwrap().unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains("refused"), "{name}: {e}");
+        assert!(
+            fc.overrides.is_empty() && !fc.armed,
+            "{name}: nothing may be commanded"
+        );
+    }
+}
+
+#[tokio::test]
+async fn blimp_flies_on_overrides_from_the_gcs_sysid_and_a_mode_switch_releases_once() {
+    let mut fc = FakeBlimp::open(params()).await;
+    let (stop, task, _) = spawn(blimp_config(fc.link.local_addr().unwrap())).await;
+    // One metre below the cruise height: the height loop climbs.
+    let z = CRUISE_Z + 1.0;
+    until_flying(&mut fc, z, 30, &task).await;
+    let armed_at = fc.t_ms;
+    for (h, ch, _) in &fc.overrides {
+        assert_eq!(
+            (h.system_id, h.component_id),
+            (255, 191),
+            "override from {h:?}"
+        );
+        assert_eq!(ch[0], 1500, "roll is neutral");
+        assert!(ch[3] >= 1000 && ch[3] <= 2000);
+    }
+    // Surge 1.0 of MAX_VEL_XY 1.2 through RC2 (DZ 20): 1520 + 0.8333 × 480 = 1920 µs; the
+    // climb 0.3 m/s (k 0.3 × 1 m) of MAX_VEL_Z 8 through RC3 (DZ 30): 1530 + 0.0375 × 470 ≈ 1548.
+    let (_, last, _) = *fc.overrides.last().unwrap();
+    assert_eq!(last[1], 1920);
+    assert_eq!(last[2], 1548);
+    // Overrides at the setpoint rate (10 Hz of vehicle time): about one per 100 ms step.
+    let span = fc.overrides.last().unwrap().2 - fc.overrides[0].2;
+    let rate = (fc.overrides.len() - 1) as f64 / (span as f64 / 1000.0);
+    assert!((7.0..=13.0).contains(&rate), "overrides at {rate} Hz");
+    // The pilot's radio switches to MANUAL.
+    fc.mode = 1;
+    let before = fc.overrides.len();
+    step_until(&mut fc, z, 40, |_| false).await;
+    let after: Vec<[u16; 4]> = fc.overrides[before..].iter().map(|o| o.1).collect();
+    let releases = after.iter().filter(|c| **c == [0, 0, 0, 0]).count();
+    assert_eq!(
+        releases, 1,
+        "exactly one release frame after the mode switch: {after:?}"
+    );
+    assert_eq!(
+        after.last(),
+        Some(&[0, 0, 0, 0]),
+        "nothing after the release: {after:?}"
+    );
+    assert!(after.len() <= 3, "the daemon stopped at once: {after:?}");
+    assert!(fc.t_ms > armed_at);
+    let s = stop_daemon(stop, task).await;
+    assert_eq!(s.phase, Phase::PilotOverride(Takeover::ModeChanged(1)));
+    assert_eq!(
+        fc.mode, 1,
+        "the daemon never switches the pilot's mode back"
+    );
+}
+
+#[tokio::test]
+async fn blimp_pilot_override_from_a_station_ends_the_flight_without_a_release() {
+    let mut fc = FakeBlimp::open(params()).await;
+    let (stop, task, gcs_addr) = spawn(blimp_config(fc.link.local_addr().unwrap())).await;
+    let gcs = Gcs::open(gcs_addr).await;
+    until_flying(&mut fc, CRUISE_Z, 10, &task).await;
+    // The pilot's station (system 255, component 190) overrides the pitch through the daemon.
+    let pilot = MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA {
+        chan1_raw: u16::MAX,
+        chan2_raw: 1000,
+        chan3_raw: u16::MAX,
+        chan4_raw: u16::MAX,
+        chan5_raw: u16::MAX,
+        chan6_raw: u16::MAX,
+        chan7_raw: u16::MAX,
+        chan8_raw: u16::MAX,
+        target_system: 1,
+        target_component: 1,
+        ..Default::default()
+    });
+    gcs.send(&pilot).await;
+    let before = fc.overrides.len();
+    let pilots = |f: &FakeBlimp| {
+        f.overrides[before..]
+            .iter()
+            .any(|o| o.0.component_id == 190)
+    };
+    assert!(
+        step_until(&mut fc, CRUISE_Z, 200, pilots).await,
+        "the pilot's override reached the FC"
+    );
+    step_until(&mut fc, CRUISE_Z, 30, |_| false).await;
+    let ours: Vec<[u16; 4]> = fc.overrides[before..]
+        .iter()
+        .filter(|o| o.0.component_id == 191)
+        .map(|o| o.1)
+        .collect();
+    assert!(
+        !ours.contains(&[0, 0, 0, 0]),
+        "no release after a pilot's override: {ours:?}"
+    );
+    assert!(ours.len() <= 3, "the daemon stopped at once: {ours:?}");
+    let s = stop_daemon(stop, task).await;
+    assert_eq!(
+        s.phase,
+        Phase::PilotOverride(Takeover::RcOverride(255, 190))
+    );
+}
