@@ -15,6 +15,9 @@
 # closest distance, measured speed-up, the sticks the FC flew), track.csv, track.png and the
 # logs. Bounded: $INTEROP_WALL_S wall seconds (default 240) and 600 s of vehicle time.
 # Exit 0 when the goal cell was reached (or skipped), 1 otherwise.
+# With INTEROP_TAKEOVER_AT=S the pilot's radio switches the SITL to MANUAL at S s of vehicle
+# time (its simulated receiver's UDP port, 5501 + 10 I): the run passes when the daemon ends
+# the flight and its one release frame gives the sticks back at once (scripts/interop_watch.py).
 # Environment: LEEWAY_BIN (default: builds target/debug/leeway), LEEWAY_PYTHON (default .venv,
 # made by tests/pyenv.sh), INTEROP_SPEEDUP (default 10).
 set -euo pipefail
@@ -90,7 +93,9 @@ mkdir "$TMP/sitl"
 PIDS+=($!)
 
 set +e
-MAVLINK20=1 "$PY" scripts/interop_watch.py "$GCS_PORT" "$TMP/out" "$WALL" 600 -24 0
+TAKEOVER=()
+[[ -n "${INTEROP_TAKEOVER_AT:-}" ]] && TAKEOVER=("$INTEROP_TAKEOVER_AT" $((5501 + 10 * INSTANCE)))
+MAVLINK20=1 "$PY" scripts/interop_watch.py "$GCS_PORT" "$TMP/out" "$WALL" 600 -24 0 "${TAKEOVER[@]}"
 RESULT=$?
 set -e
 for p in "${PIDS[@]}"; do kill "$p" 2>/dev/null || true; done
@@ -107,7 +112,13 @@ if [[ -f "$OUT/track.csv" ]]; then
     "$LEEWAY_BIN" plot track "$MISSION" --csv "$OUT/track.csv" --label "ArduPilot Blimp SITL" \
         -o "$OUT/track.png" || true
 fi
-if [[ $RESULT -eq 0 ]]; then
+if [[ -n "${INTEROP_TAKEOVER_AT:-}" ]]; then
+    if [[ $RESULT -eq 0 ]]; then
+        echo "interop-ardupilot: pilot takeover HONOURED: flight ended, sticks released (results in $OUT)"
+    else
+        echo "interop-ardupilot: FAILED: pilot takeover not honoured as expected (results and logs in $OUT)"
+    fi
+elif [[ $RESULT -eq 0 ]]; then
     echo "interop-ardupilot: REACHED the goal cell (results in $OUT)"
 else
     echo "interop-ardupilot: FAILED: goal not reached (results and logs in $OUT)"

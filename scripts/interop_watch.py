@@ -2,7 +2,8 @@
 """The ground station of scripts/interop-ardupilot.sh: watches `leeway fly` (its ground link)
 flying ArduPilot's Blimp SITL, and writes what it measured.
 
-    MAVLINK20=1 python interop_watch.py GCS_PORT OUT_DIR WALL_LIMIT_S VEHICLE_LIMIT_S DEST_X DEST_Y
+    MAVLINK20=1 python interop_watch.py GCS_PORT OUT_DIR WALL_LIMIT_S VEHICLE_LIMIT_S DEST_X DEST_Y \
+        [TAKEOVER_AT_S RC_PORT]
 
 It sends a ground-station heartbeat (system 250, so it is never mistaken for the override
 system 255) and records, from what the daemon forwards: LOCAL_POSITION_NED (the track),
@@ -10,7 +11,17 @@ ATTITUDE, the FC's HEARTBEAT (mode, armed), RC_CHANNELS (the sticks the FC flies
 daemon's STATUSTEXTs, its `lw_phase` and decision values. It stops when the daemon's phase
 leaves flying for good (hold, pilot override, refusal), or at either limit. Exit code 0 when
 the goal was reached, 1 otherwise. Files: OUT_DIR/track.csv, OUT_DIR/summary.json.
+
+With TAKEOVER_AT_S, the pilot's radio takes over at that vehicle time: from then on the
+SITL's simulated receiver (UDP RC_PORT, eight little-endian uint16 pulses) gets centred
+sticks and the mode switch (ch5) at 1700 µs, which selects MANUAL (FLTMODE5 = 1). The daemon
+must end the flight (pilot override) and release its sticks: the watcher waits 5 s more of
+vehicle time and measures when RC_CHANNELS ch1-4 show the radio's 1500 again after the FC
+reported MANUAL. Exit code 0 when that took at most 1 s (a release frame; without one the
+override would hold until RC_OVERRIDE_TIME, 3 s), 1 otherwise.
 """
+import socket
+import struct
 import json
 import math
 import os
@@ -27,6 +38,12 @@ def main():
     port, out = int(sys.argv[1]), sys.argv[2]
     wall_limit, vehicle_limit = float(sys.argv[3]), float(sys.argv[4])
     dest = (float(sys.argv[5]), float(sys.argv[6]))
+    takeover_at = float(sys.argv[7]) if len(sys.argv) > 8 else None
+    rc_port = int(sys.argv[8]) if len(sys.argv) > 8 else None
+    rc_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if rc_port else None
+    pilot_pulses = struct.pack("<8H", 1500, 1500, 1500, 1500, 1700, 1500, 1500, 1500)
+    took_over_at = manual_at = released_at = None
+    linger_until = None
     conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=250,
                                       source_component=190, dialect="ardupilotmega")
     w0 = time.time()
@@ -53,6 +70,13 @@ def main():
         if boot_ms / 1000 > vehicle_limit:
             ending = "vehicle-time limit"
             break
+        if linger_until is not None and boot_ms / 1000 >= linger_until:
+            break
+        if takeover_at is not None and boot_ms / 1000 >= takeover_at and armed:
+            if took_over_at is None:
+                took_over_at = boot_ms / 1000
+                texts.append((took_over_at, "pilot radio: mode switch to 1700 (MANUAL)"))
+            rc_sock.sendto(pilot_pulses, ("127.0.0.1", rc_port))
         msg = conn.recv_match(blocking=True, timeout=0.2)
         if msg is None:
             continue
@@ -71,6 +95,8 @@ def main():
             mode, armed = msg.custom_mode, a
             if a and armed_at is None:
                 armed_at = boot_ms / 1000
+            if took_over_at is not None and msg.custom_mode == 1 and manual_at is None:
+                manual_at = boot_ms / 1000
         elif t == "ATTITUDE":
             att = msg
         elif t == "LOCAL_POSITION_NED":
@@ -81,6 +107,9 @@ def main():
         elif t == "RC_CHANNELS":
             key = (msg.chan1_raw, msg.chan2_raw, msg.chan3_raw, msg.chan4_raw)
             rc_seen[key] = rc_seen.get(key, 0) + 1
+            if manual_at is not None and released_at is None and key == (1500, 1500, 1500, 1500) \
+                    and msg.time_boot_ms / 1000 >= manual_at:
+                released_at = msg.time_boot_ms / 1000
         elif t == "STATUSTEXT":
             text = msg.text
             texts.append((boot_ms / 1000, f"[{src[0]}/{src[1]}] {text}"))
@@ -93,9 +122,12 @@ def main():
                 if p != phase:
                     phase_log.append((boot_ms / 1000, PHASES.get(p, str(p))))
                 phase = p
-                if p in (3, 5, 6) and any(x[1] in ("engaging", "flying") for x in phase_log):
+                if p in (3, 5, 6) and any(x[1] in ("engaging", "flying") for x in phase_log) \
+                        and linger_until is None:
                     ending = PHASES[p]
-                    break
+                    if takeover_at is None:
+                        break
+                    linger_until = boot_ms / 1000 + 5.0
             elif name == "lw_action":
                 decisions.append({"t": msg.time_boot_ms / 1000, "action": int(round(msg.value))})
             elif name in ("lw_ix", "lw_iy", "lw_ipsi", "lw_irate", "lw_value") and decisions:
@@ -136,6 +168,12 @@ def main():
         "surge_over_ground_mean_mps": sum(surges) / len(surges) if surges else None,
         "rc_channels_1_4_most_seen": [[list(k), v] for k, v in top_rc],
         "speedup_measured": speedup,
+        "takeover": None if takeover_at is None else {
+            "radio_switch_at_s": took_over_at,
+            "fc_manual_at_s": manual_at,
+            "sticks_back_to_radio_at_s": released_at,
+            "release_after_manual_s": (released_at - manual_at) if released_at and manual_at else None,
+        },
         "wall_s": wall,
         "texts": texts,
     }
@@ -144,6 +182,13 @@ def main():
     os.replace(os.path.join(out, "summary.json.tmp"), os.path.join(out, "summary.json"))
     print(f"ending {ending}; reached {goal_at is not None}; decisions {len(decisions)}; "
           f"flight time {summary['flight_time_s']}; closest {closest}; speed-up {speedup}; wall {wall:.1f} s")
+    if takeover_at is not None:
+        t = summary["takeover"]
+        print(f"takeover: radio switch {t['radio_switch_at_s']}, FC MANUAL {t['fc_manual_at_s']}, "
+              f"sticks back to the radio {t['sticks_back_to_radio_at_s']} ({t['release_after_manual_s']} s)")
+        ok = ending == "pilot override" and t["release_after_manual_s"] is not None \
+            and t["release_after_manual_s"] <= 1.0
+        return 0 if ok else 1
     return 0 if goal_at is not None else 1
 
 

@@ -23,20 +23,15 @@ fn sitl() -> Option<PathBuf> {
 /// The script's whole run, at most (it bounds itself to 240 s of wall time).
 const WALL: Duration = Duration::from_secs(300);
 
-#[test]
-fn interop_ardupilot_blimp_sitl_reaches_the_goal_cell() {
-    let Some(sitl) = sitl() else {
-        println!(
-            "interop_ardupilot: SKIPPED: no ArduPilot Blimp SITL (set ARDUPILOT_BLIMP_SITL or put it at ../shared/ardupilot/blimp)"
-        );
-        return;
-    };
+/// Run the script against `sitl` with `env`; the summary it wrote (the run must succeed).
+fn run_script(sitl: &Path, env: &[(&str, &str)]) -> serde_json::Value {
     let out = tempfile::tempdir().unwrap();
     let mut child = Command::new("bash")
         .arg(repo().join("scripts/interop-ardupilot.sh"))
-        .arg(&sitl)
+        .arg(sitl)
         .env("LEEWAY_BIN", env!("CARGO_BIN_EXE_leeway"))
         .env("INTEROP_OUT", out.path())
+        .envs(env.iter().copied())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -67,15 +62,50 @@ fn interop_ardupilot_blimp_sitl_reaches_the_goal_cell() {
         run.status,
         log("daemon.log")
     );
-    check_summary(&out.path().join("summary.json"));
     assert!(out.path().join("track.png").is_file(), "no track plot");
+    let text = std::fs::read_to_string(out.path().join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).unwrap()
+}
+
+fn skipped(what: &str) {
+    println!(
+        "interop_ardupilot: SKIPPED {what}: no ArduPilot Blimp SITL (set ARDUPILOT_BLIMP_SITL or put it at ../shared/ardupilot/blimp)"
+    );
+}
+
+#[test]
+fn interop_ardupilot_blimp_sitl_reaches_the_goal_cell() {
+    let Some(sitl) = sitl() else {
+        return skipped("the flight to the goal");
+    };
+    check_summary(&run_script(&sitl, &[]));
+}
+
+/// The pilot's radio switches the real firmware to MANUAL mid-flight: the daemon ends the
+/// flight at once, never switches back, and its one release frame hands the sticks to the
+/// radio within 1 s (without it they would stay ours for RC_OVERRIDE_TIME, 3 s).
+#[test]
+fn interop_ardupilot_blimp_sitl_pilot_mode_switch_ends_the_flight() {
+    let Some(sitl) = sitl() else {
+        return skipped("the pilot takeover");
+    };
+    let s = run_script(&sitl, &[("INTEROP_TAKEOVER_AT", "90")]);
+    assert_eq!(s["ending"], "pilot override", "{s}");
+    let t = &s["takeover"];
+    let after = t["release_after_manual_s"]
+        .as_f64()
+        .expect("sticks released");
+    assert!(after <= 1.0, "released {after} s after MANUAL: {s}");
+    let texts = s["texts"].to_string();
+    assert!(
+        texts.contains("pilot override: mode changed to 1"),
+        "{texts}"
+    );
 }
 
 /// What a good flight measured: the goal from the start within the bound, decisions on the
 /// vehicle's clock, the cruise height held, the sticks the FC flew ours.
-fn check_summary(path: &Path) {
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path).expect("summary.json")).unwrap();
+fn check_summary(s: &serde_json::Value) {
     assert_eq!(s["ending"], "hold", "{s}");
     assert_eq!(s["reached"], true, "{s}");
     let n = s["n_decisions"].as_u64().unwrap();
