@@ -317,7 +317,7 @@ impl FlyConfig {
             rate_source: raw
                 .rate_source
                 .as_deref()
-                .unwrap_or("target")
+                .unwrap_or(fc_profile.default_rate_source())
                 .parse()
                 .map_err(value("rate_source"))?,
             setpoint_hz,
@@ -471,6 +471,7 @@ mod tests {
         .unwrap();
         assert_eq!(c.fc_profile, FcProfile::ArdupilotBlimp);
         assert_eq!((c.guided_mode, c.hold_mode), (2, 3));
+        assert_eq!(c.rate_source, RateSource::Measured, "the profile's default");
         let file = parse_toml(
             "fc_profile = \"ardupilot-blimp\"\nguided_mode = 2\n",
             Path::new("f.toml"),
@@ -501,6 +502,7 @@ mod tests {
         })
         .unwrap();
         assert_eq!((c.fc_profile, c.guided_mode), (FcProfile::Leeway, 4));
+        assert_eq!(c.rate_source, RateSource::Target);
     }
 
     #[test]

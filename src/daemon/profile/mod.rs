@@ -9,6 +9,7 @@
 //! | setpoints | `SET_POSITION_TARGET_LOCAL_NED` ([`crate::link::setpoint`]) | `RC_CHANNELS_OVERRIDE` from system `MAV_GCS_SYSID` ([`ardupilot`]); height by the companion's loop on the throttle ([`height`]) |
 //! | guided / hold | config (`guided_mode` / `hold_mode`) | VELOCITY 2 / LOITER 3 (fixed) |
 //! | read first | nothing | the parameters of [`ardupilot::NAMES`] and the mapped channels' calibrations; refuses, naming the parameter, when they make it unusable |
+//! | decision's yaw rate r0 (default) | `target` | `measured` (the FC's rate loop settles low) |
 //! | streams asked | 32, 30, 231, 168 | 32, 30, 231, 65 (its `WIND` is always 0 and not asked) |
 //! | wind flown on | `WIND_COV`, else `WIND` | `WIND_COV` if the FC sends it, else the policy's designated wind |
 //! | leaving a flight | stop streaming | stop streaming and send ONE release frame (our sticks back to the radio) — except when the pilot took over by RC override: then nothing, the pilot's values are in charge |
@@ -70,6 +71,17 @@ impl FcProfile {
                 guided: ardupilot::VELOCITY,
                 hold: ardupilot::LOITER,
             },
+        }
+    }
+
+    /// The decision's yaw-rate source unless the config sets one: `ardupilot-blimp` starts
+    /// each decision from the measured yaw rate, since the firmware's rate loop settles 3-6 %
+    /// low and slowly at small rates (probe runs 1 and 7): the planned final rate would be
+    /// up to 0.4 deg/s off.
+    pub fn default_rate_source(&self) -> &'static str {
+        match self {
+            FcProfile::Leeway => "target",
+            FcProfile::ArdupilotBlimp => "measured",
         }
     }
 
