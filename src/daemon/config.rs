@@ -3,8 +3,10 @@
 
 use super::gcs::Grant;
 use super::params::{self, SPECS};
+pub use super::profile::FcProfile;
 use crate::link::{parse_key_hex, Address, KeyError};
 use crate::pilot::decision::Rule;
+use crate::pilot::guidance::Modes;
 /// The rate source is the pilot's setting; re-exported where the daemon's settings live.
 pub use crate::pilot::settings::RateSource;
 use crate::pilot::settings::Settings;
@@ -79,6 +81,9 @@ pub struct RawFlyConfig {
     /// [`super::watchdog::LOCKSTEP_TELEMETRY_TIMEOUT_S`] of wall time, whatever
     /// `telemetry_timeout` says. Config file only (no flag, no parameter); never for a vehicle.
     pub lockstep_sim: Option<bool>,
+    /// The flight controller's profile ([`FcProfile`]): `"leeway"` (default) or
+    /// `"ardupilot-blimp"`.
+    pub fc_profile: Option<String>,
 }
 
 impl RawFlyConfig {
@@ -105,6 +110,7 @@ impl RawFlyConfig {
             gcs_max_peers: self.gcs_max_peers.or(file.gcs_max_peers),
             gcs_peer_rate: self.gcs_peer_rate.or(file.gcs_peer_rate),
             lockstep_sim: self.lockstep_sim.or(file.lockstep_sim),
+            fc_profile: self.fc_profile.or(file.fc_profile),
         }
     }
 }
@@ -161,6 +167,8 @@ pub struct FlyConfig {
     pub gcs_peer_rate: u32,
     /// The vehicle is a lockstep simulator ([`RawFlyConfig::lockstep_sim`]).
     pub lockstep_sim: bool,
+    /// How setpoints reach the flight controller, and which modes are guided and hold.
+    pub fc_profile: FcProfile,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -254,6 +262,27 @@ impl FlyConfig {
             params::SETPOINT_HZ,
             raw.setpoint_hz.unwrap_or(10.0),
         )?;
+        let fc_profile: FcProfile = raw
+            .fc_profile
+            .as_deref()
+            .unwrap_or("leeway")
+            .parse()
+            .map_err(value("fc_profile"))?;
+        let modes = fc_profile.modes(Modes {
+            guided: raw.guided_mode.unwrap_or(2),
+            hold: raw.hold_mode.unwrap_or(3),
+        });
+        for (field, set, fixed) in [
+            ("guided_mode", raw.guided_mode, modes.guided),
+            ("hold_mode", raw.hold_mode, modes.hold),
+        ] {
+            if let Some(m) = set.filter(|&m| m != fixed) {
+                return Err(ConfigError::Value {
+                    field,
+                    why: format!("{m}: the {fc_profile} profile flies mode {fixed}"),
+                });
+            }
+        }
         let gcs_allow = raw
             .gcs_allow
             .unwrap_or_default()
@@ -278,7 +307,7 @@ impl FlyConfig {
             rate_source: raw
                 .rate_source
                 .as_deref()
-                .unwrap_or("target")
+                .unwrap_or(fc_profile.default_rate_source())
                 .parse()
                 .map_err(value("rate_source"))?,
             setpoint_hz,
@@ -297,8 +326,8 @@ impl FlyConfig {
                 .map_err(value("log_format"))?,
             arm_and_guide: raw.arm_and_guide.unwrap_or(true),
             system_id: raw.system_id.unwrap_or(1),
-            hold_mode: raw.hold_mode.unwrap_or(3),
-            guided_mode: raw.guided_mode.unwrap_or(2),
+            hold_mode: modes.hold,
+            guided_mode: modes.guided,
             gcs_allow,
             gcs_max_peers: within(
                 "gcs_max_peers",
@@ -313,6 +342,7 @@ impl FlyConfig {
                 10_000,
             )?,
             lockstep_sim: raw.lockstep_sim.unwrap_or(false),
+            fc_profile,
         })
     }
 }
@@ -444,6 +474,49 @@ mod tests {
                 "{bad:?}"
             );
         }
+    }
+
+    #[test]
+    fn the_profile_fixes_its_modes_and_unknown_profiles_are_named() {
+        let c = FlyConfig::from_raw(RawFlyConfig {
+            fc_profile: Some("ardupilot-blimp".into()),
+            ..base()
+        })
+        .unwrap();
+        assert_eq!(c.fc_profile, FcProfile::ArdupilotBlimp);
+        assert_eq!((c.guided_mode, c.hold_mode), (2, 3));
+        assert_eq!(c.rate_source, RateSource::Measured, "the profile's default");
+        let file = parse_toml(
+            "fc_profile = \"ardupilot-blimp\"\nguided_mode = 2\n",
+            Path::new("f.toml"),
+        )
+        .unwrap();
+        assert!(FlyConfig::from_raw(base().over(file)).is_ok());
+        let e = FlyConfig::from_raw(RawFlyConfig {
+            fc_profile: Some("ardupilot-blimp".into()),
+            guided_mode: Some(4),
+            ..base()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("guided_mode") && e.contains("mode 2"), "{e}");
+        let e = FlyConfig::from_raw(RawFlyConfig {
+            fc_profile: Some("px4".into()),
+            ..base()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("fc_profile") && e.contains("ardupilot-blimp"),
+            "{e}"
+        );
+        let c = FlyConfig::from_raw(RawFlyConfig {
+            guided_mode: Some(4),
+            ..base()
+        })
+        .unwrap();
+        assert_eq!((c.fc_profile, c.guided_mode), (FcProfile::Leeway, 4));
+        assert_eq!(c.rate_source, RateSource::Target);
     }
 
     #[test]

@@ -33,6 +33,8 @@
 //! - [`acks`]: PURE: the flight controller's answers to our arm / mode requests.
 //! - [`params`]: PURE: the settings as MAVLink parameters.
 //! - [`watchdog`]: PURE: telemetry freshness.
+//! - [`profile`]: how setpoints reach a given flight controller (`fc_profile`: `leeway` or
+//!   `ardupilot-blimp`), its modes, and what it reads and checks first.
 //! - [`run`]: the tasks (receivers, senders, control loop).
 //!
 //! MAVLink identity: component 191 (`MAV_COMP_ID_ONBOARD_COMPUTER`) of the vehicle's system
@@ -53,6 +55,7 @@ pub mod acks;
 pub mod config;
 pub mod gcs;
 pub mod params;
+pub mod profile;
 pub mod run;
 pub mod watchdog;
 
