@@ -23,17 +23,26 @@ fn sitl() -> Option<PathBuf> {
 /// The script's whole run, at most (it bounds itself to 240 s of wall time).
 const WALL: Duration = Duration::from_secs(300);
 
+/// One interop flight at a time: each is a real flight controller, a daemon and a watcher,
+/// and two at once on a loaded 2-core machine starve both.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Run the script against `sitl` with `env`; the summary it wrote (the run must succeed).
 fn run_script(sitl: &Path, env: &[(&str, &str)]) -> serde_json::Value {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let out = tempfile::tempdir().unwrap();
+    // The script's output goes to files, not pipes: a pipe nobody reads while we wait would
+    // stall a chatty run once its buffer filled.
+    let said_out = out.path().join("script.stdout");
+    let said_err = out.path().join("script.stderr");
     let mut child = Command::new("bash")
         .arg(repo().join("scripts/interop-ardupilot.sh"))
         .arg(sitl)
         .env("LEEWAY_BIN", env!("CARGO_BIN_EXE_leeway"))
         .env("INTEROP_OUT", out.path())
         .envs(env.iter().copied())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+        .stdout(Stdio::from(std::fs::File::create(&said_out).unwrap()))
+        .stderr(Stdio::from(std::fs::File::create(&said_err).unwrap()))
         .spawn()
         .expect("start scripts/interop-ardupilot.sh");
     let start = Instant::now();
@@ -41,15 +50,19 @@ fn run_script(sitl: &Path, env: &[(&str, &str)]) -> serde_json::Value {
         if start.elapsed() > WALL {
             let _ = child.kill();
             let _ = child.wait();
-            panic!("scripts/interop-ardupilot.sh did not finish within {WALL:?}");
+            panic!(
+                "scripts/interop-ardupilot.sh did not finish within {WALL:?}; it said:\n{}\n{}",
+                std::fs::read_to_string(&said_out).unwrap_or_default(),
+                std::fs::read_to_string(&said_err).unwrap_or_default()
+            );
         }
         std::thread::sleep(Duration::from_millis(100));
     }
-    let run = child.wait_with_output().unwrap();
+    let status = child.wait().unwrap();
     let said = format!(
         "{}\n{}",
-        String::from_utf8_lossy(&run.stdout),
-        String::from_utf8_lossy(&run.stderr)
+        std::fs::read_to_string(&said_out).unwrap_or_default(),
+        std::fs::read_to_string(&said_err).unwrap_or_default()
     );
     println!(
         "interop_ardupilot: ran in {:.1} s wall:\n{said}",
@@ -57,9 +70,9 @@ fn run_script(sitl: &Path, env: &[(&str, &str)]) -> serde_json::Value {
     );
     let log = |name: &str| std::fs::read_to_string(out.path().join(name)).unwrap_or_default();
     assert!(
-        run.status.success(),
+        status.success(),
         "the interop flight failed ({}): {said}\ndaemon log:\n{}",
-        run.status,
+        status,
         log("daemon.log")
     );
     assert!(out.path().join("track.png").is_file(), "no track plot");
