@@ -19,6 +19,8 @@
 //! - [`handoff`]: bounded, lossy hand-off of bytes to a writer thread (tlog, log lines): the
 //!   flight path never waits on a disk or a terminal.
 //! - [`atomic_file`]: write a whole file atomically (temporary file, sync, rename).
+//! - `fuzzing` (hidden): the bodies of the `fuzz/` targets, replayed on stable by
+//!   `tests/fuzz_corpora.rs`.
 //! - [`cli`]: the library side of the `leeway` subcommands (check, plan, policy, inspect, plot,
 //!   fly, demo, eval).
 
@@ -26,6 +28,8 @@ pub mod atomic_file;
 pub mod cli;
 pub mod daemon;
 pub mod eval;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod grid;
 pub mod handoff;
 pub mod link;

@@ -1,0 +1,297 @@
+//! The bodies of the coverage-guided fuzz targets (`fuzz/`, cargo-fuzz on nightly), kept here
+//! as plain functions so the stable test `tests/fuzz_corpora.rs` replays every committed corpus
+//! file through exactly the code the fuzzer ran. Each takes arbitrary bytes, must never panic,
+//! hang or allocate more than the bytes justify, and checks what the parser promises (the
+//! stream reassembler agrees with the datagram parser, a frame re-parses to itself).
+//!
+//! A fuzzer cannot guess a CRC or a SHA-256 signature, so the frame and policy targets also
+//! parse a *fixed-up* copy of the input: checksums recomputed (and, with a key, signatures
+//! computed with that key) wherever the bytes look like a frame, so the mutations reach the
+//! payload decoders, the signature and replay checks and the policy body instead of dying at
+//! the checksum. The wind-field reader lives in `leeway-sitl`; its target calls
+//! `leeway_sitl::wind::vtk::parse` directly.
+
+use crate::daemon::config::{self, FlyConfig, RateSource};
+use crate::daemon::gcs::{self, Request, Route};
+use crate::daemon::params::Tunables;
+use crate::link::dialect::MavMessage;
+use crate::link::frame::{parse_datagram, Content, Frame, ParseCounts, StreamParser, MAX_FRAME};
+use crate::link::Signing;
+use crate::pilot::decision::Rule;
+use mavlink::{MAVLinkV2MessageRaw, Message};
+use std::path::Path;
+
+/// The key of the signed frame target (and of its seed frames).
+pub const KEY: [u8; 32] = [0x5a; 32];
+
+/// MAVLink frame parser without signing: the bytes as they are, then with checksums fixed up.
+pub fn frame_unsigned(data: &[u8]) {
+    datagram_and_stream(data, None);
+    let fixed = fix_frames(data, None);
+    datagram_and_stream(&fixed, None);
+}
+
+/// MAVLink frame parser with a signing key: the bytes as they are (every frame must be
+/// refused or carry a good signature), then with checksums and signatures fixed up (the
+/// timestamps stay the input's, offset to lie around now, so replays and stale timestamps
+/// are exercised).
+pub fn frame_signed(data: &[u8]) {
+    datagram_and_stream(data, Some(&KEY));
+    let fixed = fix_frames(data, Some(&KEY));
+    datagram_and_stream(&fixed, Some(&KEY));
+}
+
+/// Parse `data` as one datagram and, with a fresh signing state, as a stream cut into reads
+/// of lengths taken from the data itself; both must find the same frames and counts.
+fn datagram_and_stream(data: &[u8], key: Option<&[u8; 32]>) {
+    let signing = key.map(|k| Signing::new(*k, 0));
+    let (frames, counts) = parse_datagram(data, signing.as_ref());
+    check_frames(&frames, &counts, data.len(), key.is_some());
+
+    let signing = key.map(|k| Signing::new(*k, 0));
+    let mut parser = StreamParser::new();
+    let mut got = Vec::new();
+    let mut total = ParseCounts::default();
+    let mut rest = data;
+    let mut k = 0usize;
+    while !rest.is_empty() {
+        // Read lengths 1..=64 from the bytes themselves: deterministic, and varied.
+        let n = (usize::from(data[k % data.len()]) % 64 + 1).min(rest.len());
+        k += 1;
+        let (f, c) = parser.push(&rest[..n], signing.as_ref());
+        assert!(
+            parser.pending() < MAX_FRAME,
+            "{} held back",
+            parser.pending()
+        );
+        got.extend(f);
+        total.add(&c);
+        rest = &rest[n..];
+    }
+    let (f, c) = parser.finish(signing.as_ref());
+    got.extend(f);
+    total.add(&c);
+    assert_eq!(parser.pending(), 0);
+    let raw = |fs: &[Frame]| {
+        fs.iter()
+            .map(|f| (f.raw.clone(), f.signed))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        raw(&got),
+        raw(&frames),
+        "stream and datagram parsers disagree on the frames"
+    );
+    assert_eq!(
+        total, counts,
+        "stream and datagram parsers disagree on the counts"
+    );
+}
+
+fn check_frames(frames: &[Frame], counts: &ParseCounts, len: usize, signed: bool) {
+    assert_eq!(counts.frames, frames.len() as u64);
+    assert!(frames.iter().map(|f| f.raw.len()).sum::<usize>() <= len);
+    for f in frames {
+        assert!(f.raw.len() <= MAX_FRAME);
+        assert!(!signed || f.signed, "an unsigned frame passed with a key");
+        // Without signing state, a frame's own bytes are exactly that frame again.
+        let (again, _) = parse_datagram(&f.raw, None);
+        assert_eq!(
+            again.len(),
+            1,
+            "a frame's bytes do not re-parse to one frame"
+        );
+        // (Bytes, not contents: a float payload may hold NaN, which equals nothing.)
+        assert_eq!(again[0].raw, f.raw);
+        assert_eq!(again[0].header, f.header);
+    }
+}
+
+/// A copy of `data` in which every place that looks like a frame start with room for its
+/// length gets a correct checksum (and, with `key`, a correct signature when it is flagged
+/// signed), the next frame looked for right after it.
+pub fn fix_frames(data: &[u8], key: Option<&[u8; 32]>) -> Vec<u8> {
+    let mut out = data.to_vec();
+    let now = now_timestamp();
+    let mut i = 0;
+    while i + 2 <= out.len() {
+        let (header, v2) = match out[i] {
+            0xFD => (10, true),
+            0xFE => (6, false),
+            _ => {
+                i += 1;
+                continue;
+            }
+        };
+        let len = usize::from(out[i + 1]);
+        if i + header > out.len() {
+            break;
+        }
+        let signed = v2 && out[i + 2] & 1 != 0;
+        let crc_end = header + len;
+        let total = crc_end + 2 + if signed { 13 } else { 0 };
+        if i + total > out.len() {
+            i += 1;
+            continue;
+        }
+        let f = &mut out[i..i + total];
+        let msg_id = if v2 {
+            u32::from_le_bytes([f[7], f[8], f[9], 0])
+        } else {
+            u32::from(f[5])
+        };
+        let crc = mavlink::calculate_crc(&f[1..crc_end], MavMessage::extra_crc(msg_id));
+        f[crc_end..crc_end + 2].copy_from_slice(&crc.to_le_bytes());
+        if signed {
+            if let Some(key) = key {
+                sign_in_place(f, key, now);
+            }
+        }
+        i += total;
+    }
+    out
+}
+
+/// Sign the whole signed v2 frame `f` with `key`; its timestamp's low 4 bytes, read as a
+/// signed offset in ticks (10 µs) from `now`, are replaced by that time (6 bytes), so fresh,
+/// stale, future and repeated timestamps all occur.
+fn sign_in_place(f: &mut [u8], key: &[u8; 32], now: u64) {
+    let n = f.len();
+    let ts = &mut f[n - 12..n - 6];
+    let offset = i64::from(i32::from_le_bytes([ts[0], ts[1], ts[2], ts[3]]));
+    let t = now.saturating_add_signed(offset) & 0xffff_ffff_ffff;
+    ts.copy_from_slice(&t.to_le_bytes()[..6]);
+    let mut raw = MAVLinkV2MessageRaw::new();
+    raw.as_mut_slice()[..n].copy_from_slice(f);
+    let mut sig = [0u8; 6];
+    raw.calculate_signature(key, &mut sig);
+    f[n - 6..].copy_from_slice(&sig);
+}
+
+/// The MAVLink signing clock (10 µs ticks since 2015-01-01), as the crate reads it.
+fn now_timestamp() -> u64 {
+    let us = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_micros())
+        .unwrap_or(0);
+    (us.saturating_sub(1_420_070_400_000_000) / 10) as u64
+}
+
+/// Mission TOML parser and checker (a relative `terrain.file` resolves under `mission/`).
+pub fn mission(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let origin = Path::new(env!("CARGO_MANIFEST_DIR")).join("mission/fuzz.toml");
+    if let Ok(m) = crate::mission::parse(text, &origin) {
+        let _ = m.canonical_digest();
+        let _ = m.goal_cell();
+        let _ = m.obstacle_cells();
+    }
+}
+
+/// Policy-file loader: the bytes as they are, then with the stated length and CRC-32 fixed up
+/// (so the body parser is reached); a policy that loads re-encodes to the same bytes.
+pub fn policy(data: &[u8]) {
+    let _ = crate::policy::from_bytes(data, None);
+    if data.len() >= 24 {
+        let mut fixed = data.to_vec();
+        let n = fixed.len();
+        fixed[12..20].copy_from_slice(&(n as u64).to_le_bytes());
+        let crc = crc32fast::hash(&fixed[..n - 4]);
+        fixed[n - 4..].copy_from_slice(&crc.to_le_bytes());
+        if let Ok(p) = crate::policy::from_bytes(&fixed, None) {
+            assert_eq!(
+                p.to_bytes(),
+                fixed,
+                "a loaded policy re-encodes differently"
+            );
+        }
+    }
+}
+
+/// The daemon's config file: TOML, then the checks and defaults of [`FlyConfig::from_raw`].
+pub fn fly_config(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    if let Ok(raw) = config::parse_toml(text, Path::new("fuzz.toml")) {
+        let _ = FlyConfig::from_raw(raw);
+    }
+}
+
+/// `PARAM_SET`, `PARAM_REQUEST_READ`, `COMMAND_LONG` and the rest through the pure
+/// ground-station side: the first byte picks who the sender is and whether a flight is under
+/// way, the rest is parsed as a datagram (checksums fixed up) and each message routed, its
+/// parameter set or read answered, as the daemon does. A refused `PARAM_SET` changes nothing.
+pub fn gcs(data: &[u8]) {
+    let Some((&sel, rest)) = data.split_first() else {
+        return;
+    };
+    let may_change = sel & 1 != 0;
+    let flying = sel & 2 != 0;
+    let system_id = 1 + (sel >> 2 & 3);
+    let mut t = Tunables {
+        rule: Rule::Paper,
+        rate_source: RateSource::Target,
+        setpoint_hz: 10.0,
+        telemetry_timeout_s: 2.0,
+    };
+    let (frames, _) = parse_datagram(&fix_frames(rest, None), None);
+    for f in frames {
+        let Content::Message(msg) = &f.content else {
+            continue;
+        };
+        let _ = gcs::takeover(msg, &f.header, system_id);
+        let _ = gcs::is_read_only(msg);
+        let request = match gcs::route_from(msg, system_id, may_change) {
+            Route::Ours(r) | Route::Both(r) => r,
+            Route::Forward | Route::Dropped => continue,
+        };
+        match request {
+            Request::ParamSet(name, value) => {
+                let before = t;
+                match t.set(&name, value, flying) {
+                    Ok(i) => {
+                        assert!(gcs::param_value(&t, i).is_some());
+                    }
+                    Err(_) => assert_eq!(t, before, "a refused PARAM_SET changed a value"),
+                }
+            }
+            Request::ParamRead(Ok(i)) => {
+                let _ = gcs::param_value(&t, i);
+            }
+            Request::ParamRead(Err(name)) => {
+                if let Some(i) = Tunables::index(&name) {
+                    assert!(gcs::param_value(&t, i).is_some());
+                }
+            }
+            Request::ParamList => {
+                for i in 0..crate::daemon::params::NAMES.len() {
+                    assert!(gcs::param_value(&t, i).is_some());
+                }
+            }
+            Request::Command(..)
+            | Request::Unsupported(_)
+            | Request::Denied(_)
+            | Request::ParamSetDenied(_) => {}
+        }
+    }
+}
+
+/// The ESRI ASCII grid reader.
+pub fn esri_ascii(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let _ = crate::terrain::raster::Raster::parse_asc(text, Path::new("fuzz.asc"), [0.0, 0.0]);
+}
+
+/// The GeoTIFF height-raster reader.
+pub fn geotiff(data: &[u8]) {
+    let _ = crate::terrain::geotiff::read_geotiff_from(
+        std::io::Cursor::new(data),
+        Path::new("fuzz.tif"),
+        [0.0, 0.0],
+    );
+}
