@@ -343,7 +343,9 @@ impl Raster {
                     "{cols} x {rows} cells, expected at most {MAX_CELLS} cells in all"
                 ),
             })?;
-        let mut z = vec![0.0; expected];
+        // Filled as values are read: the header alone must not allocate for 2^28 cells the
+        // file does not hold (a value takes at least 2 bytes of text).
+        let mut north_first = Vec::with_capacity(expected.min(text.len() / 2 + 1));
         let mut found = 0usize;
         for (i, line) in lines {
             for word in line.split_whitespace() {
@@ -375,7 +377,7 @@ impl Raster {
                         },
                     });
                 }
-                z[(rows - 1 - file_row) * cols + col] = v;
+                north_first.push(v);
                 found += 1;
             }
         }
@@ -386,6 +388,13 @@ impl Raster {
                 found,
             });
         }
+        // Rows south first, as the raster holds them.
+        let z = north_first
+            .chunks_exact(cols)
+            .rev()
+            .flatten()
+            .copied()
+            .collect();
         // Centre of the south-west cell in map coordinates.
         let east0 = if x_centre { xll } else { xll + cell / 2.0 };
         let north0 = if y_centre { yll } else { yll + cell / 2.0 };
@@ -585,6 +594,21 @@ mod tests {
         assert!(e(&SMALL.replace("4 5 6", "4 5 6 !\n0")).contains("found 8"));
         assert!(
             e(&SMALL.replace("1 2 3", "x 2 3")).contains("row 1, column 1: `x` is not a number")
+        );
+    }
+
+    /// Hardening from the fuzz work: a header claiming 2^14 x 2^14 cells over two values
+    /// used to reserve (and zero) 2 GiB before reading them; now the values are collected as
+    /// read and the error names the count.
+    #[test]
+    fn fuzz_header_claiming_max_cells_reserves_only_the_data() {
+        let t = SMALL.replace("ncols 3\nnrows 2", "ncols 16384\nnrows 16384");
+        let e = Raster::parse_asc(&t, p(), [0.0; 2])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("expected 268435456 values (nrows x ncols), found 6"),
+            "{e}"
         );
     }
 

@@ -197,15 +197,27 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<WindGrid, WindError> {
                         format!("POINT_DATA needs a count, found `{}`", short(&l)),
                     )
                 })?;
-                if n != d[0] * d[1] * d[2] {
+                // Each axis is at most 1e7, so the product can overflow: checked, and kept
+                // small enough that 3 components of 8 bytes each still fit a usize.
+                let points = d[0]
+                    .checked_mul(d[1])
+                    .and_then(|p| p.checked_mul(d[2]))
+                    .filter(|p| *p <= usize::MAX / 24)
+                    .ok_or_else(|| {
+                        err(
+                            c.line,
+                            format!(
+                                "DIMENSIONS {} x {} x {} is too many points",
+                                d[0], d[1], d[2]
+                            ),
+                        )
+                    })?;
+                if n != points {
                     return Err(err(
                         c.line,
                         format!(
-                            "POINT_DATA {n} does not match DIMENSIONS {} x {} x {} = {}",
-                            d[0],
-                            d[1],
-                            d[2],
-                            d[0] * d[1] * d[2]
+                            "POINT_DATA {n} does not match DIMENSIONS {} x {} x {} = {points}",
+                            d[0], d[1], d[2]
                         ),
                     ));
                 }
@@ -252,7 +264,10 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<WindGrid, WindError> {
             ))
         }
     };
-    let mut values = Vec::with_capacity(3 * npoints);
+    // Reserve only what the bytes left can hold (a value takes at least 2 bytes in ASCII,
+    // 4 in binary): a header must not allocate for data the file does not have.
+    let room = bytes.len().saturating_sub(c.pos) / 2 + 1;
+    let mut values = Vec::with_capacity((3 * npoints).min(room));
     match encoding {
         Encoding::Ascii => {
             while values.len() < 3 * npoints {
@@ -448,6 +463,30 @@ mod tests {
         assert_eq!(g.dims, [2, 2, 2]);
         // East 1, north 2 → stored (north, east, up) = (2, 1, k).
         assert_eq!(g.data[7], [2.0, 1.0, 7.0]);
+    }
+
+    /// Found reading the parser for the fuzz work (kept in fuzz/regressions/vtk/): DIMENSIONS
+    /// whose product overflows a usize panicked (`attempt to multiply with overflow`), and a
+    /// matching POINT_DATA reserved 3 doubles a point before any data was read (an abort on
+    /// allocation failure from a 200-byte file).
+    #[test]
+    fn fuzz_huge_dimensions_neither_overflow_nor_allocate() {
+        let head = |dims: &str, n: &str| {
+            format!("# vtk DataFile Version 3.0\nt\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS {dims}\nORIGIN 0 0 0\nSPACING 1 1 1\nPOINT_DATA {n}\nVECTORS wind double\n0 0 0\n")
+        };
+        let e = parse(head("10000000 10000000 10000000", "8").as_bytes(), "f.vtk").unwrap_err();
+        assert!(e.to_string().contains("too many points"), "{e}");
+        // 1e14 points claimed, one given: an error naming the count, not a 2.4 PB reservation.
+        let e = parse(
+            head("10000000 10000000 2", "200000000000000").as_bytes(),
+            "f.vtk",
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("expected 600000000000000 vector components, found 3"),
+            "{e}"
+        );
     }
 
     #[test]
