@@ -186,7 +186,11 @@ pub fn mission(data: &[u8]) {
     if let Ok(m) = crate::mission::parse(text, &origin) {
         let _ = m.canonical_digest();
         let _ = m.goal_cell();
-        let _ = m.obstacle_cells();
+        // A valid mission may have 10^8 cells (planning it is the user's choice, not a bug):
+        // the per-cell map only for grids a fuzzer can afford.
+        if m.grid.x.n * m.grid.y.n <= 1 << 16 {
+            let _ = m.obstacle_cells();
+        }
     }
 }
 
