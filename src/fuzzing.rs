@@ -158,7 +158,13 @@ pub fn fix_frames(data: &[u8], key: Option<&[u8; 32]>) -> Vec<u8> {
 fn sign_in_place(f: &mut [u8], key: &[u8; 32], now: u64) {
     let n = f.len();
     let ts = &mut f[n - 12..n - 6];
-    let offset = i64::from(i32::from_le_bytes([ts[0], ts[1], ts[2], ts[3]]));
+    let mut offset = i64::from(i32::from_le_bytes([ts[0], ts[1], ts[2], ts[3]]));
+    // The crate refuses a new stream's first timestamp over 60 s old against its own clock,
+    // read again at each check: keep clear of that edge (older than 30 s becomes older than
+    // 90 s) so the datagram and stream parses see the same verdicts.
+    if offset < -3_000_000 {
+        offset -= 6_000_000;
+    }
     let t = now.saturating_add_signed(offset) & 0xffff_ffff_ffff;
     ts.copy_from_slice(&t.to_le_bytes()[..6]);
     let mut raw = MAVLinkV2MessageRaw::new();

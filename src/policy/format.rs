@@ -237,10 +237,15 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
         psi: axes[2],
         rate: axes[3],
     };
+    // Four u32 counts: their product fits a u128, nine times it may not (checked; an
+    // overflowing grid needs more bytes than any file has).
     let states =
         (grid.x.n as u128) * (grid.y.n as u128) * (grid.psi.n as u128) * (grid.rate.n as u128);
-    let xy = grid.x.n * grid.y.n;
-    let expected = HEADER_LEN as u128 + 17 * xy as u128 + 9 * states;
+    let xy = (grid.x.n as u128) * (grid.y.n as u128);
+    let expected = states
+        .checked_mul(9)
+        .and_then(|v| v.checked_add(HEADER_LEN as u128 + 17 * xy))
+        .unwrap_or(u128::MAX);
     if expected != body.len() as u128 {
         return Err(malformed(
             "grid",
@@ -256,6 +261,8 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
             ),
         ));
     }
+    // The length check above bounds the grid by the file: this fits a usize.
+    let xy = grid.x.n * grid.y.n;
     let vehicle = Vehicle {
         alpha_deg_s2: r.f64("vehicle.alpha_deg_s2")?,
         a_h: r.f64("vehicle.a_h")?,

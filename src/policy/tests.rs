@@ -202,6 +202,26 @@ fn each_failed_check_has_its_own_error() {
     );
 }
 
+/// Found by the `policy` fuzz target (fuzz/regressions/policy/grid-overflow): four axis
+/// counts near u32::MAX overflowed the u128 length check (`9 * states`: `attempt to multiply
+/// with overflow`) before the length could refuse them.
+#[test]
+fn fuzz_huge_axis_counts_are_a_length_error_not_an_overflow() {
+    let (_, bytes) = cached();
+    let mut bad = bytes[..bytes.len() - 4].to_vec();
+    for axis in 0..4 {
+        let at = 52 + 20 * axis + 16;
+        bad[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes());
+    }
+    let crc = crc32fast::hash(&bad);
+    bad.extend_from_slice(&crc.to_le_bytes());
+    let e = from_bytes(&bad, None).unwrap_err();
+    assert!(
+        matches!(e, PolicyError::Malformed { field: "grid", .. }),
+        "{e}"
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
