@@ -195,12 +195,14 @@ fn check_flight(summary: &leeway::daemon::Summary, gcs: &Gcs) {
     // decision's instant, and fresh: the position within the 2 s telemetry timeout of vehicle
     // time, the wind within 5 s (at 30x, 2 s of vehicle time is 67 ms of wall time: on a
     // loaded 2-core machine running other flights the newest WIND_COV can be a few reports
-    // old when the position report that triggers the decision arrives). A failure lists the
-    // WIND_COV reports around the decision.
+    // old when the position report that triggers the decision arrives; and when the vehicle's
+    // reports arrive in one batch, the newest WIND_COV can be stamped up to one telemetry
+    // period, 100 ms, after that position report: the daemon rightly decides on the newest
+    // wind it holds). A failure lists the WIND_COV reports around the decision.
     for rec in &summary.decisions {
         let ms = (rec.time_s * 1000.0).round() as u32;
         let recent = |t: u32| t <= ms && t + 2000 >= ms;
-        let recent_wind = |t: u32| t <= ms && t + 5000 >= ms;
+        let recent_wind = |t: u32| t <= ms + 100 && t + 5000 >= ms;
         let pos_ok = gcs.logged.iter().any(|m| {
             matches!(m, MavMessage::LOCAL_POSITION_NED(l)
                 if recent(l.time_boot_ms) && (l.x as f64, l.y as f64) == (rec.measured.x, rec.measured.y))
