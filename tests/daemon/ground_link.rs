@@ -406,8 +406,12 @@ async fn a_flood_of_worst_case_datagrams_does_not_break_the_setpoint_cadence() {
     );
     assert!(stamps.len() > 1000, "{}", stamps.len());
     // No interval over 150 ms that the daemon caused. A late interval is the daemon's when the
-    // vehicle's telemetry inside it reached the ground station (so the daemon had it, and
-    // forwarded it, yet set no point); those are excused only where the daemon's own counter
+    // vehicle's telemetry stamped a setpoint period (100 ms at the default 10 Hz) or more
+    // after its start, and before its end, reached the ground station (so the daemon had it,
+    // and forwarded it, with a setpoint due, yet set no point). Telemetry stamped less than a
+    // period after the last setpoint is no occasion for one (at the flight's start the
+    // vehicle's streams may still run at their slower defaults: a position at 20 ms, an
+    // attitude at 110 ms, a position at 210 ms). Those are excused only where the daemon's own counter
     // says its control loop was not scheduled before the next telemetry came (one missed
     // period, 200 ms). An interval with no telemetry inside is the vehicle's clock jumping (the
     // in-process SITL shares this 2-core machine with the flood). In all, at most 1 % late.
@@ -427,7 +431,7 @@ async fn a_flood_of_worst_case_datagrams_does_not_break_the_setpoint_cadence() {
         .collect();
     let daemons: Vec<u32> = late
         .iter()
-        .filter(|(a, b)| vehicle_stamps.iter().any(|t| t > a && t < b))
+        .filter(|(a, b)| vehicle_stamps.iter().any(|&t| t >= a + 100 && t < *b))
         .map(|(a, b)| b - a)
         .collect();
     assert!(
