@@ -70,6 +70,22 @@ fn the_daemon_publishes_what_the_schema_says() {
         "decision values, in publishing order"
     );
     assert_eq!(names(&s, "params"), NAMES, "parameters, in index order");
+    // The predicted outcome's class codes are the schema's (leeway-gcs reads them from it).
+    let pcls = s["named_value_float"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|v| v["name"] == "lw_pcls")
+        .expect("lw_pcls in the schema");
+    use leeway::daemon::gcs::{PREDICTED_CELL, PREDICTED_GOAL, PREDICTED_OBSTACLE, PREDICTED_OUT};
+    for (code, word) in [
+        (PREDICTED_CELL, "cell"),
+        (PREDICTED_GOAL, "goal"),
+        (PREDICTED_OUT, "out"),
+        (PREDICTED_OBSTACLE, "obstacle"),
+    ] {
+        assert_eq!(pcls["values"][format!("{code}")], word, "lw_pcls {code}");
+    }
     assert!(
         s["named_value_float"]
             .as_array()

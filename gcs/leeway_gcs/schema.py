@@ -17,6 +17,14 @@ DECISION_NAMES = [v["name"] for v in SCHEMA["named_value_float"] if v["group"] =
 COMMANDS = {c["verb"]: c for c in SCHEMA["commands"]}
 
 
+def value_codes(name, schema=SCHEMA):
+    """A coded NAMED_VALUE_FLOAT's codes: {code: word} (lw_pcls 1 → 'goal'), {} if none."""
+    for v in schema["named_value_float"]:
+        if v["name"] == name:
+            return {int(k): w for k, w in v.get("values", {}).items()}
+    return {}
+
+
 def classify_text(text, schema=SCHEMA):
     """The schema entry a daemon STATUSTEXT matches (exact entries first, then the longest
     prefix), or None for a text the schema does not know."""

@@ -62,11 +62,11 @@ class Decision:
         cls = self.get("lw_pcls")
         if cls is None:
             return None
-        cls = int(round(cls))
-        if cls == 0:
+        word = sch.value_codes("lw_pcls").get(int(round(cls)))
+        if word == "cell":
             c = [self.get(n) for n in ("lw_pix", "lw_piy")]
             return None if None in c else (int(round(c[0])), int(round(c[1])))
-        return {1: "goal", 2: "out", 3: "obstacle"}.get(cls)
+        return word
 
     @property
     def df(self):
