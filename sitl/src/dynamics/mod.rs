@@ -6,6 +6,7 @@
 
 pub mod actuators;
 pub mod added_mass;
+pub mod fins;
 pub mod kinematics;
 pub mod linear_eqs_4_5;
 pub mod nonlinear;

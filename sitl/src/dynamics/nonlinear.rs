@@ -15,6 +15,7 @@
 //! supplies `Dv_w/Dt` ([`BodyAir::accel`]); frozen (Taylor) turbulence has none, so gusts do not
 //! contribute. `ν̇_c` otherwise keeps its steady-frame part `−ω × v_c` (`v_c = Rᵀ v_wind`).
 
+use super::fins::fin_normal_force;
 use super::kinematics::Trig;
 use super::params::Derived;
 use nalgebra::{Vector3, Vector6};
@@ -84,10 +85,9 @@ pub fn acceleration_trig(
     // Damping on the air-relative velocity.
     let lin = &d.params.drag.linear;
     let xf = d.params.fins.x_m;
-    let ur_abs = vr[0].abs();
-    // Fins: lift on the local cross flow at the fins, v + x_f r and w − x_f q.
-    let fin_y = -d.fin_k * ur_abs * (vr[1] + xf * w[2]);
-    let fin_z = -d.fin_k * ur_abs * (vr[2] - xf * w[1]);
+    // Fins: the normal force of each plane on its local cross flow, v + x_f r and w − x_f q.
+    let fin_y = fin_normal_force(&d.fin_plane, vr[0], vr[1] + xf * w[2]);
+    let fin_z = fin_normal_force(&d.fin_plane, vr[0], vr[2] - xf * w[1]);
     let damp_f = Vector3::new(
         -d.axial_k * vr[0] * vr[0].abs() - lin[0] * vr[0],
         -d.crossflow_k * vr[1] * vr[1].abs() - lin[1] * vr[1] + fin_y,

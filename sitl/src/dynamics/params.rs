@@ -123,10 +123,26 @@ pub struct Fins {
     /// default 0.8, the default file's 0.8 m x 0.8 m fins).
     #[serde(default = "default_fin_span")]
     pub span_m: f64,
+    /// Stall angle of the fins, degrees (see [`super::fins`]); 90 (the default, the original
+    /// vehicle): the flow stays attached at every angle and the fins are linear.
+    #[serde(default = "default_stall_deg")]
+    pub stall_deg: f64,
+    /// Normal-force coefficient of a fin broadside to the air, used past the stall (default
+    /// 1.17: a square flat plate, Hoerner, Fluid-Dynamic Drag, ch. 3).
+    #[serde(default = "default_normal_cd_90")]
+    pub normal_cd_90: f64,
 }
 
 fn default_fin_span() -> f64 {
     0.8
+}
+
+fn default_stall_deg() -> f64 {
+    90.0
+}
+
+fn default_normal_cd_90() -> f64 {
+    1.17
 }
 
 /// The gondola under the hull (it carries the main thrusters): only its outline matters, for
@@ -472,6 +488,15 @@ impl Params {
         if !nonneg(self.fins.span_m) {
             return bad("fins.span_m", "must be a non-negative number");
         }
+        if !(self.fins.stall_deg >= 5.0 && self.fins.stall_deg <= 90.0) {
+            return bad(
+                "fins.stall_deg",
+                "must be in [5, 90] degrees (90: no stall)",
+            );
+        }
+        if !(self.fins.normal_cd_90 > 0.0 && self.fins.normal_cd_90 <= 2.5) {
+            return bad("fins.normal_cd_90", "must be in (0, 2.5]");
+        }
         let g = &self.gondola;
         if !(pos(g.length_m) && pos(g.width_m) && nonneg(g.pod_outboard_m)) {
             return bad(
@@ -540,8 +565,11 @@ pub struct Derived {
     /// Strip-theory cross-flow damping of pitch/yaw rate, `½ ρ C_Dc (8/15) b a⁴`:
     /// `M = -rate_k q|q|`.
     pub rate_k: f64,
-    /// `½ ρ S_f C_Lα`: the fin side force is `-fin_k |u_r| (v + x_f r)`.
+    /// `½ ρ S_f C_Lα`: the attached-flow fin side force is `-fin_k |u_r| (v + x_f r)` (the
+    /// linear model's and the controller's; the nonlinear model uses [`Derived::fin_plane`]).
     pub fin_k: f64,
+    /// One fin plane's coefficients, stall included ([`super::fins::fin_normal_force`]).
+    pub fin_plane: super::fins::FinPlane,
     /// Rigid-body plus added mass matrix `M_RB + M_A` about the CB, and its inverse.
     pub mass_matrix: Matrix6<f64>,
     pub mass_matrix_inv: Matrix6<f64>,
@@ -593,6 +621,12 @@ impl Derived {
             crossflow_k: 0.5 * rho * params.drag.crossflow_cd * std::f64::consts::PI * a * b,
             rate_k: 0.5 * rho * params.drag.crossflow_cd * (8.0 / 15.0) * b * a.powi(4),
             fin_k: 0.5 * rho * params.fins.area_m2 * params.fins.lift_slope_per_rad,
+            fin_plane: super::fins::FinPlane {
+                lift_k: 0.5 * rho * params.fins.area_m2 * params.fins.lift_slope_per_rad,
+                plate_k: 0.5 * rho * params.fins.area_m2 * params.fins.normal_cd_90,
+                stall_rad: (params.fins.stall_deg < 90.0)
+                    .then(|| params.fins.stall_deg.to_radians()),
+            },
             mass_matrix: m,
             mass_matrix_inv,
         }

@@ -225,3 +225,40 @@ mod finite {
         }
     }
 }
+
+#[test]
+fn stalled_fins_weathervane_a_hull_hanging_in_a_cross_wind() {
+    // At rest in a 1 m/s wind from the side, the linear fins give no force (no surge, no lift);
+    // stalled fins are a flat plate broadside to the air: a side force at x_f, hence a yaw
+    // moment that turns the nose.
+    let linear = Params::default();
+    let stall = linear
+        .with_overrides(&[("fins.stall_deg".into(), "25".into())])
+        .expect("a valid stall angle");
+    for bad in ["4", "91", "nan"] {
+        let e = linear
+            .with_overrides(&[("fins.stall_deg".into(), bad.into())])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("fins.stall_deg"), "{bad}: {e}");
+    }
+    let (dl, ds) = (Derived::new(linear), Derived::new(stall));
+    let nu = Vector6::zeros();
+    let euler = Vector3::zeros();
+    let wind_body = Vector3::new(0.0, 1.0, 0.0);
+    let tau = Vector6::zeros();
+    let al = nonlinear::acceleration(&dl, &nu, &euler, &wind_body, &tau);
+    let as_ = nonlinear::acceleration(&ds, &nu, &euler, &wind_body, &tau);
+    // Air-relative cross flow −1 m/s at the fins: the plate pushes +½ρ S C_N90 · 1 · 1 along y.
+    let push = ds.fin_plane.plate_k;
+    let xf = stall.fins.x_m;
+    let want = ds.mass_matrix_inv * Vector6::new(0.0, push, 0.0, 0.0, 0.0, xf * push);
+    let got = as_ - al;
+    assert!(
+        (got - want).norm() < 1e-9 * want.norm(),
+        "{got:?} vs {want:?}"
+    );
+    assert!(want[5].abs() > 1e-3, "a yaw acceleration worth the name");
+    // The default vehicle's fins are untouched by the new keys.
+    assert!(dl.fin_plane.stall_rad.is_none());
+}
