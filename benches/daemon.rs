@@ -20,6 +20,9 @@ fn state(t: f64) -> VehicleState {
     s.yaw_rad = Some(3.0);
     s.yaw_rate_rad_s = Some(0.01);
     s.wind_ne = Some([0.35, 0.05]);
+    s.position_time_s = s.time_s;
+    s.attitude_time_s = s.time_s;
+    s.wind_time_s = s.time_s;
     s.armed = Some(true);
     s.custom_mode = Some(2);
     s.emergency = Some(false);

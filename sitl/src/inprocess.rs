@@ -118,6 +118,10 @@ pub fn vehicle_state(o: &Observation) -> VehicleState {
     s.yaw_rad = Some(o.attitude_rpy[2]);
     s.yaw_rate_rad_s = Some(o.body_rates[2]);
     s.wind_ne = Some([o.wind_ned[0], o.wind_ned[1]]);
+    // One observation: position, attitude and wind all of this instant.
+    s.position_time_s = s.time_s;
+    s.attitude_time_s = s.time_s;
+    s.wind_time_s = s.time_s;
     s.armed = Some(o.armed);
     s.custom_mode = Some(custom_mode_of(o.mode));
     s.emergency = Some(o.crashed);

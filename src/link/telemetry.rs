@@ -19,6 +19,16 @@ pub struct VehicleState {
     pub yaw_rate_rad_s: Option<f64>,
     /// Measured wind (velocity of the air, towards), north and east, m/s.
     pub wind_ne: Option<[f64; 2]>,
+    /// Vehicle time of the newest `LOCAL_POSITION_NED`, s (whatever its values).
+    pub position_time_s: Option<f64>,
+    /// Vehicle time of the newest `ATTITUDE`, s.
+    pub attitude_time_s: Option<f64>,
+    /// Vehicle time when the newest wind arrived (the clock of the newest timed message then:
+    /// `WIND` carries no time of its own), s.
+    pub wind_time_s: Option<f64>,
+    /// The newest `LOCAL_POSITION_NED` had no finite position (NaN: "unknown"): the position
+    /// held is the one before it, and no longer current.
+    pub position_unknown: bool,
     pub armed: Option<bool>,
     /// `HEARTBEAT.custom_mode`.
     pub custom_mode: Option<u32>,
@@ -66,7 +76,10 @@ impl VehicleState {
             }
             MavMessage::LOCAL_POSITION_NED(p) => {
                 self.time_s = Some(p.time_boot_ms as f64 / 1000.0);
-                if let Some(pos) = finite3([p.x, p.y, p.z]) {
+                self.position_time_s = self.time_s;
+                let pos = finite3([p.x, p.y, p.z]);
+                self.position_unknown = pos.is_none();
+                if let Some(pos) = pos {
                     self.position_ned = Some(pos);
                 }
                 if let Some(v) = finite3([p.vx, p.vy, p.vz]) {
@@ -76,6 +89,7 @@ impl VehicleState {
             }
             MavMessage::ATTITUDE(a) => {
                 self.time_s = Some(a.time_boot_ms as f64 / 1000.0);
+                self.attitude_time_s = self.time_s;
                 if a.yaw.is_finite() {
                     self.yaw_rad = Some(a.yaw as f64);
                 }
@@ -87,6 +101,7 @@ impl VehicleState {
             MavMessage::WIND_COV(w) => {
                 if w.wind_x.is_finite() && w.wind_y.is_finite() {
                     self.wind_ne = Some([w.wind_x as f64, w.wind_y as f64]);
+                    self.wind_time_s = self.time_s;
                     self.wind_from_cov = true;
                     return true;
                 }
@@ -97,6 +112,7 @@ impl VehicleState {
                     return false;
                 }
                 self.wind_ne = Some(wind_from_to_vector(w.direction as f64, w.speed as f64));
+                self.wind_time_s = self.time_s;
                 true
             }
             _ => false,
@@ -153,6 +169,39 @@ mod tests {
         assert_eq!(s.time_s, Some(1.6));
         assert_eq!(s.yaw_rad, Some(0.5));
         assert_eq!(s.position_ned, None, "a NaN position is not a position");
+        assert!(s.position_unknown);
+        assert_eq!(
+            (s.position_time_s, s.attitude_time_s),
+            (Some(1.6), Some(1.5))
+        );
+        s.apply(&MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: 1700,
+            x: 10.0,
+            y: 2.0,
+            z: -5.0,
+            ..Default::default()
+        }));
+        assert!(!s.position_unknown);
+        s.apply(&MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: 1800,
+            x: f32::NAN,
+            ..Default::default()
+        }));
+        assert!(
+            s.position_unknown,
+            "the old position is kept but no longer current"
+        );
+        assert_eq!(s.position_ned, Some([10.0, 2.0, -5.0]));
+        assert_eq!(
+            s.wind_time_s, None,
+            "the winds came before any timed message"
+        );
+        s.apply(&MavMessage::WIND_COV(WIND_COV_DATA {
+            wind_x: 0.3,
+            wind_y: 0.1,
+            ..Default::default()
+        }));
+        assert_eq!(s.wind_time_s, Some(1.8));
         s.apply(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
             custom_mode: 2,
             base_mode: MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,

@@ -21,6 +21,7 @@ use super::decision::{decide, xy_cell, Decision, Measured};
 use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
 use super::setpoint::ActiveAction;
 use super::settings::{RateSource, Settings};
+use super::vehicle_checks::TelemetryMonitor;
 use crate::link::setpoint::BodySetpoint;
 use crate::link::telemetry::VehicleState;
 use crate::mdp::problem::Problem;
@@ -102,6 +103,9 @@ pub struct Guidance {
     own_hold_pending: bool,
     /// Vehicle time at which this engagement began waiting for that hold to show.
     hold_wait_since_s: Option<f64>,
+    /// The checks on the vehicle's telemetry (restarts, unknown positions, stalled clocks,
+    /// skew, stale wind), fresh at each start.
+    monitor: TelemetryMonitor,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -126,6 +130,7 @@ impl Guidance {
             telemetry_fresh: false,
             own_hold_pending: false,
             hold_wait_since_s: None,
+            monitor: TelemetryMonitor::default(),
         }
     }
 
@@ -155,6 +160,13 @@ impl Guidance {
         self.last_setpoint_s = None;
     }
 
+    /// Stop on the vehicle's account: setpoints stop, no mode is commanded (a flight
+    /// controller that restarted or lost its position is in no state to take one).
+    fn stand_down(&mut self, why: HoldReason, out: &mut Vec<Output>) {
+        self.stop_streaming();
+        self.enter(Phase::Hold(why), out);
+    }
+
     fn hold(&mut self, why: HoldReason, out: &mut Vec<Output>) {
         self.stop_streaming();
         self.command_hold(out);
@@ -176,7 +188,10 @@ impl Guidance {
     /// A ground-station command (or `--autostart`, as [`Command::Start`]).
     pub fn command(&mut self, cmd: Command, st: &VehicleState) -> (Accepted, Vec<Output>) {
         let mut out = Vec::new();
-        let ready = self.telemetry_fresh && st.position_ned.is_some() && st.yaw_rad.is_some();
+        let ready = self.telemetry_fresh
+            && st.position_ned.is_some()
+            && !st.position_unknown
+            && st.yaw_rad.is_some();
         let accepted = match cmd {
             Command::Hold => {
                 match self.phase {
@@ -207,6 +222,7 @@ impl Guidance {
                     self.seen_armed = false;
                     self.seen_guided = false;
                     self.hold_wait_since_s = None;
+                    self.monitor = TelemetryMonitor::default();
                     self.enter(Phase::Engaging, &mut out);
                     Accepted::Yes
                 }
@@ -350,7 +366,13 @@ impl Guidance {
         if self.phase == Phase::Failsafe {
             return out;
         }
-        let (Some(now), Some([x, y, _]), Some(yaw), Some(wind)) =
+        let check = self.monitor.observe(st, p.vehicle.period_s);
+        out.extend(check.warnings.into_iter().map(Output::Warn));
+        if let Some(fault) = check.fault {
+            self.stand_down(HoldReason::Vehicle(fault), &mut out);
+            return out;
+        }
+        let (Some(now), Some([x, y, _]), Some(yaw), Some(measured_wind)) =
             (st.time_s, st.position_ned, st.yaw_rad, st.wind_ne)
         else {
             return out;
@@ -369,7 +391,13 @@ impl Guidance {
         let due = self
             .active
             .is_none_or(|a| now - a.started_s >= t - 1e-6 || now < a.started_s);
-        if due {
+        // Position and attitude from different times are not one state: wait for a pair.
+        if due && !check.wait {
+            let wind = if check.wind_stale {
+                p.wind_at(x, y)
+            } else {
+                measured_wind
+            };
             let r0 = match (tun.rate_source, self.active) {
                 (RateSource::Target, Some(a)) => a.final_rate(&p.vehicle, &p.grid.rate),
                 // The first decision (and the measured option) starts from what the vehicle
@@ -455,6 +483,14 @@ mod tests {
         }
     }
 
+    /// The vehicle's clock moves to `t`: position, attitude and wind all reported anew.
+    fn set_time(s: &mut VehicleState, t: f64) {
+        s.time_s = Some(t);
+        s.position_time_s = s.time_s;
+        s.attitude_time_s = s.time_s;
+        s.wind_time_s = s.time_s;
+    }
+
     /// Armed, guided, healthy, at (x, y).
     fn state(t: f64, x: f64, y: f64) -> VehicleState {
         let mut s = VehicleState::default();
@@ -463,6 +499,9 @@ mod tests {
         s.yaw_rad = Some(180f64.to_radians());
         s.yaw_rate_rad_s = Some(0.0);
         s.wind_ne = Some([0.4, 0.0]);
+        s.position_time_s = s.time_s;
+        s.attitude_time_s = s.time_s;
+        s.wind_time_s = s.time_s;
         s.armed = Some(true);
         s.custom_mode = Some(2);
         s.emergency = Some(false);
@@ -497,6 +536,79 @@ mod tests {
                 Output::ArmAndGuide { .. } | Output::CommandHold | Output::Setpoint(..)
             )
         })
+    }
+
+    #[test]
+    fn a_vehicle_that_restarts_or_loses_its_position_is_stood_down_without_a_command() {
+        use crate::pilot::vehicle_checks::VehicleFault;
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        for fault in ["restart", "nan"] {
+            let mut g = Guidance::new(true, MODES);
+            let st = state(100.0, 95.0, 5.0);
+            flying(&mut g, &p, &values, &st);
+            let mut bad = state(100.1, 95.0, 5.0);
+            let want = if fault == "restart" {
+                set_time(&mut bad, 3.2);
+                VehicleFault::Restarted {
+                    from_ms: 100_000,
+                    to_ms: 3_200,
+                }
+            } else {
+                bad.position_unknown = true;
+                VehicleFault::PositionUnknown
+            };
+            let out = g.tick(&p, &values, &tun(), &bad);
+            let phase = Phase::Hold(HoldReason::Vehicle(want));
+            assert_eq!(out, vec![Output::PhaseChanged(phase.clone())], "{fault}");
+            assert!(phase.to_string().len() <= 50, "{phase}");
+            // Nothing more goes out, and a start waits for a known position.
+            assert!(g.tick(&p, &values, &tun(), &bad).is_empty());
+            if fault == "nan" {
+                assert_eq!(g.command(Command::Resume, &bad).0, Accepted::Denied);
+            }
+            let sane = state(104.0, 95.0, 5.0);
+            assert_eq!(g.command(Command::Resume, &sane).0, Accepted::Yes);
+        }
+    }
+
+    #[test]
+    fn when_the_wind_stops_the_decisions_fly_on_the_designated_wind_and_say_so() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, MODES);
+        let st = state(100.0, 95.0, 5.0);
+        flying(&mut g, &p, &values, &st);
+        let (mut warned, mut winds) = (Vec::new(), Vec::new());
+        let period = p.vehicle.period_s;
+        for k in 1..=(30.0 * period) as usize {
+            let t = 100.0 + 0.1 * k as f64;
+            let mut s = state(t, 95.0, 5.0);
+            s.wind_time_s = Some(100.0); // no wind since the start
+            for o in g.tick(&p, &values, &tun(), &s) {
+                match o {
+                    Output::Warn(w) => warned.push((t, w)),
+                    Output::Decided(r) => winds.push((t, r.measured.wind)),
+                    Output::Setpoint(..) => {}
+                    o => panic!("{o:?}"),
+                }
+            }
+        }
+        assert_eq!(warned.len(), 1, "{warned:?}");
+        assert!((warned[0].0 - 105.1).abs() < 1e-6, "{warned:?}");
+        assert_eq!(winds.len(), 3, "decisions at T, 2T, 3T: {winds:?}");
+        for (_, w) in &winds {
+            assert_eq!(
+                *w,
+                p.wind_at(95.0, 5.0),
+                "the plan's wind, not the last measured"
+            );
+        }
+        assert_ne!(
+            p.wind_at(95.0, 5.0),
+            [0.4, 0.0],
+            "a test that can tell them apart"
+        );
     }
 
     #[test]
@@ -721,7 +833,7 @@ mod tests {
         let mut refused_at = None;
         // 60 s of telemetry at 10 Hz from a vehicle that never arms.
         for k in 0..600 {
-            st.time_s = Some(10.0 + k as f64 * 0.1);
+            set_time(&mut st, 10.0 + k as f64 * 0.1);
             let out = g.tick(&p, &values, &tun(), &st);
             for o in &out {
                 match o {
@@ -753,7 +865,8 @@ mod tests {
         assert_eq!(requests(&g.tick(&p, &values, &tun(), &st)), 1);
         // Half-way: armed took, guided not yet: only the mode is asked for.
         st.armed = Some(true);
-        st.time_s = Some(st.time_s.unwrap() + REQUEST_RETRY_S);
+        let later = st.time_s.unwrap() + REQUEST_RETRY_S;
+        set_time(&mut st, later);
         assert!(g
             .tick(&p, &values, &tun(), &st)
             .contains(&Output::ArmAndGuide {
@@ -783,7 +896,7 @@ mod tests {
             ]
         );
         for k in 1..300 {
-            st.time_s = Some(10.0 + k as f64 * 0.1);
+            set_time(&mut st, 10.0 + k as f64 * 0.1);
             assert!(g.tick(&p, &values, &tun(), &st).is_empty());
         }
         // A hold from the ground commands nothing: the vehicle's mode stands.
@@ -819,7 +932,7 @@ mod tests {
         assert_eq!(out, vec![Output::PhaseChanged(Phase::PilotOverride(what))]);
         assert!(!g.streaming());
         for k in 0..600 {
-            changed.time_s = Some(10.3 + k as f64 * 0.1);
+            set_time(&mut changed, 10.3 + k as f64 * 0.1);
             assert!(g.tick(&p, &values, &tun(), &changed).is_empty());
             assert!(g.watchdog(k % 50 != 7).is_empty());
         }
@@ -876,7 +989,7 @@ mod tests {
         assert_eq!(requests(&g.tick(&p, &values, &tun(), &st)), 1);
         // Armed was seen; the pilot disarms before guided took: not asked again.
         st.armed = Some(false);
-        st.time_s = Some(10.5);
+        set_time(&mut st, 10.5);
         assert_eq!(
             g.tick(&p, &values, &tun(), &st),
             vec![Output::PhaseChanged(Phase::PilotOverride(
@@ -954,7 +1067,7 @@ mod tests {
         st.custom_mode = Some(3);
         started(&mut g, &st);
         for k in 0..300 {
-            st.time_s = Some(10.0 + k as f64 * 0.1);
+            set_time(&mut st, 10.0 + k as f64 * 0.1);
             let out = g.tick(&p, &values, &tun(), &st);
             assert_eq!(requests(&out), 0);
         }

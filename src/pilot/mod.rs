@@ -7,9 +7,12 @@
 //!   setpoints, holds, failsafe, takeovers.
 //! - [`phase`]: the phases and why a flight stops (hold reasons, takeovers, refusals).
 //! - [`settings`]: what the flight logic reads at every tick (rule, `r0` source, setpoint rate).
+//! - [`vehicle_checks`]: what a careful pilot does when the telemetry misbehaves (restarts,
+//!   unknown positions, stalled or jumping clocks, skew, stale wind).
 
 pub mod decision;
 pub mod guidance;
 pub mod phase;
 pub mod setpoint;
 pub mod settings;
+pub mod vehicle_checks;

@@ -14,6 +14,8 @@ pub enum HoldReason {
     NoDecision(NoDecision),
     /// The ground station asked.
     Abort,
+    /// The vehicle misbehaved ([`super::vehicle_checks`]): we stood down without a command.
+    Vehicle(super::vehicle_checks::VehicleFault),
 }
 
 /// A measurement that allows no decision ends the flight: in the goal cell that is the
@@ -33,6 +35,7 @@ impl std::fmt::Display for HoldReason {
             HoldReason::GoalReached => f.write_str("goal reached"),
             HoldReason::NoDecision(n) => write!(f, "hold: {n}"),
             HoldReason::Abort => f.write_str("hold: ground station abort"),
+            HoldReason::Vehicle(v) => write!(f, "hold: {v}"),
         }
     }
 }

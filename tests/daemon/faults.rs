@@ -146,3 +146,102 @@ fn corrupt_or_foreign_policies_refuse_to_start() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("setpoint_rate"), "{err}");
 }
+
+/// A `LOCAL_POSITION_NED` as the vehicle (system 1, component 1) would send it.
+fn vehicle_position(time_boot_ms: u32, x: f32) -> Vec<u8> {
+    let msg = MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+        time_boot_ms,
+        x,
+        y: 5.0,
+        z: -20.0,
+        ..Default::default()
+    });
+    let header = leeway::link::MavHeader {
+        system_id: 1,
+        component_id: 1,
+        sequence: 0,
+    };
+    leeway::link::frame::encode(header, &msg, None)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_vehicle_that_restarts_or_loses_its_position_is_stood_down_and_told() {
+    let sitl = start_sitl("II", 20.0).await;
+    let relay = Relay::start(sitl.addr).await;
+    let daemon = start_daemon(fly_config(relay.front, RawFlyConfig::default())).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert!(
+        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+            .await
+    );
+    let is_decision = |m: &MavMessage| matches!(m, MavMessage::NAMED_VALUE_FLOAT(n) if n.name.to_str().unwrap_or("").starts_with("lw_action"));
+    let is_setpoint = |m: &MavMessage| matches!(m, MavMessage::SET_POSITION_TARGET_LOCAL_NED(_));
+    let is_command = |m: &MavMessage| matches!(m, MavMessage::COMMAND_LONG(_));
+    for (round, (bad, text)) in [
+        // The flight controller restarts: its clock starts again near zero.
+        (vehicle_position(400, 95.0), "vehicle restarted"),
+        // Its estimator loses the position: NaN.
+        (vehicle_position(u32::MAX, f32::NAN), "position unknown"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let (go, id) = if round == 0 {
+            (start_cmd(), MavCmd::MAV_CMD_MISSION_START)
+        } else {
+            (resume_cmd(), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE)
+        };
+        assert!(
+            command(&mut gcs, &go, id).await,
+            "round {round}: not accepted"
+        );
+        assert!(
+            gcs.until(30.0, is_decision).await,
+            "round {round}: no decision: {:?}",
+            gcs.statustexts()
+        );
+        let mut bad = bad;
+        if round == 1 {
+            // Stamp the NaN report with the vehicle's own clock, so only the NaN is wrong.
+            assert!(
+                gcs.until(5.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+                    .await
+            );
+            let t = gcs
+                .seen
+                .iter()
+                .rev()
+                .find_map(|(_, m)| match m {
+                    MavMessage::LOCAL_POSITION_NED(p) => Some(p.time_boot_ms),
+                    _ => None,
+                })
+                .unwrap();
+            bad = vehicle_position(t + 50, f32::NAN);
+        }
+        let injected = std::time::Instant::now();
+        relay.inject(&bad).await;
+        assert!(
+            gcs.until(10.0, |m| is_text(m, text)).await,
+            "round {round}: no `{text}`: {:?}",
+            gcs.statustexts()
+        );
+        let told = std::time::Instant::now();
+        // Stood down: no mode command at all, and the setpoints stop (give the daemon a
+        // moment of margin for any setpoint already queued when it was told).
+        let quiet = told + Duration::from_millis(300);
+        // Listen a while (bounded) for anything the daemon still sends the vehicle.
+        gcs.until(1.5, |_| false).await;
+        assert_eq!(
+            relay.daemon_sent(injected, None, is_command),
+            0,
+            "round {round}: a command after standing down"
+        );
+        assert_eq!(
+            relay.daemon_sent(quiet, None, is_setpoint),
+            0,
+            "round {round}: setpoints after standing down"
+        );
+    }
+    daemon.stop().await;
+    sitl.stop().await;
+}

@@ -224,6 +224,7 @@ impl Wire {
             (self.wind_source(st), st.position_ned)
         {
             s.wind_ne = Some(designated(x, y));
+            s.wind_time_s = s.time_s;
         }
         s
     }
