@@ -305,3 +305,22 @@ pub fn geotiff(data: &[u8]) {
         [0.0, 0.0],
     );
 }
+
+/// The GeoTIFF GeoKey directory reader and the CRS it names (bytes read as little-endian
+/// SHORTs, as a TIFF holds them).
+pub fn geokeys(data: &[u8]) {
+    let dir: Vec<u16> = data
+        .chunks_exact(2)
+        .map(|c| u16::from_le_bytes([c[0], c[1]]))
+        .collect();
+    if let Ok(keys) = crate::terrain::geokeys::GeoKeys::parse(&dir) {
+        let _ = keys.crs();
+    }
+}
+
+/// The `.prj` (WKT 1) reader.
+pub fn prj(data: &[u8]) {
+    if let Ok(text) = std::str::from_utf8(data) {
+        let _ = crate::terrain::prj::parse_prj(text);
+    }
+}

@@ -128,6 +128,28 @@ enum Command {
         #[command(subcommand)]
         figure: PlotCommand,
     },
+    /// The mission area, designated wind, greedy actions and a flown track as GeoJSON
+    /// (WGS84 lon/lat, RFC 7946) for QGIS or Google Earth; the mission needs a [site].
+    Export {
+        /// The mission file.
+        mission: PathBuf,
+        /// A policy planned for it: its designated wind and greedy actions are exported
+        /// (without: the mission's own designated wind, no actions).
+        #[arg(long)]
+        policy: Option<PathBuf>,
+        /// A flown track: a .tlog (LOCAL_POSITION_NED) or a .csv (x, y or x_m, y_m columns).
+        #[arg(long)]
+        track: Option<PathBuf>,
+        /// Heading of the action slice, degrees (default: the first start's heading).
+        #[arg(long, allow_hyphen_values = true)]
+        psi: Option<f64>,
+        /// Yaw rate of the action slice, degrees per second.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        rate: f64,
+        /// Output file (GeoJSON), written atomically.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -318,6 +340,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fly(args) => fly(&args),
         Command::Demo(args) => demo(&args),
         Command::Eval(args) => eval(&args),
+        Command::Export {
+            mission,
+            policy,
+            track,
+            psi,
+            rate,
+            output,
+        } => {
+            let m = mission::load(&mission)?;
+            let p = match &policy {
+                Some(path) => Some(
+                    policy::load(path, Some(&m.canonical_digest()))
+                        .with_context(|| format!("reading {}", path.display()))?,
+                ),
+                None => None,
+            };
+            let points = track.as_deref().map(cli::export::read_track).transpose()?;
+            let track = track.as_deref().zip(points.as_deref());
+            let text = cli::export::export(&m, &mission, p.as_ref(), psi, rate, track)?;
+            cli::export::write(&output, &text)?;
+            println!("wrote {}", output.display());
+            Ok(())
+        }
         Command::Check { mission, wind } => {
             let rule = wind.rule()?;
             let m = mission::load(&mission)?;
@@ -633,6 +678,8 @@ fn exit_code(e: &anyhow::Error) -> u8 {
                 .is_some_and(cli::eval::EvalError::is_input)
             || c.downcast_ref::<cli::plot_policy::PlotPolicyError>()
                 .is_some()
+            || c.downcast_ref::<cli::export::ExportError>()
+                .is_some_and(cli::export::ExportError::is_input)
             || matches!(
                 c.downcast_ref::<PlotError>(),
                 Some(PlotError::Extension { .. } | PlotError::Input(_))

@@ -57,6 +57,52 @@ fn check_of_the_raster_mission() {
     assert!(stdout.contains("wraps"), "{stdout}");
 }
 
+/// A mission over a GeoTIFF in UTM: the site, the CRS, the raster's extent and resolution,
+/// and the heights (AMSL) under the starts and the destination.
+#[test]
+fn check_of_a_georeferenced_raster_mission() {
+    let out = leeway(&["check", &shipped("fixtures/geo/utm16n.toml")]);
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    for want in [
+        "site         36.3300000, -84.1800000 (WGS84)",
+        "crs          EPSG:32616 (WGS 84 / UTM zone 16N)",
+        "raster       60 x 60 pixels of 5 x 5 m (5.00 x 5.00 m on the ground), 0 without data",
+        "extent       E [752975.00, 753275.00] N [4024095.00, 4024395.00] m",
+        "resampled    bilinear in the raster's CRS onto 82 x 82 cells of 2.5 m",
+        "m AMSL",
+    ] {
+        assert!(stdout.contains(want), "`{want}` missing from\n{stdout}");
+    }
+    // The ground under start `south` (-85, -40): the fixture's known ground there is 296.84 m.
+    assert!(stdout.contains("south at (-85, -40) = "), "{stdout}");
+}
+
+/// `leeway export` writes a GeoJSON file; a mission without a site is bad input (exit 2).
+#[test]
+fn export_writes_geojson_and_needs_a_site() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("m.geojson");
+    let out = leeway(&[
+        "export",
+        &shipped("fixtures/geo/utm16n.toml"),
+        "-o",
+        out_path.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&out_path).unwrap()).unwrap();
+    assert_eq!(doc["type"], "FeatureCollection");
+    let out = leeway(&[
+        "export",
+        &shipped("ridge.toml"),
+        "-o",
+        out_path.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("no [site]"), "{}", text(&out.stderr));
+}
+
 fn write_bad(dir: &Path, from: &str, to: &str) -> PathBuf {
     let t = std::fs::read_to_string(shipped("paper-hills.toml")).unwrap();
     assert!(t.contains(from));

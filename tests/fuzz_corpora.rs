@@ -94,6 +94,16 @@ fn geotiff_corpus() {
 }
 
 #[test]
+fn geokeys_corpus() {
+    replay("geokeys", leeway::fuzzing::geokeys);
+}
+
+#[test]
+fn prj_corpus() {
+    replay("prj", leeway::fuzzing::prj);
+}
+
+#[test]
 fn vtk_corpus() {
     replay("vtk", |b| {
         let _ = leeway_sitl::wind::vtk::parse(b, "fuzz.vtk");

@@ -55,11 +55,15 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
         }
         Terrain::Raster(t) => {
             let (rows, cols) = t.shape();
-            format!(
-                "raster: {rows} x {cols} cells of {} m, covering {}",
-                t.cell_size(),
+            let local = format!(
+                "{rows} x {cols} cells of {} m, covering {}",
+                (t.cell_size() * 1e4).round() / 1e4,
                 t.extent()
-            )
+            );
+            match t.georef() {
+                None => format!("raster: {local} (local map metres, no CRS)"),
+                Some(g) => georef_lines(g, &local),
+            }
         }
     };
     let _ = writeln!(s, "terrain      {terrain}");
@@ -71,10 +75,11 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
         field.calm_cells(),
         g.xy_len()
     );
+    let datum = if m.site.is_some() { " AMSL" } else { "" };
     let (gx, gy) = m.goal_cell();
     let _ = writeln!(
         s,
-        "destination  ({}, {}){} in cell ({gx}, {gy}), ground {:.2} m",
+        "destination  ({}, {}){} in cell ({gx}, {gy}), ground {:.2} m{datum}",
         m.destination[0],
         m.destination[1],
         geodetic(m, m.destination),
@@ -86,7 +91,7 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
     for (i, st) in m.starts.iter().enumerate() {
         let _ = writeln!(
             s,
-            "{}{} at ({}, {}){}, heading {} deg, ground {:.2} m",
+            "{}{} at ({}, {}){}, heading {} deg, ground {:.2} m{datum}",
             if i == 0 {
                 "starts       "
             } else {
@@ -113,6 +118,31 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
         r.goal, r.out, r.obstacle, r.steep, r.gamma, r.epsilon
     );
     s
+}
+
+/// The georeferenced raster's lines: its CRS, extent and resolution in its own units, and
+/// the local lattice it was resampled onto.
+fn georef_lines(g: &crate::terrain::resample::Georef, local: &str) -> String {
+    use crate::terrain::raster::map_extent;
+    let unit = g.crs.unit();
+    format!(
+        "raster {}\n\
+         crs          {}\n\
+         raster       {} x {} pixels of {} x {} {unit} ({:.2} x {:.2} m on the ground), \
+         {} without data\n\
+         extent       {}\n\
+         resampled    bilinear in the raster's CRS onto {local}",
+        g.file.display(),
+        g.crs,
+        g.cols,
+        g.rows,
+        g.pixel[0],
+        g.pixel[1],
+        g.ground[0],
+        g.ground[1],
+        g.nodata,
+        map_extent(&g.crs, &g.extent),
+    )
 }
 
 /// The `site` line: where the local frame lies on the Earth, or that nothing ties it there.

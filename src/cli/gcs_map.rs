@@ -29,7 +29,8 @@ fn mm(v: f64) -> f64 {
     (v * 1000.0).round() / 1000.0
 }
 
-fn outline(o: &Obstacle) -> Vec<[f64; 2]> {
+/// The outline of an obstacle as a closed ring (a circle as 72 chords).
+pub fn outline(o: &Obstacle) -> Vec<[f64; 2]> {
     match o {
         Obstacle::Circle { x, y, radius } => (0..=72)
             .map(|k| {

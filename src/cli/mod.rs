@@ -8,6 +8,8 @@
 //! - [`eval`]: `leeway eval`: the paper's experiment (plan, fly the matrix, table, figures).
 //! - [`plot_policy`]: `leeway plot policy`: one (ψ, ψ̇) slice of a policy.
 //! - [`plot_track`]: `leeway plot track`: a flown track from a CSV over the mission.
+//! - [`export`]: `leeway export`: mission, wind, actions and a flown track as GeoJSON
+//!   (built by the pure [`geojson`]).
 //! - [`fly`]: `leeway fly`: loading, links and the daemon's run, for the binary.
 //! - [`demo`]: `leeway demo`, and the daemon + SITL flight harness it shares with
 //!   `leeway eval --via udp`.
@@ -15,8 +17,10 @@
 pub mod check;
 pub mod demo;
 pub mod eval;
+pub mod export;
 pub mod fly;
 pub mod gcs_map;
+pub mod geojson;
 pub mod inspect;
 pub mod plan;
 pub mod plot_policy;

@@ -1,8 +1,9 @@
 //! `leeway plot track MISSION --csv TRACK.csv -o track.png`: a flown track from a CSV file
 //! (as `scripts/interop-ardupilot.sh` records one from real telemetry) over the mission.
 //!
-//! The CSV has a header row naming its columns; the `x` and `y` columns (metres, local NED)
-//! are drawn in row order, the others are ignored.
+//! The CSV has a header row naming its columns; the `x` and `y` columns (metres, local NED;
+//! or `x_m` and `y_m`, as the SITL's `--log` names them) are drawn in row order, the others are
+//! ignored.
 
 use crate::mission::Mission;
 use std::path::Path;
@@ -39,7 +40,9 @@ pub fn parse(text: &str) -> Result<Vec<[f64; 2]>, String> {
             "line 1: no `{name}` column in the header {header:?}"
         ))
     };
-    let (ix, iy) = (col("x")?, col("y")?);
+    // `x`, `y`, or the SITL's CSV log's `x_m`, `y_m`.
+    let either = |a: &str, b: &str| col(a).or_else(|e| col(b).map_err(|_| e));
+    let (ix, iy) = (either("x", "x_m")?, either("y", "y_m")?);
     let mut points = Vec::new();
     for (n, line) in lines {
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -85,6 +88,7 @@ mod tests {
     fn reads_the_x_and_y_columns_and_names_bad_fields() {
         let p = parse("t,x,y,z\n0.0,1.5,-2,0\n\n0.1,1.25,-2.5,0.1\n").unwrap();
         assert_eq!(p, vec![[1.5, -2.0], [1.25, -2.5]]);
+        assert_eq!(parse("t_s,x_m,y_m\n0,3,4\n").unwrap(), vec![[3.0, 4.0]]);
         let e = parse("t,x,y\n0,1,nan\n").unwrap_err();
         assert!(e.contains("line 2") && e.contains("`y`"), "{e}");
         let e = parse("t,x\n0,1\n").unwrap_err();

@@ -7,9 +7,10 @@ use super::obstacle::polygon_area;
 use super::raw::{RawAxis, RawMission, RawObstacle, RawPoint, RawSite, RawTerrain};
 use super::{Mission, Obstacle, Rewards, Site, Start, Vehicle};
 use crate::grid::{Axis, Grid};
-use crate::terrain::geotiff::read_geotiff;
 use crate::terrain::raster::{Extent, RasterError};
-use crate::terrain::{AnalyticTerrain, Hill, Raster, Terrain, GRADIENT_STEP};
+use crate::terrain::resample::resample;
+use crate::terrain::source::{open, Format, Opened};
+use crate::terrain::{AnalyticTerrain, Hill, Terrain, GRADIENT_STEP};
 use crate::wind::WindRule;
 use std::path::{Path, PathBuf};
 
@@ -23,7 +24,8 @@ pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, Missio
     let c = Checker { text, path };
     let grid = c.grid(&raw)?;
     let vehicle = c.vehicle(&raw)?;
-    let terrain = c.terrain(&raw.terrain, &grid)?;
+    let site = raw.site.as_ref().map(|s| c.site(s)).transpose()?;
+    let terrain = c.terrain(&raw.terrain, &grid, site.as_ref())?;
     let wind = c.wind(&raw)?;
     let obstacles = raw
         .obstacles
@@ -31,7 +33,6 @@ pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, Missio
         .enumerate()
         .map(|(i, o)| c.obstacle(i, o))
         .collect::<Result<Vec<_>, _>>()?;
-    let site = raw.site.as_ref().map(|s| c.site(s)).transpose()?;
     let destination = c.point("destination", &raw.destination, site.as_ref())?;
     c.inside_area(&grid, "destination", destination)?;
     c.clear_of(&grid, &obstacles, "destination", destination)?;
@@ -334,7 +335,12 @@ impl Checker<'_> {
         }
     }
 
-    fn terrain(&self, t: &RawTerrain, grid: &Grid) -> Result<Terrain, MissionError> {
+    fn terrain(
+        &self,
+        t: &RawTerrain,
+        grid: &Grid,
+        site: Option<&Site>,
+    ) -> Result<Terrain, MissionError> {
         match t.kind.as_str() {
             "analytic" => {
                 self.only_for("terrain.file", t.file.is_some(), "raster")?;
@@ -378,31 +384,20 @@ impl Checker<'_> {
                         "file = \"NAME.asc\" or \"NAME.tif\" for kind = \"raster\"",
                     ));
                 };
-                let origin = [
-                    self.finite("terrain.origin_north", t.origin_north.unwrap_or(0.0))?,
-                    self.finite("terrain.origin_east", t.origin_east.unwrap_or(0.0))?,
-                ];
                 let raster_path = self.relative(file);
-                let ext = raster_path
-                    .extension()
-                    .map(|e| e.to_string_lossy().to_ascii_lowercase());
-                let read = match ext.as_deref() {
-                    Some("asc") => Raster::read_asc,
-                    Some("tif" | "tiff") => read_geotiff,
-                    _ => {
-                        return Err(self.invalid(
-                            "terrain.file",
-                            format!("is \"{file}\""),
-                            "an ESRI ASCII grid (.asc) or a GeoTIFF (.tif, .tiff)",
-                        ))
-                    }
+                let Some(format) = Format::of(&raster_path) else {
+                    return Err(self.invalid(
+                        "terrain.file",
+                        format!("is \"{file}\""),
+                        "an ESRI ASCII grid (.asc) or a GeoTIFF (.tif, .tiff)",
+                    ));
                 };
-                let raster = read(&raster_path, origin).map_err(|source| MissionError::Raster {
+                let raster_err = |source: RasterError| MissionError::Raster {
                     path: self.path.to_path_buf(),
                     location: self.locate("terrain.file"),
                     key: "terrain.file".to_string(),
                     source: Box::new(source),
-                })?;
+                };
                 let m = GRADIENT_STEP;
                 let needed = Extent {
                     x_lo: grid.x.lo - m,
@@ -410,18 +405,59 @@ impl Checker<'_> {
                     y_lo: grid.y.lo - m,
                     y_hi: grid.y.hi + m,
                 };
+                let raster = match open(&raster_path, format).map_err(raster_err)? {
+                    Opened::Local(local) => {
+                        let origin = [
+                            self.finite("terrain.origin_north", t.origin_north.unwrap_or(0.0))?,
+                            self.finite("terrain.origin_east", t.origin_east.unwrap_or(0.0))?,
+                        ];
+                        local.place(&raster_path, origin).map_err(raster_err)?
+                    }
+                    Opened::Georeferenced {
+                        grid: map,
+                        crs,
+                        crs_from,
+                    } => {
+                        for (key, present) in [
+                            ("terrain.origin_north", t.origin_north.is_some()),
+                            ("terrain.origin_east", t.origin_east.is_some()),
+                        ] {
+                            if present {
+                                return Err(self.invalid(
+                                    key,
+                                    format!(
+                                        "is given, but the raster is georeferenced ({crs}, read \
+                                         from {})",
+                                        crs_from.display()
+                                    ),
+                                    "no origin_north/origin_east: the mission's [site] places \
+                                     a georeferenced raster",
+                                ));
+                            }
+                        }
+                        let Some(site) = site else {
+                            return Err(self.invalid(
+                                "terrain.file",
+                                format!(
+                                    "is a georeferenced raster ({crs}, read from {}), but the \
+                                     mission has no [site]",
+                                    crs_from.display()
+                                ),
+                                "a [site] table (lat_deg, lon_deg) that places the mission's \
+                                 local frame on the raster",
+                            ));
+                        };
+                        let to_wgs84 = |p: [f64; 2]| site.to_geodetic(p);
+                        resample(&map, crs, needed, &to_wgs84, &raster_path).map_err(raster_err)?
+                    }
+                };
                 if !raster.covers(needed.x_lo, needed.x_hi, needed.y_lo, needed.y_hi) {
-                    return Err(MissionError::Raster {
-                        path: self.path.to_path_buf(),
-                        location: self.locate("terrain.file"),
-                        key: "terrain.file".to_string(),
-                        source: Box::new(RasterError::NotCovering {
-                            path: raster_path,
-                            extent: raster.extent(),
-                            needed,
-                            margin: m,
-                        }),
-                    });
+                    return Err(raster_err(RasterError::NotCovering {
+                        path: raster_path,
+                        extent: raster.extent(),
+                        needed,
+                        margin: m,
+                    }));
                 }
                 Ok(Terrain::Raster(raster))
             }

@@ -743,3 +743,92 @@ fn site_and_geodetic_points_are_checked() {
         "{e}"
     );
 }
+
+/// The ridge mission over a georeferenced fixture (`mission/fixtures/geo/`, made by
+/// `scripts/make-geo-fixtures.py`), by absolute path; with `[site]` at the fixtures' site
+/// when `sited`, and `extra` added to `[terrain]`.
+fn geo_mission(file: &str, sited: bool, extra: &str) -> String {
+    let path = shipped("fixtures/geo").join(file);
+    let ridge = std::fs::read_to_string(shipped("ridge.toml")).unwrap();
+    let ridge = edit(
+        &ridge,
+        "file = \"ridge.asc\"      # relative to this file\norigin_north = 5000.0   # map northing of local x = 0\norigin_east = 3000.0    # map easting of local y = 0\n",
+        &format!("file = {:?}\n{extra}\n", path.to_str().unwrap()),
+    );
+    if sited {
+        edit(
+            &ridge,
+            "[grid]",
+            "[site]\nlat_deg = 36.33\nlon_deg = -84.18\n\n[grid]",
+        )
+    } else {
+        ridge
+    }
+}
+
+#[test]
+fn a_georeferenced_raster_is_resampled_by_the_site() {
+    for file in ["utm16n.tif", "utm16n.asc", "wgs84.tif", "nad83.asc"] {
+        let dir = tempfile::tempdir().unwrap();
+        let m = load_text(dir.path(), "geo.toml", &geo_mission(file, true, ""))
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        let Terrain::Raster(r) = &m.terrain else {
+            panic!("a raster")
+        };
+        assert!(r.georef().is_some(), "{file}");
+        // The fixtures' ground (see terrain::resample's tests) under the start `south`.
+        let (x, y) = (-85.0f64, -40.0f64);
+        let want = 300.0 + 0.08 * x - 0.05 * y
+            + 20.0 * (-((x - 30.0).powi(2) + (y + 20.0).powi(2)) / 7200.0).exp();
+        assert!((m.terrain.height(x, y) - want).abs() < 0.2, "{file}");
+    }
+}
+
+#[test]
+fn a_georeferenced_raster_needs_a_site_and_no_origin() {
+    let e = err_of(&geo_mission("utm16n.tif", false, ""));
+    assert!(
+        e.contains("`terrain.file` is a georeferenced raster (EPSG:32616 (WGS 84 / UTM zone 16N), read from")
+            && e.contains("but the mission has no [site], expected a [site] table"),
+        "{e}"
+    );
+    let e = err_of(&geo_mission("utm16n.asc", true, "origin_north = 5.0"));
+    assert!(
+        e.contains("`terrain.origin_north` is given, but the raster is georeferenced")
+            && e.contains("utm16n.prj"),
+        "{e}"
+    );
+    // A CRS we do not read, a .prj we do not read, and an area leaving the raster: each
+    // names the mission's key and the raster file.
+    let e = err_of(&geo_mission("webmercator.tif", true, ""));
+    assert!(
+        e.contains("`terrain.file`: raster") && e.contains("ProjectedCSTypeGeoKey is EPSG:3857"),
+        "{e}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let asc = dir.path().join("lcc.asc");
+    std::fs::copy(shipped("fixtures/geo/utm16n.asc"), &asc).unwrap();
+    let prj = std::fs::read_to_string(shipped("fixtures/geo/utm16n.prj")).unwrap();
+    std::fs::write(
+        dir.path().join("lcc.prj"),
+        prj.replace("Transverse_Mercator", "Lambert_Conformal_Conic"),
+    )
+    .unwrap();
+    let text = geo_mission("utm16n.asc", true, "").replace(
+        shipped("fixtures/geo/utm16n.asc").to_str().unwrap(),
+        asc.to_str().unwrap(),
+    );
+    let e = load_text(dir.path(), "m.toml", &text)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("lcc.prj: coordinate system: PROJCS[\"WGS_1984_UTM_Zone_16N\"] with PROJECTION[\"Lambert_Conformal_Conic\"]"),
+        "{e}"
+    );
+    let wide = geo_mission("utm16n.tif", true, "").replace(
+        "x = { lo = -100.0, hi = 100.0, n = 20 }",
+        "x = { lo = -200.0, hi = 200.0, n = 40 }",
+    );
+    let e = err_of(&wide);
+    assert!(e.contains("the mission area leaves the raster"), "{e}");
+}

@@ -6,24 +6,24 @@
 //! georeferencing by `ModelPixelScaleTag` + `ModelTiepointTag` (north-up, square pixels);
 //! `GTRasterTypeGeoKey` PixelIsArea (the default) or PixelIsPoint; the `GDAL_NODATA` tag.
 //! Refused with a clear message: several bands, `ModelTransformationTag` (rotated or
-//! sheared rasters), missing georeferencing, non-square pixels. The coordinate reference
-//! system is not interpreted: the raster's map units are taken as metres.
+//! sheared rasters), missing georeferencing; for a local raster also non-square pixels and
+//! pixels without data. The GeoKeys ([`super::geokeys`]) say whether the raster is in a
+//! coordinate reference system we read (then [`super::resample`] places it by the mission's
+//! `[site]`) or in plain local metres (placed by the mission's `origin_north`/`origin_east`).
 
+use super::geokeys::GeoKeys;
+use super::map_grid::MapGrid;
 use super::raster::{Raster, RasterError};
 use std::path::Path;
 use tiff::decoder::{Decoder, DecodingResult};
 use tiff::tags::Tag;
 use tiff::ColorType;
 
-/// `GTRasterTypeGeoKey` in the GeoKey directory.
-const GT_RASTER_TYPE: u16 = 1025;
-/// `RasterPixelIsPoint`: a pixel's value belongs to the point at its raster coordinate.
-const PIXEL_IS_POINT: u16 = 2;
 /// `ModelTransformationTag`.
 const MODEL_TRANSFORMATION: u16 = 34264;
 
-/// Reads a GeoTIFF height raster; `origin = [origin_north, origin_east]` as for
-/// [`Raster::read_asc`].
+/// Reads a GeoTIFF height raster in local map metres; `origin = [origin_north, origin_east]`
+/// as for [`Raster::read_asc`].
 pub fn read_geotiff(path: &Path, origin: [f64; 2]) -> Result<Raster, RasterError> {
     let file = std::fs::File::open(path).map_err(|source| RasterError::Io {
         path: path.to_path_buf(),
@@ -38,6 +38,63 @@ pub fn read_geotiff_from<R: std::io::Read + std::io::Seek>(
     path: &Path,
     origin: [f64; 2],
 ) -> Result<Raster, RasterError> {
+    decode(reader, path)?.into_local(path, origin)
+}
+
+/// Opens and decodes a GeoTIFF file ([`decode`]).
+pub fn decode_file(path: &Path) -> Result<Decoded, RasterError> {
+    let file = std::fs::File::open(path).map_err(|source| RasterError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    decode(std::io::BufReader::new(file), path)
+}
+
+/// A decoded GeoTIFF: its pixels in its own map coordinates, its GeoKeys, and the first
+/// pixel without data.
+#[derive(Debug, Clone)]
+pub struct Decoded {
+    /// Heights, NaN where `GDAL_NODATA` or a non-finite value is.
+    pub grid: MapGrid,
+    pub keys: GeoKeys,
+    /// The first pixel without data (north first): row, column (from 1) and what it holds.
+    first_nodata: Option<(usize, usize, String)>,
+}
+
+impl Decoded {
+    /// The raster in local map metres (the CRS, if any, is not interpreted): square pixels
+    /// and every value present, or an error naming the first that is not.
+    pub fn into_local(self, path: &Path, origin: [f64; 2]) -> Result<Raster, RasterError> {
+        if let Some((row, col, text)) = self.first_nodata {
+            return Err(RasterError::NoDataPixel {
+                path: path.to_path_buf(),
+                row,
+                col,
+                text,
+            });
+        }
+        let (sx, sy) = (self.grid.dx, self.grid.dy);
+        if (sx - sy).abs() > 1e-9 * sx.max(sy) {
+            return Err(RasterError::Format {
+                path: path.to_path_buf(),
+                message: format!("pixels of {sx} x {sy}, expected square pixels"),
+            });
+        }
+        self.grid
+            .into_local(origin)
+            .ok_or_else(|| RasterError::Format {
+                path: path.to_path_buf(),
+                message: "georeferencing is not finite".to_string(),
+            })
+    }
+}
+
+/// Decodes a single-band GeoTIFF from any seekable reader; `path` only names the source in
+/// errors. Pixels may be non-square here (a geographic raster's often are).
+pub fn decode<R: std::io::Read + std::io::Seek>(
+    reader: R,
+    path: &Path,
+) -> Result<Decoded, RasterError> {
     let bad = |message: String| RasterError::Format {
         path: path.to_path_buf(),
         message,
@@ -93,14 +150,9 @@ pub fn read_geotiff_from<R: std::io::Read + std::io::Seek>(
     if !(sx.is_finite() && sx > 0.0 && sy.is_finite() && sy > 0.0) {
         return Err(bad(format!("pixel scale {sx} x {sy}, expected sizes > 0")));
     }
-    if (sx - sy).abs() > 1e-9 * sx.max(sy) {
-        return Err(bad(format!(
-            "pixels of {sx} x {sy}, expected square pixels"
-        )));
-    }
-    let pixel_is_point = match dec.find_tag(Tag::GeoKeyDirectoryTag).map_err(tiff_err)? {
-        Some(v) => raster_type(&v.into_u16_vec().map_err(tiff_err)?) == Some(PIXEL_IS_POINT),
-        None => false,
+    let keys = match dec.find_tag(Tag::GeoKeyDirectoryTag).map_err(tiff_err)? {
+        Some(v) => GeoKeys::parse(&v.into_u16_vec().map_err(tiff_err)?).map_err(bad)?,
+        None => GeoKeys::default(),
     };
     let nodata = match dec.find_tag(Tag::GdalNodata).map_err(tiff_err)? {
         Some(v) => {
@@ -121,43 +173,44 @@ pub fn read_geotiff_from<R: std::io::Read + std::io::Seek>(
         )));
     }
     // Centre of pixel (c, r) (r = 0 the top, north) in map coordinates.
-    let off = if pixel_is_point { 0.0 } else { 0.5 };
+    let off = if keys.pixel_is_point() { 0.0 } else { 0.5 };
     let (ti, tj, tx, ty) = (tie[0], tie[1], tie[3], tie[4]);
     let east = |c: usize| tx + (c as f64 + off - ti) * sx;
     let north = |r: usize| ty - (r as f64 + off - tj) * sy;
     let mut z = vec![0.0; rows * cols];
+    let mut first_nodata = None;
     for r in 0..rows {
         for c in 0..cols {
             let v = values[r * cols + c];
             let is_nodata = nodata.is_some_and(|nd| v == nd || (nd.is_nan() && v.is_nan()));
-            if is_nodata || !v.is_finite() {
-                return Err(RasterError::NoDataPixel {
-                    path: path.to_path_buf(),
-                    row: r + 1,
-                    col: c + 1,
-                    text: if is_nodata {
-                        format!("GDAL_NODATA {}", nodata.unwrap_or(f64::NAN))
-                    } else {
-                        format!("{v}")
-                    },
-                });
+            let missing = is_nodata || !v.is_finite();
+            if missing && first_nodata.is_none() {
+                let text = if is_nodata {
+                    format!("GDAL_NODATA {}", nodata.unwrap_or(f64::NAN))
+                } else {
+                    format!("{v}")
+                };
+                first_nodata = Some((r + 1, c + 1, text));
             }
-            z[(rows - 1 - r) * cols + c] = v;
+            z[(rows - 1 - r) * cols + c] = if missing { f64::NAN } else { v };
         }
     }
-    let x0 = north(rows - 1) - origin[0];
-    let y0 = east(0) - origin[1];
-    Raster::from_local(rows, cols, sx, x0, y0, z)
-        .ok_or_else(|| bad("georeferencing is not finite".to_string()))
-}
-
-/// The `GTRasterTypeGeoKey` value in a GeoKey directory (header of 4 shorts, then entries of
-/// key, location, count, value; location 0 means the value is inline).
-fn raster_type(dir: &[u16]) -> Option<u16> {
-    let n = *dir.get(3)? as usize;
-    (0..n).find_map(|k| {
-        let e = dir.get(4 + 4 * k..8 + 4 * k)?;
-        (e[0] == GT_RASTER_TYPE && e[1] == 0).then_some(e[3])
+    let (x0, y0) = (east(0), north(rows - 1));
+    if !(x0.is_finite() && y0.is_finite()) {
+        return Err(bad("georeferencing is not finite".to_string()));
+    }
+    Ok(Decoded {
+        grid: MapGrid {
+            rows,
+            cols,
+            dx: sx,
+            dy: sy,
+            x0,
+            y0,
+            z,
+        },
+        keys,
+        first_nodata,
     })
 }
 
@@ -255,17 +308,5 @@ mod tests {
             }
             let _ = read_geotiff_from(std::io::Cursor::new(b), Path::new("x.tif"), [0.0; 2]);
         }
-    }
-
-    #[test]
-    fn geokey_directory_raster_type() {
-        // Header (1, 1, 0, 2), then GTModelType = 1 and GTRasterType = 2 inline.
-        assert_eq!(
-            raster_type(&[1, 1, 0, 2, 1024, 0, 1, 1, 1025, 0, 1, 2]),
-            Some(2)
-        );
-        assert_eq!(raster_type(&[1, 1, 0, 1, 1024, 0, 1, 1]), None);
-        assert_eq!(raster_type(&[1, 1]), None);
-        assert_eq!(raster_type(&[1, 1, 0, 5, 1025, 0]), None);
     }
 }

@@ -6,8 +6,14 @@
 //! analytic terrain and a raster are interchangeable everywhere.
 
 pub mod analytic;
+pub mod crs;
+pub mod geokeys;
 pub mod geotiff;
+pub mod map_grid;
+pub mod prj;
 pub mod raster;
+pub mod resample;
+pub mod source;
 
 pub use analytic::{AnalyticTerrain, Hill};
 pub use raster::{Raster, RasterError};

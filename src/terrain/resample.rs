@@ -1,0 +1,285 @@
+//! PURE: a georeferenced raster resampled onto the mission's local frame.
+//!
+//! The local frame (x north, y east, the local tangent plane at the mission's `[site]`) is
+//! covered by a square lattice of nodes over the area plus the gradient stencil's margin. Each
+//! node is converted local → WGS84 latitude/longitude (the site's inverse) → the raster's CRS
+//! ([`Crs::from_wgs84`]), and its height is the raster's bilinear interpolation between
+//! pixel centres **in the raster's own coordinates** ([`MapGrid::sample`]). Between nodes the
+//! mission's [`Raster`] is bilinear again. The lattice spacing is half the raster's ground
+//! resolution (its finer pixel side in metres at the site), so no detail of the DEM is lost
+//! and the second interpolation adds about a quarter of the DEM's own bilinear error, unless
+//! that would take more than [`MAX_NODES`] nodes, when it is coarsened to fit.
+//!
+//! No data: a node whose interpolation needs a pixel without data is an error naming the
+//! pixel and the node (the ground under the mission must be known: a blimp 5 m above a filled
+//! hole is 5 m above a guess). Pixels without data that the area does not need are fine
+//! (real DEM tiles have no-data collars). A node outside the raster's extent is the error
+//! "the mission area leaves the raster".
+
+use super::crs::Crs;
+use super::map_grid::{MapGrid, Sample};
+use super::raster::{Extent, Raster, RasterError};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// The most lattice nodes a resampled raster may have (32 MB of heights).
+pub const MAX_NODES: usize = 4_000_000;
+
+/// Where a resampled raster came from, for `leeway check`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Georef {
+    /// The raster file.
+    pub file: PathBuf,
+    pub crs: Crs,
+    /// The source raster's rows and columns.
+    pub rows: usize,
+    pub cols: usize,
+    /// Its pixel size along X and Y, in the CRS's units.
+    pub pixel: [f64; 2],
+    /// Its extent `[x_lo, x_hi, y_lo, y_hi]` in the CRS's units, corner to corner.
+    pub extent: [f64; 4],
+    /// Its pixels' sides on the ground at the site, metres (along X, along Y).
+    pub ground: [f64; 2],
+    /// Its pixels without data (anywhere, needed or not).
+    pub nodata: usize,
+}
+
+/// The pixel sides of `grid` in metres at the local origin, given the local → WGS84
+/// conversion (geographic pixels are measured there; UTM pixels are metres already).
+fn ground_size(
+    grid: &MapGrid,
+    crs: &Crs,
+    to_wgs84: &(dyn Fn([f64; 2]) -> (f64, f64) + Sync),
+) -> [f64; 2] {
+    if !crs.is_geographic() {
+        return [grid.dx, grid.dy];
+    }
+    // Degrees per metre east and north at the origin, from a 100 m step.
+    let (lat0, lon0) = to_wgs84([0.0, 0.0]);
+    let (_, lon_e) = to_wgs84([0.0, 100.0]);
+    let (lat_n, _) = to_wgs84([100.0, 0.0]);
+    [
+        grid.dx * 100.0 / (lon_e - lon0).abs(),
+        grid.dy * 100.0 / (lat_n - lat0).abs(),
+    ]
+}
+
+/// Resamples `grid` (in `crs`, read from `path`) onto a local lattice covering `needed`.
+/// `to_wgs84` is the mission site's local `[x, y]` → `(lat, lon)` in degrees.
+pub fn resample(
+    grid: &MapGrid,
+    crs: Crs,
+    needed: Extent,
+    to_wgs84: &(dyn Fn([f64; 2]) -> (f64, f64) + Sync),
+    path: &Path,
+) -> Result<Raster, RasterError> {
+    let ground = ground_size(grid, &crs, to_wgs84);
+    let span = [needed.x_hi - needed.x_lo, needed.y_hi - needed.y_lo];
+    let mut h = ground[0].min(ground[1]) / 2.0;
+    let count = |h: f64| -> [usize; 2] { span.map(|s| ((s / h).ceil() as usize).max(1) + 1) };
+    if !(h.is_finite() && h > 0.0) {
+        return Err(RasterError::Format {
+            path: path.to_path_buf(),
+            message: format!("pixels of {ground:?} m on the ground, expected sizes > 0"),
+        });
+    }
+    while count(h)[0].saturating_mul(count(h)[1]) > MAX_NODES {
+        h *= 1.1;
+    }
+    let [nx, ny] = count(h);
+    // The height at local (x, y), or why there is none.
+    let at = |x: f64, y: f64| -> Result<f64, RasterError> {
+        let (lat, lon) = to_wgs84([x, y]);
+        let [mx, my] = crs.from_wgs84(lat, lon);
+        match grid.sample(mx, my) {
+            Sample::Height(z) => Ok(z),
+            Sample::Outside => Err(RasterError::Leaves {
+                path: path.to_path_buf(),
+                crs,
+                local: [x, y],
+                lat,
+                lon,
+                map: [mx, my],
+                extent: grid.extent(),
+            }),
+            Sample::NoData { row, col } => Err(RasterError::NoDataUnder {
+                path: path.to_path_buf(),
+                row,
+                col,
+                local: [x, y],
+                lat,
+                lon,
+            }),
+        }
+    };
+    let node = |k: usize| -> Result<f64, RasterError> {
+        let (i, j) = (k / ny, k % ny);
+        let x = needed.x_lo + i as f64 * h;
+        let y = needed.y_lo + j as f64 * h;
+        // The last nodes lie up to a spacing past the needed area: where the raster ends (or
+        // has no data) there, they hold the height at the needed area's edge.
+        let tol = 1e-9 * h;
+        let beyond = x > needed.x_hi + tol || y > needed.y_hi + tol;
+        match at(x, y) {
+            Err(_) if beyond => at(x.min(needed.x_hi), y.min(needed.y_hi)),
+            r => r,
+        }
+    };
+    // Heights in parallel, a failing node as NaN; then the first failing node in lattice
+    // order is converted again for its error, so the message does not depend on threads.
+    let z: Vec<f64> = (0..nx * ny)
+        .into_par_iter()
+        .map(|k| node(k).unwrap_or(f64::NAN))
+        .collect();
+    if let Some(k) = z.iter().position(|v| v.is_nan()) {
+        node(k)?;
+    }
+    let raster = Raster::from_local(nx, ny, h, needed.x_lo, needed.y_lo, z).ok_or_else(|| {
+        RasterError::Format {
+            path: path.to_path_buf(),
+            message: "the resampled heights are not finite".to_string(),
+        }
+    })?;
+    Ok(raster.with_georef(Georef {
+        file: path.to_path_buf(),
+        crs,
+        rows: grid.rows,
+        cols: grid.cols,
+        pixel: [grid.dx, grid.dy],
+        extent: grid.extent(),
+        ground,
+        nodata: grid.nodata_count(),
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mission::Site;
+    use crate::terrain::source::{open, Format, Opened};
+    use crate::terrain::HeightMap;
+
+    /// The site and the ground `scripts/make-geo-fixtures.py` sampled the fixtures from (at
+    /// each pixel centre, converted to the local plane by PROJ, not by leeway).
+    const SITE: Site = Site {
+        lat_deg: 36.33,
+        lon_deg: -84.18,
+    };
+
+    fn ground(x: f64, y: f64) -> f64 {
+        300.0 + 0.08 * x - 0.05 * y
+            + 20.0 * (-((x - 30.0).powi(2) + (y + 20.0).powi(2)) / (2.0 * 60.0 * 60.0)).exp()
+    }
+
+    fn fixture(name: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("mission/fixtures/geo")
+            .join(name)
+    }
+
+    fn area(half: f64) -> Extent {
+        Extent {
+            x_lo: -half,
+            x_hi: half,
+            y_lo: -half,
+            y_hi: half,
+        }
+    }
+
+    fn load(name: &str, needed: Extent) -> Result<Raster, RasterError> {
+        let path = fixture(name);
+        let Opened::Georeferenced { grid, crs, .. } = open(&path, Format::of(&path).unwrap())?
+        else {
+            panic!("{name} is georeferenced");
+        };
+        resample(&grid, crs, needed, &|p| SITE.to_geodetic(p), &path)
+    }
+
+    /// Every CRS we read, GeoTIFF and ESRI ASCII + .prj as GDAL wrote them: the resampled
+    /// ground matches the known ground within the two bilinear steps' error (the bump's
+    /// curvature: ~4 cm on 5 m pixels, ~18 cm on 10 m), where a frame error of half a metre
+    /// would show as 5 cm on the 9 % slope of the 5 m rasters.
+    #[test]
+    fn utm_and_geographic_rasters_give_the_known_ground() {
+        for (name, crs, tol) in [
+            ("utm16n.tif", 32616, 0.05),
+            ("utm16n.asc", 32616, 0.2),
+            ("wgs84.tif", 4326, 0.05),
+            ("nad83.asc", 4269, 0.05),
+        ] {
+            let r = load(name, area(100.5)).unwrap_or_else(|e| panic!("{e}"));
+            let g = r.georef().unwrap();
+            assert_eq!(g.crs.epsg(), crs, "{name}");
+            let mut worst = 0.0f64;
+            for i in 0..=40 {
+                for j in 0..=40 {
+                    let (x, y) = (-100.0 + 5.0 * i as f64, -100.0 + 5.0 * j as f64);
+                    worst = worst.max((r.height(x, y) - ground(x, y)).abs());
+                }
+            }
+            assert!(worst < tol, "{name}: worst {worst} m");
+            // The lattice follows the DEM's ground resolution.
+            let res = r.resolution().unwrap();
+            assert!(res <= g.ground[0].min(g.ground[1]) + 1e-9, "{name}: {res}");
+        }
+        // Geographic pixels measured on the ground: 0.00005 deg is 5.55 m north, 4.48 m east.
+        let g = load("wgs84.tif", area(100.5)).unwrap();
+        let [gx, gy] = g.georef().unwrap().ground;
+        assert!(
+            (gx - 4.484).abs() < 0.01 && (gy - 5.548).abs() < 0.01,
+            "{gx} {gy}"
+        );
+    }
+
+    /// The collar (the 8 westernmost pixel columns, 40 m) has no data: an area clear of it
+    /// loads, an area reaching into it names a missing pixel of column 8 or less.
+    #[test]
+    fn nodata_outside_the_area_is_fine_inside_it_is_named() {
+        let r = load("utm16n-collar.tif", area(100.5)).unwrap();
+        assert_eq!(r.georef().unwrap().nodata, 8 * 60);
+        let wide = Extent {
+            y_lo: -140.0,
+            ..area(100.5)
+        };
+        let e = load("utm16n-collar.tif", wide).unwrap_err();
+        let RasterError::NoDataUnder { col, local, .. } = &e else {
+            panic!("{e}");
+        };
+        assert!(*col <= 8 && local[1] < -100.0, "{e}");
+        let text = e.to_string();
+        assert!(
+            text.contains("has no data, and the mission area needs it"),
+            "{text}"
+        );
+        assert!(text.contains("utm16n-collar.tif"), "{text}");
+    }
+
+    #[test]
+    fn an_area_leaving_the_raster_is_named_in_both_frames() {
+        let e = load("utm16n.tif", area(180.0)).unwrap_err().to_string();
+        assert!(e.contains("EPSG:32616 (WGS 84 / UTM zone 16N)"), "{e}");
+        assert!(
+            e.contains("the mission area leaves the raster: local (x, y) = (-180.00"),
+            "{e}"
+        );
+        assert!(
+            e.contains("outside its extent E [752975.00, 753275.00]"),
+            "{e}"
+        );
+        let e = load("wgs84.tif", area(180.0)).unwrap_err().to_string();
+        assert!(
+            e.contains("in the raster's CRS") && e.contains("lon [-84.1818000"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_crs_we_do_not_read_is_named() {
+        let path = fixture("webmercator.tif");
+        let e = open(&path, Format::GeoTiff).unwrap_err().to_string();
+        assert!(
+            e.contains("webmercator.tif: coordinate system: ProjectedCSTypeGeoKey is EPSG:3857"),
+            "{e}"
+        );
+    }
+}
