@@ -100,7 +100,11 @@ fn export_writes_geojson_and_needs_a_site() {
         out_path.to_str().unwrap(),
     ]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(text(&out.stderr).contains("no [site]"), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("no [site]"),
+        "{}",
+        text(&out.stderr)
+    );
 }
 
 fn write_bad(dir: &Path, from: &str, to: &str) -> PathBuf {
