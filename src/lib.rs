@@ -11,6 +11,8 @@
 //! - [`mdp`]: PURE: grid, displacement (eqs. 6-10), transitions (eq. 11), rewards (eqs. 12-13),
 //!   value iteration.
 //! - [`policy`]: the policy file (versioned, checksummed), its loader, `info` and CSV export.
+//! - [`replan`]: PURE core of replanning in flight (a new destination or free stream → a new
+//!   policy) and the worker thread that runs it off the daemon's control loop.
 //! - [`pilot`]: PURE: the one flight logic: the onboard decision (eqs. 15-19), setpoints during
 //!   an action (eq. 6) and the guidance state machine on the vehicle clock (phases, failsafe,
 //!   takeovers) that the daemon and the in-process evaluation flight both run.
@@ -40,6 +42,7 @@ pub mod mission;
 pub mod pilot;
 pub mod plot;
 pub mod policy;
+pub mod replan;
 pub mod signal;
 pub mod terrain;
 pub mod wind;

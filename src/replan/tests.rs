@@ -1,0 +1,205 @@
+use super::worker::{Busy, Job, Worker};
+use super::*;
+use crate::cli::plan::{plan_mission, Progress};
+use crate::mdp::solve::SolverSettings;
+use crate::mission::Obstacle;
+use std::path::Path;
+use std::sync::Arc;
+
+fn paper() -> Mission {
+    crate::mission::load(Path::new("mission/paper-hills.toml")).unwrap()
+}
+
+/// The mission planned offline, as `leeway plan` does (the reference a replan must match).
+fn planned(m: &Mission, rule: Option<&WindRule>) -> Policy {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.policy");
+    plan_mission(
+        m,
+        rule,
+        SolverSettings::new(m.rewards.epsilon),
+        &out,
+        Progress::Log,
+    )
+    .unwrap()
+    .0
+}
+
+#[test]
+fn a_new_destination_gives_the_policy_an_offline_plan_of_that_destination_gives() {
+    let m = paper();
+    let current = planned(&m, None);
+    let at = StatePoint {
+        x: 95.0,
+        y: 5.0,
+        heading_deg: 180.0,
+        rate_deg_s: 0.0,
+    };
+    let req = ReplanRequest {
+        destination: Some([-45.0, 75.0]),
+        value_at: Some(at),
+        ..Default::default()
+    };
+    let r = replan(&m, &current, &req).unwrap();
+    let mut moved = m.clone();
+    moved.destination = [-45.0, 75.0];
+    let reference = planned(&moved, None);
+    assert_eq!(r.mission, moved);
+    assert_eq!(r.policy.meta.goal_xy, moved.goal_cell());
+    assert_ne!(r.policy.meta.goal_xy, current.meta.goal_xy);
+    assert_eq!(r.policy.meta.mission_digest, moved.canonical_digest());
+    assert_eq!(r.policy.values, reference.values);
+    assert_eq!(r.policy.actions, reference.actions);
+    assert_eq!(r.sweeps, reference.meta.sweeps);
+    assert!(r.sweeps > 0 && r.elapsed > Duration::ZERO);
+    let c = m.grid.locate(95.0, 5.0, 180.0, 0.0).unwrap();
+    assert_eq!(r.value_at, Some(reference.value(c)));
+    // The new policy flies over the moved mission (the daemon's problem builder).
+    assert_eq!(r.policy.problem(&r.mission).unwrap().goal_xy, (5, 17));
+}
+
+#[test]
+fn an_empty_request_replans_the_same_policy_and_a_wind_keeps_the_rule_kind() {
+    let m = paper();
+    let current = planned(&m, None);
+    let same = replan(&m, &current, &ReplanRequest::default()).unwrap();
+    assert_eq!(same.policy, current);
+    let f = FreeStream {
+        speed: 0.6,
+        towards_deg: 30.0,
+    };
+    let req = ReplanRequest {
+        wind: Some(f),
+        ..Default::default()
+    };
+    let r = replan(&m, &current, &req).unwrap();
+    let rule = WindRule::Terrain {
+        speed: 0.6,
+        towards_deg: 30.0,
+    };
+    assert_eq!(r.policy.meta.wind_rule, Some(rule));
+    assert_eq!(r.policy, planned(&m, Some(&rule)));
+    let bad = ReplanRequest {
+        wind: Some(FreeStream {
+            speed: -1.0,
+            towards_deg: 0.0,
+        }),
+        ..Default::default()
+    };
+    assert!(matches!(
+        replan(&m, &current, &bad),
+        Err(ReplanError::BadWind { .. })
+    ));
+}
+
+#[test]
+fn destinations_outside_or_in_obstacles_are_refused_with_the_reason() {
+    let mut m = paper();
+    m.obstacles.push(Obstacle::Circle {
+        x: 50.0,
+        y: -50.0,
+        radius: 8.0,
+    });
+    let mut current = planned(&paper(), None);
+    current.blocked = m.obstacle_cells();
+    let go = |d| {
+        replan(
+            &m,
+            &current,
+            &ReplanRequest {
+                destination: Some(d),
+                ..Default::default()
+            },
+        )
+    };
+    let e = go([150.0, 0.0]).unwrap_err();
+    assert_eq!(e, ReplanError::Outside { x: 150.0, y: 0.0 });
+    assert_eq!(
+        e.to_string(),
+        "destination (150.0, 0.0) is outside the area"
+    );
+    let e = go([50.0, -50.0]).unwrap_err();
+    assert!(matches!(e, ReplanError::InObstacle { index: 0, .. }), "{e}");
+    assert!(e.to_string().contains("inside obstacle 0"));
+    // Outside the circle, but in a cell it overlaps.
+    let e = go([57.0, -57.0]).unwrap_err();
+    assert!(matches!(e, ReplanError::InObstacleCell { .. }), "{e}");
+    assert!(matches!(
+        go([f64::NAN, 0.0]),
+        Err(ReplanError::NotFinite { .. })
+    ));
+}
+
+#[test]
+fn a_goal_in_a_sea_of_obstacle_cells_is_unreachable() {
+    let m = paper();
+    let current = planned(&m, None);
+    let g = m.grid;
+    let req = ReplanRequest {
+        destination: Some([g.x.centre(10), g.y.centre(10)]),
+        ..Default::default()
+    };
+    // A goal in a sea of obstacle cells is never reached.
+    let mut sea = current.clone();
+    sea.blocked.iter_mut().for_each(|b| *b = true);
+    sea.blocked[g.xy_index(10, 10)] = false;
+    assert_eq!(
+        replan(&m, &sea, &req).unwrap_err(),
+        ReplanError::Unreachable
+    );
+}
+
+#[tokio::test]
+async fn the_worker_replans_off_the_calling_thread_and_refuses_a_second_job() {
+    let m = Arc::new(paper());
+    let current = Arc::new(planned(&m, None));
+    let mut w = Worker::spawn(1).unwrap();
+    assert!(!w.busy() && w.try_take().is_none());
+    let job = |tag| Job {
+        tag,
+        mission: m.clone(),
+        policy: current.clone(),
+        request: ReplanRequest {
+            destination: Some([-45.0, 75.0]),
+            ..Default::default()
+        },
+        persist: None,
+    };
+    w.submit(job(7)).unwrap();
+    assert!(w.busy());
+    assert_eq!(w.submit(job(8)).err(), Some(Busy));
+    let done = tokio::time::timeout(Duration::from_secs(60), w.finished())
+        .await
+        .expect("the worker answers within 60 s");
+    assert_eq!(done.tag, 7);
+    assert_eq!(done.request.destination, Some([-45.0, 75.0]));
+    let r = done.result.unwrap();
+    assert_eq!(r.policy.meta.goal_xy, r.mission.goal_cell());
+    assert!(!w.busy());
+    // Free again: a refusal comes back the same way.
+    assert!(done.persisted.is_none());
+    // Free again: a refusal comes back the same way (and nothing is persisted).
+    let mut far = job(9);
+    far.request.destination = Some([500.0, 0.0]);
+    far.persist = Some(Box::new(|_| panic!("a refusal is not persisted")));
+    w.submit(far).unwrap();
+    let done = tokio::time::timeout(Duration::from_secs(60), w.finished())
+        .await
+        .unwrap();
+    assert!(matches!(done.result, Err(ReplanError::Outside { .. })));
+    assert!(done.persisted.is_none());
+    // A success is persisted on the worker's thread, and the word comes back.
+    let mut saved = job(10);
+    saved.persist = Some(Box::new(|r: &Replanned| {
+        let name = std::thread::current().name().map(str::to_string);
+        Ok(format!("{:?} {:?}", name, r.policy.meta.goal_xy))
+    }));
+    w.submit(saved).unwrap();
+    let done = tokio::time::timeout(Duration::from_secs(60), w.finished())
+        .await
+        .unwrap();
+    assert_eq!(
+        done.persisted,
+        Some(Ok("Some(\"leeway-replan\") (5, 17)".to_string()))
+    );
+}
