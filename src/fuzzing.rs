@@ -248,7 +248,17 @@ pub fn gcs(data: &[u8]) {
         telemetry_timeout_s: 2.0,
     };
     let (frames, _) = parse_datagram(&fix_frames(rest, None), None);
-    for f in frames {
+    // The mission protocol sees every mission message routed to us, on a clock that moves.
+    let mut proto = crate::daemon::mission_protocol::MissionProtocol::default();
+    let current = crate::daemon::mission_protocol::Current {
+        destination: [0.0, 0.0],
+        site: Some(crate::mission::Site {
+            lat_deg: 47.0,
+            lon_deg: 8.0,
+        }),
+        cruise_agl: 5.0,
+    };
+    for (k, f) in frames.into_iter().enumerate() {
         let Content::Message(msg) = &f.content else {
             continue;
         };
@@ -281,10 +291,21 @@ pub fn gcs(data: &[u8]) {
                     assert!(gcs::param_value(&t, i).is_some());
                 }
             }
+            Request::Mission(m) => {
+                let now = k as f64 * 0.5;
+                let peer = (f.header.system_id as u8, f.header.component_id);
+                let _ = proto.on_message(now, peer, &m, &current, |_| Ok(()));
+                let _ = proto.tick(now);
+            }
+            Request::Reposition(m) => {
+                let _ =
+                    crate::daemon::mission_protocol::reposition_point(&m, current.site.as_ref());
+            }
             Request::Command(..)
             | Request::Unsupported(_)
             | Request::Denied(_)
-            | Request::ParamSetDenied(_) => {}
+            | Request::ParamSetDenied(_)
+            | Request::MissionDenied => {}
         }
     }
 }

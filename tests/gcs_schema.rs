@@ -146,4 +146,84 @@ fn the_daemon_publishes_what_the_schema_says() {
         let e = classify(&s, &text).unwrap_or_else(|| panic!("no entry for {text:?}"));
         assert!(e["phase"].is_null(), "{text:?}");
     }
+
+    // Replanning in flight: its values, in publishing order, and its texts (phase-less).
+    let replan: Vec<String> = s["named_value_float"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|v| v["group"] == "replan")
+        .map(|v| v["name"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(replan, leeway::daemon::gcs::REPLAN_NAMES);
+    assert!(replan.iter().all(|n| n.len() <= 10));
+    use leeway::daemon::replanning::{Say, Switched};
+    let switched = Switched {
+        destination: [-95.0, 45.0],
+        took_ms: 12.3,
+        sweeps: 21,
+        value: Some(0.61),
+    };
+    let Some(Say::Info(report)) = switched.report(0).into_iter().next() else {
+        panic!("a switch reports a text first");
+    };
+    let refused = format!(
+        "replan refused: {}",
+        leeway::replan::ReplanError::Outside { x: 150.0, y: 0.0 }
+    );
+    for text in [report, refused, "replanning to (-95, 45)".into()] {
+        assert!(text.len() <= 50, "{text:?} does not fit a STATUSTEXT");
+        let e = classify(&s, &text).unwrap_or_else(|| panic!("no entry for {text:?}"));
+        assert!(e["phase"].is_null(), "{text:?}");
+    }
+    // Every text the mission protocol can say.
+    use leeway::daemon::mission_protocol::{Current, Effect, MissionProtocol};
+    use leeway::link::dialect::*;
+    let current = Current {
+        destination: [0.0, 0.0],
+        site: None,
+        cruise_agl: 5.0,
+    };
+    let count = |n, kind| {
+        MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            count: n,
+            target_system: 1,
+            target_component: 191,
+            mission_type: kind,
+            opaque_id: 0,
+        })
+    };
+    let mission = MavMissionType::MAV_MISSION_TYPE_MISSION;
+    let mut said = Vec::new();
+    let mut p = MissionProtocol::default();
+    for m in [
+        count(0, mission),
+        count(99, mission),
+        count(1, MavMissionType::MAV_MISSION_TYPE_FENCE),
+        count(1, mission),
+    ] {
+        said.extend(p.on_message(0.0, (255, 190), &m, &current, |_| Ok(())));
+    }
+    said.extend(p.on_message(0.0, (7, 1), &count(1, mission), &current, |_| Ok(())));
+    let item = MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+        command: MavCmd::MAV_CMD_NAV_LAND,
+        mission_type: mission,
+        ..Default::default()
+    });
+    said.extend(p.on_message(0.0, (255, 190), &item, &current, |_| Ok(())));
+    p.on_message(0.0, (255, 190), &count(1, mission), &current, |_| Ok(()));
+    said.extend((1..10).flat_map(|k| p.tick(f64::from(k) * 1.5)));
+    let texts: Vec<String> = said
+        .into_iter()
+        .filter_map(|e| match e {
+            Effect::Warn(w) => Some(w),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(texts.len(), 6, "{texts:?}");
+    for text in texts {
+        assert!(text.len() <= 50, "{text:?} does not fit a STATUSTEXT");
+        let e = classify(&s, &text).unwrap_or_else(|| panic!("no entry for {text:?}"));
+        assert!(e["phase"].is_null(), "{text:?}");
+    }
 }

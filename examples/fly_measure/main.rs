@@ -70,11 +70,43 @@ struct Args {
     /// gaps come from the OS scheduler.
     #[arg(long)]
     chrt: Option<u8>,
+    /// Send the daemon a new destination every this many seconds of wall time
+    /// (`MAV_CMD_DO_REPOSITION` in `MAV_FRAME_LOCAL_NED`, alternately one cell east of the
+    /// mission's and the mission's own): the setpoint cadence while it replans (issue 16).
+    #[arg(long)]
+    replan_every: Option<f64>,
     /// Use these binaries instead of the ones beside this example.
     #[arg(long)]
     sitl: Option<PathBuf>,
     #[arg(long)]
     leeway: Option<PathBuf>,
+}
+
+/// The daemon's ground port from its JSON start-up line (`"local_gcs":"127.0.0.1:PORT"`).
+fn local_gcs_port(line: &str) -> Option<u16> {
+    let rest = &line[line.find("\"local_gcs\":\"")? + 13..];
+    let addr = &rest[..rest.find('"')?];
+    addr.rsplit(':').next()?.parse().ok()
+}
+
+/// A ground station's `MAV_CMD_DO_REPOSITION` to the daemon: local `to`, m.
+fn reposition(to: [f64; 2]) -> Vec<u8> {
+    use leeway::link::dialect::*;
+    let h = leeway::link::MavHeader {
+        system_id: 255,
+        component_id: 190,
+        sequence: 0,
+    };
+    let m = MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+        command: MavCmd::MAV_CMD_DO_REPOSITION,
+        frame: MavFrame::MAV_FRAME_LOCAL_NED,
+        x: (to[0] * 1e4).round() as i32,
+        y: (to[1] * 1e4).round() as i32,
+        target_system: 1,
+        target_component: 191,
+        ..Default::default()
+    });
+    leeway::link::frame::encode(h, &m, None)
 }
 
 fn loadavg() -> String {
@@ -353,11 +385,21 @@ fn main() -> anyhow::Result<()> {
     let limit = Duration::from_secs_f64(a.max_time / a.speedup + 60.0);
     let mut last = None;
     let mut ended = String::from("time limit");
+    let replan_sock = std::net::UdpSocket::bind("127.0.0.1:0")?;
+    let mut gcs_port: Option<u16> = None;
+    let mut next_replan = a.replan_every.map(Duration::from_secs_f64);
+    let (mut replans_sent, mut replanned) = (0u32, Vec::<String>::new());
     'watch: while wall0.elapsed() < limit {
         if let Some(s) = sample(pid, ticks) {
             last = Some((s, wall0.elapsed()));
         }
         while let Ok(line) = log_rx.try_recv() {
+            if gcs_port.is_none() {
+                gcs_port = local_gcs_port(&line);
+            }
+            if line.contains("replanned: (") {
+                replanned.push(line.clone());
+            }
             if line.contains("state change") && !line.contains("\"phase\":\"flying\"") {
                 ended = format!("daemon: {line}");
                 break 'watch;
@@ -381,6 +423,19 @@ fn main() -> anyhow::Result<()> {
             signal("-CONT");
             stalls += 1;
             next_stall += Duration::from_secs_f64(a.stall_every);
+        }
+        if let (Some(every), Some(due), Some(port)) = (a.replan_every, next_replan, gcs_port) {
+            if wall0.elapsed() >= due {
+                let east = if replans_sent % 2 == 0 {
+                    m.grid.y.width()
+                } else {
+                    0.0
+                };
+                let to = [m.destination[0], m.destination[1] + east];
+                replan_sock.send_to(&reposition(to), ("127.0.0.1", port))?;
+                replans_sent += 1;
+                next_replan = Some(due + Duration::from_secs_f64(every));
+            }
         }
         std::thread::sleep(Duration::from_millis(200));
     }
@@ -423,6 +478,15 @@ fn main() -> anyhow::Result<()> {
             .map_or("normal priority".to_string(), |p| format!("SCHED_FIFO {p}")),
     );
     println!("load average before {load_before}, after {load_after}");
+    if a.replan_every.is_some() {
+        println!(
+            "replans: {replans_sent} destinations sent, {} switched in",
+            replanned.len()
+        );
+        for l in replanned.iter().take(3) {
+            println!("  {l}");
+        }
+    }
     for l in sitl_summary.iter().chain(&daemon_tail) {
         println!("{l}");
     }

@@ -47,6 +47,13 @@ pub enum Request {
     ParamSet(String, f32),
     /// A `PARAM_SET` (ours or the flight controller's) from a read-only peer: refused.
     ParamSetDenied(String),
+    /// A mission-protocol message for us ([`super::mission_protocol`]).
+    Mission(MavMessage),
+    /// A mission upload (`MISSION_COUNT`, an item) for us from a read-only peer:
+    /// `MAV_MISSION_DENIED`.
+    MissionDenied,
+    /// `MAV_CMD_DO_REPOSITION` for us (`COMMAND_LONG` or `COMMAND_INT`): a new destination.
+    Reposition(MavMessage),
 }
 
 /// Where a ground-station message goes.
@@ -135,6 +142,17 @@ pub fn route_from(msg: &MavMessage, system_id: u8, may_change: bool) -> Route {
         MavMessage::COMMAND_LONG(c) => Route::Ours(Request::Denied(c.command)),
         MavMessage::COMMAND_INT(c) => Route::Ours(Request::Denied(c.command)),
         MavMessage::PARAM_SET(p) => Route::Ours(Request::ParamSetDenied(id_str(&p.param_id))),
+        // An upload changes the destination; the rest of the protocol (a download, its
+        // acks) only reads.
+        #[allow(deprecated)]
+        MavMessage::MISSION_COUNT(_)
+        | MavMessage::MISSION_ITEM_INT(_)
+        | MavMessage::MISSION_ITEM(_)
+            if mission_for_us(msg, system_id) =>
+        {
+            Route::Ours(Request::MissionDenied)
+        }
+        m if mission_for_us(m, system_id) => route(m, system_id),
         m if is_read_only(m) => route(m, system_id),
         _ => Route::Dropped,
     }
@@ -144,10 +162,45 @@ fn id_str(c: &mavlink::types::CharArray<16>) -> String {
     c.to_str().unwrap_or("").trim_end_matches('\0').to_string()
 }
 
+/// Whether `msg` is a mission-protocol message addressed to our component of `system_id`
+/// (a mission for the flight controller goes on to it).
+// The legacy float MISSION_ITEM and MISSION_REQUEST are deprecated; stations still send them.
+#[allow(deprecated)]
+fn mission_for_us(msg: &MavMessage, system_id: u8) -> bool {
+    let to = match msg {
+        MavMessage::MISSION_COUNT(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_ITEM_INT(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_ITEM(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_REQUEST_LIST(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_REQUEST_INT(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_REQUEST(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_ACK(m) => (m.target_system, m.target_component),
+        _ => return false,
+    };
+    (to.0 == system_id || to.0 == 0) && to.1 == COMPONENT_ID
+}
+
 /// Route one message from a ground station to the vehicle system `system_id`.
 pub fn route(msg: &MavMessage, system_id: u8) -> Route {
     let for_system = |s: u8| s == 0 || s == system_id;
     match msg {
+        m if mission_for_us(m, system_id) => Route::Ours(Request::Mission(m.clone())),
+        MavMessage::COMMAND_LONG(c)
+            if for_system(c.target_system)
+                && c.target_component == COMPONENT_ID
+                && c.command == MavCmd::MAV_CMD_DO_REPOSITION =>
+        {
+            Route::Ours(Request::Reposition(msg.clone()))
+        }
+        MavMessage::COMMAND_INT(c)
+            if for_system(c.target_system) && c.target_component == COMPONENT_ID =>
+        {
+            if c.command == MavCmd::MAV_CMD_DO_REPOSITION {
+                Route::Ours(Request::Reposition(msg.clone()))
+            } else {
+                Route::Ours(Request::Unsupported(c.command))
+            }
+        }
         MavMessage::COMMAND_LONG(c) if for_system(c.target_system) => {
             let ours = match c.command {
                 MavCmd::MAV_CMD_MISSION_START => Some(Command::Start),
@@ -276,6 +329,40 @@ fn nvf(time_boot_ms: u32, name: &str, value: f64) -> MavMessage {
         value: value as f32,
         name: name.into(),
     })
+}
+
+/// Names of a replan's values, in publishing order (each at most 10 characters): the time it
+/// took (ms, request to policy in memory), its sweeps, the new policy's value at the
+/// vehicle's state when it was switched in (NaN outside the grid), and the new destination
+/// (local x, y m).
+pub const REPLAN_NAMES: [&str; 5] = [
+    "lw_rp_ms",
+    "lw_rp_swp",
+    "lw_rp_val",
+    "lw_goal_x",
+    "lw_goal_y",
+];
+
+/// The `NAMED_VALUE_FLOAT`s of a replan switched in (see [`REPLAN_NAMES`]).
+pub fn replan_values(
+    time_boot_ms: u32,
+    took_ms: f64,
+    sweeps: u32,
+    value: Option<f64>,
+    goal: [f64; 2],
+) -> Vec<MavMessage> {
+    let v = [
+        took_ms,
+        f64::from(sweeps),
+        value.unwrap_or(f64::NAN),
+        goal[0],
+        goal[1],
+    ];
+    REPLAN_NAMES
+        .iter()
+        .zip(v)
+        .map(|(n, x)| nvf(time_boot_ms, n, x))
+        .collect()
 }
 
 /// Names of the decision values, in publishing order (each at most 10 characters).

@@ -54,8 +54,11 @@
 pub mod acks;
 pub mod config;
 pub mod gcs;
+pub mod mission_protocol;
 pub mod params;
 pub mod profile;
+pub mod replanning;
+pub mod resume;
 pub mod run;
 pub mod watchdog;
 
@@ -93,10 +96,41 @@ pub enum StartError {
     },
     #[error(transparent)]
     Tlog(#[from] crate::link::TlogError),
+    #[error(transparent)]
+    Resume(#[from] resume::ResumeError),
 }
 
-/// Load the mission and the policy, checking the policy against the mission's digest.
+/// Load the mission and the policy, checking the policy against the mission's digest; then,
+/// when a replan in flight left a resume record beside the policy ([`resume`]), the mission
+/// with the replanned destination and the replanned policy instead.
 pub fn load(config: &FlyConfig) -> Result<(Mission, Policy), StartError> {
+    let (mission, policy) = load_files(config)?;
+    match resume::load(&config.policy, &mission, &policy)? {
+        resume::Resumed::None => Ok((mission, policy)),
+        resume::Resumed::Stale { record } => {
+            tracing::warn!(
+                record = %record.display(),
+                "a resume record of another mission or policy file: flying the policy as given"
+            );
+            Ok((mission, policy))
+        }
+        resume::Resumed::Plan {
+            mission,
+            policy,
+            record,
+        } => {
+            tracing::info!(
+                record = %record.display(),
+                x = mission.destination[0],
+                y = mission.destination[1],
+                "resuming the plan replanned in flight"
+            );
+            Ok((*mission, *policy))
+        }
+    }
+}
+
+fn load_files(config: &FlyConfig) -> Result<(Mission, Policy), StartError> {
     let mission = crate::mission::load(&config.mission).map_err(|source| StartError::Mission {
         path: config.mission.clone(),
         source: Box::new(source),

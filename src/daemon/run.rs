@@ -16,6 +16,7 @@ use super::config::FlyConfig;
 use super::gcs::{self, Request, Route};
 use super::params::{Tunables, NAMES};
 use super::profile;
+use super::replanning::{Replanning, Say};
 use super::watchdog::{self, Verdict};
 use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
@@ -55,6 +56,8 @@ pub enum DaemonError {
     GcsLink(crate::link::LinkError),
     #[error(transparent)]
     Profile(#[from] profile::ProfileError),
+    #[error("cannot start the replan worker: {0}")]
+    Worker(std::io::Error),
 }
 
 /// What a finished run reports.
@@ -193,7 +196,15 @@ pub async fn run(
     gcs_link: Arc<Link>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<Summary, DaemonError> {
-    let problem = policy.problem(mission)?;
+    // The plan flown (swapped whole by a replan in flight, see `replanning`); checked here.
+    policy.problem(mission)?;
+    let base = super::resume::base(&config.policy, mission, policy);
+    let mut plan = Replanning::new(
+        mission.clone(),
+        policy.clone(),
+        Some((config.policy.clone(), base)),
+    )
+    .map_err(DaemonError::Worker)?;
     tokio::pin!(shutdown);
     // The profile first (ardupilot-blimp reads and checks the FC's parameters); a refusal
     // names the parameter, here and to the ground stations, and the daemon does not start.
@@ -372,6 +383,21 @@ pub async fn run(
             to_gcs.send(Out::Own(messages::statustext(sev, line)));
         }
     };
+    let say = |says: Vec<Say>| {
+        for s in says {
+            match s {
+                Say::Gcs(m) => to_gcs.send(Out::Own(m)),
+                Say::Info(t) => {
+                    tracing::info!("{t}");
+                    status(MavSeverity::MAV_SEVERITY_INFO, &t);
+                }
+                Say::Warn(t) => {
+                    tracing::warn!("{t}");
+                    status(MavSeverity::MAV_SEVERITY_WARNING, &t);
+                }
+            }
+        }
+    };
     // The vehicle time (ms) the phase value is stamped with: its newest telemetry's.
     let stamp = |st: &VehicleState| st.time_s.map_or(0, |t| (t * 1000.0).round() as u32);
     let mut fc_rx = fc_rx;
@@ -402,7 +428,7 @@ pub async fn run(
                     break Ok(());
                 }
                 let (mut t, at) = telem_rx.borrow_and_update().clone();
-                t.state = wire.state(&t.state, |x, y| policy.wind_at(x, y));
+                t.state = wire.state(&t.state, |x, y| plan.policy().wind_at(x, y));
                 taken.store(t.positions, Ordering::Relaxed);
                 trigger = Some(at);
                 if let (false, Some(fc)) = (streams_requested, t.fc) {
@@ -422,10 +448,33 @@ pub async fn run(
                         outs.extend(o);
                     }
                 }
-                outs.extend(guidance.tick(&problem, &policy.values, &(&tun).into(), &t.state));
+                // A replan ready is switched in just before a decision (at once when not flying).
+                let due = !guidance.streaming()
+                    || t.state.time_s.is_some_and(|now| {
+                        guidance.decision_due(now, plan.policy().meta.vehicle.period_s)
+                    });
+                if let Some(sw) = plan.switch(due, &t.state) {
+                    say(sw.report(stamp(&t.state)));
+                }
+                let problem = match plan.policy().problem(plan.mission()) {
+                    Ok(p) => p,
+                    Err(e) => break Err(e.into()),
+                };
+                outs.extend(guidance.tick(&problem, &plan.policy().values, &(&tun).into(), &t.state));
             }
-            Some((from, req)) = req_rx.recv() => {
-                handle_request(&mut guidance, &mut tun, &tel, &from, req, &to_gcs, &mut outs);
+            Some((from, req)) = req_rx.recv() => match req {
+                Request::Mission(m) => {
+                    say(plan.on_mission(epoch.elapsed().as_secs_f64(), &from, &m, &tel));
+                }
+                Request::MissionDenied => say(Replanning::denied(&from)),
+                Request::Reposition(m) => say(plan.on_reposition(&from, &m, &tel)),
+                req => handle_request(&mut guidance, &mut tun, &tel, &from, req, &to_gcs, &mut outs),
+            },
+            done = plan.finished() => {
+                say(plan.on_done(done));
+                if let Some(sw) = plan.switch(!guidance.streaming(), &tel) {
+                    say(sw.report(stamp(&tel)));
+                }
             }
             Some(ev) = event_rx.recv() => match ev {
                 Event::Ack(req, v) => {
@@ -444,6 +493,7 @@ pub async fn run(
                 let now = epoch.elapsed().as_secs_f64();
                 let last = telem_rx.borrow().0.last_seen.map(|t| (t - epoch).as_secs_f64());
                 let timeout = watchdog::timeout_s(tun.telemetry_timeout_s, config.lockstep_sim);
+                say(plan.tick(now, &tel));
                 let v = watchdog::check(now, last, timeout);
                 if v != Verdict::NeverSeen {
                     outs.extend(guidance.watchdog(v == Verdict::Fresh));
@@ -590,6 +640,8 @@ fn handle_request(
             tracing::info!(?cmd, ?result, "ground-station command");
             to_gcs.send(Out::Own(gcs::ack(id, result, from)));
         }
+        // The replanning's, handled in the loop.
+        Request::Mission(_) | Request::MissionDenied | Request::Reposition(_) => {}
         Request::Unsupported(id) => {
             to_gcs.send(Out::Own(gcs::ack(
                 id,

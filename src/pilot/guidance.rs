@@ -322,6 +322,14 @@ impl Guidance {
         true
     }
 
+    /// Whether a tick at vehicle time `now_s` decides (when it gets that far): no action in
+    /// hand, or its period `period_s` is over (or the clock went back). A new policy swapped
+    /// in just before such a tick is used from that decision on (the replan switch).
+    pub fn decision_due(&self, now_s: f64, period_s: f64) -> bool {
+        self.active
+            .is_none_or(|a| now_s - a.started_s >= period_s - 1e-6 || now_s < a.started_s)
+    }
+
     /// After each telemetry message: watch for takeovers, engage, decide when due, stream
     /// setpoints when due.
     pub fn tick(
@@ -365,11 +373,7 @@ impl Guidance {
             self.hold(e.into(), &mut out);
             return out;
         }
-        let t = p.vehicle.period_s;
-        let due = self
-            .active
-            .is_none_or(|a| now - a.started_s >= t - 1e-6 || now < a.started_s);
-        if due {
+        if self.decision_due(now, p.vehicle.period_s) {
             let r0 = match (tun.rate_source, self.active) {
                 (RateSource::Target, Some(a)) => a.final_rate(&p.vehicle, &p.grid.rate),
                 // The first decision (and the measured option) starts from what the vehicle

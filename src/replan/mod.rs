@@ -74,17 +74,17 @@ pub struct Replanned {
 /// Why a request was refused (each says why in words short enough for a `STATUSTEXT`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ReplanError {
-    #[error("destination ({x:.1}, {y:.1}) is outside the area")]
+    #[error("({x:.1}, {y:.1}) is outside the area")]
     Outside { x: f64, y: f64 },
-    #[error("destination ({x:.1}, {y:.1}) is inside obstacle {index}")]
+    #[error("({x:.1}, {y:.1}) is in obstacle {index}")]
     InObstacle { x: f64, y: f64, index: usize },
-    #[error("destination ({x:.1}, {y:.1}) is in an obstacle cell")]
+    #[error("({x:.1}, {y:.1}) is in an obstacle cell")]
     InObstacleCell { x: f64, y: f64 },
-    #[error("destination ({x:.1}, {y:.1}) is not a finite point")]
+    #[error("({x}, {y}) is not a finite point")]
     NotFinite { x: f64, y: f64 },
     #[error("wind {speed} m/s towards {towards_deg} deg is not a finite speed >= 0")]
     BadWind { speed: f64, towards_deg: f64 },
-    #[error("the new goal cannot be reached from any state")]
+    #[error("no state can reach that goal")]
     Unreachable,
     #[error("replan did not converge in {sweeps} sweeps")]
     NotConverged { sweeps: u32 },

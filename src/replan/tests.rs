@@ -114,13 +114,10 @@ fn destinations_outside_or_in_obstacles_are_refused_with_the_reason() {
     };
     let e = go([150.0, 0.0]).unwrap_err();
     assert_eq!(e, ReplanError::Outside { x: 150.0, y: 0.0 });
-    assert_eq!(
-        e.to_string(),
-        "destination (150.0, 0.0) is outside the area"
-    );
+    assert_eq!(e.to_string(), "(150.0, 0.0) is outside the area");
     let e = go([50.0, -50.0]).unwrap_err();
     assert!(matches!(e, ReplanError::InObstacle { index: 0, .. }), "{e}");
-    assert!(e.to_string().contains("inside obstacle 0"));
+    assert!(e.to_string().contains("in obstacle 0"));
     // Outside the circle, but in a cell it overlaps.
     let e = go([57.0, -57.0]).unwrap_err();
     assert!(matches!(e, ReplanError::InObstacleCell { .. }), "{e}");

@@ -9,5 +9,6 @@ mod ground_link;
 mod links;
 mod pilot;
 mod pymavlink;
+mod replan;
 mod support;
 mod timing;

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn python() -> PathBuf {
+pub(crate) fn python() -> PathBuf {
     if let Ok(p) = std::env::var("LEEWAY_PYTHON") {
         return PathBuf::from(p);
     }
@@ -34,7 +34,7 @@ fn run_gcs(args: Vec<String>) -> serde_json::Value {
 }
 
 /// Run `tests/gcs/<script>` with `args` (at most 200 s) and return its JSON line, checked ok.
-fn run_script(script: &str, args: Vec<String>) -> serde_json::Value {
+pub(crate) fn run_script(script: &str, args: Vec<String>) -> serde_json::Value {
     let mut child = Command::new(python())
         .arg(repo().join("tests/gcs").join(script))
         .args(&args)

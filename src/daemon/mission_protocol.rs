@@ -1,0 +1,462 @@
+//! PURE: the MAVLink mission protocol on the daemon's side (the receiving "drone" side of
+//! <https://mavlink.io/en/services/mission.html>), for one thing: a new destination.
+//!
+//! Upload (a ground station sends a mission):
+//! ```text
+//! GCS MISSION_COUNT(n)  →  daemon MISSION_REQUEST_INT(0)  →  GCS MISSION_ITEM_INT(0)  →  …
+//!   → daemon MISSION_REQUEST_INT(n-1) → GCS MISSION_ITEM_INT(n-1) → daemon MISSION_ACK
+//! ```
+//! The destination is the LAST `MAV_CMD_NAV_WAYPOINT` of the upload (QGroundControl and
+//! MAVProxy's `wp` put a home item first for ArduPilot; a one-item mission is just the
+//! point). Up to [`MAX_ITEMS`] items; an item of another command is refused
+//! `MAV_MISSION_UNSUPPORTED`, a frame we cannot place `MAV_MISSION_UNSUPPORTED_FRAME`, a
+//! point the plan cannot fly to (the daemon's check: outside, in an obstacle, a replan
+//! already running) `MAV_MISSION_INVALID_PARAM5_X` / `MAV_MISSION_DENIED` with the reason
+//! for a `STATUSTEXT`. The altitude is not used: the plan flies at its cruise height above
+//! the terrain. Frames: `MAV_FRAME_LOCAL_NED` (x north, y east in m·10⁴, the mission's own
+//! local frame) and the global frames (`GLOBAL`, `GLOBAL_RELATIVE_ALT`, `GLOBAL_TERRAIN_ALT`
+//! and their `_INT` forms: latitude, longitude in degrees·10⁷), the latter only for a mission
+//! with a `[site]`. The legacy float `MISSION_ITEM` is read the same way.
+//!
+//! Timeouts and retries as QGroundControl and ArduPilot expect of a vehicle: an item that
+//! does not come within [`ITEM_TIMEOUT_S`] is asked for again, at most [`MAX_RETRIES`]
+//! times, then the upload is cancelled (`MISSION_ACK MAV_MISSION_OPERATION_CANCELLED`). A
+//! repeated item (the station retrying) is answered by asking for the one we need; a new
+//! `MISSION_COUNT` from the same station restarts; one from another station while an upload
+//! runs is refused `MAV_MISSION_DENIED`. Only the upload's own station's items count.
+//!
+//! Download (`MISSION_REQUEST_LIST`): `MISSION_COUNT(1)`, then `MISSION_ITEM_INT(0)` on a
+//! `MISSION_REQUEST_INT(0)` (or legacy `MISSION_REQUEST`): the current destination, in a
+//! global frame when the mission has a site, else `MAV_FRAME_LOCAL_NED`. Fence and rally
+//! lists are empty (count 0).
+
+// Ground stations still send the legacy float `MISSION_ITEM` / `MISSION_REQUEST` and the
+// `_INT` frames that MAVLink has deprecated; the protocol reads them all.
+#![allow(deprecated)]
+
+use crate::link::dialect::*;
+use crate::mission::Site;
+
+/// How long the daemon waits for an item before asking again, s.
+pub const ITEM_TIMEOUT_S: f64 = 1.0;
+/// How many times an item is asked for again before the upload is cancelled.
+pub const MAX_RETRIES: u32 = 5;
+/// The most items an upload may have.
+pub const MAX_ITEMS: u16 = 16;
+
+/// A station: `(system, component)`.
+pub type Peer = (u8, u8);
+
+/// What the daemon knows of the plan, for the protocol.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Current {
+    /// The destination flown to now, local `[x, y]` m.
+    pub destination: [f64; 2],
+    pub site: Option<Site>,
+    /// The cruise height above ground, m (the `z` of a downloaded item).
+    pub cruise_agl: f64,
+}
+
+/// Why the daemon's check refused a point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refusal {
+    pub result: MavMissionResult,
+    pub reason: String,
+}
+
+/// What the protocol wants done.
+// A few per message from a station; boxing the message buys nothing.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum Effect {
+    /// Send this to the ground stations.
+    Send(MavMessage),
+    /// An upload passed the check and was accepted: replan to this point (local, m).
+    Destination { point: [f64; 2], from: Peer },
+    /// Tell the operator (a `STATUSTEXT`).
+    Warn(String),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct Upload {
+    peer: Peer,
+    count: u16,
+    /// The item we wait for.
+    next: u16,
+    /// The last NAV_WAYPOINT so far, local.
+    point: Option<[f64; 2]>,
+    asked_s: f64,
+    retries: u32,
+}
+
+/// The protocol's state: at most one upload in progress.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MissionProtocol {
+    upload: Option<Upload>,
+}
+
+/// A mission item, from `MISSION_ITEM_INT` or the legacy float `MISSION_ITEM`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Item {
+    pub seq: u16,
+    pub command: MavCmd,
+    pub frame: MavFrame,
+    /// Local m, or latitude in degrees.
+    pub x: f64,
+    /// Local m, or longitude in degrees.
+    pub y: f64,
+    pub mission_type: MavMissionType,
+}
+
+impl Item {
+    pub fn from_int(m: &MISSION_ITEM_INT_DATA) -> Item {
+        let s = if is_global(m.frame) { 1e-7 } else { 1e-4 };
+        Item {
+            seq: m.seq,
+            command: m.command,
+            frame: m.frame,
+            x: f64::from(m.x) * s,
+            y: f64::from(m.y) * s,
+            mission_type: m.mission_type,
+        }
+    }
+
+    pub fn from_float(m: &MISSION_ITEM_DATA) -> Item {
+        Item {
+            seq: m.seq,
+            command: m.command,
+            frame: m.frame,
+            x: f64::from(m.x),
+            y: f64::from(m.y),
+            mission_type: m.mission_type,
+        }
+    }
+}
+
+/// Whether a frame is one of the global (latitude, longitude) frames we read.
+pub fn is_global(f: MavFrame) -> bool {
+    use MavFrame::*;
+    matches!(
+        f,
+        MAV_FRAME_GLOBAL
+            | MAV_FRAME_GLOBAL_RELATIVE_ALT
+            | MAV_FRAME_GLOBAL_INT
+            | MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+            | MAV_FRAME_GLOBAL_TERRAIN_ALT
+            | MAV_FRAME_GLOBAL_TERRAIN_ALT_INT
+    )
+}
+
+/// PURE: a point in `frame` (`x`, `y` in metres or degrees, as [`Item`] holds them) as the
+/// mission's local `[x, y]`; the reason when it cannot be placed.
+pub fn to_local(frame: MavFrame, x: f64, y: f64, site: Option<&Site>) -> Result<[f64; 2], String> {
+    if frame == MavFrame::MAV_FRAME_LOCAL_NED {
+        return Ok([x, y]);
+    }
+    if !is_global(frame) {
+        return Err(format!(
+            "frame {frame:?} unsupported: use MAV_FRAME_LOCAL_NED or a global frame"
+        ));
+    }
+    let Some(site) = site else {
+        return Err("the mission has no [site]: send MAV_FRAME_LOCAL_NED".into());
+    };
+    if !(x.is_finite() && y.is_finite() && x.abs() <= 90.0 && y.abs() <= 180.0) {
+        return Err(format!("({x}, {y}) is not a latitude, longitude"));
+    }
+    Ok(site.to_local(x, y))
+}
+
+impl MissionProtocol {
+    /// Whether an upload is in progress.
+    pub fn uploading(&self) -> bool {
+        self.upload.is_some()
+    }
+
+    /// One message from the ground station `from` (its header's system, component), at
+    /// companion time `now_s`. `check` is the daemon's verdict on a finished upload's point
+    /// (validation, and whether it can replan now). Messages that are not the mission
+    /// protocol's give nothing.
+    pub fn on_message(
+        &mut self,
+        now_s: f64,
+        from: Peer,
+        msg: &MavMessage,
+        current: &Current,
+        check: impl FnOnce([f64; 2]) -> Result<(), Refusal>,
+    ) -> Vec<Effect> {
+        match msg {
+            MavMessage::MISSION_COUNT(c) => self.on_count(now_s, from, c),
+            MavMessage::MISSION_ITEM_INT(m) => {
+                self.on_item(now_s, from, Item::from_int(m), current, check)
+            }
+            MavMessage::MISSION_ITEM(m) => {
+                self.on_item(now_s, from, Item::from_float(m), current, check)
+            }
+            MavMessage::MISSION_REQUEST_LIST(r) => {
+                let count = u16::from(r.mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION);
+                vec![Effect::Send(MavMessage::MISSION_COUNT(
+                    MISSION_COUNT_DATA {
+                        count,
+                        target_system: from.0,
+                        target_component: from.1,
+                        mission_type: r.mission_type,
+                        opaque_id: 0,
+                    },
+                ))]
+            }
+            MavMessage::MISSION_REQUEST_INT(r) => {
+                download_item(from, r.seq, r.mission_type, current)
+            }
+            MavMessage::MISSION_REQUEST(r) => download_item(from, r.seq, r.mission_type, current),
+            // The station's ack of our download: nothing to do.
+            MavMessage::MISSION_ACK(_) => vec![],
+            _ => vec![],
+        }
+    }
+
+    /// The companion clock moved on: ask again for an overdue item, or cancel.
+    pub fn tick(&mut self, now_s: f64) -> Vec<Effect> {
+        let Some(u) = &mut self.upload else {
+            return vec![];
+        };
+        if now_s - u.asked_s < ITEM_TIMEOUT_S {
+            return vec![];
+        }
+        if u.retries >= MAX_RETRIES {
+            let peer = u.peer;
+            self.upload = None;
+            return vec![
+                Effect::Send(ack(peer, MavMissionResult::MAV_MISSION_OPERATION_CANCELLED)),
+                Effect::Warn(format!(
+                    "mission upload from {}/{} timed out",
+                    peer.0, peer.1
+                )),
+            ];
+        }
+        u.retries += 1;
+        u.asked_s = now_s;
+        vec![Effect::Send(request(u.peer, u.next))]
+    }
+
+    fn on_count(&mut self, now_s: f64, from: Peer, c: &MISSION_COUNT_DATA) -> Vec<Effect> {
+        if c.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+            return refuse(
+                from,
+                c.mission_type,
+                MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                "leeway takes missions only, no fence or rally".into(),
+            );
+        }
+        if let Some(u) = &self.upload {
+            if u.peer != from {
+                return refuse(
+                    from,
+                    c.mission_type,
+                    MavMissionResult::MAV_MISSION_DENIED,
+                    format!("mission upload from {}/{} in progress", u.peer.0, u.peer.1),
+                );
+            }
+        }
+        if c.count == 0 {
+            self.upload = None;
+            return refuse(
+                from,
+                c.mission_type,
+                MavMissionResult::MAV_MISSION_DENIED,
+                "an empty mission: leeway keeps its destination".into(),
+            );
+        }
+        if c.count > MAX_ITEMS {
+            self.upload = None;
+            return refuse(
+                from,
+                c.mission_type,
+                MavMissionResult::MAV_MISSION_NO_SPACE,
+                format!("mission of {} items: at most {MAX_ITEMS}", c.count),
+            );
+        }
+        self.upload = Some(Upload {
+            peer: from,
+            count: c.count,
+            next: 0,
+            point: None,
+            asked_s: now_s,
+            retries: 0,
+        });
+        vec![Effect::Send(request(from, 0))]
+    }
+
+    fn on_item(
+        &mut self,
+        now_s: f64,
+        from: Peer,
+        item: Item,
+        current: &Current,
+        check: impl FnOnce([f64; 2]) -> Result<(), Refusal>,
+    ) -> Vec<Effect> {
+        let Some(u) = &mut self.upload else {
+            return vec![];
+        };
+        if u.peer != from || item.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+            return vec![];
+        }
+        if item.seq != u.next {
+            // A repeat (the station retrying) or one ahead of its turn: ask for ours.
+            u.asked_s = now_s;
+            return vec![Effect::Send(request(from, u.next))];
+        }
+        if item.command != MavCmd::MAV_CMD_NAV_WAYPOINT {
+            self.upload = None;
+            return refuse(
+                from,
+                item.mission_type,
+                MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                format!(
+                    "mission item {}: {} unsupported",
+                    item.seq,
+                    format!("{:?}", item.command).trim_start_matches("MAV_CMD_")
+                ),
+            );
+        }
+        match to_local(item.frame, item.x, item.y, current.site.as_ref()) {
+            Ok(p) => u.point = Some(p),
+            Err(reason) => {
+                self.upload = None;
+                return refuse(
+                    from,
+                    item.mission_type,
+                    MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
+                    format!("mission item {}: {reason}", item.seq),
+                );
+            }
+        }
+        u.next += 1;
+        u.asked_s = now_s;
+        u.retries = 0;
+        if u.next < u.count {
+            return vec![Effect::Send(request(from, u.next))];
+        }
+        let point = u.point.expect("every item so far was a waypoint");
+        self.upload = None;
+        match check(point) {
+            Ok(()) => vec![
+                Effect::Send(ack(from, MavMissionResult::MAV_MISSION_ACCEPTED)),
+                Effect::Destination { point, from },
+            ],
+            Err(r) => refuse(from, item.mission_type, r.result, r.reason),
+        }
+    }
+}
+
+fn refuse(
+    to: Peer,
+    mission_type: MavMissionType,
+    result: MavMissionResult,
+    reason: String,
+) -> Vec<Effect> {
+    let mut a = ack(to, result);
+    if let MavMessage::MISSION_ACK(d) = &mut a {
+        d.mission_type = mission_type;
+    }
+    vec![Effect::Send(a), Effect::Warn(reason)]
+}
+
+/// `MISSION_ACK` of a mission (type `MISSION`) to `to`.
+pub fn ack(to: Peer, result: MavMissionResult) -> MavMessage {
+    MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+        target_system: to.0,
+        target_component: to.1,
+        mavtype: result,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        opaque_id: 0,
+    })
+}
+
+/// `MISSION_REQUEST_INT` for item `seq` of a mission.
+pub fn request(to: Peer, seq: u16) -> MavMessage {
+    MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+        seq,
+        target_system: to.0,
+        target_component: to.1,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    })
+}
+
+/// The one downloaded item: the current destination.
+fn download_item(from: Peer, seq: u16, kind: MavMissionType, current: &Current) -> Vec<Effect> {
+    if seq != 0 || kind != MavMissionType::MAV_MISSION_TYPE_MISSION {
+        let mut a = ack(from, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE);
+        if let MavMessage::MISSION_ACK(d) = &mut a {
+            d.mission_type = kind;
+        }
+        return vec![Effect::Send(a)];
+    }
+    vec![Effect::Send(destination_item(from, current))]
+}
+
+/// `MISSION_ITEM_INT` 0 of the current destination (global when the mission has a site).
+pub fn destination_item(to: Peer, current: &Current) -> MavMessage {
+    let [x, y] = current.destination;
+    let (frame, x, y) = match current.site {
+        Some(s) => {
+            let (lat, lon) = s.to_geodetic([x, y]);
+            (
+                MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                (lat * 1e7).round() as i32,
+                (lon * 1e7).round() as i32,
+            )
+        }
+        None => (
+            MavFrame::MAV_FRAME_LOCAL_NED,
+            (x * 1e4).round() as i32,
+            (y * 1e4).round() as i32,
+        ),
+    };
+    MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+        param1: 0.0,
+        param2: 0.0,
+        param3: 0.0,
+        param4: f32::NAN,
+        x,
+        y,
+        z: current.cruise_agl as f32,
+        seq: 0,
+        command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+        target_system: to.0,
+        target_component: to.1,
+        frame,
+        current: 1,
+        autocontinue: 1,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    })
+}
+
+/// PURE: the destination of a `MAV_CMD_DO_REPOSITION`: `COMMAND_LONG` params 5, 6 are a
+/// latitude and longitude in degrees (global, needs a site); `COMMAND_INT` x, y are in its
+/// frame (global ·10⁷ or `MAV_FRAME_LOCAL_NED` m·10⁴).
+pub fn reposition_point(msg: &MavMessage, site: Option<&Site>) -> Option<Result<[f64; 2], String>> {
+    match msg {
+        MavMessage::COMMAND_LONG(c) if c.command == MavCmd::MAV_CMD_DO_REPOSITION => {
+            Some(to_local(
+                MavFrame::MAV_FRAME_GLOBAL,
+                f64::from(c.param5),
+                f64::from(c.param6),
+                site,
+            ))
+        }
+        MavMessage::COMMAND_INT(c) if c.command == MavCmd::MAV_CMD_DO_REPOSITION => {
+            let s = if is_global(c.frame) { 1e-7 } else { 1e-4 };
+            Some(to_local(
+                c.frame,
+                f64::from(c.x) * s,
+                f64::from(c.y) * s,
+                site,
+            ))
+        }
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,286 @@
+#![allow(deprecated)]
+use super::*;
+
+const GCS: Peer = (255, 190);
+
+fn current(site: Option<Site>) -> Current {
+    Current {
+        destination: [-95.0, -5.0],
+        site,
+        cruise_agl: 5.0,
+    }
+}
+
+fn count(n: u16) -> MavMessage {
+    MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+        count: n,
+        target_system: 1,
+        target_component: 191,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        opaque_id: 0,
+    })
+}
+
+fn item(seq: u16, frame: MavFrame, x: i32, y: i32) -> MavMessage {
+    MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+        seq,
+        command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+        frame,
+        x,
+        y,
+        z: 5.0,
+        target_system: 1,
+        target_component: 191,
+        autocontinue: 1,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        ..Default::default()
+    })
+}
+
+fn local(seq: u16, x: f64, y: f64) -> MavMessage {
+    item(
+        seq,
+        MavFrame::MAV_FRAME_LOCAL_NED,
+        (x * 1e4) as i32,
+        (y * 1e4) as i32,
+    )
+}
+
+fn ok(_: [f64; 2]) -> Result<(), Refusal> {
+    Ok(())
+}
+
+fn sent(e: &[Effect]) -> Vec<&MavMessage> {
+    e.iter()
+        .filter_map(|e| match e {
+            Effect::Send(m) => Some(m),
+            _ => None,
+        })
+        .collect()
+}
+
+fn requested(e: &[Effect]) -> Option<u16> {
+    sent(e).iter().find_map(|m| match m {
+        MavMessage::MISSION_REQUEST_INT(r) => {
+            assert_eq!((r.target_system, r.target_component), GCS);
+            Some(r.seq)
+        }
+        _ => None,
+    })
+}
+
+fn acked(e: &[Effect]) -> Option<MavMissionResult> {
+    sent(e).iter().find_map(|m| match m {
+        MavMessage::MISSION_ACK(a) => Some(a.mavtype),
+        _ => None,
+    })
+}
+
+#[test]
+fn a_one_item_local_upload_is_requested_acked_and_gives_the_destination() {
+    let mut p = MissionProtocol::default();
+    let c = current(None);
+    let e = p.on_message(0.0, GCS, &count(1), &c, ok);
+    assert_eq!(requested(&e), Some(0));
+    assert!(p.uploading());
+    let e = p.on_message(0.1, GCS, &local(0, -45.0, 75.5), &c, ok);
+    assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_ACCEPTED));
+    assert!(e.contains(&Effect::Destination {
+        point: [-45.0, 75.5],
+        from: GCS
+    }));
+    assert!(!p.uploading());
+}
+
+#[test]
+fn the_last_waypoint_of_a_longer_upload_wins_and_repeats_are_answered() {
+    let mut p = MissionProtocol::default();
+    let c = current(None);
+    p.on_message(0.0, GCS, &count(3), &c, ok);
+    let e = p.on_message(0.1, GCS, &local(0, 0.0, 0.0), &c, ok);
+    assert_eq!(requested(&e), Some(1));
+    // The station repeats item 0 (our request crossed its retry): we ask for 1 again.
+    let e = p.on_message(0.2, GCS, &local(0, 0.0, 0.0), &c, ok);
+    assert_eq!(requested(&e), Some(1));
+    // Another station's item does not count.
+    assert!(p
+        .on_message(0.2, (9, 1), &local(1, 5.0, 5.0), &c, ok)
+        .is_empty());
+    let e = p.on_message(0.3, GCS, &local(1, 10.0, 20.0), &c, ok);
+    assert_eq!(requested(&e), Some(2));
+    let e = p.on_message(0.4, GCS, &local(2, 30.0, -40.0), &c, ok);
+    assert!(e.contains(&Effect::Destination {
+        point: [30.0, -40.0],
+        from: GCS
+    }));
+}
+
+#[test]
+fn a_silent_station_is_asked_again_then_the_upload_is_cancelled() {
+    let mut p = MissionProtocol::default();
+    let c = current(None);
+    p.on_message(10.0, GCS, &count(1), &c, ok);
+    assert!(p.tick(10.5).is_empty());
+    for k in 1..=MAX_RETRIES {
+        let e = p.tick(10.0 + f64::from(k) * ITEM_TIMEOUT_S + 0.01);
+        assert_eq!(requested(&e), Some(0), "retry {k}");
+    }
+    let e = p.tick(10.0 + f64::from(MAX_RETRIES + 1) * ITEM_TIMEOUT_S + 0.02);
+    assert_eq!(
+        acked(&e),
+        Some(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED)
+    );
+    assert!(!p.uploading());
+    assert!(p.tick(100.0).is_empty());
+}
+
+#[test]
+fn refusals_carry_the_mission_result_and_the_reason() {
+    let c = current(None);
+    let refuse_all = |_| {
+        Err(Refusal {
+            result: MavMissionResult::MAV_MISSION_INVALID_PARAM5_X,
+            reason: "destination (150.0, 0.0) is outside the area".into(),
+        })
+    };
+    let mut p = MissionProtocol::default();
+    p.on_message(0.0, GCS, &count(1), &c, ok);
+    let e = p.on_message(0.1, GCS, &local(0, 150.0, 0.0), &c, refuse_all);
+    assert_eq!(
+        acked(&e),
+        Some(MavMissionResult::MAV_MISSION_INVALID_PARAM5_X)
+    );
+    assert!(e.contains(&Effect::Warn(
+        "destination (150.0, 0.0) is outside the area".into()
+    )));
+    assert!(!e.iter().any(|e| matches!(e, Effect::Destination { .. })));
+    // A global frame without a site.
+    p.on_message(0.0, GCS, &count(1), &c, ok);
+    let g = item(0, MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 1, 1);
+    let e = p.on_message(0.1, GCS, &g, &c, ok);
+    assert_eq!(
+        acked(&e),
+        Some(MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME)
+    );
+    // Another command.
+    p.on_message(0.0, GCS, &count(1), &c, ok);
+    let mut t = local(0, 1.0, 1.0);
+    if let MavMessage::MISSION_ITEM_INT(d) = &mut t {
+        d.command = MavCmd::MAV_CMD_NAV_LAND;
+    }
+    let e = p.on_message(0.1, GCS, &t, &c, ok);
+    assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_UNSUPPORTED));
+    // Empty, too long, and a second station while one uploads.
+    let e = p.on_message(0.0, GCS, &count(0), &c, ok);
+    assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_DENIED));
+    let e = p.on_message(0.0, GCS, &count(MAX_ITEMS + 1), &c, ok);
+    assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_NO_SPACE));
+    p.on_message(0.0, GCS, &count(1), &c, ok);
+    let e = p.on_message(0.0, (7, 1), &count(1), &c, ok);
+    assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_DENIED));
+    assert!(p.uploading());
+}
+
+#[test]
+fn global_points_are_placed_through_the_site_and_downloads_give_the_destination() {
+    let site = Site {
+        lat_deg: -35.363261,
+        lon_deg: 149.165230,
+    };
+    let c = current(Some(site));
+    let (lat, lon) = site.to_geodetic([40.0, -30.0]);
+    let mut p = MissionProtocol::default();
+    p.on_message(0.0, GCS, &count(1), &c, ok);
+    let g = item(
+        0,
+        MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        (lat * 1e7).round() as i32,
+        (lon * 1e7).round() as i32,
+    );
+    let e = p.on_message(0.1, GCS, &g, &c, ok);
+    let Some(Effect::Destination { point, .. }) =
+        e.iter().find(|e| matches!(e, Effect::Destination { .. }))
+    else {
+        panic!("no destination in {e:?}");
+    };
+    // 1e-7 degree is about 1 cm.
+    assert!(
+        (point[0] - 40.0).abs() < 0.02 && (point[1] + 30.0).abs() < 0.02,
+        "{point:?}"
+    );
+
+    let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+        target_system: 1,
+        target_component: 191,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    });
+    let e = p.on_message(1.0, GCS, &list, &c, ok);
+    assert!(matches!(
+        sent(&e)[..],
+        [MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            count: 1,
+            ..
+        })]
+    ));
+    let e = p.on_message(1.1, GCS, &request(GCS, 0), &c, ok);
+    let [MavMessage::MISSION_ITEM_INT(d)] = sent(&e)[..] else {
+        panic!("{e:?}");
+    };
+    assert_eq!(d.frame, MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT);
+    let back = site.to_local(f64::from(d.x) * 1e-7, f64::from(d.y) * 1e-7);
+    assert!((back[0] + 95.0).abs() < 0.02 && (back[1] + 5.0).abs() < 0.02);
+    // Without a site: the local frame.
+    let e = p.on_message(1.1, GCS, &request(GCS, 0), &current(None), ok);
+    let [MavMessage::MISSION_ITEM_INT(d)] = sent(&e)[..] else {
+        panic!("{e:?}");
+    };
+    assert_eq!(
+        (d.frame, d.x, d.y),
+        (MavFrame::MAV_FRAME_LOCAL_NED, -950_000, -50_000)
+    );
+    let e = p.on_message(1.1, GCS, &request(GCS, 1), &c, ok);
+    assert_eq!(
+        acked(&e),
+        Some(MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)
+    );
+}
+
+#[test]
+fn reposition_reads_command_long_degrees_and_command_int_frames() {
+    let site = Site {
+        lat_deg: 47.0,
+        lon_deg: 8.0,
+    };
+    let (lat, lon) = site.to_geodetic([12.0, 34.0]);
+    let long = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        command: MavCmd::MAV_CMD_DO_REPOSITION,
+        param5: lat as f32,
+        param6: lon as f32,
+        ..Default::default()
+    });
+    let p = reposition_point(&long, Some(&site)).unwrap().unwrap();
+    // An f32 degree is good to about a metre at these magnitudes.
+    assert!(
+        (p[0] - 12.0).abs() < 1.5 && (p[1] - 34.0).abs() < 1.5,
+        "{p:?}"
+    );
+    assert!(reposition_point(&long, None).unwrap().is_err());
+    let int = MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+        command: MavCmd::MAV_CMD_DO_REPOSITION,
+        frame: MavFrame::MAV_FRAME_LOCAL_NED,
+        x: -450_000,
+        y: 755_000,
+        ..Default::default()
+    });
+    assert_eq!(reposition_point(&int, None), Some(Ok([-45.0, 75.5])));
+    let other = MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+        command: MavCmd::MAV_CMD_DO_REPOSITION,
+        frame: MavFrame::MAV_FRAME_BODY_FRD,
+        ..Default::default()
+    });
+    assert!(reposition_point(&other, None).unwrap().is_err());
+    assert_eq!(
+        reposition_point(&MavMessage::HEARTBEAT(Default::default()), None),
+        None
+    );
+}

@@ -1,0 +1,306 @@
+//! The daemon's replanning: the plan it flies (mission and policy, swapped whole), the
+//! mission protocol and `MAV_CMD_DO_REPOSITION` that ask for a new destination, the worker
+//! that solves it ([`crate::replan::worker`]), and the switch.
+//!
+//! A request is checked at once ([`crate::replan::validate_destination`]: inside the area,
+//! clear of obstacles; and no replan already running) and answered (`MISSION_ACK` /
+//! `COMMAND_ACK`, a refusal with its reason in a `STATUSTEXT`); the solve then runs on the
+//! worker's thread, which also writes the new policy and its resume record
+//! ([`super::resume`]) so the control loop never waits on a disk. Until the new policy is
+//! ready the daemon flies the old one; once ready it is switched in just before the next
+//! decision (at once when not flying), and the switch is reported: a `STATUSTEXT`
+//! `replanned: …` and the `NAMED_VALUE_FLOAT`s of [`super::gcs::REPLAN_NAMES`]. A replan
+//! that fails (a goal no state can reach, no convergence) keeps the old plan and says why
+//! (`replan refused: …`).
+//!
+//! A new destination does not restart a finished flight: after the goal (or any hold) the
+//! ground station's start or resume flies to the new one, as for any other flight.
+
+use super::gcs;
+use super::mission_protocol::{self, Current, Effect, MissionProtocol, Refusal};
+use crate::link::dialect::*;
+use crate::link::telemetry::VehicleState;
+use crate::link::MavHeader;
+use crate::mission::Mission;
+use crate::policy::Policy;
+use crate::replan::worker::{Done, Job, Worker, DAEMON_THREADS};
+use crate::replan::{validate_destination, value_at, ReplanError, ReplanRequest, StatePoint};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// What the control loop must send or say.
+// A few per request; boxing the message buys nothing.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum Say {
+    /// A message for the ground stations.
+    Gcs(MavMessage),
+    /// A `STATUSTEXT` at `INFO` (and the log).
+    Info(String),
+    /// A `STATUSTEXT` at `WARNING` (and the log).
+    Warn(String),
+}
+
+/// A new plan switched in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Switched {
+    pub destination: [f64; 2],
+    pub took_ms: f64,
+    pub sweeps: u32,
+    /// The new policy's value at the vehicle's state at the switch.
+    pub value: Option<f64>,
+}
+
+/// The plan flown and its replanning.
+pub struct Replanning {
+    mission: Arc<Mission>,
+    policy: Arc<Policy>,
+    worker: Worker,
+    protocol: MissionProtocol,
+    /// Ready, waiting for the next decision.
+    pending: Option<Box<crate::replan::Replanned>>,
+    /// The operator's policy path (the resume record lives beside it) and the digest of the
+    /// mission file the plan started from.
+    save: Option<(PathBuf, super::resume::Base)>,
+    tag: u64,
+}
+
+impl Replanning {
+    /// The plan `mission` + `policy`; with `save`, each new policy is kept beside the
+    /// operator's policy path ([`super::resume`]). Starts the worker thread.
+    pub fn new(
+        mission: Mission,
+        policy: Policy,
+        save: Option<(PathBuf, super::resume::Base)>,
+    ) -> std::io::Result<Self> {
+        Ok(Replanning {
+            mission: Arc::new(mission),
+            policy: Arc::new(policy),
+            worker: Worker::spawn(DAEMON_THREADS)?,
+            protocol: MissionProtocol::default(),
+            pending: None,
+            save,
+            tag: 0,
+        })
+    }
+
+    pub fn mission(&self) -> &Mission {
+        &self.mission
+    }
+
+    pub fn policy(&self) -> &Policy {
+        &self.policy
+    }
+
+    /// Whether a replan is running or waiting to be switched in.
+    pub fn busy(&self) -> bool {
+        self.worker.busy() || self.pending.is_some()
+    }
+
+    fn current(&self) -> Current {
+        Current {
+            destination: self.mission.destination,
+            site: self.mission.site,
+            cruise_agl: self.mission.vehicle.cruise_agl,
+        }
+    }
+
+    /// The checks of a new destination before any planning.
+    fn check(&self, p: [f64; 2]) -> Result<(), Refusal> {
+        if self.busy() {
+            return Err(Refusal {
+                result: MavMissionResult::MAV_MISSION_DENIED,
+                reason: "replan refused: one is already running".into(),
+            });
+        }
+        validate_destination(&self.mission, &self.policy, p).map_err(|e| Refusal {
+            result: match e {
+                ReplanError::Outside { .. } | ReplanError::NotFinite { .. } => {
+                    MavMissionResult::MAV_MISSION_INVALID_PARAM5_X
+                }
+                _ => MavMissionResult::MAV_MISSION_DENIED,
+            },
+            reason: format!("replan refused: {e}"),
+        })
+    }
+
+    /// A mission-protocol message from `from` at companion time `now_s`.
+    pub fn on_mission(
+        &mut self,
+        now_s: f64,
+        from: &MavHeader,
+        msg: &MavMessage,
+        st: &VehicleState,
+    ) -> Vec<Say> {
+        let peer = (from.system_id as u8, from.component_id);
+        let current = self.current();
+        // (The check borrows self; the protocol is taken out for the call.)
+        let mut protocol = std::mem::take(&mut self.protocol);
+        let effects = protocol.on_message(now_s, peer, msg, &current, |p| self.check(p));
+        self.protocol = protocol;
+        self.apply(effects, st)
+    }
+
+    /// A mission upload from a read-only peer.
+    pub fn denied(from: &MavHeader) -> Vec<Say> {
+        vec![
+            Say::Gcs(mission_protocol::ack(
+                (from.system_id as u8, from.component_id),
+                MavMissionResult::MAV_MISSION_DENIED,
+            )),
+            Say::Warn("mission upload from a read-only peer denied".into()),
+        ]
+    }
+
+    /// `MAV_CMD_DO_REPOSITION` from `from`: checked, answered, replanned.
+    pub fn on_reposition(
+        &mut self,
+        from: &MavHeader,
+        msg: &MavMessage,
+        st: &VehicleState,
+    ) -> Vec<Say> {
+        let (command, point) =
+            match mission_protocol::reposition_point(msg, self.mission.site.as_ref()) {
+                Some(p) => (MavCmd::MAV_CMD_DO_REPOSITION, p),
+                None => return vec![],
+            };
+        let (result, mut says) = match point
+            .map_err(|reason| Refusal {
+                result: MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
+                reason: format!("reposition refused: {reason}"),
+            })
+            .and_then(|p| self.check(p).map(|()| p))
+        {
+            Ok(p) => (MavResult::MAV_RESULT_ACCEPTED, self.submit(p, st)),
+            Err(r) => {
+                let result = if r.reason.contains("already running") {
+                    MavResult::MAV_RESULT_TEMPORARILY_REJECTED
+                } else {
+                    MavResult::MAV_RESULT_DENIED
+                };
+                (result, vec![Say::Warn(r.reason)])
+            }
+        };
+        says.insert(0, Say::Gcs(gcs::ack(command, result, from)));
+        says
+    }
+
+    /// The companion clock moved on (the protocol's timeouts).
+    pub fn tick(&mut self, now_s: f64, st: &VehicleState) -> Vec<Say> {
+        let effects = self.protocol.tick(now_s);
+        self.apply(effects, st)
+    }
+
+    fn apply(&mut self, effects: Vec<Effect>, st: &VehicleState) -> Vec<Say> {
+        let mut says = Vec::new();
+        for e in effects {
+            match e {
+                Effect::Send(m) => says.push(Say::Gcs(m)),
+                Effect::Warn(w) => says.push(Say::Warn(w)),
+                Effect::Destination { point, .. } => says.extend(self.submit(point, st)),
+            }
+        }
+        says
+    }
+
+    fn submit(&mut self, point: [f64; 2], st: &VehicleState) -> Vec<Say> {
+        self.tag += 1;
+        let persist = self.save.clone().map(|(path, base)| {
+            Box::new(move |r: &crate::replan::Replanned| {
+                super::resume::save(&path, &base, r).map(|p| p.display().to_string())
+            }) as crate::replan::worker::Persist
+        });
+        let job = Job {
+            tag: self.tag,
+            mission: self.mission.clone(),
+            policy: self.policy.clone(),
+            request: ReplanRequest {
+                destination: Some(point),
+                wind: None,
+                value_at: state_point(st),
+            },
+            persist,
+        };
+        match self.worker.submit(job) {
+            Ok(()) => vec![Say::Info(format!(
+                "replanning to ({:.0}, {:.0})",
+                point[0], point[1]
+            ))],
+            Err(e) => vec![Say::Warn(format!("replan refused: {e}"))],
+        }
+    }
+
+    /// Wait for the running replan (pending forever when none runs). Cancel-safe.
+    pub async fn finished(&mut self) -> Done {
+        self.worker.finished().await
+    }
+
+    /// A replan finished: keep it for the switch, or say why not.
+    pub fn on_done(&mut self, d: Done) -> Vec<Say> {
+        let mut says = Vec::new();
+        match d.persisted {
+            Some(Ok(path)) => tracing::info!(path, "replanned policy saved"),
+            Some(Err(e)) => says.push(Say::Warn(format!("replanned policy not saved: {e}"))),
+            None => {}
+        }
+        match d.result {
+            Ok(r) => self.pending = Some(r),
+            Err(e) => says.push(Say::Warn(format!("replan refused: {e}"))),
+        }
+        says
+    }
+
+    /// Switch the ready plan in when `decision_due` (the next tick decides) or the daemon
+    /// is not flying; returns what was switched.
+    pub fn switch(&mut self, decision_due: bool, st: &VehicleState) -> Option<Switched> {
+        if !decision_due {
+            return None;
+        }
+        let r = self.pending.take()?;
+        let r = *r;
+        self.mission = Arc::new(r.mission);
+        self.policy = Arc::new(r.policy);
+        Some(Switched {
+            destination: self.mission.destination,
+            took_ms: r.elapsed.as_secs_f64() * 1e3,
+            sweeps: r.sweeps,
+            value: state_point(st).and_then(|s| value_at(&self.policy, s)),
+        })
+    }
+}
+
+impl Switched {
+    /// The `STATUSTEXT` and `NAMED_VALUE_FLOAT`s of the switch, stamped `time_boot_ms`.
+    pub fn report(&self, time_boot_ms: u32) -> Vec<Say> {
+        let v = self
+            .value
+            .map_or_else(|| "n/a".to_string(), |v| format!("{v:.2}"));
+        let mut says = vec![Say::Info(format!(
+            "replanned: ({:.0}, {:.0}) {:.0} ms, {} sweeps, V {v}",
+            self.destination[0], self.destination[1], self.took_ms, self.sweeps
+        ))];
+        says.extend(
+            gcs::replan_values(
+                time_boot_ms,
+                self.took_ms,
+                self.sweeps,
+                self.value,
+                self.destination,
+            )
+            .into_iter()
+            .map(Say::Gcs),
+        );
+        says
+    }
+}
+
+/// The vehicle's state as the policy reads it; `None` before its position and yaw are known.
+fn state_point(st: &VehicleState) -> Option<StatePoint> {
+    let ([x, y, _], yaw) = (st.position_ned?, st.yaw_rad?);
+    Some(StatePoint {
+        x,
+        y,
+        heading_deg: yaw.to_degrees().rem_euclid(360.0),
+        rate_deg_s: st.yaw_rate_rad_s.unwrap_or(0.0).to_degrees(),
+    })
+}

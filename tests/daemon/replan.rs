@@ -1,0 +1,383 @@
+//! Replanning in flight over real sockets on 127.0.0.1: the mission upload handshake, a
+//! destination refused with its reason (outside, in an obstacle, from a read-only peer),
+//! `MAV_CMD_DO_REPOSITION`, the download of the current destination, a replan mid-flight
+//! that then reaches the new goal in the SITL, and a restart that resumes the replanned
+//! policy and flies it to the same goal.
+
+use crate::support::*;
+use leeway::daemon::RawFlyConfig;
+use leeway::link::dialect::*;
+use leeway::pilot::phase::{HoldReason, Phase};
+use std::path::{Path, PathBuf};
+
+/// The new destination of these tests: on the west edge like the mission's (-95, -5), 50 m
+/// further east.
+const NEW_GOAL: [f64; 2] = [-95.0, 45.0];
+
+/// A copy of the shared terrain policy in a directory of its own: a replan writes its
+/// policy and resume record beside it, which no other test may see.
+fn private_policy() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("terrain.policy");
+    std::fs::copy(policy_path(), &p).unwrap();
+    (dir, p)
+}
+
+fn with_policy(p: &Path) -> RawFlyConfig {
+    RawFlyConfig {
+        policy: Some(p.to_path_buf()),
+        ..Default::default()
+    }
+}
+
+fn count(n: u16) -> MavMessage {
+    MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+        count: n,
+        target_system: 1,
+        target_component: 191,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        opaque_id: 0,
+    })
+}
+
+fn waypoint(seq: u16, p: [f64; 2]) -> MavMessage {
+    MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+        seq,
+        command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+        frame: MavFrame::MAV_FRAME_LOCAL_NED,
+        x: (p[0] * 1e4).round() as i32,
+        y: (p[1] * 1e4).round() as i32,
+        z: 5.0,
+        target_system: 1,
+        target_component: 191,
+        autocontinue: 1,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        ..Default::default()
+    })
+}
+
+fn is_request(m: &MavMessage, seq: u16) -> bool {
+    matches!(m, MavMessage::MISSION_REQUEST_INT(r) if r.seq == seq && r.target_system == 255)
+}
+
+fn mission_ack(m: &MavMessage) -> Option<MavMissionResult> {
+    match m {
+        MavMessage::MISSION_ACK(a) if a.target_system == 255 => Some(a.mavtype),
+        _ => None,
+    }
+}
+
+/// Upload a one-item mission to `p`; returns the daemon's `MISSION_ACK` result. The count is
+/// sent again (as a ground station retries) until the daemon asks for the item: at most 5
+/// tries of 2 s.
+async fn upload(gcs: &mut Gcs, p: [f64; 2]) -> Option<MavMissionResult> {
+    let mut asked = false;
+    for _ in 0..5 {
+        gcs.send(&count(1)).await;
+        if gcs.until(2.0, |m| is_request(m, 0)).await {
+            asked = true;
+            break;
+        }
+    }
+    assert!(asked, "no MISSION_REQUEST_INT: {:?}", gcs.statustexts());
+    gcs.send(&waypoint(0, p)).await;
+    let mut result = None;
+    gcs.until(10.0, |m| {
+        result = mission_ack(m);
+        result.is_some()
+    })
+    .await;
+    result
+}
+
+/// The destination a download gives (`MISSION_REQUEST_LIST`, then item 0), local m.
+async fn download(gcs: &mut Gcs) -> [f64; 2] {
+    let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+        target_system: 1,
+        target_component: 191,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    });
+    gcs.send(&list).await;
+    assert!(
+        gcs.until(
+            5.0,
+            |m| matches!(m, MavMessage::MISSION_COUNT(c) if c.count == 1 && c.target_system == 255)
+        )
+        .await
+    );
+    gcs.send(&leeway::daemon::mission_protocol::request((1, 191), 0))
+        .await;
+    let mut item = None;
+    gcs.until(5.0, |m| match m {
+        MavMessage::MISSION_ITEM_INT(i) if i.target_system == 255 => {
+            item = Some(i.clone());
+            true
+        }
+        _ => false,
+    })
+    .await;
+    let i = item.expect("the downloaded item");
+    assert_eq!(i.frame, MavFrame::MAV_FRAME_LOCAL_NED);
+    assert_eq!(i.command, MavCmd::MAV_CMD_NAV_WAYPOINT);
+    [f64::from(i.x) * 1e-4, f64::from(i.y) * 1e-4]
+}
+
+/// A daemon whose flight controller never answers: its ground link alone.
+async fn ground_only(extra: RawFlyConfig) -> Daemon {
+    start_daemon(fly_config("127.0.0.1:9".parse().unwrap(), extra)).await
+}
+
+#[tokio::test]
+async fn an_upload_is_requested_acked_replanned_reported_saved_and_downloaded() {
+    let (_dir, policy) = private_policy();
+    let config = fly_config("127.0.0.1:9".parse().unwrap(), with_policy(&policy));
+    let daemon = start_daemon(config.clone()).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert_eq!(download(&mut gcs).await, [-95.0, -5.0]);
+    assert_eq!(
+        upload(&mut gcs, NEW_GOAL).await,
+        Some(MavMissionResult::MAV_MISSION_ACCEPTED)
+    );
+    assert!(
+        gcs.until(60.0, |m| is_text(m, "replanned: (-95, 45)"))
+            .await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    // Its values come with the text (a single datagram may be late: wait for them).
+    gcs.until(5.0, |m| {
+        matches!(m, MavMessage::NAMED_VALUE_FLOAT(n) if n.name.to_str().unwrap_or("").starts_with("lw_goal_y"))
+    })
+    .await;
+    let ms = gcs.named("lw_rp_ms");
+    let sweeps = gcs.named("lw_rp_swp");
+    assert!(ms.len() == 1 && ms[0].1 > 0.0, "{ms:?}");
+    assert!(sweeps.len() == 1 && sweeps[0].1 >= 1.0, "{sweeps:?}");
+    assert_eq!(gcs.named("lw_goal_x")[0].1, -95.0);
+    assert_eq!(gcs.named("lw_goal_y")[0].1, 45.0);
+    // No vehicle state yet: the value at it is NaN.
+    assert!(gcs.named("lw_rp_val")[0].1.is_nan());
+    assert_eq!(download(&mut gcs).await, NEW_GOAL);
+    daemon.stop().await;
+    // The record and the policy are on disk; a restart loads the replanned plan.
+    let record = leeway::daemon::resume::record_path(&policy);
+    let text = std::fs::read_to_string(&record).unwrap();
+    assert!(text.contains("destination = [-95.0, 45.0]"), "{text}");
+    let (m, p) = leeway::daemon::load(&config).unwrap();
+    assert_eq!(m.destination, NEW_GOAL);
+    assert_eq!(p.meta.goal_xy, m.goal_cell());
+    assert_eq!(p.meta.mission_digest, m.canonical_digest());
+    // The operator's policy file is untouched.
+    assert_eq!(
+        std::fs::read(&policy).unwrap(),
+        std::fs::read(policy_path()).unwrap()
+    );
+}
+
+#[tokio::test]
+async fn destinations_outside_in_an_obstacle_or_from_a_read_only_peer_are_refused() {
+    // The paper mission with an obstacle, planned into a directory of its own.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(mission_path()).unwrap()
+        + "\n[[obstacles]]\nkind = \"circle\"\nx = 0.0\ny = -60.0\nradius = 8.0\n";
+    let mission_file = dir.path().join("obstacle.toml");
+    std::fs::write(&mission_file, text).unwrap();
+    let m = leeway::mission::load(&mission_file).unwrap();
+    assert_eq!(m.obstacles.len(), 1);
+    let policy = dir.path().join("obstacle.policy");
+    leeway::cli::plan::plan_mission(
+        &m,
+        None,
+        leeway::mdp::SolverSettings::new(m.rewards.epsilon),
+        &policy,
+        leeway::cli::plan::Progress::Log,
+    )
+    .unwrap();
+    let daemon = ground_only(RawFlyConfig {
+        mission: Some(mission_file),
+        policy: Some(policy.clone()),
+        ..Default::default()
+    })
+    .await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert_eq!(
+        upload(&mut gcs, [150.0, 0.0]).await,
+        Some(MavMissionResult::MAV_MISSION_INVALID_PARAM5_X)
+    );
+    assert!(
+        gcs.until(5.0, |m| is_text(m, "outside the area")).await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    assert_eq!(
+        upload(&mut gcs, [0.0, -60.0]).await,
+        Some(MavMissionResult::MAV_MISSION_DENIED)
+    );
+    assert!(gcs.until(5.0, |m| is_text(m, "in obstacle 0")).await);
+    // DO_REPOSITION (COMMAND_INT, local) into the obstacle, and COMMAND_LONG (global) on a
+    // mission without a site: denied with the reason.
+    let reposition = MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+        command: MavCmd::MAV_CMD_DO_REPOSITION,
+        frame: MavFrame::MAV_FRAME_LOCAL_NED,
+        x: 0,
+        y: -600_000,
+        target_system: 1,
+        target_component: 191,
+        ..Default::default()
+    });
+    gcs.send(&reposition).await;
+    let denied = |m: &MavMessage| {
+        matches!(m, MavMessage::COMMAND_ACK(a) if a.command == MavCmd::MAV_CMD_DO_REPOSITION
+            && a.result == MavResult::MAV_RESULT_DENIED)
+    };
+    assert!(gcs.until(5.0, denied).await, "{:?}", gcs.statustexts());
+    let long = leeway::link::messages::command_long(
+        (1, 191),
+        MavCmd::MAV_CMD_DO_REPOSITION,
+        [-1.0, 0.0, 0.0, 0.0, 47.0, 8.0, 10.0],
+    );
+    gcs.send(&long).await;
+    assert!(gcs.until(5.0, denied).await);
+    assert!(gcs.until(5.0, |m| is_text(m, "no [site]")).await);
+    // Nothing was replanned: no record beside the policy.
+    assert!(!leeway::daemon::resume::record_path(&policy).exists());
+    daemon.stop().await;
+
+    // A read-only peer's upload is denied at the count.
+    let (_d2, policy) = private_policy();
+    let daemon = ground_only(RawFlyConfig {
+        policy: Some(policy),
+        gcs_allow: Some(vec!["sysid:200".into()]),
+        ..Default::default()
+    })
+    .await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    gcs.send(&count(1)).await;
+    let mut result = None;
+    gcs.until(5.0, |m| {
+        result = mission_ack(m);
+        result.is_some()
+    })
+    .await;
+    assert_eq!(result, Some(MavMissionResult::MAV_MISSION_DENIED));
+    daemon.stop().await;
+}
+
+/// Start the flight from I, wait for `decisions` decisions, upload [`NEW_GOAL`]: the daemon
+/// replans, switches at a decision and flies to the new goal.
+#[tokio::test]
+async fn a_replan_mid_flight_reaches_the_new_goal_and_a_restart_flies_it_again() {
+    let (_dir, policy) = private_policy();
+    let sitl = start_sitl("I", 20.0).await;
+    let config = fly_config(sitl.addr, with_policy(&policy));
+    let daemon = start_daemon(config.clone()).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert!(
+        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+            .await
+    );
+    assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
+    let mut decisions = 0;
+    assert!(
+        gcs.until(60.0, |m| {
+            decisions += usize::from(matches!(m, MavMessage::NAMED_VALUE_FLOAT(n) if n.name.to_str().unwrap_or("").starts_with("lw_action")));
+            decisions >= 2
+        })
+        .await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    assert_eq!(
+        upload(&mut gcs, NEW_GOAL).await,
+        Some(MavMissionResult::MAV_MISSION_ACCEPTED)
+    );
+    assert!(
+        gcs.until(60.0, |m| is_text(m, "replanned: (")).await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    let (summary, texts) = finish_at_goal(&mut gcs, daemon, sitl).await;
+    // Flown under both plans: decisions before and after the switch, and the value at the
+    // vehicle's state reported with it.
+    assert!(summary.decisions.len() > 3, "{texts:?}");
+    let v = gcs.named("lw_rp_val");
+    assert!(v.len() == 1 && v[0].1.is_finite(), "{v:?}");
+    // The goal reached is the new one: the last position is in its cell.
+    let last = last_position(&gcs);
+    let m = mission();
+    let cell = |p: [f64; 2]| (m.grid.x.clamped_index(p[0]), m.grid.y.clamped_index(p[1]));
+    assert_eq!(cell(last), cell(NEW_GOAL), "ended at {last:?}: {texts:?}");
+
+    // Restart with the same mission file and policy path: the replanned plan is flown.
+    let sitl = start_sitl("I", 20.0).await;
+    let config = leeway::daemon::FlyConfig {
+        fc: format!("udpout:{}", sitl.addr).parse().unwrap(),
+        ..config
+    };
+    let daemon = start_daemon(config).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert_eq!(download(&mut gcs).await, NEW_GOAL);
+    assert!(
+        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+            .await
+    );
+    assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
+    let (summary, texts) = finish_at_goal(&mut gcs, daemon, sitl).await;
+    assert_eq!(summary.phase, Phase::Hold(HoldReason::GoalReached));
+    assert!(!texts.iter().any(|t| t.contains("replanned")), "{texts:?}");
+    let last = last_position(&gcs);
+    assert_eq!(cell(last), cell(NEW_GOAL), "ended at {last:?}: {texts:?}");
+}
+
+fn last_position(gcs: &Gcs) -> [f64; 2] {
+    gcs.seen
+        .iter()
+        .rev()
+        .find_map(|(_, m)| match m {
+            MavMessage::LOCAL_POSITION_NED(p) => Some([f64::from(p.x), f64::from(p.y)]),
+            _ => None,
+        })
+        .expect("a position")
+}
+
+/// A pymavlink ground station (`tests/gcs/gcs_mission.py`) uploads the new destination on
+/// the signed link (an unsigned upload gets no answer) and downloads it back.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn pymavlink_uploads_a_destination_on_the_signed_link() {
+    let (dir, policy) = private_policy();
+    let key = dir.path().join("key.hex");
+    std::fs::write(&key, format!("{}\n", "5a".repeat(32))).unwrap();
+    let daemon = ground_only(RawFlyConfig {
+        policy: Some(policy.clone()),
+        signing_key: Some(key.clone()),
+        ..Default::default()
+    })
+    .await;
+    let port = daemon.gcs_addr.port();
+    let v = tokio::task::spawn_blocking(move || {
+        crate::pymavlink::run_script(
+            "gcs_mission.py",
+            vec![
+                "--port".into(),
+                port.to_string(),
+                "--key-file".into(),
+                key.to_str().unwrap().into(),
+                "--x".into(),
+                NEW_GOAL[0].to_string(),
+                "--y".into(),
+                NEW_GOAL[1].to_string(),
+            ],
+        )
+    })
+    .await
+    .unwrap();
+    let summary = daemon.stop().await;
+    assert_eq!(v["downloaded"][0], -95.0, "{v}");
+    assert_eq!(v["downloaded"][1], 45.0, "{v}");
+    assert!(
+        summary.gcs_stats.rx_unsigned >= 1,
+        "{:?}",
+        summary.gcs_stats
+    );
+    assert!(leeway::daemon::resume::record_path(&policy).exists());
+}
