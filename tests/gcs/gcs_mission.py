@@ -24,34 +24,8 @@ if os.environ.get("MAVLINK20") != "1":
     print(json.dumps({"ok": False, "failed": "MAVLINK20=1 is not set"}))
     sys.exit(1)
 
-from pymavlink import mavutil  # noqa: E402
-
-mavlink = mavutil.mavlink
-COMPANION = 191
-
-
-class CheckFailed(Exception):
-    pass
-
-
-def check(cond, what):
-    if not cond:
-        raise CheckFailed(what)
-
-
-def connect(port, key=None):
-    conn = mavutil.mavlink_connection(
-        "udpout:127.0.0.1:%d" % port, source_system=255, source_component=190
-    )
-    if key is not None:
-        conn.setup_signing(key, sign_outgoing=True)
-    return conn
-
-
-def heartbeat(conn):
-    conn.mav.heartbeat_send(
-        mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE
-    )
+# The station's plumbing (signed connection, heartbeat, checks) is gcs_daemon.py's.
+from gcs_daemon import COMPANION, CheckFailed, check, connect, heartbeat, mavlink  # noqa: E402
 
 
 def wait(conn, pred, secs, texts):
