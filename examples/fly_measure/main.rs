@@ -400,7 +400,10 @@ fn main() -> anyhow::Result<()> {
             if line.contains("replanned: (") {
                 replanned.push(line.clone());
             }
-            if line.contains("state change") && !line.contains("\"phase\":\"flying\"") {
+            if line.contains("state change")
+                && !line.contains("\"phase\":\"flying\"")
+                && !line.contains("\"phase\":\"engaging")
+            {
                 ended = format!("daemon: {line}");
                 break 'watch;
             }
