@@ -297,6 +297,16 @@ async fn a_replan_mid_flight_reaches_the_new_goal_and_a_restart_flies_it_again()
         gcs.statustexts()
     );
     let (summary, texts) = finish_at_goal(&mut gcs, daemon, sitl).await;
+    // Setpoints all along, the replan included: no decision period without one (the e2e
+    // bound; the cadence itself is measured by `fly_measure --replan-every`).
+    let stamps = &summary.setpoint_stamps_ms;
+    let worst = stamps.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
+    let period_ms = (mission().vehicle.period_s * 1000.0) as u32;
+    eprintln!(
+        "replanned flight: {} setpoints, worst interval {worst} ms (vehicle clock)",
+        stamps.len()
+    );
+    assert!(worst < period_ms, "a {worst} ms gap between setpoints");
     // Flown under both plans: decisions before and after the switch, and the value at the
     // vehicle's state reported with it.
     assert!(summary.decisions.len() > 3, "{texts:?}");
