@@ -7,9 +7,11 @@
 //!   setpoints, holds, failsafe, takeovers.
 //! - [`phase`]: the phases and why a flight stops (hold reasons, takeovers, refusals).
 //! - [`settings`]: what the flight logic reads at every tick (rule, `r0` source, setpoint rate).
+//! - [`wind_learning`]: the free-stream wind learned from exposed cells, and when to replan.
 
 pub mod decision;
 pub mod guidance;
 pub mod phase;
 pub mod setpoint;
 pub mod settings;
+pub mod wind_learning;
