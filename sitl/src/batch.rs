@@ -13,7 +13,8 @@ use crate::inprocess::{self, FlightConfig};
 use crate::sim::{LoadedWind, SimConfig, Simulator, StartPose};
 use crate::wind::WindSpec;
 use leeway::eval::job::{
-    self, Ending, Flown, FlyJob, Job, JobFailed, Reply, SampleJob, Sampled, TrackPoint,
+    self, Ending, Flown, FlyJob, Job, JobFailed, LearnedWind, ReplanDone, Reply, SampleJob,
+    Sampled, TrackPoint,
 };
 use leeway::mission::Mission;
 use leeway::pilot::decision::Rule;
@@ -135,7 +136,29 @@ impl Worker {
             rate_source,
             ..FlightConfig::default()
         };
-        let f = inprocess::fly(&mut sim, &problem, &policy.values, &fc);
+        let f = match &j.learn {
+            None => inprocess::fly(&mut sim, &problem, &policy.values, &fc),
+            Some(settings) => {
+                let plan_rule = policy.meta.wind_rule.ok_or_else(|| {
+                    "field `learn`: the policy was planned from a given wind field, not a \
+                     designation rule: there is no free stream to learn"
+                        .to_string()
+                })?;
+                let solver = policy.meta.solver;
+                let mut replan = |rule: &leeway::wind::WindRule| replan_wind(&m, rule, solver);
+                inprocess::fly_learning(
+                    &mut sim,
+                    &fc,
+                    inprocess::Learning {
+                        mission: &m,
+                        policy: (*policy).clone(),
+                        plan_rule,
+                        settings: *settings,
+                        replan: &mut replan,
+                    },
+                )
+            }
+        };
         let ending = ending(f.ending)
             .ok_or_else(|| format!("the in-process flight stopped: {}", f.phase))?;
         let (closest_m, closest_at_s) = f.closest_approach(m.destination);
@@ -150,6 +173,23 @@ impl Worker {
             decisions: f.decisions.len(),
             start_m: [pose.x, pose.y],
             track: decimate(&f.track, j.track_period_s),
+            replans: f
+                .replans
+                .iter()
+                .map(|r| ReplanDone {
+                    asked_s: r.asked_s,
+                    flown_from_s: r.flown_from_s,
+                    rule: r.rule.to_string(),
+                    se_mps: r.estimate.se_mps,
+                    error: r.error.clone(),
+                })
+                .collect(),
+            learned: f.learned.map(|e| LearnedWind {
+                speed_mps: e.speed(),
+                towards_deg: e.towards_deg(),
+                se_mps: e.se_mps,
+                samples: e.samples,
+            }),
         })
     }
 
@@ -174,6 +214,25 @@ impl Worker {
             cells,
         })
     }
+}
+
+/// The mission replanned with another designation rule, in memory (the replan core).
+pub fn replan_wind(
+    m: &Mission,
+    rule: &leeway::wind::WindRule,
+    solver: leeway::mdp::solve::SolverSettings,
+) -> Result<Policy, String> {
+    let tables = leeway::mdp::MissionTables::new(m, Some(rule));
+    let problem = leeway::mdp::Problem::from_mission(m, &tables).map_err(|e| e.to_string())?;
+    let model = leeway::mdp::Model::build(&problem);
+    let solution = leeway::mdp::solve::solve(&model, solver);
+    Ok(Policy::new(
+        &problem,
+        m.canonical_digest(),
+        Some(tables.wind_rule),
+        solver,
+        solution,
+    ))
 }
 
 /// The parameters of a job's vehicle: the preset or file `vehicle` with the `vary` overrides

@@ -10,10 +10,14 @@ use crate::sim::{Mode, Observation, Simulator};
 use crate::vehicle::telemetry::{custom_mode, custom_mode_of};
 use leeway::link::telemetry::VehicleState;
 use leeway::mdp::Problem;
+use leeway::mission::Mission;
 use leeway::pilot::decision::{NoDecision, Rule};
 use leeway::pilot::guidance::{Command, DecisionRecord, Guidance, Modes, Output};
 use leeway::pilot::phase::{HoldReason, Phase};
 use leeway::pilot::settings::{RateSource, Settings};
+use leeway::pilot::wind_learning::{LearnSettings, Learned, WindEstimate, WindLearning};
+use leeway::policy::Policy;
+use leeway::wind::WindRule;
 
 /// How the flight is flown.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,6 +71,10 @@ pub struct Flight {
     /// Observations at every setpoint instant.
     pub track: Vec<Observation>,
     pub decisions: Vec<DecisionRecord>,
+    /// The replans of a learning flight ([`fly_learning`]), in order; empty otherwise.
+    pub replans: Vec<Replan>,
+    /// A learning flight's last estimate of the free stream.
+    pub learned: Option<WindEstimate>,
 }
 
 impl Flight {
@@ -137,6 +145,143 @@ fn ending_of(phase: &Phase) -> Ending {
 
 /// Arm, enter guided mode, start the guidance and fly `problem` with `values` until an ending.
 pub fn fly(sim: &mut Simulator, problem: &Problem, values: &[f64], cfg: &FlightConfig) -> Flight {
+    fly_plans(sim, cfg, &mut Fixed { problem, values })
+}
+
+/// What a learning flight needs besides the simulator: the mission, the policy it starts
+/// with (planned with `plan_rule`), how to learn, and the planner.
+pub struct Learning<'a> {
+    pub mission: &'a Mission,
+    pub policy: Policy,
+    /// The designation rule `policy` was planned with.
+    pub plan_rule: WindRule,
+    pub settings: LearnSettings,
+    /// Plans the mission with another wind rule (the replan core); an error ends learning's
+    /// part in the flight (the current policy flies on) and is kept in [`Flight::replans`].
+    pub replan: &'a mut dyn FnMut(&WindRule) -> Result<Policy, String>,
+}
+
+/// Fly as [`fly`], learning the wind ([`leeway::pilot::wind_learning`]): every observation
+/// while flying is offered to the learner; when it asks for a replan, the mission is replanned
+/// with the learned free stream AT ONCE, on simulation time (the planner takes about 13 ms of
+/// wall time, the daemon's worker does the same off the control loop), and the new policy
+/// flies from the next decision instant, as the daemon switches.
+pub fn fly_learning(sim: &mut Simulator, cfg: &FlightConfig, learning: Learning) -> Flight {
+    let learner = WindLearning::new(
+        learning.settings,
+        learning.plan_rule,
+        &learning.mission.grid,
+        &learning.mission.terrain,
+    );
+    let mut plans = Learner {
+        mission: learning.mission,
+        policy: learning.policy,
+        pending: None,
+        learner,
+        replan: learning.replan,
+        records: Vec::new(),
+    };
+    fly_plans(sim, cfg, &mut plans)
+}
+
+/// One replan of a learning flight.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replan {
+    /// Simulation time the learner asked for it, s.
+    pub asked_s: f64,
+    /// The decision instant from which the new policy flew, s (`None`: the flight ended
+    /// first, or the replan failed).
+    pub flown_from_s: Option<f64>,
+    /// The estimate that asked for it.
+    pub estimate: WindEstimate,
+    /// The rule replanned with.
+    pub rule: WindRule,
+    /// Why the replan failed, if it did.
+    pub error: Option<String>,
+}
+
+/// Where the flight's plan comes from, and what it learns on the way.
+trait Plans {
+    /// The problem and values to decide with now.
+    fn current(&self) -> (Problem<'_>, &[f64]);
+    /// An observation while flying; `decision_due` when the guidance decides at this one
+    /// (a new policy may be switched in just before).
+    fn observe(&mut self, o: &Observation, decision_due: bool);
+    /// The replans and the last estimate, at the end.
+    fn records(&self) -> (Vec<Replan>, Option<WindEstimate>);
+}
+
+struct Fixed<'a> {
+    problem: &'a Problem<'a>,
+    values: &'a [f64],
+}
+
+impl Plans for Fixed<'_> {
+    fn current(&self) -> (Problem<'_>, &[f64]) {
+        (*self.problem, self.values)
+    }
+    fn observe(&mut self, _: &Observation, _: bool) {}
+    fn records(&self) -> (Vec<Replan>, Option<WindEstimate>) {
+        (Vec::new(), None)
+    }
+}
+
+struct Learner<'a> {
+    mission: &'a Mission,
+    policy: Policy,
+    /// A new policy waiting for the next decision instant, and its record's index.
+    pending: Option<(Policy, usize)>,
+    learner: WindLearning,
+    replan: &'a mut dyn FnMut(&WindRule) -> Result<Policy, String>,
+    records: Vec<Replan>,
+}
+
+impl Plans for Learner<'_> {
+    fn current(&self) -> (Problem<'_>, &[f64]) {
+        let p = self
+            .policy
+            .problem(self.mission)
+            .expect("checked when the policy was taken");
+        (p, &self.policy.values)
+    }
+
+    fn observe(&mut self, o: &Observation, decision_due: bool) {
+        if decision_due {
+            if let Some((policy, i)) = self.pending.take() {
+                self.policy = policy;
+                self.records[i].flown_from_s = Some(o.time_s);
+                self.learner
+                    .replanned(self.records[i].rule, &self.mission.terrain);
+            }
+        }
+        let wind = [o.wind_ned[0], o.wind_ned[1]];
+        let [x, y, _] = o.position_ned;
+        if let Learned::Replan(estimate, rule) = self.learner.observe(o.time_s, x, y, wind) {
+            let result = (self.replan)(&rule).and_then(|p| {
+                p.problem(self.mission)
+                    .map(|_| ())
+                    .map_err(|e| format!("the replanned policy does not fit: {e}"))?;
+                Ok(p)
+            });
+            self.records.push(Replan {
+                asked_s: o.time_s,
+                flown_from_s: None,
+                estimate,
+                rule,
+                error: result.as_ref().err().cloned(),
+            });
+            if let Ok(p) = result {
+                self.pending = Some((p, self.records.len() - 1));
+            }
+        }
+    }
+
+    fn records(&self) -> (Vec<Replan>, Option<WindEstimate>) {
+        (self.records.clone(), self.learner.estimate())
+    }
+}
+
+fn fly_plans(sim: &mut Simulator, cfg: &FlightConfig, plans: &mut dyn Plans) -> Flight {
     // The operator's part: armed and guided before the start, so the guidance flies from its
     // first observation (a crashed simulator cannot arm; the loop then ends on `crashed`).
     let _ = sim.set_armed(true);
@@ -166,7 +311,15 @@ pub fn fly(sim: &mut Simulator, problem: &Problem, values: &[f64], cfg: &FlightC
         if guidance.phase() == Phase::Idle {
             guidance.command(Command::Start, &st);
         }
-        for out in guidance.tick(problem, values, &settings, &st) {
+        if guidance.phase() == Phase::Flying {
+            let period = plans.current().0.vehicle.period_s;
+            let due = guidance
+                .active()
+                .is_none_or(|a| now - a.started_s >= period - 1e-6 || now < a.started_s);
+            plans.observe(&o, due);
+        }
+        let (problem, values) = plans.current();
+        for out in guidance.tick(&problem, values, &settings, &st) {
             match out {
                 Output::Setpoint(sp, _) => sim.set_setpoint(sp, now),
                 Output::Decided(r) => decisions.push(r),
@@ -190,11 +343,14 @@ pub fn fly(sim: &mut Simulator, problem: &Problem, values: &[f64], cfg: &FlightC
             sim.step();
         }
     };
+    let (replans, learned) = plans.records();
     Flight {
         ending,
         time_s: sim.time_s(),
         phase: guidance.phase(),
         track,
         decisions,
+        replans,
+        learned,
     }
 }

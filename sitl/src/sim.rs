@@ -406,8 +406,13 @@ impl LoadedWind {
                 area,
                 AnalyticConfig::default(),
             )),
-            WindSpec::Field { path } => {
+            WindSpec::Field { path } | WindSpec::ScaledField { path, .. } => {
                 let mut g = vtk::read(path)?;
+                if let WindSpec::ScaledField { scale, .. } = spec {
+                    for v in &mut g.data {
+                        *v = v.map(|c| c * scale);
+                    }
+                }
                 g.check_covers(
                     &path.display().to_string(),
                     &m.terrain,

@@ -44,6 +44,7 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         track_period_s: 1.0,
         vehicle: "default".into(),
         vary: vec![],
+        learn: None,
     };
     let sample = SampleJob {
         id: 12,

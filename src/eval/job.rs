@@ -64,6 +64,38 @@ pub struct FlyJob {
     /// parameter path (`tail.force_max_n=0.05`); the worker checks them and names a bad one.
     #[serde(default)]
     pub vary: Vec<String>,
+    /// Learn the wind in flight and replan with it ([`crate::pilot::wind_learning`]); absent:
+    /// the policy flies as planned.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub learn: Option<crate::pilot::wind_learning::LearnSettings>,
+}
+
+/// One replan of a learning flight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReplanDone {
+    /// Simulated time the learner asked for it, s.
+    pub asked_s: f64,
+    /// The decision instant from which the new policy flew, s (absent: the flight ended
+    /// first, or the replan failed).
+    pub flown_from_s: Option<f64>,
+    /// The rule replanned with (`terrain:0.58:27.1`).
+    pub rule: String,
+    /// The learned wind's 1-σ uncertainty when it asked, m/s.
+    pub se_mps: f64,
+    /// Why the replan failed, if it did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// A learning flight's last estimate of the free stream.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LearnedWind {
+    pub speed_mps: f64,
+    /// Where the air goes, degrees from north towards east.
+    pub towards_deg: f64,
+    /// 1-σ radius of the mean vector, m/s.
+    pub se_mps: f64,
+    pub samples: u32,
 }
 
 /// The truth wind on the mission's x-y cell centres.
@@ -78,6 +110,8 @@ pub struct SampleJob {
 }
 
 /// A job line.
+// A fly job is large (its learning settings) but one is parsed per flight; boxing buys nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Job {
@@ -142,6 +176,12 @@ pub struct Flown {
     pub start_m: [f64; 2],
     /// Decimated track, first and last point always included.
     pub track: Vec<TrackPoint>,
+    /// A learning flight's replans, in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub replans: Vec<ReplanDone>,
+    /// A learning flight's last estimate of the free stream.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub learned: Option<LearnedWind>,
 }
 
 /// The sampled truth wind: `[north, east, up]` m/s per cell, layout `ix * ny + iy`.
@@ -239,7 +279,11 @@ pub fn parse_job(line: &str) -> Result<Job, BadJob> {
                 track_period_s: f.opt("track_period_s", DEFAULT_TRACK_PERIOD_S)?,
                 vehicle: f.opt("vehicle", default_vehicle())?,
                 vary: f.opt("vary", Vec::new())?,
+                learn: f.opt("learn", None)?,
             };
+            if let Some(l) = &job.learn {
+                l.check().map_err(|e| f.bad("learn", &e))?;
+            }
             if job.vehicle.trim().is_empty() {
                 return Err(f.bad("vehicle", "expected a preset name or a parameter file"));
             }
@@ -360,6 +404,7 @@ mod tests {
             track_period_s: 1.0,
             vehicle: "realistic".into(),
             vary: vec!["tail.force_max_n=0.05".into()],
+            learn: Some(crate::pilot::wind_learning::LearnSettings::default()),
         }
     }
 

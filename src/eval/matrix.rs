@@ -12,6 +12,10 @@
 //! vehicle variant (common random numbers): the rows of a table differ by the policy or the
 //! vehicle, not by luck.
 //!
+//! Learning (`--learn fixed,learning`): each (start, wind, rule) row is flown once per
+//! learning mode, with the same seeds: the policy as planned, and the same policy learning
+//! the wind in flight and replanning with it ([`crate::pilot::wind_learning`]).
+//!
 //! Vehicle variants (`--vary`, the sensitivity study): each variant is the base vehicle with a
 //! list of parameter overrides, and the whole (start × wind × rule × seed) matrix is flown once
 //! per variant.
@@ -76,6 +80,8 @@ pub struct Matrix {
     /// Planning winds, one policy each.
     pub winds: Vec<WindRule>,
     pub rules: Vec<Rule>,
+    /// Learning modes flown: `false` the policy as planned, `true` learning the wind.
+    pub learning: Vec<bool>,
     /// 0: one nominal flight without turbulence; N: seeds 1..=N with turbulence.
     pub seeds: u32,
     /// Largest start offset, m (used only with seeds ≥ 1).
@@ -92,6 +98,8 @@ pub struct Case {
     pub start: usize,
     pub wind: usize,
     pub rule: usize,
+    /// Whether this flight learns the wind and replans.
+    pub learn: bool,
     /// Index into [`Matrix::variants`].
     pub variant: usize,
     pub seed: u64,
@@ -130,16 +138,19 @@ impl Matrix {
                 for start in 0..self.starts.len() {
                     for wind in 0..self.winds.len() {
                         for rule in 0..self.rules.len() {
-                            out.push(Case {
-                                id: out.len() as u64,
-                                start,
-                                wind,
-                                rule,
-                                variant,
-                                seed,
-                                turbulence,
-                                offset_m,
-                            });
+                            for &learn in &self.learning {
+                                out.push(Case {
+                                    id: out.len() as u64,
+                                    start,
+                                    wind,
+                                    rule,
+                                    learn,
+                                    variant,
+                                    seed,
+                                    turbulence,
+                                    offset_m,
+                                });
+                            }
                         }
                     }
                 }
@@ -188,6 +199,7 @@ mod tests {
                 "terrain:0.4".parse().unwrap(),
             ],
             rules: vec![Rule::Paper, Rule::Expected],
+            learning: vec![false],
             seeds,
             jitter_m,
             variants: vec![Variant::base()],
@@ -249,6 +261,33 @@ mod tests {
         // Common random numbers: one offset per seed, whatever the row.
         for c in &cases {
             assert_eq!(c.offset_m, jitter(c.seed, 2.0));
+        }
+    }
+
+    #[test]
+    fn learning_modes_fly_the_same_seeds() {
+        let mut m = matrix(3, 2.0);
+        m.learning = vec![false, true];
+        let cases = m.cases();
+        assert_eq!(cases.len(), 2 * 3 * 2 * 2 * 3);
+        for pair in cases.chunks(2) {
+            assert!(!pair[0].learn && pair[1].learn);
+            assert_eq!(
+                (
+                    pair[0].start,
+                    pair[0].wind,
+                    pair[0].rule,
+                    pair[0].seed,
+                    pair[0].offset_m
+                ),
+                (
+                    pair[1].start,
+                    pair[1].wind,
+                    pair[1].rule,
+                    pair[1].seed,
+                    pair[1].offset_m
+                )
+            );
         }
     }
 

@@ -212,9 +212,9 @@ impl WindEstimator {
         };
         self.w = self.w * decay + 1.0;
         self.w2 = self.w2 * decay * decay + 1.0;
-        for a in 0..2 {
-            self.wv[a] = self.wv[a] * decay + wind[a];
-            self.wv2[a] = self.wv2[a] * decay + wind[a] * wind[a];
+        for ((wv, wv2), v) in self.wv.iter_mut().zip(&mut self.wv2).zip(wind) {
+            *wv = *wv * decay + v;
+            *wv2 = *wv2 * decay + v * v;
         }
         self.first_s.get_or_insert(now_s);
         self.last_s = Some(now_s);

@@ -1,5 +1,7 @@
 //! The wind spec of the command line: `uniform:SPEED[:TOWARDS_DEG]`,
-//! `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH`. Directions are where the air goes, degrees from
+//! `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH`, `field*SCALE:PATH` (the field's velocities
+//! times SCALE: the same flow pattern in a stronger or weaker free stream, as a neutral
+//! boundary layer at these Reynolds numbers scales to first order). Directions are where the air goes, degrees from
 //! north towards east (default 0, the paper's +x).
 
 use super::WindError;
@@ -9,9 +11,22 @@ use std::str::FromStr;
 /// A parsed wind spec.
 #[derive(Debug, Clone, PartialEq)]
 pub enum WindSpec {
-    Uniform { speed: f64, towards_deg: f64 },
-    Analytic { speed: f64, towards_deg: f64 },
-    Field { path: PathBuf },
+    Uniform {
+        speed: f64,
+        towards_deg: f64,
+    },
+    Analytic {
+        speed: f64,
+        towards_deg: f64,
+    },
+    Field {
+        path: PathBuf,
+    },
+    /// A field file with every velocity multiplied by `scale`.
+    ScaledField {
+        path: PathBuf,
+        scale: f64,
+    },
 }
 
 impl FromStr for WindSpec {
@@ -66,8 +81,24 @@ impl FromStr for WindSpec {
                     path: PathBuf::from(rest),
                 })
             }
+            scaled if scaled.starts_with("field*") => {
+                let text = &scaled["field*".len()..];
+                let scale: f64 = text
+                    .parse()
+                    .map_err(|_| err(format!("SCALE `{text}` is not a number")))?;
+                if !(scale.is_finite() && scale >= 0.0) {
+                    return Err(err(format!("SCALE {scale} must be a non-negative number")));
+                }
+                if rest.is_empty() {
+                    return Err(err("`field*SCALE:` needs a PATH to a VTK file".into()));
+                }
+                Ok(WindSpec::ScaledField {
+                    path: PathBuf::from(rest),
+                    scale,
+                })
+            }
             other => Err(err(format!(
-                "unknown wind kind `{other}`; expected `uniform`, `analytic` or `field`"
+                "unknown wind kind `{other}`; expected `uniform`, `analytic`, `field` or `field*SCALE`"
             ))),
         }
     }
@@ -99,6 +130,25 @@ mod tests {
                 path: "/tmp/a:b.vtk".into()
             }
         );
+    }
+
+    #[test]
+    fn a_field_may_be_scaled() {
+        assert_eq!(
+            "field*1.5:/tmp/a.vtk".parse::<WindSpec>().unwrap(),
+            WindSpec::ScaledField {
+                path: "/tmp/a.vtk".into(),
+                scale: 1.5
+            }
+        );
+        for (s, needle) in [
+            ("field*x:/a.vtk", "SCALE `x`"),
+            ("field*-1:/a.vtk", "non-negative"),
+            ("field*2:", "needs a PATH"),
+        ] {
+            let e = s.parse::<WindSpec>().unwrap_err().to_string();
+            assert!(e.contains(needle), "{s}: {e}");
+        }
     }
 
     #[test]

@@ -83,7 +83,8 @@ pub struct EvalArgs {
     #[arg(long, value_delimiter = ',')]
     pub winds: Vec<String>,
     /// The SITL's actual wind: `uniform:SPEED[:TOWARDS]`, `analytic:SPEED[:TOWARDS]` or
-    /// `field:PATH` (a VTK file, e.g. the CFD wind).
+    /// `field:PATH` (a VTK file, e.g. the CFD wind) or `field*SCALE:PATH` (its velocities times
+    /// SCALE).
     #[arg(long)]
     pub truth: String,
     /// Decision rules, comma-separated: `paper`, `expected`.
@@ -117,6 +118,11 @@ pub struct EvalArgs {
     /// The SITL's base vehicle: a preset (`default`, `realistic`) or a parameter file.
     #[arg(long, default_value = crate::eval::job::DEFAULT_VEHICLE)]
     pub vehicle: String,
+    /// Learning modes, comma-separated: `fixed` (the policy as planned), `learning` (the
+    /// same policy learning the free-stream wind in exposed cells and replanning with it,
+    /// `pilot::wind_learning`'s default settings; in-process only).
+    #[arg(long, value_delimiter = ',', default_value = "fixed")]
+    pub learn: Vec<String>,
     /// A vehicle variant (repeatable; each flies the whole matrix):
     /// `[LABEL:]KEY=VALUE[;KEY=VALUE...]` overrides of the base vehicle's parameters, or
     /// `LABEL:` for the base vehicle itself.
@@ -142,6 +148,8 @@ pub enum EvalError {
     },
     #[error("--rule `{0}`: expected `paper` or `expected`")]
     Rule(String),
+    #[error("--learn `{0}`: expected `fixed` or `learning`")]
+    Learn(String),
     #[error("--rate-source `{0}`: expected `target` or `measured`")]
     RateSource(String),
     #[error("--truth `{given}`: {why}")]
@@ -181,6 +189,7 @@ impl EvalError {
                 | EvalError::Wind { .. }
                 | EvalError::Rule(_)
                 | EvalError::RateSource(_)
+                | EvalError::Learn(_)
                 | EvalError::Truth { .. }
                 | EvalError::Value { .. }
         )
@@ -267,6 +276,33 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             });
         }
     }
+    let learning: Vec<bool> = args
+        .learn
+        .iter()
+        .map(|l| match l.trim() {
+            "fixed" => Ok(false),
+            "learning" => Ok(true),
+            _ => Err(EvalError::Learn(l.clone())),
+        })
+        .collect::<Result<_, _>>()?;
+    if learning.is_empty()
+        || learning.iter().filter(|l| **l).count() > 1
+        || learning.iter().filter(|l| !**l).count() > 1
+    {
+        return Err(EvalError::Value {
+            name: "learn",
+            why: format!(
+                "expected `fixed`, `learning` or both, once each: {}",
+                args.learn.join(",")
+            ),
+        });
+    }
+    if learning.contains(&true) && args.via == Via::Udp {
+        return Err(EvalError::Value {
+            name: "learn",
+            why: "learning flights are flown only --via inprocess (the daemon learns on its own: `leeway fly`, LW_LEARN)".into(),
+        });
+    }
     if !matches!(args.rate_source.as_str(), "target" | "measured") {
         return Err(EvalError::RateSource(args.rate_source.clone()));
     }
@@ -343,6 +379,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             starts,
             winds,
             rules,
+            learning,
             seeds: args.seeds,
             jitter_m: args.jitter,
             variants,
@@ -367,7 +404,9 @@ fn check_truth(truth: &str) -> Result<(), EvalError> {
     };
     match truth.split_once(':') {
         Some(("uniform" | "analytic", rest)) if !rest.is_empty() => Ok(()),
-        Some(("field", path)) if !path.is_empty() => {
+        Some((kind, path))
+            if (kind == "field" || kind.starts_with("field*")) && !path.is_empty() =>
+        {
             if Path::new(path).is_file() {
                 Ok(())
             } else {
@@ -375,7 +414,7 @@ fn check_truth(truth: &str) -> Result<(), EvalError> {
             }
         }
         _ => Err(bad(
-            "expected `uniform:SPEED[:TOWARDS_DEG]`, `analytic:SPEED[:TOWARDS_DEG]` or `field:PATH`"
+            "expected `uniform:SPEED[:TOWARDS_DEG]`, `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH` or `field*SCALE:PATH`"
                 .into(),
         )),
     }
@@ -470,6 +509,9 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         track_period_s: crate::eval::job::DEFAULT_TRACK_PERIOD_S,
         vehicle: s.vehicle.clone(),
         vary: s.matrix.variants[c.variant].vary.clone(),
+        learn: c
+            .learn
+            .then(crate::pilot::wind_learning::LearnSettings::default),
     }
 }
 

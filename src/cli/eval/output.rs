@@ -18,13 +18,23 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EvalError> {
     })
 }
 
+/// A row's rule column: the decision rule, and `+ learning` for a learning flight.
+pub fn rule_label(s: &Settings, rule: usize, learn: bool) -> String {
+    let r = s.matrix.rules[rule].to_string();
+    if learn {
+        format!("{r} + learning")
+    } else {
+        r
+    }
+}
+
 /// The table's view of a flight.
 pub fn summary(s: &Settings, f: &FlownCase) -> FlightSummary {
     FlightSummary {
         variant: s.matrix.variants[f.case.variant].label.clone(),
         start: s.matrix.starts[f.case.start].clone(),
         wind: s.matrix.winds[f.case.wind].to_string(),
-        rule: s.matrix.rules[f.case.rule].to_string(),
+        rule: rule_label(s, f.case.rule, f.case.learn),
         seed: f.case.seed,
         ending: f.flown.ending,
         time_s: f.flown.time_s,
@@ -41,8 +51,15 @@ fn keys(s: &Settings) -> Vec<table::RowKey> {
     for v in &s.matrix.variants {
         for st in &s.matrix.starts {
             for w in &s.matrix.winds {
-                for r in &s.matrix.rules {
-                    k.push((v.label.clone(), st.clone(), w.to_string(), r.to_string()));
+                for r in 0..s.matrix.rules.len() {
+                    for &l in &s.matrix.learning {
+                        k.push((
+                            v.label.clone(),
+                            st.clone(),
+                            w.to_string(),
+                            rule_label(s, r, l),
+                        ));
+                    }
                 }
             }
         }
@@ -137,12 +154,12 @@ mean ± sample standard deviation over the seeds.\n",
 
 /// One line per flight.
 fn flights_csv(s: &Settings, flights: &[FlownCase]) -> String {
-    let mut t = String::from("id,vehicle,start,planning_wind,rule,seed,turbulence,offset_north_m,offset_east_m,ending,time_s,closest_m,closest_at_s,min_agl_m,distance_m,decisions\n");
+    let mut t = String::from("id,vehicle,start,planning_wind,rule,seed,turbulence,offset_north_m,offset_east_m,ending,time_s,closest_m,closest_at_s,min_agl_m,distance_m,decisions,replans,learned_speed_mps,learned_towards_deg,learned_se_mps\n");
     for f in flights {
         let sm = summary(s, f);
         let _ = writeln!(
             t,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             f.case.id,
             table::field(&sm.variant),
             table::field(&sm.start),
@@ -159,6 +176,20 @@ fn flights_csv(s: &Settings, flights: &[FlownCase]) -> String {
             table::num(f.flown.min_agl_m),
             table::num(f.flown.distance_m),
             f.flown.decisions,
+            f.flown
+                .replans
+                .iter()
+                .filter(|r| r.flown_from_s.is_some())
+                .count(),
+            f.flown
+                .learned
+                .map_or(String::new(), |l| table::num(l.speed_mps)),
+            f.flown
+                .learned
+                .map_or(String::new(), |l| table::num(l.towards_deg)),
+            f.flown
+                .learned
+                .map_or(String::new(), |l| table::num(l.se_mps)),
         );
     }
     t
@@ -173,6 +204,7 @@ fn flights_jsonl(s: &Settings, flights: &[FlownCase]) -> String {
             "start": s.matrix.starts[f.case.start],
             "planning_wind": s.matrix.winds[f.case.wind].to_string(),
             "rule": s.matrix.rules[f.case.rule].to_string(),
+            "learn": f.case.learn,
             "seed": f.case.seed,
             "turbulence": f.case.turbulence,
             "offset_m": f.case.offset_m,
@@ -207,8 +239,9 @@ fn plots(
                 })
                 .map(|f| {
                     let label = format!(
-                        "{}: {} at {:.0} s",
+                        "{}{}: {} at {:.0} s",
                         s.matrix.winds[f.case.wind],
+                        if f.case.learn { " + learning" } else { "" },
                         f.flown.ending.name(),
                         f.flown.time_s
                     );

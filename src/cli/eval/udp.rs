@@ -85,6 +85,8 @@ pub fn flown(id: u64, r: &DemoReport, destination: [f64; 2]) -> Result<Flown, St
         decisions: r.decisions,
         start_m: r.track.first().copied().unwrap_or([f64::NAN, f64::NAN]),
         track,
+        replans: Vec::new(),
+        learned: None,
     })
 }
 
