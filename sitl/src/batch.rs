@@ -144,8 +144,7 @@ impl Worker {
                      designation rule: there is no free stream to learn"
                         .to_string()
                 })?;
-                let solver = policy.meta.solver;
-                let mut replan = |rule: &leeway::wind::WindRule| replan_wind(&m, rule, solver);
+                let mut replan = |rule: &leeway::wind::WindRule| replan_wind(&m, &policy, rule);
                 inprocess::fly_learning(
                     &mut sim,
                     &fc,
@@ -216,23 +215,23 @@ impl Worker {
     }
 }
 
-/// The mission replanned with another designation rule, in memory (the replan core).
+/// `mission` flown with `policy`, replanned with `rule`'s free stream (the replan core,
+/// [`leeway::replan::replan`], synchronously: the in-process flight runs on simulation time).
 pub fn replan_wind(
-    m: &Mission,
+    mission: &Mission,
+    policy: &Policy,
     rule: &leeway::wind::WindRule,
-    solver: leeway::mdp::solve::SolverSettings,
 ) -> Result<Policy, String> {
-    let tables = leeway::mdp::MissionTables::new(m, Some(rule));
-    let problem = leeway::mdp::Problem::from_mission(m, &tables).map_err(|e| e.to_string())?;
-    let model = leeway::mdp::Model::build(&problem);
-    let solution = leeway::mdp::solve::solve(&model, solver);
-    Ok(Policy::new(
-        &problem,
-        m.canonical_digest(),
-        Some(tables.wind_rule),
-        solver,
-        solution,
-    ))
+    let request = leeway::replan::ReplanRequest {
+        wind: Some(leeway::replan::FreeStream {
+            speed: rule.speed(),
+            towards_deg: rule.towards_deg(),
+        }),
+        ..Default::default()
+    };
+    leeway::replan::replan(mission, policy, &request)
+        .map(|r| r.policy)
+        .map_err(|e| e.to_string())
 }
 
 /// The parameters of a job's vehicle: the preset or file `vehicle` with the `vary` overrides

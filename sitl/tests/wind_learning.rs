@@ -48,8 +48,7 @@ fn fc() -> FlightConfig {
 }
 
 fn learn(m: &Mission, policy: &Policy, plan: WindRule, s: &mut Simulator) -> Flight {
-    let solver = policy.meta.solver;
-    let mut replan = |r: &WindRule| replan_wind(m, r, solver);
+    let mut replan = |r: &WindRule| replan_wind(m, policy, r);
     fly_learning(
         s,
         &fc(),

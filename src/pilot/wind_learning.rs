@@ -146,12 +146,9 @@ impl WindEstimate {
     }
 }
 
-/// `plan`'s kind with another free stream.
-pub fn with_free_stream(plan: &WindRule, speed: f64, towards_deg: f64) -> WindRule {
-    match plan {
-        WindRule::Uniform { .. } => WindRule::Uniform { speed, towards_deg },
-        WindRule::Terrain { .. } => WindRule::Terrain { speed, towards_deg },
-    }
+/// `plan`'s kind with another free stream (the replan core's rule, [`crate::replan`]).
+fn with_free_stream(plan: &WindRule, speed: f64, towards_deg: f64) -> WindRule {
+    crate::replan::with_free_stream(*plan, crate::replan::FreeStream { speed, towards_deg })
 }
 
 /// The free-stream vector of a rule, north and east, m/s.
