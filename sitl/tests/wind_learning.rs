@@ -84,13 +84,19 @@ fn learning_converges_to_the_sitls_free_stream_and_replans_with_it() {
             e.mean,
             e.se_mps
         );
-        assert!(e.se_mps < 0.05, "start {start}: {e:?}");
+        // Dryden gusts of about 0.12 m/s per axis, correlated over 36 s: one flight resolves
+        // the wind to about the trigger's margin.
+        assert!(
+            e.se_mps < LearnSettings::default().margin_mps,
+            "start {start}: {e:?}"
+        );
         assert!(e.samples >= 10, "start {start}: {e:?}");
         // The plan's 0.4 m/s towards 0° is 0.31 m/s away: it replanned, once the estimate
-        // had 30 s of samples and had differed for 20 s, and flew the new plan.
+        // had 30 s of samples from exposed cells (both starts lie in the plan's lee, where none
+        // is taken) and had differed for 20 s, and flew the new plan.
         let r = f.replans.first().expect("a replan");
         assert!(r.error.is_none(), "{r:?}");
-        assert!((50.0..=120.0).contains(&r.asked_s), "{r:?}");
+        assert!((50.0..=f.time_s).contains(&r.asked_s), "{r:?}");
         let from = r.flown_from_s.expect("flown");
         assert!(
             from >= r.asked_s && from - r.asked_s <= 20.0 + 1e-6,
