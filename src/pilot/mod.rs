@@ -9,6 +9,7 @@
 //! - [`settings`]: what the flight logic reads at every tick (rule, `r0` source, setpoint rate).
 //! - [`vehicle_checks`]: what a careful pilot does when the telemetry misbehaves (restarts,
 //!   unknown positions, stalled or jumping clocks, skew, stale wind).
+//! - [`wind_learning`]: the free-stream wind learned from exposed cells, and when to replan.
 
 pub mod decision;
 pub mod guidance;
@@ -16,3 +17,4 @@ pub mod phase;
 pub mod setpoint;
 pub mod settings;
 pub mod vehicle_checks;
+pub mod wind_learning;
