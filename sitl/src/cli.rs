@@ -62,9 +62,18 @@ pub struct SitlArgs {
     /// Vehicle parameter file (airship and controller).
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Home (local origin) as LAT,LON,ALT_MSL in degrees and metres.
-    #[arg(long, value_parser = parse_home)]
-    pub home: Option<Home>,
+    /// The EKF origin (where the local frame's (0, 0, 0) is on the Earth) as LAT,LON,ALT_MSL
+    /// in degrees and metres: LOCAL_POSITION_NED is relative to it, GLOBAL_POSITION_INT,
+    /// GPS_GLOBAL_ORIGIN and HOME_POSITION agree with it. Default: the mission's site
+    /// anchor at the terrain's height there; a mission without a site has its (0, 0, 0)
+    /// at 35 N, 136 E, 85 m (`--home` is the old name).
+    #[arg(long, alias = "home", value_parser = parse_home, allow_hyphen_values = true)]
+    pub origin: Option<Home>,
+    /// The vehicle has no GPS: it knows no EKF origin (and sends no GLOBAL_POSITION_INT,
+    /// GPS_GLOBAL_ORIGIN or HOME_POSITION) until a SET_GPS_GLOBAL_ORIGIN sets one; its
+    /// local frame stays where --origin puts it.
+    #[arg(long)]
+    pub no_gps: bool,
     /// HEARTBEAT rate, Hz.
     #[arg(long, default_value_t = 1.0)]
     pub heartbeat_hz: f64,
@@ -186,7 +195,7 @@ pub fn parse_home(s: &str) -> Result<Home, String> {
         v.parse::<f64>()
             .ok()
             .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("home {name} `{v}` is not a number"))
+            .ok_or_else(|| format!("origin {name} `{v}` is not a number"))
     };
     let home = Home {
         lat_deg: num("latitude", lat)?,
@@ -195,12 +204,12 @@ pub fn parse_home(s: &str) -> Result<Home, String> {
     };
     if home.lat_deg.abs() >= 89.0 {
         return Err(format!(
-            "home latitude {} is too near a pole for the flat-earth conversion",
+            "origin latitude {} is too near a pole for the flat-earth conversion",
             home.lat_deg
         ));
     }
     if home.lon_deg.abs() > 180.0 {
-        return Err(format!("home longitude {} is outside ±180", home.lon_deg));
+        return Err(format!("origin longitude {} is outside ±180", home.lon_deg));
     }
     Ok(home)
 }
@@ -281,7 +290,8 @@ pub fn settings(args: &SitlArgs) -> Result<Settings, CliError> {
         listen: args.listen.clone(),
         link,
         autopilot: AutopilotConfig {
-            home: args.home.unwrap_or_default(),
+            origin: args.origin,
+            gps: !args.no_gps,
             heartbeat_hz: positive("heartbeat-hz", args.heartbeat_hz)?,
             telemetry_hz,
             boot_epoch_us: leeway::link::tlog::now_epoch_us(),
@@ -419,6 +429,11 @@ mod tests {
             })
         );
         let a = parse(&["--home", "35.5, 139.25, 12"]).unwrap();
-        assert_eq!(a.home.unwrap().lon_deg, 139.25);
+        assert_eq!(a.origin.unwrap().lon_deg, 139.25);
+        let a = parse(&["--origin", "-35.36,149.16,554", "--no-gps"]).unwrap();
+        let s = settings(&a).unwrap();
+        assert_eq!(s.autopilot.origin.unwrap().alt_msl_m, 554.0);
+        assert!(!s.autopilot.gps);
+        assert!(settings(&parse(&[]).unwrap()).unwrap().autopilot.gps);
     }
 }

@@ -296,6 +296,8 @@ pub struct Simulator {
     /// Step index at which the hull is next checked against the terrain.
     next_contact_check: u64,
     timeout_s: f64,
+    /// The mission's site (its frame's anchor on the Earth), if it has one.
+    site: Option<leeway::mission::Site>,
 }
 
 /// Fastest the hull's clearance above the terrain can shrink, m/s: a blimp at up to 3 m/s over
@@ -565,6 +567,7 @@ impl Simulator {
         let air_data = AirDataError::new(&cfg.params.air_data, cfg.seed);
         let buoyancy = ship.derived.buoyancy;
         let mut sim = Simulator {
+            site: m.site,
             timeout_s: ship.params().controller.setpoint_timeout_s,
             ship,
             controller,
@@ -605,6 +608,11 @@ impl Simulator {
             sim.events.push(SimEvent::LeftArea { x: s.x, y: s.y });
         }
         Ok(sim)
+    }
+
+    /// The mission's site and the terrain's height (AMSL) at its anchor, if it has one.
+    pub fn site(&self) -> Option<(leeway::mission::Site, f64)> {
+        self.site.map(|s| (s, self.terrain.height(0.0, 0.0)))
     }
 
     pub fn time_s(&self) -> f64 {

@@ -87,6 +87,8 @@ impl FlyArgs {
             gcs_peer_rate: None,
             lockstep_sim: None,
             fc_profile: self.fc_profile.clone(),
+            set_origin: None,
+            frame_tolerance_m: None,
         }
     }
 

@@ -84,6 +84,15 @@ pub struct RawFlyConfig {
     /// The flight controller's profile ([`FcProfile`]): `"leeway"` (default) or
     /// `"ardupilot-blimp"`.
     pub fc_profile: Option<String>,
+    /// On a mission with a `[site]`, send `SET_GPS_GLOBAL_ORIGIN` (the site's anchor at the
+    /// terrain's height there) when the flight controller reports no EKF origin: for a
+    /// vehicle without GPS, powered up on the ground at the anchor (`deploy/README.md`).
+    /// Config file only; off by default (an origin the FC has is never overwritten).
+    pub set_origin: Option<bool>,
+    /// On a mission with a `[site]`: how far apart (m, horizontally or vertically)
+    /// `GLOBAL_POSITION_INT` and `LOCAL_POSITION_NED` through the EKF origin may place the
+    /// vehicle before the daemon refuses to fly ([`super::origin`]; default 2 m).
+    pub frame_tolerance_m: Option<f64>,
 }
 
 impl RawFlyConfig {
@@ -111,6 +120,8 @@ impl RawFlyConfig {
             gcs_peer_rate: self.gcs_peer_rate.or(file.gcs_peer_rate),
             lockstep_sim: self.lockstep_sim.or(file.lockstep_sim),
             fc_profile: self.fc_profile.or(file.fc_profile),
+            set_origin: self.set_origin.or(file.set_origin),
+            frame_tolerance_m: self.frame_tolerance_m.or(file.frame_tolerance_m),
         }
     }
 }
@@ -169,6 +180,10 @@ pub struct FlyConfig {
     pub lockstep_sim: bool,
     /// How setpoints reach the flight controller, and which modes are guided and hold.
     pub fc_profile: FcProfile,
+    /// Set the EKF origin from the site when the FC has none ([`RawFlyConfig::set_origin`]).
+    pub set_origin: bool,
+    /// The global/local position tolerance, m ([`RawFlyConfig::frame_tolerance_m`]).
+    pub frame_tolerance_m: f64,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -343,6 +358,14 @@ impl FlyConfig {
             )?,
             lockstep_sim: raw.lockstep_sim.unwrap_or(false),
             fc_profile,
+            set_origin: raw.set_origin.unwrap_or(false),
+            frame_tolerance_m: within(
+                "frame_tolerance_m",
+                raw.frame_tolerance_m
+                    .unwrap_or(super::origin::DEFAULT_TOLERANCE_M),
+                super::origin::TOLERANCE_RANGE_M.0,
+                super::origin::TOLERANCE_RANGE_M.1,
+            )?,
         })
     }
 }
@@ -372,6 +395,28 @@ mod tests {
         assert!(c.gcs_allow.is_empty());
         assert_eq!((c.gcs_max_peers, c.gcs_peer_rate), (8, 50));
         assert!(!c.lockstep_sim);
+        assert!(!c.set_origin, "the daemon never sets an origin unless told");
+        assert_eq!(c.frame_tolerance_m, 2.0);
+    }
+
+    #[test]
+    fn the_origin_keys_come_from_the_file_and_are_checked() {
+        let file = parse_toml(
+            "set_origin = true\nframe_tolerance_m = 5.0\n",
+            Path::new("leeway.toml"),
+        )
+        .unwrap();
+        let c = FlyConfig::from_raw(base().over(file)).unwrap();
+        assert!(c.set_origin);
+        assert_eq!(c.frame_tolerance_m, 5.0);
+        for bad in [0.0, 0.05, 25.0, f64::NAN] {
+            let e = FlyConfig::from_raw(RawFlyConfig {
+                frame_tolerance_m: Some(bad),
+                ..base()
+            })
+            .unwrap_err();
+            assert!(e.to_string().starts_with("frame_tolerance_m"), "{e}");
+        }
     }
 
     #[test]

@@ -30,6 +30,8 @@
 //! - [`config`]: TOML + flags → [`FlyConfig`].
 //! - [`gcs`]: PURE: routing of ground-station messages, other hands (takeovers), decision and
 //!   phase `NAMED_VALUE_FLOAT`s, acks.
+//! - [`origin`]: PURE: the flight controller's EKF origin (asked for, or set when configured)
+//!   and the check of its frame against the mission's site before anything flies on it.
 //! - [`acks`]: PURE: the flight controller's answers to our arm / mode requests.
 //! - [`params`]: PURE: the settings as MAVLink parameters.
 //! - [`watchdog`]: PURE: telemetry freshness.
@@ -54,6 +56,7 @@
 pub mod acks;
 pub mod config;
 pub mod gcs;
+pub mod origin;
 pub mod params;
 pub mod profile;
 pub mod run;

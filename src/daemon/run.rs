@@ -14,6 +14,7 @@
 use super::acks;
 use super::config::FlyConfig;
 use super::gcs::{self, Request, Route};
+use super::origin::{self, FcGeo, OriginAsk};
 use super::params::{Tunables, NAMES};
 use super::profile;
 use super::watchdog::{self, Verdict};
@@ -21,6 +22,7 @@ use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
 use crate::link::{messages, Content, Link, LinkStats, MavHeader};
 use crate::mission::Mission;
+use crate::pilot::frames::{FrameFault, FrameMap, Geodetic};
 use crate::pilot::guidance::{Accepted, Command, DecisionRecord, Guidance, Modes, Output};
 use crate::pilot::phase::{AckVerdict, FcRequest, HoldReason, Phase, Takeover};
 use crate::policy::{FitError, Policy};
@@ -55,6 +57,8 @@ pub enum DaemonError {
     GcsLink(crate::link::LinkError),
     #[error(transparent)]
     Profile(#[from] profile::ProfileError),
+    #[error("set_origin: {0}")]
+    Origin(String),
 }
 
 /// What a finished run reports.
@@ -88,6 +92,8 @@ struct Telemetry {
     fc: Option<(u8, u8)>,
     /// `LOCAL_POSITION_NED`s that changed the state so far.
     positions: u64,
+    /// What the flight controller said about its EKF origin and global position.
+    geo: FcGeo,
 }
 
 enum Out {
@@ -194,6 +200,8 @@ pub async fn run(
     shutdown: impl Future<Output = ()>,
 ) -> Result<Summary, DaemonError> {
     let problem = policy.problem(mission)?;
+    let site = mission.site;
+    let set_to = origin_to_set(mission, config)?;
     tokio::pin!(shutdown);
     // The profile first (ardupilot-blimp reads and checks the FC's parameters); a refusal
     // names the parameter, here and to the ground stations, and the daemon does not start.
@@ -270,7 +278,7 @@ pub async fn run(
                                 if let MavMessage::HEARTBEAT(_) = m {
                                     t.fc = Some((f.header.system_id as u8, f.header.component_id));
                                 }
-                                let changed = t.state.apply(m);
+                                let changed = t.state.apply(m) | t.geo.apply(m);
                                 if changed {
                                     t.last_seen = Some(arrived);
                                     *at = arrived;
@@ -374,6 +382,16 @@ pub async fn run(
     };
     // The vehicle time (ms) the phase value is stamped with: its newest telemetry's.
     let stamp = |st: &VehicleState| st.time_s.map_or(0, |t| (t * 1000.0).round() as u32);
+    // The flight controller's frame against the mission's (a mission without a site: the
+    // FC's local frame is the mission's, as it always was).
+    let mut ask = OriginAsk::new(set_to);
+    let mut frame: Result<FrameMap, FrameFault> =
+        FcGeo::default().verdict(site, config.frame_tolerance_m);
+    let mut map = FrameMap::Same;
+    let mut frame_said: Option<u8> = None;
+    let start_text = origin::start_text(site.as_ref(), set_to.as_ref());
+    tracing::info!("{start_text}");
+    status(MavSeverity::MAV_SEVERITY_INFO, &start_text);
     let mut fc_rx = fc_rx;
     let mut gcs_rx = gcs_rx;
     let mut stopping = false;
@@ -402,6 +420,25 @@ pub async fn run(
                     break Ok(());
                 }
                 let (mut t, at) = telem_rx.borrow_and_update().clone();
+                frame = t.geo.verdict(site, config.frame_tolerance_m);
+                if frame_said != Some(verdict_kind(&frame)) {
+                    frame_said = Some(verdict_kind(&frame));
+                    if let Some((sev, text)) = frame_change_text(&frame, site.is_some()) {
+                        tracing::info!(?frame, "{text}");
+                        status(sev, &text);
+                    }
+                }
+                match &frame {
+                    Ok(m) => {
+                        map = *m;
+                        t.state = m.state_to_mission(&t.state);
+                    }
+                    Err(why) => {
+                        // Nothing is decided or streamed on a frame that does not check out.
+                        outs.extend(guidance.frame_fault(*why));
+                        t.state.position_ned = None;
+                    }
+                }
                 t.state = wire.state(&t.state, |x, y| policy.wind_at(x, y));
                 taken.store(t.positions, Ordering::Relaxed);
                 trigger = Some(at);
@@ -413,8 +450,12 @@ pub async fn run(
                     for &id in config.fc_profile.streams() {
                         to_fc.send(Out::Own(messages::set_message_interval(fc, id, us)));
                     }
+                    if site.is_some() {
+                        let id = origin::GLOBAL_POSITION_INT_ID;
+                        to_fc.send(Out::Own(messages::set_message_interval(fc, id, us)));
+                    }
                 }
-                if config.autostart && guidance.phase() == Phase::Idle {
+                if config.autostart && guidance.phase() == Phase::Idle && frame.is_ok() {
                     let fresh = t.last_seen.is_some();
                     outs.extend(guidance.watchdog(fresh));
                     let (a, o) = guidance.command(Command::Start, &t.state);
@@ -425,7 +466,23 @@ pub async fn run(
                 outs.extend(guidance.tick(&problem, &policy.values, &(&tun).into(), &t.state));
             }
             Some((from, req)) = req_rx.recv() => {
-                handle_request(&mut guidance, &mut tun, &tel, &from, req, &to_gcs, &mut outs);
+                match (&req, &frame) {
+                    // A start on a frame that does not check out: refused, saying why; the
+                    // pilot's vehicle is not asked for anything.
+                    (Request::Command(Command::Start | Command::Resume, id), Err(why)) => {
+                        tracing::warn!(%why, "start refused: the flight controller's frame");
+                        outs.push(Output::Warn(format!("no flight: {why}")));
+                        let r = MavResult::MAV_RESULT_TEMPORARILY_REJECTED;
+                        to_gcs.send(Out::Own(gcs::ack(*id, r, &from)));
+                    }
+                    (Request::Command(Command::Start | Command::Resume, _), Ok(m)) => {
+                        if let Some(text) = frame_in_use_text(m, site.is_some()) {
+                            status(MavSeverity::MAV_SEVERITY_INFO, &text);
+                        }
+                        handle_request(&mut guidance, &mut tun, &tel, &from, req, &to_gcs, &mut outs);
+                    }
+                    _ => handle_request(&mut guidance, &mut tun, &tel, &from, req, &to_gcs, &mut outs),
+                }
             }
             Some(ev) = event_rx.recv() => match ev {
                 Event::Ack(req, v) => {
@@ -439,6 +496,18 @@ pub async fn run(
                 to_fc.send(Out::Own(hb.clone()));
                 to_gcs.send(Out::Own(hb));
                 to_gcs.send(Out::Own(gcs::phase_value(stamp(&tel), &guidance.phase())));
+                if let (Some(_), Some(fc)) = (site, fc) {
+                    let geo = telem_rx.borrow().0.geo;
+                    let sets = ask.sets();
+                    for m in ask.due(epoch.elapsed().as_secs_f64(), fc, &geo, &frame) {
+                        to_fc.send(Out::Own(m));
+                    }
+                    if ask.sets() > sets {
+                        let text = "leeway: no EKF origin: set to the site's anchor";
+                        tracing::warn!(origin = ?set_to, "{text}");
+                        status(MavSeverity::MAV_SEVERITY_WARNING, text);
+                    }
+                }
             }
             _ = dog.tick() => {
                 let now = epoch.elapsed().as_secs_f64();
@@ -454,6 +523,7 @@ pub async fn run(
         for o in outs {
             match o {
                 Output::Setpoint(sp, ms) => {
+                    let sp = map.setpoint_to_fc(&sp);
                     let st = telem_rx.borrow().0.state;
                     dispatch(&to_fc, &to_gcs, wire.setpoint(&sp, ms, &st, fc));
                     summary.setpoints_sent += 1;
@@ -531,6 +601,67 @@ pub async fn run(
     summary.fc_stats = fc_link.stats();
     summary.gcs_stats = gcs_link.stats();
     result.map(|()| summary)
+}
+
+/// The origin `set_origin` would give a GPS-less flight controller: the site's anchor at the
+/// terrain's height there (the vehicle powered up on the ground at the anchor). None without
+/// `set_origin` (or without a site, said in the log).
+fn origin_to_set(mission: &Mission, config: &FlyConfig) -> Result<Option<Geodetic>, DaemonError> {
+    use crate::terrain::HeightMap;
+    match (config.set_origin, mission.site) {
+        (false, _) => Ok(None),
+        (true, None) => {
+            tracing::warn!("set_origin ignored: the mission has no [site] to set it from");
+            Ok(None)
+        }
+        (true, Some(s)) => {
+            let alt_m = mission.terrain.height(0.0, 0.0);
+            if !alt_m.is_finite() {
+                return Err(DaemonError::Origin(format!(
+                    "the terrain has no height at the site's anchor (x 0, y 0): {alt_m}"
+                )));
+            }
+            Ok(Some(Geodetic {
+                lat_deg: s.lat_deg,
+                lon_deg: s.lon_deg,
+                alt_m,
+            }))
+        }
+    }
+}
+
+/// Which kind of verdict (said once per change of kind, not per centimetre).
+fn verdict_kind(v: &Result<FrameMap, FrameFault>) -> u8 {
+    match v {
+        Ok(_) => 0,
+        Err(FrameFault::NoOrigin) => 1,
+        Err(FrameFault::NoGlobal) => 2,
+        Err(FrameFault::Disagree { .. }) => 3,
+    }
+}
+
+/// What to say when the frame's verdict changes kind (a mission without a site: nothing).
+fn frame_change_text(
+    v: &Result<FrameMap, FrameFault>,
+    site: bool,
+) -> Option<(MavSeverity, String)> {
+    match v {
+        _ if !site => None,
+        Ok(m) => origin::origin_text(m).map(|t| (MavSeverity::MAV_SEVERITY_INFO, t)),
+        Err(why) => Some((
+            MavSeverity::MAV_SEVERITY_WARNING,
+            format!("leeway: frame: {why}"),
+        )),
+    }
+}
+
+/// What a start says about the frame it flies on.
+fn frame_in_use_text(m: &FrameMap, site: bool) -> Option<String> {
+    if site {
+        origin::origin_text(m)
+    } else {
+        Some(origin::start_text(None, None))
+    }
 }
 
 /// Queue what a profile wants sent: the flight controller's in our own queue (under the

@@ -232,6 +232,18 @@ impl Guidance {
         out
     }
 
+    /// The flight controller's frame cannot be checked against the mission's (the I/O layer
+    /// judges it, [`super::frames`]): a flight that streams holds, saying why; nothing else
+    /// changes (a flight that is not streaming has nothing to stop, and a start is the I/O
+    /// layer's to refuse).
+    pub fn frame_fault(&mut self, why: super::frames::FrameFault) -> Vec<Output> {
+        let mut out = Vec::new();
+        if self.streaming() {
+            self.hold(HoldReason::Frame(why), &mut out);
+        }
+        out
+    }
+
     /// The flight controller answered one of our requests (`COMMAND_ACK` addressed to us).
     /// A refusal while engaging ends the flight (`Refused`): a vehicle that says no is not
     /// asked again until the operator starts anew. Elsewhere a refusal is reported.
@@ -497,6 +509,31 @@ mod tests {
                 Output::ArmAndGuide { .. } | Output::CommandHold | Output::Setpoint(..)
             )
         })
+    }
+
+    #[test]
+    fn a_frame_fault_holds_a_flight_and_nothing_else() {
+        use crate::pilot::frames::FrameFault;
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let st = state(100.0, 95.0, 5.0);
+        let mut idle = Guidance::new(true, MODES);
+        assert!(idle.frame_fault(FrameFault::NoOrigin).is_empty());
+        assert_eq!(idle.phase(), Phase::Idle);
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &st);
+        let why = FrameFault::Disagree { cm: 340 };
+        let out = g.frame_fault(why);
+        assert_eq!(
+            out,
+            vec![
+                Output::CommandHold,
+                Output::PhaseChanged(Phase::Hold(HoldReason::Frame(why)))
+            ]
+        );
+        assert_eq!(g.phase().to_string(), "hold: GLOBAL/LOCAL differ 3.4 m");
+        assert!(!g.streaming());
+        assert!(g.frame_fault(why).is_empty(), "said once");
     }
 
     #[test]

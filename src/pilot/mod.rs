@@ -2,6 +2,8 @@
 //! evaluation flight (against the simulator) both run.
 //! - [`decision`]: the onboard decision (paper eqs. 15-19): `df`, the compensated displacement,
 //!   the predicted cell and the choice; the terminal x-y cells.
+//! - [`frames`]: the flight controller's local frame (about its EKF origin) and the mission's
+//!   (a site's tangent plane, heights AMSL), both ways.
 //! - [`setpoint`]: yaw-rate ramp, surge and height targets during an action (eq. 6).
 //! - [`guidance`]: the flight state machine: engaging, decisions every T s of vehicle time,
 //!   setpoints, holds, failsafe, takeovers.
@@ -9,6 +11,7 @@
 //! - [`settings`]: what the flight logic reads at every tick (rule, `r0` source, setpoint rate).
 
 pub mod decision;
+pub mod frames;
 pub mod guidance;
 pub mod phase;
 pub mod setpoint;

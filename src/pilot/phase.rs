@@ -3,6 +3,7 @@
 //! (each fits one 50-byte `STATUSTEXT`); [`Phase::code`] is the `lw_phase` number.
 
 use super::decision::NoDecision;
+use super::frames::FrameFault;
 
 /// Why the flight holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -14,6 +15,9 @@ pub enum HoldReason {
     NoDecision(NoDecision),
     /// The ground station asked.
     Abort,
+    /// The flight controller's frame can no longer be checked against the mission's site
+    /// (origin unknown, `GLOBAL_POSITION_INT` missing or disagreeing with the local position).
+    Frame(FrameFault),
 }
 
 /// A measurement that allows no decision ends the flight: in the goal cell that is the
@@ -33,6 +37,7 @@ impl std::fmt::Display for HoldReason {
             HoldReason::GoalReached => f.write_str("goal reached"),
             HoldReason::NoDecision(n) => write!(f, "hold: {n}"),
             HoldReason::Abort => f.write_str("hold: ground station abort"),
+            HoldReason::Frame(why) => write!(f, "hold: {why}"),
         }
     }
 }

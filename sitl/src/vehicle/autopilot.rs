@@ -8,6 +8,7 @@ use super::telemetry::{self, Home};
 use leeway::link::dialect::*;
 use leeway::link::frame::command_long_id;
 use leeway::link::{setpoint, Content, Frame, MavHeader, RawCommandAck};
+use leeway::pilot::frames::{FrameMap, Geodetic};
 use std::net::SocketAddr;
 
 /// A message to send.
@@ -39,12 +40,19 @@ pub struct ArmRefusal {
     pub times: Option<u32>,
 }
 
-/// Identity, home and stream rates.
+/// Identity, EKF origin and stream rates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AutopilotConfig {
     pub system_id: u8,
     pub component_id: u8,
-    pub home: Home,
+    /// The EKF origin: its local frame's (0, 0, 0) on the Earth (`--origin`). `None`: the
+    /// mission's site anchor at the terrain's height there, or without a site
+    /// [`Home::default`] at the mission's (0, 0, 0).
+    pub origin: Option<Home>,
+    /// Whether the vehicle has GPS. Without (`--no-gps`) it knows no origin, sends no
+    /// `GLOBAL_POSITION_INT`, `GPS_GLOBAL_ORIGIN` or `HOME_POSITION` until a
+    /// `SET_GPS_GLOBAL_ORIGIN` gives it one (its local frame stays where `origin` says).
+    pub gps: bool,
     pub heartbeat_hz: f64,
     /// Rate of every other streamed message.
     pub telemetry_hz: f64,
@@ -60,7 +68,8 @@ impl Default for AutopilotConfig {
         AutopilotConfig {
             system_id: 1,
             component_id: 1,
-            home: Home::default(),
+            origin: None,
+            gps: true,
             heartbeat_hz: 1.0,
             telemetry_hz: 10.0,
             boot_epoch_us: 0,
@@ -93,6 +102,12 @@ pub struct Autopilot<P: Plant> {
     custom_mode: u32,
     /// Arm requests refused so far under [`AutopilotConfig::refuse_arm`].
     arms_refused: u32,
+    /// Where the local frame truly is against the plant's (mission) frame.
+    frame: FrameMap,
+    /// The EKF origin the vehicle reports (none without GPS until set).
+    origin: Option<Geodetic>,
+    /// Home: the local position where the vehicle booted.
+    home_ned: [f64; 3],
 }
 
 /// Message id of `MESSAGE_INTERVAL`.
@@ -113,7 +128,12 @@ impl<P: Plant> Autopilot<P> {
     pub fn new(plant: P, cfg: AutopilotConfig) -> Self {
         let streams = Streams::new(cfg.heartbeat_hz, cfg.telemetry_hz);
         let custom_mode = telemetry::custom_mode_of(plant.observe().mode);
+        let (frame, truth) = frame_of(plant.site(), cfg.origin);
+        let home_ned = frame.to_fc(plant.observe().position_ned);
         Autopilot {
+            frame,
+            origin: cfg.gps.then_some(truth),
+            home_ned,
             custom_mode,
             arms_refused: 0,
             plant,
@@ -185,10 +205,15 @@ impl<P: Plant> Autopilot<P> {
         }
     }
 
+    /// The EKF origin the vehicle reports now.
+    pub fn origin(&self) -> Option<Geodetic> {
+        self.origin
+    }
+
     /// The message `id` describing the vehicle now, if it is one we produce.
     pub fn telemetry(&self, id: u32) -> Option<MavMessage> {
         let obs = self.plant.observe();
-        let home = &self.cfg.home;
+        let local = self.frame.to_fc(obs.position_ned);
         Some(match id {
             ids::HEARTBEAT => {
                 let reported = match telemetry::mode_of_custom(self.custom_mode) {
@@ -200,10 +225,23 @@ impl<P: Plant> Autopilot<P> {
             ids::SYS_STATUS => telemetry::sys_status(&obs, self.comm_errors),
             ids::SYSTEM_TIME => telemetry::system_time(&obs, self.cfg.boot_epoch_us),
             ids::ATTITUDE => telemetry::attitude(&obs),
-            ids::LOCAL_POSITION_NED => telemetry::local_position_ned(&obs),
-            ids::GLOBAL_POSITION_INT => telemetry::global_position_int(&obs, home),
+            ids::LOCAL_POSITION_NED => telemetry::local_position_ned(&obs, local),
+            ids::GLOBAL_POSITION_INT => {
+                let o = self.origin.as_ref()?;
+                telemetry::global_position_int(&obs, local, o, self.home_ned[2])
+            }
+            ids::GPS_GLOBAL_ORIGIN => telemetry::gps_global_origin(&obs, self.origin.as_ref()?),
+            ids::HOME_POSITION => {
+                telemetry::home_position(&obs, self.origin.as_ref()?, self.home_ned)
+            }
             ids::WIND => telemetry::wind(&obs),
-            ids::WIND_COV => telemetry::wind_cov(&obs, home),
+            ids::WIND_COV => {
+                let alt = match self.frame {
+                    FrameMap::Same => self.frame_origin_alt() - local[2],
+                    FrameMap::Site { .. } => -obs.position_ned[2],
+                };
+                telemetry::wind_cov(&obs, alt)
+            }
             _ => return None,
         })
     }
@@ -265,14 +303,58 @@ impl<P: Plant> Autopilot<P> {
             {
                 self.setpoint(sp, out);
             }
+            #[allow(deprecated)]
+            Content::Message(MavMessage::SET_GPS_GLOBAL_ORIGIN(o))
+                if self.for_us(o.target_system, self.cfg.component_id) =>
+            {
+                self.set_origin(
+                    from,
+                    Geodetic::from_mavlink(o.latitude, o.longitude, o.altitude),
+                    out,
+                );
+            }
             _ => {}
+        }
+    }
+
+    /// The altitude of the true origin of the local frame (without a site: the configured
+    /// or default origin's).
+    fn frame_origin_alt(&self) -> f64 {
+        match self.frame {
+            FrameMap::Site { origin, .. } => origin.alt_m,
+            FrameMap::Same => self.cfg.origin.unwrap_or_default().alt_msl_m,
+        }
+    }
+
+    /// `SET_GPS_GLOBAL_ORIGIN`: taken only by a vehicle that has no origin (as ArduPilot's
+    /// EKF, which keeps the origin its GPS set), then sent back as `GPS_GLOBAL_ORIGIN`.
+    fn set_origin(&mut self, from: SocketAddr, o: Geodetic, out: &mut Vec<Outgoing>) {
+        if self.origin.is_some() || !o.is_valid() {
+            let why = if o.is_valid() {
+                "origin already set"
+            } else {
+                "invalid origin"
+            };
+            self.report(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                format!("SET_GPS_GLOBAL_ORIGIN ignored: {why}"),
+                out,
+            );
+            return;
+        }
+        self.origin = Some(o);
+        self.report(MavSeverity::MAV_SEVERITY_INFO, "EKF origin set".into(), out);
+        if let Some(m) = self.telemetry(ids::GPS_GLOBAL_ORIGIN) {
+            out.push(Outgoing::To(from, Payload::Msg(m)));
         }
     }
 
     fn setpoint(&mut self, msg: &SET_POSITION_TARGET_LOCAL_NED_DATA, out: &mut Vec<Outgoing>) {
         let now = self.plant.time_s();
         match setpoint::decode(msg) {
-            Ok(sp) => {
+            Ok(mut sp) => {
+                // The z target is in the FC's local frame; the plant flies the mission's.
+                sp.z_ned_m = self.frame.z_to_mission(sp.z_ned_m);
                 self.stats.setpoints += 1;
                 self.plant.set_setpoint(sp, now);
             }
@@ -410,6 +492,26 @@ impl<P: Plant> Autopilot<P> {
             }
         };
         out.push(Outgoing::To(from, ack(c.command, result, sender)));
+    }
+}
+
+/// The local frame of a vehicle whose plant flies in the frame of `site` (and the ground's
+/// height at its anchor), its EKF origin `origin` (`None`: the anchor at that ground; without
+/// a site the default origin at the plant's (0, 0, 0)), and the origin as a point.
+pub fn frame_of(
+    site: Option<(leeway::mission::Site, f64)>,
+    origin: Option<Home>,
+) -> (FrameMap, Geodetic) {
+    match site {
+        None => (FrameMap::Same, origin.unwrap_or_default().geodetic()),
+        Some((site, ground)) => {
+            let o = origin.map(|h| h.geodetic()).unwrap_or(Geodetic {
+                lat_deg: site.lat_deg,
+                lon_deg: site.lon_deg,
+                alt_m: ground,
+            });
+            (FrameMap::Site { site, origin: o }, o)
+        }
     }
 }
 
@@ -702,6 +804,160 @@ mod tests {
         assert!(t[0].contains("frame 1 refused"), "{t:?}");
         assert_eq!(ap.stats().setpoints_refused, 100);
         assert_eq!(ap.stats().setpoints, 0);
+    }
+
+    /// A plant on a site (ground 0 m AMSL there) at mission (10, 20), 5 m up; the EKF origin
+    /// 300 m north, 200 m east of the anchor and 30 m lower.
+    fn on_a_site(gps: bool) -> (Autopilot<KinematicPlant>, Geodetic) {
+        let site = leeway::mission::Site {
+            lat_deg: -35.363261,
+            lon_deg: 149.165230,
+        };
+        let (lat_deg, lon_deg) = site.to_geodetic([300.0, 200.0]);
+        let origin = Home {
+            lat_deg,
+            lon_deg,
+            alt_msl_m: -30.0,
+        };
+        let mut plant = KinematicPlant::new(10.0, 20.0, 5.0, 0.0, [0.0; 3]);
+        plant.site = Some((site, 0.0));
+        let cfg = AutopilotConfig {
+            origin: Some(origin),
+            gps,
+            ..AutopilotConfig::default()
+        };
+        (Autopilot::new(plant, cfg), origin.geodetic())
+    }
+
+    #[test]
+    fn an_offset_origin_moves_the_local_frame_and_the_global_messages_agree() {
+        use leeway::pilot::frames::{fc_local_to_geodetic, geodetic_to_fc_local};
+        let (mut ap, origin) = on_a_site(true);
+        let Some(MavMessage::LOCAL_POSITION_NED(l)) = ap.telemetry(ids::LOCAL_POSITION_NED) else {
+            panic!()
+        };
+        // Relative to the origin (ArduPilot's flat earth: within 0.4 % of the plane's).
+        assert!(
+            (l.x as f64 + 290.0).abs() < 1.2 && (l.y as f64 + 180.0).abs() < 0.8,
+            "{l:?}"
+        );
+        assert!(
+            (l.z as f64 + 35.0).abs() < 1e-4,
+            "5 m AMSL is 35 m above the origin"
+        );
+        let Some(MavMessage::GLOBAL_POSITION_INT(g)) = ap.telemetry(ids::GLOBAL_POSITION_INT)
+        else {
+            panic!()
+        };
+        let fc = geodetic_to_fc_local(&origin, &Geodetic::from_mavlink(g.lat, g.lon, g.alt));
+        assert!((fc[0] - l.x as f64).abs() < 0.02 && (fc[1] - l.y as f64).abs() < 0.02);
+        assert_eq!(g.alt, 5_000, "mm AMSL");
+        let mut out = Vec::new();
+        for id in [ids::GPS_GLOBAL_ORIGIN, ids::HOME_POSITION] {
+            ap.handle(
+                peer(),
+                &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, id as f32, 0.0),
+                &mut out,
+            );
+        }
+        assert!(acks(&out)
+            .iter()
+            .all(|a| a.1 == MavResult::MAV_RESULT_ACCEPTED));
+        let got: Vec<&MavMessage> = out
+            .iter()
+            .filter_map(|o| match o {
+                Outgoing::To(_, Payload::Msg(m)) if !matches!(m, MavMessage::COMMAND_ACK(_)) => {
+                    Some(m)
+                }
+                _ => None,
+            })
+            .collect();
+        let [MavMessage::GPS_GLOBAL_ORIGIN(o), MavMessage::HOME_POSITION(h)] = got[..] else {
+            panic!("{got:?}")
+        };
+        assert_eq!((o.latitude, o.longitude, o.altitude), origin.to_mavlink());
+        // Home: where it booted, its local position carried along, its point the origin's
+        // offset by it.
+        assert_eq!((h.x, h.y, h.z), (l.x, l.y, l.z));
+        let home = fc_local_to_geodetic(&origin, [h.x as f64, h.y as f64, h.z as f64]);
+        assert_eq!(
+            (h.latitude, h.longitude),
+            (home.to_mavlink().0, home.to_mavlink().1)
+        );
+        // A setpoint's z is in the FC's frame: 40 m above the origin is 10 m AMSL.
+        let sp = leeway::link::setpoint::encode(
+            &leeway::link::setpoint::BodySetpoint {
+                surge_mps: 0.0,
+                yaw_rate_rad_s: 0.0,
+                z_ned_m: -40.0,
+            },
+            0,
+            1,
+            1,
+        );
+        ap.handle(
+            peer(),
+            &frame(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp)),
+            &mut out,
+        );
+        assert!((ap.plant().observe().setpoint.z_ned_m + 10.0).abs() < 1e-4);
+        // An origin is not overwritten.
+        out.clear();
+        #[allow(deprecated)]
+        let set = MavMessage::SET_GPS_GLOBAL_ORIGIN(SET_GPS_GLOBAL_ORIGIN_DATA {
+            latitude: 1,
+            longitude: 1,
+            altitude: 0,
+            target_system: 1,
+            time_usec: 0,
+        });
+        ap.handle(peer(), &frame(set), &mut out);
+        assert_eq!(ap.origin(), Some(origin));
+        assert!(texts(&out)[0].contains("ignored: origin already set"));
+    }
+
+    #[test]
+    fn without_gps_there_is_no_origin_until_one_is_set() {
+        let (mut ap, origin) = on_a_site(false);
+        assert!(ap.telemetry(ids::LOCAL_POSITION_NED).is_some());
+        for id in [
+            ids::GLOBAL_POSITION_INT,
+            ids::GPS_GLOBAL_ORIGIN,
+            ids::HOME_POSITION,
+        ] {
+            assert!(ap.telemetry(id).is_none(), "{id}");
+        }
+        let mut out = Vec::new();
+        ap.handle(
+            peer(),
+            &cmd(
+                MavCmd::MAV_CMD_REQUEST_MESSAGE,
+                ids::GPS_GLOBAL_ORIGIN as f32,
+                0.0,
+            ),
+            &mut out,
+        );
+        assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_DENIED);
+        let (latitude, longitude, altitude) = origin.to_mavlink();
+        #[allow(deprecated)]
+        let set = MavMessage::SET_GPS_GLOBAL_ORIGIN(SET_GPS_GLOBAL_ORIGIN_DATA {
+            latitude,
+            longitude,
+            altitude,
+            target_system: 1,
+            time_usec: 0,
+        });
+        out.clear();
+        ap.handle(peer(), &frame(set), &mut out);
+        assert_eq!(texts(&out), vec!["EKF origin set".to_string()]);
+        assert!(matches!(
+            out.last(),
+            Some(Outgoing::To(
+                _,
+                Payload::Msg(MavMessage::GPS_GLOBAL_ORIGIN(_))
+            ))
+        ));
+        assert!(ap.telemetry(ids::GLOBAL_POSITION_INT).is_some());
     }
 
     #[test]

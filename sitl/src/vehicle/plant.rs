@@ -21,6 +21,11 @@ pub trait Plant: Send {
     fn observe(&self) -> Observation;
     /// Events since the last call.
     fn take_events(&mut self) -> Vec<SimEvent>;
+    /// The mission's site and the terrain's height (AMSL) at its anchor: the frame the
+    /// plant's positions are in (none: a local frame tied to nothing).
+    fn site(&self) -> Option<(leeway::mission::Site, f64)> {
+        None
+    }
 }
 
 /// A boxed plant is a plant (the binary picks the simulator at run time).
@@ -49,6 +54,9 @@ impl<P: Plant + ?Sized> Plant for Box<P> {
     fn take_events(&mut self) -> Vec<SimEvent> {
         (**self).take_events()
     }
+    fn site(&self) -> Option<(leeway::mission::Site, f64)> {
+        (**self).site()
+    }
 }
 
 /// The bundled 6-DOF simulator is the plant the `leeway-sitl` binary flies.
@@ -76,5 +84,8 @@ impl Plant for Simulator {
     }
     fn take_events(&mut self) -> Vec<SimEvent> {
         Simulator::take_events(self)
+    }
+    fn site(&self) -> Option<(leeway::mission::Site, f64)> {
+        Simulator::site(self)
     }
 }

@@ -12,6 +12,10 @@ pub mod ids {
     pub const ATTITUDE: u32 = 30;
     pub const LOCAL_POSITION_NED: u32 = 32;
     pub const GLOBAL_POSITION_INT: u32 = 33;
+    /// Sent on `REQUEST_MESSAGE` only (not streamed).
+    pub const GPS_GLOBAL_ORIGIN: u32 = 49;
+    /// Sent on `REQUEST_MESSAGE` only (not streamed).
+    pub const HOME_POSITION: u32 = 242;
     pub const WIND: u32 = 168;
     pub const WIND_COV: u32 = 231;
     pub const ALL: [u32; 8] = [

@@ -4,11 +4,9 @@
 
 use super::plant::{Mode, Observation};
 use leeway::link::dialect::*;
+use leeway::pilot::frames::{fc_local_to_geodetic, Geodetic};
 
-/// Mean equatorial radius of WGS84, m: the flat-earth conversion's scale.
-pub const EARTH_RADIUS_M: f64 = 6_378_137.0;
-
-/// Where the local NED origin is on the globe.
+/// Where the local NED origin (the EKF origin, `--origin`) is on the globe.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Home {
     pub lat_deg: f64,
@@ -58,13 +56,15 @@ pub fn mode_of_custom(n: u32) -> Option<Mode> {
     }
 }
 
-/// Local NED (x north, y east) → latitude, longitude in degrees (flat earth about `home`;
-/// good to centimetres over the few hundred metres of a mission).
-pub fn ned_to_lat_lon(home: &Home, x: f64, y: f64) -> (f64, f64) {
-    let lat0 = home.lat_deg.to_radians();
-    let lat = home.lat_deg + (x / EARTH_RADIUS_M).to_degrees();
-    let lon = home.lon_deg + (y / (EARTH_RADIUS_M * lat0.cos())).to_degrees();
-    (lat, lon)
+impl Home {
+    /// The origin as the frames module takes it.
+    pub fn geodetic(&self) -> Geodetic {
+        Geodetic {
+            lat_deg: self.lat_deg,
+            lon_deg: self.lon_deg,
+            alt_m: self.alt_msl_m,
+        }
+    }
 }
 
 fn ms(time_s: f64) -> u32 {
@@ -126,8 +126,10 @@ pub fn attitude(obs: &Observation) -> MavMessage {
     })
 }
 
-pub fn local_position_ned(obs: &Observation) -> MavMessage {
-    let [x, y, z] = obs.position_ned;
+/// `LOCAL_POSITION_NED` with the position `fc_ned` in the FC's local frame (about its EKF
+/// origin, as ArduPilot's).
+pub fn local_position_ned(obs: &Observation, fc_ned: [f64; 3]) -> MavMessage {
+    let [x, y, z] = fc_ned;
     let [vx, vy, vz] = obs.velocity_ned;
     MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
         time_boot_ms: ms(obs.time_s),
@@ -140,17 +142,24 @@ pub fn local_position_ned(obs: &Observation) -> MavMessage {
     })
 }
 
-pub fn global_position_int(obs: &Observation, home: &Home) -> MavMessage {
-    let [x, y, z] = obs.position_ned;
+/// `GLOBAL_POSITION_INT` as ArduPilot makes it: the EKF `origin` offset by the local
+/// position `fc_ned` (its flat earth, [`fc_local_to_geodetic`]); `relative_alt` above home
+/// (`home_z`, the local z of home).
+pub fn global_position_int(
+    obs: &Observation,
+    fc_ned: [f64; 3],
+    origin: &Geodetic,
+    home_z: f64,
+) -> MavMessage {
     let [vx, vy, vz] = obs.velocity_ned;
-    let (lat, lon) = ned_to_lat_lon(home, x, y);
+    let (lat, lon, alt) = fc_local_to_geodetic(origin, fc_ned).to_mavlink();
     let hdg = obs.attitude_rpy[2].to_degrees().rem_euclid(360.0);
     MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
         time_boot_ms: ms(obs.time_s),
-        lat: clamp_i32(lat * 1e7),
-        lon: clamp_i32(lon * 1e7),
-        alt: clamp_i32((home.alt_msl_m - z) * 1000.0),
-        relative_alt: clamp_i32(-z * 1000.0),
+        lat,
+        lon,
+        alt,
+        relative_alt: clamp_i32((home_z - fc_ned[2]) * 1000.0),
         vx: clamp_i16(vx * 100.0),
         vy: clamp_i16(vy * 100.0),
         vz: clamp_i16(vz * 100.0),
@@ -158,9 +167,40 @@ pub fn global_position_int(obs: &Observation, home: &Home) -> MavMessage {
     })
 }
 
+/// `GPS_GLOBAL_ORIGIN`: the EKF origin.
+pub fn gps_global_origin(obs: &Observation, origin: &Geodetic) -> MavMessage {
+    let (latitude, longitude, altitude) = origin.to_mavlink();
+    MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
+        latitude,
+        longitude,
+        altitude,
+        time_usec: (obs.time_s.max(0.0) * 1e6).round() as u64,
+    })
+}
+
+/// `HOME_POSITION`: home (where the vehicle booted) as the EKF `origin` offset by its local
+/// position `home_ned`, which the message carries too (as MAVLink defines it; ArduPilot sends
+/// zeros there).
+pub fn home_position(obs: &Observation, origin: &Geodetic, home_ned: [f64; 3]) -> MavMessage {
+    let (latitude, longitude, altitude) = fc_local_to_geodetic(origin, home_ned).to_mavlink();
+    MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+        latitude,
+        longitude,
+        altitude,
+        x: home_ned[0] as f32,
+        y: home_ned[1] as f32,
+        z: home_ned[2] as f32,
+        q: [1.0, 0.0, 0.0, 0.0],
+        approach_x: 0.0,
+        approach_y: 0.0,
+        approach_z: 0.0,
+        time_usec: (obs.time_s.max(0.0) * 1e6).round() as u64,
+    })
+}
+
 /// `WIND_COV`: the velocity of the air (towards), NED. Variances are unknown (NaN);
-/// `time_usec` is simulation time since boot.
-pub fn wind_cov(obs: &Observation, home: &Home) -> MavMessage {
+/// `time_usec` is simulation time since boot; `wind_alt` the vehicle's altitude AMSL.
+pub fn wind_cov(obs: &Observation, alt_msl_m: f64) -> MavMessage {
     let [wx, wy, wz] = obs.wind_ned;
     MavMessage::WIND_COV(WIND_COV_DATA {
         time_usec: (obs.time_s.max(0.0) * 1e6).round() as u64,
@@ -169,7 +209,7 @@ pub fn wind_cov(obs: &Observation, home: &Home) -> MavMessage {
         wind_z: wz as f32,
         var_horiz: f32::NAN,
         var_vert: f32::NAN,
-        wind_alt: (home.alt_msl_m - obs.position_ned[2]) as f32,
+        wind_alt: alt_msl_m as f32,
         horiz_accuracy: 0.0,
         vert_accuracy: 0.0,
     })
@@ -285,21 +325,37 @@ mod tests {
     }
 
     #[test]
-    fn global_position_is_flat_earth_from_home() {
-        let home = Home::default();
-        let MavMessage::GLOBAL_POSITION_INT(g) = global_position_int(&obs(), &home) else {
+    fn global_position_is_ardupilots_flat_earth_from_the_origin() {
+        let o = Home::default().geodetic();
+        let o_msg = gps_global_origin(&obs(), &o);
+        let MavMessage::GPS_GLOBAL_ORIGIN(gg) = o_msg else {
             panic!()
         };
-        let dlat = (g.lat as f64 * 1e-7 - home.lat_deg).to_radians() * EARTH_RADIUS_M;
-        let dlon = (g.lon as f64 * 1e-7 - home.lon_deg).to_radians()
-            * EARTH_RADIUS_M
-            * home.lat_deg.to_radians().cos();
+        assert_eq!(
+            (gg.latitude, gg.longitude, gg.altitude),
+            (350_000_000, 1_360_000_000, 85_000)
+        );
+        let MavMessage::GLOBAL_POSITION_INT(g) =
+            global_position_int(&obs(), [100.0, -50.0, -5.0], &o, 0.0)
+        else {
+            panic!()
+        };
+        // ArduPilot's 111 318.845 m per degree, the longitude scaled at the mean latitude.
+        let m = leeway::pilot::frames::FC_METRES_PER_DEG;
+        let dlat = (g.lat as f64 * 1e-7 - o.lat_deg) * m;
+        let mean = (o.lat_deg + g.lat as f64 * 1e-7) / 2.0;
+        let dlon = (g.lon as f64 * 1e-7 - o.lon_deg) * m * mean.to_radians().cos();
         assert!((dlat - 100.0).abs() < 0.02, "{dlat}");
         assert!((dlon + 50.0).abs() < 0.02, "{dlon}");
         assert_eq!(g.relative_alt, 5000);
         assert_eq!(g.alt, 90_000);
         assert_eq!(g.hdg, 27000);
         assert_eq!(g.time_boot_ms, 12345);
+        let MavMessage::HOME_POSITION(h) = home_position(&obs(), &o, [10.0, 0.0, 0.0]) else {
+            panic!()
+        };
+        assert_eq!((h.x, h.altitude), (10.0, 85_000));
+        assert!(((h.latitude - 350_000_000) as f64 * 1e-7 * m - 10.0).abs() < 0.02);
     }
 
     #[test]

@@ -27,6 +27,9 @@ pub struct KinematicPlant {
     hold_z: f64,
     timed_out: bool,
     events: Vec<SimEvent>,
+    /// The site its positions are anchored at, and the ground's height there (none: a
+    /// frame tied to nothing).
+    pub site: Option<(leeway::mission::Site, f64)>,
 }
 
 impl KinematicPlant {
@@ -53,6 +56,7 @@ impl KinematicPlant {
             hold_z: -height,
             timed_out: false,
             events: Vec::new(),
+            site: None,
         }
     }
 }
@@ -178,5 +182,8 @@ impl Plant for KinematicPlant {
 
     fn take_events(&mut self) -> Vec<SimEvent> {
         std::mem::take(&mut self.events)
+    }
+    fn site(&self) -> Option<(leeway::mission::Site, f64)> {
+        self.site
     }
 }
