@@ -74,6 +74,15 @@ pub struct SitlArgs {
     /// local frame stays where --origin puts it.
     #[arg(long)]
     pub no_gps: bool,
+    /// Report GPS_GLOBAL_ORIGIN this many metres north of the true origin (a faulty flight
+    /// controller, for tests: its global and local positions then disagree through it).
+    #[arg(
+        long,
+        value_name = "METRES",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub origin_misreport: f64,
     /// HEARTBEAT rate, Hz.
     #[arg(long, default_value_t = 1.0)]
     pub heartbeat_hz: f64,
@@ -254,6 +263,17 @@ fn positive(name: &'static str, v: f64) -> Result<f64, CliError> {
     }
 }
 
+fn finite(name: &'static str, v: f64) -> Result<f64, CliError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(CliError::Value {
+            name,
+            why: format!("expected a number, got {v}"),
+        })
+    }
+}
+
 /// Check the arguments and turn them into [`Settings`].
 pub fn settings(args: &SitlArgs) -> Result<Settings, CliError> {
     if !matches!(args.listen, Address::UdpIn(_) | Address::UdpOut(_)) {
@@ -292,6 +312,7 @@ pub fn settings(args: &SitlArgs) -> Result<Settings, CliError> {
         autopilot: AutopilotConfig {
             origin: args.origin,
             gps: !args.no_gps,
+            origin_misreport_m: finite("origin-misreport", args.origin_misreport)?,
             heartbeat_hz: positive("heartbeat-hz", args.heartbeat_hz)?,
             telemetry_hz,
             boot_epoch_us: leeway::link::tlog::now_epoch_us(),

@@ -7,6 +7,7 @@ mod e2e;
 mod faults;
 mod ground_link;
 mod links;
+mod origin;
 mod pilot;
 mod pymavlink;
 mod support;

@@ -82,8 +82,12 @@ pub async fn start_sitl(start: &str, speedup: f64) -> Sitl {
 
 /// [`start_sitl`] with more `leeway-sitl` arguments (e.g. `--refuse-arm TEXT`).
 pub async fn start_sitl_with(start: &str, speedup: f64, extra: &[&str]) -> Sitl {
+    start_sitl_on(&mission_path(), start, speedup, extra).await
+}
+
+/// [`start_sitl_with`] on another mission file.
+pub async fn start_sitl_on(mission: &Path, start: &str, speedup: f64, extra: &[&str]) -> Sitl {
     let flight = FLIGHT.lock().await;
-    let mission = mission_path();
     let speed = speedup.to_string();
     let mut argv = vec![
         "leeway-sitl",

@@ -8,7 +8,7 @@ use super::telemetry::{self, Home};
 use leeway::link::dialect::*;
 use leeway::link::frame::command_long_id;
 use leeway::link::{setpoint, Content, Frame, MavHeader, RawCommandAck};
-use leeway::pilot::frames::{FrameMap, Geodetic};
+use leeway::pilot::frames::{fc_local_to_geodetic, FrameMap, Geodetic};
 use std::net::SocketAddr;
 
 /// A message to send.
@@ -53,6 +53,9 @@ pub struct AutopilotConfig {
     /// `GLOBAL_POSITION_INT`, `GPS_GLOBAL_ORIGIN` or `HOME_POSITION` until a
     /// `SET_GPS_GLOBAL_ORIGIN` gives it one (its local frame stays where `origin` says).
     pub gps: bool,
+    /// `GPS_GLOBAL_ORIGIN` reported this many metres north of the true origin (a fault
+    /// fixture, `--origin-misreport`; 0 for a sound vehicle).
+    pub origin_misreport_m: f64,
     pub heartbeat_hz: f64,
     /// Rate of every other streamed message.
     pub telemetry_hz: f64,
@@ -70,6 +73,7 @@ impl Default for AutopilotConfig {
             component_id: 1,
             origin: None,
             gps: true,
+            origin_misreport_m: 0.0,
             heartbeat_hz: 1.0,
             telemetry_hz: 10.0,
             boot_epoch_us: 0,
@@ -230,7 +234,11 @@ impl<P: Plant> Autopilot<P> {
                 let o = self.origin.as_ref()?;
                 telemetry::global_position_int(&obs, local, o, self.home_ned[2])
             }
-            ids::GPS_GLOBAL_ORIGIN => telemetry::gps_global_origin(&obs, self.origin.as_ref()?),
+            ids::GPS_GLOBAL_ORIGIN => {
+                let o = self.origin.as_ref()?;
+                let said = fc_local_to_geodetic(o, [self.cfg.origin_misreport_m, 0.0, 0.0]);
+                telemetry::gps_global_origin(&obs, &said)
+            }
             ids::HOME_POSITION => {
                 telemetry::home_position(&obs, self.origin.as_ref()?, self.home_ned)
             }
