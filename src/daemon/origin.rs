@@ -273,9 +273,9 @@ pub fn set_gps_global_origin(target: u8, o: &Geodetic) -> MavMessage {
 /// What the daemon says at start about the frame (log and `STATUSTEXT`, once).
 pub fn start_text(site: Option<&Site>, set_to: Option<&Geodetic>) -> String {
     match (site, set_to) {
-        (None, _) => "leeway: no [site]: FC local frame taken as the mission's".into(),
-        (Some(_), None) => "leeway: site mission: waiting for the FC's EKF origin".into(),
-        (Some(_), Some(_)) => "leeway: site mission: will set the EKF origin if none".into(),
+        (None, _) => "leeway: no [site]: FC frame is the mission's".into(),
+        (Some(_), None) => "leeway: site: waiting for the FC's EKF origin".into(),
+        (Some(_), Some(_)) => "leeway: site: will set the EKF origin if none".into(),
     }
 }
 
@@ -286,6 +286,8 @@ pub fn origin_text(map: &FrameMap) -> Option<String> {
         FrameMap::Same => None,
         FrameMap::Site { site, origin } => {
             let [x, y] = site.to_local(origin.lat_deg, origin.lon_deg);
+            // (+ 0.0: a rounded −0 reads 0.)
+            let (x, y) = (x.round() + 0.0, y.round() + 0.0);
             Some(format!(
                 "leeway: EKF origin at x {x:.0} y {y:.0} m, {:.1} m AMSL",
                 origin.alt_m

@@ -424,7 +424,7 @@ pub async fn run(
                 if frame_said != Some(verdict_kind(&frame)) {
                     frame_said = Some(verdict_kind(&frame));
                     if let Some((sev, text)) = frame_change_text(&frame, site.is_some()) {
-                        tracing::info!(?frame, "{text}");
+                        tracing::info!(?frame, comparison = ?t.geo.comparison, "{text}");
                         status(sev, &text);
                     }
                 }
