@@ -3,6 +3,7 @@
 //! (each fits one 50-byte `STATUSTEXT`); [`Phase::code`] is the `lw_phase` number.
 
 use super::decision::NoDecision;
+use super::frames::FrameFault;
 
 /// Why the flight holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -16,6 +17,9 @@ pub enum HoldReason {
     Abort,
     /// The vehicle misbehaved ([`super::vehicle_checks`]): we stood down without a command.
     Vehicle(super::vehicle_checks::VehicleFault),
+    /// The flight controller's frame can no longer be checked against the mission's site
+    /// (origin unknown, `GLOBAL_POSITION_INT` missing or disagreeing with the local position).
+    Frame(FrameFault),
 }
 
 /// A measurement that allows no decision ends the flight: in the goal cell that is the
@@ -36,6 +40,7 @@ impl std::fmt::Display for HoldReason {
             HoldReason::NoDecision(n) => write!(f, "hold: {n}"),
             HoldReason::Abort => f.write_str("hold: ground station abort"),
             HoldReason::Vehicle(v) => write!(f, "hold: {v}"),
+            HoldReason::Frame(why) => write!(f, "hold: {why}"),
         }
     }
 }
