@@ -424,9 +424,11 @@ pub async fn run(
     let result = loop {
         let mut outs: Vec<Output> = Vec::new();
         let mut trigger: Option<Instant> = None;
+        // The vehicle's state in the mission's frame (the last frame that checked out), as
+        // the guidance and the replanning see it.
         let (tel, fc) = {
             let b = telem_rx.borrow();
-            (b.0.state, b.0.fc)
+            (map.state_to_mission(&b.0.state), b.0.fc)
         };
         tokio::select! {
             _ = &mut shutdown => {
