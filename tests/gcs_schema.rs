@@ -156,6 +156,15 @@ fn the_daemon_publishes_what_the_schema_says() {
         .map(|v| v["name"].as_str().unwrap().to_string())
         .collect();
     assert_eq!(replan, leeway::daemon::gcs::REPLAN_NAMES);
+    let learned: Vec<String> = s["named_value_float"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|v| v["group"] == "learning")
+        .map(|v| v["name"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(learned, leeway::daemon::learning::LEARNED_NAMES);
+    assert!(learned.iter().all(|n| n.len() <= 10));
     assert!(replan.iter().all(|n| n.len() <= 10));
     use leeway::daemon::replanning::{Say, Switched};
     let switched = Switched {
@@ -163,15 +172,36 @@ fn the_daemon_publishes_what_the_schema_says() {
         took_ms: 12.3,
         sweeps: 21,
         value: Some(0.61),
+        wind: None,
     };
     let Some(Say::Info(report)) = switched.report(0).into_iter().next() else {
         panic!("a switch reports a text first");
     };
+    let wind = leeway::replan::FreeStream {
+        speed: 0.62,
+        towards_deg: 345.0,
+    };
+    let by_wind = Switched {
+        wind: Some(wind),
+        value: Some(-0.61),
+        ..switched
+    };
+    let Some(Say::Info(wind_report)) = by_wind.report(0).into_iter().next() else {
+        panic!("a wind switch reports a text first");
+    };
+    assert!(wind_report.starts_with("replanned: wind "), "{wind_report}");
     let refused = format!(
         "replan refused: {}",
         leeway::replan::ReplanError::Outside { x: 150.0, y: 0.0 }
     );
-    for text in [report, refused, "replanning to (-95, 45)".into()] {
+    let asked = leeway::daemon::replanning::wind_text(wind, 0.05);
+    for text in [
+        report,
+        wind_report,
+        asked,
+        refused,
+        "replanning to (-95, 45)".into(),
+    ] {
         assert!(text.len() <= 50, "{text:?} does not fit a STATUSTEXT");
         let e = classify(&s, &text).unwrap_or_else(|| panic!("no entry for {text:?}"));
         assert!(e["phase"].is_null(), "{text:?}");

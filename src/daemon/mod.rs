@@ -56,6 +56,7 @@
 pub mod acks;
 pub mod config;
 pub mod gcs;
+pub mod learning;
 pub mod mission_protocol;
 pub mod origin;
 pub mod params;

@@ -24,7 +24,9 @@ use crate::link::MavHeader;
 use crate::mission::Mission;
 use crate::policy::Policy;
 use crate::replan::worker::{Done, Job, Worker, DAEMON_THREADS};
-use crate::replan::{validate_destination, value_at, ReplanError, ReplanRequest, StatePoint};
+use crate::replan::{
+    validate_destination, value_at, FreeStream, ReplanError, ReplanRequest, StatePoint,
+};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -49,6 +51,8 @@ pub struct Switched {
     pub sweeps: u32,
     /// The new policy's value at the vehicle's state at the switch.
     pub value: Option<f64>,
+    /// A wind replan's free stream (`None`: a new destination).
+    pub wind: Option<FreeStream>,
 }
 
 /// The plan flown and its replanning.
@@ -63,6 +67,8 @@ pub struct Replanning {
     /// mission file the plan started from.
     save: Option<(PathBuf, super::resume::Base)>,
     tag: u64,
+    /// The free stream of the wind replan running or pending (`None`: none, or a destination).
+    wind: Option<FreeStream>,
 }
 
 impl Replanning {
@@ -81,6 +87,7 @@ impl Replanning {
             pending: None,
             save,
             tag: 0,
+            wind: None,
         })
     }
 
@@ -204,6 +211,36 @@ impl Replanning {
     }
 
     fn submit(&mut self, point: [f64; 2], st: &VehicleState) -> Vec<Say> {
+        let request = ReplanRequest {
+            destination: Some(point),
+            wind: None,
+            value_at: state_point(st),
+        };
+        let text = format!("replanning to ({:.0}, {:.0})", point[0], point[1]);
+        self.start(request, text)
+    }
+
+    /// A replan with the learned free stream `free` (its standard error `se_mps`), the
+    /// destination kept ([`crate::pilot::wind_learning`] says when). Refused while one runs.
+    pub fn submit_wind(&mut self, free: FreeStream, se_mps: f64, st: &VehicleState) -> Vec<Say> {
+        if self.busy() {
+            return vec![Say::Warn("replan refused: one is already running".into())];
+        }
+        let request = ReplanRequest {
+            destination: None,
+            wind: Some(free),
+            value_at: state_point(st),
+        };
+        let says = self.start(request, wind_text(free, se_mps));
+        if !self.worker.busy() {
+            return says;
+        }
+        self.wind = Some(free);
+        says
+    }
+
+    fn start(&mut self, request: ReplanRequest, text: String) -> Vec<Say> {
+        self.wind = None;
         self.tag += 1;
         let persist = self.save.clone().map(|(path, base)| {
             Box::new(move |r: &crate::replan::Replanned| {
@@ -214,18 +251,11 @@ impl Replanning {
             tag: self.tag,
             mission: self.mission.clone(),
             policy: self.policy.clone(),
-            request: ReplanRequest {
-                destination: Some(point),
-                wind: None,
-                value_at: state_point(st),
-            },
+            request,
             persist,
         };
         match self.worker.submit(job) {
-            Ok(()) => vec![Say::Info(format!(
-                "replanning to ({:.0}, {:.0})",
-                point[0], point[1]
-            ))],
+            Ok(()) => vec![Say::Info(text)],
             Err(e) => vec![Say::Warn(format!("replan refused: {e}"))],
         }
     }
@@ -245,7 +275,10 @@ impl Replanning {
         }
         match d.result {
             Ok(r) => self.pending = Some(r),
-            Err(e) => says.push(Say::Warn(format!("replan refused: {e}"))),
+            Err(e) => {
+                self.wind = None;
+                says.push(Say::Warn(format!("replan refused: {e}")));
+            }
         }
         says
     }
@@ -265,6 +298,7 @@ impl Replanning {
             took_ms: r.elapsed.as_secs_f64() * 1e3,
             sweeps: r.sweeps,
             value: state_point(st).and_then(|s| value_at(&self.policy, s)),
+            wind: self.wind.take(),
         })
     }
 }
@@ -275,10 +309,19 @@ impl Switched {
         let v = self
             .value
             .map_or_else(|| "n/a".to_string(), |v| format!("{v:.2}"));
-        let mut says = vec![Say::Info(format!(
-            "replanned: ({:.0}, {:.0}) {:.0} ms, {} sweeps, V {v}",
-            self.destination[0], self.destination[1], self.took_ms, self.sweeps
-        ))];
+        // A wind replan keeps the destination: its text names the wind instead (one
+        // STATUSTEXT; the time and sweeps are in the values).
+        let text = match self.wind {
+            Some(f) => format!(
+                "replanned: wind {:.2} m/s towards {:.0} deg, V {v}",
+                f.speed, f.towards_deg
+            ),
+            None => format!(
+                "replanned: ({:.0}, {:.0}) {:.0} ms, {} sweeps, V {v}",
+                self.destination[0], self.destination[1], self.took_ms, self.sweeps
+            ),
+        };
+        let mut says = vec![Say::Info(text)];
         says.extend(
             gcs::replan_values(
                 time_boot_ms,
@@ -294,6 +337,15 @@ impl Switched {
     }
 }
 
+/// The `STATUSTEXT` of a wind replan asked for: the learned free stream and its 1-σ radius
+/// (one STATUSTEXT long).
+pub fn wind_text(free: FreeStream, se_mps: f64) -> String {
+    format!(
+        "replanning: wind {:.2} m/s towards {:.0} deg ±{:.2}",
+        free.speed, free.towards_deg, se_mps
+    )
+}
+
 /// The vehicle's state as the policy reads it; `None` before its position and yaw are known.
 fn state_point(st: &VehicleState) -> Option<StatePoint> {
     let ([x, y, _], yaw) = (st.position_ned?, st.yaw_rad?);
@@ -303,4 +355,88 @@ fn state_point(st: &VehicleState) -> Option<StatePoint> {
         heading_deg: yaw.to_degrees().rem_euclid(360.0),
         rate_deg_s: st.yaw_rate_rad_s.unwrap_or(0.0).to_degrees(),
     })
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::cli::plan::{plan_mission, Progress};
+    use crate::mdp::solve::SolverSettings;
+    use crate::wind::WindRule;
+    use std::path::Path;
+    use std::time::Duration;
+
+    /// The paper mission planned offline with `rule`.
+    pub(crate) fn paper_with(rule: WindRule) -> (Mission, Policy) {
+        let m = crate::mission::load(Path::new("mission/paper-hills.toml")).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("p.policy");
+        let settings = SolverSettings::new(m.rewards.epsilon);
+        let p = plan_mission(&m, Some(&rule), settings, &out, Progress::Log)
+            .unwrap()
+            .0;
+        (m, p)
+    }
+
+    #[test]
+    fn a_wind_replan_is_announced_solved_switched_and_reported_as_one() {
+        let (m, p) = paper_with(WindRule::Terrain {
+            speed: 0.4,
+            towards_deg: 0.0,
+        });
+        let mut r = Replanning::new(m.clone(), p, None).unwrap();
+        let free = FreeStream {
+            speed: 0.6,
+            towards_deg: 30.0,
+        };
+        let st = VehicleState::default();
+        let says = r.submit_wind(free, 0.05, &st);
+        assert_eq!(
+            says,
+            vec![Say::Info(
+                "replanning: wind 0.60 m/s towards 30 deg ±0.05".into()
+            )]
+        );
+        assert!(r.busy());
+        // A second while the first runs is refused, and the first is kept.
+        let again = r.submit_wind(free, 0.05, &st);
+        assert!(matches!(&again[..], [Say::Warn(w)] if w.contains("already running")));
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .build()
+            .unwrap();
+        let done = rt
+            .block_on(async { tokio::time::timeout(Duration::from_secs(300), r.finished()).await })
+            .expect("the wind replan finishes within 300 s");
+        assert!(r.on_done(done).is_empty());
+        assert!(
+            r.switch(false, &st).is_none(),
+            "no switch before a decision"
+        );
+        let sw = r.switch(true, &st).expect("switched at the decision");
+        assert_eq!(sw.wind, Some(free));
+        assert_eq!(sw.destination, m.destination);
+        assert_eq!(
+            r.policy().meta.wind_rule,
+            Some(WindRule::Terrain {
+                speed: 0.6,
+                towards_deg: 30.0
+            })
+        );
+        assert_eq!(r.mission().destination, m.destination);
+        let report = sw.report(7);
+        assert!(
+            matches!(&report[0], Say::Info(t) if t.starts_with("replanned: wind 0.60 m/s towards 30 deg, V ")),
+            "{report:?}"
+        );
+        assert!(!r.busy());
+        // A destination replan after it is not reported as a wind one.
+        let says = r.submit(m.destination, &st);
+        assert!(matches!(&says[..], [Say::Info(t)] if t.starts_with("replanning to (")));
+        let done = rt
+            .block_on(async { tokio::time::timeout(Duration::from_secs(300), r.finished()).await })
+            .expect("the destination replan finishes within 300 s");
+        r.on_done(done);
+        assert_eq!(r.switch(true, &st).unwrap().wind, None);
+    }
 }

@@ -14,6 +14,7 @@
 use super::acks;
 use super::config::FlyConfig;
 use super::gcs::{self, Request, Route};
+use super::learning::Learning;
 use super::origin::{self, FcGeo, OriginAsk};
 use super::params::{Tunables, NAMES};
 use super::profile;
@@ -211,6 +212,8 @@ pub async fn run(
         Some((config.policy.clone(), base)),
     )
     .map_err(DaemonError::Worker)?;
+    // The wind learned in flight asks for replans with it (`learning`).
+    let mut learning = Learning::new(mission, policy, true);
     let site = mission.site;
     let set_to = origin_to_set(mission, config)?;
     tokio::pin!(shutdown);
@@ -467,6 +470,12 @@ pub async fn run(
                         t.state.position_ned = None;
                     }
                 }
+                let flying = guidance.phase() == Phase::Flying;
+                if let Some(due) = learning.observe(&t.state, wire.wind_source(&t.state), flying) {
+                    if !plan.busy() {
+                        say(plan.submit_wind(due.free, due.se_mps, &t.state));
+                    }
+                }
                 t.state = wire.state(&t.state, |x, y| plan.policy().wind_at(x, y));
                 taken.store(t.positions, Ordering::Relaxed);
                 trigger = Some(at);
@@ -497,6 +506,7 @@ pub async fn run(
                         guidance.decision_due(now, plan.policy().meta.vehicle.period_s)
                     });
                 if let Some(sw) = plan.switch(due, &t.state) {
+                    learning.replanned(plan.mission(), plan.policy());
                     say(sw.report(stamp(&t.state)));
                 }
                 let problem = match plan.policy().problem(plan.mission()) {
@@ -530,6 +540,7 @@ pub async fn run(
             done = plan.finished() => {
                 say(plan.on_done(done));
                 if let Some(sw) = plan.switch(!guidance.streaming(), &tel) {
+                    learning.replanned(plan.mission(), plan.policy());
                     say(sw.report(stamp(&tel)));
                 }
             }
@@ -545,6 +556,9 @@ pub async fn run(
                 to_fc.send(Out::Own(hb.clone()));
                 to_gcs.send(Out::Own(hb));
                 to_gcs.send(Out::Own(gcs::phase_value(stamp(&tel), &guidance.phase())));
+                for m in learning.values(stamp(&tel)) {
+                    to_gcs.send(Out::Own(m));
+                }
                 if let (Some(_), Some(fc)) = (site, fc) {
                     let geo = telem_rx.borrow().0.geo;
                     let sets = ask.sets();
