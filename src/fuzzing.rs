@@ -246,6 +246,7 @@ pub fn gcs(data: &[u8]) {
         rate_source: RateSource::Target,
         setpoint_hz: 10.0,
         telemetry_timeout_s: 2.0,
+        learn: true,
     };
     let (frames, _) = parse_datagram(&fix_frames(rest, None), None);
     // The mission protocol sees every mission message routed to us, on a clock that moves.

@@ -10,6 +10,7 @@
 //! | `LW_RATE_SRC` | 0 | 1 | 0 = target, 1 = measured | refused |
 //! | `LW_SP_HZ` | 2 | 50 | Hz | applied at the next setpoint |
 //! | `LW_TLM_TMO` | 0.2 | 5 | s | applied at the next watchdog tick |
+//! | `LW_LEARN` | 0 | 1 | 0 = off, 1 = on | applied at the next wind sample |
 //!
 //! Why these ranges:
 //! - `LW_SP_HZ` ≥ 2 Hz: the flight controller holds when no setpoint came for its own
@@ -27,6 +28,13 @@
 //!   `Failsafe`): a flight decided by two rules is neither rule's flight, and switching the
 //!   rate source mid-action makes `r0` jump. They are accepted while idle or holding (the next
 //!   start or resume uses them).
+//!
+//! - `LW_LEARN` (wind learning, [`super::learning`]) defaults to on: a replan with the learned
+//!   wind keeps the destination and changes the plan only, never the vehicle's mode, arming
+//!   or the pilot's authority; it is switched in at a decision, learned only from a measured
+//!   wind, at most `max_replans` times a flight. Off keeps the estimate (and its values) and
+//!   asks no replan. May change in flight: turning it off stops the next replan, never a
+//!   running one.
 //!
 //! A refused `PARAM_SET` leaves the value as it was; the daemon echoes the current value back in
 //! a `PARAM_VALUE` (as ArduPilot does) and says why in a `STATUSTEXT`.
@@ -49,7 +57,7 @@ pub struct Spec {
 }
 
 /// Every parameter, in index order.
-pub const SPECS: [Spec; 4] = [
+pub const SPECS: [Spec; 5] = [
     Spec {
         name: "LW_RULE",
         min: 0.0,
@@ -82,15 +90,31 @@ pub const SPECS: [Spec; 4] = [
         integer: false,
         in_flight: true,
     },
+    Spec {
+        name: "LW_LEARN",
+        min: 0.0,
+        max: 1.0,
+        unit: "0 = off, 1 = on",
+        integer: true,
+        in_flight: true,
+    },
 ];
 
 /// Index of `LW_SP_HZ` in [`SPECS`].
 pub const SETPOINT_HZ: usize = 2;
 /// Index of `LW_TLM_TMO` in [`SPECS`].
 pub const TELEMETRY_TIMEOUT: usize = 3;
+/// The index of `LW_LEARN`.
+pub const LEARN: usize = 4;
 
 /// Parameter names in index order.
-pub const NAMES: [&str; 4] = [SPECS[0].name, SPECS[1].name, SPECS[2].name, SPECS[3].name];
+pub const NAMES: [&str; 5] = [
+    SPECS[0].name,
+    SPECS[1].name,
+    SPECS[2].name,
+    SPECS[3].name,
+    SPECS[4].name,
+];
 
 /// Why a `PARAM_SET` was not applied. The texts fit a `STATUSTEXT` (50 characters).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -141,6 +165,8 @@ pub struct Tunables {
     pub rate_source: RateSource,
     pub setpoint_hz: f64,
     pub telemetry_timeout_s: f64,
+    /// Whether a learned wind may ask for a replan (`LW_LEARN`).
+    pub learn: bool,
 }
 
 impl Tunables {
@@ -157,6 +183,7 @@ impl Tunables {
             },
             SETPOINT_HZ => self.setpoint_hz as f32,
             TELEMETRY_TIMEOUT => self.telemetry_timeout_s as f32,
+            LEARN => f32::from(u8::from(self.learn)),
             _ => return None,
         })
     }
@@ -185,6 +212,7 @@ impl Tunables {
             0 => self.rule = [Rule::Paper, Rule::Expected][v as usize],
             1 => self.rate_source = [RateSource::Target, RateSource::Measured][v as usize],
             SETPOINT_HZ => self.setpoint_hz = v,
+            LEARN => self.learn = v == 1.0,
             _ => self.telemetry_timeout_s = v,
         }
         Ok(i)
@@ -201,6 +229,7 @@ mod tests {
             rate_source: RateSource::Target,
             setpoint_hz: 10.0,
             telemetry_timeout_s: 2.0,
+            learn: true,
         }
     }
 
@@ -208,10 +237,15 @@ mod tests {
     fn read_and_set_every_parameter() {
         let mut p = t();
         assert_eq!(
-            (0..4).map(|i| p.get(i).unwrap()).collect::<Vec<_>>(),
-            vec![0.0, 0.0, 10.0, 2.0]
+            (0..5).map(|i| p.get(i).unwrap()).collect::<Vec<_>>(),
+            vec![0.0, 0.0, 10.0, 2.0, 1.0]
         );
-        assert_eq!(p.get(4), None);
+        assert_eq!(p.get(5), None);
+        assert_eq!(p.set("LW_LEARN", 0.0, true), Ok(LEARN));
+        assert!(!p.learn);
+        assert_eq!(p.get(LEARN), Some(0.0));
+        assert_eq!(p.set("LW_LEARN", 1.0, true), Ok(LEARN));
+        assert!(p.learn);
         assert_eq!(p.set("LW_RULE", 1.0, false), Ok(0));
         assert_eq!(p.rule, Rule::Expected);
         assert_eq!(p.set("LW_RATE_SRC", 1.0, false), Ok(1));
@@ -241,6 +275,8 @@ mod tests {
             ("LW_TLM_TMO", 3.4e38),
             ("LW_TLM_TMO", f32::INFINITY),
             ("LW_TLM_TMO", 30.5),
+            ("LW_LEARN", 0.5),
+            ("LW_LEARN", 2.0),
         ] {
             let e = p.set(name, v, false).unwrap_err();
             assert!(matches!(e, ParamError::Value { .. }), "{name} {v}: {e}");

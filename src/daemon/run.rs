@@ -371,6 +371,7 @@ pub async fn run(
         rate_source: config.rate_source,
         setpoint_hz: config.setpoint_hz,
         telemetry_timeout_s: config.telemetry_timeout_s,
+        learn: true,
     };
     let mut summary = Summary {
         phase: Phase::Idle,
@@ -471,6 +472,7 @@ pub async fn run(
                     }
                 }
                 let flying = guidance.phase() == Phase::Flying;
+                learning.set_enabled(tun.learn);
                 if let Some(due) = learning.observe(&t.state, wire.wind_source(&t.state), flying) {
                     if !plan.busy() {
                         say(plan.submit_wind(due.free, due.se_mps, &t.state));
