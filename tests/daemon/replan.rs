@@ -391,3 +391,54 @@ async fn pymavlink_uploads_a_destination_on_the_signed_link() {
     );
     assert!(leeway::daemon::resume::record_path(&policy).exists());
 }
+
+/// The SITL's air stronger than the plan's (the hills' analytic 0.7 m/s against the terrain
+/// policy's 0.4, both towards 0; start I stays in the lee, so the vehicle waits in calm air;
+/// a turned wind moves the lee off start I and the vehicle drifts out before it engages):
+/// the daemon learns it from the SITL's wind measurements (`lw_lw_*` near the truth at cruise
+/// height, 0.8-0.85 of the 10-m nominal speed in the in-process eval) and replans with it,
+/// announcing and switching a wind replan.
+#[tokio::test]
+async fn the_daemon_learns_a_turned_wind_and_replans_with_it() {
+    let (_dir, policy) = private_policy();
+    let sitl = start_sitl_with("I", 20.0, &["--wind", "analytic:0.7"]).await;
+    let daemon = start_daemon(fly_config(sitl.addr, with_policy(&policy))).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert!(
+        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+            .await
+    );
+    assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
+    let wind_text = |m: &MavMessage, prefix: &str| matches!(m, MavMessage::STATUSTEXT(t) if t.text.to_str().unwrap_or("").starts_with(prefix));
+    assert!(
+        gcs.until(120.0, |m| wind_text(m, "replanning: wind "))
+            .await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    assert!(
+        gcs.until(60.0, |m| wind_text(m, "replanned: wind ")).await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    // One more second of values after the switch.
+    let mut seen = 0;
+    gcs.until(10.0, |m| {
+        seen += usize::from(matches!(m, MavMessage::NAMED_VALUE_FLOAT(n) if n.name.to_str().unwrap_or("").starts_with("lw_lw_se")));
+        seen >= 2
+    })
+    .await;
+    let last = |name: &str| {
+        gcs.named(name)
+            .last()
+            .unwrap_or_else(|| panic!("no {name}"))
+            .1
+    };
+    let (spd, dir, se) = (last("lw_lw_spd"), last("lw_lw_dir"), last("lw_lw_se"));
+    assert!((0.45..0.8).contains(&spd), "learned speed {spd} ± {se}");
+    let off = (f64::from(dir) + 180.0).rem_euclid(360.0) - 180.0;
+    assert!(off.abs() < 10.0, "learned direction {dir}");
+    assert!(se > 0.0 && se < 0.2, "learned σ {se}");
+    daemon.stop().await;
+    sitl.stop().await;
+}

@@ -95,8 +95,6 @@ pub async fn start_sitl_on(mission: &Path, start: &str, speedup: f64, extra: &[&
         mission.to_str().unwrap(),
         "--start",
         start,
-        "--wind",
-        "analytic:0.4",
         "--listen",
         "udpin:127.0.0.1:0",
         "--speedup",
@@ -104,6 +102,10 @@ pub async fn start_sitl_on(mission: &Path, start: &str, speedup: f64, extra: &[&
         "--max-time",
         "3000",
     ];
+    // The mission's own wind unless the test says otherwise.
+    if !extra.contains(&"--wind") {
+        argv.extend_from_slice(&["--wind", "analytic:0.4"]);
+    }
     argv.extend_from_slice(extra);
     let args = SitlArgs::try_parse_from(argv).unwrap();
     let s = settings(&args).unwrap();
