@@ -399,7 +399,7 @@ async fn pymavlink_uploads_a_destination_on_the_signed_link() {
 /// height, 0.8-0.85 of the 10-m nominal speed in the in-process eval) and replans with it,
 /// announcing and switching a wind replan.
 #[tokio::test]
-async fn the_daemon_learns_a_turned_wind_and_replans_with_it() {
+async fn the_daemon_learns_a_stronger_wind_and_replans_with_it() {
     let (_dir, policy) = private_policy();
     let sitl = start_sitl_with("I", 20.0, &["--wind", "analytic:0.7"]).await;
     let daemon = start_daemon(fly_config(sitl.addr, with_policy(&policy))).await;
