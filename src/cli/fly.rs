@@ -88,6 +88,7 @@ impl FlyArgs {
             lockstep_sim: None,
             fc_profile: self.fc_profile.clone(),
             set_origin: None,
+            learn: None,
             frame_tolerance_m: None,
         }
     }

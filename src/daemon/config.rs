@@ -89,6 +89,10 @@ pub struct RawFlyConfig {
     /// vehicle without GPS, powered up on the ground at the anchor (`deploy/README.md`).
     /// Config file only; off by default (an origin the FC has is never overwritten).
     pub set_origin: Option<bool>,
+    /// Whether the wind learned in flight may ask for a replan: the start value of the
+    /// `LW_LEARN` parameter (default on). `leeway eval --via udp` turns it off, so its flights
+    /// fly the fixed plan as the in-process eval's do.
+    pub learn: Option<bool>,
     /// On a mission with a `[site]`: how far apart (m, horizontally or vertically)
     /// `GLOBAL_POSITION_INT` and `LOCAL_POSITION_NED` through the EKF origin may place the
     /// vehicle before the daemon refuses to fly ([`super::origin`]; default 2 m).
@@ -121,6 +125,7 @@ impl RawFlyConfig {
             lockstep_sim: self.lockstep_sim.or(file.lockstep_sim),
             fc_profile: self.fc_profile.or(file.fc_profile),
             set_origin: self.set_origin.or(file.set_origin),
+            learn: self.learn.or(file.learn),
             frame_tolerance_m: self.frame_tolerance_m.or(file.frame_tolerance_m),
         }
     }
@@ -182,6 +187,8 @@ pub struct FlyConfig {
     pub fc_profile: FcProfile,
     /// Set the EKF origin from the site when the FC has none ([`RawFlyConfig::set_origin`]).
     pub set_origin: bool,
+    /// `LW_LEARN` at start ([`RawFlyConfig::learn`]).
+    pub learn: bool,
     /// The global/local position tolerance, m ([`RawFlyConfig::frame_tolerance_m`]).
     pub frame_tolerance_m: f64,
 }
@@ -359,6 +366,7 @@ impl FlyConfig {
             lockstep_sim: raw.lockstep_sim.unwrap_or(false),
             fc_profile,
             set_origin: raw.set_origin.unwrap_or(false),
+            learn: raw.learn.unwrap_or(true),
             frame_tolerance_m: within(
                 "frame_tolerance_m",
                 raw.frame_tolerance_m
@@ -408,7 +416,10 @@ mod tests {
         .unwrap();
         let c = FlyConfig::from_raw(base().over(file)).unwrap();
         assert!(c.set_origin);
+        assert!(c.learn, "learning is on unless the file says otherwise");
         assert_eq!(c.frame_tolerance_m, 5.0);
+        let off = parse_toml("learn = false\n", Path::new("leeway.toml")).unwrap();
+        assert!(!FlyConfig::from_raw(base().over(off)).unwrap().learn);
         for bad in [0.0, 0.05, 25.0, f64::NAN] {
             let e = FlyConfig::from_raw(RawFlyConfig {
                 frame_tolerance_m: Some(bad),

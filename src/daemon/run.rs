@@ -371,7 +371,7 @@ pub async fn run(
         rate_source: config.rate_source,
         setpoint_hz: config.setpoint_hz,
         telemetry_timeout_s: config.telemetry_timeout_s,
-        learn: true,
+        learn: config.learn,
     };
     let mut summary = Summary {
         phase: Phase::Idle,

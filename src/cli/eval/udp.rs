@@ -120,6 +120,9 @@ pub fn fly_all(
             // telemetry stream on the wall clock means a busy machine, not a lost vehicle:
             // the daemon's lockstep watchdog rule, not a longer telemetry timeout.
             lockstep_sim: Some(true),
+            // The in-process eval flies the fixed plan unless `--learn` says otherwise (which
+            // udp refuses): so does the daemon here.
+            learn: Some(false),
             ..RawFlyConfig::default()
         };
         let args = sitl_args(s, c);
