@@ -7,9 +7,10 @@
 use super::address::Address;
 use super::dialect::MavMessage;
 use super::frame::{Frame, RawCommandAck};
+use super::shared::{LinkConfig, LinkCore, LinkError, LinkStats};
 use super::stream::StreamLink;
 use super::tlog::TlogWriter;
-use super::udp::{LinkConfig, LinkError, LinkStats, UdpLink};
+use super::udp::UdpLink;
 use mavlink::MavHeader;
 use std::net::SocketAddr;
 use std::time::Duration;
@@ -36,6 +37,14 @@ impl From<StreamLink> for Link {
 }
 
 impl Link {
+    /// The state every kind keeps the same way: ids, sequence, signing, counters, tlog.
+    pub fn core(&self) -> &LinkCore {
+        match self {
+            Link::Udp(u) => u.core(),
+            Link::Stream(s) => s.core(),
+        }
+    }
+
     /// Open any address form: `udpin:`, `udpout:`, `tcpin:`, `tcpout:`, `serial:PATH:BAUD`.
     pub async fn open(address: &Address, config: LinkConfig) -> Result<Self, LinkError> {
         match address {
@@ -77,26 +86,17 @@ impl Link {
     }
 
     pub fn stats(&self) -> LinkStats {
-        match self {
-            Link::Udp(u) => u.stats(),
-            Link::Stream(s) => s.stats(),
-        }
+        self.core().stats()
     }
 
     /// Record every accepted and every sent frame into `writer` from now on.
     pub fn set_tlog(&self, writer: TlogWriter) {
-        match self {
-            Link::Udp(u) => u.set_tlog(writer),
-            Link::Stream(s) => s.set_tlog(writer),
-        }
+        self.core().set_tlog(writer);
     }
 
     /// Stop recording and move the log into place.
     pub fn finish_tlog(&self) -> Result<Option<std::path::PathBuf>, LinkError> {
-        match self {
-            Link::Udp(u) => u.finish_tlog(),
-            Link::Stream(s) => s.finish_tlog(),
-        }
+        self.core().finish_tlog()
     }
 
     /// The next batch of accepted frames (a datagram's, or a read's). Cancel-safe.
@@ -120,24 +120,15 @@ impl Link {
     }
 
     pub fn encode(&self, msg: &MavMessage) -> Vec<u8> {
-        match self {
-            Link::Udp(u) => u.encode(msg),
-            Link::Stream(s) => s.encode(msg),
-        }
+        self.core().encode(msg)
     }
 
     pub fn encode_as(&self, header: MavHeader, msg: &MavMessage) -> Vec<u8> {
-        match self {
-            Link::Udp(u) => u.encode_as(header, msg),
-            Link::Stream(s) => s.encode_as(header, msg),
-        }
+        self.core().encode_as(header, msg)
     }
 
     pub fn encode_raw_ack(&self, ack: &RawCommandAck) -> Vec<u8> {
-        match self {
-            Link::Udp(u) => u.encode_raw_ack(ack),
-            Link::Stream(s) => s.encode_raw_ack(ack),
-        }
+        self.core().encode_raw_ack(ack)
     }
 
     /// Send `msg` to every peer / connection; returns how many it reached.

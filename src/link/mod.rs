@@ -10,7 +10,9 @@
 //! - [`crc`]: PURE: the MAVLink checksum of any span of a buffer in constant time.
 //! - [`hostile`]: PURE: the byte patterns that cost the frame scan the most.
 //! - [`msg_lengths`]: PURE: which payload lengths fit a MAVLink 1 message id.
-//! - [`udp`]: [`UdpLink`], a multi-peer UDP endpoint with [`LinkStats`].
+//! - [`shared`]: what every transport shares: [`LinkConfig`], [`LinkStats`], [`LinkError`]
+//!   and [`LinkCore`] (ids, sequence, signing, counters, tlog).
+//! - [`udp`]: [`UdpLink`], a multi-peer UDP endpoint.
 //! - [`stream`]: [`StreamLink`], TCP (`tcpin:` multi-client, `tcpout:`) and serial links that
 //!   reconnect with backoff, on [`frame::StreamParser`].
 //! - [`endpoint`]: [`Link`], any of them behind one type (what the daemon flies on).
@@ -53,6 +55,7 @@ pub mod messages;
 pub mod msg_lengths;
 pub mod peers;
 pub mod setpoint;
+pub mod shared;
 pub mod signing;
 pub mod stream;
 pub mod telemetry;
@@ -67,7 +70,8 @@ pub use address::{Address, AddressError};
 pub use endpoint::Link;
 pub use frame::{Content, Frame, RawCommandAck};
 pub use setpoint::{BodySetpoint, SetpointError};
+pub use shared::{LinkConfig, LinkCore, LinkError, LinkStats};
 pub use signing::{parse_key_hex, KeyError, Signing};
 pub use stream::StreamLink;
 pub use tlog::{TlogError, TlogWriter};
-pub use udp::{Datagram, LinkConfig, LinkError, LinkStats, UdpLink};
+pub use udp::{Datagram, UdpLink};

@@ -20,16 +20,7 @@ pub const TYPE_MASK: u16 = 1523;
 /// The `coordinate_frame` of the contract (`MAV_FRAME_BODY_NED`).
 pub const FRAME: u8 = 8;
 
-/// A decoded setpoint, in SI units.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BodySetpoint {
-    /// Surge airspeed, m/s.
-    pub surge_mps: f64,
-    /// Yaw rate, rad/s.
-    pub yaw_rate_rad_s: f64,
-    /// Local NED z target, m (down positive).
-    pub z_ned_m: f64,
-}
+pub use crate::pilot::vehicle::BodySetpoint;
 
 /// Why a `SET_POSITION_TARGET_LOCAL_NED` does not follow the contract.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

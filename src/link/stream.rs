@@ -27,13 +27,13 @@
 
 use super::address::Address;
 use super::dialect::MavMessage;
-use super::frame::{self, Frame, ParseCounts, RawCommandAck, StreamParser};
+use super::frame::{Frame, ParseCounts, RawCommandAck, StreamParser};
 use super::peers::Bucket;
-use super::tlog::{now_epoch_us, TlogWriter};
-use super::udp::{LinkConfig, LinkError, LinkStats};
+use super::shared::{lock, LinkConfig, LinkCore, LinkError, LinkStats};
+use super::tlog::TlogWriter;
 use mavlink::MavHeader;
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
@@ -66,39 +66,14 @@ struct Conn {
 
 /// What the link and its tasks share.
 struct Shared {
-    config: LinkConfig,
-    stats: Mutex<LinkStats>,
-    tlog: Mutex<Option<TlogWriter>>,
+    /// Ids, sequence, signing, counters, tlog.
+    core: LinkCore,
+    /// The live connections' writers.
     conns: Mutex<Vec<Conn>>,
     next_id: AtomicU64,
 }
 
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    // Plain data behind small locks: keep serving after a panic elsewhere.
-    m.lock().unwrap_or_else(|e| e.into_inner())
-}
-
 impl Shared {
-    fn record(&self, frame: &[u8]) {
-        let mut t = lock(&self.tlog);
-        if let Some(w) = t.as_mut() {
-            if let Err(e) = w.write_frame(now_epoch_us(), frame) {
-                tracing::warn!("{e}; tlog recording stopped");
-                *t = None;
-            }
-        }
-    }
-
-    fn count_rx(&self, c: &ParseCounts, reads: u64) {
-        let mut s = lock(&self.stats);
-        s.rx_datagrams += reads;
-        s.rx_frames += c.frames;
-        s.rx_bad += c.bad;
-        s.rx_unknown += c.unknown;
-        s.rx_unsigned += c.unsigned;
-        s.rx_bad_signature += c.bad_signature;
-    }
-
     /// Take the counters and frames of one parse; queue the frames. False once the link is
     /// gone (nobody will receive again).
     async fn deliver(
@@ -107,12 +82,12 @@ impl Shared {
         reads: u64,
         inbound: &mpsc::Sender<Vec<Frame>>,
     ) -> bool {
-        self.count_rx(&counts, reads);
+        self.core.count_rx(&counts, reads);
         if frames.is_empty() {
             return true;
         }
         for f in &frames {
-            self.record(&f.raw);
+            self.core.record(&f.raw);
         }
         inbound.send(frames).await.is_ok()
     }
@@ -123,7 +98,6 @@ impl Shared {
 pub struct StreamLink {
     address: Address,
     shared: Arc<Shared>,
-    seq: AtomicU8,
     inbound: tokio::sync::Mutex<mpsc::Receiver<Vec<Frame>>>,
     local: Option<SocketAddr>,
     driver: tokio::task::JoinHandle<()>,
@@ -151,9 +125,7 @@ impl StreamLink {
     /// Open `tcpin:`, `tcpout:` or `serial:`. Must be called inside a tokio runtime.
     pub async fn open(address: &Address, config: LinkConfig) -> Result<Self, LinkError> {
         let shared = Arc::new(Shared {
-            config,
-            stats: Mutex::new(LinkStats::default()),
-            tlog: Mutex::new(None),
+            core: LinkCore::new(config),
             conns: Mutex::new(Vec::new()),
             next_id: AtomicU64::new(0),
         });
@@ -209,7 +181,6 @@ impl StreamLink {
         Ok(StreamLink {
             address: address.clone(),
             shared,
-            seq: AtomicU8::new(0),
             inbound: tokio::sync::Mutex::new(in_rx),
             local,
             driver,
@@ -225,8 +196,13 @@ impl StreamLink {
         self.local
     }
 
+    /// Ids, sequence, signing, counters, tlog.
+    pub fn core(&self) -> &LinkCore {
+        &self.shared.core
+    }
+
     pub fn stats(&self) -> LinkStats {
-        *lock(&self.shared.stats)
+        self.shared.core.stats()
     }
 
     /// Live connections (0 or 1 for `tcpout:` and `serial:`, any number for `tcpin:`).
@@ -236,15 +212,12 @@ impl StreamLink {
 
     /// Record every accepted and every sent frame into `writer` from now on.
     pub fn set_tlog(&self, writer: TlogWriter) {
-        *lock(&self.shared.tlog) = Some(writer);
+        self.shared.core.set_tlog(writer);
     }
 
     /// Stop recording and move the log into place.
     pub fn finish_tlog(&self) -> Result<Option<std::path::PathBuf>, LinkError> {
-        match lock(&self.shared.tlog).take() {
-            Some(w) => Ok(Some(w.finish()?)),
-            None => Ok(None),
-        }
+        self.shared.core.finish_tlog()
     }
 
     /// Wait for the next batch of accepted frames (one read's worth). Junk, truncated and
@@ -258,27 +231,19 @@ impl StreamLink {
             .ok_or(LinkError::Closed)
     }
 
-    fn next_header(&self) -> MavHeader {
-        MavHeader {
-            system_id: self.shared.config.system_id as u32,
-            component_id: self.shared.config.component_id,
-            sequence: self.seq.fetch_add(1, Ordering::Relaxed),
-        }
-    }
-
     /// Encode `msg` as a MAVLink 2 frame with our ids and the next sequence number.
     pub fn encode(&self, msg: &MavMessage) -> Vec<u8> {
-        frame::encode(self.next_header(), msg, self.shared.config.signing.as_ref())
+        self.shared.core.encode(msg)
     }
 
     /// Encode `msg` under another sender's `header` (a router's forward), signed with our key.
     pub fn encode_as(&self, header: MavHeader, msg: &MavMessage) -> Vec<u8> {
-        frame::encode(header, msg, self.shared.config.signing.as_ref())
+        self.shared.core.encode_as(header, msg)
     }
 
     /// Encode a [`RawCommandAck`].
     pub fn encode_raw_ack(&self, ack: &RawCommandAck) -> Vec<u8> {
-        frame::encode_raw_ack(self.next_header(), ack, self.shared.config.signing.as_ref())
+        self.shared.core.encode_raw_ack(ack)
     }
 
     /// Send `msg` on every live connection; returns how many took it.
@@ -304,10 +269,9 @@ impl StreamLink {
             );
             if ok {
                 sent += 1;
-                lock(&self.shared.stats).tx_frames += 1;
-                self.shared.record(bytes);
+                self.shared.core.sent(bytes);
             } else {
-                lock(&self.shared.stats).tx_errors += 1;
+                self.shared.core.count(|s| s.tx_errors += 1);
             }
         }
         sent
@@ -346,15 +310,15 @@ async fn serve_tcp(
                     // Count the clients still served (a connection registers itself only
                     // once its task runs, so the task set is the exact count).
                     while clients.try_join_next().is_some() {}
-                    if clients.len() >= shared.config.peer_limits.max_peers {
+                    if clients.len() >= shared.core.config().peer_limits.max_peers {
                         // Full of live clients: the newcomer waits, no one is evicted for it.
-                        lock(&shared.stats).peers_refused += 1;
+                        shared.core.count(|s| s.peers_refused += 1);
                         tracing::debug!(%peer, "tcp client refused: connection limit reached");
                         drop(stream);
                         continue;
                     }
                     let _ = stream.set_nodelay(true);
-                    lock(&shared.stats).connects += 1;
+                    shared.core.count(|s| s.connects += 1);
                     tracing::info!(%peer, "tcp client connected");
                     let (sh, tx) = (shared.clone(), inbound.clone());
                     clients.spawn(async move {
@@ -364,7 +328,7 @@ async fn serve_tcp(
                 }
                 Err(e) => {
                     // Out of file descriptors and the like: survive, a little later.
-                    lock(&shared.stats).rx_errors += 1;
+                    shared.core.count(|s| s.rx_errors += 1);
                     tracing::warn!("tcp accept failed: {e}");
                     tokio::time::sleep(MIN_BACKOFF).await;
                 }
@@ -409,13 +373,12 @@ async fn keep_connected<S, F, Fut>(
                 }
             },
         };
-        {
-            let mut s = lock(&shared.stats);
+        shared.core.count(|s| {
             s.connects += 1;
             if ever {
                 s.reconnects += 1;
             }
-        }
+        });
         if ever {
             tracing::info!(link = %name, attempts = failures + 1, "link reconnected");
         } else {
@@ -462,8 +425,8 @@ where
         }
         Ok::<(), std::io::Error>(())
     });
-    let signing = shared.config.signing.as_ref();
-    let limits = shared.config.peer_limits;
+    let signing = shared.core.config().signing.as_ref();
+    let limits = shared.core.config().peer_limits;
     let mut bucket = Bucket::full(limits.burst, Instant::now());
     let mut parser = StreamParser::new();
     let mut buf = vec![0u8; READ_BUF];
@@ -474,14 +437,14 @@ where
                 Ok(n) => n,
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
                 Err(e) => {
-                    lock(&shared.stats).rx_errors += 1;
+                    shared.core.count(|s| s.rx_errors += 1);
                     tracing::debug!("read failed: {e}");
                     break;
                 }
             },
             w = &mut writer => {
                 if let Ok(Err(e)) = w {
-                    lock(&shared.stats).tx_errors += 1;
+                    shared.core.count(|s| s.tx_errors += 1);
                     tracing::debug!("write failed: {e}");
                 }
                 break;
@@ -492,7 +455,9 @@ where
             let frames = &mut parsed.0;
             let kept = bucket.admit(rate, limits.burst, frames.len(), Instant::now());
             if kept < frames.len() {
-                lock(&shared.stats).rx_rate_limited += (frames.len() - kept) as u64;
+                shared
+                    .core
+                    .count(|s| s.rx_rate_limited += (frames.len() - kept) as u64);
                 frames.truncate(kept);
             }
         }
@@ -504,11 +469,12 @@ where
     writer.abort();
     let rest = parser.finish(signing);
     let _ = shared.deliver(rest, 0, inbound).await;
-    lock(&shared.stats).drops += 1;
+    shared.core.count(|s| s.drops += 1);
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::frame;
     use super::*;
 
     fn hb() -> MavMessage {

@@ -2,41 +2,12 @@
 //! guidance needs are read; everything else is ignored. Wind: `WIND_COV` gives the velocity
 //! of the air directly; ArduPilot's `WIND` gives where it comes FROM and is converted with the
 //! spec's `fx = -speed*cos(dir)`, `fy = -speed*sin(dir)` ([`wind_from_to_vector`]). When both
-//! arrive, `WIND_COV` wins (it is the measurement, `WIND` a display form).
+//! arrive, `WIND_COV` wins (it is the measurement, `WIND` a display form). The state itself is
+//! plain data the pilot owns ([`crate::pilot::vehicle`]); reading MAVLink into it is here.
 
 use super::dialect::*;
 
-/// What the vehicle last told us, in SI units, local NED, radians.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct VehicleState {
-    /// The vehicle's clock (`time_boot_ms` of the newest timed message), s.
-    pub time_s: Option<f64>,
-    pub position_ned: Option<[f64; 3]>,
-    pub velocity_ned: Option<[f64; 3]>,
-    /// Yaw, rad (from `ATTITUDE`).
-    pub yaw_rad: Option<f64>,
-    /// Yaw rate, rad/s (`ATTITUDE.yawspeed`).
-    pub yaw_rate_rad_s: Option<f64>,
-    /// Measured wind (velocity of the air, towards), north and east, m/s.
-    pub wind_ne: Option<[f64; 2]>,
-    /// Vehicle time of the newest `LOCAL_POSITION_NED`, s (whatever its values).
-    pub position_time_s: Option<f64>,
-    /// Vehicle time of the newest `ATTITUDE`, s.
-    pub attitude_time_s: Option<f64>,
-    /// Vehicle time when the newest wind arrived (the clock of the newest timed message then:
-    /// `WIND` carries no time of its own), s.
-    pub wind_time_s: Option<f64>,
-    /// The newest `LOCAL_POSITION_NED` had no finite position (NaN: "unknown"): the position
-    /// held is the one before it, and no longer current.
-    pub position_unknown: bool,
-    pub armed: Option<bool>,
-    /// `HEARTBEAT.custom_mode`.
-    pub custom_mode: Option<u32>,
-    /// `HEARTBEAT.system_status` is `MAV_STATE_EMERGENCY` (or worse).
-    pub emergency: Option<bool>,
-    /// Whether the last wind came from `WIND_COV` (so a later `WIND` does not override it).
-    wind_from_cov: bool,
-}
+pub use crate::pilot::vehicle::VehicleState;
 
 /// ArduPilot `WIND` (direction FROM, degrees; speed) → the air's velocity (north, east).
 pub fn wind_from_to_vector(direction_deg: f64, speed: f64) -> [f64; 2] {
@@ -51,11 +22,6 @@ fn finite3(a: [f32; 3]) -> Option<[f64; 3]> {
 }
 
 impl VehicleState {
-    /// Whether the wind came from `WIND_COV` (a measurement), not from `WIND`.
-    pub fn wind_from_cov(&self) -> bool {
-        self.wind_from_cov
-    }
-
     /// Fold one message from the vehicle in. Returns true if it changed anything.
     /// Non-finite values (NaN means "unknown" in MAVLink) leave the field as it was.
     pub fn apply(&mut self, msg: &MavMessage) -> bool {
@@ -102,13 +68,13 @@ impl VehicleState {
                 if w.wind_x.is_finite() && w.wind_y.is_finite() {
                     self.wind_ne = Some([w.wind_x as f64, w.wind_y as f64]);
                     self.wind_time_s = self.time_s;
-                    self.wind_from_cov = true;
+                    self.set_wind_from_cov(true);
                     return true;
                 }
                 false
             }
             MavMessage::WIND(w) => {
-                if self.wind_from_cov || !(w.direction.is_finite() && w.speed.is_finite()) {
+                if self.wind_from_cov() || !(w.direction.is_finite() && w.speed.is_finite()) {
                     return false;
                 }
                 self.wind_ne = Some(wind_from_to_vector(w.direction as f64, w.speed as f64));

@@ -6,117 +6,16 @@
 
 use super::address::Address;
 use super::dialect::MavMessage;
-use super::frame::{self, Frame, ParseCounts, RawCommandAck};
-use super::peers::{Peer, PeerLimits, PeerTable, Touch};
-use super::signing::Signing;
-use super::tlog::{now_epoch_us, TlogError, TlogWriter};
+use super::frame::{self, Frame, RawCommandAck};
+use super::peers::{Peer, PeerTable, Touch};
+use super::shared::{lock, LinkCore};
+pub use super::shared::{LinkConfig, LinkError, LinkStats};
+use super::tlog::TlogWriter;
 use mavlink::MavHeader;
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 use tokio::net::UdpSocket;
-
-/// How a link presents itself and whom it trusts.
-#[derive(Debug)]
-pub struct LinkConfig {
-    /// Our MAVLink system id (in every frame we send).
-    pub system_id: u8,
-    /// Our MAVLink component id.
-    pub component_id: u8,
-    /// A `udpin` peer silent this long is forgotten (no more telemetry to it).
-    pub peer_expiry: Duration,
-    /// Sign what we send and accept only signed frames.
-    pub signing: Option<Signing>,
-    /// `udpin`: how many peers at once, and how fast each may send ([`PeerLimits`]).
-    pub peer_limits: PeerLimits,
-    /// `udpin`: sent to each new peer once, when it is added to the table (the daemon's
-    /// "ground link is open" warning).
-    pub hello: Option<MavMessage>,
-}
-
-impl LinkConfig {
-    /// A link for `system_id`/`component_id`, peers kept 10 s, no cap on them, no signing.
-    pub fn new(system_id: u8, component_id: u8) -> Self {
-        LinkConfig {
-            system_id,
-            component_id,
-            peer_expiry: Duration::from_secs(10),
-            signing: None,
-            peer_limits: PeerLimits::UNLIMITED,
-            hello: None,
-        }
-    }
-}
-
-/// Counters of a link's traffic since it was opened.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct LinkStats {
-    /// Datagrams received (reads, on a stream link).
-    pub rx_datagrams: u64,
-    /// Frames accepted.
-    pub rx_frames: u64,
-    /// Junk byte runs, bad checksums and truncated frames.
-    pub rx_bad: u64,
-    /// Frames with a message id the dialect does not know.
-    pub rx_unknown: u64,
-    /// Unsigned frames refused because signing is on.
-    pub rx_unsigned: u64,
-    /// Signed frames that failed verification.
-    pub rx_bad_signature: u64,
-    /// Socket receive errors survived (e.g. ICMP port unreachable reported as a refusal).
-    pub rx_errors: u64,
-    pub tx_frames: u64,
-    pub tx_errors: u64,
-    /// Peers dropped after `peer_expiry` of silence.
-    pub peers_expired: u64,
-    /// Datagrams from newcomers refused because the peer table was full of live peers.
-    pub peers_refused: u64,
-    /// Frames dropped because their peer sent over its rate limit.
-    pub rx_rate_limited: u64,
-    /// Stream links: connections established (accepted clients for `tcpin:`).
-    pub connects: u64,
-    /// Stream links: connections lost (peer closed, read or write error).
-    pub drops: u64,
-    /// `tcpout:` / `serial:`: connections re-established after a drop.
-    pub reconnects: u64,
-}
-
-/// Why a link could not be opened or used.
-#[derive(Debug, thiserror::Error)]
-pub enum LinkError {
-    #[error("cannot bind UDP socket {addr}: {source}")]
-    Bind {
-        addr: SocketAddr,
-        source: std::io::Error,
-    },
-    #[error("`{0}` is not a UDP address (expected udpin: or udpout:)")]
-    NotUdp(Address),
-    #[error("`{0}` is not a stream address (expected tcpin:, tcpout: or serial:)")]
-    NotStream(Address),
-    #[error("cannot listen on TCP {addr}: {source}")]
-    Listen {
-        addr: SocketAddr,
-        source: std::io::Error,
-    },
-    #[error("cannot open serial device {path} at {baud} baud: {reason}")]
-    Serial {
-        path: String,
-        baud: u32,
-        reason: String,
-    },
-    #[error("the link's tasks have stopped")]
-    Closed,
-    #[error("UDP receive failed: {0}")]
-    Recv(std::io::Error),
-    #[error("UDP send to {peer} failed: {source}")]
-    Send {
-        peer: SocketAddr,
-        source: std::io::Error,
-    },
-    #[error(transparent)]
-    Tlog(#[from] TlogError),
-}
 
 /// One datagram's worth of accepted frames.
 #[derive(Debug, Clone)]
@@ -128,18 +27,11 @@ pub struct Datagram {
 /// The endpoint.
 pub struct UdpLink {
     socket: UdpSocket,
+    /// `udpout`: the one peer; `udpin`: none (the peer table answers).
     fixed_peer: Option<SocketAddr>,
-    config: LinkConfig,
     peers: Mutex<PeerTable>,
-    stats: Mutex<LinkStats>,
-    seq: AtomicU8,
-    tlog: Mutex<Option<TlogWriter>>,
-}
-
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    // A panic elsewhere while holding one of these small locks leaves plain data behind:
-    // keep serving rather than propagate the poison.
-    m.lock().unwrap_or_else(|e| e.into_inner())
+    /// Ids, sequence, signing, counters, tlog.
+    core: LinkCore,
 }
 
 impl UdpLink {
@@ -178,11 +70,8 @@ impl UdpLink {
         UdpLink {
             socket,
             fixed_peer,
-            config,
             peers: Mutex::new(table),
-            stats: Mutex::new(LinkStats::default()),
-            seq: AtomicU8::new(0),
-            tlog: Mutex::new(None),
+            core: LinkCore::new(config),
         }
     }
 
@@ -190,8 +79,13 @@ impl UdpLink {
         self.socket.local_addr()
     }
 
+    /// Ids, sequence, signing, counters, tlog.
+    pub fn core(&self) -> &LinkCore {
+        &self.core
+    }
+
     pub fn stats(&self) -> LinkStats {
-        *lock(&self.stats)
+        self.core.stats()
     }
 
     /// Peers currently answered (the fixed peer in `udpout` mode).
@@ -209,25 +103,12 @@ impl UdpLink {
 
     /// Record every accepted and every sent frame into `writer` from now on.
     pub fn set_tlog(&self, writer: TlogWriter) {
-        *lock(&self.tlog) = Some(writer);
+        self.core.set_tlog(writer);
     }
 
     /// Stop recording and move the log into place.
     pub fn finish_tlog(&self) -> Result<Option<std::path::PathBuf>, LinkError> {
-        match lock(&self.tlog).take() {
-            Some(w) => Ok(Some(w.finish()?)),
-            None => Ok(None),
-        }
-    }
-
-    fn record(&self, frame: &[u8]) {
-        let mut t = lock(&self.tlog);
-        if let Some(w) = t.as_mut() {
-            if let Err(e) = w.write_frame(now_epoch_us(), frame) {
-                tracing::warn!("{e}; tlog recording stopped");
-                *t = None;
-            }
-        }
+        self.core.finish_tlog()
     }
 
     /// Wait for the next datagram holding at least one accepted frame. Junk, bad frames and
@@ -249,13 +130,14 @@ impl UdpLink {
                             | std::io::ErrorKind::Interrupted
                     ) =>
                 {
-                    lock(&self.stats).rx_errors += 1;
+                    self.core.count(|s| s.rx_errors += 1);
                     continue;
                 }
                 Err(e) => return Err(LinkError::Recv(e)),
             };
-            let (frames, counts) = frame::parse_datagram(&buf[..n], self.config.signing.as_ref());
-            self.count_rx(&counts);
+            let signing = self.core.config().signing.as_ref();
+            let (frames, counts) = frame::parse_datagram(&buf[..n], signing);
+            self.core.count_rx(&counts, 1);
             if frames.is_empty() {
                 continue;
             }
@@ -264,7 +146,7 @@ impl UdpLink {
                 continue;
             }
             for f in &frames {
-                self.record(&f.raw);
+                self.core.record(&f.raw);
             }
             return Ok(Datagram { from, frames });
         }
@@ -281,8 +163,7 @@ impl UdpLink {
             let kept = t.admit(from, frames.len(), now);
             (touch, kept)
         };
-        {
-            let mut s = lock(&self.stats);
+        self.core.count(|s| {
             // A refused peer is not in the table, so its bucket kept everything.
             s.rx_rate_limited += (frames.len() - kept) as u64;
             match &touch {
@@ -290,7 +171,7 @@ impl UdpLink {
                 Touch::New(gone) => s.peers_expired += gone.len() as u64,
                 Touch::Known => {}
             }
-        }
+        });
         match touch {
             Touch::Refused => {
                 tracing::debug!(peer = %from, "peer table full: datagram refused");
@@ -301,7 +182,7 @@ impl UdpLink {
                     tracing::info!(peer = %p.addr, "peer expired");
                 }
                 tracing::info!(peer = %from, system = sys, "new peer");
-                if let Some(hello) = &self.config.hello {
+                if let Some(hello) = &self.core.config().hello {
                     let bytes = self.encode(hello);
                     let _ = self.send_frame_to(from, &bytes).await;
                 }
@@ -312,50 +193,30 @@ impl UdpLink {
         !frames.is_empty()
     }
 
-    fn count_rx(&self, c: &ParseCounts) {
-        let mut s = lock(&self.stats);
-        s.rx_datagrams += 1;
-        s.rx_frames += c.frames;
-        s.rx_bad += c.bad;
-        s.rx_unknown += c.unknown;
-        s.rx_unsigned += c.unsigned;
-        s.rx_bad_signature += c.bad_signature;
-    }
-
-    fn next_header(&self) -> MavHeader {
-        MavHeader {
-            system_id: self.config.system_id as u32,
-            component_id: self.config.component_id,
-            sequence: self.seq.fetch_add(1, Ordering::Relaxed),
-        }
-    }
-
     /// Encode `msg` as a MAVLink 2 frame with our ids and the next sequence number.
     pub fn encode(&self, msg: &MavMessage) -> Vec<u8> {
-        frame::encode(self.next_header(), msg, self.config.signing.as_ref())
+        self.core.encode(msg)
     }
 
-    /// Encode `msg` under another sender's `header` (keeping its ids and sequence), signed
-    /// with this link's key if it has one: what a router does when it forwards a message.
+    /// Encode `msg` under another sender's `header` (a router's forward), signed with our key.
     pub fn encode_as(&self, header: MavHeader, msg: &MavMessage) -> Vec<u8> {
-        frame::encode(header, msg, self.config.signing.as_ref())
+        self.core.encode_as(header, msg)
     }
 
     /// Encode a [`RawCommandAck`] (for command ids the dialect does not list).
     pub fn encode_raw_ack(&self, ack: &RawCommandAck) -> Vec<u8> {
-        frame::encode_raw_ack(self.next_header(), ack, self.config.signing.as_ref())
+        self.core.encode_raw_ack(ack)
     }
 
     /// Send one already encoded frame to `peer`.
     pub async fn send_frame_to(&self, peer: SocketAddr, bytes: &[u8]) -> Result<(), LinkError> {
         match self.socket.send_to(bytes, peer).await {
             Ok(_) => {
-                lock(&self.stats).tx_frames += 1;
-                self.record(bytes);
+                self.core.sent(bytes);
                 Ok(())
             }
             Err(source) => {
-                lock(&self.stats).tx_errors += 1;
+                self.core.count(|s| s.tx_errors += 1);
                 Err(LinkError::Send { peer, source })
             }
         }
@@ -382,7 +243,7 @@ impl UdpLink {
                 let mut table = lock(&self.peers);
                 let gone = table.expire(Instant::now());
                 if !gone.is_empty() {
-                    lock(&self.stats).peers_expired += gone.len() as u64;
+                    self.core.count(|s| s.peers_expired += gone.len() as u64);
                     for p in gone {
                         tracing::info!(peer = %p.addr, "peer expired");
                     }
@@ -402,7 +263,9 @@ impl UdpLink {
 
 #[cfg(test)]
 mod tests {
+    use super::super::signing::Signing;
     use super::*;
+    use std::time::Duration;
 
     fn hb() -> MavMessage {
         super::super::messages::gcs_heartbeat()

@@ -29,8 +29,7 @@
 //! converted without the tangent plane's drop below the ellipsoid (d²/2R, 8 cm at 1 km; the
 //! terrain-relative height targets follow the terrain the FC flies over, in the FC's datum).
 
-use crate::link::setpoint::BodySetpoint;
-use crate::link::telemetry::VehicleState;
+use super::vehicle::{BodySetpoint, VehicleState};
 use crate::mission::Site;
 
 /// ArduPilot's metres per degree of latitude (and of longitude at the equator): its

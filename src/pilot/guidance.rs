@@ -21,9 +21,8 @@ use super::decision::{decide, xy_cell, Decision, Measured};
 use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
 use super::setpoint::ActiveAction;
 use super::settings::{RateSource, Settings};
+use super::vehicle::{BodySetpoint, VehicleState};
 use super::vehicle_checks::TelemetryMonitor;
-use crate::link::setpoint::BodySetpoint;
-use crate::link::telemetry::VehicleState;
 use crate::mdp::problem::Problem;
 
 /// One decision with its inputs, as logged and published.

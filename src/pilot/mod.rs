@@ -9,6 +9,8 @@
 //!   setpoints, holds, failsafe, takeovers.
 //! - [`phase`]: the phases and why a flight stops (hold reasons, takeovers, refusals).
 //! - [`settings`]: what the flight logic reads at every tick (rule, `r0` source, setpoint rate).
+//! - [`vehicle`]: the vehicle's state and the setpoint, as plain data (read from and written to
+//!   MAVLink by `link/`).
 //! - [`vehicle_checks`]: what a careful pilot does when the telemetry misbehaves (restarts,
 //!   unknown positions, stalled or jumping clocks, skew, stale wind).
 //! - [`wind_learning`]: the free-stream wind learned from exposed cells, and when to replan.
@@ -19,5 +21,6 @@ pub mod guidance;
 pub mod phase;
 pub mod setpoint;
 pub mod settings;
+pub mod vehicle;
 pub mod vehicle_checks;
 pub mod wind_learning;

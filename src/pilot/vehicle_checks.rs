@@ -100,7 +100,7 @@ pub struct TelemetryMonitor {
 
 impl TelemetryMonitor {
     /// Look at the telemetry after a message; `period_s` is the decision period T.
-    pub fn observe(&mut self, st: &crate::link::telemetry::VehicleState, period_s: f64) -> Verdict {
+    pub fn observe(&mut self, st: &super::vehicle::VehicleState, period_s: f64) -> Verdict {
         let mut v = Verdict::default();
         let Some(now) = st.time_s else {
             return v;
@@ -168,7 +168,7 @@ impl TelemetryMonitor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::link::telemetry::VehicleState;
+    use crate::pilot::vehicle::VehicleState;
 
     /// A sane state at vehicle time `t`: position, attitude and wind all stamped `t`.
     fn at(t: f64, x: f64) -> VehicleState {

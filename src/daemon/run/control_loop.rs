@@ -1,0 +1,460 @@
+//! The control loop's state and its reactions: new telemetry (decisions and setpoints on the
+//! vehicle's clock), a finished replan, an ack or a takeover, the 1 Hz heartbeat and the
+//! 10 Hz watchdog (the companion's monotonic clock, see [`watchdog`]). Each reaction collects
+//! the pure [`Guidance`]'s outputs and [`ControlLoop::emit`] turns them into MAVLink.
+//!
+//! Ground-station requests are in `requests.rs`. Nothing here waits: every message goes to a
+//! bounded send queue ([`Sender`]).
+
+use super::queues::{Out, Sender};
+use super::receivers::{Event, Latest, Telemetry};
+use super::texts::{frame_change_text, statustext_lines, verdict_kind};
+use super::{DaemonError, Summary};
+use crate::daemon::config::FlyConfig;
+use crate::daemon::gcs;
+use crate::daemon::learning::Learning;
+use crate::daemon::origin::{self, FcGeo, OriginAsk};
+use crate::daemon::params::Tunables;
+use crate::daemon::profile::{self, Wire};
+use crate::daemon::replanning::{Replanning, Say};
+use crate::daemon::watchdog::{self, Verdict};
+use crate::link::dialect::*;
+use crate::link::messages;
+use crate::link::telemetry::VehicleState;
+use crate::mission::site::Site;
+use crate::pilot::frames::{FrameFault, FrameMap, Geodetic};
+use crate::pilot::guidance::{Accepted, Command, Guidance, Modes, Output};
+use crate::pilot::phase::{HoldReason, Phase};
+use crate::replan::worker::Done;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Setpoints whose latency and stamp [`Summary`] keeps (3.6 h at 10 Hz): a daemon that runs
+/// for days neither grows without bound nor copies a huge vector in its control loop.
+const RECORDED_SETPOINTS: usize = 1 << 17;
+
+/// The control loop: everything it decides with, and where its words go.
+pub(super) struct ControlLoop<'a> {
+    /// Modes, system id, the profile's streams, the frame tolerance.
+    pub(super) config: &'a FlyConfig,
+    /// The mission's anchor on the Earth; without one the FC's local frame is the mission's.
+    site: Option<Site>,
+    /// The plan flown, swapped whole by a replan in flight (and the mission protocol).
+    pub(super) plan: Replanning,
+    /// The wind learned in flight; it asks for replans with it.
+    learning: Learning,
+    /// How targets go out to this flight controller (the profile).
+    wire: Wire,
+    /// The pure flight logic.
+    pub(super) guidance: Guidance,
+    /// The parameters a ground station may read and set.
+    pub(super) tun: Tunables,
+    /// What the run reports when it ends.
+    pub(super) summary: Summary,
+    pub(super) to_fc: Sender,
+    pub(super) to_gcs: Sender,
+    /// The flight controller's latest state, to peek at (the inbox's copy marks what is new).
+    latest: Latest,
+    /// Positions taken up, for the receiver's count of superseded ones.
+    taken: Arc<AtomicU64>,
+    /// Asking for (and, GPS-less with `set_origin`, setting) the EKF origin.
+    ask: OriginAsk,
+    /// The origin `set_origin` would give.
+    set_to: Option<Geodetic>,
+    /// The frame's verdict on the newest telemetry: nothing flies on an `Err`.
+    pub(super) frame: Result<FrameMap, FrameFault>,
+    /// The last frame that checked out: the vehicle's state in the mission's frame goes
+    /// through it.
+    map: FrameMap,
+    /// The kind of verdict last said (said once per change of kind).
+    frame_said: Option<u8>,
+    /// Whether the flight controller's streams have been asked for.
+    streams_requested: bool,
+    /// The companion clock's zero (the watchdog's and the mission protocol's time).
+    pub(super) epoch: Instant,
+}
+
+impl<'a> ControlLoop<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn new(
+        config: &'a FlyConfig,
+        site: Option<Site>,
+        plan: Replanning,
+        learning: Learning,
+        wire: Wire,
+        links: (Sender, Sender),
+        latest: Latest,
+        taken: Arc<AtomicU64>,
+        set_to: Option<Geodetic>,
+    ) -> Self {
+        let guidance = Guidance::new(
+            config.arm_and_guide,
+            Modes {
+                guided: config.guided_mode,
+                hold: config.hold_mode,
+            },
+        );
+        let tun = Tunables {
+            rule: config.rule,
+            rate_source: config.rate_source,
+            setpoint_hz: config.setpoint_hz,
+            telemetry_timeout_s: config.telemetry_timeout_s,
+            learn: config.learn,
+        };
+        let (to_fc, to_gcs) = links;
+        let cl = ControlLoop {
+            config,
+            site,
+            plan,
+            learning,
+            wire,
+            guidance,
+            tun,
+            summary: Summary::default(),
+            to_fc,
+            to_gcs,
+            latest,
+            taken,
+            ask: OriginAsk::new(set_to),
+            set_to,
+            frame: FcGeo::default().verdict(site, config.frame_tolerance_m),
+            map: FrameMap::Same,
+            frame_said: None,
+            streams_requested: false,
+            epoch: Instant::now(),
+        };
+        let start_text = origin::start_text(site.as_ref(), set_to.as_ref());
+        tracing::info!("{start_text}");
+        cl.status(MavSeverity::MAV_SEVERITY_INFO, &start_text);
+        cl
+    }
+
+    /// The vehicle's state in the mission's frame (through the last frame that checked out),
+    /// as the guidance and the replanning see it, and the flight controller's ids.
+    pub(super) fn seen(&self) -> (VehicleState, Option<(u8, u8)>) {
+        let b = self.latest.borrow();
+        (self.map.state_to_mission(&b.0.state), b.0.fc)
+    }
+
+    /// Whether the mission has a site (the frame checks apply).
+    pub(super) fn site_known(&self) -> bool {
+        self.site.is_some()
+    }
+
+    /// The vehicle time (ms) a value is stamped with: its newest telemetry's.
+    pub(super) fn stamp(st: &VehicleState) -> u32 {
+        st.time_s.map_or(0, |t| (t * 1000.0).round() as u32)
+    }
+
+    /// `text` to the ground stations, in as many `STATUSTEXT`s as it takes.
+    pub(super) fn status(&self, sev: MavSeverity, text: &str) {
+        for line in statustext_lines(text) {
+            self.to_gcs.own(messages::statustext(sev, line));
+        }
+    }
+
+    /// What the replanning wants said: values to the ground stations, texts to both the log
+    /// and the ground stations.
+    pub(super) fn say(&self, says: Vec<Say>) {
+        for s in says {
+            match s {
+                Say::Gcs(m) => self.to_gcs.own(m),
+                Say::Info(t) => {
+                    tracing::info!("{t}");
+                    self.status(MavSeverity::MAV_SEVERITY_INFO, &t);
+                }
+                Say::Warn(t) => {
+                    tracing::warn!("{t}");
+                    self.status(MavSeverity::MAV_SEVERITY_WARNING, &t);
+                }
+            }
+        }
+    }
+
+    /// New telemetry: check the frame, learn the wind, ask for streams once, start when told
+    /// to start by itself, switch in a ready replan at a decision instant, and tick the
+    /// guidance (decisions and setpoints).
+    pub(super) fn on_telemetry(
+        &mut self,
+        mut t: Telemetry,
+        at: Instant,
+    ) -> Result<(), DaemonError> {
+        let mut outs = Vec::new();
+        self.frame = t.geo.verdict(self.site, self.config.frame_tolerance_m);
+        let kind = verdict_kind(&self.frame);
+        if self.frame_said != Some(kind) {
+            self.frame_said = Some(kind);
+            if let Some((sev, text)) = frame_change_text(&self.frame, self.site.is_some()) {
+                tracing::info!(frame = ?self.frame, comparison = ?t.geo.comparison, "{text}");
+                self.status(sev, &text);
+            }
+        }
+        match &self.frame {
+            Ok(m) => {
+                self.map = *m;
+                t.state = m.state_to_mission(&t.state);
+            }
+            Err(why) => {
+                // Nothing is decided or streamed on a frame that does not check out.
+                outs.extend(self.guidance.frame_fault(*why));
+                t.state.position_ned = None;
+            }
+        }
+        let flying = self.guidance.phase() == Phase::Flying;
+        self.learning.set_enabled(self.tun.learn);
+        let source = self.wire.wind_source(&t.state);
+        if let Some(due) = self.learning.observe(&t.state, source, flying) {
+            if !self.plan.busy() {
+                let says = self.plan.submit_wind(due.free, due.se_mps, &t.state);
+                self.say(says);
+            }
+        }
+        let plan = &self.plan;
+        t.state = self
+            .wire
+            .state(&t.state, |x, y| plan.policy().wind_at(x, y));
+        self.taken.store(t.positions, Ordering::Relaxed);
+        if let (false, Some(fc)) = (self.streams_requested, t.fc) {
+            self.request_streams(fc);
+        }
+        if self.config.autostart && self.guidance.phase() == Phase::Idle && self.frame.is_ok() {
+            let fresh = t.last_seen.is_some();
+            outs.extend(self.guidance.watchdog(fresh));
+            let (a, o) = self.guidance.command(Command::Start, &t.state);
+            if a == Accepted::Yes {
+                outs.extend(o);
+            }
+        }
+        // A replan ready is switched in just before a decision (at once when not flying).
+        let period_s = self.plan.policy().meta.vehicle.period_s;
+        let due = !self.guidance.streaming()
+            || t.state
+                .time_s
+                .is_some_and(|now| self.guidance.decision_due(now, period_s));
+        self.switch_plan(due, &t.state);
+        let problem = self.plan.policy().problem(self.plan.mission())?;
+        let settings = (&self.tun).into();
+        outs.extend(
+            self.guidance
+                .tick(&problem, &self.plan.policy().values, &settings, &t.state),
+        );
+        self.emit(outs, Some(at));
+        Ok(())
+    }
+
+    /// The flight controller is found: ask for its streams at the setpoint rate (and its
+    /// global position, to check the frame, on a mission with a site).
+    fn request_streams(&mut self, fc: (u8, u8)) {
+        self.streams_requested = true;
+        tracing::info!(system = fc.0, component = fc.1, "flight controller found");
+        self.status(
+            MavSeverity::MAV_SEVERITY_INFO,
+            "leeway: flight controller found",
+        );
+        let us = (1e6 / self.tun.setpoint_hz) as f32;
+        for &id in self.config.fc_profile.streams() {
+            self.to_fc.own(messages::set_message_interval(fc, id, us));
+        }
+        if self.site.is_some() {
+            let id = origin::GLOBAL_POSITION_INT_ID;
+            self.to_fc.own(messages::set_message_interval(fc, id, us));
+        }
+    }
+
+    /// Switch in a replan that is ready, when `due`, and report it.
+    fn switch_plan(&mut self, due: bool, st: &VehicleState) {
+        if let Some(sw) = self.plan.switch(due, st) {
+            self.learning
+                .replanned(self.plan.mission(), self.plan.policy());
+            self.say(sw.report(Self::stamp(st)));
+        }
+    }
+
+    /// The replan worker finished: report it, and switch at once when not streaming (else
+    /// at the next decision instant, in [`Self::on_telemetry`]).
+    pub(super) fn on_replan_done(&mut self, done: Done) {
+        let says = self.plan.on_done(done);
+        self.say(says);
+        let (tel, _) = self.seen();
+        self.switch_plan(!self.guidance.streaming(), &tel);
+    }
+
+    /// An answer from the flight controller, or someone else's hands on the vehicle.
+    pub(super) fn on_event(&mut self, ev: Event) {
+        let outs = match ev {
+            Event::Ack(req, v) => {
+                tracing::info!(?req, verdict = ?v, "flight controller answered");
+                self.guidance.on_ack(req, v)
+            }
+            Event::Hands(t) => self.guidance.takeover(t),
+        };
+        self.emit(outs, None);
+    }
+
+    /// 1 Hz: our heartbeat to both links, the phase and the learned wind to the ground
+    /// stations, and the EKF origin asked for (or set) while it is unknown.
+    pub(super) fn on_heartbeat(&mut self) {
+        let (tel, fc) = self.seen();
+        let hb = messages::companion_heartbeat();
+        self.to_fc.own(hb.clone());
+        self.to_gcs.own(hb);
+        let now_ms = Self::stamp(&tel);
+        self.to_gcs
+            .own(gcs::phase_value(now_ms, &self.guidance.phase()));
+        for m in self.learning.values(now_ms) {
+            self.to_gcs.own(m);
+        }
+        if let (Some(_), Some(fc)) = (self.site, fc) {
+            let geo = self.latest.borrow().0.geo;
+            let sets = self.ask.sets();
+            let now_s = self.epoch.elapsed().as_secs_f64();
+            for m in self.ask.due(now_s, fc, &geo, &self.frame) {
+                self.to_fc.own(m);
+            }
+            if self.ask.sets() > sets {
+                let text = "leeway: no EKF origin: set to the site's anchor";
+                tracing::warn!(origin = ?self.set_to, "{text}");
+                self.status(MavSeverity::MAV_SEVERITY_WARNING, text);
+            }
+        }
+    }
+
+    /// 10 Hz, on the companion's clock: the mission protocol's timeouts and the telemetry
+    /// watchdog.
+    pub(super) fn on_watchdog(&mut self) {
+        let (tel, _) = self.seen();
+        let now = self.epoch.elapsed().as_secs_f64();
+        let last = self
+            .latest
+            .borrow()
+            .0
+            .last_seen
+            .map(|t| (t - self.epoch).as_secs_f64());
+        let timeout = watchdog::timeout_s(self.tun.telemetry_timeout_s, self.config.lockstep_sim);
+        let says = self.plan.tick(now, &tel);
+        self.say(says);
+        let v = watchdog::check(now, last, timeout);
+        if v != Verdict::NeverSeen {
+            let outs = self.guidance.watchdog(v == Verdict::Fresh);
+            self.emit(outs, None);
+        }
+    }
+
+    /// The guidance's outputs as MAVLink: setpoints through the frame map and the profile,
+    /// decisions and phases reported, mode and arming requests. `trigger`: when the
+    /// telemetry that caused them arrived (the setpoint latency is measured from it).
+    pub(super) fn emit(&mut self, outs: Vec<Output>, trigger: Option<Instant>) {
+        let fc = self
+            .latest
+            .borrow()
+            .0
+            .fc
+            .unwrap_or((self.config.system_id, 1));
+        for o in outs {
+            match o {
+                Output::Setpoint(sp, ms) => {
+                    let sp = self.map.setpoint_to_fc(&sp);
+                    let st = self.latest.borrow().0.state;
+                    let sent = self.wire.setpoint(&sp, ms, &st, fc);
+                    self.dispatch(sent);
+                    self.record_setpoint(ms, trigger);
+                }
+                Output::Decided(rec) => {
+                    tracing::info!("decision {}", gcs::describe(&rec));
+                    for m in gcs::decision_values(&rec) {
+                        self.to_gcs.own(m);
+                    }
+                    self.summary.decisions.push(rec);
+                }
+                Output::CommandHold => {
+                    self.to_fc
+                        .own(messages::set_custom_mode(fc, self.config.hold_mode));
+                }
+                Output::ArmAndGuide { arm, guide } => {
+                    if arm {
+                        self.to_fc.own(messages::arm(fc, true));
+                    }
+                    if guide {
+                        self.to_fc
+                            .own(messages::set_custom_mode(fc, self.config.guided_mode));
+                    }
+                }
+                Output::PhaseChanged(p) => {
+                    tracing::info!(phase = %p, "state change");
+                    self.status(phase_severity(&p), &p.to_string());
+                    let st = self.latest.borrow().0.state;
+                    let sent = self.wire.on_phase(&p, &st, fc);
+                    self.dispatch(sent);
+                    self.to_gcs.own(gcs::phase_value(Self::stamp(&st), &p));
+                }
+                Output::Warn(w) => {
+                    tracing::warn!("{w}");
+                    self.status(MavSeverity::MAV_SEVERITY_WARNING, &w);
+                }
+            }
+        }
+    }
+
+    /// Count a setpoint sent and keep its stamp and latency (the first
+    /// [`RECORDED_SETPOINTS`]).
+    fn record_setpoint(&mut self, ms: u32, trigger: Option<Instant>) {
+        let s = &mut self.summary;
+        s.setpoints_sent += 1;
+        if s.setpoint_stamps_ms.len() < RECORDED_SETPOINTS {
+            s.setpoint_stamps_ms.push(ms);
+            if let Some(at) = trigger {
+                s.setpoint_latency_us.push(at.elapsed().as_secs_f64() * 1e6);
+            }
+        }
+    }
+
+    /// Queue what a profile wants sent: the flight controller's in our own queue (under the
+    /// profile's header where it chose one), the ground stations' likewise.
+    fn dispatch(&self, sent: Vec<profile::Sent>) {
+        for s in sent {
+            match s {
+                profile::Sent::Fc(m) => self.to_fc.own(m),
+                profile::Sent::FcAs(h, m) => self.to_fc.send(Out::OwnAs(h, m)),
+                profile::Sent::Gcs(m) => self.to_gcs.own(m),
+            }
+        }
+    }
+
+    /// Stopped (SIGTERM/SIGINT): if streaming, leave the vehicle holding rather than in
+    /// guided mode with nobody streaming. Never otherwise: before a start, after a pilot
+    /// override or a refusal the mode is the pilot's (or the vehicle's own), and after our
+    /// own hold (goal, abort, failsafe) it may be the pilot's by now.
+    pub(super) fn on_shutdown(&mut self) {
+        if !self.guidance.streaming() {
+            return;
+        }
+        let fc = self
+            .latest
+            .borrow()
+            .0
+            .fc
+            .unwrap_or((self.config.system_id, 1));
+        tracing::info!("stopping: hold commanded");
+        self.to_fc
+            .own(messages::set_custom_mode(fc, self.config.hold_mode));
+        let sent = self.wire.release(fc);
+        self.dispatch(sent);
+        self.status(
+            MavSeverity::MAV_SEVERITY_WARNING,
+            "leeway: stopping, hold commanded",
+        );
+    }
+}
+
+/// How loud a phase change is on the ground link.
+fn phase_severity(p: &Phase) -> MavSeverity {
+    match p {
+        Phase::Failsafe => MavSeverity::MAV_SEVERITY_CRITICAL,
+        Phase::Hold(HoldReason::GoalReached) => MavSeverity::MAV_SEVERITY_NOTICE,
+        Phase::Hold(_) | Phase::PilotOverride(_) | Phase::Refused(_) => {
+            MavSeverity::MAV_SEVERITY_WARNING
+        }
+        _ => MavSeverity::MAV_SEVERITY_INFO,
+    }
+}

@@ -1,0 +1,256 @@
+//! The daemon's tasks: the I/O around the pure [`Guidance`](crate::pilot::guidance::Guidance)
+//! state machine, in the shape of mini-redis's server: a short [`run`] that wires the parts
+//! and waits on them, the state in documented structs.
+//!
+//! - `receivers`: one task per link, the link's sole receiver (telemetry into a `watch`,
+//!   ground-station requests and acks into bounded queues);
+//! - `queues`: one sender task per link, fed through bounded queues: the control loop never
+//!   waits on a socket, and a full queue drops (and counts) a message rather than stall;
+//! - `control_loop` and `requests`: the [`ControlLoop`] reacting to new telemetry
+//!   (decisions and setpoints on the vehicle's clock), to requests, to a finished replan, to
+//!   a 1 Hz heartbeat tick and to a 10 Hz watchdog tick (the companion's monotonic clock, see
+//!   [`watchdog`](super::watchdog));
+//! - `texts`: what it says, pure.
+
+mod control_loop;
+mod queues;
+mod receivers;
+mod requests;
+mod texts;
+
+use super::config::FlyConfig;
+use super::learning::Learning;
+use super::profile;
+use super::replanning::Replanning;
+use crate::link::dialect::*;
+use crate::link::{messages, Link, LinkStats};
+use crate::mission::Mission;
+use crate::pilot::frames::Geodetic;
+use crate::pilot::guidance::DecisionRecord;
+use crate::pilot::phase::Phase;
+use crate::policy::{FitError, Policy};
+use control_loop::ControlLoop;
+use receivers::Counters;
+use std::future::Future;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use texts::statustext_lines;
+
+pub(crate) use receivers::is_autopilot;
+
+/// On the way out, how long the queued own messages (the shutdown hold among them) may take
+/// to reach the wire.
+const DRAIN: Duration = Duration::from_millis(500);
+
+/// Why the daemon stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    #[error("the policy does not fit the mission: {0}")]
+    Problem(#[from] FitError),
+    #[error("flight-controller link: {0}")]
+    FcLink(crate::link::LinkError),
+    #[error("ground-station link: {0}")]
+    GcsLink(crate::link::LinkError),
+    #[error(transparent)]
+    Profile(#[from] profile::ProfileError),
+    #[error("cannot start the replan worker: {0}")]
+    Worker(std::io::Error),
+    #[error("set_origin: {0}")]
+    Origin(String),
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    pub phase: Phase,
+    pub decisions: Vec<DecisionRecord>,
+    pub setpoints_sent: u64,
+    /// Messages dropped because a send queue was full.
+    pub dropped: u64,
+    pub fc_stats: LinkStats,
+    pub gcs_stats: LinkStats,
+    /// Wall time from the telemetry message that triggered each setpoint to its hand-off to
+    /// the send queue, µs (telemetry in → setpoint out); the first 2¹⁷ setpoints.
+    pub setpoint_latency_us: Vec<f64>,
+    /// Vehicle-time stamps (`time_boot_ms`) of the setpoints sent, in order; the first 2¹⁷.
+    pub setpoint_stamps_ms: Vec<u32>,
+    /// `LOCAL_POSITION_NED`s superseded by the next one before the control loop took them
+    /// up: it answers the newest state only, so each is a telemetry period without a fresh
+    /// setpoint (the daemon's thread was not scheduled in time, see `examples/fly_measure.rs`).
+    pub telemetry_superseded: u64,
+}
+
+impl Default for Summary {
+    fn default() -> Self {
+        Summary {
+            phase: Phase::Idle,
+            decisions: Vec::new(),
+            setpoints_sent: 0,
+            dropped: 0,
+            fc_stats: LinkStats::default(),
+            gcs_stats: LinkStats::default(),
+            setpoint_latency_us: Vec::new(),
+            setpoint_stamps_ms: Vec::new(),
+            telemetry_superseded: 0,
+        }
+    }
+}
+
+/// Fly `mission` with `policy` over the two links until `shutdown` resolves.
+///
+/// The decision problem uses the POLICY's designated wind and obstacle cells (it may have been
+/// planned with a `--wind` override) and the mission's terrain.
+pub async fn run(
+    mission: &Mission,
+    policy: &Policy,
+    config: &FlyConfig,
+    fc_link: Arc<Link>,
+    gcs_link: Arc<Link>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<Summary, DaemonError> {
+    // The plan flown (swapped whole by a replan in flight, see `replanning`); checked here.
+    policy.problem(mission)?;
+    let base = super::resume::base(&config.policy, mission, policy);
+    let save = Some((config.policy.clone(), base));
+    let plan =
+        Replanning::new(mission.clone(), policy.clone(), save).map_err(DaemonError::Worker)?;
+    let learning = Learning::new(mission, policy, true);
+    let set_to = origin_to_set(mission, config)?;
+    tokio::pin!(shutdown);
+    let wire = tokio::select! {
+        w = prepare_profile(mission, config, &fc_link, &gcs_link) => w?,
+        _ = &mut shutdown => return Err(DaemonError::Profile(profile::ProfileError::Stopped)),
+    };
+    let counters = Counters {
+        dropped: Arc::new(AtomicU64::new(0)),
+        taken: Arc::new(AtomicU64::new(0)),
+        superseded: Arc::new(AtomicU64::new(0)),
+    };
+    let to_fc = queues::spawn_sender(fc_link.clone(), counters.dropped.clone(), DRAIN);
+    let to_gcs = queues::spawn_sender(gcs_link.clone(), counters.dropped.clone(), DRAIN);
+    let mut inbox = receivers::spawn(
+        fc_link.clone(),
+        gcs_link.clone(),
+        to_fc.clone(),
+        to_gcs.clone(),
+        config.system_id,
+        config.gcs_allow.clone(),
+        &counters,
+    );
+    let mut cl = ControlLoop::new(
+        config,
+        mission.site,
+        plan,
+        learning,
+        wire,
+        (to_fc, to_gcs),
+        inbox.telemetry.clone(),
+        counters.taken.clone(),
+        set_to,
+    );
+    let mut heartbeat = tokio::time::interval(Duration::from_secs(1));
+    heartbeat.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut dog = tokio::time::interval(Duration::from_millis(100));
+    dog.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let mut stopping = false;
+    let result = loop {
+        tokio::select! {
+            _ = &mut shutdown => {
+                stopping = true;
+                break Ok(());
+            }
+            r = &mut inbox.fc => break receiver_end(r, DaemonError::FcLink),
+            r = &mut inbox.gcs => break receiver_end(r, DaemonError::GcsLink),
+            changed = inbox.telemetry.changed() => {
+                if changed.is_err() {
+                    break Ok(());
+                }
+                let (t, at) = inbox.telemetry.borrow_and_update().clone();
+                if let Err(e) = cl.on_telemetry(t, at) {
+                    break Err(e);
+                }
+            }
+            Some((from, req)) = inbox.requests.recv() => cl.on_request(from, req),
+            done = cl.plan.finished() => cl.on_replan_done(done),
+            Some(ev) = inbox.events.recv() => cl.on_event(ev),
+            _ = heartbeat.tick() => cl.on_heartbeat(),
+            _ = dog.tick() => cl.on_watchdog(),
+        }
+    };
+    inbox.fc.abort();
+    inbox.gcs.abort();
+    if stopping {
+        cl.on_shutdown();
+    }
+    // Whatever we queued last (the hold, the final status) reaches the wire before we return.
+    tokio::join!(cl.to_fc.drain(DRAIN), cl.to_gcs.drain(DRAIN));
+    let mut summary = std::mem::take(&mut cl.summary);
+    summary.phase = cl.guidance.phase();
+    summary.dropped = counters.dropped.load(Ordering::Relaxed);
+    summary.telemetry_superseded = counters.superseded.load(Ordering::Relaxed);
+    summary.fc_stats = fc_link.stats();
+    summary.gcs_stats = gcs_link.stats();
+    result.map(|()| summary)
+}
+
+/// The profile first (ardupilot-blimp reads and checks the FC's parameters); a refusal names
+/// the parameter, in the log and to the ground stations, and the daemon does not start.
+async fn prepare_profile(
+    mission: &Mission,
+    config: &FlyConfig,
+    fc_link: &Link,
+    gcs_link: &Link,
+) -> Result<profile::Wire, DaemonError> {
+    let hz = config.setpoint_hz;
+    match profile::prepare(config.fc_profile, mission, hz, config.system_id, fc_link).await {
+        Ok(w) => Ok(w),
+        Err(e) => {
+            tracing::error!("{e}");
+            let text = format!("leeway: {e}");
+            for line in statustext_lines(&text) {
+                let m = messages::statustext(MavSeverity::MAV_SEVERITY_CRITICAL, line);
+                gcs_link.broadcast_frame(&gcs_link.encode(&m)).await;
+            }
+            Err(DaemonError::Profile(e))
+        }
+    }
+}
+
+/// A receiver task ended: its link failed (or the task was cancelled, which is no error).
+fn receiver_end(
+    r: Result<Result<std::convert::Infallible, crate::link::LinkError>, tokio::task::JoinError>,
+    what: fn(crate::link::LinkError) -> DaemonError,
+) -> Result<(), DaemonError> {
+    match r {
+        Ok(Err(e)) => Err(what(e)),
+        _ => Ok(()),
+    }
+}
+
+/// The origin `set_origin` would give a GPS-less flight controller: the site's anchor at the
+/// terrain's height there (the vehicle powered up on the ground at the anchor). None without
+/// `set_origin` (or without a site, said in the log).
+fn origin_to_set(mission: &Mission, config: &FlyConfig) -> Result<Option<Geodetic>, DaemonError> {
+    use crate::terrain::HeightMap;
+    match (config.set_origin, mission.site) {
+        (false, _) => Ok(None),
+        (true, None) => {
+            tracing::warn!("set_origin ignored: the mission has no [site] to set it from");
+            Ok(None)
+        }
+        (true, Some(s)) => {
+            let alt_m = mission.terrain.height(0.0, 0.0);
+            if !alt_m.is_finite() {
+                return Err(DaemonError::Origin(format!(
+                    "the terrain has no height at the site's anchor (x 0, y 0): {alt_m}"
+                )));
+            }
+            Ok(Some(Geodetic {
+                lat_deg: s.lat_deg,
+                lon_deg: s.lon_deg,
+                alt_m,
+            }))
+        }
+    }
+}

@@ -1,0 +1,127 @@
+//! The control loop's answers to the ground stations: the mission protocol and repositions
+//! (the replanning's), commands (start, resume, abort…) and the parameter protocol.
+
+use super::control_loop::ControlLoop;
+use super::texts::frame_in_use_text;
+use crate::daemon::gcs::{self, Request};
+use crate::daemon::params::{ParamError, Tunables, NAMES};
+use crate::daemon::replanning::Replanning;
+use crate::link::dialect::*;
+use crate::link::MavHeader;
+use crate::pilot::guidance::{Accepted, Command, Output};
+use crate::pilot::phase::Phase;
+
+/// Whether a flight is under way (the parameters that must not change in flight are refused).
+fn in_flight(phase: Phase) -> bool {
+    matches!(phase, Phase::Engaging | Phase::Flying | Phase::Failsafe)
+}
+
+impl ControlLoop<'_> {
+    /// A request from the ground station `from`.
+    pub(in crate::daemon::run) fn on_request(&mut self, from: MavHeader, req: Request) {
+        let (tel, _) = self.seen();
+        let mut outs = Vec::new();
+        match (&req, &self.frame) {
+            (Request::Mission(m), _) => {
+                let now_s = self.epoch.elapsed().as_secs_f64();
+                let says = self.plan.on_mission(now_s, &from, m, &tel);
+                self.say(says);
+            }
+            (Request::MissionDenied, _) => self.say(Replanning::denied(&from)),
+            (Request::Reposition(m), _) => {
+                let says = self.plan.on_reposition(&from, m, &tel);
+                self.say(says);
+            }
+            // A start on a frame that does not check out: refused, saying why; the pilot's
+            // vehicle is not asked for anything.
+            (Request::Command(Command::Start | Command::Resume, id), Err(why)) => {
+                tracing::warn!(%why, "start refused: the flight controller's frame");
+                outs.push(Output::Warn(format!("no flight: {why}")));
+                let r = MavResult::MAV_RESULT_TEMPORARILY_REJECTED;
+                self.to_gcs.own(gcs::ack(*id, r, &from));
+            }
+            (Request::Command(Command::Start | Command::Resume, _), Ok(m)) => {
+                if let Some(text) = frame_in_use_text(m, self.site_known()) {
+                    self.status(MavSeverity::MAV_SEVERITY_INFO, &text);
+                }
+                self.command_or_parameter(&tel, &from, req, &mut outs);
+            }
+            _ => self.command_or_parameter(&tel, &from, req, &mut outs),
+        }
+        self.emit(outs, None);
+    }
+
+    /// A command or a parameter request (the rest of [`Request`]).
+    fn command_or_parameter(
+        &mut self,
+        tel: &crate::link::telemetry::VehicleState,
+        from: &MavHeader,
+        req: Request,
+        outs: &mut Vec<Output>,
+    ) {
+        let flying = in_flight(self.guidance.phase());
+        match req {
+            Request::Command(cmd, id) => {
+                let (a, o) = self.guidance.command(cmd, tel);
+                outs.extend(o);
+                let result = match a {
+                    Accepted::Yes => MavResult::MAV_RESULT_ACCEPTED,
+                    Accepted::Denied => MavResult::MAV_RESULT_TEMPORARILY_REJECTED,
+                };
+                tracing::info!(?cmd, ?result, "ground-station command");
+                self.to_gcs.own(gcs::ack(id, result, from));
+            }
+            // The replanning's, handled in `on_request`.
+            Request::Mission(_) | Request::MissionDenied | Request::Reposition(_) => {}
+            Request::Unsupported(id) => {
+                let r = MavResult::MAV_RESULT_UNSUPPORTED;
+                self.to_gcs.own(gcs::ack(id, r, from));
+            }
+            Request::Denied(id) => {
+                tracing::warn!(
+                    ?id,
+                    system = from.system_id,
+                    "command from a read-only peer denied"
+                );
+                let r = MavResult::MAV_RESULT_DENIED;
+                self.to_gcs.own(gcs::ack(id, r, from));
+            }
+            Request::ParamSetDenied(name) => {
+                let e = ParamError::ReadOnly { name: name.clone() };
+                outs.push(Output::Warn(e.to_string()));
+                self.echo_param(Tunables::index(&name));
+            }
+            Request::ParamList => {
+                for i in 0..NAMES.len() {
+                    self.echo_param(Some(i));
+                }
+            }
+            Request::ParamRead(which) => {
+                let i = match which {
+                    Ok(i) => Some(i),
+                    Err(name) => Tunables::index(&name),
+                };
+                self.echo_param(i);
+            }
+            Request::ParamSet(name, value) => match self.tun.set(&name, value, flying) {
+                Ok(i) => {
+                    tracing::info!(param = %name, value, "parameter set");
+                    self.echo_param(Some(i));
+                }
+                Err(e) => {
+                    // Refused: the current value is echoed (as ArduPilot does) and the reason
+                    // goes out as a STATUSTEXT (Output::Warn logs it too).
+                    outs.push(Output::Warn(e.to_string()));
+                    self.echo_param(Tunables::index(&name));
+                }
+            },
+        }
+    }
+
+    /// The `PARAM_VALUE` of parameter `i` (nothing for an unknown one).
+    fn echo_param(&self, i: Option<usize>) {
+        if let Some(m) = i.and_then(|i| gcs::param_value(&self.tun, i)) {
+            self.to_gcs.own(m);
+        }
+    }
+}

@@ -1,0 +1,79 @@
+//! What the daemon says about the flight controller's frame, and how a long text fits in
+//! `STATUSTEXT`s. Pure.
+
+use crate::daemon::origin;
+use crate::link::dialect::MavSeverity;
+use crate::pilot::frames::{FrameFault, FrameMap};
+
+/// Which kind of verdict (said once per change of kind, not per centimetre).
+pub(super) fn verdict_kind(v: &Result<FrameMap, FrameFault>) -> u8 {
+    match v {
+        Ok(_) => 0,
+        Err(FrameFault::NoOrigin) => 1,
+        Err(FrameFault::NoGlobal) => 2,
+        Err(FrameFault::Disagree { .. }) => 3,
+    }
+}
+
+/// What to say when the frame's verdict changes kind (a mission without a site: nothing).
+pub(super) fn frame_change_text(
+    v: &Result<FrameMap, FrameFault>,
+    site: bool,
+) -> Option<(MavSeverity, String)> {
+    match v {
+        _ if !site => None,
+        Ok(m) => origin::origin_text(m).map(|t| (MavSeverity::MAV_SEVERITY_INFO, t)),
+        Err(why) => Some((
+            MavSeverity::MAV_SEVERITY_WARNING,
+            format!("leeway: frame: {why}"),
+        )),
+    }
+}
+
+/// What a start says about the frame it flies on.
+pub(super) fn frame_in_use_text(m: &FrameMap, site: bool) -> Option<String> {
+    if site {
+        origin::origin_text(m)
+    } else {
+        Some(origin::start_text(None, None))
+    }
+}
+
+/// `text` in pieces of at most 50 bytes (a `STATUSTEXT`'s field), cut at spaces where it can
+/// be, so a long reason (the vehicle's own words) reaches the ground station whole.
+pub(super) fn statustext_lines(text: &str) -> Vec<&str> {
+    const MAX: usize = 50;
+    let mut lines = Vec::new();
+    let mut rest = text.trim();
+    while rest.len() > MAX {
+        let mut end = MAX;
+        while !rest.is_char_boundary(end) {
+            end -= 1;
+        }
+        let cut = rest[..end].rfind(' ').filter(|&i| i > 0).unwrap_or(end);
+        lines.push(rest[..cut].trim_end());
+        rest = rest[cut..].trim_start();
+    }
+    lines.push(rest);
+    lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::statustext_lines;
+
+    #[test]
+    fn long_texts_are_cut_at_spaces_into_statustexts() {
+        let t = "arming refused: FAILED (PreArm: Compass not calibrated)";
+        let lines = statustext_lines(t);
+        assert_eq!(
+            lines,
+            vec!["arming refused: FAILED (PreArm: Compass not", "calibrated)"]
+        );
+        assert_eq!(statustext_lines("flying"), vec!["flying"]);
+        let solid = "é".repeat(40);
+        let lines = statustext_lines(&solid);
+        assert!(lines.iter().all(|l| l.len() <= 50));
+        assert_eq!(lines.concat(), solid);
+    }
+}
