@@ -247,6 +247,11 @@ pub fn gcs(data: &[u8]) {
         setpoint_hz: 10.0,
         telemetry_timeout_s: 2.0,
         learn: true,
+        pin: crate::daemon::params::WindPin {
+            on: false,
+            speed_mps: 0.4,
+            towards_deg: 0.0,
+        },
     };
     let (frames, _) = parse_datagram(&fix_frames(rest, None), None);
     // The mission protocol sees every mission message routed to us, on a clock that moves.
@@ -258,6 +263,7 @@ pub fn gcs(data: &[u8]) {
             lon_deg: 8.0,
         }),
         cruise_agl: 5.0,
+        fc_frame: None,
     };
     for (k, f) in frames.into_iter().enumerate() {
         let Content::Message(msg) = &f.content else {
@@ -299,8 +305,11 @@ pub fn gcs(data: &[u8]) {
                 let _ = proto.tick(now);
             }
             Request::Reposition(m) => {
-                let _ =
-                    crate::daemon::mission_protocol::reposition_point(&m, current.site.as_ref());
+                let _ = crate::daemon::mission_protocol::reposition_point(
+                    &m,
+                    current.site.as_ref(),
+                    current.fc_frame.as_ref(),
+                );
             }
             Request::Command(..)
             | Request::Unsupported(_)

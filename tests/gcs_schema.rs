@@ -195,12 +195,31 @@ fn the_daemon_publishes_what_the_schema_says() {
         leeway::replan::ReplanError::Outside { x: 150.0, y: 0.0 }
     );
     let asked = leeway::daemon::replanning::wind_text(wind, 0.05);
+    let pinned = leeway::daemon::replanning::pinned_text(leeway::replan::FreeStream {
+        speed: 5.0,
+        towards_deg: 359.6,
+    });
+    use leeway::daemon::learning::{PIN_NO_REPLAN, PIN_OFF_LEARNING, PIN_OFF_NOT_LEARNING};
+    let pin_refused = ParamError::Pinned("LW_WPIN_SPD").to_string();
     for text in [
         report,
         wind_report,
         asked,
         refused,
         "replanning to (-95, 45)".into(),
+        pinned,
+        PIN_NO_REPLAN.into(),
+        PIN_OFF_LEARNING.into(),
+        PIN_OFF_NOT_LEARNING.into(),
+        pin_refused,
+        format!(
+            "mission item 0: {}",
+            leeway::daemon::mission_protocol::LOCAL_UNCHECKED
+        ),
+        format!(
+            "reposition refused: {}",
+            leeway::daemon::mission_protocol::LOCAL_UNCHECKED
+        ),
     ] {
         assert!(text.len() <= 50, "{text:?} does not fit a STATUSTEXT");
         let e = classify(&s, &text).unwrap_or_else(|| panic!("no entry for {text:?}"));
@@ -213,6 +232,7 @@ fn the_daemon_publishes_what_the_schema_says() {
         destination: [0.0, 0.0],
         site: None,
         cruise_agl: 5.0,
+        fc_frame: None,
     };
     let count = |n, kind| {
         MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {

@@ -13,10 +13,23 @@
 //! point the plan cannot fly to (the daemon's check: outside, in an obstacle, a replan
 //! already running) `MAV_MISSION_INVALID_PARAM5_X` / `MAV_MISSION_DENIED` with the reason
 //! for a `STATUSTEXT`. The altitude is not used: the plan flies at its cruise height above
-//! the terrain. Frames: `MAV_FRAME_LOCAL_NED` (x north, y east in m·10⁴, the mission's own
-//! local frame) and the global frames (`GLOBAL`, `GLOBAL_RELATIVE_ALT`, `GLOBAL_TERRAIN_ALT`
-//! and their `_INT` forms: latitude, longitude in degrees·10⁷), the latter only for a mission
-//! with a `[site]`. The legacy float `MISSION_ITEM` is read the same way.
+//! the terrain. Frames: the global frames (`GLOBAL`, `GLOBAL_RELATIVE_ALT`,
+//! `GLOBAL_TERRAIN_ALT` and their `_INT` forms: latitude, longitude in degrees·10⁷), placed
+//! through the mission's `[site]` (refused without one), and `MAV_FRAME_LOCAL_NED` (x north,
+//! y east in m·10⁴). The legacy float `MISSION_ITEM` is read the same way.
+//!
+//! **Whose local frame.** MAVLink's `MAV_FRAME_LOCAL_NED` is the vehicle's local frame: a
+//! ground station that draws the vehicle from its `LOCAL_POSITION_NED` and sends a point in
+//! that frame means a point about the flight controller's EKF origin, and so the daemon takes
+//! it ([`Current::fc_frame`], [`crate::pilot::frames::FrameMap::to_mission`]):
+//! - a mission without a `[site]`: the FC's local frame IS the mission's (as it always was);
+//! - a mission with a site: the point goes from the FC's local frame through its EKF origin
+//!   (ArduPilot's flat-earth arithmetic) and the site's tangent plane into the mission's
+//!   frame, the same way as the vehicle's own position; while the FC's frame does not check
+//!   out (origin unknown, global and local positions disagreeing) a local point is refused
+//!   (`MAV_MISSION_UNSUPPORTED_FRAME`, "FC frame unknown: send lat/lon"), never guessed.
+//!
+//! The same holds for `MAV_CMD_DO_REPOSITION` in a `COMMAND_INT` of `MAV_FRAME_LOCAL_NED`.
 //!
 //! Timeouts and retries as QGroundControl and ArduPilot expect of a vehicle: an item that
 //! does not come within [`ITEM_TIMEOUT_S`] is asked for again, at most [`MAX_RETRIES`]
@@ -26,9 +39,12 @@
 //! runs is refused `MAV_MISSION_DENIED`. Only the upload's own station's items count.
 //!
 //! Download (`MISSION_REQUEST_LIST`): `MISSION_COUNT(1)`, then `MISSION_ITEM_INT(0)` on a
-//! `MISSION_REQUEST_INT(0)` (or legacy `MISSION_REQUEST`): the current destination, in a
-//! global frame when the mission has a site, else `MAV_FRAME_LOCAL_NED`. Fence and rally
-//! lists are empty (count 0).
+//! `MISSION_REQUEST_INT(0)` (or legacy `MISSION_REQUEST`): the current destination. With a
+//! site it is `MAV_FRAME_GLOBAL_TERRAIN_ALT` (latitude, longitude; z the cruise height above
+//! the terrain, which is what the plan flies), so it does not depend on the FC's origin;
+//! without one `MAV_FRAME_LOCAL_NED`, the mission's frame and the FC's alike (z the cruise
+//! height above ground, as the upload's z is not read). Fence and rally lists are empty
+//! (count 0).
 
 // Ground stations still send the legacy float `MISSION_ITEM` / `MISSION_REQUEST` and the
 // `_INT` frames that MAVLink has deprecated; the protocol reads them all.
@@ -36,6 +52,7 @@
 
 use crate::link::dialect::*;
 use crate::mission::Site;
+use crate::pilot::frames::FrameMap;
 
 /// How long the daemon waits for an item before asking again, s.
 pub const ITEM_TIMEOUT_S: f64 = 1.0;
@@ -55,6 +72,10 @@ pub struct Current {
     pub site: Option<Site>,
     /// The cruise height above ground, m (the `z` of a downloaded item).
     pub cruise_agl: f64,
+    /// The flight controller's local frame against the mission's, when it checks out
+    /// (`MAV_FRAME_LOCAL_NED` points are in it); `None` on a mission with a site whose FC
+    /// frame does not check out yet (a mission without a site needs none: the frames are one).
+    pub fc_frame: Option<FrameMap>,
 }
 
 /// Why the daemon's check refused a point.
@@ -147,11 +168,30 @@ pub fn is_global(f: MavFrame) -> bool {
     )
 }
 
+/// Why a `MAV_FRAME_LOCAL_NED` point is refused on a mission with a site whose flight
+/// controller frame does not check out.
+pub const LOCAL_UNCHECKED: &str = "FC frame unknown: send lat/lon";
+
 /// PURE: a point in `frame` (`x`, `y` in metres or degrees, as [`Item`] holds them) as the
-/// mission's local `[x, y]`; the reason when it cannot be placed.
-pub fn to_local(frame: MavFrame, x: f64, y: f64, site: Option<&Site>) -> Result<[f64; 2], String> {
+/// mission's local `[x, y]`; the reason when it cannot be placed. A `MAV_FRAME_LOCAL_NED`
+/// point is in the flight controller's local frame (module doc): through `fc_frame` on a
+/// mission with a `site`.
+pub fn to_local(
+    frame: MavFrame,
+    x: f64,
+    y: f64,
+    site: Option<&Site>,
+    fc_frame: Option<&FrameMap>,
+) -> Result<[f64; 2], String> {
     if frame == MavFrame::MAV_FRAME_LOCAL_NED {
-        return Ok([x, y]);
+        return match (fc_frame, site) {
+            (Some(m), _) => {
+                let [mx, my, _] = m.to_mission([x, y, 0.0]);
+                Ok([mx, my])
+            }
+            (None, None) => Ok([x, y]),
+            (None, Some(_)) => Err(LOCAL_UNCHECKED.into()),
+        };
     }
     if !is_global(frame) {
         return Err(format!(
@@ -319,7 +359,13 @@ impl MissionProtocol {
                 ),
             );
         }
-        match to_local(item.frame, item.x, item.y, current.site.as_ref()) {
+        match to_local(
+            item.frame,
+            item.x,
+            item.y,
+            current.site.as_ref(),
+            current.fc_frame.as_ref(),
+        ) {
             Ok(p) => u.point = Some(p),
             Err(reason) => {
                 self.upload = None;
@@ -395,14 +441,15 @@ fn download_item(from: Peer, seq: u16, kind: MavMissionType, current: &Current) 
     vec![Effect::Send(destination_item(from, current))]
 }
 
-/// `MISSION_ITEM_INT` 0 of the current destination (global when the mission has a site).
+/// `MISSION_ITEM_INT` 0 of the current destination (global, above the terrain, when the
+/// mission has a site; module doc).
 pub fn destination_item(to: Peer, current: &Current) -> MavMessage {
     let [x, y] = current.destination;
     let (frame, x, y) = match current.site {
         Some(s) => {
             let (lat, lon) = s.to_geodetic([x, y]);
             (
-                MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT,
                 (lat * 1e7).round() as i32,
                 (lon * 1e7).round() as i32,
             )
@@ -434,8 +481,12 @@ pub fn destination_item(to: Peer, current: &Current) -> MavMessage {
 
 /// PURE: the destination of a `MAV_CMD_DO_REPOSITION`: `COMMAND_LONG` params 5, 6 are a
 /// latitude and longitude in degrees (global, needs a site); `COMMAND_INT` x, y are in its
-/// frame (global ·10⁷ or `MAV_FRAME_LOCAL_NED` m·10⁴).
-pub fn reposition_point(msg: &MavMessage, site: Option<&Site>) -> Option<Result<[f64; 2], String>> {
+/// frame (global ·10⁷, or `MAV_FRAME_LOCAL_NED` m·10⁴ in the FC's local frame, `fc_frame`).
+pub fn reposition_point(
+    msg: &MavMessage,
+    site: Option<&Site>,
+    fc_frame: Option<&FrameMap>,
+) -> Option<Result<[f64; 2], String>> {
     match msg {
         MavMessage::COMMAND_LONG(c) if c.command == MavCmd::MAV_CMD_DO_REPOSITION => {
             Some(to_local(
@@ -443,6 +494,7 @@ pub fn reposition_point(msg: &MavMessage, site: Option<&Site>) -> Option<Result<
                 f64::from(c.param5),
                 f64::from(c.param6),
                 site,
+                fc_frame,
             ))
         }
         MavMessage::COMMAND_INT(c) if c.command == MavCmd::MAV_CMD_DO_REPOSITION => {
@@ -452,6 +504,7 @@ pub fn reposition_point(msg: &MavMessage, site: Option<&Site>) -> Option<Result<
                 f64::from(c.x) * s,
                 f64::from(c.y) * s,
                 site,
+                fc_frame,
             ))
         }
         _ => None,

@@ -11,6 +11,9 @@
 //! | `LW_SP_HZ` | 2 | 50 | Hz | applied at the next setpoint |
 //! | `LW_TLM_TMO` | 0.2 | 5 | s | applied at the next watchdog tick |
 //! | `LW_LEARN` | 0 | 1 | 0 = off, 1 = on | applied at the next wind sample |
+//! | `LW_WPIN` | 0 | 1 | 0 = off, 1 = on | replans at once (after a running replan) |
+//! | `LW_WPIN_SPD` | 0 | 5 | m/s | read when `LW_WPIN` goes to 1; refused while pinned |
+//! | `LW_WPIN_DIR` | 0 | 360 | deg towards | read when `LW_WPIN` goes to 1; refused while pinned |
 //!
 //! Why these ranges:
 //! - `LW_SP_HZ` ≥ 2 Hz: the flight controller holds when no setpoint came for its own
@@ -36,6 +39,22 @@
 //!   asks no replan. May change in flight: turning it off stops the next replan, never a
 //!   running one.
 //!
+//! - `LW_WPIN` pins the free-stream wind ([`super::learning`]): going to 1 replans once with
+//!   `LW_WPIN_SPD` m/s towards `LW_WPIN_DIR` (degrees from north, clockwise, the direction
+//!   the air moves TOWARDS, as `lw_lw_dir` and `--wind` say it) under the plan's own
+//!   designation rule, the destination kept, counted against the learning's `max_replans`;
+//!   while pinned nothing learned asks a replan (the estimate and its values go on). Going
+//!   to 0 resumes learning (when `LW_LEARN` is 1), from the pinned plan. The speed and
+//!   direction are refused while pinned: a pin is one replan with one wind, and two
+//!   `PARAM_SET`s (speed, then direction) would otherwise be two replans, the first with a
+//!   wind nobody meant. Their start values are the flown plan's own free stream, so
+//!   `LW_WPIN 1` alone goes back to the planned wind. `LW_WPIN_SPD` ≤ 5 m/s: five times the
+//!   fastest airspeed of the bundled vehicles (1 m/s); in a stronger wind no state of such a
+//!   plan reaches the goal and the replan is refused as unreachable. Set the pin before a
+//!   flight and the plan is replanned at once (nothing is flown meanwhile); planning offline
+//!   with `leeway plan --wind` and `learn = false` is the same plan, so the pin has no
+//!   config-file key.
+//!
 //! A refused `PARAM_SET` leaves the value as it was; the daemon echoes the current value back in
 //! a `PARAM_VALUE` (as ArduPilot does) and says why in a `STATUSTEXT`.
 
@@ -57,7 +76,7 @@ pub struct Spec {
 }
 
 /// Every parameter, in index order.
-pub const SPECS: [Spec; 5] = [
+pub const SPECS: [Spec; 8] = [
     Spec {
         name: "LW_RULE",
         min: 0.0,
@@ -90,15 +109,37 @@ pub const SPECS: [Spec; 5] = [
         integer: false,
         in_flight: true,
     },
+    switch("LW_LEARN"),
+    switch("LW_WPIN"),
     Spec {
-        name: "LW_LEARN",
+        name: "LW_WPIN_SPD",
+        min: 0.0,
+        max: 5.0,
+        unit: "m/s",
+        integer: false,
+        in_flight: true,
+    },
+    Spec {
+        name: "LW_WPIN_DIR",
+        min: 0.0,
+        max: 360.0,
+        unit: "deg towards",
+        integer: false,
+        in_flight: true,
+    },
+];
+
+/// An on/off parameter that may change in flight.
+const fn switch(name: &'static str) -> Spec {
+    Spec {
+        name,
         min: 0.0,
         max: 1.0,
         unit: "0 = off, 1 = on",
         integer: true,
         in_flight: true,
-    },
-];
+    }
+}
 
 /// Index of `LW_SP_HZ` in [`SPECS`].
 pub const SETPOINT_HZ: usize = 2;
@@ -106,14 +147,21 @@ pub const SETPOINT_HZ: usize = 2;
 pub const TELEMETRY_TIMEOUT: usize = 3;
 /// The index of `LW_LEARN`.
 pub const LEARN: usize = 4;
+/// The indices of `LW_WPIN`, `LW_WPIN_SPD` and `LW_WPIN_DIR`.
+pub const WIND_PIN: usize = 5;
+pub const WIND_PIN_SPEED: usize = 6;
+pub const WIND_PIN_DIR: usize = 7;
 
 /// Parameter names in index order.
-pub const NAMES: [&str; 5] = [
+pub const NAMES: [&str; 8] = [
     SPECS[0].name,
     SPECS[1].name,
     SPECS[2].name,
     SPECS[3].name,
     SPECS[4].name,
+    SPECS[5].name,
+    SPECS[6].name,
+    SPECS[7].name,
 ];
 
 /// Why a `PARAM_SET` was not applied. The texts fit a `STATUSTEXT` (50 characters).
@@ -130,6 +178,8 @@ pub enum ParamError {
     },
     #[error("{0} refused: not while flying")]
     InFlight(&'static str),
+    #[error("{0} refused: set LW_WPIN 0 first")]
+    Pinned(&'static str),
     #[error("{name} refused: peer is read-only")]
     ReadOnly { name: String },
 }
@@ -167,6 +217,27 @@ pub struct Tunables {
     pub telemetry_timeout_s: f64,
     /// Whether a learned wind may ask for a replan (`LW_LEARN`).
     pub learn: bool,
+    /// The operator's wind pin (`LW_WPIN`, `LW_WPIN_SPD`, `LW_WPIN_DIR`).
+    pub pin: WindPin,
+}
+
+/// The free stream an operator pins (module doc): on or off, its speed and the direction
+/// the air moves towards.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindPin {
+    pub on: bool,
+    pub speed_mps: f64,
+    pub towards_deg: f64,
+}
+
+impl WindPin {
+    /// The pinned free stream, when on.
+    pub fn free(&self) -> Option<crate::replan::FreeStream> {
+        self.on.then_some(crate::replan::FreeStream {
+            speed: self.speed_mps,
+            towards_deg: self.towards_deg,
+        })
+    }
 }
 
 impl Tunables {
@@ -184,6 +255,9 @@ impl Tunables {
             SETPOINT_HZ => self.setpoint_hz as f32,
             TELEMETRY_TIMEOUT => self.telemetry_timeout_s as f32,
             LEARN => f32::from(u8::from(self.learn)),
+            WIND_PIN => f32::from(u8::from(self.pin.on)),
+            WIND_PIN_SPEED => self.pin.speed_mps as f32,
+            WIND_PIN_DIR => self.pin.towards_deg as f32,
             _ => return None,
         })
     }
@@ -208,11 +282,17 @@ impl Tunables {
         if flying && !spec.in_flight {
             return Err(ParamError::InFlight(spec.name));
         }
+        if self.pin.on && matches!(i, WIND_PIN_SPEED | WIND_PIN_DIR) {
+            return Err(ParamError::Pinned(spec.name));
+        }
         match i {
             0 => self.rule = [Rule::Paper, Rule::Expected][v as usize],
             1 => self.rate_source = [RateSource::Target, RateSource::Measured][v as usize],
             SETPOINT_HZ => self.setpoint_hz = v,
             LEARN => self.learn = v == 1.0,
+            WIND_PIN => self.pin.on = v == 1.0,
+            WIND_PIN_SPEED => self.pin.speed_mps = v,
+            WIND_PIN_DIR => self.pin.towards_deg = v,
             _ => self.telemetry_timeout_s = v,
         }
         Ok(i)
@@ -230,6 +310,11 @@ mod tests {
             setpoint_hz: 10.0,
             telemetry_timeout_s: 2.0,
             learn: true,
+            pin: WindPin {
+                on: false,
+                speed_mps: 0.4,
+                towards_deg: 0.0,
+            },
         }
     }
 
@@ -237,10 +322,10 @@ mod tests {
     fn read_and_set_every_parameter() {
         let mut p = t();
         assert_eq!(
-            (0..5).map(|i| p.get(i).unwrap()).collect::<Vec<_>>(),
-            vec![0.0, 0.0, 10.0, 2.0, 1.0]
+            (0..8).map(|i| p.get(i).unwrap()).collect::<Vec<_>>(),
+            vec![0.0, 0.0, 10.0, 2.0, 1.0, 0.0, 0.4, 0.0]
         );
-        assert_eq!(p.get(5), None);
+        assert_eq!(p.get(8), None);
         assert_eq!(p.set("LW_LEARN", 0.0, true), Ok(LEARN));
         assert!(!p.learn);
         assert_eq!(p.get(LEARN), Some(0.0));
@@ -277,6 +362,12 @@ mod tests {
             ("LW_TLM_TMO", 30.5),
             ("LW_LEARN", 0.5),
             ("LW_LEARN", 2.0),
+            ("LW_WPIN", 0.5),
+            ("LW_WPIN_SPD", -0.1),
+            ("LW_WPIN_SPD", 5.5),
+            ("LW_WPIN_SPD", f32::NAN),
+            ("LW_WPIN_DIR", -1.0),
+            ("LW_WPIN_DIR", 361.0),
         ] {
             let e = p.set(name, v, false).unwrap_err();
             assert!(matches!(e, ParamError::Value { .. }), "{name} {v}: {e}");
@@ -316,6 +407,35 @@ mod tests {
         assert!(SPECS
             .iter()
             .all(|s| ParamError::InFlight(s.name).to_string().len() <= 50));
+    }
+
+    #[test]
+    fn the_pin_is_set_whole_and_its_wind_is_refused_while_pinned() {
+        let mut p = t();
+        assert_eq!(p.pin.free(), None);
+        assert_eq!(p.set("LW_WPIN_SPD", 0.6, true), Ok(WIND_PIN_SPEED));
+        assert_eq!(p.set("LW_WPIN_DIR", 30.0, true), Ok(WIND_PIN_DIR));
+        assert_eq!(p.set("LW_WPIN", 1.0, true), Ok(WIND_PIN));
+        let f = p.pin.free().unwrap();
+        assert!((f.speed - 0.6).abs() < 1e-6 && (f.towards_deg - 30.0).abs() < 1e-6);
+        assert_eq!(
+            (p.get(WIND_PIN), p.get(WIND_PIN_DIR)),
+            (Some(1.0), Some(30.0))
+        );
+        let pinned = p;
+        for name in ["LW_WPIN_SPD", "LW_WPIN_DIR"] {
+            let e = p.set(name, 0.2, false).unwrap_err();
+            assert!(matches!(e, ParamError::Pinned(_)), "{e}");
+            assert_eq!(
+                e.to_string(),
+                format!("{name} refused: set LW_WPIN 0 first")
+            );
+            assert!(e.to_string().len() <= 50);
+        }
+        assert_eq!(p, pinned, "a refused pin wind changes nothing");
+        assert_eq!(p.set("LW_WPIN", 0.0, true), Ok(WIND_PIN));
+        assert_eq!(p.pin.free(), None);
+        assert_eq!(p.set("LW_WPIN_SPD", 0.2, true), Ok(WIND_PIN_SPEED));
     }
 
     /// The README's parameter table is this module's [`SPECS`].

@@ -22,6 +22,7 @@ use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
 use crate::link::MavHeader;
 use crate::mission::Mission;
+use crate::pilot::frames::FrameMap;
 use crate::policy::Policy;
 use crate::replan::worker::{Done, Job, Worker, DAEMON_THREADS};
 use crate::replan::{
@@ -69,6 +70,9 @@ pub struct Replanning {
     tag: u64,
     /// The free stream of the wind replan running or pending (`None`: none, or a destination).
     wind: Option<FreeStream>,
+    /// The flight controller's frame, when it checks out: `MAV_FRAME_LOCAL_NED` destinations
+    /// are in it ([`mission_protocol`]'s module doc).
+    fc_frame: Option<FrameMap>,
 }
 
 impl Replanning {
@@ -80,7 +84,6 @@ impl Replanning {
         save: Option<(PathBuf, super::resume::Base)>,
     ) -> std::io::Result<Self> {
         Ok(Replanning {
-            mission: Arc::new(mission),
             policy: Arc::new(policy),
             worker: Worker::spawn(DAEMON_THREADS)?,
             protocol: MissionProtocol::default(),
@@ -88,7 +91,14 @@ impl Replanning {
             save,
             tag: 0,
             wind: None,
+            fc_frame: mission.site.is_none().then_some(FrameMap::Same),
+            mission: Arc::new(mission),
         })
+    }
+
+    /// The flight controller's frame as last checked (`None`: it does not check out).
+    pub fn set_fc_frame(&mut self, frame: Option<FrameMap>) {
+        self.fc_frame = frame;
     }
 
     pub fn mission(&self) -> &Mission {
@@ -109,6 +119,7 @@ impl Replanning {
             destination: self.mission.destination,
             site: self.mission.site,
             cruise_agl: self.mission.vehicle.cruise_agl,
+            fc_frame: self.fc_frame,
         }
     }
 
@@ -166,11 +177,14 @@ impl Replanning {
         msg: &MavMessage,
         st: &VehicleState,
     ) -> Vec<Say> {
-        let (command, point) =
-            match mission_protocol::reposition_point(msg, self.mission.site.as_ref()) {
-                Some(p) => (MavCmd::MAV_CMD_DO_REPOSITION, p),
-                None => return vec![],
-            };
+        let (command, point) = match mission_protocol::reposition_point(
+            msg,
+            self.mission.site.as_ref(),
+            self.fc_frame.as_ref(),
+        ) {
+            Some(p) => (MavCmd::MAV_CMD_DO_REPOSITION, p),
+            None => return vec![],
+        };
         let (result, mut says) = match point
             .map_err(|reason| Refusal {
                 result: MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
@@ -210,7 +224,7 @@ impl Replanning {
         says
     }
 
-    fn submit(&mut self, point: [f64; 2], st: &VehicleState) -> Vec<Say> {
+    pub(crate) fn submit(&mut self, point: [f64; 2], st: &VehicleState) -> Vec<Say> {
         let request = ReplanRequest {
             destination: Some(point),
             wind: None,
@@ -223,6 +237,16 @@ impl Replanning {
     /// A replan with the learned free stream `free` (its standard error `se_mps`), the
     /// destination kept ([`crate::pilot::wind_learning`] says when). Refused while one runs.
     pub fn submit_wind(&mut self, free: FreeStream, se_mps: f64, st: &VehicleState) -> Vec<Say> {
+        self.submit_free(free, wind_text(free, se_mps), st)
+    }
+
+    /// A replan with the operator's pinned free stream `free` (`LW_WPIN`), the destination
+    /// kept; reported as a wind replan. Refused while one runs.
+    pub fn submit_pinned(&mut self, free: FreeStream, st: &VehicleState) -> Vec<Say> {
+        self.submit_free(free, pinned_text(free), st)
+    }
+
+    fn submit_free(&mut self, free: FreeStream, text: String, st: &VehicleState) -> Vec<Say> {
         if self.busy() {
             return vec![Say::Warn("replan refused: one is already running".into())];
         }
@@ -231,7 +255,7 @@ impl Replanning {
             wind: Some(free),
             value_at: state_point(st),
         };
-        let says = self.start(request, wind_text(free, se_mps));
+        let says = self.start(request, text);
         if !self.worker.busy() {
             return says;
         }
@@ -343,6 +367,14 @@ pub fn wind_text(free: FreeStream, se_mps: f64) -> String {
     format!(
         "replanning: wind {:.2} m/s towards {:.0} deg ±{:.2}",
         free.speed, free.towards_deg, se_mps
+    )
+}
+
+/// The `STATUSTEXT` of a replan with the operator's pinned free stream.
+pub fn pinned_text(free: FreeStream) -> String {
+    format!(
+        "replanning: pinned wind {:.2} m/s towards {:.0} deg",
+        free.speed, free.towards_deg
     )
 }
 

@@ -372,6 +372,7 @@ pub async fn run(
         setpoint_hz: config.setpoint_hz,
         telemetry_timeout_s: config.telemetry_timeout_s,
         learn: config.learn,
+        pin: super::learning::plan_pin(mission, policy),
     };
     let mut summary = Summary {
         phase: Phase::Idle,
@@ -453,6 +454,7 @@ pub async fn run(
                 }
                 let (mut t, at) = telem_rx.borrow_and_update().clone();
                 frame = t.geo.verdict(site, config.frame_tolerance_m);
+                plan.set_fc_frame(frame.as_ref().ok().copied());
                 if frame_said != Some(verdict_kind(&frame)) {
                     frame_said = Some(verdict_kind(&frame));
                     if let Some((sev, text)) = frame_change_text(&frame, site.is_some()) {
@@ -472,12 +474,8 @@ pub async fn run(
                     }
                 }
                 let flying = guidance.phase() == Phase::Flying;
-                learning.set_enabled(tun.learn);
-                if let Some(due) = learning.observe(&t.state, wire.wind_source(&t.state), flying) {
-                    if !plan.busy() {
-                        say(plan.submit_wind(due.free, due.se_mps, &t.state));
-                    }
-                }
+                let source = wire.wind_source(&t.state);
+                say(learning.on_state(&mut plan, &tun, &t.state, source, flying));
                 t.state = wire.state(&t.state, |x, y| plan.policy().wind_at(x, y));
                 taken.store(t.positions, Ordering::Relaxed);
                 trigger = Some(at);

@@ -278,9 +278,21 @@ impl Trigger {
     }
 
     /// Judge `estimate` against the plan's free stream `plan_mps` at vehicle time `now_s`;
-    /// true when a replan is due. A due replan is counted: the caller replans (or the replan
-    /// is lost, and the next one waits `min_interval_s`).
+    /// true when a replan is due. A due replan is counted: the caller replans.
     pub fn check(&mut self, now_s: f64, estimate: &WindEstimate, plan_mps: [f64; 2]) -> bool {
+        self.check_if(now_s, estimate, plan_mps, true)
+    }
+
+    /// [`Trigger::check`] when the caller can replan now (`may_replan`); when it cannot (the
+    /// daemon's worker is busy with another replan) a due replan is neither made nor counted:
+    /// the difference keeps its clock, and the first check after the worker is free is due.
+    pub fn check_if(
+        &mut self,
+        now_s: f64,
+        estimate: &WindEstimate,
+        plan_mps: [f64; 2],
+        may_replan: bool,
+    ) -> bool {
         let s = &self.settings;
         let d = (estimate.mean[0] - plan_mps[0]).hypot(estimate.mean[1] - plan_mps[1]);
         if let Some(since) = self.differs_since_s {
@@ -297,13 +309,24 @@ impl Trigger {
         let spaced = self
             .last_replan_s
             .is_none_or(|t| now_s - t >= s.min_interval_s - 1e-9 || now_s < t);
-        if now_s - since >= s.hold_s - 1e-9 && spaced && self.replans < s.max_replans {
-            self.replans += 1;
-            self.last_replan_s = Some(now_s);
+        if may_replan && now_s - since >= s.hold_s - 1e-9 && spaced && self.take(Some(now_s)) {
             self.differs_since_s = None;
             return true;
         }
         false
+    }
+
+    /// Count a replan made at vehicle time `now_s` (a due one, or one the operator asked
+    /// for: a pinned wind); false, and nothing counted, once `max_replans` are made.
+    pub fn take(&mut self, now_s: Option<f64>) -> bool {
+        if self.replans >= self.settings.max_replans {
+            return false;
+        }
+        self.replans += 1;
+        if now_s.is_some() {
+            self.last_replan_s = now_s;
+        }
+        true
     }
 }
 
@@ -386,16 +409,45 @@ impl WindLearning {
     /// The wind measured at `(x, y)` at vehicle time `now_s`: a sample when the cell is
     /// exposed and the sample interval has passed; then the trigger is asked.
     pub fn observe(&mut self, now_s: f64, x: f64, y: f64, wind: [f64; 2]) -> Learned {
+        self.observe_if(now_s, x, y, wind, true)
+    }
+
+    /// [`WindLearning::observe`] when the caller can replan now (`may_replan`, see
+    /// [`Trigger::check_if`]): a replan that falls due while it cannot is asked at the first
+    /// sample after it can, and is not counted before.
+    pub fn observe_if(
+        &mut self,
+        now_s: f64,
+        x: f64,
+        y: f64,
+        wind: [f64; 2],
+        may_replan: bool,
+    ) -> Learned {
         if !self.is_exposed(x, y) || !self.estimator.offer(now_s, wind) {
             return Learned::Nothing;
         }
         let Some(e) = self.estimator.estimate() else {
             return Learned::Nothing;
         };
-        if self.enabled && self.trigger.check(now_s, &e, free_stream(&self.plan)) {
+        if self.enabled
+            && self
+                .trigger
+                .check_if(now_s, &e, free_stream(&self.plan), may_replan)
+        {
             return Learned::Replan(e, e.rule_like(&self.plan));
         }
         Learned::Estimate(e)
+    }
+
+    /// Count a replan the operator asked for (a pinned wind) against `max_replans`; false
+    /// once they are all made.
+    pub fn take_replan(&mut self, now_s: Option<f64>) -> bool {
+        self.trigger.take(now_s)
+    }
+
+    /// The most replans a flight may make.
+    pub fn max_replans(&self) -> u32 {
+        self.estimator.settings().max_replans
     }
 
     /// The plan is now one designated with `rule` (a replan landed, learned or pinned): the
@@ -532,6 +584,37 @@ mod tests {
         assert!(!t.check(20.0, &est([0.55, 0.0], 0.02), plan));
         assert!(!t.check(39.0, &est([0.55, 0.0], 0.02), plan));
         assert!(t.check(40.0, &est([0.55, 0.0], 0.02), plan));
+    }
+
+    #[test]
+    fn a_replan_due_while_another_runs_is_not_counted_and_comes_after_it() {
+        let plan = [0.4, 0.0];
+        let far = est([0.8, 0.0], 0.01);
+        let mut t = Trigger::new(fast());
+        // Due from 20 s, but the worker is busy (a destination replan) until 45 s.
+        let fired: Vec<f64> = (0..20)
+            .map(|k| k as f64 * 5.0)
+            .filter(|&now| t.check_if(now, &far, plan, now >= 45.0))
+            .collect();
+        // Asked at the first check the worker is free, then 60 s later; none counted while
+        // it was busy, so the flight still gets both of its max_replans = 2.
+        assert_eq!(fired, vec![45.0]);
+        assert_eq!(t.replans(), 1);
+        let more: Vec<f64> = (20..40)
+            .map(|k| k as f64 * 5.0)
+            .filter(|&now| t.check_if(now, &far, plan, true))
+            .collect();
+        assert_eq!(more, vec![105.0]);
+        assert_eq!(t.replans(), 2);
+        // Busy for ever: nothing is ever counted.
+        let mut busy = Trigger::new(fast());
+        assert!((0..100).all(|k| !busy.check_if(k as f64 * 5.0, &far, plan, false)));
+        assert_eq!(busy.replans(), 0);
+        assert!(busy.differs(), "the difference keeps its clock");
+        // An operator's replan (the wind pin) is counted and bounded the same way.
+        assert!(busy.take(Some(500.0)) && busy.take(None));
+        assert!(!busy.take(Some(600.0)), "max_replans = 2 made");
+        assert_eq!(busy.replans(), 2);
     }
 
     #[test]

@@ -2,7 +2,9 @@
 //! ArduPilot's SITL home (Canberra), its terrain on a 400 m plateau (AMSL). The SITL's EKF
 //! origin sits at the anchor (on the ground there) or 300 m north, 200 m east and 30 m
 //! lower; either way the daemon flies the same flight to the goal. Without an origin, or
-//! with global and local positions that disagree, it does not fly at all, and says why.
+//! with global and local positions that disagree, it does not fly at all, and says why. A
+//! ground station's `MAV_FRAME_LOCAL_NED` destination is in the FC's frame (about its
+//! origin), and is refused while that frame is unknown.
 
 use crate::support::*;
 use leeway::daemon::{FlyConfig, RawFlyConfig, Summary};
@@ -285,4 +287,108 @@ async fn a_gps_less_vehicle_flies_on_the_origin_the_daemon_sets() {
         f.texts
     );
     assert!(f.summary.decisions.len() >= 10);
+}
+
+/// The SITL of the site mission (`sitl_args`) and a daemon flying a copy of its policy in a
+/// directory of its own (a replan writes its policy and resume record beside it, which the
+/// other flights must not resume), with a station on its ground link.
+async fn private_site_daemon(sitl_args: &[&str]) -> (tempfile::TempDir, Sitl, Daemon, Gcs) {
+    let dir = tempfile::tempdir().unwrap();
+    let policy = dir.path().join("site.policy");
+    std::fs::copy(&site_files().1, &policy).unwrap();
+    let sitl = start_sitl_on(site_mission(), "I", 30.0, sitl_args).await;
+    let config = site_config(
+        sitl.addr,
+        RawFlyConfig {
+            policy: Some(policy),
+            ..Default::default()
+        },
+    );
+    let daemon = start_daemon(config).await;
+    let gcs = Gcs::open(daemon.gcs_addr).await;
+    (dir, sitl, daemon, gcs)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_local_destination_is_taken_in_the_flight_controllers_frame() {
+    use crate::replan::{download_item, upload};
+    use leeway::pilot::frames::{FrameMap, Geodetic};
+    let origin = offset_origin();
+    let o: Vec<f64> = origin.split(',').map(|v| v.parse().unwrap()).collect();
+    let map = FrameMap::Site {
+        site: SITE,
+        origin: Geodetic {
+            lat_deg: o[0],
+            lon_deg: o[1],
+            alt_m: o[2],
+        },
+    };
+    let (_dir, sitl, daemon, mut gcs) = private_site_daemon(&["--origin", &origin]).await;
+    assert!(
+        gcs.until(30.0, |m| matches!(m, MavMessage::STATUSTEXT(t)
+            if t.text.to_str().unwrap_or("").starts_with("leeway: EKF origin at")))
+            .await,
+        "the frame never checked out: {:?}",
+        gcs.statustexts()
+    );
+    // The mission's (-95, 45) as a ground station drawing the vehicle's LOCAL_POSITION_NED
+    // sends it: about (-395, -155) about the FC's origin, far outside the mission's area.
+    let goal = [-95.0, 45.0];
+    let fc = map.to_fc([goal[0], goal[1], 0.0]);
+    assert!(fc[0] < -390.0 && fc[1] < -150.0, "{fc:?}");
+    assert_eq!(
+        upload(&mut gcs, [fc[0], fc[1]]).await,
+        Some(MavMissionResult::MAV_MISSION_ACCEPTED),
+        "{:?}",
+        gcs.statustexts()
+    );
+    for want in ["replanning to (-95, 45)", "replanned: (-95, 45) "] {
+        assert!(
+            gcs.until(120.0, |m| matches!(m, MavMessage::STATUSTEXT(t)
+                if t.text.to_str().unwrap_or("").starts_with(want)))
+                .await,
+            "{want}: {:?}",
+            gcs.statustexts()
+        );
+    }
+    // The download names it globally, above the terrain: the same point, whatever the origin.
+    let item = download_item(&mut gcs).await;
+    assert_eq!(item.frame, MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT);
+    let back = SITE.to_local(f64::from(item.x) * 1e-7, f64::from(item.y) * 1e-7);
+    assert!(
+        (back[0] - goal[0]).abs() < 0.05 && (back[1] - goal[1]).abs() < 0.05,
+        "{back:?}"
+    );
+    assert_eq!(item.z, 5.0, "the cruise height above the terrain");
+    daemon.stop().await;
+    sitl.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_local_destination_is_refused_while_the_origin_is_unknown() {
+    use crate::replan::upload;
+    let (_dir, sitl, daemon, mut gcs) = private_site_daemon(&["--no-gps"]).await;
+    assert!(
+        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+            .await
+    );
+    assert_eq!(
+        upload(&mut gcs, [-95.0, 45.0]).await,
+        Some(MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME)
+    );
+    let want = format!(
+        "mission item 0: {}",
+        leeway::daemon::mission_protocol::LOCAL_UNCHECKED
+    );
+    assert!(
+        gcs.until(5.0, |m| is_text(m, &want)).await || gcs.statustexts().contains(&want),
+        "{want}: {:?}",
+        gcs.statustexts()
+    );
+    assert!(!gcs
+        .statustexts()
+        .iter()
+        .any(|t| t.starts_with("replanning")));
+    daemon.stop().await;
+    sitl.stop().await;
 }

@@ -67,10 +67,10 @@ fn mission_ack(m: &MavMessage) -> Option<MavMissionResult> {
     }
 }
 
-/// Upload a one-item mission to `p`; returns the daemon's `MISSION_ACK` result. The count is
-/// sent again (as a ground station retries) until the daemon asks for the item: at most 5
-/// tries of 2 s.
-async fn upload(gcs: &mut Gcs, p: [f64; 2]) -> Option<MavMissionResult> {
+/// Upload a one-item mission to `p` (`MAV_FRAME_LOCAL_NED`); returns the daemon's
+/// `MISSION_ACK` result. The count is sent again (as a ground station retries) until the
+/// daemon asks for the item: at most 5 tries of 2 s.
+pub(crate) async fn upload(gcs: &mut Gcs, p: [f64; 2]) -> Option<MavMissionResult> {
     let mut asked = false;
     for _ in 0..5 {
         gcs.send(&count(1)).await;
@@ -92,6 +92,13 @@ async fn upload(gcs: &mut Gcs, p: [f64; 2]) -> Option<MavMissionResult> {
 
 /// The destination a download gives (`MISSION_REQUEST_LIST`, then item 0), local m.
 async fn download(gcs: &mut Gcs) -> [f64; 2] {
+    let i = download_item(gcs).await;
+    assert_eq!(i.frame, MavFrame::MAV_FRAME_LOCAL_NED);
+    [f64::from(i.x) * 1e-4, f64::from(i.y) * 1e-4]
+}
+
+/// The item a download gives (`MISSION_REQUEST_LIST`, then item 0), a waypoint.
+pub(crate) async fn download_item(gcs: &mut Gcs) -> MISSION_ITEM_INT_DATA {
     let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
         target_system: 1,
         target_component: 191,
@@ -117,9 +124,8 @@ async fn download(gcs: &mut Gcs) -> [f64; 2] {
     })
     .await;
     let i = item.expect("the downloaded item");
-    assert_eq!(i.frame, MavFrame::MAV_FRAME_LOCAL_NED);
     assert_eq!(i.command, MavCmd::MAV_CMD_NAV_WAYPOINT);
-    [f64::from(i.x) * 1e-4, f64::from(i.y) * 1e-4]
+    i
 }
 
 /// A daemon whose flight controller never answers: its ground link alone.
@@ -392,16 +398,20 @@ async fn pymavlink_uploads_a_destination_on_the_signed_link() {
     assert!(leeway::daemon::resume::record_path(&policy).exists());
 }
 
-/// The SITL's air stronger than the plan's (the hills' analytic 0.7 m/s against the terrain
-/// policy's 0.4, both towards 0; start I stays in the lee, so the vehicle waits in calm air;
-/// a turned wind moves the lee off start I and the vehicle drifts out before it engages):
-/// the daemon learns it from the SITL's wind measurements (`lw_lw_*` near the truth at cruise
-/// height, 0.8-0.85 of the 10-m nominal speed in the in-process eval) and replans with it,
-/// announcing and switching a wind replan.
-#[tokio::test]
-async fn the_daemon_learns_a_stronger_wind_and_replans_with_it() {
+/// The learned free stream at the end of a learning flight, and the status texts.
+struct Learned {
+    speed: f32,
+    towards_deg: f32,
+    se: f32,
+    texts: Vec<String>,
+}
+
+/// Fly the terrain:0.4 policy (towards 0) from start I in the SITL run with `sitl_args` (its
+/// wind), 20x; expect a wind replan asked within 120 s and switched within 60 s more, then
+/// one more second of learned values.
+async fn fly_learning(sitl_args: &[&str]) -> Learned {
     let (_dir, policy) = private_policy();
-    let sitl = start_sitl_with("I", 20.0, &["--wind", "analytic:0.7"]).await;
+    let sitl = start_sitl_with("I", 20.0, sitl_args).await;
     let daemon = start_daemon(fly_config(sitl.addr, with_policy(&policy))).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
     assert!(
@@ -434,11 +444,63 @@ async fn the_daemon_learns_a_stronger_wind_and_replans_with_it() {
             .unwrap_or_else(|| panic!("no {name}"))
             .1
     };
-    let (spd, dir, se) = (last("lw_lw_spd"), last("lw_lw_dir"), last("lw_lw_se"));
-    assert!((0.45..0.8).contains(&spd), "learned speed {spd} ± {se}");
-    let off = (f64::from(dir) + 180.0).rem_euclid(360.0) - 180.0;
-    assert!(off.abs() < 10.0, "learned direction {dir}");
-    assert!(se > 0.0 && se < 0.2, "learned σ {se}");
+    let learned = Learned {
+        speed: last("lw_lw_spd"),
+        towards_deg: last("lw_lw_dir"),
+        se: last("lw_lw_se"),
+        texts: gcs.statustexts(),
+    };
     daemon.stop().await;
     sitl.stop().await;
+    learned
+}
+
+/// Degrees from `want` to `got`, in (-180, 180].
+fn turn_deg(got: f32, want: f64) -> f64 {
+    (f64::from(got) - want + 180.0).rem_euclid(360.0) - 180.0
+}
+
+/// The SITL's air stronger than the plan's (the hills' analytic 0.7 m/s against the terrain
+/// policy's 0.4, both towards 0; start I stays in the lee, so the vehicle waits in calm air):
+/// the daemon learns it from the SITL's wind measurements (`lw_lw_*` near the truth at cruise
+/// height, 0.8-0.85 of the 10-m nominal speed in the in-process eval) and replans with it,
+/// announcing and switching a wind replan.
+#[tokio::test]
+async fn the_daemon_learns_a_stronger_wind_and_replans_with_it() {
+    let l = fly_learning(&["--wind", "analytic:0.7"]).await;
+    let (spd, dir, se) = (l.speed, l.towards_deg, l.se);
+    assert!((0.45..0.8).contains(&spd), "learned speed {spd} ± {se}");
+    assert!(turn_deg(dir, 0.0).abs() < 10.0, "learned direction {dir}");
+    assert!(se > 0.0 && se < 0.2, "learned σ {se}");
+}
+
+/// The SITL's air turned 30° from the plan's (analytic 0.4 m/s towards 30 against the terrain
+/// policy's 0.4 towards 0: a 0.2 m/s vector difference at cruise height, twice the margin).
+/// The turned wind moves hill A's lee off start I, so the vehicle drifts north-east from the
+/// moment the SITL starts; from start I itself (5 m from the north edge) it leaves the area
+/// before the daemon engages, so the flight starts 30 m further south (`--start-offset`).
+/// The daemon learns the turned direction and replans with it.
+#[tokio::test]
+async fn the_daemon_learns_a_turned_wind_and_replans_with_it() {
+    let l = fly_learning(&["--wind", "analytic:0.4:30", "--start-offset", "-30,0"]).await;
+    let (spd, dir, se) = (l.speed, l.towards_deg, l.se);
+    assert!(
+        turn_deg(dir, 30.0).abs() < 10.0,
+        "learned direction {dir} (the SITL's 30)"
+    );
+    assert!((0.25..0.5).contains(&spd), "learned speed {spd} ± {se}");
+    assert!(se > 0.0 && se < 0.2, "learned σ {se}");
+    // The replan asked for the turned wind (the text names its direction).
+    let asked = l
+        .texts
+        .iter()
+        .find(|t| t.starts_with("replanning: wind "))
+        .expect("a wind replan asked");
+    let towards: f32 = asked
+        .split("towards ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|d| d.parse().ok())
+        .unwrap_or_else(|| panic!("no direction in {asked:?}"));
+    assert!(turn_deg(towards, 30.0).abs() < 10.0, "{asked}");
 }

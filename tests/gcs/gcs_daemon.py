@@ -99,11 +99,11 @@ def fly(args):
     st.conn.mav.param_request_list_send(1, COMPANION)
     names = {}
     deadline = time.monotonic() + 10
-    while len(names) < 5 and time.monotonic() < deadline:
+    while len(names) < 8 and time.monotonic() < deadline:
         p = st.wait(["PARAM_VALUE"], 2, lambda m: m.get_srcComponent() == COMPANION)
         if p is not None:
             names[p.param_id] = p.param_value
-    check(len(names) == 5, "5 parameters listed, got %r" % names)
+    check(len(names) == 8, "8 parameters listed, got %r" % names)
     out["params"] = names
     st.conn.mav.param_set_send(
         1, COMPANION, b"LW_TLM_TMO", 3.0, mavlink.MAV_PARAM_TYPE_REAL32

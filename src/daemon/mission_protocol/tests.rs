@@ -8,6 +8,7 @@ fn current(site: Option<Site>) -> Current {
         destination: [-95.0, -5.0],
         site,
         cruise_agl: 5.0,
+        fc_frame: None,
     }
 }
 
@@ -226,7 +227,8 @@ fn global_points_are_placed_through_the_site_and_downloads_give_the_destination(
     let [MavMessage::MISSION_ITEM_INT(d)] = sent(&e)[..] else {
         panic!("{e:?}");
     };
-    assert_eq!(d.frame, MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT);
+    assert_eq!(d.frame, MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT);
+    assert_eq!(d.z, 5.0, "the cruise height above the terrain");
     let back = site.to_local(f64::from(d.x) * 1e-7, f64::from(d.y) * 1e-7);
     assert!((back[0] + 95.0).abs() < 0.02 && (back[1] + 5.0).abs() < 0.02);
     // Without a site: the local frame.
@@ -258,13 +260,13 @@ fn reposition_reads_command_long_degrees_and_command_int_frames() {
         param6: lon as f32,
         ..Default::default()
     });
-    let p = reposition_point(&long, Some(&site)).unwrap().unwrap();
+    let p = reposition_point(&long, Some(&site), None).unwrap().unwrap();
     // An f32 degree is good to about a metre at these magnitudes.
     assert!(
         (p[0] - 12.0).abs() < 1.5 && (p[1] - 34.0).abs() < 1.5,
         "{p:?}"
     );
-    assert!(reposition_point(&long, None).unwrap().is_err());
+    assert!(reposition_point(&long, None, None).unwrap().is_err());
     let int = MavMessage::COMMAND_INT(COMMAND_INT_DATA {
         command: MavCmd::MAV_CMD_DO_REPOSITION,
         frame: MavFrame::MAV_FRAME_LOCAL_NED,
@@ -272,15 +274,112 @@ fn reposition_reads_command_long_degrees_and_command_int_frames() {
         y: 755_000,
         ..Default::default()
     });
-    assert_eq!(reposition_point(&int, None), Some(Ok([-45.0, 75.5])));
+    assert_eq!(reposition_point(&int, None, None), Some(Ok([-45.0, 75.5])));
     let other = MavMessage::COMMAND_INT(COMMAND_INT_DATA {
         command: MavCmd::MAV_CMD_DO_REPOSITION,
         frame: MavFrame::MAV_FRAME_BODY_FRD,
         ..Default::default()
     });
-    assert!(reposition_point(&other, None).unwrap().is_err());
+    assert!(reposition_point(&other, None, None).unwrap().is_err());
     assert_eq!(
-        reposition_point(&MavMessage::HEARTBEAT(Default::default()), None),
+        reposition_point(&MavMessage::HEARTBEAT(Default::default()), None, None),
         None
     );
+}
+
+/// `MAV_FRAME_LOCAL_NED` is the flight controller's local frame: on a mission with a site it
+/// goes through the FC's EKF origin into the mission's frame, and is refused while that frame
+/// does not check out; without a site the two frames are one.
+#[test]
+fn local_points_are_in_the_flight_controllers_frame_through_its_origin() {
+    use crate::pilot::frames::{fc_local_to_geodetic, Geodetic};
+    let site = Site {
+        lat_deg: -35.363261,
+        lon_deg: 149.165230,
+    };
+    // The EKF origin 300 m north, 200 m east of the site's anchor, 30 m below its ground.
+    let (lat, lon) = site.to_geodetic([300.0, 200.0]);
+    let origin = Geodetic {
+        lat_deg: lat,
+        lon_deg: lon,
+        alt_m: 370.0,
+    };
+    let map = FrameMap::Site { site, origin };
+    // The mission's point (40, -30) as the FC's local frame has it: about (-260, -230).
+    let fc = map.to_fc([40.0, -30.0, -400.0]);
+    assert!(
+        (fc[0] + 260.0).abs() < 2.0 && (fc[1] + 230.0).abs() < 2.0,
+        "{fc:?}"
+    );
+    let g = fc_local_to_geodetic(&origin, fc);
+    assert!(
+        (site.to_local(g.lat_deg, g.lon_deg)[0] - 40.0).abs() < 1e-6,
+        "the FC's own arithmetic round-trips"
+    );
+    let with = Current {
+        fc_frame: Some(map),
+        ..current(Some(site))
+    };
+    let mut p = MissionProtocol::default();
+    p.on_message(0.0, GCS, &count(1), &with, ok);
+    let e = p.on_message(0.1, GCS, &local(0, fc[0], fc[1]), &with, ok);
+    let Some(Effect::Destination { point, .. }) =
+        e.iter().find(|e| matches!(e, Effect::Destination { .. }))
+    else {
+        panic!("no destination in {e:?}");
+    };
+    // 1e-4 m on the wire.
+    assert!(
+        (point[0] - 40.0).abs() < 1e-3 && (point[1] + 30.0).abs() < 1e-3,
+        "{point:?}"
+    );
+    // Not checked: refused, naming what to send instead.
+    let unchecked = current(Some(site));
+    p.on_message(1.0, GCS, &count(1), &unchecked, ok);
+    let e = p.on_message(1.1, GCS, &local(0, fc[0], fc[1]), &unchecked, ok);
+    assert_eq!(
+        acked(&e),
+        Some(MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME)
+    );
+    assert!(
+        e.contains(&Effect::Warn(format!("mission item 0: {LOCAL_UNCHECKED}"))),
+        "{e:?}"
+    );
+    assert!(!e.iter().any(|e| matches!(e, Effect::Destination { .. })));
+    // DO_REPOSITION in COMMAND_INT, LOCAL_NED: the same.
+    let int = MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+        command: MavCmd::MAV_CMD_DO_REPOSITION,
+        frame: MavFrame::MAV_FRAME_LOCAL_NED,
+        x: (fc[0] * 1e4).round() as i32,
+        y: (fc[1] * 1e4).round() as i32,
+        ..Default::default()
+    });
+    let q = reposition_point(&int, Some(&site), Some(&map))
+        .unwrap()
+        .unwrap();
+    assert!(
+        (q[0] - 40.0).abs() < 1e-3 && (q[1] + 30.0).abs() < 1e-3,
+        "{q:?}"
+    );
+    assert_eq!(
+        reposition_point(&int, Some(&site), None),
+        Some(Err(LOCAL_UNCHECKED.into()))
+    );
+    // No site: the FC's frame is the mission's.
+    let same = Current {
+        fc_frame: Some(FrameMap::Same),
+        ..current(None)
+    };
+    p.on_message(2.0, GCS, &count(1), &same, ok);
+    let e = p.on_message(2.1, GCS, &local(0, 12.5, -7.25), &same, ok);
+    assert!(e.contains(&Effect::Destination {
+        point: [12.5, -7.25],
+        from: GCS
+    }));
+    // The download does not depend on the origin: global, above the terrain.
+    let e = p.on_message(3.0, GCS, &request(GCS, 0), &with, ok);
+    let [MavMessage::MISSION_ITEM_INT(d)] = sent(&e)[..] else {
+        panic!("{e:?}");
+    };
+    assert_eq!(d.frame, MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT);
 }
