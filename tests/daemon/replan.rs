@@ -450,6 +450,17 @@ async fn fly_learning(sitl_args: &[&str]) -> Learned {
         se: last("lw_lw_se"),
         texts: gcs.statustexts(),
     };
+    eprintln!(
+        "learned {:.3} m/s towards {:.1} deg ± {:.3}; {:?}",
+        learned.speed,
+        learned.towards_deg,
+        learned.se,
+        learned
+            .texts
+            .iter()
+            .filter(|t| t.contains("wind"))
+            .collect::<Vec<_>>()
+    );
     daemon.stop().await;
     sitl.stop().await;
     learned
@@ -477,12 +488,16 @@ async fn the_daemon_learns_a_stronger_wind_and_replans_with_it() {
 /// The SITL's air turned 30° from the plan's (analytic 0.4 m/s towards 30 against the terrain
 /// policy's 0.4 towards 0: a 0.2 m/s vector difference at cruise height, twice the margin).
 /// The turned wind moves hill A's lee off start I, so the vehicle drifts north-east from the
-/// moment the SITL starts; from start I itself (5 m from the north edge) it leaves the area
-/// before the daemon engages, so the flight starts 30 m further south (`--start-offset`).
-/// The daemon learns the turned direction and replans with it.
+/// moment the SITL starts: from start I itself (5 m from the north edge) it leaves the area
+/// before the daemon engages, and from 30 m further south the policy (expecting calm there)
+/// flies it into hill A (in-process too: `leeway eval`, this truth, start (65, 5): crash at
+/// 39 s). The flight starts at (60, -60) instead (`--start-offset -35,-65`), in air the plan
+/// calls exposed west of hill A, 40 m from the north edge; in-process the fixed plan reaches
+/// the goal from there in 235 s along y = -55..-10. The daemon learns the turned direction
+/// and replans with it.
 #[tokio::test]
 async fn the_daemon_learns_a_turned_wind_and_replans_with_it() {
-    let l = fly_learning(&["--wind", "analytic:0.4:30", "--start-offset", "-30,0"]).await;
+    let l = fly_learning(&["--wind", "analytic:0.4:30", "--start-offset", "-35,-65"]).await;
     let (spd, dir, se) = (l.speed, l.towards_deg, l.se);
     assert!(
         turn_deg(dir, 30.0).abs() < 10.0,
