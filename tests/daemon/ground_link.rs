@@ -14,7 +14,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::net::UdpSocket;
 
-fn param_set(name: &str, value: f32) -> MavMessage {
+pub(crate) fn param_set(name: &str, value: f32) -> MavMessage {
     MavMessage::PARAM_SET(PARAM_SET_DATA {
         param_value: value,
         target_system: 1,

@@ -519,3 +519,76 @@ async fn the_daemon_learns_a_turned_wind_and_replans_with_it() {
         .unwrap_or_else(|| panic!("no direction in {asked:?}"));
     assert!(turn_deg(towards, 30.0).abs() < 10.0, "{asked}");
 }
+
+/// `PARAM_SET name = v`; the value the daemon echoes (the one in force).
+async fn set_param(gcs: &mut Gcs, name: &str, v: f32) -> f32 {
+    gcs.send(&crate::ground_link::param_set(name, v)).await;
+    let mut echo = None;
+    gcs.until(5.0, |m| {
+        if let MavMessage::PARAM_VALUE(p) = m {
+            if p.param_id.to_str().unwrap_or("") == name {
+                echo = Some(p.param_value);
+            }
+        }
+        echo.is_some()
+    })
+    .await;
+    echo.unwrap_or_else(|| panic!("no PARAM_VALUE {name}: {:?}", gcs.statustexts()))
+}
+
+/// The operator pins the wind by parameter on an idle daemon over loopback UDP: the pin's
+/// start values are the plan's own free stream; `LW_WPIN 1` replans once with the pinned
+/// speed and direction (switched at once: not flying), the pin's wind is refused while
+/// pinned, and `LW_WPIN 0` resumes learning, each said to the ground station.
+#[tokio::test]
+async fn the_operator_pins_the_wind_by_parameter_and_unpins_it() {
+    let (_dir, policy) = private_policy();
+    let sitl = start_sitl("I", 20.0).await;
+    let daemon = start_daemon(fly_config(sitl.addr, with_policy(&policy))).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert!(
+        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+            .await
+    );
+    let text = |m: &MavMessage, prefix: &str| matches!(m, MavMessage::STATUSTEXT(t) if t.text.to_str().unwrap_or("").starts_with(prefix));
+    // Each set is echoed with the value now in force; the plan's own wind to start with.
+    assert_eq!(set_param(&mut gcs, "LW_WPIN_SPD", 0.6).await, 0.6);
+    assert_eq!(set_param(&mut gcs, "LW_WPIN_DIR", 30.0).await, 30.0);
+    assert_eq!(set_param(&mut gcs, "LW_WPIN", 1.0).await, 1.0);
+    for want in [
+        "replanning: pinned wind 0.60 m/s towards 30 deg",
+        "replanned: wind 0.60 m/s towards 30 deg",
+    ] {
+        assert!(
+            gcs.until(120.0, |m| text(m, want)).await,
+            "{want}: {:?}",
+            gcs.statustexts()
+        );
+    }
+    // While pinned, its wind is refused (the value in force echoed, the reason said).
+    assert_eq!(set_param(&mut gcs, "LW_WPIN_DIR", 90.0).await, 30.0);
+    assert!(
+        gcs.until(5.0, |m| text(m, "LW_WPIN_DIR refused: set LW_WPIN 0 first"))
+            .await
+            || gcs
+                .statustexts()
+                .contains(&"LW_WPIN_DIR refused: set LW_WPIN 0 first".to_string()),
+        "{:?}",
+        gcs.statustexts()
+    );
+    assert_eq!(set_param(&mut gcs, "LW_WPIN", 0.0).await, 0.0);
+    assert!(
+        gcs.until(10.0, |m| text(m, "wind pin off: learning resumes"))
+            .await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    let pinned_replans = gcs
+        .statustexts()
+        .iter()
+        .filter(|t| t.starts_with("replanning: pinned wind"))
+        .count();
+    assert_eq!(pinned_replans, 1, "one replan per pin");
+    daemon.stop().await;
+    sitl.stop().await;
+}
