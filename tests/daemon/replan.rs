@@ -539,12 +539,14 @@ async fn set_param(gcs: &mut Gcs, name: &str, v: f32) -> f32 {
 /// The operator pins the wind by parameter on an idle daemon over loopback UDP: the pin's
 /// start values are the plan's own free stream; `LW_WPIN 1` replans once with the pinned
 /// speed and direction (switched at once: not flying), the pin's wind is refused while
-/// pinned, and `LW_WPIN 0` resumes learning, each said to the ground station.
+/// pinned, and `LW_WPIN 0` resumes learning, each said to the ground station; a restart
+/// resumes the pinned (wind-replanned) policy.
 #[tokio::test]
 async fn the_operator_pins_the_wind_by_parameter_and_unpins_it() {
     let (_dir, policy) = private_policy();
     let sitl = start_sitl("I", 20.0).await;
-    let daemon = start_daemon(fly_config(sitl.addr, with_policy(&policy))).await;
+    let config = fly_config(sitl.addr, with_policy(&policy));
+    let daemon = start_daemon(config.clone()).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
     assert!(
         gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
@@ -591,4 +593,14 @@ async fn the_operator_pins_the_wind_by_parameter_and_unpins_it() {
     assert_eq!(pinned_replans, 1, "one replan per pin");
     daemon.stop().await;
     sitl.stop().await;
+    // A restart flies the pinned plan: the wind replan was saved beside the policy like a
+    // destination one, and its record resumes it.
+    let (m, p) = leeway::daemon::load(&config).unwrap();
+    assert_eq!(m.destination, mission().destination);
+    assert!(
+        matches!(p.meta.wind_rule, Some(leeway::wind::WindRule::Terrain { speed, towards_deg })
+            if (speed - 0.6).abs() < 1e-6 && (towards_deg - 30.0).abs() < 1e-6),
+        "{:?}",
+        p.meta.wind_rule
+    );
 }
