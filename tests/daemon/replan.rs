@@ -128,6 +128,35 @@ pub(crate) async fn download_item(gcs: &mut Gcs) -> MISSION_ITEM_INT_DATA {
     i
 }
 
+/// A daemon flying a private copy of the terrain policy against the SITL from start I
+/// (`sitl_args` added), 20x, and a station that has seen the vehicle's position.
+struct Rig {
+    _dir: tempfile::TempDir,
+    sitl: Sitl,
+    config: leeway::daemon::FlyConfig,
+    daemon: Daemon,
+    gcs: Gcs,
+}
+
+async fn rig(sitl_args: &[&str]) -> Rig {
+    let (dir, policy) = private_policy();
+    let sitl = start_sitl_with("I", 20.0, sitl_args).await;
+    let config = fly_config(sitl.addr, with_policy(&policy));
+    let daemon = start_daemon(config.clone()).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert!(
+        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+            .await
+    );
+    Rig {
+        _dir: dir,
+        sitl,
+        config,
+        daemon,
+        gcs,
+    }
+}
+
 /// A daemon whose flight controller never answers: its ground link alone.
 async fn ground_only(extra: RawFlyConfig) -> Daemon {
     start_daemon(fly_config("127.0.0.1:9".parse().unwrap(), extra)).await
@@ -273,15 +302,13 @@ async fn destinations_outside_in_an_obstacle_or_from_a_read_only_peer_are_refuse
 /// replans, switches at a decision and flies to the new goal.
 #[tokio::test]
 async fn a_replan_mid_flight_reaches_the_new_goal_and_a_restart_flies_it_again() {
-    let (_dir, policy) = private_policy();
-    let sitl = start_sitl("I", 20.0).await;
-    let config = fly_config(sitl.addr, with_policy(&policy));
-    let daemon = start_daemon(config.clone()).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
+    let Rig {
+        _dir,
+        sitl,
+        config,
+        daemon,
+        mut gcs,
+    } = rig(&[]).await;
     assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
     let mut decisions = 0;
     assert!(
@@ -410,14 +437,13 @@ struct Learned {
 /// wind), 20x; expect a wind replan asked within 120 s and switched within 60 s more, then
 /// one more second of learned values.
 async fn fly_learning(sitl_args: &[&str]) -> Learned {
-    let (_dir, policy) = private_policy();
-    let sitl = start_sitl_with("I", 20.0, sitl_args).await;
-    let daemon = start_daemon(fly_config(sitl.addr, with_policy(&policy))).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
+    let Rig {
+        _dir,
+        sitl,
+        daemon,
+        mut gcs,
+        ..
+    } = rig(sitl_args).await;
     assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
     let wind_text = |m: &MavMessage, prefix: &str| matches!(m, MavMessage::STATUSTEXT(t) if t.text.to_str().unwrap_or("").starts_with(prefix));
     assert!(
@@ -543,15 +569,13 @@ async fn set_param(gcs: &mut Gcs, name: &str, v: f32) -> f32 {
 /// resumes the pinned (wind-replanned) policy.
 #[tokio::test]
 async fn the_operator_pins_the_wind_by_parameter_and_unpins_it() {
-    let (_dir, policy) = private_policy();
-    let sitl = start_sitl("I", 20.0).await;
-    let config = fly_config(sitl.addr, with_policy(&policy));
-    let daemon = start_daemon(config.clone()).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
+    let Rig {
+        _dir,
+        sitl,
+        config,
+        daemon,
+        mut gcs,
+    } = rig(&[]).await;
     let text = |m: &MavMessage, prefix: &str| matches!(m, MavMessage::STATUSTEXT(t) if t.text.to_str().unwrap_or("").starts_with(prefix));
     // Each set is echoed with the value now in force; the plan's own wind to start with.
     assert_eq!(set_param(&mut gcs, "LW_WPIN_SPD", 0.6).await, 0.6);
