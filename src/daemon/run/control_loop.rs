@@ -101,6 +101,7 @@ impl<'a> ControlLoop<'a> {
             setpoint_hz: config.setpoint_hz,
             telemetry_timeout_s: config.telemetry_timeout_s,
             learn: config.learn,
+            pin: crate::daemon::learning::plan_pin(plan.mission(), plan.policy()),
         };
         let (to_fc, to_gcs) = links;
         let cl = ControlLoop {
@@ -182,6 +183,7 @@ impl<'a> ControlLoop<'a> {
     ) -> Result<(), DaemonError> {
         let mut outs = Vec::new();
         self.frame = t.geo.verdict(self.site, self.config.frame_tolerance_m);
+        self.plan.set_fc_frame(self.frame.as_ref().ok().copied());
         let kind = verdict_kind(&self.frame);
         if self.frame_said != Some(kind) {
             self.frame_said = Some(kind);
@@ -202,14 +204,11 @@ impl<'a> ControlLoop<'a> {
             }
         }
         let flying = self.guidance.phase() == Phase::Flying;
-        self.learning.set_enabled(self.tun.learn);
         let source = self.wire.wind_source(&t.state);
-        if let Some(due) = self.learning.observe(&t.state, source, flying) {
-            if !self.plan.busy() {
-                let says = self.plan.submit_wind(due.free, due.se_mps, &t.state);
-                self.say(says);
-            }
-        }
+        let says = self
+            .learning
+            .on_state(&mut self.plan, &self.tun, &t.state, source, flying);
+        self.say(says);
         let plan = &self.plan;
         t.state = self
             .wire
