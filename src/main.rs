@@ -356,8 +356,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 ),
                 None => None,
             };
-            let points = track.as_deref().map(cli::export::read_track).transpose()?;
-            let track = track.as_deref().zip(points.as_deref());
+            let flown = track
+                .as_deref()
+                .map(|t| cli::export::read_track(t, m.site.as_ref()))
+                .transpose()?;
+            let track = track.as_deref().zip(flown.as_ref());
             let text = cli::export::export(&m, &mission, p.as_ref(), psi, rate, track)?;
             cli::export::write(&output, &text)?;
             println!("wrote {}", output.display());

@@ -78,6 +78,73 @@ fn check_of_a_georeferenced_raster_mission() {
     assert!(stdout.contains("south at (-85, -40) = "), "{stdout}");
 }
 
+/// The bundled real site (issue 15, point 5): Maunga Whau from R's `datasets::volcano`, an
+/// ESRI ASCII grid + .prj in UTM 60S written by scripts/make-volcano-site.py. `leeway check`
+/// passes and prints the site, the CRS, the raster's extent and the AMSL heights.
+#[test]
+fn check_of_the_bundled_site_maunga_whau() {
+    let out = leeway(&["check", &shipped("maunga-whau.toml")]);
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    for want in [
+        "site         -36.8766663, 174.7644447 (WGS84)",
+        "crs          EPSG:32760 (WGS 84 / UTM zone 60S)",
+        "raster       61 x 87 pixels of 10 x 10 m (10.00 x 10.00 m on the ground), 0 without data",
+        "extent       E [300449.00, 301059.00] N [5916281.00, 5917151.00] m",
+        "m AMSL",
+    ] {
+        assert!(stdout.contains(want), "`{want}` missing from\n{stdout}");
+    }
+}
+
+/// The georeference is what the script printed: R's cells at their latitude and longitude
+/// (converted by PROJ in the script, read back here through leeway's .prj reader and UTM),
+/// and the mission's ground under its starts and destination is the raster's there.
+#[test]
+fn the_bundled_site_raster_is_where_the_script_put_it() {
+    use leeway::terrain::map_grid::Sample;
+    use leeway::terrain::source::{open, Format, Opened};
+    use leeway::terrain::HeightMap;
+    let asc = PathBuf::from(shipped("maunga-whau.asc"));
+    let Opened::Georeferenced { grid, crs, .. } = open(&asc, Format::EsriAscii).unwrap() else {
+        panic!("maunga-whau.asc is not georeferenced");
+    };
+    // (latitude, longitude, R's volcano[row, column]) from the script's output.
+    for (lat, lon, want) in [
+        (-36.8766663, 174.7644447, 195.0), // row 20, column 31: the summit
+        (-36.8784411, 174.7677586, 100.0), // row 1, column 1: the south-east corner
+        (-36.8705678, 174.7612572, 94.0),  // row 87, column 61: the north-west corner
+        (-36.8757761, 174.7650316, 176.0), // row 30, column 26: the crater's east wall
+    ] {
+        let [e, n] = crs.from_wgs84(lat, lon);
+        match grid.sample(e, n) {
+            Sample::Height(z) => {
+                assert!((z - want).abs() < 0.05, "{lat}, {lon}: {z} m, want {want}")
+            }
+            other => panic!("{lat}, {lon} (E {e:.1} N {n:.1}): {other:?}"),
+        }
+    }
+    // The mission's resampled ground under its starts and destination is the raster's at
+    // their latitude and longitude (the site's tangent plane, then UTM), within the
+    // resampling's bilinear-of-bilinear error.
+    let m = leeway::mission::load(Path::new(&shipped("maunga-whau.toml"))).unwrap();
+    let site = m.site.unwrap();
+    let mut points: Vec<[f64; 2]> = m.starts.iter().map(|s| [s.x, s.y]).collect();
+    points.push(m.destination);
+    for p in points {
+        let (lat, lon) = site.to_geodetic(p);
+        let [e, n] = crs.from_wgs84(lat, lon);
+        let Sample::Height(want) = grid.sample(e, n) else {
+            panic!("{p:?} is not on the raster");
+        };
+        let z = m.terrain.height(p[0], p[1]);
+        assert!(
+            (z - want).abs() < 0.3,
+            "{p:?}: mission {z} m, raster {want} m"
+        );
+    }
+}
+
 /// `leeway export` writes a GeoJSON file; a mission without a site is bad input (exit 2).
 #[test]
 fn export_writes_geojson_and_needs_a_site() {

@@ -84,6 +84,8 @@ pub struct ActionSlice<'a> {
 pub struct Track<'a> {
     pub points: &'a [[f64; 2]],
     pub source: &'a str,
+    /// How the points were placed in the mission's frame (which messages, which origin).
+    pub frame: &'a str,
 }
 
 /// The document. `wind` is the designated wind per x-y cell (the policy's, or the mission's
@@ -175,7 +177,7 @@ pub fn document(
     if let Some(t) = track {
         features.push(feature(
             line(site, t.points),
-            json!({"kind": "track", "source": t.source, "points": t.points.len()}),
+            json!({"kind": "track", "source": t.source, "frame": t.frame, "points": t.points.len()}),
         ));
     }
     json!({

@@ -13,7 +13,7 @@ use anyhow::{bail, Context};
 use clap::Parser;
 use leeway::plot;
 use leeway_sitl::cfd::case::{write_atomic, write_case, CaseSpec, Resolution};
-use leeway_sitl::cfd::{figures, points, residuals, sample};
+use leeway_sitl::cfd::{figures, points, residuals, sample, wide};
 use leeway_sitl::wind::vtk;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -41,6 +41,10 @@ struct Args {
     /// Only write the case files.
     #[arg(long)]
     write_only: bool,
+    /// Horizontal mesh column size, m (default: the resolution's, 4 m). A coarser column
+    /// suits a DEM whose pixels are coarser than 4 m (the cells stay finer than its pixels).
+    #[arg(long)]
+    column: Option<f64>,
     /// Maximum simpleFoam iterations (default: the resolution's).
     #[arg(long)]
     iterations: Option<usize>,
@@ -75,8 +79,26 @@ fn main() -> anyhow::Result<()> {
         );
     }
     let mut spec = CaseSpec::for_mission(&mission, resolution)?;
+    // A georeferenced raster: the case on the real ground of the whole box (`cfd::wide`).
+    let mission = match wide::over_box(&mission, &spec).context("the raster over the mesh box")? {
+        Some(terrain) => {
+            eprintln!("terrain: the georeferenced raster resampled over the whole mesh box");
+            let m = leeway::mission::Mission { terrain, ..mission };
+            spec = CaseSpec::for_mission(&m, resolution)?;
+            m
+        }
+        None => mission,
+    };
     if let Some(n) = args.iterations {
         spec.iterations = n;
+    }
+    if let Some(c) = args.column {
+        if !(c.is_finite() && c > 0.0) {
+            bail!("--column {c}: expected a size in metres > 0");
+        }
+        let [a_lo, a_hi, c_lo, c_hi] = spec.domain;
+        spec.cells[0] = ((a_hi - a_lo) / c).ceil() as usize;
+        spec.cells[1] = ((c_hi - c_lo) / c).ceil() as usize;
     }
     let case = args
         .case
@@ -302,7 +324,8 @@ fn note(
          (north, east, height) = ({ox}, {oy}, {oz}) m, spacing {dx} x {dy} x {dz} m, {gi} x {gj} x {gk} \
          points; heights are absolute (the terrain's datum), points at or below the ground hold 0.\n",
         mission = args.mission.display(),
-        smoke = if args.smoke { " --smoke" } else { "" },
+        smoke = if args.smoke { " --smoke" } else { "" }.to_string()
+            + &args.column.map_or(String::new(), |c| format!(" --column {c}")),
         x0 = spec.domain[0],
         x1 = spec.domain[1],
         y0 = spec.domain[2],

@@ -165,19 +165,12 @@ impl CaseSpec {
             (gx.hi, gy.hi),
         ]
         .map(|(x, y)| frame.from_mission(x, y));
-        let lo = |k: usize| corners.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
-        let hi = |k: usize| {
-            corners
-                .iter()
-                .map(|p| p[k])
-                .fold(f64::NEG_INFINITY, f64::max)
-        };
-        let snap = |v: f64| (v * 1e6).round() / 1e6;
+        let [lo0, hi0, lo1, hi1] = bounds(&corners).map(|v| (v * 1e6).round() / 1e6);
         let domain = [
-            snap(lo(0)) - MARGINS[0],
-            snap(hi(0)) + MARGINS[1],
-            snap(lo(1)) - MARGINS[2],
-            snap(hi(1)) + MARGINS[2],
+            lo0 - MARGINS[0],
+            hi0 + MARGINS[1],
+            lo1 - MARGINS[2],
+            hi1 + MARGINS[2],
         ];
         let (column, layers, first, iterations) = match resolution {
             Resolution::Full => (4.0, 40, 0.8, 1500),
@@ -262,6 +255,18 @@ impl CaseSpec {
         }
         subs
     }
+}
+
+/// `[lo, hi]` of the first coordinate, then of the second, over `points`.
+pub fn bounds(points: &[[f64; 2]]) -> [f64; 4] {
+    let lo = |k: usize| points.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+    let hi = |k: usize| {
+        points
+            .iter()
+            .map(|p| p[k])
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    [lo(0), hi(0), lo(1), hi(1)]
 }
 
 /// Round-off of the rotation to zero (so a north box has exact corners).

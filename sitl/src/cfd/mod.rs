@@ -25,6 +25,7 @@ pub mod figures;
 pub mod points;
 pub mod residuals;
 pub mod sample;
+pub mod wide;
 
 /// Errors of the CFD generator's pure parts.
 #[derive(Debug, thiserror::Error)]
