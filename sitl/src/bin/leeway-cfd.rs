@@ -48,7 +48,8 @@ struct Args {
     /// Maximum simpleFoam iterations (default: the resolution's).
     #[arg(long)]
     iterations: Option<usize>,
-    /// Write the figures (section at y = 15 m, CFD and designated wind at 5 m above ground)
+    /// Write the figures (section at y = 15 m or the area's middle, CFD and designated wind at
+    /// 5 m above ground)
     /// as PNG into this directory.
     #[arg(long)]
     plots: Option<PathBuf>,
@@ -188,15 +189,22 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The figures of the field at `field`: `section-y15.png`, `cfd-5m-agl.png`,
+/// The figures of the field at `field`: `section-y15.png` (or the area's middle y), `cfd-5m-agl.png`,
 /// `designated.png` under `dir`.
 fn plots(mission: &leeway::mission::Mission, field: &Path, dir: &Path) -> anyhow::Result<()> {
     let w = vtk::read(field)?;
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let title = format!("{}: CFD wind along north at y = 15 m", mission.name);
-    let sec = figures::section_at_east(&w, &mission.terrain, 15.0, &title)
-        .context("the field does not reach y = 15 m")?;
-    plot::plot_section(&sec, &dir.join("section-y15.png"))?;
+    // The paper's Fig. 1 is at y = 15 m; an area that does not reach it gets its middle.
+    let gy = &mission.grid.y;
+    let y = if gy.lo <= 15.0 && 15.0 < gy.hi {
+        15.0
+    } else {
+        ((gy.lo + gy.hi) / 2.0).round()
+    };
+    let title = format!("{}: CFD wind along north at y = {y} m", mission.name);
+    let sec = figures::section_at_east(&w, &mission.terrain, y, &title)
+        .with_context(|| format!("the field does not reach y = {y} m"))?;
+    plot::plot_section(&sec, &dir.join(format!("section-y{y}.png")))?;
     let cfd = figures::cell_wind_above_ground(&w, mission, 5.0)
         .context("the field does not cover the mission cells 5 m above ground")?;
     let title = format!("{}: CFD wind 5 m above ground (OpenFOAM)", mission.name);
