@@ -131,7 +131,16 @@ fn cells(s: &Summary) -> Vec<([usize; 4], i8)> {
 async fn an_origin_away_from_the_anchor_flies_the_same_flight() {
     let at_anchor = fly_site(&[], RawFlyConfig::default()).await;
     let origin = offset_origin();
-    let away = fly_site(&["--origin", &origin], RawFlyConfig::default()).await;
+    let dir = tempfile::tempdir().unwrap();
+    let tlog = dir.path().join("away.tlog");
+    let away = fly_site(
+        &["--origin", &origin],
+        RawFlyConfig {
+            tlog: Some(tlog.clone()),
+            ..RawFlyConfig::default()
+        },
+    )
+    .await;
     for f in [&at_anchor, &away] {
         assert!(
             f.texts
@@ -176,6 +185,29 @@ async fn an_origin_away_from_the_anchor_flies_the_same_flight() {
         (shift + 30.0).abs() < 1.0,
         "z targets moved by {shift:.2} m"
     );
+    // `leeway export`'s track from the daemon's tlog of the flight away (LOCAL_POSITION_NED
+    // about the FC's origin, placed through the tlog's GPS_GLOBAL_ORIGIN) passes through the
+    // daemon's decision points, in the mission's frame; the FC's raw local numbers do not.
+    let track = leeway::cli::export::read_track(&tlog, Some(&SITE)).unwrap();
+    assert!(track.frame.contains("GPS_GLOBAL_ORIGIN"), "{}", track.frame);
+    let raw = leeway::cli::export::read_track(&tlog, None).unwrap().points;
+    let nearest = |pts: &[[f64; 2]], x: f64, y: f64| {
+        pts.iter()
+            .map(|p| (p[0] - x).hypot(p[1] - y))
+            .fold(f64::INFINITY, f64::min)
+    };
+    for d in &away.summary.decisions {
+        let (x, y) = (d.measured.x, d.measured.y);
+        let near = nearest(&track.points, x, y);
+        assert!(
+            near < 1.0,
+            "decision at ({x:.1}, {y:.1}): track {near:.2} m away"
+        );
+        assert!(
+            nearest(&raw, x, y) > 100.0,
+            "the raw local frame is not offset"
+        );
+    }
 }
 
 /// A start refused for the frame: TEMPORARILY_REJECTED, the reason in a STATUSTEXT, no arm
