@@ -50,6 +50,33 @@ fn finite3(a: [f32; 3]) -> Option<[f64; 3]> {
         .then(|| [a[0] as f64, a[1] as f64, a[2] as f64])
 }
 
+/// A report stamped before the newest of its kind by at most this much was overtaken on the
+/// link (a radio's jitter, a reordering); further back is the vehicle's clock restarting,
+/// which is folded in for the guidance's checks to judge (`pilot::vehicle_checks`'
+/// `RESTART_CLOCK_BACK_S`, the same second).
+pub const OVERTAKEN_MAX_S: f64 = 1.0;
+
+/// Whether a report stamped `ms` is older than the newest of its kind (`newest_s`) by no more
+/// than [`OVERTAKEN_MAX_S`]: stale news, dropped rather than folded over the newer state
+/// (before this, a late position put the state back in time, and the guidance decided again
+/// on it: a bad radio's jitter doubled the decisions).
+fn overtaken(newest_s: Option<f64>, ms: u32) -> bool {
+    let t = ms as f64 / 1000.0;
+    newest_s.is_some_and(|n| t < n && n - t <= OVERTAKEN_MAX_S)
+}
+
+/// The vehicle's clock after a report stamped `ms`: the newest stamp seen, so a report later
+/// than its kind's newest but older than the other kind's (an attitude overtaken by a
+/// position) does not turn the clock back; one more than [`OVERTAKEN_MAX_S`] back is a
+/// restart and is the clock.
+fn newest(clock_s: Option<f64>, ms: u32) -> Option<f64> {
+    let t = ms as f64 / 1000.0;
+    Some(match clock_s {
+        Some(n) if t < n && n - t <= OVERTAKEN_MAX_S => n,
+        _ => t,
+    })
+}
+
 impl VehicleState {
     /// Whether the wind came from `WIND_COV` (a measurement), not from `WIND`.
     pub fn wind_from_cov(&self) -> bool {
@@ -75,8 +102,11 @@ impl VehicleState {
                 true
             }
             MavMessage::LOCAL_POSITION_NED(p) => {
-                self.time_s = Some(p.time_boot_ms as f64 / 1000.0);
-                self.position_time_s = self.time_s;
+                if overtaken(self.position_time_s, p.time_boot_ms) {
+                    return false;
+                }
+                self.position_time_s = Some(p.time_boot_ms as f64 / 1000.0);
+                self.time_s = newest(self.time_s, p.time_boot_ms);
                 let pos = finite3([p.x, p.y, p.z]);
                 self.position_unknown = pos.is_none();
                 if let Some(pos) = pos {
@@ -88,8 +118,11 @@ impl VehicleState {
                 true
             }
             MavMessage::ATTITUDE(a) => {
-                self.time_s = Some(a.time_boot_ms as f64 / 1000.0);
-                self.attitude_time_s = self.time_s;
+                if overtaken(self.attitude_time_s, a.time_boot_ms) {
+                    return false;
+                }
+                self.attitude_time_s = Some(a.time_boot_ms as f64 / 1000.0);
+                self.time_s = newest(self.time_s, a.time_boot_ms);
                 if a.yaw.is_finite() {
                     self.yaw_rad = Some(a.yaw as f64);
                 }
@@ -123,6 +156,55 @@ impl VehicleState {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn position(ms: u32, x: f32) -> MavMessage {
+        MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: ms,
+            x,
+            ..Default::default()
+        })
+    }
+
+    fn attitude(ms: u32, yaw: f32) -> MavMessage {
+        MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms: ms,
+            yaw,
+            ..Default::default()
+        })
+    }
+
+    #[test]
+    fn reports_overtaken_on_the_link_are_dropped_and_a_restart_is_folded_in() {
+        let mut s = VehicleState::default();
+        assert!(s.apply(&position(10_000, 1.0)));
+        assert!(s.apply(&attitude(10_000, 0.5)));
+        // A position and an attitude from 0.3 s before arrive late: nothing changes.
+        assert!(!s.apply(&position(9_700, 9.0)));
+        assert!(!s.apply(&attitude(9_700, 2.0)));
+        assert_eq!(s.position_ned.unwrap()[0], 1.0);
+        assert_eq!(s.yaw_rad, Some(0.5));
+        assert_eq!(s.time_s, Some(10.0));
+        // An attitude newer than the last attitude but older than the newest position is
+        // folded, and the clock stays at the newest stamp.
+        assert!(s.apply(&attitude(10_050, 0.6)));
+        assert!(s.apply(&position(10_200, 1.5)));
+        assert!(s.apply(&attitude(10_100, 0.7)));
+        assert_eq!(s.time_s, Some(10.2));
+        assert_eq!(s.attitude_time_s, Some(10.1));
+        // The same stamp again (a duplicate) and newer ones are folded.
+        assert!(s.apply(&position(10_200, 1.5)));
+        assert!(s.apply(&position(10_300, 2.0)));
+        assert_eq!(s.position_ned.unwrap()[0], 2.0);
+        // Exactly one second back is still overtaken; more is a restart, folded in so the
+        // guidance's vehicle checks see it.
+        assert!(!s.apply(&position(9_300, 3.0)));
+        assert!(s.apply(&position(400, 4.0)));
+        assert_eq!(s.time_s, Some(0.4));
+        assert_eq!(
+            OVERTAKEN_MAX_S,
+            crate::pilot::vehicle_checks::RESTART_CLOCK_BACK_S
+        );
+    }
 
     #[test]
     fn wind_from_the_south_blows_north() {

@@ -281,6 +281,41 @@ fn missing_raster_file_is_refused() {
     assert!(e.contains("ridge.asc"), "{e}");
 }
 
+#[test]
+fn raster_naming_an_endless_or_huge_file_is_refused_without_reading_it() {
+    // `terrain.file` names (through a symlink, as any name could) /dev/zero, which a plain
+    // read would read until memory ran out; and a file larger than any terrain (sparse: it
+    // costs no disk).
+    let dir = tempfile::tempdir().unwrap();
+    let ridge = std::fs::read_to_string(shipped("ridge.toml")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", dir.path().join("ridge.asc")).unwrap();
+    let e = load_text(dir.path(), "r.toml", &ridge)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("r.toml:21:8: `terrain.file`: raster"), "{e}");
+    assert!(
+        e.contains("is a device, FIFO or socket, expected a regular file"),
+        "{e}"
+    );
+    std::fs::remove_file(dir.path().join("ridge.asc")).unwrap();
+    let big = std::fs::File::create(dir.path().join("ridge.asc")).unwrap();
+    big.set_len(crate::terrain::bounded::MAX_RASTER_BYTES + 1)
+        .unwrap();
+    let e = load_text(dir.path(), "r.toml", &ridge)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`terrain.file`: raster"), "{e}");
+    assert!(e.contains("expected at most 1073741824 bytes"), "{e}");
+    // The same for a GeoTIFF name.
+    let tif = ridge.replace("ridge.asc", "zero.tif");
+    std::os::unix::fs::symlink("/dev/zero", dir.path().join("zero.tif")).unwrap();
+    let e = load_text(dir.path(), "t.toml", &tif)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`terrain.file`: raster"), "{e}");
+    assert!(e.contains("expected a regular file"), "{e}");
+}
+
 /// Copies the ridge mission into `dir` with the raster text changed by `f`.
 fn ridge_with(dir: &Path, f: impl Fn(&str) -> String) -> Result<Mission, MissionError> {
     let asc = std::fs::read_to_string(shipped("ridge.asc")).unwrap();

@@ -21,7 +21,7 @@ use super::decision::{decide, xy_cell, Decision, Measured};
 use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
 use super::setpoint::ActiveAction;
 use super::settings::{RateSource, Settings};
-use super::vehicle_checks::TelemetryMonitor;
+use super::vehicle_checks::{TelemetryMonitor, RESTART_CLOCK_BACK_S};
 use crate::link::setpoint::BodySetpoint;
 use crate::link::telemetry::VehicleState;
 use crate::mdp::problem::Problem;
@@ -106,6 +106,9 @@ pub struct Guidance {
     /// The checks on the vehicle's telemetry (restarts, unknown positions, stalled clocks,
     /// skew, stale wind), fresh at each start.
     monitor: TelemetryMonitor,
+    /// Vehicle time at which the goal was reached: a start after it is a new flight only
+    /// once the vehicle has restarted (its clock went back), i.e. a new power-up.
+    goal_clock_s: Option<f64>,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -131,6 +134,7 @@ impl Guidance {
             own_hold_pending: false,
             hold_wait_since_s: None,
             monitor: TelemetryMonitor::default(),
+            goal_clock_s: None,
         }
     }
 
@@ -210,9 +214,11 @@ impl Guidance {
                 } else if self.streaming() {
                     Accepted::Yes
                 } else if (cmd == Command::Resume && self.phase == Phase::Idle)
-                    || self.phase == Phase::Hold(HoldReason::GoalReached)
+                    || (self.phase == Phase::Hold(HoldReason::GoalReached)
+                        && !self.restarted_since_goal(st))
                 {
-                    // Resume needs a flight to resume; a reached goal is the end.
+                    // Resume needs a flight to resume; a reached goal is the end of that
+                    // vehicle's flight (until it restarts: a new power-up is a new flight).
                     Accepted::Denied
                 } else {
                     // A new flight: arm and guide once again, judge takeovers afresh.
@@ -229,6 +235,11 @@ impl Guidance {
             }
         };
         (accepted, out)
+    }
+
+    /// Has the vehicle's clock gone back (a restart, [`RESTART_CLOCK_BACK_S`]) since the goal?
+    fn restarted_since_goal(&self, st: &VehicleState) -> bool {
+        matches!((self.goal_clock_s, st.time_s), (Some(g), Some(t)) if t < g - RESTART_CLOCK_BACK_S)
     }
 
     /// The watchdog's verdict (called a few times a second on the companion's clock).
@@ -405,6 +416,9 @@ impl Guidance {
         // checked at decisions (the plan judges headings at the end of a period).
         if let Err(e) = xy_cell(p, x, y) {
             self.hold(e.into(), &mut out);
+            if self.phase == Phase::Hold(HoldReason::GoalReached) {
+                self.goal_clock_s = Some(now);
+            }
             return out;
         }
         // Position and attitude from different times are not one state: wait for a pair.
@@ -724,6 +738,16 @@ mod tests {
             g.command(Command::Start, &state(12.0, -92.0, -5.0)).0,
             Accepted::Denied
         );
+        // The vehicle restarted (its clock went back): a new power-up, a new flight.
+        assert_eq!(
+            g.command(Command::Start, &state(10.9, -92.0, -5.0)).0,
+            Accepted::Denied
+        );
+        assert_eq!(
+            g.command(Command::Start, &state(0.5, 10.0, -5.0)).0,
+            Accepted::Yes
+        );
+        assert_eq!(g.phase(), Phase::Engaging);
 
         let mut g = Guidance::new(false, MODES);
         started(&mut g, &state(10.0, 99.0, 5.0));

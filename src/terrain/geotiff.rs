@@ -25,10 +25,7 @@ const MODEL_TRANSFORMATION: u16 = 34264;
 /// Reads a GeoTIFF height raster in local map metres; `origin = [origin_north, origin_east]`
 /// as for [`Raster::read_asc`].
 pub fn read_geotiff(path: &Path, origin: [f64; 2]) -> Result<Raster, RasterError> {
-    let file = std::fs::File::open(path).map_err(|source| RasterError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let (file, _) = super::bounded::open_file(path, super::bounded::MAX_RASTER_BYTES)?;
     read_geotiff_from(std::io::BufReader::new(file), path, origin)
 }
 
@@ -43,10 +40,7 @@ pub fn read_geotiff_from<R: std::io::Read + std::io::Seek>(
 
 /// Opens and decodes a GeoTIFF file ([`decode`]).
 pub fn decode_file(path: &Path) -> Result<Decoded, RasterError> {
-    let file = std::fs::File::open(path).map_err(|source| RasterError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let (file, _) = super::bounded::open_file(path, super::bounded::MAX_RASTER_BYTES)?;
     decode(std::io::BufReader::new(file), path)
 }
 

@@ -6,6 +6,7 @@
 //! analytic terrain and a raster are interchangeable everywhere.
 
 pub mod analytic;
+pub mod bounded;
 pub mod crs;
 pub mod geokeys;
 pub mod geotiff;

@@ -122,6 +122,10 @@ pub enum RasterError {
     },
     #[error("raster {path}: {message}")]
     Format { path: PathBuf, message: String },
+    #[error("raster {path} is {kind}, expected a regular file")]
+    NotAFile { path: PathBuf, kind: &'static str },
+    #[error("raster {path} is {bytes} bytes, expected at most {max} bytes")]
+    TooLarge { path: PathBuf, bytes: u64, max: u64 },
     #[error(
         "raster {path}: row {row}, column {col} has no data ({text}); expected a finite \
          height in metres"
@@ -225,10 +229,7 @@ impl Raster {
     /// Reads an ESRI ASCII grid file; `origin = [origin_north, origin_east]` places the local
     /// origin in map coordinates (module doc).
     pub fn read_asc(path: &Path, origin: [f64; 2]) -> Result<Self, RasterError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RasterError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = super::bounded::read_text(path, super::bounded::MAX_RASTER_BYTES)?;
         Self::parse_asc(&text, path, origin)
     }
 

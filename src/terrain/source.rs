@@ -5,6 +5,7 @@
 //! An ESRI ASCII grid is georeferenced when a `.prj` with the same stem lies beside it (as
 //! GDAL writes one), a GeoTIFF when its GeoKeys name a CRS ([`super::geokeys`]).
 
+use super::bounded;
 use super::crs::Crs;
 use super::geotiff::decode_file;
 use super::map_grid::MapGrid;
@@ -67,18 +68,14 @@ impl LocalRaster {
 
 /// Reads `path` as `format`.
 pub fn open(path: &Path, format: Format) -> Result<Opened, RasterError> {
-    let io = |p: &Path| {
-        let p = p.to_path_buf();
-        move |source| RasterError::Io { path: p, source }
-    };
     match format {
         Format::EsriAscii => {
-            let text = std::fs::read_to_string(path).map_err(io(path))?;
+            let text = bounded::read_text(path, bounded::MAX_RASTER_BYTES)?;
             let prj = path.with_extension("prj");
             if !prj.exists() {
                 return Ok(Opened::Local(LocalRaster::Ascii { text }));
             }
-            let wkt = std::fs::read_to_string(&prj).map_err(io(&prj))?;
+            let wkt = bounded::read_text(&prj, bounded::MAX_PRJ_BYTES)?;
             let crs = parse_prj(&wkt).map_err(|message| RasterError::Crs {
                 path: prj.clone(),
                 message,

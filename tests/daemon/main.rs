@@ -2,8 +2,10 @@
 //! in-process 6-DOF SITL: end-to-end flights, the ground-station protocol, faults.
 
 mod ardupilot;
+mod bad_radio;
 mod binary;
 mod e2e;
+mod fault_proxy;
 mod faults;
 mod ground_link;
 mod links;
@@ -11,5 +13,6 @@ mod origin;
 mod pilot;
 mod pymavlink;
 mod replan;
+mod soak;
 mod support;
 mod timing;

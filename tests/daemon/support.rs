@@ -107,6 +107,17 @@ pub async fn start_sitl_on(mission: &Path, start: &str, speedup: f64, extra: &[&
         argv.extend_from_slice(&["--wind", "analytic:0.4"]);
     }
     argv.extend_from_slice(extra);
+    start_sitl_argv(flight, &argv).await
+}
+
+/// The SITL in-process with exactly these `leeway-sitl` arguments (e.g. `--lockstep`, which
+/// excludes [`start_sitl_on`]'s `--speedup`), holding the flight slot.
+pub async fn start_sitl_args(argv: &[&str]) -> Sitl {
+    let flight = FLIGHT.lock().await;
+    start_sitl_argv(flight, argv).await
+}
+
+async fn start_sitl_argv(flight: tokio::sync::MutexGuard<'static, ()>, argv: &[&str]) -> Sitl {
     let args = SitlArgs::try_parse_from(argv).unwrap();
     let s = settings(&args).unwrap();
     let plant = simulator(&args).unwrap();

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Flies the whole bad-radio matrix (issue 17 point 2): the paper mission from start II through
+# a fault proxy on the vehicle link and another on the ground link (loss, duplicates,
+# jitter, reordering, truncation, bit flips, outages), each flight over real UDP on loopback
+# against the bundled SITL at 15x, and prints the README's reliability table (markdown) on
+# stdout. Fails if any flight ends otherwise than its setting expects. About 15 minutes.
+#   scripts/fault-matrix.sh [NAME-SUBSTRING]   (only the settings whose name contains it)
+# The README's test command flies two representative settings of it
+# (`cargo test --test daemon bad_radio_`).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ $# -gt 0 ]; then export FAULT_MATRIX_ONLY="$1"; fi
+nice -n 10 cargo test --locked --release --test daemon bad_radio_matrix -- \
+    --ignored --nocapture --test-threads 1

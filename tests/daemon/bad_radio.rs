@@ -1,0 +1,401 @@
+//! A bad radio (issue 17 point 2): the paper mission flown from start II through a
+//! [`FaultProxy`] between the daemon and the SITL and another between the daemon and the ground
+//! station, both over real UDP on loopback. Every flight must end in a state the operator
+//! reads off the ground link (`lw_phase` = hold): the goal, the goal after a telemetry
+//! failsafe and a resume, or a hold that says why; each setting states which.
+//!
+//! Times in a [`Setting`] are vehicle seconds. The SITL runs at [`SPEEDUP`]× real time, so the
+//! proxies scale them by 1/[`SPEEDUP`], and the daemon's telemetry timeout is
+//! [`TMO_WALL_S`] of wall time, i.e. [`tmo_vehicle_s`] of the vehicle's (the daemon's watchdog
+//! runs on the companion's clock). The ground station acts as an operator would: it repeats a
+//! start or resume until the daemon takes it (acks can be lost), resumes after a failsafe
+//! once the daemon takes the resume (it refuses while telemetry is stale), and starts again
+//! after a refused arm (its commands to the vehicle can be lost too).
+//!
+//! `cargo test --test daemon bad_radio_` runs the two representative settings; the whole
+//! matrix is `scripts/fault-matrix.sh` (an ignored test that prints the README's table).
+
+use crate::fault_proxy::{FaultCounts, FaultProxy, Faults};
+use crate::support::*;
+use leeway::daemon::{RawFlyConfig, Summary};
+use leeway::link::dialect::*;
+use leeway::pilot::phase::{HoldReason, Phase};
+use std::time::{Duration, Instant};
+
+/// The SITL's speed-up in these flights.
+pub const SPEEDUP: f64 = 15.0;
+/// The daemon's telemetry timeout, wall seconds: long enough that a loaded machine's stall
+/// does not pass for a lost link.
+pub const TMO_WALL_S: f64 = 0.4;
+/// An outage starts this long (vehicle time) after the start was taken: mid-flight.
+const OUTAGE_AFTER_S: f64 = 40.0;
+/// Give a flight this much wall time (a clean one takes about 25 s at 15×).
+const FLIGHT_WALL_S: f64 = 150.0;
+
+/// The telemetry timeout in vehicle seconds.
+pub fn tmo_vehicle_s() -> f64 {
+    TMO_WALL_S * SPEEDUP
+}
+
+/// How a flight ended, as the operator reads it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Ending {
+    Goal,
+    /// The goal, after this many telemetry failsafes each resumed.
+    GoalAfterFailsafe,
+    /// A hold, with the daemon's reason.
+    Hold(String),
+    /// Not an ending the operator can read (the test fails on it).
+    Unreadable(String),
+}
+
+impl std::fmt::Display for Ending {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Ending::Goal => f.write_str("goal"),
+            Ending::GoalAfterFailsafe => f.write_str("failsafe, resume, goal"),
+            // The reason reads "hold: …" already.
+            Ending::Hold(r) => f.write_str(r),
+            Ending::Unreadable(r) => write!(f, "UNREADABLE: {r}"),
+        }
+    }
+}
+
+/// One radio.
+#[derive(Debug, Clone)]
+pub struct Setting {
+    pub name: String,
+    /// Both directions of the flight-controller link (vehicle seconds).
+    pub fc: Faults,
+    /// Both directions of the ground link.
+    pub gcs: Faults,
+    /// Outages (vehicle seconds, both directions, [`OUTAGE_AFTER_S`] into the flight).
+    pub fc_outage_s: f64,
+    pub gcs_outage_s: f64,
+    pub expect: Ending,
+}
+
+/// What a flight did.
+pub struct Flown {
+    pub ending: Ending,
+    pub failsafes: usize,
+    /// Starts sent again after a refused arm.
+    pub restarts: usize,
+    pub wall_s: f64,
+    pub summary: Option<Summary>,
+    pub fc_counts: (FaultCounts, FaultCounts),
+    pub gcs_counts: (FaultCounts, FaultCounts),
+    pub texts: Vec<String>,
+}
+
+fn lw_phase(m: &MavMessage) -> Option<u8> {
+    match m {
+        MavMessage::NAMED_VALUE_FLOAT(n)
+            if n.name.to_str().unwrap_or("").trim_end_matches('\0') == "lw_phase" =>
+        {
+            Some(n.value as u8)
+        }
+        _ => None,
+    }
+}
+
+fn secs(vehicle_s: f64) -> Duration {
+    Duration::from_secs_f64(vehicle_s / SPEEDUP)
+}
+
+/// Fly `s` once with the proxies seeded from `seed`.
+pub async fn fly(s: &Setting, seed: u64) -> Flown {
+    let k = 1.0 / SPEEDUP;
+    let t0 = Instant::now();
+    let sitl = start_sitl("II", SPEEDUP).await;
+    let fcp = FaultProxy::start(sitl.addr, s.fc.scaled(k), s.fc.scaled(k), seed).await;
+    let cfg = fly_config(
+        fcp.front,
+        RawFlyConfig {
+            telemetry_timeout: Some(TMO_WALL_S),
+            ..Default::default()
+        },
+    );
+    let daemon = start_daemon(cfg).await;
+    let gp = FaultProxy::start(
+        daemon.gcs_addr,
+        s.gcs.scaled(k),
+        s.gcs.scaled(k),
+        seed + 100,
+    )
+    .await;
+    let mut gcs = Gcs::open(gp.front).await;
+    let deadline = t0 + Duration::from_secs_f64(FLIGHT_WALL_S);
+    let mut phase: Option<u8> = None;
+    let (mut failsafes, mut restarts) = (0usize, 0usize);
+    let mut next_ask = Instant::now();
+    let mut next_hb = Instant::now();
+    let mut outages_set = false;
+    let mut saw_telemetry = false;
+    // The operator's loop: one pass per received batch or per 200 ms of quiet.
+    while Instant::now() < deadline {
+        let mut got: Vec<u8> = Vec::new();
+        let mut pos = false;
+        gcs.until(0.2, |m| {
+            if let Some(p) = lw_phase(m) {
+                got.push(p);
+            }
+            pos |= matches!(m, MavMessage::LOCAL_POSITION_NED(_));
+            false
+        })
+        .await;
+        saw_telemetry |= pos;
+        for p in got {
+            if p == 4 && phase != Some(4) {
+                failsafes += 1;
+            }
+            if p == 6 && phase != Some(6) {
+                restarts += 1;
+            }
+            phase = Some(p);
+        }
+        if phase == Some(3) {
+            break;
+        }
+        if !outages_set && matches!(phase, Some(1) | Some(2)) {
+            outages_set = true;
+            if s.fc_outage_s > 0.0 {
+                fcp.outage(secs(OUTAGE_AFTER_S), secs(s.fc_outage_s));
+            }
+            if s.gcs_outage_s > 0.0 {
+                gp.outage(secs(OUTAGE_AFTER_S), secs(s.gcs_outage_s));
+            }
+        }
+        if Instant::now() >= next_hb {
+            // `until` sends its heartbeats only in calls longer than a second.
+            gcs.send(&gcs_heartbeat()).await;
+            next_hb = Instant::now() + Duration::from_secs(1);
+        }
+        if !saw_telemetry || Instant::now() < next_ask {
+            continue;
+        }
+        // Idle (or nothing heard yet) and refused: start; failsafe: resume. Repeated each
+        // second of wall time until the phase moves on (the ack itself may be lost).
+        let ask = match phase {
+            None | Some(0) | Some(6) => Some(start_cmd()),
+            Some(4) => Some(resume_cmd()),
+            _ => None,
+        };
+        if let Some(cmd) = ask {
+            gcs.send(&cmd).await;
+            next_ask = Instant::now() + Duration::from_secs(1);
+        }
+    }
+    let summary = tokio::time::timeout(Duration::from_secs(30), daemon.stop())
+        .await
+        .ok();
+    let _ = sitl.stop().await;
+    let ending = match (&summary, phase) {
+        (None, _) => Ending::Unreadable("the daemon did not stop".into()),
+        (Some(_), p) if p != Some(3) => {
+            Ending::Unreadable(format!("the ground station last heard lw_phase {p:?}"))
+        }
+        (Some(s), _) => match &s.phase {
+            Phase::Hold(HoldReason::GoalReached) if failsafes == 0 => Ending::Goal,
+            Phase::Hold(HoldReason::GoalReached) => Ending::GoalAfterFailsafe,
+            Phase::Hold(r) => Ending::Hold(r.to_string()),
+            p => Ending::Unreadable(format!("daemon phase {p}")),
+        },
+    };
+    Flown {
+        ending,
+        failsafes,
+        restarts,
+        wall_s: t0.elapsed().as_secs_f64(),
+        summary,
+        fc_counts: fcp.counts(),
+        gcs_counts: gp.counts(),
+        texts: gcs.statustexts(),
+    }
+}
+
+/// A markdown table row of a flight (the README's reliability table).
+pub fn row(s: &Setting, f: &Flown) -> String {
+    let (up, down) = f.fc_counts;
+    let lost = up.dropped + up.cut + down.dropped + down.cut;
+    let seen = up.seen + down.seen;
+    let (gu, gd) = f.gcs_counts;
+    let g_lost = gu.dropped + gu.cut + gd.dropped + gd.cut;
+    let g_seen = gu.seen + gd.seen;
+    let (bad_fc, bad_gcs, decisions) = f.summary.as_ref().map_or((0, 0, 0), |s| {
+        (s.fc_stats.rx_bad, s.gcs_stats.rx_bad, s.decisions.len())
+    });
+    format!(
+        "| {} | {} | {} | {} | {}/{} | {}/{} | {} | {} / {} | {:.0} |",
+        s.name,
+        f.ending,
+        f.failsafes,
+        f.restarts,
+        lost,
+        seen,
+        g_lost,
+        g_seen,
+        decisions,
+        bad_fc,
+        bad_gcs,
+        f.wall_s
+    )
+}
+
+pub const TABLE_HEAD: &str = "| radio (vehicle seconds) | ending | failsafes | starts again | FC datagrams lost | GCS datagrams lost | decisions | bad frames FC / GCS | wall s |\n|---|---|---|---|---|---|---|---|---|";
+
+/// Loss, duplicates, jitter and corruption on the vehicle link.
+pub fn lossy(drop: f64, duplicate: f64, jitter_s: f64, corrupt: f64) -> Faults {
+    Faults {
+        drop,
+        duplicate,
+        jitter_s,
+        truncate: corrupt,
+        bit_flip: corrupt,
+        ..Faults::default()
+    }
+}
+
+fn check(s: &Setting, f: &Flown) {
+    assert_eq!(
+        f.ending,
+        s.expect,
+        "{}: {} (texts {:?})",
+        s.name,
+        row(s, f),
+        f.texts
+    );
+}
+
+/// The two settings the README's test command flies: a vehicle link with loss, duplicates,
+/// jitter and corruption under a ground link far worse, cut mid-flight (the flight goes on:
+/// the daemon flies without its ground stations); and the vehicle link cut for longer than
+/// the telemetry timeout (failsafe, then resume once it is back, then the goal).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_radio_loss_jitter_corruption_and_an_outage_end_where_the_operator_expects() {
+    let settings = [
+        Setting {
+            name: "FC 10 % loss, 5 % dup, 200 ms jitter, 1 % corrupt; GCS 30 % loss, 10 s cut"
+                .into(),
+            fc: lossy(0.10, 0.05, 0.2, 0.01),
+            gcs: lossy(0.30, 0.05, 0.5, 0.01),
+            fc_outage_s: 0.0,
+            gcs_outage_s: 10.0,
+            expect: Ending::Goal,
+        },
+        Setting {
+            name: format!("FC cut 20 s (timeout {:.0} s)", tmo_vehicle_s()),
+            fc: Faults::default(),
+            gcs: Faults::default(),
+            fc_outage_s: 20.0,
+            gcs_outage_s: 0.0,
+            expect: Ending::GoalAfterFailsafe,
+        },
+    ];
+    for (i, s) in settings.iter().enumerate() {
+        let f = fly(s, 17 + i as u64).await;
+        eprintln!("{}", row(s, &f));
+        check(s, &f);
+        // The corrupted datagrams were seen, counted and dropped, never acted on.
+        if s.fc.bit_flip > 0.0 {
+            let bad = f.summary.as_ref().unwrap().fc_stats.rx_bad;
+            assert!(bad > 0, "{}", row(s, &f));
+        }
+    }
+}
+
+/// The whole matrix: `scripts/fault-matrix.sh` (prints the table; fails on any unexpected
+/// ending).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "the full fault matrix, about 15 minutes: scripts/fault-matrix.sh"]
+async fn bad_radio_matrix() {
+    let mut settings = Vec::new();
+    for drop in [0.0, 0.1, 0.3] {
+        for dup in [0.0, 0.05] {
+            for jitter in [0.0, 0.2, 0.5] {
+                settings.push(Setting {
+                    name: format!(
+                        "FC {:.0} % loss, {:.0} % dup, {:.0} ms jitter",
+                        drop * 100.0,
+                        dup * 100.0,
+                        jitter * 1000.0
+                    ),
+                    fc: lossy(drop, dup, jitter, 0.0),
+                    gcs: lossy(drop, dup, jitter, 0.0),
+                    fc_outage_s: 0.0,
+                    gcs_outage_s: 0.0,
+                    expect: Ending::Goal,
+                });
+            }
+        }
+    }
+    for corrupt in [0.01, 0.05, 0.2] {
+        settings.push(Setting {
+            name: format!(
+                "FC+GCS {:.0} % truncated, {:.0} % bit-flipped",
+                corrupt * 100.0,
+                corrupt * 100.0
+            ),
+            fc: lossy(0.0, 0.0, 0.0, corrupt),
+            gcs: lossy(0.0, 0.0, 0.0, corrupt),
+            fc_outage_s: 0.0,
+            gcs_outage_s: 0.0,
+            expect: Ending::Goal,
+        });
+    }
+    for reorder in [0.1, 0.3] {
+        settings.push(Setting {
+            name: format!("FC {:.0} % reordered by 300 ms", reorder * 100.0),
+            fc: Faults {
+                reorder,
+                reorder_s: 0.3,
+                ..Faults::default()
+            },
+            gcs: Faults::default(),
+            fc_outage_s: 0.0,
+            gcs_outage_s: 0.0,
+            expect: Ending::Goal,
+        });
+    }
+    for cut in [1.0, 2.0, 10.0, 20.0] {
+        settings.push(Setting {
+            name: format!("FC cut {cut:.0} s (timeout {:.0} s)", tmo_vehicle_s()),
+            fc: Faults::default(),
+            gcs: Faults::default(),
+            fc_outage_s: cut,
+            gcs_outage_s: 0.0,
+            expect: if cut > tmo_vehicle_s() {
+                Ending::GoalAfterFailsafe
+            } else {
+                Ending::Goal
+            },
+        });
+    }
+    for cut in [10.0, 60.0] {
+        settings.push(Setting {
+            name: format!("GCS cut {cut:.0} s"),
+            fc: Faults::default(),
+            gcs: Faults::default(),
+            fc_outage_s: 0.0,
+            gcs_outage_s: cut,
+            expect: Ending::Goal,
+        });
+    }
+    let only = std::env::var("FAULT_MATRIX_ONLY").ok();
+    println!("{TABLE_HEAD}");
+    let mut wrong = Vec::new();
+    for (i, s) in settings.iter().enumerate() {
+        if only.as_deref().is_some_and(|o| !s.name.contains(o)) {
+            continue;
+        }
+        let f = fly(s, 1000 + i as u64).await;
+        println!("{}", row(s, &f));
+        if f.ending != s.expect {
+            wrong.push(format!(
+                "{}: expected {}, got {}",
+                s.name, s.expect, f.ending
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
