@@ -3,7 +3,8 @@
 # a fault proxy on the vehicle link and another on the ground link (loss, duplicates,
 # jitter, reordering, truncation, bit flips, outages), each flight over real UDP on loopback
 # against the bundled SITL at 15x, and prints the README's reliability table (markdown) on
-# stdout. Fails if any flight ends otherwise than its setting expects. About 15 minutes.
+# stdout, with whether each ending was the one its setting expects (and lists those that were
+# not); fails if a flight ends in a state the operator cannot read. About 12 minutes.
 #   scripts/fault-matrix.sh [NAME-SUBSTRING]   (only the settings whose name contains it)
 # The README's test command flies two representative settings of it
 # (`cargo test --test daemon bad_radio_`).

@@ -48,6 +48,7 @@ fn ending_of(m: &MavMessage) -> Option<String> {
                 "crash",
                 "pilot override",
                 "refused",
+                "failsafe",
             ]
             .iter()
             .any(|k| l.contains(k))
@@ -93,6 +94,8 @@ async fn fly_one(gcs: &mut Gcs, proxy: &FaultProxy, start: &str, seed: u64) -> E
     let mut first: Option<f64> = None;
     let (mut last, mut closest, mut decisions) = (0.0, f64::INFINITY, 0usize);
     let mut ending: Option<String> = None;
+    // The last word heard, for a mission that ends in none of those.
+    let mut last_said = String::new();
     let mut started = false;
     let deadline = Instant::now() + Duration::from_secs(300);
     let mut next_start = Instant::now();
@@ -130,6 +133,14 @@ async fn fly_one(gcs: &mut Gcs, proxy: &FaultProxy, start: &str, seed: u64) -> E
                 }
                 _ => {}
             }
+            if let MavMessage::STATUSTEXT(t) = m {
+                last_said = t
+                    .text
+                    .to_str()
+                    .unwrap_or("")
+                    .trim_end_matches('\0')
+                    .to_string();
+            }
             if started && ending.is_none() {
                 ending = ending_of(m);
             }
@@ -142,7 +153,9 @@ async fn fly_one(gcs: &mut Gcs, proxy: &FaultProxy, start: &str, seed: u64) -> E
     let _ = sitl.stop().await;
     gcs.seen.clear();
     Ended {
-        ending: ending.unwrap_or_else(|| "NO ENDING within 300 s of wall time".into()),
+        ending: ending.unwrap_or_else(|| {
+            format!("NO ENDING within 300 s of wall time (last heard: {last_said})")
+        }),
         vehicle_s: last - first.unwrap_or(last),
         decisions,
         closest_m: closest,
