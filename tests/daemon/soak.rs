@@ -131,6 +131,14 @@ async fn fly_one(gcs: &mut Gcs, proxy: &FaultProxy, start: &str, seed: u64) -> E
                 {
                     decisions += 1;
                 }
+                // Engaging or flying: the start was taken even if its ack was lost (in
+                // lockstep the station's socket takes a flood of telemetry and drops some).
+                MavMessage::NAMED_VALUE_FLOAT(n)
+                    if n.name.to_str().unwrap_or("").trim_end_matches('\0') == "lw_phase"
+                        && (n.value == 1.0 || n.value == 2.0) =>
+                {
+                    started = true;
+                }
                 _ => {}
             }
             if let MavMessage::STATUSTEXT(t) = m {
