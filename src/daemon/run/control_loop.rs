@@ -33,6 +33,9 @@ use std::time::Instant;
 /// Setpoints whose latency and stamp [`Summary`] keeps (3.6 h at 10 Hz): a daemon that runs
 /// for days neither grows without bound nor copies a huge vector in its control loop.
 const RECORDED_SETPOINTS: usize = 1 << 17;
+/// Decisions [`Summary`] keeps (30 days at one per 20 s): the soak's slow memory creep was
+/// this list growing with every mission of a daemon that runs for weeks.
+const RECORDED_DECISIONS: usize = 1 << 17;
 
 /// The control loop: everything it decides with, and where its words go.
 pub(super) struct ControlLoop<'a> {
@@ -364,7 +367,9 @@ impl<'a> ControlLoop<'a> {
                     for m in gcs::decision_values(&rec) {
                         self.to_gcs.own(m);
                     }
-                    self.summary.decisions.push(rec);
+                    if self.summary.decisions.len() < RECORDED_DECISIONS {
+                        self.summary.decisions.push(rec);
+                    }
                 }
                 Output::CommandHold => {
                     self.to_fc

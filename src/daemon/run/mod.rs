@@ -64,6 +64,7 @@ pub enum DaemonError {
 #[derive(Debug, Clone)]
 pub struct Summary {
     pub phase: Phase,
+    /// The decisions, in order; the first 2¹⁷.
     pub decisions: Vec<DecisionRecord>,
     pub setpoints_sent: u64,
     /// Messages dropped because a send queue was full.
