@@ -136,9 +136,27 @@ impl Worker {
             rate_source,
             ..FlightConfig::default()
         };
-        let f = match &j.learn {
-            None => inprocess::fly(&mut sim, &problem, &policy.values, &fc),
-            Some(settings) => {
+        let blimp = match j.fc_profile.as_str() {
+            "leeway" => None,
+            "ardupilot-blimp" if j.learn.is_some() => {
+                return Err("field `learn`: learning flights fly only the leeway interface".into())
+            }
+            "ardupilot-blimp" => Some(
+                crate::fc_interface::BlimpLink::new(&m, 1.0 / fc.setpoint_period_s)
+                    .map_err(|e| format!("field `fc_profile`: {e}"))?,
+            ),
+            other => {
+                return Err(format!(
+                    "field `fc_profile`: expected \"leeway\" or \"ardupilot-blimp\", got {other:?}"
+                ))
+            }
+        };
+        let f = match (&j.learn, blimp) {
+            (_, Some(mut link)) => {
+                inprocess::fly_blimp(&mut sim, &problem, &policy.values, &fc, &mut link)
+            }
+            (None, None) => inprocess::fly(&mut sim, &problem, &policy.values, &fc),
+            (Some(settings), None) => {
                 let plan_rule = policy.meta.wind_rule.ok_or_else(|| {
                     "field `learn`: the policy was planned from a given wind field, not a \
                      designation rule: there is no free stream to learn"

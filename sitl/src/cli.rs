@@ -116,6 +116,62 @@ pub struct SitlArgs {
     /// With --refuse-arm: refuse only the first N arm requests, then arm (the check clears).
     #[arg(long, value_name = "N", requires = "refuse_arm")]
     pub refuse_arm_times: Option<u32>,
+    /// Which flight controller to speak as: `leeway` (SET_POSITION_TARGET_LOCAL_NED, the
+    /// default) or `ardupilot-blimp` (ArduPilot Blimp: RC_CHANNELS_OVERRIDE from
+    /// MAV_GCS_SYSID in VELOCITY, a ground-velocity hold, no wind measurement, its
+    /// parameters over the parameter protocol; `sitl/src/vehicle/blimp.rs`).
+    #[arg(long, default_value = "leeway", value_parser = ["leeway", "ardupilot-blimp"])]
+    pub fc_profile: String,
+    /// With --fc-profile ardupilot-blimp: set one of its parameters, NAME=VALUE (repeatable;
+    /// e.g. MAV_GCS_SYSID=200, MAX_VEL_XY=0.2).
+    #[arg(long, value_name = "NAME=VALUE", value_parser = parse_fc_param)]
+    pub fc_param: Vec<(String, f32)>,
+    /// Send no WIND and no WIND_COV (a flight controller without a wind estimate).
+    #[arg(long)]
+    pub no_wind_report: bool,
+}
+
+/// Parse `NAME=VALUE` for --fc-param.
+pub fn parse_fc_param(s: &str) -> Result<(String, f32), String> {
+    let Some((k, v)) = s.split_once('=') else {
+        return Err(format!("expected NAME=VALUE, got `{s}`"));
+    };
+    match v.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && !k.trim().is_empty() => Ok((k.trim().to_string(), v)),
+        _ => Err(format!("expected NAME=VALUE with a number, got `{s}`")),
+    }
+}
+
+/// The ardupilot-blimp profile's parameters from `--fc-profile` and `--fc-param` (none for
+/// `leeway`); a name the profile does not serve is an error naming it.
+fn blimp_params(
+    args: &SitlArgs,
+) -> Result<Option<std::collections::BTreeMap<String, f32>>, CliError> {
+    if args.fc_profile != "ardupilot-blimp" {
+        if let Some((k, _)) = args.fc_param.first() {
+            return Err(CliError::Value {
+                name: "fc-param",
+                why: format!("{k}: only --fc-profile ardupilot-blimp has parameters"),
+            });
+        }
+        return Ok(None);
+    }
+    let mut p = crate::vehicle::blimp::default_params();
+    for (k, v) in &args.fc_param {
+        match p.get_mut(k) {
+            Some(slot) => *slot = *v,
+            None => {
+                return Err(CliError::Value {
+                    name: "fc-param",
+                    why: format!(
+                        "{k}: not a parameter of the ardupilot-blimp profile (it serves: {})",
+                        p.keys().cloned().collect::<Vec<_>>().join(", ")
+                    ),
+                })
+            }
+        }
+    }
+    Ok(Some(p))
 }
 
 /// Why the simulated airship could not be built from the arguments.
@@ -329,6 +385,8 @@ pub fn settings(args: &SitlArgs) -> Result<Settings, CliError> {
                 }),
                 None => None,
             },
+            blimp: blimp_params(args)?,
+            no_wind_report: args.no_wind_report,
             ..AutopilotConfig::default()
         },
         run: RunConfig {
@@ -456,5 +514,36 @@ mod tests {
         assert_eq!(s.autopilot.origin.unwrap().alt_msl_m, 554.0);
         assert!(!s.autopilot.gps);
         assert!(settings(&parse(&[]).unwrap()).unwrap().autopilot.gps);
+    }
+
+    #[test]
+    fn the_ardupilot_blimp_profile_takes_its_parameters() {
+        assert!(settings(&parse(&[]).unwrap())
+            .unwrap()
+            .autopilot
+            .blimp
+            .is_none());
+        assert!(parse(&["--fc-profile", "px4"]).is_err());
+        let a = parse(&[
+            "--fc-profile",
+            "ardupilot-blimp",
+            "--fc-param",
+            "MAV_GCS_SYSID=200",
+            "--fc-param",
+            "MAX_VEL_XY = 0.2",
+        ])
+        .unwrap();
+        let p = settings(&a).unwrap().autopilot.blimp.unwrap();
+        assert_eq!((p["MAV_GCS_SYSID"], p["MAX_VEL_XY"]), (200.0, 0.2));
+        assert_eq!(p["RC_OVERRIDE_TIME"], 3.0);
+        let a = parse(&["--fc-profile", "ardupilot-blimp", "--fc-param", "NOPE=1"]).unwrap();
+        let e = settings(&a).unwrap_err().to_string();
+        assert!(e.starts_with("--fc-param") && e.contains("NOPE"), "{e}");
+        let e = settings(&parse(&["--fc-param", "MAX_VEL_XY=1"]).unwrap()).unwrap_err();
+        assert!(
+            e.to_string().contains("only --fc-profile ardupilot-blimp"),
+            "{e}"
+        );
+        assert!(parse(&["--fc-param", "MAX_VEL_XY"]).is_err());
     }
 }

@@ -6,6 +6,7 @@
 //! plant the MAVLink vehicle serves: for tests and large Monte Carlo evaluations where UDP
 //! would only add noise and time.
 
+use crate::fc_interface::BlimpLink;
 use crate::sim::{Mode, Observation, Simulator};
 use crate::vehicle::telemetry::{custom_mode, custom_mode_of};
 use leeway::link::telemetry::VehicleState;
@@ -149,7 +150,20 @@ fn ending_of(phase: &Phase) -> Ending {
 
 /// Arm, enter guided mode, start the guidance and fly `problem` with `values` until an ending.
 pub fn fly(sim: &mut Simulator, problem: &Problem, values: &[f64], cfg: &FlightConfig) -> Flight {
-    fly_plans(sim, cfg, &mut Fixed { problem, values })
+    fly_plans(sim, cfg, &mut Fixed { problem, values }, None)
+}
+
+/// [`fly`] through ArduPilot Blimp's interface ([`crate::fc_interface`]): the setpoints go
+/// out as the daemon's RC overrides into the SITL's `ardupilot-blimp` flight controller, which
+/// holds them as a ground velocity; the decisions fly the designated wind.
+pub fn fly_blimp(
+    sim: &mut Simulator,
+    problem: &Problem,
+    values: &[f64],
+    cfg: &FlightConfig,
+    link: &mut BlimpLink,
+) -> Flight {
+    fly_plans(sim, cfg, &mut Fixed { problem, values }, Some(link))
 }
 
 /// What a learning flight needs besides the simulator: the mission, the policy it starts
@@ -185,7 +199,7 @@ pub fn fly_learning(sim: &mut Simulator, cfg: &FlightConfig, learning: Learning)
         replan: learning.replan,
         records: Vec::new(),
     };
-    fly_plans(sim, cfg, &mut plans)
+    fly_plans(sim, cfg, &mut plans, None)
 }
 
 /// One replan of a learning flight.
@@ -285,7 +299,12 @@ impl Plans for Learner<'_> {
     }
 }
 
-fn fly_plans(sim: &mut Simulator, cfg: &FlightConfig, plans: &mut dyn Plans) -> Flight {
+fn fly_plans(
+    sim: &mut Simulator,
+    cfg: &FlightConfig,
+    plans: &mut dyn Plans,
+    mut link: Option<&mut BlimpLink>,
+) -> Flight {
     // The operator's part: armed and guided before the start, so the guidance flies from its
     // first observation (a crashed simulator cannot arm; the loop then ends on `crashed`).
     let _ = sim.set_armed(true);
@@ -311,7 +330,11 @@ fn fly_plans(sim: &mut Simulator, cfg: &FlightConfig, plans: &mut dyn Plans) -> 
         if now >= cfg.max_time_s {
             break Ending::TimeLimit;
         }
-        let st = vehicle_state(&o);
+        let mut st = vehicle_state(&o);
+        if let Some(b) = link.as_deref_mut() {
+            let (problem, _) = plans.current();
+            st = b.state(&st, |x, y| problem.wind_at(x, y));
+        }
         if guidance.phase() == Phase::Idle {
             guidance.command(Command::Start, &st);
         }
@@ -325,7 +348,10 @@ fn fly_plans(sim: &mut Simulator, cfg: &FlightConfig, plans: &mut dyn Plans) -> 
         let (problem, values) = plans.current();
         for out in guidance.tick(&problem, values, &settings, &st) {
             match out {
-                Output::Setpoint(sp, _) => sim.set_setpoint(sp, now),
+                Output::Setpoint(sp, _) => match link.as_deref_mut() {
+                    Some(b) => b.setpoint(&sp, &st, now),
+                    None => sim.set_setpoint(sp, now),
+                },
                 Output::Decided(r) => decisions.push(r),
                 Output::ArmAndGuide { arm, guide } => {
                     if arm {
@@ -335,7 +361,11 @@ fn fly_plans(sim: &mut Simulator, cfg: &FlightConfig, plans: &mut dyn Plans) -> 
                         sim.set_mode(Mode::Guided);
                     }
                 }
-                Output::CommandHold => sim.set_mode(Mode::Hold),
+                Output::CommandHold => match link.as_deref_mut() {
+                    // LOITER: the ground-velocity hold at zero.
+                    Some(b) => b.hold(),
+                    None => sim.set_mode(Mode::Hold),
+                },
                 Output::PhaseChanged(_) | Output::Warn(_) => {}
             }
         }
@@ -344,6 +374,11 @@ fn fly_plans(sim: &mut Simulator, cfg: &FlightConfig, plans: &mut dyn Plans) -> 
             p => break ending_of(&p),
         }
         for _ in 0..steps_per_setpoint {
+            if let Some(b) = link.as_deref() {
+                // The flight controller reads its sticks every loop.
+                let t = sim.time_s();
+                sim.set_velocity(b.command(t), t);
+            }
             sim.step();
         }
     };

@@ -11,6 +11,8 @@
 //!   with events (crash, leaving the area, setpoint timeout).
 //! - [`log`]: the per-run CSV log.
 //! - [`inprocess`]: leeway's pilot flying the simulator directly (tests, Monte Carlo).
+//! - [`fc_interface`]: the in-process flights' interface: leeway's contract or ArduPilot
+//!   Blimp's RC overrides (the daemon's wire into the SITL's `ardupilot-blimp` profile).
 //! - [`batch`]: `leeway-sitl batch`, the flight worker of `leeway eval` (JSON lines in and out).
 //! - [`vehicle`]: the MAVLink vehicle (telemetry, commands, setpoints) around a [`vehicle::Plant`].
 //! - [`cfd`]: the OpenFOAM case generator of a mission's CFD wind (binary `leeway-cfd`).
@@ -21,6 +23,7 @@ pub mod cfd;
 pub mod cli;
 pub mod controller;
 pub mod dynamics;
+pub mod fc_interface;
 pub mod inprocess;
 pub mod log;
 pub mod sim;

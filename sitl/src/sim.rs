@@ -29,7 +29,7 @@
 //!   it reports is ground velocity minus that measured air velocity, plus optional Gaussian
 //!   noise per axis (`wind_noise_mps`).
 
-use crate::controller::{FlightController, Measured};
+use crate::controller::{FlightController, Measured, VelocityCommand, VelocityHold};
 use crate::dynamics::params::TurbulenceIntensity;
 use crate::dynamics::{
     kinematics, Actuators, AirAt, Airship, ModelKind, Params, ParamsError, State,
@@ -267,6 +267,10 @@ pub struct Simulator {
     mode: Mode,
     armed: bool,
     setpoint: Setpoint,
+    /// A ground-velocity command instead of the setpoint (the `ardupilot-blimp` profile's
+    /// VELOCITY and LOITER), and its hold ([`crate::controller::velocity_hold`]).
+    velocity: Option<VelocityCommand>,
+    velocity_hold: VelocityHold,
     last_setpoint_s: f64,
     timed_out: bool,
     hold_z: f64,
@@ -583,6 +587,8 @@ impl Simulator {
             mode: Mode::Hold,
             armed: false,
             setpoint: hold,
+            velocity: None,
+            velocity_hold: VelocityHold::default(),
             last_setpoint_s: 0.0,
             timed_out: false,
             hold_z: position[2],
@@ -648,6 +654,32 @@ impl Simulator {
             return;
         }
         self.setpoint = sp;
+        self.velocity = None;
+        self.last_setpoint_s = if now_s.is_finite() { now_s } else { self.time };
+        self.timed_out = false;
+    }
+
+    /// A body-frame ground-velocity command (ArduPilot Blimp's VELOCITY), received at
+    /// simulation time `now_s`: guided mode then holds it
+    /// ([`crate::controller::velocity_hold`]) instead of a setpoint, until the next setpoint;
+    /// the setpoint timeout applies alike. Non-finite values are refused with a
+    /// [`SimEvent::Text`].
+    pub fn set_velocity(&mut self, cmd: VelocityCommand, now_s: f64) {
+        let v = [
+            cmd.forward_mps,
+            cmd.right_mps,
+            cmd.up_mps,
+            cmd.yaw_rate_rad_s,
+        ];
+        if !v.iter().all(|x| x.is_finite()) {
+            self.events
+                .push(SimEvent::Text("velocity ignored: not finite".into()));
+            return;
+        }
+        if self.velocity.is_none() {
+            self.velocity_hold.reset();
+        }
+        self.velocity = Some(cmd);
         self.last_setpoint_s = if now_s.is_finite() { now_s } else { self.time };
         self.timed_out = false;
     }
@@ -763,7 +795,20 @@ impl Simulator {
             self.events.push(SimEvent::SetpointTimeout);
         }
         self.targets = if self.mode == Mode::Guided && !self.timed_out {
-            self.setpoint
+            match self.velocity {
+                Some(cmd) => {
+                    let (fc, p) = (&self.controller, &self.state);
+                    self.velocity_hold.targets(
+                        &cmd,
+                        self.wind_measured.into(),
+                        p.euler[2],
+                        p.position_ned[2],
+                        self.dt,
+                        |v| fc.height_error_for(v),
+                    )
+                }
+                None => self.setpoint,
+            }
         } else {
             Setpoint {
                 surge_mps: 0.0,

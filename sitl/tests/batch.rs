@@ -45,6 +45,7 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         vehicle: "default".into(),
         vary: vec![],
         learn: None,
+        fc_profile: "leeway".into(),
     };
     let sample = SampleJob {
         id: 12,

@@ -68,6 +68,15 @@ pub struct FlyJob {
     /// the policy flies as planned.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub learn: Option<crate::pilot::wind_learning::LearnSettings>,
+    /// The flight controller's interface: `leeway` (setpoints, the measured wind) or
+    /// `ardupilot-blimp` (ArduPilot Blimp's RC overrides and ground-velocity hold, the
+    /// designated wind; `leeway-sitl`'s `fc_interface`).
+    #[serde(default = "default_fc_profile")]
+    pub fc_profile: String,
+}
+
+fn default_fc_profile() -> String {
+    "leeway".into()
 }
 
 /// One replan of a learning flight.
@@ -280,6 +289,7 @@ pub fn parse_job(line: &str) -> Result<Job, BadJob> {
                 vehicle: f.opt("vehicle", default_vehicle())?,
                 vary: f.opt("vary", Vec::new())?,
                 learn: f.opt("learn", None)?,
+                fc_profile: f.opt("fc_profile", default_fc_profile())?,
             };
             if let Some(l) = &job.learn {
                 l.check().map_err(|e| f.bad("learn", &e))?;
@@ -405,6 +415,7 @@ mod tests {
             vehicle: "realistic".into(),
             vary: vec!["tail.force_max_n=0.05".into()],
             learn: Some(crate::pilot::wind_learning::LearnSettings::default()),
+            fc_profile: "ardupilot-blimp".into(),
         }
     }
 

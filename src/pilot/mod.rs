@@ -1,5 +1,7 @@
 //! PURE: the pilot, the one flight logic that the daemon (over MAVLink) and the in-process
 //! evaluation flight (against the simulator) both run.
+//! - [`companion_wind`]: the companion's own wind estimate where the flight controller sends
+//!   none (ground velocity minus the held airspeed surge along the heading), filtered.
 //! - [`decision`]: the onboard decision (paper eqs. 15-19): `df`, the compensated displacement,
 //!   the predicted cell and the choice; the terminal x-y cells.
 //! - [`frames`]: the flight controller's local frame (about its EKF origin) and the mission's
@@ -13,6 +15,7 @@
 //!   unknown positions, stalled or jumping clocks, skew, stale wind).
 //! - [`wind_learning`]: the free-stream wind learned from exposed cells, and when to replan.
 
+pub mod companion_wind;
 pub mod decision;
 pub mod frames;
 pub mod guidance;

@@ -351,3 +351,164 @@ async fn blimp_pilot_override_from_a_station_ends_the_flight_without_a_release()
         Phase::PilotOverride(Takeover::RcOverride(255, 190))
     );
 }
+
+/// Our SITL in its `ardupilot-blimp` profile (`leeway-sitl --fc-profile ardupilot-blimp`): the
+/// daemon reads its parameters, arms it, switches it to VELOCITY and flies the paper mission
+/// from start I to the goal on RC overrides alone (the SITL drops position targets, as the
+/// firmware does), in the SITL's analytic wind, which the profile does not measure: the
+/// decisions fly the designated wind and say so.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn blimp_profile_of_our_sitl_is_flown_to_the_goal_on_overrides() {
+    let sitl = start_sitl_with(
+        "I",
+        15.0,
+        &[
+            "--fc-profile",
+            "ardupilot-blimp",
+            "--fc-param",
+            "MAV_GCS_SYSID=200",
+        ],
+    )
+    .await;
+    let daemon = start_daemon(blimp_config(sitl.addr)).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    let mut rc: Vec<[u16; 4]> = Vec::new();
+    let mut min_agl = f64::INFINITY;
+    let terrain = mission().terrain;
+    let ended = gcs
+        .until(150.0, |m| {
+            if let MavMessage::RC_CHANNELS(c) = m {
+                rc.push([c.chan1_raw, c.chan2_raw, c.chan3_raw, c.chan4_raw]);
+            }
+            if let MavMessage::LOCAL_POSITION_NED(l) = m {
+                let ground = leeway::terrain::HeightMap::height(&terrain, l.x as f64, l.y as f64);
+                min_agl = min_agl.min(-(l.z as f64) - ground);
+            }
+            is_text(m, "goal reached")
+                || is_text(m, "hold:")
+                || is_text(m, "CRASH")
+                || is_text(m, "refused")
+        })
+        .await;
+    let summary = daemon.stop().await;
+    let sim = sitl.stop().await;
+    let texts = gcs.statustexts();
+    assert!(ended, "{texts:?}");
+    assert_eq!(
+        summary.phase,
+        Phase::Hold(leeway::pilot::phase::HoldReason::GoalReached),
+        "{texts:?}"
+    );
+    assert!(
+        texts
+            .iter()
+            .any(|t| t == "leeway: wind source: designated only"),
+        "{texts:?}"
+    );
+    // Everything went as overrides from MAV_GCS_SYSID (200 here, read from the SITL):
+    // nothing was dropped, no position target was sent.
+    let a = sim.autopilot;
+    assert!(a.overrides > 100, "{a:?}");
+    assert_eq!(
+        (a.overrides_dropped, a.setpoints_dropped, a.setpoints),
+        (0, 0, 0),
+        "{a:?}"
+    );
+    // The FC flew our sticks: pitch near 1920 µs (1.0 of MAX_VEL_XY 1.2), roll neutral.
+    let cruising = rc.iter().filter(|c| (1900..=1940).contains(&c[1])).count();
+    assert!(
+        cruising * 2 > rc.len(),
+        "{} of {} cruising: {:?}",
+        cruising,
+        rc.len(),
+        &rc[rc.len().saturating_sub(5)..]
+    );
+    assert!(rc.iter().all(|c| c[0] == 1500), "roll stays neutral");
+    // The companion's height loop on the throttle holds the cruise height (5 m) above the
+    // terrain: never below 4 m.
+    assert!(min_agl > 4.0, "lowest {min_agl:.2} m above the terrain");
+    eprintln!(
+        "blimp profile: {} decisions, lowest {min_agl:.2} m AGL, sim {:.0} s, {} overrides",
+        summary.decisions.len(),
+        sim.sim_time_s,
+        a.overrides
+    );
+}
+
+/// Our SITL's parameters decide: with SIMPLE_MODE 1 the daemon refuses before commanding
+/// anything, naming the parameter it read from the SITL.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn blimp_profile_of_our_sitl_refuses_simple_mode() {
+    let sitl = start_sitl_with(
+        "I",
+        15.0,
+        &[
+            "--fc-profile",
+            "ardupilot-blimp",
+            "--fc-param",
+            "SIMPLE_MODE=1",
+        ],
+    )
+    .await;
+    let (_stop, task, _) = spawn(blimp_config(sitl.addr)).await;
+    let r = tokio::time::timeout(Duration::from_secs(30), task)
+        .await
+        .expect("the daemon stops by itself")
+        .unwrap();
+    let sim = sitl.stop().await;
+    let e = r.unwrap_err().to_string();
+    assert!(e.contains("SIMPLE_MODE") && e.contains("refused"), "{e}");
+    assert_eq!(
+        (sim.autopilot.overrides, sim.autopilot.commands),
+        (0, 0),
+        "{:?}",
+        sim.autopilot
+    );
+}
+
+/// The `leeway` profile against our SITL with `--no-wind-report` (a flight controller that
+/// sends neither WIND nor WIND_COV): the daemon flies the designated wind until its own
+/// estimate from the ground velocity and the held surge is ready, says so, and reaches the
+/// goal in the SITL's analytic wind.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn leeway_profile_without_a_wind_report_flies_on_the_companion_estimate() {
+    let sitl = start_sitl_with("I", 15.0, &["--no-wind-report"]).await;
+    let daemon = start_daemon(fly_config(
+        sitl.addr,
+        RawFlyConfig {
+            autostart: Some(true),
+            ..Default::default()
+        },
+    ))
+    .await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    let ended = gcs
+        .until(150.0, |m| {
+            is_text(m, "goal reached") || is_text(m, "hold:") || is_text(m, "CRASH")
+        })
+        .await;
+    let summary = daemon.stop().await;
+    let _ = sitl.stop().await;
+    let texts = gcs.statustexts();
+    assert!(ended, "{texts:?}");
+    assert_eq!(
+        summary.phase,
+        Phase::Hold(leeway::pilot::phase::HoldReason::GoalReached),
+        "{texts:?}"
+    );
+    let src: Vec<&String> = texts.iter().filter(|t| t.contains("wind source")).collect();
+    assert_eq!(
+        src,
+        [
+            "leeway: wind source: designated only",
+            "leeway: wind source: estimate"
+        ],
+        "{texts:?}"
+    );
+    let values: Vec<f32> = gcs.named("lw_wsrc").iter().map(|v| v.1).collect();
+    assert_eq!(values, [3.0, 2.0]);
+    // Every decision had a finite wind to decide with (designated first, then estimated).
+    let winds: Vec<[f64; 2]> = summary.decisions.iter().map(|d| d.measured.wind).collect();
+    assert!(winds.iter().flatten().all(|w| w.is_finite()), "{winds:?}");
+    eprintln!("companion: decisions' winds {winds:?}");
+}

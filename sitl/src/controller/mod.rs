@@ -10,9 +10,11 @@
 
 pub mod allocation;
 pub mod pi;
+pub mod velocity_hold;
 
 pub use allocation::{allocate, Allocation, ThrustLimits};
 pub use pi::Pi;
+pub use velocity_hold::{VelocityCommand, VelocityHold};
 
 use crate::dynamics::{Actuators, Derived};
 
@@ -139,6 +141,18 @@ impl FlightController {
         mag.copysign(e)
     }
 
+    /// The inverse of [`FlightController::climb_target`]: the height error `e = z_target − z`
+    /// whose climb-rate target is `climb_ned` (NED, down positive). Beyond `climb_max_mps`
+    /// the error that saturates the climb (the vehicle cannot climb faster).
+    pub fn height_error_for(&self, climb_ned: f64) -> f64 {
+        let v = climb_ned.abs().min(self.climb_max);
+        if v == 0.0 || !v.is_finite() {
+            return 0.0;
+        }
+        let e = (v / self.height_kp).max(v * v / self.heave_accel_max);
+        e.copysign(climb_ned)
+    }
+
     /// One control period of `dt` seconds: actuator commands for the targets.
     pub fn update(&mut self, m: &Measured, t: &Targets, dt: f64) -> Actuators {
         let pl = self.plant;
@@ -178,6 +192,17 @@ impl FlightController {
 mod tests {
     use super::*;
     use crate::dynamics::Params;
+
+    #[test]
+    fn height_error_for_inverts_the_climb_target() {
+        let fc = FlightController::new(&Derived::new(Params::default()));
+        for v in [-0.45, -0.2, -0.01, 0.0, 0.03, 0.3] {
+            let e = fc.height_error_for(v);
+            assert!((fc.climb_target(e) - v).abs() < 1e-12, "{v} -> {e}");
+        }
+        // Beyond the vehicle's climb limit: the limit.
+        assert!((fc.climb_target(fc.height_error_for(-2.0)) + 0.5).abs() < 1e-12);
+    }
 
     #[test]
     fn climb_target_respects_limits_and_braking() {

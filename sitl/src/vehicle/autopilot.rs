@@ -2,6 +2,7 @@
 //! from ground peers (commands, setpoints) and, stepped by the run loop, produces telemetry
 //! and event messages. Everything it wants sent goes into an `out` vector as [`Outgoing`].
 
+use super::blimp::{self, BlimpFc};
 use super::plant::{Mode, Plant, SimEvent};
 use super::streams::{ids, Streams};
 use super::telemetry::{self, Home};
@@ -63,6 +64,12 @@ pub struct AutopilotConfig {
     pub boot_epoch_us: u64,
     /// Refuse arming (`--refuse-arm`), as a vehicle failing its pre-arm checks.
     pub refuse_arm: Option<ArmRefusal>,
+    /// Speak as ArduPilot Blimp with these parameters (`--fc-profile ardupilot-blimp`,
+    /// [`super::blimp`]); `None`: leeway's own setpoint contract.
+    pub blimp: Option<std::collections::BTreeMap<String, f32>>,
+    /// Send no `WIND` and no `WIND_COV` at all (`--no-wind-report`): a flight controller
+    /// without a wind estimate.
+    pub no_wind_report: bool,
 }
 
 impl Default for AutopilotConfig {
@@ -78,6 +85,8 @@ impl Default for AutopilotConfig {
             telemetry_hz: 10.0,
             boot_epoch_us: 0,
             refuse_arm: None,
+            blimp: None,
+            no_wind_report: false,
         }
     }
 }
@@ -90,6 +99,11 @@ pub struct AutopilotStats {
     pub commands: u64,
     pub commands_unsupported: u64,
     pub steps: u64,
+    /// `ardupilot-blimp`: RC overrides taken and dropped (wrong system id, overrides off),
+    /// and position targets dropped (the firmware has no handler for them).
+    pub overrides: u64,
+    pub overrides_dropped: u64,
+    pub setpoints_dropped: u64,
 }
 
 /// The autopilot.
@@ -112,6 +126,8 @@ pub struct Autopilot<P: Plant> {
     origin: Option<Geodetic>,
     /// Home: the local position where the vehicle booted.
     home_ned: [f64; 3],
+    /// The `ardupilot-blimp` profile's state (none: leeway's contract).
+    blimp: Option<BlimpFc>,
 }
 
 /// Message id of `MESSAGE_INTERVAL`.
@@ -129,9 +145,17 @@ fn ack(command: MavCmd, result: MavResult, to: &MavHeader) -> Payload {
 }
 
 impl<P: Plant> Autopilot<P> {
-    pub fn new(plant: P, cfg: AutopilotConfig) -> Self {
+    pub fn new(mut plant: P, cfg: AutopilotConfig) -> Self {
         let streams = Streams::new(cfg.heartbeat_hz, cfg.telemetry_hz);
-        let custom_mode = telemetry::custom_mode_of(plant.observe().mode);
+        let blimp = cfg.blimp.clone().map(BlimpFc::new);
+        let custom_mode = match &blimp {
+            // Where the firmware's receiver switch puts it 2 s after boot.
+            Some(_) => {
+                plant.set_mode(blimp::plant_mode(blimp::modes::LOITER));
+                blimp::modes::LOITER
+            }
+            None => telemetry::custom_mode_of(plant.observe().mode),
+        };
         let (frame, truth) = frame_of(plant.site(), cfg.origin);
         let home_ned = frame.to_fc(plant.observe().position_ned);
         Autopilot {
@@ -146,7 +170,13 @@ impl<P: Plant> Autopilot<P> {
             comm_errors: 0,
             stats: AutopilotStats::default(),
             last_refusal: None,
+            blimp,
         }
+    }
+
+    /// The `ardupilot-blimp` profile's RC and parameter state (none for `leeway`).
+    pub fn blimp(&self) -> Option<&BlimpFc> {
+        self.blimp.as_ref()
     }
 
     pub fn plant(&self) -> &P {
@@ -162,7 +192,11 @@ impl<P: Plant> Autopilot<P> {
     }
 
     pub fn stats(&self) -> AutopilotStats {
-        self.stats
+        let mut s = self.stats;
+        if let Some(b) = &self.blimp {
+            (s.overrides, s.overrides_dropped) = (b.taken, b.dropped);
+        }
+        s
     }
 
     pub fn config(&self) -> &AutopilotConfig {
@@ -176,6 +210,19 @@ impl<P: Plant> Autopilot<P> {
 
     /// Advance the plant one step; queue its events as `STATUSTEXT` and the telemetry now due.
     pub fn step(&mut self, out: &mut Vec<Outgoing>) {
+        if let Some(b) = &self.blimp {
+            // VELOCITY flies the sticks as a ground velocity, LOITER holds zero; given every
+            // step, as the firmware's loop reads its RC input every loop.
+            let now = self.plant.time_s();
+            let cmd = match self.custom_mode {
+                blimp::modes::VELOCITY => Some(b.command(now)),
+                blimp::modes::LOITER => Some(Default::default()),
+                _ => None,
+            };
+            if let Some(cmd) = cmd {
+                self.plant.set_velocity(cmd, now);
+            }
+        }
         self.plant.step();
         self.stats.steps += 1;
         for ev in self.plant.take_events() {
@@ -219,6 +266,17 @@ impl<P: Plant> Autopilot<P> {
         let obs = self.plant.observe();
         let local = self.frame.to_fc(obs.position_ned);
         Some(match id {
+            ids::WIND | ids::WIND_COV if self.cfg.no_wind_report => return None,
+            ids::HEARTBEAT if self.blimp.is_some() => {
+                telemetry::heartbeat_in(&obs, self.custom_mode)
+            }
+            // No airspeed sensor: the firmware's WIND is always this, and it has no WIND_COV.
+            ids::WIND if self.blimp.is_some() => telemetry::wind_unmeasured(&obs),
+            ids::WIND_COV if self.blimp.is_some() => return None,
+            ids::RC_CHANNELS => {
+                let b = self.blimp.as_ref()?;
+                telemetry::rc_channels(&obs, &b.channels(obs.time_s))
+            }
             ids::HEARTBEAT => {
                 let reported = match telemetry::mode_of_custom(self.custom_mode) {
                     Some(m) if m == obs.mode => self.custom_mode,
@@ -306,6 +364,9 @@ impl<P: Plant> Autopilot<P> {
                     ));
                 }
             }
+            Content::Message(m)
+                if self.blimp.is_some()
+                    && self.blimp_message(from, frame.header.system_id as u8, m, out) => {}
             Content::Message(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp))
                 if self.for_us(sp.target_system, sp.target_component) =>
             {
@@ -323,6 +384,79 @@ impl<P: Plant> Autopilot<P> {
             }
             _ => {}
         }
+    }
+
+    /// A message only the `ardupilot-blimp` profile treats its own way: whether it was one.
+    fn blimp_message(
+        &mut self,
+        from: SocketAddr,
+        sysid: u8,
+        m: &MavMessage,
+        out: &mut Vec<Outgoing>,
+    ) -> bool {
+        let now = self.plant.time_s();
+        let Some(b) = self.blimp.as_mut() else {
+            return false;
+        };
+        let (id, comp) = (self.cfg.system_id, self.cfg.component_id);
+        let mine = |s: u8, c: u8| (s == 0 || s == id) && (c == 0 || c == comp);
+        match m {
+            // No handler in the firmware: dropped without a word.
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(_)
+            | MavMessage::SET_POSITION_TARGET_GLOBAL_INT(_)
+            | MavMessage::SET_ATTITUDE_TARGET(_) => {
+                self.stats.setpoints_dropped += 1;
+            }
+            MavMessage::RC_CHANNELS_OVERRIDE(r) if mine(r.target_system, r.target_component) => {
+                b.take_override(sysid, blimp::override_channels(r), now);
+            }
+            MavMessage::PARAM_REQUEST_READ(p) if mine(p.target_system, p.target_component) => {
+                let name = telemetry::param_name(&p.param_id);
+                let found = if p.param_index >= 0 {
+                    b.params().iter().enumerate().nth(p.param_index as usize)
+                } else {
+                    b.params()
+                        .iter()
+                        .enumerate()
+                        .find(|(_, (k, _))| **k == name)
+                };
+                // An unknown name gets no reply at all, as the firmware's.
+                if let Some((i, (k, v))) = found {
+                    let n = b.params().len();
+                    out.push(Outgoing::To(
+                        from,
+                        Payload::Msg(telemetry::param_value(k, *v, i, n)),
+                    ));
+                }
+            }
+            MavMessage::PARAM_REQUEST_LIST(p) if mine(p.target_system, p.target_component) => {
+                let n = b.params().len();
+                for (i, (k, v)) in b.params().iter().enumerate() {
+                    out.push(Outgoing::To(
+                        from,
+                        Payload::Msg(telemetry::param_value(k, *v, i, n)),
+                    ));
+                }
+            }
+            MavMessage::PARAM_SET(p) if mine(p.target_system, p.target_component) => {
+                let name = telemetry::param_name(&p.param_id);
+                if b.set_param(&name, p.param_value) {
+                    let n = b.params().len();
+                    if let Some((i, (k, v))) = b
+                        .params()
+                        .iter()
+                        .enumerate()
+                        .find(|(_, (k, _))| **k == name)
+                    {
+                        out.push(Outgoing::All(Payload::Msg(telemetry::param_value(
+                            k, *v, i, n,
+                        ))));
+                    }
+                }
+            }
+            _ => return false,
+        }
+        true
     }
 
     /// The altitude of the true origin of the local frame (without a site: the configured
@@ -424,6 +558,25 @@ impl<P: Plant> Autopilot<P> {
                             MavResult::MAV_RESULT_FAILED
                         }
                     },
+                }
+            }
+            MavCmd::MAV_CMD_DO_SET_MODE if self.blimp.is_some() => {
+                let n = c.param2 as u32;
+                match blimp::mode_name(n).filter(|_| c.param2.fract() == 0.0 && c.param2 >= 0.0) {
+                    Some(name) => {
+                        self.plant.set_mode(blimp::plant_mode(n));
+                        self.custom_mode = n;
+                        self.report(MavSeverity::MAV_SEVERITY_INFO, format!("mode {name}"), out);
+                        MavResult::MAV_RESULT_ACCEPTED
+                    }
+                    None => {
+                        self.report(
+                            MavSeverity::MAV_SEVERITY_WARNING,
+                            format!("No such mode {}", c.param2),
+                            out,
+                        );
+                        MavResult::MAV_RESULT_FAILED
+                    }
                 }
             }
             MavCmd::MAV_CMD_DO_SET_MODE => {

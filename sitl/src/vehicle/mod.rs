@@ -12,6 +12,7 @@
 //! `yaw_rate`, `z` local NED) is `leeway::link::setpoint`; see `sitl/README.md`.
 
 pub mod autopilot;
+pub mod blimp;
 pub mod clock;
 pub mod plant;
 pub mod run;

@@ -2,6 +2,7 @@
 //! code knows nothing of the dynamics; the simulator implements this trait (and the tests use
 //! a small kinematic test double).
 
+pub use crate::controller::VelocityCommand;
 use crate::sim::Simulator;
 pub use crate::sim::{Mode, Observation, Setpoint, SimEvent};
 
@@ -15,6 +16,9 @@ pub trait Plant: Send {
     fn time_s(&self) -> f64;
     /// A new setpoint, received at simulation time `now_s`.
     fn set_setpoint(&mut self, sp: Setpoint, now_s: f64);
+    /// A body-frame ground-velocity command instead (the `ardupilot-blimp` profile's
+    /// VELOCITY), received at simulation time `now_s`.
+    fn set_velocity(&mut self, cmd: VelocityCommand, now_s: f64);
     /// Arm or disarm; `Err` says why it was refused.
     fn set_armed(&mut self, armed: bool) -> Result<(), String>;
     fn set_mode(&mut self, mode: Mode);
@@ -41,6 +45,9 @@ impl<P: Plant + ?Sized> Plant for Box<P> {
     }
     fn set_setpoint(&mut self, sp: Setpoint, now_s: f64) {
         (**self).set_setpoint(sp, now_s)
+    }
+    fn set_velocity(&mut self, cmd: VelocityCommand, now_s: f64) {
+        (**self).set_velocity(cmd, now_s)
     }
     fn set_armed(&mut self, armed: bool) -> Result<(), String> {
         (**self).set_armed(armed)
@@ -72,6 +79,9 @@ impl Plant for Simulator {
     }
     fn set_setpoint(&mut self, sp: Setpoint, now_s: f64) {
         Simulator::set_setpoint(self, sp, now_s)
+    }
+    fn set_velocity(&mut self, cmd: VelocityCommand, now_s: f64) {
+        Simulator::set_velocity(self, cmd, now_s)
     }
     fn set_armed(&mut self, armed: bool) -> Result<(), String> {
         Simulator::set_armed(self, armed).map_err(|e| e.to_string())

@@ -18,7 +18,9 @@ pub mod ids {
     pub const HOME_POSITION: u32 = 242;
     pub const WIND: u32 = 168;
     pub const WIND_COV: u32 = 231;
-    pub const ALL: [u32; 8] = [
+    /// Sent by the `ardupilot-blimp` profile only.
+    pub const RC_CHANNELS: u32 = 65;
+    pub const ALL: [u32; 9] = [
         HEARTBEAT,
         SYS_STATUS,
         SYSTEM_TIME,
@@ -27,6 +29,7 @@ pub mod ids {
         GLOBAL_POSITION_INT,
         WIND,
         WIND_COV,
+        RC_CHANNELS,
     ];
 }
 

@@ -233,6 +233,62 @@ pub fn wind(obs: &Observation) -> MavMessage {
     })
 }
 
+/// ArduPilot Blimp's `WIND` without an airspeed sensor (the `ardupilot-blimp` profile): always
+/// direction −180, speed 0, whatever the air does (measured on its SITL).
+pub fn wind_unmeasured(_obs: &Observation) -> MavMessage {
+    MavMessage::WIND(WIND_DATA {
+        direction: -180.0,
+        speed: 0.0,
+        speed_z: 0.0,
+    })
+}
+
+/// `RC_CHANNELS`: the pulses the flight controller flies on channels 1-8 (overrides
+/// included, as ArduPilot reports them); 9-18 unused (`UINT16_MAX`), RSSI unknown (255).
+pub fn rc_channels(obs: &Observation, ch: &[u16; 8]) -> MavMessage {
+    let u = u16::MAX;
+    MavMessage::RC_CHANNELS(RC_CHANNELS_DATA {
+        time_boot_ms: ms(obs.time_s),
+        chan1_raw: ch[0],
+        chan2_raw: ch[1],
+        chan3_raw: ch[2],
+        chan4_raw: ch[3],
+        chan5_raw: ch[4],
+        chan6_raw: ch[5],
+        chan7_raw: ch[6],
+        chan8_raw: ch[7],
+        chan9_raw: u,
+        chan10_raw: u,
+        chan11_raw: u,
+        chan12_raw: u,
+        chan13_raw: u,
+        chan14_raw: u,
+        chan15_raw: u,
+        chan16_raw: u,
+        chan17_raw: u,
+        chan18_raw: u,
+        chancount: 8,
+        rssi: 255,
+    })
+}
+
+/// A parameter id as text (the wire's 16 bytes, NUL-padded).
+pub fn param_name<const N: usize>(id: &mavlink::types::CharArray<N>) -> String {
+    id.to_str().unwrap_or("").trim_end_matches('\0').to_string()
+}
+
+/// `PARAM_VALUE` for parameter `name` = `value`, the `index`-th of `count` (REAL32, as
+/// ArduPilot reports floats).
+pub fn param_value(name: &str, value: f32, index: usize, count: usize) -> MavMessage {
+    MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+        param_value: value,
+        param_count: count as u16,
+        param_index: index as u16,
+        param_id: name.into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    })
+}
+
 /// `SYS_STATUS`: gyro, accelerometer, GPS and position control present and healthy; no
 /// battery model (voltage and current "not sent"); `errors_comm` = bad frames received.
 pub fn sys_status(obs: &Observation, comm_errors: u64) -> MavMessage {

@@ -4,7 +4,7 @@
 //! square area of ±`half_size` metres, a setpoint timeout of 3 s. Used by the vehicle's unit
 //! tests (through `#[path]`) and by the integration tests.
 
-use super::plant::{Mode, Observation, Plant, Setpoint, SimEvent};
+use super::plant::{Mode, Observation, Plant, Setpoint, SimEvent, VelocityCommand};
 
 pub struct KinematicPlant {
     pub dt: f64,
@@ -126,6 +126,18 @@ impl Plant for KinematicPlant {
     fn set_setpoint(&mut self, sp: Setpoint, now_s: f64) {
         self.setpoint = Some((sp, now_s));
         self.timed_out = false;
+    }
+
+    /// The ground velocity along the heading by cancelling the wind's part along it; the
+    /// climb rate by a height target `tau_z` seconds of climb away (sideways: not held).
+    fn set_velocity(&mut self, v: VelocityCommand, now_s: f64) {
+        let along = self.wind[0] * self.yaw.cos() + self.wind[1] * self.yaw.sin();
+        let sp = Setpoint {
+            surge_mps: v.forward_mps - along,
+            yaw_rate_rad_s: v.yaw_rate_rad_s,
+            z_ned_m: self.pos[2] - v.up_mps * self.tau_z,
+        };
+        self.set_setpoint(sp, now_s);
     }
 
     fn set_armed(&mut self, armed: bool) -> Result<(), String> {

@@ -112,6 +112,11 @@ pub struct EvalArgs {
     /// Where an action's starting yaw rate comes from: `target` (default) or `measured`.
     #[arg(long, default_value = "target")]
     pub rate_source: String,
+    /// The flight controller's interface: `leeway` (setpoints; the measured wind) or
+    /// `ardupilot-blimp` (ArduPilot Blimp's RC overrides in VELOCITY, which the SITL holds as
+    /// a ground velocity; no wind measurement, the decisions fly the designated wind).
+    #[arg(long, default_value = "leeway", value_parser = ["leeway", "ardupilot-blimp"])]
+    pub fc_profile: String,
     /// The leeway-sitl binary (default: beside this one, or $LEEWAY_SITL).
     #[arg(long)]
     pub sitl: Option<PathBuf>,
@@ -204,6 +209,8 @@ pub struct Settings {
     pub matrix: Matrix,
     pub truth: String,
     pub rate_source: String,
+    /// `--fc-profile`.
+    pub fc_profile: String,
     pub max_time_s: f64,
     pub jobs: usize,
     pub out: PathBuf,
@@ -303,6 +310,12 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "learning flights are flown only --via inprocess (the daemon learns on its own: `leeway fly`, LW_LEARN)".into(),
         });
     }
+    if learning.contains(&true) && args.fc_profile != "leeway" {
+        return Err(EvalError::Value {
+            name: "learn",
+            why: "learning flights fly only --fc-profile leeway".into(),
+        });
+    }
     if !matches!(args.rate_source.as_str(), "target" | "measured") {
         return Err(EvalError::RateSource(args.rate_source.clone()));
     }
@@ -386,6 +399,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
         },
         truth: args.truth.clone(),
         rate_source: args.rate_source.clone(),
+        fc_profile: args.fc_profile.clone(),
         max_time_s: args.max_time,
         jobs,
         out: args.output.clone(),
@@ -512,6 +526,7 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         learn: c
             .learn
             .then(crate::pilot::wind_learning::LearnSettings::default),
+        fc_profile: s.fc_profile.clone(),
     }
 }
 

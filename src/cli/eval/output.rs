@@ -116,6 +116,7 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
     let _ = writeln!(t, "# leeway eval: {}\n", s.mission.name);
     let _ = writeln!(t, "- command: `{command_line}`");
     let _ = writeln!(t, "- flown: {}", s.via.describe());
+    let _ = writeln!(t, "- flight-controller interface: {}", s.fc_profile);
     let _ = writeln!(t, "- truth (actual) wind: `{}`", s.truth);
     let winds: Vec<String> = s.matrix.winds.iter().map(|w| format!("`{w}`")).collect();
     let _ = writeln!(t, "- planning winds: {}", winds.join(", "));

@@ -38,6 +38,10 @@ pub fn sitl_args(s: &Settings, c: &Case) -> Vec<String> {
     if c.turbulence {
         a.push("--turbulence".into());
     }
+    if s.fc_profile != "leeway" {
+        a.push("--fc-profile".into());
+        a.push(s.fc_profile.clone());
+    }
     a
 }
 
@@ -123,6 +127,7 @@ pub fn fly_all(
             // The in-process eval flies the fixed plan unless `--learn` says otherwise (which
             // udp refuses): so does the daemon here.
             learn: Some(false),
+            fc_profile: Some(s.fc_profile.clone()),
             ..RawFlyConfig::default()
         };
         let args = sitl_args(s, c);

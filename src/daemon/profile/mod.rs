@@ -11,13 +11,14 @@
 //! | read first | nothing | the parameters of [`ardupilot::NAMES`] and the mapped channels' calibrations; refuses, naming the parameter, when they make it unusable |
 //! | decision's yaw rate r0 (default) | `target` | `measured` (the FC's rate loop settles low) |
 //! | streams asked | 32, 30, 231, 168 | 32, 30, 231, 65 (its `WIND` is always 0 and not asked) |
-//! | wind flown on | `WIND_COV`, else `WIND` | `WIND_COV` if the FC sends it, else the policy's designated wind |
+//! | wind flown on | `WIND_COV`, else `WIND`; a FC that reports neither ([`companion`]): the companion's estimate, designated until it is ready | `WIND_COV` if the FC sends it, else the policy's designated wind (an estimate from the ground velocity would be the command itself) |
 //! | leaving a flight | stop streaming | stop streaming and send ONE release frame (our sticks back to the radio) — except when the pilot took over by RC override: then nothing, the pilot's values are in charge |
 //!
 //! [`Wire`] is the per-run state of a profile; [`prepare`] builds it (reading the flight
 //! controller's parameters first where the profile needs them).
 
 pub mod ardupilot;
+pub mod companion;
 pub mod fetch;
 pub mod height;
 pub mod pwm;
@@ -132,7 +133,7 @@ pub enum Sent {
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Wire {
-    Leeway,
+    Leeway(companion::Companion),
     Ardupilot(Overrides),
 }
 
@@ -200,25 +201,50 @@ pub fn override_message(fc: (u8, u8), ch: [u16; 18]) -> MavMessage {
 /// The `NAMED_VALUE_FLOAT` that says which wind the decisions fly on.
 pub const WIND_SOURCE_NAME: &str = "lw_wsrc";
 
+/// The STATUSTEXT and `NAMED_VALUE_FLOAT` that say the decisions fly on `src` (vehicle ms).
+fn announce(src: WindSource, ms: u32) -> [Sent; 2] {
+    [
+        Sent::Gcs(crate::link::messages::statustext(
+            MavSeverity::MAV_SEVERITY_INFO,
+            &format!("leeway: wind source: {src}"),
+        )),
+        Sent::Gcs(MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
+            time_boot_ms: ms,
+            value: src as u8 as f32,
+            name: WIND_SOURCE_NAME.into(),
+        })),
+    ]
+}
+
 impl Wire {
     /// The wind source the decisions use with this telemetry.
     pub fn wind_source(&self, st: &VehicleState) -> Option<WindSource> {
         match (self, st.wind_from_cov(), st.wind_ne.is_some()) {
             (_, true, _) => Some(WindSource::WindCov),
-            (Wire::Leeway, false, true) => Some(WindSource::Wind),
-            (Wire::Leeway, false, false) => None,
+            (Wire::Leeway(c), false, _) if c.active() && !c.measured(st) => Some(if c.ready() {
+                WindSource::Estimate
+            } else {
+                WindSource::Designated
+            }),
+            (Wire::Leeway(_), false, true) => Some(WindSource::Wind),
+            (Wire::Leeway(_), false, false) => None,
             (Wire::Ardupilot(_), false, _) => Some(WindSource::Designated),
         }
     }
 
     /// The telemetry as the guidance should see it: for `ardupilot-blimp` without a
     /// `WIND_COV`, the wind is the policy's designated wind at the vehicle (so the decision's
-    /// wind correction is zero: the plan is flown as planned), never a `WIND` of zeros.
+    /// wind correction is zero: the plan is flown as planned), never a `WIND` of zeros; for
+    /// `leeway` with a flight controller that reports no wind, the companion's estimate
+    /// ([`companion`]).
     pub fn state(
-        &self,
+        &mut self,
         st: &VehicleState,
         designated: impl Fn(f64, f64) -> [f64; 2],
     ) -> VehicleState {
+        if let Wire::Leeway(c) = self {
+            return c.state(st, designated);
+        }
         let mut s = *st;
         if let (Some(WindSource::Designated), Some([x, y, _])) =
             (self.wind_source(st), st.position_ned)
@@ -239,9 +265,15 @@ impl Wire {
         fc: (u8, u8),
     ) -> Vec<Sent> {
         match self {
-            Wire::Leeway => {
+            Wire::Leeway(c) => {
+                c.hold_surge(Some(sp.surge_mps));
                 let msg = setpoint::encode(sp, ms, fc.0, fc.1);
-                vec![Sent::Fc(MavMessage::SET_POSITION_TARGET_LOCAL_NED(msg))]
+                let mut out = vec![Sent::Fc(MavMessage::SET_POSITION_TARGET_LOCAL_NED(msg))];
+                // The companion's estimate has become ready: the source changed.
+                if c.newly_ready(st) {
+                    out.extend(announce(WindSource::Estimate, ms));
+                }
+                out
             }
             Wire::Ardupilot(o) => {
                 let t = ms as f64 / 1000.0;
@@ -269,20 +301,15 @@ impl Wire {
         if *p == Phase::Engaging {
             if let Some(src) = self.wind_source(st) {
                 let ms = st.time_s.map_or(0, |t| (t * 1000.0).round() as u32);
-                out.push(Sent::Gcs(crate::link::messages::statustext(
-                    MavSeverity::MAV_SEVERITY_INFO,
-                    &format!("leeway: wind source: {src}"),
-                )));
-                out.push(Sent::Gcs(MavMessage::NAMED_VALUE_FLOAT(
-                    NAMED_VALUE_FLOAT_DATA {
-                        time_boot_ms: ms,
-                        value: src as u8 as f32,
-                        name: WIND_SOURCE_NAME.into(),
-                    },
-                )));
+                out.extend(announce(src, ms));
             }
         }
         let streaming = matches!(p, Phase::Engaging | Phase::Flying);
+        if let Wire::Leeway(c) = self {
+            if !streaming {
+                c.hold_surge(None);
+            }
+        }
         if matches!(p, Phase::PilotOverride(Takeover::RcOverride(..))) {
             self.forget();
         } else if !streaming {
@@ -367,7 +394,7 @@ pub async fn prepare(
     fc_link: &crate::link::Link,
 ) -> Result<Wire, ProfileError> {
     match profile {
-        FcProfile::Leeway => Ok(Wire::Leeway),
+        FcProfile::Leeway => Ok(Wire::Leeway(Default::default())),
         FcProfile::ArdupilotBlimp => {
             let fc = fetch::autopilot(fc_link).await?;
             tracing::info!(
@@ -456,7 +483,7 @@ mod tests {
             (r.chan5_raw, r.chan8_raw, r.chan9_raw),
             (u16::MAX, u16::MAX, 0)
         );
-        let mut l = Wire::Leeway;
+        let mut l = Wire::Leeway(Default::default());
         let sent = l.setpoint(&SP, 50_000, &state(), (1, 1));
         assert!(matches!(
             &sent[..],
@@ -493,7 +520,7 @@ mod tests {
         // Nothing to release when no override went out.
         let mut w = ardupilot();
         assert!(w.on_phase(&Phase::Failsafe, &st, (1, 1)).is_empty());
-        let mut l = Wire::Leeway;
+        let mut l = Wire::Leeway(Default::default());
         assert!(l.on_phase(&Phase::Failsafe, &st, (1, 1)).is_empty());
     }
 
@@ -505,15 +532,13 @@ mod tests {
             speed: 0.0,
             speed_z: 0.0,
         }));
-        let w = ardupilot();
+        let mut w = ardupilot();
         assert_eq!(w.wind_source(&st), Some(WindSource::Designated));
         let seen = w.state(&st, |x, y| [x * 0.1, y * 0.1]);
         assert_eq!(seen.wind_ne, Some([0.1, 0.2]), "not WIND's zeros");
-        assert_eq!(
-            Wire::Leeway.state(&st, |_, _| [9.0, 9.0]).wind_ne,
-            st.wind_ne
-        );
-        assert_eq!(Wire::Leeway.wind_source(&st), Some(WindSource::Wind));
+        let mut l = Wire::Leeway(Default::default());
+        assert_eq!(l.state(&st, |_, _| [9.0, 9.0]).wind_ne, st.wind_ne);
+        assert_eq!(l.wind_source(&st), Some(WindSource::Wind));
         let mut w = ardupilot();
         let sent = w.on_phase(&Phase::Engaging, &st, (1, 1));
         let texts: Vec<_> = sent
