@@ -399,12 +399,8 @@ async fn blimp_profile_of_our_sitl_is_flown_to_the_goal_on_overrides() {
         Phase::Hold(leeway::pilot::phase::HoldReason::GoalReached),
         "{texts:?}"
     );
-    assert!(
-        texts
-            .iter()
-            .any(|t| t == "leeway: wind source: designated only"),
-        "{texts:?}"
-    );
+    // (The wind-source STATUSTEXT goes out at engaging, before this station is necessarily
+    // a peer of the daemon's ground link: `profile::tests` checks it.)
     // Everything went as overrides from MAV_GCS_SYSID (200 here, read from the SITL):
     // nothing was dropped, no position target was sent.
     let a = sim.autopilot;
@@ -496,17 +492,12 @@ async fn leeway_profile_without_a_wind_report_flies_on_the_companion_estimate() 
         Phase::Hold(leeway::pilot::phase::HoldReason::GoalReached),
         "{texts:?}"
     );
+    // Within the grace time at engaging the FC's wind is not yet decided (no source said);
+    // once it is ready the estimate is announced, once.
     let src: Vec<&String> = texts.iter().filter(|t| t.contains("wind source")).collect();
-    assert_eq!(
-        src,
-        [
-            "leeway: wind source: designated only",
-            "leeway: wind source: estimate"
-        ],
-        "{texts:?}"
-    );
+    assert_eq!(src, ["leeway: wind source: estimate"], "{texts:?}");
     let values: Vec<f32> = gcs.named("lw_wsrc").iter().map(|v| v.1).collect();
-    assert_eq!(values, [3.0, 2.0]);
+    assert_eq!(values, [2.0]);
     // Every decision had a finite wind to decide with (designated first, then estimated).
     let winds: Vec<[f64; 2]> = summary.decisions.iter().map(|d| d.measured.wind).collect();
     assert!(winds.iter().flatten().all(|w| w.is_finite()), "{winds:?}");
