@@ -177,11 +177,15 @@ async fn a_vehicle_that_restarts_or_loses_its_position_is_stood_down_and_told() 
     let is_decision = |m: &MavMessage| matches!(m, MavMessage::NAMED_VALUE_FLOAT(n) if n.name.to_str().unwrap_or("").starts_with("lw_action"));
     let is_setpoint = |m: &MavMessage| matches!(m, MavMessage::SET_POSITION_TARGET_LOCAL_NED(_));
     let is_command = |m: &MavMessage| matches!(m, MavMessage::COMMAND_LONG(_));
-    for (round, (bad, text)) in [
+    // Each fault is a few reports in a row (200 ms) with the relay cut, as a real one is: a
+    // restarted FC's clock stays new, a lost estimator keeps saying NaN. A single injected
+    // report would be a coin toss under load, since the SITL's next genuine report (5 ms later
+    // at 20x) replaces it in the daemon's latest-state `watch` before the control loop looks.
+    for (round, (first_ms, x, text)) in [
         // The flight controller restarts: its clock starts again near zero.
-        (vehicle_position(400, 95.0), "vehicle restarted"),
-        // Its estimator loses the position: NaN.
-        (vehicle_position(u32::MAX, f32::NAN), "position unknown"),
+        (Some(400), 95.0, "vehicle restarted"),
+        // Its estimator loses the position: NaN, on the vehicle's own clock.
+        (None, f32::NAN, "position unknown"),
     ]
     .into_iter()
     .enumerate()
@@ -200,26 +204,28 @@ async fn a_vehicle_that_restarts_or_loses_its_position_is_stood_down_and_told() 
             "round {round}: no decision: {:?}",
             gcs.statustexts()
         );
-        let mut bad = bad;
-        if round == 1 {
-            // Stamp the NaN report with the vehicle's own clock, so only the NaN is wrong.
-            assert!(
-                gcs.until(5.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-                    .await
-            );
-            let t = gcs
-                .seen
-                .iter()
-                .rev()
-                .find_map(|(_, m)| match m {
-                    MavMessage::LOCAL_POSITION_NED(p) => Some(p.time_boot_ms),
-                    _ => None,
-                })
-                .unwrap();
-            bad = vehicle_position(t + 50, f32::NAN);
-        }
+        // Stamp the NaN reports with the vehicle's own clock, so only the NaN is wrong.
+        assert!(
+            gcs.until(5.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+                .await
+        );
+        let now_ms = gcs
+            .seen
+            .iter()
+            .rev()
+            .find_map(|(_, m)| match m {
+                MavMessage::LOCAL_POSITION_NED(p) => Some(p.time_boot_ms),
+                _ => None,
+            })
+            .unwrap();
+        let first_ms = first_ms.unwrap_or(now_ms + 50);
         let injected = std::time::Instant::now();
-        relay.inject(&bad).await;
+        relay.cut.store(true, Ordering::Relaxed);
+        for k in 0..5u32 {
+            relay.inject(&vehicle_position(first_ms + 40 * k, x)).await;
+            tokio::time::sleep(Duration::from_millis(40)).await;
+        }
+        relay.cut.store(false, Ordering::Relaxed);
         assert!(
             gcs.until(10.0, |m| is_text(m, text)).await,
             "round {round}: no `{text}`: {:?}",
