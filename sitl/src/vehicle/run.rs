@@ -17,7 +17,10 @@
 //!   from any peer has arrived since the last advance, or after `timeout` of wall time without
 //!   one. A companion that answers each telemetry burst therefore sees every period, however
 //!   slowly it runs; with the default period equal to the telemetry interval, every advance
-//!   produces one set of telemetry.
+//!   produces one set of telemetry. While a companion streams setpoints (or RC overrides),
+//!   the frame that advances is its next setpoint ([`lockstep_due`]): its heartbeats and
+//!   requests come on its wall clock, and advancing on one of them flew a period on the old
+//!   setpoint, so a loaded machine flew another track (`sitl/tests/eval.rs`).
 
 use super::autopilot::{Autopilot, AutopilotStats, Outgoing, Payload};
 use super::clock::RealtimeClock;
@@ -105,6 +108,43 @@ const MAX_UNSENT: usize = 24;
 
 /// How often a run whose plant has stopped (crashed) looks at its link and shutdown, wall time.
 const STOPPED_POLL: Duration = Duration::from_millis(100);
+
+/// A companion that had a setpoint taken within this many lockstep periods is streaming.
+const STREAMING_PERIODS: f64 = 1.5;
+/// How long (wall) lockstep waits for a streaming companion's setpoint once another frame
+/// of its has arrived: a companion that stopped streaming (a hold, the goal) costs this once.
+const STREAM_GRACE: Duration = Duration::from_millis(250);
+
+/// What a lockstep advance waits on.
+#[derive(Debug, Clone, Copy)]
+struct Lockstep {
+    /// Wall time since the first frame after the last advance, if one has arrived.
+    heard_since: Option<Duration>,
+    /// A setpoint or RC override was taken since the last advance.
+    new_command: bool,
+    /// The companion is streaming them (one taken in the last [`STREAMING_PERIODS`]).
+    streaming: bool,
+    /// The wall timeout since the last advance has passed.
+    timed_out: bool,
+}
+
+/// PURE: whether the lockstep simulation advances now: on the wall timeout; while the
+/// companion streams, on its next setpoint (or once [`STREAM_GRACE`] has passed since another
+/// frame, for a companion that just stopped); otherwise on any frame.
+fn lockstep_due(l: Lockstep) -> bool {
+    match l.heard_since {
+        _ if l.timed_out || l.new_command => true,
+        None => false,
+        Some(_) if !l.streaming => true,
+        Some(waited) => waited >= STREAM_GRACE,
+    }
+}
+
+/// Setpoints and RC overrides the autopilot has taken.
+fn commands_taken<P: Plant>(a: &Autopilot<P>) -> u64 {
+    let s = a.stats();
+    s.setpoints + s.overrides
+}
 
 /// Run `autopilot` on `link` until `shutdown` completes (or `max_sim_s`). Returns the summary
 /// and the autopilot (with its plant) for inspection.
@@ -233,10 +273,26 @@ pub async fn run<P: Plant + 'static>(
         }
         Pacing::Lockstep { period_s, timeout } => {
             let mut started = false;
-            let mut heard = false;
+            // The wall time of the first frame since the last advance.
+            let mut heard: Option<Instant> = None;
             let mut deadline = Instant::now() + timeout;
+            // Setpoints and overrides taken: at the last advance, and the sim time of the
+            // newest (whether the companion is streaming them).
+            let mut taken_at_advance = commands_taken(sim.autopilot);
+            let mut last_command_s: Option<f64> = None;
             'outer: loop {
-                if started && (heard || Instant::now() >= deadline) {
+                let taken = commands_taken(sim.autopilot);
+                let now_s = sim.autopilot.plant().time_s();
+                let streaming =
+                    last_command_s.is_some_and(|t| now_s - t <= STREAMING_PERIODS * period_s);
+                let wall = Instant::now();
+                let due = lockstep_due(Lockstep {
+                    heard_since: heard.map(|h| wall.saturating_duration_since(h)),
+                    new_command: taken > taken_at_advance,
+                    streaming,
+                    timed_out: wall >= deadline,
+                });
+                if started && due {
                     let t = sim.autopilot.plant().time_s();
                     let dt = sim.autopilot.plant().dt();
                     // The next multiple of the period strictly after t.
@@ -254,9 +310,17 @@ pub async fn run<P: Plant + 'static>(
                         }
                     }
                     sim.flush();
-                    heard = false;
+                    heard = None;
                     deadline = Instant::now() + timeout;
+                    taken_at_advance = commands_taken(sim.autopilot);
+                    continue;
                 }
+                // Wake for the wall timeout, or for the end of the grace a streaming
+                // companion's setpoint has after another frame of its arrived.
+                let wake = match (heard, streaming) {
+                    (Some(h), true) => deadline.min(h + STREAM_GRACE),
+                    _ => deadline,
+                };
                 tokio::select! {
                     _ = &mut shutdown => break,
                     d = in_rx.recv() => match d {
@@ -267,11 +331,14 @@ pub async fn run<P: Plant + 'static>(
                             }
                             sim.flush();
                             started = true;
-                            heard = true;
+                            heard.get_or_insert_with(Instant::now);
+                            if commands_taken(sim.autopilot) > taken {
+                                last_command_s = Some(sim.autopilot.plant().time_s());
+                            }
                         }
                         None => { failure = receiver_failure(&mut receiver).await; break; }
                     },
-                    _ = tokio::time::sleep_until(deadline.into()), if started => {}
+                    _ = tokio::time::sleep_until(wake.into()), if started => {}
                 }
             }
         }
@@ -366,6 +433,44 @@ async fn send_loop(link: Arc<UdpLink>, mut rx: mpsc::Receiver<Outgoing>) {
             None => {
                 link.broadcast_frame(&bytes).await;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn l(heard_ms: Option<u64>, new_command: bool, streaming: bool) -> Lockstep {
+        Lockstep {
+            heard_since: heard_ms.map(Duration::from_millis),
+            new_command,
+            streaming,
+            timed_out: false,
+        }
+    }
+
+    #[test]
+    fn a_streaming_companion_advances_the_simulation_with_its_setpoints_only() {
+        // Its heartbeat (or any other frame) does not advance: the setpoint is coming.
+        assert!(!lockstep_due(l(Some(0), false, true)));
+        assert!(!lockstep_due(l(Some(249), false, true)));
+        // Its setpoint does, whatever else came with it.
+        assert!(lockstep_due(l(Some(0), true, true)));
+        assert!(lockstep_due(l(Some(100), true, true)));
+        // A companion that stopped streaming costs one grace.
+        assert!(lockstep_due(l(Some(250), false, true)));
+    }
+
+    #[test]
+    fn otherwise_any_frame_or_the_timeout_advances_it() {
+        assert!(lockstep_due(l(Some(0), false, false)));
+        assert!(!lockstep_due(l(None, false, false)));
+        assert!(!lockstep_due(l(None, false, true)));
+        for streaming in [false, true] {
+            let mut t = l(None, false, streaming);
+            t.timed_out = true;
+            assert!(lockstep_due(t));
         }
     }
 }
