@@ -8,7 +8,7 @@
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use leeway::cli;
-use leeway::mdp::solve::{Scheme, SolverSettings};
+use leeway::mdp::solve::{Scheme, SolverSettings, DEFAULT_MAX_SWEEPS};
 use leeway::mdp::{MissionTables, Problem};
 use leeway::mission::{self, Mission, MissionError};
 use leeway::plot::{self, PlotError};
@@ -108,7 +108,7 @@ enum Command {
         #[arg(long, default_value_t = 4)]
         blocks: u32,
         /// Give up after this many sweeps.
-        #[arg(long, default_value_t = 100_000)]
+        #[arg(long, default_value_t = DEFAULT_MAX_SWEEPS)]
         max_sweeps: u32,
     },
     /// Read policy files.
@@ -574,21 +574,20 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
         );
     }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let policy_path = out.join(format!(
-        "{}-{}.policy",
-        m.name,
-        m.wind.to_string().replace(':', "_")
-    ));
-    let cached = policy::load(&policy_path, Some(&m.canonical_digest()))
-        .ok()
-        .filter(|p| p.meta.wind_rule == Some(m.wind));
-    let p = match cached {
+    let policy_path = out.join(format!("{}-{}.policy", m.name, m.wind.slug()));
+    let p = match cli::plan::cached(&policy_path, &m, &m.wind) {
         Some(p) => {
             println!("using the cached policy {}", policy_path.display());
             print!("{}", policy::info(&p, &start_probes(&m)));
             p
         }
-        None => plan(&m, None, Scheme::default(), 100_000, &policy_path)?,
+        None => plan(
+            &m,
+            None,
+            Scheme::default(),
+            DEFAULT_MAX_SWEEPS,
+            &policy_path,
+        )?,
     };
     plot_wind(&m, None, &out.join("wind.png"))?;
     for s in &m.starts {

@@ -27,6 +27,14 @@ pub enum PlanError {
     Problem(#[from] crate::mdp::ProblemError),
 }
 
+/// The policy at `path` if it was planned for `mission` (its digest) under `wind`: the
+/// evaluation and the demo reuse it instead of planning again.
+pub fn cached(path: &Path, mission: &crate::mission::Mission, wind: &WindRule) -> Option<Policy> {
+    policy::load(path, Some(&mission.canonical_digest()))
+        .ok()
+        .filter(|p| p.meta.wind_rule == Some(*wind))
+}
+
 /// How `plan` reports progress.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Progress {

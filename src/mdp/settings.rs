@@ -33,12 +33,16 @@ pub struct SolverSettings {
     pub scheme: Scheme,
 }
 
+/// The sweep limit unless one is given (`leeway plan --max-sweeps`): generous, a paper-sized
+/// grid converges in tens of sweeps.
+pub const DEFAULT_MAX_SWEEPS: u32 = 100_000;
+
 impl SolverSettings {
-    /// The default scheme with the mission's ε and a generous sweep limit.
+    /// The default scheme with the mission's ε and [`DEFAULT_MAX_SWEEPS`].
     pub fn new(epsilon: f64) -> Self {
         SolverSettings {
             epsilon,
-            max_sweeps: 100_000,
+            max_sweeps: DEFAULT_MAX_SWEEPS,
             scheme: Scheme::default(),
         }
     }

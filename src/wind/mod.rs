@@ -45,6 +45,12 @@ impl WindRule {
     pub fn direction(&self) -> [f64; 2] {
         unit_towards(self.towards_deg())
     }
+
+    /// The file-name form: `terrain_0.4_0` (the policy files of `leeway eval` and
+    /// `leeway demo`, the eval's wind figures).
+    pub fn slug(&self) -> String {
+        self.to_string().replace(':', "_")
+    }
 }
 
 /// `(cos θ, sin θ)` of a heading in degrees (from north towards east), exact at multiples

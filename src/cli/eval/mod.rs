@@ -43,7 +43,7 @@ pub use pool::{Pool, PoolError};
 
 use crate::eval::job::{Flown, FlyJob, Job, Reply, SampleJob, Sampled};
 use crate::eval::matrix::{Case, Matrix, Variant};
-use crate::mdp::solve::{Scheme, SolverSettings};
+use crate::mdp::solve::SolverSettings;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
 use crate::wind::{WindRule, WindRuleError};
@@ -460,11 +460,6 @@ impl EvalReport {
     }
 }
 
-/// The file-name form of a planning wind: `terrain_0.4_0`.
-pub fn wind_slug(w: &WindRule) -> String {
-    w.to_string().replace(':', "_")
-}
-
 /// Plan each planning wind (or reuse a policy in `DIR/policies` whose digest and wind match).
 fn plan_all(s: &Settings) -> Result<Vec<PathBuf>, EvalError> {
     let dir = s.out.join("policies");
@@ -473,26 +468,17 @@ fn plan_all(s: &Settings) -> Result<Vec<PathBuf>, EvalError> {
         path: dir.clone(),
         source,
     })?;
-    let digest = s.mission.canonical_digest();
     let mut paths = Vec::new();
     for w in &s.matrix.winds {
-        let path = dir.join(format!("{}.policy", wind_slug(w)));
-        let cached = crate::policy::load(&path, Some(&digest))
-            .ok()
-            .is_some_and(|p| p.meta.wind_rule == Some(*w));
-        if cached {
+        let path = dir.join(format!("{}.policy", w.slug()));
+        if super::plan::cached(&path, &s.mission, w).is_some() {
             tracing::info!(wind = %w, path = %path.display(), "using the cached policy");
         } else {
             tracing::info!(wind = %w, "planning");
-            let settings = SolverSettings {
-                epsilon: s.mission.rewards.epsilon,
-                max_sweeps: 100_000,
-                scheme: Scheme::default(),
-            };
             super::plan::plan_mission(
                 &s.mission,
                 Some(w),
-                settings,
+                SolverSettings::new(s.mission.rewards.epsilon),
                 &path,
                 super::plan::Progress::Auto,
             )

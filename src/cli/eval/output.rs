@@ -2,7 +2,7 @@
 //! CSV), the per-flight records, the figures, and the command line. Every file is written
 //! atomically (a temporary file in the same directory, then renamed).
 
-use super::{wind_slug, EvalError, EvalReport, FlownCase, Settings};
+use super::{EvalError, EvalReport, FlownCase, Settings};
 use crate::eval::job::Sampled;
 use crate::eval::table::{self, FlightSummary};
 use crate::wind::{CellWind, WindRule};
@@ -285,7 +285,7 @@ fn plots(
             field.calm_cells(),
             m.grid.xy_len()
         );
-        let path = s.out.join(format!("wind-{}-vs-actual.png", wind_slug(w)));
+        let path = s.out.join(format!("wind-{}-vs-actual.png", w.slug()));
         crate::plot::plot_wind_pair(m, (&field, &title), (&actual, &actual_title), &path)?;
         files.push(path);
     }
