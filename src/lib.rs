@@ -28,6 +28,26 @@
 //! - [`cli`]: the library side of the `leeway` subcommands (check, plan, policy, inspect, plot,
 //!   fly, demo, eval).
 
+/// Serde for a settings enum through its `Display` and `FromStr`: one spelling for the flags,
+/// the config file and the evaluation's job lines, and `FromStr`'s message (what was expected)
+/// when a job line holds another word.
+macro_rules! serde_by_name {
+    ($t:ty) => {
+        impl serde::Serialize for $t {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.collect_str(self)
+            }
+        }
+        impl<'de> serde::Deserialize<'de> for $t {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                String::deserialize(d)?
+                    .parse()
+                    .map_err(serde::de::Error::custom)
+            }
+        }
+    };
+}
+
 pub mod atomic_file;
 pub mod cli;
 pub mod daemon;

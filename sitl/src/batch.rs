@@ -12,13 +12,12 @@ use crate::dynamics::Params;
 use crate::inprocess::{self, FlightConfig};
 use crate::sim::{LoadedWind, SimConfig, Simulator, StartPose};
 use crate::wind::WindSpec;
+use leeway::daemon::profile::FcProfile;
 use leeway::eval::job::{
     self, Ending, Flown, FlyJob, Job, JobFailed, LearnedWind, ReplanDone, Reply, SampleJob,
     Sampled, TrackPoint,
 };
 use leeway::mission::Mission;
-use leeway::pilot::decision::Rule;
-use leeway::pilot::settings::RateSource;
 use leeway::policy::Policy;
 use leeway::terrain::HeightMap;
 use std::collections::HashMap;
@@ -111,11 +110,6 @@ impl Worker {
                 known.join(", ")
             )
         })?;
-        let rule: Rule = j.rule.parse().map_err(|e| format!("field `rule`: {e}"))?;
-        let rate_source: RateSource = j
-            .rate_source
-            .parse()
-            .map_err(|e| format!("field `rate_source`: {e}"))?;
         // The decision problem as the daemon builds it (the policy's designated wind and
         // obstacle cells, the mission's terrain).
         let problem = policy
@@ -131,25 +125,20 @@ impl Worker {
         cfg.seed = j.seed;
         let mut sim = Simulator::with_wind(cfg, &wind).map_err(|e| format!("simulator: {e}"))?;
         let fc = FlightConfig {
-            rule,
+            rule: j.rule,
             max_time_s: j.max_time_s,
-            rate_source,
+            rate_source: j.rate_source,
             ..FlightConfig::default()
         };
-        let blimp = match j.fc_profile.as_str() {
-            "leeway" => None,
-            "ardupilot-blimp" if j.learn.is_some() => {
+        let blimp = match j.fc_profile {
+            FcProfile::Leeway => None,
+            FcProfile::ArdupilotBlimp if j.learn.is_some() => {
                 return Err("field `learn`: learning flights fly only the leeway interface".into())
             }
-            "ardupilot-blimp" => Some(
+            FcProfile::ArdupilotBlimp => Some(
                 crate::fc_interface::BlimpLink::new(&m, 1.0 / fc.setpoint_period_s)
                     .map_err(|e| format!("field `fc_profile`: {e}"))?,
             ),
-            other => {
-                return Err(format!(
-                    "field `fc_profile`: expected \"leeway\" or \"ardupilot-blimp\", got {other:?}"
-                ))
-            }
         };
         let f = match (&j.learn, blimp) {
             (_, Some(mut link)) => {

@@ -38,14 +38,14 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         truth: "analytic:0.4".into(),
         seed: 5,
         turbulence: true,
-        rule: "expected".into(),
-        rate_source: "target".into(),
+        rule: leeway::pilot::decision::Rule::Expected,
+        rate_source: leeway::pilot::settings::RateSource::Target,
         max_time_s: 1200.0,
         track_period_s: 1.0,
         vehicle: "default".into(),
         vary: vec![],
         learn: None,
-        fc_profile: "leeway".into(),
+        fc_profile: leeway::daemon::profile::FcProfile::Leeway,
     };
     let sample = SampleJob {
         id: 12,

@@ -326,12 +326,10 @@ impl FlyConfig {
                 .unwrap_or("paper")
                 .parse()
                 .map_err(value("rule"))?,
-            rate_source: raw
-                .rate_source
-                .as_deref()
-                .unwrap_or(fc_profile.default_rate_source())
-                .parse()
-                .map_err(value("rate_source"))?,
+            rate_source: match raw.rate_source.as_deref() {
+                Some(r) => r.parse().map_err(value("rate_source"))?,
+                None => fc_profile.default_rate_source(),
+            },
             setpoint_hz,
             telemetry_timeout_s: in_range(
                 "telemetry_timeout",

@@ -16,6 +16,9 @@
 //!
 //! Paths are as the worker sees them (it runs in the evaluation's working directory).
 
+use crate::daemon::profile::FcProfile;
+use crate::pilot::decision::Rule;
+use crate::pilot::settings::RateSource;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::path::PathBuf;
@@ -46,11 +49,11 @@ pub struct FlyJob {
     /// Add Dryden turbulence (seeded by `seed`) to the mean wind.
     pub turbulence: bool,
     /// The decision rule: `paper` or `expected`.
-    pub rule: String,
+    pub rule: Rule,
     /// Where each action's starting yaw rate comes from: `target` (the previous action's final
-    /// target, the daemon's default) or `measured`.
-    #[serde(default = "default_rate_source")]
-    pub rate_source: String,
+    /// target, the default) or `measured`.
+    #[serde(default)]
+    pub rate_source: RateSource,
     /// Give up after this much simulated time, s.
     #[serde(default = "default_max_time")]
     pub max_time_s: f64,
@@ -71,12 +74,8 @@ pub struct FlyJob {
     /// The flight controller's interface: `leeway` (setpoints, the measured wind) or
     /// `ardupilot-blimp` (ArduPilot Blimp's RC overrides and ground-velocity hold, the
     /// designated wind; `leeway-sitl`'s `fc_interface`).
-    #[serde(default = "default_fc_profile")]
-    pub fc_profile: String,
-}
-
-fn default_fc_profile() -> String {
-    "leeway".into()
+    #[serde(default)]
+    pub fc_profile: FcProfile,
 }
 
 /// One replan of a learning flight.
@@ -218,9 +217,6 @@ pub enum Reply {
     Error(JobFailed),
 }
 
-fn default_rate_source() -> String {
-    "target".into()
-}
 fn default_max_time() -> f64 {
     DEFAULT_MAX_TIME_S
 }
@@ -283,13 +279,13 @@ pub fn parse_job(line: &str) -> Result<Job, BadJob> {
                 seed: f.req("seed")?,
                 turbulence: f.req("turbulence")?,
                 rule: f.req("rule")?,
-                rate_source: f.opt("rate_source", default_rate_source())?,
+                rate_source: f.opt("rate_source", RateSource::default())?,
                 max_time_s: f.opt("max_time_s", DEFAULT_MAX_TIME_S)?,
                 track_period_s: f.opt("track_period_s", DEFAULT_TRACK_PERIOD_S)?,
                 vehicle: f.opt("vehicle", default_vehicle())?,
                 vary: f.opt("vary", Vec::new())?,
                 learn: f.opt("learn", None)?,
-                fc_profile: f.opt("fc_profile", default_fc_profile())?,
+                fc_profile: f.opt("fc_profile", FcProfile::default())?,
             };
             if let Some(l) = &job.learn {
                 l.check().map_err(|e| f.bad("learn", &e))?;
@@ -302,18 +298,6 @@ pub fn parse_job(line: &str) -> Result<Job, BadJob> {
             }
             if !job.offset_m.iter().all(|v| v.is_finite()) {
                 return Err(f.bad("offset_m", "expected two finite numbers of metres"));
-            }
-            if !matches!(job.rule.as_str(), "paper" | "expected") {
-                return Err(f.bad(
-                    "rule",
-                    &format!("expected `paper` or `expected`, got `{}`", job.rule),
-                ));
-            }
-            if !matches!(job.rate_source.as_str(), "target" | "measured") {
-                return Err(f.bad(
-                    "rate_source",
-                    &format!("expected `target` or `measured`, got `{}`", job.rate_source),
-                ));
             }
             for (name, v) in [
                 ("max_time_s", job.max_time_s),
@@ -408,14 +392,14 @@ mod tests {
             truth: "field:mission/paper-hills-cfd.vtk".into(),
             seed: 3,
             turbulence: true,
-            rule: "expected".into(),
-            rate_source: "target".into(),
+            rule: Rule::Expected,
+            rate_source: RateSource::Target,
             max_time_s: 1200.0,
             track_period_s: 1.0,
             vehicle: "realistic".into(),
             vary: vec!["tail.force_max_n=0.05".into()],
             learn: Some(crate::pilot::wind_learning::LearnSettings::default()),
-            fc_profile: "ardupilot-blimp".into(),
+            fc_profile: FcProfile::ArdupilotBlimp,
         }
     }
 
@@ -443,7 +427,8 @@ mod tests {
             panic!()
         };
         assert_eq!(j.offset_m, [0.0, 0.0]);
-        assert_eq!(j.rate_source, "target");
+        assert_eq!(j.rate_source, RateSource::Target);
+        assert_eq!(j.fc_profile, FcProfile::Leeway);
         assert_eq!(j.max_time_s, DEFAULT_MAX_TIME_S);
         assert_eq!(j.track_period_s, DEFAULT_TRACK_PERIOD_S);
         assert_eq!(j.vehicle, DEFAULT_VEHICLE);
@@ -468,10 +453,17 @@ mod tests {
             (with("seed", (-1).into()), "field `seed`"),
             (
                 with("rule", "greedy".into()),
-                "field `rule`: expected `paper`",
+                "field `rule`: unknown decision rule \"greedy\": expected \"paper\" or \"expected\"",
             ),
             (with("max_time_s", (-1.0).into()), "field `max_time_s`"),
-            (with("rate_source", "gyro".into()), "field `rate_source`"),
+            (
+                with("rate_source", "gyro".into()),
+                "field `rate_source`: unknown yaw-rate source \"gyro\": expected \"target\"",
+            ),
+            (
+                with("fc_profile", "px4".into()),
+                "field `fc_profile`: unknown flight-controller profile \"px4\"",
+            ),
             (
                 with("offset_m", serde_json::json!([1.0])),
                 "field `offset_m`",

@@ -52,6 +52,8 @@ impl std::str::FromStr for Rule {
     }
 }
 
+serde_by_name!(Rule);
+
 /// What the vehicle measured at the decision instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measured {

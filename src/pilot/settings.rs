@@ -36,6 +36,8 @@ impl std::str::FromStr for RateSource {
     }
 }
 
+serde_by_name!(RateSource);
+
 /// How a flight is flown: the decision rule, where `r0` comes from, the setpoint rate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {

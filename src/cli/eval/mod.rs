@@ -41,11 +41,13 @@ mod udp;
 
 pub use pool::{Pool, PoolError};
 
+use crate::daemon::profile::FcProfile;
 use crate::eval::job::{Flown, FlyJob, Job, Reply, SampleJob, Sampled};
 use crate::eval::matrix::{Case, Matrix, Variant};
 use crate::mdp::solve::SolverSettings;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
+use crate::pilot::settings::RateSource;
 use crate::wind::{WindRule, WindRuleError};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -208,9 +210,9 @@ pub struct Settings {
     pub mission: Mission,
     pub matrix: Matrix,
     pub truth: String,
-    pub rate_source: String,
+    pub rate_source: RateSource,
     /// `--fc-profile`.
-    pub fc_profile: String,
+    pub fc_profile: FcProfile,
     pub max_time_s: f64,
     pub jobs: usize,
     pub out: PathBuf,
@@ -310,15 +312,20 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "learning flights are flown only --via inprocess (the daemon learns on its own: `leeway fly`, LW_LEARN)".into(),
         });
     }
-    if learning.contains(&true) && args.fc_profile != "leeway" {
+    let fc_profile: FcProfile = args.fc_profile.parse().map_err(|why| EvalError::Value {
+        name: "fc-profile",
+        why,
+    })?;
+    if learning.contains(&true) && fc_profile != FcProfile::Leeway {
         return Err(EvalError::Value {
             name: "learn",
             why: "learning flights fly only --fc-profile leeway".into(),
         });
     }
-    if !matches!(args.rate_source.as_str(), "target" | "measured") {
-        return Err(EvalError::RateSource(args.rate_source.clone()));
-    }
+    let rate_source: RateSource = args
+        .rate_source
+        .parse()
+        .map_err(|_| EvalError::RateSource(args.rate_source.clone()))?;
     check_truth(&args.truth)?;
     if !(args.jitter.is_finite() && args.jitter >= 0.0) {
         return Err(EvalError::Value {
@@ -398,8 +405,8 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             variants,
         },
         truth: args.truth.clone(),
-        rate_source: args.rate_source.clone(),
-        fc_profile: args.fc_profile.clone(),
+        rate_source,
+        fc_profile,
         max_time_s: args.max_time,
         jobs,
         out: args.output.clone(),
@@ -503,8 +510,8 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         truth: s.truth.clone(),
         seed: c.seed,
         turbulence: c.turbulence,
-        rule: s.matrix.rules[c.rule].to_string(),
-        rate_source: s.rate_source.clone(),
+        rule: s.matrix.rules[c.rule],
+        rate_source: s.rate_source,
         max_time_s: s.max_time_s,
         track_period_s: crate::eval::job::DEFAULT_TRACK_PERIOD_S,
         vehicle: s.vehicle.clone(),
@@ -512,7 +519,7 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         learn: c
             .learn
             .then(crate::pilot::wind_learning::LearnSettings::default),
-        fc_profile: s.fc_profile.clone(),
+        fc_profile: s.fc_profile,
     }
 }
 

@@ -6,6 +6,7 @@
 
 use super::{EvalError, FlownCase, Settings};
 use crate::cli::demo::{self, DemoFlight, DemoReport};
+use crate::daemon::profile::FcProfile;
 use crate::daemon::RawFlyConfig;
 use crate::eval::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
 use crate::eval::matrix::Case;
@@ -38,9 +39,9 @@ pub fn sitl_args(s: &Settings, c: &Case) -> Vec<String> {
     if c.turbulence {
         a.push("--turbulence".into());
     }
-    if s.fc_profile != "leeway" {
+    if s.fc_profile != FcProfile::Leeway {
         a.push("--fc-profile".into());
-        a.push(s.fc_profile.clone());
+        a.push(s.fc_profile.to_string());
     }
     a
 }
@@ -119,7 +120,7 @@ pub fn fly_all(
         };
         let extra = RawFlyConfig {
             rule: Some(s.matrix.rules[c.rule].to_string()),
-            rate_source: Some(s.rate_source.clone()),
+            rate_source: Some(s.rate_source.to_string()),
             // In lockstep the vehicle's clock stops while the daemon is slow, so a stale
             // telemetry stream on the wall clock means a busy machine, not a lost vehicle:
             // the daemon's lockstep watchdog rule, not a longer telemetry timeout.
@@ -127,7 +128,7 @@ pub fn fly_all(
             // The in-process eval flies the fixed plan unless `--learn` says otherwise (which
             // udp refuses): so does the daemon here.
             learn: Some(false),
-            fc_profile: Some(s.fc_profile.clone()),
+            fc_profile: Some(s.fc_profile.to_string()),
             ..RawFlyConfig::default()
         };
         let args = sitl_args(s, c);

@@ -63,6 +63,8 @@ impl std::str::FromStr for FcProfile {
     }
 }
 
+serde_by_name!(FcProfile);
+
 impl FcProfile {
     /// The profile's guided and hold modes (`configured`: the config's, which only `leeway`
     /// takes; the config refuses other modes for `ardupilot-blimp`).
@@ -80,10 +82,11 @@ impl FcProfile {
     /// each decision from the measured yaw rate, since the firmware's rate loop settles 3-6 %
     /// low and slowly at small rates (probe runs 1 and 7): the planned final rate would be
     /// up to 0.4 deg/s off.
-    pub fn default_rate_source(&self) -> &'static str {
+    pub fn default_rate_source(&self) -> crate::pilot::settings::RateSource {
+        use crate::pilot::settings::RateSource;
         match self {
-            FcProfile::Leeway => "target",
-            FcProfile::ArdupilotBlimp => "measured",
+            FcProfile::Leeway => RateSource::Target,
+            FcProfile::ArdupilotBlimp => RateSource::Measured,
         }
     }
 
