@@ -14,8 +14,8 @@ use crate::sim::{LoadedWind, SimConfig, Simulator, StartPose};
 use crate::wind::WindSpec;
 use leeway::daemon::profile::FcProfile;
 use leeway::eval::job::{
-    self, Ending, Flown, FlyJob, Job, JobFailed, LearnedWind, ReplanDone, Reply, SampleJob,
-    Sampled, TrackPoint,
+    self, Ending, Flown, FlyJob, Job, JobError, JobFailed, LearnedWind, ReplanDone, Reply,
+    SampleJob, Sampled, TrackPoint,
 };
 use leeway::mission::Mission;
 use leeway::policy::Policy;
@@ -42,88 +42,82 @@ impl Worker {
     pub fn handle_line(&mut self, line: &str) -> Reply {
         let job = match job::parse_job(line) {
             Ok(j) => j,
-            Err(e) => {
-                return Reply::Error(JobFailed {
-                    id: e.id,
-                    message: e.message,
-                })
-            }
+            Err(e) => return Reply::Error(e),
         };
         let (id, result) = match &job {
             Job::Fly(j) => (j.id, self.fly(j).map(Reply::Flown)),
             Job::Sample(j) => (j.id, self.sample(j).map(Reply::Sampled)),
         };
-        result.unwrap_or_else(|message| {
-            Reply::Error(JobFailed {
-                id: Some(id),
-                message,
-            })
-        })
+        result.unwrap_or_else(|e| Reply::Error(JobFailed::new(Some(id), e)))
     }
 
-    fn mission(&mut self, path: &Path) -> Result<Arc<Mission>, String> {
+    fn mission(&mut self, path: &Path) -> Result<Arc<Mission>, JobError> {
         if let Some(m) = self.missions.get(path) {
             return Ok(m.clone());
         }
         let m = leeway::mission::load(path)
-            .map_err(|e| format!("field `mission`: {}: {e}", path.display()))?;
+            .map_err(|e| JobError::field("mission", format!("{}: {e}", path.display())))?;
         let m = Arc::new(m);
         self.missions.insert(path.to_path_buf(), m.clone());
         Ok(m)
     }
 
-    fn policy(&mut self, mission: &Path, path: &Path) -> Result<Arc<Policy>, String> {
+    fn policy(&mut self, mission: &Path, path: &Path) -> Result<Arc<Policy>, JobError> {
         let key = (mission.to_path_buf(), path.to_path_buf());
         if let Some(p) = self.policies.get(&key) {
             return Ok(p.clone());
         }
         let m = self.mission(mission)?;
         let p = leeway::policy::load(path, Some(&m.canonical_digest()))
-            .map_err(|e| format!("field `policy`: {}: {e}", path.display()))?;
+            .map_err(|e| JobError::field("policy", format!("{}: {e}", path.display())))?;
         let p = Arc::new(p);
         self.policies.insert(key, p.clone());
         Ok(p)
     }
 
-    fn wind(&mut self, mission: &Path, truth: &str) -> Result<LoadedWind, String> {
+    fn wind(&mut self, mission: &Path, truth: &str) -> Result<LoadedWind, JobError> {
         let key = (mission.to_path_buf(), truth.to_string());
         if let Some(w) = self.winds.get(&key) {
             return Ok(w.clone());
         }
         let m = self.mission(mission)?;
-        let spec: WindSpec = truth.parse().map_err(|e| format!("field `truth`: {e}"))?;
-        let w = LoadedWind::load(&spec, &m).map_err(|e| format!("field `truth`: {e}"))?;
+        let spec: WindSpec = truth.parse().map_err(|e| JobError::field("truth", e))?;
+        let w = LoadedWind::load(&spec, &m).map_err(|e| JobError::field("truth", e))?;
         self.winds.insert(key, w.clone());
         Ok(w)
     }
 
     /// Fly one job.
-    pub fn fly(&mut self, j: &FlyJob) -> Result<Flown, String> {
+    pub fn fly(&mut self, j: &FlyJob) -> Result<Flown, JobError> {
         let m = self.mission(&j.mission)?;
         let policy = self.policy(&j.mission, &j.policy)?;
         let wind = self.wind(&j.mission, &j.truth)?;
         let start = m.start(&j.start).ok_or_else(|| {
             let known: Vec<&str> = m.starts.iter().map(|s| s.name.as_str()).collect();
-            format!(
-                "field `start`: the mission has no start `{}` (it has: {})",
-                j.start,
-                known.join(", ")
+            JobError::field(
+                "start",
+                format!(
+                    "the mission has no start `{}` (it has: {})",
+                    j.start,
+                    known.join(", ")
+                ),
             )
         })?;
         // The decision problem as the daemon builds it (the policy's designated wind and
         // obstacle cells, the mission's terrain).
         let problem = policy
             .problem(&m)
-            .map_err(|e| format!("field `policy`: {e}"))?;
+            .map_err(|e| JobError::field("policy", e))?;
         let mut pose = StartPose::from(start);
         pose.x += j.offset_m[0];
         pose.y += j.offset_m[1];
         let mut cfg = SimConfig::new((*m).clone(), pose);
         cfg.params = vehicle_params(&j.vehicle, &j.vary)?;
-        cfg.wind = j.truth.parse().map_err(|e| format!("field `truth`: {e}"))?;
+        cfg.wind = j.truth.parse().map_err(|e| JobError::field("truth", e))?;
         cfg.turbulence = j.turbulence;
         cfg.seed = j.seed;
-        let mut sim = Simulator::with_wind(cfg, &wind).map_err(|e| format!("simulator: {e}"))?;
+        let mut sim = Simulator::with_wind(cfg, &wind)
+            .map_err(|e| JobError::Other(format!("simulator: {e}")))?;
         let fc = FlightConfig {
             rule: j.rule,
             max_time_s: j.max_time_s,
@@ -133,11 +127,14 @@ impl Worker {
         let blimp = match j.fc_profile {
             FcProfile::Leeway => None,
             FcProfile::ArdupilotBlimp if j.learn.is_some() => {
-                return Err("field `learn`: learning flights fly only the leeway interface".into())
+                return Err(JobError::field(
+                    "learn",
+                    "learning flights fly only the leeway interface",
+                ))
             }
             FcProfile::ArdupilotBlimp => Some(
                 crate::fc_interface::BlimpLink::new(&m, 1.0 / fc.setpoint_period_s)
-                    .map_err(|e| format!("field `fc_profile`: {e}"))?,
+                    .map_err(|e| JobError::field("fc_profile", e))?,
             ),
         };
         let f = match (&j.learn, blimp) {
@@ -147,9 +144,11 @@ impl Worker {
             (None, None) => inprocess::fly(&mut sim, &problem, &policy.values, &fc),
             (Some(settings), None) => {
                 let plan_rule = policy.meta.wind_rule.ok_or_else(|| {
-                    "field `learn`: the policy was planned from a given wind field, not a \
-                     designation rule: there is no free stream to learn"
-                        .to_string()
+                    JobError::field(
+                        "learn",
+                        "the policy was planned from a given wind field, not a designation \
+                         rule: there is no free stream to learn",
+                    )
                 })?;
                 let mut replan = |rule: &leeway::wind::WindRule| replan_wind(&m, &policy, rule);
                 inprocess::fly_learning(
@@ -165,8 +164,9 @@ impl Worker {
                 )
             }
         };
-        let ending = ending(f.ending)
-            .ok_or_else(|| format!("the in-process flight stopped: {}", f.phase))?;
+        let ending = ending(f.ending).ok_or_else(|| {
+            JobError::Other(format!("the in-process flight stopped: {}", f.phase))
+        })?;
         let (closest_m, closest_at_s) = f.closest_approach(m.destination);
         Ok(Flown {
             id: j.id,
@@ -200,7 +200,7 @@ impl Worker {
     }
 
     /// Sample the truth wind at every cell centre, `height_agl_m` above the terrain.
-    pub fn sample(&mut self, j: &SampleJob) -> Result<Sampled, String> {
+    pub fn sample(&mut self, j: &SampleJob) -> Result<Sampled, JobError> {
         let m = self.mission(&j.mission)?;
         let wind = self.wind(&j.mission, &j.truth)?;
         let g = &m.grid;
@@ -245,20 +245,20 @@ pub fn replan_wind(
 /// applied in order; errors name the field. The pseudo-key `vehicle=NAME` in `vary` starts
 /// again from another preset or file (so one sensitivity study can fly the realistic preset as
 /// a whole beside the default vehicle's one-factor variants).
-pub fn vehicle_params(vehicle: &str, vary: &[String]) -> Result<Params, String> {
-    let mut base = Params::vehicle(vehicle).map_err(|e| format!("field `vehicle`: {e}"))?;
+pub fn vehicle_params(vehicle: &str, vary: &[String]) -> Result<Params, JobError> {
+    let mut base = Params::vehicle(vehicle).map_err(|e| JobError::field("vehicle", e))?;
     let mut overrides = Vec::new();
     for v in vary {
-        let (k, value) = job::split_override(v).map_err(|e| format!("field `vary`: {e}"))?;
+        let (k, value) = job::split_override(v).map_err(|e| JobError::field("vary", e))?;
         if k == "vehicle" {
-            base = Params::vehicle(&value).map_err(|e| format!("field `vary`: {e}"))?;
+            base = Params::vehicle(&value).map_err(|e| JobError::field("vary", e))?;
             overrides.clear();
         } else {
             overrides.push((k, value));
         }
     }
     base.with_overrides(&overrides)
-        .map_err(|e| format!("field `vary`: {e}"))
+        .map_err(|e| JobError::field("vary", e))
 }
 
 /// The contract's ending of an in-process flight: a heading outside a non-wrapping ψ range and

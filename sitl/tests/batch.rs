@@ -163,21 +163,24 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         other => panic!("line {k}: {other:?}"),
     };
     let e = error(1);
-    assert!(e.id.is_none() && e.message.contains("not JSON"), "{e:?}");
+    assert!(
+        e.id.is_none() && e.to_string().contains("not JSON"),
+        "{e:?}"
+    );
     let e = error(2);
     assert_eq!(e.id, Some(13));
     assert!(
-        e.message.contains("field `start`") && e.message.contains("III"),
+        e.to_string().contains("field `start`") && e.to_string().contains("III"),
         "{e:?}"
     );
     let e = error(3);
     assert!(
-        e.message.contains("field `truth`") && e.message.contains("storm"),
+        e.to_string().contains("field `truth`") && e.to_string().contains("storm"),
         "{e:?}"
     );
     let e = error(4);
     assert!(
-        e.id == Some(15) && e.message.contains("field `mission`: missing"),
+        e.id == Some(15) && e.to_string().contains("field `mission`: missing"),
         "{e:?}"
     );
     let Reply::Sampled(w) = &replies[5] else {
@@ -192,7 +195,9 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
     }
     let e = error(6);
     assert!(
-        e.id == Some(16) && e.message.contains("field `vary`") && e.message.contains("force"),
+        e.id == Some(16)
+            && e.to_string().contains("field `vary`")
+            && e.to_string().contains("force"),
         "{e:?}"
     );
     // A varied vehicle flies the preset with the override, as a direct flight with the same

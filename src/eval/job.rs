@@ -10,8 +10,9 @@
 //!
 //! # Replies (stdout of the worker, one per job, in job order)
 //! - `{"kind":"flown", ...}` ([`Flown`]), `{"kind":"sampled", ...}` ([`Sampled`]);
-//! - `{"kind":"error","id":ID,"message":"..."}` ([`JobFailed`]) for a job that cannot run: the
-//!   message names the offending field (`field \`seed\`: ...`) or file. `id` is absent when the
+//! - `{"kind":"error","id":ID,"field":"seed","message":"..."}` ([`JobFailed`], a
+//!   [`JobError`] on the wire) for a job that cannot run: `field` names the offending field
+//!   (absent when the error is about none) and `message` says why. `id` is absent when the
 //!   line was not even a JSON object. A worker never panics on a job line.
 //!
 //! Paths are as the worker sees them (it runs in the evaluation's working directory).
@@ -201,12 +202,67 @@ pub struct Sampled {
     pub cells: Vec<[f64; 3]>,
 }
 
-/// A job that could not run.
+/// Why a job could not run, typed on both sides of the pipe: the worker says which field, and
+/// the evaluation tells a bad truth wind (bad input) from a failed flight without reading the
+/// text.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum JobError {
+    /// A field of the job that cannot be used: a bad value, or a file it names that cannot be
+    /// loaded.
+    #[error("field `{field}`: {why}")]
+    Field { field: String, why: String },
+    /// Anything else: a line that is not a job object, the simulator, the flight, the worker.
+    #[error("{0}")]
+    Other(String),
+}
+
+impl JobError {
+    /// `field` cannot be used, because of `why`.
+    pub fn field(field: &str, why: impl std::fmt::Display) -> JobError {
+        JobError::Field {
+            field: field.to_string(),
+            why: why.to_string(),
+        }
+    }
+}
+
+/// A job that could not run: its [`JobError`] as the reply line carries it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct JobFailed {
+    /// The job's `id` when it could be read.
     pub id: Option<u64>,
+    /// [`JobError::Field`]'s field.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field: Option<String>,
+    /// Why (with `field`: why that field cannot be used).
     pub message: String,
 }
+
+impl JobFailed {
+    pub fn new(id: Option<u64>, error: JobError) -> JobFailed {
+        let (field, message) = match error {
+            JobError::Field { field, why } => (Some(field), why),
+            JobError::Other(message) => (None, message),
+        };
+        JobFailed { id, field, message }
+    }
+
+    pub fn error(&self) -> JobError {
+        match &self.field {
+            Some(field) => JobError::field(field, &self.message),
+            None => JobError::Other(self.message.clone()),
+        }
+    }
+}
+
+/// The error's text: `field \`seed\`: missing`.
+impl std::fmt::Display for JobFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error().fmt(f)
+    }
+}
+
+impl std::error::Error for JobFailed {}
 
 /// A reply line.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -241,28 +297,17 @@ pub fn split_override(text: &str) -> Result<(String, String), String> {
     }
 }
 
-/// A job line that cannot be used. The message names the field and what was expected.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{message}")]
-pub struct BadJob {
-    /// The job's `id` when it could be read.
-    pub id: Option<u64>,
-    pub message: String,
-}
-
 /// Read one job line. Unlike a plain `serde_json::from_str`, every error names the field it is
 /// about (`field \`max_time_s\`: expected a positive number of seconds, got -1`), unknown fields
 /// are refused, and the values are range-checked, so a worker can answer with a useful error.
-pub fn parse_job(line: &str) -> Result<Job, BadJob> {
-    let v: Value = serde_json::from_str(line).map_err(|e| BadJob {
-        id: None,
-        message: format!("job line is not JSON: {e}"),
-    })?;
+pub fn parse_job(line: &str) -> Result<Job, JobFailed> {
+    let v: Value = serde_json::from_str(line)
+        .map_err(|e| JobFailed::new(None, JobError::Other(format!("job line is not JSON: {e}"))))?;
     let Value::Object(obj) = v else {
-        return Err(BadJob {
-            id: None,
-            message: "job line is not a JSON object".into(),
-        });
+        return Err(JobFailed::new(
+            None,
+            JobError::Other("job line is not a JSON object".into()),
+        ));
     };
     let id = obj.get("id").and_then(Value::as_u64);
     let mut f = Fields { obj, id };
@@ -348,21 +393,22 @@ struct Fields {
 }
 
 impl Fields {
-    fn bad(&self, name: &str, why: &str) -> BadJob {
-        BadJob {
-            id: self.id,
-            message: format!("field `{name}`: {why}"),
-        }
+    fn bad(&self, name: &str, why: &str) -> JobFailed {
+        JobFailed::new(self.id, JobError::field(name, why))
     }
 
-    fn req<T: serde::de::DeserializeOwned>(&mut self, name: &str) -> Result<T, BadJob> {
+    fn req<T: serde::de::DeserializeOwned>(&mut self, name: &str) -> Result<T, JobFailed> {
         match self.obj.remove(name) {
             None => Err(self.bad(name, "missing")),
             Some(v) => serde_json::from_value(v).map_err(|e| self.bad(name, &e.to_string())),
         }
     }
 
-    fn opt<T: serde::de::DeserializeOwned>(&mut self, name: &str, default: T) -> Result<T, BadJob> {
+    fn opt<T: serde::de::DeserializeOwned>(
+        &mut self,
+        name: &str,
+        default: T,
+    ) -> Result<T, JobFailed> {
         match self.obj.remove(name) {
             None => Ok(default),
             Some(v) => serde_json::from_value(v).map_err(|e| self.bad(name, &e.to_string())),
@@ -370,7 +416,7 @@ impl Fields {
     }
 
     /// Refuse fields nobody read (a typo would otherwise be silently ignored).
-    fn finish(self) -> Result<(), BadJob> {
+    fn finish(self) -> Result<(), JobFailed> {
         match self.obj.keys().next() {
             None => Ok(()),
             Some(k) => Err(self.bad(k, "unknown field")),
@@ -417,6 +463,15 @@ mod tests {
             let line = serde_json::to_string(&job).unwrap();
             assert!(!line.contains('\n'));
             assert_eq!(parse_job(&line).unwrap(), job);
+        }
+        // The settings travel typed but spelled as on the command line.
+        let line = serde_json::to_string(&Job::Fly(fly())).unwrap();
+        for spelled in [
+            r#""rule":"expected""#,
+            r#""rate_source":"target""#,
+            r#""fc_profile":"ardupilot-blimp""#,
+        ] {
+            assert!(line.contains(spelled), "{line}");
         }
     }
 
@@ -482,24 +537,33 @@ mod tests {
             (without("truth"), "field `truth`: missing"),
         ] {
             let e = parse_job(&line).unwrap_err();
-            assert!(e.message.contains(needle), "{line}: {e}");
+            assert!(e.to_string().contains(needle), "{line}: {e}");
             assert_eq!(e.id, Some(7), "{line}");
         }
         let e = parse_job("not json").unwrap_err();
-        assert!(e.message.contains("not JSON") && e.id.is_none(), "{e}");
+        assert!(e.to_string().contains("not JSON") && e.id.is_none(), "{e}");
         let e = parse_job("[1, 2]").unwrap_err();
-        assert!(e.message.contains("not a JSON object"), "{e}");
+        assert!(e.to_string().contains("not a JSON object"), "{e}");
     }
 
     #[test]
     fn replies_are_tagged_by_kind() {
-        let r = Reply::Error(JobFailed {
-            id: Some(2),
-            message: "field `seed`: missing".into(),
-        });
+        let r = Reply::Error(JobFailed::new(Some(2), JobError::field("seed", "missing")));
         let line = serde_json::to_string(&r).unwrap();
-        assert!(line.starts_with(r#"{"kind":"error""#), "{line}");
+        assert_eq!(
+            line,
+            r#"{"kind":"error","id":2,"field":"seed","message":"missing"}"#
+        );
         assert_eq!(serde_json::from_str::<Reply>(&line).unwrap(), r);
+        let Reply::Error(e) = r else { unreachable!() };
+        assert_eq!(e.to_string(), "field `seed`: missing");
+        let other = JobFailed::new(None, JobError::Other("simulator: no".into()));
+        let line = serde_json::to_string(&other).unwrap();
+        assert_eq!(line, r#"{"id":null,"message":"simulator: no"}"#);
+        assert_eq!(
+            serde_json::from_str::<JobFailed>(&line).unwrap().error(),
+            other.error()
+        );
         let e = serde_json::to_string(&Ending::LeftArea).unwrap();
         assert_eq!(e, r#""left_area""#);
     }

@@ -42,7 +42,7 @@ mod udp;
 pub use pool::{Pool, PoolError};
 
 use crate::daemon::profile::FcProfile;
-use crate::eval::job::{Flown, FlyJob, Job, Reply, SampleJob, Sampled};
+use crate::eval::job::{Flown, FlyJob, Job, JobError, Reply, SampleJob, Sampled};
 use crate::eval::matrix::{Case, Matrix, Variant};
 use crate::mdp::solve::SolverSettings;
 use crate::mission::Mission;
@@ -550,13 +550,15 @@ fn sample_truth(s: &Settings, pool: &mut Pool) -> Result<Sampled, EvalError> {
     let replies = pool.run(vec![job], |_| true);
     match replies.into_iter().next() {
         Some(Reply::Sampled(w)) => Ok(w),
-        Some(Reply::Error(e)) if e.message.starts_with("field `truth`") => Err(EvalError::Truth {
-            given: s.truth.clone(),
-            why: e.message.trim_start_matches("field `truth`: ").to_string(),
-        }),
-        Some(Reply::Error(e)) => Err(EvalError::Flight {
-            id: "sample".into(),
-            message: e.message,
+        Some(Reply::Error(e)) => Err(match e.error() {
+            JobError::Field { field, why } if field == "truth" => EvalError::Truth {
+                given: s.truth.clone(),
+                why,
+            },
+            other => EvalError::Flight {
+                id: "sample".into(),
+                message: other.to_string(),
+            },
         }),
         _ => Err(EvalError::Flight {
             id: "sample".into(),
@@ -590,7 +592,7 @@ fn fly_inprocess(
     if let Some(e) = failed {
         return Err(EvalError::Flight {
             id: e.id.map_or("?".into(), |i| i.to_string()),
-            message: e.message,
+            message: e.to_string(),
         });
     }
     let mut flights: Vec<FlownCase> = replies

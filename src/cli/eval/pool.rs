@@ -2,7 +2,7 @@
 //! time over its stdin and answering on its stdout ([`crate::eval::job`]). One thread per
 //! child pulls jobs from a shared queue, so fast and slow flights balance by themselves.
 
-use crate::eval::job::{Job, JobFailed, Reply};
+use crate::eval::job::{Job, JobError, JobFailed, Reply};
 use std::collections::VecDeque;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -34,12 +34,8 @@ impl Proc {
             Job::Fly(j) => j.id,
             Job::Sample(j) => j.id,
         };
-        let fail = |message: String| {
-            Reply::Error(JobFailed {
-                id: Some(id),
-                message,
-            })
-        };
+        let fail =
+            |message: String| Reply::Error(JobFailed::new(Some(id), JobError::Other(message)));
         let line = match serde_json::to_string(job) {
             Ok(l) => l,
             Err(e) => return (fail(format!("cannot encode the job: {e}")), true),
