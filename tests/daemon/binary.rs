@@ -4,7 +4,7 @@
 use crate::support::*;
 use leeway::link::dialect::*;
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_binary_flies_with_autostart_and_json_logs() {
@@ -33,17 +33,7 @@ async fn the_binary_flies_with_autostart_and_json_logs() {
         .status()
         .unwrap()
         .success());
-    let deadline = Instant::now() + Duration::from_secs(20);
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("leeway fly did not stop on SIGTERM");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let status = wait_exit(&mut child, Duration::from_secs(20), "leeway fly (SIGTERM)");
     while let Ok(l) = rx.recv_timeout(Duration::from_secs(2)) {
         lines.push(l);
     }

@@ -351,20 +351,6 @@ async fn a_serial_device_that_goes_away_is_reopened_when_it_comes_back() {
 }
 
 /// Wait for the child to exit, at most `secs`; kills it and panics after.
-fn wait_exit(child: &mut std::process::Child, secs: u64) -> std::process::ExitStatus {
-    let deadline = Instant::now() + Duration::from_secs(secs);
-    loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            return s;
-        }
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("leeway fly did not exit within {secs} s");
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    }
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_binary_on_a_pty_holds_flushes_and_exits_on_sigterm() {
     let sitl = start_sitl("I", 30.0).await;
@@ -399,30 +385,28 @@ async fn the_binary_on_a_pty_holds_flushes_and_exits_on_sigterm() {
     // SAFETY: kill(2) on our own child's pid.
     let r = unsafe { nix::libc::kill(child.id() as i32, nix::libc::SIGTERM) };
     assert_eq!(r, 0);
-    let status = wait_exit(&mut child, 20);
+    let status = wait_exit(&mut child, Duration::from_secs(20), "leeway fly (SIGTERM)");
     let took = signalled.elapsed();
     eprintln!("leeway fly: SIGTERM to exit in {took:?}");
     while let Ok(l) = rx.recv_timeout(Duration::from_millis(500)) {
         lines.push(l);
     }
     // The vehicle answers the hold even though the daemon is gone (relay still listening).
-    let mut vehicle_held = false;
-    for _ in 0..100 {
-        vehicle_held = relay
+    let vehicle_held = eventually_async(Duration::from_secs(10), Duration::from_millis(20), || {
+        relay
             .seen
             .lock()
             .unwrap()
             .from_vehicle
             .iter()
-            .any(|(t, m)| *t >= signalled && is_text(m, "mode LOITER (hold)"));
-        if vehicle_held {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
+            .any(|(t, m)| *t >= signalled && is_text(m, "mode LOITER (hold)"))
+            .then_some(())
+    })
+    .await
+    .is_some();
     let _ = sitl.stop().await;
     assert!(status.success(), "{status}: {lines:?}");
-    // The bound. Measured: about 5 ms on a loaded 2-core machine (the daemon waits at
+    // The bound: under 1 s. Measured: about 5 ms on a loaded 2-core machine (the daemon waits at
     // most 0.5 s for its queues, and only when a link is stuck).
     assert!(took < Duration::from_secs(1), "{took:?}");
     let hold_sent = relay
@@ -481,7 +465,7 @@ async fn a_missing_serial_device_is_named_and_refused() {
         "--gcs",
         "udpin:127.0.0.1:0",
     ]);
-    let status = wait_exit(&mut child, 60);
+    let status = wait_exit(&mut child, Duration::from_secs(60), "leeway fly");
     let lines: Vec<String> = rx.iter().collect();
     assert!(!status.success());
     assert!(

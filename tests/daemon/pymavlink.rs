@@ -43,15 +43,7 @@ pub(crate) fn run_script(script: &str, args: Vec<String>) -> serde_json::Value {
         .stderr(Stdio::piped())
         .spawn()
         .expect("start python");
-    let deadline = Instant::now() + Duration::from_secs(200);
-    while child.try_wait().expect("wait python").is_none() {
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{script} did not finish within 200 s");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_exit(&mut child, Duration::from_secs(200), script);
     let out = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     let line = stdout.lines().last().unwrap_or("");

@@ -297,6 +297,80 @@ impl Drop for Relay {
     }
 }
 
+/// The bound of a wait on a condition: at most `within` of wall time and at most
+/// `within / every + 1` polls, whichever ends first; one item per poll allowed.
+struct Patience {
+    deadline: Instant,
+    left: u128,
+}
+
+impl Patience {
+    fn new(within: Duration, every: Duration) -> Patience {
+        Patience {
+            deadline: Instant::now() + within,
+            left: within.as_nanos() / every.as_nanos().max(1) + 1,
+        }
+    }
+}
+
+impl Iterator for Patience {
+    type Item = ();
+    fn next(&mut self) -> Option<()> {
+        let go = self.left > 0 && Instant::now() <= self.deadline;
+        self.left = self.left.saturating_sub(1);
+        go.then_some(())
+    }
+}
+
+/// Poll `probe` every `every` until it gives a value, bounded by [`Patience`]: `None` if it
+/// never did. Blocks the thread: for child processes and other threads (see
+/// [`eventually_async`] on a runtime whose tasks make the condition true).
+pub fn eventually<T>(
+    within: Duration,
+    every: Duration,
+    mut probe: impl FnMut() -> Option<T>,
+) -> Option<T> {
+    Patience::new(within, every).find_map(|()| {
+        probe().or_else(|| {
+            std::thread::sleep(every);
+            None
+        })
+    })
+}
+
+/// [`eventually`] on a tokio task: it sleeps on the runtime, so the runtime's other tasks
+/// (the daemon's, a relay's) run meanwhile, even on a current-thread runtime.
+pub async fn eventually_async<T>(
+    within: Duration,
+    every: Duration,
+    mut probe: impl FnMut() -> Option<T>,
+) -> Option<T> {
+    for () in Patience::new(within, every) {
+        match probe() {
+            Some(v) => return Some(v),
+            None => tokio::time::sleep(every).await,
+        }
+    }
+    None
+}
+
+/// Wait for `child` (`what`, for the message) to exit, at most `within`; otherwise kill it and
+/// panic.
+pub fn wait_exit(
+    child: &mut std::process::Child,
+    within: Duration,
+    what: &str,
+) -> std::process::ExitStatus {
+    eventually(within, Duration::from_millis(5), || {
+        child.try_wait().expect("wait for the child")
+    })
+    .unwrap_or_else(|| {
+        let _ = child.kill();
+        let _ = child.wait();
+        panic!("{what} did not exit within {within:?}")
+    })
+}
+
 /// Daemon settings for a test: links on loopback, everything else default.
 pub fn fly_config(fc: SocketAddr, extra: RawFlyConfig) -> FlyConfig {
     let raw = RawFlyConfig {
@@ -337,6 +411,11 @@ pub async fn start_daemon(config: FlyConfig) -> Daemon {
 }
 
 impl Daemon {
+    /// The flight-controller link's counters so far.
+    pub fn fc_stats(&self) -> leeway::link::LinkStats {
+        self.fc.stats()
+    }
+
     pub async fn stop(self) -> Summary {
         let _ = self.stop.send(());
         let s = tokio::time::timeout(Duration::from_secs(20), self.task)

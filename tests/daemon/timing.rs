@@ -47,13 +47,24 @@ async fn positions_superseded_before_the_control_loop_runs_are_counted() {
         .flat_map(|&t| position(t))
         .collect();
     fc.send_frame_to(peer, &burst).await.unwrap();
-    // Then one instant per datagram, with time for the loop in between: none superseded.
-    for t in [1300, 1400, 1500] {
-        tokio::time::sleep(Duration::from_millis(50)).await;
+    received(&daemon, 3).await;
+    // Then one instant per datagram, each sent once the daemon has read the one before: on
+    // one thread its control loop, woken by that read, runs before the next read. None
+    // superseded.
+    for (t, n) in [(1300, 4), (1400, 5), (1500, 6)] {
         fc.send_frame_to(peer, &position(t)).await.unwrap();
+        received(&daemon, n).await;
     }
-    tokio::time::sleep(Duration::from_millis(50)).await;
     let s = daemon.stop().await;
     assert_eq!(s.fc_stats.rx_frames, 6, "{:?}", s.fc_stats);
     assert_eq!(s.telemetry_superseded, 2);
+}
+
+/// Wait until the daemon has read `n` frames from the flight controller.
+async fn received(daemon: &Daemon, n: u64) {
+    let got = eventually_async(Duration::from_secs(20), Duration::from_millis(1), || {
+        (daemon.fc_stats().rx_frames >= n).then_some(())
+    })
+    .await;
+    assert!(got.is_some(), "{:?}", daemon.fc_stats());
 }
