@@ -1,5 +1,6 @@
-//! The library side of the `leeway` subcommands: each takes plain, already-loaded data and
-//! returns a typed result, so `main.rs` only parses arguments, loads files and prints.
+//! The library side of the `leeway` subcommands, each returning a typed result or error, so
+//! that `main.rs` is mostly argument parsing and printing. Some take loaded data; others load,
+//! plan, write or fly themselves (`plan`, `eval`, `fly`, `demo`).
 //! - [`plan`]: `leeway plan`: build, solve (with progress), write the policy.
 //! - [`policy`]: `leeway policy info` and `leeway policy export --csv`.
 //! - [`gcs_map`]: `leeway policy map`: the JSON a ground-station map reads.

@@ -1,6 +1,8 @@
 //! The MAVLink layer: addresses, transports, frames, signing and the message builders. Both
 //! the SITL and the daemon talk through it, and the rest of leeway names messages through
-//! its re-exported [`dialect`].
+//! its re-exported [`dialect`] (a few places also use the `mavlink` crate's own helpers: its
+//! fixed-size text type for parameter and device names, and the raw frames of the fuzzing
+//! bodies).
 //!
 //! - [`address`]: `udpin:` / `udpout:` / `tcpin:` / `tcpout:` / `serial:` strings → [`Address`].
 //! - [`frame`]: PURE: datagram bytes → frames (v1 and v2, several per datagram, checksums,

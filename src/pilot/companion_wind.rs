@@ -1,5 +1,4 @@
-//! PURE: the companion's own wind estimate, for a flight controller that sends no wind
-//! (issue 14 point 2).
+//! PURE: the companion's own wind estimate, for a flight controller that sends no wind.
 //!
 //! The airship's ground velocity is its air velocity plus the wind. The flight controller
 //! reports the ground velocity (`LOCAL_POSITION_NED` vx, vy); under leeway's contract it holds

@@ -1,4 +1,4 @@
-//! PURE: wind learning (issue 16, point 2). From the winds the vehicle measures in the x-y
+//! PURE: wind learning. From the winds the vehicle measures in the x-y
 //! cells the plan designates as EXPOSED (the designation rule's non-calm cells: in the lee the
 //! plan expects no wind, so what is measured there says nothing about the free stream), keep
 //! an estimate of the free-stream wind with its uncertainty, and say when it differs from the

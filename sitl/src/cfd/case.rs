@@ -197,7 +197,7 @@ impl CaseSpec {
             z_ground_inlet: lowest_along_inlet(terrain, frame, domain),
             nu: 1.5e-5,
             iterations,
-            // The criterion is p < 1e-3; U, k and ε to the same level (they fall
+            // The convergence criterion is p < 1e-3; U, k and ε to the same level (they fall
             // below it within a few dozen iterations of p on this case).
             p_residual: 1e-3,
             uk_residual: 1e-3,

@@ -287,7 +287,7 @@ mod tests {
             let v = f.command(0.0).forward_mps;
             assert!((v - measured).abs() < 0.0015, "{pwm}: {v} vs {measured}");
         }
-        // Yaw 1700 → 0.15 rad/s at MAX_VEL_YAW 0.4 (the measurement), throttle's
+        // Yaw 1700 → 0.15 rad/s at MAX_VEL_YAW 0.4 (measured on the firmware), throttle's
         // dead zone is 30: 1800 → up 0.2 × 270/470 = 0.1149 (measured 0.1072 after 20 s).
         f.take_override(
             255,
