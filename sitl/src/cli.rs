@@ -6,6 +6,7 @@ use crate::vehicle::{
     run, ArmRefusal, Autopilot, AutopilotConfig, Home, Pacing, Plant, RunConfig, RunSummary,
 };
 use clap::Parser;
+use leeway::daemon::profile::FcProfile;
 use leeway::link::{parse_key_hex, Address, LinkConfig, Signing, TlogWriter, UdpLink};
 use std::future::Future;
 use std::path::PathBuf;
@@ -120,8 +121,8 @@ pub struct SitlArgs {
     /// default) or `ardupilot-blimp` (ArduPilot Blimp: RC_CHANNELS_OVERRIDE from
     /// MAV_GCS_SYSID in VELOCITY, a ground-velocity hold, no wind measurement, its
     /// parameters over the parameter protocol; `sitl/src/vehicle/blimp.rs`).
-    #[arg(long, default_value = "leeway", value_parser = ["leeway", "ardupilot-blimp"])]
-    pub fc_profile: String,
+    #[arg(long, default_value = "leeway", value_parser = fc_profile_parser())]
+    pub fc_profile: FcProfile,
     /// With --fc-profile ardupilot-blimp: set one of its parameters, NAME=VALUE (repeatable;
     /// e.g. MAV_GCS_SYSID=200, MAX_VEL_XY=0.2).
     #[arg(long, value_name = "NAME=VALUE", value_parser = parse_fc_param)]
@@ -129,6 +130,13 @@ pub struct SitlArgs {
     /// Send no WIND and no WIND_COV (a flight controller without a wind estimate).
     #[arg(long)]
     pub no_wind_report: bool,
+}
+
+/// `--fc-profile`: one of the profiles' names (listed in `--help`), as a [`FcProfile`].
+fn fc_profile_parser() -> impl clap::builder::TypedValueParser<Value = FcProfile> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(["leeway", "ardupilot-blimp"])
+        .try_map(|s| s.parse::<FcProfile>())
 }
 
 /// Parse `NAME=VALUE` for --fc-param.
@@ -147,7 +155,7 @@ pub fn parse_fc_param(s: &str) -> Result<(String, f32), String> {
 fn blimp_params(
     args: &SitlArgs,
 ) -> Result<Option<std::collections::BTreeMap<String, f32>>, CliError> {
-    if args.fc_profile != "ardupilot-blimp" {
+    if args.fc_profile != FcProfile::ArdupilotBlimp {
         if let Some((k, _)) = args.fc_param.first() {
             return Err(CliError::Value {
                 name: "fc-param",
