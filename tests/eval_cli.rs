@@ -40,6 +40,10 @@ fn bad_arguments_exit_2_naming_them() {
             vec!["--starts", "no start `III`", "I, II"],
         ),
         (vec!["--rule", "paper,greedy"], vec!["--rule `greedy`"]),
+        (
+            vec!["--rate-source", "gyro"],
+            vec!["--rate-source `gyro`", "`target` or `measured`"],
+        ),
         (vec!["--jitter", "-1"], vec!["--jitter"]),
         (vec!["--jobs", "0"], vec!["--jobs"]),
         (
