@@ -10,12 +10,16 @@
 //!
 //! # Replies (stdout of the worker, one per job, in job order)
 //! - `{"kind":"flown", ...}` ([`Flown`]), `{"kind":"sampled", ...}` ([`Sampled`]);
-//! - `{"kind":"error","id":ID,"message":"..."}` ([`JobFailed`]) for a job that cannot run: the
-//!   message names the offending field (`field \`seed\`: ...`) or file. `id` is absent when the
+//! - `{"kind":"error","id":ID,"field":"seed","message":"..."}` ([`JobFailed`], a
+//!   [`JobError`] on the wire) for a job that cannot run: `field` names the offending field
+//!   (absent when the error is about none) and `message` says why. `id` is absent when the
 //!   line was not even a JSON object. A worker never panics on a job line.
 //!
 //! Paths are as the worker sees them (it runs in the evaluation's working directory).
 
+use crate::daemon::profile::FcProfile;
+use crate::pilot::decision::Rule;
+use crate::pilot::settings::RateSource;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::path::PathBuf;
@@ -46,11 +50,11 @@ pub struct FlyJob {
     /// Add Dryden turbulence (seeded by `seed`) to the mean wind.
     pub turbulence: bool,
     /// The decision rule: `paper` or `expected`.
-    pub rule: String,
+    pub rule: Rule,
     /// Where each action's starting yaw rate comes from: `target` (the previous action's final
-    /// target, the daemon's default) or `measured`.
-    #[serde(default = "default_rate_source")]
-    pub rate_source: String,
+    /// target, the default) or `measured`.
+    #[serde(default)]
+    pub rate_source: RateSource,
     /// Give up after this much simulated time, s.
     #[serde(default = "default_max_time")]
     pub max_time_s: f64,
@@ -71,12 +75,8 @@ pub struct FlyJob {
     /// The flight controller's interface: `leeway` (setpoints, the measured wind) or
     /// `ardupilot-blimp` (ArduPilot Blimp's RC overrides and ground-velocity hold, the
     /// designated wind; `leeway-sitl`'s `fc_interface`).
-    #[serde(default = "default_fc_profile")]
-    pub fc_profile: String,
-}
-
-fn default_fc_profile() -> String {
-    "leeway".into()
+    #[serde(default)]
+    pub fc_profile: FcProfile,
 }
 
 /// One replan of a learning flight.
@@ -202,12 +202,67 @@ pub struct Sampled {
     pub cells: Vec<[f64; 3]>,
 }
 
-/// A job that could not run.
+/// Why a job could not run, typed on both sides of the pipe: the worker says which field, and
+/// the evaluation tells a bad truth wind (bad input) from a failed flight without reading the
+/// text.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum JobError {
+    /// A field of the job that cannot be used: a bad value, or a file it names that cannot be
+    /// loaded.
+    #[error("field `{field}`: {why}")]
+    Field { field: String, why: String },
+    /// Anything else: a line that is not a job object, the simulator, the flight, the worker.
+    #[error("{0}")]
+    Other(String),
+}
+
+impl JobError {
+    /// `field` cannot be used, because of `why`.
+    pub fn field(field: &str, why: impl std::fmt::Display) -> JobError {
+        JobError::Field {
+            field: field.to_string(),
+            why: why.to_string(),
+        }
+    }
+}
+
+/// A job that could not run: its [`JobError`] as the reply line carries it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct JobFailed {
+    /// The job's `id` when it could be read.
     pub id: Option<u64>,
+    /// [`JobError::Field`]'s field.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field: Option<String>,
+    /// Why (with `field`: why that field cannot be used).
     pub message: String,
 }
+
+impl JobFailed {
+    pub fn new(id: Option<u64>, error: JobError) -> JobFailed {
+        let (field, message) = match error {
+            JobError::Field { field, why } => (Some(field), why),
+            JobError::Other(message) => (None, message),
+        };
+        JobFailed { id, field, message }
+    }
+
+    pub fn error(&self) -> JobError {
+        match &self.field {
+            Some(field) => JobError::field(field, &self.message),
+            None => JobError::Other(self.message.clone()),
+        }
+    }
+}
+
+/// The error's text: `field \`seed\`: missing`.
+impl std::fmt::Display for JobFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error().fmt(f)
+    }
+}
+
+impl std::error::Error for JobFailed {}
 
 /// A reply line.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -218,9 +273,6 @@ pub enum Reply {
     Error(JobFailed),
 }
 
-fn default_rate_source() -> String {
-    "target".into()
-}
 fn default_max_time() -> f64 {
     DEFAULT_MAX_TIME_S
 }
@@ -245,28 +297,17 @@ pub fn split_override(text: &str) -> Result<(String, String), String> {
     }
 }
 
-/// A job line that cannot be used. The message names the field and what was expected.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{message}")]
-pub struct BadJob {
-    /// The job's `id` when it could be read.
-    pub id: Option<u64>,
-    pub message: String,
-}
-
 /// Read one job line. Unlike a plain `serde_json::from_str`, every error names the field it is
 /// about (`field \`max_time_s\`: expected a positive number of seconds, got -1`), unknown fields
 /// are refused, and the values are range-checked, so a worker can answer with a useful error.
-pub fn parse_job(line: &str) -> Result<Job, BadJob> {
-    let v: Value = serde_json::from_str(line).map_err(|e| BadJob {
-        id: None,
-        message: format!("job line is not JSON: {e}"),
-    })?;
+pub fn parse_job(line: &str) -> Result<Job, JobFailed> {
+    let v: Value = serde_json::from_str(line)
+        .map_err(|e| JobFailed::new(None, JobError::Other(format!("job line is not JSON: {e}"))))?;
     let Value::Object(obj) = v else {
-        return Err(BadJob {
-            id: None,
-            message: "job line is not a JSON object".into(),
-        });
+        return Err(JobFailed::new(
+            None,
+            JobError::Other("job line is not a JSON object".into()),
+        ));
     };
     let id = obj.get("id").and_then(Value::as_u64);
     let mut f = Fields { obj, id };
@@ -283,13 +324,13 @@ pub fn parse_job(line: &str) -> Result<Job, BadJob> {
                 seed: f.req("seed")?,
                 turbulence: f.req("turbulence")?,
                 rule: f.req("rule")?,
-                rate_source: f.opt("rate_source", default_rate_source())?,
+                rate_source: f.opt("rate_source", RateSource::default())?,
                 max_time_s: f.opt("max_time_s", DEFAULT_MAX_TIME_S)?,
                 track_period_s: f.opt("track_period_s", DEFAULT_TRACK_PERIOD_S)?,
                 vehicle: f.opt("vehicle", default_vehicle())?,
                 vary: f.opt("vary", Vec::new())?,
                 learn: f.opt("learn", None)?,
-                fc_profile: f.opt("fc_profile", default_fc_profile())?,
+                fc_profile: f.opt("fc_profile", FcProfile::default())?,
             };
             if let Some(l) = &job.learn {
                 l.check().map_err(|e| f.bad("learn", &e))?;
@@ -302,18 +343,6 @@ pub fn parse_job(line: &str) -> Result<Job, BadJob> {
             }
             if !job.offset_m.iter().all(|v| v.is_finite()) {
                 return Err(f.bad("offset_m", "expected two finite numbers of metres"));
-            }
-            if !matches!(job.rule.as_str(), "paper" | "expected") {
-                return Err(f.bad(
-                    "rule",
-                    &format!("expected `paper` or `expected`, got `{}`", job.rule),
-                ));
-            }
-            if !matches!(job.rate_source.as_str(), "target" | "measured") {
-                return Err(f.bad(
-                    "rate_source",
-                    &format!("expected `target` or `measured`, got `{}`", job.rate_source),
-                ));
             }
             for (name, v) in [
                 ("max_time_s", job.max_time_s),
@@ -364,21 +393,22 @@ struct Fields {
 }
 
 impl Fields {
-    fn bad(&self, name: &str, why: &str) -> BadJob {
-        BadJob {
-            id: self.id,
-            message: format!("field `{name}`: {why}"),
-        }
+    fn bad(&self, name: &str, why: &str) -> JobFailed {
+        JobFailed::new(self.id, JobError::field(name, why))
     }
 
-    fn req<T: serde::de::DeserializeOwned>(&mut self, name: &str) -> Result<T, BadJob> {
+    fn req<T: serde::de::DeserializeOwned>(&mut self, name: &str) -> Result<T, JobFailed> {
         match self.obj.remove(name) {
             None => Err(self.bad(name, "missing")),
             Some(v) => serde_json::from_value(v).map_err(|e| self.bad(name, &e.to_string())),
         }
     }
 
-    fn opt<T: serde::de::DeserializeOwned>(&mut self, name: &str, default: T) -> Result<T, BadJob> {
+    fn opt<T: serde::de::DeserializeOwned>(
+        &mut self,
+        name: &str,
+        default: T,
+    ) -> Result<T, JobFailed> {
         match self.obj.remove(name) {
             None => Ok(default),
             Some(v) => serde_json::from_value(v).map_err(|e| self.bad(name, &e.to_string())),
@@ -386,7 +416,7 @@ impl Fields {
     }
 
     /// Refuse fields nobody read (a typo would otherwise be silently ignored).
-    fn finish(self) -> Result<(), BadJob> {
+    fn finish(self) -> Result<(), JobFailed> {
         match self.obj.keys().next() {
             None => Ok(()),
             Some(k) => Err(self.bad(k, "unknown field")),
@@ -408,14 +438,14 @@ mod tests {
             truth: "field:mission/paper-hills-cfd.vtk".into(),
             seed: 3,
             turbulence: true,
-            rule: "expected".into(),
-            rate_source: "target".into(),
+            rule: Rule::Expected,
+            rate_source: RateSource::Target,
             max_time_s: 1200.0,
             track_period_s: 1.0,
             vehicle: "realistic".into(),
             vary: vec!["tail.force_max_n=0.05".into()],
             learn: Some(crate::pilot::wind_learning::LearnSettings::default()),
-            fc_profile: "ardupilot-blimp".into(),
+            fc_profile: FcProfile::ArdupilotBlimp,
         }
     }
 
@@ -434,6 +464,15 @@ mod tests {
             assert!(!line.contains('\n'));
             assert_eq!(parse_job(&line).unwrap(), job);
         }
+        // The settings travel typed but spelled as on the command line.
+        let line = serde_json::to_string(&Job::Fly(fly())).unwrap();
+        for spelled in [
+            r#""rule":"expected""#,
+            r#""rate_source":"target""#,
+            r#""fc_profile":"ardupilot-blimp""#,
+        ] {
+            assert!(line.contains(spelled), "{line}");
+        }
     }
 
     #[test]
@@ -443,7 +482,8 @@ mod tests {
             panic!()
         };
         assert_eq!(j.offset_m, [0.0, 0.0]);
-        assert_eq!(j.rate_source, "target");
+        assert_eq!(j.rate_source, RateSource::Target);
+        assert_eq!(j.fc_profile, FcProfile::Leeway);
         assert_eq!(j.max_time_s, DEFAULT_MAX_TIME_S);
         assert_eq!(j.track_period_s, DEFAULT_TRACK_PERIOD_S);
         assert_eq!(j.vehicle, DEFAULT_VEHICLE);
@@ -468,10 +508,17 @@ mod tests {
             (with("seed", (-1).into()), "field `seed`"),
             (
                 with("rule", "greedy".into()),
-                "field `rule`: expected `paper`",
+                "field `rule`: unknown decision rule \"greedy\": expected \"paper\" or \"expected\"",
             ),
             (with("max_time_s", (-1.0).into()), "field `max_time_s`"),
-            (with("rate_source", "gyro".into()), "field `rate_source`"),
+            (
+                with("rate_source", "gyro".into()),
+                "field `rate_source`: unknown yaw-rate source \"gyro\": expected \"target\"",
+            ),
+            (
+                with("fc_profile", "px4".into()),
+                "field `fc_profile`: unknown flight-controller profile \"px4\"",
+            ),
             (
                 with("offset_m", serde_json::json!([1.0])),
                 "field `offset_m`",
@@ -490,24 +537,33 @@ mod tests {
             (without("truth"), "field `truth`: missing"),
         ] {
             let e = parse_job(&line).unwrap_err();
-            assert!(e.message.contains(needle), "{line}: {e}");
+            assert!(e.to_string().contains(needle), "{line}: {e}");
             assert_eq!(e.id, Some(7), "{line}");
         }
         let e = parse_job("not json").unwrap_err();
-        assert!(e.message.contains("not JSON") && e.id.is_none(), "{e}");
+        assert!(e.to_string().contains("not JSON") && e.id.is_none(), "{e}");
         let e = parse_job("[1, 2]").unwrap_err();
-        assert!(e.message.contains("not a JSON object"), "{e}");
+        assert!(e.to_string().contains("not a JSON object"), "{e}");
     }
 
     #[test]
     fn replies_are_tagged_by_kind() {
-        let r = Reply::Error(JobFailed {
-            id: Some(2),
-            message: "field `seed`: missing".into(),
-        });
+        let r = Reply::Error(JobFailed::new(Some(2), JobError::field("seed", "missing")));
         let line = serde_json::to_string(&r).unwrap();
-        assert!(line.starts_with(r#"{"kind":"error""#), "{line}");
+        assert_eq!(
+            line,
+            r#"{"kind":"error","id":2,"field":"seed","message":"missing"}"#
+        );
         assert_eq!(serde_json::from_str::<Reply>(&line).unwrap(), r);
+        let Reply::Error(e) = r else { unreachable!() };
+        assert_eq!(e.to_string(), "field `seed`: missing");
+        let other = JobFailed::new(None, JobError::Other("simulator: no".into()));
+        let line = serde_json::to_string(&other).unwrap();
+        assert_eq!(line, r#"{"id":null,"message":"simulator: no"}"#);
+        assert_eq!(
+            serde_json::from_str::<JobFailed>(&line).unwrap().error(),
+            other.error()
+        );
         let e = serde_json::to_string(&Ending::LeftArea).unwrap();
         assert_eq!(e, r#""left_area""#);
     }

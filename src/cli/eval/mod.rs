@@ -41,11 +41,13 @@ mod udp;
 
 pub use pool::{Pool, PoolError};
 
-use crate::eval::job::{Flown, FlyJob, Job, Reply, SampleJob, Sampled};
+use crate::daemon::profile::FcProfile;
+use crate::eval::job::{Flown, FlyJob, Job, JobError, Reply, SampleJob, Sampled};
 use crate::eval::matrix::{Case, Matrix, Variant};
-use crate::mdp::solve::{Scheme, SolverSettings};
+use crate::mdp::solve::SolverSettings;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
+use crate::pilot::settings::RateSource;
 use crate::wind::{WindRule, WindRuleError};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -208,9 +210,9 @@ pub struct Settings {
     pub mission: Mission,
     pub matrix: Matrix,
     pub truth: String,
-    pub rate_source: String,
+    pub rate_source: RateSource,
     /// `--fc-profile`.
-    pub fc_profile: String,
+    pub fc_profile: FcProfile,
     pub max_time_s: f64,
     pub jobs: usize,
     pub out: PathBuf,
@@ -310,15 +312,20 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "learning flights are flown only --via inprocess (the daemon learns on its own: `leeway fly`, LW_LEARN)".into(),
         });
     }
-    if learning.contains(&true) && args.fc_profile != "leeway" {
+    let fc_profile: FcProfile = args.fc_profile.parse().map_err(|why| EvalError::Value {
+        name: "fc-profile",
+        why,
+    })?;
+    if learning.contains(&true) && fc_profile != FcProfile::Leeway {
         return Err(EvalError::Value {
             name: "learn",
             why: "learning flights fly only --fc-profile leeway".into(),
         });
     }
-    if !matches!(args.rate_source.as_str(), "target" | "measured") {
-        return Err(EvalError::RateSource(args.rate_source.clone()));
-    }
+    let rate_source: RateSource = args
+        .rate_source
+        .parse()
+        .map_err(|_| EvalError::RateSource(args.rate_source.clone()))?;
     check_truth(&args.truth)?;
     if !(args.jitter.is_finite() && args.jitter >= 0.0) {
         return Err(EvalError::Value {
@@ -398,8 +405,8 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             variants,
         },
         truth: args.truth.clone(),
-        rate_source: args.rate_source.clone(),
-        fc_profile: args.fc_profile.clone(),
+        rate_source,
+        fc_profile,
         max_time_s: args.max_time,
         jobs,
         out: args.output.clone(),
@@ -460,11 +467,6 @@ impl EvalReport {
     }
 }
 
-/// The file-name form of a planning wind: `terrain_0.4_0`.
-pub fn wind_slug(w: &WindRule) -> String {
-    w.to_string().replace(':', "_")
-}
-
 /// Plan each planning wind (or reuse a policy in `DIR/policies` whose digest and wind match).
 fn plan_all(s: &Settings) -> Result<Vec<PathBuf>, EvalError> {
     let dir = s.out.join("policies");
@@ -473,26 +475,17 @@ fn plan_all(s: &Settings) -> Result<Vec<PathBuf>, EvalError> {
         path: dir.clone(),
         source,
     })?;
-    let digest = s.mission.canonical_digest();
     let mut paths = Vec::new();
     for w in &s.matrix.winds {
-        let path = dir.join(format!("{}.policy", wind_slug(w)));
-        let cached = crate::policy::load(&path, Some(&digest))
-            .ok()
-            .is_some_and(|p| p.meta.wind_rule == Some(*w));
-        if cached {
+        let path = dir.join(format!("{}.policy", w.slug()));
+        if super::plan::cached(&path, &s.mission, w).is_some() {
             tracing::info!(wind = %w, path = %path.display(), "using the cached policy");
         } else {
             tracing::info!(wind = %w, "planning");
-            let settings = SolverSettings {
-                epsilon: s.mission.rewards.epsilon,
-                max_sweeps: 100_000,
-                scheme: Scheme::default(),
-            };
             super::plan::plan_mission(
                 &s.mission,
                 Some(w),
-                settings,
+                SolverSettings::new(s.mission.rewards.epsilon),
                 &path,
                 super::plan::Progress::Auto,
             )
@@ -517,8 +510,8 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         truth: s.truth.clone(),
         seed: c.seed,
         turbulence: c.turbulence,
-        rule: s.matrix.rules[c.rule].to_string(),
-        rate_source: s.rate_source.clone(),
+        rule: s.matrix.rules[c.rule],
+        rate_source: s.rate_source,
         max_time_s: s.max_time_s,
         track_period_s: crate::eval::job::DEFAULT_TRACK_PERIOD_S,
         vehicle: s.vehicle.clone(),
@@ -526,7 +519,7 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         learn: c
             .learn
             .then(crate::pilot::wind_learning::LearnSettings::default),
-        fc_profile: s.fc_profile.clone(),
+        fc_profile: s.fc_profile,
     }
 }
 
@@ -557,13 +550,15 @@ fn sample_truth(s: &Settings, pool: &mut Pool) -> Result<Sampled, EvalError> {
     let replies = pool.run(vec![job], |_| true);
     match replies.into_iter().next() {
         Some(Reply::Sampled(w)) => Ok(w),
-        Some(Reply::Error(e)) if e.message.starts_with("field `truth`") => Err(EvalError::Truth {
-            given: s.truth.clone(),
-            why: e.message.trim_start_matches("field `truth`: ").to_string(),
-        }),
-        Some(Reply::Error(e)) => Err(EvalError::Flight {
-            id: "sample".into(),
-            message: e.message,
+        Some(Reply::Error(e)) => Err(match e.error() {
+            JobError::Field { field, why } if field == "truth" => EvalError::Truth {
+                given: s.truth.clone(),
+                why,
+            },
+            other => EvalError::Flight {
+                id: "sample".into(),
+                message: other.to_string(),
+            },
         }),
         _ => Err(EvalError::Flight {
             id: "sample".into(),
@@ -597,7 +592,7 @@ fn fly_inprocess(
     if let Some(e) = failed {
         return Err(EvalError::Flight {
             id: e.id.map_or("?".into(), |i| i.to_string()),
-            message: e.message,
+            message: e.to_string(),
         });
     }
     let mut flights: Vec<FlownCase> = replies
