@@ -114,6 +114,11 @@ fn the_daemon_publishes_what_the_schema_says() {
         Phase::PilotOverride(Takeover::VehicleEmergency),
         Phase::PilotOverride(Takeover::RcOverride(255, 190)),
         Phase::PilotOverride(Takeover::OtherSetpoints(255, 190)),
+        Phase::PilotOverride(Takeover::Sticks {
+            // The longest: a mapped channel is 1-8; 0 and 65535 are no value.
+            channel: 8,
+            pulse_us: 65534,
+        }),
         Phase::Refused(Refusal::Denied(FcRequest::Arm, "FAILED".into())),
         Phase::Refused(Refusal::Denied(FcRequest::Mode, "DENIED".into())),
         Phase::Refused(Refusal::NoResponse(3)),

@@ -263,26 +263,7 @@ pub fn takeover(msg: &MavMessage, from: &MavHeader, system_id: u8) -> Option<Tak
             Some(Takeover::OtherSetpoints(who.0, who.1))
         }
         MavMessage::RC_CHANNELS_OVERRIDE(r) if for_system(r.target_system) => {
-            let chans = [
-                r.chan1_raw,
-                r.chan2_raw,
-                r.chan3_raw,
-                r.chan4_raw,
-                r.chan5_raw,
-                r.chan6_raw,
-                r.chan7_raw,
-                r.chan8_raw,
-                r.chan9_raw,
-                r.chan10_raw,
-                r.chan11_raw,
-                r.chan12_raw,
-                r.chan13_raw,
-                r.chan14_raw,
-                r.chan15_raw,
-                r.chan16_raw,
-                r.chan17_raw,
-                r.chan18_raw,
-            ];
+            let chans = crate::link::telemetry::channels_18!(r);
             chans
                 .iter()
                 .any(|&c| c != 0 && c < u16::MAX - 1)

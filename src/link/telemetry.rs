@@ -7,7 +7,7 @@
 
 use super::dialect::*;
 
-pub use crate::pilot::vehicle::VehicleState;
+pub use crate::pilot::vehicle::{RcChannels, VehicleState};
 
 /// ArduPilot `WIND` (direction FROM, degrees; speed) → the air's velocity (north, east).
 pub fn wind_from_to_vector(direction_deg: f64, speed: f64) -> [f64; 2] {
@@ -46,6 +46,43 @@ fn newest(clock_s: Option<f64>, ms: u32) -> Option<f64> {
         Some(n) if t < n && n - t <= OVERTAKEN_MAX_S => n,
         _ => t,
     })
+}
+
+/// Channels 1-18 of an `RC_CHANNELS` or an `RC_CHANNELS_OVERRIDE` (the same field names),
+/// as an array.
+macro_rules! channels_18 {
+    ($r:expr) => {
+        [
+            $r.chan1_raw,
+            $r.chan2_raw,
+            $r.chan3_raw,
+            $r.chan4_raw,
+            $r.chan5_raw,
+            $r.chan6_raw,
+            $r.chan7_raw,
+            $r.chan8_raw,
+            $r.chan9_raw,
+            $r.chan10_raw,
+            $r.chan11_raw,
+            $r.chan12_raw,
+            $r.chan13_raw,
+            $r.chan14_raw,
+            $r.chan15_raw,
+            $r.chan16_raw,
+            $r.chan17_raw,
+            $r.chan18_raw,
+        ]
+    };
+}
+pub(crate) use channels_18;
+
+/// An `RC_CHANNELS` as plain data (the stick watch's input; not part of [`VehicleState`]:
+/// every report counts, none may be folded over by the next).
+pub fn rc_channels(r: &RC_CHANNELS_DATA) -> RcChannels {
+    RcChannels {
+        time_ms: r.time_boot_ms,
+        pulses: channels_18!(r),
+    }
 }
 
 impl VehicleState {

@@ -59,6 +59,10 @@ pub enum Takeover {
     RcOverride(u8, u8),
     /// A ground station (system, component) sent its own `SET_POSITION_TARGET_*`.
     OtherSetpoints(u8, u8),
+    /// The flight controller flies sticks that are not ours (`RC_CHANNELS`, the
+    /// `ardupilot-blimp` stick watch): another sender's overrides on a link we do not hear,
+    /// or the radio after our overrides lapsed. `channel` flies `pulse_us`.
+    Sticks { channel: u8, pulse_us: u16 },
 }
 
 impl std::fmt::Display for Takeover {
@@ -69,6 +73,9 @@ impl std::fmt::Display for Takeover {
             Takeover::VehicleEmergency => f.write_str("vehicle emergency"),
             Takeover::RcOverride(s, c) => write!(f, "RC override by {s}/{c}"),
             Takeover::OtherSetpoints(s, c) => write!(f, "setpoints from {s}/{c}"),
+            Takeover::Sticks { channel, pulse_us } => {
+                write!(f, "channel {channel} flies {pulse_us} us, not ours")
+            }
         }
     }
 }

@@ -49,6 +49,16 @@ impl VehicleState {
     }
 }
 
+/// One `RC_CHANNELS` report: the pulses the flight controller flies on channels 1-18, µs
+/// (RC overrides included: what the radio and every overriding sender left); 0 and
+/// `UINT16_MAX` carry no value. Read by the `ardupilot-blimp` profile's stick watch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RcChannels {
+    /// `time_boot_ms`: the vehicle's clock.
+    pub time_ms: u32,
+    pub pulses: [u16; 18],
+}
+
 /// A decoded setpoint, in SI units.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BodySetpoint {

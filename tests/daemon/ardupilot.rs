@@ -230,6 +230,24 @@ async fn until_flying(fc: &mut FakeBlimp, z: f32, n: usize, task: &Task) {
     );
 }
 
+/// A pilot's `RC_CHANNELS_OVERRIDE` to the vehicle (1/1): `pitch` on channel 2, `yaw` on
+/// channel 4 (`UINT16_MAX`: left as it is), every other channel left as it is.
+fn station_override(pitch: u16, yaw: u16) -> MavMessage {
+    MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA {
+        chan1_raw: u16::MAX,
+        chan2_raw: pitch,
+        chan3_raw: u16::MAX,
+        chan4_raw: yaw,
+        chan5_raw: u16::MAX,
+        chan6_raw: u16::MAX,
+        chan7_raw: u16::MAX,
+        chan8_raw: u16::MAX,
+        target_system: 1,
+        target_component: 1,
+        ..Default::default()
+    })
+}
+
 #[tokio::test]
 async fn blimp_unusable_parameters_refuse_the_start_naming_them() {
     for (name, value) in [
@@ -310,19 +328,7 @@ async fn blimp_pilot_override_from_a_station_ends_the_flight_without_a_release()
     let gcs = Gcs::open(gcs_addr).await;
     until_flying(&mut fc, CRUISE_Z, 10, &task).await;
     // The pilot's station (system 255, component 190) overrides the pitch through the daemon.
-    let pilot = MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA {
-        chan1_raw: u16::MAX,
-        chan2_raw: 1000,
-        chan3_raw: u16::MAX,
-        chan4_raw: u16::MAX,
-        chan5_raw: u16::MAX,
-        chan6_raw: u16::MAX,
-        chan7_raw: u16::MAX,
-        chan8_raw: u16::MAX,
-        target_system: 1,
-        target_component: 1,
-        ..Default::default()
-    });
+    let pilot = station_override(1000, u16::MAX);
     gcs.send(&pilot).await;
     let before = fc.overrides.len();
     let pilots = |f: &FakeBlimp| {
@@ -502,4 +508,88 @@ async fn leeway_profile_without_a_wind_report_flies_on_the_companion_estimate() 
     let winds: Vec<[f64; 2]> = summary.decisions.iter().map(|d| d.measured.wind).collect();
     assert!(winds.iter().flatten().all(|w| w.is_finite()), "{winds:?}");
     eprintln!("companion: decisions' winds {winds:?}");
+}
+
+/// A pilot's station on its OWN link to the flight controller (system 255 like the daemon's
+/// overrides, talking to our SITL directly: the daemon never hears it) overrides the pitch
+/// and yaw sticks. ArduPilot's last writer wins, so the FC's `RC_CHANNELS` shows the
+/// station's pulses; the daemon's stick watch ends the flight as a pilot override naming the
+/// channel, sends no release (it would cancel the pilot's override) and no more overrides.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn blimp_sticks_overridden_on_a_link_the_daemon_does_not_hear_end_the_flight() {
+    // 5x: the station's frames (every 10 ms of wall time, 20 Hz of vehicle time) come
+    // faster than the daemon's (10 Hz of vehicle time), as a pilot's joystick would.
+    let sitl = start_sitl_with("I", 5.0, &["--fc-profile", "ardupilot-blimp"]).await;
+    let relay = Relay::start(sitl.addr).await;
+    let t0 = Instant::now();
+    let daemon = start_daemon(blimp_config(relay.front)).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    // Flying on our sticks: the FC reports our cruise pitch (1920 µs) a few times.
+    let mut cruising = 0;
+    let flying = gcs
+        .until(90.0, |m| {
+            if matches!(m, MavMessage::RC_CHANNELS(c) if (1900..=1940).contains(&c.chan2_raw)) {
+                cruising += 1;
+            }
+            cruising >= 5
+        })
+        .await;
+    assert!(flying, "never flew our sticks: {:?}", gcs.statustexts());
+    // The pilot's station: straight to the SITL, system 255 component 190.
+    let station = Gcs::connect(&format!("udpout:{}", sitl.addr).parse().unwrap()).await;
+    let pilot = station_override(1700, 1400);
+    let wall = Instant::now();
+    let mut sent = 0;
+    let mut ended_at = None;
+    while sent < 3000 && wall.elapsed() < Duration::from_secs(30) {
+        station.send(&pilot).await;
+        sent += 1;
+        if sent % 50 == 0 {
+            gcs.send(&gcs_heartbeat()).await;
+        }
+        if gcs.until(0.01, |m| is_text(m, "not ours")).await {
+            ended_at = Some(Instant::now());
+            break;
+        }
+    }
+    let texts = gcs.statustexts();
+    let ended_at = ended_at.unwrap_or_else(|| panic!("no takeover after {sent} frames: {texts:?}"));
+    // The pilot flies on; the daemon stays out of it.
+    for _ in 0..100 {
+        station.send(&pilot).await;
+        gcs.until(0.02, |_| false).await;
+    }
+    let is_override = |m: &MavMessage| matches!(m, MavMessage::RC_CHANNELS_OVERRIDE(_));
+    let after = relay.daemon_sent(ended_at, None, is_override);
+    let late = relay.daemon_sent(ended_at + Duration::from_secs(1), None, is_override);
+    let releases = relay.daemon_sent(t0, None, |m| {
+        matches!(m, MavMessage::RC_CHANNELS_OVERRIDE(r)
+            if [r.chan1_raw, r.chan2_raw, r.chan3_raw, r.chan4_raw] == [0; 4])
+    });
+    let summary = daemon.stop().await;
+    let sim = sitl.stop().await;
+    let texts = gcs.statustexts();
+    assert_eq!(
+        summary.phase,
+        Phase::PilotOverride(Takeover::Sticks {
+            channel: 2,
+            pulse_us: 1700
+        }),
+        "{texts:?}"
+    );
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.starts_with("pilot override: channel 2 flies 1700 us, not ours")),
+        "{texts:?}"
+    );
+    assert!(gcs.named("lw_phase").iter().any(|v| v.1 == 5.0));
+    assert!(after <= 3, "{after} overrides after the takeover");
+    assert_eq!(late, 0, "overrides a second after the takeover");
+    assert_eq!(releases, 0, "no release frame");
+    assert_eq!(sim.autopilot.overrides_dropped, 0, "{:?}", sim.autopilot);
+    eprintln!(
+        "stick watch: takeover after {sent} station frames, {:.0} ms of wall time",
+        (ended_at - wall).as_secs_f64() * 1000.0
+    );
 }

@@ -13,6 +13,7 @@
 //! | streams asked | 32, 30, 231, 168 | 32, 30, 231, 65 (its `WIND` is always 0 and not asked) |
 //! | wind flown on | `WIND_COV`, else `WIND`; a FC that reports neither ([`companion`]): the companion's estimate, designated until it is ready | `WIND_COV` if the FC sends it, else the policy's designated wind (an estimate from the ground velocity would be the command itself) |
 //! | leaving a flight | stop streaming | stop streaming and send ONE release frame (our sticks back to the radio) — except when the pilot took over by RC override: then nothing, the pilot's values are in charge |
+//! | other hands | a ground station's setpoints or RC override through our ground link | the same, and the stick watch ([`stick_watch`]): `RC_CHANNELS` persistently flying pulses none of our recent frames had (a station on a link we do not hear, or our lapsed overrides) ends the flight as [`Takeover::Sticks`], no release |
 //!
 //! [`Wire`] is the per-run state of a profile; [`prepare`] builds it (reading the flight
 //! controller's parameters first where the profile needs them).
@@ -22,10 +23,11 @@ pub mod companion;
 pub mod fetch;
 pub mod height;
 pub mod pwm;
+pub mod stick_watch;
 
 use crate::link::dialect::*;
 use crate::link::setpoint::{self, BodySetpoint};
-use crate::link::telemetry::VehicleState;
+use crate::link::telemetry::{RcChannels, VehicleState};
 use crate::link::MavHeader;
 use crate::pilot::guidance::Modes;
 use crate::pilot::phase::{Phase, Takeover};
@@ -148,6 +150,8 @@ pub struct Overrides {
     live: bool,
     /// The previous setpoint's (vehicle time s, target height up m): the target's rate.
     last_target: Option<(f64, f64)>,
+    /// Whether the FC flies the sticks we sent (its `RC_CHANNELS`).
+    watch: stick_watch::StickWatch,
 }
 
 impl Overrides {
@@ -158,6 +162,7 @@ impl Overrides {
             sequence: 0,
             live: false,
             last_target: None,
+            watch: stick_watch::StickWatch::new(map.channels.map(|(n, _)| n)),
         }
     }
 
@@ -285,6 +290,7 @@ impl Wire {
                 o.last_target = Some((t, target_up));
                 let ch = o.map.frame(sp, st.position_ned.map(|p| p[2]), rate);
                 o.live = true;
+                o.watch.sent(ms, &ch);
                 vec![o.frame(fc, ch)]
             }
         }
@@ -310,12 +316,24 @@ impl Wire {
                 c.hold_surge(None);
             }
         }
-        if matches!(p, Phase::PilotOverride(Takeover::RcOverride(..))) {
+        if matches!(
+            p,
+            Phase::PilotOverride(Takeover::RcOverride(..) | Takeover::Sticks { .. })
+        ) {
             self.forget();
         } else if !streaming {
             out.extend(self.release(fc));
         }
         out
+    }
+
+    /// The flight controller's `RC_CHANNELS`: a takeover when, while our overrides are
+    /// live, it persistently flies sticks that are not ours ([`stick_watch`]).
+    pub fn on_rc_channels(&mut self, rc: &RcChannels) -> Option<Takeover> {
+        match self {
+            Wire::Ardupilot(o) => o.watch.on_rc_channels(rc),
+            Wire::Leeway(_) => None,
+        }
     }
 
     /// Hand our sticks back to the radio: one release frame if overrides have gone out
@@ -325,6 +343,7 @@ impl Wire {
             Wire::Ardupilot(o) if o.live => {
                 o.live = false;
                 o.last_target = None;
+                o.watch.reset();
                 let ch = o.map.release();
                 vec![o.frame(fc, ch)]
             }
@@ -337,6 +356,7 @@ impl Wire {
         if let Wire::Ardupilot(o) = self {
             o.live = false;
             o.last_target = None;
+            o.watch.reset();
         }
     }
 }
@@ -500,6 +520,13 @@ mod tests {
             (Phase::Hold(HoldReason::GoalReached), 1),
             (Phase::Failsafe, 1),
             (Phase::PilotOverride(Takeover::RcOverride(255, 190)), 0),
+            (
+                Phase::PilotOverride(Takeover::Sticks {
+                    channel: 2,
+                    pulse_us: 1700,
+                }),
+                0,
+            ),
         ] {
             let mut w = ardupilot();
             assert!(overrides(&w.on_phase(&Phase::Engaging, &st, (1, 1))).is_empty());
@@ -522,6 +549,62 @@ mod tests {
         assert!(w.on_phase(&Phase::Failsafe, &st, (1, 1)).is_empty());
         let mut l = Wire::Leeway(Default::default());
         assert!(l.on_phase(&Phase::Failsafe, &st, (1, 1)).is_empty());
+    }
+
+    /// An `RC_CHANNELS` at `ms` with channels 1-4 `first4`, the rest "no data".
+    fn rc(ms: u32, first4: [u16; 4]) -> RcChannels {
+        let mut pulses = [u16::MAX; 18];
+        pulses[..4].copy_from_slice(&first4);
+        RcChannels {
+            time_ms: ms,
+            pulses,
+        }
+    }
+
+    #[test]
+    fn the_stick_watch_reads_what_the_wire_sent_and_forgets_it_on_leaving() {
+        let st = state();
+        let mut w = ardupilot();
+        // Not live yet: the radio's pulses are nobody's business.
+        for k in 0..10 {
+            assert_eq!(w.on_rc_channels(&rc(49_000 + 100 * k, [1500; 4])), None);
+        }
+        let mut ours = Vec::new();
+        for k in 0..30u32 {
+            let ms = 50_000 + 100 * k;
+            ours.extend(overrides(&w.setpoint(&SP, ms, &st, (1, 1))));
+            // The FC flies our frame of 0.2 s before.
+            let (_, ch) = ours[k.saturating_sub(2) as usize];
+            assert_eq!(w.on_rc_channels(&rc(ms + 50, ch)), None, "{k}");
+        }
+        // Another station's pitch 1700 from then on: declared on the third report.
+        let found: Vec<_> = (0..5u32)
+            .map(|k| w.on_rc_channels(&rc(53_050 + 100 * k, [1500, 1700, 1500, 1500])))
+            .collect();
+        let t = Takeover::Sticks {
+            channel: 2,
+            pulse_us: 1700,
+        };
+        assert_eq!(found[..3], [None, None, Some(t)]);
+        // The flight ends on it without a release; nothing is judged after it.
+        let p = Phase::PilotOverride(t);
+        assert!(overrides(&w.on_phase(&p, &st, (1, 1))).is_empty());
+        for k in 0..10 {
+            assert_eq!(w.on_rc_channels(&rc(54_000 + 100 * k, [1500; 4])), None);
+        }
+        // Our own hold releases and stops the watch: LOITER's radio sticks are no takeover.
+        let mut w = ardupilot();
+        w.setpoint(&SP, 50_000, &st, (1, 1));
+        let sent = w.on_phase(&Phase::Hold(HoldReason::Abort), &st, (1, 1));
+        assert_eq!(overrides(&sent).len(), 1);
+        for k in 0..50 {
+            assert_eq!(w.on_rc_channels(&rc(53_000 + 100 * k, [1500; 4])), None);
+        }
+        let mut l = Wire::Leeway(Default::default());
+        l.setpoint(&SP, 50_000, &st, (1, 1));
+        for k in 0..50 {
+            assert_eq!(l.on_rc_channels(&rc(53_000 + 100 * k, [1500; 4])), None);
+        }
     }
 
     #[test]

@@ -282,7 +282,8 @@ impl<'a> ControlLoop<'a> {
         self.switch_plan(!self.guidance.streaming(), &tel);
     }
 
-    /// An answer from the flight controller, or someone else's hands on the vehicle.
+    /// An answer from the flight controller, or someone else's hands on the vehicle (seen
+    /// on the ground link, or in the sticks the flight controller flies).
     pub(super) fn on_event(&mut self, ev: Event) {
         let outs = match ev {
             Event::Ack(req, v) => {
@@ -290,6 +291,13 @@ impl<'a> ControlLoop<'a> {
                 self.guidance.on_ack(req, v)
             }
             Event::Hands(t) => self.guidance.takeover(t),
+            Event::Sticks(rc) => match self.wire.on_rc_channels(&rc) {
+                Some(t) => {
+                    tracing::warn!(pulses = ?rc.pulses, "the flight controller flies sticks that are not ours: {t}");
+                    self.guidance.takeover(t)
+                }
+                None => Vec::new(),
+            },
         };
         self.emit(outs, None);
     }

@@ -1,8 +1,9 @@
 //! The receive side: one task per link, the link's sole receiver.
 //!
 //! - the flight controller's folds telemetry into a `watch` (latest state wins), passes its
-//!   answers to our arm / mode requests on as events ([`acks::verdict`]) and forwards every
-//!   message to the ground stations;
+//!   answers to our arm / mode requests and its `RC_CHANNELS` (every one: the stick watch
+//!   counts them) on as events ([`acks::verdict`]) and forwards every message to the ground
+//!   stations;
 //! - the ground stations' routes each message ([`gcs::route_from`]) to us (an `mpsc`) or on to
 //!   the flight controller, and reports other hands on the vehicle ([`gcs::takeover`]).
 //!
@@ -13,7 +14,7 @@ use crate::daemon::acks;
 use crate::daemon::gcs::{self, Grant, Request, Route};
 use crate::daemon::origin::FcGeo;
 use crate::link::dialect::*;
-use crate::link::telemetry::VehicleState;
+use crate::link::telemetry::{self, RcChannels, VehicleState};
 use crate::link::{Content, Link, LinkError, MavHeader};
 use crate::pilot::phase::{AckVerdict, FcRequest, Takeover};
 use std::convert::Infallible;
@@ -52,6 +53,8 @@ pub(super) enum Event {
     Ack(FcRequest, AckVerdict),
     /// Someone else put their hands on the vehicle through the ground link.
     Hands(Takeover),
+    /// The flight controller's `RC_CHANNELS`: the sticks it flies.
+    Sticks(RcChannels),
 }
 
 /// A receiver task: it ends only when its link fails.
@@ -166,6 +169,16 @@ async fn flight_controller(rx: FcReceiver) -> Result<Infallible, LinkError> {
                 MavMessage::STATUSTEXT(s) if acks::is_warning(s.severity) => {
                     let text = s.text.to_str().unwrap_or("");
                     warning = Some((text.trim_end_matches('\0').into(), arrived));
+                }
+                // Only the flight controller's own report (once its heartbeat is known).
+                MavMessage::RC_CHANNELS(r)
+                    if rx.telemetry.borrow().0.fc
+                        == Some((f.header.system_id as u8, f.header.component_id)) =>
+                {
+                    let ev = Event::Sticks(telemetry::rc_channels(r));
+                    if rx.events.try_send(ev).is_err() {
+                        rx.dropped.fetch_add(1, Ordering::Relaxed);
+                    }
                 }
                 MavMessage::COMMAND_ACK(a) => {
                     let recent = warning
