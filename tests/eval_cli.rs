@@ -46,6 +46,14 @@ fn bad_arguments_exit_2_naming_them() {
             vec!["--winds", "uniform:0,uniform:0.0"],
             vec!["--winds", "twice"],
         ),
+        (
+            vec!["--no-wind-report", "--fc-profile", "ardupilot-blimp"],
+            vec!["--no-wind-report", "leeway"],
+        ),
+        (
+            vec!["--no-wind-report", "--learn", "fixed,learning"],
+            vec!["--no-wind-report", "measured wind"],
+        ),
     ] {
         let mut all = truth.to_vec();
         all.extend(args.iter());

@@ -134,8 +134,16 @@ impl Worker {
             rule,
             max_time_s: j.max_time_s,
             rate_source,
+            wind_report: j.wind_report,
             ..FlightConfig::default()
         };
+        if !j.wind_report && (j.learn.is_some() || j.fc_profile != "leeway") {
+            return Err(
+                "field `wind_report`: false is flown only by the leeway interface \
+                        without learning (the companion's estimate)"
+                    .into(),
+            );
+        }
         let blimp = match j.fc_profile.as_str() {
             "leeway" => None,
             "ardupilot-blimp" if j.learn.is_some() => {

@@ -9,6 +9,7 @@
 use crate::fc_interface::BlimpLink;
 use crate::sim::{Mode, Observation, Simulator};
 use crate::vehicle::telemetry::{custom_mode, custom_mode_of};
+use leeway::daemon::profile::companion::Companion;
 use leeway::link::telemetry::VehicleState;
 use leeway::mdp::Problem;
 use leeway::mission::Mission;
@@ -31,6 +32,13 @@ pub struct FlightConfig {
     pub max_time_s: f64,
     /// Where each action's `r0` comes from (the daemon's `--rate-source`).
     pub rate_source: RateSource,
+    /// Whether the flight controller reports the wind (the observation's, as `WIND_COV`).
+    /// Without (`leeway eval --no-wind-report`, `leeway-sitl --no-wind-report`) the
+    /// decisions fly what the daemon's `leeway` profile flies then: the companion's estimate
+    /// from the ground velocity and the held surge, the designated wind until it is ready
+    /// ([`leeway::daemon::profile::companion`]). The `ardupilot-blimp` interface flies the
+    /// designated wind either way.
+    pub wind_report: bool,
 }
 
 impl Default for FlightConfig {
@@ -40,6 +48,7 @@ impl Default for FlightConfig {
             setpoint_period_s: 0.1,
             max_time_s: 1200.0,
             rate_source: RateSource::Target,
+            wind_report: true,
         }
     }
 }
@@ -318,6 +327,8 @@ fn fly_plans(
     };
     let mut guidance = Guidance::new(true, MODES);
     guidance.watchdog(true);
+    // No wind report: the daemon's estimate, fed exactly as the daemon feeds it.
+    let mut companion = (!cfg.wind_report && link.is_none()).then(Companion::default);
     let mut track = Vec::new();
     let mut decisions = Vec::new();
     let ending = loop {
@@ -335,6 +346,11 @@ fn fly_plans(
             let (problem, _) = plans.current();
             st = b.state(&st, |x, y| problem.wind_at(x, y));
         }
+        if let Some(c) = companion.as_mut() {
+            (st.wind_ne, st.wind_time_s) = (None, None);
+            let (problem, _) = plans.current();
+            st = c.state(&st, |x, y| problem.wind_at(x, y));
+        }
         if guidance.phase() == Phase::Idle {
             guidance.command(Command::Start, &st);
         }
@@ -348,10 +364,15 @@ fn fly_plans(
         let (problem, values) = plans.current();
         for out in guidance.tick(&problem, values, &settings, &st) {
             match out {
-                Output::Setpoint(sp, _) => match link.as_deref_mut() {
-                    Some(b) => b.setpoint(&sp, &st, now),
-                    None => sim.set_setpoint(sp, now),
-                },
+                Output::Setpoint(sp, _) => {
+                    if let Some(c) = companion.as_mut() {
+                        c.hold_surge(Some(sp.surge_mps));
+                    }
+                    match link.as_deref_mut() {
+                        Some(b) => b.setpoint(&sp, &st, now),
+                        None => sim.set_setpoint(sp, now),
+                    }
+                }
                 Output::Decided(r) => decisions.push(r),
                 Output::ArmAndGuide { arm, guide } => {
                     if arm {

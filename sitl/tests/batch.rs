@@ -46,6 +46,7 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         vary: vec![],
         learn: None,
         fc_profile: "leeway".into(),
+        wind_report: true,
     };
     let sample = SampleJob {
         id: 12,

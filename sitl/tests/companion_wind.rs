@@ -10,13 +10,13 @@ use leeway::mdp::solve::{solve, Scheme, SolverSettings};
 use leeway::mdp::{MissionTables, Model, Problem};
 use leeway::pilot::companion_wind::{CompanionWind, Settings};
 use leeway::pilot::decision::Rule;
-use leeway_sitl::inprocess::{fly, FlightConfig};
+use leeway_sitl::inprocess::{fly, Ending, Flight, FlightConfig};
 use leeway_sitl::sim::{SimConfig, Simulator, StartPose};
 use std::path::Path;
 
-/// RMS and largest error of the estimate against the true wind, the estimate's mean 1-σ,
-/// over the track's samples once an estimate exists; and how many samples had one.
-fn measure(truth: &str, turbulence: bool) -> (f64, f64, f64, usize, usize) {
+/// The paper mission flown in-process from start I with the terrain policy (`Expected`
+/// rule, seed 3) in `truth`: the flight and the designated wind at each decision's point.
+fn flight(truth: &str, turbulence: bool, wind_report: bool) -> (Flight, Vec<[f64; 2]>) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let m = leeway::mission::load(&root.join("mission/paper-hills.toml")).unwrap();
     let tables = MissionTables::new(&m, Some(&"terrain:0.4".parse().unwrap()));
@@ -34,9 +34,22 @@ fn measure(truth: &str, turbulence: bool) -> (f64, f64, f64, usize, usize) {
     let mut sim = Simulator::new(cfg).unwrap();
     let fc = FlightConfig {
         rule: Rule::Expected,
+        wind_report,
         ..FlightConfig::default()
     };
     let f = fly(&mut sim, &problem, &values, &fc);
+    let designated = f
+        .decisions
+        .iter()
+        .map(|d| problem.wind_at(d.measured.x, d.measured.y))
+        .collect();
+    (f, designated)
+}
+
+/// RMS and largest error of the estimate against the true wind, the estimate's mean 1-σ,
+/// over the track's samples once an estimate exists; and how many samples had one.
+fn measure(truth: &str, turbulence: bool) -> (f64, f64, f64, usize, usize) {
+    let (f, _) = flight(truth, turbulence, true);
     let mut e = CompanionWind::new(Settings::default());
     let (mut sq, mut worst, mut sd, mut n) = (0.0, 0.0f64, 0.0, 0usize);
     for o in &f.track {
@@ -84,4 +97,36 @@ fn the_companion_estimate_follows_the_sitls_winds() {
         );
         assert!(rms < rms_max, "{truth} turbulence {turb}: rms {rms:.3} m/s");
     }
+}
+
+/// `leeway eval --no-wind-report` in-process: the decisions fly what the daemon's `leeway`
+/// profile flies when the flight controller reports no wind, the companion's estimate
+/// (designated until it is ready), never the observation's wind; with a report they fly
+/// the observation's wind exactly.
+#[test]
+fn without_a_wind_report_the_decisions_fly_the_companion_estimate() {
+    let (with, _) = flight("uniform:0.4", false, true);
+    let (without, designated) = flight("uniform:0.4", false, false);
+    // Uniform 0.4 m/s towards north: the measured wind is exactly that.
+    let truth = [0.4, 0.0];
+    let off = |w: [f64; 2]| (w[0] - truth[0]).hypot(w[1] - truth[1]);
+    assert!(with.decisions.iter().all(|d| off(d.measured.wind) < 1e-9));
+    let winds: Vec<[f64; 2]> = without.decisions.iter().map(|d| d.measured.wind).collect();
+    assert!(winds.len() >= 5, "{winds:?}");
+    // The first decision, before the estimate is ready: the designated wind at its point.
+    assert_eq!(winds[0], designated[0]);
+    // Later: the estimate, near the truth but not the observation itself.
+    let late = &winds[winds.len() / 2..];
+    assert!(late.iter().all(|w| off(*w) < 0.1), "{late:?}");
+    assert!(late.iter().any(|w| off(*w) > 1e-6), "{late:?}");
+    assert!(
+        winds.iter().zip(&designated).any(|(w, d)| w != d),
+        "never the estimate: {winds:?}"
+    );
+    assert_eq!(without.ending, Ending::Goal, "{:?}", without.phase);
+    eprintln!(
+        "no wind report: {} decisions, winds {:?}",
+        winds.len(),
+        &winds[..3]
+    );
 }

@@ -73,10 +73,22 @@ pub struct FlyJob {
     /// designated wind; `leeway-sitl`'s `fc_interface`).
     #[serde(default = "default_fc_profile")]
     pub fc_profile: String,
+    /// Whether the flight controller reports the wind; `false`: the decisions fly the
+    /// companion's estimate instead of the measured wind (`leeway eval --no-wind-report`).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub wind_report: bool,
 }
 
 fn default_fc_profile() -> String {
     "leeway".into()
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 /// One replan of a learning flight.
@@ -290,6 +302,7 @@ pub fn parse_job(line: &str) -> Result<Job, BadJob> {
                 vary: f.opt("vary", Vec::new())?,
                 learn: f.opt("learn", None)?,
                 fc_profile: f.opt("fc_profile", default_fc_profile())?,
+                wind_report: f.opt("wind_report", true)?,
             };
             if let Some(l) = &job.learn {
                 l.check().map_err(|e| f.bad("learn", &e))?;
@@ -416,6 +429,7 @@ mod tests {
             vary: vec!["tail.force_max_n=0.05".into()],
             learn: Some(crate::pilot::wind_learning::LearnSettings::default()),
             fc_profile: "ardupilot-blimp".into(),
+            wind_report: false,
         }
     }
 
@@ -448,6 +462,13 @@ mod tests {
         assert_eq!(j.track_period_s, DEFAULT_TRACK_PERIOD_S);
         assert_eq!(j.vehicle, DEFAULT_VEHICLE);
         assert!(j.vary.is_empty());
+        assert!(
+            j.wind_report,
+            "a job without the field flies the measured wind"
+        );
+        // And a job that flies it does not say so (older workers read its line unchanged).
+        let again = serde_json::to_string(&Job::Fly(j)).unwrap();
+        assert!(!again.contains("wind_report"), "{again}");
     }
 
     #[test]

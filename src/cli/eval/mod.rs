@@ -117,6 +117,11 @@ pub struct EvalArgs {
     /// a ground velocity; no wind measurement, the decisions fly the designated wind).
     #[arg(long, default_value = "leeway", value_parser = ["leeway", "ardupilot-blimp"])]
     pub fc_profile: String,
+    /// The flight controller reports no wind (`leeway-sitl --no-wind-report`): the
+    /// decisions fly the companion's estimate (designated until it is ready) instead of the
+    /// measured wind. `--fc-profile leeway`, fixed plans only.
+    #[arg(long)]
+    pub no_wind_report: bool,
     /// The leeway-sitl binary (default: beside this one, or $LEEWAY_SITL).
     #[arg(long)]
     pub sitl: Option<PathBuf>,
@@ -211,6 +216,8 @@ pub struct Settings {
     pub rate_source: String,
     /// `--fc-profile`.
     pub fc_profile: String,
+    /// Not `--no-wind-report`: the decisions fly the measured wind.
+    pub wind_report: bool,
     pub max_time_s: f64,
     pub jobs: usize,
     pub out: PathBuf,
@@ -316,6 +323,12 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "learning flights fly only --fc-profile leeway".into(),
         });
     }
+    if args.no_wind_report && (learning.contains(&true) || args.fc_profile != "leeway") {
+        return Err(EvalError::Value {
+            name: "no-wind-report",
+            why: "the companion's estimate is flown only by --fc-profile leeway with fixed plans (learning needs the measured wind; ardupilot-blimp flies the designated wind anyway)".into(),
+        });
+    }
     if !matches!(args.rate_source.as_str(), "target" | "measured") {
         return Err(EvalError::RateSource(args.rate_source.clone()));
     }
@@ -400,6 +413,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
         truth: args.truth.clone(),
         rate_source: args.rate_source.clone(),
         fc_profile: args.fc_profile.clone(),
+        wind_report: !args.no_wind_report,
         max_time_s: args.max_time,
         jobs,
         out: args.output.clone(),
@@ -527,6 +541,7 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
             .learn
             .then(crate::pilot::wind_learning::LearnSettings::default),
         fc_profile: s.fc_profile.clone(),
+        wind_report: s.wind_report,
     }
 }
 

@@ -117,6 +117,12 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
     let _ = writeln!(t, "- command: `{command_line}`");
     let _ = writeln!(t, "- flown: {}", s.via.describe());
     let _ = writeln!(t, "- flight-controller interface: {}", s.fc_profile);
+    if !s.wind_report {
+        let _ = writeln!(
+            t,
+            "- wind flown: the companion's estimate (`--no-wind-report`: no wind report; the designated wind until the estimate is ready)"
+        );
+    }
     let _ = writeln!(t, "- truth (actual) wind: `{}`", s.truth);
     let winds: Vec<String> = s.matrix.winds.iter().map(|w| format!("`{w}`")).collect();
     let _ = writeln!(t, "- planning winds: {}", winds.join(", "));

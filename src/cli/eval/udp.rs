@@ -42,6 +42,9 @@ pub fn sitl_args(s: &Settings, c: &Case) -> Vec<String> {
         a.push("--fc-profile".into());
         a.push(s.fc_profile.clone());
     }
+    if !s.wind_report {
+        a.push("--no-wind-report".into());
+    }
     a
 }
 
