@@ -122,8 +122,16 @@ impl Worker {
             rule: j.rule,
             max_time_s: j.max_time_s,
             rate_source: j.rate_source,
+            wind_report: j.wind_report,
             ..FlightConfig::default()
         };
+        if !j.wind_report && (j.learn.is_some() || j.fc_profile != FcProfile::Leeway) {
+            return Err(JobError::field(
+                "wind_report",
+                "false is flown only by the leeway interface without learning (the \
+                 companion's estimate)",
+            ));
+        }
         let blimp = match j.fc_profile {
             FcProfile::Leeway => None,
             FcProfile::ArdupilotBlimp if j.learn.is_some() => {

@@ -43,6 +43,9 @@ pub fn sitl_args(s: &Settings, c: &Case) -> Vec<String> {
         a.push("--fc-profile".into());
         a.push(s.fc_profile.to_string());
     }
+    if !s.wind_report {
+        a.push("--no-wind-report".into());
+    }
     a
 }
 
