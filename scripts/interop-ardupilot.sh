@@ -19,7 +19,8 @@
 # time (its simulated receiver's UDP port, 5501 + 10 I): the run passes when the daemon ends
 # the flight and its one release frame gives the sticks back at once (scripts/interop_watch.py).
 # Environment: LEEWAY_BIN (default: builds target/debug/leeway), LEEWAY_PYTHON (default .venv,
-# made by tests/pyenv.sh), INTEROP_SPEEDUP (default 10).
+# made by tests/pyenv.sh), INTEROP_SPEEDUP (default 10), INTEROP_RATE_SOURCE (the daemon's
+# --rate-source; default: the profile's, `measured`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -84,7 +85,8 @@ echo "interop-ardupilot: SITL $SITL (sha256 $(sha256sum "$SITL" | cut -c1-16)…
 # The daemon listens first, so the SITL's first frames find it.
 timeout "$WALL" "$LEEWAY_BIN" fly --mission "$MISSION" --policy "$TMP/interop.policy" \
     --fc "udpin:127.0.0.1:$FC_PORT" --gcs "udpin:127.0.0.1:$GCS_PORT" \
-    --fc-profile ardupilot-blimp --autostart --tlog "$TMP/fc.tlog" > "$TMP/daemon.log" 2>&1 &
+    --fc-profile ardupilot-blimp ${INTEROP_RATE_SOURCE:+--rate-source "$INTEROP_RATE_SOURCE"} \
+    --autostart --tlog "$TMP/fc.tlog" > "$TMP/daemon.log" 2>&1 &
 PIDS+=($!)
 mkdir "$TMP/sitl"
 (cd "$TMP/sitl" && exec timeout "$WALL" "$SITL" --model blimp --speedup "$SPEEDUP" -w -I "$INSTANCE" \

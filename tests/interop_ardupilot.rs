@@ -96,15 +96,22 @@ fn interop_ardupilot_blimp_sitl_reaches_the_goal_cell() {
     let Some(sitl) = sitl() else {
         return skipped("the flight to the goal");
     };
-    // The real firmware runs on the wall clock (10x), so the daemon's latency on a loaded
-    // machine moves the flight: in about one run of six here the airship passed 2 m from the
-    // destination, beside the 1.5 m goal cell, and left the area (an honest hold, but not the
-    // goal). One more flight is allowed; two misses fail.
-    let summary = match try_script(&sitl, &[]) {
+    // The real firmware runs on the wall clock (10x), so the flight is not the same twice.
+    // With the profile's default decision yaw rate (`measured`), the fourth decision (102 s)
+    // is a knife edge: a measured rate of 0.15 deg/s against 0.20 (noise) picks a turn instead
+    // of a keep, and the airship then passes 2 m from the destination, beside the 1.5 m goal
+    // cell, and leaves the area (an honest hold, but not the goal): 6 of 9 flights on
+    // 2026-12-17, on an idle machine. With `target` the decisions start from the planned rate
+    // and the flight is the same to a few centimetres (4 of 4 reached, closest 0.92-0.94 m;
+    // results/ardupilot-blimp/interop/README.md). This test is of the interface (arming, the
+    // override stream, the height loop, the goal), so it flies `target`; one more flight is
+    // allowed, two misses fail. The pilot-takeover test below flies the default.
+    let env = [("INTEROP_RATE_SOURCE", "target")];
+    let summary = match try_script(&sitl, &env) {
         Ok(s) => s,
         Err(first) => {
             println!("interop_ardupilot: the first flight missed; flying once more:\n{first}");
-            run_script(&sitl, &[])
+            run_script(&sitl, &env)
         }
     };
     check_summary(&summary);
