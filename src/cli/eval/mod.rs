@@ -111,9 +111,11 @@ pub struct EvalArgs {
     /// `inprocess` (fast, for Monte Carlo) or `udp` (the daemon over loopback MAVLink).
     #[arg(long, value_enum, default_value = "inprocess")]
     pub via: Via,
-    /// Where an action's starting yaw rate comes from: `target` (default) or `measured`.
-    #[arg(long, default_value = "target")]
-    pub rate_source: String,
+    /// Where an action's starting yaw rate comes from: `target` or `measured`; by default
+    /// the flight-controller profile's, as `leeway fly` takes it (`target` for `leeway`,
+    /// `measured` for `ardupilot-blimp`), so a table flies what the daemon would.
+    #[arg(long)]
+    pub rate_source: Option<String>,
     /// The flight controller's interface: `leeway` (setpoints; the measured wind) or
     /// `ardupilot-blimp` (ArduPilot Blimp's RC overrides in VELOCITY, which the SITL holds as
     /// a ground velocity; no wind measurement, the decisions fly the designated wind).
@@ -335,10 +337,12 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "the companion's estimate is flown only by --fc-profile leeway with fixed plans (learning needs the measured wind; ardupilot-blimp flies the designated wind anyway)".into(),
         });
     }
-    let rate_source: RateSource = args
-        .rate_source
-        .parse()
-        .map_err(|_| EvalError::RateSource(args.rate_source.clone()))?;
+    let rate_source: RateSource = match &args.rate_source {
+        Some(word) => word
+            .parse()
+            .map_err(|_| EvalError::RateSource(word.clone()))?,
+        None => fc_profile.default_rate_source(),
+    };
     check_truth(&args.truth)?;
     if !(args.jitter.is_finite() && args.jitter >= 0.0) {
         return Err(EvalError::Value {
@@ -672,4 +676,55 @@ pub fn run(args: &EvalArgs, command_line: &str) -> Result<EvalReport, EvalError>
     };
     output::write_all(&s, &truth_wind, command_line, &mut report)?;
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        eval: EvalArgs,
+    }
+
+    fn settings_of(extra: &[&str]) -> Result<Settings, EvalError> {
+        let mission = concat!(env!("CARGO_MANIFEST_DIR"), "/mission/paper-hills.toml");
+        let mut argv = vec![
+            "eval",
+            mission,
+            "--winds",
+            "uniform:0",
+            "--truth",
+            "uniform:0",
+            "-o",
+            "unused",
+        ];
+        argv.extend_from_slice(extra);
+        settings(&Cli::try_parse_from(argv).expect("arguments").eval)
+    }
+
+    /// Without `--rate-source` a table flies the decision yaw rate `leeway fly` would for the
+    /// profile (before this, `ardupilot-blimp` tables flew `target` while the daemon flies
+    /// `measured`); the flag still wins, and a bad word is named.
+    #[test]
+    fn the_decision_yaw_rate_is_the_profiles_unless_given() {
+        let rate = |extra: &[&str]| settings_of(extra).map(|s| s.rate_source);
+        assert_eq!(rate(&[]).unwrap(), RateSource::Target);
+        assert_eq!(
+            rate(&["--fc-profile", "ardupilot-blimp"]).unwrap(),
+            RateSource::Measured
+        );
+        assert_eq!(
+            rate(&["--fc-profile", "ardupilot-blimp", "--rate-source", "target"]).unwrap(),
+            RateSource::Target
+        );
+        assert_eq!(
+            rate(&["--rate-source", "measured"]).unwrap(),
+            RateSource::Measured
+        );
+        let e = rate(&["--rate-source", "guess"]).unwrap_err().to_string();
+        assert!(e.contains("--rate-source `guess`"), "{e}");
+    }
 }
