@@ -20,7 +20,7 @@ use crate::daemon::replanning::{Replanning, Say};
 use crate::daemon::watchdog::{self, Verdict};
 use crate::link::dialect::*;
 use crate::link::messages;
-use crate::link::telemetry::VehicleState;
+use crate::link::telemetry::{RcChannels, VehicleState};
 use crate::mission::site::Site;
 use crate::pilot::frames::{FrameFault, FrameMap, Geodetic};
 use crate::pilot::guidance::{Accepted, Command, Guidance, Modes, Output};
@@ -283,7 +283,7 @@ impl<'a> ControlLoop<'a> {
     }
 
     /// An answer from the flight controller, or someone else's hands on the vehicle (seen
-    /// on the ground link, or in the sticks the flight controller flies).
+    /// on the ground link).
     pub(super) fn on_event(&mut self, ev: Event) {
         let outs = match ev {
             Event::Ack(req, v) => {
@@ -291,15 +291,18 @@ impl<'a> ControlLoop<'a> {
                 self.guidance.on_ack(req, v)
             }
             Event::Hands(t) => self.guidance.takeover(t),
-            Event::Sticks(rc) => match self.wire.on_rc_channels(&rc) {
-                Some(t) => {
-                    tracing::warn!(pulses = ?rc.pulses, "the flight controller flies sticks that are not ours: {t}");
-                    self.guidance.takeover(t)
-                }
-                None => Vec::new(),
-            },
         };
         self.emit(outs, None);
+    }
+
+    /// The flight controller's `RC_CHANNELS`: a takeover when the stick watch finds it
+    /// flying sticks that are not ours.
+    pub(super) fn on_sticks(&mut self, rc: RcChannels) {
+        if let Some(t) = self.wire.on_rc_channels(&rc) {
+            tracing::warn!(pulses = ?rc.pulses, "the flight controller flies sticks that are not ours: {t}");
+            let outs = self.guidance.takeover(t);
+            self.emit(outs, None);
+        }
     }
 
     /// 1 Hz: our heartbeat to both links, the phase and the learned wind to the ground

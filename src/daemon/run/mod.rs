@@ -175,6 +175,7 @@ pub async fn run(
             Some((from, req)) = inbox.requests.recv() => cl.on_request(from, req),
             done = cl.plan.finished() => cl.on_replan_done(done),
             Some(ev) = inbox.events.recv() => cl.on_event(ev),
+            Some(rc) = inbox.sticks.recv() => cl.on_sticks(rc),
             _ = heartbeat.tick() => cl.on_heartbeat(),
             _ = dog.tick() => cl.on_watchdog(),
         }

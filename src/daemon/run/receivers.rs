@@ -1,9 +1,9 @@
 //! The receive side: one task per link, the link's sole receiver.
 //!
 //! - the flight controller's folds telemetry into a `watch` (latest state wins), passes its
-//!   answers to our arm / mode requests and its `RC_CHANNELS` (every one: the stick watch
-//!   counts them) on as events ([`acks::verdict`]) and forwards every message to the ground
-//!   stations;
+//!   answers to our arm / mode requests on as events ([`acks::verdict`]), its `RC_CHANNELS`
+//!   (every one: the stick watch counts them) on a queue of their own, and forwards every
+//!   message to the ground stations;
 //! - the ground stations' routes each message ([`gcs::route_from`]) to us (an `mpsc`) or on to
 //!   the flight controller, and reports other hands on the vehicle ([`gcs::takeover`]).
 //!
@@ -53,8 +53,6 @@ pub(super) enum Event {
     Ack(FcRequest, AckVerdict),
     /// Someone else put their hands on the vehicle through the ground link.
     Hands(Takeover),
-    /// The flight controller's `RC_CHANNELS`: the sticks it flies.
-    Sticks(RcChannels),
 }
 
 /// A receiver task: it ends only when its link fails.
@@ -69,6 +67,10 @@ pub(super) struct Inbox {
     pub requests: mpsc::Receiver<(MavHeader, Request)>,
     /// Acks and takeovers.
     pub events: mpsc::Receiver<Event>,
+    /// The flight controller's `RC_CHANNELS` (the sticks it flies), every one, for the stick
+    /// watch: a queue of their own, so that a burst of them can never crowd an ack or a
+    /// takeover out of `events` (a dropped report only costs the watch one reading).
+    pub sticks: mpsc::Receiver<RcChannels>,
     /// The flight controller's receiver task.
     pub fc: Receiver,
     /// The ground stations' receiver task.
@@ -106,11 +108,13 @@ pub(super) fn spawn(
     let (telem_tx, telemetry) = watch::channel((Telemetry::default(), Instant::now()));
     let (req_tx, requests) = mpsc::channel(REQUEST_QUEUE);
     let (event_tx, events) = mpsc::channel(REQUEST_QUEUE);
+    let (sticks_tx, sticks) = mpsc::channel(REQUEST_QUEUE);
     let fc = tokio::spawn(flight_controller(FcReceiver {
         link: fc_link,
         forward: to_gcs,
         telemetry: telem_tx,
         events: event_tx.clone(),
+        sticks: sticks_tx,
         system_id,
         dropped: counters.dropped.clone(),
         taken: counters.taken.clone(),
@@ -129,6 +133,7 @@ pub(super) fn spawn(
         telemetry,
         requests,
         events,
+        sticks,
         fc,
         gcs,
     }
@@ -141,6 +146,7 @@ struct FcReceiver {
     forward: Sender,
     telemetry: watch::Sender<(Telemetry, Instant)>,
     events: mpsc::Sender<Event>,
+    sticks: mpsc::Sender<RcChannels>,
     /// Ours: acks addressed to us are our requests' answers.
     system_id: u8,
     dropped: Arc<AtomicU64>,
@@ -170,13 +176,11 @@ async fn flight_controller(rx: FcReceiver) -> Result<Infallible, LinkError> {
                     let text = s.text.to_str().unwrap_or("");
                     warning = Some((text.trim_end_matches('\0').into(), arrived));
                 }
-                // Only the flight controller's own report (once its heartbeat is known).
-                MavMessage::RC_CHANNELS(r)
-                    if rx.telemetry.borrow().0.fc
-                        == Some((f.header.system_id as u8, f.header.component_id)) =>
-                {
-                    let ev = Event::Sticks(telemetry::rc_channels(r));
-                    if rx.events.try_send(ev).is_err() {
+                MavMessage::RC_CHANNELS(r) => {
+                    // Only the flight controller's own report (once its heartbeat is known).
+                    let own = rx.telemetry.borrow().0.fc
+                        == Some((f.header.system_id as u8, f.header.component_id));
+                    if own && rx.sticks.try_send(telemetry::rc_channels(r)).is_err() {
                         rx.dropped.fetch_add(1, Ordering::Relaxed);
                     }
                 }
