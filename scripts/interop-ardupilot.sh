@@ -18,9 +18,13 @@
 # With INTEROP_TAKEOVER_AT=S the pilot's radio switches the SITL to MANUAL at S s of vehicle
 # time (its simulated receiver's UDP port, 5501 + 10 I): the run passes when the daemon ends
 # the flight and its one release frame gives the sticks back at once (scripts/interop_watch.py).
+# With INTEROP_STATION_AT=S a second ground station takes the sticks at S s on the SITL's
+# second MAVLink port (SERIAL1, TCP 5762 + 10 I), as system 255, which the daemon does not
+# hear: the run passes when the daemon's stick watch ends the flight and leaves the station's
+# override alone (scripts/interop_watch.py --station).
 # Environment: LEEWAY_BIN (default: builds target/debug/leeway), LEEWAY_PYTHON (default .venv,
 # made by tests/pyenv.sh), INTEROP_SPEEDUP (default 10), INTEROP_RATE_SOURCE (the daemon's
-# --rate-source; default: the profile's, `measured`).
+# --rate-source; default `target`, the daemon's).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -97,6 +101,7 @@ PIDS+=($!)
 set +e
 TAKEOVER=()
 [[ -n "${INTEROP_TAKEOVER_AT:-}" ]] && TAKEOVER=("$INTEROP_TAKEOVER_AT" $((5501 + 10 * INSTANCE)))
+[[ -n "${INTEROP_STATION_AT:-}" ]] && TAKEOVER+=(--station "$INTEROP_STATION_AT" $((5762 + 10 * INSTANCE)))
 MAVLINK20=1 "$PY" scripts/interop_watch.py "$GCS_PORT" "$TMP/out" "$WALL" 600 -24 0 "${TAKEOVER[@]}"
 RESULT=$?
 set -e
@@ -114,7 +119,13 @@ if [[ -f "$OUT/track.csv" ]]; then
     "$LEEWAY_BIN" plot track "$MISSION" --csv "$OUT/track.csv" --label "ArduPilot Blimp SITL" \
         -o "$OUT/track.png" || true
 fi
-if [[ -n "${INTEROP_TAKEOVER_AT:-}" ]]; then
+if [[ -n "${INTEROP_STATION_AT:-}" ]]; then
+    if [[ $RESULT -eq 0 ]]; then
+        echo "interop-ardupilot: second station's sticks HONOURED: flight ended, their override left alone (results in $OUT)"
+    else
+        echo "interop-ardupilot: FAILED: the second station's override was not honoured as expected (results and logs in $OUT)"
+    fi
+elif [[ -n "${INTEROP_TAKEOVER_AT:-}" ]]; then
     if [[ $RESULT -eq 0 ]]; then
         echo "interop-ardupilot: pilot takeover HONOURED: flight ended, sticks released (results in $OUT)"
     else

@@ -3,7 +3,7 @@
 flying ArduPilot's Blimp SITL, and writes what it measured.
 
     MAVLINK20=1 python interop_watch.py GCS_PORT OUT_DIR WALL_LIMIT_S VEHICLE_LIMIT_S DEST_X DEST_Y \
-        [TAKEOVER_AT_S RC_PORT]
+        [TAKEOVER_AT_S RC_PORT] [--station STATION_AT_S STATION_TCP_PORT]
 
 It sends a ground-station heartbeat (system 250, so it is never mistaken for the override
 system 255) and records, from what the daemon forwards: LOCAL_POSITION_NED (the track),
@@ -19,6 +19,18 @@ must end the flight (pilot override) and release its sticks: the watcher waits 5
 vehicle time and measures when RC_CHANNELS ch1-4 show the radio's 1500 again after the FC
 reported MANUAL. Exit code 0 when that took at most 1 s (a release frame; without one the
 override would hold until RC_OVERRIDE_TIME, 3 s), 1 otherwise.
+
+With --station, a second ground station takes over the sticks on a link the daemon does not
+hear: from STATION_AT_S it connects to the SITL's second MAVLink port (SERIAL1, TCP
+STATION_TCP_PORT) as system 255 (MAV_GCS_SYSID, the daemon's own override id) and sends
+RC_CHANNELS_OVERRIDE pitch 1700 µs, yaw 1400 µs every 4 ms of wall time (25 Hz of vehicle
+time at 10x, faster than the daemon's 10 Hz: the firmware's last writer wins). The daemon
+must notice it in the FC's RC_CHANNELS (its stick watch) and end the flight as a pilot
+override, sending no release (which would cancel the station's override) and no more
+overrides: the watcher waits 5 s more of vehicle time and counts the RC_CHANNELS reports
+after the daemon's verdict that still fly the station's pitch. Exit code 0 when the daemon
+declared the takeover naming a stick channel, within 3 s of vehicle time of the station's
+first frame, and at least 95 % of the reports after it fly the station's pulses.
 """
 import socket
 import struct
@@ -34,7 +46,20 @@ from pymavlink import mavutil  # noqa: E402
 PHASES = {0: "idle", 1: "engaging", 2: "flying", 3: "hold", 4: "failsafe", 5: "pilot override", 6: "refused"}
 
 
+STATION_PITCH, STATION_YAW = 1700, 1400
+
+
 def main():
+    station_at = station_port = None
+    if "--station" in sys.argv:
+        k = sys.argv.index("--station")
+        station_at, station_port = float(sys.argv[k + 1]), int(sys.argv[k + 2])
+        del sys.argv[k:k + 3]
+    station = None
+    station_first = station_sent = 0
+    station_sent_at = 0.0
+    declared_at = None
+    after_declared = [0, 0]  # RC_CHANNELS reports after the verdict: [flying the station's, all]
     port, out = int(sys.argv[1]), sys.argv[2]
     wall_limit, vehicle_limit = float(sys.argv[3]), float(sys.argv[4])
     dest = (float(sys.argv[5]), float(sys.argv[6]))
@@ -77,7 +102,22 @@ def main():
                 took_over_at = boot_ms / 1000
                 texts.append((took_over_at, "pilot radio: mode switch to 1700 (MANUAL)"))
             rc_sock.sendto(pilot_pulses, ("127.0.0.1", rc_port))
-        msg = conn.recv_match(blocking=True, timeout=0.2)
+        if station_at is not None and boot_ms / 1000 >= station_at and armed:
+            if station is None:
+                station = mavutil.mavlink_connection(f"tcp:127.0.0.1:{station_port}", source_system=255,
+                                                     source_component=190, dialect="ardupilotmega")
+                station_first = boot_ms / 1000
+                texts.append((station_first, f"second station (255/190, tcp {station_port}): pitch "
+                                             f"{STATION_PITCH}, yaw {STATION_YAW}"))
+            if now - station_sent_at >= 0.004:
+                keep = 65535
+                station.mav.rc_channels_override_send(1, 1, keep, STATION_PITCH, keep, STATION_YAW,
+                                                      keep, keep, keep, keep)
+                station_sent += 1
+                station_sent_at = now
+            while station.recv_match(blocking=False) is not None:
+                pass
+        msg = conn.recv_match(blocking=True, timeout=0.004 if station is not None else 0.2)
         if msg is None:
             continue
         t = msg.get_type()
@@ -110,11 +150,16 @@ def main():
             if manual_at is not None and released_at is None and key == (1500, 1500, 1500, 1500) \
                     and msg.time_boot_ms / 1000 >= manual_at:
                 released_at = msg.time_boot_ms / 1000
+            if declared_at is not None:
+                after_declared[0] += key[1] == STATION_PITCH and key[3] == STATION_YAW
+                after_declared[1] += 1
         elif t == "STATUSTEXT":
             text = msg.text
             texts.append((boot_ms / 1000, f"[{src[0]}/{src[1]}] {text}"))
             if src[1] == 191 and "goal reached" in text:
                 goal_at = boot_ms / 1000
+            if src[1] == 191 and "not ours" in text and declared_at is None:
+                declared_at = boot_ms / 1000
         elif t == "NAMED_VALUE_FLOAT" and src[1] == 191:
             name = msg.name
             if name == "lw_phase":
@@ -125,7 +170,7 @@ def main():
                 if p in (3, 5, 6) and any(x[1] in ("engaging", "flying") for x in phase_log) \
                         and linger_until is None:
                     ending = PHASES[p]
-                    if takeover_at is None:
+                    if takeover_at is None and station_at is None:
                         break
                     linger_until = boot_ms / 1000 + 5.0
             elif name == "lw_action":
@@ -174,6 +219,14 @@ def main():
             "sticks_back_to_radio_at_s": released_at,
             "release_after_manual_s": (released_at - manual_at) if released_at and manual_at else None,
         },
+        "station": None if station_at is None else {
+            "first_frame_at_s": station_first or None,
+            "frames_sent": station_sent,
+            "declared_at_s": declared_at,
+            "declared_after_s": (declared_at - station_first) if declared_at and station_first else None,
+            "reports_after_flying_the_station": after_declared[0],
+            "reports_after": after_declared[1],
+        },
         "wall_s": wall,
         "texts": texts,
     }
@@ -188,6 +241,14 @@ def main():
               f"sticks back to the radio {t['sticks_back_to_radio_at_s']} ({t['release_after_manual_s']} s)")
         ok = ending == "pilot override" and t["release_after_manual_s"] is not None \
             and t["release_after_manual_s"] <= 1.0
+        return 0 if ok else 1
+    if station_at is not None:
+        s = summary["station"]
+        print(f"second station: first frame {s['first_frame_at_s']}, {s['frames_sent']} sent; declared "
+              f"{s['declared_at_s']} ({s['declared_after_s']} s); after it {s['reports_after_flying_the_station']} "
+              f"of {s['reports_after']} reports fly the station's sticks")
+        ok = ending == "pilot override" and s["declared_after_s"] is not None and s["declared_after_s"] <= 3.0 \
+            and s["reports_after"] > 0 and s["reports_after_flying_the_station"] >= 0.95 * s["reports_after"]
         return 0 if ok else 1
     return 0 if goal_at is not None else 1
 

@@ -1,6 +1,7 @@
 //! The interop test against the real firmware (issue 14): `scripts/interop-ardupilot.sh`
 //! flies ArduPilot's own Blimp SITL with `leeway fly --fc-profile ardupilot-blimp` from
-//! arming to the goal cell. Runs when the SITL binary is found (`$ARDUPILOT_BLIMP_SITL`, else
+//! arming to the goal cell, and hands the vehicle over to its pilot (a mode switch on the
+//! radio, a second station's sticks). Runs when the SITL binary is found (`$ARDUPILOT_BLIMP_SITL`, else
 //! `../shared/ardupilot/blimp`) and says plainly that it skipped otherwise (`scripts/test.sh`
 //! runs it with `--nocapture`, so the line shows). Its results go to a temporary directory;
 //! the committed ones under `results/ardupilot-blimp/interop/` come from running the script.
@@ -97,16 +98,13 @@ fn interop_ardupilot_blimp_sitl_reaches_the_goal_cell() {
         return skipped("the flight to the goal");
     };
     // The real firmware runs on the wall clock (10x), so the flight is not the same twice.
-    // With the profile's default decision yaw rate (`measured`), the fourth decision (102 s)
-    // is a knife edge: a measured rate of 0.15 deg/s against 0.20 (noise) picks a turn instead
-    // of a keep, and the airship then passes 2 m from the destination, beside the 1.5 m goal
-    // cell, and leaves the area (an honest hold, but not the goal): 6 of 9 flights on
-    // 2026-12-17, on an idle machine. With `target` the decisions start from the planned rate
-    // and the flight is the same to a few centimetres (4 of 4 reached, closest 0.92-0.94 m;
-    // results/ardupilot-blimp/interop/README.md). This test is of the interface (arming, the
-    // override stream, the height loop, the goal), so it flies `target`; one more flight is
-    // allowed, two misses fail. The pilot-takeover test below flies the default.
-    let env = [("INTEROP_RATE_SOURCE", "target")];
+    // The daemon's decision yaw rate is `target` (the spec's default, and this profile's since
+    // 2026-12-17): each decision starts from the planned rate, and the flight is the same to a
+    // few centimetres (4 of 4 reached, closest 0.92-0.94 m). With `measured` the fourth
+    // decision (102 s) was a knife edge on the firmware's rate noise and missed the goal cell
+    // 6 times in 9 (results/ardupilot-blimp/interop/README.md). One more flight is allowed,
+    // two misses fail.
+    let env: [(&str, &str); 0] = [];
     let summary = match try_script(&sitl, &env) {
         Ok(s) => s,
         Err(first) => {
@@ -135,6 +133,37 @@ fn interop_ardupilot_blimp_sitl_pilot_mode_switch_ends_the_flight() {
     let texts = s["texts"].to_string();
     assert!(
         texts.contains("pilot override: mode changed to 1"),
+        "{texts}"
+    );
+}
+
+/// A second ground station takes the sticks on the real firmware's second MAVLink port
+/// (SERIAL1, TCP), which the daemon does not hear, as system 255 like the daemon's own
+/// overrides: the firmware's last writer wins, its RC_CHANNELS show the station's pulses, and
+/// the daemon's stick watch ends the flight as a pilot override naming the channel, leaving the
+/// station's override alone (no release, no more overrides: the FC keeps flying the station's
+/// sticks).
+#[test]
+fn interop_ardupilot_blimp_sitl_second_station_sticks_end_the_flight() {
+    let Some(sitl) = sitl() else {
+        return skipped("the second station's sticks");
+    };
+    let s = run_script(&sitl, &[("INTEROP_STATION_AT", "90")]);
+    assert_eq!(s["ending"], "pilot override", "{s}");
+    let st = &s["station"];
+    let after = st["declared_after_s"].as_f64().expect("declared");
+    assert!(
+        after <= 3.0,
+        "declared {after} s after the station's first frame: {s}"
+    );
+    let (kept, all) = (
+        st["reports_after_flying_the_station"].as_u64().unwrap(),
+        st["reports_after"].as_u64().unwrap(),
+    );
+    assert!(all > 0 && kept * 20 >= all * 19, "{kept} of {all}: {s}");
+    let texts = s["texts"].to_string();
+    assert!(
+        texts.contains("pilot override: channel 2 flies 1700 us, not ours"),
         "{texts}"
     );
 }

@@ -141,8 +141,12 @@ impl Worker {
                 ))
             }
             FcProfile::ArdupilotBlimp => Some(
-                crate::fc_interface::BlimpLink::new(&m, 1.0 / fc.setpoint_period_s)
-                    .map_err(|e| JobError::field("fc_profile", e))?,
+                crate::fc_interface::BlimpLink::new(
+                    &m,
+                    1.0 / fc.setpoint_period_s,
+                    j.wind_feed_forward.then(|| policy.wind()),
+                )
+                .map_err(|e| JobError::field("fc_profile", e))?,
             ),
         };
         let f = match (&j.learn, blimp) {

@@ -48,15 +48,21 @@ pub struct BlimpLink {
 
 impl BlimpLink {
     /// The interface for `mission` at `setpoint_hz`, the flight controller with the SITL's
-    /// default `ardupilot-blimp` parameters; an error is the daemon's refusal (naming the
-    /// parameter).
-    pub fn new(mission: &Mission, setpoint_hz: f64) -> Result<BlimpLink, String> {
+    /// default `ardupilot-blimp` parameters; `wind_ff`: the policy's designated wind when it
+    /// is fed forward onto the sticks (the daemon's `wind_feed_forward`). An error is the
+    /// daemon's refusal (naming the parameter).
+    pub fn new(
+        mission: &Mission,
+        setpoint_hz: f64,
+        wind_ff: Option<&[[f64; 2]]>,
+    ) -> Result<BlimpLink, String> {
         let params = blimp::default_params();
-        let map = ardupilot::check(&params, &profile::demands(mission, setpoint_hz, SYSTEM_ID))
+        let d = profile::demands(mission, setpoint_hz, SYSTEM_ID, wind_ff.unwrap_or(&[]));
+        let map = ardupilot::check(&params, &d)
             .map_err(|e| format!("ardupilot-blimp profile refused: {e}"))?;
         Ok(BlimpLink {
             fc: BlimpFc::new(params),
-            wire: Wire::Ardupilot(profile::Overrides::new(map, 191)),
+            wire: Wire::Ardupilot(profile::Overrides::new(map, 191, wind_ff.is_some())),
             loiter: false,
         })
     }
@@ -116,7 +122,7 @@ mod tests {
             &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../mission/paper-hills.toml"),
         )
         .unwrap();
-        let mut b = BlimpLink::new(&m, 10.0).unwrap();
+        let mut b = BlimpLink::new(&m, 10.0, None).unwrap();
         let mut st = VehicleState::default();
         st.position_ned = Some([95.0, 5.0, -10.85]);
         st.time_s = Some(40.0);
@@ -134,7 +140,7 @@ mod tests {
         };
         b.setpoint(&sp, &st, 40.0);
         let c = b.command(40.0);
-        // 1.0 of MAX_VEL_XY 1.2 is 1920 µs, read back as 400/480 × 1.2 = 1.0 m/s exactly;
+        // 1.0 of MAX_VEL_XY 1.6 is 1820 µs, read back as 300/480 × 1.6 = 1.0 m/s exactly;
         // 0.03 rad/s of 0.4 is 1520 + 0.075 × 480 = 1556 µs: 36/480 × 0.4 = 0.03.
         assert!((c.forward_mps - 1.0).abs() < 1e-6, "{c:?}");
         assert!((c.yaw_rate_rad_s - 0.03).abs() < 1e-6, "{c:?}");

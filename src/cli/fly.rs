@@ -60,6 +60,10 @@ pub struct FlyArgs {
     /// parameters before it engages).
     #[arg(long)]
     pub fc_profile: Option<String>,
+    /// ardupilot-blimp: command the surge alone (pitch = surge, roll 0) instead of the ground
+    /// velocity the paper's airship would have in the decisions' wind (the default).
+    #[arg(long)]
+    pub no_wind_feed_forward: bool,
 }
 
 impl FlyArgs {
@@ -90,6 +94,7 @@ impl FlyArgs {
             set_origin: None,
             learn: None,
             frame_tolerance_m: None,
+            wind_feed_forward: self.no_wind_feed_forward.then_some(false),
         }
     }
 

@@ -97,6 +97,12 @@ pub struct RawFlyConfig {
     /// `GLOBAL_POSITION_INT` and `LOCAL_POSITION_NED` through the EKF origin may place the
     /// vehicle before the daemon refuses to fly ([`super::origin`]; default 2 m).
     pub frame_tolerance_m: Option<f64>,
+    /// `ardupilot-blimp`: command the ground velocity the paper's airship would have in the
+    /// wind the decisions fly on (surge along the heading plus that wind), so VELOCITY mode's
+    /// ground-velocity hold moves the vehicle as the plan predicts (default on; off: the
+    /// plain mapping, pitch = surge, roll 0). Needs `MAX_VEL_XY` for the surge plus the
+    /// policy's strongest designated wind.
+    pub wind_feed_forward: Option<bool>,
 }
 
 impl RawFlyConfig {
@@ -127,6 +133,7 @@ impl RawFlyConfig {
             set_origin: self.set_origin.or(file.set_origin),
             learn: self.learn.or(file.learn),
             frame_tolerance_m: self.frame_tolerance_m.or(file.frame_tolerance_m),
+            wind_feed_forward: self.wind_feed_forward.or(file.wind_feed_forward),
         }
     }
 }
@@ -191,6 +198,9 @@ pub struct FlyConfig {
     pub learn: bool,
     /// The global/local position tolerance, m ([`RawFlyConfig::frame_tolerance_m`]).
     pub frame_tolerance_m: f64,
+    /// `ardupilot-blimp` feeds the decisions' wind forward onto the sticks
+    /// ([`RawFlyConfig::wind_feed_forward`]); always false for `leeway`.
+    pub wind_feed_forward: bool,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -305,6 +315,16 @@ impl FlyConfig {
                 });
             }
         }
+        let wind_feed_forward = match (fc_profile, raw.wind_feed_forward) {
+            (FcProfile::ArdupilotBlimp, set) => set.unwrap_or(true),
+            (FcProfile::Leeway, Some(true)) => {
+                return Err(ConfigError::Value {
+                    field: "wind_feed_forward",
+                    why: "the leeway profile commands an airspeed: there is no ground velocity to feed the wind into (ardupilot-blimp only)".into(),
+                })
+            }
+            (FcProfile::Leeway, _) => false,
+        };
         let gcs_allow = raw
             .gcs_allow
             .unwrap_or_default()
@@ -326,10 +346,12 @@ impl FlyConfig {
                 .unwrap_or("paper")
                 .parse()
                 .map_err(value("rule"))?,
-            rate_source: match raw.rate_source.as_deref() {
-                Some(r) => r.parse().map_err(value("rate_source"))?,
-                None => fc_profile.default_rate_source(),
-            },
+            rate_source: raw
+                .rate_source
+                .as_deref()
+                .unwrap_or("target")
+                .parse()
+                .map_err(value("rate_source"))?,
             setpoint_hz,
             telemetry_timeout_s: in_range(
                 "telemetry_timeout",
@@ -372,6 +394,7 @@ impl FlyConfig {
                 super::origin::TOLERANCE_RANGE_M.0,
                 super::origin::TOLERANCE_RANGE_M.1,
             )?,
+            wind_feed_forward,
         })
     }
 }
@@ -539,7 +562,11 @@ mod tests {
         .unwrap();
         assert_eq!(c.fc_profile, FcProfile::ArdupilotBlimp);
         assert_eq!((c.guided_mode, c.hold_mode), (2, 3));
-        assert_eq!(c.rate_source, RateSource::Measured, "the profile's default");
+        assert_eq!(
+            c.rate_source,
+            RateSource::Target,
+            "the spec's, as for leeway"
+        );
         let file = parse_toml(
             "fc_profile = \"ardupilot-blimp\"\nguided_mode = 2\n",
             Path::new("f.toml"),
@@ -571,6 +598,39 @@ mod tests {
         .unwrap();
         assert_eq!((c.fc_profile, c.guided_mode), (FcProfile::Leeway, 4));
         assert_eq!(c.rate_source, RateSource::Target);
+    }
+
+    #[test]
+    fn the_wind_is_fed_forward_on_the_blimp_unless_switched_off() {
+        let blimp = |ff: Option<bool>| RawFlyConfig {
+            fc_profile: Some("ardupilot-blimp".into()),
+            wind_feed_forward: ff,
+            ..base()
+        };
+        assert!(FlyConfig::from_raw(blimp(None)).unwrap().wind_feed_forward);
+        assert!(
+            !FlyConfig::from_raw(blimp(Some(false)))
+                .unwrap()
+                .wind_feed_forward
+        );
+        let file = parse_toml("wind_feed_forward = false\n", Path::new("f.toml")).unwrap();
+        assert!(
+            !FlyConfig::from_raw(blimp(None).over(file))
+                .unwrap()
+                .wind_feed_forward
+        );
+        // leeway's profile holds an airspeed: asking for it there is an error naming the key.
+        assert!(!FlyConfig::from_raw(base()).unwrap().wind_feed_forward);
+        let e = FlyConfig::from_raw(RawFlyConfig {
+            wind_feed_forward: Some(true),
+            ..base()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("wind_feed_forward") && e.contains("ardupilot-blimp"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -81,6 +81,11 @@ pub struct FlyJob {
     /// companion's estimate instead of the measured wind (`leeway eval --no-wind-report`).
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub wind_report: bool,
+    /// `ardupilot-blimp`: feed the decisions' wind forward onto the sticks (the daemon's
+    /// `wind_feed_forward`, default on); `false`: the plain mapping (`leeway eval
+    /// --no-wind-feed-forward`). Ignored by the `leeway` interface.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub wind_feed_forward: bool,
 }
 
 fn yes() -> bool {
@@ -344,6 +349,7 @@ pub fn parse_job(line: &str) -> Result<Job, JobFailed> {
                 learn: f.opt("learn", None)?,
                 fc_profile: f.opt("fc_profile", FcProfile::default())?,
                 wind_report: f.opt("wind_report", true)?,
+                wind_feed_forward: f.opt("wind_feed_forward", true)?,
             };
             if let Some(l) = &job.learn {
                 l.check().map_err(|e| f.bad("learn", &e))?;
@@ -460,6 +466,7 @@ mod tests {
             learn: Some(crate::pilot::wind_learning::LearnSettings::default()),
             fc_profile: FcProfile::ArdupilotBlimp,
             wind_report: false,
+            wind_feed_forward: false,
         }
     }
 
@@ -506,9 +513,14 @@ mod tests {
             j.wind_report,
             "a job without the field flies the measured wind"
         );
+        assert!(
+            j.wind_feed_forward,
+            "and feeds the wind forward on the blimp"
+        );
         // And a job that flies it does not say so (older workers read its line unchanged).
         let again = serde_json::to_string(&Job::Fly(j)).unwrap();
         assert!(!again.contains("wind_report"), "{again}");
+        assert!(!again.contains("wind_feed_forward"), "{again}");
     }
 
     #[test]

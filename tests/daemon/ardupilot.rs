@@ -17,10 +17,10 @@ use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 
 /// The fake's parameters: ArduPilot's Blimp SITL's, with full scales large enough for the
-/// paper mission (surge 1 m/s, hill B's flank).
+/// paper mission (surge 1 m/s plus the 0.4 m/s designated wind fed forward, hill B's flank).
 fn params() -> BTreeMap<String, f32> {
     let mut p = ardupilot::blimp_sitl_params();
-    p.insert("MAX_VEL_XY".into(), 1.2);
+    p.insert("MAX_VEL_XY".into(), 1.6);
     p.insert("MAX_VEL_Z".into(), 8.0);
     p
 }
@@ -253,6 +253,8 @@ async fn blimp_unusable_parameters_refuse_the_start_naming_them() {
     for (name, value) in [
         ("SIMPLE_MODE", 1.0),
         ("MAX_VEL_XY", 0.2),
+        // The surge fits 0.9 × 1.2, the surge plus the wind fed forward (1.4 m/s) does not.
+        ("MAX_VEL_XY", 1.2),
         ("RC_OPTIONS", 2.0),
     ] {
         let mut p = params();
@@ -287,10 +289,11 @@ async fn blimp_flies_on_overrides_from_the_gcs_sysid_and_a_mode_switch_releases_
         assert_eq!(ch[0], 1500, "roll is neutral");
         assert!(ch[3] >= 1000 && ch[3] <= 2000);
     }
-    // Surge 1.0 of MAX_VEL_XY 1.2 through RC2 (DZ 20): 1520 + 0.8333 × 480 = 1920 µs; the
+    // Start I is calm in the designated wind (hill A is upwind), so nothing is fed forward:
+    // surge 1.0 of MAX_VEL_XY 1.6 through RC2 (DZ 20): 1520 + 0.625 × 480 = 1820 µs; the
     // climb 0.3 m/s (k 0.3 × 1 m) of MAX_VEL_Z 8 through RC3 (DZ 30): 1530 + 0.0375 × 470 ≈ 1548.
     let (_, last, _) = *fc.overrides.last().unwrap();
-    assert_eq!(last[1], 1920);
+    assert_eq!(last[1], 1820);
     assert_eq!(last[2], 1548);
     // Overrides at the setpoint rate (10 Hz of vehicle time): about one per 100 ms step.
     let span = fc.overrides.last().unwrap().2 - fc.overrides[0].2;
@@ -362,7 +365,11 @@ async fn blimp_pilot_override_from_a_station_ends_the_flight_without_a_release()
 /// daemon reads its parameters, arms it, switches it to VELOCITY and flies the paper mission
 /// from start I to the goal on RC overrides alone (the SITL drops position targets, as the
 /// firmware does), in the SITL's analytic wind, which the profile does not measure: the
-/// decisions fly the designated wind and say so.
+/// decisions fly the designated wind and say so, and feed it forward onto the sticks. The
+/// `expected` rule: from start I in this wind the `paper` rule passes beside the goal cell
+/// and leaves the area, fed forward or not (`leeway eval --seeds 0 --truth analytic:0.4
+/// --fc-profile ardupilot-blimp`: 11 of the 12 nominal rows reach the goal fed forward, 4 of
+/// 12 plain).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn blimp_profile_of_our_sitl_is_flown_to_the_goal_on_overrides() {
     let sitl = start_sitl_with(
@@ -376,19 +383,39 @@ async fn blimp_profile_of_our_sitl_is_flown_to_the_goal_on_overrides() {
         ],
     )
     .await;
-    let daemon = start_daemon(blimp_config(sitl.addr)).await;
+    let mut config = blimp_config(sitl.addr);
+    config.rule = leeway::pilot::decision::Rule::Expected;
+    let daemon = start_daemon(config).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    let mut rc: Vec<[u16; 4]> = Vec::new();
+    // Each RC_CHANNELS report with the sticks the daemon should have sent at the newest
+    // position and heading before it: the designated wind there fed forward.
+    let mut rc: Vec<([u16; 4], [u16; 2])> = Vec::new();
+    let mut at: Option<([f64; 2], f64)> = None;
     let mut min_agl = f64::INFINITY;
     let terrain = mission().terrain;
+    let policy = policy();
+    let sticks = ardupilot::check(
+        &leeway_sitl::vehicle::blimp::default_params(),
+        &leeway::daemon::profile::demands(&mission(), 10.0, 1, policy.wind()),
+    )
+    .unwrap();
     let ended = gcs
         .until(150.0, |m| {
-            if let MavMessage::RC_CHANNELS(c) = m {
-                rc.push([c.chan1_raw, c.chan2_raw, c.chan3_raw, c.chan4_raw]);
+            if let (MavMessage::RC_CHANNELS(c), Some((p, yaw))) = (m, at) {
+                let g = ardupilot::ground_velocity(1.0, Some(policy.wind_at(p[0], p[1])), yaw);
+                let f = sticks.frame(&Default::default(), sticks.limit(g).0, None, 0.0);
+                rc.push((
+                    [c.chan1_raw, c.chan2_raw, c.chan3_raw, c.chan4_raw],
+                    [f[0], f[1]],
+                ));
+            }
+            if let MavMessage::ATTITUDE(a) = m {
+                at = at.map(|(p, _)| (p, a.yaw as f64));
             }
             if let MavMessage::LOCAL_POSITION_NED(l) = m {
                 let ground = leeway::terrain::HeightMap::height(&terrain, l.x as f64, l.y as f64);
                 min_agl = min_agl.min(-(l.z as f64) - ground);
+                at = Some(([l.x as f64, l.y as f64], at.map_or(f64::NAN, |(_, y)| y)));
             }
             is_text(m, "goal reached")
                 || is_text(m, "hold:")
@@ -416,16 +443,30 @@ async fn blimp_profile_of_our_sitl_is_flown_to_the_goal_on_overrides() {
         (0, 0, 0),
         "{a:?}"
     );
-    // The FC flew our sticks: pitch near 1920 µs (1.0 of MAX_VEL_XY 1.2), roll neutral.
-    let cruising = rc.iter().filter(|c| (1900..=1940).contains(&c[1])).count();
+    // The FC flew our sticks, the designated wind fed forward: roll and pitch within a few µs
+    // of the ground velocity the paper's airship would have there (a report can straddle a
+    // cell boundary or a turn, so most, not all). Through the calm cells the pitch is the
+    // surge alone (1820 µs) and roll neutral; through the windy ones they are not.
+    let close = |c: &([u16; 4], [u16; 2])| {
+        (c.0[0] as i32 - c.1[0] as i32).abs() <= 3 && (c.0[1] as i32 - c.1[1] as i32).abs() <= 3
+    };
+    let agree = rc.iter().filter(|c| close(c)).count();
     assert!(
-        cruising * 2 > rc.len(),
-        "{} of {} cruising: {:?}",
-        cruising,
+        agree * 10 > rc.len() * 9,
+        "{agree} of {} reports fly the fed-forward sticks: {:?}",
         rc.len(),
         &rc[rc.len().saturating_sub(5)..]
     );
-    assert!(rc.iter().all(|c| c[0] == 1500), "roll stays neutral");
+    let fed = rc
+        .iter()
+        .filter(|c| close(c) && c.1 != [1500, 1820])
+        .count();
+    let plain = rc.iter().filter(|c| c.0[..2] == [1500, 1820]).count();
+    assert!(
+        fed > 20 && plain > 20,
+        "fed forward {fed}, plain {plain} of {}",
+        rc.len()
+    );
     // The companion's height loop on the throttle holds the cruise height (5 m) above the
     // terrain: never below 4 m.
     assert!(min_agl > 4.0, "lowest {min_agl:.2} m above the terrain");
@@ -524,11 +565,12 @@ async fn blimp_sticks_overridden_on_a_link_the_daemon_does_not_hear_end_the_flig
     let t0 = Instant::now();
     let daemon = start_daemon(blimp_config(relay.front)).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    // Flying on our sticks: the FC reports our cruise pitch (1920 µs) a few times.
+    // Flying on our sticks: the FC reports our cruise pitch (1820 µs, the start's calm cells)
+    // a few times.
     let mut cruising = 0;
     let flying = gcs
         .until(90.0, |m| {
-            if matches!(m, MavMessage::RC_CHANNELS(c) if (1900..=1940).contains(&c.chan2_raw)) {
+            if matches!(m, MavMessage::RC_CHANNELS(c) if (1800..=1840).contains(&c.chan2_raw)) {
                 cruising += 1;
             }
             cruising >= 5

@@ -62,7 +62,10 @@ pub fn plant_mode(mode: u32) -> Mode {
 /// The parameters served by default: what ArduPilot's Blimp SITL answered (the daemon's
 /// record of it, [`leeway::daemon::profile::ardupilot::blimp_sitl_params`]), with the full
 /// scales sized for OUR airship (`blimp-5m`: cruise 1 m/s; the firmware SITL's 0.2 m/s would
-/// not carry the paper's surge): `MAX_VEL_XY` 1.2 m/s, `MAX_VEL_Z` 8 m/s. The latter is far
+/// not carry the paper's surge): `MAX_VEL_XY` 1.6 m/s, `MAX_VEL_Z` 8 m/s. The former carries
+/// the surge 1 m/s plus the paper's strongest designated wind 0.4 m/s within 0.9 of the full
+/// scale (what the daemon asks when it feeds the wind forward onto the sticks), and 1 m/s is
+/// a whole 300 µs of the pitch stick (1820), so the plain surge is not quantised. The latter is far
 /// beyond the airship's own 0.5 m/s climb limit (a full scale beyond what the vehicle can do
 /// simply saturates, in the firmware as here), because the daemon refuses a `MAX_VEL_Z` below
 /// what terrain following over the steepest ground of the whole grid would ask at cruise
@@ -70,7 +73,7 @@ pub fn plant_mode(mode: u32) -> Mode {
 /// `--fc-param NAME=VALUE` changes any of them.
 pub fn default_params() -> BTreeMap<String, f32> {
     let mut p = leeway::daemon::profile::ardupilot::blimp_sitl_params();
-    p.insert("MAX_VEL_XY".into(), 1.2);
+    p.insert("MAX_VEL_XY".into(), 1.6);
     p.insert("MAX_VEL_Z".into(), 8.0);
     p
 }

@@ -111,9 +111,8 @@ pub struct EvalArgs {
     /// `inprocess` (fast, for Monte Carlo) or `udp` (the daemon over loopback MAVLink).
     #[arg(long, value_enum, default_value = "inprocess")]
     pub via: Via,
-    /// Where an action's starting yaw rate comes from: `target` or `measured`; by default
-    /// the flight-controller profile's, as `leeway fly` takes it (`target` for `leeway`,
-    /// `measured` for `ardupilot-blimp`), so a table flies what the daemon would.
+    /// Where an action's starting yaw rate comes from: `target` (default, as `leeway fly`'s
+    /// for either profile: the spec's) or `measured`.
     #[arg(long)]
     pub rate_source: Option<String>,
     /// The flight controller's interface: `leeway` (setpoints; the measured wind) or
@@ -126,6 +125,11 @@ pub struct EvalArgs {
     /// measured wind. `--fc-profile leeway`, fixed plans only.
     #[arg(long)]
     pub no_wind_report: bool,
+    /// `--fc-profile ardupilot-blimp`: command the surge alone (pitch = surge, roll 0)
+    /// instead of the ground velocity the paper's airship would have in the decisions' wind
+    /// (`leeway fly`'s default, `wind_feed_forward`).
+    #[arg(long)]
+    pub no_wind_feed_forward: bool,
     /// The leeway-sitl binary (default: beside this one, or $LEEWAY_SITL).
     #[arg(long)]
     pub sitl: Option<PathBuf>,
@@ -222,6 +226,8 @@ pub struct Settings {
     pub fc_profile: FcProfile,
     /// Not `--no-wind-report`: the decisions fly the measured wind.
     pub wind_report: bool,
+    /// Not `--no-wind-feed-forward` (`ardupilot-blimp` only).
+    pub wind_feed_forward: bool,
     pub max_time_s: f64,
     pub jobs: usize,
     pub out: PathBuf,
@@ -337,11 +343,17 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "the companion's estimate is flown only by --fc-profile leeway with fixed plans (learning needs the measured wind; ardupilot-blimp flies the designated wind anyway)".into(),
         });
     }
+    if args.no_wind_feed_forward && fc_profile != FcProfile::ArdupilotBlimp {
+        return Err(EvalError::Value {
+            name: "no-wind-feed-forward",
+            why: "the wind is fed forward only by --fc-profile ardupilot-blimp (leeway's interface commands an airspeed)".into(),
+        });
+    }
     let rate_source: RateSource = match &args.rate_source {
         Some(word) => word
             .parse()
             .map_err(|_| EvalError::RateSource(word.clone()))?,
-        None => fc_profile.default_rate_source(),
+        None => RateSource::Target,
     };
     check_truth(&args.truth)?;
     if !(args.jitter.is_finite() && args.jitter >= 0.0) {
@@ -425,6 +437,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
         rate_source,
         fc_profile,
         wind_report: !args.no_wind_report,
+        wind_feed_forward: !args.no_wind_feed_forward,
         max_time_s: args.max_time,
         jobs,
         out: args.output.clone(),
@@ -539,6 +552,7 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
             .then(crate::pilot::wind_learning::LearnSettings::default),
         fc_profile: s.fc_profile,
         wind_report: s.wind_report,
+        wind_feed_forward: s.wind_feed_forward,
     }
 }
 
@@ -709,16 +723,22 @@ mod tests {
     /// profile (before this, `ardupilot-blimp` tables flew `target` while the daemon flies
     /// `measured`); the flag still wins, and a bad word is named.
     #[test]
-    fn the_decision_yaw_rate_is_the_profiles_unless_given() {
+    fn the_decision_yaw_rate_is_the_daemons_unless_given() {
         let rate = |extra: &[&str]| settings_of(extra).map(|s| s.rate_source);
         assert_eq!(rate(&[]).unwrap(), RateSource::Target);
         assert_eq!(
             rate(&["--fc-profile", "ardupilot-blimp"]).unwrap(),
-            RateSource::Measured
+            RateSource::Target
         );
         assert_eq!(
-            rate(&["--fc-profile", "ardupilot-blimp", "--rate-source", "target"]).unwrap(),
-            RateSource::Target
+            rate(&[
+                "--fc-profile",
+                "ardupilot-blimp",
+                "--rate-source",
+                "measured"
+            ])
+            .unwrap(),
+            RateSource::Measured
         );
         assert_eq!(
             rate(&["--rate-source", "measured"]).unwrap(),

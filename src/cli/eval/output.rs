@@ -3,8 +3,10 @@
 //! atomically (a temporary file in the same directory, then renamed).
 
 use super::{EvalError, EvalReport, FlownCase, Settings};
+use crate::daemon::profile::FcProfile;
 use crate::eval::job::Sampled;
 use crate::eval::table::{self, FlightSummary};
+use crate::pilot::settings::RateSource;
 use crate::wind::{CellWind, WindRule};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -117,6 +119,26 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
     let _ = writeln!(t, "- command: `{command_line}`");
     let _ = writeln!(t, "- flown: {}", s.via.describe());
     let _ = writeln!(t, "- flight-controller interface: {}", s.fc_profile);
+    let _ = writeln!(
+        t,
+        "- each action's starting yaw rate r0: `{}`, {}",
+        s.rate_source,
+        match s.rate_source {
+            RateSource::Target => "the previous action's final target (the spec's)",
+            RateSource::Measured => "the yaw rate measured at the decision",
+        }
+    );
+    if s.fc_profile == FcProfile::ArdupilotBlimp {
+        let _ = writeln!(
+            t,
+            "- sticks: {}",
+            if s.wind_feed_forward {
+                "the ground velocity the paper's airship would have, surge along the heading plus the decisions' (designated) wind (`wind_feed_forward`, the default)"
+            } else {
+                "the surge alone, roll 0 (`--no-wind-feed-forward`)"
+            }
+        );
+    }
     if !s.wind_report {
         let _ = writeln!(
             t,

@@ -132,6 +132,8 @@ pub fn fly_all(
             // udp refuses): so does the daemon here.
             learn: Some(false),
             fc_profile: Some(s.fc_profile.to_string()),
+            wind_feed_forward: (s.fc_profile == FcProfile::ArdupilotBlimp)
+                .then_some(s.wind_feed_forward),
             ..RawFlyConfig::default()
         };
         let args = sitl_args(s, c);

@@ -11,9 +11,11 @@
 //!
 //! The semantics gap, honestly: leeway's surge is an AIRSPEED (the paper's airship drifts
 //! with the wind); VELOCITY holds a GROUND velocity (the FC's thrust absorbs the wind until
-//! it saturates). With no wind (the interop flight) they coincide; in wind the plan's
-//! displacements are off by T·w per decision. The profile flies the plain mapping (roll 0,
-//! pitch = surge) and says so; the wind feed-forward of the design (section 4 B) is not built.
+//! it saturates). Flown plainly (pitch = surge, roll 0) the plan's displacements are off by
+//! T·w per decision. So by default the profile feeds the wind the decisions fly on forward
+//! onto the sticks ([`ground_velocity`], `wind_feed_forward`): it commands the ground
+//! velocity the paper's airship would have, `v_x0·h + w`, so while the FC has authority the
+//! vehicle moves as the plan predicted. With no wind (the interop flight) the two coincide.
 
 use super::height::HeightLoop;
 use super::pwm::{self, Channel};
@@ -90,9 +92,14 @@ pub enum Refusal {
     #[error("RC{0}_REVERSED is set: a reversed stick is not supported")]
     Reversed(u8),
     #[error(
-        "MAX_VEL_XY = {value}: the surge {surge} m/s needs at least {need:.3} (surge / {XY_SHARE})"
+        "MAX_VEL_XY = {value}: the surge {surge} m/s plus the wind fed forward {wind} m/s needs at least {need:.3} ((surge + wind) / {XY_SHARE})"
     )]
-    Surge { value: f32, surge: f64, need: f64 },
+    Surge {
+        value: f32,
+        surge: f64,
+        wind: f64,
+        need: f64,
+    },
     #[error("MAX_VEL_YAW = {value}: the plan's yaw rates reach {need:.3} rad/s")]
     YawRate { value: f32, need: f64 },
     #[error("MAX_VEL_Z = {value}: holding the cruise height over this terrain needs {need:.3} m/s ({share} of it)", share = super::height::Z_SHARE)]
@@ -104,6 +111,9 @@ pub enum Refusal {
 pub struct Demands {
     /// The plan's surge, m/s.
     pub surge_mps: f64,
+    /// The largest wind speed fed forward onto the sticks (the policy's designated wind), m/s;
+    /// 0 without the feed-forward.
+    pub wind_ff_mps: f64,
     /// The largest yaw rate the plan commands, rad/s.
     pub yaw_rate_rad_s: f64,
     /// The climb rate terrain following needs at cruise (steepest slope × surge), m/s.
@@ -221,11 +231,14 @@ pub fn check(p: &FcParams, d: &Demands) -> Result<StickMap, Refusal> {
         *slot = (n, c);
     }
     let xy = get(p, "MAX_VEL_XY")?;
-    if !fits(d.surge_mps, XY_SHARE * xy as f64) {
+    // Forward the surge and the whole wind can add up (a tailwind); sideways the wind alone.
+    let ground = d.surge_mps + d.wind_ff_mps;
+    if !fits(ground, XY_SHARE * xy as f64) {
         return Err(Refusal::Surge {
             value: xy,
             surge: d.surge_mps,
-            need: d.surge_mps / XY_SHARE,
+            wind: d.wind_ff_mps,
+            need: ground / XY_SHARE,
         });
     }
     let yaw = get(p, "MAX_VEL_YAW")?;
@@ -286,6 +299,22 @@ pub fn blimp_sitl_params() -> FcParams {
     p
 }
 
+/// Eq. 6 as the GROUND velocity VELOCITY mode holds, in the body frame (forward, right, m/s):
+/// the paper's airship flies the airspeed `surge` along its heading `h = (cos ψ, sin ψ)` and
+/// drifts with the air, so over the ground it moves at `surge·h + w` (what the MDP's
+/// displacement, eqs. 7-10, predicts). Forward that is `surge + w·h`, right `w·h⊥` with
+/// `h⊥ = (−sin ψ, cos ψ)`. `wind_ne`: the wind the decisions fly on (north, east, m/s);
+/// `None` (no wind known, or the feed-forward off): the plain mapping, `[surge, 0]`.
+pub fn ground_velocity(surge_mps: f64, wind_ne: Option<[f64; 2]>, yaw_rad: f64) -> [f64; 2] {
+    match wind_ne {
+        Some([n, e]) if n.is_finite() && e.is_finite() && yaw_rad.is_finite() => {
+            let (s, c) = yaw_rad.sin_cos();
+            [surge_mps + n * c + e * s, -n * s + e * c]
+        }
+        _ => [surge_mps, 0.0],
+    }
+}
+
 /// "Leave this channel as it is" on channels 1-8 (on 9-18 it is 0, which is what the rest
 /// of the 18 slots hold).
 pub const LEAVE: u16 = u16::MAX;
@@ -293,12 +322,14 @@ pub const LEAVE: u16 = u16::MAX;
 pub const RELEASE: u16 = 0;
 
 impl StickMap {
-    /// The 18 channel values for setpoint `sp`, the vehicle at local NED z `z_ned_m`, the
-    /// target height rising at `target_rate_up_mps`: our four sticks, every other channel
-    /// left alone (ch5 is the pilot's mode switch).
+    /// The 18 channel values for setpoint `sp` flown as the body-frame ground velocity
+    /// `ground_mps` (forward, right; see [`ground_velocity`]), the vehicle at local NED z
+    /// `z_ned_m`, the target height rising at `target_rate_up_mps`: our four sticks, every
+    /// other channel left alone (ch5 is the pilot's mode switch).
     pub fn frame(
         &self,
         sp: &BodySetpoint,
+        ground_mps: [f64; 2],
         z_ned_m: Option<f64>,
         target_rate_up_mps: f64,
     ) -> [u16; 18] {
@@ -307,8 +338,8 @@ impl StickMap {
             None => 0.0,
         };
         let fractions = [
-            0.0,
-            sp.surge_mps / self.max_vel_xy,
+            ground_mps[1] / self.max_vel_xy,
+            ground_mps[0] / self.max_vel_xy,
             up / self.max_vel_z,
             sp.yaw_rate_rad_s / self.max_vel_yaw,
         ];
@@ -317,6 +348,14 @@ impl StickMap {
             out[*n as usize - 1] = pwm::to_pwm(c, f);
         }
         out
+    }
+
+    /// `ground` (body forward, right, m/s) held within `XY_SHARE · MAX_VEL_XY` per axis, and
+    /// whether it had to be (the FC cannot be asked for more: the rest is its margin).
+    pub fn limit(&self, ground: [f64; 2]) -> ([f64; 2], bool) {
+        let lim = XY_SHARE * self.max_vel_xy;
+        let held = ground.map(|g| g.clamp(-lim, lim));
+        (held, held != ground)
     }
 
     /// The frame that hands our four sticks back to the radio (0), leaving the rest alone.
@@ -345,6 +384,7 @@ pub(crate) mod tests {
 
     pub const INTEROP: Demands = Demands {
         surge_mps: 0.15,
+        wind_ff_mps: 0.0,
         yaw_rate_rad_s: 0.0524,
         climb_mps: 0.0,
         setpoint_hz: 10.0,
@@ -361,18 +401,18 @@ pub(crate) mod tests {
             z_ned_m: -2.0,
         };
         // At the target height: no climb; 0.15 m/s → 1880, 3 deg/s → 1583 (probe run 7).
-        let f = m.frame(&sp, Some(-2.0), 0.0);
+        let f = m.frame(&sp, [0.15, 0.0], Some(-2.0), 0.0);
         assert_eq!(
             &f[..8],
             &[1500, 1880, 1500, 1583, LEAVE, LEAVE, LEAVE, LEAVE]
         );
         assert!(f[8..].iter().all(|&c| c == 0));
         // 2 m below: climb at 0.16 m/s (0.8 of MAX_VEL_Z 0.2) through the DZ-30 throttle.
-        let f = m.frame(&sp, Some(0.0), 0.0);
+        let f = m.frame(&sp, [0.15, 0.0], Some(0.0), 0.0);
         assert_eq!(f[2], pwm::to_pwm(&m.channels[2].1, 0.8));
         assert_eq!(f[2], 1906);
         // No height yet: hold whatever height the FC has.
-        assert_eq!(m.frame(&sp, None, 0.0)[2], 1500);
+        assert_eq!(m.frame(&sp, [0.15, 0.0], None, 0.0)[2], 1500);
         let r = m.release();
         assert_eq!(&r[..8], &[0, 0, 0, 0, LEAVE, LEAVE, LEAVE, LEAVE]);
     }
@@ -393,9 +433,75 @@ pub(crate) mod tests {
             yaw_rate_rad_s: 0.4,
             z_ned_m: 0.0,
         };
-        let f = m.frame(&sp, Some(0.0), 0.0);
+        let f = m.frame(&sp, [0.0, 0.0], Some(0.0), 0.0);
         assert_eq!((f[3], f[5]), (LEAVE, 1900));
         assert_eq!(m.release()[5], RELEASE);
+    }
+
+    #[test]
+    fn the_ground_velocity_is_the_drifting_airships() {
+        let near = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]) < 1e-12;
+        // Heading south (the paper's start) into a 0.4 m/s wind towards north: 0.6 m/s over
+        // ground, nothing sideways.
+        let south = std::f64::consts::PI;
+        assert!(near(
+            ground_velocity(1.0, Some([0.4, 0.0]), south),
+            [0.6, 0.0]
+        ));
+        // Heading north, the wind towards east: drift to the right at the wind's speed.
+        assert!(near(
+            ground_velocity(1.0, Some([0.0, 0.3]), 0.0),
+            [1.0, 0.3]
+        ));
+        // Heading east, the wind towards north: drift to the left.
+        let east = std::f64::consts::FRAC_PI_2;
+        assert!(near(
+            ground_velocity(1.0, Some([0.3, 0.0]), east),
+            [1.0, -0.3]
+        ));
+        // It is the airship's ground velocity turned into the body: |surge·h + w| agrees.
+        let (psi, w) = (2.1, [0.25, -0.35]);
+        let g = ground_velocity(0.8, Some(w), psi);
+        let ned = [0.8 * psi.cos() + w[0], 0.8 * psi.sin() + w[1]];
+        assert!((g[0].hypot(g[1]) - ned[0].hypot(ned[1])).abs() < 1e-12);
+        // No wind known (or a NaN): the plain mapping.
+        assert_eq!(ground_velocity(0.7, None, 1.0), [0.7, 0.0]);
+        assert_eq!(ground_velocity(0.7, Some([f64::NAN, 0.0]), 1.0), [0.7, 0.0]);
+    }
+
+    #[test]
+    fn the_wind_fed_forward_must_fit_the_sticks() {
+        let mut p = sitl_params();
+        p.insert("MAX_VEL_XY".into(), 1.6);
+        let paper = Demands {
+            surge_mps: 1.0,
+            wind_ff_mps: 0.4,
+            ..INTEROP
+        };
+        // 1.4 m/s fits 0.9 × 1.6 = 1.44; with MAX_VEL_XY 1.2 it does not, and says why.
+        let m = check(&p, &paper).unwrap();
+        p.insert("MAX_VEL_XY".into(), 1.2);
+        let e = check(&p, &paper).unwrap_err().to_string();
+        assert!(
+            e.contains("MAX_VEL_XY = 1.2") && e.contains("wind fed forward 0.4"),
+            "{e}"
+        );
+        // In flight a stronger wind than planned is held to the share, and said.
+        assert_eq!(m.limit([1.2, -0.3]), ([1.2, -0.3], false));
+        let (g, held) = m.limit([1.6, -1.5]);
+        assert!(
+            held && (g[0] - 1.44).abs() < 1e-6 && (g[1] + 1.44).abs() < 1e-6,
+            "{g:?}"
+        );
+        // Forward 0.6 m/s, right 0.2 m/s onto roll (ch1) and pitch (ch2) through the DZ 20
+        // sticks: 1520 + 0.375 × 480 = 1700, 1520 + 0.125 × 480 = 1580.
+        let sp = BodySetpoint {
+            surge_mps: 1.0,
+            yaw_rate_rad_s: 0.0,
+            z_ned_m: -2.0,
+        };
+        let f = m.frame(&sp, [0.6, 0.2], Some(-2.0), 0.0);
+        assert_eq!(&f[..4], &[1580, 1700, 1500, 1500]);
     }
 
     #[test]

@@ -6,10 +6,9 @@
 //!
 //! | | `leeway` (default) | `ardupilot-blimp` |
 //! | --- | --- | --- |
-//! | setpoints | `SET_POSITION_TARGET_LOCAL_NED` ([`crate::link::setpoint`]) | `RC_CHANNELS_OVERRIDE` from system `MAV_GCS_SYSID` ([`ardupilot`]); height by the companion's loop on the throttle ([`height`]) |
+//! | setpoints | `SET_POSITION_TARGET_LOCAL_NED` ([`crate::link::setpoint`]) | `RC_CHANNELS_OVERRIDE` from system `MAV_GCS_SYSID` ([`ardupilot`]): the ground velocity the paper's airship would have in the decisions' wind ([`ardupilot::ground_velocity`], `wind_feed_forward`), height by the companion's loop on the throttle ([`height`]) |
 //! | guided / hold | config (`guided_mode` / `hold_mode`) | VELOCITY 2 / LOITER 3 (fixed) |
 //! | read first | nothing | the parameters of [`ardupilot::NAMES`] and the mapped channels' calibrations; refuses, naming the parameter, when they make it unusable |
-//! | decision's yaw rate r0 (default) | `target` | `measured` (the FC's rate loop settles low) |
 //! | streams asked | 32, 30, 231, 168 | 32, 30, 231, 65 (its `WIND` is always 0 and not asked) |
 //! | wind flown on | `WIND_COV`, else `WIND`; a FC that reports neither ([`companion`]): the companion's estimate, designated until it is ready | `WIND_COV` if the FC sends it, else the policy's designated wind (an estimate from the ground velocity would be the command itself) |
 //! | leaving a flight | stop streaming | stop streaming and send ONE release frame (our sticks back to the radio) — except when the pilot took over by RC override: then nothing, the pilot's values are in charge |
@@ -80,18 +79,6 @@ impl FcProfile {
         }
     }
 
-    /// The decision's yaw-rate source unless the config sets one: `ardupilot-blimp` starts
-    /// each decision from the measured yaw rate, since the firmware's rate loop settles 3-6 %
-    /// low and slowly at small rates (probe runs 1 and 7): the planned final rate would be
-    /// up to 0.4 deg/s off.
-    pub fn default_rate_source(&self) -> crate::pilot::settings::RateSource {
-        use crate::pilot::settings::RateSource;
-        match self {
-            FcProfile::Leeway => RateSource::Target,
-            FcProfile::ArdupilotBlimp => RateSource::Measured,
-        }
-    }
-
     /// The telemetry streams asked for at the setpoint rate.
     pub fn streams(&self) -> &'static [u32] {
         match self {
@@ -155,10 +142,17 @@ pub struct Overrides {
     last_target: Option<(f64, f64)>,
     /// Whether the FC flies the sticks we sent (its `RC_CHANNELS`).
     watch: stick_watch::StickWatch,
+    /// Feed the wind the decisions fly on forward onto the sticks
+    /// ([`ardupilot::ground_velocity`]; `wind_feed_forward`).
+    feed_forward: bool,
+    /// The wind the guidance was last shown ([`Wire::state`]): what is fed forward.
+    flown_wind: Option<[f64; 2]>,
+    /// The ground velocity had to be held within the sticks' share in this flight (said once).
+    limited: bool,
 }
 
 impl Overrides {
-    pub fn new(map: StickMap, component: u8) -> Self {
+    pub fn new(map: StickMap, component: u8, feed_forward: bool) -> Self {
         Overrides {
             map,
             component,
@@ -166,7 +160,18 @@ impl Overrides {
             live: false,
             last_target: None,
             watch: stick_watch::StickWatch::new(map.channels.map(|(n, _)| n)),
+            feed_forward,
+            flown_wind: None,
+            limited: false,
         }
+    }
+
+    /// Back to the start of a flight: nothing of ours is on the sticks.
+    fn reset(&mut self) {
+        self.live = false;
+        self.last_target = None;
+        self.limited = false;
+        self.watch.reset();
     }
 
     fn frame(&mut self, fc: (u8, u8), ch: [u16; 18]) -> Sent {
@@ -250,16 +255,17 @@ impl Wire {
         st: &VehicleState,
         designated: impl Fn(f64, f64) -> [f64; 2],
     ) -> VehicleState {
-        if let Wire::Leeway(c) = self {
-            return c.state(st, designated);
-        }
+        let source = self.wind_source(st);
+        let o = match self {
+            Wire::Leeway(c) => return c.state(st, designated),
+            Wire::Ardupilot(o) => o,
+        };
         let mut s = *st;
-        if let (Some(WindSource::Designated), Some([x, y, _])) =
-            (self.wind_source(st), st.position_ned)
-        {
+        if let (Some(WindSource::Designated), Some([x, y, _])) = (source, st.position_ned) {
             s.wind_ne = Some(designated(x, y));
             s.wind_time_s = s.time_s;
         }
+        o.flown_wind = s.wind_ne;
         s
     }
 
@@ -291,10 +297,27 @@ impl Wire {
                     _ => 0.0,
                 };
                 o.last_target = Some((t, target_up));
-                let ch = o.map.frame(sp, st.position_ned.map(|p| p[2]), rate);
+                let wind = o.flown_wind.filter(|_| o.feed_forward);
+                let yaw = st.yaw_rad.unwrap_or(f64::NAN);
+                let wanted = ardupilot::ground_velocity(sp.surge_mps, wind, yaw);
+                let (ground, limited) = o.map.limit(wanted);
+                let ch = o.map.frame(sp, ground, st.position_ned.map(|p| p[2]), rate);
                 o.live = true;
                 o.watch.sent(ms, &ch);
-                vec![o.frame(fc, ch)]
+                let mut out = vec![o.frame(fc, ch)];
+                if limited && !o.limited {
+                    o.limited = true;
+                    let text = format!(
+                        "leeway: wind feed-forward limited: ground velocity {:.2} fwd, {:.2} right m/s beyond {} of MAX_VEL_XY {}",
+                        wanted[0], wanted[1], ardupilot::XY_SHARE, o.map.max_vel_xy
+                    );
+                    tracing::warn!("{text}");
+                    out.push(Sent::Gcs(crate::link::messages::statustext(
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        &text,
+                    )));
+                }
+                out
             }
         }
     }
@@ -344,9 +367,7 @@ impl Wire {
     pub fn release(&mut self, fc: (u8, u8)) -> Vec<Sent> {
         match self {
             Wire::Ardupilot(o) if o.live => {
-                o.live = false;
-                o.last_target = None;
-                o.watch.reset();
+                o.reset();
                 let ch = o.map.release();
                 vec![o.frame(fc, ch)]
             }
@@ -357,9 +378,7 @@ impl Wire {
     /// Our overrides are no longer ours to release (the pilot's override replaced them).
     fn forget(&mut self) {
         if let Wire::Ardupilot(o) = self {
-            o.live = false;
-            o.last_target = None;
-            o.watch.reset();
+            o.reset();
         }
     }
 }
@@ -375,11 +394,14 @@ pub enum ProfileError {
     Stopped,
 }
 
-/// What the mission asks of a flight controller (for the `ardupilot-blimp` checks).
+/// What the mission asks of a flight controller (for the `ardupilot-blimp` checks); `wind_ff`:
+/// the designated wind per cell when it is fed forward onto the sticks (its largest speed
+/// must fit beside the surge), else empty.
 pub fn demands(
     mission: &crate::mission::Mission,
     setpoint_hz: f64,
     system_id: u8,
+    wind_ff: &[[f64; 2]],
 ) -> ardupilot::Demands {
     use crate::terrain::{gradient, HeightMap};
     let g = &mission.grid;
@@ -399,6 +421,7 @@ pub fn demands(
     let v = mission.vehicle.v_x0;
     ardupilot::Demands {
         surge_mps: v,
+        wind_ff_mps: wind_ff.iter().map(|w| w[0].hypot(w[1])).fold(0.0, f64::max),
         yaw_rate_rad_s: g.rate.lo.abs().max(g.rate.hi.abs()).to_radians(),
         climb_mps: steepest * v,
         setpoint_hz,
@@ -408,12 +431,14 @@ pub fn demands(
 
 /// Build the profile's wire for this run. `ardupilot-blimp` first waits for the flight
 /// controller's heartbeat and reads its parameters ([`fetch`]), then checks them against the
-/// mission ([`ardupilot::check`]).
+/// mission ([`ardupilot::check`]). `wind_ff`: the policy's designated wind per cell when the
+/// profile feeds it forward onto the sticks (`wind_feed_forward`), else `None`.
 pub async fn prepare(
     profile: FcProfile,
     mission: &crate::mission::Mission,
     setpoint_hz: f64,
     system_id: u8,
+    wind_ff: Option<&[[f64; 2]]>,
     fc_link: &crate::link::Link,
 ) -> Result<Wire, ProfileError> {
     match profile {
@@ -439,11 +464,13 @@ pub async fn prepare(
                 let names: Vec<&str> = names.iter().map(String::as_str).collect();
                 params.extend(fetch::params(fc_link, fc, &names).await?);
             }
-            let map = ardupilot::check(&params, &demands(mission, setpoint_hz, system_id))?;
+            let d = demands(mission, setpoint_hz, system_id, wind_ff.unwrap_or(&[]));
+            let map = ardupilot::check(&params, &d)?;
             tracing::info!(?params, "ardupilot-blimp: parameters read and checked");
             Ok(Wire::Ardupilot(Overrides::new(
                 map,
                 super::gcs::COMPONENT_ID,
+                wind_ff.is_some(),
             )))
         }
     }
@@ -457,7 +484,7 @@ mod tests {
     fn ardupilot() -> Wire {
         let p = ardupilot::tests::sitl_params();
         let map = ardupilot::check(&p, &ardupilot::tests::INTEROP).unwrap();
-        Wire::Ardupilot(Overrides::new(map, 191))
+        Wire::Ardupilot(Overrides::new(map, 191, true))
     }
 
     fn state() -> VehicleState {
@@ -512,6 +539,47 @@ mod tests {
             &sent[..],
             [Sent::Fc(MavMessage::SET_POSITION_TARGET_LOCAL_NED(_))]
         ));
+    }
+
+    #[test]
+    fn the_wind_shown_to_the_decisions_is_fed_forward_and_a_limit_is_said_once() {
+        let mut st = state();
+        st.apply(&MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms: 50_000,
+            yaw: std::f32::consts::FRAC_PI_2,
+            ..Default::default()
+        }));
+        let texts = |sent: &[Sent]| {
+            sent.iter()
+                .filter(|s| matches!(s, Sent::Gcs(MavMessage::STATUSTEXT(_))))
+                .count()
+        };
+        // Heading east in 0.05 m/s towards north (no WIND_COV: the designated wind): the
+        // airship would drift left at 0.05 m/s, a quarter of MAX_VEL_XY 0.2 on the roll
+        // stick (1480 − 0.25 × 480 = 1360); forward the surge alone (1880).
+        let mut w = ardupilot();
+        let seen = w.state(&st, |_, _| [0.05, 0.0]);
+        assert_eq!(seen.wind_ne, Some([0.05, 0.0]));
+        let sent = w.setpoint(&SP, 50_000, &st, (1, 1));
+        assert_eq!(overrides(&sent), vec![(255, [1360, 1880, 1500, 1500])]);
+        assert_eq!(texts(&sent), 0);
+        // Switched off: the plain mapping in the same wind.
+        let Wire::Ardupilot(o) = ardupilot() else {
+            unreachable!()
+        };
+        let mut plain = Wire::Ardupilot(Overrides::new(o.map, 191, false));
+        plain.state(&st, |_, _| [0.05, 0.0]);
+        let sent = plain.setpoint(&SP, 50_000, &st, (1, 1));
+        assert_eq!(overrides(&sent), vec![(255, [1500, 1880, 1500, 1500])]);
+        // A tailwind beyond what the sticks can carry: held to 0.9 × 0.2 forward (1952 µs),
+        // said once per flight.
+        w.state(&st, |_, _| [0.0, 0.3]);
+        let sent = w.setpoint(&SP, 50_100, &st, (1, 1));
+        assert_eq!(overrides(&sent), vec![(255, [1500, 1952, 1500, 1500])]);
+        assert_eq!(texts(&sent), 1);
+        assert_eq!(texts(&w.setpoint(&SP, 50_200, &st, (1, 1))), 0);
+        w.release((1, 1));
+        assert_eq!(texts(&w.setpoint(&SP, 60_000, &st, (1, 1))), 1);
     }
 
     #[test]
@@ -674,8 +742,11 @@ mod tests {
     #[test]
     fn demands_follow_the_mission() {
         let m = crate::mission::load(std::path::Path::new("mission/paper-hills.toml")).unwrap();
-        let d = demands(&m, 10.0, 1);
-        assert_eq!(d.surge_mps, 1.0);
+        let d = demands(&m, 10.0, 1, &[]);
+        assert_eq!((d.surge_mps, d.wind_ff_mps), (1.0, 0.0));
+        // The wind fed forward: its strongest cell.
+        let ff = demands(&m, 10.0, 1, &[[0.3, 0.4], [0.0, 0.0], [-0.1, 0.0]]);
+        assert!((ff.wind_ff_mps - 0.5).abs() < 1e-12);
         assert!((d.yaw_rate_rad_s - 3f64.to_radians()).abs() < 1e-12);
         // Hill B's flank is the steepest ground: far above the 3 % plane.
         assert!(d.climb_mps > 0.5 && d.climb_mps < 10.0, "{}", d.climb_mps);

@@ -29,12 +29,17 @@ impl Channel {
 }
 
 /// The pulse (µs) that the FC reads as stick fraction `f` (clamped to [−1, 1]; NaN is 0).
+/// A fraction within half a microsecond of the dead zone's edge, which the FC reads as 0
+/// anyway, goes out as the trim itself: a neutral stick looks neutral on the wire (a heading
+/// of f32 π/2 has a cosine of −4·10⁻⁸, not 0).
 pub fn to_pwm(c: &Channel, f: f64) -> u16 {
     let f = if f.is_nan() { 0.0 } else { f.clamp(-1.0, 1.0) };
-    let us = if f > 0.0 {
-        c.trim + c.dz + f * (c.max - c.trim - c.dz)
-    } else if f < 0.0 {
-        c.trim - c.dz + f * (c.trim - c.dz - c.min)
+    let up = c.max - c.trim - c.dz;
+    let down = c.trim - c.dz - c.min;
+    let us = if f * up >= 0.5 {
+        c.trim + c.dz + f * up
+    } else if f * down <= -0.5 {
+        c.trim - c.dz + f * down
     } else {
         c.trim
     };
@@ -93,6 +98,11 @@ mod tests {
         assert_eq!(to_pwm(&PITCH, 5.0), 2000);
         assert_eq!(to_pwm(&PITCH, -5.0), 1000);
         assert_eq!(to_pwm(&PITCH, f64::NAN), 1500);
+        // Less than half a microsecond beyond the dead zone reads 0 anyway: the trim.
+        assert_eq!(to_pwm(&PITCH, -4e-8), 1500);
+        assert_eq!(to_pwm(&PITCH, 0.4 / 480.0), 1500);
+        assert_eq!(to_pwm(&PITCH, 1.0 / 480.0), 1521);
+        assert_eq!(to_pwm(&PITCH, -1.0 / 480.0), 1479);
         for k in -100..=100 {
             let f = k as f64 / 100.0;
             let back = fraction(&PITCH, to_pwm(&PITCH, f) as f64);

@@ -120,7 +120,7 @@ pub async fn run(
     let set_to = origin_to_set(mission, config)?;
     tokio::pin!(shutdown);
     let wire = tokio::select! {
-        w = prepare_profile(mission, config, &fc_link, &gcs_link) => w?,
+        w = prepare_profile(mission, policy, config, &fc_link, &gcs_link) => w?,
         _ = &mut shutdown => return Err(DaemonError::Profile(profile::ProfileError::Stopped)),
     };
     let counters = Counters {
@@ -200,12 +200,15 @@ pub async fn run(
 /// the parameter, in the log and to the ground stations, and the daemon does not start.
 async fn prepare_profile(
     mission: &Mission,
+    policy: &Policy,
     config: &FlyConfig,
     fc_link: &Link,
     gcs_link: &Link,
 ) -> Result<profile::Wire, DaemonError> {
     let hz = config.setpoint_hz;
-    match profile::prepare(config.fc_profile, mission, hz, config.system_id, fc_link).await {
+    let ff = config.wind_feed_forward.then(|| policy.wind());
+    let (profile, id) = (config.fc_profile, config.system_id);
+    match profile::prepare(profile, mission, hz, id, ff, fc_link).await {
         Ok(w) => Ok(w),
         Err(e) => {
             tracing::error!("{e}");
