@@ -30,6 +30,8 @@ struct Ended {
     decisions: usize,
     /// The closest the track came to the destination, m.
     closest_m: f64,
+    /// The ending was read from `lw_phase`: its STATUSTEXT never arrived.
+    from_phase: bool,
 }
 
 fn ending_of(m: &MavMessage) -> Option<String> {
@@ -58,12 +60,46 @@ fn ending_of(m: &MavMessage) -> Option<String> {
     }
 }
 
+/// The ending `lw_phase` gives (sent with every daemon heartbeat, 1 Hz) when its STATUSTEXT
+/// was lost: in lockstep the station's socket takes a flood of telemetry, and a full receive
+/// buffer drops a datagram, the daemon's one "goal reached" too. A hold with the vehicle's last
+/// reported position in the goal cell is the goal (the daemon's own rule); the others are named
+/// by their phase.
+fn ending_of_phase(code: f32, in_goal: bool) -> Option<String> {
+    let t = match code as u8 {
+        3 if in_goal => "goal reached",
+        3 => "hold: (its text lost; lw_phase 3)",
+        4 => "failsafe (its text lost; lw_phase 4)",
+        5 => "pilot override (its text lost; lw_phase 5)",
+        6 => "refused (its text lost; lw_phase 6)",
+        _ => return None,
+    };
+    Some(t.to_string())
+}
+
 /// An ending without its numbers ("hold: left the area at (x, y)" → "hold: left the area at (").
 fn category(ending: &str) -> &str {
     ending
         .split(|c: char| c.is_ascii_digit())
         .next()
         .unwrap_or("")
+}
+
+/// Whether two missions ended the same way: by their texts without the numbers, or, when
+/// either was read from `lw_phase` (its text lost), by the phase (and goal) alone.
+fn same_ending(a: &Ended, b: &Ended) -> bool {
+    let kind = |e: &str| {
+        e.split([':', '('])
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_lowercase()
+    };
+    if a.from_phase || b.from_phase {
+        kind(&a.ending) == kind(&b.ending)
+    } else {
+        category(&a.ending) == category(&b.ending)
+    }
 }
 
 /// Fly one mission on a fresh SITL behind `proxy`, with the daemon at `gcs`.
@@ -89,7 +125,16 @@ async fn fly_one(gcs: &mut Gcs, proxy: &FaultProxy, start: &str, seed: u64) -> E
     ])
     .await;
     proxy.retarget(sitl.addr);
-    let dest = leeway::mission::load(&mission).unwrap().destination;
+    let m = leeway::mission::load(&mission).unwrap();
+    let dest = m.destination;
+    let goal = m.goal_cell();
+    let in_goal = |x: f64, y: f64| {
+        (m.grid.x.index_of(x), m.grid.y.index_of(y)) == (Some(goal.0), Some(goal.1))
+    };
+    let mut at_goal = false;
+    // Flying was seen in lw_phase: a later hold, failsafe, ... is this mission's ending.
+    let mut flew = false;
+    let mut from_phase = false;
     // This vehicle's reports (its clock starts at zero; an earlier vehicle's are older).
     let mut first: Option<f64> = None;
     let (mut last, mut closest, mut decisions) = (0.0, f64::INFINITY, 0usize);
@@ -118,6 +163,7 @@ async fn fly_one(gcs: &mut Gcs, proxy: &FaultProxy, start: &str, seed: u64) -> E
                         last = t;
                         let d = (p.x as f64 - dest[0]).hypot(p.y as f64 - dest[1]);
                         closest = closest.min(d);
+                        at_goal = in_goal(p.x as f64, p.y as f64);
                     }
                 }
                 MavMessage::COMMAND_ACK(a)
@@ -138,6 +184,16 @@ async fn fly_one(gcs: &mut Gcs, proxy: &FaultProxy, start: &str, seed: u64) -> E
                         && (n.value == 1.0 || n.value == 2.0) =>
                 {
                     started = true;
+                    flew |= n.value == 2.0;
+                }
+                // The ending's text lost: its phase says it (every second).
+                MavMessage::NAMED_VALUE_FLOAT(n)
+                    if flew
+                        && ending.is_none()
+                        && n.name.to_str().unwrap_or("").trim_end_matches('\0') == "lw_phase" =>
+                {
+                    ending = ending_of_phase(n.value, at_goal);
+                    from_phase = ending.is_some();
                 }
                 _ => {}
             }
@@ -167,6 +223,7 @@ async fn fly_one(gcs: &mut Gcs, proxy: &FaultProxy, start: &str, seed: u64) -> E
         vehicle_s: last - first.unwrap_or(last),
         decisions,
         closest_m: closest,
+        from_phase,
     }
 }
 
@@ -307,6 +364,7 @@ async fn soak_repeated_missions_in_lockstep() {
     let mut rss = Vec::new();
     let mut fds = Vec::new();
     let mut differ = Vec::new();
+    let mut from_phase = 0usize;
     while vehicle_s < vehicle_limit_s && t0.elapsed() < wall_limit {
         let k = missions % CYCLE.len();
         let (start, seed) = CYCLE[k];
@@ -358,7 +416,8 @@ async fn soak_repeated_missions_in_lockstep() {
             e.closest_m
         );
         let r0 = &reference[k];
-        if category(&e.ending) != category(&r0.ending) {
+        from_phase += e.from_phase as usize;
+        if !same_ending(&e, r0) {
             differ.push(format!("mission {missions}: {e:?} alone {r0:?}"));
         }
     }
@@ -396,6 +455,7 @@ async fn soak_repeated_missions_in_lockstep() {
         println!("daemon: {l}");
     }
     println!("missions ending otherwise than alone: {}", differ.len());
+    println!("endings read from lw_phase (the station's socket dropped the text): {from_phase}");
     for d in &differ {
         println!("  {d}");
     }
@@ -418,4 +478,29 @@ async fn soak_repeated_missions_in_lockstep() {
             .any(|l| l.contains("frames dropped (the disk fell behind)")),
         "tlog hand-off dropped frames"
     );
+}
+
+/// An ending whose text was lost is read from its phase, and compared by its phase alone.
+#[test]
+fn soak_an_ending_read_from_the_phase_compares_by_the_phase() {
+    let e = |t: &str, from_phase| Ended {
+        ending: t.into(),
+        vehicle_s: 0.0,
+        decisions: 0,
+        closest_m: 0.0,
+        from_phase,
+    };
+    assert_eq!(ending_of_phase(3.0, true).as_deref(), Some("goal reached"));
+    assert_eq!(ending_of_phase(2.0, false), None, "flying is no ending");
+    let lost = e(&ending_of_phase(3.0, false).unwrap(), true);
+    let alone = e("hold: position outside the grid area", false);
+    assert!(same_ending(&lost, &alone));
+    assert!(!same_ending(&lost, &e("goal reached", false)));
+    assert!(!same_ending(&e("failsafe (its text lost; lw_phase 4)", true), &alone));
+    // Both with their texts: the numbers aside, the words must agree.
+    assert!(same_ending(
+        &e("hold: left mission area at x=-100.0", false),
+        &e("hold: left mission area at x=-99.1", false)
+    ));
+    assert!(!same_ending(&e("hold: heading outside", false), &alone));
 }
