@@ -6,7 +6,8 @@
 //! - [`streams`]: PURE: message intervals in simulation time.
 //! - [`autopilot`]: commands, setpoints and telemetry without I/O.
 //! - [`clock`]: PURE: real-time pacing's clock, with its cap on catching up.
-//! - [`run`]: the tasks and channels around it, pacing (real time × N or lockstep).
+//! - [`run`]: the tasks and channels around it, and the [`run::Vehicle`] the pacers drive.
+//! - `realtime` and `lockstep`: the two pacings (real time × N, or one period per answer).
 //!
 //! The setpoint contract (frame `MAV_FRAME_BODY_NED`, mask 1523: `vx` surge airspeed,
 //! `yaw_rate`, `z` local NED) is `leeway::link::setpoint`; see `sitl/README.md`.
@@ -14,7 +15,9 @@
 pub mod autopilot;
 pub mod blimp;
 pub mod clock;
+mod lockstep;
 pub mod plant;
+mod realtime;
 pub mod run;
 pub mod streams;
 pub mod telemetry;
