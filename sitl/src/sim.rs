@@ -108,15 +108,14 @@ pub enum SimEvent {
     Text(String),
 }
 
-/// Short texts for STATUSTEXT (at most 50 characters for positions within ±99 km).
+/// The texts the vehicle says in STATUSTEXT (at most 50 characters for positions within
+/// ±99 km). Ground stations and the companion read them: a crash's says `CRASH`.
 impl std::fmt::Display for SimEvent {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             SimEvent::SetpointTimeout => write!(f, "setpoint timeout: holding"),
-            SimEvent::Crashed { x, y, z } => {
-                write!(f, "crashed at x {x:.1} y {y:.1} z {z:.1}")
-            }
-            SimEvent::LeftArea { x, y } => write!(f, "left the mission area at x {x:.1} y {y:.1}"),
+            SimEvent::Crashed { x, y, z } => write!(f, "CRASH at x={x:.1} y={y:.1} z={z:.1}"),
+            SimEvent::LeftArea { x, y } => write!(f, "left mission area at x={x:.1} y={y:.1}"),
             SimEvent::Text(t) => write!(f, "{t}"),
         }
     }
@@ -1010,7 +1009,7 @@ mod tests {
                 z: -3.25
             }
             .to_string(),
-            "crashed at x 1.0 y -2.0 z -3.2"
+            "CRASH at x=1.0 y=-2.0 z=-3.2"
         );
     }
 

@@ -226,23 +226,16 @@ impl<P: Plant> Autopilot<P> {
         self.plant.step();
         self.stats.steps += 1;
         for ev in self.plant.take_events() {
-            let (sev, text) = match ev {
-                SimEvent::SetpointTimeout => (
-                    MavSeverity::MAV_SEVERITY_WARNING,
-                    "setpoint timeout: holding".to_string(),
-                ),
-                SimEvent::Crashed { x, y, z } => (
-                    MavSeverity::MAV_SEVERITY_CRITICAL,
-                    format!("CRASH at x={x:.1} y={y:.1} z={z:.1}"),
-                ),
-                SimEvent::LeftArea { x, y } => (
-                    MavSeverity::MAV_SEVERITY_WARNING,
-                    format!("left mission area at x={x:.1} y={y:.1}"),
-                ),
-                SimEvent::Text(t) => (MavSeverity::MAV_SEVERITY_INFO, t),
+            let sev = match ev {
+                SimEvent::SetpointTimeout | SimEvent::LeftArea { .. } => {
+                    MavSeverity::MAV_SEVERITY_WARNING
+                }
+                SimEvent::Crashed { .. } => MavSeverity::MAV_SEVERITY_CRITICAL,
+                SimEvent::Text(_) => MavSeverity::MAV_SEVERITY_INFO,
             };
             out.push(Outgoing::All(Payload::Msg(telemetry::statustext(
-                sev, &text,
+                sev,
+                &ev.to_string(),
             ))));
         }
         let due = self.streams.due(self.plant.time_s());
