@@ -236,7 +236,7 @@ pub fn replan_wind(
     mission: &Mission,
     policy: &Policy,
     rule: &leeway::wind::WindRule,
-) -> Result<Policy, String> {
+) -> Result<Policy, leeway::replan::ReplanError> {
     let request = leeway::replan::ReplanRequest {
         wind: Some(leeway::replan::FreeStream {
             speed: rule.speed(),
@@ -244,9 +244,7 @@ pub fn replan_wind(
         }),
         ..Default::default()
     };
-    leeway::replan::replan(mission, policy, &request)
-        .map(|r| r.policy)
-        .map_err(|e| e.to_string())
+    leeway::replan::replan(mission, policy, &request).map(|r| r.policy)
 }
 
 /// The parameters of a job's vehicle: the preset or file `vehicle` with the `vary` overrides

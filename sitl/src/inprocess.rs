@@ -19,6 +19,7 @@ use leeway::pilot::phase::{HoldReason, Phase};
 use leeway::pilot::settings::{RateSource, Settings};
 use leeway::pilot::wind_learning::{LearnSettings, Learned, WindEstimate, WindLearning};
 use leeway::policy::Policy;
+use leeway::replan::ReplanError;
 use leeway::wind::WindRule;
 
 /// How the flight is flown.
@@ -185,7 +186,7 @@ pub struct Learning<'a> {
     pub settings: LearnSettings,
     /// Plans the mission with another wind rule (the replan core); an error ends learning's
     /// part in the flight (the current policy flies on) and is kept in [`Flight::replans`].
-    pub replan: &'a mut dyn FnMut(&WindRule) -> Result<Policy, String>,
+    pub replan: &'a mut dyn FnMut(&WindRule) -> Result<Policy, ReplanError>,
 }
 
 /// Fly as [`fly`], learning the wind ([`leeway::pilot::wind_learning`]): every observation
@@ -259,7 +260,7 @@ struct Learner<'a> {
     /// A new policy waiting for the next decision instant, and its record's index.
     pending: Option<(Policy, usize)>,
     learner: WindLearning,
-    replan: &'a mut dyn FnMut(&WindRule) -> Result<Policy, String>,
+    replan: &'a mut dyn FnMut(&WindRule) -> Result<Policy, ReplanError>,
     records: Vec<Replan>,
 }
 
@@ -284,12 +285,14 @@ impl Plans for Learner<'_> {
         let wind = [o.wind_ned[0], o.wind_ned[1]];
         let [x, y, _] = o.position_ned;
         if let Learned::Replan(estimate, rule) = self.learner.observe(o.time_s, x, y, wind) {
-            let result = (self.replan)(&rule).and_then(|p| {
-                p.problem(self.mission)
-                    .map(|_| ())
-                    .map_err(|e| format!("the replanned policy does not fit: {e}"))?;
-                Ok(p)
-            });
+            let result = (self.replan)(&rule)
+                .map_err(|e| e.to_string())
+                .and_then(|p| {
+                    p.problem(self.mission)
+                        .map(|_| ())
+                        .map_err(|e| format!("the replanned policy does not fit: {e}"))?;
+                    Ok(p)
+                });
             self.records.push(Replan {
                 asked_s: o.time_s,
                 flown_from_s: None,
