@@ -272,24 +272,42 @@ pub fn read_key(path: &Path) -> Result<[u8; 32], ConfigError> {
     })
 }
 
+/// The choices of a [`RawFlyConfig`] that have a type of their own, for a caller that holds
+/// them typed already: they need not travel as words to be parsed again.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FlyChoices {
+    pub rule: Option<Rule>,
+    pub rate_source: Option<RateSource>,
+    pub fc_profile: Option<FcProfile>,
+}
+
 impl FlyConfig {
     /// Check merged settings and fill the defaults (rule `paper`, rate source `target`,
     /// 10 Hz setpoints, 2 s telemetry timeout, arm and guide on, system 1, modes 3/2, every
     /// ground peer may command, 8 ground peers of 50 frames/s). The setpoint rate and the
     /// telemetry timeout must lie in the ranges of their parameters ([`params::SPECS`]).
     pub fn from_raw(raw: RawFlyConfig) -> Result<Self, ConfigError> {
+        Self::from_raw_with(raw, FlyChoices::default())
+    }
+
+    /// [`FlyConfig::from_raw`] with some choices already typed by a caller that parsed them at
+    /// its own edge (`leeway eval --via udp`); each one set wins over `raw`'s word for it.
+    pub fn from_raw_with(raw: RawFlyConfig, chosen: FlyChoices) -> Result<Self, ConfigError> {
         let value = |field: &'static str| move |why: String| ConfigError::Value { field, why };
         let setpoint_hz = in_range(
             "setpoint_hz",
             params::SETPOINT_HZ,
             raw.setpoint_hz.unwrap_or(10.0),
         )?;
-        let fc_profile: FcProfile = raw
-            .fc_profile
-            .as_deref()
-            .unwrap_or("leeway")
-            .parse()
-            .map_err(value("fc_profile"))?;
+        let fc_profile: FcProfile = match chosen.fc_profile {
+            Some(p) => p,
+            None => raw
+                .fc_profile
+                .as_deref()
+                .unwrap_or("leeway")
+                .parse()
+                .map_err(value("fc_profile"))?,
+        };
         let modes = fc_profile.modes(Modes {
             guided: raw.guided_mode.unwrap_or(2),
             hold: raw.hold_mode.unwrap_or(3),
@@ -320,15 +338,19 @@ impl FlyConfig {
             fc: address("fc", &raw.fc.ok_or(ConfigError::Missing("fc", "fc"))?)?,
             gcs: address("gcs", &raw.gcs.ok_or(ConfigError::Missing("gcs", "gcs"))?)?,
             autostart: raw.autostart.unwrap_or(false),
-            rule: raw
-                .rule
-                .as_deref()
-                .unwrap_or("paper")
-                .parse()
-                .map_err(value("rule"))?,
-            rate_source: match raw.rate_source.as_deref() {
-                Some(r) => r.parse().map_err(value("rate_source"))?,
-                None => fc_profile.default_rate_source(),
+            rule: match chosen.rule {
+                Some(r) => r,
+                None => raw
+                    .rule
+                    .as_deref()
+                    .unwrap_or("paper")
+                    .parse()
+                    .map_err(value("rule"))?,
+            },
+            rate_source: match (chosen.rate_source, raw.rate_source.as_deref()) {
+                (Some(r), _) => r,
+                (None, Some(r)) => r.parse().map_err(value("rate_source"))?,
+                (None, None) => fc_profile.default_rate_source(),
             },
             setpoint_hz,
             telemetry_timeout_s: in_range(
@@ -387,6 +409,37 @@ mod tests {
             fc: Some("udpout:127.0.0.1:14550".into()),
             gcs: Some("udpin:0.0.0.0:14551".into()),
             ..Default::default()
+        }
+    }
+
+    #[test]
+    fn typed_choices_make_the_config_their_words_make_and_win_over_the_words() {
+        for fc_profile in [FcProfile::Leeway, FcProfile::ArdupilotBlimp] {
+            for rule in [Rule::Paper, Rule::Expected] {
+                for rate_source in [None, Some(RateSource::Target), Some(RateSource::Measured)] {
+                    let words = FlyConfig::from_raw(RawFlyConfig {
+                        rule: Some(rule.to_string()),
+                        rate_source: rate_source.map(|r| r.to_string()),
+                        fc_profile: Some(fc_profile.to_string()),
+                        ..base()
+                    })
+                    .unwrap();
+                    let chosen = FlyChoices {
+                        rule: Some(rule),
+                        rate_source,
+                        fc_profile: Some(fc_profile),
+                    };
+                    assert_eq!(FlyConfig::from_raw_with(base(), chosen).unwrap(), words);
+                    // Over words that would be refused, the typed choices are what counts.
+                    let bad = RawFlyConfig {
+                        rule: Some("greedy".into()),
+                        fc_profile: Some("px4".into()),
+                        ..base()
+                    };
+                    let c = FlyConfig::from_raw_with(bad, chosen).unwrap();
+                    assert_eq!((c.rule, c.fc_profile), (rule, fc_profile));
+                }
+            }
         }
     }
 

@@ -66,7 +66,7 @@ pub mod resume;
 pub mod run;
 pub mod watchdog;
 
-pub use config::{ConfigError, FlyConfig, RateSource, RawFlyConfig};
+pub use config::{ConfigError, FlyChoices, FlyConfig, RateSource, RawFlyConfig};
 pub use run::{run, DaemonError, Summary};
 
 use crate::link::peers::PeerLimits;
