@@ -598,35 +598,19 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     if args.no_fly {
         return Ok(());
     }
-    let flight = cli::demo::DemoFlight {
+    let flight = cli::sitl_harness::Flight {
         mission_path: mission_path.clone(),
         policy_path,
         start: args.start.clone(),
         truth: args.truth.clone(),
         speedup: args.speedup,
         max_time_s: args.max_time,
-        sitl: args.sitl.clone().unwrap_or_else(cli::demo::default_sitl),
+        sitl: args
+            .sitl
+            .clone()
+            .unwrap_or_else(cli::sitl_harness::default_sitl),
     };
-    println!(
-        "flying start {} in leeway-sitl ({} wind, {}x real time) through leeway fly over UDP...",
-        flight.start, flight.truth, flight.speedup
-    );
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
-    let report = runtime.block_on(cli::demo::fly(&flight, &m))?;
-    print!("{report}");
-    let path = cli::demo::track_plot_path(out, &flight.start);
-    let label = format!("start {} ({})", flight.start, report.ending);
-    plot::plot_trajectory(&m, &[(label, report.track.clone())], &path)?;
-    println!("wrote {}", path.display());
-    if !report.reached {
-        anyhow::bail!(
-            "the demo flight did not reach the destination: {}",
-            report.ending
-        );
-    }
+    cli::demo::fly(&flight, &m, out)?;
     Ok(())
 }
 

@@ -329,7 +329,7 @@ fn main() -> anyhow::Result<()> {
     );
     let first = sitl_rx.recv_timeout(Duration::from_secs(30))?;
     let addr = first
-        .strip_prefix(leeway::cli::demo::SITL_LISTENING)
+        .strip_prefix(leeway::cli::sitl_harness::SITL_LISTENING)
         .ok_or_else(|| anyhow::anyhow!("unexpected first line from the SITL: {first:?}"))?
         .trim()
         .to_string();

@@ -2,7 +2,7 @@
 //! stdout line says where it listens), the daemon in this process over UDP on 127.0.0.1, and a
 //! ground station watching; the paper mission's terrain policy from start I must arrive.
 
-use leeway::cli::demo::{fly, DemoFlight};
+use leeway::cli::sitl_harness::{fly, Ending, Flight, Said};
 use leeway::mdp::solve::SolverSettings;
 use std::path::{Path, PathBuf};
 
@@ -24,7 +24,7 @@ async fn the_demo_flies_start_i_to_the_destination_through_the_daemon() {
         leeway::cli::plan::Progress::Log,
     )
     .unwrap();
-    let flight = DemoFlight {
+    let flight = Flight {
         mission_path,
         policy_path,
         start: "I".into(),
@@ -34,8 +34,8 @@ async fn the_demo_flies_start_i_to_the_destination_through_the_daemon() {
         sitl: PathBuf::from(env!("CARGO_BIN_EXE_leeway-sitl")),
     };
     let r = fly(&flight, &m).await.unwrap();
-    assert!(r.reached && !r.crashed, "{r}");
-    assert_eq!(r.ending, "goal reached");
+    assert!(r.reached() && !r.crashed(), "{r}");
+    assert_eq!(r.ending, Ending::Said(Said::Goal, "goal reached".into()));
     assert!(r.closest_m < 10.0, "{r}");
     assert!(r.min_agl_m > 3.0, "{r}");
     assert!(r.decisions >= 10, "{r}");
@@ -57,7 +57,7 @@ async fn the_demo_flies_start_i_to_the_destination_through_the_daemon() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_missing_sitl_binary_is_a_clear_error() {
     let m = leeway::mission::load(&repo().join("mission/paper-hills.toml")).unwrap();
-    let flight = DemoFlight {
+    let flight = Flight {
         mission_path: repo().join("mission/paper-hills.toml"),
         policy_path: repo().join("no.policy"),
         start: "I".into(),

@@ -12,8 +12,9 @@
 //! - [`export`]: `leeway export`: mission, wind, actions and a flown track as GeoJSON
 //!   (built by the pure [`geojson`]).
 //! - [`fly`]: `leeway fly`: loading, links and the daemon's run, for the binary.
-//! - [`demo`]: `leeway demo`, and the daemon + SITL flight harness it shares with
-//!   `leeway eval --via udp`.
+//! - [`demo`]: `leeway demo`'s flight, over the [`sitl_harness`].
+//! - [`sitl_harness`]: the daemon + SITL flight harness (`leeway demo`, `leeway eval --via
+//!   udp`): the SITL child, the daemon in process, a ground station watching.
 
 pub mod check;
 pub mod demo;
@@ -27,3 +28,4 @@ pub mod plan;
 pub mod plot_policy;
 pub mod plot_track;
 pub mod policy;
+pub mod sitl_harness;

@@ -188,7 +188,7 @@ pub enum EvalError {
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
     #[error(transparent)]
-    Udp(#[from] super::demo::DemoError),
+    Udp(#[from] super::sitl_harness::HarnessError),
     #[error("cannot start the async runtime for the UDP flights: {0}")]
     Runtime(std::io::Error),
 }
@@ -429,7 +429,10 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
         jobs,
         out: args.output.clone(),
         via: args.via,
-        sitl: args.sitl.clone().unwrap_or_else(super::demo::default_sitl),
+        sitl: args
+            .sitl
+            .clone()
+            .unwrap_or_else(super::sitl_harness::default_sitl),
         vehicle: args.vehicle.clone(),
     })
 }

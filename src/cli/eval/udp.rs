@@ -1,13 +1,13 @@
 //! `leeway eval --via udp`: each flight through the real stack, the `leeway fly` daemon in this
 //! process and a `leeway-sitl` child over loopback MAVLink, watched by a ground station
-//! ([`crate::cli::demo::fly_against_with`]). The SITL runs in lockstep (it advances 0.1 s of
+//! ([`crate::cli::sitl_harness::fly_against_with`]). The SITL runs in lockstep (it advances 0.1 s of
 //! simulated time per message from the daemon), so the flight does not depend on how busy the
 //! machine is; flights run one at a time.
 
 use super::{EvalError, FlownCase, Settings};
-use crate::cli::demo::{self, DemoFlight, DemoReport};
+use crate::cli::sitl_harness::{self, DaemonOverrides, Flight, HarnessError, Report, Said};
 use crate::daemon::profile::FcProfile;
-use crate::daemon::RawFlyConfig;
+use crate::daemon::{FlyChoices, RawFlyConfig};
 use crate::eval::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
 use crate::eval::matrix::Case;
 use std::path::PathBuf;
@@ -52,20 +52,18 @@ pub fn sitl_args(s: &Settings, c: &Case) -> Vec<String> {
 /// The contract's view of what the ground station saw. Times count from the first position
 /// report. `decisions` is the number the station received, a lower bound: the daemon drops
 /// messages to a ground station that falls behind rather than stall the flight.
-pub fn flown(id: u64, r: &DemoReport, destination: [f64; 2]) -> Result<Flown, String> {
-    let ending = if r.reached {
-        Ending::Goal
-    } else if r.crashed {
-        Ending::Crash
-    } else if r.ending == "time limit" {
-        Ending::TimeLimit
-    } else if r.ending.starts_with("wall-clock")
-        || r.ending.starts_with("failsafe")
-        || r.track.is_empty()
-    {
-        return Err(format!("the UDP flight did not fly: {}", r.ending));
-    } else {
-        Ending::LeftArea
+pub fn flown(id: u64, r: &Report, destination: [f64; 2]) -> Result<Flown, String> {
+    use sitl_harness::Ending as Watched;
+    let did_not_fly = || Err(format!("the UDP flight did not fly: {}", r.ending));
+    let ending = match &r.ending {
+        _ if r.reached() => Ending::Goal,
+        _ if r.crashed() => Ending::Crash,
+        Watched::TimeLimit => Ending::TimeLimit,
+        Watched::WallClockLimit | Watched::Said(Said::Failsafe, _) => return did_not_fly(),
+        _ if r.track.is_empty() => return did_not_fly(),
+        // A hold (the daemon's reason: leaving the area, no decision, …), a pilot's takeover
+        // or a refused arm: the flight stopped short of the goal.
+        Watched::Said(_, _) | Watched::Emergency => Ending::LeftArea,
     };
     let t0 = r.track_time_s.first().copied().unwrap_or(0.0);
     let mut closest = (f64::INFINITY, 0.0);
@@ -112,7 +110,7 @@ pub fn fly_all(
         .map_err(EvalError::Runtime)?;
     let mut out = Vec::new();
     for c in cases {
-        let d = DemoFlight {
+        let d = Flight {
             mission_path: s.mission_path.clone(),
             policy_path: policies[c.wind].clone(),
             start: s.matrix.starts[c.start].clone(),
@@ -121,30 +119,34 @@ pub fn fly_all(
             max_time_s: s.max_time_s,
             sitl: s.sitl.clone(),
         };
-        let extra = RawFlyConfig {
-            rule: Some(s.matrix.rules[c.rule].to_string()),
-            rate_source: Some(s.rate_source.to_string()),
-            // In lockstep the vehicle's clock stops while the daemon is slow, so a stale
-            // telemetry stream on the wall clock means a busy machine, not a lost vehicle:
-            // the daemon's lockstep watchdog rule, not a longer telemetry timeout.
-            lockstep_sim: Some(true),
-            // The in-process eval flies the fixed plan unless `--learn` says otherwise (which
-            // udp refuses): so does the daemon here.
-            learn: Some(false),
-            fc_profile: Some(s.fc_profile.to_string()),
-            ..RawFlyConfig::default()
+        let extra = DaemonOverrides {
+            chosen: FlyChoices {
+                rule: Some(s.matrix.rules[c.rule]),
+                rate_source: Some(s.rate_source),
+                fc_profile: Some(s.fc_profile),
+            },
+            raw: RawFlyConfig {
+                // In lockstep the vehicle's clock stops while the daemon is slow, so a stale
+                // telemetry stream on the wall clock means a busy machine, not a lost vehicle:
+                // the daemon's lockstep watchdog rule, not a longer telemetry timeout.
+                lockstep_sim: Some(true),
+                // The in-process eval flies the fixed plan unless `--learn` says otherwise
+                // (which udp refuses): so does the daemon here.
+                learn: Some(false),
+                ..RawFlyConfig::default()
+            },
         };
         let args = sitl_args(s, c);
         let report = runtime.block_on(async {
-            let (mut child, addr) = demo::spawn_sitl(&s.sitl, &args).await?;
+            let (mut child, addr) = sitl_harness::spawn_sitl(&s.sitl, &args).await?;
             let r = tokio::time::timeout(
                 UDP_FLIGHT_WALL_LIMIT,
-                demo::fly_against_with(&d, &s.mission, &addr, extra),
+                sitl_harness::fly_against_with(&d, &s.mission, &addr, extra),
             )
             .await;
             let _ = child.start_kill();
             let _ = child.wait().await;
-            Ok::<_, super::super::demo::DemoError>(r)
+            Ok::<_, HarnessError>(r)
         })?;
         let report = report.map_err(|_| EvalError::Flight {
             id: c.id.to_string(),

@@ -1,0 +1,298 @@
+//! What a ground station sees of a harness flight: the track, the decisions and the ending,
+//! watched over MAVLink until the flight ends.
+
+use crate::link::dialect::*;
+use crate::link::{Content, UdpLink};
+use crate::mission::Mission;
+use crate::terrain::HeightMap;
+use std::time::Duration;
+
+/// How a watched flight ended.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Ending {
+    /// The flight's vehicle-time limit passed first.
+    TimeLimit,
+    /// The wall-clock bound passed first ([`WALL_LIMIT`]): the flight barely ran.
+    WallClockLimit,
+    /// The vehicle's heartbeat turned to emergency: it crashed (the crash STATUSTEXT is said
+    /// once, and a ground station that falls behind may miss it).
+    Emergency,
+    /// A STATUSTEXT that ends the flight: what it says and its words.
+    Said(Said, String),
+}
+
+/// What an ending STATUSTEXT says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Said {
+    /// `goal reached`, from anyone.
+    Goal,
+    /// Anything about a crash, from anyone.
+    Crash,
+    /// The daemon's (component 191) `hold: …`.
+    Hold,
+    /// The daemon's `failsafe: …`: it lost the vehicle's telemetry.
+    Failsafe,
+    /// The daemon's `pilot override: …`.
+    PilotOverride,
+    /// The daemon's `refused: …`: the vehicle would not arm or go guided.
+    Refused,
+}
+
+impl Said {
+    /// PURE: what a STATUSTEXT from `component` says, if it ends the flight: the goal or a
+    /// crash from anyone; from the daemon also a hold, a failsafe, a pilot's takeover and a
+    /// refused arm (each waits for a resume that nobody here sends).
+    pub fn of(component: u8, text: &str) -> Option<Said> {
+        let lower = text.to_lowercase();
+        if lower.contains("goal reached") {
+            return Some(Said::Goal);
+        }
+        if lower.contains("crash") {
+            return Some(Said::Crash);
+        }
+        if component != crate::daemon::gcs::COMPONENT_ID {
+            return None;
+        }
+        [
+            ("hold", Said::Hold),
+            ("failsafe", Said::Failsafe),
+            ("pilot override", Said::PilotOverride),
+            ("refused:", Said::Refused),
+        ]
+        .into_iter()
+        .find(|(p, _)| lower.starts_with(p))
+        .map(|(_, s)| s)
+    }
+}
+
+/// The words of the ending: the vehicle's or the daemon's own where it said one.
+impl std::fmt::Display for Ending {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Ending::TimeLimit => f.write_str("time limit"),
+            Ending::WallClockLimit => {
+                write!(f, "wall-clock limit ({} s) reached", WALL_LIMIT.as_secs())
+            }
+            Ending::Emergency => f.write_str("vehicle emergency (crashed)"),
+            Ending::Said(_, text) => f.write_str(text),
+        }
+    }
+}
+
+/// A watch gives up after this much wall time, whatever the vehicle's clock says.
+pub const WALL_LIMIT: Duration = Duration::from_secs(600);
+
+/// What the ground station saw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// How the flight ended.
+    pub ending: Ending,
+    /// Vehicle time from the start of the flight to its end, s.
+    pub flight_time_s: f64,
+    /// Closest horizontal distance to the destination, m.
+    pub closest_m: f64,
+    /// Lowest height above the ground (centre of buoyancy), m.
+    pub min_agl_m: f64,
+    /// Horizontal distance flown over ground, m.
+    pub distance_m: f64,
+    /// Decisions published (`NAMED_VALUE_FLOAT` `lw_action`).
+    pub decisions: usize,
+    /// The track `(x, y)` from `LOCAL_POSITION_NED`.
+    pub track: Vec<[f64; 2]>,
+    /// Vehicle time (`time_boot_ms`, s) and height above ground (m) of each track point.
+    pub track_time_s: Vec<f64>,
+    pub track_agl_m: Vec<f64>,
+}
+
+impl Report {
+    /// The flight reached the destination.
+    pub fn reached(&self) -> bool {
+        matches!(self.ending, Ending::Said(Said::Goal, _))
+    }
+
+    /// The vehicle crashed.
+    pub fn crashed(&self) -> bool {
+        matches!(
+            self.ending,
+            Ending::Emergency | Ending::Said(Said::Crash, _)
+        )
+    }
+}
+
+impl std::fmt::Display for Report {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "result       {}",
+            if self.reached() {
+                "REACHED the destination"
+            } else {
+                "did NOT reach the destination"
+            }
+        )?;
+        writeln!(f, "ending       {}", self.ending)?;
+        writeln!(f, "flight time  {:.0} s (vehicle time)", self.flight_time_s)?;
+        writeln!(
+            f,
+            "closest      {:.1} m from the destination",
+            self.closest_m
+        )?;
+        writeln!(f, "min height   {:.2} m above ground", self.min_agl_m)?;
+        writeln!(
+            f,
+            "flown        {:.0} m over ground, {} decisions",
+            self.distance_m, self.decisions
+        )
+    }
+}
+
+/// Watch the flight as a ground station: heartbeats out, track and status in, until the goal,
+/// a crash, a hold, or the time limit (all in vehicle time, bounded in wall time too).
+pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> Report {
+    let hb = crate::link::messages::gcs_heartbeat();
+    let mut r = Report {
+        ending: Ending::TimeLimit,
+        flight_time_s: 0.0,
+        closest_m: f64::INFINITY,
+        min_agl_m: f64::INFINITY,
+        distance_m: 0.0,
+        decisions: 0,
+        track: Vec::new(),
+        track_time_s: Vec::new(),
+        track_agl_m: Vec::new(),
+    };
+    let dest = mission.destination;
+    let mut t_first: Option<f64> = None;
+    let mut t_last = 0.0;
+    let g = &mission.grid;
+    let goal = (Some(mission.goal_cell().0), Some(mission.goal_cell().1));
+    let in_goal = |x: f64, y: f64| (g.x.index_of(x), g.y.index_of(y)) == goal;
+    let wall_limit = tokio::time::Instant::now() + WALL_LIMIT;
+    let mut next_hb = tokio::time::Instant::now();
+    // The daemon sends its own messages ahead of forwarded telemetry, so the position report
+    // that entered the goal may arrive just after "goal reached": after the ending, keep
+    // reading briefly, and keep positions only until the track has entered the goal.
+    let mut ended: Option<tokio::time::Instant> = None;
+    let mut entered_goal = false;
+    loop {
+        let now = tokio::time::Instant::now();
+        if ended.is_some_and(|e| now > e) {
+            break;
+        }
+        if now > wall_limit {
+            // An ending heard just before keeps its word.
+            if ended.is_none() {
+                r.ending = Ending::WallClockLimit;
+            }
+            break;
+        }
+        if now >= next_hb {
+            let _ = gcs.broadcast(&hb).await;
+            next_hb = now + Duration::from_millis(500);
+        }
+        let Ok(Ok(dgram)) = tokio::time::timeout(Duration::from_millis(100), gcs.recv()).await
+        else {
+            continue;
+        };
+        for f in dgram.frames {
+            let Content::Message(m) = &f.content else {
+                continue;
+            };
+            match m {
+                MavMessage::LOCAL_POSITION_NED(p) if f.header.component_id == 1 => {
+                    let t = p.time_boot_ms as f64 / 1000.0;
+                    let (x, y) = (p.x as f64, p.y as f64);
+                    if entered_goal || (ended.is_some() && !r.reached()) {
+                        continue;
+                    }
+                    entered_goal = in_goal(x, y);
+                    if let Some(last) = r.track.last() {
+                        r.distance_m += (x - last[0]).hypot(y - last[1]);
+                    }
+                    r.track.push([x, y]);
+                    r.closest_m = r.closest_m.min((x - dest[0]).hypot(y - dest[1]));
+                    let agl = -(p.z as f64) - mission.terrain.height(x, y);
+                    r.min_agl_m = r.min_agl_m.min(agl);
+                    r.track_time_s.push(t);
+                    r.track_agl_m.push(agl);
+                    t_first.get_or_insert(t);
+                    t_last = t;
+                }
+                // The vehicle reports a crash in every heartbeat (the crash STATUSTEXT is
+                // said once, and a ground station that falls behind may miss it).
+                MavMessage::HEARTBEAT(h)
+                    if f.header.component_id == 1
+                        && h.system_status == MavState::MAV_STATE_EMERGENCY
+                        && ended.is_none() =>
+                {
+                    r.ending = Ending::Emergency;
+                    ended = Some(tokio::time::Instant::now() + AFTER_ENDING);
+                }
+                MavMessage::NAMED_VALUE_FLOAT(v)
+                    if v.name.to_str().unwrap_or("") == crate::daemon::gcs::DECISION_NAMES[0] =>
+                {
+                    r.decisions += 1;
+                }
+                MavMessage::STATUSTEXT(s) if ended.is_none() => {
+                    let text = s.text.to_str().unwrap_or("");
+                    let Some(said) = Said::of(f.header.component_id, text) else {
+                        continue;
+                    };
+                    r.ending = Ending::Said(said, text.to_string());
+                    ended = Some(tokio::time::Instant::now() + AFTER_ENDING);
+                }
+                _ => {}
+            }
+        }
+        if t_first.is_some_and(|t0| t_last - t0 > max_time_s) {
+            break;
+        }
+    }
+    r.flight_time_s = t_last - t_first.unwrap_or(t_last);
+    r
+}
+
+/// How long a watch reads on after the ending, for the position report that entered the goal.
+const AFTER_ENDING: Duration = Duration::from_millis(200);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daemon::gcs::COMPONENT_ID;
+
+    #[test]
+    fn the_goal_and_a_crash_end_the_flight_whoever_says_them() {
+        for c in [1, COMPONENT_ID] {
+            assert_eq!(Said::of(c, "goal reached"), Some(Said::Goal));
+            assert_eq!(Said::of(c, "CRASH at x=1.0 y=2.0 z=3.0"), Some(Said::Crash));
+            assert_eq!(Said::of(c, "hold: vehicle crashed"), Some(Said::Crash));
+        }
+    }
+
+    #[test]
+    fn the_daemons_holds_failsafes_takeovers_and_refusals_end_it_and_nobody_elses() {
+        for (text, said) in [
+            ("hold: ground station abort", Said::Hold),
+            ("failsafe: telemetry lost, holding", Said::Failsafe),
+            ("pilot override: RC", Said::PilotOverride),
+            ("refused: vehicle denied arm", Said::Refused),
+        ] {
+            assert_eq!(Said::of(COMPONENT_ID, text), Some(said), "{text}");
+            assert_eq!(Said::of(1, text), None, "{text}");
+        }
+        assert_eq!(Said::of(COMPONENT_ID, "decision 3: turn left"), None);
+        assert_eq!(Said::of(1, "setpoint timeout: holding"), None);
+    }
+
+    #[test]
+    fn an_ending_reads_as_its_words() {
+        assert_eq!(Ending::TimeLimit.to_string(), "time limit");
+        assert_eq!(
+            Ending::WallClockLimit.to_string(),
+            "wall-clock limit (600 s) reached"
+        );
+        assert_eq!(Ending::Emergency.to_string(), "vehicle emergency (crashed)");
+        let said = Ending::Said(Said::Hold, "hold: ground station abort".into());
+        assert_eq!(said.to_string(), "hold: ground station abort");
+    }
+}
