@@ -1,7 +1,7 @@
-//! Replan speed (issue 16, point 4): from a request (a new destination) to the new policy in
-//! memory, through the one function the daemon's worker runs (`leeway::replan::replan`:
-//! tables, model, sweeps from V = 0, policy assembly; the file write is not included, it
-//! happens after, on the worker's thread). Two grids:
+//! Replan speed, since the daemon flies the old plan until the new one is ready: from a request (a
+//! new destination) to the new policy in memory, through the one function the daemon's worker runs
+//! (`leeway::replan::replan`: tables, model, sweeps from V = 0, policy assembly; the file write is
+//! not included, it happens after, on the worker's thread). Two grids:
 //! - `paper`: the bundled paper mission (20 × 20 × 20 × 7 = 56 000 states), `terrain:0.4`;
 //! - `big`: the same terrain and vehicle over a 1 km square in 10 m cells with a wrapping
 //!   heading axis (100 × 100 × 20 × 7 = 1 400 000 states).

@@ -78,9 +78,10 @@ fn check_of_a_georeferenced_raster_mission() {
     assert!(stdout.contains("south at (-85, -40) = "), "{stdout}");
 }
 
-/// The bundled real site (issue 15, point 5): Maunga Whau from R's `datasets::volcano`, an
-/// ESRI ASCII grid + .prj in UTM 60S written by scripts/make-volcano-site.py. `leeway check`
-/// passes and prints the site, the CRS, the raster's extent and the AMSL heights.
+/// The bundled real site, so real ground is tested as well as the paper's hills: Maunga Whau from
+/// R's `datasets::volcano`, an ESRI ASCII grid + .prj in UTM 60S written by
+/// scripts/make-volcano-site.py. `leeway check` passes and prints the site, the CRS, the raster's
+/// extent and the AMSL heights.
 #[test]
 fn check_of_the_bundled_site_maunga_whau() {
     let out = leeway(&["check", &shipped("maunga-whau.toml")]);

@@ -1,9 +1,10 @@
-//! The interop test against the real firmware (issue 14): `scripts/interop-ardupilot.sh`
-//! flies ArduPilot's own Blimp SITL with `leeway fly --fc-profile ardupilot-blimp` from
-//! arming to the goal cell. Runs when the SITL binary is found (`$ARDUPILOT_BLIMP_SITL`, else
-//! `../shared/ardupilot/blimp`) and says plainly that it skipped otherwise (`scripts/test.sh`
-//! runs it with `--nocapture`, so the line shows). Its results go to a temporary directory;
-//! the committed ones under `results/ardupilot-blimp/interop/` come from running the script.
+//! The interop test against the real firmware, since our SITL is only our reading of it:
+//! `scripts/interop-ardupilot.sh` flies ArduPilot's own Blimp SITL with `leeway fly --fc-profile
+//! ardupilot-blimp` from arming to the goal cell. Runs when the SITL binary is found
+//! (`$ARDUPILOT_BLIMP_SITL`, else `../shared/ardupilot/blimp`) and says plainly that it skipped
+//! otherwise (`scripts/test.sh` runs it with `--nocapture`, so the line shows). Its results go to a
+//! temporary directory; the committed ones under `results/ardupilot-blimp/interop/` come from
+//! running the script.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

@@ -72,7 +72,8 @@ struct Args {
     chrt: Option<u8>,
     /// Send the daemon a new destination every this many seconds of wall time
     /// (`MAV_CMD_DO_REPOSITION` in `MAV_FRAME_LOCAL_NED`, alternately one cell east of the
-    /// mission's and the mission's own): the setpoint cadence while it replans (issue 16).
+    /// mission's and the mission's own): the setpoint cadence while it replans (a replan must not
+    /// stall the control loop).
     #[arg(long)]
     replan_every: Option<f64>,
     /// Use these binaries instead of the ones beside this example.

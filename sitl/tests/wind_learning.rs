@@ -1,4 +1,4 @@
-//! Wind learning in the in-process flight (issue 16, point 2): the pilot flies the 6-DOF
+//! Wind learning in the in-process flight, where the eval measures it: the pilot flies the 6-DOF
 //! simulator, learns the free stream from the winds it measures in exposed cells, replans
 //! with it and flies the new policy from the next decision instant.
 

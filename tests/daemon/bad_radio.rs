@@ -1,7 +1,7 @@
-//! A bad radio (issue 17 point 2): the paper mission flown from start II through a
-//! [`FaultProxy`] between the daemon and the SITL and another between the daemon and the ground
-//! station, both over real UDP on loopback. Every flight must end in a state the operator
-//! reads off the ground link (`lw_phase` = hold): the goal, the goal after a telemetry
+//! A bad radio, since a real link loses, delays and mangles frames: the paper mission flown from
+//! start II through a [`FaultProxy`] between the daemon and the SITL and another between the daemon
+//! and the ground station, both over real UDP on loopback. Every flight must end in a state the
+//! operator reads off the ground link (`lw_phase` = hold): the goal, the goal after a telemetry
 //! failsafe and a resume, or a hold that says why; each setting states which.
 //!
 //! Times in a [`Setting`] are vehicle seconds. The SITL runs at [`SPEEDUP`]× real time, so the

@@ -1,12 +1,12 @@
-//! The soak (issue 17 point 5): one `leeway fly` process (the binary, so its memory and file
-//! descriptors are its own) flies the paper mission again and again against the SITL in
-//! lockstep with turbulence, as fast as the two answer each other, while a second ground
-//! station now and then connects for a mission and leaves. Each mission is a fresh vehicle (a
-//! new SITL: the flight controller powered up again at the start point, its clock from zero)
-//! behind the same UDP address ([`FaultProxy`] with no faults, retargeted). Measured per
-//! mission: the daemon's VmRSS, its open fds and the size of its tlog (written through the
-//! disk hand-off); at the end, its own count of dropped messages, its link counters and the
-//! tlog's frames. Every mission must end as the same mission flown alone by a fresh daemon.
+//! The soak, for what only shows over many flights (leaks, drift): one `leeway fly` process (the
+//! binary, so its memory and file descriptors are its own) flies the paper mission again and again
+//! against the SITL in lockstep with turbulence, as fast as the two answer each other, while a
+//! second ground station now and then connects for a mission and leaves. Each mission is a fresh
+//! vehicle (a new SITL: the flight controller powered up again at the start point, its clock from
+//! zero) behind the same UDP address ([`FaultProxy`] with no faults, retargeted). Measured per
+//! mission: the daemon's VmRSS, its open fds and the size of its tlog (written through the disk
+//! hand-off); at the end, its own count of dropped messages, its link counters and the tlog's
+//! frames. Every mission must end as the same mission flown alone by a fresh daemon.
 //!
 //! `scripts/soak.sh` runs it (`SOAK_VEHICLE_HOURS`, default 24, and `SOAK_WALL_MIN`, default
 //! 45, whichever comes first) and prints the figures; it is not part of the test command.
