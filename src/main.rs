@@ -335,6 +335,7 @@ fn fly(args: &cli::fly::FlyArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Hand the parsed command line to its subcommand.
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Fly(args) => fly(&args),
@@ -391,13 +392,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .with_context(|| format!("planning {}", mission.display()))?;
             Ok(())
         }
-        Command::Policy {
-            command:
-                PolicyCommand::Info {
-                    policy: path,
-                    at,
-                    mission,
-                },
+        Command::Policy { command } => policy_command(command),
+        Command::Mdp { command } => mdp_command(command),
+        Command::Plot { figure } => plot_command(figure),
+    }
+}
+
+/// `leeway policy info | export | map`.
+fn policy_command(command: PolicyCommand) -> anyhow::Result<()> {
+    match command {
+        PolicyCommand::Info {
+            policy: path,
+            at,
+            mission,
         } => {
             let mut probes = at
                 .iter()
@@ -416,24 +423,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             print!("{}", policy::info(&p, &probes));
             Ok(())
         }
-        Command::Policy {
-            command:
-                PolicyCommand::Export {
-                    policy,
-                    csv: _,
-                    output,
-                },
+        PolicyCommand::Export {
+            policy,
+            csv: _,
+            output,
         } => {
             cli::policy::export_csv(&policy, output.as_deref(), &mut std::io::stdout().lock())?;
             Ok(())
         }
-        Command::Policy {
-            command:
-                PolicyCommand::Map {
-                    policy: path,
-                    mission,
-                    output,
-                },
+        PolicyCommand::Map {
+            policy: path,
+            mission,
+            output,
         } => {
             let m = mission::load(&mission)?;
             let p = policy::load(&path, Some(&m.canonical_digest()))
@@ -446,46 +447,46 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Mdp {
-            command:
-                MdpCommand::Inspect {
-                    mission,
-                    state,
-                    action,
-                    wind,
-                },
-        } => {
-            let rule = wind.rule()?;
-            let m = mission::load(&mission)?;
-            let tables = MissionTables::new(&m, rule.as_ref());
-            let problem = Problem::from_mission(&m, &tables)?;
-            let cell = cli::inspect::parse_state(&state, &problem.grid)?;
-            let action = cli::inspect::parse_action(&action)?;
-            print!("{}", cli::inspect::inspect(&problem, cell, action)?);
-            Ok(())
-        }
-        Command::Plot {
-            figure:
-                PlotCommand::Wind {
-                    mission,
-                    wind,
-                    output,
-                },
+    }
+}
+
+/// `leeway mdp inspect`.
+fn mdp_command(command: MdpCommand) -> anyhow::Result<()> {
+    let MdpCommand::Inspect {
+        mission,
+        state,
+        action,
+        wind,
+    } = command;
+    let rule = wind.rule()?;
+    let m = mission::load(&mission)?;
+    let tables = MissionTables::new(&m, rule.as_ref());
+    let problem = Problem::from_mission(&m, &tables)?;
+    let cell = cli::inspect::parse_state(&state, &problem.grid)?;
+    let action = cli::inspect::parse_action(&action)?;
+    print!("{}", cli::inspect::inspect(&problem, cell, action)?);
+    Ok(())
+}
+
+/// `leeway plot wind | policy | track`.
+fn plot_command(figure: PlotCommand) -> anyhow::Result<()> {
+    match figure {
+        PlotCommand::Wind {
+            mission,
+            wind,
+            output,
         } => {
             let rule = wind.rule()?;
             let m = mission::load(&mission)?;
             plot_wind(&m, rule.as_ref(), &output)
                 .with_context(|| format!("plotting the wind of {}", mission.display()))
         }
-        Command::Plot {
-            figure:
-                PlotCommand::Policy {
-                    policy: path,
-                    mission,
-                    psi,
-                    rate,
-                    output,
-                },
+        PlotCommand::Policy {
+            policy: path,
+            mission,
+            psi,
+            rate,
+            output,
         } => {
             let m = mission::load(&mission)?;
             let p = policy::load(&path, Some(&m.canonical_digest()))
@@ -494,14 +495,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!("wrote {}", output.display());
             Ok(())
         }
-        Command::Plot {
-            figure:
-                PlotCommand::Track {
-                    mission,
-                    csv,
-                    label,
-                    output,
-                },
+        PlotCommand::Track {
+            mission,
+            csv,
+            label,
+            output,
         } => {
             let m = mission::load(&mission)?;
             cli::plot_track::plot(&m, &csv, &label, &output)?;
