@@ -72,7 +72,8 @@ struct Args {
     chrt: Option<u8>,
     /// Send the daemon a new destination every this many seconds of wall time
     /// (`MAV_CMD_DO_REPOSITION` in `MAV_FRAME_LOCAL_NED`, alternately one cell east of the
-    /// mission's and the mission's own): the setpoint cadence while it replans (issue 16).
+    /// mission's and the mission's own): the setpoint cadence while it replans (a replan must not
+    /// stall the control loop).
     #[arg(long)]
     replan_every: Option<f64>,
     /// Use these binaries instead of the ones beside this example.
@@ -329,7 +330,7 @@ fn main() -> anyhow::Result<()> {
     );
     let first = sitl_rx.recv_timeout(Duration::from_secs(30))?;
     let addr = first
-        .strip_prefix(leeway::cli::demo::SITL_LISTENING)
+        .strip_prefix(leeway::cli::sitl_harness::SITL_LISTENING)
         .ok_or_else(|| anyhow::anyhow!("unexpected first line from the SITL: {first:?}"))?
         .trim()
         .to_string();
