@@ -283,6 +283,18 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
     let speed = r.f64("wind rule speed")?;
     let towards_deg = r.f64("wind rule direction")?;
     let wind_rule = match kind {
+        // What `encode` writes for a per-cell field. Anything else would load as the same
+        // policy as this and re-encode to other bytes (found by the `policy` fuzz target).
+        0 if speed.to_bits() != 0 || towards_deg.to_bits() != 0 => {
+            return Err(malformed(
+                "wind rule",
+                at,
+                format!(
+                    "kind 0 (a given per-cell field) has no speed or direction, found \
+                     {speed} m/s towards {towards_deg} deg"
+                ),
+            ))
+        }
         0 => None,
         1 => Some(WindRule::Uniform { speed, towards_deg }),
         2 => Some(WindRule::Terrain { speed, towards_deg }),
@@ -298,6 +310,15 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
     let scheme = r.u8("solver scheme")?;
     let blocks = r.u32("solver blocks")?;
     let scheme = match scheme {
+        // Jacobi has no blocks: `encode` writes 0, and a file with others would load as the
+        // same policy and re-encode differently (found by the `policy` fuzz target).
+        0 if blocks != 0 => {
+            return Err(malformed(
+                "solver blocks",
+                at + 1,
+                format!("expected 0 for the Jacobi scheme, found {blocks}"),
+            ))
+        }
         0 => Scheme::Jacobi,
         1 => Scheme::GaussSeidel { blocks },
         k => {

@@ -222,6 +222,60 @@ fn fuzz_huge_axis_counts_are_a_length_error_not_an_overflow() {
     );
 }
 
+/// `bytes` (a whole file) with `at..` overwritten by `with` and the checksum made good again.
+fn patched(bytes: &[u8], at: usize, with: &[u8]) -> Vec<u8> {
+    let mut b = bytes[..bytes.len() - 4].to_vec();
+    b[at..at + with.len()].copy_from_slice(with);
+    let crc = crc32fast::hash(&b);
+    b.extend_from_slice(&crc.to_le_bytes());
+    b
+}
+
+/// Found by the `policy` fuzz target (fuzz/regressions/policy/jacobi-with-blocks): the
+/// Jacobi scheme with a nonzero block count, and a per-cell wind field (kind 0) with a speed
+/// or direction, loaded as the policy without them and so re-encoded to other bytes. A file
+/// has one encoding: both are refused, naming the field.
+#[test]
+fn fuzz_fields_the_format_says_are_zero_must_be_zero() {
+    let (_, bytes) = cached();
+    // Scheme byte at 237, blocks u32 at 238.
+    let jacobi = patched(bytes, 237, &[0, 4, 0, 0, 0]);
+    let e = from_bytes(&jacobi, None).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            PolicyError::Malformed {
+                field: "solver blocks",
+                offset: 238,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    // Jacobi with 0 blocks loads and re-encodes to itself.
+    let clean = patched(bytes, 237, &[0, 0, 0, 0, 0]);
+    assert_eq!(from_bytes(&clean, None).unwrap().to_bytes(), clean);
+    // Wind kind byte at 220, speed f64 at 221, direction f64 at 229 (-0.0 is not 0.0 here).
+    for (at, v) in [(221, 0.5f64), (229, 90.0), (229, -0.0)] {
+        let mut with = vec![0u8; 17];
+        with[at - 220..at - 220 + 8].copy_from_slice(&v.to_le_bytes());
+        let e = from_bytes(&patched(bytes, 220, &with), None).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PolicyError::Malformed {
+                    field: "wind rule",
+                    offset: 220,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+    let per_cell = patched(bytes, 220, &[0; 17]);
+    assert_eq!(from_bytes(&per_cell, None).unwrap().to_bytes(), per_cell);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
