@@ -6,7 +6,7 @@
 # stdout, with whether each ending was the one its setting expects (and lists those that were
 # not); fails if a flight ends in a state the operator cannot read. About 12 minutes.
 #   scripts/fault-matrix.sh [NAME-SUBSTRING]   (only the settings whose name contains it)
-# The README's test command flies two representative settings of it
+# The README's test command flies three representative settings, one of them over TCP
 # (`cargo test --test daemon bad_radio_`).
 set -euo pipefail
 cd "$(dirname "$0")/.."

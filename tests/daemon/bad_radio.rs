@@ -12,8 +12,9 @@
 //! once the daemon takes the resume (it refuses while telemetry is stale), and starts again
 //! after a refused arm (its commands to the vehicle can be lost too).
 //!
-//! `cargo test --test daemon bad_radio_` runs the two representative settings; the whole
-//! matrix is `scripts/fault-matrix.sh` (an ignored test that prints the README's table).
+//! `cargo test --test daemon bad_radio_` runs three representative settings (one with the
+//! vehicle link over TCP); the whole matrix (UDP) is `scripts/fault-matrix.sh` (an ignored
+//! test that prints the README's table).
 
 use crate::fault_proxy::{FaultCounts, FaultProxy, Faults};
 use crate::support::*;
@@ -72,6 +73,9 @@ pub struct Setting {
     /// Outages (vehicle seconds, both directions, [`OUTAGE_AFTER_S`] into the flight).
     pub fc_outage_s: f64,
     pub gcs_outage_s: f64,
+    /// The vehicle link over TCP ([`FaultProxy::start_tcp`]: the faults act on chunks of the
+    /// stream, an outage closes the connection) instead of UDP.
+    pub fc_tcp: bool,
     pub expect: Ending,
 }
 
@@ -108,10 +112,16 @@ pub async fn fly(s: &Setting, seed: u64) -> Flown {
     let k = 1.0 / SPEEDUP;
     let t0 = Instant::now();
     let sitl = start_sitl("II", SPEEDUP).await;
-    let fcp = FaultProxy::start(sitl.addr, s.fc.scaled(k), s.fc.scaled(k), seed).await;
+    let (fc, seed_fc) = (s.fc.scaled(k), seed);
+    let fcp = if s.fc_tcp {
+        FaultProxy::start_tcp(sitl.addr, fc, fc, seed_fc).await
+    } else {
+        FaultProxy::start(sitl.addr, fc, fc, seed_fc).await
+    };
     let cfg = fly_config(
         fcp.front,
         RawFlyConfig {
+            fc: s.fc_tcp.then(|| format!("tcpout:{}", fcp.front)),
             telemetry_timeout: Some(TMO_WALL_S),
             ..Default::default()
         },
@@ -281,6 +291,7 @@ async fn bad_radio_loss_jitter_corruption_and_an_outage_end_where_the_operator_e
             gcs: lossy(0.30, 0.05, 0.5, 0.01),
             fc_outage_s: 0.0,
             gcs_outage_s: 10.0,
+            fc_tcp: false,
             expect: Ending::Goal,
         },
         Setting {
@@ -289,6 +300,7 @@ async fn bad_radio_loss_jitter_corruption_and_an_outage_end_where_the_operator_e
             gcs: Faults::default(),
             fc_outage_s: 20.0,
             gcs_outage_s: 0.0,
+            fc_tcp: false,
             expect: Ending::GoalAfterFailsafe,
         },
     ];
@@ -302,6 +314,42 @@ async fn bad_radio_loss_jitter_corruption_and_an_outage_end_where_the_operator_e
             assert!(bad > 0, "{}", row(s, &f));
         }
     }
+}
+
+/// The vehicle link over TCP through the bad radio: bytes lost, cut short and bit-flipped
+/// inside frames (chunks of 1-64 bytes of the stream), from which the daemon's reassembler
+/// must resync without acting on a broken frame; then the connection cut for longer than the
+/// telemetry timeout (each new connection closed at once meanwhile): the failsafe, the daemon
+/// reconnecting on its own with backoff, the operator's resume, the goal.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_radio_tcp_stream_loss_corruption_and_a_cut_connection_end_in_resume_and_goal() {
+    let s = Setting {
+        name: format!(
+            "FC over TCP: 2 % of chunks lost, 1 % cut short, 1 % bit-flipped, 200 ms jitter; \
+             cut 10 s (timeout {:.0} s)",
+            tmo_vehicle_s()
+        ),
+        fc: Faults {
+            drop: 0.02,
+            truncate: 0.01,
+            bit_flip: 0.01,
+            jitter_s: 0.2,
+            ..Faults::default()
+        },
+        gcs: Faults::default(),
+        fc_outage_s: 10.0,
+        gcs_outage_s: 0.0,
+        fc_tcp: true,
+        expect: Ending::GoalAfterFailsafe,
+    };
+    let f = fly(&s, 29).await;
+    eprintln!("{}", row(&s, &f));
+    check(&s, &f);
+    let st = f.summary.as_ref().unwrap().fc_stats;
+    // Broken frames were counted and skipped; the cut connection was made again, by the daemon.
+    assert!(st.rx_bad > 0, "{st:?}");
+    assert!(st.drops >= 1 && st.reconnects >= 1, "{st:?}");
+    assert_eq!(st.connects, st.reconnects + 1, "{st:?}");
 }
 
 /// The whole matrix: `scripts/fault-matrix.sh` (prints the table with whether each ending was
@@ -324,6 +372,7 @@ async fn bad_radio_matrix() {
                     gcs: lossy(drop, dup, jitter, 0.0),
                     fc_outage_s: 0.0,
                     gcs_outage_s: 0.0,
+                    fc_tcp: false,
                     expect: Ending::Goal,
                 });
             }
@@ -340,6 +389,7 @@ async fn bad_radio_matrix() {
             gcs: lossy(0.0, 0.0, 0.0, corrupt),
             fc_outage_s: 0.0,
             gcs_outage_s: 0.0,
+            fc_tcp: false,
             expect: Ending::Goal,
         });
     }
@@ -354,6 +404,7 @@ async fn bad_radio_matrix() {
             gcs: Faults::default(),
             fc_outage_s: 0.0,
             gcs_outage_s: 0.0,
+            fc_tcp: false,
             expect: Ending::Goal,
         });
     }
@@ -364,6 +415,7 @@ async fn bad_radio_matrix() {
             gcs: Faults::default(),
             fc_outage_s: cut,
             gcs_outage_s: 0.0,
+            fc_tcp: false,
             expect: if cut > tmo_vehicle_s() {
                 Ending::GoalAfterFailsafe
             } else {
@@ -378,6 +430,7 @@ async fn bad_radio_matrix() {
             gcs: Faults::default(),
             fc_outage_s: 0.0,
             gcs_outage_s: cut,
+            fc_tcp: false,
             expect: Ending::Goal,
         });
     }

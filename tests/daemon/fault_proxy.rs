@@ -8,6 +8,16 @@
 //! - [`FaultProxy`] is the thin socket shell: a front socket where the client (the daemon, or a
 //!   ground station) sends, a back socket towards the target (the SITL, or the daemon's ground
 //!   link), one model per direction, delayed copies sent from timers.
+//! - [`FaultProxy::start_tcp`] is the same radio on a byte stream: the client connects over
+//!   TCP (the daemon's `tcpout:`), the target is still the UDP SITL. Towards the client the
+//!   vehicle's datagrams become one stream, cut by a seeded [`Chunker`] into chunks of
+//!   1..=[`MAX_CHUNK`] bytes wherever they fall, and each chunk goes through the model as a
+//!   datagram would: a lost or truncated chunk is bytes missing mid-frame, from which the
+//!   daemon's reassembler must resync. Chunks are written in order (a late one holds back those
+//!   behind it, as TCP does, so reordering is a stall there). Towards the SITL the client's
+//!   stream is split back into frames, each faulted as a datagram. An outage closes the
+//!   connection and closes each new one at once until it ends, so the daemon's reconnect with
+//!   backoff is what brings the link back.
 //!
 //! Times are plain seconds of the proxy's clock (wall time since it started). A test flying
 //! the SITL at N× real time that means vehicle seconds scales its settings by 1/N
@@ -18,7 +28,9 @@ use rand::{Rng, SeedableRng};
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use tokio::net::UdpSocket;
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::{TcpListener, TcpStream, UdpSocket};
+use tokio::sync::mpsc;
 
 /// What one direction of the radio does to each datagram. Probabilities in [0, 1].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -266,6 +278,166 @@ impl FaultProxy {
     }
 }
 
+/// The longest chunk a TCP proxy cuts the vehicle's stream into: shorter than most frames, so
+/// faults land inside frames as often as between them.
+pub const MAX_CHUNK: usize = 64;
+
+/// Cuts a byte stream into seeded chunks of 1..=`max` bytes, the boundaries falling anywhere
+/// (inside frames too), so a fault on one chunk is a fault on part of a frame.
+pub struct Chunker {
+    rng: StdRng,
+    max: usize,
+}
+
+impl Chunker {
+    pub fn new(seed: u64, max: usize) -> Chunker {
+        Chunker {
+            rng: StdRng::seed_from_u64(seed),
+            max: max.max(1),
+        }
+    }
+
+    /// `bytes` cut into chunks; their concatenation is `bytes`.
+    pub fn cut<'a>(&mut self, mut bytes: &'a [u8]) -> Vec<&'a [u8]> {
+        let mut out = Vec::new();
+        while !bytes.is_empty() {
+            let n = self.rng.random_range(1..=self.max).min(bytes.len());
+            let (chunk, rest) = bytes.split_at(n);
+            out.push(chunk);
+            bytes = rest;
+        }
+        out
+    }
+}
+
+/// Write each `(time, chunk)` to the stream in the order given, no earlier than its time.
+async fn write_in_order(
+    mut wr: tokio::net::tcp::OwnedWriteHalf,
+    mut chunks: mpsc::UnboundedReceiver<(f64, Vec<u8>)>,
+    t0: Instant,
+) {
+    while let Some((at, bytes)) = chunks.recv().await {
+        tokio::time::sleep_until((t0 + Duration::from_secs_f64(at.max(0.0))).into()).await;
+        if wr.write_all(&bytes).await.is_err() {
+            return;
+        }
+    }
+}
+
+/// The sockets and models one TCP connection of [`FaultProxy::start_tcp`] is served with.
+struct TcpSide {
+    back: Arc<UdpSocket>,
+    target: Arc<Mutex<SocketAddr>>,
+    up: Arc<Mutex<FaultModel>>,
+    down: Arc<Mutex<FaultModel>>,
+    chunker: Chunker,
+    t0: Instant,
+}
+
+impl TcpSide {
+    fn now(&self) -> f64 {
+        self.t0.elapsed().as_secs_f64()
+    }
+
+    fn in_outage(&self) -> bool {
+        let now = self.now();
+        self.up.lock().unwrap().in_outage(now)
+    }
+
+    /// Serve one client until it goes or an outage starts (then the connection is dropped).
+    async fn serve(&mut self, stream: TcpStream) {
+        // Without it, Nagle's algorithm holds small telemetry chunks back for tens of ms of
+        // wall time, seconds of vehicle time at the tests' speed-up.
+        let _ = stream.set_nodelay(true);
+        let (mut rd, wr) = stream.into_split();
+        let (tx, rx) = mpsc::unbounded_channel();
+        let writer = tokio::spawn(write_in_order(wr, rx, self.t0));
+        let mut frames = leeway::link::frame::StreamParser::new();
+        let mut buf = vec![0u8; 4096];
+        let mut vb = vec![0u8; 65536];
+        // An outage must cut the connection even while nothing flows.
+        let mut tick = tokio::time::interval(Duration::from_millis(10));
+        loop {
+            tokio::select! {
+                r = rd.read(&mut buf) => {
+                    let n = match r {
+                        Ok(n) if n > 0 => n,
+                        _ => break,
+                    };
+                    let (got, _) = frames.push(&buf[..n], None);
+                    let (now, to) = (self.now(), *self.target.lock().unwrap());
+                    let mut up = self.up.lock().unwrap();
+                    for f in got {
+                        for (at, bytes) in up.on_datagram(now, &f.raw) {
+                            deliver(&self.back, self.t0, at, bytes, to);
+                        }
+                    }
+                }
+                r = self.back.recv_from(&mut vb) => {
+                    let Ok((n, _)) = r else { continue };
+                    let now = self.now();
+                    let mut down = self.down.lock().unwrap();
+                    for chunk in self.chunker.cut(&vb[..n]) {
+                        for d in down.on_datagram(now, chunk) {
+                            let _ = tx.send(d);
+                        }
+                    }
+                }
+                _ = tick.tick() => {}
+            }
+            if self.in_outage() {
+                break;
+            }
+        }
+        writer.abort();
+    }
+}
+
+impl FaultProxy {
+    /// The radio on a TCP link: `front` is a TCP server for the client (one connection at a
+    /// time), `target` the UDP SITL; the models as in [`FaultProxy::start`], the stream's
+    /// chunk boundaries seeded from `seed + 2`. What the vehicle sends while no client is
+    /// connected goes nowhere and is not counted (there is no link to lose it on).
+    pub async fn start_tcp(target: SocketAddr, up: Faults, down: Faults, seed: u64) -> FaultProxy {
+        let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let front = listener.local_addr().unwrap();
+        let t0 = Instant::now();
+        let mut side = TcpSide {
+            back: Arc::new(UdpSocket::bind("127.0.0.1:0").await.unwrap()),
+            target: Arc::new(Mutex::new(target)),
+            up: Arc::new(Mutex::new(FaultModel::new(up, seed))),
+            down: Arc::new(Mutex::new(FaultModel::new(down, seed.wrapping_add(1)))),
+            chunker: Chunker::new(seed.wrapping_add(2), MAX_CHUNK),
+            t0,
+        };
+        let (up, down, target) = (side.up.clone(), side.down.clone(), side.target.clone());
+        let task = tokio::spawn(async move {
+            let mut vb = vec![0u8; 65536];
+            loop {
+                let stream = tokio::select! {
+                    r = listener.accept() => match r {
+                        Ok((s, _)) => s,
+                        Err(_) => continue,
+                    },
+                    _ = side.back.recv_from(&mut vb) => continue,
+                };
+                // Dropped unserved in an outage: the client sees its connection closed.
+                if !side.in_outage() {
+                    side.serve(stream).await;
+                }
+            }
+        });
+        FaultProxy {
+            front,
+            up,
+            down,
+            target,
+            t0,
+            task,
+        }
+    }
+}
+
 impl Drop for FaultProxy {
     fn drop(&mut self) {
         self.task.abort();
@@ -374,6 +546,25 @@ mod tests {
         // A flip of a bit that truncation cut off afterwards cannot happen (flip after cut).
         assert_eq!(u64::from(one_bit), c.flipped);
         assert!(c.truncated > 400 && c.flipped > 400, "{c:?}");
+    }
+
+    #[test]
+    fn a_chunker_cuts_a_stream_anywhere_into_pieces_that_add_up_to_it() {
+        let bytes: Vec<u8> = (0..5000u32).map(|i| i as u8).collect();
+        let cuts = |seed| {
+            let mut c = Chunker::new(seed, MAX_CHUNK);
+            bytes
+                .chunks(280)
+                .flat_map(|d| c.cut(d).into_iter().map(<[u8]>::to_vec).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        };
+        let a = cuts(9);
+        assert_eq!(a.concat(), bytes);
+        assert!(a.iter().all(|c| (1..=MAX_CHUNK).contains(&c.len())));
+        // Lengths vary over the whole range, and the same seed cuts the same way.
+        assert!(a.iter().any(|c| c.len() == 1) && a.iter().any(|c| c.len() > MAX_CHUNK - 8));
+        assert_eq!(a, cuts(9));
+        assert_ne!(a, cuts(10));
     }
 
     #[test]
