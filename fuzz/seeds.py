@@ -3,7 +3,8 @@
 (8-byte big-endian epoch microseconds, then one frame). Run from the repo root:
   python3 fuzz/seeds.py tests/gcs/data/flight-I.tlog
 Writes fuzz/corpus/{frame_unsigned,frame_signed,gcs}/seed-*: one frame of each message id
-seen, and a few datagrams of several frames. `cargo fuzz cmin` then keeps what adds coverage."""
+seen, and a few datagrams of several frames. scripts/fuzz-cmin.sh then keeps what adds coverage
+(the committed corpora are already minimised runs grown from these seeds)."""
 import hashlib, os, sys
 
 def frames(tlog):

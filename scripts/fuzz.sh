@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Runs every coverage-guided fuzz target (fuzz/, cargo-fuzz on nightly) for SECONDS each
 # (default 30), one at a time (one libFuzzer process, no -jobs/-fork), at low priority, starting from the committed corpus. New
-# corpus entries go to fuzz/target/corpus-new/TARGET (not committed: minimise with
-# `cargo fuzz cmin` before adding any to fuzz/corpus/). A crash stops the run; libFuzzer
+# corpus entries go to fuzz/target/corpus-new/TARGET (not committed: scripts/fuzz-cmin.sh
+# minimises them with the committed corpus into fuzz/corpus/). A crash stops the run; libFuzzer
 # writes the input to fuzz/artifacts/TARGET/. The committed corpora are replayed on stable
 # by `cargo test --test fuzz_corpora` (part of scripts/test.sh); this script is not.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]
