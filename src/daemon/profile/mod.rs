@@ -211,6 +211,9 @@ pub fn override_message(fc: (u8, u8), ch: [u16; 18]) -> MavMessage {
     })
 }
 
+/// The STATUSTEXT prefix that says the wind fed forward asked more than the sticks carry.
+pub const FF_LIMITED: &str = "leeway: wind feed-forward limited: ";
+
 /// The `NAMED_VALUE_FLOAT` that says which wind the decisions fly on.
 pub const WIND_SOURCE_NAME: &str = "lw_wsrc";
 
@@ -307,11 +310,17 @@ impl Wire {
                 let mut out = vec![o.frame(fc, ch)];
                 if limited && !o.limited {
                     o.limited = true;
-                    let text = format!(
-                        "leeway: wind feed-forward limited: ground velocity {:.2} fwd, {:.2} right m/s beyond {} of MAX_VEL_XY {}",
-                        wanted[0], wanted[1], ardupilot::XY_SHARE, o.map.max_vel_xy
+                    let lim = ardupilot::XY_SHARE * o.map.max_vel_xy;
+                    let asked = wanted[0].abs().max(wanted[1].abs());
+                    tracing::warn!(
+                        forward = wanted[0],
+                        right = wanted[1],
+                        max_vel_xy = o.map.max_vel_xy,
+                        "wind feed-forward limited: the ground velocity asked is beyond {} of MAX_VEL_XY",
+                        ardupilot::XY_SHARE
                     );
-                    tracing::warn!("{text}");
+                    // One STATUSTEXT (50 bytes): what was asked against what is flown.
+                    let text = format!("{FF_LIMITED}{asked:.2}>{lim:.2} m/s");
                     out.push(Sent::Gcs(crate::link::messages::statustext(
                         MavSeverity::MAV_SEVERITY_WARNING,
                         &text,
@@ -577,6 +586,15 @@ mod tests {
         let sent = w.setpoint(&SP, 50_100, &st, (1, 1));
         assert_eq!(overrides(&sent), vec![(255, [1500, 1952, 1500, 1500])]);
         assert_eq!(texts(&sent), 1);
+        let said = sent.iter().find_map(|s| match s {
+            Sent::Gcs(MavMessage::STATUSTEXT(t)) => Some(t.text.to_str().unwrap().to_string()),
+            _ => None,
+        });
+        // 0.45 m/s asked forward, 0.18 flown (0.9 × MAX_VEL_XY 0.2), within one STATUSTEXT.
+        assert_eq!(
+            said.as_deref(),
+            Some("leeway: wind feed-forward limited: 0.45>0.18 m/s")
+        );
         assert_eq!(texts(&w.setpoint(&SP, 50_200, &st, (1, 1))), 0);
         w.release((1, 1));
         assert_eq!(texts(&w.setpoint(&SP, 60_000, &st, (1, 1))), 1);
