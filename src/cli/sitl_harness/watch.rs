@@ -26,7 +26,8 @@ pub enum Ending {
 pub enum Said {
     /// `goal reached`, from anyone.
     Goal,
-    /// Anything about a crash, from anyone.
+    /// Anything about a crash, from anyone; and the daemon's `pilot override: vehicle
+    /// emergency`, which relays the vehicle's emergency heartbeat (its crash, in the SITL).
     Crash,
     /// The daemon's (component 191) `hold: …`.
     Hold,
@@ -52,6 +53,13 @@ impl Said {
         }
         if component != crate::daemon::gcs::COMPONENT_ID {
             return None;
+        }
+        // The daemon's own texts overtake the telemetry it forwards, so its word on the
+        // vehicle's emergency can come before the vehicle's CRASH and heartbeat: the same
+        // fact as the heartbeat the watcher reads as a crash (`Ending::Emergency`).
+        use crate::pilot::phase::{Phase, Takeover};
+        if text == Phase::PilotOverride(Takeover::VehicleEmergency).to_string() {
+            return Some(Said::Crash);
         }
         [
             ("hold", Said::Hold),
@@ -319,6 +327,10 @@ mod tests {
             assert_eq!(Said::of(c, "CRASH at x=1.0 y=2.0 z=3.0"), Some(Said::Crash));
             assert_eq!(Said::of(c, "hold: vehicle crashed"), Some(Said::Crash));
         }
+        // The daemon relaying the vehicle's emergency heartbeat, ahead of it.
+        let relayed = "pilot override: vehicle emergency";
+        assert_eq!(Said::of(COMPONENT_ID, relayed), Some(Said::Crash));
+        assert_eq!(Said::of(1, relayed), None);
     }
 
     #[test]
