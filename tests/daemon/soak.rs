@@ -13,6 +13,7 @@
 
 use crate::fault_proxy::{FaultProxy, Faults};
 use crate::support::*;
+use leeway::cli::sitl_harness::watch::Said;
 use leeway::link::dialect::*;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -62,19 +63,10 @@ fn ending_of(m: &MavMessage) -> Option<String> {
 
 /// The ending `lw_phase` gives (sent with every daemon heartbeat, 1 Hz) when its STATUSTEXT
 /// was lost: in lockstep the station's socket takes a flood of telemetry, and a full receive
-/// buffer drops a datagram, the daemon's one "goal reached" too. A hold with the vehicle's last
-/// reported position in the goal cell is the goal (the daemon's own rule); the others are named
-/// by their phase.
+/// buffer drops a datagram, the daemon's one "goal reached" too. The harness's own reading
+/// ([`Said::of_phase`]: a hold in the goal cell is the goal), in its words.
 fn ending_of_phase(code: f32, in_goal: bool) -> Option<String> {
-    let t = match code as u8 {
-        3 if in_goal => "goal reached",
-        3 => "hold: (its text lost; lw_phase 3)",
-        4 => "failsafe (its text lost; lw_phase 4)",
-        5 => "pilot override (its text lost; lw_phase 5)",
-        6 => "refused (its text lost; lw_phase 6)",
-        _ => return None,
-    };
-    Some(t.to_string())
+    Said::of_phase(code, in_goal).map(|s| s.lost_text(code as u8))
 }
 
 /// An ending without its numbers ("hold: left the area at (x, y)" → "hold: left the area at (").
@@ -490,7 +482,8 @@ fn soak_an_ending_read_from_the_phase_compares_by_the_phase() {
         closest_m: 0.0,
         from_phase,
     };
-    assert_eq!(ending_of_phase(3.0, true).as_deref(), Some("goal reached"));
+    let goal = e(&ending_of_phase(3.0, true).unwrap(), true);
+    assert!(same_ending(&goal, &e("goal reached", false)), "{goal:?}");
     assert_eq!(ending_of_phase(2.0, false), None, "flying is no ending");
     let lost = e(&ending_of_phase(3.0, false).unwrap(), true);
     let alone = e("hold: position outside the grid area", false);

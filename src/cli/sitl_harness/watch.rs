@@ -88,6 +88,20 @@ impl Said {
             _ => return None,
         })
     }
+
+    /// PURE: the words of an ending read from `lw_phase` `code` (its STATUSTEXT lost): what
+    /// the text would have begun with, and where the ending came from.
+    pub fn lost_text(self, code: u8) -> String {
+        let word = match self {
+            Said::Goal => "goal reached",
+            Said::Crash => "crash",
+            Said::Hold => "hold",
+            Said::Failsafe => "failsafe",
+            Said::PilotOverride => "pilot override",
+            Said::Refused => "refused",
+        };
+        format!("{word} (lw_phase {code}; its STATUSTEXT was lost)")
+    }
 }
 
 /// The words of the ending: the vehicle's or the daemon's own where it said one.
@@ -210,16 +224,7 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
         }
         if let (None, Some((at, said, code))) = (ended, phase_end) {
             if now > at {
-                let word = match said {
-                    Said::Goal => "goal reached",
-                    Said::Crash => "crash",
-                    Said::Hold => "hold",
-                    Said::Failsafe => "failsafe",
-                    Said::PilotOverride => "pilot override",
-                    Said::Refused => "refused",
-                };
-                let text = format!("{word} (lw_phase {code}; its STATUSTEXT was lost)");
-                r.ending = Ending::Said(said, text);
+                r.ending = Ending::Said(said, said.lost_text(code));
                 ended = Some(now + AFTER_ENDING);
             }
         }
