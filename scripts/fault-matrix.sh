@@ -4,8 +4,11 @@
 # jitter, reordering, truncation, bit flips, outages), each flight over real UDP on loopback
 # against the bundled SITL at 15x, and prints the README's reliability table (markdown) on
 # stdout, with whether each ending was the one its setting expects (and lists those that were
-# not); fails if a flight ends in a state the operator cannot read. About 12 minutes.
-#   scripts/fault-matrix.sh [NAME-SUBSTRING]   (only the settings whose name contains it)
+# not); fails if a flight ends in a state the operator cannot read. Every setting over UDP, then
+# the vehicle link's settings again with the daemon's `tcpout:` link through the TCP proxy
+# (byte loss and corruption inside frames, cuts that close the connection). About 20 minutes.
+#   scripts/fault-matrix.sh [SUBSTRING]   (only the rows whose "LINK NAME" contains it: "TCP",
+#                                          "UDP FC cut", "jitter")
 # The README's test command flies three representative settings, one of them over TCP
 # (`cargo test --test daemon bad_radio_`).
 set -euo pipefail

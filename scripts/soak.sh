@@ -6,7 +6,8 @@
 # line per mission (the daemon's VmRSS, open fds, tlog size, the ending) and the totals (speed
 # over real time, dropped messages, link counters, tlog frames); fails if a mission ends
 # otherwise than when flown alone by a fresh daemon, if the fds move, if RSS grows past
-# warm-up by 8 MB or more, or if the tlog hand-off dropped frames.
+# warm-up by 8 MB or more, if the tlog hand-off dropped frames, or if the daemon dropped one of
+# its own messages or one it received (forwarded traffic it may shed, and counts).
 #   SOAK_VEHICLE_HOURS=24 SOAK_WALL_MIN=45 scripts/soak.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."

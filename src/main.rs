@@ -323,7 +323,7 @@ fn fly(args: &cli::fly::FlyArgs) -> anyhow::Result<()> {
         .block_on(async { cli::fly::fly(&config, leeway::daemon::shutdown_signal()).await })?;
     flush_log();
     eprintln!(
-        "leeway fly: stopped ({}); {} decisions, {} setpoints, {} messages dropped, {} telemetry instants superseded",
+        "leeway fly: stopped ({}); {} decisions, {} setpoints, {}, {} telemetry instants superseded",
         summary.phase,
         summary.decisions.len(),
         summary.setpoints_sent,

@@ -67,7 +67,7 @@ pub mod run;
 pub mod watchdog;
 
 pub use config::{ConfigError, FlyChoices, FlyConfig, RateSource, RawFlyConfig};
-pub use run::{run, DaemonError, Summary};
+pub use run::{run, DaemonError, Dropped, Summary};
 
 use crate::link::peers::PeerLimits;
 use crate::link::{Link, LinkConfig, LinkError, LinkStats, Signing, TlogWriter};

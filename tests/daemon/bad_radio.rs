@@ -13,8 +13,8 @@
 //! after a refused arm (its commands to the vehicle can be lost too).
 //!
 //! `cargo test --test daemon bad_radio_` runs three representative settings (one with the
-//! vehicle link over TCP); the whole matrix (UDP) is `scripts/fault-matrix.sh` (an ignored
-//! test that prints the README's table).
+//! vehicle link over TCP); the whole matrix (every setting over UDP, the vehicle link's again
+//! over TCP) is `scripts/fault-matrix.sh` (an ignored test that prints the README's table).
 
 use crate::fault_proxy::{FaultCounts, FaultProxy, Faults};
 use crate::support::*;
@@ -232,11 +232,17 @@ pub fn row(s: &Setting, f: &Flown) -> String {
     let (gu, gd) = f.gcs_counts;
     let g_lost = gu.dropped + gu.cut + gd.dropped + gd.cut;
     let g_seen = gu.seen + gd.seen;
-    let (bad_fc, bad_gcs, decisions) = f.summary.as_ref().map_or((0, 0, 0), |s| {
-        (s.fc_stats.rx_bad, s.gcs_stats.rx_bad, s.decisions.len())
+    let (bad_fc, bad_gcs, decisions, reconnects) = f.summary.as_ref().map_or((0, 0, 0, 0), |s| {
+        (
+            s.fc_stats.rx_bad,
+            s.gcs_stats.rx_bad,
+            s.decisions.len(),
+            s.fc_stats.reconnects,
+        )
     });
     format!(
-        "| {} | {} | {} | {} | {}/{} | {}/{} | {} | {} / {} | {:.0} |",
+        "| {} | {} | {} | {} | {} | {}/{} | {}/{} | {} | {} / {} | {} | {:.0} |",
+        if s.fc_tcp { "TCP" } else { "UDP" },
         s.name,
         f.ending,
         f.failsafes,
@@ -248,11 +254,15 @@ pub fn row(s: &Setting, f: &Flown) -> String {
         decisions,
         bad_fc,
         bad_gcs,
+        reconnects,
         f.wall_s
     )
 }
 
-pub const TABLE_HEAD: &str = "| radio (vehicle seconds) | ending | failsafes | starts again | FC datagrams lost | GCS datagrams lost | decisions | bad frames FC / GCS | wall s | expected? |\n|---|---|---|---|---|---|---|---|---|---|";
+/// FC link "TCP": the vehicle's stream through [`FaultProxy::start_tcp`], whose faults act on
+/// chunks of 1-64 bytes, so its "datagrams" are those chunks; "FC reconnects" are the daemon's
+/// own, after a cut closed its connection (always 0 over UDP, which has none).
+pub const TABLE_HEAD: &str = "| FC link | radio (vehicle seconds) | ending | failsafes | starts again | FC datagrams (TCP: chunks) lost | GCS datagrams lost | decisions | bad frames FC / GCS | FC reconnects | wall s | expected? |\n|---|---|---|---|---|---|---|---|---|---|---|---|";
 
 /// Loss, duplicates, jitter and corruption on the vehicle link.
 pub fn lossy(drop: f64, duplicate: f64, jitter_s: f64, corrupt: f64) -> Faults {
@@ -352,11 +362,10 @@ async fn bad_radio_tcp_stream_loss_corruption_and_a_cut_connection_end_in_resume
     assert_eq!(st.connects, st.reconnects + 1, "{st:?}");
 }
 
-/// The whole matrix: `scripts/fault-matrix.sh` (prints the table with whether each ending was
-/// the one expected; fails on an ending the operator cannot read).
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "the full fault matrix, about 15 minutes: scripts/fault-matrix.sh"]
-async fn bad_radio_matrix() {
+/// The settings of the matrix on one vehicle link. Over TCP the same radios, but no
+/// reordering (a stream is written in order: a late chunk only delays the rest, which the
+/// jitter rows already do) and no ground-link cuts (the ground link is UDP in both halves).
+fn matrix(tcp: bool) -> Vec<Setting> {
     let mut settings = Vec::new();
     for drop in [0.0, 0.1, 0.3] {
         for dup in [0.0, 0.05] {
@@ -372,7 +381,7 @@ async fn bad_radio_matrix() {
                     gcs: lossy(drop, dup, jitter, 0.0),
                     fc_outage_s: 0.0,
                     gcs_outage_s: 0.0,
-                    fc_tcp: false,
+                    fc_tcp: tcp,
                     expect: Ending::Goal,
                 });
             }
@@ -389,25 +398,30 @@ async fn bad_radio_matrix() {
             gcs: lossy(0.0, 0.0, 0.0, corrupt),
             fc_outage_s: 0.0,
             gcs_outage_s: 0.0,
-            fc_tcp: false,
+            fc_tcp: tcp,
             expect: Ending::Goal,
         });
     }
-    for reorder in [0.1, 0.3] {
-        settings.push(Setting {
-            name: format!("FC {:.0} % reordered by 300 ms", reorder * 100.0),
-            fc: Faults {
-                reorder,
-                reorder_s: 0.3,
-                ..Faults::default()
-            },
-            gcs: Faults::default(),
-            fc_outage_s: 0.0,
-            gcs_outage_s: 0.0,
-            fc_tcp: false,
-            expect: Ending::Goal,
-        });
+    if !tcp {
+        for reorder in [0.1, 0.3] {
+            settings.push(Setting {
+                name: format!("FC {:.0} % reordered by 300 ms", reorder * 100.0),
+                fc: Faults {
+                    reorder,
+                    reorder_s: 0.3,
+                    ..Faults::default()
+                },
+                gcs: Faults::default(),
+                fc_outage_s: 0.0,
+                gcs_outage_s: 0.0,
+                fc_tcp: false,
+                expect: Ending::Goal,
+            });
+        }
     }
+    // Over TCP a cut closes the connection (and every new one while it lasts); the daemon
+    // reconnects after 100 ms of wall time, doubling (1.5 s, 4.5 s, ... of vehicle time at
+    // 15x), so a cut shorter than the timeout is back before it, as over UDP.
     for cut in [1.0, 2.0, 10.0, 20.0] {
         settings.push(Setting {
             name: format!("FC cut {cut:.0} s (timeout {:.0} s)", tmo_vehicle_s()),
@@ -415,7 +429,7 @@ async fn bad_radio_matrix() {
             gcs: Faults::default(),
             fc_outage_s: cut,
             gcs_outage_s: 0.0,
-            fc_tcp: false,
+            fc_tcp: tcp,
             expect: if cut > tmo_vehicle_s() {
                 Ending::GoalAfterFailsafe
             } else {
@@ -423,37 +437,65 @@ async fn bad_radio_matrix() {
             },
         });
     }
-    for cut in [10.0, 60.0] {
-        settings.push(Setting {
-            name: format!("GCS cut {cut:.0} s"),
-            fc: Faults::default(),
-            gcs: Faults::default(),
-            fc_outage_s: 0.0,
-            gcs_outage_s: cut,
-            fc_tcp: false,
-            expect: Ending::Goal,
-        });
+    if !tcp {
+        for cut in [10.0, 60.0] {
+            settings.push(Setting {
+                name: format!("GCS cut {cut:.0} s"),
+                fc: Faults::default(),
+                gcs: Faults::default(),
+                fc_outage_s: 0.0,
+                gcs_outage_s: cut,
+                fc_tcp: false,
+                expect: Ending::Goal,
+            });
+        }
     }
+    settings
+}
+
+/// The whole matrix: `scripts/fault-matrix.sh` (prints the table with whether each ending was
+/// the one expected; fails on an ending the operator cannot read). Every setting over UDP,
+/// then those of the vehicle link again over TCP. `FAULT_MATRIX_ONLY` picks the rows whose
+/// link and name (`"TCP FC cut"`, say) contain it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "the full fault matrix, about 20 minutes: scripts/fault-matrix.sh"]
+async fn bad_radio_matrix() {
+    let settings: Vec<(u64, Setting)> = (matrix(false).into_iter().enumerate())
+        .map(|(i, s)| (1000 + i as u64, s))
+        .chain(
+            matrix(true)
+                .into_iter()
+                .enumerate()
+                .map(|(i, s)| (2000 + i as u64, s)),
+        )
+        .collect();
     let only = std::env::var("FAULT_MATRIX_ONLY").ok();
     println!("{TABLE_HEAD}");
     let (mut unreadable, mut unexpected) = (Vec::new(), Vec::new());
-    for (i, s) in settings.iter().enumerate() {
-        if only.as_deref().is_some_and(|o| !s.name.contains(o)) {
+    for (seed, s) in &settings {
+        let link = if s.fc_tcp { "TCP" } else { "UDP" };
+        if only
+            .as_deref()
+            .is_some_and(|o| !format!("{link} {}", s.name).contains(o))
+        {
             continue;
         }
-        let f = fly(s, 1000 + i as u64).await;
+        let f = fly(s, *seed).await;
         let said = if f.ending == s.expect {
             "yes".to_string()
         } else {
             unexpected.push(format!(
-                "{}: expected {}, got {}",
+                "{link} {}: expected {}, got {}",
                 s.name, s.expect, f.ending
             ));
             format!("no ({})", s.expect)
         };
         println!("{} {said} |", row(s, &f));
         if matches!(f.ending, Ending::Unreadable(_)) {
-            unreadable.push(format!("{}: {} (texts {:?})", s.name, f.ending, f.texts));
+            unreadable.push(format!(
+                "{link} {}: {} (texts {:?})",
+                s.name, f.ending, f.texts
+            ));
         }
     }
     println!(

@@ -460,10 +460,15 @@ async fn soak_repeated_missions_in_lockstep() {
     );
     // Flat: after the first quarter (allocator warm-up), RSS grows by less than 8 MB.
     assert!(*rss.last().unwrap() < warm + 8 * 1024, "RSS grew: {rss:?}");
-    assert!(
-        tail.iter().any(|l| l.starts_with("leeway fly: stopped")),
-        "{lines:?}"
-    );
+    let stopped = tail
+        .iter()
+        .find(|l| l.starts_with("leeway fly: stopped"))
+        .unwrap_or_else(|| panic!("{lines:?}"));
+    // Forwarded traffic may be shed when a station cannot keep up (by design); our own
+    // messages and what the vehicle and the stations sent us must all have been taken.
+    for kind in ["own 0,", "inbound 0)"] {
+        assert!(stopped.contains(kind), "dropped: {stopped}");
+    }
     assert!(
         !lines
             .iter()

@@ -30,6 +30,7 @@ use crate::pilot::guidance::DecisionRecord;
 use crate::pilot::phase::Phase;
 use crate::policy::{FitError, Policy};
 use control_loop::ControlLoop;
+pub use queues::Dropped;
 use receivers::Counters;
 use std::future::Future;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -67,8 +68,8 @@ pub struct Summary {
     /// The decisions, in order; the first 2¹⁷.
     pub decisions: Vec<DecisionRecord>,
     pub setpoints_sent: u64,
-    /// Messages dropped because a send queue was full.
-    pub dropped: u64,
+    /// Messages dropped because a queue was full, by kind.
+    pub dropped: Dropped,
     pub fc_stats: LinkStats,
     pub gcs_stats: LinkStats,
     /// Wall time from the telemetry message that triggered each setpoint to its hand-off to
@@ -88,7 +89,7 @@ impl Default for Summary {
             phase: Phase::Idle,
             decisions: Vec::new(),
             setpoints_sent: 0,
-            dropped: 0,
+            dropped: Dropped::default(),
             fc_stats: LinkStats::default(),
             gcs_stats: LinkStats::default(),
             setpoint_latency_us: Vec::new(),
@@ -124,7 +125,7 @@ pub async fn run(
         _ = &mut shutdown => return Err(DaemonError::Profile(profile::ProfileError::Stopped)),
     };
     let counters = Counters {
-        dropped: Arc::new(AtomicU64::new(0)),
+        dropped: Arc::new(queues::Drops::default()),
         taken: Arc::new(AtomicU64::new(0)),
         superseded: Arc::new(AtomicU64::new(0)),
     };
@@ -189,7 +190,7 @@ pub async fn run(
     tokio::join!(cl.to_fc.drain(DRAIN), cl.to_gcs.drain(DRAIN));
     let mut summary = std::mem::take(&mut cl.summary);
     summary.phase = cl.guidance.phase();
-    summary.dropped = counters.dropped.load(Ordering::Relaxed);
+    summary.dropped = counters.dropped.snapshot();
     summary.telemetry_superseded = counters.superseded.load(Ordering::Relaxed);
     summary.fc_stats = fc_link.stats();
     summary.gcs_stats = gcs_link.stats();

@@ -11,6 +11,63 @@ use tokio::sync::mpsc;
 /// Depth of each link's send queue.
 const SEND_QUEUE: usize = 1024;
 
+/// What full queues dropped, by kind (shared by every queue of both links), since which
+/// kind tells whether a drop matters: our own messages and the inbound ones (the vehicle's
+/// acks and stick reports, the stations' requests) must never go; forwarded traffic is
+/// shed when a peer cannot keep up, by design (ours is served first).
+#[derive(Debug, Default)]
+pub(super) struct Drops {
+    pub own: AtomicU64,
+    pub forwarded: AtomicU64,
+    pub inbound: AtomicU64,
+}
+
+impl Drops {
+    /// One more `kind` dropped.
+    pub fn count(kind: &AtomicU64) {
+        kind.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// The counts so far.
+    pub fn snapshot(&self) -> Dropped {
+        Dropped {
+            own: self.own.load(Ordering::Relaxed),
+            forwarded: self.forwarded.load(Ordering::Relaxed),
+            inbound: self.inbound.load(Ordering::Relaxed),
+        }
+    }
+}
+
+/// Messages dropped on a full queue, by kind (see [`Drops`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Dropped {
+    /// Ours (setpoints, commands, replies, texts) to either link.
+    pub own: u64,
+    /// Forwarded from one link to the other.
+    pub forwarded: u64,
+    /// Received and not taken up: acks, stick reports, takeovers, requests.
+    pub inbound: u64,
+}
+
+impl Dropped {
+    pub fn total(&self) -> u64 {
+        self.own + self.forwarded + self.inbound
+    }
+}
+
+impl std::fmt::Display for Dropped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} messages dropped (own {}, forwarded {}, inbound {})",
+            self.total(),
+            self.own,
+            self.forwarded,
+            self.inbound
+        )
+    }
+}
+
 /// What a sender task puts on its link.
 pub(super) enum Out {
     /// Our own message (our header).
@@ -34,18 +91,18 @@ pub(super) struct Sender {
     own: mpsc::Sender<Out>,
     forwarded: mpsc::Sender<Out>,
     /// Shared by every queue of both links: what the summary reports as dropped.
-    dropped: Arc<AtomicU64>,
+    dropped: Arc<Drops>,
 }
 
 impl Sender {
     /// Queue `out` without waiting; a full queue drops it and counts the drop.
     pub(super) fn send(&self, out: Out) {
-        let q = match out {
-            Out::Own(_) | Out::OwnAs(..) | Out::Flush(_) => &self.own,
-            _ => &self.forwarded,
+        let (q, kind) = match out {
+            Out::Own(_) | Out::OwnAs(..) | Out::Flush(_) => (&self.own, &self.dropped.own),
+            _ => (&self.forwarded, &self.dropped.forwarded),
         };
         if q.try_send(out).is_err() {
-            self.dropped.fetch_add(1, Ordering::Relaxed);
+            Drops::count(kind);
         }
     }
 
@@ -64,7 +121,7 @@ impl Sender {
 }
 
 /// Start `link`'s sender task; drops are counted in `dropped`.
-pub(super) fn spawn_sender(link: Arc<Link>, dropped: Arc<AtomicU64>, drain: Duration) -> Sender {
+pub(super) fn spawn_sender(link: Arc<Link>, dropped: Arc<Drops>, drain: Duration) -> Sender {
     let (own, mut own_rx) = mpsc::channel::<Out>(SEND_QUEUE);
     let (forwarded, mut fwd_rx) = mpsc::channel::<Out>(SEND_QUEUE);
     tokio::spawn(async move {
@@ -92,5 +149,37 @@ pub(super) fn spawn_sender(link: Arc<Link>, dropped: Arc<AtomicU64>, drain: Dura
         own,
         forwarded,
         dropped,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A full queue drops and counts by kind: own messages apart from forwarded ones.
+    #[test]
+    fn a_full_queue_counts_its_drops_by_kind() {
+        let (own, _own_rx) = mpsc::channel::<Out>(1);
+        let (forwarded, _fwd_rx) = mpsc::channel::<Out>(2);
+        let drops = Arc::new(Drops::default());
+        let s = Sender {
+            own,
+            forwarded,
+            dropped: drops.clone(),
+        };
+        for _ in 0..3 {
+            s.own(MavMessage::HEARTBEAT(Default::default()));
+        }
+        for _ in 0..5 {
+            s.send(Out::Raw(vec![0xfd]));
+        }
+        Drops::count(&drops.inbound);
+        let d = drops.snapshot();
+        assert_eq!((d.own, d.forwarded, d.inbound), (2, 3, 1));
+        assert_eq!(d.total(), 6);
+        assert_eq!(
+            d.to_string(),
+            "6 messages dropped (own 2, forwarded 3, inbound 1)"
+        );
     }
 }

@@ -9,7 +9,7 @@
 //!
 //! Neither ever waits on the control loop: a full queue drops and counts.
 
-use super::queues::{Out, Sender};
+use super::queues::{Drops, Out, Sender};
 use crate::daemon::acks;
 use crate::daemon::gcs::{self, Grant, Request, Route};
 use crate::daemon::origin::FcGeo;
@@ -79,8 +79,8 @@ pub(super) struct Inbox {
 
 /// What the receivers share with the control loop's accounting.
 pub(super) struct Counters {
-    /// Messages dropped on a full queue (both links, both directions).
-    pub dropped: Arc<AtomicU64>,
+    /// Messages dropped on a full queue (both links, both directions), by kind.
+    pub dropped: Arc<Drops>,
     /// `LOCAL_POSITION_NED`s the control loop has taken up (it stores, the receiver reads).
     pub taken: Arc<AtomicU64>,
     /// Positions superseded before the control loop took them up.
@@ -149,7 +149,7 @@ struct FcReceiver {
     sticks: mpsc::Sender<RcChannels>,
     /// Ours: acks addressed to us are our requests' answers.
     system_id: u8,
-    dropped: Arc<AtomicU64>,
+    dropped: Arc<Drops>,
     taken: Arc<AtomicU64>,
     superseded: Arc<AtomicU64>,
 }
@@ -181,7 +181,7 @@ async fn flight_controller(rx: FcReceiver) -> Result<Infallible, LinkError> {
                     let own = rx.telemetry.borrow().0.fc
                         == Some((f.header.system_id as u8, f.header.component_id));
                     if own && rx.sticks.try_send(telemetry::rc_channels(r)).is_err() {
-                        rx.dropped.fetch_add(1, Ordering::Relaxed);
+                        Drops::count(&rx.dropped.inbound);
                     }
                 }
                 MavMessage::COMMAND_ACK(a) => {
@@ -193,7 +193,7 @@ async fn flight_controller(rx: FcReceiver) -> Result<Infallible, LinkError> {
                     if let Some((req, v)) = acks::verdict(a, us, recent) {
                         warning = None;
                         if rx.events.try_send(Event::Ack(req, v)).is_err() {
-                            rx.dropped.fetch_add(1, Ordering::Relaxed);
+                            Drops::count(&rx.dropped.inbound);
                         }
                     }
                 }
@@ -235,13 +235,13 @@ struct GcsReceiver {
     system_id: u8,
     /// Who may change things (the config's `gcs_allow`; empty: everyone).
     allow: Vec<Grant>,
-    dropped: Arc<AtomicU64>,
+    dropped: Arc<Drops>,
 }
 
 impl GcsReceiver {
     fn request(&self, header: MavHeader, r: Request) {
         if self.requests.try_send((header, r)).is_err() {
-            self.dropped.fetch_add(1, Ordering::Relaxed);
+            Drops::count(&self.dropped.inbound);
         }
     }
 }
@@ -262,7 +262,7 @@ async fn ground_stations(rx: GcsReceiver) -> Result<Infallible, LinkError> {
             };
             if let Some(t) = gcs::takeover(m, &f.header, rx.system_id) {
                 if rx.events.try_send(Event::Hands(t)).is_err() {
-                    rx.dropped.fetch_add(1, Ordering::Relaxed);
+                    Drops::count(&rx.dropped.inbound);
                 }
             }
             match gcs::route_from(m, rx.system_id, writer) {
