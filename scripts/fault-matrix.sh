@@ -9,6 +9,10 @@
 # (byte loss and corruption inside frames, cuts that close the connection). About 20 minutes.
 #   scripts/fault-matrix.sh [SUBSTRING]   (only the rows whose "LINK NAME" contains it: "TCP",
 #                                          "UDP FC cut", "jitter")
+# FAULT_MATRIX_SPEEDUP=K (1-15, default 15) flies at K x real time instead: the radio's times
+# stay the vehicle's, the daemon's setpoints stay 10 Hz of wall time, i.e. 10/K Hz of the vehicle's.
+# FAULT_MATRIX_TRACE=1 prints each flight's decisions (measured state, scores, predicted cells)
+# and the texts the ground station heard.
 # The README's test command flies three representative settings, one of them over TCP
 # (`cargo test --test daemon bad_radio_`).
 set -euo pipefail

@@ -4,10 +4,10 @@
 //! operator reads off the ground link (`lw_phase` = hold): the goal, the goal after a telemetry
 //! failsafe and a resume, or a hold that says why; each setting states which.
 //!
-//! Times in a [`Setting`] are vehicle seconds. The SITL runs at [`SPEEDUP`]× real time, so the
-//! proxies scale them by 1/[`SPEEDUP`], and the daemon's telemetry timeout is
-//! [`TMO_WALL_S`] of wall time, i.e. [`tmo_vehicle_s`] of the vehicle's (the daemon's watchdog
-//! runs on the companion's clock). The ground station acts as an operator would: it repeats a
+//! Times in a [`Setting`] are vehicle seconds. The SITL runs at [`speedup`]× real time (15, or
+//! `FAULT_MATRIX_SPEEDUP`), so the proxies scale them by 1/[`speedup`], and the daemon's
+//! telemetry timeout is [`TMO_VEHICLE_S`] of vehicle time, i.e. 1/[`speedup`] of that in wall
+//! time (the daemon's watchdog runs on the companion's clock). The ground station acts as an operator would: it repeats a
 //! start or resume until the daemon takes it (acks can be lost), resumes after a failsafe
 //! once the daemon takes the resume (it refuses while telemetry is stale), and starts again
 //! after a refused arm (its commands to the vehicle can be lost too).
@@ -23,19 +23,25 @@ use leeway::link::dialect::*;
 use leeway::pilot::phase::{HoldReason, Phase};
 use std::time::{Duration, Instant};
 
-/// The SITL's speed-up in these flights.
+/// The SITL's speed-up in these flights unless `FAULT_MATRIX_SPEEDUP` says otherwise.
 pub const SPEEDUP: f64 = 15.0;
-/// The daemon's telemetry timeout, wall seconds: long enough that a loaded machine's stall
-/// does not pass for a lost link.
-pub const TMO_WALL_S: f64 = 0.4;
+/// The daemon's telemetry timeout, vehicle seconds: at 15× that is 0.4 s of wall time, long
+/// enough that a loaded machine's stall does not pass for a lost link.
+pub const TMO_VEHICLE_S: f64 = 6.0;
 /// An outage starts this long (vehicle time) after the start was taken: mid-flight.
 const OUTAGE_AFTER_S: f64 = 40.0;
-/// Give a flight this much wall time (a clean one takes about 25 s at 15×).
-const FLIGHT_WALL_S: f64 = 150.0;
+/// Give a flight this much vehicle time (a clean one takes about 300 s).
+const FLIGHT_VEHICLE_S: f64 = 2250.0;
 
-/// The telemetry timeout in vehicle seconds.
-pub fn tmo_vehicle_s() -> f64 {
-    TMO_WALL_S * SPEEDUP
+/// The speed-up: `FAULT_MATRIX_SPEEDUP` (1-15; lower is closer to a real radio, on which the
+/// daemon's 10 Hz of setpoints are 10 Hz of vehicle time, not 0.67 Hz as at 15×), else
+/// [`SPEEDUP`].
+pub fn speedup() -> f64 {
+    std::env::var("FAULT_MATRIX_SPEEDUP")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|k| (1.0..=SPEEDUP).contains(k))
+        .unwrap_or(SPEEDUP)
 }
 
 /// How a flight ended, as the operator reads it.
@@ -104,14 +110,14 @@ fn lw_phase(m: &MavMessage) -> Option<u8> {
 }
 
 fn secs(vehicle_s: f64) -> Duration {
-    Duration::from_secs_f64(vehicle_s / SPEEDUP)
+    Duration::from_secs_f64(vehicle_s / speedup())
 }
 
 /// Fly `s` once with the proxies seeded from `seed`.
 pub async fn fly(s: &Setting, seed: u64) -> Flown {
-    let k = 1.0 / SPEEDUP;
+    let k = 1.0 / speedup();
     let t0 = Instant::now();
-    let sitl = start_sitl("II", SPEEDUP).await;
+    let sitl = start_sitl("II", speedup()).await;
     let (fc, seed_fc) = (s.fc.scaled(k), seed);
     let fcp = if s.fc_tcp {
         FaultProxy::start_tcp(sitl.addr, fc, fc, seed_fc).await
@@ -122,7 +128,7 @@ pub async fn fly(s: &Setting, seed: u64) -> Flown {
         fcp.front,
         RawFlyConfig {
             fc: s.fc_tcp.then(|| format!("tcpout:{}", fcp.front)),
-            telemetry_timeout: Some(TMO_WALL_S),
+            telemetry_timeout: Some(TMO_VEHICLE_S * k),
             ..Default::default()
         },
     );
@@ -135,7 +141,7 @@ pub async fn fly(s: &Setting, seed: u64) -> Flown {
     )
     .await;
     let mut gcs = Gcs::open(gp.front).await;
-    let deadline = t0 + Duration::from_secs_f64(FLIGHT_WALL_S);
+    let deadline = t0 + secs(FLIGHT_VEHICLE_S);
     let mut phase: Option<u8> = None;
     let (mut failsafes, mut restarts) = (0usize, 0usize);
     let mut next_ask = Instant::now();
@@ -305,7 +311,7 @@ async fn bad_radio_loss_jitter_corruption_and_an_outage_end_where_the_operator_e
             expect: Ending::Goal,
         },
         Setting {
-            name: format!("FC cut 20 s (timeout {:.0} s)", tmo_vehicle_s()),
+            name: format!("FC cut 20 s (timeout {:.0} s)", TMO_VEHICLE_S),
             fc: Faults::default(),
             gcs: Faults::default(),
             fc_outage_s: 20.0,
@@ -337,7 +343,7 @@ async fn bad_radio_tcp_stream_loss_corruption_and_a_cut_connection_end_in_resume
         name: format!(
             "FC over TCP: 2 % of chunks lost, 1 % cut short, 1 % bit-flipped, 200 ms jitter; \
              cut 10 s (timeout {:.0} s)",
-            tmo_vehicle_s()
+            TMO_VEHICLE_S
         ),
         fc: Faults {
             drop: 0.02,
@@ -424,13 +430,13 @@ fn matrix(tcp: bool) -> Vec<Setting> {
     // 15x), so a cut shorter than the timeout is back before it, as over UDP.
     for cut in [1.0, 2.0, 10.0, 20.0] {
         settings.push(Setting {
-            name: format!("FC cut {cut:.0} s (timeout {:.0} s)", tmo_vehicle_s()),
+            name: format!("FC cut {cut:.0} s (timeout {:.0} s)", TMO_VEHICLE_S),
             fc: Faults::default(),
             gcs: Faults::default(),
             fc_outage_s: cut,
             gcs_outage_s: 0.0,
             fc_tcp: tcp,
-            expect: if cut > tmo_vehicle_s() {
+            expect: if cut > TMO_VEHICLE_S {
                 Ending::GoalAfterFailsafe
             } else {
                 Ending::Goal
@@ -481,6 +487,14 @@ async fn bad_radio_matrix() {
             continue;
         }
         let f = fly(s, *seed).await;
+        if std::env::var_os("FAULT_MATRIX_TRACE").is_some() {
+            for d in f.summary.iter().flat_map(|s| &s.decisions) {
+                eprintln!("TRACE {d:?}");
+            }
+            for t in &f.texts {
+                eprintln!("TEXT {t}");
+            }
+        }
         let said = if f.ending == s.expect {
             "yes".to_string()
         } else {
