@@ -31,5 +31,5 @@ for t in "${targets[@]}"; do
     rm -rf "corpus/$t"
     mv "$work" "corpus/$t"
     printf '==> %s: %s files -> %s files, %s\n' "$t" "$before" \
-        "$(find "corpus/$t" -type f | wc -l)" "$(du -sh "corpus/$t" | cut -f1)"
+        "$(find "corpus/$t" -type f | wc -l)" "$(du -sh --apparent-size "corpus/$t" | cut -f1)"
 done
