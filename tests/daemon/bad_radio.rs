@@ -37,11 +37,13 @@ const FLIGHT_VEHICLE_S: f64 = 2250.0;
 /// daemon's 10 Hz of setpoints are 10 Hz of vehicle time, not 0.67 Hz as at 15×), else
 /// [`SPEEDUP`].
 pub fn speedup() -> f64 {
-    std::env::var("FAULT_MATRIX_SPEEDUP")
-        .ok()
-        .and_then(|v| v.parse::<f64>().ok())
-        .filter(|k| (1.0..=SPEEDUP).contains(k))
-        .unwrap_or(SPEEDUP)
+    let Ok(v) = std::env::var("FAULT_MATRIX_SPEEDUP") else {
+        return SPEEDUP;
+    };
+    match v.parse::<f64>() {
+        Ok(k) if (1.0..=SPEEDUP).contains(&k) => k,
+        _ => panic!("FAULT_MATRIX_SPEEDUP={v:?}: expected a number from 1 to {SPEEDUP}"),
+    }
 }
 
 /// How a flight ended, as the operator reads it.
