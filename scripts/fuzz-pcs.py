@@ -23,6 +23,7 @@ import collections
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -132,6 +133,8 @@ def where(file):
 
 
 def main():
+    # Piped into `head`, stop quietly as other command-line tools do.
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("target")
     ap.add_argument("dirs", nargs="+", metavar="DIR")

@@ -76,11 +76,26 @@ pub fn resample(
     let ground = ground_size(grid, &crs, to_wgs84);
     let span = [needed.x_hi - needed.x_lo, needed.y_hi - needed.y_lo];
     let mut h = ground[0].min(ground[1]) / 2.0;
-    let count = |h: f64| -> [usize; 2] { span.map(|s| ((s / h).ceil() as usize).max(1) + 1) };
+    // Saturating: an area of 1e63 m (a valid f64 the fuzzer found) counts usize::MAX nodes,
+    // and the coarsening below then brings it to MAX_NODES.
+    let count = |h: f64| -> [usize; 2] {
+        span.map(|s| {
+            let cells = ((s / h).ceil() as usize).max(1);
+            cells.saturating_add(1)
+        })
+    };
     if !(h.is_finite() && h > 0.0) {
         return Err(RasterError::Format {
             path: path.to_path_buf(),
             message: format!("pixels of {ground:?} m on the ground, expected sizes > 0"),
+        });
+    }
+    if !span.iter().all(|s| s.is_finite()) {
+        return Err(RasterError::Format {
+            path: path.to_path_buf(),
+            message: format!(
+                "the mission area spans {span:?} m, expected finite sizes to resample onto"
+            ),
         });
     }
     while count(h)[0].saturating_mul(count(h)[1]) > MAX_NODES {
@@ -252,6 +267,26 @@ mod tests {
             "{text}"
         );
         assert!(text.contains("utm16n-collar.tif"), "{text}");
+    }
+
+    /// Found by the mission fuzz target from a GeoTIFF seed: `hi = 1e63` overflowed the node
+    /// count (`fuzz/regressions/mission/area-1e63-over-a-geotiff`). Now a huge area is
+    /// coarsened and leaves the raster, and an infinite one is refused by name.
+    #[test]
+    fn an_area_too_wide_to_count_is_refused_not_overflowed() {
+        let huge = Extent {
+            x_hi: 1.07e63,
+            ..area(100.5)
+        };
+        let e = load("utm16n.tif", huge).unwrap_err().to_string();
+        assert!(e.contains("the mission area leaves the raster"), "{e}");
+        let infinite = Extent {
+            x_lo: -1e308,
+            x_hi: 1e308,
+            ..area(100.5)
+        };
+        let e = load("utm16n.tif", infinite).unwrap_err().to_string();
+        assert!(e.contains("expected finite sizes"), "{e}");
     }
 
     #[test]
