@@ -155,14 +155,16 @@ def main():
         now = covered(binary, a.dirs, os.path.join(work, "dirs"))
         base = covered(binary, a.base, os.path.join(work, "base")) if a.base else None
 
-    places = [where(f) for _, f, _ in symbolize(binary, table)]
+    # One symbolization of the whole table serves every report (function, file, line).
+    syms = symbolize(binary, table)
+    places = [where(f) for _, f, _ in syms]
     total = collections.Counter(c for c, _ in places)
     cov = collections.Counter(places[i][0] for i in now)
     if a.missed:
         missed = [i for i, (c, _) in enumerate(places) if c == a.missed and i not in now]
-        syms = symbolize(binary, [table[i] for i in missed])
         print(f"{a.target}: {len(missed)} PCs of {a.missed} not covered by {' '.join(a.dirs)}")
-        for i, (func, file, line) in zip(missed, syms):
+        for i in missed:
+            func, _, line = syms[i]
             print(f"{table[i] or 0:#x}  {func}  ({places[i][1]}:{line})")
         return
     if base is None:
@@ -184,8 +186,8 @@ def main():
             if c == crate:
                 print(f"         {m:5d}  {rel}")
     if a.list:
-        syms = symbolize(binary, [table[i] for i in new])
-        for i, (func, file, line) in zip(new, syms):
+        for i in new:
+            func, _, line = syms[i]
             print(f"{table[i] or 0:#x}  {places[i][0]}: {func}  ({places[i][1]}:{line})")
 
 
