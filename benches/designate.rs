@@ -25,6 +25,10 @@ fn bench(c: &mut Criterion) {
     c.bench_function("load ridge.toml (45x45 raster)", |b| {
         b.iter(|| mission::load(black_box(&shipped("ridge.toml"))).unwrap())
     });
+    // A DEM in a projected CRS resampled onto the mission's local plane (src/terrain/resample.rs).
+    c.bench_function("load maunga-whau.toml (UTM raster resampled)", |b| {
+        b.iter(|| mission::load(black_box(&shipped("maunga-whau.toml"))).unwrap())
+    });
     c.bench_function("designate terrain:0.4 paper-hills (400 cells)", |b| {
         b.iter(|| designate(black_box(&paper.wind), &paper.grid, &paper.terrain))
     });

@@ -13,11 +13,13 @@
 
 use crate::daemon::config::{self, FlyConfig, RateSource};
 use crate::daemon::gcs::{self, Request, Route};
+use crate::daemon::mission_protocol::Refusal;
 use crate::daemon::params::Tunables;
-use crate::link::dialect::MavMessage;
+use crate::link::dialect::{MavMessage, MavMissionResult};
 use crate::link::frame::{parse_datagram, Content, Frame, ParseCounts, StreamParser, MAX_FRAME};
 use crate::link::Signing;
 use crate::pilot::decision::Rule;
+use crate::pilot::frames::FrameMap;
 use mavlink::{MAVLinkV2MessageRaw, Message};
 use std::path::Path;
 
@@ -231,8 +233,10 @@ pub fn fly_config(data: &[u8]) {
 }
 
 /// `PARAM_SET`, `PARAM_REQUEST_READ`, `COMMAND_LONG` and the rest through the pure
-/// ground-station side: the first byte picks who the sender is and whether a flight is under
-/// way, the rest is parsed as a datagram (checksums fixed up) and each message routed, its
+/// ground-station side: the first byte picks who the sender is, whether a flight is under
+/// way, which frames the mission protocol can place points in (a site or none, the flight
+/// controller's frame checked or not) and whether the daemon's check accepts an uploaded
+/// point; the rest is parsed as a datagram (checksums fixed up) and each message routed, its
 /// parameter set or read answered, as the daemon does. A refused `PARAM_SET` changes nothing.
 pub fn gcs(data: &[u8]) {
     let Some((&sel, rest)) = data.split_first() else {
@@ -256,14 +260,29 @@ pub fn gcs(data: &[u8]) {
     let (frames, _) = parse_datagram(&fix_frames(rest, None), None);
     // The mission protocol sees every mission message routed to us, on a clock that moves.
     let mut proto = crate::daemon::mission_protocol::MissionProtocol::default();
+    let site = crate::mission::Site {
+        lat_deg: 47.0,
+        lon_deg: 8.0,
+    };
+    let origin = crate::pilot::frames::Geodetic {
+        lat_deg: 47.001,
+        lon_deg: 8.002,
+        alt_m: 430.0,
+    };
+    // The daemon's four cases: a site with the FC frame not (yet) checked, no site, no site
+    // with the frames one, a site with the FC's EKF origin read.
+    let (site, fc_frame) = match sel >> 4 & 3 {
+        0 => (Some(site), None),
+        1 => (None, None),
+        2 => (None, Some(FrameMap::Same)),
+        _ => (Some(site), Some(FrameMap::Site { site, origin })),
+    };
+    let accept = sel & 0x40 == 0;
     let current = crate::daemon::mission_protocol::Current {
         destination: [0.0, 0.0],
-        site: Some(crate::mission::Site {
-            lat_deg: 47.0,
-            lon_deg: 8.0,
-        }),
+        site,
         cruise_agl: 5.0,
-        fc_frame: None,
+        fc_frame,
     };
     for (k, f) in frames.into_iter().enumerate() {
         let Content::Message(msg) = &f.content else {
@@ -301,7 +320,16 @@ pub fn gcs(data: &[u8]) {
             Request::Mission(m) => {
                 let now = k as f64 * 0.5;
                 let peer = (f.header.system_id as u8, f.header.component_id);
-                let _ = proto.on_message(now, peer, &m, &current, |_| Ok(()));
+                let _ = proto.on_message(now, peer, &m, &current, |_| {
+                    if accept {
+                        Ok(())
+                    } else {
+                        Err(Refusal {
+                            result: MavMissionResult::MAV_MISSION_DENIED,
+                            reason: "fuzz: refused".into(),
+                        })
+                    }
+                });
                 let _ = proto.tick(now);
             }
             Request::Reposition(m) => {

@@ -140,15 +140,27 @@ pub fn resample(
             r => r,
         }
     };
-    // Heights in parallel, a failing node as NaN; then the first failing node in lattice
-    // order is converted again for its error, so the message does not depend on threads.
-    let z: Vec<f64> = (0..nx * ny)
+    // Heights in parallel, stopping at the first failing node any thread meets: an area that
+    // leaves the raster is refused after a few nodes, not after all of them (it was 8 s for
+    // an area of 4 million nodes, fuzz/regressions/mission/area-1e63-over-a-geotiff). The
+    // error reported is then the first failing node in lattice order, so the message does
+    // not depend on threads.
+    let z = match (0..nx * ny)
         .into_par_iter()
-        .map(|k| node(k).unwrap_or(f64::NAN))
-        .collect();
-    if let Some(k) = z.iter().position(|v| v.is_nan()) {
-        node(k)?;
-    }
+        .map(node)
+        .collect::<Result<Vec<f64>, _>>()
+    {
+        Ok(z) => z,
+        Err(met) => {
+            let first = (0..nx * ny)
+                .into_par_iter()
+                .position_first(|k| node(k).is_err());
+            return Err(match first.map(node) {
+                Some(Err(e)) => e,
+                _ => met,
+            });
+        }
+    };
     let raster = Raster::from_local(nx, ny, h, needed.x_lo, needed.y_lo, z).ok_or_else(|| {
         RasterError::Format {
             path: path.to_path_buf(),
@@ -287,6 +299,36 @@ mod tests {
         };
         let e = load("utm16n.tif", infinite).unwrap_err().to_string();
         assert!(e.contains("expected finite sizes"), "{e}");
+    }
+
+    /// An area that leaves the raster at once is refused after a few nodes, not after the
+    /// 4 million of its lattice (8 s, found replaying the fuzz regressions), and the node
+    /// named is still the first in lattice order.
+    #[test]
+    fn an_area_off_the_raster_is_refused_without_resampling_it_all() {
+        let path = fixture("utm16n.tif");
+        let Opened::Georeferenced { grid, crs, .. } = open(&path, Format::GeoTiff).unwrap() else {
+            panic!("utm16n.tif is georeferenced");
+        };
+        let converted = std::sync::atomic::AtomicUsize::new(0);
+        let to_wgs84 = |p: [f64; 2]| {
+            converted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            SITE.to_geodetic(p)
+        };
+        // 100 km of area south-west of the 300 m raster: 4 million nodes once coarsened.
+        let far = Extent {
+            x_lo: -100_000.0,
+            x_hi: 0.0,
+            y_lo: -100_000.0,
+            y_hi: 0.0,
+        };
+        let e = resample(&grid, crs, far, &to_wgs84, &path).unwrap_err();
+        let RasterError::Leaves { local, .. } = &e else {
+            panic!("{e}");
+        };
+        assert_eq!(*local, [-100_000.0, -100_000.0], "{e}");
+        let n = converted.load(std::sync::atomic::Ordering::Relaxed);
+        assert!(n < 10_000, "{n} nodes converted for a refusal");
     }
 
     #[test]
