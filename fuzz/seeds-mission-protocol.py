@@ -10,7 +10,6 @@ import os
 from pymavlink.dialects.v20 import common as mavlink
 
 mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
-mav.robust_parsing = True
 US, COMP = 1, 191          # the daemon: system 1 (selector 0b0000xx), component 191
 GLOBAL, LOCAL = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_FRAME_LOCAL_NED
 WP = mavlink.MAV_CMD_NAV_WAYPOINT

@@ -214,12 +214,21 @@ mod tests {
     }
 
     fn load(name: &str, needed: Extent) -> Result<Raster, RasterError> {
+        load_with(name, needed, &|p| SITE.to_geodetic(p))
+    }
+
+    /// [`load`] through another local → WGS84 conversion (one that counts its calls).
+    fn load_with(
+        name: &str,
+        needed: Extent,
+        to_wgs84: &(dyn Fn([f64; 2]) -> (f64, f64) + Sync),
+    ) -> Result<Raster, RasterError> {
         let path = fixture(name);
         let Opened::Georeferenced { grid, crs, .. } = open(&path, Format::of(&path).unwrap())?
         else {
             panic!("{name} is georeferenced");
         };
-        resample(&grid, crs, needed, &|p| SITE.to_geodetic(p), &path)
+        resample(&grid, crs, needed, to_wgs84, &path)
     }
 
     /// Every CRS we read, GeoTIFF and ESRI ASCII + .prj as GDAL wrote them: the resampled
@@ -306,10 +315,6 @@ mod tests {
     /// named is still the first in lattice order.
     #[test]
     fn an_area_off_the_raster_is_refused_without_resampling_it_all() {
-        let path = fixture("utm16n.tif");
-        let Opened::Georeferenced { grid, crs, .. } = open(&path, Format::GeoTiff).unwrap() else {
-            panic!("utm16n.tif is georeferenced");
-        };
         let converted = std::sync::atomic::AtomicUsize::new(0);
         let to_wgs84 = |p: [f64; 2]| {
             converted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -322,7 +327,7 @@ mod tests {
             y_lo: -100_000.0,
             y_hi: 0.0,
         };
-        let e = resample(&grid, crs, far, &to_wgs84, &path).unwrap_err();
+        let e = load_with("utm16n.tif", far, &to_wgs84).unwrap_err();
         let RasterError::Leaves { local, .. } = &e else {
             panic!("{e}");
         };
