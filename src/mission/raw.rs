@@ -6,6 +6,7 @@
 //! optional fields, rather than serde-tagged enums, so that toml keeps line/column spans for
 //! every key and the checker can say "`radius` is only for circles".
 
+use super::table_only::{option_table, option_tables, table, tables, Table};
 use serde::Deserialize;
 
 /// The whole file. See `mission/README.md` for every key with units and defaults.
@@ -13,39 +14,46 @@ use serde::Deserialize;
 #[serde(deny_unknown_fields, expecting = "a mission table")]
 pub struct RawMission {
     pub name: Option<String>,
+    #[serde(default, deserialize_with = "option_table")]
     pub site: Option<RawSite>,
+    #[serde(deserialize_with = "table")]
     pub grid: RawGrid,
+    #[serde(deserialize_with = "table")]
     pub vehicle: RawVehicle,
+    #[serde(deserialize_with = "table")]
     pub terrain: RawTerrain,
+    #[serde(deserialize_with = "table")]
     pub wind: RawWind,
+    #[serde(deserialize_with = "table")]
     pub destination: RawPoint,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "tables")]
     pub starts: Vec<RawStart>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "tables")]
     pub obstacles: Vec<RawObstacle>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "table")]
     pub rewards: RawRewards,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "table")]
     pub solver: RawSolver,
 }
 
 /// `[grid]`: the four axes.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a table with axes x, y, psi and rate"
-)]
+#[serde(deny_unknown_fields)]
 pub struct RawGrid {
+    #[serde(deserialize_with = "table")]
     pub x: RawAxis,
+    #[serde(deserialize_with = "table")]
     pub y: RawAxis,
+    #[serde(deserialize_with = "table")]
     pub psi: RawAxis,
+    #[serde(deserialize_with = "table")]
     pub rate: RawAxis,
 }
 
 /// One axis `[lo, hi)` in `n` cells. `n` is read signed so that `n = 0` or `n = -3` reaches
 /// the checker's message instead of a type error.
 #[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "an axis table { lo, hi, n }")]
+#[serde(deny_unknown_fields)]
 pub struct RawAxis {
     pub lo: f64,
     pub hi: f64,
@@ -54,10 +62,7 @@ pub struct RawAxis {
 
 /// `[vehicle]`.
 #[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a table with alpha_deg_s2, a_h, period_s, v_x0 and cruise_agl"
-)]
+#[serde(deny_unknown_fields)]
 pub struct RawVehicle {
     pub alpha_deg_s2: f64,
     pub a_h: f64,
@@ -68,10 +73,7 @@ pub struct RawVehicle {
 
 /// `[terrain]`: `kind = "analytic"` (plane + hills) or `kind = "raster"` (ESRI ASCII grid).
 #[derive(Debug, Clone, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a terrain table with kind = \"analytic\" or \"raster\""
-)]
+#[serde(deny_unknown_fields)]
 pub struct RawTerrain {
     pub kind: String,
     // analytic
@@ -80,6 +82,7 @@ pub struct RawTerrain {
     pub slope_y: Option<f64>,
     pub x0: Option<f64>,
     pub y0: Option<f64>,
+    #[serde(default, deserialize_with = "option_tables")]
     pub hills: Option<Vec<RawHill>>,
     // raster
     pub file: Option<String>,
@@ -89,10 +92,7 @@ pub struct RawTerrain {
 
 /// `[[terrain.hills]]`.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a hill table { x, y, radius, height }"
-)]
+#[serde(deny_unknown_fields)]
 pub struct RawHill {
     #[serde(default)]
     pub name: String,
@@ -104,10 +104,7 @@ pub struct RawHill {
 
 /// `[wind]`: the planning wind designation.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a wind table { rule, speed, towards_deg }"
-)]
+#[serde(deny_unknown_fields)]
 pub struct RawWind {
     pub rule: String,
     pub speed: f64,
@@ -117,10 +114,7 @@ pub struct RawWind {
 
 /// `[site]`: the WGS84 anchor of the local frame, and the terrain's height datum.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a site table { lat_deg, lon_deg, datum, frame }"
-)]
+#[serde(deny_unknown_fields)]
 pub struct RawSite {
     pub lat_deg: f64,
     pub lon_deg: f64,
@@ -130,10 +124,7 @@ pub struct RawSite {
 
 /// `[destination]`: local `x`, `y`, or `lat_deg`, `lon_deg` on a mission with a site.
 #[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a point table { x, y } or { lat_deg, lon_deg }"
-)]
+#[serde(deny_unknown_fields)]
 pub struct RawPoint {
     pub x: Option<f64>,
     pub y: Option<f64>,
@@ -143,10 +134,7 @@ pub struct RawPoint {
 
 /// `[[starts]]`: a name, a heading, and the point as in [`RawPoint`].
 #[derive(Debug, Clone, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a start table { name, x, y, heading_deg } or { name, lat_deg, lon_deg, heading_deg }"
-)]
+#[serde(deny_unknown_fields)]
 pub struct RawStart {
     pub name: String,
     pub x: Option<f64>,
@@ -170,10 +158,7 @@ impl RawStart {
 
 /// `[[obstacles]]`: `kind = "circle"` (x, y, radius) or `kind = "polygon"` (vertices).
 #[derive(Debug, Clone, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "an obstacle table with kind = \"circle\" or \"polygon\""
-)]
+#[serde(deny_unknown_fields)]
 pub struct RawObstacle {
     pub kind: String,
     pub x: Option<f64>,
@@ -184,7 +169,7 @@ pub struct RawObstacle {
 
 /// `[rewards]`; every key optional, defaults per spec.
 #[derive(Debug, Clone, Copy, Default, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a rewards table")]
+#[serde(deny_unknown_fields)]
 pub struct RawRewards {
     pub goal: Option<f64>,
     pub out: Option<f64>,
@@ -194,8 +179,32 @@ pub struct RawRewards {
 
 /// `[solver]`: value-iteration discount and stop threshold; defaults per spec.
 #[derive(Debug, Clone, Copy, Default, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a solver table { gamma, epsilon }")]
+#[serde(deny_unknown_fields)]
 pub struct RawSolver {
     pub gamma: Option<f64>,
     pub epsilon: Option<f64>,
+}
+
+/// What an error says was expected where a table is not a table ([`super::table_only`]).
+macro_rules! expecting {
+    ($($table:ty => $what:literal,)*) => {
+        $(impl Table for $table {
+            const EXPECTING: &'static str = $what;
+        })*
+    };
+}
+
+expecting! {
+    RawGrid => "a table with axes x, y, psi and rate",
+    RawAxis => "an axis table { lo, hi, n }",
+    RawVehicle => "a table with alpha_deg_s2, a_h, period_s, v_x0 and cruise_agl",
+    RawTerrain => "a terrain table with kind = \"analytic\" or \"raster\"",
+    RawHill => "a hill table { x, y, radius, height }",
+    RawWind => "a wind table { rule, speed, towards_deg }",
+    RawSite => "a site table { lat_deg, lon_deg, datum, frame }",
+    RawPoint => "a point table { x, y } or { lat_deg, lon_deg }",
+    RawStart => "a start table { name, x, y, heading_deg } or { name, lat_deg, lon_deg, heading_deg }",
+    RawObstacle => "an obstacle table with kind = \"circle\" or \"polygon\"",
+    RawRewards => "a rewards table",
+    RawSolver => "a solver table { gamma, epsilon }",
 }

@@ -267,6 +267,92 @@ fn wrong_types_and_missing_keys_are_errors() {
     );
 }
 
+/// Serde would read a struct from an array of its values in source order; a mission file
+/// takes every table as a table only (`table_only`), and says where and what was expected.
+#[test]
+fn a_table_written_as_an_array_is_refused_where_it_is() {
+    let paper = paper_text();
+    // `key = value` on line 4, above every section, and the section it replaces (from its
+    // header to the next blank line) gone.
+    let above = |line: &str, section: &str| {
+        let mut text = paper.clone();
+        if !section.is_empty() {
+            let from = text.find(section).expect("section in the paper mission");
+            let to = from + text[from..].find("\n\n").unwrap_or(text.len() - from);
+            text.replace_range(from..to, "");
+        }
+        edit(&text, "\n\n[grid]", &format!("\n{line}\n\n[grid]"))
+    };
+    let cases = [
+        (
+            above("vehicle = [0.05, 0.02, 20.0, 1.0, 5.0]", "[vehicle]"),
+            "m.toml:4:11: invalid type: sequence, expected a table with alpha_deg_s2, a_h, \
+             period_s, v_x0 and cruise_agl",
+        ),
+        (
+            edit(
+                &paper,
+                "x = { lo = -100.0, hi = 100.0, n = 20 }",
+                "x = [-100.0, 100.0, 20]",
+            ),
+            "m.toml:6:5: invalid type: sequence, expected an axis table { lo, hi, n }",
+        ),
+        (
+            above("destination = [-95.0, -5.0]", "[destination]"),
+            "m.toml:4:15: invalid type: sequence, expected a point table { x, y } or \
+             { lat_deg, lon_deg }",
+        ),
+        (
+            above("rewards = [1.0, -1.0, -1.0, -1.0]", ""),
+            "m.toml:4:11: invalid type: sequence, expected a rewards table",
+        ),
+        (
+            above("site = [-36.8, 174.7]", ""),
+            "m.toml:4:8: invalid type: sequence, expected a site table",
+        ),
+        (
+            {
+                // The terrain and its hills, from the comment above them to `[wind]`.
+                let (from, to) = (paper.find("# Zg").unwrap(), paper.find("[wind]").unwrap());
+                let text = format!("{}{}", &paper[..from], &paper[to..]);
+                let line =
+                    "terrain = { kind = \"analytic\", hills = [[\"A\", 0.0, 0.0, 5.0, 3.0]] }";
+                edit(&text, "\n\n[grid]", &format!("\n{line}\n\n[grid]"))
+            },
+            "m.toml:4:41: invalid type: sequence, expected a hill table { x, y, radius, height }",
+        ),
+        (
+            above("obstacles = [[\"circle\", 0.0, 0.0, 5.0]]", ""),
+            "m.toml:4:14: invalid type: sequence, expected an obstacle table",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = err_of(&text);
+        assert!(e.contains(want), "want {want:?}, got {e}");
+    }
+}
+
+/// The forms a table may take: a `[table]`, an inline table, dotted keys, mixed.
+#[test]
+fn tables_may_be_sections_inline_or_dotted_keys() {
+    let sections = load(&shipped("paper-hills.toml")).unwrap();
+    let inline = "name = \"paper-hills\"\n\
+        grid = { x = { lo = -100.0, hi = 100.0, n = 20 }, y.lo = -100.0, y.hi = 100.0, y.n = 20, \
+        psi = { lo = 90.0, hi = 270.0, n = 20 }, rate = { lo = -3.0, hi = 3.0, n = 7 } }\n\
+        vehicle = { alpha_deg_s2 = 0.05, a_h = 0.02, period_s = 20.0, v_x0 = 1.0, cruise_agl = 5.0 }\n\
+        terrain = { kind = \"analytic\", slope_x = 0.03, x0 = -100.0, hills = [\
+        { name = \"A\", x = 0.0, y = 0.0, radius = 50.0, height = 30.0 }, \
+        { name = \"B\", x = -20.0, y = 20.0, radius = 15.0, height = 40.0 }] }\n\
+        wind.rule = \"terrain\"\nwind.speed = 0.4\nwind.towards_deg = 0.0\n\
+        destination = { x = -95.0, y = -5.0 }\n\
+        starts = [{ name = \"I\", x = 95.0, y = 5.0, heading_deg = 180.0 }, \
+        { name = \"II\", x = 95.0, y = -15.0, heading_deg = 180.0 }]\n\
+        rewards = {}\nsolver.gamma = 0.95\n";
+    let dir = tempfile::tempdir().unwrap();
+    let m = load_text(dir.path(), "paper-hills.toml", inline).unwrap();
+    assert_eq!(m, sections);
+}
+
 #[test]
 fn missing_raster_file_is_refused() {
     let dir = tempfile::tempdir().unwrap();
