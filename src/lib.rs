@@ -64,5 +64,6 @@ pub mod plot;
 pub mod policy;
 pub mod replan;
 pub mod signal;
+pub mod table_only;
 pub mod terrain;
 pub mod wind;

@@ -8,7 +8,6 @@ pub mod error;
 pub mod obstacle;
 pub mod raw;
 pub mod site;
-mod table_only;
 
 pub use error::{Location, MissionError};
 pub use site::Site;

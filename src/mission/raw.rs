@@ -6,7 +6,7 @@
 //! optional fields, rather than serde-tagged enums, so that toml keeps line/column spans for
 //! every key and the checker can say "`radius` is only for circles".
 
-use super::table_only::{option_table, option_tables, table, tables, Table};
+use crate::table_only::{option_table, option_tables, table, tables};
 use serde::Deserialize;
 
 /// The whole file. See `mission/README.md` for every key with units and defaults.
@@ -185,16 +185,8 @@ pub struct RawSolver {
     pub epsilon: Option<f64>,
 }
 
-/// What an error says was expected where a table is not a table ([`super::table_only`]).
-macro_rules! expecting {
-    ($($table:ty => $what:literal,)*) => {
-        $(impl Table for $table {
-            const EXPECTING: &'static str = $what;
-        })*
-    };
-}
-
-expecting! {
+// What an error says was expected where a table is not a table ([`crate::table_only`]).
+crate::impl_table! {
     RawGrid => "a table with axes x, y, psi and rate",
     RawAxis => "an axis table { lo, hi, n }",
     RawVehicle => "a table with alpha_deg_s2, a_h, period_s, v_x0 and cruise_agl",

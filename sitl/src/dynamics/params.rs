@@ -4,6 +4,7 @@
 //! Every table rejects unknown keys, so a typo is an error naming the key.
 
 use super::added_mass::LambFactors;
+use leeway::table_only::table;
 use nalgebra::{Matrix6, Vector3};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -262,19 +263,41 @@ pub struct ControllerParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
+    #[serde(deserialize_with = "table")]
     pub air: Air,
+    #[serde(deserialize_with = "table")]
     pub hull: Hull,
+    #[serde(deserialize_with = "table")]
     pub drag: Drag,
+    #[serde(deserialize_with = "table")]
     pub fins: Fins,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "table")]
     pub gondola: Gondola,
+    #[serde(deserialize_with = "table")]
     pub thrusters: Thrusters,
+    #[serde(deserialize_with = "table")]
     pub tail: Tail,
+    #[serde(deserialize_with = "table")]
     pub controller: ControllerParams,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "table")]
     pub air_data: AirData,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "table")]
     pub turbulence: Turbulence,
+}
+
+// What an error says was expected where a table of the file is not a table
+// ([`leeway::table_only`]: never an array of the table's values in source order).
+leeway::impl_table! {
+    Air => "the [air] table",
+    Hull => "the [hull] table",
+    Drag => "the [drag] table",
+    Fins => "the [fins] table",
+    Gondola => "the [gondola] table",
+    Thrusters => "the [thrusters] table",
+    Tail => "the [tail] table",
+    ControllerParams => "the [controller] table",
+    AirData => "the [air_data] table",
+    Turbulence => "the [turbulence] table",
 }
 
 impl Default for Params {
@@ -670,6 +693,31 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("surge_cd"), "{e}");
+        assert!(e.contains("x.toml"), "{e}");
+    }
+
+    /// A table written as an array of its values (serde's positional form) is refused.
+    #[test]
+    fn a_table_written_as_an_array_is_refused() {
+        let i = DEFAULT_PARAMS_TOML.find("[tail]").unwrap();
+        let (head, tail) = DEFAULT_PARAMS_TOML.split_at(i);
+        // `[tail]`'s keys, in order, as an array on the line above the section it was.
+        let values: Vec<&str> = tail
+            .lines()
+            .skip(1)
+            .take_while(|l| !l.trim_start().starts_with('['))
+            .filter_map(|l| l.split('#').next()?.split_once('=').map(|(_, v)| v.trim()))
+            .collect();
+        assert!(values.len() >= 3, "{values:?}");
+        let rest = &tail[tail[1..].find("\n[").unwrap() + 1..];
+        let text = format!("tail = [{}]\n{head}{rest}", values.join(", "));
+        let e = Params::from_toml_str(&text, "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("invalid type: sequence, expected the [tail] table"),
+            "{e}"
+        );
         assert!(e.contains("x.toml"), "{e}");
     }
 

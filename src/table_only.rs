@@ -1,12 +1,12 @@
 //! Tables taken as tables only. Serde's derived `Deserialize` for a struct also accepts an
 //! array of its values in field order: `vehicle = [0.05, 0.02, 20.0, 1.0, 5.0]` would be a
-//! vehicle, and `rewards = [1, -1, -1, -1]` the rewards. `mission/README.md` documents no such
-//! form, the order is the source's, and a value that lands on the key beside the one meant can
-//! pass every range check of the checker (a period of 1 s and a speed of 20 m/s are both
-//! valid). So every table of a mission file is read through [`table`] and its kin: a table
-//! written as a `[table]`, an inline `{ ... }` or dotted keys, never as an array, which gets
-//! "invalid type: sequence, expected <the table>" at the array. (Found by the `mission` fuzz
-//! target's seeds: README, "Fuzzing and CI".)
+//! mission's vehicle, and `rewards = [1, -1, -1, -1]` its rewards. No file format here
+//! documents that form, the order is the source's, and a value that lands on the key beside
+//! the one meant can pass every range check (a decision period of 1 s and a surge of 20 m/s
+//! are both valid). So the tables of the mission file and of the SITL's parameter files are
+//! read through [`table`] and its kin: a table written as a `[table]`, an inline `{ ... }` or
+//! dotted keys, never as an array, which gets "invalid type: sequence, expected <the table>"
+//! at the array. (Found by the `mission` fuzz target's seeds: README, "Fuzzing and CI".)
 
 use serde::de::value::MapAccessDeserializer;
 use serde::de::{DeserializeOwned, MapAccess, Visitor};
@@ -14,10 +14,21 @@ use serde::{Deserialize, Deserializer};
 use std::fmt;
 use std::marker::PhantomData;
 
-/// A struct of the mission file that is written as a table.
+/// A struct that a file writes as a table.
 pub trait Table: DeserializeOwned {
     /// What the error says was expected when the value is not a table.
     const EXPECTING: &'static str;
+}
+
+/// `impl Table for T { const EXPECTING: &str = "..."; }` for each `T => "...",`: beside the
+/// structs of a file, what its errors say each table is.
+#[macro_export]
+macro_rules! impl_table {
+    ($($table:ty => $what:literal,)*) => {
+        $(impl $crate::table_only::Table for $table {
+            const EXPECTING: &'static str = $what;
+        })*
+    };
 }
 
 /// Accepts a map only; hands it to `T`'s derived visitor.
