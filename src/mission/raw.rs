@@ -1,5 +1,6 @@
 //! The mission file as written: plain serde structs that mirror the TOML, every table with
-//! `deny_unknown_fields` so a misspelt key is an error. Nothing here is checked beyond types;
+//! `deny_unknown_fields` so a misspelt key is an error, and read through
+//! [`crate::table_only`] so that a table is a table, never an array of its values. Nothing here is checked beyond types;
 //! [`super::check`] turns a [`RawMission`] into a validated [`super::Mission`].
 //!
 //! Tables that come in kinds (terrain, obstacles) are flat structs with a `kind` string and
