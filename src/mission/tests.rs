@@ -272,20 +272,27 @@ fn wrong_types_and_missing_keys_are_errors() {
 #[test]
 fn a_table_written_as_an_array_is_refused_where_it_is() {
     let paper = paper_text();
-    // `key = value` on line 4, above every section, and the section it replaces (from its
-    // header to the next blank line) gone.
-    let above = |line: &str, section: &str| {
+    // `key = value` on line 4, above every section, and the text it replaces gone: from
+    // `from` up to (not including) the first `until` after it.
+    let above = |line: &str, cut: Option<(&str, &str)>| {
         let mut text = paper.clone();
-        if !section.is_empty() {
-            let from = text.find(section).expect("section in the paper mission");
-            let to = from + text[from..].find("\n\n").unwrap_or(text.len() - from);
-            text.replace_range(from..to, "");
+        if let Some((from, until)) = cut {
+            let a = text
+                .find(from)
+                .expect("the cut's start in the paper mission");
+            let b = a + text[a..]
+                .find(until)
+                .expect("the cut's end after its start");
+            text.replace_range(a..b, "");
         }
         edit(&text, "\n\n[grid]", &format!("\n{line}\n\n[grid]"))
     };
     let cases = [
         (
-            above("vehicle = [0.05, 0.02, 20.0, 1.0, 5.0]", "[vehicle]"),
+            above(
+                "vehicle = [0.05, 0.02, 20.0, 1.0, 5.0]",
+                Some(("[vehicle]", "\n\n")),
+            ),
             "m.toml:4:11: invalid type: sequence, expected a table with alpha_deg_s2, a_h, \
              period_s, v_x0 and cruise_agl",
         ),
@@ -298,31 +305,31 @@ fn a_table_written_as_an_array_is_refused_where_it_is() {
             "m.toml:6:5: invalid type: sequence, expected an axis table { lo, hi, n }",
         ),
         (
-            above("destination = [-95.0, -5.0]", "[destination]"),
+            above(
+                "destination = [-95.0, -5.0]",
+                Some(("[destination]", "\n\n")),
+            ),
             "m.toml:4:15: invalid type: sequence, expected a point table { x, y } or \
              { lat_deg, lon_deg }",
         ),
         (
-            above("rewards = [1.0, -1.0, -1.0, -1.0]", ""),
+            above("rewards = [1.0, -1.0, -1.0, -1.0]", None),
             "m.toml:4:11: invalid type: sequence, expected a rewards table",
         ),
         (
-            above("site = [-36.8, 174.7]", ""),
+            above("site = [-36.8, 174.7]", None),
             "m.toml:4:8: invalid type: sequence, expected a site table",
         ),
         (
-            {
-                // The terrain and its hills, from the comment above them to `[wind]`.
-                let (from, to) = (paper.find("# Zg").unwrap(), paper.find("[wind]").unwrap());
-                let text = format!("{}{}", &paper[..from], &paper[to..]);
-                let line =
-                    "terrain = { kind = \"analytic\", hills = [[\"A\", 0.0, 0.0, 5.0, 3.0]] }";
-                edit(&text, "\n\n[grid]", &format!("\n{line}\n\n[grid]"))
-            },
+            // The terrain and its hills, from the comment above them to `[wind]`.
+            above(
+                "terrain = { kind = \"analytic\", hills = [[\"A\", 0.0, 0.0, 5.0, 3.0]] }",
+                Some(("# Zg", "[wind]")),
+            ),
             "m.toml:4:41: invalid type: sequence, expected a hill table { x, y, radius, height }",
         ),
         (
-            above("obstacles = [[\"circle\", 0.0, 0.0, 5.0]]", ""),
+            above("obstacles = [[\"circle\", 0.0, 0.0, 5.0]]", None),
             "m.toml:4:14: invalid type: sequence, expected an obstacle table",
         ),
     ];
