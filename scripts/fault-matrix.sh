@@ -2,11 +2,12 @@
 # Flies the whole bad-radio matrix (issue 17 point 2): the paper mission from start II through
 # a fault proxy on the vehicle link and another on the ground link (loss, duplicates,
 # jitter, reordering, truncation, bit flips, outages), each flight over real UDP on loopback
-# against the bundled SITL at 15x, and prints the README's reliability table (markdown) on
-# stdout, with whether each ending was the one its setting expects (and lists those that were
-# not); fails if a flight ends in a state the operator cannot read. Every setting over UDP, then
-# the vehicle link's settings again with the daemon's `tcpout:` link through the TCP proxy
-# (byte loss and corruption inside frames, cuts that close the connection). About 20 minutes.
+# against the bundled SITL at 15x, and prints the reliability table of docs/reliability.md
+# (markdown) on stdout, with whether each ending was the one its setting expects (and lists
+# those that were not); fails if a flight ends in a state the operator cannot read. Every
+# setting over UDP, then the vehicle link's settings again with the daemon's `tcpout:` link
+# through the TCP proxy (byte loss and corruption inside frames, cuts that close the
+# connection). About 20 minutes.
 #   scripts/fault-matrix.sh [SUBSTRING]   (only the rows whose "LINK NAME" contains it: "TCP",
 #                                          "UDP FC cut", "jitter")
 # FAULT_MATRIX_SPEEDUP=K (1-15, default 15) flies at K x real time instead: the radio's times

@@ -5,9 +5,9 @@
 # with `git status fuzz/corpus`, then commit). One libFuzzer process at a time, low priority.
 #
 # On edges (`-use_counters=0`), not libFuzzer's default features (edges by hit count): after
-# the first long run (README, "Fuzzing and CI") the default kept 20.8 MB of corpus, edges
-# keep every edge in 1.4 MB; only the variety of hit counts is lost, which is the fuzzer's to
-# regrow, not the repository's to carry.
+# the first long run (docs/reliability.md, "Fuzzing and CI") the default kept 20.8 MB of
+# corpus, edges keep every edge in 1.4 MB; only the variety of hit counts is lost, which is the
+# fuzzer's to regrow, not the repository's to carry.
 #   scripts/fuzz-cmin.sh [TARGET...]     (default: every target)
 set -euo pipefail
 cd "$(dirname "$0")/../fuzz"

@@ -6,7 +6,8 @@
 //! are both valid). So the tables of the mission file and of the SITL's parameter files are
 //! read through [`table`] and its kin: a table written as a `[table]`, an inline `{ ... }` or
 //! dotted keys, never as an array, which gets "invalid type: sequence, expected <the table>"
-//! at the array. (Found by the `mission` fuzz target's seeds: README, "Fuzzing and CI".)
+//! at the array. (Found by the `mission` fuzz target's seeds: `docs/reliability.md`,
+//! "Fuzzing and CI".)
 
 use serde::de::value::MapAccessDeserializer;
 use serde::de::{DeserializeOwned, MapAccess, Visitor};

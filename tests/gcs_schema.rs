@@ -1,5 +1,5 @@
 //! The daemon's side of the ground-station schema (`gcs/leeway_gcs/schema.json`, which the
-//! README's tables and `leeway-gcs` are made from): the decision values it publishes, its
+//! tables of `docs/ground-station-schema.md` and `leeway-gcs` are made from): the decision values it publishes, its
 //! parameters, its component id, and the STATUSTEXT of every phase, each as the schema says.
 //! A new phase fails to compile here (the match below has no wildcard) until the schema
 //! names its text.

@@ -47,8 +47,8 @@ def param_meaning(name, value, schema=SCHEMA):
     return None
 
 
-def readme_tables(schema=SCHEMA):
-    """The README's ground-station schema tables, made from the schema (the README holds
+def docs_tables(schema=SCHEMA):
+    """The ground-station schema tables, made from the schema (docs/ground-station-schema.md holds
     exactly this text between its `schema` markers; tests/gcs/test_schema.py checks)."""
     out = ["| NAMED_VALUE_FLOAT | unit | meaning |", "| --- | --- | --- |"]
     for v in schema["named_value_float"]:

@@ -1,8 +1,8 @@
 //! PURE: the daemon's settings as MAVLink parameters (`PARAM_REQUEST_LIST`, `PARAM_REQUEST_READ`,
 //! `PARAM_SET` → `PARAM_VALUE`), all `MAV_PARAM_TYPE_REAL32`, each with the range a flight can
 //! live with. [`SPECS`] is the one source of truth for those ranges: `PARAM_SET` and the
-//! config file / flags ([`super::config`]) are checked against it, and the README's table
-//! shows it (a unit test keeps the two equal).
+//! config file / flags ([`super::config`]) are checked against it, and the table of
+//! `docs/mavlink-and-ground-stations.md` shows it (a unit test keeps the two equal).
 //!
 //! | name | min | max | unit | in flight |
 //! |---|---|---|---|---|
@@ -438,14 +438,15 @@ mod tests {
         assert_eq!(p.set("LW_WPIN_SPD", 0.2, true), Ok(WIND_PIN_SPEED));
     }
 
-    /// The README's parameter table is this module's [`SPECS`].
+    /// The parameter table of docs/mavlink-and-ground-stations.md is this module's [`SPECS`].
     #[test]
-    fn readme_table_shows_the_ranges() {
-        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
-            .expect("README.md");
+    fn docs_table_shows_the_ranges() {
+        const DOC: &str = "docs/mavlink-and-ground-stations.md";
+        let doc =
+            std::fs::read_to_string(format!("{}/{DOC}", env!("CARGO_MANIFEST_DIR"))).expect(DOC);
         for s in &SPECS {
             let row = format!("| `{}` | {} | {} | {} |", s.name, s.min, s.max, s.unit);
-            assert!(readme.contains(&row), "README lacks the row {row}");
+            assert!(doc.contains(&row), "{DOC} lacks the row {row}");
         }
     }
 }

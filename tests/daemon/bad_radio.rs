@@ -14,7 +14,8 @@
 //!
 //! `cargo test --test daemon bad_radio_` runs three representative settings (one with the
 //! vehicle link over TCP); the whole matrix (every setting over UDP, the vehicle link's again
-//! over TCP) is `scripts/fault-matrix.sh` (an ignored test that prints the README's table).
+//! over TCP) is `scripts/fault-matrix.sh` (an ignored test that prints the table of
+//! `docs/reliability.md`).
 
 use crate::fault_proxy::{FaultCounts, FaultProxy, Faults};
 use crate::support::*;
@@ -232,7 +233,7 @@ pub async fn fly(s: &Setting, seed: u64) -> Flown {
     }
 }
 
-/// A markdown table row of a flight (the README's reliability table).
+/// A markdown table row of a flight (the reliability table of `docs/reliability.md`).
 pub fn row(s: &Setting, f: &Flown) -> String {
     let (up, down) = f.fc_counts;
     let lost = up.dropped + up.cut + down.dropped + down.cut;

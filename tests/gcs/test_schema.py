@@ -1,21 +1,21 @@
-"""The ground-station schema is written down once (gcs/leeway_gcs/schema.json): README's
-tables are exactly the ones made from it, and its names fit MAVLink's fields. (The daemon's
+"""The ground-station schema is written down once (gcs/leeway_gcs/schema.json): the tables of
+docs/ground-station-schema.md are exactly the ones made from it, and its names fit MAVLink's fields. (The daemon's
 side of the same file: tests/gcs_schema.rs.)"""
 import os
 
 from leeway_gcs import schema
 
-README = os.path.join(os.path.dirname(__file__), "..", "..", "README.md")
+DOC = os.path.join(os.path.dirname(__file__), "..", "..", "docs", "ground-station-schema.md")
 
 
-def test_readme_tables_are_the_schema():
-    text = open(README, encoding="utf-8").read()
+def test_docs_tables_are_the_schema():
+    text = open(DOC, encoding="utf-8").read()
     begin, end = "<!-- schema:begin -->\n", "<!-- schema:end -->"
-    assert begin in text and end in text, "README lost its schema markers"
+    assert begin in text and end in text, "docs/ground-station-schema.md lost its schema markers"
     shown = text.split(begin, 1)[1].split(end, 1)[0]
-    assert shown == schema.readme_tables(), (
-        "README's schema tables differ from schema.json; paste the output of\n"
-        "  python -c 'from leeway_gcs import schema; print(schema.readme_tables(), end=\"\")'"
+    assert shown == schema.docs_tables(), (
+        "docs/ground-station-schema.md's tables differ from schema.json; paste the output of\n"
+        "  python -c 'from leeway_gcs import schema; print(schema.docs_tables(), end=\"\")'"
     )
 
 
