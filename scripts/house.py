@@ -63,7 +63,7 @@ def tokens(src):
                 line += i < n and src[i] == "\n"
                 i += 1
             i += 1
-        elif RAW_STRING.match(src, i) and (i == 0 or not (src[i - 1].isalnum() or src[i - 1] == "_")):
+        elif RAW_STRING.match(src, i) and not (i and (src[i - 1].isalnum() or src[i - 1] == "_")):
             m = RAW_STRING.match(src, i)
             close = '"' + m.group(1)
             j = src.find(close, m.end())
@@ -134,7 +134,7 @@ def is_test_attribute(toks, k):
     return inner[-1:] == ["test"] or inner[:4] == ["cfg", "(", "test", ")"]
 
 
-Item = collections.namedtuple("Item", "kind name first last test")
+Function = collections.namedtuple("Function", "name first last test")
 
 
 def items(toks):
@@ -154,21 +154,22 @@ def items(toks):
             test_attr = True
         elif t == "fn" and k + 1 < len(toks) and IDENT.fullmatch(toks[k + 1][0]):
             j = k + 2
-            depth = 0
+            depth = 0  # the body's `{` (or a declaration's `;`) outside the parameters
             while j < len(toks):
                 u = toks[j][0]
-                depth += u in "([" and 1 or 0
-                depth -= u in ")]" and 1 or 0
-                if depth == 0 and u in "{;":
+                if u in ("(", "["):
+                    depth += 1
+                elif u in (")", "]"):
+                    depth -= 1
+                elif depth == 0 and u in ("{", ";"):
                     break
                 j += 1
-            owner = next((s[1] for s in reversed(stack) if s[0] in ("impl", "trait")), None)
-            owner = owner if stack and stack[-1][0] in ("impl", "trait") else None
+            owner = stack[-1][1] if stack and stack[-1][0] in ("impl", "trait") else None
             name = (owner + "::" if owner else "") + toks[k + 1][0]
             test = test_attr or inside_test
             if j < len(toks) and toks[j][0] == "{":
                 end = matching(toks, j, "{", "}")
-                fns.append(Item("fn", name, toks[k][1], toks[end][1], test))
+                fns.append(Function(name, toks[k][1], toks[end][1], test))
                 stack.append(("fn", name, test))
                 k = j + 1
                 test_attr = False
@@ -190,12 +191,14 @@ def items(toks):
                 declared.append((toks[k + 1][0], test_attr or inside_test))
                 test_attr = False
             elif toks[k + 2][0] == "{":
-                pending = ("mod", toks[k + 1][0], test_attr or inside_test or toks[k + 1][0] == "tests")
+                test = test_attr or inside_test or toks[k + 1][0] == "tests"
+                pending = ("mod", toks[k + 1][0], test)
                 test_attr = False
                 k += 2
                 continue
         elif t == "use" and k + 1 < len(toks):
-            public = toks[k - 1][0] == "pub" or (toks[k - 1][0] == ")" and "pub" in [u for u, _ in toks[max(0, k - 5) : k]])
+            before = [u for u, _ in toks[max(0, k - 5) : k]]  # `pub use`, `pub(crate) use`
+            public = before[-1:] == ["pub"] or (before[-1:] == [")"] and "pub" in before)
             if not inside_test:
                 inline = [s[1] for s in stack if s[0] == "mod"]
                 for path in expand_path(toks, k + 1):
@@ -275,14 +278,15 @@ def file_items(path):
 def crate_roots(files):
     """The files that start a crate: libraries, binaries, integration tests, benches, examples,
     fuzz targets."""
+    targets = ("tests", "benches", "examples")
     roots = []
     for f in files:
-        parts = f.split("/")
-        name = parts[-1]
-        if name in ("lib.rs", "main.rs") and (len(parts) < 2 or parts[-2] == "src" or parts[-3:-2] in (["tests"], ["examples"], ["benches"])):
-            roots.append(f)
-        elif len(parts) >= 2 and parts[-2] in ("bin", "tests", "benches", "examples", "fuzz_targets"):
-            roots.append(f)
+        parts = ["."] * 3 + f.split("/")
+        parent, grandparent = parts[-2], parts[-3]
+        if parent in targets + ("bin", "fuzz_targets"):
+            roots.append(f)  # a test, bench, example, binary or fuzz target of one file
+        elif parts[-1] in ("lib.rs", "main.rs") and (parent == "src" or grandparent in targets):
+            roots.append(f)  # a crate's root, or a target of its own folder
     return roots
 
 
@@ -296,7 +300,8 @@ def module_files(root, test=False):
         _, declared, _ = file_items(f)
         d = os.path.dirname(f)
         base = os.path.basename(f)
-        here = d if base in ("lib.rs", "main.rs", "mod.rs") or f == root else os.path.join(d, base[:-3])
+        owns_folder = base in ("lib.rs", "main.rs", "mod.rs") or f == root
+        here = d if owns_folder else os.path.join(d, base[:-3])
         for name, is_test in declared:
             for cand in (os.path.join(here, name + ".rs"), os.path.join(here, name, "mod.rs")):
                 if os.path.exists(cand):
@@ -383,7 +388,11 @@ def table(rows, head):
 
 def lines_section(rs):
     print("== Lines of Rust (%d files, %d lines)" % (len(rs), sum(lines_of(f) for f in rs)))
-    for title, prefix in (("by top-level folder", ""), ("by src/ module", "src/"), ("by sitl/src/ module", "sitl/src/")):
+    for title, prefix in (
+        ("by top-level folder", ""),
+        ("by src/ module", "src/"),
+        ("by sitl/src/ module", "sitl/src/"),
+    ):
         count, files = collections.Counter(), collections.Counter()
         for f in rs:
             if f.startswith(prefix):
@@ -400,7 +409,9 @@ def functions_section(rs, test_files):
     found = []
     for f in rs:
         fns, _, _ = file_items(f)
-        test_file = f in test_files or f.startswith(("tests/", "sitl/tests/", "benches/", "sitl/benches/"))
+        test_file = f in test_files or f.startswith(
+            ("tests/", "sitl/tests/", "benches/", "sitl/benches/")
+        )
         for it in fns:
             length = it.last - it.first + 1
             if length > LONG:
@@ -410,8 +421,9 @@ def functions_section(rs, test_files):
         over = [r for r in found if r[0] > limit]
         code = [r for r in over if not r[3]]
         print("== Functions over %d lines: %d (%d outside tests)" % (limit, len(over), len(code)))
-    print("-- every function over %d lines (longest first; 'test' marks test and benchmark code)" % LONG)
-    table([(n, length, where, "test" if t else "") for length, n, where, t in found], ("name", "lines", "file:line", ""))
+    print("-- every function over %d lines (longest first; 'test': test or benchmark code)" % LONG)
+    rows = [(n, length, where, "test" if t else "") for length, n, where, t in found]
+    table(rows, ("name", "lines", "file:line", ""))
     print()
 
 
@@ -456,11 +468,14 @@ def circles_section(rs):
 def readme_section():
     readme = lines_of("README.md") if os.path.exists("README.md") else 0
     docs = sorted(f for f in tracked("docs/*.md"))
-    print("== README.md: %d lines; docs/: %d files, %d lines" % (readme, len(docs), sum(lines_of(f) for f in docs)))
+    docs_lines = sum(lines_of(f) for f in docs)
+    print("== README.md: %d lines; docs/: %d files, %d lines" % (readme, len(docs), docs_lines))
 
 
 def main():
-    top = subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True, text=True, check=True).stdout.strip()
+    top = subprocess.run(
+        ["git", "rev-parse", "--show-toplevel"], capture_output=True, text=True, check=True
+    ).stdout.strip()
     os.chdir(top)
     rs = [f for f in tracked("*.rs") if os.path.exists(f)]
     lines_section(rs)
