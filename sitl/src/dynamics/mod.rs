@@ -1,11 +1,13 @@
 //! The airship's dynamics: parameters, added mass, actuators, the nonlinear 6-DOF model, the
-//! linearised model of paper eqs. 4-5, and the fixed-step RK4 integrator that advances either.
+//! linearised model of paper eqs. 4-5, the fixed-step RK4 integrator that advances either, and
+//! the steady climb the airframe can make ([`climb`]).
 //!
 //! Everything here is pure: plain data in, plain data out; the simulator (`crate::sim`) owns
 //! time, wind look-ups and events.
 
 pub mod actuators;
 pub mod added_mass;
+pub mod climb;
 pub mod fins;
 pub mod kinematics;
 pub mod linear_eqs_4_5;
