@@ -829,6 +829,7 @@ impl Simulator {
                 surge_air: vr[0] + err[0],
                 sway_air: vr[1] + err[1],
                 heave_air: vr[2],
+                pitch_rate: nu[4],
                 yaw_rate: nu[5],
                 z_ned: self.state.position_ned[2],
                 vz_ned: vel_ned[2],

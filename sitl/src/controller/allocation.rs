@@ -18,14 +18,24 @@ pub struct Allocation {
     pub direction: f64,
 }
 
-/// Fraction of the force magnitude by which the surge force must point the other way before
-/// the thrust reverses: hysteresis, so a hovering vehicle does not flip its thrusters through
-/// 180° at every sign change of a tiny surge force.
+/// How much closer (as a fraction of the wanted force's magnitude) the other thrust direction
+/// must bring the delivered force to the wanted one before the thrust reverses: hysteresis, so
+/// a hovering vehicle does not flip its thrusters through 180° at every sign change of a tiny
+/// surge force, nor when air-data noise swings the surge force about while it climbs.
 const REVERSE_HYSTERESIS: f64 = 0.2;
 
-/// Thrust and vector angle giving body force `(fx, fz)` (N; z down), or its best approximation
-/// within the limits (direction kept, magnitude cut). `previous` is the last allocation's
-/// `direction` and `vector_rad` (kept when no force is wanted, so the servo does not move).
+/// Thrust and vector angle giving body force `(fx, fz)` (N; z down), or the closest force the
+/// limits allow. `previous` is the last allocation's `direction` and `vector_rad` (kept when no
+/// force is wanted, so the servo does not move).
+///
+/// Each thrust direction points the thrust axis along `±F` within the servo's range and thrusts
+/// the projection of `F` on that axis within the thrust limits; the direction in use is kept
+/// unless the other one delivers a force closer to `F` by [`REVERSE_HYSTERESIS`] of `|F|`.
+/// While both meet `F` exactly that is the surge force pointing the other way by more than
+/// that fraction (the servo cannot point the thrust backwards, so the current direction misses
+/// by all of the surge force); when the force is more than the reverse limit gives, e.g. a
+/// climb demanded while hovering with the thrust reversed, it is the forward thrust's larger
+/// force, which a hysteresis on the surge force's sign alone never chose.
 pub fn allocate(fx: f64, fz: f64, previous: &Allocation, lim: &ThrustLimits) -> Allocation {
     let mag = fx.hypot(fz);
     if !mag.is_finite() || mag < 1e-9 {
@@ -34,26 +44,43 @@ pub fn allocate(fx: f64, fz: f64, previous: &Allocation, lim: &ThrustLimits) -> 
             ..*previous
         };
     }
-    let direction = if lim.thrust_min_n >= 0.0 || fx > REVERSE_HYSTERESIS * mag {
-        1.0
-    } else if fx < -REVERSE_HYSTERESIS * mag {
-        -1.0
+    let forward = along(fx, fz, 1.0, lim);
+    if lim.thrust_min_n >= 0.0 {
+        return forward;
+    }
+    let reversed = along(fx, fz, -1.0, lim);
+    let (keep, other) = if previous.direction < 0.0 {
+        (reversed, forward)
     } else {
-        previous.direction
+        (forward, reversed)
     };
-    // Point the thrust axis along ±F, within the servo's range.
+    if miss(&other, fx, fz) < miss(&keep, fx, fz) - REVERSE_HYSTERESIS * mag {
+        other
+    } else {
+        keep
+    }
+}
+
+/// The allocation for one thrust `direction` (`+1` forward, `−1` reversed): the thrust axis
+/// along `direction × F` within the servo's range, the thrust the projection of `F` on it
+/// within the thrust limits.
+fn along(fx: f64, fz: f64, direction: f64, lim: &ThrustLimits) -> Allocation {
     let vector_rad = (-direction * fz)
         .atan2(direction * fx)
         .clamp(-lim.vector_max_rad, lim.vector_max_rad);
     let (s, c) = vector_rad.sin_cos();
-    // Thrust along the axis: the projection of F on it.
-    let along = fx * c - fz * s;
-    let thrust_n = along.clamp(lim.thrust_min_n, lim.thrust_max_n);
+    let thrust_n = (fx * c - fz * s).clamp(lim.thrust_min_n, lim.thrust_max_n);
     Allocation {
         thrust_n,
         vector_rad,
         direction,
     }
+}
+
+/// How far the force an allocation delivers is from the wanted `(fx, fz)`, N.
+fn miss(a: &Allocation, fx: f64, fz: f64) -> f64 {
+    let (s, c) = a.vector_rad.sin_cos();
+    (a.thrust_n * c - fx).hypot(-a.thrust_n * s - fz)
 }
 
 #[cfg(test)]
@@ -132,5 +159,81 @@ mod tests {
         };
         let a = allocate(0.0, 0.0, &keep, &LIM);
         assert_eq!((a.thrust_n, a.vector_rad), (0.0, 0.7));
+    }
+
+    const REV: Allocation = Allocation {
+        thrust_n: -0.3,
+        vector_rad: 0.0,
+        direction: -1.0,
+    };
+
+    /// "Slow down and climb": hovering with the thrust reversed (it braked), a climb asks more
+    /// than the 0.5 N reverse limit; the forward thrust gives all of it.
+    #[test]
+    fn a_large_heave_force_turns_the_thrust_forward() {
+        let a = allocate(0.02, -0.9, &REV, &LIM);
+        assert_eq!(a.direction, 1.0);
+        let (gx, gz) = force(&a);
+        assert!((gx - 0.02).abs() < 1e-9 && (gz + 0.9).abs() < 1e-9, "{a:?}");
+        // Beyond the forward limit too: all of the forward thrust, pointed along the force.
+        let a = allocate(0.0, -1.5, &REV, &LIM);
+        assert!(
+            a.direction == 1.0 && (a.thrust_n - 1.0).abs() < 1e-12,
+            "{a:?}"
+        );
+        // A heave force the reversed thrust meets, or nearly meets, stays reversed: no flip of
+        // the thrusters for 0.1 N.
+        let a = allocate(0.02, -0.45, &REV, &LIM);
+        assert_eq!(a.direction, -1.0);
+        let (gx, gz) = force(&a);
+        assert!(gx.abs() < 1e-9 && (gz + 0.45).abs() < 1e-9, "{a:?}");
+        assert_eq!(allocate(0.0, -0.6, &REV, &LIM).direction, -1.0);
+        assert_eq!(allocate(0.0, -0.7, &REV, &LIM).direction, 1.0);
+    }
+
+    /// Climbing at full thrust, a surge force swinging backwards (air-data noise on the
+    /// airspeed) does not reverse the thrust: reversed, the climb would lose half its force.
+    #[test]
+    fn a_backward_surge_force_in_a_full_climb_keeps_the_thrust_forward() {
+        let a = allocate(-0.3, -1.0, &FWD, &LIM);
+        assert_eq!(a.direction, 1.0);
+        let (gx, gz) = force(&a);
+        assert!(gx.abs() < 1e-9 && (gz + 1.0).abs() < 1e-9, "{a:?}");
+        // Braking with little heave still reverses.
+        assert_eq!(allocate(-0.3, -0.1, &FWD, &LIM).direction, -1.0);
+    }
+
+    /// Over a sweep of wanted forces from either direction: the force delivered is within the
+    /// limits, and never further from the wanted one than the other direction's by more than
+    /// the hysteresis.
+    #[test]
+    fn the_delivered_force_is_the_closer_within_the_hysteresis() {
+        for prev in [FWD, REV] {
+            for i in -12..=12 {
+                for j in -12..=12 {
+                    let (fx, fz) = (0.1 * i as f64, 0.1 * j as f64);
+                    let mag = fx.hypot(fz);
+                    if mag == 0.0 {
+                        continue;
+                    }
+                    let a = allocate(fx, fz, &prev, &LIM);
+                    assert!(
+                        (LIM.thrust_min_n..=LIM.thrust_max_n).contains(&a.thrust_n)
+                            && a.vector_rad.abs() <= LIM.vector_max_rad,
+                        "{fx},{fz} -> {a:?}"
+                    );
+                    let best = miss(&along(fx, fz, 1.0, &LIM), fx, fz).min(miss(
+                        &along(fx, fz, -1.0, &LIM),
+                        fx,
+                        fz,
+                    ));
+                    let got = miss(&a, fx, fz);
+                    assert!(
+                        got <= best + REVERSE_HYSTERESIS * mag + 1e-12,
+                        "{fx},{fz} from {prev:?}: misses by {got}, {best} possible"
+                    );
+                }
+            }
+        }
     }
 }

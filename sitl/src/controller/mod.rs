@@ -5,8 +5,11 @@
 //!
 //! Height hold is a cascade: height error → climb-rate target (limited to `climb_max_mps` and
 //! to the braking curve `sqrt(a_h |e|)` so it can stop in time) → heave-acceleration PI limited
-//! to `heave_accel_max` (the paper's `a_h`) → heave force. Body axes stand in for the local
-//! vertical: the pendulum keeps pitch and roll within a few degrees.
+//! to `heave_accel_max` (the paper's `a_h`) → heave force, with every modelled heave force fed
+//! forward (the hull's cross-flow drag and the tail fins' normal force on the heave cross flow),
+//! so `a_h` limits the vertical acceleration and not the steady climb: a climb then runs until
+//! `climb_max_mps` or the thrust binds. Body axes stand in for the local vertical: the pendulum
+//! keeps pitch and roll within a few degrees.
 
 pub mod allocation;
 pub mod pi;
@@ -16,6 +19,7 @@ pub use allocation::{allocate, Allocation, ThrustLimits};
 pub use pi::Pi;
 pub use velocity_hold::{VelocityCommand, VelocityHold};
 
+use crate::dynamics::fins::{fin_normal_force, FinPlane};
 use crate::dynamics::{Actuators, Derived};
 
 /// What the controller measures: the true state, except the air-relative surge and sway, which
@@ -27,6 +31,8 @@ pub struct Measured {
     /// Air-relative sway `v_r` and heave `w_r`, m/s (body y right, z down).
     pub sway_air: f64,
     pub heave_air: f64,
+    /// Pitch rate `q`, rad/s (the tail fins' heave cross flow is `w_r − x_f q`).
+    pub pitch_rate: f64,
     /// Yaw rate `r`, rad/s.
     pub yaw_rate: f64,
     /// Local NED z (down) and its rate, m and m/s.
@@ -52,6 +58,8 @@ struct Plant {
     rate_k: f64,
     yaw_lin: f64,
     fin_k: f64,
+    /// The fin plane with its stall, as the dynamics model it (the heave feed-forward's).
+    fin_plane: FinPlane,
     fin_x: f64,
     tail_arm: f64,
     tail_max: f64,
@@ -109,6 +117,7 @@ impl FlightController {
                 rate_k: d.rate_k,
                 yaw_lin: p.drag.linear[5],
                 fin_k: d.fin_k,
+                fin_plane: d.fin_plane,
                 fin_x: p.fins.x_m,
                 tail_arm: -p.tail.x_m,
                 tail_max: p.tail.force_max_n,
@@ -162,11 +171,17 @@ impl FlightController {
             + pl.axial_k * m.surge_air * m.surge_air.abs()
             + pl.axial_lin * m.surge_air;
         // Height → climb rate → heave acceleration.
+        // The feed-forward cancels the hull's cross-flow drag and the horizontal fins' normal
+        // force on their local cross flow `w_r − x_f q`, with the dynamics' own fin model (stall
+        // included: past the stall the linear form would overstate the fins' push several
+        // times, and hovering in the air, where the linear form gives nothing, the stalled fin
+        // is a flat plate broadside to the climb). Without the fin term `a_h` × heave mass is
+        // spent holding the fins and the steady climb at 1 m/s tops out at ~0.18 m/s.
         let vz_target = self.climb_target(t.z_ned_m - m.z_ned);
         let a_z = self.heave.update(vz_target - m.vz_ned, dt);
-        let fz = pl.heave_mass * a_z
-            + pl.crossflow_k * m.heave_air * m.heave_air.abs()
-            + pl.heave_lin * m.heave_air;
+        let w = m.heave_air;
+        let fin_z = fin_normal_force(&pl.fin_plane, m.surge_air, w - pl.fin_x * m.pitch_rate);
+        let fz = pl.heave_mass * a_z + pl.crossflow_k * w * w.abs() + pl.heave_lin * w - fin_z;
         // Yaw rate → yaw acceleration → tail force, with the modelled aerodynamic yaw moment
         // (Munk, fins on the local cross flow, damping) cancelled by feed-forward: in a turn
         // the sideslip's Munk moment and the fins nearly balance, and feeding forward only the
@@ -240,5 +255,36 @@ mod tests {
         };
         let a = fc.update(&m, &t2, 0.01);
         assert!(a.tail_n > 0.15, "{a:?}");
+    }
+
+    /// Climbing steadily at cruise (at the climb-rate target, so the PI asks no acceleration)
+    /// the heave force is the whole modelled resistance: cross-flow drag plus the fins' push on
+    /// their cross flow `w_r − x_f q`, the pitch rate included.
+    #[test]
+    fn steady_climb_feeds_forward_the_fin_force() {
+        let d = Derived::new(Params::default());
+        for q in [0.0, 0.02] {
+            let mut fc = FlightController::new(&d);
+            let climb = -0.25;
+            let m = Measured {
+                surge_air: 1.0,
+                heave_air: climb,
+                pitch_rate: q,
+                z_ned: -10.0,
+                vz_ned: climb,
+                ..Default::default()
+            };
+            let t = Targets {
+                surge_mps: 1.0,
+                yaw_rate_rad_s: 0.0,
+                z_ned_m: -10.0 + fc.height_error_for(climb),
+            };
+            let a = fc.update(&m, &t, 0.01);
+            let fz = -a.thrust_n * a.vector_rad.sin();
+            let fin_flow = climb - d.params.fins.x_m * q;
+            let want = -(d.crossflow_k * 0.25 * 0.25 + 0.05 * 0.25) + d.fin_k * fin_flow;
+            assert!((fz - want).abs() < 1e-9, "q {q}: {fz} vs {want}");
+            assert!(want < -0.6, "the fins dominate: {want}");
+        }
     }
 }

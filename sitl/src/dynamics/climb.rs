@@ -44,8 +44,7 @@ pub fn steady_climb_with_heaviness(d: &Derived, airspeed_mps: f64, heaviness_n: 
     let lin_w = p.drag.linear[2];
     // The upward force a steady climb at `c` m/s needs (body z is down: the air flows at
     // w_r = −c, and the fins' normal force pushes down).
-    let needed =
-        |c: f64| d.crossflow_k * c * c + lin_w * c + fin_normal_force(&d.fin_plane, u, -c);
+    let needed = |c: f64| d.crossflow_k * c * c + lin_w * c + fin_normal_force(&d.fin_plane, u, -c);
     let step = climb_max / SCAN_STEPS as f64;
     let mut lo = 0.0;
     for k in 1..=SCAN_STEPS {
@@ -144,7 +143,10 @@ mod tests {
         let neutral = steady_climb_mps(&d, 1.0);
         let heavy = steady_climb_with_heaviness(&d, 1.0, 0.3);
         let light = steady_climb_with_heaviness(&d, 1.0, -0.3);
-        assert!(heavy < neutral && neutral < light, "{heavy} {neutral} {light}");
+        assert!(
+            heavy < neutral && neutral < light,
+            "{heavy} {neutral} {light}"
+        );
         // Too heavy to climb, or too fast to have thrust left: no climb.
         assert_eq!(steady_climb_with_heaviness(&d, 1.0, 1.0), 0.0);
         assert_eq!(steady_climb_mps(&d, 3.0), 0.0);
@@ -158,9 +160,8 @@ mod tests {
         let d = derived(&[("fins.stall_deg", "12")]);
         let c = steady_climb_mps(&d, 1.0);
         let up = vertical_thrust_left(&d, 1.0);
-        let needed = |c: f64| {
-            d.crossflow_k * c * c + 0.05 * c + fin_normal_force(&d.fin_plane, 1.0, -c)
-        };
+        let needed =
+            |c: f64| d.crossflow_k * c * c + 0.05 * c + fin_normal_force(&d.fin_plane, 1.0, -c);
         assert!((needed(c) - up).abs() < 1e-6, "{c}: {} vs {up}", needed(c));
         for k in 0..100 {
             let below = c * k as f64 / 100.0;
