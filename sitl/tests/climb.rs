@@ -2,49 +2,49 @@
 //! loop and thrust allocation leave no authority unused, so the steady climb flown in the SITL
 //! is the one the parameter file gives ([`leeway_sitl::dynamics::climb`]).
 
-use leeway::grid::{Axis, Grid};
-use leeway::mission::{Mission, Rewards, Vehicle};
+#[path = "support/mission.rs"]
+mod support;
+
+use leeway::mission::Mission;
 use leeway::terrain::{AnalyticTerrain, Terrain};
-use leeway::wind::WindRule;
 use leeway_sitl::dynamics::climb::{steady_climb_mps, steady_climb_with_heaviness};
 use leeway_sitl::dynamics::{Derived, Params};
 use leeway_sitl::sim::{Mode, Observation, Setpoint, SimConfig, Simulator, StartPose};
 
 /// Flat ground at 0 m, calm air, a 1 km square so a long climb stays inside.
 fn flat_mission() -> Mission {
-    Mission {
-        name: "flat".into(),
-        site: None,
-        grid: Grid {
-            x: Axis::new(-500.0, 500.0, 20),
-            y: Axis::new(-500.0, 500.0, 20),
-            psi: Axis::new(0.0, 360.0, 24),
-            rate: Axis::new(-3.0, 3.0, 7),
-        },
-        vehicle: Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
-        },
-        terrain: Terrain::Analytic(AnalyticTerrain {
-            base: 0.0,
-            slope_x: 0.0,
-            slope_y: 0.0,
-            x0: 0.0,
-            y0: 0.0,
-            hills: vec![],
-        }),
-        wind: WindRule::Uniform {
-            speed: 0.0,
-            towards_deg: 0.0,
-        },
-        destination: [400.0, 0.0],
-        starts: vec![],
-        obstacles: vec![],
-        rewards: Rewards::default(),
-    }
+    let flat = Terrain::Analytic(AnalyticTerrain {
+        base: 0.0,
+        slope_x: 0.0,
+        slope_y: 0.0,
+        x0: 0.0,
+        y0: 0.0,
+        hills: vec![],
+    });
+    support::mission(flat, [-500.0, 500.0], [-500.0, 500.0])
+}
+
+/// The `vehicle` preset armed and guided over flat ground, heading north, with the setpoint of
+/// a 1 m/s cruise at its start height: the model, the simulator, that height (NED z) and setpoint.
+fn cruising(vehicle: &str) -> (Derived, Simulator, f64, Setpoint) {
+    let params = Params::vehicle(vehicle).unwrap();
+    let start = StartPose {
+        x: -400.0,
+        y: 0.0,
+        heading_deg: 0.0,
+    };
+    let mut cfg = SimConfig::new(flat_mission(), start);
+    cfg.params = params;
+    let mut s = Simulator::new(cfg).unwrap();
+    s.set_armed(true).unwrap();
+    s.set_mode(Mode::Guided);
+    let z0 = s.observe().position_ned[2];
+    let cruise = Setpoint {
+        surge_mps: 1.0,
+        yaw_rate_rad_s: 0.0,
+        z_ned_m: z0,
+    };
+    (Derived::new(params), s, z0, cruise)
 }
 
 /// Fly `seconds` at the setpoint, observing every half second.
@@ -112,26 +112,7 @@ fn heaviness_at(d: &Derived, h: f64, h0: f64) -> f64 {
 /// Cruise at 1 m/s, then command a height 30 m above: the climb rate over the middle of the
 /// climb (8 m to 22 m up) is the airframe's steady climb at the airspeed flown, within 10 %.
 fn cruise_climb_reaches_the_airframe_climb(vehicle: &str) {
-    let params = Params::vehicle(vehicle).unwrap();
-    let d = Derived::new(params);
-    let mut cfg = SimConfig::new(
-        flat_mission(),
-        StartPose {
-            x: -400.0,
-            y: 0.0,
-            heading_deg: 0.0,
-        },
-    );
-    cfg.params = params;
-    let mut s = Simulator::new(cfg).unwrap();
-    s.set_armed(true).unwrap();
-    s.set_mode(Mode::Guided);
-    let z0 = s.observe().position_ned[2];
-    let cruise = Setpoint {
-        surge_mps: 1.0,
-        yaw_rate_rad_s: 0.0,
-        z_ned_m: z0,
-    };
+    let (d, mut s, z0, cruise) = cruising(vehicle);
     let mut obs = Vec::new();
     fly(&mut s, 60.0, cruise, &mut obs);
     obs.clear();
@@ -177,27 +158,8 @@ fn the_realistic_vehicle_climbs_at_cruise_as_fast_as_its_airframe_can() {
 /// `climb_max_mps` of 0.5 m/s binds; the thrust would give 0.63).
 fn hover_climb_reaches_the_airframe_climb(vehicle: &str) {
     {
-        let params = Params::vehicle(vehicle).unwrap();
-        let d = Derived::new(params);
-        let mut cfg = SimConfig::new(
-            flat_mission(),
-            StartPose {
-                x: -400.0,
-                y: 0.0,
-                heading_deg: 0.0,
-            },
-        );
-        cfg.params = params;
-        let mut s = Simulator::new(cfg).unwrap();
-        s.set_armed(true).unwrap();
-        s.set_mode(Mode::Guided);
-        let z0 = s.observe().position_ned[2];
+        let (d, mut s, z0, cruise) = cruising(vehicle);
         let mut obs = Vec::new();
-        let cruise = Setpoint {
-            surge_mps: 1.0,
-            yaw_rate_rad_s: 0.0,
-            z_ned_m: z0,
-        };
         fly(&mut s, 60.0, cruise, &mut obs);
         let brake = Setpoint {
             surge_mps: 0.0,

@@ -4,10 +4,11 @@
 //! 5 m in 17 m, 10 m in 35 m and 6 m in 12 m. With the heave loop climbing as fast as the
 //! airframe can, none of them is flown into the ground.
 
-use leeway::grid::{Axis, Grid};
-use leeway::mission::{Mission, Rewards, Vehicle};
+#[path = "support/mission.rs"]
+mod support;
+
+use leeway::mission::Mission;
 use leeway::terrain::{HeightMap, Raster, Terrain};
-use leeway::wind::WindRule;
 use leeway_sitl::sim::{Mode, Setpoint, SimConfig, Simulator, StartPose};
 use leeway_sitl::wind::{vtk, WindGrid, WindSpec};
 
@@ -29,32 +30,7 @@ fn ramp(rise: f64, run: f64) -> Terrain {
 }
 
 fn mission(terrain: Terrain) -> Mission {
-    Mission {
-        name: "ramp".into(),
-        site: None,
-        grid: Grid {
-            x: Axis::new(-50.0, 300.0, 35),
-            y: Axis::new(-50.0, 50.0, 10),
-            psi: Axis::new(0.0, 360.0, 24),
-            rate: Axis::new(-3.0, 3.0, 7),
-        },
-        vehicle: Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
-        },
-        terrain,
-        wind: WindRule::Uniform {
-            speed: 0.0,
-            towards_deg: 0.0,
-        },
-        destination: [250.0, 0.0],
-        starts: vec![],
-        obstacles: vec![],
-        rewards: Rewards::default(),
-    }
+    support::mission(terrain, [-50.0, 300.0], [-50.0, 50.0])
 }
 
 /// The lowest height of the centre of buoyancy above the ground from the start to 30 m past

@@ -1,0 +1,36 @@
+//! A test mission over `terrain`: the grid's x-y extent is the area the vehicle may fly, calm
+//! air, the default vehicle keys, nothing else.
+
+use leeway::grid::{Axis, Grid};
+use leeway::mission::{Mission, Rewards, Vehicle};
+use leeway::terrain::Terrain;
+use leeway::wind::WindRule;
+
+pub fn mission(terrain: Terrain, x: [f64; 2], y: [f64; 2]) -> Mission {
+    Mission {
+        name: "test".into(),
+        site: None,
+        grid: Grid {
+            x: Axis::new(x[0], x[1], 20),
+            y: Axis::new(y[0], y[1], 10),
+            psi: Axis::new(0.0, 360.0, 24),
+            rate: Axis::new(-3.0, 3.0, 7),
+        },
+        vehicle: Vehicle {
+            alpha_deg_s2: 0.05,
+            a_h: 0.02,
+            period_s: 20.0,
+            v_x0: 1.0,
+            cruise_agl: 5.0,
+        },
+        terrain,
+        wind: WindRule::Uniform {
+            speed: 0.0,
+            towards_deg: 0.0,
+        },
+        destination: [0.5 * (x[0] + x[1]), 0.5 * (y[0] + y[1])],
+        starts: vec![],
+        obstacles: vec![],
+        rewards: Rewards::default(),
+    }
+}
