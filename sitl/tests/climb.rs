@@ -83,10 +83,10 @@ fn window(obs: &[Observation], z0: f64, lo: f64, hi: f64) -> Window {
     }
 }
 
-/// The flight came within 0.5 m of the height target `z_ned` and never rose more than 1 m past
-/// it, nor touched the ground. (Not that it then holds it: the realistic vehicle, weighed off at
-/// the start, is 0.33 N heavy 30 m up, and its heave loop's trim is limited to `a_h` x heave
-/// mass, 0.45 N, less what its air-data noise costs; it settles a few decimetres low.)
+/// The flight came within 0.5 m of the height target `z_ned`, never rose more than 1 m past it
+/// nor touched the ground, and held it at the end: the realistic vehicle, weighed off at the
+/// start, is 0.33 N heavy 30 m up, most of the 0.45 N that `a_h` x heave mass allows; its
+/// heave trim carries that outside the acceleration limit.
 fn reached_without_overshoot(vehicle: &str, obs: &[Observation], z_ned: f64) {
     let closest = obs
         .iter()
@@ -96,9 +96,13 @@ fn reached_without_overshoot(vehicle: &str, obs: &[Observation], z_ned: f64) {
         .iter()
         .map(|o| z_ned - o.position_ned[2])
         .fold(f64::MIN, f64::max);
+    let last = obs.last().unwrap().position_ned[2] - z_ned;
+    println!(
+        "{vehicle}: closest {closest:.2} m, above by {highest:.2} m, at the end {last:.2} m low"
+    );
     assert!(
-        closest < 0.5 && highest < 1.0,
-        "{vehicle}: closest {closest} m, above by {highest}"
+        closest < 0.5 && highest < 1.0 && last.abs() < 0.5,
+        "{vehicle}: closest {closest} m, above by {highest}, at the end {last} m low"
     );
     assert!(obs.iter().all(|o| !o.crashed), "{vehicle} crashed");
 }

@@ -65,12 +65,21 @@ struct Plant {
     tail_max: f64,
 }
 
+/// Time constant, s, over which the heave PI's integral moves into the heave trim: several
+/// times the PI's own integral time (`heave_kp / heave_ki` = 10 s for both presets), so the
+/// trim follows only what the integral holds for long.
+const HEAVE_TRIM_TIME_S: f64 = 30.0;
+
 /// The flight controller's loops and allocation state.
 #[derive(Debug, Clone)]
 pub struct FlightController {
     surge: Pi,
     yaw: Pi,
     heave: Pi,
+    /// The heave trim, m/s²: the steady part of the heave PI's integral moved out of its
+    /// `a_h` limit ([`HEAVE_TRIM_TIME_S`]), within what the thrusters can give.
+    heave_trim: f64,
+    heave_trim_max: f64,
     height_kp: f64,
     climb_max: f64,
     heave_accel_max: f64,
@@ -102,6 +111,8 @@ impl FlightController {
                 -c.heave_accel_max,
                 c.heave_accel_max,
             ),
+            heave_trim: 0.0,
+            heave_trim_max: p.thrusters.thrust_max_n / (d.mass + d.added_linear[2]),
             height_kp: c.height_kp,
             climb_max: c.climb_max_mps,
             heave_accel_max: c.heave_accel_max,
@@ -140,6 +151,7 @@ impl FlightController {
         self.surge.reset();
         self.yaw.reset();
         self.heave.reset();
+        self.heave_trim = 0.0;
     }
 
     /// The climb-rate target (NED, down positive) for a height error `e = z_target − z`.
@@ -178,7 +190,14 @@ impl FlightController {
         // is a flat plate broadside to the climb). Without the fin term `a_h` × heave mass is
         // spent holding the fins and the steady climb at 1 m/s tops out at ~0.18 m/s.
         let vz_target = self.climb_target(t.z_ned_m - m.z_ned);
-        let a_z = self.heave.update(vz_target - m.vz_ned, dt);
+        let a_z = self.heave.update(vz_target - m.vz_ned, dt) + self.heave_trim;
+        // The integral's steady part moves into the trim, outside the `a_h` limit: the sum is
+        // unchanged, so the loop flies as before until the PI would saturate holding a steady
+        // force (the lift lost climbing in the `isa` atmosphere: 0.33 N 30 m up, most of the
+        // 0.45 N that `a_h` × heave mass allows), which now leaves `a_h` for the acceleration.
+        let moved = self.heave.take_integral((dt / HEAVE_TRIM_TIME_S).min(1.0));
+        self.heave_trim =
+            (self.heave_trim + moved).clamp(-self.heave_trim_max, self.heave_trim_max);
         let w = m.heave_air;
         let fin_z = fin_normal_force(&pl.fin_plane, m.surge_air, w - pl.fin_x * m.pitch_rate);
         let fz = pl.heave_mass * a_z + pl.crossflow_k * w * w.abs() + pl.heave_lin * w - fin_z;

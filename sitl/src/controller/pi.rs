@@ -48,6 +48,14 @@ impl Pi {
         self.integral = 0.0;
     }
 
+    /// Take `fraction` (0 to 1) of the integral term out of the loop and return it (the same
+    /// units as the output): for a caller that carries a steady offset outside the limits.
+    pub fn take_integral(&mut self, fraction: f64) -> f64 {
+        let taken = fraction.clamp(0.0, 1.0) * self.integral;
+        self.integral -= taken;
+        self.ki * taken
+    }
+
     /// The integral term's current contribution `ki ∫e`.
     pub fn integral_term(&self) -> f64 {
         self.ki * self.integral
@@ -88,6 +96,20 @@ mod tests {
             y += (u - 0.3) * 0.01;
         }
         assert!((y - 1.0).abs() < 1e-6, "{y}");
+    }
+
+    #[test]
+    fn taking_the_integral_leaves_the_rest() {
+        let mut pi = Pi::new(1.0, 0.5, -2.0, 2.0);
+        pi.update(1.0, 1.0);
+        let before = pi.integral_term();
+        let taken = pi.take_integral(0.25);
+        assert!((taken - 0.25 * before).abs() < 1e-12);
+        assert!((pi.integral_term() + taken - before).abs() < 1e-12);
+        // More than all of it is all of it.
+        let rest = pi.integral_term();
+        assert!((pi.take_integral(7.0) - rest).abs() < 1e-12);
+        assert_eq!(pi.integral_term(), 0.0);
     }
 
     #[test]
