@@ -8,7 +8,8 @@
 //! to `heave_accel_max` (the paper's `a_h`) → heave force, with every modelled heave force fed
 //! forward (the hull's cross-flow drag and the tail fins' normal force on the heave cross flow),
 //! so `a_h` limits the vertical acceleration and not the steady climb: a climb then runs until
-//! `climb_max_mps` or the thrust binds. Body axes stand in for the local vertical: the pendulum
+//! `climb_max_mps` or the thrust binds. The steady force it does not model (lost lift) is
+//! learnt by the PI's integral and moved into a trim outside the `a_h` limit. Body axes stand in for the local vertical: the pendulum
 //! keeps pitch and roll within a few degrees.
 
 pub mod allocation;
