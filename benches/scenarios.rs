@@ -28,13 +28,7 @@ fn hill(x: f64, y: f64, radius: f64, height: f64) -> Hill {
 
 /// The paper's vehicle: α = 0.05 °/s², a_h = 0.02 m/s², T = 20 s, v_x0 = 1 m/s.
 pub fn paper_vehicle() -> Vehicle {
-    Vehicle {
-        alpha_deg_s2: 0.05,
-        a_h: 0.02,
-        period_s: 20.0,
-        v_x0: 1.0,
-        cruise_agl: 5.0,
-    }
+    Vehicle::PAPER
 }
 
 /// `U` towards +x, except calm in cells downwind of a hill (within its radius across the

@@ -203,7 +203,8 @@ pub fn mission(data: &[u8]) {
 }
 
 /// Policy-file loader: the bytes as they are, then with the stated length and CRC-32 fixed up
-/// (so the body parser is reached); a policy that loads re-encodes to the same bytes.
+/// (so the body parser is reached); a policy that loads re-encodes to the same bytes, or, read
+/// from an older format version, to current bytes that load as the same policy.
 pub fn policy(data: &[u8]) {
     let _ = crate::policy::from_bytes(data, None);
     if data.len() >= 24 {
@@ -213,11 +214,21 @@ pub fn policy(data: &[u8]) {
         let crc = crc32fast::hash(&fixed[..n - 4]);
         fixed[n - 4..].copy_from_slice(&crc.to_le_bytes());
         if let Ok(p) = crate::policy::from_bytes(&fixed, None) {
-            assert_eq!(
-                p.to_bytes(),
-                fixed,
-                "a loaded policy re-encodes differently"
-            );
+            let current = crate::policy::format::VERSION;
+            if p.meta.format_version == current {
+                assert_eq!(
+                    p.to_bytes(),
+                    fixed,
+                    "a loaded policy re-encodes differently"
+                );
+            } else {
+                let q = crate::policy::from_bytes(&p.to_bytes(), None)
+                    .expect("an upgraded policy loads");
+                assert_eq!(q.meta.format_version, current);
+                let mut old = p;
+                old.meta.format_version = current;
+                assert_eq!(q, old, "an upgraded policy loads as another policy");
+            }
         }
     }
 }

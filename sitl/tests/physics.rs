@@ -19,13 +19,7 @@ fn mission(hills: Vec<Hill>, slope_x: f64) -> Mission {
             psi: Axis::new(90.0, 270.0, 20),
             rate: Axis::new(-3.0, 3.0, 7),
         },
-        vehicle: Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
-        },
+        vehicle: Vehicle::PAPER,
         terrain: Terrain::Analytic(AnalyticTerrain {
             base: 0.0,
             slope_x,

@@ -1,8 +1,9 @@
 //! `leeway mdp inspect MISSION --state ix,iy,ipsi,irate --action a`: the displacement `D`,
-//! `θ(s)`, `dθ_max(s)` and every successor (cell, GOAL, OBSTACLE or OUT) with its
-//! probability and reward, computed exactly as the planner does.
+//! `θ(s)`, `dθ_max(s)`, the climb demand against `climb_mps`, and every successor (cell, GOAL,
+//! OBSTACLE or OUT) with its probability and reward, computed exactly as the planner does.
 
 use crate::grid::{Cell, Grid};
+use crate::mdp::climb_demand::{demand, exceeds};
 use crate::mdp::model::{CellKind, Outcome, Tables};
 use crate::mdp::Problem;
 use std::fmt::Write as _;
@@ -99,6 +100,19 @@ pub fn inspect(problem: &Problem, cell: Cell, action: i8) -> Result<String, Insp
         an.theta,
         an.theta.to_degrees()
     );
+    let climb = demand(problem, cell, action);
+    let v = &problem.vehicle;
+    let _ = writeln!(
+        s,
+        "climb demand = {climb:.6} m/s against climb_mps {} m/s: {} (steep rule {})",
+        v.climb_mps,
+        if exceeds(climb, v.climb_mps) {
+            "more than the vehicle has"
+        } else {
+            "within it"
+        },
+        problem.rewards.steep_rule
+    );
     let _ = writeln!(s, "successors ({}):", an.outcomes.len());
     let mut total = 0.0;
     let mut expected = 0.0;
@@ -159,13 +173,7 @@ mod tests {
     #[test]
     fn inspect_lists_d_theta_and_successors() {
         let g = grid();
-        let vehicle = Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
-        };
+        let vehicle = Vehicle::PAPER;
         let t = AnalyticTerrain {
             base: 0.0,
             slope_x: 0.03,
@@ -186,6 +194,11 @@ mod tests {
         assert!(!text.contains("OUT"), "{text}");
         assert!(text.contains("total P = 1.000000"), "{text}");
         assert!(text.contains("theta(s) = "), "{text}");
+        // Southwards down the 0.03 slope at 0.6 m/s over ground: the ground falls.
+        assert!(
+            text.contains("against climb_mps 0.25 m/s: within it (steep rule paper)"),
+            "{text}"
+        );
         // Heading 94.5° from x = 95: D_x = 20 cos(94.5°) + 8 ≈ 6.4 m, partly beyond x = 100.
         let text = inspect(&p, [19, 10, 0, 3], 0).unwrap();
         assert!(text.contains("OUT"), "{text}");

@@ -189,13 +189,7 @@ mod tests {
             psi: Axis::new(0.0, 360.0, 8),
             rate: Axis::new(-3.0, 3.0, 3),
         };
-        let vehicle = Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
-        };
+        let vehicle = Vehicle::PAPER;
         let t = AnalyticTerrain {
             base: 0.0,
             slope_x: 0.03,

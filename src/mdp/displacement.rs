@@ -117,6 +117,20 @@ pub fn displacement(
     start: [f64; 4],
     action: i8,
 ) -> [f64; 4] {
+    walk(vehicle, rate_axis, wind, start, action, |_| {})
+}
+
+/// [`displacement`], calling `visit` with the x-y displacement after each of the `N`
+/// sub-steps (the last is `D`'s x and y): the path the action flies, for the climb check
+/// ([`super::climb_demand`]). The same arithmetic, so the same `D` bit for bit.
+pub fn walk(
+    vehicle: &Vehicle,
+    rate_axis: &Axis,
+    wind: &dyn Fn(f64, f64) -> [f64; 2],
+    start: [f64; 4],
+    action: i8,
+    mut visit: impl FnMut([f64; 2]),
+) -> [f64; 4] {
     let steps = Steps::new(vehicle, rate_axis, action);
     let [x0, y0, psi0, r0] = start;
     // The sum runs on the displacement itself (the position is `start + d`): the same
@@ -127,6 +141,7 @@ pub fn displacement(
         let air = steps.air_advance(vehicle.v_x0, psi0, r0, k);
         let f = wind(x0 + d[0], y0 + d[1]);
         advance(&mut d, air, f, steps.dt);
+        visit(d);
     }
     let [d_psi, d_rate] = steps.yaw_displacement(r0);
     [d[0], d[1], d_psi, d_rate]
@@ -137,13 +152,7 @@ mod tests {
     use super::*;
 
     fn vehicle() -> Vehicle {
-        Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
-        }
+        Vehicle::PAPER
     }
     fn rates() -> Axis {
         Axis::new(-3.0, 3.0, 7)

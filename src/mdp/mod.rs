@@ -4,7 +4,8 @@
 //! [`solve::ValueIteration`] → [`solve::Solution`] (values, actions).
 //! - [`displacement`]: the displacement of one action, paper eqs. 6-10.
 //! - [`transition`]: per-axis overlap fractions, paper eq. 11.
-//! - [`reward`]: goal, OUT, obstacle and steepness rewards, paper eqs. 12-13.
+//! - [`reward`]: goal, OUT, obstacle and steepness rewards, paper eqs. 12-13;
+//!   [`climb_demand`]: the climb check, the other steepness test (`steep_rule`).
 //! - [`model`]: the tables of the whole MDP, and the analysis of one (state, action).
 //! - [`layout`]: the solver's padded value array; [`stencil`]: the ψ-ψ̇ mixing a sweep applies.
 //! - [`solve`]: value iteration (the driver); [`backup`]: its kernel (a state's backup, the
@@ -12,6 +13,7 @@
 //!   scheme; [`team`]: the threads that scheme runs on.
 
 pub mod backup;
+pub mod climb_demand;
 pub mod displacement;
 pub mod from_mission;
 pub mod gauss_seidel;

@@ -25,6 +25,7 @@
 //! than the stop threshold's effect (the error bound of value iteration at `ε = 1e-6` is
 //! `ε γ / (1 - γ) ≈ 2e-5`); values themselves stay `f64`.
 
+use super::climb_demand::{demand, exceeds};
 use super::displacement::{advance, Steps, ACTIONS};
 use super::layout::Layout;
 use super::problem::Problem;
@@ -132,6 +133,10 @@ pub struct Tables {
     pub theta: Vec<f64>,
     /// `dθ_max` per (x-y cell, ψ cell), radians, `None` for no limit.
     pub max_change: Vec<Option<f64>>,
+    /// The climb demand ([`super::climb_demand::demand`], m/s) per state (state-index order)
+    /// of the three actions in [`ACTIONS`] order, `-∞` in absorbing cells; empty unless the
+    /// steep rule uses the climb check (the paper's rule never reads it).
+    pub climb: Vec<[f64; 3]>,
     pub yaw: Vec<YawMove>,
     /// [`YawMass`] of each entry of `yaw`.
     yaw_mass: Vec<YawMass>,
@@ -292,6 +297,21 @@ impl Tables {
                 }
             }
         }
+        let climb = if p.rewards.steep_rule.uses_climb() {
+            (0..g.len())
+                .into_par_iter()
+                .map(|s| {
+                    let c = g.cell(s);
+                    if kind[g.xy_index(c[0], c[1])] == CellKind::Free {
+                        ACTIONS.map(|a| demand(p, c, a))
+                    } else {
+                        [f64::NEG_INFINITY; 3]
+                    }
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let steady = steady_cells(p);
         let same_wind = same_wind_boxes(p);
         let mut t = Tables {
@@ -307,6 +327,7 @@ impl Tables {
             kind,
             theta,
             max_change,
+            climb,
             yaw_mass: yaw.iter().map(YawMass::new).collect(),
             yaw,
             steps,
@@ -532,6 +553,13 @@ impl Tables {
         )
     }
 
+    /// Whether action `ACTIONS[ai]` from `c` fails the climb check (`false` when the steep
+    /// rule does not use it).
+    fn climb_steep(&self, c: Cell, ai: usize) -> bool {
+        !self.climb.is_empty()
+            && exceeds(self.climb[self.grid.index(c)][ai], self.vehicle.climb_mps)
+    }
+
     /// Visit every piece of the moved box of `c` (up to 16) with its outcome and weight.
     /// Zero-weight pieces are skipped.
     fn for_each_piece(
@@ -549,6 +577,7 @@ impl Tables {
         let ym = &self.yaw[self.yaw_index(c[2], c[3], ai)];
         let src = g.xy_index(c[0], c[1]) * npsi + c[2];
         let (theta, limit) = (self.theta[src], self.max_change[src]);
+        let (rule, climb) = (self.rewards.steep_rule, self.climb_steep(c, ai));
         for &(x, px) in &tx {
             if px <= 0.0 {
                 continue;
@@ -571,7 +600,10 @@ impl Tables {
                                 CellKind::Obstacle => Outcome::Obstacle(cell),
                                 CellKind::Free => Outcome::Cell {
                                     cell,
-                                    steep: is_steep(theta, self.theta[xy * npsi + q], limit),
+                                    steep: rule.judge(
+                                        is_steep(theta, self.theta[xy * npsi + q], limit),
+                                        climb,
+                                    ),
                                 },
                             }
                         }
@@ -663,6 +695,7 @@ impl Tables {
         let ym = &self.yaw_mass[self.yaw_index(c[2], c[3], ai)];
         let src = (c[0] * ny + c[1]) * npsi + c[2];
         let (theta, limit) = (self.theta[src], self.max_change[src]);
+        let (rule, climb) = (self.rewards.steep_rule, self.climb_steep(c, ai));
         let pieces = |i: usize, s: AxisSplit| {
             let lo = i as i64 + s.k;
             [(lo, 1.0 - s.f), (lo + 1, s.f)]
@@ -688,7 +721,8 @@ impl Tables {
                     CellKind::Free => {
                         let mut steep = 0.0;
                         for &(q, m) in &ym.psi {
-                            if m > 0.0 && is_steep(theta, self.theta[xy * npsi + q], limit) {
+                            let paper = is_steep(theta, self.theta[xy * npsi + q], limit);
+                            if m > 0.0 && rule.judge(paper, climb) {
                                 steep += m * r.steep;
                             }
                         }
@@ -1030,6 +1064,7 @@ impl Model {
         self.moves.len() * std::mem::size_of::<XyMove>()
             + t.theta.len() * 8
             + t.max_change.len() * std::mem::size_of::<Option<f64>>()
+            + t.climb.len() * 24
             + t.air.len() * 16
             + t.yaw.len() * std::mem::size_of::<YawMove>()
             + self.stencils.len() * std::mem::size_of::<YawStencil>()
@@ -1072,13 +1107,7 @@ mod tests {
     }
 
     fn vehicle() -> Vehicle {
-        Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
-        }
+        Vehicle::PAPER
     }
 
     #[test]

@@ -141,7 +141,7 @@ impl<'a> Problem<'a> {
                 ny: grid.y.n,
             });
         }
-        let checks: [(&'static str, f64, &'static str, bool); 10] = [
+        let checks: [(&'static str, f64, &'static str, bool); 11] = [
             (
                 "vehicle.period_s",
                 vehicle.period_s,
@@ -173,6 +173,12 @@ impl<'a> Problem<'a> {
                 "finite and > 0",
                 rewards.epsilon > 0.0,
             ),
+            (
+                "vehicle.climb_mps",
+                vehicle.climb_mps,
+                "finite and > 0",
+                vehicle.climb_mps > 0.0,
+            ),
             ("rewards.goal", rewards.goal, "finite", true),
             ("rewards.out", rewards.out, "finite", true),
             ("rewards.obstacle", rewards.obstacle, "finite", true),
@@ -203,6 +209,15 @@ impl<'a> Problem<'a> {
     pub fn wind_at(&self, x: f64, y: f64) -> [f64; 2] {
         wind_at(&self.grid, self.wind, x, y)
     }
+
+    /// The vertical part `w` (m/s, up) of the designated wind at a point: 0, because both
+    /// designation rules (spec "Designated wind": uniform, terrain) give a horizontal field,
+    /// and so does a per-cell field given as `[fx, fy]`. A wind source with a vertical part
+    /// (a flow field's `w`) is read here, and the climb check ([`super::climb_demand`]) counts
+    /// its sinking air.
+    pub fn vertical_wind_at(&self, _x: f64, _y: f64) -> f64 {
+        0.0
+    }
 }
 
 /// The per-cell wind field `cells` at `(x, y)`, nearest cell outside the area.
@@ -225,11 +240,8 @@ mod tests {
             rate: Axis::new(-1.0, 1.0, 1),
         };
         let vehicle = Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
             period_s: 10.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
+            ..Vehicle::PAPER
         };
         let terrain = AnalyticTerrain {
             base: 0.0,

@@ -5,6 +5,10 @@
 //!   `|θ(s') - θ(s)| > dθ_max(s)` (eq. 12), with `θ(s) = atan(∇Zg · (cos ψ, sin ψ))` at the
 //!   cell centre and `dθ_max(s) = a_h T / g(s)` (eq. 13, the paper's small-angle form),
 //!   `g(s) = v_x0 + f(s) · (cos ψ, sin ψ)`; no limit when `g(s) <= 0.05 m/s`.
+//!
+//! The mission's `steep_rule` picks the steepness test: these equations (`paper`, the
+//! default), the climb check of [`super::climb_demand`] (`climb`), or either (`both`);
+//! [`crate::mission::SteepRule::judge`] combines the verdicts.
 
 /// Below this ground speed (m/s) the climb-angle change is not limited (spec, eq. 13).
 pub const MIN_GROUND_SPEED: f64 = 0.05;

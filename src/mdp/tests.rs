@@ -43,9 +43,8 @@ fn corridor(heading: f64, v_x0: f64, a_h: f64) -> (Grid, Vehicle) {
     let vehicle = Vehicle {
         alpha_deg_s2: 0.0,
         a_h,
-        period_s: 20.0,
         v_x0,
-        cruise_agl: 5.0,
+        ..Vehicle::PAPER
     };
     (grid, vehicle)
 }
@@ -320,7 +319,7 @@ fn case_strategy() -> impl Strategy<Value = Case> {
             a_h: ah,
             period_s: t,
             v_x0: v,
-            cruise_agl: 5.0,
+            ..Vehicle::PAPER
         });
     (
         grid,

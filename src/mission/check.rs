@@ -5,7 +5,7 @@
 use super::error::{Location, MissionError};
 use super::obstacle::polygon_area;
 use super::raw::{RawAxis, RawMission, RawObstacle, RawPoint, RawSite, RawTerrain};
-use super::{Mission, Obstacle, Rewards, Site, Start, Vehicle};
+use super::{Mission, Obstacle, Rewards, Site, Start, SteepRule, Vehicle};
 use crate::grid::{Axis, Grid};
 use crate::terrain::raster::{Extent, RasterError};
 use crate::terrain::resample::resample;
@@ -17,6 +17,10 @@ use std::path::{Path, PathBuf};
 /// The largest state count a mission may ask for (10^8: one f64 per state is already 800 MB,
 /// and the planner keeps several such tables).
 pub const MAX_STATES: usize = 100_000_000;
+
+/// The largest `vehicle.climb_mps`, m/s: more than any airship climbs, so a larger number is
+/// a slip of units (cm/s, ft/min) rather than a vehicle.
+pub const MAX_CLIMB_MPS: f64 = 10.0;
 
 /// Validates a parsed mission file. `text` is the file's text (for line/column lookups),
 /// `path` the file's path (for messages and for resolving a relative raster path).
@@ -323,7 +327,36 @@ impl Checker<'_> {
             period_s: self.positive("vehicle.period_s", v.period_s, "seconds")?,
             v_x0: self.positive("vehicle.v_x0", v.v_x0, "m/s")?,
             cruise_agl: self.positive("vehicle.cruise_agl", v.cruise_agl, "metres")?,
+            climb_mps: self.climb_rate(v.climb_mps.unwrap_or(Vehicle::DEFAULT_CLIMB_MPS))?,
         })
+    }
+
+    /// `vehicle.climb_mps`: > 0, and at most [`MAX_CLIMB_MPS`].
+    fn climb_rate(&self, v: f64) -> Result<f64, MissionError> {
+        let key = "vehicle.climb_mps";
+        let v = self.positive(key, v, "m/s")?;
+        if v > MAX_CLIMB_MPS {
+            return Err(self.invalid(
+                key,
+                format!("is {}", num(v)),
+                &format!("a climb rate of at most {MAX_CLIMB_MPS} m/s"),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// `rewards.steep_rule`: one of the [`SteepRule`] names.
+    fn steep_rule(&self, raw: &RawMission) -> Result<SteepRule, MissionError> {
+        match &raw.rewards.steep_rule {
+            None => Ok(SteepRule::default()),
+            Some(name) => name.parse().map_err(|_| {
+                self.invalid(
+                    "rewards.steep_rule",
+                    format!("is {name:?}"),
+                    "\"paper\" (eqs. 12-13), \"climb\" (against vehicle.climb_mps) or \"both\"",
+                )
+            }),
+        }
     }
 
     /// Refuses a key that belongs to the other kind of a kinded table.
@@ -645,6 +678,7 @@ impl Checker<'_> {
                 s.epsilon.unwrap_or(d.epsilon),
                 "value units",
             )?,
+            steep_rule: self.steep_rule(raw)?,
         })
     }
 }

@@ -16,14 +16,21 @@
 //! 5. destination `x`, `y`;
 //! 6. obstacle count, and per obstacle tag `0u8` circle `x`, `y`, `radius`, or tag `1u8`
 //!    polygon: vertex count and the vertices `x`, `y`, in file order;
-//! 7. rewards `goal`, `out`, `obstacle`, `steep`, then `gamma`, `epsilon`.
+//! 7. rewards `goal`, `out`, `obstacle`, `steep`, then `gamma`, `epsilon`;
+//! 8. only when `rewards.steep_rule` is not `"paper"`: tag `1u8` climb or `2u8` both, then
+//!    `vehicle.climb_mps` (f64).
 //!
 //! Left out on purpose: the wind rule (one mission serves every planning wind; a policy
 //! stores its own rule), the mission name, hill labels, the start points and the cruise
-//! height (none of them changes the plan). Because the encoding is of validated values, the
-//! TOML's formatting, key order and comments do not matter.
+//! height (none of them changes the plan). Section 8 follows the same reading: under the
+//! paper's rule (eqs. 12-13, the default) value iteration reads neither the rule nor the
+//! climb rate, so a paper-rule mission's encoding is exactly what it was before the two keys
+//! existed, and every digest a policy already holds stays valid; a climb-rule mission has
+//! the section, so its digest differs from the same mission under the paper's rule. Because
+//! the encoding is of validated values, the TOML's formatting, key order and comments do not
+//! matter.
 
-use super::{Mission, Obstacle};
+use super::{Mission, Obstacle, SteepRule};
 use crate::terrain::Terrain;
 use sha2::{Digest, Sha256};
 
@@ -109,6 +116,14 @@ pub fn canonical_digest(m: &Mission) -> [u8; 32] {
     let r = &m.rewards;
     for x in [r.goal, r.out, r.obstacle, r.steep, r.gamma, r.epsilon] {
         e.f(x);
+    }
+    match r.steep_rule {
+        SteepRule::Paper => {}
+        SteepRule::Climb => e.tag(1),
+        SteepRule::Both => e.tag(2),
+    }
+    if r.steep_rule.uses_climb() {
+        e.f(m.vehicle.climb_mps);
     }
     e.0.finalize().into()
 }

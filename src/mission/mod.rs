@@ -51,7 +51,87 @@ pub struct Vehicle {
     pub v_x0: f64,
     /// Cruise height above ground, metres.
     pub cruise_agl: f64,
+    /// The steady climb rate through the air the airship holds at cruise airspeed `v_x0` with
+    /// full heave authority (a climb on flat ground in calm air), m/s: what the climb check
+    /// ([`crate::mdp::climb_demand`]) holds the ground ahead against.
+    pub climb_mps: f64,
 }
+
+impl Vehicle {
+    /// `climb_mps` when a mission does not give it, m/s: below the ≈ 0.30 m/s that the bundled
+    /// SITL airframe can climb at 1 m/s airspeed by its parameter file (a review's estimate,
+    /// to be replaced by the measured figure), so a mission that says nothing does not count
+    /// on more climb than the airship has.
+    pub const DEFAULT_CLIMB_MPS: f64 = 0.25;
+
+    /// The paper's vehicle (section V-A; spec "The paper's scenario"): α = 0.05 °/s²,
+    /// a_h = 0.02 m/s², T = 20 s, v_x0 = 1 m/s, 5 m above ground, with the default climb.
+    pub const PAPER: Vehicle = Vehicle {
+        alpha_deg_s2: 0.05,
+        a_h: 0.02,
+        period_s: 20.0,
+        v_x0: 1.0,
+        cruise_agl: 5.0,
+        climb_mps: Vehicle::DEFAULT_CLIMB_MPS,
+    };
+}
+
+/// Which test makes a transition steep (`[rewards] steep_rule`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SteepRule {
+    /// The paper's eqs. 12-13 (spec "Rewards"): the climb angle changes by more than the heave
+    /// acceleration allows over one period.
+    #[default]
+    Paper,
+    /// The climb the ground ahead asks along the action's path is more than the vehicle's
+    /// `climb_mps` ([`crate::mdp::climb_demand`]).
+    Climb,
+    /// Either of the two.
+    Both,
+}
+
+impl SteepRule {
+    /// Whether the climb check ([`crate::mdp::climb_demand`]) takes part.
+    pub fn uses_climb(self) -> bool {
+        self != SteepRule::Paper
+    }
+
+    /// The verdict of this rule from the verdicts of the two tests. The one place the rule
+    /// combines them: value iteration and the onboard decision both ask here.
+    pub fn judge(self, paper_steep: bool, climb_steep: bool) -> bool {
+        match self {
+            SteepRule::Paper => paper_steep,
+            SteepRule::Climb => climb_steep,
+            SteepRule::Both => paper_steep || climb_steep,
+        }
+    }
+}
+
+impl std::fmt::Display for SteepRule {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SteepRule::Paper => "paper",
+            SteepRule::Climb => "climb",
+            SteepRule::Both => "both",
+        })
+    }
+}
+
+impl std::str::FromStr for SteepRule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "paper" => Ok(SteepRule::Paper),
+            "climb" => Ok(SteepRule::Climb),
+            "both" => Ok(SteepRule::Both),
+            _ => Err(format!(
+                "unknown steep rule {s:?}: expected \"paper\", \"climb\" or \"both\""
+            )),
+        }
+    }
+}
+
+serde_by_name!(SteepRule);
 
 /// Reward values, discount and stop threshold (spec "Rewards" and "Value iteration").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -62,6 +142,8 @@ pub struct Rewards {
     pub steep: f64,
     pub gamma: f64,
     pub epsilon: f64,
+    /// Which test makes a transition steep (and so earns `steep`).
+    pub steep_rule: SteepRule,
 }
 
 impl Default for Rewards {
@@ -73,6 +155,7 @@ impl Default for Rewards {
             steep: -1.0,
             gamma: 0.95,
             epsilon: 1e-6,
+            steep_rule: SteepRule::Paper,
         }
     }
 }

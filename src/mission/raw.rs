@@ -70,6 +70,7 @@ pub struct RawVehicle {
     pub period_s: f64,
     pub v_x0: f64,
     pub cruise_agl: f64,
+    pub climb_mps: Option<f64>,
 }
 
 /// `[terrain]`: `kind = "analytic"` (plane + hills) or `kind = "raster"` (ESRI ASCII grid).
@@ -169,13 +170,15 @@ pub struct RawObstacle {
 }
 
 /// `[rewards]`; every key optional, defaults per spec.
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawRewards {
     pub goal: Option<f64>,
     pub out: Option<f64>,
     pub obstacle: Option<f64>,
     pub steep: Option<f64>,
+    /// Read as text so that a misspelt rule reaches the checker's message with its line.
+    pub steep_rule: Option<String>,
 }
 
 /// `[solver]`: value-iteration discount and stop threshold; defaults per spec.
@@ -190,7 +193,7 @@ pub struct RawSolver {
 crate::impl_table! {
     RawGrid => "a table with axes x, y, psi and rate",
     RawAxis => "an axis table { lo, hi, n }",
-    RawVehicle => "a table with alpha_deg_s2, a_h, period_s, v_x0 and cruise_agl",
+    RawVehicle => "a table with alpha_deg_s2, a_h, period_s, v_x0, cruise_agl and climb_mps",
     RawTerrain => "a terrain table with kind = \"analytic\" or \"raster\"",
     RawHill => "a hill table { x, y, radius, height }",
     RawWind => "a wind table { rule, speed, towards_deg }",

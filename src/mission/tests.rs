@@ -50,16 +50,7 @@ fn paper_hills_is_the_spec_scenario() {
         (m.grid.rate.lo, m.grid.rate.hi, m.grid.rate.n),
         (-3.0, 3.0, 7)
     );
-    assert_eq!(
-        m.vehicle,
-        Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0
-        }
-    );
+    assert_eq!(m.vehicle, Vehicle::PAPER);
     // Zg = 0.03 (x + 100) + hill(0, 0, 50, 30) + hill(-20, 20, 15, 40).
     assert!((m.terrain.height(0.0, 0.0) - 33.0).abs() < 1e-12);
     assert!((m.terrain.height(95.0, -95.0) - 5.85).abs() < 1e-12);
@@ -175,6 +166,80 @@ fn non_positive_period_is_refused() {
         assert!(e.contains("expected a number > 0 (seconds)"), "{e}");
         assert!(e.contains("m.toml:14:12:"), "{e}");
     }
+}
+
+#[test]
+fn climb_rate_defaults_and_is_range_checked() {
+    let m = load(&shipped("paper-hills.toml")).unwrap();
+    assert_eq!(m.vehicle.climb_mps, Vehicle::DEFAULT_CLIMB_MPS);
+    assert_eq!(m.rewards.steep_rule, SteepRule::Paper);
+    let dir = tempfile::tempdir().unwrap();
+    let with = |v: &str| {
+        edit(
+            &paper_text(),
+            "cruise_agl = 5.0",
+            &format!("cruise_agl = 5.0\nclimb_mps = {v}"),
+        )
+    };
+    let m = load_text(dir.path(), "m.toml", &with("0.31")).unwrap();
+    assert_eq!(m.vehicle.climb_mps, 0.31);
+    assert_eq!(
+        load_text(dir.path(), "m.toml", &with("10.0"))
+            .unwrap()
+            .vehicle
+            .climb_mps,
+        10.0
+    );
+    for (v, expected) in [
+        ("0.0", "expected a number > 0 (m/s)"),
+        ("-0.2", "expected a number > 0 (m/s)"),
+        ("nan", "expected a number > 0 (m/s)"),
+        ("25.0", "expected a climb rate of at most 10 m/s"),
+    ] {
+        let e = err_of(&with(v));
+        assert!(e.contains("`vehicle.climb_mps` is"), "{e}");
+        assert!(e.contains(expected), "{v}: {e}");
+        assert!(e.contains("m.toml:17:13:"), "{v}: {e}");
+    }
+    let e = err_of(&with("\"fast\""));
+    assert!(
+        e.contains("m.toml:17:13: invalid type: string \"fast\", expected f64"),
+        "{e}"
+    );
+}
+
+#[test]
+fn steep_rule_is_one_of_three_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let with = |v: &str| {
+        edit(
+            &paper_text(),
+            "# [rewards]",
+            &format!("[rewards]\nsteep_rule = {v}\n#"),
+        )
+    };
+    for (name, rule) in [
+        ("paper", SteepRule::Paper),
+        ("climb", SteepRule::Climb),
+        ("both", SteepRule::Both),
+    ] {
+        let m = load_text(dir.path(), "m.toml", &with(&format!("\"{name}\""))).unwrap();
+        assert_eq!(m.rewards.steep_rule, rule);
+        assert_eq!(rule.to_string(), name);
+    }
+    let e = err_of(&with("\"steep\""));
+    assert!(
+        e.contains(
+            "`rewards.steep_rule` is \"steep\", expected \"paper\" (eqs. 12-13), \"climb\" \
+             (against vehicle.climb_mps) or \"both\""
+        ),
+        "{e}"
+    );
+    let e = err_of(&with("1"));
+    assert!(
+        e.contains("invalid type: integer `1`, expected a string"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -294,7 +359,7 @@ fn a_table_written_as_an_array_is_refused_where_it_is() {
                 Some(("[vehicle]", "\n\n")),
             ),
             "m.toml:4:11: invalid type: sequence, expected a table with alpha_deg_s2, a_h, \
-             period_s, v_x0 and cruise_agl",
+             period_s, v_x0, cruise_agl and climb_mps",
         ),
         (
             edit(
@@ -661,6 +726,8 @@ fn digest_changes_with_every_plan_value() {
         ("x = -95.0\ny = -5.0", "x = -94.0\ny = -5.0"),
         ("# [rewards]", "[rewards]\ngoal = 2.0\n#"),
         ("# [rewards]", "[rewards]\nsteep = -2.0\n#"),
+        ("# [rewards]", "[rewards]\nsteep_rule = \"climb\"\n#"),
+        ("# [rewards]", "[rewards]\nsteep_rule = \"both\"\n#"),
         ("# [rewards]", "[solver]\ngamma = 0.9\n#"),
         ("# [rewards]", "[solver]\nepsilon = 1e-7\n#"),
         (
@@ -677,6 +744,36 @@ fn digest_changes_with_every_plan_value() {
             "edit `{from}` -> `{to}` kept the digest"
         );
     }
+}
+
+/// Under the paper's rule value iteration reads neither `steep_rule` nor `climb_mps`: the
+/// digest is the one every paper-rule mission had before the keys existed (pinned below),
+/// written out or not. Under the climb rule both count.
+#[test]
+fn digest_reads_the_climb_rate_only_under_a_rule_that_uses_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let digest = |climb: &str, rule: &str| {
+        let mut t = edit(
+            &paper_text(),
+            "cruise_agl = 5.0",
+            &format!("cruise_agl = 5.0\n{climb}"),
+        );
+        t = edit(&t, "# [rewards]", &format!("[rewards]\n{rule}\n#"));
+        load_text(dir.path(), "m.toml", &t)
+            .unwrap()
+            .canonical_digest()
+    };
+    let plain = load(&shipped("paper-hills.toml"))
+        .unwrap()
+        .canonical_digest();
+    assert_eq!(digest("", ""), plain);
+    assert_eq!(digest("climb_mps = 0.25", "steep_rule = \"paper\""), plain);
+    assert_eq!(digest("climb_mps = 0.4", ""), plain);
+    let climb = digest("", "steep_rule = \"climb\"");
+    assert_ne!(climb, plain);
+    assert_eq!(digest("climb_mps = 0.25", "steep_rule = \"climb\""), climb);
+    assert_ne!(digest("climb_mps = 0.4", "steep_rule = \"climb\""), climb);
+    assert_ne!(digest("", "steep_rule = \"both\""), climb);
 }
 
 #[test]

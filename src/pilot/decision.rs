@@ -9,10 +9,12 @@
 //! - [`Rule::Paper`]: maximise `R(s, a, s'_e) + γ V(s'_e)`; [`Rule::Expected`] (beyond the
 //!   paper): a one-cell box centred on the measured point, moved by `D_a`, scored `Σ P [R + γ V]`.
 //!
-//! The steepness penalty uses the cell holding the measured point as `s`. Ties as in value
-//! iteration (within 1e-12 prefer 0, then -1, then +1).
+//! The steepness penalty uses the cell holding the measured point as `s`, with the mission's
+//! steep rule (eqs. 12-13, the climb check of `mdp::climb_demand`, or both) exactly as value
+//! iteration applies it. Ties as in value iteration (within 1e-12 prefer 0, then -1, then +1).
 
 use crate::grid::{Axis, Cell};
+use crate::mdp::climb_demand::is_climb_steep;
 use crate::mdp::displacement::{displacement, ACTIONS};
 use crate::mdp::problem::Problem;
 use crate::mdp::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
@@ -176,10 +178,13 @@ pub fn classify(p: &Problem, x: f64, y: f64, psi_deg: f64, rate: f64) -> Outcome
     ]))
 }
 
-/// The steepness test of the source cell `s` (eqs. 12-13): its climb angle θ(s) and limit.
+/// The steepness test of the source cell `s` and one action, as value iteration makes it: its
+/// climb angle θ(s) and limit (eqs. 12-13), and whether the action from `s` fails the climb
+/// check, combined by the mission's steep rule.
 struct Steepness {
     theta: f64,
     max_change: Option<f64>,
+    climb: bool,
 }
 
 fn climb_angle_at(p: &Problem, c: Cell) -> f64 {
@@ -188,7 +193,7 @@ fn climb_angle_at(p: &Problem, c: Cell) -> f64 {
 }
 
 impl Steepness {
-    fn of(p: &Problem, s: Cell) -> Self {
+    fn of(p: &Problem, s: Cell, action: i8) -> Self {
         let [_, _, psi, _] = p.grid.centre(s);
         let f = p.wind[p.grid.xy_index(s[0], s[1])];
         Steepness {
@@ -198,7 +203,14 @@ impl Steepness {
                 p.vehicle.period_s,
                 ground_speed(p.vehicle.v_x0, f, psi),
             ),
+            climb: p.rewards.steep_rule.uses_climb() && is_climb_steep(p, s, action),
         }
+    }
+
+    /// Whether landing in the free cell `c` is steep.
+    fn lands_steep(&self, p: &Problem, c: Cell) -> bool {
+        let paper = is_steep(self.theta, climb_angle_at(p, c), self.max_change);
+        p.rewards.steep_rule.judge(paper, self.climb)
     }
 }
 
@@ -210,7 +222,7 @@ fn outcome_score(p: &Problem, values: &[f64], steep: &Steepness, o: Outcome) -> 
         Outcome::Out => r.out,
         Outcome::Obstacle => r.obstacle,
         Outcome::Cell(c) => {
-            let penalty = if is_steep(steep.theta, climb_angle_at(p, c), steep.max_change) {
+            let penalty = if steep.lands_steep(p, c) {
                 r.steep
             } else {
                 0.0
@@ -284,7 +296,6 @@ pub fn decide(
         g.psi.clamped_index(psi),
         g.rate.clamped_index(m.r0_deg_s),
     ];
-    let steep = Steepness::of(p, cell);
 
     let f_d = p.wind_at(m.x, m.y);
     let df = [m.wind[0] - f_d[0], m.wind[1] - f_d[1]];
@@ -295,6 +306,7 @@ pub fn decide(
     let mut scores = [0.0; 3];
     let mut predicted = [Outcome::Out; 3];
     for (i, &a) in ACTIONS.iter().enumerate() {
+        let steep = Steepness::of(p, cell, a);
         let mut d = displacement(&p.vehicle, &g.rate, &wind, q, a);
         d[0] += df[0] * t; // eq. 15
         d[1] += df[1] * t; // eq. 16
@@ -320,7 +332,7 @@ pub fn decide(
 mod tests {
     use super::*;
     use crate::grid::Grid;
-    use crate::mission::{Rewards, Vehicle};
+    use crate::mission::{Rewards, SteepRule, Vehicle};
     use crate::terrain::HeightMap;
 
     struct Flat;
@@ -343,10 +355,8 @@ mod tests {
     }
     const VEHICLE: Vehicle = Vehicle {
         alpha_deg_s2: 1.8,
-        a_h: 0.02,
         period_s: 10.0,
-        v_x0: 1.0,
-        cruise_agl: 5.0,
+        ..Vehicle::PAPER
     };
     const REWARDS: Rewards = Rewards {
         goal: 1.0,
@@ -355,6 +365,7 @@ mod tests {
         steep: -1.0,
         gamma: 0.9,
         epsilon: 1e-6,
+        steep_rule: SteepRule::Paper,
     };
     const CALM: [[f64; 2]; 2] = [[0.0, 0.0]; 2];
     const FREE: [bool; 2] = [false; 2];

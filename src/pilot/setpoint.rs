@@ -85,13 +85,7 @@ mod tests {
     use super::*;
 
     fn vehicle() -> Vehicle {
-        Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
-        }
+        Vehicle::PAPER
     }
 
     struct Slope;

@@ -1,10 +1,10 @@
-//! The policy file's byte layout, version 1. All numbers little-endian; `f64` is IEEE 754
+//! The policy file's byte layout, version 2. All numbers little-endian; `f64` is IEEE 754
 //! binary64, `u32`/`u64` unsigned.
 //!
 //! ```text
 //! offset  size      field
 //! 0       8         magic "LEEWAYPL"
-//! 8       4         format version u32 (= 1)
+//! 8       4         format version u32 (= 2)
 //! 12      8         total file length u64, checksum included
 //! 20      32        SHA-256 digest of the canonical mission
 //! 52      80        grid: x, y, ψ (°), ψ̇ (°/s) axes, each lo f64, hi f64, n u32
@@ -15,12 +15,21 @@
 //! 237     29        solver: scheme u8 (0 Jacobi, 1 Gauss-Seidel), blocks u32 (0 for Jacobi),
 //!                   epsilon f64, max_sweeps u32, sweeps u32, final residual f64
 //! 266     8         goal x-y cell: ix u32, iy u32
-//! 274     16·nx·ny  designated wind per x-y cell [fx, fy] f64, order ix*ny + iy
+//! 274     9         steepness: vehicle.climb_mps f64 (m/s), rewards.steep_rule u8
+//!                   (0 paper, 1 climb, 2 both)
+//! 283     16·nx·ny  designated wind per x-y cell [fx, fy] f64, order ix*ny + iy
 //! ...     nx·ny     obstacle mask per x-y cell, u8 0 or 1
 //! ...     8·N       V(s) f64, state-index order, N = nx·ny·nψ·nψ̇
 //! ...     N         action i8 (-1, 0, +1), state-index order
 //! end-4   4         CRC-32 (IEEE) of every byte before it
 //! ```
+//!
+//! Version 1 is the same without the steepness block (the per-cell sections start at 274). It
+//! was written before the climb check existed, so every version-1 policy was planned with the
+//! paper's rule; it is read with `steep_rule` paper and `climb_mps` at its default
+//! ([`crate::mission::Vehicle::DEFAULT_CLIMB_MPS`], which the paper's rule does not read), and
+//! [`PolicyMeta::format_version`] says it came from version 1. Writing always writes the current
+//! version.
 //!
 //! CRC-32 detects every error of up to three bits in files up to 11 KiB and any burst up to 32
 //! bits; beyond that a random corruption passes with probability 2⁻³². The checksum guards
@@ -30,13 +39,18 @@
 use super::{Policy, PolicyError, PolicyMeta};
 use crate::grid::{Axis, Grid};
 use crate::mdp::solve::{Scheme, SolverSettings};
-use crate::mission::{Rewards, Vehicle};
+use crate::mission::{Rewards, SteepRule, Vehicle};
 use crate::wind::WindRule;
 
 pub const MAGIC: [u8; 8] = *b"LEEWAYPL";
-pub const VERSION: u32 = 1;
-/// Bytes before the per-cell sections.
-pub const HEADER_LEN: usize = 274;
+/// The version this build writes.
+pub const VERSION: u32 = 2;
+/// The oldest version this build reads.
+pub const OLDEST_VERSION: u32 = 1;
+/// Bytes before the per-cell sections (version 2).
+pub const HEADER_LEN: usize = 283;
+/// Bytes before the per-cell sections in version 1 (no steepness block).
+pub const HEADER_LEN_V1: usize = 274;
 /// Magic, version and length: what must be readable to say anything about a file.
 pub const PREAMBLE_LEN: usize = 20;
 pub const CHECKSUM_LEN: usize = 4;
@@ -89,6 +103,12 @@ pub fn encode(p: &Policy) -> Vec<u8> {
     b.extend_from_slice(&p.meta.residual.to_le_bytes());
     b.extend_from_slice(&(p.meta.goal_xy.0 as u32).to_le_bytes());
     b.extend_from_slice(&(p.meta.goal_xy.1 as u32).to_le_bytes());
+    b.extend_from_slice(&v.climb_mps.to_le_bytes());
+    b.push(match r.steep_rule {
+        SteepRule::Paper => 0,
+        SteepRule::Climb => 1,
+        SteepRule::Both => 2,
+    });
     debug_assert_eq!(b.len(), HEADER_LEN);
     for f in &p.wind {
         b.extend_from_slice(&f[0].to_le_bytes());
@@ -169,12 +189,18 @@ pub fn decode(bytes: &[u8]) -> Result<Policy, PolicyError> {
         return Err(PolicyError::BadMagic);
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-    if version != VERSION {
+    if !(OLDEST_VERSION..=VERSION).contains(&version) {
         return Err(PolicyError::UnsupportedVersion {
             found: version,
-            supported: VERSION,
+            oldest: OLDEST_VERSION,
+            newest: VERSION,
         });
     }
+    let header_len = if version == 1 {
+        HEADER_LEN_V1
+    } else {
+        HEADER_LEN
+    };
     let stated = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
     let found = bytes.len() as u64;
     if found < stated {
@@ -189,11 +215,11 @@ pub fn decode(bytes: &[u8]) -> Result<Policy, PolicyError> {
             found,
         });
     }
-    if bytes.len() < HEADER_LEN + CHECKSUM_LEN {
+    if bytes.len() < header_len + CHECKSUM_LEN {
         return Err(malformed(
             "length",
             12,
-            format!("{stated} bytes is shorter than the {HEADER_LEN}-byte header"),
+            format!("{stated} bytes is shorter than the {header_len}-byte header"),
         ));
     }
     let (body, tail) = bytes.split_at(bytes.len() - CHECKSUM_LEN);
@@ -202,10 +228,10 @@ pub fn decode(bytes: &[u8]) -> Result<Policy, PolicyError> {
     if stored != computed {
         return Err(PolicyError::ChecksumMismatch { stored, computed });
     }
-    parse(body)
+    parse(body, version, header_len)
 }
 
-fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
+fn parse(body: &[u8], version: u32, header_len: usize) -> Result<Policy, PolicyError> {
     let mut r = Reader { b: body, at: 20 };
     let mut mission_digest = [0u8; 32];
     mission_digest.copy_from_slice(r.take(32, "mission digest")?);
@@ -244,7 +270,7 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
     let xy = (grid.x.n as u128) * (grid.y.n as u128);
     let expected = states
         .checked_mul(9)
-        .and_then(|v| v.checked_add(HEADER_LEN as u128 + 17 * xy))
+        .and_then(|v| v.checked_add(header_len as u128 + 17 * xy))
         .unwrap_or(u128::MAX);
     if expected != body.len() as u128 {
         return Err(malformed(
@@ -263,20 +289,23 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
     }
     // The length check above bounds the grid by the file: this fits a usize.
     let xy = grid.x.n * grid.y.n;
-    let vehicle = Vehicle {
+    let mut vehicle = Vehicle {
         alpha_deg_s2: r.f64("vehicle.alpha_deg_s2")?,
         a_h: r.f64("vehicle.a_h")?,
         period_s: r.f64("vehicle.period_s")?,
         v_x0: r.f64("vehicle.v_x0")?,
         cruise_agl: r.f64("vehicle.cruise_agl")?,
+        // Read from the steepness block below (version 2); version 1 keeps the default.
+        climb_mps: Vehicle::DEFAULT_CLIMB_MPS,
     };
-    let rewards = Rewards {
+    let mut rewards = Rewards {
         goal: r.f64("rewards.goal")?,
         out: r.f64("rewards.out")?,
         obstacle: r.f64("rewards.obstacle")?,
         steep: r.f64("rewards.steep")?,
         gamma: r.f64("rewards.gamma")?,
         epsilon: r.f64("rewards.epsilon")?,
+        steep_rule: SteepRule::Paper,
     };
     let at = r.at;
     let kind = r.u8("wind rule")?;
@@ -345,6 +374,30 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
             format!("({}, {}) is outside the grid", goal_xy.0, goal_xy.1),
         ));
     }
+    if version >= 2 {
+        let at = r.at;
+        vehicle.climb_mps = r.f64("vehicle.climb_mps")?;
+        if vehicle.climb_mps <= 0.0 {
+            return Err(malformed(
+                "vehicle.climb_mps",
+                at,
+                format!("expected a climb rate > 0 m/s, found {}", vehicle.climb_mps),
+            ));
+        }
+        let at = r.at;
+        rewards.steep_rule = match r.u8("rewards.steep_rule")? {
+            0 => SteepRule::Paper,
+            1 => SteepRule::Climb,
+            2 => SteepRule::Both,
+            k => {
+                return Err(malformed(
+                    "rewards.steep_rule",
+                    at,
+                    format!("expected 0 (paper), 1 (climb) or 2 (both), found {k}"),
+                ))
+            }
+        };
+    }
     let mut wind = Vec::with_capacity(xy);
     for _ in 0..xy {
         wind.push([r.f64("wind")?, r.f64("wind")?]);
@@ -385,6 +438,7 @@ fn parse(body: &[u8]) -> Result<Policy, PolicyError> {
     let actions = raw.iter().map(|&a| a as i8).collect();
     Ok(Policy {
         meta: PolicyMeta {
+            format_version: version,
             mission_digest,
             grid,
             vehicle,

@@ -35,9 +35,14 @@ pub enum PolicyError {
     #[error("not a leeway policy file (the first 8 bytes are not \"LEEWAYPL\")")]
     BadMagic,
     #[error(
-        "policy format version {found} is not supported (this build reads version {supported})"
+        "policy format version {found} is not supported (this build reads versions {oldest} to \
+         {newest})"
     )]
-    UnsupportedVersion { found: u32, supported: u32 },
+    UnsupportedVersion {
+        found: u32,
+        oldest: u32,
+        newest: u32,
+    },
     #[error("policy file is truncated: expected {expected} bytes, found {found}")]
     Truncated { expected: u64, found: u64 },
     #[error("policy file has trailing bytes: expected {expected} bytes, found {found}")]
@@ -59,6 +64,9 @@ pub enum PolicyError {
 /// Everything in a policy file but the per-cell and per-state tables.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PolicyMeta {
+    /// The format version the policy was read in ([`format::VERSION`] for one made here; an
+    /// older one was read with the defaults it was planned with, see [`format`]).
+    pub format_version: u32,
     /// SHA-256 of the canonical mission the policy was planned for.
     pub mission_digest: [u8; 32],
     pub grid: Grid,
@@ -98,6 +106,7 @@ impl Policy {
     ) -> Self {
         Policy {
             meta: PolicyMeta {
+                format_version: format::VERSION,
                 mission_digest,
                 grid: problem.grid,
                 vehicle: problem.vehicle,
@@ -245,7 +254,19 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
     let m = &p.meta;
     let g = &m.grid;
     let mut s = String::new();
-    let _ = writeln!(s, "format version   {}", format::VERSION);
+    if m.format_version == format::VERSION {
+        let _ = writeln!(s, "format version   {}", m.format_version);
+    } else {
+        let _ = writeln!(
+            s,
+            "format version   {} (older than this build's {}: planned with steep rule {}, \
+             read with the default climb {} m/s, which that rule does not use)",
+            m.format_version,
+            format::VERSION,
+            m.rewards.steep_rule,
+            m.vehicle.climb_mps
+        );
+    }
     let _ = writeln!(s, "mission digest   {}", hex(&m.mission_digest));
     let _ = writeln!(
         s,
@@ -277,14 +298,15 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
     let v = &m.vehicle;
     let _ = writeln!(
         s,
-        "vehicle          alpha {} deg/s^2, a_h {} m/s^2, T {} s, v_x0 {} m/s, cruise {} m agl",
-        v.alpha_deg_s2, v.a_h, v.period_s, v.v_x0, v.cruise_agl
+        "vehicle          alpha {} deg/s^2, a_h {} m/s^2, T {} s, v_x0 {} m/s, cruise {} m agl, \
+         climb {} m/s",
+        v.alpha_deg_s2, v.a_h, v.period_s, v.v_x0, v.cruise_agl, v.climb_mps
     );
     let r = &m.rewards;
     let _ = writeln!(
         s,
-        "rewards          goal {}, out {}, obstacle {}, steep {}; gamma {}, epsilon {}",
-        r.goal, r.out, r.obstacle, r.steep, r.gamma, r.epsilon
+        "rewards          goal {}, out {}, obstacle {}, steep {} (rule {}); gamma {}, epsilon {}",
+        r.goal, r.out, r.obstacle, r.steep, r.steep_rule, r.gamma, r.epsilon
     );
     let rule = match m.wind_rule {
         None => "given per-cell field".to_string(),

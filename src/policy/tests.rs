@@ -4,6 +4,7 @@ use super::*;
 use crate::grid::Axis;
 use crate::mdp::solve::{solve, Scheme};
 use crate::mdp::Model;
+use crate::mission::SteepRule;
 use crate::terrain::{AnalyticTerrain, Hill};
 use proptest::prelude::*;
 use std::sync::OnceLock;
@@ -15,13 +16,7 @@ pub(crate) fn small_policy() -> Policy {
         psi: Axis::new(0.0, 360.0, 6),
         rate: Axis::new(-3.0, 3.0, 3),
     };
-    let vehicle = Vehicle {
-        alpha_deg_s2: 0.05,
-        a_h: 0.02,
-        period_s: 20.0,
-        v_x0: 1.0,
-        cruise_agl: 5.0,
-    };
+    let vehicle = Vehicle::PAPER;
     let terrain = AnalyticTerrain {
         base: 0.0,
         slope_x: 0.03,
@@ -149,19 +144,23 @@ fn each_failed_check_has_its_own_error() {
     let e = load(&write("foreign.txt", b"[mission]\nname = \"x\"\n"), None).unwrap_err();
     assert!(matches!(e, PolicyError::BadMagic), "{e}");
 
-    let mut v2 = bytes.clone();
-    v2[8] = 2;
-    let e = load(&write("v2", &v2), None).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            PolicyError::UnsupportedVersion {
-                found: 2,
-                supported: 1
-            }
-        ),
-        "{e}"
-    );
+    for version in [0u8, 3] {
+        let mut other = bytes.clone();
+        other[8] = version;
+        let e = load(&write("other-version", &other), None).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PolicyError::UnsupportedVersion {
+                    found,
+                    oldest: 1,
+                    newest: 2
+                } if found == u32::from(version)
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("reads versions 1 to 2"), "{e}");
+    }
 
     let mut flipped = bytes.clone();
     flipped[format::HEADER_LEN + 3] ^= 0x10;
@@ -367,4 +366,112 @@ fn info_reports_grid_parameters_convergence_digest_and_starts() {
     assert!(s.contains("far") && s.contains("outside the grid"), "{s}");
     // Sanity: the default solver was used.
     assert_eq!(p.meta.solver.scheme, Scheme::default());
+}
+
+/// `bytes` (a whole current-version file of a paper-rule policy) as version 1 wrote it: the
+/// version field 1, no steepness block, the length and checksum made good.
+fn as_version_1(bytes: &[u8]) -> Vec<u8> {
+    let body = &bytes[..bytes.len() - 4];
+    let mut b = body[..format::HEADER_LEN_V1].to_vec();
+    b.extend_from_slice(&body[format::HEADER_LEN..]);
+    b[8..12].copy_from_slice(&1u32.to_le_bytes());
+    let len = (b.len() + 4) as u64;
+    b[12..20].copy_from_slice(&len.to_le_bytes());
+    let crc = crc32fast::hash(&b);
+    b.extend_from_slice(&crc.to_le_bytes());
+    b
+}
+
+#[test]
+fn steep_rule_and_climb_rate_round_trip() {
+    let (p, _) = cached();
+    for (rule, climb) in [
+        (SteepRule::Climb, 0.31),
+        (SteepRule::Both, 0.125),
+        (SteepRule::Paper, 0.4),
+    ] {
+        let mut q = p.clone();
+        q.meta.rewards.steep_rule = rule;
+        q.meta.vehicle.climb_mps = climb;
+        let bytes = q.to_bytes();
+        assert_eq!(bytes.len(), format::file_len(20, 360));
+        let back = from_bytes(&bytes, None).unwrap();
+        assert_eq!(back, q);
+        assert_eq!(back.meta.rewards.steep_rule, rule);
+        assert_eq!(back.meta.vehicle.climb_mps, climb);
+    }
+    // Steepness block at 274: climb_mps f64, steep_rule u8.
+    let e = from_bytes(&patched(&p.to_bytes(), 282, &[3]), None).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "policy field rewards.steep_rule at byte 282: expected 0 (paper), 1 (climb) or 2 \
+         (both), found 3"
+    );
+    for bad in [0.0f64, -0.25] {
+        let e = from_bytes(&patched(&p.to_bytes(), 274, &bad.to_le_bytes()), None).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PolicyError::Malformed {
+                    field: "vehicle.climb_mps",
+                    offset: 274,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+}
+
+/// A version-1 file (before the climb check) loads with the rule it was planned with (the
+/// paper's) and the default climb rate, says it is version 1, and is written back as the
+/// current version with the same content.
+#[test]
+fn version_1_files_load_with_the_paper_rule_and_the_default_climb() {
+    let (p, bytes) = cached();
+    let v1 = as_version_1(bytes);
+    assert_eq!(v1.len(), bytes.len() - 9);
+    let q = from_bytes(&v1, Some(&[7u8; 32])).unwrap();
+    assert_eq!(q.meta.format_version, 1);
+    assert_eq!(q.meta.rewards.steep_rule, SteepRule::Paper);
+    assert_eq!(q.meta.vehicle.climb_mps, Vehicle::DEFAULT_CLIMB_MPS);
+    assert_eq!((&q.values, &q.actions), (&p.values, &p.actions));
+    let mut current = q.clone();
+    current.meta.format_version = format::VERSION;
+    assert_eq!(&current, p);
+    assert_eq!(q.to_bytes(), *bytes, "written back as the current version");
+    let s = info(&q, &[]);
+    assert!(
+        s.contains("format version   1 (older than this build's 2: planned with steep rule paper"),
+        "{s}"
+    );
+    // A version-1 file's length is that of version 1: the current layout's is refused.
+    let mut wrong = bytes.clone();
+    wrong[8] = 1;
+    let n = wrong.len();
+    let crc = crc32fast::hash(&wrong[..n - 4]);
+    wrong[n - 4..].copy_from_slice(&crc.to_le_bytes());
+    let e = from_bytes(&wrong, None).unwrap_err();
+    assert!(
+        matches!(e, PolicyError::Malformed { field: "grid", .. }),
+        "{e}"
+    );
+}
+
+/// A policy the version-1 writer made (`src/policy/fixtures/v1-small.policy`, planned from
+/// `v1-small.toml` by the build before the climb check): it loads against the mission's digest
+/// today (a paper-rule mission keeps its digest), and its plan is the one this build makes.
+#[test]
+fn a_policy_written_by_version_1_loads_and_matches_todays_plan() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/policy/fixtures");
+    let m = crate::mission::load(&dir.join("v1-small.toml")).unwrap();
+    let old = load(&dir.join("v1-small.policy"), Some(&m.canonical_digest())).unwrap();
+    assert_eq!(old.meta.format_version, 1);
+    assert_eq!(old.meta.rewards, m.rewards);
+    assert_eq!(old.meta.vehicle, m.vehicle);
+    let tables = crate::mdp::MissionTables::new(&m, None);
+    let p = Problem::from_mission(&m, &tables).unwrap();
+    let sol = solve(&Model::build(&p), SolverSettings::new(m.rewards.epsilon));
+    assert_eq!(old.actions, sol.actions);
+    assert_eq!(old.values, sol.values);
 }
