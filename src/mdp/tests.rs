@@ -1,6 +1,7 @@
 //! Whole-MDP tests: tiny problems solvable by hand, the fast tables against an explicit 4-D box
 //! intersection, the schemes against each other, and the paper's MDP.
 
+use super::climb_demand::is_climb_steep;
 use super::displacement::displacement;
 use super::model::{CellKind, Model, Tables};
 use super::problem::Problem;
@@ -8,7 +9,7 @@ use super::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
 use super::solve::{solve, Scheme, SolverSettings, Termination};
 use super::ACTIONS;
 use crate::grid::{Axis, Cell, Grid};
-use crate::mission::{Rewards, Vehicle};
+use crate::mission::{Rewards, SteepRule, Vehicle};
 use crate::terrain::{gradient, AnalyticTerrain, HeightMap, Hill};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
@@ -213,7 +214,7 @@ fn reference_transition(p: &Problem, c: Cell, a: i8) -> (BTreeMap<usize, f64>, f
 }
 
 /// Expected immediate reward from the reference transition, recomputing θ and dθ_max.
-fn reference_reward(p: &Problem, c: Cell, cells: &BTreeMap<usize, f64>, out: f64) -> f64 {
+fn reference_reward(p: &Problem, c: Cell, a: i8, cells: &BTreeMap<usize, f64>, out: f64) -> f64 {
     let g = &p.grid;
     let theta = |t: Cell| {
         let grad = gradient(p.terrain, g.x.centre(t[0]), g.y.centre(t[1]));
@@ -222,6 +223,8 @@ fn reference_reward(p: &Problem, c: Cell, cells: &BTreeMap<usize, f64>, out: f64
     let f = p.wind[g.xy_index(c[0], c[1])];
     let speed = ground_speed(p.vehicle.v_x0, f, g.psi.centre(c[2]));
     let limit = max_climb_change(p.vehicle.a_h, p.vehicle.period_s, speed);
+    let rule = p.rewards.steep_rule;
+    let climb = is_climb_steep(p, c, a);
     let mut r = out * p.rewards.out;
     for (&s, &w) in cells {
         let t = g.cell(s);
@@ -230,7 +233,7 @@ fn reference_reward(p: &Problem, c: Cell, cells: &BTreeMap<usize, f64>, out: f64
             p.rewards.goal
         } else if p.blocked_xy[xy] {
             p.rewards.obstacle
-        } else if is_steep(theta(c), theta(t), limit) {
+        } else if rule.judge(is_steep(theta(c), theta(t), limit), climb) {
             p.rewards.steep
         } else {
             0.0
@@ -292,6 +295,7 @@ struct Case {
     blocked: Vec<bool>,
     goal: (usize, usize),
     terrain: AnalyticTerrain,
+    steep_rule: SteepRule,
 }
 
 fn case_strategy() -> impl Strategy<Value = Case> {
@@ -313,12 +317,19 @@ fn case_strategy() -> impl Strategy<Value = Case> {
                 rate: Axis::new(-rate_hi, rate_hi, nrate),
             },
         );
-    let vehicle =
-        (0.0..0.3f64, 0.0..0.05f64, 0.3..30.0f64, 0.1..2.0f64).prop_map(|(al, ah, t, v)| Vehicle {
+    let vehicle = (
+        0.0..0.3f64,
+        0.0..0.05f64,
+        0.3..30.0f64,
+        0.1..2.0f64,
+        0.01..0.8f64,
+    )
+        .prop_map(|(al, ah, t, v, climb)| Vehicle {
             alpha_deg_s2: al,
             a_h: ah,
             period_s: t,
             v_x0: v,
+            climb_mps: climb,
             ..Vehicle::PAPER
         });
     (
@@ -343,6 +354,8 @@ fn case_strategy() -> impl Strategy<Value = Case> {
                 .collect();
             let blocked = (0..n).map(|_| rng.random_bool(0.15)).collect();
             let goal = (rng.random_range(0..grid.x.n), rng.random_range(0..grid.y.n));
+            let steep_rule =
+                [SteepRule::Paper, SteepRule::Climb, SteepRule::Both][rng.random_range(0..3)];
             let terrain = AnalyticTerrain {
                 base: 0.0,
                 slope_x: 0.02,
@@ -364,6 +377,7 @@ fn case_strategy() -> impl Strategy<Value = Case> {
                 blocked,
                 goal,
                 terrain,
+                steep_rule,
             }
         })
 }
@@ -375,7 +389,8 @@ proptest! {
     /// intersection over all cells (wrapping ψ, saturating ψ̇, OUT, goal, obstacles, steep).
     #[test]
     fn fast_tables_equal_explicit_box_intersection(case in case_strategy()) {
-        let p = Problem::new(case.grid, case.vehicle, Rewards::default(), &case.terrain,
+        let rewards = Rewards { steep_rule: case.steep_rule, ..Rewards::default() };
+        let p = Problem::new(case.grid, case.vehicle, rewards, &case.terrain,
             &case.wind, case.goal, &case.blocked).unwrap();
         let model = Model::build(&p);
         let g = case.grid;
@@ -398,7 +413,7 @@ proptest! {
                 }
                 let in_grid: f64 = fast.values().sum();
                 prop_assert!((1.0 - in_grid - out).abs() < 1e-6);
-                let r = reference_reward(&p, c, &reference, out);
+                let r = reference_reward(&p, c, a, &reference, out);
                 let fast = model.move_of(s, ai).reward;
                 prop_assert!((fast as f64 - r).abs() < 1e-5, "reward fast {fast} reference {r}");
             }
@@ -703,4 +718,50 @@ fn paper_mission_policies_are_unchanged_and_match_jacobi() {
             .fold(0.0, f64::max);
         assert!(worst < 10.0 * eps, "{rule}: {worst}");
     }
+}
+
+/// How many (state, action) pairs of free states have a steep successor, per steep rule
+/// (paper, climb, both), on a bundled mission with `climb_mps` = 0.25 m/s (the default) and
+/// its own planning wind.
+fn steep_pairs(mission: &str) -> [usize; 3] {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(mission);
+    let mut m = crate::mission::load(&path).unwrap();
+    m.vehicle.climb_mps = Vehicle::DEFAULT_CLIMB_MPS;
+    [SteepRule::Paper, SteepRule::Climb, SteepRule::Both].map(|rule| {
+        m.rewards.steep_rule = rule;
+        let t = crate::mdp::MissionTables::new(&m, None);
+        let p = Problem::from_mission(&m, &t).unwrap();
+        let tables = Tables::new(&p);
+        let g = tables.grid;
+        (0..g.len())
+            .filter(|&s| tables.kind[g.xy_index(g.cell(s)[0], g.cell(s)[1])] == CellKind::Free)
+            .map(|s| {
+                ACTIONS
+                    .iter()
+                    .filter(|&&a| {
+                        tables
+                            .analyse(g.cell(s), a)
+                            .unwrap()
+                            .outcomes
+                            .iter()
+                            .any(|o| {
+                                matches!(o.0, super::Outcome::Cell { steep: true, .. }) && o.1 > 0.0
+                            })
+                    })
+                    .count()
+            })
+            .sum()
+    })
+}
+
+/// Of the 167 580 free (state, action) pairs of either mission: on paper-hills the climb
+/// check flags about as many as eqs. 12-13 (not the same ones), on maunga-whau five times as
+/// many (the cone's flank rises steadily, and eqs. 12-13 see a slope only where it changes).
+/// A change of these numbers is a change of the plan: say why in the commit.
+#[test]
+fn steep_pairs_under_each_rule_on_the_bundled_missions() {
+    let paper = steep_pairs("mission/paper-hills.toml");
+    let volcano = steep_pairs("mission/maunga-whau.toml");
+    assert_eq!(paper, [17_545, 16_470, 21_224], "paper-hills");
+    assert_eq!(volcano, [7_118, 37_126, 39_873], "maunga-whau");
 }

@@ -521,6 +521,43 @@ mod tests {
     }
 
     #[test]
+    fn the_climb_rule_penalises_the_climb_not_the_descent_as_value_iteration_does() {
+        // The 45° ramp rising towards +y again. Straight on (north) keeps level; turning to
+        // 90° climbs it at up to 1 m/s, far above climb_mps = 0.25; turning to 270° descends.
+        struct RampY;
+        impl HeightMap for RampY {
+            fn height(&self, _x: f64, y: f64) -> f64 {
+                y
+            }
+        }
+        for (rule, expect) in [
+            (SteepRule::Paper, [0.45, 0.45 - 1.0, 0.45 - 1.0]),
+            (SteepRule::Climb, [0.45, 0.45, 0.45 - 1.0]),
+            (SteepRule::Both, [0.45, 0.45 - 1.0, 0.45 - 1.0]),
+        ] {
+            let rewards = Rewards {
+                steep_rule: rule,
+                ..REWARDS
+            };
+            let p = Problem::new(grid(), VEHICLE, rewards, &RampY, &CALM, (0, 0), &FREE).unwrap();
+            let d = decide(&p, &values([0.5; 4]), &at(50.0, 0.0, [0.0; 2]), Rule::Paper).unwrap();
+            for (s, e) in d.scores.iter().zip(expect) {
+                assert!((s - e).abs() < 1e-12, "{rule}: {:?}", d.scores);
+            }
+            // The planner's verdict of the same (cell, action), from the same function.
+            let tables = crate::mdp::Tables::new(&p);
+            for (ai, &a) in ACTIONS.iter().enumerate() {
+                let planned = tables.analyse(d.cell, a).unwrap();
+                let steep = planned
+                    .outcomes
+                    .iter()
+                    .any(|(o, _, _)| matches!(o, crate::mdp::Outcome::Cell { steep: true, .. }));
+                assert_eq!(steep, expect[ai] < 0.0, "{rule} a = {a}");
+            }
+        }
+    }
+
+    #[test]
     fn no_decision_outside_in_goal_or_for_nan() {
         let p = problem();
         let v = values([0.0; 4]);
