@@ -16,13 +16,7 @@ pub fn mission(terrain: Terrain, x: [f64; 2], y: [f64; 2]) -> Mission {
             psi: Axis::new(0.0, 360.0, 24),
             rate: Axis::new(-3.0, 3.0, 7),
         },
-        vehicle: Vehicle {
-            alpha_deg_s2: 0.05,
-            a_h: 0.02,
-            period_s: 20.0,
-            v_x0: 1.0,
-            cruise_agl: 5.0,
-        },
+        vehicle: Vehicle::PAPER,
         terrain,
         wind: WindRule::Uniform {
             speed: 0.0,
