@@ -58,10 +58,10 @@ pub struct Vehicle {
 }
 
 impl Vehicle {
-    /// `climb_mps` when a mission does not give it, m/s: below the ≈ 0.30 m/s that the bundled
-    /// SITL airframe can climb at 1 m/s airspeed by its parameter file (a review's estimate,
-    /// to be replaced by the measured figure), so a mission that says nothing does not count
-    /// on more climb than the airship has.
+    /// `climb_mps` when a mission does not give it, m/s: below the 0.290 m/s that the bundled
+    /// SITL airship climbs at 1 m/s airspeed (`sitl/tests/climb.rs`; 0.305 m/s from its
+    /// parameter file by `leeway_sitl::dynamics::climb`), so a mission that says nothing does
+    /// not count on more climb than the airship has.
     pub const DEFAULT_CLIMB_MPS: f64 = 0.25;
 
     /// The paper's vehicle (section V-A; spec "The paper's scenario"): α = 0.05 °/s²,
