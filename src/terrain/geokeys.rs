@@ -7,6 +7,7 @@
 //! value or offset. The keys that name a CRS are all inline SHORTs, so only those are kept.
 
 use super::crs::Crs;
+use super::vertical;
 use std::collections::BTreeMap;
 
 /// `GTModelTypeGeoKey`: 1 projected, 2 geographic, 3 geocentric, 32767 user-defined.
@@ -21,6 +22,8 @@ pub const ANGULAR_UNITS: u16 = 2054;
 pub const PROJECTED_TYPE: u16 = 3072;
 /// `ProjLinearUnitsGeoKey`: 9001 is the metre.
 pub const LINEAR_UNITS: u16 = 3076;
+/// `VerticalCSTypeGeoKey` (VerticalGeoKey in 1.1): the EPSG vertical CRS of the heights.
+pub const VERTICAL_CS_TYPE: u16 = 4096;
 /// `VerticalUnitsGeoKey`: the unit of the heights; 9001 is the metre.
 pub const VERTICAL_UNITS: u16 = 4099;
 
@@ -74,18 +77,17 @@ impl GeoKeys {
         self.get(RASTER_TYPE) == Some(PIXEL_IS_POINT)
     }
 
+    /// Metres per unit of the heights, from `VerticalCSTypeGeoKey` and `VerticalUnitsGeoKey`
+    /// ([`vertical::metres_per_unit`]): 1 when neither is given.
+    pub fn metres_per_height_unit(&self) -> Result<f64, String> {
+        vertical::metres_per_unit(self.get(VERTICAL_CS_TYPE), self.get(VERTICAL_UNITS))
+    }
+
     /// The CRS the keys name: `Ok(None)` when they name none (no model type, or GDAL's
     /// user-defined model with no CRS code: a raster in plain local metres, placed by the
     /// mission's `origin_north`/`origin_east`); an error saying what was read when it is a
     /// CRS we do not read.
     pub fn crs(&self) -> Result<Option<Crs>, String> {
-        if let Some(v) = self.get(VERTICAL_UNITS) {
-            if v != METRE && v != USER_DEFINED {
-                return Err(format!(
-                    "VerticalUnitsGeoKey is {v}, expected heights in metres (9001)"
-                ));
-            }
-        }
         let expected_projected =
             "a WGS 84 / UTM zone (EPSG:32601-32660, 32701-32760) or NAD83 / UTM zone (EPSG:26901-26923)";
         let expected_geographic = "WGS 84 (EPSG:4326) or NAD83 (EPSG:4269)";
@@ -126,6 +128,17 @@ impl GeoKeys {
                     }
                 }
                 match geographic {
+                    Some(code) if vertical::ELLIPSOIDAL.iter().any(|e| e.0 == code) => {
+                        let name = vertical::ELLIPSOIDAL
+                            .iter()
+                            .find(|e| e.0 == code)
+                            .map_or("", |e| e.1);
+                        Err(vertical::ellipsoidal_refusal(
+                            "GeographicTypeGeoKey",
+                            code,
+                            name,
+                        ))
+                    }
                     Some(code) => match Crs::from_epsg(code as u32) {
                         Some(crs @ Crs::Geographic { .. }) => Ok(Some(crs)),
                         _ => Err(format!(
@@ -193,9 +206,24 @@ mod tests {
         assert!(e(&[(1024, 2), (2048, 4258)]).contains("GeographicTypeGeoKey is EPSG:4258"));
         assert!(e(&[(1024, 2), (2048, 4326), (2054, 9105)]).contains("GeogAngularUnitsGeoKey"));
         assert!(e(&[(1024, 1), (3072, 32617), (3076, 9002)]).contains("ProjLinearUnitsGeoKey"));
-        assert!(e(&[(1024, 1), (3072, 32617), (4099, 9002)]).contains("VerticalUnitsGeoKey"));
+        assert!(e(&[(1024, 2), (2048, 4979)]).contains("EPSG:4979 (WGS 84 geographic 3-D)"));
         assert!(e(&[(1024, 3)]).contains("geocentric"));
         assert!(e(&[(1024, 9)]).contains("GTModelTypeGeoKey is 9"));
+    }
+
+    /// The vertical keys as GDAL writes them (`EPSG:26917+6360`: VerticalCSTypeGeoKey only).
+    #[test]
+    fn height_units_come_from_the_vertical_keys() {
+        let m = |keys: &[(u16, u16)]| GeoKeys::parse(&dir(keys)).unwrap().metres_per_height_unit();
+        let utm = [(1024, 1), (3072, 26917)];
+        assert_eq!(m(&utm), Ok(1.0));
+        assert_eq!(m(&[utm[0], utm[1], (4096, 6360)]), Ok(1200.0 / 3937.0));
+        assert_eq!(m(&[utm[0], utm[1], (4099, 9002)]), Ok(0.3048));
+        let e = m(&[(1024, 2), (2048, 4326), (4096, 4979)]).unwrap_err();
+        assert!(e.contains("VerticalCSTypeGeoKey is EPSG:4979"), "{e}");
+        assert!(m(&[utm[0], utm[1], (4099, 9036)])
+            .unwrap_err()
+            .contains("VerticalUnitsGeoKey is 9036"));
     }
 
     #[test]

@@ -148,6 +148,12 @@ pub fn decode<R: std::io::Read + std::io::Seek>(
         Some(v) => GeoKeys::parse(&v.into_u16_vec().map_err(tiff_err)?).map_err(bad)?,
         None => GeoKeys::default(),
     };
+    let metres_per_unit = keys
+        .metres_per_height_unit()
+        .map_err(|message| RasterError::Crs {
+            path: path.to_path_buf(),
+            message,
+        })?;
     let nodata = match dec.find_tag(Tag::GdalNodata).map_err(tiff_err)? {
         Some(v) => {
             let s = v.into_string().map_err(tiff_err)?;
@@ -186,7 +192,11 @@ pub fn decode<R: std::io::Read + std::io::Seek>(
                 };
                 first_nodata = Some((r + 1, c + 1, text));
             }
-            z[(rows - 1 - r) * cols + c] = if missing { f64::NAN } else { v };
+            z[(rows - 1 - r) * cols + c] = if missing {
+                f64::NAN
+            } else {
+                v * metres_per_unit
+            };
         }
     }
     let (x0, y0) = (east(0), north(rows - 1));
@@ -285,6 +295,37 @@ mod tests {
         assert!(e.contains("not a readable TIFF"), "{e}");
         let e = read_geotiff(&data("missing.tif"), [0.0; 2]).unwrap_err();
         assert!(matches!(e, RasterError::Io { .. }));
+    }
+
+    /// GDAL's `EPSG:26917+6360` (VerticalCSTypeGeoKey 6360, no VerticalUnitsGeoKey): heights
+    /// in US survey feet, read as metres; EPSG:4979's ellipsoidal heights refused.
+    #[test]
+    fn heights_in_feet_are_metres_and_ellipsoidal_heights_are_refused() {
+        use crate::terrain::test_tiff::{geotiff, Tags};
+        let z = [536.38f32, 100.0, 0.0, -10.0];
+        let read = |keys: &[(u16, u16)]| {
+            let b = geotiff(2, 2, &z, &Tags::north_up(500_000.0, 4_000_000.0, 10.0, keys));
+            decode(std::io::Cursor::new(b), Path::new("v.tif"))
+        };
+        let d = read(&[(1024, 1), (3072, 26917), (4096, 6360)]).unwrap();
+        // The file's first row (north) is the grid's last.
+        assert!((d.grid.z[2] - 163.49).abs() < 0.005, "{}", d.grid.z[2]);
+        assert!((d.grid.z[1] + 10.0 * 1200.0 / 3937.0).abs() < 1e-9);
+        let d = read(&[(1024, 1), (3072, 26917), (4096, 8228)]).unwrap();
+        assert!((d.grid.z[3] - 30.48).abs() < 1e-9);
+        let d = read(&[(1024, 1), (3072, 26917), (4096, 5703)]).unwrap();
+        assert_eq!(d.grid.z[3], 100.0);
+        let e = read(&[(1024, 2), (2048, 4326), (4096, 4979)])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("v.tif: coordinate system: VerticalCSTypeGeoKey is EPSG:4979"),
+            "{e}"
+        );
+        let e = read(&[(1024, 1), (3072, 26917), (4096, 5715)])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("VerticalCSTypeGeoKey is EPSG:5715"), "{e}");
     }
 
     proptest::proptest! {

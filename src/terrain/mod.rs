@@ -15,6 +15,9 @@ pub mod prj;
 pub mod raster;
 pub mod resample;
 pub mod source;
+#[cfg(test)]
+pub mod test_tiff;
+pub mod vertical;
 
 pub use analytic::{AnalyticTerrain, Hill};
 pub use raster::{Raster, RasterError};
