@@ -11,7 +11,8 @@
 //! coordinate reference system we read (then [`super::resample`] places it by the mission's
 //! `[site]`) or in plain local metres (placed by the mission's `origin_north`/`origin_east`).
 
-use super::geokeys::GeoKeys;
+use super::gdal_metadata::{self, BandScaling};
+use super::geokeys::{self, GeoKeys};
 use super::map_grid::MapGrid;
 use super::raster::{Raster, RasterError};
 use std::path::Path;
@@ -21,6 +22,24 @@ use tiff::ColorType;
 
 /// `ModelTransformationTag`.
 const MODEL_TRANSFORMATION: u16 = 34264;
+/// `GDAL_METADATA`: GDAL's XML of band scale, offset and unit ([`gdal_metadata`]).
+const GDAL_METADATA: u16 = 42112;
+
+/// Metres per height unit: the vertical GeoKeys' unit, or GDAL's band unit type when the keys
+/// name none; the two must agree when both are given.
+fn height_unit(keys: &GeoKeys, scaling: &BandScaling) -> Result<f64, String> {
+    let from_keys = keys.metres_per_height_unit()?;
+    let keys_say = keys.get(geokeys::VERTICAL_CS_TYPE).is_some()
+        || keys.get(geokeys::VERTICAL_UNITS).is_some();
+    match scaling.metres_per_unit {
+        Some(m) if keys_say && m != from_keys => Err(format!(
+            "the vertical GeoKeys give heights in units of {from_keys} m, but GDAL_METADATA's \
+             unittype gives {m} m; expected the two to agree"
+        )),
+        Some(m) => Ok(m),
+        None => Ok(from_keys),
+    }
+}
 
 /// Reads a GeoTIFF height raster in local map metres; `origin = [origin_north, origin_east]`
 /// as for [`Raster::read_asc`].
@@ -148,12 +167,14 @@ pub fn decode<R: std::io::Read + std::io::Seek>(
         Some(v) => GeoKeys::parse(&v.into_u16_vec().map_err(tiff_err)?).map_err(bad)?,
         None => GeoKeys::default(),
     };
-    let metres_per_unit = keys
-        .metres_per_height_unit()
-        .map_err(|message| RasterError::Crs {
-            path: path.to_path_buf(),
-            message,
-        })?;
+    let scaling = match dec.find_tag(Tag::Unknown(GDAL_METADATA)).map_err(tiff_err)? {
+        Some(v) => gdal_metadata::parse(&v.into_string().map_err(tiff_err)?).map_err(bad)?,
+        None => BandScaling::default(),
+    };
+    let metres_per_unit = height_unit(&keys, &scaling).map_err(|message| RasterError::Crs {
+        path: path.to_path_buf(),
+        message,
+    })?;
     let nodata = match dec.find_tag(Tag::GdalNodata).map_err(tiff_err)? {
         Some(v) => {
             let s = v.into_string().map_err(tiff_err)?;
@@ -195,7 +216,7 @@ pub fn decode<R: std::io::Read + std::io::Seek>(
             z[(rows - 1 - r) * cols + c] = if missing {
                 f64::NAN
             } else {
-                v * metres_per_unit
+                (v * scaling.scale + scaling.offset) * metres_per_unit
             };
         }
     }
@@ -326,6 +347,46 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("VerticalCSTypeGeoKey is EPSG:5715"), "{e}");
+    }
+
+    /// GDAL's scale and offset (tag 42112, as rasterio writes `scales`/`offsets`): height =
+    /// raw * scale + offset, the no-data value compared with the raw value; then the unit.
+    #[test]
+    fn gdal_scale_and_offset_are_applied_and_bad_ones_named() {
+        use crate::terrain::test_tiff::{geotiff, Tags};
+        let xml = |scale: &str, offset: &str| {
+            format!(
+                "<GDALMetadata>\n  <Item name=\"OFFSET\" sample=\"0\" role=\"offset\">{offset}\
+                 </Item>\n  <Item name=\"SCALE\" sample=\"0\" role=\"scale\">{scale}</Item>\n\
+                 </GDALMetadata>\n"
+            )
+        };
+        let read = |meta: String, keys: &[(u16, u16)]| {
+            let mut tags = Tags::north_up(500_000.0, 4_000_000.0, 10.0, keys);
+            tags.gdal_metadata = Some(meta);
+            tags.nodata = Some("-9999".into());
+            let b = geotiff(2, 2, &[5364.0, -9999.0, 0.0, 10.0], &tags);
+            decode(std::io::Cursor::new(b), Path::new("s.tif"))
+        };
+        let utm = [(1024, 1), (3072, 32617)];
+        let d = read(xml("0.10000000000000001", "0"), &utm).unwrap();
+        assert!((d.grid.z[2] - 536.4).abs() < 1e-9, "{:?}", d.grid.z);
+        assert!(d.grid.z[3].is_nan(), "raw -9999 is no data: {:?}", d.grid.z);
+        let d = read(xml("0.5", "100"), &[(1024, 1), (3072, 26917), (4096, 6360)]).unwrap();
+        assert!((d.grid.z[1] - 105.0 * 1200.0 / 3937.0).abs() < 1e-9);
+        let e = read(xml("0.1", "x"), &utm).unwrap_err().to_string();
+        assert!(
+            e.contains("s.tif: GDAL_METADATA item role=\"offset\" sample=\"0\" is `x`"),
+            "{e}"
+        );
+        let unit = "<GDALMetadata><Item name=\"UNITTYPE\" sample=\"0\" role=\"unittype\">ft\
+                    </Item></GDALMetadata>";
+        let d = read(unit.to_string(), &utm).unwrap();
+        assert!((d.grid.z[1] - 3.048).abs() < 1e-9);
+        let e = read(unit.to_string(), &[utm[0], utm[1], (4096, 5703)])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("expected the two to agree"), "{e}");
     }
 
     proptest::proptest! {

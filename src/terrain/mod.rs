@@ -8,6 +8,7 @@
 pub mod analytic;
 pub mod bounded;
 pub mod crs;
+pub mod gdal_metadata;
 pub mod geokeys;
 pub mod geotiff;
 pub mod map_grid;
