@@ -176,7 +176,10 @@ mod tests {
             <Item name=\"SCALE\" domain=\"X\" sample=\"0\" role=\"scale\">7</Item>\
             <Item name=\"UNITTYPE\" sample=\"0\" role=\"unittype\">ft</Item></GDALMetadata>";
         let s = parse(other).unwrap();
-        assert_eq!((s.scale, s.offset, s.metres_per_unit), (1.0, 0.0, Some(FOOT)));
+        assert_eq!(
+            (s.scale, s.offset, s.metres_per_unit),
+            (1.0, 0.0, Some(FOOT))
+        );
     }
 
     #[test]

@@ -26,6 +26,41 @@ pub struct MapGrid {
     /// Heights, row-major, the southern row first (`z[i * cols + j]`); NaN where the file
     /// has no data.
     pub z: Vec<f64>,
+    /// Where these pixels are in the file, to name one in a message.
+    pub file: FileIndex,
+}
+
+/// Where grid pixel `(i, j)` (row from the south, column from the west) is in its file:
+/// row `row0 + row_step * i` and column `col0 + col_step * j`, counted from 1 as the file
+/// stores them (row 1 the first written: the northernmost of a north-up raster, the
+/// southernmost of a bottom-up one). A window of a large file starts inside it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FileIndex {
+    pub row0: i64,
+    pub row_step: i64,
+    pub col0: i64,
+    pub col_step: i64,
+}
+
+impl FileIndex {
+    /// A whole north-up raster of `rows` rows, written north first and west first.
+    pub fn north_up(rows: usize) -> FileIndex {
+        FileIndex {
+            row0: rows as i64,
+            row_step: -1,
+            col0: 1,
+            col_step: 1,
+        }
+    }
+
+    /// The file's row and column of grid pixel `(i, j)`.
+    pub fn of(&self, i: usize, j: usize) -> (usize, usize) {
+        let at = |a: i64, step: i64, k: usize| (a + step * k as i64).max(0) as usize;
+        (
+            at(self.row0, self.row_step, i),
+            at(self.col0, self.col_step, j),
+        )
+    }
 }
 
 /// What [`MapGrid::sample`] finds at a map point.
@@ -34,8 +69,8 @@ pub enum Sample {
     Height(f64),
     /// Outside the raster's extent (corner to corner).
     Outside,
-    /// The interpolation needs a pixel that has no data: its row and column counted from 1
-    /// as a GIS shows them (row 1 the northernmost).
+    /// The interpolation needs a pixel that has no data: its row and column in the file,
+    /// counted from 1 ([`FileIndex`]).
     NoData {
         row: usize,
         col: usize,
@@ -87,10 +122,8 @@ impl MapGrid {
                 }
                 let z = self.z[(i + di) * self.cols + j + dj];
                 if z.is_nan() {
-                    return Sample::NoData {
-                        row: self.rows - (i + di),
-                        col: j + dj + 1,
-                    };
+                    let (row, col) = self.file.of(i + di, j + dj);
+                    return Sample::NoData { row, col };
                 }
                 h += w * z;
             }
@@ -130,6 +163,7 @@ mod tests {
             x0: 105.0,
             y0: 202.5,
             z: vec![4.0, 5.0, 6.0, 1.0, 2.0, f64::NAN],
+            file: FileIndex::north_up(2),
         }
     }
 

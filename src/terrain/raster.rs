@@ -560,6 +560,7 @@ pub fn parse_asc_grid(text: &str, path: &Path, allow_nodata: bool) -> Result<Map
         x0: east0,
         y0: north0,
         z,
+        file: super::map_grid::FileIndex::north_up(rows),
     })
 }
 

@@ -17,8 +17,9 @@
 //! "the mission area leaves the raster".
 
 use super::crs::Crs;
-use super::map_grid::{MapGrid, Sample};
+use super::map_grid::Sample;
 use super::raster::{Extent, Raster, RasterError};
+use super::source::GeoGrid;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -40,40 +41,77 @@ pub struct Georef {
     pub extent: [f64; 4],
     /// Its pixels' sides on the ground at the site, metres (along X, along Y).
     pub ground: [f64; 2],
-    /// Its pixels without data (anywhere, needed or not).
+    /// Its pixels without data among those read (the window under the area, and a pixel
+    /// round it; all of an ESRI ASCII grid), needed or not.
     pub nodata: usize,
 }
 
-/// The pixel sides of `grid` in metres at the local origin, given the local → WGS84
-/// conversion (geographic pixels are measured there; UTM pixels are metres already).
+/// The pixel sides `pixel` (map units) in metres at the local origin, given the local →
+/// WGS84 conversion (geographic pixels are measured there; UTM pixels are metres already).
 fn ground_size(
-    grid: &MapGrid,
+    pixel: [f64; 2],
     crs: &Crs,
     to_wgs84: &(dyn Fn([f64; 2]) -> (f64, f64) + Sync),
 ) -> [f64; 2] {
     if !crs.is_geographic() {
-        return [grid.dx, grid.dy];
+        return pixel;
     }
     // Degrees per metre east and north at the origin, from a 100 m step.
     let (lat0, lon0) = to_wgs84([0.0, 0.0]);
     let (_, lon_e) = to_wgs84([0.0, 100.0]);
     let (lat_n, _) = to_wgs84([100.0, 0.0]);
     [
-        grid.dx * 100.0 / (lon_e - lon0).abs(),
-        grid.dy * 100.0 / (lat_n - lat0).abs(),
+        pixel[0] * 100.0 / (lon_e - lon0).abs(),
+        pixel[1] * 100.0 / (lat_n - lat0).abs(),
     ]
+}
+
+/// `lon` moved by whole turns to within half a turn of `centre` (degrees): a geographic
+/// raster that spans the antimeridian, say longitudes 179.5 to 180.5, holds the point at
+/// -179.8 as 180.2.
+pub fn wrap_near(lon: f64, centre: f64) -> f64 {
+    let turns = ((lon - centre) / 360.0).round();
+    if turns.is_finite() {
+        lon - 360.0 * turns
+    } else {
+        lon
+    }
+}
+
+/// The map rectangle `[x_lo, x_hi, y_lo, y_hi]` of map points `p`; `None` for no finite one.
+fn bounding_box(p: impl Iterator<Item = [f64; 2]>) -> Option<[f64; 4]> {
+    let mut b = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for [x, y] in p.filter(|q| q[0].is_finite() && q[1].is_finite()) {
+        b = [b[0].min(x), b[1].max(x), b[2].min(y), b[3].max(y)];
+    }
+    (b[0] <= b[1]).then_some(b)
 }
 
 /// Resamples `grid` (in `crs`, read from `path`) onto a local lattice covering `needed`.
 /// `to_wgs84` is the mission site's local `[x, y]` → `(lat, lon)` in degrees.
 pub fn resample(
-    grid: &MapGrid,
+    grid: &GeoGrid,
     crs: Crs,
     needed: Extent,
     to_wgs84: &(dyn Fn([f64; 2]) -> (f64, f64) + Sync),
     path: &Path,
 ) -> Result<Raster, RasterError> {
-    let ground = ground_size(grid, &crs, to_wgs84);
+    let ground = ground_size(grid.pixel(), &crs, to_wgs84);
+    let extent = grid.extent();
+    let centre_x = (extent[0] + extent[1]) / 2.0;
+    let to_map = |lat: f64, lon: f64| -> [f64; 2] {
+        let [mx, my] = crs.from_wgs84(lat, lon);
+        if crs.is_geographic() {
+            [wrap_near(mx, centre_x), my]
+        } else {
+            [mx, my]
+        }
+    };
     let span = [needed.x_hi - needed.x_lo, needed.y_hi - needed.y_lo];
     let mut h = ground[0].min(ground[1]) / 2.0;
     // Saturating: an area of 1e63 m (a valid f64 the fuzzer found) counts usize::MAX nodes,
@@ -102,11 +140,35 @@ pub fn resample(
         h *= 1.1;
     }
     let [nx, ny] = count(h);
+    let node_at = |k: usize| -> [f64; 2] {
+        let (i, j) = (k / ny, k % ny);
+        [needed.x_lo + i as f64 * h, needed.y_lo + j as f64 * h]
+    };
+    // Only the pixels under the lattice are read: the map rectangle of its boundary (the
+    // image of the area's edge bounds the image of the area), a pixel round it. The edge is
+    // taken every kilometre or closer, where a projected straight line bows from its chord
+    // by L²/8R, 2 cm at most, far less than the pixel added.
+    let stride = ((1000.0 / h).floor() as usize).max(1);
+    let along = |n: usize| (0..n).step_by(stride).chain([n - 1]);
+    let boundary = along(nx)
+        .flat_map(|i| [i * ny, i * ny + ny - 1])
+        .chain(along(ny).flat_map(|j| [j, (nx - 1) * ny + j]));
+    let bbox = bounding_box(boundary.map(|k| {
+        let (lat, lon) = to_wgs84(node_at(k));
+        to_map(lat, lon)
+    }));
+    let window = match bbox {
+        Some(b) => grid.read_under(b)?,
+        None => None,
+    };
     // The height at local (x, y), or why there is none.
     let at = |x: f64, y: f64| -> Result<f64, RasterError> {
         let (lat, lon) = to_wgs84([x, y]);
-        let [mx, my] = crs.from_wgs84(lat, lon);
-        match grid.sample(mx, my) {
+        let [mx, my] = to_map(lat, lon);
+        let sample = window
+            .as_ref()
+            .map_or(Sample::Outside, |w| w.sample(mx, my));
+        match sample {
             Sample::Height(z) => Ok(z),
             Sample::Outside => Err(RasterError::Leaves {
                 path: path.to_path_buf(),
@@ -115,7 +177,7 @@ pub fn resample(
                 lat,
                 lon,
                 map: [mx, my],
-                extent: grid.extent(),
+                extent,
             }),
             Sample::NoData { row, col } => Err(RasterError::NoDataUnder {
                 path: path.to_path_buf(),
@@ -128,9 +190,7 @@ pub fn resample(
         }
     };
     let node = |k: usize| -> Result<f64, RasterError> {
-        let (i, j) = (k / ny, k % ny);
-        let x = needed.x_lo + i as f64 * h;
-        let y = needed.y_lo + j as f64 * h;
+        let [x, y] = node_at(k);
         // The last nodes lie up to a spacing past the needed area: where the raster ends (or
         // has no data) there, they hold the height at the needed area's edge.
         let tol = 1e-9 * h;
@@ -167,15 +227,16 @@ pub fn resample(
             message: "the resampled heights are not finite".to_string(),
         }
     })?;
+    let (rows, cols) = grid.shape();
     Ok(raster.with_georef(Georef {
         file: path.to_path_buf(),
         crs,
-        rows: grid.rows,
-        cols: grid.cols,
-        pixel: [grid.dx, grid.dy],
-        extent: grid.extent(),
+        rows,
+        cols,
+        pixel: grid.pixel(),
+        extent,
         ground,
-        nodata: grid.nodata_count(),
+        nodata: window.as_ref().map_or(0, |w| w.nodata_count()),
     }))
 }
 
@@ -271,8 +332,15 @@ mod tests {
     /// loads, an area reaching into it names a missing pixel of column 8 or less.
     #[test]
     fn nodata_outside_the_area_is_fine_inside_it_is_named() {
+        // Only the pixels under the area (and one round it) are read: none of the collar.
         let r = load("utm16n-collar.tif", area(100.5)).unwrap();
-        assert_eq!(r.georef().unwrap().nodata, 8 * 60);
+        assert_eq!(r.georef().unwrap().nodata, 0);
+        let wider = Extent {
+            y_lo: -106.0,
+            ..area(100.5)
+        };
+        let r = load("utm16n-collar.tif", wider).unwrap();
+        assert!(r.georef().unwrap().nodata > 0);
         let wide = Extent {
             y_lo: -140.0,
             ..area(100.5)

@@ -7,7 +7,7 @@
 
 use super::bounded;
 use super::crs::Crs;
-use super::geotiff::decode_file;
+use super::geotiff::{header_file, read_window_file, Decoded, Header};
 use super::map_grid::MapGrid;
 use super::prj::parse_prj;
 use super::raster::{parse_asc_grid, Raster, RasterError};
@@ -42,11 +42,60 @@ pub enum Opened {
     Local(LocalRaster),
     /// In a CRS we read.
     Georeferenced {
-        grid: MapGrid,
+        grid: GeoGrid,
         crs: Crs,
         /// The file that named the CRS (the `.prj`, or the GeoTIFF itself).
         crs_from: PathBuf,
     },
+}
+
+/// A georeferenced raster's pixels: all read (an ESRI ASCII grid), or a GeoTIFF whose tags
+/// are read and whose pixels are read by window, only those under the mission area.
+#[derive(Debug, Clone)]
+pub enum GeoGrid {
+    Read(MapGrid),
+    Tiff { path: PathBuf, header: Box<Header> },
+}
+
+impl GeoGrid {
+    /// Rows and columns of the whole raster.
+    pub fn shape(&self) -> (usize, usize) {
+        match self {
+            GeoGrid::Read(g) => (g.rows, g.cols),
+            GeoGrid::Tiff { header, .. } => (header.rows, header.cols),
+        }
+    }
+
+    /// Pixel sizes along X and Y, map units.
+    pub fn pixel(&self) -> [f64; 2] {
+        match self {
+            GeoGrid::Read(g) => [g.dx, g.dy],
+            GeoGrid::Tiff { header, .. } => header.pixel(),
+        }
+    }
+
+    /// The whole raster's extent `[x_lo, x_hi, y_lo, y_hi]`, corner to corner, map units.
+    pub fn extent(&self) -> [f64; 4] {
+        match self {
+            GeoGrid::Read(g) => g.extent(),
+            GeoGrid::Tiff { header, .. } => header.extent(),
+        }
+    }
+
+    /// The pixels under the map rectangle `bbox` (`[x_lo, x_hi, y_lo, y_hi]`) and a pixel
+    /// round it, read; `None` when the rectangle misses the raster.
+    pub fn read_under(&self, bbox: [f64; 4]) -> Result<Option<MapGrid>, RasterError> {
+        match self {
+            GeoGrid::Read(g) => Ok(Some(g.clone())),
+            GeoGrid::Tiff { path, header } => match header.window(bbox) {
+                None => Ok(None),
+                Some(w) => {
+                    let d: Decoded = read_window_file(path, header, &w)?;
+                    Ok(Some(d.grid))
+                }
+            },
+        }
+    }
 }
 
 /// A raster in local map metres, not yet placed.
@@ -81,20 +130,26 @@ pub fn open(path: &Path, format: Format) -> Result<Opened, RasterError> {
                 message,
             })?;
             Ok(Opened::Georeferenced {
-                grid: parse_asc_grid(&text, path, true)?,
+                grid: GeoGrid::Read(parse_asc_grid(&text, path, true)?),
                 crs,
                 crs_from: prj,
             })
         }
         Format::GeoTiff => {
-            let d = decode_file(path)?;
-            match d.keys.crs().map_err(|message| RasterError::Crs {
+            let header = header_file(path)?;
+            match header.keys.crs().map_err(|message| RasterError::Crs {
                 path: path.to_path_buf(),
                 message,
             })? {
-                None => Ok(Opened::Local(LocalRaster::Tiff(Box::new(d)))),
+                None => {
+                    let d = read_window_file(path, &header, &header.all())?;
+                    Ok(Opened::Local(LocalRaster::Tiff(Box::new(d))))
+                }
                 Some(crs) => Ok(Opened::Georeferenced {
-                    grid: d.grid,
+                    grid: GeoGrid::Tiff {
+                        path: path.to_path_buf(),
+                        header: Box::new(header),
+                    },
                     crs,
                     crs_from: path.to_path_buf(),
                 }),

@@ -89,12 +89,13 @@ pub fn ellipsoidal_refusal(key: &str, code: u16, name: &str) -> String {
 /// (`units`) when present (module doc); an error naming the key and value otherwise.
 pub fn metres_per_unit(cs: Option<u16>, units: Option<u16>) -> Result<f64, String> {
     let supported_units = "9001 (metre), 9002 (foot) or 9003 (US survey foot)";
-    let from_units = match units {
-        None => None,
-        Some(code) => Some(unit(code).ok_or_else(|| {
-            format!("VerticalUnitsGeoKey is {code}, expected {supported_units}")
-        })?),
-    };
+    let from_units =
+        match units {
+            None => None,
+            Some(code) => Some(unit(code).ok_or_else(|| {
+                format!("VerticalUnitsGeoKey is {code}, expected {supported_units}")
+            })?),
+        };
     let from_cs = match cs {
         None => None,
         Some(code) => {
@@ -156,14 +157,23 @@ mod tests {
     #[test]
     fn unknown_conflicting_and_ellipsoidal_heights_are_refused_by_name() {
         let e = metres_per_unit(None, Some(9036)).unwrap_err();
-        assert!(e.contains("VerticalUnitsGeoKey is 9036, expected 9001 (metre)"), "{e}");
+        assert!(
+            e.contains("VerticalUnitsGeoKey is 9036, expected 9001 (metre)"),
+            "{e}"
+        );
         let e = metres_per_unit(Some(5715), None).unwrap_err();
-        assert!(e.contains("VerticalCSTypeGeoKey is EPSG:5715, expected heights"), "{e}");
+        assert!(
+            e.contains("VerticalCSTypeGeoKey is EPSG:5715, expected heights"),
+            "{e}"
+        );
         assert!(e.contains("6360 (NAVD88 height (ftUS))"), "{e}");
         let e = metres_per_unit(Some(32767), Some(9001)).unwrap_err();
         assert!(e.contains("32767 (a user-defined vertical CRS)"), "{e}");
         let e = metres_per_unit(Some(6360), Some(9001)).unwrap_err();
-        assert!(e.contains("VerticalUnitsGeoKey is 9001 (metre), but"), "{e}");
+        assert!(
+            e.contains("VerticalUnitsGeoKey is 9001 (metre), but"),
+            "{e}"
+        );
         let e = metres_per_unit(Some(4979), None).unwrap_err();
         assert!(e.contains("EPSG:4979 (WGS 84 geographic 3-D)"), "{e}");
         assert!(e.contains("geoid undulation"), "{e}");
