@@ -9,9 +9,12 @@
 //! 1-2 m in North America (NAD83(2011) against WGS 84(G1762)), less than a DEM's cell and far
 //! less than a planning cell; a mission that needs better must bring a WGS84 raster.
 //!
-//! UTM is the `utm` crate's transverse Mercator series (Snyder's, a few millimetres inside a
-//! zone), always in the zone the CRS names, whichever zone the point would naturally fall in.
+//! UTM is Krüger's transverse Mercator series ([`super::kruger`], Karney 2011: under a
+//! millimetre within 35° of the central meridian), always in the zone the CRS names, whichever
+//! zone the point would naturally fall in, the longitude from its central meridian wrapped
+//! into [-180°, 180°) (an area across the antimeridian in zone 60 or 1).
 
+use super::kruger;
 use std::fmt;
 
 /// The horizontal datum of a CRS (both on ellipsoids that agree to 0.1 mm; see the module
@@ -97,15 +100,12 @@ impl Crs {
         match *self {
             Crs::Geographic { .. } => [lon_deg, lat_deg],
             Crs::Utm { zone, north, .. } => {
-                let (northing, easting, _) = utm::to_utm_wgs84(lat_deg, lon_deg, zone);
-                // The crate adds the southern false northing by the point's own hemisphere;
-                // the CRS decides it.
-                let y = if lat_deg > 0.0 {
-                    northing
-                } else {
-                    northing - 10_000_000.0
-                };
-                [easting, if north { y } else { y + 10_000_000.0 }]
+                let lon0 = 6.0 * zone as f64 - 183.0;
+                let [x, y] = kruger::forward(lat_deg, lon_deg, lon0, kruger::UTM_K0);
+                // The CRS, not the point's hemisphere, decides the false northing (a point
+                // south of the equator has a negative northing in a northern zone, as PROJ
+                // gives it).
+                [500_000.0 + x, if north { y } else { y + 10_000_000.0 }]
             }
         }
     }

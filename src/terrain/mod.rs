@@ -11,6 +11,7 @@ pub mod crs;
 pub mod gdal_metadata;
 pub mod geokeys;
 pub mod geotiff;
+pub mod kruger;
 pub mod map_grid;
 pub mod prj;
 pub mod raster;

@@ -423,6 +423,92 @@ mod tests {
         );
     }
 
+    /// A raster over the antimeridian, written in the test: heights a plane in the raster's
+    /// own coordinates `z = 100 + gx * (X - X0) + gy * (Y - Y0)`, which bilinear reproduces
+    /// exactly, so the resampled height at every node is the plane at the node's map point.
+    fn across_180(
+        dir: &Path,
+        name: &str,
+        epsg: u16,
+        corner: [f64; 2],
+        pixel: f64,
+        n: u32,
+    ) -> PathBuf {
+        use crate::terrain::test_tiff::{write, Tags};
+        let keys: Vec<(u16, u16)> = if epsg == 4326 {
+            vec![(1024, 2), (2048, 4326)]
+        } else {
+            vec![(1024, 1), (3072, epsg)]
+        };
+        let mut z = Vec::new();
+        for r in 0..n {
+            for c in 0..n {
+                z.push((100.0 + 3.0 * c as f64 - 2.0 * r as f64) as f32);
+            }
+        }
+        write(
+            dir,
+            name,
+            n,
+            n,
+            &z,
+            &Tags::north_up(corner[0], corner[1], pixel, &keys),
+        )
+    }
+
+    /// The antimeridian: a UTM zone 60 raster taking an area that reaches east of 180°
+    /// (the longitude from the central meridian wrapped, not -357°), and a geographic raster
+    /// spanning longitudes 179.995 to 180.005 taking an area either side of 180° (longitude
+    /// -179.998 read as 180.002); a geographic raster ending at 180° refuses the area by name.
+    #[test]
+    fn an_area_across_the_antimeridian_is_read_from_a_raster_spanning_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let site = Site {
+            lat_deg: 52.0,
+            lon_deg: 179.9995,
+        };
+        let to_wgs84 = |p: [f64; 2]| site.to_geodetic(p);
+        let check = |path: &Path, plane: &dyn Fn(f64, f64) -> f64| -> Result<f64, RasterError> {
+            let Opened::Georeferenced { grid, crs, .. } = open(path, Format::GeoTiff)? else {
+                panic!("georeferenced");
+            };
+            let r = resample(&grid, crs, area(100.5), &to_wgs84, path)?;
+            let mut worst = 0.0f64;
+            for (x, y) in [(-100.0, -100.0), (0.0, 0.0), (100.0, 100.0), (37.0, 90.0)] {
+                let (lat, lon) = to_wgs84([x, y]);
+                let [mx, my] = crs.from_wgs84(lat, lon);
+                let mx = if crs.is_geographic() {
+                    wrap_near(mx, 180.0)
+                } else {
+                    mx
+                };
+                worst = worst.max((r.height(x, y) - plane(mx, my)).abs());
+            }
+            Ok(worst)
+        };
+        // Zone 60: 1 km of 10 m pixels round the site's easting.
+        let [e, n] = Crs::from_epsg(32660).unwrap().from_wgs84(52.0, 180.0);
+        let (e0, n0) = (
+            (e / 10.0).round() * 10.0 - 500.0,
+            (n / 10.0).round() * 10.0 + 500.0,
+        );
+        let utm = across_180(dir.path(), "z60.tif", 32660, [e0, n0], 10.0, 100);
+        let plane = |x: f64, y: f64| 100.0 + 0.3 * (x - e0 - 5.0) + 0.2 * (y - n0 + 5.0);
+        let worst = check(&utm, &plane).unwrap_or_else(|e| panic!("{e}"));
+        assert!(worst < 1e-6, "zone 60: {worst} m");
+        let px = 0.0001;
+        let geo = across_180(dir.path(), "geo.tif", 4326, [179.995, 52.005], px, 100);
+        let plane = |x: f64, y: f64| {
+            100.0 + 3.0 * (x - 179.995 - px / 2.0) / px + 2.0 * (y - 52.005 + px / 2.0) / px
+        };
+        let worst = check(&geo, &plane).unwrap_or_else(|e| panic!("{e}"));
+        assert!(worst < 1e-6, "geographic: {worst} m");
+        let west = across_180(dir.path(), "west.tif", 4326, [179.99, 52.005], px, 100);
+        let e = check(&west, &plane).unwrap_err().to_string();
+        assert!(e.contains("the mission area leaves the raster"), "{e}");
+        assert!(e.contains("lon [179.9900000, 180.0000000]"), "{e}");
+    }
+
     #[test]
     fn a_crs_we_do_not_read_is_named() {
         let path = fixture("webmercator.tif");
