@@ -104,11 +104,14 @@ fn check_of_the_bundled_site_maunga_whau() {
 #[test]
 fn the_bundled_site_raster_is_where_the_script_put_it() {
     use leeway::terrain::map_grid::Sample;
-    use leeway::terrain::source::{open, Format, Opened};
+    use leeway::terrain::source::{open, Format, GeoGrid, Opened};
     use leeway::terrain::HeightMap;
     let asc = PathBuf::from(shipped("maunga-whau.asc"));
     let Opened::Georeferenced { grid, crs, .. } = open(&asc, Format::EsriAscii).unwrap() else {
         panic!("maunga-whau.asc is not georeferenced");
+    };
+    let GeoGrid::Read(grid) = grid else {
+        panic!("an ESRI ASCII grid is read whole");
     };
     // (latitude, longitude, R's volcano[row, column]) from the script's output.
     for (lat, lon, want) in [

@@ -502,7 +502,7 @@ pub fn read_window<R: std::io::Read + std::io::Seek>(
             let (w, _) = dec.chunk_data_dimensions(index as u32);
             let w = w as usize;
             let (c0, r0) = (tc * cols_per_chunk, tr * rows_per_chunk);
-            let h = if w == 0 { 0 } else { values.len() / w };
+            let h = values.len().checked_div(w).unwrap_or(0);
             for dr in 0..h {
                 let r = r0 + dr;
                 if !window.rows.contains(&r) {
