@@ -8,13 +8,18 @@
 pub mod analytic;
 pub mod bounded;
 pub mod crs;
+pub mod gdal_metadata;
 pub mod geokeys;
 pub mod geotiff;
+pub mod kruger;
 pub mod map_grid;
 pub mod prj;
 pub mod raster;
 pub mod resample;
 pub mod source;
+#[cfg(test)]
+pub mod test_tiff;
+pub mod vertical;
 
 pub use analytic::{AnalyticTerrain, Hill};
 pub use raster::{Raster, RasterError};

@@ -17,8 +17,9 @@
 //! "the mission area leaves the raster".
 
 use super::crs::Crs;
-use super::map_grid::{MapGrid, Sample};
+use super::map_grid::Sample;
 use super::raster::{Extent, Raster, RasterError};
+use super::source::GeoGrid;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -40,40 +41,77 @@ pub struct Georef {
     pub extent: [f64; 4],
     /// Its pixels' sides on the ground at the site, metres (along X, along Y).
     pub ground: [f64; 2],
-    /// Its pixels without data (anywhere, needed or not).
+    /// Its pixels without data among those read (the window under the area, and a pixel
+    /// round it; all of an ESRI ASCII grid), needed or not.
     pub nodata: usize,
 }
 
-/// The pixel sides of `grid` in metres at the local origin, given the local → WGS84
-/// conversion (geographic pixels are measured there; UTM pixels are metres already).
+/// The pixel sides `pixel` (map units) in metres at the local origin, given the local →
+/// WGS84 conversion (geographic pixels are measured there; UTM pixels are metres already).
 fn ground_size(
-    grid: &MapGrid,
+    pixel: [f64; 2],
     crs: &Crs,
     to_wgs84: &(dyn Fn([f64; 2]) -> (f64, f64) + Sync),
 ) -> [f64; 2] {
     if !crs.is_geographic() {
-        return [grid.dx, grid.dy];
+        return pixel;
     }
     // Degrees per metre east and north at the origin, from a 100 m step.
     let (lat0, lon0) = to_wgs84([0.0, 0.0]);
     let (_, lon_e) = to_wgs84([0.0, 100.0]);
     let (lat_n, _) = to_wgs84([100.0, 0.0]);
     [
-        grid.dx * 100.0 / (lon_e - lon0).abs(),
-        grid.dy * 100.0 / (lat_n - lat0).abs(),
+        pixel[0] * 100.0 / (lon_e - lon0).abs(),
+        pixel[1] * 100.0 / (lat_n - lat0).abs(),
     ]
+}
+
+/// `lon` moved by whole turns to within half a turn of `centre` (degrees): a geographic
+/// raster that spans the antimeridian, say longitudes 179.5 to 180.5, holds the point at
+/// -179.8 as 180.2.
+pub fn wrap_near(lon: f64, centre: f64) -> f64 {
+    let turns = ((lon - centre) / 360.0).round();
+    if turns.is_finite() {
+        lon - 360.0 * turns
+    } else {
+        lon
+    }
+}
+
+/// The map rectangle `[x_lo, x_hi, y_lo, y_hi]` of map points `p`; `None` for no finite one.
+fn bounding_box(p: impl Iterator<Item = [f64; 2]>) -> Option<[f64; 4]> {
+    let mut b = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for [x, y] in p.filter(|q| q[0].is_finite() && q[1].is_finite()) {
+        b = [b[0].min(x), b[1].max(x), b[2].min(y), b[3].max(y)];
+    }
+    (b[0] <= b[1]).then_some(b)
 }
 
 /// Resamples `grid` (in `crs`, read from `path`) onto a local lattice covering `needed`.
 /// `to_wgs84` is the mission site's local `[x, y]` → `(lat, lon)` in degrees.
 pub fn resample(
-    grid: &MapGrid,
+    grid: &GeoGrid,
     crs: Crs,
     needed: Extent,
     to_wgs84: &(dyn Fn([f64; 2]) -> (f64, f64) + Sync),
     path: &Path,
 ) -> Result<Raster, RasterError> {
-    let ground = ground_size(grid, &crs, to_wgs84);
+    let ground = ground_size(grid.pixel(), &crs, to_wgs84);
+    let extent = grid.extent();
+    let centre_x = (extent[0] + extent[1]) / 2.0;
+    let to_map = |lat: f64, lon: f64| -> [f64; 2] {
+        let [mx, my] = crs.from_wgs84(lat, lon);
+        if crs.is_geographic() {
+            [wrap_near(mx, centre_x), my]
+        } else {
+            [mx, my]
+        }
+    };
     let span = [needed.x_hi - needed.x_lo, needed.y_hi - needed.y_lo];
     let mut h = ground[0].min(ground[1]) / 2.0;
     // Saturating: an area of 1e63 m (a valid f64 the fuzzer found) counts usize::MAX nodes,
@@ -102,11 +140,35 @@ pub fn resample(
         h *= 1.1;
     }
     let [nx, ny] = count(h);
+    let node_at = |k: usize| -> [f64; 2] {
+        let (i, j) = (k / ny, k % ny);
+        [needed.x_lo + i as f64 * h, needed.y_lo + j as f64 * h]
+    };
+    // Only the pixels under the lattice are read: the map rectangle of its boundary (the
+    // image of the area's edge bounds the image of the area), a pixel round it. The edge is
+    // taken every kilometre or closer, where a projected straight line bows from its chord
+    // by L²/8R, 2 cm at most, far less than the pixel added.
+    let stride = ((1000.0 / h).floor() as usize).max(1);
+    let along = |n: usize| (0..n).step_by(stride).chain([n - 1]);
+    let boundary = along(nx)
+        .flat_map(|i| [i * ny, i * ny + ny - 1])
+        .chain(along(ny).flat_map(|j| [j, (nx - 1) * ny + j]));
+    let bbox = bounding_box(boundary.map(|k| {
+        let (lat, lon) = to_wgs84(node_at(k));
+        to_map(lat, lon)
+    }));
+    let window = match bbox {
+        Some(b) => grid.read_under(b)?,
+        None => None,
+    };
     // The height at local (x, y), or why there is none.
     let at = |x: f64, y: f64| -> Result<f64, RasterError> {
         let (lat, lon) = to_wgs84([x, y]);
-        let [mx, my] = crs.from_wgs84(lat, lon);
-        match grid.sample(mx, my) {
+        let [mx, my] = to_map(lat, lon);
+        let sample = window
+            .as_ref()
+            .map_or(Sample::Outside, |w| w.sample(mx, my));
+        match sample {
             Sample::Height(z) => Ok(z),
             Sample::Outside => Err(RasterError::Leaves {
                 path: path.to_path_buf(),
@@ -115,7 +177,7 @@ pub fn resample(
                 lat,
                 lon,
                 map: [mx, my],
-                extent: grid.extent(),
+                extent,
             }),
             Sample::NoData { row, col } => Err(RasterError::NoDataUnder {
                 path: path.to_path_buf(),
@@ -128,9 +190,7 @@ pub fn resample(
         }
     };
     let node = |k: usize| -> Result<f64, RasterError> {
-        let (i, j) = (k / ny, k % ny);
-        let x = needed.x_lo + i as f64 * h;
-        let y = needed.y_lo + j as f64 * h;
+        let [x, y] = node_at(k);
         // The last nodes lie up to a spacing past the needed area: where the raster ends (or
         // has no data) there, they hold the height at the needed area's edge.
         let tol = 1e-9 * h;
@@ -167,15 +227,16 @@ pub fn resample(
             message: "the resampled heights are not finite".to_string(),
         }
     })?;
+    let (rows, cols) = grid.shape();
     Ok(raster.with_georef(Georef {
         file: path.to_path_buf(),
         crs,
-        rows: grid.rows,
-        cols: grid.cols,
-        pixel: [grid.dx, grid.dy],
-        extent: grid.extent(),
+        rows,
+        cols,
+        pixel: grid.pixel(),
+        extent,
         ground,
-        nodata: grid.nodata_count(),
+        nodata: window.as_ref().map_or(0, |w| w.nodata_count()),
     }))
 }
 
@@ -271,8 +332,15 @@ mod tests {
     /// loads, an area reaching into it names a missing pixel of column 8 or less.
     #[test]
     fn nodata_outside_the_area_is_fine_inside_it_is_named() {
+        // Only the pixels under the area (and one round it) are read: none of the collar.
         let r = load("utm16n-collar.tif", area(100.5)).unwrap();
-        assert_eq!(r.georef().unwrap().nodata, 8 * 60);
+        assert_eq!(r.georef().unwrap().nodata, 0);
+        let wider = Extent {
+            y_lo: -106.0,
+            ..area(100.5)
+        };
+        let r = load("utm16n-collar.tif", wider).unwrap();
+        assert!(r.georef().unwrap().nodata > 0);
         let wide = Extent {
             y_lo: -140.0,
             ..area(100.5)
@@ -353,6 +421,92 @@ mod tests {
             e.contains("in the raster's CRS") && e.contains("lon [-84.1818000"),
             "{e}"
         );
+    }
+
+    /// A raster over the antimeridian, written in the test: heights a plane in the raster's
+    /// own coordinates `z = 100 + gx * (X - X0) + gy * (Y - Y0)`, which bilinear reproduces
+    /// exactly, so the resampled height at every node is the plane at the node's map point.
+    fn across_180(
+        dir: &Path,
+        name: &str,
+        epsg: u16,
+        corner: [f64; 2],
+        pixel: f64,
+        n: u32,
+    ) -> PathBuf {
+        use crate::terrain::test_tiff::{write, Tags};
+        let keys: Vec<(u16, u16)> = if epsg == 4326 {
+            vec![(1024, 2), (2048, 4326)]
+        } else {
+            vec![(1024, 1), (3072, epsg)]
+        };
+        let mut z = Vec::new();
+        for r in 0..n {
+            for c in 0..n {
+                z.push((100.0 + 3.0 * c as f64 - 2.0 * r as f64) as f32);
+            }
+        }
+        write(
+            dir,
+            name,
+            n,
+            n,
+            &z,
+            &Tags::north_up(corner[0], corner[1], pixel, &keys),
+        )
+    }
+
+    /// The antimeridian: a UTM zone 60 raster taking an area that reaches east of 180°
+    /// (the longitude from the central meridian wrapped, not -357°), and a geographic raster
+    /// spanning longitudes 179.995 to 180.005 taking an area either side of 180° (longitude
+    /// -179.998 read as 180.002); a geographic raster ending at 180° refuses the area by name.
+    #[test]
+    fn an_area_across_the_antimeridian_is_read_from_a_raster_spanning_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let site = Site {
+            lat_deg: 52.0,
+            lon_deg: 179.9995,
+        };
+        let to_wgs84 = |p: [f64; 2]| site.to_geodetic(p);
+        let check = |path: &Path, plane: &dyn Fn(f64, f64) -> f64| -> Result<f64, RasterError> {
+            let Opened::Georeferenced { grid, crs, .. } = open(path, Format::GeoTiff)? else {
+                panic!("georeferenced");
+            };
+            let r = resample(&grid, crs, area(100.5), &to_wgs84, path)?;
+            let mut worst = 0.0f64;
+            for (x, y) in [(-100.0, -100.0), (0.0, 0.0), (100.0, 100.0), (37.0, 90.0)] {
+                let (lat, lon) = to_wgs84([x, y]);
+                let [mx, my] = crs.from_wgs84(lat, lon);
+                let mx = if crs.is_geographic() {
+                    wrap_near(mx, 180.0)
+                } else {
+                    mx
+                };
+                worst = worst.max((r.height(x, y) - plane(mx, my)).abs());
+            }
+            Ok(worst)
+        };
+        // Zone 60: 1 km of 10 m pixels round the site's easting.
+        let [e, n] = Crs::from_epsg(32660).unwrap().from_wgs84(52.0, 180.0);
+        let (e0, n0) = (
+            (e / 10.0).round() * 10.0 - 500.0,
+            (n / 10.0).round() * 10.0 + 500.0,
+        );
+        let utm = across_180(dir.path(), "z60.tif", 32660, [e0, n0], 10.0, 100);
+        let plane = |x: f64, y: f64| 100.0 + 0.3 * (x - e0 - 5.0) + 0.2 * (y - n0 + 5.0);
+        let worst = check(&utm, &plane).unwrap_or_else(|e| panic!("{e}"));
+        assert!(worst < 1e-6, "zone 60: {worst} m");
+        let px = 0.0001;
+        let geo = across_180(dir.path(), "geo.tif", 4326, [179.995, 52.005], px, 100);
+        let plane = |x: f64, y: f64| {
+            100.0 + 3.0 * (x - 179.995 - px / 2.0) / px + 2.0 * (y - 52.005 + px / 2.0) / px
+        };
+        let worst = check(&geo, &plane).unwrap_or_else(|e| panic!("{e}"));
+        assert!(worst < 1e-6, "geographic: {worst} m");
+        let west = across_180(dir.path(), "west.tif", 4326, [179.99, 52.005], px, 100);
+        let e = check(&west, &plane).unwrap_err().to_string();
+        assert!(e.contains("the mission area leaves the raster"), "{e}");
+        assert!(e.contains("lon [179.9900000, 180.0000000]"), "{e}");
     }
 
     #[test]
