@@ -51,6 +51,7 @@ fn bench(c: &mut Criterion) {
     let uniform = WindSpec::Uniform {
         speed: 0.4,
         towards_deg: 0.0,
+        up_mps: 0.0,
     };
     let cases = [
         (

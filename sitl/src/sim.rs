@@ -168,6 +168,7 @@ impl SimConfig {
             wind: WindSpec::Uniform {
                 speed: 0.0,
                 towards_deg: 0.0,
+                up_mps: 0.0,
             },
             turbulence: false,
             start,
@@ -401,8 +402,14 @@ impl LoadedWind {
         let area = [m.grid.x.lo, m.grid.x.hi, m.grid.y.lo, m.grid.y.hi];
         let mut field_range = None;
         let wind: Arc<dyn MeanWind> = match spec {
-            WindSpec::Uniform { speed, towards_deg } => {
-                Arc::new(UniformWind::new(*speed, *towards_deg))
+            WindSpec::Uniform {
+                speed,
+                towards_deg,
+                up_mps,
+            } => {
+                let mut w = UniformWind::new(*speed, *towards_deg);
+                w.velocity_ned.z = -up_mps;
+                Arc::new(w)
             }
             WindSpec::Analytic { speed, towards_deg } => Arc::new(AnalyticWind::new(
                 Arc::new(m.terrain.clone()) as Arc<dyn HeightMap>,

@@ -196,6 +196,7 @@ fn without_thrust_the_hull_drifts_with_the_wind() {
     cfg.wind = WindSpec::Uniform {
         speed: 0.4,
         towards_deg: 0.0,
+        up_mps: 0.0,
     };
     let mut s = sim(cfg);
     // Starts at rest relative to the air, so it already moves with it, and keeps doing so.
@@ -210,6 +211,7 @@ fn without_thrust_the_hull_drifts_with_the_wind() {
     cfg.wind = WindSpec::Uniform {
         speed: 0.0,
         towards_deg: 0.0,
+        up_mps: 0.0,
     };
     let mut calm = sim(cfg);
     calm.step_for(1.0);
@@ -397,6 +399,7 @@ fn leaving_the_area_is_an_event() {
     cfg.wind = WindSpec::Uniform {
         speed: 0.4,
         towards_deg: 0.0,
+        up_mps: 0.0,
     };
     let mut s = sim(cfg);
     s.step_for(20.0);
@@ -416,6 +419,7 @@ fn linear_mode_flies_like_the_nonlinear_one_in_cruise() {
         cfg.wind = WindSpec::Uniform {
             speed: 0.2,
             towards_deg: 30.0,
+            up_mps: 0.0,
         };
         let mut s = sim(cfg);
         guided(&mut s);
@@ -503,6 +507,7 @@ fn measured_wind_noise_and_turbulence_are_seeded() {
         cfg.wind = WindSpec::Uniform {
             speed: 0.4,
             towards_deg: 0.0,
+            up_mps: 0.0,
         };
         cfg.turbulence = true;
         cfg.wind_noise_mps = 0.05;

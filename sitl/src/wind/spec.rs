@@ -1,4 +1,5 @@
-//! The wind spec of the command line: `uniform:SPEED[:TOWARDS_DEG]`,
+//! The wind spec of the command line: `uniform:SPEED[:TOWARDS_DEG[:UP_MPS]]` (UP_MPS the air's
+//! vertical velocity, up positive: `-0.1` is a 0.1 m/s downdraft, default 0),
 //! `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH`, `field*SCALE:PATH` (the field's velocities
 //! times SCALE: the same flow pattern in a stronger or weaker free stream, as a neutral
 //! boundary layer at these Reynolds numbers scales to first order). Directions are where the air goes, degrees from
@@ -14,6 +15,8 @@ pub enum WindSpec {
     Uniform {
         speed: f64,
         towards_deg: f64,
+        /// Vertical air velocity, m/s, up positive (a downdraft is negative).
+        up_mps: f64,
     },
     Analytic {
         speed: f64,
@@ -38,7 +41,7 @@ impl FromStr for WindSpec {
             message,
         };
         let (kind, rest) = s.split_once(':').ok_or_else(|| {
-            err("expected `uniform:SPEED[:TOWARDS_DEG]`, `analytic:SPEED[:TOWARDS_DEG]` or `field:PATH`".into())
+            err("expected `uniform:SPEED[:TOWARDS_DEG[:UP_MPS]]`, `analytic:SPEED[:TOWARDS_DEG]` or `field:PATH`".into())
         })?;
         match kind {
             "uniform" | "analytic" => {
@@ -64,13 +67,33 @@ impl FromStr for WindSpec {
                         v
                     }
                 };
-                if let Some(extra) = parts.next() {
-                    return Err(err(format!("unexpected `:{extra}` after TOWARDS_DEG")));
+                if kind == "analytic" {
+                    if let Some(extra) = parts.next() {
+                        return Err(err(format!("unexpected `:{extra}` after TOWARDS_DEG")));
+                    }
+                    return Ok(WindSpec::Analytic { speed, towards_deg });
                 }
-                Ok(if kind == "uniform" {
-                    WindSpec::Uniform { speed, towards_deg }
-                } else {
-                    WindSpec::Analytic { speed, towards_deg }
+                let up_mps = match parts.next() {
+                    None => 0.0,
+                    Some(u) => {
+                        let v: f64 = u
+                            .parse()
+                            .map_err(|_| err(format!("UP_MPS `{u}` is not a number")))?;
+                        if !(v.is_finite() && v.abs() <= 5.0) {
+                            return Err(err(format!(
+                                "UP_MPS {v} must be a vertical air speed within ±5 m/s"
+                            )));
+                        }
+                        v
+                    }
+                };
+                if let Some(extra) = parts.next() {
+                    return Err(err(format!("unexpected `:{extra}` after UP_MPS")));
+                }
+                Ok(WindSpec::Uniform {
+                    speed,
+                    towards_deg,
+                    up_mps,
                 })
             }
             "field" => {
@@ -114,7 +137,16 @@ mod tests {
             "uniform:0.4".parse::<WindSpec>().unwrap(),
             WindSpec::Uniform {
                 speed: 0.4,
-                towards_deg: 0.0
+                towards_deg: 0.0,
+                up_mps: 0.0
+            }
+        );
+        assert_eq!(
+            "uniform:0.6:0:-0.1".parse::<WindSpec>().unwrap(),
+            WindSpec::Uniform {
+                speed: 0.6,
+                towards_deg: 0.0,
+                up_mps: -0.1
             }
         );
         assert_eq!(
@@ -159,6 +191,9 @@ mod tests {
             ("uniform:-1", "non-negative"),
             ("analytic:0.4:north", "TOWARDS_DEG `north`"),
             ("analytic:0.4:0:1", "unexpected `:1`"),
+            ("uniform:0.4:0:down", "UP_MPS `down` is not a number"),
+            ("uniform:0.4:0:-9", "within ±5 m/s"),
+            ("uniform:0.4:0:0:1", "unexpected `:1` after UP_MPS"),
             ("field:", "needs a PATH"),
             ("storm:3", "unknown wind kind `storm`"),
         ] {

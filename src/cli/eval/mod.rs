@@ -469,7 +469,7 @@ fn check_truth(truth: &str) -> Result<(), EvalError> {
             }
         }
         _ => Err(bad(
-            "expected `uniform:SPEED[:TOWARDS_DEG]`, `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH` or `field*SCALE:PATH`"
+            "expected `uniform:SPEED[:TOWARDS_DEG[:UP_MPS]]`, `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH` or `field*SCALE:PATH`"
                 .into(),
         )),
     }
