@@ -273,7 +273,8 @@ pub fn vehicle_params(vehicle: &str, vary: &[String]) -> Result<Params, JobError
 
 /// The contract's ending of an in-process flight: a heading outside a non-wrapping ψ range and
 /// an obstacle cell leave the planned state space and are counted with leaving the area, as
-/// the UDP flight counts every hold but the goal (`leeway::cli::eval::udp`). `None`: the
+/// the UDP flight counts every hold but the goal and the terrain hold
+/// (`leeway::cli::eval::udp`); the terrain hold is its own ending. `None`: the
 /// guidance stopped without an ending (the flight did not fly).
 pub fn ending(e: inprocess::Ending) -> Option<Ending> {
     Some(match e {
@@ -283,6 +284,7 @@ pub fn ending(e: inprocess::Ending) -> Option<Ending> {
         | inprocess::Ending::HeadingOutside
         | inprocess::Ending::Obstacle => Ending::LeftArea,
         inprocess::Ending::TimeLimit => Ending::TimeLimit,
+        inprocess::Ending::TerrainHold => Ending::TerrainHold,
         inprocess::Ending::Stopped => return None,
     })
 }

@@ -16,7 +16,7 @@ use leeway::mission::Mission;
 use leeway::pilot::decision::{NoDecision, Rule};
 use leeway::pilot::guidance::{Command, DecisionRecord, Guidance, Modes, Output};
 use leeway::pilot::phase::{HoldReason, Phase};
-use leeway::pilot::settings::{RateSource, Settings};
+use leeway::pilot::settings::{GuardSettings, RateSource, Settings};
 use leeway::pilot::wind_learning::{LearnSettings, Learned, WindEstimate, WindLearning};
 use leeway::policy::Policy;
 use leeway::replan::ReplanError;
@@ -40,6 +40,9 @@ pub struct FlightConfig {
     /// ([`leeway::daemon::profile::companion`]). The `ardupilot-blimp` interface flies the
     /// designated wind either way.
     pub wind_report: bool,
+    /// The terrain look-ahead and clearance guard: the daemon's defaults
+    /// ([`GuardSettings::default`]), so both fly the same pilot.
+    pub guard: GuardSettings,
 }
 
 impl Default for FlightConfig {
@@ -50,6 +53,7 @@ impl Default for FlightConfig {
             max_time_s: 1200.0,
             rate_source: RateSource::Target,
             wind_report: true,
+            guard: GuardSettings::default(),
         }
     }
 }
@@ -67,6 +71,8 @@ pub enum Ending {
     /// Entered an obstacle cell.
     Obstacle,
     TimeLimit,
+    /// The clearance guard held the vehicle above the ground ([`HoldReason::Terrain`]).
+    TerrainHold,
     /// The guidance stopped for another reason ([`Flight::phase`] says which: a measurement
     /// that is not finite, a refusal); a healthy simulator never gives one.
     Stopped,
@@ -154,6 +160,7 @@ fn ending_of(phase: &Phase) -> Ending {
         Phase::Hold(HoldReason::NoDecision(NoDecision::OutsideArea)) => Ending::LeftArea,
         Phase::Hold(HoldReason::NoDecision(NoDecision::HeadingOutside)) => Ending::HeadingOutside,
         Phase::Hold(HoldReason::NoDecision(NoDecision::InObstacle)) => Ending::Obstacle,
+        Phase::Hold(HoldReason::Terrain { .. }) => Ending::TerrainHold,
         _ => Ending::Stopped,
     }
 }
@@ -327,6 +334,7 @@ fn fly_plans(
         rate_source: cfg.rate_source,
         // The period the loop below really has, so every observation is a setpoint instant.
         setpoint_hz: 1.0 / (steps_per_setpoint as f64 * sim.dt()),
+        guard: cfg.guard,
     };
     let mut guidance = Guidance::new(true, MODES);
     guidance.watchdog(true);

@@ -64,6 +64,10 @@ pub struct FlyArgs {
     /// velocity the paper's airship would have in the decisions' wind (the default).
     #[arg(long)]
     pub no_wind_feed_forward: bool,
+    /// Fly without the terrain look-ahead and clearance guard (the paper's pilot: the height
+    /// target over the ground under the vehicle, no guard); config key `terrain_guard`.
+    #[arg(long)]
+    pub no_terrain_guard: bool,
 }
 
 impl FlyArgs {
@@ -95,6 +99,12 @@ impl FlyArgs {
             learn: None,
             frame_tolerance_m: None,
             wind_feed_forward: self.no_wind_feed_forward.then_some(false),
+            terrain_guard: self.no_terrain_guard.then_some(false),
+            // Config file only (deploy/leeway.toml, docs/terrain-safety.md).
+            terrain_min_agl: None,
+            terrain_hard_floor: None,
+            climb_mps: None,
+            terrain_lookahead_s: None,
         }
     }
 

@@ -9,16 +9,16 @@ use crate::pilot::decision::Rule;
 use crate::pilot::guidance::Modes;
 /// The rate source is the pilot's setting; re-exported where the daemon's settings live.
 pub use crate::pilot::settings::RateSource;
-use crate::pilot::settings::Settings;
+use crate::pilot::settings::{GuardSettings, Settings};
 
-/// The part of the daemon's parameters the flight logic reads at every tick.
-impl From<&params::Tunables> for Settings {
-    fn from(t: &params::Tunables) -> Settings {
-        Settings {
-            rule: t.rule,
-            rate_source: t.rate_source,
-            setpoint_hz: t.setpoint_hz,
-        }
+/// What the flight logic reads at every tick: the daemon's parameters `t` and the terrain
+/// guard's settings (config-file keys, fixed for the daemon's life).
+pub fn flight_settings(t: &params::Tunables, guard: GuardSettings) -> Settings {
+    Settings {
+        rule: t.rule,
+        rate_source: t.rate_source,
+        setpoint_hz: t.setpoint_hz,
+        guard,
     }
 }
 use serde::Deserialize;
@@ -103,6 +103,19 @@ pub struct RawFlyConfig {
     /// plain mapping, pitch = surge, roll 0). Needs `MAX_VEL_XY` for the surge plus the
     /// policy's strongest designated wind.
     pub wind_feed_forward: Option<bool>,
+    /// The terrain look-ahead and clearance guard (`docs/terrain-safety.md`; default on). Off
+    /// flies the paper's pilot: the height target over the ground under the vehicle, no guard.
+    /// Config file only, as are the four keys below.
+    pub terrain_guard: Option<bool>,
+    /// Height of the hull's centre above the ground below which the guard slows down and
+    /// climbs, m (default 3.0).
+    pub terrain_min_agl: Option<f64>,
+    /// Height above the ground below which the flight holds, m (default 2.0).
+    pub terrain_hard_floor: Option<f64>,
+    /// The climb the vehicle can hold over the ground, m/s (default 0.25): sets the look-ahead.
+    pub climb_mps: Option<f64>,
+    /// The look-ahead horizon, s (default: `cruise_agl / climb_mps`, 5 to 120 s).
+    pub terrain_lookahead_s: Option<f64>,
 }
 
 impl RawFlyConfig {
@@ -134,6 +147,11 @@ impl RawFlyConfig {
             learn: self.learn.or(file.learn),
             frame_tolerance_m: self.frame_tolerance_m.or(file.frame_tolerance_m),
             wind_feed_forward: self.wind_feed_forward.or(file.wind_feed_forward),
+            terrain_guard: self.terrain_guard.or(file.terrain_guard),
+            terrain_min_agl: self.terrain_min_agl.or(file.terrain_min_agl),
+            terrain_hard_floor: self.terrain_hard_floor.or(file.terrain_hard_floor),
+            climb_mps: self.climb_mps.or(file.climb_mps),
+            terrain_lookahead_s: self.terrain_lookahead_s.or(file.terrain_lookahead_s),
         }
     }
 }
@@ -201,6 +219,8 @@ pub struct FlyConfig {
     /// `ardupilot-blimp` feeds the decisions' wind forward onto the sticks
     /// ([`RawFlyConfig::wind_feed_forward`]); always false for `leeway`.
     pub wind_feed_forward: bool,
+    /// The terrain look-ahead and clearance guard ([`RawFlyConfig::terrain_guard`] and after).
+    pub guard: GuardSettings,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -343,6 +363,7 @@ impl FlyConfig {
             }
             (FcProfile::Leeway, _) => false,
         };
+        let guard = guard_settings(&raw)?;
         let gcs_allow = raw
             .gcs_allow
             .unwrap_or_default()
@@ -415,8 +436,45 @@ impl FlyConfig {
                 super::origin::TOLERANCE_RANGE_M.1,
             )?,
             wind_feed_forward,
+            guard,
         })
     }
+}
+
+/// The guard's keys, checked: floors of 0.1 to 50 m with the hard floor below `min_agl`, a
+/// climb of 0.01 to 5 m/s, a horizon of 1 to 600 s.
+fn guard_settings(raw: &RawFlyConfig) -> Result<GuardSettings, ConfigError> {
+    let d = GuardSettings::default();
+    let hard_floor_m = within(
+        "terrain_hard_floor",
+        raw.terrain_hard_floor.unwrap_or(d.hard_floor_m),
+        0.1,
+        50.0,
+    )?;
+    let min_agl_m = within(
+        "terrain_min_agl",
+        raw.terrain_min_agl.unwrap_or(d.min_agl_m),
+        0.1,
+        50.0,
+    )?;
+    if min_agl_m <= hard_floor_m {
+        return Err(ConfigError::Value {
+            field: "terrain_min_agl",
+            why: format!(
+                "{min_agl_m} must lie above terrain_hard_floor {hard_floor_m} (the guard climbs before the flight holds)"
+            ),
+        });
+    }
+    Ok(GuardSettings {
+        enabled: raw.terrain_guard.unwrap_or(d.enabled),
+        min_agl_m,
+        hard_floor_m,
+        climb_mps: within("climb_mps", raw.climb_mps.unwrap_or(d.climb_mps), 0.01, 5.0)?,
+        lookahead_s: raw
+            .terrain_lookahead_s
+            .map(|t| within("terrain_lookahead_s", t, 1.0, 600.0))
+            .transpose()?,
+    })
 }
 
 #[cfg(test)]
@@ -477,6 +535,67 @@ mod tests {
         assert!(!c.lockstep_sim);
         assert!(!c.set_origin, "the daemon never sets an origin unless told");
         assert_eq!(c.frame_tolerance_m, 2.0);
+        assert_eq!(c.guard, GuardSettings::default(), "the guard is on");
+    }
+
+    #[test]
+    fn the_guard_keys_come_from_the_file_and_name_themselves_when_wrong() {
+        let file = parse_toml(
+            "terrain_guard = false\nterrain_min_agl = 4.0\nterrain_hard_floor = 2.5\nclimb_mps = 0.4\nterrain_lookahead_s = 30.0\n",
+            Path::new("leeway.toml"),
+        )
+        .unwrap();
+        let g = FlyConfig::from_raw(base().over(file)).unwrap().guard;
+        assert_eq!(
+            g,
+            GuardSettings {
+                enabled: false,
+                min_agl_m: 4.0,
+                hard_floor_m: 2.5,
+                climb_mps: 0.4,
+                lookahead_s: Some(30.0),
+            }
+        );
+        for (raw, field) in [
+            (
+                RawFlyConfig {
+                    terrain_min_agl: Some(f64::NAN),
+                    ..base()
+                },
+                "terrain_min_agl",
+            ),
+            (
+                RawFlyConfig {
+                    terrain_min_agl: Some(1.5),
+                    ..base()
+                },
+                "terrain_min_agl",
+            ),
+            (
+                RawFlyConfig {
+                    terrain_hard_floor: Some(0.0),
+                    ..base()
+                },
+                "terrain_hard_floor",
+            ),
+            (
+                RawFlyConfig {
+                    climb_mps: Some(0.0),
+                    ..base()
+                },
+                "climb_mps",
+            ),
+            (
+                RawFlyConfig {
+                    terrain_lookahead_s: Some(1e9),
+                    ..base()
+                },
+                "terrain_lookahead_s",
+            ),
+        ] {
+            let e = FlyConfig::from_raw(raw).unwrap_err().to_string();
+            assert!(e.starts_with(field), "{field}: {e}");
+        }
     }
 
     #[test]

@@ -157,15 +157,19 @@ pub enum Ending {
     LeftArea,
     /// Still flying at the time limit.
     TimeLimit,
+    /// The clearance guard held the flight above the ground (`hold: terrain …`): it could not
+    /// climb fast enough to go on, and stopped before contact.
+    TerrainHold,
 }
 
 impl Ending {
     /// Every ending, in table order.
-    pub const ALL: [Ending; 4] = [
+    pub const ALL: [Ending; 5] = [
         Ending::Goal,
         Ending::Crash,
         Ending::LeftArea,
         Ending::TimeLimit,
+        Ending::TerrainHold,
     ];
 
     /// The word used in tables and files.
@@ -175,6 +179,7 @@ impl Ending {
             Ending::Crash => "crash",
             Ending::LeftArea => "left area",
             Ending::TimeLimit => "time limit",
+            Ending::TerrainHold => "terrain hold",
         }
     }
 }

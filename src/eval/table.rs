@@ -88,7 +88,7 @@ pub struct Row {
     pub rule: String,
     pub flights: usize,
     /// Flights per ending, in [`Ending::ALL`] order.
-    pub endings: [usize; 4],
+    pub endings: [usize; 5],
     pub closest_m: Stat,
     /// Time to the goal or to the closest approach, over all flights.
     pub time_s: Stat,
@@ -105,6 +105,11 @@ impl Row {
 
     pub fn crashes(&self) -> usize {
         self.endings[1]
+    }
+
+    /// Flights the clearance guard stopped above the ground.
+    pub fn terrain_holds(&self) -> usize {
+        self.endings[4]
     }
 }
 
@@ -127,7 +132,7 @@ pub fn aggregate(keys: &[RowKey], flights: &[FlightSummary]) -> Vec<Row> {
         let Some(closest_m) = stat(&|f| f.closest_m) else {
             continue;
         };
-        let mut endings = [0; 4];
+        let mut endings = [0; 5];
         for f in &fs {
             let k = Ending::ALL
                 .iter()
@@ -171,7 +176,7 @@ fn reached_cell(r: &Row) -> String {
 }
 
 /// The endings that occurred, e.g. `goal 97, crash 3`.
-pub fn endings_cell(endings: &[usize; 4]) -> String {
+pub fn endings_cell(endings: &[usize; 5]) -> String {
     let parts: Vec<String> = Ending::ALL
         .iter()
         .zip(endings)
@@ -195,18 +200,18 @@ pub fn markdown(rows: &[Row]) -> String {
     if lead {
         s.push_str("| vehicle ");
     }
-    s.push_str("| start | planning wind | rule | reached | closest [m] | time [s] | time to goal [s] | crashes | min AGL [m] | flown [m] | endings |\n");
+    s.push_str("| start | planning wind | rule | reached | closest [m] | time [s] | time to goal [s] | crashes | terrain holds | min AGL [m] | flown [m] | endings |\n");
     if lead {
         s.push_str("| --- ");
     }
-    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for r in rows {
         if lead {
             let _ = write!(s, "| {} ", r.variant);
         }
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.start,
             r.wind,
             r.rule,
@@ -215,6 +220,7 @@ pub fn markdown(rows: &[Row]) -> String {
             r.time_s.show(0),
             r.goal_time_s.map_or("–".to_string(), |t| t.show(0)),
             r.crashes(),
+            r.terrain_holds(),
             if r.flights > 1 {
                 format!("{} (min {:.2})", r.min_agl_m.show(2), r.min_agl_m.min)
             } else {
@@ -228,7 +234,7 @@ pub fn markdown(rows: &[Row]) -> String {
 }
 
 /// The CSV header of [`csv`].
-pub const CSV_HEADER: &str = "vehicle,start,planning_wind,rule,flights,reached,crash,left_area,time_limit,closest_m_mean,closest_m_sd,closest_m_min,closest_m_max,time_s_mean,time_s_sd,goal_time_s_mean,goal_time_s_sd,min_agl_m_mean,min_agl_m_sd,min_agl_m_min,distance_m_mean,distance_m_sd";
+pub const CSV_HEADER: &str = "vehicle,start,planning_wind,rule,flights,reached,crash,left_area,time_limit,terrain_hold,closest_m_mean,closest_m_sd,closest_m_min,closest_m_max,time_s_mean,time_s_sd,goal_time_s_mean,goal_time_s_sd,min_agl_m_mean,min_agl_m_sd,min_agl_m_min,distance_m_mean,distance_m_sd";
 
 /// The table as CSV (one header line, one line per row; empty cells for undefined values).
 pub fn csv(rows: &[Row]) -> String {
@@ -240,7 +246,7 @@ pub fn csv(rows: &[Row]) -> String {
             .map_or((String::new(), String::new()), |g| (num(g.mean), num(g.sd)));
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             field(&r.variant),
             field(&r.start),
             field(&r.wind),
@@ -250,6 +256,7 @@ pub fn csv(rows: &[Row]) -> String {
             r.endings[1],
             r.endings[2],
             r.endings[3],
+            r.endings[4],
             num(r.closest_m.mean),
             num(r.closest_m.sd),
             num(r.closest_m.min),
@@ -270,7 +277,7 @@ pub fn csv(rows: &[Row]) -> String {
 
 /// The sensitivity table: one line per (start, planning wind, rule), one column per variant
 /// (in the order given), each cell `reached % (crashes)` over the row's flights, e.g.
-/// `97 % (0)`.
+/// `97 % (0)`, and the terrain holds when there were any: `95 % (0, 2 held)`.
 pub fn sensitivity_markdown(rows: &[Row], variants: &[String]) -> String {
     let mut s = String::from("| start | planning wind | rule |");
     for v in variants {
@@ -289,8 +296,12 @@ pub fn sensitivity_markdown(rows: &[Row], variants: &[String]) -> String {
                     &r.variant == v && r.start == b.start && r.wind == b.wind && r.rule == b.rule
                 })
                 .map_or("–".to_string(), |r| {
+                    let held = match r.terrain_holds() {
+                        0 => String::new(),
+                        n => format!(", {n} held"),
+                    };
                     format!(
-                        "{:.0} % ({})",
+                        "{:.0} % ({}{held})",
                         100.0 * r.reached() as f64 / r.flights as f64,
                         r.crashes()
                     )
@@ -378,7 +389,7 @@ mod tests {
         assert_eq!(rows[0].start, "II");
         let r = &rows[1];
         assert_eq!((r.flights, r.reached(), r.crashes()), (3, 2, 1));
-        assert_eq!(r.endings, [2, 1, 0, 0]);
+        assert_eq!(r.endings, [2, 1, 0, 0, 0]);
         assert_eq!(r.closest_m.mean, 22.0);
         // Goal flights count their goal time, the crash its closest-approach time.
         assert_eq!(r.time_s.mean, (300.0 + 90.0 + 320.0) / 3.0);
@@ -393,11 +404,17 @@ mod tests {
             flight("I", "uniform:0", 1, Ending::Crash, 235.0, 70.0),
             flight("I", "uniform:0", 2, Ending::TimeLimit, 1200.0, 30.0),
             flight("II", "uniform:0", 0, Ending::Goal, 290.0, 4.5),
+            flight("III", "uniform:0", 0, Ending::TerrainHold, 150.0, 80.0),
         ];
-        let rows = aggregate(&[key("I", "uniform:0"), key("II", "uniform:0")], &flights);
+        let keys = [
+            key("I", "uniform:0"),
+            key("II", "uniform:0"),
+            key("III", "uniform:0"),
+        ];
+        let rows = aggregate(&keys, &flights);
         let md = markdown(&rows);
         let lines: Vec<&str> = md.lines().collect();
-        assert_eq!(lines.len(), 4);
+        assert_eq!(lines.len(), 5);
         assert!(
             lines[2].starts_with("| I | uniform:0 | paper | 0/2 (0 %) | 50.0 ± 28.3 |"),
             "{}",
@@ -409,22 +426,41 @@ mod tests {
             lines[2]
         );
         assert!(
-            lines[3].starts_with("| II | uniform:0 | paper | yes | 4.5 | 290 | 290 | 0 |"),
+            lines[3].starts_with("| II | uniform:0 | paper | yes | 4.5 | 290 | 290 | 0 | 0 |"),
             "{}",
             lines[3]
+        );
+        // The guard's hold is its own ending, not a crash.
+        assert!(
+            lines[4].starts_with("| III | uniform:0 | paper | no | 80.0 | 140 | – | 0 | 1 |")
+                && lines[4].ends_with("| terrain hold 1 |"),
+            "{}",
+            lines[4]
         );
         let csv = csv(&rows);
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines[0], CSV_HEADER);
-        assert_eq!(lines.len(), 3);
+        assert_eq!(lines.len(), 4);
         let cols: Vec<&str> = lines[1].split(',').collect();
         assert_eq!(cols.len(), CSV_HEADER.split(',').count());
         assert_eq!(
-            &cols[..9],
-            ["base", "I", "uniform:0", "paper", "2", "0", "1", "0", "1"]
+            &cols[..10],
+            [
+                "base",
+                "I",
+                "uniform:0",
+                "paper",
+                "2",
+                "0",
+                "1",
+                "0",
+                "1",
+                "0"
+            ]
         );
-        assert_eq!(cols[9], "50.000");
-        assert_eq!(cols[15], "", "no goal time without a goal");
+        assert_eq!(cols[10], "50.000");
+        assert_eq!(cols[16], "", "no goal time without a goal");
+        assert_eq!(lines[3].split(',').nth(9), Some("1"), "the terrain hold");
         assert_eq!(field("a,b"), "\"a,b\"");
         assert!(!md.contains("vehicle"), "one variant: no vehicle column");
         assert_eq!(field("say \"hi\""), "\"say \"\"hi\"\"\"");
@@ -438,33 +474,40 @@ mod tests {
         ];
         let mut heavy = flights.clone();
         heavy[1].ending = Ending::Crash;
+        let mut guarded = flights.clone();
+        guarded[1].ending = Ending::TerrainHold;
+        for f in &mut guarded {
+            f.variant = "guarded".into();
+        }
         for f in &mut heavy {
             f.variant = "heavy".into();
         }
         flights.extend(heavy);
+        flights.extend(guarded);
+        let variant =
+            |v: &str| -> RowKey { (v.into(), "I".into(), "terrain:0.4".into(), "paper".into()) };
         let keys = [
             key("I", "terrain:0.4"),
-            (
-                "heavy".into(),
-                "I".into(),
-                "terrain:0.4".into(),
-                "paper".into(),
-            ),
+            variant("heavy"),
+            variant("guarded"),
         ];
         let rows = aggregate(&keys, &flights);
-        assert_eq!(rows.len(), 2);
+        assert_eq!(rows.len(), 3);
         let md = markdown(&rows);
         assert!(md.starts_with("| vehicle | start |"), "{md}");
         assert!(
             md.contains("| heavy | I | terrain:0.4 | paper | 1/2 (50 %) |"),
             "{md}"
         );
-        let t = sensitivity_markdown(&rows, &["base".into(), "heavy".into()]);
+        let t = sensitivity_markdown(&rows, &["base".into(), "heavy".into(), "guarded".into()]);
         let lines: Vec<&str> = t.lines().collect();
-        assert_eq!(lines[0], "| start | planning wind | rule | base | heavy |");
+        assert_eq!(
+            lines[0],
+            "| start | planning wind | rule | base | heavy | guarded |"
+        );
         assert_eq!(
             lines[2],
-            "| I | terrain:0.4 | paper | 100 % (0) | 50 % (1) |"
+            "| I | terrain:0.4 | paper | 100 % (0) | 50 % (1) | 50 % (0, 1 held) |"
         );
         assert_eq!(lines.len(), 3);
     }

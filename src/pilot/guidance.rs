@@ -10,7 +10,10 @@
 //! with at most [`ENGAGE_REQUESTS`] requests, streaming meanwhile) → `Flying` (the vehicle was
 //! seen armed and guided; a decision every T s of vehicle time, setpoints at `setpoint_hz`) →
 //! `Hold(why)` (goal reached, outside the grid or the heading range, ground abort) or
-//! `Failsafe` (telemetry lost). `Refused(why)`: the vehicle refused or ignored our arm / mode
+//! `Failsafe` (telemetry lost). While flying, the clearance guard ([`super::terrain_guard`])
+//! is judged at every tick: too low above the ground (now or along the look-ahead track) it
+//! slows the vehicle and climbs at full authority, and below its hard floor the flight holds
+//! (`Hold(Terrain)`) before contact. `Refused(why)`: the vehicle refused or ignored our arm / mode
 //! requests; nothing more is asked. `PilotOverride(what)`: someone else changed the vehicle
 //! (a mode we did not ask for, a disarm, an emergency, an RC override or another station's
 //! setpoints): the daemon stops streaming at once and commands NOTHING (no hold: the pilot's
@@ -21,6 +24,8 @@ use super::decision::{decide, xy_cell, Decision, Measured};
 use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
 use super::setpoint::ActiveAction;
 use super::settings::{RateSource, Settings};
+use super::terrain_guard::{self, Clearance, GuardState};
+use super::terrain_lookahead::Track;
 use super::vehicle::{BodySetpoint, VehicleState};
 use super::vehicle_checks::{TelemetryMonitor, RESTART_CLOCK_BACK_S};
 use crate::mdp::problem::Problem;
@@ -108,6 +113,8 @@ pub struct Guidance {
     /// Vehicle time at which the goal was reached: a start after it is a new flight only
     /// once the vehicle has restarted (its clock went back), i.e. a new power-up.
     goal_clock_s: Option<f64>,
+    /// Whether the clearance guard has the vehicle (climbing) this flight.
+    guard: GuardState,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -134,6 +141,7 @@ impl Guidance {
             hold_wait_since_s: None,
             monitor: TelemetryMonitor::default(),
             goal_clock_s: None,
+            guard: GuardState::Clear,
         }
     }
 
@@ -149,6 +157,11 @@ impl Guidance {
     /// The action being flown.
     pub fn active(&self) -> Option<ActiveAction> {
         self.active
+    }
+
+    /// Whether the clearance guard has the vehicle (slowed down and climbing).
+    pub fn guard(&self) -> GuardState {
+        self.guard
     }
 
     fn enter(&mut self, phase: Phase, out: &mut Vec<Output>) {
@@ -228,6 +241,7 @@ impl Guidance {
                     self.seen_guided = false;
                     self.hold_wait_since_s = None;
                     self.monitor = TelemetryMonitor::default();
+                    self.guard = GuardState::Clear;
                     self.enter(Phase::Engaging, &mut out);
                     Accepted::Yes
                 }
@@ -368,8 +382,43 @@ impl Guidance {
             .is_none_or(|a| now_s - a.started_s >= period_s - 1e-6 || now_s < a.started_s)
     }
 
-    /// After each telemetry message: watch for takeovers, engage, decide when due, stream
-    /// setpoints when due.
+    /// The clearance guard's judgement of this tick (flying only): says when it takes over
+    /// and when it hands back, and holds below the hard floor (then true: nothing more is
+    /// done this tick).
+    fn judge_clearance(
+        &mut self,
+        p: &Problem,
+        tun: &Settings,
+        track: &Track,
+        out: &mut Vec<Output>,
+    ) -> bool {
+        let c = Clearance {
+            now_m: track.height_m - p.terrain.height(track.x, track.y),
+            ahead_m: track.lowest_clearance(p.terrain, tun.guard.climb_mps),
+        };
+        let (next, event) = terrain_guard::judge(self.guard, c, &tun.guard, p.vehicle.cruise_agl);
+        self.guard = next;
+        match event {
+            terrain_guard::Event::None => false,
+            terrain_guard::Event::Climb => {
+                out.push(Output::Warn(terrain_guard::climb_text(c, &tun.guard)));
+                false
+            }
+            terrain_guard::Event::Resume => {
+                out.push(Output::Warn(terrain_guard::resume_text(c)));
+                false
+            }
+            terrain_guard::Event::Hold { agl_m } => {
+                self.guard = GuardState::Clear;
+                let agl_cm = terrain_guard::centimetres(agl_m);
+                self.hold(HoldReason::Terrain { agl_cm }, out);
+                true
+            }
+        }
+    }
+
+    /// After each telemetry message: watch for takeovers, engage, decide when due, judge the
+    /// clearance, stream setpoints when due.
     pub fn tick(
         &mut self,
         p: &Problem,
@@ -402,7 +451,7 @@ impl Guidance {
             self.stand_down(HoldReason::Vehicle(fault), &mut out);
             return out;
         }
-        let (Some(now), Some([x, y, _]), Some(yaw), Some(measured_wind)) =
+        let (Some(now), Some([x, y, z]), Some(yaw), Some(measured_wind)) =
             (st.time_s, st.position_ned, st.yaw_rad, st.wind_ne)
         else {
             return out;
@@ -420,13 +469,26 @@ impl Guidance {
             }
             return out;
         }
+        let wind = if check.wind_stale {
+            p.wind_at(x, y)
+        } else {
+            measured_wind
+        };
+        let track = Track {
+            x,
+            y,
+            height_m: -z,
+            velocity_ned: st.velocity_ned.unwrap_or([0.0; 3]),
+            horizon_s: tun.guard.lookahead_s(p.vehicle.cruise_agl),
+        };
+        if self.phase == Phase::Flying
+            && tun.guard.enabled
+            && self.judge_clearance(p, tun, &track, &mut out)
+        {
+            return out;
+        }
         // Position and attitude from different times are not one state: wait for a pair.
         if self.decision_due(now, p.vehicle.period_s) && !check.wait {
-            let wind = if check.wind_stale {
-                p.wind_at(x, y)
-            } else {
-                measured_wind
-            };
             let r0 = match (tun.rate_source, self.active) {
                 (RateSource::Target, Some(a)) => a.final_rate(&p.vehicle, &p.grid.rate),
                 // The first decision (and the measured option) starts from what the vehicle
@@ -465,12 +527,25 @@ impl Guidance {
             .is_none_or(|t| now - t >= period - 1e-6 || now < t);
         if let (true, Some(a)) = (sp_due, self.active) {
             self.last_setpoint_s = Some(now);
-            let s = a.setpoints(now, x, y, &p.vehicle, &p.grid.rate, p.terrain);
+            let ground = if tun.guard.enabled {
+                track.highest_ground(p.terrain)
+            } else {
+                p.terrain.height(x, y)
+            };
+            let s = a.setpoints(now, ground, &p.vehicle, &p.grid.rate);
+            let (surge_mps, height_m) = match self.guard {
+                GuardState::Clear => (s.surge_mps, s.height_m),
+                // Hold position along the track against the wind, and climb at the limit.
+                GuardState::Climbing => (
+                    terrain_guard::holding_surge(wind, yaw, p.vehicle.v_x0),
+                    s.height_m.max(-z + terrain_guard::CLIMB_TARGET_ABOVE_M),
+                ),
+            };
             out.push(Output::Setpoint(
                 BodySetpoint {
-                    surge_mps: s.surge_mps,
+                    surge_mps,
                     yaw_rate_rad_s: s.yaw_rate_deg_s.to_radians(),
-                    z_ned_m: -s.height_m,
+                    z_ned_m: -height_m,
                 },
                 (now * 1000.0).round() as u32,
             ));
@@ -509,6 +584,7 @@ mod tests {
             rule: Rule::Paper,
             rate_source: RateSource::Target,
             setpoint_hz: 10.0,
+            guard: crate::pilot::settings::GuardSettings::default(),
         }
     }
 

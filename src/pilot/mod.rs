@@ -10,7 +10,11 @@
 //! - [`guidance`]: the flight state machine: engaging, decisions every T s of vehicle time,
 //!   setpoints, holds, failsafe, takeovers.
 //! - [`phase`]: the phases and why a flight stops (hold reasons, takeovers, refusals).
-//! - [`settings`]: what the flight logic reads at every tick (rule, `r0` source, setpoint rate).
+//! - [`settings`]: what the flight logic reads at every tick (rule, `r0` source, setpoint rate,
+//!   the terrain guard's floors and climb).
+//! - [`terrain_lookahead`]: the ground along the track of the next τ s (the height target's
+//!   look-ahead, the guard's predicted clearance).
+//! - [`terrain_guard`]: the clearance guard: slow down and climb, resume, hold before contact.
 //! - [`vehicle`]: the vehicle's state and the setpoint, as plain data (read from and written to
 //!   MAVLink by `link/`).
 //! - [`vehicle_checks`]: what a careful pilot does when the telemetry misbehaves (restarts,
@@ -24,6 +28,8 @@ pub mod guidance;
 pub mod phase;
 pub mod setpoint;
 pub mod settings;
+pub mod terrain_guard;
+pub mod terrain_lookahead;
 pub mod vehicle;
 pub mod vehicle_checks;
 pub mod wind_learning;

@@ -20,7 +20,13 @@ pub enum HoldReason {
     /// The flight controller's frame can no longer be checked against the mission's site
     /// (origin unknown, `GLOBAL_POSITION_INT` missing or disagreeing with the local position).
     Frame(FrameFault),
+    /// The clearance guard ([`super::terrain_guard`]): the hull's centre was this many
+    /// centimetres above the ground under it, below the hard floor, climbing as it could.
+    Terrain { agl_cm: i32 },
 }
+
+/// How the terrain hold's text begins (what a ground station or the UDP evaluation matches).
+pub const TERRAIN_HOLD_TEXT: &str = "hold: terrain";
 
 /// A measurement that allows no decision ends the flight: in the goal cell that is the
 /// mission done, anything else a hold that says why.
@@ -41,6 +47,11 @@ impl std::fmt::Display for HoldReason {
             HoldReason::Abort => f.write_str("hold: ground station abort"),
             HoldReason::Vehicle(v) => write!(f, "hold: {v}"),
             HoldReason::Frame(why) => write!(f, "hold: {why}"),
+            HoldReason::Terrain { agl_cm } => write!(
+                f,
+                "{TERRAIN_HOLD_TEXT} {:.1} m above ground",
+                f64::from(*agl_cm) / 100.0
+            ),
         }
     }
 }

@@ -1,12 +1,13 @@
 //! The setpoint profile during one action (paper eq. 6; spec "Setpoints during an action").
 //!
 //! For `t ∈ [0, T)` after a decision: target yaw rate `clamp(r0 + a α t, r_lo, r_hi)`, target
-//! air-relative surge `v_x0`, target height `Zg(x, y) + h_agl` under the current position.
+//! air-relative surge `v_x0`, target height `h_agl` above the ground the caller names: the
+//! paper's `Zg(x, y)` under the current position, or the highest ground along the look-ahead
+//! track ([`super::terrain_lookahead`]).
 
 use crate::grid::Axis;
 use crate::mdp::displacement::yaw_rate_at;
 use crate::mission::Vehicle;
-use crate::terrain::HeightMap;
 
 /// One decided action and where its yaw-rate ramp starts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,16 +55,15 @@ impl ActiveAction {
         )
     }
 
-    /// The setpoints at vehicle time `now_s` and horizontal position `(x, y)`. Time is clamped
-    /// into `[0, T]`, so a late decision holds the ramp's end value instead of running past it.
+    /// The setpoints at vehicle time `now_s`, `cruise_agl` above the ground height `ground_m`.
+    /// Time is clamped into `[0, T]`, so a late decision holds the ramp's end value instead of
+    /// running past it.
     pub fn setpoints(
         &self,
         now_s: f64,
-        x: f64,
-        y: f64,
+        ground_m: f64,
         vehicle: &Vehicle,
         rate: &Axis,
-        terrain: &dyn HeightMap,
     ) -> Setpoints {
         let t = (now_s - self.started_s).clamp(0.0, vehicle.period_s);
         Setpoints {
@@ -75,7 +75,7 @@ impl ActiveAction {
                 rate,
             ),
             surge_mps: vehicle.v_x0,
-            height_m: terrain.height(x, y) + vehicle.cruise_agl,
+            height_m: ground_m + vehicle.cruise_agl,
         }
     }
 }
@@ -83,6 +83,7 @@ impl ActiveAction {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::terrain::HeightMap;
 
     fn vehicle() -> Vehicle {
         Vehicle {
@@ -119,12 +120,12 @@ mod tests {
             r0_deg_s: 0.0,
             started_s: 100.0,
         };
-        let sp = act.setpoints(105.0, 0.0, 0.0, &vehicle(), &rate, &Slope);
+        let sp = act.setpoints(105.0, Slope.height(0.0, 0.0), &vehicle(), &rate);
         assert_eq!(sp.yaw_rate_deg_s, 0.25);
         assert_eq!(sp.surge_mps, 1.0);
         assert!((sp.height_m - 8.0).abs() < 1e-12);
         // Past T the ramp holds its end value; the next r0 is that value.
-        let late = act.setpoints(130.0, 0.0, 0.0, &vehicle(), &rate, &Slope);
+        let late = act.setpoints(130.0, Slope.height(0.0, 0.0), &vehicle(), &rate);
         assert_eq!(late.yaw_rate_deg_s, 1.0);
         assert_eq!(act.final_rate(&vehicle(), &rate), 1.0);
     }

@@ -61,6 +61,12 @@ pub fn flown(id: u64, r: &Report, destination: [f64; 2]) -> Result<Flown, String
         Watched::TimeLimit => Ending::TimeLimit,
         Watched::WallClockLimit | Watched::Said(Said::Failsafe, _) => return did_not_fly(),
         _ if r.track.is_empty() => return did_not_fly(),
+        // The clearance guard's hold: its own ending, counted apart from crashes.
+        Watched::Said(Said::Hold, text)
+            if text.starts_with(crate::pilot::phase::TERRAIN_HOLD_TEXT) =>
+        {
+            Ending::TerrainHold
+        }
         // A hold (the daemon's reason: leaving the area, no decision, …), a pilot's takeover
         // or a refused arm: the flight stopped short of the goal.
         Watched::Said(_, _) | Watched::Emergency => Ending::LeftArea,

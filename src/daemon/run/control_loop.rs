@@ -236,7 +236,7 @@ impl<'a> ControlLoop<'a> {
                 .is_some_and(|now| self.guidance.decision_due(now, period_s));
         self.switch_plan(due, &t.state);
         let problem = self.plan.policy().problem(self.plan.mission())?;
-        let settings = (&self.tun).into();
+        let settings = crate::daemon::config::flight_settings(&self.tun, self.config.guard);
         outs.extend(
             self.guidance
                 .tick(&problem, &self.plan.policy().values, &settings, &t.state),

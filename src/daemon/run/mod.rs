@@ -59,6 +59,8 @@ pub enum DaemonError {
     Worker(std::io::Error),
     #[error("set_origin: {0}")]
     Origin(String),
+    #[error("terrain guard: {0}")]
+    Guard(String),
 }
 
 /// What a finished run reports.
@@ -113,6 +115,10 @@ pub async fn run(
 ) -> Result<Summary, DaemonError> {
     // The plan flown (swapped whole by a replan in flight, see `replanning`); checked here.
     policy.problem(mission)?;
+    config
+        .guard
+        .check_cruise(mission.vehicle.cruise_agl)
+        .map_err(DaemonError::Guard)?;
     let base = super::resume::base(&config.policy, mission, policy);
     let save = Some((config.policy.clone(), base));
     let plan =

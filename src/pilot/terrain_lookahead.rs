@@ -1,0 +1,247 @@
+//! PURE: the ground the vehicle will fly over in the next τ seconds, from where it is and its
+//! measured ground velocity (wind included): the height target's look-ahead (the highest
+//! ground along that track plus `cruise_agl`) and the guard's prediction (the lowest
+//! clearance along it, flying on as the vehicle does now).
+//!
+//! ArduPlane's terrain following looks ahead along its path too (`TERRAIN_LOOKAHD`), there
+//! as a climb it adds to the target for the ground it cannot climb in time; here the target
+//! simply is the highest ground within the horizon, and the horizon comes from the climb
+//! ([`super::settings::GuardSettings::lookahead_s`]).
+
+use crate::terrain::HeightMap;
+
+/// Spacing of the samples along the track, m, unless the terrain's own is finer: the
+/// bundled hills are tens of metres wide and the rasters 1-30 m a cell, so no crest falls
+/// between two samples.
+pub const SAMPLE_STEP_M: f64 = 1.0;
+/// Samples also this far either side of the track, m: the hull is 2 m in diameter, so ground
+/// 1 m beside the track is under its side; and the track drifts sideways with the wind.
+pub const LATERAL_MARGIN_M: f64 = 1.0;
+
+/// Where the vehicle is and how it moves, in the mission's frame (x north, y east, heights
+/// up), and how far ahead to look.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Track {
+    pub x: f64,
+    pub y: f64,
+    /// Height of the hull's centre above the datum, m.
+    pub height_m: f64,
+    /// Measured ground velocity north, east, down, m/s.
+    pub velocity_ned: [f64; 3],
+    /// How long to look ahead, s.
+    pub horizon_s: f64,
+}
+
+/// One place along the track: the time the vehicle gets there and the highest ground there
+/// (across the lateral margin).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sample {
+    t_s: f64,
+    ground_m: f64,
+}
+
+impl Track {
+    /// Horizontal ground speed, m/s (0 when the measured velocity is not finite).
+    fn speed(&self) -> f64 {
+        let [vn, ve, _] = self.velocity_ned;
+        let v = vn.hypot(ve);
+        if v.is_finite() {
+            v
+        } else {
+            0.0
+        }
+    }
+
+    /// The ground along the next `horizon_s` of the track, from the vehicle (t = 0) on, at
+    /// [`SAMPLE_STEP_M`] or the terrain's finer spacing, each the highest of the track and
+    /// [`LATERAL_MARGIN_M`] either side.
+    fn samples(&self, terrain: &dyn HeightMap) -> Vec<Sample> {
+        let v = self.speed();
+        let horizon = if self.horizon_s.is_finite() {
+            self.horizon_s.max(0.0)
+        } else {
+            0.0
+        };
+        let length = v * horizon;
+        let step = terrain
+            .resolution()
+            .filter(|r| r.is_finite() && *r > 0.0)
+            .map_or(SAMPLE_STEP_M, |r| r.min(SAMPLE_STEP_M));
+        if length < 1e-9 {
+            return vec![Sample {
+                t_s: 0.0,
+                ground_m: terrain.height(self.x, self.y),
+            }];
+        }
+        let [vn, ve, _] = self.velocity_ned;
+        let (un, ue) = (vn / v, ve / v);
+        // Square to the track (a quarter turn of the direction of travel).
+        let (ln, le) = (-ue * LATERAL_MARGIN_M, un * LATERAL_MARGIN_M);
+        let n = (length / step).ceil() as usize;
+        (0..=n)
+            .map(|k| {
+                let s = (k as f64 * step).min(length);
+                let (px, py) = (self.x + un * s, self.y + ue * s);
+                let ground_m = terrain
+                    .height(px, py)
+                    .max(terrain.height(px + ln, py + le))
+                    .max(terrain.height(px - ln, py - le));
+                Sample {
+                    t_s: s / v,
+                    ground_m,
+                }
+            })
+            .collect()
+    }
+
+    /// The highest ground along the track, never below the ground under the vehicle now
+    /// (falling ground ahead does not lower the target), m.
+    pub fn highest_ground(&self, terrain: &dyn HeightMap) -> f64 {
+        self.samples(terrain)
+            .iter()
+            .map(|s| s.ground_m)
+            .fold(terrain.height(self.x, self.y), f64::max)
+    }
+
+    /// The height target: the highest ground along the track plus `cruise_agl_m`, m.
+    pub fn height_target(&self, terrain: &dyn HeightMap, cruise_agl_m: f64) -> f64 {
+        self.highest_ground(terrain) + cruise_agl_m
+    }
+
+    /// The lowest clearance along the track, m: the vehicle's height flown on at its measured
+    /// vertical speed (a climb counted up to `climb_mps`, what it can hold; a sink in full)
+    /// above the ground it will be over.
+    pub fn lowest_clearance(&self, terrain: &dyn HeightMap, climb_mps: f64) -> f64 {
+        let up = -self.velocity_ned[2];
+        let up = if up.is_finite() {
+            up.min(climb_mps)
+        } else {
+            0.0
+        };
+        self.samples(terrain)
+            .iter()
+            .map(|s| self.height_m + up * s.t_s - s.ground_m)
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Flat until x = 0, then rising at `slope` towards +x.
+    struct Ramp {
+        slope: f64,
+    }
+    impl HeightMap for Ramp {
+        fn height(&self, x: f64, _y: f64) -> f64 {
+            self.slope * x.max(0.0)
+        }
+    }
+
+    /// A 0.5 m wide ridge 1 m east of the x axis, 6 m high.
+    struct SideRidge;
+    impl HeightMap for SideRidge {
+        fn height(&self, _x: f64, y: f64) -> f64 {
+            if (y - 1.0).abs() < 0.25 {
+                6.0
+            } else {
+                0.0
+            }
+        }
+    }
+
+    fn track(x: f64, v: [f64; 3], horizon_s: f64) -> Track {
+        Track {
+            x,
+            y: 0.0,
+            height_m: 5.0,
+            velocity_ned: v,
+            horizon_s,
+        }
+    }
+
+    #[test]
+    fn the_target_is_the_highest_ground_ahead_plus_cruise() {
+        let ramp = Ramp { slope: 0.3 };
+        // 10 m short of the ramp at 1 m/s north, 20 s ahead: 10 m of ramp, 3 m of rise.
+        let t = track(-10.0, [1.0, 0.0, 0.0], 20.0);
+        assert!((t.highest_ground(&ramp) - 3.0).abs() < 1e-9);
+        assert!((t.height_target(&ramp, 5.0) - 8.0).abs() < 1e-9);
+        // The same vehicle drifting backwards (south, the wind stronger than its airspeed)
+        // flies away from the ramp: the ground under it is the target.
+        let back = track(-10.0, [-0.5, 0.0, 0.0], 20.0);
+        assert_eq!(back.height_target(&ramp, 5.0), 5.0);
+        // Hovering: the ground under it.
+        let still = track(4.0, [0.0, 0.0, 0.0], 20.0);
+        assert!((still.height_target(&ramp, 5.0) - 6.2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn falling_ground_ahead_never_lowers_the_target() {
+        let ramp = Ramp { slope: 0.3 };
+        // On the ramp, flying down it (south): the ground under the vehicle is the highest.
+        let t = track(20.0, [-1.0, 0.0, 0.0], 30.0);
+        assert!((t.height_target(&ramp, 5.0) - 11.0).abs() < 1e-9);
+        // And a horizon that is not a number looks at the ground under the vehicle only.
+        let nan = track(20.0, [f64::NAN, 0.0, 0.0], f64::NAN);
+        assert!((nan.height_target(&ramp, 5.0) - 11.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_narrow_crest_beside_the_track_is_seen() {
+        // A 0.5 m wide ridge 1 m east of a northbound track: only the lateral samples see it.
+        let t = track(0.0, [1.0, 0.0, 0.0], 10.0);
+        assert_eq!(t.highest_ground(&SideRidge), 6.0);
+        // Flying east, across it: the samples along the track (1 m apart) see it too.
+        let across = Track {
+            velocity_ned: [0.0, 1.0, 0.0],
+            ..t
+        };
+        assert_eq!(across.highest_ground(&SideRidge), 6.0);
+    }
+
+    #[test]
+    fn the_lowest_clearance_flies_on_at_the_measured_climb_capped_at_the_capability() {
+        let ramp = Ramp { slope: 0.3 };
+        // Level at 5 m, 10 m short of a 0.3 ramp, 1 m/s, 20 s: the ramp rises 3 m under it.
+        let level = track(-10.0, [1.0, 0.0, 0.0], 20.0);
+        assert!((level.lowest_clearance(&ramp, 0.25) - 2.0).abs() < 1e-9);
+        // Climbing at 0.1 m/s: 2 m more at the horizon, where the ramp is highest.
+        let climbing = track(-10.0, [1.0, 0.0, -0.1], 20.0);
+        assert!((climbing.lowest_clearance(&ramp, 0.25) - 4.0).abs() < 1e-9);
+        // A climb of 2 m/s is not held: 0.25 m/s counts, 7 m at the horizon (at 2 m/s, 42),
+        // so the lowest is now, 5 m.
+        let fast = track(-10.0, [1.0, 0.0, -2.0], 20.0);
+        assert!((fast.lowest_clearance(&ramp, 0.25) - 5.0).abs() < 1e-9);
+        let faster = Track {
+            horizon_s: 40.0,
+            ..fast
+        };
+        // 40 s: 30 m of ramp (9 m) against 10 m of climb, 6 m at the horizon (not 75 at the
+        // measured 2 m/s): the lowest is still now; at 0.1 m/s it is 0 at the horizon.
+        assert!((faster.lowest_clearance(&ramp, 0.25) - 5.0).abs() < 1e-9);
+        assert!((faster.lowest_clearance(&ramp, 0.1) - 0.0).abs() < 1e-9);
+        // A sink counts in full: -0.1 m/s over 20 s.
+        let sinking = track(-10.0, [1.0, 0.0, 0.1], 20.0);
+        assert!((sinking.lowest_clearance(&ramp, 0.25) - 0.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn samples_follow_a_finer_raster_and_end_at_the_horizon() {
+        struct Fine;
+        impl HeightMap for Fine {
+            fn height(&self, x: f64, _y: f64) -> f64 {
+                x
+            }
+            fn resolution(&self) -> Option<f64> {
+                Some(0.25)
+            }
+        }
+        let t = track(0.0, [0.5, 0.0, 0.0], 3.0);
+        let s = t.samples(&Fine);
+        assert_eq!(s.len(), 7, "1.5 m in 0.25 m steps, both ends");
+        assert!((s[6].t_s - 3.0).abs() < 1e-12);
+        assert!((s[6].ground_m - 1.5).abs() < 1e-12);
+    }
+}
