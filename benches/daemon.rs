@@ -39,6 +39,7 @@ fn bench(c: &mut Criterion) {
             rule,
             rate_source: RateSource::Target,
             setpoint_hz: 10.0,
+            guard: leeway::pilot::settings::GuardSettings::default(),
         };
         c.bench_function(&format!("tick_decision_{rule}"), |b| {
             b.iter(|| {

@@ -390,11 +390,20 @@ impl Guidance {
         p: &Problem,
         tun: &Settings,
         track: &Track,
+        (yaw, wind): (f64, [f64; 2]),
         out: &mut Vec<Output>,
     ) -> bool {
+        let climb = tun.guard.climb_mps;
+        let [wind_n, wind_e] = wind;
+        let v = p.vehicle.v_x0;
+        let planned = Track {
+            velocity_ned: [v * yaw.cos() + wind_n, v * yaw.sin() + wind_e, 0.0],
+            ..*track
+        };
         let c = Clearance {
             now_m: track.height_m - p.terrain.height(track.x, track.y),
-            ahead_m: track.lowest_clearance(p.terrain, tun.guard.climb_mps),
+            ahead_m: track.lowest_clearance(p.terrain, climb),
+            plan_ahead_m: planned.lowest_clearance(p.terrain, climb),
         };
         let (next, event) = terrain_guard::judge(self.guard, c, &tun.guard, p.vehicle.cruise_agl);
         self.guard = next;
@@ -483,7 +492,7 @@ impl Guidance {
         };
         if self.phase == Phase::Flying
             && tun.guard.enabled
-            && self.judge_clearance(p, tun, &track, &mut out)
+            && self.judge_clearance(p, tun, &track, (yaw, wind), &mut out)
         {
             return out;
         }
@@ -1220,6 +1229,288 @@ mod tests {
         );
     }
 
+    /// A toy airship for the guard's tests, on the paper's terrain along y = 0, heading south
+    /// (180°) into the state's 0.4 m/s wind towards the north: its ground speed follows the
+    /// commanded surge less the wind with a 3 s lag, its climb follows the height target
+    /// (0.2 m/s per metre, the SITL's `height_kp`) up to `climb_max` m/s, less a sink of
+    /// `sink` m/s (air moving down).
+    struct Toy {
+        x: f64,
+        h: f64,
+        vn: f64,
+        vz_up: f64,
+        climb_max: f64,
+        sink: f64,
+        surge: f64,
+        target_h: f64,
+    }
+
+    impl Toy {
+        fn new(p: &Problem, x: f64, climb_max: f64, sink: f64) -> Toy {
+            let h = p.terrain.height(x, 0.0) + p.vehicle.cruise_agl;
+            Toy {
+                x,
+                h,
+                vn: -0.6,
+                vz_up: 0.0,
+                climb_max,
+                sink,
+                surge: 1.0,
+                target_h: h,
+            }
+        }
+
+        fn agl(&self, p: &Problem) -> f64 {
+            self.h - p.terrain.height(self.x, 0.0)
+        }
+
+        fn state(&self, t: f64) -> VehicleState {
+            let mut s = state(t, self.x, 0.0);
+            s.position_ned = Some([self.x, 0.0, -self.h]);
+            s.velocity_ned = Some([self.vn, 0.0, -self.vz_up]);
+            s
+        }
+
+        fn step(&mut self, dt: f64) {
+            let vn_target = -self.surge + 0.4;
+            self.vn += (vn_target - self.vn) * dt / 3.0;
+            self.vz_up =
+                (0.2 * (self.target_h - self.h)).clamp(-self.climb_max, self.climb_max) - self.sink;
+            self.x += self.vn * dt;
+            self.h += self.vz_up * dt;
+        }
+
+        fn fly(&mut self, sp: &BodySetpoint) {
+            self.surge = sp.surge_mps;
+            self.target_h = -sp.z_ned_m;
+        }
+    }
+
+    /// What a toy flight saw: every output with its time and the toy's height above ground.
+    fn fly_toy(
+        g: &mut Guidance,
+        p: &Problem,
+        toy: &mut Toy,
+        t0: f64,
+        secs: f64,
+        until: impl Fn(&Toy) -> bool,
+    ) -> Vec<(f64, f64, Output)> {
+        let values = vec![0.0; p.grid.len()];
+        let mut seen = Vec::new();
+        for k in 0..(secs * 10.0) as usize {
+            let t = t0 + 0.1 * k as f64;
+            for o in g.tick(p, &values, &tun(), &toy.state(t)) {
+                if let Output::Setpoint(sp, _) = &o {
+                    toy.fly(sp);
+                }
+                seen.push((t, toy.agl(p), o));
+            }
+            if until(toy) {
+                break;
+            }
+            toy.step(0.1);
+        }
+        seen
+    }
+
+    fn warnings(seen: &[(f64, f64, Output)]) -> Vec<(f64, String)> {
+        seen.iter()
+            .filter_map(|(t, _, o)| match o {
+                Output::Warn(w) => Some((*t, w.clone())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn over_rising_ground_the_guard_warns_slows_climbs_and_resumes() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        // Over hill A's north flank (slopes up to 0.94) at 0.6 m/s over the ground: the ground
+        // asks up to 0.56 m/s of climb, the toy has 0.3.
+        let mut toy = Toy::new(&p, 70.0, 0.3, 0.0);
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &toy.state(0.0));
+        let seen = fly_toy(&mut g, &p, &mut toy, 0.1, 900.0, |t| t.x < -5.0);
+        assert!(toy.x < -5.0, "over the top: {}", toy.x);
+        assert_eq!(g.phase(), Phase::Flying);
+        let warned = warnings(&seen);
+        assert!(!warned.is_empty(), "the guard took over");
+        // Said once per take-over and once per resume, alternately, and none over in a moment.
+        for (k, (_, w)) in warned.iter().enumerate() {
+            let want = if k % 2 == 0 { "climbing" } else { "resumed" };
+            assert!(
+                w.starts_with("terrain guard: ") && w.ends_with(want),
+                "{warned:?}"
+            );
+            assert!(w.len() <= 50);
+        }
+        assert!(warned.len() >= 2, "it resumed: {warned:?}");
+        assert!(
+            warned.windows(2).all(|w| w[1].0 - w[0].0 >= 2.0),
+            "no chatter: {warned:?}"
+        );
+        assert!(warned.len() <= 12, "{warned:?}");
+        // While the guard has it: the surge that holds against the 0.4 m/s headwind, and a
+        // height target far above.
+        let (on, off) = (warned[0].0, warned[1].0);
+        let climbing: Vec<&BodySetpoint> = seen
+            .iter()
+            .filter(|(t, _, _)| *t > on && *t < off)
+            .filter_map(|(_, _, o)| match o {
+                Output::Setpoint(sp, _) => Some(sp),
+                _ => None,
+            })
+            .collect();
+        assert!(!climbing.is_empty());
+        for sp in &climbing {
+            assert!((sp.surge_mps - 0.4).abs() < 1e-9, "{sp:?}");
+        }
+        // Clear of the ground all the way, never below the hard floor.
+        let lowest = seen
+            .iter()
+            .map(|(_, agl, _)| *agl)
+            .fold(f64::INFINITY, f64::min);
+        assert!(lowest >= tun().guard.hard_floor_m, "lowest {lowest}");
+    }
+
+    #[test]
+    fn the_guards_climb_asks_far_above_and_the_plan_looks_ahead() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, MODES);
+        // Short of hill A, moving at 0.6 m/s: the target is the highest ground of the next
+        // 20 s (12 m, on the hill's foot), not the ground under the vehicle.
+        let toy = Toy::new(&p, 55.0, 0.3, 0.0);
+        flying(&mut g, &p, &values, &toy.state(0.0));
+        let out = g.tick(&p, &values, &tun(), &toy.state(0.1));
+        let sp = out
+            .iter()
+            .find_map(|o| match o {
+                Output::Setpoint(sp, _) => Some(*sp),
+                _ => None,
+            })
+            .expect("a setpoint");
+        assert_eq!(g.guard(), GuardState::Clear, "{out:?}");
+        let under = p.terrain.height(55.0, 0.0) + 5.0;
+        let ahead = p.terrain.height(43.0, 0.0) + 5.0;
+        assert!(-sp.z_ned_m > under + 1.0, "{} vs {under}", -sp.z_ned_m);
+        assert!(
+            (-sp.z_ned_m - ahead).abs() < 1e-9,
+            "{} vs {ahead}",
+            -sp.z_ned_m
+        );
+        assert_eq!(sp.surge_mps, 1.0);
+        // The paper's pilot (guard off) flies the ground under the vehicle.
+        let mut paper = tun();
+        paper.guard.enabled = false;
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &toy.state(0.0));
+        let out = g.tick(&p, &values, &paper, &toy.state(0.1));
+        assert!(out
+            .iter()
+            .any(|o| matches!(o, Output::Setpoint(sp, _) if (-sp.z_ned_m - under).abs() < 1e-9)));
+        // Low now: the guard takes over at once, asking 10 m above where the vehicle is.
+        let mut low = toy.state(0.2);
+        low.position_ned = Some([55.0, 0.0, -(p.terrain.height(55.0, 0.0) + 2.5)]);
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &toy.state(0.0));
+        let out = g.tick(&p, &values, &tun(), &low);
+        assert_eq!(
+            out[0],
+            Output::Warn("terrain guard: 2.5 m above ground, climbing".into())
+        );
+        assert_eq!(g.guard(), GuardState::Climbing);
+        let sp = out
+            .iter()
+            .find_map(|o| match o {
+                Output::Setpoint(sp, _) => Some(*sp),
+                _ => None,
+            })
+            .expect("a setpoint");
+        let h = p.terrain.height(55.0, 0.0) + 2.5;
+        assert!((-sp.z_ned_m - (h + terrain_guard::CLIMB_TARGET_ABOVE_M)).abs() < 1e-9);
+        assert!((sp.surge_mps - 0.4).abs() < 1e-9);
+    }
+
+    #[test]
+    fn sinking_faster_than_it_climbs_ends_in_the_terrain_hold_before_contact() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        // Air sinking at 0.4 m/s against a climb of 0.3: it loses height however it climbs.
+        let mut toy = Toy::new(&p, 70.0, 0.3, 0.4);
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &toy.state(0.0));
+        let seen = fly_toy(&mut g, &p, &mut toy, 0.1, 300.0, |_| false);
+        let held = seen
+            .iter()
+            .position(|(_, _, o)| matches!(o, Output::PhaseChanged(Phase::Hold(_))))
+            .expect("held");
+        let (t_hold, agl, phase) = &seen[held];
+        let Output::PhaseChanged(Phase::Hold(HoldReason::Terrain { agl_cm })) = phase else {
+            panic!("{phase:?}");
+        };
+        assert!(
+            *agl > crate::pilot::settings::CONTACT_AGL_M,
+            "before contact: {agl}"
+        );
+        assert!((f64::from(*agl_cm) / 100.0 - agl).abs() < 0.006);
+        assert!(
+            matches!(seen[held - 1].2, Output::CommandHold),
+            "{:?}",
+            seen[held - 1]
+        );
+        let text = g.phase().to_string();
+        assert!(
+            text.starts_with("hold: terrain ") && text.ends_with(" m above ground"),
+            "{text}"
+        );
+        assert!(text.len() <= 50);
+        // The guard had said it was climbing, once.
+        let warned = warnings(&seen);
+        assert_eq!(warned.len(), 1, "{warned:?}");
+        assert!(warned[0].1.ends_with("climbing"));
+        // Nothing after the hold: no setpoint, no command, for the rest of the 300 s.
+        assert!(
+            seen[held + 1..].is_empty(),
+            "after {t_hold}: {:?}",
+            &seen[held + 1..]
+        );
+    }
+
+    #[test]
+    fn a_takeover_while_the_guard_climbs_wins_at_once_and_commands_nothing() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        for change in [
+            (|s: &mut VehicleState| s.custom_mode = Some(1)) as fn(&mut VehicleState),
+            |s: &mut VehicleState| s.armed = Some(false),
+        ] {
+            let toy = Toy::new(&p, 55.0, 0.3, 0.0);
+            let mut g = Guidance::new(true, MODES);
+            flying(&mut g, &p, &values, &toy.state(0.0));
+            let mut low = toy.state(0.2);
+            low.position_ned = Some([55.0, 0.0, -(p.terrain.height(55.0, 0.0) + 2.2)]);
+            assert_eq!(g.guard(), GuardState::Clear);
+            g.tick(&p, &values, &tun(), &low);
+            assert_eq!(g.guard(), GuardState::Climbing);
+            // Lower still, below the hard floor, and the pilot has taken it: the pilot's.
+            let mut taken = low;
+            set_time(&mut taken, 0.3);
+            taken.position_ned = Some([55.0, 0.0, -(p.terrain.height(55.0, 0.0) + 1.8)]);
+            change(&mut taken);
+            let out = g.tick(&p, &values, &tun(), &taken);
+            assert!(
+                matches!(&out[..], [Output::PhaseChanged(Phase::PilotOverride(_))]),
+                "{out:?}"
+            );
+            for k in 0..100 {
+                set_time(&mut taken, 0.4 + 0.1 * k as f64);
+                assert!(g.tick(&p, &values, &tun(), &taken).is_empty());
+            }
+        }
+    }
+
     #[test]
     fn phase_codes_are_distinct_and_texts_fit_a_statustext() {
         let phases = [
@@ -1227,6 +1518,8 @@ mod tests {
             Phase::Engaging,
             Phase::Flying,
             Phase::Hold(HoldReason::NoDecision(NoDecision::HeadingOutside)),
+            Phase::Hold(HoldReason::Terrain { agl_cm: i32::MIN }),
+            Phase::Hold(HoldReason::Terrain { agl_cm: i32::MAX }),
             Phase::Failsafe,
             Phase::PilotOverride(Takeover::ModeChanged(u32::MAX)),
             Phase::PilotOverride(Takeover::OtherSetpoints(255, 255)),

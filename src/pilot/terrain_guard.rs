@@ -36,9 +36,15 @@ pub enum GuardState {
 pub struct Clearance {
     /// The hull's centre above the ground under it now.
     pub now_m: f64,
-    /// The lowest clearance predicted along the look-ahead track
-    /// ([`super::terrain_lookahead::Track::lowest_clearance`]).
+    /// The lowest clearance along the look-ahead track at the measured ground velocity,
+    /// climbing at `climb_mps` ([`super::terrain_lookahead::Track::lowest_clearance`]): below
+    /// `min_agl`, the plan's own climb is not enough.
     pub ahead_m: f64,
+    /// The same along the track the plan would fly (its surge along the heading plus the
+    /// wind): what a resume would meet. Judged apart from `ahead_m` because the guard's own
+    /// slowing shortens that track, which would otherwise hand back at once and take over
+    /// again a moment later.
+    pub plan_ahead_m: f64,
 }
 
 /// What changed at this tick.
@@ -74,6 +80,11 @@ pub fn judge(
         c.now_m
     };
     let ahead = if c.ahead_m.is_nan() { now } else { c.ahead_m };
+    let plan_ahead = if c.plan_ahead_m.is_nan() {
+        now
+    } else {
+        c.plan_ahead_m
+    };
     if now < s.hard_floor_m {
         return (state, Event::Hold { agl_m: now });
     }
@@ -83,7 +94,7 @@ pub fn judge(
         }
         GuardState::Climbing => {
             let back = resume_agl(s, cruise_agl_m);
-            if now >= back && ahead >= back {
+            if now >= back && plan_ahead >= back {
                 (GuardState::Clear, Event::Resume)
             } else {
                 (GuardState::Climbing, Event::None)
@@ -146,8 +157,13 @@ mod tests {
         GuardSettings::default()
     }
 
+    /// The plan's track ahead as the vehicle's own (hovering: both are where it is).
     fn c(now_m: f64, ahead_m: f64) -> Clearance {
-        Clearance { now_m, ahead_m }
+        Clearance {
+            now_m,
+            ahead_m,
+            plan_ahead_m: ahead_m,
+        }
     }
 
     #[test]
@@ -211,6 +227,13 @@ mod tests {
             judge(Climbing, c(4.0, 4.0), &s, 5.0),
             (Clear, Event::Resume)
         );
+        // Hovering, the track ahead is short and clear; the plan's is not: it climbs on.
+        let hovering = Clearance {
+            now_m: 4.5,
+            ahead_m: 4.5,
+            plan_ahead_m: 3.2,
+        };
+        assert_eq!(judge(Climbing, hovering, &s, 5.0), (Climbing, Event::None));
         // A low cruise height still keeps a metre between trigger and resume.
         assert_eq!(resume_agl(&s, 3.0), 4.0);
         // Hovering at the trigger level does not chatter: once in, it stays in.

@@ -1,7 +1,7 @@
 //! PURE: the ground the vehicle will fly over in the next τ seconds, from where it is and its
 //! measured ground velocity (wind included): the height target's look-ahead (the highest
 //! ground along that track plus `cruise_agl`) and the guard's prediction (the lowest
-//! clearance along it, flying on as the vehicle does now).
+//! clearance along it, climbing as the vehicle can).
 //!
 //! ArduPlane's terrain following looks ahead along its path too (`TERRAIN_LOOKAHD`), there
 //! as a climb it adds to the target for the ground it cannot climb in time; here the target
@@ -108,16 +108,12 @@ impl Track {
         self.highest_ground(terrain) + cruise_agl_m
     }
 
-    /// The lowest clearance along the track, m: the vehicle's height flown on at its measured
-    /// vertical speed (a climb counted up to `climb_mps`, what it can hold; a sink in full)
-    /// above the ground it will be over.
-    pub fn lowest_clearance(&self, terrain: &dyn HeightMap, climb_mps: f64) -> f64 {
-        let up = -self.velocity_ned[2];
-        let up = if up.is_finite() {
-            up.min(climb_mps)
-        } else {
-            0.0
-        };
+    /// The lowest clearance along the track, m: the vehicle's height, climbing from now on at
+    /// `up_mps` (the climb it can hold, when the guard asks whether the plan's own climb is
+    /// enough), above the ground it will be over. The measured vertical speed is not used: it
+    /// is nought whenever the target has just risen, and the FC climbs at once.
+    pub fn lowest_clearance(&self, terrain: &dyn HeightMap, up_mps: f64) -> f64 {
+        let up = if up_mps.is_finite() { up_mps } else { 0.0 };
         self.samples(terrain)
             .iter()
             .map(|s| self.height_m + up * s.t_s - s.ground_m)
@@ -202,29 +198,34 @@ mod tests {
     }
 
     #[test]
-    fn the_lowest_clearance_flies_on_at_the_measured_climb_capped_at_the_capability() {
+    fn the_lowest_clearance_climbs_as_told_from_now_on() {
         let ramp = Ramp { slope: 0.3 };
-        // Level at 5 m, 10 m short of a 0.3 ramp, 1 m/s, 20 s: the ramp rises 3 m under it.
-        let level = track(-10.0, [1.0, 0.0, 0.0], 20.0);
-        assert!((level.lowest_clearance(&ramp, 0.25) - 2.0).abs() < 1e-9);
+        // At 5 m, 10 m short of a 0.3 ramp, 1 m/s, 20 s: the ramp rises 3 m under the track.
+        let t = track(-10.0, [1.0, 0.0, 0.0], 20.0);
+        assert!((t.lowest_clearance(&ramp, 0.0) - 2.0).abs() < 1e-9);
         // Climbing at 0.1 m/s: 2 m more at the horizon, where the ramp is highest.
-        let climbing = track(-10.0, [1.0, 0.0, -0.1], 20.0);
-        assert!((climbing.lowest_clearance(&ramp, 0.25) - 4.0).abs() < 1e-9);
-        // A climb of 2 m/s is not held: 0.25 m/s counts, 7 m at the horizon (at 2 m/s, 42),
-        // so the lowest is now, 5 m.
-        let fast = track(-10.0, [1.0, 0.0, -2.0], 20.0);
-        assert!((fast.lowest_clearance(&ramp, 0.25) - 5.0).abs() < 1e-9);
-        let faster = Track {
+        assert!((t.lowest_clearance(&ramp, 0.1) - 4.0).abs() < 1e-9);
+        // At 0.25 m/s the horizon has 7 m, so the lowest is now, 5 m.
+        assert!((t.lowest_clearance(&ramp, 0.25) - 5.0).abs() < 1e-9);
+        // Over 40 s: 30 m of ramp (9 m) against 4 m of climb at 0.1 m/s.
+        let long = Track {
             horizon_s: 40.0,
-            ..fast
+            ..t
         };
-        // 40 s: 30 m of ramp (9 m) against 10 m of climb, 6 m at the horizon (not 75 at the
-        // measured 2 m/s): the lowest is still now; at 0.1 m/s it is 0 at the horizon.
-        assert!((faster.lowest_clearance(&ramp, 0.25) - 5.0).abs() < 1e-9);
-        assert!((faster.lowest_clearance(&ramp, 0.1) - 0.0).abs() < 1e-9);
-        // A sink counts in full: -0.1 m/s over 20 s.
-        let sinking = track(-10.0, [1.0, 0.0, 0.1], 20.0);
-        assert!((sinking.lowest_clearance(&ramp, 0.25) - 0.0).abs() < 1e-9);
+        assert!((long.lowest_clearance(&ramp, 0.1) - 0.0).abs() < 1e-9);
+        // The measured vertical speed plays no part; a climb that is not a number is none.
+        let rising = Track {
+            velocity_ned: [1.0, 0.0, -2.0],
+            ..t
+        };
+        assert_eq!(
+            rising.lowest_clearance(&ramp, 0.0),
+            t.lowest_clearance(&ramp, 0.0)
+        );
+        assert_eq!(
+            t.lowest_clearance(&ramp, f64::NAN),
+            t.lowest_clearance(&ramp, 0.0)
+        );
     }
 
     #[test]
