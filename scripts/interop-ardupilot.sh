@@ -86,11 +86,13 @@ echo "interop-ardupilot: SITL $SITL (sha256 $(sha256sum "$SITL" | cut -c1-16)…
 
 "$LEEWAY_BIN" plan "$MISSION" -o "$TMP/interop.policy" > "$TMP/plan.log" 2>&1
 
-# The daemon listens first, so the SITL's first frames find it.
+# The daemon listens first, so the SITL's first frames find it. SIM_Blimp has no ground and the
+# mission cruises 2 m above its home, under the guard's 3 m floor (sized for our SITL's gondola):
+# the interop flies without the guard.
 timeout "$WALL" "$LEEWAY_BIN" fly --mission "$MISSION" --policy "$TMP/interop.policy" \
     --fc "udpin:127.0.0.1:$FC_PORT" --gcs "udpin:127.0.0.1:$GCS_PORT" \
     --fc-profile ardupilot-blimp ${INTEROP_RATE_SOURCE:+--rate-source "$INTEROP_RATE_SOURCE"} \
-    --autostart --tlog "$TMP/fc.tlog" > "$TMP/daemon.log" 2>&1 &
+    --no-terrain-guard --autostart --tlog "$TMP/fc.tlog" > "$TMP/daemon.log" 2>&1 &
 PIDS+=($!)
 mkdir "$TMP/sitl"
 (cd "$TMP/sitl" && exec timeout "$WALL" "$SITL" --model blimp --speedup "$SPEEDUP" -w -I "$INSTANCE" \

@@ -23,6 +23,9 @@ from . import schema as sch
 mavlink = mavutil.mavlink
 
 #: How long after the last message the link still counts as up, s.
+# The terrain guard's state value (0 clear, 1 climbing) and the start of its texts (schema).
+GUARD_NAME = "lw_guard"
+GUARD_TEXT = "terrain guard: "
 LINK_TIMEOUT_S = 3.0
 
 
@@ -113,6 +116,9 @@ class GcsState:
         self.daemon_hb_at = None
         self.phase = None
         self.phase_text = None
+        # The terrain guard: "clear" or "climbing" (from lw_guard or its texts), its last text.
+        self.guard = None
+        self.guard_text = None
         self.texts = collections.deque(maxlen=text_history)
         self.all_texts = []
         self.values = {}  # every NAMED_VALUE_FLOAT from the daemon: name -> (value, time_s)
@@ -245,6 +251,10 @@ class GcsState:
             events.append("phase")
             if kind["phase"] == "flying":
                 self._fly()
+        if self._is_daemon(src) and text.startswith(GUARD_TEXT):
+            self.guard = "climbing" if text.endswith("climbing") else "clear"
+            self.guard_text = text
+            events.append("guard")
         self._ending_from_text(text, src)
         return events
 
@@ -280,6 +290,11 @@ class GcsState:
         self.values[name] = (float(m.value), t)
         self.last_value = name
         events = ["value"]
+        if name == GUARD_NAME:
+            guard = "climbing" if m.value >= 0.5 else "clear"
+            if guard != self.guard:
+                self.guard = guard
+                events.append("guard")
         if name not in self.decision_names:
             return events
         if name == self.decision_names[0]:
@@ -402,6 +417,8 @@ class GcsState:
             },
             "phase": self.phase,
             "phase_text": self.phase_text,
+            "guard": self.guard,
+            "guard_text": self.guard_text,
             "texts": [t["text"] for t in self.texts],
             "decision": None if d is None else d.to_dict(),
             "decisions": len(self.decisions),

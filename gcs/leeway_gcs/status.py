@@ -40,6 +40,8 @@ def lines(state, now=None, extra=()):
     else:
         out.append("wind         -")
     out.append("phase        %s" % (s.phase_text or s.phase or "-"))
+    if s.guard is not None:
+        out.append("terrain      %s%s" % (s.guard, "  (%s)" % s.guard_text if s.guard_text else ""))
     d = s.last_decision
     if d is not None:
         nxt = s.next_decision_in_s()
@@ -93,6 +95,8 @@ def event_lines(state, events, prefix="leeway: "):
     out = []
     if "phase" in events:
         out.append("%sphase %s (%s)" % (prefix, s.phase, s.phase_text))
+    if "guard" in events:
+        out.append("%sterrain guard %s (%s)" % (prefix, s.guard, s.guard_text or "lw_guard"))
     if "ack" in events:
         out.append("%s%s: %s" % (prefix, s.last_ack["verb"], s.last_ack["result"]))
     if "decision" in events:

@@ -281,6 +281,23 @@ pub fn phase_value(time_boot_ms: u32, phase: &Phase) -> MavMessage {
     nvf(time_boot_ms, PHASE_NAME, f64::from(phase.code()))
 }
 
+/// Name of the terrain guard's `NAMED_VALUE_FLOAT`.
+pub const GUARD_NAME: &str = "lw_guard";
+
+/// The `lw_guard` `NAMED_VALUE_FLOAT` at vehicle time `time_boot_ms`: 0 the plan flies, 1 the
+/// clearance guard has slowed the vehicle and climbs ([`crate::pilot::terrain_guard`]).
+pub fn guard_value(
+    time_boot_ms: u32,
+    guard: crate::pilot::terrain_guard::GuardState,
+) -> MavMessage {
+    use crate::pilot::terrain_guard::GuardState;
+    let code = match guard {
+        GuardState::Clear => 0.0,
+        GuardState::Climbing => 1.0,
+    };
+    nvf(time_boot_ms, GUARD_NAME, code)
+}
+
 /// The `COMMAND_ACK` for a command from `to`.
 pub fn ack(command: MavCmd, result: MavResult, to: &MavHeader) -> MavMessage {
     MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {

@@ -31,5 +31,7 @@ def test_names_fit_mavlink_and_texts_classify():
     assert schema.classify_text("LW_RULE 2 refused: range 0..1 integer")["phase"] is None
     assert schema.classify_text("pilot override: mode changed to 3")["phase"] == "override"
     assert schema.classify_text("refused: not armed+guided after 3 tries")["phase"] == "refused"
+    assert schema.classify_text("hold: terrain 1.9 m above ground")["text"] == "hold: terrain "
+    assert schema.classify_text("terrain guard: 2.1 m above ground, climbing")["phase"] is None
     assert schema.classify_text("something new") is None
     assert schema.param_meaning("LW_RULE", 1.0) == "expected"

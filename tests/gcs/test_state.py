@@ -146,6 +146,33 @@ def test_unknown_values_and_texts_are_shown():
     assert not s.decisions and "lw_action" not in s.values
 
 
+def test_the_terrain_guard_is_shown_and_its_hold_ends_the_flight():
+    s = GcsState()
+    feed = Feeder(s)
+    feed(DAEMON, daemon_hb())
+    feed(DAEMON, text("flying"))
+    assert s.guard is None and "terrain" not in "\n".join(status.lines(s))
+    ev = feed(DAEMON, text("terrain guard: 2.1 m above ground, climbing", mavlink.MAV_SEVERITY_WARNING))
+    assert "guard" in ev and s.guard == "climbing"
+    assert s.phase == "flying", "the guard's warning is no phase"
+    assert "terrain      climbing  (terrain guard: 2.1 m above ground, climbing)" in status.lines(s)
+    assert status.event_lines(s, ["guard"]) == [
+        "leeway: terrain guard climbing (terrain guard: 2.1 m above ground, climbing)"]
+    # The once-a-second value agrees: no new event; a change is one.
+    assert "guard" not in feed(DAEMON, nvf(6000, "lw_guard", 1.0))
+    assert "guard" in feed(DAEMON, nvf(7000, "lw_guard", 0.0)) and s.guard == "clear"
+    feed(DAEMON, text("terrain guard: 4.2 m above ground, resumed"))
+    assert s.guard == "clear"
+    # The hard floor: a hold of its own reason, the end of the flight.
+    ev = feed(DAEMON, text("hold: terrain 1.9 m above ground", mavlink.MAV_SEVERITY_WARNING))
+    assert "phase" in ev and s.phase == "hold"
+    assert s.ended and s.ending == "hold: terrain 1.9 m above ground" and not s.crashed
+    # From the vehicle, such a text is not the daemon's guard.
+    s2 = GcsState()
+    Feeder(s2)(VEHICLE, text("terrain guard: 1.0 m above ground, climbing"))
+    assert s2.guard is None
+
+
 def test_track_and_summary_follow_leeway_demo():
     m = small_map()
     s = GcsState(m)

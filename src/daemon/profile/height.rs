@@ -33,9 +33,12 @@ impl HeightLoop {
 
     /// The climb rate (up positive, m/s) to ask for: the target height `target_up_m` and the
     /// height `up_m` (both up positive, same datum), the target's rate `target_rate_up_mps`.
-    /// A non-finite input asks for nothing (0: hold the height the FC has).
+    /// A non-finite input asks for nothing (0: hold the height the FC has). A target moving
+    /// faster than the loop may climb is a step (the terrain guard's climb target set or
+    /// released), not ground rising under the track: it is not fed forward, or its release
+    /// would ask a full sink for a tick.
     pub fn climb_rate(&self, target_up_m: f64, up_m: f64, target_rate_up_mps: f64) -> f64 {
-        let ff = if target_rate_up_mps.is_finite() {
+        let ff = if target_rate_up_mps.is_finite() && target_rate_up_mps.abs() <= self.max_up_mps {
             target_rate_up_mps
         } else {
             0.0
@@ -108,6 +111,27 @@ mod tests {
         assert_eq!(l.climb_rate(-100.0, 0.0, 0.0), -0.4);
         assert_eq!(l.climb_rate(2.0, 2.0, f64::NAN), 0.0);
         assert_eq!(l.climb_rate(f64::NAN, 2.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn the_terrain_guards_climb_saturates_and_its_release_asks_no_sink() {
+        use crate::pilot::terrain_guard::CLIMB_TARGET_ABOVE_M;
+        // Over every MAX_VEL_Z up to 3.5 m/s (ArduPilot's Blimp SITL flies 0.2), the guard's
+        // target above the vehicle asks the loop's full climb.
+        for max_vel_z in [0.1, 0.2, 0.5, 1.0, 2.0, 3.5] {
+            let l = HeightLoop::for_max_vel_z(max_vel_z);
+            assert_eq!(
+                l.climb_rate(10.0 + CLIMB_TARGET_ABOVE_M, 10.0, 0.0),
+                l.max_up_mps
+            );
+            // Released 0.1 s later: the target fell 8 m (a rate of -80 m/s), the vehicle is
+            // 2 m below its new target: a climb, not a sink.
+            let up = l.climb_rate(12.0, 10.0, -80.0);
+            assert!(up > 0.0, "{max_vel_z}: {up}");
+        }
+        // A slope's rate within the loop's range is still fed forward.
+        let l = HeightLoop::for_max_vel_z(0.5);
+        assert!((l.climb_rate(5.0, 5.0, 0.1) - 0.1).abs() < 1e-12);
         assert!((l.climb_rate(2.0, 1.0, 0.0) - 0.3).abs() < 1e-12);
     }
 }

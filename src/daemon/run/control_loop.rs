@@ -237,11 +237,16 @@ impl<'a> ControlLoop<'a> {
         self.switch_plan(due, &t.state);
         let problem = self.plan.policy().problem(self.plan.mission())?;
         let settings = crate::daemon::config::flight_settings(&self.tun, self.config.guard);
+        let guard = self.guidance.guard();
         outs.extend(
             self.guidance
                 .tick(&problem, &self.plan.policy().values, &settings, &t.state),
         );
         self.emit(outs, Some(at));
+        if self.guidance.guard() != guard {
+            let ms = Self::stamp(&t.state);
+            self.to_gcs.own(gcs::guard_value(ms, self.guidance.guard()));
+        }
         Ok(())
     }
 
@@ -305,8 +310,8 @@ impl<'a> ControlLoop<'a> {
         }
     }
 
-    /// 1 Hz: our heartbeat to both links, the phase and the learned wind to the ground
-    /// stations, and the EKF origin asked for (or set) while it is unknown.
+    /// 1 Hz: our heartbeat to both links, the phase, the terrain guard's state and the
+    /// learned wind to the ground stations, and the EKF origin asked for (or set) while it is unknown.
     pub(super) fn on_heartbeat(&mut self) {
         let (tel, fc) = self.seen();
         let hb = messages::companion_heartbeat();
@@ -315,6 +320,8 @@ impl<'a> ControlLoop<'a> {
         let now_ms = Self::stamp(&tel);
         self.to_gcs
             .own(gcs::phase_value(now_ms, &self.guidance.phase()));
+        self.to_gcs
+            .own(gcs::guard_value(now_ms, self.guidance.guard()));
         for m in self.learning.values(now_ms) {
             self.to_gcs.own(m);
         }
