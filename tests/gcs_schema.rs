@@ -122,6 +122,8 @@ fn the_daemon_publishes_what_the_schema_says() {
         Phase::Refused(Refusal::Denied(FcRequest::Arm, "FAILED".into())),
         Phase::Refused(Refusal::Denied(FcRequest::Mode, "DENIED".into())),
         Phase::Refused(Refusal::NoResponse(3)),
+        Phase::Hold(HoldReason::Terrain { agl_cm: 190 }),
+        Phase::Hold(HoldReason::Terrain { agl_cm: i32::MIN }),
     ];
     phases.extend(no_decisions.map(|n| Phase::Hold(HoldReason::NoDecision(n))));
     for p in phases {
@@ -132,6 +134,28 @@ fn the_daemon_publishes_what_the_schema_says() {
             classify(&s, &text).unwrap_or_else(|| panic!("the schema has no entry for {text:?}"));
         assert_eq!(e["phase"], phase_name(p.clone()), "{text:?}");
     }
+    // The terrain hold has an entry of its own; the guard's warnings are of no phase.
+    let hold = Phase::Hold(HoldReason::Terrain { agl_cm: 190 }).to_string();
+    assert_eq!(classify(&s, &hold).unwrap()["text"], "hold: terrain ", "{hold}");
+    use leeway::pilot::terrain_guard::{climb_text, resume_text, Clearance};
+    let c = Clearance {
+        now_m: 2.1,
+        ahead_m: 1.0,
+        plan_ahead_m: 1.0,
+    };
+    let guard = leeway::pilot::settings::GuardSettings::default();
+    for text in [climb_text(c, &guard), resume_text(c)] {
+        let e = classify(&s, &text).unwrap_or_else(|| panic!("no entry for {text:?}"));
+        assert!(e["phase"].is_null() && e["text"] == "terrain guard: ", "{text:?}");
+    }
+    assert!(
+        s["named_value_float"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|v| v["name"] == leeway::daemon::gcs::GUARD_NAME && v["group"] == "state"),
+        "lw_guard is in the schema"
+    );
     // The parameter refusals are warnings of no phase.
     let refusals = [
         ParamError::Unknown("LW_NOPE".into()).to_string(),
