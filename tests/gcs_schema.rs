@@ -136,7 +136,11 @@ fn the_daemon_publishes_what_the_schema_says() {
     }
     // The terrain hold has an entry of its own; the guard's warnings are of no phase.
     let hold = Phase::Hold(HoldReason::Terrain { agl_cm: 190 }).to_string();
-    assert_eq!(classify(&s, &hold).unwrap()["text"], "hold: terrain ", "{hold}");
+    assert_eq!(
+        classify(&s, &hold).unwrap()["text"],
+        "hold: terrain ",
+        "{hold}"
+    );
     use leeway::pilot::terrain_guard::{climb_text, resume_text, Clearance};
     let c = Clearance {
         now_m: 2.1,
@@ -146,7 +150,10 @@ fn the_daemon_publishes_what_the_schema_says() {
     let guard = leeway::pilot::settings::GuardSettings::default();
     for text in [climb_text(c, &guard), resume_text(c)] {
         let e = classify(&s, &text).unwrap_or_else(|| panic!("no entry for {text:?}"));
-        assert!(e["phase"].is_null() && e["text"] == "terrain guard: ", "{text:?}");
+        assert!(
+            e["phase"].is_null() && e["text"] == "terrain guard: ",
+            "{text:?}"
+        );
     }
     assert!(
         s["named_value_float"]

@@ -1313,6 +1313,31 @@ mod tests {
         seen
     }
 
+    /// A toy started at `x` (climb `climb_max`, sink `sink`) and flown until `until` or
+    /// `secs`: the guidance, the toy at the end and what was seen.
+    fn toy_flight(
+        p: &Problem,
+        (x, climb_max, sink): (f64, f64, f64),
+        secs: f64,
+        until: impl Fn(&Toy) -> bool,
+    ) -> (Guidance, Toy, Vec<(f64, f64, Output)>) {
+        let values = vec![0.0; p.grid.len()];
+        let mut toy = Toy::new(p, x, climb_max, sink);
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, p, &values, &toy.state(0.0));
+        let seen = fly_toy(&mut g, p, &mut toy, 0.1, secs, until);
+        (g, toy, seen)
+    }
+
+    fn first_setpoint(out: &[Output]) -> BodySetpoint {
+        out.iter()
+            .find_map(|o| match o {
+                Output::Setpoint(sp, _) => Some(*sp),
+                _ => None,
+            })
+            .expect("a setpoint")
+    }
+
     fn warnings(seen: &[(f64, f64, Output)]) -> Vec<(f64, String)> {
         seen.iter()
             .filter_map(|(t, _, o)| match o {
@@ -1325,13 +1350,9 @@ mod tests {
     #[test]
     fn over_rising_ground_the_guard_warns_slows_climbs_and_resumes() {
         let p = problem();
-        let values = vec![0.0; p.grid.len()];
         // Over hill A's north flank (slopes up to 0.94) at 0.6 m/s over the ground: the ground
         // asks up to 0.56 m/s of climb, the toy has 0.3.
-        let mut toy = Toy::new(&p, 70.0, 0.3, 0.0);
-        let mut g = Guidance::new(true, MODES);
-        flying(&mut g, &p, &values, &toy.state(0.0));
-        let seen = fly_toy(&mut g, &p, &mut toy, 0.1, 900.0, |t| t.x < -5.0);
+        let (g, toy, seen) = toy_flight(&p, (70.0, 0.3, 0.0), 900.0, |t| t.x < -5.0);
         assert!(toy.x < -5.0, "over the top: {}", toy.x);
         assert_eq!(g.phase(), Phase::Flying);
         let warned = warnings(&seen);
@@ -1384,13 +1405,7 @@ mod tests {
         let toy = Toy::new(&p, 55.0, 0.3, 0.0);
         flying(&mut g, &p, &values, &toy.state(0.0));
         let out = g.tick(&p, &values, &tun(), &toy.state(0.1));
-        let sp = out
-            .iter()
-            .find_map(|o| match o {
-                Output::Setpoint(sp, _) => Some(*sp),
-                _ => None,
-            })
-            .expect("a setpoint");
+        let sp = first_setpoint(&out);
         assert_eq!(g.guard(), GuardState::Clear, "{out:?}");
         let under = p.terrain.height(55.0, 0.0) + 5.0;
         let ahead = p.terrain.height(43.0, 0.0) + 5.0;
@@ -1421,13 +1436,7 @@ mod tests {
             Output::Warn("terrain guard: 2.5 m above ground, climbing".into())
         );
         assert_eq!(g.guard(), GuardState::Climbing);
-        let sp = out
-            .iter()
-            .find_map(|o| match o {
-                Output::Setpoint(sp, _) => Some(*sp),
-                _ => None,
-            })
-            .expect("a setpoint");
+        let sp = first_setpoint(&out);
         let h = p.terrain.height(55.0, 0.0) + 2.5;
         assert!((-sp.z_ned_m - (h + terrain_guard::CLIMB_TARGET_ABOVE_M)).abs() < 1e-9);
         assert!((sp.surge_mps - 0.4).abs() < 1e-9);
@@ -1436,12 +1445,8 @@ mod tests {
     #[test]
     fn sinking_faster_than_it_climbs_ends_in_the_terrain_hold_before_contact() {
         let p = problem();
-        let values = vec![0.0; p.grid.len()];
         // Air sinking at 0.4 m/s against a climb of 0.3: it loses height however it climbs.
-        let mut toy = Toy::new(&p, 70.0, 0.3, 0.4);
-        let mut g = Guidance::new(true, MODES);
-        flying(&mut g, &p, &values, &toy.state(0.0));
-        let seen = fly_toy(&mut g, &p, &mut toy, 0.1, 300.0, |_| false);
+        let (g, _, seen) = toy_flight(&p, (70.0, 0.3, 0.4), 300.0, |_| false);
         let held = seen
             .iter()
             .position(|(_, _, o)| matches!(o, Output::PhaseChanged(Phase::Hold(_))))
