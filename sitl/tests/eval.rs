@@ -123,17 +123,19 @@ fn a_tiny_matrix_writes_a_table_that_matches_its_flights() {
         assert_eq!(row[4], "2");
         let reached = of_row.iter().filter(|l| l[9] == "goal").count();
         assert_eq!(row[5], reached.to_string(), "{row:?}");
+        let held = of_row.iter().filter(|l| l[9] == "terrain hold").count();
+        assert_eq!(row[9], held.to_string(), "{row:?}");
         let num = |s: &str| s.parse::<f64>().unwrap();
         let closest: Vec<f64> = of_row.iter().map(|l| num(&l[11])).collect();
         let mean = (closest[0] + closest[1]) / 2.0;
-        assert!((num(row[9]) - mean).abs() < 2e-3, "{row:?} vs {closest:?}");
+        assert!((num(row[10]) - mean).abs() < 2e-3, "{row:?} vs {closest:?}");
         let sd = (closest[0] - closest[1]).abs() / 2f64.sqrt();
-        assert!((num(row[10]) - sd).abs() < 2e-3, "{row:?} vs {closest:?}");
+        assert!((num(row[11]) - sd).abs() < 2e-3, "{row:?} vs {closest:?}");
         let min_agl = of_row
             .iter()
             .map(|l| num(&l[13]))
             .fold(f64::INFINITY, f64::min);
-        assert!((num(row[19]) - min_agl).abs() < 2e-3, "{row:?}");
+        assert!((num(row[20]) - min_agl).abs() < 2e-3, "{row:?}");
     }
     let md = read(&out.join("table.md"));
     assert!(md.contains("in-process"), "{md}");

@@ -152,7 +152,7 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
     let _ = writeln!(t, "{}", vehicle_lines(s));
     let _ = writeln!(
         t,
-        "- a flight ends on entering the goal cell, a crash, leaving the area, or after {} s of simulated time",
+        "- a flight ends on entering the goal cell, a crash, leaving the area, a terrain hold (the clearance guard stopped it above the ground, docs/terrain-safety.md), or after {} s of simulated time",
         s.max_time_s
     );
     let _ = writeln!(
