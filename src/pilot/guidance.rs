@@ -115,6 +115,9 @@ pub struct Guidance {
     goal_clock_s: Option<f64>,
     /// Whether the clearance guard has the vehicle (climbing) this flight.
     guard: GuardState,
+    /// Whether the vehicle has been at the guard's `min_agl` or above this flight: from then
+    /// on the hard floor holds (before, a launch from the ground is climbed out).
+    floor_live: bool,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -142,6 +145,7 @@ impl Guidance {
             monitor: TelemetryMonitor::default(),
             goal_clock_s: None,
             guard: GuardState::Clear,
+            floor_live: false,
         }
     }
 
@@ -242,6 +246,7 @@ impl Guidance {
                     self.hold_wait_since_s = None;
                     self.monitor = TelemetryMonitor::default();
                     self.guard = GuardState::Clear;
+                    self.floor_live = false;
                     self.enter(Phase::Engaging, &mut out);
                     Accepted::Yes
                 }
@@ -405,7 +410,14 @@ impl Guidance {
             ahead_m: track.lowest_clearance(p.terrain, climb),
             plan_ahead_m: planned.lowest_clearance(p.terrain, climb),
         };
-        let (next, event) = terrain_guard::judge(self.guard, c, &tun.guard, p.vehicle.cruise_agl);
+        self.floor_live |= c.now_m >= tun.guard.min_agl_m;
+        let (next, event) = terrain_guard::judge(
+            self.guard,
+            c,
+            &tun.guard,
+            p.vehicle.cruise_agl,
+            self.floor_live,
+        );
         self.guard = next;
         match event {
             terrain_guard::Event::None => false,
@@ -1480,6 +1492,32 @@ mod tests {
             seen[held + 1..].is_empty(),
             "after {t_hold}: {:?}",
             &seen[held + 1..]
+        );
+    }
+
+    #[test]
+    fn a_flight_that_starts_low_climbs_out_and_only_then_has_a_hard_floor() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        // Engaged 1.2 m above the ground (a launch): below the hard floor, yet no hold.
+        let mut toy = Toy::new(&p, 70.0, 0.3, 0.0);
+        toy.h = p.terrain.height(70.0, 0.0) + 1.2;
+        let mut g = Guidance::new(true, MODES);
+        started(&mut g, &toy.state(0.0));
+        let seen = fly_toy(&mut g, &p, &mut toy, 0.0, 30.0, |_| false);
+        assert_eq!(g.phase(), Phase::Flying, "{:?}", warnings(&seen));
+        let warned = warnings(&seen);
+        assert_eq!(warned[0].1, "terrain guard: 1.2 m above ground, climbing");
+        assert!(warned[1].1.ends_with("resumed"), "{warned:?}");
+        // Once up, the floor is live: put it at 1.9 m and it holds.
+        let mut low = toy.state(40.0);
+        low.position_ned = Some([toy.x, 0.0, -(p.terrain.height(toy.x, 0.0) + 1.9)]);
+        let out = g.tick(&p, &values, &tun(), &low);
+        assert!(
+            out.contains(&Output::PhaseChanged(Phase::Hold(HoldReason::Terrain {
+                agl_cm: 190
+            }))),
+            "{out:?}"
         );
     }
 

@@ -67,12 +67,15 @@ pub fn resume_agl(s: &GuardSettings, cruise_agl_m: f64) -> f64 {
 
 /// One judgement: the state after this tick and what changed. A clearance that is not a
 /// number is taken as none at all (hold): a vehicle whose height cannot be judged is not
-/// flown on over terrain.
+/// flown on over terrain. The hard floor holds only once it is `floor_live`, i.e. once the
+/// vehicle has been at `min_agl` or above in this flight: a flight that starts lower (a
+/// launch from the ground) is climbed out, not held on the ground.
 pub fn judge(
     state: GuardState,
     c: Clearance,
     s: &GuardSettings,
     cruise_agl_m: f64,
+    floor_live: bool,
 ) -> (GuardState, Event) {
     let now = if c.now_m.is_nan() {
         f64::NEG_INFINITY
@@ -85,7 +88,7 @@ pub fn judge(
     } else {
         c.plan_ahead_m
     };
-    if now < s.hard_floor_m {
+    if now < s.hard_floor_m && floor_live {
         return (state, Event::Hold { agl_m: now });
     }
     match state {
@@ -187,26 +190,44 @@ mod tests {
     fn low_now_or_low_ahead_climbs_and_the_hard_floor_holds() {
         let s = s();
         use GuardState::*;
-        assert_eq!(judge(Clear, c(5.0, 4.0), &s, 5.0), (Clear, Event::None));
-        assert_eq!(judge(Clear, c(2.9, 4.0), &s, 5.0), (Climbing, Event::Climb));
-        assert_eq!(judge(Clear, c(5.0, 2.5), &s, 5.0), (Climbing, Event::Climb));
-        // A prediction below the hard floor climbs; only the clearance now holds.
         assert_eq!(
-            judge(Clear, c(5.0, -3.0), &s, 5.0),
+            judge(Clear, c(5.0, 4.0), &s, 5.0, true),
+            (Clear, Event::None)
+        );
+        assert_eq!(
+            judge(Clear, c(2.9, 4.0), &s, 5.0, true),
             (Climbing, Event::Climb)
         );
         assert_eq!(
-            judge(Climbing, c(1.9, 4.0), &s, 5.0),
+            judge(Clear, c(5.0, 2.5), &s, 5.0, true),
+            (Climbing, Event::Climb)
+        );
+        // A prediction below the hard floor climbs; only the clearance now holds.
+        assert_eq!(
+            judge(Clear, c(5.0, -3.0), &s, 5.0, true),
+            (Climbing, Event::Climb)
+        );
+        assert_eq!(
+            judge(Climbing, c(1.9, 4.0), &s, 5.0, true),
             (Climbing, Event::Hold { agl_m: 1.9 })
         );
         assert_eq!(
-            judge(Clear, c(1.5, 4.0), &s, 5.0).1,
+            judge(Clear, c(1.5, 4.0), &s, 5.0, true).1,
             Event::Hold { agl_m: 1.5 }
         );
         assert!(matches!(
-            judge(Clear, c(f64::NAN, 4.0), &s, 5.0).1,
+            judge(Clear, c(f64::NAN, 4.0), &s, 5.0, true).1,
             Event::Hold { .. }
         ));
+        // Before the vehicle has been up at min_agl (a launch), low ground climbs, never holds.
+        assert_eq!(
+            judge(Clear, c(1.0, 1.0), &s, 5.0, false),
+            (Climbing, Event::Climb)
+        );
+        assert_eq!(
+            judge(Climbing, c(1.2, 1.2), &s, 5.0, false),
+            (Climbing, Event::None)
+        );
     }
 
     #[test]
@@ -216,15 +237,15 @@ mod tests {
         // At 5 m cruise the plan resumes at 4 m, now and ahead.
         assert_eq!(resume_agl(&s, 5.0), 4.0);
         assert_eq!(
-            judge(Climbing, c(3.5, 5.0), &s, 5.0),
+            judge(Climbing, c(3.5, 5.0), &s, 5.0, true),
             (Climbing, Event::None)
         );
         assert_eq!(
-            judge(Climbing, c(4.5, 3.5), &s, 5.0),
+            judge(Climbing, c(4.5, 3.5), &s, 5.0, true),
             (Climbing, Event::None)
         );
         assert_eq!(
-            judge(Climbing, c(4.0, 4.0), &s, 5.0),
+            judge(Climbing, c(4.0, 4.0), &s, 5.0, true),
             (Clear, Event::Resume)
         );
         // Hovering, the track ahead is short and clear; the plan's is not: it climbs on.
@@ -233,7 +254,10 @@ mod tests {
             ahead_m: 4.5,
             plan_ahead_m: 3.2,
         };
-        assert_eq!(judge(Climbing, hovering, &s, 5.0), (Climbing, Event::None));
+        assert_eq!(
+            judge(Climbing, hovering, &s, 5.0, true),
+            (Climbing, Event::None)
+        );
         // A low cruise height still keeps a metre between trigger and resume.
         assert_eq!(resume_agl(&s, 3.0), 4.0);
         // Hovering at the trigger level does not chatter: once in, it stays in.
@@ -241,7 +265,7 @@ mod tests {
         let mut events = Vec::new();
         for k in 0..100 {
             let now = 3.0 + 0.05 * ((k as f64) * 0.7).sin();
-            let (next, e) = judge(st, c(now, now), &s, 5.0);
+            let (next, e) = judge(st, c(now, now), &s, 5.0, true);
             st = next;
             if e != Event::None {
                 events.push(e);
