@@ -123,6 +123,10 @@ impl Worker {
             max_time_s: j.max_time_s,
             rate_source: j.rate_source,
             wind_report: j.wind_report,
+            guard: leeway::pilot::settings::GuardSettings {
+                enabled: j.terrain_guard,
+                ..Default::default()
+            },
             ..FlightConfig::default()
         };
         if !j.wind_report && (j.learn.is_some() || j.fc_profile != FcProfile::Leeway) {

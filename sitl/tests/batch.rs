@@ -48,6 +48,7 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         fc_profile: leeway::daemon::profile::FcProfile::Leeway,
         wind_report: true,
         wind_feed_forward: true,
+        terrain_guard: true,
     };
     let sample = SampleJob {
         id: 12,

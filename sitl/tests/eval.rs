@@ -295,22 +295,33 @@ fn deviation(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
 /// One decision taken differently would turn the track by degrees for 20 s, metres apart.
 #[test]
 fn inprocess_and_udp_fly_the_same_trajectory() {
-    let (a, b) = fly_both_ways("terrain:0.4");
+    let (a, b) = fly_both_ways("terrain:0.4", &[]);
     assert_eq!(a.ending, leeway::eval::job::Ending::Goal, "{a:?}");
     assert_same(&a, &b);
 }
 
 /// A crash ends both ways alike: the SITL over UDP reports it and the table counts it (the
-/// uniform U = 0 policy from start I hits hill B's flank in the analytic wind).
+/// uniform U = 0 policy from start I hits hill B's flank in the analytic wind, flown by the
+/// paper's pilot: with the terrain look-ahead it climbs over, below).
 #[test]
 fn a_crash_ends_the_flight_both_ways() {
-    let (a, b) = fly_both_ways("uniform:0");
+    let (a, b) = fly_both_ways("uniform:0", &["--no-terrain-guard"]);
     assert_eq!(a.ending, leeway::eval::job::Ending::Crash, "{a:?}");
     assert_same(&a, &b);
 }
 
+/// The same flight with the terrain look-ahead and guard (the default) clears hill B, both
+/// ways alike.
+#[test]
+fn the_terrain_look_ahead_clears_hill_b_both_ways() {
+    let (a, b) = fly_both_ways("uniform:0", &[]);
+    assert_ne!(a.ending, leeway::eval::job::Ending::Crash, "{a:?}");
+    assert!(a.min_agl_m > 2.0, "{a:?}");
+    assert_same(&a, &b);
+}
+
 /// Start I in the analytic wind, no turbulence, planned with `wind`: in-process, then UDP.
-fn fly_both_ways(wind: &'static str) -> (Flown, Flown) {
+fn fly_both_ways(wind: &'static str, extra: &[&'static str]) -> (Flown, Flown) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let case = [
@@ -326,6 +337,7 @@ fn fly_both_ways(wind: &'static str) -> (Flown, Flown) {
     let with = |via: &'static str| {
         let mut a = case.to_vec();
         a.extend(["--via", via]);
+        a.extend(extra);
         a
     };
     let inproc = eval(&dir.path().join("inprocess"), &with("inprocess"));

@@ -86,6 +86,10 @@ pub struct FlyJob {
     /// --no-wind-feed-forward`). Ignored by the `leeway` interface.
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub wind_feed_forward: bool,
+    /// The terrain look-ahead and clearance guard (default on); `false`: the paper's pilot
+    /// (`leeway eval --no-terrain-guard`).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub terrain_guard: bool,
 }
 
 fn yes() -> bool {
@@ -355,6 +359,7 @@ pub fn parse_job(line: &str) -> Result<Job, JobFailed> {
                 fc_profile: f.opt("fc_profile", FcProfile::default())?,
                 wind_report: f.opt("wind_report", true)?,
                 wind_feed_forward: f.opt("wind_feed_forward", true)?,
+                terrain_guard: f.opt("terrain_guard", true)?,
             };
             if let Some(l) = &job.learn {
                 l.check().map_err(|e| f.bad("learn", &e))?;
@@ -472,6 +477,7 @@ mod tests {
             fc_profile: FcProfile::ArdupilotBlimp,
             wind_report: false,
             wind_feed_forward: false,
+            terrain_guard: false,
         }
     }
 
@@ -522,10 +528,12 @@ mod tests {
             j.wind_feed_forward,
             "and feeds the wind forward on the blimp"
         );
+        assert!(j.terrain_guard, "and flies the terrain guard");
         // And a job that flies it does not say so (older workers read its line unchanged).
         let again = serde_json::to_string(&Job::Fly(j)).unwrap();
         assert!(!again.contains("wind_report"), "{again}");
         assert!(!again.contains("wind_feed_forward"), "{again}");
+        assert!(!again.contains("terrain_guard"), "{again}");
     }
 
     #[test]

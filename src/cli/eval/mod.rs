@@ -130,6 +130,10 @@ pub struct EvalArgs {
     /// (`leeway fly`'s default, `wind_feed_forward`).
     #[arg(long)]
     pub no_wind_feed_forward: bool,
+    /// Fly without the terrain look-ahead and clearance guard (`leeway fly
+    /// --no-terrain-guard`): the paper's pilot, for reproducing its results.
+    #[arg(long)]
+    pub no_terrain_guard: bool,
     /// The leeway-sitl binary (default: beside this one, or $LEEWAY_SITL).
     #[arg(long)]
     pub sitl: Option<PathBuf>,
@@ -228,6 +232,8 @@ pub struct Settings {
     pub wind_report: bool,
     /// Not `--no-wind-feed-forward` (`ardupilot-blimp` only).
     pub wind_feed_forward: bool,
+    /// Not `--no-terrain-guard`.
+    pub terrain_guard: bool,
     pub max_time_s: f64,
     pub jobs: usize,
     pub out: PathBuf,
@@ -438,6 +444,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
         fc_profile,
         wind_report: !args.no_wind_report,
         wind_feed_forward: !args.no_wind_feed_forward,
+        terrain_guard: !args.no_terrain_guard,
         max_time_s: args.max_time,
         jobs,
         out: args.output.clone(),
@@ -556,6 +563,7 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         fc_profile: s.fc_profile,
         wind_report: s.wind_report,
         wind_feed_forward: s.wind_feed_forward,
+        terrain_guard: s.terrain_guard,
     }
 }
 

@@ -139,6 +139,12 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
             }
         );
     }
+    if !s.terrain_guard {
+        let _ = writeln!(
+            t,
+            "- pilot: the paper's, without the terrain look-ahead and clearance guard (`--no-terrain-guard`)"
+        );
+    }
     if !s.wind_report {
         let _ = writeln!(
             t,

@@ -141,6 +141,7 @@ pub fn fly_all(
                 learn: Some(false),
                 wind_feed_forward: (s.fc_profile == FcProfile::ArdupilotBlimp)
                     .then_some(s.wind_feed_forward),
+                terrain_guard: Some(s.terrain_guard),
                 ..RawFlyConfig::default()
             },
         };
