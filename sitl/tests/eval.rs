@@ -123,17 +123,19 @@ fn a_tiny_matrix_writes_a_table_that_matches_its_flights() {
         assert_eq!(row[4], "2");
         let reached = of_row.iter().filter(|l| l[9] == "goal").count();
         assert_eq!(row[5], reached.to_string(), "{row:?}");
+        let held = of_row.iter().filter(|l| l[9] == "terrain hold").count();
+        assert_eq!(row[9], held.to_string(), "{row:?}");
         let num = |s: &str| s.parse::<f64>().unwrap();
         let closest: Vec<f64> = of_row.iter().map(|l| num(&l[11])).collect();
         let mean = (closest[0] + closest[1]) / 2.0;
-        assert!((num(row[9]) - mean).abs() < 2e-3, "{row:?} vs {closest:?}");
+        assert!((num(row[10]) - mean).abs() < 2e-3, "{row:?} vs {closest:?}");
         let sd = (closest[0] - closest[1]).abs() / 2f64.sqrt();
-        assert!((num(row[10]) - sd).abs() < 2e-3, "{row:?} vs {closest:?}");
+        assert!((num(row[11]) - sd).abs() < 2e-3, "{row:?} vs {closest:?}");
         let min_agl = of_row
             .iter()
             .map(|l| num(&l[13]))
             .fold(f64::INFINITY, f64::min);
-        assert!((num(row[19]) - min_agl).abs() < 2e-3, "{row:?}");
+        assert!((num(row[20]) - min_agl).abs() < 2e-3, "{row:?}");
     }
     let md = read(&out.join("table.md"));
     assert!(md.contains("in-process"), "{md}");
@@ -293,22 +295,33 @@ fn deviation(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
 /// One decision taken differently would turn the track by degrees for 20 s, metres apart.
 #[test]
 fn inprocess_and_udp_fly_the_same_trajectory() {
-    let (a, b) = fly_both_ways("terrain:0.4");
+    let (a, b) = fly_both_ways("terrain:0.4", &[]);
     assert_eq!(a.ending, leeway::eval::job::Ending::Goal, "{a:?}");
     assert_same(&a, &b);
 }
 
 /// A crash ends both ways alike: the SITL over UDP reports it and the table counts it (the
-/// uniform U = 0 policy from start I hits hill B's flank in the analytic wind).
+/// uniform U = 0 policy from start I hits hill B's flank in the analytic wind, flown by the
+/// paper's pilot: with the terrain look-ahead it climbs over, below).
 #[test]
 fn a_crash_ends_the_flight_both_ways() {
-    let (a, b) = fly_both_ways("uniform:0");
+    let (a, b) = fly_both_ways("uniform:0", &["--no-terrain-guard"]);
     assert_eq!(a.ending, leeway::eval::job::Ending::Crash, "{a:?}");
     assert_same(&a, &b);
 }
 
+/// The same flight with the terrain look-ahead and guard (the default) clears hill B, both
+/// ways alike.
+#[test]
+fn the_terrain_look_ahead_clears_hill_b_both_ways() {
+    let (a, b) = fly_both_ways("uniform:0", &[]);
+    assert_ne!(a.ending, leeway::eval::job::Ending::Crash, "{a:?}");
+    assert!(a.min_agl_m > 2.0, "{a:?}");
+    assert_same(&a, &b);
+}
+
 /// Start I in the analytic wind, no turbulence, planned with `wind`: in-process, then UDP.
-fn fly_both_ways(wind: &'static str) -> (Flown, Flown) {
+fn fly_both_ways(wind: &'static str, extra: &[&'static str]) -> (Flown, Flown) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let case = [
@@ -324,6 +337,7 @@ fn fly_both_ways(wind: &'static str) -> (Flown, Flown) {
     let with = |via: &'static str| {
         let mut a = case.to_vec();
         a.extend(["--via", via]);
+        a.extend(extra);
         a
     };
     let inproc = eval(&dir.path().join("inprocess"), &with("inprocess"));

@@ -10,7 +10,10 @@
 //! with at most [`ENGAGE_REQUESTS`] requests, streaming meanwhile) → `Flying` (the vehicle was
 //! seen armed and guided; a decision every T s of vehicle time, setpoints at `setpoint_hz`) →
 //! `Hold(why)` (goal reached, outside the grid or the heading range, ground abort) or
-//! `Failsafe` (telemetry lost). `Refused(why)`: the vehicle refused or ignored our arm / mode
+//! `Failsafe` (telemetry lost). While flying, the clearance guard ([`super::terrain_guard`])
+//! is judged at every tick: too low above the ground (now or along the look-ahead track) it
+//! slows the vehicle and climbs at full authority, and below its hard floor the flight holds
+//! (`Hold(Terrain)`) before contact. `Refused(why)`: the vehicle refused or ignored our arm / mode
 //! requests; nothing more is asked. `PilotOverride(what)`: someone else changed the vehicle
 //! (a mode we did not ask for, a disarm, an emergency, an RC override or another station's
 //! setpoints): the daemon stops streaming at once and commands NOTHING (no hold: the pilot's
@@ -21,6 +24,8 @@ use super::decision::{decide, xy_cell, Decision, Measured};
 use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
 use super::setpoint::ActiveAction;
 use super::settings::{RateSource, Settings};
+use super::terrain_guard::{self, Clearance, GuardState};
+use super::terrain_lookahead::Track;
 use super::vehicle::{BodySetpoint, VehicleState};
 use super::vehicle_checks::{TelemetryMonitor, RESTART_CLOCK_BACK_S};
 use crate::mdp::problem::Problem;
@@ -108,6 +113,11 @@ pub struct Guidance {
     /// Vehicle time at which the goal was reached: a start after it is a new flight only
     /// once the vehicle has restarted (its clock went back), i.e. a new power-up.
     goal_clock_s: Option<f64>,
+    /// Whether the clearance guard has the vehicle (climbing) this flight.
+    guard: GuardState,
+    /// Whether the vehicle has been at the guard's `min_agl` or above this flight: from then
+    /// on the hard floor holds (before, a launch from the ground is climbed out).
+    floor_live: bool,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -134,6 +144,8 @@ impl Guidance {
             hold_wait_since_s: None,
             monitor: TelemetryMonitor::default(),
             goal_clock_s: None,
+            guard: GuardState::Clear,
+            floor_live: false,
         }
     }
 
@@ -149,6 +161,11 @@ impl Guidance {
     /// The action being flown.
     pub fn active(&self) -> Option<ActiveAction> {
         self.active
+    }
+
+    /// Whether the clearance guard has the vehicle (slowed down and climbing).
+    pub fn guard(&self) -> GuardState {
+        self.guard
     }
 
     fn enter(&mut self, phase: Phase, out: &mut Vec<Output>) {
@@ -228,6 +245,8 @@ impl Guidance {
                     self.seen_guided = false;
                     self.hold_wait_since_s = None;
                     self.monitor = TelemetryMonitor::default();
+                    self.guard = GuardState::Clear;
+                    self.floor_live = false;
                     self.enter(Phase::Engaging, &mut out);
                     Accepted::Yes
                 }
@@ -368,8 +387,59 @@ impl Guidance {
             .is_none_or(|a| now_s - a.started_s >= period_s - 1e-6 || now_s < a.started_s)
     }
 
-    /// After each telemetry message: watch for takeovers, engage, decide when due, stream
-    /// setpoints when due.
+    /// The clearance guard's judgement of this tick (flying only): says when it takes over
+    /// and when it hands back, and holds below the hard floor (then true: nothing more is
+    /// done this tick).
+    fn judge_clearance(
+        &mut self,
+        p: &Problem,
+        tun: &Settings,
+        track: &Track,
+        (yaw, wind): (f64, [f64; 2]),
+        out: &mut Vec<Output>,
+    ) -> bool {
+        let climb = tun.guard.climb_mps;
+        let [wind_n, wind_e] = wind;
+        let v = p.vehicle.v_x0;
+        let planned = Track {
+            velocity_ned: [v * yaw.cos() + wind_n, v * yaw.sin() + wind_e, 0.0],
+            ..*track
+        };
+        let c = Clearance {
+            now_m: track.height_m - p.terrain.height(track.x, track.y),
+            ahead_m: track.lowest_clearance(p.terrain, climb),
+            plan_ahead_m: planned.lowest_clearance(p.terrain, climb),
+        };
+        self.floor_live |= c.now_m >= tun.guard.min_agl_m;
+        let (next, event) = terrain_guard::judge(
+            self.guard,
+            c,
+            &tun.guard,
+            p.vehicle.cruise_agl,
+            self.floor_live,
+        );
+        self.guard = next;
+        match event {
+            terrain_guard::Event::None => false,
+            terrain_guard::Event::Climb => {
+                out.push(Output::Warn(terrain_guard::climb_text(c, &tun.guard)));
+                false
+            }
+            terrain_guard::Event::Resume => {
+                out.push(Output::Warn(terrain_guard::resume_text(c)));
+                false
+            }
+            terrain_guard::Event::Hold { agl_m } => {
+                self.guard = GuardState::Clear;
+                let agl_cm = terrain_guard::centimetres(agl_m);
+                self.hold(HoldReason::Terrain { agl_cm }, out);
+                true
+            }
+        }
+    }
+
+    /// After each telemetry message: watch for takeovers, engage, decide when due, judge the
+    /// clearance, stream setpoints when due.
     pub fn tick(
         &mut self,
         p: &Problem,
@@ -402,7 +472,7 @@ impl Guidance {
             self.stand_down(HoldReason::Vehicle(fault), &mut out);
             return out;
         }
-        let (Some(now), Some([x, y, _]), Some(yaw), Some(measured_wind)) =
+        let (Some(now), Some([x, y, z]), Some(yaw), Some(measured_wind)) =
             (st.time_s, st.position_ned, st.yaw_rad, st.wind_ne)
         else {
             return out;
@@ -420,13 +490,26 @@ impl Guidance {
             }
             return out;
         }
+        let wind = if check.wind_stale {
+            p.wind_at(x, y)
+        } else {
+            measured_wind
+        };
+        let track = Track {
+            x,
+            y,
+            height_m: -z,
+            velocity_ned: st.velocity_ned.unwrap_or([0.0; 3]),
+            horizon_s: tun.guard.lookahead_s(p.vehicle.cruise_agl),
+        };
+        if self.phase == Phase::Flying
+            && tun.guard.enabled
+            && self.judge_clearance(p, tun, &track, (yaw, wind), &mut out)
+        {
+            return out;
+        }
         // Position and attitude from different times are not one state: wait for a pair.
         if self.decision_due(now, p.vehicle.period_s) && !check.wait {
-            let wind = if check.wind_stale {
-                p.wind_at(x, y)
-            } else {
-                measured_wind
-            };
             let r0 = match (tun.rate_source, self.active) {
                 (RateSource::Target, Some(a)) => a.final_rate(&p.vehicle, &p.grid.rate),
                 // The first decision (and the measured option) starts from what the vehicle
@@ -465,12 +548,25 @@ impl Guidance {
             .is_none_or(|t| now - t >= period - 1e-6 || now < t);
         if let (true, Some(a)) = (sp_due, self.active) {
             self.last_setpoint_s = Some(now);
-            let s = a.setpoints(now, x, y, &p.vehicle, &p.grid.rate, p.terrain);
+            let ground = if tun.guard.enabled {
+                track.highest_ground(p.terrain)
+            } else {
+                p.terrain.height(x, y)
+            };
+            let s = a.setpoints(now, ground, &p.vehicle, &p.grid.rate);
+            let (surge_mps, height_m) = match self.guard {
+                GuardState::Clear => (s.surge_mps, s.height_m),
+                // Hold position along the track against the wind, and climb at the limit.
+                GuardState::Climbing => (
+                    terrain_guard::holding_surge(wind, yaw, p.vehicle.v_x0),
+                    s.height_m.max(-z + terrain_guard::CLIMB_TARGET_ABOVE_M),
+                ),
+            };
             out.push(Output::Setpoint(
                 BodySetpoint {
-                    surge_mps: s.surge_mps,
+                    surge_mps,
                     yaw_rate_rad_s: s.yaw_rate_deg_s.to_radians(),
-                    z_ned_m: -s.height_m,
+                    z_ned_m: -height_m,
                 },
                 (now * 1000.0).round() as u32,
             ));
@@ -509,6 +605,7 @@ mod tests {
             rule: Rule::Paper,
             rate_source: RateSource::Target,
             setpoint_hz: 10.0,
+            guard: crate::pilot::settings::GuardSettings::default(),
         }
     }
 
@@ -1144,6 +1241,319 @@ mod tests {
         );
     }
 
+    /// A toy airship for the guard's tests, on the paper's terrain along y = 0, heading south
+    /// (180°) into the state's 0.4 m/s wind towards the north: its ground speed follows the
+    /// commanded surge less the wind with a 3 s lag, its climb follows the height target
+    /// (0.2 m/s per metre, the SITL's `height_kp`) up to `climb_max` m/s, less a sink of
+    /// `sink` m/s (air moving down).
+    struct Toy {
+        x: f64,
+        h: f64,
+        vn: f64,
+        vz_up: f64,
+        climb_max: f64,
+        sink: f64,
+        surge: f64,
+        target_h: f64,
+    }
+
+    impl Toy {
+        fn new(p: &Problem, x: f64, climb_max: f64, sink: f64) -> Toy {
+            let h = p.terrain.height(x, 0.0) + p.vehicle.cruise_agl;
+            Toy {
+                x,
+                h,
+                vn: -0.6,
+                vz_up: 0.0,
+                climb_max,
+                sink,
+                surge: 1.0,
+                target_h: h,
+            }
+        }
+
+        fn agl(&self, p: &Problem) -> f64 {
+            self.h - p.terrain.height(self.x, 0.0)
+        }
+
+        fn state(&self, t: f64) -> VehicleState {
+            let mut s = state(t, self.x, 0.0);
+            s.position_ned = Some([self.x, 0.0, -self.h]);
+            s.velocity_ned = Some([self.vn, 0.0, -self.vz_up]);
+            s
+        }
+
+        fn step(&mut self, dt: f64) {
+            let vn_target = -self.surge + 0.4;
+            self.vn += (vn_target - self.vn) * dt / 3.0;
+            self.vz_up =
+                (0.2 * (self.target_h - self.h)).clamp(-self.climb_max, self.climb_max) - self.sink;
+            self.x += self.vn * dt;
+            self.h += self.vz_up * dt;
+        }
+
+        fn fly(&mut self, sp: &BodySetpoint) {
+            self.surge = sp.surge_mps;
+            self.target_h = -sp.z_ned_m;
+        }
+    }
+
+    /// What a toy flight saw: every output with its time and the toy's height above ground.
+    fn fly_toy(
+        g: &mut Guidance,
+        p: &Problem,
+        toy: &mut Toy,
+        t0: f64,
+        secs: f64,
+        until: impl Fn(&Toy) -> bool,
+    ) -> Vec<(f64, f64, Output)> {
+        let values = vec![0.0; p.grid.len()];
+        let mut seen = Vec::new();
+        for k in 0..(secs * 10.0) as usize {
+            let t = t0 + 0.1 * k as f64;
+            for o in g.tick(p, &values, &tun(), &toy.state(t)) {
+                if let Output::Setpoint(sp, _) = &o {
+                    toy.fly(sp);
+                }
+                seen.push((t, toy.agl(p), o));
+            }
+            if until(toy) {
+                break;
+            }
+            toy.step(0.1);
+        }
+        seen
+    }
+
+    /// A toy started at `x` (climb `climb_max`, sink `sink`) and flown until `until` or
+    /// `secs`: the guidance, the toy at the end and what was seen.
+    fn toy_flight(
+        p: &Problem,
+        (x, climb_max, sink): (f64, f64, f64),
+        secs: f64,
+        until: impl Fn(&Toy) -> bool,
+    ) -> (Guidance, Toy, Vec<(f64, f64, Output)>) {
+        let values = vec![0.0; p.grid.len()];
+        let mut toy = Toy::new(p, x, climb_max, sink);
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, p, &values, &toy.state(0.0));
+        let seen = fly_toy(&mut g, p, &mut toy, 0.1, secs, until);
+        (g, toy, seen)
+    }
+
+    fn first_setpoint(out: &[Output]) -> BodySetpoint {
+        out.iter()
+            .find_map(|o| match o {
+                Output::Setpoint(sp, _) => Some(*sp),
+                _ => None,
+            })
+            .expect("a setpoint")
+    }
+
+    fn warnings(seen: &[(f64, f64, Output)]) -> Vec<(f64, String)> {
+        seen.iter()
+            .filter_map(|(t, _, o)| match o {
+                Output::Warn(w) => Some((*t, w.clone())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn over_rising_ground_the_guard_warns_slows_climbs_and_resumes() {
+        let p = problem();
+        // Over hill A's north flank (slopes up to 0.94) at 0.6 m/s over the ground: the ground
+        // asks up to 0.56 m/s of climb, the toy has 0.3.
+        let (g, toy, seen) = toy_flight(&p, (70.0, 0.3, 0.0), 900.0, |t| t.x < -5.0);
+        assert!(toy.x < -5.0, "over the top: {}", toy.x);
+        assert_eq!(g.phase(), Phase::Flying);
+        let warned = warnings(&seen);
+        assert!(!warned.is_empty(), "the guard took over");
+        // Said once per take-over and once per resume, alternately, and none over in a moment.
+        for (k, (_, w)) in warned.iter().enumerate() {
+            let want = if k % 2 == 0 { "climbing" } else { "resumed" };
+            assert!(
+                w.starts_with("terrain guard: ") && w.ends_with(want),
+                "{warned:?}"
+            );
+            assert!(w.len() <= 50);
+        }
+        assert!(warned.len() >= 2, "it resumed: {warned:?}");
+        assert!(
+            warned.windows(2).all(|w| w[1].0 - w[0].0 >= 2.0),
+            "no chatter: {warned:?}"
+        );
+        assert!(warned.len() <= 12, "{warned:?}");
+        // While the guard has it: the surge that holds against the 0.4 m/s headwind, and a
+        // height target far above.
+        let (on, off) = (warned[0].0, warned[1].0);
+        let climbing: Vec<&BodySetpoint> = seen
+            .iter()
+            .filter(|(t, _, _)| *t > on && *t < off)
+            .filter_map(|(_, _, o)| match o {
+                Output::Setpoint(sp, _) => Some(sp),
+                _ => None,
+            })
+            .collect();
+        assert!(!climbing.is_empty());
+        for sp in &climbing {
+            assert!((sp.surge_mps - 0.4).abs() < 1e-9, "{sp:?}");
+        }
+        // Clear of the ground all the way, never below the hard floor.
+        let lowest = seen
+            .iter()
+            .map(|(_, agl, _)| *agl)
+            .fold(f64::INFINITY, f64::min);
+        assert!(lowest >= tun().guard.hard_floor_m, "lowest {lowest}");
+    }
+
+    #[test]
+    fn the_guards_climb_asks_far_above_and_the_plan_looks_ahead() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, MODES);
+        // Short of hill A, moving at 0.6 m/s: the target is the highest ground of the next
+        // 20 s (12 m, on the hill's foot), not the ground under the vehicle.
+        let toy = Toy::new(&p, 55.0, 0.3, 0.0);
+        flying(&mut g, &p, &values, &toy.state(0.0));
+        let out = g.tick(&p, &values, &tun(), &toy.state(0.1));
+        let sp = first_setpoint(&out);
+        assert_eq!(g.guard(), GuardState::Clear, "{out:?}");
+        let under = p.terrain.height(55.0, 0.0) + 5.0;
+        let ahead = p.terrain.height(43.0, 0.0) + 5.0;
+        assert!(-sp.z_ned_m > under + 1.0, "{} vs {under}", -sp.z_ned_m);
+        assert!(
+            (-sp.z_ned_m - ahead).abs() < 1e-9,
+            "{} vs {ahead}",
+            -sp.z_ned_m
+        );
+        assert_eq!(sp.surge_mps, 1.0);
+        // The paper's pilot (guard off) flies the ground under the vehicle.
+        let mut paper = tun();
+        paper.guard.enabled = false;
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &toy.state(0.0));
+        let out = g.tick(&p, &values, &paper, &toy.state(0.1));
+        assert!(out
+            .iter()
+            .any(|o| matches!(o, Output::Setpoint(sp, _) if (-sp.z_ned_m - under).abs() < 1e-9)));
+        // Low now: the guard takes over at once, asking 10 m above where the vehicle is.
+        let mut low = toy.state(0.2);
+        low.position_ned = Some([55.0, 0.0, -(p.terrain.height(55.0, 0.0) + 2.5)]);
+        let mut g = Guidance::new(true, MODES);
+        flying(&mut g, &p, &values, &toy.state(0.0));
+        let out = g.tick(&p, &values, &tun(), &low);
+        assert_eq!(
+            out[0],
+            Output::Warn("terrain guard: 2.5 m above ground, climbing".into())
+        );
+        assert_eq!(g.guard(), GuardState::Climbing);
+        let sp = first_setpoint(&out);
+        let h = p.terrain.height(55.0, 0.0) + 2.5;
+        assert!((-sp.z_ned_m - (h + terrain_guard::CLIMB_TARGET_ABOVE_M)).abs() < 1e-9);
+        assert!((sp.surge_mps - 0.4).abs() < 1e-9);
+    }
+
+    #[test]
+    fn sinking_faster_than_it_climbs_ends_in_the_terrain_hold_before_contact() {
+        let p = problem();
+        // Air sinking at 0.4 m/s against a climb of 0.3: it loses height however it climbs.
+        let (g, _, seen) = toy_flight(&p, (70.0, 0.3, 0.4), 300.0, |_| false);
+        let held = seen
+            .iter()
+            .position(|(_, _, o)| matches!(o, Output::PhaseChanged(Phase::Hold(_))))
+            .expect("held");
+        let (t_hold, agl, phase) = &seen[held];
+        let Output::PhaseChanged(Phase::Hold(HoldReason::Terrain { agl_cm })) = phase else {
+            panic!("{phase:?}");
+        };
+        assert!(
+            *agl > crate::pilot::settings::CONTACT_AGL_M,
+            "before contact: {agl}"
+        );
+        assert!((f64::from(*agl_cm) / 100.0 - agl).abs() < 0.006);
+        assert!(
+            matches!(seen[held - 1].2, Output::CommandHold),
+            "{:?}",
+            seen[held - 1]
+        );
+        let text = g.phase().to_string();
+        assert!(
+            text.starts_with("hold: terrain ") && text.ends_with(" m above ground"),
+            "{text}"
+        );
+        assert!(text.len() <= 50);
+        // The guard had said it was climbing, once.
+        let warned = warnings(&seen);
+        assert_eq!(warned.len(), 1, "{warned:?}");
+        assert!(warned[0].1.ends_with("climbing"));
+        // Nothing after the hold: no setpoint, no command, for the rest of the 300 s.
+        assert!(
+            seen[held + 1..].is_empty(),
+            "after {t_hold}: {:?}",
+            &seen[held + 1..]
+        );
+    }
+
+    #[test]
+    fn a_flight_that_starts_low_climbs_out_and_only_then_has_a_hard_floor() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        // Engaged 1.2 m above the ground (a launch): below the hard floor, yet no hold.
+        let mut toy = Toy::new(&p, 70.0, 0.3, 0.0);
+        toy.h = p.terrain.height(70.0, 0.0) + 1.2;
+        let mut g = Guidance::new(true, MODES);
+        started(&mut g, &toy.state(0.0));
+        let seen = fly_toy(&mut g, &p, &mut toy, 0.0, 30.0, |_| false);
+        assert_eq!(g.phase(), Phase::Flying, "{:?}", warnings(&seen));
+        let warned = warnings(&seen);
+        assert_eq!(warned[0].1, "terrain guard: 1.2 m above ground, climbing");
+        assert!(warned[1].1.ends_with("resumed"), "{warned:?}");
+        // Once up, the floor is live: put it at 1.9 m and it holds.
+        let mut low = toy.state(40.0);
+        low.position_ned = Some([toy.x, 0.0, -(p.terrain.height(toy.x, 0.0) + 1.9)]);
+        let out = g.tick(&p, &values, &tun(), &low);
+        assert!(
+            out.contains(&Output::PhaseChanged(Phase::Hold(HoldReason::Terrain {
+                agl_cm: 190
+            }))),
+            "{out:?}"
+        );
+    }
+
+    #[test]
+    fn a_takeover_while_the_guard_climbs_wins_at_once_and_commands_nothing() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        for change in [
+            (|s: &mut VehicleState| s.custom_mode = Some(1)) as fn(&mut VehicleState),
+            |s: &mut VehicleState| s.armed = Some(false),
+        ] {
+            let toy = Toy::new(&p, 55.0, 0.3, 0.0);
+            let mut g = Guidance::new(true, MODES);
+            flying(&mut g, &p, &values, &toy.state(0.0));
+            let mut low = toy.state(0.2);
+            low.position_ned = Some([55.0, 0.0, -(p.terrain.height(55.0, 0.0) + 2.2)]);
+            assert_eq!(g.guard(), GuardState::Clear);
+            g.tick(&p, &values, &tun(), &low);
+            assert_eq!(g.guard(), GuardState::Climbing);
+            // Lower still, below the hard floor, and the pilot has taken it: the pilot's.
+            let mut taken = low;
+            set_time(&mut taken, 0.3);
+            taken.position_ned = Some([55.0, 0.0, -(p.terrain.height(55.0, 0.0) + 1.8)]);
+            change(&mut taken);
+            let out = g.tick(&p, &values, &tun(), &taken);
+            assert!(
+                matches!(&out[..], [Output::PhaseChanged(Phase::PilotOverride(_))]),
+                "{out:?}"
+            );
+            for k in 0..100 {
+                set_time(&mut taken, 0.4 + 0.1 * k as f64);
+                assert!(g.tick(&p, &values, &tun(), &taken).is_empty());
+            }
+        }
+    }
+
     #[test]
     fn phase_codes_are_distinct_and_texts_fit_a_statustext() {
         let phases = [
@@ -1151,6 +1561,8 @@ mod tests {
             Phase::Engaging,
             Phase::Flying,
             Phase::Hold(HoldReason::NoDecision(NoDecision::HeadingOutside)),
+            Phase::Hold(HoldReason::Terrain { agl_cm: i32::MIN }),
+            Phase::Hold(HoldReason::Terrain { agl_cm: i32::MAX }),
             Phase::Failsafe,
             Phase::PilotOverride(Takeover::ModeChanged(u32::MAX)),
             Phase::PilotOverride(Takeover::OtherSetpoints(255, 255)),
