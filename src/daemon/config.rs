@@ -469,7 +469,10 @@ fn guard_settings(raw: &RawFlyConfig) -> Result<GuardSettings, ConfigError> {
         enabled: raw.terrain_guard.unwrap_or(d.enabled),
         min_agl_m,
         hard_floor_m,
-        climb_mps: within("climb_mps", raw.climb_mps.unwrap_or(d.climb_mps), 0.01, 5.0)?,
+        climb_mps: raw
+            .climb_mps
+            .map(|c| within("climb_mps", c, 0.01, 5.0))
+            .transpose()?,
         lookahead_s: raw
             .terrain_lookahead_s
             .map(|t| within("terrain_lookahead_s", t, 1.0, 600.0))
@@ -552,7 +555,7 @@ mod tests {
                 enabled: false,
                 min_agl_m: 4.0,
                 hard_floor_m: 2.5,
-                climb_mps: 0.4,
+                climb_mps: Some(0.4),
                 lookahead_s: Some(30.0),
             }
         );

@@ -398,7 +398,7 @@ impl Guidance {
         (yaw, wind): (f64, [f64; 2]),
         out: &mut Vec<Output>,
     ) -> bool {
-        let climb = tun.guard.climb_mps;
+        let climb = tun.guard.climb_mps(&p.vehicle);
         let [wind_n, wind_e] = wind;
         let v = p.vehicle.v_x0;
         let planned = Track {
@@ -500,7 +500,7 @@ impl Guidance {
             y,
             height_m: -z,
             velocity_ned: st.velocity_ned.unwrap_or([0.0; 3]),
-            horizon_s: tun.guard.lookahead_s(p.vehicle.cruise_agl),
+            horizon_s: tun.guard.lookahead_s(&p.vehicle),
         };
         if self.phase == Phase::Flying
             && tun.guard.enabled

@@ -3,6 +3,7 @@
 //! ground station); the in-process flight fixes them per flight.
 
 use super::decision::Rule;
+use crate::mission::Vehicle;
 
 /// Where the decision's `r0` (the yaw rate an action starts from) comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -61,8 +62,10 @@ pub struct GuardSettings {
     pub min_agl_m: f64,
     /// Below this height above the ground (now) the flight holds, before contact, m.
     pub hard_floor_m: f64,
-    /// The climb the vehicle can hold over the ground, m/s: sets the look-ahead horizon.
-    pub climb_mps: f64,
+    /// The climb the vehicle can hold through the air, m/s: sets the look-ahead horizon and
+    /// the climb the guard's prediction counts on. `None`: the mission's `[vehicle]
+    /// climb_mps`, the figure the planner's climb check uses, so plan and guard agree.
+    pub climb_mps: Option<f64>,
     /// The look-ahead horizon, s; `None`: derived from the climb
     /// ([`GuardSettings::lookahead_s`]).
     pub lookahead_s: Option<f64>,
@@ -78,9 +81,6 @@ pub const DEFAULT_HARD_FLOOR_M: f64 = CONTACT_AGL_M + 0.5;
 /// Default guard floor: contact plus 1.5 m, one metre above the hard floor, so a climb that
 /// starts here has the time a full-authority climb needs to win the sink back (≈ 5 s).
 pub const DEFAULT_MIN_AGL_M: f64 = CONTACT_AGL_M + 1.5;
-/// Default achievable climb, m/s: the airframe's in calm air is ≈ 0.3 (steady thrust against
-/// the heave drag), less in sinking air; the mission's `[vehicle] climb_mps` has the same.
-pub const DEFAULT_CLIMB_MPS: f64 = 0.25;
 
 impl Default for GuardSettings {
     fn default() -> Self {
@@ -88,7 +88,7 @@ impl Default for GuardSettings {
             enabled: true,
             min_agl_m: DEFAULT_MIN_AGL_M,
             hard_floor_m: DEFAULT_HARD_FLOOR_M,
-            climb_mps: DEFAULT_CLIMB_MPS,
+            climb_mps: None,
             lookahead_s: None,
         }
     }
@@ -114,14 +114,20 @@ impl GuardSettings {
         }
     }
 
-    /// The look-ahead horizon at cruise height `cruise_agl_m`: the one set, else the time the
-    /// vehicle needs to climb the whole cruise clearance at `climb_mps` (a rise of one cruise
+    /// The climb to count on, m/s: the one set, else the vehicle's (`[vehicle] climb_mps`).
+    pub fn climb_mps(&self, vehicle: &Vehicle) -> f64 {
+        self.climb_mps.unwrap_or(vehicle.climb_mps)
+    }
+
+    /// The look-ahead horizon for `vehicle`: the one set, else the time the vehicle needs to
+    /// climb the whole cruise clearance at [`GuardSettings::climb_mps`] (a rise of one cruise
     /// height inside the horizon is then climbed before the vehicle is over it), within
     /// [`LOOKAHEAD_MIN_S`]..=[`LOOKAHEAD_MAX_S`].
-    pub fn lookahead_s(&self, cruise_agl_m: f64) -> f64 {
+    pub fn lookahead_s(&self, vehicle: &Vehicle) -> f64 {
         match self.lookahead_s {
             Some(t) => t,
-            None => (cruise_agl_m / self.climb_mps).clamp(LOOKAHEAD_MIN_S, LOOKAHEAD_MAX_S),
+            None => (vehicle.cruise_agl / self.climb_mps(vehicle))
+                .clamp(LOOKAHEAD_MIN_S, LOOKAHEAD_MAX_S),
         }
     }
 }

@@ -172,18 +172,32 @@ mod tests {
     #[test]
     fn the_defaults_sit_above_contact() {
         let s = s();
-        assert_eq!((s.hard_floor_m, s.min_agl_m, s.climb_mps), (2.0, 3.0, 0.25));
+        assert_eq!((s.hard_floor_m, s.min_agl_m, s.climb_mps), (2.0, 3.0, None));
         assert!(s.hard_floor_m > super::super::settings::CONTACT_AGL_M);
         assert!(s.enabled);
+        // The vehicle's climb unless one is set.
+        let v = |cruise_agl, climb_mps| crate::mission::Vehicle {
+            cruise_agl,
+            climb_mps,
+            ..crate::mission::Vehicle::PAPER
+        };
+        assert_eq!(s.climb_mps(&v(5.0, 0.25)), 0.25);
+        let set = GuardSettings {
+            climb_mps: Some(0.5),
+            ..s
+        };
+        assert_eq!(set.climb_mps(&v(5.0, 0.25)), 0.5);
+        assert_eq!(set.lookahead_s(&v(5.0, 0.25)), 10.0);
         // At 5 m cruise, a 20 s horizon (5 m of climb at 0.25 m/s); bounded both ways.
-        assert_eq!(s.lookahead_s(5.0), 20.0);
-        assert_eq!(s.lookahead_s(0.5), 5.0);
-        assert_eq!(s.lookahead_s(100.0), 120.0);
+        assert_eq!(s.lookahead_s(&v(5.0, 0.25)), 20.0);
+        assert_eq!(s.lookahead_s(&v(10.0, 0.25)), 40.0);
+        assert_eq!(s.lookahead_s(&v(0.5, 0.25)), 5.0);
+        assert_eq!(s.lookahead_s(&v(100.0, 0.25)), 120.0);
         let fixed = GuardSettings {
             lookahead_s: Some(7.0),
             ..s
         };
-        assert_eq!(fixed.lookahead_s(5.0), 7.0);
+        assert_eq!(fixed.lookahead_s(&v(5.0, 0.25)), 7.0);
     }
 
     #[test]
