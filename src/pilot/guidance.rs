@@ -25,7 +25,7 @@ use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
 use super::setpoint::ActiveAction;
 use super::settings::{RateSource, Settings};
 use super::terrain_guard::{self, Clearance, GuardState};
-use super::terrain_lookahead::Track;
+use super::terrain_lookahead::{ground_under_hull, Track};
 use super::vehicle::{BodySetpoint, VehicleState};
 use super::vehicle_checks::{TelemetryMonitor, RESTART_CLOCK_BACK_S};
 use crate::mdp::problem::Problem;
@@ -406,7 +406,7 @@ impl Guidance {
             ..*track
         };
         let c = Clearance {
-            now_m: track.height_m - p.terrain.height(track.x, track.y),
+            now_m: track.height_m - ground_under_hull(p.terrain, track.x, track.y),
             ahead_m: track.lowest_clearance(p.terrain, climb),
             plan_ahead_m: planned.lowest_clearance(p.terrain, climb),
         };
@@ -1273,7 +1273,7 @@ mod tests {
         }
 
         fn agl(&self, p: &Problem) -> f64 {
-            self.h - p.terrain.height(self.x, 0.0)
+            self.h - ground_under_hull(p.terrain, self.x, 0.0)
         }
 
         fn state(&self, t: f64) -> VehicleState {
@@ -1439,7 +1439,7 @@ mod tests {
             .any(|o| matches!(o, Output::Setpoint(sp, _) if (-sp.z_ned_m - under).abs() < 1e-9)));
         // Low now: the guard takes over at once, asking 10 m above where the vehicle is.
         let mut low = toy.state(0.2);
-        low.position_ned = Some([55.0, 0.0, -(p.terrain.height(55.0, 0.0) + 2.5)]);
+        low.position_ned = Some([55.0, 0.0, -(ground_under_hull(p.terrain, 55.0, 0.0) + 2.5)]);
         let mut g = Guidance::new(true, MODES);
         flying(&mut g, &p, &values, &toy.state(0.0));
         let out = g.tick(&p, &values, &tun(), &low);
@@ -1449,7 +1449,7 @@ mod tests {
         );
         assert_eq!(g.guard(), GuardState::Climbing);
         let sp = first_setpoint(&out);
-        let h = p.terrain.height(55.0, 0.0) + 2.5;
+        let h = ground_under_hull(p.terrain, 55.0, 0.0) + 2.5;
         assert!((-sp.z_ned_m - (h + terrain_guard::CLIMB_TARGET_ABOVE_M)).abs() < 1e-9);
         assert!((sp.surge_mps - 0.4).abs() < 1e-9);
     }
@@ -1501,7 +1501,7 @@ mod tests {
         let values = vec![0.0; p.grid.len()];
         // Engaged 1.2 m above the ground (a launch): below the hard floor, yet no hold.
         let mut toy = Toy::new(&p, 70.0, 0.3, 0.0);
-        toy.h = p.terrain.height(70.0, 0.0) + 1.2;
+        toy.h = ground_under_hull(p.terrain, 70.0, 0.0) + 1.2;
         let mut g = Guidance::new(true, MODES);
         started(&mut g, &toy.state(0.0));
         let seen = fly_toy(&mut g, &p, &mut toy, 0.0, 30.0, |_| false);
@@ -1511,7 +1511,11 @@ mod tests {
         assert!(warned[1].1.ends_with("resumed"), "{warned:?}");
         // Once up, the floor is live: put it at 1.9 m and it holds.
         let mut low = toy.state(40.0);
-        low.position_ned = Some([toy.x, 0.0, -(p.terrain.height(toy.x, 0.0) + 1.9)]);
+        low.position_ned = Some([
+            toy.x,
+            0.0,
+            -(ground_under_hull(p.terrain, toy.x, 0.0) + 1.9),
+        ]);
         let out = g.tick(&p, &values, &tun(), &low);
         assert!(
             out.contains(&Output::PhaseChanged(Phase::Hold(HoldReason::Terrain {
@@ -1533,14 +1537,15 @@ mod tests {
             let mut g = Guidance::new(true, MODES);
             flying(&mut g, &p, &values, &toy.state(0.0));
             let mut low = toy.state(0.2);
-            low.position_ned = Some([55.0, 0.0, -(p.terrain.height(55.0, 0.0) + 2.2)]);
+            low.position_ned = Some([55.0, 0.0, -(ground_under_hull(p.terrain, 55.0, 0.0) + 2.2)]);
             assert_eq!(g.guard(), GuardState::Clear);
             g.tick(&p, &values, &tun(), &low);
             assert_eq!(g.guard(), GuardState::Climbing);
             // Lower still, below the hard floor, and the pilot has taken it: the pilot's.
             let mut taken = low;
             set_time(&mut taken, 0.3);
-            taken.position_ned = Some([55.0, 0.0, -(p.terrain.height(55.0, 0.0) + 1.8)]);
+            taken.position_ned =
+                Some([55.0, 0.0, -(ground_under_hull(p.terrain, 55.0, 0.0) + 1.8)]);
             change(&mut taken);
             let out = g.tick(&p, &values, &tun(), &taken);
             assert!(

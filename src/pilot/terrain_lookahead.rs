@@ -18,6 +18,24 @@ pub const SAMPLE_STEP_M: f64 = 1.0;
 /// 1 m beside the track is under its side; and the track drifts sideways with the wind.
 pub const LATERAL_MARGIN_M: f64 = 1.0;
 
+/// How far from the hull's centre the ground still lies under the hull, m: the bundled
+/// airship's half-length (a 5 m hull; its fins and gondola lie within it). On a slope the
+/// ground under the nose or the tail is higher than under the centre: 1.25 m at a slope of
+/// 0.5, which is how a centre 2.06 m above the ground still touched on the cone's flank.
+pub const HULL_RADIUS_M: f64 = 2.5;
+
+/// The highest ground under the hull at `(x, y)`: the ground below the centre and at eight
+/// points [`HULL_RADIUS_M`] round it, whatever the heading. The guard's clearance "now" is
+/// measured from it, so a hull over a slope is judged by its lowest point's ground.
+pub fn ground_under_hull(terrain: &dyn HeightMap, x: f64, y: f64) -> f64 {
+    (0..8)
+        .map(|k| {
+            let a = f64::from(k) * std::f64::consts::FRAC_PI_4;
+            terrain.height(x + HULL_RADIUS_M * a.cos(), y + HULL_RADIUS_M * a.sin())
+        })
+        .fold(terrain.height(x, y), f64::max)
+}
+
 /// Where the vehicle is and how it moves, in the mission's frame (x north, y east, heights
 /// up), and how far ahead to look.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -155,6 +173,17 @@ mod tests {
             velocity_ned: v,
             horizon_s,
         }
+    }
+
+    #[test]
+    fn the_ground_under_the_hull_is_its_highest_point_within_the_hull() {
+        let r = Ramp { slope: 0.5 };
+        // Over the foot of the ramp: the nose 2.5 m up the slope sees 1.25 m of ground.
+        assert!((ground_under_hull(&r, 0.0, 0.0) - 1.25).abs() < 1e-12);
+        // Well before the foot, flat: the centre's ground.
+        assert_eq!(ground_under_hull(&r, -10.0, 0.0), 0.0);
+        // A narrow crest a hull's half-length beside the centre: counted.
+        assert_eq!(ground_under_hull(&SideRidge, 0.0, 1.0 - HULL_RADIUS_M), 6.0);
     }
 
     #[test]
