@@ -22,6 +22,7 @@ $L eval mission/paper-hills.toml "${MATRIX[@]}" "${PH[@]}" --seeds 0 --via udp -
 $L eval mission/paper-hills.toml "${MATRIX[@]}" "${PH[@]}" --seeds 100 --jitter 2 --jobs 2 --vary default: -o results/sensitivity/default-terrain-safety
 $L eval mission/paper-hills.toml "${MATRIX[@]}" "${PH[@]}" --seeds 30 --jitter 2 --jobs 2 --fc-profile ardupilot-blimp -o results/ardupilot-blimp/eval-paper-hills
 $L eval mission/paper-hills.toml "${MATRIX[@]}" "${PH[@]}" --seeds 0 --jobs 1 --fc-profile ardupilot-blimp -o results/ardupilot-blimp/eval-paper-hills/nominal
+$L eval mission/paper-hills.toml "${MATRIX[@]}" "${PH[@]}" --seeds 0 --jobs 1 --fc-profile ardupilot-blimp --via udp -o results/ardupilot-blimp/eval-paper-hills/nominal-udp
 for r in ramp-5m-in-17m ramp-10m-in-35m ramp-6m-in-12m; do
   $L eval mission/ramps/$r.toml --starts north --winds uniform:0.6 --truth uniform:0.6:0:-0.1 \
     --rule paper,expected --seeds 20 --jitter 2 --jobs 2 -o results/ramps/$r

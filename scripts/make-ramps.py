@@ -3,7 +3,7 @@
 
 Each is a straight climb into a headwind: flat ground north of x = 20 m, a ramp rising RISE m
 over RUN m towards the south, and a plateau beyond it; the blimp starts at (50, 0) heading
-south and the destination is (-50, 0) on the plateau. The three ramps are the terrain-safety
+south and the destination is (-45, 0) on the plateau, the centre of its cell. The three ramps are the terrain-safety
 review's: 5 m in 17 m, 10 m in 35 m and 6 m in 12 m. Flown in the SITL with the truth wind
 `uniform:0.6:0:-0.1` (a 0.6 m/s headwind towards north and a 0.1 m/s downdraft): the tests in
 sitl/tests/ramps.rs. The rasters are local ESRI ASCII grids of 1 m cells.
@@ -15,7 +15,7 @@ from pathlib import Path
 RAMPS = [(5.0, 17.0), (10.0, 35.0), (6.0, 12.0)]
 FOOT_X = 20.0  # local x (north) of the ramp's foot
 X_LO, X_HI = -65.0, 65.0  # raster extent, north (a 5 m margin round the area)
-Y_LO, Y_HI = -35.0, 35.0  # raster extent, east
+Y_LO, Y_HI = -40.0, 40.0  # raster extent, east (a 5 m margin)
 CELL = 1.0
 
 
@@ -53,13 +53,13 @@ def toml(rise: float, run: float) -> str:
     n = name(rise, run)
     return f"""# A synthetic ramp (scripts/make-ramps.py): flat ground north of x = {FOOT_X:g} m, rising
 # {rise:g} m over {run:g} m towards the south (slope {rise / run:.2f}), then a plateau. The blimp flies
-# south from (50, 0) into a 0.6 m/s headwind to (-50, 0) on the plateau. Flown by
+# south from (50, 0) into a 0.6 m/s headwind to (-45, 0) on the plateau. Flown by
 # sitl/tests/ramps.rs in the truth wind `uniform:0.6:0:-0.1` (a 0.1 m/s downdraft as well).
 name = "{n}"
 
 [grid]
 x = {{ lo = -60.0, hi = 60.0, n = 12 }}    # metres north
-y = {{ lo = -30.0, hi = 30.0, n = 6 }}     # metres east
+y = {{ lo = -35.0, hi = 35.0, n = 7 }}     # metres east (the track y = 0 is a cell's centre line)
 psi = {{ lo = 90.0, hi = 270.0, n = 20 }}  # yaw, degrees from north towards east
 rate = {{ lo = -3.0, hi = 3.0, n = 7 }}    # yaw rate, degrees per second
 
@@ -80,7 +80,7 @@ speed = 0.6
 towards_deg = 0.0
 
 [destination]
-x = -50.0
+x = -45.0   # the centre of the goal cell
 y = 0.0
 
 [[starts]]

@@ -13,14 +13,7 @@ use leeway_sitl::sim::{Mode, Observation, Setpoint, SimConfig, Simulator, StartP
 
 /// Flat ground at 0 m, calm air, a 1 km square so a long climb stays inside.
 fn flat_mission() -> Mission {
-    let flat = Terrain::Analytic(AnalyticTerrain {
-        base: 0.0,
-        slope_x: 0.0,
-        slope_y: 0.0,
-        x0: 0.0,
-        y0: 0.0,
-        hills: vec![],
-    });
+    let flat = Terrain::Analytic(AnalyticTerrain::flat(0.0));
     support::mission(flat, [-500.0, 500.0], [-500.0, 500.0])
 }
 

@@ -243,14 +243,7 @@ mod tests {
             period_s: 10.0,
             ..Vehicle::PAPER
         };
-        let terrain = AnalyticTerrain {
-            base: 0.0,
-            slope_x: 0.0,
-            slope_y: 0.0,
-            x0: 0.0,
-            y0: 0.0,
-            hills: vec![],
-        };
+        let terrain = AnalyticTerrain::flat(0.0);
         (grid, vehicle, terrain)
     }
 

@@ -15,14 +15,7 @@ use proptest::prelude::*;
 use std::collections::BTreeMap;
 
 fn flat() -> AnalyticTerrain {
-    AnalyticTerrain {
-        base: 0.0,
-        slope_x: 0.0,
-        slope_y: 0.0,
-        x0: 0.0,
-        y0: 0.0,
-        hills: vec![],
-    }
+    AnalyticTerrain::flat(0.0)
 }
 
 /// `Zg = c x²`, a valley whose climb angle changes from cell to cell.

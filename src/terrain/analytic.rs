@@ -44,6 +44,20 @@ pub struct AnalyticTerrain {
     pub hills: Vec<Hill>,
 }
 
+impl AnalyticTerrain {
+    /// Level ground at `base` m: no slope, no hills (tests and synthetic missions).
+    pub fn flat(base: f64) -> AnalyticTerrain {
+        AnalyticTerrain {
+            base,
+            slope_x: 0.0,
+            slope_y: 0.0,
+            x0: 0.0,
+            y0: 0.0,
+            hills: vec![],
+        }
+    }
+}
+
 impl HeightMap for AnalyticTerrain {
     fn height(&self, x: f64, y: f64) -> f64 {
         self.base
