@@ -286,7 +286,7 @@ fn deviation(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
 /// One case (start I, terrain policy, analytic truth, no turbulence) flown in-process by a
 /// worker and through the daemon and a lockstep SITL child over UDP.
 ///
-/// Tolerance: 1 m between the tracks (either way, and between points at the same time), 2 s
+/// Tolerance: [`TRACK_TOLERANCE_M`] between the tracks over the time both flew (either way, and between points at the same time), 2 s
 /// in flight time, the same ending (the ground station's decision count is only a lower
 /// bound: the daemon drops messages to a station that falls behind). The UDP path sees the state
 /// through MAVLink's float32 fields (position, attitude, wind), applies each setpoint one
@@ -350,6 +350,10 @@ fn fly_both_ways(wind: &'static str, extra: &[&'static str]) -> (Flown, Flown) {
     )
 }
 
+/// How far apart the two ways' tracks may be over the time both flew, m: a few decimetres
+/// (0.0-0.35 m measured). One decision taken differently parts them by metres.
+const TRACK_TOLERANCE_M: f64 = 1.0;
+
 fn assert_same(a: &Flown, b: &Flown) {
     assert_eq!(b.ending, a.ending, "{b:?}");
     // Decisions as the ground station counted them: a lower bound, since the daemon drops
@@ -368,16 +372,29 @@ fn assert_same(a: &Flown, b: &Flown) {
         a.time_s,
         b.time_s
     );
-    let (ab, ba) = (deviation(&a.track, &b.track), deviation(&b.track, &a.track));
-    assert!(ab <= 1.0 && ba <= 1.0, "tracks {ab:.2} m / {ba:.2} m apart");
-    for p in &b.track {
-        let q = a
-            .track
+    // Each track's points up to the time both flew are compared with the other's whole path:
+    // the flight-time check above bounds how much later one of them ended, and the metre the
+    // later one flies meanwhile (at 0.8 m/s over the ground) is no difference of the track.
+    let end = a.time_s.min(b.time_s);
+    let common = |t: &[[f64; 4]]| {
+        t.iter()
+            .copied()
+            .filter(|p| p[0] <= end)
+            .collect::<Vec<_>>()
+    };
+    let (ta, tb) = (common(&a.track), common(&b.track));
+    let (ab, ba) = (deviation(&ta, &b.track), deviation(&tb, &a.track));
+    assert!(
+        ab <= TRACK_TOLERANCE_M && ba <= TRACK_TOLERANCE_M,
+        "tracks {ab:.2} m / {ba:.2} m apart"
+    );
+    for p in &tb {
+        let q = ta
             .iter()
             .min_by(|x, y| (x[0] - p[0]).abs().total_cmp(&(y[0] - p[0]).abs()))
             .unwrap();
         let d = (p[1] - q[1]).hypot(p[2] - q[2]);
-        assert!(d <= 1.0, "at {:.1} s: {d:.2} m apart", p[0]);
+        assert!(d <= TRACK_TOLERANCE_M, "at {:.1} s: {d:.2} m apart", p[0]);
     }
     assert!((a.min_agl_m - b.min_agl_m).abs() < 0.2);
     assert!((a.closest_m - b.closest_m).abs() < 1.0);
