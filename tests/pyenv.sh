@@ -11,7 +11,9 @@ set -euo pipefail
 
 # Pinned versions (pip's `name==version`). MAVProxy is installed without its dependencies:
 # its wheel asks for vtk, opencv and more for modules we never load; what `mavproxy.py` and
-# the modules the tests load import is pymavlink and pyserial, pinned here.
+# the modules the tests load import is pymavlink and pyserial, pinned here. rasterio and pyproj
+# (wheels with GDAL and PROJ inside) write and read the rasters of the GDAL cross-check
+# (tests/dem/test_gdal.py).
 PINS=(
     "pymavlink==2.4.50"
     "numpy==2.4.6"
@@ -19,6 +21,8 @@ PINS=(
     "pytest==9.2.0"
     "pyserial==3.5"
     "setuptools==84.2.1"
+    "rasterio==1.4.4"
+    "pyproj==3.7.2"
 )
 NODEPS_PINS=("MAVProxy==1.8.75")
 
