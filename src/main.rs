@@ -91,6 +91,11 @@ enum Command {
         mission: PathBuf,
         #[command(flatten)]
         wind: WindArg,
+        /// Instead of the summary, print the terrain's height at each point of this CSV (a
+        /// header naming `x` and `y`, local metres) as CSV `x,y,height_m`, as the planner
+        /// reads the ground (a raster resampled onto the local frame).
+        #[arg(long, value_name = "POINTS.csv")]
+        heights: Option<PathBuf>,
     },
     /// Build the MDP of a mission, solve it by value iteration, write the policy file.
     Plan {
@@ -367,10 +372,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!("wrote {}", output.display());
             Ok(())
         }
-        Command::Check { mission, wind } => {
+        Command::Check {
+            mission,
+            wind,
+            heights,
+        } => {
             let rule = wind.rule()?;
             let m = mission::load(&mission)?;
-            print!("{}", cli::check::summary(&m, &mission, rule.as_ref()));
+            match heights {
+                Some(points) => print!("{}", cli::heights::heights(&m.terrain, &points)?),
+                None => print!("{}", cli::check::summary(&m, &mission, rule.as_ref())),
+            }
             Ok(())
         }
         Command::Plan {
@@ -657,6 +669,7 @@ fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<WindRuleError>().is_some()
             || c.downcast_ref::<cli::policy::ProbeError>().is_some()
             || c.downcast_ref::<cli::inspect::InspectError>().is_some()
+            || c.downcast_ref::<cli::heights::HeightsError>().is_some()
             || c.downcast_ref::<leeway::daemon::ConfigError>().is_some()
             || c.downcast_ref::<cli::eval::EvalError>()
                 .is_some_and(cli::eval::EvalError::is_input)

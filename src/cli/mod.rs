@@ -6,6 +6,7 @@
 //! - [`gcs_map`]: `leeway policy map`: the JSON a ground-station map reads.
 //! - [`inspect`]: `leeway mdp inspect`: one (state, action) in full.
 //! - [`check`]: `leeway check`: the one-screen mission summary.
+//! - [`heights`]: `leeway check --heights`: the terrain's heights at given points.
 //! - [`eval`]: `leeway eval`: the paper's experiment (plan, fly the matrix, table, figures).
 //! - [`plot_policy`]: `leeway plot policy`: one (ψ, ψ̇) slice of a policy.
 //! - [`plot_track`]: `leeway plot track`: a flown track from a CSV over the mission.
@@ -23,6 +24,7 @@ pub mod export;
 pub mod fly;
 pub mod gcs_map;
 pub mod geojson;
+pub mod heights;
 pub mod inspect;
 pub mod plan;
 pub mod plot_policy;
