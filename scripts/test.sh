@@ -13,6 +13,9 @@ step "Python venv with pymavlink and leeway-gcs (tests/pyenv.sh)"
 bash tests/pyenv.sh
 export LEEWAY_PYTHON="$PWD/.venv/bin/python"
 
+step "documentation links (scripts/check-links.py: every relative link and anchor resolves)"
+python3 scripts/check-links.py
+
 step "cargo fmt --check"
 cargo fmt --all -- --check
 
