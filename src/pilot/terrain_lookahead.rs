@@ -72,8 +72,9 @@ impl Track {
 
     /// The ground along the next `horizon_s` of the track, from the vehicle (t = 0) on, at
     /// [`SAMPLE_STEP_M`] or the terrain's finer spacing, each the highest of the track and
-    /// [`LATERAL_MARGIN_M`] either side.
-    fn samples(&self, terrain: &dyn HeightMap) -> Vec<Sample> {
+    /// [`LATERAL_MARGIN_M`] either side. An iterator, not a list: the guard judges it at every
+    /// telemetry message, in the control loop, and nothing is allocated for it.
+    fn samples<'a>(&self, terrain: &'a dyn HeightMap) -> impl Iterator<Item = Sample> + 'a {
         let v = self.speed();
         let horizon = if self.horizon_s.is_finite() {
             self.horizon_s.max(0.0)
@@ -85,45 +86,40 @@ impl Track {
             .resolution()
             .filter(|r| r.is_finite() && *r > 0.0)
             .map_or(SAMPLE_STEP_M, |r| r.min(SAMPLE_STEP_M));
-        if length < 1e-9 {
-            return vec![Sample {
-                t_s: 0.0,
-                ground_m: terrain.height(self.x, self.y),
-            }];
-        }
         let [vn, ve, _] = self.velocity_ned;
-        let (un, ue) = (vn / v, ve / v);
+        // Standing still (or no finite velocity): the one sample under the vehicle.
+        let (un, ue, n) = if length < 1e-9 {
+            (0.0, 0.0, 0)
+        } else {
+            (vn / v, ve / v, (length / step).ceil() as usize)
+        };
         // Square to the track (a quarter turn of the direction of travel).
         let (ln, le) = (-ue * LATERAL_MARGIN_M, un * LATERAL_MARGIN_M);
-        let n = (length / step).ceil() as usize;
-        (0..=n)
-            .map(|k| {
-                let s = (k as f64 * step).min(length);
-                let (px, py) = (self.x + un * s, self.y + ue * s);
-                let ground_m = terrain
+        let (x, y) = (self.x, self.y);
+        (0..=n).map(move |k| {
+            let s = (k as f64 * step).min(length);
+            let (px, py) = (x + un * s, y + ue * s);
+            let ground_m = if n == 0 {
+                terrain.height(px, py)
+            } else {
+                terrain
                     .height(px, py)
                     .max(terrain.height(px + ln, py + le))
-                    .max(terrain.height(px - ln, py - le));
-                Sample {
-                    t_s: s / v,
-                    ground_m,
-                }
-            })
-            .collect()
+                    .max(terrain.height(px - ln, py - le))
+            };
+            Sample {
+                t_s: if n == 0 { 0.0 } else { s / v },
+                ground_m,
+            }
+        })
     }
 
     /// The highest ground along the track, never below the ground under the vehicle now
     /// (falling ground ahead does not lower the target), m.
     pub fn highest_ground(&self, terrain: &dyn HeightMap) -> f64 {
         self.samples(terrain)
-            .iter()
             .map(|s| s.ground_m)
             .fold(terrain.height(self.x, self.y), f64::max)
-    }
-
-    /// The height target: the highest ground along the track plus `cruise_agl_m`, m.
-    pub fn height_target(&self, terrain: &dyn HeightMap, cruise_agl_m: f64) -> f64 {
-        self.highest_ground(terrain) + cruise_agl_m
     }
 
     /// The lowest clearance along the track, m: the vehicle's height, climbing from now on at
@@ -133,7 +129,6 @@ impl Track {
     pub fn lowest_clearance(&self, terrain: &dyn HeightMap, up_mps: f64) -> f64 {
         let up = if up_mps.is_finite() { up_mps } else { 0.0 };
         self.samples(terrain)
-            .iter()
             .map(|s| self.height_m + up * s.t_s - s.ground_m)
             .fold(f64::INFINITY, f64::min)
     }
@@ -192,14 +187,14 @@ mod tests {
         // 10 m short of the ramp at 1 m/s north, 20 s ahead: 10 m of ramp, 3 m of rise.
         let t = track(-10.0, [1.0, 0.0, 0.0], 20.0);
         assert!((t.highest_ground(&ramp) - 3.0).abs() < 1e-9);
-        assert!((t.height_target(&ramp, 5.0) - 8.0).abs() < 1e-9);
+        assert!((t.highest_ground(&ramp) + 5.0 - 8.0).abs() < 1e-9);
         // The same vehicle drifting backwards (south, the wind stronger than its airspeed)
         // flies away from the ramp: the ground under it is the target.
         let back = track(-10.0, [-0.5, 0.0, 0.0], 20.0);
-        assert_eq!(back.height_target(&ramp, 5.0), 5.0);
+        assert_eq!(back.highest_ground(&ramp) + 5.0, 5.0);
         // Hovering: the ground under it.
         let still = track(4.0, [0.0, 0.0, 0.0], 20.0);
-        assert!((still.height_target(&ramp, 5.0) - 6.2).abs() < 1e-9);
+        assert!((still.highest_ground(&ramp) + 5.0 - 6.2).abs() < 1e-9);
     }
 
     #[test]
@@ -207,10 +202,10 @@ mod tests {
         let ramp = Ramp { slope: 0.3 };
         // On the ramp, flying down it (south): the ground under the vehicle is the highest.
         let t = track(20.0, [-1.0, 0.0, 0.0], 30.0);
-        assert!((t.height_target(&ramp, 5.0) - 11.0).abs() < 1e-9);
+        assert!((t.highest_ground(&ramp) + 5.0 - 11.0).abs() < 1e-9);
         // And a horizon that is not a number looks at the ground under the vehicle only.
         let nan = track(20.0, [f64::NAN, 0.0, 0.0], f64::NAN);
-        assert!((nan.height_target(&ramp, 5.0) - 11.0).abs() < 1e-9);
+        assert!((nan.highest_ground(&ramp) + 5.0 - 11.0).abs() < 1e-9);
     }
 
     #[test]
@@ -269,7 +264,7 @@ mod tests {
             }
         }
         let t = track(0.0, [0.5, 0.0, 0.0], 3.0);
-        let s = t.samples(&Fine);
+        let s: Vec<Sample> = t.samples(&Fine).collect();
         assert_eq!(s.len(), 7, "1.5 m in 0.25 m steps, both ends");
         assert!((s[6].t_s - 3.0).abs() < 1e-12);
         assert!((s[6].ground_m - 1.5).abs() < 1e-12);
