@@ -4,7 +4,7 @@
 use crate::support::*;
 use leeway::daemon::{RawFlyConfig, StartError};
 use leeway::link::dialect::*;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 /// A valid frame cut short, a bad checksum and plain junk.
@@ -220,14 +220,31 @@ async fn a_vehicle_that_restarts_or_loses_its_position_is_stood_down_and_told() 
             .unwrap();
         let first_ms = first_ms.unwrap_or(now_ms + 50);
         let injected = std::time::Instant::now();
+        // The fault lasts until the daemon has said so (as a restarted FC's new clock or a
+        // lost estimator's NaN does), bounded at 10 s: a control loop starved for a few
+        // hundred ms on a loaded machine still sees it, which a fixed burst did not (CI).
+        let told_flag = AtomicBool::new(false);
         relay.cut.store(true, Ordering::Relaxed);
-        for k in 0..5u32 {
-            relay.inject(&vehicle_position(first_ms + 40 * k, x)).await;
-            tokio::time::sleep(Duration::from_millis(40)).await;
-        }
+        let inject = async {
+            for k in 0..250u32 {
+                if told_flag.load(Ordering::Relaxed) {
+                    break;
+                }
+                relay.inject(&vehicle_position(first_ms + 40 * k, x)).await;
+                tokio::time::sleep(Duration::from_millis(40)).await;
+            }
+        };
+        let listen = gcs.until(10.0, |m| {
+            let hit = is_text(m, text);
+            if hit {
+                told_flag.store(true, Ordering::Relaxed);
+            }
+            hit
+        });
+        let ((), was_told) = tokio::join!(inject, listen);
         relay.cut.store(false, Ordering::Relaxed);
         assert!(
-            gcs.until(10.0, |m| is_text(m, text)).await,
+            was_told,
             "round {round}: no `{text}`: {:?}",
             gcs.statustexts()
         );
