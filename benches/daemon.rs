@@ -31,7 +31,7 @@ fn state(t: f64) -> VehicleState {
 
 fn bench(c: &mut Criterion) {
     let m = leeway::mission::load(Path::new("mission/paper-hills.toml")).unwrap();
-    let tables = MissionTables::new(&m, None);
+    let tables = MissionTables::new(&m, None).unwrap();
     let p = Problem::from_mission(&m, &tables).unwrap();
     let values = vec![0.0; p.grid.len()];
     for rule in [Rule::Paper, Rule::Expected] {

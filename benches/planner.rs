@@ -74,7 +74,7 @@ fn paper_mission(c: &mut Criterion) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/mission/paper-hills.toml");
     let m = leeway::mission::load(std::path::Path::new(path)).unwrap();
     let rule = "terrain:0.4".parse().unwrap();
-    let t = leeway::mdp::MissionTables::new(&m, Some(&rule));
+    let t = leeway::mdp::MissionTables::new(&m, Some(&rule)).unwrap();
     let p = Problem::from_mission(&m, &t).unwrap();
     let settings = SolverSettings::new(m.rewards.epsilon);
     let model = Model::build(&p);

@@ -42,7 +42,7 @@ fn big() -> Mission {
 /// and reads only the current policy's wind, obstacle cells and solver settings).
 fn current(m: &Mission) -> Policy {
     let rule = "terrain:0.4".parse().unwrap();
-    let t = MissionTables::new(m, Some(&rule));
+    let t = MissionTables::new(m, Some(&rule)).unwrap();
     let p = Problem::from_mission(m, &t).unwrap();
     let n = m.grid.len();
     let solution = Solution {

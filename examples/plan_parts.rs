@@ -15,7 +15,7 @@ fn main() {
     let m = leeway::mission::load(std::path::Path::new(path)).expect("the bundled mission");
     let wind = std::env::args().nth(1).unwrap_or("terrain:0.4".into());
     let rule = wind.parse().expect("a planning wind such as terrain:0.4");
-    let t = MissionTables::new(&m, Some(&rule));
+    let t = MissionTables::new(&m, Some(&rule)).unwrap();
     let p = Problem::from_mission(&m, &t).expect("the bundled mission's problem");
     let settings = SolverSettings::new(m.rewards.epsilon);
     let names = ["build", "tables", "moves", "init", "sweeps", "total"];

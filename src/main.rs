@@ -472,7 +472,7 @@ fn mdp_command(command: MdpCommand) -> anyhow::Result<()> {
     } = command;
     let rule = wind.rule()?;
     let m = mission::load(&mission)?;
-    let tables = MissionTables::new(&m, rule.as_ref());
+    let tables = MissionTables::new(&m, rule.as_ref())?;
     let problem = Problem::from_mission(&m, &tables)?;
     let cell = cli::inspect::parse_state(&state, &problem.grid)?;
     let action = cli::inspect::parse_action(&action)?;
@@ -558,7 +558,7 @@ fn plan(
 
 fn plot_wind(m: &Mission, rule: Option<&WindRule>, output: &Path) -> anyhow::Result<()> {
     let rule = rule.unwrap_or(&m.wind);
-    let field = m.designated_wind(Some(rule));
+    let field = m.designated_wind(Some(rule))?;
     let title = format!(
         "{}: designated wind {rule}, {} of {} cells calm",
         m.name,
@@ -667,6 +667,7 @@ fn exit_code(e: &anyhow::Error) -> u8 {
     let bad_input = e.chain().any(|c| {
         c.downcast_ref::<MissionError>().is_some()
             || c.downcast_ref::<WindRuleError>().is_some()
+            || c.downcast_ref::<leeway::wind::FlowError>().is_some()
             || c.downcast_ref::<cli::policy::ProbeError>().is_some()
             || c.downcast_ref::<cli::inspect::InspectError>().is_some()
             || c.downcast_ref::<cli::heights::HeightsError>().is_some()

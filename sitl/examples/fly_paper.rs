@@ -18,7 +18,7 @@ fn main() -> anyhow::Result<()> {
         .parse()
         .map_err(anyhow::Error::msg)?;
     let m = leeway::mission::load(Path::new("mission/paper-hills.toml"))?;
-    let tables = MissionTables::new(&m, Some(&plan_wind.parse()?));
+    let tables = MissionTables::new(&m, Some(&plan_wind.parse()?))?;
     let problem = Problem::from_mission(&m, &tables)?;
     let model = Model::build(&problem);
     let sol = solve(

@@ -19,7 +19,7 @@ use std::path::Path;
 fn flight(truth: &str, turbulence: bool, wind_report: bool) -> (Flight, Vec<[f64; 2]>) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let m = leeway::mission::load(&root.join("mission/paper-hills.toml")).unwrap();
-    let tables = MissionTables::new(&m, Some(&"terrain:0.4".parse().unwrap()));
+    let tables = MissionTables::new(&m, Some(&"terrain:0.4".parse().unwrap())).unwrap();
     let problem = Problem::from_mission(&m, &tables).unwrap();
     let settings = SolverSettings {
         epsilon: m.rewards.epsilon,

@@ -40,7 +40,7 @@ fn flight(m: &Mission, problem: &Problem, values: &[f64], start: &str, rule: Rul
 #[test]
 fn terrain_policy_reaches_the_goal_from_both_starts_with_both_rules() {
     let m = mission();
-    let tables = MissionTables::new(&m, Some(&"terrain:0.4".parse().unwrap()));
+    let tables = MissionTables::new(&m, Some(&"terrain:0.4".parse().unwrap())).unwrap();
     let v = values(&m, &tables);
     let problem = Problem::from_mission(&m, &tables).unwrap();
     for rule in [Rule::Paper, Rule::Expected] {
@@ -69,7 +69,7 @@ fn terrain_policy_reaches_the_goal_from_both_starts_with_both_rules() {
 #[test]
 fn every_logged_decision_follows_from_the_telemetry_logged_with_it() {
     let m = mission();
-    let tables = MissionTables::new(&m, Some(&"terrain:0.4".parse().unwrap()));
+    let tables = MissionTables::new(&m, Some(&"terrain:0.4".parse().unwrap())).unwrap();
     let v = values(&m, &tables);
     let problem = Problem::from_mission(&m, &tables).unwrap();
     let f = flight(&m, &problem, &v, "I", Rule::Paper);
@@ -116,7 +116,7 @@ fn every_logged_decision_follows_from_the_telemetry_logged_with_it() {
 #[test]
 fn entering_an_obstacle_cell_ends_the_flight_between_decisions() {
     let m = mission();
-    let mut tables = MissionTables::new(&m, None);
+    let mut tables = MissionTables::new(&m, None).unwrap();
     let g = m.grid;
     let ix = g.x.index_of(85.0).unwrap();
     for y in [-5.0, 5.0, 15.0] {

@@ -32,7 +32,7 @@ fn flight(m: &Mission, rule: Rule, seed: Option<u64>) -> Flight {
 }
 
 fn flight_in(m: &Mission, truth: &str, rule: Rule, seed: Option<u64>) -> Flight {
-    let tables = MissionTables::new(m, None);
+    let tables = MissionTables::new(m, None).unwrap();
     let problem = Problem::from_mission(m, &tables).unwrap();
     let settings = SolverSettings {
         epsilon: m.rewards.epsilon,

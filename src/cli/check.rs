@@ -68,13 +68,20 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
     };
     let _ = writeln!(s, "terrain      {terrain}");
     let rule = wind.unwrap_or(&m.wind);
-    let field = m.designated_wind(Some(rule));
-    let _ = writeln!(
-        s,
-        "wind         {rule}: {} of {} cells calm",
-        field.calm_cells(),
-        g.xy_len()
-    );
+    match m.designated_wind(Some(rule)) {
+        Ok(field) => {
+            let _ = writeln!(
+                s,
+                "wind         {rule}: {} of {} cells calm{}",
+                field.calm_cells(),
+                g.xy_len(),
+                sinking(rule, &field)
+            );
+        }
+        Err(e) => {
+            let _ = writeln!(s, "wind         {rule}: {e}");
+        }
+    }
     let datum = if m.site.is_some() { " AMSL" } else { "" };
     let (gx, gy) = m.goal_cell();
     let _ = writeln!(
@@ -192,4 +199,23 @@ fn plane(base: f64, sx: f64, x0: f64, sy: f64, y0: f64) -> String {
     } else {
         terms.join(" + ")
     }
+}
+
+/// For a flow wind, its strongest sinking air at cruise height and how many cells sink.
+fn sinking(rule: &WindRule, field: &crate::wind::CellWind) -> String {
+    if !matches!(rule, WindRule::Flow { .. }) {
+        return String::new();
+    }
+    let w = field.vertical();
+    let least = w.iter().copied().fold(0.0, f64::min);
+    let sinking = w.iter().filter(|v| **v < 0.0).count();
+    let fastest = field
+        .cells()
+        .iter()
+        .map(|f| f[0].hypot(f[1]))
+        .fold(0.0, f64::max);
+    format!(
+        "; fastest {fastest:.2} m/s, air sinks in {sinking} cells (at most {:.2} m/s)",
+        -least
+    )
 }

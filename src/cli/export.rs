@@ -38,6 +38,8 @@ pub enum ExportError {
     HeadingOutside { psi: f64, lo: f64, hi: f64 },
     #[error("policy: {0}")]
     Policy(String),
+    #[error(transparent)]
+    Flow(#[from] crate::wind::FlowError),
     #[error("cannot write {path}: {source}")]
     Write {
         path: PathBuf,
@@ -211,7 +213,7 @@ pub fn export(
                 .wind_rule
                 .map_or_else(|| "policy".to_string(), |r| r.to_string()),
         ),
-        None => (mission.designated_wind(None), mission.wind.to_string()),
+        None => (mission.designated_wind(None)?, mission.wind.to_string()),
     };
     let slice = match policy {
         Some(p) => {

@@ -25,14 +25,26 @@ pub enum PlanError {
     Policy(#[from] PolicyError),
     #[error(transparent)]
     Problem(#[from] crate::mdp::ProblemError),
+    #[error(transparent)]
+    Flow(#[from] crate::wind::FlowError),
 }
 
 /// The policy at `path` if it was planned for `mission` (its digest) under `wind`: the
 /// evaluation and the demo reuse it instead of planning again.
+///
+/// The mission digest leaves out what only the flow rule reads (the roughness, the reference
+/// and cruise heights), so a `flow` policy is reused only when its wind is the one the
+/// mission designates now (one flow solve, well under a second for the shipped missions).
 pub fn cached(path: &Path, mission: &crate::mission::Mission, wind: &WindRule) -> Option<Policy> {
     policy::load(path, Some(&mission.canonical_digest()))
         .ok()
         .filter(|p| p.meta.wind_rule == Some(*wind))
+        .filter(|p| match wind {
+            WindRule::Flow { .. } => mission
+                .designated_wind(Some(wind))
+                .is_ok_and(|f| f.cells() == p.wind.as_slice()),
+            WindRule::Uniform { .. } | WindRule::Terrain { .. } => true,
+        })
 }
 
 /// How `plan` reports progress.
@@ -162,7 +174,7 @@ pub fn plan_mission(
     output: &Path,
     progress: Progress,
 ) -> Result<(Policy, PlanReport), PlanError> {
-    let tables = crate::mdp::MissionTables::new(mission, rule);
+    let tables = crate::mdp::MissionTables::new(mission, rule)?;
     let problem = Problem::from_mission(mission, &tables)?;
     run(
         &problem,

@@ -5,7 +5,7 @@
 
 use super::problem::{Problem, ProblemError};
 use crate::mission::Mission;
-use crate::wind::WindRule;
+use crate::wind::{FlowError, WindRule};
 
 /// The per-x-y-cell tables of a mission under one planning wind.
 #[derive(Debug, Clone, PartialEq)]
@@ -14,19 +14,30 @@ pub struct MissionTables {
     pub wind_rule: WindRule,
     /// Designated wind `[fx, fy]` per x-y cell, layout `grid.xy_index(ix, iy)`.
     pub wind: Vec<[f64; 2]>,
+    /// Its vertical part `w` (m/s, up) per x-y cell, same layout; empty for a horizontal
+    /// wind (the paper's rules).
+    pub vertical: Vec<f64>,
     /// Obstacle x-y cells, same layout.
     pub blocked: Vec<bool>,
 }
 
 impl MissionTables {
     /// The tables of `mission` with the planning wind `rule` (the mission's own when `None`).
-    pub fn new(mission: &Mission, rule: Option<&WindRule>) -> Self {
+    /// Only a `flow` rule can fail ([`FlowError`]).
+    pub fn new(mission: &Mission, rule: Option<&WindRule>) -> Result<Self, FlowError> {
         let wind_rule = *rule.unwrap_or(&mission.wind);
-        MissionTables {
+        let field = mission.designated_wind(Some(&wind_rule))?;
+        let vertical = if matches!(wind_rule, WindRule::Flow { .. }) {
+            field.vertical().to_vec()
+        } else {
+            Vec::new()
+        };
+        Ok(MissionTables {
             wind_rule,
-            wind: mission.designated_wind(Some(&wind_rule)).cells().to_vec(),
+            wind: field.cells().to_vec(),
+            vertical,
             blocked: mission.obstacle_cells(),
-        }
+        })
     }
 }
 
@@ -36,7 +47,7 @@ impl<'a> Problem<'a> {
         mission: &'a Mission,
         tables: &'a MissionTables,
     ) -> Result<Self, ProblemError> {
-        Problem::new(
+        let p = Problem::new(
             mission.grid,
             mission.vehicle,
             mission.rewards,
@@ -44,7 +55,12 @@ impl<'a> Problem<'a> {
             &tables.wind,
             mission.goal_cell(),
             &tables.blocked,
-        )
+        )?;
+        if tables.vertical.is_empty() {
+            Ok(p)
+        } else {
+            p.with_vertical_wind(&tables.vertical)
+        }
     }
 }
 
@@ -56,12 +72,12 @@ mod tests {
     #[test]
     fn paper_mission_becomes_a_problem_with_its_calm_cells() {
         let m = crate::mission::load(Path::new("mission/paper-hills.toml")).unwrap();
-        let t = MissionTables::new(&m, None);
+        let t = MissionTables::new(&m, None).unwrap();
         let p = Problem::from_mission(&m, &t).unwrap();
         assert_eq!(p.grid.len(), 56_000);
         assert_eq!(p.goal_xy, (0, 9));
         assert_eq!(t.wind.iter().filter(|f| **f == [0.0, 0.0]).count(), 88);
-        let u = MissionTables::new(&m, Some(&"uniform:0.2".parse().unwrap()));
+        let u = MissionTables::new(&m, Some(&"uniform:0.2".parse().unwrap())).unwrap();
         assert!(u
             .wind
             .iter()

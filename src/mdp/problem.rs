@@ -25,6 +25,9 @@ pub struct Problem<'a> {
     pub goal_xy: (usize, usize),
     /// Obstacle x-y cells (absorbing), layout `grid.xy_index(ix, iy)`.
     pub blocked_xy: &'a [bool],
+    /// The designated wind's vertical part `w` (m/s, up) per x-y cell, same layout; `None`
+    /// for a horizontal wind (the paper's rules). Set with [`Problem::with_vertical_wind`].
+    pub vertical: Option<&'a [f64]>,
 }
 
 /// Why a [`Problem`] cannot be planned.
@@ -36,6 +39,10 @@ pub enum ProblemError {
     BlockedLength { expected: usize, found: usize },
     #[error("wind at x-y cell ({ix}, {iy}) is not finite")]
     NonFiniteWind { ix: usize, iy: usize },
+    #[error("vertical wind table has {found} cells, expected nx*ny = {expected}")]
+    VerticalLength { expected: usize, found: usize },
+    #[error("vertical wind at x-y cell ({ix}, {iy}) is not finite")]
+    NonFiniteVertical { ix: usize, iy: usize },
     #[error("goal cell ({ix}, {iy}) is outside the {nx} x {ny} x-y grid")]
     GoalOutside {
         ix: usize,
@@ -201,6 +208,29 @@ impl<'a> Problem<'a> {
             wind,
             goal_xy,
             blocked_xy,
+            vertical: None,
+        })
+    }
+
+    /// The same problem with a vertical wind `w` (m/s, up) per x-y cell, checked like the
+    /// horizontal one (one finite value per cell).
+    pub fn with_vertical_wind(self, w: &'a [f64]) -> Result<Self, ProblemError> {
+        let xy = self.grid.xy_len();
+        if w.len() != xy {
+            return Err(ProblemError::VerticalLength {
+                expected: xy,
+                found: w.len(),
+            });
+        }
+        if let Some(i) = w.iter().position(|v| !v.is_finite()) {
+            return Err(ProblemError::NonFiniteVertical {
+                ix: i / self.grid.y.n,
+                iy: i % self.grid.y.n,
+            });
+        }
+        Ok(Problem {
+            vertical: Some(w),
+            ..self
         })
     }
 
@@ -210,13 +240,20 @@ impl<'a> Problem<'a> {
         wind_at(&self.grid, self.wind, x, y)
     }
 
-    /// The vertical part `w` (m/s, up) of the designated wind at a point: 0, because both
-    /// designation rules (spec "Designated wind": uniform, terrain) give a horizontal field,
-    /// and so does a per-cell field given as `[fx, fy]`. A wind source with a vertical part
-    /// (a flow field's `w`) is read here, and the climb check ([`super::climb_demand`]) counts
-    /// its sinking air.
-    pub fn vertical_wind_at(&self, _x: f64, _y: f64) -> f64 {
-        0.0
+    /// The vertical part `w` (m/s, up) of the designated wind at a point: its x-y cell's
+    /// value, the nearest cell's outside the area (as [`Problem::wind_at`]). 0 for a
+    /// horizontal wind: the paper's rules (spec "Designated wind": uniform, terrain) and a
+    /// per-cell field given as `[fx, fy]`. The `flow` rule's sampled `w` is read here, and the
+    /// climb check ([`super::climb_demand`]) counts its sinking air.
+    pub fn vertical_wind_at(&self, x: f64, y: f64) -> f64 {
+        match self.vertical {
+            None => 0.0,
+            Some(w) => {
+                w[self
+                    .grid
+                    .xy_index(self.grid.x.clamped_index(x), self.grid.y.clamped_index(y))]
+            }
+        }
     }
 }
 
@@ -284,5 +321,31 @@ mod tests {
         assert_eq!(p.wind_at(15.0, 15.0), [3.0, 0.0]);
         assert_eq!(p.wind_at(-50.0, 15.0), [1.0, 0.0]);
         assert_eq!(p.wind_at(99.0, -3.0), [4.0, 0.0]);
+    }
+
+    #[test]
+    fn vertical_wind_is_its_cells_and_zero_without_one() {
+        let (g, v, t) = parts();
+        let wind = vec![[0.0, 0.0]; 6];
+        let blocked = vec![false; 6];
+        let p = Problem::new(g, v, Rewards::default(), &t, &wind, (0, 0), &blocked).unwrap();
+        assert_eq!(p.vertical_wind_at(15.0, 15.0), 0.0);
+        let w: Vec<f64> = (0..6).map(|i| -0.1 * i as f64).collect();
+        let pw = p.with_vertical_wind(&w).unwrap();
+        assert_eq!(pw.vertical_wind_at(15.0, 15.0), w[3]);
+        assert_eq!(pw.vertical_wind_at(-50.0, 15.0), w[1]);
+        assert_eq!(
+            p.with_vertical_wind(&w[..5]).err(),
+            Some(ProblemError::VerticalLength {
+                expected: 6,
+                found: 5
+            })
+        );
+        let mut bad = w.clone();
+        bad[5] = f64::INFINITY;
+        assert_eq!(
+            p.with_vertical_wind(&bad).err(),
+            Some(ProblemError::NonFiniteVertical { ix: 2, iy: 1 })
+        );
     }
 }

@@ -683,7 +683,7 @@ fn paper_mission_policies_are_unchanged_and_match_jacobi() {
         ),
     ];
     for (rule, digest) in expected {
-        let t = crate::mdp::MissionTables::new(&m, Some(&rule.parse().unwrap()));
+        let t = crate::mdp::MissionTables::new(&m, Some(&rule.parse().unwrap())).unwrap();
         let p = Problem::from_mission(&m, &t).unwrap();
         let model = Model::build(&p);
         let eps = m.rewards.epsilon;
@@ -722,7 +722,7 @@ fn steep_pairs(mission: &str) -> [usize; 3] {
     m.vehicle.climb_mps = Vehicle::DEFAULT_CLIMB_MPS;
     [SteepRule::Paper, SteepRule::Climb, SteepRule::Both].map(|rule| {
         m.rewards.steep_rule = rule;
-        let t = crate::mdp::MissionTables::new(&m, None);
+        let t = crate::mdp::MissionTables::new(&m, None).unwrap();
         let p = Problem::from_mission(&m, &t).unwrap();
         let tables = Tables::new(&p);
         let g = tables.grid;

@@ -5,7 +5,7 @@
 use super::error::{Location, MissionError};
 use super::obstacle::polygon_area;
 use super::raw::{RawAxis, RawMission, RawObstacle, RawPoint, RawSite, RawTerrain};
-use super::{Mission, Obstacle, Rewards, Site, Start, SteepRule, Vehicle};
+use super::{FlowGround, Mission, Obstacle, Rewards, Site, Start, SteepRule, Vehicle};
 use crate::grid::{Axis, Grid};
 use crate::terrain::raster::{Extent, RasterError};
 use crate::terrain::resample::resample;
@@ -31,6 +31,7 @@ pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, Missio
     let site = raw.site.as_ref().map(|s| c.site(s)).transpose()?;
     let terrain = c.terrain(&raw.terrain, &grid, site.as_ref())?;
     let wind = c.wind(&raw)?;
+    let flow_ground = c.flow_ground(&raw)?;
     let obstacles = raw
         .obstacles
         .iter()
@@ -92,6 +93,7 @@ pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, Missio
         vehicle,
         terrain,
         wind,
+        flow_ground,
         destination,
         starts,
         obstacles,
@@ -526,12 +528,38 @@ impl Checker<'_> {
         match w.rule.as_str() {
             "uniform" => Ok(WindRule::Uniform { speed, towards_deg }),
             "terrain" => Ok(WindRule::Terrain { speed, towards_deg }),
+            "flow" => Ok(WindRule::Flow { speed, towards_deg }),
             other => Err(self.invalid(
                 "wind.rule",
                 format!("is \"{other}\""),
-                "\"uniform\" or \"terrain\"",
+                "\"uniform\", \"terrain\" or \"flow\"",
             )),
         }
+    }
+
+    /// `wind.roughness_m` and `wind.reference_agl` (read by the `flow` rule; checked for
+    /// every rule, because `--wind flow:...` may plan any mission with them).
+    fn flow_ground(&self, raw: &RawMission) -> Result<FlowGround, MissionError> {
+        let w = &raw.wind;
+        let roughness_m = match w.roughness_m {
+            None => crate::wind::flow::DEFAULT_ROUGHNESS_M,
+            Some(z0) => self.positive("wind.roughness_m", z0, "metres")?,
+        };
+        let reference_agl = match w.reference_agl {
+            None => None,
+            Some(z) if z.is_finite() && z > roughness_m => Some(z),
+            Some(z) => {
+                return Err(self.invalid(
+                    "wind.reference_agl",
+                    format!("is {}", num(z)),
+                    "a height above ground above wind.roughness_m (metres)",
+                ))
+            }
+        };
+        Ok(FlowGround {
+            roughness_m,
+            reference_agl,
+        })
     }
 
     fn obstacle(&self, i: usize, o: &RawObstacle) -> Result<Obstacle, MissionError> {

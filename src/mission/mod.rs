@@ -14,7 +14,7 @@ pub use site::Site;
 
 use crate::grid::Grid;
 use crate::terrain::Terrain;
-use crate::wind::{designate, CellWind, WindRule};
+use crate::wind::{designate, CellWind, FlowError, FlowSettings, WindRule};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -183,6 +183,16 @@ pub enum Obstacle {
     },
 }
 
+/// The ground under the flow wind (`[wind]` keys, read by the `flow` rule only).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowGround {
+    /// Roughness length `z0` of the log profile, metres (default
+    /// [`crate::wind::flow::DEFAULT_ROUGHNESS_M`], grass).
+    pub roughness_m: f64,
+    /// Height above ground of the free stream's speed, metres; `None`: the cruise height.
+    pub reference_agl: Option<f64>,
+}
+
 /// A validated mission: everything the planner, the pilot and the SITL need.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mission {
@@ -196,6 +206,8 @@ pub struct Mission {
     pub terrain: Terrain,
     /// The wind designation used for planning (may be overridden with `--wind`).
     pub wind: WindRule,
+    /// The ground under the `flow` rule's wind (`[wind] roughness_m`, `reference_agl`).
+    pub flow_ground: FlowGround,
     pub destination: [f64; 2],
     pub starts: Vec<Start>,
     pub obstacles: Vec<Obstacle>,
@@ -244,9 +256,28 @@ impl Mission {
     }
 
     /// The designated wind of `rule` (the mission's own rule when `None`) over this mission's
-    /// grid and terrain.
-    pub fn designated_wind(&self, rule: Option<&WindRule>) -> CellWind {
-        designate(rule.unwrap_or(&self.wind), &self.grid, &self.terrain)
+    /// grid and terrain. Only the `flow` rule can fail (a mesh too large, a solve that does
+    /// not converge).
+    pub fn designated_wind(&self, rule: Option<&WindRule>) -> Result<CellWind, FlowError> {
+        designate(
+            rule.unwrap_or(&self.wind),
+            &self.grid,
+            &self.terrain,
+            &self.flow_settings(),
+        )
+    }
+
+    /// What the `flow` rule reads of this mission: the ground's roughness, the reference
+    /// height of the free stream (the cruise height unless set) and the cruise height.
+    pub fn flow_settings(&self) -> FlowSettings {
+        FlowSettings {
+            roughness_m: self.flow_ground.roughness_m,
+            reference_agl: self
+                .flow_ground
+                .reference_agl
+                .unwrap_or(self.vehicle.cruise_agl),
+            cruise_agl: self.vehicle.cruise_agl,
+        }
     }
 }
 

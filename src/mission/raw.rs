@@ -112,6 +112,10 @@ pub struct RawWind {
     pub speed: f64,
     #[serde(default)]
     pub towards_deg: f64,
+    /// Roughness length of the ground for the `flow` rule's log profile, metres.
+    pub roughness_m: Option<f64>,
+    /// Height above ground at which the `flow` rule's free stream has its speed, metres.
+    pub reference_agl: Option<f64>,
 }
 
 /// `[site]`: the WGS84 anchor of the local frame, and the terrain's height datum.
@@ -196,7 +200,7 @@ crate::impl_table! {
     RawVehicle => "a table with alpha_deg_s2, a_h, period_s, v_x0, cruise_agl and climb_mps",
     RawTerrain => "a terrain table with kind = \"analytic\" or \"raster\"",
     RawHill => "a hill table { x, y, radius, height }",
-    RawWind => "a wind table { rule, speed, towards_deg }",
+    RawWind => "a wind table { rule, speed, towards_deg, roughness_m, reference_agl }",
     RawSite => "a site table { lat_deg, lon_deg, datum, frame }",
     RawPoint => "a point table { x, y } or { lat_deg, lon_deg }",
     RawStart => "a start table { name, x, y, heading_deg } or { name, lat_deg, lon_deg, heading_deg }",

@@ -79,9 +79,9 @@ fn paper_hills_is_the_spec_scenario() {
     assert!(m.obstacles.is_empty());
     assert!(m.obstacle_cells().iter().all(|c| !c));
     assert_eq!(m.rewards, Rewards::default());
-    assert_eq!(m.designated_wind(None).calm_cells(), 88);
+    assert_eq!(m.designated_wind(None).unwrap().calm_cells(), 88);
     let u = "uniform:0.2".parse().unwrap();
-    assert_eq!(m.designated_wind(Some(&u)).calm_cells(), 0);
+    assert_eq!(m.designated_wind(Some(&u)).unwrap().calm_cells(), 0);
 }
 
 #[test]
@@ -96,7 +96,7 @@ fn ridge_raster_example_loads_and_designates() {
     let crest = m.terrain.height(-10.0, 0.0);
     assert!((crest - (25.0 + 0.02 * 102.5)).abs() < 0.5, "{crest}");
     assert!(m.grid.psi_wraps());
-    let w = m.designated_wind(None);
+    let w = m.designated_wind(None).unwrap();
     // The lee of the ridge is calm, the windward side is not.
     let (lee, windward) = (
         m.grid.x.index_of(15.0).unwrap(),
@@ -803,8 +803,8 @@ fn geotiff_terrain_loads_like_the_ascii_grid() {
     let tif = load_text(dir.path(), "r.toml", &toml).unwrap();
     let asc = load(&shipped("ridge.toml")).unwrap();
     assert_eq!(
-        tif.designated_wind(None).cells(),
-        asc.designated_wind(None).cells()
+        tif.designated_wind(None).unwrap().cells(),
+        asc.designated_wind(None).unwrap().cells()
     );
     let e = load_text(
         dir.path(),

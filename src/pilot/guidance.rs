@@ -594,7 +594,7 @@ mod tests {
         static MT: std::sync::OnceLock<(Mission, MissionTables)> = std::sync::OnceLock::new();
         let (m, tables) = MT.get_or_init(|| {
             let m = mission();
-            let tables = MissionTables::new(&m, None);
+            let tables = MissionTables::new(&m, None).unwrap();
             (m, tables)
         });
         Problem::from_mission(m, tables).unwrap()

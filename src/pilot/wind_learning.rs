@@ -30,7 +30,7 @@
 
 use crate::grid::Grid;
 use crate::terrain::HeightMap;
-use crate::wind::{designate, WindRule};
+use crate::wind::{designate_paper, WindRule};
 use serde::{Deserialize, Serialize};
 
 /// How the wind is learned and when a replan is due. The defaults are the ones the daemon
@@ -332,10 +332,11 @@ impl Trigger {
 
 /// Per x-y cell (layout `grid.xy_index`), whether `rule` designates it exposed: the
 /// designation of the same rule with a 1 m/s free stream is not calm there. (The plan's own
-/// wind cannot say so when its speed is 0.) A uniform rule exposes every cell.
+/// wind cannot say so when its speed is 0.) A uniform rule exposes every cell, and so does
+/// the flow rule (no cell of a mass-consistent flow is calm: it has no lee bubble).
 pub fn exposed_cells(rule: &WindRule, grid: &Grid, terrain: &dyn HeightMap) -> Vec<bool> {
     let unit = with_free_stream(rule, 1.0, rule.towards_deg());
-    designate(&unit, grid, terrain)
+    designate_paper(&unit, grid, terrain)
         .cells()
         .iter()
         .map(|f| *f != [0.0, 0.0])
@@ -651,7 +652,7 @@ mod tests {
         let m = crate::mission::load(std::path::Path::new("mission/paper-hills.toml")).unwrap();
         let terrain: WindRule = "terrain:0.4".parse().unwrap();
         let mask = exposed_cells(&terrain, &m.grid, &m.terrain);
-        let calm = designate(&terrain, &m.grid, &m.terrain).calm_cells();
+        let calm = designate_paper(&terrain, &m.grid, &m.terrain).calm_cells();
         assert_eq!(mask.iter().filter(|e| !**e).count(), calm);
         assert_eq!(calm, 88);
         // A zero-speed plan still knows where its lee is.

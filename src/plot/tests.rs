@@ -63,7 +63,7 @@ fn assert_drawn(path: &Path) {
 fn wind_figure_of_the_paper_scenario() {
     let m = shipped("paper-hills.toml");
     let (_keep, dir) = out_dir();
-    let w = m.designated_wind(None);
+    let w = m.designated_wind(None).unwrap();
     let png = dir.join("wind-paper.png");
     plot_wind(&m, &w, &png).unwrap();
     assert_drawn(&png);
@@ -83,7 +83,7 @@ fn wind_figure_of_the_raster_mission_with_obstacles() {
     let png = dir.join("wind-ridge.png");
     plot_wind_titled(
         &m,
-        &m.designated_wind(None),
+        &m.designated_wind(None).unwrap(),
         Some("ridge: terrain:0.4:0"),
         &png,
     )
@@ -161,7 +161,7 @@ fn unknown_extension_is_refused_and_nothing_is_written() {
     let dir = tempfile::tempdir().unwrap();
     for name in ["wind.jpg", "wind"] {
         let p = dir.path().join(name);
-        let e = plot_wind(&m, &m.designated_wind(None), &p).unwrap_err();
+        let e = plot_wind(&m, &m.designated_wind(None).unwrap(), &p).unwrap_err();
         assert!(matches!(e, PlotError::Extension { .. }));
         assert!(e.to_string().contains("expected .png or .svg"), "{e}");
         assert!(!p.exists());
@@ -176,7 +176,7 @@ fn writing_into_a_missing_directory_is_an_io_error() {
     let m = shipped("paper-hills.toml");
     let e = plot_wind(
         &m,
-        &m.designated_wind(None),
+        &m.designated_wind(None).unwrap(),
         Path::new("/nonexistent-dir/wind.png"),
     )
     .unwrap_err();
@@ -187,7 +187,7 @@ fn writing_into_a_missing_directory_is_an_io_error() {
 fn wind_pair_draws_both_fields_side_by_side() {
     let m = shipped("paper-hills.toml");
     let (_keep, dir) = out_dir();
-    let designated = m.designated_wind(None);
+    let designated = m.designated_wind(None).unwrap();
     let actual = crate::wind::CellWind::uniform(&m.grid, [0.55, 0.1]);
     let path = dir.join("wind-pair.png");
     plot_wind_pair(&m, (&designated, "designated"), (&actual, "actual"), &path).unwrap();

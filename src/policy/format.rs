@@ -10,7 +10,7 @@
 //! 52      80        grid: x, y, ψ (°), ψ̇ (°/s) axes, each lo f64, hi f64, n u32
 //! 132     40        vehicle: alpha_deg_s2, a_h, period_s, v_x0, cruise_agl (f64)
 //! 172     48        rewards: goal, out, obstacle, steep, gamma, epsilon (f64)
-//! 220     17        wind rule: kind u8 (0 given per-cell field, 1 uniform, 2 terrain),
+//! 220     17        wind rule: kind u8 (0 given per-cell field, 1 uniform, 2 terrain, 3 flow),
 //!                   speed f64 (m/s), towards_deg f64 (0 for kind 0)
 //! 237     29        solver: scheme u8 (0 Jacobi, 1 Gauss-Seidel), blocks u32 (0 for Jacobi),
 //!                   epsilon f64, max_sweeps u32, sweeps u32, final residual f64
@@ -23,6 +23,10 @@
 //! ...     N         action i8 (-1, 0, +1), state-index order
 //! end-4   4         CRC-32 (IEEE) of every byte before it
 //! ```
+//!
+//! Kind 3 (`flow`) came after version 2 without a new version: the layout is unchanged, and
+//! a build from before it refuses such a file naming the kind. The flow wind's vertical part
+//! is not in the file (the per-cell section holds `[fx, fy]` only).
 //!
 //! Version 1 is the same without the steepness block (the per-cell sections start at 274). It
 //! was written before the climb check existed, so every version-1 policy was planned with the
@@ -86,6 +90,7 @@ pub fn encode(p: &Policy) -> Vec<u8> {
         None => (0u8, 0.0, 0.0),
         Some(WindRule::Uniform { speed, towards_deg }) => (1, speed, towards_deg),
         Some(WindRule::Terrain { speed, towards_deg }) => (2, speed, towards_deg),
+        Some(WindRule::Flow { speed, towards_deg }) => (3, speed, towards_deg),
     };
     b.push(kind);
     b.extend_from_slice(&f64::to_le_bytes(speed));
@@ -327,11 +332,12 @@ fn parse(body: &[u8], version: u32, header_len: usize) -> Result<Policy, PolicyE
         0 => None,
         1 => Some(WindRule::Uniform { speed, towards_deg }),
         2 => Some(WindRule::Terrain { speed, towards_deg }),
+        3 => Some(WindRule::Flow { speed, towards_deg }),
         k => {
             return Err(malformed(
                 "wind rule",
                 at,
-                format!("expected kind 0, 1 or 2, found {k}"),
+                format!("expected kind 0, 1, 2 or 3, found {k}"),
             ))
         }
     };

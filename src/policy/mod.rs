@@ -316,6 +316,9 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
         Some(WindRule::Terrain { speed, towards_deg }) => {
             format!("terrain {speed} m/s towards {towards_deg} deg")
         }
+        Some(WindRule::Flow { speed, towards_deg }) => {
+            format!("flow {speed} m/s towards {towards_deg} deg")
+        }
     };
     let calm = p.wind.iter().filter(|f| f[0] == 0.0 && f[1] == 0.0).count();
     let _ = writeln!(

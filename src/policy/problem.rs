@@ -68,7 +68,7 @@ mod tests {
     #[test]
     fn the_problem_carries_the_policys_wind_and_obstacles_and_checks_the_values() {
         let m = crate::mission::load(std::path::Path::new("mission/paper-hills.toml")).unwrap();
-        let mut tables = MissionTables::new(&m, Some(&"terrain:0.4".parse().unwrap()));
+        let mut tables = MissionTables::new(&m, Some(&"terrain:0.4".parse().unwrap())).unwrap();
         tables.blocked[7] = true;
         let n = m.grid.len();
         let pol = policy(&m, &tables, n);

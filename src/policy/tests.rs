@@ -469,7 +469,7 @@ fn a_policy_written_by_version_1_loads_and_matches_todays_plan() {
     assert_eq!(old.meta.format_version, 1);
     assert_eq!(old.meta.rewards, m.rewards);
     assert_eq!(old.meta.vehicle, m.vehicle);
-    let tables = crate::mdp::MissionTables::new(&m, None);
+    let tables = crate::mdp::MissionTables::new(&m, None).unwrap();
     let p = Problem::from_mission(&m, &tables).unwrap();
     let sol = solve(&Model::build(&p), SolverSettings::new(m.rewards.epsilon));
     assert_eq!(old.actions, sol.actions);

@@ -90,6 +90,8 @@ pub enum ReplanError {
     NotConverged { sweeps: u32 },
     #[error("replan: {0}")]
     Problem(#[from] ProblemError),
+    #[error("replan: {0}")]
+    Flow(#[from] crate::wind::FlowError),
     #[error("the policy does not fit the mission: {0}")]
     Fit(#[from] crate::policy::FitError),
     #[error("replan failed: {0}")]
@@ -147,20 +149,28 @@ pub fn replan(
         validate_destination(mission, current, d)?;
         m.destination = d;
     }
-    let (wind_rule, wind): (Option<WindRule>, Vec<[f64; 2]>) = match request.wind {
-        None => (current.meta.wind_rule, current.wind.clone()),
-        Some(f) => {
-            if !(f.speed.is_finite() && f.speed >= 0.0 && f.towards_deg.is_finite()) {
-                return Err(ReplanError::BadWind {
-                    speed: f.speed,
-                    towards_deg: f.towards_deg,
-                });
+    // The vertical part of a re-designated flow wind; a policy file keeps no vertical part,
+    // so a replan for a new destination alone plans on the horizontal field it holds.
+    let (wind_rule, wind, vertical): (Option<WindRule>, Vec<[f64; 2]>, Vec<f64>) =
+        match request.wind {
+            None => (current.meta.wind_rule, current.wind.clone(), Vec::new()),
+            Some(f) => {
+                if !(f.speed.is_finite() && f.speed >= 0.0 && f.towards_deg.is_finite()) {
+                    return Err(ReplanError::BadWind {
+                        speed: f.speed,
+                        towards_deg: f.towards_deg,
+                    });
+                }
+                let rule = with_free_stream(current.meta.wind_rule.unwrap_or(mission.wind), f);
+                let field = designate(&rule, &m.grid, &m.terrain, &m.flow_settings())?;
+                let vertical = if matches!(rule, WindRule::Flow { .. }) {
+                    field.vertical().to_vec()
+                } else {
+                    Vec::new()
+                };
+                (Some(rule), field.cells().to_vec(), vertical)
             }
-            let rule = with_free_stream(current.meta.wind_rule.unwrap_or(mission.wind), f);
-            let cells = designate(&rule, &m.grid, &m.terrain).cells().to_vec();
-            (Some(rule), cells)
-        }
-    };
+        };
     let problem = Problem::new(
         m.grid,
         m.vehicle,
@@ -170,6 +180,11 @@ pub fn replan(
         m.goal_cell(),
         &current.blocked,
     )?;
+    let problem = if vertical.is_empty() {
+        problem
+    } else {
+        problem.with_vertical_wind(&vertical)?
+    };
     let settings = current.meta.solver;
     let model = Model::build(&problem);
     let solution = ValueIteration::init(&model, settings).run(|_, _| {});
@@ -210,11 +225,7 @@ pub fn value_at(policy: &Policy, s: StatePoint) -> Option<f64> {
 
 /// `rule`'s kind with the free stream `f`.
 pub fn with_free_stream(rule: WindRule, f: FreeStream) -> WindRule {
-    let (speed, towards_deg) = (f.speed, f.towards_deg);
-    match rule {
-        WindRule::Uniform { .. } => WindRule::Uniform { speed, towards_deg },
-        WindRule::Terrain { .. } => WindRule::Terrain { speed, towards_deg },
-    }
+    rule.with_free_stream(f.speed, f.towards_deg)
 }
 
 #[cfg(test)]

@@ -1,6 +1,7 @@
 //! The designated planning wind of paper section IV, read as the spec's "Designated wind"
 //! section fixes it, and the per-cell field it produces.
 
+use super::flow::{designate_flow, FlowError, FlowSettings};
 use super::WindRule;
 use crate::grid::{Axis, Grid};
 use crate::terrain::HeightMap;
@@ -24,6 +25,9 @@ pub struct CellWind {
     y: Axis,
     /// Per x-y cell `[fx, fy]`, layout `Grid::xy_index(ix, iy) = ix*ny + iy`.
     f: Vec<[f64; 2]>,
+    /// Per x-y cell the vertical part `w` (m/s, up), same layout: 0 for the paper's rules,
+    /// the sampled flow for `flow:`.
+    w: Vec<f64>,
 }
 
 impl CellWind {
@@ -33,17 +37,31 @@ impl CellWind {
             x: grid.x,
             y: grid.y,
             f: vec![f; grid.xy_len()],
+            w: vec![0.0; grid.xy_len()],
         }
     }
 
     /// A field from per-cell values in `xy_index` layout; `None` when the length is not
     /// `nx*ny`.
     pub fn from_cells(grid: &Grid, f: Vec<[f64; 2]>) -> Option<Self> {
-        (f.len() == grid.xy_len()).then_some(CellWind {
+        let w = vec![0.0; f.len()];
+        Self::with_vertical(grid, f, w)
+    }
+
+    /// A field from per-cell horizontal and vertical values in `xy_index` layout; `None`
+    /// when either length is not `nx*ny`.
+    pub fn with_vertical(grid: &Grid, f: Vec<[f64; 2]>, w: Vec<f64>) -> Option<Self> {
+        (f.len() == grid.xy_len() && w.len() == grid.xy_len()).then_some(CellWind {
             x: grid.x,
             y: grid.y,
             f,
+            w,
         })
+    }
+
+    /// The vertical part `w` (m/s, up) of every cell, layout `ix*ny + iy`.
+    pub fn vertical(&self) -> &[f64] {
+        &self.w
     }
 
     /// Number of cells along x.
@@ -88,7 +106,26 @@ impl CellWind {
     }
 }
 
-/// The designated wind of a rule over a grid (paper section IV, spec "Designated wind").
+/// The designated wind of a rule over a grid: the paper's rules ([`designate_paper`]) or the
+/// flow wind ([`super::flow::designate_flow`], which reads `flow` and may fail).
+pub fn designate(
+    rule: &WindRule,
+    grid: &Grid,
+    terrain: &dyn HeightMap,
+    flow: &FlowSettings,
+) -> Result<CellWind, FlowError> {
+    match *rule {
+        WindRule::Flow { speed, towards_deg } => {
+            designate_flow(speed, towards_deg, grid, terrain, flow)
+        }
+        WindRule::Uniform { .. } | WindRule::Terrain { .. } => {
+            Ok(designate_paper(rule, grid, terrain))
+        }
+    }
+}
+
+/// The designated wind of one of the paper's rules over a grid (paper section IV, spec
+/// "Designated wind"); horizontal (`w = 0`).
 ///
 /// - `uniform`: `f = U w` in every cell.
 /// - `terrain`: for every cell centre `c`, `Zg` is sampled at `c + k δ w` for every integer
@@ -98,11 +135,14 @@ impl CellWind {
 ///   0.5 m above the higher of the two valleys beside it is ignored. The cell is calm
 ///   (`f = 0`) iff there is a peak strictly upwind (`k < 0`) and `Zg(c)` is lower than the
 ///   nearest such peak; otherwise `f = U w`.
-pub fn designate(rule: &WindRule, grid: &Grid, terrain: &dyn HeightMap) -> CellWind {
+/// - `flow`: not a paper rule; its free stream uniformly (what [`designate`] never returns
+///   for it: callers that only need the paper's rules, such as the lee test of the wind
+///   learning, read this).
+pub fn designate_paper(rule: &WindRule, grid: &Grid, terrain: &dyn HeightMap) -> CellWind {
     let w = rule.direction();
     let free = [rule.speed() * w[0], rule.speed() * w[1]];
     match rule {
-        WindRule::Uniform { .. } => CellWind::uniform(grid, free),
+        WindRule::Uniform { .. } | WindRule::Flow { .. } => CellWind::uniform(grid, free),
         WindRule::Terrain { .. } => {
             let delta = match terrain.resolution() {
                 Some(r) if r > 0.0 && r < SAMPLE_STEP => r,
@@ -119,10 +159,12 @@ pub fn designate(rule: &WindRule, grid: &Grid, terrain: &dyn HeightMap) -> CellW
                     f.push(if calm { [0.0, 0.0] } else { free });
                 }
             }
+            let vertical = vec![0.0; f.len()];
             CellWind {
                 x: grid.x,
                 y: grid.y,
                 f,
+                w: vertical,
             }
         }
     }
@@ -245,7 +287,7 @@ mod tests {
     #[test]
     fn paper_scenario_has_88_calm_cells_of_400() {
         let g = paper_grid();
-        let f = designate(&terrain("terrain:0.4"), &g, &paper_terrain());
+        let f = designate_paper(&terrain("terrain:0.4"), &g, &paper_terrain());
         assert_eq!(f.cells().len(), 400);
         assert_eq!(f.calm_cells(), 88);
         for c in f.cells() {
@@ -262,10 +304,10 @@ mod tests {
     #[test]
     fn uniform_rule_is_u_w_everywhere() {
         let g = paper_grid();
-        let f = designate(&terrain("uniform:0.2:90"), &g, &paper_terrain());
+        let f = designate_paper(&terrain("uniform:0.2:90"), &g, &paper_terrain());
         assert!(f.cells().iter().all(|c| *c == [0.0, 0.2]));
         assert_eq!(f.calm_cells(), 0);
-        let f = designate(&terrain("uniform:0"), &g, &paper_terrain());
+        let f = designate_paper(&terrain("uniform:0"), &g, &paper_terrain());
         assert_eq!(f.calm_cells(), 400);
     }
 
@@ -301,7 +343,7 @@ mod tests {
     fn branch_no_upwind_peak_is_free_stream() {
         // Rising ground all the way downwind: no peak at all.
         let t = Ground(|x: f64, _y: f64| 0.1 * x, None);
-        let f = designate(&terrain("terrain:0.4"), &line_grid(), &t);
+        let f = designate_paper(&terrain("terrain:0.4"), &line_grid(), &t);
         assert_eq!(f.calm_cells(), 0);
     }
 
@@ -320,7 +362,7 @@ mod tests {
             },
             None,
         );
-        let f = designate(&terrain("terrain:0.4"), &line_grid(), &t);
+        let f = designate_paper(&terrain("terrain:0.4"), &line_grid(), &t);
         // Centres 5, 15, 25: no peak upwind. 35..95: peak at 30 upwind; calm while Zg < 10,
         // i.e. until x = 81.25 on the far slope (85 has 11.2, 95 has 14.4).
         assert_eq!(
@@ -340,7 +382,7 @@ mod tests {
             },
             None,
         );
-        let f = designate(&terrain("terrain:0.4"), &line_grid(), &t);
+        let f = designate_paper(&terrain("terrain:0.4"), &line_grid(), &t);
         // Centre 65 (height 0) is behind the low peak at 60 -> calm. Centre 55 (height 0) is
         // behind the high one -> calm. Centre 75 is behind 60 -> calm (0 < 5).
         let p = calm_pattern(&f);
@@ -357,7 +399,7 @@ mod tests {
             },
             None,
         );
-        let p2 = calm_pattern(&designate(&terrain("terrain:0.4"), &line_grid(), &t2));
+        let p2 = calm_pattern(&designate_paper(&terrain("terrain:0.4"), &line_grid(), &t2));
         assert_eq!(
             p2,
             [false, false, true, true, true, true, true, false, false, false]
@@ -379,7 +421,7 @@ mod tests {
             None,
         );
         assert_eq!(
-            designate(&terrain("terrain:0.4"), &line_grid(), &mesa).calm_cells(),
+            designate_paper(&terrain("terrain:0.4"), &line_grid(), &mesa).calm_cells(),
             0
         );
         // A peak at 30 of height 10 and a cell centre at exactly the same height: not calm.
@@ -395,7 +437,7 @@ mod tests {
             },
             None,
         );
-        let p = calm_pattern(&designate(&terrain("terrain:0.4"), &line_grid(), &t));
+        let p = calm_pattern(&designate_paper(&terrain("terrain:0.4"), &line_grid(), &t));
         assert_eq!(
             p,
             [false, false, false, true, true, false, false, false, false, false]
@@ -408,13 +450,13 @@ mod tests {
         // no upwind neighbour, so it is not a peak.
         let t = Ground(|x: f64, _y: f64| 100.0 - x, None);
         assert_eq!(
-            designate(&terrain("terrain:0.4"), &line_grid(), &t).calm_cells(),
+            designate_paper(&terrain("terrain:0.4"), &line_grid(), &t).calm_cells(),
             0
         );
         // The same ground with a peak 1 m inside the area is a peak.
         let t = Ground(|x: f64, _y: f64| 100.0 - (x - 1.0).abs(), None);
         assert_eq!(
-            designate(&terrain("terrain:0.4"), &line_grid(), &t).calm_cells(),
+            designate_paper(&terrain("terrain:0.4"), &line_grid(), &t).calm_cells(),
             10
         );
     }
@@ -427,15 +469,15 @@ mod tests {
         let g = line_grid();
         let rule = terrain("terrain:0.4");
         assert_eq!(
-            designate(&rule, &g, &Ground(bump(0.4), None)).calm_cells(),
+            designate_paper(&rule, &g, &Ground(bump(0.4), None)).calm_cells(),
             7
         );
         assert_eq!(
-            designate(&rule, &g, &Ground(bump(0.4), Some(1.0))).calm_cells(),
+            designate_paper(&rule, &g, &Ground(bump(0.4), Some(1.0))).calm_cells(),
             0
         );
         assert_eq!(
-            designate(&rule, &g, &Ground(bump(0.6), Some(1.0))).calm_cells(),
+            designate_paper(&rule, &g, &Ground(bump(0.6), Some(1.0))).calm_cells(),
             7
         );
     }
@@ -457,9 +499,12 @@ mod tests {
         };
         let g = line_grid();
         let rule = terrain("terrain:0.4");
-        assert_eq!(designate(&rule, &g, &Ground(step, None)).calm_cells(), 7);
         assert_eq!(
-            designate(&rule, &g, &Ground(step, Some(1.0))).calm_cells(),
+            designate_paper(&rule, &g, &Ground(step, None)).calm_cells(),
+            7
+        );
+        assert_eq!(
+            designate_paper(&rule, &g, &Ground(step, Some(1.0))).calm_cells(),
             0
         );
     }
@@ -471,11 +516,11 @@ mod tests {
         let g = line_grid();
         let rule = terrain("terrain:0.4");
         assert_eq!(
-            designate(&rule, &g, &Ground(spike, Some(2.0))).calm_cells(),
+            designate_paper(&rule, &g, &Ground(spike, Some(2.0))).calm_cells(),
             0
         );
         assert_eq!(
-            designate(&rule, &g, &Ground(spike, Some(0.25))).calm_cells(),
+            designate_paper(&rule, &g, &Ground(spike, Some(0.25))).calm_cells(),
             7
         );
     }
@@ -484,7 +529,7 @@ mod tests {
     fn wind_towards_minus_x_looks_the_other_way() {
         // Tent peak at x = 30: with wind towards -x the lee is at x < 30.
         let t = Ground(|x: f64, _y: f64| (10.0 - (x - 30.0).abs()).max(0.0), None);
-        let f = designate(&terrain("terrain:0.4:180"), &line_grid(), &t);
+        let f = designate_paper(&terrain("terrain:0.4:180"), &line_grid(), &t);
         assert_eq!(
             calm_pattern(&f),
             [true, true, true, false, false, false, false, false, false, false]
@@ -499,10 +544,10 @@ mod tests {
         // +y. Cell (ix, iy) of the rotated field matches cell (iy, n-1-ix) of the original.
         let g = paper_grid();
         let base = paper_terrain();
-        let original = designate(&terrain("terrain:0.4:0"), &g, &base);
+        let original = designate_paper(&terrain("terrain:0.4:0"), &g, &base);
         let base2 = base.clone();
         let rotated_terrain = Ground(move |x: f64, y: f64| base2.height(y, -x), None);
-        let rotated = designate(&terrain("terrain:0.4:90"), &g, &rotated_terrain);
+        let rotated = designate_paper(&terrain("terrain:0.4:90"), &g, &rotated_terrain);
         assert_eq!(rotated.calm_cells(), 88);
         for ix in 0..20 {
             for iy in 0..20 {
@@ -527,7 +572,7 @@ mod tests {
             |x: f64, y: f64| (10.0 - ((x + y) / 2f64.sqrt()).abs()).max(0.0),
             None,
         );
-        let f = designate(&terrain("terrain:0.4:45"), &g, &ridge);
+        let f = designate_paper(&terrain("terrain:0.4:45"), &g, &ridge);
         // Every cell centre with x + y > 0 and ridge height below the top is calm, provided
         // its upwind line crosses the ridge top inside the area (it does for all of them,
         // as the line through the centre in direction (1,1) meets x + y = 0 inside).
@@ -597,8 +642,8 @@ mod properties {
                     self.0.height(-x, y)
                 }
             }
-            let a = designate(&WindRule::Terrain { speed: 0.3, towards_deg: towards }, &g, &t);
-            let b = designate(
+            let a = designate_paper(&WindRule::Terrain { speed: 0.3, towards_deg: towards }, &g, &t);
+            let b = designate_paper(
                 &WindRule::Terrain { speed: 0.3, towards_deg: 180.0 - towards },
                 &g,
                 &Mirror(t2),
@@ -617,12 +662,12 @@ mod properties {
             let g = grid(8);
             let w = crate::wind::unit_towards(towards);
             let free = [u * w[0], u * w[1]];
-            let f = designate(&WindRule::Terrain { speed: u, towards_deg: towards }, &g, &terrain(h, 0.02));
+            let f = designate_paper(&WindRule::Terrain { speed: u, towards_deg: towards }, &g, &terrain(h, 0.02));
             prop_assert!(f.cells().iter().all(|c| *c == [0.0, 0.0] || *c == free));
             let plane = terrain(vec![], 0.05);
-            let f = designate(&WindRule::Terrain { speed: u, towards_deg: towards }, &g, &plane);
+            let f = designate_paper(&WindRule::Terrain { speed: u, towards_deg: towards }, &g, &plane);
             prop_assert_eq!(f.calm_cells(), 0);
-            let f = designate(&WindRule::Uniform { speed: u, towards_deg: towards }, &g, &plane);
+            let f = designate_paper(&WindRule::Uniform { speed: u, towards_deg: towards }, &g, &plane);
             prop_assert!(f.cells().iter().all(|c| *c == free));
         }
     }

@@ -1,13 +1,15 @@
-//! Wind for planning: the designation rules of paper section IV ([`designated`]) and the
-//! per-cell field they produce ([`CellWind`]).
+//! Wind for planning: the designation rules of paper section IV ([`designated`]), the
+//! mass-consistent flow wind ([`flow`]) and the per-cell field they produce ([`CellWind`]).
 //!
-//! A rule is written `uniform:SPEED[:TOWARDS_DEG]` or `terrain:SPEED[:TOWARDS_DEG]` on the
-//! command line (see [`WindRule::from_str`](std::str::FromStr)) and as a `[wind]` table in a
-//! mission file.
+//! A rule is written `uniform:SPEED[:TOWARDS_DEG]`, `terrain:SPEED[:TOWARDS_DEG]` or
+//! `flow:SPEED[:TOWARDS_DEG]` on the command line (see
+//! [`WindRule::from_str`](std::str::FromStr)) and as a `[wind]` table in a mission file.
 
 pub mod designated;
+pub mod flow;
 
-pub use designated::{designate, CellWind};
+pub use designated::{designate, designate_paper, CellWind};
+pub use flow::{FlowError, FlowSettings};
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -21,22 +23,27 @@ pub enum WindRule {
     Uniform { speed: f64, towards_deg: f64 },
     /// The paper's rule: calm in the lee of the nearest upwind peak, `U w` elsewhere.
     Terrain { speed: f64, towards_deg: f64 },
+    /// The mass-consistent flow of the free stream `U w` over the terrain ([`flow`]), its
+    /// vertical part included.
+    Flow { speed: f64, towards_deg: f64 },
 }
 
 impl WindRule {
     /// The main-flow speed `U`, m/s.
     pub fn speed(&self) -> f64 {
         match *self {
-            WindRule::Uniform { speed, .. } | WindRule::Terrain { speed, .. } => speed,
+            WindRule::Uniform { speed, .. }
+            | WindRule::Terrain { speed, .. }
+            | WindRule::Flow { speed, .. } => speed,
         }
     }
 
     /// The direction the air moves towards, degrees from north towards east.
     pub fn towards_deg(&self) -> f64 {
         match *self {
-            WindRule::Uniform { towards_deg, .. } | WindRule::Terrain { towards_deg, .. } => {
-                towards_deg
-            }
+            WindRule::Uniform { towards_deg, .. }
+            | WindRule::Terrain { towards_deg, .. }
+            | WindRule::Flow { towards_deg, .. } => towards_deg,
         }
     }
 
@@ -44,6 +51,16 @@ impl WindRule {
     /// Exact at multiples of 90° so that the paper's `+x` samples stay on the line `y = y_c`.
     pub fn direction(&self) -> [f64; 2] {
         unit_towards(self.towards_deg())
+    }
+
+    /// The same kind of rule with another free stream (the replan after the wind learning
+    /// measured it).
+    pub fn with_free_stream(&self, speed: f64, towards_deg: f64) -> WindRule {
+        match self {
+            WindRule::Uniform { .. } => WindRule::Uniform { speed, towards_deg },
+            WindRule::Terrain { .. } => WindRule::Terrain { speed, towards_deg },
+            WindRule::Flow { .. } => WindRule::Flow { speed, towards_deg },
+        }
     }
 
     /// The file-name form: `terrain_0.4_0` (the policy files of `leeway eval` and
@@ -78,6 +95,7 @@ impl fmt::Display for WindRule {
         let kind = match self {
             WindRule::Uniform { .. } => "uniform",
             WindRule::Terrain { .. } => "terrain",
+            WindRule::Flow { .. } => "flow",
         };
         write!(f, "{kind}:{}:{}", self.speed(), self.towards_deg())
     }
@@ -86,9 +104,12 @@ impl fmt::Display for WindRule {
 /// A wind rule string that does not parse; the message says which part and what was expected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum WindRuleError {
-    #[error("wind rule `{0}`: expected KIND:SPEED[:TOWARDS_DEG] with KIND `uniform` or `terrain`")]
+    #[error(
+        "wind rule `{0}`: expected KIND:SPEED[:TOWARDS_DEG] with KIND `uniform`, `terrain` or \
+         `flow`"
+    )]
     Shape(String),
-    #[error("wind rule `{rule}`: unknown kind `{kind}`, expected `uniform` or `terrain`")]
+    #[error("wind rule `{rule}`: unknown kind `{kind}`, expected `uniform`, `terrain` or `flow`")]
     Kind { rule: String, kind: String },
     #[error("wind rule `{rule}`: speed `{text}` is not a finite number >= 0 (m/s)")]
     Speed { rule: String, text: String },
@@ -99,7 +120,7 @@ pub enum WindRuleError {
 impl FromStr for WindRule {
     type Err = WindRuleError;
 
-    /// Parses `uniform:0.2`, `terrain:0.4`, `uniform:0.4:90`: kind, speed in m/s, and the
+    /// Parses `uniform:0.2`, `terrain:0.4`, `flow:0.4`, `uniform:0.4:90`: kind, speed in m/s, and the
     /// direction the air moves towards in degrees from north (default 0, the paper's `+x`).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let parts: Vec<&str> = s.trim().split(':').map(str::trim).collect();
@@ -128,6 +149,7 @@ impl FromStr for WindRule {
         match parts[0].to_ascii_lowercase().as_str() {
             "uniform" => Ok(WindRule::Uniform { speed, towards_deg }),
             "terrain" => Ok(WindRule::Terrain { speed, towards_deg }),
+            "flow" => Ok(WindRule::Flow { speed, towards_deg }),
             _ => Err(WindRuleError::Kind {
                 rule: s.to_string(),
                 kind: parts[0].to_string(),
@@ -157,6 +179,13 @@ mod tests {
             }
         );
         assert_eq!(
+            "flow:0.4".parse::<WindRule>().unwrap(),
+            WindRule::Flow {
+                speed: 0.4,
+                towards_deg: 0.0
+            }
+        );
+        assert_eq!(
             " Uniform : 0.4 : 90 ".parse::<WindRule>().unwrap(),
             WindRule::Uniform {
                 speed: 0.4,
@@ -167,7 +196,12 @@ mod tests {
 
     #[test]
     fn display_round_trips() {
-        for r in ["uniform:0.2:0", "terrain:0.4:-45", "uniform:0:270"] {
+        for r in [
+            "uniform:0.2:0",
+            "terrain:0.4:-45",
+            "uniform:0:270",
+            "flow:0.4:30",
+        ] {
             let rule: WindRule = r.parse().unwrap();
             assert_eq!(rule.to_string().parse::<WindRule>().unwrap(), rule);
         }

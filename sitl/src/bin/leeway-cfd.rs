@@ -211,7 +211,7 @@ fn plots(mission: &leeway::mission::Mission, field: &Path, dir: &Path) -> anyhow
     plot::plot_wind_titled(mission, &cfd, Some(&title), &dir.join("cfd-5m-agl.png"))?;
     plot::plot_wind(
         mission,
-        &mission.designated_wind(None),
+        &mission.designated_wind(None)?,
         &dir.join("designated.png"),
     )?;
     eprintln!("wrote the figures under {}", dir.display());

@@ -313,7 +313,9 @@ fn plots(
         designated.extend(s.matrix.winds.first());
     }
     for w in designated {
-        let field = m.designated_wind(Some(w));
+        let field = m
+            .designated_wind(Some(w))
+            .map_err(|e| crate::plot::PlotError::Input(e.to_string()))?;
         let title = format!(
             "designated wind {w}, {} of {} cells calm",
             field.calm_cells(),
