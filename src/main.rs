@@ -668,6 +668,10 @@ fn exit_code(e: &anyhow::Error) -> u8 {
         c.downcast_ref::<MissionError>().is_some()
             || c.downcast_ref::<WindRuleError>().is_some()
             || c.downcast_ref::<leeway::wind::FlowError>().is_some()
+            || matches!(
+                c.downcast_ref::<cli::plan::PlanError>(),
+                Some(cli::plan::PlanError::Flow(_))
+            )
             || c.downcast_ref::<cli::policy::ProbeError>().is_some()
             || c.downcast_ref::<cli::inspect::InspectError>().is_some()
             || c.downcast_ref::<cli::heights::HeightsError>().is_some()

@@ -238,3 +238,50 @@ fn plot_wind_writes_a_png_and_refuses_other_extensions() {
     assert!(text(&out.stderr).contains("expected .png or .svg"));
     assert!(!jpg.exists());
 }
+
+#[test]
+fn check_with_the_flow_wind_reports_its_speed_up_and_sinking_air() {
+    let out = leeway(&["check", &shipped("paper-hills.toml"), "--wind", "flow:0.4"]);
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", text(&out.stderr));
+    assert!(
+        stdout.contains("flow:0.4:0: 0 of 400 cells calm; fastest"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("air sinks in"), "{stdout}");
+}
+
+/// A flow mesh beyond the memory limit: `plan` exits 2 naming the keys, writes nothing.
+#[test]
+fn plan_refuses_a_flow_mesh_too_large_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = std::fs::read_to_string(shipped("paper-hills.toml")).unwrap();
+    let big = t
+        .replacen(
+            "x = { lo = -100.0, hi = 100.0, n = 20 }",
+            "x = { lo = -1500.0, hi = 1500.0, n = 300 }",
+            1,
+        )
+        .replacen(
+            "y = { lo = -100.0, hi = 100.0, n = 20 }",
+            "y = { lo = -1500.0, hi = 1500.0, n = 300 }",
+            1,
+        );
+    assert_ne!(big, t);
+    let p = dir.path().join("big.toml");
+    std::fs::write(&p, big).unwrap();
+    let policy = dir.path().join("big.policy");
+    let out = leeway(&[
+        "plan",
+        p.to_str().unwrap(),
+        "--wind",
+        "flow:0.4",
+        "-o",
+        policy.to_str().unwrap(),
+    ]);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("MiB limit"), "{err}");
+    assert!(err.contains("grid.x and grid.y"), "{err}");
+    assert!(!policy.exists());
+}

@@ -83,4 +83,46 @@ mod tests {
             .iter()
             .all(|f| (f[0] - 0.2).abs() < 1e-12 && f[1].abs() < 1e-12));
     }
+
+    /// The flow rule's sinking air reaches the climb check: the same actions ask more climb
+    /// where the air sinks, never less.
+    #[test]
+    fn a_flow_wind_carries_its_vertical_part_into_the_climb_check() {
+        use crate::mdp::climb_demand::demand;
+        let m = crate::mission::load(Path::new("mission/paper-hills.toml")).unwrap();
+        let t = MissionTables::new(&m, Some(&"flow:0.4".parse().unwrap())).unwrap();
+        assert_eq!(t.vertical.len(), 400);
+        let with = Problem::from_mission(&m, &t).unwrap();
+        let level = MissionTables {
+            vertical: Vec::new(),
+            ..t.clone()
+        };
+        let without = Problem::from_mission(&m, &level).unwrap();
+        let (mut more, mut sinking) = (0, 0);
+        for ix in 0..20 {
+            for iy in 0..20 {
+                let (x, y) = (m.grid.x.centre(ix), m.grid.y.centre(iy));
+                if with.vertical_wind_at(x, y) < 0.0 {
+                    sinking += 1;
+                }
+                let c = [ix, iy, 10, 3];
+                let (a, b) = (demand(&with, c, 0), demand(&without, c, 0));
+                assert!(a >= b - 1e-12, "({ix}, {iy}): {a} < {b}");
+                if a > b + 1e-6 {
+                    more += 1;
+                }
+            }
+        }
+        assert!(sinking > 20, "{sinking} sinking cells");
+        assert!(more > 20, "{more} cells ask more climb");
+        // The paper's rules stay horizontal.
+        let u = MissionTables::new(&m, None).unwrap();
+        assert!(u.vertical.is_empty());
+        assert_eq!(
+            Problem::from_mission(&m, &u)
+                .unwrap()
+                .vertical_wind_at(0.0, 0.0),
+            0.0
+        );
+    }
 }

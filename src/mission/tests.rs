@@ -318,7 +318,7 @@ fn wrong_types_and_missing_keys_are_errors() {
         "rule = \"gusty\"",
     ));
     assert!(
-        e.contains("`wind.rule` is \"gusty\", expected \"uniform\" or \"terrain\""),
+        e.contains("`wind.rule` is \"gusty\", expected \"uniform\", \"terrain\" or \"flow\""),
         "{e}"
     );
     let e = err_of(&edit(
@@ -1056,4 +1056,50 @@ fn a_georeferenced_raster_needs_a_site_and_no_origin() {
     );
     let e = err_of(&wide);
     assert!(e.contains("the mission area leaves the raster"), "{e}");
+}
+
+#[test]
+fn the_flow_rule_and_its_ground_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = load(&shipped("paper-hills.toml")).unwrap();
+    // Unset: grass, the free stream's speed at the cruise height.
+    let s = m.flow_settings();
+    assert_eq!(s.roughness_m, crate::wind::flow::DEFAULT_ROUGHNESS_M);
+    assert_eq!((s.reference_agl, s.cruise_agl), (5.0, 5.0));
+    let text = edit(
+        &edit(&paper_text(), "rule = \"terrain\"", "rule = \"flow\""),
+        "towards_deg = 0.0",
+        "towards_deg = 0.0\nroughness_m = 0.05\nreference_agl = 10.0",
+    );
+    let f = load_text(dir.path(), "f.toml", &text).unwrap();
+    assert_eq!(
+        f.wind,
+        WindRule::Flow {
+            speed: 0.4,
+            towards_deg: 0.0
+        }
+    );
+    let s = f.flow_settings();
+    assert_eq!((s.roughness_m, s.reference_agl), (0.05, 10.0));
+    let w = f.designated_wind(None).unwrap();
+    assert_eq!(w.calm_cells(), 0);
+    assert!(w.vertical().iter().any(|v| *v < 0.0));
+    let e = err_of(&edit(
+        &paper_text(),
+        "towards_deg = 0.0",
+        "towards_deg = 0.0\nroughness_m = -1",
+    ));
+    assert!(e.contains("`wind.roughness_m`"), "{e}");
+    let e = err_of(&edit(
+        &paper_text(),
+        "towards_deg = 0.0",
+        "towards_deg = 0.0\nreference_agl = 0.001",
+    ));
+    assert!(e.contains("`wind.reference_agl`"), "{e}");
+    let e = err_of(&edit(
+        &paper_text(),
+        "rule = \"terrain\"",
+        "rule = \"breeze\"",
+    ));
+    assert!(e.contains("\"flow\""), "{e}");
 }

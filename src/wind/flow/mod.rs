@@ -41,18 +41,25 @@ pub const MAX_ITERATIONS: usize = 5000;
 /// companion computer, which also holds the planner's model.
 pub const MEMORY_LIMIT_BYTES: usize = 512 << 20;
 
-/// `f64` values the solve holds per mesh cell at its peak: initial-then-adjusted fluxes and
-/// conductances (3 faces each), the right-hand side, CG's λ, r, z, p and Aλ, the column
-/// preconditioner's three factors and the cell-centre velocity.
-const VALUES_PER_CELL: usize = 2 * Faces::PER_CELL + 1 + 5 + 3 + 3;
+/// `f64` values the solve holds per mesh cell at its peak, besides the padded vectors:
+/// initial-then-adjusted fluxes and conductances (3 faces each), the right-hand side, the
+/// column preconditioner's three factors and the cell-centre velocity.
+const VALUES_PER_CELL: usize = 2 * Faces::PER_CELL + 1 + 3 + 3;
+
+/// The conjugate-gradient vectors (λ, r, z, p, Aλ), each over the cells and a ring of ghosts.
+const PADDED_VECTORS: usize = 5;
 
 /// The memory (bytes) a flow solve on an `nx × ny × nz` mesh needs at its peak: the estimate
 /// the limit [`MEMORY_LIMIT_BYTES`] is checked against, a pure function of the mesh's shape.
 pub fn mesh_bytes(nx: usize, ny: usize, nz: usize) -> usize {
     let cells = nx.saturating_mul(ny).saturating_mul(nz);
+    let padded = (nx.saturating_add(2))
+        .saturating_mul(ny.saturating_add(2))
+        .saturating_mul(nz.saturating_add(2));
     let columns = nx.saturating_mul(ny);
     cells
         .saturating_mul(VALUES_PER_CELL * 8)
+        .saturating_add(padded.saturating_mul(PADDED_VECTORS * 8))
         .saturating_add(columns.saturating_mul(8))
 }
 

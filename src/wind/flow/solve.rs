@@ -74,31 +74,93 @@ pub fn conductances(mesh: &Mesh, alpha: f64) -> Faces {
     g
 }
 
-/// The operator `A` of the module doc, applied: `out = A λ`.
-pub fn apply(g: &Faces, lambda: &[f64], out: &mut [f64]) {
+/// The layout of the solver's vectors: the mesh's cells with a ring of ghost cells (λ = 0:
+/// the open boundaries, and a ground ghost that no conductance reaches), so that applying
+/// `A` needs no branch per neighbour. Cell `(i, j, k)` is at
+/// `(i + 1) sx + (j + 1) sy + k + 1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Padded {
+    pub nx: usize,
+    pub ny: usize,
+    pub nz: usize,
+}
+
+impl Padded {
+    /// Stride between neighbouring columns along y.
+    #[inline]
+    pub fn sy(&self) -> usize {
+        self.nz + 2
+    }
+    /// Stride between neighbouring columns along x.
+    #[inline]
+    pub fn sx(&self) -> usize {
+        (self.ny + 2) * (self.nz + 2)
+    }
+    /// Length of a padded vector.
+    pub fn len(&self) -> usize {
+        (self.nx + 2) * self.sx()
+    }
+    /// Whether the mesh has no cell (never for a built mesh).
+    pub fn is_empty(&self) -> bool {
+        self.nx == 0 || self.ny == 0 || self.nz == 0
+    }
+    /// Index of the bottom cell of column `(i, j)`.
+    #[inline]
+    pub fn column(&self, i: usize, j: usize) -> usize {
+        (i + 1) * self.sx() + (j + 1) * self.sy() + 1
+    }
+    /// A cell-layout vector (`(i ny + j) nz + k`) written into a padded one.
+    pub fn pad(&self, v: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.len()];
+        for i in 0..self.nx {
+            for j in 0..self.ny {
+                let (a, b) = (self.column(i, j), (i * self.ny + j) * self.nz);
+                out[a..a + self.nz].copy_from_slice(&v[b..b + self.nz]);
+            }
+        }
+        out
+    }
+    /// The cells of a padded vector, in cell layout.
+    pub fn unpad(&self, v: &[f64]) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.nx * self.ny * self.nz);
+        for i in 0..self.nx {
+            for j in 0..self.ny {
+                let a = self.column(i, j);
+                out.extend_from_slice(&v[a..a + self.nz]);
+            }
+        }
+        out
+    }
+}
+
+/// The operator `A` of the module doc, applied on padded vectors: `out = A λ` (the ghosts
+/// of `lambda` must be 0; those of `out` are left alone).
+pub fn apply(g: &Faces, pad: Padded, lambda: &[f64], out: &mut [f64]) {
     let (nx, ny, nz) = (g.nx, g.ny, g.nz);
-    let cell = |i: usize, j: usize| (i * ny + j) * nz;
+    let (sx, sy) = (pad.sx(), pad.sy());
     for i in 0..nx {
         for j in 0..ny {
-            let c = cell(i, j);
-            let (gw, ge) = (g.xi(i, j, 0), g.xi(i + 1, j, 0));
-            let (gs, gn) = (g.yi(i, j, 0), g.yi(i, j + 1, 0));
-            let gz = g.zi(i, j, 0);
-            let west = (i > 0).then(|| cell(i - 1, j));
-            let east = (i + 1 < nx).then(|| cell(i + 1, j));
-            let south = (j > 0).then(|| cell(i, j - 1));
-            let north = (j + 1 < ny).then(|| cell(i, j + 1));
+            let n = pad.column(i, j);
+            let (fx, fy, fz) = (g.xi(i, j, 0), g.yi(i, j, 0), g.zi(i, j, 0));
+            let gw = &g.x[fx..fx + nz];
+            let ge = &g.x[fx + ny * nz..fx + ny * nz + nz];
+            let gs = &g.y[fy..fy + nz];
+            let gn = &g.y[fy + nz..fy + 2 * nz];
+            let gz = &g.z[fz..fz + nz + 1];
+            let lw = &lambda[n - sx..n - sx + nz];
+            let le = &lambda[n + sx..n + sx + nz];
+            let ls = &lambda[n - sy..n - sy + nz];
+            let ln = &lambda[n + sy..n + sy + nz];
+            let lc = &lambda[n - 1..n + nz + 1];
+            let o = &mut out[n..n + nz];
             for k in 0..nz {
-                let l = lambda[c + k];
-                let nb = |n: Option<usize>| n.map_or(0.0, |n| lambda[n + k]);
-                let mut s = g.x[gw + k] * (l - nb(west))
-                    + g.x[ge + k] * (l - nb(east))
-                    + g.y[gs + k] * (l - nb(south))
-                    + g.y[gn + k] * (l - nb(north));
-                let below = if k > 0 { lambda[c + k - 1] } else { l };
-                let above = if k + 1 < nz { lambda[c + k + 1] } else { 0.0 };
-                s += g.z[gz + k] * (l - below) + g.z[gz + k + 1] * (l - above);
-                out[c + k] = s;
+                let l = lc[k + 1];
+                o[k] = gw[k] * (l - lw[k])
+                    + ge[k] * (l - le[k])
+                    + gs[k] * (l - ls[k])
+                    + gn[k] * (l - ln[k])
+                    + gz[k] * (l - lc[k])
+                    + gz[k + 1] * (l - lc[k + 2]);
             }
         }
     }
@@ -107,8 +169,8 @@ pub fn apply(g: &Faces, lambda: &[f64], out: &mut [f64]) {
 /// Thomas' factors of each column's tridiagonal block of `A` (the diagonal and the vertical
 /// couplings): the preconditioner of the module doc.
 pub struct ColumnPreconditioner {
-    nz: usize,
-    /// Per cell: `1 / (d_k - l_k c'_{k-1})`, the eliminated pivot's inverse.
+    pad: Padded,
+    /// Per cell (cell layout): `1 / (d_k - l_k c'_{k-1})`, the eliminated pivot's inverse.
     inv_pivot: Vec<f64>,
     /// Per cell: the eliminated super-diagonal `c'_k`.
     upper: Vec<f64>,
@@ -133,7 +195,7 @@ impl ColumnPreconditioner {
                         + g.x[ge + k]
                         + g.y[gs + k]
                         + g.y[gn + k]
-                        + if k > 0 { g.z[gz + k] } else { 0.0 }
+                        + g.z[gz + k]
                         + g.z[gz + k + 1];
                     let l = if k > 0 { -g.z[gz + k] } else { 0.0 };
                     let u = if k + 1 < nz { -g.z[gz + k + 1] } else { 0.0 };
@@ -146,26 +208,34 @@ impl ColumnPreconditioner {
             }
         }
         ColumnPreconditioner {
-            nz,
+            pad: Padded { nx, ny, nz },
             inv_pivot,
             upper,
             lower,
         }
     }
 
-    /// `z = M⁻¹ r`, column by column.
+    /// `z = M⁻¹ r` on padded vectors, column by column (ghosts untouched).
     pub fn solve(&self, r: &[f64], z: &mut [f64]) {
-        let nz = self.nz;
-        for c in (0..r.len()).step_by(nz) {
-            let mut prev = 0.0;
-            for k in 0..nz {
-                let n = c + k;
-                prev = (r[n] - self.lower[n] * prev) * self.inv_pivot[n];
-                z[n] = prev;
-            }
-            for k in (0..nz - 1).rev() {
-                let n = c + k;
-                z[n] -= self.upper[n] * z[n + 1];
+        let Padded { nx, ny, nz } = self.pad;
+        for i in 0..nx {
+            for j in 0..ny {
+                let n = self.pad.column(i, j);
+                let c = (i * ny + j) * nz;
+                let (r, z) = (&r[n..n + nz], &mut z[n..n + nz]);
+                let (p, u, l) = (
+                    &self.inv_pivot[c..c + nz],
+                    &self.upper[c..c + nz],
+                    &self.lower[c..c + nz],
+                );
+                let mut prev = 0.0;
+                for k in 0..nz {
+                    prev = (r[k] - l[k] * prev) * p[k];
+                    z[k] = prev;
+                }
+                for k in (0..nz - 1).rev() {
+                    z[k] -= u[k] * z[k + 1];
+                }
             }
         }
     }
@@ -184,11 +254,14 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Preconditioned conjugate gradients for `A λ = b` from `λ = 0`, stopping at
-/// `‖r‖ ≤ tolerance ‖b‖` or after `max_iterations`.
+/// Preconditioned conjugate gradients for `A λ = b` (cell layout) from `λ = 0`, stopping at
+/// `‖r‖ ≤ tolerance ‖b‖` or after `max_iterations`; λ in cell layout.
 pub fn pcg(g: &Faces, b: &[f64], tolerance: f64, max_iterations: usize) -> (Vec<f64>, CgReport) {
-    let n = b.len();
-    let mut lambda = vec![0.0; n];
+    let pad = Padded {
+        nx: g.nx,
+        ny: g.ny,
+        nz: g.nz,
+    };
     let b_norm = dot(b, b).sqrt();
     if b_norm == 0.0 {
         let report = CgReport {
@@ -196,10 +269,12 @@ pub fn pcg(g: &Faces, b: &[f64], tolerance: f64, max_iterations: usize) -> (Vec<
             relative_residual: 0.0,
             converged: true,
         };
-        return (lambda, report);
+        return (vec![0.0; b.len()], report);
     }
+    let n = pad.len();
     let m = ColumnPreconditioner::new(g);
-    let mut r = b.to_vec();
+    let mut lambda = vec![0.0; n];
+    let mut r = pad.pad(b);
     let mut z = vec![0.0; n];
     m.solve(&r, &mut z);
     let mut p = z.clone();
@@ -207,7 +282,7 @@ pub fn pcg(g: &Faces, b: &[f64], tolerance: f64, max_iterations: usize) -> (Vec<
     let mut rz = dot(&r, &z);
     let mut rel = 1.0;
     for it in 1..=max_iterations {
-        apply(g, &p, &mut ap);
+        apply(g, pad, &p, &mut ap);
         let step = rz / dot(&p, &ap);
         for ((l, r), (p, ap)) in lambda.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&ap)) {
             *l += step * p;
@@ -220,7 +295,7 @@ pub fn pcg(g: &Faces, b: &[f64], tolerance: f64, max_iterations: usize) -> (Vec<
                 relative_residual: rel,
                 converged: true,
             };
-            return (lambda, report);
+            return (pad.unpad(&lambda), report);
         }
         m.solve(&r, &mut z);
         let rz_next = dot(&r, &z);
@@ -235,7 +310,7 @@ pub fn pcg(g: &Faces, b: &[f64], tolerance: f64, max_iterations: usize) -> (Vec<
         relative_residual: rel,
         converged: false,
     };
-    (lambda, report)
+    (pad.unpad(&lambda), report)
 }
 
 /// The adjusted fluxes `Q = Q0 + g (λ_b - λ_a)` on every face, λ = 0 outside.

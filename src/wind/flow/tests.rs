@@ -125,8 +125,14 @@ fn a_mesh_beyond_the_memory_limit_is_refused_naming_the_keys() {
 
 #[test]
 fn mesh_bytes_grows_with_the_mesh_and_counts_every_array() {
-    assert_eq!(mesh_bytes(1, 1, 1), VALUES_PER_CELL * 8 + 8);
-    assert_eq!(mesh_bytes(10, 10, 20), 2000 * VALUES_PER_CELL * 8 + 800);
+    assert_eq!(
+        mesh_bytes(1, 1, 1),
+        VALUES_PER_CELL * 8 + 27 * PADDED_VECTORS * 8 + 8
+    );
+    assert_eq!(
+        mesh_bytes(10, 10, 20),
+        2000 * VALUES_PER_CELL * 8 + 12 * 12 * 22 * PADDED_VECTORS * 8 + 800
+    );
     assert_eq!(mesh_bytes(usize::MAX, 2, 2), usize::MAX);
 }
 
