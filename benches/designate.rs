@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use leeway::mission;
 use leeway::terrain::HeightMap;
-use leeway::wind::designate;
+use leeway::wind::designate_paper;
 use std::hint::black_box;
 use std::path::Path;
 
@@ -30,11 +30,11 @@ fn bench(c: &mut Criterion) {
         b.iter(|| mission::load(black_box(&shipped("maunga-whau.toml"))).unwrap())
     });
     c.bench_function("designate terrain:0.4 paper-hills (400 cells)", |b| {
-        b.iter(|| designate(black_box(&paper.wind), &paper.grid, &paper.terrain))
+        b.iter(|| designate_paper(black_box(&paper.wind), &paper.grid, &paper.terrain))
     });
     let diagonal = "terrain:0.4:45".parse().unwrap();
     c.bench_function("designate terrain:0.4:45 ridge raster (400 cells)", |b| {
-        b.iter(|| designate(black_box(&diagonal), &ridge.grid, &ridge.terrain))
+        b.iter(|| designate_paper(black_box(&diagonal), &ridge.grid, &ridge.terrain))
     });
     c.bench_function("raster height, 1000 bilinear lookups", |b| {
         b.iter(|| {

@@ -542,7 +542,7 @@ impl Checker<'_> {
     fn flow_ground(&self, raw: &RawMission) -> Result<FlowGround, MissionError> {
         let w = &raw.wind;
         let roughness_m = match w.roughness_m {
-            None => crate::wind::flow::DEFAULT_ROUGHNESS_M,
+            None => FlowGround::default().roughness_m,
             Some(z0) => self.positive("wind.roughness_m", z0, "metres")?,
         };
         let reference_agl = match w.reference_agl {

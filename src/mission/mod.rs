@@ -193,6 +193,16 @@ pub struct FlowGround {
     pub reference_agl: Option<f64>,
 }
 
+impl Default for FlowGround {
+    /// What a mission without the keys gets: grass, the free stream's speed at cruise height.
+    fn default() -> Self {
+        FlowGround {
+            roughness_m: crate::wind::flow::DEFAULT_ROUGHNESS_M,
+            reference_agl: None,
+        }
+    }
+}
+
 /// A validated mission: everything the planner, the pilot and the SITL need.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mission {

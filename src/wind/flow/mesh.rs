@@ -226,7 +226,7 @@ impl Mesh {
 /// whose steps grow by a constant ratio (found by bisection); uniform when `first ≥ 1/n`.
 pub fn stretched_levels(first: f64, n: usize) -> Vec<f64> {
     let uniform = 1.0 / n as f64;
-    let ratio = if !(first > 0.0) || first >= uniform {
+    let ratio = if first.is_nan() || first <= 0.0 || first >= uniform {
         1.0
     } else {
         // Σ_{k<n} first·r^k = 1: the sum grows with r, from n·first < 1 at r = 1.
