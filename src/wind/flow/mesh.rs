@@ -262,12 +262,13 @@ pub fn stretched_levels(first: f64, n: usize) -> Vec<f64> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::grid::Axis;
     use crate::terrain::AnalyticTerrain;
 
-    fn grid() -> Grid {
+    /// The paper's 200 m square of 10 m cells (the flow tests' area too).
+    pub(in crate::wind::flow) fn grid() -> Grid {
         Grid {
             x: Axis::new(-100.0, 100.0, 20),
             y: Axis::new(-100.0, 100.0, 20),

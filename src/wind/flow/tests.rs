@@ -1,16 +1,8 @@
 use super::initial::log_profile;
+use super::mesh::tests::grid;
 use super::*;
 use crate::grid::Axis;
 use crate::terrain::AnalyticTerrain;
-
-fn grid() -> Grid {
-    Grid {
-        x: Axis::new(-100.0, 100.0, 20),
-        y: Axis::new(-100.0, 100.0, 20),
-        psi: Axis::new(0.0, 360.0, 4),
-        rate: Axis::new(-1.0, 1.0, 1),
-    }
-}
 
 fn settings() -> FlowSettings {
     FlowSettings {
