@@ -16,6 +16,9 @@
 //! - [`pilot`]: PURE: the one flight logic: the onboard decision (eqs. 15-19), setpoints during
 //!   an action (eq. 6) and the guidance state machine on the vehicle clock (phases, failsafe,
 //!   takeovers) that the daemon and the in-process evaluation flight both run.
+//! - [`fc`]: PURE: flight-controller profiles: how the pilot's setpoints reach a flight
+//!   controller (`leeway`, `ardupilot-blimp`), its modes, stick maps, height loop, PWM, the
+//!   stick watch and the checks of its parameters; the daemon, the SITL and the eval use it.
 //! - [`daemon`]: `leeway fly`: the pilot's guidance over MAVLink: ground-station routing,
 //!   parameters, config (pure) and the tokio tasks around them.
 //! - [`eval`]: PURE: `leeway eval`'s job contract with the SITL workers, scenario matrix, table.
@@ -52,6 +55,7 @@ pub mod atomic_file;
 pub mod cli;
 pub mod daemon;
 pub mod eval;
+pub mod fc;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod grid;

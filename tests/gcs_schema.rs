@@ -317,7 +317,7 @@ fn the_daemon_publishes_what_the_schema_says() {
 /// The ardupilot-blimp profile's own texts are in the schema, at the severity it sends them.
 #[test]
 fn the_profiles_texts_are_in_the_schema() {
-    use leeway::daemon::profile::FF_LIMITED;
+    use leeway::fc::FF_LIMITED;
     let s = schema();
     let e = classify(&s, &format!("{FF_LIMITED}0.45>0.18 m/s")).expect("in the schema");
     assert_eq!(e["text"], FF_LIMITED);

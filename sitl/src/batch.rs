@@ -12,11 +12,11 @@ use crate::dynamics::Params;
 use crate::inprocess::{self, FlightConfig};
 use crate::sim::{LoadedWind, SimConfig, Simulator, StartPose};
 use crate::wind::WindSpec;
-use leeway::daemon::profile::FcProfile;
 use leeway::eval::job::{
     self, Ending, Flown, FlyJob, Job, JobError, JobFailed, LearnedWind, ReplanDone, Reply,
     SampleJob, Sampled, TrackPoint,
 };
+use leeway::fc::FcProfile;
 use leeway::mission::Mission;
 use leeway::policy::Policy;
 use leeway::terrain::HeightMap;

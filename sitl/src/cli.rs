@@ -6,7 +6,7 @@ use crate::vehicle::{
     run, ArmRefusal, Autopilot, AutopilotConfig, Home, Pacing, Plant, RunConfig, RunSummary,
 };
 use clap::Parser;
-use leeway::daemon::profile::FcProfile;
+use leeway::fc::FcProfile;
 use leeway::link::{parse_key_hex, Address, LinkConfig, Signing, TlogWriter, UdpLink};
 use std::future::Future;
 use std::path::PathBuf;

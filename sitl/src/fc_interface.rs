@@ -3,7 +3,7 @@
 //! measured wind in the decisions), or through ArduPilot Blimp's interface, modelled on both
 //! sides exactly as over UDP:
 //! - the daemon's side is the daemon's own code: its `ardupilot-blimp` wire
-//!   ([`leeway::daemon::profile::Wire`]) turns each setpoint into an `RC_CHANNELS_OVERRIDE`
+//!   ([`leeway::fc::Wire`]) turns each setpoint into an `RC_CHANNELS_OVERRIDE`
 //!   (the surge and yaw rate quantised to whole microseconds through the FC's calibration,
 //!   the height by the companion's loop on the throttle), after checking the FC's parameters
 //!   as the daemon does, and the decisions see the policy's DESIGNATED wind (the firmware
@@ -17,7 +17,7 @@
 
 use crate::controller::VelocityCommand;
 use crate::vehicle::blimp::{self, BlimpFc};
-use leeway::daemon::profile::{self, ardupilot, Sent, Wire};
+use leeway::fc::{self, ardupilot, Sent, Wire};
 use leeway::link::dialect::MavMessage;
 use leeway::link::setpoint::BodySetpoint;
 use leeway::link::telemetry::VehicleState;
@@ -57,12 +57,12 @@ impl BlimpLink {
         wind_ff: Option<&[[f64; 2]]>,
     ) -> Result<BlimpLink, String> {
         let params = blimp::default_params();
-        let d = profile::demands(mission, setpoint_hz, SYSTEM_ID, wind_ff.unwrap_or(&[]));
+        let d = fc::demands(mission, setpoint_hz, SYSTEM_ID, wind_ff.unwrap_or(&[]));
         let map = ardupilot::check(&params, &d)
             .map_err(|e| format!("ardupilot-blimp profile refused: {e}"))?;
         Ok(BlimpLink {
             fc: BlimpFc::new(params),
-            wire: Wire::Ardupilot(profile::Overrides::new(map, 191, wind_ff.is_some())),
+            wire: Wire::Ardupilot(fc::Overrides::new(map, 191, wind_ff.is_some())),
             loiter: false,
         })
     }

@@ -9,7 +9,7 @@
 use crate::fc_interface::BlimpLink;
 use crate::sim::{Mode, Observation, Simulator};
 use crate::vehicle::telemetry::{custom_mode, custom_mode_of};
-use leeway::daemon::profile::companion::Companion;
+use leeway::fc::companion::Companion;
 use leeway::link::telemetry::VehicleState;
 use leeway::mdp::Problem;
 use leeway::mission::Mission;
@@ -37,7 +37,7 @@ pub struct FlightConfig {
     /// Without (`leeway eval --no-wind-report`, `leeway-sitl --no-wind-report`) the
     /// decisions fly what the daemon's `leeway` profile flies then: the companion's estimate
     /// from the ground velocity and the held surge, the designated wind until it is ready
-    /// ([`leeway::daemon::profile::companion`]). The `ardupilot-blimp` interface flies the
+    /// ([`leeway::fc::companion`]). The `ardupilot-blimp` interface flies the
     /// designated wind either way.
     pub wind_report: bool,
     /// The terrain look-ahead and clearance guard: the daemon's defaults

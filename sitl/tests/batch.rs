@@ -45,7 +45,7 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         vehicle: "default".into(),
         vary: vec![],
         learn: None,
-        fc_profile: leeway::daemon::profile::FcProfile::Leeway,
+        fc_profile: leeway::fc::FcProfile::Leeway,
         wind_report: true,
         wind_feed_forward: true,
         terrain_guard: true,

@@ -3,7 +3,7 @@
 
 use super::gcs::Grant;
 use super::params::{self, SPECS};
-pub use super::profile::FcProfile;
+pub use crate::fc::FcProfile;
 use crate::link::{parse_key_hex, Address, KeyError};
 use crate::pilot::decision::Rule;
 use crate::pilot::guidance::Modes;

@@ -21,8 +21,8 @@
 //! resumes (if `LW_LEARN` is 1) from the pinned plan, said in a `STATUSTEXT`.
 
 use super::params::{Tunables, WindPin};
-use super::profile::WindSource;
 use super::replanning::{Replanning, Say};
+use crate::fc::WindSource;
 use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
 use crate::mission::Mission;

@@ -35,8 +35,9 @@
 //! - [`acks`]: PURE: the flight controller's answers to our arm / mode requests.
 //! - [`params`]: PURE: the settings as MAVLink parameters.
 //! - [`watchdog`]: PURE: telemetry freshness.
-//! - [`profile`]: how setpoints reach a given flight controller (`fc_profile`: `leeway` or
-//!   `ardupilot-blimp`), its modes, and what it reads and checks first.
+//! - [`fc_params`]: the flight controller's parameters read over the link before a flight, and
+//!   the profile's wire built from them (the profiles themselves, pure, are [`crate::fc`]:
+//!   `fc_profile` `leeway` or `ardupilot-blimp`, their modes and checks).
 //! - [`run`]: the tasks (receivers, senders, control loop).
 //!
 //! MAVLink identity: component 191 (`MAV_COMP_ID_ONBOARD_COMPUTER`) of the vehicle's system
@@ -55,12 +56,12 @@
 
 pub mod acks;
 pub mod config;
+pub mod fc_params;
 pub mod gcs;
 pub mod learning;
 pub mod mission_protocol;
 pub mod origin;
 pub mod params;
-pub mod profile;
 pub mod replanning;
 pub mod resume;
 pub mod run;

@@ -17,7 +17,7 @@
 //!
 //! Paths are as the worker sees them (it runs in the evaluation's working directory).
 
-use crate::daemon::profile::FcProfile;
+use crate::fc::FcProfile;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
 use serde::{Deserialize, Serialize};

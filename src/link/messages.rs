@@ -73,6 +73,14 @@ pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
     })
 }
 
+/// Is this heartbeat from a flight controller (not a ground station or another companion)?
+pub fn is_autopilot(h: &HEARTBEAT_DATA) -> bool {
+    !matches!(
+        h.mavtype,
+        MavType::MAV_TYPE_GCS | MavType::MAV_TYPE_ONBOARD_CONTROLLER
+    ) && h.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID
+}
+
 /// The heartbeat of a companion computer (`MAV_TYPE_ONBOARD_CONTROLLER`, no autopilot).
 pub fn companion_heartbeat() -> MavMessage {
     heartbeat_of(MavType::MAV_TYPE_ONBOARD_CONTROLLER)

@@ -7,8 +7,8 @@
 //! frame, a pilot's override with none. (The real firmware: `tests/interop_ardupilot.rs`.)
 
 use crate::support::*;
-use leeway::daemon::profile::ardupilot;
 use leeway::daemon::{self, RawFlyConfig};
+use leeway::fc::ardupilot;
 use leeway::link::dialect::*;
 use leeway::link::{LinkConfig, MavHeader, UdpLink};
 use leeway::pilot::phase::{Phase, Takeover};
@@ -396,7 +396,7 @@ async fn blimp_profile_of_our_sitl_is_flown_to_the_goal_on_overrides() {
     let policy = policy();
     let sticks = ardupilot::check(
         &leeway_sitl::vehicle::blimp::default_params(),
-        &leeway::daemon::profile::demands(&mission(), 10.0, 1, policy.wind()),
+        &leeway::fc::demands(&mission(), 10.0, 1, policy.wind()),
     )
     .unwrap();
     let ended = gcs

@@ -60,7 +60,7 @@ pub fn plant_mode(mode: u32) -> Mode {
 }
 
 /// The parameters served by default: what ArduPilot's Blimp SITL answered (the daemon's
-/// record of it, [`leeway::daemon::profile::ardupilot::blimp_sitl_params`]), with the full
+/// record of it, [`leeway::fc::ardupilot::blimp_sitl_params`]), with the full
 /// scales sized for OUR airship (`blimp-5m`: cruise 1 m/s; the firmware SITL's 0.2 m/s would
 /// not carry the paper's surge): `MAX_VEL_XY` 1.6 m/s, `MAX_VEL_Z` 8 m/s. The former carries
 /// the surge 1 m/s plus the paper's strongest designated wind 0.4 m/s within 0.9 of the full
@@ -72,7 +72,7 @@ pub fn plant_mode(mode: u32) -> Mode {
 /// (hill B's flank: 4.96 m/s, over 0.8 of the full scale), whether or not the plan flies there.
 /// `--fc-param NAME=VALUE` changes any of them.
 pub fn default_params() -> BTreeMap<String, f32> {
-    let mut p = leeway::daemon::profile::ardupilot::blimp_sitl_params();
+    let mut p = leeway::fc::ardupilot::blimp_sitl_params();
     p.insert("MAX_VEL_XY".into(), 1.6);
     p.insert("MAX_VEL_Z".into(), 8.0);
     p

@@ -41,9 +41,9 @@ mod udp;
 
 pub use pool::{Pool, PoolError};
 
-use crate::daemon::profile::FcProfile;
 use crate::eval::job::{Flown, FlyJob, Job, JobError, Reply, SampleJob, Sampled};
 use crate::eval::matrix::{Case, Matrix, Variant};
+use crate::fc::FcProfile;
 use crate::mdp::solve::SolverSettings;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;

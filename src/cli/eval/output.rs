@@ -3,9 +3,9 @@
 //! atomically (a temporary file in the same directory, then renamed).
 
 use super::{EvalError, EvalReport, FlownCase, Settings};
-use crate::daemon::profile::FcProfile;
 use crate::eval::job::Sampled;
 use crate::eval::table::{self, FlightSummary};
+use crate::fc::FcProfile;
 use crate::pilot::settings::RateSource;
 use crate::wind::{CellWind, WindRule};
 use std::fmt::Write as _;

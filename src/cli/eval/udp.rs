@@ -6,10 +6,10 @@
 
 use super::{EvalError, FlownCase, Settings};
 use crate::cli::sitl_harness::{self, DaemonOverrides, Flight, HarnessError, Report, Said};
-use crate::daemon::profile::FcProfile;
 use crate::daemon::{FlyChoices, RawFlyConfig};
 use crate::eval::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
 use crate::eval::matrix::Case;
+use crate::fc::FcProfile;
 use std::path::PathBuf;
 
 /// Give up on one UDP flight after this much wall time.

@@ -15,9 +15,9 @@ use crate::daemon::gcs;
 use crate::daemon::learning::Learning;
 use crate::daemon::origin::{self, FcGeo, OriginAsk};
 use crate::daemon::params::Tunables;
-use crate::daemon::profile::{self, Wire};
 use crate::daemon::replanning::{Replanning, Say};
 use crate::daemon::watchdog::{self, Verdict};
+use crate::fc::{Sent, Wire};
 use crate::link::dialect::*;
 use crate::link::messages;
 use crate::link::telemetry::{RcChannels, VehicleState};
@@ -433,12 +433,12 @@ impl<'a> ControlLoop<'a> {
 
     /// Queue what a profile wants sent: the flight controller's in our own queue (under the
     /// profile's header where it chose one), the ground stations' likewise.
-    fn dispatch(&self, sent: Vec<profile::Sent>) {
+    fn dispatch(&self, sent: Vec<Sent>) {
         for s in sent {
             match s {
-                profile::Sent::Fc(m) => self.to_fc.own(m),
-                profile::Sent::FcAs(h, m) => self.to_fc.send(Out::OwnAs(h, m)),
-                profile::Sent::Gcs(m) => self.to_gcs.own(m),
+                Sent::Fc(m) => self.to_fc.own(m),
+                Sent::FcAs(h, m) => self.to_fc.send(Out::OwnAs(h, m)),
+                Sent::Gcs(m) => self.to_gcs.own(m),
             }
         }
     }

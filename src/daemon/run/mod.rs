@@ -19,8 +19,8 @@ mod requests;
 mod texts;
 
 use super::config::FlyConfig;
+use super::fc_params::{self, ProfileError};
 use super::learning::Learning;
-use super::profile;
 use super::replanning::Replanning;
 use crate::link::dialect::*;
 use crate::link::{messages, Link, LinkStats};
@@ -38,8 +38,6 @@ use std::sync::Arc;
 use std::time::Duration;
 use texts::statustext_lines;
 
-pub(crate) use receivers::is_autopilot;
-
 /// On the way out, how long the queued own messages (the shutdown hold among them) may take
 /// to reach the wire.
 const DRAIN: Duration = Duration::from_millis(500);
@@ -54,7 +52,7 @@ pub enum DaemonError {
     #[error("ground-station link: {0}")]
     GcsLink(crate::link::LinkError),
     #[error(transparent)]
-    Profile(#[from] profile::ProfileError),
+    Profile(#[from] ProfileError),
     #[error("cannot start the replan worker: {0}")]
     Worker(std::io::Error),
     #[error("set_origin: {0}")]
@@ -128,7 +126,7 @@ pub async fn run(
     tokio::pin!(shutdown);
     let wire = tokio::select! {
         w = prepare_profile(mission, policy, config, &fc_link, &gcs_link) => w?,
-        _ = &mut shutdown => return Err(DaemonError::Profile(profile::ProfileError::Stopped)),
+        _ = &mut shutdown => return Err(DaemonError::Profile(ProfileError::Stopped)),
     };
     let counters = Counters {
         dropped: Arc::new(queues::Drops::default()),
@@ -211,11 +209,11 @@ async fn prepare_profile(
     config: &FlyConfig,
     fc_link: &Link,
     gcs_link: &Link,
-) -> Result<profile::Wire, DaemonError> {
+) -> Result<crate::fc::Wire, DaemonError> {
     let hz = config.setpoint_hz;
     let ff = config.wind_feed_forward.then(|| policy.wind());
     let (profile, id) = (config.fc_profile, config.system_id);
-    match profile::prepare(profile, mission, hz, id, ff, fc_link).await {
+    match fc_params::prepare(profile, mission, hz, id, ff, fc_link).await {
         Ok(w) => Ok(w),
         Err(e) => {
             tracing::error!("{e}");

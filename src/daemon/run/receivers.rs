@@ -14,6 +14,7 @@ use crate::daemon::acks;
 use crate::daemon::gcs::{self, Grant, Request, Route};
 use crate::daemon::origin::FcGeo;
 use crate::link::dialect::*;
+use crate::link::messages::is_autopilot;
 use crate::link::telemetry::{self, RcChannels, VehicleState};
 use crate::link::{Content, Link, LinkError, MavHeader};
 use crate::pilot::phase::{AckVerdict, FcRequest, Takeover};
@@ -85,14 +86,6 @@ pub(super) struct Counters {
     pub taken: Arc<AtomicU64>,
     /// Positions superseded before the control loop took them up.
     pub superseded: Arc<AtomicU64>,
-}
-
-/// Is this heartbeat from a flight controller (not a ground station or another companion)?
-pub(crate) fn is_autopilot(h: &HEARTBEAT_DATA) -> bool {
-    !matches!(
-        h.mavtype,
-        MavType::MAV_TYPE_GCS | MavType::MAV_TYPE_ONBOARD_CONTROLLER
-    ) && h.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID
 }
 
 /// Start both receivers. `to_gcs` / `to_fc` carry what each forwards to the other side.

@@ -1,4 +1,7 @@
-//! Flight-controller profiles: how the daemon's setpoints reach a given flight controller.
+//! Flight-controller profiles: how the pilot's setpoints reach a given flight controller. Pure:
+//! the daemon, the SITL's flight-controller interface and the evaluation all build on it; only
+//! reading a flight controller's parameters over a link is the daemon's
+//! ([`crate::daemon::fc_params`]).
 //!
 //! The guidance ([`crate::pilot::guidance`]) speaks one language: a body setpoint (surge airspeed,
 //! yaw rate, local z) on the vehicle's clock, a guided and a hold mode. A profile turns that
@@ -14,12 +17,11 @@
 //! | leaving a flight | stop streaming | stop streaming and send ONE release frame (our sticks back to the radio) — except when the pilot took over by RC override: then nothing, the pilot's values are in charge |
 //! | other hands | a ground station's setpoints or RC override through our ground link | the same, and the stick watch ([`stick_watch`]): `RC_CHANNELS` persistently flying pulses none of our recent frames had (a station on a link we do not hear, or our lapsed overrides) ends the flight as [`Takeover::Sticks`], no release |
 //!
-//! [`Wire`] is the per-run state of a profile; [`prepare`] builds it (reading the flight
-//! controller's parameters first where the profile needs them).
+//! [`Wire`] is the per-run state of a profile; the daemon's [`crate::daemon::fc_params::prepare`]
+//! builds it (reading the flight controller's parameters first where the profile needs them).
 
 pub mod ardupilot;
 pub mod companion;
-pub mod fetch;
 pub mod height;
 pub mod pwm;
 pub mod stick_watch;
@@ -392,17 +394,6 @@ impl Wire {
     }
 }
 
-/// Why a profile cannot start.
-#[derive(Debug, thiserror::Error)]
-pub enum ProfileError {
-    #[error("ardupilot-blimp profile refused: {0}")]
-    Refused(#[from] ardupilot::Refusal),
-    #[error("flight-controller link: {0}")]
-    Link(#[from] crate::link::LinkError),
-    #[error("stopped before the flight controller's parameters were read")]
-    Stopped,
-}
-
 /// What the mission asks of a flight controller (for the `ardupilot-blimp` checks); `wind_ff`:
 /// the designated wind per cell when it is fed forward onto the sticks (its largest speed
 /// must fit beside the surge), else empty.
@@ -435,53 +426,6 @@ pub fn demands(
         climb_mps: steepest * v,
         setpoint_hz,
         system_id,
-    }
-}
-
-/// Build the profile's wire for this run. `ardupilot-blimp` first waits for the flight
-/// controller's heartbeat and reads its parameters ([`fetch`]), then checks them against the
-/// mission ([`ardupilot::check`]). `wind_ff`: the policy's designated wind per cell when the
-/// profile feeds it forward onto the sticks (`wind_feed_forward`), else `None`.
-pub async fn prepare(
-    profile: FcProfile,
-    mission: &crate::mission::Mission,
-    setpoint_hz: f64,
-    system_id: u8,
-    wind_ff: Option<&[[f64; 2]]>,
-    fc_link: &crate::link::Link,
-) -> Result<Wire, ProfileError> {
-    match profile {
-        FcProfile::Leeway => Ok(Wire::Leeway(Default::default())),
-        FcProfile::ArdupilotBlimp => {
-            let fc = fetch::autopilot(fc_link).await?;
-            tracing::info!(
-                system = fc.0,
-                component = fc.1,
-                "flight controller found: reading its parameters"
-            );
-            let mut params = fetch::params(fc_link, fc, &ardupilot::NAMES).await?;
-            if !params.contains_key("MAV_GCS_SYSID") {
-                let old = [ardupilot::OLD_SYSID_NAME];
-                params.extend(fetch::params(fc_link, fc, &old).await?);
-            }
-            // The calibrations of the channels the sticks are mapped to.
-            if let Ok(chans) = ardupilot::channel_map(&params) {
-                let names: Vec<String> = chans
-                    .iter()
-                    .flat_map(|&n| ardupilot::channel_names(n))
-                    .collect();
-                let names: Vec<&str> = names.iter().map(String::as_str).collect();
-                params.extend(fetch::params(fc_link, fc, &names).await?);
-            }
-            let d = demands(mission, setpoint_hz, system_id, wind_ff.unwrap_or(&[]));
-            let map = ardupilot::check(&params, &d)?;
-            tracing::info!(?params, "ardupilot-blimp: parameters read and checked");
-            Ok(Wire::Ardupilot(Overrides::new(
-                map,
-                super::gcs::COMPONENT_ID,
-                wind_ff.is_some(),
-            )))
-        }
     }
 }
 
