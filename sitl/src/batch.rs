@@ -13,8 +13,8 @@ use crate::inprocess::{self, FlightConfig};
 use crate::sim::{LoadedWind, SimConfig, Simulator, StartPose};
 use crate::wind::WindSpec;
 use leeway::eval::job::{
-    self, Ending, Flown, FlyJob, Job, JobError, JobFailed, LearnedWind, ReplanDone, Reply,
-    SampleJob, Sampled, TrackPoint,
+    self, Flown, FlyJob, Job, JobError, JobFailed, LearnedWind, ReplanDone, Reply, SampleJob,
+    Sampled, TrackPoint,
 };
 use leeway::fc::FcProfile;
 use leeway::mission::Mission;
@@ -180,7 +180,7 @@ impl Worker {
                 )
             }
         };
-        let ending = ending(f.ending).ok_or_else(|| {
+        let ending = f.ending.ok_or_else(|| {
             JobError::Other(format!("the in-process flight stopped: {}", f.phase))
         })?;
         let (closest_m, closest_at_s) = f.closest_approach(m.destination);
@@ -273,24 +273,6 @@ pub fn vehicle_params(vehicle: &str, vary: &[String]) -> Result<Params, JobError
     }
     base.with_overrides(&overrides)
         .map_err(|e| JobError::field("vary", e))
-}
-
-/// The contract's ending of an in-process flight: a heading outside a non-wrapping ψ range and
-/// an obstacle cell leave the planned state space and are counted with leaving the area, as
-/// the UDP flight counts every hold but the goal and the terrain hold
-/// (`leeway::cli::eval::udp`); the terrain hold is its own ending. `None`: the
-/// guidance stopped without an ending (the flight did not fly).
-pub fn ending(e: inprocess::Ending) -> Option<Ending> {
-    Some(match e {
-        inprocess::Ending::Goal => Ending::Goal,
-        inprocess::Ending::Crashed => Ending::Crash,
-        inprocess::Ending::LeftArea
-        | inprocess::Ending::HeadingOutside
-        | inprocess::Ending::Obstacle => Ending::LeftArea,
-        inprocess::Ending::TimeLimit => Ending::TimeLimit,
-        inprocess::Ending::TerrainHold => Ending::TerrainHold,
-        inprocess::Ending::Stopped => return None,
-    })
 }
 
 /// Every `period_s` of the track, plus its last point.

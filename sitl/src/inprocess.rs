@@ -13,9 +13,10 @@ use leeway::fc::companion::Companion;
 use leeway::link::telemetry::VehicleState;
 use leeway::mdp::Problem;
 use leeway::mission::Mission;
-use leeway::pilot::decision::{NoDecision, Rule};
+use leeway::pilot::decision::Rule;
+pub use leeway::pilot::ending::Ending;
 use leeway::pilot::guidance::{Command, DecisionRecord, Guidance, Modes, Output};
-use leeway::pilot::phase::{HoldReason, Phase};
+use leeway::pilot::phase::Phase;
 use leeway::pilot::settings::{GuardSettings, RateSource, Settings};
 use leeway::pilot::wind_learning::{LearnSettings, Learned, WindEstimate, WindLearning};
 use leeway::policy::Policy;
@@ -58,30 +59,12 @@ impl Default for FlightConfig {
     }
 }
 
-/// Why a flight ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Ending {
-    /// Entered the goal cell.
-    Goal,
-    Crashed,
-    /// Left the grid area.
-    LeftArea,
-    /// The heading was outside a non-wrapping ψ range at a decision.
-    HeadingOutside,
-    /// Entered an obstacle cell.
-    Obstacle,
-    TimeLimit,
-    /// The clearance guard held the vehicle above the ground ([`HoldReason::Terrain`]).
-    TerrainHold,
-    /// The guidance stopped for another reason ([`Flight::phase`] says which: a measurement
-    /// that is not finite, a refusal); a healthy simulator never gives one.
-    Stopped,
-}
-
 /// What a flight did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Flight {
-    pub ending: Ending,
+    /// How it ended; `None`: the guidance stopped without an ending ([`Flight::phase`] says
+    /// why: a measurement that is not finite, a refusal); a healthy simulator never gives one.
+    pub ending: Option<Ending>,
     pub time_s: f64,
     /// The guidance's phase at the end.
     pub phase: Phase,
@@ -151,18 +134,6 @@ pub fn vehicle_state(o: &Observation) -> VehicleState {
     s.custom_mode = Some(custom_mode_of(o.mode));
     s.emergency = Some(o.crashed);
     s
-}
-
-/// How a flight that the guidance stopped in `phase` ended.
-fn ending_of(phase: &Phase) -> Ending {
-    match phase {
-        Phase::Hold(HoldReason::GoalReached) => Ending::Goal,
-        Phase::Hold(HoldReason::NoDecision(NoDecision::OutsideArea)) => Ending::LeftArea,
-        Phase::Hold(HoldReason::NoDecision(NoDecision::HeadingOutside)) => Ending::HeadingOutside,
-        Phase::Hold(HoldReason::NoDecision(NoDecision::InObstacle)) => Ending::Obstacle,
-        Phase::Hold(HoldReason::Terrain { .. }) => Ending::TerrainHold,
-        _ => Ending::Stopped,
-    }
 }
 
 /// Arm, enter guided mode, start the guidance and fly `problem` with `values` until an ending.
@@ -346,11 +317,11 @@ fn fly_plans(
         let o = sim.observe();
         track.push(o);
         if o.crashed {
-            break Ending::Crashed;
+            break Some(Ending::Crash);
         }
         let now = o.time_s;
         if now >= cfg.max_time_s {
-            break Ending::TimeLimit;
+            break Some(Ending::TimeLimit);
         }
         let mut st = vehicle_state(&o);
         if let Some(b) = link.as_deref_mut() {
@@ -403,7 +374,7 @@ fn fly_plans(
         }
         match guidance.phase() {
             Phase::Idle | Phase::Engaging | Phase::Flying => {}
-            p => break ending_of(&p),
+            p => break Ending::of_phase(&p),
         }
         for _ in 0..steps_per_setpoint {
             if let Some(b) = link.as_deref() {

@@ -123,7 +123,7 @@ fn without_a_wind_report_the_decisions_fly_the_companion_estimate() {
         winds.iter().zip(&designated).any(|(w, d)| w != d),
         "never the estimate: {winds:?}"
     );
-    assert_eq!(without.ending, Ending::Goal, "{:?}", without.phase);
+    assert_eq!(without.ending, Some(Ending::Goal), "{:?}", without.phase);
     eprintln!(
         "no wind report: {} decisions, winds {:?}",
         winds.len(),

@@ -2,8 +2,9 @@
 //! stdout line says where it listens), the daemon in this process over UDP on 127.0.0.1, and a
 //! ground station watching; the paper mission's terrain policy from start I must arrive.
 
-use leeway::cli::sitl_harness::{fly, Ending, Flight, Said};
+use leeway::cli::sitl_harness::{fly, Flight};
 use leeway::mdp::solve::SolverSettings;
+use leeway::pilot::ending::Ending;
 use std::path::{Path, PathBuf};
 
 fn repo() -> PathBuf {
@@ -35,7 +36,8 @@ async fn the_demo_flies_start_i_to_the_destination_through_the_daemon() {
     };
     let r = fly(&flight, &m).await.unwrap();
     assert!(r.reached() && !r.crashed(), "{r}");
-    assert_eq!(r.ending, Ending::Said(Said::Goal, "goal reached".into()));
+    assert_eq!(r.ending, Some(Ending::Goal));
+    assert_eq!(r.said, "goal reached");
     assert!(r.closest_m < 10.0, "{r}");
     assert!(r.min_agl_m > 3.0, "{r}");
     assert!(r.decisions >= 10, "{r}");

@@ -49,7 +49,7 @@ fn terrain_policy_reaches_the_goal_from_both_starts_with_both_rules() {
             let (closest, _) = f.closest_approach(m.destination);
             assert_eq!(
                 f.ending,
-                Ending::Goal,
+                Some(Ending::Goal),
                 "start {start}, {rule}: {:?} at {} s",
                 f.ending,
                 f.time_s
@@ -109,8 +109,8 @@ fn every_logged_decision_follows_from_the_telemetry_logged_with_it() {
 }
 
 /// An obstacle cell is absorbing: the guidance checks the position on every observation, so
-/// the flight ends the moment the vehicle enters one, between decisions, and says it was an
-/// obstacle (the copy of the flight logic this replaced noticed it only at the next decision,
+/// the flight ends the moment the vehicle enters one, between decisions, its phase saying it
+/// was an obstacle and its ending leaving the planned state space (the copy of the flight logic this replaced noticed it only at the next decision,
 /// as "left the area"). The cells just ahead of start I are blocked; the first action runs
 /// 20 s, and the vehicle crosses into them after about 10.
 #[test]
@@ -128,7 +128,7 @@ fn entering_an_obstacle_cell_ends_the_flight_between_decisions() {
     let f = flight(&m, &problem, &values, "I", Rule::Paper);
     assert_eq!(
         f.ending,
-        Ending::Obstacle,
+        Some(Ending::LeftArea),
         "{:?} at {} s",
         f.phase,
         f.time_s

@@ -74,7 +74,7 @@ fn no_ramp_flight_touches_the_ground_or_passes_below_the_floor() {
             );
             println!("{line}");
             assert!(f.track.iter().all(|o| !o.crashed), "{line}");
-            assert_ne!(f.ending, Ending::Crashed, "{line}");
+            assert_ne!(f.ending, Some(Ending::Crash), "{line}");
             assert!(f.min_agl() >= floor, "{line}: below the {floor} m floor");
             report.push(line);
         }
@@ -100,7 +100,7 @@ fn a_downdraft_stronger_than_the_climb_ends_in_the_terrain_hold_not_the_ground()
                 f.min_agl()
             );
             println!("{line}");
-            assert_eq!(f.ending, Ending::TerrainHold, "{line}");
+            assert_eq!(f.ending, Some(Ending::TerrainHold), "{line}");
             assert!(f.phase.to_string().contains("hold: terrain"), "{line}");
             assert!(f.track.iter().all(|o| !o.crashed), "{line}");
             assert!(f.min_agl() > contact, "{line}");

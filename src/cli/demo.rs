@@ -20,7 +20,7 @@ pub enum DemoError {
     #[error("{0}")]
     Plot(#[from] PlotError),
     #[error("the demo flight did not reach the destination: {0}")]
-    NotReached(sitl_harness::Ending),
+    NotReached(String),
 }
 
 /// Where the demo's figures go.
@@ -42,11 +42,11 @@ pub fn fly(flight: &Flight, mission: &Mission, out: &Path) -> Result<Report, Dem
     let report = runtime.block_on(sitl_harness::fly(flight, mission))?;
     print!("{report}");
     let path = track_plot_path(out, &flight.start);
-    let label = format!("start {} ({})", flight.start, report.ending);
+    let label = format!("start {} ({})", flight.start, report.said);
     plot::plot_trajectory(mission, &[(label, report.track.clone())], &path)?;
     println!("wrote {}", path.display());
     if !report.reached() {
-        return Err(DemoError::NotReached(report.ending));
+        return Err(DemoError::NotReached(report.said));
     }
     Ok(report)
 }

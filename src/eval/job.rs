@@ -19,6 +19,8 @@
 
 use crate::fc::FcProfile;
 use crate::pilot::decision::Rule;
+/// How a flight ended: the pilot's one ending type, as the replies carry it.
+pub use crate::pilot::ending::Ending;
 use crate::pilot::settings::RateSource;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -147,45 +149,6 @@ pub struct SampleJob {
 pub enum Job {
     Fly(FlyJob),
     Sample(SampleJob),
-}
-
-/// How a flight ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Ending {
-    /// Entered the goal cell.
-    Goal,
-    /// The hull touched the terrain.
-    Crash,
-    /// Left the mission area (or the heading range of a non-wrapping ψ axis at a decision).
-    LeftArea,
-    /// Still flying at the time limit.
-    TimeLimit,
-    /// The clearance guard held the flight above the ground (`hold: terrain …`): it could not
-    /// climb fast enough to go on, and stopped before contact.
-    TerrainHold,
-}
-
-impl Ending {
-    /// Every ending, in table order.
-    pub const ALL: [Ending; 5] = [
-        Ending::Goal,
-        Ending::Crash,
-        Ending::LeftArea,
-        Ending::TimeLimit,
-        Ending::TerrainHold,
-    ];
-
-    /// The word used in tables and files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Ending::Goal => "goal",
-            Ending::Crash => "crash",
-            Ending::LeftArea => "left area",
-            Ending::TimeLimit => "time limit",
-            Ending::TerrainHold => "terrain hold",
-        }
-    }
 }
 
 /// One track point of a reply: `[t_s, x_north_m, y_east_m, height_above_ground_m]`.
@@ -610,7 +573,5 @@ mod tests {
             serde_json::from_str::<JobFailed>(&line).unwrap().error(),
             other.error()
         );
-        let e = serde_json::to_string(&Ending::LeftArea).unwrap();
-        assert_eq!(e, r#""left_area""#);
     }
 }

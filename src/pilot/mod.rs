@@ -4,6 +4,8 @@
 //!   none (ground velocity minus the held airspeed surge along the heading), filtered.
 //! - [`decision`]: the onboard decision (paper eqs. 15-19): `df`, the compensated displacement,
 //!   the predicted cell and the choice; the terminal x-y cells.
+//! - [`ending`]: how a flight ended (the goal, a crash, left the area, the time limit, the
+//!   terrain hold), named by the guidance's phase at the end.
 //! - [`frames`]: the flight controller's local frame (about its EKF origin) and the mission's
 //!   (a site's tangent plane, heights AMSL), both ways.
 //! - [`setpoint`]: yaw-rate ramp, surge and height targets during an action (eq. 6).
@@ -23,6 +25,7 @@
 
 pub mod companion_wind;
 pub mod decision;
+pub mod ending;
 pub mod frames;
 pub mod guidance;
 pub mod phase;

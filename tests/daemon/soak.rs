@@ -13,7 +13,7 @@
 
 use crate::fault_proxy::{FaultProxy, Faults};
 use crate::support::*;
-use leeway::cli::sitl_harness::watch::Said;
+use leeway::cli::sitl_harness::watch;
 use leeway::link::dialect::*;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -64,9 +64,9 @@ fn ending_of(m: &MavMessage) -> Option<String> {
 /// The ending `lw_phase` gives (sent with every daemon heartbeat, 1 Hz) when its STATUSTEXT
 /// was lost: in lockstep the station's socket takes a flood of telemetry, and a full receive
 /// buffer drops a datagram, the daemon's one "goal reached" too. The harness's own reading
-/// ([`Said::of_phase`]: a hold in the goal cell is the goal), in its words.
+/// ([`watch::lost`]: a hold in the goal cell is the goal), in its words.
 fn ending_of_phase(code: f32, in_goal: bool) -> Option<String> {
-    Said::of_phase(code, in_goal).map(|s| s.lost_text(code as u8))
+    watch::lost(code, in_goal).map(|(_, words)| words)
 }
 
 /// An ending without its numbers ("hold: left the area at (x, y)" → "hold: left the area at (").

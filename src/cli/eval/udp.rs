@@ -5,7 +5,7 @@
 //! machine is; flights run one at a time.
 
 use super::{EvalError, FlownCase, Settings};
-use crate::cli::sitl_harness::{self, DaemonOverrides, Flight, HarnessError, Report, Said};
+use crate::cli::sitl_harness::{self, DaemonOverrides, Flight, HarnessError, Report};
 use crate::daemon::{FlyChoices, RawFlyConfig};
 use crate::eval::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
 use crate::eval::matrix::Case;
@@ -53,23 +53,15 @@ pub fn sitl_args(s: &Settings, c: &Case) -> Vec<String> {
 /// report. `decisions` is the number the station received, a lower bound: the daemon drops
 /// messages to a ground station that falls behind rather than stall the flight.
 pub fn flown(id: u64, r: &Report, destination: [f64; 2]) -> Result<Flown, String> {
-    use sitl_harness::Ending as Watched;
-    let did_not_fly = || Err(format!("the UDP flight did not fly: {}", r.ending));
-    let ending = match &r.ending {
-        _ if r.reached() => Ending::Goal,
-        _ if r.crashed() => Ending::Crash,
-        Watched::TimeLimit => Ending::TimeLimit,
-        Watched::WallClockLimit | Watched::Said(Said::Failsafe, _) => return did_not_fly(),
-        _ if r.track.is_empty() => return did_not_fly(),
-        // The clearance guard's hold: its own ending, counted apart from crashes.
-        Watched::Said(Said::Hold, text)
-            if text.starts_with(crate::pilot::phase::TERRAIN_HOLD_TEXT) =>
-        {
-            Ending::TerrainHold
-        }
-        // A hold (the daemon's reason: leaving the area, no decision, …), a pilot's takeover
-        // or a refused arm: the flight stopped short of the goal.
-        Watched::Said(_, _) | Watched::Emergency => Ending::LeftArea,
+    let did_not_fly = || Err(format!("the UDP flight did not fly: {}", r.said));
+    let ending = match r.ending {
+        // The wall-clock bound, or the daemon's failsafe.
+        None => return did_not_fly(),
+        Some(e @ (Ending::Goal | Ending::Crash | Ending::TimeLimit)) => e,
+        Some(_) if r.track.is_empty() => return did_not_fly(),
+        // The terrain hold, or another hold, a pilot's takeover, a refused arm: the flight
+        // stopped short of the goal.
+        Some(e) => e,
     };
     let t0 = r.track_time_s.first().copied().unwrap_or(0.0);
     let mut closest = (f64::INFINITY, 0.0);

@@ -11,7 +11,7 @@ pub mod child;
 pub mod watch;
 
 pub use child::{default_sitl, spawn_sitl, SITL_LISTENING};
-pub use watch::{Ending, Report, Said};
+pub use watch::Report;
 
 use crate::daemon::{self, FlyChoices, FlyConfig, RawFlyConfig};
 use crate::link::{LinkConfig, UdpLink};

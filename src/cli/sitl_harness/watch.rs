@@ -4,118 +4,84 @@
 use crate::link::dialect::*;
 use crate::link::{Content, UdpLink};
 use crate::mission::Mission;
+use crate::pilot::ending::Ending;
+use crate::pilot::phase::{Phase, Takeover, TERRAIN_HOLD_TEXT};
 use crate::terrain::HeightMap;
 use std::time::Duration;
 
-/// How a watched flight ended.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Ending {
-    /// The flight's vehicle-time limit passed first.
-    TimeLimit,
-    /// The wall-clock bound passed first ([`WALL_LIMIT`]): the flight barely ran.
-    WallClockLimit,
-    /// The vehicle's heartbeat turned to emergency: it crashed (the crash STATUSTEXT is said
-    /// once, and a ground station that falls behind may miss it).
-    Emergency,
-    /// A STATUSTEXT that ends the flight: what it says and its words.
-    Said(Said, String),
+/// PURE: what a STATUSTEXT from `component` says of the flight's end, if it ends the watch:
+/// `Some(ending)` (the flight's [`Ending`], or `None` for an end that is no ending of a flight).
+/// The goal or a crash from anyone; from the daemon (its texts are the guidance's [`Phase`]s)
+/// also its holds (the terrain hold its own ending, every other one leaving the area: the
+/// flight stopped short of the goal), a pilot's takeover and a refused arm (stopped short too),
+/// and its failsafe (no ending: it lost the vehicle's telemetry). Each waits for a resume that
+/// nobody here sends.
+pub fn said(component: u8, text: &str) -> Option<Option<Ending>> {
+    let lower = text.to_lowercase();
+    if lower.contains("goal reached") {
+        return Some(Some(Ending::Goal));
+    }
+    if lower.contains("crash") {
+        return Some(Some(Ending::Crash));
+    }
+    if component != crate::daemon::gcs::COMPONENT_ID {
+        return None;
+    }
+    // The daemon's own texts overtake the telemetry it forwards, so its word on the vehicle's
+    // emergency can come before the vehicle's CRASH and heartbeat: the same fact as the
+    // heartbeat the watcher reads as a crash ([`EMERGENCY_WORDS`]).
+    let emergency = Phase::PilotOverride(Takeover::VehicleEmergency);
+    if text == emergency.to_string() {
+        return Ending::of_phase(&emergency).map(Some);
+    }
+    if lower.starts_with("hold") {
+        return Some(Some(if text.starts_with(TERRAIN_HOLD_TEXT) {
+            Ending::TerrainHold
+        } else {
+            Ending::LeftArea
+        }));
+    }
+    if lower.starts_with("failsafe") {
+        return Some(None);
+    }
+    ["pilot override", "refused:"]
+        .iter()
+        .any(|p| lower.starts_with(p))
+        .then_some(Some(Ending::LeftArea))
 }
 
-/// What an ending STATUSTEXT says.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Said {
-    /// `goal reached`, from anyone.
-    Goal,
-    /// Anything about a crash, from anyone; and the daemon's `pilot override: vehicle
-    /// emergency`, which relays the vehicle's emergency heartbeat (its crash, in the SITL).
-    Crash,
-    /// The daemon's (component 191) `hold: …`.
-    Hold,
-    /// The daemon's `failsafe: …`: it lost the vehicle's telemetry.
-    Failsafe,
-    /// The daemon's `pilot override: …`.
-    PilotOverride,
-    /// The daemon's `refused: …`: the vehicle would not arm or go guided.
-    Refused,
+/// PURE: the end the daemon's `lw_phase` number gives, for when its STATUSTEXT never arrived (a
+/// flooded ground-station socket drops datagrams, and the text is said once; `lw_phase` comes
+/// every second): as [`said`] counts it, and in words (what the text would have begun with,
+/// and where the end came from). A hold with the vehicle's last reported position in the goal
+/// cell is the goal (the daemon's own rule); idle, engaging and flying are no end.
+pub fn lost(code: f32, in_goal: bool) -> Option<(Option<Ending>, String)> {
+    let (ending, word) = match code as u8 {
+        3 if in_goal => (Some(Ending::Goal), "goal reached"),
+        3 => (Some(Ending::LeftArea), "hold"),
+        4 => (None, "failsafe"),
+        5 => (Some(Ending::LeftArea), "pilot override"),
+        6 => (Some(Ending::LeftArea), "refused"),
+        _ => return None,
+    };
+    let code = code as u8;
+    Some((
+        ending,
+        format!("{word} (lw_phase {code}; its STATUSTEXT was lost)"),
+    ))
 }
 
-impl Said {
-    /// PURE: what a STATUSTEXT from `component` says, if it ends the flight: the goal or a
-    /// crash from anyone; from the daemon also a hold, a failsafe, a pilot's takeover and a
-    /// refused arm (each waits for a resume that nobody here sends).
-    pub fn of(component: u8, text: &str) -> Option<Said> {
-        let lower = text.to_lowercase();
-        if lower.contains("goal reached") {
-            return Some(Said::Goal);
-        }
-        if lower.contains("crash") {
-            return Some(Said::Crash);
-        }
-        if component != crate::daemon::gcs::COMPONENT_ID {
-            return None;
-        }
-        // The daemon's own texts overtake the telemetry it forwards, so its word on the
-        // vehicle's emergency can come before the vehicle's CRASH and heartbeat: the same
-        // fact as the heartbeat the watcher reads as a crash (`Ending::Emergency`).
-        use crate::pilot::phase::{Phase, Takeover};
-        if text == Phase::PilotOverride(Takeover::VehicleEmergency).to_string() {
-            return Some(Said::Crash);
-        }
-        [
-            ("hold", Said::Hold),
-            ("failsafe", Said::Failsafe),
-            ("pilot override", Said::PilotOverride),
-            ("refused:", Said::Refused),
-        ]
-        .into_iter()
-        .find(|(p, _)| lower.starts_with(p))
-        .map(|(_, s)| s)
-    }
-}
+/// The words of a watch that ran to the flight's vehicle-time limit.
+pub const TIME_LIMIT_WORDS: &str = "time limit";
 
-impl Said {
-    /// PURE: the ending the daemon's `lw_phase` number gives, for when its STATUSTEXT never
-    /// arrived (a flooded ground-station socket drops datagrams, and the text is said once;
-    /// `lw_phase` comes every second). A hold with the vehicle's last reported position in the
-    /// goal cell is the goal (the daemon's own rule); idle, engaging and flying are no ending.
-    pub fn of_phase(code: f32, in_goal: bool) -> Option<Said> {
-        Some(match code as u8 {
-            3 if in_goal => Said::Goal,
-            3 => Said::Hold,
-            4 => Said::Failsafe,
-            5 => Said::PilotOverride,
-            6 => Said::Refused,
-            _ => return None,
-        })
-    }
+/// The words of a watch that saw the vehicle's heartbeat turn to emergency: it crashed (the
+/// crash STATUSTEXT is said once, and a ground station that falls behind may miss it).
+pub const EMERGENCY_WORDS: &str = "vehicle emergency (crashed)";
 
-    /// PURE: the words of an ending read from `lw_phase` `code` (its STATUSTEXT lost): what
-    /// the text would have begun with, and where the ending came from.
-    pub fn lost_text(self, code: u8) -> String {
-        let word = match self {
-            Said::Goal => "goal reached",
-            Said::Crash => "crash",
-            Said::Hold => "hold",
-            Said::Failsafe => "failsafe",
-            Said::PilotOverride => "pilot override",
-            Said::Refused => "refused",
-        };
-        format!("{word} (lw_phase {code}; its STATUSTEXT was lost)")
-    }
-}
-
-/// The words of the ending: the vehicle's or the daemon's own where it said one.
-impl std::fmt::Display for Ending {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Ending::TimeLimit => f.write_str("time limit"),
-            Ending::WallClockLimit => {
-                write!(f, "wall-clock limit ({} s) reached", WALL_LIMIT.as_secs())
-            }
-            Ending::Emergency => f.write_str("vehicle emergency (crashed)"),
-            Ending::Said(_, text) => f.write_str(text),
-        }
-    }
+/// The words of a watch that gave up at the wall-clock bound ([`WALL_LIMIT`]): the flight
+/// barely ran.
+pub fn wall_clock_words() -> String {
+    format!("wall-clock limit ({} s) reached", WALL_LIMIT.as_secs())
 }
 
 /// A watch gives up after this much wall time, whatever the vehicle's clock says.
@@ -124,8 +90,11 @@ pub const WALL_LIMIT: Duration = Duration::from_secs(600);
 /// What the ground station saw.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
-    /// How the flight ended.
-    pub ending: Ending,
+    /// How the flight ended; `None`: it did not fly to an ending (the wall-clock bound passed
+    /// first, or the daemon's failsafe: it lost the vehicle's telemetry).
+    pub ending: Option<Ending>,
+    /// What ended it: the vehicle's or the daemon's own words where one said it.
+    pub said: String,
     /// Vehicle time from the start of the flight to its end, s.
     pub flight_time_s: f64,
     /// Closest horizontal distance to the destination, m.
@@ -146,15 +115,12 @@ pub struct Report {
 impl Report {
     /// The flight reached the destination.
     pub fn reached(&self) -> bool {
-        matches!(self.ending, Ending::Said(Said::Goal, _))
+        self.ending == Some(Ending::Goal)
     }
 
     /// The vehicle crashed.
     pub fn crashed(&self) -> bool {
-        matches!(
-            self.ending,
-            Ending::Emergency | Ending::Said(Said::Crash, _)
-        )
+        self.ending == Some(Ending::Crash)
     }
 }
 
@@ -169,7 +135,7 @@ impl std::fmt::Display for Report {
                 "did NOT reach the destination"
             }
         )?;
-        writeln!(f, "ending       {}", self.ending)?;
+        writeln!(f, "ending       {}", self.said)?;
         writeln!(f, "flight time  {:.0} s (vehicle time)", self.flight_time_s)?;
         writeln!(
             f,
@@ -190,7 +156,8 @@ impl std::fmt::Display for Report {
 pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> Report {
     let hb = crate::link::messages::gcs_heartbeat();
     let mut r = Report {
-        ending: Ending::TimeLimit,
+        ending: Some(Ending::TimeLimit),
+        said: TIME_LIMIT_WORDS.to_string(),
         flight_time_s: 0.0,
         closest_m: f64::INFINITY,
         min_agl_m: f64::INFINITY,
@@ -216,22 +183,22 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
     // The daemon's lw_phase said flying, then an ending: its STATUSTEXT is waited for until
     // the instant here, then the phase's word stands in (the text was lost).
     let mut flew = false;
-    let mut phase_end: Option<(tokio::time::Instant, Said, u8)> = None;
+    let mut phase_end: Option<(tokio::time::Instant, Option<Ending>, String)> = None;
     loop {
         let now = tokio::time::Instant::now();
         if ended.is_some_and(|e| now > e) {
             break;
         }
-        if let (None, Some((at, said, code))) = (ended, phase_end) {
-            if now > at {
-                r.ending = Ending::Said(said, said.lost_text(code));
+        if let (None, Some((at, ending, words))) = (ended, &phase_end) {
+            if now > *at {
+                (r.ending, r.said) = (*ending, words.clone());
                 ended = Some(now + AFTER_ENDING);
             }
         }
         if now > wall_limit {
             // An ending heard just before keeps its word.
             if ended.is_none() {
-                r.ending = Ending::WallClockLimit;
+                (r.ending, r.said) = (None, wall_clock_words());
             }
             break;
         }
@@ -274,7 +241,7 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
                         && h.system_status == MavState::MAV_STATE_EMERGENCY
                         && ended.is_none() =>
                 {
-                    r.ending = Ending::Emergency;
+                    (r.ending, r.said) = (Some(Ending::Crash), EMERGENCY_WORDS.to_string());
                     ended = Some(tokio::time::Instant::now() + AFTER_ENDING);
                 }
                 MavMessage::NAMED_VALUE_FLOAT(v)
@@ -288,19 +255,19 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
                 {
                     flew |= v.value == 2.0;
                     let at_goal = r.track.last().is_some_and(|p| in_goal(p[0], p[1]));
-                    if let (true, None, Some(said)) =
-                        (flew, phase_end, Said::of_phase(v.value, at_goal))
+                    if let (true, None, Some((ending, words))) =
+                        (flew, &phase_end, lost(v.value, at_goal))
                     {
                         let wait = tokio::time::Instant::now() + PHASE_TEXT_WAIT;
-                        phase_end = Some((wait, said, v.value as u8));
+                        phase_end = Some((wait, ending, words));
                     }
                 }
                 MavMessage::STATUSTEXT(s) if ended.is_none() => {
                     let text = s.text.to_str().unwrap_or("");
-                    let Some(said) = Said::of(f.header.component_id, text) else {
+                    let Some(ending) = said(f.header.component_id, text) else {
                         continue;
                     };
-                    r.ending = Ending::Said(said, text.to_string());
+                    (r.ending, r.said) = (ending, text.to_string());
                     ended = Some(tokio::time::Instant::now() + AFTER_ENDING);
                 }
                 _ => {}
@@ -327,53 +294,64 @@ mod tests {
 
     #[test]
     fn the_goal_and_a_crash_end_the_flight_whoever_says_them() {
+        let (goal, crash) = (Some(Some(Ending::Goal)), Some(Some(Ending::Crash)));
         for c in [1, COMPONENT_ID] {
-            assert_eq!(Said::of(c, "goal reached"), Some(Said::Goal));
-            assert_eq!(Said::of(c, "CRASH at x=1.0 y=2.0 z=3.0"), Some(Said::Crash));
-            assert_eq!(Said::of(c, "hold: vehicle crashed"), Some(Said::Crash));
+            assert_eq!(said(c, "goal reached"), goal);
+            assert_eq!(said(c, "CRASH at x=1.0 y=2.0 z=3.0"), crash);
+            assert_eq!(said(c, "hold: vehicle crashed"), crash);
         }
         // The daemon relaying the vehicle's emergency heartbeat, ahead of it.
         let relayed = "pilot override: vehicle emergency";
-        assert_eq!(Said::of(COMPONENT_ID, relayed), Some(Said::Crash));
-        assert_eq!(Said::of(1, relayed), None);
+        assert_eq!(said(COMPONENT_ID, relayed), crash);
+        assert_eq!(said(1, relayed), None);
     }
 
     #[test]
     fn the_daemons_holds_failsafes_takeovers_and_refusals_end_it_and_nobody_elses() {
-        for (text, said) in [
-            ("hold: ground station abort", Said::Hold),
-            ("failsafe: telemetry lost, holding", Said::Failsafe),
-            ("pilot override: RC", Said::PilotOverride),
-            ("refused: vehicle denied arm", Said::Refused),
+        let left = Some(Ending::LeftArea);
+        for (text, ending) in [
+            ("hold: ground station abort", left),
+            ("hold: position outside the grid area", left),
+            (
+                "hold: terrain 0.8 m above ground",
+                Some(Ending::TerrainHold),
+            ),
+            ("failsafe: telemetry lost, holding", None),
+            ("pilot override: RC", left),
+            ("refused: vehicle denied arm", left),
         ] {
-            assert_eq!(Said::of(COMPONENT_ID, text), Some(said), "{text}");
-            assert_eq!(Said::of(1, text), None, "{text}");
+            assert_eq!(said(COMPONENT_ID, text), Some(ending), "{text}");
+            assert_eq!(said(1, text), None, "{text}");
         }
-        assert_eq!(Said::of(COMPONENT_ID, "decision 3: turn left"), None);
-        assert_eq!(Said::of(1, "setpoint timeout: holding"), None);
+        assert_eq!(said(COMPONENT_ID, "decision 3: turn left"), None);
+        assert_eq!(said(1, "setpoint timeout: holding"), None);
     }
 
     #[test]
     fn the_daemons_phase_ends_the_flight_when_its_text_was_lost() {
-        assert_eq!(Said::of_phase(3.0, true), Some(Said::Goal));
-        assert_eq!(Said::of_phase(3.0, false), Some(Said::Hold));
-        assert_eq!(Said::of_phase(4.0, true), Some(Said::Failsafe));
-        assert_eq!(Said::of_phase(5.0, false), Some(Said::PilotOverride));
-        assert_eq!(Said::of_phase(6.0, false), Some(Said::Refused));
+        let ending = |code, in_goal| lost(code, in_goal).map(|(e, _)| e);
+        assert_eq!(ending(3.0, true), Some(Some(Ending::Goal)));
+        assert_eq!(ending(3.0, false), Some(Some(Ending::LeftArea)));
+        assert_eq!(ending(4.0, true), Some(None));
+        assert_eq!(ending(5.0, false), Some(Some(Ending::LeftArea)));
+        assert_eq!(ending(6.0, false), Some(Some(Ending::LeftArea)));
         for flying in [0.0, 1.0, 2.0] {
-            assert_eq!(Said::of_phase(flying, true), None);
+            assert_eq!(lost(flying, true), None);
         }
+        assert_eq!(
+            lost(3.0, false).unwrap().1,
+            "hold (lw_phase 3; its STATUSTEXT was lost)"
+        );
+        assert_eq!(
+            lost(3.0, true).unwrap().1,
+            "goal reached (lw_phase 3; its STATUSTEXT was lost)"
+        );
     }
 
     #[test]
     fn an_ending_reads_as_its_words() {
-        assert_eq!(Ending::TimeLimit.to_string(), "time limit");
-        assert_eq!(
-            Ending::WallClockLimit.to_string(),
-            "wall-clock limit (600 s) reached"
-        );
-        assert_eq!(Ending::Emergency.to_string(), "vehicle emergency (crashed)");
-        let said = Ending::Said(Said::Hold, "hold: ground station abort".into());
-        assert_eq!(said.to_string(), "hold: ground station abort");
+        assert_eq!(TIME_LIMIT_WORDS, "time limit");
+        assert_eq!(wall_clock_words(), "wall-clock limit (600 s) reached");
+        assert_eq!(EMERGENCY_WORDS, "vehicle emergency (crashed)");
     }
 }
