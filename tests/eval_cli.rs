@@ -68,7 +68,11 @@ fn bad_arguments_exit_2_naming_them() {
         }
     }
     for (t, needle) in [
-        ("storm:3", "--truth `storm:3`"),
+        ("storm:3", "--truth `storm:3`: unknown wind kind `storm`"),
+        (
+            "uniform:fast",
+            "--truth `uniform:fast`: SPEED `fast` is not a number",
+        ),
         (
             "field:/no/such.vtk",
             "no such wind field file `/no/such.vtk`",

@@ -11,7 +11,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use leeway::mission::Mission;
 use leeway_sitl::dynamics::ModelKind;
 use leeway_sitl::sim::{Mode, Setpoint, SimConfig, Simulator, StartPose};
-use leeway_sitl::wind::WindSpec;
+use leeway_sitl::wind::TruthWind;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -21,7 +21,7 @@ fn paper_mission() -> Mission {
     leeway::mission::load(std::path::Path::new(path)).expect("the bundled paper mission")
 }
 
-fn cruising(model: ModelKind, wind: WindSpec, turbulence: bool) -> Simulator {
+fn cruising(model: ModelKind, wind: TruthWind, turbulence: bool) -> Simulator {
     let mut cfg = SimConfig::new(
         paper_mission(),
         StartPose {
@@ -44,11 +44,11 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(1000));
     g.sample_size(20);
     g.measurement_time(Duration::from_secs(4));
-    let analytic = WindSpec::Analytic {
+    let analytic = TruthWind::Analytic {
         speed: 0.4,
         towards_deg: 0.0,
     };
-    let uniform = WindSpec::Uniform {
+    let uniform = TruthWind::Uniform {
         speed: 0.4,
         towards_deg: 0.0,
         up_mps: 0.0,

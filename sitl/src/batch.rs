@@ -11,7 +11,7 @@
 use crate::dynamics::Params;
 use crate::inprocess::{self, FlightConfig};
 use crate::sim::{LoadedWind, SimConfig, Simulator, StartPose};
-use crate::wind::WindSpec;
+use crate::wind::TruthWind;
 use leeway::eval::job::{
     self, Flown, FlyJob, Job, JobError, JobFailed, LearnedWind, ReplanDone, Reply, SampleJob,
     Sampled, TrackPoint,
@@ -81,7 +81,7 @@ impl Worker {
             return Ok(w.clone());
         }
         let m = self.mission(mission)?;
-        let spec: WindSpec = truth.parse().map_err(|e| JobError::field("truth", e))?;
+        let spec: TruthWind = truth.parse().map_err(|e| JobError::field("truth", e))?;
         let w = LoadedWind::load(&spec, &m).map_err(|e| JobError::field("truth", e))?;
         self.winds.insert(key, w.clone());
         Ok(w)

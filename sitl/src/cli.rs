@@ -230,7 +230,7 @@ pub fn simulator(args: &SitlArgs) -> Result<crate::sim::Simulator, PlantError> {
     }
     let mut cfg = SimConfig::new(mission, start);
     if let Some(w) = &args.wind {
-        cfg.wind = w.parse()?;
+        cfg.wind = w.parse().map_err(crate::wind::WindError::from)?;
     }
     if let Some(p) = &args.params {
         cfg.params = crate::dynamics::Params::load(p)?;

@@ -35,7 +35,7 @@ use crate::dynamics::{
     kinematics, Actuators, AirAt, Airship, ModelKind, Params, ParamsError, State,
 };
 use crate::wind::{
-    vtk, AnalyticConfig, AnalyticWind, Dryden, MeanWind, UniformWind, WindError, WindSpec,
+    vtk, AnalyticConfig, AnalyticWind, Dryden, MeanWind, TruthWind, UniformWind, WindError,
 };
 use leeway::mission::Mission;
 use leeway::terrain::{HeightMap, Terrain};
@@ -145,7 +145,7 @@ pub struct SimConfig {
     /// Terrain, area (the grid's x-y extent) and cruise height come from here.
     pub mission: Mission,
     pub params: Params,
-    pub wind: WindSpec,
+    pub wind: TruthWind,
     /// Add Dryden turbulence (low-altitude form) to the mean wind.
     pub turbulence: bool,
     pub start: StartPose,
@@ -165,7 +165,7 @@ impl SimConfig {
         SimConfig {
             mission,
             params: Params::default(),
-            wind: WindSpec::Uniform {
+            wind: TruthWind::Uniform {
                 speed: 0.0,
                 towards_deg: 0.0,
                 up_mps: 0.0,
@@ -397,12 +397,12 @@ impl LoadedWind {
     /// Build the mean wind of `spec` over `mission`'s terrain and area; a field file is read
     /// and checked to cover the flight volume (the area, from the ground to twice the cruise
     /// height).
-    pub fn load(spec: &WindSpec, mission: &Mission) -> Result<LoadedWind, WindError> {
+    pub fn load(spec: &TruthWind, mission: &Mission) -> Result<LoadedWind, WindError> {
         let m = mission;
         let area = [m.grid.x.lo, m.grid.x.hi, m.grid.y.lo, m.grid.y.hi];
         let mut field_range = None;
         let wind: Arc<dyn MeanWind> = match spec {
-            WindSpec::Uniform {
+            TruthWind::Uniform {
                 speed,
                 towards_deg,
                 up_mps,
@@ -411,16 +411,16 @@ impl LoadedWind {
                 w.velocity_ned.z = -up_mps;
                 Arc::new(w)
             }
-            WindSpec::Analytic { speed, towards_deg } => Arc::new(AnalyticWind::new(
+            TruthWind::Analytic { speed, towards_deg } => Arc::new(AnalyticWind::new(
                 Arc::new(m.terrain.clone()) as Arc<dyn HeightMap>,
                 *speed,
                 *towards_deg,
                 area,
                 AnalyticConfig::default(),
             )),
-            WindSpec::Field { path } | WindSpec::ScaledField { path, .. } => {
+            TruthWind::Field { path } | TruthWind::ScaledField { path, .. } => {
                 let mut g = vtk::read(path)?;
-                if let WindSpec::ScaledField { scale, .. } = spec {
+                if let TruthWind::ScaledField { scale, .. } = spec {
                     for v in &mut g.data {
                         *v = v.map(|c| c * scale);
                     }

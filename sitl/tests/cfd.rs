@@ -6,7 +6,7 @@ use leeway::terrain::HeightMap;
 use leeway_sitl::cfd::case::{write_case, CaseSpec, Resolution};
 use leeway_sitl::cfd::{points, sample};
 use leeway_sitl::sim::{Mode, Setpoint, SimConfig, Simulator, StartPose};
-use leeway_sitl::wind::{vtk, WindGrid, WindSpec};
+use leeway_sitl::wind::{vtk, TruthWind, WindGrid};
 use std::path::PathBuf;
 
 fn repo() -> PathBuf {
@@ -190,7 +190,7 @@ fn the_sitl_flies_through_the_bundled_field() {
             heading_deg: 180.0,
         },
     );
-    cfg.wind = WindSpec::Field { path: field_path() };
+    cfg.wind = TruthWind::Field { path: field_path() };
     let mut s = Simulator::new(cfg).expect("the field covers the paper mission");
     s.set_armed(true).unwrap();
     s.set_mode(Mode::Guided);

@@ -7,7 +7,7 @@ use leeway::wind::WindRule;
 use leeway_sitl::dynamics::{ModelKind, Params};
 use leeway_sitl::log::{CsvLog, HEADER};
 use leeway_sitl::sim::{Mode, Setpoint, SimConfig, SimError, SimEvent, Simulator, StartPose};
-use leeway_sitl::wind::{vtk, WindError, WindGrid, WindSpec};
+use leeway_sitl::wind::{vtk, TruthWind, WindError, WindGrid};
 
 fn mission(hills: Vec<Hill>, slope_x: f64) -> Mission {
     Mission {
@@ -187,7 +187,7 @@ fn yaw_rate_step_settles_and_respects_the_yaw_acceleration() {
 #[test]
 fn without_thrust_the_hull_drifts_with_the_wind() {
     let mut cfg = SimConfig::new(flat(), start(-50.0, 0.0, 90.0));
-    cfg.wind = WindSpec::Uniform {
+    cfg.wind = TruthWind::Uniform {
         speed: 0.4,
         towards_deg: 0.0,
         up_mps: 0.0,
@@ -202,7 +202,7 @@ fn without_thrust_the_hull_drifts_with_the_wind() {
     assert!(o.position_ned[0] > -50.0 + 0.39 * 200.0);
     // In calm air nothing moves.
     let mut cfg = SimConfig::new(flat(), start(-50.0, 0.0, 90.0));
-    cfg.wind = WindSpec::Uniform {
+    cfg.wind = TruthWind::Uniform {
         speed: 0.0,
         towards_deg: 0.0,
         up_mps: 0.0,
@@ -230,7 +230,7 @@ fn drifting_into_stronger_wind_it_picks_up_the_wind_speed() {
     vtk::write(&g, &p, vtk::Encoding::Binary).unwrap();
     // Broadside to the wind, disarmed, at rest relative to the air where the wind is 0.2 m/s.
     let mut cfg = SimConfig::new(flat(), start(-70.0, 0.0, 90.0));
-    cfg.wind = WindSpec::Field { path: p };
+    cfg.wind = TruthWind::Field { path: p };
     let mut s = sim(cfg);
     let v0 = s.observe().velocity_ned[0];
     assert!((v0 - 0.2).abs() < 0.01, "{v0}");
@@ -390,7 +390,7 @@ fn setpoint_timeout_holds_and_is_reported_once() {
 #[test]
 fn leaving_the_area_is_an_event() {
     let mut cfg = SimConfig::new(flat(), start(95.0, 0.0, 0.0));
-    cfg.wind = WindSpec::Uniform {
+    cfg.wind = TruthWind::Uniform {
         speed: 0.4,
         towards_deg: 0.0,
         up_mps: 0.0,
@@ -410,7 +410,7 @@ fn linear_mode_flies_like_the_nonlinear_one_in_cruise() {
     let run = |model| {
         let mut cfg = SimConfig::new(flat(), start(-80.0, 0.0, 0.0));
         cfg.model = model;
-        cfg.wind = WindSpec::Uniform {
+        cfg.wind = TruthWind::Uniform {
             speed: 0.2,
             towards_deg: 30.0,
             up_mps: 0.0,
@@ -449,7 +449,7 @@ fn gridded_field_from_a_vtk_file_and_out_of_grid_error() {
     let p = dir.path().join("field.vtk");
     vtk::write(&g, &p, vtk::Encoding::Binary).unwrap();
     let mut cfg = SimConfig::new(flat(), start(0.0, 0.0, 0.0));
-    cfg.wind = WindSpec::Field { path: p.clone() };
+    cfg.wind = TruthWind::Field { path: p.clone() };
     let mut s = sim(cfg.clone());
     s.step_for(1.0);
     let w = s.observe().wind_ned;
@@ -466,7 +466,7 @@ fn gridded_field_from_a_vtk_file_and_out_of_grid_error() {
     );
     let p2 = dir.path().join("low.vtk");
     vtk::write(&low, &p2, vtk::Encoding::Ascii).unwrap();
-    cfg.wind = WindSpec::Field { path: p2 };
+    cfg.wind = TruthWind::Field { path: p2 };
     let e = Simulator::new(cfg).unwrap_err();
     assert!(
         matches!(e, SimError::Wind(WindError::NotCovered { .. })),
@@ -481,7 +481,7 @@ fn gridded_field_from_a_vtk_file_and_out_of_grid_error() {
 #[test]
 fn analytic_wind_is_calm_in_the_lee_for_the_vehicle() {
     let mut cfg = SimConfig::new(mission(paper_hills(), 0.03), start(60.0, 0.0, 180.0));
-    cfg.wind = WindSpec::Analytic {
+    cfg.wind = TruthWind::Analytic {
         speed: 0.4,
         towards_deg: 0.0,
     };
@@ -498,7 +498,7 @@ fn analytic_wind_is_calm_in_the_lee_for_the_vehicle() {
 fn measured_wind_noise_and_turbulence_are_seeded() {
     let mk = |seed| {
         let mut cfg = SimConfig::new(flat(), start(0.0, 0.0, 0.0));
-        cfg.wind = WindSpec::Uniform {
+        cfg.wind = TruthWind::Uniform {
             speed: 0.4,
             towards_deg: 0.0,
             up_mps: 0.0,
@@ -664,7 +664,7 @@ fn accelerating_air_carries_a_neutral_hull_along() {
     let p = dir.path().join("accelerating.vtk");
     vtk::write(&g, &p, vtk::Encoding::Binary).unwrap();
     let mut cfg = SimConfig::new(flat(), start(-90.0, 0.0, 0.0));
-    cfg.wind = WindSpec::Field { path: p };
+    cfg.wind = TruthWind::Field { path: p };
     let mut s = sim(cfg);
     let mut worst: f64 = 0.0;
     for _ in 0..120 {
@@ -757,7 +757,7 @@ fn free_stream_turbulence_does_not_calm_the_lee() {
     // calm lee of hill A and upwind of the hills.
     let gustiness = |params: Params, x: f64, y: f64| {
         let mut cfg = SimConfig::new(mission(paper_hills(), 0.03), start(x, y, 180.0));
-        cfg.wind = WindSpec::Analytic {
+        cfg.wind = TruthWind::Analytic {
             speed: 0.4,
             towards_deg: 0.0,
         };

@@ -10,7 +10,7 @@ mod support;
 use leeway::mission::Mission;
 use leeway::terrain::{HeightMap, Raster, Terrain};
 use leeway_sitl::sim::{Mode, Setpoint, SimConfig, Simulator, StartPose};
-use leeway_sitl::wind::{vtk, WindGrid, WindSpec};
+use leeway_sitl::wind::{vtk, TruthWind, WindGrid};
 
 /// Where each ramp starts, m north of the start point.
 const RAMP_X: f64 = 40.0;
@@ -45,7 +45,7 @@ fn fly_ramp(rise: f64, run: f64, field: &std::path::Path) -> (f64, bool) {
             heading_deg: 0.0,
         },
     );
-    cfg.wind = WindSpec::Field {
+    cfg.wind = TruthWind::Field {
         path: field.to_path_buf(),
     };
     let mut s = Simulator::new(cfg).unwrap();

@@ -7,13 +7,12 @@ pub mod analytic;
 pub mod dryden;
 pub mod field;
 pub mod profile;
-pub mod spec;
 pub mod vtk;
 
 pub use analytic::{AnalyticConfig, AnalyticWind};
 pub use dryden::Dryden;
 pub use field::WindGrid;
-pub use spec::WindSpec;
+pub use leeway::eval::truth_wind::{TruthWind, TruthWindError};
 
 use nalgebra::Vector3;
 
@@ -48,8 +47,8 @@ impl MeanWind for UniformWind {
 /// Errors of the wind models.
 #[derive(Debug, thiserror::Error)]
 pub enum WindError {
-    #[error("wind spec `{spec}`: {message}")]
-    Spec { spec: String, message: String },
+    #[error(transparent)]
+    Spec(#[from] TruthWindError),
     #[error("cannot read wind field {path}: {source}")]
     Io {
         path: String,

@@ -43,6 +43,7 @@ pub use pool::{Pool, PoolError};
 
 use crate::eval::job::{Flown, FlyJob, Job, JobError, Reply, SampleJob, Sampled};
 use crate::eval::matrix::{Case, Matrix, Variant};
+use crate::eval::truth_wind::{TruthWind, TruthWindError};
 use crate::fc::FcProfile;
 use crate::mdp::solve::SolverSettings;
 use crate::mission::Mission;
@@ -50,7 +51,7 @@ use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
 use crate::wind::{WindRule, WindRuleError};
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// How the flights are flown.
@@ -457,28 +458,19 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
     })
 }
 
-/// The truth wind's form (the SITL parses it in full when it loads it): a known kind, and for
-/// `field:` a file that exists.
+/// The truth wind, parsed as the SITL parses it ([`TruthWind`]), and for `field:` a file that
+/// exists (the SITL reads it in full when it loads it).
 fn check_truth(truth: &str) -> Result<(), EvalError> {
     let bad = |why: String| EvalError::Truth {
         given: truth.to_string(),
         why,
     };
-    match truth.split_once(':') {
-        Some(("uniform" | "analytic", rest)) if !rest.is_empty() => Ok(()),
-        Some((kind, path))
-            if (kind == "field" || kind.starts_with("field*")) && !path.is_empty() =>
-        {
-            if Path::new(path).is_file() {
-                Ok(())
-            } else {
-                Err(bad(format!("no such wind field file `{path}`")))
-            }
+    let wind: TruthWind = truth.parse().map_err(|e: TruthWindError| bad(e.message))?;
+    match wind.field_path() {
+        Some(path) if !path.is_file() => {
+            Err(bad(format!("no such wind field file `{}`", path.display())))
         }
-        _ => Err(bad(
-            "expected `uniform:SPEED[:TOWARDS_DEG[:UP_MPS]]`, `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH` or `field*SCALE:PATH`"
-                .into(),
-        )),
+        _ => Ok(()),
     }
 }
 

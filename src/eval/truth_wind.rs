@@ -1,17 +1,26 @@
-//! The wind spec of the command line: `uniform:SPEED[:TOWARDS_DEG[:UP_MPS]]` (UP_MPS the air's
-//! vertical velocity, up positive: `-0.1` is a 0.1 m/s downdraft, default 0),
-//! `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH`, `field*SCALE:PATH` (the field's velocities
-//! times SCALE: the same flow pattern in a stronger or weaker free stream, as a neutral
-//! boundary layer at these Reynolds numbers scales to first order). Directions are where the air goes, degrees from
-//! north towards east (default 0, the paper's +x).
+//! PURE: the truth (actual) wind the SITL flies in, as `leeway eval --truth`, `leeway demo` and
+//! `leeway-sitl --wind` spell it, parsed once here for the evaluation and the SITL alike:
+//! `uniform:SPEED[:TOWARDS_DEG[:UP_MPS]]` (UP_MPS the air's vertical velocity, up positive:
+//! `-0.1` is a 0.1 m/s downdraft, default 0), `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH`,
+//! `field*SCALE:PATH` (the field's velocities times SCALE: the same flow pattern in a stronger or
+//! weaker free stream, as a neutral boundary layer at these Reynolds numbers scales to first
+//! order). Directions are where the air goes, degrees from north towards east (default 0, the
+//! paper's +x). The SITL builds the wind models from it (`leeway_sitl::sim::LoadedWind`).
 
-use super::WindError;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-/// A parsed wind spec.
+/// A truth-wind spec that does not parse: the spec as given and what was expected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("wind spec `{spec}`: {message}")]
+pub struct TruthWindError {
+    pub spec: String,
+    pub message: String,
+}
+
+/// A parsed truth-wind spec.
 #[derive(Debug, Clone, PartialEq)]
-pub enum WindSpec {
+pub enum TruthWind {
     Uniform {
         speed: f64,
         towards_deg: f64,
@@ -32,16 +41,26 @@ pub enum WindSpec {
     },
 }
 
-impl FromStr for WindSpec {
-    type Err = WindError;
+impl TruthWind {
+    /// The wind-field file a `field:` or `field*SCALE:` spec reads.
+    pub fn field_path(&self) -> Option<&Path> {
+        match self {
+            TruthWind::Field { path } | TruthWind::ScaledField { path, .. } => Some(path),
+            TruthWind::Uniform { .. } | TruthWind::Analytic { .. } => None,
+        }
+    }
+}
 
-    fn from_str(s: &str) -> Result<WindSpec, WindError> {
-        let err = |message: String| WindError::Spec {
+impl FromStr for TruthWind {
+    type Err = TruthWindError;
+
+    fn from_str(s: &str) -> Result<TruthWind, TruthWindError> {
+        let err = |message: String| TruthWindError {
             spec: s.to_string(),
             message,
         };
         let (kind, rest) = s.split_once(':').ok_or_else(|| {
-            err("expected `uniform:SPEED[:TOWARDS_DEG[:UP_MPS]]`, `analytic:SPEED[:TOWARDS_DEG]` or `field:PATH`".into())
+            err("expected `uniform:SPEED[:TOWARDS_DEG[:UP_MPS]]`, `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH` or `field*SCALE:PATH`".into())
         })?;
         match kind {
             "uniform" | "analytic" => {
@@ -71,7 +90,7 @@ impl FromStr for WindSpec {
                     if let Some(extra) = parts.next() {
                         return Err(err(format!("unexpected `:{extra}` after TOWARDS_DEG")));
                     }
-                    return Ok(WindSpec::Analytic { speed, towards_deg });
+                    return Ok(TruthWind::Analytic { speed, towards_deg });
                 }
                 let up_mps = match parts.next() {
                     None => 0.0,
@@ -90,7 +109,7 @@ impl FromStr for WindSpec {
                 if let Some(extra) = parts.next() {
                     return Err(err(format!("unexpected `:{extra}` after UP_MPS")));
                 }
-                Ok(WindSpec::Uniform {
+                Ok(TruthWind::Uniform {
                     speed,
                     towards_deg,
                     up_mps,
@@ -100,7 +119,7 @@ impl FromStr for WindSpec {
                 if rest.is_empty() {
                     return Err(err("`field:` needs a PATH to a VTK file".into()));
                 }
-                Ok(WindSpec::Field {
+                Ok(TruthWind::Field {
                     path: PathBuf::from(rest),
                 })
             }
@@ -115,7 +134,7 @@ impl FromStr for WindSpec {
                 if rest.is_empty() {
                     return Err(err("`field*SCALE:` needs a PATH to a VTK file".into()));
                 }
-                Ok(WindSpec::ScaledField {
+                Ok(TruthWind::ScaledField {
                     path: PathBuf::from(rest),
                     scale,
                 })
@@ -134,31 +153,31 @@ mod tests {
     #[test]
     fn parses_every_form() {
         assert_eq!(
-            "uniform:0.4".parse::<WindSpec>().unwrap(),
-            WindSpec::Uniform {
+            "uniform:0.4".parse::<TruthWind>().unwrap(),
+            TruthWind::Uniform {
                 speed: 0.4,
                 towards_deg: 0.0,
                 up_mps: 0.0
             }
         );
         assert_eq!(
-            "uniform:0.6:0:-0.1".parse::<WindSpec>().unwrap(),
-            WindSpec::Uniform {
+            "uniform:0.6:0:-0.1".parse::<TruthWind>().unwrap(),
+            TruthWind::Uniform {
                 speed: 0.6,
                 towards_deg: 0.0,
                 up_mps: -0.1
             }
         );
         assert_eq!(
-            "analytic:0.4:90".parse::<WindSpec>().unwrap(),
-            WindSpec::Analytic {
+            "analytic:0.4:90".parse::<TruthWind>().unwrap(),
+            TruthWind::Analytic {
                 speed: 0.4,
                 towards_deg: 90.0
             }
         );
         assert_eq!(
-            "field:/tmp/a:b.vtk".parse::<WindSpec>().unwrap(),
-            WindSpec::Field {
+            "field:/tmp/a:b.vtk".parse::<TruthWind>().unwrap(),
+            TruthWind::Field {
                 path: "/tmp/a:b.vtk".into()
             }
         );
@@ -167,8 +186,8 @@ mod tests {
     #[test]
     fn a_field_may_be_scaled() {
         assert_eq!(
-            "field*1.5:/tmp/a.vtk".parse::<WindSpec>().unwrap(),
-            WindSpec::ScaledField {
+            "field*1.5:/tmp/a.vtk".parse::<TruthWind>().unwrap(),
+            TruthWind::ScaledField {
                 path: "/tmp/a.vtk".into(),
                 scale: 1.5
             }
@@ -178,7 +197,7 @@ mod tests {
             ("field*-1:/a.vtk", "non-negative"),
             ("field*2:", "needs a PATH"),
         ] {
-            let e = s.parse::<WindSpec>().unwrap_err().to_string();
+            let e = s.parse::<TruthWind>().unwrap_err().to_string();
             assert!(e.contains(needle), "{s}: {e}");
         }
     }
@@ -197,7 +216,7 @@ mod tests {
             ("field:", "needs a PATH"),
             ("storm:3", "unknown wind kind `storm`"),
         ] {
-            let e = s.parse::<WindSpec>().unwrap_err().to_string();
+            let e = s.parse::<TruthWind>().unwrap_err().to_string();
             assert!(e.contains(needle), "{s}: {e}");
             assert!(e.contains(s), "{s}: {e}");
         }
