@@ -4,7 +4,8 @@
 //!
 //! [`Handoff::send`] queues the bytes and returns at once; a full queue (the sink slower than
 //! the traffic, or stuck: a full disk, a pipe nobody reads) drops them and counts the drop
-//! instead of blocking. The writer thread owns the sink; [`Worker::finish`] ends it and hands
+//! instead of blocking. The writer thread flushes the sink after each batch. It owns the
+//! sink; [`Worker::finish`] ends it and hands
 //! the sink back with the first write error, if any.
 
 use std::io::{self, Write};
@@ -79,6 +80,9 @@ fn write_all<W: Write>(mut sink: W, rx: Receiver<Msg>) -> io::Result<W> {
         while let Ok(msg) = rx.try_recv() {
             handle(msg, &mut sink)?;
         }
+        // Each batch reaches the sink's file before the pause: a process that dies keeps
+        // everything but the batch being gathered (a tlog survives a crash).
+        sink.flush()?;
         std::thread::sleep(BATCH_PAUSE);
     }
     sink.flush()?;

@@ -46,7 +46,9 @@ pub struct FlyArgs {
     /// File holding the ground-station link's MAVLink 2 signing key (64 hex digits).
     #[arg(long)]
     pub signing_key: Option<PathBuf>,
-    /// Record the flight-controller link's MAVLink frames (both directions) to this .tlog.
+    /// Record to this .tlog (there from the start, flushed as it goes): the flight-controller
+    /// link's MAVLink frames (both directions) and what the daemon sends the ground stations
+    /// itself (decisions, texts, answers), so `leeway-gcs summary` tells the flight from it.
     #[arg(long)]
     pub tlog: Option<PathBuf>,
     /// Log format: human (default) or json.

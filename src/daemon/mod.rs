@@ -44,7 +44,10 @@
 //! With a signing key the ground-station link signs everything it sends (forwarded telemetry
 //! too) and refuses unsigned or badly signed frames (counted in its [`LinkStats`]); the
 //! flight-controller link is not signed. pymavlink ground stations need `MAVLINK20=1`.
-//! With `tlog`, the flight-controller link's frames in both directions are recorded.
+//! With `tlog`, the flight-controller link's frames in both directions are recorded, and
+//! every frame the daemon itself sends on its ground link (decisions, texts, answers; not
+//! the telemetry it forwards), in one log under its final name from the start, flushed per
+//! batch ([`crate::link::tlog`]).
 //!
 //! Links: either side takes any address form of [`crate::link::Address`] (UDP, TCP client or
 //! server, serial), flown through [`crate::link::Link`]; a TCP or serial link that drops is
@@ -183,7 +186,12 @@ pub async fn open_links(config: &FlyConfig) -> Result<(Arc<Link>, Arc<Link>), St
             source,
         })?;
     if let Some(p) = &config.tlog {
-        fc.set_tlog(TlogWriter::create(p)?);
+        // The flight-controller link both ways, and what the daemon itself publishes to the
+        // ground (decisions, texts, answers; not the telemetry it forwards): one log that
+        // tells the whole flight.
+        let writer = TlogWriter::create(p)?;
+        gcs_link.set_tlog_tap(writer.tap());
+        fc.set_tlog(writer);
     }
     Ok((Arc::new(fc), Arc::new(gcs_link)))
 }

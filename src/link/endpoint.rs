@@ -94,7 +94,12 @@ impl Link {
         self.core().set_tlog(writer);
     }
 
-    /// Stop recording and move the log into place.
+    /// Record every frame this link encodes as its own into another link's tlog.
+    pub fn set_tlog_tap(&self, tap: crate::link::TlogTap) {
+        self.core().set_tlog_tap(tap);
+    }
+
+    /// Stop recording, write what is queued and sync the log.
     pub fn finish_tlog(&self) -> Result<Option<std::path::PathBuf>, LinkError> {
         self.core().finish_tlog()
     }

@@ -75,5 +75,5 @@ pub use setpoint::{BodySetpoint, SetpointError};
 pub use shared::{LinkConfig, LinkCore, LinkError, LinkStats};
 pub use signing::{parse_key_hex, KeyError, Signing};
 pub use stream::StreamLink;
-pub use tlog::{TlogError, TlogWriter};
+pub use tlog::{TlogError, TlogTap, TlogWriter};
 pub use udp::{Datagram, UdpLink};

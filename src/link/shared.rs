@@ -10,7 +10,7 @@ use super::dialect::MavMessage;
 use super::frame::{self, ParseCounts, RawCommandAck};
 use super::peers::PeerLimits;
 use super::signing::Signing;
-use super::tlog::{now_epoch_us, TlogError, TlogWriter};
+use super::tlog::{now_epoch_us, TlogError, TlogTap, TlogWriter};
 use mavlink::MavHeader;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -133,6 +133,9 @@ pub struct LinkCore {
     seq: AtomicU8,
     /// Where accepted and sent frames are recorded, while recording.
     tlog: Mutex<Option<TlogWriter>>,
+    /// Where the frames this link encodes as its own (our ids: not a router's forwards) are
+    /// recorded into another link's tlog, once each however many peers they go to.
+    tap: Mutex<Option<TlogTap>>,
 }
 
 impl LinkCore {
@@ -142,6 +145,7 @@ impl LinkCore {
             stats: Mutex::new(LinkStats::default()),
             seq: AtomicU8::new(0),
             tlog: Mutex::new(None),
+            tap: Mutex::new(None),
         }
     }
 
@@ -182,7 +186,19 @@ impl LinkCore {
         *lock(&self.tlog) = Some(writer);
     }
 
-    /// Stop recording and move the log into place.
+    /// Record every frame this link encodes as its own into `tap` (another link's tlog).
+    pub fn set_tlog_tap(&self, tap: TlogTap) {
+        *lock(&self.tap) = Some(tap);
+    }
+
+    fn tapped(&self, frame: Vec<u8>) -> Vec<u8> {
+        if let Some(t) = lock(&self.tap).as_ref() {
+            t.record(&frame);
+        }
+        frame
+    }
+
+    /// Stop recording, write what is queued and sync the log.
     pub fn finish_tlog(&self) -> Result<Option<std::path::PathBuf>, LinkError> {
         match lock(&self.tlog).take() {
             Some(w) => Ok(Some(w.finish()?)),
@@ -212,7 +228,11 @@ impl LinkCore {
 
     /// Encode `msg` as a MAVLink 2 frame with our ids and the next sequence number.
     pub fn encode(&self, msg: &MavMessage) -> Vec<u8> {
-        frame::encode(self.next_header(), msg, self.config.signing.as_ref())
+        self.tapped(frame::encode(
+            self.next_header(),
+            msg,
+            self.config.signing.as_ref(),
+        ))
     }
 
     /// Encode `msg` under another sender's `header` (keeping its ids and sequence), signed
@@ -223,6 +243,10 @@ impl LinkCore {
 
     /// Encode a [`RawCommandAck`] (for command ids the dialect does not list).
     pub fn encode_raw_ack(&self, ack: &RawCommandAck) -> Vec<u8> {
-        frame::encode_raw_ack(self.next_header(), ack, self.config.signing.as_ref())
+        self.tapped(frame::encode_raw_ack(
+            self.next_header(),
+            ack,
+            self.config.signing.as_ref(),
+        ))
     }
 }
