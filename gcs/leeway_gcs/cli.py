@@ -3,7 +3,7 @@
   leeway-gcs --connect udpout:HOST:14551 [--signing-key F] [MAP] [--tlog OUT.tlog]
              [--json | --once] [--do STEPS] [--timeout S] [--png-every N --png-dir D]
   leeway-gcs replay FLIGHT.tlog [--speed X] [MAP] [--json | --once] [--png-every N --png-dir D]
-  leeway-gcs summary FLIGHT.tlog MAP
+  leeway-gcs summary FLIGHT.tlog MAP   (a ground station's tlog, or the daemon's own --tlog)
 
 MAP is `--map-data F.json` (from `leeway policy map`) or `--mission M --policy P` (runs
 `leeway policy map`, the binary from --leeway or $LEEWAY_BIN or PATH). On a terminal the
@@ -15,11 +15,16 @@ command (start, hold, resume: sent, signed with a key, and retried until the dae
 ACCEPTED, at most 10 tries) or a condition to wait for (`phase=goal`, `phase=hold`,
 `decisions=3`), then exits 0; a command never accepted or --timeout exits 1.
 
+SIGTERM (or SIGINT) ends it as q does: the last map frame (map-final.png with --png-every)
+and the last JSON line are written, exit status 143 (130). Piped into a reader that stops
+early (`| head`), it stops quietly.
+
 Exit status: 0 done, 1 a failed step, a timeout or a runtime error, 2 bad arguments or files.
 """
 import argparse
 import json
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -33,11 +38,25 @@ from .link import SigningKeyError  # noqa: E402
 from .state import GcsState  # noqa: E402
 
 COMMAND_TRIES = 10
+#: The events a `--json` line is written for.
+JSON_EVENTS = ("phase", "decision", "ack", "text", "destination")
 COMMAND_WAIT_S = 2.0
 
 
 class Usage(Exception):
     """Bad arguments or input files (exit 2)."""
+
+
+class Stopped(Exception):
+    """SIGTERM or SIGINT: finish the views and exit 128 + the signal."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _stop(signum, _frame):
+    raise Stopped(signum)
 
 
 def add_map_args(p):
@@ -98,11 +117,12 @@ class Views:
 
             self.map = MapView(mapdata, window=args.map_window)
         self.frames = 0
+        self.finished = False
         #: Neither JSON nor a terminal nor --once: a plain log of the events.
         self.text_log = not (args.json or args.once or interactive(args))
 
     def on_events(self, events):
-        if self.args.json and any(e in ("phase", "decision", "ack", "text") for e in events):
+        if self.args.json and any(e in JSON_EVENTS for e in events):
             self.emit(events)
         elif self.text_log:
             for line in status.event_lines(self.state, events, prefix=""):
@@ -111,10 +131,10 @@ class Views:
                 t = self.state.texts[-1]
                 self.out.write("[%s] %s\n" % (t["source"], t["text"]))
             self.out.flush()
-        if "decision" in events and self.map is not None:
+        if ("decision" in events or "destination" in events) and self.map is not None:
             self.map.update(self.state)
             n = len(self.state.decisions)
-            if self.args.png_every > 0 and n % self.args.png_every == 0:
+            if "decision" in events and self.args.png_every > 0 and n % self.args.png_every == 0:
                 self.map.save(os.path.join(self.args.png_dir, "map-%04d.png" % n))
                 self.frames += 1
             if self.args.map_window:
@@ -122,7 +142,7 @@ class Views:
 
     def emit(self, events):
         snap = self.state.snapshot()
-        snap["events"] = [e for e in events if e in ("phase", "decision", "ack", "text", "final")]
+        snap["events"] = [e for e in events if e in JSON_EVENTS + ("final",)]
         self.out.write(json.dumps(snap) + "\n")
         self.out.flush()
 
@@ -135,6 +155,10 @@ class Views:
         return path
 
     def finish(self):
+        """The last map frame and JSON line, once (at the end, or when stopped)."""
+        if self.finished:
+            return
+        self.finished = True
         if self.map is not None and self.args.png_every > 0:
             self.save_map("map-final.png")
         if self.args.json:
@@ -150,9 +174,10 @@ def live(args, mapdata):
     from . import link as lk
 
     key = lk.read_key(args.signing_key) if args.signing_key else None
-    link = lk.Link(args.connect, key=key, tlog=args.tlog)
     state = GcsState(mapdata)
+    # The views first: once the link is open, a SIGTERM always finds them to finish.
     views = Views(state, args, mapdata)
+    link = lk.Link(args.connect, key=key, tlog=args.tlog)
     steps = parse_steps(args.do)
     target = lambda: state.vehicle[0] if state.vehicle else args.system  # noqa: E731
 
@@ -187,10 +212,10 @@ def live(args, mapdata):
                 return None
 
             curses.wrapper(lambda scr: status.run_curses(scr, pump, on_key, state))
-            views.finish()
             return 0
         return headless_live(args, state, views, steps, pump, send)
     finally:
+        views.finish()
         link.close()
 
 
@@ -285,13 +310,17 @@ def replay_cmd(args, mapdata):
                 return "wrote %s" % p if p else "no map (give --map-data or --mission/--policy)"
             return "replay: commands are not sent"
 
-        curses.wrapper(lambda scr: status.run_curses(scr, pump, on_key, state))
-        views.finish()
+        try:
+            curses.wrapper(lambda scr: status.run_curses(scr, pump, on_key, state))
+        finally:
+            views.finish()
         return 0
-    n = tlog.replay(args.tlog, state, speed=args.speed, on_events=views.on_events)
-    if args.once:
-        print("\n".join(status.lines(state, state.now)))
-    views.finish()
+    try:
+        n = tlog.replay(args.tlog, state, speed=args.speed, on_events=views.on_events)
+        if args.once:
+            print("\n".join(status.lines(state, state.now)))
+    finally:
+        views.finish()
     if n == 0:
         print("leeway-gcs: %s holds no messages" % args.tlog, file=sys.stderr)
         return 1
@@ -306,10 +335,10 @@ def summary_cmd(args, mapdata):
     if n == 0:
         print("leeway-gcs: %s holds no messages" % args.tlog, file=sys.stderr)
         return 1
-    if not state.flying:
-        print("leeway-gcs: %s: no flight in it (no 'flying' and no decision from the daemon; "
-              "the daemon's own --tlog records its flight-controller link only)" % args.tlog,
-              file=sys.stderr)
+    why = summary.refusal(state)
+    if why is not None:
+        print("leeway-gcs: %s: %s" % (args.tlog, why), file=sys.stderr)
+        return 1
     sys.stdout.write(summary.text(state))
     return 0
 
@@ -359,6 +388,8 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     cmd = argv[0] if argv and argv[0] in ("replay", "summary") else None
     args = parser(cmd).parse_args(argv[1:] if cmd else argv)
+    for signum in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(signum, _stop)
     try:
         with tempfile.TemporaryDirectory(prefix="leeway-gcs-") as work:
             mapdata = load_map(args, work)
@@ -375,6 +406,14 @@ def main(argv=None):
     except (Usage, md.MapDataError, tlog.TlogError, SigningKeyError) as e:
         print("leeway-gcs: %s" % e, file=sys.stderr)
         return 2
+    except Stopped as e:
+        return 128 + e.signum
+    except BrokenPipeError:
+        # The reader went away (`| head`): no traceback, and no second error when Python
+        # flushes stdout at exit.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

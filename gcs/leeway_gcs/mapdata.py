@@ -111,21 +111,30 @@ class MapData:
     def state_index(self, c):
         return ((c[0] * self.y.n + c[1]) * self.psi.n + c[2]) * self.rate.n + c[3]
 
-    def in_goal(self, x, y):
-        return (self.x.index_of(x), self.y.index_of(y)) == self.goal_cell
+    def cell_of(self, x, y):
+        """The x-y cell (ix, iy) holding a point, None outside the grid: a destination's goal
+        cell, as the planner places it."""
+        ix, iy = self.x.index_of(x), self.y.index_of(y)
+        return None if ix is None or iy is None else (ix, iy)
 
-    def classify_xy(self, x, y):
-        """'out', 'goal', 'obstacle' or the x-y cell (ix, iy) of a point."""
+    def in_goal(self, x, y, goal_cell=None):
+        """Whether (x, y) is in the goal cell: `goal_cell`, or the mission's."""
+        goal = self.goal_cell if goal_cell is None else goal_cell
+        return (self.x.index_of(x), self.y.index_of(y)) == goal
+
+    def classify_xy(self, x, y, goal_cell=None):
+        """'out', 'goal', 'obstacle' or the x-y cell (ix, iy) of a point; the goal is
+        `goal_cell` (a replanned destination's), else the mission's."""
         ix, iy = self.x.index_of(x), self.y.index_of(y)
         if ix is None or iy is None:
             return "out"
-        if (ix, iy) == self.goal_cell:
+        if (ix, iy) == (self.goal_cell if goal_cell is None else goal_cell):
             return "goal"
         if self.blocked[self.xy_index(ix, iy)]:
             return "obstacle"
         return (ix, iy)
 
-    def predicted_end(self, cell, action, df, at_xy):
+    def predicted_end(self, cell, action, df, at_xy, goal_cell=None):
         """Where the action is predicted to end: the point `at_xy` (the measured position)
         plus the action's displacement from the cell's centre with the designated wind plus
         `df T` (eqs. 15-16), and its x-y class. The daemon integrates the displacement from
@@ -138,14 +147,14 @@ class MapData:
         dx, dy = row[2 * k], row[2 * k + 1]
         px = at_xy[0] + dx + df[0] * self.period_s
         py = at_xy[1] + dy + df[1] * self.period_s
-        return (px, py), self.classify_xy(px, py)
+        return (px, py), self.classify_xy(px, py, goal_cell)
 
-
-    def class_point(self, cls, fallback):
-        """A point for a predicted class: the centre of an (ix, iy) cell or of the goal cell,
-        else `fallback` (an exit or an obstacle has no cell of its own)."""
+    def class_point(self, cls, fallback, goal_cell=None):
+        """A point for a predicted class: the centre of an (ix, iy) cell or of the goal cell
+        (`goal_cell`, else the mission's), else `fallback` (an exit or an obstacle has no cell
+        of its own)."""
         if cls == "goal":
-            cls = self.goal_cell
+            cls = self.goal_cell if goal_cell is None else goal_cell
         if isinstance(cls, tuple):
             return (self.x.centre(cls[0]), self.y.centre(cls[1]))
         return fallback

@@ -22,6 +22,8 @@ ARROW = (10 / 255, 40 / 255, 120 / 255)
 CONTOUR = (120 / 255, 80 / 255, 40 / 255, 0.75)
 RED = (200 / 255, 20 / 255, 20 / 255)
 OBSTACLE = (60 / 255, 60 / 255, 60 / 255, 0.55)
+#: The opacity of a destination a replan replaced.
+OLD_ALPHA = 0.3
 TERRAIN_STOPS = [(214, 234, 200), (236, 236, 196), (232, 214, 170), (214, 186, 150), (196, 170, 150)]
 
 
@@ -111,8 +113,15 @@ class MapView:
             ax.add_patch(Polygon([(p[1], p[0]) for p in o], closed=True, facecolor=OBSTACLE,
                                  edgecolor="black", lw=2, zorder=3))
         d = m.destination
-        ax.plot([d[1]], [d[0]], "o", mfc="none", mec=RED, ms=18, mew=3, zorder=6, label="destination")
-        ax.plot([d[1]], [d[0]], "o", color=RED, ms=5, zorder=6)
+        (self.dest_ring,) = ax.plot([d[1]], [d[0]], "o", mfc="none", mec=RED, ms=18, mew=3,
+                                    zorder=6, label="destination")
+        (self.dest_dot,) = ax.plot([d[1]], [d[0]], "o", color=RED, ms=5, zorder=6)
+        # Destinations a replan replaced: the same target, faded.
+        (self.old_dest,) = ax.plot([], [], "o", mfc="none", mec=RED + (OLD_ALPHA,), ms=18, mew=3,
+                                   zorder=5)
+        self.goal_cell = Rectangle((m.y.cell_lo(m.goal_cell[1]), m.x.cell_lo(m.goal_cell[0])),
+                                   wy, wx, fill=False, edgecolor=RED, lw=1.5, ls=":", zorder=5)
+        ax.add_patch(self.goal_cell)
         for s0 in m.starts:
             ax.plot([s0["y"]], [s0["x"]], "^", color="black", ms=9, zorder=6)
             ax.annotate(s0["name"], (s0["y"], s0["x"]), xytext=(7, 5), textcoords="offset points",
@@ -148,6 +157,15 @@ class MapView:
         self.first.set_data(ys[:1], xs[:1])
         if state.position is not None:
             self.now.set_data([state.position[1]], [state.position[0]])
+        dests = state.destinations()
+        if dests:
+            (gx, gy), old = dests[-1], dests[:-1]
+            self.dest_ring.set_data([gy], [gx])
+            self.dest_dot.set_data([gy], [gx])
+            self.old_dest.set_data([p[1] for p in old], [p[0] for p in old])
+            cell = state.goal_cell()
+            if cell is not None:
+                self.goal_cell.set_xy((self.m.y.cell_lo(cell[1]), self.m.x.cell_lo(cell[0])))
         d = state.last_decision
         if d is not None and d.predicted is not None:
             (px, py), cls = d.predicted

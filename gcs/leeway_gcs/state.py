@@ -2,7 +2,8 @@
 
 No sockets and no clock: `feed(msg, now)` takes a pymavlink message and the time it arrived
 (wall seconds live, the tlog's timestamps in a replay), and returns the events it caused
-("phase", "decision", "ack", "text", "param", "value") for a view to react to. The live
+("phase", "decision", "ack", "text", "param", "value", "value_changed", "guard",
+"destination") for a view to react to. The live
 view, the replay, the summary, the map and the MAVProxy module all read this one class.
 
 The track and the summary follow `leeway demo`'s ground station (src/cli/demo.rs): the track
@@ -10,11 +11,17 @@ is the vehicle's LOCAL_POSITION_NED from the start of the flight (the daemon's "
 first decision, or in the daemon's own tlog its first setpoint) until it enters the goal cell, or until the flight ends another way (a
 crash, a hold, a failsafe); a "flying" after a hold (a resume) reopens it.
 
+The destination follows the daemon: a replan switched in (its `replanned: (x, y) …` text and
+its `lw_goal_x`, `lw_goal_y` values) moves it. From then on the goal cell is the new
+destination's, the closest approach is measured against it, and the track ends when the
+vehicle enters its cell; the destinations it replaced are kept (`destinations`) for the map.
+
 Whatever the daemon publishes beyond what this module knows is still kept and shown: every
 NAMED_VALUE_FLOAT by name (`values`), every STATUSTEXT (`texts`), every parameter (`params`).
 """
 import collections
 import math
+import re
 
 from pymavlink import mavutil
 
@@ -27,6 +34,21 @@ mavlink = mavutil.mavlink
 GUARD_NAME = "lw_guard"
 GUARD_TEXT = "terrain guard: "
 LINK_TIMEOUT_S = 3.0
+#: The values a replan switched in publishes its new destination in (local x, y, m).
+GOAL_NAMES = ("lw_goal_x", "lw_goal_y")
+#: How the status shows a phase known only from lw_phase.
+PHASE_WORDS = {"idle": "waiting for start", "engaging": "engaging", "flying": "flying",
+               "hold": "holding", "failsafe": "failsafe", "override": "pilot override",
+               "refused": "refused"}
+#: The text of a replan switched in that names its destination (a wind replan keeps it).
+REPLANNED_TEXT = re.compile(r"^replanned: \((-?[\d.]+), (-?[\d.]+)\)")
+#: A destination this close to the one in force is the same switch said twice (the text
+#: rounds to the metre, the values do not), m.
+SAME_DESTINATION_M = 1.0
+#: How a value is shown in a line of the log (and compared for a change worth a line).
+VALUE_SHOWN = "%.3g"
+#: The daemon's phase value (lw_phase) as the phase its texts name.
+PHASE_NAME = "lw_phase"
 
 
 def _enum_name(enum, value):
@@ -98,6 +120,8 @@ class GcsState:
         self.rate_window_s = rate_window_s
         self._arrivals = collections.defaultdict(collections.deque)
         self.counts = collections.Counter()
+        #: Messages from the daemon itself (component 191), by type.
+        self.daemon_counts = collections.Counter()
         self.last_rx = None
         self.now = None
         # The vehicle (the flight controller behind the daemon).
@@ -141,6 +165,9 @@ class GcsState:
         self.closest_m = math.inf
         self.min_agl_m = math.inf
         self.flight_decisions = 0
+        #: Destinations switched in by replans: {"xy", "vehicle_time_s", "closest_m"} in
+        #: order, the last one in force (empty: the mission's, from the map).
+        self.replans = []
 
     # ----- feeding -------------------------------------------------------------------------
     def command_sent(self, verb, now=None):
@@ -160,6 +187,8 @@ class GcsState:
         while q and q[0] < now - self.rate_window_s:
             q.popleft()
         src = (msg.get_srcSystem(), msg.get_srcComponent())
+        if self._is_daemon(src):
+            self.daemon_counts[t] += 1
         handler = getattr(self, "_on_" + t.lower(), None)
         return handler(msg, src, now) if handler else []
 
@@ -202,8 +231,9 @@ class GcsState:
             return []
         agl = self.agl()
         if self.map is not None:
-            self.entered_goal = self.map.in_goal(x, y)
-            d = self.map.destination
+            self.entered_goal = self.map.in_goal(x, y, self.goal_cell())
+        d = self.destination()
+        if d is not None:
             self.closest_m = min(self.closest_m, math.hypot(x - d[0], y - d[1]))
         if self.track:
             _, px, py, _ = self.track[-1]
@@ -255,14 +285,64 @@ class GcsState:
             self.guard = "climbing" if text.endswith("climbing") else "clear"
             self.guard_text = text
             events.append("guard")
+        if self._is_daemon(src):
+            m_goal = REPLANNED_TEXT.match(text)
+            if m_goal:
+                events += self._switch_destination((float(m_goal[1]), float(m_goal[2])))
         self._ending_from_text(text, src)
         return events
+
+    # ----- the destination -----------------------------------------------------------------
+    def destination(self):
+        """The destination in force (x, y), m: the last replan's, else the mission's (with
+        map data), else None."""
+        if self.replans:
+            return self.replans[-1]["xy"]
+        return None if self.map is None else self.map.destination
+
+    def goal_cell(self):
+        """The x-y goal cell in force: the replanned destination's cell, else the mission's
+        (None without map data)."""
+        if self.map is None:
+            return None
+        if self.replans:
+            return self.map.cell_of(*self.replans[-1]["xy"])
+        return self.map.goal_cell
+
+    def destinations(self):
+        """Every destination of the flight so far, oldest first: the mission's (with map
+        data) and each replan's; the last is in force."""
+        out = [] if self.map is None else [tuple(self.map.destination)]
+        return out + [r["xy"] for r in self.replans]
+
+    def _switch_destination(self, xy):
+        """A replan switched in with destination `xy`. The text (metres) and the values
+        (exact) say the same switch: the second refines the first."""
+        if self.replans and math.dist(self.replans[-1]["xy"], xy) <= SAME_DESTINATION_M:
+            self.replans[-1]["xy"] = xy
+            return []
+        old = self.destination()
+        if old is not None and math.dist(old, xy) <= SAME_DESTINATION_M and not self.replans:
+            # The mission's own destination announced (a restart): nothing moves.
+            return []
+        self.replans.append({"xy": xy, "vehicle_time_s": self.vehicle_time_s,
+                             "closest_m": None if math.isinf(self.closest_m) else self.closest_m})
+        # The closest approach is to the destination in force; a goal cell entered was the
+        # old one's.
+        self.closest_m = math.inf
+        self.entered_goal = False
+        if self.position is not None and self.flying and not self.ended:
+            x, y = self.position[0], self.position[1]
+            self.closest_m = math.hypot(x - xy[0], y - xy[1])
+        return ["destination"]
 
     def _fly(self):
         if not self.flying or self.ended:
             self.flying = True
             self.ended = False
             self.ending = "time limit"
+            # A flight on after a hold: the goal cell counts when entered again.
+            self.entered_goal = False
 
     def _end(self, ending, reached=False, crashed=False):
         self.ending = ending
@@ -287,14 +367,25 @@ class GcsState:
             return []
         name = m.name.rstrip("\x00") if isinstance(m.name, str) else str(m.name)
         t = m.time_boot_ms / 1000.0
+        before = self.values.get(name)
         self.values[name] = (float(m.value), t)
         self.last_value = name
         events = ["value"]
+        # Most values repeat once a second: a view tells a person of them on change only
+        # (as shown, three significant digits).
+        if before is None or VALUE_SHOWN % before[0] != VALUE_SHOWN % m.value:
+            events.append("value_changed")
         if name == GUARD_NAME:
             guard = "climbing" if m.value >= 0.5 else "clear"
             if guard != self.guard:
                 self.guard = guard
                 events.append("guard")
+        if name == GOAL_NAMES[1]:
+            gx = self.values.get(GOAL_NAMES[0])
+            if gx is not None and abs(gx[1] - t) < 1e-6 and math.isfinite(gx[0]) and math.isfinite(m.value):
+                events += self._switch_destination((gx[0], float(m.value)))
+        if name == PHASE_NAME:
+            events += self._phase_from_value(m.value)
         if name not in self.decision_names:
             return events
         if name == self.decision_names[0]:
@@ -310,6 +401,19 @@ class GcsState:
                 events += self._close_decision()
         return events
 
+    def _phase_from_value(self, value):
+        """The phase from lw_phase when no text has said it (a ground station that joined
+        after the daemon's phase text) or when it says another phase than the text did."""
+        word = sch.value_codes(PHASE_NAME, self.schema).get(int(round(value)))
+        if word is None:
+            return []
+        shown = "hold" if self.phase == "goal" else self.phase
+        if self.phase is not None and (shown == word or self.phase == "stopped"):
+            return []
+        self.phase = word
+        self.phase_text = "%s (lw_phase %d)" % (PHASE_WORDS.get(word, word), int(round(value)))
+        return ["phase"]
+
     def _close_decision(self):
         d, self._current = self._current, None
         if d is None:
@@ -317,13 +421,14 @@ class GcsState:
         if self.position is not None:
             d.at_xy = (self.position[0], self.position[1])
         if self.map is not None and d.at_xy is not None and d.cell and d.df and d.action is not None:
-            d.predicted = self.map.predicted_end(d.cell, d.action, d.df, d.at_xy)
+            goal = self.goal_cell()
+            d.predicted = self.map.predicted_end(d.cell, d.action, d.df, d.at_xy, goal)
             ours = d.daemon_predicted
             if d.predicted is not None and ours is not None and ours != d.predicted[1]:
                 # The daemon integrates from the measured point, the map from the cell's
                 # centre: near an edge they name neighbours. The daemon's cell is the one it
                 # decided on; draw the end point in it.
-                d.predicted = (self.map.class_point(ours, d.predicted[0]), ours)
+                d.predicted = (self.map.class_point(ours, d.predicted[0], goal), ours)
         self.decisions.append(d)
         return ["decision"]
 
@@ -426,6 +531,7 @@ class GcsState:
             "values": {k: v[0] for k, v in sorted(self.values.items())},
             "params": dict(sorted(self.params.items())),
             "last_ack": self.last_ack,
+            "destination": self.destination(),
             "flight": self.flight_summary(),
         }
 
@@ -440,4 +546,7 @@ class GcsState:
             "distance_m": self.distance_m,
             "decisions": self.flight_decisions,
             "track_points": len(self.track),
+            "destination": self.destination(),
+            "destinations": self.destinations(),
+            "replans": [dict(r) for r in self.replans],
         }

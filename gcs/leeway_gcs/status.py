@@ -5,6 +5,10 @@ import math
 import time
 
 from . import schema as sch
+from .state import VALUE_SHOWN
+
+#: Values the view shows as lines of their own (phase, terrain), not as `name = value`.
+SHOWN_AS_LINES = ("lw_phase", "lw_guard")
 
 KEYS = "keys: s start  h hold  r resume  m save map  q quit"
 
@@ -40,6 +44,8 @@ def lines(state, now=None, extra=()):
     else:
         out.append("wind         -")
     out.append("phase        %s" % (s.phase_text or s.phase or "-"))
+    if s.destination() is not None:
+        out.append("destination  %s" % destination_words(s))
     if s.guard is not None:
         out.append("terrain      %s%s" % (s.guard, "  (%s)" % s.guard_text if s.guard_text else ""))
     d = s.last_decision
@@ -105,9 +111,24 @@ def event_lines(state, events, prefix="leeway: "):
         out.append("%sdecision #%d t=%.1f s action %s value %s cell %s df (%.2f, %.2f)"
                    % (prefix, len(s.decisions), d.time_s, _f(d.action, "%+.0f"),
                       _f(d.get("lw_value"), "%.4f"), d.cell, df[0], df[1]))
-    if "value" in events and s.last_value not in sch.DECISION_NAMES:
-        out.append("%s%s = %g" % (prefix, s.last_value, s.values[s.last_value][0]))
+    if "destination" in events:
+        out.append("%sdestination %s" % (prefix, destination_words(s)))
+    if "value_changed" in events and s.last_value not in sch.DECISION_NAMES + list(SHOWN_AS_LINES):
+        out.append("%s%s = %s" % (prefix, s.last_value, VALUE_SHOWN % s.values[s.last_value][0]))
     return out
+
+
+def destination_words(s):
+    """The destination in force and what it replaced, in words."""
+    d = s.destination()
+    if d is None:
+        return "-"
+    words = "(%.0f, %.0f) m" % tuple(d)
+    if s.replans:
+        before = s.destinations()[:-1]
+        words += ", replanned%s" % (" (was %s)" % ", ".join("(%.0f, %.0f)" % tuple(b) for b in before)
+                                   if before else "")
+    return words
 
 
 def run_curses(stdscr, pump, on_key, state, fps=5.0, note=lambda: []):

@@ -74,13 +74,19 @@ def test_the_status_view_follows_a_flight_to_the_goal(flights, map_json, tmp_pat
         assert v["lw_action"] == want["action"]
         assert abs(v["lw_value"] - want["score"]) < 6e-5
         assert abs(v["lw_df_x"] - want["df"][0]) < 0.006 and abs(v["lw_df_y"] - want["df"][1]) < 0.006
-    # The daemon's own tlog (its flight-controller link) replays too: the track and the
-    # vehicle, but no decisions (it never held them).
+    # The daemon's own tlog (its flight-controller link, and what it published itself)
+    # replays to the same flight: the track, the vehicle and every decision; its summary says
+    # what happened.
     r = run_gcs(["replay", daemon_tlog, "--speed", 0, "--json", "--map-data", map_json], timeout=120)
     assert r.returncode == 0, r.stderr
     fc_side = states(r.stdout)[-1]
-    assert fc_side["decisions"] == 0 and fc_side["flight"]["track_points"] > 1000, fc_side["flight"]
-    assert fc_side["vehicle"]["mode"] == "LOITER"
+    assert fc_side["decisions"] == len(daemon) and fc_side["flight"]["track_points"] > 1000, fc_side["flight"]
+    assert fc_side["vehicle"]["mode"] == "LOITER" and fc_side["phase"] == "goal"
+    r = run_gcs(["summary", daemon_tlog, "--map-data", map_json], timeout=120)
+    assert r.returncode == 0, r.stderr
+    own = r.stdout.splitlines()
+    assert own[0] == "result       REACHED the destination", own
+    assert own[5].endswith("%d decisions" % len(daemon)), own
     # And the summary is the live view's.
     r = run_gcs(["summary", tlog, "--map-data", map_json], timeout=120)
     assert r.returncode == 0, r.stderr

@@ -73,10 +73,15 @@ def decision(feed, t_ms, action, cell, df=(0.0, 0.0), value=0.5, predicted=None)
 def small_map():
     """A 4 x 4 cell map of 10 m cells over [0, 40) x [0, 40), flat ground at 2 m, goal cell
     (0, 0), one blocked cell (3, 3); each action moves +10 m north from any state."""
+    return mapdata.MapData(small_map_doc())
+
+
+def small_map_doc():
+    """The map document of `small_map`."""
     nx = ny = 4
     npsi, nrate = 2, 1
     n = nx * ny * npsi * nrate
-    return mapdata.MapData({
+    return {
         "format": "leeway-map", "version": 1, "mission": "small",
         "grid": {"x": {"lo": 0, "hi": 40, "n": nx}, "y": {"lo": 0, "hi": 40, "n": ny},
                  "psi": {"lo": 0, "hi": 360, "n": npsi}, "rate": {"lo": -1, "hi": 1, "n": nrate}},
@@ -87,7 +92,7 @@ def small_map():
         "terrain": {"x": {"lo": 0, "hi": 40, "n": 3}, "y": {"lo": 0, "hi": 40, "n": 3},
                     "z": [2.0] * 9},
         "displacement": {"actions": [0, -1, 1], "dxy": [[10.0, 0.0] * 3 for _ in range(n)]},
-    })
+    }
 
 
 def test_phases_decisions_and_answers():
@@ -134,13 +139,13 @@ def test_unknown_values_and_texts_are_shown():
     s = GcsState()
     feed = Feeder(s)
     feed(DAEMON, daemon_hb())
-    feed(DAEMON, nvf(5000, "lw_phase", 3.0))
+    feed(DAEMON, nvf(5000, "lw_later", 3.0))
     feed(DAEMON, text("leeway: pilot took over"))
-    assert s.values["lw_phase"][0] == 3.0
+    assert s.values["lw_later"][0] == 3.0
     assert s.phase is None  # an unknown text names no phase
     shown = "\n".join(status.lines(s))
-    assert "lw_phase 3" in shown and "pilot took over" in shown
-    assert status.event_lines(s, ["value"]) == ["leeway: lw_phase = 3"]
+    assert "lw_later 3" in shown and "pilot took over" in shown
+    assert status.event_lines(s, ["value_changed"]) == ["leeway: lw_later = 3"]
     # A NAMED_VALUE_FLOAT from someone else is not the daemon's.
     feed(VEHICLE, nvf(5000, "lw_action", 1.0))
     assert not s.decisions and "lw_action" not in s.values
