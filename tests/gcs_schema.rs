@@ -163,6 +163,26 @@ fn the_daemon_publishes_what_the_schema_says() {
             .any(|v| v["name"] == leeway::daemon::gcs::GUARD_NAME && v["group"] == "state"),
         "lw_guard is in the schema"
     );
+    // The watch over a held vehicle: warnings of no phase (never a hold's own text).
+    use leeway::pilot::hold_watch::Drift;
+    for d in [
+        Drift::LeftArea {
+            x: -1234.0,
+            y: -5678.0,
+        },
+        Drift::LowOverGround {
+            clearance_m: -123.4,
+            min_agl_m: 10.0,
+        },
+    ] {
+        let text = d.text();
+        assert!(text.len() <= 50, "{text:?} does not fit a STATUSTEXT");
+        let e = classify(&s, &text).unwrap_or_else(|| panic!("no entry for {text:?}"));
+        assert!(
+            e["phase"].is_null() && e["text"] == "held vehicle: ",
+            "{text:?}"
+        );
+    }
     // The parameter refusals are warnings of no phase.
     let refusals = [
         ParamError::Unknown("LW_NOPE".into()).to_string(),

@@ -21,6 +21,7 @@
 //! station's start or resume flies again (with fresh telemetry), and that engages afresh.
 
 use super::decision::{decide, xy_cell, Decision, Measured};
+use super::hold_watch::{HoldWatch, WatchLimits};
 use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
 use super::setpoint::ActiveAction;
 use super::settings::{RateSource, Settings};
@@ -118,6 +119,8 @@ pub struct Guidance {
     /// Whether the vehicle has been at the guard's `min_agl` or above this flight: from then
     /// on the hard floor holds (before, a launch from the ground is climbed out).
     floor_live: bool,
+    /// The watch over the vehicle after our own hold, fresh at each hold.
+    after_hold: HoldWatch,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -146,6 +149,7 @@ impl Guidance {
             goal_clock_s: None,
             guard: GuardState::Clear,
             floor_live: false,
+            after_hold: HoldWatch::default(),
         }
     }
 
@@ -170,6 +174,9 @@ impl Guidance {
 
     fn enter(&mut self, phase: Phase, out: &mut Vec<Output>) {
         if self.phase != phase {
+            if matches!(phase, Phase::Hold(_)) {
+                self.after_hold = HoldWatch::default();
+            }
             self.phase = phase.clone();
             out.push(Output::PhaseChanged(phase));
         }
@@ -438,8 +445,36 @@ impl Guidance {
         }
     }
 
+    /// After our own hold: say (once each) when the held vehicle leaves the area or drifts
+    /// low over the terrain ([`HoldWatch`]). Words only: the vehicle is the pilot's now.
+    fn watch_held(
+        &mut self,
+        p: &Problem,
+        tun: &Settings,
+        st: &VehicleState,
+        out: &mut Vec<Output>,
+    ) {
+        let Some([x, y, z]) = st.position_ned else {
+            return;
+        };
+        let track = Track {
+            x,
+            y,
+            height_m: -z,
+            velocity_ned: st.velocity_ned.unwrap_or([0.0; 3]),
+            horizon_s: 0.0,
+        };
+        let limits = WatchLimits {
+            min_agl_m: tun.guard.min_agl_m,
+            lookahead_s: tun.guard.lookahead_s(&p.vehicle),
+        };
+        for d in self.after_hold.watch(&p.grid, p.terrain, &track, &limits) {
+            out.push(Output::Warn(d.text()));
+        }
+    }
+
     /// After each telemetry message: watch for takeovers, engage, decide when due, judge the
-    /// clearance, stream setpoints when due.
+    /// clearance, stream setpoints when due; after our own hold, watch the held vehicle.
     pub fn tick(
         &mut self,
         p: &Problem,
@@ -450,6 +485,10 @@ impl Guidance {
         let mut out = Vec::new();
         if st.custom_mode == Some(self.modes.hold) {
             self.own_hold_pending = false;
+        }
+        if matches!(self.phase, Phase::Hold(_)) {
+            self.watch_held(p, tun, st, &mut out);
+            return out;
         }
         if !(self.streaming() || self.phase == Phase::Failsafe) {
             return out;

@@ -9,6 +9,8 @@
 //! - [`setpoint`]: yaw-rate ramp, surge and height targets during an action (eq. 6).
 //! - [`guidance`]: the flight state machine: engaging, decisions every T s of vehicle time,
 //!   setpoints, holds, failsafe, takeovers.
+//! - [`hold_watch`]: after the daemon's own hold, a warning when the held vehicle leaves the
+//!   area or drifts low over the terrain (never a command).
 //! - [`phase`]: the phases and why a flight stops (hold reasons, takeovers, refusals).
 //! - [`settings`]: what the flight logic reads at every tick (rule, `r0` source, setpoint rate,
 //!   the terrain guard's floors and climb).
@@ -25,6 +27,7 @@ pub mod companion_wind;
 pub mod decision;
 pub mod frames;
 pub mod guidance;
+pub mod hold_watch;
 pub mod phase;
 pub mod setpoint;
 pub mod settings;

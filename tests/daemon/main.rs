@@ -8,6 +8,7 @@ mod e2e;
 mod fault_proxy;
 mod faults;
 mod ground_link;
+mod hold_watch;
 mod links;
 mod origin;
 mod pilot;
