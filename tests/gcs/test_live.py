@@ -40,6 +40,11 @@ def test_the_status_view_follows_a_flight_to_the_goal(flights, map_json, tmp_pat
     acks = [s["last_ack"] for s in seen if "ack" in s["events"]]
     assert acks and acks[-1]["result"] == "ACCEPTED", acks
     phases = [s["phase"] for s in seen if "phase" in s["events"]]
+    # Before the start the daemon's lw_phase says it waits (when one came before the answer).
+    if phases[0] == "idle":
+        first = next(s for s in seen if "phase" in s["events"])
+        assert first["phase_text"] == "waiting for start (lw_phase 0)", first
+        phases = phases[1:]
     assert phases[:2] == ["engaging", "flying"] and phases[-1] == "goal", phases
     assert final["phase_text"] == "goal reached"
     assert final["vehicle"]["mode"] == "LOITER" or final["vehicle"]["armed"] is not None
@@ -119,6 +124,8 @@ def test_commands_round_trip_signed_and_an_unsigned_one_gets_no_answer(flights, 
     assert ("start", "ACCEPTED") in acks and ("hold", "ACCEPTED") in acks
     assert acks[-1] == ("resume", "ACCEPTED"), acks
     phases = [(s["phase"], s["phase_text"]) for s in seen if "phase" in s["events"]]
+    if phases[0] == ("idle", "waiting for start (lw_phase 0)"):
+        phases = phases[1:]
     engaging = ("engaging", "engaging: waiting for armed and guided")
     assert phases == [engaging, ("flying", "flying"), ("hold", "hold: ground station abort"),
                       engaging, ("flying", "flying")], phases

@@ -225,7 +225,7 @@ mod tests {
     fn a_wind_stronger_than_the_top_airspeed_is_said_once_and_its_end_too() {
         let mut h = StationKeeping::new([0.0, 0.0, -10.0], 1.0);
         let mut said = Vec::new();
-        let mut step = |h: &mut StationKeeping, w: f64, n: usize, said: &mut Vec<HoldNews>| {
+        let step = |h: &mut StationKeeping, w: f64, n: usize, said: &mut Vec<HoldNews>| {
             for _ in 0..n {
                 if let (_, Some(news)) = h.targets(&seen(0.0, 0.0, 0.0, [w, 0.0]), 0.1) {
                     said.push(news);
