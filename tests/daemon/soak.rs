@@ -264,14 +264,10 @@ fn open_fds(pid: u32) -> usize {
         .count()
 }
 
-/// The size of the tlog being written (its `.partial` beside the final name).
-fn tlog_partial_bytes(dir: &Path) -> u64 {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
-        .map(|e| e.metadata().map(|m| m.len()).unwrap_or(0))
-        .sum()
+/// The size of the tlog being written (under its final name from the start, flushed per
+/// batch).
+fn tlog_bytes(dir: &Path) -> u64 {
+    std::fs::metadata(dir.join("fc.tlog")).map_or(0, |m| m.len())
 }
 
 /// SIGTERM the child and collect its remaining log lines (bounded).
@@ -401,7 +397,7 @@ async fn soak_repeated_missions_in_lockstep() {
             "{missions},{start},{seed},{:.2},{:.0},{r},{f},{:.2},{heard},{},{:.1},{},{:.2}",
             vehicle_s / 3600.0,
             t0.elapsed().as_secs_f64(),
-            tlog_partial_bytes(dir.path()) as f64 / 1e6,
+            tlog_bytes(dir.path()) as f64 / 1e6,
             e.ending,
             e.vehicle_s,
             e.decisions,
