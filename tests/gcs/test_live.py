@@ -40,6 +40,11 @@ def test_the_status_view_follows_a_flight_to_the_goal(flights, map_json, tmp_pat
     acks = [s["last_ack"] for s in seen if "ack" in s["events"]]
     assert acks and acks[-1]["result"] == "ACCEPTED", acks
     phases = [s["phase"] for s in seen if "phase" in s["events"]]
+    # Before the start the daemon's lw_phase says it waits (when one came before the answer).
+    if phases[0] == "idle":
+        first = next(s for s in seen if "phase" in s["events"])
+        assert first["phase_text"] == "waiting for start (lw_phase 0)", first
+        phases = phases[1:]
     assert phases[:2] == ["engaging", "flying"] and phases[-1] == "goal", phases
     assert final["phase_text"] == "goal reached"
     assert final["vehicle"]["mode"] == "LOITER" or final["vehicle"]["armed"] is not None
@@ -74,13 +79,19 @@ def test_the_status_view_follows_a_flight_to_the_goal(flights, map_json, tmp_pat
         assert v["lw_action"] == want["action"]
         assert abs(v["lw_value"] - want["score"]) < 6e-5
         assert abs(v["lw_df_x"] - want["df"][0]) < 0.006 and abs(v["lw_df_y"] - want["df"][1]) < 0.006
-    # The daemon's own tlog (its flight-controller link) replays too: the track and the
-    # vehicle, but no decisions (it never held them).
+    # The daemon's own tlog (its flight-controller link, and what it published itself)
+    # replays to the same flight: the track, the vehicle and every decision; its summary says
+    # what happened.
     r = run_gcs(["replay", daemon_tlog, "--speed", 0, "--json", "--map-data", map_json], timeout=120)
     assert r.returncode == 0, r.stderr
     fc_side = states(r.stdout)[-1]
-    assert fc_side["decisions"] == 0 and fc_side["flight"]["track_points"] > 1000, fc_side["flight"]
-    assert fc_side["vehicle"]["mode"] == "LOITER"
+    assert fc_side["decisions"] == len(daemon) and fc_side["flight"]["track_points"] > 1000, fc_side["flight"]
+    assert fc_side["vehicle"]["mode"] == "LOITER" and fc_side["phase"] == "goal"
+    r = run_gcs(["summary", daemon_tlog, "--map-data", map_json], timeout=120)
+    assert r.returncode == 0, r.stderr
+    own = r.stdout.splitlines()
+    assert own[0] == "result       REACHED the destination", own
+    assert own[5].endswith("%d decisions" % len(daemon)), own
     # And the summary is the live view's.
     r = run_gcs(["summary", tlog, "--map-data", map_json], timeout=120)
     assert r.returncode == 0, r.stderr
@@ -113,6 +124,8 @@ def test_commands_round_trip_signed_and_an_unsigned_one_gets_no_answer(flights, 
     assert ("start", "ACCEPTED") in acks and ("hold", "ACCEPTED") in acks
     assert acks[-1] == ("resume", "ACCEPTED"), acks
     phases = [(s["phase"], s["phase_text"]) for s in seen if "phase" in s["events"]]
+    if phases[0] == ("idle", "waiting for start (lw_phase 0)"):
+        phases = phases[1:]
     engaging = ("engaging", "engaging: waiting for armed and guided")
     assert phases == [engaging, ("flying", "flying"), ("hold", "hold: ground station abort"),
                       engaging, ("flying", "flying")], phases
