@@ -251,4 +251,4 @@ impl Mission {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
