@@ -305,6 +305,11 @@ pub fn gcs(data: &[u8]) {
             Route::Ours(r) | Route::Both(r) => r,
             Route::Forward | Route::Dropped => continue,
         };
+        // A destination addressed to the vehicle, as the daemon takes it while it flies.
+        let request = match request {
+            Request::Vehicle(m) => gcs::claimed(&m),
+            r => r,
+        };
         match request {
             Request::ParamSet(name, value) => {
                 let before = t;
@@ -354,7 +359,8 @@ pub fn gcs(data: &[u8]) {
             | Request::Unsupported(_)
             | Request::Denied(_)
             | Request::ParamSetDenied(_)
-            | Request::MissionDenied => {}
+            | Request::MissionDenied
+            | Request::Vehicle(_) => {}
         }
     }
 }

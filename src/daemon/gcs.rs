@@ -8,6 +8,18 @@
 //! those two, else it goes on to the flight controller, as does everything addressed to
 //! another component.
 //!
+//! Destinations addressed to the vehicle ([`vehicle_destination`]): ground stations address
+//! their mission upload, download and "go to" to the flight controller, not to us —
+//! QGroundControl to `MAV_COMP_ID_AUTOPILOT1` (1; `src/MissionManager/PlanManager.cc`,
+//! `src/FirmwarePlugin/APM/APMFirmwarePlugin.cc`), MAVProxy to its `target_component`, 0
+//! until the autopilot's heartbeat sets it to that heartbeat's component
+//! (`MAVProxy/modules/lib/mission_item_protocol.py`, `MAVProxy/modules/mavproxy_link.py`).
+//! The mission protocol of mission type `MISSION` and `MAV_CMD_DO_REPOSITION` addressed to
+//! component 0 or 1 of our system are routed [`Request::Vehicle`]: the control loop answers
+//! them as ours while the daemon flies (the operator's new destination) and forwards them
+//! unchanged otherwise (the pilot's vehicle, or the flight controller's own mission in AUTO).
+//! Fence and rally lists are always the flight controller's.
+//!
 //! Other hands ([`takeover`]): a ground station's own `SET_POSITION_TARGET_LOCAL_NED` /
 //! `SET_POSITION_TARGET_GLOBAL_INT`, or an `RC_CHANNELS_OVERRIDE` with a live channel, for our
 //! system is still forwarded to the flight controller, and while the daemon flies it ends the
@@ -31,6 +43,8 @@ use crate::pilot::phase::{Phase, Takeover};
 
 /// Our component id (`MAV_COMP_ID_ONBOARD_COMPUTER`).
 pub const COMPONENT_ID: u8 = 191;
+/// `MAV_COMP_ID_AUTOPILOT1`: the flight controller, as ground stations address it.
+pub const AUTOPILOT_COMPONENT: u8 = 1;
 
 /// What a ground-station message asks of us.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,6 +68,10 @@ pub enum Request {
     MissionDenied,
     /// `MAV_CMD_DO_REPOSITION` for us (`COMMAND_LONG` or `COMMAND_INT`): a new destination.
     Reposition(MavMessage),
+    /// A destination addressed to the vehicle (component 0 or 1, see the module doc): ours
+    /// ([`claimed`]) while the daemon flies, else forwarded to the flight controller as it
+    /// came.
+    Vehicle(MavMessage),
 }
 
 /// Where a ground-station message goes.
@@ -152,7 +170,19 @@ pub fn route_from(msg: &MavMessage, system_id: u8, may_change: bool) -> Route {
         {
             Route::Ours(Request::MissionDenied)
         }
-        m if mission_for_us(m, system_id) => route(m, system_id),
+        // An upload to the vehicle changes its destination or the FC's mission: neither is a
+        // read-only peer's to change.
+        #[allow(deprecated)]
+        MavMessage::MISSION_COUNT(_)
+        | MavMessage::MISSION_ITEM_INT(_)
+        | MavMessage::MISSION_ITEM(_)
+            if vehicle_destination(msg, system_id) =>
+        {
+            Route::Ours(Request::MissionDenied)
+        }
+        m if mission_for_us(m, system_id) || vehicle_destination(m, system_id) => {
+            route(m, system_id)
+        }
         m if is_read_only(m) => route(m, system_id),
         _ => Route::Dropped,
     }
@@ -180,11 +210,54 @@ fn mission_for_us(msg: &MavMessage, system_id: u8) -> bool {
     (to.0 == system_id || to.0 == 0) && to.1 == COMPONENT_ID
 }
 
+/// Whether `msg` is a destination addressed to the vehicle `system_id` itself, not to us:
+/// the mission protocol of mission type `MISSION`, or `MAV_CMD_DO_REPOSITION` (in a
+/// `COMMAND_LONG` or a `COMMAND_INT`), to component 0 (broadcast) or 1 (the autopilot).
+#[allow(deprecated)]
+pub fn vehicle_destination(msg: &MavMessage, system_id: u8) -> bool {
+    use MavMissionType::MAV_MISSION_TYPE_MISSION as MISSION;
+    let (to, mission) = match msg {
+        MavMessage::MISSION_COUNT(m) => ((m.target_system, m.target_component), m.mission_type),
+        MavMessage::MISSION_ITEM_INT(m) => ((m.target_system, m.target_component), m.mission_type),
+        MavMessage::MISSION_ITEM(m) => ((m.target_system, m.target_component), m.mission_type),
+        MavMessage::MISSION_REQUEST_LIST(m) => {
+            ((m.target_system, m.target_component), m.mission_type)
+        }
+        MavMessage::MISSION_REQUEST_INT(m) => {
+            ((m.target_system, m.target_component), m.mission_type)
+        }
+        MavMessage::MISSION_REQUEST(m) => ((m.target_system, m.target_component), m.mission_type),
+        MavMessage::MISSION_ACK(m) => ((m.target_system, m.target_component), m.mission_type),
+        MavMessage::COMMAND_LONG(c) if c.command == MavCmd::MAV_CMD_DO_REPOSITION => {
+            ((c.target_system, c.target_component), MISSION)
+        }
+        MavMessage::COMMAND_INT(c) if c.command == MavCmd::MAV_CMD_DO_REPOSITION => {
+            ((c.target_system, c.target_component), MISSION)
+        }
+        _ => return false,
+    };
+    (to.0 == system_id || to.0 == 0)
+        && (to.1 == 0 || to.1 == AUTOPILOT_COMPONENT)
+        && mission == MISSION
+}
+
+/// What a [`Request::Vehicle`] message is when the daemon takes it as its own: the mission
+/// protocol's, or a reposition.
+pub fn claimed(msg: &MavMessage) -> Request {
+    match msg {
+        MavMessage::COMMAND_LONG(_) | MavMessage::COMMAND_INT(_) => {
+            Request::Reposition(msg.clone())
+        }
+        _ => Request::Mission(msg.clone()),
+    }
+}
+
 /// Route one message from a ground station to the vehicle system `system_id`.
 pub fn route(msg: &MavMessage, system_id: u8) -> Route {
     let for_system = |s: u8| s == 0 || s == system_id;
     match msg {
         m if mission_for_us(m, system_id) => Route::Ours(Request::Mission(m.clone())),
+        m if vehicle_destination(m, system_id) => Route::Ours(Request::Vehicle(m.clone())),
         MavMessage::COMMAND_LONG(c)
             if for_system(c.target_system)
                 && c.target_component == COMPONENT_ID
@@ -363,6 +436,19 @@ pub fn replan_values(
         .collect()
 }
 
+/// Names of the destination's values (local x, y m; the last two of [`REPLAN_NAMES`]).
+pub const GOAL_NAMES: [&str; 2] = ["lw_goal_x", "lw_goal_y"];
+
+/// The `NAMED_VALUE_FLOAT`s of the destination that will be flown, local `[x, y]` m (the
+/// daemon publishes them every second, and with every replan).
+pub fn goal_values(time_boot_ms: u32, goal: [f64; 2]) -> Vec<MavMessage> {
+    GOAL_NAMES
+        .iter()
+        .zip(goal)
+        .map(|(n, x)| nvf(time_boot_ms, n, x))
+        .collect()
+}
+
 /// Names of the decision values, in publishing order (each at most 10 characters).
 pub const DECISION_NAMES: [&str; 13] = [
     "lw_action",
@@ -502,6 +588,90 @@ mod tests {
         );
         // Another system's command is not ours.
         assert_eq!(route(&start, 2), Route::Forward);
+    }
+
+    /// Destinations addressed to the vehicle as QGroundControl (component 1) and MAVProxy
+    /// (its `target_component`, 0 by default) send them are the control loop's to claim or
+    /// forward; fence and rally lists, other commands and other systems are the FC's.
+    #[test]
+    fn destinations_addressed_to_the_vehicle_are_claimed_or_forwarded_by_the_control_loop() {
+        use MavMissionType::*;
+        let count = |c: u8, t| {
+            MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                count: 2,
+                target_system: 1,
+                target_component: c,
+                mission_type: t,
+                opaque_id: 0,
+            })
+        };
+        for c in [0, AUTOPILOT_COMPONENT] {
+            let m = count(c, MAV_MISSION_TYPE_MISSION);
+            assert_eq!(route(&m, 1), Route::Ours(Request::Vehicle(m.clone())));
+            assert_eq!(claimed(&m), Request::Mission(m.clone()));
+            assert_eq!(
+                route_from(&m, 1, false),
+                Route::Ours(Request::MissionDenied)
+            );
+        }
+        assert_eq!(
+            route(&count(1, MAV_MISSION_TYPE_FENCE), 1),
+            Route::Forward,
+            "the FC's fence"
+        );
+        assert_eq!(
+            route(&count(2, MAV_MISSION_TYPE_MISSION), 1),
+            Route::Forward
+        );
+        assert_eq!(
+            route(&count(1, MAV_MISSION_TYPE_MISSION), 2),
+            Route::Forward
+        );
+        let ours = count(COMPONENT_ID, MAV_MISSION_TYPE_MISSION);
+        assert_eq!(route(&ours, 1), Route::Ours(Request::Mission(ours.clone())));
+        // A download by a read-only peer reads: it is routed as anyone's.
+        let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+            target_system: 1,
+            target_component: 1,
+            mission_type: MAV_MISSION_TYPE_MISSION,
+        });
+        assert_eq!(
+            route_from(&list, 1, false),
+            Route::Ours(Request::Vehicle(list.clone()))
+        );
+        // QGroundControl's "Go to location" (APMFirmwarePlugin::guidedModeGotoLocation).
+        let goto = MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+            target_system: 1,
+            target_component: 1,
+            frame: MavFrame::MAV_FRAME_GLOBAL,
+            command: MavCmd::MAV_CMD_DO_REPOSITION,
+            param1: -1.0,
+            param2: 1.0,
+            param4: f32::NAN,
+            x: 350_001_000,
+            y: 1_360_002_000,
+            z: 40.0,
+            ..Default::default()
+        });
+        let MavMessage::COMMAND_INT(g) = &goto else {
+            unreachable!()
+        };
+        assert!(matches!(route(&goto, 1), Route::Ours(Request::Vehicle(_))));
+        assert!(matches!(claimed(&goto), Request::Reposition(_)));
+        assert_eq!(
+            route_from(&goto, 1, false),
+            Route::Ours(Request::Denied(MavCmd::MAV_CMD_DO_REPOSITION))
+        );
+        let mut other = g.clone();
+        other.command = MavCmd::MAV_CMD_DO_SET_ROI_LOCATION;
+        assert_eq!(route(&MavMessage::COMMAND_INT(other), 1), Route::Forward);
+        let long0 = command_long((1, 0), MavCmd::MAV_CMD_DO_REPOSITION, [0.0; 7]);
+        assert!(matches!(route(&long0, 1), Route::Ours(Request::Vehicle(_))));
+        let arm0 = crate::link::messages::arm((1, 0), true);
+        assert_eq!(route(&arm0, 1), Route::Forward);
+        let values = goal_values(5, [-95.0, 45.0]);
+        assert!(matches!(&values[1], MavMessage::NAMED_VALUE_FLOAT(v)
+            if v.name.to_str().unwrap() == "lw_goal_y" && v.value == 45.0 && v.time_boot_ms == 5));
     }
 
     #[test]

@@ -106,6 +106,8 @@ struct Upload {
     next: u16,
     /// The last NAV_WAYPOINT so far, local.
     point: Option<[f64; 2]>,
+    /// That waypoint as sent, when it was a local `MISSION_ITEM_INT` (for the scale check).
+    sent: Option<Item>,
     asked_s: f64,
     retries: u32,
 }
@@ -127,11 +129,27 @@ pub struct Item {
     /// Local m, or longitude in degrees.
     pub y: f64,
     pub mission_type: MavMissionType,
+    /// 2: ArduPilot's guided-mode item, sent outside an upload ([`MissionProtocol`]).
+    pub current: u8,
+    /// A `MISSION_ITEM_INT` in a local frame read at 10⁻⁷ instead of MAVLink's 10⁻⁴: where
+    /// MAVProxy and QGroundControl mean it ([`MAVPROXY_LOCAL_SCALE`]).
+    pub at_1e7: Option<[f64; 2]>,
+    /// The integers as sent (a `MISSION_ITEM_INT`'s x, y), for the operator's word.
+    pub raw: Option<[i32; 2]>,
 }
+
+/// How MAVProxy and QGroundControl encode a `MISSION_ITEM_INT`'s x, y in EVERY frame:
+/// value · 10⁷ (MAVProxy `wp_to_mission_item_int` in `MAVProxy/modules/lib/
+/// mission_item_protocol.py`: `int(wp.x*1.0e7)` for any command with a location;
+/// QGroundControl `PlanManager::_handleMissionRequest` in `src/MissionManager/
+/// PlanManager.cc`: `param5 * 1e7` unless the frame is `MAV_FRAME_MISSION`). MAVLink's
+/// local frames say m · 10⁴, so such a local point reads 1000 times too far out.
+pub const MAVPROXY_LOCAL_SCALE: f64 = 1e-7;
 
 impl Item {
     pub fn from_int(m: &MISSION_ITEM_INT_DATA) -> Item {
-        let s = if is_global(m.frame) { 1e-7 } else { 1e-4 };
+        let global = is_global(m.frame);
+        let s = if global { 1e-7 } else { 1e-4 };
         Item {
             seq: m.seq,
             command: m.command,
@@ -139,6 +157,14 @@ impl Item {
             x: f64::from(m.x) * s,
             y: f64::from(m.y) * s,
             mission_type: m.mission_type,
+            current: m.current,
+            at_1e7: (!global).then(|| {
+                [
+                    f64::from(m.x) * MAVPROXY_LOCAL_SCALE,
+                    f64::from(m.y) * MAVPROXY_LOCAL_SCALE,
+                ]
+            }),
+            raw: Some([m.x, m.y]),
         }
     }
 
@@ -150,6 +176,9 @@ impl Item {
             x: f64::from(m.x),
             y: f64::from(m.y),
             mission_type: m.mission_type,
+            current: m.current,
+            at_1e7: None,
+            raw: None,
         }
     }
 }
@@ -223,7 +252,7 @@ impl MissionProtocol {
         from: Peer,
         msg: &MavMessage,
         current: &Current,
-        check: impl FnOnce([f64; 2]) -> Result<(), Refusal>,
+        check: impl Fn([f64; 2]) -> Result<(), Refusal>,
     ) -> Vec<Effect> {
         match msg {
             MavMessage::MISSION_COUNT(c) => self.on_count(now_s, from, c),
@@ -321,6 +350,7 @@ impl MissionProtocol {
             count: c.count,
             next: 0,
             point: None,
+            sent: None,
             asked_s: now_s,
             retries: 0,
         });
@@ -333,8 +363,11 @@ impl MissionProtocol {
         from: Peer,
         item: Item,
         current: &Current,
-        check: impl FnOnce([f64; 2]) -> Result<(), Refusal>,
+        check: impl Fn([f64; 2]) -> Result<(), Refusal>,
     ) -> Vec<Effect> {
+        if self.upload.is_none() && item.current == 2 {
+            return guided_item(from, item, current, check);
+        }
         let Some(u) = &mut self.upload else {
             return vec![];
         };
@@ -366,7 +399,10 @@ impl MissionProtocol {
             current.site.as_ref(),
             current.fc_frame.as_ref(),
         ) {
-            Ok(p) => u.point = Some(p),
+            Ok(p) => {
+                u.point = Some(p);
+                u.sent = item.at_1e7.is_some().then_some(item);
+            }
             Err(reason) => {
                 self.upload = None;
                 return refuse(
@@ -384,13 +420,105 @@ impl MissionProtocol {
             return vec![Effect::Send(request(from, u.next))];
         }
         let point = u.point.expect("every item so far was a waypoint");
+        let sent = u.sent;
         self.upload = None;
         match check(point) {
             Ok(()) => vec![
                 Effect::Send(ack(from, MavMissionResult::MAV_MISSION_ACCEPTED)),
                 Effect::Destination { point, from },
             ],
-            Err(r) => refuse(from, item.mission_type, r.result, r.reason),
+            Err(r) => {
+                let reason = sent
+                    .and_then(|i| scale_mixup(&i, current, &check))
+                    .unwrap_or(r.reason);
+                refuse(from, item.mission_type, r.result, reason)
+            }
+        }
+    }
+}
+
+/// PURE: the reason for refusing a local `MISSION_ITEM_INT` that is no destination at
+/// MAVLink's m · 10⁴ but would be one at the 10⁷ that MAVProxy and QGroundControl send
+/// ([`MAVPROXY_LOCAL_SCALE`]): the value, the scale assumed, what it would be at the
+/// other, and what to send instead. Never taken as that other point: a MAVLink-conformant
+/// sender meaning a point 1000 times further out is as likely, and both are one integer.
+pub fn scale_mixup(
+    item: &Item,
+    current: &Current,
+    check: &impl Fn([f64; 2]) -> Result<(), Refusal>,
+) -> Option<String> {
+    let ([rx, ry], at) = (item.raw?, item.at_1e7?);
+    let p = to_local(
+        item.frame,
+        at[0],
+        at[1],
+        current.site.as_ref(),
+        current.fc_frame.as_ref(),
+    )
+    .ok()?;
+    check(p).ok()?;
+    Some(format!(
+        "mission item {}: local x {rx} y {ry} read as m*1e4 is ({:.0}, {:.0}) m, no destination; \
+         at MAVProxy's 1e7 it is ({:.1}, {:.1}) m: send x {} y {} (m*1e4), or lat/lon",
+        item.seq,
+        item.x,
+        item.y,
+        at[0],
+        at[1],
+        (at[0] * 1e4).round() as i64,
+        (at[1] * 1e4).round() as i64,
+    ))
+}
+
+/// ArduPilot's guided-mode item (`current` = 2, outside an upload: MAVProxy's `guided`
+/// without `guided_use_reposition`, `MAVProxy/modules/mavproxy_mode.py`; QGroundControl's
+/// fallback `writeArduPilotGuidedMissionItem`): a destination, answered with one
+/// `MISSION_ACK` as ArduPilot answers it.
+fn guided_item(
+    from: Peer,
+    item: Item,
+    current: &Current,
+    check: impl Fn([f64; 2]) -> Result<(), Refusal>,
+) -> Vec<Effect> {
+    if item.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+        return vec![];
+    }
+    if item.command != MavCmd::MAV_CMD_NAV_WAYPOINT {
+        return refuse(
+            from,
+            item.mission_type,
+            MavMissionResult::MAV_MISSION_UNSUPPORTED,
+            format!(
+                "guided item: {} unsupported",
+                format!("{:?}", item.command).trim_start_matches("MAV_CMD_")
+            ),
+        );
+    }
+    let point = match to_local(
+        item.frame,
+        item.x,
+        item.y,
+        current.site.as_ref(),
+        current.fc_frame.as_ref(),
+    ) {
+        Ok(p) => p,
+        Err(reason) => {
+            return refuse(
+                from,
+                item.mission_type,
+                MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
+                format!("guided item: {reason}"),
+            )
+        }
+    };
+    match check(point) {
+        Ok(()) => vec![
+            Effect::Send(ack(from, MavMissionResult::MAV_MISSION_ACCEPTED)),
+            Effect::Destination { point, from },
+        ],
+        Err(r) => {
+            let reason = scale_mixup(&item, current, &check).unwrap_or(r.reason);
+            refuse(from, item.mission_type, r.result, reason)
         }
     }
 }

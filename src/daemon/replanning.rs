@@ -3,15 +3,21 @@
 //! that solves it ([`crate::replan::worker`]), and the switch.
 //!
 //! A request is checked at once ([`crate::replan::validate_destination`]: inside the area,
-//! clear of obstacles; and no replan already running) and answered (`MISSION_ACK` /
+//! clear of obstacles; and no solve already running) and answered (`MISSION_ACK` /
 //! `COMMAND_ACK`, a refusal with its reason in a `STATUSTEXT`); the solve then runs on the
-//! worker's thread, which also writes the new policy and its resume record
-//! ([`super::resume`]) so the control loop never waits on a disk. Until the new policy is
-//! ready the daemon flies the old one; once ready it is switched in just before the next
-//! decision (at once when not flying), and the switch is reported: a `STATUSTEXT`
+//! worker's thread, which judges the new plan from the vehicle's state
+//! ([`crate::replan::reach`]: refused when its value there is not positive, warnings for a
+//! nominal path that fails or needs the ends of the heading range) and writes the new
+//! policy and its resume record ([`super::resume`]) so the control loop never waits on a
+//! disk. Until the new policy is ready the daemon flies the old one. A new destination's
+//! plan is switched in the moment it is ready and decided with at the next telemetry
+//! ([`crate::pilot::guidance::Guidance::decide_now`]); a wind replan's waits for the next
+//! decision (at once when not flying). A destination asked for while a wind replan waits
+//! supersedes it, built on it (its wind is kept). The switch is reported: a `STATUSTEXT`
 //! `replanned: …` and the `NAMED_VALUE_FLOAT`s of [`super::gcs::REPLAN_NAMES`]. A replan
-//! that fails (a goal no state can reach, no convergence) keeps the old plan and says why
-//! (`replan refused: …`).
+//! that fails (a goal no state can reach, no convergence, the judgement) keeps the old plan
+//! and says why (`replan refused: …`). While a destination is solved, a download returns it
+//! (what will be flown).
 //!
 //! A new destination does not restart a finished flight: after the goal (or any hold) the
 //! ground station's start or resume flies to the new one, as for any other flight.
@@ -22,6 +28,7 @@ use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
 use crate::link::MavHeader;
 use crate::mission::Mission;
+use crate::pilot::decision::Rule;
 use crate::pilot::frames::FrameMap;
 use crate::policy::Policy;
 use crate::replan::worker::{Done, Job, Worker, DAEMON_THREADS};
@@ -62,14 +69,16 @@ pub struct Replanning {
     policy: Arc<Policy>,
     worker: Worker,
     protocol: MissionProtocol,
-    /// Ready, waiting for the next decision.
-    pending: Option<Box<crate::replan::Replanned>>,
+    /// Ready, waiting to be switched in, with what it was asked for.
+    pending: Option<(Box<crate::replan::Replanned>, ReplanRequest)>,
+    /// The destination being solved (accepted, answered): what a download returns.
+    solving: Option<[f64; 2]>,
+    /// The decision rule a new destination's plan is judged with (the flight's).
+    rule: Rule,
     /// The operator's policy path (the resume record lives beside it) and the digest of the
     /// mission file the plan started from.
     save: Option<(PathBuf, super::resume::Base)>,
     tag: u64,
-    /// The free stream of the wind replan running or pending (`None`: none, or a destination).
-    wind: Option<FreeStream>,
     /// The flight controller's frame, when it checks out: `MAV_FRAME_LOCAL_NED` destinations
     /// are in it ([`mission_protocol`]'s module doc).
     fc_frame: Option<FrameMap>,
@@ -88,9 +97,10 @@ impl Replanning {
             worker: Worker::spawn(DAEMON_THREADS)?,
             protocol: MissionProtocol::default(),
             pending: None,
+            solving: None,
+            rule: Rule::default(),
             save,
             tag: 0,
-            wind: None,
             fc_frame: mission.site.is_none().then_some(FrameMap::Same),
             mission: Arc::new(mission),
         })
@@ -99,6 +109,21 @@ impl Replanning {
     /// The flight controller's frame as last checked (`None`: it does not check out).
     pub fn set_fc_frame(&mut self, frame: Option<FrameMap>) {
         self.fc_frame = frame;
+    }
+
+    /// The decision rule the flight decides with (new destinations are judged with it).
+    pub fn set_rule(&mut self, rule: Rule) {
+        self.rule = rule;
+    }
+
+    /// Whether a mission upload is in progress.
+    pub fn uploading(&self) -> bool {
+        self.protocol.uploading()
+    }
+
+    /// The destination that will be flown: the one being solved, else the plan's.
+    pub fn destination(&self) -> [f64; 2] {
+        self.solving.unwrap_or(self.mission.destination)
     }
 
     pub fn mission(&self) -> &Mission {
@@ -116,16 +141,18 @@ impl Replanning {
 
     fn current(&self) -> Current {
         Current {
-            destination: self.mission.destination,
+            destination: self.destination(),
             site: self.mission.site,
             cruise_agl: self.mission.vehicle.cruise_agl,
             fc_frame: self.fc_frame,
         }
     }
 
-    /// The checks of a new destination before any planning.
+    /// The checks of a new destination before any planning. Only a solve running stops it
+    /// (for the few tens of milliseconds it takes on the paper grid): a plan solved but not
+    /// yet switched in is superseded.
     fn check(&self, p: [f64; 2]) -> Result<(), Refusal> {
-        if self.busy() {
+        if self.worker.busy() {
             return Err(Refusal {
                 result: MavMissionResult::MAV_MISSION_DENIED,
                 reason: "replan refused: one is already running".into(),
@@ -225,13 +252,23 @@ impl Replanning {
     }
 
     pub(crate) fn submit(&mut self, point: [f64; 2], st: &VehicleState) -> Vec<Say> {
+        let at = state_point(st);
         let request = ReplanRequest {
             destination: Some(point),
             wind: None,
-            value_at: state_point(st),
+            value_at: at,
         };
         let text = format!("replanning to ({:.0}, {:.0})", point[0], point[1]);
-        self.start(request, text)
+        let rule = self.rule;
+        let check: crate::replan::worker::Check = Box::new(move |r| {
+            let problem = r.policy.problem(&r.mission).map_err(|e| e.to_string())?;
+            crate::replan::reach::judge(&problem, &r.policy.values, at, rule)
+        });
+        let says = self.start(request, text, Some(check));
+        if self.worker.busy() {
+            self.solving = Some(point);
+        }
+        says
     }
 
     /// A replan with the learned free stream `free` (its standard error `se_mps`), the
@@ -255,27 +292,33 @@ impl Replanning {
             wind: Some(free),
             value_at: state_point(st),
         };
-        let says = self.start(request, text);
-        if !self.worker.busy() {
-            return says;
-        }
-        self.wind = Some(free);
-        says
+        self.start(request, text, None)
     }
 
-    fn start(&mut self, request: ReplanRequest, text: String) -> Vec<Say> {
-        self.wind = None;
+    /// Hand a job to the worker, built on the plan waiting to be switched in if there is one
+    /// (a destination then supersedes it and keeps its wind), else on the plan flown.
+    fn start(
+        &mut self,
+        request: ReplanRequest,
+        text: String,
+        check: Option<crate::replan::worker::Check>,
+    ) -> Vec<Say> {
         self.tag += 1;
         let persist = self.save.clone().map(|(path, base)| {
             Box::new(move |r: &crate::replan::Replanned| {
                 super::resume::save(&path, &base, r).map(|p| p.display().to_string())
             }) as crate::replan::worker::Persist
         });
+        let (mission, policy) = match &self.pending {
+            Some((r, _)) => (Arc::new(r.mission.clone()), Arc::new(r.policy.clone())),
+            None => (self.mission.clone(), self.policy.clone()),
+        };
         let job = Job {
             tag: self.tag,
-            mission: self.mission.clone(),
-            policy: self.policy.clone(),
+            mission,
+            policy,
             request,
+            check,
             persist,
         };
         match self.worker.submit(job) {
@@ -289,31 +332,47 @@ impl Replanning {
         self.worker.finished().await
     }
 
-    /// A replan finished: keep it for the switch, or say why not.
+    /// A replan finished: keep it for the switch (a destination's supersedes a wind replan
+    /// waiting), or say why not.
     pub fn on_done(&mut self, d: Done) -> Vec<Say> {
         let mut says = Vec::new();
+        if d.request.destination.is_some() {
+            self.solving = None;
+        }
         match d.persisted {
             Some(Ok(path)) => tracing::info!(path, "replanned policy saved"),
             Some(Err(e)) => says.push(Say::Warn(format!("replanned policy not saved: {e}"))),
             None => {}
         }
         match d.result {
-            Ok(r) => self.pending = Some(r),
-            Err(e) => {
-                self.wind = None;
-                says.push(Say::Warn(format!("replan refused: {e}")));
+            Ok(r) => {
+                if let Some((_, was)) = &self.pending {
+                    tracing::info!(superseded = ?was, "a plan not yet flown superseded");
+                }
+                says.extend(
+                    d.warnings
+                        .into_iter()
+                        .map(|w| Say::Warn(format!("replan warning: {w}"))),
+                );
+                self.pending = Some((r, d.request));
             }
+            Err(e) => says.push(Say::Warn(format!("replan refused: {e}"))),
         }
         says
     }
 
-    /// Switch the ready plan in when `decision_due` (the next tick decides) or the daemon
-    /// is not flying; returns what was switched.
+    /// Switch the ready plan in: a new destination's at once, a wind replan's when
+    /// `decision_due` (the next tick decides, or the daemon is not flying); returns what was
+    /// switched.
     pub fn switch(&mut self, decision_due: bool, st: &VehicleState) -> Option<Switched> {
-        if !decision_due {
+        let now = self
+            .pending
+            .as_ref()
+            .is_some_and(|(_, q)| decision_due || q.destination.is_some());
+        if !now {
             return None;
         }
-        let r = self.pending.take()?;
+        let (r, request) = self.pending.take()?;
         let r = *r;
         self.mission = Arc::new(r.mission);
         self.policy = Arc::new(r.policy);
@@ -322,7 +381,7 @@ impl Replanning {
             took_ms: r.elapsed.as_secs_f64() * 1e3,
             sweeps: r.sweeps,
             value: state_point(st).and_then(|s| value_at(&self.policy, s)),
-            wind: self.wind.take(),
+            wind: request.wind,
         })
     }
 }

@@ -118,6 +118,9 @@ pub struct Guidance {
     /// Whether the vehicle has been at the guard's `min_agl` or above this flight: from then
     /// on the hard floor holds (before, a launch from the ground is climbed out).
     floor_live: bool,
+    /// A new plan was switched in mid-action ([`Guidance::decide_now`]): the next tick
+    /// decides with it.
+    redecide: bool,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -146,6 +149,7 @@ impl Guidance {
             goal_clock_s: None,
             guard: GuardState::Clear,
             floor_live: false,
+            redecide: false,
         }
     }
 
@@ -178,6 +182,16 @@ impl Guidance {
     fn stop_streaming(&mut self) {
         self.active = None;
         self.last_setpoint_s = None;
+        self.redecide = false;
+    }
+
+    /// A new plan (an operator's new destination) was switched in while an action flies:
+    /// decide with it at the next telemetry rather than at the end of the action, so the new
+    /// destination is flown at once. That decision starts from the yaw rate the action's
+    /// ramp has reached by then (its target, as at any decision). Nothing while no action
+    /// flies (the first decision comes anyway).
+    pub fn decide_now(&mut self) {
+        self.redecide = self.active.is_some();
     }
 
     /// Stop on the vehicle's account: setpoints stop, no mode is commanded (a flight
@@ -509,8 +523,15 @@ impl Guidance {
             return out;
         }
         // Position and attitude from different times are not one state: wait for a pair.
-        if self.decision_due(now, p.vehicle.period_s) && !check.wait {
+        if (self.redecide || self.decision_due(now, p.vehicle.period_s)) && !check.wait {
             let r0 = match (tun.rate_source, self.active) {
+                (RateSource::Target, Some(a)) if self.redecide => super::setpoint::yaw_rate_target(
+                    a.action,
+                    a.r0_deg_s,
+                    p.vehicle.alpha_deg_s2,
+                    (now - a.started_s).clamp(0.0, p.vehicle.period_s),
+                    &p.grid.rate,
+                ),
                 (RateSource::Target, Some(a)) => a.final_rate(&p.vehicle, &p.grid.rate),
                 // The first decision (and the measured option) starts from what the vehicle
                 // does.
@@ -525,6 +546,7 @@ impl Guidance {
             };
             match decide(p, values, &m, tun.rule) {
                 Ok(d) => {
+                    self.redecide = false;
                     self.active = Some(ActiveAction {
                         action: d.action,
                         r0_deg_s: r0,

@@ -7,6 +7,8 @@
 //!   [`ReplanRequest`].
 //! - [`validate_destination`] (PURE): the checks a destination must pass before any planning
 //!   (inside the area, clear of every obstacle and of every obstacle cell of the plan).
+//! - [`reach`] (PURE): whether a new destination's plan can fly the vehicle there from where
+//!   it is (its value there, its nominal path), judged before the plan is kept.
 //! - [`worker`]: the thread that runs [`replan`] off the control loop.
 //!
 //! What is kept from the plan being flown: the grid, vehicle, rewards and terrain (the
@@ -20,6 +22,7 @@
 //! ([`Replanned::mission`]): the policy file stays honest about what it was planned for, and
 //! the daemon's resume record (`daemon::resume`) says which destination to put back.
 
+pub mod reach;
 pub mod worker;
 
 use crate::mdp::solve::{Termination, ValueIteration};
@@ -94,6 +97,9 @@ pub enum ReplanError {
     Fit(#[from] crate::policy::FitError),
     #[error("replan failed: {0}")]
     Failed(String),
+    /// The new plan's own judgement of the destination ([`reach`]).
+    #[error("{0}")]
+    Judged(String),
 }
 
 /// PURE: whether `p` can be a destination of `policy` flown over `mission`: finite, inside the

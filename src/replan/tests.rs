@@ -160,6 +160,7 @@ async fn the_worker_replans_off_the_calling_thread_and_refuses_a_second_job() {
             destination: Some([-45.0, 75.0]),
             ..Default::default()
         },
+        check: None,
         persist: None,
     };
     w.submit(job(7)).unwrap();
@@ -199,4 +200,93 @@ async fn the_worker_replans_off_the_calling_thread_and_refuses_a_second_job() {
         done.persisted,
         Some(Ok("Some(\"leeway-replan\") (5, 17)".to_string()))
     );
+    assert!(done.warnings.is_empty());
+    // The caller's check runs first: a refusal is an error and nothing is persisted...
+    let mut judged = job(11);
+    judged.check = Some(Box::new(|_| Err("not from here".into())));
+    judged.persist = Some(Box::new(|_| panic!("a judged plan is not persisted")));
+    w.submit(judged).unwrap();
+    let done = tokio::time::timeout(Duration::from_secs(60), w.finished())
+        .await
+        .unwrap();
+    assert_eq!(
+        done.result.unwrap_err(),
+        ReplanError::Judged("not from here".into())
+    );
+    assert!(done.persisted.is_none());
+    // ...and its warnings come back with a plan it passed, persisted.
+    let mut warned = job(12);
+    warned.check = Some(Box::new(|_| Ok(vec!["close to a hill".into()])));
+    warned.persist = Some(Box::new(|_| Ok("saved".into())));
+    w.submit(warned).unwrap();
+    let done = tokio::time::timeout(Duration::from_secs(60), w.finished())
+        .await
+        .unwrap();
+    assert!(done.result.is_ok());
+    assert_eq!(done.warnings, vec!["close to a hill".to_string()]);
+    assert_eq!(done.persisted, Some(Ok("saved".into())));
+}
+
+/// The plan of a new destination judged from the vehicle's state ([`reach::judge`]).
+fn judged(
+    m: &Mission,
+    current: &Policy,
+    goal: [f64; 2],
+    at: Option<StatePoint>,
+) -> reach::Judgement {
+    let req = ReplanRequest {
+        destination: Some(goal),
+        ..Default::default()
+    };
+    let r = replan(m, current, &req).unwrap();
+    let p = r.policy.problem(&r.mission).unwrap();
+    reach::judge(
+        &p,
+        &r.policy.values,
+        at,
+        crate::pilot::decision::Rule::Paper,
+    )
+}
+
+#[test]
+fn a_destination_is_judged_by_the_plan_it_produces_from_the_vehicles_state() {
+    let m = paper();
+    let current = planned(&m, None);
+    let at = |x, y, heading_deg| {
+        Some(StatePoint {
+            x,
+            y,
+            heading_deg,
+            rate_deg_s: 0.0,
+        })
+    };
+    // The paper's own flight: from start I to the west edge, nothing to say.
+    assert_eq!(
+        judged(&m, &current, m.destination, at(95.0, 5.0, 180.0)),
+        Ok(vec![])
+    );
+    // The north edge from the south: the plan's headings (90-270, all southward) and a
+    // 0.4 m/s wind towards north cannot take the vehicle there: refused.
+    let north = judged(&m, &current, [95.0, 0.0], at(-80.0, 0.0, 180.0)).unwrap_err();
+    assert!(
+        north.starts_with("V -0.789") && north.contains("before the goal"),
+        "{north}"
+    );
+    // The south-west corner: reachable, on the plan's easternmost headings.
+    assert_eq!(
+        judged(&m, &current, [-55.0, -95.0], at(95.0, 5.0, 180.0)),
+        Ok(vec![
+            "the new plan needs headings at the end of its range (90-270 deg): a gust there \
+             holds the flight"
+                .to_string()
+        ])
+    );
+    // A vehicle heading north is outside every plan of this grid: said, not refused.
+    let w = judged(&m, &current, m.destination, at(95.0, 5.0, 20.0)).unwrap();
+    assert!(
+        w[0].contains("heading outside the planned heading range"),
+        "{w:?}"
+    );
+    // Unknown state: not judged.
+    assert_eq!(judged(&m, &current, m.destination, None), Ok(vec![]));
 }

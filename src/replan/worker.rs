@@ -21,6 +21,11 @@ pub const DAEMON_THREADS: usize = 1;
 /// word for the log (e.g. the path written), `Err` with the reason.
 pub type Persist = Box<dyn FnOnce(&Replanned) -> Result<String, String> + Send>;
 
+/// The caller's judgement of a new plan on the worker's thread, before it is persisted
+/// (the daemon's [`super::reach`]): `Err` refuses it (with the reason; nothing is
+/// persisted), `Ok` carries warnings for the operator.
+pub type Check = Box<dyn FnOnce(&Replanned) -> Result<Vec<String>, String> + Send>;
+
 /// One replan to run: the plan flown now and what to change.
 pub struct Job {
     /// The caller's tag for this job, handed back in [`Done::tag`].
@@ -28,7 +33,9 @@ pub struct Job {
     pub mission: Arc<Mission>,
     pub policy: Arc<Policy>,
     pub request: ReplanRequest,
-    /// Run on a successful replan, on the worker's thread.
+    /// Run on a successful replan, on the worker's thread, first.
+    pub check: Option<Check>,
+    /// Run on a successful replan that passed its check, on the worker's thread.
     pub persist: Option<Persist>,
 }
 
@@ -40,6 +47,8 @@ pub struct Done {
     pub result: Result<Box<Replanned>, ReplanError>,
     /// What [`Job::persist`] said (`None` without one, or when the replan failed).
     pub persisted: Option<Result<String, String>>,
+    /// The warnings of [`Job::check`] on a plan it passed.
+    pub warnings: Vec<String>,
 }
 
 /// A job was refused: one is still in hand.
@@ -75,6 +84,21 @@ impl Worker {
                     }))
                     .unwrap_or_else(|_| Err(ReplanError::Failed("the solver panicked".into())))
                     .map(Box::new);
+                    let (result, warnings) = match (result, job.check) {
+                        (Ok(r), Some(check)) => {
+                            match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                                check(&r)
+                            })) {
+                                Ok(Ok(w)) => (Ok(r), w),
+                                Ok(Err(why)) => (Err(ReplanError::Judged(why)), vec![]),
+                                Err(_) => (
+                                    Err(ReplanError::Failed("the check panicked".into())),
+                                    vec![],
+                                ),
+                            }
+                        }
+                        (r, _) => (r, vec![]),
+                    };
                     let persisted = match (&result, job.persist) {
                         (Ok(r), Some(p)) => Some(
                             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| p(r)))
@@ -87,6 +111,7 @@ impl Worker {
                         request: job.request,
                         result,
                         persisted,
+                        warnings,
                     };
                     if tx.send(d).is_err() {
                         break;

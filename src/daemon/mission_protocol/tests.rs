@@ -383,3 +383,108 @@ fn local_points_are_in_the_flight_controllers_frame_through_its_origin() {
     };
     assert_eq!(d.frame, MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT);
 }
+
+/// The daemon's check for the paper square (±100 m).
+fn in_square(p: [f64; 2]) -> Result<(), Refusal> {
+    if p.iter().all(|v| v.abs() <= 100.0) {
+        Ok(())
+    } else {
+        Err(Refusal {
+            result: MavMissionResult::MAV_MISSION_INVALID_PARAM5_X,
+            reason: format!(
+                "replan refused: ({:.1}, {:.1}) is outside the area",
+                p[0], p[1]
+            ),
+        })
+    }
+}
+
+/// MAVProxy's `wp load` of a local-frame file: its `wp_to_mission_item_int` scales x, y by
+/// 1e7 whatever the frame (`MAVProxy/modules/lib/mission_item_protocol.py`). Read at
+/// MAVLink's 1e4 the point is 1000 times too far: refused, naming the value, the scale
+/// assumed, the point at 1e7 and what to send; never flown as either.
+#[test]
+fn a_local_item_at_mavproxys_scale_is_refused_with_what_to_send() {
+    let mut p = MissionProtocol::default();
+    let c = current(None);
+    p.on_message(0.0, GCS, &count(1), &c, in_square);
+    let mavproxy = item(0, MavFrame::MAV_FRAME_LOCAL_NED, -950_000_000, 450_000_000);
+    let e = p.on_message(0.1, GCS, &mavproxy, &c, in_square);
+    assert_eq!(
+        acks(&e),
+        vec![MavMissionResult::MAV_MISSION_INVALID_PARAM5_X]
+    );
+    let w = warns(&e).join(" ");
+    assert!(
+        w.contains("x -950000000 y 450000000")
+            && w.contains("m*1e4 is (-95000, 45000)")
+            && w.contains("1e7 it is (-95.0, 45.0)")
+            && w.contains("send x -950000 y 450000"),
+        "{w}"
+    );
+    assert!(!e.iter().any(|e| matches!(e, Effect::Destination { .. })));
+    // Outside at both scales: the daemon's own reason stands.
+    p.on_message(1.0, GCS, &count(1), &c, in_square);
+    let far = item(0, MavFrame::MAV_FRAME_LOCAL_NED, 2_000_000_000, 0);
+    let e = p.on_message(1.1, GCS, &far, &c, in_square);
+    assert!(warns(&e).join(" ").contains("outside the area"), "{e:?}");
+    // The same point at MAVLink's scale is taken as sent.
+    p.on_message(2.0, GCS, &count(1), &c, in_square);
+    let e = p.on_message(2.1, GCS, &local(0, -95.0, 45.0), &c, in_square);
+    assert!(e.contains(&Effect::Destination {
+        point: [-95.0, 45.0],
+        from: GCS
+    }));
+}
+
+/// ArduPilot's guided-mode item (current = 2, outside an upload), as MAVProxy's `guided`
+/// sends it without `guided_use_reposition` (`MAVProxy/modules/mavproxy_mode.py`): one
+/// MISSION_ACK and a destination.
+#[test]
+fn a_guided_item_outside_an_upload_is_a_destination() {
+    let site = Site {
+        lat_deg: 35.0,
+        lon_deg: 136.0,
+    };
+    let c = current(Some(site));
+    let (lat, lon) = site.to_geodetic([-50.0, 20.0]);
+    let mut m = item(
+        0,
+        MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        (lat * 1e7).round() as i32,
+        (lon * 1e7).round() as i32,
+    );
+    if let MavMessage::MISSION_ITEM_INT(i) = &mut m {
+        i.current = 2;
+        i.target_component = 1;
+    }
+    let mut p = MissionProtocol::default();
+    let e = p.on_message(0.0, GCS, &m, &c, in_square);
+    assert_eq!(acks(&e), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+    let Some(Effect::Destination { point, .. }) = e.last() else {
+        panic!("{e:?}")
+    };
+    assert!(
+        (point[0] + 50.0).abs() < 0.02 && (point[1] - 20.0).abs() < 0.02,
+        "{point:?}"
+    );
+    assert!(!p.uploading());
+    // Any other item outside an upload is still nobody's.
+    if let MavMessage::MISSION_ITEM_INT(i) = &mut m {
+        i.current = 0;
+    }
+    assert!(p.on_message(1.0, GCS, &m, &c, in_square).is_empty());
+}
+
+fn acks(e: &[Effect]) -> Vec<MavMissionResult> {
+    acked(e).into_iter().collect()
+}
+
+fn warns(e: &[Effect]) -> Vec<&str> {
+    e.iter()
+        .filter_map(|e| match e {
+            Effect::Warn(w) => Some(w.as_str()),
+            _ => None,
+        })
+        .collect()
+}

@@ -76,6 +76,8 @@ pub(super) struct ControlLoop<'a> {
     streams_requested: bool,
     /// The companion clock's zero (the watchdog's and the mission protocol's time).
     pub(super) epoch: Instant,
+    /// What a restart that resumed a replanned destination says (again at each start).
+    pub(super) resumed: Option<String>,
 }
 
 impl<'a> ControlLoop<'a> {
@@ -127,11 +129,20 @@ impl<'a> ControlLoop<'a> {
             frame_said: None,
             streams_requested: false,
             epoch: Instant::now(),
+            resumed: None,
         };
         let start_text = origin::start_text(site.as_ref(), set_to.as_ref());
         tracing::info!("{start_text}");
         cl.status(MavSeverity::MAV_SEVERITY_INFO, &start_text);
         cl
+    }
+
+    /// A restart flies a replanned destination: say `text` now (log and ground stations) and
+    /// at each start or resume command.
+    pub(super) fn announce_resumed(&mut self, text: String) {
+        tracing::info!("{text}");
+        self.status(MavSeverity::MAV_SEVERITY_NOTICE, &text);
+        self.resumed = Some(text);
     }
 
     /// The vehicle's state in the mission's frame (through the last frame that checked out),
@@ -187,6 +198,7 @@ impl<'a> ControlLoop<'a> {
         let mut outs = Vec::new();
         self.frame = t.geo.verdict(self.site, self.config.frame_tolerance_m);
         self.plan.set_fc_frame(self.frame.as_ref().ok().copied());
+        self.plan.set_rule(self.tun.rule);
         let kind = verdict_kind(&self.frame);
         if self.frame_said != Some(kind) {
             self.frame_said = Some(kind);
@@ -269,17 +281,23 @@ impl<'a> ControlLoop<'a> {
         }
     }
 
-    /// Switch in a replan that is ready, when `due`, and report it.
+    /// Switch in a replan that is ready (a destination's at once, a wind replan's when
+    /// `due`), and report it. A new destination switched in while flying is decided with at
+    /// the next telemetry, not at the end of the action flown.
     fn switch_plan(&mut self, due: bool, st: &VehicleState) {
         if let Some(sw) = self.plan.switch(due, st) {
             self.learning
                 .replanned(self.plan.mission(), self.plan.policy());
+            if sw.wind.is_none() {
+                self.guidance.decide_now();
+            }
             self.say(sw.report(Self::stamp(st)));
         }
     }
 
-    /// The replan worker finished: report it, and switch at once when not streaming (else
-    /// at the next decision instant, in [`Self::on_telemetry`]).
+    /// The replan worker finished: report it, and switch a new destination in at once (a
+    /// wind replan too when not streaming; else at the next decision instant, in
+    /// [`Self::on_telemetry`]).
     pub(super) fn on_replan_done(&mut self, done: Done) {
         let says = self.plan.on_done(done);
         self.say(says);
@@ -310,8 +328,10 @@ impl<'a> ControlLoop<'a> {
         }
     }
 
-    /// 1 Hz: our heartbeat to both links, the phase, the terrain guard's state and the
-    /// learned wind to the ground stations, and the EKF origin asked for (or set) while it is unknown.
+    /// 1 Hz: our heartbeat to both links, the phase, the terrain guard's state, the
+    /// learned wind and the destination that will be flown (`lw_goal_*`, so a station that
+    /// joins late, or after a restart that resumed a replanned destination, knows it) to the
+    /// ground stations, and the EKF origin asked for (or set) while it is unknown.
     pub(super) fn on_heartbeat(&mut self) {
         let (tel, fc) = self.seen();
         let hb = messages::companion_heartbeat();
@@ -323,6 +343,9 @@ impl<'a> ControlLoop<'a> {
         self.to_gcs
             .own(gcs::guard_value(now_ms, self.guidance.guard()));
         for m in self.learning.values(now_ms) {
+            self.to_gcs.own(m);
+        }
+        for m in gcs::goal_values(now_ms, self.plan.destination()) {
             self.to_gcs.own(m);
         }
         if let (Some(_), Some(fc)) = (self.site, fc) {

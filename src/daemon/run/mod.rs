@@ -120,6 +120,7 @@ pub async fn run(
         .check_cruise(mission.vehicle.cruise_agl)
         .map_err(DaemonError::Guard)?;
     let base = super::resume::base(&config.policy, mission, policy);
+    let base_digest = base.mission_digest;
     let save = Some((config.policy.clone(), base));
     let plan =
         Replanning::new(mission.clone(), policy.clone(), save).map_err(DaemonError::Worker)?;
@@ -157,6 +158,16 @@ pub async fn run(
         counters.taken.clone(),
         set_to,
     );
+    // A plan resumed from a replan in flight has another mission digest than its base (the
+    // mission file's): say so to every ground station, now and at each start.
+    if base_digest != mission.canonical_digest() {
+        let record = super::resume::record_path(&config.policy);
+        cl.announce_resumed(texts::resumed_text(
+            mission.destination,
+            mission.site.as_ref(),
+            &record,
+        ));
+    }
     let mut heartbeat = tokio::time::interval(Duration::from_secs(1));
     heartbeat.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut dog = tokio::time::interval(Duration::from_millis(100));

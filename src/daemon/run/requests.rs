@@ -1,7 +1,12 @@
 //! The control loop's answers to the ground stations: the mission protocol and repositions
 //! (the replanning's), commands (start, resume, abort…) and the parameter protocol.
+//!
+//! A destination addressed to the vehicle ([`Request::Vehicle`]) is ours while the daemon
+//! has the vehicle ([`ControlLoop::claims_destinations`]) and goes on to the flight
+//! controller unchanged otherwise.
 
 use super::control_loop::ControlLoop;
+use super::queues::Out;
 use super::texts::frame_in_use_text;
 use crate::daemon::gcs::{self, Request};
 use crate::daemon::params::{ParamError, Tunables, NAMES};
@@ -22,6 +27,15 @@ impl ControlLoop<'_> {
         let (tel, _) = self.seen();
         let mut outs = Vec::new();
         match (&req, &self.frame) {
+            (Request::Vehicle(m), _) if self.claims_destinations() => {
+                tracing::info!(
+                    system = from.system_id,
+                    component = from.component_id,
+                    "a destination addressed to the vehicle: the daemon's while it flies"
+                );
+                return self.on_request(from, gcs::claimed(m));
+            }
+            (Request::Vehicle(m), _) => self.to_fc.send(Out::Forward(from, m.clone())),
             (Request::Mission(m), _) => {
                 let now_s = self.epoch.elapsed().as_secs_f64();
                 let says = self.plan.on_mission(now_s, &from, m, &tel);
@@ -44,11 +58,21 @@ impl ControlLoop<'_> {
                 if let Some(text) = frame_in_use_text(m, self.site_known()) {
                     self.status(MavSeverity::MAV_SEVERITY_INFO, &text);
                 }
+                if let Some(text) = &self.resumed {
+                    self.status(MavSeverity::MAV_SEVERITY_NOTICE, text);
+                }
                 self.command_or_parameter(&tel, &from, req, &mut outs);
             }
             _ => self.command_or_parameter(&tel, &from, req, &mut outs),
         }
         self.emit(outs, None);
+    }
+
+    /// Whether destinations addressed to the vehicle are ours: while the daemon has the
+    /// vehicle (engaging or flying), and while an upload it answered is still in progress
+    /// (its items follow its count even if the flight ended meanwhile).
+    pub(in crate::daemon::run) fn claims_destinations(&self) -> bool {
+        self.guidance.streaming() || self.plan.uploading()
     }
 
     /// A command or a parameter request (the rest of [`Request`]).
@@ -71,8 +95,11 @@ impl ControlLoop<'_> {
                 tracing::info!(?cmd, ?result, "ground-station command");
                 self.to_gcs.own(gcs::ack(id, result, from));
             }
-            // The replanning's, handled in `on_request`.
-            Request::Mission(_) | Request::MissionDenied | Request::Reposition(_) => {}
+            // The replanning's (or the flight controller's), handled in `on_request`.
+            Request::Mission(_)
+            | Request::MissionDenied
+            | Request::Reposition(_)
+            | Request::Vehicle(_) => {}
             Request::Unsupported(id) => {
                 let r = MavResult::MAV_RESULT_UNSUPPORTED;
                 self.to_gcs.own(gcs::ack(id, r, from));

@@ -39,6 +39,30 @@ pub(super) fn frame_in_use_text(m: &FrameMap, site: bool) -> Option<String> {
     }
 }
 
+/// What the daemon says (at start, and at each start or resume command) when a restart
+/// flies the destination a replan in flight left ([`crate::daemon::resume`]), not the
+/// mission file's: the point (and its latitude, longitude on a mission with a site) and how
+/// to go back.
+pub(super) fn resumed_text(
+    goal: [f64; 2],
+    site: Option<&crate::mission::Site>,
+    record: &std::path::Path,
+) -> String {
+    let at = site.map_or_else(String::new, |s| {
+        let (lat, lon) = s.to_geodetic(goal);
+        format!(" = {lat:.6}, {lon:.6}")
+    });
+    let name = record.file_name().map_or_else(
+        || record.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    format!(
+        "leeway: restart flies the replanned goal ({:.0}, {:.0}){at}; delete {name} for the \
+         mission's",
+        goal[0], goal[1]
+    )
+}
+
 /// `text` in pieces of at most 50 bytes (a `STATUSTEXT`'s field), cut at spaces where it can
 /// be, so a long reason (the vehicle's own words) reaches the ground station whole.
 pub(super) fn statustext_lines(text: &str) -> Vec<&str> {
