@@ -26,7 +26,7 @@ fn site_files() -> &'static (PathBuf, PathBuf) {
     static F: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
     F.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap().keep();
-        let text = std::fs::read_to_string(mission_path()).unwrap();
+        let text = mission_text_without_site();
         let text = text.replace(
             "kind = \"analytic\"\n",
             "kind = \"analytic\"\nbase = 400.0\n",

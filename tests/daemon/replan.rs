@@ -12,18 +12,18 @@ use std::path::{Path, PathBuf};
 
 /// The new destination of these tests: on the west edge like the mission's (-95, -5), 50 m
 /// further east.
-const NEW_GOAL: [f64; 2] = [-95.0, 45.0];
+pub(crate) const NEW_GOAL: [f64; 2] = [-95.0, 45.0];
 
 /// A copy of the shared terrain policy in a directory of its own: a replan writes its
 /// policy and resume record beside it, which no other test may see.
-fn private_policy() -> (tempfile::TempDir, PathBuf) {
+pub(crate) fn private_policy() -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("terrain.policy");
     std::fs::copy(policy_path(), &p).unwrap();
     (dir, p)
 }
 
-fn with_policy(p: &Path) -> RawFlyConfig {
+pub(crate) fn with_policy(p: &Path) -> RawFlyConfig {
     RawFlyConfig {
         policy: Some(p.to_path_buf()),
         ..Default::default()
@@ -71,6 +71,11 @@ fn mission_ack(m: &MavMessage) -> Option<MavMissionResult> {
 /// `MISSION_ACK` result. The count is sent again (as a ground station retries) until the
 /// daemon asks for the item: at most 5 tries of 2 s.
 pub(crate) async fn upload(gcs: &mut Gcs, p: [f64; 2]) -> Option<MavMissionResult> {
+    upload_item(gcs, waypoint(0, p)).await
+}
+
+/// Upload the one-item mission `item`; returns the daemon's `MISSION_ACK` result.
+async fn upload_item(gcs: &mut Gcs, item: MavMessage) -> Option<MavMissionResult> {
     let mut asked = false;
     for _ in 0..5 {
         gcs.send(&count(1)).await;
@@ -80,7 +85,7 @@ pub(crate) async fn upload(gcs: &mut Gcs, p: [f64; 2]) -> Option<MavMissionResul
         }
     }
     assert!(asked, "no MISSION_REQUEST_INT: {:?}", gcs.statustexts());
-    gcs.send(&waypoint(0, p)).await;
+    gcs.send(&item).await;
     let mut result = None;
     gcs.until(10.0, |m| {
         result = mission_ack(m);
@@ -90,11 +95,32 @@ pub(crate) async fn upload(gcs: &mut Gcs, p: [f64; 2]) -> Option<MavMissionResul
     result
 }
 
-/// The destination a download gives (`MISSION_REQUEST_LIST`, then item 0), local m.
+/// Upload a one-item mission to the paper mission's local `p` as a latitude and longitude
+/// (`MAV_FRAME_GLOBAL_RELATIVE_ALT`, through its site), as QGroundControl would.
+async fn upload_global(gcs: &mut Gcs, p: [f64; 2]) -> Option<MavMissionResult> {
+    let (lat, lon) = mission().site.expect("a site").to_geodetic(p);
+    let mut item = waypoint(0, p);
+    if let MavMessage::MISSION_ITEM_INT(i) = &mut item {
+        i.frame = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
+        i.x = (lat * 1e7).round() as i32;
+        i.y = (lon * 1e7).round() as i32;
+    }
+    upload_item(gcs, item).await
+}
+
+/// The destination a download gives (`MISSION_REQUEST_LIST`, then item 0), local m to 0.1 m
+/// (a site's latitude and longitude, 1e-7 degrees, are a centimetre).
 async fn download(gcs: &mut Gcs) -> [f64; 2] {
     let i = download_item(gcs).await;
-    assert_eq!(i.frame, MavFrame::MAV_FRAME_LOCAL_NED);
-    [f64::from(i.x) * 1e-4, f64::from(i.y) * 1e-4]
+    let p = match i.frame {
+        MavFrame::MAV_FRAME_LOCAL_NED => [f64::from(i.x) * 1e-4, f64::from(i.y) * 1e-4],
+        MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT => mission()
+            .site
+            .expect("a global item on a mission with a site")
+            .to_local(f64::from(i.x) * 1e-7, f64::from(i.y) * 1e-7),
+        f => panic!("downloaded frame {f:?}"),
+    };
+    p.map(|v| (v * 10.0).round() / 10.0 + 0.0)
 }
 
 /// The item a download gives (`MISSION_REQUEST_LIST`, then item 0), a waypoint.
@@ -164,8 +190,15 @@ async fn ground_only(extra: RawFlyConfig) -> Daemon {
 
 #[tokio::test]
 async fn an_upload_is_requested_acked_replanned_reported_saved_and_downloaded() {
-    let (_dir, policy) = private_policy();
-    let config = fly_config("127.0.0.1:9".parse().unwrap(), with_policy(&policy));
+    let (dir, policy) = private_policy();
+    // In the FC's local frame (no site): no flight controller answers this daemon.
+    let config = fly_config(
+        "127.0.0.1:9".parse().unwrap(),
+        RawFlyConfig {
+            mission: Some(siteless_mission(dir.path())),
+            ..with_policy(&policy)
+        },
+    );
     let daemon = start_daemon(config.clone()).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
     assert_eq!(download(&mut gcs).await, [-95.0, -5.0]);
@@ -213,7 +246,7 @@ async fn an_upload_is_requested_acked_replanned_reported_saved_and_downloaded() 
 async fn destinations_outside_in_an_obstacle_or_from_a_read_only_peer_are_refused() {
     // The paper mission with an obstacle, planned into a directory of its own.
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(mission_path()).unwrap()
+    let text = mission_text_without_site()
         + "\n[[obstacles]]\nkind = \"circle\"\nx = 0.0\ny = -60.0\nradius = 8.0\n";
     let mission_file = dir.path().join("obstacle.toml");
     std::fs::write(&mission_file, text).unwrap();
@@ -321,7 +354,7 @@ async fn a_replan_mid_flight_reaches_the_new_goal_and_a_restart_flies_it_again()
         gcs.statustexts()
     );
     assert_eq!(
-        upload(&mut gcs, NEW_GOAL).await,
+        upload_global(&mut gcs, NEW_GOAL).await,
         Some(MavMissionResult::MAV_MISSION_ACCEPTED)
     );
     assert!(
@@ -365,9 +398,26 @@ async fn a_replan_mid_flight_reaches_the_new_goal_and_a_restart_flies_it_again()
             .await
     );
     assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
+    // The restart says which destination it flies, to the station that starts it, and
+    // publishes it every second.
+    assert!(
+        gcs.until(5.0, |m| is_text(m, "restart flies the replanned goal"))
+            .await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    assert!(
+        gcs.until(5.0, |m| matches!(m, MavMessage::NAMED_VALUE_FLOAT(n)
+            if n.name.to_str().unwrap_or("") == "lw_goal_y"))
+            .await
+    );
+    assert!((gcs.named("lw_goal_y").last().unwrap().1 - 45.0).abs() < 0.05);
     let (summary, texts) = finish_at_goal(&mut gcs, daemon, sitl).await;
     assert_eq!(summary.phase, Phase::Hold(HoldReason::GoalReached));
-    assert!(!texts.iter().any(|t| t.contains("replanned")), "{texts:?}");
+    assert!(
+        !texts.iter().any(|t| t.starts_with("replanned")),
+        "{texts:?}"
+    );
     let last = last_position(&gcs);
     assert_eq!(cell(last), cell(NEW_GOAL), "ended at {last:?}: {texts:?}");
 }
@@ -390,7 +440,9 @@ async fn pymavlink_uploads_a_destination_on_the_signed_link() {
     let (dir, policy) = private_policy();
     let key = dir.path().join("key.hex");
     std::fs::write(&key, format!("{}\n", "5a".repeat(32))).unwrap();
+    // In the FC's local frame (no site): no flight controller answers this daemon.
     let daemon = ground_only(RawFlyConfig {
+        mission: Some(siteless_mission(dir.path())),
         policy: Some(policy.clone()),
         signing_key: Some(key.clone()),
         ..Default::default()

@@ -28,6 +28,24 @@ pub fn mission_path() -> PathBuf {
     repo().join("mission/paper-hills.toml")
 }
 
+/// The paper mission's text without its `[site]` (its last table): a mission whose frame is
+/// the flight controller's local frame, as the paper mission's was before it had a site.
+pub fn mission_text_without_site() -> String {
+    let t = std::fs::read_to_string(mission_path()).unwrap();
+    let at = t
+        .find("\n[site]\n")
+        .expect("the paper mission ends with its [site]");
+    format!("{}\n", t[..at].trim_end())
+}
+
+/// [`mission_text_without_site`] as `dir/paper-hills-local.toml` (the shared policy fits it:
+/// a site is not in the digest).
+pub fn siteless_mission(dir: &Path) -> PathBuf {
+    let p = dir.join("paper-hills-local.toml");
+    std::fs::write(&p, mission_text_without_site()).unwrap();
+    p
+}
+
 pub fn mission() -> Mission {
     leeway::mission::load(&mission_path()).unwrap()
 }

@@ -4,6 +4,7 @@
 use crate::link::dialect::*;
 use crate::link::{Content, UdpLink};
 use crate::mission::Mission;
+use crate::pilot::frames::{FrameMap, Geodetic};
 use crate::terrain::HeightMap;
 use std::time::Duration;
 
@@ -201,6 +202,17 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
         track_agl_m: Vec::new(),
     };
     let dest = mission.destination;
+    // The vehicle's local frame in the mission's: on a mission with a site, the SITL the
+    // harness starts (without `--origin`) has its EKF origin at the site's anchor, at the
+    // terrain's height there; its LOCAL_POSITION_NED is about that origin.
+    let frame = mission.site.map_or(FrameMap::Same, |site| FrameMap::Site {
+        site,
+        origin: Geodetic {
+            lat_deg: site.lat_deg,
+            lon_deg: site.lon_deg,
+            alt_m: mission.terrain.height(0.0, 0.0),
+        },
+    });
     let mut t_first: Option<f64> = None;
     let mut t_last = 0.0;
     let g = &mission.grid;
@@ -250,7 +262,7 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
             match m {
                 MavMessage::LOCAL_POSITION_NED(p) if f.header.component_id == 1 => {
                     let t = p.time_boot_ms as f64 / 1000.0;
-                    let (x, y) = (p.x as f64, p.y as f64);
+                    let [x, y, z] = frame.to_mission([p.x as f64, p.y as f64, p.z as f64]);
                     if entered_goal || (ended.is_some() && !r.reached()) {
                         continue;
                     }
@@ -260,7 +272,7 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
                     }
                     r.track.push([x, y]);
                     r.closest_m = r.closest_m.min((x - dest[0]).hypot(y - dest[1]));
-                    let agl = -(p.z as f64) - mission.terrain.height(x, y);
+                    let agl = -z - mission.terrain.height(x, y);
                     r.min_agl_m = r.min_agl_m.min(agl);
                     r.track_time_s.push(t);
                     r.track_agl_m.push(agl);
