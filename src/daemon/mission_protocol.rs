@@ -31,6 +31,15 @@
 //!
 //! The same holds for `MAV_CMD_DO_REPOSITION` in a `COMMAND_INT` of `MAV_FRAME_LOCAL_NED`.
 //!
+//! **Local items at 10⁷.** MAVProxy and QGroundControl scale a `MISSION_ITEM_INT`'s x, y by
+//! 10⁷ in every frame ([`MAVPROXY_LOCAL_SCALE`]): a local item that is no destination at
+//! MAVLink's 10⁴ but would be one at 10⁷ is refused with both readings and what to send
+//! ([`scale_mixup`]), never flown as either.
+//!
+//! **Guided items.** ArduPilot's guided-mode item (`current` = 2, outside an upload: MAVProxy's
+//! `guided` without `guided_use_reposition`, QGroundControl's fallback) is a destination,
+//! answered with one `MISSION_ACK`.
+//!
 //! Timeouts and retries as QGroundControl and ArduPilot expect of a vehicle: an item that
 //! does not come within [`ITEM_TIMEOUT_S`] is asked for again, at most [`MAX_RETRIES`]
 //! times, then the upload is cancelled (`MISSION_ACK MAV_MISSION_OPERATION_CANCELLED`). A
@@ -429,7 +438,7 @@ impl MissionProtocol {
             ],
             Err(r) => {
                 let reason = sent
-                    .and_then(|i| scale_mixup(&i, current, &check))
+                    .and_then(|i| scale_mixup(&i, current, &check, &r.reason))
                     .unwrap_or(r.reason);
                 refuse(from, item.mission_type, r.result, reason)
             }
@@ -438,14 +447,15 @@ impl MissionProtocol {
 }
 
 /// PURE: the reason for refusing a local `MISSION_ITEM_INT` that is no destination at
-/// MAVLink's m · 10⁴ but would be one at the 10⁷ that MAVProxy and QGroundControl send
-/// ([`MAVPROXY_LOCAL_SCALE`]): the value, the scale assumed, what it would be at the
-/// other, and what to send instead. Never taken as that other point: a MAVLink-conformant
+/// MAVLink's m · 10⁴ (`refused`, the daemon's own reason, which names the point read so) but
+/// would be one at the 10⁷ that MAVProxy and QGroundControl send ([`MAVPROXY_LOCAL_SCALE`]):
+/// the values as sent, what they would be at the other scale, and what to send for that. Never taken as that other point: a MAVLink-conformant
 /// sender meaning a point 1000 times further out is as likely, and both are one integer.
 pub fn scale_mixup(
     item: &Item,
     current: &Current,
     check: &impl Fn([f64; 2]) -> Result<(), Refusal>,
+    refused: &str,
 ) -> Option<String> {
     let ([rx, ry], at) = (item.raw?, item.at_1e7?);
     let p = to_local(
@@ -458,11 +468,9 @@ pub fn scale_mixup(
     .ok()?;
     check(p).ok()?;
     Some(format!(
-        "mission item {}: local x {rx} y {ry} read as m*1e4 is ({:.0}, {:.0}) m, no destination; \
-         at MAVProxy's 1e7 it is ({:.1}, {:.1}) m: send x {} y {} (m*1e4), or lat/lon",
+        "mission item {}: {refused}; local x {rx} y {ry} at MAVProxy's 1e7 (not MAVLink's \
+         m*1e4) would be ({:.1}, {:.1}) m: for that send x {} y {}, or lat/lon",
         item.seq,
-        item.x,
-        item.y,
         at[0],
         at[1],
         (at[0] * 1e4).round() as i64,
@@ -517,7 +525,7 @@ fn guided_item(
             Effect::Destination { point, from },
         ],
         Err(r) => {
-            let reason = scale_mixup(&item, current, &check).unwrap_or(r.reason);
+            let reason = scale_mixup(&item, current, &check, &r.reason).unwrap_or(r.reason);
             refuse(from, item.mission_type, r.result, reason)
         }
     }

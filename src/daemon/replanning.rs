@@ -530,4 +530,55 @@ pub(crate) mod tests {
         r.on_done(done);
         assert_eq!(r.switch(true, &st).unwrap().wind, None);
     }
+
+    /// A new destination: a download returns it while it is solved, a second waits for the
+    /// solve, and it is switched in without waiting for a decision; one the new plan judges
+    /// unreachable from the vehicle is refused after the solve and the plan flown kept.
+    #[test]
+    fn a_destination_is_switched_in_at_once_and_judged_from_the_vehicle() {
+        let (m, p) = paper_with(WindRule::Terrain {
+            speed: 0.4,
+            towards_deg: 0.0,
+        });
+        let mut r = Replanning::new(m.clone(), p, None).unwrap();
+        let st = VehicleState::default();
+        let says = r.submit([-95.0, 45.0], &st);
+        assert!(matches!(&says[..], [Say::Info(t)] if t == "replanning to (-95, 45)"));
+        assert_eq!(r.destination(), [-95.0, 45.0], "what will be flown");
+        assert_eq!(r.current().destination, [-95.0, 45.0]);
+        let busy = r.check([-50.0, 0.0]).unwrap_err();
+        assert!(busy.reason.contains("already running"), "{busy:?}");
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .build()
+            .unwrap();
+        let finish = |r: &mut Replanning| {
+            rt.block_on(async {
+                tokio::time::timeout(Duration::from_secs(300), r.finished()).await
+            })
+            .expect("the replan finishes within 300 s")
+        };
+        let done = finish(&mut r);
+        assert!(r.on_done(done).is_empty());
+        let sw = r
+            .switch(false, &st)
+            .expect("a destination does not wait for a decision");
+        assert_eq!((sw.destination, sw.wind), ([-95.0, 45.0], None));
+        assert!(r.check([-50.0, 0.0]).is_ok(), "free again");
+        // From the south, the north edge cannot be reached: refused, the plan kept.
+        let mut south = VehicleState::default();
+        south.position_ned = Some([-80.0, 0.0, -5.0]);
+        south.yaw_rad = Some(std::f64::consts::PI);
+        south.yaw_rate_rad_s = Some(0.0);
+        r.submit([95.0, 0.0], &south);
+        let done = finish(&mut r);
+        let says = r.on_done(done);
+        assert!(
+            matches!(&says[..], [Say::Warn(w)] if w.starts_with("replan refused: V -0.7")),
+            "{says:?}"
+        );
+        assert!(r.switch(true, &south).is_none());
+        assert_eq!(r.destination(), [-95.0, 45.0]);
+        assert_eq!(r.mission().destination, [-95.0, 45.0]);
+    }
 }

@@ -828,6 +828,41 @@ mod tests {
         assert!((decisions[1].measured.r0_deg_s - expect_r0).abs() < 1e-9);
     }
 
+    /// A new plan switched in mid-action (an operator's destination) is decided with at the
+    /// next telemetry, from the yaw rate the action's ramp has reached, and the period runs
+    /// from that decision; without `decide_now` the next decision waits for the period.
+    #[test]
+    fn decide_now_decides_at_the_next_telemetry_from_the_ramps_rate() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(false, MODES);
+        let st0 = state(100.0, 95.0, 5.0);
+        started(&mut g, &st0);
+        let mut decisions = Vec::new();
+        for k in 0..400 {
+            let t = 100.0 + k as f64 * 0.05;
+            if k == 100 {
+                g.decide_now();
+            }
+            for o in g.tick(&p, &values, &tun(), &state(t, 95.0 - 0.01 * k as f64, 5.0)) {
+                if let Output::Decided(r) = o {
+                    decisions.push(r);
+                }
+            }
+        }
+        let times: Vec<f64> = decisions.iter().map(|d| d.time_s).collect();
+        // 100, then at the telemetry right after decide_now (5 s in): the period runs anew.
+        assert_eq!(times.len(), 2, "{times:?}");
+        assert!((times[1] - 105.0).abs() < 1e-6, "{times:?}");
+        let a0 = decisions[0].decision.action;
+        let at = (f64::from(a0) * 0.05 * 5.0).clamp(-3.0, 3.0);
+        assert!((decisions[1].measured.r0_deg_s - at).abs() < 1e-9);
+        // Nothing to redo before the first decision.
+        let mut idle = Guidance::new(false, MODES);
+        idle.decide_now();
+        assert!(!idle.redecide);
+    }
+
     #[test]
     fn goal_and_area_are_checked_on_every_message() {
         let p = problem();

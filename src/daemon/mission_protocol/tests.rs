@@ -416,9 +416,9 @@ fn a_local_item_at_mavproxys_scale_is_refused_with_what_to_send() {
     );
     let w = warns(&e).join(" ");
     assert!(
-        w.contains("x -950000000 y 450000000")
-            && w.contains("m*1e4 is (-95000, 45000)")
-            && w.contains("1e7 it is (-95.0, 45.0)")
+        w.contains("(-95000.0, 45000.0) is outside the area")
+            && w.contains("x -950000000 y 450000000 at MAVProxy's 1e7")
+            && w.contains("would be (-95.0, 45.0) m")
             && w.contains("send x -950000 y 450000"),
         "{w}"
     );

@@ -84,7 +84,24 @@ pub(super) fn statustext_lines(text: &str) -> Vec<&str> {
 
 #[cfg(test)]
 mod tests {
-    use super::statustext_lines;
+    use super::{resumed_text, statustext_lines};
+
+    #[test]
+    fn a_resumed_destination_names_the_point_and_the_way_back() {
+        let site = crate::mission::Site {
+            lat_deg: 35.0,
+            lon_deg: 136.0,
+        };
+        let record = std::path::Path::new("/var/lib/leeway/terrain.policy.replan.toml");
+        let t = resumed_text([-95.0, 45.0], Some(&site), record);
+        assert!(
+            t.starts_with("leeway: restart flies the replanned goal (-95, 45) = 34.99914")
+                && t.ends_with("delete terrain.policy.replan.toml for the mission's"),
+            "{t}"
+        );
+        assert!(!resumed_text([-95.0, 45.0], None, record).contains(" = "));
+        assert!(statustext_lines(&t).iter().all(|l| l.len() <= 50));
+    }
 
     #[test]
     fn long_texts_are_cut_at_spaces_into_statustexts() {
