@@ -400,9 +400,17 @@ async fn a_replan_mid_flight_reaches_the_new_goal_and_a_restart_flies_it_again()
     assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
     // The restart says which destination it flies, to the station that starts it, and
     // publishes it every second.
+    // (It goes out with the start's answer: it may be in already.)
+    let said = |g: &Gcs| {
+        g.statustexts()
+            .iter()
+            .any(|t| t.contains("restart flies the replanned goal"))
+    };
     assert!(
-        gcs.until(5.0, |m| is_text(m, "restart flies the replanned goal"))
-            .await,
+        said(&gcs)
+            || gcs
+                .until(5.0, |m| is_text(m, "restart flies the replanned goal"))
+                .await,
         "{:?}",
         gcs.statustexts()
     );
