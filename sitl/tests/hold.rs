@@ -12,7 +12,7 @@ use leeway::terrain::{AnalyticTerrain, Terrain};
 use leeway::wind::WindRule;
 use leeway_sitl::sim::{SimConfig, Simulator, StartPose};
 use leeway_sitl::vehicle::{Autopilot, AutopilotConfig, Outgoing, Payload};
-use leeway_sitl::wind::WindSpec;
+use leeway_sitl::wind::TruthWind;
 
 fn flat() -> Mission {
     Mission {
@@ -37,6 +37,7 @@ fn flat() -> Mission {
             speed: 0.0,
             towards_deg: 0.0,
         },
+        flow_ground: Default::default(),
         destination: [900.0, 0.0],
         starts: vec![],
         obstacles: vec![],
@@ -54,7 +55,7 @@ fn vehicle(speed: f64) -> Autopilot<Simulator> {
             heading_deg: 90.0,
         },
     );
-    cfg.wind = WindSpec::Uniform {
+    cfg.wind = TruthWind::Uniform {
         speed,
         towards_deg: 0.0,
         up_mps: 0.0,

@@ -292,4 +292,4 @@ impl Mission {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -121,6 +121,9 @@ pub struct Guidance {
     floor_live: bool,
     /// The watch over the vehicle after our own hold, fresh at each hold.
     after_hold: HoldWatch,
+    /// A new plan was switched in mid-action ([`Guidance::decide_now`]): the next tick
+    /// decides with it.
+    redecide: bool,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -150,6 +153,7 @@ impl Guidance {
             guard: GuardState::Clear,
             floor_live: false,
             after_hold: HoldWatch::default(),
+            redecide: false,
         }
     }
 
@@ -185,6 +189,16 @@ impl Guidance {
     fn stop_streaming(&mut self) {
         self.active = None;
         self.last_setpoint_s = None;
+        self.redecide = false;
+    }
+
+    /// A new plan (an operator's new destination) was switched in while an action flies:
+    /// decide with it at the next telemetry rather than at the end of the action, so the new
+    /// destination is flown at once. That decision starts from the yaw rate the action's
+    /// ramp has reached by then (its target, as at any decision). Nothing while no action
+    /// flies (the first decision comes anyway).
+    pub fn decide_now(&mut self) {
+        self.redecide = self.active.is_some();
     }
 
     /// Stop on the vehicle's account: setpoints stop, no mode is commanded (a flight
@@ -548,8 +562,15 @@ impl Guidance {
             return out;
         }
         // Position and attitude from different times are not one state: wait for a pair.
-        if self.decision_due(now, p.vehicle.period_s) && !check.wait {
+        if (self.redecide || self.decision_due(now, p.vehicle.period_s)) && !check.wait {
             let r0 = match (tun.rate_source, self.active) {
+                (RateSource::Target, Some(a)) if self.redecide => super::setpoint::yaw_rate_target(
+                    a.action,
+                    a.r0_deg_s,
+                    p.vehicle.alpha_deg_s2,
+                    (now - a.started_s).clamp(0.0, p.vehicle.period_s),
+                    &p.grid.rate,
+                ),
                 (RateSource::Target, Some(a)) => a.final_rate(&p.vehicle, &p.grid.rate),
                 // The first decision (and the measured option) starts from what the vehicle
                 // does.
@@ -564,6 +585,7 @@ impl Guidance {
             };
             match decide(p, values, &m, tun.rule) {
                 Ok(d) => {
+                    self.redecide = false;
                     self.active = Some(ActiveAction {
                         action: d.action,
                         r0_deg_s: r0,
@@ -843,6 +865,41 @@ mod tests {
         let a0 = decisions[0].decision.action;
         let expect_r0 = (f64::from(a0) * 0.05 * 20.0).clamp(-3.0, 3.0);
         assert!((decisions[1].measured.r0_deg_s - expect_r0).abs() < 1e-9);
+    }
+
+    /// A new plan switched in mid-action (an operator's destination) is decided with at the
+    /// next telemetry, from the yaw rate the action's ramp has reached, and the period runs
+    /// from that decision; without `decide_now` the next decision waits for the period.
+    #[test]
+    fn decide_now_decides_at_the_next_telemetry_from_the_ramps_rate() {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(false, MODES);
+        let st0 = state(100.0, 95.0, 5.0);
+        started(&mut g, &st0);
+        let mut decisions = Vec::new();
+        for k in 0..400 {
+            let t = 100.0 + k as f64 * 0.05;
+            if k == 100 {
+                g.decide_now();
+            }
+            for o in g.tick(&p, &values, &tun(), &state(t, 95.0 - 0.01 * k as f64, 5.0)) {
+                if let Output::Decided(r) = o {
+                    decisions.push(r);
+                }
+            }
+        }
+        let times: Vec<f64> = decisions.iter().map(|d| d.time_s).collect();
+        // 100, then at the telemetry right after decide_now (5 s in): the period runs anew.
+        assert_eq!(times.len(), 2, "{times:?}");
+        assert!((times[1] - 105.0).abs() < 1e-6, "{times:?}");
+        let a0 = decisions[0].decision.action;
+        let at = (f64::from(a0) * 0.05 * 5.0).clamp(-3.0, 3.0);
+        assert!((decisions[1].measured.r0_deg_s - at).abs() < 1e-9);
+        // Nothing to redo before the first decision.
+        let mut idle = Guidance::new(false, MODES);
+        idle.decide_now();
+        assert!(!idle.redecide);
     }
 
     #[test]
