@@ -23,6 +23,8 @@
 //! - [`handoff`]: bounded, lossy hand-off of bytes to a writer thread (tlog, log lines): the
 //!   flight path never waits on a disk or a terminal.
 //! - [`atomic_file`]: write a whole file atomically (temporary file, sync, rename).
+//! - [`bounded_file`]: read an operator-named input file with its size bounded (regular files
+//!   only, never blocking on a FIFO).
 //! - `fuzzing` (hidden): the bodies of the `fuzz/` targets, replayed on stable by
 //!   `tests/fuzz_corpora.rs`.
 //! - [`cli`]: the library side of the `leeway` subcommands (check, plan, policy, inspect, plot,
@@ -49,6 +51,7 @@ macro_rules! serde_by_name {
 }
 
 pub mod atomic_file;
+pub mod bounded_file;
 pub mod cli;
 pub mod daemon;
 pub mod eval;

@@ -357,9 +357,9 @@ pub fn settings(args: &SitlArgs) -> Result<Settings, CliError> {
     let mut link = LinkConfig::new(1, 1);
     link.peer_expiry = Duration::from_secs_f64(positive("peer-expiry", args.peer_expiry)?);
     if let Some(path) = &args.signing_key_file {
-        let text = std::fs::read_to_string(path).map_err(|source| CliError::KeyFile {
+        let text = leeway::bounded_file::read_text(path, 4096).map_err(|e| CliError::KeyFile {
             path: path.clone(),
-            source,
+            source: e.into(),
         })?;
         let key = parse_key_hex(&text).map_err(|source| CliError::Key {
             path: path.clone(),

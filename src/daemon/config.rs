@@ -233,10 +233,11 @@ pub const DEFAULT_GCS_PEER_RATE: u32 = 50;
 
 /// Read a TOML config file (unknown keys are errors naming the key).
 pub fn read_file(path: &Path) -> Result<RawFlyConfig, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::bounded_file::read_text(path, crate::bounded_file::MAX_TEXT_BYTES)
+        .map_err(|e| ConfigError::Read {
+            path: path.to_path_buf(),
+            source: e.into(),
+        })?;
     parse_toml(&text, path)
 }
 
@@ -285,9 +286,10 @@ fn address(field: &'static str, s: &str) -> Result<Address, ConfigError> {
 /// Read a signing key file: exactly 32 raw bytes (`head -c 32 /dev/urandom > key`), or 64 hex
 /// digits with optional surrounding white space.
 pub fn read_key(path: &Path) -> Result<[u8; 32], ConfigError> {
-    let bytes = std::fs::read(path).map_err(|source| ConfigError::KeyFile {
+    // 64 hex digits and white space: 4 KiB is more than any key file.
+    let bytes = crate::bounded_file::read(path, 4096).map_err(|e| ConfigError::KeyFile {
         path: path.to_path_buf(),
-        source,
+        source: e.into(),
     })?;
     if let Ok(raw) = <[u8; 32]>::try_from(bytes.as_slice()) {
         // 32 bytes that are not all hex digits are a raw key (a 32-character hex text

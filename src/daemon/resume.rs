@@ -115,7 +115,7 @@ pub fn save(policy: &Path, base: &Base, r: &Replanned) -> Result<PathBuf, String
         .to_string();
     crate::policy::write_atomic(&file, &r.policy).map_err(|e| e.to_string())?;
     let record_file = record_path(policy);
-    let previous = std::fs::read_to_string(&record_file)
+    let previous = read_record(&record_file)
         .ok()
         .and_then(|t| decode(&t).ok());
     let record = Record {
@@ -147,12 +147,20 @@ pub enum Resumed {
     },
 }
 
+/// A resume record's text: a regular file of at most
+/// [`crate::bounded_file::MAX_TEXT_BYTES`] (a FIFO or `/dev/zero` in its place is refused
+/// rather than read at start-up).
+fn read_record(path: &Path) -> std::io::Result<String> {
+    crate::bounded_file::read_text(path, crate::bounded_file::MAX_TEXT_BYTES)
+        .map_err(std::io::Error::from)
+}
+
 /// Look for a resume record beside `policy` (the operator's path) and load what it names
 /// for `mission` (the mission file's, validated) flown with `original` (the operator's
 /// policy, already checked against it).
 pub fn load(policy: &Path, mission: &Mission, original: &Policy) -> Result<Resumed, ResumeError> {
     let path = record_path(policy);
-    let text = match std::fs::read_to_string(&path) {
+    let text = match read_record(&path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Resumed::None),
         Err(e) => {
@@ -195,7 +203,7 @@ pub fn load(policy: &Path, mission: &Mission, original: &Policy) -> Result<Resum
 /// `policy` themselves. Reads the record (start-up only, never in the control loop).
 pub fn base(policy_path: &Path, mission: &Mission, policy: &Policy) -> Base {
     let own = mission.canonical_digest();
-    let record = std::fs::read_to_string(record_path(policy_path))
+    let record = read_record(&record_path(policy_path))
         .ok()
         .and_then(|t| decode(&t).ok());
     let resumed = record.filter(|r| {

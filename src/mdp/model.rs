@@ -168,6 +168,12 @@ struct ConstantWalk {
     cells: [i64; 4],
 }
 
+/// Bytes of one shared walk and of one yaw move's mass summary, for the resource budget
+/// ([`crate::mission::budget`]) to count what [`Tables`] holds without seeing its private types.
+pub const CONSTANT_WALK_BYTES: usize = std::mem::size_of::<ConstantWalk>();
+/// See [`CONSTANT_WALK_BYTES`].
+pub const YAW_MASS_BYTES: usize = std::mem::size_of::<YawMass>();
+
 /// How far, in cells, a lookup may fall from where the rounded box of a walk says:
 /// far more than the 1e-12 by which rounding can move a position in index units.
 const LOOKUP_MARGIN: f64 = 1e-6;

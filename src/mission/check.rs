@@ -11,6 +11,9 @@ use crate::terrain::raster::{Extent, RasterError};
 use crate::terrain::resample::resample;
 use crate::terrain::source::{open, Format, Opened};
 use crate::terrain::{AnalyticTerrain, Hill, Terrain, GRADIENT_STEP};
+use super::budget::{Budget, Item, Plan};
+use crate::mdp::settings::DEFAULT_MAX_SWEEPS;
+use crate::terrain::source::read_bound;
 use crate::wind::WindRule;
 use std::path::{Path, PathBuf};
 
@@ -24,12 +27,20 @@ pub const MAX_CLIMB_MPS: f64 = 10.0;
 
 /// Validates a parsed mission file. `text` is the file's text (for line/column lookups),
 /// `path` the file's path (for messages and for resolving a relative raster path).
-pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, MissionError> {
+///
+/// `max_memory` is the memory budget of planning it ([`super::budget`]): a mission whose
+/// planner tables, or whose terrain file's size or header, would need more is refused
+/// before the terrain is read.
+pub fn check(
+    raw: RawMission,
+    text: &str,
+    path: &Path,
+    max_memory: u64,
+) -> Result<Mission, MissionError> {
     let c = Checker { text, path };
     let grid = c.grid(&raw)?;
     let vehicle = c.vehicle(&raw)?;
     let site = raw.site.as_ref().map(|s| c.site(s)).transpose()?;
-    let terrain = c.terrain(&raw.terrain, &grid, site.as_ref())?;
     let wind = c.wind(&raw)?;
     let obstacles = raw
         .obstacles
@@ -37,6 +48,21 @@ pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, Missio
         .enumerate()
         .map(|(i, o)| c.obstacle(i, o))
         .collect::<Result<Vec<_>, _>>()?;
+    let rewards = c.rewards(&raw)?;
+    let plan = Plan {
+        grid,
+        vehicle,
+        rewards,
+        wind,
+        obstacles: &obstacles,
+        hills: raw.terrain.hills.as_ref().map_or(0, Vec::len),
+        resolution: None,
+        max_sweeps: DEFAULT_MAX_SWEEPS,
+        jacobi: false,
+    };
+    let planned = Budget::planner(&plan);
+    c.within_budget(&planned, max_memory, &plan)?;
+    let terrain = c.terrain(&raw.terrain, &grid, site.as_ref(), (&planned, max_memory, &plan))?;
     let destination = c.point("destination", &raw.destination, site.as_ref())?;
     c.inside_area(&grid, "destination", destination)?;
     c.clear_of(&grid, &obstacles, "destination", destination)?;
@@ -74,7 +100,6 @@ pub fn check(raw: RawMission, text: &str, path: &Path) -> Result<Mission, Missio
             heading_deg: heading,
         });
     }
-    let rewards = c.rewards(&raw)?;
     let name = match &raw.name {
         Some(n) if n.trim().is_empty() => {
             return Err(c.invalid("name", "is empty", "a mission name or no `name` key"))
@@ -133,6 +158,21 @@ impl Checker<'_> {
             }
         }
         Some(Location::of_offset(self.text, here.span().start))
+    }
+
+    /// `Ok` when `budget` fits `max_memory` and the work limit, else the refusal.
+    fn within_budget(
+        &self,
+        budget: &Budget,
+        max_memory: u64,
+        plan: &Plan,
+    ) -> Result<(), MissionError> {
+        budget
+            .check(max_memory, Some(plan))
+            .map_err(|r| MissionError::Budget {
+                path: self.path.to_path_buf(),
+                refusal: Box::new(r),
+            })
     }
 
     fn invalid(&self, key: &str, found: impl Into<String>, expected: &str) -> MissionError {
@@ -368,11 +408,14 @@ impl Checker<'_> {
         }
     }
 
+    /// The terrain; a raster only after its size or header shows that reading it keeps the
+    /// plan within the budget (`(planned, max_memory, plan)`: the planner's own budget).
     fn terrain(
         &self,
         t: &RawTerrain,
         grid: &Grid,
         site: Option<&Site>,
+        (planned, max_memory, plan): (&Budget, u64, &Plan),
     ) -> Result<Terrain, MissionError> {
         match t.kind.as_str() {
             "analytic" => {
@@ -438,6 +481,13 @@ impl Checker<'_> {
                     y_lo: grid.y.lo - m,
                     y_hi: grid.y.hi + m,
                 };
+                let mut with_read = planned.clone();
+                with_read.items.push(Item {
+                    what: "terrain file read and decoded (bound from its size or header)".into(),
+                    keys: vec!["terrain.file".into()],
+                    bytes: read_bound(&raster_path, format).map_err(raster_err)?,
+                });
+                self.within_budget(&with_read, max_memory, plan)?;
                 let raster = match open(&raster_path, format).map_err(raster_err)? {
                     Opened::Local(local) => {
                         let origin = [

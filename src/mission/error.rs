@@ -78,6 +78,13 @@ pub enum MissionError {
         #[source]
         source: Box<RasterError>,
     },
+    /// Planning it would need more memory than the budget, or more steps than a plan may
+    /// take ([`super::budget`]); the refusal names the keys that make it so.
+    #[error("{}: {refusal}", path.display())]
+    Budget {
+        path: PathBuf,
+        refusal: Box<super::budget::Refusal>,
+    },
 }
 
 impl MissionError {
@@ -92,7 +99,7 @@ impl MissionError {
     /// Where in the file the error is, when known.
     pub fn location(&self) -> Option<Location> {
         match self {
-            MissionError::Io { .. } => None,
+            MissionError::Io { .. } | MissionError::Budget { .. } => None,
             MissionError::Toml { location, .. }
             | MissionError::Invalid { location, .. }
             | MissionError::Raster { location, .. } => *location,

@@ -2,6 +2,7 @@
 //! ([`check`]), the raw → checked pattern of ripgrep's flags. Every error ([`MissionError`])
 //! names the file, the key and what was expected. `mission/README.md` documents every key.
 
+pub mod budget;
 pub mod check;
 pub mod digest;
 pub mod error;
@@ -18,24 +19,39 @@ use crate::wind::{designate, CellWind, WindRule};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Reads and validates a mission file.
+/// Reads and validates a mission file (a regular file of at most
+/// [`crate::bounded_file::MAX_TEXT_BYTES`]) within the default memory budget
+/// ([`budget::DEFAULT_MAX_MEMORY`]).
 pub fn load(path: &Path) -> Result<Mission, MissionError> {
-    let text = std::fs::read_to_string(path).map_err(|source| MissionError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    parse(&text, path)
+    load_within(path, budget::DEFAULT_MAX_MEMORY)
 }
 
-/// Parses and validates the text of a mission file. `origin` is the file's path: it names
-/// the file in messages and anchors a relative `terrain.file`.
+/// [`load`] within a memory budget of `max_memory` bytes: a mission whose plan would need
+/// more ([`budget`]) is refused before its terrain is read.
+pub fn load_within(path: &Path, max_memory: u64) -> Result<Mission, MissionError> {
+    let text = crate::bounded_file::read_text(path, crate::bounded_file::MAX_TEXT_BYTES)
+        .map_err(|e| MissionError::Io {
+            path: path.to_path_buf(),
+            source: e.into(),
+        })?;
+    parse_within(&text, path, max_memory)
+}
+
+/// Parses and validates the text of a mission file within the default memory budget.
+/// `origin` is the file's path: it names the file in messages and anchors a relative
+/// `terrain.file`.
 pub fn parse(text: &str, origin: &Path) -> Result<Mission, MissionError> {
+    parse_within(text, origin, budget::DEFAULT_MAX_MEMORY)
+}
+
+/// [`parse`] within a memory budget of `max_memory` bytes.
+pub fn parse_within(text: &str, origin: &Path, max_memory: u64) -> Result<Mission, MissionError> {
     let raw: raw::RawMission = toml::from_str(text).map_err(|e| MissionError::Toml {
         path: origin.to_path_buf(),
         location: e.span().map(|s| Location::of_offset(text, s.start)),
         message: e.message().trim_end().to_string(),
     })?;
-    check::check(raw, text, origin)
+    check::check(raw, text, origin, max_memory)
 }
 
 /// The vehicle's planning parameters (paper section III and V-A).

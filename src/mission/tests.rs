@@ -452,9 +452,18 @@ fn raster_naming_an_endless_or_huge_file_is_refused_without_reading_it() {
         .to_string();
     assert!(e.contains("r.toml:21:8: `terrain.file`: raster"), "{e}");
     assert!(
-        e.contains("is a device, FIFO or socket, expected a regular file"),
+        e.contains("ridge.asc is a device, expected a regular file"),
         "{e}"
     );
+    // A FIFO with no writer: opening it must not wait for one.
+    std::fs::remove_file(dir.path().join("ridge.asc")).unwrap();
+    crate::bounded_file::testing::fifo(dir.path(), "ridge.asc");
+    let (d, text) = (dir.path().to_path_buf(), ridge.clone());
+    let e = crate::bounded_file::testing::within_deadline(move || {
+        load_text(&d, "r.toml", &text).unwrap_err().to_string()
+    })
+    .expect("a FIFO as terrain.file blocked the mission check");
+    assert!(e.contains("ridge.asc is a FIFO, expected a regular file"), "{e}");
     std::fs::remove_file(dir.path().join("ridge.asc")).unwrap();
     let big = std::fs::File::create(dir.path().join("ridge.asc")).unwrap();
     big.set_len(crate::terrain::bounded::MAX_RASTER_BYTES + 1)

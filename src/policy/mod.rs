@@ -59,6 +59,11 @@ pub enum PolicyError {
         "policy was planned for another mission: mission digest {expected}, policy digest {found}"
     )]
     DigestMismatch { expected: String, found: String },
+    #[error(
+        "policy file is {bytes} bytes: loading it takes about twice that, more than the memory \
+         budget of {max_memory} bytes (raise the budget, or plan a smaller grid)"
+    )]
+    TooLarge { bytes: u64, max_memory: u64 },
 }
 
 /// Everything in a policy file but the per-cell and per-state tables.
@@ -217,11 +222,42 @@ pub fn write_atomic(path: &Path, policy: &Policy) -> Result<(), PolicyError> {
 /// Read a policy file and check magic, version, length and checksum; with `mission_digest`
 /// also check that it was planned for that mission.
 pub fn load(path: &Path, mission_digest: Option<&[u8; 32]>) -> Result<Policy, PolicyError> {
-    let bytes = std::fs::read(path).map_err(|source| PolicyError::Io {
+    load_within(
+        path,
+        mission_digest,
+        crate::mission::budget::DEFAULT_MAX_MEMORY,
+    )
+}
+
+/// [`load`] within a memory budget of `max_memory` bytes: a loaded policy holds the file's
+/// bytes and their decoding (about as large), so a file over half the budget is refused by
+/// its size before it is read. The file must be a regular one ([`crate::bounded_file`]: a
+/// FIFO or a device in its place is refused, not waited on or read without end), and at most
+/// its length at opening plus one byte is read (a file that grows meanwhile fails the stated
+/// length check).
+pub fn load_within(
+    path: &Path,
+    mission_digest: Option<&[u8; 32]>,
+    max_memory: u64,
+) -> Result<Policy, PolicyError> {
+    use crate::bounded_file::FileError;
+    use std::io::Read;
+    let io = |source: std::io::Error| PolicyError::Io {
         action: "read",
         path: path.to_path_buf(),
         source,
+    };
+    let max_file = max_memory / 2;
+    let too_large = |bytes| PolicyError::TooLarge { bytes, max_memory };
+    let (file, len) = crate::bounded_file::open(path, max_file).map_err(|e| match e {
+        FileError::TooLarge { bytes, .. } => too_large(bytes),
+        e => io(e.into()),
     })?;
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.take(len + 1).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 > max_file {
+        return Err(too_large(bytes.len() as u64));
+    }
     from_bytes(&bytes, mission_digest)
 }
 

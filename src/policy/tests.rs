@@ -475,3 +475,37 @@ fn a_policy_written_by_version_1_loads_and_matches_todays_plan() {
     assert_eq!(old.actions, sol.actions);
     assert_eq!(old.values, sol.values);
 }
+
+#[test]
+fn the_daemons_start_up_files_refuse_a_fifo_a_device_and_an_oversized_policy() {
+    use crate::bounded_file::testing::{fifo, within_deadline};
+    let dir = tempfile::tempdir().unwrap();
+    let f = fifo(dir.path(), "p.policy");
+    let (pf, cf, mf) = (f.clone(), f.clone(), f);
+    let e = within_deadline(move || load(&pf, None).unwrap_err().to_string())
+        .expect("loading a FIFO policy blocked");
+    assert!(e.contains("p.policy"), "{e}");
+    let e = within_deadline(move || crate::daemon::config::read_file(&cf).unwrap_err().to_string())
+        .expect("reading a FIFO config blocked");
+    assert!(e.contains("is a FIFO, expected a regular file"), "{e}");
+    let e = within_deadline(move || crate::mission::load(&mf).unwrap_err().to_string())
+        .expect("reading a FIFO mission blocked");
+    assert!(e.contains("is a FIFO, expected a regular file"), "{e}");
+    let e = within_deadline(|| {
+        let e = load(Path::new("/dev/zero"), None).unwrap_err();
+        format!("{e}: {}", std::error::Error::source(&e).unwrap())
+    })
+    .expect("loading /dev/zero did not stop");
+    assert!(e.contains("/dev/zero: is a device"), "{e}");
+    // A policy file over half the memory budget is refused by its size, before it is read.
+    let p = dir.path().join("big.policy");
+    let bytes = small_policy().to_bytes();
+    std::fs::write(&p, &bytes).unwrap();
+    let n = bytes.len() as u64;
+    assert_eq!(load_within(&p, None, 2 * n).unwrap(), small_policy());
+    let e = load_within(&p, None, 2 * n - 2).unwrap_err();
+    assert!(
+        matches!(e, PolicyError::TooLarge { bytes, .. } if bytes == n),
+        "{e}"
+    );
+}

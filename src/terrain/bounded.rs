@@ -1,11 +1,11 @@
-//! Opening a raster (or its `.prj`) with its size bounded: a mission's `terrain.file` is
-//! operator input, and a name that resolves to `/dev/zero`, a FIFO or a file bigger than any
-//! terrain would otherwise be read until memory runs out. Only regular files are read, at
-//! most [`MAX_RASTER_BYTES`] (the limit is also applied while reading, so a file that grows,
-//! or a /proc file that reports no size, stops at it too).
+//! Opening a raster (or its `.prj`) with its size bounded ([`crate::bounded_file`]): a
+//! mission's `terrain.file` is operator input, and a name that resolves to `/dev/zero`, a
+//! FIFO or a file bigger than any terrain would otherwise block or be read until memory runs
+//! out. Only regular files are read, at most [`MAX_RASTER_BYTES`] (the limit is also applied
+//! while reading, so a file that grows, or a /proc file that reports no size, stops at it too).
 
 use super::raster::RasterError;
-use std::io::Read;
+use crate::bounded_file::{self, FileError};
 use std::path::Path;
 
 /// The largest raster file read: 1 GiB (an ESRI ASCII grid of about 10⁸ heights; the largest
@@ -14,79 +14,67 @@ pub const MAX_RASTER_BYTES: u64 = 1 << 30;
 /// The largest `.prj` (WKT) read: 1 MiB.
 pub const MAX_PRJ_BYTES: u64 = 1 << 20;
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RasterError + '_ {
-    move |source| RasterError::Io {
-        path: path.to_path_buf(),
-        source,
+/// The raster error of a bounded read of `path`.
+fn raster_error(path: &Path) -> impl FnOnce(FileError) -> RasterError + '_ {
+    move |e| match e {
+        FileError::Io(source) => RasterError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        FileError::NotAFile { kind } => RasterError::NotAFile {
+            path: path.to_path_buf(),
+            kind,
+        },
+        FileError::TooLarge { bytes, max } => RasterError::TooLarge {
+            path: path.to_path_buf(),
+            bytes,
+            max,
+        },
+        e @ FileError::NotText { .. } => RasterError::Io {
+            path: path.to_path_buf(),
+            source: e.into(),
+        },
     }
 }
 
 /// Open `path` for reading if it is a regular file (symlinks followed) of at most `max`
 /// bytes; the file and its length.
 pub fn open_file(path: &Path, max: u64) -> Result<(std::fs::File, u64), RasterError> {
-    let file = std::fs::File::open(path).map_err(io(path))?;
-    let meta = file.metadata().map_err(io(path))?;
-    if !meta.is_file() {
-        let kind = if meta.is_dir() {
-            "a directory"
-        } else {
-            "a device, FIFO or socket"
-        };
-        return Err(RasterError::NotAFile {
-            path: path.to_path_buf(),
-            kind,
-        });
-    }
-    if meta.len() > max {
-        return Err(RasterError::TooLarge {
-            path: path.to_path_buf(),
-            bytes: meta.len(),
-            max,
-        });
-    }
-    Ok((file, meta.len()))
+    bounded_file::open(path, max).map_err(raster_error(path))
 }
 
 /// Read all of `path` (a regular file of at most `max` bytes) as bytes.
 pub fn read(path: &Path, max: u64) -> Result<Vec<u8>, RasterError> {
-    let (file, len) = open_file(path, max)?;
-    let mut bytes = Vec::with_capacity(len as usize);
-    file.take(max + 1)
-        .read_to_end(&mut bytes)
-        .map_err(io(path))?;
-    if bytes.len() as u64 > max {
-        return Err(RasterError::TooLarge {
-            path: path.to_path_buf(),
-            bytes: bytes.len() as u64,
-            max,
-        });
-    }
-    Ok(bytes)
+    bounded_file::read(path, max).map_err(raster_error(path))
 }
 
 /// [`read`] as UTF-8 text.
 pub fn read_text(path: &Path, max: u64) -> Result<String, RasterError> {
-    String::from_utf8(read(path, max)?).map_err(|e| {
-        io(path)(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
-        ))
-    })
+    bounded_file::read_text(path, max).map_err(raster_error(path))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bounded_file::testing::{fifo, within_deadline};
 
     #[test]
-    fn devices_and_directories_are_refused_before_a_byte_is_read() {
-        let e = read(Path::new("/dev/zero"), MAX_RASTER_BYTES).unwrap_err();
+    fn devices_fifos_and_directories_are_refused_before_a_byte_is_read() {
+        let e = within_deadline(|| read(Path::new("/dev/zero"), MAX_RASTER_BYTES).unwrap_err())
+            .expect("reading /dev/zero did not stop");
         assert!(
-            e.to_string()
-                .contains("/dev/zero is a device, FIFO or socket"),
+            e.to_string().contains("/dev/zero is a device, expected"),
             "{e}"
         );
         let dir = tempfile::tempdir().unwrap();
+        let f = fifo(dir.path(), "hills.tif");
+        let e = within_deadline(move || {
+            crate::terrain::geotiff::header_file(&f)
+                .unwrap_err()
+                .to_string()
+        })
+        .expect("opening a FIFO blocked");
+        assert!(e.contains("hills.tif is a FIFO, expected"), "{e}");
         let e = read(dir.path(), MAX_RASTER_BYTES).unwrap_err();
         assert!(e.to_string().contains("is a directory"), "{e}");
     }

@@ -44,6 +44,8 @@ pub struct Georef {
     /// Its pixels without data among those read (the window under the area, and a pixel
     /// round it; all of an ESRI ASCII grid), needed or not.
     pub nodata: usize,
+    /// The pixels read (that window; all of an ESRI ASCII grid), for the resource budget.
+    pub read: usize,
 }
 
 /// The pixel sides `pixel` (map units) in metres at the local origin, given the local →
@@ -237,6 +239,7 @@ pub fn resample(
         extent,
         ground,
         nodata: window.as_ref().map_or(0, |w| w.nodata_count()),
+        read: window.as_ref().map_or(0, |w| w.rows * w.cols),
     }))
 }
 

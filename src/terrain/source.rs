@@ -7,10 +7,11 @@
 
 use super::bounded;
 use super::crs::Crs;
-use super::geotiff::{header_file, read_window_file, Decoded, Header};
+use super::geotiff::{header_file, read_window_file, Decoded, Header, MAX_WINDOW_PIXELS};
 use super::map_grid::MapGrid;
 use super::prj::parse_prj;
 use super::raster::{parse_asc_grid, Raster, RasterError};
+use super::resample::MAX_NODES;
 use std::path::{Path, PathBuf};
 
 /// The raster file formats read, by extension.
@@ -111,6 +112,38 @@ impl LocalRaster {
         match self {
             LocalRaster::Ascii { text } => Raster::parse_asc(&text, path, origin),
             LocalRaster::Tiff(d) => d.into_local(path, origin),
+        }
+    }
+}
+
+/// An upper bound on the bytes that reading `path` as `format` ([`open`], then placing or
+/// resampling it) holds, from the file's size or header alone, before any height is read:
+/// - an ESRI ASCII grid: its text, and its heights as `f64` (a height takes at least two
+///   characters, a digit and a separator, so at most four bytes of heights per byte of text);
+/// - a GeoTIFF in local metres: all its pixels as `f64`;
+/// - a georeferenced GeoTIFF: the pixels of one window, at most [`MAX_WINDOW_PIXELS`] and at
+///   most the file's;
+/// - a georeferenced raster of either kind: its resampled lattice, at most [`MAX_NODES`].
+pub fn read_bound(path: &Path, format: Format) -> Result<u64, RasterError> {
+    let f = std::mem::size_of::<f64>() as u64;
+    let lattice = MAX_NODES as u64 * f;
+    match format {
+        Format::EsriAscii => {
+            let (_, len) = bounded::open_file(path, bounded::MAX_RASTER_BYTES)?;
+            let georeferenced = path.with_extension("prj").exists();
+            Ok(len.saturating_mul(5) + if georeferenced { lattice } else { 0 })
+        }
+        Format::GeoTiff => {
+            let header = header_file(path)?;
+            let pixels = (header.rows as u64).saturating_mul(header.cols as u64);
+            let crs = header.keys.crs().map_err(|message| RasterError::Crs {
+                path: path.to_path_buf(),
+                message,
+            })?;
+            Ok(match crs {
+                None => pixels.saturating_mul(f),
+                Some(_) => pixels.min(MAX_WINDOW_PIXELS as u64) * f + lattice,
+            })
         }
     }
 }

@@ -389,13 +389,16 @@ impl Params {
         Ok(p)
     }
 
-    /// Read and check a parameter file.
+    /// Read and check a parameter file: a regular file of at most
+    /// [`leeway::bounded_file::MAX_TEXT_BYTES`] (a FIFO, a device or a directory is refused by
+    /// name before a byte is read).
     pub fn load(path: &Path) -> Result<Params, ParamsError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Io {
-            path: name.clone(),
-            source,
-        })?;
+        let text = leeway::bounded_file::read_text(path, leeway::bounded_file::MAX_TEXT_BYTES)
+            .map_err(|e| ParamsError::Io {
+                path: name.clone(),
+                source: e.into(),
+            })?;
         Params::from_toml_str(&text, &name)
     }
 
@@ -811,5 +814,18 @@ mod tests {
     fn missing_file_is_an_io_error_naming_it() {
         let e = Params::load(Path::new("/nonexistent/p.toml")).unwrap_err();
         assert!(e.to_string().contains("/nonexistent/p.toml"));
+    }
+
+    #[test]
+    fn a_fifo_or_a_device_as_parameter_file_is_refused_without_blocking() {
+        use leeway::bounded_file::testing::{fifo, within_deadline};
+        let dir = tempfile::tempdir().unwrap();
+        let f = fifo(dir.path(), "p.toml");
+        let e = within_deadline(move || Params::load(&f).unwrap_err().to_string())
+            .expect("reading a FIFO parameter file blocked");
+        assert!(e.contains("p.toml: is a FIFO, expected a regular file"), "{e}");
+        let e = within_deadline(|| Params::load(Path::new("/dev/zero")).unwrap_err().to_string())
+            .expect("reading /dev/zero did not stop");
+        assert!(e.contains("/dev/zero: is a device, expected a regular file"), "{e}");
     }
 }

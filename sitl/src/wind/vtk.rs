@@ -35,12 +35,18 @@ pub enum Encoding {
     BinaryFloat,
 }
 
-/// Read a wind field from a VTK file.
+/// The largest wind-field file read: 1 GiB (about 9·10⁷ points as big-endian floats; held
+/// as `f64`, twice that in memory). A larger field must be cropped or coarsened.
+pub const MAX_FIELD_BYTES: u64 = 1 << 30;
+
+/// Read a wind field from a VTK file: a regular file of at most [`MAX_FIELD_BYTES`] (a FIFO,
+/// a device or a directory is refused by name before a byte is read;
+/// [`leeway::bounded_file`]).
 pub fn read(path: &Path) -> Result<WindGrid, WindError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| WindError::Io {
+    let bytes = leeway::bounded_file::read(path, MAX_FIELD_BYTES).map_err(|e| WindError::Io {
         path: name.clone(),
-        source,
+        source: e.into(),
     })?;
     parse(&bytes, &name)
 }
@@ -407,6 +413,21 @@ mod tests {
             [21, 9, 7],
             |x, y, h| [0.4 + 0.001 * x, -0.002 * y + 1.0 / 3.0, 0.01 * h],
         )
+    }
+
+    #[test]
+    fn a_fifo_a_device_or_a_directory_as_wind_field_is_refused_without_blocking() {
+        use leeway::bounded_file::testing::{fifo, within_deadline};
+        let dir = tempfile::tempdir().unwrap();
+        let f = fifo(dir.path(), "cfd.vtk");
+        let e = within_deadline(move || read(&f).unwrap_err().to_string())
+            .expect("reading a FIFO wind field blocked");
+        assert!(e.contains("cfd.vtk: is a FIFO, expected a regular file"), "{e}");
+        let e = within_deadline(|| read(Path::new("/dev/zero")).unwrap_err().to_string())
+            .expect("reading /dev/zero did not stop");
+        assert!(e.contains("is a device, expected a regular file"), "{e}");
+        let e = read(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("is a directory, expected a regular file"), "{e}");
     }
 
     #[test]
