@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 use leeway::cli;
 use leeway::mdp::solve::{Scheme, SolverSettings, DEFAULT_MAX_SWEEPS};
 use leeway::mdp::{MissionTables, Problem};
+use leeway::mission::budget::parse_bytes;
 use leeway::mission::{self, Mission, MissionError};
 use leeway::plot::{self, PlotError};
 use leeway::policy::{self, Probe};
@@ -96,6 +97,10 @@ enum Command {
         /// reads the ground (a raster resampled onto the local frame).
         #[arg(long, value_name = "POINTS.csv")]
         heights: Option<PathBuf>,
+        /// The memory budget planning may use: bytes, or a number with K, M, G or T (powers
+        /// of 1024). A mission whose plan needs more is refused (exit 2) naming the keys.
+        #[arg(long, value_name = "BYTES", default_value = "4G", value_parser = parse_bytes)]
+        max_memory: u64,
     },
     /// Build the MDP of a mission, solve it by value iteration, write the policy file.
     Plan {
@@ -115,6 +120,10 @@ enum Command {
         /// Give up after this many sweeps.
         #[arg(long, default_value_t = DEFAULT_MAX_SWEEPS)]
         max_sweeps: u32,
+        /// The memory budget planning may use (as for `check`): checked before anything is
+        /// allocated.
+        #[arg(long, value_name = "BYTES", default_value = "4G", value_parser = parse_bytes)]
+        max_memory: u64,
     },
     /// Read policy files.
     Policy {
@@ -376,12 +385,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             mission,
             wind,
             heights,
+            max_memory,
         } => {
             let rule = wind.rule()?;
-            let m = mission::load(&mission)?;
+            let m = mission::load_within(&mission, max_memory)?;
+            let settings = SolverSettings::new(m.rewards.epsilon);
+            let budget = cli::check::budget(&m, &mission, rule.as_ref(), &settings, max_memory)?;
             match heights {
                 Some(points) => print!("{}", cli::heights::heights(&m.terrain, &points)?),
-                None => print!("{}", cli::check::summary(&m, &mission, rule.as_ref())),
+                None => {
+                    print!("{}", cli::check::summary(&m, &mission, rule.as_ref()));
+                    print!("budget\n{}", budget.table(max_memory));
+                }
             }
             Ok(())
         }
@@ -392,14 +407,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             jacobi,
             blocks,
             max_sweeps,
+            max_memory,
         } => {
             let rule = wind.rule()?;
-            let m = mission::load(&mission)?;
+            let m = mission::load_within(&mission, max_memory)?;
             let scheme = if jacobi {
                 Scheme::Jacobi
             } else {
                 Scheme::GaussSeidel { blocks }
             };
+            let settings = SolverSettings {
+                epsilon: m.rewards.epsilon,
+                max_sweeps,
+                scheme,
+            };
+            cli::check::budget(&m, &mission, rule.as_ref(), &settings, max_memory)?;
             plan(&m, rule.as_ref(), scheme, max_sweeps, &output)
                 .with_context(|| format!("planning {}", mission.display()))?;
             Ok(())

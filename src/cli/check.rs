@@ -1,9 +1,30 @@
 //! `leeway check MISSION`: validate a mission file and print a one-screen summary.
 
-use crate::mission::{self, Mission};
+use crate::mdp::SolverSettings;
+use crate::mission::budget::{Budget, Plan};
+use crate::mission::{self, Mission, MissionError};
 use crate::terrain::{HeightMap, Terrain};
 use crate::wind::WindRule;
 use std::path::Path;
+
+/// The resource budget of planning `m` (read from `path`) under `rule` with `settings`
+/// ([`crate::mission::budget`]), or the refusal when it needs more than `max_memory` bytes
+/// or more steps than a plan may take: `check` prints the one, `plan` runs only after it.
+pub fn budget(
+    m: &Mission,
+    path: &Path,
+    rule: Option<&WindRule>,
+    settings: &SolverSettings,
+    max_memory: u64,
+) -> Result<Budget, MissionError> {
+    let b = Budget::of_mission(m, rule, settings);
+    b.check(max_memory, Some(&Plan::of(m, rule, settings)))
+        .map_err(|r| MissionError::Budget {
+            path: path.to_path_buf(),
+            refusal: Box::new(r),
+        })?;
+    Ok(b)
+}
 
 /// The one-screen summary `leeway check` prints.
 pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {

@@ -233,10 +233,12 @@ pub const DEFAULT_GCS_PEER_RATE: u32 = 50;
 
 /// Read a TOML config file (unknown keys are errors naming the key).
 pub fn read_file(path: &Path) -> Result<RawFlyConfig, ConfigError> {
-    let text = crate::bounded_file::read_text(path, crate::bounded_file::MAX_TEXT_BYTES)
-        .map_err(|e| ConfigError::Read {
-            path: path.to_path_buf(),
-            source: e.into(),
+    let text =
+        crate::bounded_file::read_text(path, crate::bounded_file::MAX_TEXT_BYTES).map_err(|e| {
+            ConfigError::Read {
+                path: path.to_path_buf(),
+                source: e.into(),
+            }
         })?;
     parse_toml(&text, path)
 }

@@ -115,9 +115,7 @@ pub fn save(policy: &Path, base: &Base, r: &Replanned) -> Result<PathBuf, String
         .to_string();
     crate::policy::write_atomic(&file, &r.policy).map_err(|e| e.to_string())?;
     let record_file = record_path(policy);
-    let previous = read_record(&record_file)
-        .ok()
-        .and_then(|t| decode(&t).ok());
+    let previous = read_record(&record_file).ok().and_then(|t| decode(&t).ok());
     let record = Record {
         mission_digest: hex(&base.mission_digest),
         origin: base.origin.clone(),

@@ -823,17 +823,12 @@ fn same_wind_boxes(p: &Problem) -> Vec<[f64; 4]> {
         let (ix, iy) = ((xy / g.y.n) as i64, (xy % g.y.n) as i64);
         let own = bits(ix, iy);
         let mut h = 0;
-        while h < cap {
+        // Once the box covers the grid, a larger one holds no more cells and has the same
+        // (infinite) faces.
+        let covers = |h: i64| ix - h <= 0 && ix + h >= nx - 1 && iy - h <= 0 && iy + h >= ny - 1;
+        while h < cap && !covers(h) {
             let r = h + 1;
-            let (x0, x1) = ((ix - r).max(0), (ix + r).min(nx - 1));
-            let (y0, y1) = ((iy - r).max(0), (iy + r).min(ny - 1));
-            // The ring at distance r (inside the grid).
-            let ring_same = (x0..=x1).all(|jx| {
-                (y0..=y1)
-                    .filter(|&jy| (jx - ix).abs() == r || (jy - iy).abs() == r)
-                    .all(|jy| bits(jx, jy) == own)
-            });
-            if !ring_same {
+            if !ring_cells(ix, iy, r, nx, ny).all(|(jx, jy)| bits(jx, jy) == own) {
                 break;
             }
             h = r;
@@ -852,6 +847,25 @@ fn same_wind_boxes(p: &Problem) -> Vec<[f64; 4]> {
         ];
     });
     boxes
+}
+
+/// The in-grid cells at Chebyshev distance exactly `r >= 1` from `(ix, iy)` on an `nx` x `ny`
+/// grid: its two rows `ix ± r` (y clipped to the grid) and its two columns `iy ± r` (x
+/// between the rows, clipped), each cell once. Walking only the ring, not its whole square,
+/// makes growing a same-wind box to radius `h` cost O(h²) rather than O(h³) (see
+/// [`crate::mission::budget`], which counts it).
+fn ring_cells(ix: i64, iy: i64, r: i64, nx: i64, ny: i64) -> impl Iterator<Item = (i64, i64)> {
+    let (y0, y1) = ((iy - r).max(0), (iy + r).min(ny - 1));
+    let (x0, x1) = ((ix - r + 1).max(0), (ix + r - 1).min(nx - 1));
+    let rows = [ix - r, ix + r]
+        .into_iter()
+        .filter(move |&jx| (0..nx).contains(&jx))
+        .flat_map(move |jx| (y0..=y1).map(move |jy| (jx, jy)));
+    let cols = [iy - r, iy + r]
+        .into_iter()
+        .filter(move |&jy| (0..ny).contains(&jy))
+        .flat_map(move |jy| (x0..=x1).map(move |jx| (jx, jy)));
+    rows.chain(cols)
 }
 
 /// Lower target cell and upper fraction of one bounded axis, normalised so that both pieces
@@ -1181,6 +1195,111 @@ mod tests {
                 assert_eq!(an.d, d);
                 assert_eq!(tables.xy_displacement(c, ai), [d[0], d[1]]);
             }
+        }
+    }
+
+    #[test]
+    fn a_ring_is_the_cells_at_that_distance_once_each() {
+        for (nx, ny) in [(1, 1), (3, 7), (6, 2), (9, 9)] {
+            for ix in 0..nx {
+                for iy in 0..ny {
+                    for r in 1..12 {
+                        let mut got: Vec<_> = ring_cells(ix, iy, r, nx, ny).collect();
+                        got.sort_unstable();
+                        let mut want = Vec::new();
+                        for jx in 0..nx {
+                            for jy in 0..ny {
+                                if (jx - ix).abs().max((jy - iy).abs()) == r {
+                                    want.push((jx, jy));
+                                }
+                            }
+                        }
+                        assert_eq!(got, want, "{nx} x {ny} at ({ix}, {iy}), r {r}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn same_wind_boxes_are_those_of_the_whole_square_scan() {
+        // The boxes as they were grown before rings were walked alone: every square scanned.
+        fn by_squares(p: &Problem) -> Vec<[f64; 4]> {
+            let g = &p.grid;
+            let (nx, ny) = (g.x.n as i64, g.y.n as i64);
+            let fmax = p
+                .wind
+                .iter()
+                .map(|f| f[0].abs() + f[1].abs())
+                .fold(0.0, f64::max);
+            let reach = p.vehicle.period_s * (p.vehicle.v_x0.abs() + fmax);
+            let cap = ((reach / g.x.width().min(g.y.width())).ceil() as i64 + 2).min(nx.max(ny));
+            let bits =
+                |ix: i64, iy: i64| p.wind[g.xy_index(ix as usize, iy as usize)].map(f64::to_bits);
+            (0..g.xy_len())
+                .map(|xy| {
+                    let (ix, iy) = ((xy / g.y.n) as i64, (xy % g.y.n) as i64);
+                    let mut h = 0;
+                    while h < cap {
+                        let r = h + 1;
+                        let (x0, x1) = ((ix - r).max(0), (ix + r).min(nx - 1));
+                        let (y0, y1) = ((iy - r).max(0), (iy + r).min(ny - 1));
+                        let same = (x0..=x1).all(|jx| {
+                            (y0..=y1)
+                                .filter(|&jy| (jx - ix).abs() == r || (jy - iy).abs() == r)
+                                .all(|jy| bits(jx, jy) == bits(ix, iy))
+                        });
+                        if !same {
+                            break;
+                        }
+                        h = r;
+                    }
+                    let face = |k: i64, n: i64, lo: bool| match lo {
+                        true if k - h <= 0 => f64::NEG_INFINITY,
+                        true => (k - h) as f64,
+                        false if k + h >= n - 1 => f64::INFINITY,
+                        false => (k + h + 1) as f64,
+                    };
+                    [
+                        face(ix, nx, true),
+                        face(ix, nx, false),
+                        face(iy, ny, true),
+                        face(iy, ny, false),
+                    ]
+                })
+                .collect()
+        }
+        let grid = Grid {
+            x: Axis::new(0.0, 130.0, 13),
+            y: Axis::new(0.0, 45.0, 9),
+            psi: Axis::new(0.0, 360.0, 4),
+            rate: Axis::new(-3.0, 3.0, 3),
+        };
+        let t = hilly();
+        let blocked = vec![false; grid.xy_len()];
+        for seed in 0..6u64 {
+            // Patches of three winds, different per seed; one uniform field.
+            let wind: Vec<[f64; 2]> = (0..grid.xy_len() as u64)
+                .map(|k| {
+                    let v = if seed == 0 {
+                        0
+                    } else {
+                        (k / (seed + 1) * 7 + seed) % 3
+                    };
+                    [0.2 * v as f64, 0.0]
+                })
+                .collect();
+            let p = Problem::new(
+                grid,
+                vehicle(),
+                Rewards::default(),
+                &t,
+                &wind,
+                (0, 0),
+                &blocked,
+            )
+            .unwrap();
+            assert_eq!(same_wind_boxes(&p), by_squares(&p), "seed {seed}");
         }
     }
 

@@ -148,12 +148,7 @@ impl Budget {
     /// [`terrain_items`]).
     pub fn planner(p: &Plan) -> Budget {
         let g = &p.grid;
-        let (nx, ny, npsi, nrate) = (
-            g.x.n as f64,
-            g.y.n as f64,
-            g.psi.n as f64,
-            g.rate.n as f64,
-        );
+        let (nx, ny, npsi, nrate) = (g.x.n as f64, g.y.n as f64, g.psi.n as f64, g.rate.n as f64);
         let xy = nx * ny;
         let states = xy * npsi * nrate;
         let lanes = npsi * nrate;
@@ -187,10 +182,8 @@ impl Budget {
             Item {
                 what: "yaw moves and stencils per (psi, rate, action)".into(),
                 keys: keys(&["grid.psi.n", "grid.rate.n"]),
-                bytes: sat(
-                    lanes * 3.0 * (size_of::<YawMove>() + YAW_MASS_BYTES) as f64
-                        + nrate * 3.0 * size_of::<YawStencil>() as f64,
-                ),
+                bytes: sat(lanes * 3.0 * (size_of::<YawMove>() + YAW_MASS_BYTES) as f64
+                    + nrate * 3.0 * size_of::<YawStencil>() as f64),
             },
             Item {
                 what: "climb angles and limits per (x-y cell, psi)".into(),
@@ -206,7 +199,9 @@ impl Budget {
                     .into(),
                 keys: keys(&GRID_N),
                 bytes: sat(xy * (3.0 * 2.0 * f + 3.0 + 4.0 * f + 8.0)
-                    + 2.0 * ((nx + 1.0) * (ny + 1.0) * 4.0 + lanes * 3.0 * CONSTANT_WALK_BYTES as f64)),
+                    + 2.0
+                        * ((nx + 1.0) * (ny + 1.0) * 4.0
+                            + lanes * 3.0 * CONSTANT_WALK_BYTES as f64)),
             },
         ];
         if p.rewards.steep_rule.uses_climb() {
@@ -286,7 +281,13 @@ impl Budget {
             let samples = line_samples(p);
             items.push(Item {
                 what: "terrain wind rule: heights along one wind line".into(),
-                keys: keys(&["wind.rule", "grid.x.lo", "grid.x.hi", "grid.y.lo", "grid.y.hi"]),
+                keys: keys(&[
+                    "wind.rule",
+                    "grid.x.lo",
+                    "grid.x.hi",
+                    "grid.y.lo",
+                    "grid.y.hi",
+                ]),
                 bytes: sat(samples * f),
             });
             work.push(Work {
@@ -308,12 +309,16 @@ impl Budget {
 
     /// Bytes of all items (saturating).
     pub fn bytes(&self) -> u64 {
-        self.items.iter().fold(0u64, |s, i| s.saturating_add(i.bytes))
+        self.items
+            .iter()
+            .fold(0u64, |s, i| s.saturating_add(i.bytes))
     }
 
     /// Steps of all loops (saturating).
     pub fn steps(&self) -> u64 {
-        self.work.iter().fold(0u64, |s, w| s.saturating_add(w.steps))
+        self.work
+            .iter()
+            .fold(0u64, |s, w| s.saturating_add(w.steps))
     }
 
     /// Whether it is within `max_memory` bytes and [`MAX_WORK`] steps.
@@ -353,7 +358,7 @@ impl Budget {
     /// The table `leeway check` prints: every item and loop with its size and keys, the
     /// totals against the limits.
     pub fn table(&self, max_memory: u64) -> String {
-        let mut s = String::new();
+        let mut s = String::from("  memory\n");
         for i in &self.items {
             let _ = writeln!(
                 s,
@@ -369,10 +374,11 @@ impl Budget {
             human(self.bytes()),
             human(max_memory)
         );
+        s.push_str("  loop steps\n");
         for w in &self.work {
             let _ = writeln!(
                 s,
-                "  {:>10}  steps: {}  [{}]",
+                "  {:>10}  {}  [{}]",
                 count(w.steps),
                 w.what,
                 w.keys.join(", ")
@@ -380,7 +386,7 @@ impl Budget {
         }
         let _ = writeln!(
             s,
-            "  {:>10}  steps in all, of at most {}",
+            "  {:>10}  in all, of at most {}",
             count(self.steps()),
             count(MAX_WORK)
         );
@@ -431,19 +437,23 @@ pub fn terrain_items(t: &Terrain) -> Vec<Item> {
     v
 }
 
-/// The wind cells scanned round one x-y cell: the steadiness check (the box of one action's
-/// reach `T (|v_x0| + |fx| + |fy|)`, a cell more each side) and the same-wind box grown ring
-/// by ring up to that reach plus two cells (each ring scans its square).
+/// The wind cells scanned round one x-y cell (`mdp::model`): the steadiness check (the box of
+/// one action's reach `T (|v_x0| + |fx| + |fy|)`, a cell more each side) and the same-wind
+/// box grown ring by ring up to that reach plus two cells, or until it covers the grid: ring
+/// `r` has two rows of at most `min(2r + 1, ny)` cells (while `r < nx`) and two columns of at
+/// most `min(2r + 1, nx)` (while `r < ny`).
 fn reach_scans(p: &Plan) -> f64 {
     let g = &p.grid;
     let d = crate::wind::unit_towards(p.wind.towards_deg());
     let fmax = p.wind.speed() * (d[0].abs() + d[1].abs());
     let reach = p.vehicle.period_s * (p.vehicle.v_x0.abs() + fmax);
     let (nx, ny) = (g.x.n as f64, g.y.n as f64);
-    let steady = (2.0 * reach / g.x.width() + 3.0).min(nx) * (2.0 * reach / g.y.width() + 3.0).min(ny);
+    let side = |w: f64, n: f64| (2.0 * reach / w + 3.0).min(n);
+    let steady = side(g.x.width(), nx) * side(g.y.width(), ny);
     let cap = ((reach / g.x.width().min(g.y.width())).ceil() + 2.0).min(nx.max(ny));
-    let ring = (2.0 * cap + 1.0).min(nx) * (2.0 * cap + 1.0).min(ny);
-    steady + cap * ring
+    let across = (2.0 * cap + 1.0).min(nx.max(ny));
+    let rings = 2.0 * cap.min(nx) * across.min(ny) + 2.0 * cap.min(ny) * across.min(nx);
+    steady + rings
 }
 
 /// Samples along one wind line through the area: at most its diagonal over the sample step
@@ -608,9 +618,9 @@ pub fn parse_bytes(s: &str) -> Result<u64, String> {
         .find(|c: char| !(c.is_ascii_digit() || c == '.'))
         .unwrap_or(t.len());
     let (num, unit) = t.split_at(digits);
-    let v: f64 = num
-        .parse()
-        .map_err(|_| format!("{s:?} is not a size: expected bytes, or a number and K, M, G or T"))?;
+    let v: f64 = num.parse().map_err(|_| {
+        format!("{s:?} is not a size: expected bytes, or a number and K, M, G or T")
+    })?;
     let shift = match unit.trim().to_ascii_uppercase().as_str() {
         "" | "B" => 0,
         "K" | "KB" | "KIB" => 10,

@@ -2,18 +2,18 @@
 //! could not use, with an error that names the file, the key (with its line and column) and
 //! what was expected.
 
+use super::budget::{Budget, Item, Plan};
 use super::error::{Location, MissionError};
 use super::obstacle::polygon_area;
 use super::raw::{RawAxis, RawMission, RawObstacle, RawPoint, RawSite, RawTerrain};
 use super::{Mission, Obstacle, Rewards, Site, Start, SteepRule, Vehicle};
 use crate::grid::{Axis, Grid};
+use crate::mdp::settings::DEFAULT_MAX_SWEEPS;
 use crate::terrain::raster::{Extent, RasterError};
 use crate::terrain::resample::resample;
+use crate::terrain::source::read_bound;
 use crate::terrain::source::{open, Format, Opened};
 use crate::terrain::{AnalyticTerrain, Hill, Terrain, GRADIENT_STEP};
-use super::budget::{Budget, Item, Plan};
-use crate::mdp::settings::DEFAULT_MAX_SWEEPS;
-use crate::terrain::source::read_bound;
 use crate::wind::WindRule;
 use std::path::{Path, PathBuf};
 
@@ -62,7 +62,12 @@ pub fn check(
     };
     let planned = Budget::planner(&plan);
     c.within_budget(&planned, max_memory, &plan)?;
-    let terrain = c.terrain(&raw.terrain, &grid, site.as_ref(), (&planned, max_memory, &plan))?;
+    let terrain = c.terrain(
+        &raw.terrain,
+        &grid,
+        site.as_ref(),
+        (&planned, max_memory, &plan),
+    )?;
     let destination = c.point("destination", &raw.destination, site.as_ref())?;
     c.inside_area(&grid, "destination", destination)?;
     c.clear_of(&grid, &obstacles, "destination", destination)?;

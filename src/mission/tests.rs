@@ -463,7 +463,10 @@ fn raster_naming_an_endless_or_huge_file_is_refused_without_reading_it() {
         load_text(&d, "r.toml", &text).unwrap_err().to_string()
     })
     .expect("a FIFO as terrain.file blocked the mission check");
-    assert!(e.contains("ridge.asc is a FIFO, expected a regular file"), "{e}");
+    assert!(
+        e.contains("ridge.asc is a FIFO, expected a regular file"),
+        "{e}"
+    );
     std::fs::remove_file(dir.path().join("ridge.asc")).unwrap();
     let big = std::fs::File::create(dir.path().join("ridge.asc")).unwrap();
     big.set_len(crate::terrain::bounded::MAX_RASTER_BYTES + 1)

@@ -485,8 +485,12 @@ fn the_daemons_start_up_files_refuse_a_fifo_a_device_and_an_oversized_policy() {
     let e = within_deadline(move || load(&pf, None).unwrap_err().to_string())
         .expect("loading a FIFO policy blocked");
     assert!(e.contains("p.policy"), "{e}");
-    let e = within_deadline(move || crate::daemon::config::read_file(&cf).unwrap_err().to_string())
-        .expect("reading a FIFO config blocked");
+    let e = within_deadline(move || {
+        crate::daemon::config::read_file(&cf)
+            .unwrap_err()
+            .to_string()
+    })
+    .expect("reading a FIFO config blocked");
     assert!(e.contains("is a FIFO, expected a regular file"), "{e}");
     let e = within_deadline(move || crate::mission::load(&mf).unwrap_err().to_string())
         .expect("reading a FIFO mission blocked");

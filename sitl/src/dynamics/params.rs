@@ -823,9 +823,19 @@ mod tests {
         let f = fifo(dir.path(), "p.toml");
         let e = within_deadline(move || Params::load(&f).unwrap_err().to_string())
             .expect("reading a FIFO parameter file blocked");
-        assert!(e.contains("p.toml: is a FIFO, expected a regular file"), "{e}");
-        let e = within_deadline(|| Params::load(Path::new("/dev/zero")).unwrap_err().to_string())
-            .expect("reading /dev/zero did not stop");
-        assert!(e.contains("/dev/zero: is a device, expected a regular file"), "{e}");
+        assert!(
+            e.contains("p.toml: is a FIFO, expected a regular file"),
+            "{e}"
+        );
+        let e = within_deadline(|| {
+            Params::load(Path::new("/dev/zero"))
+                .unwrap_err()
+                .to_string()
+        })
+        .expect("reading /dev/zero did not stop");
+        assert!(
+            e.contains("/dev/zero: is a device, expected a regular file"),
+            "{e}"
+        );
     }
 }

@@ -422,7 +422,10 @@ mod tests {
         let f = fifo(dir.path(), "cfd.vtk");
         let e = within_deadline(move || read(&f).unwrap_err().to_string())
             .expect("reading a FIFO wind field blocked");
-        assert!(e.contains("cfd.vtk: is a FIFO, expected a regular file"), "{e}");
+        assert!(
+            e.contains("cfd.vtk: is a FIFO, expected a regular file"),
+            "{e}"
+        );
         let e = within_deadline(|| read(Path::new("/dev/zero")).unwrap_err().to_string())
             .expect("reading /dev/zero did not stop");
         assert!(e.contains("is a device, expected a regular file"), "{e}");

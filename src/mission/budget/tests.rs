@@ -62,7 +62,11 @@ fn the_sweep_bound_holds_for_a_solve() {
         ..settings()
     };
     let s = crate::mdp::ValueIteration::init(&model, jacobi).run(|_, _| {});
-    assert!(f64::from(s.sweeps) <= sweeps_needed(&r, 100_000), "{}", s.sweeps);
+    assert!(
+        f64::from(s.sweeps) <= sweeps_needed(&r, 100_000),
+        "{}",
+        s.sweeps
+    );
     let zero = Rewards {
         goal: 0.0,
         out: 0.0,
@@ -137,13 +141,18 @@ fn a_terrain_wind_over_an_immense_area_is_refused_by_its_samples() {
         towards_deg: 0.0,
     };
     let plan = Plan::of(&m, Some(&rule), &settings());
-    let e = Budget::planner(&plan).check(DEFAULT_MAX_MEMORY, Some(&plan)).unwrap_err();
+    let e = Budget::planner(&plan)
+        .check(DEFAULT_MAX_MEMORY, Some(&plan))
+        .unwrap_err();
     let text = e.to_string();
     assert!(
         text.contains("terrain wind rule: heights along one wind line [wind.rule, grid.x.lo"),
         "{text}"
     );
-    assert!(text.contains("no smaller grid fits: change wind.rule"), "{text}");
+    assert!(
+        text.contains("no smaller grid fits: change wind.rule"),
+        "{text}"
+    );
     // The same area with a uniform wind needs no samples: within memory, but a period that
     // reaches across 1e300 m scans nothing more than the grid.
     let uniform = WindRule::Uniform {
@@ -151,7 +160,9 @@ fn a_terrain_wind_over_an_immense_area_is_refused_by_its_samples() {
         towards_deg: 0.0,
     };
     let plan = Plan::of(&m, Some(&uniform), &settings());
-    assert!(Budget::planner(&plan).check(DEFAULT_MAX_MEMORY, Some(&plan)).is_ok());
+    assert!(Budget::planner(&plan)
+        .check(DEFAULT_MAX_MEMORY, Some(&plan))
+        .is_ok());
 }
 
 #[test]
