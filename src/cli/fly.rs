@@ -105,6 +105,7 @@ impl FlyArgs {
             terrain_hard_floor: None,
             climb_mps: None,
             terrain_lookahead_s: None,
+            max_memory: None,
         }
     }
 

@@ -116,6 +116,10 @@ pub struct RawFlyConfig {
     pub climb_mps: Option<f64>,
     /// The look-ahead horizon, s (default: `cruise_agl / climb_mps`, 5 to 120 s).
     pub terrain_lookahead_s: Option<f64>,
+    /// The memory budget for the mission and policy loaded at start and for planning the
+    /// mission (a replan in flight plans its grid): `"4G"`, `"512M"` or bytes (default 4G,
+    /// [`crate::mission::budget`]). Config file only.
+    pub max_memory: Option<String>,
 }
 
 impl RawFlyConfig {
@@ -152,6 +156,7 @@ impl RawFlyConfig {
             terrain_hard_floor: self.terrain_hard_floor.or(file.terrain_hard_floor),
             climb_mps: self.climb_mps.or(file.climb_mps),
             terrain_lookahead_s: self.terrain_lookahead_s.or(file.terrain_lookahead_s),
+            max_memory: self.max_memory.or(file.max_memory),
         }
     }
 }
@@ -221,6 +226,8 @@ pub struct FlyConfig {
     pub wind_feed_forward: bool,
     /// The terrain look-ahead and clearance guard ([`RawFlyConfig::terrain_guard`] and after).
     pub guard: GuardSettings,
+    /// The memory budget, bytes ([`RawFlyConfig::max_memory`]).
+    pub max_memory: u64,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -441,6 +448,10 @@ impl FlyConfig {
             )?,
             wind_feed_forward,
             guard,
+            max_memory: match raw.max_memory.as_deref() {
+                Some(m) => crate::mission::budget::parse_bytes(m).map_err(value("max_memory"))?,
+                None => crate::mission::budget::DEFAULT_MAX_MEMORY,
+            },
         })
     }
 }
@@ -543,6 +554,17 @@ mod tests {
         assert!(!c.set_origin, "the daemon never sets an origin unless told");
         assert_eq!(c.frame_tolerance_m, 2.0);
         assert_eq!(c.guard, GuardSettings::default(), "the guard is on");
+        assert_eq!(c.max_memory, crate::mission::budget::DEFAULT_MAX_MEMORY);
+    }
+
+    #[test]
+    fn the_memory_budget_is_read_with_its_unit_and_a_bad_one_names_the_key() {
+        let raw = parse_toml("max_memory = \"512M\"\n", Path::new("c.toml")).unwrap();
+        let c = FlyConfig::from_raw(base().over(raw)).unwrap();
+        assert_eq!(c.max_memory, 512 << 20);
+        let raw = parse_toml("max_memory = \"lots\"\n", Path::new("c.toml")).unwrap();
+        let e = FlyConfig::from_raw(base().over(raw)).unwrap_err().to_string();
+        assert!(e.contains("max_memory"), "{e}");
     }
 
     #[test]

@@ -134,17 +134,27 @@ pub fn load(config: &FlyConfig) -> Result<(Mission, Policy), StartError> {
     }
 }
 
+/// The mission (within the memory budget, its plan too: a replan in flight plans the same
+/// grid, [`crate::mission::budget`]) and the policy (at most half the budget on disk).
 fn load_files(config: &FlyConfig) -> Result<(Mission, Policy), StartError> {
-    let mission = crate::mission::load(&config.mission).map_err(|source| StartError::Mission {
+    let mission_err = |source| StartError::Mission {
         path: config.mission.clone(),
         source: Box::new(source),
+    };
+    let mission =
+        crate::mission::load_within(&config.mission, config.max_memory).map_err(mission_err)?;
+    let settings = crate::mdp::SolverSettings::new(mission.rewards.epsilon);
+    crate::cli::check::budget(&mission, &config.mission, None, &settings, config.max_memory)
+        .map_err(mission_err)?;
+    let policy = crate::policy::load_within(
+        &config.policy,
+        Some(&mission.canonical_digest()),
+        config.max_memory,
+    )
+    .map_err(|source| StartError::Policy {
+        path: config.policy.clone(),
+        source,
     })?;
-    let policy = crate::policy::load(&config.policy, Some(&mission.canonical_digest())).map_err(
-        |source| StartError::Policy {
-            path: config.policy.clone(),
-            source,
-        },
-    )?;
     Ok((mission, policy))
 }
 
