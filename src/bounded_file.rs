@@ -132,11 +132,29 @@ pub mod testing {
     /// `f()` on its own thread; its result, or `None` when it has not returned within
     /// [`DEADLINE`] (the thread is left blocked: the test fails and the process ends).
     pub fn within_deadline<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> Option<T> {
+        within(DEADLINE, f)
+    }
+
+    /// [`within_deadline`] with another deadline. A panic in `f` is `f`'s panic, not a hang.
+    pub fn within<T: Send + 'static>(
+        deadline: Duration,
+        f: impl FnOnce() -> T + Send + 'static,
+    ) -> Option<T> {
         let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
+        let worker = std::thread::spawn(move || {
             let _ = tx.send(f());
         });
-        rx.recv_timeout(DEADLINE).ok()
+        match rx.recv_timeout(deadline) {
+            Ok(v) => Some(v),
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                // The sender is gone without a value: `f` panicked; report its panic.
+                match worker.join() {
+                    Err(panic) => std::panic::resume_unwind(panic),
+                    Ok(()) => None,
+                }
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => None,
+        }
     }
 }
 

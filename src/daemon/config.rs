@@ -563,7 +563,9 @@ mod tests {
         let c = FlyConfig::from_raw(base().over(raw)).unwrap();
         assert_eq!(c.max_memory, 512 << 20);
         let raw = parse_toml("max_memory = \"lots\"\n", Path::new("c.toml")).unwrap();
-        let e = FlyConfig::from_raw(base().over(raw)).unwrap_err().to_string();
+        let e = FlyConfig::from_raw(base().over(raw))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("max_memory"), "{e}");
     }
 

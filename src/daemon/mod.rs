@@ -144,8 +144,14 @@ fn load_files(config: &FlyConfig) -> Result<(Mission, Policy), StartError> {
     let mission =
         crate::mission::load_within(&config.mission, config.max_memory).map_err(mission_err)?;
     let settings = crate::mdp::SolverSettings::new(mission.rewards.epsilon);
-    crate::cli::check::budget(&mission, &config.mission, None, &settings, config.max_memory)
-        .map_err(mission_err)?;
+    crate::cli::check::budget(
+        &mission,
+        &config.mission,
+        None,
+        &settings,
+        config.max_memory,
+    )
+    .map_err(mission_err)?;
     let policy = crate::policy::load_within(
         &config.policy,
         Some(&mission.canonical_digest()),

@@ -785,8 +785,9 @@ fn steady_cells(p: &Problem) -> Vec<bool> {
     let reach = p.vehicle.period_s * (p.vehicle.v_x0.abs() + fmax);
     let span = |a: &crate::grid::Axis, i: usize| {
         let c = a.centre(i);
-        let lo = (a.raw_index(c - reach) - 1).clamp(0, a.n as i64 - 1) as usize;
-        let hi = (a.raw_index(c + reach) + 1).clamp(0, a.n as i64 - 1) as usize;
+        // Saturating: a reach of 1e300 m saturates the index (it covers the grid either way).
+        let lo = (a.raw_index(c - reach).saturating_sub(1)).clamp(0, a.n as i64 - 1) as usize;
+        let hi = (a.raw_index(c + reach).saturating_add(1)).clamp(0, a.n as i64 - 1) as usize;
         lo..=hi
     };
     let mut steady = vec![false; g.xy_len()];
@@ -812,7 +813,8 @@ fn same_wind_boxes(p: &Problem) -> Vec<[f64; 4]> {
     let reach = p.vehicle.period_s * (p.vehicle.v_x0.abs() + fmax);
     let cells = (reach / g.x.width().min(g.y.width())).ceil();
     let cap = if cells.is_finite() {
-        cells as i64 + 2
+        // Saturating: 1e300 cells (a valid period over valid cells) is more than any grid.
+        (cells as i64).saturating_add(2)
     } else {
         2
     }

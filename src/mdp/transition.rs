@@ -21,8 +21,24 @@ pub struct AxisSplit {
 /// As for cell indices (spec "State grid"), `1e-9` cell is added before flooring and a
 /// fraction below `1e-9` is zero, so a move of a whole number of cells lands in exactly one
 /// cell whatever the floating-point path (no successor with probability 1e-16).
+///
+/// A move of more than [`MAX_SPLIT_CELLS`] cells (a period of 10⁹ s over cells of 1e-9 deg/s:
+/// valid values) is that many cells with no fraction: whole cells at that distance (and
+/// the float's own spacing there is more than a cell), and far enough that any target is off a
+/// bounded axis, so a cell index plus `k + 1` never overflows.
 pub fn split(d: f64, w: f64) -> AxisSplit {
     let u = d / w;
+    let limit = MAX_SPLIT_CELLS as f64;
+    if u.abs() > limit {
+        return AxisSplit {
+            k: if u < 0.0 {
+                -MAX_SPLIT_CELLS
+            } else {
+                MAX_SPLIT_CELLS
+            },
+            f: 0.0,
+        };
+    }
     let k = floor_i64(u + INDEX_EPS);
     let f = u - k as f64;
     AxisSplit {
@@ -30,6 +46,9 @@ pub fn split(d: f64, w: f64) -> AxisSplit {
         f: if f < INDEX_EPS { 0.0 } else { f },
     }
 }
+
+/// The largest move [`split`] counts in cells, 2⁵³: beyond it a float has no fraction left.
+pub const MAX_SPLIT_CELLS: i64 = 1 << 53;
 
 /// What an axis does with mass beyond its ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -147,6 +166,19 @@ mod tests {
         assert_eq!(split(-20.000000000001, 10.0), AxisSplit { k: -2, f: 0.0 });
         assert_eq!(split(19.999999999999, 10.0), AxisSplit { k: 2, f: 0.0 });
         assert_eq!(split(0.0, 10.0), AxisSplit { k: 0, f: 0.0 });
+    }
+
+    #[test]
+    fn an_immense_move_is_whole_cells_far_off_and_never_overflows() {
+        for d in [1e300, -1e300, 1e17, -1e17] {
+            let s = split(d, 1e-9);
+            assert_eq!(s.k.abs(), MAX_SPLIT_CELLS);
+            assert_eq!(s.f, 0.0);
+            for rule in [AxisRule::Bounded, AxisRule::Saturating, AxisRule::Wrapping] {
+                let t = axis_targets(usize::MAX >> 12, 7, s, rule);
+                assert!(t[0].1 == 1.0 && t[1].1 == 0.0, "{t:?}");
+            }
+        }
     }
 
     #[test]

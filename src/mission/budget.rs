@@ -32,9 +32,10 @@ use std::mem::size_of;
 pub const DEFAULT_MAX_MEMORY: u64 = 4 << 30;
 
 /// The most loop steps a plan may take (sub-step walks, backups, wind scans, samples), in
-/// total: 10¹¹, some minutes of two cores (a step is a few nanoseconds). The paper's mission
-/// takes 6·10⁷. Beyond it a mission is refused as one that would not finish.
-pub const MAX_WORK: u64 = 100_000_000_000;
+/// total: 10¹⁰, a minute or so of two cores (a step is a few nanoseconds), about what a grid
+/// of 10⁷ states takes. The paper's mission takes 5·10⁷. Beyond it a mission is refused as
+/// one that would not finish in reasonable time.
+pub const MAX_WORK: u64 = 10_000_000_000;
 
 /// One table the plan holds: what it is, the mission keys whose values size it, its bytes.
 #[derive(Debug, Clone, PartialEq)]
@@ -94,8 +95,8 @@ pub enum Refusal {
         fit: Option<String>,
     },
     #[error(
-        "planning takes {} loop steps, more than the {} a plan may take (it would not finish \
-         in hours); most of them: {}; {}",
+        "planning takes {} loop steps, more than the {} a plan may take (more would not \
+         finish in reasonable time); most of them: {}; {}",
         count(*steps), count(*max), largest_work(work), fit_or_work_keys(fit.as_deref(), work)
     )]
     Work {
@@ -329,8 +330,19 @@ impl Budget {
     /// `Ok` within `max_memory` and [`MAX_WORK`], else the refusal with its largest items
     /// and, when `plan` is given, a grid that would fit.
     pub fn check(&self, max_memory: u64, plan: Option<&Plan>) -> Result<(), Refusal> {
+        self.check_within(max_memory, MAX_WORK, plan)
+    }
+
+    /// [`Budget::check`] with a step limit of `max_steps` instead of [`MAX_WORK`] (tests and
+    /// fuzzing plan within far less).
+    pub fn check_within(
+        &self,
+        max_memory: u64,
+        max_steps: u64,
+        plan: Option<&Plan>,
+    ) -> Result<(), Refusal> {
         let extra = self.bytes().saturating_sub(self.planner_bytes(plan));
-        let fit = || plan.and_then(|p| what_fits(p, extra, max_memory));
+        let fit = || plan.and_then(|p| what_fits(p, extra, max_memory, max_steps));
         if self.bytes() > max_memory {
             return Err(Refusal::Memory {
                 needs: self.bytes(),
@@ -339,10 +351,10 @@ impl Budget {
                 fit: fit(),
             });
         }
-        if self.steps() > MAX_WORK {
+        if self.steps() > max_steps {
             return Err(Refusal::Work {
                 steps: self.steps(),
-                max: MAX_WORK,
+                max: max_steps,
                 work: sorted(&self.work, |w| w.steps),
                 fit: fit(),
             });
@@ -487,11 +499,11 @@ fn sorted<T: Clone>(v: &[T], key: impl Fn(&T) -> u64) -> Vec<T> {
 
 /// The grid that would fit: the x-y cells scaled down together (then the ψ and ψ̇ cells
 /// too, then the period) until the planner's items plus `extra` bytes fit `max_memory` and
-/// [`MAX_WORK`]; `None` when nothing this search tries fits.
-fn what_fits<'a>(p: &Plan<'a>, extra: u64, max_memory: u64) -> Option<String> {
+/// `max_steps`; `None` when nothing this search tries fits.
+fn what_fits<'a>(p: &Plan<'a>, extra: u64, max_memory: u64, max_steps: u64) -> Option<String> {
     let fits = |q: &Plan| {
         let b = Budget::planner(q);
-        b.bytes().saturating_add(extra) <= max_memory && b.steps() <= MAX_WORK
+        b.bytes().saturating_add(extra) <= max_memory && b.steps() <= max_steps
     };
     let scaled = |n: usize, s: f64| ((n as f64 * s).floor() as usize).clamp(1, n);
     let with = |s: f64, all: bool| {
