@@ -202,6 +202,51 @@ pub fn mission(data: &[u8]) {
     }
 }
 
+/// The memory and the loop steps the `plan_step` target lets a mission use: small, so that
+/// an execution stays in milliseconds.
+pub const PLAN_STEP_MEMORY: u64 = 8 << 20;
+/// See [`PLAN_STEP_MEMORY`].
+pub const PLAN_STEP_STEPS: u64 = 2_000_000;
+
+/// A mission through `check`, its budget and the first step of `plan`: parsed and checked
+/// within [`PLAN_STEP_MEMORY`], its budget computed and checked (and [`PLAN_STEP_STEPS`]),
+/// then, when it fits, the problem built, the model built and one sweep of value iteration
+/// run; the model must hold no more than the budget said. Not only the syntax: what the
+/// values imply (nodes, sub-steps, samples, transitions) is exercised too.
+pub fn plan_step(data: &[u8]) {
+    use crate::mission::budget::{Budget, Plan};
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let origin = Path::new(env!("CARGO_MANIFEST_DIR")).join("mission/fuzz.toml");
+    let Ok(m) = crate::mission::parse_within(text, &origin, PLAN_STEP_MEMORY) else {
+        return;
+    };
+    let settings = crate::mdp::SolverSettings::new(m.rewards.epsilon);
+    let budget = Budget::of_mission(&m, None, &settings);
+    let _ = budget.table(PLAN_STEP_MEMORY);
+    let plan = Plan::of(&m, None, &settings);
+    if budget
+        .check_within(PLAN_STEP_MEMORY, PLAN_STEP_STEPS, Some(&plan))
+        .is_err()
+    {
+        return;
+    }
+    let _ = crate::cli::check::summary(&m, &origin, None);
+    let tables = crate::mdp::MissionTables::new(&m, None);
+    let problem = crate::mdp::Problem::from_mission(&m, &tables)
+        .expect("a checked mission within its budget makes a problem");
+    let model = crate::mdp::Model::build(&problem);
+    assert!(
+        model.heap_bytes() as u64 <= budget.bytes(),
+        "the model holds {} bytes, the budget said {}",
+        model.heap_bytes(),
+        budget.bytes()
+    );
+    let mut vi = crate::mdp::ValueIteration::init(&model, settings);
+    let _ = vi.step();
+}
+
 /// Policy-file loader: the bytes as they are, then with the stated length and CRC-32 fixed up
 /// (so the body parser is reached); a policy that loads re-encodes to the same bytes, or, read
 /// from an older format version, to current bytes that load as the same policy.

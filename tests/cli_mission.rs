@@ -238,3 +238,52 @@ fn plot_wind_writes_a_png_and_refuses_other_extensions() {
     assert!(text(&out.stderr).contains("expected .png or .svg"));
     assert!(!jpg.exists());
 }
+
+#[test]
+fn check_prints_the_budget_and_check_and_plan_refuse_beyond_max_memory() {
+    let paper = shipped("paper-hills.toml");
+    let out = leeway(&["check", &paper]);
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    for want in [
+        "budget\n  memory\n",
+        "2.6 MiB  transitions: x-y targets and expected reward per state and action  [grid.x.n, grid.y.n, grid.psi.n, grid.rate.n]",
+        "in all, of a budget of 4 GiB (--max-memory)",
+        "6.7e6  transitions: sub-step walks per state and action",
+    ] {
+        assert!(stdout.contains(want), "`{want}` missing from\n{stdout}");
+    }
+    // 1 MiB: refused with exit 2, naming the keys and a grid that fits.
+    let out = leeway(&["check", &paper, "--max-memory", "1M"]);
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("planning needs 6.3 MiB of memory, more than the budget of 1 MiB"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("would fit with grid.x.n = 5 and grid.y.n = 5 (now 20 and 20)"),
+        "{stderr}"
+    );
+    // `plan` runs the same check before it allocates: nothing is written.
+    let dir = tempfile::tempdir().unwrap();
+    let policy = dir.path().join("p.policy");
+    let out = leeway(&[
+        "plan",
+        &paper,
+        "-o",
+        policy.to_str().unwrap(),
+        "--max-memory",
+        "1M",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(!policy.exists());
+    // A size that is not one is refused by the flag's parser.
+    let out = leeway(&["check", &paper, "--max-memory", "lots"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("--max-memory"),
+        "{}",
+        text(&out.stderr)
+    );
+}

@@ -71,6 +71,11 @@ fn mission_corpus() {
 }
 
 #[test]
+fn plan_step_corpus() {
+    replay("plan_step", leeway::fuzzing::plan_step);
+}
+
+#[test]
 fn policy_corpus() {
     replay("policy", leeway::fuzzing::policy);
 }
