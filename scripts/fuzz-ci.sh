@@ -3,6 +3,9 @@
 # target for FUZZ_CI_SECONDS (default 5) from its committed corpus, through scripts/fuzz.sh,
 # so a crash, a hang or an out-of-memory the corpora lead to within seconds fails CI. The
 # corpora themselves are replayed on stable by the test command (`tests/fuzz_corpora.rs`).
+# The targets are those `cargo fuzz list` names (fuzz/Cargo.toml): the parsers, and
+# `plan_step`, which takes a mission past its parser through `check`, the resource budget and
+# the first sweep of `plan` (what the values imply, not only the syntax).
 # Installs cargo-fuzz (pinned) when it is missing. Needs rustup's nightly toolchain: on a
 # machine without one it says so and stops, since no other toolchain can be fetched here.
 # Costs: cargo-fuzz's install, about 2 minutes; the instrumented build, 7.5 minutes cold on

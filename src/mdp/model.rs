@@ -835,20 +835,26 @@ fn same_wind_boxes(p: &Problem) -> Vec<[f64; 4]> {
             }
             h = r;
         }
-        let face = |k: i64, n: i64, lo: bool| match lo {
-            true if k - h <= 0 => f64::NEG_INFINITY,
-            true => (k - h) as f64,
-            false if k + h >= n - 1 => f64::INFINITY,
-            false => (k + h + 1) as f64,
-        };
-        *out = [
-            face(ix, nx, true),
-            face(ix, nx, false),
-            face(iy, ny, true),
-            face(iy, ny, false),
-        ];
+        *out = box_faces(ix, iy, h, nx, ny);
     });
     boxes
+}
+
+/// The faces `[x lo, x hi, y lo, y hi]`, in index units, of the box of Chebyshev radius `h`
+/// round `(ix, iy)` on an `nx` x `ny` grid: infinite on a side where it reaches the edge.
+fn box_faces(ix: i64, iy: i64, h: i64, nx: i64, ny: i64) -> [f64; 4] {
+    let face = |k: i64, n: i64, lo: bool| match lo {
+        true if k - h <= 0 => f64::NEG_INFINITY,
+        true => (k - h) as f64,
+        false if k + h >= n - 1 => f64::INFINITY,
+        false => (k + h + 1) as f64,
+    };
+    [
+        face(ix, nx, true),
+        face(ix, nx, false),
+        face(iy, ny, true),
+        face(iy, ny, false),
+    ]
 }
 
 /// The in-grid cells at Chebyshev distance exactly `r >= 1` from `(ix, iy)` on an `nx` x `ny`
@@ -1256,18 +1262,7 @@ mod tests {
                         }
                         h = r;
                     }
-                    let face = |k: i64, n: i64, lo: bool| match lo {
-                        true if k - h <= 0 => f64::NEG_INFINITY,
-                        true => (k - h) as f64,
-                        false if k + h >= n - 1 => f64::INFINITY,
-                        false => (k + h + 1) as f64,
-                    };
-                    [
-                        face(ix, nx, true),
-                        face(ix, nx, false),
-                        face(iy, ny, true),
-                        face(iy, ny, false),
-                    ]
+                    box_faces(ix, iy, h, nx, ny)
                 })
                 .collect()
         }

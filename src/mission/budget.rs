@@ -559,38 +559,36 @@ fn what_fits<'a>(p: &Plan<'a>, extra: u64, max_memory: u64, max_steps: u64) -> O
 }
 
 fn largest_items(items: &[Item]) -> String {
-    items
-        .iter()
-        .take(3)
-        .map(|i| format!("{} {} [{}]", human(i.bytes), i.what, i.keys.join(", ")))
-        .collect::<Vec<_>>()
-        .join("; ")
+    listed(items.iter().map(|i| (human(i.bytes), &i.what, &i.keys)))
 }
 
 fn largest_work(work: &[Work]) -> String {
-    work.iter()
-        .take(3)
-        .map(|w| format!("{} {} [{}]", count(w.steps), w.what, w.keys.join(", ")))
+    listed(work.iter().map(|w| (count(w.steps), &w.what, &w.keys)))
+}
+
+/// The first three `(size, what, keys)` rows, `; `-separated.
+fn listed<'a>(rows: impl Iterator<Item = (String, &'a String, &'a Vec<String>)>) -> String {
+    rows.take(3)
+        .map(|(size, what, keys)| format!("{size} {what} [{}]", keys.join(", ")))
         .collect::<Vec<_>>()
         .join("; ")
 }
 
 fn fit_or_keys(fit: Option<&str>, items: &[Item]) -> String {
-    match fit {
-        Some(f) => f.to_string(),
-        None => format!(
-            "no smaller grid fits: change {}",
-            items.first().map_or(String::new(), |i| i.keys.join(", "))
-        ),
-    }
+    fit_or(fit, items.first().map(|i| &i.keys))
 }
 
 fn fit_or_work_keys(fit: Option<&str>, work: &[Work]) -> String {
+    fit_or(fit, work.first().map(|w| &w.keys))
+}
+
+/// What would fit, or the keys of the largest row when no smaller grid does.
+fn fit_or(fit: Option<&str>, keys: Option<&Vec<String>>) -> String {
     match fit {
         Some(f) => f.to_string(),
         None => format!(
             "no smaller grid fits: change {}",
-            work.first().map_or(String::new(), |w| w.keys.join(", "))
+            keys.map_or(String::new(), |k| k.join(", "))
         ),
     }
 }
