@@ -116,6 +116,10 @@ pub struct RawFlyConfig {
     pub climb_mps: Option<f64>,
     /// The look-ahead horizon, s (default: `cruise_agl / climb_mps`, 5 to 120 s).
     pub terrain_lookahead_s: Option<f64>,
+    /// The memory budget for the mission and policy loaded at start and for planning the
+    /// mission (a replan in flight plans its grid): `"4G"`, `"512M"` or bytes (default 4G,
+    /// [`crate::mission::budget`]). Config file only.
+    pub max_memory: Option<String>,
 }
 
 impl RawFlyConfig {
@@ -152,6 +156,7 @@ impl RawFlyConfig {
             terrain_hard_floor: self.terrain_hard_floor.or(file.terrain_hard_floor),
             climb_mps: self.climb_mps.or(file.climb_mps),
             terrain_lookahead_s: self.terrain_lookahead_s.or(file.terrain_lookahead_s),
+            max_memory: self.max_memory.or(file.max_memory),
         }
     }
 }
@@ -221,6 +226,8 @@ pub struct FlyConfig {
     pub wind_feed_forward: bool,
     /// The terrain look-ahead and clearance guard ([`RawFlyConfig::terrain_guard`] and after).
     pub guard: GuardSettings,
+    /// The memory budget, bytes ([`RawFlyConfig::max_memory`]).
+    pub max_memory: u64,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -233,10 +240,13 @@ pub const DEFAULT_GCS_PEER_RATE: u32 = 50;
 
 /// Read a TOML config file (unknown keys are errors naming the key).
 pub fn read_file(path: &Path) -> Result<RawFlyConfig, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text =
+        crate::bounded_file::read_text(path, crate::bounded_file::MAX_TEXT_BYTES).map_err(|e| {
+            ConfigError::Read {
+                path: path.to_path_buf(),
+                source: e.into(),
+            }
+        })?;
     parse_toml(&text, path)
 }
 
@@ -285,9 +295,10 @@ fn address(field: &'static str, s: &str) -> Result<Address, ConfigError> {
 /// Read a signing key file: exactly 32 raw bytes (`head -c 32 /dev/urandom > key`), or 64 hex
 /// digits with optional surrounding white space.
 pub fn read_key(path: &Path) -> Result<[u8; 32], ConfigError> {
-    let bytes = std::fs::read(path).map_err(|source| ConfigError::KeyFile {
+    // 64 hex digits and white space: 4 KiB is more than any key file.
+    let bytes = crate::bounded_file::read(path, 4096).map_err(|e| ConfigError::KeyFile {
         path: path.to_path_buf(),
-        source,
+        source: e.into(),
     })?;
     if let Ok(raw) = <[u8; 32]>::try_from(bytes.as_slice()) {
         // 32 bytes that are not all hex digits are a raw key (a 32-character hex text
@@ -437,6 +448,10 @@ impl FlyConfig {
             )?,
             wind_feed_forward,
             guard,
+            max_memory: match raw.max_memory.as_deref() {
+                Some(m) => crate::mission::budget::parse_bytes(m).map_err(value("max_memory"))?,
+                None => crate::mission::budget::DEFAULT_MAX_MEMORY,
+            },
         })
     }
 }
@@ -539,6 +554,19 @@ mod tests {
         assert!(!c.set_origin, "the daemon never sets an origin unless told");
         assert_eq!(c.frame_tolerance_m, 2.0);
         assert_eq!(c.guard, GuardSettings::default(), "the guard is on");
+        assert_eq!(c.max_memory, crate::mission::budget::DEFAULT_MAX_MEMORY);
+    }
+
+    #[test]
+    fn the_memory_budget_is_read_with_its_unit_and_a_bad_one_names_the_key() {
+        let raw = parse_toml("max_memory = \"512M\"\n", Path::new("c.toml")).unwrap();
+        let c = FlyConfig::from_raw(base().over(raw)).unwrap();
+        assert_eq!(c.max_memory, 512 << 20);
+        let raw = parse_toml("max_memory = \"lots\"\n", Path::new("c.toml")).unwrap();
+        let e = FlyConfig::from_raw(base().over(raw))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("max_memory"), "{e}");
     }
 
     #[test]
