@@ -5,8 +5,8 @@ use crate::link::dialect::*;
 use crate::link::{Content, UdpLink};
 use crate::mission::Mission;
 use crate::pilot::ending::Ending;
-use crate::pilot::phase::{Phase, Takeover, TERRAIN_HOLD_TEXT};
 use crate::pilot::frames::{FrameMap, Geodetic};
+use crate::pilot::phase::{Phase, Takeover, TERRAIN_HOLD_TEXT};
 use crate::terrain::HeightMap;
 use std::time::Duration;
 

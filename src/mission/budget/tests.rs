@@ -28,7 +28,7 @@ fn the_paper_mission_fits_and_its_items_are_the_planners_tables() {
 #[test]
 fn the_budget_bounds_what_the_built_model_holds() {
     let m = paper();
-    let tables = crate::mdp::MissionTables::new(&m, None);
+    let tables = crate::mdp::MissionTables::new(&m, None).unwrap();
     let p = crate::mdp::Problem::from_mission(&m, &tables).unwrap();
     let model = crate::mdp::Model::build(&p);
     let b = Budget::of_mission(&m, None, &settings());
@@ -54,7 +54,7 @@ fn the_sweep_bound_holds_for_a_solve() {
     // 2 + floor(ln(1e-6) / ln(0.95)) = 2 + 269.
     assert_eq!(sweeps_needed(&r, 100_000), 271.0);
     assert_eq!(sweeps_needed(&r, 50), 50.0);
-    let tables = crate::mdp::MissionTables::new(&m, None);
+    let tables = crate::mdp::MissionTables::new(&m, None).unwrap();
     let p = crate::mdp::Problem::from_mission(&m, &tables).unwrap();
     let model = crate::mdp::Model::build(&p);
     let jacobi = SolverSettings {
