@@ -32,9 +32,10 @@ fn check_prints_the_summary_of_the_paper_mission() {
         "mission      paper-hills",
         "states       56000",
         "terrain:0.4:0: 88 of 400 cells calm",
-        "destination  (-95, -5) in cell (0, 9)",
-        "I at (95, 5), heading 180 deg",
-        "II at (95, -15), heading 180 deg",
+        // The paper mission has a site: each point is also given in latitude, longitude.
+        "destination  (-95, -5) = 34.9991437, 135.9999452 in cell (0, 9)",
+        "I at (95, 5) = 35.0008563, 136.0000548, heading 180 deg",
+        "II at (95, -15) = 35.0008563, 135.9998357, heading 180 deg",
         "gamma 0.95",
     ] {
         assert!(stdout.contains(want), "`{want}` missing from\n{stdout}");
@@ -265,6 +266,17 @@ fn plan_refuses_a_flow_mesh_too_large_with_exit_2() {
         .replacen(
             "y = { lo = -100.0, hi = 100.0, n = 20 }",
             "y = { lo = -1500.0, hi = 1500.0, n = 300 }",
+            1,
+        )
+        // Few headings and rates: the planner's budget allows the grid, the mesh is too large.
+        .replacen(
+            "psi = { lo = 90.0, hi = 270.0, n = 20 }",
+            "psi = { lo = 90.0, hi = 270.0, n = 4 }",
+            1,
+        )
+        .replacen(
+            "rate = { lo = -3.0, hi = 3.0, n = 7 }",
+            "rate = { lo = -3.0, hi = 3.0, n = 3 }",
             1,
         );
     assert_ne!(big, t);
