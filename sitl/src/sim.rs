@@ -742,11 +742,19 @@ impl Simulator {
     }
 
     /// Hold the vehicle on its mast (`true`: it stops dead where it is and moves no more) or
-    /// let it go (`false`: it flies on from rest over the ground, the wind on its hull).
+    /// let it go (`false`: it starts moving with the air there, airspeed zero, as every
+    /// in-process flight starts: so a flight over MAVLink, released at its start, flies the
+    /// same flight as the in-process one, which the eval's two ways are checked to agree on).
     pub fn set_moored(&mut self, moored: bool) {
         if moored && !self.moored {
             self.state.nu = Vector6::zeros();
             self.controller.reset();
+        }
+        if !moored && self.moored {
+            let p = self.state.position_ned;
+            let air = self.wind.wind_ned(p[0], p[1], p[2]);
+            let wb = kinematics::body_to_ned(&self.state.euler).transpose() * air;
+            self.state.nu = Vector6::new(wb[0], wb[1], wb[2], 0.0, 0.0, 0.0);
         }
         self.moored = moored;
     }

@@ -310,4 +310,4 @@ impl Mission {
 }
 
 #[cfg(test)]
-pub(crate) mod tests;
+mod tests;

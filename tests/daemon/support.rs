@@ -28,14 +28,14 @@ pub fn mission_path() -> PathBuf {
     repo().join("mission/paper-hills.toml")
 }
 
-/// The paper mission's text without its `[site]` (its last table): a mission whose frame is
-/// the flight controller's local frame, as the paper mission's was before it had a site.
+/// The paper mission's text without a `[site]` (it ships without one; a `[site]` would be
+/// its last table): a mission whose frame is the flight controller's local frame.
 pub fn mission_text_without_site() -> String {
     let t = std::fs::read_to_string(mission_path()).unwrap();
-    let at = t
-        .find("\n[site]\n")
-        .expect("the paper mission ends with its [site]");
-    format!("{}\n", t[..at].trim_end())
+    match t.find("\n[site]\n") {
+        Some(at) => format!("{}\n", t[..at].trim_end()),
+        None => t,
+    }
 }
 
 /// [`mission_text_without_site`] as `dir/paper-hills-local.toml` (the shared policy fits it:
@@ -43,6 +43,18 @@ pub fn mission_text_without_site() -> String {
 pub fn siteless_mission(dir: &Path) -> PathBuf {
     let p = dir.join("paper-hills-local.toml");
     std::fs::write(&p, mission_text_without_site()).unwrap();
+    p
+}
+
+/// The site the tests of global destinations anchor the paper mission at: 35 N, 136 E, where
+/// the SITL puts its EKF origin by default.
+pub const TEST_SITE: &str = "\n[site]\nlat_deg = 35.0\nlon_deg = 136.0\n";
+
+/// The paper mission anchored at [`TEST_SITE`], as `dir/paper-hills-site.toml` (the shared
+/// policy fits it: a site is not in the digest).
+pub fn sited_mission(dir: &Path) -> PathBuf {
+    let p = dir.join("paper-hills-site.toml");
+    std::fs::write(&p, mission_text_without_site() + TEST_SITE).unwrap();
     p
 }
 
