@@ -208,8 +208,9 @@ async fn an_upload_is_requested_acked_replanned_reported_saved_and_downloaded() 
     let sweeps = gcs.named("lw_rp_swp");
     assert!(ms.len() == 1 && ms[0].1 > 0.0, "{ms:?}");
     assert!(sweeps.len() == 1 && sweeps[0].1 >= 1.0, "{sweeps:?}");
-    assert_eq!(gcs.named("lw_goal_x")[0].1, -95.0);
-    assert_eq!(gcs.named("lw_goal_y")[0].1, 45.0);
+    // The newest: the destination is also published every second, the old one before.
+    assert_eq!(gcs.named("lw_goal_x").last().unwrap().1, -95.0);
+    assert_eq!(gcs.named("lw_goal_y").last().unwrap().1, 45.0);
     // No vehicle state yet: the value at it is NaN.
     assert!(gcs.named("lw_rp_val")[0].1.is_nan());
     assert_eq!(download(&mut gcs).await, NEW_GOAL);

@@ -16,6 +16,7 @@ shows LOITER and no decision is published; resume (MAV_CMD_DO_PAUSE_CONTINUE 1 t
 191) accepted; "flying" again with the vehicle back in VELOCITY (custom mode 2).
 """
 import argparse
+import math
 import time
 
 from gcs_daemon import COMPANION, Station, check, connect, mavlink, report
@@ -97,8 +98,10 @@ def takeover(args):
     # Resume: the daemon guides once again and flies.
     r = command(st, COMPANION, mavlink.MAV_CMD_DO_PAUSE_CONTINUE, [1, 0, 0, 0, 0, 0, 0])
     check(r == mavlink.MAV_RESULT_ACCEPTED, "resume accepted, got %r" % r)
+    att = st.wait(["ATTITUDE"], 5)
+    lp = st.wait(["LOCAL_POSITION_NED"], 5)
     check(st.wait(["STATUSTEXT"], args.timeout, lambda m: m.text == "flying") is not None,
-          "flying after the resume")
+          "flying after the resume; texts: %r; yaw %r; pos %r" % (st.texts, att and math.degrees(att.yaw), lp and (lp.x, lp.y, lp.vx, lp.vy)))
     hb = st.wait(["HEARTBEAT"], 20,
                  lambda m: m.type == mavlink.MAV_TYPE_AIRSHIP and m.custom_mode == VELOCITY)
     check(hb is not None, "VELOCITY again after the resume")

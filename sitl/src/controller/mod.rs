@@ -175,24 +175,6 @@ impl FlightController {
         e.copysign(climb_ned)
     }
 
-    /// The largest steady airspeed, m/s: where the modelled axial drag
-    /// (`axial_k u² + linear u`) takes all the thrust the thrusters have (`thrust_max_n`).
-    /// What a hold can fly against the wind.
-    pub fn top_airspeed_mps(&self) -> f64 {
-        let (k, lin, t) = (
-            self.plant.axial_k,
-            self.plant.axial_lin,
-            self.limits.thrust_max_n,
-        );
-        if k > 0.0 {
-            (-lin + (lin * lin + 4.0 * k * t).sqrt()) / (2.0 * k)
-        } else if lin > 0.0 {
-            t / lin
-        } else {
-            f64::INFINITY
-        }
-    }
-
     /// One control period of `dt` seconds: actuator commands for the targets.
     pub fn update(&mut self, m: &Measured, t: &Targets, dt: f64) -> Actuators {
         let pl = self.plant;
@@ -245,21 +227,6 @@ impl FlightController {
 mod tests {
     use super::*;
     use crate::dynamics::Params;
-
-    #[test]
-    fn the_top_airspeed_spends_all_the_thrust_on_the_drag() {
-        for p in [Params::default(), Params::vehicle("realistic").unwrap()] {
-            let d = Derived::new(p);
-            let fc = FlightController::new(&d);
-            let u = fc.top_airspeed_mps();
-            let drag = d.axial_k * u * u + d.params.drag.linear[0] * u;
-            assert!(
-                (drag - d.params.thrusters.thrust_max_n).abs() < 1e-9,
-                "{u} m/s"
-            );
-            assert!(u > 0.5 && u < 5.0, "{u} m/s");
-        }
-    }
 
     #[test]
     fn height_error_for_inverts_the_climb_target() {

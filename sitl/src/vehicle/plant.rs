@@ -22,14 +22,6 @@ pub trait Plant: Send {
     /// Arm or disarm; `Err` says why it was refused.
     fn set_armed(&mut self, armed: bool) -> Result<(), String>;
     fn set_mode(&mut self, mode: Mode);
-    /// What hold mode flies from the next step (the autopilot's station keeping, given every
-    /// step), instead of zero airspeed at the hold height; forgotten at a mode change.
-    fn set_hold_targets(&mut self, targets: Setpoint);
-    /// Held on the mast (`true`: the vehicle does not move at all) or let go.
-    fn set_moored(&mut self, moored: bool);
-    /// The largest airspeed the vehicle can hold against its drag, m/s: the authority a hold
-    /// has against the wind.
-    fn top_airspeed_mps(&self) -> f64;
     fn observe(&self) -> Observation;
     /// Events since the last call.
     fn take_events(&mut self) -> Vec<SimEvent>;
@@ -62,15 +54,6 @@ impl<P: Plant + ?Sized> Plant for Box<P> {
     }
     fn set_mode(&mut self, mode: Mode) {
         (**self).set_mode(mode)
-    }
-    fn set_hold_targets(&mut self, targets: Setpoint) {
-        (**self).set_hold_targets(targets)
-    }
-    fn set_moored(&mut self, moored: bool) {
-        (**self).set_moored(moored)
-    }
-    fn top_airspeed_mps(&self) -> f64 {
-        (**self).top_airspeed_mps()
     }
     fn observe(&self) -> Observation {
         (**self).observe()
@@ -105,15 +88,6 @@ impl Plant for Simulator {
     }
     fn set_mode(&mut self, mode: Mode) {
         Simulator::set_mode(self, mode)
-    }
-    fn set_hold_targets(&mut self, targets: Setpoint) {
-        Simulator::set_hold_targets(self, targets)
-    }
-    fn set_moored(&mut self, moored: bool) {
-        Simulator::set_moored(self, moored)
-    }
-    fn top_airspeed_mps(&self) -> f64 {
-        Simulator::top_airspeed_mps(self)
     }
     fn observe(&self) -> Observation {
         Simulator::observe(self)
