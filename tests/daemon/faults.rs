@@ -166,7 +166,9 @@ fn vehicle_position(time_boot_ms: u32, x: f32) -> Vec<u8> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_vehicle_that_restarts_or_loses_its_position_is_stood_down_and_told() {
-    let sitl = start_sitl("II", 20.0).await;
+    // At 5x, not 20x: on a loaded machine a 20x SITL answered the arming requests too late
+    // for their three tries (2 s of vehicle time apart: 0.1 s of wall time) in CI-like runs.
+    let sitl = start_sitl("II", 5.0).await;
     let relay = Relay::start(sitl.addr).await;
     let daemon = start_daemon(fly_config(relay.front, RawFlyConfig::default())).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
