@@ -22,6 +22,8 @@
 //! - [`daemon`]: `leeway fly`: the pilot's guidance over MAVLink: ground-station routing,
 //!   parameters, config (pure) and the tokio tasks around them.
 //! - [`eval`]: PURE: `leeway eval`'s job contract with the SITL workers, scenario matrix, table.
+//! - [`identify`]: PURE: the vehicle model fitted from logged commands and responses (a
+//!   first-order lag's gain and time constant, the levels held each way), with intervals.
 //! - [`signal`]: shutdown on SIGINT/SIGTERM for the long-running binaries.
 //! - [`handoff`]: bounded, lossy hand-off of bytes to a writer thread (tlog, log lines): the
 //!   flight path never waits on a disk or a terminal.
@@ -63,6 +65,7 @@ pub mod fc;
 pub mod fuzzing;
 pub mod grid;
 pub mod handoff;
+pub mod identify;
 pub mod link;
 pub mod mdp;
 pub mod mission;

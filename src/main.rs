@@ -142,6 +142,13 @@ enum Command {
         #[command(subcommand)]
         figure: PlotCommand,
     },
+    /// The vehicle's yaw-rate loop identified from tlogs of its flights (time constant, gain,
+    /// the rates it holds each way), with 95 % intervals.
+    Identify {
+        /// Tlogs of flights flown through `leeway fly` (its --tlog, or a ground station's).
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+    },
     /// The mission area, designated wind, greedy actions and a flown track as GeoJSON
     /// (WGS84 lon/lat, RFC 7946) for QGIS or Google Earth; the mission needs a [site].
     Export {
@@ -355,6 +362,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fly(args) => fly(&args),
         Command::Demo(args) => demo(&args),
         Command::Eval(args) => eval(&args),
+        Command::Identify { logs } => {
+            println!("{}", cli::identify::identify(&logs)?);
+            Ok(())
+        }
         Command::Export {
             mission,
             policy,
@@ -697,6 +708,7 @@ fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<cli::policy::ProbeError>().is_some()
             || c.downcast_ref::<cli::inspect::InspectError>().is_some()
             || c.downcast_ref::<cli::heights::HeightsError>().is_some()
+            || c.downcast_ref::<cli::identify::IdentifyError>().is_some()
             || c.downcast_ref::<leeway::daemon::ConfigError>().is_some()
             || c.downcast_ref::<cli::eval::EvalError>()
                 .is_some_and(cli::eval::EvalError::is_input)

@@ -12,6 +12,7 @@
 //! - [`plot_track`]: `leeway plot track`: a flown track from a CSV over the mission.
 //! - [`export`]: `leeway export`: mission, wind, actions and a flown track as GeoJSON
 //!   (built by the pure [`geojson`]).
+//! - [`identify`]: `leeway identify`: the yaw-rate loop fitted from tlogs.
 //! - [`fly`]: `leeway fly`: loading, links and the daemon's run, for the binary.
 //! - [`demo`]: `leeway demo`'s flight, over the [`sitl_harness`].
 //! - [`sitl_harness`]: the daemon + SITL flight harness (`leeway demo`, `leeway eval --via
@@ -25,6 +26,7 @@ pub mod fly;
 pub mod gcs_map;
 pub mod geojson;
 pub mod heights;
+pub mod identify;
 pub mod inspect;
 pub mod plan;
 pub mod plot_policy;
