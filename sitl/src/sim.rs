@@ -9,7 +9,12 @@
 //! - Disarmed: no thrust and no tail force (the vector servo stays where it was); the hull
 //!   drifts with the wind. Arming resets the controller's integrals.
 //! - Hold (or guided with no setpoint for `controller.setpoint_timeout_s` of simulation time):
-//!   zero air-relative surge, zero yaw rate, keep the height at which hold began.
+//!   zero air-relative surge, zero yaw rate, keep the height at which hold began; or, in hold
+//!   mode, the targets the autopilot gives each step ([`Simulator::set_hold_targets`]: the
+//!   MAVLink vehicle's station keeping), forgotten at a mode change.
+//! - Moored ([`Simulator::set_moored`], the MAVLink vehicle until it is first armed): held on
+//!   its mast, the vehicle does not move at all; the clock runs and the wind at it is measured
+//!   as a vane on the mast would. Off by default (the in-process flights arm at once).
 //!   The timeout raises [`SimEvent::SetpointTimeout`] once; a new setpoint resumes guided.
 //!   Entering guided with no setpoint younger than the timeout holds until one arrives.
 //! - The vehicle's outline touching the terrain is a crash: 17 points on the hull (its lower
@@ -271,6 +276,10 @@ pub struct Simulator {
     /// VELOCITY and LOITER), and its hold ([`crate::controller::velocity_hold`]).
     velocity: Option<VelocityCommand>,
     velocity_hold: VelocityHold,
+    /// What hold mode flies this step instead of zero airspeed (station keeping).
+    hold_targets: Option<Setpoint>,
+    /// Held on its mast: nothing moves.
+    moored: bool,
     last_setpoint_s: f64,
     timed_out: bool,
     hold_z: f64,
@@ -595,6 +604,8 @@ impl Simulator {
             setpoint: hold,
             velocity: None,
             velocity_hold: VelocityHold::default(),
+            hold_targets: None,
+            moored: false,
             last_setpoint_s: 0.0,
             timed_out: false,
             hold_z: position[2],
@@ -711,8 +722,48 @@ impl Simulator {
             self.hold_z = self.state.position_ned[2];
             self.timed_out = self.time - self.last_setpoint_s > self.timeout_s;
             self.controller.reset();
+            self.hold_targets = None;
         }
         self.mode = mode;
+    }
+
+    /// The targets hold mode flies from the next step on, instead of zero airspeed at the
+    /// hold height (the autopilot's station keeping gives them every step). Non-finite
+    /// targets are refused with a [`SimEvent::Text`]; ignored outside hold mode.
+    pub fn set_hold_targets(&mut self, t: Setpoint) {
+        if !(t.surge_mps.is_finite() && t.yaw_rate_rad_s.is_finite() && t.z_ned_m.is_finite()) {
+            self.events
+                .push(SimEvent::Text("hold targets ignored: not finite".into()));
+            return;
+        }
+        if self.mode == Mode::Hold {
+            self.hold_targets = Some(t);
+        }
+    }
+
+    /// Hold the vehicle on its mast (`true`: it stops dead where it is and moves no more) or
+    /// let it go (`false`: it starts moving with the air there, airspeed zero, as every
+    /// in-process flight starts: so a flight over MAVLink, released at its start, flies the
+    /// same flight as the in-process one, which the eval's two ways are checked to agree on).
+    pub fn set_moored(&mut self, moored: bool) {
+        if moored && !self.moored {
+            self.state.nu = Vector6::zeros();
+            self.controller.reset();
+        }
+        if !moored && self.moored {
+            let p = self.state.position_ned;
+            let air = self.wind.wind_ned(p[0], p[1], p[2]);
+            let wb = kinematics::body_to_ned(&self.state.euler).transpose() * air;
+            self.state.nu = Vector6::new(wb[0], wb[1], wb[2], 0.0, 0.0, 0.0);
+        }
+        self.moored = moored;
+    }
+
+    /// The steady airspeeds the thrusters hold against the hull's drag along its heading
+    /// (the hold's authority: a wind along the heading stronger than this drifts the vehicle
+    /// whatever it does; across the heading it has none, having no side force).
+    pub fn surge_authority(&self) -> crate::controller::SurgeAuthority {
+        self.controller.surge_authority()
     }
 
     /// Drain the events raised since the last call.
@@ -790,6 +841,17 @@ impl Simulator {
             self.time = self.steps as f64 * self.dt;
             return;
         }
+        if self.moored {
+            // On the mast: the air flows past a vehicle that does not move; its vane reads
+            // the wind (ground velocity zero).
+            let wind = self.wind_here();
+            self.wind_true = wind;
+            self.wind_measured = wind;
+            self.controller.reset();
+            self.steps += 1;
+            self.time = self.steps as f64 * self.dt;
+            return;
+        }
         // Which targets apply.
         if self.armed
             && self.mode == Mode::Guided
@@ -816,10 +878,13 @@ impl Simulator {
                 None => self.setpoint,
             }
         } else {
-            Setpoint {
-                surge_mps: 0.0,
-                yaw_rate_rad_s: 0.0,
-                z_ned_m: self.hold_z,
+            match self.hold_targets {
+                Some(t) if self.mode == Mode::Hold => t,
+                _ => Setpoint {
+                    surge_mps: 0.0,
+                    yaw_rate_rad_s: 0.0,
+                    z_ned_m: self.hold_z,
+                },
             }
         };
 

@@ -71,6 +71,15 @@ struct Plant {
 /// trim follows only what the integral holds for long.
 const HEAVE_TRIM_TIME_S: f64 = 30.0;
 
+/// The steady airspeeds along the heading the thrusters can hold, m/s (both non-negative).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurgeAuthority {
+    /// Nose first, all the forward thrust spent on the drag.
+    pub forward_mps: f64,
+    /// Tail first, on the reversed thrust.
+    pub reverse_mps: f64,
+}
+
 /// The flight controller's loops and allocation state.
 #[derive(Debug, Clone)]
 pub struct FlightController {
@@ -175,6 +184,31 @@ impl FlightController {
         e.copysign(climb_ned)
     }
 
+    /// The steady airspeeds the thrusters hold against the hull's axial drag, forward
+    /// (`thrust_max_n`) and backward (`thrust_min_n`, reversed thrust): what a hold can fly
+    /// against the wind along its heading.
+    pub fn surge_authority(&self) -> SurgeAuthority {
+        SurgeAuthority {
+            forward_mps: self.steady_airspeed_mps(self.limits.thrust_max_n),
+            reverse_mps: self.steady_airspeed_mps(-self.limits.thrust_min_n.min(0.0)),
+        }
+    }
+
+    /// The airspeed, m/s, at which the modelled axial drag (`axial_k u² + linear u`) takes
+    /// `thrust_n` of thrust.
+    fn steady_airspeed_mps(&self, thrust_n: f64) -> f64 {
+        let (k, lin, t) = (self.plant.axial_k, self.plant.axial_lin, thrust_n.max(0.0));
+        if k > 0.0 {
+            (-lin + (lin * lin + 4.0 * k * t).sqrt()) / (2.0 * k)
+        } else if lin > 0.0 {
+            t / lin
+        } else if t > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        }
+    }
+
     /// One control period of `dt` seconds: actuator commands for the targets.
     pub fn update(&mut self, m: &Measured, t: &Targets, dt: f64) -> Actuators {
         let pl = self.plant;
@@ -227,6 +261,24 @@ impl FlightController {
 mod tests {
     use super::*;
     use crate::dynamics::Params;
+
+    #[test]
+    fn the_surge_authority_spends_all_the_thrust_on_the_drag() {
+        for p in [Params::default(), Params::vehicle("realistic").unwrap()] {
+            let d = Derived::new(p);
+            let fc = FlightController::new(&d);
+            let a = fc.surge_authority();
+            let drag = |u: f64| d.axial_k * u * u + d.params.drag.linear[0] * u;
+            let t = &d.params.thrusters;
+            assert!((drag(a.forward_mps) - t.thrust_max_n).abs() < 1e-9, "{a:?}");
+            assert!((drag(a.reverse_mps) + t.thrust_min_n).abs() < 1e-9, "{a:?}");
+            assert!(a.forward_mps > 0.5 && a.forward_mps < 5.0, "{a:?}");
+            assert!(
+                a.reverse_mps > 0.0 && a.reverse_mps < a.forward_mps,
+                "{a:?}"
+            );
+        }
+    }
 
     #[test]
     fn height_error_for_inverts_the_climb_target() {

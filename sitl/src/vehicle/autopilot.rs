@@ -4,6 +4,7 @@
 
 use super::blimp::{self, BlimpFc};
 use super::plant::{Mode, Plant, SimEvent};
+use super::station_keeping::{Seen, StationKeeping};
 use super::streams::{ids, Streams};
 use super::telemetry::{self, Home};
 use leeway::link::dialect::*;
@@ -128,6 +129,11 @@ pub struct Autopilot<P: Plant> {
     home_ned: [f64; 3],
     /// The `ardupilot-blimp` profile's state (none: leeway's contract).
     blimp: Option<BlimpFc>,
+    /// The hold on the point where it began, while holding armed (hold mode; LOITER with
+    /// `ardupilot-blimp`).
+    hold: Option<StationKeeping>,
+    /// Still on the mast: never armed yet.
+    moored: bool,
 }
 
 /// Message id of `MESSAGE_INTERVAL`.
@@ -158,7 +164,11 @@ impl<P: Plant> Autopilot<P> {
         };
         let (frame, truth) = frame_of(plant.site(), cfg.origin);
         let home_ned = frame.to_fc(plant.observe().position_ned);
+        // Before launch the vehicle is on its mast: it does not move until first armed.
+        plant.set_moored(true);
         Autopilot {
+            hold: None,
+            moored: true,
             frame,
             origin: cfg.gps.then_some(truth),
             home_ned,
@@ -210,13 +220,15 @@ impl<P: Plant> Autopilot<P> {
 
     /// Advance the plant one step; queue its events as `STATUSTEXT` and the telemetry now due.
     pub fn step(&mut self, out: &mut Vec<Outgoing>) {
+        let holding = self.keep_station(out);
         if let Some(b) = &self.blimp {
-            // VELOCITY flies the sticks as a ground velocity, LOITER holds zero; given every
-            // step, as the firmware's loop reads its RC input every loop.
+            // VELOCITY flies the sticks as a ground velocity; given every step, as the
+            // firmware's loop reads its RC input every loop. LOITER holds its point
+            // (keep_station), or zero velocity while disarmed.
             let now = self.plant.time_s();
             let cmd = match self.custom_mode {
                 blimp::modes::VELOCITY => Some(b.command(now)),
-                blimp::modes::LOITER => Some(Default::default()),
+                blimp::modes::LOITER if !holding => Some(Default::default()),
                 _ => None,
             };
             if let Some(cmd) = cmd {
@@ -247,6 +259,47 @@ impl<P: Plant> Autopilot<P> {
                 out.push(Outgoing::All(Payload::Msg(m)));
             }
         }
+    }
+
+    /// The hold, as a flight controller's LOITER holds: armed in hold mode (LOITER with
+    /// `ardupilot-blimp`), station kept on the point and the heading where the hold began
+    /// ([`super::station_keeping`]), and a `STATUSTEXT` when the wind beats it or no longer
+    /// does. Whether it is holding this step.
+    fn keep_station(&mut self, out: &mut Vec<Outgoing>) -> bool {
+        let obs = self.plant.observe();
+        let in_hold = match self.blimp {
+            Some(_) => self.custom_mode == blimp::modes::LOITER,
+            None => obs.mode == Mode::Hold,
+        };
+        if !(in_hold && obs.armed && !obs.crashed) {
+            self.hold = None;
+            return false;
+        }
+        let authority = self.plant.surge_authority();
+        let hold = self.hold.get_or_insert_with(|| {
+            StationKeeping::new(obs.position_ned, obs.attitude_rpy[2], authority)
+        });
+        let seen = Seen {
+            position_ned: obs.position_ned,
+            yaw: obs.attitude_rpy[2],
+            wind_ne: [obs.wind_ned[0], obs.wind_ned[1]],
+        };
+        let (targets, news) = hold.targets(&seen, self.plant.dt());
+        if let Some(n) = news {
+            let sev = match n {
+                super::station_keeping::HoldNews::Beaten { .. } => {
+                    MavSeverity::MAV_SEVERITY_WARNING
+                }
+                super::station_keeping::HoldNews::Holding => MavSeverity::MAV_SEVERITY_INFO,
+            };
+            self.report(sev, n.text(), out);
+        }
+        match self.blimp {
+            // LOITER flies as guided on the plant: the hold's targets are its setpoint.
+            Some(_) => self.plant.set_setpoint(targets, obs.time_s),
+            None => self.plant.set_hold_targets(targets),
+        }
+        true
     }
 
     /// The EKF origin the vehicle reports now.
@@ -538,6 +591,11 @@ impl<P: Plant> Autopilot<P> {
                     (None, _) => MavResult::MAV_RESULT_DENIED,
                     (Some(arm), _) => match self.plant.set_armed(arm) {
                         Ok(()) => {
+                            if arm && self.moored {
+                                // Off the mast at the first arming, for good.
+                                self.moored = false;
+                                self.plant.set_moored(false);
+                            }
                             let text = if arm { "armed" } else { "disarmed" };
                             self.report(MavSeverity::MAV_SEVERITY_INFO, text.into(), out);
                             MavResult::MAV_RESULT_ACCEPTED

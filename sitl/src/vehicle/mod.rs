@@ -5,6 +5,7 @@
 //! - [`telemetry`]: PURE: observation → telemetry messages (frames, units, mode numbers).
 //! - [`streams`]: PURE: message intervals in simulation time.
 //! - [`autopilot`]: commands, setpoints and telemetry without I/O.
+//! - [`station_keeping`]: PURE: the hold (LOITER) on the point where it began.
 //! - [`clock`]: PURE: real-time pacing's clock, with its cap on catching up.
 //! - [`run`]: the tasks and channels around it, and the [`run::Vehicle`] the pacers drive.
 //! - `realtime` and `lockstep`: the two pacings (real time × N, or one period per answer).
@@ -19,6 +20,7 @@ mod lockstep;
 pub mod plant;
 mod realtime;
 pub mod run;
+pub mod station_keeping;
 pub mod streams;
 pub mod telemetry;
 

@@ -2,7 +2,7 @@
 //! code knows nothing of the dynamics; the simulator implements this trait (and the tests use
 //! a small kinematic test double).
 
-pub use crate::controller::VelocityCommand;
+pub use crate::controller::{SurgeAuthority, VelocityCommand};
 use crate::sim::Simulator;
 pub use crate::sim::{Mode, Observation, Setpoint, SimEvent};
 
@@ -22,6 +22,14 @@ pub trait Plant: Send {
     /// Arm or disarm; `Err` says why it was refused.
     fn set_armed(&mut self, armed: bool) -> Result<(), String>;
     fn set_mode(&mut self, mode: Mode);
+    /// What hold mode flies from the next step (the autopilot's station keeping, given every
+    /// step), instead of zero airspeed at the hold height; forgotten at a mode change.
+    fn set_hold_targets(&mut self, targets: Setpoint);
+    /// Held on the mast (`true`: the vehicle does not move at all) or let go.
+    fn set_moored(&mut self, moored: bool);
+    /// The steady airspeeds along its heading the vehicle can hold against its drag, forward
+    /// and backward: the authority a hold has against the wind.
+    fn surge_authority(&self) -> SurgeAuthority;
     fn observe(&self) -> Observation;
     /// Events since the last call.
     fn take_events(&mut self) -> Vec<SimEvent>;
@@ -54,6 +62,15 @@ impl<P: Plant + ?Sized> Plant for Box<P> {
     }
     fn set_mode(&mut self, mode: Mode) {
         (**self).set_mode(mode)
+    }
+    fn set_hold_targets(&mut self, targets: Setpoint) {
+        (**self).set_hold_targets(targets)
+    }
+    fn set_moored(&mut self, moored: bool) {
+        (**self).set_moored(moored)
+    }
+    fn surge_authority(&self) -> SurgeAuthority {
+        (**self).surge_authority()
     }
     fn observe(&self) -> Observation {
         (**self).observe()
@@ -88,6 +105,15 @@ impl Plant for Simulator {
     }
     fn set_mode(&mut self, mode: Mode) {
         Simulator::set_mode(self, mode)
+    }
+    fn set_hold_targets(&mut self, targets: Setpoint) {
+        Simulator::set_hold_targets(self, targets)
+    }
+    fn set_moored(&mut self, moored: bool) {
+        Simulator::set_moored(self, moored)
+    }
+    fn surge_authority(&self) -> SurgeAuthority {
+        Simulator::surge_authority(self)
     }
     fn observe(&self) -> Observation {
         Simulator::observe(self)

@@ -1,10 +1,12 @@
 //! TEST DOUBLE, not a model of any airship: a kinematic plant for testing the MAVLink vehicle.
 //! Surge and yaw rate follow the setpoint through first-order lags, height through a lag on z,
 //! position integrates surge along the heading plus a constant wind. Flat ground at 0 m, a
-//! square area of ±`half_size` metres, a setpoint timeout of 3 s. Used by the vehicle's unit
-//! tests (through `#[path]`) and by the integration tests.
+//! square area of ±`half_size` metres, a setpoint timeout of 3 s. Disarmed it does not move
+//! (so a mast changes nothing); in hold it flies the hold targets it is given, if any; its surge
+//! authority is `top_airspeed` (1 m/s) both ways. Used by the vehicle's unit tests (through `#[path]`)
+//! and by the integration tests.
 
-use super::plant::{Mode, Observation, Plant, Setpoint, SimEvent, VelocityCommand};
+use super::plant::{Mode, Observation, Plant, Setpoint, SimEvent, SurgeAuthority, VelocityCommand};
 
 pub struct KinematicPlant {
     pub dt: f64,
@@ -19,6 +21,9 @@ pub struct KinematicPlant {
     pub tau_yaw_rate: f64,
     pub tau_z: f64,
     pub setpoint_timeout_s: f64,
+    pub top_airspeed: f64,
+    /// The hold targets given for this step (none: zero airspeed at the hold height).
+    hold_targets: Option<Setpoint>,
     armed: bool,
     mode: Mode,
     crashed: bool,
@@ -48,6 +53,8 @@ impl KinematicPlant {
             tau_yaw_rate: 0.5,
             tau_z: 3.0,
             setpoint_timeout_s: 3.0,
+            top_airspeed: 1.0,
+            hold_targets: None,
             armed: false,
             mode: Mode::Hold,
             crashed: false,
@@ -79,6 +86,14 @@ impl Plant for KinematicPlant {
                 } else {
                     (sp.surge_mps, sp.yaw_rate_rad_s, sp.z_ned_m)
                 }
+            }
+            (true, Mode::Hold, _) if self.hold_targets.is_some() => {
+                let t = self.hold_targets.expect("matched");
+                (
+                    t.surge_mps.clamp(-self.top_airspeed, self.top_airspeed),
+                    t.yaw_rate_rad_s,
+                    t.z_ned_m,
+                )
             }
             (true, _, _) => (0.0, 0.0, self.hold_z),
             (false, _, _) => (0.0, 0.0, self.pos[2]),
@@ -155,7 +170,26 @@ impl Plant for KinematicPlant {
         if mode == Mode::Hold {
             self.hold_z = self.pos[2];
         }
+        if mode != self.mode {
+            self.hold_targets = None;
+        }
         self.mode = mode;
+    }
+
+    fn set_hold_targets(&mut self, targets: Setpoint) {
+        if self.mode == Mode::Hold {
+            self.hold_targets = Some(targets);
+        }
+    }
+
+    /// Disarmed it never moves: on the mast or not, nothing changes.
+    fn set_moored(&mut self, _moored: bool) {}
+
+    fn surge_authority(&self) -> SurgeAuthority {
+        SurgeAuthority {
+            forward_mps: self.top_airspeed,
+            reverse_mps: self.top_airspeed,
+        }
     }
 
     fn observe(&self) -> Observation {
