@@ -255,6 +255,18 @@ impl OriginAsk {
     }
 }
 
+/// What the daemon says once when the flight controller has left its quick requests for the
+/// origin unanswered ([`QUICK_ASKS`], 20 s) and the daemon will not set one: that a mission
+/// with a `[site]` does not fly without it, and the three ways out. `None` otherwise (the
+/// origin known, still asking quickly, or `set_origin` about to set it).
+pub fn no_origin_hint(ask: &OriginAsk, geo: &FcGeo) -> Option<&'static str> {
+    (geo.origin.is_none() && ask.set_to.is_none() && ask.asks >= QUICK_ASKS).then_some(
+        "leeway: the FC sends no EKF origin (GPS_GLOBAL_ORIGIN): a mission with a [site] \
+         will not fly; give it a GPS fix or an origin, set set_origin = true, or fly a \
+         mission without [site]",
+    )
+}
+
 /// `SET_GPS_GLOBAL_ORIGIN` to system `target` for origin `o`. MAVLink marks the message
 /// superseded (2025-04) by `MAV_CMD_DO_SET_GLOBAL_ORIGIN`; ArduPilot's firmware (and the
 /// bundled SITL) read the message, which every version that has an EKF origin understands.
@@ -461,6 +473,31 @@ mod tests {
                 other => panic!("{other:?}"),
             })
             .collect()
+    }
+
+    #[test]
+    fn an_fc_that_leaves_the_quick_asks_unanswered_is_told_what_to_do_unless_it_will_be_set() {
+        let mut ask = OriginAsk::new(None);
+        let mut g = FcGeo::default();
+        let v = g.verdict(Some(SITE), 2.0);
+        for k in 0..QUICK_ASKS {
+            assert_eq!(no_origin_hint(&ask, &g), None, "ask {k}");
+            ask.due(k as f64 * ASK_EVERY_S, (1, 1), &g, &v);
+        }
+        let hint = no_origin_hint(&ask, &g).expect("after the quick asks");
+        assert!(
+            hint.contains("set_origin = true") && hint.contains("without [site]"),
+            "{hint}"
+        );
+        // The daemon that will set the origin itself says that instead.
+        let mut setting = OriginAsk::new(Some(origin()));
+        for k in 0..2 * QUICK_ASKS {
+            setting.due(k as f64 * ASK_SLOW_S, (1, 1), &g, &v);
+        }
+        assert_eq!(no_origin_hint(&setting, &g), None);
+        // Known: nothing to say.
+        g.apply(&origin_msg(&origin()));
+        assert_eq!(no_origin_hint(&ask, &g), None);
     }
 
     #[test]

@@ -63,6 +63,8 @@ pub(super) struct ControlLoop<'a> {
     taken: Arc<AtomicU64>,
     /// Asking for (and, GPS-less with `set_origin`, setting) the EKF origin.
     ask: OriginAsk,
+    /// Whether [`origin::no_origin_hint`] was said (it is said once).
+    no_origin_told: bool,
     /// The origin `set_origin` would give.
     set_to: Option<Geodetic>,
     /// The frame's verdict on the newest telemetry: nothing flies on an `Err`.
@@ -123,6 +125,7 @@ impl<'a> ControlLoop<'a> {
             latest,
             taken,
             ask: OriginAsk::new(set_to),
+            no_origin_told: false,
             set_to,
             frame: FcGeo::default().verdict(site, config.frame_tolerance_m),
             map: FrameMap::Same,
@@ -359,6 +362,13 @@ impl<'a> ControlLoop<'a> {
                 let text = "leeway: no EKF origin: set to the site's anchor";
                 tracing::warn!(origin = ?self.set_to, "{text}");
                 self.status(MavSeverity::MAV_SEVERITY_WARNING, text);
+            }
+            if !self.no_origin_told {
+                if let Some(text) = origin::no_origin_hint(&self.ask, &geo) {
+                    self.no_origin_told = true;
+                    tracing::warn!("{text}");
+                    self.status(MavSeverity::MAV_SEVERITY_WARNING, text);
+                }
             }
         }
     }
