@@ -32,9 +32,10 @@ fn check_prints_the_summary_of_the_paper_mission() {
         "mission      paper-hills",
         "states       56000",
         "terrain:0.4:0: 88 of 400 cells calm",
-        "destination  (-95, -5) in cell (0, 9)",
-        "I at (95, 5), heading 180 deg",
-        "II at (95, -15), heading 180 deg",
+        // The paper mission has a site: each point is also given in latitude, longitude.
+        "destination  (-95, -5) = 34.9991437, 135.9999452 in cell (0, 9)",
+        "I at (95, 5) = 35.0008563, 136.0000548, heading 180 deg",
+        "II at (95, -15) = 35.0008563, 135.9998357, heading 180 deg",
         "gamma 0.95",
     ] {
         assert!(stdout.contains(want), "`{want}` missing from\n{stdout}");

@@ -280,6 +280,7 @@ mod tests {
     /// The paper mission anchored at a site (a temporary copy of the shipped file).
     fn sited_paper(dir: &Path, lat: f64, lon: f64) -> (Mission, PathBuf) {
         let text = std::fs::read_to_string(repo("mission/paper-hills.toml")).unwrap();
+        let text = crate::mission::tests::without_site(&text);
         let text = text.replacen(
             "[grid]",
             &format!("[site]\nlat_deg = {lat}\nlon_deg = {lon}\n\n[grid]"),
@@ -601,7 +602,7 @@ mod tests {
 
     #[test]
     fn a_mission_without_a_site_and_bad_tracks_are_refused() {
-        let path = repo("mission/paper-hills.toml");
+        let path = repo("mission/ridge.toml");
         let m = crate::mission::load(&path).unwrap();
         let e = export(&m, &path, None, None, 0.0, None).unwrap_err();
         assert!(e.to_string().contains("no [site]") && e.is_input(), "{e}");

@@ -310,4 +310,4 @@ impl Mission {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

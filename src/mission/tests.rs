@@ -11,8 +11,22 @@ fn shipped(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn paper_text() -> String {
-    std::fs::read_to_string(shipped("paper-hills.toml")).unwrap()
+/// The shipped paper mission's text without its `[site]` (the last table), for the tests of
+/// a mission in its local frame alone and of the site's own forms.
+pub(crate) fn paper_text() -> String {
+    without_site(&std::fs::read_to_string(shipped("paper-hills.toml")).unwrap())
+}
+
+/// `text` (the paper mission's) without its trailing `[site]` table.
+pub(crate) fn without_site(text: &str) -> String {
+    let at = text
+        .find("\n[site]\n")
+        .expect("the paper mission ends with its [site]");
+    assert!(
+        !text[at + 1..].trim_end().contains("\n["),
+        "the [site] is the paper mission's last table"
+    );
+    format!("{}\n", text[..at].trim_end())
 }
 
 /// Writes `text` as `dir/name` and loads it.
@@ -419,7 +433,7 @@ fn tables_may_be_sections_inline_or_dotted_keys() {
         destination = { x = -95.0, y = -5.0 }\n\
         starts = [{ name = \"I\", x = 95.0, y = 5.0, heading_deg = 180.0 }, \
         { name = \"II\", x = 95.0, y = -15.0, heading_deg = 180.0 }]\n\
-        rewards = {}\nsolver.gamma = 0.95\n";
+        rewards = {}\nsolver.gamma = 0.95\nsite = { lat_deg = 35.0, lon_deg = 136.0 }\n";
     let dir = tempfile::tempdir().unwrap();
     let m = load_text(dir.path(), "paper-hills.toml", inline).unwrap();
     assert_eq!(m, sections);
@@ -927,7 +941,13 @@ fn a_site_anchors_the_frame_and_takes_latitude_and_longitude() {
         "{ii:?}"
     );
     // The site changes nothing value iteration reads.
-    let plain = load(&shipped("paper-hills.toml")).unwrap();
+    let plain = load_text(dir.path(), "plain.toml", &paper_text()).unwrap();
+    assert_eq!(
+        load(&shipped("paper-hills.toml"))
+            .unwrap()
+            .canonical_digest(),
+        plain.canonical_digest()
+    );
     assert_eq!(m.canonical_digest(), plain.canonical_digest());
     assert!(plain.site.is_none());
     // `leeway check` names the site and the points' latitudes and longitudes.

@@ -165,6 +165,14 @@ fn blimp_config(fc: SocketAddr) -> leeway::daemon::FlyConfig {
     )
 }
 
+/// [`blimp_config`] for the fake Blimp: it sends no EKF origin, so it flies the paper mission
+/// without its site (in the FC's local frame), as these tests of the profile's overrides do.
+fn fake_blimp_config(fc: SocketAddr) -> leeway::daemon::FlyConfig {
+    let mut c = blimp_config(fc);
+    c.mission = local_mission_path().to_path_buf();
+    c
+}
+
 type Task = tokio::task::JoinHandle<Result<daemon::Summary, daemon::DaemonError>>;
 
 /// The daemon, its stop and its ground link's address.
@@ -260,7 +268,7 @@ async fn blimp_unusable_parameters_refuse_the_start_naming_them() {
         let mut p = params();
         p.insert(name.into(), value);
         let mut fc = FakeBlimp::open(p).await;
-        let (_stop, task, _) = spawn(blimp_config(fc.link.local_addr().unwrap())).await;
+        let (_stop, task, _) = spawn(fake_blimp_config(fc.link.local_addr().unwrap())).await;
         step_until(&mut fc, CRUISE_Z, 500, |_| task.is_finished()).await;
         assert!(task.is_finished(), "{name}: the daemon did not refuse");
         let e = task.await.unwrap().unwrap_err().to_string();
@@ -275,7 +283,7 @@ async fn blimp_unusable_parameters_refuse_the_start_naming_them() {
 #[tokio::test]
 async fn blimp_flies_on_overrides_from_the_gcs_sysid_and_a_mode_switch_releases_once() {
     let mut fc = FakeBlimp::open(params()).await;
-    let (stop, task, _) = spawn(blimp_config(fc.link.local_addr().unwrap())).await;
+    let (stop, task, _) = spawn(fake_blimp_config(fc.link.local_addr().unwrap())).await;
     // One metre below the cruise height: the height loop climbs.
     let z = CRUISE_Z + 1.0;
     until_flying(&mut fc, z, 30, &task).await;
@@ -327,7 +335,7 @@ async fn blimp_flies_on_overrides_from_the_gcs_sysid_and_a_mode_switch_releases_
 #[tokio::test]
 async fn blimp_pilot_override_from_a_station_ends_the_flight_without_a_release() {
     let mut fc = FakeBlimp::open(params()).await;
-    let (stop, task, gcs_addr) = spawn(blimp_config(fc.link.local_addr().unwrap())).await;
+    let (stop, task, gcs_addr) = spawn(fake_blimp_config(fc.link.local_addr().unwrap())).await;
     let gcs = Gcs::open(gcs_addr).await;
     until_flying(&mut fc, CRUISE_Z, 10, &task).await;
     // The pilot's station (system 255, component 190) overrides the pitch through the daemon.

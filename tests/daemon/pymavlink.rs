@@ -193,21 +193,13 @@ async fn operators_destinations_addressed_to_the_vehicle_are_flown_at_once() {
     let py = python();
     assert!(py.exists(), "{}", py.display());
     for tool in ["mavproxy-wp", "qgc-upload", "qgc-goto"] {
-        let (dir, policy) = private_policy();
-        // The paper mission on the Earth, so that latitudes and longitudes place points: the
-        // SITL and the daemon fly the same sited copy.
-        let sited = sited_mission(dir.path());
-        let site = leeway::mission::load(&sited).unwrap().site.unwrap();
+        let (_dir, policy) = private_policy();
+        // The paper mission as shipped, on the Earth by its site: latitudes and longitudes
+        // place points.
+        let site = mission().site.expect("the paper mission has a site");
         let (lat, lon) = site.to_geodetic(NEW_GOAL);
-        let sitl = start_sitl_on(&sited, "I", 5.0, &[]).await;
-        let daemon = start_daemon(fly_config(
-            sitl.addr,
-            RawFlyConfig {
-                mission: Some(sited.clone()),
-                ..with_policy(&policy)
-            },
-        ))
-        .await;
+        let sitl = start_sitl("I", 5.0).await;
+        let daemon = start_daemon(fly_config(sitl.addr, with_policy(&policy))).await;
         let port = daemon.gcs_addr.port();
         let args: Vec<String> = [
             "--port".to_string(),

@@ -95,6 +95,19 @@ async fn upload_item(gcs: &mut Gcs, item: MavMessage) -> Option<MavMissionResult
     result
 }
 
+/// Upload a one-item mission to the paper mission's local `p` as a latitude and longitude
+/// (`MAV_FRAME_GLOBAL_RELATIVE_ALT`, through its site), as QGroundControl would.
+async fn upload_global(gcs: &mut Gcs, p: [f64; 2]) -> Option<MavMissionResult> {
+    let (lat, lon) = mission().site.expect("a site").to_geodetic(p);
+    let mut item = waypoint(0, p);
+    if let MavMessage::MISSION_ITEM_INT(i) = &mut item {
+        i.frame = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
+        i.x = (lat * 1e7).round() as i32;
+        i.y = (lon * 1e7).round() as i32;
+    }
+    upload_item(gcs, item).await
+}
+
 /// The destination a download gives (`MISSION_REQUEST_LIST`, then item 0), local m to 0.1 m
 /// (a site's latitude and longitude, 1e-7 degrees, are a centimetre).
 async fn download(gcs: &mut Gcs) -> [f64; 2] {
@@ -342,7 +355,7 @@ async fn a_replan_mid_flight_reaches_the_new_goal_and_a_restart_flies_it_again()
         gcs.statustexts()
     );
     assert_eq!(
-        upload(&mut gcs, NEW_GOAL).await,
+        upload_global(&mut gcs, NEW_GOAL).await,
         Some(MavMissionResult::MAV_MISSION_ACCEPTED)
     );
     assert!(

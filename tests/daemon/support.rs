@@ -28,14 +28,18 @@ pub fn mission_path() -> PathBuf {
     repo().join("mission/paper-hills.toml")
 }
 
-/// The paper mission's text without a `[site]` (it ships without one; a `[site]` would be
-/// its last table): a mission whose frame is the flight controller's local frame.
+/// The paper mission's text without its `[site]` (its last table): a mission whose frame is
+/// the flight controller's local frame.
 pub fn mission_text_without_site() -> String {
     let t = std::fs::read_to_string(mission_path()).unwrap();
-    match t.find("\n[site]\n") {
-        Some(at) => format!("{}\n", t[..at].trim_end()),
-        None => t,
-    }
+    let at = t
+        .find("\n[site]\n")
+        .expect("the paper mission ends with its [site]");
+    assert!(
+        !t[at + 1..].trim_end().contains("\n["),
+        "the [site] is the paper mission's last table"
+    );
+    format!("{}\n", t[..at].trim_end())
 }
 
 /// [`mission_text_without_site`] as `dir/paper-hills-local.toml` (the shared policy fits it:
@@ -46,16 +50,12 @@ pub fn siteless_mission(dir: &Path) -> PathBuf {
     p
 }
 
-/// The site the tests of global destinations anchor the paper mission at: 35 N, 136 E, where
-/// the SITL puts its EKF origin by default.
-pub const TEST_SITE: &str = "\n[site]\nlat_deg = 35.0\nlon_deg = 136.0\n";
-
-/// The paper mission anchored at [`TEST_SITE`], as `dir/paper-hills-site.toml` (the shared
-/// policy fits it: a site is not in the digest).
-pub fn sited_mission(dir: &Path) -> PathBuf {
-    let p = dir.join("paper-hills-site.toml");
-    std::fs::write(&p, mission_text_without_site() + TEST_SITE).unwrap();
-    p
+/// [`siteless_mission`] written once per test process: the mission for the fake flight
+/// controllers that send no EKF origin (they test links, timing and profiles in the FC's
+/// local frame; a mission with a site would wait for an origin they never send).
+pub fn local_mission_path() -> &'static Path {
+    static P: OnceLock<PathBuf> = OnceLock::new();
+    P.get_or_init(|| siteless_mission(&tempfile::tempdir().unwrap().keep()))
 }
 
 pub fn mission() -> Mission {

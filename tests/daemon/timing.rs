@@ -30,9 +30,13 @@ async fn positions_superseded_before_the_control_loop_runs_are_counted() {
     let fc = UdpLink::open(&"udpin:127.0.0.1:0".parse().unwrap(), LinkConfig::new(1, 1))
         .await
         .unwrap();
+    // A fake FC with no EKF origin: the paper mission in its local frame (no site).
     let daemon = start_daemon(fly_config(
         fc.local_addr().unwrap(),
-        RawFlyConfig::default(),
+        RawFlyConfig {
+            mission: Some(local_mission_path().to_path_buf()),
+            ..Default::default()
+        },
     ))
     .await;
     // The daemon's first heartbeat tells us where it is.
