@@ -401,6 +401,7 @@ async fn blimp_profile_of_our_sitl_is_flown_to_the_goal_on_overrides() {
     let mut at: Option<([f64; 2], f64)> = None;
     let mut min_agl = f64::INFINITY;
     let terrain = mission().terrain;
+    let frame = sitl_frame(&mission());
     let policy = policy();
     let sticks = ardupilot::check(
         &leeway_sitl::vehicle::blimp::default_params(),
@@ -421,9 +422,11 @@ async fn blimp_profile_of_our_sitl_is_flown_to_the_goal_on_overrides() {
                 at = at.map(|(p, _)| (p, a.yaw as f64));
             }
             if let MavMessage::LOCAL_POSITION_NED(l) = m {
-                let ground = leeway::terrain::HeightMap::height(&terrain, l.x as f64, l.y as f64);
-                min_agl = min_agl.min(-(l.z as f64) - ground);
-                at = Some(([l.x as f64, l.y as f64], at.map_or(f64::NAN, |(_, y)| y)));
+                // The SITL's local frame, placed in the mission's by its EKF origin.
+                let [x, y, z] = frame.to_mission([l.x as f64, l.y as f64, l.z as f64]);
+                let ground = leeway::terrain::HeightMap::height(&terrain, x, y);
+                min_agl = min_agl.min(-z - ground);
+                at = Some(([x, y], at.map_or(f64::NAN, |(_, y)| y)));
             }
             is_text(m, "goal reached")
                 || is_text(m, "hold:")
@@ -548,11 +551,22 @@ async fn leeway_profile_without_a_wind_report_flies_on_the_companion_estimate() 
         "{texts:?}"
     );
     // Within the grace time at engaging the FC's wind is not yet decided (no source said);
-    // once it is ready the estimate is announced, once.
+    // an engaging after it (the mission has a site: the start waits for the EKF origin, which
+    // at 15x can take longer than the grace's 2 s of vehicle time) first says the designated
+    // wind alone is flown. Once it is ready the estimate is announced, once.
     let src: Vec<&String> = texts.iter().filter(|t| t.contains("wind source")).collect();
-    assert_eq!(src, ["leeway: wind source: estimate"], "{texts:?}");
+    let estimate = "leeway: wind source: estimate";
+    assert!(
+        src == [estimate] || src == ["leeway: wind source: designated only", estimate],
+        "{texts:?}"
+    );
     let values: Vec<f32> = gcs.named("lw_wsrc").iter().map(|v| v.1).collect();
-    assert_eq!(values, [2.0]);
+    assert_eq!(
+        values.iter().filter(|v| **v == 2.0).count(),
+        1,
+        "{values:?}"
+    );
+    assert_eq!(values.last(), Some(&2.0), "{values:?}");
     // Every decision had a finite wind to decide with (designated first, then estimated).
     let winds: Vec<[f64; 2]> = summary.decisions.iter().map(|d| d.measured.wind).collect();
     assert!(winds.iter().flatten().all(|w| w.is_finite()), "{winds:?}");

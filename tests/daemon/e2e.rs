@@ -6,7 +6,6 @@ use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
 use leeway::link::messages::command_long;
 use leeway::pilot::decision::{decide, Rule};
-use leeway::pilot::frames::{FrameMap, Geodetic};
 use leeway::pilot::phase::{HoldReason, Phase};
 
 /// Fly `start` to the end; returns the daemon's summary and what the ground station saw.
@@ -191,20 +190,9 @@ fn check_flight(summary: &leeway::daemon::Summary, gcs: &Gcs) {
     let m = mission();
     let p = policy();
     let problem = p.problem(&m).unwrap();
-    // The mission has a site: the daemon places the FC's local positions in it through the
-    // EKF origin the SITL reports, its anchor at the terrain's height there (as MAVLink
-    // carries it: 1e-7 degrees, millimetres), with the same arithmetic as here.
-    let site = m.site.expect("the paper mission has a site");
-    let (lat, lon, alt) = Geodetic {
-        lat_deg: site.lat_deg,
-        lon_deg: site.lon_deg,
-        alt_m: m.terrain.height(0.0, 0.0),
-    }
-    .to_mavlink();
-    let frame = FrameMap::Site {
-        site,
-        origin: Geodetic::from_mavlink(lat, lon, alt),
-    };
+    // The mission has a site: the daemon places the SITL's local positions in it through
+    // the EKF origin the SITL reports, with the same arithmetic as here.
+    let frame = sitl_frame(&m);
     // The measured position and wind of each decision are exactly (f32 for f32, through
     // the frame) those of a
     // LOCAL_POSITION_NED and a WIND_COV in the daemon's tlog stamped at or before the
@@ -221,10 +209,10 @@ fn check_flight(summary: &leeway::daemon::Summary, gcs: &Gcs) {
         let recent_wind = |t: u32| t <= ms + 100 && t + 5000 >= ms;
         let pos_ok = gcs.logged.iter().any(|m| {
             matches!(m, MavMessage::LOCAL_POSITION_NED(l)
-                if recent(l.time_boot_ms) && {
-                    let [x, y, _] = frame.to_mission([l.x as f64, l.y as f64, l.z as f64]);
-                    (x, y) == (rec.measured.x, rec.measured.y)
-                })
+            if recent(l.time_boot_ms) && {
+                let [x, y, _] = frame.to_mission([l.x as f64, l.y as f64, l.z as f64]);
+                (x, y) == (rec.measured.x, rec.measured.y)
+            })
         });
         assert!(pos_ok, "decision at {ms} ms: position {:?}", rec.measured);
         let wind_ok = gcs.logged.iter().any(|m| {

@@ -168,9 +168,11 @@ fn vehicle_position(time_boot_ms: u32, x: f32) -> Vec<u8> {
 async fn a_vehicle_that_restarts_or_loses_its_position_is_stood_down_and_told() {
     // At 5x, not 20x: on a loaded machine a 20x SITL answered the arming requests too late
     // for their three tries (2 s of vehicle time apart: 0.1 s of wall time) in CI-like runs.
-    let sitl = start_sitl("II", 5.0).await;
+    // The reports injected below are a fake FC's, in its local frame: the mission without
+    // its site.
+    let sitl = start_local_sitl("II", 5.0).await;
     let relay = Relay::start(sitl.addr).await;
-    let daemon = start_daemon(fly_config(relay.front, RawFlyConfig::default())).await;
+    let daemon = start_daemon(local_fly_config(relay.front)).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
     assert!(
         gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))

@@ -3,7 +3,6 @@
 //! each (`held vehicle: …`), and nothing is sent to the vehicle for it.
 
 use crate::support::*;
-use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
 use leeway::terrain::HeightMap;
 use std::sync::atomic::Ordering;
@@ -74,9 +73,11 @@ async fn report_until(
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_held_vehicle_leaving_the_area_or_sinking_to_the_ground_is_said_once_and_left_alone() {
-    let sitl = start_sitl("II", 20.0).await;
+    // The reports injected below are a fake FC's, in its local frame: the mission without
+    // its site.
+    let sitl = start_local_sitl("II", 20.0).await;
     let relay = Relay::start(sitl.addr).await;
-    let daemon = start_daemon(fly_config(relay.front, RawFlyConfig::default())).await;
+    let daemon = start_daemon(local_fly_config(relay.front)).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
     assert!(
         gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))

@@ -316,7 +316,17 @@ async fn a_refused_arm_is_reported_with_the_vehicles_reason_and_not_retried() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_vehicle_that_never_answers_is_asked_a_bounded_number_of_times() {
     let mut f = Flight::new("I", &[], RawFlyConfig::default()).await;
-    // The daemon's commands never reach the vehicle (the SITL streams by default, so its
+    // The daemon has the vehicle's EKF origin (the mission has a site; it is asked for with a
+    // command, which the deaf relay would drop too) ...
+    let origin = "leeway: EKF origin at";
+    if !f.gcs.statustexts().iter().any(|t| t.contains(origin)) {
+        assert!(
+            f.gcs.until(20.0, |m| is_text(m, origin)).await,
+            "{:?}",
+            f.gcs.statustexts()
+        );
+    }
+    // ... then its commands never reach the vehicle (the SITL streams by default, so its
     // stream requests are not missed).
     f.relay.deaf.store(true, Ordering::Relaxed);
     let started = Instant::now();

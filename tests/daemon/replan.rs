@@ -431,12 +431,17 @@ async fn a_replan_mid_flight_reaches_the_new_goal_and_a_restart_flies_it_again()
     assert_eq!(cell(last), cell(NEW_GOAL), "ended at {last:?}: {texts:?}");
 }
 
+/// The newest position the SITL reported, in the mission's frame (through its EKF origin).
 fn last_position(gcs: &Gcs) -> [f64; 2] {
+    let frame = sitl_frame(&mission());
     gcs.seen
         .iter()
         .rev()
         .find_map(|(_, m)| match m {
-            MavMessage::LOCAL_POSITION_NED(p) => Some([f64::from(p.x), f64::from(p.y)]),
+            MavMessage::LOCAL_POSITION_NED(p) => {
+                let [x, y, _] = frame.to_mission([p.x, p.y, p.z].map(f64::from));
+                Some([x, y])
+            }
             _ => None,
         })
         .expect("a position")

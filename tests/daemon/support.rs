@@ -58,6 +58,44 @@ pub fn local_mission_path() -> &'static Path {
     P.get_or_init(|| siteless_mission(&tempfile::tempdir().unwrap().keep()))
 }
 
+/// The SITL of [`local_mission_path`] (the paper mission without its site) from `start`,
+/// and the daemon's config for it: for the tests that inject the vehicle's position reports
+/// themselves (a fake FC's, in its local frame, with no `GLOBAL_POSITION_INT` beside them).
+pub async fn start_local_sitl(start: &str, speedup: f64) -> Sitl {
+    start_sitl_on(local_mission_path(), start, speedup, &[]).await
+}
+
+/// [`fly_config`] flying [`local_mission_path`].
+pub fn local_fly_config(fc: SocketAddr) -> FlyConfig {
+    fly_config(
+        fc,
+        RawFlyConfig {
+            mission: Some(local_mission_path().to_path_buf()),
+            ..Default::default()
+        },
+    )
+}
+
+/// The frame the bundled SITL puts a mission with a site in: its EKF origin at the site's
+/// anchor at the terrain's height there, as MAVLink carries it (1e-7 degrees, millimetres)
+/// and the daemon takes it: the daemon's own arithmetic turns the SITL's local positions into
+/// the mission's with it (`FrameMap::to_mission`).
+pub fn sitl_frame(m: &Mission) -> leeway::pilot::frames::FrameMap {
+    use leeway::pilot::frames::{FrameMap, Geodetic};
+    use leeway::terrain::HeightMap;
+    let site = m.site.expect("a mission with a site");
+    let (lat, lon, alt) = Geodetic {
+        lat_deg: site.lat_deg,
+        lon_deg: site.lon_deg,
+        alt_m: m.terrain.height(0.0, 0.0),
+    }
+    .to_mavlink();
+    FrameMap::Site {
+        site,
+        origin: Geodetic::from_mavlink(lat, lon, alt),
+    }
+}
+
 pub fn mission() -> Mission {
     leeway::mission::load(&mission_path()).unwrap()
 }

@@ -3,7 +3,6 @@
 //! (`Summary::telemetry_superseded`), so a setpoint gap can be told from a daemon bug.
 
 use crate::support::*;
-use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
 use leeway::link::{frame, LinkConfig, MavHeader, UdpLink};
 use std::time::Duration;
@@ -31,14 +30,7 @@ async fn positions_superseded_before_the_control_loop_runs_are_counted() {
         .await
         .unwrap();
     // A fake FC with no EKF origin: the paper mission in its local frame (no site).
-    let daemon = start_daemon(fly_config(
-        fc.local_addr().unwrap(),
-        RawFlyConfig {
-            mission: Some(local_mission_path().to_path_buf()),
-            ..Default::default()
-        },
-    ))
-    .await;
+    let daemon = start_daemon(local_fly_config(fc.local_addr().unwrap())).await;
     // The daemon's first heartbeat tells us where it is.
     let peer = tokio::time::timeout(Duration::from_secs(20), fc.recv())
         .await
