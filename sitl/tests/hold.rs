@@ -103,49 +103,25 @@ fn texts(out: &[Outgoing]) -> Vec<String> {
         .collect()
 }
 
-/// Step `seconds`; the texts said and the farthest the vehicle was from `point` after
-/// `settle` seconds.
-fn run(
-    ap: &mut Autopilot<Simulator>,
-    seconds: f64,
-    settle: f64,
-    point: [f64; 3],
-) -> (Vec<String>, f64) {
-    let n = (seconds / ap.plant().dt()).round() as u64;
-    let t0 = ap.plant().time_s();
-    let (mut said, mut worst) = (Vec::new(), 0.0f64);
-    let mut out = Vec::new();
-    for _ in 0..n {
-        ap.step(&mut out);
-        said.extend(texts(&out));
-        out.clear();
-        let o = ap.plant().observe();
-        if o.time_s - t0 >= settle {
-            let d = (o.position_ned[0] - point[0]).hypot(o.position_ned[1] - point[1]);
-            worst = worst.max(d);
-        }
-    }
-    (said, worst)
-}
-
 #[test]
 fn on_its_mast_until_armed_the_vehicle_does_not_move() {
     let mut ap = vehicle(0.4);
     let before = ap.plant().observe();
-    let (said, worst) = run(&mut ap, 60.0, 0.0, before.position_ned);
+    let (said, worst, turned) = run(&mut ap, 60.0, before.position_ned, before.attitude_rpy[2]);
     let after = ap.plant().observe();
     assert_eq!(after.position_ned, before.position_ned);
     assert_eq!(after.attitude_rpy, before.attitude_rpy);
     assert_eq!(after.velocity_ned, [0.0; 3]);
-    assert_eq!(worst, 0.0);
+    assert_eq!((worst, turned), (0.0, 0.0));
     assert!(said.is_empty(), "{said:?}");
     // The vane on the mast reads the wind.
     assert!((after.wind_ned[0] - 0.4).abs() < 1e-9, "{after:?}");
     assert!(after.time_s > 59.9);
 }
 
-/// The heading farthest from `yaw0` over `seconds`, degrees, and the farthest from `point`.
-fn run_heading(
+/// Step `seconds`: the texts said, the farthest the vehicle was from `point`, m, and from
+/// the heading `yaw0`, degrees.
+fn run(
     ap: &mut Autopilot<Simulator>,
     seconds: f64,
     point: [f64; 3],
@@ -181,8 +157,8 @@ fn a_hold_in_a_wind_below_the_airspeed_stays_within_a_few_metres_on_its_heading(
         // Armed in hold (the mode it boots in): off the mast moving with the air, it is
         // carried off a little before its thrust stops it, then comes back and stays.
         assert!(arm(&mut ap).contains(&"armed".to_string()));
-        let (said, first, turned_first) = run_heading(&mut ap, 200.0, point, yaw0);
-        let (said_later, worst, turned) = run_heading(&mut ap, 400.0, point, yaw0);
+        let (said, first, turned_first) = run(&mut ap, 200.0, point, yaw0);
+        let (said_later, worst, turned) = run(&mut ap, 400.0, point, yaw0);
         let o = ap.plant().observe();
         eprintln!(
             "0.6 m/s towards {towards}: authority {:.2} / {:.2} m/s; farthest {first:.1} m at first, {worst:.2} m over the next 400 s; heading within {:.2} deg, then {turned:.2}; height {:.2} m",
@@ -214,7 +190,7 @@ fn a_hold_in_a_wind_above_the_airspeed_drifts_and_says_so() {
     let o0 = ap.plant().observe();
     let (point, yaw0) = (o0.position_ned, o0.attitude_rpy[2]);
     arm(&mut ap);
-    let (said, _, turned) = run_heading(&mut ap, 300.0, point, yaw0);
+    let (said, _, turned) = run(&mut ap, 300.0, point, yaw0);
     let o = ap.plant().observe();
     let drift = point[1] - o.position_ned[1];
     eprintln!(
@@ -237,7 +213,7 @@ fn a_cross_wind_drifts_a_hold_that_keeps_its_heading_and_says_so() {
     let o0 = ap.plant().observe();
     let (point, yaw0) = (o0.position_ned, o0.attitude_rpy[2]);
     arm(&mut ap);
-    let (said, _, turned) = run_heading(&mut ap, 300.0, point, yaw0);
+    let (said, _, turned) = run(&mut ap, 300.0, point, yaw0);
     let o = ap.plant().observe();
     let drift = o.position_ned[0] - point[0];
     eprintln!("0.4 m/s across: drifted {drift:.0} m north in 300 s, heading within {turned:.2} deg; said {said:?}");

@@ -15,12 +15,13 @@ use leeway_sitl::cli::{serve, settings, simulator, SitlArgs};
 use std::time::Duration;
 use tokio::sync::oneshot;
 
+const MISSION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../mission/paper-hills.toml");
+
 fn args(extra: &[&str]) -> SitlArgs {
-    let mission = concat!(env!("CARGO_MANIFEST_DIR"), "/../mission/paper-hills.toml");
     let mut a = vec![
         "leeway-sitl",
         "--mission",
-        mission,
+        MISSION,
         "--start",
         "I",
         "--listen",
@@ -53,7 +54,15 @@ async fn the_6dof_airship_turns_holds_height_and_measures_the_wind() {
     let gcs = client(server, 255).await;
     gcs.send_to(server, &gcs_heartbeat()).await.unwrap();
 
-    // Boots at start I (95, 5), heading 180°, 5 m above the 5.85 m of ground there.
+    // Boots at start I (95, 5), heading 180°, 5 m above the 5.85 m of ground there: 10.85 m
+    // in the mission, which has a site, so the flight controller's local frame is about its
+    // EKF origin at the anchor, on the ground there (z is down from that height).
+    let origin_alt = {
+        use leeway::terrain::HeightMap;
+        let m = leeway::mission::load(std::path::Path::new(MISSION)).unwrap();
+        m.terrain.height(0.0, 0.0)
+    };
+    let cruise = 10.85 - origin_alt;
     let pos = wait_for(&gcs, 2000, |m| match m {
         MavMessage::LOCAL_POSITION_NED(p) => Some(p.clone()),
         _ => None,
@@ -64,7 +73,7 @@ async fn the_6dof_airship_turns_holds_height_and_measures_the_wind() {
         (pos.x - 95.0).abs() < 0.5 && (pos.y - 5.0).abs() < 0.5,
         "{pos:?}"
     );
-    assert!((-pos.z - 10.85).abs() < 0.3, "height {}", -pos.z);
+    assert!((-pos.z as f64 - cruise).abs() < 0.3, "height {}", -pos.z);
 
     let ok = MavResult::MAV_RESULT_ACCEPTED;
     assert_eq!(
@@ -81,7 +90,7 @@ async fn the_6dof_airship_turns_holds_height_and_measures_the_wind() {
     let sp = BodySetpoint {
         surge_mps: 1.0,
         yaw_rate_rad_s: 0.03,
-        z_ned_m: -10.85,
+        z_ned_m: -cruise,
     };
     let msg = MavMessage::SET_POSITION_TARGET_LOCAL_NED(setpoint::encode(&sp, 0, 1, 1));
     let (mut yawspeed, mut wind, mut z, mut t) = (Vec::new(), None, 0.0, 0.0);
@@ -142,5 +151,5 @@ async fn the_6dof_airship_turns_holds_height_and_measures_the_wind() {
     // The measured wind is the uniform 0.4 m/s towards north; the height holds within 1 m.
     let (wx, wy) = wind.expect("WIND_COV");
     assert!((wx - 0.4).abs() < 1e-3 && wy.abs() < 1e-3, "wind {wx} {wy}");
-    assert!((-z - 10.85).abs() < 1.5, "height {}", -z);
+    assert!((-z - cruise).abs() < 1.5, "height {}", -z);
 }
