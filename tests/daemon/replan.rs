@@ -95,6 +95,19 @@ async fn upload_item(gcs: &mut Gcs, item: MavMessage) -> Option<MavMissionResult
     result
 }
 
+/// Upload a one-item mission to the paper mission's local `p` as a latitude and longitude
+/// (`MAV_FRAME_GLOBAL_RELATIVE_ALT`, through its site), as QGroundControl would.
+async fn upload_global(gcs: &mut Gcs, p: [f64; 2]) -> Option<MavMissionResult> {
+    let (lat, lon) = mission().site.expect("a site").to_geodetic(p);
+    let mut item = waypoint(0, p);
+    if let MavMessage::MISSION_ITEM_INT(i) = &mut item {
+        i.frame = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
+        i.x = (lat * 1e7).round() as i32;
+        i.y = (lon * 1e7).round() as i32;
+    }
+    upload_item(gcs, item).await
+}
+
 /// The destination a download gives (`MISSION_REQUEST_LIST`, then item 0), local m to 0.1 m
 /// (a site's latitude and longitude, 1e-7 degrees, are a centimetre).
 async fn download(gcs: &mut Gcs) -> [f64; 2] {
@@ -342,7 +355,7 @@ async fn a_replan_mid_flight_reaches_the_new_goal_and_a_restart_flies_it_again()
         gcs.statustexts()
     );
     assert_eq!(
-        upload(&mut gcs, NEW_GOAL).await,
+        upload_global(&mut gcs, NEW_GOAL).await,
         Some(MavMissionResult::MAV_MISSION_ACCEPTED)
     );
     assert!(
@@ -418,12 +431,17 @@ async fn a_replan_mid_flight_reaches_the_new_goal_and_a_restart_flies_it_again()
     assert_eq!(cell(last), cell(NEW_GOAL), "ended at {last:?}: {texts:?}");
 }
 
+/// The newest position the SITL reported, in the mission's frame (through its EKF origin).
 fn last_position(gcs: &Gcs) -> [f64; 2] {
+    let frame = sitl_frame(&mission());
     gcs.seen
         .iter()
         .rev()
         .find_map(|(_, m)| match m {
-            MavMessage::LOCAL_POSITION_NED(p) => Some([f64::from(p.x), f64::from(p.y)]),
+            MavMessage::LOCAL_POSITION_NED(p) => {
+                let [x, y, _] = frame.to_mission([p.x, p.y, p.z].map(f64::from));
+                Some([x, y])
+            }
             _ => None,
         })
         .expect("a position")

@@ -28,14 +28,18 @@ pub fn mission_path() -> PathBuf {
     repo().join("mission/paper-hills.toml")
 }
 
-/// The paper mission's text without a `[site]` (it ships without one; a `[site]` would be
-/// its last table): a mission whose frame is the flight controller's local frame.
+/// The paper mission's text without its `[site]` (its last table): a mission whose frame is
+/// the flight controller's local frame.
 pub fn mission_text_without_site() -> String {
     let t = std::fs::read_to_string(mission_path()).unwrap();
-    match t.find("\n[site]\n") {
-        Some(at) => format!("{}\n", t[..at].trim_end()),
-        None => t,
-    }
+    let at = t
+        .find("\n[site]\n")
+        .expect("the paper mission ends with its [site]");
+    assert!(
+        !t[at + 1..].trim_end().contains("\n["),
+        "the [site] is the paper mission's last table"
+    );
+    format!("{}\n", t[..at].trim_end())
 }
 
 /// [`mission_text_without_site`] as `dir/paper-hills-local.toml` (the shared policy fits it:
@@ -46,16 +50,50 @@ pub fn siteless_mission(dir: &Path) -> PathBuf {
     p
 }
 
-/// The site the tests of global destinations anchor the paper mission at: 35 N, 136 E, where
-/// the SITL puts its EKF origin by default.
-pub const TEST_SITE: &str = "\n[site]\nlat_deg = 35.0\nlon_deg = 136.0\n";
+/// [`siteless_mission`] written once per test process: the mission for the fake flight
+/// controllers that send no EKF origin (they test links, timing and profiles in the FC's
+/// local frame; a mission with a site would wait for an origin they never send).
+pub fn local_mission_path() -> &'static Path {
+    static P: OnceLock<PathBuf> = OnceLock::new();
+    P.get_or_init(|| siteless_mission(&tempfile::tempdir().unwrap().keep()))
+}
 
-/// The paper mission anchored at [`TEST_SITE`], as `dir/paper-hills-site.toml` (the shared
-/// policy fits it: a site is not in the digest).
-pub fn sited_mission(dir: &Path) -> PathBuf {
-    let p = dir.join("paper-hills-site.toml");
-    std::fs::write(&p, mission_text_without_site() + TEST_SITE).unwrap();
-    p
+/// The SITL of [`local_mission_path`] (the paper mission without its site) from `start`,
+/// and the daemon's config for it: for the tests that inject the vehicle's position reports
+/// themselves (a fake FC's, in its local frame, with no `GLOBAL_POSITION_INT` beside them).
+pub async fn start_local_sitl(start: &str, speedup: f64) -> Sitl {
+    start_sitl_on(local_mission_path(), start, speedup, &[]).await
+}
+
+/// [`fly_config`] flying [`local_mission_path`].
+pub fn local_fly_config(fc: SocketAddr) -> FlyConfig {
+    fly_config(
+        fc,
+        RawFlyConfig {
+            mission: Some(local_mission_path().to_path_buf()),
+            ..Default::default()
+        },
+    )
+}
+
+/// The frame the bundled SITL puts a mission with a site in: its EKF origin at the site's
+/// anchor at the terrain's height there, as MAVLink carries it (1e-7 degrees, millimetres)
+/// and the daemon takes it: the daemon's own arithmetic turns the SITL's local positions into
+/// the mission's with it (`FrameMap::to_mission`).
+pub fn sitl_frame(m: &Mission) -> leeway::pilot::frames::FrameMap {
+    use leeway::pilot::frames::{FrameMap, Geodetic};
+    use leeway::terrain::HeightMap;
+    let site = m.site.expect("a mission with a site");
+    let (lat, lon, alt) = Geodetic {
+        lat_deg: site.lat_deg,
+        lon_deg: site.lon_deg,
+        alt_m: m.terrain.height(0.0, 0.0),
+    }
+    .to_mavlink();
+    FrameMap::Site {
+        site,
+        origin: Geodetic::from_mavlink(lat, lon, alt),
+    }
 }
 
 pub fn mission() -> Mission {
