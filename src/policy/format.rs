@@ -1,10 +1,10 @@
-//! The policy file's byte layout, version 2. All numbers little-endian; `f64` is IEEE 754
+//! The policy file's byte layout, version 3. All numbers little-endian; `f64` is IEEE 754
 //! binary64, `u32`/`u64` unsigned.
 //!
 //! ```text
 //! offset  size      field
 //! 0       8         magic "LEEWAYPL"
-//! 8       4         format version u32 (= 2)
+//! 8       4         format version u32 (= 3)
 //! 12      8         total file length u64, checksum included
 //! 20      32        SHA-256 digest of the canonical mission
 //! 52      80        grid: x, y, ψ (°), ψ̇ (°/s) axes, each lo f64, hi f64, n u32
@@ -17,23 +17,37 @@
 //! 266     8         goal x-y cell: ix u32, iy u32
 //! 274     9         steepness: vehicle.climb_mps f64 (m/s), rewards.steep_rule u8
 //!                   (0 paper, 1 climb, 2 both)
-//! 283     16·nx·ny  designated wind per x-y cell [fx, fy] f64, order ix*ny + iy
+//! 283     1         vertical wind: u8, 0 none (a horizontal wind), 1 the w section follows
+//! 284     16·nx·ny  designated wind per x-y cell [fx, fy] f64, order ix*ny + iy
+//! ...     8·nx·ny   only with vertical wind 1: its vertical part w (m/s, up) per x-y cell
+//!                   f64, same order
 //! ...     nx·ny     obstacle mask per x-y cell, u8 0 or 1
 //! ...     8·N       V(s) f64, state-index order, N = nx·ny·nψ·nψ̇
 //! ...     N         action i8 (-1, 0, +1), state-index order
 //! end-4   4         CRC-32 (IEEE) of every byte before it
 //! ```
 //!
-//! Kind 3 (`flow`) came after version 2 without a new version: the layout is unchanged, and
-//! a build from before it refuses such a file naming the kind. The flow wind's vertical part
-//! is not in the file (the per-cell section holds `[fx, fy]` only).
+//! The vertical wind is what the flight needs to judge the climb check as the plan did: the
+//! daemon's decisions, its replans for a new destination and the eval's flights read it from
+//! here (they have the policy, not the wind rule's inputs). The paper's rules (kinds 1 and 2)
+//! are horizontal and are written with vertical wind 0, so their files grow by one byte and
+//! nothing else; a flow policy (kind 3) carries its w. The section is absent rather than zero
+//! so that "no vertical wind" and "a vertical wind that happens to be 0" stay two things, each
+//! with one encoding.
 //!
-//! Version 1 is the same without the steepness block (the per-cell sections start at 274). It
-//! was written before the climb check existed, so every version-1 policy was planned with the
-//! paper's rule; it is read with `steep_rule` paper and `climb_mps` at its default
-//! ([`crate::mission::Vehicle::DEFAULT_CLIMB_MPS`], which the paper's rule does not read), and
-//! [`PolicyMeta::format_version`] says it came from version 1. Writing always writes the current
-//! version.
+//! Older versions are read, and written back as version 3:
+//! - Version 2 is version 3 without the vertical-wind byte and section (the per-cell sections
+//!   start at 283). It is read as a horizontal wind. For kinds 0-2 that is what it was
+//!   planned with. A version-2 flow policy (kind 3, written after the flow rule landed and
+//!   before this version) was planned with a w it did not store: it is read with w = 0, as it
+//!   was flown then, and [`super::info`] says so (re-plan it to carry its w).
+//! - Version 1 is version 2 without the steepness block (the per-cell sections start at 274).
+//!   It was written before the climb check existed, so every version-1 policy was planned with
+//!   the paper's rule; it is read with `steep_rule` paper and `climb_mps` at its default
+//!   ([`crate::mission::Vehicle::DEFAULT_CLIMB_MPS`], which the paper's rule does not read).
+//!
+//! [`PolicyMeta::format_version`] says which version a policy was read in. Any other version
+//! is refused naming it and the versions this build reads (bytes 8-11).
 //!
 //! CRC-32 detects every error of up to three bits in files up to 11 KiB and any burst up to 32
 //! bits; beyond that a random corruption passes with probability 2⁻³². The checksum guards
@@ -48,26 +62,39 @@ use crate::wind::WindRule;
 
 pub const MAGIC: [u8; 8] = *b"LEEWAYPL";
 /// The version this build writes.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 /// The oldest version this build reads.
 pub const OLDEST_VERSION: u32 = 1;
-/// Bytes before the per-cell sections (version 2).
-pub const HEADER_LEN: usize = 283;
+/// Bytes before the per-cell sections (version 3).
+pub const HEADER_LEN: usize = 284;
+/// Bytes before the per-cell sections in version 2 (no vertical-wind byte).
+pub const HEADER_LEN_V2: usize = 283;
 /// Bytes before the per-cell sections in version 1 (no steepness block).
 pub const HEADER_LEN_V1: usize = 274;
 /// Magic, version and length: what must be readable to say anything about a file.
 pub const PREAMBLE_LEN: usize = 20;
 pub const CHECKSUM_LEN: usize = 4;
 
-/// File length for a grid with `xy` x-y cells and `n` states.
-pub fn file_len(xy: usize, n: usize) -> usize {
-    HEADER_LEN + 17 * xy + 9 * n + CHECKSUM_LEN
+/// File length for a grid with `xy` x-y cells and `n` states, with or without the vertical
+/// wind section.
+pub fn file_len(xy: usize, n: usize, vertical: bool) -> usize {
+    HEADER_LEN + (17 + if vertical { 8 } else { 0 }) * xy + 9 * n + CHECKSUM_LEN
+}
+
+/// The header length of a version this build reads.
+fn header_len(version: u32) -> usize {
+    match version {
+        1 => HEADER_LEN_V1,
+        2 => HEADER_LEN_V2,
+        _ => HEADER_LEN,
+    }
 }
 
 /// Serialise a policy into its file bytes.
 pub fn encode(p: &Policy) -> Vec<u8> {
     let g = &p.meta.grid;
-    let len = file_len(g.xy_len(), g.len());
+    let vertical = !p.vertical.is_empty();
+    let len = file_len(g.xy_len(), g.len(), vertical);
     let mut b = Vec::with_capacity(len);
     b.extend_from_slice(&MAGIC);
     b.extend_from_slice(&VERSION.to_le_bytes());
@@ -114,10 +141,14 @@ pub fn encode(p: &Policy) -> Vec<u8> {
         SteepRule::Climb => 1,
         SteepRule::Both => 2,
     });
+    b.push(u8::from(vertical));
     debug_assert_eq!(b.len(), HEADER_LEN);
     for f in &p.wind {
         b.extend_from_slice(&f[0].to_le_bytes());
         b.extend_from_slice(&f[1].to_le_bytes());
+    }
+    for w in &p.vertical {
+        b.extend_from_slice(&w.to_le_bytes());
     }
     b.extend(p.blocked.iter().map(|&x| x as u8));
     for v in &p.values {
@@ -201,11 +232,7 @@ pub fn decode(bytes: &[u8]) -> Result<Policy, PolicyError> {
             newest: VERSION,
         });
     }
-    let header_len = if version == 1 {
-        HEADER_LEN_V1
-    } else {
-        HEADER_LEN
-    };
+    let header_len = header_len(version);
     let stated = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
     let found = bytes.len() as u64;
     if found < stated {
@@ -273,9 +300,26 @@ fn parse(body: &[u8], version: u32, header_len: usize) -> Result<Policy, PolicyE
     let states =
         (grid.x.n as u128) * (grid.y.n as u128) * (grid.psi.n as u128) * (grid.rate.n as u128);
     let xy = (grid.x.n as u128) * (grid.y.n as u128);
+    // Version 3's vertical-wind byte says whether the w section is there; it is read before
+    // the length check it sizes (the header is known to be in the file).
+    let vertical = match version {
+        1 | 2 => false,
+        _ => match body[HEADER_LEN_V2] {
+            0 => false,
+            1 => true,
+            k => {
+                return Err(malformed(
+                    "vertical wind",
+                    HEADER_LEN_V2,
+                    format!("expected 0 (none) or 1 (a w section follows), found {k}"),
+                ))
+            }
+        },
+    };
+    let per_xy = if vertical { 25 } else { 17 };
     let expected = states
         .checked_mul(9)
-        .and_then(|v| v.checked_add(header_len as u128 + 17 * xy))
+        .and_then(|v| v.checked_add(header_len as u128 + per_xy * xy))
         .unwrap_or(u128::MAX);
     if expected != body.len() as u128 {
         return Err(malformed(
@@ -404,9 +448,18 @@ fn parse(body: &[u8], version: u32, header_len: usize) -> Result<Policy, PolicyE
             }
         };
     }
+    if version >= 3 {
+        r.u8("vertical wind")?; // checked above
+    }
     let mut wind = Vec::with_capacity(xy);
     for _ in 0..xy {
         wind.push([r.f64("wind")?, r.f64("wind")?]);
+    }
+    let mut vertical_wind = Vec::with_capacity(if vertical { xy } else { 0 });
+    if vertical {
+        for _ in 0..xy {
+            vertical_wind.push(r.f64("vertical wind w")?);
+        }
     }
     let at = r.at;
     let mask = r.take(xy, "obstacle mask")?;
@@ -456,6 +509,7 @@ fn parse(body: &[u8], version: u32, header_len: usize) -> Result<Policy, PolicyE
             goal_xy,
         },
         wind,
+        vertical: vertical_wind,
         blocked,
         values,
         actions,

@@ -92,6 +92,10 @@ pub struct Policy {
     pub meta: PolicyMeta,
     /// Designated wind `[fx, fy]` per x-y cell (the pilot's `f_designated`).
     pub wind: Vec<[f64; 2]>,
+    /// Its vertical part `w` (m/s, up) per x-y cell, same layout, as the plan's climb check
+    /// read it; empty for a horizontal wind (the paper's rules, and every policy read from a
+    /// file older than version 3).
+    pub vertical: Vec<f64>,
     /// Obstacle x-y cells.
     pub blocked: Vec<bool>,
     /// `V(s)`, state-index order.
@@ -123,6 +127,7 @@ impl Policy {
                 goal_xy: problem.goal_xy,
             },
             wind: problem.wind.to_vec(),
+            vertical: problem.vertical.map(<[f64]>::to_vec).unwrap_or_default(),
             blocked: problem.blocked_xy.to_vec(),
             values: solution.values,
             actions: solution.actions,
@@ -141,6 +146,14 @@ impl Policy {
     /// The designated wind at a point (its cell's; outside the area, the nearest cell's).
     pub fn wind_at(&self, x: f64, y: f64) -> [f64; 2] {
         wind_at(&self.meta.grid, &self.wind, x, y)
+    }
+
+    /// Whether the policy was planned with a vertical wind it does not carry: a flow policy
+    /// read from a version-2 file (see [`format`]), flown with `w = 0`.
+    pub fn lost_its_vertical_wind(&self) -> bool {
+        self.vertical.is_empty()
+            && self.meta.format_version < 3
+            && matches!(self.meta.wind_rule, Some(WindRule::Flow { .. }))
     }
 
     /// `V` of a state (0 for goal and obstacle states).
@@ -290,19 +303,7 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
     let m = &p.meta;
     let g = &m.grid;
     let mut s = String::new();
-    if m.format_version == format::VERSION {
-        let _ = writeln!(s, "format version   {}", m.format_version);
-    } else {
-        let _ = writeln!(
-            s,
-            "format version   {} (older than this build's {}: planned with steep rule {}, \
-             read with the default climb {} m/s, which that rule does not use)",
-            m.format_version,
-            format::VERSION,
-            m.rewards.steep_rule,
-            m.vehicle.climb_mps
-        );
-    }
+    let _ = writeln!(s, "format version   {}", version_note(p));
     let _ = writeln!(s, "mission digest   {}", hex(&m.mission_digest));
     let _ = writeln!(
         s,
@@ -362,6 +363,19 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
         "wind             {rule} ({calm} of {} x-y cells calm)",
         p.wind.len()
     );
+    if !p.vertical.is_empty() {
+        let sinking = p.vertical.iter().filter(|w| **w < 0.0).count();
+        let (lo, hi) = p
+            .vertical
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &w| {
+                (lo.min(w), hi.max(w))
+            });
+        let _ = writeln!(
+            s,
+            "vertical wind    w from {lo:.3} to {hi:.3} m/s; the air sinks in {sinking} cells"
+        );
+    }
     let _ = writeln!(
         s,
         "goal cell        ({}, {}); {} obstacle cells",
@@ -405,6 +419,29 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
         }
     }
     s
+}
+
+/// The format version and, for an older one, what it was read with ([`format`]).
+fn version_note(p: &Policy) -> String {
+    let m = &p.meta;
+    let v = m.format_version;
+    let newest = format::VERSION;
+    if v == newest {
+        v.to_string()
+    } else if v == 1 {
+        format!(
+            "1 (older than this build's {newest}: planned with steep rule {}, read with the \
+             default climb {} m/s, which that rule does not use)",
+            m.rewards.steep_rule, m.vehicle.climb_mps
+        )
+    } else if p.lost_its_vertical_wind() {
+        format!(
+            "{v} (older than this build's {newest}: a flow wind planned with a vertical wind \
+             the file does not hold; flown with w = 0: re-plan to carry it)"
+        )
+    } else {
+        format!("{v} (older than this build's {newest}: a horizontal wind, as planned)")
+    }
 }
 
 /// Write `ix,iy,ipsi,irate,value,action`, one row per state in state-index order. Values are

@@ -1,6 +1,6 @@
 //! The decision problem a flight of a policy decides on: the mission's grid, vehicle, rewards,
-//! terrain and goal with the policy's designated wind and obstacle cells (what it was planned
-//! with), checked to fit. The one builder for every flight: the daemon (`daemon::run`), the
+//! terrain and goal with the policy's designated wind (its vertical part included, when it
+//! carries one) and obstacle cells (what it was planned with), checked to fit. The one builder for every flight: the daemon (`daemon::run`), the
 //! eval worker (`leeway_sitl::batch`) and the tests that re-decide a flight's decisions.
 
 use super::Policy;
@@ -28,6 +28,11 @@ impl Policy {
             mission.goal_cell(),
             &self.blocked,
         )?;
+        let problem = if self.vertical.is_empty() {
+            problem
+        } else {
+            problem.with_vertical_wind(&self.vertical)?
+        };
         if self.values.len() != problem.grid.len() {
             return Err(FitError::Values {
                 found: self.values.len(),
@@ -87,5 +92,27 @@ mod tests {
         let mut short = pol.clone();
         short.wind.pop();
         assert!(matches!(short.problem(&m), Err(FitError::Problem(_))));
+    }
+
+    /// A flow policy's file carries the vertical wind the plan's climb check read, so the
+    /// flight's decisions (the daemon's, the eval's) judge the same sinking air.
+    #[test]
+    fn a_flow_policy_flies_with_the_vertical_wind_it_was_planned_with() {
+        let m = crate::mission::load(std::path::Path::new("mission/paper-hills.toml")).unwrap();
+        let tables = MissionTables::new(&m, Some(&"flow:0.4".parse().unwrap())).unwrap();
+        let planned = Problem::from_mission(&m, &tables).unwrap();
+        let pol = policy(&m, &tables, m.grid.len());
+        let read = crate::policy::from_bytes(&pol.to_bytes(), None).unwrap();
+        let flown = read.problem(&m).unwrap();
+        let mut sinking = 0;
+        for ix in 0..m.grid.x.n {
+            for iy in 0..m.grid.y.n {
+                let (x, y) = (m.grid.x.centre(ix), m.grid.y.centre(iy));
+                let w = planned.vertical_wind_at(x, y);
+                assert_eq!(flown.vertical_wind_at(x, y), w, "({ix}, {iy})");
+                sinking += usize::from(w < 0.0);
+            }
+        }
+        assert!(sinking > 20, "{sinking} sinking cells");
     }
 }

@@ -9,6 +9,8 @@ use crate::terrain::{AnalyticTerrain, Hill};
 use proptest::prelude::*;
 use std::sync::OnceLock;
 
+mod vertical;
+
 pub(crate) fn small_policy() -> Policy {
     let grid = Grid {
         x: Axis::new(-50.0, 50.0, 5),
@@ -77,7 +79,7 @@ fn round_trip_through_a_real_file() {
     assert_eq!(&q, p);
     assert_eq!(
         std::fs::metadata(&path).unwrap().len() as usize,
-        format::file_len(20, 360)
+        format::file_len(20, 360, false)
     );
     #[cfg(unix)]
     {
@@ -144,7 +146,7 @@ fn each_failed_check_has_its_own_error() {
     let e = load(&write("foreign.txt", b"[mission]\nname = \"x\"\n"), None).unwrap_err();
     assert!(matches!(e, PolicyError::BadMagic), "{e}");
 
-    for version in [0u8, 3] {
+    for version in [0u8, 4] {
         let mut other = bytes.clone();
         other[8] = version;
         let e = load(&write("other-version", &other), None).unwrap_err();
@@ -154,12 +156,12 @@ fn each_failed_check_has_its_own_error() {
                 PolicyError::UnsupportedVersion {
                     found,
                     oldest: 1,
-                    newest: 2
+                    newest: 3
                 } if found == u32::from(version)
             ),
             "{e}"
         );
-        assert!(e.to_string().contains("reads versions 1 to 2"), "{e}");
+        assert!(e.to_string().contains("reads versions 1 to 3"), "{e}");
     }
 
     let mut flipped = bytes.clone();
@@ -368,13 +370,20 @@ fn info_reports_grid_parameters_convergence_digest_and_starts() {
     assert_eq!(p.meta.solver.scheme, Scheme::default());
 }
 
-/// `bytes` (a whole current-version file of a paper-rule policy) as version 1 wrote it: the
-/// version field 1, no steepness block, the length and checksum made good.
-fn as_version_1(bytes: &[u8]) -> Vec<u8> {
+/// `bytes` (a whole current-version file of a horizontal-wind policy) as an older `version`
+/// wrote it: the version field, no vertical-wind byte (version 2), nor steepness block
+/// (version 1), the length and checksum made good.
+fn as_version(bytes: &[u8], version: u32) -> Vec<u8> {
     let body = &bytes[..bytes.len() - 4];
-    let mut b = body[..format::HEADER_LEN_V1].to_vec();
+    assert_eq!(body[format::HEADER_LEN_V2], 0, "a horizontal wind");
+    let header = if version == 1 {
+        format::HEADER_LEN_V1
+    } else {
+        format::HEADER_LEN_V2
+    };
+    let mut b = body[..header].to_vec();
     b.extend_from_slice(&body[format::HEADER_LEN..]);
-    b[8..12].copy_from_slice(&1u32.to_le_bytes());
+    b[8..12].copy_from_slice(&version.to_le_bytes());
     let len = (b.len() + 4) as u64;
     b[12..20].copy_from_slice(&len.to_le_bytes());
     let crc = crc32fast::hash(&b);
@@ -394,7 +403,7 @@ fn steep_rule_and_climb_rate_round_trip() {
         q.meta.rewards.steep_rule = rule;
         q.meta.vehicle.climb_mps = climb;
         let bytes = q.to_bytes();
-        assert_eq!(bytes.len(), format::file_len(20, 360));
+        assert_eq!(bytes.len(), format::file_len(20, 360, false));
         let back = from_bytes(&bytes, None).unwrap();
         assert_eq!(back, q);
         assert_eq!(back.meta.rewards.steep_rule, rule);
@@ -429,8 +438,8 @@ fn steep_rule_and_climb_rate_round_trip() {
 #[test]
 fn version_1_files_load_with_the_paper_rule_and_the_default_climb() {
     let (p, bytes) = cached();
-    let v1 = as_version_1(bytes);
-    assert_eq!(v1.len(), bytes.len() - 9);
+    let v1 = as_version(bytes, 1);
+    assert_eq!(v1.len(), bytes.len() - 10);
     let q = from_bytes(&v1, Some(&[7u8; 32])).unwrap();
     assert_eq!(q.meta.format_version, 1);
     assert_eq!(q.meta.rewards.steep_rule, SteepRule::Paper);
@@ -442,7 +451,7 @@ fn version_1_files_load_with_the_paper_rule_and_the_default_climb() {
     assert_eq!(q.to_bytes(), *bytes, "written back as the current version");
     let s = info(&q, &[]);
     assert!(
-        s.contains("format version   1 (older than this build's 2: planned with steep rule paper"),
+        s.contains("format version   1 (older than this build's 3: planned with steep rule paper"),
         "{s}"
     );
     // A version-1 file's length is that of version 1: the current layout's is refused.

@@ -155,11 +155,15 @@ pub fn replan(
         validate_destination(mission, current, d)?;
         m.destination = d;
     }
-    // The vertical part of a re-designated flow wind; a policy file keeps no vertical part,
-    // so a replan for a new destination alone plans on the horizontal field it holds.
+    // A replan for a new destination alone plans on the wind the policy holds, its vertical
+    // part included; a learned free stream re-designates both.
     let (wind_rule, wind, vertical): (Option<WindRule>, Vec<[f64; 2]>, Vec<f64>) =
         match request.wind {
-            None => (current.meta.wind_rule, current.wind.clone(), Vec::new()),
+            None => (
+                current.meta.wind_rule,
+                current.wind.clone(),
+                current.vertical.clone(),
+            ),
             Some(f) => {
                 if !(f.speed.is_finite() && f.speed >= 0.0 && f.towards_deg.is_finite()) {
                     return Err(ReplanError::BadWind {
