@@ -14,6 +14,7 @@ use leeway::mission::budget::parse_bytes;
 use leeway::mission::{self, Mission, MissionError};
 use leeway::plot::{self, PlotError};
 use leeway::policy::{self, Probe};
+use leeway::wind::gridded::PlanningWind;
 use leeway::wind::{WindRule, WindRuleError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -33,17 +34,31 @@ struct Cli {
 #[derive(clap::Args, Clone)]
 struct WindArg {
     /// Designate this wind instead of the mission's, e.g. `uniform:0.2` or `terrain:0.4:90`
-    /// (KIND:SPEED[:TOWARDS_DEG], direction the air moves towards, degrees from north).
+    /// (KIND:SPEED[:TOWARDS_DEG], direction the air moves towards, degrees from north);
+    /// `plan` also takes `field:FILE`, a VTK wind field (a CFD run) sampled as it is.
     #[arg(long)]
     wind: Option<String>,
 }
 
 impl WindArg {
+    /// A designation rule; `field:FILE` is refused by name (only `plan` reads one).
     fn rule(&self) -> anyhow::Result<Option<WindRule>> {
+        match self.planning()? {
+            None => Ok(None),
+            Some(PlanningWind::Rule(r)) => Ok(Some(r)),
+            Some(PlanningWind::Field(_)) => {
+                let w = self.wind.clone().unwrap_or_default();
+                Err(WindRuleError::FieldNotHere(w.clone())).with_context(|| format!("--wind {w:?}"))
+            }
+        }
+    }
+
+    /// A designation rule or a wind field file (`leeway plan`).
+    fn planning(&self) -> anyhow::Result<Option<PlanningWind>> {
         self.wind
             .as_deref()
             .map(|w| {
-                w.parse::<WindRule>()
+                w.parse::<PlanningWind>()
                     .with_context(|| format!("--wind {w:?}"))
             })
             .transpose()
@@ -409,7 +424,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             max_sweeps,
             max_memory,
         } => {
-            let rule = wind.rule()?;
+            let planning = wind.planning()?;
             let m = mission::load_within(&mission, max_memory)?;
             let scheme = if jacobi {
                 Scheme::Jacobi
@@ -421,9 +436,27 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 max_sweeps,
                 scheme,
             };
-            cli::check::budget(&m, &mission, rule.as_ref(), &settings, max_memory)?;
-            plan(&m, rule.as_ref(), scheme, max_sweeps, &output)
-                .with_context(|| format!("planning {}", mission.display()))?;
+            let planned = match planning {
+                Some(PlanningWind::Field(file)) => {
+                    // A given per-cell field costs the planner what a uniform wind does (no
+                    // rule's samples or mesh); the field is checked to cover the area first.
+                    let per_cell = WindRule::Uniform {
+                        speed: 0.0,
+                        towards_deg: 0.0,
+                    };
+                    cli::check::budget(&m, &mission, Some(&per_cell), &settings, max_memory)?;
+                    plan_field(&m, &file, settings, &output)
+                }
+                Some(PlanningWind::Rule(rule)) => {
+                    cli::check::budget(&m, &mission, Some(&rule), &settings, max_memory)?;
+                    plan(&m, Some(&rule), scheme, max_sweeps, &output)
+                }
+                None => {
+                    cli::check::budget(&m, &mission, None, &settings, max_memory)?;
+                    plan(&m, None, scheme, max_sweeps, &output)
+                }
+            };
+            planned.with_context(|| format!("planning {}", mission.display()))?;
             Ok(())
         }
         Command::Policy { command } => policy_command(command),
@@ -578,6 +611,23 @@ fn plan(
     Ok(p)
 }
 
+/// `leeway plan --wind field:FILE`: the field sampled at cruise height in every cell, then
+/// planned as [`plan`] does.
+fn plan_field(
+    m: &Mission,
+    file: &Path,
+    settings: SolverSettings,
+    output: &Path,
+) -> anyhow::Result<policy::Policy> {
+    let wind = cli::plan::read_field_wind(file, m)?;
+    let (p, report) =
+        cli::plan::plan_mission_with_field(m, &wind, settings, output, cli::plan::Progress::Auto)?;
+    println!("wrote {}", output.display());
+    println!("{report}");
+    print!("{}", policy::info(&p, &start_probes(m)));
+    Ok(p)
+}
+
 fn plot_wind(m: &Mission, rule: Option<&WindRule>, output: &Path) -> anyhow::Result<()> {
     let rule = rule.unwrap_or(&m.wind);
     let field = m.designated_wind(Some(rule))?;
@@ -692,7 +742,7 @@ fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<leeway::wind::FlowError>().is_some()
             || matches!(
                 c.downcast_ref::<cli::plan::PlanError>(),
-                Some(cli::plan::PlanError::Flow(_))
+                Some(cli::plan::PlanError::Flow(_) | cli::plan::PlanError::Field(_))
             )
             || c.downcast_ref::<cli::policy::ProbeError>().is_some()
             || c.downcast_ref::<cli::inspect::InspectError>().is_some()

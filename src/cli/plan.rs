@@ -27,22 +27,25 @@ pub enum PlanError {
     Problem(#[from] crate::mdp::ProblemError),
     #[error(transparent)]
     Flow(#[from] crate::wind::FlowError),
+    #[error(transparent)]
+    Field(#[from] crate::wind::gridded::WindError),
 }
 
 /// The policy at `path` if it was planned for `mission` (its digest) under `wind`: the
 /// evaluation and the demo reuse it instead of planning again.
 ///
 /// The mission digest leaves out what only the flow rule reads (the roughness, the reference
-/// and cruise heights), so a `flow` policy is reused only when its wind is the one the
-/// mission designates now (one flow solve, well under a second for the shipped missions).
+/// and cruise heights), so a `flow` policy is reused only when its wind, the vertical part
+/// included, is the one the mission designates now (one flow solve, well under a second for
+/// the shipped missions): a version-2 flow policy, which lost its `w`, is planned again.
 pub fn cached(path: &Path, mission: &crate::mission::Mission, wind: &WindRule) -> Option<Policy> {
     policy::load(path, Some(&mission.canonical_digest()))
         .ok()
         .filter(|p| p.meta.wind_rule == Some(*wind))
         .filter(|p| match wind {
-            WindRule::Flow { .. } => mission
-                .designated_wind(Some(wind))
-                .is_ok_and(|f| f.cells() == p.wind.as_slice()),
+            WindRule::Flow { .. } => mission.designated_wind(Some(wind)).is_ok_and(|f| {
+                f.cells() == p.wind.as_slice() && f.vertical() == p.vertical.as_slice()
+            }),
             WindRule::Uniform { .. } | WindRule::Terrain { .. } => true,
         })
 }
@@ -186,12 +189,104 @@ pub fn plan_mission(
     )
 }
 
+/// The planning wind `field:FILE` of `mission`: the VTK wind field at `path` sampled at cruise
+/// height above the ground in every cell ([`crate::wind::gridded::cell_wind_from_field`]);
+/// a file that does not cover the area at that height is refused naming the point.
+pub fn read_field_wind(
+    path: &Path,
+    mission: &crate::mission::Mission,
+) -> Result<crate::wind::CellWind, PlanError> {
+    let grid = crate::wind::gridded::vtk::read(path)?;
+    Ok(crate::wind::gridded::cell_wind_from_field(
+        grid,
+        &path.display().to_string(),
+        &mission.grid,
+        &mission.terrain,
+        mission.vehicle.cruise_agl,
+    )?)
+}
+
+/// [`plan_mission`] with a given per-cell wind (`field:FILE`, [`read_field_wind`]), its
+/// vertical part included: the policy records a given per-cell field (wind kind 0) and
+/// carries the field's `w` for the flight's climb check.
+pub fn plan_mission_with_field(
+    mission: &crate::mission::Mission,
+    wind: &crate::wind::CellWind,
+    settings: SolverSettings,
+    output: &Path,
+    progress: Progress,
+) -> Result<(Policy, PlanReport), PlanError> {
+    let blocked = mission.obstacle_cells();
+    let problem = Problem::new(
+        mission.grid,
+        mission.vehicle,
+        mission.rewards,
+        &mission.terrain,
+        wind.cells(),
+        mission.goal_cell(),
+        &blocked,
+    )?
+    .with_vertical_wind(wind.vertical())?;
+    run(
+        &problem,
+        mission.canonical_digest(),
+        None,
+        settings,
+        output,
+        progress,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::grid::{Axis, Grid};
     use crate::mission::{Rewards, Vehicle};
     use crate::terrain::AnalyticTerrain;
+
+    /// A cached flow policy is reused only with the vertical wind the mission designates now:
+    /// one without it (as a version-2 file is read) is planned again.
+    #[test]
+    fn a_cached_flow_policy_without_its_vertical_wind_is_not_reused() {
+        let m = crate::mission::load(Path::new("mission/paper-hills.toml")).unwrap();
+        let rule: WindRule = "flow:0.4".parse().unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("flow.policy");
+        let settings = SolverSettings::new(m.rewards.epsilon);
+        let (p, _) = plan_mission(&m, Some(&rule), settings, &path, Progress::Log).unwrap();
+        assert!(!p.vertical.is_empty());
+        assert_eq!(cached(&path, &m, &rule), Some(p.clone()));
+        let mut level = p;
+        level.vertical.clear();
+        policy::write_atomic(&path, &level).unwrap();
+        assert_eq!(cached(&path, &m, &rule), None);
+    }
+
+    /// `field:` with the shipped OpenFOAM run of paper-hills: the policy records a given
+    /// per-cell field and carries the CFD's `w`; a field that does not cover the mission area
+    /// (paper-hills' over maunga-whau, which lies east of it) is refused naming the point.
+    #[test]
+    fn a_cfd_field_plans_with_its_vertical_wind_and_one_that_does_not_cover_is_refused() {
+        let m = crate::mission::load(Path::new("mission/paper-hills.toml")).unwrap();
+        let cfd = Path::new("mission/paper-hills-cfd.vtk");
+        let wind = read_field_wind(cfd, &m).unwrap();
+        assert!(wind.vertical().iter().any(|w| *w < -0.01), "no sinking air");
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("field.policy");
+        let settings = SolverSettings::new(m.rewards.epsilon);
+        plan_mission_with_field(&m, &wind, settings, &out, Progress::Log).unwrap();
+        let back = policy::load(&out, Some(&m.canonical_digest())).unwrap();
+        assert_eq!(back.meta.wind_rule, None);
+        assert_eq!(back.wind, wind.cells());
+        assert_eq!(back.vertical, wind.vertical());
+        assert!(back.values.iter().any(|v| *v > 0.0));
+        let mw = crate::mission::load(Path::new("mission/maunga-whau.toml")).unwrap();
+        let e = read_field_wind(cfd, &mw).unwrap_err().to_string();
+        assert!(
+            e.starts_with("wind field mission/paper-hills-cfd.vtk does not cover"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn plan_writes_a_loadable_policy_and_reports_timings() {

@@ -1,5 +1,6 @@
 //! Wind for planning: the designation rules of paper section IV ([`designated`]), the
-//! mass-consistent flow wind ([`flow`]) and the per-cell field they produce ([`CellWind`]).
+//! mass-consistent flow wind ([`flow`]), a gridded field from a file ([`gridded`]: a CFD run as
+//! the planning wind `field:FILE`) and the per-cell field they produce ([`CellWind`]).
 //!
 //! A rule is written `uniform:SPEED[:TOWARDS_DEG]`, `terrain:SPEED[:TOWARDS_DEG]` or
 //! `flow:SPEED[:TOWARDS_DEG]` on the command line (see
@@ -7,6 +8,7 @@
 
 pub mod designated;
 pub mod flow;
+pub mod gridded;
 
 pub use designated::{designate, designate_paper, CellWind};
 pub use flow::{FlowError, FlowSettings};
@@ -115,6 +117,11 @@ pub enum WindRuleError {
     Speed { rule: String, text: String },
     #[error("wind rule `{rule}`: direction `{text}` is not a finite number of degrees")]
     Direction { rule: String, text: String },
+    #[error(
+        "wind `{0}`: a wind field file is a planning wind of `leeway plan` only; here give a \
+         rule (`uniform:`, `terrain:` or `flow:`)"
+    )]
+    FieldNotHere(String),
 }
 
 impl FromStr for WindRule {

@@ -7,7 +7,8 @@ pub mod analytic;
 pub mod dryden;
 pub mod field;
 pub mod profile;
-pub mod vtk;
+
+pub use leeway::wind::gridded::vtk;
 
 pub use analytic::{AnalyticConfig, AnalyticWind};
 pub use dryden::Dryden;
@@ -44,35 +45,5 @@ impl MeanWind for UniformWind {
     }
 }
 
-/// Errors of the wind models.
-#[derive(Debug, thiserror::Error)]
-pub enum WindError {
-    #[error(transparent)]
-    Spec(#[from] TruthWindError),
-    #[error("cannot read wind field {path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("wind field {path}, line {line}: {message}")]
-    Vtk {
-        path: String,
-        line: usize,
-        message: String,
-    },
-    #[error("wind field {path} does not cover the flight volume: no data at x = {x:.1} m, y = {y:.1} m, height {h:.1} m (grid covers x {x_range:?}, y {y_range:?}, height {h_range:?})")]
-    NotCovered {
-        path: String,
-        x: f64,
-        y: f64,
-        h: f64,
-        x_range: [f64; 2],
-        y_range: [f64; 2],
-        h_range: [f64; 2],
-    },
-    #[error("cannot write wind field {path}: {source}")]
-    Write {
-        path: String,
-        source: std::io::Error,
-    },
-}
+/// Errors of the wind models (with the gridded field's reader, in `leeway::wind::gridded`).
+pub use leeway::wind::gridded::WindError;

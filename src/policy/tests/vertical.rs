@@ -77,9 +77,8 @@ fn version_2_files_load_as_a_horizontal_wind() {
     current.meta.format_version = format::VERSION;
     assert_eq!(&current, p);
     assert_eq!(q.to_bytes(), *bytes, "written back as the current version");
-    assert!(info(&q, &[]).contains(
-        "format version   2 (older than this build's 3: a horizontal wind, as planned)"
-    ));
+    assert!(info(&q, &[])
+        .contains("format version   2 (older than this build's 3: a horizontal wind, as planned)"));
     // The wind rule's kind byte at 220: 3 is flow.
     let flow = from_bytes(&patched(&v2, 220, &[3]), None).unwrap();
     assert!(flow.vertical.is_empty() && flow.lost_its_vertical_wind());

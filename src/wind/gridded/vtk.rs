@@ -20,8 +20,7 @@
 //! newline of the `VECTORS` line, as the legacy format specifies. Anything after the vectors is
 //! ignored. `ASPECT_RATIO` is accepted as the old name of `SPACING`.
 
-use super::field::WindGrid;
-use super::WindError;
+use super::{WindError, WindGrid};
 use std::path::Path;
 
 /// How to encode the data section.
@@ -41,10 +40,10 @@ pub const MAX_FIELD_BYTES: u64 = 1 << 30;
 
 /// Read a wind field from a VTK file: a regular file of at most [`MAX_FIELD_BYTES`] (a FIFO,
 /// a device or a directory is refused by name before a byte is read;
-/// [`leeway::bounded_file`]).
+/// [`crate::bounded_file`]).
 pub fn read(path: &Path) -> Result<WindGrid, WindError> {
     let name = path.display().to_string();
-    let bytes = leeway::bounded_file::read(path, MAX_FIELD_BYTES).map_err(|e| WindError::Io {
+    let bytes = crate::bounded_file::read(path, MAX_FIELD_BYTES).map_err(|e| WindError::Io {
         path: name.clone(),
         source: e.into(),
     })?;
@@ -399,7 +398,7 @@ pub fn write(g: &WindGrid, path: &Path, encoding: Encoding) -> Result<(), WindEr
         path: name.clone(),
         source,
     };
-    leeway::atomic_file::write(path, &to_bytes(g, encoding)).map_err(werr)
+    crate::atomic_file::write(path, &to_bytes(g, encoding)).map_err(werr)
 }
 
 #[cfg(test)]
@@ -417,7 +416,7 @@ mod tests {
 
     #[test]
     fn a_fifo_a_device_or_a_directory_as_wind_field_is_refused_without_blocking() {
-        use leeway::bounded_file::testing::{fifo, within_deadline};
+        use crate::bounded_file::testing::{fifo, within_deadline};
         let dir = tempfile::tempdir().unwrap();
         let f = fifo(dir.path(), "cfd.vtk");
         let e = within_deadline(move || read(&f).unwrap_err().to_string())
