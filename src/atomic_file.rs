@@ -1,6 +1,7 @@
 //! Writing a whole file atomically: the bytes go to a temporary file in the destination's
 //! directory, are synced to disk, and the temporary file is renamed over the destination. A
-//! reader (or a crash) sees the old file or the new one, never half of either.
+//! reader (or a crash) sees the old file or the new one, never half of either; the directory
+//! is synced after the rename, so a power cut after [`write`] returns keeps the new name.
 
 use std::io::Write as _;
 use std::path::Path;
@@ -22,7 +23,17 @@ pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
+    sync_dir(dir);
     Ok(())
+}
+
+/// Sync a directory, so that a file created or renamed in it survives a power cut (the file's
+/// own sync does not cover its name). Best effort: a file system that cannot sync directories
+/// loses nothing more than it would without this.
+pub fn sync_dir(dir: &Path) {
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
 }
 
 #[cfg(test)]

@@ -4,13 +4,14 @@
 //!
 //! [`Handoff::send`] queues the bytes and returns at once; a full queue (the sink slower than
 //! the traffic, or stuck: a full disk, a pipe nobody reads) drops them and counts the drop
-//! instead of blocking. The writer thread flushes the sink after each batch. It owns the
+//! instead of blocking. The writer thread flushes the sink after each batch, and every
+//! [`IDLE_FLUSH`] when there is nothing to write. It owns the
 //! sink; [`Worker::finish`] ends it and hands
 //! the sink back with the first write error, if any.
 
 use std::io::{self, Write};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender, TrySendError};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -64,6 +65,9 @@ pub fn spawn<W: Write + Send + 'static>(
 /// control loop).
 const BATCH_PAUSE: Duration = Duration::from_millis(10);
 
+/// With nothing to write the thread still flushes the sink this often.
+pub const IDLE_FLUSH: Duration = Duration::from_millis(250);
+
 fn write_all<W: Write>(mut sink: W, rx: Receiver<Msg>) -> io::Result<W> {
     let handle = |msg: Msg, sink: &mut W| -> io::Result<()> {
         match msg {
@@ -75,7 +79,17 @@ fn write_all<W: Write>(mut sink: W, rx: Receiver<Msg>) -> io::Result<W> {
             }
         }
     };
-    while let Ok(first) = rx.recv() {
+    loop {
+        let first = match rx.recv_timeout(IDLE_FLUSH) {
+            Ok(m) => m,
+            // Nothing new: flush anyway, so a sink that syncs on a schedule (the tlog's
+            // [`crate::link::tlog`] file) gets its last batch to the disk while all is quiet.
+            Err(RecvTimeoutError::Timeout) => {
+                sink.flush()?;
+                continue;
+            }
+            Err(RecvTimeoutError::Disconnected) => break,
+        };
         handle(first, &mut sink)?;
         while let Ok(msg) = rx.try_recv() {
             handle(msg, &mut sink)?;

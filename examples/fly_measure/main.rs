@@ -297,6 +297,9 @@ fn main() -> anyhow::Result<()> {
 
     let load_before = loadavg();
     let (sitl_tlog, daemon_tlog) = (out.join("sitl.tlog"), out.join("daemon.tlog"));
+    // `leeway fly` never overwrites a log (it would write daemon-1.tlog beside it): a run in
+    // the same --out replaces the last one's on purpose.
+    let _ = std::fs::remove_file(&daemon_tlog);
     // `chrt` execs the program: the child's pid stays the program's.
     let command = |program: &Path| match a.chrt {
         Some(p) => {

@@ -94,6 +94,16 @@ impl Link {
         self.core().set_tlog(writer);
     }
 
+    /// Keep `health` as this link's log's (a log that could not even be started).
+    pub fn set_tlog_health(&self, health: crate::link::TlogHealth) {
+        self.core().set_tlog_health(health);
+    }
+
+    /// Why this link's tlog stopped recording, once it has.
+    pub fn tlog_failure(&self) -> Option<String> {
+        self.core().tlog_failure()
+    }
+
     /// Record every frame this link encodes as its own into another link's tlog.
     pub fn set_tlog_tap(&self, tap: crate::link::TlogTap) {
         self.core().set_tlog_tap(tap);

@@ -22,6 +22,7 @@
 //! - [`setpoint`]: PURE: the `SET_POSITION_TARGET_LOCAL_NED` contract (frame 8, mask 1523).
 //! - [`telemetry`]: PURE: telemetry messages → a plain [`telemetry::VehicleState`].
 //! - [`tlog`]: `.tlog` recording (8-byte big-endian epoch µs + frame).
+//! - [`tlog_files`]: where each run's `.tlog` goes (numbered in a directory, rotated).
 //!
 //! # A companion's loop, in outline
 //! ```no_run
@@ -62,6 +63,7 @@ pub mod signing;
 pub mod stream;
 pub mod telemetry;
 pub mod tlog;
+pub mod tlog_files;
 pub mod udp;
 
 /// The MAVLink dialect leeway speaks (ardupilotmega, which includes common).
@@ -75,5 +77,5 @@ pub use setpoint::{BodySetpoint, SetpointError};
 pub use shared::{LinkConfig, LinkCore, LinkError, LinkStats};
 pub use signing::{parse_key_hex, KeyError, Signing};
 pub use stream::StreamLink;
-pub use tlog::{TlogError, TlogTap, TlogWriter};
+pub use tlog::{TlogError, TlogHealth, TlogTap, TlogWriter};
 pub use udp::{Datagram, UdpLink};

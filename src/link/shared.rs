@@ -10,7 +10,7 @@ use super::dialect::MavMessage;
 use super::frame::{self, ParseCounts, RawCommandAck};
 use super::peers::PeerLimits;
 use super::signing::Signing;
-use super::tlog::{now_epoch_us, TlogError, TlogTap, TlogWriter};
+use super::tlog::{now_epoch_us, TlogError, TlogHealth, TlogTap, TlogWriter};
 use mavlink::MavHeader;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -133,6 +133,8 @@ pub struct LinkCore {
     seq: AtomicU8,
     /// Where accepted and sent frames are recorded, while recording.
     tlog: Mutex<Option<TlogWriter>>,
+    /// Why the tlog stopped, kept after the writer is dropped.
+    tlog_health: Mutex<Option<TlogHealth>>,
     /// Where the frames this link encodes as its own (our ids: not a router's forwards) are
     /// recorded into another link's tlog, once each however many peers they go to.
     tap: Mutex<Option<TlogTap>>,
@@ -145,6 +147,7 @@ impl LinkCore {
             stats: Mutex::new(LinkStats::default()),
             seq: AtomicU8::new(0),
             tlog: Mutex::new(None),
+            tlog_health: Mutex::new(None),
             tap: Mutex::new(None),
         }
     }
@@ -183,7 +186,18 @@ impl LinkCore {
 
     /// Record every accepted and every sent frame into `writer` from now on.
     pub fn set_tlog(&self, writer: TlogWriter) {
+        *lock(&self.tlog_health) = Some(writer.health());
         *lock(&self.tlog) = Some(writer);
+    }
+
+    /// Keep `health` as this link's log's (a log that could not even be started).
+    pub fn set_tlog_health(&self, health: TlogHealth) {
+        *lock(&self.tlog_health) = Some(health);
+    }
+
+    /// Why this link's tlog stopped recording, once it has.
+    pub fn tlog_failure(&self) -> Option<String> {
+        lock(&self.tlog_health).as_ref().and_then(|h| h.failure())
     }
 
     /// Record every frame this link encodes as its own into `tap` (another link's tlog).

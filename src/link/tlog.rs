@@ -1,27 +1,116 @@
 //! `.tlog` telemetry logs, as QGroundControl, MAVProxy and pymavlink write them: each frame
-//! preceded by an 8-byte big-endian count of microseconds since the Unix epoch. The log is
-//! written under its final name from the start, so a user finds it where they asked for it
-//! while the daemon runs (and `leeway-gcs summary` reads it as it grows); each batch of frames
-//! is flushed to the file as it is written ([`crate::handoff`]), so a crash or a SIGKILL
-//! loses at most the last batch (about 10 ms), never the log. [`TlogWriter::finish`] writes
-//! what is queued and syncs it to the disk.
+//! preceded by an 8-byte big-endian count of microseconds since the Unix epoch. Each run gets
+//! a new log that never overwrites another ([`super::tlog_files`]: numbered in a directory,
+//! or the file named), written under its final name from the start, so a user finds it while
+//! the daemon runs (and `leeway-gcs summary` reads it as it grows). Each batch of frames is
+//! flushed to the file as it is written ([`crate::handoff`]), so a crash or a SIGKILL loses
+//! at most the last batch (about 10 ms); the file is synced to the disk at least every
+//! [`SYNC_EVERY`] (also when traffic stops), so a power cut loses at most about that much.
+//! [`TlogWriter::finish`] writes what is queued and syncs it.
 //!
 //! The file is written by a thread of its own ([`crate::handoff`]): recording a frame from a
 //! link's receive or send path only queues its bytes, so a slow or stuck disk can never hold
 //! up telemetry or setpoints. If the disk falls [`QUEUE`] frames behind, frames are dropped
-//! (counted, and reported when the log is finished) rather than waited for.
+//! (counted, and reported when the log is finished) rather than waited for. A write that
+//! fails (a full or failing disk), or a log that grows past its size budget, stops the log
+//! for good and says why through [`TlogHealth`]; the flight goes on without it.
 //!
 //! A [`TlogTap`] records into the same file from another link: the daemon records the
 //! flight-controller link in both directions and, through a tap on its ground link, what it
 //! publishes itself (its decisions, texts and answers), so that its own tlog tells the whole
 //! flight.
 
+use super::tlog_files::{self, Keep};
 use crate::handoff::{self, Handoff, Refused, Worker};
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
-use std::time::{SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// The longest a written frame waits for its sync to the disk (plus one
+/// [`handoff::IDLE_FLUSH`] when traffic has stopped).
+pub const SYNC_EVERY: Duration = Duration::from_millis(500);
+
+/// Why the log stopped, once it has; shared by the writer thread and whoever reports it.
+#[derive(Debug, Clone, Default)]
+pub struct TlogHealth(Arc<Mutex<Option<String>>>);
+
+impl TlogHealth {
+    /// Why the log stopped recording (`None` while it records).
+    pub fn failure(&self) -> Option<String> {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
+    /// A log that stopped (or never started) because of `why`.
+    pub fn failed(why: String) -> TlogHealth {
+        let h = TlogHealth::default();
+        h.fail(why);
+        h
+    }
+
+    fn fail(&self, why: String) {
+        let mut g = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if g.is_none() {
+            *g = Some(why);
+        }
+    }
+}
+
+/// The log's file as the writer thread owns it: buffered, synced on [`SYNC_EVERY`], within a
+/// size budget; each failure is told to the [`TlogHealth`].
+struct DiskLog {
+    out: BufWriter<File>,
+    path: PathBuf,
+    written: u64,
+    limit: u64,
+    unsynced_since: Option<Instant>,
+    health: TlogHealth,
+}
+
+impl DiskLog {
+    fn failed(&self, e: std::io::Error) -> std::io::Error {
+        self.health
+            .fail(format!("tlog {}: {e}", self.path.display()));
+        e
+    }
+}
+
+impl Write for DiskLog {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        if self.written + b.len() as u64 > self.limit {
+            let e = std::io::Error::other(format!(
+                "the log reached its budget of {} bytes (tlog_keep_bytes)",
+                self.limit
+            ));
+            return Err(self.failed(e));
+        }
+        match self.out.write_all(b) {
+            Ok(()) => {
+                self.written += b.len() as u64;
+                self.unsynced_since.get_or_insert_with(Instant::now);
+                Ok(b.len())
+            }
+            Err(e) => Err(self.failed(e)),
+        }
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if let Err(e) = self.out.flush() {
+            return Err(self.failed(e));
+        }
+        if self
+            .unsynced_since
+            .is_some_and(|t| t.elapsed() >= SYNC_EVERY)
+        {
+            if let Err(e) = self.out.get_ref().sync_data() {
+                return Err(self.failed(e));
+            }
+            self.unsynced_since = None;
+        }
+        Ok(())
+    }
+}
 
 /// Why a tlog could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -45,8 +134,9 @@ pub const QUEUE: usize = 8192;
 pub struct TlogWriter {
     path: PathBuf,
     to_disk: Handoff,
-    worker: Worker<BufWriter<File>>,
+    worker: Worker<DiskLog>,
     frames: u64,
+    health: TlogHealth,
     /// The hand-off the taps record through; emptied by [`TlogWriter::finish`], so a tap
     /// still held elsewhere cannot keep the writer thread alive.
     taps: Arc<Mutex<Option<Handoff>>>,
@@ -87,19 +177,37 @@ pub fn now_epoch_us() -> u64 {
 }
 
 impl TlogWriter {
-    /// Start a log at `path` (created, or emptied if it exists).
+    /// Start a log at `path`, or beside it if a file of that name exists (never overwritten),
+    /// with the default budget ([`Keep::default`]).
     pub fn create(path: impl AsRef<Path>) -> Result<Self, TlogError> {
-        let path = path.as_ref().to_path_buf();
-        let file = File::create(&path).map_err(|source| TlogError::Create {
+        Self::open(path.as_ref(), Keep::default())
+    }
+
+    /// Start a new log for the configured `tlog` ([`tlog_files`]: a directory of numbered
+    /// logs rotated to fit `keep`, or a file path), at most `keep.bytes` long.
+    pub fn open(configured: &Path, keep: Keep) -> Result<Self, TlogError> {
+        let opened =
+            tlog_files::open_new(configured, keep).map_err(|source| TlogError::Create {
+                path: configured.to_path_buf(),
+                source,
+            })?;
+        for p in &opened.pruned {
+            tracing::info!("tlog rotation: deleted {}", p.display());
+        }
+        let path = opened.path;
+        let health = TlogHealth::default();
+        let sink = DiskLog {
+            out: BufWriter::new(opened.file),
             path: path.clone(),
-            source,
-        })?;
+            written: 0,
+            limit: keep.bytes,
+            unsynced_since: None,
+            health: health.clone(),
+        };
         let (to_disk, worker) =
-            handoff::spawn(BufWriter::new(file), QUEUE, "tlog").map_err(|source| {
-                TlogError::Create {
-                    path: path.clone(),
-                    source,
-                }
+            handoff::spawn(sink, QUEUE, "tlog").map_err(|source| TlogError::Create {
+                path: path.clone(),
+                source,
             })?;
         Ok(TlogWriter {
             path,
@@ -107,7 +215,18 @@ impl TlogWriter {
             to_disk,
             worker,
             frames: 0,
+            health,
         })
+    }
+
+    /// The file this log writes.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Why the log stopped, once it has (shared: keep it to ask later).
+    pub fn health(&self) -> TlogHealth {
+        self.health.clone()
     }
 
     /// A tap recording into this log from elsewhere, until the log is finished.
@@ -164,7 +283,7 @@ impl TlogWriter {
                 path: path.clone(),
                 source,
             })?;
-        let file = out.into_inner().map_err(|e| TlogError::Write {
+        let file = out.out.into_inner().map_err(|e| TlogError::Write {
             path: path.clone(),
             source: e.into_error(),
         })?;
@@ -241,6 +360,48 @@ mod tests {
         assert!(read_tlog(&bytes[..bytes.len() - 1]).is_err());
         // No other file beside it.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_log_past_its_budget_stops_and_says_why_and_the_sync_catches_up_when_quiet() {
+        let dir = tempfile::tempdir().unwrap();
+        let keep = Keep {
+            count: 10,
+            bytes: 200,
+        };
+        let mut w = TlogWriter::open(dir.path(), keep).unwrap();
+        assert_eq!(w.path(), dir.path().join("00000001.tlog"));
+        let health = w.health();
+        let frame = [0xFE, 0, 9, 1, 1, 0, 0xAA, 0xBB];
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+        // 16 bytes a record: the 13th does not fit in 200.
+        while health.failure().is_none() {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "the budget never stopped the log"
+            );
+            let _ = w.write_frame(1, &frame);
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        let why = health.failure().unwrap();
+        assert!(
+            why.contains("tlog_keep_bytes") && why.contains("00000001.tlog"),
+            "{why}"
+        );
+        assert!(w.write_frame(1, &frame).is_err());
+        let len = std::fs::metadata(dir.path().join("00000001.tlog"))
+            .unwrap()
+            .len();
+        assert!(len <= 200 && len >= 160, "{len}");
+        assert!(w.finish().is_err());
+    }
+
+    #[test]
+    fn an_unwritable_directory_is_an_error_naming_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("no-such-dir/");
+        let e = TlogWriter::open(&missing, Keep::default()).err().unwrap();
+        assert!(e.to_string().contains("no-such-dir"), "{e}");
     }
 
     #[test]
