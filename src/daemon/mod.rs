@@ -2,12 +2,14 @@
 //!
 //! ```text
 //! leeway fly --mission M --policy P --fc udpout:127.0.0.1:14550 --gcs udpin:0.0.0.0:14551 \
-//!            [--config deploy/leeway.toml] [--autostart] [--no-arm] [--rule paper|expected] \
-//!            [--rate-source target|measured] [--setpoint-hz 10] [--telemetry-timeout 2] \
-//!            [--signing-key FILE] [--tlog PATH] [--log-format human|json] [--system-id 1]
+//!            --signing-key FILE [--config deploy/leeway.toml] [--autostart] [--no-arm] \
+//!            [--rule paper|expected] [--rate-source target|measured] [--setpoint-hz 10] \
+//!            [--telemetry-timeout 2] [--allow-unsigned-gcs] [--tlog DIR/|PATH] \
+//!            [--state-file F] [--log-format human|json] [--system-id 1]
 //! ```
 //! It refuses to start (non-zero exit, the reason printed) on a corrupt policy, a policy of
-//! another mission (digest) or invalid settings (exit 2). It sends heartbeats, waits for the
+//! another mission (digest) or invalid settings (exit 2), among them an unsigned ground link
+//! that is not on loopback without `allow_unsigned_gcs`, and a key file others may read. It sends heartbeats, waits for the
 //! flight controller's, asks for `LOCAL_POSITION_NED`, `ATTITUDE`, `WIND_COV` and `WIND` at
 //! the setpoint rate, and waits for `MAV_CMD_MISSION_START` (or `--autostart`). Then, on
 //! the vehicle's clock, it decides every T s and streams setpoints; it holds (and says why
@@ -35,6 +37,9 @@
 //! - [`acks`]: PURE: the flight controller's answers to our arm / mode requests.
 //! - [`params`]: PURE: the settings as MAVLink parameters.
 //! - [`watchdog`]: PURE: telemetry freshness.
+//! - [`flight_state`]: the flight mark in the state directory: a daemon started after one
+//!   that died engaged waits for a start command whatever `autostart` says.
+//! - [`sd_notify`]: systemd's `READY=1` and watchdog keep-alives.
 //! - [`fc_params`]: the flight controller's parameters read over the link before a flight, and
 //!   the profile's wire built from them (the profiles themselves, pure, are [`crate::fc`]:
 //!   `fc_profile` `leeway` or `ardupilot-blimp`, their modes and checks).
@@ -47,8 +52,11 @@
 //! flight-controller link is not signed. pymavlink ground stations need `MAVLINK20=1`.
 //! With `tlog`, the flight-controller link's frames in both directions are recorded, and
 //! every frame the daemon itself sends on its ground link (decisions, texts, answers; not
-//! the telemetry it forwards), in one log under its final name from the start, flushed per
-//! batch ([`crate::link::tlog`]).
+//! the telemetry it forwards), in one new log per run (a numbered file in a `tlog`
+//! directory, rotated; or the file named, never overwritten: [`crate::link::tlog_files`])
+//! under its final name from the start, flushed per batch and synced at least twice a
+//! second ([`crate::link::tlog`]). A log that cannot be written stops (said to every ground
+//! station); the flight goes on.
 //!
 //! Links: either side takes any address form of [`crate::link::Address`] (UDP, TCP client or
 //! server, serial), flown through [`crate::link::Link`]; a TCP or serial link that drops is
@@ -60,6 +68,7 @@
 pub mod acks;
 pub mod config;
 pub mod fc_params;
+pub mod flight_state;
 pub mod gcs;
 pub mod learning;
 pub mod mission_protocol;
@@ -68,6 +77,7 @@ pub mod params;
 pub mod replanning;
 pub mod resume;
 pub mod run;
+pub mod sd_notify;
 pub mod watchdog;
 
 pub use config::{ConfigError, FlyChoices, FlyConfig, RateSource, RawFlyConfig};
@@ -102,8 +112,6 @@ pub enum StartError {
         address: crate::link::Address,
         source: LinkError,
     },
-    #[error(transparent)]
-    Tlog(#[from] crate::link::TlogError),
     #[error(transparent)]
     Resume(#[from] resume::ResumeError),
 }
@@ -205,10 +213,20 @@ pub async fn open_links(config: &FlyConfig) -> Result<(Arc<Link>, Arc<Link>), St
     if let Some(p) = &config.tlog {
         // The flight-controller link both ways, and what the daemon itself publishes to the
         // ground (decisions, texts, answers; not the telemetry it forwards): one log that
-        // tells the whole flight.
-        let writer = TlogWriter::create(p)?;
-        gcs_link.set_tlog_tap(writer.tap());
-        fc.set_tlog(writer);
+        // tells the whole flight. A log that cannot be started (a full disk, a directory
+        // that is not there or not ours) is said and the daemon flies without it: losing
+        // the log must never cost the flight (the run says it to every ground station).
+        match TlogWriter::open(p, config.tlog_keep) {
+            Ok(writer) => {
+                tracing::info!(tlog = %writer.path().display(), "recording the flight");
+                gcs_link.set_tlog_tap(writer.tap());
+                fc.set_tlog(writer);
+            }
+            Err(e) => {
+                tracing::error!("{e}; flying without a tlog");
+                fc.set_tlog_health(crate::link::TlogHealth::failed(e.to_string()));
+            }
+        }
     }
     Ok((Arc::new(fc), Arc::new(gcs_link)))
 }

@@ -78,7 +78,18 @@ pub(super) struct ControlLoop<'a> {
     pub(super) epoch: Instant,
     /// What a restart that resumed a replanned destination says (again at each start).
     pub(super) resumed: Option<String>,
+    /// Why this daemon waits for a start command whatever `autostart` says (the last one
+    /// died engaged, [`crate::daemon::flight_state`]); cleared when it engages.
+    held_off: Option<String>,
+    /// Whether this daemon has engaged (and written the flight mark).
+    engaged: bool,
+    /// Heartbeats since the hold-off was last said.
+    held_off_beats: u32,
 }
+
+/// While held off, the reason is said again every this many heartbeats (a ground station that
+/// joins late hears it too).
+const HOLD_OFF_REPEAT_BEATS: u32 = 10;
 
 impl<'a> ControlLoop<'a> {
     #[allow(clippy::too_many_arguments)]
@@ -130,6 +141,9 @@ impl<'a> ControlLoop<'a> {
             streams_requested: false,
             epoch: Instant::now(),
             resumed: None,
+            held_off: None,
+            engaged: false,
+            held_off_beats: 0,
         };
         let start_text = origin::start_text(site.as_ref(), set_to.as_ref());
         tracing::info!("{start_text}");
@@ -143,6 +157,50 @@ impl<'a> ControlLoop<'a> {
         tracing::info!("{text}");
         self.status(MavSeverity::MAV_SEVERITY_NOTICE, &text);
         self.resumed = Some(text);
+    }
+
+    /// Wait for a start command whatever `autostart` says, because of `why`: said now (log
+    /// and ground stations) and every [`HOLD_OFF_REPEAT_BEATS`] s until it engages.
+    pub(super) fn hold_off(&mut self, why: String) {
+        tracing::warn!("{why}");
+        self.warn_all(crate::daemon::flight_state::HOLD_OFF_TEXT);
+        self.held_off = Some(why);
+    }
+
+    /// A warning to the log and every ground station.
+    pub(super) fn warn_all(&self, text: &str) {
+        tracing::warn!("{text}");
+        self.status(MavSeverity::MAV_SEVERITY_WARNING, text);
+    }
+
+    /// The flight mark: engaged (on leaving idle, once). A mark that cannot be written is
+    /// said and the flight goes on.
+    fn mark_engaged(&mut self) {
+        self.engaged = true;
+        self.held_off = None;
+        let Some(path) = &self.config.state_file else {
+            return;
+        };
+        let mark = crate::daemon::flight_state::Mark::Engaged {
+            pid: std::process::id(),
+            since_unix_s: crate::link::tlog::now_epoch_us() / 1_000_000,
+        };
+        if let Err(e) = crate::daemon::flight_state::write(path, &mark) {
+            self.warn_all(&format!("leeway: {e}"));
+        }
+    }
+
+    /// A clean stop: the flight mark says stopped, if this daemon engaged (one that only
+    /// waited leaves the mark it found, so the next one waits too).
+    pub(super) fn mark_stopped(&mut self) {
+        let (true, Some(path)) = (self.engaged, &self.config.state_file) else {
+            return;
+        };
+        if let Err(e) =
+            crate::daemon::flight_state::write(path, &crate::daemon::flight_state::Mark::Stopped)
+        {
+            tracing::warn!("{e}");
+        }
     }
 
     /// The vehicle's state in the mission's frame (through the last frame that checked out),
@@ -232,7 +290,11 @@ impl<'a> ControlLoop<'a> {
         if let (false, Some(fc)) = (self.streams_requested, t.fc) {
             self.request_streams(fc);
         }
-        if self.config.autostart && self.guidance.phase() == Phase::Idle && self.frame.is_ok() {
+        if self.config.autostart
+            && self.held_off.is_none()
+            && self.guidance.phase() == Phase::Idle
+            && self.frame.is_ok()
+        {
             let fresh = t.last_seen.is_some();
             outs.extend(self.guidance.watchdog(fresh));
             let (a, o) = self.guidance.command(Command::Start, &t.state);
@@ -348,6 +410,16 @@ impl<'a> ControlLoop<'a> {
         for m in gcs::goal_values(now_ms, self.plan.destination()) {
             self.to_gcs.own(m);
         }
+        if self.held_off.is_some() {
+            self.held_off_beats += 1;
+            if self.held_off_beats >= HOLD_OFF_REPEAT_BEATS {
+                self.held_off_beats = 0;
+                self.status(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    crate::daemon::flight_state::HOLD_OFF_TEXT,
+                );
+            }
+        }
         if let (Some(_), Some(fc)) = (self.site, fc) {
             let geo = self.latest.borrow().0.geo;
             let sets = self.ask.sets();
@@ -427,6 +499,9 @@ impl<'a> ControlLoop<'a> {
                 }
                 Output::PhaseChanged(p) => {
                     tracing::info!(phase = %p, "state change");
+                    if p != Phase::Idle && !self.engaged {
+                        self.mark_engaged();
+                    }
                     self.status(phase_severity(&p), &p.to_string());
                     let st = self.latest.borrow().0.state;
                     let sent = self.wire.on_phase(&p, &st, fc);

@@ -11,6 +11,10 @@
 //!   a 1 Hz heartbeat tick and to a 10 Hz watchdog tick (the companion's monotonic clock, see
 //!   [`watchdog`](super::watchdog));
 //! - `texts`: what it says, pure.
+//!
+//! At start it reads the flight mark ([`flight_state`]) and tells systemd `READY=1`; the
+//! 1 Hz tick sends the watchdog's keep-alive ([`super::sd_notify`]) and says, once, when the
+//! tlog has stopped (a full disk: the flight goes on).
 
 mod control_loop;
 mod queues;
@@ -20,8 +24,10 @@ mod texts;
 
 use super::config::FlyConfig;
 use super::fc_params::{self, ProfileError};
+use super::flight_state;
 use super::learning::Learning;
 use super::replanning::Replanning;
+use super::sd_notify::Notifier;
 use crate::link::dialect::*;
 use crate::link::{messages, Link, LinkStats};
 use crate::mission::Mission;
@@ -124,10 +130,36 @@ pub async fn run(
         Replanning::new(mission.clone(), policy.clone(), save).map_err(DaemonError::Worker)?;
     let learning = Learning::new(mission, policy, true);
     let set_to = origin_to_set(mission, config)?;
+    // What the last daemon left: one that died engaged makes this one wait for a start.
+    let held_off = config.state_file.as_deref().and_then(|p| {
+        let found = flight_state::read(p);
+        if let Err(e) = &found {
+            tracing::error!("{e}");
+        }
+        flight_state::hold_off(&found)
+    });
+    // systemd: the links are open; the keep-alives go from here on (the profile's checks
+    // read the FC's parameters and may wait for it as long as it takes to power up).
+    let mut notifier = Notifier::from_env();
+    notifier.notify("READY=1");
+    if notifier
+        .watchdog_every
+        .is_some_and(|d| d < Duration::from_secs(1))
+    {
+        tracing::warn!(
+            "WatchdogSec is under 2 s: the keep-alive goes once a second, set WatchdogSec=10s"
+        );
+    }
     tokio::pin!(shutdown);
-    let wire = tokio::select! {
-        w = prepare_profile(mission, policy, config, &fc_link, &gcs_link) => w?,
-        _ = &mut shutdown => return Err(DaemonError::Profile(ProfileError::Stopped)),
+    let prepare = prepare_profile(mission, policy, config, &fc_link, &gcs_link);
+    tokio::pin!(prepare);
+    let mut ping = tokio::time::interval(Duration::from_secs(1));
+    let wire = loop {
+        tokio::select! {
+            w = &mut prepare => break w?,
+            _ = &mut shutdown => return Err(DaemonError::Profile(ProfileError::Stopped)),
+            _ = ping.tick() => notifier.alive(),
+        }
     };
     let counters = Counters {
         dropped: Arc::new(queues::Drops::default()),
@@ -156,6 +188,9 @@ pub async fn run(
         counters.taken.clone(),
         set_to,
     );
+    if let Some(why) = held_off {
+        cl.hold_off(why);
+    }
     // A plan resumed from a replan in flight has another mission digest than its base (the
     // mission file's): say so to every ground station, now and at each start.
     if base_digest != mission.canonical_digest() {
@@ -171,6 +206,7 @@ pub async fn run(
     let mut dog = tokio::time::interval(Duration::from_millis(100));
     dog.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let mut stopping = false;
+    let mut tlog_said = false;
     let result = loop {
         tokio::select! {
             _ = &mut shutdown => {
@@ -192,14 +228,25 @@ pub async fn run(
             done = cl.plan.finished() => cl.on_replan_done(done),
             Some(ev) = inbox.events.recv() => cl.on_event(ev),
             Some(rc) = inbox.sticks.recv() => cl.on_sticks(rc),
-            _ = heartbeat.tick() => cl.on_heartbeat(),
+            _ = heartbeat.tick() => {
+                notifier.alive();
+                cl.on_heartbeat();
+                if !tlog_said {
+                    if let Some(why) = fc_link.tlog_failure() {
+                        tlog_said = true;
+                        cl.warn_all(&format!("leeway: tlog stopped, flying on: {why}"));
+                    }
+                }
+            }
             _ = dog.tick() => cl.on_watchdog(),
         }
     };
     inbox.fc.abort();
     inbox.gcs.abort();
     if stopping {
+        notifier.notify("STOPPING=1");
         cl.on_shutdown();
+        cl.mark_stopped();
     }
     // Whatever we queued last (the hold, the final status) reaches the wire before we return.
     tokio::join!(cl.to_fc.drain(DRAIN), cl.to_gcs.drain(DRAIN));
