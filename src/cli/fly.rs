@@ -46,11 +46,22 @@ pub struct FlyArgs {
     /// File holding the ground-station link's MAVLink 2 signing key (64 hex digits).
     #[arg(long)]
     pub signing_key: Option<PathBuf>,
-    /// Record to this .tlog (there from the start, flushed as it goes): the flight-controller
-    /// link's MAVLink frames (both directions) and what the daemon sends the ground stations
-    /// itself (decisions, texts, answers), so `leeway-gcs summary` tells the flight from it.
+    /// Record a .tlog (there from the start, synced as it goes): the flight-controller link's
+    /// MAVLink frames (both directions) and what the daemon sends the ground stations itself
+    /// (decisions, texts, answers), so `leeway-gcs summary` tells the flight from it. A
+    /// directory (or a path ending in /): a new numbered log per run, 00000001.tlog, …, the
+    /// oldest deleted past tlog_keep_count / tlog_keep_bytes; a file: that file, or fly-1.tlog
+    /// beside it if it exists (never overwritten).
     #[arg(long)]
     pub tlog: Option<PathBuf>,
+    /// Fly with an unsigned ground link that reaches beyond this machine (without a signing
+    /// key only a loopback ground link, 127.0.0.0/8 or ::1, is accepted).
+    #[arg(long)]
+    pub allow_unsigned_gcs: bool,
+    /// The flight mark (default $STATE_DIRECTORY/flight.state under systemd): after a daemon
+    /// that died while engaged, this one waits for a start command whatever --autostart says.
+    #[arg(long)]
+    pub state_file: Option<PathBuf>,
     /// Log format: human (default) or json.
     #[arg(long)]
     pub log_format: Option<String>,
@@ -108,6 +119,10 @@ impl FlyArgs {
             climb_mps: None,
             terrain_lookahead_s: None,
             max_memory: None,
+            allow_unsigned_gcs: self.allow_unsigned_gcs.then_some(true),
+            state_file: self.state_file.clone(),
+            tlog_keep_count: None,
+            tlog_keep_bytes: None,
         }
     }
 
@@ -117,8 +132,19 @@ impl FlyArgs {
             Some(p) => daemon::config::read_file(p)?,
             None => RawFlyConfig::default(),
         };
-        FlyConfig::from_raw(self.raw().over(file))
+        let mut raw = self.raw().over(file);
+        if raw.state_file.is_none() {
+            raw.state_file = default_state_file(std::env::var("STATE_DIRECTORY").ok().as_deref());
+        }
+        FlyConfig::from_raw(raw)
     }
+}
+
+/// PURE: the flight mark's default place: `flight.state` in the first of systemd's
+/// `$STATE_DIRECTORY` (colon-separated; the unit's `StateDirectory=`), none outside systemd.
+pub fn default_state_file(state_directory: Option<&str>) -> Option<PathBuf> {
+    let first = state_directory?.split(':').next()?;
+    (!first.is_empty()).then(|| PathBuf::from(first).join("flight.state"))
 }
 
 /// Why `leeway fly` stopped.

@@ -120,6 +120,17 @@ pub struct RawFlyConfig {
     /// mission (a replan in flight plans its grid): `"4G"`, `"512M"` or bytes (default 4G,
     /// [`crate::mission::budget`]). Config file only.
     pub max_memory: Option<String>,
+    /// Fly with an unsigned ground link that is not on this machine (default false: without
+    /// `signing_key` only a loopback ground link, 127.0.0.0/8 or ::1, is accepted).
+    pub allow_unsigned_gcs: Option<bool>,
+    /// The flight mark ([`super::flight_state`]): a file in the service's state directory
+    /// (default `$STATE_DIRECTORY/flight.state` under systemd, none otherwise).
+    pub state_file: Option<PathBuf>,
+    /// With `tlog` a directory: the most flight logs kept in it (default 200). Config file only.
+    pub tlog_keep_count: Option<usize>,
+    /// With `tlog` a directory: the most bytes its flight logs may take together, `"4G"`,
+    /// `"512M"` or bytes (default 4G, a quarter of a 16 GB card). Config file only.
+    pub tlog_keep_bytes: Option<String>,
 }
 
 impl RawFlyConfig {
@@ -157,6 +168,10 @@ impl RawFlyConfig {
             climb_mps: self.climb_mps.or(file.climb_mps),
             terrain_lookahead_s: self.terrain_lookahead_s.or(file.terrain_lookahead_s),
             max_memory: self.max_memory.or(file.max_memory),
+            allow_unsigned_gcs: self.allow_unsigned_gcs.or(file.allow_unsigned_gcs),
+            state_file: self.state_file.or(file.state_file),
+            tlog_keep_count: self.tlog_keep_count.or(file.tlog_keep_count),
+            tlog_keep_bytes: self.tlog_keep_bytes.or(file.tlog_keep_bytes),
         }
     }
 }
@@ -182,6 +197,11 @@ pub enum ConfigError {
     },
     #[error("signing_key {path}: {source}")]
     Key { path: PathBuf, source: KeyError },
+    #[error(
+        "signing_key {path}: mode {mode:04o} lets others read or change the key: \
+         `chmod 0600` it (or 0640 with group leeway, as deploy/install.sh makes it)"
+    )]
+    KeyMode { path: PathBuf, mode: u32 },
 }
 
 /// The checked settings of `leeway fly`.
@@ -228,6 +248,12 @@ pub struct FlyConfig {
     pub guard: GuardSettings,
     /// The memory budget, bytes ([`RawFlyConfig::max_memory`]).
     pub max_memory: u64,
+    /// An unsigned ground link off this machine was asked for explicitly.
+    pub allow_unsigned_gcs: bool,
+    /// The flight mark's file ([`RawFlyConfig::state_file`]).
+    pub state_file: Option<PathBuf>,
+    /// What a tlog directory keeps ([`RawFlyConfig::tlog_keep_count`], `tlog_keep_bytes`).
+    pub tlog_keep: crate::link::tlog_files::Keep,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -294,7 +320,26 @@ fn address(field: &'static str, s: &str) -> Result<Address, ConfigError> {
 
 /// Read a signing key file: exactly 32 raw bytes (`head -c 32 /dev/urandom > key`), or 64 hex
 /// digits with optional surrounding white space.
+///
+/// The file must not be readable or writable by others, nor writable by its group (the
+/// deployed key is `0640 root:leeway`): a key anyone can read is no key, one anyone can write
+/// lets them choose it.
 pub fn read_key(path: &Path) -> Result<[u8; 32], ConfigError> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let meta = std::fs::metadata(path).map_err(|source| ConfigError::KeyFile {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mode = meta.permissions().mode() & 0o777;
+        if mode & 0o027 != 0 {
+            return Err(ConfigError::KeyMode {
+                path: path.to_path_buf(),
+                mode,
+            });
+        }
+    }
     // 64 hex digits and white space: 4 KiB is more than any key file.
     let bytes = crate::bounded_file::read(path, 4096).map_err(|e| ConfigError::KeyFile {
         path: path.to_path_buf(),
@@ -382,13 +427,37 @@ impl FlyConfig {
             .map(|g| g.parse())
             .collect::<Result<Vec<Grant>, String>>()
             .map_err(value("gcs_allow"))?;
+        let gcs = address("gcs", &raw.gcs.ok_or(ConfigError::Missing("gcs", "gcs"))?)?;
+        let signing_key = raw.signing_key.as_deref().map(read_key).transpose()?;
+        let allow_unsigned_gcs = raw.allow_unsigned_gcs.unwrap_or(false);
+        if signing_key.is_none() && !allow_unsigned_gcs && !on_this_machine(&gcs) {
+            return Err(ConfigError::Value {
+                field: "signing_key",
+                why: unsigned_refusal(&gcs),
+            });
+        }
+        let keep_default = crate::link::tlog_files::Keep::default();
+        let tlog_keep = crate::link::tlog_files::Keep {
+            count: within(
+                "tlog_keep_count",
+                raw.tlog_keep_count.unwrap_or(keep_default.count),
+                1,
+                1_000_000,
+            )?,
+            bytes: match raw.tlog_keep_bytes.as_deref() {
+                Some(b) => {
+                    crate::mission::budget::parse_bytes(b).map_err(value("tlog_keep_bytes"))?
+                }
+                None => keep_default.bytes,
+            },
+        };
         Ok(FlyConfig {
             mission: raw
                 .mission
                 .ok_or(ConfigError::Missing("mission", "mission"))?,
             policy: raw.policy.ok_or(ConfigError::Missing("policy", "policy"))?,
             fc: address("fc", &raw.fc.ok_or(ConfigError::Missing("fc", "fc"))?)?,
-            gcs: address("gcs", &raw.gcs.ok_or(ConfigError::Missing("gcs", "gcs"))?)?,
+            gcs,
             autostart: raw.autostart.unwrap_or(false),
             rule: match chosen.rule {
                 Some(r) => r,
@@ -410,7 +479,7 @@ impl FlyConfig {
                 params::TELEMETRY_TIMEOUT,
                 raw.telemetry_timeout.unwrap_or(2.0),
             )?,
-            signing_key: raw.signing_key.as_deref().map(read_key).transpose()?,
+            signing_key,
             tlog: raw.tlog,
             log_format: raw
                 .log_format
@@ -452,8 +521,34 @@ impl FlyConfig {
                 Some(m) => crate::mission::budget::parse_bytes(m).map_err(value("max_memory"))?,
                 None => crate::mission::budget::DEFAULT_MAX_MEMORY,
             },
+            allow_unsigned_gcs,
+            state_file: raw.state_file,
+            tlog_keep,
         })
     }
+}
+
+/// PURE: whether a ground link can only reach peers on this machine (loopback addresses): a
+/// bench with a ground station or a SITL beside the daemon, where nobody else can send.
+pub fn on_this_machine(gcs: &Address) -> bool {
+    match gcs {
+        Address::UdpIn(a) | Address::UdpOut(a) | Address::TcpIn(a) | Address::TcpOut(a) => {
+            a.ip().is_loopback()
+        }
+        Address::Serial { .. } => false,
+    }
+}
+
+/// What `leeway fly` says when it refuses an unsigned ground link off this machine.
+fn unsigned_refusal(gcs: &Address) -> String {
+    format!(
+        "the ground link {gcs} is not signed and reaches beyond this machine: anyone on that \
+         network could start, hold or replan the airship. Make a key (as root: \
+         `head -c 32 /dev/urandom > /etc/leeway/signing.key; chgrp leeway /etc/leeway/signing.key; \
+         chmod 0640 /etc/leeway/signing.key`, or deploy/install.sh does it), set \
+         `signing_key = \"/etc/leeway/signing.key\"` and give the same key to the ground station \
+         (deploy/README.md); or set `allow_unsigned_gcs = true` (or --allow-unsigned-gcs) to fly it open"
+    )
 }
 
 /// The guard's keys, checked: floors of 0.1 to 50 m with the hard floor below `min_agl`, a
@@ -504,9 +599,18 @@ mod tests {
             mission: Some("m.toml".into()),
             policy: Some("p.policy".into()),
             fc: Some("udpout:127.0.0.1:14550".into()),
-            gcs: Some("udpin:0.0.0.0:14551".into()),
+            gcs: Some("udpin:127.0.0.1:14551".into()),
             ..Default::default()
         }
+    }
+
+    /// A key file of `text` with `mode`.
+    fn key_file(dir: &Path, name: &str, text: &[u8], mode: u32) -> PathBuf {
+        use std::os::unix::fs::PermissionsExt;
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(mode)).unwrap();
+        p
     }
 
     #[test]
@@ -734,23 +838,130 @@ mod tests {
     fn key_files_hold_32_raw_bytes_or_64_hex_digits() {
         let dir = tempfile::tempdir().unwrap();
         let raw: [u8; 32] = std::array::from_fn(|i| (i as u8).wrapping_mul(37) ^ 0x80);
-        let p = dir.path().join("raw.key");
-        std::fs::write(&p, raw).unwrap();
+        let p = key_file(dir.path(), "raw.key", &raw, 0o600);
         assert_eq!(read_key(&p).unwrap(), raw);
-        let p = dir.path().join("hex.key");
-        std::fs::write(&p, format!("{}\n", "5a".repeat(32))).unwrap();
+        let p = key_file(
+            dir.path(),
+            "hex.key",
+            format!("{}\n", "5a".repeat(32)).as_bytes(),
+            0o640,
+        );
         assert_eq!(read_key(&p).unwrap(), [0x5a; 32]);
         for bad in [
             &b"too short"[..],
             &[0u8; 31][..],
             "5a".repeat(16).as_bytes(),
         ] {
-            let p = dir.path().join("bad.key");
-            std::fs::write(&p, bad).unwrap();
+            let p = key_file(dir.path(), "bad.key", bad, 0o600);
             assert!(
                 matches!(read_key(&p), Err(ConfigError::Key { .. })),
                 "{bad:?}"
             );
+        }
+    }
+
+    #[test]
+    fn a_key_others_may_read_or_change_is_refused_naming_the_file_and_the_fix() {
+        let dir = tempfile::tempdir().unwrap();
+        let hex = format!("{}\n", "5a".repeat(32));
+        for mode in [0o644, 0o604, 0o660, 0o602, 0o666] {
+            let p = key_file(dir.path(), "open.key", hex.as_bytes(), mode);
+            let e = read_key(&p).unwrap_err();
+            assert!(matches!(e, ConfigError::KeyMode { .. }), "{mode:o}: {e}");
+            let text = e.to_string();
+            assert!(
+                text.contains("open.key") && text.contains("chmod 0600"),
+                "{text}"
+            );
+        }
+        let missing = read_key(&dir.path().join("none.key")).unwrap_err();
+        assert!(missing.to_string().contains("none.key"), "{missing}");
+    }
+
+    #[test]
+    fn an_unsigned_ground_link_off_this_machine_needs_allow_unsigned_gcs() {
+        // Loopback: the bench and the SITL, no key needed.
+        for gcs in [
+            "udpin:127.0.0.1:14551",
+            "tcpin:127.0.0.1:5760",
+            "udpout:127.0.0.7:14550",
+            "udpin:[::1]:14551",
+        ] {
+            let c = FlyConfig::from_raw(RawFlyConfig {
+                gcs: Some(gcs.into()),
+                ..base()
+            });
+            assert!(c.is_ok(), "{gcs}: {c:?}");
+        }
+        // Anything else: refused, saying how to make a key and how to fly open.
+        for gcs in [
+            "udpin:0.0.0.0:14551",
+            "tcpin:192.168.144.2:5760",
+            "serial:/dev/ttyUSB0:57600",
+        ] {
+            let raw = RawFlyConfig {
+                gcs: Some(gcs.into()),
+                ..base()
+            };
+            let e = FlyConfig::from_raw(raw.clone()).unwrap_err().to_string();
+            assert!(
+                e.starts_with("signing_key:")
+                    && e.contains("/dev/urandom")
+                    && e.contains("allow_unsigned_gcs = true"),
+                "{gcs}: {e}"
+            );
+            let open = FlyConfig::from_raw(RawFlyConfig {
+                allow_unsigned_gcs: Some(true),
+                ..raw.clone()
+            })
+            .unwrap();
+            assert!(open.allow_unsigned_gcs && open.signing_key.is_none());
+            let dir = tempfile::tempdir().unwrap();
+            let key = key_file(dir.path(), "k", "5a".repeat(32).as_bytes(), 0o600);
+            let signed = FlyConfig::from_raw(RawFlyConfig {
+                signing_key: Some(key),
+                ..raw
+            })
+            .unwrap();
+            assert_eq!(signed.signing_key, Some([0x5a; 32]));
+        }
+    }
+
+    #[test]
+    fn the_tlog_budget_keys_have_defaults_for_a_16_gb_card_and_name_themselves() {
+        let c = FlyConfig::from_raw(base()).unwrap();
+        assert_eq!(
+            c.tlog_keep,
+            crate::link::tlog_files::Keep {
+                count: 200,
+                bytes: 4 << 30
+            }
+        );
+        let c = FlyConfig::from_raw(RawFlyConfig {
+            tlog_keep_count: Some(5),
+            tlog_keep_bytes: Some("512M".into()),
+            ..base()
+        })
+        .unwrap();
+        assert_eq!((c.tlog_keep.count, c.tlog_keep.bytes), (5, 512 << 20));
+        for (raw, field) in [
+            (
+                RawFlyConfig {
+                    tlog_keep_count: Some(0),
+                    ..base()
+                },
+                "tlog_keep_count",
+            ),
+            (
+                RawFlyConfig {
+                    tlog_keep_bytes: Some("lots".into()),
+                    ..base()
+                },
+                "tlog_keep_bytes",
+            ),
+        ] {
+            let e = FlyConfig::from_raw(raw).unwrap_err().to_string();
+            assert!(e.starts_with(field), "{e}");
         }
     }
 
@@ -836,8 +1047,18 @@ mod tests {
 
     #[test]
     fn the_bundled_example_config_is_valid() {
-        let raw = read_file(Path::new("deploy/leeway.toml")).unwrap();
-        let c = FlyConfig::from_raw(raw).unwrap();
+        let mut raw = read_file(Path::new("deploy/leeway.toml")).unwrap();
+        // Signed by default: the key deploy/install.sh makes.
+        assert_eq!(raw.signing_key, Some("/etc/leeway/signing.key".into()));
+        assert_eq!(raw.state_file, Some("/var/lib/leeway/flight.state".into()));
+        assert_eq!(raw.tlog, Some("/var/log/leeway/".into()));
+        let dir = tempfile::tempdir().unwrap();
+        raw.signing_key = Some(key_file(dir.path(), "signing.key", &[0xA7; 32], 0o640));
+        let c = FlyConfig::from_raw(raw.clone()).unwrap();
+        assert!(c.signing_key.is_some() && !c.allow_unsigned_gcs);
+        // Without the key it would not fly.
+        raw.signing_key = None;
+        assert!(FlyConfig::from_raw(raw).is_err());
         assert_eq!(c.fc, "serial:/dev/ttyAMA0:921600".parse().unwrap());
         assert_eq!(c.gcs, "udpin:0.0.0.0:14551".parse().unwrap());
         assert_eq!(c.setpoint_hz, 10.0);
@@ -922,8 +1143,7 @@ mod tests {
             assert!(e.contains(field), "{field}: {e}");
         }
         let dir = tempfile::tempdir().unwrap();
-        let key = dir.path().join("key");
-        std::fs::write(&key, "12").unwrap();
+        let key = key_file(dir.path(), "key", b"12", 0o600);
         let e = FlyConfig::from_raw(RawFlyConfig {
             signing_key: Some(key.clone()),
             ..base()

@@ -64,6 +64,8 @@ async fn pymavlink_ground_station_on_a_signed_link() {
     let dir = tempfile::tempdir().unwrap();
     let key = dir.path().join("key.hex");
     std::fs::write(&key, format!("{}\n", "5a".repeat(32))).unwrap();
+    // A key others may read is refused: the owner's alone.
+    std::fs::set_permissions(&key, std::os::unix::fs::PermissionsExt::from_mode(0o600)).unwrap();
     let sitl = start_sitl("I", 25.0).await;
     let cfg = fly_config(
         sitl.addr,

@@ -436,6 +436,8 @@ async fn pymavlink_uploads_a_destination_on_the_signed_link() {
     let (dir, policy) = private_policy();
     let key = dir.path().join("key.hex");
     std::fs::write(&key, format!("{}\n", "5a".repeat(32))).unwrap();
+    // A key others may read is refused: the owner's alone.
+    std::fs::set_permissions(&key, std::os::unix::fs::PermissionsExt::from_mode(0o600)).unwrap();
     // In the FC's local frame (no site): no flight controller answers this daemon.
     let daemon = ground_only(RawFlyConfig {
         mission: Some(siteless_mission(dir.path())),

@@ -104,6 +104,7 @@ def test_the_status_view_follows_a_flight_to_the_goal(flights, map_json, tmp_pat
 def test_commands_round_trip_signed_and_an_unsigned_one_gets_no_answer(flights, tmp_path):
     key = tmp_path / "key.hex"
     key.write_text("5a" * 32 + "\n")
+    key.chmod(0o600)  # a key others may read is refused
     f = flights(key_file=str(key))
     # The status text, once, before the start.
     r = run_gcs(["--connect", f.connect, "--signing-key", key, "--once", "--timeout", 30], timeout=60)
@@ -138,6 +139,7 @@ def test_mavproxy_loads_the_module_and_it_answers_its_commands(flights, tmp_path
     # (one word: MAVProxy takes the first).
     key = tmp_path / "key.hex"
     key.write_text(hashlib.sha256(b"leeway-over-the-hills").hexdigest() + "\n")
+    key.chmod(0o600)  # a key others may read is refused
     f = flights(key_file=str(key))
     mavproxy = os.path.join(os.path.dirname(sys.executable), "mavproxy.py")
     p = subprocess.Popen(
