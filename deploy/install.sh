@@ -8,6 +8,10 @@
 #   usr/local/bin/leeway                  the binary (0755)
 #   etc/systemd/system/leeway.service     the unit (0644)
 #   etc/leeway/leeway.toml                the example config (0640), never overwritten
+#   etc/leeway/signing.key                a new MAVLink 2 signing key (0640, group leeway), made
+#                                         only when there is none (never replaced)
+#   etc/leeway/signing.passphrase         the passphrase it is the SHA-256 of (0600, root only):
+#                                         what MAVProxy's `signing setup` and QGroundControl take
 #   etc/leeway/mission.toml               the mission (0644), plus its raster terrain file
 #   var/lib/leeway/mission.policy         the policy (0644)
 #   usr/local/share/doc/leeway/README.md  deploy/README.md
@@ -193,13 +197,49 @@ else
     echo "kept the existing config $config_dst"
 fi
 
-# The service reads the config through its group and owns its state and log directories.
+# The ground link is signed by default: a key made here, once. MAVProxy (`signing setup WORD`)
+# and QGroundControl take a passphrase and use its SHA-256 as the key, so the key is made that
+# way: a random passphrase (no spaces: MAVProxy takes the first word), the key its SHA-256 in
+# hex (what `leeway fly` and pymavlink read).
+key_dst="$root/etc/leeway/signing.key"
+pass_dst="$root/etc/leeway/signing.passphrase"
+made_key=0
+if [[ -e "$key_dst" ]]; then
+    echo "kept the existing signing key $key_dst"
+else
+    command -v sha256sum >/dev/null || die 1 "sha256sum not found (coreutils): cannot make the signing key"
+    keytmp="$(mktemp -d)"
+    passphrase="$(head -c 18 /dev/urandom | base64 | tr '+/' 'xy')"
+    printf '%s' "$passphrase" >"$keytmp/signing.passphrase"
+    printf '%s\n' "$(printf '%s' "$passphrase" | sha256sum | cut -d' ' -f1)" >"$keytmp/signing.key"
+    put "$keytmp/signing.passphrase" "$pass_dst" 0600
+    put "$keytmp/signing.key" "$key_dst" 0640
+    rm -rf "$keytmp"
+    made_key=1
+fi
+
+# The service reads the config and the key through its group and owns its state and log
+# directories.
 if ((is_root)) && id -u leeway >/dev/null 2>&1 && [[ -z "$root" ]]; then
-    chgrp leeway "$config_dst"
+    chgrp leeway "$config_dst" "$key_dst"
     chown leeway:leeway "$root/var/lib/leeway" "$root/var/log/leeway"
 fi
 
 if [[ -z "$root" ]] && command -v systemctl >/dev/null && [[ -d /run/systemd/system ]]; then
     systemctl daemon-reload
 fi
-echo "done. Edit $config_dst (fc, gcs, signing_key), then: systemctl enable --now leeway"
+if ((made_key)); then
+    cat <<EOF
+made a MAVLink 2 signing key for the ground link: $key_dst
+  its passphrase (kept in $pass_dst, readable by root only): $passphrase
+  MAVProxy:        mavproxy.py --master=udpout:COMPANION_IP:14551 --mav20, then
+                   signing setup $passphrase
+  QGroundControl:  Application Settings > MAVLink > MAVLink 2 Signing: enter the passphrase
+                   (QGroundControl keys the link with its SHA-256, as MAVProxy does)
+  pymavlink:       MAVLINK20=1; conn.setup_signing(bytes.fromhex(open("signing.key").read().strip()),
+                   sign_outgoing=True), with signing.key copied to the ground computer
+  Without the key the ground station's commands are dropped; leeway fly refuses an unsigned
+  ground link off this computer unless allow_unsigned_gcs = true (deploy/README.md, section 2).
+EOF
+fi
+echo "done. Edit $config_dst (fc, gcs), then: systemctl enable --now leeway"

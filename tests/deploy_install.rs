@@ -150,6 +150,8 @@ fn install_puts_every_file_in_place_with_its_mode_and_refuses_an_existing_config
         ("usr/local/bin/leeway", 0o755),
         ("etc/systemd/system/leeway.service", 0o644),
         ("etc/leeway/leeway.toml", 0o640),
+        ("etc/leeway/signing.key", 0o640),
+        ("etc/leeway/signing.passphrase", 0o600),
         ("etc/leeway/mission.toml", 0o644),
         ("etc/leeway/ridge.asc", 0o644),
         ("var/lib/leeway/mission.policy", 0o644),
@@ -168,6 +170,20 @@ fn install_puts_every_file_in_place_with_its_mode_and_refuses_an_existing_config
     }
     assert_eq!(mode(&root.join("var/lib/leeway")), 0o750);
     assert_eq!(mode(&root.join("var/log/leeway")), 0o750);
+    // The signing key is the SHA-256 of the passphrase printed (what MAVProxy and QGC take),
+    // and the daemon reads it.
+    use sha2::Digest;
+    let passphrase = fs::read_to_string(root.join("etc/leeway/signing.passphrase")).unwrap();
+    assert!(passphrase.len() >= 20 && !passphrase.contains(char::is_whitespace));
+    assert!(
+        log.contains(&format!("signing setup {passphrase}")),
+        "{log}"
+    );
+    let key = leeway::daemon::config::read_key(&root.join("etc/leeway/signing.key")).unwrap();
+    assert_eq!(
+        key.as_slice(),
+        sha2::Sha256::digest(passphrase.as_bytes()).as_slice()
+    );
     assert_eq!(mode(&root.join("etc/leeway")), 0o755);
     let same = |a: &Path, b: &Path| assert_eq!(fs::read(a).unwrap(), fs::read(b).unwrap());
     same(
@@ -226,6 +242,12 @@ fn install_puts_every_file_in_place_with_its_mode_and_refuses_an_existing_config
     let log = format!("{}{}", text(&out.stdout), text(&out.stderr));
     assert_eq!(out.status.code(), Some(0), "{log}");
     assert!(log.contains("kept the existing config"), "{log}");
+    assert!(log.contains("kept the existing signing key"), "{log}");
+    assert_eq!(
+        fs::read_to_string(root.join("etc/leeway/signing.passphrase")).unwrap(),
+        passphrase,
+        "the key is never replaced"
+    );
     assert!(root.join("usr/local/bin/leeway").exists());
     assert!(fs::read_to_string(&config).unwrap().contains("airfield"));
     assert_eq!(files_under(root), sorted);
@@ -365,11 +387,26 @@ fn example_config_is_a_valid_fly_config() {
     use leeway::daemon::config::read_file;
     use leeway::daemon::FlyConfig;
     let path = repo().join("deploy/leeway.toml");
-    let c = FlyConfig::from_raw(read_file(&path).unwrap()).unwrap();
-    let text = fs::read_to_string(&path).unwrap();
-    // The commented-out signing key is the one optional setting left off by default.
-    assert!(text.contains("\n# signing_key = \"/etc/leeway/signing.key\"\n"));
-    assert_eq!(c.signing_key, None);
+    let mut raw = read_file(&path).unwrap();
+    // Signed by default, with the key install.sh makes (a stand-in here: the real one is on
+    // the companion computer).
+    assert_eq!(
+        raw.signing_key.as_deref(),
+        Some(Path::new("/etc/leeway/signing.key"))
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let key = dir.path().join("signing.key");
+    fs::write(&key, format!("{}\n", "5a".repeat(32))).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    fs::set_permissions(&key, fs::Permissions::from_mode(0o640)).unwrap();
+    raw.signing_key = Some(key);
+    let c = FlyConfig::from_raw(raw).unwrap();
+    assert_eq!(c.signing_key, Some([0x5a; 32]));
+    assert!(!c.allow_unsigned_gcs);
+    assert_eq!(
+        c.state_file.as_deref(),
+        Some(Path::new("/var/lib/leeway/flight.state"))
+    );
     assert_eq!(c.rule.to_string(), "paper");
     assert_eq!(c.setpoint_hz, 10.0);
     assert_eq!(c.telemetry_timeout_s, 2.0);

@@ -580,7 +580,16 @@ pub async fn finish_at_goal(gcs: &mut Gcs, daemon: Daemon, sitl: Sitl) -> (Summa
 /// Start the `leeway fly` binary on the paper mission and policy with `args`; returns the
 /// child and its stderr lines (read on a thread, so a full pipe never stalls the daemon).
 pub fn spawn_fly(args: &[&str]) -> (std::process::Child, std::sync::mpsc::Receiver<String>) {
+    spawn_fly_env(args, &[])
+}
+
+/// [`spawn_fly`] with these environment variables set (e.g. systemd's `NOTIFY_SOCKET`).
+pub fn spawn_fly_env(
+    args: &[&str],
+    env: &[(&str, &str)],
+) -> (std::process::Child, std::sync::mpsc::Receiver<String>) {
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_leeway"))
+        .envs(env.iter().copied())
         .arg("fly")
         .arg("--mission")
         .arg(mission_path())
