@@ -137,7 +137,20 @@ async fn a_kill_mid_flight_keeps_the_log_and_the_restarted_daemon_waits_for_a_st
         "never flying: {:?}",
         gcs.statustexts()
     );
-    gcs.until(3.0, |_| false).await;
+    // Some seconds into the flight, SIGKILL just after a frame arrived through the daemon
+    // (it recorded that frame before it sent it on), so even a starved machine cannot make
+    // the kill look later than the daemon's last word.
+    let flying_since = Instant::now();
+    loop {
+        let heard = gcs.until(0.5, |_| true).await;
+        if heard && flying_since.elapsed() >= Duration::from_secs(3) {
+            break;
+        }
+        assert!(
+            flying_since.elapsed() < Duration::from_secs(60),
+            "the daemon fell silent"
+        );
+    }
     child.kill().unwrap();
     let killed_at = now_s();
     child.wait().unwrap();
@@ -149,6 +162,10 @@ async fn a_kill_mid_flight_keeps_the_log_and_the_restarted_daemon_waits_for_a_st
     );
     let (messages, last) = mavutil_reads(&log);
     assert!(messages > 50, "{messages} messages");
+    println!(
+        "{messages} messages read by mavutil, the last {:.3} s before the kill",
+        killed_at - last
+    );
     assert!(
         killed_at - last < 1.0 && last <= killed_at,
         "the log ends {:.3} s before the kill",

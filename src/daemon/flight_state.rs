@@ -59,14 +59,19 @@ pub fn parse(text: &str) -> Result<Mark, String> {
     #[serde(deny_unknown_fields)]
     struct Raw {
         state: String,
-        pid: Option<u32>,
-        since_unix_s: Option<u64>,
+        pid: Option<i64>,
+        since_unix_s: Option<i64>,
+    }
+    /// A whole number field in the range of `T`, or why not (naming it).
+    fn field<T: TryFrom<i64>>(name: &str, v: Option<i64>) -> Result<T, String> {
+        let v = v.ok_or_else(|| format!("`{name}` is missing"))?;
+        T::try_from(v).map_err(|_| format!("`{name}` = {v} is out of range"))
     }
     let raw: Raw = toml::from_str(text).map_err(|e| e.message().to_string())?;
     match raw.state.as_str() {
         "engaged" => Ok(Mark::Engaged {
-            pid: raw.pid.ok_or("`pid` is missing")?,
-            since_unix_s: raw.since_unix_s.ok_or("`since_unix_s` is missing")?,
+            pid: field("pid", raw.pid)?,
+            since_unix_s: field("since_unix_s", raw.since_unix_s)?,
         }),
         "stopped" => Ok(Mark::Stopped),
         s => Err(format!(

@@ -388,12 +388,13 @@ mod tests {
             why.contains("tlog_keep_bytes") && why.contains("00000001.tlog"),
             "{why}"
         );
-        assert!(w.write_frame(1, &frame).is_err());
+        // Whole records up to the budget reach the file (the writer's buffer is flushed when
+        // its thread ends: finish waits for that).
+        assert!(w.finish().is_err());
         let len = std::fs::metadata(dir.path().join("00000001.tlog"))
             .unwrap()
             .len();
-        assert!(len <= 200 && len >= 160, "{len}");
-        assert!(w.finish().is_err());
+        assert_eq!(len, 12 * 16);
     }
 
     #[test]

@@ -205,7 +205,8 @@ mod tests {
         // Three logs: the new one would be the fourth.
         assert_eq!(to_prune(&[(3, 10), (1, 10), (2, 10)], keep), vec![1]);
         // Too large together: the oldest go until the rest fit.
-        assert_eq!(to_prune(&[(1, 60), (2, 30), (5, 30)], keep), vec![1, 2]);
+        assert_eq!(to_prune(&[(1, 60), (2, 30), (5, 30)], keep), vec![1]);
+        assert_eq!(to_prune(&[(1, 60), (2, 30), (5, 80)], keep), vec![1, 2]);
         // One log larger than the whole budget goes too.
         assert_eq!(to_prune(&[(8, 500)], keep), vec![8]);
     }
