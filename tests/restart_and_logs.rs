@@ -248,9 +248,18 @@ async fn a_kill_mid_flight_keeps_the_log_and_the_restarted_daemon_waits_for_a_st
             gcs.statustexts()
         );
     }
-    let at = gcs.seen.len();
-    assert!(gcs.until(5.0, |m| is_phase(m, 2.0)).await);
-    assert!(gcs.seen.len() > at);
+    // Still deciding and publishing after the log stopped (the daemon did not stop with it).
+    let decisions = gcs.named("lw_action").len();
+    assert!(
+        gcs.until(60.0, |m| matches!(m, MavMessage::NAMED_VALUE_FLOAT(n)
+            if n.name.to_str().unwrap_or("").trim_end_matches('\0') == "lw_action"))
+            .await,
+        "no decision after the log stopped: {:?}",
+        gcs.statustexts()
+    );
+    assert!(gcs.named("lw_action").len() > decisions);
+    assert!(child.try_wait().unwrap().is_none(), "the daemon exited");
+    println!("texts heard after the restart: {:?}", gcs.statustexts());
     // A clean stop: the mark says stopped.
     let pid = child.id().to_string();
     assert!(Command::new("kill")

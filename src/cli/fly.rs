@@ -181,3 +181,22 @@ pub async fn fly(
     }
     Ok(result?)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_flight_mark_defaults_to_systemds_first_state_directory() {
+        assert_eq!(default_state_file(None), None);
+        assert_eq!(default_state_file(Some("")), None);
+        assert_eq!(
+            default_state_file(Some("/var/lib/leeway")),
+            Some(PathBuf::from("/var/lib/leeway/flight.state"))
+        );
+        assert_eq!(
+            default_state_file(Some("/var/lib/leeway:/var/lib/other")),
+            Some(PathBuf::from("/var/lib/leeway/flight.state"))
+        );
+    }
+}

@@ -6,8 +6,9 @@
 //! sending it and systemd kills and restarts it (the restarted daemon then waits for a start
 //! command, [`super::flight_state`]).
 //!
-//! Without `$NOTIFY_SOCKET` (a terminal, a test, another init) nothing is sent. A send that
-//! fails is said once in the log and never stops the flight.
+//! Without `$NOTIFY_SOCKET` (a terminal, a test, another init) nothing is sent. The socket is
+//! non-blocking: a send that fails (a receiver whose queue is full, a socket gone) is said once
+//! in the log and never holds up or stops the flight.
 
 use std::os::unix::net::UnixDatagram;
 use std::path::PathBuf;
@@ -62,7 +63,7 @@ impl Notifier {
             .ok()
             .as_deref()
             .and_then(target)
-            .and_then(|t| match UnixDatagram::unbound() {
+            .and_then(|t| match unbound() {
                 Ok(s) => Some((s, t)),
                 Err(e) => {
                     tracing::warn!("sd_notify: cannot make a socket: {e}");
@@ -107,6 +108,14 @@ impl Notifier {
             self.notify("WATCHDOG=1");
         }
     }
+}
+
+/// The sending socket, non-blocking: a receiver that does not read (its queue full) must
+/// never hold up the control loop that sends; the send fails instead, said once.
+fn unbound() -> std::io::Result<UnixDatagram> {
+    let s = UnixDatagram::unbound()?;
+    s.set_nonblocking(true)?;
+    Ok(s)
 }
 
 #[cfg(target_os = "linux")]
@@ -157,7 +166,7 @@ mod tests {
         let rx = UnixDatagram::bind(&path).unwrap();
         rx.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
         let mut n = Notifier {
-            to: Some((UnixDatagram::unbound().unwrap(), Target::Path(path))),
+            to: Some((unbound().unwrap(), Target::Path(path))),
             watchdog_every: Some(Duration::from_secs(1)),
             failed: false,
         };
@@ -168,7 +177,14 @@ mod tests {
         assert_eq!(&buf[..k], b"READY=1");
         let k = rx.recv(&mut buf).unwrap();
         assert_eq!(&buf[..k], b"WATCHDOG=1");
+        // A receiver that stops reading: its queue fills, and sending neither blocks nor
+        // panics (a blocking send here once hung the daemon's control loop).
+        for _ in 0..1000 {
+            n.notify("WATCHDOG=1");
+        }
+        assert!(n.failed);
         // A socket gone: said once, no panic.
+        n.failed = false;
         drop(rx);
         n.notify("WATCHDOG=1");
         assert!(n.failed);
