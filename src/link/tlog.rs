@@ -363,7 +363,7 @@ mod tests {
     }
 
     #[test]
-    fn a_log_past_its_budget_stops_and_says_why_and_the_sync_catches_up_when_quiet() {
+    fn a_log_past_its_budget_stops_says_why_and_keeps_whole_records() {
         let dir = tempfile::tempdir().unwrap();
         let keep = Keep {
             count: 10,
