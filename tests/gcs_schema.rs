@@ -220,6 +220,15 @@ fn the_daemon_publishes_what_the_schema_says() {
         .map(|v| v["name"].as_str().unwrap().to_string())
         .collect();
     assert_eq!(learned, leeway::daemon::learning::LEARNED_NAMES);
+    let air_data: Vec<String> = s["named_value_float"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|v| v["group"] == "air_data")
+        .map(|v| v["name"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(air_data, leeway::daemon::air_data::AIR_DATA_NAMES);
+    assert!(air_data.iter().all(|n| n.len() <= 10));
     assert!(learned.iter().all(|n| n.len() <= 10));
     assert!(replan.iter().all(|n| n.len() <= 10));
     use leeway::daemon::replanning::{Say, Switched};

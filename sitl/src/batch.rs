@@ -123,6 +123,7 @@ impl Worker {
             max_time_s: j.max_time_s,
             rate_source: j.rate_source,
             wind_report: j.wind_report,
+            air_data: j.air_data,
             guard: leeway::pilot::settings::GuardSettings {
                 enabled: j.terrain_guard,
                 ..Default::default()
@@ -211,6 +212,12 @@ impl Worker {
                 towards_deg: e.towards_deg(),
                 se_mps: e.se_mps,
                 samples: e.samples,
+            }),
+            air_data: f.air_data.map(|e| leeway::eval::job::AirDataFlown {
+                bias_mps: e.bias,
+                bias_sd_mps: e.bias_sd_mps,
+                true_bias_mps: sim.air_data_bias(),
+                identified: e.identified(&leeway::pilot::air_data::CalibrationSettings::default()),
             }),
         })
     }

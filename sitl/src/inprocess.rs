@@ -13,12 +13,14 @@ use leeway::fc::companion::Companion;
 use leeway::link::telemetry::VehicleState;
 use leeway::mdp::Problem;
 use leeway::mission::Mission;
+use leeway::pilot::air_data::AirDataEstimate;
 use leeway::pilot::decision::Rule;
 pub use leeway::pilot::ending::Ending;
 use leeway::pilot::guidance::{Command, DecisionRecord, Guidance, Modes, Output};
 use leeway::pilot::phase::Phase;
 use leeway::pilot::settings::{GuardSettings, RateSource, Settings};
 use leeway::pilot::wind_learning::{LearnSettings, Learned, WindEstimate, WindLearning};
+use leeway::pilot::wind_weight::AirDataUse;
 use leeway::policy::Policy;
 use leeway::replan::ReplanError;
 use leeway::wind::WindRule;
@@ -44,6 +46,10 @@ pub struct FlightConfig {
     /// The terrain look-ahead and clearance guard: the daemon's defaults
     /// ([`GuardSettings::default`]), so both fly the same pilot.
     pub guard: GuardSettings,
+    /// How the measured wind reaches the decisions (the daemon's `air_data`); the surge
+    /// setpoints are corrected by the calibrated bias only without an `ardupilot-blimp` link
+    /// (whose setpoints become a ground velocity).
+    pub air_data: AirDataUse,
 }
 
 impl Default for FlightConfig {
@@ -55,6 +61,7 @@ impl Default for FlightConfig {
             rate_source: RateSource::Target,
             wind_report: true,
             guard: GuardSettings::default(),
+            air_data: AirDataUse::Off,
         }
     }
 }
@@ -75,6 +82,8 @@ pub struct Flight {
     pub replans: Vec<Replan>,
     /// A learning flight's last estimate of the free stream.
     pub learned: Option<WindEstimate>,
+    /// The air-data calibration's estimate at the end (none when it did not run).
+    pub air_data: Option<AirDataEstimate>,
 }
 
 impl Flight {
@@ -306,6 +315,8 @@ fn fly_plans(
         // The period the loop below really has, so every observation is a setpoint instant.
         setpoint_hz: 1.0 / (steps_per_setpoint as f64 * sim.dt()),
         guard: cfg.guard,
+        air_data: cfg.air_data,
+        correct_surge: link.is_none(),
     };
     let mut guidance = Guidance::new(true, MODES);
     guidance.watchdog(true);
@@ -394,5 +405,6 @@ fn fly_plans(
         decisions,
         replans,
         learned,
+        air_data: guidance.air_data(),
     }
 }

@@ -731,6 +731,12 @@ impl Simulator {
         self.air_data.error()
     }
 
+    /// The air-data bias drawn for this flight on `[surge, sway]`, m/s, without the
+    /// correlated noise: the truth an in-flight calibration is judged against.
+    pub fn air_data_bias(&self) -> [f64; 2] {
+        self.air_data.bias
+    }
+
     /// The wind at the vehicle this step: mean model plus gusts. Also sets the mean field's
     /// acceleration following the air, `(v_w·∇) v_w`, from a second look-up
     /// [`ADVECTION_STEP_M`] downwind (steady field; frozen gusts add none).

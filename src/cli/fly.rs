@@ -70,6 +70,12 @@ pub struct FlyArgs {
     /// target over the ground under the vehicle, no guard); config key `terrain_guard`.
     #[arg(long)]
     pub no_terrain_guard: bool,
+    /// How the reported wind reaches the decisions: off (default, the paper's), calibrate
+    /// (the in-flight air-data calibration's wind, the surge corrected by its bias) or weigh
+    /// (calibrated, the difference to the plan's wind trusted only beyond its uncertainty);
+    /// leeway profile only; config key `air_data`.
+    #[arg(long)]
+    pub air_data: Option<String>,
 }
 
 impl FlyArgs {
@@ -108,6 +114,7 @@ impl FlyArgs {
             climb_mps: None,
             terrain_lookahead_s: None,
             max_memory: None,
+            air_data: self.air_data.clone(),
         }
     }
 

@@ -10,15 +10,19 @@ use crate::pilot::guidance::Modes;
 /// The rate source is the pilot's setting; re-exported where the daemon's settings live.
 pub use crate::pilot::settings::RateSource;
 use crate::pilot::settings::{GuardSettings, Settings};
+use crate::pilot::wind_weight::AirDataUse;
 
 /// What the flight logic reads at every tick: the daemon's parameters `t` and the terrain
-/// guard's settings (config-file keys, fixed for the daemon's life).
-pub fn flight_settings(t: &params::Tunables, guard: GuardSettings) -> Settings {
+/// guard's and air data's settings of `config` (config-file keys, fixed for the daemon's life).
+pub fn flight_settings(t: &params::Tunables, config: &FlyConfig) -> Settings {
     Settings {
         rule: t.rule,
         rate_source: t.rate_source,
         setpoint_hz: t.setpoint_hz,
-        guard,
+        guard: config.guard,
+        air_data: config.air_data,
+        // Only the leeway profile's setpoints are an airspeed the flight controller holds.
+        correct_surge: config.fc_profile == FcProfile::Leeway,
     }
 }
 use serde::Deserialize;
@@ -116,6 +120,12 @@ pub struct RawFlyConfig {
     pub climb_mps: Option<f64>,
     /// The look-ahead horizon, s (default: `cruise_agl / climb_mps`, 5 to 120 s).
     pub terrain_lookahead_s: Option<f64>,
+    /// How the reported wind reaches the decisions (`docs/learning-the-wind.md`): `"off"`
+    /// (default, the paper's: trusted whole), `"calibrate"` (the in-flight air-data
+    /// calibration's wind, and the surge setpoints corrected by its surge bias) or `"weigh"`
+    /// (calibrated, and the difference to the designated wind trusted only beyond its
+    /// uncertainty). `leeway` profile only. Also `--air-data`.
+    pub air_data: Option<String>,
     /// The memory budget for the mission and policy loaded at start and for planning the
     /// mission (a replan in flight plans its grid): `"4G"`, `"512M"` or bytes (default 4G,
     /// [`crate::mission::budget`]). Config file only.
@@ -156,6 +166,7 @@ impl RawFlyConfig {
             terrain_hard_floor: self.terrain_hard_floor.or(file.terrain_hard_floor),
             climb_mps: self.climb_mps.or(file.climb_mps),
             terrain_lookahead_s: self.terrain_lookahead_s.or(file.terrain_lookahead_s),
+            air_data: self.air_data.or(file.air_data),
             max_memory: self.max_memory.or(file.max_memory),
         }
     }
@@ -226,6 +237,8 @@ pub struct FlyConfig {
     pub wind_feed_forward: bool,
     /// The terrain look-ahead and clearance guard ([`RawFlyConfig::terrain_guard`] and after).
     pub guard: GuardSettings,
+    /// How the reported wind reaches the decisions ([`RawFlyConfig::air_data`]).
+    pub air_data: AirDataUse,
     /// The memory budget, bytes ([`RawFlyConfig::max_memory`]).
     pub max_memory: u64,
 }
@@ -375,6 +388,18 @@ impl FlyConfig {
             (FcProfile::Leeway, _) => false,
         };
         let guard = guard_settings(&raw)?;
+        let air_data: AirDataUse = raw
+            .air_data
+            .as_deref()
+            .unwrap_or("off")
+            .parse()
+            .map_err(value("air_data"))?;
+        if air_data.calibrates() && fc_profile != FcProfile::Leeway {
+            return Err(ConfigError::Value {
+                field: "air_data",
+                why: format!("{air_data}: the {fc_profile} profile reports no wind measured against the air (its VELOCITY mode holds a ground velocity): there is nothing to calibrate (leeway profile only)"),
+            });
+        }
         let gcs_allow = raw
             .gcs_allow
             .unwrap_or_default()
@@ -448,6 +473,7 @@ impl FlyConfig {
             )?,
             wind_feed_forward,
             guard,
+            air_data,
             max_memory: match raw.max_memory.as_deref() {
                 Some(m) => crate::mission::budget::parse_bytes(m).map_err(value("max_memory"))?,
                 None => crate::mission::budget::DEFAULT_MAX_MEMORY,
@@ -507,6 +533,35 @@ mod tests {
             gcs: Some("udpin:0.0.0.0:14551".into()),
             ..Default::default()
         }
+    }
+
+    #[test]
+    fn air_data_is_off_unless_asked_and_only_for_the_leeway_profile() {
+        let c = FlyConfig::from_raw(base()).unwrap();
+        assert_eq!(c.air_data, AirDataUse::Off);
+        let weigh = RawFlyConfig {
+            air_data: Some("weigh".into()),
+            ..base()
+        };
+        assert_eq!(
+            FlyConfig::from_raw(weigh.clone()).unwrap().air_data,
+            AirDataUse::Weigh
+        );
+        let bad = FlyConfig::from_raw(RawFlyConfig {
+            air_data: Some("on".into()),
+            ..base()
+        })
+        .unwrap_err();
+        assert!(bad.to_string().starts_with("air_data: "), "{bad}");
+        let blimp = FlyConfig::from_raw(RawFlyConfig {
+            fc_profile: Some("ardupilot-blimp".into()),
+            ..weigh
+        })
+        .unwrap_err();
+        assert!(
+            blimp.to_string().contains("nothing to calibrate"),
+            "{blimp}"
+        );
     }
 
     #[test]

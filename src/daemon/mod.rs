@@ -58,6 +58,7 @@
 //! caller then closes the tlog.
 
 pub mod acks;
+pub mod air_data;
 pub mod config;
 pub mod fc_params;
 pub mod gcs;

@@ -22,6 +22,7 @@ use crate::pilot::decision::Rule;
 /// How a flight ended: the pilot's one ending type, as the replies carry it.
 pub use crate::pilot::ending::Ending;
 use crate::pilot::settings::RateSource;
+use crate::pilot::wind_weight::AirDataUse;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::path::PathBuf;
@@ -92,6 +93,14 @@ pub struct FlyJob {
     /// (`leeway eval --no-terrain-guard`).
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub terrain_guard: bool,
+    /// How the measured wind reaches the decisions: `off` (default, the paper's), `calibrate`
+    /// or `weigh` ([`crate::pilot::wind_weight::AirDataUse`]; `leeway eval --air-data`).
+    #[serde(default, skip_serializing_if = "is_off")]
+    pub air_data: AirDataUse,
+}
+
+fn is_off(u: &AirDataUse) -> bool {
+    *u == AirDataUse::Off
 }
 
 fn yes() -> bool {
@@ -180,6 +189,22 @@ pub struct Flown {
     /// A learning flight's last estimate of the free stream.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub learned: Option<LearnedWind>,
+    /// A calibrating flight's last air-data estimate, beside the simulator's drawn bias.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub air_data: Option<AirDataFlown>,
+}
+
+/// A calibrating flight's air-data estimate at its end against the truth the simulator drew.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AirDataFlown {
+    /// The estimated surge and sway bias, m/s.
+    pub bias_mps: [f64; 2],
+    /// Their 1-σ, m/s.
+    pub bias_sd_mps: [f64; 2],
+    /// The bias the simulator drew for the flight (without its correlated noise), m/s.
+    pub true_bias_mps: [f64; 2],
+    /// Whether the headings flown identified the bias.
+    pub identified: bool,
 }
 
 /// The sampled truth wind: `[north, east, up]` m/s per cell, layout `ix * ny + iy`.
@@ -323,6 +348,7 @@ pub fn parse_job(line: &str) -> Result<Job, JobFailed> {
                 wind_report: f.opt("wind_report", true)?,
                 wind_feed_forward: f.opt("wind_feed_forward", true)?,
                 terrain_guard: f.opt("terrain_guard", true)?,
+                air_data: f.opt("air_data", AirDataUse::Off)?,
             };
             if let Some(l) = &job.learn {
                 l.check().map_err(|e| f.bad("learn", &e))?;
@@ -441,6 +467,7 @@ mod tests {
             wind_report: false,
             wind_feed_forward: false,
             terrain_guard: false,
+            air_data: AirDataUse::Weigh,
         }
     }
 

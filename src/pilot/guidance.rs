@@ -20,6 +20,7 @@
 //! mode is the pilot's). From `Hold`, `Failsafe`, `Refused` and `PilotOverride` only a ground
 //! station's start or resume flies again (with fresh telemetry), and that engages afresh.
 
+use super::air_data::{AirDataCalibration, AirDataEstimate, CalibrationSettings};
 use super::decision::{decide, xy_cell, Decision, Measured};
 use super::hold_watch::{HoldWatch, WatchLimits};
 use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
@@ -29,6 +30,7 @@ use super::terrain_guard::{self, Clearance, GuardState};
 use super::terrain_lookahead::{ground_under_hull, Track};
 use super::vehicle::{BodySetpoint, VehicleState};
 use super::vehicle_checks::{TelemetryMonitor, RESTART_CLOCK_BACK_S};
+use super::wind_weight::{weighed_wind, AirDataUse};
 use crate::mdp::problem::Problem;
 
 /// One decision with its inputs, as logged and published.
@@ -124,6 +126,12 @@ pub struct Guidance {
     /// A new plan was switched in mid-action ([`Guidance::decide_now`]): the next tick
     /// decides with it.
     redecide: bool,
+    /// The air-data calibration, fed every new wind report while it runs (kept over holds
+    /// and resumes: the bias is the sensor's, per power-up; a restart's clock going back
+    /// starts it afresh).
+    calibration: AirDataCalibration,
+    /// Vehicle time of the last wind report fed to it, s.
+    calibration_fed_s: f64,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -154,6 +162,46 @@ impl Guidance {
             floor_live: false,
             after_hold: HoldWatch::default(),
             redecide: false,
+            calibration: AirDataCalibration::new(CalibrationSettings::default()),
+            calibration_fed_s: f64::NEG_INFINITY,
+        }
+    }
+
+    /// The air-data calibration's estimate (none before it has taken a report, or while
+    /// it does not run).
+    pub fn air_data(&self) -> Option<AirDataEstimate> {
+        self.calibration.estimate()
+    }
+
+    /// Feed a new wind report to the calibration (when it runs).
+    fn feed_calibration(&mut self, tun: &Settings, st: &VehicleState) {
+        if !tun.air_data.calibrates() {
+            return;
+        }
+        if let (Some(t), Some(yaw), Some(w)) = (st.wind_time_s, st.yaw_rad, st.wind_ne) {
+            if t != self.calibration_fed_s {
+                self.calibration_fed_s = t;
+                self.calibration.observe(t, yaw, w);
+            }
+        }
+    }
+
+    /// The wind the decisions and the guard fly on, from the reported `measured` and the
+    /// plan's `designated` wind here ([`AirDataUse`]).
+    fn flown_wind(&self, tun: &Settings, measured: [f64; 2], designated: [f64; 2]) -> [f64; 2] {
+        match (tun.air_data, self.calibration.estimate()) {
+            (AirDataUse::Off, _) | (_, None) => measured,
+            (AirDataUse::Calibrate, Some(e)) => e.wind_ne,
+            (AirDataUse::Weigh, Some(e)) => weighed_wind(e.wind_ne, designated, e.wind_sd_mps),
+        }
+    }
+
+    /// What to add to the surge setpoint: the calibrated surge bias where the flight
+    /// controller holds an airspeed ([`Settings::correct_surge`]), else nothing.
+    fn surge_correction(&self, tun: &Settings) -> f64 {
+        match self.calibration.estimate() {
+            Some(e) if tun.air_data.calibrates() && tun.correct_surge => e.surge_correction_mps(),
+            _ => 0.0,
         }
     }
 
@@ -497,6 +545,7 @@ impl Guidance {
         st: &VehicleState,
     ) -> Vec<Output> {
         let mut out = Vec::new();
+        self.feed_calibration(tun, st);
         if st.custom_mode == Some(self.modes.hold) {
             self.own_hold_pending = false;
         }
@@ -546,7 +595,7 @@ impl Guidance {
         let wind = if check.wind_stale {
             p.wind_at(x, y)
         } else {
-            measured_wind
+            self.flown_wind(tun, measured_wind, p.wind_at(x, y))
         };
         let track = Track {
             x,
@@ -625,7 +674,7 @@ impl Guidance {
             };
             out.push(Output::Setpoint(
                 BodySetpoint {
-                    surge_mps,
+                    surge_mps: surge_mps + self.surge_correction(tun),
                     yaw_rate_rad_s: s.yaw_rate_deg_s.to_radians(),
                     z_ned_m: -height_m,
                 },
@@ -667,6 +716,8 @@ mod tests {
             rate_source: RateSource::Target,
             setpoint_hz: 10.0,
             guard: crate::pilot::settings::GuardSettings::default(),
+            air_data: AirDataUse::Off,
+            correct_surge: true,
         }
     }
 
@@ -795,6 +846,71 @@ mod tests {
             p.wind_at(95.0, 5.0),
             [0.4, 0.0],
             "a test that can tell them apart"
+        );
+    }
+
+    /// The first decision and setpoint of a flight started at (95, 5) with `tun`.
+    fn first_decision(tun: &Settings) -> (Guidance, DecisionRecord, BodySetpoint) {
+        let p = problem();
+        let values = vec![0.0; p.grid.len()];
+        let mut g = Guidance::new(true, MODES);
+        let st = state(100.0, 95.0, 5.0);
+        started(&mut g, &st);
+        let out = g.tick(&p, &values, tun, &st);
+        let r = out.iter().find_map(|o| match o {
+            Output::Decided(r) => Some(*r),
+            _ => None,
+        });
+        let sp = out.iter().find_map(|o| match o {
+            Output::Setpoint(sp, _) => Some(*sp),
+            _ => None,
+        });
+        (g, r.unwrap(), sp.unwrap())
+    }
+
+    #[test]
+    fn the_air_data_use_sets_the_wind_decided_on_and_the_surge_asked_for() {
+        let p = problem();
+        let reported = [0.4, 0.0];
+        let designated = p.wind_at(95.0, 5.0);
+        assert_ne!(designated, reported, "a test that can tell them apart");
+        // Off: the paper's; nothing calibrated, nothing corrected.
+        let (g, off, sp_off) = first_decision(&tun());
+        assert_eq!(off.measured.wind, reported);
+        assert!(g.air_data().is_none());
+        // Calibrate: the calibration's wind, the surge corrected by its surge bias.
+        let cal = Settings {
+            air_data: AirDataUse::Calibrate,
+            ..tun()
+        };
+        let (g, r, sp) = first_decision(&cal);
+        let e = g.air_data().expect("one report taken");
+        assert_eq!(r.measured.wind, e.wind_ne);
+        assert_ne!(e.surge_correction_mps(), 0.0);
+        assert_eq!(sp.surge_mps, sp_off.surge_mps + e.surge_correction_mps());
+        // ... but not where the setpoint is not an airspeed.
+        let (_, _, sp) = first_decision(&Settings {
+            correct_surge: false,
+            ..cal
+        });
+        assert_eq!(sp.surge_mps, sp_off.surge_mps);
+        // Weigh: one report cannot tell the bias from the wind (σ 0.29 m/s): the difference
+        // to the plan counts only by what exceeds that.
+        let (g, r, _) = first_decision(&Settings {
+            air_data: AirDataUse::Weigh,
+            ..tun()
+        });
+        let e = g.air_data().unwrap();
+        assert!(e.wind_sd_mps > 0.2, "{e:?}");
+        let w = weighed_wind(e.wind_ne, designated, e.wind_sd_mps);
+        assert_eq!(r.measured.wind, w);
+        let len = |v: [f64; 2]| (v[0] - designated[0]).hypot(v[1] - designated[1]);
+        assert!((len(w) - (len(e.wind_ne) - e.wind_sd_mps).max(0.0)).abs() < 1e-12);
+        let norm = |v: [f64; 2]| v[0].hypot(v[1]);
+        assert!(
+            norm(r.decision.df) < norm(off.decision.df) - 0.2,
+            "{:?}",
+            r.decision.df
         );
     }
 

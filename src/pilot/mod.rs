@@ -25,6 +25,7 @@
 //!   unknown positions, stalled or jumping clocks, skew, stale wind).
 //! - [`wind_learning`]: the free-stream wind learned from exposed cells, and when to replan.
 
+pub mod air_data;
 pub mod companion_wind;
 pub mod decision;
 pub mod ending;
@@ -39,3 +40,4 @@ pub mod terrain_lookahead;
 pub mod vehicle;
 pub mod vehicle_checks;
 pub mod wind_learning;
+pub mod wind_weight;

@@ -3,6 +3,7 @@
 //! ground station); the in-process flight fixes them per flight.
 
 use super::decision::Rule;
+use super::wind_weight::AirDataUse;
 use crate::mission::Vehicle;
 
 /// Where the decision's `r0` (the yaw rate an action starts from) comes from.
@@ -40,7 +41,7 @@ impl std::str::FromStr for RateSource {
 serde_by_name!(RateSource);
 
 /// How a flight is flown: the decision rule, where `r0` comes from, the setpoint rate, the
-/// terrain guard.
+/// terrain guard, the air-data calibration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {
     pub rule: Rule,
@@ -48,6 +49,13 @@ pub struct Settings {
     /// Setpoints per second of vehicle time.
     pub setpoint_hz: f64,
     pub guard: GuardSettings,
+    /// How the reported wind reaches the decisions ([`super::air_data`],
+    /// [`super::wind_weight`]); `Off` is the paper's.
+    pub air_data: AirDataUse,
+    /// Whether the surge setpoints are corrected by the calibrated surge bias: true where the
+    /// flight controller holds the commanded surge as a measured AIRSPEED (the `leeway`
+    /// profile); false where the setpoint becomes a ground velocity (`ardupilot-blimp`).
+    pub correct_surge: bool,
 }
 
 /// The clearance guard's and the look-ahead's settings ([`super::terrain_guard`],

@@ -135,6 +135,13 @@ pub struct EvalArgs {
     /// --no-terrain-guard`): the paper's pilot, for reproducing its results.
     #[arg(long)]
     pub no_terrain_guard: bool,
+    /// How the measured wind reaches the decisions (`leeway fly`'s config key `air_data`):
+    /// `off` (default, the paper's: trusted whole), `calibrate` (the in-flight air-data
+    /// calibration's wind, the surge setpoints corrected by its surge bias) or `weigh`
+    /// (calibrated, the difference to the designated wind trusted only beyond its
+    /// uncertainty). `--fc-profile leeway` with the wind reported only.
+    #[arg(long, default_value = "off")]
+    pub air_data: String,
     /// The leeway-sitl binary (default: beside this one, or $LEEWAY_SITL).
     #[arg(long)]
     pub sitl: Option<PathBuf>,
@@ -235,6 +242,8 @@ pub struct Settings {
     pub wind_feed_forward: bool,
     /// Not `--no-terrain-guard`.
     pub terrain_guard: bool,
+    /// `--air-data`.
+    pub air_data: crate::pilot::wind_weight::AirDataUse,
     pub max_time_s: f64,
     pub jobs: usize,
     pub out: PathBuf,
@@ -350,6 +359,17 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "the companion's estimate is flown only by --fc-profile leeway with fixed plans (learning needs the measured wind; ardupilot-blimp flies the designated wind anyway)".into(),
         });
     }
+    let air_data: crate::pilot::wind_weight::AirDataUse =
+        args.air_data.parse().map_err(|why| EvalError::Value {
+            name: "air-data",
+            why,
+        })?;
+    if air_data.calibrates() && (fc_profile != FcProfile::Leeway || args.no_wind_report) {
+        return Err(EvalError::Value {
+            name: "air-data",
+            why: "the air-data calibration needs the wind measured against the air: --fc-profile leeway with the wind reported (ardupilot-blimp flies the designated wind, --no-wind-report the companion's filtered estimate)".into(),
+        });
+    }
     if args.no_wind_feed_forward && fc_profile != FcProfile::ArdupilotBlimp {
         return Err(EvalError::Value {
             name: "no-wind-feed-forward",
@@ -446,6 +466,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
         wind_report: !args.no_wind_report,
         wind_feed_forward: !args.no_wind_feed_forward,
         terrain_guard: !args.no_terrain_guard,
+        air_data,
         max_time_s: args.max_time,
         jobs,
         out: args.output.clone(),
@@ -556,6 +577,7 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         wind_report: s.wind_report,
         wind_feed_forward: s.wind_feed_forward,
         terrain_guard: s.terrain_guard,
+        air_data: s.air_data,
     }
 }
 

@@ -151,6 +151,18 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
             "- wind flown: the companion's estimate (`--no-wind-report`: no wind report; the designated wind until the estimate is ready)"
         );
     }
+    if s.air_data.calibrates() {
+        let _ = writeln!(
+            t,
+            "- wind flown: the air-data calibration's (`--air-data {}`{}), the surge setpoints corrected by its surge bias",
+            s.air_data,
+            if s.air_data == crate::pilot::wind_weight::AirDataUse::Weigh {
+                ": the difference to the designated wind trusted only beyond its 1-σ"
+            } else {
+                ""
+            }
+        );
+    }
     let _ = writeln!(t, "- truth (actual) wind: `{}`", s.truth);
     let winds: Vec<String> = s.matrix.winds.iter().map(|w| format!("`{w}`")).collect();
     let _ = writeln!(t, "- planning winds: {}", winds.join(", "));

@@ -91,6 +91,7 @@ pub fn flown(id: u64, r: &Report, destination: [f64; 2]) -> Result<Flown, String
         track,
         replans: Vec::new(),
         learned: None,
+        air_data: None,
     })
 }
 
@@ -134,6 +135,7 @@ pub fn fly_all(
                 wind_feed_forward: (s.fc_profile == FcProfile::ArdupilotBlimp)
                     .then_some(s.wind_feed_forward),
                 terrain_guard: Some(s.terrain_guard),
+                air_data: Some(s.air_data.to_string()),
                 ..RawFlyConfig::default()
             },
         };

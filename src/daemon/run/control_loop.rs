@@ -248,7 +248,7 @@ impl<'a> ControlLoop<'a> {
                 .is_some_and(|now| self.guidance.decision_due(now, period_s));
         self.switch_plan(due, &t.state);
         let problem = self.plan.policy().problem(self.plan.mission())?;
-        let settings = crate::daemon::config::flight_settings(&self.tun, self.config.guard);
+        let settings = crate::daemon::config::flight_settings(&self.tun, &self.config);
         let guard = self.guidance.guard();
         outs.extend(
             self.guidance
@@ -329,7 +329,7 @@ impl<'a> ControlLoop<'a> {
     }
 
     /// 1 Hz: our heartbeat to both links, the phase, the terrain guard's state, the
-    /// learned wind and the destination that will be flown (`lw_goal_*`, so a station that
+    /// learned wind, the air-data calibration and the destination that will be flown (`lw_goal_*`, so a station that
     /// joins late, or after a restart that resumed a replanned destination, knows it) to the
     /// ground stations, and the EKF origin asked for (or set) while it is unknown.
     pub(super) fn on_heartbeat(&mut self) {
@@ -343,6 +343,10 @@ impl<'a> ControlLoop<'a> {
         self.to_gcs
             .own(gcs::guard_value(now_ms, self.guidance.guard()));
         for m in self.learning.values(now_ms) {
+            self.to_gcs.own(m);
+        }
+        let calibration = crate::pilot::air_data::CalibrationSettings::default();
+        for m in crate::daemon::air_data::values(self.guidance.air_data(), &calibration, now_ms) {
             self.to_gcs.own(m);
         }
         for m in gcs::goal_values(now_ms, self.plan.destination()) {
