@@ -40,6 +40,8 @@ fn bench(c: &mut Criterion) {
             rate_source: RateSource::Target,
             setpoint_hz: 10.0,
             guard: leeway::pilot::settings::GuardSettings::default(),
+            air_data: leeway::pilot::wind_weight::AirDataUse::Off,
+            correct_surge: true,
         };
         c.bench_function(&format!("tick_decision_{rule}"), |b| {
             b.iter(|| {

@@ -248,7 +248,7 @@ impl<'a> ControlLoop<'a> {
                 .is_some_and(|now| self.guidance.decision_due(now, period_s));
         self.switch_plan(due, &t.state);
         let problem = self.plan.policy().problem(self.plan.mission())?;
-        let settings = crate::daemon::config::flight_settings(&self.tun, &self.config);
+        let settings = crate::daemon::config::flight_settings(&self.tun, self.config);
         let guard = self.guidance.guard();
         outs.extend(
             self.guidance
