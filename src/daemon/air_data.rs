@@ -31,9 +31,10 @@ pub fn values(
         return vec![];
     };
     let identified = if e.identified(settings) { 1.0 } else { 0.0 };
-    AIR_DATA_NAMES
-        .iter()
-        .zip([
+    named_floats(
+        time_boot_ms,
+        &AIR_DATA_NAMES,
+        [
             e.bias[0],
             e.bias[1],
             e.bias_sd_mps[0].max(e.bias_sd_mps[1]),
@@ -41,7 +42,20 @@ pub fn values(
             e.wind_ne[1],
             e.wind_sd_mps,
             identified,
-        ])
+        ],
+    )
+}
+
+/// One `NAMED_VALUE_FLOAT` per name with its value, all stamped `time_boot_ms` (a group of
+/// values published together: the learned wind's, the calibration's).
+pub(crate) fn named_floats(
+    time_boot_ms: u32,
+    names: &[&str],
+    values: impl IntoIterator<Item = f64>,
+) -> Vec<MavMessage> {
+    names
+        .iter()
+        .zip(values)
         .map(|(n, v)| {
             MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
                 time_boot_ms,

@@ -183,17 +183,11 @@ impl Learning {
         let Some(e) = self.estimate() else {
             return vec![];
         };
-        LEARNED_NAMES
-            .iter()
-            .zip([e.speed(), e.towards_deg(), e.se_mps])
-            .map(|(n, v)| {
-                MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
-                    time_boot_ms,
-                    value: v as f32,
-                    name: (*n).into(),
-                })
-            })
-            .collect()
+        super::air_data::named_floats(
+            time_boot_ms,
+            &LEARNED_NAMES,
+            [e.speed(), e.towards_deg(), e.se_mps],
+        )
     }
 }
 
