@@ -403,7 +403,14 @@ pub fn gcs(data: &[u8]) {
                     current.fc_frame.as_ref(),
                 );
             }
+            Request::Ftp(req) => {
+                let _ = crate::daemon::ftp::answer(&req, (1, 1));
+            }
             Request::Command(..)
+            | Request::UnknownCommand(_)
+            | Request::Invalid(_)
+            | Request::Ping(_)
+            | Request::Timesync(_)
             | Request::Unsupported(_)
             | Request::Denied(_)
             | Request::ParamSetDenied(_)

@@ -47,12 +47,28 @@ pub const COMPONENT_ID: u8 = 191;
 pub const AUTOPILOT_COMPONENT: u8 = 1;
 
 /// What a ground-station message asks of us.
+// `PING` is deprecated in favour of `TIMESYNC`; MAVProxy's `ping` and others still send it.
+#[allow(deprecated)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Request {
     /// A command we act on.
     Command(Command, MavCmd),
     /// A command for us that we do not support.
     Unsupported(MavCmd),
+    /// A command for us whose id the dialect does not list (a `COMMAND_LONG` or `COMMAND_INT`
+    /// frame the parser could not decode): `MAV_RESULT_UNSUPPORTED` as a raw ack.
+    UnknownCommand(u16),
+    /// A command we support with a parameter out of its range (`DO_PAUSE_CONTINUE` p1 other
+    /// than 0 or 1): `MAV_RESULT_DENIED`, as MAVLink defines it ("supported but has invalid
+    /// parameters").
+    Invalid(MavCmd),
+    /// A MAVFTP request for us: the daemon has no file system, so every request is answered
+    /// with a NAK at once ([`super::ftp`]) and the tool falls back to the parameter protocol.
+    Ftp(FILE_TRANSFER_PROTOCOL_DATA),
+    /// A `PING` request for us (or for everyone): answered with our own `PING`.
+    Ping(PING_DATA),
+    /// A `TIMESYNC` request (`tc1 = 0`) addressed to us: answered with our clock.
+    Timesync(TIMESYNC_DATA),
     /// A command (ours or the flight controller's) from a read-only peer: `MAV_RESULT_DENIED`.
     Denied(MavCmd),
     ParamList,
@@ -184,8 +200,44 @@ pub fn route_from(msg: &MavMessage, system_id: u8, may_change: bool) -> Route {
             route(m, system_id)
         }
         m if is_read_only(m) => route(m, system_id),
+        // Addressed to us and not a change (those are caught above): a MAVFTP request, a
+        // ping, the mission edges (answered as refusals), or nothing we handle.
+        m if addressed_to_us(m, system_id) => route(m, system_id),
         _ => Route::Dropped,
     }
+}
+
+/// Whether `msg` names our component of `system_id` (or system 0) as its target.
+pub fn addressed_to_us(msg: &MavMessage, system_id: u8) -> bool {
+    use mavlink::Message;
+    matches!(
+        (msg.target_system_id(), msg.target_component_id()),
+        (Some(s), Some(COMPONENT_ID)) if s == system_id || s == 0
+    )
+}
+
+/// Whether a flight controller's message is ours alone: addressed to our component of our
+/// system (the acks of our own arm and mode requests, its answers to our parameter reads).
+/// MAVLink's routing rules send a message only towards its target, so these do not go on to
+/// the ground stations (QGroundControl matches a `COMMAND_ACK` by command and component only:
+/// ours would satisfy its own pending `ARM`).
+pub fn fc_message_for_us_only(msg: &MavMessage, system_id: u8) -> bool {
+    use mavlink::Message;
+    msg.target_system_id() == Some(system_id) && msg.target_component_id() == Some(COMPONENT_ID)
+}
+
+/// The command id of an undecodable `COMMAND_LONG` (76) or `COMMAND_INT` (75) frame addressed
+/// to our component of `system_id` (or system 0): both carry the command at payload bytes
+/// 28-29 and the target at 30-31 (MAVLink 2 may have dropped trailing zero bytes). `None`
+/// for any other frame, which goes on as it came.
+pub fn raw_command_for_us(msg_id: u32, payload: &[u8], system_id: u8) -> Option<u16> {
+    if msg_id != 75 && msg_id != 76 {
+        return None;
+    }
+    let byte = |i: usize| payload.get(i).copied().unwrap_or(0);
+    let (sys, comp) = (byte(30), byte(31));
+    ((sys == system_id || sys == 0) && comp == COMPONENT_ID)
+        .then(|| crate::link::frame::command_long_id(payload))
 }
 
 fn id_str(c: &mavlink::types::CharArray<16>) -> String {
@@ -205,6 +257,9 @@ fn mission_for_us(msg: &MavMessage, system_id: u8) -> bool {
         MavMessage::MISSION_REQUEST_INT(m) => (m.target_system, m.target_component),
         MavMessage::MISSION_REQUEST(m) => (m.target_system, m.target_component),
         MavMessage::MISSION_ACK(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_CLEAR_ALL(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_WRITE_PARTIAL_LIST(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_SET_CURRENT(m) => (m.target_system, m.target_component),
         _ => return false,
     };
     (to.0 == system_id || to.0 == 0) && to.1 == COMPONENT_ID
@@ -253,6 +308,7 @@ pub fn claimed(msg: &MavMessage) -> Request {
 }
 
 /// Route one message from a ground station to the vehicle system `system_id`.
+#[allow(deprecated)] // PING
 pub fn route(msg: &MavMessage, system_id: u8) -> Route {
     let for_system = |s: u8| s == 0 || s == system_id;
     match msg {
@@ -266,28 +322,35 @@ pub fn route(msg: &MavMessage, system_id: u8) -> Route {
             Route::Ours(Request::Reposition(msg.clone()))
         }
         MavMessage::COMMAND_INT(c)
-            if for_system(c.target_system) && c.target_component == COMPONENT_ID =>
+            if for_system(c.target_system)
+                && c.target_component == COMPONENT_ID
+                && c.command == MavCmd::MAV_CMD_DO_REPOSITION =>
         {
-            if c.command == MavCmd::MAV_CMD_DO_REPOSITION {
-                Route::Ours(Request::Reposition(msg.clone()))
-            } else {
-                Route::Ours(Request::Unsupported(c.command))
-            }
+            Route::Ours(Request::Reposition(msg.clone()))
+        }
+        MavMessage::COMMAND_INT(c) if for_system(c.target_system) => {
+            command_route(c.command, c.param1, c.target_component)
         }
         MavMessage::COMMAND_LONG(c) if for_system(c.target_system) => {
-            let ours = match c.command {
-                MavCmd::MAV_CMD_MISSION_START => Some(Command::Start),
-                MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if c.param1 == 0.0 => Some(Command::Hold),
-                MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if c.param1 == 1.0 => Some(Command::Resume),
-                _ => None,
-            };
-            match (c.target_component, ours) {
-                (COMPONENT_ID, Some(cmd)) | (0, Some(cmd)) => {
-                    Route::Ours(Request::Command(cmd, c.command))
-                }
-                (COMPONENT_ID, None) => Route::Ours(Request::Unsupported(c.command)),
-                _ => Route::Forward,
-            }
+            command_route(c.command, c.param1, c.target_component)
+        }
+        MavMessage::FILE_TRANSFER_PROTOCOL(f)
+            if for_system(f.target_system) && f.target_component == COMPONENT_ID =>
+        {
+            Route::Ours(Request::Ftp(f.clone()))
+        }
+        // A ping request to everyone (target 0/0) is answered by every component, the flight
+        // controller too; one to us by us; a response (another target) goes its way.
+        MavMessage::PING(p) if p.target_system == 0 && p.target_component == 0 => {
+            Route::Both(Request::Ping(p.clone()))
+        }
+        MavMessage::PING(p) if for_system(p.target_system) && p.target_component == COMPONENT_ID => {
+            Route::Ours(Request::Ping(p.clone()))
+        }
+        MavMessage::TIMESYNC(t)
+            if t.tc1 == 0 && for_system(t.target_system) && t.target_component == COMPONENT_ID =>
+        {
+            Route::Ours(Request::Timesync(t.clone()))
         }
         MavMessage::PARAM_REQUEST_LIST(p) if for_system(p.target_system) => {
             match p.target_component {
@@ -317,6 +380,31 @@ pub fn route(msg: &MavMessage, system_id: u8) -> Route {
                 _ => Route::Forward,
             }
         }
+        // Addressed to us, and nothing we handle: MAVLink's routing sends a message towards
+        // its target only, and the target is here.
+        m if addressed_to_us(m, system_id) => Route::Dropped,
+        _ => Route::Forward,
+    }
+}
+
+/// What a command (`COMMAND_LONG` or `COMMAND_INT`, the same for both) of our system is:
+/// `MAV_CMD_MISSION_START` starts, `MAV_CMD_DO_PAUSE_CONTINUE` p1 0 holds and 1 resumes (any
+/// other p1 to us is invalid), `MAV_CMD_DO_REPOSITION` to us is a destination; to component 0
+/// only our two commands are ours; the rest to us is unsupported, and to anyone else the flight
+/// controller's.
+fn command_route(command: MavCmd, param1: f32, component: u8) -> Route {
+    let ours = match command {
+        MavCmd::MAV_CMD_MISSION_START => Some(Command::Start),
+        MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if param1 == 0.0 => Some(Command::Hold),
+        MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if param1 == 1.0 => Some(Command::Resume),
+        _ => None,
+    };
+    match (component, ours) {
+        (COMPONENT_ID | 0, Some(cmd)) => Route::Ours(Request::Command(cmd, command)),
+        (COMPONENT_ID, None) => Route::Ours(match command {
+            MavCmd::MAV_CMD_DO_PAUSE_CONTINUE => Request::Invalid(command),
+            _ => Request::Unsupported(command),
+        }),
         _ => Route::Forward,
     }
 }
@@ -381,6 +469,39 @@ pub fn ack(command: MavCmd, result: MavResult, to: &MavHeader) -> MavMessage {
         target_system: to.system_id as u8,
         target_component: to.component_id,
     })
+}
+
+/// The `PING` answer to a request from `to`: its time and sequence echoed, addressed back
+/// (MAVLink's `PING`: a response names the requester as its target).
+#[allow(deprecated)]
+pub fn ping_reply(req: &PING_DATA, to: &MavHeader) -> MavMessage {
+    MavMessage::PING(PING_DATA {
+        time_usec: req.time_usec,
+        seq: req.seq,
+        target_system: to.system_id as u8,
+        target_component: to.component_id,
+    })
+}
+
+/// The `TIMESYNC` answer to a request (`tc1 = 0`) from `to`: `tc1` our clock now (ns), `ts1`
+/// the request's, echoed, so the requester can tell the round trip and our offset.
+pub fn timesync_reply(req: &TIMESYNC_DATA, now_ns: i64, to: &MavHeader) -> MavMessage {
+    MavMessage::TIMESYNC(TIMESYNC_DATA {
+        tc1: now_ns,
+        ts1: req.ts1,
+        target_system: to.system_id as u8,
+        target_component: to.component_id,
+    })
+}
+
+/// `HEARTBEAT.system_status` for the phase: `MAV_STATE_CRITICAL` in failsafe (MAVLink: "a
+/// non-normal flight mode (failsafe); it can however still navigate": the daemon holds and
+/// says why), `MAV_STATE_ACTIVE` otherwise, as before.
+pub fn system_status(phase: &Phase) -> MavState {
+    match phase {
+        Phase::Failsafe => MavState::MAV_STATE_CRITICAL,
+        _ => MavState::MAV_STATE_ACTIVE,
+    }
 }
 
 /// `PARAM_VALUE` of parameter `index`.

@@ -48,12 +48,13 @@
 //! runs is refused `MAV_MISSION_DENIED`. Only the upload's own station's items count.
 //!
 //! Download (`MISSION_REQUEST_LIST`): `MISSION_COUNT(1)`, then `MISSION_ITEM_INT(0)` on a
-//! `MISSION_REQUEST_INT(0)` (or legacy `MISSION_REQUEST`): the current destination. With a
+//! `MISSION_REQUEST_INT(0)` (the legacy `MISSION_REQUEST`: a legacy `MISSION_ITEM`): the current destination. With a
 //! site it is `MAV_FRAME_GLOBAL_TERRAIN_ALT` (latitude, longitude; z the cruise height above
 //! the terrain, which is what the plan flies), so it does not depend on the FC's origin;
 //! without one `MAV_FRAME_LOCAL_NED`, the mission's frame and the FC's alike (z the cruise
 //! height above ground, as the upload's z is not read). Fence and rally lists are empty
-//! (count 0).
+//! (count 0). Clearing, partial writes, setting the current item and a download of all
+//! types: [`edges`].
 
 // Ground stations still send the legacy float `MISSION_ITEM` / `MISSION_REQUEST` and the
 // `_INT` frames that MAVLink has deprecated; the protocol reads them all.
@@ -271,22 +272,22 @@ impl MissionProtocol {
             MavMessage::MISSION_ITEM(m) => {
                 self.on_item(now_s, from, Item::from_float(m), current, check)
             }
-            MavMessage::MISSION_REQUEST_LIST(r) => {
-                let count = u16::from(r.mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION);
-                vec![Effect::Send(MavMessage::MISSION_COUNT(
-                    MISSION_COUNT_DATA {
-                        count,
-                        target_system: from.0,
-                        target_component: from.1,
-                        mission_type: r.mission_type,
-                        opaque_id: 0,
-                    },
-                ))]
-            }
+            MavMessage::MISSION_REQUEST_LIST(r) => edges::request_list(from, r),
             MavMessage::MISSION_REQUEST_INT(r) => {
                 download_item(from, r.seq, r.mission_type, current)
             }
-            MavMessage::MISSION_REQUEST(r) => download_item(from, r.seq, r.mission_type, current),
+            MavMessage::MISSION_REQUEST(r) => {
+                let mut e = download_item(from, r.seq, r.mission_type, current);
+                for effect in &mut e {
+                    if let Effect::Send(MavMessage::MISSION_ITEM_INT(item)) = effect {
+                        *effect = Effect::Send(edges::legacy_item(item));
+                    }
+                }
+                e
+            }
+            MavMessage::MISSION_CLEAR_ALL(c) => edges::clear_all(from, c),
+            MavMessage::MISSION_WRITE_PARTIAL_LIST(w) => edges::write_partial(from, w),
+            MavMessage::MISSION_SET_CURRENT(s) => edges::set_current(s),
             // The station's ack of our download: nothing to do.
             MavMessage::MISSION_ACK(_) => vec![],
             _ => vec![],
@@ -646,6 +647,8 @@ pub fn reposition_point(
         _ => None,
     }
 }
+
+mod edges;
 
 #[cfg(test)]
 mod tests;

@@ -60,6 +60,7 @@
 pub mod acks;
 pub mod config;
 pub mod fc_params;
+pub mod ftp;
 pub mod gcs;
 pub mod learning;
 pub mod mission_protocol;

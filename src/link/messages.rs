@@ -83,7 +83,17 @@ pub fn is_autopilot(h: &HEARTBEAT_DATA) -> bool {
 
 /// The heartbeat of a companion computer (`MAV_TYPE_ONBOARD_CONTROLLER`, no autopilot).
 pub fn companion_heartbeat() -> MavMessage {
-    heartbeat_of(MavType::MAV_TYPE_ONBOARD_CONTROLLER)
+    companion_heartbeat_in(MavState::MAV_STATE_ACTIVE)
+}
+
+/// [`companion_heartbeat`] with `system_status` `state` (the daemon's is `CRITICAL` in
+/// failsafe).
+pub fn companion_heartbeat_in(state: MavState) -> MavMessage {
+    let mut hb = heartbeat_of(MavType::MAV_TYPE_ONBOARD_CONTROLLER);
+    if let MavMessage::HEARTBEAT(h) = &mut hb {
+        h.system_status = state;
+    }
+    hb
 }
 
 /// The heartbeat of a ground station (`MAV_TYPE_GCS`, no autopilot): what the demo's and

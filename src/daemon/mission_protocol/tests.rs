@@ -488,3 +488,70 @@ fn warns(e: &[Effect]) -> Vec<&str> {
         })
         .collect()
 }
+
+/// The mission edges (module `edges`): every request answered, a refusal saying why.
+#[test]
+#[allow(deprecated)]
+fn clear_partial_write_set_current_and_all_types_are_answered() {
+    use MavMissionType::*;
+    let mut p = MissionProtocol::default();
+    let c = current(None);
+    let clear = |t| {
+        MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
+            target_system: 1,
+            target_component: 191,
+            mission_type: t,
+        })
+    };
+    for t in [MAV_MISSION_TYPE_MISSION, MAV_MISSION_TYPE_ALL] {
+        let e = p.on_message(0.0, GCS, &clear(t), &c, ok);
+        assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_DENIED));
+        assert!(e.iter().any(|e| matches!(e, Effect::Warn(w) if w.contains("upload a new one"))));
+    }
+    let e = p.on_message(0.0, GCS, &clear(MAV_MISSION_TYPE_FENCE), &c, ok);
+    assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_ACCEPTED));
+
+    let partial = MavMessage::MISSION_WRITE_PARTIAL_LIST(MISSION_WRITE_PARTIAL_LIST_DATA {
+        start_index: 0,
+        end_index: 0,
+        target_system: 1,
+        target_component: 191,
+        mission_type: MAV_MISSION_TYPE_MISSION,
+    });
+    let e = p.on_message(0.0, GCS, &partial, &c, ok);
+    assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_UNSUPPORTED));
+
+    let set = |seq| {
+        MavMessage::MISSION_SET_CURRENT(MISSION_SET_CURRENT_DATA {
+            seq,
+            target_system: 1,
+            target_component: 191,
+        })
+    };
+    let e = p.on_message(0.0, GCS, &set(0), &c, ok);
+    assert!(matches!(sent(&e)[..], [MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA { seq: 0, total: 1, .. })]));
+    assert_eq!(e.len(), 1);
+    let e = p.on_message(0.0, GCS, &set(3), &c, ok);
+    assert!(e.iter().any(|e| matches!(e, Effect::Warn(w) if w.contains("set current 3 refused"))));
+
+    let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+        target_system: 1,
+        target_component: 191,
+        mission_type: MAV_MISSION_TYPE_ALL,
+    });
+    let e = p.on_message(0.0, GCS, &list, &c, ok);
+    assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_INVALID));
+
+    // The legacy request gets the legacy item, in m in the local frame.
+    let legacy = MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
+        seq: 0,
+        target_system: 1,
+        target_component: 191,
+        mission_type: MAV_MISSION_TYPE_MISSION,
+    });
+    let e = p.on_message(0.0, GCS, &legacy, &c, ok);
+    let [MavMessage::MISSION_ITEM(d)] = sent(&e)[..] else {
+        panic!("{e:?}");
+    };
+    assert_eq!((d.frame, d.x, d.y, d.seq), (MavFrame::MAV_FRAME_LOCAL_NED, -95.0, -5.0, 0));
+}

@@ -8,7 +8,7 @@
 
 use super::queues::{Out, Sender};
 use super::receivers::{Event, Latest, Telemetry};
-use super::texts::{frame_change_text, statustext_lines, verdict_kind};
+use super::texts::{frame_change_text, next_text_id, statustexts, verdict_kind};
 use super::{DaemonError, Summary};
 use crate::daemon::config::FlyConfig;
 use crate::daemon::gcs;
@@ -76,6 +76,8 @@ pub(super) struct ControlLoop<'a> {
     streams_requested: bool,
     /// The companion clock's zero (the watchdog's and the mission protocol's time).
     pub(super) epoch: Instant,
+    /// The id of the last chunked `STATUSTEXT` (each long text's chunks share the next one).
+    text_id: std::cell::Cell<u16>,
     /// What a restart that resumed a replanned destination says (again at each start).
     pub(super) resumed: Option<String>,
 }
@@ -129,6 +131,7 @@ impl<'a> ControlLoop<'a> {
             frame_said: None,
             streams_requested: false,
             epoch: Instant::now(),
+            text_id: std::cell::Cell::new(0),
             resumed: None,
         };
         let start_text = origin::start_text(site.as_ref(), set_to.as_ref());
@@ -164,8 +167,10 @@ impl<'a> ControlLoop<'a> {
 
     /// `text` to the ground stations, in as many `STATUSTEXT`s as it takes.
     pub(super) fn status(&self, sev: MavSeverity, text: &str) {
-        for line in statustext_lines(text) {
-            self.to_gcs.own(messages::statustext(sev, line));
+        let id = next_text_id(self.text_id.get());
+        self.text_id.set(id);
+        for m in statustexts(sev, text, id) {
+            self.to_gcs.own(m);
         }
     }
 
@@ -334,7 +339,7 @@ impl<'a> ControlLoop<'a> {
     /// ground stations, and the EKF origin asked for (or set) while it is unknown.
     pub(super) fn on_heartbeat(&mut self) {
         let (tel, fc) = self.seen();
-        let hb = messages::companion_heartbeat();
+        let hb = messages::companion_heartbeat_in(gcs::system_status(&self.guidance.phase()));
         self.to_fc.own(hb.clone());
         self.to_gcs.own(hb);
         let now_ms = Self::stamp(&tel);

@@ -23,7 +23,7 @@ use super::fc_params::{self, ProfileError};
 use super::learning::Learning;
 use super::replanning::Replanning;
 use crate::link::dialect::*;
-use crate::link::{messages, Link, LinkStats};
+use crate::link::{Link, LinkStats};
 use crate::mission::Mission;
 use crate::pilot::frames::Geodetic;
 use crate::pilot::guidance::DecisionRecord;
@@ -36,7 +36,7 @@ use std::future::Future;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use texts::statustext_lines;
+use texts::statustexts;
 
 /// On the way out, how long the queued own messages (the shutdown hold among them) may take
 /// to reach the wire.
@@ -229,8 +229,7 @@ async fn prepare_profile(
         Err(e) => {
             tracing::error!("{e}");
             let text = format!("leeway: {e}");
-            for line in statustext_lines(&text) {
-                let m = messages::statustext(MavSeverity::MAV_SEVERITY_CRITICAL, line);
+            for m in statustexts(MavSeverity::MAV_SEVERITY_CRITICAL, &text, 1) {
                 gcs_link.broadcast_frame(&gcs_link.encode(&m)).await;
             }
             Err(DaemonError::Profile(e))

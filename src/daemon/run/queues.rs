@@ -78,6 +78,8 @@ pub(super) enum Out {
     OwnAs(MavHeader, MavMessage),
     /// Bytes forwarded as they came.
     Raw(Vec<u8>),
+    /// Our own `COMMAND_ACK` for a command id the dialect does not list.
+    OwnRawAck(crate::link::RawCommandAck),
     /// A marker in the own queue: answered once every own message queued before it is on
     /// the wire (the link flushed).
     Flush(tokio::sync::oneshot::Sender<()>),
@@ -98,7 +100,9 @@ impl Sender {
     /// Queue `out` without waiting; a full queue drops it and counts the drop.
     pub(super) fn send(&self, out: Out) {
         let (q, kind) = match out {
-            Out::Own(_) | Out::OwnAs(..) | Out::Flush(_) => (&self.own, &self.dropped.own),
+            Out::Own(_) | Out::OwnAs(..) | Out::OwnRawAck(_) | Out::Flush(_) => {
+                (&self.own, &self.dropped.own)
+            }
             _ => (&self.forwarded, &self.dropped.forwarded),
         };
         if q.try_send(out).is_err() {
@@ -136,6 +140,7 @@ pub(super) fn spawn_sender(link: Arc<Link>, dropped: Arc<Drops>, drain: Duration
                 Out::Own(m) => link.encode(&m),
                 Out::Forward(h, m) | Out::OwnAs(h, m) => link.encode_as(h, &m),
                 Out::Raw(b) => b,
+                Out::OwnRawAck(a) => link.encode_raw_ack(&a),
                 Out::Flush(ack) => {
                     link.flush(drain).await;
                     let _ = ack.send(());

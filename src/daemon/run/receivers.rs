@@ -162,8 +162,11 @@ async fn flight_controller(rx: FcReceiver) -> Result<Infallible, LinkError> {
                 }
             };
             // Forward first: whatever the control loop publishes about this state then
-            // reaches the ground stations after the message itself.
-            rx.forward.send(Out::Forward(f.header, m.clone()));
+            // reaches the ground stations after the message itself. What is addressed to us
+            // alone (the answers to our own requests) stays here.
+            if !gcs::fc_message_for_us_only(m, rx.system_id) {
+                rx.forward.send(Out::Forward(f.header, m.clone()));
+            }
             match m {
                 MavMessage::STATUSTEXT(s) if acks::is_warning(s.severity) => {
                     let text = s.text.to_str().unwrap_or("");
@@ -246,9 +249,13 @@ async fn ground_stations(rx: GcsReceiver) -> Result<Infallible, LinkError> {
             let writer = gcs::may_change(&rx.allow, from, f.header.system_id as u8);
             let m = match &f.content {
                 Content::Message(m) => m,
-                Content::Undecodable { .. } => {
-                    if writer {
-                        rx.forward.send(Out::Raw(f.raw.clone()));
+                Content::Undecodable {
+                    msg_id, payload, ..
+                } => {
+                    match gcs::raw_command_for_us(*msg_id, payload, rx.system_id) {
+                        Some(id) => rx.request(f.header, Request::UnknownCommand(id)),
+                        None if writer => rx.forward.send(Out::Raw(f.raw.clone())),
+                        None => {}
                     }
                     continue;
                 }

@@ -76,6 +76,7 @@ impl ControlLoop<'_> {
     }
 
     /// A command or a parameter request (the rest of [`Request`]).
+    #[allow(deprecated)] // PING
     fn command_or_parameter(
         &mut self,
         tel: &crate::link::telemetry::VehicleState,
@@ -103,6 +104,33 @@ impl ControlLoop<'_> {
             Request::Unsupported(id) => {
                 let r = MavResult::MAV_RESULT_UNSUPPORTED;
                 self.to_gcs.own(gcs::ack(id, r, from));
+            }
+            Request::UnknownCommand(command) => {
+                tracing::info!(command, "a command id the dialect does not list: unsupported");
+                self.to_gcs.send(Out::OwnRawAck(crate::link::RawCommandAck {
+                    command,
+                    result: MavResult::MAV_RESULT_UNSUPPORTED as u8,
+                    target_system: from.system_id as u8,
+                    target_component: from.component_id,
+                }));
+            }
+            Request::Invalid(id) => {
+                outs.push(Output::Warn(format!(
+                    "{id:?} refused: param1 must be 0 (hold) or 1 (resume)"
+                )));
+                let r = MavResult::MAV_RESULT_DENIED;
+                self.to_gcs.own(gcs::ack(id, r, from));
+            }
+            Request::Ftp(req) => {
+                let to = (from.system_id as u8, from.component_id);
+                if let Some(m) = crate::daemon::ftp::answer(&req, to) {
+                    self.to_gcs.own(m);
+                }
+            }
+            Request::Ping(p) => self.to_gcs.own(gcs::ping_reply(&p, from)),
+            Request::Timesync(t) => {
+                let now_ns = i64::try_from(self.epoch.elapsed().as_nanos()).unwrap_or(i64::MAX);
+                self.to_gcs.own(gcs::timesync_reply(&t, now_ns, from));
             }
             Request::Denied(id) => {
                 tracing::warn!(

@@ -2,7 +2,8 @@
 //! `STATUSTEXT`s. Pure.
 
 use crate::daemon::origin;
-use crate::link::dialect::MavSeverity;
+use crate::link::dialect::{MavMessage, MavSeverity};
+use crate::link::messages;
 use crate::pilot::frames::{FrameFault, FrameMap};
 
 /// Which kind of verdict (said once per change of kind, not per centimetre).
@@ -63,8 +64,9 @@ pub(super) fn resumed_text(
     )
 }
 
-/// `text` in pieces of at most 50 bytes (a `STATUSTEXT`'s field), cut at spaces where it can
-/// be, so a long reason (the vehicle's own words) reaches the ground station whole.
+/// `text` in pieces of at most 50 bytes (a `STATUSTEXT`'s field), cut before a space where
+/// it can be, so a long reason (the vehicle's own words) reaches the ground station whole:
+/// the pieces concatenate back to the (trimmed) text, the space starting the next piece.
 pub(super) fn statustext_lines(text: &str) -> Vec<&str> {
     const MAX: usize = 50;
     let mut lines = Vec::new();
@@ -75,16 +77,49 @@ pub(super) fn statustext_lines(text: &str) -> Vec<&str> {
             end -= 1;
         }
         let cut = rest[..end].rfind(' ').filter(|&i| i > 0).unwrap_or(end);
-        lines.push(rest[..cut].trim_end());
-        rest = rest[cut..].trim_start();
+        lines.push(&rest[..cut]);
+        rest = &rest[cut..];
     }
     lines.push(rest);
     lines
 }
 
+/// The id of the next chunked text after `prev`: MAVLink's `STATUSTEXT.id` is non-zero for
+/// a text in chunks (0 says "the only chunk"), so it counts 1, 2, … 65535, 1.
+pub(super) fn next_text_id(prev: u16) -> u16 {
+    prev.checked_add(1).unwrap_or(1)
+}
+
+/// `text` as `STATUSTEXT`s of severity `sev`: one with id 0 when it fits, else its
+/// [`statustext_lines`] sharing the non-zero `id`, numbered by `chunk_seq`, so QGroundControl
+/// and MAVProxy show one line. A NUL in the field ends a chunked text, so a last piece of
+/// exactly 50 bytes is followed by an empty one.
+pub(super) fn statustexts(sev: MavSeverity, text: &str, id: u16) -> Vec<MavMessage> {
+    let mut lines = statustext_lines(text);
+    if lines.len() == 1 {
+        return vec![messages::statustext(sev, lines[0])];
+    }
+    if lines.last().is_some_and(|l| l.len() == 50) {
+        lines.push("");
+    }
+    lines
+        .iter()
+        .enumerate()
+        .map(|(i, line)| {
+            let mut m = messages::statustext(sev, line);
+            if let MavMessage::STATUSTEXT(s) = &mut m {
+                s.id = id;
+                s.chunk_seq = i.min(255) as u8;
+            }
+            m
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{resumed_text, statustext_lines};
+    use super::{next_text_id, resumed_text, statustext_lines, statustexts};
+    use crate::link::dialect::{MavMessage, MavSeverity};
 
     #[test]
     fn a_resumed_destination_names_the_point_and_the_way_back() {
@@ -109,12 +144,40 @@ mod tests {
         let lines = statustext_lines(t);
         assert_eq!(
             lines,
-            vec!["arming refused: FAILED (PreArm: Compass not", "calibrated)"]
+            vec!["arming refused: FAILED (PreArm: Compass not", " calibrated)"]
         );
+        assert_eq!(lines.concat(), t, "the pieces concatenate back");
         assert_eq!(statustext_lines("flying"), vec!["flying"]);
         let solid = "é".repeat(40);
         let lines = statustext_lines(&solid);
         assert!(lines.iter().all(|l| l.len() <= 50));
         assert_eq!(lines.concat(), solid);
+    }
+
+    #[test]
+    fn a_long_text_goes_out_in_chunks_that_share_a_non_zero_id() {
+        let sev = MavSeverity::MAV_SEVERITY_WARNING;
+        let t = "arming refused: FAILED (PreArm: Compass not calibrated)";
+        let parts: Vec<_> = statustexts(sev, t, 7)
+            .into_iter()
+            .map(|m| match m {
+                MavMessage::STATUSTEXT(s) => (s.id, s.chunk_seq, s.text.to_str().unwrap().to_string()),
+                _ => panic!(),
+            })
+            .collect();
+        assert_eq!(parts.len(), 2);
+        assert!(parts.iter().all(|p| p.0 == 7));
+        assert_eq!((parts[0].1, parts[1].1), (0, 1));
+        assert_eq!(format!("{}{}", parts[0].2, parts[1].2), t);
+        let MavMessage::STATUSTEXT(one) = &statustexts(sev, "flying", 7)[0] else {
+            panic!()
+        };
+        assert_eq!((one.id, one.chunk_seq), (0, 0), "a text that fits is the only chunk");
+        // A last piece of exactly 50 bytes is followed by an empty one (no NUL otherwise).
+        let full = format!("{} {}", "a".repeat(49), "b".repeat(50));
+        let chunks = statustexts(sev, &full, 1);
+        assert_eq!(chunks.len(), 3);
+        assert_eq!(next_text_id(65535), 1);
+        assert_eq!(next_text_id(1), 2);
     }
 }
