@@ -948,6 +948,177 @@ mod tests {
         assert_eq!(route_from(&rc, 1, true), Route::Forward);
     }
 
+    /// Every request to component 191 is answered, or not re-sent to the flight controller:
+    /// `COMMAND_INT` as `COMMAND_LONG`, an out-of-range pause invalid, MAVFTP, ping and
+    /// timesync ours, the mission edges ours, the rest addressed to us dropped.
+    #[test]
+    #[allow(deprecated)]
+    fn requests_to_us_are_ours_and_are_not_resent_to_the_flight_controller() {
+        let int = |c: u8, command, param1| {
+            MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+                target_system: 1,
+                target_component: c,
+                command,
+                param1,
+                ..Default::default()
+            })
+        };
+        assert_eq!(
+            route(&int(191, MavCmd::MAV_CMD_MISSION_START, 0.0), 1),
+            Route::Ours(Request::Command(Command::Start, MavCmd::MAV_CMD_MISSION_START))
+        );
+        assert!(matches!(
+            route(&int(191, MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, 1.0), 1),
+            Route::Ours(Request::Command(Command::Resume, _))
+        ));
+        assert!(matches!(
+            route(&int(0, MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, 0.0), 1),
+            Route::Ours(Request::Command(Command::Hold, _))
+        ));
+        assert_eq!(
+            route(&int(191, MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, 2.0), 1),
+            Route::Ours(Request::Invalid(MavCmd::MAV_CMD_DO_PAUSE_CONTINUE))
+        );
+        let mut p = [0.0; 7];
+        p[0] = 2.0;
+        let pause2 = command_long((1, 191), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, p);
+        assert_eq!(
+            route(&pause2, 1),
+            Route::Ours(Request::Invalid(MavCmd::MAV_CMD_DO_PAUSE_CONTINUE))
+        );
+        assert_eq!(
+            route(&int(1, MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, 2.0), 1),
+            Route::Forward,
+            "the autopilot's to judge"
+        );
+        let ftp = |c: u8| {
+            MavMessage::FILE_TRANSFER_PROTOCOL(FILE_TRANSFER_PROTOCOL_DATA {
+                target_network: 0,
+                target_system: 1,
+                target_component: c,
+                payload: [0; 251],
+            })
+        };
+        assert!(matches!(route(&ftp(191), 1), Route::Ours(Request::Ftp(_))));
+        assert!(matches!(route_from(&ftp(191), 1, false), Route::Ours(Request::Ftp(_))));
+        assert_eq!(route(&ftp(1), 1), Route::Forward, "the autopilot's MAVFTP");
+        let ping = |s: u8, c: u8| {
+            MavMessage::PING(PING_DATA {
+                time_usec: 5,
+                seq: 9,
+                target_system: s,
+                target_component: c,
+            })
+        };
+        assert!(matches!(route(&ping(0, 0), 1), Route::Both(Request::Ping(_))));
+        assert!(matches!(route(&ping(1, 191), 1), Route::Ours(Request::Ping(_))));
+        assert_eq!(route(&ping(255, 190), 1), Route::Forward, "a response to a station");
+        let sync = |tc1, c| {
+            MavMessage::TIMESYNC(TIMESYNC_DATA {
+                tc1,
+                ts1: 77,
+                target_system: 1,
+                target_component: c,
+            })
+        };
+        assert!(matches!(route(&sync(0, 191), 1), Route::Ours(Request::Timesync(_))));
+        assert_eq!(route(&sync(0, 1), 1), Route::Forward);
+        assert_eq!(route(&sync(5, 191), 1), Route::Dropped, "a response to us");
+        let clear = MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
+            target_system: 1,
+            target_component: 191,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        });
+        assert!(matches!(route(&clear, 1), Route::Ours(Request::Mission(_))));
+        let set = MavMessage::MISSION_SET_CURRENT(MISSION_SET_CURRENT_DATA {
+            seq: 0,
+            target_system: 1,
+            target_component: 191,
+        });
+        assert!(matches!(route(&set, 1), Route::Ours(Request::Mission(_))));
+        // Addressed to us and nothing we handle: not re-sent to the flight controller.
+        let stream = MavMessage::REQUEST_DATA_STREAM(REQUEST_DATA_STREAM_DATA {
+            target_system: 1,
+            target_component: 191,
+            ..Default::default()
+        });
+        assert_eq!(route(&stream, 1), Route::Dropped);
+        assert_eq!(route_from(&stream, 1, false), Route::Dropped);
+        let to_fc = MavMessage::REQUEST_DATA_STREAM(REQUEST_DATA_STREAM_DATA {
+            target_system: 1,
+            target_component: 1,
+            ..Default::default()
+        });
+        assert_eq!(route(&to_fc, 1), Route::Forward);
+
+        // The replies.
+        let from = MavHeader {
+            system_id: 255,
+            component_id: 230,
+            sequence: 0,
+        };
+        let MavMessage::PING(ping_echo) = ping_reply(
+            &PING_DATA {
+                time_usec: 5,
+                seq: 9,
+                target_system: 0,
+                target_component: 0,
+            },
+            &from,
+        ) else {
+            panic!()
+        };
+        assert_eq!(
+            (ping_echo.time_usec, ping_echo.seq, ping_echo.target_system, ping_echo.target_component),
+            (5, 9, 255, 230)
+        );
+        let MavMessage::TIMESYNC(t) = timesync_reply(
+            &TIMESYNC_DATA {
+                tc1: 0,
+                ts1: 77,
+                target_system: 1,
+                target_component: 191,
+            },
+            123,
+            &from,
+        ) else {
+            panic!()
+        };
+        assert_eq!((t.tc1, t.ts1, t.target_system, t.target_component), (123, 77, 255, 230));
+        assert_eq!(system_status(&Phase::Failsafe), MavState::MAV_STATE_CRITICAL);
+        assert_eq!(system_status(&Phase::Flying), MavState::MAV_STATE_ACTIVE);
+    }
+
+    /// The flight controller's answers to our own requests stay ours; an undecodable command
+    /// frame to us is answered, anyone else's goes on.
+    #[test]
+    fn the_flight_controllers_messages_to_us_stay_here_and_unknown_commands_are_ours() {
+        let ack_to = |c: u8| {
+            MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+                command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                result: MavResult::MAV_RESULT_ACCEPTED,
+                target_system: 1,
+                target_component: c,
+                ..Default::default()
+            })
+        };
+        assert!(fc_message_for_us_only(&ack_to(191), 1));
+        assert!(!fc_message_for_us_only(&ack_to(190), 1), "a station's");
+        assert!(!fc_message_for_us_only(&ack_to(191), 2), "another system's companion");
+        assert!(!fc_message_for_us_only(&crate::link::messages::gcs_heartbeat(), 1));
+        let mut payload = vec![0u8; 33];
+        payload[28..30].copy_from_slice(&31337u16.to_le_bytes());
+        payload[30] = 1;
+        payload[31] = 191;
+        assert_eq!(raw_command_for_us(76, &payload, 1), Some(31337));
+        assert_eq!(raw_command_for_us(75, &payload, 1), Some(31337));
+        assert_eq!(raw_command_for_us(77, &payload, 1), None);
+        payload[31] = 1;
+        assert_eq!(raw_command_for_us(76, &payload, 1), None, "the autopilot's");
+        // MAVLink 2 drops trailing zeros: a short payload to system 0 component 0 is not ours.
+        assert_eq!(raw_command_for_us(76, &payload[..30], 1), None);
+    }
+
     #[test]
     fn decision_names_fit_the_field() {
         assert!(DECISION_NAMES.iter().all(|n| n.len() <= 10));

@@ -65,6 +65,7 @@ pub mod gcs;
 pub mod learning;
 pub mod mission_protocol;
 pub mod origin;
+pub mod param_push;
 pub mod params;
 pub mod replanning;
 pub mod resume;

@@ -3,6 +3,7 @@
 
 mod ardupilot;
 mod bad_radio;
+mod citizen;
 mod binary;
 mod e2e;
 mod fault_proxy;

@@ -13,6 +13,7 @@ use super::queues::{Drops, Out, Sender};
 use crate::daemon::acks;
 use crate::daemon::gcs::{self, Grant, Request, Route};
 use crate::daemon::origin::FcGeo;
+use crate::daemon::param_push::ParamPush;
 use crate::link::dialect::*;
 use crate::link::messages::is_autopilot;
 use crate::link::telemetry::{self, RcChannels, VehicleState};
@@ -243,8 +244,10 @@ impl GcsReceiver {
 }
 
 async fn ground_stations(rx: GcsReceiver) -> Result<Infallible, LinkError> {
+    let mut push = ParamPush::new(rx.link.core().config().peer_expiry);
     loop {
         let (from, frames) = rx.link.recv_from().await?;
+        let now = Instant::now();
         for f in frames {
             let writer = gcs::may_change(&rx.allow, from, f.header.system_id as u8);
             let m = match &f.content {
@@ -260,6 +263,9 @@ async fn ground_stations(rx: GcsReceiver) -> Result<Infallible, LinkError> {
                     continue;
                 }
             };
+            if push.on_message(from, m, rx.system_id, now) {
+                rx.request(f.header, Request::ParamList);
+            }
             if let Some(t) = gcs::takeover(m, &f.header, rx.system_id) {
                 if rx.events.try_send(Event::Hands(t)).is_err() {
                     Drops::count(&rx.dropped.inbound);
