@@ -62,6 +62,7 @@ pub mod config;
 pub mod fc_params;
 pub mod ftp;
 pub mod gcs;
+pub mod interface;
 pub mod learning;
 pub mod mission_protocol;
 pub mod origin;

@@ -15,7 +15,7 @@ Two MAVProxy runs (modules param, ftp, wp, cmdlong; `--nowait --no-state`):
    `param fetch LW_SP_HZ` (to the autopilot: the flight controller's, nothing from 191),
    then `set target_component 191` and `param set LW_TLM_TMO 3` find the parameter, and
    `param show` has the daemon's echo;
-2. `--cmd "set target_component 191"` from the start: MAVProxy's first parameter load is
+2. `--cmd "set target_system 1" --cmd "set target_component 191"` from the start: MAVProxy's first parameter load is
    MAVFTP to 191, NAKed at once, then PARAM_REQUEST_LIST: "Received 8 parameters" (the
    seconds it took are reported); `param fetch LW_SP_HZ`; `wp clear` (the daemon's refusal,
    its chunks shown as one line); `long 31337` (COMMAND_ACK UNSUPPORTED, result 3).
@@ -24,6 +24,7 @@ import argparse
 import json
 import os
 import queue
+import re
 import subprocess
 import sys
 import threading
@@ -61,7 +62,8 @@ class MAVProxy:
 
     def _pump(self):
         for line in self.p.stdout:
-            self.q.put(line.rstrip("\n"))
+            # Without the prompts MAVProxy writes before its output ("MAV> ", "LOITER> ").
+            self.q.put(re.sub(r"^(\S+> )+", "", line.rstrip("\n")))
         self.q.put(None)
 
     def say(self, cmd):
@@ -125,7 +127,9 @@ def defaults(port, t, out):
 
 
 def at_191(port, t, out):
-    mp = MAVProxy(port, ["set target_component 191"])
+    # With target_system still 0 (before the vehicle's heartbeat) MAVProxy 1.8.75's MAVFTP
+    # worker never took the daemon's NAK in our runs; a person sets both.
+    mp = MAVProxy(port, ["set target_system 1", "set target_component 191"])
     try:
         t0 = time.monotonic()
         got = mp.until(lambda l: "Received 8 parameters" in l, t)

@@ -64,40 +64,32 @@ pub(super) fn resumed_text(
     )
 }
 
-/// `text` in pieces of at most 50 bytes (a `STATUSTEXT`'s field), cut before a space where
-/// it can be, so a long reason (the vehicle's own words) reaches the ground station whole:
-/// the pieces concatenate back to the (trimmed) text, the space starting the next piece.
-pub(super) fn statustext_lines(text: &str) -> Vec<&str> {
-    const MAX: usize = 50;
-    let mut lines = Vec::new();
-    let mut rest = text.trim();
-    while rest.len() > MAX {
-        let mut end = MAX;
-        while !rest.is_char_boundary(end) {
-            end -= 1;
-        }
-        let cut = rest[..end].rfind(' ').filter(|&i| i > 0).unwrap_or(end);
-        lines.push(&rest[..cut]);
-        rest = &rest[cut..];
-    }
-    lines.push(rest);
-    lines
-}
-
 /// The id of the next chunked text after `prev`: MAVLink's `STATUSTEXT.id` is non-zero for
 /// a text in chunks (0 says "the only chunk"), so it counts 1, 2, … 65535, 1.
 pub(super) fn next_text_id(prev: u16) -> u16 {
     prev.checked_add(1).unwrap_or(1)
 }
 
-/// `text` as `STATUSTEXT`s of severity `sev`: one with id 0 when it fits, else its
-/// [`statustext_lines`] sharing the non-zero `id`, numbered by `chunk_seq`, so QGroundControl
-/// and MAVProxy show one line. A NUL in the field ends a chunked text, so a last piece of
-/// exactly 50 bytes is followed by an empty one.
+/// `text` as `STATUSTEXT`s of severity `sev`: one with id 0 when it fits, else pieces of 50
+/// bytes sharing the non-zero `id`, numbered by `chunk_seq`, which QGroundControl and MAVProxy
+/// join into one line. MAVLink reads a NUL in the field (a piece shorter than 50 bytes) as
+/// the last chunk, so every piece but the last is full (cut mid-word: the receiver joins them;
+/// only a multi-byte character at the 50th byte shortens one), and a last piece of exactly 50
+/// bytes is followed by an empty one.
 pub(super) fn statustexts(sev: MavSeverity, text: &str, id: u16) -> Vec<MavMessage> {
-    let mut lines = statustext_lines(text);
-    if lines.len() == 1 {
-        return vec![messages::statustext(sev, lines[0])];
+    let text = text.trim();
+    if text.len() <= 50 {
+        return vec![messages::statustext(sev, text)];
+    }
+    let mut lines = Vec::new();
+    let mut rest = text;
+    while !rest.is_empty() {
+        let mut end = rest.len().min(50);
+        while !rest.is_char_boundary(end) {
+            end -= 1;
+        }
+        lines.push(&rest[..end]);
+        rest = &rest[end..];
     }
     if lines.last().is_some_and(|l| l.len() == 50) {
         lines.push("");
@@ -118,7 +110,7 @@ pub(super) fn statustexts(sev: MavSeverity, text: &str, id: u16) -> Vec<MavMessa
 
 #[cfg(test)]
 mod tests {
-    use super::{next_text_id, resumed_text, statustext_lines, statustexts};
+    use super::{next_text_id, resumed_text, statustexts};
     use crate::link::dialect::{MavMessage, MavSeverity};
 
     #[test]
@@ -135,21 +127,33 @@ mod tests {
             "{t}"
         );
         assert!(!resumed_text([-95.0, 45.0], None, record).contains(" = "));
-        assert!(statustext_lines(&t).iter().all(|l| l.len() <= 50));
+        assert!(statustexts(MavSeverity::MAV_SEVERITY_NOTICE, &t, 1)
+            .iter()
+            .all(|m| matches!(m, MavMessage::STATUSTEXT(s) if s.text.to_str().unwrap().len() <= 50)));
+    }
+
+    /// The texts of `statustexts`, in order.
+    fn texts(ms: &[MavMessage]) -> Vec<String> {
+        ms.iter()
+            .map(|m| match m {
+                MavMessage::STATUSTEXT(s) => s.text.to_str().unwrap().to_string(),
+                _ => panic!(),
+            })
+            .collect()
     }
 
     #[test]
-    fn long_texts_are_cut_at_spaces_into_statustexts() {
+    fn long_texts_are_cut_into_full_statustexts_that_join_back() {
+        let sev = MavSeverity::MAV_SEVERITY_WARNING;
         let t = "arming refused: FAILED (PreArm: Compass not calibrated)";
-        let lines = statustext_lines(t);
+        let lines = texts(&statustexts(sev, t, 3));
         assert_eq!(
             lines,
-            vec!["arming refused: FAILED (PreArm: Compass not", " calibrated)"]
+            vec!["arming refused: FAILED (PreArm: Compass not calibr", "ated)"]
         );
-        assert_eq!(lines.concat(), t, "the pieces concatenate back");
-        assert_eq!(statustext_lines("flying"), vec!["flying"]);
+        assert_eq!(texts(&statustexts(sev, "  flying ", 3)), vec!["flying"]);
         let solid = "é".repeat(40);
-        let lines = statustext_lines(&solid);
+        let lines = texts(&statustexts(sev, &solid, 3));
         assert!(lines.iter().all(|l| l.len() <= 50));
         assert_eq!(lines.concat(), solid);
     }
