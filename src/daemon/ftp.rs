@@ -128,7 +128,10 @@ mod tests {
         assert_eq!((r.target_system, r.target_component), (255, 230));
         let p = r.payload;
         assert_eq!(u16::from_le_bytes([p[0], p[1]]), 0, "65535 + 1 wraps");
-        assert_eq!((p[3], p[4], p[5], p[12]), (OP_NAK, 1, OP_OPEN_FILE_RO, ERR_FILE_NOT_FOUND));
+        assert_eq!(
+            (p[3], p[4], p[5], p[12]),
+            (OP_NAK, 1, OP_OPEN_FILE_RO, ERR_FILE_NOT_FOUND)
+        );
     }
 
     #[test]

@@ -344,8 +344,17 @@ pub fn route(msg: &MavMessage, system_id: u8) -> Route {
         MavMessage::PING(p) if p.target_system == 0 && p.target_component == 0 => {
             Route::Both(Request::Ping(p.clone()))
         }
-        MavMessage::PING(p) if for_system(p.target_system) && p.target_component == COMPONENT_ID => {
+        MavMessage::PING(p)
+            if for_system(p.target_system) && p.target_component == COMPONENT_ID =>
+        {
             Route::Ours(Request::Ping(p.clone()))
+        }
+        // A request without a target (the fields are MAVLink 2 extensions; pymavlink 2.4.50
+        // has none) is to everyone, as a ping is.
+        MavMessage::TIMESYNC(t)
+            if t.tc1 == 0 && t.target_system == 0 && t.target_component == 0 =>
+        {
+            Route::Both(Request::Timesync(t.clone()))
         }
         MavMessage::TIMESYNC(t)
             if t.tc1 == 0 && for_system(t.target_system) && t.target_component == COMPONENT_ID =>
@@ -965,7 +974,10 @@ mod tests {
         };
         assert_eq!(
             route(&int(191, MavCmd::MAV_CMD_MISSION_START, 0.0), 1),
-            Route::Ours(Request::Command(Command::Start, MavCmd::MAV_CMD_MISSION_START))
+            Route::Ours(Request::Command(
+                Command::Start,
+                MavCmd::MAV_CMD_MISSION_START
+            ))
         );
         assert!(matches!(
             route(&int(191, MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, 1.0), 1),
@@ -1000,7 +1012,10 @@ mod tests {
             })
         };
         assert!(matches!(route(&ftp(191), 1), Route::Ours(Request::Ftp(_))));
-        assert!(matches!(route_from(&ftp(191), 1, false), Route::Ours(Request::Ftp(_))));
+        assert!(matches!(
+            route_from(&ftp(191), 1, false),
+            Route::Ours(Request::Ftp(_))
+        ));
         assert_eq!(route(&ftp(1), 1), Route::Forward, "the autopilot's MAVFTP");
         let ping = |s: u8, c: u8| {
             MavMessage::PING(PING_DATA {
@@ -1010,9 +1025,19 @@ mod tests {
                 target_component: c,
             })
         };
-        assert!(matches!(route(&ping(0, 0), 1), Route::Both(Request::Ping(_))));
-        assert!(matches!(route(&ping(1, 191), 1), Route::Ours(Request::Ping(_))));
-        assert_eq!(route(&ping(255, 190), 1), Route::Forward, "a response to a station");
+        assert!(matches!(
+            route(&ping(0, 0), 1),
+            Route::Both(Request::Ping(_))
+        ));
+        assert!(matches!(
+            route(&ping(1, 191), 1),
+            Route::Ours(Request::Ping(_))
+        ));
+        assert_eq!(
+            route(&ping(255, 190), 1),
+            Route::Forward,
+            "a response to a station"
+        );
         let sync = |tc1, c| {
             MavMessage::TIMESYNC(TIMESYNC_DATA {
                 tc1,
@@ -1021,8 +1046,19 @@ mod tests {
                 target_component: c,
             })
         };
-        assert!(matches!(route(&sync(0, 191), 1), Route::Ours(Request::Timesync(_))));
+        assert!(matches!(
+            route(&sync(0, 191), 1),
+            Route::Ours(Request::Timesync(_))
+        ));
         assert_eq!(route(&sync(0, 1), 1), Route::Forward);
+        let mut untargeted = sync(0, 0);
+        if let MavMessage::TIMESYNC(t) = &mut untargeted {
+            t.target_system = 0;
+        }
+        assert!(matches!(
+            route(&untargeted, 1),
+            Route::Both(Request::Timesync(_))
+        ));
         assert_eq!(route(&sync(5, 191), 1), Route::Dropped, "a response to us");
         let clear = MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
             target_system: 1,
@@ -1069,7 +1105,12 @@ mod tests {
             panic!()
         };
         assert_eq!(
-            (ping_echo.time_usec, ping_echo.seq, ping_echo.target_system, ping_echo.target_component),
+            (
+                ping_echo.time_usec,
+                ping_echo.seq,
+                ping_echo.target_system,
+                ping_echo.target_component
+            ),
             (5, 9, 255, 230)
         );
         let MavMessage::TIMESYNC(t) = timesync_reply(
@@ -1084,8 +1125,14 @@ mod tests {
         ) else {
             panic!()
         };
-        assert_eq!((t.tc1, t.ts1, t.target_system, t.target_component), (123, 77, 255, 230));
-        assert_eq!(system_status(&Phase::Failsafe), MavState::MAV_STATE_CRITICAL);
+        assert_eq!(
+            (t.tc1, t.ts1, t.target_system, t.target_component),
+            (123, 77, 255, 230)
+        );
+        assert_eq!(
+            system_status(&Phase::Failsafe),
+            MavState::MAV_STATE_CRITICAL
+        );
         assert_eq!(system_status(&Phase::Flying), MavState::MAV_STATE_ACTIVE);
     }
 
@@ -1104,8 +1151,14 @@ mod tests {
         };
         assert!(fc_message_for_us_only(&ack_to(191), 1));
         assert!(!fc_message_for_us_only(&ack_to(190), 1), "a station's");
-        assert!(!fc_message_for_us_only(&ack_to(191), 2), "another system's companion");
-        assert!(!fc_message_for_us_only(&crate::link::messages::gcs_heartbeat(), 1));
+        assert!(
+            !fc_message_for_us_only(&ack_to(191), 2),
+            "another system's companion"
+        );
+        assert!(!fc_message_for_us_only(
+            &crate::link::messages::gcs_heartbeat(),
+            1
+        ));
         let mut payload = vec![0u8; 33];
         payload[28..30].copy_from_slice(&31337u16.to_le_bytes());
         payload[30] = 1;

@@ -190,8 +190,8 @@ pub const INTERFACE: [Row; 24] = [
     },
     Row {
         message: "`TIMESYNC` (`tc1` 0)",
-        direction: "station → 191",
-        answer: "`TIMESYNC`: `tc1` the daemon's clock (ns), `ts1` echoed",
+        direction: "station → 191 or 0/0 (no target)",
+        answer: "`TIMESYNC`: `tc1` the daemon's clock (ns), `ts1` echoed (to everyone: forwarded too)",
         sample: None,
     },
     Row {

@@ -82,15 +82,6 @@ impl ParamPush {
             }
         }
     }
-
-    /// How many stations are remembered.
-    pub fn len(&self) -> usize {
-        self.peers.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.peers.is_empty()
-    }
 }
 
 #[cfg(test)]
@@ -122,14 +113,17 @@ mod tests {
         assert!(!p.on_message(a, &list(1), 1, t0), "once");
         let b = Some("127.0.0.1:14551".parse().unwrap());
         assert!(!p.on_message(b, &list(1), 2, t0), "another system's");
-        assert!(!p.on_message(b, &list(0), 1, t0), "to everyone: answered as it comes");
+        assert!(
+            !p.on_message(b, &list(0), 1, t0),
+            "to everyone: answered as it comes"
+        );
         assert!(!p.on_message(b, &list(1), 1, t0), "and so had ours");
         let c = Some("127.0.0.1:14552".parse().unwrap());
         assert!(p.on_message(c, &list(1), 1, t0), "another station");
         // Silent past the expiry: a new station again (and forgotten meanwhile).
         let later = t0 + Duration::from_secs(11);
         assert!(!p.on_message(None, &hb, 1, later));
-        assert_eq!(p.len(), 1, "the silent ones are forgotten");
+        assert_eq!(p.peers.len(), 1, "the silent ones are forgotten");
         assert!(p.on_message(a, &list(1), 1, later));
     }
 }

@@ -3,8 +3,8 @@
 
 mod ardupilot;
 mod bad_radio;
-mod citizen;
 mod binary;
+mod citizen;
 mod e2e;
 mod fault_proxy;
 mod faults;

@@ -22,8 +22,8 @@ Each exchange is its own station (its own UDP port, source 255/190 as QGroundCon
   a non-zero id and read back as one line), MISSION_WRITE_PARTIAL_LIST (UNSUPPORTED),
   MISSION_SET_CURRENT 0 (MISSION_CURRENT from 191), MISSION_REQUEST_LIST of type ALL
   (MISSION_ACK INVALID), the legacy MISSION_REQUEST (MISSION_ITEM, not MISSION_ITEM_INT);
-- `time`: PING to everyone (an answer from 191 addressed to the station) and TIMESYNC to
-  191 (ts1 echoed, tc1 the daemon's clock);
+- `time`: PING to everyone (an answer from 191 addressed to the station) and TIMESYNC
+  (pymavlink's has no target: to everyone; ts1 echoed, tc1 the daemon's clock);
 - `start`: COMMAND_INT MAV_CMD_MISSION_START to 191 (ACCEPTED, as by COMMAND_LONG); the
   flight controller's acks of the daemon's own arm and mode requests (to 1/191) do not reach
   the station.
@@ -196,7 +196,8 @@ def time_sync(port, t):
     p = st.wait(lambda m: m.get_type() == "PING" and m.get_srcComponent() == COMPANION, t)
     check(p is not None and (p.seq, p.time_usec, p.target_system, p.target_component)
           == (7, 123456, QGC[0], QGC[1]), "PING answered from 191 to the station: %s" % p)
-    st.conn.mav.timesync_send(0, 987654321, 1, COMPANION)
+    # pymavlink 2.4.50's TIMESYNC has no target fields: a request to everyone.
+    st.conn.mav.timesync_send(0, 987654321)
     s = st.wait(lambda m: m.get_type() == "TIMESYNC" and m.get_srcComponent() == COMPANION, t)
     check(s is not None and s.ts1 == 987654321 and s.tc1 > 0, "TIMESYNC answered: %s" % s)
     return {}

@@ -23,12 +23,12 @@ Two MAVProxy runs (modules param, ftp, wp, cmdlong; `--nowait --no-state`):
 import argparse
 import json
 import os
-import queue
 import re
 import subprocess
 import sys
-import threading
 import time
+
+from conftest import Lines, stop_child  # noqa: E402  (the tests' child helpers)
 
 if os.environ.get("MAVLINK20") != "1":
     print(json.dumps({"ok": False, "failed": "MAVLINK20=1 is not set"}))
@@ -44,6 +44,10 @@ def check(cond, what):
         raise CheckFailed(what)
 
 
+def bare(line):
+    return re.sub(r"^(\S+> )+", "", line)
+
+
 class MAVProxy:
     """One mavproxy.py process: commands in on stdin, its output lines read by a thread."""
 
@@ -56,45 +60,20 @@ class MAVProxy:
         self.p = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                   stderr=subprocess.STDOUT, text=True,
                                   env=dict(os.environ, MAVLINK20="1"))
-        self.q = queue.Queue()
-        self.lines = []
-        threading.Thread(target=self._pump, daemon=True).start()
-
-    def _pump(self):
-        for line in self.p.stdout:
-            # Without the prompts MAVProxy writes before its output ("MAV> ", "LOITER> ").
-            self.q.put(re.sub(r"^(\S+> )+", "", line.rstrip("\n")))
-        self.q.put(None)
+        self.out = Lines(self.p.stdout)
 
     def say(self, cmd):
         self.p.stdin.write(cmd + "\n")
         self.p.stdin.flush()
 
     def until(self, cond, timeout):
-        """The first new line satisfying cond within timeout s, else None."""
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            try:
-                line = self.q.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            if line is None:
-                return None
-            self.lines.append(line)
-            if cond(line):
-                return line
-        return None
+        """The first new line satisfying cond within timeout s, else None; the line without
+        the prompts MAVProxy writes before its output ("MAV> ", "LOITER> ")."""
+        line = self.out.until(lambda l: cond(bare(l)), timeout)
+        return None if line is None else bare(line)
 
     def stop(self):
-        try:
-            self.say("exit")
-        except (BrokenPipeError, OSError):
-            pass
-        try:
-            self.p.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            self.p.kill()
-            self.p.wait()
+        stop_child(self.p, timeout=5)
 
 
 def defaults(port, t, out):

@@ -36,7 +36,11 @@ fn ack_of(to: Peer, kind: MavMissionType, result: MavMissionResult) -> MavMessag
 pub fn clear_all(from: Peer, c: &MISSION_CLEAR_ALL_DATA) -> Vec<Effect> {
     if c.mission_type == MISSION || c.mission_type == ALL {
         return vec![
-            Effect::Send(ack_of(from, c.mission_type, MavMissionResult::MAV_MISSION_DENIED)),
+            Effect::Send(ack_of(
+                from,
+                c.mission_type,
+                MavMissionResult::MAV_MISSION_DENIED,
+            )),
             Effect::Warn(
                 "mission clear refused: leeway always flies to one destination; upload a new \
                  one, or hold with DO_PAUSE_CONTINUE 0"
@@ -97,13 +101,15 @@ pub fn request_list(from: Peer, r: &MISSION_REQUEST_LIST_DATA) -> Vec<Effect> {
             MavMissionResult::MAV_MISSION_INVALID,
         ))];
     }
-    vec![Effect::Send(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-        count: u16::from(r.mission_type == MISSION),
-        target_system: from.0,
-        target_component: from.1,
-        mission_type: r.mission_type,
-        opaque_id: 0,
-    }))]
+    vec![Effect::Send(MavMessage::MISSION_COUNT(
+        MISSION_COUNT_DATA {
+            count: u16::from(r.mission_type == MISSION),
+            target_system: from.0,
+            target_component: from.1,
+            mission_type: r.mission_type,
+            opaque_id: 0,
+        },
+    ))]
 }
 
 /// The legacy float form of a downloaded `MISSION_ITEM_INT`: x, y in degrees in a global

@@ -506,7 +506,9 @@ fn clear_partial_write_set_current_and_all_types_are_answered() {
     for t in [MAV_MISSION_TYPE_MISSION, MAV_MISSION_TYPE_ALL] {
         let e = p.on_message(0.0, GCS, &clear(t), &c, ok);
         assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_DENIED));
-        assert!(e.iter().any(|e| matches!(e, Effect::Warn(w) if w.contains("upload a new one"))));
+        assert!(e
+            .iter()
+            .any(|e| matches!(e, Effect::Warn(w) if w.contains("upload a new one"))));
     }
     let e = p.on_message(0.0, GCS, &clear(MAV_MISSION_TYPE_FENCE), &c, ok);
     assert_eq!(acked(&e), Some(MavMissionResult::MAV_MISSION_ACCEPTED));
@@ -529,10 +531,19 @@ fn clear_partial_write_set_current_and_all_types_are_answered() {
         })
     };
     let e = p.on_message(0.0, GCS, &set(0), &c, ok);
-    assert!(matches!(sent(&e)[..], [MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA { seq: 0, total: 1, .. })]));
+    assert!(matches!(
+        sent(&e)[..],
+        [MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+            seq: 0,
+            total: 1,
+            ..
+        })]
+    ));
     assert_eq!(e.len(), 1);
     let e = p.on_message(0.0, GCS, &set(3), &c, ok);
-    assert!(e.iter().any(|e| matches!(e, Effect::Warn(w) if w.contains("set current 3 refused"))));
+    assert!(e
+        .iter()
+        .any(|e| matches!(e, Effect::Warn(w) if w.contains("set current 3 refused"))));
 
     let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
         target_system: 1,
@@ -553,5 +564,8 @@ fn clear_partial_write_set_current_and_all_types_are_answered() {
     let [MavMessage::MISSION_ITEM(d)] = sent(&e)[..] else {
         panic!("{e:?}");
     };
-    assert_eq!((d.frame, d.x, d.y, d.seq), (MavFrame::MAV_FRAME_LOCAL_NED, -95.0, -5.0, 0));
+    assert_eq!(
+        (d.frame, d.x, d.y, d.seq),
+        (MavFrame::MAV_FRAME_LOCAL_NED, -95.0, -5.0, 0)
+    );
 }

@@ -106,7 +106,10 @@ impl ControlLoop<'_> {
                 self.to_gcs.own(gcs::ack(id, r, from));
             }
             Request::UnknownCommand(command) => {
-                tracing::info!(command, "a command id the dialect does not list: unsupported");
+                tracing::info!(
+                    command,
+                    "a command id the dialect does not list: unsupported"
+                );
                 self.to_gcs.send(Out::OwnRawAck(crate::link::RawCommandAck {
                     command,
                     result: MavResult::MAV_RESULT_UNSUPPORTED as u8,

@@ -129,7 +129,9 @@ mod tests {
         assert!(!resumed_text([-95.0, 45.0], None, record).contains(" = "));
         assert!(statustexts(MavSeverity::MAV_SEVERITY_NOTICE, &t, 1)
             .iter()
-            .all(|m| matches!(m, MavMessage::STATUSTEXT(s) if s.text.to_str().unwrap().len() <= 50)));
+            .all(
+                |m| matches!(m, MavMessage::STATUSTEXT(s) if s.text.to_str().unwrap().len() <= 50)
+            ));
     }
 
     /// The texts of `statustexts`, in order.
@@ -149,7 +151,10 @@ mod tests {
         let lines = texts(&statustexts(sev, t, 3));
         assert_eq!(
             lines,
-            vec!["arming refused: FAILED (PreArm: Compass not calibr", "ated)"]
+            vec![
+                "arming refused: FAILED (PreArm: Compass not calibr",
+                "ated)"
+            ]
         );
         assert_eq!(texts(&statustexts(sev, "  flying ", 3)), vec!["flying"]);
         let solid = "é".repeat(40);
@@ -165,7 +170,9 @@ mod tests {
         let parts: Vec<_> = statustexts(sev, t, 7)
             .into_iter()
             .map(|m| match m {
-                MavMessage::STATUSTEXT(s) => (s.id, s.chunk_seq, s.text.to_str().unwrap().to_string()),
+                MavMessage::STATUSTEXT(s) => {
+                    (s.id, s.chunk_seq, s.text.to_str().unwrap().to_string())
+                }
                 _ => panic!(),
             })
             .collect();
@@ -176,7 +183,11 @@ mod tests {
         let MavMessage::STATUSTEXT(one) = &statustexts(sev, "flying", 7)[0] else {
             panic!()
         };
-        assert_eq!((one.id, one.chunk_seq), (0, 0), "a text that fits is the only chunk");
+        assert_eq!(
+            (one.id, one.chunk_seq),
+            (0, 0),
+            "a text that fits is the only chunk"
+        );
         // A last piece of exactly 50 bytes is followed by an empty one (no NUL otherwise).
         let full = format!("{} {}", "a".repeat(49), "b".repeat(50));
         let chunks = statustexts(sev, &full, 1);
