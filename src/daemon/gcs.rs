@@ -2,11 +2,15 @@
 //! (component 191) and which go on to the flight controller, and the messages we publish
 //! (decisions as `NAMED_VALUE_FLOAT`, `COMMAND_ACK`, `PARAM_VALUE`).
 //!
-//! Commands: `MAV_CMD_MISSION_START` starts, `MAV_CMD_DO_PAUSE_CONTINUE` param1 = 0 holds
-//! (abort) and param1 = 1 resumes; every other command addressed to component 191 is answered
-//! `MAV_RESULT_UNSUPPORTED`. A command to component 0 (broadcast) is ours if it is one of
+//! Commands (`COMMAND_LONG` and `COMMAND_INT` alike): `MAV_CMD_MISSION_START` starts,
+//! `MAV_CMD_DO_PAUSE_CONTINUE` param1 = 0 holds (abort) and param1 = 1 resumes (any other
+//! param1 to us is `MAV_RESULT_DENIED`); every other command addressed to component 191 is
+//! answered `MAV_RESULT_UNSUPPORTED`, ids the dialect does not list too
+//! ([`raw_command_for_us`]). A command to component 0 (broadcast) is ours if it is one of
 //! those two, else it goes on to the flight controller, as does everything addressed to
-//! another component.
+//! another component. What is addressed to us and not handled is not re-sent to the flight
+//! controller; MAVFTP, `PING` and `TIMESYNC` to us are answered (the whole table:
+//! [`super::interface`]).
 //!
 //! Destinations addressed to the vehicle ([`vehicle_destination`]): ground stations address
 //! their mission upload, download and "go to" to the flight controller, not to us —
