@@ -200,10 +200,11 @@ pub const INTERFACE: [Row; 24] = [
         answer: "nothing, and not forwarded",
         sample: Some((
             || {
-                MavMessage::REQUEST_DATA_STREAM(REQUEST_DATA_STREAM_DATA {
+                MavMessage::LOG_REQUEST_LIST(LOG_REQUEST_LIST_DATA {
+                    start: 0,
+                    end: 0xffff,
                     target_system: 1,
                     target_component: 191,
-                    ..Default::default()
                 })
             },
             Goes::Dropped,
