@@ -2,11 +2,15 @@
 //! (component 191) and which go on to the flight controller, and the messages we publish
 //! (decisions as `NAMED_VALUE_FLOAT`, `COMMAND_ACK`, `PARAM_VALUE`).
 //!
-//! Commands: `MAV_CMD_MISSION_START` starts, `MAV_CMD_DO_PAUSE_CONTINUE` param1 = 0 holds
-//! (abort) and param1 = 1 resumes; every other command addressed to component 191 is answered
-//! `MAV_RESULT_UNSUPPORTED`. A command to component 0 (broadcast) is ours if it is one of
+//! Commands (`COMMAND_LONG` and `COMMAND_INT` alike): `MAV_CMD_MISSION_START` starts,
+//! `MAV_CMD_DO_PAUSE_CONTINUE` param1 = 0 holds (abort) and param1 = 1 resumes (any other
+//! param1 to us is `MAV_RESULT_DENIED`); every other command addressed to component 191 is
+//! answered `MAV_RESULT_UNSUPPORTED`, ids the dialect does not list too
+//! ([`raw_command_for_us`]). A command to component 0 (broadcast) is ours if it is one of
 //! those two, else it goes on to the flight controller, as does everything addressed to
-//! another component.
+//! another component. What is addressed to us and not handled is not re-sent to the flight
+//! controller; MAVFTP, `PING` and `TIMESYNC` to us are answered (the whole table:
+//! [`super::interface`]).
 //!
 //! Destinations addressed to the vehicle ([`vehicle_destination`]): ground stations address
 //! their mission upload, download and "go to" to the flight controller, not to us —
@@ -47,12 +51,28 @@ pub const COMPONENT_ID: u8 = 191;
 pub const AUTOPILOT_COMPONENT: u8 = 1;
 
 /// What a ground-station message asks of us.
+// `PING` is deprecated in favour of `TIMESYNC`; MAVProxy's `ping` and others still send it.
+#[allow(deprecated)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Request {
     /// A command we act on.
     Command(Command, MavCmd),
     /// A command for us that we do not support.
     Unsupported(MavCmd),
+    /// A command for us whose id the dialect does not list (a `COMMAND_LONG` or `COMMAND_INT`
+    /// frame the parser could not decode): `MAV_RESULT_UNSUPPORTED` as a raw ack.
+    UnknownCommand(u16),
+    /// A command we support with a parameter out of its range (`DO_PAUSE_CONTINUE` p1 other
+    /// than 0 or 1): `MAV_RESULT_DENIED`, as MAVLink defines it ("supported but has invalid
+    /// parameters").
+    Invalid(MavCmd),
+    /// A MAVFTP request for us: the daemon has no file system, so every request is answered
+    /// with a NAK at once ([`super::ftp`]) and the tool falls back to the parameter protocol.
+    Ftp(FILE_TRANSFER_PROTOCOL_DATA),
+    /// A `PING` request for us (or for everyone): answered with our own `PING`.
+    Ping(PING_DATA),
+    /// A `TIMESYNC` request (`tc1 = 0`) addressed to us: answered with our clock.
+    Timesync(TIMESYNC_DATA),
     /// A command (ours or the flight controller's) from a read-only peer: `MAV_RESULT_DENIED`.
     Denied(MavCmd),
     ParamList,
@@ -184,8 +204,44 @@ pub fn route_from(msg: &MavMessage, system_id: u8, may_change: bool) -> Route {
             route(m, system_id)
         }
         m if is_read_only(m) => route(m, system_id),
+        // Addressed to us and not a change (those are caught above): a MAVFTP request, a
+        // ping, the mission edges (answered as refusals), or nothing we handle.
+        m if addressed_to_us(m, system_id) => route(m, system_id),
         _ => Route::Dropped,
     }
+}
+
+/// Whether `msg` names our component of `system_id` (or system 0) as its target.
+pub fn addressed_to_us(msg: &MavMessage, system_id: u8) -> bool {
+    use mavlink::Message;
+    matches!(
+        (msg.target_system_id(), msg.target_component_id()),
+        (Some(s), Some(COMPONENT_ID)) if s == system_id || s == 0
+    )
+}
+
+/// Whether a flight controller's message is ours alone: addressed to our component of our
+/// system (the acks of our own arm and mode requests, its answers to our parameter reads).
+/// MAVLink's routing rules send a message only towards its target, so these do not go on to
+/// the ground stations (QGroundControl matches a `COMMAND_ACK` by command and component only:
+/// ours would satisfy its own pending `ARM`).
+pub fn fc_message_for_us_only(msg: &MavMessage, system_id: u8) -> bool {
+    use mavlink::Message;
+    msg.target_system_id() == Some(system_id) && msg.target_component_id() == Some(COMPONENT_ID)
+}
+
+/// The command id of an undecodable `COMMAND_LONG` (76) or `COMMAND_INT` (75) frame addressed
+/// to our component of `system_id` (or system 0): both carry the command at payload bytes
+/// 28-29 and the target at 30-31 (MAVLink 2 may have dropped trailing zero bytes). `None`
+/// for any other frame, which goes on as it came.
+pub fn raw_command_for_us(msg_id: u32, payload: &[u8], system_id: u8) -> Option<u16> {
+    if msg_id != 75 && msg_id != 76 {
+        return None;
+    }
+    let byte = |i: usize| payload.get(i).copied().unwrap_or(0);
+    let (sys, comp) = (byte(30), byte(31));
+    ((sys == system_id || sys == 0) && comp == COMPONENT_ID)
+        .then(|| crate::link::frame::command_long_id(payload))
 }
 
 fn id_str(c: &mavlink::types::CharArray<16>) -> String {
@@ -205,6 +261,9 @@ fn mission_for_us(msg: &MavMessage, system_id: u8) -> bool {
         MavMessage::MISSION_REQUEST_INT(m) => (m.target_system, m.target_component),
         MavMessage::MISSION_REQUEST(m) => (m.target_system, m.target_component),
         MavMessage::MISSION_ACK(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_CLEAR_ALL(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_WRITE_PARTIAL_LIST(m) => (m.target_system, m.target_component),
+        MavMessage::MISSION_SET_CURRENT(m) => (m.target_system, m.target_component),
         _ => return false,
     };
     (to.0 == system_id || to.0 == 0) && to.1 == COMPONENT_ID
@@ -253,6 +312,7 @@ pub fn claimed(msg: &MavMessage) -> Request {
 }
 
 /// Route one message from a ground station to the vehicle system `system_id`.
+#[allow(deprecated)] // PING
 pub fn route(msg: &MavMessage, system_id: u8) -> Route {
     let for_system = |s: u8| s == 0 || s == system_id;
     match msg {
@@ -266,28 +326,44 @@ pub fn route(msg: &MavMessage, system_id: u8) -> Route {
             Route::Ours(Request::Reposition(msg.clone()))
         }
         MavMessage::COMMAND_INT(c)
-            if for_system(c.target_system) && c.target_component == COMPONENT_ID =>
+            if for_system(c.target_system)
+                && c.target_component == COMPONENT_ID
+                && c.command == MavCmd::MAV_CMD_DO_REPOSITION =>
         {
-            if c.command == MavCmd::MAV_CMD_DO_REPOSITION {
-                Route::Ours(Request::Reposition(msg.clone()))
-            } else {
-                Route::Ours(Request::Unsupported(c.command))
-            }
+            Route::Ours(Request::Reposition(msg.clone()))
+        }
+        MavMessage::COMMAND_INT(c) if for_system(c.target_system) => {
+            command_route(c.command, c.param1, c.target_component)
         }
         MavMessage::COMMAND_LONG(c) if for_system(c.target_system) => {
-            let ours = match c.command {
-                MavCmd::MAV_CMD_MISSION_START => Some(Command::Start),
-                MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if c.param1 == 0.0 => Some(Command::Hold),
-                MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if c.param1 == 1.0 => Some(Command::Resume),
-                _ => None,
-            };
-            match (c.target_component, ours) {
-                (COMPONENT_ID, Some(cmd)) | (0, Some(cmd)) => {
-                    Route::Ours(Request::Command(cmd, c.command))
-                }
-                (COMPONENT_ID, None) => Route::Ours(Request::Unsupported(c.command)),
-                _ => Route::Forward,
-            }
+            command_route(c.command, c.param1, c.target_component)
+        }
+        MavMessage::FILE_TRANSFER_PROTOCOL(f)
+            if for_system(f.target_system) && f.target_component == COMPONENT_ID =>
+        {
+            Route::Ours(Request::Ftp(f.clone()))
+        }
+        // A ping request to everyone (target 0/0) is answered by every component, the flight
+        // controller too; one to us by us; a response (another target) goes its way.
+        MavMessage::PING(p) if p.target_system == 0 && p.target_component == 0 => {
+            Route::Both(Request::Ping(p.clone()))
+        }
+        MavMessage::PING(p)
+            if for_system(p.target_system) && p.target_component == COMPONENT_ID =>
+        {
+            Route::Ours(Request::Ping(p.clone()))
+        }
+        // A request without a target (the fields are MAVLink 2 extensions; pymavlink 2.4.50
+        // has none) is to everyone, as a ping is.
+        MavMessage::TIMESYNC(t)
+            if t.tc1 == 0 && t.target_system == 0 && t.target_component == 0 =>
+        {
+            Route::Both(Request::Timesync(t.clone()))
+        }
+        MavMessage::TIMESYNC(t)
+            if t.tc1 == 0 && for_system(t.target_system) && t.target_component == COMPONENT_ID =>
+        {
+            Route::Ours(Request::Timesync(t.clone()))
         }
         MavMessage::PARAM_REQUEST_LIST(p) if for_system(p.target_system) => {
             match p.target_component {
@@ -317,6 +393,31 @@ pub fn route(msg: &MavMessage, system_id: u8) -> Route {
                 _ => Route::Forward,
             }
         }
+        // Addressed to us, and nothing we handle: MAVLink's routing sends a message towards
+        // its target only, and the target is here.
+        m if addressed_to_us(m, system_id) => Route::Dropped,
+        _ => Route::Forward,
+    }
+}
+
+/// What a command (`COMMAND_LONG` or `COMMAND_INT`, the same for both) of our system is:
+/// `MAV_CMD_MISSION_START` starts, `MAV_CMD_DO_PAUSE_CONTINUE` p1 0 holds and 1 resumes (any
+/// other p1 to us is invalid), `MAV_CMD_DO_REPOSITION` to us is a destination; to component 0
+/// only our two commands are ours; the rest to us is unsupported, and to anyone else the flight
+/// controller's.
+fn command_route(command: MavCmd, param1: f32, component: u8) -> Route {
+    let ours = match command {
+        MavCmd::MAV_CMD_MISSION_START => Some(Command::Start),
+        MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if param1 == 0.0 => Some(Command::Hold),
+        MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if param1 == 1.0 => Some(Command::Resume),
+        _ => None,
+    };
+    match (component, ours) {
+        (COMPONENT_ID | 0, Some(cmd)) => Route::Ours(Request::Command(cmd, command)),
+        (COMPONENT_ID, None) => Route::Ours(match command {
+            MavCmd::MAV_CMD_DO_PAUSE_CONTINUE => Request::Invalid(command),
+            _ => Request::Unsupported(command),
+        }),
         _ => Route::Forward,
     }
 }
@@ -381,6 +482,39 @@ pub fn ack(command: MavCmd, result: MavResult, to: &MavHeader) -> MavMessage {
         target_system: to.system_id as u8,
         target_component: to.component_id,
     })
+}
+
+/// The `PING` answer to a request from `to`: its time and sequence echoed, addressed back
+/// (MAVLink's `PING`: a response names the requester as its target).
+#[allow(deprecated)]
+pub fn ping_reply(req: &PING_DATA, to: &MavHeader) -> MavMessage {
+    MavMessage::PING(PING_DATA {
+        time_usec: req.time_usec,
+        seq: req.seq,
+        target_system: to.system_id as u8,
+        target_component: to.component_id,
+    })
+}
+
+/// The `TIMESYNC` answer to a request (`tc1 = 0`) from `to`: `tc1` our clock now (ns), `ts1`
+/// the request's, echoed, so the requester can tell the round trip and our offset.
+pub fn timesync_reply(req: &TIMESYNC_DATA, now_ns: i64, to: &MavHeader) -> MavMessage {
+    MavMessage::TIMESYNC(TIMESYNC_DATA {
+        tc1: now_ns,
+        ts1: req.ts1,
+        target_system: to.system_id as u8,
+        target_component: to.component_id,
+    })
+}
+
+/// `HEARTBEAT.system_status` for the phase: `MAV_STATE_CRITICAL` in failsafe (MAVLink: "a
+/// non-normal flight mode (failsafe); it can however still navigate": the daemon holds and
+/// says why), `MAV_STATE_ACTIVE` otherwise, as before.
+pub fn system_status(phase: &Phase) -> MavState {
+    match phase {
+        Phase::Failsafe => MavState::MAV_STATE_CRITICAL,
+        _ => MavState::MAV_STATE_ACTIVE,
+    }
 }
 
 /// `PARAM_VALUE` of parameter `index`.
@@ -825,6 +959,221 @@ mod tests {
         let rc = MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA::default());
         assert_eq!(route_from(&rc, 1, false), Route::Dropped);
         assert_eq!(route_from(&rc, 1, true), Route::Forward);
+    }
+
+    /// Every request to component 191 is answered, or not re-sent to the flight controller:
+    /// `COMMAND_INT` as `COMMAND_LONG`, an out-of-range pause invalid, MAVFTP, ping and
+    /// timesync ours, the mission edges ours, the rest addressed to us dropped.
+    #[test]
+    #[allow(deprecated)]
+    fn requests_to_us_are_ours_and_are_not_resent_to_the_flight_controller() {
+        let int = |c: u8, command, param1| {
+            MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+                target_system: 1,
+                target_component: c,
+                command,
+                param1,
+                ..Default::default()
+            })
+        };
+        assert_eq!(
+            route(&int(191, MavCmd::MAV_CMD_MISSION_START, 0.0), 1),
+            Route::Ours(Request::Command(
+                Command::Start,
+                MavCmd::MAV_CMD_MISSION_START
+            ))
+        );
+        assert!(matches!(
+            route(&int(191, MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, 1.0), 1),
+            Route::Ours(Request::Command(Command::Resume, _))
+        ));
+        assert!(matches!(
+            route(&int(0, MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, 0.0), 1),
+            Route::Ours(Request::Command(Command::Hold, _))
+        ));
+        assert_eq!(
+            route(&int(191, MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, 2.0), 1),
+            Route::Ours(Request::Invalid(MavCmd::MAV_CMD_DO_PAUSE_CONTINUE))
+        );
+        let mut p = [0.0; 7];
+        p[0] = 2.0;
+        let pause2 = command_long((1, 191), MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, p);
+        assert_eq!(
+            route(&pause2, 1),
+            Route::Ours(Request::Invalid(MavCmd::MAV_CMD_DO_PAUSE_CONTINUE))
+        );
+        assert_eq!(
+            route(&int(1, MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, 2.0), 1),
+            Route::Forward,
+            "the autopilot's to judge"
+        );
+        let ftp = |c: u8| {
+            MavMessage::FILE_TRANSFER_PROTOCOL(FILE_TRANSFER_PROTOCOL_DATA {
+                target_network: 0,
+                target_system: 1,
+                target_component: c,
+                payload: [0; 251],
+            })
+        };
+        assert!(matches!(route(&ftp(191), 1), Route::Ours(Request::Ftp(_))));
+        assert!(matches!(
+            route_from(&ftp(191), 1, false),
+            Route::Ours(Request::Ftp(_))
+        ));
+        assert_eq!(route(&ftp(1), 1), Route::Forward, "the autopilot's MAVFTP");
+        let ping = |s: u8, c: u8| {
+            MavMessage::PING(PING_DATA {
+                time_usec: 5,
+                seq: 9,
+                target_system: s,
+                target_component: c,
+            })
+        };
+        assert!(matches!(
+            route(&ping(0, 0), 1),
+            Route::Both(Request::Ping(_))
+        ));
+        assert!(matches!(
+            route(&ping(1, 191), 1),
+            Route::Ours(Request::Ping(_))
+        ));
+        assert_eq!(
+            route(&ping(255, 190), 1),
+            Route::Forward,
+            "a response to a station"
+        );
+        let sync = |tc1, c| {
+            MavMessage::TIMESYNC(TIMESYNC_DATA {
+                tc1,
+                ts1: 77,
+                target_system: 1,
+                target_component: c,
+            })
+        };
+        assert!(matches!(
+            route(&sync(0, 191), 1),
+            Route::Ours(Request::Timesync(_))
+        ));
+        assert_eq!(route(&sync(0, 1), 1), Route::Forward);
+        let mut untargeted = sync(0, 0);
+        if let MavMessage::TIMESYNC(t) = &mut untargeted {
+            t.target_system = 0;
+        }
+        assert!(matches!(
+            route(&untargeted, 1),
+            Route::Both(Request::Timesync(_))
+        ));
+        assert_eq!(route(&sync(5, 191), 1), Route::Dropped, "a response to us");
+        let clear = MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
+            target_system: 1,
+            target_component: 191,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        });
+        assert!(matches!(route(&clear, 1), Route::Ours(Request::Mission(_))));
+        let set = MavMessage::MISSION_SET_CURRENT(MISSION_SET_CURRENT_DATA {
+            seq: 0,
+            target_system: 1,
+            target_component: 191,
+        });
+        assert!(matches!(route(&set, 1), Route::Ours(Request::Mission(_))));
+        // Addressed to us and nothing we handle: not re-sent to the flight controller.
+        let stream = MavMessage::REQUEST_DATA_STREAM(REQUEST_DATA_STREAM_DATA {
+            target_system: 1,
+            target_component: 191,
+            ..Default::default()
+        });
+        assert_eq!(route(&stream, 1), Route::Dropped);
+        assert_eq!(route_from(&stream, 1, false), Route::Dropped);
+        let to_fc = MavMessage::REQUEST_DATA_STREAM(REQUEST_DATA_STREAM_DATA {
+            target_system: 1,
+            target_component: 1,
+            ..Default::default()
+        });
+        assert_eq!(route(&to_fc, 1), Route::Forward);
+
+        // The replies.
+        let from = MavHeader {
+            system_id: 255,
+            component_id: 230,
+            sequence: 0,
+        };
+        let MavMessage::PING(ping_echo) = ping_reply(
+            &PING_DATA {
+                time_usec: 5,
+                seq: 9,
+                target_system: 0,
+                target_component: 0,
+            },
+            &from,
+        ) else {
+            panic!()
+        };
+        assert_eq!(
+            (
+                ping_echo.time_usec,
+                ping_echo.seq,
+                ping_echo.target_system,
+                ping_echo.target_component
+            ),
+            (5, 9, 255, 230)
+        );
+        let MavMessage::TIMESYNC(t) = timesync_reply(
+            &TIMESYNC_DATA {
+                tc1: 0,
+                ts1: 77,
+                target_system: 1,
+                target_component: 191,
+            },
+            123,
+            &from,
+        ) else {
+            panic!()
+        };
+        assert_eq!(
+            (t.tc1, t.ts1, t.target_system, t.target_component),
+            (123, 77, 255, 230)
+        );
+        assert_eq!(
+            system_status(&Phase::Failsafe),
+            MavState::MAV_STATE_CRITICAL
+        );
+        assert_eq!(system_status(&Phase::Flying), MavState::MAV_STATE_ACTIVE);
+    }
+
+    /// The flight controller's answers to our own requests stay ours; an undecodable command
+    /// frame to us is answered, anyone else's goes on.
+    #[test]
+    fn the_flight_controllers_messages_to_us_stay_here_and_unknown_commands_are_ours() {
+        let ack_to = |c: u8| {
+            MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+                command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                result: MavResult::MAV_RESULT_ACCEPTED,
+                target_system: 1,
+                target_component: c,
+                ..Default::default()
+            })
+        };
+        assert!(fc_message_for_us_only(&ack_to(191), 1));
+        assert!(!fc_message_for_us_only(&ack_to(190), 1), "a station's");
+        assert!(
+            !fc_message_for_us_only(&ack_to(191), 2),
+            "another system's companion"
+        );
+        assert!(!fc_message_for_us_only(
+            &crate::link::messages::gcs_heartbeat(),
+            1
+        ));
+        let mut payload = vec![0u8; 33];
+        payload[28..30].copy_from_slice(&31337u16.to_le_bytes());
+        payload[30] = 1;
+        payload[31] = 191;
+        assert_eq!(raw_command_for_us(76, &payload, 1), Some(31337));
+        assert_eq!(raw_command_for_us(75, &payload, 1), Some(31337));
+        assert_eq!(raw_command_for_us(77, &payload, 1), None);
+        payload[31] = 1;
+        assert_eq!(raw_command_for_us(76, &payload, 1), None, "the autopilot's");
+        // MAVLink 2 drops trailing zeros: a short payload to system 0 component 0 is not ours.
+        assert_eq!(raw_command_for_us(76, &payload[..30], 1), None);
     }
 
     #[test]

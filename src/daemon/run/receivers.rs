@@ -13,6 +13,7 @@ use super::queues::{Drops, Out, Sender};
 use crate::daemon::acks;
 use crate::daemon::gcs::{self, Grant, Request, Route};
 use crate::daemon::origin::FcGeo;
+use crate::daemon::param_push::ParamPush;
 use crate::link::dialect::*;
 use crate::link::messages::is_autopilot;
 use crate::link::telemetry::{self, RcChannels, VehicleState};
@@ -162,8 +163,11 @@ async fn flight_controller(rx: FcReceiver) -> Result<Infallible, LinkError> {
                 }
             };
             // Forward first: whatever the control loop publishes about this state then
-            // reaches the ground stations after the message itself.
-            rx.forward.send(Out::Forward(f.header, m.clone()));
+            // reaches the ground stations after the message itself. What is addressed to us
+            // alone (the answers to our own requests) stays here.
+            if !gcs::fc_message_for_us_only(m, rx.system_id) {
+                rx.forward.send(Out::Forward(f.header, m.clone()));
+            }
             match m {
                 MavMessage::STATUSTEXT(s) if acks::is_warning(s.severity) => {
                     let text = s.text.to_str().unwrap_or("");
@@ -240,19 +244,28 @@ impl GcsReceiver {
 }
 
 async fn ground_stations(rx: GcsReceiver) -> Result<Infallible, LinkError> {
+    let mut push = ParamPush::new(rx.link.core().config().peer_expiry);
     loop {
         let (from, frames) = rx.link.recv_from().await?;
+        let now = Instant::now();
         for f in frames {
             let writer = gcs::may_change(&rx.allow, from, f.header.system_id as u8);
             let m = match &f.content {
                 Content::Message(m) => m,
-                Content::Undecodable { .. } => {
-                    if writer {
-                        rx.forward.send(Out::Raw(f.raw.clone()));
+                Content::Undecodable {
+                    msg_id, payload, ..
+                } => {
+                    match gcs::raw_command_for_us(*msg_id, payload, rx.system_id) {
+                        Some(id) => rx.request(f.header, Request::UnknownCommand(id)),
+                        None if writer => rx.forward.send(Out::Raw(f.raw.clone())),
+                        None => {}
                     }
                     continue;
                 }
             };
+            if push.on_message(from, m, rx.system_id, now) {
+                rx.request(f.header, Request::ParamList);
+            }
             if let Some(t) = gcs::takeover(m, &f.header, rx.system_id) {
                 if rx.events.try_send(Event::Hands(t)).is_err() {
                     Drops::count(&rx.dropped.inbound);
