@@ -35,6 +35,11 @@
 //! - [`origin`]: PURE: the flight controller's EKF origin (asked for, or set when configured)
 //!   and the check of its frame against the mission's site before anything flies on it.
 //! - [`acks`]: PURE: the flight controller's answers to our arm / mode requests.
+//! - [`ftp`]: PURE: the MAVFTP NAKs of a companion with no files, so a ground station falls
+//!   back to the parameter protocol at once.
+//! - [`param_push`]: PURE: which ground stations get the daemon's parameters pushed, once.
+//! - [`interface`]: the component's MAVLink interface (message, direction, answer), the table
+//!   the docs are checked against.
 //! - [`params`]: PURE: the settings as MAVLink parameters.
 //! - [`watchdog`]: PURE: telemetry freshness.
 //! - [`flight_state`]: the flight mark in the state directory: a daemon started after one

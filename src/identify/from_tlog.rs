@@ -35,12 +35,12 @@ pub fn yaw_rate_samples(bytes: &[u8]) -> Result<Vec<Sample>, String> {
     for (_, frame) in &records {
         for f in parse_datagram(frame, None).0 {
             match f.content {
-                Content::Message(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp)) => {
-                    if sp.yaw_rate.is_finite() {
-                        command = Some((sp.yaw_rate as f64).to_degrees());
-                        refreshed_at = last_t;
-                        setpoints += 1;
-                    }
+                Content::Message(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp))
+                    if sp.yaw_rate.is_finite() =>
+                {
+                    command = Some((sp.yaw_rate as f64).to_degrees());
+                    refreshed_at = last_t;
+                    setpoints += 1;
                 }
                 Content::Message(MavMessage::ATTITUDE(a)) if a.yawspeed.is_finite() => {
                     let t = a.time_boot_ms as f64 / 1000.0;

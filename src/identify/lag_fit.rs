@@ -20,7 +20,7 @@
 //! free-run residual ([`LagFit::free_run_rms`]) shows a fit that does not reproduce the log.
 
 use super::estimate::Estimate;
-use super::series::{resample, FitError, Sample};
+use super::series::{resample, FitError, Run, Sample};
 use nalgebra::{Matrix3, Vector3};
 
 /// The fewest equations a fit takes: below this the interval means little.
@@ -122,7 +122,10 @@ pub fn fit_first_order(
         },
         a => propagate(-dt / a.ln(), [dt / (a * a.ln().powi(2)), 0.0, 0.0], &cov),
     };
-    if !(tau_s.relative_half_width() <= MAX_TAU_RELATIVE_HALF_WIDTH) {
+    // A NaN width (no interval at all) is refused too.
+    if tau_s.relative_half_width().is_nan()
+        || tau_s.relative_half_width() > MAX_TAU_RELATIVE_HALF_WIDTH
+    {
         return Err(FitError::LagNotVisible {
             what,
             tau_s: tau_s.value,
@@ -150,7 +153,7 @@ pub fn fit_first_order(
 }
 
 /// Root mean square of `u - y`: how closely the response follows the command.
-fn tracking_rms(runs: &[(Vec<f64>, Vec<f64>)]) -> f64 {
+fn tracking_rms(runs: &[Run]) -> f64 {
     let (sum, n) = runs
         .iter()
         .flat_map(|(u, y)| u.iter().zip(y))
@@ -158,7 +161,7 @@ fn tracking_rms(runs: &[(Vec<f64>, Vec<f64>)]) -> f64 {
     (sum / n.max(1) as f64).sqrt()
 }
 
-fn command_spread(runs: &[(Vec<f64>, Vec<f64>)]) -> f64 {
+fn command_spread(runs: &[Run]) -> f64 {
     let (lo, hi) = runs
         .iter()
         .flat_map(|(u, _)| u)
@@ -176,7 +179,7 @@ const IV_ITERATIONS: usize = 4;
 /// `z = x` (ordinary least squares) or, given a model `θ`, `z = (ŷ[k], u[k], 1)` with `ŷ` the
 /// model's free-run response to the logged command from each run's first measurement.
 fn moments(
-    runs: &[(Vec<f64>, Vec<f64>)],
+    runs: &[Run],
     model: Option<&Vector3<f64>>,
 ) -> (Matrix3<f64>, Vector3<f64>, Matrix3<f64>) {
     let (mut zx, mut zy, mut zz) = (Matrix3::zeros(), Vector3::zeros(), Matrix3::zeros());
@@ -204,14 +207,14 @@ fn solve(zx: &Matrix3<f64>, zy: &Vector3<f64>) -> Option<Vector3<f64>> {
     theta.iter().all(|v| v.is_finite()).then_some(theta)
 }
 
-fn residual_sum(runs: &[(Vec<f64>, Vec<f64>)], a: f64, b: f64, c: f64) -> f64 {
+fn residual_sum(runs: &[Run], a: f64, b: f64, c: f64) -> f64 {
     runs.iter()
         .flat_map(|(u, y)| (0..y.len().saturating_sub(1)).map(move |k| (u, y, k)))
         .map(|(u, y, k)| (y[k + 1] - (a * y[k] + b * u[k] + c)).powi(2))
         .sum()
 }
 
-fn free_run_rms(runs: &[(Vec<f64>, Vec<f64>)], a: f64, b: f64, c: f64) -> f64 {
+fn free_run_rms(runs: &[Run], a: f64, b: f64, c: f64) -> f64 {
     let (mut sum, mut n) = (0.0, 0usize);
     for (u, y) in runs {
         let Some(&y0) = y.first() else { continue };

@@ -77,6 +77,9 @@ pub enum FitError {
     },
 }
 
+/// One gap-free stretch on the uniform clock: the commands and the responses, equally long.
+pub type Run = (Vec<f64>, Vec<f64>);
+
 /// Checks `samples` (finite, time never going back) and interpolates them onto steps of `dt`,
 /// split into runs wherever two samples are more than `max_gap_s` apart. Each run is a pair of
 /// equally long vectors (commands, responses).
@@ -85,7 +88,7 @@ pub fn resample(
     samples: &[Sample],
     dt: f64,
     max_gap_s: f64,
-) -> Result<Vec<(Vec<f64>, Vec<f64>)>, FitError> {
+) -> Result<Vec<Run>, FitError> {
     check(what, samples)?;
     let mut runs = Vec::new();
     let mut start = 0;
@@ -125,7 +128,7 @@ fn check(what: &'static str, samples: &[Sample]) -> Result<(), FitError> {
 }
 
 /// One run without gaps, interpolated at `t0, t0 + dt, …` up to its last sample.
-fn resample_run(run: &[Sample], dt: f64) -> Option<(Vec<f64>, Vec<f64>)> {
+fn resample_run(run: &[Sample], dt: f64) -> Option<Run> {
     let (first, last) = (run.first()?, run.last()?);
     // A hair of slack so that a run of exactly `n dt` (in decimal seconds) keeps its last step.
     let steps = ((last.t - first.t) / dt + 1e-9).floor() as usize + 1;
