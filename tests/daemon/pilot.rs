@@ -285,17 +285,12 @@ async fn a_refused_arm_is_reported_with_the_vehicles_reason_and_not_retried() {
     let from = f.gcs.seen.len();
     assert!(command(&mut f.gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
     daemon_says(&mut f.gcs, from, "refused: vehicle denied arming", 6.0).await;
-    let reason: String = f.gcs.seen[from..]
-        .iter()
-        .filter(|(h, _)| h.component_id == 191)
-        .filter_map(|(_, m)| match m {
-            MavMessage::STATUSTEXT(s) => Some(s.text.to_str().unwrap_or("").to_string()),
-            _ => None,
-        })
-        .skip_while(|t| !t.starts_with("arming refused"))
-        .take(2)
-        .collect::<Vec<_>>()
-        .join(" ");
+    let reason: String = f
+        .gcs
+        .statustexts()
+        .into_iter()
+        .find(|t| t.starts_with("arming refused"))
+        .unwrap_or_default();
     assert_eq!(
         reason,
         "arming refused: FAILED (PreArm: Compass not calibrated)",

@@ -274,7 +274,7 @@ async fn destinations_outside_in_an_obstacle_or_from_a_read_only_peer_are_refuse
         Some(MavMissionResult::MAV_MISSION_INVALID_PARAM5_X)
     );
     assert!(
-        gcs.until(5.0, |m| is_text(m, "outside the area")).await,
+        gcs.until_text(5.0, "outside the area").await,
         "{:?}",
         gcs.statustexts()
     );
@@ -282,7 +282,11 @@ async fn destinations_outside_in_an_obstacle_or_from_a_read_only_peer_are_refuse
         upload(&mut gcs, [0.0, -60.0]).await,
         Some(MavMissionResult::MAV_MISSION_DENIED)
     );
-    assert!(gcs.until(5.0, |m| is_text(m, "in obstacle 0")).await);
+    assert!(
+        gcs.until_text(5.0, "in obstacle 0").await,
+        "{:?}",
+        gcs.statustexts()
+    );
     // DO_REPOSITION (COMMAND_INT, local) into the obstacle, and COMMAND_LONG (global) on a
     // mission without a site: denied with the reason.
     let reposition = MavMessage::COMMAND_INT(COMMAND_INT_DATA {

@@ -568,14 +568,67 @@ impl Gcs {
         .await
     }
 
+    /// The status texts heard, whole: chunks of one long text (a shared non-zero `id`, each a
+    /// full 50 bytes but the last, cut anywhere, even mid-word) joined back as QGroundControl
+    /// and MAVProxy join them; a text whose last chunk has not arrived yet, as far as it goes.
     pub fn statustexts(&self) -> Vec<String> {
-        self.seen
-            .iter()
-            .filter_map(|(_, m)| match m {
-                MavMessage::STATUSTEXT(s) => Some(s.text.to_str().unwrap_or("").to_string()),
-                _ => None,
-            })
-            .collect()
+        let mut texts: Vec<String> = Vec::new();
+        // The text each sender's chunk id is building: ((system, component, id), index in texts).
+        let mut open: Vec<((u32, u8, u16), usize)> = Vec::new();
+        for (h, m) in &self.seen {
+            let MavMessage::STATUSTEXT(s) = m else {
+                continue;
+            };
+            let chunk = s.text.to_str().unwrap_or("").to_string();
+            let full = chunk.len() >= 50;
+            if s.id == 0 {
+                texts.push(chunk);
+                continue;
+            }
+            let key = (h.system_id, h.component_id, s.id);
+            match open.iter().position(|(k, _)| *k == key) {
+                Some(i) => {
+                    let at = open[i].1;
+                    texts[at].push_str(&chunk);
+                    if !full {
+                        open.remove(i);
+                    }
+                }
+                None => {
+                    texts.push(chunk);
+                    if full {
+                        open.push((key, texts.len() - 1));
+                    }
+                }
+            }
+        }
+        texts
+    }
+
+    /// Listen up to `secs` for a whole status text (chunks joined: [`Gcs::statustexts`])
+    /// containing `text`; returns whether one was heard.
+    pub async fn until_text(&mut self, secs: f64, text: &str) -> bool {
+        let from = self.statustexts().len();
+        let heard = |g: &Gcs| {
+            g.statustexts()[from.min(g.statustexts().len())..]
+                .iter()
+                .any(|t| t.contains(text))
+        };
+        let deadline = Instant::now() + Duration::from_secs_f64(secs);
+        loop {
+            if heard(self) {
+                return true;
+            }
+            let left = deadline
+                .saturating_duration_since(Instant::now())
+                .as_secs_f64();
+            if left <= 0.0 {
+                return false;
+            }
+            // Wake on every status text; the whole text is judged above.
+            self.until(left.min(1.0), |m| matches!(m, MavMessage::STATUSTEXT(_)))
+                .await;
+        }
     }
 
     pub fn named(&self, name: &str) -> Vec<(u32, f32)> {

@@ -96,7 +96,9 @@ pub struct Report {
     pub ending: Option<Ending>,
     /// What ended it: the vehicle's or the daemon's own words where one said it.
     pub said: String,
-    /// Vehicle time from the start of the flight to its end, s.
+    /// Vehicle time from the launch (the first position reported once the daemon says it
+    /// flies) to the end, s: the time on the mast and the daemon's checks before it (the EKF
+    /// origin, the arming) are not flight.
     pub flight_time_s: f64,
     /// Closest horizontal distance to the destination, m.
     pub closest_m: f64,
@@ -181,6 +183,7 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
         },
     });
     let mut t_first: Option<f64> = None;
+    let mut t_launch: Option<f64> = None;
     let mut t_last = 0.0;
     let g = &mission.grid;
     let goal = (Some(mission.goal_cell().0), Some(mission.goal_cell().1));
@@ -244,6 +247,9 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
                     r.track_time_s.push(t);
                     r.track_agl_m.push(agl);
                     t_first.get_or_insert(t);
+                    if flew {
+                        t_launch.get_or_insert(t);
+                    }
                     t_last = t;
                 }
                 // The vehicle reports a crash in every heartbeat (the crash STATUSTEXT is
@@ -289,7 +295,7 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
             break;
         }
     }
-    r.flight_time_s = t_last - t_first.unwrap_or(t_last);
+    r.flight_time_s = t_last - t_launch.unwrap_or(t_last);
     r
 }
 
