@@ -61,6 +61,9 @@ class MapData:
         self.blocked = doc["blocked"]
         self.wind = doc["wind"]
         self.wind_rule = doc.get("wind_rule")
+        #: The mission's [site] ({"lat_deg", "lon_deg"}), or None: with one, positions are
+        #: about its anchor and heights above sea level, as leeway flies them.
+        self.site = doc.get("site")
         t = doc["terrain"]
         self.tx, self.ty = Axis(t["x"]), Axis(t["y"])
         self.tz = t["z"]

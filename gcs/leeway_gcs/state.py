@@ -56,6 +56,23 @@ def _enum_name(enum, value):
     return e.name if e is not None else str(value)
 
 
+
+#: WGS84's semi-major axis (m) and first eccentricity squared.
+_WGS84_A, _WGS84_E2 = 6378137.0, 6.69437999014e-3
+
+
+def site_local(site, lat_deg, lon_deg):
+    """The mission's (x north, y east) metres of a latitude and longitude about the map's
+    site: the tangent plane at the anchor, by the local radii of curvature (within a
+    centimetre of leeway's exact geodesy over a few kilometres)."""
+    phi = math.radians(site["lat_deg"])
+    w = math.sqrt(1.0 - _WGS84_E2 * math.sin(phi) ** 2)
+    meridian = _WGS84_A * (1.0 - _WGS84_E2) / w ** 3
+    normal = _WGS84_A / w
+    x = math.radians(lat_deg - site["lat_deg"]) * meridian
+    y = math.radians(lon_deg - site["lon_deg"]) * normal * math.cos(phi)
+    return x, y
+
 class Decision:
     """One decision as the daemon published it (its NAMED_VALUE_FLOATs of one time stamp)."""
 
@@ -168,6 +185,12 @@ class GcsState:
         #: Destinations switched in by replans: {"xy", "vehicle_time_s", "closest_m"} in
         #: order, the last one in force (empty: the mission's, from the map).
         self.replans = []
+        #: With a sited map: mission position minus the flight controller's local one
+        #: (x, y, z), learnt from GLOBAL_POSITION_INT (None until then).
+        self.frame_offset = None
+        self._global = None
+        self._local = None
+        self._from_origin = False
 
     # ----- feeding -------------------------------------------------------------------------
     def command_sent(self, verb, now=None):
@@ -221,10 +244,57 @@ class GcsState:
         # Before the vehicle's heartbeat, accept component 1 (every flight controller's).
         return self._is_vehicle(src) or (self.vehicle is None and src[1] == 1)
 
+    def _on_global_position_int(self, m, src, now):
+        if not self._vehicle_msg(src):
+            return []
+        self._global = (m.time_boot_ms, m.lat * 1e-7, m.lon * 1e-7, m.alt / 1000.0)
+        self._learn_frame_offset()
+        return []
+
+    def _on_gps_global_origin(self, m, src, now):
+        # The EKF origin itself ties the frames exactly; it overrides an offset learnt from
+        # a pair of positions.
+        site = None if self.map is None else getattr(self.map, "site", None)
+        lat, lon, alt = m.latitude * 1e-7, m.longitude * 1e-7, m.altitude / 1000.0
+        if site is not None and abs(lat) <= 90.0 and abs(lon) <= 180.0:
+            x, y = site_local(site, lat, lon)
+            self.frame_offset = (x, y, -alt)
+            self._from_origin = True
+        return []
+
+    def _learn_frame_offset(self):
+        """With a sited map, the flight controller's local frame (about its EKF origin) is
+        tied to the mission's (about the site's anchor, heights above sea level) by one
+        offset, read from a GLOBAL_POSITION_INT and the LOCAL_POSITION_NED nearest it (carried
+        to its instant by its velocity; ArduPilot and the bundled SITL make the one from the
+        other)."""
+        site = None if self.map is None else getattr(self.map, "site", None)
+        if site is None or self._global is None or self._local is None:
+            return
+        if self.frame_offset is not None:
+            return  # an EKF origin is set once: so is the offset
+        (tg, lat, lon, alt), (tl, lx, ly, lz, v) = self._global, self._local
+        dt = (tg - tl) / 1000.0
+        if abs(dt) > 1.0 or not (abs(lat) <= 90.0 and abs(lon) <= 180.0) or (lat, lon) == (0.0, 0.0):
+            return
+        # The local position carried to the global one's instant by its own velocity.
+        lx, ly, lz = lx + v[0] * dt, ly + v[1] * dt, lz + v[2] * dt
+        x, y = site_local(site, lat, lon)
+        self.frame_offset = (x - lx, y - ly, -alt - lz)
+
     def _on_local_position_ned(self, m, src, now):
         if not self._vehicle_msg(src):
             return []
         x, y, z = float(m.x), float(m.y), float(m.z)
+        self._local = (m.time_boot_ms, x, y, z, (float(m.vx), float(m.vy), float(m.vz)))
+        self._learn_frame_offset()
+        if self.map is not None and getattr(self.map, "site", None) is not None:
+            if self.frame_offset is None:
+                # Not placed on the mission yet: no track, no heights, until it is.
+                self.vehicle_time_s = m.time_boot_ms / 1000.0
+                return []
+            dx, dy, dz = self.frame_offset
+            x, y, z = x + dx, y + dy, z + dz
         self.position = (x, y, z)
         self.vehicle_time_s = m.time_boot_ms / 1000.0
         if not self.flying or self.entered_goal or (self.ended and not self.reached):

@@ -87,6 +87,7 @@ pub fn map_document(mission: &Mission, policy: &Policy) -> Value {
         "grid": g,
         "period_s": policy.meta.vehicle.period_s,
         "destination": mission.destination,
+        "site": mission.site.map(|s| json!({"lat_deg": s.lat_deg, "lon_deg": s.lon_deg})),
         "goal_cell": [policy.meta.goal_xy.0, policy.meta.goal_xy.1],
         "starts": mission.starts.iter().map(|s| json!({
             "name": s.name, "x": s.x, "y": s.y, "heading_deg": s.heading_deg,

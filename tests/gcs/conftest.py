@@ -61,6 +61,24 @@ def map_json(leeway_bin, policy, tmp_path_factory):
     return out
 
 
+@pytest.fixture(scope="session")
+def recorded_map_json(leeway_bin, tmp_path_factory):
+    """The map of the mission the recording in data/ was flown with: the paper mission before
+    it had a [site], so the recording's LOCAL_POSITION_NED is the mission's own frame (and it
+    holds no EKF origin to place it on a sited map)."""
+    d = tmp_path_factory.mktemp("recorded")
+    text = open(MISSION).read()
+    start = text.index("[site]")
+    end = text.find("\n[", start + 1)
+    unsited = d / "paper-hills.toml"
+    unsited.write_text(text[:start] + (text[end + 1:] if end >= 0 else ""))
+    policy = str(d / "paper.policy")
+    run([leeway_bin, "plan", str(unsited), "-o", policy], timeout=300)
+    out = str(d / "map.json")
+    run([leeway_bin, "policy", "map", policy, "--mission", str(unsited), "-o", out])
+    return out
+
+
 def gcs_cmd():
     """The installed console script beside this python (the venv tests/pyenv.sh made)."""
     return os.path.join(os.path.dirname(sys.executable), "leeway-gcs")

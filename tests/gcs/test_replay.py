@@ -16,9 +16,9 @@ def run_gcs(args, timeout=120):
                           timeout=timeout)
 
 
-def test_replay_reproduces_the_recorded_decisions(map_json):
+def test_replay_reproduces_the_recorded_decisions(recorded_map_json):
     want = json.load(open(os.path.join(DATA, "flight-I.decisions.json")))
-    r = run_gcs(["replay", TLOG, "--speed", 0, "--json", "--map-data", map_json])
+    r = run_gcs(["replay", TLOG, "--speed", 0, "--json", "--map-data", recorded_map_json])
     assert r.returncode == 0, r.stderr
     lines = [json.loads(line) for line in r.stdout.splitlines()]
     got = [s["decision"] for s in lines if "decision" in s["events"]]
@@ -43,8 +43,8 @@ def test_replay_reproduces_the_recorded_decisions(map_json):
     assert final["phase"] == "goal" and final["flight"]["reached"]
 
 
-def test_summary_of_the_recorded_flight_is_the_live_one(map_json):
-    r = run_gcs(["summary", TLOG, "--map-data", map_json])
+def test_summary_of_the_recorded_flight_is_the_live_one(recorded_map_json):
+    r = run_gcs(["summary", TLOG, "--map-data", recorded_map_json])
     assert r.returncode == 0, r.stderr
     assert r.stdout == open(os.path.join(DATA, "flight-I.summary.txt")).read()
 
