@@ -63,12 +63,18 @@ pub fn flown(id: u64, r: &Report, destination: [f64; 2]) -> Result<Flown, String
         // stopped short of the goal.
         Some(e) => e,
     };
-    let t0 = r.track_time_s.first().copied().unwrap_or(0.0);
+    // Times from the launch, as an in-process flight counts them (the time on the mast
+    // while the daemon checks the vehicle is not flight).
+    let t0 = r.launch_time_s;
     let mut closest = (f64::INFINITY, 0.0);
     let mut track: Vec<TrackPoint> = Vec::new();
     let mut next = f64::NEG_INFINITY;
     for (k, p) in r.track.iter().enumerate() {
         let t = r.track_time_s[k] - t0;
+        if t < 0.0 && k + 1 < r.track.len() {
+            continue;
+        }
+        let t = t.max(0.0);
         let d = (p[0] - destination[0]).hypot(p[1] - destination[1]);
         if d < closest.0 {
             closest = (d, t);

@@ -96,10 +96,13 @@ pub struct Report {
     pub ending: Option<Ending>,
     /// What ended it: the vehicle's or the daemon's own words where one said it.
     pub said: String,
-    /// Vehicle time from the launch (the first position reported once the daemon says it
-    /// flies) to the end, s: the time on the mast and the daemon's checks before it (the EKF
-    /// origin, the arming) are not flight.
+    /// Vehicle time from the launch (the last position reported before the vehicle first
+    /// moves) to the end, s: the time on the mast while the daemon checks the vehicle (the
+    /// EKF origin, the arming) is not flight.
     pub flight_time_s: f64,
+    /// The vehicle time of the launch (see `flight_time_s`), s; the last position's when the
+    /// daemon never flew.
+    pub launch_time_s: f64,
     /// Closest horizontal distance to the destination, m.
     pub closest_m: f64,
     /// Lowest height above the ground (centre of buoyancy), m.
@@ -162,6 +165,7 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
         ending: Some(Ending::TimeLimit),
         said: TIME_LIMIT_WORDS.to_string(),
         flight_time_s: 0.0,
+        launch_time_s: 0.0,
         closest_m: f64::INFINITY,
         min_agl_m: f64::INFINITY,
         distance_m: 0.0,
@@ -184,6 +188,7 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
     });
     let mut t_first: Option<f64> = None;
     let mut t_launch: Option<f64> = None;
+    let mut launch_candidate = 0.0;
     let mut t_last = 0.0;
     let g = &mission.grid;
     let goal = (Some(mission.goal_cell().0), Some(mission.goal_cell().1));
@@ -247,8 +252,14 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
                     r.track_time_s.push(t);
                     r.track_agl_m.push(agl);
                     t_first.get_or_insert(t);
-                    if flew {
-                        t_launch.get_or_insert(t);
+                    // The launch: the last report before the vehicle first moves (a vehicle
+                    // on its mast does not move at all; one with no mast, from its first).
+                    if t_launch.is_none() {
+                        let first = r.track[0];
+                        if (x - first[0]).hypot(y - first[1]) > 0.0 {
+                            t_launch = Some(launch_candidate);
+                        }
+                        launch_candidate = t;
                     }
                     t_last = t;
                 }
@@ -295,7 +306,8 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
             break;
         }
     }
-    r.flight_time_s = t_last - t_launch.unwrap_or(t_last);
+    r.launch_time_s = t_launch.unwrap_or(t_last);
+    r.flight_time_s = t_last - r.launch_time_s;
     r
 }
 
