@@ -15,28 +15,9 @@ mod support;
 use leeway::daemon::flight_state::{self, Mark, HOLD_OFF_TEXT};
 use leeway::link::dialect::*;
 use std::os::unix::net::UnixDatagram;
-use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 use support::*;
-
-/// The venv's python with pymavlink (`LEEWAY_PYTHON`, else `tests/pyenv.sh` builds it).
-fn python() -> PathBuf {
-    if let Ok(p) = std::env::var("LEEWAY_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let out = Command::new("bash")
-        .arg(repo().join("tests/pyenv.sh"))
-        .stderr(Stdio::inherit())
-        .output()
-        .expect("run tests/pyenv.sh");
-    assert!(
-        out.status.success(),
-        "tests/pyenv.sh failed: {}",
-        out.status
-    );
-    PathBuf::from(String::from_utf8(out.stdout).unwrap().trim())
-}
 
 /// What pymavlink reads from a tlog: messages, and the last one's stamp (s since the epoch).
 fn mavutil_reads(tlog: &std::path::Path) -> (u64, f64) {

@@ -8,26 +8,8 @@
 use crate::support::*;
 use leeway::daemon::RawFlyConfig;
 use leeway::pilot::phase::{HoldReason, Phase};
-use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-pub(crate) fn python() -> PathBuf {
-    if let Ok(p) = std::env::var("LEEWAY_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let out = Command::new("bash")
-        .arg(repo().join("tests/pyenv.sh"))
-        .stderr(Stdio::inherit())
-        .output()
-        .expect("run tests/pyenv.sh");
-    assert!(
-        out.status.success(),
-        "tests/pyenv.sh failed: {}",
-        out.status
-    );
-    PathBuf::from(String::from_utf8(out.stdout).unwrap().trim())
-}
 
 fn run_gcs(args: Vec<String>) -> serde_json::Value {
     run_script("gcs_daemon.py", args)

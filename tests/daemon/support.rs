@@ -20,6 +20,24 @@ use std::time::{Duration, Instant};
 use tokio::net::UdpSocket;
 use tokio::sync::oneshot;
 
+/// The venv's python with pymavlink (`LEEWAY_PYTHON`, else `tests/pyenv.sh` builds it).
+pub fn python() -> PathBuf {
+    if let Ok(p) = std::env::var("LEEWAY_PYTHON") {
+        return PathBuf::from(p);
+    }
+    let out = std::process::Command::new("bash")
+        .arg(repo().join("tests/pyenv.sh"))
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .expect("run tests/pyenv.sh");
+    assert!(
+        out.status.success(),
+        "tests/pyenv.sh failed: {}",
+        out.status
+    );
+    PathBuf::from(String::from_utf8(out.stdout).unwrap().trim())
+}
+
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
