@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Cross-build `leeway` and `leeway-sitl` in release mode for a companion computer.
 #
-#   deploy/cross-build.sh [--dry-run] TARGET
+#   deploy/cross-build.sh [--dry-run] [--only BIN] TARGET
 #
 # TARGET is aarch64-unknown-linux-gnu (Raspberry Pi 3/4/5 or Jetson on a 64-bit OS) or
 # armv7-unknown-linux-gnueabihf (32-bit Raspberry Pi OS). The binaries land in
@@ -18,6 +18,9 @@
 # When qemu-user is installed, both binaries are also run once under emulation (`leeway check` on
 # the bundled paper mission), which catches a wrong sysroot or a missing shared library.
 #
+# --only leeway (or leeway-sitl) builds and checks that one binary: what deploy/fly-under-qemu.sh
+# needs, since the SITL it flies against runs natively.
+#
 # --dry-run prints the packages and the build command for TARGET and exits without installing
 # or building. Exit codes: 0 built and checked, 1 the build or the check failed, 2 bad arguments.
 set -euo pipefail
@@ -31,13 +34,24 @@ die() { # exit code, message
     printf 'cross-build.sh: %s\n' "$*" >&2
     exit "$code"
 }
-usage() { echo "usage: deploy/cross-build.sh [--dry-run] aarch64-unknown-linux-gnu|armv7-unknown-linux-gnueabihf"; }
+usage() { echo "usage: deploy/cross-build.sh [--dry-run] [--only leeway|leeway-sitl] aarch64-unknown-linux-gnu|armv7-unknown-linux-gnueabihf"; }
 
 dry_run=0
 targets=()
+bins=(leeway leeway-sitl)
+only_next=0
 for a in "$@"; do
+    if ((only_next)); then
+        case "$a" in
+        leeway | leeway-sitl) bins=("$a") ;;
+        *) die 2 "--only $a: expected leeway or leeway-sitl" ;;
+        esac
+        only_next=0
+        continue
+    fi
     case "$a" in
     --dry-run) dry_run=1 ;;
+    --only) only_next=1 ;;
     -h | --help)
         usage
         exit 0
@@ -46,6 +60,7 @@ for a in "$@"; do
     *) targets+=("$a") ;;
     esac
 done
+((only_next == 0)) || die 2 "--only needs a binary name (leeway or leeway-sitl)"
 ((${#targets[@]} == 1)) || die 2 "expected exactly one TARGET, got ${#targets[@]}; $(usage)"
 target="${targets[0]}"
 
@@ -57,6 +72,7 @@ aarch64-unknown-linux-gnu)
     machine="AArch64"
     class="ELF64"
     qemu="qemu-aarch64"
+    loader="ld-linux-aarch64.so.1"
     ;;
 armv7-unknown-linux-gnueabihf)
     deb_arch=armhf
@@ -64,6 +80,7 @@ armv7-unknown-linux-gnueabihf)
     machine="ARM"
     class="ELF32"
     qemu="qemu-arm"
+    loader="ld-linux-armhf.so.3"
     ;;
 *) die 2 "unknown target '$target' (expected aarch64-unknown-linux-gnu or armv7-unknown-linux-gnueabihf)" ;;
 esac
@@ -80,7 +97,10 @@ build_env=(
     "CARGO_TARGET_${env_upper}_LINKER=$gcc"
     "CC_${env_lower}=$gcc"
 )
-build_cmd=("$cargo" build --release --locked --target "$target" -p leeway -p leeway-sitl --bins)
+build_cmd=("$cargo" build --release --locked --target "$target")
+for bin in "${bins[@]}"; do
+    build_cmd+=(-p "$bin" --bin "$bin")
+done
 
 if ((dry_run)); then
     echo "target    $target (Debian $deb_arch, readelf Machine $machine, $class)"
@@ -112,7 +132,7 @@ cd "$repo"
 
 # ---- check the architecture of what was built ----
 out="${CARGO_TARGET_DIR:-$repo/target}/$target/release"
-for bin in leeway leeway-sitl; do
+for bin in "${bins[@]}"; do
     f="$out/$bin"
     [[ -f "$f" ]] || die 1 "$f was not built"
     header="$(readelf -h "$f")" || die 1 "readelf cannot read $f"
@@ -129,12 +149,27 @@ done
 
 # ---- smoke run under user-mode emulation, when it is installed (apt-get install qemu-user) ----
 if command -v "$qemu" >/dev/null; then
-    sysroot="/usr/${gcc%-gcc}"
-    "$qemu" -L "$sysroot" "$out/leeway" --version || die 1 "$out/leeway does not run under $qemu"
-    "$qemu" -L "$sysroot" "$out/leeway" check "$repo/mission/paper-hills.toml" >/dev/null ||
-        die 1 "$out/leeway check mission/paper-hills.toml failed under $qemu"
-    "$qemu" -L "$sysroot" "$out/leeway-sitl" --help >/dev/null || die 1 "$out/leeway-sitl does not run under $qemu"
-    echo "smoke run under $qemu: leeway --version, leeway check mission/paper-hills.toml, leeway-sitl --help: ok"
+    # The root qemu-user runs the binary in: with Debian's multiarch libc6:$deb_arch installed
+    # (libstd-rust-web-dev:$deb_arch pulls it in) it must be /, whose loader matches the libc
+    # that loader then finds in /lib/${gcc%-gcc}; the cross toolchain's own older glibc in
+    # /usr/${gcc%-gcc} mixed with it hangs in the first pthread_create (qemu 7.2, glibc
+    # 2.36-8cross1 loader with the 2.36-9+deb12u15 libc: every command, since leeway starts its
+    # log thread first).
+    if [[ -e "/lib/$loader" ]]; then sysroot=/; else sysroot="/usr/${gcc%-gcc}"; fi
+    for bin in "${bins[@]}"; do
+        case "$bin" in
+        leeway)
+            timeout 600 "$qemu" -L "$sysroot" "$out/leeway" --version || die 1 "$out/leeway does not run under $qemu"
+            timeout 600 "$qemu" -L "$sysroot" "$out/leeway" check "$repo/mission/paper-hills.toml" >/dev/null ||
+                die 1 "$out/leeway check mission/paper-hills.toml failed under $qemu"
+            echo "smoke run under $qemu: leeway --version, leeway check mission/paper-hills.toml: ok"
+            ;;
+        leeway-sitl)
+            timeout 600 "$qemu" -L "$sysroot" "$out/leeway-sitl" --help >/dev/null || die 1 "$out/leeway-sitl does not run under $qemu"
+            echo "smoke run under $qemu: leeway-sitl --help: ok"
+            ;;
+        esac
+    done
 else
     echo "smoke run skipped: $qemu not installed (apt-get install qemu-user)"
 fi

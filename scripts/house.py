@@ -10,10 +10,16 @@
   strongly connected component of more than one file;
 - the README's length, and docs/'s.
 
-Plain python3, no packages. It only prints and exits 0: the code still has long functions
-and circles, and this is a measuring tool, not yet a check.
+Plain python3, no packages. Without arguments it prints the figures and exits 0.
+
+With `--check`, it is the test command's ratchet on the house's debt: it exits 1 naming every
+file circle and every function over CHECKED lines outside test code that
+`scripts/house-debt.txt` does not list (new debt), and every listed one that is gone (paid
+debt: take its line out, so the list only shrinks). File parsers (one long `match` over a
+format's fields) are listed there as `parser`, which is allowed; the rest is debt to pay.
 
     scripts/house.py            (from anywhere inside the repository)
+    scripts/house.py --check
 """
 import collections
 import os
@@ -22,6 +28,9 @@ import subprocess
 import sys
 
 LONG, VERY_LONG = 60, 100
+# The longest a function outside test code may be, file parsers aside (`--check`).
+CHECKED = 80
+DEBT_FILE = "scripts/house-debt.txt"
 
 
 # --- Reading Rust: tokens with line numbers, comments and literals skipped -----------------
@@ -427,7 +436,11 @@ def functions_section(rs, test_files):
     print()
 
 
-def circles_section(rs):
+def circles_section(rs, found_circles=None):
+    """Prints the circles; returns the files of test code. `found_circles`, when given,
+    collects each circle as its sorted file names joined by spaces."""
+    if found_circles is None:
+        found_circles = []
     roots = crate_roots(rs)
     total = 0
     print("== File circles (strongly connected components of more than one file, per crate)")
@@ -457,6 +470,7 @@ def circles_section(rs):
                 if reached is not None and not facade and mods[reached][0] != f:
                     graph[f].add(mods[reached][0])
         comps = [c for c in strongly_connected(graph) if len(c) > 1]
+        found_circles.extend(" ".join(sorted(c)) for c in comps)
         total += len(comps)
         for c in comps:
             print("  %s: %d files: %s" % (root, len(c), ", ".join(c)))
@@ -472,12 +486,77 @@ def readme_section():
     print("== README.md: %d lines; docs/: %d files, %d lines" % (readme, len(docs), docs_lines))
 
 
+def long_functions(rs, test_files, limit):
+    """(name, file) of every function over `limit` lines outside test code."""
+    out = []
+    for f in rs:
+        if f in test_files or f.startswith(("tests/", "sitl/tests/", "benches/", "sitl/benches/")):
+            continue
+        for it in file_items(f)[0]:
+            if not it.test and it.last - it.first + 1 > limit:
+                out.append((it.name, f, it.last - it.first + 1))
+    return out
+
+
+def read_debt(path):
+    """{("circle", files) | ("long", name file) → kind} from the debt file: lines
+    `circle FILE FILE...`, `long NAME FILE` or `parser NAME FILE`; `#` starts a comment."""
+    debt = {}
+    with open(path, encoding="utf-8") as fh:
+        for n, line in enumerate(fh, 1):
+            words = line.split("#", 1)[0].split()
+            if not words:
+                continue
+            kind, rest = words[0], words[1:]
+            if kind == "circle" and len(rest) >= 2:
+                debt[("circle", " ".join(sorted(rest)))] = kind
+            elif kind in ("long", "parser") and len(rest) == 2:
+                debt[("long", " ".join(rest))] = kind
+            else:
+                raise SystemExit("%s:%d: expected `circle FILE FILE...`, `long NAME FILE` or "
+                                 "`parser NAME FILE`, got %r" % (path, n, line.strip()))
+    return debt
+
+
+def check(rs):
+    """The ratchet: new circles and long functions fail, and so does debt that is paid but
+    still listed."""
+    import io, contextlib
+    circles = []
+    with contextlib.redirect_stdout(io.StringIO()):
+        test_files = circles_section(rs, circles)
+    found = {("circle", c): None for c in circles}
+    lengths = {}
+    for name, f, length in long_functions(rs, test_files, CHECKED):
+        found[("long", "%s %s" % (name, f))] = None
+        lengths["%s %s" % (name, f)] = length
+    debt = read_debt(DEBT_FILE)
+    new = [k for k in found if k not in debt]
+    paid = [k for k in debt if k not in found]
+    for kind, what in sorted(new):
+        if kind == "circle":
+            print("new file circle: %s (break it, or list it in %s)" % (what, DEBT_FILE))
+        else:
+            print("new function over %d lines: %s (%d lines; shorten it)" % (CHECKED, what, lengths[what]))
+    for kind, what in sorted(paid):
+        print("paid: %s %s is gone; take its line out of %s" % (debt[(kind, what)], what, DEBT_FILE))
+    owed = sum(1 for k, v in debt.items() if v != "parser" and k in found)
+    print("house check: %d new, %d paid and still listed, %d debts owed, %d parsers allowed"
+          % (len(new), len(paid), owed, sum(1 for v in debt.values() if v == "parser")))
+    return 1 if new or paid else 0
+
+
 def main():
     top = subprocess.run(
         ["git", "rev-parse", "--show-toplevel"], capture_output=True, text=True, check=True
     ).stdout.strip()
     os.chdir(top)
     rs = [f for f in tracked("*.rs") if os.path.exists(f)]
+    if sys.argv[1:] == ["--check"]:
+        return check(rs)
+    if sys.argv[1:]:
+        print("usage: scripts/house.py [--check]", file=sys.stderr)
+        return 2
     lines_section(rs)
     test_files = circles_section(rs)
     functions_section(rs, test_files)

@@ -16,6 +16,9 @@ export LEEWAY_PYTHON="$PWD/.venv/bin/python"
 step "documentation links (scripts/check-links.py: every relative link and anchor resolves)"
 python3 scripts/check-links.py
 
+step "the house's debt (scripts/house.py --check: no new file circle, no new function over 80 lines)"
+python3 scripts/house.py --check
+
 step "cargo fmt --check"
 cargo fmt --all -- --check
 

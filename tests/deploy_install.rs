@@ -350,6 +350,22 @@ fn cross_build_refuses_unknown_targets_and_describes_known_ones() {
     assert!(text(&out.stderr).contains("unknown target 'x86_64-pc-windows-gnu'"));
     let out = bash(
         "cross-build.sh",
+        &["--only", "leeway-cfd", "aarch64-unknown-linux-gnu"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("--only leeway-cfd: expected leeway or leeway-sitl"));
+    let out = bash(
+        "cross-build.sh",
+        &["--dry-run", "--only", "leeway", "aarch64-unknown-linux-gnu"],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).ends_with("-p leeway --bin leeway\n"),
+        "{}",
+        text(&out.stdout)
+    );
+    let out = bash(
+        "cross-build.sh",
         &["--release", "aarch64-unknown-linux-gnu"],
     );
     assert_eq!(out.status.code(), Some(2));

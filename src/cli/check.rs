@@ -150,8 +150,8 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
 
 /// The georeferenced raster's lines: its CRS, extent and resolution in its own units, and
 /// the local lattice it was resampled onto.
-fn georef_lines(g: &crate::terrain::resample::Georef, local: &str) -> String {
-    use crate::terrain::raster::map_extent;
+fn georef_lines(g: &crate::terrain::georef::Georef, local: &str) -> String {
+    use crate::terrain::map_text::map_extent;
     let unit = g.crs.unit();
     format!(
         "raster {}\n\

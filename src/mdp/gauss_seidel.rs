@@ -10,10 +10,9 @@
 //! ([`super::solve::ValueIteration::run`]).
 
 use super::backup::{backup, backup_lanes, choose};
-use super::layout::Layout;
+use super::layout::{Arrays, Layout};
 use super::model::{CellKind, Model, XyMove};
 use super::settings::{terminate, Progress, SolverSettings, Termination};
-use super::solve::Arrays;
 use super::stencil::Scratch;
 use super::team::{PoisonOnPanic, SpinBarrier};
 use rayon::prelude::*;

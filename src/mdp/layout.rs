@@ -14,6 +14,9 @@
 
 use crate::grid::Grid;
 
+/// The solver's padded values (in this layout), `U_a` arrays and actions, lent to a sweep.
+pub(super) type Arrays<'a> = (&'a mut Vec<f64>, &'a mut [Vec<f64>; 3], &'a mut Vec<i8>);
+
 /// The shape of the solver's padded value array.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {

@@ -42,9 +42,6 @@ pub struct Solution {
     pub sweep_time: Duration,
 }
 
-/// The solver's padded values, `U_a` arrays and actions, lent to a sweep.
-pub(super) type Arrays<'a> = (&'a mut Vec<f64>, &'a mut [Vec<f64>; 3], &'a mut Vec<i8>);
-
 /// Value iteration over a built [`Model`].
 pub struct ValueIteration<'m> {
     model: &'m Model,

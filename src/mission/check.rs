@@ -9,10 +9,11 @@ use super::raw::{RawAxis, RawMission, RawObstacle, RawPoint, RawSite, RawTerrain
 use super::{FlowGround, Mission, Obstacle, Rewards, Site, Start, SteepRule, Vehicle};
 use crate::grid::{Axis, Grid};
 use crate::mdp::settings::DEFAULT_MAX_SWEEPS;
-use crate::terrain::raster::{Extent, RasterError};
+use crate::terrain::extent::Extent;
 use crate::terrain::resample::resample;
 use crate::terrain::source::read_bound;
 use crate::terrain::source::{open, Format, Opened};
+use crate::terrain::RasterError;
 use crate::terrain::{AnalyticTerrain, Hill, Terrain, GRADIENT_STEP};
 use crate::wind::WindRule;
 use std::path::{Path, PathBuf};

@@ -1,7 +1,7 @@
 //! Why a mission file was refused. Every message names the file, the key and what was
 //! expected, with the line and column where the TOML shows them.
 
-use crate::terrain::raster::RasterError;
+use crate::terrain::RasterError;
 use std::fmt;
 use std::path::PathBuf;
 

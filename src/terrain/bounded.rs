@@ -4,7 +4,7 @@
 //! out. Only regular files are read, at most [`MAX_RASTER_BYTES`] (the limit is also applied
 //! while reading, so a file that grows, or a /proc file that reports no size, stops at it too).
 
-use super::raster::RasterError;
+use super::raster_error::RasterError;
 use crate::bounded_file::{self, FileError};
 use std::path::Path;
 

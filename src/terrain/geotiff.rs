@@ -24,7 +24,8 @@
 use super::gdal_metadata::{self, BandScaling};
 use super::geokeys::{self, GeoKeys};
 use super::map_grid::{FileIndex, MapGrid};
-use super::raster::{Raster, RasterError};
+use super::raster::Raster;
+use super::raster_error::RasterError;
 use std::ops::Range;
 use std::path::Path;
 use tiff::decoder::{ChunkType, Decoder, DecodingResult, Limits};

@@ -6,15 +6,20 @@
 //! analytic terrain and a raster are interchangeable everywhere.
 
 pub mod analytic;
+pub mod asc;
 pub mod bounded;
 pub mod crs;
+pub mod extent;
 pub mod gdal_metadata;
 pub mod geokeys;
+pub mod georef;
 pub mod geotiff;
 pub mod kruger;
 pub mod map_grid;
+pub mod map_text;
 pub mod prj;
 pub mod raster;
+pub mod raster_error;
 pub mod resample;
 pub mod source;
 #[cfg(test)]
@@ -22,7 +27,8 @@ pub mod test_tiff;
 pub mod vertical;
 
 pub use analytic::{AnalyticTerrain, Hill};
-pub use raster::{Raster, RasterError};
+pub use raster::Raster;
+pub use raster_error::RasterError;
 
 /// A ground height field `Zg(x, y)` in the local frame (x north, y east), heights up.
 pub trait HeightMap: Send + Sync {

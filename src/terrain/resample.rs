@@ -17,36 +17,14 @@
 //! "the mission area leaves the raster".
 
 use super::crs::Crs;
+use super::extent::Extent;
+use super::georef::{Georef, MAX_NODES};
 use super::map_grid::Sample;
-use super::raster::{Extent, Raster, RasterError};
+use super::raster::Raster;
+use super::raster_error::RasterError;
 use super::source::GeoGrid;
 use rayon::prelude::*;
-use std::path::{Path, PathBuf};
-
-/// The most lattice nodes a resampled raster may have (32 MB of heights).
-pub const MAX_NODES: usize = 4_000_000;
-
-/// Where a resampled raster came from, for `leeway check`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Georef {
-    /// The raster file.
-    pub file: PathBuf,
-    pub crs: Crs,
-    /// The source raster's rows and columns.
-    pub rows: usize,
-    pub cols: usize,
-    /// Its pixel size along X and Y, in the CRS's units.
-    pub pixel: [f64; 2],
-    /// Its extent `[x_lo, x_hi, y_lo, y_hi]` in the CRS's units, corner to corner.
-    pub extent: [f64; 4],
-    /// Its pixels' sides on the ground at the site, metres (along X, along Y).
-    pub ground: [f64; 2],
-    /// Its pixels without data among those read (the window under the area, and a pixel
-    /// round it; all of an ESRI ASCII grid), needed or not.
-    pub nodata: usize,
-    /// The pixels read (that window; all of an ESRI ASCII grid), for the resource budget.
-    pub read: usize,
-}
+use std::path::Path;
 
 /// The pixel sides `pixel` (map units) in metres at the local origin, given the local →
 /// WGS84 conversion (geographic pixels are measured there; UTM pixels are metres already).
@@ -249,6 +227,7 @@ mod tests {
     use crate::mission::Site;
     use crate::terrain::source::{open, Format, Opened};
     use crate::terrain::HeightMap;
+    use std::path::PathBuf;
 
     /// The site and the ground `scripts/make-geo-fixtures.py` sampled the fixtures from (at
     /// each pixel centre, converted to the local plane by PROJ, not by leeway).

@@ -5,13 +5,15 @@
 //! An ESRI ASCII grid is georeferenced when a `.prj` with the same stem lies beside it (as
 //! GDAL writes one), a GeoTIFF when its GeoKeys name a CRS ([`super::geokeys`]).
 
+use super::asc::parse_asc_grid;
 use super::bounded;
 use super::crs::Crs;
+use super::georef::MAX_NODES;
 use super::geotiff::{header_file, read_window_file, Decoded, Header, MAX_WINDOW_PIXELS};
 use super::map_grid::MapGrid;
 use super::prj::parse_prj;
-use super::raster::{parse_asc_grid, Raster, RasterError};
-use super::resample::MAX_NODES;
+use super::raster::Raster;
+use super::raster_error::RasterError;
 use std::path::{Path, PathBuf};
 
 /// The raster file formats read, by extension.

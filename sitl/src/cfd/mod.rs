@@ -17,11 +17,12 @@
 //!
 //! Frames: the case is in ENU (OpenFOAM x east, y north, z up, right-handed, as blockMesh
 //! needs), the same axes as the VTK file; the mission's `x` north is OpenFOAM `y`. The mesh
-//! box is turned to the mission's wind ([`case::WindFrame`]): inlet upstream, outlet
+//! box is turned to the mission's wind ([`ground::WindFrame`]): inlet upstream, outlet
 //! downstream, slip sides along the wind.
 
 pub mod case;
 pub mod figures;
+pub mod ground;
 pub mod points;
 pub mod residuals;
 pub mod sample;

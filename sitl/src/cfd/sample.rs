@@ -24,7 +24,7 @@ impl SampleGrid {
         dz: f64,
         agl_top: f64,
     ) -> SampleGrid {
-        let (g_lo, g_hi) = super::case::ground_range(terrain, area, dxy.min(1.0));
+        let (g_lo, g_hi) = super::ground::ground_range(terrain, area, dxy.min(1.0));
         let z_lo = (g_lo / dz).floor() * dz;
         let z_hi = g_hi + agl_top;
         let n = |lo: f64, hi: f64, d: f64| ((hi - lo) / d - 1e-9).ceil().max(1.0) as usize + 1;

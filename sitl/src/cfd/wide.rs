@@ -9,9 +9,10 @@
 
 use super::case::{bounds, CaseSpec};
 use leeway::mission::Mission;
-use leeway::terrain::raster::{Extent, RasterError};
+use leeway::terrain::extent::Extent;
 use leeway::terrain::resample::resample;
 use leeway::terrain::source::{open, Format, Opened};
+use leeway::terrain::RasterError;
 use leeway::terrain::Terrain;
 
 /// Beyond the box on every side, m (the terrain-following mesh and the inlet's lowest-ground
