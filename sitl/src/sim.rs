@@ -35,10 +35,9 @@
 //!   noise per axis (`wind_noise_mps`).
 
 use crate::controller::{FlightController, Measured, VelocityCommand, VelocityHold};
+use crate::dynamics::kinematics::{self, Trig};
 use crate::dynamics::params::TurbulenceIntensity;
-use crate::dynamics::{
-    kinematics, Actuators, AirAt, Airship, ModelKind, Params, ParamsError, State,
-};
+use crate::dynamics::{Actuators, AirAt, Airship, ModelKind, Params, ParamsError, State};
 use crate::wind::{
     vtk, AnalyticConfig, AnalyticWind, Dryden, MeanWind, TruthWind, UniformWind, WindError,
 };
@@ -266,6 +265,11 @@ pub struct Simulator {
     ship: Airship,
     controller: FlightController,
     state: State,
+    /// The sines and cosines of `state.euler`, computed once each time the attitude changes
+    /// (after every step) and shared by every rotation of that state: the controller's
+    /// measurements, the gusts, the reported wind, the terrain check, the observation and the
+    /// first RK4 stage. Exact: they are what `body_to_ned(&state.euler)` computes.
+    trig: Trig,
     time: f64,
     steps: u64,
     dt: f64,
@@ -595,6 +599,7 @@ impl Simulator {
             timeout_s: ship.params().controller.setpoint_timeout_s,
             ship,
             controller,
+            trig: Trig::new(&state.euler),
             state,
             time: 0.0,
             steps: 0,
@@ -753,7 +758,7 @@ impl Simulator {
         if !moored && self.moored {
             let p = self.state.position_ned;
             let air = self.wind.wind_ned(p[0], p[1], p[2]);
-            let wb = kinematics::body_to_ned(&self.state.euler).transpose() * air;
+            let wb = kinematics::rotation(&self.trig).transpose() * air;
             self.state.nu = Vector6::new(wb[0], wb[1], wb[2], 0.0, 0.0, 0.0);
         }
         self.moored = moored;
@@ -828,7 +833,7 @@ impl Simulator {
             ),
         };
         let v = self.state.nu.fixed_rows::<3>(0)
-            - kinematics::body_to_ned(&self.state.euler).transpose() * self.wind_true;
+            - kinematics::rotation(&self.trig).transpose() * self.wind_true;
         let g = turb.step(self.dt, v.norm(), agl, w20);
         let along = if h.norm() > 1e-6 {
             h / h.norm()
@@ -896,7 +901,7 @@ impl Simulator {
 
         let wind = self.wind_here();
         self.wind_true = wind;
-        let r = kinematics::body_to_ned(&self.state.euler);
+        let r = kinematics::rotation(&self.trig);
         let nu = self.state.nu;
         let vr = Vector3::new(nu[0], nu[1], nu[2]) - r.transpose() * wind;
         let vel_ned = r * Vector3::new(nu[0], nu[1], nu[2]);
@@ -929,7 +934,7 @@ impl Simulator {
         };
         let next = self
             .ship
-            .step_in(&self.state, &air, &self.commands, self.dt);
+            .step_in_trig(&self.state, &self.trig, &air, &self.commands, self.dt);
         // Time as a step count times dt: no drift from summing dt.
         self.steps += 1;
         self.time = self.steps as f64 * self.dt;
@@ -949,9 +954,10 @@ impl Simulator {
             return;
         }
         self.state = next;
+        self.trig = Trig::new(&self.state.euler);
         // Reported wind = ground velocity − measured air velocity: the air-data error enters
         // with the opposite sign, rotated to the local frame.
-        let r = kinematics::body_to_ned(&self.state.euler);
+        let r = kinematics::rotation(&self.trig);
         let err = self.air_data.error();
         let measured = wind - r * Vector3::new(err[0], err[1], 0.0);
         self.wind_measured = match self.noise.as_mut() {
@@ -986,7 +992,7 @@ impl Simulator {
     /// clearance `c` left, the next check is `c / (MAX_CLOSING_SPEED dt)` steps later (at most
     /// 50, i.e. 0.5 s at 100 Hz), which keeps the per-step cost low far from the ground.
     fn check_ground(&mut self) {
-        let r = kinematics::body_to_ned(&self.state.euler);
+        let r = kinematics::rotation(&self.trig);
         let mut clearance = f64::INFINITY;
         for b in &self.hull {
             let p = self.state.position_ned + r * b;
@@ -1025,7 +1031,7 @@ impl Simulator {
 
     pub fn observe(&self) -> Observation {
         let s = &self.state;
-        let r = kinematics::body_to_ned(&s.euler);
+        let r = kinematics::rotation(&self.trig);
         let v = Vector3::new(s.nu[0], s.nu[1], s.nu[2]);
         let vel = r * v;
         let air = v - r.transpose() * self.wind_true;

@@ -46,7 +46,7 @@ pub fn allocate(fx: f64, fz: f64, previous: &Allocation, lim: &ThrustLimits) -> 
     }
     let forward = along(fx, fz, 1.0, lim);
     if lim.thrust_min_n >= 0.0 {
-        return forward;
+        return forward.0;
     }
     let reversed = along(fx, fz, -1.0, lim);
     let (keep, other) = if previous.direction < 0.0 {
@@ -55,31 +55,32 @@ pub fn allocate(fx: f64, fz: f64, previous: &Allocation, lim: &ThrustLimits) -> 
         (forward, reversed)
     };
     if miss(&other, fx, fz) < miss(&keep, fx, fz) - REVERSE_HYSTERESIS * mag {
-        other
+        other.0
     } else {
-        keep
+        keep.0
     }
 }
 
 /// The allocation for one thrust `direction` (`+1` forward, `−1` reversed): the thrust axis
 /// along `direction × F` within the servo's range, the thrust the projection of `F` on it
-/// within the thrust limits.
-fn along(fx: f64, fz: f64, direction: f64, lim: &ThrustLimits) -> Allocation {
+/// within the thrust limits; with the vector angle's `(sin, cos)`, which [`miss`] needs again.
+fn along(fx: f64, fz: f64, direction: f64, lim: &ThrustLimits) -> (Allocation, (f64, f64)) {
     let vector_rad = (-direction * fz)
         .atan2(direction * fx)
         .clamp(-lim.vector_max_rad, lim.vector_max_rad);
     let (s, c) = vector_rad.sin_cos();
     let thrust_n = (fx * c - fz * s).clamp(lim.thrust_min_n, lim.thrust_max_n);
-    Allocation {
+    let a = Allocation {
         thrust_n,
         vector_rad,
         direction,
-    }
+    };
+    (a, (s, c))
 }
 
-/// How far the force an allocation delivers is from the wanted `(fx, fz)`, N.
-fn miss(a: &Allocation, fx: f64, fz: f64) -> f64 {
-    let (s, c) = a.vector_rad.sin_cos();
+/// How far the force an allocation (and its vector angle's `(sin, cos)`) delivers is from the
+/// wanted `(fx, fz)`, N.
+fn miss(&(a, (s, c)): &(Allocation, (f64, f64)), fx: f64, fz: f64) -> f64 {
     (a.thrust_n * c - fx).hypot(-a.thrust_n * s - fz)
 }
 
@@ -227,7 +228,7 @@ mod tests {
                         fx,
                         fz,
                     ));
-                    let got = miss(&a, fx, fz);
+                    let got = miss(&(a, a.vector_rad.sin_cos()), fx, fz);
                     assert!(
                         got <= best + REVERSE_HYSTERESIS * mag + 1e-12,
                         "{fx},{fz} from {prev:?}: misses by {got}, {best} possible"

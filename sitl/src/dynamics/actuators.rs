@@ -42,7 +42,11 @@ impl Actuators {
 
     /// Generalised body force `τ = [X, Y, Z, K, M, N]` about the centre of buoyancy.
     pub fn body_force(&self, p: &Params) -> Vector6<f64> {
-        let (s, c) = self.vector_rad.sin_cos();
+        self.body_force_sc(p, self.vector_rad.sin_cos())
+    }
+
+    /// [`Actuators::body_force`] with `(sin δ, cos δ)` of the vector angle already known.
+    pub fn body_force_sc(&self, p: &Params, (s, c): (f64, f64)) -> Vector6<f64> {
         let fx = self.thrust_n * c;
         let fz = -self.thrust_n * s;
         let t = &p.thrusters;

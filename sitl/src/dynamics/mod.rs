@@ -137,15 +137,23 @@ impl Airship {
     }
 
     /// Time derivative of the state in `air` for an actuator command (clamped to the limits
-    /// here). The linear model (the paper's eqs. 4-5) sees only the wind velocity.
-    fn derivative(&self, x: &Packed, air: &AirAt, command: &Actuators) -> Packed {
+    /// here). The linear model (the paper's eqs. 4-5) sees only the wind velocity. `trig` holds
+    /// the sines and cosines of `x`'s attitude and `vector_sc` those of its vector angle
+    /// ([`SubstepTrig`]): computed by the caller, once per value.
+    fn derivative(
+        &self,
+        x: &Packed,
+        trig: &kinematics::Trig,
+        vector_sc: (f64, f64),
+        air: &AirAt,
+        command: &Actuators,
+    ) -> Packed {
         let s = State::unpack(x);
         let p = &self.derived.params;
-        let trig = kinematics::Trig::new(&s.euler);
-        let r = kinematics::rotation(&trig);
+        let r = kinematics::rotation(trig);
         let rt = r.transpose();
         let wind_body = rt * air.wind_ned;
-        let tau = s.actuators.body_force(p);
+        let tau = s.actuators.body_force_sc(p, vector_sc);
         let (nu_dot, euler_dot) = match self.kind {
             ModelKind::Nonlinear => {
                 let w = Vector3::new(s.nu[3], s.nu[4], s.nu[5]);
@@ -155,8 +163,8 @@ impl Airship {
                     buoyancy_n: air.buoyancy_n,
                 };
                 (
-                    nonlinear::acceleration_trig(&self.derived, &s.nu, &trig, &body_air, &tau),
-                    kinematics::euler_rates_trig(&trig, &w),
+                    nonlinear::acceleration_trig(&self.derived, &s.nu, trig, &body_air, &tau),
+                    kinematics::euler_rates_trig(trig, &w),
                 )
             }
             ModelKind::Linear => self.linear.rates(&s.nu, &s.euler, &wind_body, &tau),
@@ -188,14 +196,90 @@ impl Airship {
     /// One classical fourth-order Runge-Kutta step of `dt` seconds, the air and the command
     /// held over the step. The yaw angle is wrapped to `(-π, π]` afterwards.
     pub fn step_in(&self, state: &State, air: &AirAt, command: &Actuators, dt: f64) -> State {
+        self.step_in_trig(
+            state,
+            &kinematics::Trig::new(&state.euler),
+            air,
+            command,
+            dt,
+        )
+    }
+
+    /// [`Airship::step_in`] with the sines and cosines of `state.euler` already known (the
+    /// simulator keeps them for its own rotations): the same step, bit for bit, three `sin_cos`
+    /// fewer.
+    pub fn step_in_trig(
+        &self,
+        state: &State,
+        trig: &kinematics::Trig,
+        air: &AirAt,
+        command: &Actuators,
+        dt: f64,
+    ) -> State {
         let x = state.pack();
-        let k1 = self.derivative(&x, air, command);
-        let k2 = self.derivative(&(x + k1 * (dt / 2.0)), air, command);
-        let k3 = self.derivative(&(x + k2 * (dt / 2.0)), air, command);
-        let k4 = self.derivative(&(x + k3 * dt), air, command);
+        let mut at = SubstepTrig::new(&state.euler, *trig, state.actuators.vector_rad);
+        let k1 = self.derivative(&x, trig, at.vector_sc, air, command);
+        let x2 = x + k1 * (dt / 2.0);
+        let (t2, v2) = at.of(&x2);
+        let k2 = self.derivative(&x2, &t2, v2, air, command);
+        let x3 = x + k2 * (dt / 2.0);
+        let (t3, v3) = at.of(&x3);
+        let k3 = self.derivative(&x3, &t3, v3, air, command);
+        let x4 = x + k3 * dt;
+        let (t4, v4) = at.of(&x4);
+        let k4 = self.derivative(&x4, &t4, v4, air, command);
         let mut next = State::unpack(&(x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)));
         next.euler[2] = kinematics::wrap_pi(next.euler[2]);
         next
+    }
+}
+
+/// The sines and cosines an RK4 stage needs (its attitude's and its vector angle's), reusing
+/// the last stage's for any angle whose bits did not change: the vector servo at rest (its
+/// command reached, the lag rate zero) holds one angle through all four stages, and a level
+/// hull its roll and pitch. Reuse is exact: `sin_cos` of the same bits gives the same bits.
+#[derive(Debug, Clone, Copy)]
+struct SubstepTrig {
+    euler: [f64; 3],
+    trig: kinematics::Trig,
+    vector_rad: f64,
+    vector_sc: (f64, f64),
+}
+
+impl SubstepTrig {
+    /// The first stage's: `trig` is of `euler`.
+    fn new(euler: &Vector3<f64>, trig: kinematics::Trig, vector_rad: f64) -> SubstepTrig {
+        SubstepTrig {
+            euler: [euler[0], euler[1], euler[2]],
+            trig,
+            vector_rad,
+            vector_sc: vector_rad.sin_cos(),
+        }
+    }
+
+    /// The sines and cosines at stage state `x`.
+    fn of(&mut self, x: &Packed) -> (kinematics::Trig, (f64, f64)) {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        let t = &mut self.trig;
+        for (i, (s, c)) in [
+            (&mut t.sf, &mut t.cf),
+            (&mut t.st, &mut t.ct),
+            (&mut t.sp, &mut t.cp),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let a = x[3 + i];
+            if !same(a, self.euler[i]) {
+                (*s, *c) = a.sin_cos();
+                self.euler[i] = a;
+            }
+        }
+        if !same(x[13], self.vector_rad) {
+            self.vector_rad = x[13];
+            self.vector_sc = x[13].sin_cos();
+        }
+        (self.trig, self.vector_sc)
     }
 }
 
