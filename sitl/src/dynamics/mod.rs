@@ -136,8 +136,8 @@ impl Airship {
         }
     }
 
-    /// Time derivative of the state in `air` for an actuator command (clamped to the limits
-    /// here). The linear model (the paper's eqs. 4-5) sees only the wind velocity. `trig` holds
+    /// Time derivative of the state in `air` for an actuator command already clamped to the
+    /// limits ([`Actuators::clamped`], once per step). The linear model (the paper's eqs. 4-5) sees only the wind velocity. `trig` holds
     /// the sines and cosines of `x`'s attitude and `vector_sc` those of its vector angle
     /// ([`SubstepTrig`]): computed by the caller, once per value.
     fn derivative(
@@ -146,7 +146,7 @@ impl Airship {
         trig: &kinematics::Trig,
         vector_sc: (f64, f64),
         air: &AirAt,
-        command: &Actuators,
+        clamped: &Actuators,
     ) -> Packed {
         let s = State::unpack(x);
         let p = &self.derived.params;
@@ -171,7 +171,7 @@ impl Airship {
         };
         let v = Vector3::new(s.nu[0], s.nu[1], s.nu[2]);
         let pos_dot = r * v;
-        let lag = s.actuators.lag_rates(&command.clamped(p), p);
+        let lag = s.actuators.lag_rates(clamped, p);
         let mut d = Packed::zeros();
         d.fixed_rows_mut::<3>(0).copy_from(&pos_dot);
         d.fixed_rows_mut::<3>(3).copy_from(&euler_dot);
@@ -217,6 +217,7 @@ impl Airship {
         dt: f64,
     ) -> State {
         let x = state.pack();
+        let command = &command.clamped(self.params());
         let mut at = SubstepTrig::new(&state.euler, *trig, state.actuators.vector_rad);
         let k1 = self.derivative(&x, trig, at.vector_sc, air, command);
         let x2 = x + k1 * (dt / 2.0);

@@ -262,3 +262,65 @@ fn stalled_fins_weathervane_a_hull_hanging_in_a_cross_wind() {
     // The default vehicle's fins are untouched by the new keys.
     assert!(dl.fin_plane.stall_rad.is_none());
 }
+
+/// RK4 as written out before the stages shared their sines and cosines: every stage computes
+/// its attitude's and its vector angle's afresh, and clamps the command itself.
+fn step_afresh(ship: &Airship, state: &State, air: &AirAt, command: &Actuators, dt: f64) -> State {
+    let d = |x: &Packed| {
+        let s = State::unpack(x);
+        let trig = kinematics::Trig::new(&s.euler);
+        let clamped = command.clamped(ship.params());
+        ship.derivative(x, &trig, s.actuators.vector_rad.sin_cos(), air, &clamped)
+    };
+    let x = state.pack();
+    let k1 = d(&x);
+    let k2 = d(&(x + k1 * (dt / 2.0)));
+    let k3 = d(&(x + k2 * (dt / 2.0)));
+    let k4 = d(&(x + k3 * dt));
+    let mut next = State::unpack(&(x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)));
+    next.euler[2] = kinematics::wrap_pi(next.euler[2]);
+    next
+}
+
+/// The shared sines and cosines change no bit of a step: through a flight whose vector servo
+/// moves, then rests (commanded to stay where it is), then flies the zero command, for both
+/// models.
+#[test]
+fn shared_trigonometry_gives_the_same_steps_bit_for_bit() {
+    for kind in [ModelKind::Nonlinear, ModelKind::Linear] {
+        let ship = Airship::new(Params::default(), kind, 1.0);
+        let air = AirAt {
+            wind_ned: Vector3::new(0.3, -0.2, 0.05),
+            wind_accel_ned: Vector3::new(0.01, 0.0, -0.002),
+            buoyancy_n: ship.derived.buoyancy,
+        };
+        let mut a = at_rest();
+        let mut b = a;
+        let mut rested = 0;
+        for i in 0..3000 {
+            let cmd = match i {
+                0..=999 => Actuators {
+                    thrust_n: 0.6,
+                    vector_rad: 0.4 * (i as f64 * 0.01).sin(),
+                    tail_n: 0.05,
+                },
+                // The servo held where it is (as the simulator holds it disarmed).
+                1000..=1999 => Actuators {
+                    thrust_n: 0.3,
+                    vector_rad: a.actuators.vector_rad,
+                    tail_n: -0.02,
+                },
+                _ => Actuators::default(),
+            };
+            let clamped = cmd.clamped(ship.params());
+            if a.actuators.vector_rad.to_bits() == clamped.vector_rad.to_bits() {
+                rested += 1;
+            }
+            let trig = kinematics::Trig::new(&a.euler);
+            a = ship.step_in_trig(&a, &trig, &air, &cmd, 0.01);
+            b = step_afresh(&ship, &b, &air, &cmd, 0.01);
+            assert_eq!(a.pack().map(f64::to_bits), b.pack().map(f64::to_bits), "step {i}");
+        }
+        assert!(rested > 0, "the servo never rested: the reuse was not exercised");
+    }
+}
