@@ -319,8 +319,15 @@ fn shared_trigonometry_gives_the_same_steps_bit_for_bit() {
             let trig = kinematics::Trig::new(&a.euler);
             a = ship.step_in_trig(&a, &trig, &air, &cmd, 0.01);
             b = step_afresh(&ship, &b, &air, &cmd, 0.01);
-            assert_eq!(a.pack().map(f64::to_bits), b.pack().map(f64::to_bits), "step {i}");
+            assert_eq!(
+                a.pack().map(f64::to_bits),
+                b.pack().map(f64::to_bits),
+                "step {i}"
+            );
         }
-        assert!(rested > 0, "the servo never rested: the reuse was not exercised");
+        assert!(
+            rested > 0,
+            "the servo never rested: the reuse was not exercised"
+        );
     }
 }
