@@ -77,3 +77,13 @@ for k, r in enumerate(reqs):
     for sel in (1, 3, 0):
         write("gcs", f"req{k}-sel{sel}", bytes([sel]) + r)
 write("gcs", "all", bytes([1]) + b"".join(reqs))
+
+# Frames of a message id no dialect lists (703710), which the parser frames by length where a
+# frame boundary follows: alone, before a heartbeat, before junk, and flagged signed (the
+# signed target's fix-up signs it).
+UNKNOWN = bytes([0xFD, 4, 0, 0, 7, 1, 1, 0xDE, 0xBC, 0x0A, 1, 2, 3, 4, 0xEF, 0xBE])
+HEARTBEAT = v2(0, struct.pack("<IBBBBB", 0, 7, 3, 0, 4, 3))
+for name, data in (("unknown", UNKNOWN), ("unknown-hb", UNKNOWN + HEARTBEAT),
+                   ("unknown-junk", UNKNOWN + b"\x00" + HEARTBEAT)):
+    write("frame_unsigned", name, data)
+write("frame_signed", "unknown", signed(UNKNOWN) + signed(HEARTBEAT))

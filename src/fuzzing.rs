@@ -62,7 +62,7 @@ fn datagram_and_stream(data: &[u8], key: Option<&[u8; 32]>) {
         k += 1;
         let (f, c) = parser.push(&rest[..n], signing.as_ref());
         assert!(
-            parser.pending() < MAX_FRAME,
+            parser.pending() < 2 * MAX_FRAME,
             "{} held back",
             parser.pending()
         );

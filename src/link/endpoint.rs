@@ -146,10 +146,26 @@ impl Link {
         self.core().encode_raw_ack(ack)
     }
 
-    /// Send `msg` to every peer / connection; returns how many it reached.
+    /// Send our `msg` to every peer / connection; returns how many it reached. A UDP peer
+    /// that speaks MAVLink 1 gets it in MAVLink 1 where it fits ([`UdpLink::broadcast`]); a
+    /// stream link's connections get MAVLink 2.
     pub async fn broadcast(&self, msg: &MavMessage) -> usize {
-        let bytes = self.encode(msg);
-        self.broadcast_frame(&bytes).await
+        match self {
+            Link::Udp(u) => u.broadcast(msg).await,
+            Link::Stream(s) => s.broadcast(msg).await,
+        }
+    }
+
+    /// Our [`RawCommandAck`] to every peer / connection, each in its version as
+    /// [`Link::broadcast`].
+    pub async fn broadcast_raw_ack(&self, ack: &RawCommandAck) -> usize {
+        match self {
+            Link::Udp(u) => {
+                let frames = self.core().encode_raw_ack_versions(ack, u.any_v1());
+                u.broadcast_versions(&frames).await
+            }
+            Link::Stream(s) => s.broadcast_frame(&self.encode_raw_ack(ack)).await,
+        }
     }
 
     /// [`Link::broadcast`] for an encoded frame.

@@ -6,6 +6,20 @@
 //! frame behind garbage is found), but a MAVLink 1 start only when its length fits its id
 //! ([`super::msg_lengths`]) and each checksum in constant time ([`super::crc`]). The scan
 //! before that ([`Resync::EXHAUSTIVE`], 43 ms for 64 KB of 0xFE) is kept as the reference.
+//!
+//! Frames of message ids the dialect does not know ([`Content::Unknown`]) are kept so a router
+//! can forward them (MAVLink's routing rules: a message a library does not understand is
+//! forwarded as a broadcast). Their checksum cannot be checked without the id's CRC_EXTRA, so
+//! they are framed by their length alone, and only where that framing holds up: MAVLink 2
+//! only (its incompatibility flags must be 0 or signed: 2 of 256 values of junk pass), the
+//! frame must end where the data ends or where another start marker follows (about 2 in 256
+//! more), and no checked frame may start inside it, so a false start never hides a good frame
+//! (a stream holds such a frame until those bytes have come); on a signed link the signature
+//! is still checked, which needs no CRC_EXTRA. Junk then passes for an unknown frame about as
+//! rarely as a CRC-16 would let it pass for a known one (~6·10⁻⁵ against 1.5·10⁻⁵ per start
+//! marker of random bytes). A MAVLink 1 frame of an unknown id is not kept: its header has no
+//! flags to check. Trying such a start costs at most one constant-time try per byte it spans
+//! (280), so hostile bytes still cost a bounded time per byte.
 
 use super::crc::SpanCrc;
 use super::dialect::MavMessage;
@@ -29,6 +43,10 @@ const IFLAG_SIGNED: u8 = 0x01;
 pub enum Content {
     /// A message of the ardupilotmega dialect.
     Message(MavMessage),
+    /// A MAVLink 2 frame of a message id the dialect does not know, framed by its length (see
+    /// the module doc; its checksum unchecked): forwarded as it came, never decoded. Its bytes
+    /// are [`Frame::raw`].
+    Unknown { msg_id: u32 },
     /// A frame with a good checksum for a known message id whose payload the dialect cannot
     /// decode (e.g. a `COMMAND_LONG` with a command id the dialect does not list). Kept so a
     /// vehicle can still answer it (`MAV_RESULT_UNSUPPORTED`) instead of staying silent.
@@ -56,11 +74,12 @@ pub struct Frame {
 /// `bad_signature`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct ParseCounts {
-    /// Frames accepted (decoded or [`Content::Undecodable`]).
+    /// Frames accepted (decoded, [`Content::Undecodable`] or [`Content::Unknown`]).
     pub frames: u64,
-    /// Runs of bytes that are not a frame, frames with a bad checksum, and truncated frames.
+    /// Runs of bytes that are not a frame, frames with a bad checksum, truncated frames, and
+    /// frames of unknown ids that could not be framed (MAVLink 1, or no frame boundary after).
     pub bad: u64,
-    /// Frames with a message id the dialect does not know (their checksum cannot be checked).
+    /// Of `frames`, those of a message id the dialect does not know ([`Content::Unknown`]).
     pub unknown: u64,
     /// Frames rejected because signing is required and they carry no signature (any MAVLink 1
     /// frame included).
@@ -115,7 +134,8 @@ pub const MAX_FRAME: usize = V2_HEADER + 255 + CHECKSUM + SIGNATURE;
 
 /// Frames from a byte stream (TCP, serial), where a read may end mid-frame: the bytes of a
 /// frame that has not fully arrived are kept for the next [`StreamParser::push`] (at most
-/// [`MAX_FRAME`] − 1 of them), everything else is scanned exactly as
+/// 2 · [`MAX_FRAME`] − 1 of them: a whole frame of an unknown id waits for the byte after it
+/// and for every frame that may start inside it), everything else is scanned exactly as
 /// [`parse_datagram`] scans a datagram, with the same counters.
 #[derive(Debug, Default)]
 pub struct StreamParser {
@@ -220,14 +240,17 @@ fn scan(
         }
         let mut crc = |a: usize, b: usize, extra: u8| {
             if resync.span_crc {
-                spans.crc(data, i + a, i + b, extra)
+                spans.crc(data, a, b, extra)
             } else {
-                mavlink::calculate_crc(&data[i + a..i + b], extra)
+                mavlink::calculate_crc(&data[a..b], extra)
             }
         };
-        match parse_one(&data[i..], signing, resync, &mut crc) {
+        match parse_one(data, i, signing, resync, at_end, &mut crc) {
             One::Frame(frame, len) => {
                 counts.frames += 1;
+                if let Content::Unknown { .. } = frame.content {
+                    counts.unknown += 1;
+                }
                 frames.push(*frame);
                 i += len;
                 *in_junk = false;
@@ -240,11 +263,6 @@ fn scan(
                 }
                 i += len;
                 *in_junk = false;
-            }
-            One::Unknown => {
-                counts.unknown += 1;
-                *in_junk = true;
-                i += 1;
             }
             One::Incomplete if !at_end => return i,
             One::Bad | One::Incomplete => {
@@ -272,40 +290,53 @@ enum Reject {
 enum One {
     Frame(Box<Frame>, usize),
     Skip(usize, Reject),
-    Unknown,
-    /// Not a frame: bad flags, a MAVLink 1 length that does not fit the id, a bad checksum.
+    /// Not a frame: bad flags, a MAVLink 1 length that does not fit the id, a bad checksum,
+    /// an unknown id that cannot be framed.
     Bad,
     /// Could be the start of a frame that `data` cuts short.
     Incomplete,
 }
 
-/// Try a frame at the start of `data`; `crc(a, b, extra)` is the checksum of `data[a..b)`
-/// and `extra`.
-fn parse_one(
-    data: &[u8],
-    signing: Option<&Signing>,
-    resync: Resync,
-    crc: &mut dyn FnMut(usize, usize, u8) -> u16,
-) -> One {
+/// What a frame's header says, once it is all there.
+struct Head {
+    v2: bool,
+    header_len: usize,
+    payload_len: usize,
+    signed: bool,
+    /// The whole frame, signature included.
+    total: usize,
+    seq: u8,
+    sys: u8,
+    comp: u8,
+    msg_id: u32,
+    /// Whether the dialect knows `msg_id` (and, MAVLink 1, the length fits it).
+    known: bool,
+}
+
+/// Read the header of a frame at `all[at..]` and check what can be checked without the
+/// checksum: the flags, a MAVLink 1 length against its id. `Err(Incomplete)` while the frame
+/// is not all there.
+fn head(all: &[u8], at: usize, resync: Resync) -> Result<Head, One> {
+    let data = &all[at..];
     if data.len() < 2 {
-        return One::Incomplete;
+        return Err(One::Incomplete);
     }
     let payload_len = data[1] as usize;
     let v2 = data[0] == STX_V2;
     let header_len = if v2 { V2_HEADER } else { V1_HEADER };
     if data.len() < header_len {
-        return One::Incomplete;
+        return Err(One::Incomplete);
     }
     let incompat = if v2 { data[2] } else { 0 };
     // Only the signing flag is defined for frames with 8-bit system ids; anything else
     // (including 32-bit system ids) we cannot route, so it is not a frame for us.
     if v2 && incompat & !IFLAG_SIGNED != 0 {
-        return One::Bad;
+        return Err(One::Bad);
     }
     let signed = v2 && incompat & IFLAG_SIGNED != 0;
     let total = header_len + payload_len + CHECKSUM + if signed { SIGNATURE } else { 0 };
     if data.len() < total {
-        return One::Incomplete;
+        return Err(One::Incomplete);
     }
     let (seq, sys, comp, msg_id) = if v2 {
         (
@@ -317,22 +348,100 @@ fn parse_one(
     } else {
         (data[2], data[3], data[4], data[5] as u32)
     };
-    if !v2 && resync.v1_length_filter {
+    let known = if !v2 && resync.v1_length_filter {
         match v1_length_fit(msg_id as u8, payload_len as u8) {
-            None => return One::Unknown,
-            Some(false) => return One::Bad,
-            Some(true) => {}
+            None => false,
+            Some(false) => return Err(One::Bad),
+            Some(true) => true,
         }
-    } else if !is_known(msg_id) {
-        return One::Unknown;
+    } else {
+        is_known(msg_id)
+    };
+    Ok(Head {
+        v2,
+        header_len,
+        payload_len,
+        signed,
+        total,
+        seq,
+        sys,
+        comp,
+        msg_id,
+        known,
+    })
+}
+
+/// Whether the known id's checksum of the frame `h` at `at` is good.
+fn checksum_ok(all: &[u8], at: usize, h: &Head, crc: &mut dyn FnMut(usize, usize, u8) -> u16) -> bool {
+    let crc_end = at + h.header_len + h.payload_len;
+    let got = u16::from_le_bytes([all[crc_end], all[crc_end + 1]]);
+    got == crc(at + 1, crc_end, MavMessage::extra_crc(h.msg_id))
+}
+
+/// Whether a frame of an unknown id at `at` (its header `h`) is framed consistently by its
+/// length (see the module doc): a frame boundary right after it, and no checked frame
+/// starting inside it (a good frame is never hidden behind a false start). `Err(Incomplete)`
+/// while the bytes that decide have not all come.
+fn unknown_framed(
+    all: &[u8],
+    at: usize,
+    h: &Head,
+    resync: Resync,
+    at_end: bool,
+    crc: &mut dyn FnMut(usize, usize, u8) -> u16,
+) -> Result<bool, One> {
+    if !h.v2 {
+        return Ok(false);
     }
-    let crc_end = header_len + payload_len;
-    let got = u16::from_le_bytes([data[crc_end], data[crc_end + 1]]);
-    if got != crc(1, crc_end, MavMessage::extra_crc(msg_id)) {
-        return One::Bad;
+    let end = at + h.total;
+    match all.get(end) {
+        None if !at_end => return Err(One::Incomplete),
+        None => {}
+        Some(&b) if b == STX_V1 || b == STX_V2 => {}
+        Some(_) => return Ok(false),
     }
+    for j in at + 1..end {
+        if all[j] != STX_V1 && all[j] != STX_V2 {
+            continue;
+        }
+        match head(all, j, resync) {
+            Ok(inner) if inner.known && checksum_ok(all, j, &inner, crc) => return Ok(false),
+            Err(One::Incomplete) if !at_end => return Err(One::Incomplete),
+            _ => {}
+        }
+    }
+    Ok(true)
+}
+
+/// Try a frame at `all[at..]`; `crc(a, b, extra)` is the checksum of `all[a..b)` and `extra`.
+/// `at_end`: nothing follows `all` (a datagram's end, a stream's last bytes).
+fn parse_one(
+    all: &[u8],
+    at: usize,
+    signing: Option<&Signing>,
+    resync: Resync,
+    at_end: bool,
+    crc: &mut dyn FnMut(usize, usize, u8) -> u16,
+) -> One {
+    let h = match head(all, at, resync) {
+        Ok(h) => h,
+        Err(one) => return one,
+    };
+    if h.known {
+        if !checksum_ok(all, at, &h, crc) {
+            return One::Bad;
+        }
+    } else {
+        match unknown_framed(all, at, &h, resync, at_end, crc) {
+            Ok(true) => {}
+            Ok(false) => return One::Bad,
+            Err(one) => return one,
+        }
+    }
+    let data = &all[at..];
+    let total = h.total;
     if let Some(signing) = signing {
-        if !signed {
+        if !h.signed {
             return One::Skip(total, Reject::Unsigned);
         }
         let mut raw = MAVLinkV2MessageRaw::new();
@@ -341,16 +450,17 @@ fn parse_one(
             return One::Skip(total, Reject::BadSignature);
         }
     }
-    let version = if v2 {
+    let version = if h.v2 {
         MavlinkVersion::V2
     } else {
         MavlinkVersion::V1
     };
-    let payload = &data[header_len..crc_end];
-    let content = match MavMessage::parse(version, msg_id, payload) {
+    let payload = &data[h.header_len..h.header_len + h.payload_len];
+    let content = match MavMessage::parse(version, h.msg_id, payload) {
+        _ if !h.known => Content::Unknown { msg_id: h.msg_id },
         Ok(msg) => Content::Message(msg),
         Err(e) => Content::Undecodable {
-            msg_id,
+            msg_id: h.msg_id,
             payload: payload.to_vec(),
             reason: e.to_string(),
         },
@@ -358,12 +468,12 @@ fn parse_one(
     One::Frame(
         Box::new(Frame {
             header: MavHeader {
-                system_id: sys as u32,
-                component_id: comp,
-                sequence: seq,
+                system_id: h.sys as u32,
+                component_id: h.comp,
+                sequence: h.seq,
             },
             version,
-            signed,
+            signed: h.signed,
             content,
             raw: data[..total].to_vec(),
         }),
@@ -382,6 +492,50 @@ pub fn encode(header: MavHeader, msg: &MavMessage, signing: Option<&Signing>) ->
         None => raw.serialize_message(header, msg),
     }
     raw.raw_bytes().to_vec()
+}
+
+/// A MAVLink 1 frame of `msg_id` (below 256) with `payload` (the base fields: MAVLink 1 has
+/// no extensions) and the id's CRC_EXTRA.
+fn v1_frame(header: MavHeader, msg_id: u8, payload: &[u8], extra: u8) -> Vec<u8> {
+    let mut b = Vec::with_capacity(V1_HEADER + payload.len() + CHECKSUM);
+    b.extend([
+        STX_V1,
+        payload.len() as u8,
+        header.sequence,
+        header.system_id as u8,
+        header.component_id,
+        msg_id,
+    ]);
+    b.extend(payload);
+    let crc = mavlink::calculate_crc(&b[1..], extra);
+    b.extend(crc.to_le_bytes());
+    b
+}
+
+/// Encode a message as one MAVLink 1 frame, for a ground station that speaks only MAVLink 1:
+/// its base fields (extensions dropped, as MAVLink 1 carries none). `None` for a message of
+/// id 256 or more, which MAVLink 1 cannot carry. Never signed (MAVLink 1 has no signature).
+pub fn encode_v1(header: MavHeader, msg: &MavMessage) -> Option<Vec<u8>> {
+    let id = u8::try_from(msg.message_id()).ok()?;
+    let mut payload = [0u8; 255];
+    let len = msg.ser(MavlinkVersion::V1, &mut payload);
+    Some(v1_frame(
+        header,
+        id,
+        &payload[..len],
+        MavMessage::extra_crc(msg.message_id()),
+    ))
+}
+
+/// [`encode_v1`] of a [`RawCommandAck`]: `command` and `result`, the base fields.
+pub fn encode_raw_ack_v1(header: MavHeader, ack: &RawCommandAck) -> Vec<u8> {
+    let c = ack.command.to_le_bytes();
+    v1_frame(
+        header,
+        RawCommandAck::ID as u8,
+        &[c[0], c[1], ack.result],
+        RawCommandAck::EXTRA_CRC,
+    )
 }
 
 /// A `COMMAND_ACK` for a command id that the dialect's `MavCmd` may not list (so it cannot be
@@ -520,12 +674,21 @@ mod tests {
             let (f, _) = parse_datagram(&good[..n], None);
             assert!(f.is_empty());
         }
+        // A flip in the id's upper bytes makes an id the dialect does not know: that frame is
+        // kept as unknown, for a router to forward (see the module doc); no flip makes a
+        // message.
         for k in 1..good.len() {
             let mut bad = good.clone();
             bad[k] ^= 0x55;
             let (f, c) = parse_datagram(&bad, None);
-            assert!(f.is_empty(), "byte {k} flipped still parsed");
-            assert!(c.bad + c.unknown >= 1, "byte {k}: {c:?}");
+            match f.as_slice() {
+                [] => assert!(c.bad >= 1, "byte {k}: {c:?}"),
+                [one] if (8..=9).contains(&k) => {
+                    assert!(matches!(one.content, Content::Unknown { .. }), "byte {k}");
+                    assert_eq!(c.unknown, 1, "byte {k}: {c:?}");
+                }
+                _ => panic!("byte {k} flipped still parsed: {f:?}"),
+            }
         }
     }
 
@@ -671,6 +834,144 @@ mod tests {
         assert_eq!(a.target_component, 190);
     }
 
+    /// Our messages in MAVLink 1 parse back as MAVLink 1 frames of the same message, the
+    /// extensions dropped (0 again); ids from 256 have no MAVLink 1 form.
+    #[test]
+    fn mavlink1_encoding_drops_extensions_and_ids_from_256() {
+        let ack = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+            command: MavCmd::MAV_CMD_MISSION_START,
+            result: MavResult::MAV_RESULT_ACCEPTED,
+            target_system: 255,
+            target_component: 190,
+            ..Default::default()
+        });
+        let bytes = encode_v1(header(9), &ack).expect("COMMAND_ACK fits MAVLink 1");
+        assert_eq!((bytes[0], bytes[1]), (STX_V1, 3));
+        let (f, c) = parse_datagram(&bytes, None);
+        assert_eq!(c.frames, 1, "{c:?}");
+        assert_eq!(f[0].version, MavlinkVersion::V1);
+        assert_eq!(f[0].header, header(9));
+        let Content::Message(MavMessage::COMMAND_ACK(back)) = &f[0].content else {
+            panic!("{:?}", f[0].content)
+        };
+        assert_eq!(back.command, MavCmd::MAV_CMD_MISSION_START);
+        assert_eq!((back.target_system, back.target_component), (0, 0));
+        let hb1 = encode_v1(header(1), &hb()).unwrap();
+        assert_eq!(parse_datagram(&hb1, None).0[0].content, Content::Message(hb()));
+        let v2_only = MavMessage::SETUP_SIGNING(SETUP_SIGNING_DATA::default());
+        assert!(encode_v1(header(1), &v2_only).is_none());
+
+        let raw = RawCommandAck {
+            command: 31337,
+            result: MavResult::MAV_RESULT_UNSUPPORTED as u8,
+            target_system: 255,
+            target_component: 190,
+        };
+        let bytes = encode_raw_ack_v1(header(3), &raw);
+        let (f, c) = parse_datagram(&bytes, None);
+        assert_eq!(c.frames, 1, "{c:?}");
+        assert_eq!(f[0].version, MavlinkVersion::V1);
+        let Content::Undecodable { msg_id: 77, payload, .. } = &f[0].content else {
+            panic!("31337 should not decode: {:?}", f[0].content)
+        };
+        assert_eq!(crate::link::frame::command_long_id(&[0; 28]), 0);
+        assert_eq!(u16::from_le_bytes([payload[0], payload[1]]), 31337);
+    }
+
+    /// A MAVLink 2 frame of message id `msg_id` whatever the dialect knows, with a checksum
+    /// nobody can check (0xBEEF), signed when `signing` is given.
+    fn unknown_frame(msg_id: u32, payload: &[u8], seq: u8, signing: Option<&Signing>) -> Vec<u8> {
+        let id = msg_id.to_le_bytes();
+        let flags = if signing.is_some() { IFLAG_SIGNED } else { 0 };
+        let mut b = vec![STX_V2, payload.len() as u8, flags, 0, seq, 1, 1, id[0], id[1], id[2]];
+        b.extend(payload);
+        b.extend([0xEF, 0xBE]);
+        if let Some(s) = signing {
+            let mut raw = MAVLinkV2MessageRaw::new();
+            let total = b.len() + SIGNATURE;
+            raw.as_mut_slice()[..b.len()].copy_from_slice(&b);
+            s.data().sign_message(&mut raw);
+            b = raw.as_mut_slice()[..total].to_vec();
+        }
+        b
+    }
+
+    /// An unknown id's frame is kept, by its length, where a frame boundary follows it (the
+    /// end of the data, another start marker); junk after it, or MAVLink 1, is no frame. A
+    /// stream holds it until the byte after it has come.
+    #[test]
+    fn unknown_ids_are_framed_by_length_at_a_boundary() {
+        const ID: u32 = 0x0A_BCDE;
+        assert!(!is_known(ID));
+        let unknown = unknown_frame(ID, &[1, 2, 3, 4, 5], 4, None);
+        let good = encode(header(5), &hb(), None);
+        let (f, c) = parse_datagram(&unknown, None);
+        assert_eq!((f.len(), c.frames, c.unknown, c.bad), (1, 1, 1, 0), "{c:?}");
+        assert_eq!(f[0].content, Content::Unknown { msg_id: ID });
+        assert_eq!(f[0].raw, unknown);
+        assert_eq!((f[0].header.system_id, f[0].header.sequence), (1, 4));
+
+        let mut d = unknown.clone();
+        d.extend(&good);
+        let (f, c) = parse_datagram(&d, None);
+        assert_eq!(f.len(), 2, "{c:?}");
+        assert_eq!((f[0].raw.as_slice(), f[1].raw.as_slice()), (&unknown[..], &good[..]));
+
+        // Junk after it: no boundary, no frame (the good frame behind is still found).
+        let mut d = unknown.clone();
+        d.push(0x00);
+        d.extend(&good);
+        let (f, c) = parse_datagram(&d, None);
+        assert_eq!((f.len(), c.unknown, c.bad), (1, 0, 1), "{c:?}");
+        assert_eq!(f[0].raw, good);
+
+        // A false start whose length would swallow a good frame: the good frame wins.
+        let mut d = vec![STX_V2, good.len() as u8 + 2, 0, 0, 1, 1, 1, 0xDE, 0xBC, 0x0A, 7];
+        d.extend(&good);
+        d.extend([0, 0, 0]);
+        let (f, c) = parse_datagram(&d, None);
+        assert_eq!((f.len(), c.unknown), (1, 0), "{c:?}");
+        assert_eq!(f[0].raw, good);
+
+                // MAVLink 1 with an id the dialect leaves free is not framed without a checksum.
+        let free = (0u8..=255)
+            .find(|&i| !is_known(u32::from(i)))
+            .expect("a free MAVLink 1 id");
+        let v1 = [STX_V1, 2, 0, 1, 1, free, 9, 9, 0xEF, 0xBE];
+        let (f, c) = parse_datagram(&v1, None);
+        assert!(f.is_empty() && c.bad == 1, "{c:?}");
+
+        // A stream waits for the byte after it, then keeps it.
+        let mut p = StreamParser::new();
+        let (f, _) = p.push(&unknown, None);
+        assert!(f.is_empty());
+        assert_eq!(p.pending(), unknown.len());
+        let (f, c) = p.push(&good, None);
+        assert_eq!((f.len(), c.unknown), (2, 1), "{c:?}");
+        assert_eq!((f[0].raw.as_slice(), f[1].raw.as_slice()), (&unknown[..], &good[..]));
+        assert!(p.finish(None).0.is_empty());
+        // At a stream's end the end is the boundary, as at a datagram's.
+        p.push(&unknown, None);
+        assert_eq!(p.finish(None).0.len(), 1);
+    }
+
+    /// On a signed link an unknown id's frame must carry a good signature (checking it needs
+    /// no CRC_EXTRA); unsigned or forged, it is refused and counted as any other.
+    #[test]
+    fn unknown_ids_on_a_signed_link_are_signature_checked() {
+        let tx = Signing::new([3u8; 32], 1);
+        let rx = Signing::new([3u8; 32], 1);
+        let signed = unknown_frame(0x0A_BCDE, &[7; 40], 1, Some(&tx));
+        let (f, c) = parse_datagram(&signed, Some(&rx));
+        assert_eq!((f.len(), c.unknown), (1, 1), "{c:?}");
+        assert!(f[0].signed);
+        let (f, c) = parse_datagram(&unknown_frame(0x0A_BCDE, &[7; 40], 2, None), Some(&rx));
+        assert!(f.is_empty() && c.unsigned == 1, "{c:?}");
+        let forged = unknown_frame(0x0A_BCDE, &[7; 40], 3, Some(&Signing::new([4u8; 32], 1)));
+        let (f, c) = parse_datagram(&forged, Some(&rx));
+        assert!(f.is_empty() && c.bad_signature == 1, "{c:?}");
+    }
+
     /// A false MAVLink 1 start every third byte, each with a length that fits its id
     /// (`ENCAPSULATED_DATA`, 255 bytes) and a bad checksum: the worst the length filter lets
     /// through, each start checksummed. Both scans find the good frame behind the run; runs of
@@ -745,7 +1046,7 @@ mod tests {
                 let mut counts = ParseCounts::default();
                 for w in cuts.windows(2) {
                     let (f, c) = parser.push(&data[w[0]..w[1]], None);
-                    prop_assert!(parser.pending() < MAX_FRAME);
+                    prop_assert!(parser.pending() < 2 * MAX_FRAME);
                     got.extend(f);
                     counts.add(&c);
                 }

@@ -7,7 +7,11 @@
 //! silent past the expiry — a live peer (perhaps the one flying the vehicle) is never evicted
 //! for a newcomer. Each peer's frames pass a token bucket (`rate` frames per second, bursts of
 //! `burst`); frames over it are dropped (and counted by the link).
+//!
+//! Each peer keeps the MAVLink version of the last frame heard from it, so our own messages
+//! go to a MAVLink 1 ground station in MAVLink 1 ([`super::shared::Versions`]).
 
+use mavlink::MavlinkVersion;
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
@@ -19,6 +23,8 @@ pub struct Peer {
     pub last_seen: Instant,
     /// MAVLink system id of the last frame from this peer.
     pub system_id: u8,
+    /// MAVLink version of the last frame from this peer (2 until one is heard).
+    pub version: MavlinkVersion,
     bucket: Bucket,
 }
 
@@ -131,6 +137,7 @@ impl PeerTable {
                 addr,
                 last_seen: now,
                 system_id,
+                version: MavlinkVersion::V2,
                 bucket,
             },
         );
@@ -144,6 +151,13 @@ impl PeerTable {
             return frames;
         };
         p.bucket.admit(rate, self.limits.burst, frames, now)
+    }
+
+    /// The last frame from the known peer `addr` was of MAVLink `version`.
+    pub fn heard(&mut self, addr: SocketAddr, version: MavlinkVersion) {
+        if let Some(p) = self.peers.get_mut(&addr) {
+            p.version = version;
+        }
     }
 
     /// Drop peers not heard from within `expiry` of `now`; returns the dropped ones.
@@ -171,6 +185,11 @@ impl PeerTable {
         self.peers.keys().copied().collect()
     }
 
+    /// The live peers' addresses with the version each speaks, in address order.
+    pub fn addrs_versions(&self) -> Vec<(SocketAddr, MavlinkVersion)> {
+        self.peers.values().map(|p| (p.addr, p.version)).collect()
+    }
+
     pub fn len(&self) -> usize {
         self.peers.len()
     }
@@ -186,6 +205,23 @@ mod tests {
 
     fn addr(port: u16) -> SocketAddr {
         SocketAddr::new("127.0.0.1".parse().unwrap(), port)
+    }
+
+    #[test]
+    fn a_peer_keeps_the_version_of_its_last_frame() {
+        let t0 = Instant::now();
+        let mut t = PeerTable::new(Duration::from_secs(5));
+        t.touch(addr(1), 255, t0);
+        t.touch(addr(2), 254, t0);
+        assert_eq!(t.peers()[0].version, MavlinkVersion::V2);
+        t.heard(addr(1), MavlinkVersion::V1);
+        t.heard(addr(3), MavlinkVersion::V1); // not a peer: nothing
+        assert_eq!(
+            t.addrs_versions(),
+            vec![(addr(1), MavlinkVersion::V1), (addr(2), MavlinkVersion::V2)]
+        );
+        t.heard(addr(1), MavlinkVersion::V2);
+        assert_eq!(t.addrs_versions()[0].1, MavlinkVersion::V2);
     }
 
     #[test]

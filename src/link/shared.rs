@@ -11,7 +11,7 @@ use super::frame::{self, ParseCounts, RawCommandAck};
 use super::peers::PeerLimits;
 use super::signing::Signing;
 use super::tlog::{now_epoch_us, TlogError, TlogHealth, TlogTap, TlogWriter};
-use mavlink::MavHeader;
+use mavlink::{MavHeader, MavlinkVersion};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Mutex;
@@ -58,7 +58,8 @@ pub struct LinkStats {
     pub rx_frames: u64,
     /// Junk byte runs, bad checksums and truncated frames.
     pub rx_bad: u64,
-    /// Frames with a message id the dialect does not know.
+    /// Of `rx_frames`, those of a message id the dialect does not know (framed by their
+    /// length, forwarded as they came; [`super::frame::Content::Unknown`]).
     pub rx_unknown: u64,
     /// Unsigned frames refused because signing is on.
     pub rx_unsigned: u64,
@@ -116,6 +117,26 @@ pub enum LinkError {
     },
     #[error(transparent)]
     Tlog(#[from] TlogError),
+}
+
+/// One of our own messages encoded for peers of either MAVLink version: MAVLink 2, and, when
+/// asked for, MAVLink 1 where the message fits it (an id below 256, the link unsigned). Both
+/// carry the same sequence number: each peer gets one of them, so its sequence has no gaps.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Versions {
+    pub v2: Vec<u8>,
+    pub v1: Option<Vec<u8>>,
+}
+
+impl Versions {
+    /// The frame for a peer that speaks `version`: its own where there is one, else MAVLink 2
+    /// (a message MAVLink 1 cannot carry).
+    pub fn for_peer(&self, version: MavlinkVersion) -> &[u8] {
+        match (version, &self.v1) {
+            (MavlinkVersion::V1, Some(v1)) => v1,
+            _ => &self.v2,
+        }
+    }
 }
 
 /// Lock one of the links' small locks. A panic elsewhere while holding one leaves plain data
@@ -247,6 +268,35 @@ impl LinkCore {
             msg,
             self.config.signing.as_ref(),
         ))
+    }
+
+    /// [`LinkCore::encode`] for peers of either version ([`Versions`]; the MAVLink 1 frame
+    /// only when `v1` is asked for and the link is unsigned). The tap records the MAVLink 2
+    /// frame, once.
+    pub fn encode_versions(&self, msg: &MavMessage, v1: bool) -> Versions {
+        let header = self.next_header();
+        let v1 = (v1 && self.config.signing.is_none())
+            .then(|| frame::encode_v1(header, msg))
+            .flatten();
+        Versions {
+            v2: self.tapped(frame::encode(header, msg, self.config.signing.as_ref())),
+            v1,
+        }
+    }
+
+    /// [`LinkCore::encode_raw_ack`] for peers of either version (as
+    /// [`LinkCore::encode_versions`]).
+    pub fn encode_raw_ack_versions(&self, ack: &RawCommandAck, v1: bool) -> Versions {
+        let header = self.next_header();
+        let v1 = (v1 && self.config.signing.is_none()).then(|| frame::encode_raw_ack_v1(header, ack));
+        Versions {
+            v2: self.tapped(frame::encode_raw_ack(
+                header,
+                ack,
+                self.config.signing.as_ref(),
+            )),
+            v1,
+        }
     }
 
     /// Encode `msg` under another sender's `header` (keeping its ids and sequence), signed

@@ -8,10 +8,10 @@ use super::address::Address;
 use super::dialect::MavMessage;
 use super::frame::{self, Frame, RawCommandAck};
 use super::peers::{Peer, PeerTable, Touch};
-use super::shared::{lock, LinkCore};
+use super::shared::{lock, LinkCore, Versions};
 pub use super::shared::{LinkConfig, LinkError, LinkStats};
 use super::tlog::TlogWriter;
-use mavlink::MavHeader;
+use mavlink::{MavHeader, MavlinkVersion};
 use std::net::SocketAddr;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -157,9 +157,13 @@ impl UdpLink {
     async fn admit(&self, from: SocketAddr, frames: &mut Vec<Frame>) -> bool {
         let now = Instant::now();
         let sys = frames[0].header.system_id as u8;
+        // The version it speaks is its last frame's (pymavlink starts in MAVLink 1 and may
+        // switch to 2 on the first MAVLink 2 frame it hears).
+        let version = frames[frames.len() - 1].version;
         let (touch, kept) = {
             let mut t = lock(&self.peers);
             let touch = t.touch(from, sys, now);
+            t.heard(from, version);
             let kept = t.admit(from, frames.len(), now);
             (touch, kept)
         };
@@ -183,8 +187,9 @@ impl UdpLink {
                 }
                 tracing::info!(peer = %from, system = sys, "new peer");
                 if let Some(hello) = &self.core.config().hello {
-                    let bytes = self.encode(hello);
-                    let _ = self.send_frame_to(from, &bytes).await;
+                    let v1 = version == MavlinkVersion::V1;
+                    let frames = self.core.encode_versions(hello, v1);
+                    let _ = self.send_frame_to(from, frames.for_peer(version)).await;
                 }
             }
             Touch::Known => {}
@@ -228,17 +233,52 @@ impl UdpLink {
         self.send_frame_to(peer, &bytes).await
     }
 
-    /// Send `msg` to every live peer (first forgetting those silent past the expiry); returns
-    /// how many it reached. A failing peer is counted in `tx_errors` and does not stop the rest.
+    /// Send our `msg` to every live peer (first forgetting those silent past the expiry), each
+    /// in the MAVLink version it speaks ([`Versions`]); returns how many it reached. A failing
+    /// peer is counted in `tx_errors` and does not stop the rest.
     pub async fn broadcast(&self, msg: &MavMessage) -> usize {
-        let bytes = self.encode(msg);
-        self.broadcast_frame(&bytes).await
+        let v1 = self.any_v1();
+        let frames = self.core.encode_versions(msg, v1);
+        self.broadcast_versions(&frames).await
     }
 
-    /// [`UdpLink::broadcast`] for an already encoded frame.
+    /// Whether a live peer speaks MAVLink 1 (so our messages need a MAVLink 1 frame too).
+    pub fn any_v1(&self) -> bool {
+        self.fixed_peer.is_none()
+            && lock(&self.peers)
+                .addrs_versions()
+                .iter()
+                .any(|(_, v)| *v == MavlinkVersion::V1)
+    }
+
+    /// Send our own frames ([`Versions`]) to every live peer, each in its version.
+    pub async fn broadcast_versions(&self, frames: &Versions) -> usize {
+        let mut sent = 0;
+        for (peer, version) in self.targets() {
+            if self.send_frame_to(peer, frames.for_peer(version)).await.is_ok() {
+                sent += 1;
+            }
+        }
+        sent
+    }
+
+    /// [`UdpLink::broadcast`] for an already encoded frame, to every peer as it is (what a
+    /// router forwards).
     pub async fn broadcast_frame(&self, bytes: &[u8]) -> usize {
-        let targets = match self.fixed_peer {
-            Some(p) => vec![p],
+        let mut sent = 0;
+        for (peer, _) in self.targets() {
+            if self.send_frame_to(peer, bytes).await.is_ok() {
+                sent += 1;
+            }
+        }
+        sent
+    }
+
+    /// The live peers and their versions, first forgetting those silent past the expiry (the
+    /// fixed peer of `udpout`: MAVLink 2).
+    fn targets(&self) -> Vec<(SocketAddr, MavlinkVersion)> {
+        match self.fixed_peer {
+            Some(p) => vec![(p, MavlinkVersion::V2)],
             None => {
                 let mut table = lock(&self.peers);
                 let gone = table.expire(Instant::now());
@@ -248,16 +288,9 @@ impl UdpLink {
                         tracing::info!(peer = %p.addr, "peer expired");
                     }
                 }
-                table.addrs()
-            }
-        };
-        let mut sent = 0;
-        for peer in targets {
-            if self.send_frame_to(peer, bytes).await.is_ok() {
-                sent += 1;
+                table.addrs_versions()
             }
         }
-        sent
     }
 }
 
@@ -326,6 +359,47 @@ mod tests {
             assert_eq!(d.frames[0].header.system_id, 1);
         }
         assert_eq!(server.stats().tx_frames, 2);
+    }
+
+    /// Each peer is answered in the version of its last frame: our heartbeat reaches a
+    /// MAVLink 1 peer as MAVLink 1 (the same sequence number as the MAVLink 2 peer's), and the
+    /// peer that switches to MAVLink 2 gets MAVLink 2 from then on. A forwarded frame goes to
+    /// both as it is.
+    #[tokio::test]
+    async fn each_peer_is_answered_in_its_own_version() {
+        let server = link_on_port0(1, None).await;
+        let addr = server.local_addr().unwrap();
+        let out: Address = format!("udpout:{addr}").parse().unwrap();
+        let old = UdpLink::open(&out, LinkConfig::new(255, 190)).await.unwrap();
+        let new = UdpLink::open(&out, LinkConfig::new(254, 190)).await.unwrap();
+        let mut v1 = Vec::new();
+        let header = MavHeader {
+            system_id: 255,
+            component_id: 190,
+            sequence: 0,
+        };
+        mavlink::write_v1_msg(&mut v1, header, &hb()).unwrap();
+        old.send_frame_to(addr, &v1).await.unwrap();
+        recv(&server).await;
+        new.send_to(addr, &hb()).await.unwrap();
+        recv(&server).await;
+        assert!(server.any_v1());
+        assert_eq!(server.broadcast(&hb()).await, 2);
+        let (a, b) = (recv(&old).await, recv(&new).await);
+        assert_eq!(a.frames[0].version, MavlinkVersion::V1);
+        assert_eq!(b.frames[0].version, MavlinkVersion::V2);
+        assert_eq!(a.frames[0].header, b.frames[0].header);
+        assert_eq!(a.frames[0].content, b.frames[0].content);
+        let forwarded = new.encode(&hb());
+        server.broadcast_frame(&forwarded).await;
+        assert_eq!(recv(&old).await.frames[0].raw, forwarded);
+        recv(&new).await;
+        // The old station speaks MAVLink 2 now.
+        old.send_to(addr, &hb()).await.unwrap();
+        recv(&server).await;
+        assert!(!server.any_v1());
+        server.broadcast(&hb()).await;
+        assert_eq!(recv(&old).await.frames[0].version, MavlinkVersion::V2);
     }
 
     #[tokio::test]

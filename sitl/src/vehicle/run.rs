@@ -321,8 +321,9 @@ impl<P: Plant> Vehicle<P> {
 
     fn step(&mut self) -> Result<(), RunError> {
         let s = self.link.stats();
+        // A frame of an unknown message id is a frame (kept, and ignored), not an error.
         self.autopilot
-            .set_comm_errors(s.rx_bad + s.rx_unknown + s.rx_unsigned + s.rx_bad_signature);
+            .set_comm_errors(s.rx_bad + s.rx_unsigned + s.rx_bad_signature);
         self.autopilot.step(&mut self.out);
         if let Some(c) = self.csv.as_mut() {
             c.maybe_write(&self.autopilot.plant().observe())?;
