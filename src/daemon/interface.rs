@@ -1,6 +1,8 @@
 //! PURE: the daemon's MAVLink interface as one table (message, direction, answer): what
 //! `docs/mavlink-and-ground-stations.md` shows, kept equal to it by a unit test, and each
-//! row with a sample message routed as the row says ([`super::gcs::route`], also a test).
+//! row with a sample message routed as the row says ([`super::gcs::route`] and
+//! [`super::routing::passes`] towards a flight controller that has shown itself as 1/1, also
+//! a test).
 
 use super::gcs::Route;
 use crate::link::dialect::*;
@@ -61,7 +63,7 @@ fn ftp_to(c: u8) -> MavMessage {
 }
 
 /// The table, in the order the docs show it.
-pub const INTERFACE: [Row; 24] = [
+pub const INTERFACE: [Row; 27] = [
     Row {
         message: "`PARAM_REQUEST_LIST`",
         direction: "station → 191",
@@ -217,6 +219,24 @@ pub const INTERFACE: [Row; 24] = [
         sample: Some((crate::link::messages::gcs_heartbeat, Goes::Forward)),
     },
     Row {
+        message: "anything addressed to a component of the vehicle, or to a system, never seen on the flight controller's link",
+        direction: "station → 1/C, S",
+        answer: "not forwarded (MAVLink: only to known destinations); to 1/0, 0 and without a target: forwarded",
+        sample: Some((|| long_to(77, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0), Goes::Dropped)),
+    },
+    Row {
+        message: "a message id the dialect does not know",
+        direction: "station ↔ flight controller",
+        answer: "forwarded as it came, as a broadcast (from a read-only station: not); never decoded, never the daemon's",
+        sample: None,
+    },
+    Row {
+        message: "anything addressed to a system never seen on the ground link",
+        direction: "flight controller → stations",
+        answer: "not forwarded",
+        sample: None,
+    },
+    Row {
         message: "anything addressed to 1/191 (acks of the daemon's arm and mode requests)",
         direction: "flight controller → 191",
         answer: "the daemon's; not forwarded to the stations",
@@ -225,18 +245,23 @@ pub const INTERFACE: [Row; 24] = [
     Row {
         message: "`HEARTBEAT` (1 Hz), `STATUSTEXT`, `NAMED_VALUE_FLOAT`",
         direction: "191 → stations",
-        answer: "`system_status` `ACTIVE`, `CRITICAL` in failsafe; a long text in 50-byte chunks sharing a non-zero id",
+        answer: "`system_status` `ACTIVE`, `CRITICAL` in failsafe; a long text in 50-byte chunks sharing a non-zero id; to each station in the MAVLink version of its last frame (1: base fields, ids below 256)",
         sample: None,
     },
 ];
 
-/// Where [`super::gcs::route`] sends `msg` (for system 1), by kind.
+/// Where [`super::gcs::route`] sends `msg` (for system 1), by kind, and then MAVLink's
+/// routing towards a flight controller's link that has shown 1/1 ([`super::routing`]).
 pub fn goes(msg: &MavMessage) -> Goes {
+    let mut fc = super::routing::Seen::default();
+    fc.saw(1, 1);
+    let onward = super::routing::passes(super::routing::target_of(msg), 1, &fc);
     match super::gcs::route(msg, 1) {
         Route::Ours(_) => Goes::Ours,
-        Route::Both(_) => Goes::Both,
-        Route::Forward => Goes::Forward,
-        Route::Dropped => Goes::Dropped,
+        Route::Both(_) if onward => Goes::Both,
+        Route::Both(_) => Goes::Ours,
+        Route::Forward if onward => Goes::Forward,
+        Route::Forward | Route::Dropped => Goes::Dropped,
     }
 }
 

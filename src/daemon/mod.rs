@@ -38,6 +38,7 @@
 //! - [`ftp`]: PURE: the MAVFTP NAKs of a companion with no files, so a ground station falls
 //!   back to the parameter protocol at once.
 //! - [`param_push`]: PURE: which ground stations get the daemon's parameters pushed, once.
+//! - [`routing`]: PURE: MAVLink's routing rule, what goes on from one link to the other.
 //! - [`interface`]: the component's MAVLink interface (message, direction, answer), the table
 //!   the docs are checked against.
 //! - [`params`]: PURE: the settings as MAVLink parameters.
@@ -85,6 +86,7 @@ pub mod param_push;
 pub mod params;
 pub mod replanning;
 pub mod resume;
+pub mod routing;
 pub mod run;
 pub mod sd_notify;
 pub mod watchdog;

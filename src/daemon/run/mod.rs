@@ -277,7 +277,7 @@ async fn prepare_profile(
             tracing::error!("{e}");
             let text = format!("leeway: {e}");
             for m in statustexts(MavSeverity::MAV_SEVERITY_CRITICAL, &text, 1) {
-                gcs_link.broadcast_frame(&gcs_link.encode(&m)).await;
+                gcs_link.broadcast(&m).await;
             }
             Err(DaemonError::Profile(e))
         }

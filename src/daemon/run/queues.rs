@@ -136,11 +136,19 @@ pub(super) fn spawn_sender(link: Arc<Link>, dropped: Arc<Drops>, drain: Duration
                 Some(o) = fwd_rx.recv() => o,
                 else => break,
             };
+            // Our own messages go to each peer in the MAVLink version it speaks; forwarded
+            // ones as they are.
             let bytes = match out {
-                Out::Own(m) => link.encode(&m),
+                Out::Own(m) => {
+                    link.broadcast(&m).await;
+                    continue;
+                }
+                Out::OwnRawAck(a) => {
+                    link.broadcast_raw_ack(&a).await;
+                    continue;
+                }
                 Out::Forward(h, m) | Out::OwnAs(h, m) => link.encode_as(h, &m),
                 Out::Raw(b) => b,
-                Out::OwnRawAck(a) => link.encode_raw_ack(&a),
                 Out::Flush(ack) => {
                     link.flush(drain).await;
                     let _ = ack.send(());

@@ -7,6 +7,11 @@
 //! - the ground stations' routes each message ([`gcs::route_from`]) to us (an `mpsc`) or on to
 //!   the flight controller, and reports other hands on the vehicle ([`gcs::takeover`]).
 //!
+//! Both forward by MAVLink's routing rules ([`routing`]): each notes the sources its link has
+//! shown, and an addressed message goes on only where its addressee has been seen; frames of
+//! ids the dialect does not know go on as they came, as broadcasts, and reach nothing else
+//! (neither the telemetry nor the control loop's requests).
+//!
 //! Neither ever waits on the control loop: a full queue drops and counts.
 
 use super::queues::{Drops, Out, Sender};
@@ -14,6 +19,7 @@ use crate::daemon::acks;
 use crate::daemon::gcs::{self, Grant, Request, Route};
 use crate::daemon::origin::FcGeo;
 use crate::daemon::param_push::ParamPush;
+use crate::daemon::routing::{self, Seen};
 use crate::link::dialect::*;
 use crate::link::messages::is_autopilot;
 use crate::link::telemetry::{self, RcChannels, VehicleState};
@@ -21,7 +27,7 @@ use crate::link::{Content, Link, LinkError, MavHeader};
 use crate::pilot::phase::{AckVerdict, FcRequest, Takeover};
 use std::convert::Infallible;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::{mpsc, watch};
 use tokio::task::JoinHandle;
@@ -103,6 +109,8 @@ pub(super) fn spawn(
     let (req_tx, requests) = mpsc::channel(REQUEST_QUEUE);
     let (event_tx, events) = mpsc::channel(REQUEST_QUEUE);
     let (sticks_tx, sticks) = mpsc::channel(REQUEST_QUEUE);
+    let fc_seen = Arc::new(Mutex::new(Seen::default()));
+    let gcs_seen = Arc::new(Mutex::new(Seen::default()));
     let fc = tokio::spawn(flight_controller(FcReceiver {
         link: fc_link,
         forward: to_gcs,
@@ -110,6 +118,10 @@ pub(super) fn spawn(
         events: event_tx.clone(),
         sticks: sticks_tx,
         system_id,
+        routes: Routes {
+            here: fc_seen.clone(),
+            there: gcs_seen.clone(),
+        },
         dropped: counters.dropped.clone(),
         taken: counters.taken.clone(),
         superseded: counters.superseded.clone(),
@@ -120,6 +132,10 @@ pub(super) fn spawn(
         requests: req_tx,
         events: event_tx,
         system_id,
+        routes: Routes {
+            here: gcs_seen,
+            there: fc_seen,
+        },
         allow,
         dropped: counters.dropped.clone(),
     }));
@@ -133,6 +149,38 @@ pub(super) fn spawn(
     }
 }
 
+/// What a receiver knows of where messages go: the sources its own link has shown (it notes
+/// them) and those the other link has (the other receiver notes them).
+struct Routes {
+    here: Arc<Mutex<Seen>>,
+    there: Arc<Mutex<Seen>>,
+}
+
+impl Routes {
+    /// Note the source of a frame from this link.
+    fn saw(&self, h: &MavHeader) {
+        let (s, c) = (h.system_id as u8, h.component_id);
+        let mut seen = lock(&self.here);
+        if !seen.component(s, c) {
+            seen.saw(s, c);
+        }
+    }
+
+    /// Whether `m` goes on to the other link ([`routing::passes`]).
+    fn onward(&self, m: &MavMessage, own_system: u8) -> bool {
+        routing::passes(
+            routing::target_of(m),
+            own_system,
+            &lock(&self.there),
+        )
+    }
+}
+
+/// A routing table, whatever a panic elsewhere left in it (plain bits: keep routing).
+fn lock(m: &Mutex<Seen>) -> std::sync::MutexGuard<'_, Seen> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// The flight controller's receiver and what it writes to.
 struct FcReceiver {
     link: Arc<Link>,
@@ -143,6 +191,7 @@ struct FcReceiver {
     sticks: mpsc::Sender<RcChannels>,
     /// Ours: acks addressed to us are our requests' answers.
     system_id: u8,
+    routes: Routes,
     dropped: Arc<Drops>,
     taken: Arc<AtomicU64>,
     superseded: Arc<AtomicU64>,
@@ -155,17 +204,21 @@ async fn flight_controller(rx: FcReceiver) -> Result<Infallible, LinkError> {
         let frames = rx.link.recv().await?;
         let arrived = Instant::now();
         for f in frames {
+            rx.routes.saw(&f.header);
             let m = match &f.content {
                 Content::Message(m) => m,
-                Content::Undecodable { .. } => {
+                // Not understood: its target cannot be read, so it goes on as a broadcast.
+                Content::Undecodable { .. } | Content::Unknown { .. } => {
                     rx.forward.send(Out::Raw(f.raw.clone()));
                     continue;
                 }
             };
             // Forward first: whatever the control loop publishes about this state then
             // reaches the ground stations after the message itself. What is addressed to us
-            // alone (the answers to our own requests) stays here.
-            if !gcs::fc_message_for_us_only(m, rx.system_id) {
+            // alone (the answers to our own requests) stays here, and what is addressed to a
+            // station never seen goes nowhere.
+            if !gcs::fc_message_for_us_only(m, rx.system_id) && rx.routes.onward(m, rx.system_id)
+            {
                 rx.forward.send(Out::Forward(f.header, m.clone()));
             }
             match m {
@@ -230,6 +283,7 @@ struct GcsReceiver {
     requests: mpsc::Sender<(MavHeader, Request)>,
     events: mpsc::Sender<Event>,
     system_id: u8,
+    routes: Routes,
     /// Who may change things (the config's `gcs_allow`; empty: everyone).
     allow: Vec<Grant>,
     dropped: Arc<Drops>,
@@ -249,9 +303,18 @@ async fn ground_stations(rx: GcsReceiver) -> Result<Infallible, LinkError> {
         let (from, frames) = rx.link.recv_from().await?;
         let now = Instant::now();
         for f in frames {
+            rx.routes.saw(&f.header);
             let writer = gcs::may_change(&rx.allow, from, f.header.system_id as u8);
             let m = match &f.content {
                 Content::Message(m) => m,
+                // Not understood: a broadcast, from a peer that may change things (what it
+                // asks of the vehicle is unknown, so a read-only peer's is not passed).
+                Content::Unknown { .. } => {
+                    if writer {
+                        rx.forward.send(Out::Raw(f.raw.clone()));
+                    }
+                    continue;
+                }
                 Content::Undecodable {
                     msg_id, payload, ..
                 } => {
@@ -271,14 +334,19 @@ async fn ground_stations(rx: GcsReceiver) -> Result<Infallible, LinkError> {
                     Drops::count(&rx.dropped.inbound);
                 }
             }
+            let onward = || rx.routes.onward(m, rx.system_id);
             match gcs::route_from(m, rx.system_id, writer) {
                 Route::Ours(r) => rx.request(f.header, r),
                 Route::Both(r) => {
                     rx.request(f.header, r);
-                    rx.forward.send(Out::Forward(f.header, m.clone()));
+                    if onward() {
+                        rx.forward.send(Out::Forward(f.header, m.clone()));
+                    }
                 }
-                Route::Forward => rx.forward.send(Out::Forward(f.header, m.clone())),
-                Route::Dropped => {}
+                Route::Forward if onward() => {
+                    rx.forward.send(Out::Forward(f.header, m.clone()))
+                }
+                Route::Forward | Route::Dropped => {}
             }
         }
     }
