@@ -251,7 +251,8 @@ pub type Passed = Arc<std::sync::Mutex<Vec<(Instant, MavHeader, MavMessage)>>>;
 
 /// A UDP relay between the daemon and the SITL. While `cut`, it drops everything both ways
 /// (the vehicle falls silent, as if it stopped or the radio failed). It records what the
-/// daemon sends the vehicle ([`Relay::passed`]); while `deaf`, it drops the daemon's
+/// daemon sends the vehicle ([`Relay::passed`], and the frames of message ids the dialect
+/// does not know, byte for byte, in [`Relay::unknown`]); while `deaf`, it drops the daemon's
 /// commands (`COMMAND_LONG`) only, as a vehicle that never hears them.
 pub struct Relay {
     /// Where the daemon sends (its `--fc udpout:` address).
@@ -259,6 +260,7 @@ pub struct Relay {
     pub cut: Arc<AtomicBool>,
     pub deaf: Arc<AtomicBool>,
     pub passed: Passed,
+    pub unknown: Arc<std::sync::Mutex<Vec<Vec<u8>>>>,
     front_sock: Arc<UdpSocket>,
     daemon: Arc<std::sync::Mutex<Option<SocketAddr>>>,
     task: tokio::task::JoinHandle<()>,
@@ -271,9 +273,10 @@ impl Relay {
         let cut = Arc::new(AtomicBool::new(false));
         let deaf = Arc::new(AtomicBool::new(false));
         let passed: Passed = Arc::default();
+        let unknown: Arc<std::sync::Mutex<Vec<Vec<u8>>>> = Arc::default();
         let daemon = Arc::new(std::sync::Mutex::new(None::<SocketAddr>));
         let (f, b, c, d) = (front.clone(), back.clone(), cut.clone(), daemon.clone());
-        let (deaf2, log) = (deaf.clone(), passed.clone());
+        let (deaf2, log, unknown2) = (deaf.clone(), passed.clone(), unknown.clone());
         let task = tokio::spawn(async move {
             let mut fb = vec![0u8; 65536];
             let mut bb = vec![0u8; 65536];
@@ -287,6 +290,9 @@ impl Relay {
                         }
                         let (frames, _) = leeway::link::frame::parse_datagram(&fb[..n], None);
                         let now = Instant::now();
+                        unknown2.lock().unwrap().extend(frames.iter().filter_map(|f| {
+                            matches!(f.content, Content::Unknown { .. }).then(|| f.raw.clone())
+                        }));
                         let msgs: Vec<_> = frames
                             .into_iter()
                             .filter_map(|f| match f.content {
@@ -317,6 +323,7 @@ impl Relay {
             cut,
             deaf,
             passed,
+            unknown,
             front_sock: front,
             daemon,
             task,

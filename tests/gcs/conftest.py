@@ -2,11 +2,16 @@
 $LEEWAY_SITL), the paper mission's policy and map document, and real flights: a
 `leeway-sitl` child and a `leeway fly` child on 127.0.0.1 ports chosen by the OS (port 0;
 the daemon names its bound ground port in its JSON start-up log line). Every wait is
-bounded; every child is killed at the end of its test."""
+bounded; every child is killed at the end of its test.
+
+Also the ground station's receive loop the pymavlink scripts share (`Station`: heartbeats
+while it waits, every message kept) and a MAVLink 1 ground station (`V1Link`)."""
+import collections
 import json
 import os
 import queue
 import re
+import socket
 import subprocess
 import sys
 import threading
@@ -168,6 +173,91 @@ def stop_child(c, timeout=10):
     except subprocess.TimeoutExpired:
         c.kill()
         c.wait(timeout=timeout)
+
+
+#: MAVLink ids: the vehicle's autopilot and the daemon (MAV_COMP_ID_ONBOARD_COMPUTER).
+VEHICLE = 1
+COMPANION = 191
+
+
+class Station:
+    """A ground station's receive loop on a pymavlink connection (or a `V1Link`): a
+    heartbeat (MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID) every 0.5 s while it waits, as
+    QGroundControl and MAVProxy send them, and every message seen kept in `seen` (frames
+    pymavlink could not decode, its BAD_DATA, in `bad`)."""
+
+    def __init__(self, conn):
+        self.conn = conn
+        self.last_hb = 0.0
+        self.seen = []
+        self.bad = []
+
+    def beat(self):
+        self.conn.mav.heartbeat_send(6, 8, 0, 0, 4)
+        self.last_hb = time.monotonic()
+
+    def wait(self, pred, secs):
+        """The first message satisfying pred within secs wall seconds; None after."""
+        deadline = time.monotonic() + secs
+        while time.monotonic() < deadline:
+            if time.monotonic() - self.last_hb > 0.5:
+                self.beat()
+            m = self.conn.recv_match(blocking=True, timeout=0.2)
+            if m is None:
+                continue
+            if m.get_type() == "BAD_DATA":
+                self.bad.append(m)
+                continue
+            self.seen.append(m)
+            if pred(m):
+                return m
+        return None
+
+    def hello(self, secs, components=(VEHICLE, COMPANION)):
+        """Heartbeats until those of `components` have all come; whether they did."""
+        got = set()
+        want = set(components)
+        self.wait(lambda m: m.get_type() == "HEARTBEAT" and got.add(m.get_srcComponent())
+                  or want <= got, secs)
+        return want <= got
+
+    def ours(self, mtype):
+        """A predicate: a message of type mtype from the daemon."""
+        return lambda m: m.get_type() == mtype and m.get_srcComponent() == COMPANION
+
+    def ack_of(self, command, secs):
+        return self.wait(lambda m: m.get_type() == "COMMAND_ACK" and m.command == command
+                         and m.get_srcComponent() == COMPANION, secs)
+
+
+class V1Link:
+    """A MAVLink 1 ground station on loopback UDP: pymavlink's MAVLink 1 codec (the
+    `pymavlink.dialects.v10` module mavutil loads when MAVLINK20 is unset) on a socket of its
+    own, whatever MAVLINK20 says for the other stations of the process. It sends MAVLink 1
+    only and never switches (mavutil would switch to 2 if the first byte it heard were a
+    MAVLink 2 frame's); what it reads keeps its bytes (`get_msgbuf()`), so a test can tell
+    the version each frame came in. Enough of a pymavlink connection for `Station`."""
+
+    def __init__(self, port, source):
+        from pymavlink.dialects.v10 import ardupilotmega as v1
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.connect(("127.0.0.1", port))
+        self.mav = v1.MAVLink(self, srcSystem=source[0], srcComponent=source[1])
+        self.mav.robust_parsing = True
+        self.pending = collections.deque()
+
+    def write(self, buf):
+        self.sock.send(buf)
+
+    def recv_match(self, blocking=True, timeout=0.2):
+        if not self.pending:
+            self.sock.settimeout(timeout)
+            try:
+                data = self.sock.recv(65536)
+            except socket.timeout:
+                return None
+            self.pending.extend(self.mav.parse_buffer(data) or [])
+        return self.pending.popleft() if self.pending else None
 
 
 DECISION = re.compile(

@@ -41,7 +41,8 @@ if os.environ.get("MAVLINK20") != "1":
 
 from pymavlink import mavutil  # noqa: E402
 
-from gcs_daemon import COMPANION, CheckFailed, check, heartbeat  # noqa: E402
+from conftest import Station  # noqa: E402  (the receive loop the scripts share)
+from gcs_daemon import COMPANION, CheckFailed, check  # noqa: E402
 
 mavlink = mavutil.mavlink
 VEHICLE = 1
@@ -49,50 +50,19 @@ QGC = (255, 190)
 MAVPROXY = (255, 230)
 
 
-class Station:
-    def __init__(self, port, source):
-        self.conn = mavutil.mavlink_connection(
-            "udpout:127.0.0.1:%d" % port, source_system=source[0], source_component=source[1]
-        )
-        self.source = source
-        self.last_hb = 0.0
-        self.seen = []
+def station(port, source):
+    """A ground station of its own (its own UDP port) with the shared receive loop."""
+    return Station(mavutil.mavlink_connection(
+        "udpout:127.0.0.1:%d" % port, source_system=source[0], source_component=source[1]))
 
-    def wait(self, pred, secs):
-        """The first message satisfying pred within secs wall seconds (heartbeats go out
-        meanwhile); every message seen is kept."""
-        deadline = time.monotonic() + secs
-        while time.monotonic() < deadline:
-            if time.monotonic() - self.last_hb > 0.5:
-                heartbeat(self.conn)
-                self.last_hb = time.monotonic()
-            m = self.conn.recv_match(blocking=True, timeout=0.2)
-            if m is None or m.get_type() == "BAD_DATA":
-                continue
-            self.seen.append(m)
-            if pred(m):
-                return m
-        return None
 
-    def hello(self, secs):
-        """Heartbeats until both the vehicle's and the daemon's have come."""
-        got = set()
-        self.wait(lambda m: m.get_type() == "HEARTBEAT" and got.add(m.get_srcComponent())
-                  or {VEHICLE, COMPANION} <= got, secs)
-        check({VEHICLE, COMPANION} <= got, "heartbeats of the vehicle and the daemon")
-
-    def ours(self, mtype):
-        """A predicate: a message of type mtype from the daemon."""
-        return lambda m: m.get_type() == mtype and m.get_srcComponent() == COMPANION
-
-    def ack_of(self, command, secs):
-        return self.wait(lambda m: m.get_type() == "COMMAND_ACK" and m.command == command
-                         and m.get_srcComponent() == COMPANION, secs)
+def hello(st, t):
+    check(st.hello(t), "heartbeats of the vehicle and the daemon")
 
 
 def push(port, t):
-    st = Station(port, QGC)
-    st.hello(t)
+    st = station(port, QGC)
+    hello(st, t)
     st.conn.mav.param_request_list_send(1, VEHICLE)
     names = set()
     st.wait(lambda m: m.get_type() == "PARAM_VALUE" and m.get_srcComponent() == COMPANION
@@ -103,8 +73,8 @@ def push(port, t):
 
 
 def ftp(port, t):
-    st = Station(port, MAVPROXY)
-    st.hello(t)
+    st = station(port, MAVPROXY)
+    hello(st, t)
     path = b"@PARAM/param.pck?withdefaults=1"
     seq = 41
     # MAVProxy's FTP_OP.pack: "<HBBBBBBI" seq, session, opcode, size, req_opcode,
@@ -125,8 +95,8 @@ def ftp(port, t):
 
 
 def commands(port, t):
-    st = Station(port, QGC)
-    st.hello(t)
+    st = station(port, QGC)
+    hello(st, t)
     st.conn.mav.command_long_send(1, COMPANION, 31337, 0, 0, 0, 0, 0, 0, 0, 0)
     a = st.ack_of(31337, t)
     check(a is not None and a.result == mavlink.MAV_RESULT_UNSUPPORTED,
@@ -145,8 +115,8 @@ def commands(port, t):
 
 
 def mission(port, t):
-    st = Station(port, MAVPROXY)
-    st.hello(t)
+    st = station(port, MAVPROXY)
+    hello(st, t)
     m_ack = lambda m: m.get_type() == "MISSION_ACK" and m.get_srcComponent() == COMPANION  # noqa: E731
     # MAVProxy's `wp clear` with target_component 191.
     st.conn.mav.mission_clear_all_send(1, COMPANION, mavlink.MAV_MISSION_TYPE_MISSION)
@@ -190,8 +160,8 @@ def mission(port, t):
 
 
 def time_sync(port, t):
-    st = Station(port, QGC)
-    st.hello(t)
+    st = station(port, QGC)
+    hello(st, t)
     st.conn.mav.ping_send(123456, 7, 0, 0)
     p = st.wait(lambda m: m.get_type() == "PING" and m.get_srcComponent() == COMPANION, t)
     check(p is not None and (p.seq, p.time_usec, p.target_system, p.target_component)
@@ -204,8 +174,8 @@ def time_sync(port, t):
 
 
 def start(port, t):
-    st = Station(port, QGC)
-    st.hello(t)
+    st = station(port, QGC)
+    hello(st, t)
     st.conn.mav.command_int_send(1, COMPANION, 0, mavlink.MAV_CMD_MISSION_START, 0, 0,
                                  0, 0, 0, 0, 0, 0, 0)
     a = st.ack_of(mavlink.MAV_CMD_MISSION_START, t)
