@@ -275,9 +275,11 @@ impl LinkCore {
     /// frame, once.
     pub fn encode_versions(&self, msg: &MavMessage, v1: bool) -> Versions {
         let header = self.next_header();
-        let v1 = (v1 && self.config.signing.is_none())
-            .then(|| frame::encode_v1(header, msg))
-            .flatten();
+        let v1 = if v1 && self.config.signing.is_none() {
+            frame::encode_v1(header, msg)
+        } else {
+            None
+        };
         Versions {
             v2: self.tapped(frame::encode(header, msg, self.config.signing.as_ref())),
             v1,
