@@ -372,7 +372,12 @@ fn head(all: &[u8], at: usize, resync: Resync) -> Result<Head, One> {
 }
 
 /// Whether the known id's checksum of the frame `h` at `at` is good.
-fn checksum_ok(all: &[u8], at: usize, h: &Head, crc: &mut dyn FnMut(usize, usize, u8) -> u16) -> bool {
+fn checksum_ok(
+    all: &[u8],
+    at: usize,
+    h: &Head,
+    crc: &mut dyn FnMut(usize, usize, u8) -> u16,
+) -> bool {
     let crc_end = at + h.header_len + h.payload_len;
     let got = u16::from_le_bytes([all[crc_end], all[crc_end + 1]]);
     got == crc(at + 1, crc_end, MavMessage::extra_crc(h.msg_id))
@@ -857,7 +862,10 @@ mod tests {
         assert_eq!(back.command, MavCmd::MAV_CMD_MISSION_START);
         assert_eq!((back.target_system, back.target_component), (0, 0));
         let hb1 = encode_v1(header(1), &hb()).unwrap();
-        assert_eq!(parse_datagram(&hb1, None).0[0].content, Content::Message(hb()));
+        assert_eq!(
+            parse_datagram(&hb1, None).0[0].content,
+            Content::Message(hb())
+        );
         let v2_only = MavMessage::SETUP_SIGNING(SETUP_SIGNING_DATA::default());
         assert!(encode_v1(header(1), &v2_only).is_none());
 
@@ -871,7 +879,12 @@ mod tests {
         let (f, c) = parse_datagram(&bytes, None);
         assert_eq!(c.frames, 1, "{c:?}");
         assert_eq!(f[0].version, MavlinkVersion::V1);
-        let Content::Undecodable { msg_id: 77, payload, .. } = &f[0].content else {
+        let Content::Undecodable {
+            msg_id: 77,
+            payload,
+            ..
+        } = &f[0].content
+        else {
             panic!("31337 should not decode: {:?}", f[0].content)
         };
         assert_eq!(crate::link::frame::command_long_id(&[0; 28]), 0);
@@ -883,7 +896,18 @@ mod tests {
     fn unknown_frame(msg_id: u32, payload: &[u8], seq: u8, signing: Option<&Signing>) -> Vec<u8> {
         let id = msg_id.to_le_bytes();
         let flags = if signing.is_some() { IFLAG_SIGNED } else { 0 };
-        let mut b = vec![STX_V2, payload.len() as u8, flags, 0, seq, 1, 1, id[0], id[1], id[2]];
+        let mut b = vec![
+            STX_V2,
+            payload.len() as u8,
+            flags,
+            0,
+            seq,
+            1,
+            1,
+            id[0],
+            id[1],
+            id[2],
+        ];
         b.extend(payload);
         b.extend([0xEF, 0xBE]);
         if let Some(s) = signing {
@@ -915,7 +939,10 @@ mod tests {
         d.extend(&good);
         let (f, c) = parse_datagram(&d, None);
         assert_eq!(f.len(), 2, "{c:?}");
-        assert_eq!((f[0].raw.as_slice(), f[1].raw.as_slice()), (&unknown[..], &good[..]));
+        assert_eq!(
+            (f[0].raw.as_slice(), f[1].raw.as_slice()),
+            (&unknown[..], &good[..])
+        );
 
         // Junk after it: no boundary, no frame (the good frame behind is still found).
         let mut d = unknown.clone();
@@ -926,14 +953,26 @@ mod tests {
         assert_eq!(f[0].raw, good);
 
         // A false start whose length would swallow a good frame: the good frame wins.
-        let mut d = vec![STX_V2, good.len() as u8 + 2, 0, 0, 1, 1, 1, 0xDE, 0xBC, 0x0A, 7];
+        let mut d = vec![
+            STX_V2,
+            good.len() as u8 + 2,
+            0,
+            0,
+            1,
+            1,
+            1,
+            0xDE,
+            0xBC,
+            0x0A,
+            7,
+        ];
         d.extend(&good);
         d.extend([0, 0, 0]);
         let (f, c) = parse_datagram(&d, None);
         assert_eq!((f.len(), c.unknown), (1, 0), "{c:?}");
         assert_eq!(f[0].raw, good);
 
-                // MAVLink 1 with an id the dialect leaves free is not framed without a checksum.
+        // MAVLink 1 with an id the dialect leaves free is not framed without a checksum.
         let free = (0u8..=255)
             .find(|&i| !is_known(u32::from(i)))
             .expect("a free MAVLink 1 id");
@@ -948,7 +987,10 @@ mod tests {
         assert_eq!(p.pending(), unknown.len());
         let (f, c) = p.push(&good, None);
         assert_eq!((f.len(), c.unknown), (2, 1), "{c:?}");
-        assert_eq!((f[0].raw.as_slice(), f[1].raw.as_slice()), (&unknown[..], &good[..]));
+        assert_eq!(
+            (f[0].raw.as_slice(), f[1].raw.as_slice()),
+            (&unknown[..], &good[..])
+        );
         assert!(p.finish(None).0.is_empty());
         // At a stream's end the end is the boundary, as at a datagram's.
         p.push(&unknown, None);

@@ -290,7 +290,8 @@ impl LinkCore {
     /// [`LinkCore::encode_versions`]).
     pub fn encode_raw_ack_versions(&self, ack: &RawCommandAck, v1: bool) -> Versions {
         let header = self.next_header();
-        let v1 = (v1 && self.config.signing.is_none()).then(|| frame::encode_raw_ack_v1(header, ack));
+        let v1 =
+            (v1 && self.config.signing.is_none()).then(|| frame::encode_raw_ack_v1(header, ack));
         Versions {
             v2: self.tapped(frame::encode_raw_ack(
                 header,

@@ -255,7 +255,11 @@ impl UdpLink {
     pub async fn broadcast_versions(&self, frames: &Versions) -> usize {
         let mut sent = 0;
         for (peer, version) in self.targets() {
-            if self.send_frame_to(peer, frames.for_peer(version)).await.is_ok() {
+            if self
+                .send_frame_to(peer, frames.for_peer(version))
+                .await
+                .is_ok()
+            {
                 sent += 1;
             }
         }
@@ -370,8 +374,12 @@ mod tests {
         let server = link_on_port0(1, None).await;
         let addr = server.local_addr().unwrap();
         let out: Address = format!("udpout:{addr}").parse().unwrap();
-        let old = UdpLink::open(&out, LinkConfig::new(255, 190)).await.unwrap();
-        let new = UdpLink::open(&out, LinkConfig::new(254, 190)).await.unwrap();
+        let old = UdpLink::open(&out, LinkConfig::new(255, 190))
+            .await
+            .unwrap();
+        let new = UdpLink::open(&out, LinkConfig::new(254, 190))
+            .await
+            .unwrap();
         let mut v1 = Vec::new();
         let header = MavHeader {
             system_id: 255,

@@ -56,7 +56,9 @@ async fn unknown_ids_v1_stations_and_unseen_targets_are_routed_by_the_rules() {
     };
     // A frame of id 703710 as a newer flight controller would send it (its checksum is
     // nobody's to check), and the vehicle's acks to the station and to system 42.
-    let mut unknown = vec![0xFD, 5, 0, 0, 77, 1, 1, 0xDE, 0xBC, 0x0A, 1, 2, 3, 4, 5, 0xEF, 0xBE];
+    let mut unknown = vec![
+        0xFD, 5, 0, 0, 77, 1, 1, 0xDE, 0xBC, 0x0A, 1, 2, 3, 4, 5, 0xEF, 0xBE,
+    ];
     let ack = |to: (u8, u8), seq| {
         let m = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
             command: MavCmd::MAV_CMD_DO_SET_SERVO,
@@ -99,7 +101,10 @@ async fn unknown_ids_v1_stations_and_unseen_targets_are_routed_by_the_rules() {
         .map(|i| u8::from_str_radix(&sent[2 * i..2 * i + 2], 16).unwrap())
         .collect();
     let reached = relay.unknown.lock().unwrap().clone();
-    assert!(reached.contains(&unknown), "{sent} not among {reached:02x?}");
+    assert!(
+        reached.contains(&unknown),
+        "{sent} not among {reached:02x?}"
+    );
     // Addressed to the unseen: nothing; to the seen vehicle: passed.
     let to = |m: &MavMessage, want: (u8, u8)| match m {
         MavMessage::COMMAND_LONG(c) => (c.target_system, c.target_component) == want,
@@ -108,10 +113,11 @@ async fn unknown_ids_v1_stations_and_unseen_targets_are_routed_by_the_rules() {
     };
     assert_eq!(relay.passed_since(since, |m| to(m, (1, 77))), 0);
     assert_eq!(relay.passed_since(since, |m| to(m, (42, 1))), 0);
-    let read = |m: &MavMessage| {
-        matches!(m, MavMessage::PARAM_REQUEST_READ(p) if (p.target_system, p.target_component) == (1, 1))
-    };
-    assert!(relay.passed_since(since, read) >= 1, "PARAM_REQUEST_READ to 1/1 not passed");
+    let read = |m: &MavMessage| matches!(m, MavMessage::PARAM_REQUEST_READ(p) if (p.target_system, p.target_component) == (1, 1));
+    assert!(
+        relay.passed_since(since, read) >= 1,
+        "PARAM_REQUEST_READ to 1/1 not passed"
+    );
     let summary = daemon.stop().await;
     assert_eq!(summary.dropped.own, 0, "{}", summary.dropped);
     let _ = sitl.stop().await;

@@ -168,11 +168,7 @@ impl Routes {
 
     /// Whether `m` goes on to the other link ([`routing::passes`]).
     fn onward(&self, m: &MavMessage, own_system: u8) -> bool {
-        routing::passes(
-            routing::target_of(m),
-            own_system,
-            &lock(&self.there),
-        )
+        routing::passes(routing::target_of(m), own_system, &lock(&self.there))
     }
 }
 
@@ -217,8 +213,7 @@ async fn flight_controller(rx: FcReceiver) -> Result<Infallible, LinkError> {
             // reaches the ground stations after the message itself. What is addressed to us
             // alone (the answers to our own requests) stays here, and what is addressed to a
             // station never seen goes nowhere.
-            if !gcs::fc_message_for_us_only(m, rx.system_id) && rx.routes.onward(m, rx.system_id)
-            {
+            if !gcs::fc_message_for_us_only(m, rx.system_id) && rx.routes.onward(m, rx.system_id) {
                 rx.forward.send(Out::Forward(f.header, m.clone()));
             }
             match m {
@@ -343,9 +338,7 @@ async fn ground_stations(rx: GcsReceiver) -> Result<Infallible, LinkError> {
                         rx.forward.send(Out::Forward(f.header, m.clone()));
                     }
                 }
-                Route::Forward if onward() => {
-                    rx.forward.send(Out::Forward(f.header, m.clone()))
-                }
+                Route::Forward if onward() => rx.forward.send(Out::Forward(f.header, m.clone())),
                 Route::Forward | Route::Dropped => {}
             }
         }
