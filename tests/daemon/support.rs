@@ -290,9 +290,12 @@ impl Relay {
                         }
                         let (frames, _) = leeway::link::frame::parse_datagram(&fb[..n], None);
                         let now = Instant::now();
-                        unknown2.lock().unwrap().extend(frames.iter().filter_map(|f| {
-                            matches!(f.content, Content::Unknown { .. }).then(|| f.raw.clone())
-                        }));
+                        unknown2.lock().unwrap().extend(
+                            frames
+                                .iter()
+                                .filter(|f| matches!(f.content, Content::Unknown { .. }))
+                                .map(|f| f.raw.clone()),
+                        );
                         let msgs: Vec<_> = frames
                             .into_iter()
                             .filter_map(|f| match f.content {
