@@ -42,7 +42,7 @@ if os.environ.get("MAVLINK20") != "1":
 from pymavlink import mavutil  # noqa: E402
 
 from conftest import Station  # noqa: E402  (the receive loop the scripts share)
-from gcs_daemon import COMPANION, CheckFailed, check  # noqa: E402
+from gcs_daemon import COMPANION, check, run_steps  # noqa: E402
 
 mavlink = mavutil.mavlink
 VEHICLE = 1
@@ -195,17 +195,9 @@ def main():
     ap.add_argument("--port", type=int, required=True)
     ap.add_argument("--timeout", type=float, default=10.0)
     args = ap.parse_args()
-    out = {"ok": False}
-    step = None
-    try:
-        for step, f in [("push", push), ("ftp", ftp), ("commands", commands),
-                        ("mission", mission), ("time", time_sync), ("start", start)]:
-            out.update(f(args.port, args.timeout))
-        out["ok"] = True
-    except CheckFailed as e:
-        out["failed"] = "%s: %s" % (step, e)
-    print(json.dumps(out))
-    sys.exit(0 if out["ok"] else 1)
+    run_steps([(name, lambda f=f: f(args.port, args.timeout)) for name, f in
+               [("push", push), ("ftp", ftp), ("commands", commands), ("mission", mission),
+                ("time", time_sync), ("start", start)]])
 
 
 if __name__ == "__main__":

@@ -37,6 +37,22 @@ def check(cond, what):
         raise CheckFailed(what)
 
 
+def run_steps(steps):
+    """Run the named steps in order (each a function of no arguments returning a dict for
+    the output), print the one JSON line a script reports and exit: 0 when every check
+    passed, 1 with the failed step and check named."""
+    out = {"ok": False}
+    step = None
+    try:
+        for step, f in steps:
+            out.update(f())
+        out["ok"] = True
+    except CheckFailed as e:
+        out["failed"] = "%s: %s" % (step, e)
+    print(json.dumps(out))
+    sys.exit(0 if out["ok"] else 1)
+
+
 def connect(port, key=None):
     conn = mavutil.mavlink_connection(
         "udpout:127.0.0.1:%d" % port, source_system=255, source_component=190

@@ -36,7 +36,7 @@ if os.environ.get("MAVLINK20") != "1":
 from pymavlink import mavutil  # noqa: E402
 
 from conftest import COMPANION, Station, V1Link  # noqa: E402
-from gcs_daemon import CheckFailed, check  # noqa: E402
+from gcs_daemon import check, run_steps  # noqa: E402
 
 mavlink = mavutil.mavlink
 QGC = (255, 190)
@@ -111,18 +111,10 @@ def main():
     ap.add_argument("--from-vehicle", required=True)
     ap.add_argument("--timeout", type=float, default=10.0)
     args = ap.parse_args()
-    out = {"ok": False}
-    step = None
     st = Station(mavutil.mavlink_connection(
         "udpout:127.0.0.1:%d" % args.port, source_system=QGC[0], source_component=QGC[1]))
-    try:
-        for step, f in [("unknown", unknown), ("v1", v1), ("unseen", unseen)]:
-            out.update(f(st, args))
-        out["ok"] = True
-    except CheckFailed as e:
-        out["failed"] = "%s: %s" % (step, e)
-    print(json.dumps(out))
-    sys.exit(0 if out["ok"] else 1)
+    run_steps([(name, lambda f=f: f(st, args)) for name, f in
+               [("unknown", unknown), ("v1", v1), ("unseen", unseen)]])
 
 
 if __name__ == "__main__":
