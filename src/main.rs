@@ -15,7 +15,6 @@ use leeway::mission::{self, Mission, MissionError};
 use leeway::plot::{self, PlotError};
 use leeway::policy::{self, Probe};
 use leeway::wind::gridded::PlanningWind;
-use leeway::wind::{WindRule, WindRuleError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -34,26 +33,14 @@ struct Cli {
 #[derive(clap::Args, Clone)]
 struct WindArg {
     /// Designate this wind instead of the mission's, e.g. `uniform:0.2` or `terrain:0.4:90`
-    /// (KIND:SPEED[:TOWARDS_DEG], direction the air moves towards, degrees from north);
-    /// `plan` also takes `field:FILE`, a VTK wind field (a CFD run) sampled as it is.
+    /// (KIND:SPEED[:TOWARDS_DEG], direction the air moves towards, degrees from north), or
+    /// `field:FILE`, a VTK wind field (a CFD run) sampled as it is.
     #[arg(long)]
     wind: Option<String>,
 }
 
 impl WindArg {
-    /// A designation rule; `field:FILE` is refused by name (only `plan` reads one).
-    fn rule(&self) -> anyhow::Result<Option<WindRule>> {
-        match self.planning()? {
-            None => Ok(None),
-            Some(PlanningWind::Rule(r)) => Ok(Some(r)),
-            Some(PlanningWind::Field(_)) => {
-                let w = self.wind.clone().unwrap_or_default();
-                Err(WindRuleError::FieldNotHere(w.clone())).with_context(|| format!("--wind {w:?}"))
-            }
-        }
-    }
-
-    /// A designation rule or a wind field file (`leeway plan`).
+    /// A designation rule or a wind field file.
     fn planning(&self) -> anyhow::Result<Option<PlanningWind>> {
         self.wind
             .as_deref()
@@ -413,14 +400,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             heights,
             max_memory,
         } => {
-            let rule = wind.rule()?;
+            let wind = wind.planning()?;
             let m = mission::load_within(&mission, max_memory)?;
             let settings = SolverSettings::new(m.rewards.epsilon);
-            let budget = cli::check::budget(&m, &mission, rule.as_ref(), &settings, max_memory)?;
+            let budget = cli::check::budget(&m, &mission, wind.as_ref(), &settings, max_memory)?;
             match heights {
                 Some(points) => print!("{}", cli::heights::heights(&m.terrain, &points)?),
                 None => {
-                    print!("{}", cli::check::summary(&m, &mission, rule.as_ref()));
+                    print!("{}", cli::check::summary(&m, &mission, wind.as_ref()));
                     print!("budget\n{}", budget.table(max_memory));
                 }
             }
@@ -447,26 +434,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 max_sweeps,
                 scheme,
             };
-            let planned = match planning {
-                Some(PlanningWind::Field(file)) => {
-                    // A given per-cell field costs the planner what a uniform wind does (no
-                    // rule's samples or mesh); the field is checked to cover the area first.
-                    let per_cell = WindRule::Uniform {
-                        speed: 0.0,
-                        towards_deg: 0.0,
-                    };
-                    cli::check::budget(&m, &mission, Some(&per_cell), &settings, max_memory)?;
-                    plan_field(&m, &file, settings, &output)
-                }
-                Some(PlanningWind::Rule(rule)) => {
-                    cli::check::budget(&m, &mission, Some(&rule), &settings, max_memory)?;
-                    plan(&m, Some(&rule), scheme, max_sweeps, &output)
-                }
-                None => {
-                    cli::check::budget(&m, &mission, None, &settings, max_memory)?;
-                    plan(&m, None, scheme, max_sweeps, &output)
-                }
-            };
+            cli::check::budget(&m, &mission, planning.as_ref(), &settings, max_memory)?;
+            let planned = plan(&m, planning.as_ref(), scheme, max_sweeps, &output);
             planned.with_context(|| format!("planning {}", mission.display()))?;
             Ok(())
         }
@@ -536,13 +505,25 @@ fn mdp_command(command: MdpCommand) -> anyhow::Result<()> {
         action,
         wind,
     } = command;
-    let rule = wind.rule()?;
+    let wind = wind.planning()?;
     let m = mission::load(&mission)?;
-    let tables = MissionTables::new(&m, rule.as_ref())?;
-    let problem = Problem::from_mission(&m, &tables)?;
-    let cell = cli::inspect::parse_state(&state, &problem.grid)?;
     let action = cli::inspect::parse_action(&action)?;
-    print!("{}", cli::inspect::inspect(&problem, cell, action)?);
+    let own = m.planning_wind();
+    match wind.as_ref().unwrap_or(&own) {
+        PlanningWind::Rule(rule) => {
+            let tables = MissionTables::new(&m, Some(rule))?;
+            let problem = Problem::from_mission(&m, &tables)?;
+            let cell = cli::inspect::parse_state(&state, &problem.grid)?;
+            print!("{}", cli::inspect::inspect(&problem, cell, action)?);
+        }
+        PlanningWind::Field(file) => {
+            let cells = cli::plan::read_field_wind(file, &m)?;
+            let blocked = m.obstacle_cells();
+            let problem = cli::plan::field_problem(&m, &cells, &blocked)?;
+            let cell = cli::inspect::parse_state(&state, &problem.grid)?;
+            print!("{}", cli::inspect::inspect(&problem, cell, action)?);
+        }
+    }
     Ok(())
 }
 
@@ -554,9 +535,9 @@ fn plot_command(figure: PlotCommand) -> anyhow::Result<()> {
             wind,
             output,
         } => {
-            let rule = wind.rule()?;
+            let wind = wind.planning()?;
             let m = mission::load(&mission)?;
-            plot_wind(&m, rule.as_ref(), &output)
+            plot_wind(&m, wind.as_ref(), &output)
                 .with_context(|| format!("plotting the wind of {}", mission.display()))
         }
         PlotCommand::Policy {
@@ -601,10 +582,11 @@ fn start_probes(m: &Mission) -> Vec<Probe> {
         .collect()
 }
 
-/// Plan `m` under `rule`, write the policy, print the report and the start values.
+/// Plan `m` under `wind` (its own planning wind when `None`: its rule or its field file),
+/// write the policy, print the report and the start values.
 fn plan(
     m: &Mission,
-    rule: Option<&WindRule>,
+    wind: Option<&PlanningWind>,
     scheme: Scheme,
     max_sweeps: u32,
     output: &Path,
@@ -614,36 +596,26 @@ fn plan(
         max_sweeps,
         scheme,
     };
-    let (p, report) =
-        cli::plan::plan_mission(m, rule, settings, output, cli::plan::Progress::Auto)?;
+    let own = m.planning_wind();
+    let (p, report) = cli::plan::plan_wind(
+        m,
+        wind.unwrap_or(&own),
+        settings,
+        output,
+        cli::plan::Progress::Auto,
+    )?;
     println!("wrote {}", output.display());
     println!("{report}");
     print!("{}", policy::info(&p, &start_probes(m)));
     Ok(p)
 }
 
-/// `leeway plan --wind field:FILE`: the field sampled at cruise height in every cell, then
-/// planned as [`plan`] does.
-fn plan_field(
-    m: &Mission,
-    file: &Path,
-    settings: SolverSettings,
-    output: &Path,
-) -> anyhow::Result<policy::Policy> {
-    let wind = cli::plan::read_field_wind(file, m)?;
-    let (p, report) =
-        cli::plan::plan_mission_with_field(m, &wind, settings, output, cli::plan::Progress::Auto)?;
-    println!("wrote {}", output.display());
-    println!("{report}");
-    print!("{}", policy::info(&p, &start_probes(m)));
-    Ok(p)
-}
-
-fn plot_wind(m: &Mission, rule: Option<&WindRule>, output: &Path) -> anyhow::Result<()> {
-    let rule = rule.unwrap_or(&m.wind);
-    let field = m.designated_wind(Some(rule))?;
+fn plot_wind(m: &Mission, wind: Option<&PlanningWind>, output: &Path) -> anyhow::Result<()> {
+    let own = m.planning_wind();
+    let wind = wind.unwrap_or(&own);
+    let field = cli::plan::planning_cells(m, wind)?;
     let title = format!(
-        "{}: designated wind {rule}, {} of {} cells calm",
+        "{}: designated wind {wind}, {} of {} cells calm",
         m.name,
         field.calm_cells(),
         m.grid.xy_len()
@@ -667,8 +639,9 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
         );
     }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let policy_path = out.join(format!("{}-{}.policy", m.name, m.wind.slug()));
-    let p = match cli::plan::cached(&policy_path, &m, &m.wind) {
+    let own = m.planning_wind();
+    let policy_path = out.join(format!("{}-{}.policy", m.name, own.slug()));
+    let p = match cli::plan::cached(&policy_path, &m, &own) {
         Some(p) => {
             println!("using the cached policy {}", policy_path.display());
             print!("{}", policy::info(&p, &start_probes(&m)));
@@ -749,7 +722,7 @@ fn print_chain(e: &anyhow::Error) {
 fn exit_code(e: &anyhow::Error) -> u8 {
     let bad_input = e.chain().any(|c| {
         c.downcast_ref::<MissionError>().is_some()
-            || c.downcast_ref::<WindRuleError>().is_some()
+            || c.downcast_ref::<leeway::wind::WindRuleError>().is_some()
             || c.downcast_ref::<leeway::wind::FlowError>().is_some()
             || matches!(
                 c.downcast_ref::<cli::plan::PlanError>(),

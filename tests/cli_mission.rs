@@ -49,6 +49,51 @@ fn check_prints_the_summary_of_the_paper_mission() {
     assert!(text(&out.stdout).contains("uniform:0.2:0: 0 of 400 cells calm"));
 }
 
+/// `field:FILE` goes where a rule goes: `check` reads the CFD run at cruise height (its
+/// fastest wind and sinking air on the wind line) and `plot wind` draws it; a file that does
+/// not exist is named, with exit 2 from `plot`.
+#[test]
+fn check_and_plot_wind_take_a_field_file() {
+    let cfd = shipped("paper-hills-cfd.vtk");
+    let out = leeway(&["check", &shipped("paper-hills.toml"), "--wind", &format!("field:{cfd}")]);
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", text(&out.stderr));
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("wind "))
+        .expect("a wind line");
+    assert!(
+        line.contains(&format!("field:{cfd}: "))
+            && line.contains("cells calm; fastest")
+            && line.contains("air sinks in"),
+        "{line}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("cfd.png");
+    let out = leeway(&[
+        "plot",
+        "wind",
+        &shipped("paper-hills.toml"),
+        "--wind",
+        &format!("field:{cfd}"),
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(png.metadata().unwrap().len() > 1000);
+    let out = leeway(&[
+        "plot",
+        "wind",
+        &shipped("paper-hills.toml"),
+        "--wind",
+        "field:/no/such.vtk",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("/no/such.vtk"), "{}", text(&out.stderr));
+}
+
 #[test]
 fn check_of_the_raster_mission() {
     let out = leeway(&["check", &shipped("ridge.toml")]);

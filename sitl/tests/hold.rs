@@ -38,6 +38,7 @@ fn flat() -> Mission {
             speed: 0.0,
             towards_deg: 0.0,
         },
+        wind_field: None,
         flow_ground: Default::default(),
         destination: [900.0, 0.0],
         starts: vec![],

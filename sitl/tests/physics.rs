@@ -32,6 +32,7 @@ fn mission(hills: Vec<Hill>, slope_x: f64) -> Mission {
             speed: 0.0,
             towards_deg: 0.0,
         },
+        wind_field: None,
         flow_ground: Default::default(),
         destination: [-95.0, -5.0],
         starts: vec![],

@@ -4,19 +4,34 @@ use crate::mdp::SolverSettings;
 use crate::mission::budget::{Budget, Plan};
 use crate::mission::{self, Mission, MissionError};
 use crate::terrain::{HeightMap, Terrain};
+use crate::wind::gridded::PlanningWind;
 use crate::wind::WindRule;
 use std::path::Path;
 
-/// The resource budget of planning `m` (read from `path`) under `rule` with `settings`
+/// The resource budget of planning `m` (read from `path`) under `wind` with `settings`
 /// ([`crate::mission::budget`]), or the refusal when it needs more than `max_memory` bytes
 /// or more steps than a plan may take: `check` prints the one, `plan` runs only after it.
+/// A field file costs the planner what a uniform wind does (a given per-cell wind: no rule's
+/// samples or mesh).
 pub fn budget(
     m: &Mission,
     path: &Path,
-    rule: Option<&WindRule>,
+    wind: Option<&PlanningWind>,
     settings: &SolverSettings,
     max_memory: u64,
 ) -> Result<Budget, MissionError> {
+    let per_cell = WindRule::Uniform {
+        speed: 0.0,
+        towards_deg: 0.0,
+    };
+    let rule = match wind.map(|w| w.rule()) {
+        None => match m.planning_wind() {
+            PlanningWind::Rule(_) => None,
+            PlanningWind::Field(_) => Some(&per_cell),
+        },
+        Some(Some(rule)) => Some(rule),
+        Some(None) => Some(&per_cell),
+    };
     let b = Budget::of_mission(m, rule, settings);
     b.check(max_memory, Some(&Plan::of(m, rule, settings)))
         .map_err(|r| MissionError::Budget {
@@ -27,7 +42,7 @@ pub fn budget(
 }
 
 /// The one-screen summary `leeway check` prints.
-pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
+pub fn summary(m: &Mission, path: &Path, wind: Option<&PlanningWind>) -> String {
     use std::fmt::Write;
     let g = &m.grid;
     let v = &m.vehicle;
@@ -88,19 +103,20 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&WindRule>) -> String {
         }
     };
     let _ = writeln!(s, "terrain      {terrain}");
-    let rule = wind.unwrap_or(&m.wind);
-    match m.designated_wind(Some(rule)) {
+    let own = m.planning_wind();
+    let wind = wind.unwrap_or(&own);
+    match super::plan::planning_cells(m, wind) {
         Ok(field) => {
             let _ = writeln!(
                 s,
-                "wind         {rule}: {} of {} cells calm{}",
+                "wind         {wind}: {} of {} cells calm{}",
                 field.calm_cells(),
                 g.xy_len(),
-                sinking(rule, &field)
+                sinking(&field)
             );
         }
         Err(e) => {
-            let _ = writeln!(s, "wind         {rule}: {e}");
+            let _ = writeln!(s, "wind         {wind}: {e}");
         }
     }
     let datum = if m.site.is_some() { " AMSL" } else { "" };
@@ -222,9 +238,10 @@ fn plane(base: f64, sx: f64, x0: f64, sy: f64, y0: f64) -> String {
     }
 }
 
-/// For a flow wind, its strongest sinking air at cruise height and how many cells sink.
-fn sinking(rule: &WindRule, field: &crate::wind::CellWind) -> String {
-    if !matches!(rule, WindRule::Flow { .. }) {
+/// For a wind with a vertical part (`flow`, `field`), its fastest horizontal wind at cruise
+/// height, its strongest sinking air and how many cells sink.
+fn sinking(field: &crate::wind::CellWind) -> String {
+    if field.vertical().iter().all(|w| *w == 0.0) {
         return String::new();
     }
     let w = field.vertical();

@@ -78,7 +78,7 @@ pub fn map_document(mission: &Mission, policy: &Policy) -> Value {
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect();
-    json!({
+    let mut doc = json!({
         "format": "leeway-map",
         "version": 1,
         "mission": mission.name,
@@ -101,7 +101,13 @@ pub fn map_document(mission: &Mission, policy: &Policy) -> Value {
             "z": z,
         },
         "displacement": {"actions": ACTIONS, "dxy": dxy},
-    })
+    });
+    // The vertical wind of a `flow` or `field` plan (m/s, up, per x-y cell as `wind`), which
+    // the climb check reads; the paper's rules have none and their documents no such key.
+    if !policy.vertical.is_empty() {
+        doc["vertical"] = policy.vertical.iter().map(|w| mm(*w)).collect::<Vec<_>>().into();
+    }
+    doc
 }
 
 #[cfg(test)]
@@ -119,6 +125,12 @@ mod tests {
         assert_eq!(doc["format"], "leeway-map");
         assert_eq!(doc["grid"]["x"]["n"], g.x.n);
         assert_eq!(doc["wind"].as_array().unwrap().len(), g.xy_len());
+        assert!(doc.get("vertical").is_none(), "a horizontal plan has no vertical key");
+        let mut sinking = p.clone();
+        sinking.vertical = (0..g.xy_len()).map(|k| -0.001 * k as f64).collect();
+        let w = map_document(&m, &sinking)["vertical"].clone();
+        assert_eq!(w.as_array().unwrap().len(), g.xy_len());
+        assert_eq!(w[3], -0.003);
         assert_eq!(
             doc["terrain"]["z"].as_array().unwrap().len(),
             LATTICE * LATTICE

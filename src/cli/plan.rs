@@ -6,6 +6,7 @@
 use crate::mdp::solve::{SolverSettings, Termination, ValueIteration};
 use crate::mdp::{Model, Problem};
 use crate::policy::{self, Policy, PolicyError};
+use crate::wind::gridded::PlanningWind;
 use crate::wind::WindRule;
 use std::io::IsTerminal;
 use std::path::Path;
@@ -37,17 +38,47 @@ pub enum PlanError {
 /// The mission digest leaves out what only the flow rule reads (the roughness, the reference
 /// and cruise heights), so a `flow` policy is reused only when its wind, the vertical part
 /// included, is the one the mission designates now (one flow solve, well under a second for
-/// the shipped missions): a version-2 flow policy, which lost its `w`, is planned again.
-pub fn cached(path: &Path, mission: &crate::mission::Mission, wind: &WindRule) -> Option<Policy> {
-    policy::load(path, Some(&mission.canonical_digest()))
-        .ok()
-        .filter(|p| p.meta.wind_rule == Some(*wind))
-        .filter(|p| match wind {
-            WindRule::Flow { .. } => mission.designated_wind(Some(wind)).is_ok_and(|f| {
-                f.cells() == p.wind.as_slice() && f.vertical() == p.vertical.as_slice()
-            }),
-            WindRule::Uniform { .. } | WindRule::Terrain { .. } => true,
-        })
+/// the shipped missions): a version-2 flow policy, which lost its `w`, is planned again. A
+/// field policy (no rule recorded) is reused when it holds the field's wind as the file gives
+/// it now, `w` included.
+pub fn cached(
+    path: &Path,
+    mission: &crate::mission::Mission,
+    wind: &PlanningWind,
+) -> Option<Policy> {
+    let same_cells = |f: crate::wind::CellWind, p: &Policy| {
+        f.cells() == p.wind.as_slice() && f.vertical() == p.vertical.as_slice()
+    };
+    let p = policy::load(path, Some(&mission.canonical_digest())).ok()?;
+    let reusable = match wind {
+        PlanningWind::Rule(rule) => {
+            p.meta.wind_rule == Some(*rule)
+                && match rule {
+                    WindRule::Flow { .. } => mission
+                        .designated_wind(Some(rule))
+                        .is_ok_and(|f| same_cells(f, &p)),
+                    WindRule::Uniform { .. } | WindRule::Terrain { .. } => true,
+                }
+        }
+        PlanningWind::Field(file) => {
+            p.meta.wind_rule.is_none()
+                && read_field_wind(file, mission).is_ok_and(|f| same_cells(f, &p))
+        }
+    };
+    reusable.then_some(p)
+}
+
+/// The per-cell planning wind of `wind` over `mission`: a rule designated
+/// ([`crate::mission::Mission::designated_wind`]) or a field file read and sampled
+/// ([`read_field_wind`]).
+pub fn planning_cells(
+    mission: &crate::mission::Mission,
+    wind: &PlanningWind,
+) -> Result<crate::wind::CellWind, PlanError> {
+    match wind {
+        PlanningWind::Rule(rule) => Ok(mission.designated_wind(Some(rule))?),
+        PlanningWind::Field(file) => read_field_wind(file, mission),
+    }
 }
 
 /// How `plan` reports progress.
@@ -167,9 +198,9 @@ pub fn run(
     Ok((policy, report))
 }
 
-/// Plan a mission under `rule` (its own wind when `None`) with `settings` and write the policy
-/// to `output`: the mission → tables → problem → [`run`] glue that `leeway plan`, the demo and
-/// the tests share.
+/// Plan a mission under `rule` (its own planning wind when `None`: its rule, or the field
+/// file of `[wind] rule = "field"`) with `settings` and write the policy to `output`: the
+/// mission → tables → problem → [`run`] glue that `leeway plan`, the demo and the tests share.
 pub fn plan_mission(
     mission: &crate::mission::Mission,
     rule: Option<&WindRule>,
@@ -177,7 +208,41 @@ pub fn plan_mission(
     output: &Path,
     progress: Progress,
 ) -> Result<(Policy, PlanReport), PlanError> {
-    let tables = crate::mdp::MissionTables::new(mission, rule)?;
+    match rule {
+        Some(rule) => plan_mission_with_rule(mission, rule, settings, output, progress),
+        None => plan_wind(mission, &mission.planning_wind(), settings, output, progress),
+    }
+}
+
+/// [`plan_mission`] under a planning wind, a rule or a field file (`leeway eval --winds`).
+pub fn plan_wind(
+    mission: &crate::mission::Mission,
+    wind: &PlanningWind,
+    settings: SolverSettings,
+    output: &Path,
+    progress: Progress,
+) -> Result<(Policy, PlanReport), PlanError> {
+    match wind {
+        PlanningWind::Rule(rule) => {
+            plan_mission_with_rule(mission, rule, settings, output, progress)
+        }
+        PlanningWind::Field(file) => {
+            let cells = read_field_wind(file, mission)?;
+            plan_mission_with_field(mission, &cells, settings, output, progress)
+        }
+    }
+}
+
+/// [`plan_mission`] under a designation rule: the policy records it (a replan after the wind
+/// learning re-designates it with the measured free stream).
+pub fn plan_mission_with_rule(
+    mission: &crate::mission::Mission,
+    rule: &WindRule,
+    settings: SolverSettings,
+    output: &Path,
+    progress: Progress,
+) -> Result<(Policy, PlanReport), PlanError> {
+    let tables = crate::mdp::MissionTables::new(mission, Some(rule))?;
     let problem = Problem::from_mission(mission, &tables)?;
     run(
         &problem,
@@ -217,16 +282,7 @@ pub fn plan_mission_with_field(
     progress: Progress,
 ) -> Result<(Policy, PlanReport), PlanError> {
     let blocked = mission.obstacle_cells();
-    let problem = Problem::new(
-        mission.grid,
-        mission.vehicle,
-        mission.rewards,
-        &mission.terrain,
-        wind.cells(),
-        mission.goal_cell(),
-        &blocked,
-    )?
-    .with_vertical_wind(wind.vertical())?;
+    let problem = field_problem(mission, wind, &blocked)?;
     run(
         &problem,
         mission.canonical_digest(),
@@ -235,6 +291,25 @@ pub fn plan_mission_with_field(
         output,
         progress,
     )
+}
+
+/// The decision problem of `mission` under a given per-cell wind (a field file), its
+/// vertical part included, with the obstacle cells `blocked`.
+pub fn field_problem<'a>(
+    mission: &'a crate::mission::Mission,
+    wind: &'a crate::wind::CellWind,
+    blocked: &'a [bool],
+) -> Result<Problem<'a>, crate::mdp::ProblemError> {
+    Problem::new(
+        mission.grid,
+        mission.vehicle,
+        mission.rewards,
+        &mission.terrain,
+        wind.cells(),
+        mission.goal_cell(),
+        blocked,
+    )?
+    .with_vertical_wind(wind.vertical())
 }
 
 #[cfg(test)]
@@ -255,6 +330,7 @@ mod tests {
         let settings = SolverSettings::new(m.rewards.epsilon);
         let (p, _) = plan_mission(&m, Some(&rule), settings, &path, Progress::Log).unwrap();
         assert!(!p.vertical.is_empty());
+        let rule = PlanningWind::Rule(rule);
         assert_eq!(cached(&path, &m, &rule), Some(p.clone()));
         let mut level = p;
         level.vertical.clear();
@@ -280,6 +356,10 @@ mod tests {
         assert_eq!(back.wind, wind.cells());
         assert_eq!(back.vertical, wind.vertical());
         assert!(back.values.iter().any(|v| *v > 0.0));
+        // The eval's cache reuses it for the same file, not for a rule.
+        let field = PlanningWind::Field(cfd.to_path_buf());
+        assert_eq!(cached(&out, &m, &field), Some(back));
+        assert_eq!(cached(&out, &m, &PlanningWind::Rule(m.wind)), None);
         let mw = crate::mission::load(Path::new("mission/maunga-whau.toml")).unwrap();
         let e = read_field_wind(cfd, &mw).unwrap_err().to_string();
         assert!(

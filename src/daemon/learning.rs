@@ -53,6 +53,10 @@ pub const PIN_NO_REPLAN: &str = "wind pin: no replan, max_replans made";
 /// Learning over the plan being flown.
 pub struct Learning {
     inner: WindLearning,
+    /// Whether a learned free stream may replan: not over a policy of a given field (a CFD
+    /// run, no rule recorded), which a replan keeps as it is (`crate::replan`); its estimate
+    /// is still made and reported.
+    replans: bool,
     /// The pin in force (its replan asked for); `None`: not pinned.
     pinned: Option<FreeStream>,
 }
@@ -70,7 +74,8 @@ pub fn plan_pin(mission: &Mission, policy: &Policy) -> WindPin {
 
 impl Learning {
     /// Learning over `policy`'s plan (its wind rule, else the mission's) over `mission`'s grid
-    /// and terrain; `enabled` false keeps the estimate (and its values) but asks no replan.
+    /// and terrain; `enabled` false keeps the estimate (and its values) but asks no replan,
+    /// and so does a policy of a given field (no rule).
     pub fn new(mission: &Mission, policy: &Policy, enabled: bool) -> Self {
         let rule = policy.meta.wind_rule.unwrap_or(mission.wind);
         let mut inner = WindLearning::new(
@@ -79,15 +84,17 @@ impl Learning {
             &mission.grid,
             &mission.terrain,
         );
-        inner.enabled = enabled;
+        let replans = policy.meta.wind_rule.is_some();
+        inner.enabled = enabled && replans;
         Learning {
             inner,
+            replans,
             pinned: None,
         }
     }
 
     pub fn set_enabled(&mut self, enabled: bool) {
-        self.inner.enabled = enabled;
+        self.inner.enabled = enabled && self.replans;
     }
 
     pub fn estimate(&self) -> Option<WindEstimate> {
@@ -320,6 +327,26 @@ mod tests {
             let says = l.on_state(plan, tun, &st, Some(WindSource::WindCov), true);
             (!says.is_empty()).then(|| (t, texts(&says)))
         })
+    }
+
+    /// A policy of a given field (no rule: `field:FILE`) keeps its field: the learned wind is
+    /// estimated and reported, but no replan is asked, even with learning switched on.
+    #[test]
+    fn a_field_policy_learns_the_wind_but_asks_no_replan() {
+        let (m, mut p) = paper_with(WindRule::Uniform {
+            speed: 0.2,
+            towards_deg: 0.0,
+        });
+        p.meta.wind_rule = None;
+        let mut l = Learning::new(&m, &p, true);
+        l.set_enabled(true);
+        for i in 0..2000 {
+            let st = at(f64::from(i) * 0.5, [0.0, 0.6]);
+            assert_eq!(l.observe(&st, Some(WindSource::Wind), true, true), None);
+        }
+        let e = l.estimate().expect("the wind is still learned");
+        assert!((e.speed() - 0.6).abs() < 0.05, "{e:?}");
+        assert_eq!(l.values(1).len(), 3);
     }
 
     #[test]

@@ -21,7 +21,7 @@
 //! per variant.
 
 use crate::pilot::decision::Rule;
-use crate::wind::WindRule;
+use crate::wind::gridded::PlanningWind;
 
 /// One vehicle of a sensitivity study: a label and the `KEY=VALUE` overrides of the base
 /// vehicle (none: the base vehicle itself).
@@ -77,8 +77,8 @@ impl std::str::FromStr for Variant {
 pub struct Matrix {
     /// Start names (as in the mission).
     pub starts: Vec<String>,
-    /// Planning winds, one policy each.
-    pub winds: Vec<WindRule>,
+    /// Planning winds (rules or field files), one policy each.
+    pub winds: Vec<PlanningWind>,
     pub rules: Vec<Rule>,
     /// Learning modes flown: `false` the policy as planned, `true` learning the wind.
     pub learning: Vec<bool>,

@@ -41,7 +41,7 @@ pub fn check(
     let grid = c.grid(&raw)?;
     let vehicle = c.vehicle(&raw)?;
     let site = raw.site.as_ref().map(|s| c.site(s)).transpose()?;
-    let wind = c.wind(&raw)?;
+    let (wind, wind_field) = c.wind(&raw)?;
     let flow_ground = c.flow_ground(&raw)?;
     let obstacles = raw
         .obstacles
@@ -123,6 +123,7 @@ pub fn check(
         vehicle,
         terrain,
         wind,
+        wind_field,
         flow_ground,
         destination,
         starts,
@@ -569,7 +570,10 @@ impl Checker<'_> {
         }
     }
 
-    fn wind(&self, raw: &RawMission) -> Result<WindRule, MissionError> {
+    /// `[wind]`: the rule, and for `rule = "field"` the field file (`file`, relative to the
+    /// mission file), whose free stream `speed` and `towards_deg` then give as a uniform rule
+    /// (what reads a free stream of the plan: the wind pin's start values, the wind learning).
+    fn wind(&self, raw: &RawMission) -> Result<(WindRule, Option<PathBuf>), MissionError> {
         let w = &raw.wind;
         let speed = w.speed;
         if !(speed.is_finite() && speed >= 0.0) {
@@ -580,16 +584,40 @@ impl Checker<'_> {
             ));
         }
         let towards_deg = self.finite("wind.towards_deg", w.towards_deg)?;
-        match w.rule.as_str() {
-            "uniform" => Ok(WindRule::Uniform { speed, towards_deg }),
-            "terrain" => Ok(WindRule::Terrain { speed, towards_deg }),
-            "flow" => Ok(WindRule::Flow { speed, towards_deg }),
-            other => Err(self.invalid(
-                "wind.rule",
-                format!("is \"{other}\""),
-                "\"uniform\", \"terrain\" or \"flow\"",
-            )),
-        }
+        let rule = match w.rule.as_str() {
+            "uniform" | "field" => WindRule::Uniform { speed, towards_deg },
+            "terrain" => WindRule::Terrain { speed, towards_deg },
+            "flow" => WindRule::Flow { speed, towards_deg },
+            other => {
+                return Err(self.invalid(
+                    "wind.rule",
+                    format!("is \"{other}\""),
+                    "\"uniform\", \"terrain\", \"flow\" or \"field\"",
+                ))
+            }
+        };
+        let file = match (w.rule.as_str(), &w.file) {
+            ("field", None) => {
+                return Err(self.invalid(
+                    "wind.rule",
+                    "is \"field\" without a `file` key",
+                    "`file = \"NAME.vtk\"`, the wind field (a VTK file) relative to the mission",
+                ))
+            }
+            ("field", Some(f)) if f.trim().is_empty() => {
+                return Err(self.invalid("wind.file", "is empty", "a VTK file name"))
+            }
+            ("field", Some(f)) => Some(self.relative(f.trim())),
+            (_, Some(_)) => {
+                return Err(self.invalid(
+                    "wind.file",
+                    format!("is given with rule \"{}\"", w.rule),
+                    "no `file` key, or `rule = \"field\"`",
+                ))
+            }
+            (_, None) => None,
+        };
+        Ok((rule, file))
     }
 
     /// `wind.roughness_m` and `wind.reference_agl` (read by the `flow` rule; checked for

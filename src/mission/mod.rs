@@ -15,9 +15,10 @@ pub use site::Site;
 
 use crate::grid::Grid;
 use crate::terrain::Terrain;
+use crate::wind::gridded::PlanningWind;
 use crate::wind::{designate, CellWind, FlowError, FlowSettings, WindRule};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Reads and validates a mission file (a regular file of at most
 /// [`crate::bounded_file::MAX_TEXT_BYTES`]) within the default memory budget
@@ -232,8 +233,13 @@ pub struct Mission {
     pub grid: Grid,
     pub vehicle: Vehicle,
     pub terrain: Terrain,
-    /// The wind designation used for planning (may be overridden with `--wind`).
+    /// The wind designation used for planning (may be overridden with `--wind`). With a
+    /// [`wind_field`](Self::wind_field) it is the field's free stream as a uniform rule: what
+    /// reads a free stream of the plan (the wind pin's start values, the wind learning).
     pub wind: WindRule,
+    /// `[wind] rule = "field"`: the wind field file planned with (resolved against the
+    /// mission file's directory), the mission's own planning wind in place of `wind`.
+    pub wind_field: Option<PathBuf>,
     /// The ground under the `flow` rule's wind (`[wind] roughness_m`, `reference_agl`).
     pub flow_ground: FlowGround,
     pub destination: [f64; 2],
@@ -281,6 +287,14 @@ impl Mission {
             }
         }
         cells
+    }
+
+    /// The mission's own planning wind: its field file when it has one, else its rule.
+    pub fn planning_wind(&self) -> PlanningWind {
+        match &self.wind_field {
+            Some(file) => PlanningWind::Field(file.clone()),
+            None => PlanningWind::Rule(self.wind),
+        }
     }
 
     /// The designated wind of `rule` (the mission's own rule when `None`) over this mission's

@@ -116,6 +116,8 @@ pub struct RawWind {
     pub roughness_m: Option<f64>,
     /// Height above ground at which the `flow` rule's free stream has its speed, metres.
     pub reference_agl: Option<f64>,
+    /// The wind field file of `rule = "field"`, relative to the mission file.
+    pub file: Option<String>,
 }
 
 /// `[site]`: the WGS84 anchor of the local frame, and the terrain's height datum.

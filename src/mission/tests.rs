@@ -1135,3 +1135,45 @@ fn the_flow_rule_and_its_ground_keys() {
     ));
     assert!(e.contains("\"flow\""), "{e}");
 }
+
+/// `[wind] rule = "field"`: the file is resolved against the mission's directory and is the
+/// mission's own planning wind; its `speed` and `towards_deg` are its free stream (a uniform
+/// rule for what reads one). A field without a file, or a file with another rule, is refused
+/// naming the key.
+#[test]
+fn the_field_rule_names_a_file_beside_the_mission() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = edit(
+        &edit(&paper_text(), "rule = \"terrain\"", "rule = \"field\""),
+        "towards_deg = 0.0",
+        "towards_deg = 0.0\nfile = \"cfd/paper-hills-cfd.vtk\"",
+    );
+    let f = load_text(dir.path(), "f.toml", &text).unwrap();
+    let file = dir.path().join("cfd/paper-hills-cfd.vtk");
+    assert_eq!(f.wind_field.as_deref(), Some(file.as_path()));
+    assert_eq!(
+        f.planning_wind(),
+        crate::wind::gridded::PlanningWind::Field(file)
+    );
+    assert_eq!(
+        f.wind,
+        WindRule::Uniform {
+            speed: 0.4,
+            towards_deg: 0.0
+        }
+    );
+    let paper = load(&shipped("paper-hills.toml")).unwrap();
+    assert_eq!(paper.wind_field, None);
+    assert_eq!(
+        paper.planning_wind(),
+        crate::wind::gridded::PlanningWind::Rule(paper.wind)
+    );
+    let e = err_of(&edit(&paper_text(), "rule = \"terrain\"", "rule = \"field\""));
+    assert!(e.contains("`wind.rule`") && e.contains("`file`"), "{e}");
+    let e = err_of(&edit(
+        &paper_text(),
+        "towards_deg = 0.0",
+        "towards_deg = 0.0\nfile = \"cfd.vtk\"",
+    ));
+    assert!(e.contains("`wind.file`") && e.contains("\"terrain\""), "{e}");
+}

@@ -14,9 +14,12 @@
 //! What is kept from the plan being flown: the grid, vehicle, rewards and terrain (the
 //! mission's), the obstacle cells and the solver settings (the policy's), and, unless the
 //! request names a new free stream, the policy's designated wind table as it is. A new free
-//! stream is designated with the policy's own rule kind (`terrain` or `uniform`; the mission's
-//! kind when the policy's wind was a given per-cell field), so a learned wind changes the speed
-//! and direction, never the designation rule.
+//! stream is designated with the policy's own rule kind (`uniform`, `terrain` or `flow`), so a
+//! learned wind changes the speed and direction, never the designation rule. A policy planned
+//! on a given per-cell field (`field:FILE`, a CFD run: no rule recorded) keeps its field: the
+//! field is the flow of the site for its own inflow, a free stream learned from the vehicle's
+//! drift at one place cannot turn its directions, and scaling it by a speed ratio would claim
+//! a linearity the lee's separation does not have. The replan then plans the same wind again.
 //!
 //! The new policy's mission digest is that of the mission *with the new destination*
 //! ([`Replanned::mission`]): the policy file stays honest about what it was planned for, and
@@ -155,23 +158,21 @@ pub fn replan(
         validate_destination(mission, current, d)?;
         m.destination = d;
     }
+    if let Some(f) = request.wind {
+        if !(f.speed.is_finite() && f.speed >= 0.0 && f.towards_deg.is_finite()) {
+            return Err(ReplanError::BadWind {
+                speed: f.speed,
+                towards_deg: f.towards_deg,
+            });
+        }
+    }
     // A replan for a new destination alone plans on the wind the policy holds, its vertical
-    // part included; a learned free stream re-designates both.
+    // part included; a learned free stream re-designates both with the policy's rule. A
+    // policy of a given field (no rule) keeps its field (module doc).
     let (wind_rule, wind, vertical): (Option<WindRule>, Vec<[f64; 2]>, Vec<f64>) =
-        match request.wind {
-            None => (
-                current.meta.wind_rule,
-                current.wind.clone(),
-                current.vertical.clone(),
-            ),
-            Some(f) => {
-                if !(f.speed.is_finite() && f.speed >= 0.0 && f.towards_deg.is_finite()) {
-                    return Err(ReplanError::BadWind {
-                        speed: f.speed,
-                        towards_deg: f.towards_deg,
-                    });
-                }
-                let rule = with_free_stream(current.meta.wind_rule.unwrap_or(mission.wind), f);
+        match (request.wind, current.meta.wind_rule) {
+            (Some(f), Some(rule)) => {
+                let rule = with_free_stream(rule, f);
                 let field = designate(&rule, &m.grid, &m.terrain, &m.flow_settings())?;
                 let vertical = if matches!(rule, WindRule::Flow { .. }) {
                     field.vertical().to_vec()
@@ -180,6 +181,11 @@ pub fn replan(
                 };
                 (Some(rule), field.cells().to_vec(), vertical)
             }
+            (None, _) | (Some(_), None) => (
+                current.meta.wind_rule,
+                current.wind.clone(),
+                current.vertical.clone(),
+            ),
         };
     let problem = Problem::new(
         m.grid,

@@ -290,3 +290,45 @@ fn a_destination_is_judged_by_the_plan_it_produces_from_the_vehicles_state() {
     // Unknown state: not judged.
     assert_eq!(judged(&m, &current, m.destination, None), Ok(vec![]));
 }
+
+/// A policy planned on a CFD field (no rule recorded) keeps its field when a free stream is
+/// learned: the replan plans the same wind, `w` included, and records no rule; a bad free
+/// stream is still refused.
+#[test]
+fn a_learned_free_stream_keeps_a_field_policy_on_its_field() {
+    let m = paper();
+    let cells = crate::cli::plan::read_field_wind(Path::new("mission/paper-hills-cfd.vtk"), &m)
+        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (current, _) = crate::cli::plan::plan_mission_with_field(
+        &m,
+        &cells,
+        SolverSettings::new(m.rewards.epsilon),
+        &dir.path().join("field.policy"),
+        Progress::Log,
+    )
+    .unwrap();
+    let req = ReplanRequest {
+        wind: Some(FreeStream {
+            speed: 0.7,
+            towards_deg: 45.0,
+        }),
+        ..Default::default()
+    };
+    let r = replan(&m, &current, &req).unwrap();
+    assert_eq!(r.policy.meta.wind_rule, None);
+    assert_eq!(r.policy.wind, current.wind);
+    assert_eq!(r.policy.vertical, current.vertical);
+    assert_eq!(r.policy.values, current.values);
+    let bad = ReplanRequest {
+        wind: Some(FreeStream {
+            speed: f64::NAN,
+            towards_deg: 0.0,
+        }),
+        ..Default::default()
+    };
+    assert!(matches!(
+        replan(&m, &current, &bad),
+        Err(ReplanError::BadWind { .. })
+    ));
+}

@@ -117,11 +117,6 @@ pub enum WindRuleError {
     Speed { rule: String, text: String },
     #[error("wind rule `{rule}`: direction `{text}` is not a finite number of degrees")]
     Direction { rule: String, text: String },
-    #[error(
-        "wind `{0}`: a wind field file is a planning wind of `leeway plan` only; here give a \
-         rule (`uniform:`, `terrain:` or `flow:`)"
-    )]
-    FieldNotHere(String),
 }
 
 impl FromStr for WindRule {

@@ -22,6 +22,7 @@ pub fn mission(terrain: Terrain, x: [f64; 2], y: [f64; 2]) -> Mission {
             speed: 0.0,
             towards_deg: 0.0,
         },
+        wind_field: None,
         flow_ground: Default::default(),
         destination: [0.5 * (x[0] + x[1]), 0.5 * (y[0] + y[1])],
         starts: vec![],

@@ -49,7 +49,8 @@ use crate::mdp::solve::SolverSettings;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
-use crate::wind::{WindRule, WindRuleError};
+use crate::wind::gridded::PlanningWind;
+use crate::wind::WindRuleError;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -81,8 +82,9 @@ pub struct EvalArgs {
     /// Start points to fly from, comma-separated names (default: all of the mission's).
     #[arg(long, value_delimiter = ',')]
     pub starts: Vec<String>,
-    /// Planning winds, comma-separated rules KIND:SPEED[:TOWARDS_DEG] with KIND `uniform` or
-    /// `terrain` (default: the mission's own); one policy each.
+    /// Planning winds, comma-separated: rules KIND:SPEED[:TOWARDS_DEG] with KIND `uniform`,
+    /// `terrain` or `flow`, or `field:PATH`, a VTK wind field (a CFD run) sampled as it is
+    /// (default: the mission's own); one policy each.
     #[arg(long, value_delimiter = ',')]
     pub winds: Vec<String>,
     /// The SITL's actual wind: `uniform:SPEED[:TOWARDS]`, `analytic:SPEED[:TOWARDS]` or
@@ -283,13 +285,13 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "the mission has no start points".into(),
         });
     }
-    let winds: Vec<WindRule> = if args.winds.is_empty() {
-        vec![mission.wind]
+    let winds: Vec<PlanningWind> = if args.winds.is_empty() {
+        vec![mission.planning_wind()]
     } else {
         args.winds
             .iter()
             .map(|w| {
-                w.parse::<WindRule>().map_err(|source| EvalError::Wind {
+                w.parse::<PlanningWind>().map_err(|source| EvalError::Wind {
                     given: w.clone(),
                     source,
                 })
@@ -536,9 +538,9 @@ fn plan_all(s: &Settings) -> Result<Vec<PathBuf>, EvalError> {
             tracing::info!(wind = %w, path = %path.display(), "using the cached policy");
         } else {
             tracing::info!(wind = %w, "planning");
-            super::plan::plan_mission(
+            super::plan::plan_wind(
                 &s.mission,
-                Some(w),
+                w,
                 SolverSettings::new(s.mission.rewards.epsilon),
                 &path,
                 super::plan::Progress::Auto,
@@ -771,5 +773,17 @@ mod tests {
         );
         let e = rate(&["--rate-source", "guess"]).unwrap_err().to_string();
         assert!(e.contains("--rate-source `guess`"), "{e}");
+    }
+
+    /// A field file is a planning wind of the matrix beside the rules (its row named as
+    /// given, its policy file by the file's stem); `field:` without a path is refused.
+    #[test]
+    fn a_field_file_is_a_planning_wind_row() {
+        let s = settings_of(&["--winds", "field:mission/paper-hills-cfd.vtk"]).unwrap();
+        let names: Vec<String> = s.matrix.winds.iter().map(|w| w.to_string()).collect();
+        assert_eq!(names, ["uniform:0:0", "field:mission/paper-hills-cfd.vtk"]);
+        assert_eq!(s.matrix.winds[1].slug(), "field_paper-hills-cfd");
+        let e = settings_of(&["--winds", "field:"]).err().unwrap().to_string();
+        assert!(e.contains("--winds `field:`"), "{e}");
     }
 }

@@ -7,6 +7,7 @@ use crate::eval::job::Sampled;
 use crate::eval::table::{self, FlightSummary};
 use crate::fc::FcProfile;
 use crate::pilot::settings::RateSource;
+use crate::wind::gridded::PlanningWind;
 use crate::wind::{CellWind, WindRule};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -315,18 +316,17 @@ fn plots(
         "actual wind {} at {} m above ground",
         s.truth, m.vehicle.cruise_agl
     );
-    let mut designated: Vec<&WindRule> = s
+    let mut designated: Vec<&PlanningWind> = s
         .matrix
         .winds
         .iter()
-        .filter(|w| matches!(w, WindRule::Terrain { .. }))
+        .filter(|w| matches!(w.rule(), Some(WindRule::Terrain { .. })))
         .collect();
     if designated.is_empty() {
         designated.extend(s.matrix.winds.first());
     }
     for w in designated {
-        let field = m
-            .designated_wind(Some(w))
+        let field = crate::cli::plan::planning_cells(m, w)
             .map_err(|e| crate::plot::PlotError::Input(e.to_string()))?;
         let title = format!(
             "designated wind {w}, {} of {} cells calm",

@@ -41,6 +41,40 @@ impl FromStr for PlanningWind {
     }
 }
 
+impl PlanningWind {
+    /// The designation rule, if this is one.
+    pub fn rule(&self) -> Option<&WindRule> {
+        match self {
+            PlanningWind::Rule(r) => Some(r),
+            PlanningWind::Field(_) => None,
+        }
+    }
+
+    /// The file-name form (the policy files and figures of `leeway eval`): a rule's
+    /// [`WindRule::slug`], `field_STEM` for a field file (`field_maunga-whau-cfd`).
+    pub fn slug(&self) -> String {
+        match self {
+            PlanningWind::Rule(r) => r.slug(),
+            PlanningWind::Field(path) => format!(
+                "field_{}",
+                path.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            ),
+        }
+    }
+}
+
+impl std::fmt::Display for PlanningWind {
+    /// The form [`FromStr`] reads: a rule's `kind:speed:towards_deg`, `field:PATH` as given.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlanningWind::Rule(r) => write!(f, "{r}"),
+            PlanningWind::Field(path) => write!(f, "field:{}", path.display()),
+        }
+    }
+}
+
 /// The planning wind of `field` (read from `name`, which the errors name) over `grid`: each
 /// cell centre's `(u, v)` and `w` at `agl` metres above `terrain`.
 pub fn cell_wind_from_field(
@@ -115,6 +149,13 @@ mod tests {
             Ok(PlanningWind::Rule("flow:0.4".parse().unwrap()))
         );
         assert!("field:".parse::<PlanningWind>().is_err());
+        for w in ["field:mission/maunga-whau-cfd.vtk", "flow:0.4:30"] {
+            let p: PlanningWind = w.parse().unwrap();
+            assert_eq!(p.to_string().parse::<PlanningWind>(), Ok(p));
+        }
+        let field: PlanningWind = "field:mission/maunga-whau-cfd.vtk".parse().unwrap();
+        assert_eq!(field.slug(), "field_maunga-whau-cfd");
+        assert_eq!(field.rule(), None);
         assert!("breeze:0.4".parse::<PlanningWind>().is_err());
     }
 
