@@ -55,7 +55,12 @@ fn check_prints_the_summary_of_the_paper_mission() {
 #[test]
 fn check_and_plot_wind_take_a_field_file() {
     let cfd = shipped("paper-hills-cfd.vtk");
-    let out = leeway(&["check", &shipped("paper-hills.toml"), "--wind", &format!("field:{cfd}")]);
+    let out = leeway(&[
+        "check",
+        &shipped("paper-hills.toml"),
+        "--wind",
+        &format!("field:{cfd}"),
+    ]);
     let stdout = text(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout}{}", text(&out.stderr));
     let line = stdout
@@ -91,7 +96,11 @@ fn check_and_plot_wind_take_a_field_file() {
         png.to_str().unwrap(),
     ]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(text(&out.stderr).contains("/no/such.vtk"), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("/no/such.vtk"),
+        "{}",
+        text(&out.stderr)
+    );
 }
 
 #[test]

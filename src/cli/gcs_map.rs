@@ -105,7 +105,12 @@ pub fn map_document(mission: &Mission, policy: &Policy) -> Value {
     // The vertical wind of a `flow` or `field` plan (m/s, up, per x-y cell as `wind`), which
     // the climb check reads; the paper's rules have none and their documents no such key.
     if !policy.vertical.is_empty() {
-        doc["vertical"] = policy.vertical.iter().map(|w| mm(*w)).collect::<Vec<_>>().into();
+        doc["vertical"] = policy
+            .vertical
+            .iter()
+            .map(|w| mm(*w))
+            .collect::<Vec<_>>()
+            .into();
     }
     doc
 }
@@ -125,7 +130,10 @@ mod tests {
         assert_eq!(doc["format"], "leeway-map");
         assert_eq!(doc["grid"]["x"]["n"], g.x.n);
         assert_eq!(doc["wind"].as_array().unwrap().len(), g.xy_len());
-        assert!(doc.get("vertical").is_none(), "a horizontal plan has no vertical key");
+        assert!(
+            doc.get("vertical").is_none(),
+            "a horizontal plan has no vertical key"
+        );
         let mut sinking = p.clone();
         sinking.vertical = (0..g.xy_len()).map(|k| -0.001 * k as f64).collect();
         let w = map_document(&m, &sinking)["vertical"].clone();

@@ -210,7 +210,13 @@ pub fn plan_mission(
 ) -> Result<(Policy, PlanReport), PlanError> {
     match rule {
         Some(rule) => plan_mission_with_rule(mission, rule, settings, output, progress),
-        None => plan_wind(mission, &mission.planning_wind(), settings, output, progress),
+        None => plan_wind(
+            mission,
+            &mission.planning_wind(),
+            settings,
+            output,
+            progress,
+        ),
     }
 }
 

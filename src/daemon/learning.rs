@@ -341,7 +341,9 @@ mod tests {
         let mut l = Learning::new(&m, &p, true);
         l.set_enabled(true);
         for i in 0..2000 {
-            let st = at(f64::from(i) * 0.5, [0.0, 0.6]);
+            let mut st = at(f64::from(i) * 0.5, [0.0, 0.6]);
+            // The upwind south-west corner: exposed under the mission's rule too.
+            st.position_ned = Some([-95.0, 60.0, -10.0]);
             assert_eq!(l.observe(&st, Some(WindSource::Wind), true, true), None);
         }
         let e = l.estimate().expect("the wind is still learned");

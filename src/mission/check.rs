@@ -596,27 +596,26 @@ impl Checker<'_> {
                 ))
             }
         };
-        let file = match (w.rule.as_str(), &w.file) {
-            ("field", None) => {
-                return Err(self.invalid(
+        let file =
+            match (w.rule.as_str(), &w.file) {
+                ("field", None) => return Err(self.invalid(
                     "wind.rule",
                     "is \"field\" without a `file` key",
                     "`file = \"NAME.vtk\"`, the wind field (a VTK file) relative to the mission",
-                ))
-            }
-            ("field", Some(f)) if f.trim().is_empty() => {
-                return Err(self.invalid("wind.file", "is empty", "a VTK file name"))
-            }
-            ("field", Some(f)) => Some(self.relative(f.trim())),
-            (_, Some(_)) => {
-                return Err(self.invalid(
-                    "wind.file",
-                    format!("is given with rule \"{}\"", w.rule),
-                    "no `file` key, or `rule = \"field\"`",
-                ))
-            }
-            (_, None) => None,
-        };
+                )),
+                ("field", Some(f)) if f.trim().is_empty() => {
+                    return Err(self.invalid("wind.file", "is empty", "a VTK file name"))
+                }
+                ("field", Some(f)) => Some(self.relative(f.trim())),
+                (_, Some(_)) => {
+                    return Err(self.invalid(
+                        "wind.file",
+                        format!("is given with rule \"{}\"", w.rule),
+                        "no `file` key, or `rule = \"field\"`",
+                    ))
+                }
+                (_, None) => None,
+            };
         Ok((rule, file))
     }
 

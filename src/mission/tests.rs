@@ -332,7 +332,9 @@ fn wrong_types_and_missing_keys_are_errors() {
         "rule = \"gusty\"",
     ));
     assert!(
-        e.contains("`wind.rule` is \"gusty\", expected \"uniform\", \"terrain\" or \"flow\""),
+        e.contains(
+            "`wind.rule` is \"gusty\", expected \"uniform\", \"terrain\", \"flow\" or \"field\""
+        ),
         "{e}"
     );
     let e = err_of(&edit(
@@ -1168,12 +1170,19 @@ fn the_field_rule_names_a_file_beside_the_mission() {
         paper.planning_wind(),
         crate::wind::gridded::PlanningWind::Rule(paper.wind)
     );
-    let e = err_of(&edit(&paper_text(), "rule = \"terrain\"", "rule = \"field\""));
+    let e = err_of(&edit(
+        &paper_text(),
+        "rule = \"terrain\"",
+        "rule = \"field\"",
+    ));
     assert!(e.contains("`wind.rule`") && e.contains("`file`"), "{e}");
     let e = err_of(&edit(
         &paper_text(),
         "towards_deg = 0.0",
         "towards_deg = 0.0\nfile = \"cfd.vtk\"",
     ));
-    assert!(e.contains("`wind.file`") && e.contains("\"terrain\""), "{e}");
+    assert!(
+        e.contains("`wind.file`") && e.contains("\"terrain\""),
+        "{e}"
+    );
 }

@@ -297,8 +297,8 @@ fn a_destination_is_judged_by_the_plan_it_produces_from_the_vehicles_state() {
 #[test]
 fn a_learned_free_stream_keeps_a_field_policy_on_its_field() {
     let m = paper();
-    let cells = crate::cli::plan::read_field_wind(Path::new("mission/paper-hills-cfd.vtk"), &m)
-        .unwrap();
+    let cells =
+        crate::cli::plan::read_field_wind(Path::new("mission/paper-hills-cfd.vtk"), &m).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let (current, _) = crate::cli::plan::plan_mission_with_field(
         &m,

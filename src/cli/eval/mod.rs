@@ -783,7 +783,10 @@ mod tests {
         let names: Vec<String> = s.matrix.winds.iter().map(|w| w.to_string()).collect();
         assert_eq!(names, ["uniform:0:0", "field:mission/paper-hills-cfd.vtk"]);
         assert_eq!(s.matrix.winds[1].slug(), "field_paper-hills-cfd");
-        let e = settings_of(&["--winds", "field:"]).err().unwrap().to_string();
+        let e = settings_of(&["--winds", "field:"])
+            .err()
+            .unwrap()
+            .to_string();
         assert!(e.contains("--winds `field:`"), "{e}");
     }
 }
