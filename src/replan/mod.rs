@@ -166,27 +166,7 @@ pub fn replan(
             });
         }
     }
-    // A replan for a new destination alone plans on the wind the policy holds, its vertical
-    // part included; a learned free stream re-designates both with the policy's rule. A
-    // policy of a given field (no rule) keeps its field (module doc).
-    let (wind_rule, wind, vertical): (Option<WindRule>, Vec<[f64; 2]>, Vec<f64>) =
-        match (request.wind, current.meta.wind_rule) {
-            (Some(f), Some(rule)) => {
-                let rule = with_free_stream(rule, f);
-                let field = designate(&rule, &m.grid, &m.terrain, &m.flow_settings())?;
-                let vertical = if matches!(rule, WindRule::Flow { .. }) {
-                    field.vertical().to_vec()
-                } else {
-                    Vec::new()
-                };
-                (Some(rule), field.cells().to_vec(), vertical)
-            }
-            (None, _) | (Some(_), None) => (
-                current.meta.wind_rule,
-                current.wind.clone(),
-                current.vertical.clone(),
-            ),
-        };
+    let (wind_rule, wind, vertical) = replan_wind(&m, current, request.wind)?;
     let problem = Problem::new(
         m.grid,
         m.vehicle,
@@ -228,6 +208,34 @@ pub fn replan(
         sweeps,
         elapsed: t0.elapsed(),
         value_at,
+    })
+}
+
+/// The wind a replan plans on: for a new destination alone, the wind the policy holds, its
+/// vertical part included; for a learned free stream, both re-designated with the policy's
+/// rule. A policy of a given field (no rule) keeps its field (module doc).
+#[allow(clippy::type_complexity)]
+fn replan_wind(
+    m: &Mission,
+    current: &Policy,
+    free_stream: Option<FreeStream>,
+) -> Result<(Option<WindRule>, Vec<[f64; 2]>, Vec<f64>), ReplanError> {
+    Ok(match (free_stream, current.meta.wind_rule) {
+        (Some(f), Some(rule)) => {
+            let rule = with_free_stream(rule, f);
+            let field = designate(&rule, &m.grid, &m.terrain, &m.flow_settings())?;
+            let vertical = if matches!(rule, WindRule::Flow { .. }) {
+                field.vertical().to_vec()
+            } else {
+                Vec::new()
+            };
+            (Some(rule), field.cells().to_vec(), vertical)
+        }
+        (None, _) | (Some(_), None) => (
+            current.meta.wind_rule,
+            current.wind.clone(),
+            current.vertical.clone(),
+        ),
     })
 }
 
