@@ -87,6 +87,12 @@ pub struct FlyArgs {
     /// leeway profile only; config key `air_data`.
     #[arg(long)]
     pub air_data: Option<String>,
+    /// Every start (MAV_CMD_MISSION_START, --autostart) flies the identification script
+    /// instead of the policy: yaw-rate steps and doublets, surge and climb steps inside a box
+    /// round the start, ending in a hold that says "identification done"; record it with
+    /// --tlog for `leeway identify`. Config key `identify`.
+    #[arg(long)]
+    pub identify: bool,
 }
 
 impl FlyArgs {
@@ -130,6 +136,11 @@ impl FlyArgs {
             tlog_keep_count: None,
             tlog_keep_bytes: None,
             air_data: self.air_data.clone(),
+            identify: self.identify.then_some(true),
+            // Config file only.
+            identify_radius_m: None,
+            identify_hold_s: None,
+            identify_climb_m: None,
         }
     }
 

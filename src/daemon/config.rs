@@ -7,6 +7,7 @@ pub use crate::fc::FcProfile;
 use crate::link::{parse_key_hex, Address, KeyError};
 use crate::pilot::decision::Rule;
 use crate::pilot::guidance::Modes;
+use crate::pilot::identification::IdentifySettings;
 /// The rate source is the pilot's setting; re-exported where the daemon's settings live.
 pub use crate::pilot::settings::RateSource;
 use crate::pilot::settings::{GuardSettings, Settings};
@@ -141,6 +142,19 @@ pub struct RawFlyConfig {
     /// With `tlog` a directory: the most bytes its flight logs may take together, `"4G"`,
     /// `"512M"` or bytes (default 4G, a quarter of a 16 GB card). Config file only.
     pub tlog_keep_bytes: Option<String>,
+    /// Every start flies the identification script instead of the policy
+    /// (`docs/pilot-authority.md`, the identification flight); also `--identify`. A ground
+    /// station's `MAV_CMD_USER_1` flies it whatever this says.
+    pub identify: Option<bool>,
+    /// The identification flight's box: a circle this many metres round its start (default
+    /// 100). Config file only, as are the two keys below.
+    pub identify_radius_m: Option<f64>,
+    /// How long each identification leg holds its setpoint, s (default: the mission's
+    /// decision period).
+    pub identify_hold_s: Option<f64>,
+    /// The identification flight's climb step above the cruise height, m (default: the
+    /// mission's cruise height).
+    pub identify_climb_m: Option<f64>,
 }
 
 impl RawFlyConfig {
@@ -183,6 +197,10 @@ impl RawFlyConfig {
             state_file: self.state_file.or(file.state_file),
             tlog_keep_count: self.tlog_keep_count.or(file.tlog_keep_count),
             tlog_keep_bytes: self.tlog_keep_bytes.or(file.tlog_keep_bytes),
+            identify: self.identify.or(file.identify),
+            identify_radius_m: self.identify_radius_m.or(file.identify_radius_m),
+            identify_hold_s: self.identify_hold_s.or(file.identify_hold_s),
+            identify_climb_m: self.identify_climb_m.or(file.identify_climb_m),
         }
     }
 }
@@ -267,6 +285,11 @@ pub struct FlyConfig {
     pub state_file: Option<PathBuf>,
     /// What a tlog directory keeps ([`RawFlyConfig::tlog_keep_count`], `tlog_keep_bytes`).
     pub tlog_keep: crate::link::tlog_files::Keep,
+    /// Starts fly the identification script ([`RawFlyConfig::identify`]).
+    pub identify: bool,
+    /// The identification flight's box, hold and climb ([`RawFlyConfig::identify_radius_m`]
+    /// and after); checked against the mission when a flight starts.
+    pub identification: IdentifySettings,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -319,6 +342,18 @@ fn within<T: PartialOrd + std::fmt::Display>(
         Err(ConfigError::Value {
             field,
             why: format!("{v} is outside {lo}..={hi}"),
+        })
+    }
+}
+
+/// `v` if it is a positive number.
+fn positive(field: &'static str, v: f64) -> Result<f64, ConfigError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ConfigError::Value {
+            field,
+            why: format!("{v} must be a positive number"),
         })
     }
 }
@@ -550,6 +585,22 @@ impl FlyConfig {
             allow_unsigned_gcs,
             state_file: raw.state_file,
             tlog_keep,
+            identify: raw.identify.unwrap_or(false),
+            identification: IdentifySettings {
+                radius_m: positive(
+                    "identify_radius_m",
+                    raw.identify_radius_m
+                        .unwrap_or(crate::pilot::identification::DEFAULT_RADIUS_M),
+                )?,
+                hold_s: raw
+                    .identify_hold_s
+                    .map(|v| positive("identify_hold_s", v))
+                    .transpose()?,
+                climb_m: raw
+                    .identify_climb_m
+                    .map(|v| within("identify_climb_m", v, 0.0, 1000.0))
+                    .transpose()?,
+            },
         })
     }
 }

@@ -402,12 +402,14 @@ pub fn route(msg: &MavMessage, system_id: u8) -> Route {
 
 /// What a command (`COMMAND_LONG` or `COMMAND_INT`, the same for both) of our system is:
 /// `MAV_CMD_MISSION_START` starts, `MAV_CMD_DO_PAUSE_CONTINUE` p1 0 holds and 1 resumes (any
-/// other p1 to us is invalid), `MAV_CMD_DO_REPOSITION` to us is a destination; to component 0
+/// other p1 to us is invalid), `MAV_CMD_USER_1` to us flies the identification script, `MAV_CMD_DO_REPOSITION` to us is a destination; to component 0
 /// only our two commands are ours; the rest to us is unsupported, and to anyone else the flight
 /// controller's.
 fn command_route(command: MavCmd, param1: f32, component: u8) -> Route {
     let ours = match command {
         MavCmd::MAV_CMD_MISSION_START => Some(Command::Start),
+        // Ours only when addressed to us: component 0's `USER_1` may be anyone's.
+        MavCmd::MAV_CMD_USER_1 if component == COMPONENT_ID => Some(Command::Identify),
         MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if param1 == 0.0 => Some(Command::Hold),
         MavCmd::MAV_CMD_DO_PAUSE_CONTINUE if param1 == 1.0 => Some(Command::Resume),
         _ => None,

@@ -21,10 +21,11 @@
 //! station's start or resume flies again (with fresh telemetry), and that engages afresh.
 
 use super::air_data::{AirDataCalibration, AirDataEstimate, CalibrationSettings};
-use super::decision::{decide, xy_cell, Decision, Measured};
+use super::decision::{decide, xy_cell, Decision, Measured, NoDecision};
 use super::hold_watch::{HoldWatch, WatchLimits};
+use super::identification::{self as ident, IdentifySettings, Script};
 use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
-use super::setpoint::ActiveAction;
+use super::setpoint::{ActiveAction, Setpoints};
 use super::settings::{RateSource, Settings};
 use super::terrain_guard::{self, Clearance, GuardState};
 use super::terrain_lookahead::{ground_under_hull, Track};
@@ -67,6 +68,17 @@ pub enum Command {
     Start,
     Hold,
     Resume,
+    /// Fly the identification script ([`super::identification`]) instead of the policy: a
+    /// new flight, engaged as a start is.
+    Identify,
+}
+
+/// What a flight flies: the policy's decisions, or the identification script (`None` until
+/// its first tick, which places the box round where the vehicle is then).
+#[derive(Debug, Clone)]
+enum Flown {
+    Mission,
+    Identification(Option<Box<Script>>),
 }
 
 /// Whether a command was accepted.
@@ -132,6 +144,10 @@ pub struct Guidance {
     calibration: AirDataCalibration,
     /// Vehicle time of the last wind report fed to it, s.
     calibration_fed_s: f64,
+    /// What this flight flies.
+    flown: Flown,
+    /// The identification flight's settings (the daemon's `identify_*` keys).
+    pub identify: IdentifySettings,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -164,7 +180,14 @@ impl Guidance {
             redecide: false,
             calibration: AirDataCalibration::new(CalibrationSettings::default()),
             calibration_fed_s: f64::NEG_INFINITY,
+            flown: Flown::Mission,
+            identify: IdentifySettings::default(),
         }
+    }
+
+    /// Whether this flight flies the identification script.
+    pub fn identifying(&self) -> bool {
+        matches!(self.flown, Flown::Identification(_))
     }
 
     /// The air-data calibration's estimate (none before it has taken a report, or while
@@ -293,14 +316,31 @@ impl Guidance {
                 }
                 Accepted::Yes
             }
-            Command::Start | Command::Resume => {
+            Command::Start | Command::Resume | Command::Identify => {
+                let identify = cmd == Command::Identify;
                 if !ready {
+                    Accepted::Denied
+                } else if self.streaming()
+                    && cmd != Command::Resume
+                    && identify != self.identifying()
+                {
+                    // One flight at a time: hold the one flying before starting the other.
+                    out.push(Output::Warn(
+                        "flying: hold first, then start the other flight".to_string(),
+                    ));
                     Accepted::Denied
                 } else if self.streaming() {
                     Accepted::Yes
-                } else if (cmd == Command::Resume && self.phase == Phase::Idle)
-                    || (self.phase == Phase::Hold(HoldReason::GoalReached)
-                        && !self.restarted_since_goal(st))
+                } else if cmd == Command::Resume && self.identifying() {
+                    // The script's box is round where it began: it starts afresh, or not.
+                    out.push(Output::Warn(
+                        "identification does not resume: identify again".to_string(),
+                    ));
+                    Accepted::Denied
+                } else if !identify
+                    && ((cmd == Command::Resume && self.phase == Phase::Idle)
+                        || (self.phase == Phase::Hold(HoldReason::GoalReached)
+                            && !self.restarted_since_goal(st)))
                 {
                     // Resume needs a flight to resume; a reached goal is the end of that
                     // vehicle's flight (until it restarts: a new power-up is a new flight).
@@ -308,6 +348,11 @@ impl Guidance {
                 } else {
                     // A new flight: arm and guide once again, judge takeovers afresh.
                     self.stop_streaming();
+                    self.flown = if identify {
+                        Flown::Identification(None)
+                    } else {
+                        Flown::Mission
+                    };
                     self.requests = 0;
                     self.last_request_s = None;
                     self.seen_armed = false;
@@ -585,7 +630,12 @@ impl Guidance {
         // The goal, OUT and obstacle cells are absorbing (spec "Rewards"): entering one ends
         // the flight at once, not at the next decision instant. The heading range is only
         // checked at decisions (the plan judges headings at the end of a period).
-        if let Err(e) = xy_cell(p, x, y) {
+        // The identification script flies through the goal cell as through any other.
+        let goal_flown = self.identifying();
+        if let Err(e) = xy_cell(p, x, y).or_else(|e| match e {
+            NoDecision::InGoal if goal_flown => Ok((0, 0)),
+            e => Err(e),
+        }) {
             self.hold(e.into(), &mut out);
             if self.phase == Phase::Hold(HoldReason::GoalReached) {
                 self.goal_clock_s = Some(now);
@@ -610,8 +660,38 @@ impl Guidance {
         {
             return out;
         }
+        let script = if let Flown::Identification(script) = &mut self.flown {
+            let seen = ident::Seen {
+                time_s: now,
+                x,
+                y,
+                yaw_rad: yaw,
+                velocity_ne: st.velocity_ned.map_or([0.0; 2], |v| [v[0], v[1]]),
+                wind_ne: wind,
+            };
+            let area = ident::Area {
+                x: [p.grid.x.lo, p.grid.x.hi],
+                y: [p.grid.y.lo, p.grid.y.hi],
+            };
+            let (rate, settings) = (&p.grid.rate, self.identify);
+            let script = script.get_or_insert_with(|| {
+                Box::new(Script::new(rate, &p.vehicle, settings, area, &seen))
+            });
+            let (step, said) = script.step(&seen);
+            out.extend(said.map(Output::Warn));
+            match step {
+                ident::Step::Fly(sp) => Some(sp),
+                ident::Step::End(end) => {
+                    self.hold(HoldReason::Identification(end), &mut out);
+                    return out;
+                }
+            }
+        } else {
+            None
+        };
         // Position and attitude from different times are not one state: wait for a pair.
-        if (self.redecide || self.decision_due(now, p.vehicle.period_s)) && !check.wait {
+        if script.is_none()
+            && (self.redecide || self.decision_due(now, p.vehicle.period_s)) && !check.wait {
             let r0 = match (tun.rate_source, self.active) {
                 (RateSource::Target, Some(a)) if self.redecide => super::setpoint::yaw_rate_target(
                     a.action,
@@ -656,14 +736,24 @@ impl Guidance {
         let sp_due = self
             .last_setpoint_s
             .is_none_or(|t| now - t >= period - 1e-6 || now < t);
-        if let (true, Some(a)) = (sp_due, self.active) {
+        if sp_due && (script.is_some() || self.active.is_some()) {
             self.last_setpoint_s = Some(now);
             let ground = if tun.guard.enabled {
                 track.highest_ground(p.terrain)
             } else {
                 p.terrain.height(x, y)
             };
-            let s = a.setpoints(now, ground, &p.vehicle, &p.grid.rate);
+            let planned = script.map(|sp| Setpoints {
+                yaw_rate_deg_s: sp.yaw_rate_deg_s,
+                surge_mps: sp.surge_mps,
+                height_m: ground + p.vehicle.cruise_agl + sp.above_cruise_m,
+            });
+            let Some(s) = planned.or_else(|| {
+                self.active
+                    .map(|a| a.setpoints(now, ground, &p.vehicle, &p.grid.rate))
+            }) else {
+                return out;
+            };
             let (surge_mps, height_m) = match self.guard {
                 GuardState::Clear => (s.surge_mps, s.height_m),
                 // Hold position along the track against the wind, and climb at the limit.

@@ -11,6 +11,8 @@
 //! - [`setpoint`]: yaw-rate ramp, surge and height targets during an action (eq. 6).
 //! - [`guidance`]: the flight state machine: engaging, decisions every T s of vehicle time,
 //!   setpoints, holds, failsafe, takeovers.
+//! - [`identification`]: the identification flight's script: held yaw-rate steps and doublets,
+//!   surge and climb steps inside a box round the start, ending in a hold.
 //! - [`hold_watch`]: after the daemon's own hold, a warning when the held vehicle leaves the
 //!   area or drifts low over the terrain (never a command).
 //! - [`phase`]: the phases and why a flight stops (hold reasons, takeovers, refusals).
@@ -32,6 +34,7 @@ pub mod ending;
 pub mod frames;
 pub mod guidance;
 pub mod hold_watch;
+pub mod identification;
 pub mod phase;
 pub mod setpoint;
 pub mod settings;

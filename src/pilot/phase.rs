@@ -23,6 +23,9 @@ pub enum HoldReason {
     /// The clearance guard ([`super::terrain_guard`]): the hull's centre was this many
     /// centimetres above the ground under it, below the hard floor, climbing as it could.
     Terrain { agl_cm: i32 },
+    /// The identification flight ended ([`super::identification`]): done, or stopped by its
+    /// box or its time limit.
+    Identification(super::identification::IdentEnd),
 }
 
 /// How the terrain hold's text begins (what a ground station or the UDP evaluation matches).
@@ -47,6 +50,7 @@ impl std::fmt::Display for HoldReason {
             HoldReason::Abort => f.write_str("hold: ground station abort"),
             HoldReason::Vehicle(v) => write!(f, "hold: {v}"),
             HoldReason::Frame(why) => write!(f, "hold: {why}"),
+            HoldReason::Identification(e) => write!(f, "{e}"),
             HoldReason::Terrain { agl_cm } => write!(
                 f,
                 "{TERRAIN_HOLD_TEXT} {:.1} m above ground",

@@ -10,6 +10,7 @@ mod fault_proxy;
 mod faults;
 mod ground_link;
 mod hold_watch;
+mod identify;
 mod links;
 mod origin;
 mod pilot;

@@ -24,6 +24,7 @@ use crate::link::telemetry::{RcChannels, VehicleState};
 use crate::mission::site::Site;
 use crate::pilot::frames::{FrameFault, FrameMap, Geodetic};
 use crate::pilot::guidance::{Accepted, Command, Guidance, Modes, Output};
+use crate::pilot::identification::IdentEnd;
 use crate::pilot::phase::{HoldReason, Phase};
 use crate::replan::worker::Done;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -115,6 +116,8 @@ impl<'a> ControlLoop<'a> {
                 hold: config.hold_mode,
             },
         );
+        let mut guidance = guidance;
+        guidance.identify = config.identification;
         let tun = Tunables {
             rule: config.rule,
             rate_source: config.rate_source,
@@ -305,7 +308,7 @@ impl<'a> ControlLoop<'a> {
         {
             let fresh = t.last_seen.is_some();
             outs.extend(self.guidance.watchdog(fresh));
-            let (a, o) = self.guidance.command(Command::Start, &t.state);
+            let (a, o) = self.guidance.command(self.start_command(), &t.state);
             if a == Accepted::Yes {
                 outs.extend(o);
             }
@@ -330,6 +333,25 @@ impl<'a> ControlLoop<'a> {
             self.to_gcs.own(gcs::guard_value(ms, self.guidance.guard()));
         }
         Ok(())
+    }
+
+    /// What a start (`MAV_CMD_MISSION_START`, `--autostart`) flies: the identification
+    /// script with `--identify`, else the policy.
+    pub(super) fn start_command(&self) -> Command {
+        if self.config.identify {
+            Command::Identify
+        } else {
+            Command::Start
+        }
+    }
+
+    /// Whether the identification script can be flown on this mission (its box against the
+    /// rate axis and the vehicle), or why not.
+    pub(super) fn identification_fits(&self) -> Result<(), String> {
+        let p = self.plan.mission();
+        self.config
+            .identification
+            .check(&p.vehicle, &p.grid.rate)
     }
 
     /// The flight controller is found: ask for its streams at the setpoint rate (and its
@@ -590,7 +612,10 @@ impl<'a> ControlLoop<'a> {
 fn phase_severity(p: &Phase) -> MavSeverity {
     match p {
         Phase::Failsafe => MavSeverity::MAV_SEVERITY_CRITICAL,
-        Phase::Hold(HoldReason::GoalReached) => MavSeverity::MAV_SEVERITY_NOTICE,
+        Phase::Hold(HoldReason::GoalReached)
+        | Phase::Hold(HoldReason::Identification(IdentEnd::Done { .. })) => {
+            MavSeverity::MAV_SEVERITY_NOTICE
+        }
         Phase::Hold(_) | Phase::PilotOverride(_) | Phase::Refused(_) => {
             MavSeverity::MAV_SEVERITY_WARNING
         }

@@ -65,6 +65,8 @@ pub enum DaemonError {
     Origin(String),
     #[error("terrain guard: {0}")]
     Guard(String),
+    #[error("identification: {0}")]
+    Identify(String),
 }
 
 /// What a finished run reports.
@@ -123,6 +125,12 @@ pub async fn run(
         .guard
         .check_cruise(mission.vehicle.cruise_agl)
         .map_err(DaemonError::Guard)?;
+    if config.identify {
+        config
+            .identification
+            .check(&mission.vehicle, &mission.grid.rate)
+            .map_err(DaemonError::Identify)?;
+    }
     let base = super::resume::base(&config.policy, mission, policy);
     let base_digest = base.mission_digest;
     let save = Some((config.policy.clone(), base));
