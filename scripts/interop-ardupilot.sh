@@ -22,6 +22,9 @@
 # second MAVLink port (SERIAL1, TCP 5762 + 10 I), as system 255, which the daemon does not
 # hear: the run passes when the daemon's stick watch ends the flight and leaves the station's
 # override alone (scripts/interop_watch.py --station).
+# With INTEROP_IDENTIFY=1 the daemon flies the identification script instead (`leeway fly
+# --identify`): the run passes when the daemon says "identification done"; its tlog is kept as
+# $INTEROP_OUT/identify.tlog and `leeway identify` on it is written to identify.txt.
 # Environment: LEEWAY_BIN (default: builds target/debug/leeway), LEEWAY_PYTHON (default .venv,
 # made by tests/pyenv.sh), INTEROP_SPEEDUP (default 10), INTEROP_RATE_SOURCE (the daemon's
 # --rate-source; default `target`, the daemon's).
@@ -92,7 +95,8 @@ echo "interop-ardupilot: SITL $SITL (sha256 $(sha256sum "$SITL" | cut -c1-16)…
 timeout "$WALL" "$LEEWAY_BIN" fly --mission "$MISSION" --policy "$TMP/interop.policy" \
     --fc "udpin:127.0.0.1:$FC_PORT" --gcs "udpin:127.0.0.1:$GCS_PORT" \
     --fc-profile ardupilot-blimp ${INTEROP_RATE_SOURCE:+--rate-source "$INTEROP_RATE_SOURCE"} \
-    --no-terrain-guard --autostart --tlog "$TMP/fc.tlog" > "$TMP/daemon.log" 2>&1 &
+    --no-terrain-guard --autostart ${INTEROP_IDENTIFY:+--identify} --tlog "$TMP/fc.tlog" \
+    > "$TMP/daemon.log" 2>&1 &
 PIDS+=($!)
 mkdir "$TMP/sitl"
 (cd "$TMP/sitl" && exec timeout "$WALL" "$SITL" --model blimp --speedup "$SPEEDUP" -w -I "$INSTANCE" \
@@ -104,7 +108,12 @@ set +e
 TAKEOVER=()
 [[ -n "${INTEROP_TAKEOVER_AT:-}" ]] && TAKEOVER=("$INTEROP_TAKEOVER_AT" $((5501 + 10 * INSTANCE)))
 [[ -n "${INTEROP_STATION_AT:-}" ]] && TAKEOVER+=(--station "$INTEROP_STATION_AT" $((5762 + 10 * INSTANCE)))
-MAVLINK20=1 "$PY" scripts/interop_watch.py "$GCS_PORT" "$TMP/out" "$WALL" 600 -24 0 "${TAKEOVER[@]}"
+VEHICLE_LIMIT=600
+if [[ -n "${INTEROP_IDENTIFY:-}" ]]; then
+    TAKEOVER+=(--identify)
+    VEHICLE_LIMIT=2400
+fi
+MAVLINK20=1 "$PY" scripts/interop_watch.py "$GCS_PORT" "$TMP/out" "$WALL" "$VEHICLE_LIMIT" -24 0 "${TAKEOVER[@]}"
 RESULT=$?
 set -e
 for p in "${PIDS[@]}"; do kill "$p" 2>/dev/null || true; done
@@ -117,11 +126,21 @@ for f in track.csv summary.json; do
 done
 cp "$TMP/daemon.log" "$OUT/daemon.log.tmp" && mv "$OUT/daemon.log.tmp" "$OUT/daemon.log"
 cp "$TMP/sitl.log" "$OUT/sitl.log.tmp" && mv "$OUT/sitl.log.tmp" "$OUT/sitl.log"
+if [[ -n "${INTEROP_IDENTIFY:-}" ]]; then
+    cp "$TMP/fc.tlog" "$OUT/identify.tlog.tmp" && mv "$OUT/identify.tlog.tmp" "$OUT/identify.tlog"
+    "$LEEWAY_BIN" identify "$OUT/identify.tlog" > "$OUT/identify.txt" 2>&1 || true
+fi
 if [[ -f "$OUT/track.csv" ]]; then
     "$LEEWAY_BIN" plot track "$MISSION" --csv "$OUT/track.csv" --label "ArduPilot Blimp SITL" \
         -o "$OUT/track.png" || true
 fi
-if [[ -n "${INTEROP_STATION_AT:-}" ]]; then
+if [[ -n "${INTEROP_IDENTIFY:-}" ]]; then
+    if [[ $RESULT -eq 0 ]]; then
+        echo "interop-ardupilot: identification DONE (tlog and leeway identify's reading in $OUT)"
+    else
+        echo "interop-ardupilot: FAILED: the identification flight did not end done (results and logs in $OUT)"
+    fi
+elif [[ -n "${INTEROP_STATION_AT:-}" ]]; then
     if [[ $RESULT -eq 0 ]]; then
         echo "interop-ardupilot: second station's sticks HONOURED: flight ended, their override left alone (results in $OUT)"
     else

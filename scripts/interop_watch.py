@@ -51,6 +51,10 @@ STATION_PITCH, STATION_YAW = 1700, 1400
 
 def main():
     station_at = station_port = None
+    identify = "--identify" in sys.argv
+    if identify:
+        sys.argv.remove("--identify")
+    identified_at = None
     if "--station" in sys.argv:
         k = sys.argv.index("--station")
         station_at, station_port = float(sys.argv[k + 1]), int(sys.argv[k + 2])
@@ -158,6 +162,8 @@ def main():
             texts.append((boot_ms / 1000, f"[{src[0]}/{src[1]}] {text}"))
             if src[1] == 191 and "goal reached" in text:
                 goal_at = boot_ms / 1000
+            if src[1] == 191 and "identification done" in text:
+                identified_at = boot_ms / 1000
             if src[1] == 191 and "not ours" in text and declared_at is None:
                 declared_at = boot_ms / 1000
         elif t == "NAMED_VALUE_FLOAT" and src[1] == 191:
@@ -227,6 +233,7 @@ def main():
             "reports_after_flying_the_station": after_declared[0],
             "reports_after": after_declared[1],
         },
+        "identification_done_at_s": identified_at,
         "wall_s": wall,
         "texts": texts,
     }
@@ -250,6 +257,9 @@ def main():
         ok = ending == "pilot override" and s["declared_after_s"] is not None and s["declared_after_s"] <= 3.0 \
             and s["reports_after"] > 0 and s["reports_after_flying_the_station"] >= 0.95 * s["reports_after"]
         return 0 if ok else 1
+    if identify:
+        print(f"identification done at {identified_at} s (armed at {armed_at} s)")
+        return 0 if identified_at is not None else 1
     return 0 if goal_at is not None else 1
 
 

@@ -84,7 +84,12 @@ fn try_script(sitl: &Path, env: &[(&str, &str)]) -> Result<serde_json::Value, St
     }
     assert!(out.path().join("track.png").is_file(), "no track plot");
     let text = std::fs::read_to_string(out.path().join("summary.json")).expect("summary.json");
-    Ok(serde_json::from_str(&text).unwrap())
+    let mut summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // An identification flight's `leeway identify` reading, beside what the watcher measured.
+    if let Ok(read) = std::fs::read_to_string(out.path().join("identify.txt")) {
+        summary["identify_txt"] = serde_json::Value::String(read);
+    }
+    Ok(summary)
 }
 
 fn skipped(what: &str) {
@@ -166,6 +171,25 @@ fn interop_ardupilot_blimp_sitl_second_station_sticks_end_the_flight() {
     assert!(
         texts.contains("pilot override: channel 2 flies 1700 us, not ours"),
         "{texts}"
+    );
+}
+
+/// The identification flight (`leeway fly --identify`) on the real firmware: it runs to
+/// "identification done" in its box (the small grid of the interop mission cuts its legs, and
+/// the script turns back inside it), and `leeway identify` is run on its tlog (what it reads
+/// of the RC overrides, printed: they are sticks, not the yaw-rate setpoints it fits).
+#[test]
+fn interop_ardupilot_blimp_sitl_identification_flight_runs_to_done() {
+    let Some(sitl) = sitl() else {
+        return skipped("the identification flight");
+    };
+    let s = run_script(&sitl, &[("INTEROP_IDENTIFY", "1")]);
+    let done = s["identification_done_at_s"].as_f64();
+    assert!(done.is_some(), "{s}");
+    assert_eq!(s["ending"], "hold", "{s}");
+    println!(
+        "interop_ardupilot: identification done at {done:?} s; leeway identify on its tlog:\n{}",
+        s["identify_txt"].as_str().unwrap_or("(not run)")
     );
 }
 

@@ -61,7 +61,7 @@ fn ftp_to(c: u8) -> MavMessage {
 }
 
 /// The table, in the order the docs show it.
-pub const INTERFACE: [Row; 24] = [
+pub const INTERFACE: [Row; 25] = [
     Row {
         message: "`PARAM_REQUEST_LIST`",
         direction: "station → 191",
@@ -121,6 +121,12 @@ pub const INTERFACE: [Row; 24] = [
             || long_to(191, MavCmd::MAV_CMD_DO_PAUSE_CONTINUE, 2.0),
             Goes::Ours,
         )),
+    },
+    Row {
+        message: "`COMMAND_LONG` / `COMMAND_INT` `MAV_CMD_USER_1`",
+        direction: "station → 191",
+        answer: "the identification flight: `ACCEPTED` (`TEMPORARILY_REJECTED` when it cannot start or another flight flies; `DENIED` and a `STATUSTEXT` when its box does not fit the mission)",
+        sample: Some((|| long_to(191, MavCmd::MAV_CMD_USER_1, 0.0), Goes::Ours)),
     },
     Row {
         message: "`COMMAND_LONG` / `COMMAND_INT` `MAV_CMD_DO_REPOSITION`",

@@ -251,6 +251,10 @@ pub struct Script {
     settings: IdentifySettings,
     /// Where it started (the box's centre), m.
     centre: [f64; 2],
+    /// Where a turn back steers for: the start, moved inside the grid by two turn diameters
+    /// (at most to the grid's middle) where it lies nearer an edge, so that a start near an
+    /// edge still has a home the legs fit round.
+    home: [f64; 2],
     area: Area,
     /// The room a turn back needs besides the wind's drift: a turn's diameter, m.
     margin_m: f64,
@@ -276,12 +280,22 @@ impl Script {
         area: Area,
         seen: &Seen,
     ) -> Self {
+        let margin_m = 2.0 * turn_radius_m(vehicle, rate);
+        let inside = |v: f64, [lo, hi]: [f64; 2]| {
+            let q = (2.0 * margin_m).min((hi - lo) / 2.0);
+            if v.is_finite() {
+                v.clamp(lo + q, hi - q)
+            } else {
+                (lo + hi) / 2.0
+            }
+        };
         Script {
             legs: legs(rate, vehicle, &settings),
             settings,
             centre: [seen.x, seen.y],
+            home: [inside(seen.x, area.x), inside(seen.y, area.y)],
             area,
-            margin_m: 2.0 * turn_radius_m(vehicle, rate),
+            margin_m,
             half_turn_s: 180.0 / top_rate(rate),
             top_rate_deg_s: top_rate(rate),
             v_x0: vehicle.v_x0,
@@ -388,10 +402,10 @@ impl Script {
         px.is_finite() && py.is_finite() && self.inside(px, py, self.margin_m)
     }
 
-    /// Steer for the start at `v_x0`, the yaw rate proportional to the heading error and
+    /// Steer for home (the start, or inside the grid from it) at `v_x0`, the yaw rate proportional to the heading error and
     /// saturating at the top rate level; and that error, degrees.
     fn turn_back(&self, seen: &Seen) -> (ScriptSetpoint, f64) {
-        let bearing = (self.centre[1] - seen.y).atan2(self.centre[0] - seen.x);
+        let bearing = (self.home[1] - seen.y).atan2(self.home[0] - seen.x);
         let err = (bearing - seen.yaw_rad).to_degrees();
         let err = (err + 540.0).rem_euclid(360.0) - 180.0;
         let r = (RETURN_GAIN_PER_S * err).clamp(-self.top_rate_deg_s, self.top_rate_deg_s);
@@ -545,6 +559,50 @@ mod tests {
             IdentEnd::LeftBox { radius_m: 100 }.to_string(),
             "hold: identification left its 100 m box"
         );
+    }
+
+    #[test]
+    fn a_start_at_the_grids_edge_turns_back_inside_it() {
+        // ArduPilot Blimp's SITL mission: a 33 m x 30 m grid, home 3.75 m from its north edge,
+        // 0.15 m/s; the kinematic airship starts heading south at the start.
+        let v = Vehicle {
+            v_x0: 0.15,
+            cruise_agl: 2.0,
+            ..Vehicle::PAPER
+        };
+        let area = Area {
+            x: [-29.25, 3.75],
+            y: [-15.75, 14.25],
+        };
+        let seen = |t, x: f64, y: f64, yaw: f64, vel| Seen {
+            time_s: t,
+            x,
+            y,
+            yaw_rad: yaw,
+            velocity_ne: vel,
+            wind_ne: [0.0, 0.0],
+        };
+        let s = IdentifySettings::default();
+        let (mut x, mut y, mut yaw) = (0.0f64, 0.0f64, std::f64::consts::PI);
+        let mut script = Script::new(&rate(), &v, s, area, &seen(0.0, x, y, yaw, [0.0; 2]));
+        let (mut t, dt, mut vel) = (0.0, 0.5, [0.0; 2]);
+        let end = loop {
+            let (step, _) = script.step(&seen(t, x, y, yaw, vel));
+            let sp = match step {
+                Step::Fly(sp) => sp,
+                Step::End(e) => break e,
+            };
+            yaw += sp.yaw_rate_deg_s.to_radians() * dt;
+            vel = [sp.surge_mps * yaw.cos(), sp.surge_mps * yaw.sin()];
+            x += vel[0] * dt;
+            y += vel[1] * dt;
+            assert!(
+                (area.x[0]..=area.x[1]).contains(&x) && (area.y[0]..=area.y[1]).contains(&y),
+                "left the grid at {t} s: ({x:.1}, {y:.1})"
+            );
+            t += dt;
+        };
+        assert!(matches!(end, IdentEnd::Done { .. }), "{end:?}");
     }
 
     #[test]
