@@ -691,7 +691,9 @@ impl Guidance {
         };
         // Position and attitude from different times are not one state: wait for a pair.
         if script.is_none()
-            && (self.redecide || self.decision_due(now, p.vehicle.period_s)) && !check.wait {
+            && (self.redecide || self.decision_due(now, p.vehicle.period_s))
+            && !check.wait
+        {
             let r0 = match (tun.rate_source, self.active) {
                 (RateSource::Target, Some(a)) if self.redecide => super::setpoint::yaw_rate_target(
                     a.action,

@@ -331,7 +331,9 @@ impl Script {
     /// ended). Time that goes back (a restart) is the vehicle checks' to judge: here it only
     /// holds the leg.
     pub fn step(&mut self, seen: &Seen) -> (Step, Option<String>) {
-        let Seen { time_s: now, x, y, .. } = *seen;
+        let Seen {
+            time_s: now, x, y, ..
+        } = *seen;
         let planned = duration_s(&self.legs);
         if now - self.started_s > 2.0 * planned {
             return (Step::End(IdentEnd::OutOfTime), None);
@@ -479,18 +481,27 @@ mod tests {
             radius_m: 40.0,
             ..Default::default()
         };
-        assert!(tiny.check(&v, &rate()).unwrap_err().contains("identify_radius_m"));
+        assert!(tiny
+            .check(&v, &rate())
+            .unwrap_err()
+            .contains("identify_radius_m"));
         assert!(IdentifySettings::default().check(&v, &rate()).is_ok());
         let neg = IdentifySettings {
             hold_s: Some(-1.0),
             ..Default::default()
         };
-        assert!(neg.check(&v, &rate()).unwrap_err().contains("identify_hold_s"));
+        assert!(neg
+            .check(&v, &rate())
+            .unwrap_err()
+            .contains("identify_hold_s"));
         let nan = IdentifySettings {
             climb_m: Some(f64::NAN),
             ..Default::default()
         };
-        assert!(nan.check(&v, &rate()).unwrap_err().contains("identify_climb_m"));
+        assert!(nan
+            .check(&v, &rate())
+            .unwrap_err()
+            .contains("identify_climb_m"));
     }
 
     /// A kinematic airship: heading follows the commanded rate at once, surge along it plus
@@ -545,7 +556,10 @@ mod tests {
         // The paper's 0.4 m/s north, and the same across.
         for wind in [[0.4, 0.0], [0.0, -0.4], [-0.3, 0.3]] {
             let (far, end, _) = fly(wind, IdentifySettings::default(), 5000.0);
-            assert!(matches!(end, Some(IdentEnd::Done { .. })), "{wind:?}: {end:?}");
+            assert!(
+                matches!(end, Some(IdentEnd::Done { .. })),
+                "{wind:?}: {end:?}"
+            );
             assert!(far <= 100.0, "{wind:?}: {far} m");
         }
     }
@@ -624,6 +638,9 @@ mod tests {
         ] {
             assert!(e.to_string().len() <= 50, "{e}");
         }
-        assert_eq!(IdentEnd::Done { skipped: 0 }.to_string(), "identification done");
+        assert_eq!(
+            IdentEnd::Done { skipped: 0 }.to_string(),
+            "identification done"
+        );
     }
 }

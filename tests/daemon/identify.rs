@@ -84,7 +84,10 @@ async fn the_identification_flight_runs_to_done_in_its_box_and_identify_reads_th
         .fold(0.0, f64::max);
     let radius = leeway::pilot::identification::DEFAULT_RADIUS_M;
     assert!(far <= radius, "{far:.1} m from the start");
-    eprintln!("identification flight: {} positions, farthest {far:.1} m from the start", track.len());
+    eprintln!(
+        "identification flight: {} positions, farthest {far:.1} m from the start",
+        track.len()
+    );
     for t in texts.iter().filter(|t| t.contains("identification")) {
         eprintln!("  {t}");
     }
@@ -118,13 +121,19 @@ async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
     );
     let t0 = Instant::now();
     assert!(command(&mut gcs, &identify_cmd(), MavCmd::MAV_CMD_USER_1).await);
-    assert!(gcs.until_text(30.0, "flying").await, "{:?}", gcs.statustexts());
+    assert!(
+        gcs.until_text(30.0, "flying").await,
+        "{:?}",
+        gcs.statustexts()
+    );
     // 60 s of vehicle time into the script (its yaw steps).
     let mut first: Option<u32> = None;
     assert!(
         gcs.until(60.0, |m| match m {
             MavMessage::LOCAL_POSITION_NED(p) => {
-                p.time_boot_ms.saturating_sub(*first.get_or_insert(p.time_boot_ms)) >= 60_000
+                p.time_boot_ms
+                    .saturating_sub(*first.get_or_insert(p.time_boot_ms))
+                    >= 60_000
             }
             _ => false,
         })
@@ -145,7 +154,13 @@ async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
     });
     let from = gcs.seen.len();
     other.broadcast(&sticks).await;
-    let at = daemon_says(&mut gcs, from, "pilot override: RC override by 250/190", 5.0).await;
+    let at = daemon_says(
+        &mut gcs,
+        from,
+        "pilot override: RC override by 250/190",
+        5.0,
+    )
+    .await;
     // A resume does not restart the script: refused, saying why.
     gcs.send(&resume_cmd()).await;
     let rejected = |m: &MavMessage| {
@@ -164,7 +179,9 @@ async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
     assert!(
         gcs.until(30.0, |m| match m {
             MavMessage::LOCAL_POSITION_NED(p) => {
-                p.time_boot_ms.saturating_sub(*first.get_or_insert(p.time_boot_ms)) >= 20_000
+                p.time_boot_ms
+                    .saturating_sub(*first.get_or_insert(p.time_boot_ms))
+                    >= 20_000
             }
             _ => false,
         })

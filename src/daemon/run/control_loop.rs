@@ -349,9 +349,7 @@ impl<'a> ControlLoop<'a> {
     /// rate axis and the vehicle), or why not.
     pub(super) fn identification_fits(&self) -> Result<(), String> {
         let p = self.plan.mission();
-        self.config
-            .identification
-            .check(&p.vehicle, &p.grid.rate)
+        self.config.identification.check(&p.vehicle, &p.grid.rate)
     }
 
     /// The flight controller is found: ask for its streams at the setpoint rate (and its

@@ -53,17 +53,23 @@ impl ControlLoop<'_> {
             }
             // A start on a frame that does not check out: refused, saying why; the pilot's
             // vehicle is not asked for anything.
-            (Request::Command(Command::Start | Command::Resume | Command::Identify, id), Err(why)) => {
+            (
+                Request::Command(Command::Start | Command::Resume | Command::Identify, id),
+                Err(why),
+            ) => {
                 tracing::warn!(%why, "start refused: the flight controller's frame");
                 outs.push(Output::Warn(format!("no flight: {why}")));
                 let r = MavResult::MAV_RESULT_TEMPORARILY_REJECTED;
                 self.to_gcs.own(gcs::ack(*id, r, &from));
             }
             // An identification the mission cannot hold the box of: refused, naming the key.
-            (Request::Command(Command::Identify, id), Ok(_)) if self.identification_fits().is_err() => {
+            (Request::Command(Command::Identify, id), Ok(_))
+                if self.identification_fits().is_err() =>
+            {
                 let why = self.identification_fits().err().unwrap_or_default();
                 outs.push(Output::Warn(format!("no identification: {why}")));
-                self.to_gcs.own(gcs::ack(*id, MavResult::MAV_RESULT_DENIED, &from));
+                self.to_gcs
+                    .own(gcs::ack(*id, MavResult::MAV_RESULT_DENIED, &from));
             }
             (Request::Command(Command::Start | Command::Resume | Command::Identify, _), Ok(m)) => {
                 if let Some(text) = frame_in_use_text(m, self.site_known()) {
