@@ -4,7 +4,10 @@
 //! takeover mid-script stops it as it stops a mission (no setpoint, no command after it; a
 //! resume does not restart the script).
 
-use crate::pilot::{daemon_says, is_arm, is_mode_command, is_setpoint, nothing_commanded_since};
+use crate::pilot::{
+    daemon_says, is_arm, is_mode_command, is_setpoint, nothing_commanded_since,
+    other_station_sticks,
+};
 use crate::support::*;
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
@@ -109,6 +112,22 @@ async fn the_identification_flight_runs_to_done_in_its_box_and_identify_reads_th
     }
 }
 
+/// Listen until `secs` of the vehicle's time (its `LOCAL_POSITION_NED` clock) have passed,
+/// at most 60 s of wall time.
+async fn vehicle_seconds(gcs: &mut Gcs, secs: u32) {
+    let mut first: Option<u32> = None;
+    let passed = gcs
+        .until(60.0, |m| match m {
+            MavMessage::LOCAL_POSITION_NED(p) => {
+                let t0 = *first.get_or_insert(p.time_boot_ms);
+                p.time_boot_ms.saturating_sub(t0) >= secs * 1000
+            }
+            _ => false,
+        })
+        .await;
+    assert!(passed, "{secs} s of vehicle time not seen");
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
     let sitl = start_sitl_with("I", SPEEDUP, &["--start-offset", OFFSET]).await;
@@ -127,33 +146,12 @@ async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
         gcs.statustexts()
     );
     // 60 s of vehicle time into the script (its yaw steps).
-    let mut first: Option<u32> = None;
-    assert!(
-        gcs.until(60.0, |m| match m {
-            MavMessage::LOCAL_POSITION_NED(p) => {
-                p.time_boot_ms
-                    .saturating_sub(*first.get_or_insert(p.time_boot_ms))
-                    >= 60_000
-            }
-            _ => false,
-        })
-        .await
-    );
+    vehicle_seconds(&mut gcs, 60).await;
     assert!(relay.daemon_sent(t0, None, is_setpoint) > 0);
     assert_eq!(relay.daemon_sent(t0, None, is_arm), 1, "armed once");
     // Another station's sticks: the pilot's.
-    let to: leeway::link::Address = format!("udpout:{}", daemon.gcs_addr).parse().unwrap();
-    let other = leeway::link::Link::open(&to, leeway::link::LinkConfig::new(250, 190))
-        .await
-        .unwrap();
-    let sticks = MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA {
-        chan1_raw: 1600,
-        target_system: 1,
-        target_component: 1,
-        ..Default::default()
-    });
     let from = gcs.seen.len();
-    other.broadcast(&sticks).await;
+    other_station_sticks(daemon.gcs_addr).await;
     let at = daemon_says(
         &mut gcs,
         from,
@@ -175,18 +173,7 @@ async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
         gcs.statustexts()
     );
     // Some vehicle time passes: nothing of ours reaches the vehicle.
-    let mut first: Option<u32> = None;
-    assert!(
-        gcs.until(30.0, |m| match m {
-            MavMessage::LOCAL_POSITION_NED(p) => {
-                p.time_boot_ms
-                    .saturating_sub(*first.get_or_insert(p.time_boot_ms))
-                    >= 20_000
-            }
-            _ => false,
-        })
-        .await
-    );
+    vehicle_seconds(&mut gcs, 20).await;
     nothing_commanded_since(&relay, at);
     assert_eq!(relay.daemon_sent(at, None, is_mode_command), 0);
     let summary = daemon.stop().await;

@@ -340,13 +340,10 @@ async fn a_vehicle_that_never_answers_is_asked_a_bounded_number_of_times() {
     f.end_flying().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn another_stations_rc_override_is_a_takeover_and_reaches_the_vehicle() {
-    let mut f = Flight::new("I", &[], RawFlyConfig::default()).await;
-    let t0 = Instant::now();
-    start_and_fly(&mut f.gcs).await;
-    // A second station on the routed ground link puts its sticks in.
-    let to: leeway::link::Address = format!("udpout:{}", f.daemon.gcs_addr).parse().unwrap();
+/// A second station (250/190) on the daemon's routed ground link puts its sticks in: one
+/// `RC_CHANNELS_OVERRIDE` with channel 1 at 1600 µs for the vehicle.
+pub async fn other_station_sticks(gcs_addr: std::net::SocketAddr) {
+    let to: leeway::link::Address = format!("udpout:{gcs_addr}").parse().unwrap();
     let other = leeway::link::Link::open(&to, leeway::link::LinkConfig::new(250, 190))
         .await
         .unwrap();
@@ -356,8 +353,17 @@ async fn another_stations_rc_override_is_a_takeover_and_reaches_the_vehicle() {
         target_component: 1,
         ..Default::default()
     });
-    let from = f.gcs.seen.len();
     other.broadcast(&sticks).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn another_stations_rc_override_is_a_takeover_and_reaches_the_vehicle() {
+    let mut f = Flight::new("I", &[], RawFlyConfig::default()).await;
+    let t0 = Instant::now();
+    start_and_fly(&mut f.gcs).await;
+    // A second station on the routed ground link puts its sticks in.
+    let from = f.gcs.seen.len();
+    other_station_sticks(f.daemon.gcs_addr).await;
     let by = "pilot override: RC override by 250/190";
     let at = daemon_says(&mut f.gcs, from, by, 5.0).await;
     let _ = watch_vehicle(&mut f.gcs, 20.0).await;
