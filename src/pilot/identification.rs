@@ -74,7 +74,7 @@ impl IdentifySettings {
     /// the radius).
     pub fn check(&self, vehicle: &Vehicle, rate: &Axis) -> Result<(), String> {
         let turn = turn_radius_m(vehicle, rate);
-        if !(self.radius_m >= 3.0 * turn) {
+        if self.radius_m.is_nan() || self.radius_m < 3.0 * turn {
             return Err(format!(
                 "identify_radius_m {} m is less than three turn radii ({:.0} m at {} m/s and {} deg/s): a turn back needs room",
                 self.radius_m,
