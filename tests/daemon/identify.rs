@@ -9,16 +9,63 @@ use crate::pilot::{
     other_station_sticks,
 };
 use crate::support::*;
+use leeway::daemon::FlyConfig;
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
 use leeway::pilot::phase::{HoldReason, Phase};
+use leeway::terrain::HeightMap;
+use std::path::PathBuf;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Speed-up of these flights: the script is about ten minutes of vehicle time.
 const SPEEDUP: f64 = 30.0;
-/// Where the script starts: start I moved to (-30, -30), upwind of the middle of the
-/// paper's area (its 0.4 m/s wind blows north), away from the edges the box is cut by.
-const OFFSET: &str = "-125,-35";
+/// Where the script starts: start I moved to the middle of the area, (0, 0).
+const OFFSET: &str = "-95,-5";
+
+/// The paper mission without its hills (its 0.03 slope and its wind stay), and a policy for
+/// it, written once per test process. The script knows nothing of the terrain: over the
+/// paper's hills its turns at 1.4 m/s over the ground ask a climb of a metre a second on hill
+/// A's flank, and a first try there ended in the terrain guard's hold (1.9 m above the
+/// ground, the guard doing its job); an operator flies it over open ground, and so does this.
+fn flat_mission() -> &'static (PathBuf, PathBuf) {
+    static P: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
+    P.get_or_init(|| {
+        let text = std::fs::read_to_string(mission_path()).unwrap();
+        let kept: Vec<&str> = text
+            .split("\n\n")
+            .filter(|block| !block.trim_start().starts_with("[[terrain.hills]]"))
+            .collect();
+        let dir = tempfile::tempdir().unwrap().keep();
+        let mission = dir.join("paper-flat.toml");
+        std::fs::write(&mission, kept.join("\n\n")).unwrap();
+        let m = leeway::mission::load(&mission).unwrap();
+        assert!(m.terrain.height(0.0, 0.0) < 5.0, "the hills are gone");
+        let policy = dir.join("flat.policy");
+        leeway::cli::plan::plan_mission(
+            &m,
+            None,
+            leeway::mdp::solve::SolverSettings::new(m.rewards.epsilon),
+            &policy,
+            leeway::cli::plan::Progress::Log,
+        )
+        .unwrap();
+        (mission, policy)
+    })
+}
+
+/// The SITL on [`flat_mission`] from [`OFFSET`], and the daemon's config for it.
+async fn flat_flight(fc: Option<std::net::SocketAddr>, extra: RawFlyConfig) -> (Sitl, FlyConfig) {
+    let (mission, policy) = flat_mission();
+    let sitl = start_sitl_on(mission, "I", SPEEDUP, &["--start-offset", OFFSET]).await;
+    let raw = RawFlyConfig {
+        mission: Some(mission.clone()),
+        policy: Some(policy.clone()),
+        ..extra
+    };
+    let config = fly_config(fc.unwrap_or(sitl.addr), raw);
+    (sitl, config)
+}
 
 /// The ground station's `MAV_CMD_USER_1` to the daemon: fly the identification script.
 fn identify_cmd() -> MavMessage {
@@ -38,19 +85,16 @@ fn positions(gcs: &Gcs, from: usize) -> Vec<[f64; 2]> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_identification_flight_runs_to_done_in_its_box_and_identify_reads_the_lag() {
-    let sitl = start_sitl_with("I", SPEEDUP, &["--start-offset", OFFSET]).await;
     let dir = tempfile::tempdir().unwrap();
     let tlog = dir.path().join("identify.tlog");
-    let daemon = start_daemon(fly_config(
-        sitl.addr,
-        RawFlyConfig {
-            tlog: Some(tlog.clone()),
-            // `--identify`: the start flies the script.
-            identify: Some(true),
-            ..Default::default()
-        },
-    ))
-    .await;
+    let extra = RawFlyConfig {
+        tlog: Some(tlog.clone()),
+        // `--identify`: the start flies the script.
+        identify: Some(true),
+        ..Default::default()
+    };
+    let (sitl, config) = flat_flight(None, extra).await;
+    let daemon = start_daemon(config).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
     assert!(
         gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
@@ -130,9 +174,15 @@ async fn vehicle_seconds(gcs: &mut Gcs, secs: u32) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
-    let sitl = start_sitl_with("I", SPEEDUP, &["--start-offset", OFFSET]).await;
+    let (mission, policy) = flat_mission();
+    let sitl = start_sitl_on(mission, "I", SPEEDUP, &["--start-offset", OFFSET]).await;
     let relay = Relay::start(sitl.addr).await;
-    let daemon = start_daemon(fly_config(relay.front, RawFlyConfig::default())).await;
+    let raw = RawFlyConfig {
+        mission: Some(mission.clone()),
+        policy: Some(policy.clone()),
+        ..Default::default()
+    };
+    let daemon = start_daemon(fly_config(relay.front, raw)).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
     assert!(
         gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
