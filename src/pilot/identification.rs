@@ -313,14 +313,14 @@ impl Script {
         (self.leg, self.returning)
     }
 
-    fn from_centre(&self, x: f64, y: f64) -> f64 {
+    fn distance_to_start(&self, x: f64, y: f64) -> f64 {
         (x - self.centre[0]).hypot(y - self.centre[1])
     }
 
     /// Whether `(x, y)` is inside the box less `margin` (the circle and the grid).
     fn inside(&self, x: f64, y: f64, margin: f64) -> bool {
         let a = &self.area;
-        self.from_centre(x, y) <= self.settings.radius_m - margin
+        self.distance_to_start(x, y) <= self.settings.radius_m - margin
             && x >= a.x[0] + margin
             && x <= a.x[1] - margin
             && y >= a.y[0] + margin
@@ -338,7 +338,7 @@ impl Script {
         if now - self.started_s > 2.0 * planned {
             return (Step::End(IdentEnd::OutOfTime), None);
         }
-        if self.from_centre(x, y) > self.settings.radius_m {
+        if self.distance_to_start(x, y) > self.settings.radius_m {
             let radius_m = self.settings.radius_m.round().clamp(0.0, 65535.0) as u16;
             return (Step::End(IdentEnd::LeftBox { radius_m }), None);
         }
