@@ -1,21 +1,32 @@
-//! PURE: the series a fit needs, read from a tlog's bytes.
+//! PURE: the series the fits need, read from a tlog's bytes.
 //!
 //! A tlog (the daemon's `--tlog`, a ground station's, MAVProxy's) records the companion's
 //! setpoints and the flight controller's telemetry in the order they crossed the link. The
 //! fits need each response beside the command in force when it was measured, on the
 //! vehicle's clock — not the tlog's wall-clock stamps, which run 20 times slower than the
-//! vehicle in an accelerated SITL. So every `ATTITUDE` (stamped `time_boot_ms` by the flight
-//! controller) becomes one [`Sample`] with the newest yaw-rate setpoint logged before it as its
-//! command, while that setpoint is fresh: a setpoint older than [`STALE_S`] of vehicle time
-//! (the companion stopped commanding: a hold, a pilot's takeover, a lost link) ends the
-//! segment rather than being taken as still asked for.
+//! vehicle in an accelerated SITL. So every `ATTITUDE` and every `LOCAL_POSITION_NED` (stamped
+//! `time_boot_ms` by the flight controller) becomes a [`Sample`] with the newest setpoint
+//! logged before it as its command, while that setpoint is fresh: a setpoint older than
+//! [`STALE_S`] of vehicle time (the companion stopped commanding: a hold, a pilot's takeover,
+//! a lost link) ends the segment rather than being taken as still asked for.
 //!
-//! Setpoints are the `leeway` profile's `SET_POSITION_TARGET_LOCAL_NED` (body frame,
-//! `yaw_rate`, [`crate::link::setpoint`]); the `ardupilot-blimp` profile's RC overrides carry
-//! a stick, not a rate, and are not read here.
+//! Setpoints are the `leeway` profile's `SET_POSITION_TARGET_LOCAL_NED`
+//! ([`crate::link::setpoint`]): body-frame surge `vx` (air-relative), `yaw_rate`, and the
+//! local NED height target `z`. The `ardupilot-blimp` profile's RC overrides carry a stick,
+//! not a rate, and are refused by name.
+//!
+//! Three series come out ([`Series`]):
+//! - yaw rate: the setpoint's `yaw_rate` against `ATTITUDE.yawspeed`, deg/s;
+//! - surge through the air: the setpoint's `vx` against the ground velocity of
+//!   `LOCAL_POSITION_NED` minus the newest wind the log gives (`WIND_COV`'s velocity of the
+//!   air, or ArduPilot's `WIND` direction-from and speed), projected on the heading of the
+//!   newest `ATTITUDE`, m/s. Without a logged wind there is no air-relative surge: the series
+//!   stays empty and the fit says why ([`Series::wind_messages`]);
+//! - climb: the setpoint's height target (`-z`) against the climb rate (`-vz`, minus the
+//!   logged vertical wind where one is given) and the height (`-z`), m and m/s.
 
 use super::series::Sample;
-use crate::link::dialect::MavMessage;
+use crate::link::dialect::{MavMessage, MavType};
 use crate::link::frame::{parse_datagram, Content};
 use crate::link::tlog::read_tlog;
 
@@ -23,55 +34,200 @@ use crate::link::tlog::read_tlog;
 /// periods of the slowest setpoint stream the daemon sends (`setpoint_hz` ≥ 2).
 pub const STALE_S: f64 = 1.5;
 
-/// The yaw-rate samples of a tlog (command and response in degrees per second, time in the
-/// flight controller's seconds since boot), or why the log has none.
-pub fn yaw_rate_samples(bytes: &[u8]) -> Result<Vec<Sample>, String> {
+/// How far the flight controller's clock may step back between two kinds of message (an
+/// `ATTITUDE` and a `LOCAL_POSITION_NED` sampled a few milliseconds apart) before it counts as a
+/// restart, seconds.
+const RESTART_S: f64 = 1.0;
+
+/// One climb instant: the height asked, the height and the climb rate measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClimbSample {
+    /// Flight-controller seconds since boot.
+    pub t: f64,
+    /// The height target in force, metres up from the local origin.
+    pub target_m: f64,
+    /// The height, metres up.
+    pub height_m: f64,
+    /// The climb rate through the air (ground climb where no vertical wind is logged), m/s up.
+    pub climb_mps: f64,
+}
+
+/// What a tlog holds for the fits.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Series {
+    /// Yaw-rate command and response, deg/s.
+    pub yaw: Vec<Sample>,
+    /// Surge command and air-relative surge, m/s (empty without a logged wind).
+    pub surge: Vec<Sample>,
+    pub climb: Vec<ClimbSample>,
+    /// Records read, setpoints among them, and wind messages (`WIND`, `WIND_COV`).
+    pub records: usize,
+    pub setpoints: usize,
+    pub wind_messages: usize,
+    /// Whether the climb is through the air (a vertical wind was logged) or over the ground.
+    pub vertical_wind_logged: bool,
+}
+
+/// The newest setpoint and when (in vehicle time) it was refreshed.
+#[derive(Debug, Clone, Copy)]
+struct InForce {
+    yaw_rate_deg_s: f64,
+    surge_mps: f64,
+    target_m: f64,
+    refreshed_at: Option<f64>,
+}
+
+/// Reads every series of a tlog, or says why the log is not one the fits can use: no
+/// setpoints (naming what it holds instead: the `ardupilot-blimp` profile's RC overrides),
+/// a vehicle that is not an airship, no telemetry beside the setpoints.
+pub fn read_series(bytes: &[u8]) -> Result<Series, String> {
     let records = read_tlog(bytes)?;
-    let mut command: Option<f64> = None;
-    // The vehicle time of the newest ATTITUDE when the command was last refreshed.
-    let mut refreshed_at: Option<f64> = None;
+    let mut s = Series {
+        records: records.len(),
+        ..Series::default()
+    };
+    let mut command: Option<InForce> = None;
     let mut last_t: Option<f64> = None;
-    let (mut samples, mut setpoints) = (Vec::new(), 0usize);
+    let mut yaw_rad: Option<f64> = None;
+    // The velocity of the air (towards), NED, m/s.
+    let mut wind: Option<[f64; 3]> = None;
+    let mut overrides = 0usize;
     for (_, frame) in &records {
         for f in parse_datagram(frame, None).0 {
-            match f.content {
-                Content::Message(MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp))
-                    if sp.yaw_rate.is_finite() =>
-                {
-                    command = Some((sp.yaw_rate as f64).to_degrees());
-                    refreshed_at = last_t;
-                    setpoints += 1;
+            let Content::Message(msg) = f.content else {
+                continue;
+            };
+            match msg {
+                MavMessage::HEARTBEAT(h) if f.header.component_id == 1 => {
+                    if !matches!(
+                        h.mavtype,
+                        MavType::MAV_TYPE_AIRSHIP | MavType::MAV_TYPE_GCS
+                    ) {
+                        return Err(format!(
+                            "the flight controller (system {}) reports vehicle type {:?}, not \
+                             an airship (MAV_TYPE_AIRSHIP): this is not a log of the airship",
+                            f.header.system_id, h.mavtype
+                        ));
+                    }
                 }
-                Content::Message(MavMessage::ATTITUDE(a)) if a.yawspeed.is_finite() => {
+                MavMessage::RC_CHANNELS_OVERRIDE(_) => overrides += 1,
+                MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp)
+                    if sp.yaw_rate.is_finite() && sp.vx.is_finite() && sp.z.is_finite() =>
+                {
+                    command = Some(InForce {
+                        yaw_rate_deg_s: (sp.yaw_rate as f64).to_degrees(),
+                        surge_mps: sp.vx as f64,
+                        target_m: -(sp.z as f64),
+                        refreshed_at: last_t,
+                    });
+                    s.setpoints += 1;
+                }
+                MavMessage::WIND_COV(w)
+                    if w.wind_x.is_finite() && w.wind_y.is_finite() =>
+                {
+                    let up = if w.wind_z.is_finite() { w.wind_z as f64 } else { 0.0 };
+                    s.vertical_wind_logged |= w.wind_z.is_finite();
+                    wind = Some([w.wind_x as f64, w.wind_y as f64, up]);
+                    s.wind_messages += 1;
+                }
+                MavMessage::WIND(w) if w.direction.is_finite() && w.speed.is_finite() => {
+                    // ArduPilot's WIND: where the wind comes from, so the air moves towards
+                    // the opposite direction; speed_z is NED (down positive).
+                    let from = (w.direction as f64).to_radians();
+                    let speed = w.speed as f64;
+                    let down = if w.speed_z.is_finite() { w.speed_z as f64 } else { 0.0 };
+                    s.vertical_wind_logged |= w.speed_z.is_finite();
+                    wind = Some([-speed * from.cos(), -speed * from.sin(), down]);
+                    s.wind_messages += 1;
+                }
+                MavMessage::ATTITUDE(a) if a.yawspeed.is_finite() && a.yaw.is_finite() => {
                     let t = a.time_boot_ms as f64 / 1000.0;
-                    if last_t.is_some_and(|l| t < l) {
-                        // The flight controller restarted: what came before is another flight.
-                        command = None;
-                    }
-                    last_t = Some(t);
-                    let fresh = refreshed_at.is_none_or(|r| t - r <= STALE_S);
-                    match command {
-                        Some(c) if fresh => samples.push(Sample {
+                    let Some(c) = in_force(&mut command, &mut last_t, t) else {
+                        yaw_rad = Some(a.yaw as f64);
+                        continue;
+                    };
+                    yaw_rad = Some(a.yaw as f64);
+                    s.yaw.push(Sample {
+                        t,
+                        command: c.yaw_rate_deg_s,
+                        response: (a.yawspeed as f64).to_degrees(),
+                    });
+                }
+                MavMessage::LOCAL_POSITION_NED(p)
+                    if [p.vx, p.vy, p.vz, p.z].iter().all(|v| v.is_finite()) =>
+                {
+                    let t = p.time_boot_ms as f64 / 1000.0;
+                    let Some(c) = in_force(&mut command, &mut last_t, t) else {
+                        continue;
+                    };
+                    let [wx, wy, wz] = wind.unwrap_or([0.0; 3]);
+                    if let (Some(psi), true) = (yaw_rad, wind.is_some()) {
+                        let (gx, gy) = (p.vx as f64 - wx, p.vy as f64 - wy);
+                        s.surge.push(Sample {
                             t,
-                            command: c,
-                            response: (a.yawspeed as f64).to_degrees(),
-                        }),
-                        _ => command = None,
+                            command: c.surge_mps,
+                            response: gx * psi.cos() + gy * psi.sin(),
+                        });
                     }
+                    s.climb.push(ClimbSample {
+                        t,
+                        target_m: c.target_m,
+                        height_m: -(p.z as f64),
+                        // Up through the air: the ground's climb less the air's own rise
+                        // (NED z of the air's velocity is down positive).
+                        climb_mps: -(p.vz as f64) + wz,
+                    });
                 }
                 _ => {}
             }
         }
     }
-    if samples.is_empty() {
+    if s.setpoints == 0 {
+        let instead = if overrides > 0 {
+            format!(
+                "; it holds {overrides} RC_CHANNELS_OVERRIDE (the ardupilot-blimp profile flies \
+                 sticks, not rates, and is not identified from)"
+            )
+        } else {
+            String::new()
+        };
         return Err(format!(
-            "no yaw-rate samples in {} records ({setpoints} yaw-rate setpoints): expected \
+            "no yaw-rate samples in {} records (0 yaw-rate setpoints): expected \
              SET_POSITION_TARGET_LOCAL_NED setpoints (the leeway profile) followed by the \
-             flight controller's ATTITUDE",
-            records.len()
+             flight controller's ATTITUDE{instead}",
+            s.records
         ));
     }
-    Ok(samples)
+    if s.yaw.is_empty() {
+        return Err(format!(
+            "no yaw-rate samples in {} records ({} yaw-rate setpoints): no flight controller \
+             ATTITUDE was logged while a setpoint was in force",
+            s.records, s.setpoints
+        ));
+    }
+    Ok(s)
+}
+
+/// The setpoint in force at vehicle time `t`, or `None` (and forgotten) when it is stale or
+/// the flight controller restarted (its clock went back: what came before is another flight).
+fn in_force(command: &mut Option<InForce>, last_t: &mut Option<f64>, t: f64) -> Option<InForce> {
+    if last_t.is_some_and(|l| t < l - RESTART_S) {
+        *command = None;
+        *last_t = None;
+    }
+    *last_t = Some(last_t.map_or(t, |l| l.max(t)));
+    let c = (*command)?;
+    if c.refreshed_at.is_some_and(|r| t - r > STALE_S) {
+        *command = None;
+        return None;
+    }
+    Some(c)
+}
+
+/// The yaw-rate samples of a tlog (command and response in degrees per second, time in the
+/// flight controller's seconds since boot), or why the log has none.
+pub fn yaw_rate_samples(bytes: &[u8]) -> Result<Vec<Sample>, String> {
+    read_series(bytes).map(|s| s.yaw)
 }
 
 #[cfg(test)]

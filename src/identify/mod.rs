@@ -9,15 +9,20 @@
 //!   flight controller, seen from outside), by least squares on the sampled model;
 //! - [`held`]: the levels the vehicle settles at while a command is held (the yaw rates it
 //!   actually holds, each sign; the climb it sustains);
+//! - [`rise`]: the slope of a response rising towards a large step: the acceleration limit
+//!   that the planner's α and a_h are (a linear ramp, paper eq. 6), not a lag's initial slope;
+//! - [`climb`]: the climb held at a climb step, and the ramp to it (a_h);
 //! - [`estimate`]: a value with its 95 % interval.
 //!
 //! - [`from_tlog`]: the yaw-rate series of a tlog's bytes (the setpoint in force beside each
 //!   `ATTITUDE`, on the flight controller's clock).
 
+pub mod climb;
 pub mod estimate;
 pub mod from_tlog;
 pub mod held;
 pub mod lag_fit;
+pub mod rise;
 pub mod series;
 
 pub use estimate::Estimate;

@@ -69,6 +69,26 @@ pub enum FitError {
         tracking_rms: f64,
         manoeuvre: &'static str,
     },
+    #[error(
+        "{what}: {have} steps of {min_step} or more with a clean rise (largest {largest:.3}), \
+         at least {need} are needed; {manoeuvre}"
+    )]
+    TooFewSteps {
+        what: &'static str,
+        have: usize,
+        need: usize,
+        min_step: f64,
+        largest: f64,
+        manoeuvre: &'static str,
+    },
+    #[error(
+        "{what}: the log gives no wind (no WIND or WIND_COV): the air-relative surge is the \
+         ground velocity minus the wind, and none is known; {manoeuvre}"
+    )]
+    NoWind {
+        what: &'static str,
+        manoeuvre: &'static str,
+    },
     #[error("{what}: no command is held for {settle_s} s or more; {manoeuvre}")]
     NothingHeld {
         what: &'static str,
