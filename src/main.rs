@@ -103,7 +103,8 @@ enum Command {
     Eval(Box<cli::eval::EvalArgs>),
     /// Validate a mission file and print a one-screen summary.
     Check {
-        /// The mission file (TOML, see mission/README.md).
+        /// The mission file (TOML, see mission/README.md), or a vehicle file (`leeway
+        /// identify -o`, a file whose only table is `[vehicle]`).
         mission: PathBuf,
         #[command(flatten)]
         wind: WindArg,
@@ -126,6 +127,10 @@ enum Command {
         /// Where to write the policy (atomically).
         #[arg(short, long)]
         output: PathBuf,
+        /// A vehicle file (`leeway identify -o`): its keys replace the mission's `[vehicle]`
+        /// keys and its held yaw rates narrow the rate axis.
+        #[arg(long, value_name = "VEHICLE.toml")]
+        vehicle: Option<PathBuf>,
         /// Use plain Jacobi sweeps instead of block Gauss-Seidel (same fixed point).
         #[arg(long)]
         jacobi: bool,
@@ -157,12 +162,17 @@ enum Command {
         #[command(subcommand)]
         figure: PlotCommand,
     },
-    /// The vehicle's yaw-rate loop identified from tlogs of its flights (time constant, gain,
-    /// the rates it holds each way), with 95 % intervals.
+    /// The planner's vehicle keys identified from tlogs of the airship's flights (α, the yaw
+    /// rates it holds each way, the yaw and surge lags, v_x0, the climb it holds, a_h), each
+    /// with its 95 % interval and residual, or why the logs do not show it.
     Identify {
         /// Tlogs of flights flown through `leeway fly` (its --tlog, or a ground station's).
         #[arg(required = true)]
         logs: Vec<PathBuf>,
+        /// Write the identified keys as a vehicle file (atomically), for `leeway plan
+        /// --vehicle` or a mission's `[vehicle] include`.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
     },
     /// The mission area, designated wind, greedy actions and a flown track as GeoJSON
     /// (WGS84 lon/lat, RFC 7946) for QGIS or Google Earth; the mission needs a [site].
@@ -377,8 +387,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fly(args) => fly(&args),
         Command::Demo(args) => demo(&args),
         Command::Eval(args) => eval(&args),
-        Command::Identify { logs } => {
-            println!("{}", cli::identify::identify(&logs)?);
+        Command::Identify { logs, output } => {
+            let identified = cli::identify::identify(&logs)?;
+            println!("{identified}");
+            if let Some(path) = output {
+                cli::identify::write(&path, &identified.vehicle_file(), &logs)?;
+                println!("wrote {}", path.display());
+            }
             Ok(())
         }
         Command::Export {
@@ -413,6 +428,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             heights,
             max_memory,
         } => {
+            if mission::vehicle_file::is_vehicle_file(&mission) {
+                let v = mission::vehicle_file::load(&mission)?;
+                print!("{}", v.summary(&mission));
+                return Ok(());
+            }
             let rule = wind.rule()?;
             let m = mission::load_within(&mission, max_memory)?;
             let settings = SolverSettings::new(m.rewards.epsilon);
@@ -430,6 +450,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             mission,
             wind,
             output,
+            vehicle,
             jacobi,
             blocks,
             max_sweeps,
@@ -437,6 +458,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             let planning = wind.planning()?;
             let m = mission::load_within(&mission, max_memory)?;
+            let m = match &vehicle {
+                Some(v) => mission::vehicle_file::load(v)?.apply(m, v)?,
+                None => m,
+            };
             let scheme = if jacobi {
                 Scheme::Jacobi
             } else {
@@ -758,7 +783,8 @@ fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<cli::policy::ProbeError>().is_some()
             || c.downcast_ref::<cli::inspect::InspectError>().is_some()
             || c.downcast_ref::<cli::heights::HeightsError>().is_some()
-            || c.downcast_ref::<cli::identify::IdentifyError>().is_some()
+            || c.downcast_ref::<cli::identify::IdentifyError>()
+                .is_some_and(cli::identify::IdentifyError::is_input)
             || c.downcast_ref::<leeway::daemon::ConfigError>().is_some()
             || c.downcast_ref::<cli::eval::EvalError>()
                 .is_some_and(cli::eval::EvalError::is_input)

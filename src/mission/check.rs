@@ -116,7 +116,7 @@ pub fn check(
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "mission".to_string()),
     };
-    Ok(Mission {
+    let mission = Mission {
         name,
         site,
         grid,
@@ -128,12 +128,24 @@ pub fn check(
         starts,
         obstacles,
         rewards,
-    })
+    };
+    match &raw.vehicle.include {
+        None => Ok(mission),
+        Some(file) => {
+            // An identified vehicle file, relative to the mission's directory: its keys
+            // replace the mission's own, its held rates narrow the rate axis.
+            if file.trim().is_empty() {
+                return Err(c.invalid("vehicle.include", "is empty", "a vehicle file's path"));
+            }
+            let at = path.parent().unwrap_or(Path::new("")).join(file);
+            super::vehicle_file::load(&at)?.apply(mission, &at)
+        }
+    }
 }
 
-struct Checker<'a> {
-    text: &'a str,
-    path: &'a Path,
+pub(crate) struct Checker<'a> {
+    pub(crate) text: &'a str,
+    pub(crate) path: &'a Path,
 }
 
 impl Checker<'_> {
@@ -182,7 +194,12 @@ impl Checker<'_> {
             })
     }
 
-    fn invalid(&self, key: &str, found: impl Into<String>, expected: &str) -> MissionError {
+    pub(crate) fn invalid(
+        &self,
+        key: &str,
+        found: impl Into<String>,
+        expected: &str,
+    ) -> MissionError {
         MissionError::Invalid {
             path: self.path.to_path_buf(),
             location: self.locate(key),
@@ -296,7 +313,7 @@ impl Checker<'_> {
         }
     }
 
-    fn positive(&self, key: &str, v: f64, unit: &str) -> Result<f64, MissionError> {
+    pub(crate) fn positive(&self, key: &str, v: f64, unit: &str) -> Result<f64, MissionError> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
@@ -767,7 +784,7 @@ impl Checker<'_> {
 }
 
 /// A number as a person writes it: `100`, `0.05`, `-3.5`, but `1e308` rather than 309 digits.
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     let a = v.abs();
     if v == 0.0 || (1e-4..1e15).contains(&a) || !v.is_finite() {
         format!("{v}")

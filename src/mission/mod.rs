@@ -9,6 +9,7 @@ pub mod error;
 pub mod obstacle;
 pub mod raw;
 pub mod site;
+pub mod vehicle_file;
 
 pub use error::{Location, MissionError};
 pub use site::Site;

@@ -62,7 +62,7 @@ pub struct RawAxis {
 }
 
 /// `[vehicle]`.
-#[derive(Debug, Clone, Copy, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawVehicle {
     pub alpha_deg_s2: f64,
@@ -71,6 +71,9 @@ pub struct RawVehicle {
     pub v_x0: f64,
     pub cruise_agl: f64,
     pub climb_mps: Option<f64>,
+    /// A vehicle file (`leeway identify -o`) whose keys replace these
+    /// ([`super::vehicle_file`]), relative to the mission's directory.
+    pub include: Option<String>,
 }
 
 /// `[terrain]`: `kind = "analytic"` (plane + hills) or `kind = "raster"` (ESRI ASCII grid).
