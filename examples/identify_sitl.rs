@@ -22,6 +22,8 @@
 use leeway::link::dialect::MavMessage;
 use leeway::link::tlog::TlogWriter;
 use leeway::link::MavHeader;
+use leeway::identify::climb::{climb_steps, held_climb};
+use leeway::identify::from_tlog::ClimbSample;
 use leeway::mission::vehicle_file::VehicleFile;
 use leeway_sitl::dynamics::climb::steady_climb_mps;
 use leeway_sitl::dynamics::{Derived, Params};
@@ -103,6 +105,11 @@ const SCRIPT: [Leg; 16] = [
 
 struct Truth {
     alpha: f64,
+    /// The acceleration the SITL's true yaw rate (its state, not the telemetry) shows over
+    /// the same part of the same steps.
+    alpha_achieved: Option<f64>,
+    /// The climb held and a_h the SITL's true vertical velocity shows at the same step.
+    climb_achieved: Option<(f64, f64)>,
     held_pos: (f64, &'static str),
     held_neg: (f64, &'static str),
     v_x0: f64,
@@ -142,6 +149,7 @@ fn fly(params: Params, tlog: &Path) -> Truth {
     let tail_max = params.tail.force_max_n;
     let mut held: Vec<(f64, f64, bool)> = Vec::new(); // (command, true mean r, saturated)
     let mut k = 0u64;
+    let (mut true_u, mut true_r, mut true_climb) = (Vec::new(), Vec::new(), Vec::new());
     for (i, &(surge, rate_deg, up, secs)) in SCRIPT.iter().enumerate() {
         let steps = (secs * 10.0).round() as u64;
         let (mut r_sum, mut n, mut saturated) = (0.0, 0, false);
@@ -164,6 +172,14 @@ fn fly(params: Params, tlog: &Path) -> Truth {
                 .unwrap();
             sim.step_for(0.1);
             let o = sim.observe();
+            true_u.push(rate_deg);
+            true_r.push(sim.state().nu[5].to_degrees());
+            true_climb.push(ClimbSample {
+                t: o.time_s,
+                target_m: up - z0,
+                height_m: -o.position_ned[2],
+                climb_mps: -o.velocity_ned[2],
+            });
             let at = 1_700_000_000_000_000 + (o.time_s * 1e6).round() as u64;
             if k % 10 == 0 {
                 log.write_frame(at, &frame(&telemetry::heartbeat(&o), 1, &mut seq_fc))
@@ -202,8 +218,19 @@ fn fly(params: Params, tlog: &Path) -> Truth {
         }
     };
     let v_x0 = 1.0 - sim.air_data_bias()[0];
+    let rises = leeway::identify::rise::rises_of(&true_u, &true_r, 0.1, 0.5, 0.01);
+    let alpha_achieved = leeway::identify::rise::pooled_slope("true", "-", &rises, 4.5, 2)
+        .ok()
+        .map(|f| f.slope.value);
+    let climb_achieved = climb_steps(&true_climb).ok().and_then(|steps| {
+        let rises: Vec<_> = steps.iter().map(|s| s.rise.clone()).collect();
+        let a_h = leeway::identify::rise::pooled_slope("true", "-", &rises, 0.0, 1).ok()?;
+        Some((held_climb(&steps).value, a_h.slope.value))
+    });
     Truth {
         alpha: c.yaw_accel_max.min(tail_accel).to_degrees(),
+        alpha_achieved,
+        climb_achieved,
         held_pos: pick(true),
         held_neg: pick(false),
         v_x0,
@@ -258,11 +285,20 @@ fn main() {
         leeway::cli::identify::write(&out.join(format!("{name}.vehicle.toml")), &file, &[tlog])
             .unwrap();
         row(&mut table, name, "alpha_deg_s2", truth.alpha, "min(yaw_accel_max, tail torque / yaw inertia)", &file);
+        if let Some(a) = truth.alpha_achieved {
+            row(&mut table, name, "alpha_deg_s2", a, "achieved: the SITL state's yaw rate, same window", &file);
+        }
         row(&mut table, name, "rate_max_deg_s", truth.held_pos.0, truth.held_pos.1, &file);
         row(&mut table, name, "rate_min_deg_s", truth.held_neg.0, truth.held_neg.1, &file);
         row(&mut table, name, "v_x0", truth.v_x0, "1 m/s asked less the air-data bias", &file);
         row(&mut table, name, "climb_mps", truth.climb, "steady_climb_mps at that airspeed", &file);
+        if let Some((climb, _)) = truth.climb_achieved {
+            row(&mut table, name, "climb_mps", climb, "achieved: the SITL state's climb, same plateau", &file);
+        }
         row(&mut table, name, "a_h", truth.a_h, "controller.heave_accel_max", &file);
+        if let Some((_, a_h)) = truth.climb_achieved {
+            row(&mut table, name, "a_h", a_h, "achieved: the SITL state's climb, same ramp", &file);
+        }
         for key in ["yaw_lag_s", "surge_lag_s"] {
             let cell = match file.identified.get(key) {
                 Some(i) => format!("{:.3} | {:.3} .. {:.3} | | (no first-order truth: rate-limited loops)", i.value, i.lo, i.hi),

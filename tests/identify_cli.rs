@@ -2,7 +2,10 @@
 //! controller and the daemon send them, stamped as the daemon's `--tlog` writes them) given to
 //! the real binary; what it prints, and the exit code of a log it cannot use.
 
-use leeway::link::dialect::{MavMessage, ATTITUDE_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA};
+use leeway::link::dialect::{
+    MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, ATTITUDE_DATA, HEARTBEAT_DATA,
+    LOCAL_POSITION_NED_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA, WIND_COV_DATA,
+};
 use leeway::link::tlog::TlogWriter;
 use leeway::link::MavHeader;
 use std::path::Path;
@@ -26,34 +29,80 @@ fn frame(msg: &MavMessage, component_id: u8) -> Vec<u8> {
 
 /// A flight's tlog: yaw-rate steps of ±2 deg/s held 30 s each, setpoints at 10 Hz from the
 /// companion (191), ATTITUDE at 10 Hz from a vehicle whose yaw-rate loop is a 1.5 s lag that
-/// holds 90 % of the rate asked.
-fn write_flight(path: &Path) {
+/// holds 90 % of the rate asked; then (with `climb`) a 30 m climb step flown by a height loop
+/// that ramps its climb rate at 0.02 m/s² up to 0.3 m/s, with LOCAL_POSITION_NED, a calm
+/// WIND_COV and the flight controller's HEARTBEAT (of vehicle type `mavtype`).
+fn write_flight_of(path: &Path, mavtype: MavType, climb: bool) {
     let mut log = TlogWriter::create(path).unwrap();
     let (dt, tau, gain) = (0.1f64, 1.5f64, 0.9f64);
     let a = (-dt / tau).exp();
-    let mut rate = 0.0f64;
-    for k in 0..3600u32 {
-        let asked = match (k / 300) % 4 {
-            0 => 0.0,
-            1 => 2.0,
-            2 => -2.0,
-            _ => 1.0,
+    let (mut rate, mut h, mut w) = (0.0f64, 10.0f64, 0.0f64);
+    let n = if climb { 3600 + 1500 } else { 3600 };
+    for k in 0..n as u32 {
+        let asked = match k {
+            3600.. => 0.0,
+            _ => match (k / 300) % 4 {
+                0 => 0.0,
+                1 => 2.0,
+                2 => -2.0,
+                _ => 1.0,
+            },
         };
+        let target = if k >= 3650 { 40.0 } else { 10.0 };
         let us = 1_700_000_000_000_000 + u64::from(k) * 100_000;
         let sp = MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
             yaw_rate: (asked as f32).to_radians(),
+            vx: 1.0,
+            z: -target as f32,
             ..Default::default()
         });
         log.write_frame(us, &frame(&sp, 191)).unwrap();
+        let ms = 10_000 + k * 100;
+        if k % 10 == 0 {
+            let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                custom_mode: 4,
+                mavtype,
+                autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+                base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                system_status: MavState::MAV_STATE_ACTIVE,
+                mavlink_version: 3,
+            });
+            log.write_frame(us + 50_000, &frame(&hb, 1)).unwrap();
+            if climb {
+                let wind = MavMessage::WIND_COV(WIND_COV_DATA {
+                    time_usec: u64::from(ms) * 1000,
+                    ..Default::default()
+                });
+                log.write_frame(us + 50_000, &frame(&wind, 1)).unwrap();
+            }
+        }
         let att = MavMessage::ATTITUDE(ATTITUDE_DATA {
-            time_boot_ms: 10_000 + k * 100,
+            time_boot_ms: ms,
             yawspeed: (rate as f32).to_radians(),
             ..Default::default()
         });
         log.write_frame(us + 50_000, &frame(&att, 1)).unwrap();
+        if climb {
+            let lpn = MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+                time_boot_ms: ms,
+                z: -h as f32,
+                vx: 1.0,
+                vz: -w as f32,
+                ..Default::default()
+            });
+            log.write_frame(us + 50_000, &frame(&lpn, 1)).unwrap();
+        }
         rate = a * rate + (1.0 - a) * gain * asked;
+        let e = target - h;
+        let want = e.signum() * (0.2 * e.abs()).min(0.3).min((0.02 * e.abs()).sqrt());
+        w += (0.5 * (want - w)).clamp(-0.02, 0.02) * dt;
+        h += w * dt;
     }
     log.finish().unwrap();
+}
+
+fn write_flight(path: &Path) {
+    write_flight_of(path, MavType::MAV_TYPE_AIRSHIP, false)
 }
 
 #[test]
@@ -93,6 +142,7 @@ fn a_flights_tlog_gives_the_yaw_loop_and_the_rates_held_each_way() {
         "{text}"
     );
     assert!(line("not identified").contains("climb_mps"), "{text}");
+    assert!(line("alpha_deg_s2").contains("yaw-rate steps"), "{text}");
 }
 
 #[test]
@@ -122,4 +172,76 @@ fn a_tlog_without_setpoints_is_refused_naming_what_it_lacks() {
     let out = leeway(&["identify", missing.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("none.tlog"));
+}
+
+#[test]
+fn dash_o_writes_the_identified_keys_atomically_as_a_vehicle_file_that_check_accepts() {
+    let dir = tempfile::tempdir().unwrap();
+    let tlog = dir.path().join("flight.tlog");
+    write_flight_of(&tlog, MavType::MAV_TYPE_AIRSHIP, true);
+    let out_file = dir.path().join("vehicle.toml");
+    let out = leeway(&["identify", tlog.to_str().unwrap(), "-o", out_file.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&out_file).unwrap();
+    let v = leeway::mission::vehicle_file::parse(&text, &out_file).unwrap();
+    let close = |got: Option<f64>, want: f64, tol: f64| {
+        got.is_some_and(|g| (g - want).abs() <= tol * want.abs())
+    };
+    assert!(close(v.climb_mps, 0.3, 0.02), "{text}");
+    assert!(close(v.a_h, 0.02, 0.1), "{text}");
+    assert!(close(v.rate_max_deg_s, 1.8, 0.01), "{text}");
+    assert!(close(v.rate_min_deg_s, -1.8, 0.01), "{text}");
+    assert!(close(v.v_x0, 1.0, 0.001), "{text}");
+    let climb = &v.identified["climb_mps"];
+    assert!(climb.lo <= 0.3 && 0.3 <= climb.hi, "{text}");
+    // The surge was never stepped: its lag is not identified, and the file says what to fly.
+    assert!(v.surge_lag_s.is_none());
+    assert!(v.not_identified["surge_lag_s"].contains("fly surge steps"), "{text}");
+    // Written whole, through a temporary file that is gone.
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+    let out = leeway(&["check", out_file.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("climb_mps"));
+}
+
+#[test]
+fn logs_of_another_vehicle_or_without_excitation_exit_2_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_file = dir.path().join("vehicle.toml");
+    std::fs::write(&out_file, "kept").unwrap();
+    let quad = dir.path().join("quad.tlog");
+    write_flight_of(&quad, MavType::MAV_TYPE_QUADROTOR, false);
+    let out = leeway(&["identify", quad.to_str().unwrap(), "-o", out_file.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("quad.tlog") && err.contains("not an airship"), "{err}");
+
+    // Setpoints and telemetry, but the command never moves and nothing climbs.
+    let still = dir.path().join("still.tlog");
+    let mut log = TlogWriter::create(&still).unwrap();
+    for k in 0..600u32 {
+        let us = 1_000_000 + u64::from(k) * 100_000;
+        let sp = MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
+            ..Default::default()
+        });
+        log.write_frame(us, &frame(&sp, 191)).unwrap();
+        let att = MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms: k * 100,
+            ..Default::default()
+        });
+        log.write_frame(us + 50_000, &frame(&att, 1)).unwrap();
+    }
+    log.finish().unwrap();
+    let out = leeway(&["identify", still.to_str().unwrap(), "-o", out_file.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for want in ["identify no vehicle key", "alpha_deg_s2", "climb_mps", "raise the height target"] {
+        assert!(err.contains(want), "{want:?} missing from {err}");
+    }
+    assert_eq!(std::fs::read_to_string(&out_file).unwrap(), "kept");
 }

@@ -65,8 +65,6 @@ const SURGE_MANOEUVRE: &str = "fly surge steps (airspeed setpoints changed and h
 pub enum IdentifyError {
     #[error("{path}: {why}")]
     Log { path: PathBuf, why: String },
-    #[error("yaw-rate loop: {0}")]
-    Fit(#[from] FitError),
     #[error("the logs identify no vehicle key:\n{0}")]
     Nothing(String),
     #[error("writing {path}: {source}")]
@@ -238,7 +236,9 @@ impl Identified {
     /// The vehicle file of what was identified: each key's value and interval, or why not.
     pub fn vehicle_file(&self) -> VehicleFile {
         let mut f = VehicleFile::default();
-        let put = |f: &mut VehicleFile, key: &str, got: Result<Interval, String>| match got {
+        let put = |f: &mut VehicleFile, key: &str, got: Result<Interval, String>| match got
+            .and_then(|i| usable(key, i))
+        {
             Ok(i) => {
                 let v = Some(i.value);
                 match key {
@@ -384,9 +384,31 @@ impl Identified {
     }
 }
 
+/// `i` if a vehicle file can hold it: a finite interval, and a value of the key's sign
+/// (a vehicle asked to turn left that turned right holds no left rate).
+fn usable(key: &str, i: Interval) -> Result<Interval, String> {
+    if !(i.value.is_finite() && i.lo.is_finite() && i.hi.is_finite()) {
+        return Err(format!(
+            "{key}: the fit gave {} with a 95 % interval {} .. {}, not a number to plan with",
+            i.value, i.lo, i.hi
+        ));
+    }
+    let negative = key == "rate_min_deg_s";
+    if (negative && i.value >= 0.0) || (!negative && i.value <= 0.0) {
+        return Err(format!(
+            "{key}: the fit gave {:.4} ({}), of the wrong sign for the key",
+            i.value, i.from
+        ));
+    }
+    Ok(i)
+}
+
+/// The widest interval, relative to the level, of a held rate that may stand for the command.
+const MAX_HELD_RELATIVE_HALF_WIDTH: f64 = 0.02;
+
 /// A held yaw rate as the vehicle file gives it: where the rate settled, or the command
-/// itself when the interval of where it settled covers it (the vehicle holds what was asked;
-/// what more it could hold the log does not show).
+/// itself when a narrow interval (within ±2 %) of where it settled covers it (the vehicle
+/// holds what was asked; what more it could hold the log does not show).
 fn held_rate(l: &HeldLevel, residual_rms: f64) -> Interval {
     let mut i = interval(
         &l.held,
@@ -396,7 +418,7 @@ fn held_rate(l: &HeldLevel, residual_rms: f64) -> Interval {
             l.command, l.duration_s
         ),
     );
-    if l.held.covers(l.command) {
+    if l.held.covers(l.command) && l.held.relative_half_width() <= MAX_HELD_RELATIVE_HALF_WIDTH {
         i.value = l.command;
         i.from.push_str(" (holds what was asked: the command)");
     }

@@ -233,7 +233,10 @@ pub fn yaw_rate_samples(bytes: &[u8]) -> Result<Vec<Sample>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::link::dialect::{ATTITUDE_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA};
+    use crate::link::dialect::{
+        ATTITUDE_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA, RC_CHANNELS_OVERRIDE_DATA,
+        SET_POSITION_TARGET_LOCAL_NED_DATA, WIND_COV_DATA, WIND_DATA,
+    };
     use crate::link::MavHeader;
 
     fn record(us: u64, msg: &MavMessage) -> Vec<u8> {
@@ -298,5 +301,96 @@ mod tests {
         let e = yaw_rate_samples(&log).unwrap_err();
         assert!(e.contains("0 yaw-rate setpoints"), "{e}");
         assert!(e.contains("5 records"), "{e}");
+    }
+
+    fn full_setpoint(surge: f64, yaw_rate_deg: f64, height: f64) -> MavMessage {
+        MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
+            vx: surge as f32,
+            yaw_rate: yaw_rate_deg.to_radians() as f32,
+            z: -height as f32,
+            ..Default::default()
+        })
+    }
+
+    fn attitude_yaw(ms: u32, yaw_deg: f64) -> MavMessage {
+        MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms: ms,
+            yaw: yaw_deg.to_radians() as f32,
+            ..Default::default()
+        })
+    }
+
+    fn position(ms: u32, v: [f32; 3], height: f32) -> MavMessage {
+        MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: ms,
+            vx: v[0],
+            vy: v[1],
+            vz: v[2],
+            z: -height,
+            ..Default::default()
+        })
+    }
+
+    #[test]
+    fn the_surge_is_the_ground_velocity_less_the_logged_wind_on_the_heading() {
+        let mut log = Vec::new();
+        log.extend(record(0, &full_setpoint(1.0, 0.0, 30.0)));
+        // Heading east; over the ground 1.4 m/s east and 0.3 north, climbing 0.2 m/s.
+        log.extend(record(1, &attitude_yaw(1000, 90.0)));
+        // No wind yet: no surge sample, but the climb is read (over the ground).
+        log.extend(record(2, &position(1000, [0.3, 1.4, -0.2], 10.0)));
+        // The air moves 0.4 m/s east (WIND_COV: the velocity of the air, towards).
+        log.extend(record(
+            3,
+            &MavMessage::WIND_COV(WIND_COV_DATA {
+                wind_y: 0.4,
+                wind_z: f32::NAN,
+                ..Default::default()
+            }),
+        ));
+        log.extend(record(4, &position(1100, [0.3, 1.4, -0.2], 10.02)));
+        // ArduPilot's WIND: from the west (270°) at 0.4 m/s is the same air, rising 0.05 m/s.
+        log.extend(record(
+            5,
+            &MavMessage::WIND(WIND_DATA {
+                direction: 270.0,
+                speed: 0.4,
+                speed_z: -0.05,
+            }),
+        ));
+        log.extend(record(6, &position(1200, [0.3, 1.4, -0.2], 10.04)));
+        let s = read_series(&log).unwrap();
+        assert_eq!(s.wind_messages, 2);
+        let surge: Vec<f64> = s.surge.iter().map(|x| x.response).collect();
+        assert_eq!(surge.len(), 2);
+        for u in &surge {
+            assert!((u - 1.0).abs() < 1e-5, "{surge:?}");
+        }
+        assert!(s.surge.iter().all(|x| x.command == 1.0));
+        let climb: Vec<f64> = s.climb.iter().map(|c| c.climb_mps).collect();
+        // Over the ground, then with no vertical wind (NaN), then 0.05 m/s less through the air.
+        assert!((climb[0] - 0.2).abs() < 1e-6 && (climb[1] - 0.2).abs() < 1e-6, "{climb:?}");
+        assert!((climb[2] - 0.15).abs() < 1e-6, "{climb:?}");
+        assert!(s.vertical_wind_logged);
+        assert!((s.climb[0].target_m - 30.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn another_vehicle_or_the_blimp_profiles_overrides_are_refused_by_name() {
+        let quad = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            mavtype: MavType::MAV_TYPE_QUADROTOR,
+            ..Default::default()
+        });
+        let mut log = record(0, &quad);
+        log.extend(record(1, &setpoint(1.0)));
+        log.extend(record(2, &attitude(1000, 0.0)));
+        let e = read_series(&log).unwrap_err();
+        assert!(e.contains("MAV_TYPE_QUADROTOR") && e.contains("not an airship"), "{e}");
+
+        let rc = MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA::default());
+        let mut log = record(0, &rc);
+        log.extend(record(1, &attitude(1000, 0.0)));
+        let e = read_series(&log).unwrap_err();
+        assert!(e.contains("1 RC_CHANNELS_OVERRIDE") && e.contains("ardupilot-blimp"), "{e}");
     }
 }

@@ -24,8 +24,8 @@ pub struct HeldLevel {
     pub duration_s: f64,
 }
 
-/// The extreme levels held each way: the most positive and the most negative response that
-/// any held command settled at (`None` where no command of that sign was held).
+/// The levels held at the edge of what was asked each way: where the largest command of each
+/// sign settled, on its longest hold (`None` where no command of that sign was held).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeldLimits {
     pub positive: Option<HeldLevel>,
@@ -34,7 +34,7 @@ pub struct HeldLimits {
 
 /// Every stretch of `samples` (resampled every `dt`, split at gaps over `max_gap_s`) where the
 /// command stays within `tolerance` of where the stretch began for at least `2 settle_s`,
-/// settled over its part after `settle_s`.
+/// settled over its part after `settle_s` or its second half, whichever is shorter.
 pub fn held_levels(
     what: &'static str,
     manoeuvre: &'static str,
@@ -52,7 +52,10 @@ pub fn held_levels(
         for i in 1..=u.len() {
             if i == u.len() || (u[i] - u[start]).abs() > tolerance {
                 if i - start >= 2 * settle.max(BATCHES) {
-                    levels.push(level(&u[start..i], &y[start + settle..i], dt));
+                    // The transient is skipped for `settle_s` or half the stretch, whichever
+                    // is longer: a slow loop overshoots or creeps for longer than a fast one.
+                    let skip = settle.max((i - start) / 2);
+                    levels.push(level(&u[start..i], &y[start + skip..i], dt));
                 }
                 start = i;
             }
@@ -87,28 +90,25 @@ fn level(u: &[f64], settled: &[f64], dt: f64) -> HeldLevel {
 }
 
 impl HeldLimits {
-    /// The most positive and most negative settled responses among `levels`, each among the
-    /// commands of its own sign.
+    /// For each sign, the level of the largest command of that sign, held longest among
+    /// stretches of that command: the steady rate at the edge of what was asked (a short
+    /// stretch right after a reversal still overshoots, so the longest hold stands for it).
     pub fn of(levels: &[HeldLevel]) -> HeldLimits {
         let pick = |positive: bool| {
-            levels
-                .iter()
-                .filter(|l| {
+            let of_sign = || {
+                levels.iter().filter(move |l| {
                     if positive {
                         l.command > 0.0
                     } else {
                         l.command < 0.0
                     }
                 })
+            };
+            let extreme = of_sign().map(|l| l.command.abs()).fold(0.0, f64::max);
+            of_sign()
+                .filter(|l| l.command.abs() >= extreme - 1e-9 * extreme.max(1.0))
                 .copied()
-                .max_by(|a, b| {
-                    let (a, b) = (a.held.value, b.held.value);
-                    if positive {
-                        a.total_cmp(&b)
-                    } else {
-                        b.total_cmp(&a)
-                    }
-                })
+                .max_by(|a, b| a.duration_s.total_cmp(&b.duration_s))
         };
         HeldLimits {
             positive: pick(true),
@@ -175,5 +175,25 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("hold each rate for 20 s"), "{e}");
+    }
+
+    #[test]
+    fn the_edge_held_is_the_longest_hold_of_the_largest_command_not_an_overshoot() {
+        // +3 held 60 s (settles at 3), then a 12 s doublet leg at +3 read mid-overshoot at 3.3,
+        // and +2 held.
+        let mut log = Vec::new();
+        let mut t = 0.0;
+        for (command, response, secs) in [(3.0, 3.0, 60.0), (-3.0, -3.0, 30.0), (3.0, 3.3, 12.0), (2.0, 2.0, 30.0)] {
+            for _ in 0..(secs * 10.0) as usize {
+                log.push(Sample { t, command, response });
+                t += 0.1;
+            }
+        }
+        let levels = held_levels("yaw rate", "fly", &log, 0.1, 1.0, 5.0, 0.01).unwrap();
+        assert_eq!(levels.len(), 4);
+        let limits = HeldLimits::of(&levels);
+        let positive = limits.positive.unwrap();
+        assert!((positive.held.value - 3.0).abs() < 1e-9 && positive.duration_s > 50.0);
+        assert!((limits.negative.unwrap().held.value + 3.0).abs() < 1e-9);
     }
 }

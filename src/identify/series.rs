@@ -70,7 +70,7 @@ pub enum FitError {
         manoeuvre: &'static str,
     },
     #[error(
-        "{what}: {have} steps of {min_step} or more with a clean rise (largest {largest:.3}), \
+        "{what}: {have} steps of {min_step:.3} or more with a clean rise (largest {largest:.3}), \
          at least {need} are needed; {manoeuvre}"
     )]
     TooFewSteps {
