@@ -19,15 +19,15 @@
 //! `cargo run --example identify_sitl -- results/identification` (writes VARIANT.tlog,
 //! VARIANT.vehicle.toml and table.md there).
 
+use leeway::identify::climb::{climb_steps, held_climb};
+use leeway::identify::from_tlog::ClimbSample;
 use leeway::link::dialect::MavMessage;
 use leeway::link::tlog::TlogWriter;
 use leeway::link::MavHeader;
-use leeway::identify::climb::{climb_steps, held_climb};
-use leeway::identify::from_tlog::ClimbSample;
 use leeway::mission::vehicle_file::VehicleFile;
 use leeway_sitl::dynamics::climb::steady_climb_mps;
 use leeway_sitl::dynamics::{Derived, Params};
-use leeway_sitl::sim::{Mode, SimConfig, Setpoint, Simulator, StartPose};
+use leeway_sitl::sim::{Mode, Setpoint, SimConfig, Simulator, StartPose};
 use leeway_sitl::vehicle::telemetry;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -204,12 +204,10 @@ fn fly(params: Params, tlog: &Path) -> Truth {
     }
     log.finish().unwrap();
     let c = &params.controller;
-    let tail_accel = tail_max * params.tail.x_m.abs() / (derived.inertia[2] + derived.added_angular[2]);
+    let tail_accel =
+        tail_max * params.tail.x_m.abs() / (derived.inertia[2] + derived.added_angular[2]);
     let pick = |positive: bool| -> (f64, &'static str) {
-        let h: Vec<_> = held
-            .iter()
-            .filter(|h| (h.0 > 0.0) == positive)
-            .collect();
+        let h: Vec<_> = held.iter().filter(|h| (h.0 > 0.0) == positive).collect();
         if h.iter().any(|h| h.2) {
             let mean = h.iter().map(|h| h.1).sum::<f64>() / h.len() as f64;
             (mean, "tail saturated: true rate")
@@ -253,7 +251,11 @@ fn row(table: &mut String, variant: &str, key: &str, truth: f64, how: &str, file
                 i.lo,
                 i.hi,
                 err,
-                if (i.lo..=i.hi).contains(&truth) { "yes" } else { "no" }
+                if (i.lo..=i.hi).contains(&truth) {
+                    "yes"
+                } else {
+                    "no"
+                }
             )
         }
         None => format!(
@@ -265,7 +267,11 @@ fn row(table: &mut String, variant: &str, key: &str, truth: f64, how: &str, file
 }
 
 fn main() {
-    let out = PathBuf::from(std::env::args().nth(1).unwrap_or("results/identification".into()));
+    let out = PathBuf::from(
+        std::env::args()
+            .nth(1)
+            .unwrap_or("results/identification".into()),
+    );
     std::fs::create_dir_all(&out).unwrap();
     let mut table = String::from(
         "| variant | key | truth | truth from | identified | 95 % interval | error | covers |\n\
@@ -284,25 +290,94 @@ fn main() {
         let file = id.vehicle_file();
         leeway::cli::identify::write(&out.join(format!("{name}.vehicle.toml")), &file, &[tlog])
             .unwrap();
-        row(&mut table, name, "alpha_deg_s2", truth.alpha, "min(yaw_accel_max, tail torque / yaw inertia)", &file);
+        row(
+            &mut table,
+            name,
+            "alpha_deg_s2",
+            truth.alpha,
+            "min(yaw_accel_max, tail torque / yaw inertia)",
+            &file,
+        );
         if let Some(a) = truth.alpha_achieved {
-            row(&mut table, name, "alpha_deg_s2", a, "achieved: the SITL state's yaw rate, same window", &file);
+            row(
+                &mut table,
+                name,
+                "alpha_deg_s2",
+                a,
+                "achieved: the SITL state's yaw rate, same window",
+                &file,
+            );
         }
-        row(&mut table, name, "rate_max_deg_s", truth.held_pos.0, truth.held_pos.1, &file);
-        row(&mut table, name, "rate_min_deg_s", truth.held_neg.0, truth.held_neg.1, &file);
-        row(&mut table, name, "v_x0", truth.v_x0, "1 m/s asked less the air-data bias", &file);
-        row(&mut table, name, "climb_mps", truth.climb, "steady_climb_mps at that airspeed", &file);
+        row(
+            &mut table,
+            name,
+            "rate_max_deg_s",
+            truth.held_pos.0,
+            truth.held_pos.1,
+            &file,
+        );
+        row(
+            &mut table,
+            name,
+            "rate_min_deg_s",
+            truth.held_neg.0,
+            truth.held_neg.1,
+            &file,
+        );
+        row(
+            &mut table,
+            name,
+            "v_x0",
+            truth.v_x0,
+            "1 m/s asked less the air-data bias",
+            &file,
+        );
+        row(
+            &mut table,
+            name,
+            "climb_mps",
+            truth.climb,
+            "steady_climb_mps at that airspeed",
+            &file,
+        );
         if let Some((climb, _)) = truth.climb_achieved {
-            row(&mut table, name, "climb_mps", climb, "achieved: the SITL state's climb, same plateau", &file);
+            row(
+                &mut table,
+                name,
+                "climb_mps",
+                climb,
+                "achieved: the SITL state's climb, same plateau",
+                &file,
+            );
         }
-        row(&mut table, name, "a_h", truth.a_h, "controller.heave_accel_max", &file);
+        row(
+            &mut table,
+            name,
+            "a_h",
+            truth.a_h,
+            "controller.heave_accel_max",
+            &file,
+        );
         if let Some((_, a_h)) = truth.climb_achieved {
-            row(&mut table, name, "a_h", a_h, "achieved: the SITL state's climb, same ramp", &file);
+            row(
+                &mut table,
+                name,
+                "a_h",
+                a_h,
+                "achieved: the SITL state's climb, same ramp",
+                &file,
+            );
         }
         for key in ["yaw_lag_s", "surge_lag_s"] {
             let cell = match file.identified.get(key) {
-                Some(i) => format!("{:.3} | {:.3} .. {:.3} | | (no first-order truth: rate-limited loops)", i.value, i.lo, i.hi),
-                None => format!("not identified | | | ({})", file.not_identified.get(key).map_or("", String::as_str)),
+                Some(i) => format!(
+                    "{:.3} | {:.3} .. {:.3} | | (no first-order truth: rate-limited loops)",
+                    i.value, i.lo, i.hi
+                ),
+                None => format!(
+                    "not identified | | | ({})",
+                    file.not_identified.get(key).map_or("", String::as_str)
+                ),
             };
             let _ = writeln!(table, "| {name} | {key} | - | - | {cell} |");
         }

@@ -180,9 +180,18 @@ fn dash_o_writes_the_identified_keys_atomically_as_a_vehicle_file_that_check_acc
     let tlog = dir.path().join("flight.tlog");
     write_flight_of(&tlog, MavType::MAV_TYPE_AIRSHIP, true);
     let out_file = dir.path().join("vehicle.toml");
-    let out = leeway(&["identify", tlog.to_str().unwrap(), "-o", out_file.to_str().unwrap()]);
+    let out = leeway(&[
+        "identify",
+        tlog.to_str().unwrap(),
+        "-o",
+        out_file.to_str().unwrap(),
+    ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(&out_file).unwrap();
     let v = leeway::mission::vehicle_file::parse(&text, &out_file).unwrap();
     let close = |got: Option<f64>, want: f64, tol: f64| {
@@ -197,7 +206,10 @@ fn dash_o_writes_the_identified_keys_atomically_as_a_vehicle_file_that_check_acc
     assert!(climb.lo <= 0.3 && 0.3 <= climb.hi, "{text}");
     // The surge was never stepped: its lag is not identified, and the file says what to fly.
     assert!(v.surge_lag_s.is_none());
-    assert!(v.not_identified["surge_lag_s"].contains("fly surge steps"), "{text}");
+    assert!(
+        v.not_identified["surge_lag_s"].contains("fly surge steps"),
+        "{text}"
+    );
     // Written whole, through a temporary file that is gone.
     let names: Vec<String> = std::fs::read_dir(dir.path())
         .unwrap()
@@ -205,7 +217,11 @@ fn dash_o_writes_the_identified_keys_atomically_as_a_vehicle_file_that_check_acc
         .collect();
     assert_eq!(names.len(), 2, "{names:?}");
     let out = leeway(&["check", out_file.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(String::from_utf8_lossy(&out.stdout).contains("climb_mps"));
 }
 
@@ -216,10 +232,18 @@ fn logs_of_another_vehicle_or_without_excitation_exit_2_and_write_nothing() {
     std::fs::write(&out_file, "kept").unwrap();
     let quad = dir.path().join("quad.tlog");
     write_flight_of(&quad, MavType::MAV_TYPE_QUADROTOR, false);
-    let out = leeway(&["identify", quad.to_str().unwrap(), "-o", out_file.to_str().unwrap()]);
+    let out = leeway(&[
+        "identify",
+        quad.to_str().unwrap(),
+        "-o",
+        out_file.to_str().unwrap(),
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("quad.tlog") && err.contains("not an airship"), "{err}");
+    assert!(
+        err.contains("quad.tlog") && err.contains("not an airship"),
+        "{err}"
+    );
 
     // Setpoints and telemetry, but the command never moves and nothing climbs.
     let still = dir.path().join("still.tlog");
@@ -237,10 +261,20 @@ fn logs_of_another_vehicle_or_without_excitation_exit_2_and_write_nothing() {
         log.write_frame(us + 50_000, &frame(&att, 1)).unwrap();
     }
     log.finish().unwrap();
-    let out = leeway(&["identify", still.to_str().unwrap(), "-o", out_file.to_str().unwrap()]);
+    let out = leeway(&[
+        "identify",
+        still.to_str().unwrap(),
+        "-o",
+        out_file.to_str().unwrap(),
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    for want in ["identify no vehicle key", "alpha_deg_s2", "climb_mps", "raise the height target"] {
+    for want in [
+        "identify no vehicle key",
+        "alpha_deg_s2",
+        "climb_mps",
+        "raise the height target",
+    ] {
         assert!(err.contains(want), "{want:?} missing from {err}");
     }
     assert_eq!(std::fs::read_to_string(&out_file).unwrap(), "kept");

@@ -41,8 +41,7 @@ const OWN_KEYS: &str = "[vehicle]\nalpha_deg_s2 = 0.05\na_h = 0.02\nv_x0 = 1.0\n
                         climb_mps = 0.25\nrate_max_deg_s = 3.0\nrate_min_deg_s = -3.0\n";
 
 #[test]
-fn a_vehicle_file_of_the_missions_own_keys_plans_the_same_bytes_and_held_rates_narrow_the_axis()
-{
+fn a_vehicle_file_of_the_missions_own_keys_plans_the_same_bytes_and_held_rates_narrow_the_axis() {
     let dir = tempfile::tempdir().unwrap();
     let own = dir.path().join("own.vehicle.toml");
     std::fs::write(&own, OWN_KEYS).unwrap();
@@ -51,22 +50,26 @@ fn a_vehicle_file_of_the_missions_own_keys_plans_the_same_bytes_and_held_rates_n
     assert!(plain == with, "the same vehicle planned different bytes");
 
     // The same through the mission's include (relative to the mission's directory).
-    let text_m = std::fs::read_to_string(paper())
-        .unwrap()
-        .replacen(
-            "cruise_agl = 5.0      # cruise height above ground, m",
-            "cruise_agl = 5.0\ninclude = \"own.vehicle.toml\"",
-            1,
-        );
+    let text_m = std::fs::read_to_string(paper()).unwrap().replacen(
+        "cruise_agl = 5.0      # cruise height above ground, m",
+        "cruise_agl = 5.0\ninclude = \"own.vehicle.toml\"",
+        1,
+    );
     let m = dir.path().join("paper-hills.toml");
     std::fs::write(&m, text_m).unwrap();
     let included = plan(&m, None, &dir.path().join("included.policy"));
-    assert!(plain == included, "the included vehicle planned different bytes");
+    assert!(
+        plain == included,
+        "the included vehicle planned different bytes"
+    );
 
     // A vehicle that holds only +2 deg/s turning right: the rate axis ends there.
     let narrow = dir.path().join("narrow.vehicle.toml");
-    std::fs::write(&narrow, OWN_KEYS.replace("rate_max_deg_s = 3.0", "rate_max_deg_s = 2.0"))
-        .unwrap();
+    std::fs::write(
+        &narrow,
+        OWN_KEYS.replace("rate_max_deg_s = 3.0", "rate_max_deg_s = 2.0"),
+    )
+    .unwrap();
     let narrowed = plan(&paper(), Some(&narrow), &dir.path().join("narrow.policy"));
     assert!(narrowed != plain);
     let p = leeway::policy::load(&dir.path().join("narrow.policy"), None).unwrap();
@@ -84,7 +87,10 @@ fn check_validates_a_vehicle_file_and_refuses_a_bad_one_naming_the_key() {
     let o = leeway(&["check", good.to_str().unwrap()]);
     let out = text(&o.stdout);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    assert!(out.contains("vehicle file") && out.contains("rate_max_deg_s  3 deg/s"), "{out}");
+    assert!(
+        out.contains("vehicle file") && out.contains("rate_max_deg_s  3 deg/s"),
+        "{out}"
+    );
     assert!(out.contains("yaw_lag_s       not given"), "{out}");
 
     let bad = dir.path().join("bad.toml");
@@ -97,13 +103,21 @@ fn check_validates_a_vehicle_file_and_refuses_a_bad_one_naming_the_key() {
             "--vehicle",
             bad.to_str().unwrap(),
             "-o",
-            dir.path().join("p.policy").to_str().unwrap().to_owned().leak(),
+            dir.path()
+                .join("p.policy")
+                .to_str()
+                .unwrap()
+                .to_owned()
+                .leak(),
         ],
     ] {
         let o = leeway(&args);
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains("bad.toml") && err.contains("vehicle.a_h"), "{err}");
+        assert!(
+            err.contains("bad.toml") && err.contains("vehicle.a_h"),
+            "{err}"
+        );
     }
     assert!(!dir.path().join("p.policy").exists());
 
@@ -117,5 +131,9 @@ fn check_validates_a_vehicle_file_and_refuses_a_bad_one_naming_the_key() {
     std::fs::write(&m, text_m).unwrap();
     let o = leeway(&["check", m.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("absent.toml"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("absent.toml"),
+        "{}",
+        text(&o.stderr)
+    );
 }

@@ -115,7 +115,12 @@ pub fn identify(logs: &[PathBuf]) -> Result<Identified, IdentifyError> {
             .zip(s.yaw.first().map(|f| f.t))
             .map_or(0.0, |(last, first)| last + 10.0 * MAX_GAP_S - first);
         let moved = |v: &[Sample]| -> Vec<Sample> {
-            v.iter().map(|x| Sample { t: x.t + shift, ..*x }).collect()
+            v.iter()
+                .map(|x| Sample {
+                    t: x.t + shift,
+                    ..*x
+                })
+                .collect()
         };
         all.yaw.extend(moved(&s.yaw));
         all.surge.extend(moved(&s.surge));
@@ -312,17 +317,20 @@ impl Identified {
         put(
             &mut f,
             "v_x0",
-            self.surge_held.as_ref().map_err(|e| e.to_string()).map(|l| {
-                interval(
-                    &l.held,
-                    l.held.se,
-                    format!(
+            self.surge_held
+                .as_ref()
+                .map_err(|e| e.to_string())
+                .map(|l| {
+                    interval(
+                        &l.held,
+                        l.held.se,
+                        format!(
                         "surge through the air (ground velocity minus the logged wind) held at \
                          {:.3} m/s asked for {:.0} s",
                         l.command, l.duration_s
                     ),
-                )
-            }),
+                    )
+                }),
         );
         put(
             &mut f,
@@ -342,22 +350,25 @@ impl Identified {
         put(
             &mut f,
             "climb_mps",
-            self.climb.as_ref().map_err(|e| e.to_string()).map(|(c, steps)| {
-                interval(
-                    c,
-                    c.se,
-                    format!(
-                        "climb rate held {} at {} climb step(s), {:.0} s in all",
-                        if self.vertical_wind_logged {
-                            "through the air"
-                        } else {
-                            "over the ground (no vertical wind logged)"
-                        },
-                        steps.len(),
-                        steps.iter().map(|s| s.held_s).sum::<f64>()
-                    ),
-                )
-            }),
+            self.climb
+                .as_ref()
+                .map_err(|e| e.to_string())
+                .map(|(c, steps)| {
+                    interval(
+                        c,
+                        c.se,
+                        format!(
+                            "climb rate held {} at {} climb step(s), {:.0} s in all",
+                            if self.vertical_wind_logged {
+                                "through the air"
+                            } else {
+                                "over the ground (no vertical wind logged)"
+                            },
+                            steps.len(),
+                            steps.iter().map(|s| s.held_s).sum::<f64>()
+                        ),
+                    )
+                }),
         );
         put(
             &mut f,

@@ -141,7 +141,13 @@ pub fn held_climb(steps: &[ClimbStep]) -> Estimate {
     let value = swx / sw;
     let spread = if steps.len() > 1 {
         let m = steps.len() as f64;
-        (steps.iter().map(|s| (s.held.value - value).powi(2)).sum::<f64>() / (m - 1.0) / m).sqrt()
+        (steps
+            .iter()
+            .map(|s| (s.held.value - value).powi(2))
+            .sum::<f64>()
+            / (m - 1.0)
+            / m)
+            .sqrt()
     } else {
         0.0
     };
@@ -194,7 +200,10 @@ mod tests {
             assert!((a_h.slope.value - 0.02).abs() < 0.002, "{a_h:?}");
             covered.1 += usize::from(a_h.slope.covers(0.02));
         }
-        assert!(covered.0 >= 15 && covered.1 >= 15, "covered {covered:?} of 20");
+        assert!(
+            covered.0 >= 15 && covered.1 >= 15,
+            "covered {covered:?} of 20"
+        );
     }
 
     #[test]

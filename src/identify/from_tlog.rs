@@ -99,10 +99,7 @@ pub fn read_series(bytes: &[u8]) -> Result<Series, String> {
             };
             match msg {
                 MavMessage::HEARTBEAT(h) if f.header.component_id == 1 => {
-                    if !matches!(
-                        h.mavtype,
-                        MavType::MAV_TYPE_AIRSHIP | MavType::MAV_TYPE_GCS
-                    ) {
+                    if !matches!(h.mavtype, MavType::MAV_TYPE_AIRSHIP | MavType::MAV_TYPE_GCS) {
                         return Err(format!(
                             "the flight controller (system {}) reports vehicle type {:?}, not \
                              an airship (MAV_TYPE_AIRSHIP): this is not a log of the airship",
@@ -122,10 +119,12 @@ pub fn read_series(bytes: &[u8]) -> Result<Series, String> {
                     });
                     s.setpoints += 1;
                 }
-                MavMessage::WIND_COV(w)
-                    if w.wind_x.is_finite() && w.wind_y.is_finite() =>
-                {
-                    let up = if w.wind_z.is_finite() { w.wind_z as f64 } else { 0.0 };
+                MavMessage::WIND_COV(w) if w.wind_x.is_finite() && w.wind_y.is_finite() => {
+                    let up = if w.wind_z.is_finite() {
+                        w.wind_z as f64
+                    } else {
+                        0.0
+                    };
                     s.vertical_wind_logged |= w.wind_z.is_finite();
                     wind = Some([w.wind_x as f64, w.wind_y as f64, up]);
                     s.wind_messages += 1;
@@ -135,7 +134,11 @@ pub fn read_series(bytes: &[u8]) -> Result<Series, String> {
                     // the opposite direction; speed_z is NED (down positive).
                     let from = (w.direction as f64).to_radians();
                     let speed = w.speed as f64;
-                    let down = if w.speed_z.is_finite() { w.speed_z as f64 } else { 0.0 };
+                    let down = if w.speed_z.is_finite() {
+                        w.speed_z as f64
+                    } else {
+                        0.0
+                    };
                     s.vertical_wind_logged |= w.speed_z.is_finite();
                     wind = Some([-speed * from.cos(), -speed * from.sin(), down]);
                     s.wind_messages += 1;
@@ -369,7 +372,10 @@ mod tests {
         assert!(s.surge.iter().all(|x| x.command == 1.0));
         let climb: Vec<f64> = s.climb.iter().map(|c| c.climb_mps).collect();
         // Over the ground, then with no vertical wind (NaN), then 0.05 m/s less through the air.
-        assert!((climb[0] - 0.2).abs() < 1e-6 && (climb[1] - 0.2).abs() < 1e-6, "{climb:?}");
+        assert!(
+            (climb[0] - 0.2).abs() < 1e-6 && (climb[1] - 0.2).abs() < 1e-6,
+            "{climb:?}"
+        );
         assert!((climb[2] - 0.15).abs() < 1e-6, "{climb:?}");
         assert!(s.vertical_wind_logged);
         assert!((s.climb[0].target_m - 30.0).abs() < 1e-6);
@@ -385,12 +391,18 @@ mod tests {
         log.extend(record(1, &setpoint(1.0)));
         log.extend(record(2, &attitude(1000, 0.0)));
         let e = read_series(&log).unwrap_err();
-        assert!(e.contains("MAV_TYPE_QUADROTOR") && e.contains("not an airship"), "{e}");
+        assert!(
+            e.contains("MAV_TYPE_QUADROTOR") && e.contains("not an airship"),
+            "{e}"
+        );
 
         let rc = MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA::default());
         let mut log = record(0, &rc);
         log.extend(record(1, &attitude(1000, 0.0)));
         let e = read_series(&log).unwrap_err();
-        assert!(e.contains("1 RC_CHANNELS_OVERRIDE") && e.contains("ardupilot-blimp"), "{e}");
+        assert!(
+            e.contains("1 RC_CHANNELS_OVERRIDE") && e.contains("ardupilot-blimp"),
+            "{e}"
+        );
     }
 }

@@ -183,9 +183,18 @@ mod tests {
         // and +2 held.
         let mut log = Vec::new();
         let mut t = 0.0;
-        for (command, response, secs) in [(3.0, 3.0, 60.0), (-3.0, -3.0, 30.0), (3.0, 3.3, 12.0), (2.0, 2.0, 30.0)] {
+        for (command, response, secs) in [
+            (3.0, 3.0, 60.0),
+            (-3.0, -3.0, 30.0),
+            (3.0, 3.3, 12.0),
+            (2.0, 2.0, 30.0),
+        ] {
             for _ in 0..(secs * 10.0) as usize {
-                log.push(Sample { t, command, response });
+                log.push(Sample {
+                    t,
+                    command,
+                    response,
+                });
                 t += 0.1;
             }
         }

@@ -184,7 +184,10 @@ mod tests {
             let (u, y) = limited(1.3, 0.8, 0.05, seed);
             let rises = rises_of(&u, &y, 0.1, 0.5, 0.01);
             assert_eq!(rises.len(), 7);
-            let fit = pooled_slope("yaw rate", "fly", &rises, 2.5, 2).unwrap();
+            // The 6 deg/s reversals: the 3 deg/s steps leave the limit before 40 % of the
+            // way (the gain asks less than the limit below 1.6 deg/s of error).
+            let fit = pooled_slope("yaw rate", "fly", &rises, 4.5, 2).unwrap();
+            assert_eq!(fit.rises.len(), 3);
             assert!((fit.slope.value - 1.3).abs() < 0.05 * 1.3, "{fit:?}");
             covered += usize::from(fit.slope.covers(1.3));
         }
@@ -195,11 +198,20 @@ mod tests {
     fn steps_too_small_to_reach_the_limit_are_refused_naming_the_manoeuvre() {
         let u: Vec<f64> = (0..400).map(|k| if k < 200 { 0.0 } else { 1.0 }).collect();
         let y: Vec<f64> = (0..400)
-            .map(|k| if k < 200 { 0.0 } else { 1.0 - (-(k as f64 - 200.0) * 0.05).exp() })
+            .map(|k| {
+                if k < 200 {
+                    0.0
+                } else {
+                    1.0 - (-(k as f64 - 200.0) * 0.05).exp()
+                }
+            })
             .collect();
         let rises = rises_of(&u, &y, 0.1, 0.5, 0.01);
         let e = pooled_slope("yaw rate", "fly 3 deg/s steps", &rises, 2.5, 2).unwrap_err();
         let text = e.to_string();
-        assert!(text.contains("fly 3 deg/s steps") && text.contains("largest 1.000"), "{text}");
+        assert!(
+            text.contains("fly 3 deg/s steps") && text.contains("largest 1.000"),
+            "{text}"
+        );
     }
 }

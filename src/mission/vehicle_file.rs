@@ -233,9 +233,8 @@ pub fn parse(text: &str, origin: &Path) -> Result<VehicleFile, MissionError> {
     let c = Checker { text, path: origin };
     let r = raw.vehicle;
     let key = |k: &str| format!("vehicle.{k}");
-    let positive = |k: &str, v: Option<f64>, unit: &str| {
-        v.map(|v| c.positive(&key(k), v, unit)).transpose()
-    };
+    let positive =
+        |k: &str, v: Option<f64>, unit: &str| v.map(|v| c.positive(&key(k), v, unit)).transpose();
     let file = VehicleFile {
         alpha_deg_s2: positive("alpha_deg_s2", r.alpha_deg_s2, "deg/s^2")?,
         a_h: positive("a_h", r.a_h, "m/s^2")?,
@@ -244,7 +243,17 @@ pub fn parse(text: &str, origin: &Path) -> Result<VehicleFile, MissionError> {
         rate_max_deg_s: positive("rate_max_deg_s", r.rate_max_deg_s, "deg/s")?,
         rate_min_deg_s: r
             .rate_min_deg_s
-            .map(|v| c.positive(&key("rate_min_deg_s"), -v, "deg/s, negated").map(|v| -v))
+            .map(|v| {
+                if v.is_finite() && v < 0.0 {
+                    Ok(v)
+                } else {
+                    Err(c.invalid(
+                        &key("rate_min_deg_s"),
+                        format!("is {}", num(v)),
+                        "a number < 0 (deg/s: the fastest rate held turning left)",
+                    ))
+                }
+            })
             .transpose()?,
         yaw_lag_s: positive("yaw_lag_s", r.yaw_lag_s, "s")?,
         surge_lag_s: positive("surge_lag_s", r.surge_lag_s, "s")?,
