@@ -57,7 +57,14 @@ y = 0.0
 "#;
 
 /// The variants flown: a name and the parameter overrides (as `--vary` of results/sensitivity).
-const VARIANTS: [(&str, &str, &[(&str, &str)]); 5] = [
+/// A variant: its name, the preset it starts from, its parameter overrides.
+type Variant = (
+    &'static str,
+    &'static str,
+    &'static [(&'static str, &'static str)],
+);
+
+const VARIANTS: [Variant; 5] = [
     ("default", "default", &[]),
     ("realistic", "realistic", &[]),
     (
@@ -138,11 +145,11 @@ fn fly(params: Params, tlog: &Path) -> Truth {
             heading_deg: 0.0,
         },
     );
-    cfg.params = params.clone();
+    cfg.params = params;
     let mut sim = Simulator::new(cfg).unwrap();
     sim.set_armed(true).unwrap();
     sim.set_mode(Mode::Guided);
-    let derived = Derived::new(params.clone());
+    let derived = Derived::new(params);
     let mut log = TlogWriter::create(tlog).unwrap();
     let (mut seq_fc, mut seq_cc) = (0u8, 0u8);
     let z0 = sim.observe().position_ned[2];
@@ -181,7 +188,7 @@ fn fly(params: Params, tlog: &Path) -> Truth {
                 climb_mps: -o.velocity_ned[2],
             });
             let at = 1_700_000_000_000_000 + (o.time_s * 1e6).round() as u64;
-            if k % 10 == 0 {
+            if k.is_multiple_of(10) {
                 log.write_frame(at, &frame(&telemetry::heartbeat(&o), 1, &mut seq_fc))
                     .unwrap();
                 let wind = telemetry::wind_cov(&o, -o.position_ned[2]);

@@ -10,6 +10,7 @@
 
 use super::estimate::Estimate;
 use super::from_tlog::ClimbSample;
+use super::held::{batch_mean, BATCHES};
 use super::rise::Rise;
 use super::series::FitError;
 
@@ -22,8 +23,6 @@ pub const PLATEAU_FRACTION: f64 = 0.95;
 pub const MIN_PLATEAU_S: f64 = 10.0;
 /// The smoothing window of the plateau search, seconds.
 const SMOOTH_S: f64 = 2.0;
-/// Batches of the plateau for the standard error of its mean (its samples are correlated).
-const BATCHES: usize = 5;
 
 pub const CLIMB_MANOEUVRE: &str = "fly a climb step: raise the height target 20 m or more above \
                                    the vehicle at cruise airspeed and hold it until reached";
@@ -104,17 +103,7 @@ fn plateau(seg: &[ClimbSample]) -> Option<ClimbStep> {
         return None;
     }
     let v: Vec<f64> = seg[lo..=hi].iter().map(|s| s.climb_mps).collect();
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let batch = v.len() / BATCHES;
-    let means: Vec<f64> = (0..BATCHES)
-        .map(|b| mean(&v[b * batch..(b + 1) * batch]))
-        .collect();
-    let m = mean(&means);
-    let var = means.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (BATCHES - 1) as f64;
-    let held = Estimate {
-        value: mean(&v),
-        se: (var / BATCHES as f64).sqrt(),
-    };
+    let held = batch_mean(&v);
     let t0 = seg[0].t;
     Some(ClimbStep {
         held,

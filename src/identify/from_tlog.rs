@@ -98,14 +98,18 @@ pub fn read_series(bytes: &[u8]) -> Result<Series, String> {
                 continue;
             };
             match msg {
-                MavMessage::HEARTBEAT(h) if f.header.component_id == 1 => {
-                    if !matches!(h.mavtype, MavType::MAV_TYPE_AIRSHIP | MavType::MAV_TYPE_GCS) {
-                        return Err(format!(
-                            "the flight controller (system {}) reports vehicle type {:?}, not \
-                             an airship (MAV_TYPE_AIRSHIP): this is not a log of the airship",
-                            f.header.system_id, h.mavtype
-                        ));
-                    }
+                MavMessage::HEARTBEAT(h)
+                    if f.header.component_id == 1
+                        && !matches!(
+                            h.mavtype,
+                            MavType::MAV_TYPE_AIRSHIP | MavType::MAV_TYPE_GCS
+                        ) =>
+                {
+                    return Err(format!(
+                        "the flight controller (system {}) reports vehicle type {:?}, not an \
+                         airship (MAV_TYPE_AIRSHIP): this is not a log of the airship",
+                        f.header.system_id, h.mavtype
+                    ));
                 }
                 MavMessage::RC_CHANNELS_OVERRIDE(_) => overrides += 1,
                 MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp)

@@ -11,7 +11,7 @@ use super::estimate::Estimate;
 use super::series::{resample, FitError, Sample};
 
 /// Batches of a held stretch for its standard error.
-const BATCHES: usize = 5;
+pub const BATCHES: usize = 5;
 
 /// One stretch of a held command and where the response settled.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,6 +72,16 @@ pub fn held_levels(
 }
 
 fn level(u: &[f64], settled: &[f64], dt: f64) -> HeldLevel {
+    HeldLevel {
+        command: u.iter().sum::<f64>() / u.len() as f64,
+        held: batch_mean(settled),
+        duration_s: u.len() as f64 * dt,
+    }
+}
+
+/// The mean of a settled stretch (at least [`BATCHES`] values) and its standard error from
+/// [`BATCHES`] batch means: its samples are correlated, so `σ/√n` would be too narrow.
+pub fn batch_mean(settled: &[f64]) -> Estimate {
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let batch = settled.len() / BATCHES;
     let means: Vec<f64> = (0..BATCHES)
@@ -79,13 +89,9 @@ fn level(u: &[f64], settled: &[f64], dt: f64) -> HeldLevel {
         .collect();
     let m = mean(&means);
     let var = means.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (BATCHES - 1) as f64;
-    HeldLevel {
-        command: mean(u),
-        held: Estimate {
-            value: mean(settled),
-            se: (var / BATCHES as f64).sqrt(),
-        },
-        duration_s: u.len() as f64 * dt,
+    Estimate {
+        value: mean(settled),
+        se: (var / BATCHES as f64).sqrt(),
     }
 }
 

@@ -30,14 +30,18 @@ pub fn load(path: &Path) -> Result<Mission, MissionError> {
 /// [`load`] within a memory budget of `max_memory` bytes: a mission whose plan would need
 /// more ([`budget`]) is refused before its terrain is read.
 pub fn load_within(path: &Path, max_memory: u64) -> Result<Mission, MissionError> {
-    let text =
-        crate::bounded_file::read_text(path, crate::bounded_file::MAX_TEXT_BYTES).map_err(|e| {
-            MissionError::Io {
-                path: path.to_path_buf(),
-                source: e.into(),
-            }
-        })?;
-    parse_within(&text, path, max_memory)
+    parse_within(&read_text(path)?, path, max_memory)
+}
+
+/// The text of a mission or vehicle file: a regular file of at most
+/// [`crate::bounded_file::MAX_TEXT_BYTES`].
+pub(crate) fn read_text(path: &Path) -> Result<String, MissionError> {
+    crate::bounded_file::read_text(path, crate::bounded_file::MAX_TEXT_BYTES).map_err(|e| {
+        MissionError::Io {
+            path: path.to_path_buf(),
+            source: e.into(),
+        }
+    })
 }
 
 /// Parses and validates the text of a mission file within the default memory budget.

@@ -213,14 +213,7 @@ fn toml_string(s: &str) -> String {
 /// Reads and checks a vehicle file (a regular file of at most
 /// [`crate::bounded_file::MAX_TEXT_BYTES`]).
 pub fn load(path: &Path) -> Result<VehicleFile, MissionError> {
-    let text =
-        crate::bounded_file::read_text(path, crate::bounded_file::MAX_TEXT_BYTES).map_err(|e| {
-            MissionError::Io {
-                path: path.to_path_buf(),
-                source: e.into(),
-            }
-        })?;
-    parse(&text, path)
+    parse(&super::read_text(path)?, path)
 }
 
 /// Parses and checks the text of a vehicle file; `origin` names it in messages.
