@@ -27,13 +27,26 @@ fn frame(msg: &MavMessage, component_id: u8) -> Vec<u8> {
     leeway::link::frame::encode(header, msg, None)
 }
 
+/// A tlog's bytes, as `TlogWriter` writes them.
+struct RawTlog(Vec<u8>);
+
+impl RawTlog {
+    fn write_frame(&mut self, epoch_us: u64, frame: &[u8]) -> Result<(), std::io::Error> {
+        self.0.extend_from_slice(&epoch_us.to_be_bytes());
+        self.0.extend_from_slice(frame);
+        Ok(())
+    }
+}
+
 /// A flight's tlog: yaw-rate steps of ±2 deg/s held 30 s each, setpoints at 10 Hz from the
 /// companion (191), ATTITUDE at 10 Hz from a vehicle whose yaw-rate loop is a 1.5 s lag that
 /// holds 90 % of the rate asked; then (with `climb`) a 30 m climb step flown by a height loop
 /// that ramps its climb rate at 0.02 m/s² up to 0.3 m/s, with LOCAL_POSITION_NED, a calm
 /// WIND_COV and the flight controller's HEARTBEAT (of vehicle type `mavtype`).
 fn write_flight_of(path: &Path, mavtype: MavType, climb: bool) {
-    let mut log = TlogWriter::create(path).unwrap();
+    // Written record by record in the tlog format (the 8-byte stamp, then the frame), not
+    // through TlogWriter, whose queue may drop frames of a burst this long on a loaded machine.
+    let mut log = RawTlog(Vec::new());
     let (dt, tau, gain) = (0.1f64, 1.5f64, 0.9f64);
     let a = (-dt / tau).exp();
     let (mut rate, mut h, mut w) = (0.0f64, 10.0f64, 0.0f64);
@@ -98,7 +111,7 @@ fn write_flight_of(path: &Path, mavtype: MavType, climb: bool) {
         w += (0.5 * (want - w)).clamp(-0.02, 0.02) * dt;
         h += w * dt;
     }
-    log.finish().unwrap();
+    std::fs::write(path, log.0).unwrap();
 }
 
 fn write_flight(path: &Path) {
@@ -197,7 +210,7 @@ fn dash_o_writes_the_identified_keys_atomically_as_a_vehicle_file_that_check_acc
     let close = |got: Option<f64>, want: f64, tol: f64| {
         got.is_some_and(|g| (g - want).abs() <= tol * want.abs())
     };
-    assert!(close(v.climb_mps, 0.3, 0.02), "{text}");
+    assert!(close(v.climb_mps, 0.3, 0.02), "{text}\n{stdout}");
     assert!(close(v.a_h, 0.02, 0.1), "{text}");
     assert!(close(v.rate_max_deg_s, 1.8, 0.01), "{text}");
     assert!(close(v.rate_min_deg_s, -1.8, 0.01), "{text}");

@@ -17,6 +17,10 @@ use super::series::FitError;
 /// A height target at least this far above the vehicle makes a climb step, metres: enough to
 /// reach the climb limit before the braking curve (`sqrt(a_h e)`) takes over.
 pub const MIN_CLIMB_STEP_M: f64 = 5.0;
+/// A gap in the telemetry longer than this ends a climb step, seconds: shorter ones (a
+/// radio's lost second, a tlog writer's dropped frames) leave the step whole, since the
+/// plateau is read on the samples' own times.
+pub const MAX_CLIMB_GAP_S: f64 = 5.0;
 /// The smoothed climb rate within this fraction of its peak is the plateau.
 pub const PLATEAU_FRACTION: f64 = 0.95;
 /// The shortest plateau read as a held climb, seconds.
@@ -46,7 +50,7 @@ pub fn climb_steps(samples: &[ClimbSample]) -> Result<Vec<ClimbStep>, FitError> 
     for i in 1..=samples.len() {
         let ends = i == samples.len()
             || (samples[i].target_m - samples[start].target_m).abs() > 0.01
-            || samples[i].t - samples[i - 1].t > 1.0;
+            || samples[i].t - samples[i - 1].t > MAX_CLIMB_GAP_S;
         if ends {
             let seg = &samples[start..i];
             if seg
