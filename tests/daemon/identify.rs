@@ -148,7 +148,11 @@ async fn the_identification_flight_runs_to_done_in_its_box_and_identify_reads_th
         "{}",
         lag.tau_s
     );
-    let (up, down) = (found.held.positive.unwrap(), found.held.negative.unwrap());
+    let held = found.held.as_ref().expect("the held rates identified");
+    let (up, down) = (
+        held.positive.as_ref().expect("a right turn held"),
+        held.negative.as_ref().expect("a left turn held"),
+    );
     assert!((up.held.value - 3.0).abs() < 0.3, "{found}");
     assert!((down.held.value + 3.0).abs() < 0.3, "{found}");
     if let Ok(keep) = std::env::var("LEEWAY_KEEP_IDENTIFY_TLOG") {
