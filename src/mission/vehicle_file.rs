@@ -106,9 +106,17 @@ impl VehicleFile {
 
     /// The mission with this file's keys in place of its own and the rate axis narrowed to
     /// the rates held (its cell count kept). `origin` names this file in messages.
+    ///
+    /// α is the exception among the keys: in the plan it is the ramp an action commands
+    /// (`r(t) = r0 + a·α·t`, a planning choice that sets how far one decision turns), while
+    /// the file's α is the most the airship's yaw can accelerate. So it bounds the mission's α
+    /// and never raises it, as the held rates bound the rate axis: a mission asking a ramp the
+    /// airship cannot follow plans with the airship's, one asking less keeps its own.
     pub fn apply(&self, mut mission: Mission, origin: &Path) -> Result<Mission, MissionError> {
         let v = &mut mission.vehicle;
-        v.alpha_deg_s2 = self.alpha_deg_s2.unwrap_or(v.alpha_deg_s2);
+        v.alpha_deg_s2 = self
+            .alpha_deg_s2
+            .map_or(v.alpha_deg_s2, |most| most.min(v.alpha_deg_s2));
         v.a_h = self.a_h.unwrap_or(v.a_h);
         v.v_x0 = self.v_x0.unwrap_or(v.v_x0);
         v.climb_mps = self.climb_mps.unwrap_or(v.climb_mps);
@@ -369,7 +377,15 @@ mod tests {
         let m = crate::mission::load(Path::new("mission/paper-hills.toml")).unwrap();
         let out = sample().apply(m.clone(), Path::new("v.toml")).unwrap();
         assert_eq!(out.grid.rate, Axis::new(-2.1, 2.3, 7));
-        assert_eq!(out.vehicle.alpha_deg_s2, 1.3);
+        // The airship's α (1.3) is more than the mission's ramp (0.05): the ramp stays; an
+        // airship slower than the ramp lowers it.
+        assert_eq!(out.vehicle.alpha_deg_s2, m.vehicle.alpha_deg_s2);
+        let slow = VehicleFile {
+            alpha_deg_s2: Some(0.03),
+            ..VehicleFile::default()
+        };
+        let out = slow.apply(m.clone(), Path::new("v.toml")).unwrap();
+        assert_eq!(out.vehicle.alpha_deg_s2, 0.03);
         assert_eq!(out.vehicle.period_s, m.vehicle.period_s);
         let wide = VehicleFile {
             rate_max_deg_s: Some(5.0),
