@@ -54,7 +54,8 @@
 //! against storage and transfer damage, not against tampering (the digest binds the policy to
 //! its mission).
 
-use super::{Policy, PolicyError, PolicyMeta};
+use super::error::PolicyError;
+use super::table::{Policy, PolicyMeta};
 use crate::grid::{Axis, Grid};
 use crate::mdp::solve::{Scheme, SolverSettings};
 use crate::mission::{Rewards, SteepRule, Vehicle};
@@ -62,7 +63,7 @@ use crate::wind::WindRule;
 
 pub const MAGIC: [u8; 8] = *b"LEEWAYPL";
 /// The version this build writes.
-pub const VERSION: u32 = 3;
+pub use super::table::VERSION;
 /// The oldest version this build reads.
 pub const OLDEST_VERSION: u32 = 1;
 /// Bytes before the per-cell sections (version 3).

@@ -1,12 +1,16 @@
 //! Policy files on disk: round trip, every load check, random corruption, CSV export.
 
 use super::*;
-use crate::grid::Axis;
-use crate::mdp::solve::{solve, Scheme};
+use crate::grid::{Axis, Grid};
+use crate::mdp::solve::{solve, Scheme, SolverSettings};
 use crate::mdp::Model;
+use crate::mdp::Problem;
 use crate::mission::SteepRule;
+use crate::mission::{Rewards, Vehicle};
 use crate::terrain::{AnalyticTerrain, Hill};
+use crate::wind::WindRule;
 use proptest::prelude::*;
+use std::path::Path;
 use std::sync::OnceLock;
 
 mod vertical;

@@ -3,6 +3,7 @@
 
 use super::super::*;
 use super::{as_version, cached, patched};
+use crate::wind::WindRule;
 
 /// The small policy with a vertical wind: air sinking in the first cells, rising in the last.
 fn with_vertical() -> Policy {
