@@ -166,7 +166,11 @@ pub fn replan(
             });
         }
     }
-    let (wind_rule, wind, vertical) = replan_wind(&m, current, request.wind)?;
+    let ReplanWind {
+        rule: wind_rule,
+        cells: wind,
+        vertical,
+    } = replan_wind(&m, current, request.wind)?;
     let problem = Problem::new(
         m.grid,
         m.vehicle,
@@ -214,13 +218,12 @@ pub fn replan(
 /// The wind a replan plans on: for a new destination alone, the wind the policy holds, its
 /// vertical part included; for a learned free stream, both re-designated with the policy's
 /// rule. A policy of a given field (no rule) keeps its field (module doc).
-#[allow(clippy::type_complexity)]
 fn replan_wind(
     m: &Mission,
     current: &Policy,
     free_stream: Option<FreeStream>,
-) -> Result<(Option<WindRule>, Vec<[f64; 2]>, Vec<f64>), ReplanError> {
-    Ok(match (free_stream, current.meta.wind_rule) {
+) -> Result<ReplanWind, ReplanError> {
+    let (rule, cells, vertical) = match (free_stream, current.meta.wind_rule) {
         (Some(f), Some(rule)) => {
             let rule = with_free_stream(rule, f);
             let field = designate(&rule, &m.grid, &m.terrain, &m.flow_settings())?;
@@ -236,7 +239,20 @@ fn replan_wind(
             current.wind.clone(),
             current.vertical.clone(),
         ),
+    };
+    Ok(ReplanWind {
+        rule,
+        cells,
+        vertical,
     })
+}
+
+/// What [`replan_wind`] gives: the rule recorded in the new policy (none for a field), the
+/// horizontal wind per x-y cell and the vertical one (empty when the wind has none).
+struct ReplanWind {
+    rule: Option<WindRule>,
+    cells: Vec<[f64; 2]>,
+    vertical: Vec<f64>,
 }
 
 /// `V` of the policy at a state; `None` outside the grid.
