@@ -7,7 +7,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
+# Each step says how long the run has taken so far (bash's SECONDS), so the slow steps show.
+step() { printf '\n==> [%dm%02ds] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"; }
 
 step "Python venv with pymavlink and leeway-gcs (tests/pyenv.sh)"
 bash tests/pyenv.sh
@@ -32,8 +33,12 @@ step "interop with ArduPilot's Blimp SITL (tests/interop_ardupilot.rs: ~20-25 s;
 cargo test --locked --test interop_ardupilot -- --nocapture
 
 step "leeway-gcs (pytest tests/gcs, against target/debug/leeway and leeway-sitl)"
-cargo build --workspace --locked --bins
+# The test profile: the binaries `cargo test` just built (a dev build would compile the
+# workspace crates again, unoptimised).
+cargo build --workspace --locked --bins --profile test
 "$LEEWAY_PYTHON" -m pytest -q -p no:cacheprovider tests/gcs
 
 step "GDAL cross-check of the raster readers (pytest tests/dem, rasterio and pyproj against target/debug/leeway)"
 "$LEEWAY_PYTHON" -m pytest -q -p no:cacheprovider tests/dem
+
+step "done"

@@ -11,7 +11,7 @@
 use anyhow::Context;
 use leeway::mission::Mission;
 use leeway::terrain::HeightMap;
-use leeway::wind::flow::{mesh::MeshSpec, solve_flow, FlowField, FlowSettings};
+use leeway::wind::flow::{mesh::MeshSpec, solve_flow, FlowField, FlowSettings, ProfileDatum};
 use leeway::wind::{designate_paper, CellWind, WindRule};
 use leeway_sitl::wind::field::WindGrid;
 use leeway_sitl::wind::vtk;
@@ -117,6 +117,44 @@ fn designated_cells(m: &Mission, d: &Designated, agl: f64) -> CellWind {
     CellWind::from_cells(g, f).expect("one value per cell")
 }
 
+/// The flow over the site with the CFD case's inflow and the profile counted from `datum`,
+/// its speed and w at each start printed beside the CFD's.
+fn solve_site_flow(m: &Mission, cfd: &WindGrid, datum: ProfileDatum) -> anyhow::Result<FlowField> {
+    let settings = FlowSettings {
+        roughness_m: ROUGHNESS_M,
+        reference_agl: REFERENCE_AGL,
+        cruise_agl: m.vehicle.cruise_agl,
+        profile_datum: datum,
+    };
+    let spec = MeshSpec::for_area(&m.grid, &m.terrain, settings.cruise_agl);
+    let t = std::time::Instant::now();
+    let flow = solve_flow(spec, &m.terrain, [SPEED, 0.0], &settings)?;
+    eprintln!(
+        "{} ({}): flow solved in {:.2} s, {} iterations",
+        m.name,
+        datum.key(),
+        t.elapsed().as_secs_f64(),
+        flow.iterations
+    );
+    for st in &m.starts {
+        let z = m.terrain.height(st.x, st.y) + HEIGHTS[0];
+        let c = cfd.sample(st.x, st.y, z).unwrap_or([f64::NAN; 3]);
+        let f = flow.at(st.x, st.y, HEIGHTS[0]);
+        eprintln!(
+            "{} ({}) start {} at {} m agl: flow speed {:.2} w {:+.3}, CFD speed {:.2} w {:+.3}",
+            m.name,
+            datum.key(),
+            st.name,
+            HEIGHTS[0],
+            f[0].hypot(f[1]),
+            f[2],
+            c[0].hypot(c[1]),
+            c[2]
+        );
+    }
+    Ok(flow)
+}
+
 fn main() -> anyhow::Result<()> {
     let out = std::env::args()
         .nth(1)
@@ -130,75 +168,40 @@ fn main() -> anyhow::Result<()> {
     for site in ["paper-hills", "maunga-whau"] {
         let m = leeway::mission::load(Path::new(&format!("mission/{site}.toml")))?;
         let cfd = vtk::read(Path::new(&format!("mission/{site}-cfd.vtk")))?;
-        let settings = FlowSettings {
-            roughness_m: ROUGHNESS_M,
-            reference_agl: REFERENCE_AGL,
-            cruise_agl: m.vehicle.cruise_agl,
-        };
-        let spec = MeshSpec::for_area(&m.grid, &m.terrain, settings.cruise_agl);
-        let t = std::time::Instant::now();
-        let flow = solve_flow(spec, &m.terrain, [SPEED, 0.0], &settings)?;
-        eprintln!(
-            "{site}: flow solved in {:.2} s, {} iterations",
-            t.elapsed().as_secs_f64(),
-            flow.iterations
-        );
-        for st in &m.starts {
-            let z = m.terrain.height(st.x, st.y) + HEIGHTS[0];
-            let c = cfd.sample(st.x, st.y, z).unwrap_or([f64::NAN; 3]);
-            let f = flow.at(st.x, st.y, HEIGHTS[0]);
-            eprintln!(
-                "{site} start {} at {} m agl: flow speed {:.2} w {:+.3}, CFD speed {:.2} w {:+.3}",
-                st.name,
-                HEIGHTS[0],
-                f[0].hypot(f[1]),
-                f[2],
-                c[0].hypot(c[1]),
-                c[2]
-            );
+        let mut rules: Vec<(String, String, Designated)> = Vec::new();
+        for rule in [
+            WindRule::Uniform {
+                speed: SPEED,
+                towards_deg: 0.0,
+            },
+            WindRule::Terrain {
+                speed: SPEED,
+                towards_deg: 0.0,
+            },
+        ] {
+            let cells = designate_paper(&rule, &m.grid, &m.terrain);
+            rules.push((rule.to_string(), rule.slug(), Designated::Paper(cells)));
         }
-        let (lo, hi) = speed_range(&m, &flow, HEIGHTS[0]);
-        eprintln!("{site}: flow speed {lo:.2}-{hi:.2} m/s over the cells at 5 m");
-        let rules: [(WindRule, Designated); 3] = [
-            (
-                WindRule::Uniform {
-                    speed: SPEED,
-                    towards_deg: 0.0,
-                },
-                Designated::Paper(designate_paper(
-                    &WindRule::Uniform {
-                        speed: SPEED,
-                        towards_deg: 0.0,
-                    },
-                    &m.grid,
-                    &m.terrain,
-                )),
-            ),
-            (
-                WindRule::Terrain {
-                    speed: SPEED,
-                    towards_deg: 0.0,
-                },
-                Designated::Paper(designate_paper(
-                    &WindRule::Terrain {
-                        speed: SPEED,
-                        towards_deg: 0.0,
-                    },
-                    &m.grid,
-                    &m.terrain,
-                )),
-            ),
-            (
-                WindRule::Flow {
-                    speed: SPEED,
-                    towards_deg: 0.0,
-                },
-                Designated::Flow(Box::new(flow)),
-            ),
-        ];
+        let flow_rule = WindRule::Flow {
+            speed: SPEED,
+            towards_deg: 0.0,
+        };
+        for datum in [ProfileDatum::Local, ProfileDatum::Inflow] {
+            let flow = solve_site_flow(&m, &cfd, datum)?;
+            let (label, slug) = match datum {
+                ProfileDatum::Local => (flow_rule.to_string(), flow_rule.slug()),
+                ProfileDatum::Inflow => (
+                    format!("{flow_rule} (inflow datum)"),
+                    format!("{}-inflow", flow_rule.slug()),
+                ),
+            };
+            let (lo, hi) = speed_range(&m, &flow, HEIGHTS[0]);
+            eprintln!("{site} {label}: flow speed {lo:.2}-{hi:.2} m/s over the cells at 5 m");
+            rules.push((label, slug, Designated::Flow(Box::new(flow))));
+        }
         let cfd5 = cfd_cells(&m, &cfd, HEIGHTS[0]);
         let cfd_title = format!("OpenFOAM wind {} m above ground", HEIGHTS[0]);
-        for (rule, d) in &rules {
+        for (rule, slug, d) in &rules {
             for agl in HEIGHTS {
                 let ([rh, wh, rw, ww], n) = errors(&m, &cfd, d, agl);
                 let _ = writeln!(
@@ -212,7 +215,7 @@ fn main() -> anyhow::Result<()> {
             }
             let left = designated_cells(&m, d, HEIGHTS[0]);
             let title = format!("{rule} {} m above ground", HEIGHTS[0]);
-            let path = out.join(format!("{site}-{}-vs-cfd.png", rule.slug()));
+            let path = out.join(format!("{site}-{slug}-vs-cfd.png"));
             leeway::plot::plot_wind_pair(&m, (&left, &title), (&cfd5, &cfd_title), &path)?;
             eprintln!("wrote {}", path.display());
         }

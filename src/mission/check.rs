@@ -637,7 +637,7 @@ impl Checker<'_> {
         Ok((rule, file))
     }
 
-    /// `wind.roughness_m` and `wind.reference_agl` (read by the `flow` rule; checked for
+    /// `wind.roughness_m`, `wind.reference_agl` and `wind.profile_datum` (read by the `flow` rule; checked for
     /// every rule, because `--wind flow:...` may plan any mission with them).
     fn flow_ground(&self, raw: &RawMission) -> Result<FlowGround, MissionError> {
         let w = &raw.wind;
@@ -656,9 +656,20 @@ impl Checker<'_> {
                 ))
             }
         };
+        let profile_datum = match w.profile_datum.as_deref() {
+            None => FlowGround::default().profile_datum,
+            Some(s) => crate::wind::flow::ProfileDatum::parse(s).ok_or_else(|| {
+                self.invalid(
+                    "wind.profile_datum",
+                    format!("is {s:?}"),
+                    "\"local\" (the local ground) or \"inflow\" (the inflow edge's lowest ground)",
+                )
+            })?,
+        };
         Ok(FlowGround {
             roughness_m,
             reference_agl,
+            profile_datum,
         })
     }
 

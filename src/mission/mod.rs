@@ -215,6 +215,8 @@ pub struct FlowGround {
     pub roughness_m: f64,
     /// Height above ground of the free stream's speed, metres; `None`: the cruise height.
     pub reference_agl: Option<f64>,
+    /// The ground the profile's height is counted from (default the local ground).
+    pub profile_datum: crate::wind::flow::ProfileDatum,
 }
 
 impl Default for FlowGround {
@@ -223,6 +225,7 @@ impl Default for FlowGround {
         FlowGround {
             roughness_m: crate::wind::flow::DEFAULT_ROUGHNESS_M,
             reference_agl: None,
+            profile_datum: crate::wind::flow::ProfileDatum::Local,
         }
     }
 }
@@ -324,6 +327,7 @@ impl Mission {
                 .reference_agl
                 .unwrap_or(self.vehicle.cruise_agl),
             cruise_agl: self.vehicle.cruise_agl,
+            profile_datum: self.flow_ground.profile_datum,
         }
     }
 }

@@ -119,6 +119,8 @@ pub struct RawWind {
     pub roughness_m: Option<f64>,
     /// Height above ground at which the `flow` rule's free stream has its speed, metres.
     pub reference_agl: Option<f64>,
+    /// The ground the `flow` rule's profile height is counted from: "local" or "inflow".
+    pub profile_datum: Option<String>,
     /// The wind field file of `rule = "field"`, relative to the mission file.
     pub file: Option<String>,
 }
@@ -205,7 +207,7 @@ crate::impl_table! {
     RawVehicle => "a table with alpha_deg_s2, a_h, period_s, v_x0, cruise_agl and climb_mps",
     RawTerrain => "a terrain table with kind = \"analytic\" or \"raster\"",
     RawHill => "a hill table { x, y, radius, height }",
-    RawWind => "a wind table { rule, speed, towards_deg, roughness_m, reference_agl }",
+    RawWind => "a wind table { rule, speed, towards_deg, roughness_m, reference_agl, profile_datum }",
     RawSite => "a site table { lat_deg, lon_deg, datum, frame }",
     RawPoint => "a point table { x, y } or { lat_deg, lon_deg }",
     RawStart => "a start table { name, x, y, heading_deg } or { name, lat_deg, lon_deg, heading_deg }",

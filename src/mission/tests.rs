@@ -1130,6 +1130,30 @@ fn the_flow_rule_and_its_ground_keys() {
         "towards_deg = 0.0\nreference_agl = 0.001",
     ));
     assert!(e.contains("`wind.reference_agl`"), "{e}");
+    assert_eq!(
+        s.profile_datum,
+        crate::wind::flow::ProfileDatum::Local,
+        "the default datum"
+    );
+    let lifted = edit(
+        &text,
+        "reference_agl = 10.0",
+        "reference_agl = 10.0\nprofile_datum = \"inflow\"",
+    );
+    let lifted = load_text(dir.path(), "g.toml", &lifted).unwrap();
+    assert_eq!(
+        lifted.flow_settings().profile_datum,
+        crate::wind::flow::ProfileDatum::Inflow
+    );
+    let e = err_of(&edit(
+        &paper_text(),
+        "towards_deg = 0.0",
+        "towards_deg = 0.0\nprofile_datum = \"sea\"",
+    ));
+    assert!(
+        e.contains("`wind.profile_datum`") && e.contains("\"inflow\""),
+        "{e}"
+    );
     let e = err_of(&edit(
         &paper_text(),
         "rule = \"terrain\"",

@@ -63,6 +63,43 @@ pub fn mesh_bytes(nx: usize, ny: usize, nz: usize) -> usize {
         .saturating_add(columns.saturating_mul(8))
 }
 
+/// Which ground the initial log profile's height is counted from (`wind.profile_datum`).
+///
+/// WindNinja starts from the profile over the LOCAL ground everywhere, so a site high on a
+/// hill's flank starts as slow as the flat ground upwind and gains only the speed-up that
+/// mass conservation forces. A CFD case's inflow (ours: OpenFOAM's `atmBoundaryLayerInlet`)
+/// is the profile over the lowest ground along the inlet, so air high on the flank comes from
+/// higher, faster layers of the incoming boundary layer; [`ProfileDatum::Inflow`] starts the
+/// adjustment from that.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ProfileDatum {
+    /// Height above the local ground (WindNinja's initialisation): `"local"`, the default.
+    #[default]
+    Local,
+    /// Height above the lowest ground of the mesh's upwind edges (where the free stream comes
+    /// in), never less than above the local ground: `"inflow"`.
+    Inflow,
+}
+
+impl ProfileDatum {
+    /// The mission file's spelling.
+    pub fn key(self) -> &'static str {
+        match self {
+            ProfileDatum::Local => "local",
+            ProfileDatum::Inflow => "inflow",
+        }
+    }
+
+    /// Parses the mission file's spelling.
+    pub fn parse(s: &str) -> Option<ProfileDatum> {
+        match s {
+            "local" => Some(ProfileDatum::Local),
+            "inflow" => Some(ProfileDatum::Inflow),
+            _ => None,
+        }
+    }
+}
+
 /// What the flow wind needs beyond the free stream: the ground's roughness and the heights.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlowSettings {
@@ -74,6 +111,8 @@ pub struct FlowSettings {
     pub reference_agl: f64,
     /// Height above ground at which the planning wind is sampled (`vehicle.cruise_agl`).
     pub cruise_agl: f64,
+    /// The ground the initial profile's height is counted from (`wind.profile_datum`).
+    pub profile_datum: ProfileDatum,
 }
 
 /// Why a flow wind cannot be made.
@@ -244,7 +283,12 @@ pub fn solve_flow_with(
         });
     }
     let mesh = Mesh::new(spec, terrain)?;
-    let q0 = initial::initial_fluxes(&mesh, free, settings.roughness_m, settings.reference_agl);
+    let profile = initial::Profile {
+        z0: settings.roughness_m,
+        z_ref: settings.reference_agl,
+        lift: initial::profile_lift(&mesh, free, settings.profile_datum),
+    };
+    let q0 = initial::initial_fluxes(&mesh, free, &profile);
     let g = solve::conductances(&mesh, STABILITY_ALPHA);
     let b = q0.divergence();
     let (lambda, report) = solve::pcg(&g, &b, TOLERANCE, max_iterations);

@@ -9,6 +9,7 @@ fn settings() -> FlowSettings {
         roughness_m: DEFAULT_ROUGHNESS_M,
         reference_agl: 5.0,
         cruise_agl: 5.0,
+        profile_datum: ProfileDatum::Local,
     }
 }
 
@@ -67,7 +68,12 @@ fn over_a_gaussian_hill_the_flow_is_divergence_free_and_follows_the_ground() {
         height: 20.0,
         sigma: 30.0,
     };
-    let q0 = initial::initial_fluxes(&f.mesh, [1.0, 0.0], 0.01, 5.0);
+    let profile = initial::Profile {
+        z0: 0.01,
+        z_ref: 5.0,
+        lift: vec![0.0; f.mesh.ground.len()],
+    };
+    let q0 = initial::initial_fluxes(&f.mesh, [1.0, 0.0], &profile);
     let before = norm(&q0.divergence());
     let after = norm(&f.fluxes.divergence());
     // The initial wind runs into the hill; the adjusted one does not, to the solver's
@@ -185,4 +191,72 @@ fn designated_flow_fills_every_planning_cell_with_its_vertical_part() {
     assert!(f.vertical()[cell(-25.0, 5.0)] > 0.0);
     assert!(f.vertical()[cell(25.0, 5.0)] < 0.0);
     assert_eq!(f.calm_cells(), 0);
+}
+
+#[test]
+fn the_inflow_datum_lifts_each_column_by_its_height_over_the_upwind_edges_lowest_ground() {
+    // Ground rising 0.1 m per metre northwards: for a wind towards north the inlet is the south
+    // edge, so each column is lifted by its height over it; towards south the inlet is the
+    // north (highest) edge and every lift clamps to 0.
+    struct Ramp;
+    impl HeightMap for Ramp {
+        fn height(&self, x: f64, _y: f64) -> f64 {
+            10.0 + 0.1 * x
+        }
+    }
+    let spec = MeshSpec::for_area(&grid(), &Ramp, 5.0);
+    let mesh = mesh::Mesh::new(spec, &Ramp).unwrap();
+    let south = mesh.ground[mesh.col(0, 0)];
+    let north = initial::profile_lift(&mesh, [1.0, 0.0], ProfileDatum::Inflow);
+    for (c, g) in mesh.ground.iter().enumerate() {
+        assert!((north[c] - (g - south)).abs() < 1e-12, "column {c}");
+    }
+    assert!(
+        initial::profile_lift(&mesh, [-1.0, 0.0], ProfileDatum::Inflow)
+            .iter()
+            .all(|&l| l == 0.0)
+    );
+    assert!(
+        initial::profile_lift(&mesh, [1.0, 0.0], ProfileDatum::Local)
+            .iter()
+            .all(|&l| l == 0.0)
+    );
+    // A wind along y does not make the south edge an inlet: its lift is from the west edge.
+    let east = initial::profile_lift(&mesh, [0.0, 1.0], ProfileDatum::Inflow);
+    assert_eq!(east.iter().cloned().fold(f64::INFINITY, f64::min), 0.0);
+    assert!(east.iter().any(|&l| l > 1.0));
+}
+
+#[test]
+fn over_a_hill_the_inflow_datum_is_faster_above_the_crest_and_equal_on_flat_ground() {
+    let hill = Gaussian {
+        height: 20.0,
+        sigma: 30.0,
+    };
+    let inflow = FlowSettings {
+        profile_datum: ProfileDatum::Inflow,
+        ..settings()
+    };
+    let solve = |s: &FlowSettings, t: &dyn HeightMap| {
+        solve_flow(MeshSpec::for_area(&grid(), t, 5.0), t, [1.0, 0.0], s).unwrap()
+    };
+    let (local, lifted) = (solve(&settings(), &hill), solve(&inflow, &hill));
+    let speed = |f: &FlowField| {
+        let v = f.at(0.0, 0.0, 5.0);
+        v[0].hypot(v[1])
+    };
+    // 5 m over a 20 m crest is 25 m over the inlet's ground: ln(2500)/ln(500) = 1.26 times the
+    // local profile's start, before the adjustment.
+    assert!(
+        speed(&lifted) > 1.1 * speed(&local),
+        "{} vs {}",
+        speed(&lifted),
+        speed(&local)
+    );
+    assert!(lifted.relative_residual <= TOLERANCE);
+    let flat = AnalyticTerrain::flat(3.0);
+    assert_eq!(
+        solve(&settings(), &flat).velocity,
+        solve(&inflow, &flat).velocity
+    );
 }
