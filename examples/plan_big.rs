@@ -8,7 +8,9 @@
 //! (robust on a loaded machine), `--build-only` / `--no-alone` to count one part's
 //! instructions under callgrind (build only; build and solve without the displacements
 //! pass), `--write PATH` to plan once more through `leeway plan`'s
-//! library path (`cli::plan::run`) and write the policy file (e.g. for `leeway policy info`).
+//! library path (`cli::plan::run`) and write the policy file (e.g. for `leeway policy info`),
+//! `--distinct-wind` to add 10⁻⁶ k m/s across the flow in x-y cell k (a wind that differs in
+//! every cell, like `flow:`'s, so no cell shares its moves with another).
 
 use leeway::mdp::solve::{Scheme, SolverSettings, ValueIteration};
 use leeway::mdp::{Model, Problem};
@@ -42,10 +44,17 @@ fn main() {
         .position(|a| a == "--write")
         .and_then(|i| args.get(i + 1))
         .cloned();
-    let sc = match which.as_str() {
+    let mut sc = match which.as_str() {
         "paper" => scenarios::paper(true),
         _ => scenarios::big(),
     };
+    // A wind that differs in every cell (as `flow:` and `field:` give), which shares no
+    // moves between cells: the per-cell path of the move table.
+    if args.iter().any(|a| a == "--distinct-wind") {
+        for (k, f) in sc.wind.iter_mut().enumerate() {
+            f[1] += 1e-6 * k as f64;
+        }
+    }
     let p = Problem::new(
         sc.grid,
         sc.vehicle,
@@ -133,12 +142,13 @@ fn proc_field(path: &str, key: &str) -> Option<String> {
 fn report(model: &Model, jacobi: bool, blocks: u32) -> leeway::mdp::Solution {
     let sc_len = model.grid().len();
     println!(
-        "{} states, {} threads: tables {:.3} s, displacements+transitions+rewards {:.3} s, model {:.0} MB, reach {} rows",
+        "{} states, {} threads: tables {:.3} s, displacements+transitions+rewards {:.3} s, model {:.0} MB ({:?} distinct shape and reward blocks), reach {} rows",
         sc_len,
         rayon::current_num_threads(),
         model.timings.tables.as_secs_f64(),
         model.timings.moves.as_secs_f64(),
         model.heap_bytes() as f64 / 1e6,
+        model.moves().distinct(),
         model.reach_rows()
     );
     let mut settings = SolverSettings::new(1e-6);

@@ -7,46 +7,52 @@
 //! +1.
 
 use super::displacement::ACTIONS;
-use super::model::XyMove;
+use super::move_table::XyShape;
 
 /// Q values this close to the best are ties (spec).
 pub const TIE_TOLERANCE: f64 = 1e-12;
 
 /// `Σ P (R + γ V)` of one (state, action) with folded rewards, from the ψ-ψ̇ mixings `U_a`:
-/// `get(j)` reads `U_a` at padded index `j`; `lane` is the state's lane, `block` and `row`
-/// the [`Layout`]'s cell and row lengths. The four x-y pieces are the target cells
-/// `(bx, by)`, `(bx, by + 1)`, `(bx + 1, by)` and `(bx + 1, by + 1)`.
+/// `get(j)` reads `U_a` at padded index `j`; `at` is the state's own padded index (its x-y
+/// cell's start plus its lane), `block` and `row` the [`Layout`]'s cell and row lengths,
+/// `reward` the expected immediate reward. The four x-y pieces are the target cells
+/// `(bx, by)`, `(bx, by + 1)`, `(bx + 1, by)` and `(bx + 1, by + 1)`, the first at `at + m.rel`.
+///
+/// [`Layout`]: super::layout::Layout
 #[inline(always)]
 pub fn backup(
-    m: &XyMove,
-    lane: usize,
+    m: &XyShape,
+    reward: f32,
+    at: usize,
     gamma: f64,
     block: usize,
     row: usize,
     get: impl Fn(usize) -> f64,
 ) -> f64 {
-    let i = m.base as usize + lane;
+    let i = at.wrapping_add_signed(m.rel as isize);
     let (fx, fy) = (f64::from(m.fx), f64::from(m.fy));
     let e = (1.0 - fx) * ((1.0 - fy) * get(i) + fy * get(i + block))
         + fx * ((1.0 - fy) * get(i + row) + fy * get(i + row + block));
-    f64::from(m.reward) + gamma * e
+    f64::from(reward) + gamma * e
 }
 
-/// [`backup`] of `N` neighbouring lanes from `lane` on, element by element (the same
-/// operations, so the same results) in groups that the compiler packs into SIMD registers.
+/// [`backup`] of `N` neighbouring lanes from padded index `at` on, element by element (the
+/// same operations, so the same results) in groups that the compiler packs into SIMD
+/// registers.
 #[inline(always)]
 pub fn backup_lanes<const N: usize>(
-    m: &[XyMove; N],
-    lane: usize,
+    m: &[XyShape; N],
+    reward: &[f32; N],
+    at: usize,
     gamma: f64,
     block: usize,
     row: usize,
     get: impl Fn(usize) -> f64,
 ) -> [f64; N] {
-    let i: [usize; N] = std::array::from_fn(|k| m[k].base as usize + lane + k);
+    let i: [usize; N] = std::array::from_fn(|k| (at + k).wrapping_add_signed(m[k].rel as isize));
     let fx: [f64; N] = std::array::from_fn(|k| f64::from(m[k].fx));
     let fy: [f64; N] = std::array::from_fn(|k| f64::from(m[k].fy));
-    let r: [f64; N] = std::array::from_fn(|k| f64::from(m[k].reward));
+    let r: [f64; N] = std::array::from_fn(|k| f64::from(reward[k]));
     let v00: [f64; N] = std::array::from_fn(|k| get(i[k]));
     let v01: [f64; N] = std::array::from_fn(|k| get(i[k] + block));
     let v10: [f64; N] = std::array::from_fn(|k| get(i[k] + row));

@@ -11,7 +11,8 @@
 
 use super::backup::{backup, backup_lanes, choose};
 use super::layout::{Arrays, Layout};
-use super::model::{CellKind, Model, XyMove};
+use super::model::{CellKind, Model};
+use super::move_table::XyShape;
 use super::settings::{terminate, Progress, SolverSettings, Termination};
 use super::stencil::Scratch;
 use super::team::{PoisonOnPanic, SpinBarrier};
@@ -257,28 +258,35 @@ unsafe fn gauss_seidel_block(
             // This cell's values inside the block, and inside the padded array.
             let out0 = (r * (ny + 2) + iy + 1) * block;
             let pad0 = out0 + (first_row + 1) * prow;
-            let cell_moves = &model.moves()[xy * 3 * block..][..3 * block];
+            let (cell_shapes, cell_rewards) = model.moves().cell(xy);
             let cell_acts = &mut b.actions[(xy - first_row * ny) * block..][..block];
             let cell_v = &mut b.v[out0..out0 + block];
             // The backups of this cell read only `U_a`, which changes after them, so their
             // order inside the cell does not matter: one action at a time, lanes in pairs
             // (SIMD), then the choice.
-            let per_action = q
-                .chunks_exact_mut(block)
-                .zip(cell_moves.chunks_exact(block));
-            for ((qa, moves), ua) in per_action.zip(u) {
+            let per_action = q.chunks_exact_mut(block).zip(
+                cell_shapes
+                    .chunks_exact(block)
+                    .zip(cell_rewards.chunks_exact(block)),
+            );
+            for ((qa, (shapes, rewards)), ua) in per_action.zip(u) {
                 // SAFETY: every move keeps the model's invariant (`Model::moves_in_bounds`):
                 // the four reads are inside the padded `U_a` array, in rows that no other
                 // thread writes now (the contract above).
                 let get = |j: usize| unsafe { ua.get(j) };
                 const W: usize = 2;
-                let groups = qa.chunks_exact_mut(W).zip(moves.chunks_exact(W));
-                for (g, (slots, ms)) in groups.enumerate() {
-                    let ms: &[XyMove; W] = ms.try_into().expect("W moves");
-                    slots.copy_from_slice(&backup_lanes(ms, W * g, gamma, block, prow, get));
+                let groups = qa
+                    .chunks_exact_mut(W)
+                    .zip(shapes.chunks_exact(W).zip(rewards.chunks_exact(W)));
+                for (g, (slots, (ms, rs))) in groups.enumerate() {
+                    let ms: &[XyShape; W] = ms.try_into().expect("W moves");
+                    let rs: &[f32; W] = rs.try_into().expect("W rewards");
+                    let at = pad0 + W * g;
+                    slots.copy_from_slice(&backup_lanes(ms, rs, at, gamma, block, prow, get));
                 }
                 for lane in block - block % W..block {
-                    qa[lane] = backup(&moves[lane], lane, gamma, block, prow, get);
+                    let (m, r) = (&shapes[lane], rewards[lane]);
+                    qa[lane] = backup(m, r, pad0 + lane, gamma, block, prow, get);
                 }
             }
             let (q0, rest) = q.split_at(block);

@@ -6,7 +6,8 @@
 //! - [`transition`]: per-axis overlap fractions, paper eq. 11.
 //! - [`reward`]: goal, OUT, obstacle and steepness rewards, paper eqs. 12-13;
 //!   [`climb_demand`]: the climb check, the other steepness test (`steep_rule`).
-//! - [`model`]: the tables of the whole MDP, and the analysis of one (state, action).
+//! - [`model`]: the tables of the whole MDP, and the analysis of one (state, action);
+//!   [`move_table`]: its moves and rewards, each distinct x-y cell's worth stored once.
 //! - [`layout`]: the solver's padded value array; [`stencil`]: the ψ-ψ̇ mixing a sweep applies.
 //! - [`solve`]: value iteration (the driver); [`backup`]: its kernel (a state's backup, the
 //!   tie rule); [`settings`]: its settings and stop rule; [`gauss_seidel`]: its in-place
@@ -19,6 +20,7 @@ pub mod from_mission;
 pub mod gauss_seidel;
 pub mod layout;
 pub mod model;
+pub mod move_table;
 pub mod problem;
 pub mod reward;
 pub mod settings;

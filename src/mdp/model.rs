@@ -5,10 +5,13 @@
 //! - per (ψ cell, ψ̇ cell, action), a [`YawMove`]: the four ψ-ψ̇ targets and weights, for
 //!   rewards and `mdp inspect`; per (action, ψ̇ cell), the same as a [`YawStencil`] shifted
 //!   along ψ, which the sweep applies ([`super::stencil`]);
-//! - per (state, action), an [`XyMove`] (16 bytes): where the lower target x-y cell's values
-//!   start in the solver's padded array, the two upper fractions (`f32`), and the expected
-//!   immediate reward `Σ P R` (`f32`), which folds in the goal, OUT, obstacle and steepness
-//!   rewards (eqs. 12-13). They are kept in the sweep's order ([`Model::moves`]).
+//! - per (state, action), an x-y move: where the lower target x-y cell's values start in the
+//!   solver's padded array relative to the state's own, the two upper fractions (`f32`)
+//!   ([`XyShape`]), and the expected immediate reward `Σ P R` (`f32`), which folds in the
+//!   goal, OUT, obstacle and steepness rewards (eqs. 12-13). They are kept in the sweep's
+//!   order, each distinct x-y cell's worth once ([`Model::moves`], [`MoveTable`]): with a
+//!   uniform or terrain wind most cells share their shapes, and most cells of gentle terrain
+//!   their (zero) rewards. [`XyMove`] is one of them with its absolute target.
 //!
 //! The displacement integral runs on the displacement itself, so in a constant wind it does
 //! not depend on the start cell: each wind that several x-y cells share is walked once per
@@ -28,6 +31,7 @@
 use super::climb_demand::{demand, exceeds};
 use super::displacement::{advance, Steps, ACTIONS};
 use super::layout::Layout;
+use super::move_table::{hash_block, MoveTable, XyShape};
 use super::problem::Problem;
 use super::reward::{climb_angle, ground_speed, is_steep, max_climb_change};
 use super::stencil::YawStencil;
@@ -86,7 +90,9 @@ pub struct YawMove {
     pub pieces: [(Option<usize>, usize, f64); 4],
 }
 
-/// The x-y part and the expected reward of one (state, action): 16 bytes.
+/// The x-y part and the expected reward of one (state, action), with the absolute start of
+/// its lower target cell (as [`Model::move_of`] gives it; the model stores it as an
+/// [`XyShape`] relative to the state's cell and a reward).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct XyMove {
     /// Where the values of the lower target x-y cell `(bx, by)` start in the padded array
@@ -663,7 +669,7 @@ impl Tables {
     }
 
     /// The compact moves of a state's three actions, each with its lower target x cell.
-    fn xy_moves(&self, c: Cell) -> [(XyMove, i64); 3] {
+    pub(super) fn xy_moves(&self, c: Cell) -> [(XyMove, i64); 3] {
         let walks = self.xy_walks(c);
         std::array::from_fn(|ai| {
             let ([dx, dy], shared) = walks[ai];
@@ -892,6 +898,10 @@ fn compact(i: usize, n: usize, s: AxisSplit) -> (i64, f32) {
     }
 }
 
+/// x-y cells whose moves the build holds at once before storing them ([`MoveTable`]): enough
+/// tasks to keep the cores busy, a few megabytes on any grid.
+const BUILD_CHUNK_CELLS: usize = 1024;
+
 /// How long the model build took.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BuildTimings {
@@ -915,8 +925,8 @@ pub struct Model {
     /// `tables` is public (a model whose tables were swapped keeps a layout that matches its
     /// moves).
     layout: Layout,
-    /// Per (x-y cell, action, lane), in the sweep's order.
-    moves: Vec<XyMove>,
+    /// Per (x-y cell, action, lane), in the sweep's order, each distinct cell's worth once.
+    moves: MoveTable,
     reach_rows: usize,
     /// Per (action, yaw-rate cell).
     stencils: Vec<YawStencil>,
@@ -937,52 +947,66 @@ impl Model {
         let g = tables.grid;
         let layout = tables.layout;
         let (ny, npsi, nrate, block) = (g.y.n, g.psi.n, g.rate.n, layout.block());
-        // Written once, in parallel, straight into fresh memory: each core takes the page
-        // faults of its own rows (a `vec!` of defaults would fault and fill it all on one).
-        let n_moves = g.len() * 3;
         let nx = g.x.n as i64;
-        let mut moves: Vec<XyMove> = Vec::with_capacity(n_moves);
-        // Each row also reports its reach (see `Model::reach_rows`): rows read with weight 0
-        // do not count, a backup multiplies them by 0.
-        // One task per x-y cell (rows differ much in cost: walks with wind lookups gather
-        // near a wind's edge).
-        let reach_rows = moves.spare_capacity_mut()[..n_moves]
-            .par_chunks_mut(3 * block)
-            .enumerate()
-            .map(|(xy, cell)| {
-                let (ix, iy) = (xy / ny, xy % ny);
-                let mut reach = 0;
-                let free = tables.kind[xy] == CellKind::Free;
-                // Absorbing: never backed up; point at itself so it adds no reach.
-                let own = XyMove {
-                    base: layout.cell_start(ix as i64, iy as i64) as u32,
-                    ..XyMove::default()
-                };
-                for ipsi in 0..npsi {
-                    for irate in 0..nrate {
-                        let three = if free {
-                            tables.xy_moves([ix, iy, ipsi, irate])
-                        } else {
-                            [(own, ix as i64); 3]
-                        };
-                        let lane = layout.lane(ipsi, irate);
-                        for (ai, (mv, bx)) in three.into_iter().enumerate() {
-                            for (r, read) in [(bx, mv.fx < 1.0), (bx + 1, mv.fx > 0.0)] {
-                                if read && (-1..=nx).contains(&r) {
-                                    reach = reach.max((r - ix as i64).unsigned_abs() as usize);
+        let per_cell = 3 * block;
+        let mut moves = MoveTable::new(per_cell);
+        // Cells in chunks of rows: each chunk's moves in parallel (one task per x-y cell: rows
+        // differ much in cost, walks with wind lookups gather near a wind's edge), then
+        // stored once per distinct block, in x-y order. A chunk's own copies are all that is
+        // ever held per cell.
+        let rows_per_chunk = (BUILD_CHUNK_CELLS / ny.max(1)).max(1);
+        let mut reach_rows = 0;
+        for rows in (0..g.x.n).step_by(rows_per_chunk) {
+            let cells = rows * ny..(rows + rows_per_chunk).min(g.x.n) * ny;
+            let built: Vec<_> = cells
+                .into_par_iter()
+                .map(|xy| {
+                    let (ix, iy) = (xy / ny, xy % ny);
+                    let mut reach = 0;
+                    let free = tables.kind[xy] == CellKind::Free;
+                    let own_start = layout.cell_start(ix as i64, iy as i64);
+                    // Absorbing: never backed up; point at itself so it adds no reach.
+                    let own = XyMove {
+                        base: own_start as u32,
+                        ..XyMove::default()
+                    };
+                    let mut shapes = vec![XyShape::default(); per_cell];
+                    let mut rewards = vec![0.0f32; per_cell];
+                    for ipsi in 0..npsi {
+                        for irate in 0..nrate {
+                            let three = if free {
+                                tables.xy_moves([ix, iy, ipsi, irate])
+                            } else {
+                                [(own, ix as i64); 3]
+                            };
+                            let lane = layout.lane(ipsi, irate);
+                            for (ai, (mv, bx)) in three.into_iter().enumerate() {
+                                // Rows read with weight 0 do not count (see
+                                // `Model::reach_rows`): a backup multiplies them by 0.
+                                for (r, read) in [(bx, mv.fx < 1.0), (bx + 1, mv.fx > 0.0)] {
+                                    if read && (-1..=nx).contains(&r) {
+                                        reach = reach.max((r - ix as i64).unsigned_abs() as usize);
+                                    }
                                 }
+                                shapes[ai * block + lane] = XyShape {
+                                    rel: (i64::from(mv.base) - own_start as i64) as i32,
+                                    fx: mv.fx,
+                                    fy: mv.fy,
+                                };
+                                rewards[ai * block + lane] = mv.reward;
                             }
-                            cell[ai * block + lane].write(mv);
                         }
                     }
-                }
-                reach
-            })
-            .max()
-            .unwrap_or(0);
-        // SAFETY: the chunks cover the first `n_moves` slots (`3 · block` moves per x-y cell),
-        // and each slot was written above: every (action, lane) of every x-y cell once.
-        unsafe { moves.set_len(n_moves) };
+                    let hashes = [hash_block(&shapes), hash_block(&rewards)];
+                    (shapes, rewards, hashes, reach)
+                })
+                .collect();
+            for (shapes, rewards, [hs, hr], reach) in built {
+                moves.push(&shapes, hs, &rewards, hr);
+                reach_rows = reach_rows.max(reach);
+            }
+        }
+        moves.freeze();
         let t2 = Instant::now();
         let stencils = tables
             .steps
@@ -1013,10 +1037,11 @@ impl Model {
         &self.layout
     }
 
-    /// Per (x-y cell, action, lane), in the sweep's order: index
-    /// `(xy · 3 + action_index(a)) · block + lane` ([`Model::move_index`]), so that one
-    /// action's moves of one x-y cell are contiguous.
-    pub fn moves(&self) -> &[XyMove] {
+    /// The x-y moves and expected rewards per (x-y cell, action, lane), in the sweep's order:
+    /// [`MoveTable::cell`] of x-y cell `xy` holds action `action_index(a)`'s lane `lane` at
+    /// `action_index(a) · block + lane`, so that one action's moves of one x-y cell are
+    /// contiguous.
+    pub fn moves(&self) -> &MoveTable {
         &self.moves
     }
 
@@ -1043,21 +1068,24 @@ impl Model {
         let block = l.block();
         let reach = self.reach_rows as i64;
         let (nx, ny) = (l.nx as i64, l.ny as i64);
-        self.moves.len() == 3 * l.nx * l.ny * block
-            && self
-                .moves
-                .par_chunks(3 * block)
-                .enumerate()
-                .all(|(xy, cell)| {
-                    let ix = (xy / l.ny) as i64;
-                    cell.iter().all(|m| {
-                        let (bx, by) = l.cell_of_start(m.base as usize);
-                        (m.base as usize).is_multiple_of(block)
+        self.moves.cells() == l.nx * l.ny
+            && (0..l.nx * l.ny).into_par_iter().all(|xy| {
+                let (ix, iy) = ((xy / l.ny) as i64, (xy % l.ny) as i64);
+                let own = l.cell_start(ix, iy) as i64;
+                let (shapes, rewards) = self.moves.cell(xy);
+                shapes.len() == 3 * block
+                    && rewards.len() == 3 * block
+                    && shapes.iter().all(|m| {
+                        let base = own + i64::from(m.rel);
+                        let in_array = (0..l.len() as i64).contains(&base);
+                        let (bx, by) = l.cell_of_start(base.max(0) as usize);
+                        in_array
+                            && (base as usize).is_multiple_of(block)
                             && (-1..nx).contains(&bx)
                             && (-1..ny).contains(&by)
                             && (-(reach + 1)..=reach).contains(&(bx - ix))
                     })
-                })
+            })
     }
 
     pub fn grid(&self) -> &Grid {
@@ -1069,16 +1097,20 @@ impl Model {
         self.layout.block()
     }
 
-    /// Index in [`Model::moves`] of state `s` (state-index order) and action `ai`.
-    pub fn move_index(&self, s: usize, ai: usize) -> usize {
+    /// The move of state `s` (state-index order) and action `ai`, with its lower target
+    /// cell's absolute start.
+    pub fn move_of(&self, s: usize, ai: usize) -> XyMove {
         let [ix, iy, ipsi, irate] = self.grid().cell(s);
         let xy = self.grid().xy_index(ix, iy);
-        (xy * 3 + ai) * self.layout.block() + self.layout.lane(ipsi, irate)
-    }
-
-    /// The move of state `s` (state-index order) and action `ai`.
-    pub fn move_of(&self, s: usize, ai: usize) -> XyMove {
-        self.moves[self.move_index(s, ai)]
+        let k = ai * self.layout.block() + self.layout.lane(ipsi, irate);
+        let (shapes, rewards) = self.moves.cell(xy);
+        let own = self.layout.cell_start(ix as i64, iy as i64) as i64;
+        XyMove {
+            base: (own + i64::from(shapes[k].rel)) as u32,
+            fx: shapes[k].fx,
+            fy: shapes[k].fy,
+            reward: rewards[k],
+        }
     }
 
     /// The lower target x and y cells `(bx, by)` of a move.
@@ -1089,7 +1121,7 @@ impl Model {
     /// Approximate heap bytes held by the model.
     pub fn heap_bytes(&self) -> usize {
         let t = &self.tables;
-        self.moves.len() * std::mem::size_of::<XyMove>()
+        self.moves.heap_bytes()
             + t.theta.len() * 8
             + t.max_change.len() * std::mem::size_of::<Option<f64>>()
             + t.climb.len() * 24
@@ -1434,9 +1466,10 @@ mod tests {
         let l = model.layout;
         // Lower target x cell 6 (beyond the border beside x cell 5), y cell 3 (beyond the
         // border beside y cell 2), an index past the array, and one inside a cell's block.
+        let own = l.cell_start(0, 0) as i64;
         for base in [l.cell_start(6, 0), l.cell_start(0, 3), u32::MAX as usize, 1] {
             let mut bad = model.clone();
-            bad.moves[5].base = base as u32;
+            bad.moves.shapes_mut(0)[5].rel = (base as i64 - own) as i32;
             assert!(
                 !bad.moves_in_bounds(),
                 "move to {:?} accepted",
@@ -1446,9 +1479,6 @@ mod tests {
         // A move longer than the reach would let Gauss-Seidel blocks race.
         let mut bad = model.clone();
         bad.reach_rows = 0;
-        assert!(!bad.moves_in_bounds());
-        let mut bad = model.clone();
-        bad.moves.pop();
         assert!(!bad.moves_in_bounds());
     }
 }

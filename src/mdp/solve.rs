@@ -96,7 +96,7 @@ impl<'m> ValueIteration<'m> {
         let l = *model.layout();
         // The moves keep the model's invariant (`Model::moves_in_bounds`): only
         // `Model::build` makes a model, and nothing changes it after.
-        assert_eq!(model.moves().len(), 3 * l.nx * l.ny * l.block());
+        assert_eq!(model.moves().cells(), l.nx * l.ny);
         assert_eq!(
             model.stencils().len(),
             3 * l.nrate,
@@ -176,12 +176,13 @@ impl<'m> ValueIteration<'m> {
             .map(|(ix, (cur, acts))| {
                 let mut res = 0.0_f64;
                 for iy in (0..ny).filter(|&iy| free(ix, iy)) {
-                    let cell_moves = &model.moves()[(ix * ny + iy) * 3 * block..][..3 * block];
+                    let (shapes, rewards) = model.moves().cell(ix * ny + iy);
                     let at = (iy + 1) * block;
+                    let own = (ix + 1) * prow + at;
                     for lane in 0..block {
                         let q: [f64; 3] = std::array::from_fn(|ai| {
-                            let m = &cell_moves[ai * block + lane];
-                            backup(m, lane, gamma, block, prow, |j| u[ai][j])
+                            let (m, r) = (&shapes[ai * block + lane], rewards[ai * block + lane]);
+                            backup(m, r, own + lane, gamma, block, prow, |j| u[ai][j])
                         });
                         let (v, a) = choose(q);
                         res = res.max((v - prev[(ix + 1) * prow + at + lane]).abs());

@@ -414,6 +414,57 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// The shared move table (each distinct x-y cell's worth stored once) gives every
+    /// (state, action) bitwise the move its own cell computes, and the solves over it reach
+    /// plain value iteration's values; on winds of two classes (as the terrain rule makes,
+    /// shared) and of one per cell (shared by none).
+    #[test]
+    fn shared_move_tables_equal_the_per_state_moves_and_solve_alike(
+        case in case_strategy(),
+        two_classes: bool,
+        seed in 0u64..1000,
+    ) {
+        let mut case = case;
+        if two_classes {
+            for (k, f) in case.wind.iter_mut().enumerate() {
+                *f = if (k as u64 * 7 + seed) % 3 == 0 { [0.0, 0.0] } else { [0.4, 0.1] };
+            }
+        }
+        let eps = 1e-9;
+        let rewards = Rewards { steep_rule: case.steep_rule, epsilon: eps, ..Rewards::default() };
+        let p = Problem::new(case.grid, case.vehicle, rewards, &case.terrain,
+            &case.wind, case.goal, &case.blocked).unwrap();
+        let model = Model::build(&p);
+        prop_assert!(model.moves_in_bounds());
+        let g = case.grid;
+        for s in 0..g.len() {
+            let c = g.cell(s);
+            if model.tables.kind[g.xy_index(c[0], c[1])] != CellKind::Free {
+                continue;
+            }
+            let own = model.tables.xy_moves(c);
+            for (ai, (want, _)) in own.iter().enumerate() {
+                let got = model.move_of(s, ai);
+                prop_assert_eq!(got.base, want.base);
+                prop_assert_eq!(got.fx.to_bits(), want.fx.to_bits());
+                prop_assert_eq!(got.fy.to_bits(), want.fy.to_bits());
+                prop_assert_eq!(got.reward.to_bits(), want.reward.to_bits());
+            }
+        }
+        let naive = naive_values(&model.tables, eps);
+        for scheme in SCHEMES {
+            let sol = solve(&model, SolverSettings { epsilon: eps, max_sweeps: 100_000, scheme });
+            let worst = sol.values.iter().zip(&naive).map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            // f32 fractions and rewards: error ~1e-7 / (1 - γ).
+            prop_assert!(worst < 1e-5, "{:?}: {}", scheme, worst);
+        }
+    }
+}
+
 /// Per action, the (state or terminal, probability, reward) of every outcome.
 type OutcomeLists = Vec<Vec<(Option<usize>, f64, f64)>>;
 

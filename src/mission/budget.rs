@@ -19,8 +19,9 @@ use super::{Mission, Obstacle, Rewards, Vehicle};
 use crate::grid::Grid;
 use crate::mdp::displacement::MAX_SUBSTEP_S;
 use crate::mdp::model::{CONSTANT_WALK_BYTES, YAW_MASS_BYTES};
+use crate::mdp::move_table::XyShape;
 use crate::mdp::stencil::YawStencil;
-use crate::mdp::{model::XyMove, model::YawMove, SolverSettings};
+use crate::mdp::{model::YawMove, SolverSettings};
 use crate::terrain::Terrain;
 use crate::wind::WindRule;
 use std::fmt::Write;
@@ -158,9 +159,13 @@ impl Budget {
         let f = size_of::<f64>() as f64;
         let mut items = vec![
             Item {
+                // At most one block per x-y cell (a wind where every cell differs shares
+                // none), and two block indices per cell.
                 what: "transitions: x-y targets and expected reward per state and action".into(),
                 keys: keys(&GRID_N),
-                bytes: sat(states * 3.0 * size_of::<XyMove>() as f64),
+                bytes: sat(
+                    states * 3.0 * (size_of::<XyShape>() + size_of::<f32>()) as f64 + xy * 8.0,
+                ),
             },
             Item {
                 what: format!(

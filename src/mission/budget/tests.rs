@@ -15,7 +15,7 @@ fn the_paper_mission_fits_and_its_items_are_the_planners_tables() {
     let m = paper();
     let b = Budget::of_mission(&m, None, &settings());
     let moves = &b.items[0];
-    assert_eq!(moves.bytes, 56_000 * 3 * 16);
+    assert_eq!(moves.bytes, 56_000 * 3 * 16 + 400 * 8);
     assert_eq!(moves.keys, GRID_N.map(String::from).to_vec());
     assert!(b.check(DEFAULT_MAX_MEMORY, None).is_ok());
     assert!(b.bytes() < 16 << 20, "{}", human(b.bytes()));
@@ -28,9 +28,6 @@ fn the_paper_mission_fits_and_its_items_are_the_planners_tables() {
 #[test]
 fn the_budget_bounds_what_the_built_model_holds() {
     let m = paper();
-    let tables = crate::mdp::MissionTables::new(&m, None).unwrap();
-    let p = crate::mdp::Problem::from_mission(&m, &tables).unwrap();
-    let model = crate::mdp::Model::build(&p);
     let b = Budget::of_mission(&m, None, &settings());
     let model_items: u64 = b
         .items
@@ -38,13 +35,29 @@ fn the_budget_bounds_what_the_built_model_holds() {
         .filter(|i| !i.what.starts_with("value iteration") && !i.what.starts_with("policy"))
         .map(|i| i.bytes)
         .sum();
+    let mut tables = crate::mdp::MissionTables::new(&m, None).unwrap();
+    let heap = |tables: &crate::mdp::MissionTables| {
+        let p = crate::mdp::Problem::from_mission(&m, tables).unwrap();
+        crate::mdp::Model::build(&p).heap_bytes()
+    };
+    // The mission's own (terrain) wind shares most cells' moves, so it holds far less.
+    let shared = heap(&tables);
     assert!(
-        model_items as usize >= model.heap_bytes(),
-        "budget {model_items} < model {}",
-        model.heap_bytes()
+        model_items as usize >= shared,
+        "budget {model_items} < model {shared}"
     );
-    // And not wildly more: within a factor of two.
-    assert!((model_items as usize) < 2 * model.heap_bytes());
+    // A wind that differs in every cell shares none: the most a model of this grid holds,
+    // and the budget is not wildly more, within a factor of two.
+    for (k, f) in tables.wind.iter_mut().enumerate() {
+        *f = [0.4 + 1e-4 * k as f64, 0.0];
+    }
+    let unshared = heap(&tables);
+    assert!(unshared > shared);
+    assert!(
+        model_items as usize >= unshared,
+        "budget {model_items} < model {unshared}"
+    );
+    assert!((model_items as usize) < 2 * unshared);
 }
 
 #[test]
