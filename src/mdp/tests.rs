@@ -430,7 +430,7 @@ proptest! {
         let mut case = case;
         if two_classes {
             for (k, f) in case.wind.iter_mut().enumerate() {
-                *f = if (k as u64 * 7 + seed) % 3 == 0 { [0.0, 0.0] } else { [0.4, 0.1] };
+                *f = if (k as u64 * 7 + seed).is_multiple_of(3) { [0.0, 0.0] } else { [0.4, 0.1] };
             }
         }
         let eps = 1e-9;
