@@ -261,34 +261,8 @@ unsafe fn gauss_seidel_block(
             let (cell_shapes, cell_rewards) = model.moves().cell(xy);
             let cell_acts = &mut b.actions[(xy - first_row * ny) * block..][..block];
             let cell_v = &mut b.v[out0..out0 + block];
-            // The backups of this cell read only `U_a`, which changes after them, so their
-            // order inside the cell does not matter: one action at a time, lanes in pairs
-            // (SIMD), then the choice.
-            let per_action = q.chunks_exact_mut(block).zip(
-                cell_shapes
-                    .chunks_exact(block)
-                    .zip(cell_rewards.chunks_exact(block)),
-            );
-            for ((qa, (shapes, rewards)), ua) in per_action.zip(u) {
-                // SAFETY: every move keeps the model's invariant (`Model::moves_in_bounds`):
-                // the four reads are inside the padded `U_a` array, in rows that no other
-                // thread writes now (the contract above).
-                let get = |j: usize| unsafe { ua.get(j) };
-                const W: usize = 2;
-                let groups = qa
-                    .chunks_exact_mut(W)
-                    .zip(shapes.chunks_exact(W).zip(rewards.chunks_exact(W)));
-                for (g, (slots, (ms, rs))) in groups.enumerate() {
-                    let ms: &[XyShape; W] = ms.try_into().expect("W moves");
-                    let rs: &[f32; W] = rs.try_into().expect("W rewards");
-                    let at = pad0 + W * g;
-                    slots.copy_from_slice(&backup_lanes(ms, rs, at, gamma, block, prow, get));
-                }
-                for lane in block - block % W..block {
-                    let (m, r) = (&shapes[lane], rewards[lane]);
-                    qa[lane] = backup(m, r, pad0 + lane, gamma, block, prow, get);
-                }
-            }
+            // SAFETY: as this function's contract.
+            unsafe { cell_backups(&mut q, (cell_shapes, cell_rewards), u, pad0, gamma, &l) };
             let (q0, rest) = q.split_at(block);
             let (q1, q2) = rest.split_at(block);
             for k in 0..block {
@@ -311,4 +285,48 @@ unsafe fn gauss_seidel_block(
         }
     }
     res
+}
+
+/// The Q values `q[action][lane]` of the cell whose values sit at `pad0` in the padded `U_a`
+/// arrays, from its moves and rewards `(shapes, rewards)` (`Model::moves().cell`).
+///
+/// # Safety
+/// As [`gauss_seidel_block`]'s: no other thread writes the rows the cell's moves read.
+unsafe fn cell_backups(
+    q: &mut [f64],
+    (cell_shapes, cell_rewards): (&[XyShape], &[f32]),
+    u: [SharedRows; 3],
+    pad0: usize,
+    gamma: f64,
+    l: &Layout,
+) {
+    let (block, prow) = (l.block(), l.row());
+    // The backups of this cell read only `U_a`, which changes after them, so their
+    // order inside the cell does not matter: one action at a time, lanes in pairs
+    // (SIMD), then the choice.
+    let per_action = q.chunks_exact_mut(block).zip(
+        cell_shapes
+            .chunks_exact(block)
+            .zip(cell_rewards.chunks_exact(block)),
+    );
+    for ((qa, (shapes, rewards)), ua) in per_action.zip(u) {
+        // SAFETY: every move keeps the model's invariant (`Model::moves_in_bounds`):
+        // the four reads are inside the padded `U_a` array, in rows that no other
+        // thread writes now (the contract above).
+        let get = |j: usize| unsafe { ua.get(j) };
+        const W: usize = 2;
+        let groups = qa
+            .chunks_exact_mut(W)
+            .zip(shapes.chunks_exact(W).zip(rewards.chunks_exact(W)));
+        for (g, (slots, (ms, rs))) in groups.enumerate() {
+            let ms: &[XyShape; W] = ms.try_into().expect("W moves");
+            let rs: &[f32; W] = rs.try_into().expect("W rewards");
+            let at = pad0 + W * g;
+            slots.copy_from_slice(&backup_lanes(ms, rs, at, gamma, block, prow, get));
+        }
+        for lane in block - block % W..block {
+            let (m, r) = (&shapes[lane], rewards[lane]);
+            qa[lane] = backup(m, r, pad0 + lane, gamma, block, prow, get);
+        }
+    }
 }

@@ -946,10 +946,8 @@ impl Model {
         let t1 = Instant::now();
         let g = tables.grid;
         let layout = tables.layout;
-        let (ny, npsi, nrate, block) = (g.y.n, g.psi.n, g.rate.n, layout.block());
-        let nx = g.x.n as i64;
-        let per_cell = 3 * block;
-        let mut moves = MoveTable::new(per_cell);
+        let (ny, nrate) = (g.y.n, g.rate.n);
+        let mut moves = MoveTable::new(3 * layout.block());
         // Cells in chunks of rows: each chunk's moves in parallel (one task per x-y cell: rows
         // differ much in cost, walks with wind lookups gather near a wind's edge), then
         // stored once per distinct block, in x-y order. A chunk's own copies are all that is
@@ -960,46 +958,7 @@ impl Model {
             let cells = rows * ny..(rows + rows_per_chunk).min(g.x.n) * ny;
             let built: Vec<_> = cells
                 .into_par_iter()
-                .map(|xy| {
-                    let (ix, iy) = (xy / ny, xy % ny);
-                    let mut reach = 0;
-                    let free = tables.kind[xy] == CellKind::Free;
-                    let own_start = layout.cell_start(ix as i64, iy as i64);
-                    // Absorbing: never backed up; point at itself so it adds no reach.
-                    let own = XyMove {
-                        base: own_start as u32,
-                        ..XyMove::default()
-                    };
-                    let mut shapes = vec![XyShape::default(); per_cell];
-                    let mut rewards = vec![0.0f32; per_cell];
-                    for ipsi in 0..npsi {
-                        for irate in 0..nrate {
-                            let three = if free {
-                                tables.xy_moves([ix, iy, ipsi, irate])
-                            } else {
-                                [(own, ix as i64); 3]
-                            };
-                            let lane = layout.lane(ipsi, irate);
-                            for (ai, (mv, bx)) in three.into_iter().enumerate() {
-                                // Rows read with weight 0 do not count (see
-                                // `Model::reach_rows`): a backup multiplies them by 0.
-                                for (r, read) in [(bx, mv.fx < 1.0), (bx + 1, mv.fx > 0.0)] {
-                                    if read && (-1..=nx).contains(&r) {
-                                        reach = reach.max((r - ix as i64).unsigned_abs() as usize);
-                                    }
-                                }
-                                shapes[ai * block + lane] = XyShape {
-                                    rel: (i64::from(mv.base) - own_start as i64) as i32,
-                                    fx: mv.fx,
-                                    fy: mv.fy,
-                                };
-                                rewards[ai * block + lane] = mv.reward;
-                            }
-                        }
-                    }
-                    let hashes = [hash_block(&shapes), hash_block(&rewards)];
-                    (shapes, rewards, hashes, reach)
-                })
+                .map(|xy| cell_moves(&tables, xy))
                 .collect();
             for (shapes, rewards, [hs, hr], reach) in built {
                 moves.push(&shapes, hs, &rewards, hr);
@@ -1139,6 +1098,53 @@ impl Model {
                 .sum::<usize>()
             + t.other_winds.iter().map(|w| w.len() * 4).sum::<usize>()
     }
+}
+
+/// One x-y cell's moves and rewards for every (ψ, ψ̇) lane and action, their hashes (for
+/// [`MoveTable::push`]) and the most rows away that a backup of it reads.
+fn cell_moves(tables: &Tables, xy: usize) -> (Vec<XyShape>, Vec<f32>, [u64; 2], usize) {
+    let (g, layout) = (tables.grid, tables.layout);
+    let (ny, npsi, nrate, block) = (g.y.n, g.psi.n, g.rate.n, layout.block());
+    let nx = g.x.n as i64;
+    let per_cell = 3 * block;
+    let (ix, iy) = (xy / ny, xy % ny);
+    let mut reach = 0;
+    let free = tables.kind[xy] == CellKind::Free;
+    let own_start = layout.cell_start(ix as i64, iy as i64);
+    // Absorbing: never backed up; point at itself so it adds no reach.
+    let own = XyMove {
+        base: own_start as u32,
+        ..XyMove::default()
+    };
+    let mut shapes = vec![XyShape::default(); per_cell];
+    let mut rewards = vec![0.0f32; per_cell];
+    for ipsi in 0..npsi {
+        for irate in 0..nrate {
+            let three = if free {
+                tables.xy_moves([ix, iy, ipsi, irate])
+            } else {
+                [(own, ix as i64); 3]
+            };
+            let lane = layout.lane(ipsi, irate);
+            for (ai, (mv, bx)) in three.into_iter().enumerate() {
+                // Rows read with weight 0 do not count (see
+                // `Model::reach_rows`): a backup multiplies them by 0.
+                for (r, read) in [(bx, mv.fx < 1.0), (bx + 1, mv.fx > 0.0)] {
+                    if read && (-1..=nx).contains(&r) {
+                        reach = reach.max((r - ix as i64).unsigned_abs() as usize);
+                    }
+                }
+                shapes[ai * block + lane] = XyShape {
+                    rel: (i64::from(mv.base) - own_start as i64) as i32,
+                    fx: mv.fx,
+                    fy: mv.fy,
+                };
+                rewards[ai * block + lane] = mv.reward;
+            }
+        }
+    }
+    let hashes = [hash_block(&shapes), hash_block(&rewards)];
+    (shapes, rewards, hashes, reach)
 }
 
 #[cfg(test)]
