@@ -292,7 +292,8 @@ fn main() {
         let params = Params::vehicle(preset).unwrap().with_overrides(&o).unwrap();
         let tlog = out.join(format!("{name}.tlog"));
         let truth = fly(params, &tlog);
-        let id = leeway::cli::identify::identify(std::slice::from_ref(&tlog)).unwrap();
+        let id = leeway::cli::identify::identify(std::slice::from_ref(&tlog), &Default::default())
+            .unwrap();
         println!("== {name}\n{id}");
         let file = id.vehicle_file();
         leeway::cli::identify::write(&out.join(format!("{name}.vehicle.toml")), &file, &[tlog])

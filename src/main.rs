@@ -160,6 +160,12 @@ enum Command {
         /// --vehicle` or a mission's `[vehicle] include`.
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// A flight-controller parameter the log lacks, `NAME=VALUE` (repeatable): a log of
+        /// the ardupilot-blimp profile is read through its sticks' scaling (`RCMAP_*`,
+        /// `FLTMODE_CH`, `RCn_MIN/MAX/TRIM/DZ/REVERSED`, `MAX_VEL_YAW/XY/Z`), taken from
+        /// the log's PARAM_VALUEs first.
+        #[arg(long = "fc-param", value_name = "NAME=VALUE", value_parser = leeway::identify::sticks::parse_param)]
+        fc_params: Vec<(String, f32)>,
     },
     /// The mission area, designated wind, greedy actions and a flown track as GeoJSON
     /// (WGS84 lon/lat, RFC 7946) for QGIS or Google Earth; the mission needs a [site].
@@ -374,8 +380,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fly(args) => fly(&args),
         Command::Demo(args) => demo(&args),
         Command::Eval(args) => eval(&args),
-        Command::Identify { logs, output } => {
-            let identified = cli::identify::identify(&logs)?;
+        Command::Identify {
+            logs,
+            output,
+            fc_params,
+        } => {
+            let stated = fc_params.into_iter().collect();
+            let identified = cli::identify::identify(&logs, &stated)?;
             println!("{identified}");
             if let Some(path) = output {
                 cli::identify::write(&path, &identified.vehicle_file(), &logs)?;

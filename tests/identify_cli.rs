@@ -292,3 +292,50 @@ fn logs_of_another_vehicle_or_without_excitation_exit_2_and_write_nothing() {
     }
     assert_eq!(std::fs::read_to_string(&out_file).unwrap(), "kept");
 }
+
+/// A real flight of ArduPilot's own Blimp SITL flown by the ardupilot-blimp profile
+/// (`leeway fly --identify`), cut to the +3 deg/s hold and the −3 deg/s hold after it
+/// (`scripts/tlog-cut.py … 540 645`: its parameters, the flight controller's HEARTBEATs,
+/// ATTITUDE and the daemon's RC overrides, byte for byte): identified through the sticks'
+/// scaling read from the log's PARAM_VALUEs, so CI without the firmware still checks it.
+#[test]
+fn an_ardupilot_blimp_tlog_is_identified_through_its_rc_overrides() {
+    let dir = tempfile::tempdir().unwrap();
+    let log =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ardupilot-blimp-identify.tlog");
+    let out_file = dir.path().join("ardupilot.vehicle.toml");
+    let out = leeway(&[
+        "identify",
+        log.to_str().unwrap(),
+        "-o",
+        out_file.to_str().unwrap(),
+    ]);
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{said}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let file = leeway::mission::vehicle_file::load(&out_file).unwrap();
+    // The firmware holds a little less than the 3.008 deg/s the sticks asked (1583 / 1417 µs
+    // of MAX_VEL_YAW 0.4 rad/s through a 20 µs dead zone) each way.
+    let max = file.rate_max_deg_s.expect("rate_max_deg_s");
+    let min = file.rate_min_deg_s.expect("rate_min_deg_s");
+    assert!((2.6..3.05).contains(&max), "{max}: {said}");
+    assert!((-3.05..-2.8).contains(&min), "{min}: {said}");
+    assert!(
+        said.contains("asked 3.008") && said.contains("asked -3.008"),
+        "{said}"
+    );
+    let lag = file.yaw_lag_s.expect("yaw_lag_s");
+    assert!((0.2..1.0).contains(&lag), "{lag}: {said}");
+    // No height target is on the wire, and no wind in the log: said, not guessed.
+    assert!(file.climb_mps.is_none() && file.v_x0.is_none(), "{said}");
+    assert!(said.contains("throttle is a climb rate"), "{said}");
+    let check = leeway(&["check", out_file.to_str().unwrap()]);
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+}

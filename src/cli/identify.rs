@@ -19,6 +19,7 @@
 //! 2) naming what each key lacks. Logs are pooled: each is a run of its own (no equation
 //! spans two logs).
 
+use crate::fc::ardupilot::FcParams;
 use crate::identify::climb::{climb_steps, held_climb, ClimbStep, CLIMB_MANOEUVRE};
 use crate::identify::from_tlog::{read_series, ClimbSample, Series};
 use crate::identify::rise::{pooled_slope, rises_of, SlopeFit};
@@ -102,11 +103,16 @@ pub struct Identified {
     pub vertical_wind_logged: bool,
 }
 
-/// Reads `logs` and fits every key they excite.
-pub fn identify(logs: &[PathBuf]) -> Result<Identified, IdentifyError> {
-    let mut all = Series::default();
+/// Reads `logs` and fits every key they excite. `stated`: the flight controller's parameters
+/// as the user gives them (`--fc-param`), for an `ardupilot-blimp` log whose `PARAM_VALUE`s
+/// lack some the sticks' scaling needs (the log's own win).
+pub fn identify(logs: &[PathBuf], stated: &FcParams) -> Result<Identified, IdentifyError> {
+    let mut all = Series {
+        height_targets: true,
+        ..Series::default()
+    };
     for path in logs {
-        let s = read_log(path)?;
+        let s = read_log(path, stated)?;
         // Each log is a run of its own: shift it past the previous one by more than a gap.
         let shift = all
             .yaw
@@ -130,6 +136,9 @@ pub fn identify(logs: &[PathBuf]) -> Result<Identified, IdentifyError> {
         }));
         all.wind_messages += s.wind_messages;
         all.vertical_wind_logged |= s.vertical_wind_logged;
+        all.height_targets &= s.height_targets;
+        all.overrides += s.overrides;
+        all.surge_unscaled = all.surge_unscaled.or(s.surge_unscaled);
     }
     let yaw = fit_first_order("yaw rate", YAW_MANOEUVRE, &all.yaw, DT_S, MAX_GAP_S);
     let held = held_levels(
@@ -143,7 +152,13 @@ pub fn identify(logs: &[PathBuf]) -> Result<Identified, IdentifyError> {
     )
     .map(|levels| HeldLimits::of(&levels));
     let alpha = alpha_fit(&all.yaw);
-    let (surge_lag, surge_held) = if all.wind_messages == 0 {
+    let (surge_lag, surge_held) = if let Some(why) = &all.surge_unscaled {
+        let unscaled = FitError::NotInLog {
+            what: "surge",
+            why: why.clone(),
+        };
+        (Err(unscaled.clone()), Err(unscaled))
+    } else if all.wind_messages == 0 {
         let no_wind = FitError::NoWind {
             what: "surge",
             manoeuvre: SURGE_MANOEUVRE,
@@ -169,7 +184,18 @@ pub fn identify(logs: &[PathBuf]) -> Result<Identified, IdentifyError> {
             }),
         )
     };
-    let steps = climb_steps(&all.climb);
+    let steps = if all.climb.is_empty() && !all.height_targets {
+        Err(FitError::NotInLog {
+            what: "climb",
+            why: format!(
+                "the ardupilot-blimp profile's throttle is a climb rate its height loop chose, \
+                 not a height target, so its RC overrides show no climb step; {CLIMB_MANOEUVRE} \
+                 (with the leeway profile's setpoints)"
+            ),
+        })
+    } else {
+        climb_steps(&all.climb)
+    };
     let a_h = steps.as_ref().map_err(Clone::clone).and_then(|steps| {
         let rises: Vec<_> = steps.iter().map(|s| s.rise.clone()).collect();
         pooled_slope("heave acceleration", CLIMB_MANOEUVRE, &rises, 0.0, 1)
@@ -217,13 +243,13 @@ fn alpha_fit(yaw: &[Sample]) -> Result<SlopeFit, FitError> {
     pooled_slope("yaw acceleration", ALPHA_MANOEUVRE, &rises, min_step, 2)
 }
 
-fn read_log(path: &Path) -> Result<Series, IdentifyError> {
+fn read_log(path: &Path, stated: &FcParams) -> Result<Series, IdentifyError> {
     let err = |why: String| IdentifyError::Log {
         path: path.to_path_buf(),
         why,
     };
     let bytes = crate::bounded_file::read(path, MAX_TLOG_BYTES).map_err(|e| err(e.to_string()))?;
-    read_series(&bytes).map_err(err)
+    read_series(&bytes, stated).map_err(err)
 }
 
 fn interval(e: &Estimate, residual_rms: f64, from: String) -> Interval {

@@ -15,7 +15,9 @@
 //! - [`estimate`]: a value with its 95 % interval.
 //!
 //! - [`from_tlog`]: the yaw-rate series of a tlog's bytes (the setpoint in force beside each
-//!   `ATTITUDE`, on the flight controller's clock).
+//!   `ATTITUDE`, on the flight controller's clock);
+//! - [`sticks`]: the rates the `ardupilot-blimp` profile's RC-override sticks ask for, scaled
+//!   by the flight controller's parameters.
 
 pub mod climb;
 pub mod estimate;
@@ -24,6 +26,7 @@ pub mod held;
 pub mod lag_fit;
 pub mod rise;
 pub mod series;
+pub mod sticks;
 
 pub use estimate::Estimate;
 pub use held::{held_levels, HeldLevel, HeldLimits};

@@ -89,6 +89,8 @@ pub enum FitError {
         what: &'static str,
         manoeuvre: &'static str,
     },
+    #[error("{what}: {why}")]
+    NotInLog { what: &'static str, why: String },
     #[error("{what}: no command is held for {settle_s} s or more; {manoeuvre}")]
     NothingHeld {
         what: &'static str,

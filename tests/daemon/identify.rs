@@ -140,7 +140,8 @@ async fn the_identification_flight_runs_to_done_in_its_box_and_identify_reads_th
     }
     // `leeway identify` on its tlog: the lag (which a mission's slow ramps do not show) and
     // the top rate held each way (the SITL's PI rate loop holds what it is asked).
-    let found = leeway::cli::identify::identify(std::slice::from_ref(&tlog)).unwrap();
+    let found =
+        leeway::cli::identify::identify(std::slice::from_ref(&tlog), &Default::default()).unwrap();
     eprintln!("{found}");
     let lag = found.yaw.as_ref().expect("the lag identified");
     assert!(
