@@ -118,6 +118,11 @@ enum Command {
         /// keys and its held yaw rates narrow the rate axis.
         #[arg(long, value_name = "VEHICLE.toml")]
         vehicle: Option<PathBuf>,
+        /// Plan with the vehicle file's identified yaw-rate lag (`yaw_lag_s`) in the
+        /// displacement model: the yaw rate follows each action's ramp through a first-order
+        /// lag instead of being the ramp (the paper's eqs. 6-10, the default).
+        #[arg(long, requires = "vehicle")]
+        yaw_lag: bool,
         /// Use plain Jacobi sweeps instead of block Gauss-Seidel (same fixed point).
         #[arg(long)]
         jacobi: bool,
@@ -449,6 +454,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             wind,
             output,
             vehicle,
+            yaw_lag,
             jacobi,
             blocks,
             max_sweeps,
@@ -457,7 +463,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let planning = wind.planning()?;
             let m = mission::load_within(&mission, max_memory)?;
             let m = match &vehicle {
-                Some(v) => mission::vehicle_file::load(v)?.apply(m, v)?,
+                Some(v) => mission::vehicle_file::load(v)?.apply_with(m, v, yaw_lag)?,
                 None => m,
             };
             let scheme = if jacobi {

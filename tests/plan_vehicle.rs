@@ -137,3 +137,49 @@ fn check_validates_a_vehicle_file_and_refuses_a_bad_one_naming_the_key() {
         text(&o.stderr)
     );
 }
+
+/// The identified yaw-rate lag is a model a plan selects (`--yaw-lag`), never a default: a
+/// vehicle file with `yaw_lag_s` plans the same bytes as without it unless the flag is given;
+/// with it the displacement model changes and so does the policy (and its mission digest); a
+/// file without the key is refused naming it.
+#[test]
+fn the_yaw_lag_model_is_only_used_when_selected() {
+    let dir = tempfile::tempdir().unwrap();
+    let own = dir.path().join("own.vehicle.toml");
+    std::fs::write(&own, OWN_KEYS).unwrap();
+    let lagged = dir.path().join("lagged.vehicle.toml");
+    std::fs::write(&lagged, format!("{OWN_KEYS}yaw_lag_s = 1.9\n")).unwrap();
+    let plain = plan(&paper(), Some(&own), &dir.path().join("own.policy"));
+    let with_key = plan(&paper(), Some(&lagged), &dir.path().join("key.policy"));
+    assert!(plain == with_key, "an unselected lag changed the plan");
+
+    let out = dir.path().join("lag.policy");
+    let o = leeway(&[
+        "plan",
+        paper().to_str().unwrap(),
+        "--vehicle",
+        lagged.to_str().unwrap(),
+        "--yaw-lag",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let selected = std::fs::read(&out).unwrap();
+    assert!(
+        selected != plain,
+        "the selected lag did not change the plan"
+    );
+
+    let o = leeway(&[
+        "plan",
+        paper().to_str().unwrap(),
+        "--vehicle",
+        own.to_str().unwrap(),
+        "--yaw-lag",
+        "-o",
+        dir.path().join("none.policy").to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("vehicle.yaw_lag_s"), "{err}");
+}

@@ -38,6 +38,16 @@ pub fn yaw_change(r0: f64, a_alpha: f64, t: f64, lo: f64, hi: f64) -> f64 {
     if t <= 0.0 {
         return 0.0;
     }
+    ramp_cuts(r0, a_alpha, t, lo, hi)
+        .windows(2)
+        .filter(|p| p[1] > p[0])
+        .map(|p| (p[1] - p[0]) * yaw_rate_at(r0, a_alpha, 0.5 * (p[0] + p[1]), lo, hi))
+        .sum()
+}
+
+/// The instants `0 ≤ c1 ≤ c2 ≤ t` where eq. 6's command `r0 + a α t` meets the clamp bounds:
+/// between them it is linear, outside them constant.
+fn ramp_cuts(r0: f64, a_alpha: f64, t: f64, lo: f64, hi: f64) -> [f64; 4] {
     let mut cuts = [0.0, t, t, t];
     if a_alpha != 0.0 {
         cuts[1] = ((lo - r0) / a_alpha).clamp(0.0, t);
@@ -46,10 +56,39 @@ pub fn yaw_change(r0: f64, a_alpha: f64, t: f64, lo: f64, hi: f64) -> f64 {
             cuts.swap(1, 2);
         }
     }
-    cuts.windows(2)
-        .filter(|p| p[1] > p[0])
-        .map(|p| (p[1] - p[0]) * yaw_rate_at(r0, a_alpha, 0.5 * (p[0] + p[1]), lo, hi))
-        .sum()
+    cuts
+}
+
+/// The yaw rate and the heading change `(r(t), ∫0^t r)` of a vehicle whose yaw rate follows
+/// eq. 6's command through a first-order lag of time constant `tau_s` (the identified
+/// `yaw_lag_s`): `τ ṙ = r_c(t) − r`, `r(0) = r0`, `r_c(t) = clamp(r0 + a α t, lo, hi)`.
+///
+/// Why: a real yaw loop does not track the ramp at once; it runs `a α τ` behind it, so after
+/// a turn starts the heading changes less than eq. 9 says, and after the command saturates
+/// the rate closes on the bound only as `e^{−t/τ}`. Exact, piece by piece: on each piece of
+/// the command (slope `s`, `a α` inside the bounds and 0 on them) the tracking error
+/// `e = r_c − r` obeys `ė = s − e/τ`, so `e(u) = sτ + (e0 − sτ) e^{−u/τ}` and the integral of
+/// `r = r_c − e` is closed-form. As `τ → 0` it is eqs. 6 and 9.
+pub fn lagged_yaw(r0: f64, a_alpha: f64, t: f64, lo: f64, hi: f64, tau_s: f64) -> (f64, f64) {
+    if t <= 0.0 {
+        return (r0, 0.0);
+    }
+    let cuts = ramp_cuts(r0, a_alpha, t, lo, hi);
+    let (mut r, mut turned) = (r0, 0.0);
+    for p in cuts.windows(2).filter(|p| p[1] > p[0]) {
+        let (t0, len) = (p[0], p[1] - p[0]);
+        let c0 = yaw_rate_at(r0, a_alpha, t0, lo, hi);
+        let mid = r0 + a_alpha * (t0 + 0.5 * len);
+        let slope = if mid > lo && mid < hi { a_alpha } else { 0.0 };
+        let e0 = c0 - r;
+        let decay = (-len / tau_s).exp();
+        let e1 = slope * tau_s + (e0 - slope * tau_s) * decay;
+        let c1 = c0 + slope * len;
+        turned += c0 * len + 0.5 * slope * len * len
+            - (slope * tau_s * len + (e0 - slope * tau_s) * tau_s * (1.0 - decay));
+        r = c1 - e1;
+    }
+    (r, turned)
 }
 
 /// The timing of one action: `N` sub-steps of `dt = T/N` and `a α`.
@@ -62,6 +101,9 @@ pub struct Steps {
     /// Bounds of the ψ̇ axis, degrees per second.
     pub rate_lo: f64,
     pub rate_hi: f64,
+    /// The yaw-rate lag of the displacement model, seconds ([`lagged_yaw`]); `None`: the
+    /// paper's eqs. 6 and 9 (the rate is the command).
+    pub yaw_lag_s: Option<f64>,
 }
 
 impl Steps {
@@ -74,13 +116,17 @@ impl Steps {
             a_alpha: f64::from(action) * vehicle.alpha_deg_s2,
             rate_lo: rate_axis.lo,
             rate_hi: rate_axis.hi,
+            yaw_lag_s: vehicle.yaw_lag_s,
         }
     }
 
     /// Heading change `ψ(t) - ψ0` at the midpoint of sub-step `k`, degrees.
     pub fn mid_heading_change(&self, r0: f64, k: usize) -> f64 {
         let t = (k as f64 + 0.5) * self.dt;
-        yaw_change(r0, self.a_alpha, t, self.rate_lo, self.rate_hi)
+        match self.yaw_lag_s {
+            None => yaw_change(r0, self.a_alpha, t, self.rate_lo, self.rate_hi),
+            Some(tau) => lagged_yaw(r0, self.a_alpha, t, self.rate_lo, self.rate_hi, tau).1,
+        }
     }
 
     /// The air-relative advance `(v cos ψ dt, v sin ψ dt)` of sub-step `k` (eqs. 7-8).
@@ -92,6 +138,10 @@ impl Steps {
     /// `(D_ψ, D_ψ̇)` of the whole action (eqs. 9-10), degrees and degrees per second.
     pub fn yaw_displacement(&self, r0: f64) -> [f64; 2] {
         let t = self.n as f64 * self.dt;
+        if let Some(tau) = self.yaw_lag_s {
+            let (r, turned) = lagged_yaw(r0, self.a_alpha, t, self.rate_lo, self.rate_hi, tau);
+            return [turned, r - r0];
+        }
         [
             yaw_change(r0, self.a_alpha, t, self.rate_lo, self.rate_hi),
             yaw_rate_at(r0, self.a_alpha, t, self.rate_lo, self.rate_hi) - r0,
@@ -229,6 +279,71 @@ mod tests {
         assert!((yaw_change(4.0, -0.05, 20.0, -3.0, 3.0) - 60.0).abs() < 1e-12);
         // Until t = 40: 60 + ∫20^40 (4 - 0.05 t) = 60 + (4*20 - 0.025*(1600-400)) = 110.
         assert!((yaw_change(4.0, -0.05, 40.0, -3.0, 3.0) - 110.0).abs() < 1e-12);
+    }
+
+    /// `τ ṙ = clamp(r0 + a α t) − r` integrated numerically (RK4 on (r, ψ), 1 ms steps).
+    fn integrated(r0: f64, a_alpha: f64, t: f64, lo: f64, hi: f64, tau: f64) -> (f64, f64) {
+        let n = (t / 1e-3).round() as usize;
+        let h = t / n as f64;
+        let f = |s: f64, r: f64| (yaw_rate_at(r0, a_alpha, s, lo, hi) - r) / tau;
+        let (mut r, mut psi) = (r0, 0.0);
+        for i in 0..n {
+            let s = i as f64 * h;
+            let k1 = f(s, r);
+            let k2 = f(s + h / 2.0, r + h / 2.0 * k1);
+            let k3 = f(s + h / 2.0, r + h / 2.0 * k2);
+            let k4 = f(s + h, r + h * k3);
+            let (r1, r2, r3, r4) = (r, r + h / 2.0 * k1, r + h / 2.0 * k2, r + h * k3);
+            psi += h / 6.0 * (r1 + 2.0 * r2 + 2.0 * r3 + r4);
+            r += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        (r, psi)
+    }
+
+    #[test]
+    fn the_lagged_yaw_is_the_first_order_response_integrated() {
+        // Ramps that stay inside the axis, that saturate, that start outside it, no ramp.
+        for (r0, aa, lo, hi, tau) in [
+            (0.0, 0.05, -3.0, 3.0, 2.0),
+            (2.5, 0.05, -3.0, 3.0, 1.9),
+            (-2.5, -1.3, -3.0, 3.0, 0.7),
+            (4.0, -0.05, -3.0, 3.0, 3.0),
+            (1.0, 0.0, -3.0, 3.0, 1.5),
+        ] {
+            for t in [0.25, 5.0, 20.0] {
+                let (r, psi) = lagged_yaw(r0, aa, t, lo, hi, tau);
+                let (ri, psii) = integrated(r0, aa, t, lo, hi, tau);
+                assert!((r - ri).abs() < 1e-9, "{r0} {aa} {tau} {t}: {r} vs {ri}");
+                assert!(
+                    (psi - psii).abs() < 1e-9,
+                    "{r0} {aa} {tau} {t}: {psi} vs {psii}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_lag_runs_a_alpha_tau_behind_the_ramp_and_vanishes_as_tau_goes_to_zero() {
+        // Long after the start the rate trails the ramp by a α τ: 0.05 × 2 = 0.1 deg/s.
+        let (r, _) = lagged_yaw(0.0, 0.05, 20.0, -3.0, 3.0, 2.0);
+        assert!(
+            (r - (1.0 - 0.1 * (1.0 - (-10.0f64).exp()))).abs() < 1e-12,
+            "{r}"
+        );
+        let (r, psi) = lagged_yaw(2.5, 0.05, 20.0, -3.0, 3.0, 1e-6);
+        assert!(
+            (r - 3.0).abs() < 1e-9 && (psi - yaw_change(2.5, 0.05, 20.0, -3.0, 3.0)).abs() < 1e-5
+        );
+        // In the plan: the same action turns less with the lag.
+        let lagged = Vehicle {
+            yaw_lag_s: Some(2.0),
+            ..vehicle()
+        };
+        let d = displacement(&lagged, &rates(), &calm, [0.0, 0.0, 180.0, 0.0], 1);
+        let paper = displacement(&vehicle(), &rates(), &calm, [0.0, 0.0, 180.0, 0.0], 1);
+        assert!(d[2] < paper[2] && d[3] < paper[3], "{d:?} vs {paper:?}");
+        let (r, psi) = lagged_yaw(0.0, 0.05, 20.0, -3.0, 3.0, 2.0);
+        assert_eq!([d[2], d[3]], [psi, r]);
     }
 
     #[test]

@@ -394,6 +394,7 @@ impl Checker<'_> {
             v_x0: self.positive("vehicle.v_x0", v.v_x0, "m/s")?,
             cruise_agl: self.positive("vehicle.cruise_agl", v.cruise_agl, "metres")?,
             climb_mps: self.climb_rate(v.climb_mps.unwrap_or(Vehicle::DEFAULT_CLIMB_MPS))?,
+            yaw_lag_s: None,
         })
     }
 

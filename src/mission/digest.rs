@@ -18,7 +18,10 @@
 //!    polygon: vertex count and the vertices `x`, `y`, in file order;
 //! 7. rewards `goal`, `out`, `obstacle`, `steep`, then `gamma`, `epsilon`;
 //! 8. only when `rewards.steep_rule` is not `"paper"`: tag `1u8` climb or `2u8` both, then
-//!    `vehicle.climb_mps` (f64).
+//!    `vehicle.climb_mps` (f64);
+//! 9. only when the plan's displacement model has a yaw-rate lag (`vehicle.yaw_lag_s`, the
+//!    identified lag selected with `leeway plan --yaw-lag`): tag `b'L'`, then the lag (f64).
+//!    Without it the encoding is the paper's model's, as before the lag existed.
 //!
 //! Left out on purpose: the wind rule (one mission serves every planning wind; a policy
 //! stores its own rule), the mission name, hill labels, the start points and the cruise
@@ -124,6 +127,10 @@ pub fn canonical_digest(m: &Mission) -> [u8; 32] {
     }
     if r.steep_rule.uses_climb() {
         e.f(m.vehicle.climb_mps);
+    }
+    if let Some(tau) = m.vehicle.yaw_lag_s {
+        e.tag(b'L');
+        e.f(tau);
     }
     e.0.finalize().into()
 }

@@ -79,6 +79,10 @@ pub struct Vehicle {
     /// full heave authority (a climb on flat ground in calm air), m/s: what the climb check
     /// ([`crate::mdp::climb_demand`]) holds the ground ahead against.
     pub climb_mps: f64,
+    /// The yaw-rate lag of the displacement model, seconds: `None` for the paper's eqs. 6-10
+    /// (the yaw rate is eq. 6's command); `Some(τ)` when a plan selects the identified lag
+    /// (`leeway plan --vehicle F --yaw-lag`, [`crate::mdp::displacement::lagged_yaw`]).
+    pub yaw_lag_s: Option<f64>,
 }
 
 impl Vehicle {
@@ -97,6 +101,7 @@ impl Vehicle {
         v_x0: 1.0,
         cruise_agl: 5.0,
         climb_mps: Vehicle::DEFAULT_CLIMB_MPS,
+        yaw_lag_s: None,
     };
 }
 

@@ -112,7 +112,30 @@ impl VehicleFile {
     /// the file's α is the most the airship's yaw can accelerate. So it bounds the mission's α
     /// and never raises it, as the held rates bound the rate axis: a mission asking a ramp the
     /// airship cannot follow plans with the airship's, one asking less keeps its own.
-    pub fn apply(&self, mut mission: Mission, origin: &Path) -> Result<Mission, MissionError> {
+    pub fn apply(&self, mission: Mission, origin: &Path) -> Result<Mission, MissionError> {
+        self.apply_with(mission, origin, false)
+    }
+
+    /// [`VehicleFile::apply`], and with `yaw_lag` the displacement model's yaw-rate lag set to
+    /// the file's `yaw_lag_s` (the first-order model of
+    /// [`crate::mdp::displacement::lagged_yaw`] instead of the paper's eqs. 6 and 9); an
+    /// error naming the key when the file has none.
+    pub fn apply_with(
+        &self,
+        mut mission: Mission,
+        origin: &Path,
+        yaw_lag: bool,
+    ) -> Result<Mission, MissionError> {
+        if yaw_lag {
+            let tau = self.yaw_lag_s.ok_or_else(|| MissionError::Invalid {
+                path: origin.to_path_buf(),
+                location: None,
+                key: "vehicle.yaw_lag_s".into(),
+                found: "is not in the file".into(),
+                expected: "an identified yaw-rate lag to plan with (--yaw-lag)".into(),
+            })?;
+            mission.vehicle.yaw_lag_s = Some(tau);
+        }
         let v = &mut mission.vehicle;
         v.alpha_deg_s2 = self
             .alpha_deg_s2
