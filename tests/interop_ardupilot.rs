@@ -176,8 +176,9 @@ fn interop_ardupilot_blimp_sitl_second_station_sticks_end_the_flight() {
 
 /// The identification flight (`leeway fly --identify`) on the real firmware: it runs to
 /// "identification done" in its box (the small grid of the interop mission cuts its legs, and
-/// the script turns back inside it), and `leeway identify` is run on its tlog (what it reads
-/// of the RC overrides, printed: they are sticks, not the yaw-rate setpoints it fits).
+/// the script turns back inside it), and `leeway identify` on its tlog reads the profile's RC
+/// overrides through the firmware's own parameters (logged as PARAM_VALUE) and identifies
+/// the yaw rates held each way (the ±3.008 deg/s sticks) and the yaw-rate lag.
 #[test]
 fn interop_ardupilot_blimp_sitl_identification_flight_runs_to_done() {
     let Some(sitl) = sitl() else {
@@ -187,9 +188,18 @@ fn interop_ardupilot_blimp_sitl_identification_flight_runs_to_done() {
     let done = s["identification_done_at_s"].as_f64();
     assert!(done.is_some(), "{s}");
     assert_eq!(s["ending"], "hold", "{s}");
-    println!(
-        "interop_ardupilot: identification done at {done:?} s; leeway identify on its tlog:\n{}",
-        s["identify_txt"].as_str().unwrap_or("(not run)")
+    let read = s["identify_txt"].as_str().unwrap_or("(not run)");
+    println!("interop_ardupilot: identification done at {done:?} s; leeway identify on its tlog:\n{read}");
+    for key in ["rate_max_deg_s ", "rate_min_deg_s ", "yaw_lag_s "] {
+        let line = read.lines().find(|l| l.trim_start().starts_with(key));
+        assert!(
+            line.is_some_and(|l| !l.contains("not identified")),
+            "{key}not identified from the firmware's flight:\n{read}"
+        );
+    }
+    assert!(
+        read.contains("asked 3.008") && read.contains("asked -3.008"),
+        "{read}"
     );
 }
 

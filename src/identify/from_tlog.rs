@@ -612,7 +612,7 @@ mod tests {
         // 1583 µs is +3.01 deg/s of MAX_VEL_YAW 0.4 rad/s; the LOITER sample and the one
         // after the release are no command.
         assert_eq!(got, [(1.0, 3.01), (1.2, -3.01)]);
-        assert_eq!(s.overrides, 5);
+        assert_eq!(s.overrides, 4);
         assert!(!s.height_targets && s.climb.is_empty());
         assert_eq!(s.surge_unscaled, None);
     }

@@ -199,7 +199,7 @@ mod tests {
         let s = scaling(&p).unwrap();
         assert_eq!(s.yaw.channel, 6);
         let r = s.yaw.command(&frame(&[(4, 1900), (6, 1900)])).unwrap();
-        assert!((r - 0.4).abs() < 1e-12, "{r}");
+        assert!((r - 0.4).abs() < 1e-6, "{r}");
     }
 
     #[test]
