@@ -22,29 +22,9 @@ use leeway_sitl::sim::{Mode, Setpoint, SimConfig, Simulator, StartPose};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// A flat, calm square 4 km across (the identification flight's).
-const MISSION: &str = r#"
-name = "displacement"
-[grid]
-x = { lo = -2000.0, hi = 2000.0, n = 20 }
-y = { lo = -2000.0, hi = 2000.0, n = 20 }
-psi = { lo = 0.0, hi = 360.0, n = 20 }
-rate = { lo = -3.0, hi = 3.0, n = 7 }
-[vehicle]
-alpha_deg_s2 = 0.05
-a_h = 0.02
-period_s = 20.0
-v_x0 = 1.0
-cruise_agl = 10.0
-[terrain]
-kind = "analytic"
-[wind]
-rule = "uniform"
-speed = 0.0
-[destination]
-x = 1500.0
-y = 0.0
-"#;
+#[path = "common/calm_square.rs"]
+mod calm_square;
+use calm_square::MISSION;
 
 /// The actions flown, one a decision: turns building up to the axis's bound each way, holds
 /// and reversals (the mix a plan flies).
