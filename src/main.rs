@@ -118,6 +118,11 @@ enum Command {
         /// keys and its held yaw rates narrow the rate axis.
         #[arg(long, value_name = "VEHICLE.toml")]
         vehicle: Option<PathBuf>,
+        /// Plan with the vehicle file's identified yaw-rate lag (`yaw_lag_s`) in the
+        /// displacement model: the yaw rate follows each action's ramp through a first-order
+        /// lag instead of being the ramp (the paper's eqs. 6-10, the default).
+        #[arg(long, requires = "vehicle")]
+        yaw_lag: bool,
         /// Use plain Jacobi sweeps instead of block Gauss-Seidel (same fixed point).
         #[arg(long)]
         jacobi: bool,
@@ -160,6 +165,12 @@ enum Command {
         /// --vehicle` or a mission's `[vehicle] include`.
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// A flight-controller parameter the log lacks, `NAME=VALUE` (repeatable): a log of
+        /// the ardupilot-blimp profile is read through its sticks' scaling (`RCMAP_*`,
+        /// `FLTMODE_CH`, `RCn_MIN/MAX/TRIM/DZ/REVERSED`, `MAX_VEL_YAW/XY/Z`), taken from
+        /// the log's PARAM_VALUEs first.
+        #[arg(long = "fc-param", value_name = "NAME=VALUE", value_parser = leeway::identify::sticks::parse_param)]
+        fc_params: Vec<(String, f32)>,
     },
     /// The mission area, designated wind, greedy actions and a flown track as GeoJSON
     /// (WGS84 lon/lat, RFC 7946) for QGIS or Google Earth; the mission needs a [site].
@@ -374,8 +385,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fly(args) => fly(&args),
         Command::Demo(args) => demo(&args),
         Command::Eval(args) => eval(&args),
-        Command::Identify { logs, output } => {
-            let identified = cli::identify::identify(&logs)?;
+        Command::Identify {
+            logs,
+            output,
+            fc_params,
+        } => {
+            let stated = fc_params.into_iter().collect();
+            let identified = cli::identify::identify(&logs, &stated)?;
             println!("{identified}");
             if let Some(path) = output {
                 cli::identify::write(&path, &identified.vehicle_file(), &logs)?;
@@ -438,6 +454,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             wind,
             output,
             vehicle,
+            yaw_lag,
             jacobi,
             blocks,
             max_sweeps,
@@ -446,7 +463,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let planning = wind.planning()?;
             let m = mission::load_within(&mission, max_memory)?;
             let m = match &vehicle {
-                Some(v) => mission::vehicle_file::load(v)?.apply(m, v)?,
+                Some(v) => mission::vehicle_file::load(v)?.apply_with(m, v, yaw_lag)?,
                 None => m,
             };
             let scheme = if jacobi {
