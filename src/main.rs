@@ -80,6 +80,23 @@ struct DemoArgs {
     no_fly: bool,
 }
 
+/// `leeway eval ARGS` or `leeway eval merge DIR... -o OUT`.
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct EvalCommand {
+    #[command(subcommand)]
+    then: Option<EvalThen>,
+    #[command(flatten)]
+    run: Option<cli::eval::EvalArgs>,
+}
+
+#[derive(Subcommand)]
+enum EvalThen {
+    /// Join the shard directories of one campaign (`leeway eval ... --shard K/N -o DIR`) into
+    /// the files the run without `--shard` writes, byte for byte (docs/campaigns.md).
+    Merge(cli::eval::MergeArgs),
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// The README's main job: plan the paper mission, fly it in the bundled SITL through the
@@ -87,7 +104,7 @@ enum Command {
     Demo(DemoArgs),
     /// The paper's experiment: plan each planning wind, fly every (start x wind x rule x
     /// seed) in the SITL, write the table, per-flight results and figures.
-    Eval(Box<cli::eval::EvalArgs>),
+    Eval(Box<EvalCommand>),
     /// Validate a mission file and print a one-screen summary.
     Check {
         /// The mission file (TOML, see mission/README.md), or a vehicle file (`leeway
@@ -373,7 +390,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Fly(args) => fly(&args),
         Command::Demo(args) => demo(&args),
-        Command::Eval(args) => eval(&args),
+        Command::Eval(args) => match (args.then, args.run) {
+            (Some(EvalThen::Merge(m)), _) => eval_merge(&m),
+            (None, Some(run)) => eval(&run),
+            (None, None) => anyhow::bail!("leeway eval: give a mission, or `merge DIR... -o OUT`"),
+        },
         Command::Identify { logs, output } => {
             let identified = cli::identify::identify(&logs)?;
             println!("{identified}");
@@ -707,17 +728,19 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
 
 /// `leeway eval`: run, print the table and the throughput.
 fn eval(args: &cli::eval::EvalArgs) -> anyhow::Result<()> {
-    let command_line = std::env::args()
-        .map(|a| {
-            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || "'\"$`\\".contains(c)) {
-                format!("'{}'", a.replace('\'', "'\\''"))
-            } else {
-                a
-            }
-        })
-        .collect::<Vec<_>>()
-        .join(" ");
-    let r = cli::eval::run(args, &command_line)?;
+    let argv: Vec<String> = std::env::args().collect();
+    let r = cli::eval::run(args, &cli::eval::CommandLine::from_argv(&argv))?;
+    if args.shard.is_some() {
+        println!(
+            "shard {}: {} flights in {:.1} s on {} worker(s), written to {}",
+            args.shard.as_deref().unwrap_or_default(),
+            r.flights.len(),
+            r.fly_wall_s,
+            r.workers,
+            args.output.display()
+        );
+        return Ok(());
+    }
     print!("{}", leeway::eval::table::markdown(&r.rows));
     println!(
         "{} flights in {:.1} s on {} worker(s): {:.0} simulated flights per minute",
@@ -727,6 +750,20 @@ fn eval(args: &cli::eval::EvalArgs) -> anyhow::Result<()> {
         r.flights_per_minute()
     );
     println!("wrote {} files to {}", r.files.len(), args.output.display());
+    Ok(())
+}
+
+/// `leeway eval merge`: join the shards, print the table.
+fn eval_merge(args: &cli::eval::MergeArgs) -> anyhow::Result<()> {
+    let r = cli::eval::merge::run(args)?;
+    print!("{}", leeway::eval::table::markdown(&r.rows));
+    println!(
+        "merged {} shards, {} flights; wrote {} files to {}",
+        args.shards.len(),
+        r.flights.len(),
+        r.files.len(),
+        args.output.display()
+    );
     Ok(())
 }
 

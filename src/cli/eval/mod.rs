@@ -11,7 +11,14 @@
 //! - `wind-WIND-vs-actual.png`: each terrain-designated planning wind beside the actual (truth)
 //!   wind at cruise height, on one arrow scale (the paper's Fig. 8);
 //! - `command.txt`: the exact command line; `policies/`: the planned policies (reused when
-//!   their mission digest and wind match).
+//!   their mission digest and wind match);
+//! - `timing.txt`: how long the flying took on how many workers (kept out of `table.md`, so
+//!   that the table is the same wherever and however fast it was flown).
+//!
+//! With `--shard K/N` it flies only shard K of N of the matrix ([`crate::eval::shard`]) and
+//! writes DIR as a shard directory instead, renamed into place only when complete
+//! ([`shard_dir`]); `leeway eval merge DIR... -o OUT` ([`merge`]) joins the N of them into
+//! the files above, byte for byte those of the run without `--shard`.
 //!
 //! How it flies (the table says which):
 //! - `--via inprocess` (default): `--jobs` `leeway-sitl batch` worker processes run leeway's
@@ -35,14 +42,20 @@
 //! `--seeds N`: seeds 1..=N with Dryden turbulence and the start jittered by up to
 //! `--jitter` metres).
 
+mod fingerprint;
+pub mod merge;
 mod output;
 mod pool;
+mod shard_dir;
 mod udp;
 
-pub use pool::{Pool, PoolError};
+pub use crate::eval::shard::CommandLine;
+pub use merge::MergeArgs;
+pub use pool::{Answer, Pool, PoolError};
 
 use crate::eval::job::{Flown, FlyJob, Job, JobError, Reply, SampleJob, Sampled};
 use crate::eval::matrix::{Case, Matrix, Variant};
+use crate::eval::shard::{MergeError, Shard};
 use crate::eval::truth_wind::{TruthWind, TruthWindError};
 use crate::fc::FcProfile;
 use crate::mdp::solve::SolverSettings;
@@ -160,6 +173,11 @@ pub struct EvalArgs {
     /// `LABEL:` for the base vehicle itself.
     #[arg(long)]
     pub vary: Vec<String>,
+    /// Fly only shard K of N (K from 0) of the matrix, the cases whose number is K modulo N,
+    /// and write `-o DIR` as a shard directory for `leeway eval merge` (docs/campaigns.md).
+    /// In-process only.
+    #[arg(long)]
+    pub shard: Option<String>,
 }
 
 /// Why an evaluation failed. [`EvalError::is_input`] tells bad input (exit 2) from a runtime
@@ -209,6 +227,10 @@ pub enum EvalError {
     Udp(#[from] super::sitl_harness::HarnessError),
     #[error("cannot start the async runtime for the UDP flights: {0}")]
     Runtime(std::io::Error),
+    #[error(transparent)]
+    Merge(#[from] MergeError),
+    #[error("{path}: {why}")]
+    Shard { path: PathBuf, why: String },
 }
 
 impl EvalError {
@@ -224,6 +246,8 @@ impl EvalError {
                 | EvalError::Learn(_)
                 | EvalError::Truth { .. }
                 | EvalError::Value { .. }
+                | EvalError::Merge(_)
+                | EvalError::Shard { .. }
         )
     }
 }
@@ -253,6 +277,8 @@ pub struct Settings {
     pub sitl: PathBuf,
     /// The base vehicle (`--vehicle`).
     pub vehicle: String,
+    /// `--shard`: fly only this shard and write a shard directory.
+    pub shard: Option<Shard>,
 }
 
 /// Check everything that can be checked before planning or flying.
@@ -440,6 +466,18 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "vehicle variants (--vehicle, --vary) are flown only --via inprocess".into(),
         });
     }
+    let shard: Option<Shard> = args
+        .shard
+        .as_deref()
+        .map(str::parse)
+        .transpose()
+        .map_err(|why| EvalError::Value { name: "shard", why })?;
+    if shard.is_some() && args.via == Via::Udp {
+        return Err(EvalError::Value {
+            name: "shard",
+            why: "shards are flown only --via inprocess (the UDP flights are one at a time, to measure the daemon)".into(),
+        });
+    }
     let jobs = match args.jobs {
         Some(0) => {
             return Err(EvalError::Value {
@@ -478,6 +516,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             .clone()
             .unwrap_or_else(super::sitl_harness::default_sitl),
         vehicle: args.vehicle.clone(),
+        shard,
     })
 }
 
@@ -598,9 +637,10 @@ fn progress_bar(n: usize) -> indicatif::ProgressBar {
     b
 }
 
-/// The truth wind at cruise height, sampled by a worker through the SITL's wind code. Any
-/// error here is the truth wind's (the mission loaded already): bad input.
-fn sample_truth(s: &Settings, pool: &mut Pool) -> Result<Sampled, EvalError> {
+/// The truth wind at cruise height, sampled by a worker through the SITL's wind code, and the
+/// worker's reply line. Any error here is the truth wind's (the mission loaded already): bad
+/// input.
+fn sample_truth(s: &Settings, pool: &mut Pool) -> Result<(Sampled, String), EvalError> {
     let job = Job::Sample(SampleJob {
         id: u64::MAX,
         mission: s.mission_path.clone(),
@@ -608,9 +648,9 @@ fn sample_truth(s: &Settings, pool: &mut Pool) -> Result<Sampled, EvalError> {
         height_agl_m: s.mission.vehicle.cruise_agl,
     });
     let replies = pool.run(vec![job], |_| true);
-    match replies.into_iter().next() {
-        Some(Reply::Sampled(w)) => Ok(w),
-        Some(Reply::Error(e)) => Err(match e.error() {
+    match replies.into_iter().next().map(|a| (a.reply, a.line)) {
+        Some((Reply::Sampled(w), line)) => Ok((w, line)),
+        Some((Reply::Error(e), _)) => Err(match e.error() {
             JobError::Field { field, why } if field == "truth" => EvalError::Truth {
                 given: s.truth.clone(),
                 why,
@@ -627,13 +667,14 @@ fn sample_truth(s: &Settings, pool: &mut Pool) -> Result<Sampled, EvalError> {
     }
 }
 
-/// Fly every case on the in-process workers.
+/// Fly every case on the in-process workers: each flight, and the worker's reply line, in
+/// case order.
 fn fly_inprocess(
     s: &Settings,
     pool: &mut Pool,
     cases: &[Case],
     policies: &[PathBuf],
-) -> Result<Vec<FlownCase>, EvalError> {
+) -> Result<Vec<(FlownCase, String)>, EvalError> {
     let jobs: Vec<Job> = cases
         .iter()
         .map(|c| Job::Fly(fly_job(s, c, policies)))
@@ -655,19 +696,20 @@ fn fly_inprocess(
             message: e.to_string(),
         });
     }
-    let mut flights: Vec<FlownCase> = replies
+    let mut flights: Vec<(FlownCase, String)> = replies
         .into_iter()
-        .filter_map(|r| match r {
-            Reply::Flown(f) => Some(f),
+        .filter_map(|a| match a.reply {
+            Reply::Flown(f) => Some((f, a.line)),
             _ => None,
         })
-        .filter_map(|flown| {
+        .filter_map(|(flown, line)| {
             cases
-                .get(flown.id as usize)
-                .map(|c| FlownCase { case: *c, flown })
+                .binary_search_by_key(&flown.id, |c| c.id)
+                .ok()
+                .map(|k| (FlownCase { case: cases[k], flown }, line))
         })
         .collect();
-    flights.sort_by_key(|f| f.case.id);
+    flights.sort_by_key(|f| f.0.case.id);
     if flights.len() != cases.len() {
         return Err(EvalError::Flight {
             id: "?".into(),
@@ -678,9 +720,12 @@ fn fly_inprocess(
 }
 
 /// Run an evaluation: plan, fly, write the table, the per-flight files, the plots and
-/// `command.txt` (holding `command_line`).
-pub fn run(args: &EvalArgs, command_line: &str) -> Result<EvalReport, EvalError> {
+/// `command.txt` (holding `line`). With `--shard`, fly the shard and write its directory.
+pub fn run(args: &EvalArgs, line: &CommandLine) -> Result<EvalReport, EvalError> {
     let s = settings(args)?;
+    if let Some(shard) = s.shard {
+        return shard_dir::run(s, shard, line);
+    }
     std::fs::create_dir_all(&s.out).map_err(|source| EvalError::Io {
         what: "creating",
         path: s.out.clone(),
@@ -694,11 +739,14 @@ pub fn run(args: &EvalArgs, command_line: &str) -> Result<EvalReport, EvalError>
         Via::Udp => 1,
     };
     let mut pool = Pool::start(&s.sitl, workers)?;
-    let truth_wind = sample_truth(&s, &mut pool)?;
+    let (truth_wind, _) = sample_truth(&s, &mut pool)?;
     let policies = plan_all(&s)?;
     let t0 = Instant::now();
     let flights = match s.via {
-        Via::Inprocess => fly_inprocess(&s, &mut pool, &cases, &policies)?,
+        Via::Inprocess => fly_inprocess(&s, &mut pool, &cases, &policies)?
+            .into_iter()
+            .map(|(f, _)| f)
+            .collect(),
         Via::Udp => {
             drop(pool);
             let bar = progress_bar(cases.len());
@@ -715,7 +763,8 @@ pub fn run(args: &EvalArgs, command_line: &str) -> Result<EvalReport, EvalError>
         workers,
         files: Vec::new(),
     };
-    output::write_all(&s, &truth_wind, command_line, &mut report)?;
+    let timing = output::timing_line(&report);
+    output::write_all(&s, &truth_wind, &line.shell(), &timing, &mut report)?;
     Ok(report)
 }
 

@@ -113,7 +113,21 @@ fn seeds_line(s: &Settings) -> String {
     }
 }
 
-/// The Markdown file: how it was made, the table, what the columns mean.
+/// `timing.txt`'s line for flights flown in one go: how many, in how long, on how many workers.
+pub fn timing_line(r: &EvalReport) -> String {
+    format!(
+        "{} flights in {:.1} s of wall time on {} worker{}: {:.0} simulated flights per minute\n",
+        r.flights.len(),
+        r.fly_wall_s,
+        r.workers,
+        if r.workers == 1 { "" } else { "s" },
+        r.flights_per_minute()
+    )
+}
+
+/// The Markdown file: how it was made, the table, what the columns mean. Nothing in it
+/// depends on the machine or the wall clock (that is `timing.txt`'s), so the same command
+/// gives the same bytes on one machine or merged from shards.
 fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "# leeway eval: {}\n", s.mission.name);
@@ -174,15 +188,7 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
         "- a flight ends on entering the goal cell, a crash, leaving the area, a terrain hold (the clearance guard stopped it above the ground, docs/terrain-safety.md), or after {} s of simulated time",
         s.max_time_s
     );
-    let _ = writeln!(
-        t,
-        "- {} flights in {:.1} s of wall time on {} worker{}: {:.0} simulated flights per minute\n",
-        r.flights.len(),
-        r.fly_wall_s,
-        r.workers,
-        if r.workers == 1 { "" } else { "s" },
-        r.flights_per_minute()
-    );
+    t.push('\n');
     if s.matrix.variants.len() > 1 {
         let labels: Vec<String> = s.matrix.variants.iter().map(|v| v.label.clone()).collect();
         t.push_str("## Reached (crashes) per vehicle variant\n\n");
@@ -340,11 +346,13 @@ fn plots(
     Ok(())
 }
 
-/// Write every output file of `r` into the output directory and list them in `r.files`.
+/// Write every output file of `r` into the output directory (`timing.txt` holding `timing`)
+/// and list them in `r.files`.
 pub fn write_all(
     s: &Settings,
     truth: &Sampled,
     command_line: &str,
+    timing: &str,
     r: &mut EvalReport,
 ) -> Result<(), EvalError> {
     let summaries: Vec<FlightSummary> = r.flights.iter().map(|f| summary(s, f)).collect();
@@ -356,6 +364,7 @@ pub fn write_all(
         ("table.csv", table::csv(&r.rows)),
         ("flights.csv", flights_csv(s, &r.flights)),
         ("flights.jsonl", flights_jsonl(s, &r.flights)),
+        ("timing.txt", timing.to_string()),
     ] {
         let path = s.out.join(name);
         write_atomic(&path, text.as_bytes())?;

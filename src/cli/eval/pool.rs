@@ -27,15 +27,18 @@ struct Proc {
 }
 
 impl Proc {
-    /// One job out, one reply back, and whether the worker can take another. A worker that
-    /// dies or answers garbage gives an error reply for the job (the evaluation stops on it).
-    fn ask(&mut self, job: &Job) -> (Reply, bool) {
+    /// One job out, one reply back (with its line as the worker wrote it, empty when there
+    /// was none), and whether the worker can take another. A worker that dies or answers
+    /// garbage gives an error reply for the job (the evaluation stops on it).
+    fn ask(&mut self, job: &Job) -> (Answer, bool) {
         let id = match job {
             Job::Fly(j) => j.id,
             Job::Sample(j) => j.id,
         };
-        let fail =
-            |message: String| Reply::Error(JobFailed::new(Some(id), JobError::Other(message)));
+        let fail = |message: String| Answer {
+            reply: Reply::Error(JobFailed::new(Some(id), JobError::Other(message))),
+            line: String::new(),
+        };
         let line = match serde_json::to_string(job) {
             Ok(l) => l,
             Err(e) => return (fail(format!("cannot encode the job: {e}")), true),
@@ -53,7 +56,13 @@ impl Proc {
                 false,
             ),
             Ok(_) => match serde_json::from_str(&answer) {
-                Ok(r) => (r, true),
+                Ok(reply) => (
+                    Answer {
+                        reply,
+                        line: answer.trim_end().to_string(),
+                    },
+                    true,
+                ),
                 Err(e) => (
                     fail(format!(
                         "the flight worker's reply is not a reply ({e}): {}",
@@ -73,6 +82,15 @@ impl Drop for Proc {
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
+}
+
+/// A worker's reply, and the line it came in: a shard keeps the line itself, so that a merge
+/// reads the very numbers the one-machine run reads (the line parsed by the same parser, not
+/// the parsed numbers written out again).
+#[derive(Debug, Clone)]
+pub struct Answer {
+    pub reply: Reply,
+    pub line: String,
 }
 
 /// A set of started workers.
@@ -121,11 +139,11 @@ impl Pool {
 
     /// Run `jobs` on the workers; `on_reply` sees each reply as it arrives (in completion
     /// order) and returns `false` to stop handing out further jobs (the replies of jobs
-    /// already running still arrive). Returns every reply received.
-    pub fn run(&mut self, jobs: Vec<Job>, mut on_reply: impl FnMut(&Reply) -> bool) -> Vec<Reply> {
+    /// already running still arrive). Returns every answer received.
+    pub fn run(&mut self, jobs: Vec<Job>, mut on_reply: impl FnMut(&Reply) -> bool) -> Vec<Answer> {
         let queue = Arc::new(Mutex::new(VecDeque::from(jobs)));
         let stop = Arc::new(AtomicBool::new(false));
-        let (tx, rx) = mpsc::channel::<Reply>();
+        let (tx, rx) = mpsc::channel::<Answer>();
         let mut out = Vec::new();
         std::thread::scope(|scope| {
             for p in self.procs.iter_mut() {
@@ -144,7 +162,7 @@ impl Pool {
             }
             drop(tx);
             for reply in rx {
-                if !on_reply(&reply) {
+                if !on_reply(&reply.reply) {
                     stop.store(true, Ordering::Relaxed);
                 }
                 out.push(reply);
