@@ -1,0 +1,1 @@
+"""leeway eval campaigns on a cluster: `leeway-eval-ray` (docs/campaigns.md)."""
