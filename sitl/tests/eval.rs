@@ -9,7 +9,7 @@
 //! (`tests/eval_cli.rs`).
 
 use clap::Parser;
-use leeway::cli::eval::{run, EvalArgs, EvalReport};
+use leeway::cli::eval::{run, CommandLine, EvalArgs, EvalReport};
 use leeway::eval::job::Flown;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -39,7 +39,12 @@ fn eval(out: &Path, extra: &[&str]) -> EvalReport {
     ];
     argv.extend(extra.iter().map(|s| s.to_string()));
     let cli = Cli::try_parse_from(&argv).unwrap();
-    run(&cli.eval, &argv.join(" ")).unwrap()
+    run(&cli.eval, &CommandLine::from_argv(&argv)).unwrap()
+}
+
+/// The command line of a run that fails before it writes one.
+fn line() -> CommandLine {
+    CommandLine::from_argv(&["leeway".into(), "eval".into()])
 }
 
 fn read(p: &Path) -> String {
@@ -79,6 +84,7 @@ fn a_tiny_matrix_writes_a_table_that_matches_its_flights() {
         "table.csv",
         "flights.csv",
         "flights.jsonl",
+        "timing.txt",
         "tracks-II-paper.png",
         "wind-terrain_0.4_0-vs-actual.png",
         "policies/uniform_0.4_0.policy",
@@ -140,7 +146,10 @@ fn a_tiny_matrix_writes_a_table_that_matches_its_flights() {
     let md = read(&out.join("table.md"));
     assert!(md.contains("in-process"), "{md}");
     assert!(md.contains("truth (actual) wind: `analytic:0.4`"), "{md}");
-    assert!(md.contains("simulated flights per minute"), "{md}");
+    assert!(!md.contains("flights per minute"), "{md}");
+    let timing = read(&out.join("timing.txt"));
+    assert!(timing.contains("4 flights in"), "{timing}");
+    assert!(timing.contains("simulated flights per minute"), "{timing}");
     assert!(md.contains("| II | terrain:0.4:0 | paper |"), "{md}");
 
     // A second run reuses the planned policies.
@@ -241,7 +250,7 @@ fn vehicle_variants_fly_the_matrix_each_and_a_bad_key_is_named() {
     ];
     argv.extend(common);
     let cli = Cli::try_parse_from(&argv).unwrap();
-    let e = run(&cli.eval, "leeway eval").unwrap_err().to_string();
+    let e = run(&cli.eval, &line()).unwrap_err().to_string();
     assert!(
         e.contains("field `vary`") && e.contains("no parameter `force`"),
         "{e}"
@@ -258,7 +267,7 @@ fn vehicle_variants_fly_the_matrix_each_and_a_bad_key_is_named() {
         })
         .collect();
     let cli = Cli::try_parse_from(&argv_bad).unwrap();
-    let e = run(&cli.eval, "leeway eval").unwrap_err();
+    let e = run(&cli.eval, &line()).unwrap_err();
     assert!(e.is_input() && e.to_string().contains("--vary"), "{e}");
 }
 
@@ -419,7 +428,7 @@ fn a_truth_wind_the_sitl_refuses_is_bad_input() {
         "uniform:fast",
     ];
     let cli = Cli::try_parse_from(argv).unwrap();
-    let e = run(&cli.eval, "leeway eval").unwrap_err();
+    let e = run(&cli.eval, &line()).unwrap_err();
     assert!(e.is_input(), "{e}");
     let text = e.to_string();
     assert!(
