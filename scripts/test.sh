@@ -2,7 +2,8 @@
 # The one test command (README "Run all tests"). Set-up-free: it installs or builds everything
 # the tests need (the Python venv with pymavlink and leeway-gcs for the ground-station tests,
 # the Rust build), then checks formatting and lints and runs every test in the workspace, then
-# the ground-station tool's tests and the GDAL cross-check of the raster readers (pytest; any
+# the ground-station tool's tests, the Ray campaign test and the GDAL cross-check of the raster
+# readers (pytest; any
 # failure, or no test collected, fails the run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -34,6 +35,9 @@ cargo test --locked --test interop_ardupilot -- --nocapture
 step "leeway-gcs (pytest tests/gcs, against target/debug/leeway and leeway-sitl)"
 cargo build --workspace --locked --bins
 "$LEEWAY_PYTHON" -m pytest -q -p no:cacheprovider tests/gcs
+
+step "leeway-eval-ray on a local two-worker Ray cluster, one worker killed (pytest tests/campaign, ~30-60 s)"
+"$LEEWAY_PYTHON" -m pytest -q -p no:cacheprovider tests/campaign
 
 step "GDAL cross-check of the raster readers (pytest tests/dem, rasterio and pyproj against target/debug/leeway)"
 "$LEEWAY_PYTHON" -m pytest -q -p no:cacheprovider tests/dem
