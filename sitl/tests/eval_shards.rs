@@ -177,7 +177,10 @@ fn shards_merge_into_the_one_machine_files_and_bad_sets_are_refused() {
     let two: Vec<&str> = text.lines().take(2).collect();
     std::fs::write(lacking.join("flights.jsonl"), two.join("\n") + "\n").unwrap();
     let e = err(&[&s[0], &lacking, &s[2]]);
-    assert!(e.ends_with("shard 1/3 lacks flights 7 of the matrix"), "{e}");
+    assert!(
+        e.ends_with("shard 1/3 lacks flights 7 of the matrix"),
+        "{e}"
+    );
     let doubled = edited(&s[1], &d.join("doubled"), |v| {
         let ids = v["flights"].as_array_mut().unwrap();
         ids.push(ids[0].clone());

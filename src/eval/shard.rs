@@ -350,7 +350,12 @@ pub fn check_flights(dir: &str, m: &Manifest, cases: &[Case]) -> Result<(), Merg
 
 /// At most ten items, then how many more.
 fn listed(items: &[String]) -> String {
-    let mut s = items.iter().take(10).cloned().collect::<Vec<_>>().join(", ");
+    let mut s = items
+        .iter()
+        .take(10)
+        .cloned()
+        .collect::<Vec<_>>()
+        .join(", ");
     if items.len() > 10 {
         s.push_str(&format!(" and {} more", items.len() - 10));
     }
@@ -439,7 +444,10 @@ mod tests {
 
     #[test]
     fn shards_parse_and_cover_every_case_once() {
-        assert_eq!("2/5".parse::<Shard>().unwrap(), Shard { index: 2, count: 5 });
+        assert_eq!(
+            "2/5".parse::<Shard>().unwrap(),
+            Shard { index: 2, count: 5 }
+        );
         for bad in ["5/5", "1", "a/3", "0/0", "-1/3"] {
             let e = bad.parse::<Shard>().unwrap_err();
             assert!(e.contains(bad), "{e}");

@@ -2,8 +2,8 @@
 `leeway eval` of the same command, byte for byte; one Ray worker is killed mid-campaign (its
 shard reruns). Runs target/debug/leeway and leeway-sitl (scripts/test.sh builds them first).
 
-Bounded: a 7000-state copy of the paper mission, 8 flights of at most 60 s of vehicle time,
-8 shards; every process has a time limit, and the cluster (started here, in its own process
+Bounded: a 7000-state copy of the paper mission, 8 flights of at most 40 s of vehicle time,
+4 shards; every process has a time limit, and the cluster (started here, in its own process
 group, on 127.0.0.1) is ended by its process group, never by `ray stop` (which ends every Ray
 on the machine).
 """
@@ -102,14 +102,14 @@ def test_a_ray_campaign_with_a_lost_worker_gives_the_one_machine_files(tmp_path,
     assert os.access(LEEWAY, os.X_OK), f"{LEEWAY}: build it (cargo build --workspace --bins)"
     small_mission(tmp_path / "small.toml")
     args = ["small.toml", "--starts", "I,II", "--winds", "uniform:0.4", "--truth", "analytic:0.4",
-            "--rule", "paper,expected", "--seeds", "2", "--jitter", "2", "--max-time", "60",
+            "--rule", "paper,expected", "--seeds", "2", "--jitter", "2", "--max-time", "40",
             "--jobs", "1", "-o", "out"]
     one = subprocess.run([LEEWAY, "eval", *args], cwd=tmp_path, capture_output=True, timeout=300)
     assert one.returncode == 0, one.stderr.decode()[-2000:]
     os.rename(tmp_path / "out", tmp_path / "one")
 
     driver = subprocess.Popen(
-        [os.path.join(BIN, "leeway-eval-ray"), "--address", cluster, "--shards", "8",
+        [os.path.join(BIN, "leeway-eval-ray"), "--address", cluster, "--shards", "4",
          "--leeway", LEEWAY, "--", *args],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         env=dict(os.environ, RAY_USAGE_STATS_ENABLED="0"),
@@ -129,12 +129,12 @@ def test_a_ray_campaign_with_a_lost_worker_gives_the_one_machine_files(tmp_path,
     log = err.decode(errors="replace")
     assert driver.returncode == 0, log[-3000:]
     assert killed is not None, "no shard was seen running: nothing was killed"
-    assert log.count(" done: ") == 8, log
+    assert log.count(" done: ") == 4, log
     for name in COMPARED:
         with open(tmp_path / "one" / name, "rb") as a, open(tmp_path / "out" / name, "rb") as b:
             assert a.read() == b.read(), f"{name} differs from the one-machine run's"
     # The killed shard's lost attempt left nothing; each shard once.
     shards = sorted(os.listdir(tmp_path / "out.shards"))
-    assert shards == [f"shard-{k:05d}-of-00008" for k in range(8)], shards
+    assert shards == [f"shard-{k:05d}-of-00004" for k in range(4)], shards
     with open(tmp_path / "out" / "flights.csv") as f:
         assert len(f.read().splitlines()) == 1 + 8

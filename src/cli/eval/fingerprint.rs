@@ -1,9 +1,8 @@
 //! The fingerprint of a shard: a `sha256:` digest of every file its flights depend on, so that
 //! `leeway eval merge` refuses shards flown from different inputs or by different binaries.
 //! Kept apart as `inputs` (what the merge itself reads again and checks), `policies` and
-//! `binaries` (what only the shards used).
+//! `binaries` (what only the shards used). Plain paths in, digests out.
 
-use super::{EvalError, Settings};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::io::Read as _;
@@ -11,10 +10,16 @@ use std::path::{Path, PathBuf};
 
 pub type Fingerprint = BTreeMap<String, String>;
 
+/// A file that could not be read for its digest.
+#[derive(Debug)]
+pub struct Unreadable {
+    pub path: PathBuf,
+    pub source: std::io::Error,
+}
+
 /// `sha256:HEX` of a file's bytes, read in blocks (a debug binary is 100 MB).
-pub fn file_digest(path: &Path) -> Result<String, EvalError> {
-    let io = |source| EvalError::Io {
-        what: "fingerprinting",
+pub fn file_digest(path: &Path) -> Result<String, Unreadable> {
+    let io = |source| Unreadable {
         path: path.to_path_buf(),
         source,
     };
@@ -31,38 +36,29 @@ pub fn file_digest(path: &Path) -> Result<String, EvalError> {
     Ok(format!("sha256:{}", hex(&h.finalize())))
 }
 
-fn hex(bytes: &[u8]) -> String {
+pub fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The mission file and what it loads (its canonical digest covers the terrain it reads),
-/// the truth wind's field file, and the vehicle files the base vehicle or a variant names.
-pub fn inputs(s: &Settings) -> Result<Fingerprint, EvalError> {
+/// What the flights read besides the policies: the mission file and its canonical digest
+/// (which covers the terrain it loads), the truth wind's field file, and each vehicle name
+/// that is a file (a preset name is part of the binary).
+pub fn inputs<'a>(
+    mission: &Path,
+    mission_digest: &[u8; 32],
+    truth_field: Option<&Path>,
+    vehicles: impl IntoIterator<Item = &'a str>,
+) -> Result<Fingerprint, Unreadable> {
     let mut f = Fingerprint::new();
-    f.insert("mission".into(), file_digest(&s.mission_path)?);
+    f.insert("mission".into(), file_digest(mission)?);
     f.insert(
         "mission digest".into(),
-        format!("sha256:{}", hex(&s.mission.canonical_digest())),
+        format!("sha256:{}", hex(mission_digest)),
     );
-    let truth: crate::eval::truth_wind::TruthWind =
-        s.truth.parse().map_err(|e: crate::eval::truth_wind::TruthWindError| {
-            EvalError::Truth {
-                given: s.truth.clone(),
-                why: e.message,
-            }
-        })?;
-    if let Some(path) = truth.field_path() {
+    if let Some(path) = truth_field {
         f.insert("truth field".into(), file_digest(path)?);
     }
-    let named = std::iter::once(s.vehicle.as_str()).chain(
-        s.matrix
-            .variants
-            .iter()
-            .flat_map(|v| &v.vary)
-            .filter_map(|o| o.trim().strip_prefix("vehicle="))
-            .map(str::trim),
-    );
-    for name in named {
+    for name in vehicles {
         let path = Path::new(name);
         if path.is_file() {
             f.insert(format!("vehicle {name}"), file_digest(path)?);
@@ -72,7 +68,7 @@ pub fn inputs(s: &Settings) -> Result<Fingerprint, EvalError> {
 }
 
 /// Each planned policy, by its file name.
-pub fn policies(paths: &[PathBuf]) -> Result<Fingerprint, EvalError> {
+pub fn policies(paths: &[PathBuf]) -> Result<Fingerprint, Unreadable> {
     let mut f = Fingerprint::new();
     for p in paths {
         let name = p.file_name().map_or_else(
@@ -85,14 +81,13 @@ pub fn policies(paths: &[PathBuf]) -> Result<Fingerprint, EvalError> {
 }
 
 /// The `leeway` binary running this and the `leeway-sitl` it flies with.
-pub fn binaries(s: &Settings) -> Result<Fingerprint, EvalError> {
-    let exe = std::env::current_exe().map_err(|source| EvalError::Io {
-        what: "finding",
+pub fn binaries(sitl: &Path) -> Result<Fingerprint, Unreadable> {
+    let exe = std::env::current_exe().map_err(|source| Unreadable {
         path: PathBuf::from("the running leeway binary"),
         source,
     })?;
     let mut f = Fingerprint::new();
     f.insert("leeway binary".into(), file_digest(&exe)?);
-    f.insert("leeway-sitl binary".into(), file_digest(&s.sitl)?);
+    f.insert("leeway-sitl binary".into(), file_digest(sitl)?);
     Ok(f)
 }

@@ -11,8 +11,11 @@
 
 use super::fingerprint;
 use super::shard_dir::{self, ShardDir};
+use super::Settings;
 use super::{EvalArgs, EvalError, EvalReport, FlownCase};
 use crate::eval::job::Reply;
+use crate::eval::matrix::Case;
+use crate::eval::shard::CommandLine;
 use crate::eval::shard::{self, fingerprint_difference};
 use clap::Parser as _;
 use std::path::PathBuf;
@@ -54,6 +57,33 @@ pub fn run(args: &MergeArgs) -> Result<EvalReport, EvalError> {
         .manifest
         .command
         .with_output(&args.output.display().to_string());
+    let s = settings_of(first, &line)?;
+    let flights = flights_of(&shards, &s.matrix.cases())?;
+    let truth = match serde_json::from_str(&first.truth) {
+        Ok(Reply::Sampled(w)) => w,
+        _ => {
+            return Err(EvalError::Shard {
+                path: first.dir.join(shard_dir::TRUTH),
+                why: "not the worker's wind sample".into(),
+            })
+        }
+    };
+    copy_policies(first, &s.out)?;
+    let mut report = EvalReport {
+        flights,
+        rows: Vec::new(),
+        fly_wall_s: shards.iter().map(|d| d.manifest.fly_wall_s).sum(),
+        workers: shards.iter().map(|d| d.manifest.workers).sum(),
+        files: Vec::new(),
+    };
+    let timing = timing(&shards, report.flights.len());
+    super::output::write_all(&s, &truth, &line.shell(), &timing, &mut report)?;
+    Ok(report)
+}
+
+/// The settings of the shards' command, checked as `leeway eval` checks them, with the
+/// inputs it reads checked against the shards' fingerprint.
+fn settings_of(first: &ShardDir, line: &CommandLine) -> Result<Settings, EvalError> {
     let argv = std::iter::once("leeway-eval".to_string()).chain(line.args.iter().cloned());
     let eval = Reparse::try_parse_from(argv)
         .map_err(|e| EvalError::Shard {
@@ -63,7 +93,7 @@ pub fn run(args: &MergeArgs) -> Result<EvalReport, EvalError> {
         .eval;
     let mut s = super::settings(&eval)?;
     s.shard = None;
-    let now = fingerprint::inputs(&s)?;
+    let now = super::input_fingerprint(&s)?;
     let then: fingerprint::Fingerprint = first
         .manifest
         .fingerprint
@@ -74,14 +104,20 @@ pub fn run(args: &MergeArgs) -> Result<EvalReport, EvalError> {
     if let Some(why) = fingerprint_difference(&then, &now) {
         return Err(EvalError::Shard {
             path: first.dir.join(shard_dir::MANIFEST),
-            why: format!("field `fingerprint`: an input changed since the shards were flown: {why}"),
+            why: format!(
+                "field `fingerprint`: an input changed since the shards were flown: {why}"
+            ),
         });
     }
-    let cases = s.matrix.cases();
+    Ok(s)
+}
+
+/// Every shard's flights, each checked to be the shard's own, in case order.
+fn flights_of(shards: &[ShardDir], cases: &[Case]) -> Result<Vec<FlownCase>, EvalError> {
     let mut flights: Vec<FlownCase> = Vec::with_capacity(cases.len());
-    for sd in &shards {
+    for sd in shards {
         let dir = sd.dir.display().to_string();
-        shard::check_flights(&dir, &sd.manifest, &cases)?;
+        shard::check_flights(&dir, &sd.manifest, cases)?;
         for (k, (text, &id)) in sd.flights.iter().zip(&sd.manifest.flights).enumerate() {
             let bad = |why: String| EvalError::Shard {
                 path: sd.dir.join(shard_dir::FLIGHTS),
@@ -106,26 +142,7 @@ pub fn run(args: &MergeArgs) -> Result<EvalReport, EvalError> {
         }
     }
     flights.sort_by_key(|f| f.case.id);
-    let truth = match serde_json::from_str(&first.truth) {
-        Ok(Reply::Sampled(w)) => w,
-        _ => {
-            return Err(EvalError::Shard {
-                path: first.dir.join(shard_dir::TRUTH),
-                why: "not the worker's wind sample".into(),
-            })
-        }
-    };
-    copy_policies(first, &s.out)?;
-    let mut report = EvalReport {
-        flights,
-        rows: Vec::new(),
-        fly_wall_s: shards.iter().map(|d| d.manifest.fly_wall_s).sum(),
-        workers: shards.iter().map(|d| d.manifest.workers).sum(),
-        files: Vec::new(),
-    };
-    let timing = timing(&shards, report.flights.len());
-    super::output::write_all(&s, &truth, &line.shell(), &timing, &mut report)?;
-    Ok(report)
+    Ok(flights)
 }
 
 /// `timing.txt` of a merge: each shard's flying, and their sum.

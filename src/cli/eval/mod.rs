@@ -229,8 +229,20 @@ pub enum EvalError {
     Runtime(std::io::Error),
     #[error(transparent)]
     Merge(#[from] MergeError),
+    #[error(transparent)]
+    ShardDir(#[from] shard_dir::ShardDirError),
     #[error("{path}: {why}")]
     Shard { path: PathBuf, why: String },
+}
+
+impl From<fingerprint::Unreadable> for EvalError {
+    fn from(u: fingerprint::Unreadable) -> EvalError {
+        EvalError::Io {
+            what: "fingerprinting",
+            path: u.path,
+            source: u.source,
+        }
+    }
 }
 
 impl EvalError {
@@ -247,6 +259,7 @@ impl EvalError {
                 | EvalError::Truth { .. }
                 | EvalError::Value { .. }
                 | EvalError::Merge(_)
+                | EvalError::ShardDir(shard_dir::ShardDirError::Bad { .. })
                 | EvalError::Shard { .. }
         )
     }
@@ -706,7 +719,15 @@ fn fly_inprocess(
             cases
                 .binary_search_by_key(&flown.id, |c| c.id)
                 .ok()
-                .map(|k| (FlownCase { case: cases[k], flown }, line))
+                .map(|k| {
+                    (
+                        FlownCase {
+                            case: cases[k],
+                            flown,
+                        },
+                        line,
+                    )
+                })
         })
         .collect();
     flights.sort_by_key(|f| f.0.case.id);
@@ -724,7 +745,7 @@ fn fly_inprocess(
 pub fn run(args: &EvalArgs, line: &CommandLine) -> Result<EvalReport, EvalError> {
     let s = settings(args)?;
     if let Some(shard) = s.shard {
-        return shard_dir::run(s, shard, line);
+        return run_shard(s, shard, line);
     }
     std::fs::create_dir_all(&s.out).map_err(|source| EvalError::Io {
         what: "creating",
@@ -766,6 +787,72 @@ pub fn run(args: &EvalArgs, line: &CommandLine) -> Result<EvalReport, EvalError>
     let timing = output::timing_line(&report);
     output::write_all(&s, &truth_wind, &line.shell(), &timing, &mut report)?;
     Ok(report)
+}
+
+/// The fingerprint of what `s`'s flights read besides the policies and binaries: the
+/// mission, the truth field, the vehicle files ([`fingerprint::inputs`]).
+fn input_fingerprint(s: &Settings) -> Result<fingerprint::Fingerprint, EvalError> {
+    let truth: TruthWind = s
+        .truth
+        .parse()
+        .map_err(|e: TruthWindError| EvalError::Truth {
+            given: s.truth.clone(),
+            why: e.message,
+        })?;
+    let vehicles = std::iter::once(s.vehicle.as_str()).chain(
+        s.matrix
+            .variants
+            .iter()
+            .flat_map(|v| &v.vary)
+            .filter_map(|o| o.trim().strip_prefix("vehicle="))
+            .map(str::trim),
+    );
+    Ok(fingerprint::inputs(
+        &s.mission_path,
+        &s.mission.canonical_digest(),
+        truth.field_path(),
+        vehicles,
+    )?)
+}
+
+/// Fly shard `shard` of `s`'s matrix and write its directory at `s.out` ([`shard_dir`]):
+/// planned, flown and written in a staging directory that is renamed into place at the end.
+fn run_shard(mut s: Settings, shard: Shard, line: &CommandLine) -> Result<EvalReport, EvalError> {
+    let staging = shard_dir::stage(&s.out)?;
+    s.out = staging.path().to_path_buf();
+    let cases = shard.select(&s.matrix.cases());
+    let workers = s.jobs.min(cases.len()).max(1);
+    let mut pool = Pool::start(&s.sitl, workers)?;
+    let (_, truth_line) = sample_truth(&s, &mut pool)?;
+    let policies = plan_all(&s)?;
+    let t0 = Instant::now();
+    let flown = fly_inprocess(&s, &mut pool, &cases, &policies)?;
+    let fly_wall_s = t0.elapsed().as_secs_f64();
+    drop(pool);
+    let mut print = input_fingerprint(&s)?;
+    print.append(&mut fingerprint::policies(&policies)?);
+    print.append(&mut fingerprint::binaries(&s.sitl)?);
+    let (flights, lines): (Vec<FlownCase>, Vec<String>) = flown.into_iter().unzip();
+    let manifest = crate::eval::shard::Manifest {
+        format: crate::eval::shard::FORMAT.into(),
+        shard,
+        command: line.normalized(),
+        fingerprint: print,
+        flights: flights.iter().map(|f| f.case.id).collect(),
+        fly_wall_s,
+        workers,
+    };
+    let dir = shard_dir::finish(staging, &manifest, &lines, &truth_line, &line.shell())?;
+    Ok(EvalReport {
+        flights,
+        rows: Vec::new(),
+        fly_wall_s,
+        workers,
+        files: [shard_dir::MANIFEST, shard_dir::FLIGHTS, shard_dir::TRUTH]
+            .iter()
+            .map(|f| dir.join(f))
+            .collect(),
+    })
 }
 
 #[cfg(test)]

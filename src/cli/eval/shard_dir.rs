@@ -6,104 +6,117 @@
 //! - `truth.json`: the worker's sample of the truth wind (for the merged figures);
 //! - `policies/`: the planned policies; `command.txt`: the shard's own command line.
 //!
-//! The directory is made under a temporary name beside DIR and renamed to DIR only when every
-//! file is written and synced: a shard killed halfway leaves a `.DIR.partial-*` directory that
-//! no merge reads, never a DIR that looks complete.
+//! The directory is made under a temporary name beside DIR ([`stage`]) and renamed to DIR
+//! only when every file is written and synced ([`finish`]): a shard killed halfway leaves a
+//! `.DIR.partial-*` directory that no merge reads, never a DIR that looks complete.
 
-use super::fingerprint::{self, Fingerprint};
-use super::output::write_atomic;
-use super::{EvalError, EvalReport, Settings};
-use crate::eval::shard::{CommandLine, Manifest, Shard, FORMAT};
+use crate::eval::shard::Manifest;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 pub const MANIFEST: &str = "shard.json";
 pub const FLIGHTS: &str = "flights.jsonl";
 pub const TRUTH: &str = "truth.json";
 
-/// Fly shard `shard` of `s`'s matrix and write its directory at `s.out`.
-pub fn run(mut s: Settings, shard: Shard, line: &CommandLine) -> Result<EvalReport, EvalError> {
-    let dest = s.out.clone();
+/// Why a shard directory cannot be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum ShardDirError {
+    #[error("{what} {path}: {source}")]
+    Io {
+        what: &'static str,
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {why}")]
+    Bad { path: PathBuf, why: String },
+}
+
+fn io(what: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> ShardDirError {
+    let path = path.to_path_buf();
+    move |source| ShardDirError::Io { what, path, source }
+}
+
+/// The staging directory of a shard to be written at `dest`.
+pub struct Staging {
+    dir: tempfile::TempDir,
+    dest: PathBuf,
+}
+
+impl Staging {
+    /// Where the shard's files (and its `policies/`) go until [`finish`].
+    pub fn path(&self) -> &Path {
+        self.dir.path()
+    }
+}
+
+/// Make the staging directory beside `dest`, refusing a `dest` that exists.
+pub fn stage(dest: &Path) -> Result<Staging, ShardDirError> {
     if dest.exists() {
-        return Err(EvalError::Shard {
-            path: dest,
+        return Err(ShardDirError::Bad {
+            path: dest.to_path_buf(),
             why: "already exists: a shard directory is written whole, under a new name".into(),
         });
     }
-    let parent = match dest.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let io = |what, path: &Path| {
-        let path = path.to_path_buf();
-        move |source| EvalError::Io { what, path, source }
-    };
+    let parent = parent_of(dest);
     std::fs::create_dir_all(&parent).map_err(io("creating", &parent))?;
     let name = dest
         .file_name()
         .map_or_else(|| "shard".into(), |n| n.to_string_lossy().into_owned());
-    let staging = tempfile::Builder::new()
+    let dir = tempfile::Builder::new()
         .prefix(&format!(".{name}.partial-"))
         .tempdir_in(&parent)
         .map_err(io("creating", &parent))?;
-    s.out = staging.path().to_path_buf();
+    Ok(Staging {
+        dir,
+        dest: dest.to_path_buf(),
+    })
+}
 
-    let cases = shard.select(&s.matrix.cases());
-    let workers = s.jobs.min(cases.len()).max(1);
-    let mut pool = super::Pool::start(&s.sitl, workers)?;
-    let (_, truth_line) = super::sample_truth(&s, &mut pool)?;
-    let policies = super::plan_all(&s)?;
-    let t0 = Instant::now();
-    let flown = super::fly_inprocess(&s, &mut pool, &cases, &policies)?;
-    let fly_wall_s = t0.elapsed().as_secs_f64();
-    drop(pool);
+fn parent_of(dest: &Path) -> PathBuf {
+    match dest.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
 
-    let mut print: Fingerprint = fingerprint::inputs(&s)?;
-    print.append(&mut fingerprint::policies(&policies)?);
-    print.append(&mut fingerprint::binaries(&s)?);
-    let manifest = Manifest {
-        format: FORMAT.into(),
-        shard,
-        command: line.normalized(),
-        fingerprint: print,
-        flights: flown.iter().map(|(f, _)| f.case.id).collect(),
-        fly_wall_s,
-        workers,
-    };
+/// Write the shard's files into the staging directory, the manifest last, and rename it to
+/// its destination.
+pub fn finish(
+    staging: Staging,
+    manifest: &Manifest,
+    reply_lines: &[String],
+    truth_line: &str,
+    command_line: &str,
+) -> Result<PathBuf, ShardDirError> {
+    let json = serde_json::to_string_pretty(manifest).map_err(|e| ShardDirError::Bad {
+        path: staging.dest.clone(),
+        why: format!("cannot encode the manifest: {e}"),
+    })?;
     let mut lines = String::new();
-    for (_, l) in &flown {
+    for l in reply_lines {
         lines.push_str(l);
         lines.push('\n');
     }
-    let json = serde_json::to_string_pretty(&manifest).map_err(|e| EvalError::Shard {
-        path: dest.clone(),
-        why: format!("cannot encode the manifest: {e}"),
-    })?;
     for (file, text) in [
         (FLIGHTS, lines),
         (TRUTH, format!("{truth_line}\n")),
-        ("command.txt", format!("{}\n", line.shell())),
+        ("command.txt", format!("{command_line}\n")),
         (MANIFEST, format!("{json}\n")),
     ] {
-        write_atomic(&s.out.join(file), text.as_bytes())?;
+        let path = staging.path().join(file);
+        crate::atomic_file::write(&path, text.as_bytes()).map_err(io("writing", &path))?;
     }
-    let staged = staging.keep();
+    let Staging { dir, dest } = staging;
+    let staged = dir.keep();
     std::fs::rename(&staged, &dest).map_err(|source| {
         let _ = std::fs::remove_dir_all(&staged);
-        EvalError::Io {
+        ShardDirError::Io {
             what: "renaming the finished shard to",
             path: dest.clone(),
             source,
         }
     })?;
-    crate::atomic_file::sync_dir(&parent);
-    Ok(EvalReport {
-        flights: flown.into_iter().map(|(f, _)| f).collect(),
-        rows: Vec::new(),
-        fly_wall_s,
-        workers,
-        files: vec![dest.join(MANIFEST), dest.join(FLIGHTS), dest.join(TRUTH)],
-    })
+    crate::atomic_file::sync_dir(&parent_of(&dest));
+    Ok(dest)
 }
 
 /// A shard directory as read back: its manifest and the lines of its files.
@@ -117,8 +130,8 @@ pub struct ShardDir {
 }
 
 /// Read a shard directory, refusing one that is not (or not yet) a whole shard.
-pub fn read(dir: &Path) -> Result<ShardDir, EvalError> {
-    let bad = |why: String| EvalError::Shard {
+pub fn read(dir: &Path) -> Result<ShardDir, ShardDirError> {
+    let bad = |why: String| ShardDirError::Bad {
         path: dir.to_path_buf(),
         why,
     };
@@ -131,8 +144,8 @@ pub fn read(dir: &Path) -> Result<ShardDir, EvalError> {
             })
         })
     };
-    let manifest: Manifest = serde_json::from_str(&text(MANIFEST)?)
-        .map_err(|e| bad(format!("{MANIFEST}: {e}")))?;
+    let manifest: Manifest =
+        serde_json::from_str(&text(MANIFEST)?).map_err(|e| bad(format!("{MANIFEST}: {e}")))?;
     let flights: Vec<String> = text(FLIGHTS)?.lines().map(String::from).collect();
     if flights.len() != manifest.flights.len() {
         return Err(bad(format!(
