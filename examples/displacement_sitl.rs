@@ -38,11 +38,9 @@ struct Errors {
     per_model: [Vec<f64>; 3],
 }
 
-fn fly(preset: &str, file: &VehicleFile, origin: &Path) -> Errors {
-    let mission = leeway::mission::parse(MISSION, Path::new("displacement.toml")).unwrap();
-    let paper = mission.clone();
-    let identified = file.apply(mission.clone(), origin).unwrap();
-    let lagged = file.apply_with(mission.clone(), origin, true).ok();
+/// The SITL airship of `preset` armed in guided mode at the origin, flown straight at
+/// `surge` for 30 s to settle at cruise; with the height it holds.
+fn settled(mission: &leeway::mission::Mission, preset: &str, surge: f64) -> (Simulator, f64) {
     let mut cfg = SimConfig::new(
         mission.clone(),
         StartPose {
@@ -56,14 +54,11 @@ fn fly(preset: &str, file: &VehicleFile, origin: &Path) -> Errors {
     sim.set_armed(true).unwrap();
     sim.set_mode(Mode::Guided);
     let z0 = sim.observe().position_ned[2];
-    let v = paper.vehicle;
-    let axis: Axis = paper.grid.rate;
-    // Settle at cruise first, straight.
     for _ in 0..300 {
         let now = sim.time_s();
         sim.set_setpoint(
             Setpoint {
-                surge_mps: v.v_x0,
+                surge_mps: surge,
                 yaw_rate_rad_s: 0.0,
                 z_ned_m: z0,
             },
@@ -71,6 +66,17 @@ fn fly(preset: &str, file: &VehicleFile, origin: &Path) -> Errors {
         );
         sim.step_for(0.1);
     }
+    (sim, z0)
+}
+
+fn fly(preset: &str, file: &VehicleFile, origin: &Path) -> Errors {
+    let mission = leeway::mission::parse(MISSION, Path::new("displacement.toml")).unwrap();
+    let paper = mission.clone();
+    let identified = file.apply(mission.clone(), origin).unwrap();
+    let lagged = file.apply_with(mission.clone(), origin, true).ok();
+    let v = paper.vehicle;
+    let axis: Axis = paper.grid.rate;
+    let (mut sim, z0) = settled(&mission, preset, v.v_x0);
     let calm = |_: f64, _: f64| [0.0, 0.0];
     let mut errors = Errors {
         per_model: [Vec::new(), Vec::new(), Vec::new()],
