@@ -31,6 +31,32 @@ impl Trig {
     }
 }
 
+/// Largest `|a − b|` for which [`sin_cos_near`] uses the angle sums, rad: 1/64, some 30 times
+/// the most an RK4 stage turns (2 rad/s for half of a 0.01 s step), where the series below are
+/// exact to far below a rounding error (the first term left out is `δ⁹/9!`, 1e-22 of `δ`).
+pub const NEAR_RAD: f64 = 1.0 / 64.0;
+
+/// `(sin a, cos a)` from the sine and cosine `(sb, cb)` of a nearby angle `b`, by the angle
+/// sums `sin(b + δ) = sb + (sb (cos δ − 1) + cb sin δ)` (and the cosine's likewise) with `δ =
+/// a − b` and short Taylor series for `sin δ` and `cos δ − 1`: a dozen multiplications instead
+/// of a library `sin_cos`, which the RK4 stages called three times each for angles within a
+/// few thousandths of a radian of the step's start. Within a rounding error of `a.sin_cos()`
+/// (both are within one unit in the last place of the true values; they differ in the last bit
+/// now and then); falls back to it when `|δ|` exceeds [`NEAR_RAD`] or is not finite.
+pub fn sin_cos_near(a: f64, b: f64, (sb, cb): (f64, f64)) -> (f64, f64) {
+    let d = a - b;
+    if !(d.abs() <= NEAR_RAD) {
+        return a.sin_cos();
+    }
+    let d2 = d * d;
+    let sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+    let cos_d_1 = -d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    (
+        sb + (sb * cos_d_1 + cb * sin_d),
+        cb + (cb * cos_d_1 - sb * sin_d),
+    )
+}
+
 /// `R = Rz(ψ) Ry(θ) Rx(φ)`: body-frame vectors to NED (`v_ned = R v_body`).
 pub fn body_to_ned(euler: &Vector3<f64>) -> Matrix3<f64> {
     rotation(&Trig::new(euler))
@@ -101,6 +127,42 @@ mod tests {
         let r = body_to_ned(&Vector3::new(0.0, 0.0, std::f64::consts::FRAC_PI_2));
         let v = r * Vector3::new(1.0, 0.0, 0.0);
         assert!((v - Vector3::new(0.0, 1.0, 0.0)).norm() < 1e-12);
+    }
+
+    /// The angle sums agree with the library's `sin_cos` to a rounding error over every
+    /// angle a state holds and every offset a stage makes, and fall back to it beyond.
+    #[test]
+    fn sin_cos_near_is_sin_cos_to_a_rounding_error() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let mut worst = 0.0f64;
+        let mut differ = 0;
+        for i in 0..200_000 {
+            let b: f64 = rng.random_range(-3.5..3.5);
+            let d: f64 = if i % 4 == 0 {
+                rng.random_range(-1e-6..1e-6)
+            } else {
+                rng.random_range(-NEAR_RAD..NEAR_RAD)
+            };
+            let a = b + d;
+            let (s, c) = sin_cos_near(a, b, b.sin_cos());
+            let (ws, wc) = a.sin_cos();
+            let err = (s - ws).abs().max((c - wc).abs());
+            differ += usize::from(err > 0.0);
+            worst = worst.max(err);
+        }
+        assert!(worst <= 2.3e-16, "worst {worst:e}");
+        assert!(
+            differ > 0,
+            "a series this short cannot be bit-exact everywhere"
+        );
+        // Same angle: the same bits back; far: the library's own.
+        assert_eq!(sin_cos_near(0.3, 0.3, 0.3f64.sin_cos()), 0.3f64.sin_cos());
+        assert_eq!(sin_cos_near(1.0, 0.9, 0.9f64.sin_cos()), 1.0f64.sin_cos());
+        assert_eq!(
+            sin_cos_near(f64::NAN, 0.9, 0.9f64.sin_cos()).0.is_nan(),
+            true
+        );
     }
 
     #[test]

@@ -218,7 +218,7 @@ impl Airship {
     ) -> State {
         let x = state.pack();
         let command = &command.clamped(self.params());
-        let mut at = SubstepTrig::new(&state.euler, *trig, state.actuators.vector_rad);
+        let at = SubstepTrig::new(&state.euler, *trig, state.actuators.vector_rad);
         let k1 = self.derivative(&x, trig, at.vector_sc, air, command);
         let x2 = x + k1 * (dt / 2.0);
         let (t2, v2) = at.of(&x2);
@@ -235,10 +235,13 @@ impl Airship {
     }
 }
 
-/// The sines and cosines an RK4 stage needs (its attitude's and its vector angle's), reusing
-/// the last stage's for any angle whose bits did not change: the vector servo at rest (its
-/// command reached, the lag rate zero) holds one angle through all four stages, and a level
-/// hull its roll and pitch. Reuse is exact: `sin_cos` of the same bits gives the same bits.
+/// The sines and cosines an RK4 stage needs (its attitude's and its vector angle's), from the
+/// first stage's: an angle whose bits did not change (the vector servo at rest holds one angle
+/// through all four stages, a level hull its roll and pitch) reuses them exactly; one that did
+/// moved by at most a few thousandths of a radian, and the angle sums of
+/// [`kinematics::sin_cos_near`] give its sine and cosine to a rounding error, without the
+/// library call. Always from the first stage's values, so no error carries from stage to
+/// stage.
 #[derive(Debug, Clone, Copy)]
 struct SubstepTrig {
     euler: [f64; 3],
@@ -259,28 +262,27 @@ impl SubstepTrig {
     }
 
     /// The sines and cosines at stage state `x`.
-    fn of(&mut self, x: &Packed) -> (kinematics::Trig, (f64, f64)) {
-        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
-        let t = &mut self.trig;
-        for (i, (s, c)) in [
-            (&mut t.sf, &mut t.cf),
-            (&mut t.st, &mut t.ct),
-            (&mut t.sp, &mut t.cp),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let a = x[3 + i];
-            if !same(a, self.euler[i]) {
-                (*s, *c) = a.sin_cos();
-                self.euler[i] = a;
+    fn of(&self, x: &Packed) -> (kinematics::Trig, (f64, f64)) {
+        let near = |a: f64, b: f64, sc: (f64, f64)| {
+            if a.to_bits() == b.to_bits() {
+                sc
+            } else {
+                kinematics::sin_cos_near(a, b, sc)
             }
-        }
-        if !same(x[13], self.vector_rad) {
-            self.vector_rad = x[13];
-            self.vector_sc = x[13].sin_cos();
-        }
-        (self.trig, self.vector_sc)
+        };
+        let t = &self.trig;
+        let (sf, cf) = near(x[3], self.euler[0], (t.sf, t.cf));
+        let (st, ct) = near(x[4], self.euler[1], (t.st, t.ct));
+        let (sp, cp) = near(x[5], self.euler[2], (t.sp, t.cp));
+        let trig = kinematics::Trig {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        };
+        (trig, near(x[13], self.vector_rad, self.vector_sc))
     }
 }
 

@@ -282,11 +282,13 @@ fn step_afresh(ship: &Airship, state: &State, air: &AirAt, command: &Actuators, 
     next
 }
 
-/// The shared sines and cosines change no bit of a step: through a flight whose vector servo
-/// moves, then rests (commanded to stay where it is), then flies the zero command, for both
-/// models.
+/// The shared sines and cosines move a step by no more than rounding: through a flight whose
+/// vector servo moves, then rests (commanded to stay where it is), then flies the zero command,
+/// for both models, each step from the same state agrees with RK4 written out with the
+/// library's `sin_cos` at every stage to a few units in the last place, and the two flights
+/// flown apart for 30 s stay within 1e-12 of each other.
 #[test]
-fn shared_trigonometry_gives_the_same_steps_bit_for_bit() {
+fn shared_trigonometry_moves_a_step_by_rounding_only() {
     for kind in [ModelKind::Nonlinear, ModelKind::Linear] {
         let ship = Airship::new(Params::default(), kind, 1.0);
         let air = AirAt {
@@ -295,8 +297,10 @@ fn shared_trigonometry_gives_the_same_steps_bit_for_bit() {
             buoyancy_n: ship.derived.buoyancy,
         };
         let mut a = at_rest();
+        a.euler = Vector3::new(0.05, -0.03, 3.1);
         let mut b = a;
-        let mut rested = 0;
+        let (mut rested, mut differ) = (0, 0);
+        let (mut worst_step, mut worst_flight) = (0.0f64, 0.0f64);
         for i in 0..3000 {
             let cmd = match i {
                 0..=999 => Actuators {
@@ -317,14 +321,22 @@ fn shared_trigonometry_gives_the_same_steps_bit_for_bit() {
                 rested += 1;
             }
             let trig = kinematics::Trig::new(&a.euler);
-            a = ship.step_in_trig(&a, &trig, &air, &cmd, 0.01);
+            let shared = ship.step_in_trig(&a, &trig, &air, &cmd, 0.01);
+            let afresh = step_afresh(&ship, &a, &air, &cmd, 0.01);
+            for (s, f) in shared.pack().iter().zip(afresh.pack().iter()) {
+                differ += usize::from(s != f);
+                worst_step = worst_step.max((s - f).abs() / (1.0 + f.abs()));
+            }
+            a = shared;
             b = step_afresh(&ship, &b, &air, &cmd, 0.01);
-            assert_eq!(
-                a.pack().map(f64::to_bits),
-                b.pack().map(f64::to_bits),
-                "step {i}"
-            );
+            worst_flight = worst_flight.max((a.pack() - b.pack()).abs().max());
         }
+        assert!(worst_step < 1e-15, "{kind:?}: a step moved {worst_step:e}");
+        assert!(
+            worst_flight < 1e-12,
+            "{kind:?}: the flights {worst_flight:e} apart"
+        );
+        assert!(differ > 0, "{kind:?}: the angle sums were never exercised");
         assert!(
             rested > 0,
             "the servo never rested: the reuse was not exercised"
