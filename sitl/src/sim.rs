@@ -268,7 +268,9 @@ pub struct Simulator {
     /// The sines and cosines of `state.euler`, computed once each time the attitude changes
     /// (after every step) and shared by every rotation of that state: the controller's
     /// measurements, the gusts, the reported wind, the terrain check, the observation and the
-    /// first RK4 stage. Exact: they are what `body_to_ned(&state.euler)` computes.
+    /// first RK4 stage. Carried from step to step by angle sums, anchored to the library's
+    /// `sin_cos` every [`TRIG_ANCHOR_STEPS`] steps: within a few rounding errors of
+    /// `Trig::new(&state.euler)`.
     trig: Trig,
     time: f64,
     steps: u64,
@@ -316,6 +318,12 @@ pub struct Simulator {
     /// The mission's site (its frame's anchor on the Earth), if it has one.
     site: Option<leeway::mission::Site>,
 }
+
+/// How many steps the attitude's sines and cosines are carried from step to step by angle
+/// sums ([`Trig::near`]) before they are taken afresh from the library: each carry adds at most
+/// about one rounding error, so they are never more than a few units in the last place from
+/// the library's, and 15 steps in 16 cost no `sin_cos`.
+const TRIG_ANCHOR_STEPS: u64 = 16;
 
 /// Fastest the hull's clearance above the terrain can shrink, m/s: a blimp at up to 3 m/s over
 /// slopes up to ~2.3. Between terrain checks the clearance is assumed to shrink no faster.
@@ -953,8 +961,16 @@ impl Simulator {
             });
             return;
         }
+        // The new attitude's sines and cosines from the last's (it turned by a few
+        // thousandths of a radian at most), and afresh from the library every
+        // TRIG_ANCHOR_STEPS steps, so the rounding errors of the angle sums never add up
+        // over more than that many steps.
+        self.trig = if self.steps % TRIG_ANCHOR_STEPS == 0 {
+            Trig::new(&next.euler)
+        } else {
+            Trig::near(&next.euler, &self.state.euler, &self.trig)
+        };
         self.state = next;
-        self.trig = Trig::new(&self.state.euler);
         // Reported wind = ground velocity − measured air velocity: the air-data error enters
         // with the opposite sign, rotated to the local frame.
         let r = kinematics::rotation(&self.trig);
@@ -1096,6 +1112,62 @@ mod tests {
             .to_string(),
             "CRASH at x=1.0 y=-2.0 z=-3.2"
         );
+    }
+
+    /// The attitude's sines and cosines carried by angle sums from step to step stay within
+    /// a few rounding errors of the library's through a turning, gusty flight (which they
+    /// could not if the errors added up), and are the library's at each anchor.
+    #[test]
+    fn the_carried_trigonometry_stays_within_rounding_of_the_librarys() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../mission/paper-hills.toml");
+        let mission = leeway::mission::load(std::path::Path::new(path)).expect("mission");
+        let start = StartPose {
+            x: 95.0,
+            y: -60.0,
+            heading_deg: 180.0,
+        };
+        let mut cfg = SimConfig::new(mission, start);
+        cfg.turbulence = true;
+        cfg.wind = TruthWind::Analytic {
+            speed: 0.4,
+            towards_deg: 30.0,
+        };
+        let mut s = Simulator::new(cfg).expect("config");
+        s.set_armed(true).expect("arms");
+        s.set_mode(Mode::Guided);
+        let (mut worst, mut carried) = (0.0f64, 0);
+        for i in 0..6000u64 {
+            if i % 100 == 0 {
+                let o = s.observe();
+                let turn = if i % 2000 < 1000 { 6.0 } else { -4.0 };
+                let sp = Setpoint {
+                    surge_mps: 1.0,
+                    yaw_rate_rad_s: f64::to_radians(turn),
+                    z_ned_m: -(o.terrain_height + 6.0),
+                };
+                s.set_setpoint(sp, s.time_s());
+            }
+            s.step();
+            let exact = Trig::new(&s.state.euler);
+            let t = s.trig;
+            for (a, b) in [
+                (t.sf, exact.sf),
+                (t.cf, exact.cf),
+                (t.st, exact.st),
+                (t.ct, exact.ct),
+                (t.sp, exact.sp),
+                (t.cp, exact.cp),
+            ] {
+                worst = worst.max((a - b).abs());
+            }
+            if s.steps % TRIG_ANCHOR_STEPS == 0 {
+                assert_eq!(t, exact, "step {}: not anchored", s.steps);
+            }
+            carried += usize::from(t != exact);
+        }
+        assert!(!s.crashed, "the test flight crashed");
+        assert!(worst <= 1e-15, "{worst:e} from the library's");
+        assert!(carried > 0, "the angle sums were never exercised");
     }
 
     #[test]

@@ -44,11 +44,11 @@ pub fn allocate(fx: f64, fz: f64, previous: &Allocation, lim: &ThrustLimits) -> 
             ..*previous
         };
     }
-    let forward = along(fx, fz, 1.0, lim);
+    let forward = along(fx, fz, mag, 1.0, lim);
     if lim.thrust_min_n >= 0.0 {
         return forward.0;
     }
-    let reversed = along(fx, fz, -1.0, lim);
+    let reversed = along(fx, fz, mag, -1.0, lim);
     let (keep, other) = if previous.direction < 0.0 {
         (reversed, forward)
     } else {
@@ -64,11 +64,25 @@ pub fn allocate(fx: f64, fz: f64, previous: &Allocation, lim: &ThrustLimits) -> 
 /// The allocation for one thrust `direction` (`+1` forward, `−1` reversed): the thrust axis
 /// along `direction × F` within the servo's range, the thrust the projection of `F` on it
 /// within the thrust limits; with the vector angle's `(sin, cos)`, which [`miss`] needs again.
-fn along(fx: f64, fz: f64, direction: f64, lim: &ThrustLimits) -> (Allocation, (f64, f64)) {
-    let vector_rad = (-direction * fz)
-        .atan2(direction * fx)
-        .clamp(-lim.vector_max_rad, lim.vector_max_rad);
-    let (s, c) = vector_rad.sin_cos();
+///
+/// `mag` is `|F|`: the sine and cosine of an angle the servo's range did not clip are those of
+/// `F` itself, `(−d fz, d fx) / |F|` (to a rounding error of `sin_cos` of the angle), and cost
+/// no library call.
+fn along(
+    fx: f64,
+    fz: f64,
+    mag: f64,
+    direction: f64,
+    lim: &ThrustLimits,
+) -> (Allocation, (f64, f64)) {
+    let (y, x) = (-direction * fz, direction * fx);
+    let pointed = y.atan2(x);
+    let vector_rad = pointed.clamp(-lim.vector_max_rad, lim.vector_max_rad);
+    let (s, c) = if vector_rad == pointed {
+        (y / mag, x / mag)
+    } else {
+        vector_rad.sin_cos()
+    };
     let thrust_n = (fx * c - fz * s).clamp(lim.thrust_min_n, lim.thrust_max_n);
     let a = Allocation {
         thrust_n,
@@ -104,6 +118,34 @@ mod tests {
             a.thrust_n * a.vector_rad.cos(),
             -a.thrust_n * a.vector_rad.sin(),
         )
+    }
+
+    /// The sine and cosine `along` takes from the force are those of its angle, to a
+    /// rounding error, whether the servo's range clips the angle or not.
+    #[test]
+    fn the_vector_angles_sine_and_cosine_are_the_forces_direction() {
+        let narrow = ThrustLimits {
+            vector_max_rad: 0.6,
+            ..LIM
+        };
+        let mut differ = 0;
+        for i in 0..2000 {
+            let a = f64::from(i) * 0.00314 - 3.14;
+            let (fx, fz) = (0.7 * a.cos(), -0.7 * a.sin());
+            let mag = fx.hypot(fz);
+            for lim in [&LIM, &narrow] {
+                for d in [1.0, -1.0] {
+                    let (al, (s, c)) = along(fx, fz, mag, d, lim);
+                    let (ws, wc) = al.vector_rad.sin_cos();
+                    assert!(
+                        (s - ws).abs() <= 4e-16 && (c - wc).abs() <= 4e-16,
+                        "{a} {d}"
+                    );
+                    differ += usize::from(s != ws || c != wc);
+                }
+            }
+        }
+        assert!(differ > 0, "never took the force's direction");
     }
 
     #[test]
@@ -223,8 +265,8 @@ mod tests {
                             && a.vector_rad.abs() <= LIM.vector_max_rad,
                         "{fx},{fz} -> {a:?}"
                     );
-                    let best = miss(&along(fx, fz, 1.0, &LIM), fx, fz).min(miss(
-                        &along(fx, fz, -1.0, &LIM),
+                    let best = miss(&along(fx, fz, mag, 1.0, &LIM), fx, fz).min(miss(
+                        &along(fx, fz, mag, -1.0, &LIM),
                         fx,
                         fz,
                     ));

@@ -48,13 +48,42 @@ pub fn sin_cos_near(a: f64, b: f64, (sb, cb): (f64, f64)) -> (f64, f64) {
     if !(d.abs() <= NEAR_RAD) {
         return a.sin_cos();
     }
+    // Horner forms of δ − δ³/3! + δ⁵/5! − δ⁷/7! and −δ²/2! + δ⁴/4! − δ⁶/6! + δ⁸/8!, by
+    // multiplications only (a division costs as much as a dozen).
     let d2 = d * d;
-    let sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
-    let cos_d_1 = -d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    let sin_d = d + d * d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0)));
+    let cos_d_1 = d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 * (1.0 / 40320.0))));
     (
         sb + (sb * cos_d_1 + cb * sin_d),
         cb + (cb * cos_d_1 - sb * sin_d),
     )
+}
+
+impl Trig {
+    /// The sines and cosines of `euler` from those (`of`) of a nearby attitude `from`, angle
+    /// by angle with [`sin_cos_near`]: an angle whose bits did not change keeps its values
+    /// exactly, one that moved a little gets them to a rounding error of the library's, one
+    /// that moved far (a yaw wrapped through ±π) the library's own.
+    pub fn near(euler: &Vector3<f64>, from: &Vector3<f64>, of: &Trig) -> Trig {
+        let angle = |a: f64, b: f64, sc: (f64, f64)| {
+            if a.to_bits() == b.to_bits() {
+                sc
+            } else {
+                sin_cos_near(a, b, sc)
+            }
+        };
+        let (sf, cf) = angle(euler[0], from[0], (of.sf, of.cf));
+        let (st, ct) = angle(euler[1], from[1], (of.st, of.ct));
+        let (sp, cp) = angle(euler[2], from[2], (of.sp, of.cp));
+        Trig {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        }
+    }
 }
 
 /// `R = Rz(ψ) Ry(θ) Rx(φ)`: body-frame vectors to NED (`v_ned = R v_body`).

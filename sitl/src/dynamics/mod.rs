@@ -263,26 +263,14 @@ impl SubstepTrig {
 
     /// The sines and cosines at stage state `x`.
     fn of(&self, x: &Packed) -> (kinematics::Trig, (f64, f64)) {
-        let near = |a: f64, b: f64, sc: (f64, f64)| {
-            if a.to_bits() == b.to_bits() {
-                sc
-            } else {
-                kinematics::sin_cos_near(a, b, sc)
-            }
+        let euler = Vector3::new(x[3], x[4], x[5]);
+        let from = Vector3::from(self.euler);
+        let vector_sc = if x[13].to_bits() == self.vector_rad.to_bits() {
+            self.vector_sc
+        } else {
+            kinematics::sin_cos_near(x[13], self.vector_rad, self.vector_sc)
         };
-        let t = &self.trig;
-        let (sf, cf) = near(x[3], self.euler[0], (t.sf, t.cf));
-        let (st, ct) = near(x[4], self.euler[1], (t.st, t.ct));
-        let (sp, cp) = near(x[5], self.euler[2], (t.sp, t.cp));
-        let trig = kinematics::Trig {
-            sf,
-            cf,
-            st,
-            ct,
-            sp,
-            cp,
-        };
-        (trig, near(x[13], self.vector_rad, self.vector_sc))
+        (kinematics::Trig::near(&euler, &from, &self.trig), vector_sc)
     }
 }
 
