@@ -28,7 +28,7 @@ use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
 use super::setpoint::{ActiveAction, Setpoints};
 use super::settings::{RateSource, Settings};
 use super::terrain_guard::{self, Clearance, GuardState};
-use super::terrain_lookahead::{ground_under_hull, Track};
+use super::terrain_lookahead::{ground_under_hull, Ahead, Track};
 use super::vehicle::{BodySetpoint, VehicleState};
 use super::vehicle_checks::{TelemetryMonitor, RESTART_CLOCK_BACK_S};
 use super::wind_weight::{weighed_wind, AirDataUse};
@@ -509,6 +509,7 @@ impl Guidance {
         p: &Problem,
         tun: &Settings,
         track: &Track,
+        ahead: Ahead,
         (yaw, wind): (f64, [f64; 2]),
         out: &mut Vec<Output>,
     ) -> bool {
@@ -521,7 +522,7 @@ impl Guidance {
         };
         let c = Clearance {
             now_m: track.height_m - ground_under_hull(p.terrain, track.x, track.y),
-            ahead_m: track.lowest_clearance(p.terrain, climb),
+            ahead_m: ahead.lowest_clearance_m,
             plan_ahead_m: planned.lowest_clearance(p.terrain, climb),
         };
         self.floor_live |= c.now_m >= tun.guard.min_agl_m;
@@ -654,11 +655,13 @@ impl Guidance {
             velocity_ned: st.velocity_ned.unwrap_or([0.0; 3]),
             horizon_s: tun.guard.lookahead_s(&p.vehicle),
         };
-        if self.phase == Phase::Flying
-            && tun.guard.enabled
-            && self.judge_clearance(p, tun, &track, (yaw, wind), &mut out)
-        {
-            return out;
+        // One walk along the track answers the guard now and the height target below.
+        let ahead = (self.phase == Phase::Flying && tun.guard.enabled)
+            .then(|| track.ahead(p.terrain, tun.guard.climb_mps(&p.vehicle)));
+        if let Some(a) = ahead {
+            if self.judge_clearance(p, tun, &track, a, (yaw, wind), &mut out) {
+                return out;
+            }
         }
         let script = if let Flown::Identification(script) = &mut self.flown {
             let seen = ident::Seen {
@@ -741,7 +744,7 @@ impl Guidance {
         if sp_due && (script.is_some() || self.active.is_some()) {
             self.last_setpoint_s = Some(now);
             let ground = if tun.guard.enabled {
-                track.highest_ground(p.terrain)
+                ahead.map_or_else(|| track.highest_ground(p.terrain), |a| a.highest_ground_m)
             } else {
                 p.terrain.height(x, y)
             };

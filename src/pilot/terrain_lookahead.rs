@@ -28,13 +28,20 @@ pub const HULL_RADIUS_M: f64 = 2.5;
 /// points [`HULL_RADIUS_M`] round it, whatever the heading. The guard's clearance "now" is
 /// measured from it, so a hull over a slope is judged by its lowest point's ground.
 pub fn ground_under_hull(terrain: &dyn HeightMap, x: f64, y: f64) -> f64 {
-    (0..8)
-        .map(|k| {
-            let a = f64::from(k) * std::f64::consts::FRAC_PI_4;
-            terrain.height(x + HULL_RADIUS_M * a.cos(), y + HULL_RADIUS_M * a.sin())
-        })
+    HULL_RING
+        .iter()
+        .map(|&(dx, dy)| terrain.height(x + dx, y + dy))
         .fold(terrain.height(x, y), f64::max)
 }
+
+/// The eight offsets of [`ground_under_hull`]'s ring, `HULL_RADIUS_M (cos a, sin a)` at `a = k
+/// π/4`: computed once, not at every telemetry message the guard judges.
+static HULL_RING: std::sync::LazyLock<[(f64, f64); 8]> = std::sync::LazyLock::new(|| {
+    std::array::from_fn(|k| {
+        let a = k as f64 * std::f64::consts::FRAC_PI_4;
+        (HULL_RADIUS_M * a.cos(), HULL_RADIUS_M * a.sin())
+    })
+});
 
 /// Where the vehicle is and how it moves, in the mission's frame (x north, y east, heights
 /// up), and how far ahead to look.
@@ -48,6 +55,15 @@ pub struct Track {
     pub velocity_ned: [f64; 3],
     /// How long to look ahead, s.
     pub horizon_s: f64,
+}
+
+/// What one walk along a [`Track`] finds ([`Track::ahead`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ahead {
+    /// [`Track::lowest_clearance`], m.
+    pub lowest_clearance_m: f64,
+    /// [`Track::highest_ground`], m.
+    pub highest_ground_m: f64,
 }
 
 /// One place along the track: the time the vehicle gets there and the highest ground there
@@ -112,6 +128,25 @@ impl Track {
                 ground_m,
             }
         })
+    }
+
+    /// [`Track::lowest_clearance`] and [`Track::highest_ground`] from one walk along the
+    /// track: the guard asks for the one and the height target for the other in the same
+    /// tick, and the terrain look-ups are most of what either costs. The same numbers, bit
+    /// for bit, as the two asked apart.
+    pub fn ahead(&self, terrain: &dyn HeightMap, up_mps: f64) -> Ahead {
+        let up = if up_mps.is_finite() { up_mps } else { 0.0 };
+        let mut a = Ahead {
+            lowest_clearance_m: f64::INFINITY,
+            highest_ground_m: terrain.height(self.x, self.y),
+        };
+        for s in self.samples(terrain) {
+            a.lowest_clearance_m = a
+                .lowest_clearance_m
+                .min(self.height_m + up * s.t_s - s.ground_m);
+            a.highest_ground_m = a.highest_ground_m.max(s.ground_m);
+        }
+        a
     }
 
     /// The highest ground along the track, never below the ground under the vehicle now
@@ -250,6 +285,35 @@ mod tests {
             t.lowest_clearance(&ramp, f64::NAN),
             t.lowest_clearance(&ramp, 0.0)
         );
+    }
+
+    /// The one walk gives both answers bit for bit, on the ramp and beside the ridge, in
+    /// every direction, with and without a climb.
+    #[test]
+    fn one_walk_gives_the_clearance_and_the_highest_ground_of_two() {
+        let ramp = Ramp { slope: 0.3 };
+        let maps: [&dyn HeightMap; 2] = [&ramp, &SideRidge];
+        for terrain in maps {
+            for (k, up) in [(0, 0.0), (1, 0.1), (2, f64::NAN), (5, 0.25)] {
+                let a = f64::from(k) * 0.7;
+                let t = Track {
+                    x: -7.3,
+                    y: 0.4,
+                    height_m: 4.1,
+                    velocity_ned: [0.9 * a.cos(), 0.9 * a.sin(), 0.1],
+                    horizon_s: 17.0 + f64::from(k),
+                };
+                let got = t.ahead(terrain, up);
+                assert_eq!(
+                    got.lowest_clearance_m.to_bits(),
+                    t.lowest_clearance(terrain, up).to_bits()
+                );
+                assert_eq!(
+                    got.highest_ground_m.to_bits(),
+                    t.highest_ground(terrain).to_bits()
+                );
+            }
+        }
     }
 
     #[test]
