@@ -92,7 +92,13 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let args = SitlArgs::parse();
-    let rt = match tokio::runtime::Runtime::new() {
+    // One thread: the receive, simulate and send tasks hand each other every period's
+    // frames, and on one thread a hand-over is a function call, not a wake-up of another
+    // thread (in lockstep, where the wall time per period is mostly such wake-ups).
+    let rt = match tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+    {
         Ok(rt) => rt,
         Err(e) => {
             eprintln!("leeway-sitl: cannot start the async runtime: {e}");

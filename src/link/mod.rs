@@ -15,6 +15,7 @@
 //! - [`shared`]: what every transport shares: [`LinkConfig`], [`LinkStats`], [`LinkError`]
 //!   and [`LinkCore`] (ids, sequence, signing, counters, tlog).
 //! - [`udp`]: [`UdpLink`], a multi-peer UDP endpoint.
+//! - [`burst`]: PURE: a burst of frames packed into as few datagrams as fit.
 //! - [`stream`]: [`StreamLink`], TCP (`tcpin:` multi-client, `tcpout:`) and serial links that
 //!   reconnect with backoff, on [`frame::StreamParser`].
 //! - [`endpoint`]: [`Link`], any of them behind one type (what the daemon flies on).
@@ -50,6 +51,7 @@
 //! ```
 
 pub mod address;
+pub mod burst;
 pub mod crc;
 pub mod endpoint;
 pub mod frame;

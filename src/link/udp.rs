@@ -5,6 +5,7 @@
 //! receive while others send through an `Arc<UdpLink>`.
 
 use super::address::Address;
+use super::burst;
 use super::dialect::MavMessage;
 use super::frame::{self, Frame, RawCommandAck};
 use super::peers::{Peer, PeerTable, Touch};
@@ -225,6 +226,53 @@ impl UdpLink {
                 Err(LinkError::Send { peer, source })
             }
         }
+    }
+
+    /// Send a burst of already encoded frames, each to one peer (`Some`) or to every live
+    /// peer (`None`, as [`UdpLink::broadcast_frame`]), packed: each peer's frames, in their
+    /// order, in as few datagrams of at most [`burst::BURST_DATAGRAM_BYTES`] as hold them
+    /// ([`burst::pack`]). Every frame is counted and logged as sent on its own, as one sent
+    /// alone is; a failed datagram counts one `tx_errors` and the rest go on. Returns the
+    /// datagrams sent.
+    pub async fn send_burst(&self, frames: &[(Option<SocketAddr>, Vec<u8>)]) -> usize {
+        let everyone: Vec<SocketAddr> = if frames.iter().any(|(to, _)| to.is_none()) {
+            self.targets().into_iter().map(|(peer, _)| peer).collect()
+        } else {
+            Vec::new()
+        };
+        // Each destination's frames, in order of first appearance.
+        let mut by_peer: Vec<(SocketAddr, Vec<&[u8]>)> = Vec::new();
+        for (to, f) in frames {
+            let peers = match to {
+                Some(peer) => std::slice::from_ref(peer),
+                None => &everyone[..],
+            };
+            for &peer in peers {
+                match by_peer.iter_mut().find(|(p, _)| *p == peer) {
+                    Some((_, list)) => list.push(f),
+                    None => by_peer.push((peer, vec![f])),
+                }
+            }
+        }
+        let mut sent = 0;
+        let mut datagram = Vec::with_capacity(burst::BURST_DATAGRAM_BYTES);
+        for (peer, list) in &by_peer {
+            let lengths: Vec<usize> = list.iter().map(|f| f.len()).collect();
+            for group in burst::pack(&lengths, burst::BURST_DATAGRAM_BYTES) {
+                datagram.clear();
+                list[group.clone()]
+                    .iter()
+                    .for_each(|f| datagram.extend_from_slice(f));
+                match self.socket.send_to(&datagram, *peer).await {
+                    Ok(_) => {
+                        sent += 1;
+                        list[group].iter().for_each(|f| self.core.sent(f));
+                    }
+                    Err(_) => self.core.count(|s| s.tx_errors += 1),
+                }
+            }
+        }
+        sent
     }
 
     /// Send `msg` to one peer.

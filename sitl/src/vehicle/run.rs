@@ -4,7 +4,9 @@
 //!   [`Vehicle`]: it drains inbound frames into the [`Autopilot`], steps the plant, and pushes
 //!   [`Outgoing`] into a bounded channel with `try_send` (a full channel drops the message and
 //!   counts it, it never blocks the simulation);
-//! - send ([`send_loop`]): outbound channel → `UdpLink`.
+//! - send ([`send_loop`]): outbound channel → `UdpLink`, what is queued at once (a period's
+//!   telemetry burst) packed into one datagram per peer ([`UdpLink::send_burst`]), so the
+//!   companion wakes once for it, not once per message.
 //!
 //! # Pacing
 //! - [`Pacing::Realtime`]: simulation time runs `speedup` times faster than the wall clock,
@@ -95,6 +97,8 @@ const INBOUND_QUEUE: usize = 1024;
 const OUTBOUND_QUEUE: usize = 8192;
 /// The simulation flushes what it has produced once this much is waiting within one advance.
 const FLUSH_AT: usize = 256;
+/// Most queued messages the send task packs into one burst.
+const SEND_BURST: usize = 64;
 /// How long a finished run lets the send task flush its queue, wall time.
 const SEND_DRAIN: Duration = Duration::from_secs(2);
 
@@ -377,23 +381,22 @@ impl<P: Plant> Vehicle<P> {
 }
 
 async fn send_loop(link: Arc<UdpLink>, mut rx: mpsc::Receiver<Outgoing>) {
-    while let Some(o) = rx.recv().await {
-        let (to, payload): (Option<SocketAddr>, Payload) = match o {
-            Outgoing::To(a, p) => (Some(a), p),
-            Outgoing::All(p) => (None, p),
-        };
-        let bytes = match &payload {
-            Payload::Msg(m) => link.encode(m),
-            Payload::RawAck(a) => link.encode_raw_ack(a),
-        };
-        match to {
-            // A failed send is counted in the link's stats; the loop goes on.
-            Some(a) => {
-                let _ = link.send_frame_to(a, &bytes).await;
-            }
-            None => {
-                link.broadcast_frame(&bytes).await;
-            }
-        }
+    let mut queued = Vec::with_capacity(SEND_BURST);
+    let mut burst = Vec::with_capacity(SEND_BURST);
+    while rx.recv_many(&mut queued, SEND_BURST).await > 0 {
+        burst.extend(queued.drain(..).map(|o| {
+            let (to, payload): (Option<SocketAddr>, Payload) = match o {
+                Outgoing::To(a, p) => (Some(a), p),
+                Outgoing::All(p) => (None, p),
+            };
+            let bytes = match &payload {
+                Payload::Msg(m) => link.encode(m),
+                Payload::RawAck(a) => link.encode_raw_ack(a),
+            };
+            (to, bytes)
+        }));
+        // A failed send is counted in the link's stats; the loop goes on.
+        link.send_burst(&burst).await;
+        burst.clear();
     }
 }

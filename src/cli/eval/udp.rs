@@ -108,8 +108,10 @@ pub fn fly_all(
     policies: &[PathBuf],
     bar: &indicatif::ProgressBar,
 ) -> Result<Vec<FlownCase>, EvalError> {
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
+    // One thread for the daemon's tasks (its receivers, control loop and senders): they hand
+    // each other every period's telemetry and setpoint, and on one thread a hand-over is not a
+    // wake-up of another thread. A lockstep period's wall time is mostly such wake-ups.
+    let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .map_err(EvalError::Runtime)?;
