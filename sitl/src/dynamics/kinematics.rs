@@ -17,9 +17,11 @@ pub struct Trig {
 
 impl Trig {
     pub fn new(euler: &Vector3<f64>) -> Trig {
-        let (sf, cf) = euler[0].sin_cos();
-        let (st, ct) = euler[1].sin_cos();
-        let (sp, cp) = euler[2].sin_cos();
+        Trig::of_pairs([euler[0].sin_cos(), euler[1].sin_cos(), euler[2].sin_cos()])
+    }
+
+    /// From the `(sin, cos)` of roll, pitch and yaw.
+    fn of_pairs([(sf, cf), (st, ct), (sp, cp)]: [(f64, f64); 3]) -> Trig {
         Trig {
             sf,
             cf,
@@ -72,17 +74,11 @@ impl Trig {
                 sin_cos_near(a, b, sc)
             }
         };
-        let (sf, cf) = angle(euler[0], from[0], (of.sf, of.cf));
-        let (st, ct) = angle(euler[1], from[1], (of.st, of.ct));
-        let (sp, cp) = angle(euler[2], from[2], (of.sp, of.cp));
-        Trig {
-            sf,
-            cf,
-            st,
-            ct,
-            sp,
-            cp,
-        }
+        Trig::of_pairs([
+            angle(euler[0], from[0], (of.sf, of.cf)),
+            angle(euler[1], from[1], (of.st, of.ct)),
+            angle(euler[2], from[2], (of.sp, of.cp)),
+        ])
     }
 }
 
