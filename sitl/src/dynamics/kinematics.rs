@@ -17,9 +17,11 @@ pub struct Trig {
 
 impl Trig {
     pub fn new(euler: &Vector3<f64>) -> Trig {
-        let (sf, cf) = euler[0].sin_cos();
-        let (st, ct) = euler[1].sin_cos();
-        let (sp, cp) = euler[2].sin_cos();
+        Trig::of_pairs([euler[0].sin_cos(), euler[1].sin_cos(), euler[2].sin_cos()])
+    }
+
+    /// From the `(sin, cos)` of roll, pitch and yaw.
+    fn of_pairs([(sf, cf), (st, ct), (sp, cp)]: [(f64, f64); 3]) -> Trig {
         Trig {
             sf,
             cf,
@@ -28,6 +30,55 @@ impl Trig {
             sp,
             cp,
         }
+    }
+}
+
+/// Largest `|a − b|` for which [`sin_cos_near`] uses the angle sums, rad: 1/64, some 30 times
+/// the most an RK4 stage turns (2 rad/s for half of a 0.01 s step), where the series below are
+/// exact to far below a rounding error (the first term left out is `δ⁹/9!`, 1e-22 of `δ`).
+pub const NEAR_RAD: f64 = 1.0 / 64.0;
+
+/// `(sin a, cos a)` from the sine and cosine `(sb, cb)` of a nearby angle `b`, by the angle
+/// sums `sin(b + δ) = sb + (sb (cos δ − 1) + cb sin δ)` (and the cosine's likewise) with `δ =
+/// a − b` and short Taylor series for `sin δ` and `cos δ − 1`: a dozen multiplications instead
+/// of a library `sin_cos`, which the RK4 stages called three times each for angles within a
+/// few thousandths of a radian of the step's start. Within a rounding error of `a.sin_cos()`
+/// (both are within one unit in the last place of the true values; they differ in the last bit
+/// now and then); falls back to it when `|δ|` exceeds [`NEAR_RAD`] or is not finite.
+pub fn sin_cos_near(a: f64, b: f64, (sb, cb): (f64, f64)) -> (f64, f64) {
+    let d = a - b;
+    if !(d.abs() <= NEAR_RAD) {
+        return a.sin_cos();
+    }
+    // Horner forms of δ − δ³/3! + δ⁵/5! − δ⁷/7! and −δ²/2! + δ⁴/4! − δ⁶/6! + δ⁸/8!, by
+    // multiplications only (a division costs as much as a dozen).
+    let d2 = d * d;
+    let sin_d = d + d * d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0)));
+    let cos_d_1 = d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 * (1.0 / 40320.0))));
+    (
+        sb + (sb * cos_d_1 + cb * sin_d),
+        cb + (cb * cos_d_1 - sb * sin_d),
+    )
+}
+
+impl Trig {
+    /// The sines and cosines of `euler` from those (`of`) of a nearby attitude `from`, angle
+    /// by angle with [`sin_cos_near`]: an angle whose bits did not change keeps its values
+    /// exactly, one that moved a little gets them to a rounding error of the library's, one
+    /// that moved far (a yaw wrapped through ±π) the library's own.
+    pub fn near(euler: &Vector3<f64>, from: &Vector3<f64>, of: &Trig) -> Trig {
+        let angle = |a: f64, b: f64, sc: (f64, f64)| {
+            if a.to_bits() == b.to_bits() {
+                sc
+            } else {
+                sin_cos_near(a, b, sc)
+            }
+        };
+        Trig::of_pairs([
+            angle(euler[0], from[0], (of.sf, of.cf)),
+            angle(euler[1], from[1], (of.st, of.ct)),
+            angle(euler[2], from[2], (of.sp, of.cp)),
+        ])
     }
 }
 
@@ -101,6 +152,42 @@ mod tests {
         let r = body_to_ned(&Vector3::new(0.0, 0.0, std::f64::consts::FRAC_PI_2));
         let v = r * Vector3::new(1.0, 0.0, 0.0);
         assert!((v - Vector3::new(0.0, 1.0, 0.0)).norm() < 1e-12);
+    }
+
+    /// The angle sums agree with the library's `sin_cos` to a rounding error over every
+    /// angle a state holds and every offset a stage makes, and fall back to it beyond.
+    #[test]
+    fn sin_cos_near_is_sin_cos_to_a_rounding_error() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let mut worst = 0.0f64;
+        let mut differ = 0;
+        for i in 0..200_000 {
+            let b: f64 = rng.random_range(-3.5..3.5);
+            let d: f64 = if i % 4 == 0 {
+                rng.random_range(-1e-6..1e-6)
+            } else {
+                rng.random_range(-NEAR_RAD..NEAR_RAD)
+            };
+            let a = b + d;
+            let (s, c) = sin_cos_near(a, b, b.sin_cos());
+            let (ws, wc) = a.sin_cos();
+            let err = (s - ws).abs().max((c - wc).abs());
+            differ += usize::from(err > 0.0);
+            worst = worst.max(err);
+        }
+        assert!(worst <= 2.3e-16, "worst {worst:e}");
+        assert!(
+            differ > 0,
+            "a series this short cannot be bit-exact everywhere"
+        );
+        // Same angle: the same bits back; far: the library's own.
+        assert_eq!(sin_cos_near(0.3, 0.3, 0.3f64.sin_cos()), 0.3f64.sin_cos());
+        assert_eq!(sin_cos_near(1.0, 0.9, 0.9f64.sin_cos()), 1.0f64.sin_cos());
+        assert_eq!(
+            sin_cos_near(f64::NAN, 0.9, 0.9f64.sin_cos()).0.is_nan(),
+            true
+        );
     }
 
     #[test]
