@@ -965,7 +965,7 @@ impl Simulator {
         // thousandths of a radian at most), and afresh from the library every
         // TRIG_ANCHOR_STEPS steps, so the rounding errors of the angle sums never add up
         // over more than that many steps.
-        self.trig = if self.steps % TRIG_ANCHOR_STEPS == 0 {
+        self.trig = if self.steps.is_multiple_of(TRIG_ANCHOR_STEPS) {
             Trig::new(&next.euler)
         } else {
             Trig::near(&next.euler, &self.state.euler, &self.trig)
@@ -1160,7 +1160,7 @@ mod tests {
             ] {
                 worst = worst.max((a - b).abs());
             }
-            if s.steps % TRIG_ANCHOR_STEPS == 0 {
+            if s.steps.is_multiple_of(TRIG_ANCHOR_STEPS) {
                 assert_eq!(t, exact, "step {}: not anchored", s.steps);
             }
             carried += usize::from(t != exact);

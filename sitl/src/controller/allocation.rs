@@ -130,7 +130,7 @@ mod tests {
         };
         let mut differ = 0;
         for i in 0..2000 {
-            let a = f64::from(i) * 0.00314 - 3.14;
+            let a = f64::from(i) * 0.00314 - std::f64::consts::PI;
             let (fx, fz) = (0.7 * a.cos(), -0.7 * a.sin());
             let mag = fx.hypot(fz);
             for lim in [&LIM, &narrow] {

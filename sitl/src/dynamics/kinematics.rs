@@ -47,7 +47,7 @@ pub const NEAR_RAD: f64 = 1.0 / 64.0;
 /// now and then); falls back to it when `|δ|` exceeds [`NEAR_RAD`] or is not finite.
 pub fn sin_cos_near(a: f64, b: f64, (sb, cb): (f64, f64)) -> (f64, f64) {
     let d = a - b;
-    if !(d.abs() <= NEAR_RAD) {
+    if d.is_nan() || d.abs() > NEAR_RAD {
         return a.sin_cos();
     }
     // Horner forms of δ − δ³/3! + δ⁵/5! − δ⁷/7! and −δ²/2! + δ⁴/4! − δ⁶/6! + δ⁸/8!, by
@@ -184,10 +184,7 @@ mod tests {
         // Same angle: the same bits back; far: the library's own.
         assert_eq!(sin_cos_near(0.3, 0.3, 0.3f64.sin_cos()), 0.3f64.sin_cos());
         assert_eq!(sin_cos_near(1.0, 0.9, 0.9f64.sin_cos()), 1.0f64.sin_cos());
-        assert_eq!(
-            sin_cos_near(f64::NAN, 0.9, 0.9f64.sin_cos()).0.is_nan(),
-            true
-        );
+        assert!(sin_cos_near(f64::NAN, 0.9, 0.9f64.sin_cos()).0.is_nan());
     }
 
     #[test]
