@@ -18,6 +18,7 @@ use leeway::eval::job::{
 };
 use leeway::fc::FcProfile;
 use leeway::mission::Mission;
+use leeway::pilot::calibration_manoeuvre::CalibrateSettings;
 use leeway::policy::Policy;
 use leeway::terrain::HeightMap;
 use std::collections::HashMap;
@@ -118,12 +119,18 @@ impl Worker {
         cfg.seed = j.seed;
         let mut sim = Simulator::with_wind(cfg, &wind)
             .map_err(|e| JobError::Other(format!("simulator: {e}")))?;
+        let calibrate = j.calibrate.then(CalibrateSettings::default);
+        if let Some(c) = &calibrate {
+            c.check(&problem.vehicle, &problem.grid.rate)
+                .map_err(|e| JobError::field("calibrate", e))?;
+        }
         let fc = FlightConfig {
             rule: j.rule,
             max_time_s: j.max_time_s,
             rate_source: j.rate_source,
             wind_report: j.wind_report,
             air_data: j.air_data,
+            calibrate,
             guard: leeway::pilot::settings::GuardSettings {
                 enabled: j.terrain_guard,
                 ..Default::default()
@@ -218,6 +225,7 @@ impl Worker {
                 bias_sd_mps: e.bias_sd_mps,
                 true_bias_mps: sim.air_data_bias(),
                 identified: e.identified(&leeway::pilot::air_data::CalibrationSettings::default()),
+                calibrated_s: f.calibrated_s,
             }),
         })
     }

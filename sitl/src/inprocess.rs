@@ -14,6 +14,7 @@ use leeway::link::telemetry::VehicleState;
 use leeway::mdp::Problem;
 use leeway::mission::Mission;
 use leeway::pilot::air_data::AirDataEstimate;
+use leeway::pilot::calibration_manoeuvre::CalibrateSettings;
 use leeway::pilot::decision::Rule;
 pub use leeway::pilot::ending::Ending;
 use leeway::pilot::guidance::{Command, DecisionRecord, Guidance, Modes, Output};
@@ -32,7 +33,8 @@ pub struct FlightConfig {
     /// Seconds of simulation time between setpoints (the daemon's 10 Hz by default). The
     /// guidance is fed one observation per setpoint period.
     pub setpoint_period_s: f64,
-    /// Give up after this much simulation time.
+    /// Give up after this much simulation time (of the mission's: the calibration
+    /// manoeuvre's time is not counted).
     pub max_time_s: f64,
     /// Where each action's `r0` comes from (the daemon's `--rate-source`).
     pub rate_source: RateSource,
@@ -50,6 +52,9 @@ pub struct FlightConfig {
     /// setpoints are corrected by the calibrated bias only without an `ardupilot-blimp` link
     /// (whose setpoints become a ground velocity).
     pub air_data: AirDataUse,
+    /// A start flies the calibration manoeuvre before the mission (the daemon's
+    /// `calibrate`); `None`: the mission at once.
+    pub calibrate: Option<CalibrateSettings>,
 }
 
 impl Default for FlightConfig {
@@ -62,6 +67,7 @@ impl Default for FlightConfig {
             wind_report: true,
             guard: GuardSettings::default(),
             air_data: AirDataUse::Off,
+            calibrate: None,
         }
     }
 }
@@ -84,6 +90,9 @@ pub struct Flight {
     pub learned: Option<WindEstimate>,
     /// The air-data calibration's estimate at the end (none when it did not run).
     pub air_data: Option<AirDataEstimate>,
+    /// When the calibration manoeuvre ended and the mission began, s (none: not flown, or
+    /// the flight ended during it).
+    pub calibrated_s: Option<f64>,
 }
 
 impl Flight {
@@ -319,7 +328,9 @@ fn fly_plans(
         correct_surge: link.is_none(),
     };
     let mut guidance = Guidance::new(true, MODES);
+    guidance.calibrate = cfg.calibrate;
     guidance.watchdog(true);
+    let mut calibrated_s = None;
     // No wind report: the daemon's estimate, fed exactly as the daemon feeds it.
     let mut companion = (!cfg.wind_report && link.is_none()).then(Companion::default);
     let mut track = Vec::new();
@@ -331,7 +342,13 @@ fn fly_plans(
             break Some(Ending::Crash);
         }
         let now = o.time_s;
-        if now >= cfg.max_time_s {
+        // The mission's time starts when the manoeuvre ends (while it flies, at its limit).
+        let manoeuvre_s = match (cfg.calibrate, calibrated_s) {
+            (Some(_), Some(t)) => t,
+            (Some(c), None) => c.max_s,
+            (None, _) => 0.0,
+        };
+        if now >= cfg.max_time_s + manoeuvre_s {
             break Some(Ending::TimeLimit);
         }
         let mut st = vehicle_state(&o);
@@ -383,6 +400,13 @@ fn fly_plans(
                 Output::PhaseChanged(_) | Output::Warn(_) => {}
             }
         }
+        if cfg.calibrate.is_some()
+            && calibrated_s.is_none()
+            && guidance.phase() == Phase::Flying
+            && !guidance.calibrating()
+        {
+            calibrated_s = Some(now);
+        }
         match guidance.phase() {
             Phase::Idle | Phase::Engaging | Phase::Flying => {}
             p => break Ending::of_phase(&p),
@@ -406,5 +430,6 @@ fn fly_plans(
         replans,
         learned,
         air_data: guidance.air_data(),
+        calibrated_s,
     }
 }

@@ -50,6 +50,7 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         wind_feed_forward: true,
         terrain_guard: true,
         air_data: leeway::pilot::wind_weight::AirDataUse::Off,
+        calibrate: false,
     };
     let sample = SampleJob {
         id: 12,

@@ -93,6 +93,13 @@ pub struct FlyArgs {
     /// --tlog for `leeway identify`. Config key `identify`.
     #[arg(long)]
     pub identify: bool,
+    /// A mission's start (not a resume) first flies the calibration manoeuvre: squares of
+    /// reciprocal legs near the start until the air-data bias is known (1-σ below 0.07 m/s,
+    /// at most 420 s), then back to the start and the mission's first decision; any pilot
+    /// action ends it as it ends a mission. Needs --air-data calibrate or weigh. Config key
+    /// `calibrate`.
+    #[arg(long)]
+    pub calibrate: bool,
 }
 
 impl FlyArgs {
@@ -141,6 +148,11 @@ impl FlyArgs {
             identify_radius_m: None,
             identify_hold_s: None,
             identify_climb_m: None,
+            calibrate: self.calibrate.then_some(true),
+            // Config file only.
+            calibrate_radius_m: None,
+            calibrate_bias_sd_mps: None,
+            calibrate_max_s: None,
         }
     }
 

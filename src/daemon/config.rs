@@ -5,6 +5,7 @@ use super::gcs::Grant;
 use super::params::{self, SPECS};
 pub use crate::fc::FcProfile;
 use crate::link::{parse_key_hex, Address, KeyError};
+use crate::pilot::calibration_manoeuvre::{self as cal, CalibrateSettings};
 use crate::pilot::decision::Rule;
 use crate::pilot::guidance::Modes;
 use crate::pilot::identification::IdentifySettings;
@@ -155,6 +156,18 @@ pub struct RawFlyConfig {
     /// The identification flight's climb step above the cruise height, m (default: the
     /// mission's cruise height).
     pub identify_climb_m: Option<f64>,
+    /// A mission's start flies the calibration manoeuvre first (`docs/learning-the-wind.md`,
+    /// the calibration manoeuvre): squares of reciprocal legs near the start until the
+    /// air-data bias is known, then back to the start and the mission. Needs `air_data`
+    /// `calibrate` or `weigh`. Also `--calibrate`.
+    pub calibrate: Option<bool>,
+    /// The manoeuvre's box: a circle this many metres round the start (default 60). Config
+    /// file only, as are the two keys below.
+    pub calibrate_radius_m: Option<f64>,
+    /// The manoeuvre ends once the bias 1-σ is below this on both axes, m/s (default 0.07).
+    pub calibrate_bias_sd_mps: Option<f64>,
+    /// The longest the manoeuvre flies, s (default 420); then the mission, bias known or not.
+    pub calibrate_max_s: Option<f64>,
 }
 
 impl RawFlyConfig {
@@ -201,6 +214,10 @@ impl RawFlyConfig {
             identify_radius_m: self.identify_radius_m.or(file.identify_radius_m),
             identify_hold_s: self.identify_hold_s.or(file.identify_hold_s),
             identify_climb_m: self.identify_climb_m.or(file.identify_climb_m),
+            calibrate: self.calibrate.or(file.calibrate),
+            calibrate_radius_m: self.calibrate_radius_m.or(file.calibrate_radius_m),
+            calibrate_bias_sd_mps: self.calibrate_bias_sd_mps.or(file.calibrate_bias_sd_mps),
+            calibrate_max_s: self.calibrate_max_s.or(file.calibrate_max_s),
         }
     }
 }
@@ -290,6 +307,9 @@ pub struct FlyConfig {
     /// The identification flight's box, hold and climb ([`RawFlyConfig::identify_radius_m`]
     /// and after); checked against the mission when a flight starts.
     pub identification: IdentifySettings,
+    /// A mission's start flies the calibration manoeuvre first, with these settings
+    /// ([`RawFlyConfig::calibrate`] and after); checked against the mission at start.
+    pub calibrate: Option<CalibrateSettings>,
 }
 
 /// Ground peers at once by default: a few stations and a router or two.
@@ -480,6 +500,13 @@ impl FlyConfig {
                 why: format!("{air_data}: the {fc_profile} profile reports no wind measured against the air (its VELOCITY mode holds a ground velocity): there is nothing to calibrate (leeway profile only)"),
             });
         }
+        let calibrate = calibrate_settings(&raw)?;
+        if calibrate.is_some() && !air_data.calibrates() {
+            return Err(ConfigError::Value {
+                field: "calibrate",
+                why: "the manoeuvre feeds the air-data calibration, which air_data = off does not use: set air_data to calibrate or weigh".into(),
+            });
+        }
         let gcs_allow = raw
             .gcs_allow
             .unwrap_or_default()
@@ -601,8 +628,29 @@ impl FlyConfig {
                     .map(|v| within("identify_climb_m", v, 0.0, 1000.0))
                     .transpose()?,
             },
+            calibrate,
         })
     }
+}
+
+/// The calibration manoeuvre's settings from the `calibrate*` keys (`None`: off); a bad value
+/// names its key.
+fn calibrate_settings(raw: &RawFlyConfig) -> Result<Option<CalibrateSettings>, ConfigError> {
+    if !raw.calibrate.unwrap_or(false) {
+        return Ok(None);
+    }
+    let d = CalibrateSettings::default();
+    Ok(Some(CalibrateSettings {
+        radius_m: positive(
+            "calibrate_radius_m",
+            raw.calibrate_radius_m.unwrap_or(cal::DEFAULT_RADIUS_M),
+        )?,
+        bias_sd_mps: positive(
+            "calibrate_bias_sd_mps",
+            raw.calibrate_bias_sd_mps.unwrap_or(d.bias_sd_mps),
+        )?,
+        max_s: positive("calibrate_max_s", raw.calibrate_max_s.unwrap_or(d.max_s))?,
+    }))
 }
 
 /// PURE: whether a ground link can only reach peers on this machine (loopback addresses): a
@@ -716,6 +764,47 @@ mod tests {
         assert!(
             blimp.to_string().contains("nothing to calibrate"),
             "{blimp}"
+        );
+    }
+
+    #[test]
+    fn the_calibration_manoeuvre_is_off_unless_asked_and_needs_the_calibration() {
+        assert_eq!(FlyConfig::from_raw(base()).unwrap().calibrate, None);
+        let on = RawFlyConfig {
+            calibrate: Some(true),
+            air_data: Some("weigh".into()),
+            ..base()
+        };
+        assert_eq!(
+            FlyConfig::from_raw(on.clone()).unwrap().calibrate,
+            Some(CalibrateSettings::default())
+        );
+        let off = FlyConfig::from_raw(RawFlyConfig {
+            air_data: None,
+            ..on.clone()
+        })
+        .unwrap_err();
+        assert!(off.to_string().starts_with("calibrate: "), "{off}");
+        let bad = FlyConfig::from_raw(RawFlyConfig {
+            calibrate_max_s: Some(-5.0),
+            ..on.clone()
+        })
+        .unwrap_err();
+        assert!(bad.to_string().starts_with("calibrate_max_s: "), "{bad}");
+        let set = FlyConfig::from_raw(RawFlyConfig {
+            calibrate_radius_m: Some(80.0),
+            calibrate_bias_sd_mps: Some(0.05),
+            calibrate_max_s: Some(200.0),
+            ..on
+        })
+        .unwrap();
+        assert_eq!(
+            set.calibrate,
+            Some(CalibrateSettings {
+                radius_m: 80.0,
+                bias_sd_mps: 0.05,
+                max_s: 200.0
+            })
         );
     }
 

@@ -97,6 +97,15 @@ pub struct FlyJob {
     /// or `weigh` ([`crate::pilot::wind_weight::AirDataUse`]; `leeway eval --air-data`).
     #[serde(default, skip_serializing_if = "is_off")]
     pub air_data: AirDataUse,
+    /// Fly the calibration manoeuvre before the mission (default settings,
+    /// [`crate::pilot::calibration_manoeuvre`]; `leeway eval --calibrate`); its time limit is
+    /// added to `max_time_s`. Needs `air_data` calibrate or weigh.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub calibrate: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn is_off(u: &AirDataUse) -> bool {
@@ -205,6 +214,10 @@ pub struct AirDataFlown {
     pub true_bias_mps: [f64; 2],
     /// Whether the headings flown identified the bias.
     pub identified: bool,
+    /// When the calibration manoeuvre ended and the mission began, s of simulated time
+    /// (absent: no manoeuvre flown).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibrated_s: Option<f64>,
 }
 
 /// The sampled truth wind: `[north, east, up]` m/s per cell, layout `ix * ny + iy`.
@@ -349,7 +362,14 @@ pub fn parse_job(line: &str) -> Result<Job, JobFailed> {
                 wind_feed_forward: f.opt("wind_feed_forward", true)?,
                 terrain_guard: f.opt("terrain_guard", true)?,
                 air_data: f.opt("air_data", AirDataUse::Off)?,
+                calibrate: f.opt("calibrate", false)?,
             };
+            if job.calibrate && !job.air_data.calibrates() {
+                return Err(f.bad(
+                    "calibrate",
+                    "the manoeuvre feeds the air-data calibration: air_data must be calibrate or weigh",
+                ));
+            }
             if let Some(l) = &job.learn {
                 l.check().map_err(|e| f.bad("learn", &e))?;
             }
@@ -468,6 +488,7 @@ mod tests {
             wind_feed_forward: false,
             terrain_guard: false,
             air_data: AirDataUse::Weigh,
+            calibrate: true,
         }
     }
 

@@ -21,6 +21,7 @@
 //! station's start or resume flies again (with fresh telemetry), and that engages afresh.
 
 use super::air_data::{AirDataCalibration, AirDataEstimate, CalibrationSettings};
+use super::calibration_manoeuvre::{CalStep, CalibrateSettings, Manoeuvre};
 use super::decision::{decide, xy_cell, Decision, Measured, NoDecision};
 use super::hold_watch::{HoldWatch, WatchLimits};
 use super::identification::{self as ident, IdentifySettings, Script};
@@ -73,12 +74,14 @@ pub enum Command {
     Identify,
 }
 
-/// What a flight flies: the policy's decisions, or the identification script (`None` until
-/// its first tick, which places the box round where the vehicle is then).
+/// What a flight flies: the policy's decisions, the identification script, or the
+/// calibration manoeuvre before the mission's first decision (a script is `None` until its
+/// first tick, which places the box round where the vehicle is then).
 #[derive(Debug, Clone)]
 enum Flown {
     Mission,
     Identification(Option<Box<Script>>),
+    Calibration(Option<Box<Manoeuvre>>),
 }
 
 /// Whether a command was accepted.
@@ -148,6 +151,9 @@ pub struct Guidance {
     flown: Flown,
     /// The identification flight's settings (the daemon's `identify_*` keys).
     pub identify: IdentifySettings,
+    /// A mission's start flies the calibration manoeuvre first ([`super::calibration_manoeuvre`],
+    /// the daemon's `calibrate` keys); `None`: the mission's first decision at once.
+    pub calibrate: Option<CalibrateSettings>,
 }
 
 /// Seconds of vehicle time between arm / mode requests while they have not taken: two
@@ -182,12 +188,18 @@ impl Guidance {
             calibration_fed_s: f64::NEG_INFINITY,
             flown: Flown::Mission,
             identify: IdentifySettings::default(),
+            calibrate: None,
         }
     }
 
     /// Whether this flight flies the identification script.
     pub fn identifying(&self) -> bool {
         matches!(self.flown, Flown::Identification(_))
+    }
+
+    /// Whether this flight flies the calibration manoeuvre now (before its mission).
+    pub fn calibrating(&self) -> bool {
+        matches!(self.flown, Flown::Calibration(_))
     }
 
     /// The air-data calibration's estimate (none before it has taken a report, or while
@@ -198,7 +210,7 @@ impl Guidance {
 
     /// Feed a new wind report to the calibration (when it runs).
     fn feed_calibration(&mut self, tun: &Settings, st: &VehicleState) {
-        if !tun.air_data.calibrates() {
+        if !(tun.air_data.calibrates() || self.calibrating()) {
             return;
         }
         if let (Some(t), Some(yaw), Some(w)) = (st.wind_time_s, st.yaw_rad, st.wind_ne) {
@@ -220,10 +232,20 @@ impl Guidance {
     }
 
     /// What to add to the surge setpoint: the calibrated surge bias where the flight
-    /// controller holds an airspeed ([`Settings::correct_surge`]), else nothing.
+    /// controller holds an airspeed ([`Settings::correct_surge`]) and the headings flown have
+    /// identified it ([`AirDataEstimate::identified`]), else nothing. Not shrunk by its
+    /// uncertainty instead: the posterior mean already is, and an unidentified estimate is
+    /// wrong by more than its stated 1-σ where the wind changes along the track (it reads
+    /// the change as bias; `results/sensitivity/air-data`).
     fn surge_correction(&self, tun: &Settings) -> f64 {
         match self.calibration.estimate() {
-            Some(e) if tun.air_data.calibrates() && tun.correct_surge => e.surge_correction_mps(),
+            Some(e)
+                if tun.air_data.calibrates()
+                    && tun.correct_surge
+                    && e.identified(self.calibration.settings()) =>
+            {
+                e.surge_correction_mps()
+            }
             _ => 0.0,
         }
     }
@@ -348,8 +370,11 @@ impl Guidance {
                 } else {
                     // A new flight: arm and guide once again, judge takeovers afresh.
                     self.stop_streaming();
+                    // A resume flies the mission: the manoeuvre is before the first decision.
                     self.flown = if identify {
                         Flown::Identification(None)
+                    } else if cmd == Command::Start && self.calibrate.is_some() {
+                        Flown::Calibration(None)
                     } else {
                         Flown::Mission
                     };
@@ -630,8 +655,8 @@ impl Guidance {
         // The goal, OUT and obstacle cells are absorbing (spec "Rewards"): entering one ends
         // the flight at once, not at the next decision instant. The heading range is only
         // checked at decisions (the plan judges headings at the end of a period).
-        // The identification script flies through the goal cell as through any other.
-        let goal_flown = self.identifying();
+        // The scripts fly through the goal cell as through any other cell.
+        let goal_flown = self.identifying() || self.calibrating();
         if let Err(e) = xy_cell(p, x, y).or_else(|e| match e {
             NoDecision::InGoal if goal_flown => Ok((0, 0)),
             e => Err(e),
@@ -660,34 +685,56 @@ impl Guidance {
         {
             return out;
         }
-        let script = if let Flown::Identification(script) = &mut self.flown {
-            let seen = ident::Seen {
-                time_s: now,
-                x,
-                y,
-                yaw_rad: yaw,
-                velocity_ne: st.velocity_ned.map_or([0.0; 2], |v| [v[0], v[1]]),
-                wind_ne: wind,
-            };
-            let area = ident::Area {
-                x: [p.grid.x.lo, p.grid.x.hi],
-                y: [p.grid.y.lo, p.grid.y.hi],
-            };
-            let (rate, settings) = (&p.grid.rate, self.identify);
-            let script = script.get_or_insert_with(|| {
-                Box::new(Script::new(rate, &p.vehicle, settings, area, &seen))
-            });
-            let (step, said) = script.step(&seen);
-            out.extend(said.map(Output::Warn));
-            match step {
-                ident::Step::Fly(sp) => Some(sp),
-                ident::Step::End(end) => {
-                    self.hold(HoldReason::Identification(end), &mut out);
-                    return out;
+        let seen = ident::Seen {
+            time_s: now,
+            x,
+            y,
+            yaw_rad: yaw,
+            velocity_ne: st.velocity_ned.map_or([0.0; 2], |v| [v[0], v[1]]),
+            wind_ne: wind,
+        };
+        let area = ident::Area {
+            x: [p.grid.x.lo, p.grid.x.hi],
+            y: [p.grid.y.lo, p.grid.y.hi],
+        };
+        let rate = &p.grid.rate;
+        let script = match &mut self.flown {
+            Flown::Mission => None,
+            Flown::Identification(script) => {
+                let settings = self.identify;
+                let script = script.get_or_insert_with(|| {
+                    Box::new(Script::new(rate, &p.vehicle, settings, area, &seen))
+                });
+                let (step, said) = script.step(&seen);
+                out.extend(said.map(Output::Warn));
+                match step {
+                    ident::Step::Fly(sp) => Some(sp),
+                    ident::Step::End(end) => {
+                        self.hold(HoldReason::Identification(end), &mut out);
+                        return out;
+                    }
                 }
             }
-        } else {
-            None
+            Flown::Calibration(manoeuvre) => {
+                let settings = self.calibrate.unwrap_or_default();
+                let manoeuvre = manoeuvre.get_or_insert_with(|| {
+                    Box::new(Manoeuvre::new(rate, &p.vehicle, settings, area, &seen))
+                });
+                let estimate = self.calibration.estimate();
+                let (step, said) =
+                    manoeuvre.step(&seen, estimate.as_ref(), self.calibration.settings());
+                out.extend(said.map(Output::Warn));
+                match step {
+                    CalStep::Fly(sp) => Some(sp),
+                    CalStep::Mission(end) => {
+                        // The mission's first decision is this tick's.
+                        out.push(Output::Warn(end.to_string()));
+                        self.flown = Flown::Mission;
+                        self.active = None;
+                        None
+                    }
+                }
+            }
         };
         // Position and attitude from different times are not one state: wait for a pair.
         if script.is_none()

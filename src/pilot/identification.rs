@@ -100,12 +100,12 @@ impl IdentifySettings {
 }
 
 /// The largest yaw rate of either sign on the rate axis, deg/s.
-fn top_rate(rate: &Axis) -> f64 {
+pub(crate) fn top_rate(rate: &Axis) -> f64 {
     rate.hi.abs().max(rate.lo.abs())
 }
 
 /// The radius of a turn at `v_x0` and the top rate level, m.
-fn turn_radius_m(vehicle: &Vehicle, rate: &Axis) -> f64 {
+pub(crate) fn turn_radius_m(vehicle: &Vehicle, rate: &Axis) -> f64 {
     vehicle.v_x0 / top_rate(rate).to_radians()
 }
 
@@ -234,6 +234,15 @@ pub struct Area {
     pub y: [f64; 2],
 }
 
+/// What a script flies: its legs in order, in a circle of `radius_m` round its start, named
+/// `name` in what it tells the ground station.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flown {
+    pub name: &'static str,
+    pub legs: Vec<Leg>,
+    pub radius_m: f64,
+}
+
 /// How strongly a turn back steers for the start: deg/s of yaw rate per degree of heading
 /// error (saturating at the top rate level beyond a few degrees, so a turn back is mostly a
 /// held top rate and then a held zero, as the legs are).
@@ -248,7 +257,10 @@ const CUTS_BEFORE_SKIP: u8 = 2;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Script {
     legs: Vec<Leg>,
-    settings: IdentifySettings,
+    /// What the ground station's texts call the script (`identification`, `calibration`).
+    name: &'static str,
+    /// The box: the circle round the start the script keeps to, m.
+    radius_m: f64,
     /// Where it started (the box's centre), m.
     centre: [f64; 2],
     /// Where a turn back steers for: the start, moved inside the grid by two turn diameters
@@ -272,7 +284,7 @@ pub struct Script {
 }
 
 impl Script {
-    /// The script from `seen` (its start, the box's centre).
+    /// The identification script from `seen` (its start, the box's centre).
     pub fn new(
         rate: &Axis,
         vehicle: &Vehicle,
@@ -280,6 +292,17 @@ impl Script {
         area: Area,
         seen: &Seen,
     ) -> Self {
+        let flown = Flown {
+            name: "identification",
+            legs: legs(rate, vehicle, &settings),
+            radius_m: settings.radius_m,
+        };
+        Script::flying(flown, rate, vehicle, area, seen)
+    }
+
+    /// Any script of `flown`'s legs, in its box round `seen`: the same cuts, turns back and
+    /// ends as the identification flight's.
+    pub fn flying(flown: Flown, rate: &Axis, vehicle: &Vehicle, area: Area, seen: &Seen) -> Self {
         let margin_m = 2.0 * turn_radius_m(vehicle, rate);
         let inside = |v: f64, [lo, hi]: [f64; 2]| {
             let q = (2.0 * margin_m).min((hi - lo) / 2.0);
@@ -290,8 +313,9 @@ impl Script {
             }
         };
         Script {
-            legs: legs(rate, vehicle, &settings),
-            settings,
+            legs: flown.legs,
+            name: flown.name,
+            radius_m: flown.radius_m,
             centre: [seen.x, seen.y],
             home: [inside(seen.x, area.x), inside(seen.y, area.y)],
             area,
@@ -313,6 +337,17 @@ impl Script {
         (self.leg, self.returning)
     }
 
+    /// The distance from `(x, y)` to where a turn back steers for (the start, or inside the
+    /// grid from it), m.
+    pub fn distance_home_m(&self, x: f64, y: f64) -> f64 {
+        (x - self.home[0]).hypot(y - self.home[1])
+    }
+
+    /// The setpoint that steers for home as a turn back does (ends a script where it began).
+    pub fn steer_home(&self, seen: &Seen) -> ScriptSetpoint {
+        self.turn_back(seen).0
+    }
+
     fn distance_to_start(&self, x: f64, y: f64) -> f64 {
         (x - self.centre[0]).hypot(y - self.centre[1])
     }
@@ -320,7 +355,7 @@ impl Script {
     /// Whether `(x, y)` is inside the box less `margin` (the circle and the grid).
     fn inside(&self, x: f64, y: f64, margin: f64) -> bool {
         let a = &self.area;
-        self.distance_to_start(x, y) <= self.settings.radius_m - margin
+        self.distance_to_start(x, y) <= self.radius_m - margin
             && x >= a.x[0] + margin
             && x <= a.x[1] - margin
             && y >= a.y[0] + margin
@@ -338,8 +373,8 @@ impl Script {
         if now - self.started_s > 2.0 * planned {
             return (Step::End(IdentEnd::OutOfTime), None);
         }
-        if self.distance_to_start(x, y) > self.settings.radius_m {
-            let radius_m = self.settings.radius_m.round().clamp(0.0, 65535.0) as u16;
+        if self.distance_to_start(x, y) > self.radius_m {
+            let radius_m = self.radius_m.round().clamp(0.0, 65535.0) as u16;
             return (Step::End(IdentEnd::LeftBox { radius_m }), None);
         }
         let mut said = None;
@@ -349,7 +384,7 @@ impl Script {
             if err_deg.abs() <= BACK_HEADING_DEG && self.fits(seen, full) {
                 self.returning = false;
                 self.leg_started_s = now;
-                said = Some(format!("identification: back, leg {} again", self.leg + 1));
+                said = Some(format!("{}: back, leg {} again", self.name, self.leg + 1));
             } else {
                 return (Step::Fly(sp), None);
             }
@@ -378,9 +413,9 @@ impl Script {
                 self.skipped = self.skipped.saturating_add(1);
                 self.leg += 1;
                 self.cuts = 0;
-                format!("identification: leg {n} skipped, turning back")
+                format!("{}: leg {n} skipped, turning back", self.name)
             } else {
-                format!("identification: leg {n} cut, turning back")
+                format!("{}: leg {n} cut, turning back", self.name)
             };
             self.returning = true;
             return (Step::Fly(self.turn_back(seen).0), Some(text));

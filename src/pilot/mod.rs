@@ -1,5 +1,7 @@
 //! PURE: the pilot, the one flight logic that the daemon (over MAVLink) and the in-process
 //! evaluation flight (against the simulator) both run.
+//! - [`calibration_manoeuvre`]: reciprocal legs near the start before a mission's first
+//!   decision, so the air-data calibration knows the bias; back to the start, then the mission.
 //! - [`companion_wind`]: the companion's own wind estimate where the flight controller sends
 //!   none (ground velocity minus the held airspeed surge along the heading), filtered.
 //! - [`decision`]: the onboard decision (paper eqs. 15-19): `df`, the compensated displacement,
@@ -28,6 +30,7 @@
 //! - [`wind_learning`]: the free-stream wind learned from exposed cells, and when to replan.
 
 pub mod air_data;
+pub mod calibration_manoeuvre;
 pub mod companion_wind;
 pub mod decision;
 pub mod ending;

@@ -19,16 +19,16 @@ use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Speed-up of these flights: the script is about ten minutes of vehicle time.
-const SPEEDUP: f64 = 30.0;
+pub(crate) const SPEEDUP: f64 = 30.0;
 /// Where the script starts: start I moved to the middle of the area, (0, 0).
-const OFFSET: &str = "-95,-5";
+pub(crate) const OFFSET: &str = "-95,-5";
 
 /// The paper mission without its hills (its 0.03 slope and its wind stay), and a policy for
 /// it, written once per test process. The script knows nothing of the terrain: over the
 /// paper's hills its turns at 1.4 m/s over the ground ask a climb of a metre a second on hill
 /// A's flank, and a first try there ended in the terrain guard's hold (1.9 m above the
 /// ground, the guard doing its job); an operator flies it over open ground, and so does this.
-fn flat_mission() -> &'static (PathBuf, PathBuf) {
+pub(crate) fn flat_mission() -> &'static (PathBuf, PathBuf) {
     static P: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
     P.get_or_init(|| {
         let text = std::fs::read_to_string(mission_path()).unwrap();
@@ -73,7 +73,7 @@ fn identify_cmd() -> MavMessage {
 }
 
 /// The horizontal positions the station heard from the vehicle from `from` on.
-fn positions(gcs: &Gcs, from: usize) -> Vec<[f64; 2]> {
+pub(crate) fn positions(gcs: &Gcs, from: usize) -> Vec<[f64; 2]> {
     gcs.seen[from..]
         .iter()
         .filter_map(|(_, m)| match m {
@@ -162,7 +162,7 @@ async fn the_identification_flight_runs_to_done_in_its_box_and_identify_reads_th
 
 /// Listen until `secs` of the vehicle's time (its `LOCAL_POSITION_NED` clock) have passed,
 /// at most 60 s of wall time.
-async fn vehicle_seconds(gcs: &mut Gcs, secs: u32) {
+pub(crate) async fn vehicle_seconds(gcs: &mut Gcs, secs: u32) {
     let mut first: Option<u32> = None;
     let passed = gcs
         .until(60.0, |m| match m {

@@ -4,6 +4,7 @@
 mod ardupilot;
 mod bad_radio;
 mod binary;
+mod calibrate;
 mod citizen;
 mod e2e;
 mod fault_proxy;

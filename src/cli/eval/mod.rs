@@ -144,6 +144,12 @@ pub struct EvalArgs {
     /// uncertainty). `--fc-profile leeway` with the wind reported only.
     #[arg(long, default_value = "off")]
     pub air_data: String,
+    /// Each flight first flies the calibration manoeuvre (`leeway fly --calibrate`: squares
+    /// of reciprocal legs near the start until the air-data bias is known, then back to the
+    /// start); its time limit (420 s) is added to --max-time, so the mission has the same.
+    /// Needs --air-data calibrate or weigh.
+    #[arg(long)]
+    pub calibrate: bool,
     /// The leeway-sitl binary (default: beside this one, or $LEEWAY_SITL).
     #[arg(long)]
     pub sitl: Option<PathBuf>,
@@ -246,6 +252,8 @@ pub struct Settings {
     pub terrain_guard: bool,
     /// `--air-data`.
     pub air_data: crate::pilot::wind_weight::AirDataUse,
+    /// `--calibrate`.
+    pub calibrate: bool,
     pub max_time_s: f64,
     pub jobs: usize,
     pub out: PathBuf,
@@ -372,6 +380,12 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "the air-data calibration needs the wind measured against the air: --fc-profile leeway with the wind reported (ardupilot-blimp flies the designated wind, --no-wind-report the companion's filtered estimate)".into(),
         });
     }
+    if args.calibrate && !air_data.calibrates() {
+        return Err(EvalError::Value {
+            name: "calibrate",
+            why: "the manoeuvre feeds the air-data calibration, which --air-data off does not use: give --air-data calibrate or weigh".into(),
+        });
+    }
     if args.no_wind_feed_forward && fc_profile != FcProfile::ArdupilotBlimp {
         return Err(EvalError::Value {
             name: "no-wind-feed-forward",
@@ -469,6 +483,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
         wind_feed_forward: !args.no_wind_feed_forward,
         terrain_guard: !args.no_terrain_guard,
         air_data,
+        calibrate: args.calibrate,
         max_time_s: args.max_time,
         jobs,
         out: args.output.clone(),
@@ -580,6 +595,7 @@ fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         wind_feed_forward: s.wind_feed_forward,
         terrain_guard: s.terrain_guard,
         air_data: s.air_data,
+        calibrate: s.calibrate,
     }
 }
 

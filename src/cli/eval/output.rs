@@ -164,6 +164,14 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
             }
         );
     }
+    if s.calibrate {
+        let _ = writeln!(
+            t,
+            "- before the mission: the calibration manoeuvre (`--calibrate`: squares near the start until the bias 1-σ is below {} m/s, at most {} s, then back to the start; the mission's time limit counts from its end)",
+            crate::pilot::calibration_manoeuvre::DEFAULT_BIAS_SD_MPS,
+            crate::pilot::calibration_manoeuvre::DEFAULT_MAX_S
+        );
+    }
     let _ = writeln!(t, "- truth (actual) wind: `{}`", s.truth);
     let winds: Vec<String> = s.matrix.winds.iter().map(|w| format!("`{w}`")).collect();
     let _ = writeln!(t, "- planning winds: {}", winds.join(", "));

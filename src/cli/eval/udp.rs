@@ -142,6 +142,7 @@ pub fn fly_all(
                     .then_some(s.wind_feed_forward),
                 terrain_guard: Some(s.terrain_guard),
                 air_data: Some(s.air_data.to_string()),
+                calibrate: s.calibrate.then_some(true),
                 ..RawFlyConfig::default()
             },
         };

@@ -118,6 +118,7 @@ impl<'a> ControlLoop<'a> {
         );
         let mut guidance = guidance;
         guidance.identify = config.identification;
+        guidance.calibrate = config.calibrate;
         let tun = Tunables {
             rule: config.rule,
             rate_source: config.rate_source,

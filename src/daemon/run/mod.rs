@@ -67,6 +67,8 @@ pub enum DaemonError {
     Guard(String),
     #[error("identification: {0}")]
     Identify(String),
+    #[error("calibration manoeuvre: {0}")]
+    Calibrate(String),
 }
 
 /// What a finished run reports.
@@ -130,6 +132,10 @@ pub async fn run(
             .identification
             .check(&mission.vehicle, &mission.grid.rate)
             .map_err(DaemonError::Identify)?;
+    }
+    if let Some(c) = &config.calibrate {
+        c.check(&mission.vehicle, &mission.grid.rate)
+            .map_err(DaemonError::Calibrate)?;
     }
     let base = super::resume::base(&config.policy, mission, policy);
     let base_digest = base.mission_digest;
