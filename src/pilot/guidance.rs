@@ -232,20 +232,13 @@ impl Guidance {
     }
 
     /// What to add to the surge setpoint: the calibrated surge bias where the flight
-    /// controller holds an airspeed ([`Settings::correct_surge`]) and the headings flown have
-    /// identified it ([`AirDataEstimate::identified`]), else nothing. Not shrunk by its
-    /// uncertainty instead: the posterior mean already is, and an unidentified estimate is
-    /// wrong by more than its stated 1-σ where the wind changes along the track (it reads
-    /// the change as bias; `results/sensitivity/air-data`).
+    /// controller holds an airspeed ([`Settings::correct_surge`]), else nothing. From any
+    /// estimate, identified or not: corrected only once identified, the realistic preset's
+    /// expected rows lost 10-23 points (`results/sensitivity/air-data`), the posterior mean
+    /// being already shrunk toward no bias where the headings say little.
     fn surge_correction(&self, tun: &Settings) -> f64 {
         match self.calibration.estimate() {
-            Some(e)
-                if tun.air_data.calibrates()
-                    && tun.correct_surge
-                    && e.identified(self.calibration.settings()) =>
-            {
-                e.surge_correction_mps()
-            }
+            Some(e) if tun.air_data.calibrates() && tun.correct_surge => e.surge_correction_mps(),
             _ => 0.0,
         }
     }
