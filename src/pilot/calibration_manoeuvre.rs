@@ -332,7 +332,7 @@ mod tests {
         let mut m = Manoeuvre::new(&rate(), &v, s, area(), &seen(t, x, y, yaw, vel));
         let mut far: f64 = 0.0;
         loop {
-            let (c, sn) = (yaw as f64).sin_cos();
+            let (sn, c) = yaw.sin_cos();
             // The reported wind: w - R(yaw) b.
             let reported = [
                 wind[0] - (c * b[0] - sn * b[1]),

@@ -139,8 +139,13 @@ async fn a_takeover_mid_manoeuvre_stops_it_and_nothing_is_commanded_after() {
         summary.decisions.is_empty(),
         "no mission decision after the takeover"
     );
+    // Nothing of the manoeuvre after the override: no leg, no ending, no mission.
+    let over = texts
+        .iter()
+        .position(|t| t.starts_with("pilot override"))
+        .expect("the override said");
     assert!(
-        !texts.iter().any(|t| t.starts_with("calibrat")),
-        "the manoeuvre did not end of itself: {texts:?}"
+        !texts[over..].iter().any(|t| t.starts_with("calibrat")),
+        "the manoeuvre went on: {texts:?}"
     );
 }
