@@ -3,14 +3,15 @@
 //! start and only then takes the mission's first decision; a pilot's takeover mid-manoeuvre
 //! stops it as it stops a mission (no setpoint, no command after it).
 
-use crate::identify::{flat_mission, positions, vehicle_seconds, OFFSET, SPEEDUP};
+use crate::identify::{
+    flat_mission, flying_through_relay, positions, vehicle_seconds, OFFSET, SPEEDUP,
+};
 use crate::pilot::{daemon_says, is_arm, is_mode_command, is_setpoint, nothing_commanded_since};
 use crate::support::*;
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
 use leeway::pilot::calibration_manoeuvre::DEFAULT_RADIUS_M;
 use leeway::pilot::phase::Phase;
-use std::time::Instant;
 
 /// The daemon's settings for the manoeuvre: the calibration weighs the wind, starts calibrate.
 fn calibrating(mission: &std::path::Path, policy: &std::path::Path) -> RawFlyConfig {
@@ -95,21 +96,12 @@ async fn a_start_calibrates_in_its_box_then_decides_from_the_start() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_takeover_mid_manoeuvre_stops_it_and_nothing_is_commanded_after() {
     let (mission, policy) = flat_mission();
-    let sitl = start_sitl_on(mission, "I", SPEEDUP, &["--start-offset", OFFSET]).await;
-    let relay = Relay::start(sitl.addr).await;
-    let daemon = start_daemon(fly_config(relay.front, calibrating(mission, policy))).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
-    let t0 = Instant::now();
-    assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
-    assert!(
-        gcs.until_text(30.0, "flying").await,
-        "{:?}",
-        gcs.statustexts()
-    );
+    let (sitl, relay, daemon, mut gcs, t0) = flying_through_relay(
+        calibrating(mission, policy),
+        &start_cmd(),
+        MavCmd::MAV_CMD_MISSION_START,
+    )
+    .await;
     // 30 s of vehicle time into the manoeuvre: its first leg and turn.
     vehicle_seconds(&mut gcs, 30).await;
     assert!(relay.daemon_sent(t0, None, is_setpoint) > 0);

@@ -160,6 +160,38 @@ async fn the_identification_flight_runs_to_done_in_its_box_and_identify_reads_th
     }
 }
 
+/// The SITL on [`flat_mission`] behind a [`Relay`], the daemon (with `extra`) and a station,
+/// flying after the station's `cmd` (`id`): for the takeover tests. Returns when the
+/// command was sent.
+pub(crate) async fn flying_through_relay(
+    extra: RawFlyConfig,
+    cmd: &MavMessage,
+    id: MavCmd,
+) -> (Sitl, Relay, Daemon, Gcs, Instant) {
+    let (mission, policy) = flat_mission();
+    let sitl = start_sitl_on(mission, "I", SPEEDUP, &["--start-offset", OFFSET]).await;
+    let relay = Relay::start(sitl.addr).await;
+    let raw = RawFlyConfig {
+        mission: Some(mission.clone()),
+        policy: Some(policy.clone()),
+        ..extra
+    };
+    let daemon = start_daemon(fly_config(relay.front, raw)).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert!(
+        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+            .await
+    );
+    let t0 = Instant::now();
+    assert!(command(&mut gcs, cmd, id).await);
+    assert!(
+        gcs.until_text(30.0, "flying").await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    (sitl, relay, daemon, gcs, t0)
+}
+
 /// Listen until `secs` of the vehicle's time (its `LOCAL_POSITION_NED` clock) have passed,
 /// at most 60 s of wall time.
 pub(crate) async fn vehicle_seconds(gcs: &mut Gcs, secs: u32) {
@@ -178,27 +210,12 @@ pub(crate) async fn vehicle_seconds(gcs: &mut Gcs, secs: u32) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
-    let (mission, policy) = flat_mission();
-    let sitl = start_sitl_on(mission, "I", SPEEDUP, &["--start-offset", OFFSET]).await;
-    let relay = Relay::start(sitl.addr).await;
-    let raw = RawFlyConfig {
-        mission: Some(mission.clone()),
-        policy: Some(policy.clone()),
-        ..Default::default()
-    };
-    let daemon = start_daemon(fly_config(relay.front, raw)).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
-    let t0 = Instant::now();
-    assert!(command(&mut gcs, &identify_cmd(), MavCmd::MAV_CMD_USER_1).await);
-    assert!(
-        gcs.until_text(30.0, "flying").await,
-        "{:?}",
-        gcs.statustexts()
-    );
+    let (sitl, relay, daemon, mut gcs, t0) = flying_through_relay(
+        RawFlyConfig::default(),
+        &identify_cmd(),
+        MavCmd::MAV_CMD_USER_1,
+    )
+    .await;
     // 60 s of vehicle time into the script (its yaw steps).
     vehicle_seconds(&mut gcs, 60).await;
     assert!(relay.daemon_sent(t0, None, is_setpoint) > 0);
