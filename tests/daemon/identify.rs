@@ -19,16 +19,16 @@ use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Speed-up of these flights: the script is about ten minutes of vehicle time.
-const SPEEDUP: f64 = 30.0;
+pub(crate) const SPEEDUP: f64 = 30.0;
 /// Where the script starts: start I moved to the middle of the area, (0, 0).
-const OFFSET: &str = "-95,-5";
+pub(crate) const OFFSET: &str = "-95,-5";
 
 /// The paper mission without its hills (its 0.03 slope and its wind stay), and a policy for
 /// it, written once per test process. The script knows nothing of the terrain: over the
 /// paper's hills its turns at 1.4 m/s over the ground ask a climb of a metre a second on hill
 /// A's flank, and a first try there ended in the terrain guard's hold (1.9 m above the
 /// ground, the guard doing its job); an operator flies it over open ground, and so does this.
-fn flat_mission() -> &'static (PathBuf, PathBuf) {
+pub(crate) fn flat_mission() -> &'static (PathBuf, PathBuf) {
     static P: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
     P.get_or_init(|| {
         let text = std::fs::read_to_string(mission_path()).unwrap();
@@ -73,7 +73,7 @@ fn identify_cmd() -> MavMessage {
 }
 
 /// The horizontal positions the station heard from the vehicle from `from` on.
-fn positions(gcs: &Gcs, from: usize) -> Vec<[f64; 2]> {
+pub(crate) fn positions(gcs: &Gcs, from: usize) -> Vec<[f64; 2]> {
     gcs.seen[from..]
         .iter()
         .filter_map(|(_, m)| match m {
@@ -161,9 +161,41 @@ async fn the_identification_flight_runs_to_done_in_its_box_and_identify_reads_th
     }
 }
 
+/// The SITL on [`flat_mission`] behind a [`Relay`], the daemon (with `extra`) and a station,
+/// flying after the station's `cmd` (`id`): for the takeover tests. Returns when the
+/// command was sent.
+pub(crate) async fn flying_through_relay(
+    extra: RawFlyConfig,
+    cmd: &MavMessage,
+    id: MavCmd,
+) -> (Sitl, Relay, Daemon, Gcs, Instant) {
+    let (mission, policy) = flat_mission();
+    let sitl = start_sitl_on(mission, "I", SPEEDUP, &["--start-offset", OFFSET]).await;
+    let relay = Relay::start(sitl.addr).await;
+    let raw = RawFlyConfig {
+        mission: Some(mission.clone()),
+        policy: Some(policy.clone()),
+        ..extra
+    };
+    let daemon = start_daemon(fly_config(relay.front, raw)).await;
+    let mut gcs = Gcs::open(daemon.gcs_addr).await;
+    assert!(
+        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+            .await
+    );
+    let t0 = Instant::now();
+    assert!(command(&mut gcs, cmd, id).await);
+    assert!(
+        gcs.until_text(30.0, "flying").await,
+        "{:?}",
+        gcs.statustexts()
+    );
+    (sitl, relay, daemon, gcs, t0)
+}
+
 /// Listen until `secs` of the vehicle's time (its `LOCAL_POSITION_NED` clock) have passed,
 /// at most 60 s of wall time.
-async fn vehicle_seconds(gcs: &mut Gcs, secs: u32) {
+pub(crate) async fn vehicle_seconds(gcs: &mut Gcs, secs: u32) {
     let mut first: Option<u32> = None;
     let passed = gcs
         .until(60.0, |m| match m {
@@ -179,27 +211,12 @@ async fn vehicle_seconds(gcs: &mut Gcs, secs: u32) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
-    let (mission, policy) = flat_mission();
-    let sitl = start_sitl_on(mission, "I", SPEEDUP, &["--start-offset", OFFSET]).await;
-    let relay = Relay::start(sitl.addr).await;
-    let raw = RawFlyConfig {
-        mission: Some(mission.clone()),
-        policy: Some(policy.clone()),
-        ..Default::default()
-    };
-    let daemon = start_daemon(fly_config(relay.front, raw)).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
-    let t0 = Instant::now();
-    assert!(command(&mut gcs, &identify_cmd(), MavCmd::MAV_CMD_USER_1).await);
-    assert!(
-        gcs.until_text(30.0, "flying").await,
-        "{:?}",
-        gcs.statustexts()
-    );
+    let (sitl, relay, daemon, mut gcs, t0) = flying_through_relay(
+        RawFlyConfig::default(),
+        &identify_cmd(),
+        MavCmd::MAV_CMD_USER_1,
+    )
+    .await;
     // 60 s of vehicle time into the script (its yaw steps).
     vehicle_seconds(&mut gcs, 60).await;
     assert!(relay.daemon_sent(t0, None, is_setpoint) > 0);

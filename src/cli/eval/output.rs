@@ -143,6 +143,38 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
             RateSource::Measured => "the yaw rate measured at the decision",
         }
     );
+    pilot_lines(s, &mut t);
+    let _ = writeln!(t, "- truth (actual) wind: `{}`", s.truth);
+    let winds: Vec<String> = s.matrix.winds.iter().map(|w| format!("`{w}`")).collect();
+    let _ = writeln!(t, "- planning winds: {}", winds.join(", "));
+    let _ = writeln!(t, "- {}", seeds_line(s));
+    let _ = writeln!(t, "{}", vehicle_lines(s));
+    let _ = writeln!(
+        t,
+        "- a flight ends on entering the goal cell, a crash, leaving the area, a terrain hold (the clearance guard stopped it above the ground, docs/terrain-safety.md), or after {} s of simulated time",
+        s.max_time_s
+    );
+    t.push('\n');
+    if s.matrix.variants.len() > 1 {
+        let labels: Vec<String> = s.matrix.variants.iter().map(|v| v.label.clone()).collect();
+        t.push_str("## Reached (crashes) per vehicle variant\n\n");
+        t.push_str(&table::sensitivity_markdown(&r.rows, &labels));
+        t.push_str("\n## Every row\n\n");
+    }
+    t.push_str(&table::markdown(&r.rows));
+    t.push_str(
+        "\nreached: entered the goal cell. closest: closest horizontal distance to the destination. \
+time: to the goal, or to the closest approach when not reached. time to goal: over the flights \
+that reached it. min AGL: lowest height of the centre of buoyancy above the ground (with seeds, \
+the lowest of all in brackets). flown: horizontal distance over ground. With seeds, numbers are \
+mean ± sample standard deviation over the seeds.\n",
+    );
+    t
+}
+
+/// The table's lines on how the pilot flew, where it differs from the paper's: the stick
+/// interface, the terrain guard, the wind it flew on, the air data and its manoeuvre.
+fn pilot_lines(s: &Settings, t: &mut String) {
     if s.fc_profile == FcProfile::ArdupilotBlimp {
         let _ = writeln!(
             t,
@@ -178,32 +210,14 @@ fn table_md(s: &Settings, r: &EvalReport, command_line: &str) -> String {
             }
         );
     }
-    let _ = writeln!(t, "- truth (actual) wind: `{}`", s.truth);
-    let winds: Vec<String> = s.matrix.winds.iter().map(|w| format!("`{w}`")).collect();
-    let _ = writeln!(t, "- planning winds: {}", winds.join(", "));
-    let _ = writeln!(t, "- {}", seeds_line(s));
-    let _ = writeln!(t, "{}", vehicle_lines(s));
-    let _ = writeln!(
-        t,
-        "- a flight ends on entering the goal cell, a crash, leaving the area, a terrain hold (the clearance guard stopped it above the ground, docs/terrain-safety.md), or after {} s of simulated time",
-        s.max_time_s
-    );
-    t.push('\n');
-    if s.matrix.variants.len() > 1 {
-        let labels: Vec<String> = s.matrix.variants.iter().map(|v| v.label.clone()).collect();
-        t.push_str("## Reached (crashes) per vehicle variant\n\n");
-        t.push_str(&table::sensitivity_markdown(&r.rows, &labels));
-        t.push_str("\n## Every row\n\n");
+    if s.calibrate {
+        let _ = writeln!(
+            t,
+            "- before the mission: the calibration manoeuvre (`--calibrate`: squares near the start until the bias 1-σ is below {} m/s, at most {} s, then back to the start; the mission's time limit counts from its end)",
+            crate::pilot::calibration_manoeuvre::DEFAULT_BIAS_SD_MPS,
+            crate::pilot::calibration_manoeuvre::DEFAULT_MAX_S
+        );
     }
-    t.push_str(&table::markdown(&r.rows));
-    t.push_str(
-        "\nreached: entered the goal cell. closest: closest horizontal distance to the destination. \
-time: to the goal, or to the closest approach when not reached. time to goal: over the flights \
-that reached it. min AGL: lowest height of the centre of buoyancy above the ground (with seeds, \
-the lowest of all in brackets). flown: horizontal distance over ground. With seeds, numbers are \
-mean ± sample standard deviation over the seeds.\n",
-    );
-    t
 }
 
 /// One line per flight.
