@@ -34,9 +34,10 @@ step "interop with ArduPilot's Blimp SITL (tests/interop_ardupilot.rs: ~20-25 s;
 cargo test --locked --test interop_ardupilot -- --nocapture
 
 step "leeway-gcs (pytest tests/gcs, against target/debug/leeway and leeway-sitl)"
-# The test profile: the binaries `cargo test` just built (a dev build would compile the
-# workspace crates again, unoptimised).
-cargo build --workspace --locked --bins --profile test
+# A dev build: `cargo test`'s binaries were built with the dev-dependencies' features, so
+# neither profile reuses them; the unoptimised build of the two workspace crates is the
+# quicker (about 30 s here, against 2 min for the test profile's).
+cargo build --workspace --locked --bins
 "$LEEWAY_PYTHON" -m pytest -q -p no:cacheprovider tests/gcs
 
 step "leeway-eval-ray on a local two-worker Ray cluster, one worker killed (pytest tests/campaign, ~30-60 s)"
