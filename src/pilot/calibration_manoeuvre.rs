@@ -257,17 +257,7 @@ impl Manoeuvre {
 mod tests {
     use super::*;
     use crate::pilot::air_data::AirDataCalibration;
-
-    fn rate() -> Axis {
-        Axis::new(-3.0, 3.0, 7)
-    }
-
-    fn area() -> Area {
-        Area {
-            x: [-100.0, 100.0],
-            y: [-100.0, 100.0],
-        }
-    }
+    use crate::pilot::identification::tests::{area, rate};
 
     #[test]
     fn the_legs_are_squares_of_the_period_and_quarter_turns_filling_the_time() {

@@ -456,14 +456,16 @@ impl Script {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn rate() -> Axis {
+    /// The paper's rate axis, ±3 deg/s in 7 levels (also the calibration manoeuvre's tests').
+    pub(crate) fn rate() -> Axis {
         Axis::new(-3.0, 3.0, 7)
     }
 
-    fn area() -> Area {
+    /// A 200 m square round the origin (also the calibration manoeuvre's tests').
+    pub(crate) fn area() -> Area {
         Area {
             x: [-100.0, 100.0],
             y: [-100.0, 100.0],
