@@ -18,6 +18,9 @@ use std::sync::Mutex;
 use std::time::Instant;
 use tokio::net::UdpSocket;
 
+/// Room for the largest UDP payload (65 507 bytes over IPv4, 65 527 over IPv6).
+const MAX_DATAGRAM: usize = 65_536;
+
 /// One datagram's worth of accepted frames.
 #[derive(Debug, Clone)]
 pub struct Datagram {
@@ -119,9 +122,12 @@ impl UdpLink {
     /// Cancel-safe up to the one-off hello to a new peer (a datagram is either returned or not
     /// taken).
     pub async fn recv(&self) -> Result<Datagram, LinkError> {
-        let mut buf = vec![0u8; 65_536];
+        // Read into spare capacity, not a zeroed buffer: a lockstep flight receives a few
+        // datagrams every simulated period, and zeroing 64 KiB each time was measurable.
+        let mut buf: Vec<u8> = Vec::with_capacity(MAX_DATAGRAM);
         loop {
-            let (n, from) = match self.socket.recv_from(&mut buf).await {
+            buf.clear();
+            let (n, from) = match self.socket.recv_buf_from(&mut buf).await {
                 Ok(x) => x,
                 Err(e)
                     if matches!(
