@@ -113,7 +113,8 @@ impl Worker {
         pose.x += j.offset_m[0];
         pose.y += j.offset_m[1];
         let mut cfg = SimConfig::new((*m).clone(), pose);
-        cfg.params = vehicle_params(&j.vehicle, &j.vary)?;
+        let (vary, oracle_air_data_bias) = oracle_of(&j.vary, j.air_data)?;
+        cfg.params = vehicle_params(&j.vehicle, &vary)?;
         cfg.wind = j.truth.parse().map_err(|e| JobError::field("truth", e))?;
         cfg.turbulence = j.turbulence;
         cfg.seed = j.seed;
@@ -131,6 +132,7 @@ impl Worker {
             wind_report: j.wind_report,
             air_data: j.air_data,
             calibrate,
+            oracle_air_data_bias,
             guard: leeway::pilot::settings::GuardSettings {
                 enabled: j.terrain_guard,
                 ..Default::default()
@@ -274,6 +276,44 @@ pub fn replan_wind(
 /// applied in order; errors name the field. The pseudo-key `vehicle=NAME` in `vary` starts
 /// again from another preset or file (so one sensitivity study can fly the realistic preset as
 /// a whole beside the default vehicle's one-factor variants).
+/// The `--vary` key of a study's oracle, not a vehicle parameter: `oracle.air_data_bias=known`
+/// hands the simulator's drawn air-data bias to the calibration as known
+/// ([`FlightConfig::oracle_air_data_bias`]). Only this in-process worker reads it; the daemon
+/// has no such setting.
+pub const ORACLE_AIR_DATA_BIAS: &str = "oracle.air_data_bias";
+
+/// `vary` without the oracle's key, and whether it asked for the known bias. The oracle
+/// tells the calibration, so it needs `air_data` calibrate or weigh.
+fn oracle_of(
+    vary: &[String],
+    air_data: leeway::pilot::wind_weight::AirDataUse,
+) -> Result<(Vec<String>, bool), JobError> {
+    let mut rest = Vec::new();
+    let mut known = false;
+    for v in vary {
+        let (k, value) = job::split_override(v).map_err(|e| JobError::field("vary", e))?;
+        if k != ORACLE_AIR_DATA_BIAS {
+            rest.push(v.clone());
+        } else if value == "known" {
+            known = true;
+        } else {
+            return Err(JobError::field(
+                "vary",
+                format!("{ORACLE_AIR_DATA_BIAS}={value}: expected \"known\""),
+            ));
+        }
+    }
+    if known && !air_data.calibrates() {
+        return Err(JobError::field(
+            "vary",
+            format!(
+                "{ORACLE_AIR_DATA_BIAS} tells the calibration: air_data must be calibrate or weigh"
+            ),
+        ));
+    }
+    Ok((rest, known))
+}
+
 pub fn vehicle_params(vehicle: &str, vary: &[String]) -> Result<Params, JobError> {
     let mut base = Params::vehicle(vehicle).map_err(|e| JobError::field("vehicle", e))?;
     let mut overrides = Vec::new();

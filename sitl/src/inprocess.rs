@@ -13,7 +13,7 @@ use leeway::fc::companion::Companion;
 use leeway::link::telemetry::VehicleState;
 use leeway::mdp::Problem;
 use leeway::mission::Mission;
-use leeway::pilot::air_data::AirDataEstimate;
+use leeway::pilot::air_data::{AirDataEstimate, BiasPrior};
 use leeway::pilot::calibration_manoeuvre::CalibrateSettings;
 use leeway::pilot::decision::Rule;
 pub use leeway::pilot::ending::Ending;
@@ -55,7 +55,16 @@ pub struct FlightConfig {
     /// A start flies the calibration manoeuvre before the mission (the daemon's
     /// `calibrate`); `None`: the mission at once.
     pub calibrate: Option<CalibrateSettings>,
+    /// STUDY ONLY (an oracle; `leeway eval --vary 'oracle.air_data_bias=known'`, never
+    /// `leeway fly`): the calibration starts from the bias this simulator drew, known to
+    /// [`ORACLE_BIAS_SD_MPS`]: what any calibration could win at best. The correlated noise
+    /// is left. Needs `air_data` calibrate or weigh (the calibration is what is told).
+    pub oracle_air_data_bias: bool,
 }
+
+/// The 1-σ the oracle states for the bias it hands over, m/s: known, up to a margin that keeps
+/// the filter's covariance well conditioned.
+pub const ORACLE_BIAS_SD_MPS: f64 = 1e-4;
 
 impl Default for FlightConfig {
     fn default() -> Self {
@@ -68,6 +77,7 @@ impl Default for FlightConfig {
             guard: GuardSettings::default(),
             air_data: AirDataUse::Off,
             calibrate: None,
+            oracle_air_data_bias: false,
         }
     }
 }
@@ -329,6 +339,14 @@ fn fly_plans(
     };
     let mut guidance = Guidance::new(true, MODES);
     guidance.calibrate = cfg.calibrate;
+    if cfg.oracle_air_data_bias {
+        let known = BiasPrior {
+            bias: sim.air_data_bias(),
+            sd_mps: [ORACLE_BIAS_SD_MPS; 2],
+        };
+        // Cannot be refused: the drawn bias is a normal draw times a checked σ, finite.
+        let _ = guidance.set_air_data_prior(known);
+    }
     guidance.watchdog(true);
     let mut calibrated_s = None;
     // No wind report: the daemon's estimate, fed exactly as the daemon feeds it.

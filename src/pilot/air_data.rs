@@ -109,6 +109,32 @@ impl AirDataEstimate {
     }
 }
 
+/// What is known of the bias before the flight's first report: its mean and 1-σ per axis
+/// (surge, sway), m/s. The filter's own prior is no bias at [`CalibrationSettings::bias_prior_sd_mps`];
+/// a previous flight's final estimate of the same sensor, or a study's oracle (the SITL's drawn
+/// bias at σ≈0), narrows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BiasPrior {
+    pub bias: [f64; 2],
+    pub sd_mps: [f64; 2],
+}
+
+impl BiasPrior {
+    /// Why the prior cannot be used: a value not finite, or a 1-σ not positive.
+    pub fn check(&self) -> Result<(), String> {
+        if !self.bias.iter().all(|b| b.is_finite()) {
+            return Err(format!("bias {:?}: expected finite m/s", self.bias));
+        }
+        if !self.sd_mps.iter().all(|s| s.is_finite() && *s > 0.0) {
+            return Err(format!(
+                "bias 1-sigma {:?}: expected positive finite m/s",
+                self.sd_mps
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Body (x forward, y right) to north-east at heading `yaw` (rad).
 fn body_to_ne(yaw: f64) -> Matrix2<f64> {
     let (s, c) = yaw.sin_cos();
@@ -123,6 +149,8 @@ pub struct AirDataCalibration {
     p: M6,
     last_s: Option<f64>,
     samples: u32,
+    /// The bias prior it started from (kept for a restart: the sensor is the same).
+    prior: Option<BiasPrior>,
 }
 
 impl AirDataCalibration {
@@ -142,7 +170,32 @@ impl AirDataCalibration {
             p,
             last_s: None,
             samples: 0,
+            prior: None,
         }
+    }
+
+    /// As [`AirDataCalibration::new`], the bias starting from `prior` instead of none at the
+    /// settings' prior (`Err`: [`BiasPrior::check`]). Reports taken are none: the estimate
+    /// appears with the first.
+    pub fn with_bias_prior(
+        settings: CalibrationSettings,
+        prior: BiasPrior,
+    ) -> Result<Self, String> {
+        prior.check()?;
+        Ok(AirDataCalibration::primed(settings, Some(prior)))
+    }
+
+    /// A fresh filter from `prior` (checked by the caller) or none.
+    fn primed(settings: CalibrationSettings, prior: Option<BiasPrior>) -> Self {
+        let mut c = AirDataCalibration::new(settings);
+        if let Some(prior) = prior {
+            for i in 0..2 {
+                c.x[2 + i] = prior.bias[i];
+                c.p[(2 + i, 2 + i)] = prior.sd_mps[i].powi(2);
+            }
+            c.prior = Some(prior);
+        }
+        c
     }
 
     pub fn settings(&self) -> &CalibrationSettings {
@@ -172,7 +225,7 @@ impl AirDataCalibration {
             return false;
         }
         match self.last_s {
-            Some(t0) if t < t0 => *self = AirDataCalibration::new(self.settings),
+            Some(t0) if t < t0 => *self = AirDataCalibration::primed(self.settings, self.prior),
             Some(t0) if t == t0 => return false,
             Some(t0) => self.predict(t - t0),
             None => {}
@@ -355,5 +408,50 @@ mod tests {
         // A clock that goes back (a restart) starts afresh.
         assert!(c.observe(0.5, 0.0, [0.1, 0.0]));
         assert_eq!(c.estimate().unwrap().samples, 1);
+    }
+
+    #[test]
+    fn a_known_bias_prior_separates_the_wind_on_one_heading() {
+        // The one heading that cannot identify the bias (above): with the bias known at
+        // σ≈0 the wind comes out whole, and the bias stays where the prior put it.
+        let known = BiasPrior {
+            bias: [0.1, -0.08],
+            sd_mps: [1e-4; 2],
+        };
+        let mut c =
+            AirDataCalibration::with_bias_prior(CalibrationSettings::default(), known).unwrap();
+        assert!(c.estimate().is_none(), "no report taken yet");
+        fly(
+            &mut c,
+            &mut Noise::new(7),
+            0.0,
+            120.0,
+            |_| 0.7,
+            [0.4, -0.2],
+            [0.1, -0.08],
+            0.05,
+        );
+        let e = c.estimate().unwrap();
+        let s = CalibrationSettings::default();
+        assert!(e.identified(&s), "{e:?}");
+        assert!((e.bias[0] - 0.1).abs() < 1e-3 && (e.bias[1] + 0.08).abs() < 1e-3);
+        assert!((e.wind_ne[0] - 0.4).abs() < 0.1 && (e.wind_ne[1] + 0.2).abs() < 0.1);
+        assert!(e.wind_sd_mps < 0.1, "{e:?}");
+        // A restart (the clock going back) keeps the prior: the sensor is the same.
+        assert!(c.observe(1.0, 0.7, [0.4, -0.2]));
+        let r = c.estimate().unwrap();
+        assert_eq!(r.samples, 1);
+        assert!(r.identified(&s) && (r.bias[0] - 0.1).abs() < 1e-3, "{r:?}");
+    }
+
+    #[test]
+    fn a_bias_prior_that_is_not_a_number_or_not_uncertain_is_refused() {
+        let s = CalibrationSettings::default();
+        let bad = |bias: [f64; 2], sd_mps: [f64; 2]| {
+            AirDataCalibration::with_bias_prior(s, BiasPrior { bias, sd_mps }).unwrap_err()
+        };
+        assert!(bad([f64::NAN, 0.0], [0.1; 2]).contains("bias"));
+        assert!(bad([0.0; 2], [0.0, 0.1]).contains("1-sigma"));
+        assert!(bad([0.0; 2], [0.1, f64::INFINITY]).contains("1-sigma"));
     }
 }

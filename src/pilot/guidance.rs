@@ -20,7 +20,7 @@
 //! mode is the pilot's). From `Hold`, `Failsafe`, `Refused` and `PilotOverride` only a ground
 //! station's start or resume flies again (with fresh telemetry), and that engages afresh.
 
-use super::air_data::{AirDataCalibration, AirDataEstimate, CalibrationSettings};
+use super::air_data::{AirDataCalibration, AirDataEstimate, BiasPrior, CalibrationSettings};
 use super::calibration_manoeuvre::{CalStep, CalibrateSettings, Manoeuvre};
 use super::decision::{decide, xy_cell, Decision, Measured, NoDecision};
 use super::hold_watch::{HoldWatch, WatchLimits};
@@ -206,6 +206,14 @@ impl Guidance {
     /// it does not run).
     pub fn air_data(&self) -> Option<AirDataEstimate> {
         self.calibration.estimate()
+    }
+
+    /// Start the air-data calibration from `prior` (a previous flight's estimate of this
+    /// sensor, a study's oracle) instead of from no bias; before the flight's first report.
+    pub fn set_air_data_prior(&mut self, prior: BiasPrior) -> Result<(), String> {
+        let settings = *self.calibration.settings();
+        self.calibration = AirDataCalibration::with_bias_prior(settings, prior)?;
+        Ok(())
     }
 
     /// Feed a new wind report to the calibration (when it runs).
