@@ -90,7 +90,7 @@ fn main() -> anyhow::Result<()> {
         .start("I")
         .ok_or_else(|| anyhow::anyhow!("the mission has no start I"))?;
     let mut cfg = SimConfig::new(m.clone(), StartPose::from(start));
-    cfg.params = base.clone();
+    cfg.params = base;
     let authority = Simulator::new(cfg)?.surge_authority();
     println!(
         "`{vehicle}`: the thrusters hold {:.2} m/s of airspeed forward against the axial drag \
