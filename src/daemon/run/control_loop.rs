@@ -6,10 +6,10 @@
 //! Ground-station requests are in `requests.rs`. Nothing here waits: every message goes to a
 //! bounded send queue ([`Sender`]).
 
+use super::outcome::{DaemonError, Summary};
 use super::queues::{Out, Sender};
 use super::receivers::{Event, Latest, Telemetry};
 use super::texts::{frame_change_text, next_text_id, statustexts, verdict_kind};
-use super::{DaemonError, Summary};
 use crate::daemon::config::FlyConfig;
 use crate::daemon::gcs;
 use crate::daemon::learning::Learning;

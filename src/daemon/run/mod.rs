@@ -17,6 +17,7 @@
 //! tlog has stopped (a full disk: the flight goes on).
 
 mod control_loop;
+mod outcome;
 mod queues;
 mod receivers;
 mod requests;
@@ -29,13 +30,12 @@ use super::learning::Learning;
 use super::replanning::Replanning;
 use super::sd_notify::Notifier;
 use crate::link::dialect::*;
-use crate::link::{Link, LinkStats};
+use crate::link::Link;
 use crate::mission::Mission;
 use crate::pilot::frames::Geodetic;
-use crate::pilot::guidance::DecisionRecord;
-use crate::pilot::phase::Phase;
-use crate::policy::{FitError, Policy};
+use crate::policy::Policy;
 use control_loop::ControlLoop;
+pub use outcome::{DaemonError, Summary};
 pub use queues::Dropped;
 use receivers::Counters;
 use std::future::Future;
@@ -47,67 +47,6 @@ use texts::statustexts;
 /// On the way out, how long the queued own messages (the shutdown hold among them) may take
 /// to reach the wire.
 const DRAIN: Duration = Duration::from_millis(500);
-
-/// Why the daemon stopped with an error.
-#[derive(Debug, thiserror::Error)]
-pub enum DaemonError {
-    #[error("the policy does not fit the mission: {0}")]
-    Problem(#[from] FitError),
-    #[error("flight-controller link: {0}")]
-    FcLink(crate::link::LinkError),
-    #[error("ground-station link: {0}")]
-    GcsLink(crate::link::LinkError),
-    #[error(transparent)]
-    Profile(#[from] ProfileError),
-    #[error("cannot start the replan worker: {0}")]
-    Worker(std::io::Error),
-    #[error("set_origin: {0}")]
-    Origin(String),
-    #[error("terrain guard: {0}")]
-    Guard(String),
-    #[error("identification: {0}")]
-    Identify(String),
-    #[error("calibration manoeuvre: {0}")]
-    Calibrate(String),
-}
-
-/// What a finished run reports.
-#[derive(Debug, Clone)]
-pub struct Summary {
-    pub phase: Phase,
-    /// The decisions, in order; the first 2¹⁷.
-    pub decisions: Vec<DecisionRecord>,
-    pub setpoints_sent: u64,
-    /// Messages dropped because a queue was full, by kind.
-    pub dropped: Dropped,
-    pub fc_stats: LinkStats,
-    pub gcs_stats: LinkStats,
-    /// Wall time from the telemetry message that triggered each setpoint to its hand-off to
-    /// the send queue, µs (telemetry in → setpoint out); the first 2¹⁷ setpoints.
-    pub setpoint_latency_us: Vec<f64>,
-    /// Vehicle-time stamps (`time_boot_ms`) of the setpoints sent, in order; the first 2¹⁷.
-    pub setpoint_stamps_ms: Vec<u32>,
-    /// `LOCAL_POSITION_NED`s superseded by the next one before the control loop took them
-    /// up: it answers the newest state only, so each is a telemetry period without a fresh
-    /// setpoint (the daemon's thread was not scheduled in time, see `examples/fly_measure.rs`).
-    pub telemetry_superseded: u64,
-}
-
-impl Default for Summary {
-    fn default() -> Self {
-        Summary {
-            phase: Phase::Idle,
-            decisions: Vec::new(),
-            setpoints_sent: 0,
-            dropped: Dropped::default(),
-            fc_stats: LinkStats::default(),
-            gcs_stats: LinkStats::default(),
-            setpoint_latency_us: Vec::new(),
-            setpoint_stamps_ms: Vec::new(),
-            telemetry_superseded: 0,
-        }
-    }
-}
 
 /// Fly `mission` with `policy` over the two links until `shutdown` resolves.
 ///
@@ -121,22 +60,7 @@ pub async fn run(
     gcs_link: Arc<Link>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<Summary, DaemonError> {
-    // The plan flown (swapped whole by a replan in flight, see `replanning`); checked here.
-    policy.problem(mission)?;
-    config
-        .guard
-        .check_cruise(mission.vehicle.cruise_agl)
-        .map_err(DaemonError::Guard)?;
-    if config.identify {
-        config
-            .identification
-            .check(&mission.vehicle, &mission.grid.rate)
-            .map_err(DaemonError::Identify)?;
-    }
-    if let Some(c) = &config.calibrate {
-        c.check(&mission.vehicle, &mission.grid.rate)
-            .map_err(DaemonError::Calibrate)?;
-    }
+    check_settings(mission, policy, config)?;
     let base = super::resume::base(&config.policy, mission, policy);
     let base_digest = base.mission_digest;
     let save = Some((config.policy.clone(), base));
@@ -144,37 +68,11 @@ pub async fn run(
         Replanning::new(mission.clone(), policy.clone(), save).map_err(DaemonError::Worker)?;
     let learning = Learning::new(mission, policy, true);
     let set_to = origin_to_set(mission, config)?;
-    // What the last daemon left: one that died engaged makes this one wait for a start.
-    let held_off = config.state_file.as_deref().and_then(|p| {
-        let found = flight_state::read(p);
-        if let Err(e) = &found {
-            tracing::error!("{e}");
-        }
-        flight_state::hold_off(&found)
-    });
-    // systemd: the links are open; the keep-alives go from here on (the profile's checks
-    // read the FC's parameters and may wait for it as long as it takes to power up).
-    let mut notifier = Notifier::from_env();
-    notifier.notify("READY=1");
-    if notifier
-        .watchdog_every
-        .is_some_and(|d| d < Duration::from_secs(1))
-    {
-        tracing::warn!(
-            "WatchdogSec is under 2 s: the keep-alive goes once a second, set WatchdogSec=10s"
-        );
-    }
+    let held_off = last_flight_hold_off(config);
+    let mut notifier = ready_notifier();
     tokio::pin!(shutdown);
     let prepare = prepare_profile(mission, policy, config, &fc_link, &gcs_link);
-    tokio::pin!(prepare);
-    let mut ping = tokio::time::interval(Duration::from_secs(1));
-    let wire = loop {
-        tokio::select! {
-            w = &mut prepare => break w?,
-            _ = &mut shutdown => return Err(DaemonError::Profile(ProfileError::Stopped)),
-            _ = ping.tick() => notifier.alive(),
-        }
-    };
+    let wire = while_alive(prepare, &mut notifier, &mut shutdown).await?;
     let counters = Counters {
         dropped: Arc::new(queues::Drops::default()),
         taken: Arc::new(AtomicU64::new(0)),
@@ -215,6 +113,109 @@ pub async fn run(
             &record,
         ));
     }
+    let (result, stopping) = serve(&mut cl, &mut inbox, &mut notifier, &fc_link, shutdown).await;
+    inbox.fc.abort();
+    inbox.gcs.abort();
+    if stopping {
+        notifier.notify("STOPPING=1");
+        cl.on_shutdown();
+        cl.mark_stopped();
+    }
+    // Whatever we queued last (the hold, the final status) reaches the wire before we return.
+    tokio::join!(cl.to_fc.drain(DRAIN), cl.to_gcs.drain(DRAIN));
+    let mut summary = std::mem::take(&mut cl.summary);
+    summary.phase = cl.guidance.phase();
+    summary.dropped = counters.dropped.snapshot();
+    summary.telemetry_superseded = counters.superseded.load(Ordering::Relaxed);
+    summary.fc_stats = fc_link.stats();
+    summary.gcs_stats = gcs_link.stats();
+    result.map(|()| summary)
+}
+
+/// The checks of the settings against the mission and the plan, before anything is started
+/// or sent: a policy of another mission, a cruise height the guard cannot keep, an
+/// identification or calibration flight that does not fit the vehicle.
+fn check_settings(
+    mission: &Mission,
+    policy: &Policy,
+    config: &FlyConfig,
+) -> Result<(), DaemonError> {
+    // The plan flown (swapped whole by a replan in flight, see `replanning`); checked here.
+    policy.problem(mission)?;
+    config
+        .guard
+        .check_cruise(mission.vehicle.cruise_agl)
+        .map_err(DaemonError::Guard)?;
+    if config.identify {
+        config
+            .identification
+            .check(&mission.vehicle, &mission.grid.rate)
+            .map_err(DaemonError::Identify)?;
+    }
+    if let Some(c) = &config.calibrate {
+        c.check(&mission.vehicle, &mission.grid.rate)
+            .map_err(DaemonError::Calibrate)?;
+    }
+    Ok(())
+}
+
+/// What the last daemon left: one that died engaged makes this one wait for a start.
+fn last_flight_hold_off(config: &FlyConfig) -> Option<String> {
+    config.state_file.as_deref().and_then(|p| {
+        let found = flight_state::read(p);
+        if let Err(e) = &found {
+            tracing::error!("{e}");
+        }
+        flight_state::hold_off(&found)
+    })
+}
+
+/// systemd: the links are open; the keep-alives go from here on (the profile's checks
+/// read the FC's parameters and may wait for it as long as it takes to power up).
+fn ready_notifier() -> Notifier {
+    let mut notifier = Notifier::from_env();
+    notifier.notify("READY=1");
+    if notifier
+        .watchdog_every
+        .is_some_and(|d| d < Duration::from_secs(1))
+    {
+        tracing::warn!(
+            "WatchdogSec is under 2 s: the keep-alive goes once a second, set WatchdogSec=10s"
+        );
+    }
+    notifier
+}
+
+/// `prepare` (the profile's checks, however long the FC takes to answer), with systemd's
+/// keep-alive going once a second meanwhile; a shutdown first stops the daemon before it
+/// has commanded anything.
+async fn while_alive<T, S: Future<Output = ()>>(
+    prepare: impl Future<Output = Result<T, DaemonError>>,
+    notifier: &mut Notifier,
+    shutdown: &mut std::pin::Pin<&mut S>,
+) -> Result<T, DaemonError> {
+    tokio::pin!(prepare);
+    let mut ping = tokio::time::interval(Duration::from_secs(1));
+    loop {
+        tokio::select! {
+            w = &mut prepare => break w,
+            _ = shutdown.as_mut() => return Err(DaemonError::Profile(ProfileError::Stopped)),
+            _ = ping.tick() => notifier.alive(),
+        }
+    }
+}
+
+/// The control loop's life: it reacts to whatever comes first (shutdown, a link's end,
+/// telemetry, a request, a finished replan, an event, the sticks, the 1 Hz heartbeat with
+/// systemd's keep-alive, the 10 Hz watchdog) until the shutdown, a link failing or an error.
+/// Returns how it ended and whether it was the shutdown.
+async fn serve<S: Future<Output = ()>>(
+    cl: &mut ControlLoop<'_>,
+    inbox: &mut receivers::Inbox,
+    notifier: &mut Notifier,
+    fc_link: &Link,
+    mut shutdown: std::pin::Pin<&mut S>,
+) -> (Result<(), DaemonError>, bool) {
     let mut heartbeat = tokio::time::interval(Duration::from_secs(1));
     heartbeat.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut dog = tokio::time::interval(Duration::from_millis(100));
@@ -255,22 +256,7 @@ pub async fn run(
             _ = dog.tick() => cl.on_watchdog(),
         }
     };
-    inbox.fc.abort();
-    inbox.gcs.abort();
-    if stopping {
-        notifier.notify("STOPPING=1");
-        cl.on_shutdown();
-        cl.mark_stopped();
-    }
-    // Whatever we queued last (the hold, the final status) reaches the wire before we return.
-    tokio::join!(cl.to_fc.drain(DRAIN), cl.to_gcs.drain(DRAIN));
-    let mut summary = std::mem::take(&mut cl.summary);
-    summary.phase = cl.guidance.phase();
-    summary.dropped = counters.dropped.snapshot();
-    summary.telemetry_superseded = counters.superseded.load(Ordering::Relaxed);
-    summary.fc_stats = fc_link.stats();
-    summary.gcs_stats = gcs_link.stats();
-    result.map(|()| summary)
+    (result, stopping)
 }
 
 /// The profile first (ardupilot-blimp reads and checks the FC's parameters); a refusal names
