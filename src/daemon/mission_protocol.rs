@@ -63,6 +63,7 @@
 use crate::link::dialect::*;
 use crate::mission::Site;
 use crate::pilot::frames::FrameMap;
+pub use messages::{ack, is_global, request, Effect, Peer};
 
 /// How long the daemon waits for an item before asking again, s.
 pub const ITEM_TIMEOUT_S: f64 = 1.0;
@@ -70,9 +71,6 @@ pub const ITEM_TIMEOUT_S: f64 = 1.0;
 pub const MAX_RETRIES: u32 = 5;
 /// The most items an upload may have.
 pub const MAX_ITEMS: u16 = 16;
-
-/// A station: `(system, component)`.
-pub type Peer = (u8, u8);
 
 /// What the daemon knows of the plan, for the protocol.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,19 +91,6 @@ pub struct Current {
 pub struct Refusal {
     pub result: MavMissionResult,
     pub reason: String,
-}
-
-/// What the protocol wants done.
-// A few per message from a station; boxing the message buys nothing.
-#[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone, PartialEq)]
-pub enum Effect {
-    /// Send this to the ground stations.
-    Send(MavMessage),
-    /// An upload passed the check and was accepted: replan to this point (local, m).
-    Destination { point: [f64; 2], from: Peer },
-    /// Tell the operator (a `STATUSTEXT`).
-    Warn(String),
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -191,20 +176,6 @@ impl Item {
             raw: None,
         }
     }
-}
-
-/// Whether a frame is one of the global (latitude, longitude) frames we read.
-pub fn is_global(f: MavFrame) -> bool {
-    use MavFrame::*;
-    matches!(
-        f,
-        MAV_FRAME_GLOBAL
-            | MAV_FRAME_GLOBAL_RELATIVE_ALT
-            | MAV_FRAME_GLOBAL_INT
-            | MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
-            | MAV_FRAME_GLOBAL_TERRAIN_ALT
-            | MAV_FRAME_GLOBAL_TERRAIN_ALT_INT
-    )
 }
 
 /// Why a `MAV_FRAME_LOCAL_NED` point is refused on a mission with a site whose flight
@@ -545,27 +516,6 @@ fn refuse(
     vec![Effect::Send(a), Effect::Warn(reason)]
 }
 
-/// `MISSION_ACK` of a mission (type `MISSION`) to `to`.
-pub fn ack(to: Peer, result: MavMissionResult) -> MavMessage {
-    MavMessage::MISSION_ACK(MISSION_ACK_DATA {
-        target_system: to.0,
-        target_component: to.1,
-        mavtype: result,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-        opaque_id: 0,
-    })
-}
-
-/// `MISSION_REQUEST_INT` for item `seq` of a mission.
-pub fn request(to: Peer, seq: u16) -> MavMessage {
-    MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-        seq,
-        target_system: to.0,
-        target_component: to.1,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-    })
-}
-
 /// The one downloaded item: the current destination.
 fn download_item(from: Peer, seq: u16, kind: MavMissionType, current: &Current) -> Vec<Effect> {
     if seq != 0 || kind != MavMissionType::MAV_MISSION_TYPE_MISSION {
@@ -649,6 +599,7 @@ pub fn reposition_point(
 }
 
 mod edges;
+mod messages;
 
 #[cfg(test)]
 mod tests;

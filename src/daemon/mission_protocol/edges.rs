@@ -19,7 +19,7 @@
 
 #![allow(deprecated)] // MISSION_ITEM, MISSION_SET_CURRENT: stations still send them
 
-use super::{ack, Effect, Peer};
+use super::messages::{ack, is_global, Effect, Peer};
 use crate::link::dialect::*;
 use MavMissionType::{MAV_MISSION_TYPE_ALL as ALL, MAV_MISSION_TYPE_MISSION as MISSION};
 
@@ -115,11 +115,7 @@ pub fn request_list(from: Peer, r: &MISSION_REQUEST_LIST_DATA) -> Vec<Effect> {
 /// The legacy float form of a downloaded `MISSION_ITEM_INT`: x, y in degrees in a global
 /// frame (·10⁻⁷), in m in a local one (·10⁻⁴), and the frame without its `_INT`.
 pub fn legacy_item(item: &MISSION_ITEM_INT_DATA) -> MavMessage {
-    let scale = if super::is_global(item.frame) {
-        1e-7
-    } else {
-        1e-4
-    };
+    let scale = if is_global(item.frame) { 1e-7 } else { 1e-4 };
     MavMessage::MISSION_ITEM(MISSION_ITEM_DATA {
         param1: item.param1,
         param2: item.param2,
