@@ -1,9 +1,9 @@
 //! The designated planning wind of paper section IV, read as the spec's "Designated wind"
-//! section fixes it, and the per-cell field it produces.
+//! section fixes it, as a per-cell field ([`CellWind`]).
 
 use super::flow::{designate_flow, FlowError, FlowSettings};
-use super::WindRule;
-use crate::grid::{Axis, Grid};
+use super::{CellWind, WindRule};
+use crate::grid::Grid;
 use crate::terrain::HeightMap;
 
 /// Sample spacing along the main-flow line when the terrain has no finer resolution, metres.
@@ -16,95 +16,6 @@ pub const RASTER_PROMINENCE: f64 = 0.5;
 /// Slack, in units of the sample index, when deciding whether a sample lies in the closed
 /// area: it keeps a sample that lands on the boundary up to rounding (the paper's `x = ±100`).
 const INDEX_SLACK: f64 = 1e-9;
-
-/// A wind field that is constant over each x-y cell of a grid (its centre's value), in m/s
-/// towards north / east.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CellWind {
-    x: Axis,
-    y: Axis,
-    /// Per x-y cell `[fx, fy]`, layout `Grid::xy_index(ix, iy) = ix*ny + iy`.
-    f: Vec<[f64; 2]>,
-    /// Per x-y cell the vertical part `w` (m/s, up), same layout: 0 for the paper's rules,
-    /// the sampled flow for `flow:`.
-    w: Vec<f64>,
-}
-
-impl CellWind {
-    /// The same wind `f` in every cell.
-    pub fn uniform(grid: &Grid, f: [f64; 2]) -> Self {
-        CellWind {
-            x: grid.x,
-            y: grid.y,
-            f: vec![f; grid.xy_len()],
-            w: vec![0.0; grid.xy_len()],
-        }
-    }
-
-    /// A field from per-cell values in `xy_index` layout; `None` when the length is not
-    /// `nx*ny`.
-    pub fn from_cells(grid: &Grid, f: Vec<[f64; 2]>) -> Option<Self> {
-        let w = vec![0.0; f.len()];
-        Self::with_vertical(grid, f, w)
-    }
-
-    /// A field from per-cell horizontal and vertical values in `xy_index` layout; `None`
-    /// when either length is not `nx*ny`.
-    pub fn with_vertical(grid: &Grid, f: Vec<[f64; 2]>, w: Vec<f64>) -> Option<Self> {
-        (f.len() == grid.xy_len() && w.len() == grid.xy_len()).then_some(CellWind {
-            x: grid.x,
-            y: grid.y,
-            f,
-            w,
-        })
-    }
-
-    /// The vertical part `w` (m/s, up) of every cell, layout `ix*ny + iy`.
-    pub fn vertical(&self) -> &[f64] {
-        &self.w
-    }
-
-    /// Number of cells along x.
-    pub fn nx(&self) -> usize {
-        self.x.n
-    }
-
-    /// Number of cells along y.
-    pub fn ny(&self) -> usize {
-        self.y.n
-    }
-
-    /// All cells, layout `ix*ny + iy`.
-    pub fn cells(&self) -> &[[f64; 2]] {
-        &self.f
-    }
-
-    /// The wind of cell `(ix, iy)`. Panics when the cell is outside the grid (a programming
-    /// error, not an input error).
-    pub fn at_cell(&self, ix: usize, iy: usize) -> [f64; 2] {
-        assert!(
-            ix < self.x.n && iy < self.y.n,
-            "cell ({ix}, {iy}) outside the grid"
-        );
-        self.f[ix * self.y.n + iy]
-    }
-
-    /// The designated wind at a point: its cell's value; outside the area, the nearest cell
-    /// (spec). NaN coordinates read cell 0 on that axis.
-    pub fn at(&self, x: f64, y: f64) -> [f64; 2] {
-        self.at_cell(self.x.clamped_index(x), self.y.clamped_index(y))
-    }
-
-    /// Whether cell `(ix, iy)` is calm (`f == 0`).
-    pub fn is_calm(&self, ix: usize, iy: usize) -> bool {
-        self.at_cell(ix, iy) == [0.0, 0.0]
-    }
-
-    /// Number of cells with `f == 0` (the paper scenario's `terrain` rule gives 88 of 400).
-    pub fn calm_cells(&self) -> usize {
-        self.f.iter().filter(|f| **f == [0.0, 0.0]).count()
-    }
-}
 
 /// The designated wind of a rule over a grid: the paper's rules ([`designate_paper`]) or the
 /// flow wind ([`super::flow::designate_flow`], which reads `flow` and may fail).
@@ -237,6 +148,7 @@ fn is_peak(z: &[f64], j: usize, on_raster: bool) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::Axis;
     use crate::terrain::{AnalyticTerrain, Hill};
 
     fn paper_grid() -> Grid {
@@ -589,6 +501,7 @@ mod tests {
 #[cfg(test)]
 mod properties {
     use super::*;
+    use crate::grid::Axis;
     use crate::terrain::{AnalyticTerrain, Hill};
     use proptest::prelude::*;
 

@@ -6,11 +6,13 @@
 //! `flow:SPEED[:TOWARDS_DEG]` on the command line (see
 //! [`WindRule::from_str`](std::str::FromStr)) and as a `[wind]` table in a mission file.
 
+mod cell_wind;
 pub mod designated;
 pub mod flow;
 pub mod gridded;
 
-pub use designated::{designate, designate_paper, CellWind};
+pub use cell_wind::CellWind;
+pub use designated::{designate, designate_paper};
 pub use flow::{FlowError, FlowSettings};
 
 use serde::{Deserialize, Serialize};

@@ -4,7 +4,7 @@
 
 use super::faces::Faces;
 use super::mesh::Mesh;
-use super::ProfileDatum;
+use super::settings::ProfileDatum;
 
 /// The initial profile: roughness, reference height and, per column, how far above the
 /// profile's datum the local ground lies (0 everywhere for the local datum).

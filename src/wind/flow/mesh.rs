@@ -18,7 +18,7 @@
 //!   so that the log profile near the ground and the cruise height are resolved by several
 //!   layers while the top stays a few wide layers.
 
-use super::FlowError;
+use super::settings::FlowError;
 use crate::grid::Grid;
 use crate::terrain::HeightMap;
 
