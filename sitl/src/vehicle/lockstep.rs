@@ -14,8 +14,7 @@
 //! track (`sitl/tests/eval.rs`).
 
 use super::plant::Plant;
-use super::run::{Stepped, Vehicle};
-use super::RunError;
+use super::simulation::{RunError, Stepped, Vehicle};
 use std::future::Future;
 use std::ops::ControlFlow;
 use std::pin::Pin;

@@ -7,7 +7,7 @@
 //! - [`autopilot`]: commands, setpoints and telemetry without I/O.
 //! - [`station_keeping`]: PURE: the hold (LOITER) on the point where it began.
 //! - [`clock`]: PURE: real-time pacing's clock, with its cap on catching up.
-//! - [`run`]: the tasks and channels around it, and the [`run::Vehicle`] the pacers drive.
+//! - [`run`]: the tasks and channels around it; `simulation`: the `Vehicle` the pacers drive.
 //! - `realtime` and `lockstep`: the two pacings (real time × N, or one period per answer).
 //!
 //! The setpoint contract (frame `MAV_FRAME_BODY_NED`, mask 1523: `vx` surge airspeed,
@@ -20,6 +20,7 @@ mod lockstep;
 pub mod plant;
 mod realtime;
 pub mod run;
+mod simulation;
 pub mod station_keeping;
 pub mod streams;
 pub mod telemetry;
@@ -30,5 +31,6 @@ mod kinematic_plant;
 
 pub use autopilot::{ArmRefusal, Autopilot, AutopilotConfig, AutopilotStats, Outgoing, Payload};
 pub use plant::{Mode, Observation, Plant, Setpoint, SimEvent};
-pub use run::{run, Pacing, RunConfig, RunError, RunSummary, DEFAULT_MAX_LAG_S};
+pub use run::{run, Pacing, RunConfig, RunSummary, DEFAULT_MAX_LAG_S};
+pub use simulation::RunError;
 pub use telemetry::Home;

@@ -7,8 +7,7 @@
 
 use super::clock::RealtimeClock;
 use super::plant::Plant;
-use super::run::{Stepped, Vehicle};
-use super::RunError;
+use super::simulation::{RunError, Stepped, Vehicle};
 use std::future::Future;
 use std::ops::ControlFlow;
 use std::pin::Pin;
