@@ -149,67 +149,13 @@ impl Budget {
     /// The planner's tables and loops for `plan` (the terrain's own heights are not here:
     /// [`terrain_items`]).
     pub fn planner(p: &Plan) -> Budget {
-        let g = &p.grid;
-        let (nx, ny, npsi, nrate) = (g.x.n as f64, g.y.n as f64, g.psi.n as f64, g.rate.n as f64);
-        let xy = nx * ny;
-        let states = xy * npsi * nrate;
-        let lanes = npsi * nrate;
-        let padded = (nx + 2.0) * (ny + 2.0) * lanes;
-        let substeps = (p.vehicle.period_s / MAX_SUBSTEP_S).ceil().max(1.0);
+        let s = Shape::of(p);
+        let mut items = planner_items(p, &s);
+        let mut work = planner_work(p, &s);
+        let Shape {
+            xy, states, hills, ..
+        } = s;
         let f = size_of::<f64>() as f64;
-        let mut items = vec![
-            Item {
-                // At most one block per x-y cell (a wind where every cell differs shares
-                // none), and two block indices per cell.
-                what: "transitions: x-y targets and expected reward per state and action".into(),
-                keys: keys(&GRID_N),
-                bytes: sat(
-                    states * 3.0 * (size_of::<XyShape>() + size_of::<f32>()) as f64 + xy * 8.0,
-                ),
-            },
-            Item {
-                what: format!(
-                    "value iteration: V and U per action{}, padded, and the actions",
-                    if p.jacobi { " and the previous V" } else { "" }
-                ),
-                keys: keys(&GRID_N),
-                bytes: sat(padded * f * if p.jacobi { 5.0 } else { 4.0 } + states),
-            },
-            Item {
-                what: "policy: values and actions, then the encoded file".into(),
-                keys: keys(&GRID_N),
-                bytes: sat(2.0 * (states * 9.0 + xy * 17.0)),
-            },
-            Item {
-                what: "sub-step advances per (psi, rate, action) over the period".into(),
-                keys: keys(&["grid.psi.n", "grid.rate.n", "vehicle.period_s"]),
-                bytes: sat(lanes * 3.0 * substeps * 2.0 * f),
-            },
-            Item {
-                what: "yaw moves and stencils per (psi, rate, action)".into(),
-                keys: keys(&["grid.psi.n", "grid.rate.n"]),
-                bytes: sat(lanes * 3.0 * (size_of::<YawMove>() + YAW_MASS_BYTES) as f64
-                    + nrate * 3.0 * size_of::<YawStencil>() as f64),
-            },
-            Item {
-                what: "climb angles and limits per (x-y cell, psi)".into(),
-                keys: keys(&["grid.x.n", "grid.y.n", "grid.psi.n"]),
-                bytes: sat(xy * npsi * (f + size_of::<Option<f64>>() as f64)),
-            },
-            Item {
-                // The designated wind three times (designation, the mission's tables, the
-                // model's), obstacles, kinds, steadiness, same-wind boxes, shared walks
-                // index; per shared wind (a rule gives two at most) a summed-area table and
-                // the walks of every lane.
-                what: "per x-y cell: designated wind, obstacles, same-wind boxes, shared walks"
-                    .into(),
-                keys: keys(&GRID_N),
-                bytes: sat(xy * (3.0 * 2.0 * f + 3.0 + 4.0 * f + 8.0)
-                    + 2.0
-                        * ((nx + 1.0) * (ny + 1.0) * 4.0
-                            + lanes * 3.0 * CONSTANT_WALK_BYTES as f64)),
-            },
-        ];
         if p.rewards.steep_rule.uses_climb() {
             items.push(Item {
                 what: "climb demand per state and action".into(),
@@ -221,66 +167,6 @@ impl Budget {
                     "grid.rate.n",
                 ]),
                 bytes: sat(states * 3.0 * f),
-            });
-        }
-        let hills = (p.hills as f64).max(1.0);
-        let mut work = vec![
-            Work {
-                what: "transitions: sub-step walks per state and action".into(),
-                keys: keys(&[
-                    "grid.x.n",
-                    "grid.y.n",
-                    "grid.psi.n",
-                    "grid.rate.n",
-                    "vehicle.period_s",
-                ]),
-                steps: sat(states * 3.0 * substeps),
-            },
-            Work {
-                what: "value iteration: backups per state and action until epsilon".into(),
-                keys: keys(&[
-                    "grid.x.n",
-                    "grid.y.n",
-                    "grid.psi.n",
-                    "grid.rate.n",
-                    "solver.gamma",
-                    "solver.epsilon",
-                    "rewards",
-                ]),
-                steps: sat(states * 3.0 * sweeps_needed(&p.rewards, p.max_sweeps)),
-            },
-            Work {
-                what: "wind scans round each x-y cell within one action's reach".into(),
-                keys: keys(&[
-                    "grid.x",
-                    "grid.y",
-                    "vehicle.period_s",
-                    "vehicle.v_x0",
-                    "wind.speed",
-                ]),
-                steps: sat(xy * reach_scans(p)),
-            },
-            Work {
-                what: "climb angles: terrain gradients per x-y cell".into(),
-                keys: keys(&["grid.x.n", "grid.y.n", "grid.psi.n", "terrain.hills"]),
-                steps: sat(xy * (4.0 * hills + npsi)),
-            },
-            Work {
-                what: "obstacles against every x-y cell".into(),
-                keys: keys(&["obstacles", "grid.x.n", "grid.y.n"]),
-                steps: sat(xy * obstacle_edges(p.obstacles)),
-            },
-        ];
-        if p.rewards.steep_rule.uses_climb() {
-            work.push(Work {
-                what: "climb demand: ground heights along every walk".into(),
-                keys: keys(&[
-                    "rewards.steep_rule",
-                    "grid",
-                    "vehicle.period_s",
-                    "terrain.hills",
-                ]),
-                steps: sat(states * 3.0 * (substeps + 1.0) * 2.0 * hills),
             });
         }
         if let WindRule::Terrain { .. } = p.wind {
@@ -430,6 +316,185 @@ impl<'a> Plan<'a> {
             jacobi: matches!(settings.scheme, crate::mdp::Scheme::Jacobi),
         }
     }
+}
+
+/// The counts the planner's tables and loops grow with, from a plan's grid and vehicle.
+#[derive(Debug, Clone, Copy)]
+struct Shape {
+    nx: f64,
+    ny: f64,
+    npsi: f64,
+    nrate: f64,
+    /// x-y cells.
+    xy: f64,
+    states: f64,
+    /// (psi, rate) pairs.
+    lanes: f64,
+    /// States with a ring of ghost cells round the x-y plane.
+    padded: f64,
+    /// Sub-steps of one period's walk.
+    substeps: f64,
+    /// Hills summed per terrain height (at least one).
+    hills: f64,
+}
+
+impl Shape {
+    fn of(p: &Plan) -> Shape {
+        let g = &p.grid;
+        let (nx, ny, npsi, nrate) = (g.x.n as f64, g.y.n as f64, g.psi.n as f64, g.rate.n as f64);
+        let xy = nx * ny;
+        let lanes = npsi * nrate;
+        Shape {
+            nx,
+            ny,
+            npsi,
+            nrate,
+            xy,
+            states: xy * npsi * nrate,
+            lanes,
+            padded: (nx + 2.0) * (ny + 2.0) * lanes,
+            substeps: (p.vehicle.period_s / MAX_SUBSTEP_S).ceil().max(1.0),
+            hills: (p.hills as f64).max(1.0),
+        }
+    }
+}
+
+/// The planner's tables that every plan has, in the order it builds them.
+fn planner_items(p: &Plan, s: &Shape) -> Vec<Item> {
+    let Shape {
+        nx,
+        ny,
+        npsi,
+        nrate,
+        xy,
+        states,
+        lanes,
+        padded,
+        substeps,
+        ..
+    } = *s;
+    let f = size_of::<f64>() as f64;
+    vec![
+        Item {
+            // At most one block per x-y cell (a wind where every cell differs shares
+            // none), and two block indices per cell.
+            what: "transitions: x-y targets and expected reward per state and action".into(),
+            keys: keys(&GRID_N),
+            bytes: sat(states * 3.0 * (size_of::<XyShape>() + size_of::<f32>()) as f64 + xy * 8.0),
+        },
+        Item {
+            what: format!(
+                "value iteration: V and U per action{}, padded, and the actions",
+                if p.jacobi { " and the previous V" } else { "" }
+            ),
+            keys: keys(&GRID_N),
+            bytes: sat(padded * f * if p.jacobi { 5.0 } else { 4.0 } + states),
+        },
+        Item {
+            what: "policy: values and actions, then the encoded file".into(),
+            keys: keys(&GRID_N),
+            bytes: sat(2.0 * (states * 9.0 + xy * 17.0)),
+        },
+        Item {
+            what: "sub-step advances per (psi, rate, action) over the period".into(),
+            keys: keys(&["grid.psi.n", "grid.rate.n", "vehicle.period_s"]),
+            bytes: sat(lanes * 3.0 * substeps * 2.0 * f),
+        },
+        Item {
+            what: "yaw moves and stencils per (psi, rate, action)".into(),
+            keys: keys(&["grid.psi.n", "grid.rate.n"]),
+            bytes: sat(lanes * 3.0 * (size_of::<YawMove>() + YAW_MASS_BYTES) as f64
+                + nrate * 3.0 * size_of::<YawStencil>() as f64),
+        },
+        Item {
+            what: "climb angles and limits per (x-y cell, psi)".into(),
+            keys: keys(&["grid.x.n", "grid.y.n", "grid.psi.n"]),
+            bytes: sat(xy * npsi * (f + size_of::<Option<f64>>() as f64)),
+        },
+        Item {
+            // The designated wind three times (designation, the mission's tables, the
+            // model's), obstacles, kinds, steadiness, same-wind boxes, shared walks
+            // index; per shared wind (a rule gives two at most) a summed-area table and
+            // the walks of every lane.
+            what: "per x-y cell: designated wind, obstacles, same-wind boxes, shared walks".into(),
+            keys: keys(&GRID_N),
+            bytes: sat(xy * (3.0 * 2.0 * f + 3.0 + 4.0 * f + 8.0)
+                + 2.0 * ((nx + 1.0) * (ny + 1.0) * 4.0 + lanes * 3.0 * CONSTANT_WALK_BYTES as f64)),
+        },
+    ]
+}
+
+/// The planner's loops, in the order it runs them; the climb demand's when the steep rule
+/// reads it.
+fn planner_work(p: &Plan, s: &Shape) -> Vec<Work> {
+    let Shape {
+        npsi,
+        xy,
+        states,
+        substeps,
+        hills,
+        ..
+    } = *s;
+    let mut work = vec![
+        Work {
+            what: "transitions: sub-step walks per state and action".into(),
+            keys: keys(&[
+                "grid.x.n",
+                "grid.y.n",
+                "grid.psi.n",
+                "grid.rate.n",
+                "vehicle.period_s",
+            ]),
+            steps: sat(states * 3.0 * substeps),
+        },
+        Work {
+            what: "value iteration: backups per state and action until epsilon".into(),
+            keys: keys(&[
+                "grid.x.n",
+                "grid.y.n",
+                "grid.psi.n",
+                "grid.rate.n",
+                "solver.gamma",
+                "solver.epsilon",
+                "rewards",
+            ]),
+            steps: sat(states * 3.0 * sweeps_needed(&p.rewards, p.max_sweeps)),
+        },
+        Work {
+            what: "wind scans round each x-y cell within one action's reach".into(),
+            keys: keys(&[
+                "grid.x",
+                "grid.y",
+                "vehicle.period_s",
+                "vehicle.v_x0",
+                "wind.speed",
+            ]),
+            steps: sat(xy * reach_scans(p)),
+        },
+        Work {
+            what: "climb angles: terrain gradients per x-y cell".into(),
+            keys: keys(&["grid.x.n", "grid.y.n", "grid.psi.n", "terrain.hills"]),
+            steps: sat(xy * (4.0 * hills + npsi)),
+        },
+        Work {
+            what: "obstacles against every x-y cell".into(),
+            keys: keys(&["obstacles", "grid.x.n", "grid.y.n"]),
+            steps: sat(xy * obstacle_edges(p.obstacles)),
+        },
+    ];
+    if p.rewards.steep_rule.uses_climb() {
+        work.push(Work {
+            what: "climb demand: ground heights along every walk".into(),
+            keys: keys(&[
+                "rewards.steep_rule",
+                "grid",
+                "vehicle.period_s",
+                "terrain.hills",
+            ]),
+            steps: sat(states * 3.0 * (substeps + 1.0) * 2.0 * hills),
+        });
+    }
+    work
 }
 
 /// The terrain's heights as the planner holds them: a raster's lattice (and, read from a

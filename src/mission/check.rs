@@ -3,12 +3,15 @@
 //! what was expected.
 
 use super::budget::{Budget, Item, Plan};
-use super::error::{Location, MissionError};
+use super::checker::{num, Checker};
+use super::error::MissionError;
 use super::obstacle::polygon_area;
 use super::raw::{RawAxis, RawMission, RawObstacle, RawPoint, RawSite, RawTerrain};
+use super::vehicle::MAX_CLIMB_MPS;
 use super::{FlowGround, Mission, Obstacle, Rewards, Site, Start, SteepRule, Vehicle};
 use crate::grid::{Axis, Grid};
 use crate::mdp::settings::DEFAULT_MAX_SWEEPS;
+use crate::terrain::crs::Crs;
 use crate::terrain::extent::Extent;
 use crate::terrain::resample::resample;
 use crate::terrain::source::read_bound;
@@ -21,10 +24,6 @@ use std::path::{Path, PathBuf};
 /// The largest state count a mission may ask for (10^8: one f64 per state is already 800 MB,
 /// and the planner keeps several such tables).
 pub const MAX_STATES: usize = 100_000_000;
-
-/// The largest `vehicle.climb_mps`, m/s: more than any airship climbs, so a larger number is
-/// a slip of units (cm/s, ft/min) rather than a vehicle.
-pub const MAX_CLIMB_MPS: f64 = 10.0;
 
 /// Validates a parsed mission file. `text` is the file's text (for line/column lookups),
 /// `path` the file's path (for messages and for resolving a relative raster path).
@@ -73,50 +72,8 @@ pub fn check(
     let destination = c.point("destination", &raw.destination, site.as_ref())?;
     c.inside_area(&grid, "destination", destination)?;
     c.clear_of(&grid, &obstacles, "destination", destination)?;
-    let mut starts: Vec<Start> = Vec::with_capacity(raw.starts.len());
-    for (i, s) in raw.starts.iter().enumerate() {
-        let key = format!("starts[{i}]");
-        if s.name.trim().is_empty() {
-            return Err(c.invalid(&format!("{key}.name"), "is empty", "a name such as \"I\""));
-        }
-        if starts.iter().any(|t| t.name == s.name) {
-            return Err(c.invalid(
-                &format!("{key}.name"),
-                format!("is \"{}\" again", s.name),
-                "a name not used by an earlier start",
-            ));
-        }
-        let p = c.point(&key, &s.point(), site.as_ref())?;
-        c.inside_area(&grid, &key, p)?;
-        c.clear_of(&grid, &obstacles, &key, p)?;
-        let heading = c.finite(&format!("{key}.heading_deg"), s.heading_deg)?;
-        if grid.psi_index(heading).is_none() {
-            return Err(c.invalid(
-                &format!("{key}.heading_deg"),
-                format!("is {}", num(heading)),
-                &format!(
-                    "a heading inside the grid's psi axis [{}, {}) degrees",
-                    grid.psi.lo, grid.psi.hi
-                ),
-            ));
-        }
-        starts.push(Start {
-            name: s.name.clone(),
-            x: p[0],
-            y: p[1],
-            heading_deg: heading,
-        });
-    }
-    let name = match &raw.name {
-        Some(n) if n.trim().is_empty() => {
-            return Err(c.invalid("name", "is empty", "a mission name or no `name` key"))
-        }
-        Some(n) => n.clone(),
-        None => path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "mission".to_string()),
-    };
+    let starts = c.starts(&raw, &grid, &obstacles, site.as_ref())?;
+    let name = c.name(&raw)?;
     let mission = Mission {
         name,
         site,
@@ -145,40 +102,70 @@ pub fn check(
     }
 }
 
-pub(crate) struct Checker<'a> {
-    pub(crate) text: &'a str,
-    pub(crate) path: &'a Path,
-}
-
 impl Checker<'_> {
-    /// Line and column of a dotted key (`grid.psi.n`, `starts[1].x`) in the file: the value's
-    /// position, or the deepest enclosing table present when the key itself is absent.
-    fn locate(&self, key: &str) -> Option<Location> {
-        let doc = toml::de::DeTable::parse(self.text).ok()?;
-        let mut segments = Vec::new();
-        for part in key.split('.') {
-            let (name, rest) = part.split_once('[').unwrap_or((part, ""));
-            segments.push(Err(name));
-            for idx in rest.split('[') {
-                if let Ok(i) = idx.trim_end_matches(']').parse::<usize>() {
-                    segments.push(Ok(i));
-                }
+    /// `[[starts]]`: each a name used once, a point inside the area and clear of the
+    /// obstacles, and a heading on the grid's psi axis.
+    fn starts(
+        &self,
+        raw: &RawMission,
+        grid: &Grid,
+        obstacles: &[Obstacle],
+        site: Option<&Site>,
+    ) -> Result<Vec<Start>, MissionError> {
+        let mut starts: Vec<Start> = Vec::with_capacity(raw.starts.len());
+        for (i, s) in raw.starts.iter().enumerate() {
+            let key = format!("starts[{i}]");
+            if s.name.trim().is_empty() {
+                return Err(self.invalid(
+                    &format!("{key}.name"),
+                    "is empty",
+                    "a name such as \"I\"",
+                ));
             }
-        }
-        let (first, rest) = segments.split_first()?;
-        let Err(first) = first else { return None };
-        let mut here = doc.get_ref().get(*first)?;
-        for seg in rest {
-            let next = match seg {
-                Err(name) => here.get_ref().get(*name),
-                Ok(i) => here.get_ref().get(*i),
-            };
-            match next {
-                Some(v) => here = v,
-                None => break,
+            if starts.iter().any(|t| t.name == s.name) {
+                return Err(self.invalid(
+                    &format!("{key}.name"),
+                    format!("is \"{}\" again", s.name),
+                    "a name not used by an earlier start",
+                ));
             }
+            let p = self.point(&key, &s.point(), site)?;
+            self.inside_area(grid, &key, p)?;
+            self.clear_of(grid, obstacles, &key, p)?;
+            let heading = self.finite(&format!("{key}.heading_deg"), s.heading_deg)?;
+            if grid.psi_index(heading).is_none() {
+                return Err(self.invalid(
+                    &format!("{key}.heading_deg"),
+                    format!("is {}", num(heading)),
+                    &format!(
+                        "a heading inside the grid's psi axis [{}, {}) degrees",
+                        grid.psi.lo, grid.psi.hi
+                    ),
+                ));
+            }
+            starts.push(Start {
+                name: s.name.clone(),
+                x: p[0],
+                y: p[1],
+                heading_deg: heading,
+            });
         }
-        Some(Location::of_offset(self.text, here.span().start))
+        Ok(starts)
+    }
+
+    /// The mission's name: `name`, or the file's stem without one.
+    fn name(&self, raw: &RawMission) -> Result<String, MissionError> {
+        Ok(match &raw.name {
+            Some(n) if n.trim().is_empty() => {
+                return Err(self.invalid("name", "is empty", "a mission name or no `name` key"))
+            }
+            Some(n) => n.clone(),
+            None => self
+                .path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "mission".to_string()),
+        })
     }
 
     /// `Ok` when `budget` fits `max_memory` and the work limit, else the refusal.
@@ -194,21 +181,6 @@ impl Checker<'_> {
                 path: self.path.to_path_buf(),
                 refusal: Box::new(r),
             })
-    }
-
-    pub(crate) fn invalid(
-        &self,
-        key: &str,
-        found: impl Into<String>,
-        expected: &str,
-    ) -> MissionError {
-        MissionError::Invalid {
-            path: self.path.to_path_buf(),
-            location: self.locate(key),
-            key: key.to_string(),
-            found: found.into(),
-            expected: expected.to_string(),
-        }
     }
 
     /// `[site]`: the anchor inside WGS84's ranges; the datum and the frame, when given, the
@@ -294,36 +266,6 @@ impl Checker<'_> {
                 "has no complete point",
                 "x and y (local metres), or lat_deg and lon_deg (with a [site])",
             )),
-        }
-    }
-
-    /// `v` if it is finite and within `[-bound, bound]`.
-    fn within(&self, key: &str, v: f64, bound: f64, expected: &str) -> Result<f64, MissionError> {
-        let v = self.finite(key, v)?;
-        if (-bound..=bound).contains(&v) {
-            Ok(v)
-        } else {
-            Err(self.invalid(key, format!("is {}", num(v)), expected))
-        }
-    }
-
-    fn finite(&self, key: &str, v: f64) -> Result<f64, MissionError> {
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(self.invalid(key, format!("is {}", num(v)), "a finite number"))
-        }
-    }
-
-    pub(crate) fn positive(&self, key: &str, v: f64, unit: &str) -> Result<f64, MissionError> {
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
-        } else {
-            Err(self.invalid(
-                key,
-                format!("is {}", num(v)),
-                &format!("a number > 0 ({unit})"),
-            ))
         }
     }
 
@@ -442,141 +384,168 @@ impl Checker<'_> {
         t: &RawTerrain,
         grid: &Grid,
         site: Option<&Site>,
-        (planned, max_memory, plan): (&Budget, u64, &Plan),
+        budget: (&Budget, u64, &Plan),
     ) -> Result<Terrain, MissionError> {
         match t.kind.as_str() {
-            "analytic" => {
-                self.only_for("terrain.file", t.file.is_some(), "raster")?;
-                self.only_for("terrain.origin_north", t.origin_north.is_some(), "raster")?;
-                self.only_for("terrain.origin_east", t.origin_east.is_some(), "raster")?;
-                let mut hills = Vec::new();
-                for (i, h) in t.hills.iter().flatten().enumerate() {
-                    let key = format!("terrain.hills[{i}]");
-                    hills.push(Hill {
-                        name: h.name.clone(),
-                        x: self.finite(&format!("{key}.x"), h.x)?,
-                        y: self.finite(&format!("{key}.y"), h.y)?,
-                        radius: self.positive(&format!("{key}.radius"), h.radius, "metres")?,
-                        height: self.finite(&format!("{key}.height"), h.height)?,
-                    });
-                }
-                Ok(Terrain::Analytic(AnalyticTerrain {
-                    base: self.finite("terrain.base", t.base.unwrap_or(0.0))?,
-                    slope_x: self.finite("terrain.slope_x", t.slope_x.unwrap_or(0.0))?,
-                    slope_y: self.finite("terrain.slope_y", t.slope_y.unwrap_or(0.0))?,
-                    x0: self.finite("terrain.x0", t.x0.unwrap_or(0.0))?,
-                    y0: self.finite("terrain.y0", t.y0.unwrap_or(0.0))?,
-                    hills,
-                }))
-            }
-            "raster" => {
-                for (key, present) in [
-                    ("terrain.base", t.base.is_some()),
-                    ("terrain.slope_x", t.slope_x.is_some()),
-                    ("terrain.slope_y", t.slope_y.is_some()),
-                    ("terrain.x0", t.x0.is_some()),
-                    ("terrain.y0", t.y0.is_some()),
-                    ("terrain.hills", t.hills.is_some()),
-                ] {
-                    self.only_for(key, present, "analytic")?;
-                }
-                let Some(file) = &t.file else {
-                    return Err(self.invalid(
-                        "terrain",
-                        "has no `file`",
-                        "file = \"NAME.asc\" or \"NAME.tif\" for kind = \"raster\"",
-                    ));
-                };
-                let raster_path = self.relative(file);
-                let Some(format) = Format::of(&raster_path) else {
-                    return Err(self.invalid(
-                        "terrain.file",
-                        format!("is \"{file}\""),
-                        "an ESRI ASCII grid (.asc) or a GeoTIFF (.tif, .tiff)",
-                    ));
-                };
-                let raster_err = |source: RasterError| MissionError::Raster {
-                    path: self.path.to_path_buf(),
-                    location: self.locate("terrain.file"),
-                    key: "terrain.file".to_string(),
-                    source: Box::new(source),
-                };
-                let m = GRADIENT_STEP;
-                let needed = Extent {
-                    x_lo: grid.x.lo - m,
-                    x_hi: grid.x.hi + m,
-                    y_lo: grid.y.lo - m,
-                    y_hi: grid.y.hi + m,
-                };
-                let mut with_read = planned.clone();
-                with_read.items.push(Item {
-                    what: "terrain file read and decoded (bound from its size or header)".into(),
-                    keys: vec!["terrain.file".into()],
-                    bytes: read_bound(&raster_path, format).map_err(raster_err)?,
-                });
-                self.within_budget(&with_read, max_memory, plan)?;
-                let raster = match open(&raster_path, format).map_err(raster_err)? {
-                    Opened::Local(local) => {
-                        let origin = [
-                            self.finite("terrain.origin_north", t.origin_north.unwrap_or(0.0))?,
-                            self.finite("terrain.origin_east", t.origin_east.unwrap_or(0.0))?,
-                        ];
-                        local.place(&raster_path, origin).map_err(raster_err)?
-                    }
-                    Opened::Georeferenced {
-                        grid: map,
-                        crs,
-                        crs_from,
-                    } => {
-                        for (key, present) in [
-                            ("terrain.origin_north", t.origin_north.is_some()),
-                            ("terrain.origin_east", t.origin_east.is_some()),
-                        ] {
-                            if present {
-                                return Err(self.invalid(
-                                    key,
-                                    format!(
-                                        "is given, but the raster is georeferenced ({crs}, read \
-                                         from {})",
-                                        crs_from.display()
-                                    ),
-                                    "no origin_north/origin_east: the mission's [site] places \
-                                     a georeferenced raster",
-                                ));
-                            }
-                        }
-                        let Some(site) = site else {
-                            return Err(self.invalid(
-                                "terrain.file",
-                                format!(
-                                    "is a georeferenced raster ({crs}, read from {}), but the \
-                                     mission has no [site]",
-                                    crs_from.display()
-                                ),
-                                "a [site] table (lat_deg, lon_deg) that places the mission's \
-                                 local frame on the raster",
-                            ));
-                        };
-                        let to_wgs84 = |p: [f64; 2]| site.to_geodetic(p);
-                        resample(&map, crs, needed, &to_wgs84, &raster_path).map_err(raster_err)?
-                    }
-                };
-                if !raster.covers(needed.x_lo, needed.x_hi, needed.y_lo, needed.y_hi) {
-                    return Err(raster_err(RasterError::NotCovering {
-                        path: raster_path,
-                        extent: raster.extent(),
-                        needed,
-                        margin: m,
-                    }));
-                }
-                Ok(Terrain::Raster(raster))
-            }
+            "analytic" => self.analytic_terrain(t),
+            "raster" => self.raster_terrain(t, grid, site, budget),
             other => Err(self.invalid(
                 "terrain.kind",
                 format!("is \"{other}\""),
                 "\"analytic\" or \"raster\"",
             )),
         }
+    }
+
+    /// `kind = "analytic"`: the base, slopes and hills, none of a raster's keys.
+    fn analytic_terrain(&self, t: &RawTerrain) -> Result<Terrain, MissionError> {
+        self.only_for("terrain.file", t.file.is_some(), "raster")?;
+        self.only_for("terrain.origin_north", t.origin_north.is_some(), "raster")?;
+        self.only_for("terrain.origin_east", t.origin_east.is_some(), "raster")?;
+        let mut hills = Vec::new();
+        for (i, h) in t.hills.iter().flatten().enumerate() {
+            let key = format!("terrain.hills[{i}]");
+            hills.push(Hill {
+                name: h.name.clone(),
+                x: self.finite(&format!("{key}.x"), h.x)?,
+                y: self.finite(&format!("{key}.y"), h.y)?,
+                radius: self.positive(&format!("{key}.radius"), h.radius, "metres")?,
+                height: self.finite(&format!("{key}.height"), h.height)?,
+            });
+        }
+        Ok(Terrain::Analytic(AnalyticTerrain {
+            base: self.finite("terrain.base", t.base.unwrap_or(0.0))?,
+            slope_x: self.finite("terrain.slope_x", t.slope_x.unwrap_or(0.0))?,
+            slope_y: self.finite("terrain.slope_y", t.slope_y.unwrap_or(0.0))?,
+            x0: self.finite("terrain.x0", t.x0.unwrap_or(0.0))?,
+            y0: self.finite("terrain.y0", t.y0.unwrap_or(0.0))?,
+            hills,
+        }))
+    }
+
+    /// `kind = "raster"`: the file, read only once its size or header shows that the plan
+    /// stays within the budget, placed by its origin or (georeferenced) by the site, and
+    /// covering the area with the gradient's margin.
+    fn raster_terrain(
+        &self,
+        t: &RawTerrain,
+        grid: &Grid,
+        site: Option<&Site>,
+        (planned, max_memory, plan): (&Budget, u64, &Plan),
+    ) -> Result<Terrain, MissionError> {
+        for (key, present) in [
+            ("terrain.base", t.base.is_some()),
+            ("terrain.slope_x", t.slope_x.is_some()),
+            ("terrain.slope_y", t.slope_y.is_some()),
+            ("terrain.x0", t.x0.is_some()),
+            ("terrain.y0", t.y0.is_some()),
+            ("terrain.hills", t.hills.is_some()),
+        ] {
+            self.only_for(key, present, "analytic")?;
+        }
+        let Some(file) = &t.file else {
+            return Err(self.invalid(
+                "terrain",
+                "has no `file`",
+                "file = \"NAME.asc\" or \"NAME.tif\" for kind = \"raster\"",
+            ));
+        };
+        let raster_path = self.relative(file);
+        let Some(format) = Format::of(&raster_path) else {
+            return Err(self.invalid(
+                "terrain.file",
+                format!("is \"{file}\""),
+                "an ESRI ASCII grid (.asc) or a GeoTIFF (.tif, .tiff)",
+            ));
+        };
+        let raster_err = |source: RasterError| MissionError::Raster {
+            path: self.path.to_path_buf(),
+            location: self.locate("terrain.file"),
+            key: "terrain.file".to_string(),
+            source: Box::new(source),
+        };
+        let m = GRADIENT_STEP;
+        let needed = Extent {
+            x_lo: grid.x.lo - m,
+            x_hi: grid.x.hi + m,
+            y_lo: grid.y.lo - m,
+            y_hi: grid.y.hi + m,
+        };
+        let mut with_read = planned.clone();
+        with_read.items.push(Item {
+            what: "terrain file read and decoded (bound from its size or header)".into(),
+            keys: vec!["terrain.file".into()],
+            bytes: read_bound(&raster_path, format).map_err(raster_err)?,
+        });
+        self.within_budget(&with_read, max_memory, plan)?;
+        let raster = match open(&raster_path, format).map_err(raster_err)? {
+            Opened::Local(local) => {
+                let origin = [
+                    self.finite("terrain.origin_north", t.origin_north.unwrap_or(0.0))?,
+                    self.finite("terrain.origin_east", t.origin_east.unwrap_or(0.0))?,
+                ];
+                local.place(&raster_path, origin).map_err(raster_err)?
+            }
+            Opened::Georeferenced {
+                grid: map,
+                crs,
+                crs_from,
+            } => {
+                let site = self.georeferenced_site(t, site, &crs, &crs_from)?;
+                let to_wgs84 = |p: [f64; 2]| site.to_geodetic(p);
+                resample(&map, crs, needed, &to_wgs84, &raster_path).map_err(raster_err)?
+            }
+        };
+        if !raster.covers(needed.x_lo, needed.x_hi, needed.y_lo, needed.y_hi) {
+            return Err(raster_err(RasterError::NotCovering {
+                path: raster_path,
+                extent: raster.extent(),
+                needed,
+                margin: m,
+            }));
+        }
+        Ok(Terrain::Raster(raster))
+    }
+
+    /// The site that places a georeferenced raster: the mission's `[site]`, which must be
+    /// there, with no `origin_north` / `origin_east` beside it (they place a local raster).
+    fn georeferenced_site<'s>(
+        &self,
+        t: &RawTerrain,
+        site: Option<&'s Site>,
+        crs: &Crs,
+        crs_from: &Path,
+    ) -> Result<&'s Site, MissionError> {
+        for (key, present) in [
+            ("terrain.origin_north", t.origin_north.is_some()),
+            ("terrain.origin_east", t.origin_east.is_some()),
+        ] {
+            if present {
+                return Err(self.invalid(
+                    key,
+                    format!(
+                        "is given, but the raster is georeferenced ({crs}, read \
+                         from {})",
+                        crs_from.display()
+                    ),
+                    "no origin_north/origin_east: the mission's [site] places \
+                     a georeferenced raster",
+                ));
+            }
+        }
+        let Some(site) = site else {
+            return Err(self.invalid(
+                "terrain.file",
+                format!(
+                    "is a georeferenced raster ({crs}, read from {}), but the \
+                     mission has no [site]",
+                    crs_from.display()
+                ),
+                "a [site] table (lat_deg, lon_deg) that places the mission's \
+                 local frame on the raster",
+            ));
+        };
+        Ok(site)
     }
 
     /// A path from the mission file, relative to the mission file's directory.
@@ -820,15 +789,5 @@ impl Checker<'_> {
             )?,
             steep_rule: self.steep_rule(raw)?,
         })
-    }
-}
-
-/// A number as a person writes it: `100`, `0.05`, `-3.5`, but `1e308` rather than 309 digits.
-pub(crate) fn num(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 || (1e-4..1e15).contains(&a) || !v.is_finite() {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
     }
 }

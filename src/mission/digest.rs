@@ -135,6 +135,14 @@ pub fn canonical_digest(m: &Mission) -> [u8; 32] {
     e.0.finalize().into()
 }
 
+impl Mission {
+    /// SHA-256 of the plan-relevant content (see this module for the exact encoding):
+    /// excludes the wind rule, the name and the starts; includes the terrain's values.
+    pub fn canonical_digest(&self) -> [u8; 32] {
+        canonical_digest(self)
+    }
+}
+
 /// A digest as 64 lower-case hex digits.
 pub fn hex(d: &[u8; 32]) -> String {
     d.iter().map(|b| format!("{b:02x}")).collect()

@@ -1,11 +1,25 @@
-//! Obstacle geometry in the x-y plane: point containment (for starts and the destination) and
+//! An [`Obstacle`] and its geometry in the x-y plane: point containment (for starts and the destination) and
 //! rectangle overlap (spec: "a cell whose x-y rectangle intersects an obstacle is absorbing").
 //!
 //! "Intersects" is read as "overlaps with positive area": a cell that only touches a circle
 //! at a point or shares an edge with a polygon is free, which is what a user drawing an
 //! obstacle along cell lines expects.
 
-use super::Obstacle;
+use serde::{Deserialize, Serialize};
+
+/// An obstacle in the x-y plane.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Obstacle {
+    Circle {
+        x: f64,
+        y: f64,
+        radius: f64,
+    },
+    /// A simple polygon, vertices in order (either orientation), at least three.
+    Polygon {
+        vertices: Vec<[f64; 2]>,
+    },
+}
 
 /// Relative area below which a clipped polygon counts as a mere touch.
 const TOUCH: f64 = 1e-12;

@@ -2,7 +2,8 @@
 //! in a temporary directory), and the digest in both directions.
 
 use super::*;
-use crate::terrain::HeightMap;
+use crate::terrain::{HeightMap, Terrain};
+use crate::wind::WindRule;
 use std::path::PathBuf;
 
 fn shipped(name: &str) -> PathBuf {

@@ -14,8 +14,9 @@
 //! and the manoeuvre it came from, and `[vehicle.not_identified]` says for each key a log did
 //! not identify why, and what to fly. `check` holds the two consistent with the values.
 
-use super::check::{num, Checker, MAX_CLIMB_MPS};
+use super::checker::{num, Checker};
 use super::error::{Location, MissionError};
+use super::vehicle::MAX_CLIMB_MPS;
 use super::Mission;
 use crate::grid::Axis;
 use serde::Deserialize;
@@ -244,7 +245,7 @@ fn toml_string(s: &str) -> String {
 /// Reads and checks a vehicle file (a regular file of at most
 /// [`crate::bounded_file::MAX_TEXT_BYTES`]).
 pub fn load(path: &Path) -> Result<VehicleFile, MissionError> {
-    parse(&super::read_text(path)?, path)
+    parse(&super::text::read_text(path)?, path)
 }
 
 /// Parses and checks the text of a vehicle file; `origin` names it in messages.
