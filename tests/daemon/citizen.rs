@@ -7,7 +7,6 @@
 //! the flight controller: `tests/gcs/gcs_routing.py` (unknown message ids both ways, a MAVLink 1
 //! station, addressees never seen). Each exchange is bounded (seconds); never skips.
 
-use crate::pymavlink::run_script;
 use crate::support::*;
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;

@@ -8,35 +8,10 @@
 use crate::support::*;
 use leeway::daemon::RawFlyConfig;
 use leeway::pilot::phase::{HoldReason, Phase};
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn run_gcs(args: Vec<String>) -> serde_json::Value {
     run_script("gcs_daemon.py", args)
-}
-
-/// Run `tests/gcs/<script>` with `args` (at most 200 s) and return its JSON line, checked ok.
-pub(crate) fn run_script(script: &str, args: Vec<String>) -> serde_json::Value {
-    let mut child = Command::new(python())
-        .arg(repo().join("tests/gcs").join(script))
-        .args(&args)
-        .env("MAVLINK20", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start python");
-    wait_exit(&mut child, Duration::from_secs(200), script);
-    let out = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout.lines().last().unwrap_or("");
-    let v: serde_json::Value = serde_json::from_str(line).unwrap_or_else(|e| {
-        panic!(
-            "{script}: bad output ({e}): {stdout}\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
-    assert_eq!(v["ok"], serde_json::Value::Bool(true), "{script}: {v}");
-    v
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -470,7 +470,7 @@ async fn pymavlink_uploads_a_destination_on_the_signed_link() {
     .await;
     let port = daemon.gcs_addr.port();
     let v = tokio::task::spawn_blocking(move || {
-        crate::pymavlink::run_script(
+        run_script(
             "gcs_mission.py",
             vec![
                 "--port".into(),

@@ -467,6 +467,30 @@ pub fn wait_exit(
     })
 }
 
+/// Run `tests/gcs/<script>` with `args` (at most 200 s) and return its JSON line, checked ok.
+pub fn run_script(script: &str, args: Vec<String>) -> serde_json::Value {
+    let mut child = std::process::Command::new(python())
+        .arg(repo().join("tests/gcs").join(script))
+        .args(&args)
+        .env("MAVLINK20", "1")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start python");
+    wait_exit(&mut child, Duration::from_secs(200), script);
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout.lines().last().unwrap_or("");
+    let v: serde_json::Value = serde_json::from_str(line).unwrap_or_else(|e| {
+        panic!(
+            "{script}: bad output ({e}): {stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    assert_eq!(v["ok"], serde_json::Value::Bool(true), "{script}: {v}");
+    v
+}
+
 /// Daemon settings for a test: links on loopback, everything else default.
 pub fn fly_config(fc: SocketAddr, extra: RawFlyConfig) -> FlyConfig {
     let raw = RawFlyConfig {
