@@ -24,16 +24,17 @@ use super::air_data::{AirDataCalibration, AirDataEstimate, CalibrationSettings};
 use super::calibration_manoeuvre::{CalStep, CalibrateSettings, Manoeuvre};
 use super::decision::{decide, xy_cell, Decision, Measured, NoDecision};
 use super::hold_watch::{HoldWatch, WatchLimits};
-use super::identification::{self as ident, IdentifySettings, Script};
+use super::identification::{self as ident, IdentifySettings, Script, ScriptSetpoint};
 use super::phase::{AckVerdict, FcRequest, HoldReason, Phase, Refusal, Takeover};
 use super::setpoint::{ActiveAction, Setpoints};
 use super::settings::{RateSource, Settings};
 use super::terrain_guard::{self, Clearance, GuardState};
 use super::terrain_lookahead::{ground_under_hull, Ahead, Track};
 use super::vehicle::{BodySetpoint, VehicleState};
-use super::vehicle_checks::{TelemetryMonitor, RESTART_CLOCK_BACK_S};
+use super::vehicle_checks::{TelemetryMonitor, Verdict, RESTART_CLOCK_BACK_S};
 use super::wind_weight::{weighed_wind, AirDataUse};
 use crate::mdp::problem::Problem;
+use std::ops::ControlFlow;
 
 /// One decision with its inputs, as logged and published.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -601,6 +602,12 @@ impl Guidance {
 
     /// After each telemetry message: watch for takeovers, engage, decide when due, judge the
     /// clearance, stream setpoints when due; after our own hold, watch the held vehicle.
+    ///
+    /// The steps run in this order and each may end the tick: the pilot's takeovers first
+    /// (the pilot always wins), then the vehicle's own checks, engaging, the absorbing cells
+    /// and the ground guard (before any decision is made on a state that is already lost),
+    /// then the flight's own step (a script's setpoint or the policy's decision), and last the
+    /// setpoint stream.
     pub fn tick(
         &mut self,
         p: &Problem,
@@ -620,24 +627,12 @@ impl Guidance {
         if !(self.streaming() || self.phase == Phase::Failsafe) {
             return out;
         }
-        if self.phase == Phase::Flying {
-            // Seen armed and guided: both are the baseline from now on.
-            self.seen_armed = true;
-            self.seen_guided = true;
-        }
-        if let Some(what) = self.foreign_change(st) {
-            self.overridden(what, &mut out);
+        if self.taken_over(st, &mut out) || self.phase == Phase::Failsafe {
             return out;
         }
-        if self.phase == Phase::Failsafe {
+        let Some(check) = self.vehicle_checked(p, st, &mut out) else {
             return out;
-        }
-        let check = self.monitor.observe(st, p.vehicle.period_s);
-        out.extend(check.warnings.into_iter().map(Output::Warn));
-        if let Some(fault) = check.fault {
-            self.stand_down(HoldReason::Vehicle(fault), &mut out);
-            return out;
-        }
+        };
         let (Some(now), Some([x, y, z]), Some(yaw), Some(measured_wind)) =
             (st.time_s, st.position_ned, st.yaw_rad, st.wind_ne)
         else {
@@ -646,19 +641,7 @@ impl Guidance {
         if self.phase == Phase::Engaging && !self.engage(now, st, &mut out) {
             return out;
         }
-        // The goal, OUT and obstacle cells are absorbing (spec "Rewards"): entering one ends
-        // the flight at once, not at the next decision instant. The heading range is only
-        // checked at decisions (the plan judges headings at the end of a period).
-        // The scripts fly through the goal cell as through any other cell.
-        let goal_flown = self.identifying() || self.calibrating();
-        if let Err(e) = xy_cell(p, x, y).or_else(|e| match e {
-            NoDecision::InGoal if goal_flown => Ok((0, 0)),
-            e => Err(e),
-        }) {
-            self.hold(e.into(), &mut out);
-            if self.phase == Phase::Hold(HoldReason::GoalReached) {
-                self.goal_clock_s = Some(now);
-            }
+        if self.entered_an_absorbing_cell(p, now, [x, y], &mut out) {
             return out;
         }
         let wind = if check.wind_stale {
@@ -673,6 +656,15 @@ impl Guidance {
             velocity_ned: st.velocity_ned.unwrap_or([0.0; 3]),
             horizon_s: tun.guard.lookahead_s(&p.vehicle),
         };
+        let r = Reading {
+            now,
+            x,
+            y,
+            z,
+            yaw,
+            wind,
+            track,
+        };
         // One walk along the track answers the guard now and the height target below.
         let ahead = (self.phase == Phase::Flying && tun.guard.enabled)
             .then(|| track.ahead(p.terrain, tun.guard.climb_mps(&p.vehicle)));
@@ -681,6 +673,103 @@ impl Guidance {
                 return out;
             }
         }
+        let ControlFlow::Continue(script) = self.script_step(p, &r, st, &mut out) else {
+            return out;
+        };
+        // Position and attitude from different times are not one state: wait for a pair.
+        if script.is_none()
+            && (self.redecide || self.decision_due(now, p.vehicle.period_s))
+            && !check.wait
+            && !self.decided(p, values, tun, st, &r, &mut out)
+        {
+            return out;
+        }
+        self.stream_setpoint(p, tun, &r, ahead, script, &mut out);
+        out
+    }
+
+    /// The tick's first word on a streaming flight: a mode, arm state or emergency that we
+    /// did not ask for is the pilot's, and ends our part at once (nothing is commanded).
+    /// It comes before every other check, so that no setpoint or decision follows a takeover.
+    fn taken_over(&mut self, st: &VehicleState, out: &mut Vec<Output>) -> bool {
+        if self.phase == Phase::Flying {
+            // Seen armed and guided: both are the baseline from now on.
+            self.seen_armed = true;
+            self.seen_guided = true;
+        }
+        if let Some(what) = self.foreign_change(st) {
+            self.overridden(what, out);
+            return true;
+        }
+        false
+    }
+
+    /// The checks on the vehicle's telemetry (restarts, unknown positions, stalled clocks,
+    /// skew, stale wind): warnings go out, a fault stands the flight down (`None`). After the
+    /// takeover checks (the pilot's change is not a fault of ours) and before anything reads
+    /// the state they judge.
+    fn vehicle_checked(
+        &mut self,
+        p: &Problem,
+        st: &VehicleState,
+        out: &mut Vec<Output>,
+    ) -> Option<Verdict> {
+        let mut check = self.monitor.observe(st, p.vehicle.period_s);
+        out.extend(check.warnings.drain(..).map(Output::Warn));
+        if let Some(fault) = check.fault {
+            self.stand_down(HoldReason::Vehicle(fault), out);
+            return None;
+        }
+        Some(check)
+    }
+
+    /// Whether the vehicle is in a goal, OUT or obstacle cell, which ends the flight in a hold
+    /// that names it. Checked at every message, before the guard and any decision: the cells
+    /// are absorbing (spec "Rewards"), entering one ends the flight at once, not at the next
+    /// decision instant.
+    fn entered_an_absorbing_cell(
+        &mut self,
+        p: &Problem,
+        now: f64,
+        [x, y]: [f64; 2],
+        out: &mut Vec<Output>,
+    ) -> bool {
+        // The heading range is only checked at decisions (the plan judges headings at the end
+        // of a period). The scripts fly through the goal cell as through any other cell.
+        let goal_flown = self.identifying() || self.calibrating();
+        if let Err(e) = xy_cell(p, x, y).or_else(|e| match e {
+            NoDecision::InGoal if goal_flown => Ok((0, 0)),
+            e => Err(e),
+        }) {
+            self.hold(e.into(), out);
+            if self.phase == Phase::Hold(HoldReason::GoalReached) {
+                self.goal_clock_s = Some(now);
+            }
+            return true;
+        }
+        false
+    }
+
+    /// The flight's own step when it flies a script: the identification script's or the
+    /// calibration manoeuvre's setpoint (`Continue(Some)`), the script's end as a hold
+    /// (`Break`), or `Continue(None)` for the policy's decision. After the guard, which has
+    /// the last word on the height over every flight, and before the decision, which the
+    /// calibration's end hands over to within this tick.
+    fn script_step(
+        &mut self,
+        p: &Problem,
+        r: &Reading,
+        st: &VehicleState,
+        out: &mut Vec<Output>,
+    ) -> ControlFlow<(), Option<ScriptSetpoint>> {
+        let &Reading {
+            now,
+            x,
+            y,
+            yaw,
+            wind,
+            ..
+        } = r;
         let seen = ident::Seen {
             time_s: now,
             x,
@@ -706,8 +795,8 @@ impl Guidance {
                 match step {
                     ident::Step::Fly(sp) => Some(sp),
                     ident::Step::End(end) => {
-                        self.hold(HoldReason::Identification(end), &mut out);
-                        return out;
+                        self.hold(HoldReason::Identification(end), out);
+                        return ControlFlow::Break(());
                     }
                 }
             }
@@ -732,51 +821,93 @@ impl Guidance {
                 }
             }
         };
-        // Position and attitude from different times are not one state: wait for a pair.
-        if script.is_none()
-            && (self.redecide || self.decision_due(now, p.vehicle.period_s))
-            && !check.wait
-        {
-            let r0 = match (tun.rate_source, self.active) {
-                (RateSource::Target, Some(a)) if self.redecide => super::setpoint::yaw_rate_target(
-                    a.action,
-                    a.r0_deg_s,
-                    p.vehicle.alpha_deg_s2,
-                    (now - a.started_s).clamp(0.0, p.vehicle.period_s),
-                    &p.grid.rate,
-                ),
-                (RateSource::Target, Some(a)) => a.final_rate(&p.vehicle, &p.grid.rate),
-                // The first decision (and the measured option) starts from what the vehicle
-                // does.
-                _ => st.yaw_rate_rad_s.unwrap_or(0.0).to_degrees(),
-            };
-            let m = Measured {
-                x,
-                y,
-                psi_deg: yaw.to_degrees(),
-                r0_deg_s: r0,
-                wind,
-            };
-            match decide(p, values, &m, tun.rule) {
-                Ok(d) => {
-                    self.redecide = false;
-                    self.active = Some(ActiveAction {
-                        action: d.action,
-                        r0_deg_s: r0,
-                        started_s: now,
-                    });
-                    out.push(Output::Decided(DecisionRecord {
-                        time_s: now,
-                        measured: m,
-                        decision: d,
-                    }));
-                }
-                Err(e) => {
-                    self.hold(e.into(), &mut out);
-                    return out;
-                }
+        ControlFlow::Continue(script)
+    }
+
+    /// The policy's decision (eqs. 15-19), due once a period or at once after a new plan:
+    /// from the state measured now and the yaw rate the last action ramped to (or the one
+    /// measured). `false` when there is none to make and the flight holds, naming why. After
+    /// every check above, so that it decides only on a state that is still the plan's.
+    fn decided(
+        &mut self,
+        p: &Problem,
+        values: &[f64],
+        tun: &Settings,
+        st: &VehicleState,
+        r: &Reading,
+        out: &mut Vec<Output>,
+    ) -> bool {
+        let &Reading {
+            now,
+            x,
+            y,
+            yaw,
+            wind,
+            ..
+        } = r;
+        let r0 = match (tun.rate_source, self.active) {
+            (RateSource::Target, Some(a)) if self.redecide => super::setpoint::yaw_rate_target(
+                a.action,
+                a.r0_deg_s,
+                p.vehicle.alpha_deg_s2,
+                (now - a.started_s).clamp(0.0, p.vehicle.period_s),
+                &p.grid.rate,
+            ),
+            (RateSource::Target, Some(a)) => a.final_rate(&p.vehicle, &p.grid.rate),
+            // The first decision (and the measured option) starts from what the vehicle
+            // does.
+            _ => st.yaw_rate_rad_s.unwrap_or(0.0).to_degrees(),
+        };
+        let m = Measured {
+            x,
+            y,
+            psi_deg: yaw.to_degrees(),
+            r0_deg_s: r0,
+            wind,
+        };
+        match decide(p, values, &m, tun.rule) {
+            Ok(d) => {
+                self.redecide = false;
+                self.active = Some(ActiveAction {
+                    action: d.action,
+                    r0_deg_s: r0,
+                    started_s: now,
+                });
+                out.push(Output::Decided(DecisionRecord {
+                    time_s: now,
+                    measured: m,
+                    decision: d,
+                }));
+                true
+            }
+            Err(e) => {
+                self.hold(e.into(), out);
+                false
             }
         }
+    }
+
+    /// The setpoint stream at `setpoint_hz`: the script's or the active action's yaw rate,
+    /// surge and height above the highest ground ahead, overruled by the guard while it
+    /// climbs. Last, so that it sends what every step above has settled.
+    fn stream_setpoint(
+        &mut self,
+        p: &Problem,
+        tun: &Settings,
+        r: &Reading,
+        ahead: Option<Ahead>,
+        script: Option<ScriptSetpoint>,
+        out: &mut Vec<Output>,
+    ) {
+        let &Reading {
+            now,
+            x,
+            y,
+            z,
+            yaw,
+            wind,
+            track,
+        } = r;
         let period = 1.0 / tun.setpoint_hz;
         let sp_due = self
             .last_setpoint_s
@@ -797,7 +928,7 @@ impl Guidance {
                 self.active
                     .map(|a| a.setpoints(now, ground, &p.vehicle, &p.grid.rate))
             }) else {
-                return out;
+                return;
             };
             let (surge_mps, height_m) = match self.guard {
                 GuardState::Clear => (s.surge_mps, s.height_m),
@@ -816,8 +947,24 @@ impl Guidance {
                 (now * 1000.0).round() as u32,
             ));
         }
-        out
     }
+}
+
+/// What one telemetry message reports of the vehicle once the checks have passed, with the
+/// wind the flight flies on and the track the guard walks: read once by [`Guidance::tick`]
+/// for the steps after it.
+#[derive(Debug, Clone, Copy)]
+struct Reading {
+    /// Vehicle time, s.
+    now: f64,
+    x: f64,
+    y: f64,
+    /// Down, m (NED).
+    z: f64,
+    yaw: f64,
+    /// Measured (weighed with the designated), or the designated when the measured is stale.
+    wind: [f64; 2],
+    track: Track,
 }
 
 #[cfg(test)]
