@@ -161,64 +161,24 @@ impl std::fmt::Display for Report {
 /// a crash, a hold, or the time limit (all in vehicle time, bounded in wall time too).
 pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> Report {
     let hb = crate::link::messages::gcs_heartbeat();
-    let mut r = Report {
-        ending: Some(Ending::TimeLimit),
-        said: TIME_LIMIT_WORDS.to_string(),
-        flight_time_s: 0.0,
-        launch_time_s: 0.0,
-        closest_m: f64::INFINITY,
-        min_agl_m: f64::INFINITY,
-        distance_m: 0.0,
-        decisions: 0,
-        track: Vec::new(),
-        track_time_s: Vec::new(),
-        track_agl_m: Vec::new(),
-    };
-    let dest = mission.destination;
-    // The vehicle's local frame in the mission's: on a mission with a site, the SITL the
-    // harness starts (without `--origin`) has its EKF origin at the site's anchor, at the
-    // terrain's height there; its LOCAL_POSITION_NED is about that origin.
-    let frame = mission.site.map_or(FrameMap::Same, |site| FrameMap::Site {
-        site,
-        origin: Geodetic {
-            lat_deg: site.lat_deg,
-            lon_deg: site.lon_deg,
-            alt_m: mission.terrain.height(0.0, 0.0),
-        },
-    });
-    let mut t_first: Option<f64> = None;
-    let mut t_launch: Option<f64> = None;
-    let mut launch_candidate = 0.0;
-    let mut t_last = 0.0;
-    let g = &mission.grid;
-    let goal = (Some(mission.goal_cell().0), Some(mission.goal_cell().1));
-    let in_goal = |x: f64, y: f64| (g.x.index_of(x), g.y.index_of(y)) == goal;
+    let mut w = Watcher::new(mission);
     let wall_limit = tokio::time::Instant::now() + WALL_LIMIT;
     let mut next_hb = tokio::time::Instant::now();
-    // The daemon sends its own messages ahead of forwarded telemetry, so the position report
-    // that entered the goal may arrive just after "goal reached": after the ending, keep
-    // reading briefly, and keep positions only until the track has entered the goal.
-    let mut ended: Option<tokio::time::Instant> = None;
-    let mut entered_goal = false;
-    // The daemon's lw_phase said flying, then an ending: its STATUSTEXT is waited for until
-    // the instant here, then the phase's word stands in (the text was lost).
-    let mut flew = false;
-    let mut phase_end: Option<(tokio::time::Instant, Option<Ending>, String)> = None;
     loop {
         let now = tokio::time::Instant::now();
-        if ended.is_some_and(|e| now > e) {
+        if w.ended.is_some_and(|e| now > e) {
             break;
         }
-        if let (None, Some((at, ending, words))) = (ended, &phase_end) {
+        if let (None, Some((at, ending, words))) = (w.ended, &w.phase_end) {
             if now > *at {
-                (r.ending, r.said) = (*ending, words.clone());
-                ended = Some(now + AFTER_ENDING);
+                (w.r.ending, w.r.said) = (*ending, words.clone());
+                w.ended = Some(now + AFTER_ENDING);
             }
         }
         if now > wall_limit {
             // An ending heard just before keeps its word.
-            if ended.is_none() {
-                (r.ending, r.said) = (None, wall_clock_words());
+            if w.ended.is_none() {
+                (w.r.ending, w.r.said) = (None, wall_clock_words());
             }
             break;
         }
@@ -234,81 +194,177 @@ pub(super) async fn watch(gcs: &UdpLink, mission: &Mission, max_time_s: f64) -> 
             let Content::Message(m) = &f.content else {
                 continue;
             };
-            match m {
-                MavMessage::LOCAL_POSITION_NED(p) if f.header.component_id == 1 => {
-                    let t = p.time_boot_ms as f64 / 1000.0;
-                    let [x, y, z] = frame.to_mission([p.x as f64, p.y as f64, p.z as f64]);
-                    if entered_goal || (ended.is_some() && !r.reached()) {
-                        continue;
-                    }
-                    entered_goal = in_goal(x, y);
-                    if let Some(last) = r.track.last() {
-                        r.distance_m += (x - last[0]).hypot(y - last[1]);
-                    }
-                    r.track.push([x, y]);
-                    r.closest_m = r.closest_m.min((x - dest[0]).hypot(y - dest[1]));
-                    let agl = -z - mission.terrain.height(x, y);
-                    r.min_agl_m = r.min_agl_m.min(agl);
-                    r.track_time_s.push(t);
-                    r.track_agl_m.push(agl);
-                    t_first.get_or_insert(t);
-                    // The launch: the last report before the vehicle first moves (a vehicle
-                    // on its mast does not move at all; one with no mast, from its first).
-                    if t_launch.is_none() {
-                        let first = r.track[0];
-                        if (x - first[0]).hypot(y - first[1]) > 0.0 {
-                            t_launch = Some(launch_candidate);
-                        }
-                        launch_candidate = t;
-                    }
-                    t_last = t;
-                }
-                // The vehicle reports a crash in every heartbeat (the crash STATUSTEXT is
-                // said once, and a ground station that falls behind may miss it).
-                MavMessage::HEARTBEAT(h)
-                    if f.header.component_id == 1
-                        && h.system_status == MavState::MAV_STATE_EMERGENCY
-                        && ended.is_none() =>
-                {
-                    (r.ending, r.said) = (Some(Ending::Crash), EMERGENCY_WORDS.to_string());
-                    ended = Some(tokio::time::Instant::now() + AFTER_ENDING);
-                }
-                MavMessage::NAMED_VALUE_FLOAT(v)
-                    if v.name.to_str().unwrap_or("") == crate::daemon::gcs::DECISION_NAMES[0] =>
-                {
-                    r.decisions += 1;
-                }
-                MavMessage::NAMED_VALUE_FLOAT(v)
-                    if f.header.component_id == crate::daemon::gcs::COMPONENT_ID
-                        && v.name.to_str().unwrap_or("") == crate::daemon::gcs::PHASE_NAME =>
-                {
-                    flew |= v.value == 2.0;
-                    let at_goal = r.track.last().is_some_and(|p| in_goal(p[0], p[1]));
-                    if let (true, None, Some((ending, words))) =
-                        (flew, &phase_end, lost(v.value, at_goal))
-                    {
-                        let wait = tokio::time::Instant::now() + PHASE_TEXT_WAIT;
-                        phase_end = Some((wait, ending, words));
-                    }
-                }
-                MavMessage::STATUSTEXT(s) if ended.is_none() => {
-                    let text = s.text.to_str().unwrap_or("");
-                    let Some(ending) = said(f.header.component_id, text) else {
-                        continue;
-                    };
-                    (r.ending, r.said) = (ending, text.to_string());
-                    ended = Some(tokio::time::Instant::now() + AFTER_ENDING);
-                }
-                _ => {}
-            }
+            w.on_message(f.header.component_id, m);
         }
-        if t_first.is_some_and(|t0| t_last - t0 > max_time_s) {
+        if w.t_first.is_some_and(|t0| w.t_last - t0 > max_time_s) {
             break;
         }
     }
-    r.launch_time_s = t_launch.unwrap_or(t_last);
-    r.flight_time_s = t_last - r.launch_time_s;
-    r
+    w.finish()
+}
+
+/// What a watch has seen so far: the report it fills, and what it needs to know across
+/// messages to tell the launch, the goal's entry and the ending.
+struct Watcher<'a> {
+    mission: &'a Mission,
+    /// The vehicle's local frame in the mission's: on a mission with a site, the SITL the
+    /// harness starts (without `--origin`) has its EKF origin at the site's anchor, at the
+    /// terrain's height there; its LOCAL_POSITION_NED is about that origin.
+    frame: FrameMap,
+    r: Report,
+    t_first: Option<f64>,
+    t_launch: Option<f64>,
+    launch_candidate: f64,
+    t_last: f64,
+    /// The daemon sends its own messages ahead of forwarded telemetry, so the position report
+    /// that entered the goal may arrive just after "goal reached": after the ending, keep
+    /// reading briefly (until this instant), and keep positions only until the track has
+    /// entered the goal.
+    ended: Option<tokio::time::Instant>,
+    entered_goal: bool,
+    /// The daemon's lw_phase said flying, then an ending: its STATUSTEXT is waited for until
+    /// the instant here, then the phase's word stands in (the text was lost).
+    flew: bool,
+    phase_end: Option<(tokio::time::Instant, Option<Ending>, String)>,
+}
+
+impl<'a> Watcher<'a> {
+    fn new(mission: &'a Mission) -> Self {
+        let r = Report {
+            ending: Some(Ending::TimeLimit),
+            said: TIME_LIMIT_WORDS.to_string(),
+            flight_time_s: 0.0,
+            launch_time_s: 0.0,
+            closest_m: f64::INFINITY,
+            min_agl_m: f64::INFINITY,
+            distance_m: 0.0,
+            decisions: 0,
+            track: Vec::new(),
+            track_time_s: Vec::new(),
+            track_agl_m: Vec::new(),
+        };
+        let frame = mission.site.map_or(FrameMap::Same, |site| FrameMap::Site {
+            site,
+            origin: Geodetic {
+                lat_deg: site.lat_deg,
+                lon_deg: site.lon_deg,
+                alt_m: mission.terrain.height(0.0, 0.0),
+            },
+        });
+        Watcher {
+            mission,
+            frame,
+            r,
+            t_first: None,
+            t_launch: None,
+            launch_candidate: 0.0,
+            t_last: 0.0,
+            ended: None,
+            entered_goal: false,
+            flew: false,
+            phase_end: None,
+        }
+    }
+
+    /// Whether `(x, y)` is in the destination's cell.
+    fn in_goal(&self, x: f64, y: f64) -> bool {
+        let g = &self.mission.grid;
+        let goal = (
+            Some(self.mission.goal_cell().0),
+            Some(self.mission.goal_cell().1),
+        );
+        (g.x.index_of(x), g.y.index_of(y)) == goal
+    }
+
+    /// One message from `component`: the vehicle's position, its crash, a decision, the
+    /// daemon's phase or a STATUSTEXT that ends the flight.
+    fn on_message(&mut self, component: u8, m: &MavMessage) {
+        match m {
+            MavMessage::LOCAL_POSITION_NED(p) if component == 1 => self.on_position(p),
+            // The vehicle reports a crash in every heartbeat (the crash STATUSTEXT is
+            // said once, and a ground station that falls behind may miss it).
+            MavMessage::HEARTBEAT(h)
+                if component == 1
+                    && h.system_status == MavState::MAV_STATE_EMERGENCY
+                    && self.ended.is_none() =>
+            {
+                (self.r.ending, self.r.said) = (Some(Ending::Crash), EMERGENCY_WORDS.to_string());
+                self.ended = Some(tokio::time::Instant::now() + AFTER_ENDING);
+            }
+            MavMessage::NAMED_VALUE_FLOAT(v)
+                if v.name.to_str().unwrap_or("") == crate::daemon::gcs::DECISION_NAMES[0] =>
+            {
+                self.r.decisions += 1;
+            }
+            MavMessage::NAMED_VALUE_FLOAT(v)
+                if component == crate::daemon::gcs::COMPONENT_ID
+                    && v.name.to_str().unwrap_or("") == crate::daemon::gcs::PHASE_NAME =>
+            {
+                self.flew |= v.value == 2.0;
+                let at_goal = self
+                    .r
+                    .track
+                    .last()
+                    .is_some_and(|p| self.in_goal(p[0], p[1]));
+                if let (true, None, Some((ending, words))) =
+                    (self.flew, &self.phase_end, lost(v.value, at_goal))
+                {
+                    let wait = tokio::time::Instant::now() + PHASE_TEXT_WAIT;
+                    self.phase_end = Some((wait, ending, words));
+                }
+            }
+            MavMessage::STATUSTEXT(s) if self.ended.is_none() => {
+                let text = s.text.to_str().unwrap_or("");
+                let Some(ending) = said(component, text) else {
+                    return;
+                };
+                (self.r.ending, self.r.said) = (ending, text.to_string());
+                self.ended = Some(tokio::time::Instant::now() + AFTER_ENDING);
+            }
+            _ => {}
+        }
+    }
+
+    /// A position report: the track, its distance, height above ground and closest approach,
+    /// and the launch (until the track has entered the goal, or the flight ended elsewhere).
+    fn on_position(&mut self, p: &LOCAL_POSITION_NED_DATA) {
+        let t = p.time_boot_ms as f64 / 1000.0;
+        let [x, y, z] = self.frame.to_mission([p.x as f64, p.y as f64, p.z as f64]);
+        if self.entered_goal || (self.ended.is_some() && !self.r.reached()) {
+            return;
+        }
+        self.entered_goal = self.in_goal(x, y);
+        let dest = self.mission.destination;
+        let r = &mut self.r;
+        if let Some(last) = r.track.last() {
+            r.distance_m += (x - last[0]).hypot(y - last[1]);
+        }
+        r.track.push([x, y]);
+        r.closest_m = r.closest_m.min((x - dest[0]).hypot(y - dest[1]));
+        let agl = -z - self.mission.terrain.height(x, y);
+        r.min_agl_m = r.min_agl_m.min(agl);
+        r.track_time_s.push(t);
+        r.track_agl_m.push(agl);
+        self.t_first.get_or_insert(t);
+        // The launch: the last report before the vehicle first moves (a vehicle
+        // on its mast does not move at all; one with no mast, from its first).
+        if self.t_launch.is_none() {
+            let first = r.track[0];
+            if (x - first[0]).hypot(y - first[1]) > 0.0 {
+                self.t_launch = Some(self.launch_candidate);
+            }
+            self.launch_candidate = t;
+        }
+        self.t_last = t;
+    }
+
+    /// The report, with the flight's time from the launch (the last position's when the
+    /// vehicle never moved).
+    fn finish(mut self) -> Report {
+        self.r.launch_time_s = self.t_launch.unwrap_or(self.t_last);
+        self.r.flight_time_s = self.t_last - self.r.launch_time_s;
+        self.r
+    }
 }
 
 /// How long a watch reads on after the ending, for the position report that entered the goal.
