@@ -75,7 +75,43 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&PlanningWind>) -> String 
         "vehicle      alpha {} deg/s^2, a_h {} m/s^2, T {} s, v_x0 {} m/s, cruise {} m AGL",
         v.alpha_deg_s2, v.a_h, v.period_s, v.v_x0, v.cruise_agl
     );
-    let terrain = match &m.terrain {
+    let terrain = terrain_line(&m.terrain);
+    let _ = writeln!(s, "terrain      {terrain}");
+    let own = m.planning_wind();
+    let wind = wind.unwrap_or(&own);
+    match super::plan::planning_cells(m, wind) {
+        Ok(field) => {
+            let _ = writeln!(
+                s,
+                "wind         {wind}: {} of {} cells calm{}",
+                field.calm_cells(),
+                g.xy_len(),
+                sinking(&field)
+            );
+        }
+        Err(e) => {
+            let _ = writeln!(s, "wind         {wind}: {e}");
+        }
+    }
+    place_lines(&mut s, m);
+    let blocked = m.obstacle_cells().iter().filter(|c| **c).count();
+    let _ = writeln!(
+        s,
+        "obstacles    {} ({blocked} of {} cells absorbing)",
+        m.obstacles.len(),
+        g.xy_len()
+    );
+    let _ = writeln!(
+        s,
+        "rewards      goal {}, out {}, obstacle {}, steep {}; gamma {}, epsilon {:e}",
+        r.goal, r.out, r.obstacle, r.steep, r.gamma, r.epsilon
+    );
+    s
+}
+
+/// The terrain: an analytic plane with its hills, or a raster's lattice (and its CRS).
+fn terrain_line(terrain: &Terrain) -> String {
+    match terrain {
         Terrain::Analytic(t) => {
             let hills: Vec<String> = t
                 .hills
@@ -101,24 +137,12 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&PlanningWind>) -> String 
                 Some(g) => georef_lines(g, &local),
             }
         }
-    };
-    let _ = writeln!(s, "terrain      {terrain}");
-    let own = m.planning_wind();
-    let wind = wind.unwrap_or(&own);
-    match super::plan::planning_cells(m, wind) {
-        Ok(field) => {
-            let _ = writeln!(
-                s,
-                "wind         {wind}: {} of {} cells calm{}",
-                field.calm_cells(),
-                g.xy_len(),
-                sinking(&field)
-            );
-        }
-        Err(e) => {
-            let _ = writeln!(s, "wind         {wind}: {e}");
-        }
     }
+}
+
+/// The destination and the starts: where each lies, in which cell, over which ground.
+fn place_lines(s: &mut String, m: &Mission) {
+    use std::fmt::Write;
     let datum = if m.site.is_some() { " AMSL" } else { "" };
     let (gx, gy) = m.goal_cell();
     let _ = writeln!(
@@ -149,19 +173,6 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&PlanningWind>) -> String 
             m.terrain.height(st.x, st.y)
         );
     }
-    let blocked = m.obstacle_cells().iter().filter(|c| **c).count();
-    let _ = writeln!(
-        s,
-        "obstacles    {} ({blocked} of {} cells absorbing)",
-        m.obstacles.len(),
-        g.xy_len()
-    );
-    let _ = writeln!(
-        s,
-        "rewards      goal {}, out {}, obstacle {}, steep {}; gamma {}, epsilon {:e}",
-        r.goal, r.out, r.obstacle, r.steep, r.gamma, r.epsilon
-    );
-    s
 }
 
 /// The georeferenced raster's lines: its CRS, extent and resolution in its own units, and
