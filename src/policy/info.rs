@@ -22,6 +22,44 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "format version   {}", version_note(p));
     let _ = writeln!(s, "mission digest   {}", hex(&m.mission_digest));
+    grid_lines(&mut s, g);
+    let v = &m.vehicle;
+    let _ = writeln!(
+        s,
+        "vehicle          alpha {} deg/s^2, a_h {} m/s^2, T {} s, v_x0 {} m/s, cruise {} m agl, \
+         climb {} m/s",
+        v.alpha_deg_s2, v.a_h, v.period_s, v.v_x0, v.cruise_agl, v.climb_mps
+    );
+    let r = &m.rewards;
+    let _ = writeln!(
+        s,
+        "rewards          goal {}, out {}, obstacle {}, steep {} (rule {}); gamma {}, epsilon {}",
+        r.goal, r.out, r.obstacle, r.steep, r.steep_rule, r.gamma, r.epsilon
+    );
+    wind_lines(&mut s, p);
+    let _ = writeln!(
+        s,
+        "goal cell        ({}, {}); {} obstacle cells",
+        m.goal_xy.0,
+        m.goal_xy.1,
+        p.blocked.iter().filter(|&&b| b).count()
+    );
+    let _ = writeln!(
+        s,
+        "solver           {:?}, epsilon {}, max {} sweeps",
+        m.solver.scheme, m.solver.epsilon, m.solver.max_sweeps
+    );
+    let _ = writeln!(
+        s,
+        "convergence      {} sweeps, final residual {:.3e}",
+        m.sweeps, m.residual
+    );
+    probe_lines(&mut s, p, probes);
+    s
+}
+
+/// The grid's state count and its four axes.
+fn grid_lines(s: &mut String, g: &crate::grid::Grid) {
     let _ = writeln!(
         s,
         "states           {} ({} x {} x {} x {})",
@@ -49,19 +87,11 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
     if g.psi_wraps() {
         let _ = writeln!(s, "  psi wraps around (spans 360 deg)");
     }
-    let v = &m.vehicle;
-    let _ = writeln!(
-        s,
-        "vehicle          alpha {} deg/s^2, a_h {} m/s^2, T {} s, v_x0 {} m/s, cruise {} m agl, \
-         climb {} m/s",
-        v.alpha_deg_s2, v.a_h, v.period_s, v.v_x0, v.cruise_agl, v.climb_mps
-    );
-    let r = &m.rewards;
-    let _ = writeln!(
-        s,
-        "rewards          goal {}, out {}, obstacle {}, steep {} (rule {}); gamma {}, epsilon {}",
-        r.goal, r.out, r.obstacle, r.steep, r.steep_rule, r.gamma, r.epsilon
-    );
+}
+
+/// The planning wind: its rule, its calm cells and, for the flow wind, the vertical part.
+fn wind_lines(s: &mut String, p: &Policy) {
+    let m = &p.meta;
     let rule = match m.wind_rule {
         None => "given per-cell field".to_string(),
         Some(WindRule::Uniform { speed, towards_deg }) => {
@@ -93,23 +123,11 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
             "vertical wind    w from {lo:.3} to {hi:.3} m/s; the air sinks in {sinking} cells"
         );
     }
-    let _ = writeln!(
-        s,
-        "goal cell        ({}, {}); {} obstacle cells",
-        m.goal_xy.0,
-        m.goal_xy.1,
-        p.blocked.iter().filter(|&&b| b).count()
-    );
-    let _ = writeln!(
-        s,
-        "solver           {:?}, epsilon {}, max {} sweeps",
-        m.solver.scheme, m.solver.epsilon, m.solver.max_sweeps
-    );
-    let _ = writeln!(
-        s,
-        "convergence      {} sweeps, final residual {:.3e}",
-        m.sweeps, m.residual
-    );
+}
+
+/// The value and action at each probe, or that it is outside the grid.
+fn probe_lines(s: &mut String, p: &Policy, probes: &[Probe]) {
+    let g = &p.meta.grid;
     for pr in probes {
         match g.locate(pr.x, pr.y, pr.heading_deg, pr.rate_deg_s) {
             Some(c) => {
@@ -135,7 +153,6 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
             }
         }
     }
-    s
 }
 
 /// The format version and, for an older one, what it was read with ([`super::format`]).
