@@ -304,45 +304,12 @@ pub fn gcs(data: &[u8]) {
     let may_change = sel & 1 != 0;
     let flying = sel & 2 != 0;
     let system_id = 1 + (sel >> 2 & 3);
-    let mut t = Tunables {
-        rule: Rule::Paper,
-        rate_source: RateSource::Target,
-        setpoint_hz: 10.0,
-        telemetry_timeout_s: 2.0,
-        learn: true,
-        pin: crate::daemon::params::WindPin {
-            on: false,
-            speed_mps: 0.4,
-            towards_deg: 0.0,
-        },
-    };
+    let mut t = fuzz_tunables();
     let (frames, _) = parse_datagram(&fix_frames(rest, None), None);
     // The mission protocol sees every mission message routed to us, on a clock that moves.
     let mut proto = crate::daemon::mission_protocol::MissionProtocol::default();
-    let site = crate::mission::Site {
-        lat_deg: 47.0,
-        lon_deg: 8.0,
-    };
-    let origin = crate::pilot::frames::Geodetic {
-        lat_deg: 47.001,
-        lon_deg: 8.002,
-        alt_m: 430.0,
-    };
-    // The daemon's four cases: a site with the FC frame not (yet) checked, no site, no site
-    // with the frames one, a site with the FC's EKF origin read.
-    let (site, fc_frame) = match sel >> 4 & 3 {
-        0 => (Some(site), None),
-        1 => (None, None),
-        2 => (None, Some(FrameMap::Same)),
-        _ => (Some(site), Some(FrameMap::Site { site, origin })),
-    };
     let accept = sel & 0x40 == 0;
-    let current = crate::daemon::mission_protocol::Current {
-        destination: [0.0, 0.0],
-        site,
-        cruise_agl: 5.0,
-        fc_frame,
-    };
+    let current = fuzz_current(sel);
     for (k, f) in frames.into_iter().enumerate() {
         let Content::Message(msg) = &f.content else {
             continue;
@@ -382,19 +349,8 @@ pub fn gcs(data: &[u8]) {
                 }
             }
             Request::Mission(m) => {
-                let now = k as f64 * 0.5;
                 let peer = (f.header.system_id as u8, f.header.component_id);
-                let _ = proto.on_message(now, peer, &m, &current, |_| {
-                    if accept {
-                        Ok(())
-                    } else {
-                        Err(Refusal {
-                            result: MavMissionResult::MAV_MISSION_DENIED,
-                            reason: "fuzz: refused".into(),
-                        })
-                    }
-                });
-                let _ = proto.tick(now);
+                mission_message(&mut proto, k as f64 * 0.5, peer, &m, &current, accept);
             }
             Request::Reposition(m) => {
                 let _ = crate::daemon::mission_protocol::reposition_point(
@@ -418,6 +374,72 @@ pub fn gcs(data: &[u8]) {
             | Request::Vehicle(_) => {}
         }
     }
+}
+
+/// The daemon's parameters as it starts.
+fn fuzz_tunables() -> Tunables {
+    Tunables {
+        rule: Rule::Paper,
+        rate_source: RateSource::Target,
+        setpoint_hz: 10.0,
+        telemetry_timeout_s: 2.0,
+        learn: true,
+        pin: crate::daemon::params::WindPin {
+            on: false,
+            speed_mps: 0.4,
+            towards_deg: 0.0,
+        },
+    }
+}
+
+/// What the mission protocol knows of the plan, in the daemon's four cases that the
+/// selector's bits 4 and 5 pick: a site with the FC frame not (yet) checked, no site, no
+/// site with the frames one, a site with the FC's EKF origin read.
+fn fuzz_current(sel: u8) -> crate::daemon::mission_protocol::Current {
+    let site = crate::mission::Site {
+        lat_deg: 47.0,
+        lon_deg: 8.0,
+    };
+    let origin = crate::pilot::frames::Geodetic {
+        lat_deg: 47.001,
+        lon_deg: 8.002,
+        alt_m: 430.0,
+    };
+    let (site, fc_frame) = match sel >> 4 & 3 {
+        0 => (Some(site), None),
+        1 => (None, None),
+        2 => (None, Some(FrameMap::Same)),
+        _ => (Some(site), Some(FrameMap::Site { site, origin })),
+    };
+    crate::daemon::mission_protocol::Current {
+        destination: [0.0, 0.0],
+        site,
+        cruise_agl: 5.0,
+        fc_frame,
+    }
+}
+
+/// A mission message through the protocol at `now` s, the daemon's check accepting an
+/// uploaded point or refusing it; then the protocol's clock moves to `now`.
+fn mission_message(
+    proto: &mut crate::daemon::mission_protocol::MissionProtocol,
+    now: f64,
+    peer: (u8, u8),
+    m: &MavMessage,
+    current: &crate::daemon::mission_protocol::Current,
+    accept: bool,
+) {
+    let _ = proto.on_message(now, peer, m, current, |_| {
+        if accept {
+            Ok(())
+        } else {
+            Err(Refusal {
+                result: MavMissionResult::MAV_MISSION_DENIED,
+                reason: "fuzz: refused".into(),
+            })
+        }
+    });
+    let _ = proto.tick(now);
 }
 
 /// The ESRI ASCII grid reader.
