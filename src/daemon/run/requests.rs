@@ -103,16 +103,7 @@ impl ControlLoop<'_> {
     ) {
         let flying = in_flight(self.guidance.phase());
         match req {
-            Request::Command(cmd, id) => {
-                let (a, o) = self.guidance.command(cmd, tel);
-                outs.extend(o);
-                let result = match a {
-                    Accepted::Yes => MavResult::MAV_RESULT_ACCEPTED,
-                    Accepted::Denied => MavResult::MAV_RESULT_TEMPORARILY_REJECTED,
-                };
-                tracing::info!(?cmd, ?result, "ground-station command");
-                self.to_gcs.own(gcs::ack(id, result, from));
-            }
+            Request::Command(cmd, id) => self.ground_command(tel, cmd, id, from, outs),
             // The replanning's (or the flight controller's), handled in `on_request`.
             Request::Mission(_)
             | Request::MissionDenied
@@ -122,18 +113,7 @@ impl ControlLoop<'_> {
                 let r = MavResult::MAV_RESULT_UNSUPPORTED;
                 self.to_gcs.own(gcs::ack(id, r, from));
             }
-            Request::UnknownCommand(command) => {
-                tracing::info!(
-                    command,
-                    "a command id the dialect does not list: unsupported"
-                );
-                self.to_gcs.send(Out::OwnRawAck(crate::link::RawCommandAck {
-                    command,
-                    result: MavResult::MAV_RESULT_UNSUPPORTED as u8,
-                    target_system: from.system_id as u8,
-                    target_component: from.component_id,
-                }));
-            }
+            Request::UnknownCommand(command) => self.unknown_command(command, from),
             Request::Invalid(id) => {
                 outs.push(Output::Warn(format!(
                     "{id:?} refused: param1 must be 0 (hold) or 1 (resume)"
@@ -178,18 +158,58 @@ impl ControlLoop<'_> {
                 };
                 self.echo_param(i);
             }
-            Request::ParamSet(name, value) => match self.tun.set(&name, value, flying) {
-                Ok(i) => {
-                    tracing::info!(param = %name, value, "parameter set");
-                    self.echo_param(Some(i));
-                }
-                Err(e) => {
-                    // Refused: the current value is echoed (as ArduPilot does) and the reason
-                    // goes out as a STATUSTEXT (Output::Warn logs it too).
-                    outs.push(Output::Warn(e.to_string()));
-                    self.echo_param(Tunables::index(&name));
-                }
-            },
+            Request::ParamSet(name, value) => self.set_param(&name, value, flying, outs),
+        }
+    }
+
+    /// A ground station's start, hold, resume or identify: the guidance takes it or
+    /// refuses it for now, and the station hears which.
+    fn ground_command(
+        &mut self,
+        tel: &crate::link::telemetry::VehicleState,
+        cmd: Command,
+        id: MavCmd,
+        from: &MavHeader,
+        outs: &mut Vec<Output>,
+    ) {
+        let (a, o) = self.guidance.command(cmd, tel);
+        outs.extend(o);
+        let result = match a {
+            Accepted::Yes => MavResult::MAV_RESULT_ACCEPTED,
+            Accepted::Denied => MavResult::MAV_RESULT_TEMPORARILY_REJECTED,
+        };
+        tracing::info!(?cmd, ?result, "ground-station command");
+        self.to_gcs.own(gcs::ack(id, result, from));
+    }
+
+    /// A command id the dialect does not list: `MAV_RESULT_UNSUPPORTED`, acked raw (there is
+    /// no `MavCmd` to ack it with).
+    fn unknown_command(&self, command: u16, from: &MavHeader) {
+        tracing::info!(
+            command,
+            "a command id the dialect does not list: unsupported"
+        );
+        self.to_gcs.send(Out::OwnRawAck(crate::link::RawCommandAck {
+            command,
+            result: MavResult::MAV_RESULT_UNSUPPORTED as u8,
+            target_system: from.system_id as u8,
+            target_component: from.component_id,
+        }));
+    }
+
+    /// `PARAM_SET`: the new value echoed, or the current one with the reason it was refused.
+    fn set_param(&mut self, name: &str, value: f32, flying: bool, outs: &mut Vec<Output>) {
+        match self.tun.set(name, value, flying) {
+            Ok(i) => {
+                tracing::info!(param = %name, value, "parameter set");
+                self.echo_param(Some(i));
+            }
+            Err(e) => {
+                // Refused: the current value is echoed (as ArduPilot does) and the reason
+                // goes out as a STATUSTEXT (Output::Warn logs it too).
+                outs.push(Output::Warn(e.to_string()));
+                self.echo_param(Tunables::index(name));
+            }
         }
     }
 
