@@ -107,39 +107,7 @@ pub struct Identified {
 /// as the user gives them (`--fc-param`), for an `ardupilot-blimp` log whose `PARAM_VALUE`s
 /// lack some the sticks' scaling needs (the log's own win).
 pub fn identify(logs: &[PathBuf], stated: &FcParams) -> Result<Identified, IdentifyError> {
-    let mut all = Series {
-        height_targets: true,
-        ..Series::default()
-    };
-    for path in logs {
-        let s = read_log(path, stated)?;
-        // Each log is a run of its own: shift it past the previous one by more than a gap.
-        let shift = all
-            .yaw
-            .last()
-            .map(|l| l.t.max(all.climb.last().map_or(l.t, |c| c.t)))
-            .zip(s.yaw.first().map(|f| f.t))
-            .map_or(0.0, |(last, first)| last + 10.0 * MAX_GAP_S - first);
-        let moved = |v: &[Sample]| -> Vec<Sample> {
-            v.iter()
-                .map(|x| Sample {
-                    t: x.t + shift,
-                    ..*x
-                })
-                .collect()
-        };
-        all.yaw.extend(moved(&s.yaw));
-        all.surge.extend(moved(&s.surge));
-        all.climb.extend(s.climb.iter().map(|c| ClimbSample {
-            t: c.t + shift,
-            ..*c
-        }));
-        all.wind_messages += s.wind_messages;
-        all.vertical_wind_logged |= s.vertical_wind_logged;
-        all.height_targets &= s.height_targets;
-        all.overrides += s.overrides;
-        all.surge_unscaled = all.surge_unscaled.or(s.surge_unscaled);
-    }
+    let all = read_all(logs, stated)?;
     let yaw = fit_first_order("yaw rate", YAW_MANOEUVRE, &all.yaw, DT_S, MAX_GAP_S);
     let held = held_levels(
         "yaw rate",
@@ -152,38 +120,7 @@ pub fn identify(logs: &[PathBuf], stated: &FcParams) -> Result<Identified, Ident
     )
     .map(|levels| HeldLimits::of(&levels));
     let alpha = alpha_fit(&all.yaw);
-    let (surge_lag, surge_held) = if let Some(why) = &all.surge_unscaled {
-        let unscaled = FitError::NotInLog {
-            what: "surge",
-            why: why.clone(),
-        };
-        (Err(unscaled.clone()), Err(unscaled))
-    } else if all.wind_messages == 0 {
-        let no_wind = FitError::NoWind {
-            what: "surge",
-            manoeuvre: SURGE_MANOEUVRE,
-        };
-        (Err(no_wind.clone()), Err(no_wind))
-    } else {
-        (
-            fit_first_order("surge", SURGE_MANOEUVRE, &all.surge, DT_S, MAX_GAP_S),
-            held_levels(
-                "surge",
-                SURGE_MANOEUVRE,
-                &all.surge,
-                DT_S,
-                MAX_GAP_S,
-                SETTLE_S,
-                HELD_TOLERANCE_MPS,
-            )
-            .map(|levels| {
-                *levels
-                    .iter()
-                    .max_by(|a, b| a.duration_s.total_cmp(&b.duration_s))
-                    .expect("held_levels returns at least one level")
-            }),
-        )
-    };
+    let (surge_lag, surge_held) = surge_fits(&all);
     let steps = if all.climb.is_empty() && !all.height_targets {
         Err(FitError::NotInLog {
             what: "climb",
@@ -227,6 +164,82 @@ pub fn identify(logs: &[PathBuf], stated: &FcParams) -> Result<Identified, Ident
     Ok(out)
 }
 
+/// The series of every log, one after the other: each log is a run of its own, shifted past
+/// the previous one by more than a gap.
+fn read_all(logs: &[PathBuf], stated: &FcParams) -> Result<Series, IdentifyError> {
+    let mut all = Series {
+        height_targets: true,
+        ..Series::default()
+    };
+    for path in logs {
+        let s = read_log(path, stated)?;
+        // Each log is a run of its own: shift it past the previous one by more than a gap.
+        let shift = all
+            .yaw
+            .last()
+            .map(|l| l.t.max(all.climb.last().map_or(l.t, |c| c.t)))
+            .zip(s.yaw.first().map(|f| f.t))
+            .map_or(0.0, |(last, first)| last + 10.0 * MAX_GAP_S - first);
+        let moved = |v: &[Sample]| -> Vec<Sample> {
+            v.iter()
+                .map(|x| Sample {
+                    t: x.t + shift,
+                    ..*x
+                })
+                .collect()
+        };
+        all.yaw.extend(moved(&s.yaw));
+        all.surge.extend(moved(&s.surge));
+        all.climb.extend(s.climb.iter().map(|c| ClimbSample {
+            t: c.t + shift,
+            ..*c
+        }));
+        all.wind_messages += s.wind_messages;
+        all.vertical_wind_logged |= s.vertical_wind_logged;
+        all.height_targets &= s.height_targets;
+        all.overrides += s.overrides;
+        all.surge_unscaled = all.surge_unscaled.or(s.surge_unscaled);
+    }
+    Ok(all)
+}
+
+/// The surge's lag and the surge held longest, or why the logs do not show them (no scaling
+/// for the sticks' surge, or no wind logged to take it through the air).
+fn surge_fits(all: &Series) -> (Result<LagFit, FitError>, Result<HeldLevel, FitError>) {
+    if let Some(why) = &all.surge_unscaled {
+        let unscaled = FitError::NotInLog {
+            what: "surge",
+            why: why.clone(),
+        };
+        (Err(unscaled.clone()), Err(unscaled))
+    } else if all.wind_messages == 0 {
+        let no_wind = FitError::NoWind {
+            what: "surge",
+            manoeuvre: SURGE_MANOEUVRE,
+        };
+        (Err(no_wind.clone()), Err(no_wind))
+    } else {
+        (
+            fit_first_order("surge", SURGE_MANOEUVRE, &all.surge, DT_S, MAX_GAP_S),
+            held_levels(
+                "surge",
+                SURGE_MANOEUVRE,
+                &all.surge,
+                DT_S,
+                MAX_GAP_S,
+                SETTLE_S,
+                HELD_TOLERANCE_MPS,
+            )
+            .map(|levels| {
+                *levels
+                    .iter()
+                    .max_by(|a, b| a.duration_s.total_cmp(&b.duration_s))
+                    .expect("held_levels returns at least one level")
+            }),
+        )
+    }
+}
+
 /// α from the yaw-rate steps at least [`ALPHA_STEP_FRACTION`] of the largest (and at least
 /// [`MIN_ALPHA_STEP_DEG_S`]).
 fn alpha_fit(yaw: &[Sample]) -> Result<SlopeFit, FitError> {
@@ -252,6 +265,30 @@ fn read_log(path: &Path, stated: &FcParams) -> Result<Series, IdentifyError> {
     read_series(&bytes, stated).map_err(err)
 }
 
+/// `got` into the vehicle file: its value and interval under `key` when it is usable
+/// ([`usable`]), else why not.
+fn put(f: &mut VehicleFile, key: &str, got: Result<Interval, String>) {
+    match got.and_then(|i| usable(key, i)) {
+        Ok(i) => {
+            let v = Some(i.value);
+            match key {
+                "alpha_deg_s2" => f.alpha_deg_s2 = v,
+                "a_h" => f.a_h = v,
+                "v_x0" => f.v_x0 = v,
+                "climb_mps" => f.climb_mps = v,
+                "rate_max_deg_s" => f.rate_max_deg_s = v,
+                "rate_min_deg_s" => f.rate_min_deg_s = v,
+                "yaw_lag_s" => f.yaw_lag_s = v,
+                _ => f.surge_lag_s = v,
+            }
+            f.identified.insert(key.into(), i);
+        }
+        Err(why) => {
+            f.not_identified.insert(key.into(), why);
+        }
+    }
+}
+
 fn interval(e: &Estimate, residual_rms: f64, from: String) -> Interval {
     let (lo, hi) = e.ci95();
     Interval {
@@ -267,29 +304,15 @@ impl Identified {
     /// The vehicle file of what was identified: each key's value and interval, or why not.
     pub fn vehicle_file(&self) -> VehicleFile {
         let mut f = VehicleFile::default();
-        let put = |f: &mut VehicleFile, key: &str, got: Result<Interval, String>| match got
-            .and_then(|i| usable(key, i))
-        {
-            Ok(i) => {
-                let v = Some(i.value);
-                match key {
-                    "alpha_deg_s2" => f.alpha_deg_s2 = v,
-                    "a_h" => f.a_h = v,
-                    "v_x0" => f.v_x0 = v,
-                    "climb_mps" => f.climb_mps = v,
-                    "rate_max_deg_s" => f.rate_max_deg_s = v,
-                    "rate_min_deg_s" => f.rate_min_deg_s = v,
-                    "yaw_lag_s" => f.yaw_lag_s = v,
-                    _ => f.surge_lag_s = v,
-                }
-                f.identified.insert(key.into(), i);
-            }
-            Err(why) => {
-                f.not_identified.insert(key.into(), why);
-            }
-        };
+        self.put_yaw_keys(&mut f);
+        self.put_surge_and_climb_keys(&mut f);
+        f
+    }
+
+    /// α, the held yaw rates and the yaw-rate lag.
+    fn put_yaw_keys(&self, f: &mut VehicleFile) {
         put(
-            &mut f,
+            f,
             "alpha_deg_s2",
             self.alpha.as_ref().map_err(|e| e.to_string()).map(|a| {
                 interval(
@@ -323,10 +346,10 @@ impl Identified {
                     })
                 }
             };
-            put(&mut f, key, got);
+            put(f, key, got);
         }
         put(
-            &mut f,
+            f,
             "yaw_lag_s",
             self.yaw.as_ref().map_err(|e| e.to_string()).map(|y| {
                 interval(
@@ -340,8 +363,12 @@ impl Identified {
                 )
             }),
         );
+    }
+
+    /// The surge held, the surge's lag, the climb rate held and the heave acceleration.
+    fn put_surge_and_climb_keys(&self, f: &mut VehicleFile) {
         put(
-            &mut f,
+            f,
             "v_x0",
             self.surge_held
                 .as_ref()
@@ -359,7 +386,7 @@ impl Identified {
                 }),
         );
         put(
-            &mut f,
+            f,
             "surge_lag_s",
             self.surge_lag.as_ref().map_err(|e| e.to_string()).map(|s| {
                 interval(
@@ -374,7 +401,7 @@ impl Identified {
             }),
         );
         put(
-            &mut f,
+            f,
             "climb_mps",
             self.climb
                 .as_ref()
@@ -397,7 +424,7 @@ impl Identified {
                 }),
         );
         put(
-            &mut f,
+            f,
             "a_h",
             self.a_h.as_ref().map_err(|e| e.to_string()).map(|a| {
                 interval(
@@ -413,7 +440,6 @@ impl Identified {
                 )
             }),
         );
-        f
     }
 
     fn yaw_rms(&self) -> f64 {
