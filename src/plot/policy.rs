@@ -101,7 +101,29 @@ impl Figure for PolicyFigure<'_> {
             self.psi_cell, self.rate_cell
         );
         let mut chart = map::chart(&main, g, &caption)?;
-        let state = |ix: usize, iy: usize| g.index([ix, iy, self.psi_cell, self.rate_cell]);
+        let (lo, hi) = self.value_range();
+        self.draw_values(&mut chart, (lo, hi))?;
+        let l = map::lattice(g, self.terrain);
+        map::contours(&mut chart, &l, WHITE.mix(0.55))?;
+        self.draw_glyphs(&mut chart, (lo, hi))?;
+        self.draw_marks(&mut chart, psi)?;
+        map::legend(&mut chart)?;
+        map::colour_bar(&bar, lo, hi, "value V", colour::viridis)?;
+        Ok(())
+    }
+}
+
+impl PolicyFigure<'_> {
+    /// The state index of x-y cell `(ix, iy)` in this slice.
+    fn state(&self, ix: usize, iy: usize) -> usize {
+        self.grid.index([ix, iy, self.psi_cell, self.rate_cell])
+    }
+
+    /// The lowest and highest finite value of the slice (0, 0 when none is finite): the
+    /// colour scale.
+    fn value_range(&self) -> (f64, f64) {
+        let g = self.grid;
+        let state = |ix: usize, iy: usize| self.state(ix, iy);
         let slice: Vec<f64> = (0..g.x.n)
             .flat_map(|ix| (0..g.y.n).map(move |iy| (ix, iy)))
             .map(|(ix, iy)| self.values[state(ix, iy)])
@@ -109,8 +131,21 @@ impl Figure for PolicyFigure<'_> {
             .collect();
         let lo = slice.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = slice.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 0.0) };
+        if lo.is_finite() {
+            (lo, hi)
+        } else {
+            (0.0, 0.0)
+        }
+    }
 
+    /// The value of each x-y cell as its colour on the scale (grey where it is not finite).
+    fn draw_values<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut map::Chart<'a, DB>,
+        (lo, hi): (f64, f64),
+    ) -> Result<(), PlotError> {
+        let g = self.grid;
+        let state = |ix: usize, iy: usize| self.state(ix, iy);
         let (wx, wy) = (g.x.width(), g.y.width());
         let mut cells = Vec::with_capacity(g.xy_len());
         for ix in 0..g.x.n {
@@ -129,9 +164,18 @@ impl Figure for PolicyFigure<'_> {
             }
         }
         chart.draw_series(cells).map_err(draw_err)?;
-        let l = map::lattice(g, self.terrain);
-        map::contours(&mut chart, &l, WHITE.mix(0.55))?;
+        Ok(())
+    }
 
+    /// The action of each x-y cell but the goal's as its glyph, white on the dark half of the
+    /// scale and black on the light half.
+    fn draw_glyphs<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut map::Chart<'a, DB>,
+        (lo, hi): (f64, f64),
+    ) -> Result<(), PlotError> {
+        let g = self.grid;
+        let state = |ix: usize, iy: usize| self.state(ix, iy);
         // Glyph size: half a cell in pixels, at least 10 px.
         let (w_px, h_px) = chart.plotting_area().dim_in_pixel();
         let cell_px = (w_px as f64 / g.y.n as f64).min(h_px as f64 / g.x.n as f64);
@@ -160,7 +204,18 @@ impl Figure for PolicyFigure<'_> {
             }
         }
         chart.draw_series(texts).map_err(draw_err)?;
+        Ok(())
+    }
 
+    /// The goal cell's outline, the glyphs' legend and the slice's heading `psi` as an arrow.
+    fn draw_marks<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut map::Chart<'a, DB>,
+        psi: f64,
+    ) -> Result<(), PlotError> {
+        let g = self.grid;
+        let (wx, wy) = (g.x.width(), g.y.width());
+        let centre = Pos::new(HPos::Center, VPos::Center);
         let (gx, gy) = (g.x.cell_lo(self.goal.0), g.y.cell_lo(self.goal.1));
         let red = RGBColor(230, 30, 30);
         chart
@@ -210,8 +265,6 @@ impl Figure for PolicyFigure<'_> {
                     RGBColor(255, 120, 0).stroke_width(3),
                 )
             });
-        map::legend(&mut chart)?;
-        map::colour_bar(&bar, lo, hi, "value V", colour::viridis)?;
         Ok(())
     }
 }

@@ -127,15 +127,7 @@ impl Figure for WindFigure<'_> {
         let g = &m.grid;
         let (main, bar) = map::split(root);
         let calm = self.wind.calm_cells();
-        let caption = match self.title {
-            Some(t) => t.to_string(),
-            None => format!(
-                "{}: designated wind, {calm} of {} cells calm",
-                m.name,
-                g.xy_len()
-            ),
-        };
-        let mut chart = map::chart(&main, g, &caption)?;
+        let mut chart = map::chart(&main, g, &self.caption())?;
         let l = map::lattice(g, &m.terrain);
         map::shade(&mut chart, &l)?;
 
@@ -144,13 +136,7 @@ impl Figure for WindFigure<'_> {
         let mut calm_rects = Vec::new();
         let mut rings = Vec::new();
         let mut arrows = Vec::new();
-        let own_max = self
-            .wind
-            .cells()
-            .iter()
-            .map(|f| f[0].hypot(f[1]))
-            .fold(0.0, f64::max);
-        let fmax = self.scale_max.unwrap_or(own_max).max(own_max);
+        let fmax = self.arrow_scale();
         for ix in 0..g.x.n {
             for iy in 0..g.y.n {
                 let (x0, y0) = (g.x.cell_lo(ix), g.y.cell_lo(iy));
@@ -202,26 +188,62 @@ impl Figure for WindFigure<'_> {
                     ARROW.stroke_width(2),
                 )
             });
-        // Cell lines, faint, so the designation's granularity shows.
-        let grid_style = BLACK.mix(0.12);
-        chart
-            .draw_series((1..g.x.n).map(|i| {
-                let x = g.x.cell_lo(i);
-                PathElement::new(vec![at(x, g.y.lo), at(x, g.y.hi)], grid_style)
-            }))
-            .map_err(draw_err)?;
-        chart
-            .draw_series((1..g.y.n).map(|j| {
-                let y = g.y.cell_lo(j);
-                PathElement::new(vec![at(g.x.lo, y), at(g.x.hi, y)], grid_style)
-            }))
-            .map_err(draw_err)?;
+        cell_lines(&mut chart, g)?;
         map::marks(&mut chart, m.destination, &m.starts)?;
         map::legend(&mut chart)?;
         let (lo, hi) = l.range();
         map::colour_bar(&bar, lo, hi, "ground [m]", colour::terrain)?;
         Ok(())
     }
+}
+
+impl WindFigure<'_> {
+    /// The title asked for, or the mission's name with the count of calm cells.
+    fn caption(&self) -> String {
+        let (m, g) = (self.mission, &self.mission.grid);
+        let calm = self.wind.calm_cells();
+        match self.title {
+            Some(t) => t.to_string(),
+            None => format!(
+                "{}: designated wind, {calm} of {} cells calm",
+                m.name,
+                g.xy_len()
+            ),
+        }
+    }
+
+    /// The wind speed of the longest arrow, m/s: the field's own largest, or the scale
+    /// asked for when larger (so that figures side by side share it).
+    fn arrow_scale(&self) -> f64 {
+        let own_max = self
+            .wind
+            .cells()
+            .iter()
+            .map(|f| f[0].hypot(f[1]))
+            .fold(0.0, f64::max);
+        self.scale_max.unwrap_or(own_max).max(own_max)
+    }
+}
+
+/// The cell lines, faint, so the designation's granularity shows.
+fn cell_lines<'a, DB: DrawingBackend + 'a>(
+    chart: &mut map::Chart<'a, DB>,
+    g: &crate::grid::Grid,
+) -> Result<(), PlotError> {
+    let grid_style = BLACK.mix(0.12);
+    chart
+        .draw_series((1..g.x.n).map(|i| {
+            let x = g.x.cell_lo(i);
+            PathElement::new(vec![at(x, g.y.lo), at(x, g.y.hi)], grid_style)
+        }))
+        .map_err(draw_err)?;
+    chart
+        .draw_series((1..g.y.n).map(|j| {
+            let y = g.y.cell_lo(j);
+            PathElement::new(vec![at(g.x.lo, y), at(g.x.hi, y)], grid_style)
+        }))
+        .map_err(draw_err)?;
+    Ok(())
 }
 
 /// An arrow from `p` along `d` (local x, y) as a chart polyline with a two-stroke head.
