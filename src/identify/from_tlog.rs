@@ -124,14 +124,40 @@ pub fn read_series(bytes: &[u8], stated: &FcParams) -> Result<Series, String> {
         s.height_targets = false;
         s.surge_unscaled = sticks.pitch.as_ref().err().cloned();
     }
-    let mut command: Option<InForce> = None;
-    let mut last_t: Option<f64> = None;
-    let mut yaw_rad: Option<f64> = None;
-    // The velocity of the air (towards), NED, m/s.
-    let mut wind: Option<[f64; 3]> = None;
-    // The flight controller's mode as its newest HEARTBEAT gives it.
-    let mut fc_mode: Option<u32> = None;
+    let mut r = TlogReader {
+        s,
+        source,
+        command: None,
+        last_t: None,
+        yaw_rad: None,
+        wind: None,
+        fc_mode: None,
+    };
     for (header, msg) in messages {
+        r.message(header, msg)?;
+    }
+    r.finish()
+}
+
+/// A tlog's series as its messages are read in order: what was read so far, where the
+/// commands come from, and what is in force at each message.
+struct TlogReader {
+    s: Series,
+    source: Source,
+    command: Option<InForce>,
+    last_t: Option<f64>,
+    yaw_rad: Option<f64>,
+    /// The velocity of the air (towards), NED, m/s.
+    wind: Option<[f64; 3]>,
+    /// The flight controller's mode as its newest HEARTBEAT gives it.
+    fc_mode: Option<u32>,
+}
+
+impl TlogReader {
+    /// One message: the vehicle's type and mode, a command (an RC override or a setpoint),
+    /// the wind, or a sample of the yaw rate, the surge and the climb.
+    fn message(&mut self, header: MavHeader, msg: MavMessage) -> Result<(), String> {
+        let s = &mut self.s;
         match msg {
             MavMessage::HEARTBEAT(h)
                 if header.component_id == 1
@@ -144,37 +170,20 @@ pub fn read_series(bytes: &[u8], stated: &FcParams) -> Result<Series, String> {
                 ));
             }
             MavMessage::HEARTBEAT(h) if header.component_id == 1 => {
-                fc_mode = Some(h.custom_mode);
+                self.fc_mode = Some(h.custom_mode);
             }
-            MavMessage::RC_CHANNELS_OVERRIDE(o) => {
-                let Source::Overrides(sticks) = &source else {
-                    continue;
-                };
-                let raw = override_channels(&o);
-                command = sticks.yaw.command(&raw).map(|yaw| InForce {
-                    yaw_rate_deg_s: yaw.to_degrees(),
-                    surge_mps: sticks
-                        .pitch
-                        .as_ref()
-                        .ok()
-                        .and_then(|p| p.command(&raw))
-                        .unwrap_or(f64::NAN),
-                    target_m: f64::NAN,
-                    refreshed_at: last_t,
-                });
-                s.overrides += 1;
-            }
+            MavMessage::RC_CHANNELS_OVERRIDE(o) => self.on_override(&o),
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp)
-                if matches!(source, Source::Setpoints)
+                if matches!(self.source, Source::Setpoints)
                     && sp.yaw_rate.is_finite()
                     && sp.vx.is_finite()
                     && sp.z.is_finite() =>
             {
-                command = Some(InForce {
+                self.command = Some(InForce {
                     yaw_rate_deg_s: (sp.yaw_rate as f64).to_degrees(),
                     surge_mps: sp.vx as f64,
                     target_m: -(sp.z as f64),
-                    refreshed_at: last_t,
+                    refreshed_at: self.last_t,
                 });
                 s.setpoints += 1;
             }
@@ -185,7 +194,7 @@ pub fn read_series(bytes: &[u8], stated: &FcParams) -> Result<Series, String> {
                     0.0
                 };
                 s.vertical_wind_logged |= w.wind_z.is_finite();
-                wind = Some([w.wind_x as f64, w.wind_y as f64, up]);
+                self.wind = Some([w.wind_x as f64, w.wind_y as f64, up]);
                 s.wind_messages += 1;
             }
             MavMessage::WIND(w) if w.direction.is_finite() && w.speed.is_finite() => {
@@ -199,81 +208,121 @@ pub fn read_series(bytes: &[u8], stated: &FcParams) -> Result<Series, String> {
                     0.0
                 };
                 s.vertical_wind_logged |= w.speed_z.is_finite();
-                wind = Some([-speed * from.cos(), -speed * from.sin(), down]);
+                self.wind = Some([-speed * from.cos(), -speed * from.sin(), down]);
                 s.wind_messages += 1;
             }
             MavMessage::ATTITUDE(a) if a.yawspeed.is_finite() && a.yaw.is_finite() => {
-                let t = a.time_boot_ms as f64 / 1000.0;
-                let Some(c) = in_force(&mut command, &mut last_t, t)
-                    .filter(|_| flies_the_sticks(&source, fc_mode))
-                else {
-                    yaw_rad = Some(a.yaw as f64);
-                    continue;
-                };
-                yaw_rad = Some(a.yaw as f64);
-                s.yaw.push(Sample {
-                    t,
-                    command: c.yaw_rate_deg_s,
-                    response: (a.yawspeed as f64).to_degrees(),
-                });
+                self.on_attitude(&a);
             }
             MavMessage::LOCAL_POSITION_NED(p)
                 if [p.vx, p.vy, p.vz, p.z].iter().all(|v| v.is_finite()) =>
             {
-                let t = p.time_boot_ms as f64 / 1000.0;
-                let Some(c) = in_force(&mut command, &mut last_t, t)
-                    .filter(|_| flies_the_sticks(&source, fc_mode))
-                else {
-                    continue;
-                };
-                let [wx, wy, wz] = wind.unwrap_or([0.0; 3]);
-                if let (Some(psi), true) = (yaw_rad, wind.is_some()) {
-                    let (gx, gy) = (p.vx as f64 - wx, p.vy as f64 - wy);
-                    // The pitch stick asks a ground velocity: through the air that is
-                    // the stick less the wind on the heading.
-                    let command = match source {
-                        Source::Setpoints => c.surge_mps,
-                        Source::Overrides(_) => c.surge_mps - (wx * psi.cos() + wy * psi.sin()),
-                    };
-                    if command.is_finite() {
-                        s.surge.push(Sample {
-                            t,
-                            command,
-                            response: gx * psi.cos() + gy * psi.sin(),
-                        });
-                    }
-                }
-                if !c.target_m.is_finite() {
-                    continue;
-                }
-                s.climb.push(ClimbSample {
-                    t,
-                    target_m: c.target_m,
-                    height_m: -(p.z as f64),
-                    // Up through the air: the ground's climb less the air's own rise
-                    // (NED z of the air's velocity is down positive).
-                    climb_mps: -(p.vz as f64) + wz,
-                });
+                self.on_position(&p);
             }
             _ => {}
         }
+        Ok(())
     }
-    if s.yaw.is_empty() {
-        let (n, what, mode) = match source {
-            Source::Setpoints => (s.setpoints, "yaw-rate setpoints", ""),
-            Source::Overrides(_) => (
-                s.overrides,
-                "RC_CHANNELS_OVERRIDE sticks",
-                " in VELOCITY mode",
-            ),
+
+    /// An `RC_CHANNELS_OVERRIDE` of a log flown on the sticks: the command it puts in force.
+    fn on_override(&mut self, o: &crate::link::dialect::RC_CHANNELS_OVERRIDE_DATA) {
+        let Source::Overrides(sticks) = &self.source else {
+            return;
         };
-        return Err(format!(
-            "no yaw-rate samples in {} records ({n} {what}): no flight controller ATTITUDE \
-             was logged while a command was in force{mode}",
-            s.records
-        ));
+        let raw = override_channels(o);
+        self.command = sticks.yaw.command(&raw).map(|yaw| InForce {
+            yaw_rate_deg_s: yaw.to_degrees(),
+            surge_mps: sticks
+                .pitch
+                .as_ref()
+                .ok()
+                .and_then(|p| p.command(&raw))
+                .unwrap_or(f64::NAN),
+            target_m: f64::NAN,
+            refreshed_at: self.last_t,
+        });
+        self.s.overrides += 1;
     }
-    Ok(s)
+
+    /// An `ATTITUDE`: the heading, and a yaw-rate sample while a command flown is in force.
+    fn on_attitude(&mut self, a: &crate::link::dialect::ATTITUDE_DATA) {
+        let t = a.time_boot_ms as f64 / 1000.0;
+        let Some(c) = in_force(&mut self.command, &mut self.last_t, t)
+            .filter(|_| flies_the_sticks(&self.source, self.fc_mode))
+        else {
+            self.yaw_rad = Some(a.yaw as f64);
+            return;
+        };
+        self.yaw_rad = Some(a.yaw as f64);
+        self.s.yaw.push(Sample {
+            t,
+            command: c.yaw_rate_deg_s,
+            response: (a.yawspeed as f64).to_degrees(),
+        });
+    }
+
+    /// A `LOCAL_POSITION_NED` while a command flown is in force: a surge sample through the
+    /// air (with a wind logged and a heading known) and a climb sample (with a height target).
+    fn on_position(&mut self, p: &crate::link::dialect::LOCAL_POSITION_NED_DATA) {
+        let t = p.time_boot_ms as f64 / 1000.0;
+        let Some(c) = in_force(&mut self.command, &mut self.last_t, t)
+            .filter(|_| flies_the_sticks(&self.source, self.fc_mode))
+        else {
+            return;
+        };
+        let s = &mut self.s;
+        let wind = self.wind;
+        let [wx, wy, wz] = wind.unwrap_or([0.0; 3]);
+        if let (Some(psi), true) = (self.yaw_rad, wind.is_some()) {
+            let (gx, gy) = (p.vx as f64 - wx, p.vy as f64 - wy);
+            // The pitch stick asks a ground velocity: through the air that is
+            // the stick less the wind on the heading.
+            let command = match self.source {
+                Source::Setpoints => c.surge_mps,
+                Source::Overrides(_) => c.surge_mps - (wx * psi.cos() + wy * psi.sin()),
+            };
+            if command.is_finite() {
+                s.surge.push(Sample {
+                    t,
+                    command,
+                    response: gx * psi.cos() + gy * psi.sin(),
+                });
+            }
+        }
+        if !c.target_m.is_finite() {
+            return;
+        }
+        s.climb.push(ClimbSample {
+            t,
+            target_m: c.target_m,
+            height_m: -(p.z as f64),
+            // Up through the air: the ground's climb less the air's own rise
+            // (NED z of the air's velocity is down positive).
+            climb_mps: -(p.vz as f64) + wz,
+        });
+    }
+
+    /// The series, or why the log has none the fits can use: no yaw-rate sample while a
+    /// command was in force.
+    fn finish(self) -> Result<Series, String> {
+        let s = self.s;
+        if s.yaw.is_empty() {
+            let (n, what, mode) = match self.source {
+                Source::Setpoints => (s.setpoints, "yaw-rate setpoints", ""),
+                Source::Overrides(_) => (
+                    s.overrides,
+                    "RC_CHANNELS_OVERRIDE sticks",
+                    " in VELOCITY mode",
+                ),
+            };
+            return Err(format!(
+                "no yaw-rate samples in {} records ({n} {what}): no flight controller ATTITUDE \
+                 was logged while a command was in force{mode}",
+                s.records
+            ));
+        }
+        Ok(s)
+    }
 }
 
 /// Which commands the log holds: setpoints when it has any, else the RC overrides scaled by

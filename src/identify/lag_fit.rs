@@ -58,45 +58,13 @@ pub fn fit_first_order(
     max_gap_s: f64,
 ) -> Result<LagFit, FitError> {
     let runs = resample(what, samples, dt, max_gap_s)?;
-    let equations: usize = runs.iter().map(|(u, _)| u.len().saturating_sub(1)).sum();
-    if equations < MIN_EQUATIONS {
-        return Err(FitError::TooFewSamples {
-            what,
-            have: equations,
-            need: MIN_EQUATIONS,
-        });
-    }
-    let spread = command_spread(&runs);
-    let scale = runs
-        .iter()
-        .flat_map(|(u, y)| u.iter().chain(y))
-        .fold(0.0f64, |m, v| m.max(v.abs()));
-    if spread <= 1e-6 * scale.max(1e-9) {
-        return Err(FitError::NoExcitation {
-            what,
-            spread,
-            manoeuvre,
-        });
-    }
+    let (equations, spread) = excitation(what, manoeuvre, &runs)?;
     let no_excitation = FitError::NoExcitation {
         what,
         spread,
         manoeuvre,
     };
-    let (zx, zy, zz) = moments(&runs, None);
-    let mut theta = solve(&zx, &zy).ok_or(no_excitation.clone())?;
-    let mut moments_used = (zx, zz);
-    // Refined instruments: the noise-free response of the model so far stands in for the
-    // measured one, which removes the pull of measurement noise towards a faster lag.
-    for _ in 0..IV_ITERATIONS {
-        if !(theta[0] > 0.0 && theta[0] < 1.0) {
-            break;
-        }
-        let (zx, zy, zz) = moments(&runs, Some(&theta));
-        let Some(next) = solve(&zx, &zy) else { break };
-        theta = next;
-        moments_used = (zx, zz);
-    }
+    let (theta, moments_used) = refined_iv(&runs).ok_or(no_excitation.clone())?;
     let (a, b, c) = (theta[0], theta[1], theta[2]);
     let ssr = residual_sum(&runs, a, b, c);
     let dof = (equations - 3) as f64;
@@ -150,6 +118,60 @@ pub fn fit_first_order(
         free_run_rms: free_run_rms(&runs, a, b, c),
         equations,
     })
+}
+
+/// The equations the runs give and the command's spread, or why they are too few or the
+/// command too flat to show the response (below the responses' own scale).
+fn excitation(
+    what: &'static str,
+    manoeuvre: &'static str,
+    runs: &[Run],
+) -> Result<(usize, f64), FitError> {
+    let equations: usize = runs.iter().map(|(u, _)| u.len().saturating_sub(1)).sum();
+    if equations < MIN_EQUATIONS {
+        return Err(FitError::TooFewSamples {
+            what,
+            have: equations,
+            need: MIN_EQUATIONS,
+        });
+    }
+    let spread = command_spread(runs);
+    let scale = runs
+        .iter()
+        .flat_map(|(u, y)| u.iter().chain(y))
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    if spread <= 1e-6 * scale.max(1e-9) {
+        return Err(FitError::NoExcitation {
+            what,
+            spread,
+            manoeuvre,
+        });
+    }
+    Ok((equations, spread))
+}
+
+/// The moments `(ZᵀX, ZᵀZ)` of a solve, which its covariance is made from.
+type Moments = (Matrix3<f64>, Matrix3<f64>);
+
+/// `(a, b, c)` by least squares, refined by instrumental variables, with the moments
+/// `(ZᵀX, ZᵀZ)` of the last solve (for the covariance); `None` when least squares has no
+/// solution (the command does not excite the response).
+fn refined_iv(runs: &[Run]) -> Option<(Vector3<f64>, Moments)> {
+    let (zx, zy, zz) = moments(runs, None);
+    let mut theta = solve(&zx, &zy)?;
+    let mut moments_used = (zx, zz);
+    // Refined instruments: the noise-free response of the model so far stands in for the
+    // measured one, which removes the pull of measurement noise towards a faster lag.
+    for _ in 0..IV_ITERATIONS {
+        if !(theta[0] > 0.0 && theta[0] < 1.0) {
+            break;
+        }
+        let (zx, zy, zz) = moments(runs, Some(&theta));
+        let Some(next) = solve(&zx, &zy) else { break };
+        theta = next;
+        moments_used = (zx, zz);
+    }
+    Some((theta, moments_used))
 }
 
 /// Root mean square of `u - y`: how closely the response follows the command.
