@@ -19,7 +19,7 @@
 use super::crs::Crs;
 use super::extent::Extent;
 use super::georef::{Georef, MAX_NODES};
-use super::map_grid::Sample;
+use super::map_grid::{MapGrid, Sample};
 use super::raster::Raster;
 use super::raster_error::RasterError;
 use super::source::GeoGrid;
@@ -92,6 +92,64 @@ pub fn resample(
             [mx, my]
         }
     };
+    let (h, [nx, ny]) = spacing(ground, &needed, path)?;
+    let node_at = |k: usize| -> [f64; 2] {
+        let (i, j) = (k / ny, k % ny);
+        [needed.x_lo + i as f64 * h, needed.y_lo + j as f64 * h]
+    };
+    let window = window_under(grid, [nx, ny], h, |k| {
+        let (lat, lon) = to_wgs84(node_at(k));
+        to_map(lat, lon)
+    })?;
+    // The height at local (x, y), or why there is none.
+    let at = |x: f64, y: f64| -> Result<f64, RasterError> {
+        let (lat, lon) = to_wgs84([x, y]);
+        let [mx, my] = to_map(lat, lon);
+        let sample = window
+            .as_ref()
+            .map_or(Sample::Outside, |w| w.sample(mx, my));
+        height_or_why(sample, path, (crs, extent), [x, y], (lat, lon), [mx, my])
+    };
+    let node = |k: usize| -> Result<f64, RasterError> {
+        let [x, y] = node_at(k);
+        // The last nodes lie up to a spacing past the needed area: where the raster ends (or
+        // has no data) there, they hold the height at the needed area's edge.
+        let tol = 1e-9 * h;
+        let beyond = x > needed.x_hi + tol || y > needed.y_hi + tol;
+        match at(x, y) {
+            Err(_) if beyond => at(x.min(needed.x_hi), y.min(needed.y_hi)),
+            r => r,
+        }
+    };
+    let z = heights(nx * ny, node)?;
+    let raster = Raster::from_local(nx, ny, h, needed.x_lo, needed.y_lo, z).ok_or_else(|| {
+        RasterError::Format {
+            path: path.to_path_buf(),
+            message: "the resampled heights are not finite".to_string(),
+        }
+    })?;
+    let (rows, cols) = grid.shape();
+    Ok(raster.with_georef(Georef {
+        file: path.to_path_buf(),
+        crs,
+        rows,
+        cols,
+        pixel: grid.pixel(),
+        extent,
+        ground,
+        nodata: window.as_ref().map_or(0, |w| w.nodata_count()),
+        read: window.as_ref().map_or(0, |w| w.rows * w.cols),
+    }))
+}
+
+/// The lattice's spacing (m) and its nodes along x and y: half the raster's finer ground
+/// pixel side, coarsened until the lattice has at most [`MAX_NODES`] nodes; refused for
+/// pixels or an area without a finite positive size.
+fn spacing(
+    ground: [f64; 2],
+    needed: &Extent,
+    path: &Path,
+) -> Result<(f64, [usize; 2]), RasterError> {
     let span = [needed.x_hi - needed.x_lo, needed.y_hi - needed.y_lo];
     let mut h = ground[0].min(ground[1]) / 2.0;
     // Saturating: an area of 1e63 m (a valid f64 the fuzzer found) counts usize::MAX nodes,
@@ -119,106 +177,88 @@ pub fn resample(
     while count(h)[0].saturating_mul(count(h)[1]) > MAX_NODES {
         h *= 1.1;
     }
-    let [nx, ny] = count(h);
-    let node_at = |k: usize| -> [f64; 2] {
-        let (i, j) = (k / ny, k % ny);
-        [needed.x_lo + i as f64 * h, needed.y_lo + j as f64 * h]
-    };
-    // Only the pixels under the lattice are read: the map rectangle of its boundary (the
-    // image of the area's edge bounds the image of the area), a pixel round it. The edge is
-    // taken every kilometre or closer, where a projected straight line bows from its chord
-    // by L²/8R, 2 cm at most, far less than the pixel added.
+    Ok((h, count(h)))
+}
+
+/// The raster's pixels under the lattice of `[nx, ny]` nodes `h` apart (`map_of_node`: a
+/// node's index to its map point): those in the map rectangle of its boundary, a pixel
+/// round it; `None` when no boundary node has a finite map point.
+fn window_under(
+    grid: &GeoGrid,
+    [nx, ny]: [usize; 2],
+    h: f64,
+    map_of_node: impl Fn(usize) -> [f64; 2],
+) -> Result<Option<MapGrid>, RasterError> {
+    // The image of the area's edge bounds the image of the area. The edge is taken every
+    // kilometre or closer, where a projected straight line bows from its chord by L²/8R, 2 cm
+    // at most, far less than the pixel added.
     let stride = ((1000.0 / h).floor() as usize).max(1);
     let along = |n: usize| (0..n).step_by(stride).chain([n - 1]);
     let boundary = along(nx)
         .flat_map(|i| [i * ny, i * ny + ny - 1])
         .chain(along(ny).flat_map(|j| [j, (nx - 1) * ny + j]));
-    let bbox = bounding_box(boundary.map(|k| {
-        let (lat, lon) = to_wgs84(node_at(k));
-        to_map(lat, lon)
-    }));
-    let window = match bbox {
-        Some(b) => grid.read_under(b)?,
-        None => None,
-    };
-    // The height at local (x, y), or why there is none.
-    let at = |x: f64, y: f64| -> Result<f64, RasterError> {
-        let (lat, lon) = to_wgs84([x, y]);
-        let [mx, my] = to_map(lat, lon);
-        let sample = window
-            .as_ref()
-            .map_or(Sample::Outside, |w| w.sample(mx, my));
-        match sample {
-            Sample::Height(z) => Ok(z),
-            Sample::Outside => Err(RasterError::Leaves {
-                path: path.to_path_buf(),
-                crs,
-                local: [x, y],
-                lat,
-                lon,
-                map: [mx, my],
-                extent,
-            }),
-            Sample::NoData { row, col } => Err(RasterError::NoDataUnder {
-                path: path.to_path_buf(),
-                row,
-                col,
-                local: [x, y],
-                lat,
-                lon,
-            }),
-        }
-    };
-    let node = |k: usize| -> Result<f64, RasterError> {
-        let [x, y] = node_at(k);
-        // The last nodes lie up to a spacing past the needed area: where the raster ends (or
-        // has no data) there, they hold the height at the needed area's edge.
-        let tol = 1e-9 * h;
-        let beyond = x > needed.x_hi + tol || y > needed.y_hi + tol;
-        match at(x, y) {
-            Err(_) if beyond => at(x.min(needed.x_hi), y.min(needed.y_hi)),
-            r => r,
-        }
-    };
-    // Heights in parallel, stopping at the first failing node any thread meets: an area that
-    // leaves the raster is refused after a few nodes, not after all of them (it was 8 s for
-    // an area of 4 million nodes, fuzz/regressions/mission/area-1e63-over-a-geotiff). The
-    // error reported is then the first failing node in lattice order, so the message does
-    // not depend on threads.
-    let z = match (0..nx * ny)
+    let bbox = bounding_box(boundary.map(map_of_node));
+    match bbox {
+        Some(b) => grid.read_under(b),
+        None => Ok(None),
+    }
+}
+
+/// The raster's height at a node (local `[x, y]`, at `(lat, lon)`, map point `[mx, my]`), or
+/// why there is none: outside the raster's extent, or a pixel without data.
+fn height_or_why(
+    sample: Sample,
+    path: &Path,
+    (crs, extent): (Crs, [f64; 4]),
+    [x, y]: [f64; 2],
+    (lat, lon): (f64, f64),
+    [mx, my]: [f64; 2],
+) -> Result<f64, RasterError> {
+    match sample {
+        Sample::Height(z) => Ok(z),
+        Sample::Outside => Err(RasterError::Leaves {
+            path: path.to_path_buf(),
+            crs,
+            local: [x, y],
+            lat,
+            lon,
+            map: [mx, my],
+            extent,
+        }),
+        Sample::NoData { row, col } => Err(RasterError::NoDataUnder {
+            path: path.to_path_buf(),
+            row,
+            col,
+            local: [x, y],
+            lat,
+            lon,
+        }),
+    }
+}
+
+/// The heights of nodes `0..n`, in parallel, stopping at the first failing node any thread
+/// meets: an area that leaves the raster is refused after a few nodes, not after all of them
+/// (it was 8 s for an area of 4 million nodes, fuzz/regressions/mission/area-1e63-over-a-geotiff).
+/// The error reported is then the first failing node in lattice order, so the message does
+/// not depend on threads.
+fn heights(
+    n: usize,
+    node: impl Fn(usize) -> Result<f64, RasterError> + Sync + Send,
+) -> Result<Vec<f64>, RasterError> {
+    match (0..n)
         .into_par_iter()
-        .map(node)
+        .map(&node)
         .collect::<Result<Vec<f64>, _>>()
     {
-        Ok(z) => z,
+        Ok(z) => Ok(z),
         Err(met) => {
-            let first = (0..nx * ny)
-                .into_par_iter()
-                .position_first(|k| node(k).is_err());
-            return Err(match first.map(node) {
+            let first = (0..n).into_par_iter().position_first(|k| node(k).is_err());
+            Err(match first.map(&node) {
                 Some(Err(e)) => e,
                 _ => met,
-            });
+            })
         }
-    };
-    let raster = Raster::from_local(nx, ny, h, needed.x_lo, needed.y_lo, z).ok_or_else(|| {
-        RasterError::Format {
-            path: path.to_path_buf(),
-            message: "the resampled heights are not finite".to_string(),
-        }
-    })?;
-    let (rows, cols) = grid.shape();
-    Ok(raster.with_georef(Georef {
-        file: path.to_path_buf(),
-        crs,
-        rows,
-        cols,
-        pixel: grid.pixel(),
-        extent,
-        ground,
-        nodata: window.as_ref().map_or(0, |w| w.nodata_count()),
-        read: window.as_ref().map_or(0, |w| w.rows * w.cols),
-    }))
+    }
 }
 
 #[cfg(test)]
