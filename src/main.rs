@@ -410,16 +410,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             logs,
             output,
             fc_params,
-        } => {
-            let stated = fc_params.into_iter().collect();
-            let identified = cli::identify::identify(&logs, &stated)?;
-            println!("{identified}");
-            if let Some(path) = output {
-                cli::identify::write(&path, &identified.vehicle_file(), &logs)?;
-                println!("wrote {}", path.display());
-            }
-            Ok(())
-        }
+        } => identify_command(&logs, output, fc_params),
         Command::Export {
             mission,
             policy,
@@ -427,49 +418,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             psi,
             rate,
             output,
-        } => {
-            let m = mission::load(&mission)?;
-            let p = match &policy {
-                Some(path) => Some(
-                    policy::load(path, Some(&m.canonical_digest()))
-                        .with_context(|| format!("reading {}", path.display()))?,
-                ),
-                None => None,
-            };
-            let flown = track
-                .as_deref()
-                .map(|t| cli::export::read_track(t, m.site.as_ref()))
-                .transpose()?;
-            let track = track.as_deref().zip(flown.as_ref());
-            let text = cli::export::export(&m, &mission, p.as_ref(), psi, rate, track)?;
-            cli::export::write(&output, &text)?;
-            println!("wrote {}", output.display());
-            Ok(())
-        }
+        } => export_command(
+            &mission,
+            policy.as_deref(),
+            track.as_deref(),
+            (psi, rate),
+            &output,
+        ),
         Command::Check {
             mission,
             wind,
             heights,
             max_memory,
-        } => {
-            if mission::vehicle_file::is_vehicle_file(&mission) {
-                let v = mission::vehicle_file::load(&mission)?;
-                print!("{}", v.summary(&mission));
-                return Ok(());
-            }
-            let wind = wind.planning()?;
-            let m = mission::load_within(&mission, max_memory)?;
-            let settings = SolverSettings::new(m.rewards.epsilon);
-            let budget = cli::check::budget(&m, &mission, wind.as_ref(), &settings, max_memory)?;
-            match heights {
-                Some(points) => print!("{}", cli::heights::heights(&m.terrain, &points)?),
-                None => {
-                    print!("{}", cli::check::summary(&m, &mission, wind.as_ref()));
-                    print!("budget\n{}", budget.table(max_memory));
-                }
-            }
-            Ok(())
-        }
+        } => check_command(&mission, &wind, heights, max_memory),
         Command::Plan {
             mission,
             wind,
@@ -506,6 +467,77 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Mdp { command } => mdp_command(command),
         Command::Plot { figure } => plot_command(figure),
     }
+}
+
+/// `leeway identify LOG...`: the vehicle identified from the flight logs, written as a
+/// vehicle file with `-o`.
+fn identify_command(
+    logs: &[PathBuf],
+    output: Option<PathBuf>,
+    fc_params: Vec<(String, f32)>,
+) -> anyhow::Result<()> {
+    let stated = fc_params.into_iter().collect();
+    let identified = cli::identify::identify(logs, &stated)?;
+    println!("{identified}");
+    if let Some(path) = output {
+        cli::identify::write(&path, &identified.vehicle_file(), logs)?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// `leeway export MISSION`: the mission (and a policy's slice at `(psi, rate)`, a flown
+/// track) as GeoJSON.
+fn export_command(
+    mission: &Path,
+    policy: Option<&Path>,
+    track: Option<&Path>,
+    (psi, rate): (Option<f64>, f64),
+    output: &Path,
+) -> anyhow::Result<()> {
+    let m = mission::load(mission)?;
+    let p = match policy {
+        Some(path) => Some(
+            policy::load(path, Some(&m.canonical_digest()))
+                .with_context(|| format!("reading {}", path.display()))?,
+        ),
+        None => None,
+    };
+    let flown = track
+        .map(|t| cli::export::read_track(t, m.site.as_ref()))
+        .transpose()?;
+    let track = track.zip(flown.as_ref());
+    let text = cli::export::export(&m, mission, p.as_ref(), psi, rate, track)?;
+    cli::export::write(output, &text)?;
+    println!("wrote {}", output.display());
+    Ok(())
+}
+
+/// `leeway check MISSION` (or a vehicle file): its summary and planning budget, or the
+/// terrain's heights at `--heights` points.
+fn check_command(
+    mission: &Path,
+    wind: &WindArg,
+    heights: Option<PathBuf>,
+    max_memory: u64,
+) -> anyhow::Result<()> {
+    if mission::vehicle_file::is_vehicle_file(mission) {
+        let v = mission::vehicle_file::load(mission)?;
+        print!("{}", v.summary(mission));
+        return Ok(());
+    }
+    let wind = wind.planning()?;
+    let m = mission::load_within(mission, max_memory)?;
+    let settings = SolverSettings::new(m.rewards.epsilon);
+    let budget = cli::check::budget(&m, mission, wind.as_ref(), &settings, max_memory)?;
+    match heights {
+        Some(points) => print!("{}", cli::heights::heights(&m.terrain, &points)?),
+        None => {
+            print!("{}", cli::check::summary(&m, mission, wind.as_ref()));
+            print!("budget\n{}", budget.table(max_memory));
+        }
+    }
+    Ok(())
 }
 
 /// `leeway policy info | export | map`.
