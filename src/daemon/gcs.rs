@@ -475,16 +475,7 @@ pub fn guard_value(
 }
 
 /// The `COMMAND_ACK` for a command from `to`.
-pub fn ack(command: MavCmd, result: MavResult, to: &MavHeader) -> MavMessage {
-    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
-        command,
-        result,
-        progress: 0,
-        result_param2: 0,
-        target_system: to.system_id as u8,
-        target_component: to.component_id,
-    })
-}
+pub use crate::link::messages::command_ack as ack;
 
 /// The `PING` answer to a request from `to`: its time and sequence echoed, addressed back
 /// (MAVLink's `PING`: a response names the requester as its target).

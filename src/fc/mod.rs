@@ -183,34 +183,8 @@ impl Overrides {
             sequence: self.sequence,
         };
         self.sequence = self.sequence.wrapping_add(1);
-        Sent::FcAs(header, override_message(fc, ch))
+        Sent::FcAs(header, crate::link::messages::rc_override(fc, ch))
     }
-}
-
-/// An `RC_CHANNELS_OVERRIDE` to `fc` with channels `ch` (1-18).
-pub fn override_message(fc: (u8, u8), ch: [u16; 18]) -> MavMessage {
-    MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA {
-        chan1_raw: ch[0],
-        chan2_raw: ch[1],
-        chan3_raw: ch[2],
-        chan4_raw: ch[3],
-        chan5_raw: ch[4],
-        chan6_raw: ch[5],
-        chan7_raw: ch[6],
-        chan8_raw: ch[7],
-        target_system: fc.0,
-        target_component: fc.1,
-        chan9_raw: ch[8],
-        chan10_raw: ch[9],
-        chan11_raw: ch[10],
-        chan12_raw: ch[11],
-        chan13_raw: ch[12],
-        chan14_raw: ch[13],
-        chan15_raw: ch[14],
-        chan16_raw: ch[15],
-        chan17_raw: ch[16],
-        chan18_raw: ch[17],
-    })
 }
 
 /// The STATUSTEXT prefix that says the wind fed forward asked more than the sticks carry.

@@ -1,5 +1,7 @@
 //! PURE: builders for the messages a companion and a vehicle exchange besides telemetry and
-//! setpoints: commands (arm, mode, message interval), status texts, a companion heartbeat.
+//! setpoints: commands (arm, mode, message interval) and their acks, the sticks (an
+//! override, and the channels a flight controller reports), status texts, a companion
+//! heartbeat.
 //! One place, so the daemon and the SITL's tests build them the same way.
 
 use super::dialect::*;
@@ -19,6 +21,74 @@ pub fn command_long(target: (u8, u8), command: MavCmd, params: [f32; 7]) -> MavM
         target_system: target.0,
         target_component: target.1,
         confirmation: 0,
+    })
+}
+
+/// The `COMMAND_ACK` of `command` to the one that sent it (`to`): the vehicle's answer to the
+/// companion, and the companion's to a ground station.
+pub fn command_ack(command: MavCmd, result: MavResult, to: &super::MavHeader) -> MavMessage {
+    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+        command,
+        result,
+        progress: 0,
+        result_param2: 0,
+        target_system: to.system_id as u8,
+        target_component: to.component_id,
+    })
+}
+
+/// An `RC_CHANNELS_OVERRIDE` to `fc` with channels `ch` (1-18).
+pub fn rc_override(fc: (u8, u8), ch: [u16; 18]) -> MavMessage {
+    MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA {
+        chan1_raw: ch[0],
+        chan2_raw: ch[1],
+        chan3_raw: ch[2],
+        chan4_raw: ch[3],
+        chan5_raw: ch[4],
+        chan6_raw: ch[5],
+        chan7_raw: ch[6],
+        chan8_raw: ch[7],
+        target_system: fc.0,
+        target_component: fc.1,
+        chan9_raw: ch[8],
+        chan10_raw: ch[9],
+        chan11_raw: ch[10],
+        chan12_raw: ch[11],
+        chan13_raw: ch[12],
+        chan14_raw: ch[13],
+        chan15_raw: ch[14],
+        chan16_raw: ch[15],
+        chan17_raw: ch[16],
+        chan18_raw: ch[17],
+    })
+}
+
+/// `RC_CHANNELS`: the pulses the flight controller flies on channels 1-8 (overrides
+/// included, as ArduPilot reports them); 9-18 unused (`UINT16_MAX`), RSSI unknown (255).
+pub fn rc_channels(time_boot_ms: u32, ch: &[u16; 8]) -> MavMessage {
+    let u = u16::MAX;
+    MavMessage::RC_CHANNELS(RC_CHANNELS_DATA {
+        time_boot_ms,
+        chan1_raw: ch[0],
+        chan2_raw: ch[1],
+        chan3_raw: ch[2],
+        chan4_raw: ch[3],
+        chan5_raw: ch[4],
+        chan6_raw: ch[5],
+        chan7_raw: ch[6],
+        chan8_raw: ch[7],
+        chan9_raw: u,
+        chan10_raw: u,
+        chan11_raw: u,
+        chan12_raw: u,
+        chan13_raw: u,
+        chan14_raw: u,
+        chan15_raw: u,
+        chan16_raw: u,
+        chan17_raw: u,
+        chan18_raw: u,
+        chancount: 8,
+        rssi: 255,
     })
 }
 

@@ -139,15 +139,9 @@ pub struct Autopilot<P: Plant> {
 /// Message id of `MESSAGE_INTERVAL`.
 const MESSAGE_INTERVAL_ID: u32 = 244;
 
+/// The `COMMAND_ACK` of `command` to its sender, as a payload to send.
 fn ack(command: MavCmd, result: MavResult, to: &MavHeader) -> Payload {
-    Payload::Msg(MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
-        command,
-        result,
-        progress: 0,
-        result_param2: 0,
-        target_system: to.system_id as u8,
-        target_component: to.component_id,
-    }))
+    Payload::Msg(leeway::link::messages::command_ack(command, result, to))
 }
 
 impl<P: Plant> Autopilot<P> {

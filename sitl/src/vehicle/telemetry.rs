@@ -244,32 +244,9 @@ pub fn wind_unmeasured(_obs: &Observation) -> MavMessage {
 }
 
 /// `RC_CHANNELS`: the pulses the flight controller flies on channels 1-8 (overrides
-/// included, as ArduPilot reports them); 9-18 unused (`UINT16_MAX`), RSSI unknown (255).
+/// included, as ArduPilot reports them), at the observation's time.
 pub fn rc_channels(obs: &Observation, ch: &[u16; 8]) -> MavMessage {
-    let u = u16::MAX;
-    MavMessage::RC_CHANNELS(RC_CHANNELS_DATA {
-        time_boot_ms: ms(obs.time_s),
-        chan1_raw: ch[0],
-        chan2_raw: ch[1],
-        chan3_raw: ch[2],
-        chan4_raw: ch[3],
-        chan5_raw: ch[4],
-        chan6_raw: ch[5],
-        chan7_raw: ch[6],
-        chan8_raw: ch[7],
-        chan9_raw: u,
-        chan10_raw: u,
-        chan11_raw: u,
-        chan12_raw: u,
-        chan13_raw: u,
-        chan14_raw: u,
-        chan15_raw: u,
-        chan16_raw: u,
-        chan17_raw: u,
-        chan18_raw: u,
-        chancount: 8,
-        rssi: 255,
-    })
+    leeway::link::messages::rc_channels(ms(obs.time_s), ch)
 }
 
 /// A parameter id as text (the wire's 16 bytes, NUL-padded).
