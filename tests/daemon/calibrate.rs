@@ -41,11 +41,7 @@ async fn a_start_calibrates_in_its_box_then_decides_from_the_start() {
     let (mission, policy) = flat_mission();
     let sitl = start_sitl_on(mission, "I", SPEEDUP, &["--start-offset", OFFSET]).await;
     let daemon = start_daemon(fly_config(sitl.addr, calibrating(mission, policy))).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
+    let mut gcs = Gcs::open_with_vehicle(daemon.gcs_addr).await;
     let from = gcs.seen.len();
     assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
     let ended = gcs

@@ -34,11 +34,7 @@ async fn silent_vehicle_failsafe_then_resume_and_garbage_on_both_links() {
         },
     );
     let daemon = start_daemon(cfg).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
+    let mut gcs = Gcs::open_with_vehicle(daemon.gcs_addr).await;
     assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
     // Fly two decisions, then inject garbage on both links.
     let mut decisions = 0;
@@ -173,11 +169,7 @@ async fn a_vehicle_that_restarts_or_loses_its_position_is_stood_down_and_told() 
     let sitl = start_local_sitl("II", 5.0).await;
     let relay = Relay::start(sitl.addr).await;
     let daemon = start_daemon(local_fly_config(relay.front)).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
+    let mut gcs = Gcs::open_with_vehicle(daemon.gcs_addr).await;
     let is_decision = |m: &MavMessage| matches!(m, MavMessage::NAMED_VALUE_FLOAT(n) if n.name.to_str().unwrap_or("").starts_with("lw_action"));
     let is_setpoint = |m: &MavMessage| matches!(m, MavMessage::SET_POSITION_TARGET_LOCAL_NED(_));
     let is_command = |m: &MavMessage| matches!(m, MavMessage::COMMAND_LONG(_));

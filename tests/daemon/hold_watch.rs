@@ -78,11 +78,7 @@ async fn a_held_vehicle_leaving_the_area_or_sinking_to_the_ground_is_said_once_a
     let sitl = start_local_sitl("II", 20.0).await;
     let relay = Relay::start(sitl.addr).await;
     let daemon = start_daemon(local_fly_config(relay.front)).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
+    let mut gcs = Gcs::open_with_vehicle(daemon.gcs_addr).await;
     assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
     assert!(
         gcs.until(30.0, |m| is_text(m, "flying")).await,

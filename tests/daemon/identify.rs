@@ -95,11 +95,7 @@ async fn the_identification_flight_runs_to_done_in_its_box_and_identify_reads_th
     };
     let (sitl, config) = flat_flight(None, extra).await;
     let daemon = start_daemon(config).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
+    let mut gcs = Gcs::open_with_vehicle(daemon.gcs_addr).await;
     let from = gcs.seen.len();
     assert!(command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await);
     let done = gcs
@@ -178,11 +174,7 @@ pub(crate) async fn flying_through_relay(
         ..extra
     };
     let daemon = start_daemon(fly_config(relay.front, raw)).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
+    let mut gcs = Gcs::open_with_vehicle(daemon.gcs_addr).await;
     let t0 = Instant::now();
     assert!(command(&mut gcs, cmd, id).await);
     assert!(

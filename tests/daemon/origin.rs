@@ -92,11 +92,7 @@ async fn fly_site(sitl_args: &[&str], extra: RawFlyConfig) -> Flown {
     let sitl = start_sitl_on(site_mission(), "I", 30.0, sitl_args).await;
     let relay = Relay::start(sitl.addr).await;
     let daemon = start_daemon(site_config(relay.front, extra)).await;
-    let mut gcs = Gcs::open(daemon.gcs_addr).await;
-    assert!(
-        gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
-            .await
-    );
+    let mut gcs = Gcs::open_with_vehicle(daemon.gcs_addr).await;
     // Retried until accepted: until the origin is known and checked, a start is refused.
     assert!(
         command(&mut gcs, &start_cmd(), MavCmd::MAV_CMD_MISSION_START).await,

@@ -565,6 +565,18 @@ impl Gcs {
         Gcs::connect(&format!("udpout:{daemon}").parse().unwrap()).await
     }
 
+    /// [`Gcs::open`], once the vehicle's first position has come through the daemon (within
+    /// 20 s): where a flight test starts from.
+    pub async fn open_with_vehicle(daemon: SocketAddr) -> Gcs {
+        let mut gcs = Gcs::open(daemon).await;
+        assert!(
+            gcs.until(20.0, |m| matches!(m, MavMessage::LOCAL_POSITION_NED(_)))
+                .await,
+            "no vehicle position through the daemon within 20 s"
+        );
+        gcs
+    }
+
     /// Over any link form (`tcpout:` to a daemon's `tcpin:` ground link, ...).
     pub async fn connect(to: &Address) -> Gcs {
         let link = Link::open(to, LinkConfig::new(255, 190)).await.unwrap();
