@@ -169,7 +169,7 @@ async fn rig(sitl_args: &[&str]) -> Rig {
     let sitl = start_sitl_with("I", 20.0, sitl_args).await;
     let config = fly_config(sitl.addr, with_policy(&policy));
     let daemon = start_daemon(config.clone()).await;
-    let mut gcs = Gcs::open_with_vehicle(daemon.gcs_addr).await;
+    let gcs = Gcs::open_with_vehicle(daemon.gcs_addr).await;
     Rig {
         _dir: dir,
         sitl,
