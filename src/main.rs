@@ -750,7 +750,7 @@ fn eval(args: &cli::eval::EvalArgs) -> anyhow::Result<()> {
     if args.shard.is_some() {
         println!(
             "shard {}: {} flights in {:.1} s on {} worker(s), written to {}",
-            args.shard.as_deref().unwrap_or_default(),
+            args.shard.map_or_else(String::new, |s| s.to_string()),
             r.flights.len(),
             r.fly_wall_s,
             r.workers,

@@ -29,20 +29,35 @@ fn bad_arguments_exit_2_naming_them() {
     for (args, needles) in [
         (
             vec!["--winds", "uniform:0,storm:0.4"],
-            vec!["--winds `storm:0.4`", "unknown kind `storm`"],
+            vec!["'storm:0.4' for '--winds", "unknown kind `storm`"],
         ),
         (
             vec!["--winds", "terrain:fast"],
-            vec!["--winds `terrain:fast`", "speed `fast`"],
+            vec!["'terrain:fast' for '--winds", "speed `fast`"],
         ),
         (
             vec!["--starts", "I,III"],
             vec!["--starts", "no start `III`", "I, II"],
         ),
-        (vec!["--rule", "paper,greedy"], vec!["--rule `greedy`"]),
+        (
+            vec!["--rule", "paper,greedy"],
+            vec!["'greedy' for '--rule", "\"paper\" or \"expected\""],
+        ),
         (
             vec!["--rate-source", "gyro"],
-            vec!["--rate-source `gyro`", "`target` or `measured`"],
+            vec!["'gyro' for '--rate-source", "\"target\" or \"measured\""],
+        ),
+        (
+            vec!["--fc-profile", "px4"],
+            vec!["'px4' for '--fc-profile", "ardupilot-blimp"],
+        ),
+        (
+            vec!["--learn", "fixed,smart"],
+            vec!["'smart' for '--learn", "`fixed` or `learning`"],
+        ),
+        (
+            vec!["--air-data", "on"],
+            vec!["'on' for '--air-data", "weigh"],
         ),
         (vec!["--jitter", "-1"], vec!["--jitter"]),
         (vec!["--jobs", "0"], vec!["--jobs"]),

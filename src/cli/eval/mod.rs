@@ -62,8 +62,8 @@ use crate::mdp::solve::SolverSettings;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
+use crate::pilot::wind_weight::AirDataUse;
 use crate::wind::gridded::PlanningWind;
-use crate::wind::WindRuleError;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -99,15 +99,15 @@ pub struct EvalArgs {
     /// `terrain` or `flow`, or `field:PATH`, a VTK wind field (a CFD run) sampled as it is
     /// (default: the mission's own); one policy each.
     #[arg(long, value_delimiter = ',')]
-    pub winds: Vec<String>,
+    pub winds: Vec<PlanningWind>,
     /// The SITL's actual wind: `uniform:SPEED[:TOWARDS]`, `analytic:SPEED[:TOWARDS]` or
     /// `field:PATH` (a VTK file, e.g. the CFD wind) or `field*SCALE:PATH` (its velocities times
     /// SCALE).
     #[arg(long)]
     pub truth: String,
     /// Decision rules, comma-separated: `paper`, `expected`.
-    #[arg(long, value_delimiter = ',', default_value = "paper")]
-    pub rule: Vec<String>,
+    #[arg(long, value_delimiter = ',', default_value = "paper", value_parser = trimmed::<Rule>)]
+    pub rule: Vec<Rule>,
     /// 0: one nominal flight per row without turbulence; N: seeds 1..=N with Dryden
     /// turbulence (and --jitter).
     #[arg(long, default_value_t = 0)]
@@ -130,12 +130,12 @@ pub struct EvalArgs {
     /// Where an action's starting yaw rate comes from: `target` (default, as `leeway fly`'s
     /// for either profile: the spec's) or `measured`.
     #[arg(long)]
-    pub rate_source: Option<String>,
+    pub rate_source: Option<RateSource>,
     /// The flight controller's interface: `leeway` (setpoints; the measured wind) or
     /// `ardupilot-blimp` (ArduPilot Blimp's RC overrides in VELOCITY, which the SITL holds as
     /// a ground velocity; no wind measurement, the decisions fly the designated wind).
-    #[arg(long, default_value = "leeway", value_parser = ["leeway", "ardupilot-blimp"])]
-    pub fc_profile: String,
+    #[arg(long, default_value = "leeway")]
+    pub fc_profile: FcProfile,
     /// The flight controller reports no wind (`leeway-sitl --no-wind-report`): the
     /// decisions fly the companion's estimate (designated until it is ready) instead of the
     /// measured wind. `--fc-profile leeway`, fixed plans only.
@@ -156,7 +156,7 @@ pub struct EvalArgs {
     /// (calibrated, the difference to the designated wind trusted only beyond its
     /// uncertainty). `--fc-profile leeway` with the wind reported only.
     #[arg(long, default_value = "off")]
-    pub air_data: String,
+    pub air_data: AirDataUse,
     /// Each flight first flies the calibration manoeuvre (`leeway fly --calibrate`: squares
     /// of reciprocal legs near the start until the air-data bias is known, then back to the
     /// start); its time limit (420 s) is added to --max-time, so the mission has the same.
@@ -172,18 +172,18 @@ pub struct EvalArgs {
     /// Learning modes, comma-separated: `fixed` (the policy as planned), `learning` (the
     /// same policy learning the free-stream wind in exposed cells and replanning with it,
     /// `pilot::wind_learning`'s default settings; in-process only).
-    #[arg(long, value_delimiter = ',', default_value = "fixed")]
-    pub learn: Vec<String>,
+    #[arg(long, value_delimiter = ',', default_value = "fixed", value_parser = learning_word)]
+    pub learn: Vec<bool>,
     /// A vehicle variant (repeatable; each flies the whole matrix):
     /// `[LABEL:]KEY=VALUE[;KEY=VALUE...]` overrides of the base vehicle's parameters, or
     /// `LABEL:` for the base vehicle itself.
     #[arg(long)]
-    pub vary: Vec<String>,
+    pub vary: Vec<Variant>,
     /// Fly only shard K of N (K from 0) of the matrix, the cases whose number is K modulo N,
     /// and write `-o DIR` as a shard directory for `leeway eval merge` (docs/campaigns.md).
     /// In-process only.
     #[arg(long)]
-    pub shard: Option<String>,
+    pub shard: Option<Shard>,
 }
 
 /// Why an evaluation failed. [`EvalError::is_input`] tells bad input (exit 2) from a runtime
@@ -197,17 +197,6 @@ pub enum EvalError {
     },
     #[error("--starts: the mission has no start `{given}` (it has: {known})")]
     Start { given: String, known: String },
-    #[error("--winds `{given}`: {source}")]
-    Wind {
-        given: String,
-        source: WindRuleError,
-    },
-    #[error("--rule `{0}`: expected `paper` or `expected`")]
-    Rule(String),
-    #[error("--learn `{0}`: expected `fixed` or `learning`")]
-    Learn(String),
-    #[error("--rate-source `{0}`: expected `target` or `measured`")]
-    RateSource(String),
     #[error("--truth `{given}`: {why}")]
     Truth { given: String, why: String },
     #[error("--{name}: {why}")]
@@ -258,10 +247,6 @@ impl EvalError {
             self,
             EvalError::Mission { .. }
                 | EvalError::Start { .. }
-                | EvalError::Wind { .. }
-                | EvalError::Rule(_)
-                | EvalError::RateSource(_)
-                | EvalError::Learn(_)
                 | EvalError::Truth { .. }
                 | EvalError::Value { .. }
                 | EvalError::Merge(_)
@@ -288,7 +273,7 @@ pub struct Settings {
     /// Not `--no-terrain-guard`.
     pub terrain_guard: bool,
     /// `--air-data`.
-    pub air_data: crate::pilot::wind_weight::AirDataUse,
+    pub air_data: AirDataUse,
     /// `--calibrate`.
     pub calibrate: bool,
     pub max_time_s: f64,
@@ -302,29 +287,98 @@ pub struct Settings {
     pub shard: Option<Shard>,
 }
 
-/// Check everything that can be checked before planning or flying.
+/// Check everything that can be checked before planning or flying. The flags' own values are
+/// typed by clap already; what is left are the rules that involve the mission, the file
+/// system or several flags.
 pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
     let mission = crate::mission::load(&args.mission).map_err(|source| EvalError::Mission {
         path: args.mission.clone(),
         source: Box::new(source),
     })?;
+    let starts = starts(args, &mission)?;
+    let winds: Vec<PlanningWind> = if args.winds.is_empty() {
+        vec![mission.planning_wind()]
+    } else {
+        args.winds.clone()
+    };
+    no_repeats(&starts, &winds, &args.rule)?;
+    check_learning(args)?;
+    check_interface(args)?;
+    check_truth(&args.truth)?;
+    check_numbers(args)?;
+    let variants = variants(args)?;
+    if args.shard.is_some() && args.via == Via::Udp {
+        return Err(EvalError::Value {
+            name: "shard",
+            why: "shards are flown only --via inprocess (the UDP flights are one at a time, to measure the daemon)".into(),
+        });
+    }
+    Ok(Settings {
+        mission_path: args.mission.clone(),
+        mission,
+        matrix: Matrix {
+            starts,
+            winds,
+            rules: args.rule.clone(),
+            learning: args.learn.clone(),
+            seeds: args.seeds,
+            jitter_m: args.jitter,
+            variants,
+        },
+        truth: args.truth.clone(),
+        rate_source: args.rate_source.unwrap_or(RateSource::Target),
+        fc_profile: args.fc_profile,
+        wind_report: !args.no_wind_report,
+        wind_feed_forward: !args.no_wind_feed_forward,
+        terrain_guard: !args.no_terrain_guard,
+        air_data: args.air_data,
+        calibrate: args.calibrate,
+        max_time_s: args.max_time,
+        jobs: args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        out: args.output.clone(),
+        via: args.via,
+        sitl: args
+            .sitl
+            .clone()
+            .unwrap_or_else(super::sitl_harness::default_sitl),
+        vehicle: args.vehicle.clone(),
+        shard: args.shard,
+    })
+}
+
+/// `--learn`'s words: `fixed` (false) or `learning` (true), spaces around them ignored.
+fn learning_word(word: &str) -> Result<bool, String> {
+    match word.trim() {
+        "fixed" => Ok(false),
+        "learning" => Ok(true),
+        _ => Err("expected `fixed` or `learning`".into()),
+    }
+}
+
+/// A comma-separated list's item parsed by its type, spaces around it ignored.
+fn trimmed<T: std::str::FromStr>(word: &str) -> Result<T, T::Err> {
+    word.trim().parse()
+}
+
+/// The start points flown: `--starts` (each one the mission's) or all of the mission's.
+fn starts(args: &EvalArgs, mission: &Mission) -> Result<Vec<String>, EvalError> {
     let starts: Vec<String> = if args.starts.is_empty() {
         mission.starts.iter().map(|s| s.name.clone()).collect()
     } else {
         args.starts.iter().map(|s| s.trim().to_string()).collect()
     };
-    for s in &starts {
-        if mission.start(s).is_none() {
-            let known: Vec<&str> = mission.starts.iter().map(|s| s.name.as_str()).collect();
-            return Err(EvalError::Start {
-                given: s.clone(),
-                known: if known.is_empty() {
-                    "none".into()
-                } else {
-                    known.join(", ")
-                },
-            });
-        }
+    if let Some(s) = starts.iter().find(|s| mission.start(s).is_none()) {
+        let known: Vec<&str> = mission.starts.iter().map(|s| s.name.as_str()).collect();
+        return Err(EvalError::Start {
+            given: s.clone(),
+            known: if known.is_empty() {
+                "none".into()
+            } else {
+                known.join(", ")
+            },
+        });
     }
     if starts.is_empty() {
         return Err(EvalError::Value {
@@ -332,26 +386,13 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "the mission has no start points".into(),
         });
     }
-    let winds: Vec<PlanningWind> = if args.winds.is_empty() {
-        vec![mission.planning_wind()]
-    } else {
-        args.winds
-            .iter()
-            .map(|w| {
-                w.parse::<PlanningWind>().map_err(|source| EvalError::Wind {
-                    given: w.clone(),
-                    source,
-                })
-            })
-            .collect::<Result<_, _>>()?
-    };
-    let rules: Vec<Rule> = args
-        .rule
-        .iter()
-        .map(|r| r.trim().parse().map_err(|_| EvalError::Rule(r.clone())))
-        .collect::<Result<_, _>>()?;
+    Ok(starts)
+}
+
+/// No start, planning wind or rule listed twice (its rows would be flown twice).
+fn no_repeats(starts: &[String], winds: &[PlanningWind], rules: &[Rule]) -> Result<(), EvalError> {
     for (name, list) in [
-        ("starts", starts.clone()),
+        ("starts", starts.to_vec()),
         ("winds", winds.iter().map(|w| w.to_string()).collect()),
         ("rule", rules.iter().map(|r| r.to_string()).collect()),
     ] {
@@ -365,24 +406,25 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             });
         }
     }
-    let learning: Vec<bool> = args
-        .learn
-        .iter()
-        .map(|l| match l.trim() {
-            "fixed" => Ok(false),
-            "learning" => Ok(true),
-            _ => Err(EvalError::Learn(l.clone())),
-        })
-        .collect::<Result<_, _>>()?;
+    Ok(())
+}
+
+/// `--learn`: each mode at most once, learning flights in-process with the leeway profile.
+fn check_learning(args: &EvalArgs) -> Result<(), EvalError> {
+    let learning = &args.learn;
     if learning.is_empty()
         || learning.iter().filter(|l| **l).count() > 1
         || learning.iter().filter(|l| !**l).count() > 1
     {
+        let words: Vec<&str> = learning
+            .iter()
+            .map(|&l| if l { "learning" } else { "fixed" })
+            .collect();
         return Err(EvalError::Value {
             name: "learn",
             why: format!(
                 "expected `fixed`, `learning` or both, once each: {}",
-                args.learn.join(",")
+                words.join(",")
             ),
         });
     }
@@ -392,52 +434,49 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "learning flights are flown only --via inprocess (the daemon learns on its own: `leeway fly`, LW_LEARN)".into(),
         });
     }
-    let fc_profile: FcProfile = args.fc_profile.parse().map_err(|why| EvalError::Value {
-        name: "fc-profile",
-        why,
-    })?;
-    if learning.contains(&true) && fc_profile != FcProfile::Leeway {
+    if learning.contains(&true) && args.fc_profile != FcProfile::Leeway {
         return Err(EvalError::Value {
             name: "learn",
             why: "learning flights fly only --fc-profile leeway".into(),
         });
     }
-    if args.no_wind_report && (learning.contains(&true) || fc_profile != FcProfile::Leeway) {
+    Ok(())
+}
+
+/// The flight-controller interface's flags: each only with the profile and the wind that
+/// give it a meaning.
+fn check_interface(args: &EvalArgs) -> Result<(), EvalError> {
+    let leeway = args.fc_profile == FcProfile::Leeway;
+    if args.no_wind_report && (args.learn.contains(&true) || !leeway) {
         return Err(EvalError::Value {
             name: "no-wind-report",
             why: "the companion's estimate is flown only by --fc-profile leeway with fixed plans (learning needs the measured wind; ardupilot-blimp flies the designated wind anyway)".into(),
         });
     }
-    let air_data: crate::pilot::wind_weight::AirDataUse =
-        args.air_data.parse().map_err(|why| EvalError::Value {
-            name: "air-data",
-            why,
-        })?;
-    if air_data.calibrates() && (fc_profile != FcProfile::Leeway || args.no_wind_report) {
+    if args.air_data.calibrates() && (!leeway || args.no_wind_report) {
         return Err(EvalError::Value {
             name: "air-data",
             why: "the air-data calibration needs the wind measured against the air: --fc-profile leeway with the wind reported (ardupilot-blimp flies the designated wind, --no-wind-report the companion's filtered estimate)".into(),
         });
     }
-    if args.calibrate && !air_data.calibrates() {
+    if args.calibrate && !args.air_data.calibrates() {
         return Err(EvalError::Value {
             name: "calibrate",
             why: "the manoeuvre feeds the air-data calibration, which --air-data off does not use: give --air-data calibrate or weigh".into(),
         });
     }
-    if args.no_wind_feed_forward && fc_profile != FcProfile::ArdupilotBlimp {
+    if args.no_wind_feed_forward && args.fc_profile != FcProfile::ArdupilotBlimp {
         return Err(EvalError::Value {
             name: "no-wind-feed-forward",
             why: "the wind is fed forward only by --fc-profile ardupilot-blimp (leeway's interface commands an airspeed)".into(),
         });
     }
-    let rate_source: RateSource = match &args.rate_source {
-        Some(word) => word
-            .parse()
-            .map_err(|_| EvalError::RateSource(word.clone()))?,
-        None => RateSource::Target,
-    };
-    check_truth(&args.truth)?;
+    Ok(())
+}
+
+/// The numbers and names whose range clap does not know: the jitter, the time limit, the
+/// worker count, the vehicle.
+fn check_numbers(args: &EvalArgs) -> Result<(), EvalError> {
     if !(args.jitter.is_finite() && args.jitter >= 0.0) {
         return Err(EvalError::Value {
             name: "jitter",
@@ -462,19 +501,25 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "expected a preset name (`default`, `realistic`) or a parameter file".into(),
         });
     }
+    if args.jobs == Some(0) {
+        return Err(EvalError::Value {
+            name: "jobs",
+            why: "expected at least 1".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The vehicle variants flown (`--vary`, or the base vehicle alone), each label once, and
+/// in-process only unless it is the default vehicle alone.
+fn variants(args: &EvalArgs) -> Result<Vec<Variant>, EvalError> {
     let variants: Vec<Variant> = if args.vary.is_empty() {
         vec![Variant {
             label: args.vehicle.clone(),
             vary: Vec::new(),
         }]
     } else {
-        args.vary
-            .iter()
-            .map(|v| {
-                v.parse::<Variant>()
-                    .map_err(|why| EvalError::Value { name: "vary", why })
-            })
-            .collect::<Result<_, _>>()?
+        args.vary.clone()
     };
     let mut labels: Vec<&str> = variants.iter().map(|v| v.label.as_str()).collect();
     labels.sort_unstable();
@@ -493,59 +538,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "vehicle variants (--vehicle, --vary) are flown only --via inprocess".into(),
         });
     }
-    let shard: Option<Shard> = args
-        .shard
-        .as_deref()
-        .map(str::parse)
-        .transpose()
-        .map_err(|why| EvalError::Value { name: "shard", why })?;
-    if shard.is_some() && args.via == Via::Udp {
-        return Err(EvalError::Value {
-            name: "shard",
-            why: "shards are flown only --via inprocess (the UDP flights are one at a time, to measure the daemon)".into(),
-        });
-    }
-    let jobs = match args.jobs {
-        Some(0) => {
-            return Err(EvalError::Value {
-                name: "jobs",
-                why: "expected at least 1".into(),
-            })
-        }
-        Some(j) => j,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    Ok(Settings {
-        mission_path: args.mission.clone(),
-        mission,
-        matrix: Matrix {
-            starts,
-            winds,
-            rules,
-            learning,
-            seeds: args.seeds,
-            jitter_m: args.jitter,
-            variants,
-        },
-        truth: args.truth.clone(),
-        rate_source,
-        fc_profile,
-        wind_report: !args.no_wind_report,
-        wind_feed_forward: !args.no_wind_feed_forward,
-        terrain_guard: !args.no_terrain_guard,
-        air_data,
-        calibrate: args.calibrate,
-        max_time_s: args.max_time,
-        jobs,
-        out: args.output.clone(),
-        via: args.via,
-        sitl: args
-            .sitl
-            .clone()
-            .unwrap_or_else(super::sitl_harness::default_sitl),
-        vehicle: args.vehicle.clone(),
-        shard,
-    })
+    Ok(variants)
 }
 
 /// The truth wind, parsed as the SITL parses it ([`TruthWind`]), and for `field:` a file that
@@ -923,8 +916,21 @@ mod tests {
             rate(&["--rate-source", "measured"]).unwrap(),
             RateSource::Measured
         );
-        let e = rate(&["--rate-source", "guess"]).unwrap_err().to_string();
-        assert!(e.contains("--rate-source `guess`"), "{e}");
+        let e = Cli::try_parse_from([
+            "eval",
+            "m",
+            "--truth",
+            "t",
+            "-o",
+            "o",
+            "--rate-source",
+            "guess",
+        ])
+        .err()
+        .unwrap()
+        .to_string();
+        assert!(e.contains("'guess' for '--rate-source"), "{e}");
+        assert!(e.contains("\"target\" or \"measured\""), "{e}");
     }
 
     /// A field file is a planning wind of the matrix beside the rules (its row named as
@@ -935,10 +941,10 @@ mod tests {
         let names: Vec<String> = s.matrix.winds.iter().map(|w| w.to_string()).collect();
         assert_eq!(names, ["uniform:0:0", "field:mission/paper-hills-cfd.vtk"]);
         assert_eq!(s.matrix.winds[1].slug(), "field_paper-hills-cfd");
-        let e = settings_of(&["--winds", "field:"])
+        let e = Cli::try_parse_from(["eval", "m", "--truth", "t", "-o", "o", "--winds", "field:"])
             .err()
             .unwrap()
             .to_string();
-        assert!(e.contains("--winds `field:`"), "{e}");
+        assert!(e.contains("'field:' for '--winds"), "{e}");
     }
 }
