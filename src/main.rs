@@ -371,7 +371,7 @@ fn log_json(cli: &Cli) -> bool {
         .as_deref()
         .and_then(|p| leeway::daemon::config::read_file(p).ok())
         .and_then(|c| c.log_format);
-    args.log_format.clone().or(file).as_deref() == Some("json")
+    args.log_format.or(file) == Some(leeway::daemon::config::LogFormat::Json)
 }
 
 fn fly(args: &cli::fly::FlyArgs) -> anyhow::Result<()> {

@@ -2,7 +2,12 @@
 //! the daemon's start-up: settings → mission and policy (digest checked) → links → run until
 //! SIGINT/SIGTERM.
 
+use crate::daemon::config::LogFormat;
 use crate::daemon::{self, ConfigError, FlyConfig, RawFlyConfig, StartError, Summary};
+use crate::fc::FcProfile;
+use crate::pilot::decision::Rule;
+use crate::pilot::settings::RateSource;
+use crate::pilot::wind_weight::AirDataUse;
 use std::path::PathBuf;
 
 /// The companion daemon: fly a mission's policy through a MAVLink flight controller.
@@ -33,10 +38,10 @@ pub struct FlyArgs {
     pub no_arm: bool,
     /// Decision rule: paper (default) or expected.
     #[arg(long)]
-    pub rule: Option<String>,
+    pub rule: Option<Rule>,
     /// Yaw-rate source of the decision: target (default) or measured.
     #[arg(long)]
-    pub rate_source: Option<String>,
+    pub rate_source: Option<RateSource>,
     /// Setpoint rate, Hz of vehicle time (default 10).
     #[arg(long)]
     pub setpoint_hz: Option<f64>,
@@ -64,7 +69,7 @@ pub struct FlyArgs {
     pub state_file: Option<PathBuf>,
     /// Log format: human (default) or json.
     #[arg(long)]
-    pub log_format: Option<String>,
+    pub log_format: Option<LogFormat>,
     /// The vehicle's MAVLink system id (default 1).
     #[arg(long)]
     pub system_id: Option<u8>,
@@ -72,7 +77,7 @@ pub struct FlyArgs {
     /// SITL) or ardupilot-blimp (RC overrides in VELOCITY mode; reads and checks the FC's
     /// parameters before it engages).
     #[arg(long)]
-    pub fc_profile: Option<String>,
+    pub fc_profile: Option<FcProfile>,
     /// ardupilot-blimp: command the surge alone (pitch = surge, roll 0) instead of the ground
     /// velocity the paper's airship would have in the decisions' wind (the default).
     #[arg(long)]
@@ -86,7 +91,7 @@ pub struct FlyArgs {
     /// (calibrated, the difference to the plan's wind trusted only beyond its uncertainty);
     /// leeway profile only; config key `air_data`.
     #[arg(long)]
-    pub air_data: Option<String>,
+    pub air_data: Option<AirDataUse>,
     /// Every start (MAV_CMD_MISSION_START, --autostart) flies the identification script
     /// instead of the policy: yaw-rate steps and doublets, surge and climb steps inside a box
     /// round the start, ending in a hold that says "identification done"; record it with
@@ -111,13 +116,13 @@ impl FlyArgs {
             fc: self.fc.clone(),
             gcs: self.gcs.clone(),
             autostart: self.autostart.then_some(true),
-            rule: self.rule.clone(),
-            rate_source: self.rate_source.clone(),
+            rule: self.rule,
+            rate_source: self.rate_source,
             setpoint_hz: self.setpoint_hz,
             telemetry_timeout: self.telemetry_timeout,
             signing_key: self.signing_key.clone(),
             tlog: self.tlog.clone(),
-            log_format: self.log_format.clone(),
+            log_format: self.log_format,
             arm_and_guide: self.no_arm.then_some(false),
             system_id: self.system_id,
             hold_mode: None,
@@ -126,7 +131,7 @@ impl FlyArgs {
             gcs_max_peers: None,
             gcs_peer_rate: None,
             lockstep_sim: None,
-            fc_profile: self.fc_profile.clone(),
+            fc_profile: self.fc_profile,
             set_origin: None,
             learn: None,
             frame_tolerance_m: None,
@@ -142,7 +147,7 @@ impl FlyArgs {
             state_file: self.state_file.clone(),
             tlog_keep_count: None,
             tlog_keep_bytes: None,
-            air_data: self.air_data.clone(),
+            air_data: self.air_data,
             identify: self.identify.then_some(true),
             // Config file only.
             identify_radius_m: None,

@@ -60,13 +60,16 @@ pub struct RawFlyConfig {
     pub fc: Option<String>,
     pub gcs: Option<String>,
     pub autostart: Option<bool>,
-    pub rule: Option<String>,
-    pub rate_source: Option<String>,
+    #[serde(default, deserialize_with = "named::rule")]
+    pub rule: Option<Rule>,
+    #[serde(default, deserialize_with = "named::rate_source")]
+    pub rate_source: Option<RateSource>,
     pub setpoint_hz: Option<f64>,
     pub telemetry_timeout: Option<f64>,
     pub signing_key: Option<PathBuf>,
     pub tlog: Option<PathBuf>,
-    pub log_format: Option<String>,
+    #[serde(default, deserialize_with = "named::log_format")]
+    pub log_format: Option<LogFormat>,
     /// Arm and switch to guided on start (off for autopilots where the pilot must do that).
     pub arm_and_guide: Option<bool>,
     /// The vehicle's MAVLink system id (the daemon is component 191 of it).
@@ -89,7 +92,8 @@ pub struct RawFlyConfig {
     pub lockstep_sim: Option<bool>,
     /// The flight controller's profile ([`FcProfile`]): `"leeway"` (default) or
     /// `"ardupilot-blimp"`.
-    pub fc_profile: Option<String>,
+    #[serde(default, deserialize_with = "named::fc_profile")]
+    pub fc_profile: Option<FcProfile>,
     /// On a mission with a `[site]`, send `SET_GPS_GLOBAL_ORIGIN` (the site's anchor at the
     /// terrain's height there) when the flight controller reports no EKF origin: for a
     /// vehicle without GPS, powered up on the ground at the anchor (`deploy/README.md`).
@@ -127,7 +131,8 @@ pub struct RawFlyConfig {
     /// calibration's wind, and the surge setpoints corrected by its surge bias) or `"weigh"`
     /// (calibrated, and the difference to the designated wind trusted only beyond its
     /// uncertainty). `leeway` profile only. Also `--air-data`.
-    pub air_data: Option<String>,
+    #[serde(default, deserialize_with = "named::air_data")]
+    pub air_data: Option<AirDataUse>,
     /// The memory budget for the mission and policy loaded at start and for planning the
     /// mission (a replan in flight plans its grid): `"4G"`, `"512M"` or bytes (default 4G,
     /// [`crate::mission::budget`]). Config file only.
@@ -426,173 +431,54 @@ pub fn read_key(path: &Path) -> Result<[u8; 32], ConfigError> {
     })
 }
 
-/// The choices of a [`RawFlyConfig`] that have a type of their own, for a caller that holds
-/// them typed already: they need not travel as words to be parsed again.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct FlyChoices {
-    pub rule: Option<Rule>,
-    pub rate_source: Option<RateSource>,
-    pub fc_profile: Option<FcProfile>,
-}
-
 impl FlyConfig {
     /// Check merged settings and fill the defaults (rule `paper`, rate source `target`,
     /// 10 Hz setpoints, 2 s telemetry timeout, arm and guide on, system 1, modes 3/2, every
     /// ground peer may command, 8 ground peers of 50 frames/s). The setpoint rate and the
-    /// telemetry timeout must lie in the ranges of their parameters ([`params::SPECS`]).
+    /// telemetry timeout must lie in the ranges of their parameters ([`params::SPECS`]). Each
+    /// key's own value was typed when it was read (the file's serde, the flags' clap); what is
+    /// checked here is ranges and the rules that involve several keys.
     pub fn from_raw(raw: RawFlyConfig) -> Result<Self, ConfigError> {
-        Self::from_raw_with(raw, FlyChoices::default())
-    }
-
-    /// [`FlyConfig::from_raw`] with some choices already typed by a caller that parsed them at
-    /// its own edge (`leeway eval --via udp`); each one set wins over `raw`'s word for it.
-    pub fn from_raw_with(raw: RawFlyConfig, chosen: FlyChoices) -> Result<Self, ConfigError> {
         let value = |field: &'static str| move |why: String| ConfigError::Value { field, why };
         let setpoint_hz = in_range(
             "setpoint_hz",
             params::SETPOINT_HZ,
             raw.setpoint_hz.unwrap_or(10.0),
         )?;
-        let fc_profile: FcProfile = match chosen.fc_profile {
-            Some(p) => p,
-            None => raw
-                .fc_profile
-                .as_deref()
-                .unwrap_or("leeway")
-                .parse()
-                .map_err(value("fc_profile"))?,
-        };
-        let modes = fc_profile.modes(Modes {
-            guided: raw.guided_mode.unwrap_or(2),
-            hold: raw.hold_mode.unwrap_or(3),
-        });
-        for (field, set, fixed) in [
-            ("guided_mode", raw.guided_mode, modes.guided),
-            ("hold_mode", raw.hold_mode, modes.hold),
-        ] {
-            if let Some(m) = set.filter(|&m| m != fixed) {
-                return Err(ConfigError::Value {
-                    field,
-                    why: format!("{m}: the {fc_profile} profile flies mode {fixed}"),
-                });
-            }
-        }
-        let wind_feed_forward = match (fc_profile, raw.wind_feed_forward) {
-            (FcProfile::ArdupilotBlimp, set) => set.unwrap_or(true),
-            (FcProfile::Leeway, Some(true)) => {
-                return Err(ConfigError::Value {
-                    field: "wind_feed_forward",
-                    why: "the leeway profile commands an airspeed: there is no ground velocity to feed the wind into (ardupilot-blimp only)".into(),
-                })
-            }
-            (FcProfile::Leeway, _) => false,
-        };
+        let fc = fc_interface(&raw)?;
         let guard = guard_settings(&raw)?;
-        let air_data: AirDataUse = raw
-            .air_data
-            .as_deref()
-            .unwrap_or("off")
-            .parse()
-            .map_err(value("air_data"))?;
-        if air_data.calibrates() && fc_profile != FcProfile::Leeway {
-            return Err(ConfigError::Value {
-                field: "air_data",
-                why: format!("{air_data}: the {fc_profile} profile reports no wind measured against the air (its VELOCITY mode holds a ground velocity): there is nothing to calibrate (leeway profile only)"),
-            });
-        }
-        let calibrate = calibrate_settings(&raw)?;
-        if calibrate.is_some() && !air_data.calibrates() {
-            return Err(ConfigError::Value {
-                field: "calibrate",
-                why: "the manoeuvre feeds the air-data calibration, which air_data = off does not use: set air_data to calibrate or weigh".into(),
-            });
-        }
-        let gcs_allow = raw
-            .gcs_allow
-            .unwrap_or_default()
-            .iter()
-            .map(|g| g.parse())
-            .collect::<Result<Vec<Grant>, String>>()
-            .map_err(value("gcs_allow"))?;
-        let gcs = address("gcs", &raw.gcs.ok_or(ConfigError::Missing("gcs", "gcs"))?)?;
-        let signing_key = raw.signing_key.as_deref().map(read_key).transpose()?;
-        let allow_unsigned_gcs = raw.allow_unsigned_gcs.unwrap_or(false);
-        if signing_key.is_none() && !allow_unsigned_gcs && !on_this_machine(&gcs) {
-            return Err(ConfigError::Value {
-                field: "signing_key",
-                why: unsigned_refusal(&gcs),
-            });
-        }
-        let keep_default = crate::link::tlog_files::Keep::default();
-        let tlog_keep = crate::link::tlog_files::Keep {
-            count: within(
-                "tlog_keep_count",
-                raw.tlog_keep_count.unwrap_or(keep_default.count),
-                1,
-                1_000_000,
-            )?,
-            bytes: match raw.tlog_keep_bytes.as_deref() {
-                Some(b) => {
-                    crate::mission::budget::parse_bytes(b).map_err(value("tlog_keep_bytes"))?
-                }
-                None => keep_default.bytes,
-            },
-        };
+        let (air_data, calibrate) = air_data_settings(&raw, fc.profile)?;
+        let ground = ground_link(&raw)?;
+        let tlog_keep = tlog_keep(&raw)?;
+        let identification = identification(&raw)?;
         Ok(FlyConfig {
             mission: raw
                 .mission
                 .ok_or(ConfigError::Missing("mission", "mission"))?,
             policy: raw.policy.ok_or(ConfigError::Missing("policy", "policy"))?,
             fc: address("fc", &raw.fc.ok_or(ConfigError::Missing("fc", "fc"))?)?,
-            gcs,
+            gcs: ground.gcs,
             autostart: raw.autostart.unwrap_or(false),
-            rule: match chosen.rule {
-                Some(r) => r,
-                None => raw
-                    .rule
-                    .as_deref()
-                    .unwrap_or("paper")
-                    .parse()
-                    .map_err(value("rule"))?,
-            },
-            rate_source: match (chosen.rate_source, raw.rate_source.as_deref()) {
-                (Some(r), _) => r,
-                (None, Some(r)) => r.parse().map_err(value("rate_source"))?,
-                (None, None) => RateSource::Target,
-            },
+            rule: raw.rule.unwrap_or(Rule::Paper),
+            rate_source: raw.rate_source.unwrap_or(RateSource::Target),
             setpoint_hz,
             telemetry_timeout_s: in_range(
                 "telemetry_timeout",
                 params::TELEMETRY_TIMEOUT,
                 raw.telemetry_timeout.unwrap_or(2.0),
             )?,
-            signing_key,
+            signing_key: ground.signing_key,
             tlog: raw.tlog,
-            log_format: raw
-                .log_format
-                .as_deref()
-                .unwrap_or("human")
-                .parse()
-                .map_err(value("log_format"))?,
+            log_format: raw.log_format.unwrap_or_default(),
             arm_and_guide: raw.arm_and_guide.unwrap_or(true),
             system_id: raw.system_id.unwrap_or(1),
-            hold_mode: modes.hold,
-            guided_mode: modes.guided,
-            gcs_allow,
-            gcs_max_peers: within(
-                "gcs_max_peers",
-                raw.gcs_max_peers.unwrap_or(DEFAULT_GCS_MAX_PEERS),
-                1,
-                MAX_GCS_PEERS,
-            )?,
-            gcs_peer_rate: within(
-                "gcs_peer_rate",
-                raw.gcs_peer_rate.unwrap_or(DEFAULT_GCS_PEER_RATE),
-                1,
-                10_000,
-            )?,
+            hold_mode: fc.modes.hold,
+            guided_mode: fc.modes.guided,
+            gcs_allow: ground.gcs_allow,
+            gcs_max_peers: ground.max_peers,
+            gcs_peer_rate: ground.peer_rate,
             lockstep_sim: raw.lockstep_sim.unwrap_or(false),
-            fc_profile,
+            fc_profile: fc.profile,
             set_origin: raw.set_origin.unwrap_or(false),
             learn: raw.learn.unwrap_or(true),
             frame_tolerance_m: within(
@@ -602,35 +488,220 @@ impl FlyConfig {
                 super::origin::TOLERANCE_RANGE_M.0,
                 super::origin::TOLERANCE_RANGE_M.1,
             )?,
-            wind_feed_forward,
+            wind_feed_forward: fc.wind_feed_forward,
             guard,
             air_data,
             max_memory: match raw.max_memory.as_deref() {
                 Some(m) => crate::mission::budget::parse_bytes(m).map_err(value("max_memory"))?,
                 None => crate::mission::budget::DEFAULT_MAX_MEMORY,
             },
-            allow_unsigned_gcs,
+            allow_unsigned_gcs: ground.allow_unsigned,
             state_file: raw.state_file,
             tlog_keep,
             identify: raw.identify.unwrap_or(false),
-            identification: IdentifySettings {
-                radius_m: positive(
-                    "identify_radius_m",
-                    raw.identify_radius_m
-                        .unwrap_or(crate::pilot::identification::DEFAULT_RADIUS_M),
-                )?,
-                hold_s: raw
-                    .identify_hold_s
-                    .map(|v| positive("identify_hold_s", v))
-                    .transpose()?,
-                climb_m: raw
-                    .identify_climb_m
-                    .map(|v| within("identify_climb_m", v, 0.0, 1000.0))
-                    .transpose()?,
-            },
+            identification,
             calibrate,
         })
     }
+}
+
+/// The flight controller's interface: its profile, the modes it flies, whether the wind is
+/// fed forward onto its sticks.
+struct FcInterface {
+    profile: FcProfile,
+    modes: Modes,
+    wind_feed_forward: bool,
+}
+
+/// The profile's keys, checked together: a profile that fixes its modes refuses others, and
+/// the wind is fed forward only where the setpoint is a ground velocity.
+fn fc_interface(raw: &RawFlyConfig) -> Result<FcInterface, ConfigError> {
+    let profile = raw.fc_profile.unwrap_or_default();
+    let modes = profile.modes(Modes {
+        guided: raw.guided_mode.unwrap_or(2),
+        hold: raw.hold_mode.unwrap_or(3),
+    });
+    for (field, set, fixed) in [
+        ("guided_mode", raw.guided_mode, modes.guided),
+        ("hold_mode", raw.hold_mode, modes.hold),
+    ] {
+        if let Some(m) = set.filter(|&m| m != fixed) {
+            return Err(ConfigError::Value {
+                field,
+                why: format!("{m}: the {profile} profile flies mode {fixed}"),
+            });
+        }
+    }
+    let wind_feed_forward = match (profile, raw.wind_feed_forward) {
+        (FcProfile::ArdupilotBlimp, set) => set.unwrap_or(true),
+        (FcProfile::Leeway, Some(true)) => {
+            return Err(ConfigError::Value {
+                field: "wind_feed_forward",
+                why: "the leeway profile commands an airspeed: there is no ground velocity to feed the wind into (ardupilot-blimp only)".into(),
+            })
+        }
+        (FcProfile::Leeway, _) => false,
+    };
+    Ok(FcInterface {
+        profile,
+        modes,
+        wind_feed_forward,
+    })
+}
+
+/// `air_data` and the calibration manoeuvre: the calibration needs a wind measured against
+/// the air (the leeway profile), the manoeuvre needs the calibration.
+fn air_data_settings(
+    raw: &RawFlyConfig,
+    profile: FcProfile,
+) -> Result<(AirDataUse, Option<CalibrateSettings>), ConfigError> {
+    let air_data = raw.air_data.unwrap_or_default();
+    if air_data.calibrates() && profile != FcProfile::Leeway {
+        return Err(ConfigError::Value {
+            field: "air_data",
+            why: format!("{air_data}: the {profile} profile reports no wind measured against the air (its VELOCITY mode holds a ground velocity): there is nothing to calibrate (leeway profile only)"),
+        });
+    }
+    let calibrate = calibrate_settings(raw)?;
+    if calibrate.is_some() && !air_data.calibrates() {
+        return Err(ConfigError::Value {
+            field: "calibrate",
+            why: "the manoeuvre feeds the air-data calibration, which air_data = off does not use: set air_data to calibrate or weigh".into(),
+        });
+    }
+    Ok((air_data, calibrate))
+}
+
+/// The ground link and who may use it.
+struct GroundLink {
+    gcs: Address,
+    gcs_allow: Vec<Grant>,
+    signing_key: Option<[u8; 32]>,
+    allow_unsigned: bool,
+    max_peers: usize,
+    peer_rate: u32,
+}
+
+/// The ground link's keys, checked together: an unsigned link must stay on this machine
+/// unless `allow_unsigned_gcs` says otherwise.
+fn ground_link(raw: &RawFlyConfig) -> Result<GroundLink, ConfigError> {
+    let gcs_allow = raw
+        .gcs_allow
+        .as_deref()
+        .unwrap_or_default()
+        .iter()
+        .map(|g| g.parse())
+        .collect::<Result<Vec<Grant>, String>>()
+        .map_err(|why| ConfigError::Value {
+            field: "gcs_allow",
+            why,
+        })?;
+    let gcs = address(
+        "gcs",
+        raw.gcs.as_deref().ok_or(ConfigError::Missing("gcs", "gcs"))?,
+    )?;
+    let signing_key = raw.signing_key.as_deref().map(read_key).transpose()?;
+    let allow_unsigned = raw.allow_unsigned_gcs.unwrap_or(false);
+    if signing_key.is_none() && !allow_unsigned && !on_this_machine(&gcs) {
+        return Err(ConfigError::Value {
+            field: "signing_key",
+            why: unsigned_refusal(&gcs),
+        });
+    }
+    Ok(GroundLink {
+        gcs,
+        gcs_allow,
+        signing_key,
+        allow_unsigned,
+        max_peers: within(
+            "gcs_max_peers",
+            raw.gcs_max_peers.unwrap_or(DEFAULT_GCS_MAX_PEERS),
+            1,
+            MAX_GCS_PEERS,
+        )?,
+        peer_rate: within(
+            "gcs_peer_rate",
+            raw.gcs_peer_rate.unwrap_or(DEFAULT_GCS_PEER_RATE),
+            1,
+            10_000,
+        )?,
+    })
+}
+
+/// What a tlog directory keeps (`tlog_keep_count`, `tlog_keep_bytes`).
+fn tlog_keep(raw: &RawFlyConfig) -> Result<crate::link::tlog_files::Keep, ConfigError> {
+    let d = crate::link::tlog_files::Keep::default();
+    Ok(crate::link::tlog_files::Keep {
+        count: within(
+            "tlog_keep_count",
+            raw.tlog_keep_count.unwrap_or(d.count),
+            1,
+            1_000_000,
+        )?,
+        bytes: match raw.tlog_keep_bytes.as_deref() {
+            Some(b) => {
+                crate::mission::budget::parse_bytes(b).map_err(|why| ConfigError::Value {
+                    field: "tlog_keep_bytes",
+                    why,
+                })?
+            }
+            None => d.bytes,
+        },
+    })
+}
+
+/// The identification flight's box, hold and climb (`identify_*`).
+fn identification(raw: &RawFlyConfig) -> Result<IdentifySettings, ConfigError> {
+    Ok(IdentifySettings {
+        radius_m: positive(
+            "identify_radius_m",
+            raw.identify_radius_m
+                .unwrap_or(crate::pilot::identification::DEFAULT_RADIUS_M),
+        )?,
+        hold_s: raw
+            .identify_hold_s
+            .map(|v| positive("identify_hold_s", v))
+            .transpose()?,
+        climb_m: raw
+            .identify_climb_m
+            .map(|v| within("identify_climb_m", v, 0.0, 1000.0))
+            .transpose()?,
+    })
+}
+
+/// The keys whose value is a word naming a setting ([`Rule`], [`RateSource`], [`LogFormat`],
+/// [`FcProfile`], [`AirDataUse`]), read by the setting's own `FromStr`: a word it does not
+/// know is an error naming the key (`rule: unknown decision rule "best": ...`).
+mod named {
+    use serde::{de::Error as _, Deserialize, Deserializer};
+    use std::str::FromStr;
+
+    fn by_name<'de, D, T>(d: D, key: &str) -> Result<Option<T>, D::Error>
+    where
+        D: Deserializer<'de>,
+        T: FromStr<Err = String>,
+    {
+        Option::<String>::deserialize(d)?
+            .map(|word| {
+                word.parse()
+                    .map_err(|why| D::Error::custom(format!("{key}: {why}")))
+            })
+            .transpose()
+    }
+
+    macro_rules! key {
+        ($name:ident, $t:ty) => {
+            pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<Option<$t>, D::Error> {
+                by_name(d, stringify!($name))
+            }
+        };
+    }
+
+    key!(rule, crate::pilot::decision::Rule);
+    key!(rate_source, super::RateSource);
+    key!(log_format, super::LogFormat);
+    key!(fc_profile, super::FcProfile);
+    key!(air_data, super::AirDataUse);
 }
 
 /// The calibration manoeuvre's settings from the `calibrate*` keys (`None`: off); a bad value
@@ -743,21 +814,17 @@ mod tests {
         let c = FlyConfig::from_raw(base()).unwrap();
         assert_eq!(c.air_data, AirDataUse::Off);
         let weigh = RawFlyConfig {
-            air_data: Some("weigh".into()),
+            air_data: Some(AirDataUse::Weigh),
             ..base()
         };
         assert_eq!(
             FlyConfig::from_raw(weigh.clone()).unwrap().air_data,
             AirDataUse::Weigh
         );
-        let bad = FlyConfig::from_raw(RawFlyConfig {
-            air_data: Some("on".into()),
-            ..base()
-        })
-        .unwrap_err();
-        assert!(bad.to_string().starts_with("air_data: "), "{bad}");
+        let bad = parse_toml("air_data = \"on\"\n", Path::new("f.toml")).unwrap_err();
+        assert!(bad.to_string().starts_with("config f.toml: air_data: "), "{bad}");
         let blimp = FlyConfig::from_raw(RawFlyConfig {
-            fc_profile: Some("ardupilot-blimp".into()),
+            fc_profile: Some(FcProfile::ArdupilotBlimp),
             ..weigh
         })
         .unwrap_err();
@@ -772,7 +839,7 @@ mod tests {
         assert_eq!(FlyConfig::from_raw(base()).unwrap().calibrate, None);
         let on = RawFlyConfig {
             calibrate: Some(true),
-            air_data: Some("weigh".into()),
+            air_data: Some(AirDataUse::Weigh),
             ..base()
         };
         assert_eq!(
@@ -808,34 +875,43 @@ mod tests {
         );
     }
 
+    /// The file's words are read into the types the flags hold (one shape for both), and a
+    /// word the type does not know is an error naming its key and the words it knows.
     #[test]
-    fn typed_choices_make_the_config_their_words_make_and_win_over_the_words() {
+    fn the_files_words_are_the_settings_types_and_bad_words_name_their_key() {
         for fc_profile in [FcProfile::Leeway, FcProfile::ArdupilotBlimp] {
             for rule in [Rule::Paper, Rule::Expected] {
-                for rate_source in [None, Some(RateSource::Target), Some(RateSource::Measured)] {
-                    let words = FlyConfig::from_raw(RawFlyConfig {
-                        rule: Some(rule.to_string()),
-                        rate_source: rate_source.map(|r| r.to_string()),
-                        fc_profile: Some(fc_profile.to_string()),
-                        ..base()
-                    })
-                    .unwrap();
-                    let chosen = FlyChoices {
-                        rule: Some(rule),
-                        rate_source,
-                        fc_profile: Some(fc_profile),
-                    };
-                    assert_eq!(FlyConfig::from_raw_with(base(), chosen).unwrap(), words);
-                    // Over words that would be refused, the typed choices are what counts.
-                    let bad = RawFlyConfig {
-                        rule: Some("greedy".into()),
-                        fc_profile: Some("px4".into()),
-                        ..base()
-                    };
-                    let c = FlyConfig::from_raw_with(bad, chosen).unwrap();
-                    assert_eq!((c.rule, c.fc_profile), (rule, fc_profile));
+                for rate_source in [RateSource::Target, RateSource::Measured] {
+                    for air_data in [AirDataUse::Off, AirDataUse::Calibrate, AirDataUse::Weigh] {
+                        let text = format!(
+                            "rule = \"{rule}\"\nrate_source = \"{rate_source}\"\nfc_profile = \"{fc_profile}\"\nair_data = \"{air_data}\"\nlog_format = \"json\"\n"
+                        );
+                        let raw = parse_toml(&text, Path::new("f.toml")).unwrap();
+                        assert_eq!(
+                            raw,
+                            RawFlyConfig {
+                                rule: Some(rule),
+                                rate_source: Some(rate_source),
+                                fc_profile: Some(fc_profile),
+                                air_data: Some(air_data),
+                                log_format: Some(LogFormat::Json),
+                                ..RawFlyConfig::default()
+                            }
+                        );
+                    }
                 }
             }
+        }
+        for (text, key, known) in [
+            ("rule = \"best\"", "rule", "\"expected\""),
+            ("rate_source = \"gyro\"", "rate_source", "\"measured\""),
+            ("fc_profile = \"px4\"", "fc_profile", "ardupilot-blimp"),
+            ("air_data = \"on\"", "air_data", "\"weigh\""),
+            ("log_format = \"xml\"", "log_format", "\"json\""),
+        ] {
+            let e = parse_toml(text, Path::new("f.toml")).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("config f.toml: {key}: ")), "{e}");
+            assert!(e.contains(known), "{text}: {e}");
         }
     }
 
@@ -1163,7 +1239,7 @@ mod tests {
     #[test]
     fn the_profile_fixes_its_modes_and_unknown_profiles_are_named() {
         let c = FlyConfig::from_raw(RawFlyConfig {
-            fc_profile: Some("ardupilot-blimp".into()),
+            fc_profile: Some(FcProfile::ArdupilotBlimp),
             ..base()
         })
         .unwrap();
@@ -1181,23 +1257,13 @@ mod tests {
         .unwrap();
         assert!(FlyConfig::from_raw(base().over(file)).is_ok());
         let e = FlyConfig::from_raw(RawFlyConfig {
-            fc_profile: Some("ardupilot-blimp".into()),
+            fc_profile: Some(FcProfile::ArdupilotBlimp),
             guided_mode: Some(4),
             ..base()
         })
         .unwrap_err()
         .to_string();
         assert!(e.contains("guided_mode") && e.contains("mode 2"), "{e}");
-        let e = FlyConfig::from_raw(RawFlyConfig {
-            fc_profile: Some("px4".into()),
-            ..base()
-        })
-        .unwrap_err()
-        .to_string();
-        assert!(
-            e.contains("fc_profile") && e.contains("ardupilot-blimp"),
-            "{e}"
-        );
         let c = FlyConfig::from_raw(RawFlyConfig {
             guided_mode: Some(4),
             ..base()
@@ -1210,7 +1276,7 @@ mod tests {
     #[test]
     fn the_wind_is_fed_forward_on_the_blimp_unless_switched_off() {
         let blimp = |ff: Option<bool>| RawFlyConfig {
-            fc_profile: Some("ardupilot-blimp".into()),
+            fc_profile: Some(FcProfile::ArdupilotBlimp),
             wind_feed_forward: ff,
             ..base()
         };
@@ -1263,13 +1329,6 @@ mod tests {
     #[test]
     fn bad_values_name_their_field() {
         for (raw, field) in [
-            (
-                RawFlyConfig {
-                    rule: Some("best".into()),
-                    ..base()
-                },
-                "rule",
-            ),
             (
                 RawFlyConfig {
                     setpoint_hz: Some(0.0),

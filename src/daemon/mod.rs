@@ -91,7 +91,7 @@ pub mod run;
 pub mod sd_notify;
 pub mod watchdog;
 
-pub use config::{ConfigError, FlyChoices, FlyConfig, RateSource, RawFlyConfig};
+pub use config::{ConfigError, FlyConfig, RateSource, RawFlyConfig};
 pub use run::{run, DaemonError, Dropped, Summary};
 
 use crate::link::peers::PeerLimits;

@@ -158,7 +158,7 @@ fn blimp_config(fc: SocketAddr) -> leeway::daemon::FlyConfig {
     fly_config(
         fc,
         RawFlyConfig {
-            fc_profile: Some("ardupilot-blimp".into()),
+            fc_profile: Some(leeway::fc::FcProfile::ArdupilotBlimp),
             autostart: Some(true),
             ..Default::default()
         },

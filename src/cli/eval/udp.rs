@@ -5,8 +5,8 @@
 //! machine is; flights run one at a time.
 
 use super::{EvalError, FlownCase, Settings};
-use crate::cli::sitl_harness::{self, DaemonOverrides, Flight, HarnessError, Report};
-use crate::daemon::{FlyChoices, RawFlyConfig};
+use crate::cli::sitl_harness::{self, Flight, HarnessError, Report};
+use crate::daemon::RawFlyConfig;
 use crate::eval::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
 use crate::eval::matrix::Case;
 use crate::fc::FcProfile;
@@ -126,13 +126,10 @@ pub fn fly_all(
             max_time_s: s.max_time_s,
             sitl: s.sitl.clone(),
         };
-        let extra = DaemonOverrides {
-            chosen: FlyChoices {
+        let extra = RawFlyConfig {
                 rule: Some(s.matrix.rules[c.rule]),
                 rate_source: Some(s.rate_source),
                 fc_profile: Some(s.fc_profile),
-            },
-            raw: RawFlyConfig {
                 // In lockstep the vehicle's clock stops while the daemon is slow, so a stale
                 // telemetry stream on the wall clock means a busy machine, not a lost vehicle:
                 // the daemon's lockstep watchdog rule, not a longer telemetry timeout.
@@ -143,10 +140,9 @@ pub fn fly_all(
                 wind_feed_forward: (s.fc_profile == FcProfile::ArdupilotBlimp)
                     .then_some(s.wind_feed_forward),
                 terrain_guard: Some(s.terrain_guard),
-                air_data: Some(s.air_data.to_string()),
+                air_data: Some(s.air_data),
                 calibrate: s.calibrate.then_some(true),
                 ..RawFlyConfig::default()
-            },
         };
         let args = sitl_args(s, c);
         let report = runtime.block_on(async {

@@ -13,7 +13,7 @@ pub mod watch;
 pub use child::{default_sitl, spawn_sitl, SITL_LISTENING};
 pub use watch::Report;
 
-use crate::daemon::{self, FlyChoices, FlyConfig, RawFlyConfig};
+use crate::daemon::{self, FlyConfig, RawFlyConfig};
 use crate::link::{LinkConfig, UdpLink};
 use crate::mission::Mission;
 use std::path::PathBuf;
@@ -35,15 +35,6 @@ pub struct Flight {
     pub max_time_s: f64,
     /// The `leeway-sitl` binary.
     pub sitl: PathBuf,
-}
-
-/// Daemon settings a caller sets over the harness's own (mission, policy, links, autostart).
-#[derive(Debug, Clone, Default)]
-pub struct DaemonOverrides {
-    /// The choices it holds typed.
-    pub chosen: FlyChoices,
-    /// The rest, as a config file would give them.
-    pub raw: RawFlyConfig,
 }
 
 /// Why a harness flight could not be flown.
@@ -102,18 +93,18 @@ pub async fn fly_against(
     mission: &Mission,
     sitl_addr: &str,
 ) -> Result<Report, HarnessError> {
-    fly_against_with(d, mission, sitl_addr, DaemonOverrides::default()).await
+    fly_against_with(d, mission, sitl_addr, RawFlyConfig::default()).await
 }
 
-/// [`fly_against`] with daemon settings of the caller's (`rule`, `rate_source`, ...) over the
-/// harness's (mission, policy, links, autostart).
+/// [`fly_against`] with daemon settings of the caller's (`rule`, `rate_source`, ..., as a
+/// config file would give them) over the harness's (mission, policy, links, autostart).
 pub async fn fly_against_with(
     d: &Flight,
     mission: &Mission,
     sitl_addr: &str,
-    extra: DaemonOverrides,
+    extra: RawFlyConfig,
 ) -> Result<Report, HarnessError> {
-    let raw = extra.raw.over(RawFlyConfig {
+    let raw = extra.over(RawFlyConfig {
         mission: Some(d.mission_path.clone()),
         policy: Some(d.policy_path.clone()),
         fc: Some(format!("udpout:{sitl_addr}")),
@@ -121,7 +112,7 @@ pub async fn fly_against_with(
         autostart: Some(true),
         ..RawFlyConfig::default()
     });
-    let config = FlyConfig::from_raw_with(raw, extra.chosen)?;
+    let config = FlyConfig::from_raw(raw)?;
     let (policy_mission, policy) = daemon::load(&config).map_err(super::fly::FlyError::from)?;
     let (fc_link, gcs_link) = daemon::open_links(&config)
         .await
