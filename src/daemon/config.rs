@@ -598,7 +598,9 @@ fn ground_link(raw: &RawFlyConfig) -> Result<GroundLink, ConfigError> {
         })?;
     let gcs = address(
         "gcs",
-        raw.gcs.as_deref().ok_or(ConfigError::Missing("gcs", "gcs"))?,
+        raw.gcs
+            .as_deref()
+            .ok_or(ConfigError::Missing("gcs", "gcs"))?,
     )?;
     let signing_key = raw.signing_key.as_deref().map(read_key).transpose()?;
     let allow_unsigned = raw.allow_unsigned_gcs.unwrap_or(false);
@@ -822,7 +824,10 @@ mod tests {
             AirDataUse::Weigh
         );
         let bad = parse_toml("air_data = \"on\"\n", Path::new("f.toml")).unwrap_err();
-        assert!(bad.to_string().starts_with("config f.toml: air_data: "), "{bad}");
+        assert!(
+            bad.to_string().starts_with("config f.toml: air_data: "),
+            "{bad}"
+        );
         let blimp = FlyConfig::from_raw(RawFlyConfig {
             fc_profile: Some(FcProfile::ArdupilotBlimp),
             ..weigh
@@ -909,7 +914,9 @@ mod tests {
             ("air_data = \"on\"", "air_data", "\"weigh\""),
             ("log_format = \"xml\"", "log_format", "\"json\""),
         ] {
-            let e = parse_toml(text, Path::new("f.toml")).unwrap_err().to_string();
+            let e = parse_toml(text, Path::new("f.toml"))
+                .unwrap_err()
+                .to_string();
             assert!(e.starts_with(&format!("config f.toml: {key}: ")), "{e}");
             assert!(e.contains(known), "{text}: {e}");
         }

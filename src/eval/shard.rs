@@ -1,7 +1,7 @@
 //! Splitting an evaluation's matrix into shards, and the checks that let `leeway eval merge`
 //! join shards flown anywhere (a Slurm array, a Kubernetes indexed job, Ray tasks) into the
 //! table one machine would have written. Pure: cases, manifests and command lines in,
-//! selections and errors out; the shard directory's files are [`crate::cli::eval`]'s.
+//! selections and errors out; the shard directory's files are [`super::shard_dir`]'s.
 //!
 //! Shard `K/N` (0-based `K`, so that `$SLURM_ARRAY_TASK_ID` with `--array=0-(N-1)` and
 //! Kubernetes' `$JOB_COMPLETION_INDEX` are shard numbers as they are) flies the cases whose id

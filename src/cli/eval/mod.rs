@@ -42,50 +42,30 @@
 //! `--seeds N`: seeds 1..=N with Dryden turbulence and the start jittered by up to
 //! `--jitter` metres).
 
-mod fingerprint;
-pub mod merge;
-mod output;
-mod pool;
-mod shard_dir;
-mod udp;
+//!
+//! This module is the command's arguments ([`EvalArgs`]) and their check ([`settings`]);
+//! the planning, the worker processes, the UDP flights, the files and the shards are
+//! [`crate::eval`]'s.
 
+pub mod merge;
+
+pub use crate::eval::error::EvalError;
+pub use crate::eval::pool::{Answer, Pool, PoolError};
+pub use crate::eval::report::{EvalReport, FlownCase};
+pub use crate::eval::settings::{Settings, Via};
 pub use crate::eval::shard::CommandLine;
 pub use merge::MergeArgs;
-pub use pool::{Answer, Pool, PoolError};
 
-use crate::eval::job::{Flown, FlyJob, Job, JobError, Reply, SampleJob, Sampled};
-use crate::eval::matrix::{Case, Matrix, Variant};
-use crate::eval::shard::{MergeError, Shard};
+use crate::eval::matrix::{Matrix, Variant};
+use crate::eval::shard::Shard;
 use crate::eval::truth_wind::{TruthWind, TruthWindError};
 use crate::fc::FcProfile;
-use crate::mdp::solve::SolverSettings;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
 use crate::pilot::wind_weight::AirDataUse;
 use crate::wind::gridded::PlanningWind;
-use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::time::Instant;
-
-/// How the flights are flown.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Via {
-    /// The pilot and the simulator joined in worker processes (`leeway-sitl batch`).
-    Inprocess,
-    /// The daemon and a `leeway-sitl` child in lockstep over loopback UDP.
-    Udp,
-}
-
-impl Via {
-    /// What the table says about it.
-    pub fn describe(self) -> &'static str {
-        match self {
-            Via::Inprocess => "in-process: leeway's pilot (the daemon's decision and eq. 6 setpoint code) joined to the SITL simulator in `leeway-sitl batch` workers",
-            Via::Udp => "UDP: the `leeway fly` daemon and a `leeway-sitl` child in lockstep over loopback MAVLink",
-        }
-    }
-}
 
 /// `leeway eval` arguments.
 #[derive(Debug, Clone, clap::Args)]
@@ -186,105 +166,10 @@ pub struct EvalArgs {
     pub shard: Option<Shard>,
 }
 
-/// Why an evaluation failed. [`EvalError::is_input`] tells bad input (exit 2) from a runtime
-/// failure.
-#[derive(Debug, thiserror::Error)]
-pub enum EvalError {
-    #[error("mission {path}: {source}")]
-    Mission {
-        path: PathBuf,
-        source: Box<crate::mission::MissionError>,
-    },
-    #[error("--starts: the mission has no start `{given}` (it has: {known})")]
-    Start { given: String, known: String },
-    #[error("--truth `{given}`: {why}")]
-    Truth { given: String, why: String },
-    #[error("--{name}: {why}")]
-    Value { name: &'static str, why: String },
-    #[error("planning {wind}: {source}")]
-    Plan {
-        wind: String,
-        source: super::plan::PlanError,
-    },
-    #[error(transparent)]
-    Pool(#[from] PoolError),
-    #[error("flight {id}: {message}")]
-    Flight { id: String, message: String },
-    #[error("{what} {path}: {source}")]
-    Io {
-        what: &'static str,
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error(transparent)]
-    Plot(#[from] crate::plot::PlotError),
-    #[error(transparent)]
-    Udp(#[from] super::sitl_harness::HarnessError),
-    #[error("cannot start the async runtime for the UDP flights: {0}")]
-    Runtime(std::io::Error),
-    #[error(transparent)]
-    Merge(#[from] MergeError),
-    #[error(transparent)]
-    ShardDir(#[from] shard_dir::ShardDirError),
-    #[error("{path}: {why}")]
-    Shard { path: PathBuf, why: String },
-}
-
-impl From<fingerprint::Unreadable> for EvalError {
-    fn from(u: fingerprint::Unreadable) -> EvalError {
-        EvalError::Io {
-            what: "fingerprinting",
-            path: u.path,
-            source: u.source,
-        }
-    }
-}
-
-impl EvalError {
-    /// Bad input: a mission, start, wind, rule, truth or option that cannot be used.
-    pub fn is_input(&self) -> bool {
-        matches!(
-            self,
-            EvalError::Mission { .. }
-                | EvalError::Start { .. }
-                | EvalError::Truth { .. }
-                | EvalError::Value { .. }
-                | EvalError::Merge(_)
-                | EvalError::ShardDir(shard_dir::ShardDirError::Bad { .. })
-                | EvalError::Shard { .. }
-        )
-    }
-}
-
-/// The checked arguments.
-#[derive(Debug, Clone)]
-pub struct Settings {
-    pub mission_path: PathBuf,
-    pub mission: Mission,
-    pub matrix: Matrix,
-    pub truth: String,
-    pub rate_source: RateSource,
-    /// `--fc-profile`.
-    pub fc_profile: FcProfile,
-    /// Not `--no-wind-report`: the decisions fly the measured wind.
-    pub wind_report: bool,
-    /// Not `--no-wind-feed-forward` (`ardupilot-blimp` only).
-    pub wind_feed_forward: bool,
-    /// Not `--no-terrain-guard`.
-    pub terrain_guard: bool,
-    /// `--air-data`.
-    pub air_data: AirDataUse,
-    /// `--calibrate`.
-    pub calibrate: bool,
-    pub max_time_s: f64,
-    pub jobs: usize,
-    pub out: PathBuf,
-    pub via: Via,
-    pub sitl: PathBuf,
-    /// The base vehicle (`--vehicle`).
-    pub vehicle: String,
-    /// `--shard`: fly only this shard and write a shard directory.
-    pub shard: Option<Shard>,
+/// Run an evaluation ([`crate::eval::run::run`]) of the checked `args`; `line` is the
+/// command line that `command.txt` and the table hold.
+pub fn run(args: &EvalArgs, line: &CommandLine) -> Result<EvalReport, EvalError> {
+    crate::eval::run::run(settings(args)?, line)
 }
 
 /// Check everything that can be checked before planning or flying. The flags' own values are
@@ -555,313 +440,6 @@ fn check_truth(truth: &str) -> Result<(), EvalError> {
         }
         _ => Ok(()),
     }
-}
-
-/// One flown case.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FlownCase {
-    pub case: Case,
-    pub flown: Flown,
-}
-
-/// What an evaluation did.
-#[derive(Debug, Clone)]
-pub struct EvalReport {
-    pub flights: Vec<FlownCase>,
-    pub rows: Vec<crate::eval::table::Row>,
-    /// Wall time of the flying (not the planning), s.
-    pub fly_wall_s: f64,
-    pub workers: usize,
-    /// The files written, in the output directory.
-    pub files: Vec<PathBuf>,
-}
-
-impl EvalReport {
-    /// Simulated flights per minute of wall time.
-    pub fn flights_per_minute(&self) -> f64 {
-        self.flights.len() as f64 / self.fly_wall_s.max(1e-9) * 60.0
-    }
-}
-
-/// Plan each planning wind (or reuse a policy in `DIR/policies` whose digest and wind match).
-fn plan_all(s: &Settings) -> Result<Vec<PathBuf>, EvalError> {
-    let dir = s.out.join("policies");
-    std::fs::create_dir_all(&dir).map_err(|source| EvalError::Io {
-        what: "creating",
-        path: dir.clone(),
-        source,
-    })?;
-    let mut paths = Vec::new();
-    for w in &s.matrix.winds {
-        let path = dir.join(format!("{}.policy", w.slug()));
-        if super::plan::cached(&path, &s.mission, w).is_some() {
-            tracing::info!(wind = %w, path = %path.display(), "using the cached policy");
-        } else {
-            tracing::info!(wind = %w, "planning");
-            super::plan::plan_wind(
-                &s.mission,
-                w,
-                SolverSettings::new(s.mission.rewards.epsilon),
-                &path,
-                super::plan::Progress::Auto,
-            )
-            .map_err(|source| EvalError::Plan {
-                wind: w.to_string(),
-                source,
-            })?;
-        }
-        paths.push(path);
-    }
-    Ok(paths)
-}
-
-/// The job of a case.
-fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
-    FlyJob {
-        id: c.id,
-        mission: s.mission_path.clone(),
-        policy: policies[c.wind].clone(),
-        start: s.matrix.starts[c.start].clone(),
-        offset_m: c.offset_m,
-        truth: s.truth.clone(),
-        seed: c.seed,
-        turbulence: c.turbulence,
-        rule: s.matrix.rules[c.rule],
-        rate_source: s.rate_source,
-        max_time_s: s.max_time_s,
-        track_period_s: crate::eval::job::DEFAULT_TRACK_PERIOD_S,
-        vehicle: s.vehicle.clone(),
-        vary: s.matrix.variants[c.variant].vary.clone(),
-        learn: c
-            .learn
-            .then(crate::pilot::wind_learning::LearnSettings::default),
-        fc_profile: s.fc_profile,
-        wind_report: s.wind_report,
-        wind_feed_forward: s.wind_feed_forward,
-        terrain_guard: s.terrain_guard,
-        air_data: s.air_data,
-        calibrate: s.calibrate,
-    }
-}
-
-/// A progress bar of flights, drawn only when stderr is a terminal.
-fn progress_bar(n: usize) -> indicatif::ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let b = indicatif::ProgressBar::new(n as u64);
-    b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} flights [{elapsed_precise} < {eta}] {per_sec}",
-        )
-        .expect("static template"),
-    );
-    b
-}
-
-/// The truth wind at cruise height, sampled by a worker through the SITL's wind code, and the
-/// worker's reply line. Any error here is the truth wind's (the mission loaded already): bad
-/// input.
-fn sample_truth(s: &Settings, pool: &mut Pool) -> Result<(Sampled, String), EvalError> {
-    let job = Job::Sample(SampleJob {
-        id: u64::MAX,
-        mission: s.mission_path.clone(),
-        truth: s.truth.clone(),
-        height_agl_m: s.mission.vehicle.cruise_agl,
-    });
-    let replies = pool.run(vec![job], |_| true);
-    match replies.into_iter().next().map(|a| (a.reply, a.line)) {
-        Some((Reply::Sampled(w), line)) => Ok((w, line)),
-        Some((Reply::Error(e), _)) => Err(match e.error() {
-            JobError::Field { field, why } if field == "truth" => EvalError::Truth {
-                given: s.truth.clone(),
-                why,
-            },
-            other => EvalError::Flight {
-                id: "sample".into(),
-                message: other.to_string(),
-            },
-        }),
-        _ => Err(EvalError::Flight {
-            id: "sample".into(),
-            message: "the worker gave no wind sample".into(),
-        }),
-    }
-}
-
-/// Fly every case on the in-process workers: each flight, and the worker's reply line, in
-/// case order.
-fn fly_inprocess(
-    s: &Settings,
-    pool: &mut Pool,
-    cases: &[Case],
-    policies: &[PathBuf],
-) -> Result<Vec<(FlownCase, String)>, EvalError> {
-    let jobs: Vec<Job> = cases
-        .iter()
-        .map(|c| Job::Fly(fly_job(s, c, policies)))
-        .collect();
-    let bar = progress_bar(jobs.len());
-    let mut failed = None;
-    let replies = pool.run(jobs, |r| {
-        bar.inc(1);
-        if let Reply::Error(e) = r {
-            failed.get_or_insert_with(|| e.clone());
-            return false;
-        }
-        true
-    });
-    bar.finish_and_clear();
-    if let Some(e) = failed {
-        return Err(EvalError::Flight {
-            id: e.id.map_or("?".into(), |i| i.to_string()),
-            message: e.to_string(),
-        });
-    }
-    let mut flights: Vec<(FlownCase, String)> = replies
-        .into_iter()
-        .filter_map(|a| match a.reply {
-            Reply::Flown(f) => Some((f, a.line)),
-            _ => None,
-        })
-        .filter_map(|(flown, line)| {
-            cases
-                .binary_search_by_key(&flown.id, |c| c.id)
-                .ok()
-                .map(|k| {
-                    (
-                        FlownCase {
-                            case: cases[k],
-                            flown,
-                        },
-                        line,
-                    )
-                })
-        })
-        .collect();
-    flights.sort_by_key(|f| f.0.case.id);
-    if flights.len() != cases.len() {
-        return Err(EvalError::Flight {
-            id: "?".into(),
-            message: format!("{} of {} flights answered", flights.len(), cases.len()),
-        });
-    }
-    Ok(flights)
-}
-
-/// Run an evaluation: plan, fly, write the table, the per-flight files, the plots and
-/// `command.txt` (holding `line`). With `--shard`, fly the shard and write its directory.
-pub fn run(args: &EvalArgs, line: &CommandLine) -> Result<EvalReport, EvalError> {
-    let s = settings(args)?;
-    if let Some(shard) = s.shard {
-        return run_shard(s, shard, line);
-    }
-    std::fs::create_dir_all(&s.out).map_err(|source| EvalError::Io {
-        what: "creating",
-        path: s.out.clone(),
-        source,
-    })?;
-    let cases = s.matrix.cases();
-    // The workers first (one is enough to sample the truth wind for UDP flights), and the
-    // truth wind loaded: a missing worker or a bad wind file fails before minutes of planning.
-    let workers = match s.via {
-        Via::Inprocess => s.jobs.min(cases.len()).max(1),
-        Via::Udp => 1,
-    };
-    let mut pool = Pool::start(&s.sitl, workers)?;
-    let (truth_wind, _) = sample_truth(&s, &mut pool)?;
-    let policies = plan_all(&s)?;
-    let t0 = Instant::now();
-    let flights = match s.via {
-        Via::Inprocess => fly_inprocess(&s, &mut pool, &cases, &policies)?
-            .into_iter()
-            .map(|(f, _)| f)
-            .collect(),
-        Via::Udp => {
-            drop(pool);
-            let bar = progress_bar(cases.len());
-            let f = udp::fly_all(&s, &cases, &policies, &bar)?;
-            bar.finish_and_clear();
-            f
-        }
-    };
-    let fly_wall_s = t0.elapsed().as_secs_f64();
-    let mut report = EvalReport {
-        rows: Vec::new(),
-        flights,
-        fly_wall_s,
-        workers,
-        files: Vec::new(),
-    };
-    let timing = output::timing_line(&report);
-    output::write_all(&s, &truth_wind, &line.shell(), &timing, &mut report)?;
-    Ok(report)
-}
-
-/// The fingerprint of what `s`'s flights read besides the policies and binaries: the
-/// mission, the truth field, the vehicle files ([`fingerprint::inputs`]).
-fn input_fingerprint(s: &Settings) -> Result<fingerprint::Fingerprint, EvalError> {
-    let truth: TruthWind = s
-        .truth
-        .parse()
-        .map_err(|e: TruthWindError| EvalError::Truth {
-            given: s.truth.clone(),
-            why: e.message,
-        })?;
-    let vehicles = std::iter::once(s.vehicle.as_str()).chain(
-        s.matrix
-            .variants
-            .iter()
-            .flat_map(|v| &v.vary)
-            .filter_map(|o| o.trim().strip_prefix("vehicle="))
-            .map(str::trim),
-    );
-    Ok(fingerprint::inputs(
-        &s.mission_path,
-        &s.mission.canonical_digest(),
-        truth.field_path(),
-        vehicles,
-    )?)
-}
-
-/// Fly shard `shard` of `s`'s matrix and write its directory at `s.out` ([`shard_dir`]):
-/// planned, flown and written in a staging directory that is renamed into place at the end.
-fn run_shard(mut s: Settings, shard: Shard, line: &CommandLine) -> Result<EvalReport, EvalError> {
-    let staging = shard_dir::stage(&s.out)?;
-    s.out = staging.path().to_path_buf();
-    let cases = shard.select(&s.matrix.cases());
-    let workers = s.jobs.min(cases.len()).max(1);
-    let mut pool = Pool::start(&s.sitl, workers)?;
-    let (_, truth_line) = sample_truth(&s, &mut pool)?;
-    let policies = plan_all(&s)?;
-    let t0 = Instant::now();
-    let flown = fly_inprocess(&s, &mut pool, &cases, &policies)?;
-    let fly_wall_s = t0.elapsed().as_secs_f64();
-    drop(pool);
-    let mut print = input_fingerprint(&s)?;
-    print.append(&mut fingerprint::policies(&policies)?);
-    print.append(&mut fingerprint::binaries(&s.sitl)?);
-    let (flights, lines): (Vec<FlownCase>, Vec<String>) = flown.into_iter().unzip();
-    let manifest = crate::eval::shard::Manifest {
-        format: crate::eval::shard::FORMAT.into(),
-        shard,
-        command: line.normalized(),
-        fingerprint: print,
-        flights: flights.iter().map(|f| f.case.id).collect(),
-        fly_wall_s,
-        workers,
-    };
-    let dir = shard_dir::finish(staging, &manifest, &lines, &truth_line, &line.shell())?;
-    Ok(EvalReport {
-        flights,
-        rows: Vec::new(),
-        fly_wall_s,
-        workers,
-        files: [shard_dir::MANIFEST, shard_dir::FLIGHTS, shard_dir::TRUTH]
-            .iter()
-            .map(|f| dir.join(f))
-            .collect(),
-    })
 }
 
 #[cfg(test)]

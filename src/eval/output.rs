@@ -2,9 +2,11 @@
 //! CSV), the per-flight records, the figures, and the command line. Every file is written
 //! atomically (a temporary file in the same directory, then renamed).
 
-use super::{EvalError, EvalReport, FlownCase, Settings};
-use crate::eval::job::Sampled;
-use crate::eval::table::{self, FlightSummary};
+use super::error::EvalError;
+use super::job::Sampled;
+use super::report::{EvalReport, FlownCase};
+use super::settings::Settings;
+use super::table::{self, FlightSummary};
 use crate::fc::FcProfile;
 use crate::pilot::settings::RateSource;
 use crate::wind::gridded::PlanningWind;

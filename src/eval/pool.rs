@@ -2,7 +2,7 @@
 //! time over its stdin and answering on its stdout ([`crate::eval::job`]). One thread per
 //! child pulls jobs from a shared queue, so fast and slow flights balance by themselves.
 
-use crate::eval::job::{Job, JobError, JobFailed, Reply};
+use super::job::{Job, JobError, JobFailed, Reply};
 use std::collections::VecDeque;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};

@@ -10,7 +10,7 @@
 //! only when every file is written and synced ([`finish`]): a shard killed halfway leaves a
 //! `.DIR.partial-*` directory that no merge reads, never a DIR that looks complete.
 
-use crate::eval::shard::Manifest;
+use super::shard::Manifest;
 use std::path::{Path, PathBuf};
 
 pub const MANIFEST: &str = "shard.json";

@@ -4,11 +4,13 @@
 //! simulated time per message from the daemon), so the flight does not depend on how busy the
 //! machine is; flights run one at a time.
 
-use super::{EvalError, FlownCase, Settings};
+use super::error::EvalError;
+use super::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
+use super::matrix::Case;
+use super::report::FlownCase;
+use super::settings::Settings;
 use crate::cli::sitl_harness::{self, Flight, HarnessError, Report};
 use crate::daemon::RawFlyConfig;
-use crate::eval::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
-use crate::eval::matrix::Case;
 use crate::fc::FcProfile;
 use std::path::PathBuf;
 
@@ -127,22 +129,22 @@ pub fn fly_all(
             sitl: s.sitl.clone(),
         };
         let extra = RawFlyConfig {
-                rule: Some(s.matrix.rules[c.rule]),
-                rate_source: Some(s.rate_source),
-                fc_profile: Some(s.fc_profile),
-                // In lockstep the vehicle's clock stops while the daemon is slow, so a stale
-                // telemetry stream on the wall clock means a busy machine, not a lost vehicle:
-                // the daemon's lockstep watchdog rule, not a longer telemetry timeout.
-                lockstep_sim: Some(true),
-                // The in-process eval flies the fixed plan unless `--learn` says otherwise
-                // (which udp refuses): so does the daemon here.
-                learn: Some(false),
-                wind_feed_forward: (s.fc_profile == FcProfile::ArdupilotBlimp)
-                    .then_some(s.wind_feed_forward),
-                terrain_guard: Some(s.terrain_guard),
-                air_data: Some(s.air_data),
-                calibrate: s.calibrate.then_some(true),
-                ..RawFlyConfig::default()
+            rule: Some(s.matrix.rules[c.rule]),
+            rate_source: Some(s.rate_source),
+            fc_profile: Some(s.fc_profile),
+            // In lockstep the vehicle's clock stops while the daemon is slow, so a stale
+            // telemetry stream on the wall clock means a busy machine, not a lost vehicle:
+            // the daemon's lockstep watchdog rule, not a longer telemetry timeout.
+            lockstep_sim: Some(true),
+            // The in-process eval flies the fixed plan unless `--learn` says otherwise
+            // (which udp refuses): so does the daemon here.
+            learn: Some(false),
+            wind_feed_forward: (s.fc_profile == FcProfile::ArdupilotBlimp)
+                .then_some(s.wind_feed_forward),
+            terrain_guard: Some(s.terrain_guard),
+            air_data: Some(s.air_data),
+            calibrate: s.calibrate.then_some(true),
+            ..RawFlyConfig::default()
         };
         let args = sitl_args(s, c);
         let report = runtime.block_on(async {
