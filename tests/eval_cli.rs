@@ -83,11 +83,10 @@ fn bad_arguments_exit_2_naming_them() {
         }
     }
     for (t, needle) in [
-        ("storm:3", "--truth `storm:3`: unknown wind kind `storm`"),
-        (
-            "uniform:fast",
-            "--truth `uniform:fast`: SPEED `fast` is not a number",
-        ),
+        ("storm:3", "'storm:3' for '--truth"),
+        ("storm:3", "unknown wind kind `storm`"),
+        ("uniform:fast", "'uniform:fast' for '--truth"),
+        ("uniform:fast", "SPEED `fast` is not a number"),
         (
             "field:/no/such.vtk",
             "no such wind field file `/no/such.vtk`",

@@ -76,14 +76,13 @@ impl Worker {
         Ok(p)
     }
 
-    fn wind(&mut self, mission: &Path, truth: &str) -> Result<LoadedWind, JobError> {
+    fn wind(&mut self, mission: &Path, truth: &TruthWind) -> Result<LoadedWind, JobError> {
         let key = (mission.to_path_buf(), truth.to_string());
         if let Some(w) = self.winds.get(&key) {
             return Ok(w.clone());
         }
         let m = self.mission(mission)?;
-        let spec: TruthWind = truth.parse().map_err(|e| JobError::field("truth", e))?;
-        let w = LoadedWind::load(&spec, &m).map_err(|e| JobError::field("truth", e))?;
+        let w = LoadedWind::load(truth, &m).map_err(|e| JobError::field("truth", e))?;
         self.winds.insert(key, w.clone());
         Ok(w)
     }
@@ -114,7 +113,7 @@ impl Worker {
         pose.y += j.offset_m[1];
         let mut cfg = SimConfig::new((*m).clone(), pose);
         cfg.params = vehicle_params(&j.vehicle, &j.vary)?;
-        cfg.wind = j.truth.parse().map_err(|e| JobError::field("truth", e))?;
+        cfg.wind = j.truth.clone();
         cfg.turbulence = j.turbulence;
         cfg.seed = j.seed;
         let mut sim = Simulator::with_wind(cfg, &wind)

@@ -35,7 +35,7 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         policy: policy_path.clone(),
         start: "II".into(),
         offset_m: [1.0, -1.5],
-        truth: "analytic:0.4".into(),
+        truth: "analytic:0.4".parse().unwrap(),
         seed: 5,
         turbulence: true,
         rule: leeway::pilot::decision::Rule::Expected,
@@ -55,7 +55,7 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
     let sample = SampleJob {
         id: 12,
         mission: mission_path.clone(),
-        truth: "uniform:0.3:90".into(),
+        truth: "uniform:0.3:90".parse().unwrap(),
         height_agl_m: 5.0,
     };
     let lines = [
@@ -67,12 +67,13 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
             ..job.clone()
         }))
         .unwrap(),
+        // A truth the worker cannot read, on the wire as the spec's text.
         serde_json::to_string(&Job::Fly(FlyJob {
             id: 14,
-            truth: "storm:3".into(),
             ..job.clone()
         }))
-        .unwrap(),
+        .unwrap()
+        .replace(r#""truth":"analytic:0.4""#, r#""truth":"storm:3""#),
         r#"{"kind":"fly","id":15,"seed":1}"#.to_string(),
         serde_json::to_string(&Job::Sample(sample)).unwrap(),
         serde_json::to_string(&Job::Fly(FlyJob {

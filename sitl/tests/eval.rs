@@ -417,6 +417,8 @@ fn a_truth_wind_the_sitl_refuses_is_bad_input() {
     let mission = repo().join("mission/paper-hills.toml");
     let out = dir.path().join("run");
     let sitl = env!("CARGO_BIN_EXE_leeway-sitl");
+    // A file that exists but is no VTK wind field: only the SITL's reader can refuse it.
+    let truth = format!("field:{}", mission.display());
     let argv = [
         "leeway-eval",
         mission.to_str().unwrap(),
@@ -425,15 +427,12 @@ fn a_truth_wind_the_sitl_refuses_is_bad_input() {
         "--sitl",
         sitl,
         "--truth",
-        "uniform:fast",
+        &truth,
     ];
     let cli = Cli::try_parse_from(argv).unwrap();
     let e = run(&cli.eval, &line()).unwrap_err();
     assert!(e.is_input(), "{e}");
     let text = e.to_string();
-    assert!(
-        text.contains("--truth `uniform:fast`") && text.contains("SPEED `fast`"),
-        "{text}"
-    );
+    assert!(text.contains(&format!("--truth `{truth}`")), "{text}");
     assert!(!out.join("policies").exists(), "nothing was planned");
 }

@@ -70,7 +70,7 @@ pub fn sample_truth(s: &Settings, pool: &mut Pool) -> Result<(Sampled, String), 
         Some((Reply::Sampled(w), line)) => Ok((w, line)),
         Some((Reply::Error(e), _)) => Err(match e.error() {
             JobError::Field { field, why } if field == "truth" => EvalError::Truth {
-                given: s.truth.clone(),
+                given: s.truth.to_string(),
                 why,
             },
             other => EvalError::Flight {

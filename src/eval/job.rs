@@ -17,6 +17,7 @@
 //!
 //! Paths are as the worker sees them (it runs in the evaluation's working directory).
 
+use super::truth_wind::TruthWind;
 use crate::fc::FcProfile;
 use crate::pilot::decision::Rule;
 /// How a flight ended: the pilot's one ending type, as the replies carry it.
@@ -46,8 +47,9 @@ pub struct FlyJob {
     /// Added to the start position, `[north, east]` metres (the evaluation's jitter).
     #[serde(default)]
     pub offset_m: [f64; 2],
-    /// The actual wind in the SITL's syntax: `uniform:S[:D]`, `analytic:S[:D]`, `field:PATH`.
-    pub truth: String,
+    /// The actual wind ([`TruthWind`]), on the wire as its spec: `uniform:S[:D]`,
+    /// `analytic:S[:D]`, `field:PATH`.
+    pub truth: TruthWind,
     /// Seed of the simulator's random numbers (the turbulence).
     pub seed: u64,
     /// Add Dryden turbulence (seeded by `seed`) to the mean wind.
@@ -154,7 +156,7 @@ pub struct SampleJob {
     pub id: u64,
     pub mission: PathBuf,
     /// The actual wind, as in [`FlyJob::truth`].
-    pub truth: String,
+    pub truth: TruthWind,
     /// Height above the terrain below each cell centre, m (the cruise height for Fig. 8).
     pub height_agl_m: f64,
 }
@@ -473,7 +475,7 @@ mod tests {
             policy: "p.policy".into(),
             start: "I".into(),
             offset_m: [1.5, -0.5],
-            truth: "field:mission/paper-hills-cfd.vtk".into(),
+            truth: "field:mission/paper-hills-cfd.vtk".parse().unwrap(),
             seed: 3,
             turbulence: true,
             rule: Rule::Expected,
@@ -499,7 +501,7 @@ mod tests {
             Job::Sample(SampleJob {
                 id: 0,
                 mission: "m.toml".into(),
-                truth: "uniform:0.4".into(),
+                truth: "uniform:0.4".parse().unwrap(),
                 height_agl_m: 5.0,
             }),
         ] {

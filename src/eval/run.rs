@@ -12,7 +12,6 @@ use super::report::{EvalReport, FlownCase};
 use super::settings::{Settings, Via};
 use super::shard::{CommandLine, Shard};
 use super::shard_dir;
-use super::truth_wind::{TruthWind, TruthWindError};
 use super::udp;
 use crate::mdp::solve::SolverSettings;
 use std::path::PathBuf;
@@ -101,13 +100,6 @@ pub fn run(s: Settings, line: &CommandLine) -> Result<EvalReport, EvalError> {
 /// The fingerprint of what `s`'s flights read besides the policies and binaries: the
 /// mission, the truth field, the vehicle files ([`fingerprint::inputs`]).
 pub fn input_fingerprint(s: &Settings) -> Result<fingerprint::Fingerprint, EvalError> {
-    let truth: TruthWind = s
-        .truth
-        .parse()
-        .map_err(|e: TruthWindError| EvalError::Truth {
-            given: s.truth.clone(),
-            why: e.message,
-        })?;
     let vehicles = std::iter::once(s.vehicle.as_str()).chain(
         s.matrix
             .variants
@@ -119,7 +111,7 @@ pub fn input_fingerprint(s: &Settings) -> Result<fingerprint::Fingerprint, EvalE
     Ok(fingerprint::inputs(
         &s.mission_path,
         &s.mission.canonical_digest(),
-        truth.field_path(),
+        s.truth.field_path(),
         vehicles,
     )?)
 }

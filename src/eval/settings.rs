@@ -4,6 +4,7 @@
 
 use super::matrix::Matrix;
 use super::shard::Shard;
+use super::truth_wind::TruthWind;
 use crate::fc::FcProfile;
 use crate::mission::Mission;
 use crate::pilot::settings::RateSource;
@@ -35,7 +36,8 @@ pub struct Settings {
     pub mission_path: PathBuf,
     pub mission: Mission,
     pub matrix: Matrix,
-    pub truth: String,
+    /// `--truth`, the SITL's actual wind.
+    pub truth: TruthWind,
     pub rate_source: RateSource,
     /// `--fc-profile`.
     pub fc_profile: FcProfile,

@@ -51,6 +51,43 @@ impl TruthWind {
     }
 }
 
+/// The spec as [`FromStr`] reads it, the defaults left out (`uniform:0.4`, not
+/// `uniform:0.4:0:0`): what the flight workers' job lines, the table and the SITL's `--wind`
+/// carry, so that a spec written the usual way reads back as the same text.
+impl std::fmt::Display for TruthWind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TruthWind::Uniform {
+                speed,
+                towards_deg,
+                up_mps,
+            } => {
+                write!(f, "uniform:{speed}")?;
+                if *towards_deg != 0.0 || *up_mps != 0.0 {
+                    write!(f, ":{towards_deg}")?;
+                }
+                if *up_mps != 0.0 {
+                    write!(f, ":{up_mps}")?;
+                }
+                Ok(())
+            }
+            TruthWind::Analytic { speed, towards_deg } => {
+                write!(f, "analytic:{speed}")?;
+                if *towards_deg != 0.0 {
+                    write!(f, ":{towards_deg}")?;
+                }
+                Ok(())
+            }
+            TruthWind::Field { path } => write!(f, "field:{}", path.display()),
+            TruthWind::ScaledField { path, scale } => {
+                write!(f, "field*{scale}:{}", path.display())
+            }
+        }
+    }
+}
+
+serde_by_name!(TruthWind);
+
 impl FromStr for TruthWind {
     type Err = TruthWindError;
 
@@ -200,6 +237,43 @@ mod tests {
             let e = s.parse::<TruthWind>().unwrap_err().to_string();
             assert!(e.contains(needle), "{s}: {e}");
         }
+    }
+
+    /// Written the usual way, a spec reads back as the same text; any spec reads back as the
+    /// same wind; and it crosses a JSON line as that text.
+    #[test]
+    fn a_spec_is_written_as_it_is_read() {
+        for text in [
+            "uniform:0",
+            "uniform:0.4",
+            "uniform:0.4:90",
+            "uniform:0.6:0:-0.1",
+            "uniform:0.6:45:0.2",
+            "analytic:0.4",
+            "analytic:0.4:10",
+            "field:mission/paper-hills-cfd.vtk",
+            "field:/tmp/a:b.vtk",
+            "field*1.5:mission/paper-hills-cfd.vtk",
+        ] {
+            let wind: TruthWind = text.parse().unwrap();
+            assert_eq!(wind.to_string(), text);
+            assert_eq!(serde_json::to_string(&wind).unwrap(), format!("\"{text}\""));
+            assert_eq!(
+                serde_json::from_str::<TruthWind>(&format!("\"{text}\"")).unwrap(),
+                wind
+            );
+        }
+        for (text, written) in [
+            ("uniform:0.40:0", "uniform:0.4"),
+            ("uniform:0.4:0:0", "uniform:0.4"),
+            ("analytic:1e-1:0", "analytic:0.1"),
+        ] {
+            let wind: TruthWind = text.parse().unwrap();
+            assert_eq!(wind.to_string(), written);
+            assert_eq!(written.parse::<TruthWind>().unwrap(), wind);
+        }
+        let e = serde_json::from_str::<TruthWind>("\"storm:3\"").unwrap_err();
+        assert!(e.to_string().contains("unknown wind kind `storm`"), "{e}");
     }
 
     #[test]

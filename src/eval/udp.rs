@@ -25,7 +25,7 @@ pub fn sitl_args(s: &Settings, c: &Case) -> Vec<String> {
         "--start".into(),
         s.matrix.starts[c.start].clone(),
         "--wind".into(),
-        s.truth.clone(),
+        s.truth.to_string(),
         "--listen".into(),
         "udpin:127.0.0.1:0".into(),
         "--lockstep".into(),

@@ -58,7 +58,7 @@ pub use merge::MergeArgs;
 
 use crate::eval::matrix::{Matrix, Variant};
 use crate::eval::shard::Shard;
-use crate::eval::truth_wind::{TruthWind, TruthWindError};
+use crate::eval::truth_wind::TruthWind;
 use crate::fc::FcProfile;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
@@ -84,7 +84,7 @@ pub struct EvalArgs {
     /// `field:PATH` (a VTK file, e.g. the CFD wind) or `field*SCALE:PATH` (its velocities times
     /// SCALE).
     #[arg(long)]
-    pub truth: String,
+    pub truth: TruthWind,
     /// Decision rules, comma-separated: `paper`, `expected`.
     #[arg(long, value_delimiter = ',', default_value = "paper", value_parser = trimmed::<Rule>)]
     pub rule: Vec<Rule>,
@@ -426,18 +426,14 @@ fn variants(args: &EvalArgs) -> Result<Vec<Variant>, EvalError> {
     Ok(variants)
 }
 
-/// The truth wind, parsed as the SITL parses it ([`TruthWind`]), and for `field:` a file that
-/// exists (the SITL reads it in full when it loads it).
-fn check_truth(truth: &str) -> Result<(), EvalError> {
-    let bad = |why: String| EvalError::Truth {
-        given: truth.to_string(),
-        why,
-    };
-    let wind: TruthWind = truth.parse().map_err(|e: TruthWindError| bad(e.message))?;
-    match wind.field_path() {
-        Some(path) if !path.is_file() => {
-            Err(bad(format!("no such wind field file `{}`", path.display())))
-        }
+/// The truth wind's field file, for `field:`, one that exists (the SITL reads it in full
+/// when it loads it).
+fn check_truth(truth: &TruthWind) -> Result<(), EvalError> {
+    match truth.field_path() {
+        Some(path) if !path.is_file() => Err(EvalError::Truth {
+            given: truth.to_string(),
+            why: format!("no such wind field file `{}`", path.display()),
+        }),
         _ => Ok(()),
     }
 }
@@ -519,10 +515,19 @@ mod tests {
         let names: Vec<String> = s.matrix.winds.iter().map(|w| w.to_string()).collect();
         assert_eq!(names, ["uniform:0:0", "field:mission/paper-hills-cfd.vtk"]);
         assert_eq!(s.matrix.winds[1].slug(), "field_paper-hills-cfd");
-        let e = Cli::try_parse_from(["eval", "m", "--truth", "t", "-o", "o", "--winds", "field:"])
-            .err()
-            .unwrap()
-            .to_string();
+        let e = Cli::try_parse_from([
+            "eval",
+            "m",
+            "--truth",
+            "uniform:0",
+            "-o",
+            "o",
+            "--winds",
+            "field:",
+        ])
+        .err()
+        .unwrap()
+        .to_string();
         assert!(e.contains("'field:' for '--winds"), "{e}");
     }
 }

@@ -28,7 +28,7 @@ pub struct Flight {
     /// The start point's name.
     pub start: String,
     /// The SITL's actual wind (`uniform:…`, `analytic:…`, `field:PATH`).
-    pub truth: String,
+    pub truth: crate::eval::truth_wind::TruthWind,
     /// SITL speed-up over real time.
     pub speedup: f64,
     /// Give up after this much vehicle time, s.
@@ -71,7 +71,7 @@ pub async fn fly(d: &Flight, mission: &Mission) -> Result<Report, HarnessError> 
         "--start".into(),
         d.start.clone(),
         "--wind".into(),
-        d.truth.clone(),
+        d.truth.to_string(),
         "--listen".into(),
         "udpin:127.0.0.1:0".into(),
         "--speedup".into(),
