@@ -116,7 +116,7 @@ pub fn input_fingerprint(s: &Settings) -> Result<fingerprint::Fingerprint, EvalE
     )?)
 }
 
-/// Fly shard `shard` of `s`'s matrix and write its directory at `s.out` ([`shard_dir`]):
+/// Fly shard `shard` of `s`'s matrix and write its directory at `s.out` ([`super::shard_dir`]):
 /// planned, flown and written in a staging directory that is renamed into place at the end.
 fn run_shard(mut s: Settings, shard: Shard, line: &CommandLine) -> Result<EvalReport, EvalError> {
     let staging = shard_dir::stage(&s.out)?;

@@ -17,7 +17,7 @@
 //!
 //! With `--shard K/N` it flies only shard K of N of the matrix ([`crate::eval::shard`]) and
 //! writes DIR as a shard directory instead, renamed into place only when complete
-//! ([`shard_dir`]); `leeway eval merge DIR... -o OUT` ([`merge`]) joins the N of them into
+//! ([`crate::eval::shard_dir`]); `leeway eval merge DIR... -o OUT` ([`merge`]) joins the N of them into
 //! the files above, byte for byte those of the run without `--shard`.
 //!
 //! How it flies (the table says which):
@@ -41,7 +41,6 @@
 //! Seeds: see [`crate::eval::matrix`] (`--seeds 0`: one nominal flight without turbulence;
 //! `--seeds N`: seeds 1..=N with Dryden turbulence and the start jittered by up to
 //! `--jitter` metres).
-
 //!
 //! This module is the command's arguments ([`EvalArgs`]) and their check ([`settings`]);
 //! the planning, the worker processes, the UDP flights, the files and the shards are
