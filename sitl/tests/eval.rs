@@ -255,7 +255,7 @@ fn vehicle_variants_fly_the_matrix_each_and_a_bad_key_is_named() {
         e.contains("field `vary`") && e.contains("no parameter `force`"),
         "{e}"
     );
-    // A malformed one is refused before anything is flown.
+    // A malformed one is refused as the arguments are read, naming the flag and the value.
     let argv_bad: Vec<&str> = argv
         .iter()
         .map(|a| {
@@ -266,9 +266,11 @@ fn vehicle_variants_fly_the_matrix_each_and_a_bad_key_is_named() {
             }
         })
         .collect();
-    let cli = Cli::try_parse_from(&argv_bad).unwrap();
-    let e = run(&cli.eval, &line()).unwrap_err();
-    assert!(e.is_input() && e.to_string().contains("--vary"), "{e}");
+    let e = Cli::try_parse_from(&argv_bad).err().unwrap().to_string();
+    assert!(
+        e.contains("'tail.force_max_n' for '--vary") && e.contains("KEY=VALUE"),
+        "{e}"
+    );
 }
 
 /// Largest distance from a point of `a` to the polyline `b` (x, y of the track points).

@@ -493,7 +493,7 @@ mod tests {
             "eval",
             "m",
             "--truth",
-            "t",
+            "uniform:0",
             "-o",
             "o",
             "--rate-source",
