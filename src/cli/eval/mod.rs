@@ -464,6 +464,13 @@ mod tests {
         settings(&Cli::try_parse_from(argv).expect("arguments").eval)
     }
 
+    /// clap's error for arguments it refuses.
+    fn refused(extra: &[&str]) -> String {
+        let mut argv = vec!["eval", "m", "--truth", "uniform:0", "-o", "o"];
+        argv.extend_from_slice(extra);
+        Cli::try_parse_from(argv).err().unwrap().to_string()
+    }
+
     /// Without `--rate-source` a table flies the decision yaw rate `leeway fly` would for the
     /// profile (before this, `ardupilot-blimp` tables flew `target` while the daemon flies
     /// `measured`); the flag still wins, and a bad word is named.
@@ -489,19 +496,7 @@ mod tests {
             rate(&["--rate-source", "measured"]).unwrap(),
             RateSource::Measured
         );
-        let e = Cli::try_parse_from([
-            "eval",
-            "m",
-            "--truth",
-            "uniform:0",
-            "-o",
-            "o",
-            "--rate-source",
-            "guess",
-        ])
-        .err()
-        .unwrap()
-        .to_string();
+        let e = refused(&["--rate-source", "guess"]);
         assert!(e.contains("'guess' for '--rate-source"), "{e}");
         assert!(e.contains("\"target\" or \"measured\""), "{e}");
     }
@@ -514,19 +509,7 @@ mod tests {
         let names: Vec<String> = s.matrix.winds.iter().map(|w| w.to_string()).collect();
         assert_eq!(names, ["uniform:0:0", "field:mission/paper-hills-cfd.vtk"]);
         assert_eq!(s.matrix.winds[1].slug(), "field_paper-hills-cfd");
-        let e = Cli::try_parse_from([
-            "eval",
-            "m",
-            "--truth",
-            "uniform:0",
-            "-o",
-            "o",
-            "--winds",
-            "field:",
-        ])
-        .err()
-        .unwrap()
-        .to_string();
+        let e = refused(&["--winds", "field:"]);
         assert!(e.contains("'field:' for '--winds"), "{e}");
     }
 }
