@@ -65,7 +65,7 @@ struct DemoArgs {
     start: String,
     /// The SITL's actual wind: uniform:SPEED[:TOWARDS], analytic:SPEED[:TOWARDS] or field:PATH.
     #[arg(long, default_value = "analytic:0.4")]
-    truth: String,
+    truth: leeway::eval::truth_wind::TruthWind,
     /// How many times faster than real time the SITL runs.
     #[arg(long, default_value_t = 50.0)]
     speedup: f64,
@@ -371,7 +371,7 @@ fn log_json(cli: &Cli) -> bool {
         .as_deref()
         .and_then(|p| leeway::daemon::config::read_file(p).ok())
         .and_then(|c| c.log_format);
-    args.log_format.clone().or(file).as_deref() == Some("json")
+    args.log_format.or(file) == Some(leeway::daemon::config::LogFormat::Json)
 }
 
 fn fly(args: &cli::fly::FlyArgs) -> anyhow::Result<()> {
@@ -782,7 +782,7 @@ fn eval(args: &cli::eval::EvalArgs) -> anyhow::Result<()> {
     if args.shard.is_some() {
         println!(
             "shard {}: {} flights in {:.1} s on {} worker(s), written to {}",
-            args.shard.as_deref().unwrap_or_default(),
+            args.shard.map_or_else(String::new, |s| s.to_string()),
             r.flights.len(),
             r.fly_wall_s,
             r.workers,

@@ -29,7 +29,7 @@ fn job(dir: &Path, air_data: AirDataUse, vary: &[&str]) -> FlyJob {
         policy,
         start: "I".into(),
         offset_m: [0.0, 0.0],
-        truth: "analytic:0.4".into(),
+        truth: "analytic:0.4".parse().unwrap(),
         seed: 3,
         turbulence: true,
         rule: leeway::pilot::decision::Rule::Expected,

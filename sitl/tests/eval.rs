@@ -255,7 +255,7 @@ fn vehicle_variants_fly_the_matrix_each_and_a_bad_key_is_named() {
         e.contains("field `vary`") && e.contains("no parameter `force`"),
         "{e}"
     );
-    // A malformed one is refused before anything is flown.
+    // A malformed one is refused as the arguments are read, naming the flag and the value.
     let argv_bad: Vec<&str> = argv
         .iter()
         .map(|a| {
@@ -266,9 +266,11 @@ fn vehicle_variants_fly_the_matrix_each_and_a_bad_key_is_named() {
             }
         })
         .collect();
-    let cli = Cli::try_parse_from(&argv_bad).unwrap();
-    let e = run(&cli.eval, &line()).unwrap_err();
-    assert!(e.is_input() && e.to_string().contains("--vary"), "{e}");
+    let e = Cli::try_parse_from(&argv_bad).err().unwrap().to_string();
+    assert!(
+        e.contains("'tail.force_max_n' for '--vary") && e.contains("KEY=VALUE"),
+        "{e}"
+    );
 }
 
 /// Largest distance from a point of `a` to the polyline `b` (x, y of the track points).
@@ -417,6 +419,8 @@ fn a_truth_wind_the_sitl_refuses_is_bad_input() {
     let mission = repo().join("mission/paper-hills.toml");
     let out = dir.path().join("run");
     let sitl = env!("CARGO_BIN_EXE_leeway-sitl");
+    // A file that exists but is no VTK wind field: only the SITL's reader can refuse it.
+    let truth = format!("field:{}", mission.display());
     let argv = [
         "leeway-eval",
         mission.to_str().unwrap(),
@@ -425,15 +429,12 @@ fn a_truth_wind_the_sitl_refuses_is_bad_input() {
         "--sitl",
         sitl,
         "--truth",
-        "uniform:fast",
+        &truth,
     ];
     let cli = Cli::try_parse_from(argv).unwrap();
     let e = run(&cli.eval, &line()).unwrap_err();
     assert!(e.is_input(), "{e}");
     let text = e.to_string();
-    assert!(
-        text.contains("--truth `uniform:fast`") && text.contains("SPEED `fast`"),
-        "{text}"
-    );
+    assert!(text.contains(&format!("--truth `{truth}`")), "{text}");
     assert!(!out.join("policies").exists(), "nothing was planned");
 }

@@ -17,7 +17,7 @@
 //!
 //! With `--shard K/N` it flies only shard K of N of the matrix ([`crate::eval::shard`]) and
 //! writes DIR as a shard directory instead, renamed into place only when complete
-//! ([`shard_dir`]); `leeway eval merge DIR... -o OUT` ([`merge`]) joins the N of them into
+//! ([`crate::eval::shard_dir`]); `leeway eval merge DIR... -o OUT` ([`merge`]) joins the N of them into
 //! the files above, byte for byte those of the run without `--shard`.
 //!
 //! How it flies (the table says which):
@@ -41,51 +41,30 @@
 //! Seeds: see [`crate::eval::matrix`] (`--seeds 0`: one nominal flight without turbulence;
 //! `--seeds N`: seeds 1..=N with Dryden turbulence and the start jittered by up to
 //! `--jitter` metres).
+//!
+//! This module is the command's arguments ([`EvalArgs`]) and their check ([`settings`]);
+//! the planning, the worker processes, the UDP flights, the files and the shards are
+//! [`crate::eval`]'s.
 
-mod fingerprint;
 pub mod merge;
-mod output;
-mod pool;
-mod shard_dir;
-mod udp;
 
+pub use crate::eval::error::EvalError;
+pub use crate::eval::pool::{Answer, Pool, PoolError};
+pub use crate::eval::report::{EvalReport, FlownCase};
+pub use crate::eval::settings::{Settings, Via};
 pub use crate::eval::shard::CommandLine;
 pub use merge::MergeArgs;
-pub use pool::{Answer, Pool, PoolError};
 
-use crate::eval::job::{Flown, FlyJob, Job, JobError, Reply, SampleJob, Sampled};
-use crate::eval::matrix::{Case, Matrix, Variant};
-use crate::eval::shard::{MergeError, Shard};
-use crate::eval::truth_wind::{TruthWind, TruthWindError};
+use crate::eval::matrix::{Matrix, Variant};
+use crate::eval::shard::Shard;
+use crate::eval::truth_wind::TruthWind;
 use crate::fc::FcProfile;
-use crate::mdp::solve::SolverSettings;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
+use crate::pilot::wind_weight::AirDataUse;
 use crate::wind::gridded::PlanningWind;
-use crate::wind::WindRuleError;
-use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::time::Instant;
-
-/// How the flights are flown.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Via {
-    /// The pilot and the simulator joined in worker processes (`leeway-sitl batch`).
-    Inprocess,
-    /// The daemon and a `leeway-sitl` child in lockstep over loopback UDP.
-    Udp,
-}
-
-impl Via {
-    /// What the table says about it.
-    pub fn describe(self) -> &'static str {
-        match self {
-            Via::Inprocess => "in-process: leeway's pilot (the daemon's decision and eq. 6 setpoint code) joined to the SITL simulator in `leeway-sitl batch` workers",
-            Via::Udp => "UDP: the `leeway fly` daemon and a `leeway-sitl` child in lockstep over loopback MAVLink",
-        }
-    }
-}
 
 /// `leeway eval` arguments.
 #[derive(Debug, Clone, clap::Args)]
@@ -99,15 +78,15 @@ pub struct EvalArgs {
     /// `terrain` or `flow`, or `field:PATH`, a VTK wind field (a CFD run) sampled as it is
     /// (default: the mission's own); one policy each.
     #[arg(long, value_delimiter = ',')]
-    pub winds: Vec<String>,
+    pub winds: Vec<PlanningWind>,
     /// The SITL's actual wind: `uniform:SPEED[:TOWARDS]`, `analytic:SPEED[:TOWARDS]` or
     /// `field:PATH` (a VTK file, e.g. the CFD wind) or `field*SCALE:PATH` (its velocities times
     /// SCALE).
     #[arg(long)]
-    pub truth: String,
+    pub truth: TruthWind,
     /// Decision rules, comma-separated: `paper`, `expected`.
-    #[arg(long, value_delimiter = ',', default_value = "paper")]
-    pub rule: Vec<String>,
+    #[arg(long, value_delimiter = ',', default_value = "paper", value_parser = trimmed::<Rule>)]
+    pub rule: Vec<Rule>,
     /// 0: one nominal flight per row without turbulence; N: seeds 1..=N with Dryden
     /// turbulence (and --jitter).
     #[arg(long, default_value_t = 0)]
@@ -130,12 +109,12 @@ pub struct EvalArgs {
     /// Where an action's starting yaw rate comes from: `target` (default, as `leeway fly`'s
     /// for either profile: the spec's) or `measured`.
     #[arg(long)]
-    pub rate_source: Option<String>,
+    pub rate_source: Option<RateSource>,
     /// The flight controller's interface: `leeway` (setpoints; the measured wind) or
     /// `ardupilot-blimp` (ArduPilot Blimp's RC overrides in VELOCITY, which the SITL holds as
     /// a ground velocity; no wind measurement, the decisions fly the designated wind).
-    #[arg(long, default_value = "leeway", value_parser = ["leeway", "ardupilot-blimp"])]
-    pub fc_profile: String,
+    #[arg(long, default_value = "leeway")]
+    pub fc_profile: FcProfile,
     /// The flight controller reports no wind (`leeway-sitl --no-wind-report`): the
     /// decisions fly the companion's estimate (designated until it is ready) instead of the
     /// measured wind. `--fc-profile leeway`, fixed plans only.
@@ -156,7 +135,7 @@ pub struct EvalArgs {
     /// (calibrated, the difference to the designated wind trusted only beyond its
     /// uncertainty). `--fc-profile leeway` with the wind reported only.
     #[arg(long, default_value = "off")]
-    pub air_data: String,
+    pub air_data: AirDataUse,
     /// Each flight first flies the calibration manoeuvre (`leeway fly --calibrate`: squares
     /// of reciprocal legs near the start until the air-data bias is known, then back to the
     /// start); its time limit (420 s) is added to --max-time, so the mission has the same.
@@ -172,159 +151,118 @@ pub struct EvalArgs {
     /// Learning modes, comma-separated: `fixed` (the policy as planned), `learning` (the
     /// same policy learning the free-stream wind in exposed cells and replanning with it,
     /// `pilot::wind_learning`'s default settings; in-process only).
-    #[arg(long, value_delimiter = ',', default_value = "fixed")]
-    pub learn: Vec<String>,
+    #[arg(long, value_delimiter = ',', default_value = "fixed", value_parser = learning_word)]
+    pub learn: Vec<bool>,
     /// A vehicle variant (repeatable; each flies the whole matrix):
     /// `[LABEL:]KEY=VALUE[;KEY=VALUE...]` overrides of the base vehicle's parameters, or
     /// `LABEL:` for the base vehicle itself.
     #[arg(long)]
-    pub vary: Vec<String>,
+    pub vary: Vec<Variant>,
     /// Fly only shard K of N (K from 0) of the matrix, the cases whose number is K modulo N,
     /// and write `-o DIR` as a shard directory for `leeway eval merge` (docs/campaigns.md).
     /// In-process only.
     #[arg(long)]
-    pub shard: Option<String>,
-}
-
-/// Why an evaluation failed. [`EvalError::is_input`] tells bad input (exit 2) from a runtime
-/// failure.
-#[derive(Debug, thiserror::Error)]
-pub enum EvalError {
-    #[error("mission {path}: {source}")]
-    Mission {
-        path: PathBuf,
-        source: Box<crate::mission::MissionError>,
-    },
-    #[error("--starts: the mission has no start `{given}` (it has: {known})")]
-    Start { given: String, known: String },
-    #[error("--winds `{given}`: {source}")]
-    Wind {
-        given: String,
-        source: WindRuleError,
-    },
-    #[error("--rule `{0}`: expected `paper` or `expected`")]
-    Rule(String),
-    #[error("--learn `{0}`: expected `fixed` or `learning`")]
-    Learn(String),
-    #[error("--rate-source `{0}`: expected `target` or `measured`")]
-    RateSource(String),
-    #[error("--truth `{given}`: {why}")]
-    Truth { given: String, why: String },
-    #[error("--{name}: {why}")]
-    Value { name: &'static str, why: String },
-    #[error("planning {wind}: {source}")]
-    Plan {
-        wind: String,
-        source: super::plan::PlanError,
-    },
-    #[error(transparent)]
-    Pool(#[from] PoolError),
-    #[error("flight {id}: {message}")]
-    Flight { id: String, message: String },
-    #[error("{what} {path}: {source}")]
-    Io {
-        what: &'static str,
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error(transparent)]
-    Plot(#[from] crate::plot::PlotError),
-    #[error(transparent)]
-    Udp(#[from] super::sitl_harness::HarnessError),
-    #[error("cannot start the async runtime for the UDP flights: {0}")]
-    Runtime(std::io::Error),
-    #[error(transparent)]
-    Merge(#[from] MergeError),
-    #[error(transparent)]
-    ShardDir(#[from] shard_dir::ShardDirError),
-    #[error("{path}: {why}")]
-    Shard { path: PathBuf, why: String },
-}
-
-impl From<fingerprint::Unreadable> for EvalError {
-    fn from(u: fingerprint::Unreadable) -> EvalError {
-        EvalError::Io {
-            what: "fingerprinting",
-            path: u.path,
-            source: u.source,
-        }
-    }
-}
-
-impl EvalError {
-    /// Bad input: a mission, start, wind, rule, truth or option that cannot be used.
-    pub fn is_input(&self) -> bool {
-        matches!(
-            self,
-            EvalError::Mission { .. }
-                | EvalError::Start { .. }
-                | EvalError::Wind { .. }
-                | EvalError::Rule(_)
-                | EvalError::RateSource(_)
-                | EvalError::Learn(_)
-                | EvalError::Truth { .. }
-                | EvalError::Value { .. }
-                | EvalError::Merge(_)
-                | EvalError::ShardDir(shard_dir::ShardDirError::Bad { .. })
-                | EvalError::Shard { .. }
-        )
-    }
-}
-
-/// The checked arguments.
-#[derive(Debug, Clone)]
-pub struct Settings {
-    pub mission_path: PathBuf,
-    pub mission: Mission,
-    pub matrix: Matrix,
-    pub truth: String,
-    pub rate_source: RateSource,
-    /// `--fc-profile`.
-    pub fc_profile: FcProfile,
-    /// Not `--no-wind-report`: the decisions fly the measured wind.
-    pub wind_report: bool,
-    /// Not `--no-wind-feed-forward` (`ardupilot-blimp` only).
-    pub wind_feed_forward: bool,
-    /// Not `--no-terrain-guard`.
-    pub terrain_guard: bool,
-    /// `--air-data`.
-    pub air_data: crate::pilot::wind_weight::AirDataUse,
-    /// `--calibrate`.
-    pub calibrate: bool,
-    pub max_time_s: f64,
-    pub jobs: usize,
-    pub out: PathBuf,
-    pub via: Via,
-    pub sitl: PathBuf,
-    /// The base vehicle (`--vehicle`).
-    pub vehicle: String,
-    /// `--shard`: fly only this shard and write a shard directory.
     pub shard: Option<Shard>,
 }
 
-/// Check everything that can be checked before planning or flying.
+/// Run an evaluation ([`crate::eval::run::run`]) of the checked `args`; `line` is the
+/// command line that `command.txt` and the table hold.
+pub fn run(args: &EvalArgs, line: &CommandLine) -> Result<EvalReport, EvalError> {
+    crate::eval::run::run(settings(args)?, line)
+}
+
+/// Check everything that can be checked before planning or flying. The flags' own values are
+/// typed by clap already; what is left are the rules that involve the mission, the file
+/// system or several flags.
 pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
     let mission = crate::mission::load(&args.mission).map_err(|source| EvalError::Mission {
         path: args.mission.clone(),
         source: Box::new(source),
     })?;
+    let starts = starts(args, &mission)?;
+    let winds: Vec<PlanningWind> = if args.winds.is_empty() {
+        vec![mission.planning_wind()]
+    } else {
+        args.winds.clone()
+    };
+    no_repeats(&starts, &winds, &args.rule)?;
+    check_learning(args)?;
+    check_interface(args)?;
+    check_truth(&args.truth)?;
+    check_numbers(args)?;
+    let variants = variants(args)?;
+    if args.shard.is_some() && args.via == Via::Udp {
+        return Err(EvalError::Value {
+            name: "shard",
+            why: "shards are flown only --via inprocess (the UDP flights are one at a time, to measure the daemon)".into(),
+        });
+    }
+    Ok(Settings {
+        mission_path: args.mission.clone(),
+        mission,
+        matrix: Matrix {
+            starts,
+            winds,
+            rules: args.rule.clone(),
+            learning: args.learn.clone(),
+            seeds: args.seeds,
+            jitter_m: args.jitter,
+            variants,
+        },
+        truth: args.truth.clone(),
+        rate_source: args.rate_source.unwrap_or(RateSource::Target),
+        fc_profile: args.fc_profile,
+        wind_report: !args.no_wind_report,
+        wind_feed_forward: !args.no_wind_feed_forward,
+        terrain_guard: !args.no_terrain_guard,
+        air_data: args.air_data,
+        calibrate: args.calibrate,
+        max_time_s: args.max_time,
+        jobs: args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        out: args.output.clone(),
+        via: args.via,
+        sitl: args
+            .sitl
+            .clone()
+            .unwrap_or_else(super::sitl_harness::default_sitl),
+        vehicle: args.vehicle.clone(),
+        shard: args.shard,
+    })
+}
+
+/// `--learn`'s words: `fixed` (false) or `learning` (true), spaces around them ignored.
+fn learning_word(word: &str) -> Result<bool, String> {
+    match word.trim() {
+        "fixed" => Ok(false),
+        "learning" => Ok(true),
+        _ => Err("expected `fixed` or `learning`".into()),
+    }
+}
+
+/// A comma-separated list's item parsed by its type, spaces around it ignored.
+fn trimmed<T: std::str::FromStr>(word: &str) -> Result<T, T::Err> {
+    word.trim().parse()
+}
+
+/// The start points flown: `--starts` (each one the mission's) or all of the mission's.
+fn starts(args: &EvalArgs, mission: &Mission) -> Result<Vec<String>, EvalError> {
     let starts: Vec<String> = if args.starts.is_empty() {
         mission.starts.iter().map(|s| s.name.clone()).collect()
     } else {
         args.starts.iter().map(|s| s.trim().to_string()).collect()
     };
-    for s in &starts {
-        if mission.start(s).is_none() {
-            let known: Vec<&str> = mission.starts.iter().map(|s| s.name.as_str()).collect();
-            return Err(EvalError::Start {
-                given: s.clone(),
-                known: if known.is_empty() {
-                    "none".into()
-                } else {
-                    known.join(", ")
-                },
-            });
-        }
+    if let Some(s) = starts.iter().find(|s| mission.start(s).is_none()) {
+        let known: Vec<&str> = mission.starts.iter().map(|s| s.name.as_str()).collect();
+        return Err(EvalError::Start {
+            given: s.clone(),
+            known: if known.is_empty() {
+                "none".into()
+            } else {
+                known.join(", ")
+            },
+        });
     }
     if starts.is_empty() {
         return Err(EvalError::Value {
@@ -332,26 +270,13 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "the mission has no start points".into(),
         });
     }
-    let winds: Vec<PlanningWind> = if args.winds.is_empty() {
-        vec![mission.planning_wind()]
-    } else {
-        args.winds
-            .iter()
-            .map(|w| {
-                w.parse::<PlanningWind>().map_err(|source| EvalError::Wind {
-                    given: w.clone(),
-                    source,
-                })
-            })
-            .collect::<Result<_, _>>()?
-    };
-    let rules: Vec<Rule> = args
-        .rule
-        .iter()
-        .map(|r| r.trim().parse().map_err(|_| EvalError::Rule(r.clone())))
-        .collect::<Result<_, _>>()?;
+    Ok(starts)
+}
+
+/// No start, planning wind or rule listed twice (its rows would be flown twice).
+fn no_repeats(starts: &[String], winds: &[PlanningWind], rules: &[Rule]) -> Result<(), EvalError> {
     for (name, list) in [
-        ("starts", starts.clone()),
+        ("starts", starts.to_vec()),
         ("winds", winds.iter().map(|w| w.to_string()).collect()),
         ("rule", rules.iter().map(|r| r.to_string()).collect()),
     ] {
@@ -365,24 +290,25 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             });
         }
     }
-    let learning: Vec<bool> = args
-        .learn
-        .iter()
-        .map(|l| match l.trim() {
-            "fixed" => Ok(false),
-            "learning" => Ok(true),
-            _ => Err(EvalError::Learn(l.clone())),
-        })
-        .collect::<Result<_, _>>()?;
+    Ok(())
+}
+
+/// `--learn`: each mode at most once, learning flights in-process with the leeway profile.
+fn check_learning(args: &EvalArgs) -> Result<(), EvalError> {
+    let learning = &args.learn;
     if learning.is_empty()
         || learning.iter().filter(|l| **l).count() > 1
         || learning.iter().filter(|l| !**l).count() > 1
     {
+        let words: Vec<&str> = learning
+            .iter()
+            .map(|&l| if l { "learning" } else { "fixed" })
+            .collect();
         return Err(EvalError::Value {
             name: "learn",
             why: format!(
                 "expected `fixed`, `learning` or both, once each: {}",
-                args.learn.join(",")
+                words.join(",")
             ),
         });
     }
@@ -392,52 +318,49 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "learning flights are flown only --via inprocess (the daemon learns on its own: `leeway fly`, LW_LEARN)".into(),
         });
     }
-    let fc_profile: FcProfile = args.fc_profile.parse().map_err(|why| EvalError::Value {
-        name: "fc-profile",
-        why,
-    })?;
-    if learning.contains(&true) && fc_profile != FcProfile::Leeway {
+    if learning.contains(&true) && args.fc_profile != FcProfile::Leeway {
         return Err(EvalError::Value {
             name: "learn",
             why: "learning flights fly only --fc-profile leeway".into(),
         });
     }
-    if args.no_wind_report && (learning.contains(&true) || fc_profile != FcProfile::Leeway) {
+    Ok(())
+}
+
+/// The flight-controller interface's flags: each only with the profile and the wind that
+/// give it a meaning.
+fn check_interface(args: &EvalArgs) -> Result<(), EvalError> {
+    let leeway = args.fc_profile == FcProfile::Leeway;
+    if args.no_wind_report && (args.learn.contains(&true) || !leeway) {
         return Err(EvalError::Value {
             name: "no-wind-report",
             why: "the companion's estimate is flown only by --fc-profile leeway with fixed plans (learning needs the measured wind; ardupilot-blimp flies the designated wind anyway)".into(),
         });
     }
-    let air_data: crate::pilot::wind_weight::AirDataUse =
-        args.air_data.parse().map_err(|why| EvalError::Value {
-            name: "air-data",
-            why,
-        })?;
-    if air_data.calibrates() && (fc_profile != FcProfile::Leeway || args.no_wind_report) {
+    if args.air_data.calibrates() && (!leeway || args.no_wind_report) {
         return Err(EvalError::Value {
             name: "air-data",
             why: "the air-data calibration needs the wind measured against the air: --fc-profile leeway with the wind reported (ardupilot-blimp flies the designated wind, --no-wind-report the companion's filtered estimate)".into(),
         });
     }
-    if args.calibrate && !air_data.calibrates() {
+    if args.calibrate && !args.air_data.calibrates() {
         return Err(EvalError::Value {
             name: "calibrate",
             why: "the manoeuvre feeds the air-data calibration, which --air-data off does not use: give --air-data calibrate or weigh".into(),
         });
     }
-    if args.no_wind_feed_forward && fc_profile != FcProfile::ArdupilotBlimp {
+    if args.no_wind_feed_forward && args.fc_profile != FcProfile::ArdupilotBlimp {
         return Err(EvalError::Value {
             name: "no-wind-feed-forward",
             why: "the wind is fed forward only by --fc-profile ardupilot-blimp (leeway's interface commands an airspeed)".into(),
         });
     }
-    let rate_source: RateSource = match &args.rate_source {
-        Some(word) => word
-            .parse()
-            .map_err(|_| EvalError::RateSource(word.clone()))?,
-        None => RateSource::Target,
-    };
-    check_truth(&args.truth)?;
+    Ok(())
+}
+
+/// The numbers and names whose range clap does not know: the jitter, the time limit, the
+/// worker count, the vehicle.
+fn check_numbers(args: &EvalArgs) -> Result<(), EvalError> {
     if !(args.jitter.is_finite() && args.jitter >= 0.0) {
         return Err(EvalError::Value {
             name: "jitter",
@@ -462,19 +385,25 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "expected a preset name (`default`, `realistic`) or a parameter file".into(),
         });
     }
+    if args.jobs == Some(0) {
+        return Err(EvalError::Value {
+            name: "jobs",
+            why: "expected at least 1".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The vehicle variants flown (`--vary`, or the base vehicle alone), each label once, and
+/// in-process only unless it is the default vehicle alone.
+fn variants(args: &EvalArgs) -> Result<Vec<Variant>, EvalError> {
     let variants: Vec<Variant> = if args.vary.is_empty() {
         vec![Variant {
             label: args.vehicle.clone(),
             vary: Vec::new(),
         }]
     } else {
-        args.vary
-            .iter()
-            .map(|v| {
-                v.parse::<Variant>()
-                    .map_err(|why| EvalError::Value { name: "vary", why })
-            })
-            .collect::<Result<_, _>>()?
+        args.vary.clone()
     };
     let mut labels: Vec<&str> = variants.iter().map(|v| v.label.as_str()).collect();
     labels.sort_unstable();
@@ -493,382 +422,19 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
             why: "vehicle variants (--vehicle, --vary) are flown only --via inprocess".into(),
         });
     }
-    let shard: Option<Shard> = args
-        .shard
-        .as_deref()
-        .map(str::parse)
-        .transpose()
-        .map_err(|why| EvalError::Value { name: "shard", why })?;
-    if shard.is_some() && args.via == Via::Udp {
-        return Err(EvalError::Value {
-            name: "shard",
-            why: "shards are flown only --via inprocess (the UDP flights are one at a time, to measure the daemon)".into(),
-        });
-    }
-    let jobs = match args.jobs {
-        Some(0) => {
-            return Err(EvalError::Value {
-                name: "jobs",
-                why: "expected at least 1".into(),
-            })
-        }
-        Some(j) => j,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    Ok(Settings {
-        mission_path: args.mission.clone(),
-        mission,
-        matrix: Matrix {
-            starts,
-            winds,
-            rules,
-            learning,
-            seeds: args.seeds,
-            jitter_m: args.jitter,
-            variants,
-        },
-        truth: args.truth.clone(),
-        rate_source,
-        fc_profile,
-        wind_report: !args.no_wind_report,
-        wind_feed_forward: !args.no_wind_feed_forward,
-        terrain_guard: !args.no_terrain_guard,
-        air_data,
-        calibrate: args.calibrate,
-        max_time_s: args.max_time,
-        jobs,
-        out: args.output.clone(),
-        via: args.via,
-        sitl: args
-            .sitl
-            .clone()
-            .unwrap_or_else(super::sitl_harness::default_sitl),
-        vehicle: args.vehicle.clone(),
-        shard,
-    })
+    Ok(variants)
 }
 
-/// The truth wind, parsed as the SITL parses it ([`TruthWind`]), and for `field:` a file that
-/// exists (the SITL reads it in full when it loads it).
-fn check_truth(truth: &str) -> Result<(), EvalError> {
-    let bad = |why: String| EvalError::Truth {
-        given: truth.to_string(),
-        why,
-    };
-    let wind: TruthWind = truth.parse().map_err(|e: TruthWindError| bad(e.message))?;
-    match wind.field_path() {
-        Some(path) if !path.is_file() => {
-            Err(bad(format!("no such wind field file `{}`", path.display())))
-        }
+/// The truth wind's field file, for `field:`, one that exists (the SITL reads it in full
+/// when it loads it).
+fn check_truth(truth: &TruthWind) -> Result<(), EvalError> {
+    match truth.field_path() {
+        Some(path) if !path.is_file() => Err(EvalError::Truth {
+            given: truth.to_string(),
+            why: format!("no such wind field file `{}`", path.display()),
+        }),
         _ => Ok(()),
     }
-}
-
-/// One flown case.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FlownCase {
-    pub case: Case,
-    pub flown: Flown,
-}
-
-/// What an evaluation did.
-#[derive(Debug, Clone)]
-pub struct EvalReport {
-    pub flights: Vec<FlownCase>,
-    pub rows: Vec<crate::eval::table::Row>,
-    /// Wall time of the flying (not the planning), s.
-    pub fly_wall_s: f64,
-    pub workers: usize,
-    /// The files written, in the output directory.
-    pub files: Vec<PathBuf>,
-}
-
-impl EvalReport {
-    /// Simulated flights per minute of wall time.
-    pub fn flights_per_minute(&self) -> f64 {
-        self.flights.len() as f64 / self.fly_wall_s.max(1e-9) * 60.0
-    }
-}
-
-/// Plan each planning wind (or reuse a policy in `DIR/policies` whose digest and wind match).
-fn plan_all(s: &Settings) -> Result<Vec<PathBuf>, EvalError> {
-    let dir = s.out.join("policies");
-    std::fs::create_dir_all(&dir).map_err(|source| EvalError::Io {
-        what: "creating",
-        path: dir.clone(),
-        source,
-    })?;
-    let mut paths = Vec::new();
-    for w in &s.matrix.winds {
-        let path = dir.join(format!("{}.policy", w.slug()));
-        if super::plan::cached(&path, &s.mission, w).is_some() {
-            tracing::info!(wind = %w, path = %path.display(), "using the cached policy");
-        } else {
-            tracing::info!(wind = %w, "planning");
-            super::plan::plan_wind(
-                &s.mission,
-                w,
-                SolverSettings::new(s.mission.rewards.epsilon),
-                &path,
-                super::plan::Progress::Auto,
-            )
-            .map_err(|source| EvalError::Plan {
-                wind: w.to_string(),
-                source,
-            })?;
-        }
-        paths.push(path);
-    }
-    Ok(paths)
-}
-
-/// The job of a case.
-fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
-    FlyJob {
-        id: c.id,
-        mission: s.mission_path.clone(),
-        policy: policies[c.wind].clone(),
-        start: s.matrix.starts[c.start].clone(),
-        offset_m: c.offset_m,
-        truth: s.truth.clone(),
-        seed: c.seed,
-        turbulence: c.turbulence,
-        rule: s.matrix.rules[c.rule],
-        rate_source: s.rate_source,
-        max_time_s: s.max_time_s,
-        track_period_s: crate::eval::job::DEFAULT_TRACK_PERIOD_S,
-        vehicle: s.vehicle.clone(),
-        vary: s.matrix.variants[c.variant].vary.clone(),
-        learn: c
-            .learn
-            .then(crate::pilot::wind_learning::LearnSettings::default),
-        fc_profile: s.fc_profile,
-        wind_report: s.wind_report,
-        wind_feed_forward: s.wind_feed_forward,
-        terrain_guard: s.terrain_guard,
-        air_data: s.air_data,
-        calibrate: s.calibrate,
-    }
-}
-
-/// A progress bar of flights, drawn only when stderr is a terminal.
-fn progress_bar(n: usize) -> indicatif::ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let b = indicatif::ProgressBar::new(n as u64);
-    b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} flights [{elapsed_precise} < {eta}] {per_sec}",
-        )
-        .expect("static template"),
-    );
-    b
-}
-
-/// The truth wind at cruise height, sampled by a worker through the SITL's wind code, and the
-/// worker's reply line. Any error here is the truth wind's (the mission loaded already): bad
-/// input.
-fn sample_truth(s: &Settings, pool: &mut Pool) -> Result<(Sampled, String), EvalError> {
-    let job = Job::Sample(SampleJob {
-        id: u64::MAX,
-        mission: s.mission_path.clone(),
-        truth: s.truth.clone(),
-        height_agl_m: s.mission.vehicle.cruise_agl,
-    });
-    let replies = pool.run(vec![job], |_| true);
-    match replies.into_iter().next().map(|a| (a.reply, a.line)) {
-        Some((Reply::Sampled(w), line)) => Ok((w, line)),
-        Some((Reply::Error(e), _)) => Err(match e.error() {
-            JobError::Field { field, why } if field == "truth" => EvalError::Truth {
-                given: s.truth.clone(),
-                why,
-            },
-            other => EvalError::Flight {
-                id: "sample".into(),
-                message: other.to_string(),
-            },
-        }),
-        _ => Err(EvalError::Flight {
-            id: "sample".into(),
-            message: "the worker gave no wind sample".into(),
-        }),
-    }
-}
-
-/// Fly every case on the in-process workers: each flight, and the worker's reply line, in
-/// case order.
-fn fly_inprocess(
-    s: &Settings,
-    pool: &mut Pool,
-    cases: &[Case],
-    policies: &[PathBuf],
-) -> Result<Vec<(FlownCase, String)>, EvalError> {
-    let jobs: Vec<Job> = cases
-        .iter()
-        .map(|c| Job::Fly(fly_job(s, c, policies)))
-        .collect();
-    let bar = progress_bar(jobs.len());
-    let mut failed = None;
-    let replies = pool.run(jobs, |r| {
-        bar.inc(1);
-        if let Reply::Error(e) = r {
-            failed.get_or_insert_with(|| e.clone());
-            return false;
-        }
-        true
-    });
-    bar.finish_and_clear();
-    if let Some(e) = failed {
-        return Err(EvalError::Flight {
-            id: e.id.map_or("?".into(), |i| i.to_string()),
-            message: e.to_string(),
-        });
-    }
-    let mut flights: Vec<(FlownCase, String)> = replies
-        .into_iter()
-        .filter_map(|a| match a.reply {
-            Reply::Flown(f) => Some((f, a.line)),
-            _ => None,
-        })
-        .filter_map(|(flown, line)| {
-            cases
-                .binary_search_by_key(&flown.id, |c| c.id)
-                .ok()
-                .map(|k| {
-                    (
-                        FlownCase {
-                            case: cases[k],
-                            flown,
-                        },
-                        line,
-                    )
-                })
-        })
-        .collect();
-    flights.sort_by_key(|f| f.0.case.id);
-    if flights.len() != cases.len() {
-        return Err(EvalError::Flight {
-            id: "?".into(),
-            message: format!("{} of {} flights answered", flights.len(), cases.len()),
-        });
-    }
-    Ok(flights)
-}
-
-/// Run an evaluation: plan, fly, write the table, the per-flight files, the plots and
-/// `command.txt` (holding `line`). With `--shard`, fly the shard and write its directory.
-pub fn run(args: &EvalArgs, line: &CommandLine) -> Result<EvalReport, EvalError> {
-    let s = settings(args)?;
-    if let Some(shard) = s.shard {
-        return run_shard(s, shard, line);
-    }
-    std::fs::create_dir_all(&s.out).map_err(|source| EvalError::Io {
-        what: "creating",
-        path: s.out.clone(),
-        source,
-    })?;
-    let cases = s.matrix.cases();
-    // The workers first (one is enough to sample the truth wind for UDP flights), and the
-    // truth wind loaded: a missing worker or a bad wind file fails before minutes of planning.
-    let workers = match s.via {
-        Via::Inprocess => s.jobs.min(cases.len()).max(1),
-        Via::Udp => 1,
-    };
-    let mut pool = Pool::start(&s.sitl, workers)?;
-    let (truth_wind, _) = sample_truth(&s, &mut pool)?;
-    let policies = plan_all(&s)?;
-    let t0 = Instant::now();
-    let flights = match s.via {
-        Via::Inprocess => fly_inprocess(&s, &mut pool, &cases, &policies)?
-            .into_iter()
-            .map(|(f, _)| f)
-            .collect(),
-        Via::Udp => {
-            drop(pool);
-            let bar = progress_bar(cases.len());
-            let f = udp::fly_all(&s, &cases, &policies, &bar)?;
-            bar.finish_and_clear();
-            f
-        }
-    };
-    let fly_wall_s = t0.elapsed().as_secs_f64();
-    let mut report = EvalReport {
-        rows: Vec::new(),
-        flights,
-        fly_wall_s,
-        workers,
-        files: Vec::new(),
-    };
-    let timing = output::timing_line(&report);
-    output::write_all(&s, &truth_wind, &line.shell(), &timing, &mut report)?;
-    Ok(report)
-}
-
-/// The fingerprint of what `s`'s flights read besides the policies and binaries: the
-/// mission, the truth field, the vehicle files ([`fingerprint::inputs`]).
-fn input_fingerprint(s: &Settings) -> Result<fingerprint::Fingerprint, EvalError> {
-    let truth: TruthWind = s
-        .truth
-        .parse()
-        .map_err(|e: TruthWindError| EvalError::Truth {
-            given: s.truth.clone(),
-            why: e.message,
-        })?;
-    let vehicles = std::iter::once(s.vehicle.as_str()).chain(
-        s.matrix
-            .variants
-            .iter()
-            .flat_map(|v| &v.vary)
-            .filter_map(|o| o.trim().strip_prefix("vehicle="))
-            .map(str::trim),
-    );
-    Ok(fingerprint::inputs(
-        &s.mission_path,
-        &s.mission.canonical_digest(),
-        truth.field_path(),
-        vehicles,
-    )?)
-}
-
-/// Fly shard `shard` of `s`'s matrix and write its directory at `s.out` ([`shard_dir`]):
-/// planned, flown and written in a staging directory that is renamed into place at the end.
-fn run_shard(mut s: Settings, shard: Shard, line: &CommandLine) -> Result<EvalReport, EvalError> {
-    let staging = shard_dir::stage(&s.out)?;
-    s.out = staging.path().to_path_buf();
-    let cases = shard.select(&s.matrix.cases());
-    let workers = s.jobs.min(cases.len()).max(1);
-    let mut pool = Pool::start(&s.sitl, workers)?;
-    let (_, truth_line) = sample_truth(&s, &mut pool)?;
-    let policies = plan_all(&s)?;
-    let t0 = Instant::now();
-    let flown = fly_inprocess(&s, &mut pool, &cases, &policies)?;
-    let fly_wall_s = t0.elapsed().as_secs_f64();
-    drop(pool);
-    let mut print = input_fingerprint(&s)?;
-    print.append(&mut fingerprint::policies(&policies)?);
-    print.append(&mut fingerprint::binaries(&s.sitl)?);
-    let (flights, lines): (Vec<FlownCase>, Vec<String>) = flown.into_iter().unzip();
-    let manifest = crate::eval::shard::Manifest {
-        format: crate::eval::shard::FORMAT.into(),
-        shard,
-        command: line.normalized(),
-        fingerprint: print,
-        flights: flights.iter().map(|f| f.case.id).collect(),
-        fly_wall_s,
-        workers,
-    };
-    let dir = shard_dir::finish(staging, &manifest, &lines, &truth_line, &line.shell())?;
-    Ok(EvalReport {
-        flights,
-        rows: Vec::new(),
-        fly_wall_s,
-        workers,
-        files: [shard_dir::MANIFEST, shard_dir::FLIGHTS, shard_dir::TRUTH]
-            .iter()
-            .map(|f| dir.join(f))
-            .collect(),
-    })
 }
 
 #[cfg(test)]
@@ -898,6 +464,13 @@ mod tests {
         settings(&Cli::try_parse_from(argv).expect("arguments").eval)
     }
 
+    /// clap's error for arguments it refuses.
+    fn refused(extra: &[&str]) -> String {
+        let mut argv = vec!["eval", "m", "--truth", "uniform:0", "-o", "o"];
+        argv.extend_from_slice(extra);
+        Cli::try_parse_from(argv).err().unwrap().to_string()
+    }
+
     /// Without `--rate-source` a table flies the decision yaw rate `leeway fly` would for the
     /// profile (before this, `ardupilot-blimp` tables flew `target` while the daemon flies
     /// `measured`); the flag still wins, and a bad word is named.
@@ -923,8 +496,9 @@ mod tests {
             rate(&["--rate-source", "measured"]).unwrap(),
             RateSource::Measured
         );
-        let e = rate(&["--rate-source", "guess"]).unwrap_err().to_string();
-        assert!(e.contains("--rate-source `guess`"), "{e}");
+        let e = refused(&["--rate-source", "guess"]);
+        assert!(e.contains("'guess' for '--rate-source"), "{e}");
+        assert!(e.contains("\"target\" or \"measured\""), "{e}");
     }
 
     /// A field file is a planning wind of the matrix beside the rules (its row named as
@@ -935,10 +509,7 @@ mod tests {
         let names: Vec<String> = s.matrix.winds.iter().map(|w| w.to_string()).collect();
         assert_eq!(names, ["uniform:0:0", "field:mission/paper-hills-cfd.vtk"]);
         assert_eq!(s.matrix.winds[1].slug(), "field_paper-hills-cfd");
-        let e = settings_of(&["--winds", "field:"])
-            .err()
-            .unwrap()
-            .to_string();
-        assert!(e.contains("--winds `field:`"), "{e}");
+        let e = refused(&["--winds", "field:"]);
+        assert!(e.contains("'field:' for '--winds"), "{e}");
     }
 }
