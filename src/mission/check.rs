@@ -22,6 +22,12 @@ use std::path::{Path, PathBuf};
 /// and the planner keeps several such tables).
 pub const MAX_STATES: usize = 100_000_000;
 
+/// The longest `vehicle.yaw_lag_s`, seconds: ten minutes, far beyond any airship's yaw
+/// response (the bundled SITL's slowest preset identifies 24 s), so a larger number is a slip
+/// of units (milliseconds). It also keeps the lagged displacement's closed form well
+/// conditioned: its `a α τ` terms cancel one another, and grow with τ.
+pub const MAX_YAW_LAG_S: f64 = 600.0;
+
 /// The largest `vehicle.climb_mps`, m/s: more than any airship climbs, so a larger number is
 /// a slip of units (cm/s, ft/min) rather than a vehicle.
 pub const MAX_CLIMB_MPS: f64 = 10.0;
@@ -394,8 +400,22 @@ impl Checker<'_> {
             v_x0: self.positive("vehicle.v_x0", v.v_x0, "m/s")?,
             cruise_agl: self.positive("vehicle.cruise_agl", v.cruise_agl, "metres")?,
             climb_mps: self.climb_rate(v.climb_mps.unwrap_or(Vehicle::DEFAULT_CLIMB_MPS))?,
-            yaw_lag_s: None,
+            yaw_lag_s: v.yaw_lag_s.map(|t| self.yaw_lag(t)).transpose()?,
         })
+    }
+
+    /// `vehicle.yaw_lag_s`: > 0, and at most [`MAX_YAW_LAG_S`].
+    fn yaw_lag(&self, v: f64) -> Result<f64, MissionError> {
+        let key = "vehicle.yaw_lag_s";
+        let v = self.positive(key, v, "seconds")?;
+        if v > MAX_YAW_LAG_S {
+            return Err(self.invalid(
+                key,
+                format!("is {}", num(v)),
+                &format!("a yaw-rate lag of at most {MAX_YAW_LAG_S} s"),
+            ));
+        }
+        Ok(v)
     }
 
     /// `vehicle.climb_mps`: > 0, and at most [`MAX_CLIMB_MPS`].

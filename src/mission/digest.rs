@@ -19,8 +19,9 @@
 //! 7. rewards `goal`, `out`, `obstacle`, `steep`, then `gamma`, `epsilon`;
 //! 8. only when `rewards.steep_rule` is not `"paper"`: tag `1u8` climb or `2u8` both, then
 //!    `vehicle.climb_mps` (f64);
-//! 9. only when the plan's displacement model has a yaw-rate lag (`vehicle.yaw_lag_s`, the
-//!    identified lag selected with `leeway plan --yaw-lag`): tag `b'L'`, then the lag (f64).
+//! 9. only when the plan's displacement model has a yaw-rate lag (`vehicle.yaw_lag_s`: the
+//!    mission's `[vehicle] yaw_lag_s`, or the identified lag selected with `leeway plan
+//!    --yaw-lag`, which encode alike): tag `b'L'`, then the lag (f64).
 //!    Without it the encoding is the paper's model's, as before the lag existed.
 //!
 //! Left out on purpose: the wind rule (one mission serves every planning wind; a policy

@@ -80,8 +80,10 @@ pub struct Vehicle {
     /// ([`crate::mdp::climb_demand`]) holds the ground ahead against.
     pub climb_mps: f64,
     /// The yaw-rate lag of the displacement model, seconds: `None` for the paper's eqs. 6-10
-    /// (the yaw rate is eq. 6's command); `Some(τ)` when a plan selects the identified lag
-    /// (`leeway plan --vehicle F --yaw-lag`, [`crate::mdp::displacement::lagged_yaw`]).
+    /// (the yaw rate is eq. 6's command); `Some(τ)` when the mission gives `[vehicle]
+    /// yaw_lag_s` or a plan selects the identified lag (`leeway plan --vehicle F --yaw-lag`),
+    /// [`crate::mdp::displacement::lagged_yaw`]. The daemon decides with the mission's, so a
+    /// lagged plan flies with the lag it was planned with.
     pub yaw_lag_s: Option<f64>,
 }
 

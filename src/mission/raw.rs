@@ -71,6 +71,8 @@ pub struct RawVehicle {
     pub v_x0: f64,
     pub cruise_agl: f64,
     pub climb_mps: Option<f64>,
+    /// The yaw-rate lag of the displacement model, seconds (absent: the paper's eqs. 6-10).
+    pub yaw_lag_s: Option<f64>,
     /// A vehicle file (`leeway identify -o`) whose keys replace these
     /// ([`super::vehicle_file`]), relative to the mission's directory.
     pub include: Option<String>,

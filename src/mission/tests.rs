@@ -222,6 +222,46 @@ fn climb_rate_defaults_and_is_range_checked() {
     );
 }
 
+/// `[vehicle] yaw_lag_s` selects the lagged displacement model for planning and flying
+/// alike: absent it is the paper's eqs. (and the paper's digest); given it is range-checked,
+/// named on error, and enters the digest exactly as `leeway plan --vehicle F --yaw-lag` puts
+/// it there, so a policy planned either way flies with a mission giving the key.
+#[test]
+fn yaw_lag_key_is_absent_by_default_checked_and_in_the_digest() {
+    let plain = load(&shipped("paper-hills.toml")).unwrap();
+    assert_eq!(plain.vehicle.yaw_lag_s, None);
+    let dir = tempfile::tempdir().unwrap();
+    let with = |v: &str| {
+        edit(
+            &paper_text(),
+            "cruise_agl = 5.0",
+            &format!("cruise_agl = 5.0\nyaw_lag_s = {v}"),
+        )
+    };
+    let lagged = load_text(dir.path(), "m.toml", &with("4.1")).unwrap();
+    assert_eq!(lagged.vehicle.yaw_lag_s, Some(4.1));
+    assert_ne!(lagged.canonical_digest(), plain.canonical_digest());
+    let other = load_text(dir.path(), "m.toml", &with("4.2")).unwrap();
+    assert_ne!(lagged.canonical_digest(), other.canonical_digest());
+    let file = crate::mission::vehicle_file::parse("[vehicle]\nyaw_lag_s = 4.1\n", Path::new("v.toml"))
+        .unwrap();
+    let selected = file
+        .apply_with(plain.clone(), Path::new("v.toml"), true)
+        .unwrap();
+    assert_eq!(selected.canonical_digest(), lagged.canonical_digest());
+    for (v, expected) in [
+        ("0.0", "expected a number > 0 (seconds)"),
+        ("-4.1", "expected a number > 0 (seconds)"),
+        ("inf", "expected a number > 0 (seconds)"),
+        ("4100.0", "expected a yaw-rate lag of at most 600 s"),
+    ] {
+        let e = err_of(&with(v));
+        assert!(e.contains("`vehicle.yaw_lag_s` is"), "{e}");
+        assert!(e.contains(expected), "{v}: {e}");
+        assert!(e.contains("m.toml:17:13:"), "{v}: {e}");
+    }
+}
+
 #[test]
 fn steep_rule_is_one_of_three_names() {
     let dir = tempfile::tempdir().unwrap();

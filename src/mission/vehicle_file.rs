@@ -14,7 +14,7 @@
 //! and the manoeuvre it came from, and `[vehicle.not_identified]` says for each key a log did
 //! not identify why, and what to fly. `check` holds the two consistent with the values.
 
-use super::check::{num, Checker, MAX_CLIMB_MPS};
+use super::check::{num, Checker, MAX_CLIMB_MPS, MAX_YAW_LAG_S};
 use super::error::{Location, MissionError};
 use super::Mission;
 use crate::grid::Axis;
@@ -291,6 +291,13 @@ pub fn parse(text: &str, origin: &Path) -> Result<VehicleFile, MissionError> {
             &format!("a climb rate of at most {MAX_CLIMB_MPS} m/s"),
         ));
     }
+    if let Some(v) = file.yaw_lag_s.filter(|&v| v > MAX_YAW_LAG_S) {
+        return Err(c.invalid(
+            &key("yaw_lag_s"),
+            format!("is {}", num(v)),
+            &format!("a yaw-rate lag of at most {MAX_YAW_LAG_S} s"),
+        ));
+    }
     for (k, i) in &file.identified {
         let at = format!("vehicle.identified.{k}");
         if !KEYS.iter().any(|(name, _)| name == k) {
@@ -380,6 +387,7 @@ mod tests {
             ("[vehicle]\nalpha_deg_s2 = -1.0\n", "vehicle.alpha_deg_s2"),
             ("[vehicle]\nrate_min_deg_s = 2.0\n", "vehicle.rate_min_deg_s"),
             ("[vehicle]\nclimb_mps = 29.0\n", "vehicle.climb_mps"),
+            ("[vehicle]\nyaw_lag_s = 4100.0\n", "vehicle.yaw_lag_s"),
             ("[vehicle]\nperiod_s = 20.0\n", "period_s"),
             (
                 "[vehicle]\na_h = 0.02\n[vehicle.identified.a_h]\nvalue = 0.03\nlo = 0.0\nhi = 1.0\nresidual_rms = 0.0\nfrom = \"x\"\n",
