@@ -140,6 +140,11 @@ enum Command {
         /// lag instead of being the ramp (the paper's eqs. 6-10, the default).
         #[arg(long, requires = "vehicle")]
         yaw_lag: bool,
+        /// Plan with the vehicle file's identified sway (`sway_per_yaw_rate`) in the
+        /// displacement model: the hull slides sideways in proportion to its yaw rate
+        /// instead of moving along its heading (the paper's eqs. 7-8, the default).
+        #[arg(long, requires = "vehicle")]
+        sway: bool,
         /// Use plain Jacobi sweeps instead of block Gauss-Seidel (same fixed point).
         #[arg(long)]
         jacobi: bool,
@@ -476,6 +481,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             output,
             vehicle,
             yaw_lag,
+            sway,
             jacobi,
             blocks,
             max_sweeps,
@@ -484,7 +490,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let planning = wind.planning()?;
             let m = mission::load_within(&mission, max_memory)?;
             let m = match &vehicle {
-                Some(v) => mission::vehicle_file::load(v)?.apply_with(m, v, yaw_lag)?,
+                Some(v) => {
+                    let file = mission::vehicle_file::load(v)?;
+                    let m = file.apply_with(m, v, yaw_lag)?;
+                    if sway {
+                        file.select_sway(m, v)?
+                    } else {
+                        m
+                    }
+                }
                 None => m,
             };
             let scheme = if jacobi {

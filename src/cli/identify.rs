@@ -58,6 +58,9 @@ const YAW_MANOEUVRE: &str = "fly yaw-rate steps or doublets (`leeway fly --ident
 const ALPHA_MANOEUVRE: &str = "fly yaw-rate steps of 3 deg/s or more each way (doublets +3 / -3 \
                                deg/s), two or more";
 const HOLD_MANOEUVRE: &str = "hold a yaw rate of each sign for 10 s or more";
+const SWAY_MANOEUVRE: &str = "hold yaw rates of 1 deg/s or more each way for 10 s or more, \
+                              three or more, with a flight controller that reports its wind \
+                              estimate";
 const SURGE_MANOEUVRE: &str = "fly surge steps (airspeed setpoints changed and held 20 s or \
                                more) with a flight controller that reports its wind estimate";
 
@@ -99,6 +102,8 @@ pub struct Identified {
     pub surge_held: Result<HeldLevel, FitError>,
     pub climb: Result<(Estimate, Vec<ClimbStep>), FitError>,
     pub a_h: Result<SlopeFit, FitError>,
+    /// The sway per yaw rate in held turns.
+    pub sway: Result<crate::identify::sway::SwayFit, FitError>,
     /// Whether the climb is through the air (a vertical wind was logged).
     pub vertical_wind_logged: bool,
 }
@@ -130,6 +135,8 @@ pub fn identify(logs: &[PathBuf], stated: &FcParams) -> Result<Identified, Ident
         };
         all.yaw.extend(moved(&s.yaw));
         all.surge.extend(moved(&s.surge));
+        all.sway.extend(moved(&s.sway));
+        all.sway_rate.extend(moved(&s.sway_rate));
         all.climb.extend(s.climb.iter().map(|c| ClimbSample {
             t: c.t + shift,
             ..*c
@@ -201,6 +208,19 @@ pub fn identify(logs: &[PathBuf], stated: &FcParams) -> Result<Identified, Ident
         pooled_slope("heave acceleration", CLIMB_MANOEUVRE, &rises, 0.0, 1)
     });
     let climb = steps.map(|steps| (held_climb(&steps), steps));
+    let sway = if all.wind_messages == 0 {
+        Err(FitError::NoWind {
+            what: "sway",
+            manoeuvre: SWAY_MANOEUVRE,
+        })
+    } else {
+        crate::identify::sway::sway_per_yaw_rate(
+            SWAY_MANOEUVRE,
+            &all.sway,
+            &all.sway_rate,
+            (DT_S, MAX_GAP_S, SETTLE_S, HELD_TOLERANCE_DEG_S),
+        )
+    };
     let out = Identified {
         logs: logs.len(),
         samples: all.yaw.len(),
@@ -213,6 +233,7 @@ pub fn identify(logs: &[PathBuf], stated: &FcParams) -> Result<Identified, Ident
         surge_held,
         climb,
         a_h,
+        sway,
         vertical_wind_logged: all.vertical_wind_logged,
     };
     let file = out.vehicle_file();
@@ -264,6 +285,23 @@ fn interval(e: &Estimate, residual_rms: f64, from: String) -> Interval {
 }
 
 impl Identified {
+    /// The sway gain's interval and where it came from, or why the logs do not show it.
+    fn sway_interval(&self) -> Result<Interval, String> {
+        self.sway.as_ref().map_err(|e| e.to_string()).map(|s| {
+            let max = s.turns.iter().map(|t| t.0.abs()).fold(0.0, f64::max);
+            interval(
+                &s.gain,
+                s.residual_rms,
+                format!(
+                    "sway through the air (ground velocity minus the logged wind) against the \
+                     yaw rate held, through the origin, over {} held turns of up to {max:.2} \
+                     deg/s (residual in m/s)",
+                    s.turns.len()
+                ),
+            )
+        })
+    }
+
     /// The vehicle file of what was identified: each key's value and interval, or why not.
     pub fn vehicle_file(&self) -> VehicleFile {
         let mut f = VehicleFile::default();
@@ -280,6 +318,7 @@ impl Identified {
                     "rate_max_deg_s" => f.rate_max_deg_s = v,
                     "rate_min_deg_s" => f.rate_min_deg_s = v,
                     "yaw_lag_s" => f.yaw_lag_s = v,
+                    "sway_per_yaw_rate" => f.sway_per_yaw_rate = v,
                     _ => f.surge_lag_s = v,
                 }
                 f.identified.insert(key.into(), i);
@@ -358,6 +397,7 @@ impl Identified {
                     )
                 }),
         );
+        put(&mut f, "sway_per_yaw_rate", self.sway_interval());
         put(
             &mut f,
             "surge_lag_s",
@@ -429,6 +469,18 @@ fn usable(key: &str, i: Interval) -> Result<Interval, String> {
             "{key}: the fit gave {} with a 95 % interval {} .. {}, not a number to plan with",
             i.value, i.lo, i.hi
         ));
+    }
+    if key == "sway_per_yaw_rate" {
+        // Either sign: a hull may slide out of a turn or into it.
+        let most = crate::mission::check::MAX_SWAY_PER_YAW_RATE;
+        if i.value.abs() > most {
+            return Err(format!(
+                "{key}: the fit gave {:.4} ({}), more than the {most} m/s per deg/s a vehicle \
+                 file may hold",
+                i.value, i.from
+            ));
+        }
+        return Ok(i);
     }
     let negative = key == "rate_min_deg_s";
     if (negative && i.value >= 0.0) || (!negative && i.value <= 0.0) {

@@ -67,6 +67,11 @@ pub struct Series {
     pub yaw: Vec<Sample>,
     /// Surge command and air-relative surge, m/s (empty without a logged wind).
     pub surge: Vec<Sample>,
+    /// The yaw-rate command in force against the air-relative sway (m/s to starboard) and,
+    /// at the same instants, against the newest yaw rate measured (deg/s): the two series
+    /// [`super::sway`] pairs hold by hold (empty without a logged wind).
+    pub sway: Vec<Sample>,
+    pub sway_rate: Vec<Sample>,
     pub climb: Vec<ClimbSample>,
     /// Records read, setpoints among them, and wind messages (`WIND`, `WIND_COV`).
     pub records: usize,
@@ -127,6 +132,7 @@ pub fn read_series(bytes: &[u8], stated: &FcParams) -> Result<Series, String> {
     let mut command: Option<InForce> = None;
     let mut last_t: Option<f64> = None;
     let mut yaw_rad: Option<f64> = None;
+    let mut yaw_rate_deg_s: Option<f64> = None;
     // The velocity of the air (towards), NED, m/s.
     let mut wind: Option<[f64; 3]> = None;
     // The flight controller's mode as its newest HEARTBEAT gives it.
@@ -208,9 +214,11 @@ pub fn read_series(bytes: &[u8], stated: &FcParams) -> Result<Series, String> {
                     .filter(|_| flies_the_sticks(&source, fc_mode))
                 else {
                     yaw_rad = Some(a.yaw as f64);
+                    yaw_rate_deg_s = Some((a.yawspeed as f64).to_degrees());
                     continue;
                 };
                 yaw_rad = Some(a.yaw as f64);
+                yaw_rate_deg_s = Some((a.yawspeed as f64).to_degrees());
                 s.yaw.push(Sample {
                     t,
                     command: c.yaw_rate_deg_s,
@@ -240,6 +248,19 @@ pub fn read_series(bytes: &[u8], stated: &FcParams) -> Result<Series, String> {
                             t,
                             command,
                             response: gx * psi.cos() + gy * psi.sin(),
+                        });
+                    }
+                    if let Some(r) = yaw_rate_deg_s {
+                        let command = c.yaw_rate_deg_s;
+                        s.sway.push(Sample {
+                            t,
+                            command,
+                            response: -gx * psi.sin() + gy * psi.cos(),
+                        });
+                        s.sway_rate.push(Sample {
+                            t,
+                            command,
+                            response: r,
                         });
                     }
                 }

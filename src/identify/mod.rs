@@ -12,6 +12,8 @@
 //! - [`rise`]: the slope of a response rising towards a large step: the acceleration limit
 //!   that the planner's α and a_h are (a linear ramp, paper eq. 6), not a lag's initial slope;
 //! - [`climb`]: the climb held at a climb step, and the ramp to it (a_h);
+//! - [`sway`]: the hull's sideways slide per yaw rate in held turns (the displacement
+//!   model's optional sway);
 //! - [`estimate`]: a value with its 95 % interval.
 //!
 //! - [`from_tlog`]: the yaw-rate series of a tlog's bytes (the setpoint in force beside each
@@ -27,6 +29,7 @@ pub mod lag_fit;
 pub mod rise;
 pub mod series;
 pub mod sticks;
+pub mod sway;
 
 pub use estimate::Estimate;
 pub use held::{held_levels, HeldLevel, HeldLimits};

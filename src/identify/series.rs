@@ -97,6 +97,19 @@ pub enum FitError {
         settle_s: f64,
         manoeuvre: &'static str,
     },
+    #[error(
+        "{what}: {have} turns held at {min_rate} deg/s or more each way ({right} right, \
+         {left} left), at least {need} in all and one each way are needed; {manoeuvre}"
+    )]
+    TooFewTurns {
+        what: &'static str,
+        have: usize,
+        right: usize,
+        left: usize,
+        need: usize,
+        min_rate: f64,
+        manoeuvre: &'static str,
+    },
 }
 
 /// One gap-free stretch on the uniform clock: the commands and the responses, equally long.

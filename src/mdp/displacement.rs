@@ -104,6 +104,9 @@ pub struct Steps {
     /// The yaw-rate lag of the displacement model, seconds ([`lagged_yaw`]); `None`: the
     /// paper's eqs. 6 and 9 (the rate is the command).
     pub yaw_lag_s: Option<f64>,
+    /// The sway of the displacement model, m/s to starboard per deg/s of yaw rate
+    /// ([`Steps::air_advance`]); `None`: the paper's eqs. 7-8 (no sway).
+    pub sway_per_yaw_rate: Option<f64>,
 }
 
 impl Steps {
@@ -117,6 +120,15 @@ impl Steps {
             rate_lo: rate_axis.lo,
             rate_hi: rate_axis.hi,
             yaw_lag_s: vehicle.yaw_lag_s,
+            sway_per_yaw_rate: vehicle.sway_per_yaw_rate,
+        }
+    }
+
+    /// The yaw rate at `t` into the action, deg/s: eq. 6's command, or its lagged response.
+    pub fn rate_at(&self, r0: f64, t: f64) -> f64 {
+        match self.yaw_lag_s {
+            None => yaw_rate_at(r0, self.a_alpha, t, self.rate_lo, self.rate_hi),
+            Some(tau) => lagged_yaw(r0, self.a_alpha, t, self.rate_lo, self.rate_hi, tau).0,
         }
     }
 
@@ -129,10 +141,21 @@ impl Steps {
         }
     }
 
-    /// The air-relative advance `(v cos ψ dt, v sin ψ dt)` of sub-step `k` (eqs. 7-8).
+    /// The air-relative advance `(v cos ψ dt, v sin ψ dt)` of sub-step `k` (eqs. 7-8), at
+    /// the sub-step's midpoint heading.
+    ///
+    /// With a sway gain `s` it adds the hull's crab: a sway `s r` (m/s to starboard, `r` the
+    /// yaw rate at the midpoint) along `(−sin ψ, cos ψ)`. Why: an airship turning slides
+    /// outwards (the bundled SITL: 0.065 m/s per deg/s, 1.6 m across a 20 s decision at
+    /// 1-3 deg/s, which eqs. 7-8 leave out, results/identification/displacement.md).
     pub fn air_advance(&self, v_x0: f64, psi0_deg: f64, r0: f64, k: usize) -> [f64; 2] {
         let psi = (psi0_deg + self.mid_heading_change(r0, k)).to_radians();
-        [v_x0 * psi.cos() * self.dt, v_x0 * psi.sin() * self.dt]
+        let along = [v_x0 * psi.cos() * self.dt, v_x0 * psi.sin() * self.dt];
+        let Some(gain) = self.sway_per_yaw_rate else {
+            return along;
+        };
+        let sway = gain * self.rate_at(r0, (k as f64 + 0.5) * self.dt) * self.dt;
+        [along[0] - sway * psi.sin(), along[1] + sway * psi.cos()]
     }
 
     /// `(D_ψ, D_ψ̇)` of the whole action (eqs. 9-10), degrees and degrees per second.
@@ -345,6 +368,46 @@ mod tests {
         assert!(d[2] < paper[2] && d[3] < paper[3], "{d:?} vs {paper:?}");
         let (r, psi) = lagged_yaw(0.0, 0.05, 20.0, -3.0, 3.0, 2.0);
         assert_eq!([d[2], d[3]], [psi, r]);
+    }
+
+    #[test]
+    fn the_sway_slides_the_hull_sideways_by_gain_times_rate_and_not_when_straight() {
+        let swaying = Vehicle {
+            sway_per_yaw_rate: Some(-0.065),
+            ..vehicle()
+        };
+        // Straight: no rate, no sway, the same bits.
+        let a = displacement(&swaying, &rates(), &calm, [0.0, 0.0, 37.0, 0.0], 0);
+        let b = displacement(&vehicle(), &rates(), &calm, [0.0, 0.0, 37.0, 0.0], 0);
+        assert_eq!(a, b);
+        // A steady 2 deg/s turn right: each sub-step adds `g r dt` along (−sin ψ, cos ψ)
+        // at its midpoint heading; the heading change is the paper's.
+        let a = displacement(&swaying, &rates(), &calm, [0.0, 0.0, 0.0, 2.0], 0);
+        let b = displacement(&vehicle(), &rates(), &calm, [0.0, 0.0, 0.0, 2.0], 0);
+        let mut side = [0.0, 0.0];
+        for k in 0..40 {
+            let psi = ((k as f64 + 0.5) * 0.5 * 2.0_f64).to_radians();
+            side[0] += -0.065 * 2.0 * 0.5 * -psi.sin();
+            side[1] += -0.065 * 2.0 * 0.5 * psi.cos();
+        }
+        assert!(
+            (a[0] - b[0] - side[0]).abs() < 1e-12,
+            "{a:?} {b:?} {side:?}"
+        );
+        assert!(
+            (a[1] - b[1] - side[1]).abs() < 1e-12,
+            "{a:?} {b:?} {side:?}"
+        );
+        assert_eq!([a[2], a[3]], [b[2], b[3]]);
+        // Outwards (to port, turning right) by about |g| r T = 2.6 m over 20 s.
+        assert!((side[0].hypot(side[1]) - 2.6).abs() < 0.1, "{side:?}");
+        // With a lag the sway follows the lagged rate: a turn starting from rest slides less.
+        let lagged = Vehicle {
+            yaw_lag_s: Some(4.0),
+            ..swaying
+        };
+        let steps = Steps::new(&lagged, &rates(), 1);
+        assert!(steps.rate_at(0.0, 10.0) < Steps::new(&swaying, &rates(), 1).rate_at(0.0, 10.0));
     }
 
     #[test]

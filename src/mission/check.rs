@@ -28,6 +28,28 @@ pub const MAX_STATES: usize = 100_000_000;
 /// conditioned: its `a α τ` terms cancel one another, and grow with τ.
 pub const MAX_YAW_LAG_S: f64 = 600.0;
 
+/// The largest `vehicle.sway_per_yaw_rate` either way, m/s per deg/s: at the paper's 3 deg/s
+/// that is 3 m/s sideways, three times its airspeed; more is a slip of units (per rad/s is
+/// 57 times as much), not an airship (the bundled SITL's 0.065).
+pub const MAX_SWAY_PER_YAW_RATE: f64 = 1.0;
+
+/// A sway gain: finite, at most [`MAX_SWAY_PER_YAW_RATE`] either way (a mission's key and a
+/// vehicle file's, `key` naming it).
+pub(crate) fn sway_gain(c: &Checker, key: &str, v: f64) -> Result<f64, MissionError> {
+    if v.is_finite() && v.abs() <= MAX_SWAY_PER_YAW_RATE {
+        Ok(v)
+    } else {
+        Err(c.invalid(
+            key,
+            format!("is {}", num(v)),
+            &format!(
+                "a number from -{MAX_SWAY_PER_YAW_RATE} to {MAX_SWAY_PER_YAW_RATE} (m/s of sway \
+                 to starboard per deg/s of yaw rate)"
+            ),
+        ))
+    }
+}
+
 /// The largest `vehicle.climb_mps`, m/s: more than any airship climbs, so a larger number is
 /// a slip of units (cm/s, ft/min) rather than a vehicle.
 pub const MAX_CLIMB_MPS: f64 = 10.0;
@@ -401,6 +423,10 @@ impl Checker<'_> {
             cruise_agl: self.positive("vehicle.cruise_agl", v.cruise_agl, "metres")?,
             climb_mps: self.climb_rate(v.climb_mps.unwrap_or(Vehicle::DEFAULT_CLIMB_MPS))?,
             yaw_lag_s: v.yaw_lag_s.map(|t| self.yaw_lag(t)).transpose()?,
+            sway_per_yaw_rate: v
+                .sway_per_yaw_rate
+                .map(|g| sway_gain(self, "vehicle.sway_per_yaw_rate", g))
+                .transpose()?,
         })
     }
 

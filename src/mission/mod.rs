@@ -85,6 +85,11 @@ pub struct Vehicle {
     /// [`crate::mdp::displacement::lagged_yaw`]. The daemon decides with the mission's, so a
     /// lagged plan flies with the lag it was planned with.
     pub yaw_lag_s: Option<f64>,
+    /// The sway of the displacement model, m/s to starboard per deg/s of yaw rate: `None`
+    /// for the paper's eqs. 7-8 (the airship moves along its heading); `Some(s)` when the
+    /// mission gives `[vehicle] sway_per_yaw_rate` or a plan selects the identified one
+    /// (`leeway plan --vehicle F --sway`), [`crate::mdp::displacement::Steps::air_advance`].
+    pub sway_per_yaw_rate: Option<f64>,
 }
 
 impl Vehicle {
@@ -104,6 +109,7 @@ impl Vehicle {
         cruise_agl: 5.0,
         climb_mps: Vehicle::DEFAULT_CLIMB_MPS,
         yaw_lag_s: None,
+        sway_per_yaw_rate: None,
     };
 }
 

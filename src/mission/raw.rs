@@ -73,6 +73,8 @@ pub struct RawVehicle {
     pub climb_mps: Option<f64>,
     /// The yaw-rate lag of the displacement model, seconds (absent: the paper's eqs. 6-10).
     pub yaw_lag_s: Option<f64>,
+    /// The sway of the displacement model, m/s per deg/s of yaw rate (absent: none).
+    pub sway_per_yaw_rate: Option<f64>,
     /// A vehicle file (`leeway identify -o`) whose keys replace these
     /// ([`super::vehicle_file`]), relative to the mission's directory.
     pub include: Option<String>,

@@ -243,8 +243,9 @@ fn yaw_lag_key_is_absent_by_default_checked_and_in_the_digest() {
     assert_ne!(lagged.canonical_digest(), plain.canonical_digest());
     let other = load_text(dir.path(), "m.toml", &with("4.2")).unwrap();
     assert_ne!(lagged.canonical_digest(), other.canonical_digest());
-    let file = crate::mission::vehicle_file::parse("[vehicle]\nyaw_lag_s = 4.1\n", Path::new("v.toml"))
-        .unwrap();
+    let file =
+        crate::mission::vehicle_file::parse("[vehicle]\nyaw_lag_s = 4.1\n", Path::new("v.toml"))
+            .unwrap();
     let selected = file
         .apply_with(plain.clone(), Path::new("v.toml"), true)
         .unwrap();
@@ -259,6 +260,43 @@ fn yaw_lag_key_is_absent_by_default_checked_and_in_the_digest() {
         assert!(e.contains("`vehicle.yaw_lag_s` is"), "{e}");
         assert!(e.contains(expected), "{v}: {e}");
         assert!(e.contains("m.toml:17:13:"), "{v}: {e}");
+    }
+}
+
+/// `[vehicle] sway_per_yaw_rate`, like the lag: absent the paper's eqs.; given it is checked,
+/// named on error, and in the digest as `leeway plan --vehicle F --sway` puts it there.
+#[test]
+fn sway_key_is_absent_by_default_checked_and_in_the_digest() {
+    let plain = load(&shipped("paper-hills.toml")).unwrap();
+    assert_eq!(plain.vehicle.sway_per_yaw_rate, None);
+    let dir = tempfile::tempdir().unwrap();
+    let with = |v: &str| {
+        edit(
+            &paper_text(),
+            "cruise_agl = 5.0",
+            &format!("cruise_agl = 5.0\nsway_per_yaw_rate = {v}"),
+        )
+    };
+    let swaying = load_text(dir.path(), "m.toml", &with("-0.065")).unwrap();
+    assert_eq!(swaying.vehicle.sway_per_yaw_rate, Some(-0.065));
+    assert_ne!(swaying.canonical_digest(), plain.canonical_digest());
+    let file = crate::mission::vehicle_file::parse(
+        "[vehicle]\nsway_per_yaw_rate = -0.065\n",
+        Path::new("v.toml"),
+    )
+    .unwrap();
+    let selected = file
+        .select_sway(plain.clone(), Path::new("v.toml"))
+        .unwrap();
+    assert_eq!(selected.canonical_digest(), swaying.canonical_digest());
+    let none = crate::mission::vehicle_file::VehicleFile::default();
+    let e = none.select_sway(plain, Path::new("v.toml")).unwrap_err();
+    assert!(e.to_string().contains("vehicle.sway_per_yaw_rate"), "{e}");
+    for v in ["3.7", "-1.5", "nan"] {
+        let e = err_of(&with(v));
+        assert!(e.contains("`vehicle.sway_per_yaw_rate` is"), "{e}");
+        assert!(e.contains("expected a number from -1 to 1"), "{v}: {e}");
+        assert!(e.contains("m.toml:17:21:"), "{v}: {e}");
     }
 }
 

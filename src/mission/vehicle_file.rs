@@ -24,7 +24,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// The keys a vehicle file may give, with their units (for messages and the written file).
-pub const KEYS: [(&str, &str); 8] = [
+pub const KEYS: [(&str, &str); 9] = [
     ("alpha_deg_s2", "deg/s^2"),
     ("a_h", "m/s^2"),
     ("v_x0", "m/s"),
@@ -33,6 +33,7 @@ pub const KEYS: [(&str, &str); 8] = [
     ("rate_min_deg_s", "deg/s"),
     ("yaw_lag_s", "s"),
     ("surge_lag_s", "s"),
+    ("sway_per_yaw_rate", "m/s per deg/s"),
 ];
 
 #[derive(Debug, Clone, Deserialize)]
@@ -52,6 +53,7 @@ struct RawVehicle {
     rate_min_deg_s: Option<f64>,
     yaw_lag_s: Option<f64>,
     surge_lag_s: Option<f64>,
+    sway_per_yaw_rate: Option<f64>,
     #[serde(default)]
     identified: BTreeMap<String, Interval>,
     #[serde(default)]
@@ -84,6 +86,8 @@ pub struct VehicleFile {
     /// Time constants of the yaw-rate and surge responses, seconds.
     pub yaw_lag_s: Option<f64>,
     pub surge_lag_s: Option<f64>,
+    /// The hull's sway in turns, m/s to starboard per deg/s of yaw rate.
+    pub sway_per_yaw_rate: Option<f64>,
     pub identified: BTreeMap<String, Interval>,
     pub not_identified: BTreeMap<String, String>,
 }
@@ -100,6 +104,7 @@ impl VehicleFile {
             "rate_min_deg_s" => self.rate_min_deg_s,
             "yaw_lag_s" => self.yaw_lag_s,
             "surge_lag_s" => self.surge_lag_s,
+            "sway_per_yaw_rate" => self.sway_per_yaw_rate,
             _ => None,
         }
     }
@@ -164,6 +169,26 @@ impl VehicleFile {
         if (lo, hi) != (r.lo, r.hi) {
             mission.grid.rate = Axis::new(lo, hi, r.n);
         }
+        Ok(mission)
+    }
+
+    /// The mission with the displacement model's sway set to the file's `sway_per_yaw_rate`
+    /// (`leeway plan --sway`); an error naming the key when the file has none.
+    pub fn select_sway(
+        &self,
+        mut mission: Mission,
+        origin: &Path,
+    ) -> Result<Mission, MissionError> {
+        let gain = self
+            .sway_per_yaw_rate
+            .ok_or_else(|| MissionError::Invalid {
+                path: origin.to_path_buf(),
+                location: None,
+                key: "vehicle.sway_per_yaw_rate".into(),
+                found: "is not in the file".into(),
+                expected: "an identified sway per yaw rate to plan with (--sway)".into(),
+            })?;
+        mission.vehicle.sway_per_yaw_rate = Some(gain);
         Ok(mission)
     }
 
@@ -281,6 +306,10 @@ pub fn parse(text: &str, origin: &Path) -> Result<VehicleFile, MissionError> {
             .transpose()?,
         yaw_lag_s: positive("yaw_lag_s", r.yaw_lag_s, "s")?,
         surge_lag_s: positive("surge_lag_s", r.surge_lag_s, "s")?,
+        sway_per_yaw_rate: r
+            .sway_per_yaw_rate
+            .map(|g| super::check::sway_gain(&c, &key("sway_per_yaw_rate"), g))
+            .transpose()?,
         identified: r.identified,
         not_identified: r.not_identified,
     };
@@ -388,6 +417,7 @@ mod tests {
             ("[vehicle]\nrate_min_deg_s = 2.0\n", "vehicle.rate_min_deg_s"),
             ("[vehicle]\nclimb_mps = 29.0\n", "vehicle.climb_mps"),
             ("[vehicle]\nyaw_lag_s = 4100.0\n", "vehicle.yaw_lag_s"),
+            ("[vehicle]\nsway_per_yaw_rate = 3.7\n", "vehicle.sway_per_yaw_rate"),
             ("[vehicle]\nperiod_s = 20.0\n", "period_s"),
             (
                 "[vehicle]\na_h = 0.02\n[vehicle.identified.a_h]\nvalue = 0.03\nlo = 0.0\nhi = 1.0\nresidual_rms = 0.0\nfrom = \"x\"\n",

@@ -348,8 +348,9 @@ fn parse(body: &[u8], version: u32, header_len: usize) -> Result<Policy, PolicyE
         // Read from the steepness block below (version 2); version 1 keeps the default.
         climb_mps: Vehicle::DEFAULT_CLIMB_MPS,
         // A policy file holds the paper's displacement model's vehicle (a lagged plan's τ
-        // is in its mission digest, not in the file).
+        // and a swaying plan's gain are in its mission digest, not in the file).
         yaw_lag_s: None,
+        sway_per_yaw_rate: None,
     };
     let mut rewards = Rewards {
         goal: r.f64("rewards.goal")?,
