@@ -356,12 +356,17 @@ fn main() {
                 &file,
             );
         }
-        for key in ["yaw_lag_s", "surge_lag_s"] {
+        for (key, p, why) in [
+            ("yaw_lag_s", 3, "no first-order truth: rate-limited loops"),
+            ("surge_lag_s", 3, "no first-order truth: rate-limited loops"),
+            (
+                "sway_per_yaw_rate",
+                4,
+                "no parameter truth; displacement.md fits the SITL state over the plan's ramps",
+            ),
+        ] {
             let cell = match file.identified.get(key) {
-                Some(i) => format!(
-                    "{:.3} | {:.3} .. {:.3} | | (no first-order truth: rate-limited loops)",
-                    i.value, i.lo, i.hi
-                ),
+                Some(i) => format!("{:.p$} | {:.p$} .. {:.p$} | | ({why})", i.value, i.lo, i.hi),
                 None => format!(
                     "not identified | | | ({})",
                     file.not_identified.get(key).map_or("", String::as_str)
