@@ -24,8 +24,8 @@
 //!    --yaw-lag`, which encode alike): tag `b'L'`, then the lag (f64).
 //!    Without it the encoding is the paper's model's, as before the lag existed.
 //! 10. only when the displacement model has a sway gain (`vehicle.sway_per_yaw_rate`: the
-//!    mission's key, or the identified one selected with `leeway plan --sway`): tag `b'S'`,
-//!    then the gain (f64). Without it the encoding is as before the gain existed.
+//!     mission's key, or the identified one selected with `leeway plan --sway`): tag `b'S'`,
+//!     then the gain (f64). Without it the encoding is as before the gain existed.
 //!
 //! Left out on purpose: the wind rule (one mission serves every planning wind; a policy
 //! stores its own rule), the mission name, hill labels, the start points and the cruise
@@ -132,15 +132,20 @@ pub fn canonical_digest(m: &Mission) -> [u8; 32] {
     if r.steep_rule.uses_climb() {
         e.f(m.vehicle.climb_mps);
     }
-    if let Some(tau) = m.vehicle.yaw_lag_s {
+    displacement_model(&mut e, &m.vehicle);
+    e.0.finalize().into()
+}
+
+/// Sections 9 and 10: the displacement model's options, each only when selected.
+fn displacement_model(e: &mut Enc, v: &super::Vehicle) {
+    if let Some(tau) = v.yaw_lag_s {
         e.tag(b'L');
         e.f(tau);
     }
-    if let Some(gain) = m.vehicle.sway_per_yaw_rate {
+    if let Some(gain) = v.sway_per_yaw_rate {
         e.tag(b'S');
         e.f(gain);
     }
-    e.0.finalize().into()
 }
 
 /// A digest as 64 lower-case hex digits.
