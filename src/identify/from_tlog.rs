@@ -67,6 +67,11 @@ pub struct Series {
     pub yaw: Vec<Sample>,
     /// Surge command and air-relative surge, m/s (empty without a logged wind).
     pub surge: Vec<Sample>,
+    /// The yaw-rate command in force against the air-relative sway (m/s to starboard) and,
+    /// at the same instants, against the newest yaw rate measured (deg/s): the two series
+    /// [`super::sway`] pairs hold by hold (empty without a logged wind).
+    pub sway: Vec<Sample>,
+    pub sway_rate: Vec<Sample>,
     pub climb: Vec<ClimbSample>,
     /// Records read, setpoints among them, and wind messages (`WIND`, `WIND_COV`).
     pub records: usize,
@@ -130,6 +135,7 @@ pub fn read_series(bytes: &[u8], stated: &FcParams) -> Result<Series, String> {
         command: None,
         last_t: None,
         yaw_rad: None,
+        yaw_rate_deg_s: None,
         wind: None,
         fc_mode: None,
     };
@@ -147,6 +153,8 @@ struct TlogReader {
     command: Option<InForce>,
     last_t: Option<f64>,
     yaw_rad: Option<f64>,
+    /// The newest yaw rate measured, deg/s (paired with the sway).
+    yaw_rate_deg_s: Option<f64>,
     /// The velocity of the air (towards), NED, m/s.
     wind: Option<[f64; 3]>,
     /// The flight controller's mode as its newest HEARTBEAT gives it.
@@ -251,9 +259,11 @@ impl TlogReader {
             .filter(|_| flies_the_sticks(&self.source, self.fc_mode))
         else {
             self.yaw_rad = Some(a.yaw as f64);
+            self.yaw_rate_deg_s = Some((a.yawspeed as f64).to_degrees());
             return;
         };
         self.yaw_rad = Some(a.yaw as f64);
+        self.yaw_rate_deg_s = Some((a.yawspeed as f64).to_degrees());
         self.s.yaw.push(Sample {
             t,
             command: c.yaw_rate_deg_s,
@@ -286,6 +296,19 @@ impl TlogReader {
                     t,
                     command,
                     response: gx * psi.cos() + gy * psi.sin(),
+                });
+            }
+            if let Some(r) = self.yaw_rate_deg_s {
+                let command = c.yaw_rate_deg_s;
+                s.sway.push(Sample {
+                    t,
+                    command,
+                    response: -gx * psi.sin() + gy * psi.cos(),
+                });
+                s.sway_rate.push(Sample {
+                    t,
+                    command,
+                    response: r,
                 });
             }
         }

@@ -7,7 +7,7 @@ use super::checker::{num, Checker};
 use super::error::MissionError;
 use super::obstacle::polygon_area;
 use super::raw::{RawAxis, RawMission, RawObstacle, RawPoint, RawSite, RawTerrain};
-use super::vehicle::MAX_CLIMB_MPS;
+use super::vehicle::{MAX_CLIMB_MPS, MAX_YAW_LAG_S};
 use super::{FlowGround, Mission, Obstacle, Rewards, Site, Start, SteepRule, Vehicle};
 use crate::grid::{Axis, Grid};
 use crate::mdp::settings::DEFAULT_MAX_SWEEPS;
@@ -336,8 +336,26 @@ impl Checker<'_> {
             v_x0: self.positive("vehicle.v_x0", v.v_x0, "m/s")?,
             cruise_agl: self.positive("vehicle.cruise_agl", v.cruise_agl, "metres")?,
             climb_mps: self.climb_rate(v.climb_mps.unwrap_or(Vehicle::DEFAULT_CLIMB_MPS))?,
-            yaw_lag_s: None,
+            yaw_lag_s: v.yaw_lag_s.map(|t| self.yaw_lag(t)).transpose()?,
+            sway_per_yaw_rate: v
+                .sway_per_yaw_rate
+                .map(|g| self.sway_gain("vehicle.sway_per_yaw_rate", g))
+                .transpose()?,
         })
+    }
+
+    /// `vehicle.yaw_lag_s`: > 0, and at most [`MAX_YAW_LAG_S`].
+    fn yaw_lag(&self, v: f64) -> Result<f64, MissionError> {
+        let key = "vehicle.yaw_lag_s";
+        let v = self.positive(key, v, "seconds")?;
+        if v > MAX_YAW_LAG_S {
+            return Err(self.invalid(
+                key,
+                format!("is {}", num(v)),
+                &format!("a yaw-rate lag of at most {MAX_YAW_LAG_S} s"),
+            ));
+        }
+        Ok(v)
     }
 
     /// `vehicle.climb_mps`: > 0, and at most [`MAX_CLIMB_MPS`].

@@ -4,6 +4,7 @@
 //! ([`super::vehicle_file`]), which both check through it and one of which reads the other.
 
 use super::error::{Location, MissionError};
+use super::vehicle::MAX_SWAY_PER_YAW_RATE;
 use std::path::Path;
 
 /// The checks of one file's values: its text (for the line and column of a key) and its
@@ -80,6 +81,23 @@ impl Checker<'_> {
             Ok(v)
         } else {
             Err(self.invalid(key, format!("is {}", num(v)), "a finite number"))
+        }
+    }
+
+    /// A sway gain: finite, at most [`MAX_SWAY_PER_YAW_RATE`] either way (a mission's key and
+    /// a vehicle file's, `key` naming it).
+    pub(crate) fn sway_gain(&self, key: &str, v: f64) -> Result<f64, MissionError> {
+        if v.is_finite() && v.abs() <= MAX_SWAY_PER_YAW_RATE {
+            Ok(v)
+        } else {
+            Err(self.invalid(
+                key,
+                format!("is {}", num(v)),
+                &format!(
+                    "a number from -{MAX_SWAY_PER_YAW_RATE} to {MAX_SWAY_PER_YAW_RATE} (m/s of \
+                     sway to starboard per deg/s of yaw rate)"
+                ),
+            ))
         }
     }
 

@@ -21,7 +21,7 @@ pub use obstacle::Obstacle;
 pub use rewards::{Rewards, SteepRule};
 pub use site::Site;
 pub use validated::{FlowGround, Mission, Start};
-pub use vehicle::Vehicle;
+pub use vehicle::{Vehicle, MAX_SWAY_PER_YAW_RATE, MAX_YAW_LAG_S};
 
 use std::path::Path;
 use text::read_text;

@@ -8,6 +8,17 @@ use serde::{Deserialize, Serialize};
 /// a slip of units (cm/s, ft/min) rather than a vehicle.
 pub const MAX_CLIMB_MPS: f64 = 10.0;
 
+/// The longest `vehicle.yaw_lag_s`, seconds: ten minutes, far beyond any airship's yaw
+/// response (the bundled SITL's slowest preset identifies 24 s), so a larger number is a slip
+/// of units (milliseconds). It also keeps the lagged displacement's closed form well
+/// conditioned: its `a α τ` terms cancel one another, and grow with τ.
+pub const MAX_YAW_LAG_S: f64 = 600.0;
+
+/// The largest `vehicle.sway_per_yaw_rate` either way, m/s per deg/s: at the paper's 3 deg/s
+/// that is 3 m/s sideways, three times its airspeed; more is a slip of units (per rad/s is
+/// 57 times as much), not an airship (the bundled SITL's 0.065).
+pub const MAX_SWAY_PER_YAW_RATE: f64 = 1.0;
+
 /// The vehicle's planning parameters (paper section III and V-A).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Vehicle {
@@ -26,9 +37,16 @@ pub struct Vehicle {
     /// ([`crate::mdp::climb_demand`]) holds the ground ahead against.
     pub climb_mps: f64,
     /// The yaw-rate lag of the displacement model, seconds: `None` for the paper's eqs. 6-10
-    /// (the yaw rate is eq. 6's command); `Some(τ)` when a plan selects the identified lag
-    /// (`leeway plan --vehicle F --yaw-lag`, [`crate::mdp::displacement::lagged_yaw`]).
+    /// (the yaw rate is eq. 6's command); `Some(τ)` when the mission gives `[vehicle]
+    /// yaw_lag_s` or a plan selects the identified lag (`leeway plan --vehicle F --yaw-lag`),
+    /// [`crate::mdp::displacement::lagged_yaw`]. The daemon decides with the mission's, so a
+    /// lagged plan flies with the lag it was planned with.
     pub yaw_lag_s: Option<f64>,
+    /// The sway of the displacement model, m/s to starboard per deg/s of yaw rate: `None`
+    /// for the paper's eqs. 7-8 (the airship moves along its heading); `Some(s)` when the
+    /// mission gives `[vehicle] sway_per_yaw_rate` or a plan selects the identified one
+    /// (`leeway plan --vehicle F --sway`), [`crate::mdp::displacement::Steps::air_advance`].
+    pub sway_per_yaw_rate: Option<f64>,
 }
 
 impl Vehicle {
@@ -48,5 +66,6 @@ impl Vehicle {
         cruise_agl: 5.0,
         climb_mps: Vehicle::DEFAULT_CLIMB_MPS,
         yaw_lag_s: None,
+        sway_per_yaw_rate: None,
     };
 }
