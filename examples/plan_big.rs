@@ -10,9 +10,11 @@
 //! pass), `--write PATH` to plan once more through `leeway plan`'s
 //! library path (`cli::plan::run`) and write the policy file (e.g. for `leeway policy info`),
 //! `--distinct-wind` to add 10⁻⁶ k m/s across the flow in x-y cell k (a wind that differs in
-//! every cell, like `flow:`'s, so no cell shares its moves with another).
+//! every cell, like `flow:`'s, so no cell shares its moves with another), `--f32` to store the
+//! values as `f32` (`leeway::mdp::values`), `--compare` to solve with `f64` and then `f32` and
+//! print `max |ΔV|` and how many actions differ (two solutions held: not for the peak).
 
-use leeway::mdp::solve::{Scheme, SolverSettings, ValueIteration};
+use leeway::mdp::solve::{Scheme, SolverSettings, ValueIteration, Values};
 use leeway::mdp::{Model, Problem};
 use leeway::mission::Rewards;
 use rayon::prelude::*;
@@ -25,6 +27,12 @@ fn main() {
     let which = std::env::args().nth(1).unwrap_or_else(|| "big".into());
     let args: Vec<String> = std::env::args().collect();
     let jacobi = args.iter().any(|a| a == "--jacobi");
+    let values = if args.iter().any(|a| a == "--f32") {
+        Values::F32
+    } else {
+        Values::F64
+    };
+    let compare = args.iter().any(|a| a == "--compare");
     // For instruction counts of one part (`valgrind --tool=callgrind`): build only, or build
     // and solve without the separate displacements pass.
     let build_only = args.iter().any(|a| a == "--build-only");
@@ -76,7 +84,26 @@ fn main() {
             println!("build {:.1} ms", built.as_secs_f64() * 1e3);
             continue;
         }
-        let run = report(&model, jacobi, blocks);
+        let run = report(&model, jacobi, blocks, values);
+        if compare {
+            let other = report(&model, jacobi, blocks, Values::F32);
+            let worst = run
+                .values
+                .iter()
+                .zip(&other.values)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            let moved = run
+                .actions
+                .iter()
+                .zip(&other.actions)
+                .filter(|(a, b)| a != b)
+                .count();
+            println!(
+                "{values} against f32: max |dV| {worst:.3e}, {moved} of {} actions differ",
+                run.actions.len()
+            );
+        }
         let total = t0.elapsed();
         println!(
             "total {:.1} ms (build {:.1} ms)",
@@ -139,7 +166,7 @@ fn proc_field(path: &str, key: &str) -> Option<String> {
     Some(line[key.len()..].trim().to_string())
 }
 
-fn report(model: &Model, jacobi: bool, blocks: u32) -> leeway::mdp::Solution {
+fn report(model: &Model, jacobi: bool, blocks: u32, values: Values) -> leeway::mdp::Solution {
     let sc_len = model.grid().len();
     println!(
         "{} states, {} threads: tables {:.3} s, displacements+transitions+rewards {:.3} s, model {:.0} MB ({:?} distinct shape and reward blocks), reach {} rows",
@@ -156,23 +183,33 @@ fn report(model: &Model, jacobi: bool, blocks: u32) -> leeway::mdp::Solution {
     if jacobi {
         settings.scheme = Scheme::Jacobi;
     }
+    let padded = model.layout().len();
+    let arrays = if jacobi { 5 } else { 4 };
+    println!(
+        "solver arrays ({values}): {arrays} x {padded} padded values = {:.0} MB, actions {:.0} MB",
+        (arrays * padded * values.bytes()) as f64 / 1e6,
+        sc_len as f64 / 1e6
+    );
     let mut times = Vec::new();
-    let vi = ValueIteration::init(model, settings);
     let mut last = Instant::now();
-    let sol = vi.run(|s, r| {
+    let on_sweep = |s: u32, r: f64| {
         times.push(last.elapsed());
         last = Instant::now();
         if s % 20 == 0 {
             eprintln!("sweep {s}: residual {r:.3e}");
         }
-    });
+    };
+    let sol = match values {
+        Values::F64 => ValueIteration::init(model, settings).run(on_sweep),
+        Values::F32 => ValueIteration::<f32>::init_as(model, settings).run(on_sweep),
+    };
     let ms: Vec<String> = times
         .iter()
         .map(|t| format!("{:.1}", t.as_secs_f64() * 1e3))
         .collect();
     println!("sweep times (ms): {}", ms.join(" "));
     println!(
-        "{:?}: {} sweeps in {:.3} s ({:.1} ms/sweep), residual {:.3e}, {:?}",
+        "{:?} {values}: {} sweeps in {:.3} s ({:.1} ms/sweep), residual {:.3e}, {:?}",
         settings.scheme,
         sol.sweeps,
         sol.sweep_time.as_secs_f64(),

@@ -3,7 +3,7 @@
 //! taller than the longest move ([`Model::reach_rows`]); even blocks update in parallel, then
 //! odd ones, so a block only reads itself (in place) and blocks of the other colour, which
 //! are not being written (even with a zero weight: no access races, and `U_a` is plain
-//! `f64`). The sweep direction alternates (forward, backward) so values flow both ways.
+//! numbers). The sweep direction alternates (forward, backward) so values flow both ways.
 //!
 //! `sweep` runs one sweep through rayon ([`super::solve::ValueIteration::step`]); `run`
 //! runs them all on a [`team`](super::team) of threads that meet at a spinning barrier
@@ -16,6 +16,7 @@ use super::move_table::XyShape;
 use super::settings::{terminate, Progress, SolverSettings, Termination};
 use super::stencil::Scratch;
 use super::team::{PoisonOnPanic, SpinBarrier};
+use super::values::Value;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -23,20 +24,27 @@ use std::time::Instant;
 /// One `U_a` array shared by the blocks of a phase: each block writes only its own rows and
 /// reads only rows that no block writes in that phase, which the red-black order with blocks
 /// taller than the longest move guarantees (see `gauss_seidel_block`), so no
-/// access races. Plain `f64` loads let the compiler fold them into the arithmetic.
-#[derive(Clone, Copy)]
-struct SharedRows {
-    ptr: *mut f64,
+/// access races. Plain loads let the compiler fold them into the arithmetic.
+struct SharedRows<T> {
+    ptr: *mut T,
     len: usize,
 }
 
+// Not derived: a derive would ask `T: Clone`, and the rows are a pointer whatever `T` is.
+impl<T> Clone for SharedRows<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for SharedRows<T> {}
+
 // SAFETY: the pointer is only dereferenced under the discipline above, while the array it
 // points into is borrowed mutably by the sweep.
-unsafe impl Send for SharedRows {}
-unsafe impl Sync for SharedRows {}
+unsafe impl<T: Send> Send for SharedRows<T> {}
+unsafe impl<T: Sync> Sync for SharedRows<T> {}
 
-impl SharedRows {
-    fn new(v: &mut [f64]) -> Self {
+impl<T: Value> SharedRows<T> {
+    fn new(v: &mut [T]) -> Self {
         SharedRows {
             ptr: v.as_mut_ptr(),
             len: v.len(),
@@ -48,7 +56,7 @@ impl SharedRows {
     #[inline(always)]
     unsafe fn get(self, i: usize) -> f64 {
         debug_assert!(i < self.len);
-        unsafe { *self.ptr.add(i) }
+        unsafe { *self.ptr.add(i) }.to_f64()
     }
 
     /// Indices `start..start + n` as a slice.
@@ -60,7 +68,7 @@ impl SharedRows {
     /// No other thread reads or writes them during the phase, and this thread accesses them
     /// only through the slice while it lives.
     #[inline(always)]
-    unsafe fn slice_mut<'a>(self, start: usize, n: usize) -> &'a mut [f64] {
+    unsafe fn slice_mut<'a>(self, start: usize, n: usize) -> &'a mut [T] {
         assert!(start + n <= self.len);
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), n) }
     }
@@ -68,12 +76,12 @@ impl SharedRows {
 
 /// One sweep (see the module documentation), the blocks of each colour in parallel through
 /// rayon; returns its residual.
-pub(super) fn sweep(
+pub(super) fn sweep<T: Value>(
     model: &Model,
     max_blocks: u32,
     reverse: bool,
     scratch: &Scratch,
-    (v, u, actions): Arrays,
+    (v, u, actions): Arrays<T>,
 ) -> f64 {
     let l = *model.layout();
     let rpb = block_rows(model, max_blocks);
@@ -100,13 +108,13 @@ pub(super) fn sweep(
 /// after each on the calling thread. Thread `t` keeps the block pairs `t, t + threads, ...`
 /// for the whole solve and meets the others at a barrier after each phase, so the blocks and
 /// their order are those of [`sweep`]: the same result, whatever the number of threads.
-pub(super) fn run(
+pub(super) fn run<T: Value>(
     model: &Model,
     settings: SolverSettings,
     max_blocks: u32,
     start: Progress,
     scratch: &Scratch,
-    (v, u, actions): Arrays,
+    (v, u, actions): Arrays<T>,
     on_sweep: &mut dyn FnMut(u32, f64),
 ) -> (Termination, Progress) {
     let l = *model.layout();
@@ -115,7 +123,7 @@ pub(super) fn run(
     let blocks = gauss_seidel_blocks(&l, rpb, v, actions);
     let pairs = blocks.len().div_ceil(2);
     let threads = rayon::current_num_threads().clamp(1, pairs.max(1));
-    let mut mine: Vec<Vec<Block>> = (0..threads).map(|_| Vec::new()).collect();
+    let mut mine: Vec<Vec<Block<T>>> = (0..threads).map(|_| Vec::new()).collect();
     for b in blocks {
         mine[(b.index / 2) % threads].push(b);
     }
@@ -123,7 +131,7 @@ pub(super) fn run(
     // Each member's residual of the sweep, as `f64` bits, read by all after the barrier.
     let residuals: Vec<AtomicU64> = (0..threads).map(|_| AtomicU64::new(0)).collect();
     let member = |t: usize,
-                  mut blocks: Vec<Block>,
+                  mut blocks: Vec<Block<T>>,
                   mut on_sweep: Option<&mut dyn FnMut(u32, f64)>| {
         let _guard = PoisonOnPanic(&barrier);
         let mut scratch = scratch.clone();
@@ -200,19 +208,19 @@ fn block_rows(model: &Model, max_blocks: u32) -> usize {
 }
 
 /// One Gauss-Seidel block of x rows: its number, its own padded values and its actions.
-struct Block<'a> {
+struct Block<'a, T> {
     index: usize,
-    v: &'a mut [f64],
+    v: &'a mut [T],
     actions: &'a mut [i8],
 }
 
 /// The blocks of `rpb` rows of the padded values `v` (interior rows) and the actions.
-fn gauss_seidel_blocks<'a>(
+fn gauss_seidel_blocks<'a, T>(
     l: &Layout,
     rpb: usize,
-    v: &'a mut [f64],
+    v: &'a mut [T],
     actions: &'a mut [i8],
-) -> Vec<Block<'a>> {
+) -> Vec<Block<'a, T>> {
     let (prow, arow) = (l.row(), l.ny * l.block());
     v[prow..(l.nx + 1) * prow]
         .chunks_mut(rpb * prow)
@@ -230,11 +238,11 @@ fn gauss_seidel_blocks<'a>(
 /// accesses the rows of `b` nor writes rows of `b`'s colour: blocks of one colour at a time
 /// (`b.index % 2`), which read only their own rows and the other colour's, being taller than
 /// the model's reach ([`block_rows`]).
-unsafe fn gauss_seidel_block(
+unsafe fn gauss_seidel_block<T: Value>(
     model: &Model,
-    u: [SharedRows; 3],
+    u: [SharedRows<T>; 3],
     scratch: &mut Scratch,
-    b: &mut Block,
+    b: &mut Block<T>,
     rpb: usize,
     reverse: bool,
 ) -> f64 {
@@ -267,7 +275,9 @@ unsafe fn gauss_seidel_block(
             let (q1, q2) = rest.split_at(block);
             for k in 0..block {
                 let (val, a) = choose([q0[k], q1[k], q2[k]]);
-                let change = (val - cell_v[k]).abs();
+                // Stored as `T`; the change is that of the stored value.
+                let val = T::from_f64(val);
+                let change = (val.to_f64() - cell_v[k].to_f64()).abs();
                 if change > res {
                     res = change;
                 }
@@ -292,10 +302,10 @@ unsafe fn gauss_seidel_block(
 ///
 /// # Safety
 /// As [`gauss_seidel_block`]'s: no other thread writes the rows the cell's moves read.
-unsafe fn cell_backups(
+unsafe fn cell_backups<T: Value>(
     q: &mut [f64],
     (cell_shapes, cell_rewards): (&[XyShape], &[f32]),
-    u: [SharedRows; 3],
+    u: [SharedRows<T>; 3],
     pad0: usize,
     gamma: f64,
     l: &Layout,

@@ -14,8 +14,9 @@
 
 use crate::grid::Grid;
 
-/// The solver's padded values (in this layout), `U_a` arrays and actions, lent to a sweep.
-pub(super) type Arrays<'a> = (&'a mut Vec<f64>, &'a mut [Vec<f64>; 3], &'a mut Vec<i8>);
+/// The solver's padded values (in this layout), `U_a` arrays and actions, lent to a sweep;
+/// values stored as `T` ([`super::values`]).
+pub(super) type Arrays<'a, T> = (&'a mut Vec<T>, &'a mut [Vec<T>; 3], &'a mut Vec<i8>);
 
 /// The shape of the solver's padded value array.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,22 +89,32 @@ impl Layout {
 
     /// Values in state-index order (unpadded) from a padded array in lane order.
     pub fn to_state_order<T: Copy>(&self, padded: &[T]) -> Vec<T> {
-        self.reorder(padded, |ix, iy| self.cell_start(ix as i64, iy as i64))
+        self.to_state_order_as(padded, |x| x)
+    }
+
+    /// [`Layout::to_state_order`], each value passed through `f` (e.g. widened to `f64`).
+    pub fn to_state_order_as<T: Copy, U>(&self, padded: &[T], f: impl Fn(T) -> U) -> Vec<U> {
+        self.reorder(padded, |ix, iy| self.cell_start(ix as i64, iy as i64), f)
     }
 
     /// Values in state-index order from an unpadded array in lane order (x-y cells in
     /// x-y index order, `block` lanes each).
     pub fn lanes_to_state_order<T: Copy>(&self, lanes: &[T]) -> Vec<T> {
-        self.reorder(lanes, |ix, iy| (ix * self.ny + iy) * self.block())
+        self.reorder(lanes, |ix, iy| (ix * self.ny + iy) * self.block(), |x| x)
     }
 
-    fn reorder<T: Copy>(&self, from: &[T], start: impl Fn(usize, usize) -> usize) -> Vec<T> {
+    fn reorder<T: Copy, U>(
+        &self,
+        from: &[T],
+        start: impl Fn(usize, usize) -> usize,
+        f: impl Fn(T) -> U,
+    ) -> Vec<U> {
         let mut out = Vec::with_capacity(self.nx * self.ny * self.block());
         for ix in 0..self.nx {
             for iy in 0..self.ny {
                 let cell = &from[start(ix, iy)..][..self.block()];
                 for ipsi in 0..self.npsi {
-                    out.extend((0..self.nrate).map(|irate| cell[self.lane(ipsi, irate)]));
+                    out.extend((0..self.nrate).map(|irate| f(cell[self.lane(ipsi, irate)])));
                 }
             }
         }

@@ -11,7 +11,8 @@
 //! - [`layout`]: the solver's padded value array; [`stencil`]: the ψ-ψ̇ mixing a sweep applies.
 //! - [`solve`]: value iteration (the driver); [`backup`]: its kernel (a state's backup, the
 //!   tie rule); [`settings`]: its settings and stop rule; [`gauss_seidel`]: its in-place
-//!   scheme; [`team`]: the threads that scheme runs on.
+//!   scheme; [`team`]: the threads that scheme runs on; [`values`]: the number type it
+//!   stores values in.
 
 pub mod backup;
 pub mod climb_demand;
@@ -28,6 +29,7 @@ pub mod solve;
 pub mod stencil;
 pub mod team;
 pub mod transition;
+pub mod values;
 
 pub use displacement::{displacement, ACTIONS};
 pub use from_mission::MissionTables;

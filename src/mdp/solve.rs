@@ -24,6 +24,8 @@ use super::settings::{terminate, Progress};
 pub use super::settings::{Scheme, SolverSettings, Termination, DEFAULT_MAX_SWEEPS};
 use super::stencil::Scratch;
 use super::team::on_pool;
+use super::values::Value;
+pub use super::values::Values;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -42,19 +44,20 @@ pub struct Solution {
     pub sweep_time: Duration,
 }
 
-/// Value iteration over a built [`Model`].
-pub struct ValueIteration<'m> {
+/// Value iteration over a built [`Model`], storing values as `T` ([`super::values`]: `f64`,
+/// the default, or `f32`).
+pub struct ValueIteration<'m, T: Value = f64> {
     model: &'m Model,
     settings: SolverSettings,
     /// Padded values in lane order ([`Layout`]), updated by the sweeps.
-    v: Vec<f64>,
+    v: Vec<T>,
     /// Jacobi: the previous sweep's padded values (after a sweep, the latest). Empty for
     /// Gauss-Seidel.
-    prev: Vec<f64>,
+    prev: Vec<T>,
     /// `U_a` per action, padded like `v`. Gauss-Seidel blocks of one colour write their own
     /// rows of it in parallel; no block reads a row that another block writes in the same
     /// phase ([`gauss_seidel`]).
-    u: [Vec<f64>; 3],
+    u: [Vec<T>; 3],
     /// The chosen action per (x-y cell, lane), unpadded.
     actions: Vec<i8>,
     /// A cell's padded ψ rows, cloned by each parallel task (checked against the model's
@@ -86,13 +89,23 @@ fn written<T: Copy + Send + Sync>(n: usize, x: T) -> Vec<T> {
     v
 }
 
-impl<'m> ValueIteration<'m> {
-    /// Start from `V = 0`.
+impl<'m> ValueIteration<'m, f64> {
+    /// Start from `V = 0`, values stored as `f64` (the default and the reference).
+    ///
+    /// # Panics
+    /// As [`ValueIteration::init_as`].
+    pub fn init(model: &'m Model, settings: SolverSettings) -> Self {
+        Self::init_as(model, settings)
+    }
+}
+
+impl<'m, T: Value> ValueIteration<'m, T> {
+    /// Start from `V = 0`, values stored as `T`.
     ///
     /// # Panics
     /// If a yaw stencil points outside a cell's block (never for a model from
     /// [`Model::build`]).
-    pub fn init(model: &'m Model, settings: SolverSettings) -> Self {
+    pub fn init_as(model: &'m Model, settings: SolverSettings) -> Self {
         let l = *model.layout();
         // The moves keep the model's invariant (`Model::moves_in_bounds`): only
         // `Model::build` makes a model, and nothing changes it after.
@@ -108,9 +121,17 @@ impl<'m> ValueIteration<'m> {
         ValueIteration {
             model,
             settings,
-            v: written(n, 0.0),
-            prev: if jacobi { written(n, 0.0) } else { Vec::new() },
-            u: [written(n, 0.0), written(n, 0.0), written(n, 0.0)],
+            v: written(n, T::default()),
+            prev: if jacobi {
+                written(n, T::default())
+            } else {
+                Vec::new()
+            },
+            u: [
+                written(n, T::default()),
+                written(n, T::default()),
+                written(n, T::default()),
+            ],
             actions: written(model.grid().len(), 0),
             scratch,
             sweeps: 0,
@@ -182,10 +203,13 @@ impl<'m> ValueIteration<'m> {
                     for lane in 0..block {
                         let q: [f64; 3] = std::array::from_fn(|ai| {
                             let (m, r) = (&shapes[ai * block + lane], rewards[ai * block + lane]);
-                            backup(m, r, own + lane, gamma, block, prow, |j| u[ai][j])
+                            backup(m, r, own + lane, gamma, block, prow, |j| u[ai][j].to_f64())
                         });
                         let (v, a) = choose(q);
-                        res = res.max((v - prev[(ix + 1) * prow + at + lane]).abs());
+                        // Stored as `T`; the change is that of the stored value.
+                        let v = T::from_f64(v);
+                        let old = prev[(ix + 1) * prow + at + lane];
+                        res = res.max((v.to_f64() - old.to_f64()).abs());
                         cur[at + lane] = v;
                         acts[iy * block + lane] = a;
                     }
@@ -251,16 +275,28 @@ impl<'m> ValueIteration<'m> {
     }
 
     /// The values and the actions of the last sweep, in state-index order.
+    ///
+    /// The mixings `U_a` (three of the solver's four numbers per state) are freed first, so
+    /// the solution's arrays take their place rather than adding to the peak.
     pub fn finish(self, termination: Termination) -> Solution {
         let l: Layout = *self.model.layout();
+        let ValueIteration {
+            settings,
+            v,
+            prev,
+            u,
+            actions,
+            ..
+        } = self;
+        drop(u);
         // Jacobi swaps after a sweep, so `prev` holds its latest values.
-        let latest = match self.settings.scheme {
-            Scheme::Jacobi => &self.prev,
-            Scheme::GaussSeidel { .. } => &self.v,
+        let latest = match settings.scheme {
+            Scheme::Jacobi => prev,
+            Scheme::GaussSeidel { .. } => v,
         };
         Solution {
-            values: l.to_state_order(latest),
-            actions: l.lanes_to_state_order(&self.actions),
+            values: l.to_state_order_as(&latest, T::to_f64),
+            actions: l.lanes_to_state_order(&actions),
             sweeps: self.sweeps,
             residual: self.residual,
             termination,
@@ -269,7 +305,15 @@ impl<'m> ValueIteration<'m> {
     }
 }
 
-/// Build nothing, just solve: value iteration to convergence.
+/// Build nothing, just solve: value iteration to convergence, values stored as `f64`.
 pub fn solve(model: &Model, settings: SolverSettings) -> Solution {
     ValueIteration::init(model, settings).run(|_, _| {})
+}
+
+/// [`solve`] with the values stored as `values` says ([`super::values`]).
+pub fn solve_with(model: &Model, settings: SolverSettings, values: Values) -> Solution {
+    match values {
+        Values::F64 => solve(model, settings),
+        Values::F32 => ValueIteration::<f32>::init_as(model, settings).run(|_, _| {}),
+    }
 }

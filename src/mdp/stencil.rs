@@ -19,6 +19,7 @@
 
 use super::layout::Layout;
 use super::transition::{axis_targets, split, AxisRule};
+use super::values::Value;
 use crate::grid::Grid;
 
 /// The ψ-ψ̇ mixing of one (action, yaw-rate cell).
@@ -105,26 +106,29 @@ impl Scratch {
     }
 
     /// Take the values `v` of one x-y cell (lane order).
+    /// Stored values are widened to `f64` here ([`Value`]).
     #[inline]
-    pub fn load(&mut self, v: &[f64]) {
+    pub fn load<T: Value>(&mut self, v: &[T]) {
         let (npsi, pad, w) = (self.npsi, self.pad, self.width());
         for (row, src) in self.rows.chunks_exact_mut(w).zip(v.chunks_exact(npsi)) {
-            row[pad..pad + npsi].copy_from_slice(src);
+            for (slot, x) in row[pad..pad + npsi].iter_mut().zip(src) {
+                *slot = x.to_f64();
+            }
             if self.wraps {
                 for (i, slot) in row[..pad].iter_mut().enumerate() {
-                    *slot = src[(i as i64 - pad as i64).rem_euclid(npsi as i64) as usize];
+                    *slot = src[(i as i64 - pad as i64).rem_euclid(npsi as i64) as usize].to_f64();
                 }
                 for (i, slot) in row[pad + npsi..].iter_mut().enumerate() {
-                    *slot = src[i % npsi];
+                    *slot = src[i % npsi].to_f64();
                 }
             }
         }
     }
 
     /// `U_a` of the loaded cell for one action: `out` (one block, lane order) from that
-    /// action's stencils (one per rate cell).
+    /// action's stencils (one per rate cell), computed in `f64` and rounded once to `T`.
     #[inline]
-    pub fn mix_cell(&self, stencils: &[YawStencil], out: &mut [f64]) {
+    pub fn mix_cell<T: Value>(&self, stencils: &[YawStencil], out: &mut [T]) {
         let (npsi, pad, w) = (self.npsi, self.pad, self.width());
         for (st, out) in stencils.iter().zip(out.chunks_exact_mut(npsi)) {
             let at = |j: usize| {
@@ -148,26 +152,26 @@ impl Scratch {
 /// `out[i] = Σ_j w_j src_j[i]`, summed left to right; one loop per number of terms so each
 /// vectorises.
 #[inline(always)]
-fn mix_row(terms: &[(f64, &[f64])], out: &mut [f64]) {
+fn mix_row<T: Value>(terms: &[(f64, &[f64])], out: &mut [T]) {
     match *terms {
         [(w0, a)] => {
             for (o, a) in out.iter_mut().zip(a) {
-                *o = w0 * a;
+                *o = T::from_f64(w0 * a);
             }
         }
         [(w0, a), (w1, b)] => {
             for ((o, a), b) in out.iter_mut().zip(a).zip(b) {
-                *o = w0 * a + w1 * b;
+                *o = T::from_f64(w0 * a + w1 * b);
             }
         }
         [(w0, a), (w1, b), (w2, c)] => {
             for (((o, a), b), c) in out.iter_mut().zip(a).zip(b).zip(c) {
-                *o = w0 * a + w1 * b + w2 * c;
+                *o = T::from_f64(w0 * a + w1 * b + w2 * c);
             }
         }
         [(w0, a), (w1, b), (w2, c), (w3, d)] => {
             for ((((o, a), b), c), d) in out.iter_mut().zip(a).zip(b).zip(c).zip(d) {
-                *o = w0 * a + w1 * b + w2 * c + w3 * d;
+                *o = T::from_f64(w0 * a + w1 * b + w2 * c + w3 * d);
             }
         }
         _ => unreachable!("a stencil has one to four pieces of non-zero weight"),

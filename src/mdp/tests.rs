@@ -809,3 +809,63 @@ fn steep_pairs_under_each_rule_on_the_bundled_missions() {
     assert_eq!(paper, [17_545, 16_470, 21_224], "paper-hills");
     assert_eq!(volcano, [7_118, 37_126, 39_873], "maunga-whau");
 }
+
+/// `max |V_f32 - V_f64|` and the number of states whose action differs, on the paper
+/// mission's grid (or `grid`) under wind rule `rule`, Gauss-Seidel at the mission's ε.
+fn f32_against_f64(rule: &str, grid: Option<Grid>) -> (f64, usize, usize) {
+    use super::solve::{solve_with, Values};
+    let mut m = paper();
+    if let Some(g) = grid {
+        m.grid = g;
+    }
+    let t = crate::mdp::MissionTables::new(&m, Some(&rule.parse().unwrap())).unwrap();
+    let p = Problem::from_mission(&m, &t).unwrap();
+    let model = Model::build(&p);
+    let settings = SolverSettings::new(m.rewards.epsilon);
+    let wide = solve_with(&model, settings, Values::F64);
+    let narrow = solve_with(&model, settings, Values::F32);
+    let default = solve(&model, settings);
+    assert!(
+        wide.values == default.values && wide.actions == default.actions,
+        "F64 is the default solve"
+    );
+    assert_eq!(narrow.termination, Termination::Converged, "{rule}");
+    let worst = wide
+        .values
+        .iter()
+        .zip(&narrow.values)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let moved = wide
+        .actions
+        .iter()
+        .zip(&narrow.actions)
+        .filter(|(a, b)| a != b)
+        .count();
+    (worst, moved, wide.values.len())
+}
+
+#[test]
+fn f32_values_agree_with_f64_within_1e4_on_the_paper_missions() {
+    for rule in ["uniform:0", "uniform:0.4", "terrain:0.4"] {
+        let (worst, moved, n) = f32_against_f64(rule, None);
+        assert!(worst <= 1e-4, "{rule}: max |dV| {worst}");
+        // The f32 values are not the f64 ones (else this test could not tell them apart).
+        assert!(worst > 0.0, "{rule}: f32 values identical to f64");
+        eprintln!("{rule}: max |dV| {worst:.2e}, {moved} of {n} actions differ");
+    }
+}
+
+#[test]
+fn f32_values_agree_with_f64_within_1e4_on_a_big_wrapping_grid() {
+    // The paper mission over 600 m in 10 m cells, heading wrapping: 504 000 states.
+    let grid = Grid {
+        x: Axis::new(-300.0, 300.0, 60),
+        y: Axis::new(-300.0, 300.0, 60),
+        psi: Axis::new(0.0, 360.0, 20),
+        rate: paper_grid().rate,
+    };
+    let (worst, moved, n) = f32_against_f64("terrain:0.4", Some(grid));
+    assert!(worst <= 1e-4, "max |dV| {worst}");
+    eprintln!("big: max |dV| {worst:.2e}, {moved} of {n} actions differ");
+}
