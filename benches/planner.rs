@@ -4,12 +4,14 @@
 //! wind `terrain:0.4` (88 calm cells), as `leeway plan` builds it. Parts: `tables`
 //! (climb angles, yaw moves, sub-step headings), `displacements` (eqs. 6-10 of every state
 //! and action, alone), `build` (tables + displacements + transitions + rewards), one
-//! Gauss-Seidel `sweep`, the solves, and `build_and_solve` (the target). The 10-million-state
+//! Gauss-Seidel `sweep`, the solves (`solve_f32`: values stored as `f32`), `build_reused` (the
+//! model of a moved goal from the previous one's, as the replan worker makes it), and
+//! `build_and_solve` (the target). The 10-million-state
 //! case is measured by `examples/plan_big.rs` (too slow for criterion's repetitions).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use leeway::mdp::solve::ValueIteration;
-use leeway::mdp::solve::{solve, Scheme, SolverSettings};
+use leeway::mdp::solve::{solve, solve_with, Scheme, SolverSettings, Values};
 use leeway::mdp::{Model, Problem, Tables};
 use leeway::mission::Rewards;
 use rayon::prelude::*;
@@ -82,6 +84,17 @@ fn paper_mission(c: &mut Criterion) {
     g.sample_size(50);
     g.bench_function("build", |b| b.iter(|| black_box(Model::build(&p))));
     g.bench_function("solve", |b| b.iter(|| black_box(solve(&model, settings))));
+    g.bench_function("solve_f32", |b| {
+        b.iter(|| black_box(solve_with(&model, settings, Values::F32)))
+    });
+    let (gx, gy) = p.goal_xy;
+    let moved = Problem {
+        goal_xy: (gx + 3, gy + 4),
+        ..p
+    };
+    g.bench_function("build_reused", |b| {
+        b.iter(|| black_box(Model::build_reusing(&moved, &model)))
+    });
     g.bench_function("build_and_solve", |b| {
         b.iter(|| black_box(solve(&Model::build(&p), settings)))
     });

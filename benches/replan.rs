@@ -7,7 +7,10 @@
 //!   heading axis (100 × 100 × 20 × 7 = 1 400 000 states).
 //!
 //! Each on one solver thread (`1_thread`: the daemon's worker, `DAEMON_THREADS`) and on
-//! rayon's default pool (`all_threads`). For a Raspberry-Pi-class estimate run the one-thread
+//! rayon's default pool (`all_threads`), from a fresh model, and on one thread from the
+//! previous replan's model as the daemon's worker keeps it (`1_thread_reused`:
+//! `leeway::replan::replan_reusing`, destinations alternating between two points so the goal
+//! moves every time). For a Raspberry-Pi-class estimate run the one-thread
 //! cases pinned to a core: `taskset -c 0 cargo bench --bench replan -- 1_thread` (see the
 //! issue-16 note for the factor applied). Run: `cargo bench --bench replan`.
 
@@ -17,7 +20,7 @@ use leeway::mdp::solve::{Solution, SolverSettings, Termination};
 use leeway::mdp::{MissionTables, Problem};
 use leeway::mission::Mission;
 use leeway::policy::Policy;
-use leeway::replan::{replan, ReplanRequest};
+use leeway::replan::{replan, replan_reusing, ReplanRequest};
 use std::hint::black_box;
 
 fn paper() -> Mission {
@@ -62,12 +65,12 @@ fn current(m: &Mission) -> Policy {
     )
 }
 
-fn bench_grid(c: &mut Criterion, name: &str, m: &Mission, to: [f64; 2], samples: usize) {
+fn bench_grid(c: &mut Criterion, name: &str, m: &Mission, to: [[f64; 2]; 2], samples: usize) {
     let now = current(m);
-    let req = ReplanRequest {
-        destination: Some(to),
+    let [req, back] = to.map(|d| ReplanRequest {
+        destination: Some(d),
         ..Default::default()
-    };
+    });
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -87,12 +90,21 @@ fn bench_grid(c: &mut Criterion, name: &str, m: &Mission, to: [f64; 2], samples:
     g.bench_function("all_threads", |b| {
         b.iter(|| black_box(replan(m, &now, &req).unwrap()))
     });
+    let mut model = None;
+    let mut flip = false;
+    g.bench_function("1_thread_reused", |b| {
+        b.iter(|| {
+            flip = !flip;
+            let r = if flip { &req } else { &back };
+            one.install(|| black_box(replan_reusing(m, &now, r, &mut model).unwrap()))
+        })
+    });
     g.finish();
 }
 
 fn replans(c: &mut Criterion) {
-    bench_grid(c, "paper", &paper(), [-45.0, 75.0], 30);
-    bench_grid(c, "big", &big(), [-200.0, 300.0], 10);
+    bench_grid(c, "paper", &paper(), [[-45.0, 75.0], [85.0, -85.0]], 30);
+    bench_grid(c, "big", &big(), [[-200.0, 300.0], [300.0, -200.0]], 10);
 }
 
 criterion_group!(benches, replans);

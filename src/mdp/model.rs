@@ -898,6 +898,9 @@ fn compact(i: usize, n: usize, s: AxisSplit) -> (i64, f32) {
     }
 }
 
+mod goal_moved;
+pub use goal_moved::Rebuilt;
+
 /// x-y cells whose moves the build holds at once before storing them ([`MoveTable`]): enough
 /// tasks to keep the cores busy, a few megabytes on any grid.
 const BUILD_CHUNK_CELLS: usize = 1024;
@@ -943,6 +946,16 @@ impl Model {
     fn build_here(p: &Problem) -> Self {
         let t0 = Instant::now();
         let tables = Tables::new(p);
+        Self::from_tables(tables, t0, |t, xy| cell_moves(t, xy))
+    }
+
+    /// The model of `tables` (made from `t0` on), each x-y cell's moves, rewards, hashes and
+    /// reach from `moves_of(tables, xy)` ([`cell_moves`], or a copy known to equal it).
+    fn from_tables(
+        tables: Tables,
+        t0: Instant,
+        moves_of: impl Fn(&Tables, usize) -> CellMoves + Sync,
+    ) -> Self {
         let t1 = Instant::now();
         let g = tables.grid;
         let layout = tables.layout;
@@ -958,7 +971,7 @@ impl Model {
             let cells = rows * ny..(rows + rows_per_chunk).min(g.x.n) * ny;
             let built: Vec<_> = cells
                 .into_par_iter()
-                .map(|xy| cell_moves(&tables, xy))
+                .map(|xy| moves_of(&tables, xy))
                 .collect();
             for (shapes, rewards, [hs, hr], reach) in built {
                 moves.push(&shapes, hs, &rewards, hr);
@@ -1100,9 +1113,12 @@ impl Model {
     }
 }
 
-/// One x-y cell's moves and rewards for every (ψ, ψ̇) lane and action, their hashes (for
-/// [`MoveTable::push`]) and the most rows away that a backup of it reads.
-fn cell_moves(tables: &Tables, xy: usize) -> (Vec<XyShape>, Vec<f32>, [u64; 2], usize) {
+/// One x-y cell's moves and rewards for every (ψ, ψ̇) lane and action (`3 · block` each),
+/// their hashes (for [`MoveTable::push`]) and the most rows away that a backup of it reads.
+type CellMoves = (Vec<XyShape>, Vec<f32>, [u64; 2], usize);
+
+/// [`CellMoves`] of x-y cell `xy`.
+fn cell_moves(tables: &Tables, xy: usize) -> CellMoves {
     let (g, layout) = (tables.grid, tables.layout);
     let (ny, npsi, nrate, block) = (g.y.n, g.psi.n, g.rate.n, layout.block());
     let nx = g.x.n as i64;
@@ -1127,13 +1143,7 @@ fn cell_moves(tables: &Tables, xy: usize) -> (Vec<XyShape>, Vec<f32>, [u64; 2], 
             };
             let lane = layout.lane(ipsi, irate);
             for (ai, (mv, bx)) in three.into_iter().enumerate() {
-                // Rows read with weight 0 do not count (see
-                // `Model::reach_rows`): a backup multiplies them by 0.
-                for (r, read) in [(bx, mv.fx < 1.0), (bx + 1, mv.fx > 0.0)] {
-                    if read && (-1..=nx).contains(&r) {
-                        reach = reach.max((r - ix as i64).unsigned_abs() as usize);
-                    }
-                }
+                reach = reach.max(move_reach(ix, bx, mv.fx, nx));
                 shapes[ai * block + lane] = XyShape {
                     rel: (i64::from(mv.base) - own_start as i64) as i32,
                     fx: mv.fx,
@@ -1145,6 +1155,19 @@ fn cell_moves(tables: &Tables, xy: usize) -> (Vec<XyShape>, Vec<f32>, [u64; 2], 
     }
     let hashes = [hash_block(&shapes), hash_block(&rewards)];
     (shapes, rewards, hashes, reach)
+}
+
+/// How many x rows from its state's row `ix` a move with lower target row `bx` and upper
+/// fraction `fx` reads, on a grid of `nx` rows. Rows read with weight 0 do not count (see
+/// [`Model::reach_rows`]): a backup multiplies them by 0.
+fn move_reach(ix: usize, bx: i64, fx: f32, nx: i64) -> usize {
+    let mut reach = 0;
+    for (r, read) in [(bx, fx < 1.0), (bx + 1, fx > 0.0)] {
+        if read && (-1..=nx).contains(&r) {
+            reach = reach.max((r - ix as i64).unsigned_abs() as usize);
+        }
+    }
+    reach
 }
 
 #[cfg(test)]

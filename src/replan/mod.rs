@@ -28,6 +28,7 @@
 pub mod reach;
 pub mod worker;
 
+use crate::mdp::model::Rebuilt;
 use crate::mdp::solve::{Termination, ValueIteration};
 use crate::mdp::{Model, Problem, ProblemError};
 use crate::mission::Mission;
@@ -75,6 +76,8 @@ pub struct Replanned {
     pub elapsed: Duration,
     /// `V` at [`ReplanRequest::value_at`]; `None` when not asked or outside the grid.
     pub value_at: Option<f64>,
+    /// Whether the model was made from the previous replan's ([`replan_reusing`]).
+    pub rebuilt: Rebuilt,
 }
 
 /// Why a request was refused (each says why in words short enough for a `STATUSTEXT`).
@@ -152,6 +155,20 @@ pub fn replan(
     current: &Policy,
     request: &ReplanRequest,
 ) -> Result<Replanned, ReplanError> {
+    replan_reusing(mission, current, request, &mut None)
+}
+
+/// [`replan`], making the model from `model` (the model of an earlier replan, if any) where
+/// only the goal moved ([`Model::build_reusing`]: bitwise the model a fresh build makes, so
+/// the same policy, in a fraction of the time), and leaving this replan's model there for the
+/// next. The model build is most of a small grid's replan: on the paper grid the moves of a
+/// few dozen of its 400 x-y cells change with the destination.
+pub fn replan_reusing(
+    mission: &Mission,
+    current: &Policy,
+    request: &ReplanRequest,
+    model: &mut Option<Model>,
+) -> Result<Replanned, ReplanError> {
     let t0 = Instant::now();
     let mut m = mission.clone();
     if let Some(d) = request.destination {
@@ -186,9 +203,12 @@ pub fn replan(
         problem.with_vertical_wind(&vertical)?
     };
     let settings = current.meta.solver;
-    let model = Model::build(&problem);
-    let solution = ValueIteration::init(&model, settings).run(|_, _| {});
-    drop(model);
+    let (built, rebuilt) = match model.take() {
+        Some(previous) => Model::build_reusing(&problem, &previous),
+        None => (Model::build(&problem), Rebuilt::Fresh),
+    };
+    let solution = ValueIteration::init(&built, settings).run(|_, _| {});
+    *model = Some(built);
     if solution.termination == Termination::MaxSweeps {
         return Err(ReplanError::NotConverged {
             sweeps: solution.sweeps,
@@ -212,6 +232,7 @@ pub fn replan(
         sweeps,
         elapsed: t0.elapsed(),
         value_at,
+        rebuilt,
     })
 }
 

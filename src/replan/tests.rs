@@ -332,3 +332,48 @@ fn a_learned_free_stream_keeps_a_field_policy_on_its_field() {
         Err(ReplanError::BadWind { .. })
     ));
 }
+
+#[test]
+fn replans_that_reuse_the_last_model_give_the_offline_plans_of_their_destinations() {
+    let m = paper();
+    let current = planned(&m, None);
+    let mut model = None;
+    // The first builds from scratch, each later one from the model of the one before.
+    let mut expected_rebuilt = Rebuilt::Fresh;
+    for to in [[-45.0, 75.0], [85.0, -85.0], [-45.0, 75.0], [5.0, 15.0]] {
+        let req = ReplanRequest {
+            destination: Some(to),
+            ..Default::default()
+        };
+        let r = replan_reusing(&m, &current, &req, &mut model).unwrap();
+        let mut moved = m.clone();
+        moved.destination = to;
+        let reference = planned(&moved, None);
+        assert_eq!(r.policy.values, reference.values, "{to:?}");
+        assert_eq!(r.policy.actions, reference.actions, "{to:?}");
+        assert_eq!(r.sweeps, reference.meta.sweeps, "{to:?}");
+        match (expected_rebuilt, r.rebuilt) {
+            (Rebuilt::Fresh, Rebuilt::Fresh) => {}
+            (Rebuilt::GoalMoved { .. }, Rebuilt::GoalMoved { cells, of }) => {
+                assert!(cells < of / 4, "{to:?}: {cells} of {of} cells again")
+            }
+            (e, got) => panic!("{to:?}: expected {e:?}, got {got:?}"),
+        }
+        assert!(model.is_some(), "the model is kept for the next replan");
+        expected_rebuilt = Rebuilt::GoalMoved { cells: 0, of: 0 };
+    }
+    // A new wind changes the moves themselves: built from scratch, and still the plan of
+    // that wind (the same policy as a replan with no model kept).
+    let req = ReplanRequest {
+        wind: Some(FreeStream {
+            speed: 0.3,
+            towards_deg: 80.0,
+        }),
+        ..Default::default()
+    };
+    let r = replan_reusing(&m, &current, &req, &mut model).unwrap();
+    assert_eq!(r.rebuilt, Rebuilt::Fresh);
+    let alone = replan(&m, &current, &req).unwrap();
+    assert_eq!(r.policy.values, alone.policy.values);
+    assert_eq!(r.policy.actions, alone.policy.actions);
+}

@@ -1,6 +1,8 @@
 //! The replan worker: one OS thread with a rayon pool of its own that runs
 //! [`super::replan`] for the daemon, so a solve (milliseconds on the paper grid, seconds on
-//! a million states) never runs on the control loop's threads.
+//! a million states) never runs on the control loop's threads. It keeps the last replan's
+//! model, so that a new destination over the same wind reuses its moves
+//! ([`super::replan_reusing`]): the same policy as a fresh plan, most of the build saved.
 //!
 //! The daemon hands a [`Job`] over with [`Worker::submit`] (never blocks: a job already in
 //! hand is [`Busy`]) and either polls [`Worker::try_take`] or awaits [`Worker::finished`]
@@ -8,7 +10,8 @@
 //! [`Worker::spawn`]'s `threads` threads (the daemon uses [`DAEMON_THREADS`] = 1: on a
 //! 2-core companion computer the other core stays the control loop's).
 
-use super::{replan, ReplanError, ReplanRequest, Replanned};
+use super::{replan_reusing, ReplanError, ReplanRequest, Replanned};
+use crate::mdp::Model;
 use crate::mission::Mission;
 use crate::policy::Policy;
 use std::sync::Arc;
@@ -77,8 +80,12 @@ impl Worker {
         let thread = std::thread::Builder::new()
             .name("leeway-replan".into())
             .spawn(move || {
+                // The last replan's model: the next one where only the goal moves reuses
+                // its moves ([`replan_reusing`]). Lost if a solve panics.
+                let mut model: Option<Model> = None;
                 while let Ok(job) = rx.recv() {
-                    let run = || replan(&job.mission, &job.policy, &job.request);
+                    let run =
+                        || replan_reusing(&job.mission, &job.policy, &job.request, &mut model);
                     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                         pool.install(run)
                     }))

@@ -1,0 +1,132 @@
+//! What the daemon's replan of the bundled paper mission (`mission/paper-hills.toml`, its own
+//! wind rule, 56 000 states) is made of, on one solver thread as the daemon's worker runs it:
+//! the problem (mission tables: terrain, designated wind), the model (fresh, and reused from
+//! the previous destination's: [`leeway::mdp::Model::build_reusing`]), the sweeps and the
+//! policy assembly, then the whole [`leeway::replan::replan`] and
+//! [`leeway::replan::replan_reusing`], each the fastest of `--repeat N` runs (default 20;
+//! the machine may be shared) with the load average. Destinations alternate between two
+//! points, so every reused replan moves the goal.
+//!
+//! Run: `cargo build --release --example replan_parts && taskset -c 0
+//! target/release/examples/replan_parts`.
+
+use leeway::mdp::solve::ValueIteration;
+use leeway::mdp::{MissionTables, Model, Problem};
+use leeway::mission::Mission;
+use leeway::replan::{replan, replan_reusing, ReplanRequest};
+use std::time::{Duration, Instant};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let repeat: usize = args
+        .iter()
+        .position(|a| a == "--repeat")
+        .and_then(|i| args.get(i + 1))
+        .map_or(20, |n| n.parse().expect("--repeat N"));
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/mission/paper-hills.toml");
+    let m = leeway::mission::load(std::path::Path::new(path)).expect("the paper mission");
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a pool");
+    one.install(|| run(&m, repeat));
+    println!(
+        "load average {}",
+        std::fs::read_to_string("/proc/loadavg")
+            .map(|l| l.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+            .unwrap_or_else(|_| "unavailable".into())
+    );
+}
+
+fn run(m: &Mission, repeat: usize) {
+    let here = leeway::cli::plan::plan_mission(
+        m,
+        None,
+        leeway::mdp::SolverSettings::new(m.rewards.epsilon),
+        &std::env::temp_dir().join("replan_parts.policy"),
+        leeway::cli::plan::Progress::Log,
+    )
+    .expect("the paper plan")
+    .0;
+    let to = [[-45.0, 75.0], [85.0, -85.0]];
+    let moved = to.map(|d| Mission {
+        destination: d,
+        ..m.clone()
+    });
+    let mut parts: [Vec<Duration>; 6] = Default::default();
+    let mut previous = None;
+    let mut sweeps = 0;
+    for i in 0..repeat {
+        let mm = &moved[i % 2];
+        let t = Instant::now();
+        let tables = MissionTables::new(mm, None).expect("tables");
+        let p = Problem::from_mission(mm, &tables).expect("problem");
+        parts[0].push(t.elapsed());
+        let t = Instant::now();
+        let fresh = Model::build(&p);
+        parts[1].push(t.elapsed());
+        let t = Instant::now();
+        let model = match previous.take() {
+            Some(prev) => {
+                let model = Model::build_reusing(&p, &prev).0;
+                parts[2].push(t.elapsed());
+                model
+            }
+            None => fresh,
+        };
+        let t = Instant::now();
+        let sol = ValueIteration::init(&model, here.meta.solver).run(|_, _| {});
+        parts[3].push(t.elapsed());
+        sweeps = sol.sweeps;
+        let t = Instant::now();
+        let policy = leeway::policy::Policy::new(
+            &p,
+            mm.canonical_digest(),
+            here.meta.wind_rule,
+            here.meta.solver,
+            sol,
+        );
+        parts[4].push(t.elapsed());
+        std::hint::black_box(policy);
+        previous = Some(model);
+    }
+    let mut cache = None;
+    let mut whole = Vec::new();
+    for i in 0..repeat {
+        let req = ReplanRequest {
+            destination: Some(to[i % 2]),
+            ..Default::default()
+        };
+        let t = Instant::now();
+        let fresh = replan(m, &here, &req).expect("replan");
+        parts[5].push(t.elapsed());
+        let t = Instant::now();
+        let reused = replan_reusing(m, &here, &req, &mut cache).expect("replan");
+        whole.push((t.elapsed(), reused.rebuilt, reused.sweeps));
+        assert_eq!(fresh.policy.actions, reused.policy.actions);
+        assert_eq!(fresh.policy.values, reused.policy.values);
+    }
+    let ms = |d: &Duration| d.as_secs_f64() * 1e3;
+    let min = |v: &[Duration]| v.iter().min().map_or(f64::NAN, ms);
+    let names = [
+        "problem (mission tables)",
+        "model, fresh build",
+        "model, reused (goal moved)",
+        "value iteration",
+        "policy assembly",
+        "replan (fresh model)",
+    ];
+    for (name, v) in names.iter().zip(&parts) {
+        println!("{name:28} {:8.2} ms (fastest of {})", min(v), v.len());
+    }
+    println!("value iteration: {sweeps} sweeps");
+    let reused: Vec<Duration> = whole.iter().skip(1).map(|w| w.0).collect();
+    println!(
+        "{:28} {:8.2} ms (fastest of {}; {:?}, {} sweeps)",
+        "replan (reused model)",
+        min(&reused),
+        reused.len(),
+        whole.last().map(|w| w.1),
+        whole.last().map_or(0, |w| w.2)
+    );
+}
