@@ -195,7 +195,7 @@ fn report(model: &Model, jacobi: bool, blocks: u32, values: Values) -> leeway::m
     let on_sweep = |s: u32, r: f64| {
         times.push(last.elapsed());
         last = Instant::now();
-        if s % 20 == 0 {
+        if s.is_multiple_of(20) {
             eprintln!("sweep {s}: residual {r:.3e}");
         }
     };

@@ -10,9 +10,11 @@
 //! Run: `cargo build --release --example replan_parts && taskset -c 0
 //! target/release/examples/replan_parts`.
 
+use leeway::mdp::model::Rebuilt;
 use leeway::mdp::solve::ValueIteration;
 use leeway::mdp::{MissionTables, Model, Problem};
 use leeway::mission::Mission;
+use leeway::policy::Policy;
 use leeway::replan::{replan, replan_reusing, ReplanRequest};
 use std::time::{Duration, Instant};
 
@@ -49,11 +51,25 @@ fn run(m: &Mission, repeat: usize) {
     .expect("the paper plan")
     .0;
     let to = [[-45.0, 75.0], [85.0, -85.0]];
+    let mut parts: [Vec<Duration>; 6] = Default::default();
+    let sweeps = time_parts(m, &here, to, repeat, &mut parts);
+    let whole = time_replans(m, &here, to, repeat, &mut parts[5]);
+    print(&parts, sweeps, &whole);
+}
+
+/// The parts of `repeat` replans (destinations alternating between `to`) into `parts[0..5]`;
+/// returns the sweeps of the last.
+fn time_parts(
+    m: &Mission,
+    here: &Policy,
+    to: [[f64; 2]; 2],
+    repeat: usize,
+    parts: &mut [Vec<Duration>; 6],
+) -> u32 {
     let moved = to.map(|d| Mission {
         destination: d,
         ..m.clone()
     });
-    let mut parts: [Vec<Duration>; 6] = Default::default();
     let mut previous = None;
     let mut sweeps = 0;
     for i in 0..repeat {
@@ -79,7 +95,7 @@ fn run(m: &Mission, repeat: usize) {
         parts[3].push(t.elapsed());
         sweeps = sol.sweeps;
         let t = Instant::now();
-        let policy = leeway::policy::Policy::new(
+        let policy = Policy::new(
             &p,
             mm.canonical_digest(),
             here.meta.wind_rule,
@@ -90,6 +106,18 @@ fn run(m: &Mission, repeat: usize) {
         std::hint::black_box(policy);
         previous = Some(model);
     }
+    sweeps
+}
+
+/// `repeat` whole replans from a fresh model (into `fresh_times`) and from the last one's (returned,
+/// with how the model was made and the sweeps), checked to give the same policy.
+fn time_replans(
+    m: &Mission,
+    here: &Policy,
+    to: [[f64; 2]; 2],
+    repeat: usize,
+    fresh_times: &mut Vec<Duration>,
+) -> Vec<(Duration, Rebuilt, u32)> {
     let mut cache = None;
     let mut whole = Vec::new();
     for i in 0..repeat {
@@ -98,14 +126,18 @@ fn run(m: &Mission, repeat: usize) {
             ..Default::default()
         };
         let t = Instant::now();
-        let fresh = replan(m, &here, &req).expect("replan");
-        parts[5].push(t.elapsed());
+        let fresh = replan(m, here, &req).expect("replan");
+        fresh_times.push(t.elapsed());
         let t = Instant::now();
-        let reused = replan_reusing(m, &here, &req, &mut cache).expect("replan");
+        let reused = replan_reusing(m, here, &req, &mut cache).expect("replan");
         whole.push((t.elapsed(), reused.rebuilt, reused.sweeps));
         assert_eq!(fresh.policy.actions, reused.policy.actions);
         assert_eq!(fresh.policy.values, reused.policy.values);
     }
+    whole
+}
+
+fn print(parts: &[Vec<Duration>; 6], sweeps: u32, whole: &[(Duration, Rebuilt, u32)]) {
     let ms = |d: &Duration| d.as_secs_f64() * 1e3;
     let min = |v: &[Duration]| v.iter().min().map_or(f64::NAN, ms);
     let names = [
@@ -116,7 +148,7 @@ fn run(m: &Mission, repeat: usize) {
         "policy assembly",
         "replan (fresh model)",
     ];
-    for (name, v) in names.iter().zip(&parts) {
+    for (name, v) in names.iter().zip(parts) {
         println!("{name:28} {:8.2} ms (fastest of {})", min(v), v.len());
     }
     println!("value iteration: {sweeps} sweeps");

@@ -946,7 +946,7 @@ impl Model {
     fn build_here(p: &Problem) -> Self {
         let t0 = Instant::now();
         let tables = Tables::new(p);
-        Self::from_tables(tables, t0, |t, xy| cell_moves(t, xy))
+        Self::from_tables(tables, t0, cell_moves)
     }
 
     /// The model of `tables` (made from `t0` on), each x-y cell's moves, rewards, hashes and

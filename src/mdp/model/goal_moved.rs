@@ -40,7 +40,7 @@ impl Model {
             let t0 = Instant::now();
             let tables = Tables::new(p);
             let Some(goals) = previous.tables.goals_if_only_they_differ(&tables) else {
-                let model = Model::from_tables(tables, t0, |t, xy| cell_moves(t, xy));
+                let model = Model::from_tables(tables, t0, cell_moves);
                 return (model, Rebuilt::Fresh);
             };
             let dirty = previous.cells_landing_in(goals);
