@@ -15,7 +15,9 @@
 //! angles and limits, yaw moves, shared walks), compared bit for bit: any other difference,
 //! even a `-0.0` for a `0.0`, and the model is built from scratch instead.
 
-use super::{cell_moves, move_reach, CellKind, CellMoves, Model, Tables};
+use super::{
+    cell_moves, move_reach, CellKind, CellMoves, ConstantWalk, Model, Tables, YawMass, YawMove,
+};
 use crate::mdp::move_table::hash_block;
 use crate::mdp::problem::Problem;
 use std::fmt::Debug;
@@ -138,27 +140,74 @@ impl Tables {
             && same_bits(&self.wind, &new.wind)
             && self.steady == new.steady
             && self.walk_of == new.walk_of
-            && same_debug(&self.walks, &new.walks)
+            && self.walks.len() == new.walks.len()
+            && self
+                .walks
+                .iter()
+                .zip(&new.walks)
+                .all(|(a, b)| same_bits(a, b))
             && self.other_winds == new.other_winds
             && same_bits(&self.same_wind, &new.same_wind)
             && same_bits(&self.theta, &new.theta)
             && same_bits(&self.max_change, &new.max_change)
-            && same_debug(&self.yaw, &new.yaw)
-            && same_debug(&self.yaw_mass, &new.yaw_mass)
+            && same_bits(&self.yaw, &new.yaw)
+            && same_bits(&self.yaw_mass, &new.yaw_mass)
             && same_bits(&self.air, &new.air);
         same.then_some(goals)
     }
 }
 
 /// Debug text is exact for floats (the shortest text that reads back to the same bits, `-0.0`
-/// included): equal text, equal bits. For the small tables.
+/// included): equal text, equal bits. For the few small values only (formatting a float takes
+/// hundreds of nanoseconds: the per-lane tables use [`Bits`]).
 fn same_debug<T: Debug>(a: &T, b: &T) -> bool {
     format!("{a:?}") == format!("{b:?}")
 }
 
-/// The bits of a value's floats, for the big tables.
+/// Every field of a value as 64-bit words (floats by their bits), to compare tables bit for
+/// bit.
 trait Bits {
     fn bit_words(&self) -> impl Iterator<Item = u64> + '_;
+}
+
+/// `None` as a word no index has, else the index.
+fn index_word(i: Option<usize>) -> u64 {
+    i.map_or(u64::MAX, |i| i as u64)
+}
+
+impl Bits for ConstantWalk {
+    fn bit_words(&self) -> impl Iterator<Item = u64> + '_ {
+        let floats = [self.d, self.lo, self.hi, self.split.map(|s| s.f)];
+        let ints = self.split.map(|s| s.k).into_iter().chain(self.cells);
+        floats
+            .into_iter()
+            .flatten()
+            .map(f64::to_bits)
+            .chain(ints.map(|k| k as u64))
+    }
+}
+
+impl<const N: usize> Bits for [ConstantWalk; N] {
+    fn bit_words(&self) -> impl Iterator<Item = u64> + '_ {
+        self.iter().flat_map(ConstantWalk::bit_words)
+    }
+}
+
+impl Bits for YawMove {
+    fn bit_words(&self) -> impl Iterator<Item = u64> + '_ {
+        let pieces = self
+            .pieces
+            .iter()
+            .flat_map(|&(p, r, w)| [index_word(p), r as u64, w.to_bits()]);
+        self.d.iter().map(|x| x.to_bits()).chain(pieces)
+    }
+}
+
+impl Bits for YawMass {
+    fn bit_words(&self) -> impl Iterator<Item = u64> + '_ {
+        let psi = self.psi.iter().flat_map(|&(q, m)| [q as u64, m.to_bits()]);
+        psi.chain([self.out.to_bits(), self.inside.to_bits()])
+    }
 }
 
 impl Bits for f64 {
