@@ -11,50 +11,14 @@
 //! an order of magnitude or more above the exhaustive scan on 0xFE and the crafted starts).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use leeway::link::dialect::*;
 use leeway::link::frame::{encode, parse_datagram, parse_datagram_with, Resync};
 use leeway::link::hostile::worst_cases;
-use leeway::link::{MavHeader, Signing};
+use leeway::link::Signing;
 use std::hint::black_box;
 
-fn messages() -> Vec<MavMessage> {
-    vec![
-        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: 2,
-            mavtype: MavType::MAV_TYPE_AIRSHIP,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-            system_status: MavState::MAV_STATE_ACTIVE,
-            mavlink_version: 3,
-        }),
-        MavMessage::ATTITUDE(ATTITUDE_DATA {
-            time_boot_ms: 12345,
-            roll: 0.01,
-            pitch: -0.02,
-            yaw: 1.5,
-            rollspeed: 0.0,
-            pitchspeed: 0.0,
-            yawspeed: 0.05,
-        }),
-        MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
-            time_boot_ms: 12345,
-            x: 120.5,
-            y: -40.25,
-            z: -5.0,
-            vx: 1.0,
-            vy: 0.4,
-            vz: 0.0,
-        }),
-    ]
-}
-
-fn header() -> MavHeader {
-    MavHeader {
-        system_id: 1,
-        component_id: 1,
-        sequence: 7,
-    }
-}
+#[path = "fixtures/telemetry.rs"]
+mod telemetry;
+use telemetry::{header, messages};
 
 fn bench(c: &mut Criterion) {
     let msgs = messages();

@@ -6,47 +6,20 @@
 //! the receive buffer (read into spare capacity, never zeroed) and the frame parser.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use leeway::link::dialect::*;
 use leeway::link::frame::encode;
-use leeway::link::{Address, LinkConfig, MavHeader, UdpLink};
+use leeway::link::{Address, LinkConfig, UdpLink};
 use std::hint::black_box;
 use std::net::UdpSocket;
 
-fn telemetry() -> Vec<u8> {
-    let header = MavHeader {
-        system_id: 1,
-        component_id: 1,
-        sequence: 7,
-    };
-    let msgs = [
-        MavMessage::ATTITUDE(ATTITUDE_DATA {
-            time_boot_ms: 12345,
-            roll: 0.01,
-            pitch: -0.02,
-            yaw: 1.5,
-            rollspeed: 0.0,
-            pitchspeed: 0.0,
-            yawspeed: 0.05,
-        }),
-        MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
-            time_boot_ms: 12345,
-            x: 120.5,
-            y: -40.25,
-            z: -5.0,
-            vx: 1.0,
-            vy: 0.4,
-            vz: 0.0,
-        }),
-        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: 2,
-            mavtype: MavType::MAV_TYPE_AIRSHIP,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-            system_status: MavState::MAV_STATE_ACTIVE,
-            mavlink_version: 3,
-        }),
-    ];
-    msgs.iter().flat_map(|m| encode(header, m, None)).collect()
+#[path = "fixtures/telemetry.rs"]
+mod telemetry;
+
+/// One datagram of the three telemetry frames.
+fn datagram() -> Vec<u8> {
+    telemetry::messages()
+        .iter()
+        .flat_map(|m| encode(telemetry::header(), m, None))
+        .collect()
 }
 
 fn bench(c: &mut Criterion) {
@@ -60,7 +33,7 @@ fn bench(c: &mut Criterion) {
         .expect("bind the link on loopback");
     let to = link.local_addr().expect("local address");
     let sender = UdpSocket::bind("127.0.0.1:0").expect("bind the sender on loopback");
-    let datagram = telemetry();
+    let datagram = datagram();
     c.bench_function("udp recv of a 3-frame datagram", |b| {
         b.iter(|| {
             sender.send_to(&datagram, to).expect("send on loopback");
