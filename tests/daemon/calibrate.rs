@@ -4,9 +4,10 @@
 //! stops it as it stops a mission (no setpoint, no command after it).
 
 use crate::identify::{
-    flat_mission, flying_through_relay, positions, vehicle_seconds, OFFSET, SPEEDUP,
+    flat_mission, flying_through_relay, pilot_takes_over_after, positions, vehicle_seconds, OFFSET,
+    SPEEDUP,
 };
-use crate::pilot::{daemon_says, is_arm, is_mode_command, is_setpoint, nothing_commanded_since};
+use crate::pilot::{is_mode_command, nothing_commanded_since};
 use crate::support::*;
 use leeway::daemon::RawFlyConfig;
 use leeway::link::dialect::*;
@@ -98,20 +99,8 @@ async fn a_takeover_mid_manoeuvre_stops_it_and_nothing_is_commanded_after() {
         MavCmd::MAV_CMD_MISSION_START,
     )
     .await;
-    // 30 s of vehicle time into the manoeuvre: its first leg and turn.
-    vehicle_seconds(&mut gcs, 30).await;
-    assert!(relay.daemon_sent(t0, None, is_setpoint) > 0);
-    assert_eq!(relay.daemon_sent(t0, None, is_arm), 1, "armed once");
-    // Another station's sticks: the pilot's.
-    let from = gcs.seen.len();
-    crate::pilot::other_station_sticks(daemon.gcs_addr).await;
-    let at = daemon_says(
-        &mut gcs,
-        from,
-        "pilot override: RC override by 250/190",
-        5.0,
-    )
-    .await;
+    // 30 s of vehicle time into the manoeuvre (its first leg and turn), then the pilot's sticks.
+    let at = pilot_takes_over_after(30, &mut gcs, &relay, &daemon, t0).await;
     vehicle_seconds(&mut gcs, 20).await;
     nothing_commanded_since(&relay, at);
     assert_eq!(relay.daemon_sent(at, None, is_mode_command), 0);

@@ -201,6 +201,23 @@ pub(crate) async fn vehicle_seconds(gcs: &mut Gcs, secs: u32) {
     assert!(passed, "{secs} s of vehicle time not seen");
 }
 
+/// `secs` of vehicle time into a scripted flight flown through the relay (setpoints sent, armed
+/// once), then another station's sticks, the pilot's: the instant the daemon says it let go.
+pub(crate) async fn pilot_takes_over_after(
+    secs: u32,
+    gcs: &mut Gcs,
+    relay: &Relay,
+    daemon: &Daemon,
+    t0: Instant,
+) -> Instant {
+    vehicle_seconds(gcs, secs).await;
+    assert!(relay.daemon_sent(t0, None, is_setpoint) > 0);
+    assert_eq!(relay.daemon_sent(t0, None, is_arm), 1, "armed once");
+    let from = gcs.seen.len();
+    other_station_sticks(daemon.gcs_addr).await;
+    daemon_says(gcs, from, "pilot override: RC override by 250/190", 5.0).await
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
     let (sitl, relay, daemon, mut gcs, t0) = flying_through_relay(
@@ -209,20 +226,8 @@ async fn a_takeover_mid_script_stops_it_and_a_resume_does_not_restart_it() {
         MavCmd::MAV_CMD_USER_1,
     )
     .await;
-    // 60 s of vehicle time into the script (its yaw steps).
-    vehicle_seconds(&mut gcs, 60).await;
-    assert!(relay.daemon_sent(t0, None, is_setpoint) > 0);
-    assert_eq!(relay.daemon_sent(t0, None, is_arm), 1, "armed once");
-    // Another station's sticks: the pilot's.
-    let from = gcs.seen.len();
-    other_station_sticks(daemon.gcs_addr).await;
-    let at = daemon_says(
-        &mut gcs,
-        from,
-        "pilot override: RC override by 250/190",
-        5.0,
-    )
-    .await;
+    // 60 s of vehicle time into the script (its yaw steps), then the pilot's sticks.
+    let at = pilot_takes_over_after(60, &mut gcs, &relay, &daemon, t0).await;
     // A resume does not restart the script: refused, saying why.
     gcs.send(&resume_cmd()).await;
     let rejected = |m: &MavMessage| {
