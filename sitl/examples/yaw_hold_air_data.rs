@@ -1,13 +1,15 @@
-//! What bounds the realistic airship with its air data (results/sensitivity/air-data): the
+//! What bounded the realistic airship with its air data (results/sensitivity/air-data): the
 //! flight controller's yaw-rate hold. In calm air at 1 m/s, a zero yaw-rate target held for
 //! 60 s, per seed's drawn air-data bias (noise off): the heading change, the yaw rate over the
 //! last 30 s, the true surge and how often the tail is at its limit; once with the preset's
 //! yaw-rate loop and once with `controller.yaw_accel_max` widened to WIDE.
 //!
 //! The flight controller feeds forward the hull's and fins' yaw moment from the MEASURED sway
-//! (`sitl/src/controller/mod.rs`); its PI may add at most `yaw_accel_max` on top, which the
-//! realistic preset sets to what the tail can give. A sway bias of a tenth of a metre per second
-//! makes the feed-forward wrong by more than that range, and the loop cannot hold the rate.
+//! (`sitl/src/controller/mod.rs`). While its PI alone was limited to `yaw_accel_max` (what the
+//! tail can give), a sway bias of a tenth of a metre per second made the feed-forward wrong by
+//! more than that range and the loop could not hold the rate (13 of 30 seeds turned 58-102°).
+//! Now feed-forward and PI together are limited to it and the PI's integral can undo the
+//! error: both columns agree, the heading change is the transient while the integral learns.
 //!
 //! It prints the vehicle's surge authority first: the airspeed its thrusters can hold.
 //!

@@ -1,7 +1,9 @@
 //! The simulated flight controller: what the autopilot on the blimp does with a setpoint.
 //! It tracks air-relative surge speed, yaw rate and height (sway is not controlled: the blimp
 //! has no side thruster), each with a PI loop on an acceleration with the vehicle's limits, plus
-//! a feed-forward of the modelled drag, then allocates forces to the actuators.
+//! a feed-forward of the modelled drag, then allocates forces to the actuators. In yaw the
+//! limit `yaw_accel_max` bounds feed-forward and PI together (the tail's authority), so the
+//! PI can undo a feed-forward that a biased airspeed made wrong.
 //!
 //! Height hold is a cascade: height error → climb-rate target (limited to `climb_max_mps` and
 //! to the braking curve `sqrt(a_h |e|)` so it can stop in time) → heave-acceleration PI limited
@@ -71,6 +73,13 @@ struct Plant {
 /// trim follows only what the integral holds for long.
 const HEAVE_TRIM_TIME_S: f64 = 30.0;
 
+/// How far the yaw PI's integral term may reach, in units of `yaw_accel_max`: far enough to
+/// cancel the feed-forward of a steady sway-airspeed error of 0.4 m/s on the realistic preset
+/// (four σ of its drawn bias; each 0.08 m/s of sway bias moves the feed-forward by about the
+/// tail's whole authority at 1 m/s). The output is limited to the tail each step, and the
+/// integral does not grow while it is saturated, so the reach does not wind it up.
+const YAW_INTEGRAL_SPAN: f64 = 5.0;
+
 /// The steady airspeeds along the heading the thrusters can hold, m/s (both non-negative).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurgeAuthority {
@@ -93,6 +102,9 @@ pub struct FlightController {
     height_kp: f64,
     climb_max: f64,
     heave_accel_max: f64,
+    /// The yaw acceleration the feed-forward and the PI together may command, rad/s² (what
+    /// the tail gives over the yaw inertia).
+    yaw_accel_max: f64,
     plant: Plant,
     limits: ThrustLimits,
     last: Allocation,
@@ -109,11 +121,13 @@ impl FlightController {
                 -c.surge_accel_max,
                 c.surge_accel_max,
             ),
+            // Each step's output is limited to what the feed-forward leaves of the tail
+            // (`yaw_ff_share`); the integral may reach further, to cancel a wrong one.
             yaw: Pi::new(
                 c.yaw_rate_kp,
                 c.yaw_rate_ki,
-                -c.yaw_accel_max,
-                c.yaw_accel_max,
+                -YAW_INTEGRAL_SPAN * c.yaw_accel_max,
+                YAW_INTEGRAL_SPAN * c.yaw_accel_max,
             ),
             heave: Pi::new(
                 c.heave_kp,
@@ -126,6 +140,7 @@ impl FlightController {
             height_kp: c.height_kp,
             climb_max: c.climb_max_mps,
             heave_accel_max: c.heave_accel_max,
+            yaw_accel_max: c.yaw_accel_max,
             plant: Plant {
                 surge_mass: d.mass + d.added_linear[0],
                 munk: d.added_linear[1] - d.added_linear[0],
@@ -209,6 +224,21 @@ impl FlightController {
         }
     }
 
+    /// The yaw acceleration, rad/s², that the feed-forward moment `n_ff` takes of the tail's:
+    /// the yaw PI may command `±yaw_accel_max` less this, so feed-forward and PI together stay
+    /// within the tail, as an autopilot's rate loop spans its output. Limiting the PI alone to
+    /// `±yaw_accel_max` left it unable to undo a feed-forward made wrong by a sway-airspeed
+    /// bias (0.08 m/s on the realistic preset is more than the PI's whole range, and the yaw
+    /// rate ran off). A non-finite moment (a lost air-data reading) takes nothing.
+    fn yaw_ff_share(&self, n_ff: f64) -> f64 {
+        let a = n_ff / self.plant.yaw_inertia;
+        if a.is_finite() {
+            a
+        } else {
+            0.0
+        }
+    }
+
     /// One control period of `dt` seconds: actuator commands for the targets.
     pub fn update(&mut self, m: &Measured, t: &Targets, dt: f64) -> Actuators {
         let pl = self.plant;
@@ -241,12 +271,17 @@ impl FlightController {
         // the sideslip's Munk moment and the fins nearly balance, and feeding forward only the
         // rate damping would push the turn on.
         let (u, v, r) = (m.surge_air, m.sway_air, m.yaw_rate);
-        let a_r = self.yaw.update(t.yaw_rate_rad_s - r, dt);
-        let n = pl.yaw_inertia * a_r
-            + pl.munk * u * v
+        let n_ff = pl.munk * u * v
             + pl.fin_k * u.abs() * pl.fin_x * (v + pl.fin_x * r)
             + pl.rate_k * r * r.abs()
             + pl.yaw_lin * r;
+        let a_r = self.yaw.update_within(
+            t.yaw_rate_rad_s - r,
+            dt,
+            -self.yaw_accel_max - self.yaw_ff_share(n_ff),
+            self.yaw_accel_max - self.yaw_ff_share(n_ff),
+        );
+        let n = pl.yaw_inertia * a_r + n_ff;
         let tail_n = (n / pl.tail_arm).clamp(-pl.tail_max, pl.tail_max);
         self.last = allocate(fx, fz, &self.last, &self.limits);
         Actuators {

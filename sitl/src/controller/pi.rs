@@ -28,19 +28,29 @@ impl Pi {
     /// Advance by `dt` seconds with `error` (target − measured); returns the limited output.
     /// A non-finite error gives the integral-only output and leaves the integral untouched.
     pub fn update(&mut self, error: f64, dt: f64) -> f64 {
+        self.update_within(error, dt, self.lo, self.hi)
+    }
+
+    /// [`Pi::update`] with this step's output limits `[lo, hi]` (`lo <= hi`, finite) in place
+    /// of the loop's own: for a caller whose output shares an actuator with a feed-forward
+    /// that moves, so the room left for the loop moves with it. The integral stays within the
+    /// loop's own limits (its `ki ∫e` never beyond `[self.lo, self.hi]`), and it does not grow
+    /// while this step's output is saturated in the direction of the error.
+    pub fn update_within(&mut self, error: f64, dt: f64, lo: f64, hi: f64) -> f64 {
+        debug_assert!(lo <= hi, "{lo} > {hi}");
         if !error.is_finite() || !dt.is_finite() || dt < 0.0 {
-            return (self.ki * self.integral).clamp(self.lo, self.hi);
+            return (self.ki * self.integral).clamp(lo, hi);
         }
         let unclamped = self.kp * error + self.ki * (self.integral + error * dt);
-        let saturated_high = unclamped > self.hi && error > 0.0;
-        let saturated_low = unclamped < self.lo && error < 0.0;
+        let saturated_high = unclamped > hi && error > 0.0;
+        let saturated_low = unclamped < lo && error < 0.0;
         if !(saturated_high || saturated_low) {
             self.integral += error * dt;
         }
         if self.ki > 0.0 {
             self.integral = self.integral.clamp(self.lo / self.ki, self.hi / self.ki);
         }
-        (self.kp * error + self.ki * self.integral).clamp(self.lo, self.hi)
+        (self.kp * error + self.ki * self.integral).clamp(lo, hi)
     }
 
     /// Forget the integral (on disarm or mode change).
@@ -110,6 +120,31 @@ mod tests {
         let rest = pi.integral_term();
         assert!((pi.take_integral(7.0) - rest).abs() < 1e-12);
         assert_eq!(pi.integral_term(), 0.0);
+    }
+
+    #[test]
+    fn a_step_range_limits_the_output_and_the_windup_but_not_the_integral_range() {
+        // The loop's own range is ±2; this step leaves it only [-0.5, 0.25].
+        let mut pi = Pi::new(1.0, 1.0, -2.0, 2.0);
+        assert_eq!(pi.update_within(5.0, 0.01, -0.5, 0.25), 0.25);
+        // Saturated high with a positive error: the integral did not grow.
+        assert_eq!(pi.integral_term(), 0.0);
+        // Below the step's limit the integral grows, up to the loop's own range (not the
+        // step's), so it can carry an offset larger than one step's room.
+        for _ in 0..1_000 {
+            pi.update_within(0.1, 0.1, -3.0, 3.0);
+        }
+        assert!(
+            (pi.integral_term() - 2.0).abs() < 1e-12,
+            "{}",
+            pi.integral_term()
+        );
+        // The same limits as the loop's: exactly `update`.
+        let (mut a, mut b) = (Pi::new(0.8, 0.1, -1.0, 1.0), Pi::new(0.8, 0.1, -1.0, 1.0));
+        for k in 0..500 {
+            let e = ((k as f64) * 0.37).sin() * 3.0;
+            assert_eq!(a.update(e, 0.02), b.update_within(e, 0.02, -1.0, 1.0));
+        }
     }
 
     #[test]
