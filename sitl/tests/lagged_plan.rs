@@ -31,7 +31,9 @@ fn fly_config(mission: &Path, policy: &Path) -> FlyConfig {
 fn a_policy_planned_with_the_yaw_lag_key_is_flown_by_the_daemon_and_reaches() {
     let dir = tempfile::tempdir().unwrap();
     let plain_path = repo().join("mission/paper-hills.toml");
-    // The default SITL vehicle's identified lag (results/identification/default.vehicle.toml).
+    // A lag of the default SITL vehicle's order: its identified `yaw_lag_s` was 4.119 s before
+    // the flight controller's yaw-loop fix and is 3.686 s on it
+    // (results/identification/default.vehicle.toml); any lag of seconds exercises the key.
     let text = std::fs::read_to_string(&plain_path).unwrap().replacen(
         "cruise_agl = 5.0",
         "cruise_agl = 5.0\nyaw_lag_s = 4.119",

@@ -39,11 +39,14 @@ fly "$DIR/paper-hills-default-identified.toml" default-identified --vary 'defaul
 fly "$DIR/paper-hills-realistic-identified.toml" realistic-identified \
   --vary 'realistic:vehicle=realistic'
 
-# The default file with its sway selected (the mission's [vehicle] sway_per_yaw_rate, the
-# file's value; the realistic file has none: its turns are all one way).
-gain=$(sed -n 's/^sway_per_yaw_rate = \([-0-9.e]*\).*/\1/p' results/identification/default.vehicle.toml)
-sed -e "s|^name = \"paper-hills-default-identified\"|name = \"paper-hills-default-identified-sway\"|" \
-    -e "/^include = /a sway_per_yaw_rate = $gain   # the file's, selected" \
-    "$DIR/paper-hills-default-identified.toml" > "$DIR/paper-hills-default-identified-sway.toml"
-"$LEEWAY" check "$DIR/paper-hills-default-identified-sway.toml" > /dev/null
-fly "$DIR/paper-hills-default-identified-sway.toml" default-identified-sway --vary 'default:'
+# Each file with its sway selected (the mission's [vehicle] sway_per_yaw_rate, the file's value).
+with_sway() { # VARIANT VARY
+  gain=$(sed -n 's/^sway_per_yaw_rate = \([-0-9.e]*\).*/\1/p' "results/identification/$1.vehicle.toml")
+  sed -e "s|^name = \"paper-hills-$1-identified\"|name = \"paper-hills-$1-identified-sway\"|" \
+      -e "/^include = /a sway_per_yaw_rate = $gain   # the file's, selected" \
+      "$DIR/paper-hills-$1-identified.toml" > "$DIR/paper-hills-$1-identified-sway.toml"
+  "$LEEWAY" check "$DIR/paper-hills-$1-identified-sway.toml" > /dev/null
+  fly "$DIR/paper-hills-$1-identified-sway.toml" "$1-identified-sway" --vary "$2"
+}
+with_sway default 'default:'
+with_sway realistic 'realistic:vehicle=realistic'
