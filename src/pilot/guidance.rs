@@ -243,7 +243,8 @@ impl Guidance {
     /// What to add to the surge setpoint: the calibrated surge bias where the flight
     /// controller holds an airspeed ([`Settings::correct_surge`]), else nothing. From any
     /// estimate, identified or not: corrected only once identified, the realistic preset's
-    /// expected rows lost 10-23 points (`results/sensitivity/air-data`), the posterior mean
+    /// expected rows lost 10-23 points (`results/sensitivity/air-data/identified-only`, flown
+    /// before the SITL's yaw loop was fixed), the posterior mean
     /// being already shrunk toward no bias where the headings say little.
     fn surge_correction(&self, tun: &Settings) -> f64 {
         match self.calibration.estimate() {
