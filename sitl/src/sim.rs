@@ -526,6 +526,67 @@ pub fn free_stream(wind: &dyn MeanWind, terrain: &Terrain, area: [f64; 4]) -> Ve
     sum / count
 }
 
+/// Refuse a configuration the simulator cannot fly, naming the field: a step outside
+/// (0, 0.1] s, a negative or non-finite noise, a start that is not finite, or a cruise height
+/// that would start the vehicle's `outline` in the ground.
+fn check_config(cfg: &SimConfig, outline: &[Vector3<f64>]) -> Result<(), SimError> {
+    let bad = |field, expected| Err(SimError::Config { field, expected });
+    if !(cfg.dt_s.is_finite() && cfg.dt_s > 0.0 && cfg.dt_s <= 0.1) {
+        return bad("dt_s", "must be in (0, 0.1] seconds");
+    }
+    if !(cfg.wind_noise_mps.is_finite() && cfg.wind_noise_mps >= 0.0) {
+        return bad("wind_noise_mps", "must be a non-negative number");
+    }
+    let s = cfg.start;
+    if !(s.x.is_finite() && s.y.is_finite() && s.heading_deg.is_finite()) {
+        return bad("start", "must be finite x, y and heading");
+    }
+    let cruise = cfg.mission.vehicle.cruise_agl;
+    let lowest = outline.iter().map(|p| p[2]).fold(0.0, f64::max);
+    if !(cruise.is_finite() && cruise > lowest) {
+        return bad(
+            "mission.vehicle.cruise_agl",
+            "must exceed the depth of the vehicle's lowest point below its centre of buoyancy (it would start in the ground)",
+        );
+    }
+    Ok(())
+}
+
+/// The state a flight starts in: at `start`, level, `cruise` above the ground there, at rest
+/// relative to the air (so it drifts with the wind from the first step).
+fn initial_state(terrain: &Terrain, wind: &dyn MeanWind, start: StartPose, cruise: f64) -> State {
+    let ground = terrain.height(start.x, start.y);
+    let position = Vector3::new(start.x, start.y, -(ground + cruise));
+    let euler = Vector3::new(
+        0.0,
+        0.0,
+        kinematics::wrap_pi(start.heading_deg.to_radians()),
+    );
+    let wind0 = wind.wind_ned(position[0], position[1], position[2]);
+    let wb = kinematics::body_to_ned(&euler).transpose() * wind0;
+    State {
+        position_ned: position,
+        euler,
+        nu: Vector6::new(wb[0], wb[1], wb[2], 0.0, 0.0, 0.0),
+        actuators: Actuators::default(),
+    }
+}
+
+/// The measured wind's noise source (seeded from the flight's seed), none without noise.
+fn wind_noise(cfg: &SimConfig) -> Result<Option<(StdRng, Normal<f64>)>, SimError> {
+    if cfg.wind_noise_mps <= 0.0 {
+        return Ok(None);
+    }
+    let n = Normal::new(0.0, cfg.wind_noise_mps).map_err(|_| SimError::Config {
+        field: "wind_noise_mps",
+        expected: "must be a non-negative number",
+    })?;
+    Ok(Some((
+        StdRng::seed_from_u64(cfg.seed.wrapping_add(0x9E37_79B9_7F4A_7C15)),
+        n,
+    )))
+}
+
 impl Simulator {
     /// Build a simulation; the wind of `cfg.wind` is loaded (a field file read) here.
     pub fn new(cfg: SimConfig) -> Result<Simulator, SimError> {
@@ -538,61 +599,25 @@ impl Simulator {
         Simulator::build(cfg, Some(wind))
     }
 
+    /// The simulator of `cfg`, checked first, flying in `shared` (or in `cfg.wind`, loaded
+    /// here).
     fn build(cfg: SimConfig, shared: Option<&LoadedWind>) -> Result<Simulator, SimError> {
-        let bad = |field, expected| Err(SimError::Config { field, expected });
-        if !(cfg.dt_s.is_finite() && cfg.dt_s > 0.0 && cfg.dt_s <= 0.1) {
-            return bad("dt_s", "must be in (0, 0.1] seconds");
-        }
-        if !(cfg.wind_noise_mps.is_finite() && cfg.wind_noise_mps >= 0.0) {
-            return bad("wind_noise_mps", "must be a non-negative number");
-        }
-        let s = cfg.start;
-        if !(s.x.is_finite() && s.y.is_finite() && s.heading_deg.is_finite()) {
-            return bad("start", "must be finite x, y and heading");
-        }
+        let outline = outline_points(&cfg.params);
+        check_config(&cfg, &outline)?;
         let m = &cfg.mission;
         let area = [m.grid.x.lo, m.grid.x.hi, m.grid.y.lo, m.grid.y.hi];
         let terrain = Arc::new(m.terrain.clone());
-        let cruise = m.vehicle.cruise_agl;
-        let outline = outline_points(&cfg.params);
-        let lowest = outline.iter().map(|p| p[2]).fold(0.0, f64::max);
-        if !(cruise.is_finite() && cruise > lowest) {
-            return bad(
-                "mission.vehicle.cruise_agl",
-                "must exceed the depth of the vehicle's lowest point below its centre of buoyancy (it would start in the ground)",
-            );
-        }
         let loaded = match shared {
             Some(w) => w.clone(),
             None => LoadedWind::load(&cfg.wind, m)?,
         };
         let (wind, field_range, free_stream) =
             (loaded.wind, loaded.field_range, loaded.free_stream);
-        let u0 = m.vehicle.v_x0;
-        let ship = Airship::new(cfg.params, cfg.model, u0);
+        let ship = Airship::new(cfg.params, cfg.model, m.vehicle.v_x0);
         let controller = FlightController::new(&ship.derived);
-        let ground = terrain.height(s.x, s.y);
-        let position = Vector3::new(s.x, s.y, -(ground + cruise));
-        let euler = Vector3::new(0.0, 0.0, kinematics::wrap_pi(s.heading_deg.to_radians()));
+        let state = initial_state(terrain.as_ref(), wind.as_ref(), cfg.start, m.vehicle.cruise_agl);
+        let position = state.position_ned;
         let wind0 = wind.wind_ned(position[0], position[1], position[2]);
-        let wb = kinematics::body_to_ned(&euler).transpose() * wind0;
-        let state = State {
-            position_ned: position,
-            euler,
-            nu: Vector6::new(wb[0], wb[1], wb[2], 0.0, 0.0, 0.0),
-            actuators: Actuators::default(),
-        };
-        let noise = if cfg.wind_noise_mps > 0.0 {
-            Some((
-                StdRng::seed_from_u64(cfg.seed.wrapping_add(0x9E37_79B9_7F4A_7C15)),
-                Normal::new(0.0, cfg.wind_noise_mps).map_err(|_| SimError::Config {
-                    field: "wind_noise_mps",
-                    expected: "must be a non-negative number",
-                })?,
-            ))
-        } else {
-            None
-        };
         let hold = Setpoint {
             surge_mps: 0.0,
             yaw_rate_rad_s: 0.0,
@@ -640,13 +665,16 @@ impl Simulator {
             buoyancy,
             air_data,
             wind_measured: wind0,
-            noise,
+            noise: wind_noise(&cfg)?,
             hull: outline,
             next_contact_check: 0,
         };
         sim.outside = !sim.inside_area();
         if sim.outside {
-            sim.events.push(SimEvent::LeftArea { x: s.x, y: s.y });
+            sim.events.push(SimEvent::LeftArea {
+                x: cfg.start.x,
+                y: cfg.start.y,
+            });
         }
         Ok(sim)
     }
@@ -853,25 +881,64 @@ impl Simulator {
         mean + Vector3::new(horiz[0], horiz[1], -g[2])
     }
 
-    /// One fixed step; once crashed, only the clock advances.
+    /// One fixed step; once crashed, only the clock advances. The order is the flight
+    /// controller's loop: the targets, the wind at the vehicle, the controller's commands
+    /// from what it measures, the step of the dynamics, then what the new state reports and
+    /// touches.
     pub fn step(&mut self) {
         if self.crashed {
-            self.steps += 1;
-            self.time = self.steps as f64 * self.dt;
+            self.tick_clock();
             return;
         }
         if self.moored {
-            // On the mast: the air flows past a vehicle that does not move; its vane reads
-            // the wind (ground velocity zero).
-            let wind = self.wind_here();
-            self.wind_true = wind;
-            self.wind_measured = wind;
-            self.controller.reset();
-            self.steps += 1;
-            self.time = self.steps as f64 * self.dt;
+            self.step_moored();
             return;
         }
-        // Which targets apply.
+        self.check_setpoint_timeout();
+        self.targets = self.current_targets();
+        let wind = self.wind_here();
+        self.wind_true = wind;
+        self.commands = self.controller_commands(&wind);
+        let air = AirAt {
+            wind_ned: wind,
+            wind_accel_ned: self.wind_accel,
+            buoyancy_n: self.buoyancy_here(),
+        };
+        let next = self
+            .ship
+            .step_in_trig(&self.state, &self.trig, &air, &self.commands, self.dt);
+        self.tick_clock();
+        if !next.is_finite() {
+            self.stop_on_numerical_failure();
+            return;
+        }
+        self.move_to(next);
+        self.wind_measured = self.measured_wind(&wind);
+        if self.steps >= self.next_contact_check {
+            self.check_ground();
+        }
+        self.check_area();
+    }
+
+    /// Time as a step count times dt: no drift from summing dt.
+    fn tick_clock(&mut self) {
+        self.steps += 1;
+        self.time = self.steps as f64 * self.dt;
+    }
+
+    /// A step on the mast: the air flows past a vehicle that does not move; its vane reads
+    /// the wind (ground velocity zero), and the controller stays reset for the release.
+    fn step_moored(&mut self) {
+        let wind = self.wind_here();
+        self.wind_true = wind;
+        self.wind_measured = wind;
+        self.controller.reset();
+        self.tick_clock();
+    }
+
+    /// Guided mode with no setpoint for `timeout_s` falls back to holding the height it is
+    /// at, once (a new setpoint resumes guided). Checked first: it changes the targets.
+    fn check_setpoint_timeout(&mut self) {
         if self.armed
             && self.mode == Mode::Guided
             && !self.timed_out
@@ -881,8 +948,14 @@ impl Simulator {
             self.hold_z = self.state.position_ned[2];
             self.events.push(SimEvent::SetpointTimeout);
         }
-        self.targets = if self.mode == Mode::Guided && !self.timed_out {
-            match self.velocity {
+    }
+
+    /// What the controller tracks this step: in guided mode the setpoint, or the
+    /// ground-velocity hold's targets for a velocity command; otherwise the autopilot's hold
+    /// targets in hold mode, or zero airspeed and yaw rate at the hold height.
+    fn current_targets(&mut self) -> Setpoint {
+        if self.mode == Mode::Guided && !self.timed_out {
+            return match self.velocity {
                 Some(cmd) => {
                     let (fc, p) = (&self.controller, &self.state);
                     self.velocity_hold.targets(
@@ -895,95 +968,92 @@ impl Simulator {
                     )
                 }
                 None => self.setpoint,
-            }
-        } else {
-            match self.hold_targets {
-                Some(t) if self.mode == Mode::Hold => t,
-                _ => Setpoint {
-                    surge_mps: 0.0,
-                    yaw_rate_rad_s: 0.0,
-                    z_ned_m: self.hold_z,
-                },
-            }
-        };
+            };
+        }
+        match self.hold_targets {
+            Some(t) if self.mode == Mode::Hold => t,
+            _ => Setpoint {
+                surge_mps: 0.0,
+                yaw_rate_rad_s: 0.0,
+                z_ned_m: self.hold_z,
+            },
+        }
+    }
 
-        let wind = self.wind_here();
-        self.wind_true = wind;
+    /// The flight controller's commands this step from what it measures of the state in
+    /// `wind` (the air data with this step's errors, advanced first); disarmed, no thrust and
+    /// no tail force, the vector servo left where it is.
+    fn controller_commands(&mut self, wind: &Vector3<f64>) -> Actuators {
         let r = kinematics::rotation(&self.trig);
         let nu = self.state.nu;
         let vr = Vector3::new(nu[0], nu[1], nu[2]) - r.transpose() * wind;
         let vel_ned = r * Vector3::new(nu[0], nu[1], nu[2]);
         self.air_data.step(self.dt);
         let err = self.air_data.error();
-        self.commands = if self.armed {
-            let m = Measured {
-                surge_air: vr[0] + err[0],
-                sway_air: vr[1] + err[1],
-                heave_air: vr[2],
-                pitch_rate: nu[4],
-                yaw_rate: nu[5],
-                z_ned: self.state.position_ned[2],
-                vz_ned: vel_ned[2],
-            };
-            self.controller.update(&m, &self.targets, self.dt)
-        } else {
+        if !self.armed {
             self.controller.reset();
-            Actuators {
+            return Actuators {
                 thrust_n: 0.0,
                 vector_rad: self.state.actuators.vector_rad,
                 tail_n: 0.0,
-            }
-        };
-
-        let air = AirAt {
-            wind_ned: wind,
-            wind_accel_ned: self.wind_accel,
-            buoyancy_n: self.buoyancy_here(),
-        };
-        let next = self
-            .ship
-            .step_in_trig(&self.state, &self.trig, &air, &self.commands, self.dt);
-        // Time as a step count times dt: no drift from summing dt.
-        self.steps += 1;
-        self.time = self.steps as f64 * self.dt;
-        if !next.is_finite() {
-            // Cannot happen with checked parameters; never let a NaN out.
-            self.crashed = true;
-            self.state.nu = Vector6::zeros();
-            let p = self.state.position_ned;
-            self.events.push(SimEvent::Text(
-                "numerical failure: the simulation stopped".into(),
-            ));
-            self.events.push(SimEvent::Crashed {
-                x: p[0],
-                y: p[1],
-                z: p[2],
-            });
-            return;
+            };
         }
-        // The new attitude's sines and cosines from the last's (it turned by a few
-        // thousandths of a radian at most), and afresh from the library every
-        // TRIG_ANCHOR_STEPS steps, so the rounding errors of the angle sums never add up
-        // over more than that many steps.
+        let m = Measured {
+            surge_air: vr[0] + err[0],
+            sway_air: vr[1] + err[1],
+            heave_air: vr[2],
+            pitch_rate: nu[4],
+            yaw_rate: nu[5],
+            z_ned: self.state.position_ned[2],
+            vz_ned: vel_ned[2],
+        };
+        self.controller.update(&m, &self.targets, self.dt)
+    }
+
+    /// A step that gave a state that is not finite (cannot happen with checked parameters):
+    /// the simulation stops as a crash where it was, so no NaN ever gets out.
+    fn stop_on_numerical_failure(&mut self) {
+        self.crashed = true;
+        self.state.nu = Vector6::zeros();
+        let p = self.state.position_ned;
+        self.events.push(SimEvent::Text(
+            "numerical failure: the simulation stopped".into(),
+        ));
+        self.events.push(SimEvent::Crashed {
+            x: p[0],
+            y: p[1],
+            z: p[2],
+        });
+    }
+
+    /// Take the step's new state. Its attitude's sines and cosines come from the last's (it
+    /// turned by a few thousandths of a radian at most), and afresh from the library every
+    /// [`TRIG_ANCHOR_STEPS`] steps, so the rounding errors of the angle sums never add up
+    /// over more than that many steps.
+    fn move_to(&mut self, next: State) {
         self.trig = if self.steps.is_multiple_of(TRIG_ANCHOR_STEPS) {
             Trig::new(&next.euler)
         } else {
             Trig::near(&next.euler, &self.state.euler, &self.trig)
         };
         self.state = next;
-        // Reported wind = ground velocity − measured air velocity: the air-data error enters
-        // with the opposite sign, rotated to the local frame.
+    }
+
+    /// The wind the flight controller reports from the new state: ground velocity − measured
+    /// air velocity, so the air-data error enters with the opposite sign, rotated to the
+    /// local frame; plus the configured noise per axis.
+    fn measured_wind(&mut self, wind: &Vector3<f64>) -> Vector3<f64> {
         let r = kinematics::rotation(&self.trig);
         let err = self.air_data.error();
         let measured = wind - r * Vector3::new(err[0], err[1], 0.0);
-        self.wind_measured = match self.noise.as_mut() {
+        match self.noise.as_mut() {
             Some((rng, n)) => measured + Vector3::new(n.sample(rng), n.sample(rng), n.sample(rng)),
             None => measured,
-        };
-
-        if self.steps >= self.next_contact_check {
-            self.check_ground();
         }
+    }
+
+    /// Leaving the mission's x-y area raises [`SimEvent::LeftArea`]; coming back, a text.
+    fn check_area(&mut self) {
         let inside = self.inside_area();
         let p = self.state.position_ned;
         if !inside && !self.outside {
