@@ -6,6 +6,17 @@
 //! model, i.e. over 1 M steps/s on one core).
 //!
 //! `cargo bench -p leeway-sitl --bench sim`
+//!
+//! On the shared 2-core build machine the time per step moves with the load (three to four
+//! times the quiet figures at load average 13), so the figure to compare is the count of
+//! instructions. A step of a realistic eval flight (the CFD truth field, turbulent, the pilot
+//! flying: one `leeway-sitl batch` job of `leeway eval mission/paper-hills.toml --winds
+//! terrain:0.4 --truth field:mission/paper-hills-cfd.vtk --jitter 2`, 360.2 s, 36 020 steps,
+//! under `valgrind --tool=callgrind`) costs 8 520 instructions: the RK4 4 190, the wind
+//! (three field look-ups and the gusts) 2 490, the flight controller 1 170 (before and after
+//! `Simulator::step` was split into named steps: 306.7 M and 307.0 M instructions in all, load
+//! average 14). Where the rest goes and why the threefold step needs a floating-point budget:
+//! docs/performance.md, "Where a flight's instructions go now".
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use leeway::mission::Mission;

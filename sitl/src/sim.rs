@@ -552,9 +552,10 @@ fn check_config(cfg: &SimConfig, outline: &[Vector3<f64>]) -> Result<(), SimErro
     Ok(())
 }
 
-/// The state a flight starts in: at `start`, level, `cruise` above the ground there, at rest
-/// relative to the air (so it drifts with the wind from the first step).
-fn initial_state(terrain: &Terrain, wind: &dyn MeanWind, start: StartPose, cruise: f64) -> State {
+/// The state a flight starts in: at `cfg.start`, level, at cruise height above the ground
+/// there, at rest relative to the air (so it drifts with the wind from the first step).
+fn initial_state(cfg: &SimConfig, terrain: &Terrain, wind: &dyn MeanWind) -> State {
+    let (start, cruise) = (cfg.start, cfg.mission.vehicle.cruise_agl);
     let ground = terrain.height(start.x, start.y);
     let position = Vector3::new(start.x, start.y, -(ground + cruise));
     let euler = Vector3::new(
@@ -615,7 +616,7 @@ impl Simulator {
             (loaded.wind, loaded.field_range, loaded.free_stream);
         let ship = Airship::new(cfg.params, cfg.model, m.vehicle.v_x0);
         let controller = FlightController::new(&ship.derived);
-        let state = initial_state(terrain.as_ref(), wind.as_ref(), cfg.start, m.vehicle.cruise_agl);
+        let state = initial_state(&cfg, terrain.as_ref(), wind.as_ref());
         let position = state.position_ned;
         let wind0 = wind.wind_ned(position[0], position[1], position[2]);
         let hold = Setpoint {

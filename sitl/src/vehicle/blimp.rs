@@ -124,10 +124,49 @@ pub fn override_channels(r: &leeway::link::dialect::RC_CHANNELS_OVERRIDE_DATA) -
     ]
 }
 
+/// The parameters VELOCITY mode reads every loop, taken from the table once (and again
+/// after each `PARAM_SET`): looked up by name every step, formatted and compared as strings,
+/// they cost an in-process `ardupilot-blimp` flight more than its simulator's steps. Each
+/// holds the table's raw value (`None`: absent), so a use reads what [`BlimpFc::get`] would.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LoopParams {
+    override_time: Option<f32>,
+    /// `RCMAP_*` of [`AXES`].
+    map: [Option<f32>; 4],
+    /// `MAX_VEL_XY`, `MAX_VEL_Z`, `MAX_VEL_YAW`.
+    max_vel: [Option<f32>; 3],
+    /// Channels 1-8: `RCn_*` of [`RC_KEYS`].
+    rc: [[Option<f32>; 5]; 8],
+}
+
+/// The stick axes VELOCITY mode reads, in [`LoopParams::map`]'s order.
+const AXES: [&str; 4] = ["PITCH", "ROLL", "THROTTLE", "YAW"];
+/// A channel's parameters, in [`LoopParams::rc`]'s order.
+const RC_KEYS: [&str; 5] = ["MIN", "MAX", "TRIM", "DZ", "REVERSED"];
+
+impl LoopParams {
+    fn of(p: &BTreeMap<String, f32>) -> LoopParams {
+        let get = |name: &str| p.get(name).copied();
+        LoopParams {
+            override_time: get("RC_OVERRIDE_TIME"),
+            map: AXES.map(|a| get(&format!("RCMAP_{a}"))),
+            max_vel: ["MAX_VEL_XY", "MAX_VEL_Z", "MAX_VEL_YAW"].map(get),
+            rc: std::array::from_fn(|i| RC_KEYS.map(|k| get(&format!("RC{}_{k}", i + 1)))),
+        }
+    }
+}
+
+/// A raw parameter as a number: NaN when absent (as [`BlimpFc::get`]).
+fn value(v: Option<f32>) -> f64 {
+    v.map_or(f64::NAN, f64::from)
+}
+
 /// The imitated flight controller's RC and parameter state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BlimpFc {
     params: BTreeMap<String, f32>,
+    /// What the loop reads of `params`, kept equal to it.
+    looped: LoopParams,
     /// Channels 1-8: the override's value and when it was last set (simulation s).
     overrides: [Option<(u16, f64)>; 8],
     /// Overrides taken and dropped (wrong system id, or overrides off).
@@ -138,6 +177,7 @@ pub struct BlimpFc {
 impl BlimpFc {
     pub fn new(params: BTreeMap<String, f32>) -> BlimpFc {
         BlimpFc {
+            looped: LoopParams::of(&params),
             params,
             overrides: [None; 8],
             taken: 0,
@@ -154,6 +194,7 @@ impl BlimpFc {
         match self.params.get_mut(name) {
             Some(v) if value.is_finite() => {
                 *v = value;
+                self.looped = LoopParams::of(&self.params);
                 true
             }
             _ => false,
@@ -193,7 +234,7 @@ impl BlimpFc {
     /// The radio's pulse on channel `n` (1-8): its trim (sticks centred, the mode switch
     /// where the trim puts it).
     fn radio(&self, n: usize) -> u16 {
-        let t = self.get(&format!("RC{n}_TRIM"));
+        let t = value(self.looped.rc[n - 1][2]);
         if t.is_finite() && (800.0..=2200.0).contains(&t) {
             t as u16
         } else {
@@ -204,7 +245,7 @@ impl BlimpFc {
     /// The pulses the flight controller flies on channels 1-8 at `now_s`: a live override,
     /// else the radio's.
     pub fn channels(&self, now_s: f64) -> [u16; 8] {
-        let timeout = self.get("RC_OVERRIDE_TIME");
+        let timeout = value(self.looped.override_time);
         let mut out = [0u16; 8];
         for (i, o) in self.overrides.iter().enumerate() {
             out[i] = match o {
@@ -215,45 +256,35 @@ impl BlimpFc {
         out
     }
 
-    /// The stick fraction of one `RCMAP_*` axis at `now_s` (0 if its channel is unusable).
-    fn stick(&self, axis: &str, ch: &[u16; 8]) -> f64 {
-        let n = self.get(&format!("RCMAP_{axis}"));
+    /// The stick fraction of axis `AXES[axis]` on channels `ch` (0 if its `RCMAP_*` channel
+    /// is unusable).
+    fn stick(&self, axis: usize, ch: &[u16; 8]) -> f64 {
+        let n = value(self.looped.map[axis]);
         if !(n.fract() == 0.0 && (1.0..=8.0).contains(&n)) {
             return 0.0;
         }
         let n = n as usize;
-        let c = |k: &str| self.get(&format!("RC{n}_{k}"));
-        stick_fraction(
-            ch[n - 1],
-            c("MIN"),
-            c("MAX"),
-            c("TRIM"),
-            c("DZ"),
-            c("REVERSED") != 0.0,
-        )
+        let c = |k: usize| value(self.looped.rc[n - 1][k]);
+        stick_fraction(ch[n - 1], c(0), c(1), c(2), c(3), c(4) != 0.0)
     }
 
     /// What VELOCITY mode commands at `now_s` (body frame; SIMPLE_MODE is not imitated).
     pub fn command(&self, now_s: f64) -> VelocityCommand {
         let ch = self.channels(now_s);
-        let scale = |name: &str| {
-            let v = self.get(name);
+        let scale = |i: usize| {
+            let v = value(self.looped.max_vel[i]);
             if v.is_finite() {
                 v
             } else {
                 0.0
             }
         };
-        let (xy, z, yaw) = (
-            scale("MAX_VEL_XY"),
-            scale("MAX_VEL_Z"),
-            scale("MAX_VEL_YAW"),
-        );
+        let (xy, z, yaw) = (scale(0), scale(1), scale(2));
         VelocityCommand {
-            forward_mps: self.stick("PITCH", &ch) * xy,
-            right_mps: self.stick("ROLL", &ch) * xy,
-            up_mps: self.stick("THROTTLE", &ch) * z,
-            yaw_rate_rad_s: self.stick("YAW", &ch) * yaw,
+            forward_mps: self.stick(0, &ch) * xy,
+            right_mps: self.stick(1, &ch) * xy,
+            up_mps: self.stick(2, &ch) * z,
+            yaw_rate_rad_s: self.stick(3, &ch) * yaw,
         }
     }
 }
@@ -267,6 +298,26 @@ mod tests {
         p.insert("MAX_VEL_XY".into(), 0.2);
         p.insert("MAX_VEL_Z".into(), 0.2);
         BlimpFc::new(p)
+    }
+
+    /// VELOCITY mode flies the parameters as they are now: a `PARAM_SET` of a speed limit, a
+    /// channel's direction or a stick map changes the very next command (the loop reads
+    /// them from its own copy, which must follow the table).
+    #[test]
+    fn a_param_set_changes_the_next_command() {
+        let mut f = fc();
+        let ch = [LEAVE, 1800, LEAVE, LEAVE, LEAVE, LEAVE, LEAVE, LEAVE];
+        assert!(f.take_override(255, ch, 0.0));
+        let before = f.command(0.0).forward_mps;
+        assert!(before > 0.05, "{before}");
+        assert!(f.set_param("MAX_VEL_XY", 0.4));
+        assert_eq!(f.command(0.0).forward_mps, 2.0 * before);
+        assert!(f.set_param("RC2_REVERSED", 1.0));
+        assert_eq!(f.command(0.0).forward_mps, -2.0 * before);
+        assert!(f.set_param("RCMAP_PITCH", 3.0));
+        assert_eq!(f.command(0.0).forward_mps, 0.0, "channel 3 sits at its trim");
+        assert!(f.set_param("RC_OVERRIDE_TIME", 0.5));
+        assert_eq!(f.channels(1.0)[1], 1500, "the override timed out");
     }
 
     #[test]
