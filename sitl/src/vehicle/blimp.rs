@@ -315,7 +315,11 @@ mod tests {
         assert!(f.set_param("RC2_REVERSED", 1.0));
         assert_eq!(f.command(0.0).forward_mps, -2.0 * before);
         assert!(f.set_param("RCMAP_PITCH", 3.0));
-        assert_eq!(f.command(0.0).forward_mps, 0.0, "channel 3 sits at its trim");
+        assert_eq!(
+            f.command(0.0).forward_mps,
+            0.0,
+            "channel 3 sits at its trim"
+        );
         assert!(f.set_param("RC_OVERRIDE_TIME", 0.5));
         assert_eq!(f.channels(1.0)[1], 1500, "the override timed out");
     }
