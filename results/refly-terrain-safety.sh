@@ -5,10 +5,15 @@
 # the ArduPilot interface's matrix, each with its nominal run. About 15 minutes on 2 cores.
 #
 #     ./results/refly-terrain-safety.sh
+#
+# LEEWAY=PATH flies with that binary (and the `leeway-sitl` beside it) instead of building
+# target/release/ first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release --locked -p leeway -p leeway-sitl
-L=target/release/leeway
+if [ -z "${LEEWAY:-}" ]; then
+  cargo build --release --locked -p leeway -p leeway-sitl
+fi
+L=${LEEWAY:-target/release/leeway}
 MATRIX=(--starts I,II --winds uniform:0,uniform:0.2,uniform:0.4,terrain:0.4 --rule paper,expected)
 MW=(--truth field:mission/maunga-whau-cfd.vtk)
 PH=(--truth field:mission/paper-hills-cfd.vtk)
