@@ -22,10 +22,10 @@ if [ -z "${LEEWAY:-}" ]; then
 fi
 export LEEWAY=${LEEWAY:-target/release/leeway}
 L=$LEEWAY
-PH=(mission/paper-hills.toml --starts I,II --truth field:mission/paper-hills-cfd.vtk --rule paper,expected)
-MW=(mission/maunga-whau.toml --starts I,II --truth field:mission/maunga-whau-cfd.vtk --rule paper,expected)
+# Each line is its directory's command.txt, the binary aside.
 PAPER_WINDS=uniform:0,uniform:0.2,uniform:0.4,terrain:0.4
-SEEDED=(--seeds 100 --jitter 2)
+PH_CFD=field:mission/paper-hills-cfd.vtk
+MW_CFD=field:mission/maunga-whau-cfd.vtk
 
 group1() {
   results/refly-terrain-safety.sh
@@ -33,29 +33,31 @@ group1() {
 
 group2() {
   SEEDS=100 results/sensitivity/run.sh
-  $L eval "${PH[@]}" --winds $PAPER_WINDS "${SEEDED[@]}" --jobs 2 -o results/sensitivity/fin-stall \
+  $L eval mission/paper-hills.toml --starts I,II --winds $PAPER_WINDS --truth $PH_CFD \
+    --rule paper,expected --seeds 100 --jitter 2 --jobs 2 -o results/sensitivity/fin-stall \
     --vary 'default + fin stall 25°:fins.stall_deg=25' \
     --vary 'realistic + fin stall 25°:vehicle=realistic;fins.stall_deg=25'
 }
 
 group3() {
   results/replanning/run.sh 30 2
-  $L eval "${PH[@]}" --winds uniform:0.4,terrain:0.4,flow:0.4 "${SEEDED[@]}" --jobs 1 \
+  $L eval mission/paper-hills.toml --starts I,II --winds uniform:0.4,terrain:0.4,flow:0.4 \
+    --rule paper,expected --truth $PH_CFD --seeds 100 --jitter 2 --jobs 1 \
     -o results/flow-validation/eval-paper-hills
-  $L eval "${PH[@]}" --winds uniform:0.4,field:mission/paper-hills-cfd.vtk "${SEEDED[@]}" --jobs 1 \
+  $L eval mission/paper-hills.toml --starts I,II --winds uniform:0.4,$PH_CFD \
+    --rule paper,expected --truth $PH_CFD --seeds 100 --jitter 2 --jobs 1 \
     -o results/flow-validation/eval-paper-hills/field
-  $L eval "${MW[@]}" --winds uniform:0.4,terrain:0.4,flow:0.4 "${SEEDED[@]}" --jobs 1 \
-    -o results/maunga-whau/flow
-  $L eval "${MW[@]}" --winds uniform:0.4,field:mission/maunga-whau-cfd.vtk "${SEEDED[@]}" --jobs 1 \
-    -o results/maunga-whau/flow/field
-  $L eval "${PH[@]}" --winds $PAPER_WINDS "${SEEDED[@]}" --jobs 2 --no-wind-report \
-    -o results/eval-paper-hills-estimate
-  $L eval "${PH[@]}" --winds $PAPER_WINDS --seeds 0 --via udp --no-wind-report \
-    -o results/eval-paper-hills-estimate/nominal-udp
+  $L eval mission/maunga-whau.toml --starts I,II --winds uniform:0.4,terrain:0.4,flow:0.4 \
+    --rule paper,expected --truth $MW_CFD --seeds 100 --jitter 2 --jobs 1 -o results/maunga-whau/flow
+  $L eval mission/maunga-whau.toml --starts I,II --winds uniform:0.4,$MW_CFD \
+    --rule paper,expected --truth $MW_CFD --seeds 100 --jitter 2 --jobs 1 -o results/maunga-whau/flow/field
+  $L eval mission/paper-hills.toml --starts I,II --winds $PAPER_WINDS --truth $PH_CFD \
+    --rule paper,expected --seeds 100 --jitter 2 --jobs 2 --no-wind-report -o results/eval-paper-hills-estimate
+  $L eval mission/paper-hills.toml --starts I,II --winds $PAPER_WINDS --truth $PH_CFD \
+    --rule paper,expected --seeds 0 --via udp --no-wind-report -o results/eval-paper-hills-estimate/nominal-udp
   # These directories keep their tables only: the figures are the commands' to regenerate.
   rm -f results/flow-validation/eval-paper-hills/*.png results/flow-validation/eval-paper-hills/field/*.png \
-    results/maunga-whau/flow/field/*.png \
-    results/eval-paper-hills-estimate/nominal-udp/*.png
+    results/maunga-whau/flow/field/*.png results/eval-paper-hills-estimate/nominal-udp/*.png
 }
 
 [ $# -gt 0 ] || set -- 1 2 3
