@@ -553,6 +553,8 @@ impl<P: Plant> Autopilot<P> {
         }
     }
 
+    /// A COMMAND_LONG answered by the handler of its command, then acknowledged; the
+    /// message request alone answers twice (the ACK, then the message, as ArduPilot does).
     fn command_long(
         &mut self,
         from: SocketAddr,
@@ -561,143 +563,159 @@ impl<P: Plant> Autopilot<P> {
         out: &mut Vec<Outgoing>,
     ) {
         self.stats.commands += 1;
-        let now = self.plant.time_s();
         let result = match c.command {
-            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
-                let arm = if c.param1 == 1.0 {
-                    Some(true)
-                } else if c.param1 == 0.0 {
-                    Some(false)
-                } else {
-                    None
-                };
-                let refusal =
-                    self.cfg.refuse_arm.as_ref().filter(|r| {
-                        arm == Some(true) && r.times.is_none_or(|n| self.arms_refused < n)
-                    });
-                match (arm, refusal) {
-                    (Some(true), Some(r)) => {
-                        let text = r.text.clone();
-                        self.arms_refused += 1;
-                        self.report(MavSeverity::MAV_SEVERITY_CRITICAL, text, out);
-                        MavResult::MAV_RESULT_FAILED
-                    }
-                    (None, _) => MavResult::MAV_RESULT_DENIED,
-                    (Some(arm), _) => match self.plant.set_armed(arm) {
-                        Ok(()) => {
-                            if arm && self.moored {
-                                // Off the mast at the first arming, for good.
-                                self.moored = false;
-                                self.plant.set_moored(false);
-                            }
-                            let text = if arm { "armed" } else { "disarmed" };
-                            self.report(MavSeverity::MAV_SEVERITY_INFO, text.into(), out);
-                            MavResult::MAV_RESULT_ACCEPTED
-                        }
-                        Err(why) => {
-                            self.report(
-                                MavSeverity::MAV_SEVERITY_WARNING,
-                                format!("arming refused: {why}"),
-                                out,
-                            );
-                            MavResult::MAV_RESULT_FAILED
-                        }
-                    },
-                }
-            }
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => self.arm_disarm(c.param1, out),
             MavCmd::MAV_CMD_DO_SET_MODE if self.blimp.is_some() => {
-                let n = c.param2 as u32;
-                match blimp::mode_name(n).filter(|_| c.param2.fract() == 0.0 && c.param2 >= 0.0) {
-                    Some(name) => {
-                        self.plant.set_mode(blimp::plant_mode(n));
-                        self.custom_mode = n;
-                        self.report(MavSeverity::MAV_SEVERITY_INFO, format!("mode {name}"), out);
-                        MavResult::MAV_RESULT_ACCEPTED
-                    }
-                    None => {
-                        self.report(
-                            MavSeverity::MAV_SEVERITY_WARNING,
-                            format!("No such mode {}", c.param2),
-                            out,
-                        );
-                        MavResult::MAV_RESULT_FAILED
-                    }
-                }
+                self.set_blimp_mode(c.param2, out)
             }
-            MavCmd::MAV_CMD_DO_SET_MODE => {
-                let custom = (c.param1 as u32) & 1 != 0; // MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-                match telemetry::mode_of_custom(c.param2 as u32) {
-                    Some(mode) if custom && c.param2.fract() == 0.0 => {
-                        self.plant.set_mode(mode);
-                        self.custom_mode = c.param2 as u32;
-                        let name = match (mode, self.custom_mode) {
-                            (Mode::Hold, telemetry::custom_mode::MANUAL) => "mode MANUAL",
-                            (Mode::Hold, _) => "mode LOITER (hold)",
-                            (Mode::Guided, _) => "mode VELOCITY (guided)",
-                        };
-                        self.report(MavSeverity::MAV_SEVERITY_INFO, name.into(), out);
-                        MavResult::MAV_RESULT_ACCEPTED
-                    }
-                    _ => {
-                        self.report(
-                            MavSeverity::MAV_SEVERITY_WARNING,
-                            format!("mode {} refused: use custom mode 1, 2 or 3", c.param2),
-                            out,
-                        );
-                        MavResult::MAV_RESULT_DENIED
-                    }
+            MavCmd::MAV_CMD_DO_SET_MODE => self.set_custom_mode(c.param1, c.param2, out),
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => self.set_message_interval(c.param1, c.param2),
+            MavCmd::MAV_CMD_REQUEST_MESSAGE => match self.requested_message(c.param1, c.param2) {
+                Some(m) => {
+                    out.push(Outgoing::To(
+                        from,
+                        ack(c.command, MavResult::MAV_RESULT_ACCEPTED, sender),
+                    ));
+                    out.push(Outgoing::To(from, Payload::Msg(m)));
+                    return;
                 }
-            }
-            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
-                let id = c.param1;
-                if id >= 0.0
-                    && id.fract() == 0.0
-                    && self
-                        .streams
-                        .set_interval_us(id as u32, c.param2 as f64, now)
-                {
-                    MavResult::MAV_RESULT_ACCEPTED
-                } else {
-                    MavResult::MAV_RESULT_DENIED
-                }
-            }
-            MavCmd::MAV_CMD_REQUEST_MESSAGE => {
-                let id = c.param1;
-                let whole = |v: f32| v >= 0.0 && v.fract() == 0.0;
-                let reply = if id == MESSAGE_INTERVAL_ID as f32 {
-                    // MESSAGE_INTERVAL for the message id in param2 (the replacement of
-                    // the deprecated MAV_CMD_GET_MESSAGE_INTERVAL).
-                    let of = c.param2 as u32;
-                    (whole(c.param2) && self.streams.knows(of)).then(|| {
-                        MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
-                            interval_us: self.streams.interval_us(of),
-                            message_id: of as u16,
-                        })
-                    })
-                } else if whole(id) {
-                    self.telemetry(id as u32)
-                } else {
-                    None
-                };
-                match reply {
-                    Some(m) => {
-                        // The ACK first, then the message (as ArduPilot does).
-                        out.push(Outgoing::To(
-                            from,
-                            ack(c.command, MavResult::MAV_RESULT_ACCEPTED, sender),
-                        ));
-                        out.push(Outgoing::To(from, Payload::Msg(m)));
-                        return;
-                    }
-                    None => MavResult::MAV_RESULT_DENIED,
-                }
-            }
+                None => MavResult::MAV_RESULT_DENIED,
+            },
             _ => {
                 self.stats.commands_unsupported += 1;
                 MavResult::MAV_RESULT_UNSUPPORTED
             }
         };
         out.push(Outgoing::To(from, ack(c.command, result, sender)));
+    }
+
+    /// MAV_CMD_COMPONENT_ARM_DISARM: param1 1 arms (unless the configured refusal still
+    /// holds), 0 disarms, anything else is denied; the first arming leaves the mast.
+    fn arm_disarm(&mut self, param1: f32, out: &mut Vec<Outgoing>) -> MavResult {
+        let arm = if param1 == 1.0 {
+            Some(true)
+        } else if param1 == 0.0 {
+            Some(false)
+        } else {
+            None
+        };
+        let refusal = self
+            .cfg
+            .refuse_arm
+            .as_ref()
+            .filter(|r| arm == Some(true) && r.times.is_none_or(|n| self.arms_refused < n));
+        match (arm, refusal) {
+            (Some(true), Some(r)) => {
+                let text = r.text.clone();
+                self.arms_refused += 1;
+                self.report(MavSeverity::MAV_SEVERITY_CRITICAL, text, out);
+                MavResult::MAV_RESULT_FAILED
+            }
+            (None, _) => MavResult::MAV_RESULT_DENIED,
+            (Some(arm), _) => match self.plant.set_armed(arm) {
+                Ok(()) => {
+                    if arm && self.moored {
+                        // Off the mast at the first arming, for good.
+                        self.moored = false;
+                        self.plant.set_moored(false);
+                    }
+                    let text = if arm { "armed" } else { "disarmed" };
+                    self.report(MavSeverity::MAV_SEVERITY_INFO, text.into(), out);
+                    MavResult::MAV_RESULT_ACCEPTED
+                }
+                Err(why) => {
+                    self.report(
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        format!("arming refused: {why}"),
+                        out,
+                    );
+                    MavResult::MAV_RESULT_FAILED
+                }
+            },
+        }
+    }
+
+    /// MAV_CMD_DO_SET_MODE on the Blimp firmware: param2 one of its mode numbers.
+    fn set_blimp_mode(&mut self, param2: f32, out: &mut Vec<Outgoing>) -> MavResult {
+        let n = param2 as u32;
+        match blimp::mode_name(n).filter(|_| param2.fract() == 0.0 && param2 >= 0.0) {
+            Some(name) => {
+                self.plant.set_mode(blimp::plant_mode(n));
+                self.custom_mode = n;
+                self.report(MavSeverity::MAV_SEVERITY_INFO, format!("mode {name}"), out);
+                MavResult::MAV_RESULT_ACCEPTED
+            }
+            None => {
+                self.report(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    format!("No such mode {param2}"),
+                    out,
+                );
+                MavResult::MAV_RESULT_FAILED
+            }
+        }
+    }
+
+    /// MAV_CMD_DO_SET_MODE on our own firmware: the custom-mode flag in param1 and one of
+    /// the custom modes 1, 2 or 3 in param2.
+    fn set_custom_mode(&mut self, param1: f32, param2: f32, out: &mut Vec<Outgoing>) -> MavResult {
+        let custom = (param1 as u32) & 1 != 0; // MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        match telemetry::mode_of_custom(param2 as u32) {
+            Some(mode) if custom && param2.fract() == 0.0 => {
+                self.plant.set_mode(mode);
+                self.custom_mode = param2 as u32;
+                let name = match (mode, self.custom_mode) {
+                    (Mode::Hold, telemetry::custom_mode::MANUAL) => "mode MANUAL",
+                    (Mode::Hold, _) => "mode LOITER (hold)",
+                    (Mode::Guided, _) => "mode VELOCITY (guided)",
+                };
+                self.report(MavSeverity::MAV_SEVERITY_INFO, name.into(), out);
+                MavResult::MAV_RESULT_ACCEPTED
+            }
+            _ => {
+                self.report(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    format!("mode {param2} refused: use custom mode 1, 2 or 3"),
+                    out,
+                );
+                MavResult::MAV_RESULT_DENIED
+            }
+        }
+    }
+
+    /// MAV_CMD_SET_MESSAGE_INTERVAL: the stream of message id param1 every param2 µs.
+    fn set_message_interval(&mut self, param1: f32, param2: f32) -> MavResult {
+        let now = self.plant.time_s();
+        if param1 >= 0.0
+            && param1.fract() == 0.0
+            && self
+                .streams
+                .set_interval_us(param1 as u32, param2 as f64, now)
+        {
+            MavResult::MAV_RESULT_ACCEPTED
+        } else {
+            MavResult::MAV_RESULT_DENIED
+        }
+    }
+
+    /// MAV_CMD_REQUEST_MESSAGE: the message of id param1 (`None`: one we do not send).
+    fn requested_message(&self, param1: f32, param2: f32) -> Option<MavMessage> {
+        let whole = |v: f32| v >= 0.0 && v.fract() == 0.0;
+        if param1 == MESSAGE_INTERVAL_ID as f32 {
+            // MESSAGE_INTERVAL for the message id in param2 (the replacement of
+            // the deprecated MAV_CMD_GET_MESSAGE_INTERVAL).
+            let of = param2 as u32;
+            (whole(param2) && self.streams.knows(of)).then(|| {
+                MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
+                    interval_us: self.streams.interval_us(of),
+                    message_id: of as u16,
+                })
+            })
+        } else if whole(param1) {
+            self.telemetry(param1 as u32)
+        } else {
+            None
+        }
     }
 }
 
