@@ -412,16 +412,25 @@ impl Params {
         Ok(p)
     }
 
+    /// Every table checked, in the order the checks have always run (so a file with several
+    /// faults is told the same first one): the fins' lift before the thrusters, their shape
+    /// (added later) after the controller.
     fn check(&self, name: &str) -> Result<(), ParamsError> {
-        let bad = |key, expected| {
-            Err(ParamsError::Invalid {
+        self.check_air_and_hull()
+            .and_then(|()| self.check_drag_and_fin_lift())
+            .and_then(|()| self.check_thrusters_and_tail())
+            .and_then(|()| self.controller.check())
+            .and_then(|()| self.fins.check_shape())
+            .and_then(|()| self.check_gondola_and_air_data())
+            .map_err(|(key, expected)| ParamsError::Invalid {
                 path: name.to_string(),
                 key,
                 expected,
             })
-        };
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
+    }
+
+    /// `[air]` and `[hull]` (the heaviness against the buoyancy both give).
+    fn check_air_and_hull(&self) -> Result<(), Invalid> {
         if !pos(self.air.density_kg_m3) {
             return bad("air.density_kg_m3", "must be a positive number");
         }
@@ -450,6 +459,11 @@ impl Params {
         if !h.inertia_kg_m2.iter().all(|&v| pos(v)) {
             return bad("hull.inertia_kg_m2", "must be three positive numbers");
         }
+        Ok(())
+    }
+
+    /// `[drag]` and the fins' lift and place (on the hull's length).
+    fn check_drag_and_fin_lift(&self) -> Result<(), Invalid> {
         if !nonneg(self.drag.axial_cd) || !nonneg(self.drag.crossflow_cd) {
             return bad("drag.axial_cd/crossflow_cd", "must be non-negative numbers");
         }
@@ -462,9 +476,14 @@ impl Params {
                 "must be non-negative numbers",
             );
         }
-        if !self.fins.x_m.is_finite() || self.fins.x_m.abs() > h.length_m / 2.0 {
+        if !self.fins.x_m.is_finite() || self.fins.x_m.abs() > self.hull.length_m / 2.0 {
             return bad("fins.x_m", "must lie on the hull (|x| <= length / 2)");
         }
+        Ok(())
+    }
+
+    /// `[thrusters]` and `[tail]`.
+    fn check_thrusters_and_tail(&self) -> Result<(), Invalid> {
         let t = &self.thrusters;
         if !t.x_m.is_finite() || !t.z_m.is_finite() {
             return bad("thrusters.x_m/z_m", "must be numbers");
@@ -490,39 +509,11 @@ impl Params {
         if !pos(self.tail.force_max_n) || !pos(self.tail.time_constant_s) {
             return bad("tail.force_max_n/time_constant_s", "must be positive");
         }
-        let c = &self.controller;
-        let all = [
-            c.setpoint_timeout_s,
-            c.surge_accel_max,
-            c.yaw_accel_max,
-            c.climb_max_mps,
-            c.heave_accel_max,
-            c.surge_kp,
-            c.yaw_rate_kp,
-            c.height_kp,
-            c.heave_kp,
-        ];
-        if !all.iter().all(|&v| pos(v)) {
-            return bad(
-                "controller.*",
-                "timeouts, limits and proportional gains must be positive",
-            );
-        }
-        if !nonneg(c.surge_ki) || !nonneg(c.yaw_rate_ki) || !nonneg(c.heave_ki) {
-            return bad("controller.*_ki", "must be non-negative");
-        }
-        if !nonneg(self.fins.span_m) {
-            return bad("fins.span_m", "must be a non-negative number");
-        }
-        if !(self.fins.stall_deg >= 5.0 && self.fins.stall_deg <= 90.0) {
-            return bad(
-                "fins.stall_deg",
-                "must be in [5, 90] degrees (90: no stall)",
-            );
-        }
-        if !(self.fins.normal_cd_90 > 0.0 && self.fins.normal_cd_90 <= 2.5) {
-            return bad("fins.normal_cd_90", "must be in (0, 2.5]");
-        }
+        Ok(())
+    }
+
+    /// `[gondola]` (below the hull's radius) and `[air_data]`.
+    fn check_gondola_and_air_data(&self) -> Result<(), Invalid> {
         let g = &self.gondola;
         if !(pos(g.length_m) && pos(g.width_m) && nonneg(g.pod_outboard_m)) {
             return bad(
@@ -530,7 +521,7 @@ impl Params {
                 "must be positive (pod_outboard_m non-negative)",
             );
         }
-        if !(g.bottom_below_cb_m.is_finite() && g.bottom_below_cb_m > h.diameter_m / 2.0) {
+        if !(g.bottom_below_cb_m.is_finite() && g.bottom_below_cb_m > self.hull.diameter_m / 2.0) {
             return bad(
                 "gondola.bottom_below_cb_m",
                 "must lie below the hull (more than its radius)",
@@ -560,6 +551,67 @@ impl Params {
     /// Buoyancy `B = ρ g V`.
     pub fn buoyancy_n(&self) -> f64 {
         self.air.density_kg_m3 * self.air.gravity_m_s2 * self.volume_m3()
+    }
+}
+
+/// A parameter that fails its check: the key and what it must be.
+type Invalid = (&'static str, &'static str);
+
+fn bad(key: &'static str, expected: &'static str) -> Result<(), Invalid> {
+    Err((key, expected))
+}
+
+fn pos(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+fn nonneg(v: f64) -> bool {
+    v.is_finite() && v >= 0.0
+}
+
+impl ControllerParams {
+    /// Timeouts, limits and proportional gains positive, integral gains non-negative.
+    fn check(&self) -> Result<(), Invalid> {
+        let all = [
+            self.setpoint_timeout_s,
+            self.surge_accel_max,
+            self.yaw_accel_max,
+            self.climb_max_mps,
+            self.heave_accel_max,
+            self.surge_kp,
+            self.yaw_rate_kp,
+            self.height_kp,
+            self.heave_kp,
+        ];
+        if !all.iter().all(|&v| pos(v)) {
+            return bad(
+                "controller.*",
+                "timeouts, limits and proportional gains must be positive",
+            );
+        }
+        if !nonneg(self.surge_ki) || !nonneg(self.yaw_rate_ki) || !nonneg(self.heave_ki) {
+            return bad("controller.*_ki", "must be non-negative");
+        }
+        Ok(())
+    }
+}
+
+impl Fins {
+    /// The fins' span, stall angle and normal drag.
+    fn check_shape(&self) -> Result<(), Invalid> {
+        if !nonneg(self.span_m) {
+            return bad("fins.span_m", "must be a non-negative number");
+        }
+        if !(self.stall_deg >= 5.0 && self.stall_deg <= 90.0) {
+            return bad(
+                "fins.stall_deg",
+                "must be in [5, 90] degrees (90: no stall)",
+            );
+        }
+        if !(self.normal_cd_90 > 0.0 && self.normal_cd_90 <= 2.5) {
+            return bad("fins.normal_cd_90", "must be in (0, 2.5]");
+        }
+        Ok(())
     }
 }
 
