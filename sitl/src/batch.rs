@@ -87,22 +87,15 @@ impl Worker {
         Ok(w)
     }
 
-    /// Fly one job.
+    /// Fly one job: its mission, policy and truth wind from the caches, the simulator and
+    /// the pilot's settings from the job, the flight by the interface the job names, the
+    /// answer from the flight. The steps check the job in this order, so a job with several
+    /// faults is told the first of them in the same order as ever.
     pub fn fly(&mut self, j: &FlyJob) -> Result<Flown, JobError> {
         let m = self.mission(&j.mission)?;
         let policy = self.policy(&j.mission, &j.policy)?;
         let wind = self.wind(&j.mission, &j.truth)?;
-        let start = m.start(&j.start).ok_or_else(|| {
-            let known: Vec<&str> = m.starts.iter().map(|s| s.name.as_str()).collect();
-            JobError::field(
-                "start",
-                format!(
-                    "the mission has no start `{}` (it has: {})",
-                    j.start,
-                    known.join(", ")
-                ),
-            )
-        })?;
+        let start = start_of(&m, &j.start)?;
         // The decision problem as the daemon builds it (the policy's designated wind and
         // obstacle cells, the mission's terrain).
         let problem = policy
@@ -111,124 +104,18 @@ impl Worker {
         let mut pose = StartPose::from(start);
         pose.x += j.offset_m[0];
         pose.y += j.offset_m[1];
-        let mut cfg = SimConfig::new((*m).clone(), pose);
         let (vary, oracle_air_data_bias) = oracle_of(&j.vary, j.air_data)?;
-        cfg.params = vehicle_params(&j.vehicle, &vary)?;
-        cfg.wind = j.truth.clone();
-        cfg.turbulence = j.turbulence;
-        cfg.seed = j.seed;
-        let mut sim = Simulator::with_wind(cfg, &wind)
-            .map_err(|e| JobError::Other(format!("simulator: {e}")))?;
-        let calibrate = j.calibrate.then(CalibrateSettings::default);
-        if let Some(c) = &calibrate {
-            c.check(&problem.vehicle, &problem.grid.rate)
-                .map_err(|e| JobError::field("calibrate", e))?;
-        }
-        let fc = FlightConfig {
-            rule: j.rule,
-            max_time_s: j.max_time_s,
-            rate_source: j.rate_source,
-            wind_report: j.wind_report,
-            air_data: j.air_data,
-            calibrate,
-            oracle_air_data_bias,
-            guard: leeway::pilot::settings::GuardSettings {
-                enabled: j.terrain_guard,
-                ..Default::default()
-            },
-            ..FlightConfig::default()
-        };
-        if !j.wind_report && (j.learn.is_some() || j.fc_profile != FcProfile::Leeway) {
-            return Err(JobError::field(
-                "wind_report",
-                "false is flown only by the leeway interface without learning (the \
-                 companion's estimate)",
-            ));
-        }
-        let blimp = match j.fc_profile {
-            FcProfile::Leeway => None,
-            FcProfile::ArdupilotBlimp if j.learn.is_some() => {
-                return Err(JobError::field(
-                    "learn",
-                    "learning flights fly only the leeway interface",
-                ))
-            }
-            FcProfile::ArdupilotBlimp => Some(
-                crate::fc_interface::BlimpLink::new(
-                    &m,
-                    1.0 / fc.setpoint_period_s,
-                    j.wind_feed_forward.then(|| policy.wind()),
-                )
-                .map_err(|e| JobError::field("fc_profile", e))?,
-            ),
-        };
+        let mut sim = simulator(j, &m, &wind, pose, &vary)?;
+        let fc = flight_config(j, &problem, oracle_air_data_bias)?;
+        let blimp = blimp_link(j, &m, &policy, &fc)?;
         let f = match (&j.learn, blimp) {
             (_, Some(mut link)) => {
                 inprocess::fly_blimp(&mut sim, &problem, &policy.values, &fc, &mut link)
             }
             (None, None) => inprocess::fly(&mut sim, &problem, &policy.values, &fc),
-            (Some(settings), None) => {
-                let plan_rule = policy.meta.wind_rule.ok_or_else(|| {
-                    JobError::field(
-                        "learn",
-                        "the policy was planned from a given wind field, not a designation \
-                         rule: there is no free stream to learn",
-                    )
-                })?;
-                let mut replan = |rule: &leeway::wind::WindRule| replan_wind(&m, &policy, rule);
-                inprocess::fly_learning(
-                    &mut sim,
-                    &fc,
-                    inprocess::Learning {
-                        mission: &m,
-                        policy: (*policy).clone(),
-                        plan_rule,
-                        settings: *settings,
-                        replan: &mut replan,
-                    },
-                )
-            }
+            (Some(settings), None) => fly_learning(&mut sim, &fc, &m, &policy, *settings)?,
         };
-        let ending = f.ending.ok_or_else(|| {
-            JobError::Other(format!("the in-process flight stopped: {}", f.phase))
-        })?;
-        let (closest_m, closest_at_s) = f.closest_approach(m.destination);
-        Ok(Flown {
-            id: j.id,
-            ending,
-            time_s: f.time_s,
-            closest_m,
-            closest_at_s,
-            min_agl_m: f.min_agl(),
-            distance_m: f.distance(),
-            decisions: f.decisions.len(),
-            start_m: [pose.x, pose.y],
-            track: decimate(&f.track, j.track_period_s),
-            replans: f
-                .replans
-                .iter()
-                .map(|r| ReplanDone {
-                    asked_s: r.asked_s,
-                    flown_from_s: r.flown_from_s,
-                    rule: r.rule.to_string(),
-                    se_mps: r.estimate.se_mps,
-                    error: r.error.clone(),
-                })
-                .collect(),
-            learned: f.learned.map(|e| LearnedWind {
-                speed_mps: e.speed(),
-                towards_deg: e.towards_deg(),
-                se_mps: e.se_mps,
-                samples: e.samples,
-            }),
-            air_data: f.air_data.map(|e| leeway::eval::job::AirDataFlown {
-                bias_mps: e.bias,
-                bias_sd_mps: e.bias_sd_mps,
-                true_bias_mps: sim.air_data_bias(),
-                identified: e.identified(&leeway::pilot::air_data::CalibrationSettings::default()),
-                calibrated_s: f.calibrated_s,
-            }),
-        })
+        flown(j, &f, &m, [pose.x, pose.y], &sim)
     }
 
     /// Sample the truth wind at every cell centre, `height_agl_m` above the terrain.
@@ -252,6 +139,179 @@ impl Worker {
             cells,
         })
     }
+}
+
+/// The job's start by name, or an error listing the mission's starts.
+fn start_of<'m>(m: &'m Mission, name: &str) -> Result<&'m leeway::mission::Start, JobError> {
+    m.start(name).ok_or_else(|| {
+        let known: Vec<&str> = m.starts.iter().map(|s| s.name.as_str()).collect();
+        JobError::field(
+            "start",
+            format!(
+                "the mission has no start `{name}` (it has: {})",
+                known.join(", ")
+            ),
+        )
+    })
+}
+
+/// The simulator of a job: its vehicle with the `vary` overrides (the oracle's key taken
+/// out), its truth wind and turbulence, its seed, from `pose`.
+fn simulator(
+    j: &FlyJob,
+    m: &Mission,
+    wind: &LoadedWind,
+    pose: StartPose,
+    vary: &[String],
+) -> Result<Simulator, JobError> {
+    let mut cfg = SimConfig::new(m.clone(), pose);
+    cfg.params = vehicle_params(&j.vehicle, vary)?;
+    cfg.wind = j.truth.clone();
+    cfg.turbulence = j.turbulence;
+    cfg.seed = j.seed;
+    Simulator::with_wind(cfg, wind).map_err(|e| JobError::Other(format!("simulator: {e}")))
+}
+
+/// The pilot's settings of a job; a calibration is checked against the problem's vehicle
+/// and rate grid before it flies.
+fn flight_config(
+    j: &FlyJob,
+    problem: &leeway::mdp::Problem,
+    oracle_air_data_bias: bool,
+) -> Result<FlightConfig, JobError> {
+    let calibrate = j.calibrate.then(CalibrateSettings::default);
+    if let Some(c) = &calibrate {
+        c.check(&problem.vehicle, &problem.grid.rate)
+            .map_err(|e| JobError::field("calibrate", e))?;
+    }
+    Ok(FlightConfig {
+        rule: j.rule,
+        max_time_s: j.max_time_s,
+        rate_source: j.rate_source,
+        wind_report: j.wind_report,
+        air_data: j.air_data,
+        calibrate,
+        oracle_air_data_bias,
+        guard: leeway::pilot::settings::GuardSettings {
+            enabled: j.terrain_guard,
+            ..Default::default()
+        },
+        ..FlightConfig::default()
+    })
+}
+
+/// The Blimp firmware's link when the job flies that profile (`None`: leeway's own
+/// interface); the combinations the in-process flight cannot fly are refused by field.
+fn blimp_link(
+    j: &FlyJob,
+    m: &Mission,
+    policy: &Policy,
+    fc: &FlightConfig,
+) -> Result<Option<crate::fc_interface::BlimpLink>, JobError> {
+    if !j.wind_report && (j.learn.is_some() || j.fc_profile != FcProfile::Leeway) {
+        return Err(JobError::field(
+            "wind_report",
+            "false is flown only by the leeway interface without learning (the \
+             companion's estimate)",
+        ));
+    }
+    match j.fc_profile {
+        FcProfile::Leeway => Ok(None),
+        FcProfile::ArdupilotBlimp if j.learn.is_some() => Err(JobError::field(
+            "learn",
+            "learning flights fly only the leeway interface",
+        )),
+        FcProfile::ArdupilotBlimp => crate::fc_interface::BlimpLink::new(
+            m,
+            1.0 / fc.setpoint_period_s,
+            j.wind_feed_forward.then(|| policy.wind()),
+        )
+        .map(Some)
+        .map_err(|e| JobError::field("fc_profile", e)),
+    }
+}
+
+/// A learning flight: the policy replanned from the free stream it learns, which needs a
+/// policy planned from a designation rule.
+fn fly_learning(
+    sim: &mut Simulator,
+    fc: &FlightConfig,
+    m: &Mission,
+    policy: &Policy,
+    settings: leeway::pilot::wind_learning::LearnSettings,
+) -> Result<inprocess::Flight, JobError> {
+    let plan_rule = policy.meta.wind_rule.ok_or_else(|| {
+        JobError::field(
+            "learn",
+            "the policy was planned from a given wind field, not a designation \
+             rule: there is no free stream to learn",
+        )
+    })?;
+    let mut replan = |rule: &leeway::wind::WindRule| replan_wind(m, policy, rule);
+    Ok(inprocess::fly_learning(
+        sim,
+        fc,
+        inprocess::Learning {
+            mission: m,
+            policy: policy.clone(),
+            plan_rule,
+            settings,
+            replan: &mut replan,
+        },
+    ))
+}
+
+/// The job's answer from its flight (`start_m` where it started, after the offset).
+fn flown(
+    j: &FlyJob,
+    f: &inprocess::Flight,
+    m: &Mission,
+    start_m: [f64; 2],
+    sim: &Simulator,
+) -> Result<Flown, JobError> {
+    let ending = f
+        .ending
+        .ok_or_else(|| JobError::Other(format!("the in-process flight stopped: {}", f.phase)))?;
+    let (closest_m, closest_at_s) = f.closest_approach(m.destination);
+    Ok(Flown {
+        id: j.id,
+        ending,
+        time_s: f.time_s,
+        closest_m,
+        closest_at_s,
+        min_agl_m: f.min_agl(),
+        distance_m: f.distance(),
+        decisions: f.decisions.len(),
+        start_m,
+        track: decimate(&f.track, j.track_period_s),
+        replans: f
+            .replans
+            .iter()
+            .map(|r| ReplanDone {
+                asked_s: r.asked_s,
+                flown_from_s: r.flown_from_s,
+                rule: r.rule.to_string(),
+                se_mps: r.estimate.se_mps,
+                error: r.error.clone(),
+            })
+            .collect(),
+        learned: f.learned.as_ref().map(|e| LearnedWind {
+            speed_mps: e.speed(),
+            towards_deg: e.towards_deg(),
+            se_mps: e.se_mps,
+            samples: e.samples,
+        }),
+        air_data: f
+            .air_data
+            .as_ref()
+            .map(|e| leeway::eval::job::AirDataFlown {
+                bias_mps: e.bias,
+                bias_sd_mps: e.bias_sd_mps,
+                true_bias_mps: sim.air_data_bias(),
+                identified: e.identified(&leeway::pilot::air_data::CalibrationSettings::default()),
+                calibrated_s: f.calibrated_s,
+            }),
+    })
 }
 
 /// `mission` flown with `policy`, replanned with `rule`'s free stream (the replan core,
