@@ -62,55 +62,102 @@ pub struct FlownTrack {
 /// position), else an error. Without a site, every `LOCAL_POSITION_NED` as it is.
 pub fn tlog_positions(bytes: &[u8], site: Option<&Site>) -> Result<FlownTrack, String> {
     let records = read_tlog(bytes)?;
-    let mut locals: Vec<(Option<usize>, [f64; 3])> = Vec::new();
-    let mut origins: Vec<Geodetic> = Vec::new();
-    let mut globals: Vec<Geodetic> = Vec::new();
-    for (_, frame) in &records {
-        for f in parse_datagram(frame, None).0 {
-            match f.content {
-                Content::Message(MavMessage::LOCAL_POSITION_NED(p)) => {
-                    let at = [p.x as f64, p.y as f64, p.z as f64];
-                    if at.iter().all(|v| v.is_finite()) {
-                        locals.push((origins.len().checked_sub(1), at));
-                    }
-                }
-                Content::Message(MavMessage::GPS_GLOBAL_ORIGIN(o)) => {
-                    let g = Geodetic::from_mavlink(o.latitude, o.longitude, o.altitude);
-                    if !g.is_valid() {
-                        return Err(format!(
-                            "GPS_GLOBAL_ORIGIN latitude {} longitude {} (1e-7 deg): expected \
-                             a position within WGS84's ranges",
-                            o.latitude, o.longitude
-                        ));
-                    }
-                    if origins.last() != Some(&g) {
-                        origins.push(g);
-                    }
-                }
-                Content::Message(MavMessage::GLOBAL_POSITION_INT(p)) => {
-                    let g = Geodetic::from_mavlink(p.lat, p.lon, p.alt);
-                    if g.is_valid() && (p.lat, p.lon) != (0, 0) {
-                        globals.push(g);
-                    }
-                }
-                _ => {}
-            }
-        }
-    }
+    let fixes = TlogFixes::read(&records)?;
     let Some(site) = site else {
-        return match locals.is_empty() {
+        return match fixes.locals.is_empty() {
             true => Err(no_positions(records.len())),
             false => Ok(FlownTrack {
-                points: locals.iter().map(|(_, p)| [p[0], p[1]]).collect(),
+                points: fixes.locals.iter().map(|(_, p)| [p[0], p[1]]).collect(),
                 frame: "LOCAL_POSITION_NED, the mission's own frame (no [site])".into(),
             }),
         };
     };
-    if !origins.is_empty() && !locals.is_empty() {
-        let points = locals
+    if !fixes.origins.is_empty() && !fixes.locals.is_empty() {
+        return Ok(fixes.through_origins(site));
+    }
+    if !fixes.globals.is_empty() {
+        return Ok(FlownTrack {
+            points: fixes
+                .globals
+                .iter()
+                .map(|g| site.to_local(g.lat_deg, g.lon_deg))
+                .collect(),
+            frame: "GLOBAL_POSITION_INT (the tlog has no GPS_GLOBAL_ORIGIN)".into(),
+        });
+    }
+    if fixes.locals.is_empty() {
+        return Err(no_positions(records.len()));
+    }
+    Err(format!(
+        "{} LOCAL_POSITION_NED and no GPS_GLOBAL_ORIGIN or GLOBAL_POSITION_INT: expected the \
+         flight controller's EKF origin (or its global positions) to place its local frame on \
+         the mission's [site]",
+        fixes.locals.len()
+    ))
+}
+
+/// The position messages of a tlog, in order, before they are placed on a site.
+struct TlogFixes {
+    /// Each finite `LOCAL_POSITION_NED` with the index of the origin in effect when it was
+    /// sent (`None`: before the first).
+    locals: Vec<(Option<usize>, [f64; 3])>,
+    /// Each new `GPS_GLOBAL_ORIGIN` (a repeat of the last one is not new).
+    origins: Vec<Geodetic>,
+    /// Each valid `GLOBAL_POSITION_INT` but the (0, 0) of a vehicle with no position.
+    globals: Vec<Geodetic>,
+}
+
+impl TlogFixes {
+    /// The fixes of a tlog's records; an origin outside WGS84's ranges is an error.
+    fn read(records: &[(u64, Vec<u8>)]) -> Result<TlogFixes, String> {
+        let mut fixes = TlogFixes {
+            locals: Vec::new(),
+            origins: Vec::new(),
+            globals: Vec::new(),
+        };
+        for (_, frame) in records {
+            for f in parse_datagram(frame, None).0 {
+                match f.content {
+                    Content::Message(MavMessage::LOCAL_POSITION_NED(p)) => {
+                        let at = [p.x as f64, p.y as f64, p.z as f64];
+                        if at.iter().all(|v| v.is_finite()) {
+                            fixes.locals.push((fixes.origins.len().checked_sub(1), at));
+                        }
+                    }
+                    Content::Message(MavMessage::GPS_GLOBAL_ORIGIN(o)) => {
+                        let g = Geodetic::from_mavlink(o.latitude, o.longitude, o.altitude);
+                        if !g.is_valid() {
+                            return Err(format!(
+                                "GPS_GLOBAL_ORIGIN latitude {} longitude {} (1e-7 deg): \
+                                 expected a position within WGS84's ranges",
+                                o.latitude, o.longitude
+                            ));
+                        }
+                        if fixes.origins.last() != Some(&g) {
+                            fixes.origins.push(g);
+                        }
+                    }
+                    Content::Message(MavMessage::GLOBAL_POSITION_INT(p)) => {
+                        let g = Geodetic::from_mavlink(p.lat, p.lon, p.alt);
+                        if g.is_valid() && (p.lat, p.lon) != (0, 0) {
+                            fixes.globals.push(g);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+        Ok(fixes)
+    }
+
+    /// The local positions on `site` through the origin each was sent under (before the
+    /// first origin, the first: an EKF origin is set once). Needs an origin and a position.
+    fn through_origins(&self, site: &Site) -> FlownTrack {
+        let points = self
+            .locals
             .iter()
             .map(|&(k, p)| {
-                let origin = origins[k.unwrap_or(0)];
+                let origin = self.origins[k.unwrap_or(0)];
                 let m = FrameMap::Site {
                     site: *site,
                     origin,
@@ -119,39 +166,21 @@ pub fn tlog_positions(bytes: &[u8], site: Option<&Site>) -> Result<FlownTrack, S
                 [m[0], m[1]]
             })
             .collect();
-        let o = origins[0];
-        return Ok(FlownTrack {
+        let o = self.origins[0];
+        FlownTrack {
             points,
             frame: format!(
                 "LOCAL_POSITION_NED about the tlog's GPS_GLOBAL_ORIGIN {:.7}, {:.7}, {:.2} m{}",
                 o.lat_deg,
                 o.lon_deg,
                 o.alt_m,
-                match origins.len() {
+                match self.origins.len() {
                     1 => String::new(),
                     n => format!(" (and {} later origins)", n - 1),
                 }
             ),
-        });
+        }
     }
-    if !globals.is_empty() {
-        return Ok(FlownTrack {
-            points: globals
-                .iter()
-                .map(|g| site.to_local(g.lat_deg, g.lon_deg))
-                .collect(),
-            frame: "GLOBAL_POSITION_INT (the tlog has no GPS_GLOBAL_ORIGIN)".into(),
-        });
-    }
-    if locals.is_empty() {
-        return Err(no_positions(records.len()));
-    }
-    Err(format!(
-        "{} LOCAL_POSITION_NED and no GPS_GLOBAL_ORIGIN or GLOBAL_POSITION_INT: expected the \
-         flight controller's EKF origin (or its global positions) to place its local frame on \
-         the mission's [site]",
-        locals.len()
-    ))
 }
 
 fn no_positions(records: usize) -> String {
