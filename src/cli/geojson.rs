@@ -98,6 +98,26 @@ pub fn document(
     actions: Option<&ActionSlice>,
     track: Option<&Track>,
 ) -> Value {
+    let mut features = mission_features(mission, site);
+    features.extend(wind_features(mission, site, wind, wind_rule));
+    if let Some(a) = actions {
+        features.extend(action_features(site, a));
+    }
+    if let Some(t) = track {
+        features.push(feature(
+            line(site, t.points),
+            json!({"kind": "track", "source": t.source, "frame": t.frame, "points": t.points.len()}),
+        ));
+    }
+    json!({
+        "type": "FeatureCollection",
+        "name": mission.name,
+        "features": features,
+    })
+}
+
+/// The mission's area, goal cell, destination, starts and obstacles, in that order.
+fn mission_features(mission: &Mission, site: &Site) -> Vec<Value> {
     let g = &mission.grid;
     let mut features = vec![feature(
         polygon(site, &rectangle(g.x.lo, g.x.hi, g.y.lo, g.y.hi, 8)),
@@ -128,6 +148,13 @@ pub fn document(
             json!({"kind": "obstacle", "index": i}),
         ));
     }
+    features
+}
+
+/// One arrow per x-y cell: the designated wind's drift over one decision period.
+fn wind_features(mission: &Mission, site: &Site, wind: &CellWind, wind_rule: &str) -> Vec<Value> {
+    let g = &mission.grid;
+    let mut features = Vec::with_capacity(g.x.n * g.y.n);
     let period = mission.vehicle.period_s;
     for ix in 0..g.x.n {
         for iy in 0..g.y.n {
@@ -145,44 +172,38 @@ pub fn document(
             ));
         }
     }
-    if let Some(a) = actions {
-        let p = a.policy;
-        let pg = &p.meta.grid;
-        let (ipsi, irate) = (
-            pg.psi.clamped_index(a.psi_deg),
-            pg.rate.clamped_index(a.rate_deg_s),
-        );
-        let wind_at = |x: f64, y: f64| p.wind_at(x, y);
-        for ix in 0..pg.x.n {
-            for iy in 0..pg.y.n {
-                if p.is_goal(ix, iy) || p.is_blocked(ix, iy) {
-                    continue;
-                }
-                let cell = [ix, iy, ipsi, irate];
-                let q = pg.centre(cell);
-                let act = p.action(cell);
-                let d = displacement(&p.meta.vehicle, &pg.rate, &wind_at, q, act);
-                let c = [q[0], q[1]];
-                features.push(feature(
-                    line(site, &[c, [c[0] + d[0], c[1] + d[1]]]),
-                    json!({
-                        "kind": "action", "cell": [ix, iy], "action": action_name(act),
-                        "value": (p.value(cell) * 1e6).round() / 1e6,
-                        "psi_deg": pg.psi.centre(ipsi), "rate_deg_s": pg.rate.centre(irate),
-                    }),
-                ));
+    features
+}
+
+/// One arrow per free cell of the slice: the displacement of the policy's greedy action.
+fn action_features(site: &Site, a: &ActionSlice) -> Vec<Value> {
+    let mut features = Vec::new();
+    let p = a.policy;
+    let pg = &p.meta.grid;
+    let (ipsi, irate) = (
+        pg.psi.clamped_index(a.psi_deg),
+        pg.rate.clamped_index(a.rate_deg_s),
+    );
+    let wind_at = |x: f64, y: f64| p.wind_at(x, y);
+    for ix in 0..pg.x.n {
+        for iy in 0..pg.y.n {
+            if p.is_goal(ix, iy) || p.is_blocked(ix, iy) {
+                continue;
             }
+            let cell = [ix, iy, ipsi, irate];
+            let q = pg.centre(cell);
+            let act = p.action(cell);
+            let d = displacement(&p.meta.vehicle, &pg.rate, &wind_at, q, act);
+            let c = [q[0], q[1]];
+            features.push(feature(
+                line(site, &[c, [c[0] + d[0], c[1] + d[1]]]),
+                json!({
+                    "kind": "action", "cell": [ix, iy], "action": action_name(act),
+                    "value": (p.value(cell) * 1e6).round() / 1e6,
+                    "psi_deg": pg.psi.centre(ipsi), "rate_deg_s": pg.rate.centre(irate),
+                }),
+            ));
         }
     }
-    if let Some(t) = track {
-        features.push(feature(
-            line(site, t.points),
-            json!({"kind": "track", "source": t.source, "frame": t.frame, "points": t.points.len()}),
-        ));
-    }
-    json!({
-        "type": "FeatureCollection",
-        "name": mission.name,
-        "features": features,
-    })
+    features
 }
