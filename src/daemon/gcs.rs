@@ -311,13 +311,34 @@ pub fn claimed(msg: &MavMessage) -> Request {
     }
 }
 
-/// Route one message from a ground station to the vehicle system `system_id`.
-#[allow(deprecated)] // PING
+/// Route one message from a ground station to the vehicle system `system_id`: the mission
+/// protocol and destinations first (they are claimed by content), then each kind of message
+/// by its target; what none claims is dropped when it is addressed to us, else forwarded.
 pub fn route(msg: &MavMessage, system_id: u8) -> Route {
+    if mission_for_us(msg, system_id) {
+        return Route::Ours(Request::Mission(msg.clone()));
+    }
+    if vehicle_destination(msg, system_id) {
+        return Route::Ours(Request::Vehicle(msg.clone()));
+    }
     let for_system = |s: u8| s == 0 || s == system_id;
-    match msg {
-        m if mission_for_us(m, system_id) => Route::Ours(Request::Mission(m.clone())),
-        m if vehicle_destination(m, system_id) => Route::Ours(Request::Vehicle(m.clone())),
+    command_or_ftp_route(msg, &for_system)
+        .or_else(|| ping_or_timesync_route(msg, &for_system))
+        .or_else(|| param_route(msg, &for_system))
+        .unwrap_or_else(|| {
+            // Addressed to us, and nothing we handle: MAVLink's routing sends a message
+            // towards its target only, and the target is here.
+            if addressed_to_us(msg, system_id) {
+                Route::Dropped
+            } else {
+                Route::Forward
+            }
+        })
+}
+
+/// A command or a file transfer of our system (`None`: another message, or another system's).
+fn command_or_ftp_route(msg: &MavMessage, for_system: &dyn Fn(u8) -> bool) -> Option<Route> {
+    Some(match msg {
         MavMessage::COMMAND_LONG(c)
             if for_system(c.target_system)
                 && c.target_component == COMPONENT_ID
@@ -343,6 +364,15 @@ pub fn route(msg: &MavMessage, system_id: u8) -> Route {
         {
             Route::Ours(Request::Ftp(f.clone()))
         }
+        _ => return None,
+    })
+}
+
+/// A ping or a time-sync request to everyone or to us (`None`: any other message, or one
+/// to someone else).
+#[allow(deprecated)] // PING
+fn ping_or_timesync_route(msg: &MavMessage, for_system: &dyn Fn(u8) -> bool) -> Option<Route> {
+    Some(match msg {
         // A ping request to everyone (target 0/0) is answered by every component, the flight
         // controller too; one to us by us; a response (another target) goes its way.
         MavMessage::PING(p) if p.target_system == 0 && p.target_component == 0 => {
@@ -365,6 +395,15 @@ pub fn route(msg: &MavMessage, system_id: u8) -> Route {
         {
             Route::Ours(Request::Timesync(t.clone()))
         }
+        _ => return None,
+    })
+}
+
+/// A parameter request of our system: ours by component, the whole list to component 0
+/// from both, a set to component 0 ours when it names one of our parameters (`None`: any
+/// other message, or another system's).
+fn param_route(msg: &MavMessage, for_system: &dyn Fn(u8) -> bool) -> Option<Route> {
+    Some(match msg {
         MavMessage::PARAM_REQUEST_LIST(p) if for_system(p.target_system) => {
             match p.target_component {
                 COMPONENT_ID => Route::Ours(Request::ParamList),
@@ -393,11 +432,8 @@ pub fn route(msg: &MavMessage, system_id: u8) -> Route {
                 _ => Route::Forward,
             }
         }
-        // Addressed to us, and nothing we handle: MAVLink's routing sends a message towards
-        // its target only, and the target is here.
-        m if addressed_to_us(m, system_id) => Route::Dropped,
-        _ => Route::Forward,
-    }
+        _ => return None,
+    })
 }
 
 /// What a command (`COMMAND_LONG` or `COMMAND_INT`, the same for both) of our system is:
