@@ -342,79 +342,8 @@ pub fn parse_job(line: &str) -> Result<Job, JobFailed> {
     let mut f = Fields { obj, id };
     let kind: String = f.req("kind")?;
     let job = match kind.as_str() {
-        "fly" => {
-            let job = FlyJob {
-                id: f.req("id")?,
-                mission: f.req("mission")?,
-                policy: f.req("policy")?,
-                start: f.req("start")?,
-                offset_m: f.opt("offset_m", [0.0, 0.0])?,
-                truth: f.req("truth")?,
-                seed: f.req("seed")?,
-                turbulence: f.req("turbulence")?,
-                rule: f.req("rule")?,
-                rate_source: f.opt("rate_source", RateSource::default())?,
-                max_time_s: f.opt("max_time_s", DEFAULT_MAX_TIME_S)?,
-                track_period_s: f.opt("track_period_s", DEFAULT_TRACK_PERIOD_S)?,
-                vehicle: f.opt("vehicle", default_vehicle())?,
-                vary: f.opt("vary", Vec::new())?,
-                learn: f.opt("learn", None)?,
-                fc_profile: f.opt("fc_profile", FcProfile::default())?,
-                wind_report: f.opt("wind_report", true)?,
-                wind_feed_forward: f.opt("wind_feed_forward", true)?,
-                terrain_guard: f.opt("terrain_guard", true)?,
-                air_data: f.opt("air_data", AirDataUse::Off)?,
-                calibrate: f.opt("calibrate", false)?,
-            };
-            if job.calibrate && !job.air_data.calibrates() {
-                return Err(f.bad(
-                    "calibrate",
-                    "the manoeuvre feeds the air-data calibration: air_data must be calibrate or weigh",
-                ));
-            }
-            if let Some(l) = &job.learn {
-                l.check().map_err(|e| f.bad("learn", &e))?;
-            }
-            if job.vehicle.trim().is_empty() {
-                return Err(f.bad("vehicle", "expected a preset name or a parameter file"));
-            }
-            for v in &job.vary {
-                split_override(v).map_err(|e| f.bad("vary", &e))?;
-            }
-            if !job.offset_m.iter().all(|v| v.is_finite()) {
-                return Err(f.bad("offset_m", "expected two finite numbers of metres"));
-            }
-            for (name, v) in [
-                ("max_time_s", job.max_time_s),
-                ("track_period_s", job.track_period_s),
-            ] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(f.bad(
-                        name,
-                        &format!("expected a positive number of seconds, got {v}"),
-                    ));
-                }
-            }
-            Job::Fly(job)
-        }
-        "sample" => {
-            let job = SampleJob {
-                id: f.req("id")?,
-                mission: f.req("mission")?,
-                truth: f.req("truth")?,
-                height_agl_m: f.req("height_agl_m")?,
-            };
-            if !(job.height_agl_m.is_finite() && job.height_agl_m >= 0.0) {
-                return Err(f.bad(
-                    "height_agl_m",
-                    &format!(
-                        "expected a non-negative number of metres, got {}",
-                        job.height_agl_m
-                    ),
-                ));
-            }
-            Job::Sample(job)
-        }
+        "fly" => Job::Fly(fly_job(&mut f)?),
+        "sample" => Job::Sample(sample_job(&mut f)?),
         other => {
             return Err(f.bad(
                 "kind",
@@ -423,6 +352,91 @@ pub fn parse_job(line: &str) -> Result<Job, JobFailed> {
         }
     };
     f.finish()?;
+    Ok(job)
+}
+
+/// A fly job's fields read, then checked together ([`check_fly_job`]).
+fn fly_job(f: &mut Fields) -> Result<FlyJob, JobFailed> {
+    let job = FlyJob {
+        id: f.req("id")?,
+        mission: f.req("mission")?,
+        policy: f.req("policy")?,
+        start: f.req("start")?,
+        offset_m: f.opt("offset_m", [0.0, 0.0])?,
+        truth: f.req("truth")?,
+        seed: f.req("seed")?,
+        turbulence: f.req("turbulence")?,
+        rule: f.req("rule")?,
+        rate_source: f.opt("rate_source", RateSource::default())?,
+        max_time_s: f.opt("max_time_s", DEFAULT_MAX_TIME_S)?,
+        track_period_s: f.opt("track_period_s", DEFAULT_TRACK_PERIOD_S)?,
+        vehicle: f.opt("vehicle", default_vehicle())?,
+        vary: f.opt("vary", Vec::new())?,
+        learn: f.opt("learn", None)?,
+        fc_profile: f.opt("fc_profile", FcProfile::default())?,
+        wind_report: f.opt("wind_report", true)?,
+        wind_feed_forward: f.opt("wind_feed_forward", true)?,
+        terrain_guard: f.opt("terrain_guard", true)?,
+        air_data: f.opt("air_data", AirDataUse::Off)?,
+        calibrate: f.opt("calibrate", false)?,
+    };
+    check_fly_job(f, &job)?;
+    Ok(job)
+}
+
+/// The rules on a fly job's values, in the order they have always been told: the
+/// calibration's air data, the learning settings, the vehicle, the overrides, the offset,
+/// then the times.
+fn check_fly_job(f: &Fields, job: &FlyJob) -> Result<(), JobFailed> {
+    if job.calibrate && !job.air_data.calibrates() {
+        return Err(f.bad(
+            "calibrate",
+            "the manoeuvre feeds the air-data calibration: air_data must be calibrate or weigh",
+        ));
+    }
+    if let Some(l) = &job.learn {
+        l.check().map_err(|e| f.bad("learn", &e))?;
+    }
+    if job.vehicle.trim().is_empty() {
+        return Err(f.bad("vehicle", "expected a preset name or a parameter file"));
+    }
+    for v in &job.vary {
+        split_override(v).map_err(|e| f.bad("vary", &e))?;
+    }
+    if !job.offset_m.iter().all(|v| v.is_finite()) {
+        return Err(f.bad("offset_m", "expected two finite numbers of metres"));
+    }
+    for (name, v) in [
+        ("max_time_s", job.max_time_s),
+        ("track_period_s", job.track_period_s),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(f.bad(
+                name,
+                &format!("expected a positive number of seconds, got {v}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A sample job's fields, its height checked.
+fn sample_job(f: &mut Fields) -> Result<SampleJob, JobFailed> {
+    let job = SampleJob {
+        id: f.req("id")?,
+        mission: f.req("mission")?,
+        truth: f.req("truth")?,
+        height_agl_m: f.req("height_agl_m")?,
+    };
+    if !(job.height_agl_m.is_finite() && job.height_agl_m >= 0.0) {
+        return Err(f.bad(
+            "height_agl_m",
+            &format!(
+                "expected a non-negative number of metres, got {}",
+                job.height_agl_m
+            ),
+        ));
+    }
     Ok(job)
 }
 
