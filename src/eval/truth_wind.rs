@@ -91,6 +91,7 @@ serde_by_name!(TruthWind);
 impl FromStr for TruthWind {
     type Err = TruthWindError;
 
+    /// The kind before the first `:`, then that kind's own grammar.
     fn from_str(s: &str) -> Result<TruthWind, TruthWindError> {
         let err = |message: String| TruthWindError {
             spec: s.to_string(),
@@ -100,58 +101,8 @@ impl FromStr for TruthWind {
             err("expected `uniform:SPEED[:TOWARDS_DEG[:UP_MPS]]`, `analytic:SPEED[:TOWARDS_DEG]`, `field:PATH` or `field*SCALE:PATH`".into())
         })?;
         match kind {
-            "uniform" | "analytic" => {
-                let mut parts = rest.split(':');
-                let speed_s = parts.next().unwrap_or("");
-                let speed: f64 = speed_s
-                    .parse()
-                    .map_err(|_| err(format!("SPEED `{speed_s}` is not a number")))?;
-                if !(speed.is_finite() && speed >= 0.0) {
-                    return Err(err(format!(
-                        "SPEED {speed} must be a non-negative number (m/s)"
-                    )));
-                }
-                let towards_deg = match parts.next() {
-                    None => 0.0,
-                    Some(d) => {
-                        let v: f64 = d
-                            .parse()
-                            .map_err(|_| err(format!("TOWARDS_DEG `{d}` is not a number")))?;
-                        if !v.is_finite() {
-                            return Err(err(format!("TOWARDS_DEG {v} must be finite")));
-                        }
-                        v
-                    }
-                };
-                if kind == "analytic" {
-                    if let Some(extra) = parts.next() {
-                        return Err(err(format!("unexpected `:{extra}` after TOWARDS_DEG")));
-                    }
-                    return Ok(TruthWind::Analytic { speed, towards_deg });
-                }
-                let up_mps = match parts.next() {
-                    None => 0.0,
-                    Some(u) => {
-                        let v: f64 = u
-                            .parse()
-                            .map_err(|_| err(format!("UP_MPS `{u}` is not a number")))?;
-                        if !(v.is_finite() && v.abs() <= 5.0) {
-                            return Err(err(format!(
-                                "UP_MPS {v} must be a vertical air speed within ±5 m/s"
-                            )));
-                        }
-                        v
-                    }
-                };
-                if let Some(extra) = parts.next() {
-                    return Err(err(format!("unexpected `:{extra}` after UP_MPS")));
-                }
-                Ok(TruthWind::Uniform {
-                    speed,
-                    towards_deg,
-                    up_mps,
-                })
-            }
+            "uniform" => uniform(rest).map_err(err),
+            "analytic" => analytic(rest).map_err(err),
             "field" => {
                 if rest.is_empty() {
                     return Err(err("`field:` needs a PATH to a VTK file".into()));
@@ -161,26 +112,93 @@ impl FromStr for TruthWind {
                 })
             }
             scaled if scaled.starts_with("field*") => {
-                let text = &scaled["field*".len()..];
-                let scale: f64 = text
-                    .parse()
-                    .map_err(|_| err(format!("SCALE `{text}` is not a number")))?;
-                if !(scale.is_finite() && scale >= 0.0) {
-                    return Err(err(format!("SCALE {scale} must be a non-negative number")));
-                }
-                if rest.is_empty() {
-                    return Err(err("`field*SCALE:` needs a PATH to a VTK file".into()));
-                }
-                Ok(TruthWind::ScaledField {
-                    path: PathBuf::from(rest),
-                    scale,
-                })
+                scaled_field(&scaled["field*".len()..], rest).map_err(err)
             }
             other => Err(err(format!(
                 "unknown wind kind `{other}`; expected `uniform`, `analytic`, `field` or `field*SCALE`"
             ))),
         }
     }
+}
+
+/// `SPEED[:TOWARDS_DEG[:UP_MPS]]` after `uniform:`.
+fn uniform(rest: &str) -> Result<TruthWind, String> {
+    let mut parts = rest.split(':');
+    let (speed, towards_deg) = speed_and_towards(&mut parts)?;
+    let up_mps = match parts.next() {
+        None => 0.0,
+        Some(u) => {
+            let v: f64 = u
+                .parse()
+                .map_err(|_| format!("UP_MPS `{u}` is not a number"))?;
+            if !(v.is_finite() && v.abs() <= 5.0) {
+                return Err(format!(
+                    "UP_MPS {v} must be a vertical air speed within ±5 m/s"
+                ));
+            }
+            v
+        }
+    };
+    if let Some(extra) = parts.next() {
+        return Err(format!("unexpected `:{extra}` after UP_MPS"));
+    }
+    Ok(TruthWind::Uniform {
+        speed,
+        towards_deg,
+        up_mps,
+    })
+}
+
+/// `SPEED[:TOWARDS_DEG]` after `analytic:`.
+fn analytic(rest: &str) -> Result<TruthWind, String> {
+    let mut parts = rest.split(':');
+    let (speed, towards_deg) = speed_and_towards(&mut parts)?;
+    if let Some(extra) = parts.next() {
+        return Err(format!("unexpected `:{extra}` after TOWARDS_DEG"));
+    }
+    Ok(TruthWind::Analytic { speed, towards_deg })
+}
+
+/// The `SPEED[:TOWARDS_DEG]` both steady kinds begin with (the direction 0 when left out).
+fn speed_and_towards<'a>(parts: &mut impl Iterator<Item = &'a str>) -> Result<(f64, f64), String> {
+    let speed_s = parts.next().unwrap_or("");
+    let speed: f64 = speed_s
+        .parse()
+        .map_err(|_| format!("SPEED `{speed_s}` is not a number"))?;
+    if !(speed.is_finite() && speed >= 0.0) {
+        return Err(format!("SPEED {speed} must be a non-negative number (m/s)"));
+    }
+    let towards_deg = match parts.next() {
+        None => 0.0,
+        Some(d) => {
+            let v: f64 = d
+                .parse()
+                .map_err(|_| format!("TOWARDS_DEG `{d}` is not a number"))?;
+            if !v.is_finite() {
+                return Err(format!("TOWARDS_DEG {v} must be finite"));
+            }
+            v
+        }
+    };
+    Ok((speed, towards_deg))
+}
+
+/// `field*SCALE:PATH`: `scale` the text between `*` and `:`, `path` the rest.
+fn scaled_field(scale: &str, path: &str) -> Result<TruthWind, String> {
+    let text = scale;
+    let scale: f64 = text
+        .parse()
+        .map_err(|_| format!("SCALE `{text}` is not a number"))?;
+    if !(scale.is_finite() && scale >= 0.0) {
+        return Err(format!("SCALE {scale} must be a non-negative number"));
+    }
+    if path.is_empty() {
+        return Err("`field*SCALE:` needs a PATH to a VTK file".into());
+    }
+    Ok(TruthWind::ScaledField {
+        path: PathBuf::from(path),
+        scale,
+    })
 }
 
 #[cfg(test)]
