@@ -174,8 +174,26 @@ pub fn channel_map(p: &FcParams) -> Result<[u8; 4], Refusal> {
 }
 
 /// Check the flight controller's parameters against what the mission asks; the stick map
-/// when it can fly it.
+/// when it can fly it. The checks run in the order a refusal has always been told: who may
+/// override, how overrides are taken, the four channels, then the speed limits.
 pub fn check(p: &FcParams, d: &Demands) -> Result<StickMap, Refusal> {
+    let sysid = override_sysid(p, d)?;
+    check_override_handling(p, d)?;
+    let channels = calibrated_channels(p)?;
+    let [xy, yaw, z] = speed_limits(p, d)?;
+    Ok(StickMap {
+        channels,
+        max_vel_xy: xy as f64,
+        max_vel_z: z as f64,
+        max_vel_yaw: yaw as f64,
+        override_sysid: sysid as u8,
+        height: HeightLoop::for_max_vel_z(z as f64),
+    })
+}
+
+/// The ground station's system id the flight controller takes overrides from (either
+/// parameter name): a whole number in 1..=255 and not ours.
+fn override_sysid(p: &FcParams, d: &Demands) -> Result<f32, Refusal> {
     let (name, sysid) = match (p.get("MAV_GCS_SYSID"), p.get("SYSID_MYGCS")) {
         (Some(v), _) => ("MAV_GCS_SYSID", *v),
         (None, Some(v)) => ("SYSID_MYGCS", *v),
@@ -188,6 +206,12 @@ pub fn check(p: &FcParams, d: &Demands) -> Result<StickMap, Refusal> {
             ours: d.system_id,
         });
     }
+    Ok(sysid)
+}
+
+/// Overrides heeded (RC_OPTIONS bit 1 clear), held for three setpoint periods at least, and
+/// not turned by simple mode.
+fn check_override_handling(p: &FcParams, d: &Demands) -> Result<(), Refusal> {
     let rc_options = get(p, "RC_OPTIONS")?;
     if (rc_options as u32) & 2 != 0 {
         return Err(Refusal::OverridesIgnored(rc_options));
@@ -204,6 +228,11 @@ pub fn check(p: &FcParams, d: &Demands) -> Result<StickMap, Refusal> {
     if simple != 0.0 {
         return Err(Refusal::SimpleMode(simple));
     }
+    Ok(())
+}
+
+/// The four mapped channels with their calibration, each usable and not reversed.
+fn calibrated_channels(p: &FcParams) -> Result<[(u8, Channel); 4], Refusal> {
     let map = channel_map(p)?;
     let mut channels = [(
         0u8,
@@ -230,6 +259,11 @@ pub fn check(p: &FcParams, d: &Demands) -> Result<StickMap, Refusal> {
         }
         *slot = (n, c);
     }
+    Ok(channels)
+}
+
+/// MAX_VEL_XY, MAX_VEL_YAW and MAX_VEL_Z, each wide enough for what the mission asks.
+fn speed_limits(p: &FcParams, d: &Demands) -> Result<[f32; 3], Refusal> {
     let xy = get(p, "MAX_VEL_XY")?;
     // Forward the surge and the whole wind can add up (a tailwind); sideways the wind alone.
     let ground = d.surge_mps + d.wind_ff_mps;
@@ -256,14 +290,7 @@ pub fn check(p: &FcParams, d: &Demands) -> Result<StickMap, Refusal> {
             need: climb,
         });
     }
-    Ok(StickMap {
-        channels,
-        max_vel_xy: xy as f64,
-        max_vel_z: z as f64,
-        max_vel_yaw: yaw as f64,
-        override_sysid: sysid as u8,
-        height: HeightLoop::for_max_vel_z(z as f64),
-    })
+    Ok([xy, yaw, z])
 }
 
 /// What ArduPilot's Blimp SITL (`../shared/ardupilot/`, `blimp.parm`) answered for the
