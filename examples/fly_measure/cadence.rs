@@ -184,6 +184,57 @@ fn ms_between(a_us: u64, b_us: u64) -> f64 {
     (b_us as f64 - a_us as f64) / 1000.0
 }
 
+/// The gap between setpoints `a` and `b` (`span` ms apart on the vehicle clock) with its
+/// cause, from the vehicle's telemetry inside it and when the daemon received each of those
+/// (`pos_in`, wall µs by `time_boot_ms`).
+fn gap(
+    a: Stamped,
+    b: Stamped,
+    span: f64,
+    vehicle: &LinkLog,
+    pos_in: &HashMap<u32, u64>,
+    speedup: f64,
+) -> Gap {
+    let inside: Vec<&Stamped> = vehicle
+        .telemetry
+        .iter()
+        .filter(|t| t.boot_ms > a.boot_ms && t.boot_ms <= b.boot_ms)
+        .collect();
+    // How fast the vehicle's clock ran over the gap's telemetry.
+    let (burst_wall_ms, burst_vehicle_ms) = match (inside.first(), inside.last()) {
+        (Some(x), Some(y)) if inside.len() >= 2 => (
+            ms_between(x.wall_us, y.wall_us),
+            f64::from(y.boot_ms.wrapping_sub(x.boot_ms)),
+        ),
+        _ => (f64::NAN, 0.0),
+    };
+    let mut lost = false;
+    let mut max_queue_ms: f64 = 0.0;
+    for t in &inside {
+        match pos_in.get(&t.boot_ms) {
+            Some(&r) => max_queue_ms = max_queue_ms.max(ms_between(t.wall_us, r)),
+            None => lost = true,
+        }
+    }
+    let allowed_ms = span / speedup;
+    let cause = if burst_wall_ms * speedup < burst_vehicle_ms / 2.0 {
+        GapCause::VehicleClockJump
+    } else if max_queue_ms > allowed_ms / 2.0 {
+        GapCause::DaemonBacklog
+    } else if lost {
+        GapCause::TelemetryLost
+    } else {
+        GapCause::DaemonSkipped
+    };
+    Gap {
+        from_ms: a.boot_ms,
+        to_ms: b.boot_ms,
+        cause,
+        burst_wall_ms,
+        max_queue_ms,
+    }
+}
+
 /// Analyse one flight: `vehicle` is the vehicle's log, `daemon` the daemon's, `speedup` the
 /// vehicle's speed-up over the wall clock, `gap_ms` the gap threshold on the vehicle clock.
 pub fn analyse(vehicle: &LinkLog, daemon: &LinkLog, speedup: f64, gap_ms: f64) -> Cadence {
@@ -221,44 +272,7 @@ pub fn analyse(vehicle: &LinkLog, daemon: &LinkLog, speedup: f64, gap_ms: f64) -
         if span <= gap_ms {
             continue;
         }
-        let inside: Vec<&Stamped> = vehicle
-            .telemetry
-            .iter()
-            .filter(|t| t.boot_ms > a.boot_ms && t.boot_ms <= b.boot_ms)
-            .collect();
-        // How fast the vehicle's clock ran over the gap's telemetry.
-        let (burst_wall_ms, burst_vehicle_ms) = match (inside.first(), inside.last()) {
-            (Some(x), Some(y)) if inside.len() >= 2 => (
-                ms_between(x.wall_us, y.wall_us),
-                f64::from(y.boot_ms.wrapping_sub(x.boot_ms)),
-            ),
-            _ => (f64::NAN, 0.0),
-        };
-        let mut lost = false;
-        let mut max_queue_ms: f64 = 0.0;
-        for t in &inside {
-            match pos_in.get(&t.boot_ms) {
-                Some(&r) => max_queue_ms = max_queue_ms.max(ms_between(t.wall_us, r)),
-                None => lost = true,
-            }
-        }
-        let allowed_ms = span / speedup;
-        let cause = if burst_wall_ms * speedup < burst_vehicle_ms / 2.0 {
-            GapCause::VehicleClockJump
-        } else if max_queue_ms > allowed_ms / 2.0 {
-            GapCause::DaemonBacklog
-        } else if lost {
-            GapCause::TelemetryLost
-        } else {
-            GapCause::DaemonSkipped
-        };
-        gaps.push(Gap {
-            from_ms: a.boot_ms,
-            to_ms: b.boot_ms,
-            cause,
-            burst_wall_ms,
-            max_queue_ms,
-        });
+        gaps.push(gap(a, b, span, vehicle, &pos_in, speedup));
     }
     let vehicle_fast_intervals = vehicle
         .telemetry

@@ -257,25 +257,12 @@ fn report(c: &Cadence, a: &Args, flight_s: f64) {
     }
 }
 
+/// The steps of a measurement in the order they must run: the binaries and the plan, the
+/// SITL (its port is the daemon's link), the daemon, the flight watched to its end with the
+/// load (stress, stalls, replans) applied, both stopped, their tlogs read back.
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
-    let exe = std::env::current_exe()?;
-    let bin_dir = exe
-        .parent()
-        .and_then(Path::parent)
-        .ok_or_else(|| anyhow::anyhow!("no target directory above {}", exe.display()))?;
-    let leeway = a.leeway.clone().unwrap_or_else(|| bin_dir.join("leeway"));
-    let sitl = a
-        .sitl
-        .clone()
-        .unwrap_or_else(|| bin_dir.join("leeway-sitl"));
-    for b in [&leeway, &sitl] {
-        anyhow::ensure!(
-            b.exists(),
-            "{} is missing: cargo build --release -p leeway --bin leeway -p leeway-sitl --bin leeway-sitl",
-            b.display()
-        );
-    }
+    let (leeway, sitl) = binaries(&a)?;
     let tmp = tempfile::tempdir()?;
     let out = a.out.clone().unwrap_or_else(|| tmp.path().to_path_buf());
     std::fs::create_dir_all(&out)?;
@@ -300,155 +287,13 @@ fn main() -> anyhow::Result<()> {
     // `leeway fly` never overwrites a log (it would write daemon-1.tlog beside it): a run in
     // the same --out replaces the last one's on purpose.
     let _ = std::fs::remove_file(&daemon_tlog);
-    // `chrt` execs the program: the child's pid stays the program's.
-    let command = |program: &Path| match a.chrt {
-        Some(p) => {
-            let mut c = Command::new("chrt");
-            c.args(["-f", &p.to_string()]).arg(program);
-            c
-        }
-        None => Command::new(program),
-    };
-    let mut sitl_cmd = command(&sitl);
-    if let Some(l) = a.max_lag {
-        sitl_cmd.args(["--max-lag", &l.to_string()]);
-    }
-    let mut sitl_child = sitl_cmd
-        .arg("--mission")
-        .arg(&a.mission)
-        .args(["--start", &a.start, "--wind", "analytic:0.4"])
-        .args(["--listen", "udpin:127.0.0.1:0"])
-        .args(["--speedup", &a.speedup.to_string()])
-        .args(["--max-time", &a.max_time.to_string()])
-        .arg("--tlog")
-        .arg(&sitl_tlog)
-        .stdout(Stdio::piped())
-        .stderr(std::fs::File::create(out.join("sitl.stderr"))?)
-        .spawn()?;
-    let (sitl_tx, sitl_rx) = mpsc::channel();
-    drain(
-        sitl_child.stdout.take().expect("piped"),
-        out.join("sitl.stdout"),
-        sitl_tx,
-    );
-    let first = sitl_rx.recv_timeout(Duration::from_secs(30))?;
-    let addr = first
-        .strip_prefix(leeway::cli::sitl_harness::SITL_LISTENING)
-        .ok_or_else(|| anyhow::anyhow!("unexpected first line from the SITL: {first:?}"))?
-        .trim()
-        .to_string();
-
+    let (mut sitl_child, sitl_rx, addr) = spawn_sitl(&a, &sitl, &sitl_tlog, &out)?;
     let wall0 = Instant::now();
-    let mut daemon = command(&leeway)
-        .arg("fly")
-        .arg("--mission")
-        .arg(&a.mission)
-        .arg("--policy")
-        .arg(&policy)
-        .args([
-            "--fc",
-            &format!("udpout:{addr}"),
-            "--gcs",
-            "udpin:127.0.0.1:0",
-        ])
-        .args(["--autostart", "--log-format", "json", "--tlog"])
-        .arg(&daemon_tlog)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()?;
+    let (mut daemon, log_rx) = spawn_daemon(&a, &leeway, &policy, &addr, &daemon_tlog, &out)?;
     let pid = daemon.id();
-    let (log_tx, log_rx) = mpsc::channel();
-    drain(
-        daemon.stderr.take().expect("piped"),
-        out.join("daemon.log"),
-        log_tx,
-    );
     let stop = Arc::new(AtomicBool::new(false));
-    let stressors: Vec<_> = (0..a.stress)
-        .map(|_| {
-            let stop = stop.clone();
-            std::thread::spawn(move || {
-                let mut x = 0u64;
-                while !stop.load(Ordering::Relaxed) {
-                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
-                }
-            })
-        })
-        .collect();
-
-    // Until the daemon leaves `flying` (goal, hold, failsafe), the SITL stops, or time is up.
-    let stalled = match a.stall.as_deref() {
-        None => None,
-        Some("sitl") => Some(sitl_child.id()),
-        Some("daemon") => Some(pid),
-        Some(o) => anyhow::bail!("--stall {o}: expected sitl or daemon"),
-    };
-    let mut stalls = 0;
-    let mut next_stall = Duration::from_secs_f64(a.stall_every);
-    let ticks = clock_ticks();
-    let limit = Duration::from_secs_f64(a.max_time / a.speedup + 60.0);
-    let mut last = None;
-    let mut ended = String::from("time limit");
-    let replan_sock = std::net::UdpSocket::bind("127.0.0.1:0")?;
-    let mut gcs_port: Option<u16> = None;
-    let mut next_replan = a.replan_every.map(Duration::from_secs_f64);
-    let (mut replans_sent, mut replanned) = (0u32, Vec::<String>::new());
-    'watch: while wall0.elapsed() < limit {
-        if let Some(s) = sample(pid, ticks) {
-            last = Some((s, wall0.elapsed()));
-        }
-        while let Ok(line) = log_rx.try_recv() {
-            if gcs_port.is_none() {
-                gcs_port = local_gcs_port(&line);
-            }
-            if line.contains("replanned: (") {
-                replanned.push(line.clone());
-            }
-            if line.contains("state change")
-                && !line.contains("\"phase\":\"flying\"")
-                && !line.contains("\"phase\":\"engaging")
-            {
-                ended = format!("daemon: {line}");
-                break 'watch;
-            }
-        }
-        if let Ok(Some(_)) = sitl_child.try_wait() {
-            ended = "the SITL stopped (max time)".into();
-            break;
-        }
-        if let Ok(Some(st)) = daemon.try_wait() {
-            anyhow::bail!("the daemon exited early ({st}); see {}", out.display());
-        }
-        if let (Some(victim), true) = (stalled, wall0.elapsed() >= next_stall) {
-            let signal = |sig: &str| {
-                let _ = Command::new("kill")
-                    .args([sig, &victim.to_string()])
-                    .status();
-            };
-            signal("-STOP");
-            std::thread::sleep(Duration::from_millis(a.stall_ms));
-            signal("-CONT");
-            stalls += 1;
-            next_stall += Duration::from_secs_f64(a.stall_every);
-        }
-        if let (Some(every), Some(due), Some(port)) = (a.replan_every, next_replan, gcs_port) {
-            if wall0.elapsed() >= due {
-                let east = if replans_sent % 2 == 0 {
-                    m.grid.y.width()
-                } else {
-                    0.0
-                };
-                let to = [m.destination[0], m.destination[1] + east];
-                replan_sock.send_to(&reposition(to), ("127.0.0.1", port))?;
-                replans_sent += 1;
-                next_replan = Some(due + Duration::from_secs_f64(every));
-            }
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    }
-    if let Some(s) = sample(pid, ticks) {
-        last = Some((s, wall0.elapsed()));
-    }
+    let stressors = stress(a.stress, &stop);
+    let w = watch(&a, &m, &mut sitl_child, &mut daemon, &log_rx, wall0, &out)?;
     let waits = run_queue_waits(pid);
     stop.store(true, Ordering::Relaxed);
     for s in stressors {
@@ -473,32 +318,281 @@ fn main() -> anyhow::Result<()> {
         (Some(x), Some(y)) => f64::from(y.boot_ms - x.boot_ms) / 1000.0,
         _ => 0.0,
     };
-    println!(
-        "\n{} from start {} at {}× with {} busy threads, {stalls} stalls of {} ms of {}, {}; ended: {ended}",
-        a.mission.display(),
-        a.start,
-        a.speedup,
-        a.stress,
-        a.stall_ms,
-        a.stall.as_deref().unwrap_or("nothing"),
-        a.chrt
-            .map_or("normal priority".to_string(), |p| format!("SCHED_FIFO {p}")),
-    );
-    println!("load average before {load_before}, after {load_after}");
-    if a.replan_every.is_some() {
-        println!(
-            "replans: {replans_sent} destinations sent, {} switched in",
-            replanned.len()
-        );
-        for l in replanned.iter().take(3) {
-            println!("  {l}");
-        }
-    }
+    print_flight(&a, &w, [&load_before, &load_after]);
     for l in sitl_summary.iter().chain(&daemon_tail) {
         println!("{l}");
     }
     println!();
     report(&c, &a, flight_s);
+    print_daemon_use(w.last, &waits);
+    if a.out.is_some() {
+        println!("logs and tlogs in {}", out.display());
+    }
+    Ok(())
+}
+
+/// The daemon flying `policy` over the SITL at `addr`, logging JSON and its tlog: the child
+/// and its log lines.
+fn spawn_daemon(
+    a: &Args,
+    leeway: &Path,
+    policy: &Path,
+    addr: &str,
+    tlog: &Path,
+    out: &Path,
+) -> anyhow::Result<(Child, mpsc::Receiver<String>)> {
+    let mut daemon = command(a.chrt, leeway)
+        .arg("fly")
+        .arg("--mission")
+        .arg(&a.mission)
+        .arg("--policy")
+        .arg(policy)
+        .args([
+            "--fc",
+            &format!("udpout:{addr}"),
+            "--gcs",
+            "udpin:127.0.0.1:0",
+        ])
+        .args(["--autostart", "--log-format", "json", "--tlog"])
+        .arg(tlog)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()?;
+    let (log_tx, log_rx) = mpsc::channel();
+    drain(
+        daemon.stderr.take().expect("piped"),
+        out.join("daemon.log"),
+        log_tx,
+    );
+    Ok((daemon, log_rx))
+}
+
+/// The flight's line: the mission, the load put on it, how it ended, the load average around
+/// it (`load`: before, after) and the replans.
+fn print_flight(a: &Args, w: &Watched, load: [&str; 2]) {
+    println!(
+        "\n{} from start {} at {}× with {} busy threads, {} stalls of {} ms of {}, {}; ended: {}",
+        a.mission.display(),
+        a.start,
+        a.speedup,
+        a.stress,
+        w.stalls,
+        a.stall_ms,
+        a.stall.as_deref().unwrap_or("nothing"),
+        a.chrt
+            .map_or("normal priority".to_string(), |p| format!("SCHED_FIFO {p}")),
+        w.ended,
+    );
+    println!("load average before {}, after {}", load[0], load[1]);
+    if a.replan_every.is_some() {
+        println!(
+            "replans: {} destinations sent, {} switched in",
+            w.replans_sent,
+            w.replanned.len()
+        );
+        for l in w.replanned.iter().take(3) {
+            println!("  {l}");
+        }
+    }
+}
+
+/// `leeway` and `leeway-sitl`: the arguments', else the ones beside this example.
+fn binaries(a: &Args) -> anyhow::Result<(PathBuf, PathBuf)> {
+    let exe = std::env::current_exe()?;
+    let bin_dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .ok_or_else(|| anyhow::anyhow!("no target directory above {}", exe.display()))?;
+    let leeway = a.leeway.clone().unwrap_or_else(|| bin_dir.join("leeway"));
+    let sitl = a
+        .sitl
+        .clone()
+        .unwrap_or_else(|| bin_dir.join("leeway-sitl"));
+    for b in [&leeway, &sitl] {
+        anyhow::ensure!(
+            b.exists(),
+            "{} is missing: cargo build --release -p leeway --bin leeway -p leeway-sitl --bin leeway-sitl",
+            b.display()
+        );
+    }
+    Ok((leeway, sitl))
+}
+
+/// `program`'s command, under `chrt -f PRIO` when asked (`chrt` execs the program: the
+/// child's pid stays the program's).
+fn command(chrt: Option<u8>, program: &Path) -> Command {
+    match chrt {
+        Some(p) => {
+            let mut c = Command::new("chrt");
+            c.args(["-f", &p.to_string()]).arg(program);
+            c
+        }
+        None => Command::new(program),
+    }
+}
+
+/// The SITL listening on a free port with its tlog: the child, its stdout lines after the
+/// first, and the address that first line names.
+fn spawn_sitl(
+    a: &Args,
+    sitl: &Path,
+    tlog: &Path,
+    out: &Path,
+) -> anyhow::Result<(Child, mpsc::Receiver<String>, String)> {
+    let mut sitl_cmd = command(a.chrt, sitl);
+    if let Some(l) = a.max_lag {
+        sitl_cmd.args(["--max-lag", &l.to_string()]);
+    }
+    let mut child = sitl_cmd
+        .arg("--mission")
+        .arg(&a.mission)
+        .args(["--start", &a.start, "--wind", "analytic:0.4"])
+        .args(["--listen", "udpin:127.0.0.1:0"])
+        .args(["--speedup", &a.speedup.to_string()])
+        .args(["--max-time", &a.max_time.to_string()])
+        .arg("--tlog")
+        .arg(tlog)
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(out.join("sitl.stderr"))?)
+        .spawn()?;
+    let (tx, rx) = mpsc::channel();
+    drain(
+        child.stdout.take().expect("piped"),
+        out.join("sitl.stdout"),
+        tx,
+    );
+    let first = rx.recv_timeout(Duration::from_secs(30))?;
+    let addr = first
+        .strip_prefix(leeway::cli::sitl_harness::SITL_LISTENING)
+        .ok_or_else(|| anyhow::anyhow!("unexpected first line from the SITL: {first:?}"))?
+        .trim()
+        .to_string();
+    Ok((child, rx, addr))
+}
+
+/// `n` busy threads spinning until `stop`.
+fn stress(n: usize, stop: &Arc<AtomicBool>) -> Vec<std::thread::JoinHandle<()>> {
+    (0..n)
+        .map(|_| {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let mut x = 0u64;
+                while !stop.load(Ordering::Relaxed) {
+                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+                }
+            })
+        })
+        .collect()
+}
+
+/// What the watch saw: the daemon's last CPU and memory sample with its wall time, why the
+/// flight ended, the stalls done, the destinations sent and the replans switched in.
+struct Watched {
+    last: Option<((f64, u64), Duration)>,
+    ended: String,
+    stalls: u32,
+    replans_sent: u32,
+    replanned: Vec<String>,
+}
+
+/// Until the daemon leaves `flying` (goal, hold, failsafe), the SITL stops, or time is up:
+/// the daemon sampled every 200 ms, the stalls and the new destinations sent when due.
+fn watch(
+    a: &Args,
+    m: &leeway::mission::Mission,
+    sitl_child: &mut Child,
+    daemon: &mut Child,
+    log_rx: &mpsc::Receiver<String>,
+    wall0: Instant,
+    out: &Path,
+) -> anyhow::Result<Watched> {
+    let pid = daemon.id();
+    let stalled = match a.stall.as_deref() {
+        None => None,
+        Some("sitl") => Some(sitl_child.id()),
+        Some("daemon") => Some(pid),
+        Some(o) => anyhow::bail!("--stall {o}: expected sitl or daemon"),
+    };
+    let mut w = Watched {
+        last: None,
+        ended: String::from("time limit"),
+        stalls: 0,
+        replans_sent: 0,
+        replanned: Vec::new(),
+    };
+    let mut next_stall = Duration::from_secs_f64(a.stall_every);
+    let ticks = clock_ticks();
+    let limit = Duration::from_secs_f64(a.max_time / a.speedup + 60.0);
+    let replan_sock = std::net::UdpSocket::bind("127.0.0.1:0")?;
+    let mut gcs_port: Option<u16> = None;
+    let mut next_replan = a.replan_every.map(Duration::from_secs_f64);
+    'watch: while wall0.elapsed() < limit {
+        if let Some(s) = sample(pid, ticks) {
+            w.last = Some((s, wall0.elapsed()));
+        }
+        while let Ok(line) = log_rx.try_recv() {
+            if gcs_port.is_none() {
+                gcs_port = local_gcs_port(&line);
+            }
+            if line.contains("replanned: (") {
+                w.replanned.push(line.clone());
+            }
+            if line.contains("state change")
+                && !line.contains("\"phase\":\"flying\"")
+                && !line.contains("\"phase\":\"engaging")
+            {
+                w.ended = format!("daemon: {line}");
+                break 'watch;
+            }
+        }
+        if let Ok(Some(_)) = sitl_child.try_wait() {
+            w.ended = "the SITL stopped (max time)".into();
+            break;
+        }
+        if let Ok(Some(st)) = daemon.try_wait() {
+            anyhow::bail!("the daemon exited early ({st}); see {}", out.display());
+        }
+        if let (Some(victim), true) = (stalled, wall0.elapsed() >= next_stall) {
+            stall(victim, a.stall_ms);
+            w.stalls += 1;
+            next_stall += Duration::from_secs_f64(a.stall_every);
+        }
+        if let (Some(every), Some(due), Some(port)) = (a.replan_every, next_replan, gcs_port) {
+            if wall0.elapsed() >= due {
+                let east = if w.replans_sent % 2 == 0 {
+                    m.grid.y.width()
+                } else {
+                    0.0
+                };
+                let to = [m.destination[0], m.destination[1] + east];
+                replan_sock.send_to(&reposition(to), ("127.0.0.1", port))?;
+                w.replans_sent += 1;
+                next_replan = Some(due + Duration::from_secs_f64(every));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    if let Some(s) = sample(pid, ticks) {
+        w.last = Some((s, wall0.elapsed()));
+    }
+    Ok(w)
+}
+
+/// Process `victim` stopped (SIGSTOP) for `ms`, then continued: a descheduled process.
+fn stall(victim: u32, ms: u64) {
+    let signal = |sig: &str| {
+        let _ = Command::new("kill")
+            .args([sig, &victim.to_string()])
+            .status();
+    };
+    signal("-STOP");
+    std::thread::sleep(Duration::from_millis(ms));
+    signal("-CONT");
+}
+
+/// The daemon's CPU share and peak memory from its last sample, and its threads' time on a
+/// CPU against their time waiting for one.
+fn print_daemon_use(last: Option<((f64, u64), Duration)>, waits: &[(String, f64, f64)]) {
     if let Some(((cpu, hwm), wall)) = last {
         let w = wall.as_secs_f64();
         println!(
@@ -515,8 +609,4 @@ fn main() -> anyhow::Result<()> {
         "daemon threads (on a CPU / runnable but waiting for one): {}",
         threads.join(", ")
     );
-    if a.out.is_some() {
-        println!("logs and tlogs in {}", out.display());
-    }
-    Ok(())
 }
