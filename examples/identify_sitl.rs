@@ -27,7 +27,7 @@ use leeway::link::MavHeader;
 use leeway::mission::vehicle_file::VehicleFile;
 use leeway_sitl::dynamics::climb::steady_climb_mps;
 use leeway_sitl::dynamics::{Derived, Params};
-use leeway_sitl::sim::{Mode, Setpoint, SimConfig, Simulator, StartPose};
+use leeway_sitl::sim::{Mode, Observation, Setpoint, SimConfig, Simulator, StartPose};
 use leeway_sitl::vehicle::telemetry;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -149,14 +149,7 @@ fn fly(params: Params, tlog: &Path) -> Truth {
                 z_ned_m: z0 - up,
             };
             sim.set_setpoint(sp, now);
-            let msg = MavMessage::SET_POSITION_TARGET_LOCAL_NED(leeway::link::setpoint::encode(
-                &sp,
-                telemetry_ms(now),
-                1,
-                1,
-            ));
-            log.write_frame(epoch_us, &frame(&msg, 191, &mut seq_cc))
-                .unwrap();
+            log_setpoint(&mut log, &sp, now, epoch_us, &mut seq_cc);
             sim.step_for(0.1);
             let o = sim.observe();
             true_u.push(rate_deg);
@@ -167,17 +160,7 @@ fn fly(params: Params, tlog: &Path) -> Truth {
                 height_m: -o.position_ned[2],
                 climb_mps: -o.velocity_ned[2],
             });
-            let at = 1_700_000_000_000_000 + (o.time_s * 1e6).round() as u64;
-            if k.is_multiple_of(10) {
-                log.write_frame(at, &frame(&telemetry::heartbeat(&o), 1, &mut seq_fc))
-                    .unwrap();
-                let wind = telemetry::wind_cov(&o, -o.position_ned[2]);
-                log.write_frame(at, &frame(&wind, 1, &mut seq_fc)).unwrap();
-            }
-            log.write_frame(at, &frame(&telemetry::attitude(&o), 1, &mut seq_fc))
-                .unwrap();
-            let lpn = telemetry::local_position_ned(&o, o.position_ned);
-            log.write_frame(at, &frame(&lpn, 1, &mut seq_fc)).unwrap();
+            log_telemetry(&mut log, &o, k.is_multiple_of(10), &mut seq_fc);
             if j + 100 >= steps {
                 r_sum += o.body_rates[2].to_degrees();
                 n += 1;
@@ -190,6 +173,50 @@ fn fly(params: Params, tlog: &Path) -> Truth {
         }
     }
     log.finish().unwrap();
+    let true_rates = (true_u, true_r);
+    truth_of(&params, &derived, &sim, &held, true_rates, &true_climb)
+}
+
+/// The flight controller's setpoint, as the companion sends it, into the tlog at `epoch_us`.
+fn log_setpoint(log: &mut TlogWriter, sp: &Setpoint, now: f64, epoch_us: u64, seq: &mut u8) {
+    let msg = MavMessage::SET_POSITION_TARGET_LOCAL_NED(leeway::link::setpoint::encode(
+        sp,
+        telemetry_ms(now),
+        1,
+        1,
+    ));
+    log.write_frame(epoch_us, &frame(&msg, 191, seq)).unwrap();
+}
+
+/// The flight controller's telemetry of `o` into the tlog: attitude and local position each
+/// step, the heartbeat and the wind estimate too when `slow` (every tenth step, 1 Hz).
+fn log_telemetry(log: &mut TlogWriter, o: &Observation, slow: bool, seq: &mut u8) {
+    let at = 1_700_000_000_000_000 + (o.time_s * 1e6).round() as u64;
+    if slow {
+        log.write_frame(at, &frame(&telemetry::heartbeat(o), 1, seq))
+            .unwrap();
+        let wind = telemetry::wind_cov(o, -o.position_ned[2]);
+        log.write_frame(at, &frame(&wind, 1, seq)).unwrap();
+    }
+    log.write_frame(at, &frame(&telemetry::attitude(o), 1, seq))
+        .unwrap();
+    let lpn = telemetry::local_position_ned(o, o.position_ned);
+    log.write_frame(at, &frame(&lpn, 1, seq)).unwrap();
+}
+
+/// The truth of a flown script: what the parameters say and what the SITL's state achieved
+/// (`held`: each held rate's command, true mean and whether the tail saturated; `true_rates`:
+/// the commanded and the true yaw rate per step).
+fn truth_of(
+    params: &Params,
+    derived: &Derived,
+    sim: &Simulator,
+    held: &[(f64, f64, bool)],
+    true_rates: (Vec<f64>, Vec<f64>),
+    true_climb: &[ClimbSample],
+) -> Truth {
+    let (true_u, true_r) = true_rates;
+    let tail_max = params.tail.force_max_n;
     let c = &params.controller;
     let tail_accel =
         tail_max * params.tail.x_m.abs() / (derived.inertia[2] + derived.added_angular[2]);
@@ -207,7 +234,7 @@ fn fly(params: Params, tlog: &Path) -> Truth {
     let alpha_achieved = leeway::identify::rise::pooled_slope("true", "-", &rises, 4.5, 2)
         .ok()
         .map(|f| f.slope.value);
-    let climb_achieved = climb_steps(&true_climb).ok().and_then(|steps| {
+    let climb_achieved = climb_steps(true_climb).ok().and_then(|steps| {
         let rises: Vec<_> = steps.iter().map(|s| s.rise.clone()).collect();
         let a_h = leeway::identify::rise::pooled_slope("true", "-", &rises, 0.0, 1).ok()?;
         Some((held_climb(&steps).value, a_h.slope.value))
@@ -219,7 +246,7 @@ fn fly(params: Params, tlog: &Path) -> Truth {
         held_pos: pick(true),
         held_neg: pick(false),
         v_x0,
-        climb: steady_climb_mps(&derived, v_x0),
+        climb: steady_climb_mps(derived, v_x0),
         a_h: c.heave_accel_max,
     }
 }
@@ -253,6 +280,73 @@ fn row(table: &mut String, variant: &str, key: &str, truth: f64, how: &str, file
     let _ = writeln!(table, "| {variant} | {key} | {truth:.4} | {how} | {cell} |");
 }
 
+/// The rows of the keys with a truth to hold the identified value to, in the table's order
+/// (an achieved truth the flight did not give is left out).
+fn truth_rows(table: &mut String, name: &str, truth: &Truth, file: &VehicleFile) {
+    let rows: [(&str, Option<f64>, &str); 9] = [
+        (
+            "alpha_deg_s2",
+            Some(truth.alpha),
+            "min(yaw_accel_max, tail torque / yaw inertia)",
+        ),
+        (
+            "alpha_deg_s2",
+            truth.alpha_achieved,
+            "achieved: the SITL state's yaw rate, same window",
+        ),
+        ("rate_max_deg_s", Some(truth.held_pos.0), truth.held_pos.1),
+        ("rate_min_deg_s", Some(truth.held_neg.0), truth.held_neg.1),
+        (
+            "v_x0",
+            Some(truth.v_x0),
+            "1 m/s asked less the air-data bias",
+        ),
+        (
+            "climb_mps",
+            Some(truth.climb),
+            "steady_climb_mps at that airspeed",
+        ),
+        (
+            "climb_mps",
+            truth.climb_achieved.map(|c| c.0),
+            "achieved: the SITL state's climb, same plateau",
+        ),
+        ("a_h", Some(truth.a_h), "controller.heave_accel_max"),
+        (
+            "a_h",
+            truth.climb_achieved.map(|c| c.1),
+            "achieved: the SITL state's climb, same ramp",
+        ),
+    ];
+    for (key, value, how) in rows {
+        if let Some(v) = value {
+            row(table, name, key, v, how, file);
+        }
+    }
+}
+
+/// The rows of the keys without a parameter truth: the identified value and why there is none.
+fn untruthed_rows(table: &mut String, name: &str, file: &VehicleFile) {
+    for (key, p, why) in [
+        ("yaw_lag_s", 3, "no first-order truth: rate-limited loops"),
+        ("surge_lag_s", 3, "no first-order truth: rate-limited loops"),
+        (
+            "sway_per_yaw_rate",
+            4,
+            "no parameter truth; displacement.md fits the SITL state over the plan's ramps",
+        ),
+    ] {
+        let cell = match file.identified.get(key) {
+            Some(i) => format!("{:.p$} | {:.p$} .. {:.p$} | | ({why})", i.value, i.lo, i.hi),
+            None => format!(
+                "not identified | | | ({})",
+                file.not_identified.get(key).map_or("", String::as_str)
+            ),
+        };
+        let _ = writeln!(table, "| {name} | {key} | - | - | {cell} |");
+    }
+}
+
 fn main() {
     let out = PathBuf::from(
         std::env::args()
@@ -278,102 +372,8 @@ fn main() {
         let file = id.vehicle_file();
         leeway::cli::identify::write(&out.join(format!("{name}.vehicle.toml")), &file, &[tlog])
             .unwrap();
-        row(
-            &mut table,
-            name,
-            "alpha_deg_s2",
-            truth.alpha,
-            "min(yaw_accel_max, tail torque / yaw inertia)",
-            &file,
-        );
-        if let Some(a) = truth.alpha_achieved {
-            row(
-                &mut table,
-                name,
-                "alpha_deg_s2",
-                a,
-                "achieved: the SITL state's yaw rate, same window",
-                &file,
-            );
-        }
-        row(
-            &mut table,
-            name,
-            "rate_max_deg_s",
-            truth.held_pos.0,
-            truth.held_pos.1,
-            &file,
-        );
-        row(
-            &mut table,
-            name,
-            "rate_min_deg_s",
-            truth.held_neg.0,
-            truth.held_neg.1,
-            &file,
-        );
-        row(
-            &mut table,
-            name,
-            "v_x0",
-            truth.v_x0,
-            "1 m/s asked less the air-data bias",
-            &file,
-        );
-        row(
-            &mut table,
-            name,
-            "climb_mps",
-            truth.climb,
-            "steady_climb_mps at that airspeed",
-            &file,
-        );
-        if let Some((climb, _)) = truth.climb_achieved {
-            row(
-                &mut table,
-                name,
-                "climb_mps",
-                climb,
-                "achieved: the SITL state's climb, same plateau",
-                &file,
-            );
-        }
-        row(
-            &mut table,
-            name,
-            "a_h",
-            truth.a_h,
-            "controller.heave_accel_max",
-            &file,
-        );
-        if let Some((_, a_h)) = truth.climb_achieved {
-            row(
-                &mut table,
-                name,
-                "a_h",
-                a_h,
-                "achieved: the SITL state's climb, same ramp",
-                &file,
-            );
-        }
-        for (key, p, why) in [
-            ("yaw_lag_s", 3, "no first-order truth: rate-limited loops"),
-            ("surge_lag_s", 3, "no first-order truth: rate-limited loops"),
-            (
-                "sway_per_yaw_rate",
-                4,
-                "no parameter truth; displacement.md fits the SITL state over the plan's ramps",
-            ),
-        ] {
-            let cell = match file.identified.get(key) {
-                Some(i) => format!("{:.p$} | {:.p$} .. {:.p$} | | ({why})", i.value, i.lo, i.hi),
-                None => format!(
-                    "not identified | | | ({})",
-                    file.not_identified.get(key).map_or("", String::as_str)
-                ),
-            };
-            let _ = writeln!(table, "| {name} | {key} | - | - | {cell} |");
-        }
+        truth_rows(&mut table, name, &truth, &file);
+        untruthed_rows(&mut table, name, &file);
     }
     std::fs::write(out.join("table.md"), &table).unwrap();
     print!("{table}");
