@@ -51,12 +51,7 @@ pub fn lee_wind(grid: &Grid, hills: &[Hill], speed: f64) -> Vec<[f64; 2]> {
 /// The paper's MDP (56 000 states): 20 × 20 × 20 × 7 over [-100, 100)², ψ in [90°, 270°),
 /// destination (-95, -5). `terrain_like` selects the lee-shaped wind, else uniform 0.4 m/s.
 pub fn paper(terrain_like: bool) -> Scenario {
-    let grid = Grid {
-        x: Axis::new(-100.0, 100.0, 20),
-        y: Axis::new(-100.0, 100.0, 20),
-        psi: Axis::new(90.0, 270.0, 20),
-        rate: Axis::new(-3.0, 3.0, 7),
-    };
+    let grid = Grid::PAPER;
     let terrain = AnalyticTerrain {
         base: 0.0,
         slope_x: 0.03,

@@ -93,6 +93,35 @@ pub struct Grid {
     pub rate: Axis,
 }
 
+impl Grid {
+    /// The paper's grid (section V-A; spec "The paper's scenario"), the grid of
+    /// `mission/paper-hills.toml`: 20 × 20 cells over [-100, 100)² m, ψ in [90°, 270°) in 20,
+    /// the yaw rate in [-3, 3) °/s in 7 (56 000 states). The one copy the tests, benchmarks
+    /// and examples build the paper's problem from without reading the mission file.
+    pub const PAPER: Grid = Grid {
+        x: Axis {
+            lo: -100.0,
+            hi: 100.0,
+            n: 20,
+        },
+        y: Axis {
+            lo: -100.0,
+            hi: 100.0,
+            n: 20,
+        },
+        psi: Axis {
+            lo: 90.0,
+            hi: 270.0,
+            n: 20,
+        },
+        rate: Axis {
+            lo: -3.0,
+            hi: 3.0,
+            n: 7,
+        },
+    };
+}
+
 /// A state's cell indices `[ix, iy, ipsi, irate]`.
 pub type Cell = [usize; 4];
 
@@ -175,15 +204,6 @@ impl Grid {
 mod tests {
     use super::*;
 
-    fn paper() -> Grid {
-        Grid {
-            x: Axis::new(-100.0, 100.0, 20),
-            y: Axis::new(-100.0, 100.0, 20),
-            psi: Axis::new(90.0, 270.0, 20),
-            rate: Axis::new(-3.0, 3.0, 7),
-        }
-    }
-
     #[test]
     fn floor_i64_is_floor() {
         for u in [
@@ -207,12 +227,12 @@ mod tests {
 
     #[test]
     fn heading_180_is_psi_cell_10_in_the_paper_grid() {
-        assert_eq!(paper().psi.index_of(180.0), Some(10));
+        assert_eq!(Grid::PAPER.psi.index_of(180.0), Some(10));
     }
 
     #[test]
     fn boundary_belongs_to_upper_cell_and_hi_is_outside() {
-        let g = paper();
+        let g = Grid::PAPER;
         assert_eq!(g.x.index_of(-100.0), Some(0));
         assert_eq!(g.x.index_of(-90.0), Some(1));
         assert_eq!(g.x.index_of(99.999), Some(19));
@@ -223,7 +243,7 @@ mod tests {
 
     #[test]
     fn index_round_trips_and_follows_spec_order() {
-        let g = paper();
+        let g = Grid::PAPER;
         assert_eq!(g.len(), 56_000);
         assert_eq!(g.index([0, 0, 0, 1]), 1);
         assert_eq!(g.index([0, 0, 1, 0]), 7);
@@ -236,13 +256,13 @@ mod tests {
 
     #[test]
     fn centres_are_mid_cell() {
-        let g = paper();
+        let g = Grid::PAPER;
         assert_eq!(g.centre([0, 19, 10, 3]), [-95.0, 95.0, 184.5, 0.0]);
     }
 
     #[test]
     fn locate_saturates_rate_and_rejects_out_of_range_heading() {
-        let g = paper();
+        let g = Grid::PAPER;
         assert_eq!(g.locate(95.0, 5.0, 180.0, 10.0), Some([19, 10, 10, 6]));
         assert_eq!(g.locate(95.0, 5.0, 180.0, -10.0), Some([19, 10, 10, 0]));
         assert_eq!(g.locate(95.0, 5.0, 80.0, 0.0), None);
@@ -251,11 +271,11 @@ mod tests {
 
     #[test]
     fn wrapping_psi_axis_wraps() {
-        let mut g = paper();
+        let mut g = Grid::PAPER;
         g.psi = Axis::new(0.0, 360.0, 36);
         assert!(g.psi_wraps());
         assert_eq!(g.psi_index(365.0), Some(0));
         assert_eq!(g.psi_index(-5.0), Some(35));
-        assert!(!paper().psi_wraps());
+        assert!(!Grid::PAPER.psi_wraps());
     }
 }

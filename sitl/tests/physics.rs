@@ -1,6 +1,6 @@
 //! The SITL airship as a whole: the stepping simulator with its controller, wind and terrain.
 
-use leeway::grid::{Axis, Grid};
+use leeway::grid::Grid;
 use leeway::mission::{Mission, Rewards, Vehicle};
 use leeway::terrain::{AnalyticTerrain, HeightMap, Hill, Terrain};
 use leeway::wind::WindRule;
@@ -13,12 +13,7 @@ fn mission(hills: Vec<Hill>, slope_x: f64) -> Mission {
     Mission {
         name: "test".into(),
         site: None,
-        grid: Grid {
-            x: Axis::new(-100.0, 100.0, 20),
-            y: Axis::new(-100.0, 100.0, 20),
-            psi: Axis::new(90.0, 270.0, 20),
-            rate: Axis::new(-3.0, 3.0, 7),
-        },
+        grid: Grid::PAPER,
         vehicle: Vehicle::PAPER,
         terrain: Terrain::Analytic(AnalyticTerrain {
             base: 0.0,

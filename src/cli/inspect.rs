@@ -140,22 +140,12 @@ pub fn inspect(problem: &Problem, cell: Cell, action: i8) -> Result<String, Insp
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::Axis;
     use crate::mission::{Rewards, Vehicle};
     use crate::terrain::AnalyticTerrain;
 
-    fn grid() -> Grid {
-        Grid {
-            x: Axis::new(-100.0, 100.0, 20),
-            y: Axis::new(-100.0, 100.0, 20),
-            psi: Axis::new(90.0, 270.0, 20),
-            rate: Axis::new(-3.0, 3.0, 7),
-        }
-    }
-
     #[test]
     fn parses_states_and_actions_with_clear_errors() {
-        let g = grid();
+        let g = Grid::PAPER;
         assert_eq!(parse_state("19,10,10,3", &g), Ok([19, 10, 10, 3]));
         let e = parse_state("19,10,20,3", &g).unwrap_err();
         assert!(e.to_string().contains("ipsi = 20 is outside 0..20"), "{e}");
@@ -172,7 +162,7 @@ mod tests {
 
     #[test]
     fn inspect_lists_d_theta_and_successors() {
-        let g = grid();
+        let g = Grid::PAPER;
         let vehicle = Vehicle::PAPER;
         let t = AnalyticTerrain {
             base: 0.0,

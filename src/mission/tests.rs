@@ -65,6 +65,7 @@ fn paper_hills_is_the_spec_scenario() {
         (m.grid.rate.lo, m.grid.rate.hi, m.grid.rate.n),
         (-3.0, 3.0, 7)
     );
+    assert_eq!(m.grid, crate::grid::Grid::PAPER);
     assert_eq!(m.vehicle, Vehicle::PAPER);
     // Zg = 0.03 (x + 100) + hill(0, 0, 50, 30) + hill(-20, 20, 15, 40).
     assert!((m.terrain.height(0.0, 0.0) - 33.0).abs() < 1e-12);
