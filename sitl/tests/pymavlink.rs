@@ -4,70 +4,19 @@
 //! pymavlink, and pymavlink reads our `.tlog`.
 //! These tests never skip: if the venv cannot be built, they fail and show why.
 
+#[path = "../../tests/support/pymavlink.rs"]
+mod pymavlink_venv;
+
 use clap::Parser;
 use leeway_sitl::cli::{serve, settings, simulator, SitlArgs};
 use leeway_sitl::vehicle::RunSummary;
+use pymavlink_venv::{python, run_gcs_script};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::sync::OnceLock;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use tokio::sync::oneshot;
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// The venv's python, built once per test process.
-fn python() -> &'static Path {
-    static PY: OnceLock<PathBuf> = OnceLock::new();
-    PY.get_or_init(|| {
-        let out = Command::new("bash")
-            .arg(repo().join("tests/pyenv.sh"))
-            .stderr(Stdio::inherit())
-            .output()
-            .expect("run tests/pyenv.sh");
-        assert!(
-            out.status.success(),
-            "tests/pyenv.sh could not build the pymavlink venv (status {})",
-            out.status
-        );
-        PathBuf::from(String::from_utf8(out.stdout).unwrap().trim())
-    })
-}
-
-/// Run the GCS script with a wall-clock limit; returns its JSON line.
-fn gcs(args: &[&str]) -> serde_json::Value {
-    let mut child = Command::new(python())
-        .arg(repo().join("tests/gcs/gcs_check.py"))
-        .args(args)
-        .env("MAVLINK20", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start python");
-    let deadline = Instant::now() + Duration::from_secs(180);
-    loop {
-        if child.try_wait().expect("wait python").is_some() {
-            break;
-        }
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("gcs_check.py {args:?} did not finish within 180 s");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    let out = child.wait_with_output().expect("python output");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let line = stdout.lines().last().unwrap_or("");
-    let v: serde_json::Value = serde_json::from_str(line)
-        .unwrap_or_else(|e| panic!("gcs_check.py {args:?}: bad output ({e}): {stdout}\n{stderr}"));
-    assert!(
-        v["ok"] == serde_json::Value::Bool(true),
-        "gcs_check.py {args:?} failed: {v}\nstderr: {stderr}"
-    );
-    v
 }
 
 struct Sitl {
@@ -128,8 +77,7 @@ async fn stop(s: Sitl) -> RunSummary {
 
 async fn gcs_async(args: Vec<String>) -> serde_json::Value {
     tokio::task::spawn_blocking(move || {
-        let a: Vec<&str> = args.iter().map(String::as_str).collect();
-        gcs(&a)
+        run_gcs_script("gcs_check.py", &args, Duration::from_secs(180))
     })
     .await
     .unwrap()

@@ -2,6 +2,12 @@
 //! 127.0.0.1 port 0, a cuttable UDP relay between daemon and SITL, the daemon, and a Rust
 //! ground station. Every wait is bounded by a count and wall time.
 
+#[path = "../support/pymavlink.rs"]
+mod pymavlink_venv;
+
+pub use pymavlink_venv::python;
+use pymavlink_venv::run_gcs_script;
+
 use clap::Parser;
 use leeway::daemon::{self, FlyConfig, RawFlyConfig, Summary};
 use leeway::link::dialect::*;
@@ -19,24 +25,6 @@ use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 use tokio::net::UdpSocket;
 use tokio::sync::oneshot;
-
-/// The venv's python with pymavlink (`LEEWAY_PYTHON`, else `tests/pyenv.sh` builds it).
-pub fn python() -> PathBuf {
-    if let Ok(p) = std::env::var("LEEWAY_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let out = std::process::Command::new("bash")
-        .arg(repo().join("tests/pyenv.sh"))
-        .stderr(std::process::Stdio::inherit())
-        .output()
-        .expect("run tests/pyenv.sh");
-    assert!(
-        out.status.success(),
-        "tests/pyenv.sh failed: {}",
-        out.status
-    );
-    PathBuf::from(String::from_utf8(out.stdout).unwrap().trim())
-}
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -469,26 +457,7 @@ pub fn wait_exit(
 
 /// Run `tests/gcs/<script>` with `args` (at most 200 s) and return its JSON line, checked ok.
 pub fn run_script(script: &str, args: Vec<String>) -> serde_json::Value {
-    let mut child = std::process::Command::new(python())
-        .arg(repo().join("tests/gcs").join(script))
-        .args(&args)
-        .env("MAVLINK20", "1")
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start python");
-    wait_exit(&mut child, Duration::from_secs(200), script);
-    let out = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout.lines().last().unwrap_or("");
-    let v: serde_json::Value = serde_json::from_str(line).unwrap_or_else(|e| {
-        panic!(
-            "{script}: bad output ({e}): {stdout}\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
-    assert_eq!(v["ok"], serde_json::Value::Bool(true), "{script}: {v}");
-    v
+    run_gcs_script(script, &args, Duration::from_secs(200))
 }
 
 /// Daemon settings for a test: links on loopback, everything else default.
