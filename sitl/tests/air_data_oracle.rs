@@ -2,6 +2,10 @@
 //! hands the simulator's drawn bias to the calibration as known, and refuses it where there is
 //! no calibration to tell.
 
+#[path = "support/fly_job.rs"]
+mod fly_job;
+
+use fly_job::fly_job;
 use leeway::eval::job::{FlyJob, JobError};
 use leeway::mdp::solve::SolverSettings;
 use leeway::pilot::wind_weight::AirDataUse;
@@ -24,28 +28,13 @@ fn job(dir: &Path, air_data: AirDataUse, vary: &[&str]) -> FlyJob {
         .unwrap();
     }
     FlyJob {
-        id: 1,
-        mission,
-        policy,
-        start: "I".into(),
-        offset_m: [0.0, 0.0],
-        truth: "analytic:0.4".parse().unwrap(),
         seed: 3,
         turbulence: true,
-        rule: leeway::pilot::decision::Rule::Expected,
-        rate_source: leeway::pilot::settings::RateSource::Target,
         // Two decisions: enough for the estimate to settle, short for a debug build.
         max_time_s: 40.0,
-        track_period_s: 1.0,
-        vehicle: "default".into(),
         vary: vary.iter().map(|s| s.to_string()).collect(),
-        learn: None,
-        fc_profile: leeway::fc::FcProfile::Leeway,
-        wind_report: true,
-        wind_feed_forward: true,
-        terrain_guard: true,
         air_data,
-        calibrate: false,
+        ..fly_job(mission, policy)
     }
 }
 

@@ -2,6 +2,10 @@
 //! JSON lines, one reply per job out; bad lines get an error naming the field and the worker
 //! goes on; a flight equals the same flight flown by `inprocess::fly` directly.
 
+#[path = "support/fly_job.rs"]
+mod fly_job;
+
+use fly_job::fly_job;
 use leeway::eval::job::{Ending, FlyJob, Job, Reply, SampleJob};
 use leeway::mdp::solve::SolverSettings;
 use leeway_sitl::dynamics::Params;
@@ -31,26 +35,11 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
     .unwrap();
     let job = FlyJob {
         id: 11,
-        mission: mission_path.clone(),
-        policy: policy_path.clone(),
         start: "II".into(),
         offset_m: [1.0, -1.5],
-        truth: "analytic:0.4".parse().unwrap(),
         seed: 5,
         turbulence: true,
-        rule: leeway::pilot::decision::Rule::Expected,
-        rate_source: leeway::pilot::settings::RateSource::Target,
-        max_time_s: 1200.0,
-        track_period_s: 1.0,
-        vehicle: "default".into(),
-        vary: vec![],
-        learn: None,
-        fc_profile: leeway::fc::FcProfile::Leeway,
-        wind_report: true,
-        wind_feed_forward: true,
-        terrain_guard: true,
-        air_data: leeway::pilot::wind_weight::AirDataUse::Off,
-        calibrate: false,
+        ..fly_job(mission_path.clone(), policy_path.clone())
     };
     let sample = SampleJob {
         id: 12,

@@ -4,8 +4,12 @@
 //! guidance flies it to the goal on the bundled SITL (the eval worker's in-process flight,
 //! the pilot that `leeway fly` runs).
 
+#[path = "support/fly_job.rs"]
+mod fly_job;
+
+use fly_job::fly_job;
 use leeway::daemon::{self, FlyConfig, RawFlyConfig, StartError};
-use leeway::eval::job::{Ending, FlyJob};
+use leeway::eval::job::Ending;
 use leeway::mdp::solve::SolverSettings;
 use leeway_sitl::batch::Worker;
 use std::path::{Path, PathBuf};
@@ -58,29 +62,7 @@ fn a_policy_planned_with_the_yaw_lag_key_is_flown_by_the_daemon_and_reaches() {
         other => panic!("the paper-model mission flew a lagged policy: {other:?}"),
     }
 
-    let job = FlyJob {
-        id: 1,
-        mission: mission_path.clone(),
-        policy: policy_path.clone(),
-        start: "I".into(),
-        offset_m: [0.0, 0.0],
-        truth: "analytic:0.4".parse().unwrap(),
-        seed: 0,
-        turbulence: false,
-        rule: leeway::pilot::decision::Rule::Expected,
-        rate_source: leeway::pilot::settings::RateSource::Target,
-        max_time_s: 1200.0,
-        track_period_s: 1.0,
-        vehicle: "default".into(),
-        vary: vec![],
-        learn: None,
-        fc_profile: leeway::fc::FcProfile::Leeway,
-        wind_report: true,
-        wind_feed_forward: true,
-        terrain_guard: true,
-        air_data: leeway::pilot::wind_weight::AirDataUse::Off,
-        calibrate: false,
-    };
+    let job = fly_job(mission_path.clone(), policy_path.clone());
     let flown = Worker::new().fly(&job).unwrap();
     assert_eq!(flown.ending, Ending::Goal, "{flown:?}");
 }
