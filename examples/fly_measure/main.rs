@@ -462,10 +462,8 @@ fn spawn_sitl(
         tx,
     );
     let first = rx.recv_timeout(Duration::from_secs(30))?;
-    let addr = first
-        .strip_prefix(leeway::cli::sitl_harness::SITL_LISTENING)
+    let addr = leeway::link::listening::listening_address(&first)
         .ok_or_else(|| anyhow::anyhow!("unexpected first line from the SITL: {first:?}"))?
-        .trim()
         .to_string();
     Ok((child, rx, addr))
 }

@@ -25,7 +25,7 @@ async fn main_async(args: SitlArgs) -> anyhow::Result<()> {
         plant,
         |addr| {
             tracing::info!(%addr, "serving MAVLink on {listen}");
-            println!("{}{addr}", leeway::cli::sitl_harness::SITL_LISTENING);
+            println!("{}", leeway::link::listening::listening_line(addr));
         },
         shutdown_signal(),
     )

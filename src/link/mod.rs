@@ -24,6 +24,7 @@
 //! - [`telemetry`]: PURE: telemetry messages → a plain [`telemetry::VehicleState`].
 //! - [`tlog`]: `.tlog` recording (8-byte big-endian epoch µs + frame).
 //! - [`tlog_files`]: where each run's `.tlog` goes (numbered in a directory, rotated).
+//! - [`listening`]: PURE: the line `leeway-sitl` announces its listening address with.
 //!
 //! # A companion's loop, in outline
 //! ```no_run
@@ -56,6 +57,7 @@ pub mod crc;
 pub mod endpoint;
 pub mod frame;
 pub mod hostile;
+pub mod listening;
 pub mod messages;
 pub mod msg_lengths;
 pub mod peers;

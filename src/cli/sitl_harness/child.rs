@@ -2,14 +2,11 @@
 //! how it says where it listens.
 
 use super::HarnessError;
+use crate::link::listening::listening_address;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::Duration;
 use tokio::io::{AsyncBufReadExt, BufReader};
-
-/// The first line `leeway-sitl` prints on stdout, followed by the address it listens on: the
-/// contract between the SITL binary and the harness that starts it.
-pub const SITL_LISTENING: &str = "leeway-sitl listening on ";
 
 /// How long the child may take to say where it listens.
 const ADDRESS_WAIT: Duration = Duration::from_secs(30);
@@ -27,7 +24,7 @@ pub fn default_sitl() -> PathBuf {
 
 /// Start `sitl` with `args` (which must include `--listen udpin:127.0.0.1:0` or another
 /// address) and read the address it listens on from its first stdout line
-/// ([`SITL_LISTENING`]). The child is killed when dropped.
+/// ([`crate::link::listening`]). The child is killed when dropped.
 pub async fn spawn_sitl(
     sitl: &Path,
     args: &[String],
@@ -52,10 +49,8 @@ pub async fn spawn_sitl(
         .map_err(|_| HarnessError::SitlAddress("nothing within 30 s".into()))?
         .map_err(|e| HarnessError::SitlAddress(e.to_string()))?
         .ok_or_else(|| HarnessError::SitlAddress("it exited".into()))?;
-    let addr = line
-        .strip_prefix(SITL_LISTENING)
+    let addr = listening_address(&line)
         .ok_or_else(|| HarnessError::SitlAddress(format!("unexpected line {line:?}")))?
-        .trim()
         .to_string();
     // Keep draining its stdout so it never blocks on a full pipe.
     tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });

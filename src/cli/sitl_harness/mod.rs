@@ -10,7 +10,7 @@
 pub mod child;
 pub mod watch;
 
-pub use child::{default_sitl, spawn_sitl, SITL_LISTENING};
+pub use child::{default_sitl, spawn_sitl};
 pub use watch::Report;
 
 use crate::daemon::{self, FlyConfig, RawFlyConfig};
