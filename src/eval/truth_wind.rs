@@ -125,20 +125,12 @@ impl FromStr for TruthWind {
 fn uniform(rest: &str) -> Result<TruthWind, String> {
     let mut parts = rest.split(':');
     let (speed, towards_deg) = speed_and_towards(&mut parts)?;
-    let up_mps = match parts.next() {
-        None => 0.0,
-        Some(u) => {
-            let v: f64 = u
-                .parse()
-                .map_err(|_| format!("UP_MPS `{u}` is not a number"))?;
-            if !(v.is_finite() && v.abs() <= 5.0) {
-                return Err(format!(
-                    "UP_MPS {v} must be a vertical air speed within ±5 m/s"
-                ));
-            }
-            v
-        }
-    };
+    let up_mps = optional_number(
+        parts.next(),
+        "UP_MPS",
+        |v| v.is_finite() && v.abs() <= 5.0,
+        "must be a vertical air speed within ±5 m/s",
+    )?;
     if let Some(extra) = parts.next() {
         return Err(format!("unexpected `:{extra}` after UP_MPS"));
     }
@@ -168,19 +160,33 @@ fn speed_and_towards<'a>(parts: &mut impl Iterator<Item = &'a str>) -> Result<(f
     if !(speed.is_finite() && speed >= 0.0) {
         return Err(format!("SPEED {speed} must be a non-negative number (m/s)"));
     }
-    let towards_deg = match parts.next() {
-        None => 0.0,
-        Some(d) => {
-            let v: f64 = d
-                .parse()
-                .map_err(|_| format!("TOWARDS_DEG `{d}` is not a number"))?;
-            if !v.is_finite() {
-                return Err(format!("TOWARDS_DEG {v} must be finite"));
-            }
-            v
-        }
-    };
+    let towards_deg = optional_number(
+        parts.next(),
+        "TOWARDS_DEG",
+        f64::is_finite,
+        "must be finite",
+    )?;
     Ok((speed, towards_deg))
+}
+
+/// An optional `:NUMBER` part of a spec: 0 when left out, else the number if `ok` holds,
+/// the error saying `{name} {value} {must}`.
+fn optional_number(
+    part: Option<&str>,
+    name: &str,
+    ok: impl Fn(f64) -> bool,
+    must: &str,
+) -> Result<f64, String> {
+    let Some(text) = part else {
+        return Ok(0.0);
+    };
+    let v: f64 = text
+        .parse()
+        .map_err(|_| format!("{name} `{text}` is not a number"))?;
+    if !ok(v) {
+        return Err(format!("{name} {v} {must}"));
+    }
+    Ok(v)
 }
 
 /// `field*SCALE:PATH`: `scale` the text between `*` and `:`, `path` the rest.
