@@ -557,7 +557,7 @@ fn watch(
         }
         if let (Some(every), Some(due), Some(port)) = (a.replan_every, next_replan, gcs_port) {
             if wall0.elapsed() >= due {
-                let east = if w.replans_sent % 2 == 0 {
+                let east = if w.replans_sent.is_multiple_of(2) {
                     m.grid.y.width()
                 } else {
                     0.0
