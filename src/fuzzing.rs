@@ -11,14 +11,13 @@
 //! the checksum. The wind-field reader lives in `leeway-sitl`; its target calls
 //! `leeway_sitl::wind::vtk::parse` directly.
 
-use crate::daemon::config::{self, FlyConfig, RateSource};
+use crate::daemon::config::{self, FlyConfig};
 use crate::daemon::gcs::{self, Request, Route};
 use crate::daemon::mission_protocol::Refusal;
 use crate::daemon::params::Tunables;
 use crate::link::dialect::{MavMessage, MavMissionResult};
 use crate::link::frame::{parse_datagram, Content, Frame, ParseCounts, StreamParser, MAX_FRAME};
 use crate::link::Signing;
-use crate::pilot::decision::Rule;
 use crate::pilot::frames::FrameMap;
 use mavlink::{MAVLinkV2MessageRaw, Message};
 use std::path::Path;
@@ -376,20 +375,21 @@ pub fn gcs(data: &[u8]) {
     }
 }
 
-/// The daemon's parameters as it starts.
+/// The daemon's parameters as it starts: the config's defaults, the pin off at 0.4 m/s
+/// towards north.
 fn fuzz_tunables() -> Tunables {
-    Tunables {
-        rule: Rule::Paper,
-        rate_source: RateSource::Target,
-        setpoint_hz: 10.0,
-        telemetry_timeout_s: 2.0,
-        learn: true,
-        pin: crate::daemon::params::WindPin {
-            on: false,
-            speed_mps: 0.4,
-            towards_deg: 0.0,
-        },
-    }
+    let raw = config::RawFlyConfig::with_required(
+        Path::new("m.toml"),
+        Path::new("p.policy"),
+        "udpout:127.0.0.1:14550",
+        "udpin:127.0.0.1:14551",
+    );
+    let config = FlyConfig::from_raw(raw).expect("the defaults check");
+    config.tunables_at_start(crate::daemon::params::WindPin {
+        on: false,
+        speed_mps: 0.4,
+        towards_deg: 0.0,
+    })
 }
 
 /// What the mission protocol knows of the plan, in the daemon's four cases that the

@@ -423,8 +423,8 @@ fn example_config_is_a_valid_fly_config() {
         c.state_file.as_deref(),
         Some(Path::new("/var/lib/leeway/flight.state"))
     );
-    assert_eq!(c.rule.to_string(), "paper");
-    assert_eq!(c.setpoint_hz, 10.0);
+    assert_eq!(c.settings.rule.to_string(), "paper");
+    assert_eq!(c.settings.setpoint_hz, 10.0);
     assert_eq!(c.telemetry_timeout_s, 2.0);
     assert!(!c.autostart);
     assert_eq!(c.mission, Path::new("/etc/leeway/mission.toml"));

@@ -206,8 +206,8 @@ pub async fn fly(
         fc = %config.fc,
         gcs = %config.gcs,
         local_gcs = %local_gcs,
-        rule = %config.rule,
-        rate_source = %config.rate_source,
+        rule = %config.settings.rule,
+        rate_source = %config.settings.rate_source,
         "leeway fly: waiting for the flight controller"
     );
     let result = daemon::run(&mission, &policy, config, fc.clone(), gcs, shutdown).await;

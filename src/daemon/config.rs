@@ -14,19 +14,6 @@ pub use crate::pilot::settings::RateSource;
 use crate::pilot::settings::{GuardSettings, Settings};
 use crate::pilot::wind_weight::AirDataUse;
 
-/// What the flight logic reads at every tick: the daemon's parameters `t` and the terrain
-/// guard's and air data's settings of `config` (config-file keys, fixed for the daemon's life).
-pub fn flight_settings(t: &params::Tunables, config: &FlyConfig) -> Settings {
-    Settings {
-        rule: t.rule,
-        rate_source: t.rate_source,
-        setpoint_hz: t.setpoint_hz,
-        guard: config.guard,
-        air_data: config.air_data,
-        // Only the leeway profile's setpoints are an airspeed the flight controller holds.
-        correct_surge: config.fc_profile == FcProfile::Leeway,
-    }
-}
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -51,7 +38,10 @@ impl std::str::FromStr for LogFormat {
     }
 }
 
-/// Every setting, each optional: the shape of both the TOML file and the flags.
+/// Every setting, each optional: the shape of both the TOML file and the flags. It is its
+/// own shape (not [`FlyConfig`]) because every key may be missing from either, so the flags
+/// can be laid over the file ([`RawFlyConfig::over`]) before the defaults and the checks of
+/// [`FlyConfig::from_raw`], which need both.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawFlyConfig {
@@ -176,6 +166,18 @@ pub struct RawFlyConfig {
 }
 
 impl RawFlyConfig {
+    /// Only the four keys without a default (`mission`, `policy`, `fc`, `gcs`): once checked,
+    /// every other setting is its default.
+    pub fn with_required(mission: &Path, policy: &Path, fc: &str, gcs: &str) -> Self {
+        RawFlyConfig {
+            mission: Some(mission.to_path_buf()),
+            policy: Some(policy.to_path_buf()),
+            fc: Some(fc.to_string()),
+            gcs: Some(gcs.to_string()),
+            ..Default::default()
+        }
+    }
+
     /// `self` (the flags) where set, else `file`.
     pub fn over(self, file: RawFlyConfig) -> RawFlyConfig {
         RawFlyConfig {
@@ -263,9 +265,10 @@ pub struct FlyConfig {
     pub fc: Address,
     pub gcs: Address,
     pub autostart: bool,
-    pub rule: Rule,
-    pub rate_source: RateSource,
-    pub setpoint_hz: f64,
+    /// The pilot's settings as the daemon starts (the flags and keys `rule`, `rate_source`,
+    /// `setpoint_hz`, the guard's, `air_data`); the parameters
+    /// ([`super::params::Tunables`]) change a copy of them in flight.
+    pub settings: Settings,
     /// Seconds of wall time without telemetry before the failsafe.
     pub telemetry_timeout_s: f64,
     /// The MAVLink 2 signing key of the ground-station link.
@@ -295,10 +298,6 @@ pub struct FlyConfig {
     /// `ardupilot-blimp` feeds the decisions' wind forward onto the sticks
     /// ([`RawFlyConfig::wind_feed_forward`]); always false for `leeway`.
     pub wind_feed_forward: bool,
-    /// The terrain look-ahead and clearance guard ([`RawFlyConfig::terrain_guard`] and after).
-    pub guard: GuardSettings,
-    /// How the reported wind reaches the decisions ([`RawFlyConfig::air_data`]).
-    pub air_data: AirDataUse,
     /// The memory budget, bytes ([`RawFlyConfig::max_memory`]).
     pub max_memory: u64,
     /// An unsigned ground link off this machine was asked for explicitly.
@@ -432,6 +431,17 @@ pub fn read_key(path: &Path) -> Result<[u8; 32], ConfigError> {
 }
 
 impl FlyConfig {
+    /// The parameters as the daemon starts: these settings, and `pin` (off, at the plan's
+    /// free stream: `daemon::learning::plan_pin`).
+    pub fn tunables_at_start(&self, pin: params::WindPin) -> params::Tunables {
+        params::Tunables {
+            settings: self.settings,
+            telemetry_timeout_s: self.telemetry_timeout_s,
+            learn: self.learn,
+            pin,
+        }
+    }
+
     /// Check merged settings and fill the defaults (rule `paper`, rate source `target`,
     /// 10 Hz setpoints, 2 s telemetry timeout, arm and guide on, system 1, modes 3/2, every
     /// ground peer may command, 8 ground peers of 50 frames/s). The setpoint rate and the
@@ -459,9 +469,15 @@ impl FlyConfig {
             fc: address("fc", &raw.fc.ok_or(ConfigError::Missing("fc", "fc"))?)?,
             gcs: ground.gcs,
             autostart: raw.autostart.unwrap_or(false),
-            rule: raw.rule.unwrap_or(Rule::Paper),
-            rate_source: raw.rate_source.unwrap_or(RateSource::Target),
-            setpoint_hz,
+            settings: Settings {
+                rule: raw.rule.unwrap_or(Rule::Paper),
+                rate_source: raw.rate_source.unwrap_or(RateSource::Target),
+                setpoint_hz,
+                guard,
+                air_data,
+                // Only the leeway profile's setpoints are an airspeed the flight controller holds.
+                correct_surge: fc.profile == FcProfile::Leeway,
+            },
             telemetry_timeout_s: in_range(
                 "telemetry_timeout",
                 params::TELEMETRY_TIMEOUT,
@@ -489,8 +505,6 @@ impl FlyConfig {
                 super::origin::TOLERANCE_RANGE_M.1,
             )?,
             wind_feed_forward: fc.wind_feed_forward,
-            guard,
-            air_data,
             max_memory: match raw.max_memory.as_deref() {
                 Some(m) => crate::mission::budget::parse_bytes(m).map_err(value("max_memory"))?,
                 None => crate::mission::budget::DEFAULT_MAX_MEMORY,
@@ -793,13 +807,12 @@ mod tests {
     use super::*;
 
     fn base() -> RawFlyConfig {
-        RawFlyConfig {
-            mission: Some("m.toml".into()),
-            policy: Some("p.policy".into()),
-            fc: Some("udpout:127.0.0.1:14550".into()),
-            gcs: Some("udpin:127.0.0.1:14551".into()),
-            ..Default::default()
-        }
+        RawFlyConfig::with_required(
+            Path::new("m.toml"),
+            Path::new("p.policy"),
+            "udpout:127.0.0.1:14550",
+            "udpin:127.0.0.1:14551",
+        )
     }
 
     /// A key file of `text` with `mode`.
@@ -814,13 +827,13 @@ mod tests {
     #[test]
     fn air_data_is_off_unless_asked_and_only_for_the_leeway_profile() {
         let c = FlyConfig::from_raw(base()).unwrap();
-        assert_eq!(c.air_data, AirDataUse::Off);
+        assert_eq!(c.settings.air_data, AirDataUse::Off);
         let weigh = RawFlyConfig {
             air_data: Some(AirDataUse::Weigh),
             ..base()
         };
         assert_eq!(
-            FlyConfig::from_raw(weigh.clone()).unwrap().air_data,
+            FlyConfig::from_raw(weigh.clone()).unwrap().settings.air_data,
             AirDataUse::Weigh
         );
         let bad = parse_toml("air_data = \"on\"\n", Path::new("f.toml")).unwrap_err();
@@ -925,9 +938,9 @@ mod tests {
     #[test]
     fn defaults_follow_the_spec() {
         let c = FlyConfig::from_raw(base()).unwrap();
-        assert_eq!(c.rule, Rule::Paper);
-        assert_eq!(c.rate_source, RateSource::Target);
-        assert_eq!((c.setpoint_hz, c.telemetry_timeout_s), (10.0, 2.0));
+        assert_eq!(c.settings.rule, Rule::Paper);
+        assert_eq!(c.settings.rate_source, RateSource::Target);
+        assert_eq!((c.settings.setpoint_hz, c.telemetry_timeout_s), (10.0, 2.0));
         assert!(c.arm_and_guide && !c.autostart);
         assert_eq!((c.system_id, c.hold_mode, c.guided_mode), (1, 3, 2));
         assert!(c.gcs_allow.is_empty());
@@ -935,7 +948,7 @@ mod tests {
         assert!(!c.lockstep_sim);
         assert!(!c.set_origin, "the daemon never sets an origin unless told");
         assert_eq!(c.frame_tolerance_m, 2.0);
-        assert_eq!(c.guard, GuardSettings::default(), "the guard is on");
+        assert_eq!(c.settings.guard, GuardSettings::default(), "the guard is on");
         assert_eq!(c.max_memory, crate::mission::budget::DEFAULT_MAX_MEMORY);
     }
 
@@ -958,7 +971,7 @@ mod tests {
             Path::new("leeway.toml"),
         )
         .unwrap();
-        let g = FlyConfig::from_raw(base().over(file)).unwrap().guard;
+        let g = FlyConfig::from_raw(base().over(file)).unwrap().settings.guard;
         assert_eq!(
             g,
             GuardSettings {
@@ -1101,9 +1114,9 @@ mod tests {
             ..base()
         };
         let c = FlyConfig::from_raw(flags.over(file)).unwrap();
-        assert_eq!(c.rule, Rule::Expected);
-        assert_eq!(c.rate_source, RateSource::Measured);
-        assert_eq!(c.setpoint_hz, 20.0);
+        assert_eq!(c.settings.rule, Rule::Expected);
+        assert_eq!(c.settings.rate_source, RateSource::Measured);
+        assert_eq!(c.settings.setpoint_hz, 20.0);
         let e = parse_toml("setpoint_rate = 5\n", Path::new("leeway.toml")).unwrap_err();
         let s = e.to_string();
         assert!(
@@ -1253,7 +1266,7 @@ mod tests {
         assert_eq!(c.fc_profile, FcProfile::ArdupilotBlimp);
         assert_eq!((c.guided_mode, c.hold_mode), (2, 3));
         assert_eq!(
-            c.rate_source,
+            c.settings.rate_source,
             RateSource::Target,
             "the spec's, as for leeway"
         );
@@ -1277,7 +1290,7 @@ mod tests {
         })
         .unwrap();
         assert_eq!((c.fc_profile, c.guided_mode), (FcProfile::Leeway, 4));
-        assert_eq!(c.rate_source, RateSource::Target);
+        assert_eq!(c.settings.rate_source, RateSource::Target);
     }
 
     #[test]
@@ -1329,7 +1342,7 @@ mod tests {
         assert!(FlyConfig::from_raw(raw).is_err());
         assert_eq!(c.fc, "serial:/dev/ttyAMA0:921600".parse().unwrap());
         assert_eq!(c.gcs, "udpin:0.0.0.0:14551".parse().unwrap());
-        assert_eq!(c.setpoint_hz, 10.0);
+        assert_eq!(c.settings.setpoint_hz, 10.0);
         assert_eq!((c.hold_mode, c.guided_mode, c.system_id), (3, 2, 1));
     }
 

@@ -271,14 +271,7 @@ mod tests {
     }
 
     fn tunables(m: &Mission, p: &Policy) -> Tunables {
-        Tunables {
-            rule: crate::pilot::decision::Rule::Paper,
-            rate_source: crate::daemon::config::RateSource::Target,
-            setpoint_hz: 10.0,
-            telemetry_timeout_s: 2.0,
-            learn: true,
-            pin: plan_pin(m, p),
-        }
+        crate::daemon::params::tests::tunables(plan_pin(m, p))
     }
 
     /// Wait for the running replan, keep it and switch it in (not flying); what it was.

@@ -58,8 +58,8 @@
 //! A refused `PARAM_SET` leaves the value as it was; the daemon echoes the current value back in
 //! a `PARAM_VALUE` (as ArduPilot does) and says why in a `STATUSTEXT`.
 
-use super::config::RateSource;
 use crate::pilot::decision::Rule;
+use crate::pilot::settings::{RateSource, Settings};
 
 /// One parameter: its name, its range and unit, and whether it may change in flight.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -208,12 +208,15 @@ fn short(v: f32) -> String {
     }
 }
 
-/// The settings a ground station may read and change.
+/// The settings a ground station may read and change: the pilot's own [`Settings`] (of which
+/// `LW_RULE`, `LW_RATE_SRC` and `LW_SP_HZ` are parameters, the rest fixed by the config file
+/// for the daemon's life) and what only the daemon has, its watchdog, the wind learning's
+/// switch and the operator's wind pin.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tunables {
-    pub rule: Rule,
-    pub rate_source: RateSource,
-    pub setpoint_hz: f64,
+    /// What the flight logic reads at every tick, as the parameters have set it.
+    pub settings: Settings,
+    /// Seconds of wall time without telemetry before the failsafe (`LW_TLM_TMO`).
     pub telemetry_timeout_s: f64,
     /// Whether a learned wind may ask for a replan (`LW_LEARN`).
     pub learn: bool,
@@ -244,15 +247,15 @@ impl Tunables {
     /// The value of parameter `index` (see [`NAMES`]).
     pub fn get(&self, index: usize) -> Option<f32> {
         Some(match index {
-            0 => match self.rule {
+            0 => match self.settings.rule {
                 Rule::Paper => 0.0,
                 Rule::Expected => 1.0,
             },
-            1 => match self.rate_source {
+            1 => match self.settings.rate_source {
                 RateSource::Target => 0.0,
                 RateSource::Measured => 1.0,
             },
-            SETPOINT_HZ => self.setpoint_hz as f32,
+            SETPOINT_HZ => self.settings.setpoint_hz as f32,
             TELEMETRY_TIMEOUT => self.telemetry_timeout_s as f32,
             LEARN => f32::from(u8::from(self.learn)),
             WIND_PIN => f32::from(u8::from(self.pin.on)),
@@ -286,9 +289,11 @@ impl Tunables {
             return Err(ParamError::Pinned(spec.name));
         }
         match i {
-            0 => self.rule = [Rule::Paper, Rule::Expected][v as usize],
-            1 => self.rate_source = [RateSource::Target, RateSource::Measured][v as usize],
-            SETPOINT_HZ => self.setpoint_hz = v,
+            0 => self.settings.rule = [Rule::Paper, Rule::Expected][v as usize],
+            1 => {
+                self.settings.rate_source = [RateSource::Target, RateSource::Measured][v as usize]
+            }
+            SETPOINT_HZ => self.settings.setpoint_hz = v,
             LEARN => self.learn = v == 1.0,
             WIND_PIN => self.pin.on = v == 1.0,
             WIND_PIN_SPEED => self.pin.speed_mps = v,
@@ -300,22 +305,29 @@ impl Tunables {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
+    /// The parameters at the config's defaults, with `pin`.
+    pub(crate) fn tunables(pin: WindPin) -> Tunables {
+        let raw = super::super::config::RawFlyConfig::with_required(
+            std::path::Path::new("m.toml"),
+            std::path::Path::new("p.policy"),
+            "udpout:127.0.0.1:14550",
+            "udpin:127.0.0.1:14551",
+        );
+        super::super::config::FlyConfig::from_raw(raw)
+            .unwrap()
+            .tunables_at_start(pin)
+    }
+
+    /// The defaults, the pin off at 0.4 m/s towards north.
     fn t() -> Tunables {
-        Tunables {
-            rule: Rule::Paper,
-            rate_source: RateSource::Target,
-            setpoint_hz: 10.0,
-            telemetry_timeout_s: 2.0,
-            learn: true,
-            pin: WindPin {
-                on: false,
-                speed_mps: 0.4,
-                towards_deg: 0.0,
-            },
-        }
+        tunables(WindPin {
+            on: false,
+            speed_mps: 0.4,
+            towards_deg: 0.0,
+        })
     }
 
     #[test]
@@ -332,12 +344,12 @@ mod tests {
         assert_eq!(p.set("LW_LEARN", 1.0, true), Ok(LEARN));
         assert!(p.learn);
         assert_eq!(p.set("LW_RULE", 1.0, false), Ok(0));
-        assert_eq!(p.rule, Rule::Expected);
+        assert_eq!(p.settings.rule, Rule::Expected);
         assert_eq!(p.set("LW_RATE_SRC", 1.0, false), Ok(1));
-        assert_eq!(p.rate_source, RateSource::Measured);
+        assert_eq!(p.settings.rate_source, RateSource::Measured);
         assert_eq!(p.set("LW_SP_HZ", 5.0, true), Ok(2));
         assert_eq!(p.set("LW_TLM_TMO", 0.5, true), Ok(3));
-        assert_eq!((p.setpoint_hz, p.telemetry_timeout_s), (5.0, 0.5));
+        assert_eq!((p.settings.setpoint_hz, p.telemetry_timeout_s), (5.0, 0.5));
         // The ends of every range are in it.
         for s in &SPECS {
             assert_eq!(s.check(s.min), Ok(s.min));

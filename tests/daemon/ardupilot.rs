@@ -392,7 +392,7 @@ async fn blimp_profile_of_our_sitl_is_flown_to_the_goal_on_overrides() {
     )
     .await;
     let mut config = blimp_config(sitl.addr);
-    config.rule = leeway::pilot::decision::Rule::Expected;
+    config.settings.rule = leeway::pilot::decision::Rule::Expected;
     let daemon = start_daemon(config).await;
     let mut gcs = Gcs::open(daemon.gcs_addr).await;
     // Each RC_CHANNELS report with the sticks the daemon should have sent at the newest

@@ -119,14 +119,8 @@ impl<'a> ControlLoop<'a> {
         let mut guidance = guidance;
         guidance.identify = config.identification;
         guidance.calibrate = config.calibrate;
-        let tun = Tunables {
-            rule: config.rule,
-            rate_source: config.rate_source,
-            setpoint_hz: config.setpoint_hz,
-            telemetry_timeout_s: config.telemetry_timeout_s,
-            learn: config.learn,
-            pin: crate::daemon::learning::plan_pin(plan.mission(), plan.policy()),
-        };
+        let tun = config
+            .tunables_at_start(crate::daemon::learning::plan_pin(plan.mission(), plan.policy()));
         let (to_fc, to_gcs) = links;
         let cl = ControlLoop {
             config,
@@ -268,7 +262,7 @@ impl<'a> ControlLoop<'a> {
         let mut outs = Vec::new();
         self.frame = t.geo.verdict(self.site, self.config.frame_tolerance_m);
         self.plan.set_fc_frame(self.frame.as_ref().ok().copied());
-        self.plan.set_rule(self.tun.rule);
+        self.plan.set_rule(self.tun.settings.rule);
         let kind = verdict_kind(&self.frame);
         if self.frame_said != Some(kind) {
             self.frame_said = Some(kind);
@@ -322,11 +316,10 @@ impl<'a> ControlLoop<'a> {
                 .is_some_and(|now| self.guidance.decision_due(now, period_s));
         self.switch_plan(due, &t.state);
         let problem = self.plan.policy().problem(self.plan.mission())?;
-        let settings = crate::daemon::config::flight_settings(&self.tun, self.config);
         let guard = self.guidance.guard();
         outs.extend(
             self.guidance
-                .tick(&problem, &self.plan.policy().values, &settings, &t.state),
+                .tick(&problem, &self.plan.policy().values, &self.tun.settings, &t.state),
         );
         self.emit(outs, Some(at));
         if self.guidance.guard() != guard {
@@ -362,7 +355,7 @@ impl<'a> ControlLoop<'a> {
             MavSeverity::MAV_SEVERITY_INFO,
             "leeway: flight controller found",
         );
-        let us = (1e6 / self.tun.setpoint_hz) as f32;
+        let us = (1e6 / self.tun.settings.setpoint_hz) as f32;
         for &id in self.config.fc_profile.streams() {
             self.to_fc.own(messages::set_message_interval(fc, id, us));
         }

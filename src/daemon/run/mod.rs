@@ -143,6 +143,7 @@ fn check_settings(
     // The plan flown (swapped whole by a replan in flight, see `replanning`); checked here.
     policy.problem(mission)?;
     config
+        .settings
         .guard
         .check_cruise(mission.vehicle.cruise_agl)
         .map_err(DaemonError::Guard)?;
@@ -268,7 +269,7 @@ async fn prepare_profile(
     fc_link: &Link,
     gcs_link: &Link,
 ) -> Result<crate::fc::Wire, DaemonError> {
-    let hz = config.setpoint_hz;
+    let hz = config.settings.setpoint_hz;
     let ff = config.wind_feed_forward.then(|| policy.wind());
     let (profile, id) = (config.fc_profile, config.system_id);
     match fc_params::prepare(profile, mission, hz, id, ff, fc_link).await {
