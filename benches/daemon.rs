@@ -40,7 +40,7 @@ fn bench(c: &mut Criterion) {
             rate_source: RateSource::Target,
             setpoint_hz: 10.0,
             guard: leeway::pilot::settings::GuardSettings::default(),
-            air_data: leeway::pilot::wind_weight::AirDataUse::Off,
+            air_data: leeway::wind::weight::AirDataUse::Off,
             correct_surge: true,
         };
         c.bench_function(&format!("tick_decision_{rule}"), |b| {

@@ -285,7 +285,7 @@ pub const ORACLE_AIR_DATA_BIAS: &str = "oracle.air_data_bias";
 /// tells the calibration, so it needs `air_data` calibrate or weigh.
 fn oracle_of(
     vary: &[String],
-    air_data: leeway::pilot::wind_weight::AirDataUse,
+    air_data: leeway::wind::weight::AirDataUse,
 ) -> Result<(Vec<String>, bool), JobError> {
     let mut rest = Vec::new();
     let mut known = false;

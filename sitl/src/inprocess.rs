@@ -20,8 +20,8 @@ pub use leeway::pilot::ending::Ending;
 use leeway::pilot::guidance::{Command, DecisionRecord, Guidance, Modes, Output};
 use leeway::pilot::phase::Phase;
 use leeway::pilot::settings::{GuardSettings, RateSource, Settings};
-use leeway::pilot::wind_learning::{LearnSettings, Learned, WindEstimate, WindLearning};
-use leeway::pilot::wind_weight::AirDataUse;
+use leeway::wind::learning::{LearnSettings, Learned, WindEstimate, WindLearning};
+use leeway::wind::weight::AirDataUse;
 use leeway::policy::Policy;
 use leeway::replan::ReplanError;
 use leeway::wind::WindRule;
@@ -195,7 +195,7 @@ pub struct Learning<'a> {
     pub replan: &'a mut dyn FnMut(&WindRule) -> Result<Policy, ReplanError>,
 }
 
-/// Fly as [`fly`], learning the wind ([`leeway::pilot::wind_learning`]): every observation
+/// Fly as [`fly`], learning the wind ([`leeway::wind::learning`]): every observation
 /// while flying is offered to the learner; when it asks for a replan, the mission is replanned
 /// with the learned free stream AT ONCE, on simulation time (the planner takes about 13 ms of
 /// wall time, the daemon's worker does the same off the control loop), and the new policy

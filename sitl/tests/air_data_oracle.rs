@@ -4,7 +4,7 @@
 
 use leeway::eval::job::{FlyJob, JobError};
 use leeway::mdp::solve::SolverSettings;
-use leeway::pilot::wind_weight::AirDataUse;
+use leeway::wind::weight::AirDataUse;
 use leeway_sitl::batch::Worker;
 use std::path::Path;
 

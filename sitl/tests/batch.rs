@@ -49,7 +49,7 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
         wind_report: true,
         wind_feed_forward: true,
         terrain_guard: true,
-        air_data: leeway::pilot::wind_weight::AirDataUse::Off,
+        air_data: leeway::wind::weight::AirDataUse::Off,
         calibrate: false,
     };
     let sample = SampleJob {

@@ -1,4 +1,4 @@
-//! The companion's wind estimate ([`leeway::pilot::companion_wind`]) on real 6-DOF flights:
+//! The companion's wind estimate ([`leeway::wind::estimate`]) on real 6-DOF flights:
 //! the paper mission flown in-process from start I with the terrain policy, in the SITL's
 //! uniform, analytic, CFD and Dryden winds. The estimator sees only what a flight controller
 //! without a wind sensor reports (ground velocity, heading, yaw rate) and the surge being
@@ -8,7 +8,7 @@
 
 use leeway::mdp::solve::{solve, Scheme, SolverSettings};
 use leeway::mdp::{MissionTables, Model, Problem};
-use leeway::pilot::companion_wind::{CompanionWind, Settings};
+use leeway::wind::estimate::{CompanionWind, Settings};
 use leeway::pilot::decision::Rule;
 use leeway_sitl::inprocess::{fly, Ending, Flight, FlightConfig};
 use leeway_sitl::sim::{SimConfig, Simulator, StartPose};

@@ -78,7 +78,7 @@ fn a_policy_planned_with_the_yaw_lag_key_is_flown_by_the_daemon_and_reaches() {
         wind_report: true,
         wind_feed_forward: true,
         terrain_guard: true,
-        air_data: leeway::pilot::wind_weight::AirDataUse::Off,
+        air_data: leeway::wind::weight::AirDataUse::Off,
         calibrate: false,
     };
     let flown = Worker::new().fly(&job).unwrap();

@@ -6,7 +6,7 @@ use leeway::cli::plan::{plan_mission, Progress};
 use leeway::mdp::solve::SolverSettings;
 use leeway::mission::Mission;
 use leeway::pilot::decision::Rule;
-use leeway::pilot::wind_learning::LearnSettings;
+use leeway::wind::learning::LearnSettings;
 use leeway::policy::Policy;
 use leeway::wind::WindRule;
 use leeway_sitl::batch::replan_wind;

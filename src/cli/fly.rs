@@ -7,7 +7,7 @@ use crate::daemon::{self, ConfigError, FlyConfig, RawFlyConfig, StartError, Summ
 use crate::fc::FcProfile;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
-use crate::pilot::wind_weight::AirDataUse;
+use crate::wind::weight::AirDataUse;
 use std::path::PathBuf;
 
 /// The companion daemon: fly a mission's policy through a MAVLink flight controller.

@@ -12,7 +12,7 @@ use crate::pilot::identification::IdentifySettings;
 /// The rate source is the pilot's setting; re-exported where the daemon's settings live.
 pub use crate::pilot::settings::RateSource;
 use crate::pilot::settings::{GuardSettings, Settings};
-use crate::pilot::wind_weight::AirDataUse;
+use crate::wind::weight::AirDataUse;
 
 use serde::Deserialize;
 use std::path::{Path, PathBuf};

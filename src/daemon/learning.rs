@@ -1,6 +1,8 @@
-//! The daemon's in-flight wind learning: the flown plan's [`WindLearning`] fed with the
-//! measured wind while flying, the learned free stream it asks a replan with
-//! ([`super::replanning::Replanning::submit_wind`]), and its `NAMED_VALUE_FLOAT`s.
+//! The daemon's wiring of the wind learning ([`crate::wind::learning`], where the estimate
+//! and the trigger are): the flown plan's [`WindLearning`] fed with the measured wind while
+//! flying, the learned free stream it asks a replan with
+//! ([`super::replanning::Replanning::submit_wind`]), the operator's pin, and its
+//! `NAMED_VALUE_FLOAT`s.
 //!
 //! Only a real measurement is learned from: a `WIND_COV` or a `WIND` the profile trusts
 //! ([`WindSource::WindCov`], [`WindSource::Wind`]). With `ardupilot-blimp` and no `WIND_COV`
@@ -26,7 +28,7 @@ use crate::fc::WindSource;
 use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
 use crate::mission::Mission;
-use crate::pilot::wind_learning::{LearnSettings, Learned, WindEstimate, WindLearning};
+use crate::wind::learning::{LearnSettings, Learned, WindEstimate, WindLearning};
 use crate::policy::Policy;
 use crate::replan::FreeStream;
 

@@ -272,7 +272,7 @@ impl Replanning {
     }
 
     /// A replan with the learned free stream `free` (its standard error `se_mps`), the
-    /// destination kept ([`crate::pilot::wind_learning`] says when). Refused while one runs.
+    /// destination kept ([`crate::wind::learning`] says when). Refused while one runs.
     pub fn submit_wind(&mut self, free: FreeStream, se_mps: f64, st: &VehicleState) -> Vec<Say> {
         self.submit_free(free, wind_text(free, se_mps), st)
     }

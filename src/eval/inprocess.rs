@@ -30,7 +30,7 @@ pub fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         vary: s.matrix.variants[c.variant].vary.clone(),
         learn: c
             .learn
-            .then(crate::pilot::wind_learning::LearnSettings::default),
+            .then(crate::wind::learning::LearnSettings::default),
         fc_profile: s.fc_profile,
         wind_report: s.wind_report,
         wind_feed_forward: s.wind_feed_forward,

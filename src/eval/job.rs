@@ -23,7 +23,7 @@ use crate::pilot::decision::Rule;
 /// How a flight ended: the pilot's one ending type, as the replies carry it.
 pub use crate::pilot::ending::Ending;
 use crate::pilot::settings::RateSource;
-use crate::pilot::wind_weight::AirDataUse;
+use crate::wind::weight::AirDataUse;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::path::PathBuf;
@@ -73,10 +73,10 @@ pub struct FlyJob {
     /// parameter path (`tail.force_max_n=0.05`); the worker checks them and names a bad one.
     #[serde(default)]
     pub vary: Vec<String>,
-    /// Learn the wind in flight and replan with it ([`crate::pilot::wind_learning`]); absent:
+    /// Learn the wind in flight and replan with it ([`crate::wind::learning`]); absent:
     /// the policy flies as planned.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub learn: Option<crate::pilot::wind_learning::LearnSettings>,
+    pub learn: Option<crate::wind::learning::LearnSettings>,
     /// The flight controller's interface: `leeway` (setpoints, the measured wind) or
     /// `ardupilot-blimp` (ArduPilot Blimp's RC overrides and ground-velocity hold, the
     /// designated wind; `leeway-sitl`'s `fc_interface`).
@@ -96,7 +96,7 @@ pub struct FlyJob {
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub terrain_guard: bool,
     /// How the measured wind reaches the decisions: `off` (default, the paper's), `calibrate`
-    /// or `weigh` ([`crate::pilot::wind_weight::AirDataUse`]; `leeway eval --air-data`).
+    /// or `weigh` ([`crate::wind::weight::AirDataUse`]; `leeway eval --air-data`).
     #[serde(default, skip_serializing_if = "is_off")]
     pub air_data: AirDataUse,
     /// Fly the calibration manoeuvre before the mission (default settings,
@@ -484,7 +484,7 @@ mod tests {
             track_period_s: 1.0,
             vehicle: "realistic".into(),
             vary: vec!["tail.force_max_n=0.05".into()],
-            learn: Some(crate::pilot::wind_learning::LearnSettings::default()),
+            learn: Some(crate::wind::learning::LearnSettings::default()),
             fc_profile: FcProfile::ArdupilotBlimp,
             wind_report: false,
             wind_feed_forward: false,

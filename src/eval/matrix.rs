@@ -14,7 +14,7 @@
 //!
 //! Learning (`--learn fixed,learning`): each (start, wind, rule) row is flown once per
 //! learning mode, with the same seeds: the policy as planned, and the same policy learning
-//! the wind in flight and replanning with it ([`crate::pilot::wind_learning`]).
+//! the wind in flight and replanning with it ([`crate::wind::learning`]).
 //!
 //! Vehicle variants (`--vary`, the sensitivity study): each variant is the base vehicle with a
 //! list of parameter overrides, and the whole (start × wind × rule × seed) matrix is flown once

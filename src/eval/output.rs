@@ -205,7 +205,7 @@ fn pilot_lines(s: &Settings, t: &mut String) {
             t,
             "- wind flown: the air-data calibration's (`--air-data {}`{}), the surge setpoints corrected by its surge bias",
             s.air_data,
-            if s.air_data == crate::pilot::wind_weight::AirDataUse::Weigh {
+            if s.air_data == crate::wind::weight::AirDataUse::Weigh {
                 ": the difference to the designated wind trusted only beyond its 1-σ"
             } else {
                 ""

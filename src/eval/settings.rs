@@ -8,7 +8,7 @@ use super::truth_wind::TruthWind;
 use crate::fc::FcProfile;
 use crate::mission::Mission;
 use crate::pilot::settings::RateSource;
-use crate::pilot::wind_weight::AirDataUse;
+use crate::wind::weight::AirDataUse;
 use std::path::PathBuf;
 
 /// How the flights are flown.

@@ -1,5 +1,5 @@
 //! The `leeway` profile's wind when the flight controller reports none (no `WIND_COV`, no
-//! `WIND`): the companion's own estimate ([`crate::pilot::companion_wind`]) from the ground
+//! `WIND`): the companion's own estimate ([`crate::wind::estimate`]) from the ground
 //! velocity, the heading and the airspeed surge our setpoints hold; until it has one, the
 //! policy's designated wind.
 //!
@@ -12,7 +12,7 @@
 //! what it put in and tells it from a measurement by that.
 
 use crate::link::telemetry::VehicleState;
-use crate::pilot::companion_wind::{CompanionWind, Settings};
+use crate::wind::estimate::{CompanionWind, Settings};
 
 /// Vehicle time after the first position report within which a measuring flight controller
 /// has reported a wind, s (its streams run at the setpoint rate, 10 Hz: 20 reports).

@@ -32,7 +32,7 @@ use super::terrain_guard::{self, Clearance, GuardState};
 use super::terrain_lookahead::{ground_under_hull, Ahead, Track};
 use super::vehicle::{BodySetpoint, VehicleState};
 use super::vehicle_checks::{TelemetryMonitor, Verdict, RESTART_CLOCK_BACK_S};
-use super::wind_weight::{weighed_wind, AirDataUse};
+use crate::wind::weight::{weighed_wind, AirDataUse};
 use crate::mdp::problem::Problem;
 use std::ops::ControlFlow;
 

@@ -2,8 +2,6 @@
 //! evaluation flight (against the simulator) both run.
 //! - [`calibration_manoeuvre`]: reciprocal legs near the start before a mission's first
 //!   decision, so the air-data calibration knows the bias; back to the start, then the mission.
-//! - [`companion_wind`]: the companion's own wind estimate where the flight controller sends
-//!   none (ground velocity minus the held airspeed surge along the heading), filtered.
 //! - [`decision`]: the onboard decision (paper eqs. 15-19): `df`, the compensated displacement,
 //!   the predicted cell and the choice; the terminal x-y cells.
 //! - [`ending`]: how a flight ended (the goal, a crash, left the area, the time limit, the
@@ -27,11 +25,12 @@
 //!   MAVLink by `link/`).
 //! - [`vehicle_checks`]: what a careful pilot does when the telemetry misbehaves (restarts,
 //!   unknown positions, stalled or jumping clocks, skew, stale wind).
-//! - [`wind_learning`]: the free-stream wind learned from exposed cells, and when to replan.
+//!
+//! The wind the pilot learns, estimates and weighs is the wind's own concept and lives in
+//! [`crate::wind`] (`learning`, `estimate`, `weight`); the guidance reads it from there.
 
 pub mod air_data;
 pub mod calibration_manoeuvre;
-pub mod companion_wind;
 pub mod decision;
 pub mod ending;
 pub mod frames;
@@ -45,5 +44,3 @@ pub mod terrain_guard;
 pub mod terrain_lookahead;
 pub mod vehicle;
 pub mod vehicle_checks;
-pub mod wind_learning;
-pub mod wind_weight;

@@ -3,7 +3,7 @@
 //! ground station); the in-process flight fixes them per flight.
 
 use super::decision::Rule;
-use super::wind_weight::AirDataUse;
+use crate::wind::weight::AirDataUse;
 use crate::mission::Vehicle;
 
 /// Where the decision's `r0` (the yaw rate an action starts from) comes from.
@@ -50,7 +50,7 @@ pub struct Settings {
     pub setpoint_hz: f64,
     pub guard: GuardSettings,
     /// How the reported wind reaches the decisions ([`super::air_data`],
-    /// [`super::wind_weight`]); `Off` is the paper's.
+    /// [`crate::wind::weight`]); `Off` is the paper's.
     pub air_data: AirDataUse,
     /// Whether the surge setpoints are corrected by the calibrated surge bias: true where the
     /// flight controller holds the commanded surge as a measured AIRSPEED (the `leeway`

@@ -149,7 +149,7 @@ pub fn validate_destination(
 /// state can reach (every value `<= 0`: every route ends outside, in an obstacle or on a
 /// steep cell first).
 ///
-/// The signature is stable: wind learning ([`crate::pilot::wind_learning`]) builds on it.
+/// The signature is stable: wind learning ([`crate::wind::learning`]) builds on it.
 pub fn replan(
     mission: &Mission,
     current: &Policy,

@@ -1,6 +1,14 @@
-//! Wind for planning: the designation rules of paper section IV ([`designated`]), the
-//! mass-consistent flow wind ([`flow`]), a gridded field from a file ([`gridded`]: a CFD run as
-//! the planning wind `field:FILE`) and the per-cell field they produce ([`CellWind`]).
+//! The wind, planned and flown. For planning: the designation rules of paper section IV
+//! ([`designated`]), the mass-consistent flow wind ([`flow`]), a gridded field from a file
+//! ([`gridded`]: a CFD run as the planning wind `field:FILE`) and the per-cell field they
+//! produce ([`CellWind`]). In flight (PURE, plain data in and out; the daemon and the
+//! in-process flight only feed them): the free stream learned from the exposed cells and when
+//! to replan with it ([`learning`]), the companion's own estimate where the flight controller
+//! reports no wind ([`estimate`]), and the measured wind weighed by its uncertainty before the
+//! decision uses it ([`weight`]).
+//!
+//! The simulated world's wind (the truth the SITL flies in) is `leeway-sitl`'s `wind`; the
+//! truth-wind grammar of `leeway eval --truth` is [`crate::eval::truth_wind`].
 //!
 //! A rule is written `uniform:SPEED[:TOWARDS_DEG]`, `terrain:SPEED[:TOWARDS_DEG]` or
 //! `flow:SPEED[:TOWARDS_DEG]` on the command line (see
@@ -8,8 +16,11 @@
 
 mod cell_wind;
 pub mod designated;
+pub mod estimate;
 pub mod flow;
 pub mod gridded;
+pub mod learning;
+pub mod weight;
 
 pub use cell_wind::CellWind;
 pub use designated::{designate, designate_paper};

@@ -19,7 +19,7 @@ fn calibrating(mission: &std::path::Path, policy: &std::path::Path) -> RawFlyCon
     RawFlyConfig {
         mission: Some(mission.to_path_buf()),
         policy: Some(policy.to_path_buf()),
-        air_data: Some(leeway::pilot::wind_weight::AirDataUse::Weigh),
+        air_data: Some(leeway::wind::weight::AirDataUse::Weigh),
         calibrate: Some(true),
         ..Default::default()
     }

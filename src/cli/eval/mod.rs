@@ -62,7 +62,7 @@ use crate::fc::FcProfile;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
-use crate::pilot::wind_weight::AirDataUse;
+use crate::wind::weight::AirDataUse;
 use crate::wind::gridded::PlanningWind;
 use std::path::PathBuf;
 
@@ -150,7 +150,7 @@ pub struct EvalArgs {
     pub vehicle: String,
     /// Learning modes, comma-separated: `fixed` (the policy as planned), `learning` (the
     /// same policy learning the free-stream wind in exposed cells and replanning with it,
-    /// `pilot::wind_learning`'s default settings; in-process only).
+    /// `wind::learning`'s default settings; in-process only).
     #[arg(long, value_delimiter = ',', default_value = "fixed", value_parser = learning_word)]
     pub learn: Vec<bool>,
     /// A vehicle variant (repeatable; each flies the whole matrix):

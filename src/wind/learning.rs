@@ -30,7 +30,7 @@
 
 use crate::grid::Grid;
 use crate::terrain::HeightMap;
-use crate::wind::{designate_paper, WindRule};
+use super::{designate_paper, WindRule};
 use serde::{Deserialize, Serialize};
 
 /// How the wind is learned and when a replan is due. The defaults are the ones the daemon
@@ -146,9 +146,10 @@ impl WindEstimate {
     }
 }
 
-/// `plan`'s kind with another free stream (the replan core's rule, [`crate::replan`]).
+/// `plan`'s kind with another free stream, as the replan designates it
+/// ([`crate::replan::with_free_stream`]).
 fn with_free_stream(plan: &WindRule, speed: f64, towards_deg: f64) -> WindRule {
-    crate::replan::with_free_stream(*plan, crate::replan::FreeStream { speed, towards_deg })
+    plan.with_free_stream(speed, towards_deg)
 }
 
 /// The free-stream vector of a rule, north and east, m/s.

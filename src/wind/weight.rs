@@ -10,7 +10,7 @@
 //! `df_w = df · max(0, |df| − σ) / |df|`
 //!
 //! Within σ the decision is the plan's own (the designated wind, `df = 0`); far beyond it the
-//! paper's rule is recovered, less σ. The decision itself ([`super::decision::decide`]) is
+//! paper's rule is recovered, less σ. The decision itself ([`crate::pilot::decision::decide`]) is
 //! unchanged: it is handed `f_designated + df_w` as the measured wind.
 
 /// How the wind reaches the decisions (`air_data`: the daemon's setting, `leeway eval
@@ -20,7 +20,7 @@ pub enum AirDataUse {
     /// The paper's: the reported wind, trusted whole.
     #[default]
     Off,
-    /// The calibrated wind ([`super::air_data`]: bias and correlated noise taken out),
+    /// The calibrated wind ([`crate::pilot::air_data`]: bias and correlated noise taken out),
     /// trusted whole; the surge setpoints corrected by the bias where the flight controller
     /// holds an airspeed.
     Calibrate,
