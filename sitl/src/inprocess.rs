@@ -20,10 +20,10 @@ pub use leeway::pilot::ending::Ending;
 use leeway::pilot::guidance::{Command, DecisionRecord, Guidance, Modes, Output};
 use leeway::pilot::phase::Phase;
 use leeway::pilot::settings::{GuardSettings, RateSource, Settings};
-use leeway::wind::learning::{LearnSettings, Learned, WindEstimate, WindLearning};
-use leeway::wind::weight::AirDataUse;
 use leeway::policy::Policy;
 use leeway::replan::ReplanError;
+use leeway::wind::learning::{LearnSettings, Learned, WindEstimate, WindLearning};
+use leeway::wind::weight::AirDataUse;
 use leeway::wind::WindRule;
 
 /// How the flight is flown.

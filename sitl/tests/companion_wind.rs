@@ -8,8 +8,8 @@
 
 use leeway::mdp::solve::{solve, Scheme, SolverSettings};
 use leeway::mdp::{MissionTables, Model, Problem};
-use leeway::wind::estimate::{CompanionWind, Settings};
 use leeway::pilot::decision::Rule;
+use leeway::wind::estimate::{CompanionWind, Settings};
 use leeway_sitl::inprocess::{fly, Ending, Flight, FlightConfig};
 use leeway_sitl::sim::{SimConfig, Simulator, StartPose};
 use std::path::Path;

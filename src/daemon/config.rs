@@ -833,7 +833,10 @@ mod tests {
             ..base()
         };
         assert_eq!(
-            FlyConfig::from_raw(weigh.clone()).unwrap().settings.air_data,
+            FlyConfig::from_raw(weigh.clone())
+                .unwrap()
+                .settings
+                .air_data,
             AirDataUse::Weigh
         );
         let bad = parse_toml("air_data = \"on\"\n", Path::new("f.toml")).unwrap_err();
@@ -948,7 +951,11 @@ mod tests {
         assert!(!c.lockstep_sim);
         assert!(!c.set_origin, "the daemon never sets an origin unless told");
         assert_eq!(c.frame_tolerance_m, 2.0);
-        assert_eq!(c.settings.guard, GuardSettings::default(), "the guard is on");
+        assert_eq!(
+            c.settings.guard,
+            GuardSettings::default(),
+            "the guard is on"
+        );
         assert_eq!(c.max_memory, crate::mission::budget::DEFAULT_MAX_MEMORY);
     }
 
@@ -971,7 +978,10 @@ mod tests {
             Path::new("leeway.toml"),
         )
         .unwrap();
-        let g = FlyConfig::from_raw(base().over(file)).unwrap().settings.guard;
+        let g = FlyConfig::from_raw(base().over(file))
+            .unwrap()
+            .settings
+            .guard;
         assert_eq!(
             g,
             GuardSettings {

@@ -28,9 +28,9 @@ use crate::fc::WindSource;
 use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
 use crate::mission::Mission;
-use crate::wind::learning::{LearnSettings, Learned, WindEstimate, WindLearning};
 use crate::policy::Policy;
 use crate::replan::FreeStream;
+use crate::wind::learning::{LearnSettings, Learned, WindEstimate, WindLearning};
 
 /// Names of the learned free stream's values, in publishing order (each at most 10
 /// characters): speed (m/s), direction towards (deg, from north, clockwise) and the standard

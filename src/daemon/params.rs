@@ -290,9 +290,7 @@ impl Tunables {
         }
         match i {
             0 => self.settings.rule = [Rule::Paper, Rule::Expected][v as usize],
-            1 => {
-                self.settings.rate_source = [RateSource::Target, RateSource::Measured][v as usize]
-            }
+            1 => self.settings.rate_source = [RateSource::Target, RateSource::Measured][v as usize],
             SETPOINT_HZ => self.settings.setpoint_hz = v,
             LEARN => self.learn = v == 1.0,
             WIND_PIN => self.pin.on = v == 1.0,

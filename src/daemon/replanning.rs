@@ -1,6 +1,8 @@
-//! The daemon's replanning: the plan it flies (mission and policy, swapped whole), the
-//! mission protocol and `MAV_CMD_DO_REPOSITION` that ask for a new destination, the worker
-//! that solves it ([`crate::replan::worker`]), and the switch.
+//! The daemon's wiring of replanning ([`crate::replan`], where the solve, the checks, the
+//! judgement and the switching rule are): the plan it flies (mission and policy, swapped
+//! whole), the mission protocol and `MAV_CMD_DO_REPOSITION` that ask for a new destination,
+//! the worker that solves it ([`crate::replan::worker`]), the switch
+//! ([`crate::replan::pending`]) and what is said about each.
 //!
 //! A request is checked at once ([`crate::replan::validate_destination`]: inside the area,
 //! clear of obstacles; and no solve already running) and answered (`MISSION_ACK` /
@@ -31,9 +33,10 @@ use crate::mission::Mission;
 use crate::pilot::decision::Rule;
 use crate::pilot::frames::FrameMap;
 use crate::policy::Policy;
+use crate::replan::pending::Pending;
 use crate::replan::worker::{Done, Job, Worker, DAEMON_THREADS};
 use crate::replan::{
-    validate_destination, value_at, FreeStream, ReplanError, ReplanRequest, StatePoint,
+    reach, validate_destination, value_at, FreeStream, ReplanError, ReplanRequest, StatePoint,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -70,7 +73,7 @@ pub struct Replanning {
     worker: Worker,
     protocol: MissionProtocol,
     /// Ready, waiting to be switched in, with what it was asked for.
-    pending: Option<(Box<crate::replan::Replanned>, ReplanRequest)>,
+    pending: Pending,
     /// The destination being solved (accepted, answered): what a download returns.
     solving: Option<[f64; 2]>,
     /// The decision rule a new destination's plan is judged with (the flight's).
@@ -96,7 +99,7 @@ impl Replanning {
             policy: Arc::new(policy),
             worker: Worker::spawn(DAEMON_THREADS)?,
             protocol: MissionProtocol::default(),
-            pending: None,
+            pending: Pending::default(),
             solving: None,
             rule: Rule::default(),
             save,
@@ -252,19 +255,14 @@ impl Replanning {
     }
 
     pub(crate) fn submit(&mut self, point: [f64; 2], st: &VehicleState) -> Vec<Say> {
-        let at = state_point(st);
+        let at = StatePoint::of(st);
         let request = ReplanRequest {
             destination: Some(point),
             wind: None,
             value_at: at,
         };
         let text = format!("replanning to ({:.0}, {:.0})", point[0], point[1]);
-        let rule = self.rule;
-        let check: crate::replan::worker::Check = Box::new(move |r| {
-            let problem = r.policy.problem(&r.mission).map_err(|e| e.to_string())?;
-            crate::replan::reach::judge(&problem, &r.policy.values, at, rule)
-        });
-        let says = self.start(request, text, Some(check));
+        let says = self.start(request, text, Some(reach::check(at, self.rule)));
         if self.worker.busy() {
             self.solving = Some(point);
         }
@@ -290,7 +288,7 @@ impl Replanning {
         let request = ReplanRequest {
             destination: None,
             wind: Some(free),
-            value_at: state_point(st),
+            value_at: StatePoint::of(st),
         };
         self.start(request, text, None)
     }
@@ -309,8 +307,8 @@ impl Replanning {
                 super::resume::save(&path, &base, r).map(|p| p.display().to_string())
             }) as crate::replan::worker::Persist
         });
-        let (mission, policy) = match &self.pending {
-            Some((r, _)) => (Arc::new(r.mission.clone()), Arc::new(r.policy.clone())),
+        let (mission, policy) = match self.pending.base() {
+            Some((m, p)) => (Arc::new(m.clone()), Arc::new(p.clone())),
             None => (self.mission.clone(), self.policy.clone()),
         };
         let job = Job {
@@ -346,15 +344,14 @@ impl Replanning {
         }
         match d.result {
             Ok(r) => {
-                if let Some((_, was)) = &self.pending {
-                    tracing::info!(superseded = ?was, "a plan not yet flown superseded");
-                }
                 says.extend(
                     d.warnings
                         .into_iter()
                         .map(|w| Say::Warn(format!("replan warning: {w}"))),
                 );
-                self.pending = Some((r, d.request));
+                if let Some(was) = self.pending.keep(r, d.request) {
+                    tracing::info!(superseded = ?was, "a plan not yet flown superseded");
+                }
             }
             Err(e) => says.push(Say::Warn(format!("replan refused: {e}"))),
         }
@@ -365,22 +362,14 @@ impl Replanning {
     /// `decision_due` (the next tick decides, or the daemon is not flying); returns what was
     /// switched.
     pub fn switch(&mut self, decision_due: bool, st: &VehicleState) -> Option<Switched> {
-        let now = self
-            .pending
-            .as_ref()
-            .is_some_and(|(_, q)| decision_due || q.destination.is_some());
-        if !now {
-            return None;
-        }
-        let (r, request) = self.pending.take()?;
-        let r = *r;
+        let (r, request) = self.pending.take_due(decision_due)?;
         self.mission = Arc::new(r.mission);
         self.policy = Arc::new(r.policy);
         Some(Switched {
             destination: self.mission.destination,
             took_ms: r.elapsed.as_secs_f64() * 1e3,
             sweeps: r.sweeps,
-            value: state_point(st).and_then(|s| value_at(&self.policy, s)),
+            value: StatePoint::of(st).and_then(|s| value_at(&self.policy, s)),
             wind: request.wind,
         })
     }
@@ -435,17 +424,6 @@ pub fn pinned_text(free: FreeStream) -> String {
         "replanning: pinned wind {:.2} m/s towards {:.0} deg",
         free.speed, free.towards_deg
     )
-}
-
-/// The vehicle's state as the policy reads it; `None` before its position and yaw are known.
-fn state_point(st: &VehicleState) -> Option<StatePoint> {
-    let ([x, y, _], yaw) = (st.position_ned?, st.yaw_rad?);
-    Some(StatePoint {
-        x,
-        y,
-        heading_deg: yaw.to_degrees().rem_euclid(360.0),
-        rate_deg_s: st.yaw_rate_rad_s.unwrap_or(0.0).to_degrees(),
-    })
 }
 
 #[cfg(test)]

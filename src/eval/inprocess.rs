@@ -28,9 +28,7 @@ pub fn fly_job(s: &Settings, c: &Case, policies: &[PathBuf]) -> FlyJob {
         track_period_s: super::job::DEFAULT_TRACK_PERIOD_S,
         vehicle: s.vehicle.clone(),
         vary: s.matrix.variants[c.variant].vary.clone(),
-        learn: c
-            .learn
-            .then(crate::wind::learning::LearnSettings::default),
+        learn: c.learn.then(crate::wind::learning::LearnSettings::default),
         fc_profile: s.fc_profile,
         wind_report: s.wind_report,
         wind_feed_forward: s.wind_feed_forward,

@@ -32,8 +32,8 @@ use super::terrain_guard::{self, Clearance, GuardState};
 use super::terrain_lookahead::{ground_under_hull, Ahead, Track};
 use super::vehicle::{BodySetpoint, VehicleState};
 use super::vehicle_checks::{TelemetryMonitor, Verdict, RESTART_CLOCK_BACK_S};
-use crate::wind::weight::{weighed_wind, AirDataUse};
 use crate::mdp::problem::Problem;
+use crate::wind::weight::{weighed_wind, AirDataUse};
 use std::ops::ControlFlow;
 
 /// One decision with its inputs, as logged and published.

@@ -3,8 +3,8 @@
 //! ground station); the in-process flight fixes them per flight.
 
 use super::decision::Rule;
-use crate::wind::weight::AirDataUse;
 use crate::mission::Vehicle;
+use crate::wind::weight::AirDataUse;
 
 /// Where the decision's `r0` (the yaw rate an action starts from) comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -9,7 +9,13 @@
 //!   (inside the area, clear of every obstacle and of every obstacle cell of the plan).
 //! - [`reach`] (PURE): whether a new destination's plan can fly the vehicle there from where
 //!   it is (its value there, its nominal path), judged before the plan is kept.
+//! - [`pending`] (PURE): the plan solved but not yet flown, and when it is switched in (a
+//!   destination's at once, a wind replan's at the next decision).
 //! - [`worker`]: the thread that runs [`replan`] off the control loop.
+//!
+//! The daemon's `daemon::replanning` only wires these to its links: the mission protocol and
+//! `MAV_CMD_DO_REPOSITION` that ask, the acknowledgements and texts that answer, the policy
+//! files it keeps.
 //!
 //! What is kept from the plan being flown: the grid, vehicle, rewards and terrain (the
 //! mission's), the obstacle cells and the solver settings (the policy's), and, unless the
@@ -25,9 +31,11 @@
 //! ([`Replanned::mission`]): the policy file stays honest about what it was planned for, and
 //! the daemon's resume record (`daemon::resume`) says which destination to put back.
 
+pub mod pending;
 pub mod reach;
 pub mod worker;
 
+use crate::link::telemetry::VehicleState;
 use crate::mdp::model::Rebuilt;
 use crate::mdp::solve::{Termination, ValueIteration};
 use crate::mdp::{Model, Problem, ProblemError};
@@ -51,6 +59,20 @@ pub struct StatePoint {
     pub y: f64,
     pub heading_deg: f64,
     pub rate_deg_s: f64,
+}
+
+impl StatePoint {
+    /// The vehicle's state as the policy reads it (the heading in 0..360°, no yaw rate read
+    /// as 0); `None` before its position and yaw are known.
+    pub fn of(st: &VehicleState) -> Option<StatePoint> {
+        let ([x, y, _], yaw) = (st.position_ned?, st.yaw_rad?);
+        Some(StatePoint {
+            x,
+            y,
+            heading_deg: yaw.to_degrees().rem_euclid(360.0),
+            rate_deg_s: st.yaw_rate_rad_s.unwrap_or(0.0).to_degrees(),
+        })
+    }
 }
 
 /// What to change. Both fields `None` replans the same problem (the same policy again).

@@ -377,3 +377,66 @@ fn replans_that_reuse_the_last_model_give_the_offline_plans_of_their_destination
     assert_eq!(r.policy.values, alone.policy.values);
     assert_eq!(r.policy.actions, alone.policy.actions);
 }
+
+/// A wind replan waits for a decision, a destination does not; a replan asked for while one
+/// waits is built on it (its wind kept) and supersedes it.
+#[test]
+fn a_waiting_wind_plan_waits_for_a_decision_and_a_destination_built_on_it_does_not() {
+    let m = paper();
+    let rule = WindRule::Terrain {
+        speed: 0.4,
+        towards_deg: 0.0,
+    };
+    let p = planned(&m, Some(&rule));
+    let mut pending = pending::Pending::default();
+    assert!(!pending.is_some() && pending.base().is_none());
+    assert!(pending.take_due(true).is_none(), "nothing waits");
+    let wind = ReplanRequest {
+        wind: Some(FreeStream {
+            speed: 0.6,
+            towards_deg: 30.0,
+        }),
+        ..Default::default()
+    };
+    let w = replan(&m, &p, &wind).unwrap();
+    let learned = w.policy.meta.wind_rule;
+    assert_eq!(pending.keep(Box::new(w), wind), None);
+    assert!(
+        pending.take_due(false).is_none(),
+        "a wind plan waits for a decision"
+    );
+    let dest = ReplanRequest {
+        destination: Some([-95.0, 45.0]),
+        ..Default::default()
+    };
+    let (base_m, base_p) = pending.base().expect("the waiting plan");
+    let d = replan(base_m, base_p, &dest).unwrap();
+    assert_eq!(
+        d.policy.meta.wind_rule, learned,
+        "built on it: its wind kept"
+    );
+    assert_eq!(pending.keep(Box::new(d), dest), Some(wind), "superseded");
+    let (flown, asked) = pending
+        .take_due(false)
+        .expect("a destination does not wait");
+    assert_eq!(asked, dest);
+    assert_eq!(flown.mission.destination, [-95.0, 45.0]);
+    assert_eq!(flown.policy.meta.wind_rule, learned);
+    assert!(!pending.is_some());
+}
+
+/// The vehicle's state as the policy reads it: none before a position and a yaw, the heading
+/// wrapped into 0..360°, an unknown yaw rate read as 0.
+#[test]
+fn the_state_point_of_a_vehicle_needs_its_position_and_yaw() {
+    let mut st = crate::link::telemetry::VehicleState::default();
+    assert_eq!(StatePoint::of(&st), None);
+    st.position_ned = Some([3.0, -4.0, -5.0]);
+    assert_eq!(StatePoint::of(&st), None, "no yaw yet");
+    st.yaw_rad = Some(-std::f64::consts::FRAC_PI_2);
+    let s = StatePoint::of(&st).unwrap();
+    assert_eq!((s.x, s.y, s.rate_deg_s), (3.0, -4.0, 0.0));
+    assert!((s.heading_deg - 270.0).abs() < 1e-12, "{}", s.heading_deg);
+    st.yaw_rate_rad_s = Some(0.1);
+    assert!((StatePoint::of(&st).unwrap().rate_deg_s - 0.1f64.to_degrees()).abs() < 1e-12);
+}

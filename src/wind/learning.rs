@@ -28,9 +28,9 @@
 //! the in-process evaluation flight both feed it every measured wind and ask it at decision
 //! instants.
 
+use super::{designate_paper, WindRule};
 use crate::grid::Grid;
 use crate::terrain::HeightMap;
-use super::{designate_paper, WindRule};
 use serde::{Deserialize, Serialize};
 
 /// How the wind is learned and when a replan is due. The defaults are the ones the daemon

@@ -62,8 +62,8 @@ use crate::fc::FcProfile;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
-use crate::wind::weight::AirDataUse;
 use crate::wind::gridded::PlanningWind;
+use crate::wind::weight::AirDataUse;
 use std::path::PathBuf;
 
 /// `leeway eval` arguments.

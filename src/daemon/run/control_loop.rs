@@ -119,8 +119,10 @@ impl<'a> ControlLoop<'a> {
         let mut guidance = guidance;
         guidance.identify = config.identification;
         guidance.calibrate = config.calibrate;
-        let tun = config
-            .tunables_at_start(crate::daemon::learning::plan_pin(plan.mission(), plan.policy()));
+        let tun = config.tunables_at_start(crate::daemon::learning::plan_pin(
+            plan.mission(),
+            plan.policy(),
+        ));
         let (to_fc, to_gcs) = links;
         let cl = ControlLoop {
             config,
@@ -317,10 +319,12 @@ impl<'a> ControlLoop<'a> {
         self.switch_plan(due, &t.state);
         let problem = self.plan.policy().problem(self.plan.mission())?;
         let guard = self.guidance.guard();
-        outs.extend(
-            self.guidance
-                .tick(&problem, &self.plan.policy().values, &self.tun.settings, &t.state),
-        );
+        outs.extend(self.guidance.tick(
+            &problem,
+            &self.plan.policy().values,
+            &self.tun.settings,
+            &t.state,
+        ));
         self.emit(outs, Some(at));
         if self.guidance.guard() != guard {
             let ms = Self::stamp(&t.state);
