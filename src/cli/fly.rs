@@ -10,6 +10,10 @@ use crate::pilot::settings::RateSource;
 use crate::wind::weight::AirDataUse;
 use std::path::PathBuf;
 
+// Its own shape (not `RawFlyConfig`'s) because flags are not keys: on/off flags are
+// switches away from the default (`--no-arm`, `--no-terrain-guard`), `--config` names the file
+// itself, and each field's doc comment is its `--help`; `raw()` makes them keys. (Not a doc
+// comment: clap shows the struct's doc as the command's.)
 /// The companion daemon: fly a mission's policy through a MAVLink flight controller.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct FlyArgs {

@@ -257,7 +257,9 @@ pub enum ConfigError {
     KeyMode { path: PathBuf, mode: u32 },
 }
 
-/// The checked settings of `leeway fly`.
+/// The checked settings of `leeway fly`: every key filled (its default where neither the
+/// flags nor the file set it) and checked, which is what the daemon reads. The pilot's part is
+/// one [`Settings`], copied whole into the parameters ([`FlyConfig::tunables_at_start`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlyConfig {
     pub mission: PathBuf,
