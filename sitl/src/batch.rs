@@ -238,7 +238,7 @@ fn fly_learning(
     fc: &FlightConfig,
     m: &Mission,
     policy: &Policy,
-    settings: leeway::pilot::wind_learning::LearnSettings,
+    settings: leeway::wind::learning::LearnSettings,
 ) -> Result<inprocess::Flight, JobError> {
     let plan_rule = policy.meta.wind_rule.ok_or_else(|| {
         JobError::field(
@@ -345,7 +345,7 @@ pub const ORACLE_AIR_DATA_BIAS: &str = "oracle.air_data_bias";
 /// tells the calibration, so it needs `air_data` calibrate or weigh.
 fn oracle_of(
     vary: &[String],
-    air_data: leeway::pilot::wind_weight::AirDataUse,
+    air_data: leeway::wind::weight::AirDataUse,
 ) -> Result<(Vec<String>, bool), JobError> {
     let mut rest = Vec::new();
     let mut known = false;

@@ -8,7 +8,7 @@ mod fly_job;
 use fly_job::fly_job;
 use leeway::eval::job::{FlyJob, JobError};
 use leeway::mdp::solve::SolverSettings;
-use leeway::pilot::wind_weight::AirDataUse;
+use leeway::wind::weight::AirDataUse;
 use leeway_sitl::batch::Worker;
 use std::path::Path;
 

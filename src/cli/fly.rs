@@ -7,9 +7,13 @@ use crate::daemon::{self, ConfigError, FlyConfig, RawFlyConfig, StartError, Summ
 use crate::fc::FcProfile;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
-use crate::pilot::wind_weight::AirDataUse;
+use crate::wind::weight::AirDataUse;
 use std::path::PathBuf;
 
+// Its own shape (not `RawFlyConfig`'s) because flags are not keys: on/off flags are
+// switches away from the default (`--no-arm`, `--no-terrain-guard`), `--config` names the file
+// itself, and each field's doc comment is its `--help`; `raw()` makes them keys. (Not a doc
+// comment: clap shows the struct's doc as the command's.)
 /// The companion daemon: fly a mission's policy through a MAVLink flight controller.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct FlyArgs {
@@ -206,8 +210,8 @@ pub async fn fly(
         fc = %config.fc,
         gcs = %config.gcs,
         local_gcs = %local_gcs,
-        rule = %config.rule,
-        rate_source = %config.rate_source,
+        rule = %config.settings.rule,
+        rate_source = %config.settings.rate_source,
         "leeway fly: waiting for the flight controller"
     );
     let result = daemon::run(&mission, &policy, config, fc.clone(), gcs, shutdown).await;

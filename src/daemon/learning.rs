@@ -1,6 +1,8 @@
-//! The daemon's in-flight wind learning: the flown plan's [`WindLearning`] fed with the
-//! measured wind while flying, the learned free stream it asks a replan with
-//! ([`super::replanning::Replanning::submit_wind`]), and its `NAMED_VALUE_FLOAT`s.
+//! The daemon's wiring of the wind learning ([`crate::wind::learning`], where the estimate
+//! and the trigger are): the flown plan's [`WindLearning`] fed with the measured wind while
+//! flying, the learned free stream it asks a replan with
+//! ([`super::replanning::Replanning::submit_wind`]), the operator's pin, and its
+//! `NAMED_VALUE_FLOAT`s.
 //!
 //! Only a real measurement is learned from: a `WIND_COV` or a `WIND` the profile trusts
 //! ([`WindSource::WindCov`], [`WindSource::Wind`]). With `ardupilot-blimp` and no `WIND_COV`
@@ -26,9 +28,9 @@ use crate::fc::WindSource;
 use crate::link::dialect::*;
 use crate::link::telemetry::VehicleState;
 use crate::mission::Mission;
-use crate::pilot::wind_learning::{LearnSettings, Learned, WindEstimate, WindLearning};
 use crate::policy::Policy;
 use crate::replan::FreeStream;
+use crate::wind::learning::{LearnSettings, Learned, WindEstimate, WindLearning};
 
 /// Names of the learned free stream's values, in publishing order (each at most 10
 /// characters): speed (m/s), direction towards (deg, from north, clockwise) and the standard
@@ -271,14 +273,7 @@ mod tests {
     }
 
     fn tunables(m: &Mission, p: &Policy) -> Tunables {
-        Tunables {
-            rule: crate::pilot::decision::Rule::Paper,
-            rate_source: crate::daemon::config::RateSource::Target,
-            setpoint_hz: 10.0,
-            telemetry_timeout_s: 2.0,
-            learn: true,
-            pin: plan_pin(m, p),
-        }
+        crate::daemon::params::tests::tunables(plan_pin(m, p))
     }
 
     /// Wait for the running replan, keep it and switch it in (not flying); what it was.

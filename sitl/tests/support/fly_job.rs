@@ -27,7 +27,7 @@ pub fn fly_job(mission: PathBuf, policy: PathBuf) -> FlyJob {
         wind_report: true,
         wind_feed_forward: true,
         terrain_guard: true,
-        air_data: leeway::pilot::wind_weight::AirDataUse::Off,
+        air_data: leeway::wind::weight::AirDataUse::Off,
         calibrate: false,
     }
 }
