@@ -111,9 +111,7 @@ impl Scratch {
     pub fn load<T: Value>(&mut self, v: &[T]) {
         let (npsi, pad, w) = (self.npsi, self.pad, self.width());
         for (row, src) in self.rows.chunks_exact_mut(w).zip(v.chunks_exact(npsi)) {
-            for (slot, x) in row[pad..pad + npsi].iter_mut().zip(src) {
-                *slot = x.to_f64();
-            }
+            T::widen_into(src, &mut row[pad..pad + npsi]);
             if self.wraps {
                 for (i, slot) in row[..pad].iter_mut().enumerate() {
                     *slot = src[(i as i64 - pad as i64).rem_euclid(npsi as i64) as usize].to_f64();

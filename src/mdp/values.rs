@@ -19,6 +19,10 @@ use std::str::FromStr;
 pub trait Value: Copy + Default + Send + Sync + PartialEq + fmt::Debug + 'static {
     fn to_f64(self) -> f64;
     fn from_f64(x: f64) -> Self;
+    /// `dst[i] = src[i].to_f64()` for every `i` (equal lengths). Its own method so that
+    /// `f64` copies the slice (`copy_from_slice`, a `memcpy`) as the sweep did before the
+    /// choice existed, rather than widening element by element.
+    fn widen_into(src: &[Self], dst: &mut [f64]);
 }
 
 impl Value for f64 {
@@ -30,6 +34,10 @@ impl Value for f64 {
     fn from_f64(x: f64) -> Self {
         x
     }
+    #[inline(always)]
+    fn widen_into(src: &[Self], dst: &mut [f64]) {
+        dst.copy_from_slice(src);
+    }
 }
 
 impl Value for f32 {
@@ -40,6 +48,13 @@ impl Value for f32 {
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
         x as f32
+    }
+    #[inline(always)]
+    fn widen_into(src: &[Self], dst: &mut [f64]) {
+        assert_eq!(src.len(), dst.len());
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d = f64::from(*s);
+        }
     }
 }
 
