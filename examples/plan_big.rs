@@ -11,10 +11,12 @@
 //! library path (`cli::plan::run`) and write the policy file (e.g. for `leeway policy info`),
 //! `--distinct-wind` to add 10⁻⁶ k m/s across the flow in x-y cell k (a wind that differs in
 //! every cell, like `flow:`'s, so no cell shares its moves with another), `--f32` to store the
-//! values as `f32` (`leeway::mdp::values`), `--compare` to solve with `f64` and then `f32` and
-//! print `max |ΔV|` and how many actions differ (two solutions held: not for the peak).
+//! values as `f32` (`leeway::mdp::values`), `--sweep from-goal` for Gauss-Seidel sweeps
+//! outward from the goal (`leeway::mdp::sweep_order`), `--compare` to solve with these
+//! settings and then the default ones (`f64`, alternating) and print `max |ΔV|` and how many
+//! actions differ (two solutions held: not for the peak).
 
-use leeway::mdp::solve::{Scheme, SolverSettings, ValueIteration, Values};
+use leeway::mdp::solve::{solve_reporting, Scheme, SolverSettings, SweepOrder, Values};
 use leeway::mdp::{Model, Problem};
 use leeway::mission::Rewards;
 use rayon::prelude::*;
@@ -33,6 +35,11 @@ fn main() {
         Values::F64
     };
     let compare = args.iter().any(|a| a == "--compare");
+    let order: SweepOrder = args
+        .iter()
+        .position(|a| a == "--sweep")
+        .and_then(|i| args.get(i + 1))
+        .map_or(SweepOrder::Alternating, |o| o.parse().expect("--sweep ORDER"));
     // For instruction counts of one part (`valgrind --tool=callgrind`): build only, or build
     // and solve without the separate displacements pass.
     let build_only = args.iter().any(|a| a == "--build-only");
@@ -84,9 +91,24 @@ fn main() {
             println!("build {:.1} ms", built.as_secs_f64() * 1e3);
             continue;
         }
-        let run = report(&model, jacobi, blocks, values);
+        let scheme = if jacobi {
+            Scheme::Jacobi
+        } else {
+            Scheme::GaussSeidel { blocks }
+        };
+        let settings = SolverSettings {
+            scheme,
+            values,
+            order,
+            ..SolverSettings::new(1e-6)
+        };
+        let run = report(&model, settings);
         if compare {
-            let other = report(&model, jacobi, blocks, Values::F32);
+            let default = SolverSettings {
+                scheme,
+                ..SolverSettings::new(1e-6)
+            };
+            let other = report(&model, default);
             let worst = run
                 .values
                 .iter()
@@ -100,7 +122,8 @@ fn main() {
                 .filter(|(a, b)| a != b)
                 .count();
             println!(
-                "{values} against f32: max |dV| {worst:.3e}, {moved} of {} actions differ",
+                "{values}, {order} against f64, alternating: max |dV| {worst:.3e}, {moved} of {} \
+                 actions differ",
                 run.actions.len()
             );
         }
@@ -131,6 +154,8 @@ fn main() {
     if let Some(path) = write {
         let settings = SolverSettings {
             scheme: Scheme::GaussSeidel { blocks },
+            values,
+            order,
             ..SolverSettings::new(1e-6)
         };
         let (_, report) = leeway::cli::plan::run(
@@ -166,7 +191,7 @@ fn proc_field(path: &str, key: &str) -> Option<String> {
     Some(line[key.len()..].trim().to_string())
 }
 
-fn report(model: &Model, jacobi: bool, blocks: u32, values: Values) -> leeway::mdp::Solution {
+fn report(model: &Model, settings: SolverSettings) -> leeway::mdp::Solution {
     let sc_len = model.grid().len();
     println!(
         "{} states, {} threads: tables {:.3} s, displacements+transitions+rewards {:.3} s, model {:.0} MB ({:?} distinct shape and reward blocks), reach {} rows",
@@ -178,11 +203,8 @@ fn report(model: &Model, jacobi: bool, blocks: u32, values: Values) -> leeway::m
         model.moves().distinct(),
         model.reach_rows()
     );
-    let mut settings = SolverSettings::new(1e-6);
-    settings.scheme = Scheme::GaussSeidel { blocks };
-    if jacobi {
-        settings.scheme = Scheme::Jacobi;
-    }
+    let (values, order) = (settings.values, settings.order);
+    let jacobi = settings.scheme == Scheme::Jacobi;
     let padded = model.layout().len();
     let arrays = if jacobi { 5 } else { 4 };
     println!(
@@ -199,17 +221,14 @@ fn report(model: &Model, jacobi: bool, blocks: u32, values: Values) -> leeway::m
             eprintln!("sweep {s}: residual {r:.3e}");
         }
     };
-    let sol = match values {
-        Values::F64 => ValueIteration::init(model, settings).run(on_sweep),
-        Values::F32 => ValueIteration::<f32>::init_as(model, settings).run(on_sweep),
-    };
+    let sol = solve_reporting(model, settings, on_sweep);
     let ms: Vec<String> = times
         .iter()
         .map(|t| format!("{:.1}", t.as_secs_f64() * 1e3))
         .collect();
     println!("sweep times (ms): {}", ms.join(" "));
     println!(
-        "{:?} {values}: {} sweeps in {:.3} s ({:.1} ms/sweep), residual {:.3e}, {:?}",
+        "{:?} {values} {order}: {} sweeps in {:.3} s ({:.1} ms/sweep), residual {:.3e}, {:?}",
         settings.scheme,
         sol.sweeps,
         sol.sweep_time.as_secs_f64(),

@@ -5,13 +5,15 @@
 //! policy assembly, then the whole [`leeway::replan::replan`] and
 //! [`leeway::replan::replan_reusing`], each the fastest of `--repeat N` runs (default 20;
 //! the machine may be shared) with the load average. Destinations alternate between two
-//! points, so every reused replan moves the goal.
+//! points, so every reused replan moves the goal. `--f32` and `--sweep from-goal` plan the
+//! first policy with `f32` values or sweeps outward from the goal, and every replan then
+//! solves as that policy's solver record says.
 //!
 //! Run: `cargo build --release --example replan_parts && taskset -c 0
 //! target/release/examples/replan_parts`.
 
 use leeway::mdp::model::Rebuilt;
-use leeway::mdp::solve::ValueIteration;
+use leeway::mdp::solve::{solve, SolverSettings, SweepOrder, Values};
 use leeway::mdp::{MissionTables, Model, Problem};
 use leeway::mission::Mission;
 use leeway::policy::Policy;
@@ -31,7 +33,23 @@ fn main() {
         .num_threads(1)
         .build()
         .expect("a pool");
-    one.install(|| run(&m, repeat));
+    let values = if args.iter().any(|a| a == "--f32") {
+        Values::F32
+    } else {
+        Values::F64
+    };
+    let order: SweepOrder = args
+        .iter()
+        .position(|a| a == "--sweep")
+        .and_then(|i| args.get(i + 1))
+        .map_or(SweepOrder::Alternating, |o| o.parse().expect("--sweep ORDER"));
+    let settings = SolverSettings {
+        values,
+        order,
+        ..SolverSettings::new(m.rewards.epsilon)
+    };
+    println!("solver: values {values}, sweep order {order}");
+    one.install(|| run(&m, settings, repeat));
     println!(
         "load average {}",
         std::fs::read_to_string("/proc/loadavg")
@@ -40,11 +58,11 @@ fn main() {
     );
 }
 
-fn run(m: &Mission, repeat: usize) {
+fn run(m: &Mission, settings: SolverSettings, repeat: usize) {
     let here = leeway::cli::plan::plan_mission(
         m,
         None,
-        leeway::mdp::SolverSettings::new(m.rewards.epsilon),
+        settings,
         &std::env::temp_dir().join("replan_parts.policy"),
         leeway::cli::plan::Progress::Log,
     )
@@ -91,7 +109,7 @@ fn time_parts(
             None => fresh,
         };
         let t = Instant::now();
-        let sol = ValueIteration::init(&model, here.meta.solver).run(|_, _| {});
+        let sol = solve(&model, here.meta.solver);
         parts[3].push(t.elapsed());
         sweeps = sol.sweeps;
         let t = Instant::now();

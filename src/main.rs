@@ -8,7 +8,7 @@
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use leeway::cli;
-use leeway::mdp::solve::{Scheme, SolverSettings, DEFAULT_MAX_SWEEPS};
+use leeway::mdp::solve::{Scheme, SolverSettings, SweepOrder, Values, DEFAULT_MAX_SWEEPS};
 use leeway::mdp::{MissionTables, Problem};
 use leeway::mission::budget::parse_bytes;
 use leeway::mission::{self, Mission, MissionError};
@@ -121,6 +121,10 @@ enum Command {
         /// of 1024). A mission whose plan needs more is refused (exit 2) naming the keys.
         #[arg(long, value_name = "BYTES", default_value = "4G", value_parser = parse_bytes)]
         max_memory: u64,
+        /// The number type the plan would store its values in (as `plan --values`): the
+        /// budget counts its bytes.
+        #[arg(long, default_value = "f64", value_name = "f64|f32")]
+        values: Values,
     },
     /// Build the MDP of a mission, solve it by value iteration, write the policy file.
     Plan {
@@ -154,6 +158,15 @@ enum Command {
         /// Give up after this many sweeps.
         #[arg(long, default_value_t = DEFAULT_MAX_SWEEPS)]
         max_sweeps: u32,
+        /// The number type the sweeps store the values in: f64 (the default) or f32 (half
+        /// the solver's memory, values within 1e-4 of f64's); the policy file records it.
+        #[arg(long, default_value = "f64", value_name = "f64|f32")]
+        values: Values,
+        /// The order of a Gauss-Seidel sweep: alternating (forward, then backward; the
+        /// default) or from-goal (outward from the goal every sweep: fewer sweeps to the same
+        /// fixed point); the policy file records it.
+        #[arg(long, default_value = "alternating", value_name = "alternating|from-goal", conflicts_with = "jacobi")]
+        sweep: SweepOrder,
         /// The memory budget planning may use (as for `check`): checked before anything is
         /// allocated.
         #[arg(long, value_name = "BYTES", default_value = "4G", value_parser = parse_bytes)]
@@ -435,7 +448,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             wind,
             heights,
             max_memory,
-        } => check_command(&mission, &wind, heights, max_memory),
+            values,
+        } => check_command(&mission, &wind, heights, max_memory, values),
         Command::Plan {
             mission,
             wind,
@@ -446,6 +460,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             jacobi,
             blocks,
             max_sweeps,
+            values,
+            sweep,
             max_memory,
         } => {
             let planning = wind.planning()?;
@@ -467,13 +483,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             } else {
                 Scheme::GaussSeidel { blocks }
             };
-            let settings = SolverSettings {
-                epsilon: m.rewards.epsilon,
-                max_sweeps,
-                scheme,
-            };
+            let settings = plan_settings(m.rewards.epsilon, scheme, max_sweeps, (values, sweep));
             cli::check::budget(&m, &mission, planning.as_ref(), &settings, max_memory)?;
-            let planned = plan(&m, planning.as_ref(), scheme, max_sweeps, &output);
+            let planned = plan(&m, planning.as_ref(), settings, &output);
             planned.with_context(|| format!("planning {}", mission.display()))?;
             Ok(())
         }
@@ -534,6 +546,7 @@ fn check_command(
     wind: &WindArg,
     heights: Option<PathBuf>,
     max_memory: u64,
+    values: Values,
 ) -> anyhow::Result<()> {
     if mission::vehicle_file::is_vehicle_file(mission) {
         let v = mission::vehicle_file::load(mission)?;
@@ -542,7 +555,10 @@ fn check_command(
     }
     let wind = wind.planning()?;
     let m = mission::load_within(mission, max_memory)?;
-    let settings = SolverSettings::new(m.rewards.epsilon);
+    let settings = SolverSettings {
+        values,
+        ..SolverSettings::new(m.rewards.epsilon)
+    };
     let budget = cli::check::budget(&m, mission, wind.as_ref(), &settings, max_memory)?;
     match heights {
         Some(points) => print!("{}", cli::heights::heights(&m.terrain, &points)?),
@@ -691,20 +707,30 @@ fn start_probes(m: &Mission) -> Vec<Probe> {
         .collect()
 }
 
-/// Plan `m` under `wind` (its own planning wind when `None`: its rule or its field file),
-/// write the policy, print the report and the start values.
+/// `leeway plan`'s solver settings: the mission's ε and the command line's solver.
+fn plan_settings(
+    epsilon: f64,
+    scheme: Scheme,
+    max_sweeps: u32,
+    (values, order): (Values, SweepOrder),
+) -> SolverSettings {
+    SolverSettings {
+        max_sweeps,
+        scheme,
+        values,
+        order,
+        ..SolverSettings::new(epsilon)
+    }
+}
+
+/// Plan `m` under `wind` (its own planning wind when `None`: its rule or its field file)
+/// with `settings`, write the policy, print the report and the start values.
 fn plan(
     m: &Mission,
     wind: Option<&PlanningWind>,
-    scheme: Scheme,
-    max_sweeps: u32,
+    settings: SolverSettings,
     output: &Path,
 ) -> anyhow::Result<policy::Policy> {
-    let settings = SolverSettings {
-        epsilon: m.rewards.epsilon,
-        max_sweeps,
-        scheme,
-    };
     let own = m.planning_wind();
     let (p, report) = cli::plan::plan_wind(
         m,
@@ -759,8 +785,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
         None => plan(
             &m,
             None,
-            Scheme::default(),
-            DEFAULT_MAX_SWEEPS,
+            SolverSettings::new(m.rewards.epsilon),
             &policy_path,
         )?,
     };

@@ -24,9 +24,9 @@ fn main() -> anyhow::Result<()> {
     let sol = solve(
         &model,
         SolverSettings {
-            epsilon: m.rewards.epsilon,
             max_sweeps: 10_000,
             scheme: Scheme::default(),
+            ..SolverSettings::new(m.rewards.epsilon)
         },
     );
     for start in &m.starts {

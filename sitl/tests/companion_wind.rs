@@ -22,9 +22,9 @@ fn flight(truth: &str, turbulence: bool, wind_report: bool) -> (Flight, Vec<[f64
     let tables = MissionTables::new(&m, Some(&"terrain:0.4".parse().unwrap())).unwrap();
     let problem = Problem::from_mission(&m, &tables).unwrap();
     let settings = SolverSettings {
-        epsilon: m.rewards.epsilon,
         max_sweeps: 10_000,
         scheme: Scheme::default(),
+        ..SolverSettings::new(m.rewards.epsilon)
     };
     let values = solve(&Model::build(&problem), settings).values;
     let mut cfg = SimConfig::new(m.clone(), StartPose::from(m.start("I").unwrap()));

@@ -19,9 +19,9 @@ fn mission() -> Mission {
 fn values(m: &Mission, tables: &MissionTables) -> Vec<f64> {
     let problem = Problem::from_mission(m, tables).unwrap();
     let settings = SolverSettings {
-        epsilon: m.rewards.epsilon,
         max_sweeps: 10_000,
         scheme: Scheme::default(),
+        ..SolverSettings::new(m.rewards.epsilon)
     };
     solve(&Model::build(&problem), settings).values
 }

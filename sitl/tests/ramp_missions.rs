@@ -35,9 +35,9 @@ fn flight_in(m: &Mission, truth: &str, rule: Rule, seed: Option<u64>) -> Flight 
     let tables = MissionTables::new(m, None).unwrap();
     let problem = Problem::from_mission(m, &tables).unwrap();
     let settings = SolverSettings {
-        epsilon: m.rewards.epsilon,
         max_sweeps: 10_000,
         scheme: Scheme::default(),
+        ..SolverSettings::new(m.rewards.epsilon)
     };
     let values = solve(&Model::build(&problem), settings).values;
     let mut cfg = SimConfig::new(m.clone(), StartPose::from(m.start("north").unwrap()));

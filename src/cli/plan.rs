@@ -3,7 +3,7 @@
 //! stderr is a terminal; otherwise each sweep is a `tracing` event (info every 10th sweep and
 //! the last, debug for the others).
 
-use crate::mdp::solve::{SolverSettings, Termination, ValueIteration};
+use crate::mdp::solve::{solve_reporting, SolverSettings, Termination};
 use crate::mdp::{Model, Problem};
 use crate::policy::{self, Policy, PolicyError};
 use crate::wind::gridded::PlanningWind;
@@ -153,7 +153,7 @@ pub fn run(
         );
         b
     });
-    let solution = ValueIteration::init(&model, settings).run(|sweep, residual| match &bar {
+    let solution = solve_reporting(&model, settings, |sweep, residual| match &bar {
         Some(b) => {
             b.set_message(format!(
                 "sweep {sweep}, residual {residual:.3e} (stop below {:e})",
@@ -429,5 +429,43 @@ mod tests {
             "{e}"
         );
         assert!(!out2.exists());
+    }
+
+    /// `leeway plan --values f32` on the paper mission: the file records f32 (and the
+    /// default's f64), the values are within the reference agreement of the f64 plan's, and
+    /// the header is all that tells the two files' solvers apart.
+    #[test]
+    fn the_paper_mission_planned_with_f32_values_agrees_and_the_file_says_f32() {
+        use crate::mdp::solve::Values;
+        let m = crate::mission::load(Path::new("mission/paper-hills.toml")).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let plan = |values, name: &str| {
+            let settings = SolverSettings {
+                values,
+                ..SolverSettings::new(m.rewards.epsilon)
+            };
+            let out = dir.path().join(name);
+            plan_mission(&m, None, settings, &out, Progress::Log).unwrap();
+            policy::load(&out, Some(&m.canonical_digest())).unwrap()
+        };
+        let (wide, narrow) = (plan(Values::F64, "f64.policy"), plan(Values::F32, "f32.policy"));
+        assert_eq!(wide.meta.solver.values, Values::F64);
+        assert_eq!(narrow.meta.solver.values, Values::F32);
+        assert!(policy::info(&narrow, &[]).contains("values f32"));
+        let worst = wide
+            .values
+            .iter()
+            .zip(&narrow.values)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-4, "max |dV| {worst}");
+        assert!(worst > 0.0, "the f32 plan's values are not the f64 plan's");
+        let mut same = narrow.clone();
+        same.meta.solver.values = Values::F64;
+        same.meta.sweeps = wide.meta.sweeps;
+        same.meta.residual = wide.meta.residual;
+        same.values.clone_from(&wide.values);
+        same.actions.clone_from(&wide.actions);
+        assert_eq!(same, wide, "only the solver's record and its results differ");
     }
 }

@@ -3,7 +3,9 @@
 //! taller than the longest move ([`Model::reach_rows`]); even blocks update in parallel, then
 //! odd ones, so a block only reads itself (in place) and blocks of the other colour, which
 //! are not being written (even with a zero weight: no access races, and `U_a` is plain
-//! numbers). The sweep direction alternates (forward, backward) so values flow both ways.
+//! numbers). Inside a block the cells are visited in the sweep's [`Visit`] order: by default
+//! the direction alternates (forward, backward) so values flow both ways; from the goal, they
+//! flow outward from it every sweep ([`super::sweep_order`]).
 //!
 //! `sweep` runs one sweep through rayon ([`super::solve::ValueIteration::step`]); `run`
 //! runs them all on a [`team`](super::team) of threads that meet at a spinning barrier
@@ -14,7 +16,9 @@ use super::layout::{Arrays, Layout};
 use super::model::{CellKind, Model};
 use super::move_table::XyShape;
 use super::settings::{terminate, Progress, SolverSettings, Termination};
+use super::settings::SweepOrder;
 use super::stencil::Scratch;
+use super::sweep_order::Visit;
 use super::team::{PoisonOnPanic, SpinBarrier};
 use super::values::Value;
 use rayon::prelude::*;
@@ -79,23 +83,24 @@ impl<T: Value> SharedRows<T> {
 pub(super) fn sweep<T: Value>(
     model: &Model,
     max_blocks: u32,
-    reverse: bool,
+    (order, sweep): (SweepOrder, u32),
     scratch: &Scratch,
     (v, u, actions): Arrays<T>,
 ) -> f64 {
     let l = *model.layout();
     let rpb = block_rows(model, max_blocks);
+    let visit = Visit::of(order, sweep, goal_cell(model));
     let u = u.each_mut().map(|u| SharedRows::new(u));
     let mut blocks = gauss_seidel_blocks(&l, rpb, v, actions);
     let mut residual = 0.0_f64;
-    for phase in phase_order(reverse) {
+    for phase in visit.phases(rpb) {
         let res = blocks
             .par_iter_mut()
             .filter(|b| b.index % 2 == phase)
             .map(|b| {
                 let mut scratch = scratch.clone();
                 // SAFETY: red-black order, one phase at a time (`gauss_seidel_block`).
-                unsafe { gauss_seidel_block(model, u, &mut scratch, b, rpb, reverse) }
+                unsafe { gauss_seidel_block(model, u, &mut scratch, b, rpb, visit) }
             })
             .reduce(|| 0.0, f64::max);
         residual = residual.max(res);
@@ -119,6 +124,7 @@ pub(super) fn run<T: Value>(
 ) -> (Termination, Progress) {
     let l = *model.layout();
     let rpb = block_rows(model, max_blocks);
+    let goal = goal_cell(model);
     let u = u.each_mut().map(|u| SharedRows::new(u));
     let blocks = gauss_seidel_blocks(&l, rpb, v, actions);
     let pairs = blocks.len().div_ceil(2);
@@ -141,13 +147,13 @@ pub(super) fn run<T: Value>(
                 return (end, p);
             }
             let t0 = Instant::now();
-            let reverse = p.sweeps % 2 == 1;
+            let visit = Visit::of(settings.order, p.sweeps, goal);
             let mut res = 0.0_f64;
-            for (i, phase) in phase_order(reverse).into_iter().enumerate() {
+            for (i, phase) in visit.phases(rpb).into_iter().enumerate() {
                 for b in blocks.iter_mut().filter(|b| b.index % 2 == phase) {
                     // SAFETY: red-black order: every member finishes the phase before any
                     // starts the next (the barrier below).
-                    let r = unsafe { gauss_seidel_block(model, u, &mut scratch, b, rpb, reverse) };
+                    let r = unsafe { gauss_seidel_block(model, u, &mut scratch, b, rpb, visit) };
                     res = res.max(r);
                 }
                 if i == 1 {
@@ -182,13 +188,11 @@ pub(super) fn run<T: Value>(
     })
 }
 
-/// The colours in a sweep's order: even blocks first going forward, odd first going back.
-fn phase_order(reverse: bool) -> [usize; 2] {
-    if reverse {
-        [1, 0]
-    } else {
-        [0, 1]
-    }
+/// The goal's x-y cell `(ix, iy)`, if the model has one.
+fn goal_cell(model: &Model) -> Option<(usize, usize)> {
+    let ny = model.layout().ny;
+    let xy = model.tables.kind.iter().position(|&k| k == CellKind::Goal)?;
+    Some((xy / ny, xy % ny))
 }
 
 /// Rows per Gauss-Seidel block: at most `max_blocks` blocks, each taller than the model's
@@ -244,7 +248,7 @@ unsafe fn gauss_seidel_block<T: Value>(
     scratch: &mut Scratch,
     b: &mut Block<T>,
     rpb: usize,
-    reverse: bool,
+    visit: Visit,
 ) -> f64 {
     let l = *model.layout();
     let gamma = model.tables.rewards.gamma;
@@ -255,10 +259,10 @@ unsafe fn gauss_seidel_block<T: Value>(
     // Q values of one cell, `[action][lane]`.
     let mut q = vec![0.0; 3 * block];
     for r in 0..nrows {
-        let r = if reverse { nrows - 1 - r } else { r };
+        let r = visit.row(r, first_row, nrows);
         let ix = first_row + r;
         for j in 0..ny {
-            let iy = if reverse { ny - 1 - j } else { j };
+            let iy = visit.column(j, ny);
             let xy = ix * ny + iy;
             if model.tables.kind[xy] != CellKind::Free {
                 continue;

@@ -11,8 +11,8 @@
 //! - [`layout`]: the solver's padded value array; [`stencil`]: the ψ-ψ̇ mixing a sweep applies.
 //! - [`solve`]: value iteration (the driver); [`backup`]: its kernel (a state's backup, the
 //!   tie rule); [`settings`]: its settings and stop rule; [`gauss_seidel`]: its in-place
-//!   scheme; [`team`]: the threads that scheme runs on; [`values`]: the number type it
-//!   stores values in.
+//!   scheme, [`sweep_order`] the order its sweeps visit the cells in; [`team`]: the threads
+//!   that scheme runs on; [`values`]: the number type it stores values in.
 
 pub mod backup;
 pub mod climb_demand;
@@ -27,6 +27,7 @@ pub mod reward;
 pub mod settings;
 pub mod solve;
 pub mod stencil;
+pub mod sweep_order;
 pub mod team;
 pub mod transition;
 pub mod values;

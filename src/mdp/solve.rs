@@ -11,7 +11,8 @@
 //! - [`Scheme::Jacobi`]: plain value iteration; a sweep mixes every cell's previous values,
 //!   then backs every state up from those mixings.
 //! - [`Scheme::GaussSeidel`]: in place, red-black blocks of x rows, alternating direction
-//!   ([`super::gauss_seidel`]). Same fixed point, fewer sweeps (tested against Jacobi).
+//!   or outward from the goal ([`SweepOrder`], [`super::gauss_seidel`]). Same fixed point,
+//!   fewer sweeps (tested against Jacobi).
 //!
 //! The kernel of a sweep (the backup of one state and the tie rule) is [`super::backup`];
 //! the settings and the stop rule are [`super::settings`].
@@ -21,7 +22,9 @@ use super::gauss_seidel;
 use super::layout::Layout;
 use super::model::{CellKind, Model};
 use super::settings::{terminate, Progress};
-pub use super::settings::{Scheme, SolverSettings, Termination, DEFAULT_MAX_SWEEPS};
+pub use super::settings::{
+    Scheme, SolverSettings, SweepOrder, Termination, DEFAULT_MAX_SWEEPS,
+};
 use super::stencil::Scratch;
 use super::team::on_pool;
 use super::values::Value;
@@ -90,7 +93,8 @@ fn written<T: Copy + Send + Sync>(n: usize, x: T) -> Vec<T> {
 }
 
 impl<'m> ValueIteration<'m, f64> {
-    /// Start from `V = 0`, values stored as `f64` (the default and the reference).
+    /// Start from `V = 0`, values stored as `f64` (the default and the reference) whatever
+    /// `settings.values` says: [`solve`] and [`solve_reporting`] follow it.
     ///
     /// # Panics
     /// As [`ValueIteration::init_as`].
@@ -100,12 +104,16 @@ impl<'m> ValueIteration<'m, f64> {
 }
 
 impl<'m, T: Value> ValueIteration<'m, T> {
-    /// Start from `V = 0`, values stored as `T`.
+    /// Start from `V = 0`, values stored as `T` (which overrides `settings.values`).
     ///
     /// # Panics
     /// If a yaw stencil points outside a cell's block (never for a model from
     /// [`Model::build`]).
     pub fn init_as(model: &'m Model, settings: SolverSettings) -> Self {
+        let settings = SolverSettings {
+            values: T::KIND,
+            ..settings
+        };
         let l = *model.layout();
         // The moves keep the model's invariant (`Model::moves_in_bounds`): only
         // `Model::build` makes a model, and nothing changes it after.
@@ -146,9 +154,9 @@ impl<'m, T: Value> ValueIteration<'m, T> {
         let residual = match self.settings.scheme {
             Scheme::Jacobi => self.sweep_jacobi(),
             Scheme::GaussSeidel { blocks } => {
-                let reverse = self.sweeps % 2 == 1;
+                let at = (self.settings.order, self.sweeps);
                 let arrays = (&mut self.v, &mut self.u, &mut self.actions);
-                gauss_seidel::sweep(self.model, blocks, reverse, &self.scratch, arrays)
+                gauss_seidel::sweep(self.model, blocks, at, &self.scratch, arrays)
             }
         };
         self.sweeps += 1;
@@ -305,15 +313,25 @@ impl<'m, T: Value> ValueIteration<'m, T> {
     }
 }
 
-/// Build nothing, just solve: value iteration to convergence, values stored as `f64`.
+/// Build nothing, just solve: value iteration to convergence, values stored as
+/// `settings.values` says (`f64` by default).
 pub fn solve(model: &Model, settings: SolverSettings) -> Solution {
-    ValueIteration::init(model, settings).run(|_, _| {})
+    solve_reporting(model, settings, |_, _| {})
 }
 
-/// [`solve`] with the values stored as `values` says ([`super::values`]).
-pub fn solve_with(model: &Model, settings: SolverSettings, values: Values) -> Solution {
-    match values {
-        Values::F64 => solve(model, settings),
-        Values::F32 => ValueIteration::<f32>::init_as(model, settings).run(|_, _| {}),
+/// [`solve`], calling `on_sweep(sweep, residual)` after each sweep ([`ValueIteration::run`]).
+pub fn solve_reporting(
+    model: &Model,
+    settings: SolverSettings,
+    on_sweep: impl FnMut(u32, f64) + Send,
+) -> Solution {
+    match settings.values {
+        Values::F64 => ValueIteration::<f64>::init_as(model, settings).run(on_sweep),
+        Values::F32 => ValueIteration::<f32>::init_as(model, settings).run(on_sweep),
     }
+}
+
+/// [`solve`] with the values stored as `values` says, whatever `settings.values` is.
+pub fn solve_with(model: &Model, settings: SolverSettings, values: Values) -> Solution {
+    solve(model, SolverSettings { values, ..settings })
 }

@@ -63,9 +63,9 @@ fn solve_corridor(
     let p = Problem::new(grid, vehicle, tight(), terrain, &wind, (0, 0), blocked).unwrap();
     let model = Model::build(&p);
     let settings = SolverSettings {
-        epsilon: 1e-12,
         max_sweeps: 10_000,
         scheme,
+        ..SolverSettings::new(1e-12)
     };
     let sol = solve(&model, settings);
     assert_eq!(sol.termination, Termination::Converged);
@@ -456,7 +456,7 @@ proptest! {
         }
         let naive = naive_values(&model.tables, eps);
         for scheme in SCHEMES {
-            let sol = solve(&model, SolverSettings { epsilon: eps, max_sweeps: 100_000, scheme });
+            let sol = solve(&model, SolverSettings { max_sweeps: 100_000, scheme, ..SolverSettings::new(eps) });
             let worst = sol.values.iter().zip(&naive).map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max);
             // f32 fractions and rewards: error ~1e-7 / (1 - γ).
@@ -564,9 +564,9 @@ fn fast_solver_matches_naive_value_iteration_on_a_small_windy_grid() {
         let sol = solve(
             &model,
             SolverSettings {
-                epsilon: eps,
                 max_sweeps: 100_000,
                 scheme,
+                ..SolverSettings::new(eps)
             },
         );
         let worst = sol
@@ -605,9 +605,9 @@ fn paper_mdp_converges_and_gauss_seidel_reaches_the_jacobi_fixed_point() {
     let jacobi = solve(
         &model,
         SolverSettings {
-            epsilon: eps,
             max_sweeps: 10_000,
             scheme: Scheme::Jacobi,
+            ..SolverSettings::new(eps)
         },
     );
     let gs = solve(&model, SolverSettings::new(eps));
@@ -673,9 +673,9 @@ fn gauss_seidel_is_deterministic_whatever_the_thread_count() {
         model.reach_rows()
     );
     let settings = SolverSettings {
-        epsilon: 1e-6,
         max_sweeps: 10_000,
         scheme: Scheme::GaussSeidel { blocks: 6 },
+        ..SolverSettings::new(1e-6)
     };
     let on = |threads| {
         rayon::ThreadPoolBuilder::new()
@@ -868,4 +868,50 @@ fn f32_values_agree_with_f64_within_1e4_on_a_big_wrapping_grid() {
     let (worst, moved, n) = f32_against_f64("terrain:0.4", Some(grid));
     assert!(worst <= 1e-4, "max |dV| {worst}");
     eprintln!("big: max |dV| {worst:.2e}, {moved} of {n} actions differ");
+}
+
+/// The from-goal sweep order against the default (alternating) on the paper mission under
+/// `rule`: (sweeps alternating, sweeps from the goal, max |ΔV|, actions that differ).
+fn from_goal_against_alternating(rule: &str) -> (u32, u32, f64, usize) {
+    use super::solve::SweepOrder;
+    let m = paper();
+    let t = crate::mdp::MissionTables::new(&m, Some(&rule.parse().unwrap())).unwrap();
+    let p = Problem::from_mission(&m, &t).unwrap();
+    let model = Model::build(&p);
+    let settings = SolverSettings::new(m.rewards.epsilon);
+    let alternating = solve(&model, settings);
+    let from_goal = solve(
+        &model,
+        SolverSettings {
+            order: SweepOrder::FromGoal,
+            ..settings
+        },
+    );
+    assert_eq!(from_goal.termination, Termination::Converged, "{rule}");
+    let worst = alternating
+        .values
+        .iter()
+        .zip(&from_goal.values)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let moved = alternating
+        .actions
+        .iter()
+        .zip(&from_goal.actions)
+        .filter(|(a, b)| a != b)
+        .count();
+    (alternating.sweeps, from_goal.sweeps, worst, moved)
+}
+
+#[test]
+fn sweeps_from_the_goal_reach_the_same_fixed_point_in_fewer_sweeps() {
+    for rule in ["uniform:0", "uniform:0.4", "terrain:0.4"] {
+        let (alternating, from_goal, worst, moved) = from_goal_against_alternating(rule);
+        eprintln!(
+            "{rule}: {alternating} sweeps alternating, {from_goal} from the goal, max |dV| \
+             {worst:.2e}, {moved} actions differ"
+        );
+        assert!(worst < 10.0 * paper().rewards.epsilon, "{rule}: {worst}");
+        assert!(from_goal < alternating, "{rule}: {from_goal} >= {alternating}");
+    }
 }

@@ -17,6 +17,8 @@ use std::str::FromStr;
 
 /// A stored value: widened to `f64` to compute, rounded back to store.
 pub trait Value: Copy + Default + Send + Sync + PartialEq + fmt::Debug + 'static {
+    /// The [`Values`] that names this type.
+    const KIND: Values;
     fn to_f64(self) -> f64;
     fn from_f64(x: f64) -> Self;
     /// `dst[i] = src[i].to_f64()` for every `i` (equal lengths). Its own method so that
@@ -26,6 +28,7 @@ pub trait Value: Copy + Default + Send + Sync + PartialEq + fmt::Debug + 'static
 }
 
 impl Value for f64 {
+    const KIND: Values = Values::F64;
     #[inline(always)]
     fn to_f64(self) -> f64 {
         self
@@ -41,6 +44,7 @@ impl Value for f64 {
 }
 
 impl Value for f32 {
+    const KIND: Values = Values::F32;
     #[inline(always)]
     fn to_f64(self) -> f64 {
         f64::from(self)
@@ -59,7 +63,8 @@ impl Value for f32 {
 }
 
 /// Which number type a solve stores its values in (see the module documentation).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Values {
     /// 8 bytes per stored number: the default, and the reference.
     #[default]

@@ -79,6 +79,8 @@ pub struct Plan<'a> {
     pub max_sweeps: u32,
     /// Jacobi sweeps keep one more value array.
     pub jacobi: bool,
+    /// The number type of the solver's value arrays.
+    pub values: crate::mdp::solve::Values,
 }
 
 /// Why a plan is refused.
@@ -314,6 +316,7 @@ impl<'a> Plan<'a> {
             resolution,
             max_sweeps: settings.max_sweeps,
             jacobi: matches!(settings.scheme, crate::mdp::Scheme::Jacobi),
+            values: settings.values,
         }
     }
 }
@@ -384,11 +387,12 @@ fn planner_items(p: &Plan, s: &Shape) -> Vec<Item> {
         },
         Item {
             what: format!(
-                "value iteration: V and U per action{}, padded, and the actions",
-                if p.jacobi { " and the previous V" } else { "" }
+                "value iteration: V and U per action{}, padded, in {}, and the actions",
+                if p.jacobi { " and the previous V" } else { "" },
+                p.values
             ),
             keys: keys(&GRID_N),
-            bytes: sat(padded * f * if p.jacobi { 5.0 } else { 4.0 } + states),
+            bytes: sat(padded * p.values.bytes() as f64 * if p.jacobi { 5.0 } else { 4.0 } + states),
         },
         Item {
             what: "policy: values and actions, then the encoded file".into(),

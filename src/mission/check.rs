@@ -60,6 +60,7 @@ pub fn check(
         resolution: None,
         max_sweeps: DEFAULT_MAX_SWEEPS,
         jacobi: false,
+        values: crate::mdp::solve::Values::F64,
     };
     let planned = Budget::planner(&plan);
     c.within_budget(&planned, max_memory, &plan)?;

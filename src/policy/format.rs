@@ -1,10 +1,10 @@
-//! The policy file's byte layout, version 3. All numbers little-endian; `f64` is IEEE 754
+//! The policy file's byte layout, version 4. All numbers little-endian; `f64` is IEEE 754
 //! binary64, `u32`/`u64` unsigned.
 //!
 //! ```text
 //! offset  size      field
 //! 0       8         magic "LEEWAYPL"
-//! 8       4         format version u32 (= 3)
+//! 8       4         format version u32 (= 4)
 //! 12      8         total file length u64, checksum included
 //! 20      32        SHA-256 digest of the canonical mission
 //! 52      80        grid: x, y, ψ (°), ψ̇ (°/s) axes, each lo f64, hi f64, n u32
@@ -18,7 +18,9 @@
 //! 274     9         steepness: vehicle.climb_mps f64 (m/s), rewards.steep_rule u8
 //!                   (0 paper, 1 climb, 2 both)
 //! 283     1         vertical wind: u8, 0 none (a horizontal wind), 1 the w section follows
-//! 284     16·nx·ny  designated wind per x-y cell [fx, fy] f64, order ix*ny + iy
+//! 284     2         solver values u8 (0 f64, 1 f32: the number type the sweeps stored the
+//!                   values in), sweep order u8 (0 alternating, 1 from the goal)
+//! 286     16·nx·ny  designated wind per x-y cell [fx, fy] f64, order ix*ny + iy
 //! ...     8·nx·ny   only with vertical wind 1: its vertical part w (m/s, up) per x-y cell
 //!                   f64, same order
 //! ...     nx·ny     obstacle mask per x-y cell, u8 0 or 1
@@ -35,7 +37,15 @@
 //! so that "no vertical wind" and "a vertical wind that happens to be 0" stay two things, each
 //! with one encoding.
 //!
-//! Older versions are read, and written back as version 3:
+//! The solver's record (scheme, blocks, ε, sweep limit, values, order) is what a replan in
+//! flight plans with ([`crate::replan`] reuses `PolicyMeta::solver`), so a policy planned
+//! with `f32` values or another order is replanned the same way; the checksum covers it like
+//! every other byte.
+//!
+//! Older versions are read, and written back as version 4:
+//! - Version 3 is version 4 without the solver's values and order bytes (the per-cell
+//!   sections start at 284). Every version-3 policy was planned with `f64` values in the
+//!   alternating order (the only ones then), and is read so.
 //! - Version 2 is version 3 without the vertical-wind byte and section (the per-cell sections
 //!   start at 283). It is read as a horizontal wind. For kinds 0-2 that is what it was
 //!   planned with. A version-2 flow policy (kind 3, written after the flow rule landed and
@@ -57,7 +67,7 @@
 use super::error::PolicyError;
 use super::table::{Policy, PolicyMeta};
 use crate::grid::{Axis, Grid};
-use crate::mdp::solve::{Scheme, SolverSettings};
+use crate::mdp::solve::{Scheme, SolverSettings, SweepOrder, Values};
 use crate::mission::{Rewards, SteepRule, Vehicle};
 use crate::wind::WindRule;
 
@@ -66,8 +76,10 @@ pub const MAGIC: [u8; 8] = *b"LEEWAYPL";
 pub use super::table::VERSION;
 /// The oldest version this build reads.
 pub const OLDEST_VERSION: u32 = 1;
-/// Bytes before the per-cell sections (version 3).
-pub const HEADER_LEN: usize = 284;
+/// Bytes before the per-cell sections (version 4).
+pub const HEADER_LEN: usize = 286;
+/// Bytes before the per-cell sections in version 3 (no solver values and order bytes).
+pub const HEADER_LEN_V3: usize = 284;
 /// Bytes before the per-cell sections in version 2 (no vertical-wind byte).
 pub const HEADER_LEN_V2: usize = 283;
 /// Bytes before the per-cell sections in version 1 (no steepness block).
@@ -87,6 +99,7 @@ fn header_len(version: u32) -> usize {
     match version {
         1 => HEADER_LEN_V1,
         2 => HEADER_LEN_V2,
+        3 => HEADER_LEN_V3,
         _ => HEADER_LEN,
     }
 }
@@ -143,6 +156,14 @@ pub fn encode(p: &Policy) -> Vec<u8> {
         SteepRule::Both => 2,
     });
     b.push(u8::from(vertical));
+    b.push(match s.values {
+        Values::F64 => 0,
+        Values::F32 => 1,
+    });
+    b.push(match s.order {
+        SweepOrder::Alternating => 0,
+        SweepOrder::FromGoal => 1,
+    });
     debug_assert_eq!(b.len(), HEADER_LEN);
     for f in &p.wind {
         b.extend_from_slice(&f[0].to_le_bytes());
@@ -262,6 +283,35 @@ pub fn decode(bytes: &[u8]) -> Result<Policy, PolicyError> {
         return Err(PolicyError::ChecksumMismatch { stored, computed });
     }
     parse(body, version, header_len)
+}
+
+/// The solver's values and order bytes (version 4).
+fn solver_choice(r: &mut Reader) -> Result<(Values, SweepOrder), PolicyError> {
+    let at = r.at;
+    let values = match r.u8("solver values")? {
+        0 => Values::F64,
+        1 => Values::F32,
+        k => {
+            return Err(malformed(
+                "solver values",
+                at,
+                format!("expected 0 (f64) or 1 (f32), found {k}"),
+            ))
+        }
+    };
+    let at = r.at;
+    let order = match r.u8("sweep order")? {
+        0 => SweepOrder::Alternating,
+        1 => SweepOrder::FromGoal,
+        k => {
+            return Err(malformed(
+                "sweep order",
+                at,
+                format!("expected 0 (alternating) or 1 (from the goal), found {k}"),
+            ))
+        }
+    };
+    Ok((values, order))
 }
 
 fn parse(body: &[u8], version: u32, header_len: usize) -> Result<Policy, PolicyError> {
@@ -413,10 +463,14 @@ fn parse(body: &[u8], version: u32, header_len: usize) -> Result<Policy, PolicyE
             ))
         }
     };
-    let solver = SolverSettings {
+    let mut solver = SolverSettings {
         scheme,
         epsilon: r.f64("solver epsilon")?,
         max_sweeps: r.u32("solver max_sweeps")?,
+        // Read from the solver's values and order bytes below (version 4); older versions
+        // keep these, the only ones before.
+        values: Values::F64,
+        order: SweepOrder::Alternating,
     };
     let sweeps = r.u32("sweeps")?;
     let residual = r.f64("residual")?;
@@ -455,6 +509,9 @@ fn parse(body: &[u8], version: u32, header_len: usize) -> Result<Policy, PolicyE
     }
     if version >= 3 {
         r.u8("vertical wind")?; // checked above
+    }
+    if version >= 4 {
+        (solver.values, solver.order) = solver_choice(&mut r)?;
     }
     let mut wind = Vec::with_capacity(xy);
     for _ in 0..xy {

@@ -46,8 +46,8 @@ pub fn info(p: &Policy, probes: &[Probe]) -> String {
     );
     let _ = writeln!(
         s,
-        "solver           {:?}, epsilon {}, max {} sweeps",
-        m.solver.scheme, m.solver.epsilon, m.solver.max_sweeps
+        "solver           {:?}, values {}, sweep order {}, epsilon {}, max {} sweeps",
+        m.solver.scheme, m.solver.values, m.solver.order, m.solver.epsilon, m.solver.max_sweeps
     );
     let _ = writeln!(
         s,
@@ -173,8 +173,13 @@ fn version_note(p: &Policy) -> String {
             "{v} (older than this build's {newest}: a flow wind planned with a vertical wind \
              the file does not hold; flown with w = 0: re-plan to carry it)"
         )
-    } else {
+    } else if v == 2 {
         format!("{v} (older than this build's {newest}: a horizontal wind, as planned)")
+    } else {
+        format!(
+            "{v} (older than this build's {newest}: values f64 in the alternating sweep order, \
+             as planned)"
+        )
     }
 }
 

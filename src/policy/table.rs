@@ -11,7 +11,7 @@ use crate::mission::{Rewards, Vehicle};
 use crate::wind::WindRule;
 
 /// The policy file format version this build writes ([`super::format`] documents each).
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// Everything in a policy file but the per-cell and per-state tables.
 #[derive(Debug, Clone, PartialEq)]

@@ -13,6 +13,7 @@ use proptest::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
 
+mod solver_record;
 mod vertical;
 
 pub(crate) fn small_policy() -> Policy {
@@ -374,16 +375,18 @@ fn info_reports_grid_parameters_convergence_digest_and_starts() {
     assert_eq!(p.meta.solver.scheme, Scheme::default());
 }
 
-/// `bytes` (a whole current-version file of a horizontal-wind policy) as an older `version`
-/// wrote it: the version field, no vertical-wind byte (version 2), nor steepness block
-/// (version 1), the length and checksum made good.
+/// `bytes` (a whole current-version file of a horizontal-wind `f64`, alternating-order
+/// policy) as an older `version` wrote it: the version field, no solver values and order
+/// bytes (version 3), nor vertical-wind byte (version 2), nor steepness block (version 1), the
+/// length and checksum made good.
 fn as_version(bytes: &[u8], version: u32) -> Vec<u8> {
     let body = &bytes[..bytes.len() - 4];
     assert_eq!(body[format::HEADER_LEN_V2], 0, "a horizontal wind");
-    let header = if version == 1 {
-        format::HEADER_LEN_V1
-    } else {
-        format::HEADER_LEN_V2
+    assert_eq!(body[format::HEADER_LEN_V3..format::HEADER_LEN], [0, 0], "f64, alternating");
+    let header = match version {
+        1 => format::HEADER_LEN_V1,
+        2 => format::HEADER_LEN_V2,
+        _ => format::HEADER_LEN_V3,
     };
     let mut b = body[..header].to_vec();
     b.extend_from_slice(&body[format::HEADER_LEN..]);
@@ -443,7 +446,7 @@ fn steep_rule_and_climb_rate_round_trip() {
 fn version_1_files_load_with_the_paper_rule_and_the_default_climb() {
     let (p, bytes) = cached();
     let v1 = as_version(bytes, 1);
-    assert_eq!(v1.len(), bytes.len() - 10);
+    assert_eq!(v1.len(), bytes.len() - 12);
     let q = from_bytes(&v1, Some(&[7u8; 32])).unwrap();
     assert_eq!(q.meta.format_version, 1);
     assert_eq!(q.meta.rewards.steep_rule, SteepRule::Paper);
@@ -455,7 +458,7 @@ fn version_1_files_load_with_the_paper_rule_and_the_default_climb() {
     assert_eq!(q.to_bytes(), *bytes, "written back as the current version");
     let s = info(&q, &[]);
     assert!(
-        s.contains("format version   1 (older than this build's 3: planned with steep rule paper"),
+        s.contains("format version   1 (older than this build's 4: planned with steep rule paper"),
         "{s}"
     );
     // A version-1 file's length is that of version 1: the current layout's is refused.

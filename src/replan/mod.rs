@@ -29,7 +29,7 @@ pub mod reach;
 pub mod worker;
 
 use crate::mdp::model::Rebuilt;
-use crate::mdp::solve::{Termination, ValueIteration};
+use crate::mdp::solve::Termination;
 use crate::mdp::{Model, Problem, ProblemError};
 use crate::mission::Mission;
 use crate::policy::Policy;
@@ -207,7 +207,8 @@ pub fn replan_reusing(
         Some(previous) => Model::build_reusing(&problem, &previous),
         None => (Model::build(&problem), Rebuilt::Fresh),
     };
-    let solution = ValueIteration::init(&built, settings).run(|_, _| {});
+    // The policy's own solver, its values' number type and sweep order included.
+    let solution = crate::mdp::solve::solve(&built, settings);
     *model = Some(built);
     if solution.termination == Termination::MaxSweeps {
         return Err(ReplanError::NotConverged {

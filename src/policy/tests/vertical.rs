@@ -64,13 +64,13 @@ fn a_malformed_vertical_wind_is_refused_naming_it() {
     );
 }
 
-/// A version-2 file loads as the horizontal wind it holds and is written back as version 3
+/// A version-2 file loads as the horizontal wind it holds and is written back as the current
 /// with the same content; a version-2 flow policy says it lost its vertical wind.
 #[test]
 fn version_2_files_load_as_a_horizontal_wind() {
     let (p, bytes) = cached();
     let v2 = as_version(bytes, 2);
-    assert_eq!(v2.len(), bytes.len() - 1);
+    assert_eq!(v2.len(), bytes.len() - 3);
     let q = from_bytes(&v2, Some(&[7u8; 32])).unwrap();
     assert_eq!(q.meta.format_version, 2);
     assert!(q.vertical.is_empty() && !q.lost_its_vertical_wind());
@@ -79,14 +79,14 @@ fn version_2_files_load_as_a_horizontal_wind() {
     assert_eq!(&current, p);
     assert_eq!(q.to_bytes(), *bytes, "written back as the current version");
     assert!(info(&q, &[])
-        .contains("format version   2 (older than this build's 3: a horizontal wind, as planned)"));
+        .contains("format version   2 (older than this build's 4: a horizontal wind, as planned)"));
     // The wind rule's kind byte at 220: 3 is flow.
     let flow = from_bytes(&patched(&v2, 220, &[3]), None).unwrap();
     assert!(flow.vertical.is_empty() && flow.lost_its_vertical_wind());
     let s = info(&flow, &[]);
     assert!(
         s.contains(
-            "format version   2 (older than this build's 3: a flow wind planned with a vertical \
+            "format version   2 (older than this build's 4: a flow wind planned with a vertical \
              wind the file does not hold; flown with w = 0: re-plan to carry it)"
         ),
         "{s}"
