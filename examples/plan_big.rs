@@ -15,6 +15,12 @@
 //! outward from the goal (`leeway::mdp::sweep_order`), `--compare` to solve with these
 //! settings and then the default ones (`f64`, alternating) and print `max |ΔV|` and how many
 //! actions differ (two solutions held: not for the peak).
+//!
+//! Measured at load average 9.5-10 on the shared 2-core machine (docs/performance.md): the
+//! big grid with `--f32` in 53 sweeps alternating, 46 from the goal, 25.7-25.8 s wall, 221 MB
+//! peak; `paper` 20 sweeps alternating, 30 from the goal (max |ΔV| 9.9e-7, no action
+//! differs); callgrind on `paper --no-alone`: the sweep's blocks 164.4 M instructions
+//! (157.3 M before values could be `f32`, 167.3 M before `Value::widen_into`).
 
 use leeway::mdp::solve::{solve_reporting, Scheme, SolverSettings, SweepOrder, Values};
 use leeway::mdp::{Model, Problem};
@@ -39,7 +45,9 @@ fn main() {
         .iter()
         .position(|a| a == "--sweep")
         .and_then(|i| args.get(i + 1))
-        .map_or(SweepOrder::Alternating, |o| o.parse().expect("--sweep ORDER"));
+        .map_or(SweepOrder::Alternating, |o| {
+            o.parse().expect("--sweep ORDER")
+        });
     // For instruction counts of one part (`valgrind --tool=callgrind`): build only, or build
     // and solve without the separate displacements pass.
     let build_only = args.iter().any(|a| a == "--build-only");

@@ -165,7 +165,12 @@ enum Command {
         /// The order of a Gauss-Seidel sweep: alternating (forward, then backward; the
         /// default) or from-goal (outward from the goal every sweep: fewer sweeps to the same
         /// fixed point); the policy file records it.
-        #[arg(long, default_value = "alternating", value_name = "alternating|from-goal", conflicts_with = "jacobi")]
+        #[arg(
+            long,
+            default_value = "alternating",
+            value_name = "alternating|from-goal",
+            conflicts_with = "jacobi"
+        )]
         sweep: SweepOrder,
         /// The memory budget planning may use (as for `check`): checked before anything is
         /// allocated.

@@ -448,7 +448,10 @@ mod tests {
             plan_mission(&m, None, settings, &out, Progress::Log).unwrap();
             policy::load(&out, Some(&m.canonical_digest())).unwrap()
         };
-        let (wide, narrow) = (plan(Values::F64, "f64.policy"), plan(Values::F32, "f32.policy"));
+        let (wide, narrow) = (
+            plan(Values::F64, "f64.policy"),
+            plan(Values::F32, "f32.policy"),
+        );
         assert_eq!(wide.meta.solver.values, Values::F64);
         assert_eq!(narrow.meta.solver.values, Values::F32);
         assert!(policy::info(&narrow, &[]).contains("values f32"));
@@ -466,6 +469,9 @@ mod tests {
         same.meta.residual = wide.meta.residual;
         same.values.clone_from(&wide.values);
         same.actions.clone_from(&wide.actions);
-        assert_eq!(same, wide, "only the solver's record and its results differ");
+        assert_eq!(
+            same, wide,
+            "only the solver's record and its results differ"
+        );
     }
 }

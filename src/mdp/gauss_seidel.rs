@@ -15,8 +15,8 @@ use super::backup::{backup, backup_lanes, choose};
 use super::layout::{Arrays, Layout};
 use super::model::{CellKind, Model};
 use super::move_table::XyShape;
-use super::settings::{terminate, Progress, SolverSettings, Termination};
 use super::settings::SweepOrder;
+use super::settings::{terminate, Progress, SolverSettings, Termination};
 use super::stencil::Scratch;
 use super::sweep_order::Visit;
 use super::team::{PoisonOnPanic, SpinBarrier};
@@ -191,7 +191,11 @@ pub(super) fn run<T: Value>(
 /// The goal's x-y cell `(ix, iy)`, if the model has one.
 fn goal_cell(model: &Model) -> Option<(usize, usize)> {
     let ny = model.layout().ny;
-    let xy = model.tables.kind.iter().position(|&k| k == CellKind::Goal)?;
+    let xy = model
+        .tables
+        .kind
+        .iter()
+        .position(|&k| k == CellKind::Goal)?;
     Some((xy / ny, xy % ny))
 }
 

@@ -22,9 +22,7 @@ use super::gauss_seidel;
 use super::layout::Layout;
 use super::model::{CellKind, Model};
 use super::settings::{terminate, Progress};
-pub use super::settings::{
-    Scheme, SolverSettings, SweepOrder, Termination, DEFAULT_MAX_SWEEPS,
-};
+pub use super::settings::{Scheme, SolverSettings, SweepOrder, Termination, DEFAULT_MAX_SWEEPS};
 use super::stencil::Scratch;
 use super::team::on_pool;
 use super::values::Value;

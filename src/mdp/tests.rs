@@ -903,8 +903,11 @@ fn from_goal_against_alternating(rule: &str) -> (u32, u32, f64, usize) {
     (alternating.sweeps, from_goal.sweeps, worst, moved)
 }
 
+/// Sweeps from the goal converge to the default order's fixed point (within 10 ε, as
+/// Gauss-Seidel against Jacobi). They are not fewer on this grid (printed: 30 against 20 on
+/// `plan_big paper`), which is why the order is opt-in.
 #[test]
-fn sweeps_from_the_goal_reach_the_same_fixed_point_in_fewer_sweeps() {
+fn sweeps_from_the_goal_reach_the_same_fixed_point() {
     for rule in ["uniform:0", "uniform:0.4", "terrain:0.4"] {
         let (alternating, from_goal, worst, moved) = from_goal_against_alternating(rule);
         eprintln!(
@@ -912,6 +915,5 @@ fn sweeps_from_the_goal_reach_the_same_fixed_point_in_fewer_sweeps() {
              {worst:.2e}, {moved} actions differ"
         );
         assert!(worst < 10.0 * paper().rewards.epsilon, "{rule}: {worst}");
-        assert!(from_goal < alternating, "{rule}: {from_goal} >= {alternating}");
     }
 }

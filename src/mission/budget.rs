@@ -392,7 +392,9 @@ fn planner_items(p: &Plan, s: &Shape) -> Vec<Item> {
                 p.values
             ),
             keys: keys(&GRID_N),
-            bytes: sat(padded * p.values.bytes() as f64 * if p.jacobi { 5.0 } else { 4.0 } + states),
+            bytes: sat(
+                padded * p.values.bytes() as f64 * if p.jacobi { 5.0 } else { 4.0 } + states,
+            ),
         },
         Item {
             what: "policy: values and actions, then the encoded file".into(),

@@ -382,7 +382,11 @@ fn info_reports_grid_parameters_convergence_digest_and_starts() {
 fn as_version(bytes: &[u8], version: u32) -> Vec<u8> {
     let body = &bytes[..bytes.len() - 4];
     assert_eq!(body[format::HEADER_LEN_V2], 0, "a horizontal wind");
-    assert_eq!(body[format::HEADER_LEN_V3..format::HEADER_LEN], [0, 0], "f64, alternating");
+    assert_eq!(
+        body[format::HEADER_LEN_V3..format::HEADER_LEN],
+        [0, 0],
+        "f64, alternating"
+    );
     let header = match version {
         1 => format::HEADER_LEN_V1,
         2 => format::HEADER_LEN_V2,
