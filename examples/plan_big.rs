@@ -19,8 +19,9 @@
 //! Measured at load average 9.5-10 on the shared 2-core machine (docs/performance.md): the
 //! big grid with `--f32` in 53 sweeps alternating, 46 from the goal, 25.7-25.8 s wall, 221 MB
 //! peak; `paper` 20 sweeps alternating, 30 from the goal (max |ΔV| 9.9e-7, no action
-//! differs); callgrind on `paper --no-alone`: the sweep's blocks 164.4 M instructions
-//! (157.3 M before values could be `f32`, 167.3 M before `Value::widen_into`).
+//! differs); callgrind on `paper --no-alone`: the sweep's blocks 156.6 M instructions
+//! (157.3 M before values could be `f32`, 167.3 M with them before `Value::widen_into` and
+//! `mix_cell` never inlined).
 
 use leeway::mdp::solve::{solve_reporting, Scheme, SolverSettings, SweepOrder, Values};
 use leeway::mdp::{Model, Problem};

@@ -125,7 +125,11 @@ impl Scratch {
 
     /// `U_a` of the loaded cell for one action: `out` (one block, lane order) from that
     /// action's stencils (one per rate cell), computed in `f64` and rounded once to `T`.
-    #[inline]
+    ///
+    /// Never inlined: as a generic it is instantiated in, and was inlined into, the sweep's
+    /// block loop, which then took 6 % more instructions (callgrind, docs/performance.md) than
+    /// with the call, the shape the sweep had before values could be `f32`.
+    #[inline(never)]
     pub fn mix_cell<T: Value>(&self, stencils: &[YawStencil], out: &mut [T]) {
         let (npsi, pad, w) = (self.npsi, self.pad, self.width());
         for (st, out) in stencils.iter().zip(out.chunks_exact_mut(npsi)) {
