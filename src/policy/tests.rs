@@ -151,7 +151,7 @@ fn each_failed_check_has_its_own_error() {
     let e = load(&write("foreign.txt", b"[mission]\nname = \"x\"\n"), None).unwrap_err();
     assert!(matches!(e, PolicyError::BadMagic), "{e}");
 
-    for version in [0u8, 4] {
+    for version in [0u8, 5] {
         let mut other = bytes.clone();
         other[8] = version;
         let e = load(&write("other-version", &other), None).unwrap_err();
@@ -161,12 +161,12 @@ fn each_failed_check_has_its_own_error() {
                 PolicyError::UnsupportedVersion {
                     found,
                     oldest: 1,
-                    newest: 3
+                    newest: 4
                 } if found == u32::from(version)
             ),
             "{e}"
         );
-        assert!(e.to_string().contains("reads versions 1 to 3"), "{e}");
+        assert!(e.to_string().contains("reads versions 1 to 4"), "{e}");
     }
 
     let mut flipped = bytes.clone();
