@@ -17,11 +17,18 @@ use std::str::FromStr;
 
 /// A stored value: widened to `f64` to compute, rounded back to store.
 pub trait Value: Copy + Default + Send + Sync + PartialEq + fmt::Debug + 'static {
+    /// The [`Values`] that names this type.
+    const KIND: Values;
     fn to_f64(self) -> f64;
     fn from_f64(x: f64) -> Self;
+    /// `dst[i] = src[i].to_f64()` for every `i` (equal lengths). Its own method so that
+    /// `f64` copies the slice (`copy_from_slice`, a `memcpy`) as the sweep did before the
+    /// choice existed, rather than widening element by element.
+    fn widen_into(src: &[Self], dst: &mut [f64]);
 }
 
 impl Value for f64 {
+    const KIND: Values = Values::F64;
     #[inline(always)]
     fn to_f64(self) -> f64 {
         self
@@ -30,9 +37,14 @@ impl Value for f64 {
     fn from_f64(x: f64) -> Self {
         x
     }
+    #[inline(always)]
+    fn widen_into(src: &[Self], dst: &mut [f64]) {
+        dst.copy_from_slice(src);
+    }
 }
 
 impl Value for f32 {
+    const KIND: Values = Values::F32;
     #[inline(always)]
     fn to_f64(self) -> f64 {
         f64::from(self)
@@ -41,10 +53,18 @@ impl Value for f32 {
     fn from_f64(x: f64) -> Self {
         x as f32
     }
+    #[inline(always)]
+    fn widen_into(src: &[Self], dst: &mut [f64]) {
+        assert_eq!(src.len(), dst.len());
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d = f64::from(*s);
+        }
+    }
 }
 
 /// Which number type a solve stores its values in (see the module documentation).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Values {
     /// 8 bytes per stored number: the default, and the reference.
     #[default]
