@@ -23,7 +23,9 @@
 //! (157.3 M before values could be `f32`, 167.3 M with them before `Value::widen_into` and
 //! `mix_cell` never inlined).
 
-use leeway::mdp::solve::{solve_reporting, Scheme, SolverSettings, SweepOrder, Values};
+#[path = "common/solver_flags.rs"]
+mod solver_flags;
+use leeway::mdp::solve::{solve_reporting, Scheme, SolverSettings};
 use leeway::mdp::{Model, Problem};
 use leeway::mission::Rewards;
 use rayon::prelude::*;
@@ -36,19 +38,8 @@ fn main() {
     let which = std::env::args().nth(1).unwrap_or_else(|| "big".into());
     let args: Vec<String> = std::env::args().collect();
     let jacobi = args.iter().any(|a| a == "--jacobi");
-    let values = if args.iter().any(|a| a == "--f32") {
-        Values::F32
-    } else {
-        Values::F64
-    };
+    let (values, order) = solver_flags::solver_flags(&args);
     let compare = args.iter().any(|a| a == "--compare");
-    let order: SweepOrder = args
-        .iter()
-        .position(|a| a == "--sweep")
-        .and_then(|i| args.get(i + 1))
-        .map_or(SweepOrder::Alternating, |o| {
-            o.parse().expect("--sweep ORDER")
-        });
     // For instruction counts of one part (`valgrind --tool=callgrind`): build only, or build
     // and solve without the separate displacements pass.
     let build_only = args.iter().any(|a| a == "--build-only");

@@ -14,8 +14,10 @@
 //! Run: `cargo build --release --example replan_parts && taskset -c 0
 //! target/release/examples/replan_parts`.
 
+#[path = "common/solver_flags.rs"]
+mod solver_flags;
 use leeway::mdp::model::Rebuilt;
-use leeway::mdp::solve::{solve, SolverSettings, SweepOrder, Values};
+use leeway::mdp::solve::{solve, SolverSettings};
 use leeway::mdp::{MissionTables, Model, Problem};
 use leeway::mission::Mission;
 use leeway::policy::Policy;
@@ -35,18 +37,7 @@ fn main() {
         .num_threads(1)
         .build()
         .expect("a pool");
-    let values = if args.iter().any(|a| a == "--f32") {
-        Values::F32
-    } else {
-        Values::F64
-    };
-    let order: SweepOrder = args
-        .iter()
-        .position(|a| a == "--sweep")
-        .and_then(|i| args.get(i + 1))
-        .map_or(SweepOrder::Alternating, |o| {
-            o.parse().expect("--sweep ORDER")
-        });
+    let (values, order) = solver_flags::solver_flags(&args);
     let settings = SolverSettings {
         values,
         order,
