@@ -65,7 +65,7 @@ struct DemoArgs {
     start: String,
     /// The SITL's actual wind: uniform:SPEED[:TOWARDS], analytic:SPEED[:TOWARDS] or field:PATH.
     #[arg(long, default_value = "analytic:0.4")]
-    truth: leeway::eval::truth_wind::TruthWind,
+    truth: leeway::wind::truth::TruthWind,
     /// How many times faster than real time the SITL runs.
     #[arg(long, default_value_t = 50.0)]
     speedup: f64,

@@ -17,12 +17,12 @@
 //!
 //! Paths are as the worker sees them (it runs in the evaluation's working directory).
 
-use super::truth_wind::TruthWind;
 use crate::fc::FcProfile;
 use crate::pilot::decision::Rule;
 /// How a flight ended: the pilot's one ending type, as the replies carry it.
 pub use crate::pilot::ending::Ending;
 use crate::pilot::settings::RateSource;
+use crate::wind::truth::TruthWind;
 use crate::wind::weight::AirDataUse;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};

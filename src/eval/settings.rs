@@ -4,10 +4,10 @@
 
 use super::matrix::Matrix;
 use super::shard::Shard;
-use super::truth_wind::TruthWind;
 use crate::fc::FcProfile;
 use crate::mission::Mission;
 use crate::pilot::settings::RateSource;
+use crate::wind::truth::TruthWind;
 use crate::wind::weight::AirDataUse;
 use std::path::PathBuf;
 

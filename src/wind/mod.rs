@@ -8,7 +8,8 @@
 //! decision uses it ([`weight`]).
 //!
 //! The simulated world's wind (the truth the SITL flies in) is `leeway-sitl`'s `wind`; the
-//! truth-wind grammar of `leeway eval --truth` is [`crate::eval::truth_wind`].
+//! truth-wind grammar of `leeway eval --truth`, `leeway demo` and `leeway-sitl --wind` is
+//! [`truth`].
 //!
 //! A rule is written `uniform:SPEED[:TOWARDS_DEG]`, `terrain:SPEED[:TOWARDS_DEG]` or
 //! `flow:SPEED[:TOWARDS_DEG]` on the command line (see
@@ -20,6 +21,7 @@ pub mod estimate;
 pub mod flow;
 pub mod gridded;
 pub mod learning;
+pub mod truth;
 pub mod weight;
 
 pub use cell_wind::CellWind;

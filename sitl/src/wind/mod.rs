@@ -13,7 +13,7 @@ pub use leeway::wind::gridded::vtk;
 pub use analytic::{AnalyticConfig, AnalyticWind};
 pub use dryden::Dryden;
 pub use field::WindGrid;
-pub use leeway::eval::truth_wind::{TruthWind, TruthWindError};
+pub use leeway::wind::truth::{TruthWind, TruthWindError};
 
 use nalgebra::Vector3;
 

@@ -57,12 +57,12 @@ pub use merge::MergeArgs;
 
 use crate::eval::matrix::{Matrix, Variant};
 use crate::eval::shard::Shard;
-use crate::eval::truth_wind::TruthWind;
 use crate::fc::FcProfile;
 use crate::mission::Mission;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
 use crate::wind::gridded::PlanningWind;
+use crate::wind::truth::TruthWind;
 use crate::wind::weight::AirDataUse;
 use std::path::PathBuf;
 

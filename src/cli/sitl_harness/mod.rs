@@ -28,7 +28,7 @@ pub struct Flight {
     /// The start point's name.
     pub start: String,
     /// The SITL's actual wind (`uniform:…`, `analytic:…`, `field:PATH`).
-    pub truth: crate::eval::truth_wind::TruthWind,
+    pub truth: crate::wind::truth::TruthWind,
     /// SITL speed-up over real time.
     pub speedup: f64,
     /// Give up after this much vehicle time, s.

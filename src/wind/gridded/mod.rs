@@ -11,7 +11,7 @@ pub mod vtk;
 pub use grid::{Columns, WindGrid};
 pub use planning::{cell_wind_from_field, PlanningWind};
 
-use crate::eval::truth_wind::TruthWindError;
+use super::truth::TruthWindError;
 
 /// Why a wind field (or a truth-wind spec naming one) cannot be used.
 #[derive(Debug, thiserror::Error)]
