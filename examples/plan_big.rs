@@ -8,7 +8,7 @@
 //! (robust on a loaded machine), `--build-only` / `--no-alone` to count one part's
 //! instructions under callgrind (build only; build and solve without the displacements
 //! pass), `--write PATH` to plan once more through `leeway plan`'s
-//! library path (`cli::plan::run`) and write the policy file (e.g. for `leeway policy info`),
+//! library path (`planning::run`) and write the policy file (e.g. for `leeway policy info`),
 //! `--distinct-wind` to add 10⁻⁶ k m/s across the flow in x-y cell k (a wind that differs in
 //! every cell, like `flow:`'s, so no cell shares its moves with another), `--f32` to store the
 //! values as `f32` (`leeway::mdp::values`), `--sweep from-goal` for Gauss-Seidel sweeps
@@ -90,7 +90,7 @@ fn main() {
     )
     .expect("valid scenario");
     let mut best = None;
-    // With --write, only the plan through `cli::plan::run` (its report has the timings).
+    // With --write, only the plan through `planning::run` (its report has the timings).
     let runs = if write.is_some() { 0 } else { repeat };
     for _ in 0..runs {
         let t0 = Instant::now();
@@ -167,13 +167,13 @@ fn main() {
             order,
             ..SolverSettings::new(1e-6)
         };
-        let (_, report) = leeway::cli::plan::run(
+        let (_, report) = leeway::planning::run(
             &p,
             [0; 32],
             None,
             settings,
             std::path::Path::new(&path),
-            leeway::cli::plan::Progress::Auto,
+            leeway::planning::Progress::Auto,
         )
         .expect("plan");
         println!("plan -> {path}: {report}");

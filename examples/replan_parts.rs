@@ -63,12 +63,12 @@ fn main() {
 }
 
 fn run(m: &Mission, settings: SolverSettings, repeat: usize) {
-    let here = leeway::cli::plan::plan_mission(
+    let here = leeway::planning::plan_mission(
         m,
         None,
         settings,
         &std::env::temp_dir().join("replan_parts.policy"),
-        leeway::cli::plan::Progress::Log,
+        leeway::planning::Progress::Log,
     )
     .expect("the paper plan")
     .0;

@@ -11,6 +11,9 @@
 //! - [`mdp`]: PURE: grid, displacement (eqs. 6-10), transitions (eq. 11), rewards (eqs. 12-13),
 //!   value iteration.
 //! - [`policy`]: the policy file (versioned, checksummed), its loader, `info` and CSV export.
+//! - [`planning`]: a mission planned into a policy file (tables, model, value iteration with
+//!   progress, the write) and its cost checked first; `leeway plan`, the demo, the
+//!   evaluation and the daemon call it.
 //! - [`replan`]: PURE core of replanning in flight (a new destination or free stream → a new
 //!   policy) and the worker thread that runs it off the daemon's control loop.
 //! - [`pilot`]: PURE: the one flight logic: the onboard decision (eqs. 15-19), setpoints during
@@ -32,7 +35,7 @@
 //!   only, never blocking on a FIFO).
 //! - `fuzzing` (hidden): the bodies of the `fuzz/` targets, replayed on stable by
 //!   `tests/fuzz_corpora.rs`.
-//! - [`cli`]: the library side of the `leeway` subcommands (check, plan, policy, inspect, plot,
+//! - [`cli`]: the library side of the `leeway` subcommands (check, policy, inspect, plot,
 //!   fly, demo, eval).
 
 /// Serde for a settings enum through its `Display` and `FromStr`: one spelling for the flags,
@@ -70,6 +73,7 @@ pub mod link;
 pub mod mdp;
 pub mod mission;
 pub mod pilot;
+pub mod planning;
 pub mod plot;
 pub mod policy;
 pub mod replan;

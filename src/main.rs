@@ -489,7 +489,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 Scheme::GaussSeidel { blocks }
             };
             let settings = plan_settings(m.rewards.epsilon, scheme, max_sweeps, (values, sweep));
-            cli::check::budget(&m, &mission, planning.as_ref(), &settings, max_memory)?;
+            leeway::planning::budget(&m, &mission, planning.as_ref(), &settings, max_memory)?;
             let planned = plan(&m, planning.as_ref(), settings, &output);
             planned.with_context(|| format!("planning {}", mission.display()))?;
             Ok(())
@@ -564,7 +564,7 @@ fn check_command(
         values,
         ..SolverSettings::new(m.rewards.epsilon)
     };
-    let budget = cli::check::budget(&m, mission, wind.as_ref(), &settings, max_memory)?;
+    let budget = leeway::planning::budget(&m, mission, wind.as_ref(), &settings, max_memory)?;
     match heights {
         Some(points) => print!("{}", cli::heights::heights(&m.terrain, &points)?),
         None => {
@@ -647,9 +647,9 @@ fn mdp_command(command: MdpCommand) -> anyhow::Result<()> {
             print!("{}", cli::inspect::inspect(&problem, cell, action)?);
         }
         PlanningWind::Field(file) => {
-            let cells = cli::plan::read_field_wind(file, &m)?;
+            let cells = leeway::planning::read_field_wind(file, &m)?;
             let blocked = m.obstacle_cells();
-            let problem = cli::plan::field_problem(&m, &cells, &blocked)?;
+            let problem = leeway::planning::field_problem(&m, &cells, &blocked)?;
             let cell = cli::inspect::parse_state(&state, &problem.grid)?;
             print!("{}", cli::inspect::inspect(&problem, cell, action)?);
         }
@@ -737,12 +737,12 @@ fn plan(
     output: &Path,
 ) -> anyhow::Result<policy::Policy> {
     let own = m.planning_wind();
-    let (p, report) = cli::plan::plan_wind(
+    let (p, report) = leeway::planning::plan_wind(
         m,
         wind.unwrap_or(&own),
         settings,
         output,
-        cli::plan::Progress::Auto,
+        leeway::planning::Progress::Auto,
     )?;
     println!("wrote {}", output.display());
     println!("{report}");
@@ -753,7 +753,7 @@ fn plan(
 fn plot_wind(m: &Mission, wind: Option<&PlanningWind>, output: &Path) -> anyhow::Result<()> {
     let own = m.planning_wind();
     let wind = wind.unwrap_or(&own);
-    let field = cli::plan::planning_cells(m, wind)?;
+    let field = leeway::planning::planning_cells(m, wind)?;
     let title = format!(
         "{}: designated wind {wind}, {} of {} cells calm",
         m.name,
@@ -781,7 +781,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let own = m.planning_wind();
     let policy_path = out.join(format!("{}-{}.policy", m.name, own.slug()));
-    let p = match cli::plan::cached(&policy_path, &m, &own) {
+    let p = match leeway::planning::cached(&policy_path, &m, &own) {
         Some(p) => {
             println!("using the cached policy {}", policy_path.display());
             print!("{}", policy::info(&p, &start_probes(&m)));
@@ -880,8 +880,8 @@ fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<leeway::wind::WindRuleError>().is_some()
             || c.downcast_ref::<leeway::wind::FlowError>().is_some()
             || matches!(
-                c.downcast_ref::<cli::plan::PlanError>(),
-                Some(cli::plan::PlanError::Flow(_) | cli::plan::PlanError::Field(_))
+                c.downcast_ref::<leeway::planning::PlanError>(),
+                Some(leeway::planning::PlanError::Flow(_) | leeway::planning::PlanError::Field(_))
             )
             || c.downcast_ref::<cli::policy::ProbeError>().is_some()
             || c.downcast_ref::<cli::inspect::InspectError>().is_some()

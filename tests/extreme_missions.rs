@@ -11,10 +11,10 @@
 //! on a thread with a deadline, so a regression that hangs fails instead of stalling CI.
 
 use leeway::bounded_file::testing::{within, within_deadline};
-use leeway::cli::plan::{plan_mission, PlanError, Progress};
 use leeway::mdp::SolverSettings;
 use leeway::mission::budget::{Budget, Plan};
 use leeway::mission::{self, MissionError};
+use leeway::planning::{plan_mission, PlanError, Progress};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use std::path::Path;

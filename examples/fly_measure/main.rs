@@ -269,12 +269,12 @@ fn main() -> anyhow::Result<()> {
     let m = leeway::mission::load(&a.mission)?;
     let policy = out.join("bench.policy");
     let t = Instant::now();
-    leeway::cli::plan::plan_mission(
+    leeway::planning::plan_mission(
         &m,
         None,
         SolverSettings::new(m.rewards.epsilon),
         &policy,
-        leeway::cli::plan::Progress::Log,
+        leeway::planning::Progress::Log,
     )?;
     eprintln!(
         "planned {} in {:.1} s",

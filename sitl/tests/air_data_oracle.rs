@@ -18,12 +18,12 @@ fn job(dir: &Path, air_data: AirDataUse, vary: &[&str]) -> FlyJob {
     let policy = dir.join("terrain.policy");
     if !policy.exists() {
         let m = leeway::mission::load(&mission).unwrap();
-        leeway::cli::plan::plan_mission(
+        leeway::planning::plan_mission(
             &m,
             Some(&"terrain:0.4".parse().unwrap()),
             SolverSettings::new(m.rewards.epsilon),
             &policy,
-            leeway::cli::plan::Progress::Log,
+            leeway::planning::Progress::Log,
         )
         .unwrap();
     }

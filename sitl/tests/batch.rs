@@ -25,12 +25,12 @@ fn the_worker_answers_every_line_and_flies_like_inprocess_fly() {
     let m = leeway::mission::load(&mission_path).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let policy_path = dir.path().join("terrain.policy");
-    let (policy, _) = leeway::cli::plan::plan_mission(
+    let (policy, _) = leeway::planning::plan_mission(
         &m,
         Some(&"terrain:0.4".parse().unwrap()),
         SolverSettings::new(m.rewards.epsilon),
         &policy_path,
-        leeway::cli::plan::Progress::Log,
+        leeway::planning::Progress::Log,
     )
     .unwrap();
     let job = FlyJob {

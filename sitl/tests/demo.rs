@@ -17,12 +17,12 @@ async fn the_demo_flies_start_i_to_the_destination_through_the_daemon() {
     let m = leeway::mission::load(&mission_path).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let policy_path = dir.path().join("terrain.policy");
-    leeway::cli::plan::plan_mission(
+    leeway::planning::plan_mission(
         &m,
         None,
         SolverSettings::new(m.rewards.epsilon),
         &policy_path,
-        leeway::cli::plan::Progress::Log,
+        leeway::planning::Progress::Log,
     )
     .unwrap();
     let flight = Flight {

@@ -48,12 +48,12 @@ fn a_policy_planned_with_the_yaw_lag_key_is_flown_by_the_daemon_and_reaches() {
     let m = leeway::mission::load(&mission_path).unwrap();
     assert_eq!(m.vehicle.yaw_lag_s, Some(4.119));
     let policy_path = dir.path().join("terrain.policy");
-    leeway::cli::plan::plan_mission(
+    leeway::planning::plan_mission(
         &m,
         Some(&"terrain:0.4".parse().unwrap()),
         SolverSettings::new(m.rewards.epsilon),
         &policy_path,
-        leeway::cli::plan::Progress::Log,
+        leeway::planning::Progress::Log,
     )
     .unwrap();
 

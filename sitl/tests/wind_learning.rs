@@ -2,10 +2,10 @@
 //! simulator, learns the free stream from the winds it measures in exposed cells, replans
 //! with it and flies the new policy from the next decision instant.
 
-use leeway::cli::plan::{plan_mission, Progress};
 use leeway::mdp::solve::SolverSettings;
 use leeway::mission::Mission;
 use leeway::pilot::decision::Rule;
+use leeway::planning::{plan_mission, Progress};
 use leeway::policy::Policy;
 use leeway::wind::learning::LearnSettings;
 use leeway::wind::WindRule;

@@ -1,45 +1,9 @@
 //! `leeway check MISSION`: validate a mission file and print a one-screen summary.
 
-use crate::mdp::SolverSettings;
-use crate::mission::budget::{Budget, Plan};
-use crate::mission::{self, Mission, MissionError};
+use crate::mission::{self, Mission};
 use crate::terrain::{HeightMap, Terrain};
 use crate::wind::gridded::PlanningWind;
-use crate::wind::WindRule;
 use std::path::Path;
-
-/// The resource budget of planning `m` (read from `path`) under `wind` with `settings`
-/// ([`crate::mission::budget`]), or the refusal when it needs more than `max_memory` bytes
-/// or more steps than a plan may take: `check` prints the one, `plan` runs only after it.
-/// A field file costs the planner what a uniform wind does (a given per-cell wind: no rule's
-/// samples or mesh).
-pub fn budget(
-    m: &Mission,
-    path: &Path,
-    wind: Option<&PlanningWind>,
-    settings: &SolverSettings,
-    max_memory: u64,
-) -> Result<Budget, MissionError> {
-    let per_cell = WindRule::Uniform {
-        speed: 0.0,
-        towards_deg: 0.0,
-    };
-    let rule = match wind.map(|w| w.rule()) {
-        None => match m.planning_wind() {
-            PlanningWind::Rule(_) => None,
-            PlanningWind::Field(_) => Some(&per_cell),
-        },
-        Some(Some(rule)) => Some(rule),
-        Some(None) => Some(&per_cell),
-    };
-    let b = Budget::of_mission(m, rule, settings);
-    b.check(max_memory, Some(&Plan::of(m, rule, settings)))
-        .map_err(|r| MissionError::Budget {
-            path: path.to_path_buf(),
-            refusal: Box::new(r),
-        })?;
-    Ok(b)
-}
 
 /// The one-screen summary `leeway check` prints.
 pub fn summary(m: &Mission, path: &Path, wind: Option<&PlanningWind>) -> String {
@@ -79,7 +43,7 @@ pub fn summary(m: &Mission, path: &Path, wind: Option<&PlanningWind>) -> String 
     let _ = writeln!(s, "terrain      {terrain}");
     let own = m.planning_wind();
     let wind = wind.unwrap_or(&own);
-    match super::plan::planning_cells(m, wind) {
+    match crate::planning::planning_cells(m, wind) {
         Ok(field) => {
             let _ = writeln!(
                 s,

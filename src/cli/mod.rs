@@ -1,7 +1,7 @@
 //! The library side of the `leeway` subcommands, each returning a typed result or error, so
 //! that `main.rs` is mostly argument parsing and printing. Some take loaded data; others load,
-//! plan, write or fly themselves (`plan`, `eval`, `fly`, `demo`).
-//! - [`plan`]: `leeway plan`: build, solve (with progress), write the policy.
+//! plan, write or fly themselves (`eval`, `fly`, `demo`); planning itself is
+//! [`crate::planning`].
 //! - [`policy`]: `leeway policy info` and `leeway policy export --csv`.
 //! - [`gcs_map`]: `leeway policy map`: the JSON a ground-station map reads.
 //! - [`inspect`]: `leeway mdp inspect`: one (state, action) in full.
@@ -28,7 +28,6 @@ pub mod geojson;
 pub mod heights;
 pub mod identify;
 pub mod inspect;
-pub mod plan;
 pub mod plot_policy;
 pub mod plot_track;
 pub mod policy;

@@ -167,7 +167,7 @@ fn load_files(config: &FlyConfig) -> Result<(Mission, Policy), StartError> {
     let mission =
         crate::mission::load_within(&config.mission, config.max_memory).map_err(mission_err)?;
     let settings = crate::mdp::SolverSettings::new(mission.rewards.epsilon);
-    crate::cli::check::budget(
+    crate::planning::budget(
         &mission,
         &config.mission,
         None,

@@ -429,8 +429,8 @@ pub fn pinned_text(free: FreeStream) -> String {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::cli::plan::{plan_mission, Progress};
     use crate::mdp::solve::SolverSettings;
+    use crate::planning::{plan_mission, Progress};
     use crate::wind::WindRule;
     use std::path::Path;
     use std::time::Duration;

@@ -26,7 +26,7 @@ pub enum EvalError {
     #[error("planning {wind}: {source}")]
     Plan {
         wind: String,
-        source: crate::cli::plan::PlanError,
+        source: crate::planning::PlanError,
     },
     #[error(transparent)]
     Pool(#[from] PoolError),

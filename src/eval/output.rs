@@ -348,7 +348,7 @@ fn plots(
         designated.extend(s.matrix.winds.first());
     }
     for w in designated {
-        let field = crate::cli::plan::planning_cells(m, w)
+        let field = crate::planning::planning_cells(m, w)
             .map_err(|e| crate::plot::PlotError::Input(e.to_string()))?;
         let title = format!(
             "designated wind {w}, {} of {} cells calm",

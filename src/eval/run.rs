@@ -28,16 +28,16 @@ fn plan_all(s: &Settings) -> Result<Vec<PathBuf>, EvalError> {
     let mut paths = Vec::new();
     for w in &s.matrix.winds {
         let path = dir.join(format!("{}.policy", w.slug()));
-        if crate::cli::plan::cached(&path, &s.mission, w).is_some() {
+        if crate::planning::cached(&path, &s.mission, w).is_some() {
             tracing::info!(wind = %w, path = %path.display(), "using the cached policy");
         } else {
             tracing::info!(wind = %w, "planning");
-            crate::cli::plan::plan_wind(
+            crate::planning::plan_wind(
                 &s.mission,
                 w,
                 SolverSettings::new(s.mission.rewards.epsilon),
                 &path,
-                crate::cli::plan::Progress::Auto,
+                crate::planning::Progress::Auto,
             )
             .map_err(|source| EvalError::Plan {
                 wind: w.to_string(),

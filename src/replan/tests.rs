@@ -1,8 +1,8 @@
 use super::worker::{Busy, Job, Worker};
 use super::*;
-use crate::cli::plan::{plan_mission, Progress};
 use crate::mdp::solve::SolverSettings;
 use crate::mission::Obstacle;
+use crate::planning::{plan_mission, Progress};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -298,9 +298,9 @@ fn a_destination_is_judged_by_the_plan_it_produces_from_the_vehicles_state() {
 fn a_learned_free_stream_keeps_a_field_policy_on_its_field() {
     let m = paper();
     let cells =
-        crate::cli::plan::read_field_wind(Path::new("mission/paper-hills-cfd.vtk"), &m).unwrap();
+        crate::planning::read_field_wind(Path::new("mission/paper-hills-cfd.vtk"), &m).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let (current, _) = crate::cli::plan::plan_mission_with_field(
+    let (current, _) = crate::planning::plan_mission_with_field(
         &m,
         &cells,
         SolverSettings::new(m.rewards.epsilon),

@@ -42,12 +42,12 @@ pub(crate) fn flat_mission() -> &'static (PathBuf, PathBuf) {
         let m = leeway::mission::load(&mission).unwrap();
         assert!(m.terrain.height(0.0, 0.0) < 5.0, "the hills are gone");
         let policy = dir.join("flat.policy");
-        leeway::cli::plan::plan_mission(
+        leeway::planning::plan_mission(
             &m,
             None,
             leeway::mdp::solve::SolverSettings::new(m.rewards.epsilon),
             &policy,
-            leeway::cli::plan::Progress::Log,
+            leeway::planning::Progress::Log,
         )
         .unwrap();
         (mission, policy)

@@ -40,12 +40,12 @@ fn site_files() -> &'static (PathBuf, PathBuf) {
         let m = leeway::mission::load(&mission).unwrap();
         assert_eq!(m.site, Some(SITE));
         let policy = dir.join("site.policy");
-        leeway::cli::plan::plan_mission(
+        leeway::planning::plan_mission(
             &m,
             Some(&"terrain:0.4".parse().unwrap()),
             SolverSettings::new(m.rewards.epsilon),
             &policy,
-            leeway::cli::plan::Progress::Log,
+            leeway::planning::Progress::Log,
         )
         .unwrap();
         (mission, policy)

@@ -250,12 +250,12 @@ async fn destinations_outside_in_an_obstacle_or_from_a_read_only_peer_are_refuse
     let m = leeway::mission::load(&mission_file).unwrap();
     assert_eq!(m.obstacles.len(), 1);
     let policy = dir.path().join("obstacle.policy");
-    leeway::cli::plan::plan_mission(
+    leeway::planning::plan_mission(
         &m,
         None,
         leeway::mdp::SolverSettings::new(m.rewards.epsilon),
         &policy,
-        leeway::cli::plan::Progress::Log,
+        leeway::planning::Progress::Log,
     )
     .unwrap();
     let daemon = ground_only(RawFlyConfig {

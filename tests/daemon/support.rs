@@ -113,12 +113,12 @@ pub fn policy_path() -> &'static Path {
         let dir = tempfile::tempdir().unwrap().keep();
         let out = dir.join("terrain.policy");
         let m = mission();
-        leeway::cli::plan::plan_mission(
+        leeway::planning::plan_mission(
             &m,
             Some(&"terrain:0.4".parse().unwrap()),
             SolverSettings::new(m.rewards.epsilon),
             &out,
-            leeway::cli::plan::Progress::Log,
+            leeway::planning::Progress::Log,
         )
         .unwrap();
         out

@@ -1,5 +1,6 @@
-//! `leeway plan MISSION [--wind RULE] -o POLICY`: build the MDP, solve it by value iteration
-//! and write the policy file atomically. A progress bar shows the sweep and the residual when
+//! Planning a mission (`leeway plan`, the demo, the evaluation and the daemon's replans):
+//! build the MDP, solve it by value iteration and write the policy file atomically; and its
+//! cost checked before it starts ([`budget`]). A progress bar shows the sweep and the residual when
 //! stderr is a terminal; otherwise each sweep is a `tracing` event (info every 10th sweep and
 //! the last, debug for the others).
 
@@ -12,6 +13,9 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::{Duration, Instant};
 use thiserror::Error;
+
+pub mod budget;
+pub use budget::budget;
 
 /// Why planning failed.
 #[derive(Debug, Error)]
