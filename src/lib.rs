@@ -24,6 +24,8 @@
 //!   stick watch and the checks of its parameters; the daemon, the SITL and the eval use it.
 //! - [`daemon`]: `leeway fly`: the pilot's guidance over MAVLink: ground-station routing,
 //!   parameters, config (pure) and the tokio tasks around them.
+//! - [`harness`]: one flight of the whole stack on one machine (the `leeway-sitl` child, the
+//!   daemon in process, a ground station watching): `leeway demo` and `leeway eval --via udp`.
 //! - [`eval`]: PURE: `leeway eval`'s job contract with the SITL workers, scenario matrix, table.
 //! - [`identify`]: PURE: the vehicle model fitted from logged commands and responses (a
 //!   first-order lag's gain and time constant, the levels held each way), with intervals.
@@ -68,6 +70,7 @@ pub mod fc;
 pub mod fuzzing;
 pub mod grid;
 pub mod handoff;
+pub mod harness;
 pub mod identify;
 pub mod link;
 pub mod mdp;

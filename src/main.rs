@@ -803,7 +803,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     if args.no_fly {
         return Ok(());
     }
-    let flight = cli::sitl_harness::Flight {
+    let flight = leeway::harness::Flight {
         mission_path: mission_path.clone(),
         policy_path,
         start: args.start.clone(),
@@ -813,7 +813,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
         sitl: args
             .sitl
             .clone()
-            .unwrap_or_else(cli::sitl_harness::default_sitl),
+            .unwrap_or_else(leeway::harness::default_sitl),
     };
     cli::demo::fly(&flight, &m, out)?;
     Ok(())

@@ -2,7 +2,7 @@
 //! stdout line says where it listens), the daemon in this process over UDP on 127.0.0.1, and a
 //! ground station watching; the paper mission's terrain policy from start I must arrive.
 
-use leeway::cli::sitl_harness::{fly, Flight};
+use leeway::harness::{fly, Flight};
 use leeway::mdp::solve::SolverSettings;
 use leeway::pilot::ending::Ending;
 use std::path::{Path, PathBuf};

@@ -1,9 +1,9 @@
 //! `leeway demo`: the README's main job. The binary plans the bundled paper mission (or reuses
 //! a cached policy whose digest and wind match) and draws it; this module flies start I through
-//! the [`super::sitl_harness`] (the real daemon against the bundled SITL over UDP, faster than
+//! the [`crate::harness`] (the real daemon against the bundled SITL over UDP, faster than
 //! real time, watched as a ground station would), prints a summary and draws the track.
 
-use super::sitl_harness::{self, Flight, HarnessError, Report};
+use crate::harness::{self, Flight, HarnessError, Report};
 use crate::mission::Mission;
 use crate::plot::{self, PlotError};
 use std::path::{Path, PathBuf};
@@ -39,7 +39,7 @@ pub fn fly(flight: &Flight, mission: &Mission, out: &Path) -> Result<Report, Dem
         .enable_all()
         .build()
         .map_err(DemoError::Runtime)?;
-    let report = runtime.block_on(sitl_harness::fly(flight, mission))?;
+    let report = runtime.block_on(harness::fly(flight, mission))?;
     print!("{report}");
     let path = track_plot_path(out, &flight.start);
     let label = format!("start {} ({})", flight.start, report.said);

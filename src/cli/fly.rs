@@ -3,7 +3,7 @@
 //! SIGINT/SIGTERM.
 
 use crate::daemon::config::LogFormat;
-use crate::daemon::{self, ConfigError, FlyConfig, RawFlyConfig, StartError, Summary};
+use crate::daemon::{self, ConfigError, FlyConfig, FlyError, RawFlyConfig, Summary};
 use crate::fc::FcProfile;
 use crate::pilot::decision::Rule;
 use crate::pilot::settings::RateSource;
@@ -184,17 +184,6 @@ impl FlyArgs {
 pub fn default_state_file(state_directory: Option<&str>) -> Option<PathBuf> {
     let first = state_directory?.split(':').next()?;
     (!first.is_empty()).then(|| PathBuf::from(first).join("flight.state"))
-}
-
-/// Why `leeway fly` stopped.
-#[derive(Debug, thiserror::Error)]
-pub enum FlyError {
-    #[error(transparent)]
-    Config(#[from] ConfigError),
-    #[error("refusing to fly: {0}")]
-    Start(#[from] StartError),
-    #[error(transparent)]
-    Daemon(#[from] daemon::DaemonError),
 }
 
 /// Load, open, fly until `shutdown`.

@@ -14,9 +14,7 @@
 //!   (built by the pure [`geojson`]).
 //! - [`identify`]: `leeway identify`: the yaw-rate loop fitted from tlogs.
 //! - [`fly`]: `leeway fly`: loading, links and the daemon's run, for the binary.
-//! - [`demo`]: `leeway demo`'s flight, over the [`sitl_harness`].
-//! - [`sitl_harness`]: the daemon + SITL flight harness (`leeway demo`, `leeway eval --via
-//!   udp`): the SITL child, the daemon in process, a ground station watching.
+//! - [`demo`]: `leeway demo`'s flight, over the [`crate::harness`].
 
 pub mod check;
 pub mod demo;
@@ -31,4 +29,3 @@ pub mod inspect;
 pub mod plot_policy;
 pub mod plot_track;
 pub mod policy;
-pub mod sitl_harness;

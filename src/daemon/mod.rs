@@ -100,6 +100,18 @@ use crate::mission::{Mission, MissionError};
 use crate::policy::{Policy, PolicyError};
 use std::sync::Arc;
 
+/// Why `leeway fly` stopped: its configuration, its start or the flight (`leeway fly` and
+/// the SITL harness both report it).
+#[derive(Debug, thiserror::Error)]
+pub enum FlyError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("refusing to fly: {0}")]
+    Start(#[from] StartError),
+    #[error(transparent)]
+    Daemon(#[from] DaemonError),
+}
+
 /// Why the daemon refuses to start.
 #[derive(Debug, thiserror::Error)]
 pub enum StartError {

@@ -41,7 +41,7 @@ pub enum EvalError {
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
     #[error(transparent)]
-    Udp(#[from] crate::cli::sitl_harness::HarnessError),
+    Udp(#[from] crate::harness::HarnessError),
     #[error("cannot start the async runtime for the UDP flights: {0}")]
     Runtime(std::io::Error),
     #[error(transparent)]

@@ -1,6 +1,6 @@
 //! `leeway eval --via udp`: each flight through the real stack, the `leeway fly` daemon in this
 //! process and a `leeway-sitl` child over loopback MAVLink, watched by a ground station
-//! ([`crate::cli::sitl_harness::fly_against_with`]). The SITL runs in lockstep (it advances 0.1 s of
+//! ([`crate::harness::fly_against_with`]). The SITL runs in lockstep (it advances 0.1 s of
 //! simulated time per message from the daemon), so the flight does not depend on how busy the
 //! machine is; flights run one at a time.
 
@@ -9,9 +9,9 @@ use super::job::{Ending, Flown, TrackPoint, DEFAULT_TRACK_PERIOD_S};
 use super::matrix::Case;
 use super::report::FlownCase;
 use super::settings::Settings;
-use crate::cli::sitl_harness::{self, Flight, HarnessError, Report};
 use crate::daemon::RawFlyConfig;
 use crate::fc::FcProfile;
+use crate::harness::{self, Flight, HarnessError, Report};
 use std::path::PathBuf;
 
 /// Give up on one UDP flight after this much wall time.
@@ -148,10 +148,10 @@ pub fn fly_all(
         };
         let args = sitl_args(s, c);
         let report = runtime.block_on(async {
-            let (mut child, addr) = sitl_harness::spawn_sitl(&s.sitl, &args).await?;
+            let (mut child, addr) = harness::spawn_sitl(&s.sitl, &args).await?;
             let r = tokio::time::timeout(
                 UDP_FLIGHT_WALL_LIMIT,
-                sitl_harness::fly_against_with(&d, &s.mission, &addr, extra),
+                harness::fly_against_with(&d, &s.mission, &addr, extra),
             )
             .await;
             let _ = child.start_kill();

@@ -13,7 +13,7 @@
 
 use crate::fault_proxy::{FaultProxy, Faults};
 use crate::support::*;
-use leeway::cli::sitl_harness::watch;
+use leeway::harness::watch;
 use leeway::link::dialect::*;
 use std::path::Path;
 use std::time::{Duration, Instant};

@@ -226,7 +226,7 @@ pub fn settings(args: &EvalArgs) -> Result<Settings, EvalError> {
         sitl: args
             .sitl
             .clone()
-            .unwrap_or_else(super::sitl_harness::default_sitl),
+            .unwrap_or_else(crate::harness::default_sitl),
         vehicle: args.vehicle.clone(),
         shard: args.shard,
     })

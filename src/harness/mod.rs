@@ -50,7 +50,7 @@ pub enum HarnessError {
     #[error(transparent)]
     Config(#[from] daemon::ConfigError),
     #[error(transparent)]
-    Fly(#[from] super::fly::FlyError),
+    Fly(#[from] daemon::FlyError),
     #[error(transparent)]
     Link(#[from] crate::link::LinkError),
     #[error(transparent)]
@@ -113,10 +113,10 @@ pub async fn fly_against_with(
         ..RawFlyConfig::default()
     });
     let config = FlyConfig::from_raw(raw)?;
-    let (policy_mission, policy) = daemon::load(&config).map_err(super::fly::FlyError::from)?;
+    let (policy_mission, policy) = daemon::load(&config).map_err(daemon::FlyError::from)?;
     let (fc_link, gcs_link) = daemon::open_links(&config)
         .await
-        .map_err(super::fly::FlyError::from)?;
+        .map_err(daemon::FlyError::from)?;
     let gcs_addr = gcs_link
         .local_addr()
         .map_err(crate::link::LinkError::Recv)?;
@@ -144,7 +144,7 @@ pub async fn fly_against_with(
     let _ = stop_tx.send(());
     let summary = tokio::time::timeout(DAEMON_STOP, daemon_task).await;
     match summary {
-        Ok(Ok(Err(e))) => Err(super::fly::FlyError::from(e).into()),
+        Ok(Ok(Err(e))) => Err(daemon::FlyError::from(e).into()),
         _ => Ok(report),
     }
 }
