@@ -8,12 +8,15 @@
   re-exports is followed to the file that defines it, and a module's `pub use` of its own
   descendants is its facade, no edge; not in comments, strings or test code), and every
   strongly connected component of more than one file;
+- module cycles: the graph of the same paths between the top-level modules of the `leeway`
+  library (`src/mdp`, `src/mission`, ...; test code left out), and every strongly connected
+  component of more than one module: a lower floor that reaches up into a higher one;
 - the README's length, and docs/'s.
 
 Plain python3, no packages. Without arguments it prints the figures and exits 0.
 
 With `--check`, it is the test command's ratchet on the house's debt: it exits 1 naming every
-file circle and every function over CHECKED lines outside test code that
+file circle, every module cycle and every function over CHECKED lines outside test code that
 `scripts/house-debt.txt` does not list (new debt), and every listed one that is gone (paid
 debt: take its line out, so the list only shrinks). File parsers (one long `match` over a
 format's fields) are listed there as `parser`, which is allowed; the rest is debt to pay.
@@ -436,6 +439,51 @@ def functions_section(rs, test_files):
     print()
 
 
+def module_paths(mods):
+    """(module, module it reaches or None) for every path outside test code in the crate's
+    modules `mods`. What each module re-exports (`pub use a::X`: X is a's) is followed to
+    where it lives; a module's `pub use` of its own descendants is its facade, no
+    dependency; of anything else, an import like any other."""
+    reexports = {}
+    for _ in range(3):  # re-exports of re-exports
+        for module, (f, _) in mods.items():
+            for inline, path, public in file_items(f)[2]:
+                if public and not inline and path[-1] != "*":
+                    reached = resolve(mods, module, inline, path, reexports)
+                    if reached not in (None, module):
+                        reexports[(module, path[-1])] = reached
+    for module, (f, _) in mods.items():
+        yield module, None
+        for inline, path, public in file_items(f)[2]:
+            reached = resolve(mods, module, inline, path, reexports)
+            facade = public and reached is not None and reached[: len(module)] == module
+            yield module, (None if facade else reached)
+
+
+def module_cycles_section(found_cycles=None):
+    """Prints the cycles between the top-level modules of the `leeway` library (`src/`):
+    strongly connected components of more than one module over the paths outside test code
+    (a module's own files and test files left out). Returns them as sorted names joined by
+    spaces; `found_cycles`, when given, collects them too."""
+    if found_cycles is None:
+        found_cycles = []
+    mods = module_files("src/lib.rs")
+    graph = collections.defaultdict(set)
+    for module, reached in module_paths(mods):
+        if not module or mods[module][1]:
+            continue
+        graph[module[0]]
+        if reached and reached[0] != module[0] and not mods[reached][1]:
+            graph[module[0]].add(reached[0])
+    comps = [c for c in strongly_connected(graph) if len(c) > 1]
+    found_cycles.extend(" ".join(sorted(c)) for c in comps)
+    print("== Module cycles (top-level modules of src/ that reach each other): %d" % len(comps))
+    for c in comps:
+        print("  %d modules: %s" % (len(c), ", ".join(c)))
+    print()
+    return found_cycles
+
+
 def circles_section(rs, found_circles=None):
     """Prints the circles; returns the files of test code. `found_circles`, when given,
     collects each circle as its sorted file names joined by spaces."""
@@ -450,25 +498,12 @@ def circles_section(rs, found_circles=None):
         test_files |= {f for f, t in mods.values() if t}
         if len(mods) < 2:
             continue
-        # What each module re-exports (`pub use a::X`: X is a's), followed to where it lives.
-        # A module's `pub use` of its own descendants is its facade, no dependency; of
-        # anything else, an import like any other.
-        reexports = {}
-        for _ in range(3):  # re-exports of re-exports
-            for module, (f, _) in mods.items():
-                for inline, path, public in file_items(f)[2]:
-                    if public and not inline and path[-1] != "*":
-                        reached = resolve(mods, module, inline, path, reexports)
-                        if reached not in (None, module):
-                            reexports[(module, path[-1])] = reached
         graph = collections.defaultdict(set)
-        for module, (f, _) in mods.items():
+        for module, reached in module_paths(mods):
+            f = mods[module][0]
             graph[f]
-            for inline, path, public in file_items(f)[2]:
-                reached = resolve(mods, module, inline, path, reexports)
-                facade = public and reached is not None and reached[: len(module)] == module
-                if reached is not None and not facade and mods[reached][0] != f:
-                    graph[f].add(mods[reached][0])
+            if reached is not None and mods[reached][0] != f:
+                graph[f].add(mods[reached][0])
         comps = [c for c in strongly_connected(graph) if len(c) > 1]
         found_circles.extend(" ".join(sorted(c)) for c in comps)
         total += len(comps)
@@ -510,6 +545,8 @@ def read_debt(path):
             kind, rest = words[0], words[1:]
             if kind == "circle" and len(rest) >= 2:
                 debt[("circle", " ".join(sorted(rest)))] = kind
+            elif kind == "modules" and len(rest) >= 2:
+                debt[("modules", " ".join(sorted(rest)))] = kind
             elif kind in ("long", "parser") and len(rest) == 2:
                 debt[("long", " ".join(rest))] = kind
             else:
@@ -525,7 +562,9 @@ def check(rs):
     circles = []
     with contextlib.redirect_stdout(io.StringIO()):
         test_files = circles_section(rs, circles)
+        cycles = module_cycles_section()
     found = {("circle", c): None for c in circles}
+    found.update({("modules", c): None for c in cycles})
     lengths = {}
     for name, f, length in long_functions(rs, test_files, CHECKED):
         found[("long", "%s %s" % (name, f))] = None
@@ -536,6 +575,8 @@ def check(rs):
     for kind, what in sorted(new):
         if kind == "circle":
             print("new file circle: %s (break it, or list it in %s)" % (what, DEBT_FILE))
+        elif kind == "modules":
+            print("new module cycle: %s (a lower module reaches up; move what it needs down)" % what)
         else:
             print("new function over %d lines: %s (%d lines; shorten it)" % (CHECKED, what, lengths[what]))
     for kind, what in sorted(paid):
@@ -559,6 +600,7 @@ def main():
         return 2
     lines_section(rs)
     test_files = circles_section(rs)
+    module_cycles_section()
     functions_section(rs, test_files)
     readme_section()
     return 0
