@@ -11,6 +11,9 @@
 //! - [`mdp`]: PURE: grid, displacement (eqs. 6-10), transitions (eq. 11), rewards (eqs. 12-13),
 //!   value iteration.
 //! - [`policy`]: the policy file (versioned, checksummed), its loader, `info` and CSV export.
+//! - [`planning`]: a mission planned into a policy file (tables, model, value iteration with
+//!   progress, the write) and its cost checked first; `leeway plan`, the demo, the
+//!   evaluation and the daemon call it.
 //! - [`replan`]: PURE core of replanning in flight (a new destination or free stream → a new
 //!   policy) and the worker thread that runs it off the daemon's control loop.
 //! - [`pilot`]: PURE: the one flight logic: the onboard decision (eqs. 15-19), setpoints during
@@ -21,6 +24,8 @@
 //!   stick watch and the checks of its parameters; the daemon, the SITL and the eval use it.
 //! - [`daemon`]: `leeway fly`: the pilot's guidance over MAVLink: ground-station routing,
 //!   parameters, config (pure) and the tokio tasks around them.
+//! - [`harness`]: one flight of the whole stack on one machine (the `leeway-sitl` child, the
+//!   daemon in process, a ground station watching): `leeway demo` and `leeway eval --via udp`.
 //! - [`eval`]: PURE: `leeway eval`'s job contract with the SITL workers, scenario matrix, table.
 //! - [`identify`]: PURE: the vehicle model fitted from logged commands and responses (a
 //!   first-order lag's gain and time constant, the levels held each way), with intervals.
@@ -32,7 +37,7 @@
 //!   only, never blocking on a FIFO).
 //! - `fuzzing` (hidden): the bodies of the `fuzz/` targets, replayed on stable by
 //!   `tests/fuzz_corpora.rs`.
-//! - [`cli`]: the library side of the `leeway` subcommands (check, plan, policy, inspect, plot,
+//! - [`cli`]: the library side of the `leeway` subcommands (check, policy, inspect, plot,
 //!   fly, demo, eval).
 
 /// Serde for a settings enum through its `Display` and `FromStr`: one spelling for the flags,
@@ -65,11 +70,13 @@ pub mod fc;
 pub mod fuzzing;
 pub mod grid;
 pub mod handoff;
+pub mod harness;
 pub mod identify;
 pub mod link;
 pub mod mdp;
 pub mod mission;
 pub mod pilot;
+pub mod planning;
 pub mod plot;
 pub mod policy;
 pub mod replan;

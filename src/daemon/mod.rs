@@ -100,6 +100,18 @@ use crate::mission::{Mission, MissionError};
 use crate::policy::{Policy, PolicyError};
 use std::sync::Arc;
 
+/// Why `leeway fly` stopped: its configuration, its start or the flight (`leeway fly` and
+/// the SITL harness both report it).
+#[derive(Debug, thiserror::Error)]
+pub enum FlyError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("refusing to fly: {0}")]
+    Start(#[from] StartError),
+    #[error(transparent)]
+    Daemon(#[from] DaemonError),
+}
+
 /// Why the daemon refuses to start.
 #[derive(Debug, thiserror::Error)]
 pub enum StartError {
@@ -167,7 +179,7 @@ fn load_files(config: &FlyConfig) -> Result<(Mission, Policy), StartError> {
     let mission =
         crate::mission::load_within(&config.mission, config.max_memory).map_err(mission_err)?;
     let settings = crate::mdp::SolverSettings::new(mission.rewards.epsilon);
-    crate::cli::check::budget(
+    crate::planning::budget(
         &mission,
         &config.mission,
         None,
