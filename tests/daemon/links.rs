@@ -254,9 +254,10 @@ async fn flies_to_the_goal_over_a_serial_pseudo_terminal() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn flies_over_tcp_and_recovers_from_a_dropped_connection() {
-    // 30x, as the other flights: the link stays cut for 0.5 s of wall time, which at 60x on
-    // a loaded machine could be a minute of vehicle time drifting in hold.
-    let sitl = start_sitl("II", 30.0).await;
+    // 20x, slower than the other flights: the link stays cut for 0.5 s of wall time plus the
+    // time to notice and reconnect, all of it vehicle time drifting in hold, and on a loaded
+    // machine at 30x that once drifted far enough that the resumed flight left the area.
+    let sitl = start_sitl("II", 20.0).await;
     let relay = TcpRelay::start(sitl.addr).await;
     let daemon = start_daemon(fly_config(
         sitl.addr,
