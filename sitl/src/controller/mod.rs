@@ -275,11 +275,12 @@ impl FlightController {
             + pl.fin_k * u.abs() * pl.fin_x * (v + pl.fin_x * r)
             + pl.rate_k * r * r.abs()
             + pl.yaw_lin * r;
+        let ff_share = self.yaw_ff_share(n_ff);
         let a_r = self.yaw.update_within(
             t.yaw_rate_rad_s - r,
             dt,
-            -self.yaw_accel_max - self.yaw_ff_share(n_ff),
-            self.yaw_accel_max - self.yaw_ff_share(n_ff),
+            -self.yaw_accel_max - ff_share,
+            self.yaw_accel_max - ff_share,
         );
         let n = pl.yaw_inertia * a_r + n_ff;
         let tail_n = (n / pl.tail_arm).clamp(-pl.tail_max, pl.tail_max);
